@@ -1,0 +1,23 @@
+"""The exception tree of auvmission.
+
+Every error a user can cause derives from :class:`AuvMissionError`; its message says what was
+wrong and what would be valid, in one line, so the CLI can print it as ``Error: ...``.
+"""
+
+from __future__ import annotations
+
+
+class AuvMissionError(Exception):
+    """Base class of every auvmission error."""
+
+
+class InputError(AuvMissionError, ValueError):
+    """A file, key or value given by the user is unreadable or out of range."""
+
+
+class InfeasibleMissionError(AuvMissionError):
+    """The mission cannot be planned or flown as asked (area too small, budget exceeded...)."""
+
+
+class LinkError(AuvMissionError):
+    """The MAVLink link failed: vehicle not heard, link lost, or mission rejected."""

@@ -1,0 +1,405 @@
+"""The lawnmower (boustrophedon) coverage pattern in the projected plane.
+
+Transects are straight sonar-on legs parallel to a heading; they lie on sweep lines at cross-track
+offsets. Concave areas and areas with no-go holes are decomposed into boustrophedon cells (runs of
+sweep-line segments that see the same obstacles), each flown back and forth; transits between
+cells and connecting legs are routed inside the area.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+import shapely
+from numpy.typing import NDArray
+from shapely.geometry import MultiPolygon, Point, Polygon
+
+from auvmission.errors import InfeasibleMissionError, InputError
+
+Geometry = Polygon | MultiPolygon
+
+#: Tolerance (m) for "inside the area" tests on points that lie on the boundary.
+BOUNDARY_TOLERANCE_M = 1e-3
+#: Transect pieces shorter than this (m) are not flown.
+MIN_TRANSECT_M = 1.0
+
+
+def heading_vectors(angle_deg: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Unit vectors along a heading (clockwise from north) and to its right, in (x=E, y=N)."""
+    t = math.radians(angle_deg)
+    along = np.array([math.sin(t), math.cos(t)])
+    right = np.array([math.cos(t), -math.sin(t)])
+    return along, right
+
+
+def to_track_frame(xy: NDArray[np.float64], angle_deg: float) -> NDArray[np.float64]:
+    """(x, y) points to (along-track, cross-track) coordinates for a heading."""
+    along, right = heading_vectors(angle_deg)
+    xy = np.asarray(xy, float)
+    return np.stack([xy @ along, xy @ right], axis=-1)
+
+
+def from_track_frame(uv: NDArray[np.float64], angle_deg: float) -> NDArray[np.float64]:
+    """Inverse of :func:`to_track_frame`."""
+    along, right = heading_vectors(angle_deg)
+    uv = np.asarray(uv, float)
+    return uv[..., :1] * along + uv[..., 1:2] * right
+
+
+def cross_track_extent(area_xy: Geometry, angle_deg: float) -> tuple[float, float]:
+    """The (min, max) cross-track coordinate of an area for a transect heading."""
+    coords = shapely.get_coordinates(area_xy)
+    v = to_track_frame(coords, angle_deg)[:, 1]
+    return float(v.min()), float(v.max())
+
+
+def auto_angle(area_xy: Geometry, *, spacing_m: float, edge_offset_m: float) -> float:
+    """The transect heading (degrees in [0, 180)) that needs the fewest transects.
+
+    Candidates are the directions of the convex hull's edges (the minimum width is reached
+    flush with one of them); ties go to the smaller cross-track width.
+    """
+    hull = np.asarray(area_xy.convex_hull.exterior.coords)
+    best: tuple[int, float, float] | None = None
+    for (x0, y0), (x1, y1) in zip(hull[:-1], hull[1:], strict=True):
+        if math.hypot(x1 - x0, y1 - y0) < 1e-9:
+            continue
+        heading = math.degrees(math.atan2(x1 - x0, y1 - y0)) % 180.0
+        lo, hi = cross_track_extent(area_xy, heading)
+        width = hi - lo
+        count = _line_count(width, spacing_m, edge_offset_m)
+        key = (count, round(width, 6), heading)
+        if best is None or key < best:
+            best = key
+    assert best is not None  # a valid polygon has a hull with edges
+    return round(best[2], 9) % 180.0
+
+
+def _line_count(width_m: float, spacing_m: float, edge_offset_m: float) -> int:
+    usable = width_m - 2.0 * edge_offset_m
+    if usable < -1e-9:
+        return 0
+    # A relative slack of 1e-6 absorbs projection rounding (a 45 m spacing may be 45 um wide).
+    return int(math.ceil(max(usable, 0.0) / spacing_m - 1e-6)) + 1
+
+
+def uniform_offsets(
+    area_xy: Geometry, angle_deg: float, *, spacing_m: float, edge_offset_m: float
+) -> NDArray[np.float64]:
+    """Cross-track positions of evenly spaced sweep lines, the first and last ``edge_offset_m``
+    inside the area's extent, at most ``spacing_m`` apart."""
+    lo, hi = cross_track_extent(area_xy, angle_deg)
+    count = _line_count(hi - lo, spacing_m, edge_offset_m)
+    if count == 0:
+        raise InfeasibleMissionError(
+            f"the area is {hi - lo:.2f} m wide across the transects, too small for one transect "
+            f"with edge_offset_m = {edge_offset_m}"
+        )
+    if count == 1:
+        return np.array([(lo + hi) / 2.0])
+    return np.linspace(lo + edge_offset_m, hi - edge_offset_m, count)
+
+
+@dataclass(frozen=True, slots=True)
+class Transect:
+    """One straight sonar-on leg, flown from ``start_xy`` to ``end_xy``."""
+
+    start_xy: tuple[float, float]
+    end_xy: tuple[float, float]
+    line: int
+    offset_m: float
+    cell: int
+
+    @property
+    def length_m(self) -> float:
+        return math.dist(self.start_xy, self.end_xy)
+
+
+@dataclass(frozen=True)
+class Pattern:
+    """A lawnmower pattern: the transects in flight order and the whole path through them.
+
+    ``path_xy`` holds every vertex in order; ``vertex_transect[i]`` is the index (in
+    ``transects``) of the transect that starts or ends at vertex i, or -1 for a transit vertex,
+    and ``vertex_starts[i]`` says whether vertex i starts that transect.
+    """
+
+    angle_deg: float
+    offsets_m: tuple[float, ...]
+    transects: tuple[Transect, ...]
+    path_xy: NDArray[np.float64]
+    vertex_transect: NDArray[np.int64]
+    vertex_starts: NDArray[np.bool_]
+
+    @property
+    def length_m(self) -> float:
+        return float(np.hypot(*np.diff(self.path_xy, axis=0).T).sum())
+
+    @cached_property
+    def transect_start_vertices(self) -> NDArray[np.int64]:
+        """Index in ``path_xy`` of each transect's start vertex, in transect order."""
+        idx = np.flatnonzero(self.vertex_starts)
+        return idx[np.argsort(self.vertex_transect[idx], kind="stable")]
+
+
+class _Router:
+    """Shortest paths inside an area (visibility graph over its vertices)."""
+
+    def __init__(self, area_xy: Geometry, *, margin_m: float = 0.0) -> None:
+        if margin_m > 0:
+            # Run-outs turn outside the area: let transits use a margin around the outer
+            # boundary, but never the no-go holes.
+            polys = [area_xy] if isinstance(area_xy, Polygon) else list(area_xy.geoms)
+            grown = shapely.union_all(
+                [Polygon(p.exterior).buffer(margin_m, join_style="mitre") for p in polys]
+            )
+            holes = [Polygon(r) for p in polys for r in p.interiors]
+            area_xy = grown.difference(shapely.union_all(holes)) if holes else grown
+        self.region = area_xy.buffer(BOUNDARY_TOLERANCE_M)
+        shapely.prepare(self.region)
+        rings = []
+        polys = [area_xy] if isinstance(area_xy, Polygon) else list(area_xy.geoms)
+        for p in polys:
+            rings.append(np.asarray(p.exterior.coords)[:-1])
+            rings.extend(np.asarray(r.coords)[:-1] for r in p.interiors)
+        self.nodes = np.concatenate(rings) if rings else np.empty((0, 2))
+        self._visible: NDArray[np.bool_] | None = None
+
+    def _covers(self, a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.bool_]:
+        lines = shapely.linestrings(np.stack([a, b], axis=-2))
+        return np.asarray(shapely.covers(self.region, lines))
+
+    def route(self, a: tuple[float, float], b: tuple[float, float]) -> list[tuple[float, float]]:
+        """Points from ``a`` to ``b`` (both included) along a shortest path inside the area."""
+        pa, pb = np.asarray(a, float), np.asarray(b, float)
+        if self._covers(pa[None], pb[None])[0]:
+            return [a, b]
+        n = len(self.nodes)
+        if self._visible is None:
+            i, j = np.triu_indices(n, 1)
+            vis = np.zeros((n, n), bool)
+            ok = self._covers(self.nodes[i], self.nodes[j])
+            vis[i[ok], j[ok]] = True
+            self._visible = vis | vis.T
+        from_a = self._covers(np.repeat(pa[None], n, 0), self.nodes)
+        to_b = self._covers(self.nodes, np.repeat(pb[None], n, 0))
+        dist = np.hypot(*(self.nodes[:, None, :] - self.nodes[None, :, :]).transpose(2, 0, 1))
+        # Dijkstra over nodes 0..n-1, source n (a), target n+1 (b).
+        best = {n: 0.0}
+        prev: dict[int, int] = {}
+        heap = [(0.0, n)]
+        done = set()
+        while heap:
+            d, u = heapq.heappop(heap)
+            if u in done:
+                continue
+            done.add(u)
+            if u == n + 1:
+                break
+            if u == n:
+                neigh = np.flatnonzero(from_a)
+                costs = np.hypot(*(self.nodes[neigh] - pa).T)
+            else:
+                neigh = np.flatnonzero(self._visible[u])
+                costs = dist[u, neigh]
+                if to_b[u]:
+                    nb = math.dist(self.nodes[u], pb)
+                    if d + nb < best.get(n + 1, math.inf):
+                        best[n + 1] = d + nb
+                        prev[n + 1] = u
+                        heapq.heappush(heap, (d + nb, n + 1))
+            for v, c in zip(neigh.tolist(), costs.tolist(), strict=True):
+                if d + c < best.get(v, math.inf):
+                    best[v] = d + c
+                    prev[v] = u
+                    heapq.heappush(heap, (d + c, v))
+        if n + 1 not in prev:
+            raise InfeasibleMissionError(
+                "no path inside the area joins two of its parts; plan each part separately"
+            )
+        path = [n + 1]
+        while path[-1] != n:
+            path.append(prev[path[-1]])
+        points = [b]
+        for k in path[1:-1]:
+            points.append((float(self.nodes[k][0]), float(self.nodes[k][1])))
+        points.append(a)
+        return points[::-1]
+
+
+def _line_segments(
+    area_xy: Geometry, angle_deg: float, offsets: NDArray[np.float64]
+) -> list[list[tuple[float, float]]]:
+    """For each sweep line, the (u0, u1) along-track intervals where it lies inside the area."""
+    uv = to_track_frame(shapely.get_coordinates(area_xy), angle_deg)
+    u_lo, u_hi = uv[:, 0].min() - 10.0, uv[:, 0].max() + 10.0
+    ends = np.stack(
+        [
+            from_track_frame(np.column_stack([np.full_like(offsets, u_lo), offsets]), angle_deg),
+            from_track_frame(np.column_stack([np.full_like(offsets, u_hi), offsets]), angle_deg),
+        ],
+        axis=1,
+    )
+    pieces = shapely.intersection(shapely.linestrings(ends), area_xy)
+    result = []
+    for piece in pieces:
+        intervals = []
+        for part in getattr(piece, "geoms", [piece]):
+            if part.is_empty or part.geom_type != "LineString":
+                continue
+            u = to_track_frame(np.asarray(part.coords), angle_deg)[:, 0]
+            if u.max() - u.min() >= MIN_TRANSECT_M:
+                intervals.append((float(u.min()), float(u.max())))
+        result.append(sorted(intervals))
+    return result
+
+
+def _cells(segments: list[list[tuple[float, float]]]) -> list[list[tuple[int, float, float]]]:
+    """Group sweep-line intervals into boustrophedon cells: runs over consecutive lines where
+    each interval overlaps exactly one interval of the next line and vice versa."""
+    cells: list[list[tuple[int, float, float]]] = []
+    open_cells: dict[int, int] = {}  # interval index on previous line -> cell id
+    for line, intervals in enumerate(segments):
+        prev = segments[line - 1] if line > 0 else []
+        new_open: dict[int, int] = {}
+        for k, (u0, u1) in enumerate(intervals):
+            overlaps = [j for j, (p0, p1) in enumerate(prev) if p0 < u1 and u0 < p1]
+            joined = False
+            if len(overlaps) == 1:
+                j = overlaps[0]
+                p0, p1 = prev[j]
+                back = [m for m, (q0, q1) in enumerate(intervals) if q0 < p1 and p0 < q1]
+                if back == [k] and j in open_cells:
+                    cell = open_cells[j]
+                    cells[cell].append((line, u0, u1))
+                    new_open[k] = cell
+                    joined = True
+            if not joined:
+                cells.append([(line, u0, u1)])
+                new_open[k] = len(cells) - 1
+        open_cells = new_open
+    return cells
+
+
+_CORNER_SIGNS = {"sw": (-1, -1), "se": (1, -1), "nw": (-1, 1), "ne": (1, 1)}
+
+
+def lawnmower(
+    area_xy: Geometry,
+    angle_deg: float,
+    offsets_m: NDArray[np.float64] | list[float],
+    *,
+    run_out_m: float = 0.0,
+    start_corner: str = "sw",
+) -> Pattern:
+    """The boustrophedon pattern over an area with sweep lines at the given cross-track offsets.
+
+    Parameters
+    ----------
+    area_xy
+        The area in projected metres; interior rings are no-go zones.
+    angle_deg
+        Transect heading, degrees clockwise from grid north.
+    offsets_m
+        Cross-track positions of the sweep lines (see :func:`uniform_offsets`).
+    run_out_m
+        Straight extension past each outer end of a transect (not into holes).
+    start_corner
+        Compass corner where the mission starts: ``sw``, ``se``, ``nw`` or ``ne``.
+    """
+    if start_corner not in _CORNER_SIGNS:
+        raise InputError(f"start corner {start_corner!r} is not one of sw, se, nw, ne")
+    offsets = np.sort(np.asarray(offsets_m, float))
+    segments = _line_segments(area_xy, angle_deg, offsets)
+    cells = _cells(segments)
+    if not cells:
+        raise InfeasibleMissionError(
+            "the area is too small for one transect: no sweep line crosses it for at least "
+            f"{MIN_TRANSECT_M} m"
+        )
+    holes = shapely.union_all(
+        [Polygon(r) for p in getattr(area_xy, "geoms", [area_xy]) for r in p.interiors]
+    )
+    router = _Router(area_xy, margin_m=run_out_m)
+    sx, sy = _CORNER_SIGNS[start_corner]
+    along, right = heading_vectors(angle_deg)
+
+    def to_xy(u: float, line: int) -> tuple[float, float]:
+        p = u * along + offsets[line] * right
+        return (float(p[0]), float(p[1]))
+
+    def extend(u0: float, u1: float, line: int) -> tuple[float, float]:
+        if run_out_m <= 0:
+            return u0, u1
+        a, b = u0, u1
+        if holes.is_empty or holes.distance(Point(to_xy(u0, line))) > BOUNDARY_TOLERANCE_M:
+            a = u0 - run_out_m
+        if holes.is_empty or holes.distance(Point(to_xy(u1, line))) > BOUNDARY_TOLERANCE_M:
+            b = u1 + run_out_m
+        return a, b
+
+    def cell_options(cell: list[tuple[int, float, float]]) -> list[list[tuple[tuple[float, float], tuple[float, float], int]]]:
+        options = []
+        for rows in (cell, cell[::-1]):
+            for first_forward in (True, False):
+                legs = []
+                forward = first_forward
+                for line, u0, u1 in rows:
+                    a, b = extend(u0, u1, line)
+                    s, e = (a, b) if forward else (b, a)
+                    legs.append((to_xy(s, line), to_xy(e, line), line))
+                    forward = not forward
+                options.append(legs)
+        return options
+
+    # Start where the compass corner asks: the candidate start most in that direction.
+    all_options = [cell_options(c) for c in cells]
+    remaining = set(range(len(cells)))
+
+    def corner_score(p: tuple[float, float]) -> float:
+        return sx * p[0] + sy * p[1]
+
+    first_cell, first_opt = max(
+        ((ci, oi) for ci in remaining for oi in range(4)),
+        key=lambda co: (corner_score(all_options[co[0]][co[1]][0][0]), -co[0], -co[1]),
+    )
+    order = [(first_cell, first_opt)]
+    remaining.remove(first_cell)
+    position = all_options[first_cell][first_opt][-1][1]
+    while remaining:
+        ci, oi = min(
+            ((ci, oi) for ci in remaining for oi in range(4)),
+            key=lambda co: (math.dist(position, all_options[co[0]][co[1]][0][0]), co),
+        )
+        order.append((ci, oi))
+        remaining.remove(ci)
+        position = all_options[ci][oi][-1][1]
+
+    transects: list[Transect] = []
+    path: list[tuple[float, float]] = []
+    vertex_transect: list[int] = []
+    vertex_starts: list[bool] = []
+    for ci, oi in order:
+        for start, end, line in all_options[ci][oi]:
+            if path:
+                via = router.route(path[-1], start)[1:-1]
+                path.extend(via)
+                vertex_transect.extend([-1] * len(via))
+                vertex_starts.extend([False] * len(via))
+            index = len(transects)
+            transects.append(Transect(start, end, line, float(offsets[line]), ci))
+            path.extend([start, end])
+            vertex_transect.extend([index, index])
+            vertex_starts.extend([True, False])
+    return Pattern(
+        angle_deg=float(angle_deg),
+        offsets_m=tuple(float(o) for o in offsets),
+        transects=tuple(transects),
+        path_xy=np.asarray(path, float),
+        vertex_transect=np.asarray(vertex_transect, np.int64),
+        vertex_starts=np.asarray(vertex_starts, bool),
+    )

@@ -1,0 +1,87 @@
+"""A survey plan: the area, its projection, the lawnmower pattern and the surfacing vertices,
+and its conversion to MAVLink mission items."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from auvmission.area import Area
+from auvmission.config import MissionConfig
+from auvmission.items import Mission, build_mission
+from auvmission.pattern import Geometry, Pattern, auto_angle, lawnmower, uniform_offsets
+from auvmission.projection import Projection
+from auvmission.timeline import Timeline, build_timeline
+
+
+@dataclass(frozen=True)
+class Plan:
+    """Everything needed to write a mission: pattern, surfacings and depths, in one CRS."""
+
+    area: Area
+    area_xy: Geometry
+    projection: Projection
+    pattern: Pattern
+    config: MissionConfig
+    surfacing_vertices: tuple[int, ...] = ()
+    depths_m: NDArray[np.float64] | None = field(default=None, repr=False)
+
+    def vertex_depths_m(self) -> NDArray[np.float64]:
+        if self.depths_m is not None:
+            return self.depths_m
+        return np.full(len(self.pattern.path_xy), self.config.survey.depth_m)
+
+    def mission(self) -> Mission:
+        """The plan as MAVLink mission items (profile, speed and wait from the configuration)."""
+        lon, lat = self.projection.to_lonlat(self.pattern.path_xy[:, 0], self.pattern.path_xy[:, 1])
+        vehicle = self.config.vehicle
+        return build_mission(
+            lat,
+            lon,
+            self.vertex_depths_m(),
+            frozenset(self.surfacing_vertices),
+            speed_mps=vehicle.speed_mps,
+            profile=vehicle.profile,
+            wait_s=vehicle.surface_wait_s,
+            acceptance_m=vehicle.acceptance_radius_m,
+        )
+
+    def timeline(self) -> Timeline:
+        return build_timeline(self.mission(), self.projection, self.config.vehicle)
+
+    def with_pattern(self, pattern: Pattern, surfacing_vertices: tuple[int, ...] = ()) -> Plan:
+        return Plan(
+            self.area, self.area_xy, self.projection, pattern, self.config, surfacing_vertices,
+            None,
+        )
+
+    def with_surfacings(self, surfacing_vertices: tuple[int, ...]) -> Plan:
+        return Plan(
+            self.area, self.area_xy, self.projection, self.pattern, self.config,
+            tuple(sorted(set(surfacing_vertices))), self.depths_m,
+        )
+
+
+def transect_angle(area_xy: Geometry, config: MissionConfig) -> float:
+    """The configured transect heading, or the one needing the fewest transects."""
+    survey = config.survey
+    if isinstance(survey.angle_deg, str):
+        return auto_angle(area_xy, spacing_m=survey.spacing_m, edge_offset_m=survey.edge_offset_m)
+    return float(survey.angle_deg) % 180.0
+
+
+def initial_plan(area: Area, config: MissionConfig) -> Plan:
+    """The uniform lawnmower over an area, before any surfacing or optimisation."""
+    survey = config.survey
+    projection = Projection.for_area(area, crs=survey.crs or None)
+    area_xy = projection.project(area)
+    angle = transect_angle(area_xy, config)
+    offsets = uniform_offsets(
+        area_xy, angle, spacing_m=survey.spacing_m, edge_offset_m=survey.edge_offset_m
+    )
+    pattern = lawnmower(
+        area_xy, angle, offsets, run_out_m=survey.run_out_m, start_corner=survey.start_corner
+    )
+    return Plan(area, area_xy, projection, pattern, config)

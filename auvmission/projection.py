@@ -1,0 +1,97 @@
+"""Projection of geographic coordinates to a metric plane: the UTM zone of the area's centroid
+by default, or a CRS the user names. One transformer pair per plan, always in (x, y) order.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+import shapely
+from numpy.typing import ArrayLike, NDArray
+from pyproj import CRS, Transformer
+from pyproj.exceptions import CRSError
+
+from auvmission.area import Area
+from auvmission.errors import InputError
+
+
+class AuvMissionWarning(UserWarning):
+    """Something the user should know, which does not stop the plan."""
+
+
+def utm_epsg(lon_deg: float, lat_deg: float) -> int:
+    """EPSG code of the WGS 84 UTM zone holding a point (the standard 6-degree zones).
+
+    >>> utm_epsg(-8.76, 41.2)
+    32629
+    >>> utm_epsg(-58.4, -34.6)
+    32721
+    """
+    zone = int(math.floor((lon_deg + 180.0) / 6.0)) % 60 + 1
+    return (32600 if lat_deg >= 0 else 32700) + zone
+
+
+@dataclass(frozen=True, slots=True)
+class Projection:
+    """A geographic <-> projected transformation pair for one plan."""
+
+    crs: str
+    _forward: Transformer = field(repr=False, compare=False)
+    _inverse: Transformer = field(repr=False, compare=False)
+
+    @classmethod
+    def from_crs(cls, crs: str | int) -> Projection:
+        """A projection to a named CRS (``"EPSG:32629"``, a PROJ string, or an EPSG code)."""
+        try:
+            target = CRS.from_user_input(crs)
+        except CRSError as exc:
+            raise InputError(f"unknown CRS {crs!r}: {exc}") from None
+        if not target.is_projected:
+            raise InputError(f"CRS {crs!r} is not projected: name a metric CRS such as a UTM zone")
+        geographic = CRS.from_epsg(4326)
+        name = target.to_string()
+        return cls(
+            name,
+            Transformer.from_crs(geographic, target, always_xy=True),
+            Transformer.from_crs(target, geographic, always_xy=True),
+        )
+
+    @classmethod
+    def for_area(cls, area: Area, *, crs: str | None = None) -> Projection:
+        """The UTM zone of the area's centroid (or ``crs``); warns when the area spans zones."""
+        if crs:
+            return cls.from_crs(crs)
+        centroid = area.centroid
+        epsg = utm_epsg(centroid.x, centroid.y)
+        min_lon, _, max_lon, _ = area.bounds
+        if utm_epsg(min_lon, centroid.y) != utm_epsg(max_lon, centroid.y):
+            warnings.warn(
+                f"the area spans several UTM zones; planning in EPSG:{epsg}, the zone of its "
+                "centroid (distortion grows away from that zone)",
+                AuvMissionWarning,
+                stacklevel=2,
+            )
+        return cls.from_crs(f"EPSG:{epsg}")
+
+    def to_xy(self, lon_deg: ArrayLike, lat_deg: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Geographic (lon, lat) degrees to projected (x, y) metres."""
+        x, y = self._forward.transform(np.asarray(lon_deg, float), np.asarray(lat_deg, float))
+        return np.asarray(x, float), np.asarray(y, float)
+
+    def to_lonlat(self, x_m: ArrayLike, y_m: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Projected (x, y) metres to geographic (lon, lat) degrees."""
+        lon, lat = self._inverse.transform(np.asarray(x_m, float), np.asarray(y_m, float))
+        return np.asarray(lon, float), np.asarray(lat, float)
+
+    def project(self, geometry: shapely.Geometry) -> shapely.Geometry:
+        """A shapely geometry in (lon, lat) projected to (x, y)."""
+        return shapely.transform(geometry, lambda c: np.column_stack(self.to_xy(c[:, 0], c[:, 1])))
+
+    def unproject(self, geometry: shapely.Geometry) -> shapely.Geometry:
+        """A shapely geometry in (x, y) back to (lon, lat)."""
+        return shapely.transform(
+            geometry, lambda c: np.column_stack(self.to_lonlat(c[:, 0], c[:, 1]))
+        )

@@ -1,0 +1,114 @@
+"""Plan summaries (report.json) and the GeoJSON picture of a plan."""
+
+from __future__ import annotations
+
+import json
+from typing import Any
+
+import numpy as np
+
+from auvmission.area import area_to_geojson
+from auvmission.config import MissionConfig
+from auvmission.formats import item_features
+from auvmission.items import Mission
+from auvmission.plan import Plan
+from auvmission.timeline import Timeline
+
+
+def feasibility(timeline: Timeline, config: MissionConfig) -> dict[str, Any]:
+    """The mission's time and energy against the vehicle's budgets."""
+    vehicle = config.vehicle
+    energy = timeline.energy_wh(vehicle)
+    return {
+        "endurance_s": vehicle.endurance_s,
+        "battery_wh": vehicle.battery_wh,
+        "time_ok": timeline.duration_s <= vehicle.endurance_s,
+        "energy_ok": energy <= vehicle.battery_wh,
+        "feasible": timeline.duration_s <= vehicle.endurance_s and energy <= vehicle.battery_wh,
+    }
+
+
+def surfacing_rows(plan: Plan, timeline: Timeline) -> list[dict[str, Any]]:
+    """Position and fix time of every planned surfacing."""
+    lon, lat = plan.projection.to_lonlat(timeline.fix_xy[1:, 0], timeline.fix_xy[1:, 1])
+    return [
+        {"index": k + 1, "lat": float(la), "lon": float(lo), "fix_time_s": float(t)}
+        for k, (la, lo, t) in enumerate(zip(lat, lon, timeline.fix_time_s[1:], strict=True))
+    ]
+
+
+def mission_summary(mission: Mission, timeline: Timeline, config: MissionConfig) -> dict[str, Any]:
+    """Length, time, energy and budgets of any mission."""
+    return {
+        "items": len(mission),
+        "length_m": round(timeline.length_m, 3),
+        "duration_s": round(timeline.duration_s, 3),
+        "energy_wh": round(timeline.energy_wh(config.vehicle), 3),
+        "fixes": len(timeline.fix_time_s) - 1,
+        "max_time_between_fixes_s": round(timeline.max_time_between_fixes_s(), 3),
+        "unsupported_items": [{"seq": s, "why": w} for s, w in timeline.unsupported],
+        "feasibility": feasibility(timeline, config),
+    }
+
+
+def plan_report(plan: Plan, mission: Mission, timeline: Timeline, **extra: Any) -> dict[str, Any]:
+    """The report.json of a plan; ``extra`` blocks (certainty, initial, baselines) are added."""
+    pattern = plan.pattern
+    offsets = np.asarray(pattern.offsets_m)
+    report: dict[str, Any] = {
+        "crs": plan.projection.crs,
+        "area_m2": round(float(plan.area_xy.area), 3),
+        "angle_deg": round(pattern.angle_deg, 6),
+        "transects": len(pattern.transects),
+        "lines": len(offsets),
+        "line_spacings_m": [round(float(s), 4) for s in np.diff(offsets)],
+        "surfacings": surfacing_rows(plan, timeline),
+        **mission_summary(mission, timeline, plan.config),
+    }
+    report.update(extra)
+    return report
+
+
+def plan_geojson(plan: Plan, mission: Mission, timeline: Timeline) -> dict[str, Any]:
+    """The plan for a GIS: area, path, transects, surfacing points and every mission item."""
+    proj = plan.projection
+
+    def lonlat(xy: np.ndarray) -> list[list[float]]:
+        lon, lat = proj.to_lonlat(xy[:, 0], xy[:, 1])
+        return [[float(a), float(b)] for a, b in zip(lon, lat, strict=True)]
+
+    features: list[dict[str, Any]] = [
+        {"type": "Feature", "geometry": area_to_geojson(plan.area), "properties": {"role": "area"}},
+        {
+            "type": "Feature",
+            "geometry": {"type": "LineString", "coordinates": lonlat(plan.pattern.path_xy)},
+            "properties": {"role": "path", "length_m": round(timeline.length_m, 3)},
+        },
+    ]
+    for index, tr in enumerate(plan.pattern.transects):
+        features.append(
+            {
+                "type": "Feature",
+                "geometry": {
+                    "type": "LineString",
+                    "coordinates": lonlat(np.array([tr.start_xy, tr.end_xy])),
+                },
+                "properties": {"role": "transect", "index": index, "line": tr.line,
+                               "cell": tr.cell, "length_m": round(tr.length_m, 3)},
+            }
+        )
+    for row, xy in zip(surfacing_rows(plan, timeline), timeline.fix_xy[1:], strict=True):
+        features.append(
+            {
+                "type": "Feature",
+                "geometry": {"type": "Point", "coordinates": lonlat(xy[None])[0]},
+                "properties": {"role": "surfacing", "index": row["index"],
+                               "fix_time_s": row["fix_time_s"]},
+            }
+        )
+    features.extend(item_features(mission))
+    return {"type": "FeatureCollection", "features": features}
+
+
+def dumps(data: Any) -> str:
+    return json.dumps(data, indent=2) + "\n"

@@ -1,0 +1,286 @@
+"""The mission timeline: a kinematic vehicle executing mission items.
+
+This is the one timeline of the package: the planner, the certainty map, the report and the
+replay all read it. The vehicle starts at home on the surface with a GPS fix, flies each
+NAV_WAYPOINT at its commanded depth and the speed of the last DO_CHANGE_SPEED, changes depth at
+the vertical speed (simultaneously with horizontal motion; the slower of the two sets the leg's
+time), surfaces on NAV_LAND, holds on NAV_LOITER_TIME, and takes a GPS fix at the end of a hold on
+the surface that lasts at least the vehicle's ``surface_wait_s``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from auvmission.config import VehicleConfig
+from auvmission.errors import InputError
+from auvmission.items import (
+    CONDITION_DELAY,
+    DO_CHANGE_SPEED,
+    DO_JUMP,
+    GLOBAL_FRAMES,
+    NAV_DELAY,
+    NAV_LAND,
+    NAV_LOITER_TIME,
+    NAV_LOITER_TURNS,
+    NAV_LOITER_UNLIM,
+    NAV_RETURN_TO_LAUNCH,
+    NAV_SPLINE_WAYPOINT,
+    NAV_WAYPOINT,
+    Mission,
+    command_name,
+)
+from auvmission.navigation import NavigationModel
+from auvmission.projection import Projection
+
+#: A vehicle shallower than this (m) is at the surface and can get a GPS fix.
+SURFACE_DEPTH_M = 0.3
+#: Safety cap on executed items (DO_JUMP loops).
+MAX_EXECUTED_ITEMS = 1_000_000
+
+
+@dataclass(frozen=True)
+class Timeline:
+    """Segments of the executed mission, as parallel arrays (one entry a segment).
+
+    Segment k goes from ``xy0[k]`` at depth ``depth0_m[k]`` and time ``t0_s[k]`` to ``xy1[k]``,
+    ``depth1_m[k]``, ``t1_s[k]``; it belongs to dive ``dive[k]`` (dive 0 starts at home with the
+    initial fix, each later fix starts a new dive) whose fix was at ``fix_time_s[dive[k]]``.
+    ``seq[k]`` is the mission item that produced it.
+    """
+
+    xy0: NDArray[np.float64]
+    xy1: NDArray[np.float64]
+    depth0_m: NDArray[np.float64]
+    depth1_m: NDArray[np.float64]
+    t0_s: NDArray[np.float64]
+    t1_s: NDArray[np.float64]
+    dive: NDArray[np.int64]
+    seq: NDArray[np.int64]
+    fix_time_s: NDArray[np.float64]
+    fix_xy: NDArray[np.float64]
+    moving: NDArray[np.bool_]
+    unsupported: tuple[tuple[int, str], ...] = field(default=())
+
+    @property
+    def duration_s(self) -> float:
+        return float(self.t1_s[-1]) if len(self.t1_s) else 0.0
+
+    @property
+    def horizontal_m(self) -> NDArray[np.float64]:
+        return np.hypot(*(self.xy1 - self.xy0).T)
+
+    @property
+    def length_m(self) -> float:
+        return float(self.horizontal_m.sum())
+
+    @property
+    def moving_s(self) -> float:
+        return float(((self.t1_s - self.t0_s) * self.moving).sum())
+
+    def energy_wh(self, vehicle: VehicleConfig) -> float:
+        """Hotel load over the whole mission plus propulsion while moving."""
+        joules = vehicle.hotel_power_w * self.duration_s + vehicle.propulsion_power_w * self.moving_s
+        return joules / 3600.0
+
+    def tau0_s(self) -> NDArray[np.float64]:
+        """Time since the dive's fix at each segment start."""
+        return self.t0_s - self.fix_time_s[self.dive]
+
+    def max_time_between_fixes_s(self) -> float:
+        """The longest time the vehicle spends after a fix before the next one (or the end)."""
+        ends = np.append(self.fix_time_s[1:], self.duration_s)
+        return float((ends - self.fix_time_s).max())
+
+
+def build_timeline(mission: Mission, projection: Projection, vehicle: VehicleConfig) -> Timeline:
+    """Execute a mission with the kinematic vehicle model (see the module docstring)."""
+    items = mission.all_items
+    lat = np.array([it.lat_deg for it in items])
+    lon = np.array([it.lon_deg for it in items])
+    xs, ys = projection.to_xy(lon, lat)
+    home_xy = (float(xs[0]), float(ys[0]))
+    rows: list[tuple[float, float, float, float, float, float, float, float, int, int, bool]] = []
+    fixes: list[tuple[float, float, float]] = [(0.0, *home_xy)]
+    unsupported: dict[int, str] = {}
+    pos = home_xy
+    depth = 0.0
+    speed = vehicle.speed_mps
+    t = 0.0
+    jumps_left: dict[int, int] = {}
+
+    def move(seq: int, target: tuple[float, float], target_depth: float) -> None:
+        nonlocal pos, depth, t
+        horizontal = math.dist(pos, target)
+        vertical = abs(target_depth - depth)
+        duration = max(horizontal / speed, vertical / vehicle.vertical_speed_mps)
+        if duration <= 0.0:
+            return
+        rows.append((*pos, *target, depth, target_depth, t, t + duration, len(fixes) - 1, seq, True))
+        pos, depth, t = target, target_depth, t + duration
+
+    def hold(seq: int, seconds: float) -> None:
+        nonlocal t
+        if seconds <= 0.0:
+            return
+        rows.append((*pos, *pos, depth, depth, t, t + seconds, len(fixes) - 1, seq, False))
+        t += seconds
+        if depth <= SURFACE_DEPTH_M and seconds >= vehicle.surface_wait_s:
+            fixes.append((t, *pos))
+
+    def target_of(seq: int) -> tuple[float, float]:
+        item = items[seq]
+        if item.frame not in GLOBAL_FRAMES:
+            raise InputError(
+                f"mission item {seq} ({command_name(item.command)}) uses frame {item.frame}; "
+                "only global frames (0, 3, 5, 6, 10, 11) can be flown"
+            )
+        if item.lat_deg == 0.0 and item.lon_deg == 0.0:
+            return pos  # ArduPilot: 0, 0 means "here"
+        return (float(xs[seq]), float(ys[seq]))
+
+    seq = 1
+    executed = 0
+    while seq < len(items):
+        executed += 1
+        if executed > MAX_EXECUTED_ITEMS:
+            raise InputError("the mission does not end: DO_JUMP loops run past a million items")
+        item = items[seq]
+        cmd = item.command
+        nxt = seq + 1
+        if cmd in (NAV_WAYPOINT, NAV_SPLINE_WAYPOINT):
+            move(seq, target_of(seq), max(0.0, -item.alt_m))
+            hold(seq, item.params[0])
+        elif cmd == NAV_LAND:
+            move(seq, target_of(seq), 0.0)
+        elif cmd == NAV_LOITER_TIME:
+            move(seq, target_of(seq), max(0.0, -item.alt_m))
+            hold(seq, item.params[0])
+        elif cmd == NAV_RETURN_TO_LAUNCH:
+            move(seq, home_xy, 0.0)
+        elif cmd in (NAV_DELAY, CONDITION_DELAY):
+            hold(seq, max(0.0, item.params[0]))
+        elif cmd == DO_CHANGE_SPEED:
+            if item.params[1] > 0:
+                speed = item.params[1]
+        elif cmd == DO_JUMP:
+            target, repeat = int(item.params[0]), int(item.params[1])
+            if repeat < 0 or not 1 <= target < len(items):
+                unsupported[seq] = f"{command_name(cmd)} to {target} repeating {repeat} (not followed)"
+            else:
+                left = jumps_left.setdefault(seq, repeat)
+                if left > 0:
+                    jumps_left[seq] = left - 1
+                    nxt = target
+        elif cmd == NAV_LOITER_UNLIM:
+            move(seq, target_of(seq), max(0.0, -item.alt_m))
+            unsupported[seq] = f"{command_name(cmd)} (the vehicle would stay here; replay stops)"
+            break
+        elif cmd == NAV_LOITER_TURNS:
+            move(seq, target_of(seq), max(0.0, -item.alt_m))
+            unsupported[seq] = f"{command_name(cmd)} (flown as a waypoint, turns not modelled)"
+        else:
+            unsupported[seq] = f"{command_name(cmd)} (ignored)"
+        seq = nxt
+
+    if not rows:
+        raise InputError("the mission moves nowhere: it has no reachable waypoint")
+    arr = np.array([r[:8] for r in rows], float)
+    return Timeline(
+        xy0=arr[:, 0:2].copy(),
+        xy1=arr[:, 2:4].copy(),
+        depth0_m=arr[:, 4].copy(),
+        depth1_m=arr[:, 5].copy(),
+        t0_s=arr[:, 6].copy(),
+        t1_s=arr[:, 7].copy(),
+        dive=np.array([r[8] for r in rows], np.int64),
+        seq=np.array([r[9] for r in rows], np.int64),
+        fix_time_s=np.array([f[0] for f in fixes]),
+        fix_xy=np.array([f[1:] for f in fixes]),
+        moving=np.array([r[10] for r in rows], bool),
+        unsupported=tuple(sorted(unsupported.items())),
+    )
+
+
+#: Sonar legs are those within this many degrees of the mission's dominant transect direction.
+PARALLEL_TOLERANCE_DEG = 10.0
+#: Largest depth change per metre travelled on a sonar leg (about 6 degrees of pitch).
+MAX_SONAR_SLOPE = 0.1
+
+
+def dominant_heading_deg(timeline: Timeline, mask: NDArray[np.bool_] | None = None) -> float:
+    """The length-weighted dominant leg direction, degrees in [0, 180).
+
+    The direction whose +-10 degree window holds the most length of submerged legs, refined to
+    the weighted mean direction of the legs inside that window.
+    """
+    d = timeline.xy1 - timeline.xy0
+    length = np.hypot(d[:, 0], d[:, 1])
+    use = (length > 0) if mask is None else (mask & (length > 0))
+    if not use.any():
+        return 0.0
+    heading = np.degrees(np.arctan2(d[use, 0], d[use, 1])) % 180.0
+    weight = length[use]
+    bins = np.arange(180)
+    diff = np.abs((heading[None, :] - bins[:, None] + 90.0) % 180.0 - 90.0)
+    score = (weight[None, :] * (diff <= PARALLEL_TOLERANCE_DEG)).sum(axis=1)
+    centre = bins[int(np.argmax(score))]
+    near = np.abs((heading - centre + 90.0) % 180.0 - 90.0) <= PARALLEL_TOLERANCE_DEG
+    doubled = np.radians(2.0 * heading[near])
+    mean = np.degrees(np.arctan2((weight[near] * np.sin(doubled)).sum(),
+                                 (weight[near] * np.cos(doubled)).sum())) / 2.0
+    return float(mean % 180.0)
+
+
+def submerged_legs(timeline: Timeline) -> NDArray[np.bool_]:
+    """Moving, horizontal-enough segments with both ends below the surface."""
+    horizontal = timeline.horizontal_m
+    return (
+        timeline.moving
+        & (horizontal > 0)
+        & (timeline.depth0_m > SURFACE_DEPTH_M)
+        & (timeline.depth1_m > SURFACE_DEPTH_M)
+        & (np.abs(timeline.depth1_m - timeline.depth0_m) <= MAX_SONAR_SLOPE * horizontal)
+    )
+
+
+def sonar_legs(timeline: Timeline, mode: str = "parallel") -> NDArray[np.bool_]:
+    """Which segments carry usable sonar data.
+
+    ``parallel``: submerged legs within 10 degrees of the dominant transect direction (turns
+    and connecting legs carry no usable data). ``all``: every submerged leg.
+    """
+    legs = submerged_legs(timeline)
+    if mode == "all":
+        return legs
+    heading = dominant_heading_deg(timeline, legs)
+    d = timeline.xy1 - timeline.xy0
+    leg_heading = np.degrees(np.arctan2(d[:, 0], d[:, 1])) % 180.0
+    off = np.abs((leg_heading - heading + 90.0) % 180.0 - 90.0)
+    return legs & (off <= PARALLEL_TOLERANCE_DEG)
+
+
+def sigma_profile(
+    timeline: Timeline, model: NavigationModel, *, step_s: float = 1.0
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Times and the 1-sigma position error along the mission (for figure 7 and statistics)."""
+    t = np.arange(0.0, timeline.duration_s + step_s, step_s)
+    dive = np.searchsorted(timeline.fix_time_s, t, side="right") - 1
+    tau = t - timeline.fix_time_s[dive]
+    return t, model.sigma(tau)
+
+
+def mean_sigma_m(timeline: Timeline, model: NavigationModel) -> float:
+    """Time-averaged localisation error over the mission."""
+    _, sigma = sigma_profile(timeline, model)
+    return float(sigma.mean())
+
+
+def vertex_times_s(timeline: Timeline, vertex_seqs: NDArray[np.int64]) -> NDArray[np.float64]:
+    """Time at which the vehicle reaches the item of each given sequence number."""
+    last = np.searchsorted(timeline.seq, vertex_seqs, side="right") - 1
+    return np.where(last >= 0, timeline.t1_s[np.maximum(last, 0)], 0.0)

@@ -1,0 +1,1 @@
+"""The auvmission command line (a thin click layer over the library)."""

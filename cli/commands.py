@@ -1,0 +1,126 @@
+"""The verbs of the command line; each is a thin layer over one library function."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from auvmission import formats, report
+from auvmission.area import read_area
+from auvmission.config import load_config
+from auvmission.formats import read_mission
+from auvmission.plan import initial_plan
+from auvmission.projection import Projection
+from auvmission.surfacing import greedy_surfacings
+from auvmission.timeline import build_timeline
+from cli.main import DomainError, config_option, emit_json, handle_errors, json_option, main
+
+
+@main.command()
+@click.argument("area_path", metavar="AREA", type=click.Path(dir_okay=False, path_type=Path))
+@config_option
+@click.option("-o", "--output", "out_dir", type=click.Path(file_okay=False, path_type=Path),
+              help="Output folder (default ./<area stem>-mission/).")
+@click.option("--no-optimize", is_flag=True, help="Keep the uniform spacing (no annealing).")
+@json_option
+@handle_errors
+def plan(area_path: Path, config_path: Path | None, out_dir: Path | None, no_optimize: bool,
+         as_json: bool) -> None:
+    """Plan a survey of AREA and write mission.waypoints, mission.plan, mission.geojson and
+    report.json."""
+    config = load_config(config_path)
+    area = read_area(area_path)
+    the_plan = initial_plan(area, config)
+    the_plan = the_plan.with_surfacings(greedy_surfacings(the_plan))
+    mission = the_plan.mission()
+    timeline = the_plan.timeline()
+    summary = report.plan_report(the_plan, mission, timeline)
+    out_dir = out_dir or Path(f"{area_path.stem}-mission")
+    speed = config.vehicle.speed_mps
+    files = {
+        "mission.waypoints": formats.waypoints_text(mission),
+        "mission.plan": formats.plan_text(mission, cruise_speed_mps=speed),
+        "mission.geojson": report.dumps(report.plan_geojson(the_plan, mission, timeline)),
+        "report.json": report.dumps(summary),
+    }
+    for name, text in files.items():
+        formats.atomic_write_text(out_dir / name, text)
+    if as_json:
+        emit_json(summary)
+    else:
+        _print_summary(summary, out_dir)
+
+
+def _print_summary(summary: dict, out_dir: Path) -> None:
+    feas = summary["feasibility"]
+    click.echo(
+        f"{summary['transects']} transects, {len(summary['surfacings'])} surfacings, "
+        f"{summary['items']} mission items, {summary['length_m'] / 1000:.2f} km, "
+        f"{summary['duration_s'] / 3600:.2f} h, {summary['energy_wh']:.0f} Wh "
+        f"({'within' if feas['feasible'] else 'OVER'} budget: {feas['endurance_s'] / 3600:.2f} h, "
+        f"{feas['battery_wh']:.0f} Wh)"
+    )
+    click.echo(f"written to {out_dir}/")
+
+
+@main.command()
+@click.argument("mission_path", metavar="MISSION", type=click.Path(dir_okay=False, path_type=Path))
+@config_option
+@json_option
+@handle_errors
+def info(mission_path: Path, config_path: Path | None, as_json: bool) -> None:
+    """Summarise any mission file (.waypoints, .plan or auvmission .geojson)."""
+    config = load_config(config_path)
+    mission = read_mission(mission_path)
+    home = mission.home
+    projection = Projection.from_crs(_utm_for(home.lon_deg, home.lat_deg))
+    timeline = build_timeline(mission, projection, config.vehicle)
+    summary = {"file": str(mission_path), "home": {"lat": home.lat_deg, "lon": home.lon_deg},
+               **report.mission_summary(mission, timeline, config)}
+    commands: dict[str, int] = {}
+    from auvmission.items import command_name
+
+    for item in mission.items:
+        name = command_name(item.command)
+        commands[name] = commands.get(name, 0) + 1
+    summary["commands"] = commands
+    if as_json:
+        emit_json(summary)
+        return
+    click.echo(f"{mission_path}: {summary['items']} items (home included)")
+    click.echo(f"  home {home.lat_deg:.8f}, {home.lon_deg:.8f}")
+    for name, count in commands.items():
+        click.echo(f"  {count:5d} x {name}")
+    click.echo(
+        f"  {summary['length_m'] / 1000:.3f} km, {summary['duration_s'] / 60:.1f} min, "
+        f"{summary['energy_wh']:.1f} Wh, {summary['fixes']} GPS fixes"
+    )
+    for row in summary["unsupported_items"]:
+        click.echo(f"  item {row['seq']}: {row['why']}", err=True)
+
+
+def _utm_for(lon: float, lat: float) -> str:
+    from auvmission.projection import utm_epsg
+
+    return f"EPSG:{utm_epsg(lon, lat)}"
+
+
+@main.command()
+@click.argument("in_path", metavar="IN", type=click.Path(dir_okay=False, path_type=Path))
+@click.argument("out_path", metavar="OUT", type=click.Path(dir_okay=False, path_type=Path))
+@click.option("--speed", "speed_mps", type=float, default=None,
+              help="Cruise speed written in a .plan (default: the mission's DO_CHANGE_SPEED).")
+@handle_errors
+def convert(in_path: Path, out_path: Path, speed_mps: float | None) -> None:
+    """Convert a mission between .waypoints, .plan and .geojson."""
+    mission = read_mission(in_path)
+    if out_path.suffix.lower() not in formats.MISSION_SUFFIXES:
+        raise DomainError(
+            f"{out_path} has an unknown type: use one of {', '.join(formats.MISSION_SUFFIXES)}"
+        )
+    if speed_mps is None:
+        speeds = [it.params[1] for it in mission.items if it.command == 178 and it.params[1] > 0]
+        speed_mps = speeds[0] if speeds else load_config(None).vehicle.speed_mps
+    formats.write_mission(out_path, mission, cruise_speed_mps=speed_mps)
+    click.echo(f"{in_path} -> {out_path} ({len(mission)} items)", err=True)

@@ -1,0 +1,95 @@
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import shapely
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
+from shapely.geometry import LineString, Polygon, box
+
+from auvmission.errors import InfeasibleMissionError
+from auvmission.pattern import auto_angle, lawnmower, uniform_offsets
+
+
+def _random_polygon(seed: int, holes: bool) -> Polygon:
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(4, 12))
+    angles = np.sort(rng.uniform(0, 2 * math.pi, n))
+    radii = rng.uniform(300, 800, n)
+    outer = Polygon(np.column_stack([radii * np.cos(angles), radii * np.sin(angles)]))
+    if not outer.is_valid:
+        return outer
+    if holes:
+        c = rng.uniform(-80, 80, 2)
+        r = rng.uniform(30, 100)
+        outer = outer.difference(shapely.Point(c).buffer(r, quad_segs=4))
+    return outer if isinstance(outer, Polygon) else max(outer.geoms, key=lambda g: g.area)
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(seed=st.integers(0, 10_000), holes=st.booleans(), angle=st.floats(0, 180))
+def test_transects_and_transits_stay_inside_and_outside_holes(seed: int, holes: bool, angle: float) -> None:
+    area = _random_polygon(seed, holes)
+    assume(area.is_valid)
+    offsets = uniform_offsets(area, angle, spacing_m=40.0, edge_offset_m=5.0)
+    pattern = lawnmower(area, angle, offsets)
+    region = area.buffer(1e-2)
+    for tr in pattern.transects:
+        assert region.covers(LineString([tr.start_xy, tr.end_xy]))
+    assert region.covers(LineString(pattern.path_xy))
+
+
+def test_bay_with_island_has_several_cells() -> None:
+    bay = Polygon([(0, 0), (1200, 0), (1200, 900), (800, 900), (700, 450), (500, 450),
+                   (400, 900), (0, 900)], [[(900, 200), (1050, 250), (1000, 400), (880, 350)]])
+    pattern = lawnmower(bay, 0.0, uniform_offsets(bay, 0.0, spacing_m=30, edge_offset_m=5))
+    assert len({t.cell for t in pattern.transects}) >= 3
+    assert bay.buffer(1e-2).covers(LineString(pattern.path_xy))
+
+
+@pytest.mark.parametrize("angle", [0.0, 33.0, 90.0, 147.5], ids=lambda a: f"{a}deg")
+def test_nominal_swaths_cover_a_convex_area(angle: float) -> None:
+    area = Polygon([(0, 0), (2700, 300), (3000, 2100), (600, 2400)])
+    spacing, max_range = 60.0, 40.0
+    pattern = lawnmower(area, angle, uniform_offsets(area, angle, spacing_m=spacing, edge_offset_m=10))
+    swaths = shapely.union_all(
+        [LineString([t.start_xy, t.end_xy]).buffer(max_range, cap_style="flat") for t in pattern.transects]
+    )
+    assert swaths.intersection(area).area / area.area >= 0.99
+
+
+def test_auto_angle_takes_fewest_transects() -> None:
+    area = box(0, 0, 500, 400)
+    angle = auto_angle(area, spacing_m=45, edge_offset_m=1)
+    assert angle % 180 == pytest.approx(90.0)  # transects along the 500 m sides (east-west)
+
+
+def test_uniform_spacing_never_exceeds_nominal() -> None:
+    area = box(0, 0, 1000, 407.08)
+    offsets = uniform_offsets(area, 90.0, spacing_m=45.0, edge_offset_m=1.04)
+    assert len(offsets) == 10 and np.allclose(np.diff(offsets), 45.0)
+    offsets = uniform_offsets(area, 90.0, spacing_m=44.0, edge_offset_m=1.04)
+    assert np.diff(offsets).max() <= 44.0
+
+
+def test_too_small_area_is_refused() -> None:
+    with pytest.raises(InfeasibleMissionError, match="too small"):
+        uniform_offsets(box(0, 0, 100, 4), 90.0, spacing_m=20, edge_offset_m=5)
+
+
+@pytest.mark.parametrize(
+    ("corner", "expect"), [("sw", (0, 5)), ("ne", (500, 395)), ("se", (500, 5)), ("nw", (0, 395))]
+)
+def test_start_corner(corner: str, expect: tuple[float, float]) -> None:
+    area = box(0, 0, 500, 400)
+    pattern = lawnmower(area, 90.0, uniform_offsets(area, 90.0, spacing_m=50, edge_offset_m=5),
+                        start_corner=corner)
+    assert np.allclose(pattern.path_xy[0], expect, atol=1e-6)
+
+
+def test_run_out_extends_transects() -> None:
+    area = box(0, 0, 500, 400)
+    pattern = lawnmower(area, 90.0, [-100.0, -200.0], run_out_m=20.0)  # y = 100, 200
+    assert pattern.transects[0].length_m == pytest.approx(540.0)
