@@ -14,7 +14,15 @@ from auvmission.plan import initial_plan
 from auvmission.projection import Projection
 from auvmission.surfacing import greedy_surfacings
 from auvmission.timeline import build_timeline
-from cli.main import DomainError, config_option, emit_json, handle_errors, json_option, main
+from cli.main import (
+    DomainError,
+    config_option,
+    emit_json,
+    handle_errors,
+    json_option,
+    main,
+    progress_bar,
+)
 
 
 @main.command()
@@ -124,3 +132,41 @@ def convert(in_path: Path, out_path: Path, speed_mps: float | None) -> None:
         speed_mps = speeds[0] if speeds else load_config(None).vehicle.speed_mps
     formats.write_mission(out_path, mission, cruise_speed_mps=speed_mps)
     click.echo(f"{in_path} -> {out_path} ({len(mission)} items)", err=True)
+
+
+@main.command()
+@click.argument("mission_path", metavar="MISSION", type=click.Path(dir_okay=False, path_type=Path))
+@click.option("--area", "area_path", required=True, type=click.Path(dir_okay=False, path_type=Path),
+              help="The survey area the mission should cover.")
+@config_option
+@click.option("--observations", type=click.Choice(["correlated", "independent", "monte-carlo"]),
+              default=None, help="How looks combine (default: the mission file's).")
+@click.option("--sonar-legs", "sonar_mode", type=click.Choice(["parallel", "all"]), default=None,
+              help="Which legs carry sonar data (default: parallel to the transects).")
+@click.option("--samples", type=int, default=None, help="Samples of the monte-carlo model.")
+@click.option("-o", "--output", "out_dir", type=click.Path(file_okay=False, path_type=Path),
+              help="Write certainty.png and certainty.asc/.prj here.")
+@json_option
+@handle_errors
+def evaluate(mission_path: Path, area_path: Path, config_path: Path | None,
+             observations: str | None, sonar_mode: str | None, samples: int | None,
+             out_dir: Path | None, as_json: bool) -> None:
+    """Certainty map P(Z >= Dmin) of any MISSION over AREA (paper section 4.1)."""
+    from auvmission.certainty import evaluate_mission, table_text
+    from auvmission.pictures import certainty_png, write_ascii_grid
+
+    config = load_config(config_path)
+    mission = read_mission(mission_path)
+    area = read_area(area_path)
+    with progress_bar("Monte Carlo") as bar:
+        cmap, projection, _ = evaluate_mission(
+            mission, area, config, observations=observations, sonar_mode=sonar_mode,
+            samples=samples, progress=bar,
+        )
+    if out_dir is not None:
+        certainty_png(out_dir / "certainty.png", cmap)
+        write_ascii_grid(out_dir / "certainty.asc", cmap, projection.crs)
+    if as_json:
+        emit_json(cmap.to_dict())
+    else:
+        click.echo(table_text(cmap))

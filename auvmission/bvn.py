@@ -1,0 +1,64 @@
+"""Vectorised bivariate normal probabilities.
+
+The CDF uses Owen's T function (Owen 1956), which scipy evaluates with the Patefield-Tandy
+algorithm to near double precision::
+
+    Phi2(h, k; rho) = (Phi(h) + Phi(k)) / 2 - T(h, a_h) - T(k, a_k) - beta
+    a_h = (k - rho h) / (h sqrt(1 - rho^2)),  a_k = (h - rho k) / (k sqrt(1 - rho^2))
+    beta = 0 if h k > 0 or (h k = 0 and h + k >= 0), else 1/2
+
+with the degenerate correlations rho = +-1 handled exactly.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.special import ndtr, owens_t
+
+#: Correlations closer than this to +-1 are treated as exactly +-1.
+RHO_ONE = 1e-13
+_TINY = 1e-300
+
+
+def bvn_cdf(h: ArrayLike, k: ArrayLike, rho: ArrayLike) -> NDArray[np.float64]:
+    """P(X <= h, Y <= k) for standard normals X, Y with correlation rho (broadcast).
+
+    >>> round(float(bvn_cdf(0.0, 0.0, 0.5)), 12)
+    0.333333333333
+    """
+    h, k, rho = np.broadcast_arrays(
+        np.asarray(h, float), np.asarray(k, float), np.asarray(rho, float)
+    )
+    rho = np.clip(rho, -1.0, 1.0)
+    one_minus = (1.0 - np.abs(rho))
+    general = one_minus > RHO_ONE
+    hh = np.where(h == 0.0, _TINY, h)
+    kk = np.where(k == 0.0, _TINY, k)
+    r = np.where(general, rho, 0.0)
+    s = np.sqrt((1.0 - r) * (1.0 + r))
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        a_h = (kk - r * hh) / (hh * s)
+        a_k = (hh - r * kk) / (kk * s)
+        beta = np.where((hh * kk > 0) | ((hh * kk == 0) & (hh + kk >= 0)), 0.0, 0.5)
+        value = 0.5 * (ndtr(h) + ndtr(k)) - owens_t(hh, a_h) - owens_t(kk, a_k) - beta
+    # infinite limits
+    value = np.where(np.isposinf(h), ndtr(k), value)
+    value = np.where(np.isposinf(k), ndtr(h), value)
+    value = np.where(np.isneginf(h) | np.isneginf(k), 0.0, value)
+    # exact degenerate cases
+    plus = ndtr(np.minimum(h, k))
+    minus = np.maximum(0.0, ndtr(h) - ndtr(-k))
+    value = np.where(general, value, np.where(rho > 0, plus, minus))
+    return np.clip(value, 0.0, 1.0)
+
+
+def bvn_rectangle(
+    lo1: ArrayLike, hi1: ArrayLike, lo2: ArrayLike, hi2: ArrayLike, rho: ArrayLike
+) -> NDArray[np.float64]:
+    """P(lo1 < X <= hi1, lo2 < Y <= hi2) for standard normals with correlation rho."""
+    value = (
+        bvn_cdf(hi1, hi2, rho) - bvn_cdf(lo1, hi2, rho) - bvn_cdf(hi1, lo2, rho)
+        + bvn_cdf(lo1, lo2, rho)
+    )
+    return np.clip(value, 0.0, 1.0)

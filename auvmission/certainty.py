@@ -1,0 +1,497 @@
+"""The detection-certainty map P(Z >= D_min) (paper section 4.1), for any mission.
+
+Each look k at a cell has cross-track error e_k ~ N(0, s_k^2) and sees the cell with
+Y_k >= D_min exactly when ``offset_k - e_k`` lies in the hit set S of the LRC, so its hit
+probability p_k is a sum of normal-CDF differences. Z = max_k Y_k (eq. 6) and
+P(Z >= D_min) = 1 - P(every look misses). Three ways to combine looks:
+
+``independent``
+    eqs. 7-8: P(miss) = prod_k (1 - p_k).
+``correlated``
+    exact for the Gaussian error model: looks of different dives are independent (product over
+    dives); within a dive the errors are jointly normal with the dive covariance times the dot
+    product of the legs' normals. Two looks: 1 - p_1 - p_2 + P(H_1 and H_2), the last a sum of
+    bivariate-normal rectangles (exact to about 1e-15). Three or more looks in one dive (the
+    fallback): the pair with the largest union gives a lower bound on P(Z >= D_min) (reported:
+    the map never overstates certainty) and each further look k can add at most
+    min(P(H_k, not H_a), P(H_k, not H_b), P(miss of the pair)); the sum is the stated error bound
+    ``max_error_bound``.
+``monte-carlo``
+    sampled error paths of the navigation model, the reference for the other two.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from auvmission.area import Area
+from auvmission.bvn import bvn_rectangle
+from auvmission.config import MissionConfig
+from auvmission.errors import InputError
+from auvmission.navigation import InsError, NavigationModel, navigation_model
+from auvmission.pattern import Geometry, to_track_frame
+from auvmission.sensor import Lrc
+from auvmission.items import Mission
+from auvmission.projection import Projection
+from auvmission.timeline import (
+    Timeline,
+    build_timeline,
+    dominant_heading_deg,
+    sonar_legs,
+    submerged_legs,
+)
+from auvmission.workspace import Looks, Workspace, find_looks, make_workspace
+
+#: Looks with a hit probability below this are dropped (their effect is below it too).
+NEGLIGIBLE = 1e-15
+#: Most looks of one cell in one dive that enter the pairwise computation.
+MAX_GROUP = 8
+#: Looks are searched within the sonar's reach plus this many sigma of the navigation error
+#: (a look further away hits with probability below 1e-15).
+SEARCH_SIGMAS = 8.0
+MAX_SEARCH_M = 5000.0
+
+Progress = Callable[[int, int], None]
+
+
+@dataclass(frozen=True)
+class CertaintyMap:
+    """P(Z >= D_min) per workspace cell, with the statistics of the paper's tables 1 and 2."""
+
+    observations: str
+    workspace: Workspace
+    probability: NDArray[np.float64]
+    error_bound: NDArray[np.float64]
+    covered: NDArray[np.bool_]
+    lines_v_m: NDArray[np.float64]
+    certainty: float
+    monte_carlo_stderr: NDArray[np.float64] | None = field(default=None, repr=False)
+
+    @property
+    def mean(self) -> float:
+        return float(self.probability.mean()) if len(self.probability) else 0.0
+
+    @property
+    def min_ratio(self) -> float:
+        return float((self.probability < self.certainty).mean()) if len(self.probability) else 0.0
+
+    @property
+    def uncovered_ratio(self) -> float:
+        return float((~self.covered).mean()) if len(self.covered) else 0.0
+
+    def subarea_index(self) -> NDArray[np.int64]:
+        """Subarea of each cell: 0 before the first line, i between lines i and i+1, N after."""
+        return np.searchsorted(self.lines_v_m, self.workspace.v_m).astype(np.int64)
+
+    def subareas(self) -> list[dict[str, Any]]:
+        """Per subarea (between consecutive transect lines, plus the two edges): mean, MinRatio
+        contribution (its cells below C over all cells) and spacing."""
+        n_lines = len(self.lines_v_m)
+        index = self.subarea_index()
+        total = max(1, len(self.probability))
+        lo, hi = self.workspace.v_extent_m
+        bounds = np.concatenate([[lo], self.lines_v_m, [hi]])
+        rows = []
+        for s in range(n_lines + 1):
+            mask = index == s
+            p = self.probability[mask]
+            rows.append(
+                {
+                    "index": s + 1,
+                    "mean": float(p.mean()) if len(p) else 0.0,
+                    "min_ratio": float((p < self.certainty).sum() / total),
+                    "spacing_m": float(bounds[s + 1] - bounds[s]),
+                    "cells": int(mask.sum()),
+                }
+            )
+        return rows
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "observations": self.observations,
+            "cells": int(len(self.probability)),
+            "cell_m": list(self.workspace.cell_m),
+            "mean": self.mean,
+            "min_ratio": self.min_ratio,
+            "uncovered_ratio": self.uncovered_ratio,
+            "max_error_bound": float(self.error_bound.max()) if len(self.error_bound) else 0.0,
+            "subareas": self.subareas(),
+        }
+
+
+def look_sigma_m(looks: Looks, model: NavigationModel) -> NDArray[np.float64]:
+    """Cross-track 1-sigma of each look (the per-axis sigma: the error is isotropic)."""
+    return np.maximum(model.sigma(looks.tau_s), 1e-9)
+
+
+def hit_probability(
+    looks: Looks, sigma_m: NDArray[np.float64], intervals: tuple[tuple[float, float], ...]
+) -> NDArray[np.float64]:
+    """p_k = P(offset_k - e_k in S) = sum over S's intervals of normal-CDF differences."""
+    from scipy.special import ndtr
+
+    p = np.zeros(len(looks))
+    for lo, hi in intervals:
+        p += ndtr((looks.offset_m - lo) / sigma_m) - ndtr((looks.offset_m - hi) / sigma_m)
+    return np.clip(p, 0.0, 1.0)
+
+
+def zero_error_covered(looks: Looks, cells: int, intervals: tuple[tuple[float, float], ...]) -> NDArray[np.bool_]:
+    """Cells some look sees with Y >= D_min when the navigation error is zero."""
+    hit = np.zeros(len(looks), bool)
+    for lo, hi in intervals:
+        hit |= (looks.offset_m >= lo) & (looks.offset_m <= hi)
+    covered = np.zeros(cells, bool)
+    covered[looks.cell[hit]] = True
+    return covered
+
+
+def _independent(looks: Looks, p: NDArray[np.float64], cells: int) -> NDArray[np.float64]:
+    with np.errstate(divide="ignore"):
+        log_miss = np.bincount(looks.cell, weights=np.log1p(-p), minlength=cells)
+    return -np.expm1(log_miss)
+
+
+def _pair_intersection(
+    off_a: NDArray[np.float64], s_a: NDArray[np.float64],
+    off_b: NDArray[np.float64], s_b: NDArray[np.float64],
+    rho: NDArray[np.float64], intervals: tuple[tuple[float, float], ...],
+) -> NDArray[np.float64]:
+    """P(H_a and H_b): the error of look k hits when e_k in [off_k - hi, off_k - lo]."""
+    total = np.zeros(len(off_a))
+    for lo1, hi1 in intervals:
+        for lo2, hi2 in intervals:
+            total += bvn_rectangle(
+                (off_a - hi1) / s_a, (off_a - lo1) / s_a,
+                (off_b - hi2) / s_b, (off_b - lo2) / s_b, rho,
+            )
+    return total
+
+
+def _correlated(
+    looks: Looks, p: NDArray[np.float64], sigma: NDArray[np.float64], cells: int,
+    model: NavigationModel, intervals: tuple[tuple[float, float], ...],
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Exact within-dive combination (see the module docstring); returns P and error bound."""
+    miss = np.ones(cells)
+    bound = np.zeros(cells)
+    if len(looks) == 0:
+        return 1.0 - miss, bound
+    certain = p >= 1.0 - NEGLIGIBLE
+    miss[np.unique(looks.cell[certain])] = 0.0
+    keep = (p > NEGLIGIBLE) & ~certain & (miss[looks.cell] > 0)
+    idx = np.flatnonzero(keep)
+    if not len(idx):
+        return 1.0 - miss, bound
+    # groups: one per (cell, dive); bounded models form one group per cell
+    dive = np.zeros_like(looks.dive) if model.bounded else looks.dive
+    group_key = looks.cell[idx] * (int(dive.max()) + 1) + dive[idx]
+    order = np.lexsort((-p[idx], group_key))
+    idx = idx[order]
+    key = group_key[order]
+    starts = np.flatnonzero(np.r_[True, key[1:] != key[:-1]])
+    sizes = np.diff(np.r_[starts, len(idx)])
+    rank = np.arange(len(idx)) - np.repeat(starts, sizes)
+    group_cell = looks.cell[idx[starts]]
+    n_groups = len(starts)
+    # padded (group, rank) table of look indices, at most MAX_GROUP per group
+    width = int(min(MAX_GROUP, sizes.max()))
+    table = np.full((n_groups, width), -1, np.int64)
+    in_table = rank < width
+    group_of = np.repeat(np.arange(n_groups), sizes)
+    table[group_of[in_table], rank[in_table]] = idx[in_table]
+    dropped = np.bincount(
+        group_of[~in_table], weights=p[idx[~in_table]], minlength=n_groups
+    ).astype(float)
+
+    group_miss = 1.0 - p[table[:, 0]]
+    group_bound = dropped.copy()
+    multi = np.flatnonzero(sizes >= 2)
+    if len(multi):
+        sub = table[multi]
+        pairs = [(a, b) for a in range(width) for b in range(a + 1, width)]
+        inter = np.zeros((len(multi), width, width))
+        valid_pair = np.zeros((len(multi), width, width), bool)
+        for a, b in pairs:
+            ok = np.flatnonzero((sub[:, a] >= 0) & (sub[:, b] >= 0))
+            if not len(ok):
+                continue
+            la, lb = sub[ok, a], sub[ok, b]
+            cov = model.covariance(looks.t_s[la], looks.tau_s[la], looks.t_s[lb], looks.tau_s[lb],
+                                   looks.dive[la] == looks.dive[lb])
+            dot = (looks.normal[la] * looks.normal[lb]).sum(axis=1)
+            rho = np.clip(dot * cov / (sigma[la] * sigma[lb]), -1.0, 1.0)
+            value = _pair_intersection(looks.offset_m[la], sigma[la], looks.offset_m[lb],
+                                       sigma[lb], rho, intervals)
+            value = np.minimum(value, np.minimum(p[la], p[lb]))
+            inter[ok, a, b] = inter[ok, b, a] = value
+            valid_pair[ok, a, b] = valid_pair[ok, b, a] = True
+        pk = np.where(sub >= 0, p[np.maximum(sub, 0)], 0.0)
+        union = pk[:, :, None] + pk[:, None, :] - inter
+        union = np.where(valid_pair, union, -1.0)
+        flat = union.reshape(len(multi), -1).argmax(axis=1)
+        a_best, b_best = np.divmod(flat, width)
+        rows = np.arange(len(multi))
+        best_union = np.clip(union[rows, a_best, b_best], 0.0, 1.0)
+        pair_miss = 1.0 - best_union
+        # further looks: each adds at most min(P(H_k, not H_a), P(H_k, not H_b), pair miss)
+        extra_a = pk - inter[rows, a_best, :]
+        extra_b = pk - inter[rows, b_best, :]
+        extra = np.minimum(np.minimum(extra_a, extra_b), pair_miss[:, None])
+        others = (sub >= 0)
+        others[rows, a_best] = False
+        others[rows, b_best] = False
+        fallback_bound = np.where(others, np.maximum(extra, 0.0), 0.0).sum(axis=1)
+        group_miss[multi] = pair_miss
+        group_bound[multi] += fallback_bound
+        # pairs are exact as computed; larger groups of parallel looks under the fix +
+        # velocity-bias model get the latent-variable integral, with its quadrature error
+        # estimated by halving the nodes
+        big = np.flatnonzero(sizes[multi] >= 3)
+        if len(big) and isinstance(model, InsError) and model.random_walk_m2ps == 0.0:
+            full = _full_table(idx, starts, sizes, multi[big], QUAD_MAX_LOOKS)
+            li = np.maximum(full, 0)
+            dots = np.abs((looks.normal[li] * looks.normal[li[:, :1]]).sum(axis=2))
+            parallel = np.all((full < 0) | (dots > 1.0 - 1e-9), axis=1)
+            sel = big[parallel]
+            if len(sel):
+                rows_sel = multi[sel]
+                for chunk in np.array_split(np.arange(len(sel)), max(1, len(sel) // 512)):
+                    tab = full[parallel][chunk]
+                    fine = _latent_quadrature(looks, tab, model, intervals, QUAD_NODES)
+                    coarse = _latent_quadrature(looks, tab, model, intervals, QUAD_NODES // 2)
+                    target = rows_sel[chunk]
+                    group_miss[target] = fine
+                    group_bound[target] = np.abs(fine - coarse) + _dropped_beyond(
+                        p, idx, starts, sizes, target, QUAD_MAX_LOOKS
+                    )
+    with np.errstate(divide="ignore"):
+        log_miss = np.bincount(group_cell, weights=np.log(np.maximum(group_miss, 0.0)),
+                               minlength=cells)
+    miss = np.where(miss > 0, np.exp(log_miss), 0.0)
+    bound = np.bincount(group_cell, weights=group_bound, minlength=cells)
+    return 1.0 - miss, np.minimum(bound, miss)
+
+
+#: Gauss-Hermite nodes of the latent-variable integral (its error is estimated with half).
+QUAD_NODES = 64
+#: Most looks of one cell in one dive entering the latent-variable integral.
+QUAD_MAX_LOOKS = 24
+
+
+def _full_table(idx: NDArray[np.int64], starts: NDArray[np.int64], sizes: NDArray[np.int64],
+                groups: NDArray[np.int64], width: int) -> NDArray[np.int64]:
+    """Look indices of the given groups, padded with -1 to ``width`` (strongest looks first)."""
+    width = int(min(width, sizes[groups].max()))
+    table = np.full((len(groups), width), -1, np.int64)
+    for r in range(width):
+        ok = sizes[groups] > r
+        table[ok, r] = idx[starts[groups[ok]] + r]
+    return table
+
+
+def _dropped_beyond(p: NDArray[np.float64], idx: NDArray[np.int64], starts: NDArray[np.int64],
+                    sizes: NDArray[np.int64], groups: NDArray[np.int64], width: int) -> NDArray[np.float64]:
+    """Sum of the hit probabilities of the looks left out of a group beyond ``width``."""
+    out = np.zeros(len(groups))
+    extra = np.maximum(sizes[groups] - width, 0)
+    for r in range(int(extra.max()) if len(extra) else 0):
+        ok = extra > r
+        out[ok] += p[idx[starts[groups[ok]] + width + r]]
+    return out
+
+
+def _latent_quadrature(
+    looks: Looks, table: NDArray[np.int64], model: InsError,
+    intervals: tuple[tuple[float, float], ...], nodes: int,
+) -> NDArray[np.float64]:
+    """P(every look of a group misses) for groups of parallel looks under the fix + velocity-bias
+    model, where each look's cross-track error is s_k (X + tau_k B) with X ~ N(0, fix^2) and
+    B ~ N(0, drift^2) shared by the dive. Conditional on one of X, B the hit set of the other
+    is a union of intervals, whose normal mass is exact; the remaining variable is integrated
+    with ``nodes`` Gauss-Hermite nodes (the smoother of the two, chosen per group)."""
+    g_count, width = table.shape
+    valid = table >= 0
+    li = np.maximum(table, 0)
+    ref = looks.normal[li[:, 0]]
+    sign = np.sign((looks.normal[li] * ref[:, None, :]).sum(axis=2))
+    tau = looks.tau_s[li]
+    offset = looks.offset_m[li]
+    f, drift = model.fix_sigma_m, model.drift_sigma_mps
+    tau_min = np.where(valid, tau, np.inf).min(axis=1)
+    over_x = f < drift * tau_min  # integrate over X (nodes), exact in B
+    x_nodes, w = np.polynomial.hermite_e.hermegauss(nodes)
+    w = w / np.sqrt(2.0 * np.pi)
+    # J_k: the hit set of e_k / s_k, per interval of S
+    lo = np.stack([np.where(sign > 0, offset - hi, -(offset - lo_)) for lo_, hi in intervals], -1)
+    hi = np.stack([np.where(sign > 0, offset - lo_, -(offset - hi_)) for lo_, hi_ in intervals], -1)
+    # exact variable u with coefficient c_k, quadrature variable v with coefficient c'_k:
+    # c_k u + c'_k v in J_k  ->  u in (J_k - c'_k v) / c_k  (u, v standard normal)
+    c_exact = np.where(over_x[:, None], drift * tau, f)[..., None]  # (G, K, 1)
+    c_quad = np.where(over_x[:, None], f, drift * tau)[..., None]
+    c_exact = np.maximum(c_exact, 1e-300)
+    miss = np.zeros(g_count)
+    v = x_nodes[None, :, None, None]  # (1, Q, 1, 1)
+    lo_u = (lo[:, None] - c_quad[:, None] * v) / c_exact[:, None]  # (G, Q, K, I)
+    hi_u = (hi[:, None] - c_quad[:, None] * v) / c_exact[:, None]
+    pad = ~valid[:, None, :, None]
+    lo_u = np.where(pad, np.inf, lo_u).reshape(g_count, nodes, -1)
+    hi_u = np.where(pad, np.inf, hi_u).reshape(g_count, nodes, -1)
+    order = np.argsort(lo_u, axis=2)
+    lo_s = np.take_along_axis(lo_u, order, 2)
+    hi_s = np.take_along_axis(hi_u, order, 2)
+    reach = np.maximum.accumulate(hi_s, axis=2)
+    prev = np.concatenate([np.full(reach.shape[:2] + (1,), -np.inf), reach[..., :-1]], axis=2)
+    start = np.maximum(lo_s, prev)
+    from scipy.special import ndtr
+
+    with np.errstate(invalid="ignore"):
+        piece = np.where(hi_s > start, ndtr(hi_s) - ndtr(start), 0.0)
+    piece = np.nan_to_num(piece, nan=0.0)
+    union = np.clip(piece.sum(axis=2), 0.0, 1.0)  # (G, Q)
+    miss = 1.0 - union @ w
+    return np.clip(miss, 0.0, 1.0)
+
+
+def _monte_carlo(
+    looks: Looks, cells: int, model: NavigationModel, intervals: tuple[tuple[float, float], ...],
+    samples: int, rng: np.random.Generator, progress: Progress | None,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Empirical P(Z >= D_min) over sampled error paths (chunks of samples, vectorised)."""
+    hits = np.zeros(cells)
+    if len(looks) == 0:
+        return hits, hits
+    order = np.argsort(looks.t_s, kind="stable")
+    t, tau, dive = looks.t_s[order], looks.tau_s[order], looks.dive[order]
+    cell, offset, normal = looks.cell[order], looks.offset_m[order], looks.normal[order]
+    chunk = max(1, min(samples, 2_000_000 // max(1, len(looks))))
+    done = 0
+    while done < samples:
+        n = min(chunk, samples - done)
+        err = model.sample(t, dive, tau, n, rng)  # (n, looks, 2)
+        e_cross = (err * normal[None]).sum(axis=2)
+        r = offset[None, :] - e_cross
+        hit = np.zeros(r.shape, bool)
+        for lo, hi in intervals:
+            hit |= (r >= lo) & (r <= hi)
+        seen = np.zeros((n, cells), bool)
+        rows, cols = np.nonzero(hit)
+        seen[rows, cell[cols]] = True
+        hits += seen.sum(axis=0)
+        done += n
+        if progress:
+            progress(done, samples)
+    prob = hits / samples
+    return prob, np.sqrt(prob * (1 - prob) / samples)
+
+
+def transect_lines_v(timeline: Timeline, sonar: NDArray[np.bool_], angle_deg: float) -> NDArray[np.float64]:
+    """Cross-track positions of the mission's transect lines (sonar legs merged within 0.5 m)."""
+    mid = (timeline.xy0[sonar] + timeline.xy1[sonar]) / 2.0
+    if not len(mid):
+        return np.empty(0)
+    v = np.sort(to_track_frame(mid, angle_deg)[:, 1])
+    groups = np.split(v, np.flatnonzero(np.diff(v) > 0.5) + 1)
+    return np.array([g.mean() for g in groups])
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """The pieces of an evaluation that do not depend on the combination model."""
+
+    workspace: Workspace
+    looks: Looks
+    lines_v_m: NDArray[np.float64]
+    angle_deg: float
+
+
+def prepare(
+    timeline: Timeline, area_xy: Geometry, config: MissionConfig, *,
+    sonar_mode: str | None = None, angle_deg: float | None = None,
+) -> Evaluation:
+    """Workspace and looks of a timeline over an area."""
+    mode = sonar_mode or config.optimizer.sonar_legs
+    sonar = sonar_legs(timeline, mode)
+    if not sonar.any():
+        raise InputError(
+            "the mission has no sonar legs: no leg is flown below the surface"
+            + ("" if mode == "all" else " parallel to the dominant transect direction")
+        )
+    angle = dominant_heading_deg(timeline, submerged_legs(timeline)) if angle_deg is None else angle_deg
+    ws = make_workspace(area_xy, angle, config.optimizer.cell_m)
+    model = navigation_model(config.navigation)
+    reach = Lrc.from_config(config.sensor).reach_m(config.requirements.dmin)
+    tau_end = timeline.t1_s - timeline.fix_time_s[timeline.dive]
+    radius = np.minimum(reach + SEARCH_SIGMAS * model.sigma(tau_end), MAX_SEARCH_M)
+    radius = np.maximum(radius, min(reach, config.sensor.max_range_m))
+    looks = find_looks(ws, timeline, sonar, radius)
+    return Evaluation(ws, looks, transect_lines_v(timeline, sonar, angle), angle)
+
+
+def certainty_map(
+    evaluation: Evaluation, config: MissionConfig, *, observations: str | None = None,
+    samples: int | None = None, seed: int | None = None, progress: Progress | None = None,
+) -> CertaintyMap:
+    """P(Z >= D_min) over the workspace with the chosen observation model."""
+    mode = observations or config.requirements.observations
+    lrc = Lrc.from_config(config.sensor)
+    intervals = lrc.hit_intervals(config.requirements.dmin)
+    model = navigation_model(config.navigation)
+    looks, ws = evaluation.looks, evaluation.workspace
+    sigma = look_sigma_m(looks, model)
+    covered = zero_error_covered(looks, ws.cells, intervals)
+    stderr = None
+    if mode == "independent":
+        prob = _independent(looks, hit_probability(looks, sigma, intervals), ws.cells)
+        bound = np.zeros(ws.cells)
+    elif mode == "correlated":
+        p = hit_probability(looks, sigma, intervals)
+        prob, bound = _correlated(looks, p, sigma, ws.cells, model, intervals)
+    elif mode == "monte-carlo":
+        rng = np.random.default_rng(config.optimizer.seed if seed is None else seed)
+        n = samples or config.requirements.monte_carlo_samples
+        prob, stderr = _monte_carlo(looks, ws.cells, model, intervals, n, rng, progress)
+        bound = stderr
+    else:
+        raise InputError(f"observations {mode!r} is not correlated, independent or monte-carlo")
+    return CertaintyMap(mode, ws, np.clip(prob, 0.0, 1.0), bound, covered, evaluation.lines_v_m,
+                        config.requirements.certainty, stderr)
+
+
+def evaluate_mission(
+    mission: Mission, area: Area, config: MissionConfig, *, observations: str | None = None,
+    sonar_mode: str | None = None, samples: int | None = None, progress: Progress | None = None,
+) -> tuple[CertaintyMap, Projection, Timeline]:
+    """Evaluate any mission over an area: projection, timeline, looks and the certainty map."""
+    projection = Projection.for_area(area, crs=config.survey.crs or None)
+    timeline = build_timeline(mission, projection, config.vehicle)
+    evaluation = prepare(timeline, projection.project(area), config, sonar_mode=sonar_mode)
+    cmap = certainty_map(evaluation, config, observations=observations, samples=samples,
+                         progress=progress)
+    return cmap, projection, timeline
+
+
+def table_text(cmap: CertaintyMap) -> str:
+    """The paper's table (1 or 2): per subarea P(Z >= D_min) in %, MinRatio and spacing."""
+    lines = [
+        f"observations: {cmap.observations}, {len(cmap.probability)} cells of "
+        f"{cmap.workspace.cell_m[0]:g} m x {cmap.workspace.cell_m[1]:g} m",
+        f"mean P(Z >= Dmin) = {cmap.mean:.3%}, MinRatio (P < C = {cmap.certainty}) = "
+        f"{cmap.min_ratio:.3%}, uncovered = {cmap.uncovered_ratio:.3%}",
+        "Subarea  P(Z>=Dmin) %  MinRatio  Spacing m",
+    ]
+    for row in cmap.subareas():
+        lines.append(
+            f"{row['index']:7d}  {100 * row['mean']:12.3f}  {row['min_ratio']:8.6f}  "
+            f"{row['spacing_m']:9.3f}"
+        )
+    bound = float(cmap.error_bound.max()) if len(cmap.error_bound) else 0.0
+    if bound > 0:
+        label = "Monte Carlo standard error" if cmap.observations == "monte-carlo" else "error bound"
+        lines.append(f"largest {label} of a cell: {bound:.2e}")
+    return "\n".join(lines)

@@ -1,0 +1,108 @@
+"""Pictures and grids of a certainty map: PNG (like the paper's figures 4, 6 and 7) and an ESRI
+ASCII grid with its ``.prj``, which QGIS opens in the plan's CRS."""
+
+from __future__ import annotations
+
+import io
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+from pyproj import CRS
+
+from auvmission.certainty import CertaintyMap
+from auvmission.formats import atomic_write_bytes, atomic_write_text
+
+
+def _grid(cmap: CertaintyMap, values: NDArray[np.float64]) -> NDArray[np.float64]:
+    ws = cmap.workspace
+    grid = np.full(ws.grid.shape, np.nan)
+    i, j = ws.ij
+    grid[i, j] = values
+    return grid
+
+
+def certainty_png(path: str | Path, cmap: CertaintyMap, *, title: str = "") -> None:
+    """P(Z >= D_min) in the track frame: yellow where the certainty C is met."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    grid = _grid(cmap, cmap.probability)
+    ws = cmap.workspace
+    u0, v0 = ws.origin_uv
+    nu, nv = grid.shape
+    extent = (v0 - v0, nv * ws.cell_m[1], u0 - u0, nu * ws.cell_m[0])
+    fig, ax = plt.subplots(figsize=(6, 6), dpi=110)
+    image = ax.imshow(grid, origin="lower", extent=extent, vmin=0, vmax=1, cmap="viridis",
+                      aspect="equal", interpolation="nearest")
+    ax.contour(np.linspace(0, nv * ws.cell_m[1], nv), np.linspace(0, nu * ws.cell_m[0], nu),
+               np.nan_to_num(grid, nan=1.0), levels=[cmap.certainty], colors="red", linewidths=0.6)
+    fig.colorbar(image, ax=ax, label="P(Z >= Dmin)")
+    ax.set_xlabel("cross-track (m)")
+    ax.set_ylabel("along-track (m)")
+    ax.set_title(title or f"{cmap.observations}: mean {cmap.mean:.2%}, MinRatio {cmap.min_ratio:.2%}")
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", bbox_inches="tight")
+    plt.close(fig)
+    atomic_write_bytes(path, buffer.getvalue())
+
+
+def sigma_png(path: str | Path, t_s: NDArray[np.float64], sigma_m: NDArray[np.float64],
+              fixes_s: NDArray[np.float64], *, max_sigma_m: float) -> None:
+    """Localisation error along the mission with the surfacings (like the paper's figure 7)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 3), dpi=110)
+    ax.plot(t_s, sigma_m, lw=1)
+    ax.axhline(max_sigma_m, color="red", lw=0.8, ls="--", label="max_sigma_m")
+    for t in fixes_s[1:]:
+        ax.axvline(t, color="grey", lw=0.5)
+    ax.set_xlabel("mission time (s)")
+    ax.set_ylabel("1-sigma position error (m)")
+    ax.set_title(f"mean {sigma_m.mean():.2f} m, {len(fixes_s) - 1} surfacings")
+    ax.legend(loc="upper left")
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", bbox_inches="tight")
+    plt.close(fig)
+    atomic_write_bytes(path, buffer.getvalue())
+
+
+def write_ascii_grid(path: str | Path, cmap: CertaintyMap, crs: str) -> None:
+    """P(Z >= D_min) as an ESRI ASCII grid in the plan's CRS (``.asc`` plus ``.prj``).
+
+    An ASCII grid is north-up: the map is resampled onto square cells of the cross-track cell
+    size by nearest cell centre (the grid cells are rotated with the transects).
+    """
+    ws = cmap.workspace
+    size = min(ws.cell_m)
+    xmin, ymin = ws.xy.min(axis=0) - size
+    xmax, ymax = ws.xy.max(axis=0) + size
+    ncols = int(np.ceil((xmax - xmin) / size))
+    nrows = int(np.ceil((ymax - ymin) / size))
+
+    xs = xmin + (np.arange(ncols) + 0.5) * size
+    ys = ymax - (np.arange(nrows) + 0.5) * size
+    gx, gy = np.meshgrid(xs, ys)
+    from auvmission.pattern import to_track_frame
+
+    uv = to_track_frame(np.column_stack([gx.ravel(), gy.ravel()]), ws.angle_deg)
+    i = np.floor((uv[:, 0] - ws.origin_uv[0]) / ws.cell_m[0]).astype(np.int64)
+    j = np.floor((uv[:, 1] - ws.origin_uv[1]) / ws.cell_m[1]).astype(np.int64)
+    inside = (i >= 0) & (i < ws.grid.shape[0]) & (j >= 0) & (j < ws.grid.shape[1])
+    cell = np.full(len(uv), -1)
+    cell[inside] = ws.grid[i[inside], j[inside]]
+    values = np.where(cell >= 0, cmap.probability[np.maximum(cell, 0)], -9999.0)
+    header = (
+        f"ncols {ncols}\nnrows {nrows}\nxllcorner {xmin:.3f}\nyllcorner {ymin:.3f}\n"
+        f"cellsize {size}\nNODATA_value -9999\n"
+    )
+    body = io.StringIO()
+    np.savetxt(body, values.reshape(nrows, ncols), fmt="%.6f")
+    path = Path(path)
+    atomic_write_text(path, header + body.getvalue())
+    atomic_write_text(path.with_suffix(".prj"), CRS.from_user_input(crs).to_wkt("WKT1_ESRI"))
