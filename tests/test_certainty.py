@@ -1,0 +1,152 @@
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.stats import multivariate_normal
+from shapely.geometry import box
+
+from auvmission.bvn import bvn_cdf, bvn_rectangle
+from auvmission.certainty import certainty_map, prepare
+from auvmission.config import MissionConfig
+from auvmission.items import FRAME_GLOBAL, Mission, MissionItem, build_mission
+from auvmission.projection import Projection
+from auvmission.sensor import Lrc
+from auvmission.timeline import build_timeline
+
+
+@pytest.mark.parametrize("seed", range(6), ids=lambda s: f"seed{s}")
+def test_bvn_against_scipy(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    h, k = rng.normal(0, 2, (2, 40))
+    rho = rng.uniform(-1, 1, 40)
+    rho[:8] = np.sign(rho[:8]) * (1 - 10 ** rng.uniform(-9, -3, 8))
+    h[8:12] = 0.0
+    ours = bvn_cdf(h, k, rho)
+    for a, b, r, v in zip(h, k, rho, ours, strict=True):
+        ref = multivariate_normal([0, 0], [[1, r], [r, 1]], allow_singular=True).cdf([a, b])
+        assert v == pytest.approx(ref, abs=1e-7)
+
+
+def test_bvn_degenerate_correlations() -> None:
+    assert bvn_cdf(0.3, -0.2, 1.0) == pytest.approx(0.42074029, abs=1e-8)  # Phi(-0.2)
+    assert bvn_cdf(0.3, 0.2, -1.0) == pytest.approx(0.1971, abs=1e-4)  # Phi(.3) - Phi(-.2)
+    assert bvn_rectangle(-np.inf, np.inf, -1, 1, 0.4) == pytest.approx(0.682689492, abs=1e-9)
+
+
+def test_pdf_of_y_integrates_to_one_and_matches_histogram() -> None:
+    from scipy.integrate import quad
+
+    lrc = Lrc("inverse-cube", max_range_m=50.0, nadir_gap_m=2.0, c_m2=2072.33)
+    mu, sigma = 35.0, 5.0
+    # integrate in pieces: the density piles up near y = 1 (short ranges); below 10 m
+    # (y > 1 - 1e-9, mass 3e-7 here) it is beyond double precision
+    knots = lrc(np.array([50.0, 40.0, 30.0, 25.0, 20.0, 15.0, 12.0, 10.0]))
+    mass = sum(quad(lambda v: float(lrc.detection_pdf(v, mu, sigma)), a, b, limit=400)[0]
+               for a, b in zip(knots[:-1], knots[1:], strict=True))
+    total = mass + lrc.detection_atom_zero(mu, sigma)
+    assert total == pytest.approx(1.0, abs=1e-5)
+    rng = np.random.default_rng(0)
+    samples = lrc(rng.normal(mu, sigma, 400_000))
+    counts, edges = np.histogram(samples[samples > 0], bins=20, range=(lrc(50.0), lrc(20.0)))
+    density = counts / len(samples) / np.diff(edges)
+    centres = (edges[:-1] + edges[1:]) / 2
+    expected = np.array([np.trapezoid(lrc.detection_pdf(np.linspace(a, b, 2001), mu, sigma),
+                                      np.linspace(a, b, 2001)) / (b - a)
+                         for a, b in zip(edges[:-1], edges[1:], strict=True)])
+    assert np.allclose(density, expected, rtol=0.05, atol=0.02), (centres, density, expected)
+
+
+def test_cdf_matches_samples_for_each_lrc() -> None:
+    rng = np.random.default_rng(1)
+    for lrc in (Lrc("inverse-cube", 50, 0, 2072.33), Lrc("definite-range", 40, 3),
+                Lrc("table", 60, 0, 0, (0, 10, 20, 40, 60), (1, 1, 0.95, 0.5, 0))):
+        r = rng.normal(20, 10, 200_000)
+        for y in (0.3, 0.9):
+            empirical = (lrc(r) <= y).mean()
+            assert float(lrc.detection_cdf(y, 20, 10)) == pytest.approx(empirical, abs=4e-3)
+
+
+# --- maps on synthetic missions -----------------------------------------------------------
+
+PROJ = Projection.from_crs("EPSG:32629")
+ORIGIN = (500_000.0, 4_560_000.0)
+
+
+def _mission(lines_x: list[float], *, surf_before: set[int] = frozenset(), length: float = 300.0,
+             speed: float = 2.0) -> tuple[Mission, object]:
+    """Transects north-south at easting offsets, alternating, optional fixes before some."""
+    xs, ys, starts = [], [], []
+    for k, x in enumerate(lines_x):
+        y0, y1 = (0.0, length) if k % 2 == 0 else (length, 0.0)
+        starts.append(len(xs))
+        xs += [x, x]
+        ys += [y0, y1]
+    lon, lat = PROJ.to_lonlat(np.array(xs) + ORIGIN[0], np.array(ys) + ORIGIN[1])
+    surf = {starts[k] - 1 for k in surf_before}
+    mission = build_mission(lat, lon, np.full(len(xs), 20.0), surf, speed_mps=speed,
+                            profile="ardusub", wait_s=60.0, acceptance_m=2.0)
+    area = box(ORIGIN[0] + min(lines_x) - 20, ORIGIN[1], ORIGIN[0] + max(lines_x) + 20,
+               ORIGIN[1] + length)
+    return mission, area
+
+
+def _config(**nav) -> MissionConfig:
+    cfg = MissionConfig()
+    cfg = cfg.replace("optimizer", cell_m=(20.0, 2.0))
+    cfg = cfg.replace("vehicle", speed_mps=2.0, surface_wait_s=60.0)
+    cfg = cfg.replace("sensor", nadir_gap_m=nav.pop("gap", 0.0), max_range_m=50.0)
+    return cfg.replace("navigation", **nav)
+
+
+def _maps(mission, area, cfg, samples=6000):
+    tl = build_timeline(mission, PROJ, cfg.vehicle)
+    ev = prepare(tl, area, cfg)
+    out = {m: certainty_map(ev, cfg, observations=m, samples=samples, seed=3)
+           for m in ("independent", "correlated", "monte-carlo")}
+    return out, tl
+
+
+CASES = {
+    "bias": dict(fix_sigma_m=0.5, drift_sigma_mps=0.02),
+    "fix-only": dict(fix_sigma_m=6.0, drift_sigma_mps=0.0),
+    "random-walk": dict(fix_sigma_m=1.0, drift_sigma_mps=0.005, random_walk_m2ps=0.05),
+    "nadir-gap": dict(fix_sigma_m=1.0, drift_sigma_mps=0.015, gap=4.0),
+    "lbl": dict(model="lbl", lbl_sigma_m=8.0, correlation_time_s=300.0),
+}
+
+
+@pytest.mark.parametrize("case", sorted(CASES), ids=str)
+def test_correlated_matches_monte_carlo(case: str) -> None:
+    mission, area = _mission([0.0, 40.0, 75.0, 120.0])
+    maps, _ = _maps(mission, area, _config(**dict(CASES[case])))
+    exact, mc = maps["correlated"], maps["monte-carlo"]
+    se = np.sqrt(np.maximum(mc.probability * (1 - mc.probability), 1e-4) / 6000)
+    err = np.abs(exact.probability - mc.probability) - exact.error_bound
+    assert np.all(err <= 5 * se + 1e-3)
+    assert abs(exact.mean - mc.mean) <= 3 * np.sqrt(0.25 / 6000) + 1e-3
+
+
+def test_correlated_equals_independent_across_dives() -> None:
+    mission, area = _mission([0.0, 40.0, 80.0], surf_before={1, 2})
+    maps, tl = _maps(mission, area, _config(fix_sigma_m=0.5, drift_sigma_mps=0.03))
+    assert len(tl.fix_time_s) == 3
+    assert np.allclose(maps["correlated"].probability, maps["independent"].probability, atol=1e-12)
+
+
+def test_independence_is_pessimistic_for_a_common_bias() -> None:
+    mission, area = _mission([0.0, 45.0, 90.0, 135.0], length=600.0)
+    maps, _ = _maps(mission, area, _config(fix_sigma_m=0.5, drift_sigma_mps=0.02))
+    assert maps["correlated"].mean > maps["independent"].mean + 0.01
+
+
+def test_zero_sigma_is_the_cookie_cutter_geometry() -> None:
+    mission, area = _mission([0.0, 70.0])
+    cfg = _config(fix_sigma_m=0.0, drift_sigma_mps=0.0)
+    maps, tl = _maps(mission, area, cfg, samples=10)
+    reach = Lrc.from_config(cfg.sensor).reach_m(cfg.requirements.dmin)
+    ev = prepare(tl, area, cfg)
+    x = ev.workspace.xy[:, 0] - ORIGIN[0]
+    expected = (np.abs(x) <= reach) | (np.abs(x - 70.0) <= reach)
+    for m in maps.values():
+        assert np.array_equal(m.probability > 0.5, expected)
+        assert np.all((m.probability < 1e-9) | (m.probability > 1 - 1e-9))
