@@ -187,9 +187,7 @@ def _rings_from_kml(text: str, path: Path) -> list[Any]:
         for child in element.iter():
             tag = child.tag.rsplit("}", 1)[-1]
             if tag in ("outerBoundaryIs", "innerBoundaryIs"):
-                coords = next(
-                    (c for c in child.iter() if c.tag.rsplit("}", 1)[-1] == "coordinates"), None
-                )
+                coords = next((c for c in child.iter() if c.tag.rsplit("}", 1)[-1] == "coordinates"), None)
                 ring = _kml_coordinates(coords.text if coords is not None else "", path)
                 if tag == "outerBoundaryIs":
                     exterior = ring
@@ -210,9 +208,7 @@ def _rings_from_wkt(text: str, path: Path) -> list[Any]:
         kind = None if geom is None else geom.geom_type
         raise InputError(f"area file {path}: WKT holds {kind}, not a POLYGON or MULTIPOLYGON")
     polys = [geom] if geom.geom_type == "Polygon" else list(geom.geoms)
-    return [
-        (list(p.exterior.coords), [list(r.coords) for r in p.interiors]) for p in polys
-    ]
+    return [(list(p.exterior.coords), [list(r.coords) for r in p.interiors]) for p in polys]
 
 
 def _ring_from_csv(text: str, path: Path) -> list[tuple[float, float]]:

@@ -27,11 +27,9 @@ def bvn_cdf(h: ArrayLike, k: ArrayLike, rho: ArrayLike) -> NDArray[np.float64]:
     >>> round(float(bvn_cdf(0.0, 0.0, 0.5)), 12)
     0.333333333333
     """
-    h, k, rho = np.broadcast_arrays(
-        np.asarray(h, float), np.asarray(k, float), np.asarray(rho, float)
-    )
+    h, k, rho = np.broadcast_arrays(np.asarray(h, float), np.asarray(k, float), np.asarray(rho, float))
     rho = np.clip(rho, -1.0, 1.0)
-    one_minus = (1.0 - np.abs(rho))
+    one_minus = 1.0 - np.abs(rho)
     general = one_minus > RHO_ONE
     hh = np.where(h == 0.0, _TINY, h)
     kk = np.where(k == 0.0, _TINY, k)
@@ -57,8 +55,5 @@ def bvn_rectangle(
     lo1: ArrayLike, hi1: ArrayLike, lo2: ArrayLike, hi2: ArrayLike, rho: ArrayLike
 ) -> NDArray[np.float64]:
     """P(lo1 < X <= hi1, lo2 < Y <= hi2) for standard normals with correlation rho."""
-    value = (
-        bvn_cdf(hi1, hi2, rho) - bvn_cdf(lo1, hi2, rho) - bvn_cdf(hi1, lo2, rho)
-        + bvn_cdf(lo1, lo2, rho)
-    )
+    value = bvn_cdf(hi1, hi2, rho) - bvn_cdf(lo1, hi2, rho) - bvn_cdf(hi1, lo2, rho) + bvn_cdf(lo1, lo2, rho)
     return np.clip(value, 0.0, 1.0)

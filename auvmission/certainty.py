@@ -33,11 +33,11 @@ from auvmission.area import Area
 from auvmission.bvn import bvn_rectangle
 from auvmission.config import MissionConfig
 from auvmission.errors import InputError
+from auvmission.items import Mission
 from auvmission.navigation import InsError, NavigationModel, navigation_model
 from auvmission.pattern import Geometry, to_track_frame
-from auvmission.sensor import Lrc
-from auvmission.items import Mission
 from auvmission.projection import Projection
+from auvmission.sensor import Lrc
 from auvmission.timeline import (
     Timeline,
     build_timeline,
@@ -114,7 +114,7 @@ class CertaintyMap:
     def to_dict(self) -> dict[str, Any]:
         return {
             "observations": self.observations,
-            "cells": int(len(self.probability)),
+            "cells": len(self.probability),
             "cell_m": list(self.workspace.cell_m),
             "mean": self.mean,
             "min_ratio": self.min_ratio,
@@ -141,7 +141,9 @@ def hit_probability(
     return np.clip(p, 0.0, 1.0)
 
 
-def zero_error_covered(looks: Looks, cells: int, intervals: tuple[tuple[float, float], ...]) -> NDArray[np.bool_]:
+def zero_error_covered(
+    looks: Looks, cells: int, intervals: tuple[tuple[float, float], ...]
+) -> NDArray[np.bool_]:
     """Cells some look sees with Y >= D_min when the navigation error is zero."""
     hit = np.zeros(len(looks), bool)
     for lo, hi in intervals:
@@ -158,24 +160,34 @@ def _independent(looks: Looks, p: NDArray[np.float64], cells: int) -> NDArray[np
 
 
 def _pair_intersection(
-    off_a: NDArray[np.float64], s_a: NDArray[np.float64],
-    off_b: NDArray[np.float64], s_b: NDArray[np.float64],
-    rho: NDArray[np.float64], intervals: tuple[tuple[float, float], ...],
+    off_a: NDArray[np.float64],
+    s_a: NDArray[np.float64],
+    off_b: NDArray[np.float64],
+    s_b: NDArray[np.float64],
+    rho: NDArray[np.float64],
+    intervals: tuple[tuple[float, float], ...],
 ) -> NDArray[np.float64]:
     """P(H_a and H_b): the error of look k hits when e_k in [off_k - hi, off_k - lo]."""
     total = np.zeros(len(off_a))
     for lo1, hi1 in intervals:
         for lo2, hi2 in intervals:
             total += bvn_rectangle(
-                (off_a - hi1) / s_a, (off_a - lo1) / s_a,
-                (off_b - hi2) / s_b, (off_b - lo2) / s_b, rho,
+                (off_a - hi1) / s_a,
+                (off_a - lo1) / s_a,
+                (off_b - hi2) / s_b,
+                (off_b - lo2) / s_b,
+                rho,
             )
     return total
 
 
 def _correlated(
-    looks: Looks, p: NDArray[np.float64], sigma: NDArray[np.float64], cells: int,
-    model: NavigationModel, intervals: tuple[tuple[float, float], ...],
+    looks: Looks,
+    p: NDArray[np.float64],
+    sigma: NDArray[np.float64],
+    cells: int,
+    model: NavigationModel,
+    intervals: tuple[tuple[float, float], ...],
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Exact within-dive combination (see the module docstring); returns P and error bound."""
     miss = np.ones(cells)
@@ -205,13 +217,36 @@ def _correlated(
     in_table = rank < width
     group_of = np.repeat(np.arange(n_groups), sizes)
     table[group_of[in_table], rank[in_table]] = idx[in_table]
-    dropped = np.bincount(
-        group_of[~in_table], weights=p[idx[~in_table]], minlength=n_groups
-    ).astype(float)
+    dropped = np.bincount(group_of[~in_table], weights=p[idx[~in_table]], minlength=n_groups).astype(float)
 
     group_miss = 1.0 - p[table[:, 0]]
     group_bound = dropped.copy()
-    multi = np.flatnonzero(sizes >= 2)
+    # Groups of three or more parallel looks under the fix + velocity-bias model: the
+    # latent-variable integral, its quadrature error estimated by halving the nodes.
+    quad = np.zeros(n_groups, bool)
+    big = np.flatnonzero(sizes >= 3)
+    if len(big) and isinstance(model, InsError) and model.random_walk_m2ps == 0.0:
+        full = _full_table(idx, starts, sizes, big, QUAD_MAX_LOOKS)
+        li = np.maximum(full, 0)
+        dots = np.abs((looks.normal[li] * looks.normal[li[:, :1]]).sum(axis=2))
+        parallel = np.all((full < 0) | (dots > 1.0 - 1e-9), axis=1)
+        sel = big[parallel]
+        tables = full[parallel]
+        for chunk in np.array_split(np.arange(len(sel)), max(1, len(sel) // 1024)):
+            if not len(chunk):
+                continue
+            tab = tables[chunk]
+            fine = _latent_quadrature(looks, tab, model, intervals, QUAD_NODES)
+            coarse = _latent_quadrature(looks, tab, model, intervals, QUAD_NODES // 2)
+            target = sel[chunk]
+            group_miss[target] = fine
+            group_bound[target] = np.abs(fine - coarse) + _dropped_beyond(
+                p, idx, starts, sizes, target, QUAD_MAX_LOOKS
+            )
+        quad[sel] = True
+    # Pairs exactly (bivariate normal); larger groups that the integral does not cover
+    # (random walk, bounded model, non-parallel legs) get the bounded pairwise fallback.
+    multi = np.flatnonzero((sizes >= 2) & ~quad)
     if len(multi):
         sub = table[multi]
         pairs = [(a, b) for a in range(width) for b in range(a + 1, width)]
@@ -222,12 +257,18 @@ def _correlated(
             if not len(ok):
                 continue
             la, lb = sub[ok, a], sub[ok, b]
-            cov = model.covariance(looks.t_s[la], looks.tau_s[la], looks.t_s[lb], looks.tau_s[lb],
-                                   looks.dive[la] == looks.dive[lb])
+            cov = model.covariance(
+                looks.t_s[la],
+                looks.tau_s[la],
+                looks.t_s[lb],
+                looks.tau_s[lb],
+                looks.dive[la] == looks.dive[lb],
+            )
             dot = (looks.normal[la] * looks.normal[lb]).sum(axis=1)
             rho = np.clip(dot * cov / (sigma[la] * sigma[lb]), -1.0, 1.0)
-            value = _pair_intersection(looks.offset_m[la], sigma[la], looks.offset_m[lb],
-                                       sigma[lb], rho, intervals)
+            value = _pair_intersection(
+                looks.offset_m[la], sigma[la], looks.offset_m[lb], sigma[lb], rho, intervals
+            )
             value = np.minimum(value, np.minimum(p[la], p[lb]))
             inter[ok, a, b] = inter[ok, b, a] = value
             valid_pair[ok, a, b] = valid_pair[ok, b, a] = True
@@ -243,49 +284,31 @@ def _correlated(
         extra_a = pk - inter[rows, a_best, :]
         extra_b = pk - inter[rows, b_best, :]
         extra = np.minimum(np.minimum(extra_a, extra_b), pair_miss[:, None])
-        others = (sub >= 0)
+        others = sub >= 0
         others[rows, a_best] = False
         others[rows, b_best] = False
-        fallback_bound = np.where(others, np.maximum(extra, 0.0), 0.0).sum(axis=1)
         group_miss[multi] = pair_miss
-        group_bound[multi] += fallback_bound
-        # pairs are exact as computed; larger groups of parallel looks under the fix +
-        # velocity-bias model get the latent-variable integral, with its quadrature error
-        # estimated by halving the nodes
-        big = np.flatnonzero(sizes[multi] >= 3)
-        if len(big) and isinstance(model, InsError) and model.random_walk_m2ps == 0.0:
-            full = _full_table(idx, starts, sizes, multi[big], QUAD_MAX_LOOKS)
-            li = np.maximum(full, 0)
-            dots = np.abs((looks.normal[li] * looks.normal[li[:, :1]]).sum(axis=2))
-            parallel = np.all((full < 0) | (dots > 1.0 - 1e-9), axis=1)
-            sel = big[parallel]
-            if len(sel):
-                rows_sel = multi[sel]
-                for chunk in np.array_split(np.arange(len(sel)), max(1, len(sel) // 512)):
-                    tab = full[parallel][chunk]
-                    fine = _latent_quadrature(looks, tab, model, intervals, QUAD_NODES)
-                    coarse = _latent_quadrature(looks, tab, model, intervals, QUAD_NODES // 2)
-                    target = rows_sel[chunk]
-                    group_miss[target] = fine
-                    group_bound[target] = np.abs(fine - coarse) + _dropped_beyond(
-                        p, idx, starts, sizes, target, QUAD_MAX_LOOKS
-                    )
+        group_bound[multi] += np.where(others, np.maximum(extra, 0.0), 0.0).sum(axis=1)
     with np.errstate(divide="ignore"):
-        log_miss = np.bincount(group_cell, weights=np.log(np.maximum(group_miss, 0.0)),
-                               minlength=cells)
+        log_miss = np.bincount(group_cell, weights=np.log(np.maximum(group_miss, 0.0)), minlength=cells)
     miss = np.where(miss > 0, np.exp(log_miss), 0.0)
     bound = np.bincount(group_cell, weights=group_bound, minlength=cells)
     return 1.0 - miss, np.minimum(bound, miss)
 
 
 #: Gauss-Hermite nodes of the latent-variable integral (its error is estimated with half).
-QUAD_NODES = 64
+QUAD_NODES = 48
 #: Most looks of one cell in one dive entering the latent-variable integral.
-QUAD_MAX_LOOKS = 24
+QUAD_MAX_LOOKS = 12
 
 
-def _full_table(idx: NDArray[np.int64], starts: NDArray[np.int64], sizes: NDArray[np.int64],
-                groups: NDArray[np.int64], width: int) -> NDArray[np.int64]:
+def _full_table(
+    idx: NDArray[np.int64],
+    starts: NDArray[np.int64],
+    sizes: NDArray[np.int64],
+    groups: NDArray[np.int64],
+    width: int,
+) -> NDArray[np.int64]:
     """Look indices of the given groups, padded with -1 to ``width`` (strongest looks first)."""
     width = int(min(width, sizes[groups].max()))
     table = np.full((len(groups), width), -1, np.int64)
@@ -295,8 +318,14 @@ def _full_table(idx: NDArray[np.int64], starts: NDArray[np.int64], sizes: NDArra
     return table
 
 
-def _dropped_beyond(p: NDArray[np.float64], idx: NDArray[np.int64], starts: NDArray[np.int64],
-                    sizes: NDArray[np.int64], groups: NDArray[np.int64], width: int) -> NDArray[np.float64]:
+def _dropped_beyond(
+    p: NDArray[np.float64],
+    idx: NDArray[np.int64],
+    starts: NDArray[np.int64],
+    sizes: NDArray[np.int64],
+    groups: NDArray[np.int64],
+    width: int,
+) -> NDArray[np.float64]:
     """Sum of the hit probabilities of the looks left out of a group beyond ``width``."""
     out = np.zeros(len(groups))
     extra = np.maximum(sizes[groups] - width, 0)
@@ -307,15 +336,18 @@ def _dropped_beyond(p: NDArray[np.float64], idx: NDArray[np.int64], starts: NDAr
 
 
 def _latent_quadrature(
-    looks: Looks, table: NDArray[np.int64], model: InsError,
-    intervals: tuple[tuple[float, float], ...], nodes: int,
+    looks: Looks,
+    table: NDArray[np.int64],
+    model: InsError,
+    intervals: tuple[tuple[float, float], ...],
+    nodes: int,
 ) -> NDArray[np.float64]:
     """P(every look of a group misses) for groups of parallel looks under the fix + velocity-bias
     model, where each look's cross-track error is s_k (X + tau_k B) with X ~ N(0, fix^2) and
     B ~ N(0, drift^2) shared by the dive. Conditional on one of X, B the hit set of the other
     is a union of intervals, whose normal mass is exact; the remaining variable is integrated
     with ``nodes`` Gauss-Hermite nodes (the smoother of the two, chosen per group)."""
-    g_count, width = table.shape
+    g_count, _width = table.shape
     valid = table >= 0
     li = np.maximum(table, 0)
     ref = looks.normal[li[:, 0]]
@@ -346,7 +378,7 @@ def _latent_quadrature(
     lo_s = np.take_along_axis(lo_u, order, 2)
     hi_s = np.take_along_axis(hi_u, order, 2)
     reach = np.maximum.accumulate(hi_s, axis=2)
-    prev = np.concatenate([np.full(reach.shape[:2] + (1,), -np.inf), reach[..., :-1]], axis=2)
+    prev = np.concatenate([np.full((*reach.shape[:2], 1), -np.inf), reach[..., :-1]], axis=2)
     start = np.maximum(lo_s, prev)
     from scipy.special import ndtr
 
@@ -359,8 +391,13 @@ def _latent_quadrature(
 
 
 def _monte_carlo(
-    looks: Looks, cells: int, model: NavigationModel, intervals: tuple[tuple[float, float], ...],
-    samples: int, rng: np.random.Generator, progress: Progress | None,
+    looks: Looks,
+    cells: int,
+    model: NavigationModel,
+    intervals: tuple[tuple[float, float], ...],
+    samples: int,
+    rng: np.random.Generator,
+    progress: Progress | None,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Empirical P(Z >= D_min) over sampled error paths (chunks of samples, vectorised)."""
     hits = np.zeros(cells)
@@ -411,8 +448,12 @@ class Evaluation:
 
 
 def prepare(
-    timeline: Timeline, area_xy: Geometry, config: MissionConfig, *,
-    sonar_mode: str | None = None, angle_deg: float | None = None,
+    timeline: Timeline,
+    area_xy: Geometry,
+    config: MissionConfig,
+    *,
+    sonar_mode: str | None = None,
+    angle_deg: float | None = None,
 ) -> Evaluation:
     """Workspace and looks of a timeline over an area."""
     mode = sonar_mode or config.optimizer.sonar_legs
@@ -434,8 +475,13 @@ def prepare(
 
 
 def certainty_map(
-    evaluation: Evaluation, config: MissionConfig, *, observations: str | None = None,
-    samples: int | None = None, seed: int | None = None, progress: Progress | None = None,
+    evaluation: Evaluation,
+    config: MissionConfig,
+    *,
+    observations: str | None = None,
+    samples: int | None = None,
+    seed: int | None = None,
+    progress: Progress | None = None,
 ) -> CertaintyMap:
     """P(Z >= D_min) over the workspace with the chosen observation model."""
     mode = observations or config.requirements.observations
@@ -459,20 +505,33 @@ def certainty_map(
         bound = stderr
     else:
         raise InputError(f"observations {mode!r} is not correlated, independent or monte-carlo")
-    return CertaintyMap(mode, ws, np.clip(prob, 0.0, 1.0), bound, covered, evaluation.lines_v_m,
-                        config.requirements.certainty, stderr)
+    return CertaintyMap(
+        mode,
+        ws,
+        np.clip(prob, 0.0, 1.0),
+        bound,
+        covered,
+        evaluation.lines_v_m,
+        config.requirements.certainty,
+        stderr,
+    )
 
 
 def evaluate_mission(
-    mission: Mission, area: Area, config: MissionConfig, *, observations: str | None = None,
-    sonar_mode: str | None = None, samples: int | None = None, progress: Progress | None = None,
+    mission: Mission,
+    area: Area,
+    config: MissionConfig,
+    *,
+    observations: str | None = None,
+    sonar_mode: str | None = None,
+    samples: int | None = None,
+    progress: Progress | None = None,
 ) -> tuple[CertaintyMap, Projection, Timeline]:
     """Evaluate any mission over an area: projection, timeline, looks and the certainty map."""
     projection = Projection.for_area(area, crs=config.survey.crs or None)
     timeline = build_timeline(mission, projection, config.vehicle)
     evaluation = prepare(timeline, projection.project(area), config, sonar_mode=sonar_mode)
-    cmap = certainty_map(evaluation, config, observations=observations, samples=samples,
-                         progress=progress)
+    cmap = certainty_map(evaluation, config, observations=observations, samples=samples, progress=progress)
     return cmap, projection, timeline
 
 
@@ -487,8 +546,7 @@ def table_text(cmap: CertaintyMap) -> str:
     ]
     for row in cmap.subareas():
         lines.append(
-            f"{row['index']:7d}  {100 * row['mean']:12.3f}  {row['min_ratio']:8.6f}  "
-            f"{row['spacing_m']:9.3f}"
+            f"{row['index']:7d}  {100 * row['mean']:12.3f}  {row['min_ratio']:8.6f}  {row['spacing_m']:9.3f}"
         )
     bound = float(cmap.error_bound.max()) if len(cmap.error_bound) else 0.0
     if bound > 0:

@@ -9,6 +9,7 @@ AUV with a sidescan sonar.
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 import tomllib
 from dataclasses import dataclass, field
@@ -33,9 +34,7 @@ def _positive(section: str, name: str, value: float, *, allow_zero: bool = False
 
 def _choice(section: str, name: str, value: str, valid: tuple[str, ...]) -> None:
     if value not in valid:
-        raise InputError(
-            f"[{section}] {name} = {value!r} is not valid: use one of {', '.join(valid)}"
-        )
+        raise InputError(f"[{section}] {name} = {value!r} is not valid: use one of {', '.join(valid)}")
 
 
 @dataclass(frozen=True, slots=True)
@@ -56,10 +55,10 @@ class SurveyConfig:
             if self.angle_deg != "auto":
                 raise InputError(
                     f"[survey] angle_deg = {self.angle_deg!r} is not valid: "
-                    "use \"auto\" or degrees clockwise from north"
+                    'use "auto" or degrees clockwise from north'
                 )
         elif not math.isfinite(self.angle_deg):
-            raise InputError("[survey] angle_deg must be a finite number of degrees or \"auto\"")
+            raise InputError('[survey] angle_deg must be a finite number of degrees or "auto"')
         _positive("survey", "spacing_m", self.spacing_m)
         _positive("survey", "edge_offset_m", self.edge_offset_m, allow_zero=True)
         _positive("survey", "run_out_m", self.run_out_m, allow_zero=True)
@@ -83,8 +82,7 @@ class VehicleConfig:
     acceptance_radius_m: float = 2.0
 
     def __post_init__(self) -> None:
-        for name in ("speed_mps", "vertical_speed_mps", "endurance_s", "battery_wh",
-                     "acceptance_radius_m"):
+        for name in ("speed_mps", "vertical_speed_mps", "endurance_s", "battery_wh", "acceptance_radius_m"):
             _positive("vehicle", name, getattr(self, name))
         for name in ("surface_wait_s", "hotel_power_w", "propulsion_power_w"):
             _positive("vehicle", name, getattr(self, name), allow_zero=True)
@@ -133,17 +131,16 @@ class SensorConfig:
         _positive("sensor", "nadir_gap_m", self.nadir_gap_m, allow_zero=True)
         if self.nadir_gap_m >= self.max_range_m:
             raise InputError(
-                f"[sensor] nadir_gap_m = {self.nadir_gap_m} must be below max_range_m = "
-                f"{self.max_range_m}"
+                f"[sensor] nadir_gap_m = {self.nadir_gap_m} must be below max_range_m = {self.max_range_m}"
             )
         if self.lrc == "table":
             if len(self.table) < 2:
                 raise InputError(
-                    "[sensor] lrc = \"table\" needs table = [[range_m, probability], ...] "
+                    '[sensor] lrc = "table" needs table = [[range_m, probability], ...] '
                     "with at least two rows"
                 )
             ranges = [r for r, _ in self.table]
-            if any(b <= a for a, b in zip(ranges, ranges[1:], strict=False)) or ranges[0] < 0:
+            if any(b <= a for a, b in itertools.pairwise(ranges)) or ranges[0] < 0:
                 raise InputError("[sensor] table ranges must start at >= 0 and increase")
             if any(not 0.0 <= p <= 1.0 for _, p in self.table):
                 raise InputError("[sensor] table probabilities must lie in [0, 1]")
@@ -165,9 +162,7 @@ class RequirementsConfig:
         if not 0.0 < self.certainty < 1.0:
             raise InputError(f"[requirements] certainty = {self.certainty} must lie in (0, 1)")
         if not 0.0 <= self.max_min_ratio <= 1.0:
-            raise InputError(
-                f"[requirements] max_min_ratio = {self.max_min_ratio} must lie in [0, 1]"
-            )
+            raise InputError(f"[requirements] max_min_ratio = {self.max_min_ratio} must lie in [0, 1]")
         if self.monte_carlo_samples < 1:
             raise InputError("[requirements] monte_carlo_samples must be >= 1")
         _choice("requirements", "observations", self.observations, OBSERVATION_MODES)
@@ -194,13 +189,9 @@ class OptimizerConfig:
         if self.iterations < 0:
             raise InputError("[optimizer] iterations must be >= 0")
         if len(self.cell_m) != 2 or any(not (v > 0 and math.isfinite(v)) for v in self.cell_m):
-            raise InputError(
-                "[optimizer] cell_m must be [along_track_m, cross_track_m], both > 0"
-            )
+            raise InputError("[optimizer] cell_m must be [along_track_m, cross_track_m], both > 0")
         if not 0.0 < self.min_temperature < self.initial_temperature:
-            raise InputError(
-                "[optimizer] min_temperature must lie in (0, initial_temperature)"
-            )
+            raise InputError("[optimizer] min_temperature must lie in (0, initial_temperature)")
         if not 0.0 < self.cooling < 1.0:
             raise InputError(f"[optimizer] cooling = {self.cooling} must lie in (0, 1)")
         _choice("optimizer", "sonar_legs", self.sonar_legs, SONAR_LEGS)
@@ -244,7 +235,7 @@ def _coerce(section: str, key: str, value: Any, default: Any) -> Any:
         if isinstance(value, str):
             return value
         if isinstance(value, bool) or not isinstance(value, int | float):
-            raise InputError(f"{where} must be \"auto\" or a number of degrees, not {value!r}")
+            raise InputError(f'{where} must be "auto" or a number of degrees, not {value!r}')
         return float(value)
     if isinstance(default, float):
         if isinstance(value, bool) or not isinstance(value, int | float):
@@ -259,8 +250,10 @@ def _coerce(section: str, key: str, value: Any, default: Any) -> Any:
             raise InputError(f"{where} must be a string, not {value!r}")
         return value
     if key == "cell_m":
-        if not isinstance(value, list) or len(value) != 2 or not all(
-            isinstance(v, int | float) and not isinstance(v, bool) for v in value
+        if (
+            not isinstance(value, list)
+            or len(value) != 2
+            or not all(isinstance(v, int | float) and not isinstance(v, bool) for v in value)
         ):
             raise InputError(f"{where} must be [along_track_m, cross_track_m]")
         return (float(value[0]), float(value[1]))
@@ -269,8 +262,10 @@ def _coerce(section: str, key: str, value: Any, default: Any) -> Any:
         if not isinstance(value, list):
             raise InputError(f"{where} must be a list of [range_m, probability] rows")
         for row in value:
-            if not isinstance(row, list) or len(row) != 2 or not all(
-                isinstance(v, int | float) and not isinstance(v, bool) for v in row
+            if (
+                not isinstance(row, list)
+                or len(row) != 2
+                or not all(isinstance(v, int | float) and not isinstance(v, bool) for v in row)
             ):
                 raise InputError(f"{where} rows must be [range_m, probability]")
             rows.append((float(row[0]), float(row[1])))
@@ -283,9 +278,7 @@ def config_from_dict(data: dict[str, Any]) -> MissionConfig:
     sections: dict[str, Any] = {}
     for name, table in data.items():
         if name not in _SECTIONS:
-            raise InputError(
-                f"unknown section [{name}]: the mission file has {', '.join(_SECTIONS)}"
-            )
+            raise InputError(f"unknown section [{name}]: the mission file has {', '.join(_SECTIONS)}")
         if not isinstance(table, dict):
             raise InputError(f"[{name}] must be a table of keys")
         cls = _SECTIONS[name]
@@ -293,9 +286,7 @@ def config_from_dict(data: dict[str, Any]) -> MissionConfig:
         values: dict[str, Any] = {}
         for key, value in table.items():
             if key not in defaults:
-                raise InputError(
-                    f"unknown key [{name}] {key}: valid keys are {', '.join(defaults)}"
-                )
+                raise InputError(f"unknown key [{name}] {key}: valid keys are {', '.join(defaults)}")
             default = cls().__getattribute__(key)
             values[key] = _coerce(name, key, value, default)
         sections[name] = cls(**values)

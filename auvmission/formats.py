@@ -100,9 +100,7 @@ def parse_waypoints(text: str, *, source: str = "mission") -> Mission:
         fields = line.split("\t") if "\t" in line else line.split()
         fields = [f.strip() for f in fields]
         if len(fields) != 12:
-            raise InputError(
-                f"{source}, line {line_no}: expected 12 fields, found {len(fields)}"
-            )
+            raise InputError(f"{source}, line {line_no}: expected 12 fields, found {len(fields)}")
         try:
             seq, _current, frame, command = (int(float(f)) for f in fields[:4])
             p1, p2, p3, p4, lat, lon, alt = (float(f) for f in fields[4:11])
@@ -110,9 +108,7 @@ def parse_waypoints(text: str, *, source: str = "mission") -> Mission:
         except ValueError:
             raise InputError(f"{source}, line {line_no}: a field is not a number") from None
         if seq != len(items):
-            raise InputError(
-                f"{source}, line {line_no}: sequence number {seq}, expected {len(items)}"
-            )
+            raise InputError(f"{source}, line {line_no}: sequence number {seq}, expected {len(items)}")
         values = [p1, p2, p3, p4]
         if any(math.isnan(v) for v in values):
             values = [0.0 if math.isnan(v) else v for v in values]
@@ -218,7 +214,7 @@ def parse_plan(text: str, *, source: str = "mission") -> Mission:
     except json.JSONDecodeError as exc:
         raise InputError(f"{source} is not valid JSON: {exc.msg} at line {exc.lineno}") from None
     if not isinstance(doc, dict) or doc.get("fileType") != "Plan":
-        raise InputError(f"{source}: not a QGroundControl plan (fileType must be \"Plan\")")
+        raise InputError(f'{source}: not a QGroundControl plan (fileType must be "Plan")')
     mission = doc.get("mission")
     if not isinstance(mission, dict):
         raise InputError(f"{source}: the plan has no mission object")
@@ -281,8 +277,7 @@ def parse_geojson_mission(text: str, *, source: str = "mission") -> Mission:
     ]
     if not rows:
         raise InputError(
-            f"{source}: holds no mission items (features with role \"item\", as auvmission "
-            "writes them)"
+            f'{source}: holds no mission items (features with role "item", as auvmission writes them)'
         )
     rows.sort(key=lambda p: p.get("seq", 0))
     items = []
@@ -290,8 +285,12 @@ def parse_geojson_mission(text: str, *, source: str = "mission") -> Mission:
         try:
             items.append(
                 MissionItem(
-                    int(p["command"]), int(p["frame"]), float(p["lat"]), float(p["lon"]),
-                    float(p["alt_m"]), tuple(float(v) for v in p["params"]),  # type: ignore[arg-type]
+                    int(p["command"]),
+                    int(p["frame"]),
+                    float(p["lat"]),
+                    float(p["lon"]),
+                    float(p["alt_m"]),
+                    tuple(float(v) for v in p["params"]),  # type: ignore[arg-type]
                     bool(p.get("autocontinue", True)),
                 )
             )

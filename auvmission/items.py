@@ -38,14 +38,19 @@ FRAME_GLOBAL_TERRAIN_ALT = 10
 FRAME_GLOBAL_TERRAIN_ALT_INT = 11
 
 GLOBAL_FRAMES = frozenset(
-    {FRAME_GLOBAL, FRAME_GLOBAL_RELATIVE_ALT, FRAME_GLOBAL_INT, FRAME_GLOBAL_RELATIVE_ALT_INT,
-     FRAME_GLOBAL_TERRAIN_ALT, FRAME_GLOBAL_TERRAIN_ALT_INT}
+    {
+        FRAME_GLOBAL,
+        FRAME_GLOBAL_RELATIVE_ALT,
+        FRAME_GLOBAL_INT,
+        FRAME_GLOBAL_RELATIVE_ALT_INT,
+        FRAME_GLOBAL_TERRAIN_ALT,
+        FRAME_GLOBAL_TERRAIN_ALT_INT,
+    }
 )
 
 #: Commands that carry a position the vehicle goes to.
 NAV_COMMANDS = frozenset(
-    {NAV_WAYPOINT, NAV_LOITER_UNLIM, NAV_LOITER_TURNS, NAV_LOITER_TIME, NAV_LAND,
-     NAV_SPLINE_WAYPOINT}
+    {NAV_WAYPOINT, NAV_LOITER_UNLIM, NAV_LOITER_TURNS, NAV_LOITER_TIME, NAV_LAND, NAV_SPLINE_WAYPOINT}
 )
 
 COMMAND_NAMES = {
@@ -83,9 +88,7 @@ class MissionItem:
     def __post_init__(self) -> None:
         values = (*self.params, self.lat_deg, self.lon_deg, self.alt_m)
         if len(self.params) != 4 or any(not math.isfinite(v) for v in values):
-            raise InputError(
-                f"mission item {command_name(self.command)} has a non-finite parameter"
-            )
+            raise InputError(f"mission item {command_name(self.command)} has a non-finite parameter")
         if self.frame in GLOBAL_FRAMES and not (
             -90.0 <= self.lat_deg <= 90.0 and -180.0 <= self.lon_deg <= 180.0
         ):
@@ -118,7 +121,11 @@ class Mission:
 def waypoint(lat_deg: float, lon_deg: float, depth_m: float, *, acceptance_m: float) -> MissionItem:
     """A NAV_WAYPOINT at a depth (altitude = -depth, relative to the surface)."""
     return MissionItem(
-        NAV_WAYPOINT, FRAME_GLOBAL_RELATIVE_ALT, lat_deg, lon_deg, -depth_m + 0.0,
+        NAV_WAYPOINT,
+        FRAME_GLOBAL_RELATIVE_ALT,
+        lat_deg,
+        lon_deg,
+        -depth_m + 0.0,
         (0.0, acceptance_m, 0.0, 0.0),
     )
 
@@ -142,13 +149,21 @@ def surfacing_items(
         up = MissionItem(NAV_LAND, FRAME_GLOBAL_RELATIVE_ALT, lat_deg, lon_deg, 0.0)
     elif profile == "generic":
         up = MissionItem(
-            NAV_WAYPOINT, FRAME_GLOBAL_RELATIVE_ALT, lat_deg, lon_deg, 0.0,
+            NAV_WAYPOINT,
+            FRAME_GLOBAL_RELATIVE_ALT,
+            lat_deg,
+            lon_deg,
+            0.0,
             (0.0, acceptance_m, 0.0, 0.0),
         )
     else:
         raise InputError(f"vehicle profile {profile!r} is not one of ardusub, generic")
     hold = MissionItem(
-        NAV_LOITER_TIME, FRAME_GLOBAL_RELATIVE_ALT, lat_deg, lon_deg, 0.0,
+        NAV_LOITER_TIME,
+        FRAME_GLOBAL_RELATIVE_ALT,
+        lat_deg,
+        lon_deg,
+        0.0,
         (float(wait_s), 0.0, 0.0, 0.0),
     )
     down = waypoint(lat_deg, lon_deg, depth_m, acceptance_m=acceptance_m)
@@ -176,13 +191,13 @@ def build_mission(
         MissionItem(DO_CHANGE_SPEED, FRAME_MISSION, params=(1.0, float(speed_mps), -1.0, 0.0))
     ]
     last = len(lat_deg) - 1
-    for i, (lat, lon, depth) in enumerate(zip(lat_deg.tolist(), lon_deg.tolist(), depth_m.tolist(), strict=True)):
+    for i, (lat, lon, depth) in enumerate(
+        zip(lat_deg.tolist(), lon_deg.tolist(), depth_m.tolist(), strict=True)
+    ):
         items.append(waypoint(lat, lon, depth, acceptance_m=acceptance_m))
         if i in surfacing_vertices and i != last:
             items.extend(
-                surfacing_items(
-                    lat, lon, depth, profile=profile, wait_s=wait_s, acceptance_m=acceptance_m
-                )
+                surfacing_items(lat, lon, depth, profile=profile, wait_s=wait_s, acceptance_m=acceptance_m)
             )
     lat, lon = float(lat_deg[last]), float(lon_deg[last])
     if profile == "ardusub":
@@ -190,7 +205,11 @@ def build_mission(
     else:
         items.append(
             MissionItem(
-                NAV_WAYPOINT, FRAME_GLOBAL_RELATIVE_ALT, lat, lon, 0.0,
+                NAV_WAYPOINT,
+                FRAME_GLOBAL_RELATIVE_ALT,
+                lat,
+                lon,
+                0.0,
                 (0.0, acceptance_m, 0.0, 0.0),
             )
         )

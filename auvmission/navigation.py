@@ -41,7 +41,11 @@ class InsError:
         return np.sqrt(self.variance(tau_s))
 
     def covariance(
-        self, t1_s: ArrayLike, tau1_s: ArrayLike, t2_s: ArrayLike, tau2_s: ArrayLike,
+        self,
+        t1_s: ArrayLike,
+        tau1_s: ArrayLike,
+        t2_s: ArrayLike,
+        tau2_s: ArrayLike,
         same_dive: ArrayLike,
     ) -> NDArray[np.float64]:
         """Per-axis covariance of the errors at two instants (absolute times and times since
@@ -55,8 +59,12 @@ class InsError:
         return np.where(np.asarray(same_dive, bool), cov, 0.0)
 
     def sample(
-        self, t_s: NDArray[np.float64], dive: NDArray[np.int64], tau_s: NDArray[np.float64],
-        runs: int, rng: np.random.Generator,
+        self,
+        t_s: NDArray[np.float64],
+        dive: NDArray[np.int64],
+        tau_s: NDArray[np.float64],
+        runs: int,
+        rng: np.random.Generator,
     ) -> NDArray[np.float64]:
         """Error samples of shape (runs, len(t), 2) at instants sorted by time.
 
@@ -71,9 +79,10 @@ class InsError:
         if self.random_walk_m2ps > 0 and n:
             first = np.r_[True, dive[1:] != dive[:-1]]
             dtau = np.where(first, tau_s, np.diff(tau_s, prepend=0.0))
-            steps = rng.normal(0.0, 1.0, (runs, n, 2)) * np.sqrt(
-                self.random_walk_m2ps * np.maximum(dtau, 0.0)
-            )[None, :, None]
+            steps = (
+                rng.normal(0.0, 1.0, (runs, n, 2))
+                * np.sqrt(self.random_walk_m2ps * np.maximum(dtau, 0.0))[None, :, None]
+            )
             walk = np.cumsum(steps, axis=1)
             # restart the walk at each dive: subtract the cumulative value before the dive
             starts = np.flatnonzero(first)
@@ -100,15 +109,23 @@ class LblError:
         return np.sqrt(self.variance(tau_s))
 
     def covariance(
-        self, t1_s: ArrayLike, tau1_s: ArrayLike, t2_s: ArrayLike, tau2_s: ArrayLike,
+        self,
+        t1_s: ArrayLike,
+        tau1_s: ArrayLike,
+        t2_s: ArrayLike,
+        tau2_s: ArrayLike,
         same_dive: ArrayLike,
     ) -> NDArray[np.float64]:
         dt = np.abs(np.asarray(t1_s, float) - np.asarray(t2_s, float))
         return self.sigma_m**2 * np.exp(-dt / self.correlation_time_s)
 
     def sample(
-        self, t_s: NDArray[np.float64], dive: NDArray[np.int64], tau_s: NDArray[np.float64],
-        runs: int, rng: np.random.Generator,
+        self,
+        t_s: NDArray[np.float64],
+        dive: NDArray[np.int64],
+        tau_s: NDArray[np.float64],
+        runs: int,
+        rng: np.random.Generator,
     ) -> NDArray[np.float64]:
         n = len(t_s)
         out = np.empty((runs, n, 2))

@@ -9,6 +9,7 @@ cells and connecting legs are routed inside the area.
 from __future__ import annotations
 
 import heapq
+import itertools
 import math
 from dataclasses import dataclass
 from functools import cached_property
@@ -65,7 +66,7 @@ def auto_angle(area_xy: Geometry, *, spacing_m: float, edge_offset_m: float) -> 
     """
     hull = np.asarray(area_xy.convex_hull.exterior.coords)
     best: tuple[int, float, float] | None = None
-    for (x0, y0), (x1, y1) in zip(hull[:-1], hull[1:], strict=True):
+    for (x0, y0), (x1, y1) in itertools.pairwise(hull):
         if math.hypot(x1 - x0, y1 - y0) < 1e-9:
             continue
         heading = math.degrees(math.atan2(x1 - x0, y1 - y0)) % 180.0
@@ -84,7 +85,7 @@ def _line_count(width_m: float, spacing_m: float, edge_offset_m: float) -> int:
     if usable < -1e-9:
         return 0
     # A relative slack of 1e-6 absorbs projection rounding (a 45 m spacing may be 45 um wide).
-    return int(math.ceil(max(usable, 0.0) / spacing_m - 1e-6)) + 1
+    return math.ceil(max(usable, 0.0) / spacing_m - 1e-6) + 1
 
 
 def uniform_offsets(
@@ -321,9 +322,7 @@ def lawnmower(
             "the area is too small for one transect: no sweep line crosses it for at least "
             f"{MIN_TRANSECT_M} m"
         )
-    holes = shapely.union_all(
-        [Polygon(r) for p in getattr(area_xy, "geoms", [area_xy]) for r in p.interiors]
-    )
+    holes = shapely.union_all([Polygon(r) for p in getattr(area_xy, "geoms", [area_xy]) for r in p.interiors])
     router = _Router(area_xy, margin_m=run_out_m)
     sx, sy = _CORNER_SIGNS[start_corner]
     along, right = heading_vectors(angle_deg)
@@ -342,7 +341,9 @@ def lawnmower(
             b = u1 + run_out_m
         return a, b
 
-    def cell_options(cell: list[tuple[int, float, float]]) -> list[list[tuple[tuple[float, float], tuple[float, float], int]]]:
+    def cell_options(
+        cell: list[tuple[int, float, float]],
+    ) -> list[list[tuple[tuple[float, float], tuple[float, float], int]]]:
         options = []
         for rows in (cell, cell[::-1]):
             for first_forward in (True, False):

@@ -35,10 +35,24 @@ def certainty_png(path: str | Path, cmap: CertaintyMap, *, title: str = "") -> N
     nu, nv = grid.shape
     extent = (v0 - v0, nv * ws.cell_m[1], u0 - u0, nu * ws.cell_m[0])
     fig, ax = plt.subplots(figsize=(6, 6), dpi=110)
-    image = ax.imshow(grid, origin="lower", extent=extent, vmin=0, vmax=1, cmap="viridis",
-                      aspect="equal", interpolation="nearest")
-    ax.contour(np.linspace(0, nv * ws.cell_m[1], nv), np.linspace(0, nu * ws.cell_m[0], nu),
-               np.nan_to_num(grid, nan=1.0), levels=[cmap.certainty], colors="red", linewidths=0.6)
+    image = ax.imshow(
+        grid,
+        origin="lower",
+        extent=extent,
+        vmin=0,
+        vmax=1,
+        cmap="viridis",
+        aspect="equal",
+        interpolation="nearest",
+    )
+    ax.contour(
+        np.linspace(0, nv * ws.cell_m[1], nv),
+        np.linspace(0, nu * ws.cell_m[0], nu),
+        np.nan_to_num(grid, nan=1.0),
+        levels=[cmap.certainty],
+        colors="red",
+        linewidths=0.6,
+    )
     fig.colorbar(image, ax=ax, label="P(Z >= Dmin)")
     ax.set_xlabel("cross-track (m)")
     ax.set_ylabel("along-track (m)")
@@ -49,8 +63,14 @@ def certainty_png(path: str | Path, cmap: CertaintyMap, *, title: str = "") -> N
     atomic_write_bytes(path, buffer.getvalue())
 
 
-def sigma_png(path: str | Path, t_s: NDArray[np.float64], sigma_m: NDArray[np.float64],
-              fixes_s: NDArray[np.float64], *, max_sigma_m: float) -> None:
+def sigma_png(
+    path: str | Path,
+    t_s: NDArray[np.float64],
+    sigma_m: NDArray[np.float64],
+    fixes_s: NDArray[np.float64],
+    *,
+    max_sigma_m: float,
+) -> None:
     """Localisation error along the mission with the surfacings (like the paper's figure 7)."""
     import matplotlib
 

@@ -53,14 +53,24 @@ class Plan:
 
     def with_pattern(self, pattern: Pattern, surfacing_vertices: tuple[int, ...] = ()) -> Plan:
         return Plan(
-            self.area, self.area_xy, self.projection, pattern, self.config, surfacing_vertices,
+            self.area,
+            self.area_xy,
+            self.projection,
+            pattern,
+            self.config,
+            surfacing_vertices,
             None,
         )
 
     def with_surfacings(self, surfacing_vertices: tuple[int, ...]) -> Plan:
         return Plan(
-            self.area, self.area_xy, self.projection, self.pattern, self.config,
-            tuple(sorted(set(surfacing_vertices))), self.depths_m,
+            self.area,
+            self.area_xy,
+            self.projection,
+            self.pattern,
+            self.config,
+            tuple(sorted(set(surfacing_vertices))),
+            self.depths_m,
         )
 
 
@@ -78,10 +88,6 @@ def initial_plan(area: Area, config: MissionConfig) -> Plan:
     projection = Projection.for_area(area, crs=survey.crs or None)
     area_xy = projection.project(area)
     angle = transect_angle(area_xy, config)
-    offsets = uniform_offsets(
-        area_xy, angle, spacing_m=survey.spacing_m, edge_offset_m=survey.edge_offset_m
-    )
-    pattern = lawnmower(
-        area_xy, angle, offsets, run_out_m=survey.run_out_m, start_corner=survey.start_corner
-    )
+    offsets = uniform_offsets(area_xy, angle, spacing_m=survey.spacing_m, edge_offset_m=survey.edge_offset_m)
+    pattern = lawnmower(area_xy, angle, offsets, run_out_m=survey.run_out_m, start_corner=survey.start_corner)
     return Plan(area, area_xy, projection, pattern, config)

@@ -30,7 +30,7 @@ def utm_epsg(lon_deg: float, lat_deg: float) -> int:
     >>> utm_epsg(-58.4, -34.6)
     32721
     """
-    zone = int(math.floor((lon_deg + 180.0) / 6.0)) % 60 + 1
+    zone = math.floor((lon_deg + 180.0) / 6.0) % 60 + 1
     return (32600 if lat_deg >= 0 else 32700) + zone
 
 
@@ -76,7 +76,9 @@ class Projection:
             )
         return cls.from_crs(f"EPSG:{epsg}")
 
-    def to_xy(self, lon_deg: ArrayLike, lat_deg: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    def to_xy(
+        self, lon_deg: ArrayLike, lat_deg: ArrayLike
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Geographic (lon, lat) degrees to projected (x, y) metres."""
         x, y = self._forward.transform(np.asarray(lon_deg, float), np.asarray(lat_deg, float))
         return np.asarray(x, float), np.asarray(y, float)
@@ -92,6 +94,4 @@ class Projection:
 
     def unproject(self, geometry: shapely.Geometry) -> shapely.Geometry:
         """A shapely geometry in (x, y) back to (lon, lat)."""
-        return shapely.transform(
-            geometry, lambda c: np.column_stack(self.to_lonlat(c[:, 0], c[:, 1]))
-        )
+        return shapely.transform(geometry, lambda c: np.column_stack(self.to_lonlat(c[:, 0], c[:, 1])))

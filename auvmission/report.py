@@ -93,8 +93,13 @@ def plan_geojson(plan: Plan, mission: Mission, timeline: Timeline) -> dict[str, 
                     "type": "LineString",
                     "coordinates": lonlat(np.array([tr.start_xy, tr.end_xy])),
                 },
-                "properties": {"role": "transect", "index": index, "line": tr.line,
-                               "cell": tr.cell, "length_m": round(tr.length_m, 3)},
+                "properties": {
+                    "role": "transect",
+                    "index": index,
+                    "line": tr.line,
+                    "cell": tr.cell,
+                    "length_m": round(tr.length_m, 3),
+                },
             }
         )
     for row, xy in zip(surfacing_rows(plan, timeline), timeline.fix_xy[1:], strict=True):
@@ -102,8 +107,7 @@ def plan_geojson(plan: Plan, mission: Mission, timeline: Timeline) -> dict[str, 
             {
                 "type": "Feature",
                 "geometry": {"type": "Point", "coordinates": lonlat(xy[None])[0]},
-                "properties": {"role": "surfacing", "index": row["index"],
-                               "fix_time_s": row["fix_time_s"]},
+                "properties": {"role": "surfacing", "index": row["index"], "fix_time_s": row["fix_time_s"]},
             }
         )
     features.extend(item_features(mission))

@@ -99,7 +99,8 @@ class Lrc:
         intervals: list[tuple[float, float]] = []
         start = knots[0] if values[0] >= dmin else None
         for (r0, v0), (r1, v1) in zip(
-            zip(knots[:-1], values[:-1], strict=True), zip(knots[1:], values[1:], strict=True),
+            zip(knots[:-1], values[:-1], strict=True),
+            zip(knots[1:], values[1:], strict=True),
             strict=True,
         ):
             if start is None and v1 >= dmin:
@@ -157,9 +158,7 @@ class Lrc:
 
     def detection_atom_zero(self, mu_m: float, sigma_m: float) -> float:
         """P(Y = 0): the normal mass outside [-max_range, max_range] and inside the nadir gap."""
-        outside = 1.0 - interval_probability(
-            ((-self.max_range_m, self.max_range_m),), mu_m, sigma_m
-        )
+        outside = 1.0 - interval_probability(((-self.max_range_m, self.max_range_m),), mu_m, sigma_m)
         gap = interval_probability(((-self.nadir_gap_m, self.nadir_gap_m),), mu_m, sigma_m)
         return float(outside + gap)
 

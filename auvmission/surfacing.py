@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 from auvmission.navigation import NavigationModel, navigation_model
 from auvmission.plan import Plan
 from auvmission.projection import AuvMissionWarning
-from auvmission.timeline import Timeline, mean_sigma_m, sonar_legs, vertex_times_s  # noqa: F401
+from auvmission.timeline import Timeline, mean_sigma_m, sonar_legs, vertex_times_s
 
 #: Items that a surfacing manoeuvre adds after its vertex's waypoint.
 ITEMS_PER_SURFACING = 3
@@ -46,7 +46,11 @@ def last_look_tau_s(timeline: Timeline, half_cell_m: float) -> NDArray[np.float6
 
 
 def sonar_sigma_violations(
-    timeline: Timeline, model: NavigationModel, max_sigma_m: float, *, mode: str = "parallel",
+    timeline: Timeline,
+    model: NavigationModel,
+    max_sigma_m: float,
+    *,
+    mode: str = "parallel",
     half_cell_m: float = 0.0,
 ) -> NDArray[np.int64]:
     """Indices of sonar segments whose last cell look sees sigma above ``max_sigma_m``."""
@@ -75,7 +79,8 @@ def greedy_surfacing_result(plan: Plan) -> SurfacingResult:
     if model.sigma(0.0) > max_sigma:
         warnings.warn(
             f"fix_sigma_m exceeds max_sigma_m = {max_sigma}: no surfacing can meet V_max",
-            AuvMissionWarning, stacklevel=2,
+            AuvMissionWarning,
+            stacklevel=2,
         )
         return SurfacingResult((), ())
     pattern = plan.pattern
@@ -98,7 +103,8 @@ def greedy_surfacing_result(plan: Plan) -> SurfacingResult:
         last_fix_time = timeline.fix_time_s[timeline.dive[k]]
         # vertices reached after the last fix and no later than the start of the violating leg
         candidates = [
-            v for v in range(1, n - 1)
+            v
+            for v in range(1, n - 1)
             if last_fix_time < times[v] <= timeline.t0_s[k] + 1e-9 and v not in surfacings
         ]
         start_candidates = [v for v in candidates if v in starts]
@@ -122,13 +128,15 @@ def greedy_surfacing_result(plan: Plan) -> SurfacingResult:
         warnings.warn(
             f"transect(s) {', '.join(str(t + 1) for t in sorted(too_long))} alone take longer "
             f"than max_sigma_m = {max_sigma} m allows; surfacing at the vertex before the crossing",
-            AuvMissionWarning, stacklevel=2,
+            AuvMissionWarning,
+            stacklevel=2,
         )
     return SurfacingResult(tuple(surfacings), tuple(sorted(too_long)))
 
 
-def _leg_from(v: int, timeline: Timeline, times: NDArray[np.float64], k: int,
-              model: NavigationModel, max_sigma: float) -> bool:
+def _leg_from(
+    v: int, timeline: Timeline, times: NDArray[np.float64], k: int, model: NavigationModel, max_sigma: float
+) -> bool:
     """Whether a fix at vertex v still leaves segment k over the limit (the transect is too long)."""
     # after the manoeuvre the error restarts; the descent costs the same as at the start
     remaining = timeline.t1_s[k] - times[v] - 1e-9

@@ -231,8 +231,10 @@ def dominant_heading_deg(timeline: Timeline, mask: NDArray[np.bool_] | None = No
     centre = bins[int(np.argmax(score))]
     near = np.abs((heading - centre + 90.0) % 180.0 - 90.0) <= PARALLEL_TOLERANCE_DEG
     doubled = np.radians(2.0 * heading[near])
-    mean = np.degrees(np.arctan2((weight[near] * np.sin(doubled)).sum(),
-                                 (weight[near] * np.cos(doubled)).sum())) / 2.0
+    mean = (
+        np.degrees(np.arctan2((weight[near] * np.sin(doubled)).sum(), (weight[near] * np.cos(doubled)).sum()))
+        / 2.0
+    )
     return float(mean % 180.0)
 
 

@@ -133,8 +133,15 @@ def find_looks(
         parts.append((cells, np.full(len(cells), leg), d[keep], frac))
     if not parts:
         empty = np.empty(0)
-        return Looks(np.empty(0, np.int64), np.empty(0, np.int64), empty, empty, empty,
-                     np.empty(0, np.int64), np.empty((0, 2)))
+        return Looks(
+            np.empty(0, np.int64),
+            np.empty(0, np.int64),
+            empty,
+            empty,
+            empty,
+            np.empty(0, np.int64),
+            np.empty((0, 2)),
+        )
     cell = np.concatenate([p[0] for p in parts])
     leg = np.concatenate([p[1] for p in parts])
     offset = np.concatenate([p[2] for p in parts])
@@ -146,5 +153,4 @@ def find_looks(
     direction /= np.hypot(direction[:, 0], direction[:, 1])[:, None]
     normal = np.column_stack([direction[:, 1], -direction[:, 0]])
     order = np.lexsort((t, cell))
-    return Looks(cell[order], leg[order], offset[order], t[order], tau[order], dive[order],
-                 normal[order])
+    return Looks(cell[order], leg[order], offset[order], t[order], tau[order], dive[order], normal[order])

@@ -28,22 +28,37 @@ from cli.main import (
 @main.command()
 @click.argument("area_path", metavar="AREA", type=click.Path(dir_okay=False, path_type=Path))
 @config_option
-@click.option("-o", "--output", "out_dir", type=click.Path(file_okay=False, path_type=Path),
-              help="Output folder (default ./<area stem>-mission/).")
+@click.option(
+    "-o",
+    "--output",
+    "out_dir",
+    type=click.Path(file_okay=False, path_type=Path),
+    help="Output folder (default ./<area stem>-mission/).",
+)
 @click.option("--no-optimize", is_flag=True, help="Keep the uniform spacing (no annealing).")
 @json_option
 @handle_errors
-def plan(area_path: Path, config_path: Path | None, out_dir: Path | None, no_optimize: bool,
-         as_json: bool) -> None:
+def plan(
+    area_path: Path, config_path: Path | None, out_dir: Path | None, no_optimize: bool, as_json: bool
+) -> None:
     """Plan a survey of AREA and write mission.waypoints, mission.plan, mission.geojson and
     report.json."""
     config = load_config(config_path)
     area = read_area(area_path)
-    the_plan = initial_plan(area, config)
-    the_plan = the_plan.with_surfacings(greedy_surfacings(the_plan))
+    from auvmission.certainty import certainty_map, prepare, table_text
+    from auvmission.navigation import navigation_model
+    from auvmission.pictures import certainty_png, sigma_png
+    from auvmission.timeline import sigma_profile
+
+    first = initial_plan(area, config)
+    the_plan = first.with_surfacings(greedy_surfacings(first))
     mission = the_plan.mission()
     timeline = the_plan.timeline()
-    summary = report.plan_report(the_plan, mission, timeline)
+    initial = certainty_map(prepare(first.timeline(), first.area_xy, config), config)
+    final = certainty_map(prepare(timeline, the_plan.area_xy, config), config)
+    summary = report.plan_report(
+        the_plan, mission, timeline, initial=initial.to_dict(), certainty=final.to_dict()
+    )
     out_dir = out_dir or Path(f"{area_path.stem}-mission")
     speed = config.vehicle.speed_mps
     files = {
@@ -54,6 +69,16 @@ def plan(area_path: Path, config_path: Path | None, out_dir: Path | None, no_opt
     }
     for name, text in files.items():
         formats.atomic_write_text(out_dir / name, text)
+    certainty_png(out_dir / "certainty.png", final)
+    t, sigma = sigma_profile(timeline, navigation_model(config.navigation))
+    sigma_png(out_dir / "sigma.png", t, sigma, timeline.fix_time_s, max_sigma_m=config.navigation.max_sigma_m)
+    if not summary["feasibility"]["feasible"]:
+        click.echo("Warning: the mission exceeds the vehicle's time or energy budget", err=True)
+    if not as_json:
+        click.echo("Before surfacings (table 1):")
+        click.echo(table_text(initial))
+        click.echo("Planned mission:")
+        click.echo(table_text(final))
     if as_json:
         emit_json(summary)
     else:
@@ -84,8 +109,11 @@ def info(mission_path: Path, config_path: Path | None, as_json: bool) -> None:
     home = mission.home
     projection = Projection.from_crs(_utm_for(home.lon_deg, home.lat_deg))
     timeline = build_timeline(mission, projection, config.vehicle)
-    summary = {"file": str(mission_path), "home": {"lat": home.lat_deg, "lon": home.lon_deg},
-               **report.mission_summary(mission, timeline, config)}
+    summary = {
+        "file": str(mission_path),
+        "home": {"lat": home.lat_deg, "lon": home.lon_deg},
+        **report.mission_summary(mission, timeline, config),
+    }
     commands: dict[str, int] = {}
     from auvmission.items import command_name
 
@@ -117,16 +145,19 @@ def _utm_for(lon: float, lat: float) -> str:
 @main.command()
 @click.argument("in_path", metavar="IN", type=click.Path(dir_okay=False, path_type=Path))
 @click.argument("out_path", metavar="OUT", type=click.Path(dir_okay=False, path_type=Path))
-@click.option("--speed", "speed_mps", type=float, default=None,
-              help="Cruise speed written in a .plan (default: the mission's DO_CHANGE_SPEED).")
+@click.option(
+    "--speed",
+    "speed_mps",
+    type=float,
+    default=None,
+    help="Cruise speed written in a .plan (default: the mission's DO_CHANGE_SPEED).",
+)
 @handle_errors
 def convert(in_path: Path, out_path: Path, speed_mps: float | None) -> None:
     """Convert a mission between .waypoints, .plan and .geojson."""
     mission = read_mission(in_path)
     if out_path.suffix.lower() not in formats.MISSION_SUFFIXES:
-        raise DomainError(
-            f"{out_path} has an unknown type: use one of {', '.join(formats.MISSION_SUFFIXES)}"
-        )
+        raise DomainError(f"{out_path} has an unknown type: use one of {', '.join(formats.MISSION_SUFFIXES)}")
     if speed_mps is None:
         speeds = [it.params[1] for it in mission.items if it.command == 178 and it.params[1] > 0]
         speed_mps = speeds[0] if speeds else load_config(None).vehicle.speed_mps
@@ -136,21 +167,47 @@ def convert(in_path: Path, out_path: Path, speed_mps: float | None) -> None:
 
 @main.command()
 @click.argument("mission_path", metavar="MISSION", type=click.Path(dir_okay=False, path_type=Path))
-@click.option("--area", "area_path", required=True, type=click.Path(dir_okay=False, path_type=Path),
-              help="The survey area the mission should cover.")
+@click.option(
+    "--area",
+    "area_path",
+    required=True,
+    type=click.Path(dir_okay=False, path_type=Path),
+    help="The survey area the mission should cover.",
+)
 @config_option
-@click.option("--observations", type=click.Choice(["correlated", "independent", "monte-carlo"]),
-              default=None, help="How looks combine (default: the mission file's).")
-@click.option("--sonar-legs", "sonar_mode", type=click.Choice(["parallel", "all"]), default=None,
-              help="Which legs carry sonar data (default: parallel to the transects).")
+@click.option(
+    "--observations",
+    type=click.Choice(["correlated", "independent", "monte-carlo"]),
+    default=None,
+    help="How looks combine (default: the mission file's).",
+)
+@click.option(
+    "--sonar-legs",
+    "sonar_mode",
+    type=click.Choice(["parallel", "all"]),
+    default=None,
+    help="Which legs carry sonar data (default: parallel to the transects).",
+)
 @click.option("--samples", type=int, default=None, help="Samples of the monte-carlo model.")
-@click.option("-o", "--output", "out_dir", type=click.Path(file_okay=False, path_type=Path),
-              help="Write certainty.png and certainty.asc/.prj here.")
+@click.option(
+    "-o",
+    "--output",
+    "out_dir",
+    type=click.Path(file_okay=False, path_type=Path),
+    help="Write certainty.png and certainty.asc/.prj here.",
+)
 @json_option
 @handle_errors
-def evaluate(mission_path: Path, area_path: Path, config_path: Path | None,
-             observations: str | None, sonar_mode: str | None, samples: int | None,
-             out_dir: Path | None, as_json: bool) -> None:
+def evaluate(
+    mission_path: Path,
+    area_path: Path,
+    config_path: Path | None,
+    observations: str | None,
+    sonar_mode: str | None,
+    samples: int | None,
+    out_dir: Path | None,
+    as_json: bool,
+) -> None:
     """Certainty map P(Z >= Dmin) of any MISSION over AREA (paper section 4.1)."""
     from auvmission.certainty import evaluate_mission, table_text
     from auvmission.pictures import certainty_png, write_ascii_grid
@@ -160,8 +217,13 @@ def evaluate(mission_path: Path, area_path: Path, config_path: Path | None,
     area = read_area(area_path)
     with progress_bar("Monte Carlo") as bar:
         cmap, projection, _ = evaluate_mission(
-            mission, area, config, observations=observations, sonar_mode=sonar_mode,
-            samples=samples, progress=bar,
+            mission,
+            area,
+            config,
+            observations=observations,
+            sonar_mode=sonar_mode,
+            samples=samples,
+            progress=bar,
         )
     if out_dir is not None:
         certainty_png(out_dir / "certainty.png", cmap)

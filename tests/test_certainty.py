@@ -1,5 +1,7 @@
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 from scipy.stats import multivariate_normal
@@ -8,7 +10,7 @@ from shapely.geometry import box
 from auvmission.bvn import bvn_cdf, bvn_rectangle
 from auvmission.certainty import certainty_map, prepare
 from auvmission.config import MissionConfig
-from auvmission.items import FRAME_GLOBAL, Mission, MissionItem, build_mission
+from auvmission.items import Mission, build_mission
 from auvmission.projection import Projection
 from auvmission.sensor import Lrc
 from auvmission.timeline import build_timeline
@@ -41,8 +43,10 @@ def test_pdf_of_y_integrates_to_one_and_matches_histogram() -> None:
     # integrate in pieces: the density piles up near y = 1 (short ranges); below 10 m
     # (y > 1 - 1e-9, mass 3e-7 here) it is beyond double precision
     knots = lrc(np.array([50.0, 40.0, 30.0, 25.0, 20.0, 15.0, 12.0, 10.0]))
-    mass = sum(quad(lambda v: float(lrc.detection_pdf(v, mu, sigma)), a, b, limit=400)[0]
-               for a, b in zip(knots[:-1], knots[1:], strict=True))
+    mass = sum(
+        quad(lambda v: float(lrc.detection_pdf(v, mu, sigma)), a, b, limit=400)[0]
+        for a, b in itertools.pairwise(knots)
+    )
     total = mass + lrc.detection_atom_zero(mu, sigma)
     assert total == pytest.approx(1.0, abs=1e-5)
     rng = np.random.default_rng(0)
@@ -50,16 +54,23 @@ def test_pdf_of_y_integrates_to_one_and_matches_histogram() -> None:
     counts, edges = np.histogram(samples[samples > 0], bins=20, range=(lrc(50.0), lrc(20.0)))
     density = counts / len(samples) / np.diff(edges)
     centres = (edges[:-1] + edges[1:]) / 2
-    expected = np.array([np.trapezoid(lrc.detection_pdf(np.linspace(a, b, 2001), mu, sigma),
-                                      np.linspace(a, b, 2001)) / (b - a)
-                         for a, b in zip(edges[:-1], edges[1:], strict=True)])
+    expected = np.array(
+        [
+            np.trapezoid(lrc.detection_pdf(np.linspace(a, b, 2001), mu, sigma), np.linspace(a, b, 2001))
+            / (b - a)
+            for a, b in itertools.pairwise(edges)
+        ]
+    )
     assert np.allclose(density, expected, rtol=0.05, atol=0.02), (centres, density, expected)
 
 
 def test_cdf_matches_samples_for_each_lrc() -> None:
     rng = np.random.default_rng(1)
-    for lrc in (Lrc("inverse-cube", 50, 0, 2072.33), Lrc("definite-range", 40, 3),
-                Lrc("table", 60, 0, 0, (0, 10, 20, 40, 60), (1, 1, 0.95, 0.5, 0))):
+    for lrc in (
+        Lrc("inverse-cube", 50, 0, 2072.33),
+        Lrc("definite-range", 40, 3),
+        Lrc("table", 60, 0, 0, (0, 10, 20, 40, 60), (1, 1, 0.95, 0.5, 0)),
+    ):
         r = rng.normal(20, 10, 200_000)
         for y in (0.3, 0.9):
             empirical = (lrc(r) <= y).mean()
@@ -72,8 +83,9 @@ PROJ = Projection.from_crs("EPSG:32629")
 ORIGIN = (500_000.0, 4_560_000.0)
 
 
-def _mission(lines_x: list[float], *, surf_before: set[int] = frozenset(), length: float = 300.0,
-             speed: float = 2.0) -> tuple[Mission, object]:
+def _mission(
+    lines_x: list[float], *, surf_before: set[int] = frozenset(), length: float = 300.0, speed: float = 2.0
+) -> tuple[Mission, object]:
     """Transects north-south at easting offsets, alternating, optional fixes before some."""
     xs, ys, starts = [], [], []
     for k, x in enumerate(lines_x):
@@ -83,10 +95,17 @@ def _mission(lines_x: list[float], *, surf_before: set[int] = frozenset(), lengt
         ys += [y0, y1]
     lon, lat = PROJ.to_lonlat(np.array(xs) + ORIGIN[0], np.array(ys) + ORIGIN[1])
     surf = {starts[k] - 1 for k in surf_before}
-    mission = build_mission(lat, lon, np.full(len(xs), 20.0), surf, speed_mps=speed,
-                            profile="ardusub", wait_s=60.0, acceptance_m=2.0)
-    area = box(ORIGIN[0] + min(lines_x) - 20, ORIGIN[1], ORIGIN[0] + max(lines_x) + 20,
-               ORIGIN[1] + length)
+    mission = build_mission(
+        lat,
+        lon,
+        np.full(len(xs), 20.0),
+        surf,
+        speed_mps=speed,
+        profile="ardusub",
+        wait_s=60.0,
+        acceptance_m=2.0,
+    )
+    area = box(ORIGIN[0] + min(lines_x) - 20, ORIGIN[1], ORIGIN[0] + max(lines_x) + 20, ORIGIN[1] + length)
     return mission, area
 
 
@@ -101,8 +120,10 @@ def _config(**nav) -> MissionConfig:
 def _maps(mission, area, cfg, samples=6000):
     tl = build_timeline(mission, PROJ, cfg.vehicle)
     ev = prepare(tl, area, cfg)
-    out = {m: certainty_map(ev, cfg, observations=m, samples=samples, seed=3)
-           for m in ("independent", "correlated", "monte-carlo")}
+    out = {
+        m: certainty_map(ev, cfg, observations=m, samples=samples, seed=3)
+        for m in ("independent", "correlated", "monte-carlo")
+    }
     return out, tl
 
 

@@ -4,7 +4,6 @@ import json
 from pathlib import Path
 
 import pytest
-from auvmission.surfacing import greedy_surfacings
 from pymavlink import mavwp
 
 from auvmission.area import read_area
@@ -19,6 +18,7 @@ from auvmission.formats import (
     write_mission,
 )
 from auvmission.plan import initial_plan
+from auvmission.surfacing import greedy_surfacings
 
 
 @pytest.fixture

@@ -42,8 +42,10 @@ def test_transects_and_transits_stay_inside_and_outside_holes(seed: int, holes: 
 
 
 def test_bay_with_island_has_several_cells() -> None:
-    bay = Polygon([(0, 0), (1200, 0), (1200, 900), (800, 900), (700, 450), (500, 450),
-                   (400, 900), (0, 900)], [[(900, 200), (1050, 250), (1000, 400), (880, 350)]])
+    bay = Polygon(
+        [(0, 0), (1200, 0), (1200, 900), (800, 900), (700, 450), (500, 450), (400, 900), (0, 900)],
+        [[(900, 200), (1050, 250), (1000, 400), (880, 350)]],
+    )
     pattern = lawnmower(bay, 0.0, uniform_offsets(bay, 0.0, spacing_m=30, edge_offset_m=5))
     assert len({t.cell for t in pattern.transects}) >= 3
     assert bay.buffer(1e-2).covers(LineString(pattern.path_xy))
@@ -84,8 +86,9 @@ def test_too_small_area_is_refused() -> None:
 )
 def test_start_corner(corner: str, expect: tuple[float, float]) -> None:
     area = box(0, 0, 500, 400)
-    pattern = lawnmower(area, 90.0, uniform_offsets(area, 90.0, spacing_m=50, edge_offset_m=5),
-                        start_corner=corner)
+    pattern = lawnmower(
+        area, 90.0, uniform_offsets(area, 90.0, spacing_m=50, edge_offset_m=5), start_corner=corner
+    )
     assert np.allclose(pattern.path_xy[0], expect, atol=1e-6)
 
 

@@ -26,8 +26,13 @@ def test_round_trip_within_a_millimetre(lon: float, lat: float) -> None:
 
 @pytest.mark.parametrize(
     ("lon", "lat", "epsg"),
-    [(-8.76, 41.2, 32629), (-54.9, -34.99, 32721), (3.0, 0.5, 32631), (179.99, 10, 32660),
-     (-180.0, -10, 32701)],
+    [
+        (-8.76, 41.2, 32629),
+        (-54.9, -34.99, 32721),
+        (3.0, 0.5, 32631),
+        (179.99, 10, 32660),
+        (-180.0, -10, 32701),
+    ],
     ids=["leixoes", "uruguay", "equator", "east-edge", "west-edge"],
 )
 def test_utm_zone(lon: float, lat: float, epsg: int) -> None:
