@@ -47,7 +47,6 @@ class SurveyConfig:
     run_out_m: float = 0.0
     depth_m: float = 10.0
     start_corner: str = "sw"
-    altitude_m: float = 0.0
     crs: str = ""
 
     def __post_init__(self) -> None:
@@ -63,7 +62,6 @@ class SurveyConfig:
         _positive("survey", "edge_offset_m", self.edge_offset_m, allow_zero=True)
         _positive("survey", "run_out_m", self.run_out_m, allow_zero=True)
         _positive("survey", "depth_m", self.depth_m)
-        _positive("survey", "altitude_m", self.altitude_m, allow_zero=True)
         _choice("survey", "start_corner", self.start_corner, START_CORNERS)
 
 
