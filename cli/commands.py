@@ -8,11 +8,12 @@ import click
 
 from auvmission import formats, report
 from auvmission.area import read_area
+from auvmission.certainty import table_text
 from auvmission.config import load_config
 from auvmission.formats import read_mission
-from auvmission.plan import initial_plan
+from auvmission.items import DO_CHANGE_SPEED, command_name
 from auvmission.projection import Projection
-from auvmission.surfacing import greedy_surfacings
+from auvmission.survey import plan_survey, write_survey
 from auvmission.timeline import build_timeline
 from cli.main import (
     DomainError,
@@ -35,7 +36,11 @@ from cli.main import (
     type=click.Path(file_okay=False, path_type=Path),
     help="Output folder (default ./<area stem>-mission/).",
 )
-@click.option("--no-optimize", is_flag=True, help="Keep the uniform spacing (no annealing).")
+@click.option(
+    "--no-optimize",
+    is_flag=True,
+    help="Skip the spacing optimiser (not built yet: every plan keeps the uniform spacing).",
+)
 @json_option
 @handle_errors
 def plan(
@@ -45,40 +50,17 @@ def plan(
     report.json."""
     config = load_config(config_path)
     area = read_area(area_path)
-    from auvmission.certainty import certainty_map, prepare, table_text
-    from auvmission.navigation import navigation_model
-    from auvmission.pictures import certainty_png, sigma_png
-    from auvmission.timeline import sigma_profile
-
-    first = initial_plan(area, config)
-    the_plan = first.with_surfacings(greedy_surfacings(first))
-    mission = the_plan.mission()
-    timeline = the_plan.timeline()
-    initial = certainty_map(prepare(first.timeline(), first.area_xy, config), config)
-    final = certainty_map(prepare(timeline, the_plan.area_xy, config), config)
-    summary = report.plan_report(
-        the_plan, mission, timeline, initial=initial.to_dict(), certainty=final.to_dict()
-    )
+    survey = plan_survey(area, config)
+    summary = survey.report
     out_dir = out_dir or Path(f"{area_path.stem}-mission")
-    speed = config.vehicle.speed_mps
-    files = {
-        "mission.waypoints": formats.waypoints_text(mission),
-        "mission.plan": formats.plan_text(mission, cruise_speed_mps=speed),
-        "mission.geojson": report.dumps(report.plan_geojson(the_plan, mission, timeline)),
-        "report.json": report.dumps(summary),
-    }
-    for name, text in files.items():
-        formats.atomic_write_text(out_dir / name, text)
-    certainty_png(out_dir / "certainty.png", final)
-    t, sigma = sigma_profile(timeline, navigation_model(config.navigation))
-    sigma_png(out_dir / "sigma.png", t, sigma, timeline.fix_time_s, max_sigma_m=config.navigation.max_sigma_m)
+    write_survey(survey, out_dir)
     if not summary["feasibility"]["feasible"]:
         click.echo("Warning: the mission exceeds the vehicle's time or energy budget", err=True)
     if not as_json:
         click.echo("Before surfacings (table 1):")
-        click.echo(table_text(initial))
+        click.echo(table_text(survey.initial))
         click.echo("Planned mission:")
-        click.echo(table_text(final))
+        click.echo(table_text(survey.certainty))
     if as_json:
         emit_json(summary)
     else:
@@ -115,8 +97,6 @@ def info(mission_path: Path, config_path: Path | None, as_json: bool) -> None:
         **report.mission_summary(mission, timeline, config),
     }
     commands: dict[str, int] = {}
-    from auvmission.items import command_name
-
     for item in mission.items:
         name = command_name(item.command)
         commands[name] = commands.get(name, 0) + 1
@@ -159,7 +139,7 @@ def convert(in_path: Path, out_path: Path, speed_mps: float | None) -> None:
     if out_path.suffix.lower() not in formats.MISSION_SUFFIXES:
         raise DomainError(f"{out_path} has an unknown type: use one of {', '.join(formats.MISSION_SUFFIXES)}")
     if speed_mps is None:
-        speeds = [it.params[1] for it in mission.items if it.command == 178 and it.params[1] > 0]
+        speeds = [it.params[1] for it in mission.items if it.command == DO_CHANGE_SPEED and it.params[1] > 0]
         speed_mps = speeds[0] if speeds else load_config(None).vehicle.speed_mps
     formats.write_mission(out_path, mission, cruise_speed_mps=speed_mps)
     click.echo(f"{in_path} -> {out_path} ({len(mission)} items)", err=True)
@@ -188,7 +168,7 @@ def convert(in_path: Path, out_path: Path, speed_mps: float | None) -> None:
     default=None,
     help="Which legs carry sonar data (default: parallel to the transects).",
 )
-@click.option("--samples", type=int, default=None, help="Samples of the monte-carlo model.")
+@click.option("--samples", type=click.IntRange(min=1), default=None, help="Samples of the monte-carlo model.")
 @click.option(
     "-o",
     "--output",
@@ -209,7 +189,7 @@ def evaluate(
     as_json: bool,
 ) -> None:
     """Certainty map P(Z >= Dmin) of any MISSION over AREA (paper section 4.1)."""
-    from auvmission.certainty import evaluate_mission, table_text
+    from auvmission.certainty import evaluate_mission
     from auvmission.pictures import certainty_png, write_ascii_grid
 
     config = load_config(config_path)

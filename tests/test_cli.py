@@ -263,7 +263,15 @@ def test_python_dash_m(reference_area: Path) -> None:
 
 def test_library_never_imports_click() -> None:
     code = (
-        "import sys, auvmission.plan, auvmission.formats, auvmission.timeline; print('click' in sys.modules)"
+        "import sys, auvmission.survey, auvmission.formats, auvmission.certainty; "
+        "print('click' in sys.modules)"
     )
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert proc.stdout.strip() == "False"
+
+
+def test_evaluate_refuses_zero_samples(reference_area: Path) -> None:
+    result = CliRunner().invoke(
+        main, ["evaluate", "x.waypoints", "--area", str(reference_area), "--samples", "0"]
+    )
+    assert result.exit_code == 2
