@@ -188,8 +188,13 @@ def _correlated(
     cells: int,
     model: NavigationModel,
     intervals: tuple[tuple[float, float], ...],
+    *,
+    quad_nodes: int = 0,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Exact within-dive combination (see the module docstring); returns P and error bound."""
+    """Exact within-dive combination (see the module docstring); returns P and error bound.
+
+    ``quad_nodes`` > 0 integrates with that many nodes and skips the error estimate (the
+    optimiser's fast scoring); 0 uses ``QUAD_NODES`` and estimates the error with half."""
     miss = np.ones(cells)
     bound = np.zeros(cells)
     if len(looks) == 0:
@@ -236,9 +241,12 @@ def _correlated(
             if not len(chunk):
                 continue
             tab = tables[chunk]
+            target = sel[chunk]
+            if quad_nodes:
+                group_miss[target] = _latent_quadrature(looks, tab, model, intervals, quad_nodes)
+                continue
             fine = _latent_quadrature(looks, tab, model, intervals, QUAD_NODES)
             coarse = _latent_quadrature(looks, tab, model, intervals, QUAD_NODES // 2)
-            target = sel[chunk]
             group_miss[target] = fine
             group_bound[target] = np.abs(fine - coarse) + _dropped_beyond(
                 p, idx, starts, sizes, target, QUAD_MAX_LOOKS
@@ -454,8 +462,11 @@ def prepare(
     *,
     sonar_mode: str | None = None,
     angle_deg: float | None = None,
+    workspace: Workspace | None = None,
+    search_sigmas: float = SEARCH_SIGMAS,
 ) -> Evaluation:
-    """Workspace and looks of a timeline over an area."""
+    """Workspace and looks of a timeline over an area (``workspace``, when given, must have been
+    made for this area, heading and cell size: the optimiser reuses one)."""
     mode = sonar_mode or config.optimizer.sonar_legs
     sonar = sonar_legs(timeline, mode)
     if not sonar.any():
@@ -463,12 +474,15 @@ def prepare(
             "the mission has no sonar legs: no leg is flown below the surface"
             + ("" if mode == "all" else " parallel to the dominant transect direction")
         )
-    angle = dominant_heading_deg(timeline, submerged_legs(timeline)) if angle_deg is None else angle_deg
-    ws = make_workspace(area_xy, angle, config.optimizer.cell_m)
+    if workspace is not None:
+        angle, ws = workspace.angle_deg, workspace
+    else:
+        angle = dominant_heading_deg(timeline, submerged_legs(timeline)) if angle_deg is None else angle_deg
+        ws = make_workspace(area_xy, angle, config.optimizer.cell_m)
     model = navigation_model(config.navigation)
     reach = Lrc.from_config(config.sensor).reach_m(config.requirements.dmin)
     tau_end = timeline.t1_s - timeline.fix_time_s[timeline.dive]
-    radius = np.minimum(reach + SEARCH_SIGMAS * model.sigma(tau_end), MAX_SEARCH_M)
+    radius = np.minimum(reach + search_sigmas * model.sigma(tau_end), MAX_SEARCH_M)
     radius = np.maximum(radius, min(reach, config.sensor.max_range_m))
     looks = find_looks(ws, timeline, sonar, radius)
     return Evaluation(ws, looks, transect_lines_v(timeline, sonar, angle), angle)
@@ -482,8 +496,10 @@ def certainty_map(
     samples: int | None = None,
     seed: int | None = None,
     progress: Progress | None = None,
+    quad_nodes: int = 0,
 ) -> CertaintyMap:
-    """P(Z >= D_min) over the workspace with the chosen observation model."""
+    """P(Z >= D_min) over the workspace with the chosen observation model (``quad_nodes``: see
+    ``_correlated``; the default is the full, error-estimated integral)."""
     mode = observations or config.requirements.observations
     lrc = Lrc.from_config(config.sensor)
     intervals = lrc.hit_intervals(config.requirements.dmin)
@@ -497,7 +513,7 @@ def certainty_map(
         bound = np.zeros(ws.cells)
     elif mode == "correlated":
         p = hit_probability(looks, sigma, intervals)
-        prob, bound = _correlated(looks, p, sigma, ws.cells, model, intervals)
+        prob, bound = _correlated(looks, p, sigma, ws.cells, model, intervals, quad_nodes=quad_nodes)
     elif mode == "monte-carlo":
         rng = np.random.default_rng(config.optimizer.seed if seed is None else seed)
         n = samples or config.requirements.monte_carlo_samples

@@ -70,13 +70,16 @@ def greedy_surfacings(plan: Plan) -> tuple[int, ...]:
     return greedy_surfacing_result(plan).vertices
 
 
-def greedy_surfacing_result(plan: Plan) -> SurfacingResult:
-    """As :func:`greedy_surfacings`, also naming transects that alone pass V_max."""
+def greedy_surfacing_result(plan: Plan, *, warn: bool = True) -> SurfacingResult:
+    """As :func:`greedy_surfacings`, also naming transects that alone pass V_max (and warning
+    about them unless ``warn`` is false)."""
     model = navigation_model(plan.config.navigation)
     if model.bounded:
         return SurfacingResult((), ())
     max_sigma = plan.config.navigation.max_sigma_m
     if model.sigma(0.0) > max_sigma:
+        if not warn:
+            return SurfacingResult((), ())
         warnings.warn(
             f"fix_sigma_m exceeds max_sigma_m = {max_sigma}: no surfacing can meet V_max",
             AuvMissionWarning,
@@ -124,7 +127,7 @@ def greedy_surfacing_result(plan: Plan) -> SurfacingResult:
             continue
         surfacings.append(chosen)
         surfacings.sort()
-    if too_long:
+    if too_long and warn:
         warnings.warn(
             f"transect(s) {', '.join(str(t + 1) for t in sorted(too_long))} alone take longer "
             f"than max_sigma_m = {max_sigma} m allows; surfacing at the vertex before the crossing",

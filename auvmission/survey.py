@@ -11,19 +11,20 @@ from typing import Any
 
 from auvmission import formats, report
 from auvmission.area import Area
-from auvmission.certainty import CertaintyMap, certainty_map, prepare
+from auvmission.certainty import CertaintyMap, Progress, certainty_map, prepare
 from auvmission.config import MissionConfig
 from auvmission.items import Mission
 from auvmission.navigation import navigation_model
+from auvmission.optimize import optimise
 from auvmission.pictures import certainty_png, sigma_png
 from auvmission.plan import Plan, initial_plan
-from auvmission.surfacing import greedy_surfacings
+from auvmission.surfacing import greedy_surfacing_result, greedy_surfacings, redistribute_surfacings
 from auvmission.timeline import Timeline, sigma_profile
 
 
 @dataclass(frozen=True)
 class Survey:
-    """A planned survey: the plan before surfacings, the final plan and their evaluations."""
+    """A planned survey: the plan before optimisation, the final plan and their evaluations."""
 
     first: Plan
     plan: Plan
@@ -32,20 +33,99 @@ class Survey:
     initial: CertaintyMap
     certainty: CertaintyMap
     report: dict[str, Any]
+    met: bool
+    shortfall: str
 
 
-def plan_survey(area: Area, config: MissionConfig) -> Survey:
-    """The uniform lawnmower with greedy surfacings, evaluated before and after them."""
+def _baseline(plan: Plan, config: MissionConfig, name: str, description: str) -> dict[str, Any]:
+    mission = plan.mission()
+    timeline = plan.timeline()
+    cmap = certainty_map(prepare(timeline, plan.area_xy, config, angle_deg=plan.pattern.angle_deg), config)
+    return {
+        "name": name,
+        "description": description,
+        "mean": cmap.mean,
+        "min_ratio": cmap.min_ratio,
+        "met": cmap.min_ratio <= config.requirements.max_min_ratio,
+        **report.mission_summary(mission, timeline, config),
+    }
+
+
+def baselines(first: Plan) -> list[dict[str, Any]]:
+    """Two simple alternatives on the same requirement: uniform spacing with a fix before every
+    transect, and uniform spacing with the greedy surfacings."""
+    config = first.config
+    starts = [int(v) for v in first.pattern.transect_start_vertices if v > 0]
+    every = first.with_surfacings(tuple(starts))
+    greedy = first.with_surfacings(greedy_surfacing_result(first, warn=False).vertices)
+    return [
+        _baseline(every, config, "fix-every-transect", "uniform spacing, a GPS fix before every transect"),
+        _baseline(greedy, config, "greedy-uniform", "uniform spacing, greedy surfacings (section 4.2)"),
+    ]
+
+
+def plan_survey(
+    area: Area, config: MissionConfig, *, optimize: bool = True, progress: Progress | None = None
+) -> Survey:
+    """Plan a survey: the optimised spacings and surfacings (or, without ``optimize``, the uniform
+    lawnmower with greedy and redistributed surfacings), evaluated at full resolution, with the
+    plan before optimisation (``initial``, the paper's table 1) and two baselines."""
     first = initial_plan(area, config)
-    the_plan = first.with_surfacings(greedy_surfacings(first))
+    if optimize and config.optimizer.method == "anneal":
+        result = optimise(first, progress=progress)
+        the_plan, final = result.plan, result.certainty
+        optimizer: dict[str, Any] = {"method": "anneal", **result.summary()}
+    else:
+        greedy = greedy_surfacings(first)
+        moved, before, after = redistribute_surfacings(first, greedy)
+        the_plan = first.with_surfacings(moved)
+        final = certainty_map(
+            prepare(the_plan.timeline(), the_plan.area_xy, config, angle_deg=first.pattern.angle_deg), config
+        )
+        optimizer = {
+            "method": "none",
+            "mean_sigma_m": {"greedy": round(before, 4), "redistributed": round(after, 4)},
+        }
     mission = the_plan.mission()
     timeline = the_plan.timeline()
-    initial = certainty_map(prepare(first.timeline(), first.area_xy, config), config)
-    final = certainty_map(prepare(timeline, the_plan.area_xy, config), config)
-    summary = report.plan_report(
-        the_plan, mission, timeline, initial=initial.to_dict(), certainty=final.to_dict()
+    initial = certainty_map(
+        prepare(first.timeline(), first.area_xy, config, angle_deg=first.pattern.angle_deg), config
     )
-    return Survey(first, the_plan, mission, timeline, initial, final, summary)
+    req = config.requirements
+    feasible = report.feasibility(timeline, config)["feasible"]
+    met = final.min_ratio <= req.max_min_ratio and feasible
+    shortfall = _shortfall(final, config, feasible)
+    summary = report.plan_report(
+        the_plan,
+        mission,
+        timeline,
+        requirement={
+            "certainty": req.certainty,
+            "max_min_ratio": req.max_min_ratio,
+            "observations": final.observations,
+            "met": met,
+            "shortfall": shortfall,
+        },
+        optimizer=optimizer,
+        initial=initial.to_dict(),
+        certainty=final.to_dict(),
+        baselines=baselines(first),
+    )
+    return Survey(first, the_plan, mission, timeline, initial, final, summary, met, shortfall)
+
+
+def _shortfall(cmap: CertaintyMap, config: MissionConfig, feasible: bool) -> str:
+    """What the plan misses of its requirement, in words ('' when it meets it)."""
+    req = config.requirements
+    parts = []
+    if cmap.min_ratio > req.max_min_ratio:
+        parts.append(
+            f"{cmap.min_ratio:.3%} of the cells have P(Z >= Dmin) < C = {req.certainty} "
+            f"(allowed {req.max_min_ratio:.3%}; mean {cmap.mean:.3%})"
+        )
+    if not feasible:
+        parts.append("the mission exceeds the vehicle's time or energy budget")
+    return "; ".join(parts)
 
 
 def write_survey(survey: Survey, out_dir: Path) -> None:

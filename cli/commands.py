@@ -39,32 +39,58 @@ from cli.main import (
 @click.option(
     "--no-optimize",
     is_flag=True,
-    help="Skip the spacing optimiser (not built yet: every plan keeps the uniform spacing).",
+    help="Skip the spacing optimiser: uniform spacing with greedy, redistributed surfacings.",
+)
+@click.option(
+    "--strict",
+    is_flag=True,
+    help="Exit 1 and write nothing when the plan falls short of the requirement or the budget.",
 )
 @json_option
 @handle_errors
 def plan(
-    area_path: Path, config_path: Path | None, out_dir: Path | None, no_optimize: bool, as_json: bool
+    area_path: Path,
+    config_path: Path | None,
+    out_dir: Path | None,
+    no_optimize: bool,
+    strict: bool,
+    as_json: bool,
 ) -> None:
     """Plan a survey of AREA and write mission.waypoints, mission.plan, mission.geojson and
-    report.json."""
+    report.json (paper section 4.2: surfacings, then simulated annealing over the spacings)."""
     config = load_config(config_path)
     area = read_area(area_path)
-    survey = plan_survey(area, config)
+    with progress_bar("Optimising spacings") as bar:
+        survey = plan_survey(area, config, optimize=not no_optimize, progress=bar)
     summary = survey.report
+    if strict and not survey.met:
+        raise DomainError(f"the plan falls short of its requirement: {survey.shortfall}; nothing written")
     out_dir = out_dir or Path(f"{area_path.stem}-mission")
     write_survey(survey, out_dir)
-    if not summary["feasibility"]["feasible"]:
-        click.echo("Warning: the mission exceeds the vehicle's time or energy budget", err=True)
+    if not survey.met:
+        click.echo(f"Warning: the best plan found falls short: {survey.shortfall}", err=True)
     if not as_json:
-        click.echo("Before surfacings (table 1):")
+        click.echo("Before optimisation (table 1):")
         click.echo(table_text(survey.initial))
-        click.echo("Planned mission:")
+        click.echo("Planned mission (table 2):")
         click.echo(table_text(survey.certainty))
+        click.echo(_baseline_text(summary))
     if as_json:
         emit_json(summary)
     else:
         _print_summary(summary, out_dir)
+
+
+def _baseline_text(summary: dict) -> str:
+    rows = [("this plan", summary["certainty"]["mean"], summary["certainty"]["min_ratio"], summary)]
+    rows += [(b["name"], b["mean"], b["min_ratio"], b) for b in summary["baselines"]]
+    lines = ["Plan                 mean P %  MinRatio %  fixes  time h  energy Wh"]
+    for name, mean, ratio, s in rows:
+        lines.append(
+            f"{name:<20} {100 * mean:8.3f}  {100 * ratio:10.3f}  {s['fixes']:5d}  "
+            f"{s['duration_s'] / 3600:6.2f}  {s['energy_wh']:9.0f}"
+        )
+    return "\n".join(lines)
 
 
 def _print_summary(summary: dict, out_dir: Path) -> None:

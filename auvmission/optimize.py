@@ -1,0 +1,465 @@
+"""Transect spacing optimiser: simulated annealing over subarea widths (paper section 4.2).
+
+The N sweep lines split the area's cross-track extent into N + 1 subareas: the two edges (area
+edge to first line, last line to area edge) and the N - 1 spacings between lines. Their widths
+``s`` always sum to the extent, so moving one line changes two widths and the total holds.
+
+One step of the search (paper, section 4.2 A):
+
+* select the subarea of worst coverage quality (most cells with P(Z >= D_min) < C per cell, or,
+  when no cell fails, the lowest mean P);
+* change its width by Delta_i = r N T (eq. 10, r uniform in [-1, 1], N the neighbourhood size =
+  the initial spacing, T the temperature): s_i = s_i - Delta_i (eq. 9);
+* let the other subareas j compensate, Delta_j = -w_j Delta_i (eqs. 11 and 15), with weights
+  w_j = w'_j / sum w'_j (eq. 14), w'_j = 1 / ucells_j while cells fail (eq. 12; ucells_j + 1 here so
+  that a subarea with no failing cell weighs most and never divides by zero) and w'_j = avgpod_j
+  once none fails (eq. 13);
+* keep every width within its bounds (O_max: neighbouring swaths overlap at most ``max_overlap``,
+  i.e. an inner spacing is at least (1 - O_max) W with W the swath width 2 x reach, and at most W;
+  an edge is at most the reach), spreading any clipped amount over the compensating subareas;
+* evaluate, accept when better or by the Metropolis criterion, cool T <- cooling x T, and stop at
+  the minimum temperature, after ``iterations`` steps, or when the best has not improved for
+  ``PATIENCE`` steps (convergence).
+
+With a nadir gap (sidescan, section 4.2 B) the lines pair up: even subareas (between the lines of
+a pair, 1-based numbering as in the paper) are kept narrow enough for each line to cover its
+partner's nadir, in [2 g, reach - g]; changing an odd subarea is compensated by the other odd
+subareas only, and changing an even subarea by its two neighbours only.
+
+The objective is lexicographic, as in the paper: first the mission's time and energy budget, then
+the number of cells with P(Z >= D_min) < C (the paper's uncovered cells), then the mean P. Every
+candidate is a real plan: the lawnmower clipped to the area, the greedy surfacings and their
+redistribution (section 4.3), the mission items and their timeline. It is scored on a workspace
+with coarser along-track cells (``SEARCH_CELL_ALONG_M``; the error grows little along one cell),
+and the plan finally chosen is evaluated again at full resolution, which is what the report states.
+
+When the requirement (``max_min_ratio``) cannot be met with the current number of transects, one is
+added and the search runs again, as long as the budget and O_max allow; when nothing meets it the
+best plan found is returned with its shortfall.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from auvmission.certainty import CertaintyMap, certainty_map, prepare
+from auvmission.config import MissionConfig
+from auvmission.errors import InfeasibleMissionError
+from auvmission.pattern import cross_track_extent, lawnmower, uniform_offsets
+from auvmission.plan import Plan
+from auvmission.sensor import Lrc
+from auvmission.surfacing import greedy_surfacing_result, redistribute_surfacings
+from auvmission.workspace import make_workspace
+
+#: Along-track cell size (m) of the workspace the search scores candidates on.
+SEARCH_CELL_ALONG_M = 25.0
+#: Looks planned further than reach + this many sigma are left out while searching (each would hit
+#: with probability below 3e-7); the final evaluation uses ``certainty.SEARCH_SIGMAS``.
+SEARCH_SIGMAS = 5.0
+#: Gauss-Hermite nodes of the correlated integral while searching (no error estimate).
+SEARCH_QUAD_NODES = 16
+#: Stop when the best plan has not improved for this many steps (convergence) ...
+PATIENCE = 250
+#: ... where an improvement is fewer failing cells or a mean P higher by at least this much.
+MEAN_TOLERANCE = 1e-5
+#: Scale of the Metropolis criterion: at T = 1 a plan with 1 % more failing cells is accepted
+#: with probability 1/e.
+ENERGY_SCALE = 0.01
+#: Weight of the mean P against the failing-cell fraction in the annealing energy.
+MEAN_WEIGHT = 0.01
+#: At most this many transects are added to the initial count.
+MAX_ADDED_TRANSECTS = 8
+#: Smallest distance (m) of the first and last line from the area's extent.
+MIN_EDGE_M = 0.1
+
+Progress = Callable[[int, int], None]
+
+
+@dataclass(frozen=True, slots=True)
+class Score:
+    """A candidate's objective: budget excess, failing cells, mean P (lexicographic)."""
+
+    over_budget: float
+    failing: int
+    cells: int
+    mean: float
+
+    @property
+    def min_ratio(self) -> float:
+        return self.failing / max(1, self.cells)
+
+    def key(self) -> tuple[float, int, float]:
+        return (self.over_budget, self.failing, -self.mean)
+
+    def energy(self) -> float:
+        """A scalar for the Metropolis criterion that orders like :meth:`key`."""
+        return 1e3 * self.over_budget + self.min_ratio + MEAN_WEIGHT * (1.0 - self.mean)
+
+
+@dataclass(frozen=True)
+class Candidate:
+    widths_m: NDArray[np.float64]
+    plan: Plan
+    score: Score
+    subarea_failing: NDArray[np.float64] = field(repr=False)
+    subarea_mean: NDArray[np.float64] = field(repr=False)
+
+
+@dataclass(frozen=True)
+class Optimisation:
+    """The result of :func:`optimise`: the chosen plan and how the search went."""
+
+    plan: Plan
+    widths_m: NDArray[np.float64]
+    certainty: CertaintyMap
+    met: bool
+    iterations: int
+    evaluations: int
+    transects_added: int
+    max_overlap: float
+    stopped_by: str
+    mean_sigma_before_m: float
+    mean_sigma_after_m: float
+    history: list[tuple[int, float, float]] = field(repr=False, default_factory=list)
+
+    def summary(self) -> dict[str, object]:
+        return {
+            "met": self.met,
+            "iterations": self.iterations,
+            "evaluations": self.evaluations,
+            "transects_added": self.transects_added,
+            "max_overlap": self.max_overlap,
+            "stopped_by": self.stopped_by,
+            "subarea_widths_m": [round(float(w), 4) for w in self.widths_m],
+            "mean_sigma_m": {
+                "greedy": round(self.mean_sigma_before_m, 4),
+                "redistributed": round(self.mean_sigma_after_m, 4),
+            },
+        }
+
+
+@dataclass(frozen=True)
+class Bounds:
+    lo: NDArray[np.float64]
+    hi: NDArray[np.float64]
+
+    def feasible(self, total: float) -> bool:
+        return bool(self.lo.sum() <= total + 1e-9 <= self.hi.sum() + 2e-9)
+
+
+def width_bounds(count: int, config: MissionConfig) -> Bounds:
+    """Allowed width of each of the count + 1 subareas (edges first and last)."""
+    lrc = Lrc.from_config(config.sensor)
+    reach = lrc.reach_m(config.requirements.dmin)
+    gap = config.sensor.nadir_gap_m
+    swath = 2.0 * reach
+    inner_lo = (1.0 - config.optimizer.max_overlap) * swath
+    lo = np.full(count + 1, inner_lo)
+    hi = np.full(count + 1, swath)
+    if gap > 0:
+        even = np.arange(count + 1) % 2 == 1  # 0-based odd = the paper's even subareas
+        lo[even] = max(2.0 * gap, 0.0)
+        hi[even] = reach - gap
+    lo[0] = lo[-1] = MIN_EDGE_M
+    hi[0] = hi[-1] = max(reach - gap, MIN_EDGE_M)
+    return Bounds(lo, np.maximum(hi, lo))
+
+
+def project_widths(
+    widths: NDArray[np.float64], bounds: Bounds, total: float, free: NDArray[np.bool_]
+) -> NDArray[np.float64] | None:
+    """Widths within bounds summing to ``total``, moving only the ``free`` ones by a common shift
+    (clipped); ``None`` when the free subareas cannot absorb the difference."""
+    out = np.clip(widths, bounds.lo, bounds.hi)
+    fixed_sum = out[~free].sum()
+    target = total - fixed_sum
+    lo, hi = bounds.lo[free], bounds.hi[free]
+    if not lo.sum() - 1e-9 <= target <= hi.sum() + 1e-9:
+        return None
+    if not free.any():
+        return out if abs(target) <= 1e-9 else None
+    base = out[free]
+    a, b = float((lo - base).min()), float((hi - base).max())
+    for _ in range(100):
+        mid = (a + b) / 2.0
+        if np.clip(base + mid, lo, hi).sum() < target:
+            a = mid
+        else:
+            b = mid
+    out[free] = np.clip(base + (a + b) / 2.0, lo, hi)
+    # absorb the last rounding in the widest free subarea with room
+    residual = total - out.sum()
+    room = np.flatnonzero(
+        free & (out + residual >= bounds.lo - 1e-12) & (out + residual <= bounds.hi + 1e-12)
+    )
+    if len(room):
+        out[room[np.argmax(out[room])]] += residual
+    return out
+
+
+def offsets_from_widths(widths: NDArray[np.float64], lo_m: float) -> NDArray[np.float64]:
+    """Cross-track line positions from subarea widths (edge, spacings..., edge)."""
+    return lo_m + np.cumsum(widths[:-1])
+
+
+class _Search:
+    """Builds and scores candidate plans for one area and configuration."""
+
+    def __init__(self, base: Plan, *, with_redistribution: bool = True) -> None:
+        self.base = base
+        self.config = base.config
+        along, cross = self.config.optimizer.cell_m
+        self.search_config = self.config.replace("optimizer", cell_m=(max(along, SEARCH_CELL_ALONG_M), cross))
+        self.angle = base.pattern.angle_deg
+        self.extent = cross_track_extent(base.area_xy, self.angle)
+        self.total = self.extent[1] - self.extent[0]
+        self.workspace = make_workspace(base.area_xy, self.angle, self.search_config.optimizer.cell_m)
+        self.evaluations = 0
+        self.with_redistribution = with_redistribution
+
+    def plan_for(self, widths: NDArray[np.float64]) -> Plan:
+        survey = self.config.survey
+        offsets = offsets_from_widths(widths, self.extent[0])
+        pattern = lawnmower(
+            self.base.area_xy,
+            self.angle,
+            offsets,
+            run_out_m=survey.run_out_m,
+            start_corner=survey.start_corner,
+        )
+        plan = self.base.with_pattern(pattern)
+        surfacings = greedy_surfacing_result(plan, warn=False).vertices
+        if self.with_redistribution:
+            surfacings = redistribute_surfacings(plan, surfacings)[0]
+        return plan.with_surfacings(surfacings)
+
+    def evaluate(self, widths: NDArray[np.float64]) -> Candidate:
+        self.evaluations += 1
+        config = self.search_config
+        plan = self.plan_for(widths)
+        timeline = plan.timeline()
+        vehicle = config.vehicle
+        over = max(0.0, timeline.duration_s / vehicle.endurance_s - 1.0) + max(
+            0.0, timeline.energy_wh(vehicle) / vehicle.battery_wh - 1.0
+        )
+        cmap = certainty_map(
+            prepare(timeline, plan.area_xy, config, workspace=self.workspace, search_sigmas=SEARCH_SIGMAS),
+            config,
+            quad_nodes=SEARCH_QUAD_NODES,
+        )
+        offsets = offsets_from_widths(widths, self.extent[0])
+        index = np.searchsorted(offsets, cmap.workspace.v_m)
+        k = len(widths)
+        failing_cells = (cmap.probability < config.requirements.certainty).astype(float)
+        counts = np.maximum(np.bincount(index, minlength=k), 1)
+        sub_failing = np.bincount(index, weights=failing_cells, minlength=k)
+        sub_mean = np.bincount(index, weights=cmap.probability, minlength=k) / counts
+        score = Score(over, int(failing_cells.sum()), len(cmap.probability), cmap.mean)
+        return Candidate(widths, plan, score, sub_failing / counts, sub_mean)
+
+
+def _mutate(
+    cand: Candidate,
+    bounds: Bounds,
+    total: float,
+    *,
+    neighbourhood_m: float,
+    temperature: float,
+    nadir_gap: bool,
+    rng: np.random.Generator,
+) -> NDArray[np.float64] | None:
+    widths = cand.widths_m
+    k = len(widths)
+    failing = cand.score.failing > 0
+    quality = cand.subarea_failing if failing else -cand.subarea_mean
+    i = int(np.argmax(quality))
+    delta = float(rng.uniform(-1.0, 1.0)) * neighbourhood_m * temperature  # eq. 10
+    new_i = float(np.clip(widths[i] - delta, bounds.lo[i], bounds.hi[i]))  # eq. 9, within bounds
+    delta = widths[i] - new_i
+    if abs(delta) < 1e-9:
+        return None
+    others = np.ones(k, bool)
+    others[i] = False
+    if nadir_gap:
+        index = np.arange(k)
+        if i % 2 == 0:  # the paper's odd subareas (edges and between pairs) compensate each other
+            others &= index % 2 == 0
+        else:  # an even subarea (inside a pair) is compensated by its two neighbours only
+            others &= np.abs(index - i) == 1
+    if not others.any():
+        return None
+    if failing:
+        weights = 1.0 / (k * cand.subarea_failing + 1.0)  # eq. 12
+    else:
+        weights = np.maximum(cand.subarea_mean, 1e-12)  # eq. 13
+    weights = np.where(others, weights, 0.0)
+    weights /= weights.sum()  # eq. 14
+    trial = widths.copy()
+    trial[i] = new_i
+    trial += weights * delta  # eqs. 11 and 15: the others absorb what subarea i gave up
+    return project_widths(trial, bounds, total, others)
+
+
+def _initial_widths(search: _Search, count: int, bounds: Bounds, spacing_m: float) -> NDArray[np.float64]:
+    edge = search.config.survey.edge_offset_m
+    if count == 1:
+        widths = np.array([search.total / 2.0, search.total / 2.0])
+    else:
+        inner = (search.total - 2.0 * edge) / (count - 1)
+        widths = np.concatenate([[edge], np.full(count - 1, inner), [edge]])
+    projected = project_widths(widths, bounds, search.total, np.ones(count + 1, bool))
+    return widths if projected is None else projected
+
+
+def _anneal(
+    search: _Search,
+    count: int,
+    bounds: Bounds,
+    rng: np.random.Generator,
+    *,
+    progress: Progress | None,
+    done_before: int,
+    budget_total: int,
+) -> tuple[Candidate, int, str, list[tuple[int, float, float]]]:
+    opt = search.config.optimizer
+    spacing = search.config.survey.spacing_m
+    current = search.evaluate(_initial_widths(search, count, bounds, spacing))
+    best = current
+    temperature = opt.initial_temperature
+    since_best = 0
+    history = [(0, best.score.min_ratio, best.score.mean)]
+    stopped_by = "iterations"
+    step = 0
+    gap = search.config.sensor.nadir_gap_m > 0
+    for step in range(1, opt.iterations + 1):
+        if temperature < opt.min_temperature:
+            stopped_by = "temperature"
+            break
+        if since_best >= PATIENCE:
+            stopped_by = "converged"
+            break
+        trial_widths = _mutate(
+            current,
+            bounds,
+            search.total,
+            neighbourhood_m=spacing,
+            temperature=temperature,
+            nadir_gap=gap,
+            rng=rng,
+        )
+        temperature *= opt.cooling
+        since_best += 1
+        if progress is not None:
+            progress(min(done_before + step, budget_total), budget_total)
+        if trial_widths is None:
+            continue
+        trial = search.evaluate(trial_widths)
+        delta = trial.score.energy() - current.score.energy()
+        if delta <= 0 or rng.random() < math.exp(-delta / (ENERGY_SCALE * temperature)):
+            current = trial
+        if trial.score.key() < best.score.key():
+            if (
+                trial.score.failing < best.score.failing
+                or trial.score.mean > best.score.mean + MEAN_TOLERANCE
+            ):
+                since_best = 0
+            best = trial
+            history.append((step, best.score.min_ratio, best.score.mean))
+    return best, step, stopped_by, history
+
+
+def optimise(base: Plan, *, progress: Progress | None = None) -> Optimisation:
+    """Optimise the transect spacings (and count) of a plan; see the module docstring."""
+    config = base.config
+    req = config.requirements
+    search = _Search(base)
+    rng = np.random.default_rng(config.optimizer.seed)
+    survey = config.survey
+    count = len(
+        uniform_offsets(
+            base.area_xy, search.angle, spacing_m=survey.spacing_m, edge_offset_m=survey.edge_offset_m
+        )
+    )
+    best: Candidate | None = None
+    best_count = count
+    iterations = 0
+    stopped_by = "iterations"
+    history: list[tuple[int, float, float]] = []
+    added = 0
+    budget_total = config.optimizer.iterations
+    # O_max bounds the overlap: start from the most lines whose spacing can respect it
+    while count > 1 and width_bounds(count, config).lo.sum() > search.total + 1e-9:
+        count -= 1
+    first_count = count
+    while True:
+        bounds = width_bounds(count, config)
+        if bounds.lo.sum() > search.total + 1e-9:
+            stopped_by = "max_overlap"  # one more line would overlap neighbours more than O_max
+            break
+        if bounds.hi.sum() < search.total - 1e-9:
+            # even at zero error there would be a gap: more lines are needed before searching
+            count += 1
+            if count - first_count > MAX_ADDED_TRANSECTS + 64:
+                raise InfeasibleMissionError("no transect count covers the area within O_max")
+            continue
+        cand, steps, stopped_by, hist = _anneal(
+            search,
+            count,
+            bounds,
+            rng,
+            progress=progress,
+            done_before=iterations,
+            budget_total=max(budget_total, iterations + config.optimizer.iterations),
+        )
+        history += [(iterations + s, m, p) for s, m, p in hist]
+        iterations += steps
+        if best is None or cand.score.key() < best.score.key():
+            best, best_count = cand, count
+        if cand.score.over_budget > 0:
+            stopped_by = "budget"
+            break
+        if cand.score.min_ratio <= req.max_min_ratio:
+            break
+        if added >= MAX_ADDED_TRANSECTS:
+            stopped_by = "max_added_transects"
+            break
+        count += 1
+        added += 1
+    if best is None:
+        raise InfeasibleMissionError(
+            f"no transect count meets max_overlap = {config.optimizer.max_overlap} on this area"
+        )
+    if progress is not None:
+        progress(max(budget_total, iterations), max(budget_total, iterations))
+    # the reported figures: the chosen plan at full resolution
+    final_plan = best.plan
+    timeline = final_plan.timeline()
+    cmap = certainty_map(prepare(timeline, final_plan.area_xy, config, angle_deg=search.angle), config)
+    greedy_plan = search.base.with_pattern(final_plan.pattern)
+    greedy = greedy_surfacing_result(greedy_plan).vertices
+    _, sigma_before, sigma_after = redistribute_surfacings(greedy_plan, greedy)
+    met = cmap.min_ratio <= req.max_min_ratio and best.score.over_budget == 0
+    overlap = 1.0 - float(np.min(best.widths_m[1:-1])) / (2.0 * _reach(config)) if best_count > 1 else 0.0
+    return Optimisation(
+        plan=final_plan,
+        widths_m=best.widths_m,
+        certainty=cmap,
+        met=met,
+        iterations=iterations,
+        evaluations=search.evaluations,
+        transects_added=best_count - first_count,
+        max_overlap=round(max(overlap, 0.0), 6),
+        stopped_by=stopped_by,
+        mean_sigma_before_m=sigma_before,
+        mean_sigma_after_m=sigma_after,
+        history=history,
+    )
+
+
+def _reach(config: MissionConfig) -> float:
+    return Lrc.from_config(config.sensor).reach_m(config.requirements.dmin)
