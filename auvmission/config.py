@@ -48,6 +48,9 @@ class SurveyConfig:
     depth_m: float = 10.0
     start_corner: str = "sw"
     crs: str = ""
+    bathymetry: str = ""
+    bathymetry_crs: str = ""
+    altitude_m: float = 0.0
 
     def __post_init__(self) -> None:
         if isinstance(self.angle_deg, str):
@@ -62,6 +65,11 @@ class SurveyConfig:
         _positive("survey", "edge_offset_m", self.edge_offset_m, allow_zero=True)
         _positive("survey", "run_out_m", self.run_out_m, allow_zero=True)
         _positive("survey", "depth_m", self.depth_m)
+        _positive("survey", "altitude_m", self.altitude_m, allow_zero=True)
+        if self.altitude_m > 0 and not self.bathymetry:
+            raise InputError(
+                "[survey] altitude_m needs a seabed: set [survey] bathymetry to a .asc or .csv grid"
+            )
         _choice("survey", "start_corner", self.start_corner, START_CORNERS)
 
 
@@ -304,7 +312,11 @@ def load_config(path: str | Path | None) -> MissionConfig:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"mission file {path} is not valid TOML: {exc}") from None
-    return config_from_dict(data)
+    config = config_from_dict(data)
+    bathy = config.survey.bathymetry
+    if bathy and not Path(bathy).is_absolute():  # relative to the mission file
+        config = config.replace("survey", bathymetry=str(path.parent / bathy))
+    return config
 
 
 def config_to_dict(config: MissionConfig) -> dict[str, Any]:

@@ -9,7 +9,15 @@ import numpy as np
 from numpy.typing import NDArray
 
 from auvmission.area import Area
+from auvmission.bathymetry import (
+    MIN_CLEARANCE_M,
+    Bathymetry,
+    clearance_problems,
+    read_bathymetry,
+    waypoint_depths,
+)
 from auvmission.config import MissionConfig
+from auvmission.errors import InfeasibleMissionError
 from auvmission.items import Mission, build_mission
 from auvmission.pattern import Geometry, Pattern, auto_angle, lawnmower, uniform_offsets
 from auvmission.projection import Projection
@@ -27,11 +35,35 @@ class Plan:
     config: MissionConfig
     surfacing_vertices: tuple[int, ...] = ()
     depths_m: NDArray[np.float64] | None = field(default=None, repr=False)
+    bathymetry: Bathymetry | None = field(default=None, repr=False)
 
     def vertex_depths_m(self) -> NDArray[np.float64]:
+        """Depth of each path vertex: ``survey.depth_m``, or the seabed minus ``altitude_m``."""
         if self.depths_m is not None:
             return self.depths_m
-        return np.full(len(self.pattern.path_xy), self.config.survey.depth_m)
+        return _vertex_depths(self.pattern, self.projection, self.config, self.bathymetry)
+
+    def check_clearance(self) -> None:
+        """Raise when the path comes closer than ``MIN_CLEARANCE_M`` to the seabed."""
+        if self.bathymetry is None:
+            return
+        found = clearance_problems(
+            self.pattern.path_xy, self.vertex_depths_m(), self.bathymetry, self.projection.crs
+        )
+        if found is None:
+            return
+        clearance, xy = found
+        lon, lat = self.projection.to_lonlat(xy[:1], xy[1:])
+        survey = self.config.survey
+        how = (
+            f"altitude_m = {survey.altitude_m}"
+            if survey.altitude_m > 0
+            else f"survey.depth_m = {survey.depth_m}"
+        )
+        raise InfeasibleMissionError(
+            f"with {how} the vehicle passes {clearance:.1f} m from the seabed (at least {MIN_CLEARANCE_M} m "
+            f"needed) at lat {float(lat[0]):.6f}, lon {float(lon[0]):.6f}"
+        )
 
     def mission(self) -> Mission:
         """The plan as MAVLink mission items (profile, speed and wait from the configuration)."""
@@ -59,7 +91,10 @@ class Plan:
             pattern,
             self.config,
             surfacing_vertices,
-            None,
+            None
+            if self.bathymetry is None
+            else _vertex_depths(pattern, self.projection, self.config, self.bathymetry),
+            self.bathymetry,
         )
 
     def with_surfacings(self, surfacing_vertices: tuple[int, ...]) -> Plan:
@@ -71,6 +106,7 @@ class Plan:
             self.config,
             tuple(sorted(set(surfacing_vertices))),
             self.depths_m,
+            self.bathymetry,
         )
 
 
@@ -90,4 +126,22 @@ def initial_plan(area: Area, config: MissionConfig) -> Plan:
     angle = transect_angle(area_xy, config)
     offsets = uniform_offsets(area_xy, angle, spacing_m=survey.spacing_m, edge_offset_m=survey.edge_offset_m)
     pattern = lawnmower(area_xy, angle, offsets, run_out_m=survey.run_out_m, start_corner=survey.start_corner)
-    return Plan(area, area_xy, projection, pattern, config)
+    bathy = read_bathymetry(survey.bathymetry, crs=survey.bathymetry_crs) if survey.bathymetry else None
+    depths = None if bathy is None else _vertex_depths(pattern, projection, config, bathy)
+    return Plan(area, area_xy, projection, pattern, config, depths_m=depths, bathymetry=bathy)
+
+
+def _vertex_depths(
+    pattern: Pattern, projection: Projection, config: MissionConfig, bathy: Bathymetry | None
+) -> NDArray[np.float64]:
+    survey = config.survey
+    if bathy is None:
+        return np.full(len(pattern.path_xy), survey.depth_m)
+    return waypoint_depths(
+        pattern.path_xy,
+        bathy,
+        projection.crs,
+        depth_m=survey.depth_m,
+        altitude_m=survey.altitude_m,
+        to_lonlat=projection.to_lonlat,
+    )

@@ -71,6 +71,7 @@ def plan_survey(
     lawnmower with greedy and redistributed surfacings), evaluated at full resolution, with the
     plan before optimisation (``initial``, the paper's table 1) and two baselines."""
     first = initial_plan(area, config)
+    first.check_clearance()
     if optimize and config.optimizer.method == "anneal":
         result = optimise(first, progress=progress)
         the_plan, final = result.plan, result.certainty
@@ -86,6 +87,7 @@ def plan_survey(
             "method": "none",
             "mean_sigma_m": {"greedy": round(before, 4), "redistributed": round(after, 4)},
         }
+    the_plan.check_clearance()
     mission = the_plan.mission()
     timeline = the_plan.timeline()
     initial = certainty_map(

@@ -1,0 +1,199 @@
+"""Seabed depth grids: ESRI ASCII ``.asc`` or ``x,y,depth`` CSV, depth positive down in metres.
+
+With a grid the planner checks that the survey depth clears the seabed, or (``survey.altitude_m``
+> 0) sets each waypoint's depth to the seabed depth minus the altitude, so that every surfacing
+costs the time of its real ascent and descent. Waypoints are at the transect ends; between them
+the vehicle's depth is linear, and :func:`clearance_problems` samples the seabed along each leg.
+
+The grid's CRS is ``survey.bathymetry_crs`` when set, else the ``.prj`` beside an ``.asc``, else
+WGS 84 longitude/latitude (x = lon, y = lat).
+"""
+
+from __future__ import annotations
+
+import csv
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+from pyproj import CRS, Transformer
+from pyproj.exceptions import CRSError
+
+from auvmission.errors import InfeasibleMissionError, InputError
+
+#: Smallest depth (m) a waypoint is given when following the seabed at an altitude.
+MIN_WAYPOINT_DEPTH_M = 1.0
+#: Smallest clearance (m) between the vehicle and the seabed along a leg.
+MIN_CLEARANCE_M = 1.0
+#: Step (m) at which the seabed is sampled along legs.
+SAMPLE_STEP_M = 10.0
+
+
+@dataclass(frozen=True)
+class Bathymetry:
+    """A depth grid or scattered soundings and their CRS."""
+
+    crs: str
+    source: str
+    x: NDArray[np.float64]
+    y: NDArray[np.float64]
+    depth_m: NDArray[np.float64]  # (ny, nx) grid when gridded, else scattered like x, y
+    gridded: bool
+
+    def depth_at(self, xy: NDArray[np.float64], crs: str) -> NDArray[np.float64]:
+        """Seabed depth (m, positive down) at points given in ``crs``; NaN off the grid."""
+        xy = np.atleast_2d(np.asarray(xy, float))
+        tr = Transformer.from_crs(crs, self.crs, always_xy=True)
+        gx, gy = tr.transform(xy[:, 0], xy[:, 1])
+        pts = np.column_stack([gx, gy])
+        if self.gridded:
+            from scipy.interpolate import RegularGridInterpolator
+
+            interp = RegularGridInterpolator(
+                (self.y, self.x), self.depth_m, bounds_error=False, fill_value=np.nan
+            )
+            return interp(pts[:, ::-1])
+        from scipy.interpolate import LinearNDInterpolator
+
+        return LinearNDInterpolator(np.column_stack([self.x, self.y]), self.depth_m)(pts)
+
+
+def _crs_name(text: str, source: str) -> str:
+    try:
+        return CRS.from_user_input(text).to_wkt()
+    except CRSError as exc:
+        raise InputError(f"{source}: unknown CRS {text[:60]!r}: {exc}") from None
+
+
+def read_bathymetry(path: str | Path, *, crs: str = "") -> Bathymetry:
+    """Read a ``.asc`` grid or an ``x,y,depth`` CSV (depth positive down)."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8-sig")
+    except OSError as exc:
+        raise InputError(f"cannot read bathymetry {path}: {exc.strerror or exc}") from None
+    suffix = path.suffix.lower()
+    if suffix == ".asc":
+        prj = path.with_suffix(".prj")
+        if not crs and prj.exists():
+            crs = prj.read_text(encoding="utf-8")
+        bathy = _read_asc(text, path, _crs_name(crs or "EPSG:4326", str(path)))
+    elif suffix in (".csv", ".txt", ".xyz"):
+        bathy = _read_csv(text, path, _crs_name(crs or "EPSG:4326", str(path)))
+    else:
+        raise InputError(
+            f"bathymetry {path} has an unknown type: use .asc (ESRI ASCII grid) or .csv (x,y,depth)"
+        )
+    values = bathy.depth_m[np.isfinite(bathy.depth_m)]
+    if not len(values):
+        raise InputError(f"bathymetry {path} has no valid depths")
+    if np.median(values) < 0:
+        raise InputError(
+            f"bathymetry {path} looks like elevation (mostly negative); give depth positive down"
+        )
+    return bathy
+
+
+def _read_asc(text: str, path: Path, crs: str) -> Bathymetry:
+    lines = text.splitlines()
+    header: dict[str, float] = {}
+    row = 0
+    for row, line in enumerate(lines):
+        parts = line.split()
+        if len(parts) == 2 and parts[0].replace("_", "").isalpha():
+            try:
+                header[parts[0].lower()] = float(parts[1])
+            except ValueError:
+                raise InputError(f"{path}:{row + 1}: header value {parts[1]!r} is not a number") from None
+        else:
+            break
+    for key in ("ncols", "nrows", "cellsize"):
+        if key not in header:
+            raise InputError(f"{path}: ESRI ASCII header lacks {key}")
+    nx, ny, size = int(header["ncols"]), int(header["nrows"]), header["cellsize"]
+    if nx < 2 or ny < 2 or not size > 0:
+        raise InputError(f"{path}: the grid needs ncols, nrows >= 2 and cellsize > 0")
+    if "xllcenter" in header and "yllcenter" in header:
+        x0, y0 = header["xllcenter"], header["yllcenter"]
+    elif "xllcorner" in header and "yllcorner" in header:
+        x0, y0 = header["xllcorner"] + size / 2, header["yllcorner"] + size / 2
+    else:
+        raise InputError(f"{path}: ESRI ASCII header lacks xllcorner/yllcorner (or xllcenter/yllcenter)")
+    try:
+        values = np.array(" ".join(lines[row:]).split(), float)
+    except ValueError:
+        raise InputError(f"{path}: the grid holds a value that is not a number") from None
+    if len(values) != nx * ny:
+        raise InputError(f"{path}: the grid holds {len(values)} values, the header says {nx} x {ny}")
+    grid = values.reshape(ny, nx)[::-1]  # rows are written north first
+    if "nodata_value" in header:
+        grid = np.where(grid == header["nodata_value"], np.nan, grid)
+    return Bathymetry(crs, str(path), x0 + size * np.arange(nx), y0 + size * np.arange(ny), grid, True)
+
+
+def _read_csv(text: str, path: Path, crs: str) -> Bathymetry:
+    rows = []
+    for n, rec in enumerate(csv.reader(text.splitlines()), start=1):
+        if not rec or rec[0].lstrip().startswith("#"):
+            continue
+        try:
+            rows.append([float(v) for v in rec[:3]])
+        except ValueError:
+            if n == 1 or not rows:
+                continue  # a header line
+            raise InputError(f"{path}:{n}: expected x,y,depth numbers, got {','.join(rec)!r}") from None
+        if len(rows[-1]) != 3:
+            raise InputError(f"{path}:{n}: expected three columns x,y,depth")
+    if len(rows) < 3:
+        raise InputError(f"{path}: at least three soundings are needed")
+    data = np.array(rows)
+    return Bathymetry(crs, str(path), data[:, 0], data[:, 1], data[:, 2], False)
+
+
+def waypoint_depths(
+    path_xy: NDArray[np.float64],
+    bathy: Bathymetry,
+    crs: str,
+    *,
+    depth_m: float,
+    altitude_m: float,
+    to_lonlat,
+) -> NDArray[np.float64]:
+    """Depth of each path vertex: the fixed survey depth or the seabed minus the altitude."""
+    seabed = bathy.depth_at(path_xy, crs)
+    missing = np.flatnonzero(~np.isfinite(seabed))
+    if len(missing):
+        lon, lat = to_lonlat(path_xy[missing[:1], 0], path_xy[missing[:1], 1])
+        raise InfeasibleMissionError(
+            f"the bathymetry {bathy.source} does not cover {len(missing)} waypoint(s), the first at "
+            f"lat {lat[0]:.6f}, lon {lon[0]:.6f}"
+        )
+    if altitude_m > 0:
+        return np.maximum(seabed - altitude_m, MIN_WAYPOINT_DEPTH_M)
+    return np.full(len(path_xy), depth_m)
+
+
+def clearance_problems(
+    path_xy: NDArray[np.float64], depths_m: NDArray[np.float64], bathy: Bathymetry, crs: str
+) -> tuple[float, NDArray[np.float64]] | None:
+    """The smallest clearance above the seabed along the path and where, when below
+    ``MIN_CLEARANCE_M``; ``None`` when the path clears the seabed everywhere sampled."""
+    pts, dep = [], []
+    for k in range(len(path_xy) - 1):
+        a, b = path_xy[k], path_xy[k + 1]
+        n = max(2, int(np.ceil(np.hypot(*(b - a)) / SAMPLE_STEP_M)) + 1)
+        f = np.linspace(0.0, 1.0, n)
+        pts.append(a + f[:, None] * (b - a))
+        dep.append(depths_m[k] + f * (depths_m[k + 1] - depths_m[k]))
+    if not pts:
+        return None
+    xy = np.concatenate(pts)
+    clearance = bathy.depth_at(xy, crs) - np.concatenate(dep)
+    ok = np.isfinite(clearance)
+    if not ok.any():
+        return None
+    worst = int(np.nanargmin(np.where(ok, clearance, np.inf)))
+    if clearance[worst] >= MIN_CLEARANCE_M:
+        return None
+    return float(clearance[worst]), xy[worst]

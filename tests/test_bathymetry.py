@@ -1,0 +1,113 @@
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from auvmission.area import read_area
+from auvmission.bathymetry import read_bathymetry
+from auvmission.config import load_config
+from auvmission.plan import initial_plan
+from cli.main import main
+
+SAMPLES = Path(__file__).resolve().parent.parent / "samples"
+SLOPE = SAMPLES / "leixoes-slope.asc"
+X0, Y0 = 519640.0, 4561030.0  # the sample grid's lower-left cell centre (EPSG:32629)
+
+
+def slope_depth(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """The plane the sample grid was written from: 30 m deepening 4 cm/m east, 2 cm/m north."""
+    return 30.0 + 0.04 * (x - X0) + 0.02 * (y - Y0)
+
+
+def test_asc_grid_interpolates_the_plane_it_holds() -> None:
+    bathy = read_bathymetry(SLOPE)
+    rng = np.random.default_rng(0)
+    xy = np.column_stack([rng.uniform(X0, X0 + 900, 50), rng.uniform(Y0, Y0 + 1000, 50)])
+    assert np.allclose(bathy.depth_at(xy, "EPSG:32629"), slope_depth(xy[:, 0], xy[:, 1]), atol=0.01)
+    assert np.isnan(bathy.depth_at(np.array([[X0 - 500, Y0]]), "EPSG:32629")[0])
+
+
+def test_csv_soundings_in_lonlat_agree_with_the_grid(tmp_path: Path) -> None:
+    from pyproj import Transformer
+
+    to_ll = Transformer.from_crs("EPSG:32629", "EPSG:4326", always_xy=True)
+    xs, ys = np.meshgrid(X0 + 50 * np.arange(19), Y0 + 50 * np.arange(21))
+    lon, lat = to_ll.transform(xs.ravel(), ys.ravel())
+    rows = ["lon,lat,depth"] + [
+        f"{a:.9f},{b:.9f},{d:.3f}"
+        for a, b, d in zip(lon, lat, slope_depth(xs.ravel(), ys.ravel()), strict=True)
+    ]
+    csv = tmp_path / "soundings.csv"
+    csv.write_text("\n".join(rows) + "\n")
+    bathy = read_bathymetry(csv)
+    probe = np.array([[X0 + 333.0, Y0 + 444.0], [X0 + 700.0, Y0 + 120.0]])
+    assert np.allclose(bathy.depth_at(probe, "EPSG:32629"), slope_depth(probe[:, 0], probe[:, 1]), atol=0.02)
+
+
+def test_altitude_mode_sets_waypoints_above_the_seabed_and_costs_real_ascents(
+    reference_area: Path, reference_config: Path, tmp_path: Path
+) -> None:
+    config = load_config(SAMPLES / "terrain.toml")
+    plan = initial_plan(read_area(reference_area), config)
+    depths = plan.vertex_depths_m()
+    xy = plan.pattern.path_xy
+    assert np.allclose(depths, slope_depth(xy[:, 0], xy[:, 1]) - 10.0, atol=0.01)
+    # every descent after a fix lasts depth / vertical speed
+    surf = plan.with_surfacings((4, 8))
+    timeline = surf.timeline()
+    vs = config.vehicle.vertical_speed_mps
+    descents = np.flatnonzero((timeline.depth0_m < 0.5) & (timeline.depth1_m > 0.5))
+    assert len(descents) == 3  # from home and after each of the two surfacings
+    for k, v in zip(descents, (0, 4, 8), strict=True):
+        assert timeline.t1_s[k] - timeline.t0_s[k] == pytest.approx(
+            max(depths[v] / vs, np.hypot(*(timeline.xy1[k] - timeline.xy0[k])) / config.vehicle.speed_mps),
+            rel=1e-9,
+        )
+        assert timeline.depth1_m[k] == pytest.approx(depths[v], abs=1e-6)
+
+
+def test_fixed_depth_below_the_seabed_is_refused(reference_area: Path, tmp_path: Path) -> None:
+    toml = tmp_path / "deep.toml"
+    toml.write_text(f'[survey]\ndepth_m = 45.0\nbathymetry = "{SLOPE}"\n[optimizer]\niterations = 5\n')
+    out = tmp_path / "out"
+    result = CliRunner().invoke(main, ["plan", str(reference_area), "--config", str(toml), "-o", str(out)])
+    assert result.exit_code == 1
+    assert "from the seabed" in result.output and "survey.depth_m = 45.0" in result.output
+    assert len(result.output.strip().splitlines()) == 1
+    assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    ("name", "text", "message"),
+    [
+        ("elev.asc", "ncols 2\nnrows 2\nxllcorner 0\nyllcorner 0\ncellsize 1\n-5 -6\n-7 -8\n", "elevation"),
+        ("short.asc", "ncols 3\nnrows 2\nxllcorner 0\nyllcorner 0\ncellsize 1\n1 2 3\n4\n", "holds 4 values"),
+        ("nohead.asc", "ncols 2\nnrows 2\ncellsize 1\n1 2\n3 4\n", "xllcorner"),
+        ("bad.csv", "x,y,depth\n0,0,1\n1,0,oops\n", "expected x,y,depth"),
+        ("grid.tif", "II*", "unknown type"),
+    ],
+    ids=["elevation", "short-grid", "no-origin", "bad-csv", "geotiff"],
+)
+def test_bad_bathymetry_is_a_one_line_error(
+    name: str, text: str, message: str, reference_area: Path, tmp_path: Path
+) -> None:
+    grid = tmp_path / name
+    grid.write_text(text)
+    toml = tmp_path / "m.toml"
+    toml.write_text(f'[survey]\nbathymetry = "{name}"\n')
+    result = CliRunner().invoke(
+        main, ["plan", str(reference_area), "--config", str(toml), "-o", str(tmp_path / "o")]
+    )
+    assert result.exit_code == 1
+    assert message in result.output
+    assert len(result.output.strip().splitlines()) == 1
+
+
+def test_altitude_without_bathymetry_is_refused(tmp_path: Path) -> None:
+    toml = tmp_path / "m.toml"
+    toml.write_text("[survey]\naltitude_m = 5.0\n")
+    result = CliRunner().invoke(main, ["plan", "area.geojson", "--config", str(toml)])
+    assert result.exit_code == 1 and "altitude_m needs a seabed" in result.output
