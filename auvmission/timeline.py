@@ -2,7 +2,10 @@
 
 This is the one timeline of the package: the planner, the certainty map, the report and the
 replay all read it. The vehicle starts at home on the surface with a GPS fix, flies each
-NAV_WAYPOINT at its commanded depth and the speed of the last DO_CHANGE_SPEED, changes depth at
+NAV_WAYPOINT at its commanded depth and the speed of the last DO_CHANGE_SPEED (a waypoint counts as
+reached within its acceptance radius, param 2, or the vehicle's ``acceptance_radius_m`` when that
+is 0: the leg ends that far short and the next starts at the waypoint, on its own line, as a
+line-tracking autopilot cuts the corner), changes depth at
 the vertical speed (simultaneously with horizontal motion; the slower of the two sets the leg's
 time), surfaces on NAV_LAND, holds on NAV_LOITER_TIME, and takes a GPS fix at the end of a hold on
 the surface that lasts at least the vehicle's ``surface_wait_s``.
@@ -113,14 +116,22 @@ def build_timeline(mission: Mission, projection: Projection, vehicle: VehicleCon
     t = 0.0
     jumps_left: dict[int, int] = {}
 
-    def move(seq: int, target: tuple[float, float], target_depth: float) -> None:
+    def move(seq: int, target: tuple[float, float], target_depth: float, accept_m: float = 0.0) -> None:
         nonlocal pos, depth, t
         horizontal = math.dist(pos, target)
+        end = target
+        if accept_m > 0.0 and horizontal > accept_m:
+            # reached once within the acceptance radius: the leg (on the line from the previous
+            # waypoint, as ArduPilot tracks it) ends that far short, and the next leg starts on
+            # its own line at this waypoint; the corner is cut, the time of it saved
+            f = 1.0 - accept_m / horizontal
+            end = (pos[0] + f * (target[0] - pos[0]), pos[1] + f * (target[1] - pos[1]))
+            horizontal -= accept_m
         vertical = abs(target_depth - depth)
         duration = max(horizontal / speed, vertical / vehicle.vertical_speed_mps)
         if duration <= 0.0:
             return
-        rows.append((*pos, *target, depth, target_depth, t, t + duration, len(fixes) - 1, seq, True))
+        rows.append((*pos, *end, depth, target_depth, t, t + duration, len(fixes) - 1, seq, True))
         pos, depth, t = target, target_depth, t + duration
 
     def hold(seq: int, seconds: float) -> None:
@@ -153,7 +164,13 @@ def build_timeline(mission: Mission, projection: Projection, vehicle: VehicleCon
         cmd = item.command
         nxt = seq + 1
         if cmd in (NAV_WAYPOINT, NAV_SPLINE_WAYPOINT):
-            move(seq, target_of(seq), max(0.0, -item.alt_m))
+            # param 2 is the acceptance radius (0: the vehicle's own), used when not holding
+            accept = (
+                (item.params[1] if item.params[1] > 0 else vehicle.acceptance_radius_m)
+                if cmd == NAV_WAYPOINT
+                else 0.0
+            )
+            move(seq, target_of(seq), max(0.0, -item.alt_m), 0.0 if item.params[0] > 0 else accept)
             hold(seq, item.params[0])
         elif cmd == NAV_LAND:
             move(seq, target_of(seq), 0.0)
