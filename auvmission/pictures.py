@@ -126,3 +126,29 @@ def write_ascii_grid(path: str | Path, cmap: CertaintyMap, crs: str) -> None:
     path = Path(path)
     atomic_write_text(path, header + body.getvalue())
     atomic_write_text(path.with_suffix(".prj"), CRS.from_user_input(crs).to_wkt("WKT1_ESRI"))
+
+
+def calibration_png(path: str | Path, tables: dict[str, dict], *, runs: int) -> None:
+    """Reliability diagram: the replay's observed frequency against each model's prediction."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(5, 5), dpi=110)
+    ax.plot([0, 1], [0, 1], color="grey", lw=0.8, ls="--", label="perfect calibration")
+    for name, table in tables.items():
+        rows = table["reliability"]
+        pred = [r["predicted_mean"] for r in rows]
+        obs = [r["observed_mean"] for r in rows]
+        ax.plot(pred, obs, marker="o", label=f"{name} (MAD {table['mean_abs_difference']:.1e})")
+    lo = min(0.9, *(r["predicted_mean"] for t in tables.values() for r in t["reliability"]))
+    ax.set_xlim(lo, 1.0)
+    ax.set_ylim(lo, 1.0)
+    ax.set_xlabel("predicted P(Z >= Dmin) (bin mean)")
+    ax.set_ylabel(f"observed frequency in {runs} replays")
+    ax.legend(loc="lower right")
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", bbox_inches="tight")
+    plt.close(fig)
+    atomic_write_bytes(path, buffer.getvalue())

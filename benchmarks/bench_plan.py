@@ -2,7 +2,7 @@
 
 The reference box (407.08 m x 500 m, ten 500 m transects) is widened across the transects to 1, 4
 and 16 times its area, so that each transect and dive keeps the reference's physics and only the
-number of transects grows (the heading is fixed to the reference's). Each size is planned as ``auvmission plan`` does it (uniform plan,
+number of transects grows (transects run grid north along the 500 m sides). Each size is planned as ``auvmission plan`` does it (uniform plan,
 optimiser, full-resolution evaluation of the result, table 1 and the two baselines), single
 process, with the reference mission file.
 
@@ -18,7 +18,6 @@ from pathlib import Path
 
 from auvmission.area import area_from_rings
 from auvmission.config import load_config
-from auvmission.plan import initial_plan
 from auvmission.projection import Projection
 from auvmission.survey import plan_survey
 
@@ -37,9 +36,8 @@ def widened_reference(factor: int):
 def main() -> None:
     factors = [int(a) for a in sys.argv[1:]] or [1, 4, 16]
     config = load_config(ROOT / "samples" / "reference" / "mission.toml")
-    # the reference's transect heading, so that wider areas get more transects, not longer ones
-    reference = initial_plan(widened_reference(1), config)
-    config = config.replace("survey", angle_deg=reference.pattern.angle_deg)
+    # transects along the 500 m sides (grid north), so wider areas get more transects, not longer
+    config = config.replace("survey", angle_deg=0.0)
     print("area    transects  fixes  iterations  evaluations  mean P %  MinRatio %  plan time s")
     for factor in factors:
         area = widened_reference(factor)

@@ -238,3 +238,106 @@ def evaluate(
         emit_json(cmap.to_dict())
     else:
         click.echo(table_text(cmap))
+
+
+@main.command()
+@click.argument("mission_path", metavar="MISSION", type=click.Path(dir_okay=False, path_type=Path))
+@click.option(
+    "--area",
+    "area_path",
+    required=True,
+    type=click.Path(dir_okay=False, path_type=Path),
+    help="The survey area the mission should cover.",
+)
+@config_option
+@click.option("--runs", type=click.IntRange(min=1), default=1000, show_default=True, help="Replays to fly.")
+@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the simulated drift.")
+@click.option(
+    "--workers",
+    type=click.IntRange(min=1),
+    default=None,
+    help="Processes to use (default: all cores; the result does not depend on it).",
+)
+@click.option(
+    "--check",
+    "do_check",
+    is_flag=True,
+    help="Exit 1 when the mission breaks its requirement (MinRatio, max_sigma_m, budget).",
+)
+@click.option(
+    "-o",
+    "--output",
+    "out_dir",
+    type=click.Path(file_okay=False, path_type=Path),
+    help="Write replay.png, replay-run0.png, calibration.png and replay.json here.",
+)
+@json_option
+@handle_errors
+def replay(
+    mission_path: Path,
+    area_path: Path,
+    config_path: Path | None,
+    runs: int,
+    seed: int,
+    workers: int | None,
+    do_check: bool,
+    out_dir: Path | None,
+    as_json: bool,
+) -> None:
+    """Fly MISSION over AREA many times with simulated drift and GPS fixes, and compare the
+    result with the planner's correlated and independent predictions."""
+    from auvmission import replay as rp
+    from auvmission.pictures import calibration_png, certainty_png
+
+    config = load_config(config_path)
+    mission = read_mission(mission_path)
+    area = read_area(area_path)
+    with progress_bar(f"Replaying {runs} runs") as bar:
+        result = rp.replay_mission(mission, area, config, runs=runs, seed=seed, workers=workers, progress=bar)
+    tables = {name: rp.calibration(result, cmap) for name, cmap in rp.predictions(result, config).items()}
+    broken = rp.check(result, config)
+    summary = {**result.to_dict(), "calibration": tables, "check": {"passed": not broken, "broken": broken}}
+    if out_dir is not None:
+        certainty_png(out_dir / "replay.png", result.as_map(), title=f"replay of {runs} runs")
+        one = result.first_run.astype(float)
+        certainty_png(out_dir / "replay-run0.png", result.as_map(one, "run 0"), title="run 0: detected cells")
+        calibration_png(out_dir / "calibration.png", tables, runs=runs)
+        formats.atomic_write_text(out_dir / "replay.json", report.dumps(summary))
+    if as_json:
+        emit_json(summary)
+    else:
+        click.echo(_replay_text(summary))
+    for row in summary["unsupported_items"]:
+        click.echo(f"Warning: item {row['seq']}: {row['why']}", err=True)
+    if do_check and broken:
+        raise DomainError("the mission breaks its requirement: " + "; ".join(broken))
+
+
+def _replay_text(s: dict) -> str:
+    frac = s["detected_fraction"]
+    lines = [
+        f"{s['runs']} replays, {s['cells']} cells of {s['cell_m'][0]:g} m x {s['cell_m'][1]:g} m",
+        f"empirical mean P(Z >= Dmin) = {s['mean']:.3%}, MinRatio = {s['min_ratio']:.3%}",
+        f"area detected per run: mean {frac['mean']:.3%}, 5th percentile {frac['p05']:.3%}, "
+        f"worst {frac['min']:.3%}",
+        f"holes per run {s['holes']['mean_per_run']:.2f}, largest {s['holes']['largest_m2']:.0f} m2; "
+        f"max sigma {s['max_sigma_m']:.2f} m, longest between fixes {s['max_time_between_fixes_s']:.0f} s, "
+        f"{s['duration_s'] / 3600:.2f} h, {s['energy_wh']:.0f} Wh",
+        "Calibration   predicted mean  replay mean   |diff| per cell  MC noise",
+    ]
+    for name, t in s["calibration"].items():
+        lines.append(
+            f"{name:<12}  {t['predicted_mean']:14.4%}  {s['mean']:11.4%}  {t['mean_abs_difference']:15.2e}  "
+            f"{t['monte_carlo_mad']:8.2e}"
+        )
+    lines.append("Reliability (correlated | independent): predicted bin -> cells, observed frequency")
+    for name, t in s["calibration"].items():
+        for r in t["reliability"]:
+            lines.append(
+                f"  {name:<11} [{r['predicted_from']:.4f}, {r['predicted_to']:.4f}): {r['cells']:7d} cells, "
+                f"predicted {r['predicted_mean']:.5f}, observed {r['observed_mean']:.5f}"
+            )
+    lines.append(
+        "check: " + ("passed" if s["check"]["passed"] else "FAILED: " + "; ".join(s["check"]["broken"]))
+    )
+    return "\n".join(lines)

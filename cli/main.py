@@ -52,8 +52,10 @@ def handle_errors(func: F) -> F:
 
 @contextmanager
 def progress_bar(label: str, *, enabled: bool = True) -> Iterator[Callable[[int, int], None]]:
-    """A progress callback ``(done, total)`` drawing a bar on stderr."""
+    """A progress callback ``(done, total)`` drawing a bar on stderr (when it is a terminal)."""
     state: dict[str, Any] = {"bar": None, "done": 0}
+
+    enabled = enabled and sys.stderr.isatty()  # no bar in logs and pipes
 
     def update(done: int, total: int) -> None:
         if not enabled:

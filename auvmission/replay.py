@@ -1,0 +1,404 @@
+"""SITL-style replay: fly a mission file with simulated navigation drift and GPS fixes, many times.
+
+The vehicle executes the mission items with the package's one kinematic timeline
+(:func:`auvmission.timeline.build_timeline`): waypoints at their depth and speed, acceptance
+radius, surfacings, holds and a fix at the end of each surface wait. In each run the navigation
+error is a sample path of the [navigation] model (both axes; fix error, velocity bias and random
+walk; a new draw at every fix): the vehicle believes it is on the planned path and truly is at the
+planned path plus the error. Each sonar leg sees a cell at the true range, the planned cross-track
+offset minus the error across the leg at the moment the leg passes the cell; the cell is detected
+in that run when l(true range) >= D_min on at least one pass (Z = max over passes).
+
+Runs are vectorised in chunks and the chunks spread over processes; each chunk draws from its own
+child of ``numpy.random.SeedSequence(seed)``, so the result depends on the seed alone, not on the
+number of processes. Looks that hit with probability below ``SKIP_P`` are left out and looks above
+1 - ``SKIP_P`` count as hits in every run (at most ``SKIP_P`` per look and run).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from auvmission.area import Area
+from auvmission.certainty import (
+    CertaintyMap,
+    Evaluation,
+    certainty_map,
+    hit_probability,
+    look_sigma_m,
+    prepare,
+)
+from auvmission.config import MissionConfig
+from auvmission.items import Mission
+from auvmission.navigation import NavigationModel, navigation_model
+from auvmission.projection import Projection
+from auvmission.sensor import Lrc
+from auvmission.surfacing import last_look_tau_s
+from auvmission.timeline import Timeline, build_timeline, sonar_legs
+
+#: Looks hitting with probability below this are skipped; above 1 - SKIP_P they always hit.
+SKIP_P = 1e-12
+#: Elements (runs x looks) of one chunk's error array.
+CHUNK_ELEMENTS = 2_000_000
+#: Most runs in a chunk.
+MAX_CHUNK_RUNS = 256
+
+Progress = Callable[[int, int], None]
+
+
+@dataclass(frozen=True)
+class Replay:
+    """The outcome of N replays of one mission over one area."""
+
+    runs: int
+    seed: int
+    evaluation: Evaluation
+    timeline: Timeline
+    probability: NDArray[np.float64]  # empirical P(Z >= D_min) per cell
+    detected_fraction: NDArray[np.float64]  # per run
+    holes: NDArray[np.int64]  # connected missed regions per run
+    largest_hole_m2: NDArray[np.float64]  # per run
+    first_run: NDArray[np.bool_] = field(repr=False)  # detection of run 0 per cell
+    certainty: float = 0.0
+    max_sigma_m: float = 0.0
+    energy_wh: float = 0.0
+
+    @property
+    def mean(self) -> float:
+        return float(self.probability.mean()) if len(self.probability) else 0.0
+
+    @property
+    def min_ratio(self) -> float:
+        return float((self.probability < self.certainty).mean()) if len(self.probability) else 0.0
+
+    @property
+    def stderr(self) -> NDArray[np.float64]:
+        p = self.probability
+        return np.sqrt(p * (1.0 - p) / self.runs)
+
+    def as_map(self, values: NDArray[np.float64] | None = None, name: str = "replay") -> CertaintyMap:
+        """The empirical map (or other per-cell values) as a :class:`CertaintyMap` for pictures."""
+        ev = self.evaluation
+        prob = self.probability if values is None else values
+        return CertaintyMap(
+            name, ev.workspace, prob, self.stderr, prob > 0, ev.lines_v_m, self.certainty, self.stderr
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        frac = self.detected_fraction
+        cell_area = float(np.prod(self.evaluation.workspace.cell_m))
+        return {
+            "runs": self.runs,
+            "seed": self.seed,
+            "cells": len(self.probability),
+            "cell_m": list(self.evaluation.workspace.cell_m),
+            "mean": self.mean,
+            "min_ratio": self.min_ratio,
+            "detected_fraction": {
+                "mean": float(frac.mean()),
+                "p05": float(np.quantile(frac, 0.05)),
+                "min": float(frac.min()),
+            },
+            "holes": {
+                "mean_per_run": float(self.holes.mean()),
+                "runs_with_holes": float((self.holes > 0).mean()),
+                "largest_m2": float(self.largest_hole_m2.max()),
+                "largest_p95_m2": float(np.quantile(self.largest_hole_m2, 0.95)),
+                "cell_m2": cell_area,
+            },
+            "max_sigma_m": self.max_sigma_m,
+            "max_time_between_fixes_s": self.timeline.max_time_between_fixes_s(),
+            "duration_s": self.timeline.duration_s,
+            "energy_wh": self.energy_wh,
+            "fixes": len(self.timeline.fix_time_s) - 1,
+            "unsupported_items": [{"seq": s, "why": w} for s, w in self.timeline.unsupported],
+        }
+
+
+@dataclass(frozen=True)
+class _Job:
+    """What every chunk needs (sent once to each worker process)."""
+
+    cell: NDArray[np.int64]
+    offset: NDArray[np.float64]
+    normal: NDArray[np.float64]
+    t: NDArray[np.float64]
+    tau: NDArray[np.float64]
+    dive: NDArray[np.int64]
+    always: NDArray[np.bool_]  # cells some look detects in every run
+    cells: int
+    grid: NDArray[np.int64]
+    model: NavigationModel
+    intervals: tuple[tuple[float, float], ...]
+
+
+_JOB: _Job | None = None
+
+
+def _init_worker(job: _Job) -> None:
+    global _JOB
+    _JOB = job
+
+
+def _run_chunk(task: tuple[int, int, np.random.SeedSequence]) -> tuple[int, NDArray[Any], ...]:
+    index, runs, seed = task
+    job = _JOB
+    if job is None:  # pragma: no cover - set by the initializer or the serial path
+        raise RuntimeError("replay worker not initialised")
+    rng = np.random.default_rng(seed)
+    seen = np.zeros((runs, job.cells), bool)
+    seen[:, job.always] = True
+    if len(job.t):
+        err = job.model.sample(job.t, job.dive, job.tau, runs, rng)  # (runs, looks, 2)
+        across = err[..., 0] * job.normal[None, :, 0] + err[..., 1] * job.normal[None, :, 1]
+        r = job.offset[None, :] - across  # true signed range to the cell
+        hit = np.zeros(r.shape, bool)
+        for lo, hi in job.intervals:
+            hit |= (r >= lo) & (r <= hi)
+        rows, cols = np.nonzero(hit)
+        seen[rows, job.cell[cols]] = True
+    holes, largest = _holes(~seen, job.grid)
+    return (
+        index,
+        seen.sum(axis=0),
+        seen.mean(axis=1),
+        holes,
+        largest,
+        (seen[0] if index == 0 else np.empty(0)),
+    )
+
+
+def _holes(missed: NDArray[np.bool_], grid: NDArray[np.int64]) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    """Connected (4-neighbour) regions of missed cells in each run: count and largest (cells)."""
+    from scipy import ndimage
+
+    runs = missed.shape[0]
+    inside = grid >= 0
+    stack = np.zeros((runs, *grid.shape), bool)
+    stack[:, inside] = missed[:, grid[inside]]
+    structure = np.zeros((3, 3, 3), bool)
+    structure[1] = [[0, 1, 0], [1, 1, 1], [0, 1, 0]]
+    labels, count = ndimage.label(stack, structure=structure)
+    if count == 0:
+        return np.zeros(runs, np.int64), np.zeros(runs, np.int64)
+    flat = labels.reshape(runs, -1)
+    run_of = np.zeros(count + 1, np.int64)
+    r_idx, c_idx = np.nonzero(flat)
+    run_of[flat[r_idx, c_idx]] = r_idx
+    sizes = np.bincount(flat[r_idx, c_idx], minlength=count + 1)
+    holes = np.bincount(run_of[1:], minlength=runs)
+    largest = np.zeros(runs, np.int64)
+    np.maximum.at(largest, run_of[1:], sizes[1:])
+    return holes, largest
+
+
+def replay_timeline(
+    timeline: Timeline,
+    area_xy: Any,
+    config: MissionConfig,
+    *,
+    runs: int,
+    seed: int = 0,
+    workers: int | None = None,
+    progress: Progress | None = None,
+) -> Replay:
+    """Replay a timeline ``runs`` times over an area (in the timeline's projected CRS)."""
+    if runs < 1:
+        raise ValueError("runs must be >= 1")
+    evaluation = prepare(timeline, area_xy, config)
+    looks, ws = evaluation.looks, evaluation.workspace
+    model = navigation_model(config.navigation)
+    intervals = Lrc.from_config(config.sensor).hit_intervals(config.requirements.dmin)
+    p = hit_probability(looks, look_sigma_m(looks, model), intervals)
+    always = np.zeros(ws.cells, bool)
+    always[looks.cell[p >= 1.0 - SKIP_P]] = True
+    keep = (p > SKIP_P) & ~always[looks.cell]
+    order = np.flatnonzero(keep)
+    order = order[np.argsort(looks.t_s[order], kind="stable")]  # sample paths need time order
+    job = _Job(
+        looks.cell[order],
+        looks.offset_m[order],
+        looks.normal[order],
+        looks.t_s[order],
+        looks.tau_s[order],
+        looks.dive[order],
+        always,
+        ws.cells,
+        ws.grid,
+        model,
+        intervals,
+    )
+    per_chunk = int(max(1, min(MAX_CHUNK_RUNS, CHUNK_ELEMENTS // max(1, len(order)), runs)))
+    sizes = [per_chunk] * (runs // per_chunk) + ([runs % per_chunk] if runs % per_chunk else [])
+    seeds = np.random.SeedSequence(seed).spawn(len(sizes))
+    tasks = list(zip(range(len(sizes)), sizes, seeds, strict=True))
+    hits = np.zeros(ws.cells, np.int64)
+    fractions: list[NDArray[np.float64]] = [np.empty(0)] * len(tasks)
+    holes: list[NDArray[np.int64]] = [np.empty(0, np.int64)] * len(tasks)
+    largest: list[NDArray[np.int64]] = [np.empty(0, np.int64)] * len(tasks)
+    first = np.zeros(ws.cells, bool)
+    workers = workers or os.cpu_count() or 1
+    done = 0
+
+    def collect(result: tuple[int, NDArray[Any], ...]) -> None:
+        nonlocal done, first
+        index, h, frac, hole, big, run0 = result
+        hits[:] += h
+        fractions[index], holes[index], largest[index] = frac, hole, big
+        if index == 0:
+            first = run0
+        done += len(frac)
+        if progress is not None:
+            progress(done, runs)
+
+    if workers <= 1 or len(tasks) == 1:
+        _init_worker(job)
+        try:
+            for task in tasks:
+                collect(_run_chunk(task))
+        finally:
+            _init_worker(None)  # type: ignore[arg-type]
+    else:
+        with ProcessPoolExecutor(
+            max_workers=min(workers, len(tasks)), initializer=_init_worker, initargs=(job,)
+        ) as pool:
+            for result in pool.map(_run_chunk, tasks):
+                collect(result)
+    cell_area = float(np.prod(ws.cell_m))
+    sonar = sonar_legs(timeline, config.optimizer.sonar_legs)
+    tau = last_look_tau_s(timeline, ws.cell_m[0] / 2.0)
+    max_sigma = float(model.sigma(tau[sonar]).max()) if sonar.any() else 0.0
+    return Replay(
+        runs=runs,
+        seed=seed,
+        evaluation=evaluation,
+        timeline=timeline,
+        probability=hits / runs,
+        detected_fraction=np.concatenate(fractions),
+        holes=np.concatenate(holes),
+        largest_hole_m2=np.concatenate(largest) * cell_area,
+        first_run=first,
+        certainty=config.requirements.certainty,
+        max_sigma_m=max_sigma,
+        energy_wh=timeline.energy_wh(config.vehicle),
+    )
+
+
+def replay_mission(
+    mission: Mission,
+    area: Area,
+    config: MissionConfig,
+    *,
+    runs: int,
+    seed: int = 0,
+    workers: int | None = None,
+    progress: Progress | None = None,
+) -> Replay:
+    """Replay a mission (as read from any ``.waypoints`` or ``.plan`` file) over an area."""
+    projection = Projection.for_area(area, crs=config.survey.crs or None)
+    timeline = build_timeline(mission, projection, config.vehicle)
+    return replay_timeline(
+        timeline, projection.project(area), config, runs=runs, seed=seed, workers=workers, progress=progress
+    )
+
+
+# ---------------------------------------------------------------------------------------------
+# calibration: the planner's prediction against the replay
+
+#: Bin edges of predicted P(Z >= D_min) for the reliability table.
+RELIABILITY_EDGES = (0.0, 0.5, 0.9, 0.99, 0.9975, 0.999, 0.9999, 1.0)
+
+
+def binomial_mad(p: NDArray[np.float64], n: int) -> NDArray[np.float64]:
+    """E|X/n - p| for X ~ Binomial(n, p) (de Moivre's closed form), per element."""
+    from scipy.special import gammaln
+
+    p = np.clip(np.asarray(p, float), 0.0, 1.0)
+    m = np.floor(n * p)
+    out = np.zeros_like(p)
+    inner = (p > 0) & (p < 1) & (m + 1 <= n)
+    pi, mi = p[inner], m[inner]
+    log = (
+        math.log(2.0)
+        + (n - mi) * np.log1p(-pi)
+        + (mi + 1) * np.log(pi)
+        + np.log(mi + 1)
+        + gammaln(n + 1)
+        - gammaln(mi + 2)
+        - gammaln(n - mi)
+    )
+    out[inner] = np.exp(log) / n
+    return out
+
+
+def calibration(replay: Replay, predicted: CertaintyMap) -> dict[str, Any]:
+    """How a prediction compares with the replay cell by cell: mean absolute difference, the
+    difference expected from Monte Carlo noise alone if the prediction were exact, and a
+    reliability table (predicted bins against the observed frequency)."""
+    emp, pred = replay.probability, predicted.probability
+    mad = float(np.abs(emp - pred).mean())
+    noise = float(binomial_mad(pred, replay.runs).mean())
+    rows = []
+    edges = RELIABILITY_EDGES
+    for k in range(len(edges) - 1):
+        lo, hi = edges[k], edges[k + 1]
+        mask = (pred >= lo) & ((pred < hi) if k < len(edges) - 2 else (pred <= hi))
+        if not mask.any():
+            continue
+        rows.append(
+            {
+                "predicted_from": lo,
+                "predicted_to": hi,
+                "cells": int(mask.sum()),
+                "predicted_mean": float(pred[mask].mean()),
+                "observed_mean": float(emp[mask].mean()),
+            }
+        )
+    return {
+        "observations": predicted.observations,
+        "predicted_mean": predicted.mean,
+        "predicted_min_ratio": predicted.min_ratio,
+        "mean_difference": replay.mean - predicted.mean,
+        "mean_abs_difference": mad,
+        "monte_carlo_mad": noise,
+        "within_monte_carlo_error": mad <= 1.5 * noise + 1e-6,
+        "reliability": rows,
+    }
+
+
+def predictions(replay: Replay, config: MissionConfig) -> dict[str, CertaintyMap]:
+    """The planner's correlated and independent maps of the replayed mission (same cells)."""
+    return {
+        mode: certainty_map(replay.evaluation, config, observations=mode)
+        for mode in ("correlated", "independent")
+    }
+
+
+def check(replay: Replay, config: MissionConfig) -> list[str]:
+    """The requirements a replayed mission breaks, in words (empty when it keeps them all)."""
+    req, nav, vehicle = config.requirements, config.navigation, config.vehicle
+    broken = []
+    if replay.min_ratio > req.max_min_ratio:
+        broken.append(
+            f"empirical MinRatio {replay.min_ratio:.3%} exceeds the allowed {req.max_min_ratio:.3%} "
+            f"(cells with P(Z >= Dmin) < C = {req.certainty})"
+        )
+    if replay.max_sigma_m > nav.max_sigma_m * (1 + 1e-9):
+        broken.append(
+            f"sigma reaches {replay.max_sigma_m:.2f} m on a sonar leg (max_sigma_m = {nav.max_sigma_m})"
+        )
+    if replay.timeline.duration_s > vehicle.endurance_s:
+        broken.append(
+            f"the mission takes {replay.timeline.duration_s:.0f} s (endurance_s = {vehicle.endurance_s:.0f})"
+        )
+    if replay.energy_wh > vehicle.battery_wh:
+        broken.append(f"the mission needs {replay.energy_wh:.0f} Wh (battery_wh = {vehicle.battery_wh:.0f})")
+    return broken

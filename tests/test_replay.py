@@ -1,0 +1,232 @@
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import shapely
+from click.testing import CliRunner
+from scipy.special import ndtr
+from shapely.geometry import LineString, box
+
+from auvmission.config import MissionConfig
+from auvmission.formats import parse_waypoints
+from auvmission.projection import Projection
+from auvmission.replay import binomial_mad, replay_timeline
+from auvmission.sensor import Lrc
+from auvmission.timeline import build_timeline
+from cli.main import main
+
+PROJ = Projection.from_crs("EPSG:32629")
+ORIGIN = (500_000.0, 4_560_000.0)
+SPEED, VS, DEPTH, ACCEPT = 2.0, 0.5, 20.0, 2.0
+
+
+def _wpl(legs: list[tuple[float, float] | str]) -> str:
+    """A QGC WPL 110 file typed line by line (not by our writer): home at the first point, a
+    speed command, then waypoints at DEPTH; "surface" inserts NAV_LAND + a 60 s loiter."""
+    points = [p for p in legs if not isinstance(p, str)]
+    lon, lat = PROJ.to_lonlat(
+        np.array([p[0] for p in points]) + ORIGIN[0], np.array([p[1] for p in points]) + ORIGIN[1]
+    )
+    lines = ["QGC WPL 110"]
+    lines.append(f"0\t1\t0\t16\t0\t0\t0\t0\t{lat[0]:.9f}\t{lon[0]:.9f}\t0\t1")
+    lines.append("1\t0\t2\t178\t1\t2.0\t-1\t0\t0\t0\t0\t1")
+    seq, k = 2, 0
+    for leg in legs:
+        if leg == "surface":
+            la, lo = lat[k - 1], lon[k - 1]
+            lines.append(f"{seq}\t0\t3\t21\t0\t0\t0\t0\t{la:.9f}\t{lo:.9f}\t0\t1")
+            lines.append(f"{seq + 1}\t0\t3\t19\t60\t0\t0\t0\t{la:.9f}\t{lo:.9f}\t0\t1")
+            seq += 2
+            continue
+        lines.append(f"{seq}\t0\t3\t16\t0\t{ACCEPT}\t0\t0\t{lat[k]:.9f}\t{lon[k]:.9f}\t{-DEPTH}\t1")
+        seq, k = seq + 1, k + 1
+    return "\n".join(lines) + "\n"
+
+
+def _config(**nav: float) -> MissionConfig:
+    cfg = MissionConfig()
+    cfg = cfg.replace("optimizer", cell_m=(10.0, 1.0))
+    cfg = cfg.replace("vehicle", speed_mps=SPEED, vertical_speed_mps=VS, surface_wait_s=60.0)
+    cfg = cfg.replace("sensor", nadir_gap_m=0.0, max_range_m=50.0)
+    return cfg.replace("navigation", **nav)
+
+
+def _replay(text: str, area, cfg: MissionConfig, runs: int, **kw):
+    timeline = build_timeline(parse_waypoints(text), PROJ, cfg.vehicle)
+    return replay_timeline(timeline, area, cfg, runs=runs, seed=11, **kw), timeline
+
+
+def _reach(cfg: MissionConfig) -> float:
+    return Lrc.from_config(cfg.sensor).reach_m(cfg.requirements.dmin)
+
+
+def test_zero_error_reproduces_the_nominal_swaths_exactly() -> None:
+    """With no navigation error every run sees exactly the cells within reach of a sonar leg."""
+    legs = [(0.0, 0.0), (0.0, 400.0), (70.0, 400.0), (70.0, 0.0)]
+    cfg = _config(fix_sigma_m=0.0, drift_sigma_mps=0.0)
+    area = box(ORIGIN[0] - 60, ORIGIN[1], ORIGIN[0] + 130, ORIGIN[1] + 400)
+    result, timeline = _replay(_wpl(legs), area, cfg, runs=5)
+    reach = _reach(cfg)
+    # the swaths, straight from the timeline's parallel legs with shapely (flat caps)
+    sonar = np.abs(timeline.xy1[:, 0] - timeline.xy0[:, 0]) < 1e-3
+    sonar &= np.abs(timeline.xy1[:, 1] - timeline.xy0[:, 1]) > 1.0
+    swaths = shapely.union_all(
+        [
+            LineString([a, b]).buffer(reach, cap_style="flat")
+            for a, b in zip(timeline.xy0[sonar], timeline.xy1[sonar], strict=True)
+        ]
+    )
+    xy = result.evaluation.workspace.xy
+    expected = shapely.contains_xy(swaths, xy[:, 0], xy[:, 1])
+    assert set(np.unique(result.probability)) <= {0.0, 1.0}
+    assert np.array_equal(result.probability == 1.0, expected)
+    assert np.all(result.detected_fraction == expected.mean())
+
+
+def _union_mass(intervals: list[tuple[float, float]], sigma: np.ndarray) -> np.ndarray:
+    """P(B in union of intervals) for B ~ N(0, sigma^2), intervals per cell (vectorised)."""
+    lo = np.stack([a for a, _ in intervals], -1)
+    hi = np.stack([b for _, b in intervals], -1)
+    order = np.argsort(lo, axis=1)
+    lo, hi = np.take_along_axis(lo, order, 1), np.take_along_axis(hi, order, 1)
+    reach = np.maximum.accumulate(hi, axis=1)
+    start = np.maximum(lo, np.concatenate([np.full((len(lo), 1), -np.inf), reach[:, :-1]], 1))
+    piece = np.where(hi > start, ndtr(hi / sigma[:, None]) - ndtr(start / sigma[:, None]), 0.0)
+    return piece.sum(axis=1)
+
+
+def test_one_dive_with_a_pure_velocity_bias_gives_the_analytic_result() -> None:
+    """Two parallel transects in one dive, error = tau * B with one bias B per run: a cell at
+    easting x is seen when B lies in the union of the two look intervals."""
+    sigma_b, spacing, length = 0.03, 55.0, 400.0
+    cfg = _config(fix_sigma_m=0.0, drift_sigma_mps=sigma_b)
+    legs = [(0.0, 0.0), (0.0, length), (spacing, length), (spacing, 0.0)]
+    area = box(ORIGIN[0] - 40, ORIGIN[1] + 20, ORIGIN[0] + spacing + 40, ORIGIN[1] + length - 20)
+    runs = 20_000
+    result, _ = _replay(_wpl(legs), area, cfg, runs=runs)
+    xy = result.evaluation.workspace.xy - np.array(ORIGIN)
+    x, y = xy[:, 0], xy[:, 1]
+    reach = _reach(cfg)
+    t_down = DEPTH / VS
+    tau1 = t_down + y / SPEED  # northbound, from the home fix
+    t2 = t_down + (length - ACCEPT) / SPEED + (spacing - ACCEPT) / SPEED
+    tau2 = t2 + (length - y) / SPEED  # southbound
+    # |x - tau B| <= R  <=>  B in [(x - R)/tau, (x + R)/tau]; the same B for both looks
+    p = _union_mass(
+        [
+            ((x - reach) / tau1, (x + reach) / tau1),
+            ((x - spacing - reach) / tau2, (x - spacing + reach) / tau2),
+        ],
+        np.full(len(x), sigma_b),
+    )
+    se = np.sqrt(np.maximum(p * (1 - p), 1e-4) / runs)
+    assert np.all(np.abs(result.probability - p) <= 5 * se)
+    assert abs(result.mean - p.mean()) <= 3 * np.sqrt(0.25 / runs) / 10
+    assert p.min() < 0.9  # the case is not trivially covered
+
+
+def test_a_gps_fix_resets_the_error() -> None:
+    """The second transect after a surfacing sees with the error of a fresh fix: the analytic
+    one-look result with tau counted from the new fix, not from the start of the mission."""
+    sigma_b, length, gap = 0.05, 400.0, 200.0
+    cfg = _config(fix_sigma_m=0.0, drift_sigma_mps=sigma_b)
+    legs = [(0.0, 0.0), (0.0, length), "surface", (gap, length), (gap, 0.0)]
+    area = box(ORIGIN[0] + gap - 45, ORIGIN[1] + 20, ORIGIN[0] + gap + 45, ORIGIN[1] + length - 20)
+    runs = 20_000
+    result, timeline = _replay(_wpl(legs), area, cfg, runs=runs)
+    assert len(timeline.fix_time_s) == 2
+    xy = result.evaluation.workspace.xy - np.array(ORIGIN)
+    x, y = xy[:, 0] - gap, xy[:, 1]
+    reach = _reach(cfg)
+    # after the fix: descent while moving to the next start, then southbound
+    descend = timeline.t1_s[timeline.dive == 1][0] - timeline.fix_time_s[1]
+    tau = descend + (length - y) / SPEED
+    p = ndtr((x + reach) / (tau * sigma_b)) - ndtr((x - reach) / (tau * sigma_b))
+    se = np.sqrt(np.maximum(p * (1 - p), 1e-4) / runs)
+    assert np.all(np.abs(result.probability - p) <= 5 * se)
+    # without the reset the error would be much larger: the fix matters in this case
+    tau_no_reset = timeline.t0_s[timeline.dive == 1][0] + descend + (length - y) / SPEED
+    p_no_reset = ndtr((x + reach) / (tau_no_reset * sigma_b)) - ndtr((x - reach) / (tau_no_reset * sigma_b))
+    assert result.mean > p_no_reset.mean() + 0.02
+
+
+def test_seed_decides_the_result_not_the_worker_count() -> None:
+    legs = [(0.0, 0.0), (0.0, 300.0), (60.0, 300.0), (60.0, 0.0)]
+    cfg = _config(fix_sigma_m=1.0, drift_sigma_mps=0.04)
+    area = box(ORIGIN[0] - 30, ORIGIN[1], ORIGIN[0] + 90, ORIGIN[1] + 300)
+    one, _ = _replay(_wpl(legs), area, cfg, runs=700, workers=1)
+    two, _ = _replay(_wpl(legs), area, cfg, runs=700, workers=2)
+    assert np.array_equal(one.probability, two.probability)
+    assert np.array_equal(one.detected_fraction, two.detected_fraction)
+    assert np.array_equal(one.holes, two.holes)
+
+
+def test_binomial_mad_matches_simulation() -> None:
+    rng = np.random.default_rng(2)
+    for p, n in ((0.5, 100), (0.9975, 10_000), (0.99, 300), (1e-3, 2000)):
+        x = rng.binomial(n, p, 400_000) / n
+        assert binomial_mad(np.array([p]), n)[0] == pytest.approx(np.abs(x - p).mean(), rel=0.02)
+
+
+def test_replay_cli_on_a_hand_written_waypoints_file(tmp_path: Path) -> None:
+    legs = [(0.0, 0.0), (0.0, 300.0), (45.0, 300.0), "surface", (45.0, 0.0), (90.0, 0.0), (90.0, 300.0)]
+    mission = tmp_path / "hand.waypoints"
+    mission.write_text(_wpl(legs))
+    lon, lat = PROJ.to_lonlat(
+        np.array([-30.0, 120.0, 120.0, -30.0]) + ORIGIN[0], np.array([0.0, 0.0, 300.0, 300.0]) + ORIGIN[1]
+    )
+    ring = [[float(a), float(b)] for a, b in zip(lon, lat, strict=True)]
+    area = tmp_path / "area.geojson"
+    area.write_text(json.dumps({"type": "Polygon", "coordinates": [[*ring, ring[0]]]}))
+    toml = tmp_path / "m.toml"
+    toml.write_text(
+        "[vehicle]\nspeed_mps = 2.0\nvertical_speed_mps = 0.5\nsurface_wait_s = 60.0\n"
+        "[navigation]\nfix_sigma_m = 0.5\ndrift_sigma_mps = 0.03\nmax_sigma_m = 9.0\n"
+        "[sensor]\nnadir_gap_m = 0.0\n[requirements]\ncertainty = 0.95\n[optimizer]\ncell_m = [10.0, 1.0]\n"
+    )
+    out = tmp_path / "out"
+    args = ["replay", str(mission), "--area", str(area), "--config", str(toml), "--runs", "300"]
+    result = CliRunner().invoke(main, [*args, "--json", "-o", str(out)])
+    assert result.exit_code == 0, result.output
+    summary = json.loads(result.stdout)
+    assert set(summary) >= {
+        "runs",
+        "mean",
+        "min_ratio",
+        "detected_fraction",
+        "max_sigma_m",
+        "max_time_between_fixes_s",
+        "duration_s",
+    }
+    assert set(summary["detected_fraction"]) == {"mean", "p05", "min"}
+    assert summary["runs"] == 300 and summary["fixes"] == 1
+    assert 0.5 < summary["mean"] <= 1.0
+    assert set(summary["calibration"]) == {"correlated", "independent"}
+    for name in ("replay.png", "replay-run0.png", "calibration.png", "replay.json"):
+        assert (out / name).stat().st_size > 0
+    # the same mission breaks a requirement it cannot meet: --check exits 1 and says which
+    strict = toml.read_text().replace("max_sigma_m = 9.0", "max_sigma_m = 2.0")
+    toml.write_text(strict)
+    checked = CliRunner().invoke(main, [*args, "--check"])
+    assert checked.exit_code == 1
+    assert "breaks its requirement" in checked.output and "max_sigma_m = 2.0" in checked.output
+    unchecked = CliRunner().invoke(main, args)
+    assert unchecked.exit_code == 0 and "check: FAILED" in unchecked.output
+
+
+def test_replay_reports_unsupported_items(tmp_path: Path) -> None:
+    text = _wpl([(0.0, 0.0), (0.0, 300.0), (45.0, 300.0), (45.0, 0.0)]).rstrip("\n").split("\n")
+    text.insert(3, "2\t0\t3\t203\t0\t0\t0\t0\t0\t0\t0\t1")  # DO_DIGICAM_CONTROL
+    cfg = _config(fix_sigma_m=0.5, drift_sigma_mps=0.01)
+    timeline = build_timeline(parse_waypoints("\n".join(_renumber(text)) + "\n"), PROJ, cfg.vehicle)
+    assert timeline.unsupported and "ignored" in timeline.unsupported[0][1]
+
+
+def _renumber(lines: list[str]) -> list[str]:
+    out = [lines[0]]
+    for k, line in enumerate(lines[1:]):
+        out.append("\t".join([str(k), *line.split("\t")[1:]]))
+    return out
