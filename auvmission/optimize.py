@@ -56,7 +56,8 @@ from auvmission.sensor import Lrc
 from auvmission.surfacing import greedy_surfacing_result, redistribute_surfacings
 from auvmission.workspace import make_workspace
 
-#: Along-track cell size (m) of the workspace the search scores candidates on.
+#: Smallest along-track cell size (m) of the workspace the search scores candidates on (the error
+#: grows little along one cell; across the transects the configured cell size is kept).
 SEARCH_CELL_ALONG_M = 25.0
 #: Looks planned further than reach + this many sigma are left out while searching (each would hit
 #: with probability below 3e-7); the final evaluation uses ``certainty.SEARCH_SIGMAS``.
