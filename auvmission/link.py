@@ -1,0 +1,572 @@
+"""Talk to a vehicle over MAVLink: upload, download, verify and clear its mission.
+
+The link runs on pymavlink's ``mavutil.mavlink_connection`` and speaks MAVLink 2 (``MAVLINK20`` is
+set before pymavlink is first imported, so that every message is built with the v2 dialect).
+Connection strings:
+
+* ``udpin:HOST:PORT`` listen for the vehicle; ``udpout:HOST:PORT`` send to it (also ``udp:``);
+* ``tcp:HOST:PORT`` connect to a TCP server (a simulator, a MAVLink router);
+* ``serial:DEVICE[:BAUD]`` or a bare device path (``/dev/ttyUSB0``, ``COM3``) for radios and tethers.
+
+The mission protocol follows mavlink.io (services/mission): the uploader sends MISSION_COUNT and
+answers each MISSION_REQUEST_INT (and the legacy MISSION_REQUEST, which ArduPilot still sends) with
+MISSION_ITEM_INT; the vehicle drives the transfer and ends it with MISSION_ACK. Duplicate and
+out-of-order requests are answered as asked. When nothing arrives for ``timeout_s`` the last
+message is sent again, at most ``retries`` times in a row; before the first request that is the
+count, afterwards the last item requested. A transfer is reported as complete only on an
+ACCEPTED acknowledgement after every item was sent, or, when that acknowledgement is lost, after a
+download shows the vehicle holds exactly the mission sent.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+os.environ.setdefault("MAVLINK20", "1")
+
+from pymavlink import mavutil
+
+from auvmission.errors import InputError, LinkError
+from auvmission.items import Mission, MissionItem, command_name
+
+if mavutil.mavlink.WIRE_PROTOCOL_VERSION != "2.0":  # pymavlink was imported before us without v2
+    os.environ["MAVLINK20"] = "1"
+    mavutil.set_dialect("ardupilotmega")
+
+mav = mavutil.mavlink
+
+#: Seconds to wait for the vehicle's next message in a transfer (mavlink.io recommends 1.5 s).
+TIMEOUT_S = 1.5
+#: Consecutive timeouts before a transfer is abandoned.
+RETRIES = 5
+#: Seconds between our GCS heartbeats.
+HEARTBEAT_PERIOD_S = 1.0
+GCS_SYSTEM = 255
+GCS_COMPONENT = mav.MAV_COMP_ID_MISSIONPLANNER
+MISSION_TYPE = mav.MAV_MISSION_TYPE_MISSION
+
+Progress = Callable[[int, int], None]
+
+_RESULT_NAMES = {k: v.name.removeprefix("MAV_MISSION_") for k, v in mav.enums["MAV_MISSION_RESULT"].items()}
+_PARAM_NAMES = {
+    6: "param1",
+    7: "param2",
+    8: "param3",
+    9: "param4",
+    10: "param5 (x, latitude)",
+    11: "param6 (y, longitude)",
+    12: "param7 (z, altitude)",
+}
+
+
+def parse_url(url: str, *, baud: int = 57600) -> tuple[str, dict[str, object]]:
+    """The pymavlink device string and keywords for a connection string (see the module doc)."""
+    url = url.strip()
+    m = re.fullmatch(r"(udpin|udpout|udp|tcp|tcpin):([^:]*):(\d{1,5})", url)
+    if m:
+        kind, host, port = m.groups()
+        if not 0 < int(port) < 65536:
+            raise InputError(f"connection {url!r}: port {port} is not in 1-65535")
+        kind = {"udp": "udpout"}.get(kind, kind)
+        return f"{kind}:{host or '0.0.0.0'}:{port}", {}
+    m = re.fullmatch(r"serial:(.+?)(?::(\d+))?", url)
+    if m:
+        device, rate = m.groups()
+        return device, {"baud": int(rate) if rate else baud}
+    if url.startswith("/dev/") or re.fullmatch(r"COM\d+", url, re.IGNORECASE):
+        return url, {"baud": baud}
+    raise InputError(
+        f"connection {url!r} is not valid: use udpin:HOST:PORT, udpout:HOST:PORT, tcp:HOST:PORT, "
+        "serial:DEVICE[:BAUD] or a serial device path"
+    )
+
+
+def read_signing_key(value: str) -> bytes:
+    """A 32-byte MAVLink 2 signing key from a file (32 raw bytes or 64 hex digits) or hex."""
+    path = Path(value)
+    if path.is_file():
+        data = path.read_bytes()
+        text = data.strip()
+        if len(data) == 32:
+            return data
+        value = text.decode("ascii", errors="replace")
+    value = value.strip()
+    if re.fullmatch(r"[0-9a-fA-F]{64}", value):
+        return bytes.fromhex(value)
+    raise InputError(
+        "a signing key is 32 bytes: a file holding them (raw or as 64 hex digits), or 64 hex digits"
+    )
+
+
+def result_message(
+    result: int, *, count: int, item: MissionItem | None = None, seq: int | None = None
+) -> str:
+    """A MAV_MISSION_RESULT code in words, naming what it refers to."""
+    name = _RESULT_NAMES.get(result, f"result {result}")
+    what = (
+        f"item {seq} ({command_name(item.command)})"
+        if item is not None and seq is not None
+        else "the mission"
+    )
+    if result == mav.MAV_MISSION_NO_SPACE:
+        return f"the vehicle has no room for {count} items (NO_SPACE): it holds at most {count - 1} or fewer"
+    if result == mav.MAV_MISSION_UNSUPPORTED_FRAME:
+        return f"the vehicle does not support the frame of {what} (UNSUPPORTED_FRAME)"
+    if result == mav.MAV_MISSION_UNSUPPORTED:
+        return f"the vehicle does not support the command of {what} (UNSUPPORTED)"
+    if result in _PARAM_NAMES:
+        param = _PARAM_NAMES[result]
+        value = ""
+        if item is not None:
+            values = [*item.params, item.lat_deg, item.lon_deg, item.alt_m]
+            value = f" = {values[result - 6]:g}"
+        return f"the vehicle rejected {param}{value} of {what} ({name})"
+    if result == mav.MAV_MISSION_INVALID_SEQUENCE:
+        return f"the vehicle received {what} out of sequence (INVALID_SEQUENCE)"
+    if result == mav.MAV_MISSION_DENIED:
+        return "the vehicle denied the transfer (DENIED): another ground station is uploading, or it is busy"
+    if result == mav.MAV_MISSION_OPERATION_CANCELLED:
+        return "the vehicle cancelled the transfer (OPERATION_CANCELLED)"
+    if result == mav.MAV_MISSION_INVALID:
+        return f"the vehicle found {what} invalid (INVALID)"
+    return f"the vehicle rejected {what} ({name})"
+
+
+@dataclass(frozen=True, slots=True)
+class Vehicle:
+    """The vehicle at the other end: its ids and what its heartbeat says."""
+
+    system: int
+    component: int
+    autopilot: int
+    vehicle_type: int
+
+    @property
+    def ardupilot(self) -> bool:
+        return self.autopilot == mav.MAV_AUTOPILOT_ARDUPILOTMEGA
+
+    def describe(self) -> str:
+        pilot = mav.enums["MAV_AUTOPILOT"].get(self.autopilot)
+        kind = mav.enums["MAV_TYPE"].get(self.vehicle_type)
+        return (
+            f"system {self.system} component {self.component} "
+            f"({pilot.name.removeprefix('MAV_AUTOPILOT_') if pilot else self.autopilot}, "
+            f"{kind.name.removeprefix('MAV_TYPE_') if kind else self.vehicle_type})"
+        )
+
+
+@dataclass(frozen=True)
+class UploadResult:
+    items: int
+    seconds: float
+    requests: int
+    resends: int
+    verified: bool
+    note: str = ""
+
+
+class Link:
+    """A MAVLink connection to one vehicle (use :func:`connect`)."""
+
+    def __init__(
+        self,
+        conn: object,
+        url: str,
+        *,
+        timeout_s: float = TIMEOUT_S,
+        retries: int = RETRIES,
+    ) -> None:
+        self.conn = conn
+        self.url = url
+        self.timeout_s = timeout_s
+        self.retries = retries
+        self.vehicle: Vehicle | None = None
+        self._last_heartbeat = 0.0
+
+    # -- plumbing ------------------------------------------------------------------------------
+    def close(self) -> None:
+        try:
+            self.conn.close()  # type: ignore[attr-defined]
+        except OSError:
+            pass
+
+    def __enter__(self) -> Link:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    @property
+    def mav(self):
+        return self.conn.mav  # type: ignore[attr-defined]
+
+    def _heartbeat(self, force: bool = False) -> None:
+        now = time.monotonic()
+        if force or now - self._last_heartbeat >= HEARTBEAT_PERIOD_S:
+            self._last_heartbeat = now
+            try:
+                self.mav.heartbeat_send(
+                    mav.MAV_TYPE_GCS, mav.MAV_AUTOPILOT_INVALID, 0, 0, mav.MAV_STATE_ACTIVE
+                )
+            except OSError as exc:
+                raise LinkError(f"cannot send on {self.url}: {exc}") from None
+
+    def _send(self, name: str, *args: object) -> None:
+        try:
+            getattr(self.mav, f"{name}_send")(*args)
+        except OSError as exc:
+            raise LinkError(f"cannot send on {self.url}: {exc}") from None
+
+    def _recv(self, types: list[str], timeout_s: float) -> object | None:
+        """The next message of one of ``types`` from the vehicle, or ``None`` after the timeout."""
+        deadline = time.monotonic() + timeout_s
+        while True:
+            self._heartbeat()
+            left = deadline - time.monotonic()
+            if left <= 0:
+                return None
+            try:
+                msg = self.conn.recv_match(type=types, blocking=True, timeout=min(left, 0.2))  # type: ignore[attr-defined]
+            except (OSError, ConnectionError) as exc:
+                raise LinkError(f"the link {self.url} failed: {exc}") from None
+            if msg is None:
+                continue
+            if self.vehicle is not None:
+                if (
+                    msg.get_srcSystem() != self.vehicle.system
+                    or msg.get_srcComponent() != self.vehicle.component
+                ):
+                    continue
+                target = getattr(msg, "target_system", None)
+                if target not in (None, 0, GCS_SYSTEM):
+                    continue
+            if getattr(msg, "mission_type", MISSION_TYPE) != MISSION_TYPE:
+                continue
+            return msg
+
+    # -- finding the vehicle ---------------------------------------------------------------------
+    def wait_vehicle(
+        self, *, timeout_s: float = 10.0, system: int | None = None, component: int | None = None
+    ) -> Vehicle:
+        """Send GCS heartbeats until a vehicle's heartbeat arrives; choose the target (the first
+        autopilot heard unless ``system``/``component`` say which)."""
+        deadline = time.monotonic() + timeout_s
+        self._heartbeat(force=True)
+        while time.monotonic() < deadline:
+            msg = self._recv(["HEARTBEAT"], min(0.5, max(0.0, deadline - time.monotonic())))
+            if msg is None:
+                continue
+            if msg.type == mav.MAV_TYPE_GCS or msg.get_srcSystem() == GCS_SYSTEM:  # type: ignore[attr-defined]
+                continue
+            src, comp = msg.get_srcSystem(), msg.get_srcComponent()  # type: ignore[attr-defined]
+            if system is not None and src != system:
+                continue
+            if component is not None and comp != component:
+                continue
+            if component is None and msg.autopilot == mav.MAV_AUTOPILOT_INVALID:  # type: ignore[attr-defined]
+                continue  # a peripheral (camera, gimbal), not an autopilot
+            self.vehicle = Vehicle(src, comp, msg.autopilot, msg.type)  # type: ignore[attr-defined]
+            self.conn.target_system, self.conn.target_component = src, comp  # type: ignore[attr-defined]
+            return self.vehicle
+        which = (
+            ""
+            if system is None
+            else f" with system id {system}" + ("" if component is None else f", component {component}")
+        )
+        raise LinkError(f"no vehicle{which} heard on {self.url} within {timeout_s:g} s (no HEARTBEAT)")
+
+    def _target(self) -> Vehicle:
+        if self.vehicle is None:
+            raise LinkError("no vehicle chosen: call wait_vehicle first")
+        return self.vehicle
+
+    # -- upload ----------------------------------------------------------------------------------
+    def _send_item(self, seq: int, item: MissionItem) -> None:
+        v = self._target()
+        self._send(
+            "mission_item_int",
+            v.system,
+            v.component,
+            seq,
+            item.frame,
+            item.command,
+            1 if seq == 0 else 0,
+            1 if item.autocontinue else 0,
+            *item.params,
+            round(item.lat_deg * 1e7),
+            round(item.lon_deg * 1e7),
+            item.alt_m,
+            MISSION_TYPE,
+        )
+
+    def _holds_now(self, started: bool) -> str:
+        v = self._target()
+        if not started:
+            return "the vehicle still holds its previous mission"
+        if v.ardupilot:
+            return (
+                "an ArduPilot vehicle drops its mission when an upload starts: it now holds an "
+                "incomplete mission; upload again or clear it before arming"
+            )
+        return (
+            "a vehicle following the MAVLink mission protocol keeps its previous mission when an "
+            "upload fails; download it to be sure"
+        )
+
+    def upload(
+        self, mission: Mission, *, progress: Progress | None = None, verify: bool = False
+    ) -> UploadResult:
+        """Send a mission (home as item 0); raise :class:`LinkError` unless the vehicle took it.
+
+        The vehicle drives the transfer. Before its first request the count is sent again every
+        ``timeout_s``; afterwards, when the next request is late (an adaptive few round trips),
+        the last item requested is sent again, which repairs a lost item at once (a vehicle that
+        already has it answers INVALID_SEQUENCE and re-requests on its own timer). The transfer is
+        abandoned after ``retries`` x ``timeout_s`` without progress.
+        """
+        v = self._target()
+        items = mission.all_items
+        count = len(items)
+        start = time.monotonic()
+        self._send("mission_count", v.system, v.component, count, MISSION_TYPE)
+        sent: set[int] = set()
+        last: int | None = None
+        requests = resends = 0
+        count_resent = False
+        rtt = self.timeout_s / 4
+        last_tx = last_progress = time.monotonic()
+        give_up = self.retries * self.timeout_s
+        while True:
+            wait = self.timeout_s if last is None else min(self.timeout_s, max(0.2, 4.0 * rtt))
+            msg = self._recv(
+                ["MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"],
+                max(
+                    0.01,
+                    min(wait - (time.monotonic() - last_tx), give_up - (time.monotonic() - last_progress)),
+                ),
+            )
+            now = time.monotonic()
+            if msg is None:
+                if now - last_progress >= give_up:
+                    if len(sent) == count and self._holds(mission):  # was only the final ACK lost?
+                        return UploadResult(
+                            count,
+                            now - start,
+                            requests,
+                            resends,
+                            True,
+                            "the final acknowledgement was lost; a download shows the mission on the vehicle",
+                        )
+                    done = f"after {len(sent)} of {count} items" if sent else "before it requested any item"
+                    raise LinkError(
+                        f"upload failed: the vehicle stopped answering {done} (nothing for {give_up:g} s); "
+                        f"{self._holds_now(bool(sent) or v.ardupilot)}"
+                    )
+                if now - last_tx >= wait:
+                    resends += 1
+                    if last is None:
+                        count_resent = True
+                        self._send("mission_count", v.system, v.component, count, MISSION_TYPE)
+                    else:
+                        self._send_item(last, items[last])
+                    last_tx = now
+                continue
+            kind = msg.get_type()  # type: ignore[attr-defined]
+            if kind == "MISSION_ACK":
+                result = msg.type  # type: ignore[attr-defined]
+                if result == mav.MAV_MISSION_ACCEPTED:
+                    if len(sent) == count:
+                        break
+                    if not sent:
+                        continue  # a stale acknowledgement of an earlier transfer
+                    raise LinkError(
+                        f"upload failed: the vehicle acknowledged after only {len(sent)} of {count} items; "
+                        f"{self._holds_now(True)}"
+                    )
+                if result == mav.MAV_MISSION_INVALID_SEQUENCE and sent:
+                    continue  # a resent item it already had: the transfer goes on (ArduPilot)
+                if result == mav.MAV_MISSION_DENIED and count_resent and not sent:
+                    continue  # busy with the transfer our first count started
+                item = items[last] if last is not None else None
+                raise LinkError(
+                    "upload failed: "
+                    + result_message(result, count=count, item=item, seq=last)
+                    + f"; {self._holds_now(bool(sent) or v.ardupilot)}"
+                )
+            seq = msg.seq  # type: ignore[attr-defined]
+            if not 0 <= seq < count:
+                continue
+            requests += 1
+            if last is not None and seq == last + 1:
+                rtt = 0.8 * rtt + 0.2 * (now - last_tx)
+            if seq not in sent:
+                last_progress = now
+            self._send_item(seq, items[seq])
+            last_tx = time.monotonic()
+            sent.add(seq)
+            last = seq
+            if progress is not None:
+                progress(len(sent), count)
+        elapsed = time.monotonic() - start
+        if verify:
+            self.verify(mission)
+        return UploadResult(count, elapsed, requests, resends, verify)
+
+    # -- download --------------------------------------------------------------------------------
+    def download(self, *, progress: Progress | None = None) -> list[MissionItem]:
+        """The vehicle's mission items (item 0 first, as the vehicle returns it)."""
+        v = self._target()
+        count = None
+        for _ in range(self.retries + 1):
+            self._send("mission_request_list", v.system, v.component, MISSION_TYPE)
+            msg = self._recv(["MISSION_COUNT"], self.timeout_s)
+            if msg is not None:
+                count = msg.count  # type: ignore[attr-defined]
+                break
+        if count is None:
+            raise LinkError(
+                f"download failed: the vehicle did not answer MISSION_REQUEST_LIST ({self.retries} retries)"
+            )
+        items: list[MissionItem] = []
+        rtt = self.timeout_s / 4
+        for seq in range(count):
+            got = None
+            tries = 0
+            waited = 0.0
+            while got is None and waited < (self.retries + 1) * self.timeout_s:
+                tries += 1
+                sent_at = time.monotonic()
+                self._send("mission_request_int", v.system, v.component, seq, MISSION_TYPE)
+                # an adaptive wait (a few round trips), never longer than timeout_s
+                deadline = sent_at + min(self.timeout_s, max(0.2, 4.0 * rtt))
+                while got is None and time.monotonic() < deadline:
+                    msg = self._recv(["MISSION_ITEM_INT", "MISSION_ITEM"], deadline - time.monotonic())
+                    if msg is not None and msg.seq == seq:  # type: ignore[attr-defined]
+                        got = msg
+                        if tries == 1:
+                            rtt = 0.8 * rtt + 0.2 * (time.monotonic() - sent_at)
+                waited += time.monotonic() - sent_at
+            if got is None:
+                raise LinkError(
+                    f"download failed: item {seq} of {count} never arrived ({self.retries} retries)"
+                )
+            items.append(_item_from_message(got))
+            if progress is not None:
+                progress(seq + 1, count)
+        self._send("mission_ack", v.system, v.component, mav.MAV_MISSION_ACCEPTED, MISSION_TYPE)
+        return items
+
+    def download_mission(self, *, progress: Progress | None = None) -> Mission:
+        items = self.download(progress=progress)
+        if not items:
+            raise LinkError("the vehicle holds no mission")
+        return Mission(items[0], tuple(items[1:]))
+
+    def _holds(self, mission: Mission) -> bool:
+        try:
+            return not compare(mission, self.download(), ardupilot=self._target().ardupilot)
+        except LinkError:
+            return False
+
+    def verify(self, mission: Mission) -> None:
+        """Download the vehicle's mission and compare it item by item with ``mission``."""
+        problems = compare(mission, self.download(), ardupilot=self._target().ardupilot)
+        if problems:
+            more = f" (and {len(problems) - 3} more)" if len(problems) > 3 else ""
+            raise LinkError("verify failed: " + "; ".join(problems[:3]) + more)
+
+    # -- clear -----------------------------------------------------------------------------------
+    def clear(self) -> None:
+        """MISSION_CLEAR_ALL, until the vehicle acknowledges it."""
+        v = self._target()
+        for _ in range(self.retries + 1):
+            self._send("mission_clear_all", v.system, v.component, MISSION_TYPE)
+            msg = self._recv(["MISSION_ACK"], self.timeout_s)
+            if msg is None:
+                continue
+            if msg.type == mav.MAV_MISSION_ACCEPTED:  # type: ignore[attr-defined]
+                return
+            raise LinkError("clear failed: " + result_message(msg.type, count=0))  # type: ignore[attr-defined]
+        raise LinkError(
+            f"clear failed: the vehicle did not acknowledge MISSION_CLEAR_ALL ({self.retries} retries)"
+        )
+
+
+def _item_from_message(msg: object) -> MissionItem:
+    int_frame = msg.get_type() == "MISSION_ITEM_INT"  # type: ignore[attr-defined]
+    lat = msg.x / 1e7 if int_frame else msg.x  # type: ignore[attr-defined]
+    lon = msg.y / 1e7 if int_frame else msg.y  # type: ignore[attr-defined]
+    return MissionItem(
+        msg.command,  # type: ignore[attr-defined]
+        msg.frame,  # type: ignore[attr-defined]
+        float(lat),
+        float(lon),
+        float(msg.z),  # type: ignore[attr-defined]
+        (float(msg.param1), float(msg.param2), float(msg.param3), float(msg.param4)),  # type: ignore[attr-defined]
+        bool(msg.autocontinue),  # type: ignore[attr-defined]
+    )
+
+
+def _f32(value: float) -> float:
+    import numpy as np
+
+    return float(np.float32(value))
+
+
+def compare(mission: Mission, downloaded: list[MissionItem], *, ardupilot: bool) -> list[str]:
+    """Differences between a mission and what a vehicle returned (empty when they agree):
+    lat/lon to 1e-7 degrees, params and altitude to float32 precision. ArduPilot returns its own
+    home as item 0, so from it items are compared from 1 on."""
+    sent = mission.all_items
+    if len(downloaded) != len(sent):
+        return [f"the vehicle holds {len(downloaded)} items, {len(sent)} were sent"]
+    problems = []
+    for seq in range(1 if ardupilot else 0, len(sent)):
+        a, b = sent[seq], downloaded[seq]
+        diffs = []
+        if a.command != b.command:
+            diffs.append(f"command {command_name(b.command)} instead of {command_name(a.command)}")
+        if a.frame != b.frame:
+            diffs.append(f"frame {b.frame} instead of {a.frame}")
+        if round(a.lat_deg * 1e7) != round(b.lat_deg * 1e7) or round(a.lon_deg * 1e7) != round(
+            b.lon_deg * 1e7
+        ):
+            diffs.append(
+                f"position {b.lat_deg:.7f}, {b.lon_deg:.7f} instead of {a.lat_deg:.7f}, {a.lon_deg:.7f}"
+            )
+        if _f32(a.alt_m) != _f32(b.alt_m):
+            diffs.append(f"altitude {b.alt_m:g} instead of {a.alt_m:g}")
+        for k, (pa, pb) in enumerate(zip(a.params, b.params, strict=True), start=1):
+            if _f32(pa) != _f32(pb):
+                diffs.append(f"param{k} {pb:g} instead of {pa:g}")
+        if a.autocontinue != b.autocontinue:
+            diffs.append("autocontinue differs")
+        if diffs:
+            problems.append(f"item {seq}: " + ", ".join(diffs))
+    return problems
+
+
+def connect(
+    url: str,
+    *,
+    baud: int = 57600,
+    signing_key: bytes | None = None,
+    timeout_s: float = TIMEOUT_S,
+    retries: int = RETRIES,
+) -> Link:
+    """Open a connection (nothing is sent until :meth:`Link.wait_vehicle`)."""
+    device, kwargs = parse_url(url, baud=baud)
+    try:
+        conn = mavutil.mavlink_connection(
+            device, source_system=GCS_SYSTEM, source_component=GCS_COMPONENT, autoreconnect=False, **kwargs
+        )
+    except Exception as exc:  # pymavlink raises OSError, serial.SerialException, socket errors
+        raise LinkError(f"cannot open {url}: {exc}") from None
+    if signing_key is not None:
+        conn.setup_signing(signing_key, sign_outgoing=True)
+    return Link(conn, url, timeout_s=timeout_s, retries=retries)
