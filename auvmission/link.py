@@ -11,18 +11,21 @@ Connection strings:
 The mission protocol follows mavlink.io (services/mission): the uploader sends MISSION_COUNT and
 answers each MISSION_REQUEST_INT (and the legacy MISSION_REQUEST, which ArduPilot still sends) with
 MISSION_ITEM_INT; the vehicle drives the transfer and ends it with MISSION_ACK. Duplicate and
-out-of-order requests are answered as asked. When nothing arrives for ``timeout_s`` the last
-message is sent again, at most ``retries`` times in a row; before the first request that is the
-count, afterwards the last item requested. A transfer is reported as complete only on an
-ACCEPTED acknowledgement after every item was sent, or, when that acknowledgement is lost, after a
-download shows the vehicle holds exactly the mission sent.
+out-of-order requests are answered as asked. Until the first request the count is sent again
+every ``timeout_s``; a transfer that makes no progress for ``retries`` x ``timeout_s`` fails. A
+download re-requests an item after a few round trips (adaptive, at most ``timeout_s``). A
+transfer is reported as complete only on an ACCEPTED acknowledgement after every item was sent,
+or, when that acknowledgement is lost, after a download shows the vehicle holds exactly the
+mission sent.
 """
 
 from __future__ import annotations
 
 import os
 import re
+import statistics
 import time
+from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -44,6 +47,8 @@ mav = mavutil.mavlink
 TIMEOUT_S = 1.5
 #: Consecutive timeouts before a transfer is abandoned.
 RETRIES = 5
+#: Shortest wait (s) before a download re-requests an item (the adaptive wait is 4 round trips).
+DOWNLOAD_MIN_WAIT_S = 0.05
 #: Seconds between our GCS heartbeats.
 HEARTBEAT_PERIOD_S = 1.0
 GCS_SYSTEM = 255
@@ -324,10 +329,14 @@ class Link:
         """Send a mission (home as item 0); raise :class:`LinkError` unless the vehicle took it.
 
         The vehicle drives the transfer. Before its first request the count is sent again every
-        ``timeout_s``; afterwards, when the next request is late (an adaptive few round trips),
-        the last item requested is sent again, which repairs a lost item at once (a vehicle that
-        already has it answers INVALID_SEQUENCE and re-requests on its own timer). The transfer is
-        abandoned after ``retries`` x ``timeout_s`` without progress.
+        ``timeout_s``; afterwards only requests are answered: a lost item or request is repaired
+        by the vehicle's own re-request, and resending items unasked would only reset its timer
+        (MAVSDK then never re-requests). ArduPilot is the exception: it re-requests only every
+        second, and it answers an item out of sequence with INVALID_SEQUENCE while the transfer
+        goes on, so with it a late request (a few round trips) is probed by resending the last
+        item requested; INVALID_SEQUENCE then shows that the next request was lost and the next
+        item is sent. The transfer is abandoned after ``retries`` x ``timeout_s`` without a new
+        item requested.
         """
         v = self._target()
         items = mission.all_items
@@ -338,11 +347,17 @@ class Link:
         last: int | None = None
         requests = resends = 0
         count_resent = False
-        rtt = self.timeout_s / 4
         last_tx = last_progress = time.monotonic()
         give_up = self.retries * self.timeout_s
+        samples: deque[float] = deque([self.timeout_s / 4], maxlen=16)  # request round trips
+        probing = False
+        probes = 0  # probes since the last request
         while True:
-            wait = self.timeout_s if last is None else min(self.timeout_s, max(0.2, 4.0 * rtt))
+            # ArduPilot only: repair a loss before its 1 s re-request (see _probe_ardupilot)
+            fast = v.ardupilot and last is not None and probes < 4
+            # the median round trip ignores the samples that waited for a re-request
+            rtt = statistics.median(samples)
+            wait = min(self.timeout_s, max(0.05, 4.0 * rtt)) if fast else self.timeout_s
             msg = self._recv(
                 ["MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"],
                 max(
@@ -367,13 +382,18 @@ class Link:
                         f"upload failed: the vehicle stopped answering {done} (nothing for {give_up:g} s); "
                         f"{self._holds_now(bool(sent) or v.ardupilot)}"
                     )
-                if now - last_tx >= wait:
+                if last is None and now - last_tx >= wait:
                     resends += 1
-                    if last is None:
-                        count_resent = True
-                        self._send("mission_count", v.system, v.component, count, MISSION_TYPE)
-                    else:
-                        self._send_item(last, items[last])
+                    count_resent = True
+                    self._send("mission_count", v.system, v.component, count, MISSION_TYPE)
+                    last_tx = now
+                elif fast and last is not None and now - last_tx >= wait:
+                    # resend the item last requested: taken if it was lost; INVALID_SEQUENCE if
+                    # the vehicle has it and its next request was lost (answered below)
+                    resends += 1
+                    probing = True
+                    probes += 1
+                    self._send_item(last, items[last])
                     last_tx = now
                 continue
             kind = msg.get_type()  # type: ignore[attr-defined]
@@ -389,7 +409,18 @@ class Link:
                         f"{self._holds_now(True)}"
                     )
                 if result == mav.MAV_MISSION_INVALID_SEQUENCE and sent:
-                    continue  # a resent item it already had: the transfer goes on (ArduPilot)
+                    # ArduPilot keeps the transfer alive; after our probe it means the vehicle
+                    # holds item `last` and waits for the next, whose request was lost: send it
+                    if probing and last is not None and last + 1 < count:
+                        last += 1
+                        self._send_item(last, items[last])
+                        sent.add(last)
+                        probes = 0
+                        last_tx = last_progress = time.monotonic()
+                        if progress is not None:
+                            progress(len(sent), count)
+                    probing = False
+                    continue
                 if result == mav.MAV_MISSION_DENIED and count_resent and not sent:
                     continue  # busy with the transfer our first count started
                 item = items[last] if last is not None else None
@@ -402,8 +433,10 @@ class Link:
             if not 0 <= seq < count:
                 continue
             requests += 1
-            if last is not None and seq == last + 1:
-                rtt = 0.8 * rtt + 0.2 * (now - last_tx)
+            probing = False
+            probes = 0
+            if last is not None and seq == last + 1 and seq not in sent:
+                samples.append(now - last_tx)
             if seq not in sent:
                 last_progress = now
             self._send_item(seq, items[seq])
@@ -443,7 +476,7 @@ class Link:
                 sent_at = time.monotonic()
                 self._send("mission_request_int", v.system, v.component, seq, MISSION_TYPE)
                 # an adaptive wait (a few round trips), never longer than timeout_s
-                deadline = sent_at + min(self.timeout_s, max(0.2, 4.0 * rtt))
+                deadline = sent_at + min(self.timeout_s, max(DOWNLOAD_MIN_WAIT_S, 4.0 * rtt))
                 while got is None and time.monotonic() < deadline:
                     msg = self._recv(["MISSION_ITEM_INT", "MISSION_ITEM"], deadline - time.monotonic())
                     if msg is not None and msg.seq == seq:  # type: ignore[attr-defined]

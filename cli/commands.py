@@ -46,6 +46,14 @@ from cli.main import (
     is_flag=True,
     help="Exit 1 and write nothing when the plan falls short of the requirement or the budget.",
 )
+@click.option(
+    "--upload",
+    "upload_url",
+    default=None,
+    help="After writing, upload and verify the mission over this connection (see `upload --help`).",
+)
+@click.option("--baud", type=int, default=57600, show_default=True, help="Serial baud rate for --upload.")
+@click.option("--signing-key", default=None, help="MAVLink 2 signing key for --upload.")
 @json_option
 @handle_errors
 def plan(
@@ -54,6 +62,9 @@ def plan(
     out_dir: Path | None,
     no_optimize: bool,
     strict: bool,
+    upload_url: str | None,
+    baud: int,
+    signing_key: str | None,
     as_json: bool,
 ) -> None:
     """Plan a survey of AREA and write mission.waypoints, mission.plan, mission.geojson and
@@ -75,10 +86,31 @@ def plan(
         click.echo("Planned mission (table 2):")
         click.echo(table_text(survey.certainty))
         click.echo(_baseline_text(summary))
+    if upload_url is not None:
+        if not survey.met:
+            raise DomainError(
+                "not uploading: the plan falls short of its requirement (files are written for review)"
+            )
+        summary = {
+            **summary,
+            "upload": upload_mission(
+                survey.mission,
+                url=upload_url,
+                baud=baud,
+                signing_key=signing_key,
+                wait_s=10.0,
+                target_system=None,
+                target_component=None,
+                verify=True,
+            ),
+        }
     if as_json:
         emit_json(summary)
     else:
         _print_summary(summary, out_dir)
+        if "upload" in summary:
+            up = summary["upload"]
+            click.echo(f"uploaded {up['items']} items to {upload_url} and verified them")
 
 
 def _baseline_text(summary: dict) -> str:
@@ -341,3 +373,170 @@ def _replay_text(s: dict) -> str:
         "check: " + ("passed" if s["check"]["passed"] else "FAILED: " + "; ".join(s["check"]["broken"]))
     )
     return "\n".join(lines)
+
+
+# --- the MAVLink link -----------------------------------------------------------------------
+
+
+def link_options(func):
+    """--connect and the options every link command shares."""
+    options = [
+        click.option(
+            "--connect",
+            "url",
+            required=True,
+            help="udpin:HOST:PORT, udpout:HOST:PORT, tcp:HOST:PORT, serial:DEVICE[:BAUD] or a device path.",
+        ),
+        click.option("--baud", type=int, default=57600, show_default=True, help="Serial baud rate."),
+        click.option("--target-system", type=click.IntRange(1, 255), default=None, help="Vehicle system id."),
+        click.option(
+            "--target-component", type=click.IntRange(0, 255), default=None, help="Vehicle component id."
+        ),
+        click.option(
+            "--signing-key",
+            default=None,
+            help="MAVLink 2 signing key: a file (32 bytes, or 64 hex digits) or 64 hex digits.",
+        ),
+        click.option(
+            "--wait",
+            "wait_s",
+            type=click.FloatRange(min=0.1),
+            default=10.0,
+            show_default=True,
+            help="Seconds to wait for the vehicle's heartbeat.",
+        ),
+    ]
+    for option in reversed(options):
+        func = option(func)
+    return func
+
+
+def _open_link(
+    url: str, baud: int, signing_key: str | None, wait_s: float, system: int | None, component: int | None
+):
+    from auvmission.link import connect, read_signing_key
+
+    key = read_signing_key(signing_key) if signing_key else None
+    link = connect(url, baud=baud, signing_key=key)
+    try:
+        vehicle = link.wait_vehicle(timeout_s=wait_s, system=system, component=component)
+    except BaseException:
+        link.close()
+        raise
+    click.echo(f"vehicle: {vehicle.describe()} on {url}", err=True)
+    return link
+
+
+def upload_mission(
+    mission, *, url, baud, signing_key, wait_s, target_system, target_component, verify
+) -> dict:
+    """Upload (and verify) a mission; the summary for --json. Raises on any failure."""
+    link = _open_link(url, baud, signing_key, wait_s, target_system, target_component)
+    with link, progress_bar("Uploading") as bar:
+        result = link.upload(mission, progress=bar, verify=verify)
+        vehicle = link.vehicle
+    return {
+        "connect": url,
+        "vehicle": {"system": vehicle.system, "component": vehicle.component, "autopilot": vehicle.autopilot},
+        "items": result.items,
+        "seconds": round(result.seconds, 3),
+        "requests": result.requests,
+        "resends": result.resends,
+        "verified": result.verified,
+        "note": result.note,
+    }
+
+
+@main.command()
+@click.argument("mission_path", metavar="MISSION", type=click.Path(dir_okay=False, path_type=Path))
+@link_options
+@click.option("--verify", is_flag=True, help="Download the mission again and compare it item by item.")
+@json_option
+@handle_errors
+def upload(
+    mission_path: Path,
+    url: str,
+    baud: int,
+    target_system: int | None,
+    target_component: int | None,
+    signing_key: str | None,
+    wait_s: float,
+    verify: bool,
+    as_json: bool,
+) -> None:
+    """Send MISSION (.waypoints, .plan or .geojson) to the vehicle."""
+    mission = read_mission(mission_path)
+    summary = upload_mission(
+        mission,
+        url=url,
+        baud=baud,
+        signing_key=signing_key,
+        wait_s=wait_s,
+        target_system=target_system,
+        target_component=target_component,
+        verify=verify,
+    )
+    if as_json:
+        emit_json({"file": str(mission_path), **summary})
+        return
+    checked = ", verified item by item" if summary["verified"] else ""
+    click.echo(f"uploaded {summary['items']} items in {summary['seconds']:.2f} s{checked}")
+    if summary["note"]:
+        click.echo(f"note: {summary['note']}", err=True)
+
+
+@main.command()
+@link_options
+@click.option(
+    "-o", "--output", "out_path", required=True, type=click.Path(dir_okay=False, path_type=Path),
+    help="Mission file to write (.waypoints, .plan or .geojson).",
+)  # fmt: skip
+@json_option
+@handle_errors
+def download(
+    url: str,
+    baud: int,
+    target_system: int | None,
+    target_component: int | None,
+    signing_key: str | None,
+    wait_s: float,
+    out_path: Path,
+    as_json: bool,
+) -> None:
+    """Read the vehicle's mission and write it to a file."""
+    if out_path.suffix.lower() not in formats.MISSION_SUFFIXES:
+        raise DomainError(f"{out_path} has an unknown type: use one of {', '.join(formats.MISSION_SUFFIXES)}")
+    link = _open_link(url, baud, signing_key, wait_s, target_system, target_component)
+    with link, progress_bar("Downloading") as bar:
+        mission = link.download_mission(progress=bar)
+    speeds = [it.params[1] for it in mission.items if it.command == DO_CHANGE_SPEED and it.params[1] > 0]
+    formats.write_mission(
+        out_path, mission, cruise_speed_mps=speeds[0] if speeds else load_config(None).vehicle.speed_mps
+    )
+    if as_json:
+        emit_json({"connect": url, "items": len(mission), "file": str(out_path)})
+    else:
+        click.echo(f"downloaded {len(mission)} items to {out_path}")
+
+
+@main.command()
+@link_options
+@json_option
+@handle_errors
+def clear(
+    url: str,
+    baud: int,
+    target_system: int | None,
+    target_component: int | None,
+    signing_key: str | None,
+    wait_s: float,
+    as_json: bool,
+) -> None:
+    """Clear the vehicle's mission (MISSION_CLEAR_ALL)."""
+    link = _open_link(url, baud, signing_key, wait_s, target_system, target_component)
+    with link:
+        link.clear()
+    if as_json:
+        emit_json({"connect": url, "cleared": True})
+    else:
+        click.echo("the vehicle's mission is cleared")

@@ -1,0 +1,276 @@
+"""Vehicles and links for the MAVLink tests: MAVSDK's mission server (an independent vehicle
+implementation), a small ArduPilot-like vehicle of our own, a loss-injecting UDP relay and a
+serial line made of two pseudo-terminals."""
+
+from __future__ import annotations
+
+import os
+import random
+import select
+import socket
+import threading
+import time
+import tty
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from typing import Any
+
+os.environ.setdefault("MAVLINK20", "1")
+
+from pymavlink import mavutil
+
+mav = mavutil.mavlink
+
+
+def free_port(kind: int = socket.SOCK_DGRAM) -> int:
+    with socket.socket(socket.AF_INET, kind) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+# --- MAVSDK's vehicle-side mission server ----------------------------------------------------
+
+
+@dataclass
+class MavsdkVehicle:
+    url: str
+    received: list[tuple[Any, int]] = field(default_factory=list)
+    cleared: list[Any] = field(default_factory=list)
+
+
+@contextmanager
+def mavsdk_vehicle(connection: str):
+    """MAVSDK (C++ core in-process) acting as a vehicle with a MissionRawServer on ``connection``
+    (``udpin://...``, ``tcpin://...``, ``serial:///dev/...:57600``)."""
+    from mavsdk import Configuration, Mavsdk
+    from mavsdk.plugins.mission_raw_server.mission_raw_server import MissionRawServer
+
+    sdk = Mavsdk(Configuration.create_manual(1, 1, True))
+    result = sdk.add_any_connection(connection)
+    if int(result) != 0:
+        raise RuntimeError(f"MAVSDK could not open {connection}: {result}")
+    server = MissionRawServer(sdk.server_component())
+    state = MavsdkVehicle(connection)
+    server.subscribe_incoming_mission(lambda r, plan, _: state.received.append((r, plan)))
+    server.subscribe_clear_all(lambda value, _: state.cleared.append(value))
+    try:
+        yield state
+    finally:
+        server.destroy()
+        sdk.destroy() if hasattr(sdk, "destroy") else None
+
+
+# --- an ArduPilot-like vehicle ---------------------------------------------------------------
+
+
+class ArduLikeVehicle(threading.Thread):
+    """A vehicle that handles missions as ArduPilot does: MISSION_COUNT drops the stored mission
+    and starts a transfer (a repeated count restarts it), items are requested with the legacy
+    MISSION_REQUEST, re-requested every second, the transfer is abandoned after 8 s of silence,
+    an item out of sequence gets INVALID_SEQUENCE while the transfer goes on, and item 0 is its own
+    home on download. ``capacity`` and ``reject`` make it NACK (NO_SPACE, or a result code for one
+    item)."""
+
+    HOME = (47.3977419, 8.5455938, 488.0)
+
+    def __init__(
+        self,
+        port: int,
+        *,
+        capacity: int = 10_000,
+        reject: tuple[int, int] | None = None,
+        signing_key: bytes | None = None,
+        use_request_int: bool = False,
+    ) -> None:
+        super().__init__(daemon=True)
+        self.conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", source_system=1, source_component=1)
+        if signing_key is not None:
+            self.conn.setup_signing(signing_key, sign_outgoing=True)
+        self.capacity = capacity
+        self.reject = reject  # (seq, MAV_MISSION_RESULT)
+        self.use_request_int = use_request_int
+        self.stored: list[Any] = [self._home_item()]
+        self.incoming: list[Any] | None = None
+        self.expected = 0
+        self.count = 0
+        self.last_rx = self.last_request = 0.0
+        self.stop_event = threading.Event()
+        self.peer_seen = False
+        self.log: list[str] = []
+
+    def _home_item(self) -> Any:
+        lat, lon, alt = self.HOME
+        return mav.MAVLink_mission_item_int_message(
+            0, 0, 0, 0, mav.MAV_CMD_NAV_WAYPOINT, 0, 1, 0, 0, 0, 0, int(lat * 1e7), int(lon * 1e7), alt, 0
+        )
+
+    def stop(self) -> None:
+        self.stop_event.set()
+        self.join(timeout=5)
+        self.conn.close()
+
+    def _request(self, seq: int) -> None:
+        if self.use_request_int:
+            self.conn.mav.mission_request_int_send(255, 190, seq, 0)
+        else:
+            self.conn.mav.mission_request_send(255, 190, seq, 0)
+        self.last_request = time.monotonic()
+
+    def _ack(self, result: int) -> None:
+        self.conn.mav.mission_ack_send(255, 190, result, 0)
+
+    def run(self) -> None:
+        last_hb = 0.0
+        while not self.stop_event.is_set():
+            now = time.monotonic()
+            if self.peer_seen and now - last_hb > 1.0:
+                self.conn.mav.heartbeat_send(mav.MAV_TYPE_SUBMARINE, mav.MAV_AUTOPILOT_ARDUPILOTMEGA, 0, 0, 0)
+                last_hb = now
+            if self.incoming is not None:
+                if now - self.last_rx > 8.0:
+                    self.log.append("gave up")
+                    self.incoming = None
+                elif now - self.last_request > 1.0:
+                    self._request(self.expected)
+            try:
+                msg = self.conn.recv_match(blocking=True, timeout=0.05)
+            except OSError:
+                return
+            if msg is None:
+                continue
+            self.peer_seen = True
+            self._handle(msg)
+
+    def _handle(self, msg: Any) -> None:
+        kind = msg.get_type()
+        if kind == "MISSION_COUNT":
+            self.last_rx = time.monotonic()
+            if msg.count > self.capacity:
+                self._ack(mav.MAV_MISSION_NO_SPACE)
+                return
+            self.stored = [self._home_item()]  # ArduPilot truncates at once
+            self.count, self.expected, self.incoming = msg.count, 0, []
+            self._request(0)
+        elif kind == "MISSION_ITEM_INT" and self.incoming is not None:
+            self.last_rx = time.monotonic()
+            if msg.seq != self.expected:
+                self._ack(mav.MAV_MISSION_INVALID_SEQUENCE)
+                return
+            if self.reject is not None and msg.seq == self.reject[0]:
+                self._ack(self.reject[1])
+                self.incoming = None
+                return
+            self.incoming.append(msg)
+            self.expected += 1
+            if self.expected == self.count:
+                self.stored = [self._home_item(), *self.incoming[1:]]
+                self.incoming = None
+                self._ack(mav.MAV_MISSION_ACCEPTED)
+            else:
+                self._request(self.expected)
+        elif kind == "MISSION_ITEM":  # ArduPilot accepts it; we never send it
+            self.log.append("plain MISSION_ITEM")
+        elif kind == "MISSION_REQUEST_LIST":
+            self.conn.mav.mission_count_send(255, 190, len(self.stored), 0)
+        elif kind in ("MISSION_REQUEST_INT", "MISSION_REQUEST") and msg.seq < len(self.stored):
+            it = self.stored[msg.seq]
+            self.conn.mav.mission_item_int_send(
+                255, 190, msg.seq, it.frame, it.command, 0, it.autocontinue,
+                it.param1, it.param2, it.param3, it.param4, it.x, it.y, it.z, 0,
+            )  # fmt: skip
+        elif kind == "MISSION_CLEAR_ALL":
+            self.stored = [self._home_item()]
+            self._ack(mav.MAV_MISSION_ACCEPTED)
+
+
+# --- a lossy UDP relay -----------------------------------------------------------------------
+
+
+class LossyRelay(threading.Thread):
+    """Forwards UDP datagrams between a client (who sends to ``port``) and a vehicle at
+    ``vehicle_port``, dropping each with probability ``loss`` in both directions; after
+    ``stop_after`` datagrams from the client it forwards nothing more (a link that dies)."""
+
+    def __init__(
+        self, vehicle_port: int, *, loss: float, seed: int = 0, stop_after: int | None = None
+    ) -> None:
+        super().__init__(daemon=True)
+        self.front = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.front.bind(("127.0.0.1", 0))
+        self.port = self.front.getsockname()[1]
+        self.back = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.back.bind(("127.0.0.1", 0))
+        self.vehicle = ("127.0.0.1", vehicle_port)
+        self.loss = loss
+        self.rng = random.Random(seed)
+        self.stop_after = stop_after
+        self.client: tuple[str, int] | None = None
+        self.forwarded = self.dropped = self.from_client = 0
+        self.stop_event = threading.Event()
+
+    def _keep(self) -> bool:
+        if self.stop_after is not None and self.from_client >= self.stop_after:
+            return False
+        if self.rng.random() < self.loss:
+            self.dropped += 1
+            return False
+        self.forwarded += 1
+        return True
+
+    def run(self) -> None:
+        while not self.stop_event.is_set():
+            ready, _, _ = select.select([self.front, self.back], [], [], 0.05)
+            for sock in ready:
+                data, addr = sock.recvfrom(65536)
+                if sock is self.front:
+                    self.client = addr
+                    self.from_client += 1
+                    if self._keep():
+                        self.back.sendto(data, self.vehicle)
+                elif self.client is not None and self._keep():
+                    self.front.sendto(data, self.client)
+
+    def stop(self) -> None:
+        self.stop_event.set()
+        self.join(timeout=5)
+        self.front.close()
+        self.back.close()
+
+
+# --- a serial line from two pseudo-terminals ---------------------------------------------------
+
+
+class PtyLine(threading.Thread):
+    """Two pseudo-terminals joined back to back: ``a`` and ``b`` are device paths, and bytes
+    written to one come out of the other (a null-modem cable, without socat)."""
+
+    def __init__(self) -> None:
+        super().__init__(daemon=True)
+        self.ma, sa = os.openpty()
+        self.mb, sb = os.openpty()
+        for fd in (sa, sb, self.ma, self.mb):
+            tty.setraw(fd)
+        self.a, self.b = os.ttyname(sa), os.ttyname(sb)
+        self._slaves = (sa, sb)
+        self.stop_event = threading.Event()
+
+    def run(self) -> None:
+        pair = {self.ma: self.mb, self.mb: self.ma}
+        while not self.stop_event.is_set():
+            ready, _, _ = select.select(list(pair), [], [], 0.05)
+            for fd in ready:
+                try:
+                    data = os.read(fd, 65536)
+                except OSError:
+                    continue
+                if data:
+                    os.write(pair[fd], data)
+
+    def stop(self) -> None:
+        self.stop_event.set()
+        self.join(timeout=5)
+        for fd in (self.ma, self.mb, *self._slaves):
+            try:
+                os.close(fd)
+            except OSError:
+                pass

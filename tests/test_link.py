@@ -1,0 +1,337 @@
+from __future__ import annotations
+
+import json
+import os
+import socket
+import time
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+from mavlink_peers import ArduLikeVehicle, LossyRelay, PtyLine, free_port, mavsdk_vehicle
+
+from auvmission.errors import InputError, LinkError
+from auvmission.formats import read_mission, waypoints_text
+from auvmission.items import (
+    DO_CHANGE_SPEED,
+    FRAME_GLOBAL_RELATIVE_ALT,
+    NAV_LAND,
+    NAV_LOITER_TIME,
+    NAV_WAYPOINT,
+    Mission,
+    MissionItem,
+)
+from auvmission.link import compare, connect, mav, parse_url, read_signing_key
+from cli.main import main
+
+
+def big_mission(n: int) -> Mission:
+    """n items (home included): waypoints at depth with surfacings and a speed change, with
+    float parameters that float32 cannot hold exactly."""
+    home = MissionItem(NAV_WAYPOINT, 0, 41.2035, -8.7633, 0.0)
+    items: list[MissionItem] = [MissionItem(DO_CHANGE_SPEED, 2, params=(1.0, 1.7, -1.0, 0.0))]
+    k = 0
+    while len(items) < n - 1:
+        lat, lon = 41.2035 + 1.234567e-5 * k, -8.7633 + 0.987654e-5 * k
+        items.append(
+            MissionItem(NAV_WAYPOINT, FRAME_GLOBAL_RELATIVE_ALT, lat, lon, -20.123, (0.0, 2.1, 0.0, 0.0))
+        )
+        if k % 9 == 8 and len(items) < n - 3:
+            items.append(MissionItem(NAV_LAND, FRAME_GLOBAL_RELATIVE_ALT, lat, lon, 0.0))
+            items.append(
+                MissionItem(NAV_LOITER_TIME, FRAME_GLOBAL_RELATIVE_ALT, lat, lon, 0.0, (60.0, 0.0, 0.0, 0.0))
+            )
+        k += 1
+    return Mission(home, tuple(items[: n - 1]))
+
+
+def check_received(plan, mission: Mission) -> None:
+    """What MAVSDK's server received, field by field, against what we sent."""
+    got = plan.mission_items
+    sent = mission.all_items
+    assert len(got) == len(sent)
+    for seq, (g, s) in enumerate(zip(got, sent, strict=True)):
+        assert g.seq == seq and g.command == s.command and g.frame == s.frame
+        assert g.x == round(s.lat_deg * 1e7) and g.y == round(s.lon_deg * 1e7)
+        assert g.z == pytest.approx(s.alt_m, rel=1e-6)
+        assert [g.param1, g.param2, g.param3, g.param4] == pytest.approx(list(s.params), rel=1e-6)
+
+
+def wait_for(predicate, timeout_s: float = 5.0) -> bool:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if predicate():
+            return True
+        time.sleep(0.02)
+    return predicate()
+
+
+def test_pymavlink_speaks_mavlink2() -> None:
+    assert mav.WIRE_PROTOCOL_VERSION == "2.0"
+
+
+@pytest.mark.parametrize(
+    ("url", "device"),
+    [
+        ("udpin:0.0.0.0:14550", "udpin:0.0.0.0:14550"),
+        ("udpout:10.0.0.2:14550", "udpout:10.0.0.2:14550"),
+        ("udp:127.0.0.1:14550", "udpout:127.0.0.1:14550"),
+        ("tcp:127.0.0.1:5760", "tcp:127.0.0.1:5760"),
+        ("serial:/dev/ttyUSB0:115200", "/dev/ttyUSB0"),
+        ("/dev/ttyACM0", "/dev/ttyACM0"),
+    ],
+)
+def test_connection_strings(url: str, device: str) -> None:
+    assert parse_url(url)[0] == device
+
+
+@pytest.mark.parametrize("url", ["http://x", "udpin:host", "tcp:127.0.0.1:99999", ""])
+def test_bad_connection_strings(url: str) -> None:
+    with pytest.raises(InputError, match="is not valid|not in 1-65535"):
+        parse_url(url)
+
+
+def test_signing_key_forms(tmp_path: Path) -> None:
+    raw = bytes(range(32))
+    (tmp_path / "raw.key").write_bytes(raw)
+    (tmp_path / "hex.key").write_text(raw.hex() + "\n")
+    assert read_signing_key(str(tmp_path / "raw.key")) == raw
+    assert read_signing_key(str(tmp_path / "hex.key")) == raw
+    assert read_signing_key(raw.hex()) == raw
+    with pytest.raises(InputError, match="32 bytes"):
+        read_signing_key("abc")
+
+
+def _transport(kind: str):
+    """(vehicle connection for MAVSDK, our connection string, cleanup)."""
+    if kind == "udp":
+        port = free_port()
+        return f"udpin://0.0.0.0:{port}", f"udpout:127.0.0.1:{port}", None
+    if kind == "tcp":
+        port = free_port(socket.SOCK_STREAM)
+        return f"tcpin://127.0.0.1:{port}", f"tcp:127.0.0.1:{port}", None
+    line = PtyLine()
+    line.start()
+    return f"serial://{line.a}:57600", f"serial:{line.b}:57600", line
+
+
+@pytest.mark.parametrize("kind", ["udp", "tcp", "serial"])
+def test_mavsdk_vehicle_upload_download_verify_clear_1000_items(kind: str) -> None:
+    vehicle_url, our_url, line = _transport(kind)
+    mission = big_mission(1000)
+    try:
+        with mavsdk_vehicle(vehicle_url) as vehicle:
+            link = None
+            for _ in range(20):  # TCP: the server may need a moment to listen
+                try:
+                    link = connect(our_url)
+                    break
+                except LinkError:
+                    time.sleep(0.1)
+            assert link is not None
+            with link:
+                found = link.wait_vehicle(timeout_s=10)
+                assert (found.system, found.component) == (1, 1)
+                result = link.upload(mission, verify=True)
+                assert result.items == 1000 and result.verified
+                assert wait_for(lambda: vehicle.received)
+                status, plan = vehicle.received[-1]
+                assert int(status) == 1  # SUCCESS
+                check_received(plan, mission)
+                assert compare(mission, link.download(), ardupilot=False) == []
+                link.clear()
+                assert link.download() == []
+                assert wait_for(lambda: vehicle.cleared)
+    finally:
+        if line is not None:
+            line.stop()
+
+
+def test_mavsdk_vehicle_through_5_percent_loss_both_ways() -> None:
+    port = free_port()
+    mission = big_mission(1000)
+    with mavsdk_vehicle(f"udpin://0.0.0.0:{port}") as vehicle:
+        relay = LossyRelay(port, loss=0.05, seed=5)
+        relay.start()
+        try:
+            with connect(f"udpout:127.0.0.1:{relay.port}") as link:
+                link.wait_vehicle(timeout_s=10)
+                result = link.upload(mission, verify=True)
+                assert result.verified
+            assert relay.dropped > 20  # the loss really happened
+            assert wait_for(lambda: vehicle.received)
+            check_received(vehicle.received[-1][1], mission)
+        finally:
+            relay.stop()
+
+
+@pytest.mark.slow
+def test_ardupilot_like_vehicle_through_20_percent_loss() -> None:
+    port = free_port()
+    vehicle = ArduLikeVehicle(port)
+    vehicle.start()
+    relay = LossyRelay(port, loss=0.20, seed=7)
+    relay.start()
+    mission = big_mission(300)
+    try:
+        with connect(f"udpout:127.0.0.1:{relay.port}") as link:
+            found = link.wait_vehicle(timeout_s=15)
+            assert found.ardupilot
+            result = link.upload(mission, verify=True)
+            assert result.verified
+        assert relay.dropped > 20
+        stored = vehicle.stored
+        assert len(stored) == 300
+        # ArduPilot keeps its own home as item 0; the rest is ours
+        assert stored[5].x == round(mission.all_items[5].lat_deg * 1e7)
+    finally:
+        relay.stop()
+        vehicle.stop()
+
+
+def test_link_that_dies_mid_upload_fails_within_the_timeout_and_says_so(tmp_path: Path) -> None:
+    port = free_port()
+    vehicle = ArduLikeVehicle(port)
+    vehicle.start()
+    relay = LossyRelay(port, loss=0.0, stop_after=60)
+    relay.start()
+    path = tmp_path / "m.waypoints"
+    path.write_text(waypoints_text(big_mission(300)))
+    try:
+        start = time.monotonic()
+        result = CliRunner().invoke(
+            main, ["upload", str(path), "--connect", f"udpout:127.0.0.1:{relay.port}"]
+        )
+        elapsed = time.monotonic() - start
+    finally:
+        relay.stop()
+        vehicle.stop()
+    assert result.exit_code == 1
+    assert "upload failed: the vehicle stopped answering after" in result.output
+    assert "ArduPilot vehicle drops its mission" in result.output
+    assert "uploaded" not in result.output
+    assert elapsed < 20
+
+
+@pytest.mark.parametrize(
+    ("vehicle_kw", "message"),
+    [
+        ({"capacity": 50}, "no room for 120 items (NO_SPACE)"),
+        ({"reject": (7, 9)}, "rejected param4 = 0 of item 7 (NAV_WAYPOINT) (INVALID_PARAM4)"),
+        ({"reject": (3, 2)}, "does not support the frame of item 3"),
+        ({"reject": (4, 14)}, "another ground station is uploading"),
+    ],
+    ids=["no-space", "invalid-param", "unsupported-frame", "denied"],
+)
+def test_a_nack_gives_its_specific_message(vehicle_kw: dict, message: str, tmp_path: Path) -> None:
+    port = free_port()
+    vehicle = ArduLikeVehicle(port, **vehicle_kw)
+    vehicle.start()
+    path = tmp_path / "m.waypoints"
+    path.write_text(waypoints_text(big_mission(120)))
+    try:
+        result = CliRunner().invoke(
+            main, ["upload", str(path), "--connect", f"udpout:127.0.0.1:{port}", "--json"]
+        )
+    finally:
+        vehicle.stop()
+    assert result.exit_code == 1
+    assert message in result.output
+    assert result.stdout == ""  # no JSON claiming anything
+
+
+def test_no_vehicle_heard_is_a_clear_error() -> None:
+    result = CliRunner().invoke(
+        main, ["clear", "--connect", f"udpout:127.0.0.1:{free_port()}", "--wait", "1"]
+    )
+    assert result.exit_code == 1
+    assert "no vehicle heard" in result.output and "HEARTBEAT" in result.output
+
+
+def test_cli_upload_download_clear_with_an_ardupilot_like_vehicle(tmp_path: Path) -> None:
+    port = free_port()
+    vehicle = ArduLikeVehicle(port, use_request_int=True)
+    vehicle.start()
+    url = f"udpout:127.0.0.1:{port}"
+    mission = big_mission(40)
+    src = tmp_path / "m.waypoints"
+    src.write_text(waypoints_text(mission))
+    try:
+        up = CliRunner().invoke(main, ["upload", str(src), "--connect", url, "--verify", "--json"])
+        assert up.exit_code == 0, up.output
+        summary = json.loads(up.stdout)
+        assert summary["items"] == 40 and summary["verified"] is True
+        out = tmp_path / "back.plan"
+        down = CliRunner().invoke(main, ["download", "--connect", url, "-o", str(out)])
+        assert down.exit_code == 0, down.output
+        back = read_mission(out)
+        assert compare(mission, list(back.all_items), ardupilot=True) == []
+        assert back.home.lat_deg == pytest.approx(ArduLikeVehicle.HOME[0], abs=1e-7)  # its own home
+        cleared = CliRunner().invoke(main, ["clear", "--connect", url])
+        assert cleared.exit_code == 0 and len(vehicle.stored) == 1
+    finally:
+        vehicle.stop()
+
+
+def test_signing_keeps_unsigned_ground_stations_out(tmp_path: Path) -> None:
+    key = os.urandom(32)
+    keyfile = tmp_path / "link.key"
+    keyfile.write_text(key.hex())
+    port = free_port()
+    vehicle = ArduLikeVehicle(port, signing_key=key)
+    vehicle.start()
+    src = tmp_path / "m.waypoints"
+    src.write_text(waypoints_text(big_mission(30)))
+    url = f"udpout:127.0.0.1:{port}"
+    try:
+        signed = CliRunner().invoke(
+            main, ["upload", str(src), "--connect", url, "--signing-key", str(keyfile)]
+        )
+        assert signed.exit_code == 0, signed.output
+        assert len(vehicle.stored) == 30
+        vehicle.stored = vehicle.stored[:1]
+        unsigned = CliRunner().invoke(main, ["upload", str(src), "--connect", url])
+        assert unsigned.exit_code == 1
+        assert "before it requested any item" in unsigned.output
+        assert len(vehicle.stored) == 1  # the vehicle never took the unsigned count
+    finally:
+        vehicle.stop()
+
+
+def test_plan_upload_sends_the_planned_mission(reference_area: Path, tmp_path: Path) -> None:
+    port = free_port()
+    vehicle = ArduLikeVehicle(port)
+    vehicle.start()
+    toml = tmp_path / "quick.toml"
+    toml.write_text("[requirements]\ncertainty = 0.9\n[optimizer]\niterations = 10\ncell_m = [25.0, 2.0]\n")
+    out = tmp_path / "out"
+    try:
+        result = CliRunner().invoke(
+            main,
+            [
+                "plan",
+                str(reference_area),
+                "--config",
+                str(toml),
+                "-o",
+                str(out),
+                "--upload",
+                f"udpout:127.0.0.1:{port}",
+                "--json",
+            ],
+        )
+    finally:
+        vehicle.stop()
+    assert result.exit_code == 0, result.output
+    report = json.loads(result.stdout)
+    assert report["upload"]["verified"] is True
+    written = read_mission(out / "mission.waypoints")
+    assert len(vehicle.stored) == len(written)
+    assert compare(written, [_as_item(m) for m in vehicle.stored], ardupilot=True) == []
+
+
+def _as_item(msg) -> MissionItem:
+    return MissionItem(
+        msg.command, msg.frame, msg.x / 1e7, msg.y / 1e7, msg.z, (msg.param1, msg.param2, msg.param3, msg.param4),
+        bool(msg.autocontinue),
+    )  # fmt: skip
