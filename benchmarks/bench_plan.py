@@ -2,12 +2,12 @@
 
 The reference box (407.08 m x 500 m, ten 500 m transects) is widened across the transects to 1, 4
 and 16 times its area, so that each transect and dive keeps the reference's physics and only the
-number of transects grows (transects run grid north along the 500 m sides). Each size is planned as ``auvmission plan`` does it (uniform plan,
-optimiser, full-resolution evaluation of the result, table 1 and the two baselines), single
-process, with the reference mission file.
+number of transects grows (transects run grid north along the 500 m sides). Each size is planned
+as ``auvmission plan`` does it (uniform plan, optimiser, full-resolution evaluation of the result,
+table 1 and the two baselines), in one process, with the reference mission file.
 
     python benchmarks/bench_plan.py            # 1, 4 and 16 x
-    python benchmarks/bench_plan.py 1          # the reference alone
+    python benchmarks/bench_plan.py 1          # the reference size alone
 """
 
 from __future__ import annotations

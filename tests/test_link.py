@@ -87,7 +87,7 @@ def test_connection_strings(url: str, device: str) -> None:
 
 @pytest.mark.parametrize("url", ["http://x", "udpin:host", "tcp:127.0.0.1:99999", ""])
 def test_bad_connection_strings(url: str) -> None:
-    with pytest.raises(InputError, match="is not valid|not in 1-65535"):
+    with pytest.raises(InputError, match=r"is not valid|not in 1-65535"):
         parse_url(url)
 
 
@@ -331,7 +331,7 @@ def test_plan_upload_sends_the_planned_mission(reference_area: Path, tmp_path: P
 
 
 def _as_item(msg) -> MissionItem:
+    params = (msg.param1, msg.param2, msg.param3, msg.param4)
     return MissionItem(
-        msg.command, msg.frame, msg.x / 1e7, msg.y / 1e7, msg.z, (msg.param1, msg.param2, msg.param3, msg.param4),
-        bool(msg.autocontinue),
-    )  # fmt: skip
+        msg.command, msg.frame, msg.x / 1e7, msg.y / 1e7, msg.z, params, bool(msg.autocontinue)
+    )
