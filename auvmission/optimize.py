@@ -326,12 +326,15 @@ def _anneal(
     progress: Progress | None,
     done_before: int,
     budget_total: int,
+    start: NDArray[np.float64] | None = None,
+    temperature: float | None = None,
 ) -> tuple[Candidate, int, str, list[tuple[int, float, float]]]:
     opt = search.config.optimizer
     spacing = search.config.survey.spacing_m
-    current = search.evaluate(_initial_widths(search, count, bounds, spacing))
+    widths = _initial_widths(search, count, bounds, spacing) if start is None else start
+    current = search.evaluate(widths)
     best = current
-    temperature = opt.initial_temperature
+    temperature = opt.initial_temperature if temperature is None else temperature
     since_best = 0
     history = [(0, best.score.min_ratio, best.score.mean)]
     stopped_by = "iterations"
@@ -386,7 +389,7 @@ def optimise(base: Plan, *, progress: Progress | None = None) -> Optimisation:
             base.area_xy, search.angle, spacing_m=survey.spacing_m, edge_offset_m=survey.edge_offset_m
         )
     )
-    best: Candidate | None = None
+    best: tuple[Candidate, CertaintyMap, Score] | None = None
     best_count = count
     iterations = 0
     stopped_by = "iterations"
@@ -419,12 +422,29 @@ def optimise(base: Plan, *, progress: Progress | None = None) -> Optimisation:
         )
         history += [(iterations + s, m, p) for s, m, p in hist]
         iterations += steps
-        if best is None or cand.score.key() < best.score.key():
-            best, best_count = cand, count
-        if cand.score.over_budget > 0:
+        full = _full_resolution(search, cand)
+        if cand.score.min_ratio <= req.max_min_ratio and full[1].min_ratio > req.max_min_ratio:
+            # met on the coarse cells only: search on from the best at a tenth of the temperature
+            cand, steps, stopped_by, hist = _anneal(
+                search,
+                count,
+                bounds,
+                rng,
+                progress=progress,
+                done_before=iterations,
+                budget_total=max(budget_total, iterations + config.optimizer.iterations),
+                start=cand.widths_m,
+                temperature=config.optimizer.initial_temperature / 10.0,
+            )
+            history += [(iterations + s, m, p) for s, m, p in hist]
+            iterations += steps
+            full = _full_resolution(search, cand)
+        if best is None or full[1].key() < best[2].key():
+            best, best_count = (cand, full[0], full[1]), count
+        if full[1].over_budget > 0:
             stopped_by = "budget"
             break
-        if cand.score.min_ratio <= req.max_min_ratio:
+        if full[1].min_ratio <= req.max_min_ratio:
             break
         if added >= MAX_ADDED_TRANSECTS:
             stopped_by = "max_added_transects"
@@ -438,17 +458,16 @@ def optimise(base: Plan, *, progress: Progress | None = None) -> Optimisation:
     if progress is not None:
         progress(max(budget_total, iterations), max(budget_total, iterations))
     # the reported figures: the chosen plan at full resolution
-    final_plan = best.plan
-    timeline = final_plan.timeline()
-    cmap = certainty_map(prepare(timeline, final_plan.area_xy, config, angle_deg=search.angle), config)
+    chosen, cmap, full_score = best
+    final_plan = chosen.plan
     greedy_plan = search.base.with_pattern(final_plan.pattern)
     greedy = greedy_surfacing_result(greedy_plan).vertices
     _, sigma_before, sigma_after = redistribute_surfacings(greedy_plan, greedy)
-    met = cmap.min_ratio <= req.max_min_ratio and best.score.over_budget == 0
-    overlap = 1.0 - float(np.min(best.widths_m[1:-1])) / (2.0 * _reach(config)) if best_count > 1 else 0.0
+    met = cmap.min_ratio <= req.max_min_ratio and full_score.over_budget == 0
+    overlap = 1.0 - float(np.min(chosen.widths_m[1:-1])) / (2.0 * _reach(config)) if best_count > 1 else 0.0
     return Optimisation(
         plan=final_plan,
-        widths_m=best.widths_m,
+        widths_m=chosen.widths_m,
         certainty=cmap,
         met=met,
         iterations=iterations,
@@ -460,6 +479,16 @@ def optimise(base: Plan, *, progress: Progress | None = None) -> Optimisation:
         mean_sigma_after_m=sigma_after,
         history=history,
     )
+
+
+def _full_resolution(search: _Search, cand: Candidate) -> tuple[CertaintyMap, Score]:
+    """A candidate evaluated as the report will state it: full cells, full integral."""
+    config = search.config
+    plan = cand.plan
+    timeline = plan.timeline()
+    cmap = certainty_map(prepare(timeline, plan.area_xy, config, angle_deg=search.angle), config)
+    failing = int((cmap.probability < config.requirements.certainty).sum())
+    return cmap, Score(cand.score.over_budget, failing, len(cmap.probability), cmap.mean)
 
 
 def _reach(config: MissionConfig) -> float:

@@ -6,6 +6,8 @@ from pathlib import Path
 import pytest
 
 os.environ.setdefault("MPLBACKEND", "Agg")
+# pymavlink picks its wire protocol when first imported (test_formats uses it before the link does)
+os.environ.setdefault("MAVLINK20", "1")
 
 ROOT = Path(__file__).resolve().parent.parent
 SAMPLES = ROOT / "samples"
