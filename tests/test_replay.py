@@ -230,3 +230,31 @@ def _renumber(lines: list[str]) -> list[str]:
     for k, line in enumerate(lines[1:]):
         out.append("\t".join([str(k), *line.split("\t")[1:]]))
     return out
+
+
+@pytest.mark.slow
+def test_reference_plan_replay_agrees_with_the_correlated_prediction() -> None:
+    """The issue's bar: 10,000 replays of the optimised reference mission agree with the
+    correlated map (mean within 0.2 pp, per-cell difference at the Monte Carlo noise), and the
+    independent map is pessimistic."""
+    from auvmission.area import read_area
+    from auvmission.config import load_config
+    from auvmission.formats import read_mission
+    from auvmission.replay import calibration, predictions, replay_mission
+
+    root = Path(__file__).resolve().parent.parent / "samples"
+    config = load_config(root / "reference" / "mission.toml")
+    result = replay_mission(
+        read_mission(root / "reference-plan" / "mission.waypoints"),
+        read_area(root / "reference" / "area.geojson"),
+        config,
+        runs=10_000,
+        seed=3,
+    )
+    tables = {name: calibration(result, cmap) for name, cmap in predictions(result, config).items()}
+    corr, ind = tables["correlated"], tables["independent"]
+    assert abs(corr["mean_difference"]) <= 0.002
+    assert corr["within_monte_carlo_error"], corr
+    assert ind["predicted_mean"] < result.mean < 1.0
+    assert ind["mean_abs_difference"] > corr["mean_abs_difference"]
+    assert all(r["observed_mean"] >= r["predicted_mean"] - 1e-4 for r in ind["reliability"])
