@@ -399,6 +399,15 @@ def optimise(base: Plan, *, progress: Progress | None = None) -> Optimisation:
     # O_max bounds the overlap: start from the most lines whose spacing can respect it
     while count > 1 and width_bounds(count, config).lo.sum() > search.total + 1e-9:
         count -= 1
+    # over budget already: reduce O_max, i.e. accept wider spacings with fewer transects, down to
+    # the count whose uniform plan fits the budget (timelines only, no certainty maps)
+    fitting = count
+    while _over_budget(search, fitting) > 0 and fitting > 1:
+        if width_bounds(fitting - 1, config).hi.sum() < search.total - 1e-9:
+            break
+        fitting -= 1
+    if fitting != count and _over_budget(search, fitting) == 0:
+        count = fitting
     first_count = count
     while True:
         bounds = width_bounds(count, config)
@@ -478,6 +487,18 @@ def optimise(base: Plan, *, progress: Progress | None = None) -> Optimisation:
         mean_sigma_before_m=sigma_before,
         mean_sigma_after_m=sigma_after,
         history=history,
+    )
+
+
+def _over_budget(search: _Search, count: int) -> float:
+    """How far the uniform plan with ``count`` lines (greedy surfacings) exceeds the budget."""
+    bounds = width_bounds(count, search.config)
+    timeline = search.plan_for(
+        _initial_widths(search, count, bounds, search.config.survey.spacing_m)
+    ).timeline()
+    vehicle = search.config.vehicle
+    return max(0.0, timeline.duration_s / vehicle.endurance_s - 1.0) + max(
+        0.0, timeline.energy_wh(vehicle) / vehicle.battery_wh - 1.0
     )
 
 

@@ -204,3 +204,14 @@ def test_reference_reaches_table_2_quality(
     assert greedy["min_ratio"] > final["min_ratio"]
     assert len(report["surfacings"]) == report["fixes"] >= 4
     assert all({"lat", "lon", "fix_time_s"} <= set(s) for s in report["surfacings"])
+
+
+def test_over_budget_reduces_o_max_until_the_mission_fits(reference_area: Path) -> None:
+    """Paper section 4.2: when the budget breaks, O_max is reduced (fewer, wider-spaced lines)."""
+    config = _quick().replace("vehicle", endurance_s=6000.0)
+    base = initial_plan(read_area(reference_area), config)
+    uniform = len(base.pattern.offsets_m)
+    result = optimise(base)
+    assert len(result.plan.pattern.offsets_m) < uniform
+    assert result.plan.timeline().duration_s <= 6000.0
+    assert result.transects_added == 0
