@@ -60,12 +60,12 @@ from auvmission.workspace import make_workspace
 #: grows little along one cell; across the transects the configured cell size is kept).
 SEARCH_CELL_ALONG_M = 25.0
 #: Looks planned further than reach + this many sigma are left out while searching (each would hit
-#: with probability below 3e-7); the final evaluation uses ``certainty.SEARCH_SIGMAS``.
-SEARCH_SIGMAS = 5.0
+#: with probability below 3e-5); the final evaluation uses ``certainty.SEARCH_SIGMAS``.
+SEARCH_SIGMAS = 4.0
 #: Gauss-Hermite nodes of the correlated integral while searching (no error estimate).
 SEARCH_QUAD_NODES = 16
 #: Stop when the best plan has not improved for this many steps (convergence) ...
-PATIENCE = 250
+PATIENCE = 150
 #: ... where an improvement is fewer failing cells or a mean P higher by at least this much.
 MEAN_TOLERANCE = 1e-5
 #: Scale of the Metropolis criterion: at T = 1 a plan with 1 % more failing cells is accepted
