@@ -12,7 +12,7 @@ import json
 import math
 import xml.etree.ElementTree as ET
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeAlias
 
 import shapely
 from shapely.geometry import MultiPolygon, Polygon, shape
@@ -20,7 +20,7 @@ from shapely.validation import explain_validity
 
 from auvmission.errors import InputError
 
-Area = Polygon | MultiPolygon
+Area: TypeAlias = Polygon | MultiPolygon
 
 AREA_SUFFIXES = (".geojson", ".json", ".kml", ".wkt", ".csv", ".txt")
 
@@ -213,7 +213,7 @@ def _rings_from_wkt(text: str, path: Path) -> list[Any]:
 
 def _ring_from_csv(text: str, path: Path) -> list[tuple[float, float]]:
     """CSV of ``lat,lon`` vertices, one per line; a header line naming lat/lon is allowed."""
-    points = []
+    points: list[tuple[float, float]] = []
     reader = csv.reader(io.StringIO(text))
     lat_col, lon_col = 0, 1
     for row_no, row in enumerate(reader, start=1):

@@ -129,7 +129,9 @@ def _read_asc(text: str, path: Path, crs: str) -> Bathymetry:
     grid = values.reshape(ny, nx)[::-1]  # rows are written north first
     if "nodata_value" in header:
         grid = np.where(grid == header["nodata_value"], np.nan, grid)
-    return Bathymetry(crs, str(path), x0 + size * np.arange(nx), y0 + size * np.arange(ny), grid, True)
+    xs = (x0 + size * np.arange(nx)).astype(np.float64)
+    ys = (y0 + size * np.arange(ny)).astype(np.float64)
+    return Bathymetry(crs, str(path), xs, ys, grid, True)
 
 
 def _read_csv(text: str, path: Path, crs: str) -> Bathymetry:

@@ -47,7 +47,7 @@ def bvn_cdf(h: ArrayLike, k: ArrayLike, rho: ArrayLike) -> NDArray[np.float64]:
     # exact degenerate cases
     plus = ndtr(np.minimum(h, k))
     minus = np.maximum(0.0, ndtr(h) - ndtr(-k))
-    value = np.where(general, value, np.where(rho > 0, plus, minus))
+    value = np.where(general, value, np.where(np.asarray(rho) > 0, plus, minus))
     return np.clip(value, 0.0, 1.0)
 
 

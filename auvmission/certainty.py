@@ -300,7 +300,7 @@ def _correlated(
     with np.errstate(divide="ignore"):
         log_miss = np.bincount(group_cell, weights=np.log(np.maximum(group_miss, 0.0)), minlength=cells)
     miss = np.where(miss > 0, np.exp(log_miss), 0.0)
-    bound = np.bincount(group_cell, weights=group_bound, minlength=cells)
+    bound = np.bincount(group_cell, weights=group_bound, minlength=cells).astype(np.float64)
     return 1.0 - miss, np.minimum(bound, miss)
 
 

@@ -95,7 +95,7 @@ def parse_waypoints(text: str, *, source: str = "mission") -> Mission:
     version = rows[0].split()[-1]
     if version != "110":
         raise InputError(f"{source}: QGC WPL version {version} is not supported (use 110)")
-    items = []
+    items: list[MissionItem] = []
     for line_no, line in enumerate(rows[1:], start=2):
         fields = line.split("\t") if "\t" in line else line.split()
         fields = [f.strip() for f in fields]

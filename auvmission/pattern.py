@@ -13,6 +13,7 @@ import itertools
 import math
 from dataclasses import dataclass
 from functools import cached_property
+from typing import TypeAlias
 
 import numpy as np
 import shapely
@@ -21,7 +22,7 @@ from shapely.geometry import MultiPolygon, Point, Polygon
 
 from auvmission.errors import InfeasibleMissionError, InputError
 
-Geometry = Polygon | MultiPolygon
+Geometry: TypeAlias = Polygon | MultiPolygon
 
 #: Tolerance (m) for "inside the area" tests on points that lie on the boundary.
 BOUNDARY_TOLERANCE_M = 1e-3

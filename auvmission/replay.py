@@ -148,7 +148,10 @@ def _init_worker(job: _Job) -> None:
     _JOB = job
 
 
-def _run_chunk(task: tuple[int, int, np.random.SeedSequence]) -> tuple[int, NDArray[Any], ...]:
+ChunkResult = tuple[int, NDArray[Any], NDArray[Any], NDArray[Any], NDArray[Any], NDArray[Any]]
+
+
+def _run_chunk(task: tuple[int, int, np.random.SeedSequence]) -> ChunkResult:
     index, runs, seed = task
     job = _JOB
     if job is None:  # pragma: no cover - set by the initializer or the serial path
@@ -248,7 +251,7 @@ def replay_timeline(
     workers = workers or os.cpu_count() or 1
     done = 0
 
-    def collect(result: tuple[int, NDArray[Any], ...]) -> None:
+    def collect(result: ChunkResult) -> None:
         nonlocal done, first
         index, h, frac, hole, big, run0 = result
         hits[:] += h
@@ -284,7 +287,7 @@ def replay_timeline(
         probability=hits / runs,
         detected_fraction=np.concatenate(fractions),
         holes=np.concatenate(holes),
-        largest_hole_m2=np.concatenate(largest) * cell_area,
+        largest_hole_m2=np.concatenate(largest).astype(np.float64) * cell_area,
         first_run=first,
         certainty=config.requirements.certainty,
         max_sigma_m=max_sigma,

@@ -186,9 +186,9 @@ def redistribute_surfacings(plan: Plan, surfacings: tuple[int, ...]) -> tuple[tu
     trial = plan.with_surfacings(new).timeline()
     after = mean_sigma_m(trial, model)
     limit = plan.config.navigation.max_sigma_m
-    opts = {"mode": plan.config.optimizer.sonar_legs, "half_cell_m": plan.config.optimizer.cell_m[0] / 2}
-    violates = len(sonar_sigma_violations(trial, model, limit, **opts)) > 0
-    baseline_violates = len(sonar_sigma_violations(base, model, limit, **opts)) > 0
+    mode, half = plan.config.optimizer.sonar_legs, plan.config.optimizer.cell_m[0] / 2
+    violates = len(sonar_sigma_violations(trial, model, limit, mode=mode, half_cell_m=half)) > 0
+    baseline_violates = len(sonar_sigma_violations(base, model, limit, mode=mode, half_cell_m=half)) > 0
     if after < before and (not violates or baseline_violates):
         return new, before, after
     return surfacings, before, before

@@ -108,8 +108,8 @@ def find_looks(
     parts: list[tuple[NDArray[np.int64], ...]] = []
     a_uv = to_track_frame(timeline.xy0[legs], ws.angle_deg)
     b_uv = to_track_frame(timeline.xy1[legs], ws.angle_deg)
-    for k, leg in enumerate(legs.tolist()):
-        max_range_m = float(radius_m[leg])
+    for k, seg in enumerate(legs.tolist()):
+        max_range_m = float(radius_m[seg])
         lo = np.minimum(a_uv[k], b_uv[k]) - max_range_m
         hi = np.maximum(a_uv[k], b_uv[k]) + max_range_m
         i0, i1 = max(0, int((lo[0] - u0) / du)), min(nu, int((hi[0] - u0) / du) + 1)
@@ -118,7 +118,7 @@ def find_looks(
             continue
         cand = ws.grid[i0:i1, j0:j1].ravel()
         cand = cand[cand >= 0]
-        a, b = timeline.xy0[leg], timeline.xy1[leg]
+        a, b = timeline.xy0[seg], timeline.xy1[seg]
         length = math.dist(a, b)
         t_hat = (b - a) / length
         n_hat = np.array([t_hat[1], -t_hat[0]])
@@ -130,7 +130,7 @@ def find_looks(
             continue
         cells = cand[keep]
         frac = s[keep] / length
-        parts.append((cells, np.full(len(cells), leg), d[keep], frac))
+        parts.append((cells, np.full(len(cells), seg), d[keep], frac))
     if not parts:
         empty = np.empty(0)
         return Looks(

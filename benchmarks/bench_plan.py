@@ -4,7 +4,8 @@ The reference box (407.08 m x 500 m, ten 500 m transects) is widened across the 
 and 16 times its area, so that each transect and dive keeps the reference's physics and only the
 number of transects grows (transects run grid north along the 500 m sides). Each size is planned
 as ``auvmission plan`` does it (uniform plan, optimiser, full-resolution evaluation of the result,
-table 1 and the two baselines), in one process, with the reference mission file.
+table 1 and the two baselines), in one process, with the reference mission file whose time and
+energy budgets are scaled with the area (so that every size can meet the requirement).
 
     python benchmarks/bench_plan.py            # 1, 4 and 16 x
     python benchmarks/bench_plan.py 1          # the reference size alone
@@ -38,17 +39,21 @@ def main() -> None:
     config = load_config(ROOT / "samples" / "reference" / "mission.toml")
     # transects along the 500 m sides (grid north), so wider areas get more transects, not longer
     config = config.replace("survey", angle_deg=0.0)
-    print("area    transects  fixes  iterations  evaluations  mean P %  MinRatio %  plan time s")
+    print("area    transects  fixes  iterations  evaluations  mean P %  MinRatio %  met  plan time s")
     for factor in factors:
         area = widened_reference(factor)
+        vehicle = config.vehicle
+        scaled = config.replace(
+            "vehicle", endurance_s=vehicle.endurance_s * factor, battery_wh=vehicle.battery_wh * factor
+        )
         t = time.perf_counter()
-        survey = plan_survey(area, config)
+        survey = plan_survey(area, scaled)
         elapsed = time.perf_counter() - t
         opt = survey.report["optimizer"]
         print(
             f"{factor:3d} x   {survey.report['transects']:9d}  {survey.report['fixes']:5d}  "
             f"{opt['iterations']:10d}  {opt['evaluations']:11d}  {100 * survey.certainty.mean:8.3f}  "
-            f"{100 * survey.certainty.min_ratio:10.3f}  {elapsed:11.1f}",
+            f"{100 * survey.certainty.min_ratio:10.3f}  {'yes' if survey.met else ' no'}  {elapsed:11.1f}",
             flush=True,
         )
 

@@ -61,8 +61,9 @@ def progress_bar(label: str, *, enabled: bool = True) -> Iterator[Callable[[int,
         if not enabled:
             return
         if state["bar"] is None:
-            state["bar"] = click.progressbar(length=total, label=label, file=sys.stderr)
-            state["bar"].__enter__()
+            bar: Any = click.progressbar(length=total, label=label, file=sys.stderr)
+            bar.__enter__()
+            state["bar"] = bar
         state["bar"].update(done - state["done"])
         state["done"] = done
 
