@@ -401,13 +401,16 @@ def optimise(base: Plan, *, progress: Progress | None = None) -> Optimisation:
         count -= 1
     # over budget already: reduce O_max, i.e. accept wider spacings with fewer transects, down to
     # the count whose uniform plan fits the budget (timelines only, no certainty maps)
-    fitting = count
-    while _over_budget(search, fitting) > 0 and fitting > 1:
-        if width_bounds(fitting - 1, config).hi.sum() < search.total - 1e-9:
-            break
-        fitting -= 1
-    if fitting != count and _over_budget(search, fitting) == 0:
-        count = fitting
+    if _over_budget(search, count) > 0:
+        fewest = count  # the fewest lines that still leave no gap at zero error
+        while fewest > 1 and width_bounds(fewest - 1, config).hi.sum() >= search.total - 1e-9:
+            fewest -= 1
+        if _over_budget(search, fewest) == 0:
+            lo, hi = fewest, count  # lo fits, hi does not: bisect (the cost grows with the count)
+            while hi - lo > 1:
+                mid = (lo + hi) // 2
+                lo, hi = (mid, hi) if _over_budget(search, mid) == 0 else (lo, mid)
+            count = lo
     first_count = count
     while True:
         bounds = width_bounds(count, config)
