@@ -22,6 +22,8 @@ P(Z >= D_min) = 1 - P(every look misses). Three ways to combine looks:
 
 from __future__ import annotations
 
+import math
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -36,7 +38,7 @@ from auvmission.errors import InputError
 from auvmission.items import Mission
 from auvmission.navigation import InsError, NavigationModel, navigation_model
 from auvmission.pattern import Geometry, to_track_frame
-from auvmission.projection import Projection
+from auvmission.projection import AuvMissionWarning, Projection
 from auvmission.sensor import Lrc
 from auvmission.timeline import (
     Timeline,
@@ -484,8 +486,39 @@ def prepare(
     tau_end = timeline.t1_s - timeline.fix_time_s[timeline.dive]
     radius = np.minimum(reach + search_sigmas * model.sigma(tau_end), MAX_SEARCH_M)
     radius = np.maximum(radius, min(reach, config.sensor.max_range_m))
+    if workspace is None:
+        ws = _within_look_budget(ws, area_xy, timeline, sonar, radius)
     looks = find_looks(ws, timeline, sonar, radius)
     return Evaluation(ws, looks, transect_lines_v(timeline, sonar, angle), angle)
+
+
+#: Most looks (cell, leg pairs) one map holds (about 100 bytes each); a mission whose error grows
+#: so large that every leg may see every cell is evaluated on coarser cells instead.
+MAX_LOOKS = 10_000_000
+
+
+def _within_look_budget(
+    ws: Workspace,
+    area_xy: Geometry,
+    timeline: Timeline,
+    sonar: NDArray[np.bool_],
+    radius: NDArray[np.float64],
+) -> Workspace:
+    du, dv = ws.cell_m
+    length = timeline.horizontal_m[sonar]
+    estimate = float(np.sum((length / du + 1.0) * (2.0 * radius[sonar] / dv + 1.0)))
+    estimate = min(estimate, float(ws.cells) * int(sonar.sum()))
+    if estimate <= MAX_LOOKS:
+        return ws
+    factor = math.sqrt(estimate / MAX_LOOKS)
+    coarse = (du * factor, dv * factor)
+    warnings.warn(
+        f"this mission's position error lets every leg see cells far away (about {estimate:.1e} looks "
+        f"at {du:g} m x {dv:g} m cells); its map is evaluated at {coarse[0]:.3g} m x {coarse[1]:.3g} m cells",
+        AuvMissionWarning,
+        stacklevel=3,
+    )
+    return make_workspace(area_xy, ws.angle_deg, coarse)
 
 
 def certainty_map(

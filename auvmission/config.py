@@ -187,6 +187,7 @@ class OptimizerConfig:
     min_temperature: float = 1e-3
     cooling: float = 0.995
     sonar_legs: str = "parallel"
+    max_cell_evaluations: float = 5e7
 
     def __post_init__(self) -> None:
         _choice("optimizer", "method", self.method, ("anneal", "none"))
@@ -201,6 +202,8 @@ class OptimizerConfig:
         if not 0.0 < self.cooling < 1.0:
             raise InputError(f"[optimizer] cooling = {self.cooling} must lie in (0, 1)")
         _choice("optimizer", "sonar_legs", self.sonar_legs, SONAR_LEGS)
+        if not self.max_cell_evaluations >= 0:
+            raise InputError("[optimizer] max_cell_evaluations must be >= 0 (0: no limit)")
 
 
 @dataclass(frozen=True, slots=True)

@@ -18,8 +18,10 @@ One step of the search (paper, section 4.2 A):
   i.e. an inner spacing is at least (1 - O_max) W with W the swath width 2 x reach, and at most W;
   an edge is at most the reach), spreading any clipped amount over the compensating subareas;
 * evaluate, accept when better or by the Metropolis criterion, cool T <- cooling x T, and stop at
-  the minimum temperature, after ``iterations`` steps, or when the best has not improved for
-  ``PATIENCE`` steps (convergence).
+  the minimum temperature, after ``iterations`` steps, when the best has not improved for
+  ``PATIENCE`` steps (convergence), or when ``max_cell_evaluations`` (scored cells summed over
+  the evaluations: a deterministic work budget that keeps large areas planning in minutes) is
+  spent.
 
 With a nadir gap (sidescan, section 4.2 B) the lines pair up: even subareas (between the lines of
 a pair, 1-based numbering as in the paper) are kept narrow enough for each line to cover its
@@ -239,6 +241,12 @@ class _Search:
             surfacings = redistribute_surfacings(plan, surfacings)[0]
         return plan.with_surfacings(surfacings)
 
+    @property
+    def exhausted(self) -> bool:
+        """Whether the work budget (scored cells summed over evaluations) is spent."""
+        cap = self.config.optimizer.max_cell_evaluations
+        return bool(cap) and self.evaluations * self.workspace.cells >= cap
+
     def evaluate(self, widths: NDArray[np.float64]) -> Candidate:
         self.evaluations += 1
         config = self.search_config
@@ -346,6 +354,9 @@ def _anneal(
             break
         if since_best >= PATIENCE:
             stopped_by = "converged"
+            break
+        if search.exhausted:
+            stopped_by = "work_budget"
             break
         trial_widths = _mutate(
             current,
@@ -456,7 +467,7 @@ def optimise(base: Plan, *, progress: Progress | None = None) -> Optimisation:
         if full[1].over_budget > 0:
             stopped_by = "budget"
             break
-        if full[1].min_ratio <= req.max_min_ratio:
+        if full[1].min_ratio <= req.max_min_ratio or search.exhausted:
             break
         if added >= MAX_ADDED_TRANSECTS:
             stopped_by = "max_added_transects"

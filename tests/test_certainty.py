@@ -171,3 +171,20 @@ def test_zero_sigma_is_the_cookie_cutter_geometry() -> None:
     for m in maps.values():
         assert np.array_equal(m.probability > 0.5, expected)
         assert np.all((m.probability < 1e-9) | (m.probability > 1 - 1e-9))
+
+
+def test_a_map_past_the_look_budget_is_coarsened_with_a_warning(monkeypatch: pytest.MonkeyPatch) -> None:
+    import auvmission.certainty as certainty
+    from auvmission.projection import AuvMissionWarning
+
+    mission, area = _mission([0.0, 40.0, 80.0])
+    cfg = _config(fix_sigma_m=1.0, drift_sigma_mps=0.05)
+    tl = build_timeline(mission, PROJ, cfg.vehicle)
+    full = prepare(tl, area, cfg)
+    monkeypatch.setattr(certainty, "MAX_LOOKS", len(full.looks) // 4)
+    with pytest.warns(AuvMissionWarning, match="evaluated at"):
+        coarse = prepare(tl, area, cfg)
+    assert len(coarse.looks) <= len(full.looks) // 2
+    assert coarse.workspace.cell_m[0] > full.workspace.cell_m[0]
+    m_full, m_coarse = certainty_map(full, cfg), certainty_map(coarse, cfg)
+    assert m_coarse.mean == pytest.approx(m_full.mean, abs=0.02)
