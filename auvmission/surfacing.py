@@ -129,12 +129,26 @@ def greedy_surfacing_result(plan: Plan, *, warn: bool = True) -> SurfacingResult
         surfacings.sort()
     if too_long and warn:
         warnings.warn(
-            f"transect(s) {', '.join(str(t + 1) for t in sorted(too_long))} alone take longer "
+            f"transect(s) {_ranges(sorted(t + 1 for t in too_long))} alone take longer "
             f"than max_sigma_m = {max_sigma} m allows; surfacing at the vertex before the crossing",
             AuvMissionWarning,
             stacklevel=2,
         )
     return SurfacingResult(tuple(surfacings), tuple(sorted(too_long)))
+
+
+def _ranges(numbers: list[int]) -> str:
+    """1, 2, 3, 5 -> "1-3, 5"."""
+    parts: list[str] = []
+    start = prev = None
+    for n in [*numbers, None]:
+        if n is not None and prev is not None and n == prev + 1:
+            prev = n
+            continue
+        if start is not None:
+            parts.append(str(start) if start == prev else f"{start}-{prev}")
+        start = prev = n
+    return ", ".join(parts)
 
 
 def _leg_from(
