@@ -283,7 +283,10 @@ class Link:
             if system is None
             else f" with system id {system}" + ("" if component is None else f", component {component}")
         )
-        raise LinkError(f"no vehicle{which} heard on {self.url} within {timeout_s:g} s (no HEARTBEAT)")
+        raise LinkError(
+            f"no vehicle{which} heard on {self.url} within {timeout_s:g} s (no HEARTBEAT); "
+            "nothing was sent, the vehicle's mission is unchanged"
+        )
 
     def _target(self) -> Vehicle:
         if self.vehicle is None:
