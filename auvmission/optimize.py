@@ -43,13 +43,13 @@ best plan found is returned with its shortfall.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from auvmission.certainty import CertaintyMap, certainty_map, prepare
+from auvmission.certainty import CertaintyMap, Progress, certainty_map, prepare
 from auvmission.config import MissionConfig
 from auvmission.errors import InfeasibleMissionError
 from auvmission.pattern import cross_track_extent, lawnmower, uniform_offsets
@@ -79,8 +79,6 @@ MEAN_WEIGHT = 0.01
 MAX_ADDED_TRANSECTS = 8
 #: Smallest distance (m) of the first and last line from the area's extent.
 MIN_EDGE_M = 0.1
-
-Progress = Callable[[int, int], None]
 
 
 @dataclass(frozen=True, slots=True)
@@ -423,6 +421,11 @@ def optimise(base: Plan, *, progress: Progress | None = None) -> Optimisation:
                 lo, hi = (mid, hi) if _over_budget(search, mid) == 0 else (lo, mid)
             count = lo
     first_count = count
+
+    def anneal_args(done: int) -> dict[str, Any]:
+        total = max(budget_total, done + config.optimizer.iterations)
+        return {"progress": progress, "done_before": done, "budget_total": total}
+
     while True:
         bounds = width_bounds(count, config)
         if bounds.lo.sum() > search.total + 1e-9:
@@ -434,15 +437,7 @@ def optimise(base: Plan, *, progress: Progress | None = None) -> Optimisation:
             if count - first_count > MAX_ADDED_TRANSECTS + 64:
                 raise InfeasibleMissionError("no transect count covers the area within O_max")
             continue
-        cand, steps, stopped_by, hist = _anneal(
-            search,
-            count,
-            bounds,
-            rng,
-            progress=progress,
-            done_before=iterations,
-            budget_total=max(budget_total, iterations + config.optimizer.iterations),
-        )
+        cand, steps, stopped_by, hist = _anneal(search, count, bounds, rng, **anneal_args(iterations))
         history += [(iterations + s, m, p) for s, m, p in hist]
         iterations += steps
         full = _full_resolution(search, cand)
@@ -453,9 +448,7 @@ def optimise(base: Plan, *, progress: Progress | None = None) -> Optimisation:
                 count,
                 bounds,
                 rng,
-                progress=progress,
-                done_before=iterations,
-                budget_total=max(budget_total, iterations + config.optimizer.iterations),
+                **anneal_args(iterations),
                 start=cand.widths_m,
                 temperature=config.optimizer.initial_temperature / 10.0,
             )

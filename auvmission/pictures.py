@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import io
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -12,6 +13,16 @@ from pyproj import CRS
 
 from auvmission.certainty import CertaintyMap
 from auvmission.formats import atomic_write_bytes, atomic_write_text
+
+
+def _save_png(fig: Any, path: str | Path) -> None:
+    """Write a figure as PNG atomically and release it."""
+    import matplotlib.pyplot as plt
+
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", bbox_inches="tight")
+    plt.close(fig)
+    atomic_write_bytes(path, buffer.getvalue())
 
 
 def _grid(cmap: CertaintyMap, values: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -57,10 +68,7 @@ def certainty_png(path: str | Path, cmap: CertaintyMap, *, title: str = "") -> N
     ax.set_xlabel("cross-track (m)")
     ax.set_ylabel("along-track (m)")
     ax.set_title(title or f"{cmap.observations}: mean {cmap.mean:.2%}, MinRatio {cmap.min_ratio:.2%}")
-    buffer = io.BytesIO()
-    fig.savefig(buffer, format="png", bbox_inches="tight")
-    plt.close(fig)
-    atomic_write_bytes(path, buffer.getvalue())
+    _save_png(fig, path)
 
 
 def sigma_png(
@@ -86,10 +94,7 @@ def sigma_png(
     ax.set_ylabel("1-sigma position error (m)")
     ax.set_title(f"mean {sigma_m.mean():.2f} m, {len(fixes_s) - 1} surfacings")
     ax.legend(loc="upper left")
-    buffer = io.BytesIO()
-    fig.savefig(buffer, format="png", bbox_inches="tight")
-    plt.close(fig)
-    atomic_write_bytes(path, buffer.getvalue())
+    _save_png(fig, path)
 
 
 def write_ascii_grid(path: str | Path, cmap: CertaintyMap, crs: str) -> None:
@@ -148,7 +153,4 @@ def calibration_png(path: str | Path, tables: dict[str, dict], *, runs: int) -> 
     ax.set_xlabel("predicted P(Z >= Dmin) (bin mean)")
     ax.set_ylabel(f"observed frequency in {runs} replays")
     ax.legend(loc="lower right")
-    buffer = io.BytesIO()
-    fig.savefig(buffer, format="png", bbox_inches="tight")
-    plt.close(fig)
-    atomic_write_bytes(path, buffer.getvalue())
+    _save_png(fig, path)

@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import math
 import os
-from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from typing import Any
@@ -31,6 +30,7 @@ from auvmission.area import Area
 from auvmission.certainty import (
     CertaintyMap,
     Evaluation,
+    Progress,
     certainty_map,
     hit_probability,
     look_sigma_m,
@@ -50,8 +50,6 @@ SKIP_P = 1e-12
 CHUNK_ELEMENTS = 2_000_000
 #: Most runs in a chunk.
 MAX_CHUNK_RUNS = 256
-
-Progress = Callable[[int, int], None]
 
 
 @dataclass(frozen=True)

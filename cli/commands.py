@@ -25,6 +25,14 @@ from cli.main import (
     progress_bar,
 )
 
+area_option = click.option(
+    "--area",
+    "area_path",
+    required=True,
+    type=click.Path(dir_okay=False, path_type=Path),
+    help="The survey area the mission should cover.",
+)
+
 
 @main.command()
 @click.argument("area_path", metavar="AREA", type=click.Path(dir_okay=False, path_type=Path))
@@ -205,13 +213,7 @@ def convert(in_path: Path, out_path: Path, speed_mps: float | None) -> None:
 
 @main.command()
 @click.argument("mission_path", metavar="MISSION", type=click.Path(dir_okay=False, path_type=Path))
-@click.option(
-    "--area",
-    "area_path",
-    required=True,
-    type=click.Path(dir_okay=False, path_type=Path),
-    help="The survey area the mission should cover.",
-)
+@area_option
 @config_option
 @click.option(
     "--observations",
@@ -274,13 +276,7 @@ def evaluate(
 
 @main.command()
 @click.argument("mission_path", metavar="MISSION", type=click.Path(dir_okay=False, path_type=Path))
-@click.option(
-    "--area",
-    "area_path",
-    required=True,
-    type=click.Path(dir_okay=False, path_type=Path),
-    help="The survey area the mission should cover.",
-)
+@area_option
 @config_option
 @click.option("--runs", type=click.IntRange(min=1), default=1000, show_default=True, help="Replays to fly.")
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the simulated drift.")

@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 from shapely.geometry import Point, Polygon
 
 from auvmission.area import Area, read_area
+from auvmission.certainty import certainty_map, prepare
 from auvmission.config import load_config
 from auvmission.optimize import (
     Bounds,
@@ -24,6 +25,7 @@ from auvmission.optimize import (
 )
 from auvmission.pattern import cross_track_extent
 from auvmission.plan import initial_plan
+from auvmission.surfacing import greedy_surfacings
 from cli.main import main
 
 
@@ -126,12 +128,15 @@ def test_optimiser_keeps_total_width_and_transects_inside(nadir_gap: float) -> N
 
 
 def test_optimiser_improves_on_the_uniform_plan(reference_area: Path, reference_config: Path) -> None:
+    """Judged independently of the search's own bookkeeping: the uniform plan with greedy
+    surfacings, evaluated on the same cells, has more cells below C than the optimised plan."""
     config = _quick(reference_config, iterations=120)
     base = initial_plan(read_area(reference_area), config)
     result = optimise(base)
-    first = result.history[0]
-    assert result.history[-1][1] <= first[1]
-    assert (result.history[-1][1], -result.history[-1][2]) <= (first[1], -first[2])
+    uniform = base.with_surfacings(greedy_surfacings(base))
+    before = certainty_map(prepare(uniform.timeline(), base.area_xy, config), config)
+    assert result.certainty.workspace.cell_m == before.workspace.cell_m
+    assert result.certainty.min_ratio < 0.5 * before.min_ratio
     assert result.evaluations >= 2
 
 
