@@ -335,3 +335,25 @@ def _as_item(msg) -> MissionItem:
     return MissionItem(
         msg.command, msg.frame, msg.x / 1e7, msg.y / 1e7, msg.z, params, bool(msg.autocontinue)
     )
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["upload", "MISSION", "--connect", "bogus"], "connection 'bogus' is not valid"),
+        (["upload", "MISSION", "--connect", "/dev/ttyNOPE", "--wait", "1"], "cannot open /dev/ttyNOPE"),
+        (["download", "--connect", "udpout:127.0.0.1:9", "-o", "OUT.txt"], "has an unknown type"),
+        (["upload", "MISSION", "--connect", "udpout:127.0.0.1:9", "--signing-key", "abc"], "32 bytes"),
+    ],
+    ids=["bad-url", "no-serial-device", "bad-output-type", "bad-key"],
+)
+def test_link_commands_refuse_bad_input_in_one_line(args: list[str], message: str, tmp_path: Path) -> None:
+    mission = tmp_path / "m.waypoints"
+    mission.write_text(waypoints_text(big_mission(5)))
+    out = tmp_path / "out.txt"
+    args = [str(mission) if a == "MISSION" else str(out) if a == "OUT.txt" else a for a in args]
+    result = CliRunner().invoke(main, args)
+    assert result.exit_code == 1
+    assert message in result.output
+    assert len(result.output.strip().splitlines()) == 1
+    assert not out.exists()
