@@ -34,16 +34,17 @@ from numpy.typing import NDArray
 from auvmission.area import Area
 from auvmission.bvn import bvn_rectangle
 from auvmission.config import MissionConfig
-from auvmission.errors import InputError
+from auvmission.errors import AuvMissionWarning, InputError
 from auvmission.items import Mission
 from auvmission.navigation import InsError, NavigationModel, navigation_model
 from auvmission.pattern import Geometry, to_track_frame
-from auvmission.projection import AuvMissionWarning, Projection
+from auvmission.projection import Projection
 from auvmission.sensor import Lrc
 from auvmission.timeline import (
     Timeline,
     build_timeline,
     dominant_heading_deg,
+    seabed_for,
     sonar_legs,
     submerged_legs,
 )
@@ -578,7 +579,8 @@ def evaluate_mission(
 ) -> tuple[CertaintyMap, Projection, Timeline]:
     """Evaluate any mission over an area: projection, timeline, looks and the certainty map."""
     projection = Projection.for_area(area, crs=config.survey.crs or None)
-    timeline = build_timeline(mission, projection, config.vehicle)
+    seabed = seabed_for(config.survey, projection.crs)
+    timeline = build_timeline(mission, projection, config.vehicle, seabed=seabed)
     evaluation = prepare(timeline, projection.project(area), config, sonar_mode=sonar_mode)
     cmap = certainty_map(evaluation, config, observations=observations, samples=samples, progress=progress)
     return cmap, projection, timeline

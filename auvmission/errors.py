@@ -21,3 +21,7 @@ class InfeasibleMissionError(AuvMissionError):
 
 class LinkError(AuvMissionError):
     """The MAVLink link failed: vehicle not heard, link lost, or mission rejected."""
+
+
+class AuvMissionWarning(UserWarning):
+    """Something the user should know, which does not stop the command."""

@@ -2,7 +2,13 @@
 
 A :class:`Mission` is a home position plus a sequence of :class:`MissionItem`; ``seq`` is the
 position in the file (home is seq 0). Commands and frames are the MAVLink ``MAV_CMD`` and
-``MAV_FRAME`` numbers.
+``MAV_FRAME`` numbers. A mission also holds the vehicle's geofence and rally points, each its own
+MAVLink mission type (``MAV_MISSION_TYPE_FENCE``, ``_RALLY``), with no home item.
+
+Items keep what a file means: params 1-4 may be NaN (MAVLink and QGroundControl use it for
+"unchanged" or "default", e.g. a waypoint's yaw); x/y of an item in ``MAV_FRAME_MISSION`` are plain
+numbers, not degrees (they travel unscaled in MISSION_ITEM_INT). A home at 0, 0 is "not set"
+(ArduPilot, QGroundControl).
 """
 
 from __future__ import annotations
@@ -27,6 +33,25 @@ NAV_DELAY = 93
 CONDITION_DELAY = 112
 DO_JUMP = 177
 DO_CHANGE_SPEED = 178
+FENCE_RETURN_POINT = 5000
+FENCE_POLYGON_VERTEX_INCLUSION = 5001
+FENCE_POLYGON_VERTEX_EXCLUSION = 5002
+FENCE_CIRCLE_INCLUSION = 5003
+FENCE_CIRCLE_EXCLUSION = 5004
+RALLY_POINT = 5100
+
+#: Commands that belong to the geofence (MAV_MISSION_TYPE_FENCE).
+FENCE_COMMANDS = frozenset(
+    {
+        FENCE_RETURN_POINT,
+        FENCE_POLYGON_VERTEX_INCLUSION,
+        FENCE_POLYGON_VERTEX_EXCLUSION,
+        FENCE_CIRCLE_INCLUSION,
+        FENCE_CIRCLE_EXCLUSION,
+    }
+)
+#: Commands that belong to the rally points (MAV_MISSION_TYPE_RALLY).
+RALLY_COMMANDS = frozenset({RALLY_POINT})
 
 # MAV_FRAME
 FRAME_GLOBAL = 0
@@ -36,6 +61,13 @@ FRAME_GLOBAL_INT = 5
 FRAME_GLOBAL_RELATIVE_ALT_INT = 6
 FRAME_GLOBAL_TERRAIN_ALT = 10
 FRAME_GLOBAL_TERRAIN_ALT_INT = 11
+
+#: Frames whose altitude is above mean sea level (depth = home altitude - altitude).
+AMSL_FRAMES = frozenset({FRAME_GLOBAL, FRAME_GLOBAL_INT})
+#: Frames whose altitude is relative to home (the surface): depth = -altitude.
+RELATIVE_FRAMES = frozenset({FRAME_GLOBAL_RELATIVE_ALT, FRAME_GLOBAL_RELATIVE_ALT_INT})
+#: Frames whose altitude is above the terrain (for an AUV, the seabed): depth = seabed - altitude.
+TERRAIN_FRAMES = frozenset({FRAME_GLOBAL_TERRAIN_ALT, FRAME_GLOBAL_TERRAIN_ALT_INT})
 
 GLOBAL_FRAMES = frozenset(
     {
@@ -65,6 +97,12 @@ COMMAND_NAMES = {
     CONDITION_DELAY: "CONDITION_DELAY",
     DO_JUMP: "DO_JUMP",
     DO_CHANGE_SPEED: "DO_CHANGE_SPEED",
+    FENCE_RETURN_POINT: "NAV_FENCE_RETURN_POINT",
+    FENCE_POLYGON_VERTEX_INCLUSION: "NAV_FENCE_POLYGON_VERTEX_INCLUSION",
+    FENCE_POLYGON_VERTEX_EXCLUSION: "NAV_FENCE_POLYGON_VERTEX_EXCLUSION",
+    FENCE_CIRCLE_INCLUSION: "NAV_FENCE_CIRCLE_INCLUSION",
+    FENCE_CIRCLE_EXCLUSION: "NAV_FENCE_CIRCLE_EXCLUSION",
+    RALLY_POINT: "NAV_RALLY_POINT",
 }
 
 
@@ -86,14 +124,25 @@ class MissionItem:
     autocontinue: bool = True
 
     def __post_init__(self) -> None:
-        values = (*self.params, self.lat_deg, self.lon_deg, self.alt_m)
-        if len(self.params) != 4 or any(not math.isfinite(v) for v in values):
-            raise InputError(f"mission item {command_name(self.command)} has a non-finite parameter")
+        name = command_name(self.command)
+        if len(self.params) != 4:
+            raise InputError(f"mission item {name} needs 4 params, has {len(self.params)}")
+        if any(math.isinf(v) for v in (*self.params, self.lat_deg, self.lon_deg, self.alt_m)):
+            raise InputError(f"mission item {name} has an infinite parameter")
+        positional = self.frame in GLOBAL_FRAMES and (
+            self.command in NAV_COMMANDS or self.command in FENCE_COMMANDS or self.command in RALLY_COMMANDS
+        )
+        if math.isnan(self.lat_deg) or math.isnan(self.lon_deg):
+            raise InputError(
+                f"mission item {name} has x/y (param5/param6) NaN: MISSION_ITEM_INT cannot carry it"
+            )
+        if positional and math.isnan(self.alt_m):
+            raise InputError(f"mission item {name} goes to a position but its altitude is NaN")
         if self.frame in GLOBAL_FRAMES and not (
             -90.0 <= self.lat_deg <= 90.0 and -180.0 <= self.lon_deg <= 180.0
         ):
             raise InputError(
-                f"mission item {command_name(self.command)} has position "
+                f"mission item {name} has position "
                 f"({self.lat_deg}, {self.lon_deg}) outside lat [-90, 90], lon [-180, 180]"
             )
 
@@ -102,12 +151,33 @@ class MissionItem:
         return self.frame in GLOBAL_FRAMES and self.command in NAV_COMMANDS
 
 
+#: The home of a mission file that has none (header-only files, fence or rally files).
+UNSET_HOME = MissionItem(NAV_WAYPOINT, FRAME_GLOBAL, 0.0, 0.0, 0.0)
+
+
 @dataclass(frozen=True, slots=True)
 class Mission:
-    """A home position (seq 0) and the items after it."""
+    """A home position (seq 0), the items after it, and the geofence and rally points.
 
-    home: MissionItem
+    ``fence`` holds FENCE_* items (polygon vertices with param1 = the polygon's vertex count,
+    circles with param1 = radius, a return point), ``rally`` NAV_RALLY_POINT items, each in
+    their own MAVLink mission type. ``home_set`` is False for a home at 0, 0.
+    """
+
+    home: MissionItem = UNSET_HOME
     items: tuple[MissionItem, ...] = field(default_factory=tuple)
+    fence: tuple[MissionItem, ...] = field(default_factory=tuple)
+    rally: tuple[MissionItem, ...] = field(default_factory=tuple)
+
+    @property
+    def home_set(self) -> bool:
+        """False when home is 0, 0 (ArduPilot and QGroundControl: not set)."""
+        return not (self.home.lat_deg == 0.0 and self.home.lon_deg == 0.0)
+
+    @property
+    def is_empty(self) -> bool:
+        """No mission items (home aside), no fence and no rally point."""
+        return not self.items and not self.fence and not self.rally
 
     @property
     def all_items(self) -> tuple[MissionItem, ...]:
@@ -116,6 +186,53 @@ class Mission:
 
     def __len__(self) -> int:
         return len(self.items) + 1
+
+
+#: A home further than this (m) from every positional item is not where the mission starts (a
+#: simulator's default home on another continent, a stale home): it is used for nothing but home.
+FAR_HOME_M = 100_000.0
+EARTH_RADIUS_M = 6_371_008.8
+
+
+def great_circle_m(lat1_deg: float, lon1_deg: float, lat2_deg: float, lon2_deg: float) -> float:
+    """Great-circle distance on the mean Earth sphere (haversine), metres."""
+    p1, p2 = math.radians(lat1_deg), math.radians(lat2_deg)
+    dp, dl = p2 - p1, math.radians(lon2_deg - lon1_deg)
+    h = math.sin(dp / 2.0) ** 2 + math.cos(p1) * math.cos(p2) * math.sin(dl / 2.0) ** 2
+    return 2.0 * EARTH_RADIUS_M * math.asin(min(1.0, math.sqrt(h)))
+
+
+def positional_items(mission: Mission) -> list[tuple[int, MissionItem]]:
+    """(seq, item) of the mission items that go to a position (not 0, 0: "here")."""
+    return [
+        (seq, it)
+        for seq, it in enumerate(mission.all_items)
+        if seq > 0 and it.has_position and not (it.lat_deg == 0.0 and it.lon_deg == 0.0)
+    ]
+
+
+def home_distance_m(mission: Mission) -> float | None:
+    """Distance from home to the nearest positional item (None: no home or no such item)."""
+    located = positional_items(mission)
+    if not mission.home_set or not located:
+        return None
+    h = mission.home
+    return min(great_circle_m(h.lat_deg, h.lon_deg, it.lat_deg, it.lon_deg) for _, it in located)
+
+
+def home_is_usable(mission: Mission) -> bool:
+    """Home is set and within :data:`FAR_HOME_M` of the mission (or the mission has no position)."""
+    distance = home_distance_m(mission)
+    return mission.home_set and (distance is None or distance <= FAR_HOME_M)
+
+
+def mission_origin(mission: Mission) -> tuple[float, float]:
+    """(lon, lat) where the mission starts: home when usable, else its first positional item."""
+    located = positional_items(mission)
+    if home_is_usable(mission) or not located:
+        return mission.home.lon_deg, mission.home.lat_deg
+    first = located[0][1]
+    return first.lon_deg, first.lat_deg
 
 
 def waypoint(lat_deg: float, lon_deg: float, depth_m: float, *, acceptance_m: float) -> MissionItem:

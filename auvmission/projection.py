@@ -15,11 +15,9 @@ from pyproj import CRS, Transformer
 from pyproj.exceptions import CRSError
 
 from auvmission.area import Area
-from auvmission.errors import InputError
+from auvmission.errors import AuvMissionWarning, InputError
 
-
-class AuvMissionWarning(UserWarning):
-    """Something the user should know, which does not stop the plan."""
+__all__ = ["AuvMissionWarning", "Projection", "utm_epsg"]
 
 
 def utm_epsg(lon_deg: float, lat_deg: float) -> int:

@@ -42,7 +42,7 @@ from auvmission.navigation import NavigationModel, navigation_model
 from auvmission.projection import Projection
 from auvmission.sensor import Lrc
 from auvmission.surfacing import last_look_tau_s
-from auvmission.timeline import Timeline, build_timeline, sonar_legs
+from auvmission.timeline import Timeline, build_timeline, seabed_for, sonar_legs
 
 #: Looks hitting with probability below this are skipped; above 1 - SKIP_P they always hit.
 SKIP_P = 1e-12
@@ -305,7 +305,9 @@ def replay_mission(
 ) -> Replay:
     """Replay a mission (as read from any ``.waypoints`` or ``.plan`` file) over an area."""
     projection = Projection.for_area(area, crs=config.survey.crs or None)
-    timeline = build_timeline(mission, projection, config.vehicle)
+    timeline = build_timeline(
+        mission, projection, config.vehicle, seabed=seabed_for(config.survey, projection.crs)
+    )
     return replay_timeline(
         timeline, projection.project(area), config, runs=runs, seed=seed, workers=workers, progress=progress
     )

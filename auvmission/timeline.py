@@ -9,19 +9,27 @@ line-tracking autopilot cuts the corner), changes depth at
 the vertical speed (simultaneously with horizontal motion; the slower of the two sets the leg's
 time), surfaces on NAV_LAND, holds on NAV_LOITER_TIME, and takes a GPS fix at the end of a hold on
 the surface that lasts at least the vehicle's ``surface_wait_s``.
+
+Depths come from each item's frame (:func:`item_depths_m`): relative frames (3, 6) are -altitude;
+AMSL frames (0, 5) are home's altitude minus the item's (sea level when home is not usable);
+terrain frames (10, 11: above the seabed) are the seabed depth minus the altitude, which needs a
+bathymetry grid (``seabed``); without one they are refused. The vehicle starts at home, or, when
+home is not set (0, 0) or far from the mission, at the first positional item.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
 
-from auvmission.config import VehicleConfig
+from auvmission.config import SurveyConfig, VehicleConfig
 from auvmission.errors import InputError
 from auvmission.items import (
+    AMSL_FRAMES,
     CONDITION_DELAY,
     DO_CHANGE_SPEED,
     DO_JUMP,
@@ -34,8 +42,12 @@ from auvmission.items import (
     NAV_RETURN_TO_LAUNCH,
     NAV_SPLINE_WAYPOINT,
     NAV_WAYPOINT,
+    RELATIVE_FRAMES,
+    TERRAIN_FRAMES,
     Mission,
     command_name,
+    home_is_usable,
+    positional_items,
 )
 from auvmission.navigation import NavigationModel
 from auvmission.projection import Projection
@@ -100,13 +112,94 @@ class Timeline:
         return float((ends - self.fix_time_s).max())
 
 
-def build_timeline(mission: Mission, projection: Projection, vehicle: VehicleConfig) -> Timeline:
+#: Seabed depth (m, positive down) at projected points (n, 2) of the plan's CRS; NaN off the grid.
+Seabed = Callable[[NDArray[np.float64]], NDArray[np.float64]]
+
+
+def item_depths_m(
+    mission: Mission, xy: NDArray[np.float64], *, seabed: Seabed | None = None
+) -> NDArray[np.float64]:
+    """Commanded depth (m, positive down) of every item from its frame (NaN for items that are
+    not in a global frame). ``xy`` are the items' projected positions (home first).
+
+    Raises
+    ------
+    InputError
+        A terrain-frame item without a seabed grid, or off it; an AMSL item above sea level
+        when home gives no altitude to measure from.
+    """
+    items = mission.all_items
+    surface_amsl_m = mission.home.alt_m if home_is_usable(mission) else 0.0
+    depth = np.full(len(items), np.nan)
+    terrain = []
+    for seq, it in enumerate(items):
+        if seq == 0:
+            depth[0] = 0.0
+        elif it.frame in RELATIVE_FRAMES:
+            depth[seq] = -it.alt_m
+        elif it.frame in AMSL_FRAMES:
+            if not home_is_usable(mission) and it.alt_m > 0 and it.has_position:
+                raise InputError(
+                    f"mission item {seq} ({command_name(it.command)}) is at {it.alt_m:g} m above sea level "
+                    "(frame 0) and the file has no usable home altitude to measure its depth from"
+                )
+            depth[seq] = surface_amsl_m - it.alt_m
+        elif it.frame in TERRAIN_FRAMES:
+            terrain.append(seq)
+    if terrain:
+        first = items[terrain[0]]
+        if seabed is None:
+            raise InputError(
+                f"mission item {terrain[0]} ({command_name(first.command)}) is in frame {first.frame}, "
+                "an altitude above the seabed: its depth needs the seabed, give [survey] bathymetry "
+                "(a .asc or x,y,depth .csv grid) in --config"
+            )
+        seabed_m = seabed(xy[terrain])
+        for seq, below in zip(terrain, seabed_m.tolist(), strict=True):
+            if not math.isfinite(below):
+                raise InputError(
+                    f"mission item {seq} ({command_name(items[seq].command)}) is in frame "
+                    f"{items[seq].frame} but lies off the bathymetry grid: its depth is unknown"
+                )
+            depth[seq] = below - items[seq].alt_m
+    return depth
+
+
+def seabed_for(survey: SurveyConfig, crs: str) -> Seabed | None:
+    """The seabed of ``[survey] bathymetry`` at points of ``crs`` (None without a grid)."""
+    if not survey.bathymetry:
+        return None
+    from auvmission.bathymetry import read_bathymetry
+
+    bathy = read_bathymetry(survey.bathymetry, crs=survey.bathymetry_crs)
+    return lambda xy: bathy.depth_at(xy, crs)
+
+
+def start_index(mission: Mission) -> int:
+    """Seq of the item where the vehicle starts: 0 (home) when home is usable, else the first
+    positional item."""
+    located = positional_items(mission)
+    return 0 if home_is_usable(mission) or not located else located[0][0]
+
+
+def build_timeline(
+    mission: Mission,
+    projection: Projection,
+    vehicle: VehicleConfig,
+    *,
+    seabed: Seabed | None = None,
+) -> Timeline:
     """Execute a mission with the kinematic vehicle model (see the module docstring)."""
     items = mission.all_items
-    lat = np.array([it.lat_deg for it in items])
-    lon = np.array([it.lon_deg for it in items])
+    lat = np.array([it.lat_deg if it.frame in GLOBAL_FRAMES else 0.0 for it in items])
+    lon = np.array([it.lon_deg if it.frame in GLOBAL_FRAMES else 0.0 for it in items])
+    start = start_index(mission)
+    if start:  # a far home is not projected: it may lie outside the CRS's domain
+        lat[0], lon[0] = lat[start], lon[start]
     xs, ys = projection.to_xy(lon, lat)
-    home_xy = (float(xs[0]), float(ys[0]))
+    xy = np.column_stack([xs, ys])
+    depths = item_depths_m(mission, xy, seabed=seabed)
+    home_xy = (float(xs[start]), float(ys[start]))
     rows: list[tuple[float, float, float, float, float, float, float, float, int, int, bool]] = []
     fixes: list[tuple[float, float, float]] = [(0.0, *home_xy)]
     unsupported: dict[int, str] = {}
@@ -154,6 +247,10 @@ def build_timeline(mission: Mission, projection: Projection, vehicle: VehicleCon
             return pos  # ArduPilot: 0, 0 means "here"
         return (float(xs[seq]), float(ys[seq]))
 
+    def depth_of(seq: int) -> float:
+        value = float(depths[seq])
+        return max(0.0, value) if math.isfinite(value) else 0.0
+
     seq = 1
     executed = 0
     while seq < len(items):
@@ -162,30 +259,30 @@ def build_timeline(mission: Mission, projection: Projection, vehicle: VehicleCon
             raise InputError("the mission does not end: DO_JUMP loops run past a million items")
         item = items[seq]
         cmd = item.command
+        # NaN params mean "unchanged" or "the default": none of them moves or holds the vehicle
+        params = [0.0 if math.isnan(v) else v for v in item.params]
         nxt = seq + 1
         if cmd in (NAV_WAYPOINT, NAV_SPLINE_WAYPOINT):
             # param 2 is the acceptance radius (0: the vehicle's own), used when not holding
             accept = (
-                (item.params[1] if item.params[1] > 0 else vehicle.acceptance_radius_m)
-                if cmd == NAV_WAYPOINT
-                else 0.0
+                (params[1] if params[1] > 0 else vehicle.acceptance_radius_m) if cmd == NAV_WAYPOINT else 0.0
             )
-            move(seq, target_of(seq), max(0.0, -item.alt_m), 0.0 if item.params[0] > 0 else accept)
-            hold(seq, item.params[0])
+            move(seq, target_of(seq), depth_of(seq), 0.0 if params[0] > 0 else accept)
+            hold(seq, params[0])
         elif cmd == NAV_LAND:
             move(seq, target_of(seq), 0.0)
         elif cmd == NAV_LOITER_TIME:
-            move(seq, target_of(seq), max(0.0, -item.alt_m))
-            hold(seq, item.params[0])
+            move(seq, target_of(seq), depth_of(seq))
+            hold(seq, params[0])
         elif cmd == NAV_RETURN_TO_LAUNCH:
             move(seq, home_xy, 0.0)
         elif cmd in (NAV_DELAY, CONDITION_DELAY):
-            hold(seq, max(0.0, item.params[0]))
+            hold(seq, max(0.0, params[0]))
         elif cmd == DO_CHANGE_SPEED:
-            if item.params[1] > 0:
-                speed = item.params[1]
+            if params[1] > 0:
+                speed = params[1]
         elif cmd == DO_JUMP:
-            target, repeat = int(item.params[0]), int(item.params[1])
+            target, repeat = int(params[0]), int(params[1])
             if repeat < 0 or not 1 <= target < len(items):
                 unsupported[seq] = f"{command_name(cmd)} to {target} repeating {repeat} (not followed)"
             else:
@@ -194,11 +291,11 @@ def build_timeline(mission: Mission, projection: Projection, vehicle: VehicleCon
                     jumps_left[seq] = left - 1
                     nxt = target
         elif cmd == NAV_LOITER_UNLIM:
-            move(seq, target_of(seq), max(0.0, -item.alt_m))
+            move(seq, target_of(seq), depth_of(seq))
             unsupported[seq] = f"{command_name(cmd)} (the vehicle would stay here; replay stops)"
             break
         elif cmd == NAV_LOITER_TURNS:
-            move(seq, target_of(seq), max(0.0, -item.alt_m))
+            move(seq, target_of(seq), depth_of(seq))
             unsupported[seq] = f"{command_name(cmd)} (flown as a waypoint, turns not modelled)"
         else:
             unsupported[seq] = f"{command_name(cmd)} (ignored)"

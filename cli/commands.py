@@ -2,19 +2,21 @@
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import click
+import numpy as np
 
 from auvmission import formats, report
 from auvmission.area import read_area
 from auvmission.certainty import table_text
-from auvmission.config import load_config
+from auvmission.config import MissionConfig, load_config
 from auvmission.formats import read_mission
-from auvmission.items import DO_CHANGE_SPEED, command_name
-from auvmission.projection import Projection
+from auvmission.items import DO_CHANGE_SPEED, Mission, command_name, mission_origin
+from auvmission.projection import Projection, utm_epsg
 from auvmission.survey import plan_survey, write_survey
-from auvmission.timeline import build_timeline
+from auvmission.timeline import build_timeline, item_depths_m, seabed_for
 from cli.main import (
     DomainError,
     config_option,
@@ -151,29 +153,23 @@ def _print_summary(summary: dict, out_dir: Path) -> None:
 @json_option
 @handle_errors
 def info(mission_path: Path, config_path: Path | None, as_json: bool) -> None:
-    """Summarise any mission file (.waypoints, .plan or auvmission .geojson)."""
+    """Summarise any mission file (.waypoints, .txt, .plan or auvmission .geojson)."""
     config = load_config(config_path)
     mission = read_mission(mission_path)
-    home = mission.home
-    projection = Projection.from_crs(_utm_for(home.lon_deg, home.lat_deg))
-    timeline = build_timeline(mission, projection, config.vehicle)
-    summary = {
-        "file": str(mission_path),
-        "home": {"lat": home.lat_deg, "lon": home.lon_deg},
-        **report.mission_summary(mission, timeline, config),
-    }
-    commands: dict[str, int] = {}
-    for item in mission.items:
-        name = command_name(item.command)
-        commands[name] = commands.get(name, 0) + 1
-    summary["commands"] = commands
+    summary = {"file": str(mission_path), **mission_info(mission, config)}
     if as_json:
         emit_json(summary)
         return
+    home = mission.home
     click.echo(f"{mission_path}: {summary['items']} items (home included)")
-    click.echo(f"  home {home.lat_deg:.8f}, {home.lon_deg:.8f}")
-    for name, count in commands.items():
+    click.echo(f"  home {home.lat_deg:.8f}, {home.lon_deg:.8f}" + ("" if mission.home_set else " (not set)"))
+    for name, count in summary["commands"].items():
         click.echo(f"  {count:5d} x {name}")
+    if mission.fence or mission.rally:
+        click.echo(f"  fence: {len(mission.fence)} items, rally: {len(mission.rally)} points")
+    depth = summary["depth_m"]
+    if depth["max"] is not None:
+        click.echo(f"  depth {depth['min']:.2f} m to {depth['max']:.2f} m")
     click.echo(
         f"  {summary['length_m'] / 1000:.3f} km, {summary['duration_s'] / 60:.1f} min, "
         f"{summary['energy_wh']:.1f} Wh, {summary['fixes']} GPS fixes"
@@ -182,10 +178,46 @@ def info(mission_path: Path, config_path: Path | None, as_json: bool) -> None:
         click.echo(f"  item {row['seq']}: {row['why']}", err=True)
 
 
-def _utm_for(lon: float, lat: float) -> str:
-    from auvmission.projection import utm_epsg
-
-    return f"EPSG:{utm_epsg(lon, lat)}"
+def mission_info(mission: Mission, config: MissionConfig) -> dict:
+    """The summary of ``info``: items, commands, depths, length, time, energy, fence, rally."""
+    home = mission.home
+    lon, lat = mission_origin(mission)
+    projection = Projection.from_crs(config.survey.crs or f"EPSG:{utm_epsg(lon, lat)}")
+    seabed = seabed_for(config.survey, projection.crs)
+    commands: dict[str, int] = {}
+    for item in mission.items:
+        name = command_name(item.command)
+        commands[name] = commands.get(name, 0) + 1
+    base = {
+        "home": {"lat": home.lat_deg, "lon": home.lon_deg, "alt_m": home.alt_m, "set": mission.home_set},
+        "commands": commands,
+        "fence_items": len(mission.fence),
+        "rally_points": len(mission.rally),
+    }
+    located = [seq for seq, it in enumerate(mission.all_items) if seq > 0 and it.has_position]
+    if not located:  # an empty (header-only, home-only, fence or rally) mission: nothing is flown
+        return {
+            **base,
+            "items": len(mission) if mission.home_set or mission.items else 0,
+            "depth_m": {"min": None, "max": None},
+            "length_m": 0.0,
+            "duration_s": 0.0,
+            "energy_wh": 0.0,
+            "fixes": 0,
+            "max_time_between_fixes_s": 0.0,
+            "unsupported_items": [],
+        }
+    timeline = build_timeline(mission, projection, config.vehicle, seabed=seabed)
+    items = mission.all_items
+    xs, ys = projection.to_xy([items[k].lon_deg for k in located], [items[k].lat_deg for k in located])
+    xy = np.zeros((len(items), 2))
+    xy[located] = np.column_stack([xs, ys])
+    depths = item_depths_m(mission, xy, seabed=seabed)[located]
+    below = depths[depths > 0]
+    depth = (
+        {"min": float(below.min()), "max": float(below.max())} if len(below) else {"min": None, "max": None}
+    )
+    return {**base, "depth_m": depth, **report.mission_summary(mission, timeline, config)}
 
 
 @main.command()
@@ -198,17 +230,39 @@ def _utm_for(lon: float, lat: float) -> str:
     default=None,
     help="Cruise speed written in a .plan (default: the mission's DO_CHANGE_SPEED).",
 )
+@click.option(
+    "--drop-fence", is_flag=True, help="Leave the geofence out (for a format with no place for it)."
+)
+@click.option(
+    "--drop-rally", is_flag=True, help="Leave the rally points out (for a format with no place for them)."
+)
 @handle_errors
-def convert(in_path: Path, out_path: Path, speed_mps: float | None) -> None:
-    """Convert a mission between .waypoints, .plan and .geojson."""
+def convert(
+    in_path: Path, out_path: Path, speed_mps: float | None, drop_fence: bool, drop_rally: bool
+) -> None:
+    """Convert a mission between .waypoints/.txt, .plan and .geojson. A format that cannot keep
+    what the mission means (a fence beside a mission in a .waypoints) is refused, unless the
+    fence or rally points are dropped on purpose; the file written is read back and compared."""
     mission = read_mission(in_path)
     if out_path.suffix.lower() not in formats.MISSION_SUFFIXES:
         raise DomainError(f"{out_path} has an unknown type: use one of {', '.join(formats.MISSION_SUFFIXES)}")
+    dropped = []
+    if drop_fence and mission.fence:
+        dropped.append(f"{len(mission.fence)} fence items")
+        mission = dataclasses.replace(mission, fence=())
+    if drop_rally and mission.rally:
+        dropped.append(f"{len(mission.rally)} rally points")
+        mission = dataclasses.replace(mission, rally=())
     if speed_mps is None:
         speeds = [it.params[1] for it in mission.items if it.command == DO_CHANGE_SPEED and it.params[1] > 0]
         speed_mps = speeds[0] if speeds else load_config(None).vehicle.speed_mps
     formats.write_mission(out_path, mission, cruise_speed_mps=speed_mps)
-    click.echo(f"{in_path} -> {out_path} ({len(mission)} items)", err=True)
+    kept = (
+        f"{len(mission.items)} mission items, {len(mission.fence)} fence items, "
+        f"{len(mission.rally)} rally points"
+    )
+    note = f"; dropped {', '.join(dropped)} as asked" if dropped else ""
+    click.echo(f"{in_path} -> {out_path} ({kept}{note})", err=True)
 
 
 @main.command()
