@@ -21,13 +21,14 @@ mission sent.
 
 from __future__ import annotations
 
+import math
 import os
 import re
 import statistics
 import time
 from collections import deque
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 os.environ.setdefault("MAVLINK20", "1")
@@ -35,7 +36,7 @@ os.environ.setdefault("MAVLINK20", "1")
 from pymavlink import mavutil
 
 from auvmission.errors import InputError, LinkError
-from auvmission.items import Mission, MissionItem, command_name
+from auvmission.items import FRAME_MISSION, UNSET_HOME, Mission, MissionItem, command_name
 
 if mavutil.mavlink.WIRE_PROTOCOL_VERSION != "2.0":  # pymavlink was imported before us without v2
     os.environ["MAVLINK20"] = "1"
@@ -54,6 +55,50 @@ HEARTBEAT_PERIOD_S = 1.0
 GCS_SYSTEM = 255
 GCS_COMPONENT = mav.MAV_COMP_ID_MISSIONPLANNER
 MISSION_TYPE = mav.MAV_MISSION_TYPE_MISSION
+#: The MAVLink mission types a mission file may hold, by name.
+MISSION_TYPES = {
+    "mission": mav.MAV_MISSION_TYPE_MISSION,
+    "fence": mav.MAV_MISSION_TYPE_FENCE,
+    "rally": mav.MAV_MISSION_TYPE_RALLY,
+}
+INT32_MAX = 2**31 - 1
+
+
+def mission_parts(mission: Mission, only: str | None = None) -> dict[str, list[MissionItem]]:
+    """The items of each MAVLink mission type a mission holds (``only``: that type alone).
+
+    The mission type holds home and the items when there are items or a home; the fence and
+    rally types their items. A mission with nothing at all is an empty mission (count 0).
+    """
+    if only is not None and only not in MISSION_TYPES:
+        raise InputError(f"mission type {only!r} is not one of {', '.join(MISSION_TYPES)}")
+    parts: dict[str, list[MissionItem]] = {}
+    if mission.items or mission.home_set or mission.is_empty:
+        parts["mission"] = list(mission.all_items) if (mission.items or mission.home_set) else []
+    if mission.fence:
+        parts["fence"] = list(mission.fence)
+    if mission.rally:
+        parts["rally"] = list(mission.rally)
+    if only is not None:
+        if only not in parts:
+            raise InputError(f"the mission file holds no {only} items to send")
+        return {only: parts[only]}
+    return parts
+
+
+def wire_xy(item: MissionItem) -> tuple[int, int]:
+    """x/y as MISSION_ITEM_INT carries them: degrees x 1e7, but plain whole numbers for
+    MAV_FRAME_MISSION (as QGroundControl and MAVSDK send them)."""
+    if item.frame == FRAME_MISSION:
+        for name, value in (("x (param5)", item.lat_deg), ("y (param6)", item.lon_deg)):
+            if not (value.is_integer() and abs(value) <= INT32_MAX):
+                raise InputError(
+                    f"{command_name(item.command)} in MAV_FRAME_MISSION has {name} = {value!r}: "
+                    "MISSION_ITEM_INT carries it as a whole number, so it cannot be sent unchanged"
+                )
+        return int(item.lat_deg), int(item.lon_deg)
+    return round(item.lat_deg * 1e7), round(item.lon_deg * 1e7)
+
 
 Progress = Callable[[int, int], None]
 
@@ -167,12 +212,15 @@ class Vehicle:
 
 @dataclass(frozen=True)
 class UploadResult:
+    """What an upload sent: items in all (``by_type``: per mission type), time, requests."""
+
     items: int
     seconds: float
     requests: int
     resends: int
     verified: bool
     note: str = ""
+    by_type: dict[str, int] = field(default_factory=dict)
 
 
 class Link:
@@ -192,6 +240,7 @@ class Link:
         self.retries = retries
         self.vehicle: Vehicle | None = None
         self._last_heartbeat = 0.0
+        self.mission_type = MISSION_TYPE  # of the transfer under way
 
     # -- plumbing ------------------------------------------------------------------------------
     def close(self) -> None:
@@ -250,7 +299,7 @@ class Link:
                 target = getattr(msg, "target_system", None)
                 if target not in (None, 0, GCS_SYSTEM):
                     continue
-            if getattr(msg, "mission_type", MISSION_TYPE) != MISSION_TYPE:
+            if getattr(msg, "mission_type", MISSION_TYPE) != self.mission_type:
                 continue
             return msg
 
@@ -296,6 +345,7 @@ class Link:
     # -- upload ----------------------------------------------------------------------------------
     def _send_item(self, seq: int, item: MissionItem) -> None:
         v = self._target()
+        x, y = wire_xy(item)
         self._send(
             "mission_item_int",
             v.system,
@@ -306,10 +356,10 @@ class Link:
             1 if seq == 0 else 0,
             1 if item.autocontinue else 0,
             *item.params,
-            round(item.lat_deg * 1e7),
-            round(item.lon_deg * 1e7),
+            x,
+            y,
             item.alt_m,
-            MISSION_TYPE,
+            self.mission_type,
         )
 
     def _holds_now(self, started: bool) -> str:
@@ -327,9 +377,58 @@ class Link:
         )
 
     def upload(
-        self, mission: Mission, *, progress: Progress | None = None, verify: bool = False
+        self,
+        mission: Mission,
+        *,
+        progress: Progress | None = None,
+        verify: bool = False,
+        only: str | None = None,
     ) -> UploadResult:
-        """Send a mission (home as item 0); raise :class:`LinkError` unless the vehicle took it.
+        """Send what a mission file holds, each MAVLink mission type in its own transfer (the
+        mission with home as item 0, the fence, the rally points; ``only`` one of them), and with
+        ``verify`` download each again and compare it; raise :class:`LinkError` unless the
+        vehicle took everything."""
+        parts = mission_parts(mission, only)
+        for name, items in parts.items():  # refuse what cannot be sent before sending anything
+            for seq, item in enumerate(items):
+                try:
+                    wire_xy(item)
+                except InputError as exc:
+                    raise InputError(f"{name} item {seq}: {exc}") from None
+        start = time.monotonic()
+        requests = resends = 0
+        notes = []
+        counts = {}
+        for name, items in parts.items():
+            self.mission_type = MISSION_TYPES[name]
+            try:
+                result = self._upload_type(items, progress=progress, verify=verify)
+            except LinkError as exc:
+                done = [f"{n} ({c} items)" for n, c in counts.items()]
+                sent = f" (already sent and accepted: {', '.join(done)})" if done else ""
+                raise LinkError(f"{name}: {exc}{sent}") from None
+            finally:
+                self.mission_type = MISSION_TYPE
+            counts[name] = result.items
+            requests += result.requests
+            resends += result.resends
+            if result.note:
+                notes.append(f"{name}: {result.note}")
+        return UploadResult(
+            sum(counts.values()),
+            time.monotonic() - start,
+            requests,
+            resends,
+            verify,
+            "; ".join(notes),
+            counts,
+        )
+
+    def _upload_type(
+        self, items: list[MissionItem], *, progress: Progress | None = None, verify: bool = False
+    ) -> UploadResult:
+        """Send the items of one mission type (``self.mission_type``); raise :class:`LinkError`
+        unless the vehicle took them.
 
         The vehicle drives the transfer. Before its first request the count is sent again every
         ``timeout_s``; afterwards only requests are answered: a lost item or request is repaired
@@ -342,10 +441,9 @@ class Link:
         item requested.
         """
         v = self._target()
-        items = mission.all_items
         count = len(items)
         start = time.monotonic()
-        self._send("mission_count", v.system, v.component, count, MISSION_TYPE)
+        self._send("mission_count", v.system, v.component, count, self.mission_type)
         sent: set[int] = set()
         last: int | None = None
         requests = resends = 0
@@ -371,7 +469,7 @@ class Link:
             now = time.monotonic()
             if msg is None:
                 if now - last_progress >= give_up:
-                    if len(sent) == count and self._holds(mission):  # was only the final ACK lost?
+                    if len(sent) == count and self._holds(items):  # was only the final ACK lost?
                         return UploadResult(
                             count,
                             now - start,
@@ -388,7 +486,7 @@ class Link:
                 if last is None and now - last_tx >= wait:
                     resends += 1
                     count_resent = True
-                    self._send("mission_count", v.system, v.component, count, MISSION_TYPE)
+                    self._send("mission_count", v.system, v.component, count, self.mission_type)
                     last_tx = now
                 elif fast and last is not None and now - last_tx >= wait:
                     # resend the item last requested: taken if it was lost; INVALID_SEQUENCE if
@@ -450,16 +548,24 @@ class Link:
                 progress(len(sent), count)
         elapsed = time.monotonic() - start
         if verify:
-            self.verify(mission)
+            self._verify_items(items)
         return UploadResult(count, elapsed, requests, resends, verify)
 
     # -- download --------------------------------------------------------------------------------
-    def download(self, *, progress: Progress | None = None) -> list[MissionItem]:
-        """The vehicle's mission items (item 0 first, as the vehicle returns it)."""
+    def download(self, *, progress: Progress | None = None, kind: str = "mission") -> list[MissionItem]:
+        """The vehicle's items of one mission type (``mission``: item 0 first, as the vehicle
+        returns it; ``fence``; ``rally``)."""
+        previous, self.mission_type = self.mission_type, MISSION_TYPES[kind]
+        try:
+            return self._download_type(progress)
+        finally:
+            self.mission_type = previous
+
+    def _download_type(self, progress: Progress | None) -> list[MissionItem]:
         v = self._target()
         count = None
         for _ in range(self.retries + 1):
-            self._send("mission_request_list", v.system, v.component, MISSION_TYPE)
+            self._send("mission_request_list", v.system, v.component, self.mission_type)
             msg = self._recv(["MISSION_COUNT"], self.timeout_s)
             if msg is not None:
                 count = msg.count  # type: ignore[attr-defined]
@@ -477,7 +583,7 @@ class Link:
             while got is None and waited < (self.retries + 1) * self.timeout_s:
                 tries += 1
                 sent_at = time.monotonic()
-                self._send("mission_request_int", v.system, v.component, seq, MISSION_TYPE)
+                self._send("mission_request_int", v.system, v.component, seq, self.mission_type)
                 # an adaptive wait (a few round trips), never longer than timeout_s
                 deadline = sent_at + min(self.timeout_s, max(DOWNLOAD_MIN_WAIT_S, 4.0 * rtt))
                 while got is None and time.monotonic() < deadline:
@@ -494,31 +600,54 @@ class Link:
             items.append(_item_from_message(got))
             if progress is not None:
                 progress(seq + 1, count)
-        self._send("mission_ack", v.system, v.component, mav.MAV_MISSION_ACCEPTED, MISSION_TYPE)
+        self._send("mission_ack", v.system, v.component, mav.MAV_MISSION_ACCEPTED, self.mission_type)
         return items
 
-    def download_mission(self, *, progress: Progress | None = None) -> Mission:
-        items = self.download(progress=progress)
-        if not items:
+    def download_mission(
+        self, *, progress: Progress | None = None, kinds: tuple[str, ...] = ("mission",)
+    ) -> Mission:
+        """The vehicle's mission types ``kinds`` as one :class:`Mission`."""
+        got = {kind: self.download(progress=progress, kind=kind) for kind in kinds}
+        items = got.get("mission", [])
+        if "mission" in got and not items and len(kinds) == 1:
             raise LinkError("the vehicle holds no mission")
-        return Mission(items[0], tuple(items[1:]))
+        return Mission(
+            items[0] if items else UNSET_HOME,
+            tuple(items[1:]),
+            tuple(got.get("fence", [])),
+            tuple(got.get("rally", [])),
+        )
 
-    def _holds(self, mission: Mission) -> bool:
+    def _ardupilot_home(self) -> bool:
+        """Item 0 of a downloaded mission is the vehicle's own home (ArduPilot), not ours."""
+        return self._target().ardupilot and self.mission_type == MISSION_TYPE
+
+    def _holds(self, items: list[MissionItem]) -> bool:
         try:
-            return not compare(mission, self.download(), ardupilot=self._target().ardupilot)
+            return not compare_items(items, self._download_type(None), skip_first=self._ardupilot_home())
         except LinkError:
             return False
 
-    def verify(self, mission: Mission) -> None:
-        """Download the vehicle's mission and compare it item by item with ``mission``."""
-        problems = compare(mission, self.download(), ardupilot=self._target().ardupilot)
+    def _verify_items(self, items: list[MissionItem]) -> None:
+        problems = compare_items(items, self._download_type(None), skip_first=self._ardupilot_home())
         if problems:
             more = f" (and {len(problems) - 3} more)" if len(problems) > 3 else ""
             raise LinkError("verify failed: " + "; ".join(problems[:3]) + more)
 
+    def verify(self, mission: Mission, *, only: str | None = None) -> None:
+        """Download each mission type the mission holds and compare it item by item."""
+        for name, items in mission_parts(mission, only).items():
+            self.mission_type = MISSION_TYPES[name]
+            try:
+                self._verify_items(items)
+            except LinkError as exc:
+                raise LinkError(f"{name}: {exc}") from None
+            finally:
+                self.mission_type = MISSION_TYPE
+
     # -- clear -----------------------------------------------------------------------------------
     def clear(self) -> None:
-        """MISSION_CLEAR_ALL, until the vehicle acknowledges it."""
+        """MISSION_CLEAR_ALL (the mission type), until the vehicle acknowledges it."""
         v = self._target()
         for _ in range(self.retries + 1):
             self._send("mission_clear_all", v.system, v.component, MISSION_TYPE)
@@ -534,9 +663,9 @@ class Link:
 
 
 def _item_from_message(msg: object) -> MissionItem:
-    int_frame = msg.get_type() == "MISSION_ITEM_INT"  # type: ignore[attr-defined]
-    lat = msg.x / 1e7 if int_frame else msg.x  # type: ignore[attr-defined]
-    lon = msg.y / 1e7 if int_frame else msg.y  # type: ignore[attr-defined]
+    scaled = msg.get_type() == "MISSION_ITEM_INT" and msg.frame != FRAME_MISSION  # type: ignore[attr-defined]
+    lat = msg.x / 1e7 if scaled else msg.x  # type: ignore[attr-defined]
+    lon = msg.y / 1e7 if scaled else msg.y  # type: ignore[attr-defined]
     return MissionItem(
         msg.command,  # type: ignore[attr-defined]
         msg.frame,  # type: ignore[attr-defined]
@@ -554,31 +683,37 @@ def _f32(value: float) -> float:
     return float(np.float32(value))
 
 
+def _same_f32(a: float, b: float) -> bool:
+    return (math.isnan(a) and math.isnan(b)) or _f32(a) == _f32(b)
+
+
 def compare(mission: Mission, downloaded: list[MissionItem], *, ardupilot: bool) -> list[str]:
-    """Differences between a mission and what a vehicle returned (empty when they agree):
-    lat/lon to 1e-7 degrees, params and altitude to float32 precision. ArduPilot returns its own
-    home as item 0, so from it items are compared from 1 on."""
-    sent = mission.all_items
+    """Differences between a mission's mission-type items and what a vehicle returned (empty
+    when they agree); see :func:`compare_items`. ArduPilot returns its own home as item 0, so
+    from it items are compared from 1 on."""
+    return compare_items(list(mission.all_items), downloaded, skip_first=ardupilot)
+
+
+def compare_items(sent: list[MissionItem], downloaded: list[MissionItem], *, skip_first: bool) -> list[str]:
+    """Differences between items sent and items a vehicle returned, as the vehicle means them:
+    x/y as carried by MISSION_ITEM_INT (degrees to 1e-7, MAV_FRAME_MISSION whole numbers),
+    params and altitude to float32 precision, NaN equal to NaN."""
     if len(downloaded) != len(sent):
         return [f"the vehicle holds {len(downloaded)} items, {len(sent)} were sent"]
     problems = []
-    for seq in range(1 if ardupilot else 0, len(sent)):
+    for seq in range(1 if skip_first else 0, len(sent)):
         a, b = sent[seq], downloaded[seq]
         diffs = []
         if a.command != b.command:
             diffs.append(f"command {command_name(b.command)} instead of {command_name(a.command)}")
         if a.frame != b.frame:
             diffs.append(f"frame {b.frame} instead of {a.frame}")
-        if round(a.lat_deg * 1e7) != round(b.lat_deg * 1e7) or round(a.lon_deg * 1e7) != round(
-            b.lon_deg * 1e7
-        ):
-            diffs.append(
-                f"position {b.lat_deg:.7f}, {b.lon_deg:.7f} instead of {a.lat_deg:.7f}, {a.lon_deg:.7f}"
-            )
-        if _f32(a.alt_m) != _f32(b.alt_m):
+        elif wire_xy(a) != wire_xy(b):
+            diffs.append(f"x/y {b.lat_deg!r}, {b.lon_deg!r} instead of {a.lat_deg!r}, {a.lon_deg!r}")
+        if not _same_f32(a.alt_m, b.alt_m):
             diffs.append(f"altitude {b.alt_m:g} instead of {a.alt_m:g}")
         for k, (pa, pb) in enumerate(zip(a.params, b.params, strict=True), start=1):
-            if _f32(pa) != _f32(pb):
+            if not _same_f32(pa, pb):
                 diffs.append(f"param{k} {pb:g} instead of {pa:g}")
         if a.autocontinue != b.autocontinue:
             diffs.append("autocontinue differs")

@@ -478,17 +478,22 @@ def _open_link(
 
 
 def upload_mission(
-    mission, *, url, baud, signing_key, wait_s, target_system, target_component, verify
+    mission, *, url, baud, signing_key, wait_s, target_system, target_component, verify, only=None
 ) -> dict:
-    """Upload (and verify) a mission; the summary for --json. Raises on any failure."""
+    """Upload (and verify) what a mission file holds, each mission type in its own transfer
+    (``only``: one type); the summary for --json. Raises on any failure."""
+    from auvmission.link import mission_parts
+
+    mission_parts(mission, only)  # refuse a missing type before opening the link
     link = _open_link(url, baud, signing_key, wait_s, target_system, target_component)
     with link, progress_bar("Uploading") as bar:
-        result = link.upload(mission, progress=bar, verify=verify)
+        result = link.upload(mission, progress=bar, verify=verify, only=only)
         vehicle = link.vehicle
     return {
         "connect": url,
         "vehicle": {"system": vehicle.system, "component": vehicle.component, "autopilot": vehicle.autopilot},
         "items": result.items,
+        "by_type": result.by_type,
         "seconds": round(result.seconds, 3),
         "requests": result.requests,
         "resends": result.resends,
@@ -500,7 +505,13 @@ def upload_mission(
 @main.command()
 @click.argument("mission_path", metavar="MISSION", type=click.Path(dir_okay=False, path_type=Path))
 @link_options
-@click.option("--verify", is_flag=True, help="Download the mission again and compare it item by item.")
+@click.option("--verify", is_flag=True, help="Download what was sent again and compare it item by item.")
+@click.option(
+    "--only",
+    type=click.Choice(["mission", "fence", "rally"]),
+    default=None,
+    help="Send only this MAVLink mission type (default: everything the file holds).",
+)
 @json_option
 @handle_errors
 def upload(
@@ -512,9 +523,11 @@ def upload(
     signing_key: str | None,
     wait_s: float,
     verify: bool,
+    only: str | None,
     as_json: bool,
 ) -> None:
-    """Send MISSION (.waypoints, .plan or .geojson) to the vehicle."""
+    """Send MISSION (.waypoints/.txt, .plan or .geojson) to the vehicle: its mission, geofence
+    and rally points, each as its own MAVLink mission type."""
     mission = read_mission(mission_path)
     summary = upload_mission(
         mission,
@@ -525,12 +538,14 @@ def upload(
         target_system=target_system,
         target_component=target_component,
         verify=verify,
+        only=only,
     )
     if as_json:
         emit_json({"file": str(mission_path), **summary})
         return
     checked = ", verified item by item" if summary["verified"] else ""
-    click.echo(f"uploaded {summary['items']} items in {summary['seconds']:.2f} s{checked}")
+    parts = ", ".join(f"{n} {k}" for k, n in summary["by_type"].items())
+    click.echo(f"uploaded {summary['items']} items ({parts}) in {summary['seconds']:.2f} s{checked}")
     if summary["note"]:
         click.echo(f"note: {summary['note']}", err=True)
 
@@ -541,6 +556,12 @@ def upload(
     "-o", "--output", "out_path", required=True, type=click.Path(dir_okay=False, path_type=Path),
     help="Mission file to write (.waypoints, .plan or .geojson).",
 )  # fmt: skip
+@click.option(
+    "--only",
+    type=click.Choice(["mission", "fence", "rally"]),
+    multiple=True,
+    help="Mission types to read (repeatable; default: mission).",
+)
 @json_option
 @handle_errors
 def download(
@@ -551,14 +572,15 @@ def download(
     signing_key: str | None,
     wait_s: float,
     out_path: Path,
+    only: tuple[str, ...],
     as_json: bool,
 ) -> None:
-    """Read the vehicle's mission and write it to a file."""
+    """Read the vehicle's mission (or its fence, rally points: --only) and write it to a file."""
     if out_path.suffix.lower() not in formats.MISSION_SUFFIXES:
         raise DomainError(f"{out_path} has an unknown type: use one of {', '.join(formats.MISSION_SUFFIXES)}")
     link = _open_link(url, baud, signing_key, wait_s, target_system, target_component)
     with link, progress_bar("Downloading") as bar:
-        mission = link.download_mission(progress=bar)
+        mission = link.download_mission(progress=bar, kinds=tuple(dict.fromkeys(only)) or ("mission",))
     speeds = [it.params[1] for it in mission.items if it.command == DO_CHANGE_SPEED and it.params[1] > 0]
     formats.write_mission(
         out_path, mission, cruise_speed_mps=speeds[0] if speeds else load_config(None).vehicle.speed_mps

@@ -68,8 +68,9 @@ class ArduLikeVehicle(threading.Thread):
     and starts a transfer (a repeated count restarts it), items are requested with the legacy
     MISSION_REQUEST, re-requested every second, the transfer is abandoned after 8 s of silence,
     an item out of sequence gets INVALID_SEQUENCE while the transfer goes on, and item 0 is its own
-    home on download. ``capacity`` and ``reject`` make it NACK (NO_SPACE, or a result code for one
-    item)."""
+    home on download. Each MAVLink mission type (mission, fence, rally) is held apart, as ArduPilot
+    holds them; only the mission has a home. ``capacity`` and ``reject`` make it NACK (NO_SPACE,
+    or a result code for one item)."""
 
     HOME = (47.3977419, 8.5455938, 488.0)
 
@@ -89,8 +90,9 @@ class ArduLikeVehicle(threading.Thread):
         self.capacity = capacity
         self.reject = reject  # (seq, MAV_MISSION_RESULT)
         self.use_request_int = use_request_int
-        self.stored: list[Any] = [self._home_item()]
+        self.stores: dict[int, list[Any]] = {0: [self._home_item()], 1: [], 2: []}
         self.incoming: list[Any] | None = None
+        self.incoming_type = 0
         self.expected = 0
         self.count = 0
         self.last_rx = self.last_request = 0.0
@@ -104,20 +106,34 @@ class ArduLikeVehicle(threading.Thread):
             0, 0, 0, 0, mav.MAV_CMD_NAV_WAYPOINT, 0, 1, 0, 0, 0, 0, int(lat * 1e7), int(lon * 1e7), alt, 0
         )
 
+    @property
+    def stored(self) -> list[Any]:
+        """The mission (type 0), home first."""
+        return self.stores[0]
+
+    @stored.setter
+    def stored(self, items: list[Any]) -> None:
+        self.stores[0] = items
+
+    def _empty(self, mission_type: int) -> list[Any]:
+        return [self._home_item()] if mission_type == 0 else []
+
     def stop(self) -> None:
         self.stop_event.set()
         self.join(timeout=5)
         self.conn.close()
 
     def _request(self, seq: int) -> None:
+        kind = self.incoming_type
         if self.use_request_int:
-            self.conn.mav.mission_request_int_send(255, 190, seq, 0)
+            self.conn.mav.mission_request_int_send(255, 190, seq, kind)
         else:
-            self.conn.mav.mission_request_send(255, 190, seq, 0)
+            self.conn.mav.mission_request_send(255, 190, seq, kind)
         self.last_request = time.monotonic()
 
-    def _ack(self, result: int) -> None:
-        self.conn.mav.mission_ack_send(255, 190, result, 0)
+    def _ack(self, result: int, mission_type: int | None = None) -> None:
+        kind = self.incoming_type if mission_type is None else mission_type
+        self.conn.mav.mission_ack_send(255, 190, result, kind)
 
     def run(self) -> None:
         last_hb = 0.0
@@ -143,15 +159,23 @@ class ArduLikeVehicle(threading.Thread):
 
     def _handle(self, msg: Any) -> None:
         kind = msg.get_type()
+        mission_type = getattr(msg, "mission_type", 0)
         if kind == "MISSION_COUNT":
             self.last_rx = time.monotonic()
+            self.incoming_type = mission_type
             if msg.count > self.capacity:
                 self._ack(mav.MAV_MISSION_NO_SPACE)
                 return
-            self.stored = [self._home_item()]  # ArduPilot truncates at once
+            self.stores[mission_type] = self._empty(mission_type)  # ArduPilot truncates at once
+            if msg.count == 0:
+                self.incoming = None
+                self._ack(mav.MAV_MISSION_ACCEPTED)
+                return
             self.count, self.expected, self.incoming = msg.count, 0, []
             self._request(0)
         elif kind == "MISSION_ITEM_INT" and self.incoming is not None:
+            if mission_type != self.incoming_type:
+                return
             self.last_rx = time.monotonic()
             if msg.seq != self.expected:
                 self._ack(mav.MAV_MISSION_INVALID_SEQUENCE)
@@ -163,7 +187,8 @@ class ArduLikeVehicle(threading.Thread):
             self.incoming.append(msg)
             self.expected += 1
             if self.expected == self.count:
-                self.stored = [self._home_item(), *self.incoming[1:]]
+                keep = self.incoming[1:] if self.incoming_type == 0 else self.incoming
+                self.stores[self.incoming_type] = [*self._empty(self.incoming_type), *keep]
                 self.incoming = None
                 self._ack(mav.MAV_MISSION_ACCEPTED)
             else:
@@ -171,16 +196,16 @@ class ArduLikeVehicle(threading.Thread):
         elif kind == "MISSION_ITEM":  # ArduPilot accepts it; we never send it
             self.log.append("plain MISSION_ITEM")
         elif kind == "MISSION_REQUEST_LIST":
-            self.conn.mav.mission_count_send(255, 190, len(self.stored), 0)
-        elif kind in ("MISSION_REQUEST_INT", "MISSION_REQUEST") and msg.seq < len(self.stored):
-            it = self.stored[msg.seq]
+            self.conn.mav.mission_count_send(255, 190, len(self.stores[mission_type]), mission_type)
+        elif kind in ("MISSION_REQUEST_INT", "MISSION_REQUEST") and msg.seq < len(self.stores[mission_type]):
+            it = self.stores[mission_type][msg.seq]
             self.conn.mav.mission_item_int_send(
                 255, 190, msg.seq, it.frame, it.command, 0, it.autocontinue,
-                it.param1, it.param2, it.param3, it.param4, it.x, it.y, it.z, 0,
+                it.param1, it.param2, it.param3, it.param4, it.x, it.y, it.z, mission_type,
             )  # fmt: skip
         elif kind == "MISSION_CLEAR_ALL":
-            self.stored = [self._home_item()]
-            self._ack(mav.MAV_MISSION_ACCEPTED)
+            self.stores[mission_type] = self._empty(mission_type)
+            self._ack(mav.MAV_MISSION_ACCEPTED, mission_type)
 
 
 # --- a lossy UDP relay -----------------------------------------------------------------------
@@ -230,6 +255,18 @@ class LossyRelay(threading.Thread):
                 elif self.client is not None and self._keep():
                     self.front.sendto(data, self.client)
 
+    @property
+    def stored(self) -> list[Any]:
+        """The mission (type 0), home first."""
+        return self.stores[0]
+
+    @stored.setter
+    def stored(self, items: list[Any]) -> None:
+        self.stores[0] = items
+
+    def _empty(self, mission_type: int) -> list[Any]:
+        return [self._home_item()] if mission_type == 0 else []
+
     def stop(self) -> None:
         self.stop_event.set()
         self.join(timeout=5)
@@ -265,6 +302,18 @@ class PtyLine(threading.Thread):
                     continue
                 if data:
                     os.write(pair[fd], data)
+
+    @property
+    def stored(self) -> list[Any]:
+        """The mission (type 0), home first."""
+        return self.stores[0]
+
+    @stored.setter
+    def stored(self, items: list[Any]) -> None:
+        self.stores[0] = items
+
+    def _empty(self, mission_type: int) -> list[Any]:
+        return [self._home_item()] if mission_type == 0 else []
 
     def stop(self) -> None:
         self.stop_event.set()

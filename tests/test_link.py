@@ -10,7 +10,7 @@ import pytest
 from click.testing import CliRunner
 from mavlink_peers import ArduLikeVehicle, LossyRelay, PtyLine, free_port, mavsdk_vehicle
 
-from auvmission.errors import InputError, LinkError
+from auvmission.errors import AuvMissionWarning, InputError, LinkError
 from auvmission.formats import read_mission, waypoints_text
 from auvmission.items import (
     DO_CHANGE_SPEED,
@@ -264,7 +264,8 @@ def test_cli_upload_download_clear_with_an_ardupilot_like_vehicle(tmp_path: Path
         out = tmp_path / "back.plan"
         down = CliRunner().invoke(main, ["download", "--connect", url, "-o", str(out)])
         assert down.exit_code == 0, down.output
-        back = read_mission(out)
+        with pytest.warns(AuvMissionWarning, match="1,535 km from the nearest waypoint"):
+            back = read_mission(out)  # the vehicle's own home (Zurich) is far from these waypoints
         assert compare(mission, list(back.all_items), ardupilot=True) == []
         assert back.home.lat_deg == pytest.approx(ArduLikeVehicle.HOME[0], abs=1e-7)  # its own home
         cleared = CliRunner().invoke(main, ["clear", "--connect", url])
@@ -342,7 +343,7 @@ def _as_item(msg) -> MissionItem:
     [
         (["upload", "MISSION", "--connect", "bogus"], "connection 'bogus' is not valid"),
         (["upload", "MISSION", "--connect", "/dev/ttyNOPE", "--wait", "1"], "cannot open /dev/ttyNOPE"),
-        (["download", "--connect", "udpout:127.0.0.1:9", "-o", "OUT.txt"], "has an unknown type"),
+        (["download", "--connect", "udpout:127.0.0.1:9", "-o", "OUT.csv"], "has an unknown type"),
         (["upload", "MISSION", "--connect", "udpout:127.0.0.1:9", "--signing-key", "abc"], "32 bytes"),
     ],
     ids=["bad-url", "no-serial-device", "bad-output-type", "bad-key"],
@@ -350,8 +351,8 @@ def _as_item(msg) -> MissionItem:
 def test_link_commands_refuse_bad_input_in_one_line(args: list[str], message: str, tmp_path: Path) -> None:
     mission = tmp_path / "m.waypoints"
     mission.write_text(waypoints_text(big_mission(5)))
-    out = tmp_path / "out.txt"
-    args = [str(mission) if a == "MISSION" else str(out) if a == "OUT.txt" else a for a in args]
+    out = tmp_path / "out.csv"
+    args = [str(mission) if a == "MISSION" else str(out) if a == "OUT.csv" else a for a in args]
     result = CliRunner().invoke(main, args)
     assert result.exit_code == 1
     assert message in result.output
