@@ -1,6 +1,9 @@
 from __future__ import annotations
 
 import json
+import math
+import os
+import stat
 from pathlib import Path
 
 import pytest
@@ -8,8 +11,11 @@ from pymavlink import mavwp
 
 from auvmission.area import read_area
 from auvmission.config import load_config
-from auvmission.errors import InputError
+from auvmission.errors import AuvMissionWarning, InputError
 from auvmission.formats import (
+    ConversionLoss,
+    atomic_write_bytes,
+    mission_differences,
     parse_plan,
     parse_waypoints,
     plan_text,
@@ -17,6 +23,7 @@ from auvmission.formats import (
     waypoints_text,
     write_mission,
 )
+from auvmission.items import Mission, MissionItem
 from auvmission.plan import initial_plan
 from auvmission.surfacing import greedy_surfacings
 
@@ -100,10 +107,9 @@ def test_hand_written_waypoints_with_spaces() -> None:
         ("hello", "not a QGC WPL"),
         ("QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t41\t-8\t0\n", "expected 12 fields"),
         ("QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t41\tx\t0\t1\n", "not a number"),
-        ("QGC WPL 110\n3\t1\t0\t16\t0\t0\t0\t0\t41\t-8\t0\t1\n", "sequence number"),
         ("QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t141\t-8\t0\t1\n", "outside lat"),
     ],
-    ids=["header", "fields", "number", "sequence", "latitude"],
+    ids=["header", "fields", "number", "latitude"],
 )
 def test_bad_waypoints(text: str, message: str) -> None:
     with pytest.raises(InputError, match=message):
@@ -114,3 +120,266 @@ def test_geojson_mission_round_trip(mission, tmp_path: Path) -> None:
     path = tmp_path / "m.geojson"
     write_mission(path, mission, cruise_speed_mps=2.0)
     _same(read_mission(path), mission)
+
+
+# --- files in the shapes real tools write (written here, not copied) ------------------------
+
+# ArduPilot's autotest missions: comments and blank lines, home first with its AMSL altitude
+ARDUPILOT_TXT = """QGC WPL 110
+# take off, fly two waypoints, come back
+0\t1\t0\t16\t0\t0\t0\t0\t-35.363262\t149.165237\t584.090000\t1
+
+1\t0\t3\t22\t0.000000\t0.000000\t0.000000\t0.000000\t0.000000\t0.000000\t20.000000\t1
+# the survey leg
+2\t0\t3\t16\t0.000000\t0.000000\t0.000000\t0.000000\t-35.361354\t149.163956\t20.000000\t1
+3\t0\t3\t16\t0.000000\t0.000000\t0.000000\t0.000000\t-35.359331\t149.166250\t20.000000\t1
+4\t0\t3\t20\t0.000000\t0.000000\t0.000000\t0.000000\t0.000000\t0.000000\t0.000000\t1
+"""
+
+# an ArduPilot fence file (MAVProxy "fence save"): an inclusion polygon of 4 vertices, param1 =
+# the vertex count, then an exclusion circle of radius 30 m and an inclusion circle
+FENCE_TXT = """QGC WPL 110
+0\t0\t0\t5001\t4.000000\t0.000000\t0.000000\t0.000000\t-35.362\t149.164\t0.000000\t1
+1\t0\t0\t5001\t4.000000\t0.000000\t0.000000\t0.000000\t-35.362\t149.167\t0.000000\t1
+2\t0\t0\t5001\t4.000000\t0.000000\t0.000000\t0.000000\t-35.365\t149.167\t0.000000\t1
+3\t0\t0\t5001\t4.000000\t0.000000\t0.000000\t0.000000\t-35.365\t149.164\t0.000000\t1
+4\t0\t0\t5004\t30.000000\t0.000000\t0.000000\t0.000000\t-35.3635\t149.1655\t0.000000\t1
+5\t0\t0\t5003\t400.000000\t0.000000\t0.000000\t0.000000\t-35.3635\t149.1655\t0.000000\t1
+"""
+
+RALLY_TXT = """QGC WPL 110
+0\t0\t3\t5100\t0.000000\t0.000000\t0.000000\t0.000000\t-35.3611\t149.1622\t15.000000\t1
+1\t0\t3\t5100\t0.000000\t0.000000\t0.000000\t0.000000\t-35.3660\t149.1690\t15.000000\t1
+"""
+
+
+def _plan(items, *, version=1, mission_version=2, home=(41.2, -8.7, 0.0), fence=None, rally=None) -> str:
+    doc = {
+        "fileType": "Plan",
+        "geoFence": fence or {"circles": [], "polygons": [], "version": 2},
+        "groundStation": "QGroundControl",
+        "mission": {
+            "cruiseSpeed": 1.5,
+            "firmwareType": 3,
+            "hoverSpeed": 1.5,
+            "items": items,
+            "plannedHomePosition": list(home),
+            "vehicleType": 12,
+            "version": mission_version,
+        },
+        "rallyPoints": rally or {"points": [], "version": 2},
+        "version": version,
+    }
+    return json.dumps(doc)
+
+
+def _simple(command=16, frame=3, params=(0, 0, 0, None, 41.201, -8.7, -10.0), jump_id=1) -> dict:
+    return {
+        "autoContinue": True,
+        "command": command,
+        "doJumpId": jump_id,
+        "frame": frame,
+        "params": list(params),
+        "type": "SimpleItem",
+    }
+
+
+def test_ardupilot_txt_with_comments_and_blank_lines(tmp_path: Path) -> None:
+    path = tmp_path / "copter_mission.txt"
+    path.write_text(ARDUPILOT_TXT)
+    mission = read_mission(path)
+    assert len(mission.items) == 4 and mission.home.alt_m == pytest.approx(584.09)
+    assert [it.command for it in mission.items] == [22, 16, 16, 20]
+    bad = ARDUPILOT_TXT.replace("-35.359331", "-35.35x331")
+    path.write_text(bad)
+    with pytest.raises(InputError, match=r"copter_mission.txt, line 8: y|copter_mission.txt, line 8: x"):
+        read_mission(path)  # line 8 of the file, comments and blank lines counted
+
+
+def test_repeated_sequence_numbers_are_renumbered_with_a_warning() -> None:
+    text = ARDUPILOT_TXT.replace("\n3\t0\t3\t16", "\n2\t0\t3\t16")  # MAVProxy loads this
+    with pytest.warns(AuvMissionWarning, match="line 8 has sequence number 2 where 3 was expected"):
+        mission = parse_waypoints(text)
+    assert len(mission.items) == 4
+
+
+@pytest.mark.parametrize(
+    ("text", "items"),
+    [("QGC WPL 110\n", 0), ("QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t41.2\t-8.7\t0\t1\n", 1)],
+    ids=["header-only", "home-only"],
+)
+def test_header_only_and_home_only_are_empty_missions(text: str, items: int, tmp_path: Path) -> None:
+    mission = parse_waypoints(text)
+    assert mission.items == () and len(mission.all_items) == 1
+    assert mission.home_set is bool(items)
+    path = tmp_path / "empty.plan"
+    write_mission(path, mission, cruise_speed_mps=1.0)
+    assert mission_differences(mission, read_mission(path)) == []
+
+
+def test_fence_and_rally_files_keep_their_type(tmp_path: Path) -> None:
+    fence = parse_waypoints(FENCE_TXT)
+    assert not fence.home_set and fence.items == () and len(fence.fence) == 6
+    rally = parse_waypoints(RALLY_TXT)
+    assert len(rally.rally) == 2 and rally.items == ()
+    # fence: .txt -> .plan -> .waypoints, nothing lost, nothing made a mission item
+    plan = tmp_path / "fence.plan"
+    write_mission(plan, fence, cruise_speed_mps=1.0)
+    doc = json.loads(plan.read_text())
+    assert doc["mission"]["items"] == []
+    assert len(doc["geoFence"]["polygons"]) == 1 and len(doc["geoFence"]["circles"]) == 2
+    assert doc["geoFence"]["polygons"][0]["inclusion"] is True
+    back = tmp_path / "fence.waypoints"
+    write_mission(back, read_mission(plan), cruise_speed_mps=1.0)
+    assert mission_differences(fence, read_mission(back)) == []
+    assert all(line.split("\t")[3] in ("5001", "5003", "5004") for line in back.read_text().splitlines()[1:])
+
+
+def test_a_plan_with_two_fence_polygons_and_rally_points_survives_conversion(tmp_path: Path) -> None:
+    square = [[41.2, -8.71], [41.2, -8.69], [41.21, -8.69], [41.21, -8.71]]
+    hole = [[41.204, -8.702], [41.204, -8.698], [41.206, -8.7]]
+    fence = {
+        "circles": [{"circle": {"center": [41.205, -8.7], "radius": 800.5}, "inclusion": True, "version": 1}],
+        "polygons": [
+            {"inclusion": True, "polygon": square, "version": 1},
+            {"inclusion": False, "polygon": hole, "version": 1},
+        ],
+        "version": 2,
+    }
+    rally = {"points": [[41.2005, -8.7005, 0.0], [41.2095, -8.6995, 0.0]], "version": 2}
+    path = tmp_path / "qgc.plan"
+    path.write_text(_plan([_simple()], fence=fence, rally=rally))
+    mission = read_mission(path)
+    assert [it.command for it in mission.fence] == [5001] * 4 + [5002] * 3 + [5003]
+    assert len(mission.rally) == 2
+    gj = tmp_path / "m.geojson"
+    write_mission(gj, mission, cruise_speed_mps=1.0)
+    plan2 = tmp_path / "again.plan"
+    write_mission(plan2, read_mission(gj), cruise_speed_mps=1.0)
+    assert mission_differences(mission, read_mission(plan2)) == []
+    assert json.loads(plan2.read_text())["geoFence"]["polygons"][1]["polygon"] == hole
+    # a .waypoints mission has no place for the fence: refused, naming it
+    with pytest.raises(ConversionLoss, match="8 fence items and 2 rally points"):
+        write_mission(tmp_path / "m.waypoints", mission, cruise_speed_mps=1.0)
+    assert not (tmp_path / "m.waypoints").exists()
+
+
+def test_null_params_are_kept(tmp_path: Path) -> None:
+    """QGC writes null for "unchanged" (a waypoint's yaw); it must not become 0 (north)."""
+    path = tmp_path / "yaw.plan"
+    path.write_text(_plan([_simple(params=(0, 2, 0, None, 41.201, -8.7, -10.0))]))
+    mission = read_mission(path)
+    assert math.isnan(mission.items[0].params[3])
+    wpl = tmp_path / "yaw.waypoints"
+    write_mission(wpl, mission, cruise_speed_mps=1.0)
+    assert wpl.read_text().splitlines()[2].split("\t")[7] == "nan"
+    loader = mavwp.MAVWPLoader()
+    assert loader.load(str(wpl)) == 2 and math.isnan(loader.wp(1).param4)  # pymavlink agrees
+    again = tmp_path / "again.plan"
+    write_mission(again, read_mission(wpl), cruise_speed_mps=1.0)
+    assert json.loads(again.read_text())["mission"]["items"][0]["params"][3] is None
+
+
+def test_old_qgc_simple_items_are_converted() -> None:
+    old = {"autoContinue": True, "command": 16, "coordinate": [41.201, -8.7, -12.0], "doJumpId": 1,
+           "frame": 3, "params": [0, 2, 0, 0], "type": "SimpleItem"}  # fmt: skip
+    mission = parse_plan(_plan([old]))
+    item = mission.items[0]
+    assert (item.lat_deg, item.lon_deg, item.alt_m, item.params) == (41.201, -8.7, -12.0, (0, 2, 0, 0))
+
+
+def test_do_jump_targets_are_qgc_jump_ids() -> None:
+    items = [_simple(jump_id=7), _simple(jump_id=9), _simple(177, 2, (7, 3, 0, 0, 0, 0, 0), jump_id=10)]
+    mission = parse_plan(_plan(items))
+    assert mission.items[2].params[:2] == (1.0, 3.0)  # doJumpId 7 is sequence number 1
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "items", "message"),
+    [
+        ({"version": 42}, [], "plan file version 42 is not supported"),
+        ({"mission_version": 7}, [], "mission version 7 is not supported"),
+        (
+            {},
+            [
+                {
+                    "type": "ComplexItem",
+                    "complexItemType": "survey",
+                    "version": 9,
+                    "TransectStyleComplexItem": {"Items": []},
+                }
+            ],
+            "survey items of version 9 are not supported",
+        ),
+    ],
+    ids=["plan-42", "mission-7", "survey-9"],
+)
+def test_plan_versions_are_checked_as_qgroundcontrol_does(kwargs, items, message: str) -> None:
+    with pytest.raises(InputError, match=message):
+        parse_plan(_plan(items, **kwargs))
+
+
+@pytest.mark.parametrize(
+    "field", ["inf", "1e999", "-inf", "1" * 5000], ids=["inf", "1e999", "-inf", "5000-digits"]
+)
+@pytest.mark.parametrize("column", [0, 2, 3, 4, 8], ids=["seq", "frame", "command", "param1", "x"])
+def test_wpl_fields_are_checked(field: str, column: int) -> None:
+    row = "1\t0\t3\t16\t0\t0\t0\t0\t41.201\t-8.7\t-10\t1".split("\t")
+    row[column] = field
+    text = "QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t41.2\t-8.7\t0\t1\n" + "\t".join(row) + "\n"
+    with pytest.raises(InputError, match=r"^mission, line 3: "):
+        parse_waypoints(text)
+
+
+@pytest.mark.parametrize("items", ["true", "3", "NaN", "null", "false", "0", '"x"', "{}"])
+def test_plan_items_must_be_an_array(items: str) -> None:
+    text = _plan([]).replace('"items": []', f'"items": {items}')
+    with pytest.raises(InputError, match=r"items must be an array|not valid JSON"):
+        parse_plan(text)
+
+
+@pytest.mark.parametrize(
+    ("params", "message"),
+    [
+        ((0, 0, 0, 0, None, -8.7, -10.0), "x/y"),
+        ((0, 0, 0, 0, 41.2, -8.7, None), "altitude is NaN"),
+        ((0, 0, 0, "1", 41.2, -8.7, -10.0), "param4 must be a number"),
+        ((0, 0, 0, True, 41.2, -8.7, -10.0), "param4 must be a number"),
+    ],
+    ids=["nan-latitude", "nan-altitude", "string", "bool"],
+)
+def test_nan_where_it_means_nothing_is_refused(params, message: str) -> None:
+    with pytest.raises(InputError, match=rf"mission, item 1: .*{message}"):
+        parse_plan(_plan([_simple(params=params)]))
+
+
+def test_altitude_modes_follow_the_frames() -> None:
+    items = tuple(
+        MissionItem(16, frame, 41.2 + 1e-4 * k, -8.7, -5.0) for k, frame in enumerate((3, 6, 0, 5, 10, 11))
+    )
+    doc = json.loads(plan_text(Mission(MissionItem(16, 0, 41.2, -8.7, 0.0), items), cruise_speed_mps=1.0))
+    assert [e["AltitudeMode"] for e in doc["mission"]["items"]] == [1, 1, 2, 2, 4, 4]
+    assert doc["mission"]["globalPlanAltitudeMode"] == 0  # mixed
+
+
+def test_mission_frame_params_are_plain_numbers_in_every_format(tmp_path: Path) -> None:
+    # DO_DIGICAM_CONTROL (203) in MAV_FRAME_MISSION: param5 = 1 is a number, not degrees
+    item = MissionItem(203, 2, 1.0, 0.0, 0.0, (0.0, 0.0, 0.0, 0.0))
+    mission = Mission(MissionItem(16, 0, 41.2, -8.7, 0.0), (item,))
+    for suffix in (".waypoints", ".plan", ".geojson"):
+        path = tmp_path / f"cam{suffix}"
+        write_mission(path, mission, cruise_speed_mps=1.0)
+        assert read_mission(path).items[0].lat_deg == 1.0
+
+
+def test_files_get_the_mode_of_a_normal_file(mission, tmp_path: Path) -> None:
+    old = os.umask(0o027)
+    try:
+        write_mission(tmp_path / "m.waypoints", mission, cruise_speed_mps=1.0)
+        atomic_write_bytes(tmp_path / "b.bin", b"x")
+    finally:
+        os.umask(old)
+    assert stat.S_IMODE((tmp_path / "m.waypoints").stat().st_mode) == 0o640
+    assert stat.S_IMODE((tmp_path / "b.bin").stat().st_mode) == 0o640
+    write_mission(tmp_path / "n.plan", mission, cruise_speed_mps=1.0)
+    assert stat.S_IMODE((tmp_path / "n.plan").stat().st_mode) == 0o666 & ~old
