@@ -275,3 +275,139 @@ def test_evaluate_refuses_zero_samples(reference_area: Path) -> None:
         main, ["evaluate", "x.waypoints", "--area", str(reference_area), "--samples", "0"]
     )
     assert result.exit_code == 2
+
+
+# --- mission files read right (issue 10) ------------------------------------------------------
+
+
+def _plan_file(path: Path, items: list, *, home: list, fence: dict | None = None, rally: dict | None = None):
+    path.write_text(
+        json.dumps(
+            {
+                "fileType": "Plan",
+                "geoFence": fence or {"circles": [], "polygons": [], "version": 2},
+                "groundStation": "QGroundControl",
+                "mission": {
+                    "cruiseSpeed": 1.0,
+                    "firmwareType": 3,
+                    "hoverSpeed": 1.0,
+                    "items": items,
+                    "plannedHomePosition": home,
+                    "vehicleType": 12,
+                    "version": 2,
+                },
+                "rallyPoints": rally or {"points": [], "version": 2},
+                "version": 1,
+            }
+        )
+    )
+    return path
+
+
+def _wp(lat: float, lon: float, alt: float, frame: int, jump_id: int) -> dict:
+    return {"autoContinue": True, "command": 16, "doJumpId": jump_id, "frame": frame,
+            "params": [0, 0, 0, None, lat, lon, alt], "type": "SimpleItem"}  # fmt: skip
+
+
+def test_frame_0_depths_are_below_home_altitude(tmp_path: Path) -> None:
+    """A lake dive as QGC's ArduSub plans write it: home at 584 m AMSL, waypoints at 569 m."""
+    items = [
+        _wp(47.3980, 8.5460, 569.0, 0, 1),
+        _wp(47.3990, 8.5460, 569.0, 0, 2),
+        _wp(47.3990, 8.5470, 574.0, 0, 3),
+    ]
+    path = _plan_file(tmp_path / "lake.plan", items, home=[47.3977, 8.5456, 584.0])
+    result = run("info", str(path), "--json")
+    assert result.exit_code == 0, result.output
+    assert json.loads(result.stdout)["depth_m"] == {"min": 10.0, "max": 15.0}
+
+
+def _slope_grid(path: Path) -> None:
+    """Seabed depth 30 m at latitude 41.19 growing 1 m per 0.001 degree north (lon/lat grid)."""
+    rows = [" ".join(f"{30 + 1000 * (0.002 * r):.3f}" for _ in range(11)) for r in range(10, -1, -1)]
+    path.write_text(
+        "ncols 11\nnrows 11\nxllcenter -8.71\nyllcenter 41.19\ncellsize 0.002\n" + "\n".join(rows) + "\n"
+    )
+
+
+def test_frame_10_depths_come_from_the_bathymetry(tmp_path: Path) -> None:
+    path = _plan_file(
+        tmp_path / "terrain.plan",
+        [_wp(41.200, -8.70, 5.0, 10, 1), _wp(41.205, -8.70, 5.0, 10, 2)],
+        home=[41.199, -8.70, 0.0],
+    )
+    _slope_grid(tmp_path / "seabed.asc")
+    (tmp_path / "m.toml").write_text('[survey]\nbathymetry = "seabed.asc"\n')
+    result = run("info", str(path), "--config", str(tmp_path / "m.toml"), "--json")
+    assert result.exit_code == 0, result.output
+    depth = json.loads(result.stdout)["depth_m"]
+    assert depth["min"] == pytest.approx(35.0, abs=1e-6) and depth["max"] == pytest.approx(40.0, abs=1e-6)
+    refused = CliRunner().invoke(main, ["info", str(path)])
+    assert refused.exit_code == 1
+    assert "frame 10, an altitude above the seabed: its depth needs the seabed" in refused.output
+    assert len(refused.output.strip().splitlines()) == 1
+
+
+def _porto_legs(home_lat: float, home_lon: float, path: Path) -> Path:
+    lines = ["QGC WPL 110", f"0\t1\t0\t16\t0\t0\t0\t0\t{home_lat}\t{home_lon}\t0\t1"]
+    for k, (lat, lon) in enumerate([(41.200, -8.70), (41.204, -8.70), (41.204, -8.699)], start=1):
+        lines.append(f"{k}\t0\t3\t16\t0\t0\t0\t0\t{lat}\t{lon}\t-10\t1")
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def _legs_m() -> float:
+    """The two legs' geodesic length less the 2 m acceptance radius at each waypoint."""
+    from pyproj import Geod
+
+    geod = Geod(ellps="WGS84")
+    first = geod.inv(-8.70, 41.200, -8.70, 41.204)[2]
+    second = geod.inv(-8.70, 41.204, -8.699, 41.204)[2]
+    return first + second - 2 * 2.0
+
+
+def test_home_0_0_is_not_a_position(tmp_path: Path) -> None:
+    result = run("info", str(_porto_legs(0.0, 0.0, tmp_path / "m.waypoints")), "--json")
+    assert result.exit_code == 0, result.output
+    summary = json.loads(result.stdout)
+    assert summary["home"]["set"] is False
+    assert summary["length_m"] == pytest.approx(_legs_m(), abs=0.5)  # the legs alone
+
+
+def test_a_far_home_is_used_for_nothing_but_home(tmp_path: Path) -> None:
+    path = _porto_legs(33.810313, -118.393867, tmp_path / "sitl.waypoints")  # a simulator's default
+    result = CliRunner().invoke(main, ["info", str(path), "--json"])
+    assert result.exit_code == 0, result.output
+    assert "km from the nearest waypoint" in result.stderr
+    assert json.loads(result.stdout)["length_m"] == pytest.approx(_legs_m(), abs=0.5)
+
+
+def test_convert_refuses_to_lose_a_fence_unless_told(tmp_path: Path) -> None:
+    fence = {"circles": [], "polygons": [{"inclusion": True, "version": 1,
+             "polygon": [[41.19, -8.71], [41.19, -8.69], [41.21, -8.69]]}], "version": 2}  # fmt: skip
+    src = _plan_file(tmp_path / "f.plan", [_wp(41.2, -8.7, -10.0, 3, 1)], home=[41.2, -8.7, 0], fence=fence)
+    out = tmp_path / "f.waypoints"
+    refused = CliRunner().invoke(main, ["convert", str(src), str(out)])
+    assert refused.exit_code == 1 and "--drop-fence" in refused.output and not out.exists()
+    assert len(refused.output.strip().splitlines()) == 1
+    dropped = CliRunner().invoke(main, ["convert", str(src), str(out), "--drop-fence"])
+    assert dropped.exit_code == 0, dropped.output
+    assert "dropped 3 fence items as asked" in dropped.stderr and out.exists()
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        ('"version": 1}', '"version": 42}'),
+        ('"version": 2}, "rallyPoints"', '"version": 7}, "rallyPoints"'),
+    ],
+    ids=["plan-42", "mission-7"],
+)
+def test_invalid_plan_versions_are_one_line_errors(change, message, tmp_path: Path) -> None:
+    path = _plan_file(tmp_path / "v.plan", [], home=[41.2, -8.7, 0])
+    path.write_text(path.read_text().replace(change, message))
+    for verb in (["info"], ["convert", "OUT"]):
+        args = [str(tmp_path / "o.waypoints") if a == "OUT" else a for a in verb]
+        result = CliRunner().invoke(main, [args[0], str(path), *args[1:]])
+        assert result.exit_code == 1 and "is not supported (QGroundControl reads" in result.output
+        assert len(result.output.strip().splitlines()) == 1 and "Traceback" not in result.output
