@@ -86,6 +86,18 @@ def mission_parts(mission: Mission, only: str | None = None) -> dict[str, list[M
     return parts
 
 
+def sendable_parts(mission: Mission, only: str | None = None) -> dict[str, list[MissionItem]]:
+    """:func:`mission_parts`, after checking that every item can be sent unchanged."""
+    parts = mission_parts(mission, only)
+    for name, items in parts.items():
+        for seq, item in enumerate(items):
+            try:
+                wire_xy(item)
+            except InputError as exc:
+                raise InputError(f"{name} item {seq}: {exc}") from None
+    return parts
+
+
 def wire_xy(item: MissionItem) -> tuple[int, int]:
     """x/y as MISSION_ITEM_INT carries them: degrees x 1e7, but plain whole numbers for
     MAV_FRAME_MISSION (as QGroundControl and MAVSDK send them)."""
@@ -388,13 +400,7 @@ class Link:
         mission with home as item 0, the fence, the rally points; ``only`` one of them), and with
         ``verify`` download each again and compare it; raise :class:`LinkError` unless the
         vehicle took everything."""
-        parts = mission_parts(mission, only)
-        for name, items in parts.items():  # refuse what cannot be sent before sending anything
-            for seq, item in enumerate(items):
-                try:
-                    wire_xy(item)
-                except InputError as exc:
-                    raise InputError(f"{name} item {seq}: {exc}") from None
+        parts = sendable_parts(mission, only)
         start = time.monotonic()
         requests = resends = 0
         notes = []

@@ -482,9 +482,9 @@ def upload_mission(
 ) -> dict:
     """Upload (and verify) what a mission file holds, each mission type in its own transfer
     (``only``: one type); the summary for --json. Raises on any failure."""
-    from auvmission.link import mission_parts
+    from auvmission.link import sendable_parts
 
-    mission_parts(mission, only)  # refuse a missing type before opening the link
+    sendable_parts(mission, only)  # refuse what cannot be sent before opening the link
     link = _open_link(url, baud, signing_key, wait_s, target_system, target_component)
     with link, progress_bar("Uploading") as bar:
         result = link.upload(mission, progress=bar, verify=verify, only=only)

@@ -1,6 +1,7 @@
 from __future__ import annotations
 
 import json
+import math
 import os
 import socket
 import time
@@ -21,7 +22,7 @@ from auvmission.items import (
     Mission,
     MissionItem,
 )
-from auvmission.link import compare, connect, mav, parse_url, read_signing_key
+from auvmission.link import compare, connect, mav, parse_url, read_signing_key, sendable_parts, wire_xy
 from cli.main import main
 
 
@@ -358,3 +359,99 @@ def test_link_commands_refuse_bad_input_in_one_line(args: list[str], message: st
     assert message in result.output
     assert len(result.output.strip().splitlines()) == 1
     assert not out.exists()
+
+
+# --- mission types and MAV_FRAME_MISSION (issue 10) --------------------------------------------
+
+
+def test_mavsdk_receives_mission_frame_params_unscaled() -> None:
+    """DO_DIGICAM_CONTROL (203) with param5 = 1 in MAV_FRAME_MISSION reaches the vehicle as 1."""
+    port = free_port()
+    home = MissionItem(NAV_WAYPOINT, 0, 41.2035, -8.7633, 0.0)
+    items = (
+        MissionItem(203, 2, 1.0, 0.0, 0.0, (0.0, 0.0, 0.0, 0.0)),
+        MissionItem(
+            NAV_WAYPOINT, FRAME_GLOBAL_RELATIVE_ALT, 41.2036, -8.7634, -5.0, (0.0, 2.0, 0.0, math.nan)
+        ),
+        MissionItem(DO_CHANGE_SPEED, 2, -3.0, 7.0, 0.0, (1.0, 1.5, -1.0, 0.0)),
+    )
+    mission = Mission(home, items)
+    with mavsdk_vehicle(f"udpin://0.0.0.0:{port}") as vehicle:
+        with connect(f"udpout:127.0.0.1:{port}") as link:
+            link.wait_vehicle(timeout_s=10)
+            assert link.upload(mission, verify=True).verified
+            assert wait_for(lambda: vehicle.received)
+            got = vehicle.received[-1][1].mission_items
+            assert (got[1].command, got[1].frame, got[1].x, got[1].y) == (203, 2, 1, 0)
+            assert (got[3].x, got[3].y) == (-3, 7)
+            assert got[2].x == round(41.2036 * 1e7) and math.isnan(got[2].param4)
+            back = link.download()
+            assert back[1].lat_deg == 1.0 and math.isnan(back[2].params[3])
+
+
+def test_a_half_in_mission_frame_cannot_be_sent_unchanged() -> None:
+    mission = Mission(MissionItem(NAV_WAYPOINT, 0, 41.2, -8.7, 0.0), (MissionItem(203, 2, 1.5, 0.0, 0.0),))
+    with pytest.raises(
+        InputError, match=r"x \(param5\) = 1.5: MISSION_ITEM_INT carries it as a whole number"
+    ):
+        wire_xy(mission.items[0])
+    with pytest.raises(InputError, match=r"^mission item 1: MAV_CMD 203 in MAV_FRAME_MISSION"):
+        sendable_parts(mission)
+
+
+def test_upload_refuses_an_unsendable_item_before_sending(tmp_path: Path) -> None:
+    src = tmp_path / "cam.waypoints"
+    src.write_text(
+        "QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t41.2\t-8.7\t0\t1\n1\t0\t2\t203\t0\t0\t0\t0\t1.5\t0\t0\t1\n"
+    )
+    port = free_port()
+    vehicle = ArduLikeVehicle(port)
+    vehicle.start()
+    try:
+        result = CliRunner().invoke(main, ["upload", str(src), "--connect", f"udpout:127.0.0.1:{port}"])
+    finally:
+        vehicle.stop()
+    assert result.exit_code == 1 and "mission item 1" in result.output and "uploaded" not in result.output
+    assert len(vehicle.stored) == 1  # nothing was sent: ArduPilot would have dropped its mission
+
+
+def _fenced_plan(path: Path) -> Path:
+    from auvmission.formats import plan_text
+
+    corners = ((41.20, -8.77), (41.20, -8.75), (41.21, -8.75), (41.21, -8.77))
+    vertices = [MissionItem(5001, 0, lat, lon, 0.0, (4.0, 0.0, 0.0, 0.0)) for lat, lon in corners]
+    fence = (*vertices, MissionItem(5004, 0, 41.205, -8.76, 0.0, (25.0, 0.0, 0.0, 0.0)))
+    rally = (MissionItem(5100, 3, 41.2010, -8.7610, 0.0), MissionItem(5100, 3, 41.2090, -8.7590, 0.0))
+    mission = big_mission(12)
+    path.write_text(plan_text(Mission(mission.home, mission.items, fence, rally), cruise_speed_mps=1.0))
+    return path
+
+
+def test_fence_and_rally_go_as_their_own_mission_types(tmp_path: Path) -> None:
+    port = free_port()
+    vehicle = ArduLikeVehicle(port)
+    vehicle.start()
+    url = f"udpout:127.0.0.1:{port}"
+    src = _fenced_plan(tmp_path / "fenced.plan")
+    try:
+        up = CliRunner().invoke(main, ["upload", str(src), "--connect", url, "--verify", "--json"])
+        assert up.exit_code == 0, up.output
+        summary = json.loads(up.stdout)
+        assert summary["by_type"] == {"mission": 12, "fence": 5, "rally": 2} and summary["verified"]
+        assert len(vehicle.stores[0]) == 12  # no fence vertex became a mission item
+        assert [m.command for m in vehicle.stores[1]] == [5001] * 4 + [5004]
+        assert vehicle.stores[1][0].x == round(41.20 * 1e7) and vehicle.stores[1][4].param1 == 25.0
+        assert [m.command for m in vehicle.stores[2]] == [5100, 5100]
+        vehicle.stores[1] = []
+        only = CliRunner().invoke(main, ["upload", str(src), "--connect", url, "--only", "fence", "--json"])
+        assert only.exit_code == 0, only.output
+        assert json.loads(only.stdout)["by_type"] == {"fence": 5} and len(vehicle.stores[1]) == 5
+        out = tmp_path / "back.geojson"
+        down = CliRunner().invoke(
+            main, ["download", "--connect", url, "-o", str(out), "--only", "fence", "--only", "rally"]
+        )
+        assert down.exit_code == 0, down.output
+        back = read_mission(out)
+        assert (len(back.fence), len(back.rally), back.items) == (5, 2, ())
+    finally:
+        vehicle.stop()
