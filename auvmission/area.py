@@ -1,19 +1,24 @@
 """Survey areas: reading GeoJSON, KML, WKT and CSV polygons in longitude/latitude and checking them.
 
 An area is a shapely ``Polygon`` or ``MultiPolygon`` in (lon, lat) degrees; interior rings are
-no-go zones (islands, wrecks, exclusion areas).
+no-go zones (islands, wrecks, exclusion areas). An area that crosses the antimeridian, given in
+any of its three usual forms (a plain polygon whose longitudes jump from 180 to -180, the RFC 7946
+MultiPolygon split at 180, or a polygon shifted past 180), is made continuous: its longitudes run
+past 180 (up to 360), so that it projects in one piece.
 """
 
 from __future__ import annotations
 
 import csv
 import io
+import itertools
 import json
 import math
 import xml.etree.ElementTree as ET
 from pathlib import Path
 from typing import Any, TypeAlias
 
+import numpy as np
 import shapely
 from shapely.geometry import MultiPolygon, Polygon, shape
 from shapely.validation import explain_validity
@@ -70,7 +75,12 @@ def area_from_rings(
         for ring in [exterior, *holes]:
             _check_ring(ring, source)
         polygons.append(Polygon(exterior, holes))
+    polygons, crossed = _across_antimeridian(polygons)
     area: Area = polygons[0] if len(polygons) == 1 else MultiPolygon(polygons)
+    if crossed and len(polygons) > 1:
+        merged = shapely.union_all(polygons)  # the halves of an RFC 7946 split join at 180
+        if merged.geom_type in ("Polygon", "MultiPolygon") and merged.is_valid:
+            area = merged
     if not area.is_valid:
         reason = explain_validity(area)
         if "Self-intersection" in reason or "Ring Self-intersection" in reason:
@@ -96,8 +106,48 @@ def _check_ring(ring: list[tuple[float, float]], source: str) -> None:
                 else ""
             )
             raise InputError(f"{source}: latitude {lat} is outside [-90, 90]{hint}")
-        if not -180.0 <= lon <= 180.0:
-            raise InputError(f"{source}: longitude {lon} is outside [-180, 180]")
+        if not -360.0 <= lon <= 360.0:
+            raise InputError(f"{source}: longitude {lon} is outside [-180, 180] (or [-360, 360] shifted)")
+
+
+def _unwrap_ring(ring: list[tuple[float, float]]) -> list[tuple[float, float]]:
+    """A ring whose longitudes jump by more than 180 degrees between vertices (it crosses the
+    antimeridian) made continuous by steps of 360."""
+    out = [ring[0]]
+    for lon, lat in ring[1:]:
+        prev = out[-1][0]
+        lon += 360.0 * round((prev - lon) / 360.0)
+        out.append((lon, lat))
+    return out
+
+
+def _shift(polygon: Polygon, degrees: float) -> Polygon:
+    return shapely.transform(polygon, lambda c: c + np.array([degrees, 0.0]))  # type: ignore[no-any-return]
+
+
+def _across_antimeridian(polygons: list[Polygon]) -> tuple[list[Polygon], bool]:
+    """Polygons of an area crossing 180 degrees made continuous (longitudes past 180); whether
+    the area crosses it."""
+    out = []
+    for poly in polygons:
+        ext = list(poly.exterior.coords)
+        if any(abs(b[0] - a[0]) > 180.0 for a, b in itertools.pairwise(ext)):
+            shell = _unwrap_ring(ext)
+            holes = [_unwrap_ring(list(r.coords)) for r in poly.interiors]
+            # each hole on the same side of 180 as the shell
+            holes = [[(x + 360.0 * round((shell[0][0] - h[0][0]) / 360.0), y) for x, y in h] for h in holes]
+            poly = Polygon(shell, holes)
+        out.append(poly)
+    bounds = [p.bounds for p in out]
+    if max(b[2] for b in bounds) - min(b[0] for b in bounds) > 180.0:
+        out = [_shift(p, 360.0) if p.centroid.x < 0.0 else p for p in out]  # RFC 7946 halves
+    lo = min(p.bounds[0] for p in out)
+    if lo < -180.0:  # shifted west past -180: the same area east of 180
+        out = [_shift(p, 360.0) for p in out]
+    elif lo >= 180.0:  # wholly beyond 180: back into [-180, 180]
+        out = [_shift(p, -360.0) for p in out]
+    crossed = any(p.bounds[2] > 180.0 or p.bounds[0] < -180.0 for p in out)
+    return out, crossed
 
 
 def _check_geography(area: Area, source: str) -> None:
@@ -109,9 +159,8 @@ def _check_geography(area: Area, source: str) -> None:
         )
     if max_lon - min_lon > 180.0:
         raise InputError(
-            f"{source}: the area spans {max_lon - min_lon:.1f} degrees of longitude; an area "
-            "crossing the antimeridian must be given with longitudes beyond 180 split into "
-            "two polygons or shifted consistently"
+            f"{source}: the area spans {max_lon - min_lon:.1f} degrees of longitude; a survey area "
+            "must span less than 180 degrees"
         )
 
 
@@ -239,7 +288,25 @@ def _ring_from_csv(text: str, path: Path) -> list[tuple[float, float]]:
 
 
 def area_to_geojson(area: Area) -> dict[str, Any]:
-    """The area as a GeoJSON geometry (lon, lat)."""
+    """The area as a GeoJSON geometry (lon, lat); an area crossing the antimeridian is split at
+    180 degrees into a MultiPolygon with longitudes in [-180, 180] (RFC 7946, section 3.1.9)."""
+    min_lon, _, max_lon, _ = area.bounds
+    if max_lon > 180.0 or min_lon < -180.0:
+        west = shapely.box(-360.0, -90.0, -180.0, 90.0)
+        middle = shapely.box(-180.0, -90.0, 180.0, 90.0)
+        east = shapely.box(180.0, -90.0, 360.0, 90.0)
+        parts = [
+            shapely.intersection(area, middle),
+            shapely.transform(shapely.intersection(area, east), lambda c: c - np.array([360.0, 0.0])),
+            shapely.transform(shapely.intersection(area, west), lambda c: c + np.array([360.0, 0.0])),
+        ]
+        polys = [
+            g
+            for part in parts
+            for g in shapely.get_parts(part)
+            if g.geom_type == "Polygon" and not g.is_empty
+        ]
+        return shapely.geometry.mapping(MultiPolygon(polys))  # type: ignore[no-any-return]
     return shapely.geometry.mapping(area)  # type: ignore[no-any-return]
 
 

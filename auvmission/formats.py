@@ -167,7 +167,8 @@ def _json_kind(value: Any) -> str:
         return "null"
     if isinstance(value, bool):
         return "true" if value else "false"
-    return {dict: "an object", list: "an array", str: "a string"}.get(type(value), repr(value))
+    names: dict[type, str] = {dict: "an object", list: "an array", str: "a string"}
+    return names.get(type(value), repr(value)[:20])
 
 
 def _item(where: str, *args: Any, **kwargs: Any) -> MissionItem:
@@ -276,11 +277,11 @@ def parse_waypoints(text: str, *, source: str = "mission") -> Mission:
         autocontinue = _wpl_int(fields[11], 11, where) != 0
         item = _item(where, command, frame, values[4], values[5], values[6], tuple(values[:4]), autocontinue)
         parsed.append((line_no, seq, item))
-    bad = [(line, seq, k) for k, (line, seq, _) in enumerate(parsed) if seq != k]
+    bad = [(number, seq, k) for k, (number, seq, _) in enumerate(parsed) if seq != k]
     if bad:
-        line, seq, k = bad[0]
+        first_line, seq, k = bad[0]
         warnings.warn(
-            f"{source}: line {line} has sequence number {seq} where {k} was expected "
+            f"{source}: line {first_line} has sequence number {seq} where {k} was expected "
             f"({len(bad)} such lines); the items are numbered in file order, as pymavlink and "
             "MAVProxy load them",
             AuvMissionWarning,

@@ -404,7 +404,7 @@ class Link:
         start = time.monotonic()
         requests = resends = 0
         notes = []
-        counts = {}
+        counts: dict[str, int] = {}
         for name, items in parts.items():
             self.mission_type = MISSION_TYPES[name]
             try:

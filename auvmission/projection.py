@@ -65,7 +65,14 @@ class Projection:
         centroid = area.centroid
         epsg = utm_epsg(centroid.x, centroid.y)
         min_lon, _, max_lon, _ = area.bounds
-        if utm_epsg(min_lon, centroid.y) != utm_epsg(max_lon, centroid.y):
+        if max_lon > 180.0 or min_lon < -180.0:
+            warnings.warn(
+                f"the area crosses the antimeridian (180 degrees); planning in EPSG:{epsg}, the UTM "
+                "zone of its centroid; positions are written with longitudes in [-180, 180]",
+                AuvMissionWarning,
+                stacklevel=2,
+            )
+        elif utm_epsg(min_lon, centroid.y) != utm_epsg(max_lon, centroid.y):
             warnings.warn(
                 f"the area spans several UTM zones; planning in EPSG:{epsg}, the zone of its "
                 "centroid (distortion grows away from that zone)",

@@ -2,6 +2,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import shapely
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from pyproj import Geod
@@ -48,3 +49,69 @@ def test_projected_distances_match_geodesic() -> None:
     grid = np.hypot(np.diff(x), np.diff(y))[0]
     _, _, geodesic = Geod(ellps="WGS84").inv(lon[0], lat[0], lon[1], lat[1])
     assert grid == pytest.approx(geodesic, rel=1e-3)
+
+
+# --- areas across the antimeridian (issue 10) --------------------------------------------------
+
+W, E, S, N = 179.997, -179.999, -17.002, -16.998  # about 420 m x 440 m off Fiji, across 180
+ANTIMERIDIAN_FORMS = {
+    "plain": {"type": "Polygon", "coordinates": [[[W, S], [E, S], [E, N], [W, N], [W, S]]]},
+    "rfc7946-split": {
+        "type": "MultiPolygon",
+        "coordinates": [
+            [[[W, S], [180.0, S], [180.0, N], [W, N], [W, S]]],
+            [[[-180.0, S], [E, S], [E, N], [-180.0, N], [-180.0, S]]],
+        ],
+    },
+    "shifted": {"type": "Polygon", "coordinates": [[[W, S], [E + 360, S], [E + 360, N], [W, N], [W, S]]]},
+    "shifted-west": {
+        "type": "Polygon",
+        "coordinates": [[[W - 360, S], [E, S], [E, N], [W - 360, N], [W - 360, S]]],
+    },
+}
+
+
+def test_antimeridian_areas_are_planned_in_the_zone_of_the_centroid(tmp_path) -> None:
+    import json
+
+    from click.testing import CliRunner
+
+    from auvmission.formats import read_mission
+    from cli.main import main
+
+    (tmp_path / "quick.toml").write_text("[optimizer]\ncell_m = [25.0, 2.0]\n")
+    reports = {}
+    for name, geometry in ANTIMERIDIAN_FORMS.items():
+        area = tmp_path / f"{name}.geojson"
+        area.write_text(json.dumps(geometry))
+        out = tmp_path / name
+        result = CliRunner().invoke(
+            main,
+            [
+                "plan",
+                str(area),
+                "--config",
+                str(tmp_path / "quick.toml"),
+                "--no-optimize",
+                "-o",
+                str(out),
+                "--json",
+            ],
+        )
+        assert result.exit_code == 0, (name, result.output)
+        assert "crosses the antimeridian" in result.stderr and "EPSG:32760" in result.stderr
+        reports[name] = json.loads(result.stdout)
+        lons = [it.lon_deg for it in read_mission(out / "mission.waypoints").all_items]
+        assert all(-180.0 <= lon <= 180.0 for lon in lons)
+        assert min(lons) < -179.9995 and max(lons) > 179.9975  # legs on both sides of 180
+        doc = json.loads((out / "mission.geojson").read_text())
+        area_feature = next(f for f in doc["features"] if f["properties"]["role"] == "area")
+        assert area_feature["geometry"]["type"] == "MultiPolygon"  # split at 180 as RFC 7946 asks
+    plain = reports["plain"]
+    area_m2 = Geod(ellps="WGS84").geometry_area_perimeter(shapely.box(-0.003, S, 0.001, N))[0]
+    assert abs(plain["area_m2"]) == pytest.approx(abs(area_m2), rel=2e-3)  # the same place, not 360 degrees
+    for name, rep in reports.items():
+        assert rep["crs"] == "EPSG:32760", name
+        assert rep["transects"] == plain["transects"] and rep["length_m"] == pytest.approx(
+            plain["length_m"], abs=0.01
+        )
