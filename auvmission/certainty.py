@@ -14,8 +14,11 @@ P(Z >= D_min) = 1 - P(every look misses). Three ways to combine looks:
     bivariate-normal rectangles (exact to about 1e-15). Three or more looks in one dive (the
     fallback): the pair with the largest union gives a lower bound on P(Z >= D_min) (reported:
     the map never overstates certainty) and each further look k can add at most
-    min(P(H_k, not H_a), P(H_k, not H_b), P(miss of the pair)); the sum is the stated error bound
-    ``max_error_bound``.
+    min(P(H_k, not H_a), P(H_k, not H_b), P(miss of the pair)); the sum is the cell's error bound.
+    Where that bound passes ``BOUND_TOLERANCE`` (large random-walk or LBL errors, sigma in the
+    kilometres, make it tens of percent) the cell is estimated by Monte Carlo instead, within
+    the interval the bound allows, and its error bound becomes ``MC_BOUND_SIGMAS`` standard errors
+    (a warning says how many cells); ``max_error_bound`` and ``mean_error_bound`` state the bound.
 ``monte-carlo``
     sampled error paths of the navigation model, the reference for the other two.
 """
@@ -74,6 +77,8 @@ class CertaintyMap:
     lines_v_m: NDArray[np.float64]
     certainty: float
     monte_carlo_stderr: NDArray[np.float64] | None = field(default=None, repr=False)
+    #: Cells of a correlated map estimated by Monte Carlo (their bound was too loose).
+    monte_carlo_cells: int = 0
 
     @property
     def mean(self) -> float:
@@ -123,6 +128,8 @@ class CertaintyMap:
             "min_ratio": self.min_ratio,
             "uncovered_ratio": self.uncovered_ratio,
             "max_error_bound": float(self.error_bound.max()) if len(self.error_bound) else 0.0,
+            "mean_error_bound": float(self.error_bound.mean()) if len(self.error_bound) else 0.0,
+            "monte_carlo_cells": int(self.monte_carlo_cells),
             "subareas": self.subareas(),
         }
 
@@ -542,12 +549,17 @@ def certainty_map(
     sigma = look_sigma_m(looks, model)
     covered = zero_error_covered(looks, ws.cells, intervals)
     stderr = None
+    mc_cells = 0
     if mode == "independent":
         prob = _independent(looks, hit_probability(looks, sigma, intervals), ws.cells)
         bound = np.zeros(ws.cells)
     elif mode == "correlated":
         p = hit_probability(looks, sigma, intervals)
         prob, bound = _correlated(looks, p, sigma, ws.cells, model, intervals, quad_nodes=quad_nodes)
+        if not quad_nodes:  # the full evaluation: no loose bound is left standing
+            rng = np.random.default_rng(config.optimizer.seed if seed is None else seed)
+            n = samples or config.requirements.monte_carlo_samples
+            prob, bound, mc_cells = _tighten_by_monte_carlo(looks, prob, bound, model, intervals, n, rng)
     elif mode == "monte-carlo":
         rng = np.random.default_rng(config.optimizer.seed if seed is None else seed)
         n = samples or config.requirements.monte_carlo_samples
@@ -564,7 +576,62 @@ def certainty_map(
         evaluation.lines_v_m,
         config.requirements.certainty,
         stderr,
+        mc_cells,
     )
+
+
+#: A correlated cell whose error bound passes this is estimated by Monte Carlo instead.
+BOUND_TOLERANCE = 1e-3
+#: The error bound of a cell estimated by Monte Carlo, in standard errors.
+MC_BOUND_SIGMAS = 4.0
+
+
+def _tighten_by_monte_carlo(
+    looks: Looks,
+    prob: NDArray[np.float64],
+    bound: NDArray[np.float64],
+    model: NavigationModel,
+    intervals: tuple[tuple[float, float], ...],
+    samples: int,
+    rng: np.random.Generator,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], int]:
+    """Cells whose bound passes :data:`BOUND_TOLERANCE`, estimated by Monte Carlo over their own
+    looks (the joint error of a subset of looks is sampled exactly), kept within
+    [lower bound, lower bound + bound]; their bound becomes MC_BOUND_SIGMAS standard errors."""
+    loose = np.flatnonzero(bound > BOUND_TOLERANCE)
+    if not len(loose):
+        return prob, bound, 0
+    index = np.full(len(prob), -1, np.int64)
+    index[loose] = np.arange(len(loose))
+    sel = index[looks.cell] >= 0
+    sub = Looks(
+        index[looks.cell[sel]],
+        looks.leg[sel],
+        looks.offset_m[sel],
+        looks.t_s[sel],
+        looks.tau_s[sel],
+        looks.dive[sel],
+        looks.normal[sel],
+    )
+    estimate, _ = _monte_carlo(sub, len(loose), model, intervals, samples, rng, None)
+    stderr = np.sqrt((estimate * (1.0 - estimate) + 1.0 / samples) / samples)
+    better = MC_BOUND_SIGMAS * stderr < bound[loose]
+    if not better.any():
+        return prob, bound, 0
+    cells, estimate, stderr = loose[better], estimate[better], stderr[better]
+    worst = float(bound[cells].max())
+    prob, bound = prob.copy(), bound.copy()
+    prob[cells] = np.clip(estimate, prob[cells], prob[cells] + bound[cells])
+    bound[cells] = MC_BOUND_SIGMAS * stderr
+    warnings.warn(
+        f"the correlated map's bound reaches {worst:.3g} on {len(cells)} cells (three or more looks "
+        "in one dive under random walk, LBL, non-parallel legs or a coarse quadrature); those cells "
+        f"are estimated by Monte Carlo ({samples} samples), each within {MC_BOUND_SIGMAS:g} standard "
+        f"errors (at most {float(bound[cells].max()):.3g})",
+        AuvMissionWarning,
+        stacklevel=3,
+    )
+    return prob, bound, len(cells)
 
 
 def evaluate_mission(

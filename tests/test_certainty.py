@@ -10,6 +10,7 @@ from shapely.geometry import box
 from auvmission.bvn import bvn_cdf, bvn_rectangle
 from auvmission.certainty import certainty_map, prepare
 from auvmission.config import MissionConfig
+from auvmission.errors import AuvMissionWarning
 from auvmission.items import Mission, build_mission
 from auvmission.projection import Projection
 from auvmission.sensor import Lrc
@@ -188,3 +189,40 @@ def test_a_map_past_the_look_budget_is_coarsened_with_a_warning(monkeypatch: pyt
     assert coarse.workspace.cell_m[0] > full.workspace.cell_m[0]
     m_full, m_coarse = certainty_map(full, cfg), certainty_map(coarse, cfg)
     assert m_coarse.mean == pytest.approx(m_full.mean, abs=0.02)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    "navigation",
+    [
+        {"drift_sigma_mps": 0.0, "random_walk_m2ps": 500.0},  # sigma 1.2 km at the end
+        {"model": "lbl", "lbl_sigma_m": 1500.0, "correlation_time_s": 600.0},
+    ],
+    ids=["random-walk-km", "lbl-km"],
+)
+def test_correlated_bound_holds_against_replay_with_sigma_in_kilometres(
+    navigation: dict, reference_area, reference_config
+) -> None:
+    """The uniform reference plan without surfacings, with errors of kilometres: the pairwise
+    bound alone would be 12-21 % wide (the map said 10.7 % where replay finds 27 %); the cells it
+    leaves loose are estimated by Monte Carlo, and the map's mean lies within its stated mean
+    bound (plus the replay's own noise) of the replay's mean."""
+    from auvmission.area import read_area
+    from auvmission.config import load_config
+    from auvmission.plan import initial_plan
+    from auvmission.replay import replay_mission
+
+    cfg = load_config(reference_config).replace("optimizer", cell_m=(25.0, 5.0))
+    cfg = cfg.replace("navigation", max_sigma_m=100_000.0, **navigation)
+    area = read_area(reference_area)
+    mission = initial_plan(area, cfg).mission()
+    replay = replay_mission(mission, area, cfg, runs=3000, seed=11, workers=1)
+    with pytest.warns(AuvMissionWarning, match="estimated by Monte Carlo"):
+        cmap = certainty_map(replay.evaluation, cfg, observations="correlated")
+    assert cmap.monte_carlo_cells > 0 and cmap.error_bound.max() < 0.05
+    noise = 4.0 * replay.detected_fraction.std() / np.sqrt(replay.runs)  # runs are independent
+    assert abs(cmap.mean - replay.mean) <= cmap.error_bound.mean() + noise
+    assert abs(cmap.mean - replay.mean) < 0.02  # and the bound is worth stating
+    below = replay.probability - cmap.probability
+    stderr = np.sqrt((replay.probability * (1 - replay.probability) + 1 / replay.runs) / replay.runs)
+    assert np.mean(np.abs(below) > cmap.error_bound + 4 * stderr) < 0.01
