@@ -15,7 +15,7 @@ P(Z >= D_min) = 1 - P(every look misses). Three ways to combine looks:
     fallback): the pair with the largest union gives a lower bound on P(Z >= D_min) (reported:
     the map never overstates certainty) and each further look k can add at most
     min(P(H_k, not H_a), P(H_k, not H_b), P(miss of the pair)); the sum is the cell's error bound.
-    Where that bound passes ``BOUND_TOLERANCE`` (large random-walk or LBL errors, sigma in the
+    Where that bound passes ``BOUND_TOLERANCE`` (1 %; large random-walk or LBL errors, sigma in the
     kilometres, make it tens of percent) the cell is estimated by Monte Carlo instead, within
     the interval the bound allows, and its error bound becomes ``MC_BOUND_SIGMAS`` standard errors
     (a warning says how many cells); ``max_error_bound`` and ``mean_error_bound`` state the bound.
@@ -580,8 +580,9 @@ def certainty_map(
     )
 
 
-#: A correlated cell whose error bound passes this is estimated by Monte Carlo instead.
-BOUND_TOLERANCE = 1e-3
+#: A correlated cell whose error bound passes this is estimated by Monte Carlo instead, when that
+#: at least halves its bound.
+BOUND_TOLERANCE = 1e-2
 #: The error bound of a cell estimated by Monte Carlo, in standard errors.
 MC_BOUND_SIGMAS = 4.0
 
@@ -597,7 +598,8 @@ def _tighten_by_monte_carlo(
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], int]:
     """Cells whose bound passes :data:`BOUND_TOLERANCE`, estimated by Monte Carlo over their own
     looks (the joint error of a subset of looks is sampled exactly), kept within
-    [lower bound, lower bound + bound]; their bound becomes MC_BOUND_SIGMAS standard errors."""
+    [lower bound, lower bound + bound]; their bound becomes MC_BOUND_SIGMAS standard errors (only
+    where that at least halves it)."""
     loose = np.flatnonzero(bound > BOUND_TOLERANCE)
     if not len(loose):
         return prob, bound, 0
@@ -615,7 +617,7 @@ def _tighten_by_monte_carlo(
     )
     estimate, _ = _monte_carlo(sub, len(loose), model, intervals, samples, rng, None)
     stderr = np.sqrt((estimate * (1.0 - estimate) + 1.0 / samples) / samples)
-    better = MC_BOUND_SIGMAS * stderr < bound[loose]
+    better = MC_BOUND_SIGMAS * stderr < 0.5 * bound[loose]
     if not better.any():
         return prob, bound, 0
     cells, estimate, stderr = loose[better], estimate[better], stderr[better]
