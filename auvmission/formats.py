@@ -120,8 +120,10 @@ def atomic_write_bytes(path: str | Path, data: bytes) -> None:
 
 # --- field checks --------------------------------------------------------------------------
 
-_INT = re.compile(r"[+-]?\d{1,10}")
-_FLOAT = re.compile(r"[+-]?(\d{1,400}(\.\d{0,400})?|\.\d{1,400})([eE][+-]?\d{1,4})?|[+-]?nan", re.IGNORECASE)
+_INT = re.compile(r"[+-]?[0-9]{1,10}")
+_FLOAT = re.compile(
+    r"[+-]?([0-9]{1,400}(\.[0-9]{0,400})?|\.[0-9]{1,400})([eE][+-]?[0-9]{1,4})?|[+-]?nan", re.IGNORECASE
+)
 
 #: (name, lowest, highest) of the WPL integer fields.
 _WPL_INTS = {0: ("seq", 0, 65535), 1: ("current", 0, 255), 2: ("frame", 0, 255), 3: ("command", 0, 65535)}
@@ -150,6 +152,8 @@ def _json_number(value: Any, name: str, where: str, *, allow_null: bool = False)
         return math.nan
     if isinstance(value, bool) or not isinstance(value, int | float):
         raise InputError(f"{where}: {name} must be a number, not {_json_kind(value)}")
+    if isinstance(value, int) and abs(value) > 1e300:
+        raise InputError(f"{where}: {name} is too large")
     if not math.isfinite(value):
         raise InputError(f"{where}: {name} must be finite")
     return float(value)
@@ -456,7 +460,7 @@ def _plan_items(entries: Any, where: str, out: list[tuple[MissionItem, int | Non
             out.append((item, jump, here))
         elif kind == "ComplexItem":
             complex_type = entry.get("complexItemType")
-            if complex_type in COMPLEX_ITEM_VERSIONS:
+            if isinstance(complex_type, str) and complex_type in COMPLEX_ITEM_VERSIONS:
                 lo, hi = COMPLEX_ITEM_VERSIONS[complex_type]
                 version = entry.get("version")
                 if (
@@ -661,7 +665,11 @@ def parse_geojson_mission(text: str, *, source: str = "mission") -> Mission:
     groups: dict[str, list[tuple[int, MissionItem]]] = {"item": [], "fence": [], "rally": []}
     for feature in features:
         props = feature.get("properties") if isinstance(feature, dict) else None
-        if not isinstance(props, dict) or props.get("role") not in groups:
+        if (
+            not isinstance(props, dict)
+            or not isinstance(props.get("role"), str)
+            or props["role"] not in groups
+        ):
             continue
         where = f"{source}, {props['role']} feature {len(groups[props['role']]) + 1}"
         params = props.get("params")

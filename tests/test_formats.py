@@ -4,9 +4,12 @@ import json
 import math
 import os
 import stat
+import warnings
 from pathlib import Path
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from pymavlink import mavwp
 
 from auvmission.area import read_area
@@ -16,6 +19,7 @@ from auvmission.formats import (
     ConversionLoss,
     atomic_write_bytes,
     mission_differences,
+    parse_geojson_mission,
     parse_plan,
     parse_waypoints,
     plan_text,
@@ -383,3 +387,53 @@ def test_files_get_the_mode_of_a_normal_file(mission, tmp_path: Path) -> None:
     assert stat.S_IMODE((tmp_path / "b.bin").stat().st_mode) == 0o640
     write_mission(tmp_path / "n.plan", mission, cruise_speed_mps=1.0)
     assert stat.S_IMODE((tmp_path / "n.plan").stat().st_mode) == 0o666 & ~old
+
+
+# --- robustness: any text gives a mission or one InputError ---------------------------------
+
+_json_values = st.recursive(
+    st.none() | st.booleans() | st.integers() | st.floats(allow_nan=False) | st.text(max_size=8),
+    lambda inner: st.lists(inner, max_size=8) | st.dictionaries(st.text(max_size=12), inner, max_size=8),
+    max_leaves=40,
+)
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    lines=st.lists(
+        st.lists(
+            st.sampled_from(
+                ["0", "1", "3", "16", "5001", "5100", "nan", "inf", "1e999", "-0.5", "41.2", "x", ""]
+            ),
+            min_size=10,
+            max_size=13,
+        ).map("\t".join),
+        max_size=6,
+    )
+)
+def test_any_wpl_text_reads_or_fails_in_one_input_error(lines: list[str]) -> None:
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", AuvMissionWarning)  # renumbering
+        try:
+            parse_waypoints("\n".join(["QGC WPL 110", *lines]))
+        except InputError as exc:
+            assert "\n" not in str(exc)
+
+
+@settings(max_examples=300, deadline=None)
+@given(mission=_json_values, fence=_json_values, rally=_json_values, item=_json_values)
+def test_any_plan_json_reads_or_fails_in_one_input_error(mission, fence, rally, item) -> None:
+    base = json.loads(_plan([_simple()]))
+    for doc in (
+        {**base, "mission": mission},
+        {**base, "geoFence": fence, "rallyPoints": rally},
+        {**base, "mission": {**base["mission"], "items": [item]}},
+        {"type": "FeatureCollection", "features": [{"type": "Feature", "properties": item}]},
+    ):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", AuvMissionWarning)
+            for parse in (parse_plan, parse_geojson_mission):
+                try:
+                    parse(json.dumps(doc))
+                except InputError as exc:
+                    assert "\n" not in str(exc)
