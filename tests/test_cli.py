@@ -411,3 +411,17 @@ def test_invalid_plan_versions_are_one_line_errors(change, message, tmp_path: Pa
         result = CliRunner().invoke(main, [args[0], str(path), *args[1:]])
         assert result.exit_code == 1 and "is not supported (QGroundControl reads" in result.output
         assert len(result.output.strip().splitlines()) == 1 and "Traceback" not in result.output
+
+
+@pytest.mark.parametrize("verb", ["evaluate", "replay"])
+def test_evaluate_and_replay_refuse_frame_10_without_a_seabed(
+    verb: str, reference_area: Path, tmp_path: Path
+) -> None:
+    path = _plan_file(
+        tmp_path / "terrain.plan",
+        [_wp(41.2035, -8.7633, 5.0, 10, 1), _wp(41.2075, -8.7633, 5.0, 10, 2)],
+        home=[41.2030, -8.7633, 0.0],
+    )
+    result = CliRunner().invoke(main, [verb, str(path), "--area", str(reference_area)])
+    assert result.exit_code == 1 and "its depth needs the seabed" in result.output
+    assert len(result.output.strip().splitlines()) == 1
