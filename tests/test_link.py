@@ -455,3 +455,22 @@ def test_fence_and_rally_go_as_their_own_mission_types(tmp_path: Path) -> None:
         assert (len(back.fence), len(back.rally), back.items) == (5, 2, ())
     finally:
         vehicle.stop()
+
+
+def test_mavsdk_receives_fence_and_rally_as_their_own_mission_types(tmp_path: Path) -> None:
+    port = free_port()
+    src = _fenced_plan(tmp_path / "fenced.plan")
+    with mavsdk_vehicle(f"udpin://0.0.0.0:{port}") as vehicle:
+        up = CliRunner().invoke(
+            main, ["upload", str(src), "--connect", f"udpout:127.0.0.1:{port}", "--verify", "--json"]
+        )
+        assert up.exit_code == 0, up.output
+        assert json.loads(up.stdout)["by_type"] == {"mission": 12, "fence": 5, "rally": 2}
+        assert wait_for(lambda: len(vehicle.received) == 3)
+    plans = [plan.mission_items for _, plan in vehicle.received]
+    assert [len(p) for p in plans] == [12, 5, 2]
+    assert {it.mission_type for it in plans[1]} == {mav.MAV_MISSION_TYPE_FENCE}
+    assert {it.mission_type for it in plans[2]} == {mav.MAV_MISSION_TYPE_RALLY}
+    assert [it.command for it in plans[1]] == [5001] * 4 + [5004]
+    assert plans[1][0].x == round(41.20 * 1e7) and plans[1][4].param1 == 25.0
+    assert plans[2][1].y == round(-8.7590 * 1e7)
