@@ -400,8 +400,13 @@ def test_convert_refuses_to_lose_a_fence_unless_told(tmp_path: Path) -> None:
     [
         ('"version": 1}', '"version": 42}'),
         ('"version": 2}, "rallyPoints"', '"version": 7}, "rallyPoints"'),
+        (
+            '"items": []',
+            '"items": [{"type": "ComplexItem", "complexItemType": "survey", "version": 9, '
+            '"TransectStyleComplexItem": {"Items": []}}]',
+        ),
     ],
-    ids=["plan-42", "mission-7"],
+    ids=["plan-42", "mission-7", "survey-9"],
 )
 def test_invalid_plan_versions_are_one_line_errors(change, message, tmp_path: Path) -> None:
     path = _plan_file(tmp_path / "v.plan", [], home=[41.2, -8.7, 0])
@@ -409,7 +414,7 @@ def test_invalid_plan_versions_are_one_line_errors(change, message, tmp_path: Pa
     for verb in (["info"], ["convert", "OUT"]):
         args = [str(tmp_path / "o.waypoints") if a == "OUT" else a for a in verb]
         result = CliRunner().invoke(main, [args[0], str(path), *args[1:]])
-        assert result.exit_code == 1 and "is not supported (QGroundControl reads" in result.output
+        assert result.exit_code == 1 and "not supported (QGroundControl reads" in result.output
         assert len(result.output.strip().splitlines()) == 1 and "Traceback" not in result.output
 
 

@@ -237,6 +237,14 @@ def test_fence_and_rally_files_keep_their_type(tmp_path: Path) -> None:
     write_mission(back, read_mission(plan), cruise_speed_mps=1.0)
     assert mission_differences(fence, read_mission(back)) == []
     assert all(line.split("\t")[3] in ("5001", "5003", "5004") for line in back.read_text().splitlines()[1:])
+    # rally: .txt -> .plan rallyPoints -> .txt
+    rally_plan = tmp_path / "rally.plan"
+    write_mission(rally_plan, rally, cruise_speed_mps=1.0)
+    assert len(json.loads(rally_plan.read_text())["rallyPoints"]["points"]) == 2
+    rally_back = tmp_path / "rally.txt"
+    write_mission(rally_back, read_mission(rally_plan), cruise_speed_mps=1.0)
+    assert mission_differences(rally, read_mission(rally_back)) == []
+    assert rally_back.read_text() == waypoints_text(rally)
 
 
 def test_a_plan_with_two_fence_polygons_and_rally_points_survives_conversion(tmp_path: Path) -> None:
