@@ -107,8 +107,19 @@ COMMAND_NAMES = {
 
 
 def command_name(command: int) -> str:
-    """A readable name of a MAV_CMD number."""
-    return COMMAND_NAMES.get(command, f"MAV_CMD {command}")
+    """A readable name of a MAV_CMD number (pymavlink's MAV_CMD enum for the ones not listed).
+
+    >>> command_name(16), command_name(203), command_name(65000)
+    ('NAV_WAYPOINT', 'DO_DIGICAM_CONTROL', 'MAV_CMD 65000')
+    """
+    if command in COMMAND_NAMES:
+        return COMMAND_NAMES[command]
+    from pymavlink.dialects.v20 import ardupilotmega  # the dialect alone: no wire protocol chosen
+
+    entry = ardupilotmega.enums["MAV_CMD"].get(command)
+    if entry is None or entry.name.endswith("ENUM_END"):
+        return f"MAV_CMD {command}"
+    return str(entry.name).removeprefix("MAV_CMD_")
 
 
 @dataclass(frozen=True, slots=True)

@@ -395,7 +395,7 @@ def test_a_half_in_mission_frame_cannot_be_sent_unchanged() -> None:
         InputError, match=r"x \(param5\) = 1.5: MISSION_ITEM_INT carries it as a whole number"
     ):
         wire_xy(mission.items[0])
-    with pytest.raises(InputError, match=r"^mission item 1: MAV_CMD 203 in MAV_FRAME_MISSION"):
+    with pytest.raises(InputError, match=r"^mission item 1: DO_DIGICAM_CONTROL in MAV_FRAME_MISSION"):
         sendable_parts(mission)
 
 
