@@ -284,6 +284,13 @@ def parse_waypoints(text: str, *, source: str = "mission") -> Mission:
     bad = [(number, seq, k) for k, (number, seq, _) in enumerate(parsed) if seq != k]
     if bad:
         first_line, seq, k = bad[0]
+        jump = next((number for number, _, it in parsed if it.command == DO_JUMP), None)
+        if jump is not None:
+            raise InputError(
+                f"{source}: line {first_line} has sequence number {seq} where {k} was expected, and the "
+                f"DO_JUMP of line {jump} names its target by sequence number: renumbering would change "
+                "where it jumps; number the items 0, 1, 2, ... in file order"
+            )
         warnings.warn(
             f"{source}: line {first_line} has sequence number {seq} where {k} was expected "
             f"({len(bad)} such lines); the items are numbered in file order, as pymavlink and "

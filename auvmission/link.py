@@ -704,6 +704,8 @@ def compare_items(sent: list[MissionItem], downloaded: list[MissionItem], *, ski
     """Differences between items sent and items a vehicle returned, as the vehicle means them:
     x/y as carried by MISSION_ITEM_INT (degrees to 1e-7, MAV_FRAME_MISSION whole numbers),
     params and altitude to float32 precision, NaN equal to NaN."""
+    if skip_first and not sent and len(downloaded) == 1:
+        return []  # an empty mission sent: ArduPilot holds its own home alone
     if len(downloaded) != len(sent):
         return [f"the vehicle holds {len(downloaded)} items, {len(sent)} were sent"]
     problems = []

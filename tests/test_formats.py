@@ -207,6 +207,14 @@ def test_repeated_sequence_numbers_are_renumbered_with_a_warning() -> None:
     assert len(mission.items) == 4
 
 
+def test_renumbering_is_refused_when_a_do_jump_names_a_sequence_number() -> None:
+    text = ARDUPILOT_TXT.replace("\n3\t0\t3\t16", "\n2\t0\t3\t16").replace(
+        "\n4\t0\t3\t20\t0.000000\t0.000000", "\n4\t0\t2\t177\t2.000000\t1.000000"
+    )
+    with pytest.raises(InputError, match=r"line 8 has sequence number 2 .* DO_JUMP of line 9"):
+        parse_waypoints(text)
+
+
 @pytest.mark.parametrize(
     ("text", "items"),
     [("QGC WPL 110\n", 0), ("QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t41.2\t-8.7\t0\t1\n", 1)],

@@ -474,3 +474,24 @@ def test_mavsdk_receives_fence_and_rally_as_their_own_mission_types(tmp_path: Pa
     assert [it.command for it in plans[1]] == [5001] * 4 + [5004]
     assert plans[1][0].x == round(41.20 * 1e7) and plans[1][4].param1 == 25.0
     assert plans[2][1].y == round(-8.7590 * 1e7)
+
+
+@pytest.mark.parametrize("vehicle_kind", ["mavsdk", "ardupilot-like"])
+def test_a_header_only_file_uploads_an_empty_mission(vehicle_kind: str, tmp_path: Path) -> None:
+    src = tmp_path / "empty.txt"
+    src.write_text("QGC WPL 110\n")
+    port = free_port()
+    args = ["upload", str(src), "--connect", f"udpout:127.0.0.1:{port}", "--verify", "--json"]
+    if vehicle_kind == "mavsdk":
+        with mavsdk_vehicle(f"udpin://0.0.0.0:{port}"):
+            result = CliRunner().invoke(main, args)
+    else:
+        vehicle = ArduLikeVehicle(port)
+        vehicle.start()
+        try:
+            result = CliRunner().invoke(main, args)
+        finally:
+            vehicle.stop()
+        assert len(vehicle.stored) == 1  # its own home alone
+    assert result.exit_code == 0, result.output
+    assert json.loads(result.stdout)["by_type"] == {"mission": 0}
