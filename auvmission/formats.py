@@ -245,7 +245,8 @@ def waypoints_text(mission: Mission) -> str:
         raise ConversionLoss(
             "a QGC WPL file holds one mission type, and this mission holds "
             + " and ".join(kinds)
-            + ": write a .plan or .geojson, or drop the fence and rally points (--drop-fence, --drop-rally)"
+            + ": write a .plan or .geojson, or leave the fence and rally points out (convert --drop-fence, "
+            "--drop-rally; download --only)"
         )
     if mission.fence:
         return "\n".join(_wpl_lines(mission.fence, home_first=False)) + "\n"
