@@ -1,6 +1,6 @@
 """``python -m auvmission``: the command line."""
 
-from cli.main import main
+from cli import run
 
 if __name__ == "__main__":
-    main()
+    run()

@@ -60,6 +60,10 @@ MAX_SEARCH_M = 5000.0
 
 Progress = Callable[[int, int], None]
 
+#: Most samples of the ``monte-carlo`` model: a per-cell standard error of at most 0.0016; the
+#: exact ``correlated`` model is there for more precision. More is refused, not run for days.
+MAX_MONTE_CARLO_SAMPLES = 100_000
+
 
 @dataclass(frozen=True)
 class CertaintyMap:
@@ -550,6 +554,12 @@ def certainty_map(
     elif mode == "monte-carlo":
         rng = np.random.default_rng(config.optimizer.seed if seed is None else seed)
         n = samples or config.requirements.monte_carlo_samples
+        if n > MAX_MONTE_CARLO_SAMPLES:
+            where = "samples" if samples else "[requirements] monte_carlo_samples"
+            raise InputError(
+                f"{where} = {n} is more than the limit of {MAX_MONTE_CARLO_SAMPLES:,} Monte Carlo samples "
+                "(a per-cell standard error below 0.0016; the exact correlated model needs none)"
+            )
         prob, stderr = _monte_carlo(looks, ws.cells, model, intervals, n, rng, progress)
         bound = stderr
     else:

@@ -21,3 +21,8 @@ class InfeasibleMissionError(AuvMissionError):
 
 class LinkError(AuvMissionError):
     """The MAVLink link failed: vehicle not heard, link lost, or mission rejected."""
+
+
+class OutputError(AuvMissionError):
+    """An output could not be written (permissions, read-only or full disk, a bad path); the
+    message names the path and the reason, and says what the destination now holds."""

@@ -6,8 +6,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import tempfile
 from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
@@ -20,41 +18,21 @@ from auvmission.items import (
     Mission,
     MissionItem,
 )
+from auvmission.outputs import write_file
 
 MISSION_SUFFIXES = (".waypoints", ".plan", ".geojson")
 WPL_HEADER = "QGC WPL 110"
 
 
 def atomic_write_text(path: str | Path, text: str) -> None:
-    """Write a text file so that it is either complete or absent (temp file + rename)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as handle:
-            handle.write(text)
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    """Write a text file (UTF-8, ``\\n`` line ends) so that it is either complete or as it was;
+    see :func:`auvmission.outputs.write_file` (errors are :class:`~auvmission.errors.OutputError`)."""
+    write_file(path, text)
 
 
 def atomic_write_bytes(path: str | Path, data: bytes) -> None:
     """Binary counterpart of :func:`atomic_write_text`."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as handle:
-            handle.write(data)
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    write_file(path, data)
 
 
 def _num(value: float) -> str:

@@ -21,6 +21,7 @@ mission sent.
 
 from __future__ import annotations
 
+import math
 import os
 import re
 import statistics
@@ -57,6 +58,13 @@ MISSION_TYPE = mav.MAV_MISSION_TYPE_MISSION
 
 Progress = Callable[[int, int], None]
 
+#: MAVLink counts mission items (and numbers them) in 16 bits: home included, at most this many.
+MAX_ITEMS = 65535
+#: Longest wait for the vehicle's heartbeat that is accepted (a day); longer is surely a typo.
+MAX_WAIT_S = 86400.0
+#: Fastest serial rate accepted (bits per second).
+MAX_BAUD = 10_000_000
+
 _RESULT_NAMES = {k: v.name.removeprefix("MAV_MISSION_") for k, v in mav.enums["MAV_MISSION_RESULT"].items()}
 _PARAM_NAMES = {
     6: "param1",
@@ -69,6 +77,58 @@ _PARAM_NAMES = {
 }
 
 
+def os_reason(exc: BaseException) -> str:
+    """An error's cause in words, without its number (``[Errno 111] Connection refused`` ->
+    ``connection refused``)."""
+    text = getattr(exc, "strerror", None) or re.sub(r"\[(Errno|WinError) -?\d+\]\s*", "", str(exc))
+    text = re.sub(r"\(-?\d+, '([^']*)'\)", r"\1", text)  # pyserial's "(25, 'Inappropriate ioctl')"
+    return text[:1].lower() + text[1:] if text else type(exc).__name__
+
+
+def check_baud(baud: object, *, where: str = "baud rate") -> int:
+    """A serial baud rate: a whole number of bits per second in 1 to :data:`MAX_BAUD`."""
+    if isinstance(baud, str):
+        if not re.fullmatch(r"\s*\d+\s*", baud):
+            raise InputError(f"{where} {baud!r} is not a number: use a rate such as 57600 or 115200")
+        baud = int(baud)
+    if isinstance(baud, bool) or not isinstance(baud, int) or not 1 <= baud <= MAX_BAUD:
+        raise InputError(f"{where} {baud!r} is not valid: use a rate such as 57600 or 115200")
+    return baud
+
+
+def check_wait(wait_s: float) -> float:
+    """A heartbeat wait: a finite number of seconds in (0, :data:`MAX_WAIT_S`]."""
+    if not (isinstance(wait_s, int | float) and math.isfinite(wait_s) and 0 < wait_s <= MAX_WAIT_S):
+        raise InputError(
+            f"the wait for the vehicle's heartbeat, {wait_s!r} s, must be a finite number of seconds "
+            f"> 0 and at most {MAX_WAIT_S:g}"
+        )
+    return float(wait_s)
+
+
+def check_mission(mission: Mission) -> None:
+    """Refuse, before anything is sent, a mission that MAVLink cannot carry: more than
+    :data:`MAX_ITEMS` items, or an item whose numbers do not fit MISSION_ITEM_INT."""
+    items = mission.all_items
+    if len(items) > MAX_ITEMS:
+        raise InputError(
+            f"the mission has {len(items):,} items (home included); MAVLink counts mission items in "
+            f"16 bits, at most {MAX_ITEMS:,}: split it into several missions"
+        )
+    for seq, item in enumerate(items):
+        if not 0 <= item.command <= 65535 or not 0 <= item.frame <= 255:
+            raise InputError(
+                f"item {seq}: command {item.command} or frame {item.frame} does not fit MAVLink "
+                "(command 0-65535, frame 0-255)"
+            )
+        for name, value in (("latitude", item.lat_deg), ("longitude", item.lon_deg)):
+            if not (math.isfinite(value) and abs(round(value * 1e7)) < 2**31):
+                raise InputError(
+                    f"item {seq} ({command_name(item.command)}): {name} {value!r} does not fit "
+                    "MISSION_ITEM_INT (degrees x 1e7 in 32 bits)"
+                )
+
+
 def parse_url(url: str, *, baud: int = 57600) -> tuple[str, dict[str, object]]:
     """The pymavlink device string and keywords for a connection string (see the module doc)."""
     url = url.strip()
@@ -79,12 +139,13 @@ def parse_url(url: str, *, baud: int = 57600) -> tuple[str, dict[str, object]]:
             raise InputError(f"connection {url!r}: port {port} is not in 1-65535")
         kind = {"udp": "udpout"}.get(kind, kind)
         return f"{kind}:{host or '0.0.0.0'}:{port}", {}
-    m = re.fullmatch(r"serial:(.+?)(?::(\d+))?", url)
+    m = re.fullmatch(r"serial:([^:]+)(?::([^:]*))?", url)
     if m:
         device, rate = m.groups()
-        return device, {"baud": int(rate) if rate else baud}
-    if url.startswith("/dev/") or re.fullmatch(r"COM\d+", url, re.IGNORECASE):
-        return url, {"baud": baud}
+        where = f"connection {url!r}: baud rate"
+        return device, {"baud": check_baud(rate, where=where) if rate is not None else check_baud(baud)}
+    if (url.startswith("/dev/") and ":" not in url) or re.fullmatch(r"COM\d+", url, re.IGNORECASE):
+        return url, {"baud": check_baud(baud)}
     raise InputError(
         f"connection {url!r} is not valid: use udpin:HOST:PORT, udpout:HOST:PORT, tcp:HOST:PORT, "
         "serial:DEVICE[:BAUD] or a serial device path"
@@ -219,13 +280,13 @@ class Link:
                     mav.MAV_TYPE_GCS, mav.MAV_AUTOPILOT_INVALID, 0, 0, mav.MAV_STATE_ACTIVE
                 )
             except OSError as exc:
-                raise LinkError(f"cannot send on {self.url}: {exc}") from None
+                raise LinkError(f"cannot send on {self.url}: {os_reason(exc)}") from None
 
     def _send(self, name: str, *args: object) -> None:
         try:
             getattr(self.mav, f"{name}_send")(*args)
         except OSError as exc:
-            raise LinkError(f"cannot send on {self.url}: {exc}") from None
+            raise LinkError(f"cannot send on {self.url}: {os_reason(exc)}") from None
 
     def _recv(self, types: list[str], timeout_s: float) -> object | None:
         """The next message of one of ``types`` from the vehicle, or ``None`` after the timeout."""
@@ -238,7 +299,7 @@ class Link:
             try:
                 msg = self.conn.recv_match(type=types, blocking=True, timeout=min(left, 0.2))  # type: ignore[attr-defined]
             except (OSError, ConnectionError) as exc:
-                raise LinkError(f"the link {self.url} failed: {exc}") from None
+                raise LinkError(f"the link {self.url} failed: {os_reason(exc)}") from None
             if msg is None:
                 continue
             if self.vehicle is not None:
@@ -260,6 +321,7 @@ class Link:
     ) -> Vehicle:
         """Send GCS heartbeats until a vehicle's heartbeat arrives; choose the target (the first
         autopilot heard unless ``system``/``component`` say which)."""
+        check_wait(timeout_s)
         deadline = time.monotonic() + timeout_s
         self._heartbeat(force=True)
         while time.monotonic() < deadline:
@@ -341,6 +403,7 @@ class Link:
         item is sent. The transfer is abandoned after ``retries`` x ``timeout_s`` without a new
         item requested.
         """
+        check_mission(mission)
         v = self._target()
         items = mission.all_items
         count = len(items)
@@ -602,7 +665,7 @@ def connect(
             device, source_system=GCS_SYSTEM, source_component=GCS_COMPONENT, autoreconnect=False, **kwargs
         )
     except Exception as exc:  # pymavlink raises OSError, serial.SerialException, socket errors
-        raise LinkError(f"cannot open {url}: {exc}") from None
+        raise LinkError(f"cannot open {url}: {os_reason(exc)}") from None
     if signing_key is not None:
         conn.setup_signing(signing_key, sign_outgoing=True)
     return Link(conn, url, timeout_s=timeout_s, retries=retries)

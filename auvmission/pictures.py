@@ -1,28 +1,51 @@
 """Pictures and grids of a certainty map: PNG (like the paper's figures 4, 6 and 7) and an ESRI
-ASCII grid with its ``.prj``, which QGIS opens in the plan's CRS."""
+ASCII grid with its ``.prj``, which QGIS opens in the plan's CRS.
+
+Each function returns the file's contents; :mod:`auvmission.outputs` writes them. Matplotlib
+draws with SIGINT and SIGTERM held back (its compiled code turns an interrupt into a
+``RuntimeError``); an interrupt is delivered when the picture is done.
+"""
 
 from __future__ import annotations
 
+import functools
 import io
-from pathlib import Path
-from typing import Any
+from collections.abc import Callable
+from typing import Any, TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
 from pyproj import CRS
 
 from auvmission.certainty import CertaintyMap
-from auvmission.formats import atomic_write_bytes, atomic_write_text
+from auvmission.outputs import deliver, signals_held
+
+F = TypeVar("F", bound=Callable[..., Any])
 
 
-def _save_png(fig: Any, path: str | Path) -> None:
-    """Write a figure as PNG atomically and release it."""
+def _interrupts_held(func: F) -> F:
+    """Run ``func`` with SIGINT/SIGTERM held back; deliver one that arrived afterwards."""
+
+    @functools.wraps(func)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        with signals_held() as caught:
+            result = func(*args, **kwargs)
+        deliver(caught)
+        return result
+
+    return wrapper  # type: ignore[return-value]
+
+
+def _png(fig: Any) -> bytes:
+    """A figure as PNG bytes (the figure is released)."""
     import matplotlib.pyplot as plt
 
-    buffer = io.BytesIO()
-    fig.savefig(buffer, format="png", bbox_inches="tight")
-    plt.close(fig)
-    atomic_write_bytes(path, buffer.getvalue())
+    try:
+        buffer = io.BytesIO()
+        fig.savefig(buffer, format="png", bbox_inches="tight")
+        return buffer.getvalue()
+    finally:
+        plt.close(fig)
 
 
 def _grid(cmap: CertaintyMap, values: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -33,8 +56,9 @@ def _grid(cmap: CertaintyMap, values: NDArray[np.float64]) -> NDArray[np.float64
     return grid
 
 
-def certainty_png(path: str | Path, cmap: CertaintyMap, *, title: str = "") -> None:
-    """P(Z >= D_min) in the track frame: yellow where the certainty C is met."""
+@_interrupts_held
+def certainty_png(cmap: CertaintyMap, *, title: str = "") -> bytes:
+    """P(Z >= D_min) in the track frame, as PNG: yellow where the certainty C is met."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -68,18 +92,19 @@ def certainty_png(path: str | Path, cmap: CertaintyMap, *, title: str = "") -> N
     ax.set_xlabel("cross-track (m)")
     ax.set_ylabel("along-track (m)")
     ax.set_title(title or f"{cmap.observations}: mean {cmap.mean:.2%}, MinRatio {cmap.min_ratio:.2%}")
-    _save_png(fig, path)
+    return _png(fig)
 
 
+@_interrupts_held
 def sigma_png(
-    path: str | Path,
     t_s: NDArray[np.float64],
     sigma_m: NDArray[np.float64],
     fixes_s: NDArray[np.float64],
     *,
     max_sigma_m: float,
-) -> None:
-    """Localisation error along the mission with the surfacings (like the paper's figure 7)."""
+) -> bytes:
+    """Localisation error along the mission with the surfacings, as PNG (like the paper's
+    figure 7)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -94,11 +119,11 @@ def sigma_png(
     ax.set_ylabel("1-sigma position error (m)")
     ax.set_title(f"mean {sigma_m.mean():.2f} m, {len(fixes_s) - 1} surfacings")
     ax.legend(loc="upper left")
-    _save_png(fig, path)
+    return _png(fig)
 
 
-def write_ascii_grid(path: str | Path, cmap: CertaintyMap, crs: str) -> None:
-    """P(Z >= D_min) as an ESRI ASCII grid in the plan's CRS (``.asc`` plus ``.prj``).
+def ascii_grid(cmap: CertaintyMap, crs: str) -> tuple[str, str]:
+    """P(Z >= D_min) as an ESRI ASCII grid in the plan's CRS: the ``.asc`` and ``.prj`` texts.
 
     An ASCII grid is north-up: the map is resampled onto square cells of the cross-track cell
     size by nearest cell centre (the grid cells are rotated with the transects).
@@ -128,13 +153,13 @@ def write_ascii_grid(path: str | Path, cmap: CertaintyMap, crs: str) -> None:
     )
     body = io.StringIO()
     np.savetxt(body, values.reshape(nrows, ncols), fmt="%.6f")
-    path = Path(path)
-    atomic_write_text(path, header + body.getvalue())
-    atomic_write_text(path.with_suffix(".prj"), CRS.from_user_input(crs).to_wkt("WKT1_ESRI"))
+    return header + body.getvalue(), CRS.from_user_input(crs).to_wkt("WKT1_ESRI")
 
 
-def calibration_png(path: str | Path, tables: dict[str, dict], *, runs: int) -> None:
-    """Reliability diagram: the replay's observed frequency against each model's prediction."""
+@_interrupts_held
+def calibration_png(tables: dict[str, dict], *, runs: int) -> bytes:
+    """Reliability diagram, as PNG: the replay's observed frequency against each model's
+    prediction."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -153,4 +178,4 @@ def calibration_png(path: str | Path, tables: dict[str, dict], *, runs: int) -> 
     ax.set_xlabel("predicted P(Z >= Dmin) (bin mean)")
     ax.set_ylabel(f"observed frequency in {runs} replays")
     ax.legend(loc="lower right")
-    _save_png(fig, path)
+    return _png(fig)

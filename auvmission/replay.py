@@ -19,7 +19,9 @@ from __future__ import annotations
 
 import math
 import os
+import signal
 from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -37,6 +39,7 @@ from auvmission.certainty import (
     prepare,
 )
 from auvmission.config import MissionConfig
+from auvmission.errors import AuvMissionError, InputError
 from auvmission.items import Mission
 from auvmission.navigation import NavigationModel, navigation_model
 from auvmission.projection import Projection
@@ -50,6 +53,9 @@ SKIP_P = 1e-12
 CHUNK_ELEMENTS = 2_000_000
 #: Most runs in a chunk.
 MAX_CHUNK_RUNS = 256
+#: Most runs of one replay: a per-cell standard error of at most 0.0016 (0.00016 at P = 0.9975),
+#: about 4 minutes for the reference mission on 2 cores; more is refused, not run for hours.
+MAX_RUNS = 100_000
 
 
 @dataclass(frozen=True)
@@ -146,6 +152,15 @@ def _init_worker(job: _Job) -> None:
     _JOB = job
 
 
+def _init_pool_worker(job: _Job) -> None:
+    """A worker process leaves SIGINT (Ctrl-C reaches the whole process group) and SIGTERM to
+    its parent, which stops the pool; a worker never prints a traceback of its own."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if hasattr(signal, "SIGTERM"):
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    _init_worker(job)
+
+
 ChunkResult = tuple[int, NDArray[Any], NDArray[Any], NDArray[Any], NDArray[Any], NDArray[Any]]
 
 
@@ -211,9 +226,14 @@ def replay_timeline(
     workers: int | None = None,
     progress: Progress | None = None,
 ) -> Replay:
-    """Replay a timeline ``runs`` times over an area (in the timeline's projected CRS)."""
-    if runs < 1:
-        raise ValueError("runs must be >= 1")
+    """Replay a timeline ``runs`` times over an area (in the timeline's projected CRS).
+
+    Raises
+    ------
+    InputError
+        ``runs`` outside 1 to :data:`MAX_RUNS`, or a negative ``seed``.
+    """
+    check_replay_arguments(runs=runs, seed=seed)
     evaluation = prepare(timeline, area_xy, config)
     looks, ws = evaluation.looks, evaluation.workspace
     model = navigation_model(config.navigation)
@@ -268,11 +288,18 @@ def replay_timeline(
         finally:
             _init_worker(None)  # type: ignore[arg-type]
     else:
-        with ProcessPoolExecutor(
-            max_workers=min(workers, len(tasks)), initializer=_init_worker, initargs=(job,)
-        ) as pool:
+        pool = ProcessPoolExecutor(
+            max_workers=min(workers, len(tasks)), initializer=_init_pool_worker, initargs=(job,)
+        )
+        try:
             for result in pool.map(_run_chunk, tasks):
                 collect(result)
+        except BrokenProcessPool:
+            raise AuvMissionError(
+                "a replay worker process died (out of memory, or killed); nothing was written"
+            ) from None
+        finally:  # on an interrupt too: drop the chunks not started, wait for the running ones
+            pool.shutdown(wait=True, cancel_futures=True)
     cell_area = float(np.prod(ws.cell_m))
     sonar = sonar_legs(timeline, config.optimizer.sonar_legs)
     tau = last_look_tau_s(timeline, ws.cell_m[0] / 2.0)
@@ -291,6 +318,17 @@ def replay_timeline(
         max_sigma_m=max_sigma,
         energy_wh=timeline.energy_wh(config.vehicle),
     )
+
+
+def check_replay_arguments(*, runs: int, seed: int) -> None:
+    """Refuse a number of runs outside 1 to :data:`MAX_RUNS` and a negative seed (InputError)."""
+    if not 1 <= runs <= MAX_RUNS:
+        raise InputError(
+            f"runs = {runs} is outside 1 to {MAX_RUNS:,} (the replay's limit: {MAX_RUNS:,} runs give a "
+            "per-cell standard error below 0.0016)"
+        )
+    if seed < 0:
+        raise InputError(f"seed = {seed} must be a whole number >= 0")
 
 
 def replay_mission(

@@ -1,6 +1,7 @@
 """The whole planning job: area and mission file in, plan, mission items, certainty and report out.
 
-This is what ``auvmission plan`` runs; it writes nothing (see :func:`write_survey`).
+This is what ``auvmission plan`` runs; it writes nothing (see :func:`write_survey`, which writes
+the files all together or not at all).
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from auvmission.config import MissionConfig
 from auvmission.items import Mission
 from auvmission.navigation import navigation_model
 from auvmission.optimize import optimise
+from auvmission.outputs import write_files
 from auvmission.pictures import certainty_png, sigma_png
 from auvmission.plan import Plan, initial_plan
 from auvmission.surfacing import greedy_surfacing_result, greedy_surfacings, redistribute_surfacings
@@ -130,23 +132,35 @@ def _shortfall(cmap: CertaintyMap, config: MissionConfig, feasible: bool) -> str
     return "; ".join(parts)
 
 
-def write_survey(survey: Survey, out_dir: Path) -> None:
-    """Write the mission files, report.json, certainty.png and sigma.png (each atomically)."""
+#: The files a plan writes (:func:`survey_files`).
+SURVEY_FILES = (
+    "mission.waypoints",
+    "mission.plan",
+    "mission.geojson",
+    "report.json",
+    "certainty.png",
+    "sigma.png",
+)
+
+
+def survey_files(survey: Survey) -> dict[str, str | bytes]:
+    """The contents of the mission files, report.json, certainty.png and sigma.png."""
     config = survey.plan.config
-    files = {
+    t, sigma = sigma_profile(survey.timeline, navigation_model(config.navigation))
+    files: dict[str, str | bytes] = {
         "mission.waypoints": formats.waypoints_text(survey.mission),
         "mission.plan": formats.plan_text(survey.mission, cruise_speed_mps=config.vehicle.speed_mps),
         "mission.geojson": report.dumps(report.plan_geojson(survey.plan, survey.mission, survey.timeline)),
         "report.json": report.dumps(survey.report),
+        "certainty.png": certainty_png(survey.certainty),
+        "sigma.png": sigma_png(
+            t, sigma, survey.timeline.fix_time_s, max_sigma_m=config.navigation.max_sigma_m
+        ),
     }
-    for name, text in files.items():
-        formats.atomic_write_text(out_dir / name, text)
-    certainty_png(out_dir / "certainty.png", survey.certainty)
-    t, sigma = sigma_profile(survey.timeline, navigation_model(config.navigation))
-    sigma_png(
-        out_dir / "sigma.png",
-        t,
-        sigma,
-        survey.timeline.fix_time_s,
-        max_sigma_m=config.navigation.max_sigma_m,
-    )
+    return files
+
+
+def write_survey(survey: Survey, out_dir: Path) -> None:
+    """Write :data:`SURVEY_FILES` into ``out_dir``, all of them or none
+    (:func:`auvmission.outputs.write_files`)."""
+    write_files(out_dir, survey_files(survey))

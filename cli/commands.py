@@ -6,14 +6,16 @@ from pathlib import Path
 
 import click
 
-from auvmission import formats, report
+from auvmission import formats, outputs, report
 from auvmission.area import read_area
-from auvmission.certainty import table_text
+from auvmission.certainty import MAX_MONTE_CARLO_SAMPLES, table_text
 from auvmission.config import load_config
 from auvmission.formats import read_mission
 from auvmission.items import DO_CHANGE_SPEED, command_name
+from auvmission.link import MAX_BAUD, MAX_WAIT_S
 from auvmission.projection import Projection
-from auvmission.survey import plan_survey, write_survey
+from auvmission.replay import MAX_RUNS
+from auvmission.survey import SURVEY_FILES, plan_survey, write_survey
 from auvmission.timeline import build_timeline
 from cli.main import (
     DomainError,
@@ -24,6 +26,27 @@ from cli.main import (
     main,
     progress_bar,
 )
+
+#: The files ``evaluate -o`` and ``replay -o`` write.
+EVALUATE_FILES = ("certainty.png", "certainty.asc", "certainty.prj")
+REPLAY_FILES = ("replay.png", "replay-run0.png", "calibration.png", "replay.json")
+
+BAUD = click.IntRange(1, MAX_BAUD)
+
+
+def _finite(ctx: click.Context, param: click.Parameter, value: float) -> float:
+    if value != value:  # NaN passes click's range checks
+        raise click.BadParameter("nan is not a number of seconds")
+    return value
+
+
+def _check_link_arguments(url: str, baud: int, wait_s: float) -> None:
+    """Refuse a bad connection string, baud rate or wait before anything is sent."""
+    from auvmission.link import check_wait, parse_url
+
+    parse_url(url, baud=baud)
+    check_wait(wait_s)
+
 
 area_option = click.option(
     "--area",
@@ -41,8 +64,8 @@ area_option = click.option(
     "-o",
     "--output",
     "out_dir",
-    type=click.Path(file_okay=False, path_type=Path),
-    help="Output folder (default ./<area stem>-mission/).",
+    type=click.Path(path_type=Path),
+    help="Output folder (default ./<area stem>-mission/); written all together or left as it was.",
 )
 @click.option(
     "--no-optimize",
@@ -60,7 +83,7 @@ area_option = click.option(
     default=None,
     help="After writing, upload and verify the mission over this connection (see `upload --help`).",
 )
-@click.option("--baud", type=int, default=57600, show_default=True, help="Serial baud rate for --upload.")
+@click.option("--baud", type=BAUD, default=57600, show_default=True, help="Serial baud rate for --upload.")
 @click.option("--signing-key", default=None, help="MAVLink 2 signing key for --upload.")
 @json_option
 @handle_errors
@@ -79,12 +102,15 @@ def plan(
     report.json (paper section 4.2: surfacings, then simulated annealing over the spacings)."""
     config = load_config(config_path)
     area = read_area(area_path)
+    out_dir = out_dir or Path(f"{area_path.stem}-mission")
+    outputs.check_folder(out_dir, SURVEY_FILES)  # before the work, not after it
+    if upload_url is not None:
+        _check_link_arguments(upload_url, baud, 10.0)
     with progress_bar("Optimising spacings") as bar:
         survey = plan_survey(area, config, optimize=not no_optimize, progress=bar)
     summary = survey.report
     if strict and not survey.met:
         raise DomainError(f"the plan falls short of its requirement: {survey.shortfall}; nothing written")
-    out_dir = out_dir or Path(f"{area_path.stem}-mission")
     write_survey(survey, out_dir)
     if not survey.met:
         click.echo(f"Warning: the best plan found falls short: {survey.shortfall}", err=True)
@@ -190,7 +216,7 @@ def _utm_for(lon: float, lat: float) -> str:
 
 @main.command()
 @click.argument("in_path", metavar="IN", type=click.Path(dir_okay=False, path_type=Path))
-@click.argument("out_path", metavar="OUT", type=click.Path(dir_okay=False, path_type=Path))
+@click.argument("out_path", metavar="OUT", type=click.Path(path_type=Path))
 @click.option(
     "--speed",
     "speed_mps",
@@ -228,13 +254,18 @@ def convert(in_path: Path, out_path: Path, speed_mps: float | None) -> None:
     default=None,
     help="Which legs carry sonar data (default: parallel to the transects).",
 )
-@click.option("--samples", type=click.IntRange(min=1), default=None, help="Samples of the monte-carlo model.")
+@click.option(
+    "--samples",
+    type=click.IntRange(1, MAX_MONTE_CARLO_SAMPLES),
+    default=None,
+    help=f"Samples of the monte-carlo model (at most {MAX_MONTE_CARLO_SAMPLES:,}).",
+)
 @click.option(
     "-o",
     "--output",
     "out_dir",
-    type=click.Path(file_okay=False, path_type=Path),
-    help="Write certainty.png and certainty.asc/.prj here.",
+    type=click.Path(path_type=Path),
+    help="Write certainty.png and certainty.asc/.prj here (all together or none).",
 )
 @json_option
 @handle_errors
@@ -250,11 +281,13 @@ def evaluate(
 ) -> None:
     """Certainty map P(Z >= Dmin) of any MISSION over AREA (paper section 4.1)."""
     from auvmission.certainty import evaluate_mission
-    from auvmission.pictures import certainty_png, write_ascii_grid
+    from auvmission.pictures import ascii_grid, certainty_png
 
     config = load_config(config_path)
     mission = read_mission(mission_path)
     area = read_area(area_path)
+    if out_dir is not None:
+        outputs.check_folder(out_dir, EVALUATE_FILES)
     with progress_bar("Monte Carlo") as bar:
         cmap, projection, _ = evaluate_mission(
             mission,
@@ -266,8 +299,13 @@ def evaluate(
             progress=bar,
         )
     if out_dir is not None:
-        certainty_png(out_dir / "certainty.png", cmap)
-        write_ascii_grid(out_dir / "certainty.asc", cmap, projection.crs)
+        asc, prj = ascii_grid(cmap, projection.crs)
+        files: dict[str, str | bytes] = {
+            "certainty.png": certainty_png(cmap),
+            "certainty.asc": asc,
+            "certainty.prj": prj,
+        }
+        outputs.write_files(out_dir, files)
     if as_json:
         emit_json(cmap.to_dict())
     else:
@@ -278,8 +316,16 @@ def evaluate(
 @click.argument("mission_path", metavar="MISSION", type=click.Path(dir_okay=False, path_type=Path))
 @area_option
 @config_option
-@click.option("--runs", type=click.IntRange(min=1), default=1000, show_default=True, help="Replays to fly.")
-@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the simulated drift.")
+@click.option(
+    "--runs",
+    type=click.IntRange(1, MAX_RUNS),
+    default=1000,
+    show_default=True,
+    help=f"Replays to fly (at most {MAX_RUNS:,}).",
+)
+@click.option(
+    "--seed", type=click.IntRange(min=0), default=0, show_default=True, help="Seed of the simulated drift."
+)
 @click.option(
     "--workers",
     type=click.IntRange(min=1),
@@ -296,8 +342,8 @@ def evaluate(
     "-o",
     "--output",
     "out_dir",
-    type=click.Path(file_okay=False, path_type=Path),
-    help="Write replay.png, replay-run0.png, calibration.png and replay.json here.",
+    type=click.Path(path_type=Path),
+    help="Write replay.png, replay-run0.png, calibration.png and replay.json here (all or none).",
 )
 @json_option
 @handle_errors
@@ -320,17 +366,22 @@ def replay(
     config = load_config(config_path)
     mission = read_mission(mission_path)
     area = read_area(area_path)
+    if out_dir is not None:
+        outputs.check_folder(out_dir, REPLAY_FILES)
     with progress_bar(f"Replaying {runs} runs") as bar:
         result = rp.replay_mission(mission, area, config, runs=runs, seed=seed, workers=workers, progress=bar)
     tables = {name: rp.calibration(result, cmap) for name, cmap in rp.predictions(result, config).items()}
     broken = rp.check(result, config)
     summary = {**result.to_dict(), "calibration": tables, "check": {"passed": not broken, "broken": broken}}
     if out_dir is not None:
-        certainty_png(out_dir / "replay.png", result.as_map(), title=f"replay of {runs} runs")
         one = result.first_run.astype(float)
-        certainty_png(out_dir / "replay-run0.png", result.as_map(one, "run 0"), title="run 0: detected cells")
-        calibration_png(out_dir / "calibration.png", tables, runs=runs)
-        formats.atomic_write_text(out_dir / "replay.json", report.dumps(summary))
+        files: dict[str, str | bytes] = {
+            "replay.png": certainty_png(result.as_map(), title=f"replay of {runs} runs"),
+            "replay-run0.png": certainty_png(result.as_map(one, "run 0"), title="run 0: detected cells"),
+            "calibration.png": calibration_png(tables, runs=runs),
+            "replay.json": report.dumps(summary),
+        }
+        outputs.write_files(out_dir, files)
     if as_json:
         emit_json(summary)
     else:
@@ -383,7 +434,7 @@ def link_options(func):
             required=True,
             help="udpin:HOST:PORT, udpout:HOST:PORT, tcp:HOST:PORT, serial:DEVICE[:BAUD] or a device path.",
         ),
-        click.option("--baud", type=int, default=57600, show_default=True, help="Serial baud rate."),
+        click.option("--baud", type=BAUD, default=57600, show_default=True, help="Serial baud rate."),
         click.option("--target-system", type=click.IntRange(1, 255), default=None, help="Vehicle system id."),
         click.option(
             "--target-component", type=click.IntRange(0, 255), default=None, help="Vehicle component id."
@@ -396,10 +447,11 @@ def link_options(func):
         click.option(
             "--wait",
             "wait_s",
-            type=click.FloatRange(min=0.1),
+            type=click.FloatRange(0.1, MAX_WAIT_S),
+            callback=_finite,
             default=10.0,
             show_default=True,
-            help="Seconds to wait for the vehicle's heartbeat.",
+            help=f"Seconds to wait for the vehicle's heartbeat (at most {MAX_WAIT_S:g}).",
         ),
     ]
     for option in reversed(options):
@@ -426,7 +478,12 @@ def _open_link(
 def upload_mission(
     mission, *, url, baud, signing_key, wait_s, target_system, target_component, verify
 ) -> dict:
-    """Upload (and verify) a mission; the summary for --json. Raises on any failure."""
+    """Upload (and verify) a mission; the summary for --json. Raises on any failure; the mission
+    and the link arguments are checked before anything is sent."""
+    from auvmission.link import check_mission
+
+    check_mission(mission)
+    _check_link_arguments(url, baud, wait_s)
     link = _open_link(url, baud, signing_key, wait_s, target_system, target_component)
     with link, progress_bar("Uploading") as bar:
         result = link.upload(mission, progress=bar, verify=verify)
@@ -484,7 +541,7 @@ def upload(
 @main.command()
 @link_options
 @click.option(
-    "-o", "--output", "out_path", required=True, type=click.Path(dir_okay=False, path_type=Path),
+    "-o", "--output", "out_path", required=True, type=click.Path(path_type=Path),
     help="Mission file to write (.waypoints, .plan or .geojson).",
 )  # fmt: skip
 @json_option
@@ -502,6 +559,7 @@ def download(
     """Read the vehicle's mission and write it to a file."""
     if out_path.suffix.lower() not in formats.MISSION_SUFFIXES:
         raise DomainError(f"{out_path} has an unknown type: use one of {', '.join(formats.MISSION_SUFFIXES)}")
+    outputs.check_file(out_path)  # before the download, not after it
     link = _open_link(url, baud, signing_key, wait_s, target_system, target_component)
     with link, progress_bar("Downloading") as bar:
         mission = link.download_mission(progress=bar)

@@ -9,10 +9,12 @@ from __future__ import annotations
 
 import functools
 import json
+import math
 import sys
+import time
 import warnings
 from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from contextlib import contextmanager, nullcontext, redirect_stdout
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -31,18 +33,21 @@ class DomainError(click.ClickException):
 
 
 def handle_errors(func: F) -> F:
-    """Turn library errors into one-line messages and show library warnings on stderr."""
+    """Turn library errors and interrupts into one-line messages and show library warnings on
+    stderr; with ``--json`` anything but :func:`emit_json` that writes to stdout goes to stderr."""
 
     @functools.wraps(func)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
-        with warnings.catch_warnings(record=True) as caught:
+        click.get_current_context().meta["auvmission.stdout"] = sys.stdout
+        quiet = redirect_stdout(sys.stderr) if kwargs.get("as_json") else nullcontext()
+        with warnings.catch_warnings(record=True) as caught, quiet:
             warnings.simplefilter("always")
             try:
                 return func(*args, **kwargs)
             except AuvMissionError as exc:
                 raise DomainError(str(exc)) from None
-            except KeyboardInterrupt:
-                raise DomainError("interrupted; nothing more was written") from None
+            except KeyboardInterrupt as exc:  # OutputInterrupted says what the output now holds
+                raise DomainError(f"interrupted; {str(exc) or 'nothing more was written'}") from None
             finally:
                 for w in caught:
                     click.echo(f"Warning: {w.message}", err=True)
@@ -50,18 +55,40 @@ def handle_errors(func: F) -> F:
     return wrapper  # type: ignore[return-value]
 
 
+#: Without a terminal, the progress is logged as a line this often (s), from this long on (s).
+LOG_EVERY_S = 30.0
+LOG_AFTER_S = 5.0
+
+
+def _duration(seconds: float) -> str:
+    seconds = round(seconds)
+    if seconds < 90:
+        return f"{seconds} s"
+    if seconds < 5400:
+        return f"{seconds // 60} min {seconds % 60:02d} s"
+    return f"{seconds // 3600} h {seconds % 3600 // 60:02d} min"
+
+
 @contextmanager
 def progress_bar(label: str, *, enabled: bool = True) -> Iterator[Callable[[int, int], None]]:
-    """A progress callback ``(done, total)`` drawing a bar on stderr (when it is a terminal)."""
-    state: dict[str, Any] = {"bar": None, "done": 0}
+    """A progress callback ``(done, total)``: a bar with the time left on stderr when it is a
+    terminal; otherwise, for long work, a line with the time left every ``LOG_EVERY_S``."""
+    state: dict[str, Any] = {"bar": None, "done": 0, "start": time.monotonic(), "logged": -math.inf}
 
-    enabled = enabled and sys.stderr.isatty()  # no bar in logs and pipes
+    tty = enabled and sys.stderr.isatty()
 
     def update(done: int, total: int) -> None:
         if not enabled:
             return
+        if not tty:
+            elapsed = time.monotonic() - state["start"]
+            if 0 < done < total and elapsed >= LOG_AFTER_S and elapsed - state["logged"] >= LOG_EVERY_S:
+                state["logged"] = elapsed
+                left = elapsed * (total - done) / done
+                click.echo(f"{label}: {done:,} of {total:,} done, about {_duration(left)} left", err=True)
+            return
         if state["bar"] is None:
-            bar: Any = click.progressbar(length=total, label=label, file=sys.stderr)
+            bar: Any = click.progressbar(length=total, label=label, file=sys.stderr, show_eta=True)
             bar.__enter__()
             state["bar"] = bar
         state["bar"].update(done - state["done"])
@@ -75,7 +102,10 @@ def progress_bar(label: str, *, enabled: bool = True) -> Iterator[Callable[[int,
 
 
 def emit_json(data: Any) -> None:
-    click.echo(json.dumps(data, indent=2))
+    """Print ``data`` as JSON on the command's stdout (the one :func:`handle_errors` kept)."""
+    ctx = click.get_current_context(silent=True)
+    out = ctx.meta.get("auvmission.stdout") if ctx is not None else None
+    click.echo(json.dumps(data, indent=2), file=out)
 
 
 config_option = click.option(
