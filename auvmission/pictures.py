@@ -2,8 +2,9 @@
 ASCII grid with its ``.prj``, which QGIS opens in the plan's CRS.
 
 Each function returns the file's contents; :mod:`auvmission.outputs` writes them. Matplotlib
-draws with SIGINT and SIGTERM held back (its compiled code turns an interrupt into a
-``RuntimeError``); an interrupt is delivered when the picture is done.
+draws with SIGINT and SIGTERM held back and an interrupt is delivered when the picture is done:
+an interrupt inside matplotlib can surface as another error (``ValueError: Invalid bounding
+box`` was seen) or leave its state broken.
 """
 
 from __future__ import annotations

@@ -2,24 +2,37 @@
 
 from __future__ import annotations
 
+import os
 import signal
 import sys
+from typing import Any
 
 
 def _terminate(signum: int, frame: object) -> None:
     raise KeyboardInterrupt  # SIGTERM ends a command like Ctrl-C: outputs complete or untouched
 
 
+def _unraisable(info: Any) -> None:
+    """An interrupt that landed in a finaliser or weakref callback is not printed as an ignored
+    exception with its traceback: it is raised again, where the program can handle it."""
+    if isinstance(info.exc_value, KeyboardInterrupt):
+        signal.raise_signal(signal.SIGINT)
+        return
+    sys.__unraisablehook__(info)
+
+
 def run() -> None:
     """The ``auvmission`` program: an interrupt (SIGINT, SIGTERM) at any moment, even while the
     program loads or exits, ends it with one line and no traceback."""
     signal.signal(signal.SIGTERM, _terminate)
+    sys.unraisablehook = _unraisable
     try:
         try:
             from cli.main import main
         except KeyboardInterrupt:
             sys.stderr.write("Error: interrupted; nothing was written\n")
-            sys.exit(1)
+            sys.stderr.flush()
+            os._exit(1)  # nothing to clean up yet; a normal exit could report death by SIGINT
         main()
     finally:  # interpreter shutdown (thread joins, atexit) is not interrupted
         signal.signal(signal.SIGINT, signal.SIG_IGN)
