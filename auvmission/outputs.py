@@ -151,27 +151,28 @@ def deliver(caught: list[int], message: str | None = None) -> None:
 # --- checks --------------------------------------------------------------------------------
 
 
-def _existing_ancestor(path: Path) -> Path:
+def _existing_ancestor(path: Path, *, shown: Path | None = None) -> Path:
     """``path`` itself when it is an existing folder, else its nearest existing ancestor, which
-    must be a folder (:class:`_Failed` otherwise)."""
+    must be a folder (:class:`_Failed` otherwise, naming ``shown``, by default ``path``)."""
+    shown = path if shown is None else shown
     here = path
     while True:
         try:
             st = os.stat(here)
         except (FileNotFoundError, NotADirectoryError):
-            if here == path and os.path.lexists(here):
-                raise _Failed(f"cannot write to {path}: it is a broken symbolic link") from None
+            if here == shown and os.path.lexists(here):
+                raise _Failed(f"cannot write to {shown}: it is a broken symbolic link") from None
             if here.parent == here:
-                raise _Failed(f"cannot write to {path}: no part of the path exists") from None
+                raise _Failed(f"cannot write to {shown}: no part of the path exists") from None
             here = here.parent
             continue
         except OSError as exc:
-            raise _Failed(f"cannot write to {path}: {here}: {reason(exc)}") from None
+            raise _Failed(f"cannot write to {shown}: {here}: {reason(exc)}") from None
         if stat.S_ISDIR(st.st_mode):
             return here
-        if here == path:
-            raise _Failed(f"cannot write to {path}: it is {_kind(st.st_mode)}, not a folder")
-        raise _Failed(f"cannot write to {path}: {here} is {_kind(st.st_mode)}, not a folder")
+        if here == shown:
+            raise _Failed(f"cannot write to {shown}: it is {_kind(st.st_mode)}, not a folder")
+        raise _Failed(f"cannot write to {shown}: {here} is {_kind(st.st_mode)}, not a folder")
 
 
 def _check_target(path: Path) -> None:
@@ -249,7 +250,7 @@ def check_file(path: str | Path) -> None:
     :func:`check_folder`)."""
     path = Path(path)
     try:
-        base = _existing_ancestor(path.parent)
+        base = _existing_ancestor(path.parent, shown=path)
         if base == path.parent:
             _check_target(path)
         _probe(base, path)
@@ -273,6 +274,8 @@ def _write(path: Path, data: Data, *, shown: Path) -> None:
         finally:
             os.close(fd)
     except OSError as exc:
+        if exc.errno == errno.ENOENT and path.parent.is_dir():  # a folder that takes no files
+            raise _cannot_create(shown.parent, shown, exc) from None
         raise _Failed(f"cannot write {shown}: {reason(exc)}") from None
 
 
@@ -375,7 +378,7 @@ def write_file(path: str | Path, data: Data) -> None:
         _remove(reversed(created))
 
     try:
-        base = _existing_ancestor(path.parent)
+        base = _existing_ancestor(path.parent, shown=path)
         if base == path.parent:
             _check_target(path)
         with signals_held() as caught:

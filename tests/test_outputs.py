@@ -1,0 +1,484 @@
+"""auvmission.outputs: a set of files is all there or not there at all, and every write error is
+one line naming the path and the reason in words.
+
+The destinations that fail are real where the machine allows it (a small tmpfs that fills up, a
+tmpfs remounted read-only: needs root and mount, skipped otherwise) and faked otherwise (os.write
+raising ENOSPC, os.mkdir raising EROFS), so each case runs everywhere.
+"""
+
+from __future__ import annotations
+
+import errno
+import json
+import os
+import signal
+import subprocess
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+
+from auvmission import outputs
+from auvmission.errors import OutputError
+from auvmission.formats import read_mission
+from auvmission.outputs import OutputInterrupted, check_file, check_folder, write_file, write_files
+from auvmission.survey import SURVEY_FILES
+from cli.commands import EVALUATE_FILES, REPLAY_FILES
+from cli.main import main
+
+OLD = {"a.txt": "old a\n", "b.bin": b"old b", "c.json": '{"old": true}\n'}
+NEW = {"a.txt": "new a\n", "b.bin": b"new b" * 1000, "c.json": '{"new": true}\n', "d.txt": "new d\n"}
+QUICK = "[optimizer]\ncell_m = [25.0, 5.0]\n"
+
+
+def snapshot(folder: Path) -> dict[str, bytes] | None:
+    """Every entry of a folder (hidden ones too) with the bytes of its files; None if absent."""
+    if not folder.exists():
+        return None
+    return {p.name: (p.read_bytes() if p.is_file() else b"<dir>") for p in folder.iterdir()}
+
+
+def as_bytes(files: dict[str, str | bytes]) -> dict[str, bytes]:
+    return {k: v.encode() if isinstance(v, str) else v for k, v in files.items()}
+
+
+def fail_writes_under(monkeypatch, root: Path, call: int, exc: BaseException) -> None:
+    """Make the ``call``-th os.write into a file below ``root`` raise ``exc`` (a disk that fills
+    up there, or Ctrl-C at that moment); writes anywhere else go through."""
+    real = os.write
+    count = {"n": 0}
+    root_text = str(root.resolve())
+
+    def fake(fd: int, data) -> int:
+        try:
+            where = os.readlink(f"/proc/self/fd/{fd}")
+        except OSError:
+            where = ""
+        if where.startswith(root_text):
+            count["n"] += 1
+            if count["n"] == call:
+                raise exc
+        return real(fd, data)
+
+    monkeypatch.setattr(os, "write", fake)
+
+
+def fail_on_call(monkeypatch, module, name: str, call: int, exc: BaseException) -> None:
+    """Make ``module.name`` raise ``exc`` on its ``call``-th call (1-based) and on none other."""
+    real = getattr(module, name)
+    count = {"n": 0}
+
+    def fake(*args, **kwargs):
+        count["n"] += 1
+        if count["n"] == call:
+            raise exc
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(module, name, fake)
+
+
+def enospc() -> OSError:
+    return OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+
+# --- the library ---------------------------------------------------------------------------
+
+
+def test_a_new_folder_gets_every_file_with_the_usual_permissions(tmp_path: Path) -> None:
+    folder = tmp_path / "a" / "b" / "out"
+    old_umask = os.umask(0o022)
+    try:
+        write_files(folder, NEW)
+    finally:
+        os.umask(old_umask)
+    assert snapshot(folder) == as_bytes(NEW)
+    assert sorted(p.name for p in folder.parent.iterdir()) == ["out"]  # no staging folder left
+    assert (folder / "a.txt").stat().st_mode & 0o777 == 0o644
+    assert folder.stat().st_mode & 0o777 == 0o755
+
+
+def test_an_existing_folder_gets_the_new_set_and_keeps_what_is_not_in_it(tmp_path: Path) -> None:
+    folder = tmp_path / "out"
+    write_files(folder, OLD)
+    (folder / "notes.txt").write_text("mine")
+    write_files(folder, NEW)
+    assert snapshot(folder) == {**as_bytes(NEW), "notes.txt": b"mine"}
+
+
+@pytest.mark.parametrize("call", [1, 2, 4], ids=lambda c: f"write-{c}")
+@pytest.mark.parametrize("existing", [False, True], ids=["new", "existing"])
+def test_a_full_disk_while_staging_leaves_the_folder_as_it_was(
+    call: int, existing: bool, tmp_path: Path, monkeypatch
+) -> None:
+    folder = tmp_path / "deep" / "out"
+    if existing:
+        write_files(folder, OLD)
+    before, parent_before = snapshot(folder), snapshot(tmp_path)
+    fail_writes_under(monkeypatch, tmp_path, call, enospc())
+    with pytest.raises(OutputError) as info:
+        write_files(folder, NEW)
+    monkeypatch.undo()
+    message = str(info.value)
+    assert "no space left on the device" in message and "[Errno" not in message
+    assert str(folder) in message
+    assert message.endswith(f"{folder} is as it was before" if existing else f"({folder} was not created)")
+    assert snapshot(folder) == before and snapshot(tmp_path) == parent_before  # parents removed too
+
+
+@pytest.mark.parametrize("links", [True, False], ids=["hard-links", "no-hard-links"])
+@pytest.mark.parametrize("call", [1, 2, 3, 4], ids=lambda c: f"move-{c}")
+def test_a_failed_move_into_an_existing_folder_puts_the_old_files_back(
+    call: int, links: bool, tmp_path: Path, monkeypatch
+) -> None:
+    folder = tmp_path / "out"
+    write_files(folder, OLD)
+    (folder / "notes.txt").write_text("mine")
+    before = snapshot(folder)
+    if not links:  # a FAT card: the old file is moved aside instead of linked
+        monkeypatch.setattr(os, "link", _no_links)
+    fail_on_call(monkeypatch, os, "replace", call, OSError(errno.EIO, os.strerror(errno.EIO)))
+    with pytest.raises(OutputError, match=r"input/output error.*is as it was before"):
+        write_files(folder, NEW)
+    assert snapshot(folder) == before
+
+
+def _no_links(*args, **kwargs):
+    raise OSError(errno.EPERM, os.strerror(errno.EPERM))
+
+
+def test_when_putting_back_fails_too_the_message_says_where_the_old_files_are(
+    tmp_path: Path, monkeypatch
+) -> None:
+    folder = tmp_path / "out"
+    write_files(folder, OLD)
+    real = os.replace
+    calls = {"n": 0}
+
+    def fake(src, dst):
+        calls["n"] += 1
+        if calls["n"] >= 3:  # the third move fails, and so does putting the others back
+            raise OSError(errno.EIO, os.strerror(errno.EIO))
+        return real(src, dst)
+
+    monkeypatch.setattr(os, "replace", fake)
+    with pytest.raises(OutputError) as info:
+        write_files(folder, NEW)
+    monkeypatch.undo()
+    message = str(info.value)
+    assert "holds a mix of old and new files" in message
+    kept = [p for p in folder.iterdir() if p.name.startswith(".auvmission-partial-")]
+    assert len(kept) == 1 and str(kept[0] / ".old") in message
+    assert (kept[0] / ".old" / "a.txt").read_bytes() == b"old a\n"  # nothing lost
+
+
+@pytest.mark.parametrize("existing", [False, True], ids=["new", "existing"])
+def test_an_interrupt_while_staging_leaves_the_folder_as_it_was(
+    existing: bool, tmp_path: Path, monkeypatch
+) -> None:
+    folder = tmp_path / "out"
+    if existing:
+        write_files(folder, OLD)
+    before, parent_before = snapshot(folder), snapshot(tmp_path)
+    fail_writes_under(monkeypatch, tmp_path, 2, KeyboardInterrupt())
+    with pytest.raises(OutputInterrupted, match="as it was before" if existing else "was not created"):
+        write_files(folder, NEW)
+    monkeypatch.undo()
+    assert snapshot(folder) == before and snapshot(tmp_path) == parent_before
+
+
+@pytest.mark.parametrize("existing", [False, True], ids=["new", "existing"])
+def test_an_interrupt_while_moving_is_delivered_after_the_set_is_complete(
+    existing: bool, tmp_path: Path, monkeypatch
+) -> None:
+    folder = tmp_path / "out"
+    if existing:
+        write_files(folder, OLD)
+    name = "replace" if existing else "rename"
+    real = getattr(os, name)
+
+    def interrupted(src, dst):
+        signal.raise_signal(signal.SIGINT)  # Ctrl-C right in the middle of the moves
+        return real(src, dst)
+
+    monkeypatch.setattr(os, name, interrupted)
+    with pytest.raises(OutputInterrupted, match="is complete"):
+        write_files(folder, NEW)
+    monkeypatch.undo()
+    assert {k: v for k, v in (snapshot(folder) or {}).items() if k in NEW} == as_bytes(NEW)
+    assert not [p for p in folder.iterdir() if p.name.startswith(".")]
+
+
+def test_signals_are_restored_after_holding_them(tmp_path: Path) -> None:
+    before = {s: signal.getsignal(s) for s in outputs.HELD_SIGNALS}
+    write_files(tmp_path / "out", NEW)
+    assert {s: signal.getsignal(s) for s in outputs.HELD_SIGNALS} == before
+
+
+def test_write_file_creates_parents_and_replaces_a_file(tmp_path: Path) -> None:
+    path = tmp_path / "x" / "y" / "m.plan"
+    write_file(path, "one\n")
+    write_file(path, b"two\n")
+    assert path.read_bytes() == b"two\n"
+    assert sorted(p.name for p in path.parent.iterdir()) == ["m.plan"]
+
+
+def test_write_file_failure_leaves_nothing_behind(tmp_path: Path, monkeypatch) -> None:
+    path = tmp_path / "x" / "m.plan"
+    fail_writes_under(monkeypatch, tmp_path, 1, enospc())
+    with pytest.raises(OutputError, match=r"cannot write .*m\.plan: no space left.*nothing was written"):
+        write_file(path, "text")
+    monkeypatch.undo()
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_write_file_refuses_devices_and_folders(tmp_path: Path) -> None:
+    with pytest.raises(OutputError, match="/dev/null: it is a character device, not a file"):
+        write_file("/dev/null", "x")
+    (tmp_path / "d.plan").mkdir()
+    with pytest.raises(OutputError, match="it is a folder, not a file"):
+        write_file(tmp_path / "d.plan", "x")
+    with pytest.raises(OutputError, match="it is a folder, not a file"):
+        check_file(tmp_path / "d.plan")
+
+
+def test_names_must_be_plain_file_names(tmp_path: Path) -> None:
+    for bad in ("", ".hidden", "a/b", "../x"):
+        with pytest.raises(ValueError, match="plain file name"):
+            write_files(tmp_path / "o", {bad: "x"})
+
+
+# --- what the user sees: one Error: line, the path, the reason, the folder as it was --------
+
+
+@pytest.fixture(scope="module")
+def quick(tmp_path_factory) -> dict[str, Path]:
+    """A quick mission file and a plan made with it (the input of evaluate and replay)."""
+    root = tmp_path_factory.mktemp("quick")
+    cfg = root / "quick.toml"
+    cfg.write_text(QUICK)
+    area = Path(__file__).resolve().parent.parent / "samples" / "reference" / "area.geojson"
+    result = CliRunner().invoke(
+        main, ["plan", str(area), "--config", str(cfg), "-o", str(root / "plan"), "--no-optimize"]
+    )
+    assert result.exit_code == 0, result.output
+    return {"config": cfg, "area": area, "mission": root / "plan" / "mission.waypoints"}
+
+
+def command(kind: str, quick: dict[str, Path], out: Path, *extra: str) -> list[str]:
+    common = ["--config", str(quick["config"]), "-o", str(out), *extra]
+    if kind == "plan":
+        return ["plan", str(quick["area"]), "--no-optimize", *common]
+    if kind == "evaluate":
+        return ["evaluate", str(quick["mission"]), "--area", str(quick["area"]), *common]
+    return [
+        "replay",
+        str(quick["mission"]),
+        "--area",
+        str(quick["area"]),
+        "--runs",
+        "50",
+        "--workers",
+        "1",
+        *common,
+    ]
+
+
+FILES = {"plan": SURVEY_FILES, "evaluate": EVALUATE_FILES, "replay": REPLAY_FILES}
+
+
+def assert_one_error_line(result, *needles: str) -> str:
+    assert result.exit_code == 1, result.output
+    errors = [line for line in result.stderr.splitlines() if line.startswith("Error:")]
+    assert len(errors) == 1, result.stderr
+    assert "Traceback" not in result.output and "[Errno" not in result.stderr
+    assert not [
+        line for line in result.stderr.splitlines() if line and not line.startswith(("Error:", "Warning:"))
+    ]
+    for needle in needles:
+        assert needle in errors[0], errors[0]
+    return errors[0]
+
+
+@pytest.fixture
+def tmpfs(tmp_path: Path) -> Iterator[Path]:
+    """A 1 MB tmpfs (umounted afterwards); skipped where mounting is not permitted."""
+    disk = tmp_path / "disk"
+    disk.mkdir()
+    mount = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=1m", "tmpfs", str(disk)], capture_output=True)
+    if mount.returncode != 0:
+        pytest.skip("mounting a tmpfs is not permitted here")
+    try:
+        yield disk
+    finally:
+        subprocess.run(["umount", "-l", str(disk)], check=False)
+
+
+KINDS = ["plan", "evaluate", "replay"]
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_a_small_disk_that_fills_up_leaves_the_old_output_as_it_was(kind: str, quick, tmpfs: Path) -> None:
+    out = tmpfs / "out"
+    first = CliRunner().invoke(main, command(kind, quick, out))
+    assert first.exit_code == 0, first.output
+    (out / "notes.txt").write_text("mine")
+    before = snapshot(out)
+    size = sum(len(v) for v in before.values())
+    disk = os.statvfs(tmpfs)
+    (tmpfs / "filler").write_bytes(b"x" * (disk.f_bavail * disk.f_frsize - size // 2))  # room for half a set
+    result = CliRunner().invoke(main, command(kind, quick, out))
+    assert_one_error_line(result, str(out), "no space left on the device", f"{out} is as it was before")
+    assert snapshot(out) == before
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_a_full_disk_while_writing_leaves_no_new_folder(
+    kind: str, quick, tmp_path: Path, monkeypatch
+) -> None:
+    out = tmp_path / "new" / "out"
+    fail_writes_under(monkeypatch, tmp_path, 2, enospc())
+    result = CliRunner().invoke(main, command(kind, quick, out))
+    monkeypatch.undo()
+    assert_one_error_line(result, str(out), "no space left on the device", f"({out} was not created)")
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_a_read_only_mount_is_refused_before_the_work(kind: str, quick, tmpfs: Path) -> None:
+    out = tmpfs / "out"
+    assert CliRunner().invoke(main, command(kind, quick, out)).exit_code == 0
+    before = snapshot(out)
+    remount = subprocess.run(["mount", "-o", "remount,ro", str(tmpfs)], capture_output=True)
+    if remount.returncode != 0:
+        pytest.skip("remounting read-only is not permitted here")
+    for target in (out, tmpfs / "new"):
+        result = CliRunner().invoke(main, command(kind, quick, target))
+        assert_one_error_line(result, str(target), "the file system is read-only", "nothing was written")
+    assert snapshot(out) == before and not (tmpfs / "new").exists()
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_a_read_only_folder_faked_is_refused(kind: str, quick, tmp_path: Path, monkeypatch) -> None:
+    out = tmp_path / "out"
+    monkeypatch.setattr(os, "mkdir", _read_only)
+    result = CliRunner().invoke(main, command(kind, quick, out))
+    monkeypatch.undo()
+    assert_one_error_line(result, str(out), "the file system is read-only")
+    assert list(tmp_path.iterdir()) == []
+
+
+def _read_only(*args, **kwargs):
+    raise OSError(errno.EROFS, os.strerror(errno.EROFS))
+
+
+BAD_PLACES = {
+    "proc": (lambda tmp: Path("/proc/auvmission-out"), "/proc does not accept new files"),
+    "sys": (lambda tmp: Path("/sys/auvmission-out"), "/sys/auvmission-out"),
+    "dev-null": (lambda tmp: Path("/dev/null"), "it is a character device, not a folder"),
+    "file-as-parent": (lambda tmp: tmp / "afile" / "out", "afile is a file, not a folder"),
+    "file-as-folder": (lambda tmp: tmp / "afile", "it is a file, not a folder"),
+}
+
+
+@pytest.mark.parametrize("place", sorted(BAD_PLACES))
+@pytest.mark.parametrize("kind", KINDS)
+def test_a_bad_place_is_one_error_line(kind: str, place: str, quick, tmp_path: Path) -> None:
+    where, reason = BAD_PLACES[place]
+    if place == "sys" and not Path("/sys/kernel").is_dir():
+        pytest.skip("no /sys here")
+    (tmp_path / "afile").write_text("a file")
+    out = where(tmp_path)
+    result = CliRunner().invoke(main, command(kind, quick, out, "--json"))
+    assert_one_error_line(result, str(out), reason, "nothing was written")
+    assert result.stdout == ""
+    assert (tmp_path / "afile").read_text() == "a file"
+    assert not Path("/proc/auvmission-out").exists()
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_a_folder_in_place_of_an_output_file_is_refused_before_the_work(
+    kind: str, quick, tmp_path: Path
+) -> None:
+    out = tmp_path / "out"
+    assert CliRunner().invoke(main, command(kind, quick, out)).exit_code == 0
+    victim = out / FILES[kind][-1]
+    victim.unlink()
+    victim.mkdir()
+    before = snapshot(out)
+    result = CliRunner().invoke(main, command(kind, quick, out))
+    assert_one_error_line(result, str(victim), "it is a folder, not a file", "nothing was written")
+    assert snapshot(out) == before
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_the_output_set_is_complete_and_valid(kind: str, quick, tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    result = CliRunner().invoke(main, command(kind, quick, out))
+    assert result.exit_code == 0, result.output
+    assert sorted(p.name for p in out.iterdir()) == sorted(FILES[kind])
+    assert_valid(out, FILES[kind])
+
+
+def assert_valid(out: Path, names) -> None:
+    """Every file of a set parses (PNG decoded, JSON and mission files read back)."""
+    import matplotlib.image
+
+    for name in names:
+        path = out / name
+        if name.endswith(".png"):
+            assert matplotlib.image.imread(path).shape[0] > 10
+        elif name.endswith((".json", ".geojson")):
+            json.loads(path.read_text())
+        if name.endswith((".waypoints", ".plan", ".geojson")):
+            assert len(read_mission(path).items) > 5
+        if name.endswith(".asc"):
+            header = dict(line.split() for line in path.read_text().splitlines()[:6])
+            rows = path.read_text().splitlines()[6:]
+            assert len(rows) == int(header["nrows"]) and len(rows[-1].split()) == int(header["ncols"])
+
+
+def test_download_refuses_a_bad_file_before_connecting(tmp_path: Path) -> None:
+    (tmp_path / "afile").write_text("x")
+    (tmp_path / "d.plan").mkdir()
+    for out, reason in (
+        (tmp_path / "afile" / "m.plan", "afile is a file, not a folder"),
+        (Path("/proc/m.plan"), "/proc does not accept new files"),
+        (tmp_path, "unknown type"),
+    ):
+        result = CliRunner().invoke(
+            main, ["download", "--connect", "udpout:127.0.0.1:9", "-o", str(out), "--json"]
+        )
+        assert_one_error_line(result, reason)
+        assert result.stdout == ""
+    result = CliRunner().invoke(
+        main, ["download", "--connect", "udpout:127.0.0.1:9", "-o", str(tmp_path / "d.plan")]
+    )
+    assert_one_error_line(result, "d.plan: it is a folder, not a file")
+
+
+def test_convert_refuses_a_bad_output_in_one_line(quick, tmp_path: Path) -> None:
+    (tmp_path / "afile").write_text("x")
+    (tmp_path / "d.plan").mkdir()
+    for out, reason in (
+        (tmp_path / "afile" / "m.plan", "afile is a file, not a folder"),
+        (Path("/proc/m.plan"), "/proc does not accept new files"),
+        (tmp_path / "d.plan", "it is a folder, not a file"),
+    ):
+        result = CliRunner().invoke(main, ["convert", str(quick["mission"]), str(out)])
+        assert_one_error_line(result, str(out), reason)
+    assert (tmp_path / "afile").read_text() == "x" and list((tmp_path / "d.plan").iterdir()) == []
+
+
+def test_check_folder_leaves_nothing_behind(tmp_path: Path) -> None:
+    check_folder(tmp_path / "a" / "b", SURVEY_FILES)
+    check_folder(tmp_path, SURVEY_FILES)
+    check_file(tmp_path / "x" / "m.plan")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_reasons_are_words() -> None:
+    for code in (errno.ENOSPC, errno.EROFS, errno.EACCES, errno.ECONNREFUSED, errno.EBUSY):
+        text = outputs.reason(OSError(code, os.strerror(code)))
+        assert text and "Errno" not in text and not text[0].isdigit()
+    assert outputs.reason(OSError("[Errno 5] odd")) == "odd"
