@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import _thread
 import os
 import signal
 import sys
@@ -16,7 +17,7 @@ def _unraisable(info: Any) -> None:
     """An interrupt that landed in a finaliser or weakref callback is not printed as an ignored
     exception with its traceback: it is raised again, where the program can handle it."""
     if isinstance(info.exc_value, KeyboardInterrupt):
-        signal.raise_signal(signal.SIGINT)
+        _thread.interrupt_main()  # handled at the main thread's next check, not in this hook
         return
     sys.__unraisablehook__(info)
 

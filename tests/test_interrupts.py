@@ -1,0 +1,138 @@
+"""Ctrl-C (SIGINT to the whole process group, as a terminal sends it) or SIGTERM at random moments
+of ``plan --no-optimize``, ``evaluate -o`` and ``replay -o``, run as real programs: the output
+folder is afterwards either as it was (absent, or the old output untouched) or complete (every
+file of the set, each byte for byte the uninterrupted run's), and no traceback is ever printed.
+
+The moments are drawn with a fixed seed over the length of an uninterrupted run measured first,
+so they fall while the program loads, computes, draws and writes, on any machine; half of them
+from 0.6 to 1.5 times that length, where the files are drawn and written (or the run is over). They count from the moment auvmission's
+own code runs (its SIGTERM handler shows in /proc/PID/status): before that, in the first tens of
+milliseconds while the Python interpreter itself starts, an interrupt is Python's to handle (the
+README says so).
+"""
+
+from __future__ import annotations
+
+import os
+import random
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from test_outputs import QUICK, assert_valid, snapshot
+
+from auvmission.survey import SURVEY_FILES
+from cli.commands import EVALUATE_FILES, REPLAY_FILES
+
+ROOT = Path(__file__).resolve().parent.parent
+AREA = ROOT / "samples" / "reference" / "area.geojson"
+FILES = {"plan": SURVEY_FILES, "evaluate": EVALUATE_FILES, "replay": REPLAY_FILES}
+#: Interrupts per command; the last one of each is a SIGTERM to the main process.
+MOMENTS = 6
+
+
+def program(kind: str, work: Path, out: Path) -> list[str]:
+    config = ["--config", str(work / "quick.toml"), "-o", str(out)]
+    mission = str(work / "plan" / "mission.waypoints")
+    args = {
+        "plan": ["plan", str(AREA), "--no-optimize"],
+        "evaluate": ["evaluate", mission, "--area", str(AREA)],
+        "replay": ["replay", mission, "--area", str(AREA), "--runs", "300", "--workers", "2"],
+    }[kind]
+    return [sys.executable, "-m", "auvmission", *args, *config]
+
+
+def wait_until_started(pid: int, timeout_s: float = 30.0) -> None:
+    """Wait until the program catches SIGTERM (the first thing ``cli.run`` does)."""
+    status = Path(f"/proc/{pid}/status")
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        try:
+            caught = next(line for line in status.read_text().splitlines() if line.startswith("SigCgt:"))
+        except (OSError, StopIteration):
+            return  # no /proc here, or it has ended
+        if int(caught.split()[1], 16) & (1 << (signal.SIGTERM - 1)):
+            return
+        time.sleep(0.002)
+
+
+def launch(argv: list[str]) -> subprocess.Popen:
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    return subprocess.Popen(
+        argv, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True
+    )
+
+
+@pytest.fixture(scope="module")
+def baseline(tmp_path_factory) -> dict:
+    """One uninterrupted run of each command: its output and its duration."""
+    work = tmp_path_factory.mktemp("interrupts")
+    (work / "quick.toml").write_text(QUICK)
+    (work / "old.toml").write_text(QUICK + "[survey]\nspacing_m = 30.0\n")
+    runs = {}
+    for kind in ("plan", "evaluate", "replay"):
+        out = work / kind
+        start = time.monotonic()
+        proc = launch(program(kind, work, out))
+        _, err = proc.communicate(timeout=300)
+        assert proc.returncode == 0, err
+        runs[kind] = {"duration_s": time.monotonic() - start, "files": snapshot(out)}
+        assert sorted(runs[kind]["files"]) == sorted(FILES[kind])
+        assert_valid(out, FILES[kind])
+    old = work / "old-plan"  # a different plan, to tell old files from new ones
+    proc = launch([*program("plan", work, old)[:-4], "--config", str(work / "old.toml"), "-o", str(old)])
+    _, err = proc.communicate(timeout=300)
+    assert proc.returncode == 0, err
+    runs["old-plan"] = snapshot(old)
+    assert runs["old-plan"]["mission.waypoints"] != runs["plan"]["files"]["mission.waypoints"]
+    return {"work": work, **runs}
+
+
+CASES = [(kind, k) for kind in ("plan", "evaluate", "replay") for k in range(MOMENTS)]
+
+
+@pytest.mark.parametrize(("kind", "k"), CASES, ids=[f"{kind}-{k}" for kind, k in CASES])
+def test_an_interrupt_leaves_the_output_absent_or_complete(kind: str, k: int, baseline: dict) -> None:
+    rng = random.Random(f"{kind}-{k}")
+    work = baseline["work"]
+    out = work / f"{kind}-interrupted-{k}"
+    existing = kind == "plan" and k % 3 == 1  # some plans go over an old plan
+    if existing:
+        out.mkdir()
+        for name, data in baseline["old-plan"].items():
+            (out / name).write_bytes(data)
+        (out / "notes.txt").write_text("the operator's notes")
+    before = snapshot(out)
+    term = k == MOMENTS - 1
+    duration = baseline[kind]["duration_s"]
+    moment = rng.uniform(0.0, 1.2 * duration) if k % 2 == 0 else rng.uniform(0.6 * duration, 1.5 * duration)
+    proc = launch(program(kind, work, out))
+    wait_until_started(proc.pid)
+    time.sleep(moment)
+    try:
+        if term:
+            proc.send_signal(signal.SIGTERM)
+        else:
+            os.killpg(proc.pid, signal.SIGINT)
+    except ProcessLookupError:
+        pass  # it had finished
+    _, stderr = proc.communicate(timeout=120)
+    why = f"{'SIGTERM' if term else 'SIGINT'} after {moment:.2f} s: exit {proc.returncode}\n{stderr}"
+    assert "Traceback" not in stderr and "Exception ignored" not in stderr, why
+    assert proc.returncode in (0, 1), why
+    after = snapshot(out)
+    if proc.returncode == 1:  # one line: ours, or click's own when it was parsing the options
+        lines = [line for line in stderr.splitlines() if line.strip() and not line.startswith("Warning:")]
+        assert len(lines) == 1 and lines[0].startswith(("Error: interrupted", "Aborted!")), why
+    new = baseline[kind]["files"]
+    if after == before:
+        pass  # as it was (absent, or the old plan untouched)
+    else:
+        assert after is not None, why
+        expected = {**new, "notes.txt": b"the operator's notes"} if existing else new
+        assert after == expected, f"a partial or mixed output: {sorted(after)}\n{why}"
+    leftovers = [p.name for p in work.iterdir() if p.name.startswith(".")]
+    assert leftovers == [], why
