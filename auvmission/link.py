@@ -21,6 +21,8 @@ mission sent.
 
 from __future__ import annotations
 
+import contextlib
+import io
 import math
 import os
 import re
@@ -80,7 +82,7 @@ _PARAM_NAMES = {
 def os_reason(exc: BaseException) -> str:
     """An error's cause in words, without its number (``[Errno 111] Connection refused`` ->
     ``connection refused``)."""
-    text = getattr(exc, "strerror", None) or re.sub(r"\[(Errno|WinError) -?\d+\]\s*", "", str(exc))
+    text = re.sub(r"\[(Errno|WinError) -?\d+\]\s*", "", getattr(exc, "strerror", None) or str(exc))
     text = re.sub(r"\(-?\d+, '([^']*)'\)", r"\1", text)  # pyserial's "(25, 'Inappropriate ioctl')"
     return text[:1].lower() + text[1:] if text else type(exc).__name__
 
@@ -107,26 +109,14 @@ def check_wait(wait_s: float) -> float:
 
 
 def check_mission(mission: Mission) -> None:
-    """Refuse, before anything is sent, a mission that MAVLink cannot carry: more than
-    :data:`MAX_ITEMS` items, or an item whose numbers do not fit MISSION_ITEM_INT."""
-    items = mission.all_items
-    if len(items) > MAX_ITEMS:
+    """Refuse, before anything is sent, a mission longer than MAVLink can count: at most
+    :data:`MAX_ITEMS` items, home included (the items check their own fields)."""
+    count = len(mission.all_items)
+    if count > MAX_ITEMS:
         raise InputError(
-            f"the mission has {len(items):,} items (home included); MAVLink counts mission items in "
+            f"the mission has {count:,} items (home included); MAVLink counts mission items in "
             f"16 bits, at most {MAX_ITEMS:,}: split it into several missions"
         )
-    for seq, item in enumerate(items):
-        if not 0 <= item.command <= 65535 or not 0 <= item.frame <= 255:
-            raise InputError(
-                f"item {seq}: command {item.command} or frame {item.frame} does not fit MAVLink "
-                "(command 0-65535, frame 0-255)"
-            )
-        for name, value in (("latitude", item.lat_deg), ("longitude", item.lon_deg)):
-            if not (math.isfinite(value) and abs(round(value * 1e7)) < 2**31):
-                raise InputError(
-                    f"item {seq} ({command_name(item.command)}): {name} {value!r} does not fit "
-                    "MISSION_ITEM_INT (degrees x 1e7 in 32 bits)"
-                )
 
 
 def parse_url(url: str, *, baud: int = 57600) -> tuple[str, dict[str, object]]:
@@ -661,9 +651,14 @@ def connect(
     """Open a connection (nothing is sent until :meth:`Link.wait_vehicle`)."""
     device, kwargs = parse_url(url, baud=baud)
     try:
-        conn = mavutil.mavlink_connection(
-            device, source_system=GCS_SYSTEM, source_component=GCS_COMPONENT, autoreconnect=False, **kwargs
-        )
+        with contextlib.redirect_stdout(io.StringIO()):  # pymavlink prints its TCP retries
+            conn = mavutil.mavlink_connection(
+                device,
+                source_system=GCS_SYSTEM,
+                source_component=GCS_COMPONENT,
+                autoreconnect=False,
+                **kwargs,
+            )
     except Exception as exc:  # pymavlink raises OSError, serial.SerialException, socket errors
         raise LinkError(f"cannot open {url}: {os_reason(exc)}") from None
     if signing_key is not None:

@@ -5,10 +5,10 @@ file of the set, each byte for byte the uninterrupted run's), and no traceback i
 
 The moments are drawn with a fixed seed over the length of an uninterrupted run measured first,
 so they fall while the program loads, computes, draws and writes, on any machine; half of them
-from 0.6 to 1.5 times that length, where the files are drawn and written (or the run is over). They count from the moment auvmission's
-own code runs (its SIGTERM handler shows in /proc/PID/status): before that, in the first tens of
-milliseconds while the Python interpreter itself starts, an interrupt is Python's to handle (the
-README says so).
+from 0.6 to 1.5 times that length, where the files are drawn and written (or the run is over).
+They count from the moment auvmission's own code runs (its SIGTERM handler shows in
+/proc/PID/status): before that, in the first tens of milliseconds while the Python interpreter
+itself starts, an interrupt is Python's to handle (the README says so).
 """
 
 from __future__ import annotations

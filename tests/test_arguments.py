@@ -1,0 +1,252 @@
+"""Arguments checked before any work is done or anything is sent: link arguments (item counts
+within MAVLink's 16 bits, a finite --wait, a baud rate that is a number), and the bounds on work a
+typo can make unbounded (--runs, --samples, monte_carlo_samples, --seed). Messages are words (no
+``[Errno n]``, no ``invalid literal for int()``); with --json, stdout holds JSON or nothing."""
+
+from __future__ import annotations
+
+import gc
+import json
+import math
+import socket
+import warnings
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+from mavlink_peers import free_port
+
+from auvmission.certainty import MAX_MONTE_CARLO_SAMPLES
+from auvmission.errors import InputError
+from auvmission.formats import waypoints_text
+from auvmission.items import FRAME_GLOBAL_RELATIVE_ALT, NAV_WAYPOINT, Mission, MissionItem
+from auvmission.link import MAX_ITEMS, check_baud, check_mission, check_wait, parse_url
+from auvmission.replay import MAX_RUNS, check_replay_arguments
+from cli.main import main
+
+ROOT = Path(__file__).resolve().parent.parent
+AREA = ROOT / "samples" / "reference" / "area.geojson"
+
+
+def mission_of(n: int) -> Mission:
+    """n items, home included."""
+    home = MissionItem(NAV_WAYPOINT, 0, 41.2, -8.76, 0.0)
+    legs = tuple(
+        MissionItem(NAV_WAYPOINT, FRAME_GLOBAL_RELATIVE_ALT, 41.2 + 1e-6 * (k % 1000), -8.76, -10.0)
+        for k in range(n - 1)
+    )
+    return Mission(home, legs)
+
+
+@pytest.fixture
+def listener() -> socket.socket:
+    """A UDP socket standing in for a vehicle: it must receive nothing."""
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sock.bind(("127.0.0.1", 0))
+    sock.settimeout(0.3)
+    yield sock
+    sock.close()
+
+
+def received_nothing(sock: socket.socket) -> bool:
+    try:
+        sock.recv(4096)
+    except TimeoutError:
+        return True
+    return False
+
+
+def one_line(result, code: int = 1) -> str:
+    assert result.exit_code == code, result.output
+    assert "Traceback" not in result.output
+    assert "[Errno" not in result.stderr and "invalid literal" not in result.stderr
+    errors = [line for line in result.stderr.splitlines() if line.startswith("Error:")]
+    assert len(errors) == 1, result.stderr
+    return errors[0]
+
+
+# --- the library ---------------------------------------------------------------------------
+
+
+def test_a_mission_of_65535_items_fits_and_one_more_does_not() -> None:
+    check_mission(mission_of(MAX_ITEMS))
+    with pytest.raises(InputError, match=r"65,536 items.*16 bits, at most 65,535"):
+        check_mission(mission_of(MAX_ITEMS + 1))
+
+
+@pytest.mark.parametrize("wait", [math.inf, -math.inf, math.nan, 0.0, -1.0, 1e9], ids=str)
+def test_a_wait_must_be_finite_and_positive(wait: float) -> None:
+    with pytest.raises(InputError, match="finite number of seconds"):
+        check_wait(wait)
+    assert check_wait(0.5) == 0.5
+
+
+@pytest.mark.parametrize("baud", ["abc", "", "57600x", 0, -9600, 10**9, 1.5, True], ids=repr)
+def test_a_baud_rate_must_be_a_number_in_range(baud: object) -> None:
+    with pytest.raises(InputError, match="baud rate"):
+        check_baud(baud)
+    assert check_baud("115200") == 115200 and check_baud(57600) == 57600
+
+
+@pytest.mark.parametrize("url", ["serial:/dev/ttyUSB0:abc", "serial:/dev/ttyUSB0:", "serial:/dev/ttyUSB0:0"])
+def test_a_serial_url_with_a_bad_rate_is_refused_in_words(url: str) -> None:
+    with pytest.raises(InputError, match="baud rate") as info:
+        parse_url(url)
+    assert "invalid literal" not in str(info.value)
+    assert parse_url("serial:/dev/ttyUSB0:115200") == ("/dev/ttyUSB0", {"baud": 115200})
+
+
+def test_replay_arguments_are_bounded() -> None:
+    check_replay_arguments(runs=MAX_RUNS, seed=0)
+    with pytest.raises(InputError, match="runs = 100001 is outside 1 to 100,000"):
+        check_replay_arguments(runs=MAX_RUNS + 1, seed=0)
+    with pytest.raises(InputError, match="seed = -1"):
+        check_replay_arguments(runs=10, seed=-1)
+
+
+# --- the command line: refused before anything is sent ----------------------------------------
+
+
+def test_upload_of_100000_items_is_refused_before_anything_is_sent(tmp_path: Path, listener) -> None:
+    path = tmp_path / "huge.waypoints"
+    path.write_text(waypoints_text(mission_of(100_000)))
+    url = f"udpout:127.0.0.1:{listener.getsockname()[1]}"
+    result = CliRunner().invoke(main, ["upload", str(path), "--connect", url, "--json"])
+    message = one_line(result)
+    assert "100,000 items" in message and "16 bits" in message and "struct" not in message
+    assert result.stdout == ""
+    assert received_nothing(listener)  # not even a heartbeat
+
+
+LINK_CASES = {
+    "wait-inf": (["--wait", "inf"], "'--wait'"),
+    "wait-nan": (["--wait", "nan"], "'--wait'"),
+    "wait-negative": (["--wait", "-1"], "'--wait'"),
+    "wait-huge": (["--wait", "1e12"], "'--wait'"),
+    "baud-word": (["--baud", "fast"], "'--baud'"),
+    "baud-zero": (["--baud", "0"], "'--baud'"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(LINK_CASES))
+@pytest.mark.parametrize("verb", ["upload", "download", "clear"])
+def test_link_options_are_usage_errors_and_nothing_is_sent(
+    verb: str, case: str, tmp_path: Path, listener
+) -> None:
+    extra, name = LINK_CASES[case]
+    mission = tmp_path / "m.waypoints"
+    mission.write_text(waypoints_text(mission_of(5)))
+    url = f"udpout:127.0.0.1:{listener.getsockname()[1]}"
+    args = {"upload": [str(mission)], "download": ["-o", str(tmp_path / "o.plan")], "clear": []}[verb]
+    result = CliRunner().invoke(main, [verb, *args, "--connect", url, *extra, "--json"])
+    assert name in one_line(result, code=2)
+    assert result.stdout == ""
+    assert received_nothing(listener)
+    assert not (tmp_path / "o.plan").exists()
+
+
+FAILURES = {
+    "serial-rate-word": (["--connect", "serial:/dev/ttyUSB0:abc"], "baud rate 'abc' is not a number"),
+    "tcp-refused": (["--connect", "tcp:127.0.0.1:PORT", "--wait", "1"], "connection refused"),
+    "no-such-serial": (["--connect", "/dev/ttyNOPE", "--wait", "1"], "no such file or directory"),
+    "not-a-local-address": (["--connect", "udpin:192.0.2.1:PORT"], "cannot assign requested address"),
+    "no-vehicle": (["--connect", "udpout:127.0.0.1:PORT", "--wait", "0.5"], "no vehicle heard"),
+    "bad-url": (["--connect", "bogus"], "is not valid"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(FAILURES))
+@pytest.mark.parametrize("verb", ["upload", "download", "clear"])
+def test_link_failures_are_words_and_json_stdout_stays_empty(verb: str, case: str, tmp_path: Path) -> None:
+    extra, words = FAILURES[case]
+    port = free_port(socket.SOCK_STREAM if case == "tcp-refused" else socket.SOCK_DGRAM)
+    extra = [a.replace("PORT", str(port)) for a in extra]
+    mission = tmp_path / "m.waypoints"
+    mission.write_text(waypoints_text(mission_of(5)))
+    args = {"upload": [str(mission)], "download": ["-o", str(tmp_path / "o.plan")], "clear": []}[verb]
+    result = CliRunner().invoke(main, [verb, *args, *extra, "--json"])
+    with warnings.catch_warnings():  # pymavlink leaves the socket it could not bind unclosed
+        warnings.simplefilter("ignore", ResourceWarning)
+        gc.collect()
+    assert words in one_line(result).lower()
+    assert result.stdout == ""  # pymavlink's own prints ("... sleeping") are not on stdout
+    assert not (tmp_path / "o.plan").exists()
+
+
+def test_plan_upload_with_a_bad_url_is_refused_before_planning(tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    result = CliRunner().invoke(
+        main,
+        ["plan", str(AREA), "--no-optimize", "-o", str(out), "--upload", "serial:/dev/ttyS0:fast", "--json"],
+    )
+    assert "baud rate 'fast' is not a number" in one_line(result)
+    assert result.stdout == "" and not out.exists()
+
+
+# --- bounds on work ------------------------------------------------------------------------
+
+
+def test_replay_seed_minus_one_is_one_line() -> None:
+    result = CliRunner().invoke(
+        main, ["replay", "m.waypoints", "--area", str(AREA), "--seed", "-1", "--json"]
+    )
+    assert "'--seed'" in one_line(result, code=2) and result.stdout == ""
+
+
+def test_replay_runs_past_the_bound_are_refused_naming_the_option() -> None:
+    result = CliRunner().invoke(main, ["replay", "m.waypoints", "--area", str(AREA), "--runs", "1000000"])
+    message = one_line(result, code=2)
+    assert "'--runs'" in message and f"{MAX_RUNS}" in message
+
+
+def test_evaluate_samples_past_the_bound_are_refused_naming_the_option() -> None:
+    result = CliRunner().invoke(
+        main, ["evaluate", "m.waypoints", "--area", str(AREA), "--samples", "1000000000"]
+    )
+    message = one_line(result, code=2)
+    assert "'--samples'" in message and f"{MAX_MONTE_CARLO_SAMPLES}" in message
+
+
+def test_monte_carlo_samples_in_the_mission_file_past_the_bound_name_the_key(tmp_path: Path) -> None:
+    cfg = tmp_path / "m.toml"
+    cfg.write_text(
+        '[requirements]\nobservations = "monte-carlo"\nmonte_carlo_samples = 1000000000\n'
+        "[optimizer]\ncell_m = [25.0, 5.0]\n"
+    )
+    quick = tmp_path / "quick.toml"
+    quick.write_text("[optimizer]\ncell_m = [25.0, 5.0]\n")
+    plan = tmp_path / "p"
+    planned = CliRunner().invoke(
+        main, ["plan", str(AREA), "--no-optimize", "--config", str(quick), "-o", str(plan)]
+    )
+    assert planned.exit_code == 0, planned.output
+    result = CliRunner().invoke(
+        main,
+        ["evaluate", str(plan / "mission.waypoints"), "--area", str(AREA), "--config", str(cfg), "--json"],
+    )
+    message = one_line(result)
+    assert "[requirements] monte_carlo_samples = 1000000000" in message and "100,000" in message
+    assert result.stdout == ""
+
+
+def test_json_failures_of_plan_evaluate_and_replay_leave_stdout_empty(tmp_path: Path) -> None:
+    bad = tmp_path / "bad.waypoints"
+    bad.write_text("not a mission\n")
+    for args in (
+        ["plan", str(tmp_path / "absent.geojson"), "--json"],
+        ["evaluate", str(bad), "--area", str(AREA), "--json"],
+        ["replay", str(bad), "--area", str(AREA), "--json"],
+    ):
+        result = CliRunner().invoke(main, args)
+        one_line(result)
+        assert result.stdout == ""
+
+
+def test_json_success_is_exactly_one_document(tmp_path: Path) -> None:
+    cfg = tmp_path / "m.toml"
+    cfg.write_text("[optimizer]\ncell_m = [25.0, 5.0]\n")
+    result = CliRunner().invoke(
+        main, ["plan", str(AREA), "--no-optimize", "--config", str(cfg), "-o", str(tmp_path / "p"), "--json"]
+    )
+    assert result.exit_code == 0, result.output
+    assert json.loads(result.stdout)["transects"] > 0
