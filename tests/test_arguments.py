@@ -250,3 +250,20 @@ def test_json_success_is_exactly_one_document(tmp_path: Path) -> None:
     )
     assert result.exit_code == 0, result.output
     assert json.loads(result.stdout)["transects"] > 0
+
+
+def test_long_work_without_a_terminal_logs_the_time_left(monkeypatch, capsys) -> None:
+    import cli.main
+
+    clock = {"now": 1000.0}
+    monkeypatch.setattr(cli.main.time, "monotonic", lambda: clock["now"])
+    with cli.main.progress_bar("Replaying") as update:
+        for done, now in ((10, 1001.0), (20, 1010.0), (30, 1020.0), (80, 1041.0), (100, 1050.0)):
+            clock["now"] = now
+            update(done, 100)
+    lines = capsys.readouterr().err.splitlines()
+    # logged from 5 s on (at 20 of 100 after 10 s: 40 s left), then not again before 30 s more
+    assert lines == [
+        "Replaying: 20 of 100 done, about 40 s left",
+        "Replaying: 80 of 100 done, about 10 s left",
+    ]

@@ -482,3 +482,18 @@ def test_reasons_are_words() -> None:
         text = outputs.reason(OSError(code, os.strerror(code)))
         assert text and "Errno" not in text and not text[0].isdigit()
     assert outputs.reason(OSError("[Errno 5] odd")) == "odd"
+
+
+def test_a_mount_point_as_the_folder_is_updated_in_place(tmpfs: Path) -> None:
+    """An SD card mounted at DIR: the staging folder must be on the card, not beside it."""
+    write_files(tmpfs, OLD)
+    (tmpfs / "notes.txt").write_text("mine")
+    write_files(tmpfs, NEW)
+    assert snapshot(tmpfs) == {**as_bytes(NEW), "notes.txt": b"mine"}
+
+
+def test_the_current_folder_can_be_the_output(tmp_path: Path, monkeypatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    write_files(Path("."), OLD)
+    write_files(Path("."), NEW)
+    assert snapshot(tmp_path) == as_bytes(NEW)
