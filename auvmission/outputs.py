@@ -293,21 +293,20 @@ def _fsync_dir(path: Path) -> None:
         os.close(fd)
 
 
-def _make_parents(folder: Path, base: Path) -> list[Path]:
-    """Create the folders from ``base`` (existing) down to ``folder``; the ones created."""
+def _make_parents(folder: Path, base: Path, created: list[Path]) -> None:
+    """Create the folders from ``base`` (existing) down to ``folder``, listing each in
+    ``created`` as soon as it exists (so that a failure half-way can remove them)."""
     missing = []
     here = folder
     while here != base:
         missing.append(here)
         here = here.parent
-    created: list[Path] = []
     for path in reversed(missing):
         try:
             os.mkdir(path, 0o777)
         except OSError as exc:
             raise _cannot_create(path.parent, path, exc) from None
         created.append(path)
-    return created
 
 
 def _remove(paths: Iterable[Path]) -> None:
@@ -382,7 +381,7 @@ def write_file(path: str | Path, data: Data) -> None:
         if base == path.parent:
             _check_target(path)
         with signals_held() as caught:
-            created = _make_parents(path.parent, base)
+            _make_parents(path.parent, base, created)
             tmp.append(path.parent / f".{path.name}.{secrets.token_hex(4)}.tmp")
         deliver(caught)
         _write(tmp[0], data, shown=path)
@@ -447,7 +446,7 @@ def _create(folder: Path, base: Path, files: Mapping[str, Data]) -> None:
 
     try:
         with signals_held() as caught:
-            created = _make_parents(folder.parent, base)
+            _make_parents(folder.parent, base, created)
             try:
                 staging.append(_make_temp_dir(folder.parent, f".{folder.name}.partial-"))
             except OSError as exc:
@@ -508,6 +507,7 @@ def _update(folder: Path, files: Mapping[str, Data]) -> None:
 def _move_in(folder: Path, staging: Path, names: list[str]) -> None:
     """Replace each file by its staged version; on a failure put the old ones back."""
     moved: list[tuple[str, bool]] = []  # (name, an old version existed)
+    target = folder
     try:
         for name in names:
             target, old = folder / name, staging / ".old" / name
@@ -520,7 +520,7 @@ def _move_in(folder: Path, staging: Path, names: list[str]) -> None:
             moved.append((name, had_old))
             os.replace(staging / name, target)
     except OSError as exc:
-        failed = f"cannot write {folder / moved[-1][0] if moved else folder}: {reason(exc)}"
+        failed = f"cannot write {target}: {reason(exc)}"
         lost = _put_back(folder, staging, moved)
         if lost:
             raise OutputError(

@@ -497,3 +497,18 @@ def test_the_current_folder_can_be_the_output(tmp_path: Path, monkeypatch) -> No
     write_files(Path("."), OLD)
     write_files(Path("."), NEW)
     assert snapshot(tmp_path) == as_bytes(NEW)
+
+
+@pytest.mark.parametrize("call", [1, 2, 3], ids=lambda c: f"mkdir-{c}")
+@pytest.mark.parametrize("one", [False, True], ids=["set", "one-file"])
+def test_parents_created_before_a_failure_are_removed(
+    call: int, one: bool, tmp_path: Path, monkeypatch
+) -> None:
+    fail_on_call(monkeypatch, os, "mkdir", call, OSError(errno.EDQUOT, os.strerror(errno.EDQUOT)))
+    with pytest.raises(OutputError, match="the disk quota is exhausted"):
+        if one:
+            write_file(tmp_path / "a" / "b" / "c" / "m.plan", "x")
+        else:
+            write_files(tmp_path / "a" / "b" / "out", NEW)
+    monkeypatch.undo()
+    assert list(tmp_path.iterdir()) == []
