@@ -73,7 +73,8 @@ def _duration(seconds: float) -> str:
 def progress_bar(label: str, *, enabled: bool = True) -> Iterator[Callable[[int, int], None]]:
     """A progress callback ``(done, total)``: a bar with the time left on stderr when it is a
     terminal; otherwise, for long work, a line with the time left every ``LOG_EVERY_S``."""
-    state: dict[str, Any] = {"bar": None, "done": 0, "start": time.monotonic(), "logged": -math.inf}
+    start = time.monotonic()
+    state: dict[str, Any] = {"bar": None, "done": 0, "first": None, "logged": -math.inf}
 
     tty = enabled and sys.stderr.isatty()
 
@@ -81,10 +82,15 @@ def progress_bar(label: str, *, enabled: bool = True) -> Iterator[Callable[[int,
         if not enabled:
             return
         if not tty:
-            elapsed = time.monotonic() - state["start"]
-            if 0 < done < total and elapsed >= LOG_AFTER_S and elapsed - state["logged"] >= LOG_EVERY_S:
+            now = time.monotonic()
+            if state["first"] is None:  # the rate is measured from the first report on
+                state["first"] = (now, done)
+                return
+            t0, d0 = state["first"]
+            elapsed = now - start
+            if d0 < done < total and elapsed >= LOG_AFTER_S and elapsed - state["logged"] >= LOG_EVERY_S:
                 state["logged"] = elapsed
-                left = elapsed * (total - done) / done
+                left = (now - t0) * (total - done) / (done - d0)
                 click.echo(f"{label}: {done:,} of {total:,} done, about {_duration(left)} left", err=True)
             return
         if state["bar"] is None:

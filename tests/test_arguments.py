@@ -262,8 +262,9 @@ def test_long_work_without_a_terminal_logs_the_time_left(monkeypatch, capsys) ->
             clock["now"] = now
             update(done, 100)
     lines = capsys.readouterr().err.splitlines()
-    # logged from 5 s on (at 20 of 100 after 10 s: 40 s left), then not again before 30 s more
+    # the rate counts from the first report (10 done at 1 s); logged from 5 s on (20 done after 10 s:
+    # 10 in 9 s, 80 to go: 72 s left), then not again before 30 s more (80 after 41 s: 11 s left)
     assert lines == [
-        "Replaying: 20 of 100 done, about 40 s left",
-        "Replaying: 80 of 100 done, about 10 s left",
+        "Replaying: 20 of 100 done, about 72 s left",
+        "Replaying: 80 of 100 done, about 11 s left",
     ]
