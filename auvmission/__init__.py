@@ -12,7 +12,7 @@ files or link. Evaluation and replay read mission items, so they work on any mis
 
 from __future__ import annotations
 
-from auvmission.errors import AuvMissionError, InfeasibleMissionError, InputError, LinkError
+from auvmission.errors import AuvMissionError, InfeasibleMissionError, InputError, LinkError, OutputError
 
 __version__ = "0.1.0"
 
@@ -21,5 +21,6 @@ __all__ = [
     "InfeasibleMissionError",
     "InputError",
     "LinkError",
+    "OutputError",
     "__version__",
 ]
