@@ -151,6 +151,15 @@ def deliver(caught: list[int], message: str | None = None) -> None:
 # --- checks --------------------------------------------------------------------------------
 
 
+def untouched(path: str | Path) -> str:
+    """How to say, later, that ``path`` was left as it is now: ``PATH is as it was before`` or
+    ``nothing was written (PATH was not created)``."""
+    path = Path(path)
+    if os.path.lexists(path):
+        return f"{path} is as it was before"
+    return f"nothing was written ({path} was not created)"
+
+
 def _existing_ancestor(path: Path, *, shown: Path | None = None) -> Path:
     """``path`` itself when it is an existing folder, else its nearest existing ancestor, which
     must be a folder (:class:`_Failed` otherwise, naming ``shown``, by default ``path``)."""

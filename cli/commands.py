@@ -24,6 +24,7 @@ from cli.main import (
     handle_errors,
     json_option,
     main,
+    output_pending,
     progress_bar,
 )
 
@@ -104,6 +105,7 @@ def plan(
     area = read_area(area_path)
     out_dir = out_dir or Path(f"{area_path.stem}-mission")
     outputs.check_folder(out_dir, SURVEY_FILES)  # before the work, not after it
+    output_pending(out_dir)
     if upload_url is not None:
         _check_link_arguments(upload_url, baud, 10.0)
     with progress_bar("Optimising spacings") as bar:
@@ -112,6 +114,7 @@ def plan(
     if strict and not survey.met:
         raise DomainError(f"the plan falls short of its requirement: {survey.shortfall}; nothing written")
     write_survey(survey, out_dir)
+    output_pending(out_dir, written=True)
     if not survey.met:
         click.echo(f"Warning: the best plan found falls short: {survey.shortfall}", err=True)
     if not as_json:
@@ -288,6 +291,7 @@ def evaluate(
     area = read_area(area_path)
     if out_dir is not None:
         outputs.check_folder(out_dir, EVALUATE_FILES)
+        output_pending(out_dir)
     with progress_bar("Monte Carlo") as bar:
         cmap, projection, _ = evaluate_mission(
             mission,
@@ -306,6 +310,7 @@ def evaluate(
             "certainty.prj": prj,
         }
         outputs.write_files(out_dir, files)
+        output_pending(out_dir, written=True)
     if as_json:
         emit_json(cmap.to_dict())
     else:
@@ -368,6 +373,7 @@ def replay(
     area = read_area(area_path)
     if out_dir is not None:
         outputs.check_folder(out_dir, REPLAY_FILES)
+        output_pending(out_dir)
     with progress_bar(f"Replaying {runs} runs") as bar:
         result = rp.replay_mission(mission, area, config, runs=runs, seed=seed, workers=workers, progress=bar)
     tables = {name: rp.calibration(result, cmap) for name, cmap in rp.predictions(result, config).items()}
@@ -382,6 +388,7 @@ def replay(
             "replay.json": report.dumps(summary),
         }
         outputs.write_files(out_dir, files)
+        output_pending(out_dir, written=True)
     if as_json:
         emit_json(summary)
     else:
@@ -560,6 +567,7 @@ def download(
     if out_path.suffix.lower() not in formats.MISSION_SUFFIXES:
         raise DomainError(f"{out_path} has an unknown type: use one of {', '.join(formats.MISSION_SUFFIXES)}")
     outputs.check_file(out_path)  # before the download, not after it
+    output_pending(out_path)
     link = _open_link(url, baud, signing_key, wait_s, target_system, target_component)
     with link, progress_bar("Downloading") as bar:
         mission = link.download_mission(progress=bar)
@@ -567,6 +575,7 @@ def download(
     formats.write_mission(
         out_path, mission, cruise_speed_mps=speeds[0] if speeds else load_config(None).vehicle.speed_mps
     )
+    output_pending(out_path, written=True)
     if as_json:
         emit_json({"connect": url, "items": len(mission), "file": str(out_path)})
     else:

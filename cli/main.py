@@ -32,13 +32,29 @@ class DomainError(click.ClickException):
     exit_code = 1
 
 
+#: ``ctx.meta`` key: what to say of the output when an interrupt comes before it is written
+#: (set by :func:`output_pending`).
+UNTOUCHED = "auvmission.untouched"
+
+
+def output_pending(path: Path, *, written: bool = False) -> None:
+    """Note that the command will write ``path`` (or, ``written``, has written it), so that an
+    interrupt says ``PATH is as it was before``, ``... was not created`` or ``PATH is
+    complete``."""
+    from auvmission.outputs import untouched
+
+    state = f"{path} is complete; nothing more was written" if written else untouched(path)
+    click.get_current_context().meta[UNTOUCHED] = state
+
+
 def handle_errors(func: F) -> F:
     """Turn library errors and interrupts into one-line messages and show library warnings on
     stderr; with ``--json`` anything but :func:`emit_json` that writes to stdout goes to stderr."""
 
     @functools.wraps(func)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
-        click.get_current_context().meta["auvmission.stdout"] = sys.stdout
+        ctx = click.get_current_context()
+        ctx.meta["auvmission.stdout"] = sys.stdout
         quiet = redirect_stdout(sys.stderr) if kwargs.get("as_json") else nullcontext()
         with warnings.catch_warnings(record=True) as caught, quiet:
             warnings.simplefilter("always")
@@ -47,7 +63,8 @@ def handle_errors(func: F) -> F:
             except AuvMissionError as exc:
                 raise DomainError(str(exc)) from None
             except KeyboardInterrupt as exc:  # OutputInterrupted says what the output now holds
-                raise DomainError(f"interrupted; {str(exc) or 'nothing more was written'}") from None
+                state = str(exc) or ctx.meta.get(UNTOUCHED) or "nothing was written"
+                raise DomainError(f"interrupted; {state}") from None
             finally:
                 for w in caught:
                     click.echo(f"Warning: {w.message}", err=True)

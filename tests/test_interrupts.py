@@ -127,6 +127,14 @@ def test_an_interrupt_leaves_the_output_absent_or_complete(kind: str, k: int, ba
     if proc.returncode == 1:  # one line: ours, or click's own when it was parsing the options
         lines = [line for line in stderr.splitlines() if line.strip() and not line.startswith("Warning:")]
         assert len(lines) == 1 and lines[0].startswith(("Error: interrupted", "Aborted!")), why
+        said = (
+            "as it was before",
+            "not created)",
+            "nothing was written",
+            "put in place)",
+            "nothing more was written",
+        )
+        assert lines[0] == "Aborted!" or lines[0].endswith(said), why  # what the folder holds
     new = baseline[kind]["files"]
     if after == before:
         pass  # as it was (absent, or the old plan untouched)
