@@ -358,18 +358,33 @@ def test_a_read_only_mount_is_refused_before_the_work(kind: str, quick, tmpfs: P
     assert snapshot(out) == before and not (tmpfs / "new").exists()
 
 
-@pytest.mark.parametrize("kind", KINDS)
-def test_a_read_only_folder_faked_is_refused(kind: str, quick, tmp_path: Path, monkeypatch) -> None:
-    out = tmp_path / "out"
-    monkeypatch.setattr(os, "mkdir", _read_only)
-    result = CliRunner().invoke(main, command(kind, quick, out))
+REFUSALS = {errno.EROFS: "the file system is read-only", errno.EACCES: "permission denied"}
+
+
+@pytest.mark.parametrize("code", sorted(REFUSALS), ids=errno.errorcode.get)
+@pytest.mark.parametrize("kind", [*KINDS, "download"])
+def test_a_read_only_or_forbidden_folder_faked_is_refused(
+    kind: str, code: int, quick, tmp_path: Path, monkeypatch
+) -> None:
+    """Root ignores permission bits, so EACCES (and EROFS, where mount is not permitted) are
+    faked: every folder made below tmp_path is refused."""
+    real = os.mkdir
+
+    def refused(path, *args, **kwargs):
+        if str(path).startswith(str(tmp_path)):
+            raise OSError(code, os.strerror(code))
+        return real(path, *args, **kwargs)
+
+    out = tmp_path / ("m.plan" if kind == "download" else "out")
+    if kind == "download":
+        args = ["download", "--connect", "udpout:127.0.0.1:9", "-o", str(out)]
+    else:
+        args = command(kind, quick, out)
+    monkeypatch.setattr(os, "mkdir", refused)
+    result = CliRunner().invoke(main, args)
     monkeypatch.undo()
-    assert_one_error_line(result, str(out), "the file system is read-only")
+    assert_one_error_line(result, str(out), REFUSALS[code], "nothing was written")
     assert list(tmp_path.iterdir()) == []
-
-
-def _read_only(*args, **kwargs):
-    raise OSError(errno.EROFS, os.strerror(errno.EROFS))
 
 
 BAD_PLACES = {
