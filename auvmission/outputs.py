@@ -358,7 +358,7 @@ def _guarded(cleanup: Callable[[], None], state: str, where: Path) -> Callable[[
     return handle
 
 
-def write_file(path: str | Path, data: Data) -> None:
+def write_file(path: str | Path, data: Data, *, done: Callable[[], None] | None = None) -> None:
     """Write one file so that it is either complete or as it was (temporary file + rename).
 
     Missing parent folders are created (and removed again on failure). An existing ``path``
@@ -370,6 +370,9 @@ def write_file(path: str | Path, data: Data) -> None:
         On any write error, with the path and the reason; the file is as it was.
     OutputInterrupted
         On an interrupt before the file was complete; the file is as it was.
+
+    ``done`` is called as soon as the file is in place, with interrupts still held back: whoever
+    reports a later interrupt then knows that the file is complete.
     """
     path = Path(path)
     existed = os.path.lexists(path)
@@ -401,13 +404,17 @@ def write_file(path: str | Path, data: Data) -> None:
                 raise _Failed(f"cannot write {path}: {reason(exc)}") from None
             tmp.clear()
             _fsync_dir(path.parent)
+            if done is not None:
+                done()
     except BaseException as exc:
         _guarded(cleanup, state, path)(exc)
         raise
     deliver(caught, f"{path} is complete (the interrupt came as it was put in place)")
 
 
-def write_files(folder: str | Path, files: Mapping[str, Data]) -> None:
+def write_files(
+    folder: str | Path, files: Mapping[str, Data], *, done: Callable[[], None] | None = None
+) -> None:
     """Write a set of files into ``folder``: afterwards it holds all of them, or it is as it was.
 
     See the module documentation for how (a staging folder, then renames) and for what cannot
@@ -419,6 +426,9 @@ def write_files(folder: str | Path, files: Mapping[str, Data]) -> None:
         The destination; created with its missing parents when absent.
     files
         File name (no folder part) -> contents.
+    done
+        Called as soon as every file is in place, with interrupts still held back: whoever
+        reports a later interrupt then knows that the folder is complete.
 
     Raises
     ------
@@ -437,12 +447,12 @@ def write_files(folder: str | Path, files: Mapping[str, Data]) -> None:
     except _Failed as exc:
         raise OutputError(f"{exc}; nothing was written") from None
     if base == folder:
-        _update(folder, files)
+        _update(folder, files, done)
     else:
-        _create(folder, base, files)
+        _create(folder, base, files, done)
 
 
-def _create(folder: Path, base: Path, files: Mapping[str, Data]) -> None:
+def _create(folder: Path, base: Path, files: Mapping[str, Data], done: Callable[[], None] | None) -> None:
     """Build a new folder as a hidden sibling and rename it into place."""
     state = f"nothing was written ({folder} was not created)"
     created: list[Path] = []
@@ -471,13 +481,15 @@ def _create(folder: Path, base: Path, files: Mapping[str, Data]) -> None:
                 raise _Failed(f"cannot create {folder}: {reason(exc)}") from None
             staging.clear()
             _fsync_dir(folder.parent)
+            if done is not None:
+                done()
     except BaseException as exc:
         _guarded(cleanup, state, folder)(exc)
         raise
     deliver(caught, f"{folder} is complete (the interrupt came as it was put in place)")
 
 
-def _update(folder: Path, files: Mapping[str, Data]) -> None:
+def _update(folder: Path, files: Mapping[str, Data], done: Callable[[], None] | None) -> None:
     """Stage the files inside an existing folder, then move them in one by one."""
     state = f"{folder} is as it was before"
     staging: list[Path] = []
@@ -505,6 +517,8 @@ def _update(folder: Path, files: Mapping[str, Data]) -> None:
         with signals_held() as caught:
             _move_in(folder, staging[0], list(files))
             _fsync_dir(folder)
+            if done is not None:
+                done()
             cleanup()
             staging.clear()
     except BaseException as exc:

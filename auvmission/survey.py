@@ -6,6 +6,7 @@ the files all together or not at all).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -160,7 +161,7 @@ def survey_files(survey: Survey) -> dict[str, str | bytes]:
     return files
 
 
-def write_survey(survey: Survey, out_dir: Path) -> None:
+def write_survey(survey: Survey, out_dir: Path, *, done: Callable[[], None] | None = None) -> None:
     """Write :data:`SURVEY_FILES` into ``out_dir``, all of them or none
-    (:func:`auvmission.outputs.write_files`)."""
-    write_files(out_dir, survey_files(survey))
+    (:func:`auvmission.outputs.write_files`, which calls ``done`` once they are in place)."""
+    write_files(out_dir, survey_files(survey), done=done)

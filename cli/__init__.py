@@ -9,8 +9,16 @@ import sys
 from typing import Any
 
 
-def _terminate(signum: int, frame: object) -> None:
+def _interrupt(signum: int, frame: object) -> None:
     raise KeyboardInterrupt  # SIGTERM ends a command like Ctrl-C: outputs complete or untouched
+
+
+def ignore_further_interrupts() -> None:
+    """Once an interrupt is being reported, a second Ctrl-C does not interrupt the report or the
+    exit. Only in the program (:func:`run`), not when the commands run in-process (tests)."""
+    if signal.getsignal(signal.SIGINT) is _interrupt:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
 
 
 def _unraisable(info: Any) -> None:
@@ -25,12 +33,14 @@ def _unraisable(info: Any) -> None:
 def run() -> None:
     """The ``auvmission`` program: an interrupt (SIGINT, SIGTERM) at any moment, even while the
     program loads or exits, ends it with one line and no traceback."""
-    signal.signal(signal.SIGTERM, _terminate)
-    sys.unraisablehook = _unraisable
     try:
         try:
+            signal.signal(signal.SIGINT, _interrupt)
+            signal.signal(signal.SIGTERM, _interrupt)
+            sys.unraisablehook = _unraisable
             from cli.main import main
         except KeyboardInterrupt:
+            ignore_further_interrupts()
             sys.stderr.write("Error: interrupted; nothing was written\n")
             sys.stderr.flush()
             os._exit(1)  # nothing to clean up yet; a normal exit could report death by SIGINT

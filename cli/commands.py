@@ -113,8 +113,7 @@ def plan(
     summary = survey.report
     if strict and not survey.met:
         raise DomainError(f"the plan falls short of its requirement: {survey.shortfall}; nothing written")
-    write_survey(survey, out_dir)
-    output_pending(out_dir, written=True)
+    write_survey(survey, out_dir, done=lambda: output_pending(out_dir, written=True))
     if not survey.met:
         click.echo(f"Warning: the best plan found falls short: {survey.shortfall}", err=True)
     if not as_json:
@@ -309,8 +308,7 @@ def evaluate(
             "certainty.asc": asc,
             "certainty.prj": prj,
         }
-        outputs.write_files(out_dir, files)
-        output_pending(out_dir, written=True)
+        outputs.write_files(out_dir, files, done=lambda: output_pending(out_dir, written=True))
     if as_json:
         emit_json(cmap.to_dict())
     else:
@@ -387,8 +385,7 @@ def replay(
             "calibration.png": calibration_png(tables, runs=runs),
             "replay.json": report.dumps(summary),
         }
-        outputs.write_files(out_dir, files)
-        output_pending(out_dir, written=True)
+        outputs.write_files(out_dir, files, done=lambda: output_pending(out_dir, written=True))
     if as_json:
         emit_json(summary)
     else:
@@ -572,10 +569,9 @@ def download(
     with link, progress_bar("Downloading") as bar:
         mission = link.download_mission(progress=bar)
     speeds = [it.params[1] for it in mission.items if it.command == DO_CHANGE_SPEED and it.params[1] > 0]
-    formats.write_mission(
-        out_path, mission, cruise_speed_mps=speeds[0] if speeds else load_config(None).vehicle.speed_mps
-    )
-    output_pending(out_path, written=True)
+    speed_mps = speeds[0] if speeds else load_config(None).vehicle.speed_mps
+    text = formats.mission_text(mission, out_path.suffix.lower(), cruise_speed_mps=speed_mps)
+    outputs.write_file(out_path, text, done=lambda: output_pending(out_path, written=True))
     if as_json:
         emit_json({"connect": url, "items": len(mission), "file": str(out_path)})
     else:

@@ -22,6 +22,7 @@ import click
 
 from auvmission import __version__
 from auvmission.errors import AuvMissionError
+from cli import ignore_further_interrupts
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -63,6 +64,7 @@ def handle_errors(func: F) -> F:
             except AuvMissionError as exc:
                 raise DomainError(str(exc)) from None
             except KeyboardInterrupt as exc:  # OutputInterrupted says what the output now holds
+                ignore_further_interrupts()
                 state = str(exc) or ctx.meta.get(UNTOUCHED) or "nothing was written"
                 raise DomainError(f"interrupted; {state}") from None
             finally:

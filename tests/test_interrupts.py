@@ -30,7 +30,8 @@ from cli.commands import EVALUATE_FILES, REPLAY_FILES
 ROOT = Path(__file__).resolve().parent.parent
 AREA = ROOT / "samples" / "reference" / "area.geojson"
 FILES = {"plan": SURVEY_FILES, "evaluate": EVALUATE_FILES, "replay": REPLAY_FILES}
-#: Interrupts per command; the last one of each is a SIGTERM to the main process.
+#: Interrupts per command; the last one of each is a SIGTERM to the main process, the one before
+#: it a double Ctrl-C (a second SIGINT 0 to 50 ms after the first).
 MOMENTS = 6
 
 
@@ -117,6 +118,9 @@ def test_an_interrupt_leaves_the_output_absent_or_complete(kind: str, k: int, ba
             proc.send_signal(signal.SIGTERM)
         else:
             os.killpg(proc.pid, signal.SIGINT)
+            if k == MOMENTS - 2:
+                time.sleep(rng.uniform(0.0, 0.05))
+                os.killpg(proc.pid, signal.SIGINT)
     except ProcessLookupError:
         pass  # it had finished
     _, stderr = proc.communicate(timeout=120)

@@ -553,3 +553,24 @@ def test_an_interrupt_says_what_the_output_folder_holds(
     result = CliRunner().invoke(main, command("plan", quick, out))
     assert assert_one_error_line(result) == f"Error: interrupted; {out} is complete; nothing more was written"
     assert sorted(p.name for p in out.iterdir()) == sorted(SURVEY_FILES)
+
+
+@pytest.mark.parametrize("existing", [False, True], ids=["new", "existing"])
+def test_done_is_called_with_interrupts_held(existing: bool, tmp_path: Path) -> None:
+    """Whoever reports an interrupt learns that the output is complete before any interrupt
+    can be acted on (the CLI's message then says 'complete', never 'as it was')."""
+    folder = tmp_path / "out"
+    if existing:
+        write_files(folder, OLD)
+    calls = []
+
+    def done() -> None:
+        calls.append(True)
+        signal.raise_signal(signal.SIGINT)  # held: nothing is raised inside done
+
+    with pytest.raises(OutputInterrupted, match="is complete"):
+        write_files(folder, NEW, done=done)
+    assert calls == [True]
+    with pytest.raises(OutputInterrupted, match="is complete"):
+        write_file(tmp_path / "one.txt", "x", done=done)
+    assert calls == [True, True] and (tmp_path / "one.txt").read_text() == "x"
