@@ -140,11 +140,13 @@ def test_an_interrupt_leaves_the_output_absent_or_complete(kind: str, k: int, ba
         )
         assert lines[0] == "Aborted!" or lines[0].endswith(said), why  # what the folder holds
     new = baseline[kind]["files"]
-    if after == before:
-        pass  # as it was (absent, or the old plan untouched)
+    complete = "is complete" in stderr  # what the message says the folder holds
+    if after == before:  # as it was (absent, or the old plan untouched)
+        assert not complete, why
     else:
         assert after is not None, why
         expected = {**new, "notes.txt": b"the operator's notes"} if existing else new
         assert after == expected, f"a partial or mixed output: {sorted(after)}\n{why}"
+        assert proc.returncode == 0 or complete, why
     leftovers = [p.name for p in work.iterdir() if p.name.startswith(".")]
     assert leftovers == [], why
