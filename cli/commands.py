@@ -235,7 +235,9 @@ def convert(in_path: Path, out_path: Path, speed_mps: float | None) -> None:
     if speed_mps is None:
         speeds = [it.params[1] for it in mission.items if it.command == DO_CHANGE_SPEED and it.params[1] > 0]
         speed_mps = speeds[0] if speeds else load_config(None).vehicle.speed_mps
-    formats.write_mission(out_path, mission, cruise_speed_mps=speed_mps)
+    output_pending(out_path)
+    text = formats.mission_text(mission, out_path.suffix.lower(), cruise_speed_mps=speed_mps)
+    outputs.write_file(out_path, text, done=lambda: output_pending(out_path, written=True))
     click.echo(f"{in_path} -> {out_path} ({len(mission)} items)", err=True)
 
 
