@@ -46,6 +46,8 @@ def as_bytes(files: dict[str, str | bytes]) -> dict[str, bytes]:
 def fail_writes_under(monkeypatch, root: Path, call: int, exc: BaseException) -> None:
     """Make the ``call``-th os.write into a file below ``root`` raise ``exc`` (a disk that fills
     up there, or Ctrl-C at that moment); writes anywhere else go through."""
+    if not Path("/proc/self/fd").is_dir():
+        pytest.skip("needs /proc/self/fd to tell which file a write goes to")
     real = os.write
     count = {"n": 0}
     root_text = str(root.resolve())
@@ -305,7 +307,12 @@ def tmpfs(tmp_path: Path) -> Iterator[Path]:
     """A 1 MB tmpfs (umounted afterwards); skipped where mounting is not permitted."""
     disk = tmp_path / "disk"
     disk.mkdir()
-    mount = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=1m", "tmpfs", str(disk)], capture_output=True)
+    try:
+        mount = subprocess.run(
+            ["mount", "-t", "tmpfs", "-o", "size=1m", "tmpfs", str(disk)], capture_output=True
+        )
+    except OSError:  # no mount program
+        pytest.skip("mounting a tmpfs is not possible here")
     if mount.returncode != 0:
         pytest.skip("mounting a tmpfs is not permitted here")
     try:
@@ -400,8 +407,8 @@ BAD_PLACES = {
 @pytest.mark.parametrize("kind", KINDS)
 def test_a_bad_place_is_one_error_line(kind: str, place: str, quick, tmp_path: Path) -> None:
     where, reason = BAD_PLACES[place]
-    if place == "sys" and not Path("/sys/kernel").is_dir():
-        pytest.skip("no /sys here")
+    if place in ("sys", "proc") and not Path(f"/{place}/self" if place == "proc" else "/sys/kernel").is_dir():
+        pytest.skip(f"no /{place} here")
     (tmp_path / "afile").write_text("a file")
     out = where(tmp_path)
     result = CliRunner().invoke(main, command(kind, quick, out, "--json"))
