@@ -155,8 +155,14 @@ FAILURES = {
 }
 
 
-@pytest.mark.parametrize("case", sorted(FAILURES))
-@pytest.mark.parametrize("verb", ["upload", "download", "clear"])
+# pymavlink retries a refused TCP connection for 3 s: once is enough (the verbs share connect)
+FAILURE_CASES = [
+    (verb, case) for case in sorted(FAILURES) for verb in ("upload", "download", "clear")
+    if case != "tcp-refused" or verb == "upload"
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(("verb", "case"), FAILURE_CASES, ids=[f"{v}-{c}" for v, c in FAILURE_CASES])
 def test_link_failures_are_words_and_json_stdout_stays_empty(verb: str, case: str, tmp_path: Path) -> None:
     extra, words = FAILURES[case]
     port = free_port(socket.SOCK_STREAM if case == "tcp-refused" else socket.SOCK_DGRAM)

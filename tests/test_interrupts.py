@@ -95,6 +95,7 @@ def baseline(tmp_path_factory) -> dict:
 CASES = [(kind, k) for kind in ("plan", "evaluate", "replay") for k in range(MOMENTS)]
 
 
+@pytest.mark.slow  # 18 programs of 1 to 3 s each
 @pytest.mark.parametrize(("kind", "k"), CASES, ids=[f"{kind}-{k}" for kind, k in CASES])
 def test_an_interrupt_leaves_the_output_absent_or_complete(kind: str, k: int, baseline: dict) -> None:
     rng = random.Random(f"{kind}-{k}")
