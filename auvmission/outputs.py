@@ -44,6 +44,7 @@ import threading
 from collections.abc import Callable, Iterable, Iterator, Mapping
 from contextlib import contextmanager
 from pathlib import Path
+from typing import Any
 
 from auvmission.errors import OutputError
 
@@ -119,8 +120,10 @@ def signals_held() -> Iterator[list[int]]:
     def hold(signum: int, frame: object) -> None:
         caught.append(signum)
 
-    previous = {s: signal.signal(s, hold) for s in HELD_SIGNALS}
+    previous: dict[int, Any] = {}
     try:
+        for s in HELD_SIGNALS:  # one by one, so that an interrupt half-way restores the first
+            previous[s] = signal.signal(s, hold)
         yield caught
     finally:
         for s, handler in previous.items():
