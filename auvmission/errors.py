@@ -25,3 +25,8 @@ class LinkError(AuvMissionError):
 
 class AuvMissionWarning(UserWarning):
     """Something the user should know, which does not stop the command."""
+
+
+class OutputError(AuvMissionError):
+    """An output could not be written (permissions, read-only or full disk, a bad path); the
+    message names the path and the reason, and says what the destination now holds."""

@@ -25,9 +25,7 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import re
-import tempfile
 import warnings
 from collections.abc import Iterable
 from pathlib import Path
@@ -57,6 +55,7 @@ from auvmission.items import (
     command_name,
     home_distance_m,
 )
+from auvmission.outputs import write_file
 
 MISSION_SUFFIXES = (".waypoints", ".txt", ".plan", ".geojson")
 WPL_SUFFIXES = (".waypoints", ".txt")
@@ -85,37 +84,15 @@ class ConversionLoss(InputError):
 # --- atomic writes -------------------------------------------------------------------------
 
 
-def _normal_file_mode() -> int:
-    """0666 less the process's umask: the mode ``open()`` would give a new file."""
-    mask = os.umask(0)
-    os.umask(mask)
-    return 0o666 & ~mask
-
-
-def _atomic_write(path: str | Path, data: bytes) -> None:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as handle:
-            handle.write(data)
-            handle.flush()
-            os.fchmod(handle.fileno(), _normal_file_mode())  # mkstemp makes it 0600
-            os.fsync(handle.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 def atomic_write_text(path: str | Path, text: str) -> None:
-    """Write a text file (UTF-8, ``\\n`` line ends) so that it is either complete or absent."""
-    _atomic_write(path, text.encode("utf-8"))
+    """Write a text file (UTF-8, ``\\n`` line ends) so that it is either complete or as it was;
+    see :func:`auvmission.outputs.write_file` (errors are :class:`~auvmission.errors.OutputError`)."""
+    write_file(path, text)
 
 
 def atomic_write_bytes(path: str | Path, data: bytes) -> None:
     """Binary counterpart of :func:`atomic_write_text`."""
-    _atomic_write(path, data)
+    write_file(path, data)
 
 
 # --- field checks --------------------------------------------------------------------------

@@ -9,10 +9,12 @@ from __future__ import annotations
 
 import functools
 import json
+import math
 import sys
+import time
 import warnings
 from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from contextlib import contextmanager, nullcontext, redirect_stdout
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -20,6 +22,7 @@ import click
 
 from auvmission import __version__
 from auvmission.errors import AuvMissionError
+from cli import ignore_further_interrupts
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -30,19 +33,40 @@ class DomainError(click.ClickException):
     exit_code = 1
 
 
+#: ``ctx.meta`` key: what to say of the output when an interrupt comes before it is written
+#: (set by :func:`output_pending`).
+UNTOUCHED = "auvmission.untouched"
+
+
+def output_pending(path: Path, *, written: bool = False) -> None:
+    """Note that the command will write ``path`` (or, ``written``, has written it), so that an
+    interrupt says ``PATH is as it was before``, ``... was not created`` or ``PATH is
+    complete``."""
+    from auvmission.outputs import untouched
+
+    state = f"{path} is complete; nothing more was written" if written else untouched(path)
+    click.get_current_context().meta[UNTOUCHED] = state
+
+
 def handle_errors(func: F) -> F:
-    """Turn library errors into one-line messages and show library warnings on stderr."""
+    """Turn library errors and interrupts into one-line messages and show library warnings on
+    stderr; with ``--json`` anything but :func:`emit_json` that writes to stdout goes to stderr."""
 
     @functools.wraps(func)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
-        with warnings.catch_warnings(record=True) as caught:
+        ctx = click.get_current_context()
+        ctx.meta["auvmission.stdout"] = sys.stdout
+        quiet = redirect_stdout(sys.stderr) if kwargs.get("as_json") else nullcontext()
+        with warnings.catch_warnings(record=True) as caught, quiet:
             warnings.simplefilter("always")
             try:
                 return func(*args, **kwargs)
             except AuvMissionError as exc:
                 raise DomainError(str(exc)) from None
-            except KeyboardInterrupt:
-                raise DomainError("interrupted; nothing more was written") from None
+            except KeyboardInterrupt as exc:  # OutputInterrupted says what the output now holds
+                ignore_further_interrupts()
+                state = str(exc) or ctx.meta.get(UNTOUCHED) or "nothing was written"
+                raise DomainError(f"interrupted; {state}") from None
             finally:
                 for w in caught:
                     click.echo(f"Warning: {w.message}", err=True)
@@ -50,18 +74,46 @@ def handle_errors(func: F) -> F:
     return wrapper  # type: ignore[return-value]
 
 
+#: Without a terminal, the progress is logged as a line this often (s), from this long on (s).
+LOG_EVERY_S = 30.0
+LOG_AFTER_S = 5.0
+
+
+def _duration(seconds: float) -> str:
+    seconds = round(seconds)
+    if seconds < 90:
+        return f"{seconds} s"
+    if seconds < 5400:
+        return f"{seconds // 60} min {seconds % 60:02d} s"
+    return f"{seconds // 3600} h {seconds % 3600 // 60:02d} min"
+
+
 @contextmanager
 def progress_bar(label: str, *, enabled: bool = True) -> Iterator[Callable[[int, int], None]]:
-    """A progress callback ``(done, total)`` drawing a bar on stderr (when it is a terminal)."""
-    state: dict[str, Any] = {"bar": None, "done": 0}
+    """A progress callback ``(done, total)``: a bar with the time left on stderr when it is a
+    terminal; otherwise, for long work, a line with the time left every ``LOG_EVERY_S``."""
+    start = time.monotonic()
+    state: dict[str, Any] = {"bar": None, "done": 0, "first": None, "logged": -math.inf}
 
-    enabled = enabled and sys.stderr.isatty()  # no bar in logs and pipes
+    tty = enabled and sys.stderr.isatty()
 
     def update(done: int, total: int) -> None:
         if not enabled:
             return
+        if not tty:
+            now = time.monotonic()
+            if state["first"] is None:  # the rate is measured from the first report on
+                state["first"] = (now, done)
+                return
+            t0, d0 = state["first"]
+            elapsed = now - start
+            if d0 < done < total and elapsed >= LOG_AFTER_S and elapsed - state["logged"] >= LOG_EVERY_S:
+                state["logged"] = elapsed
+                left = (now - t0) * (total - done) / (done - d0)
+                click.echo(f"{label}: {done:,} of {total:,} done, about {_duration(left)} left", err=True)
+            return
         if state["bar"] is None:
-            bar: Any = click.progressbar(length=total, label=label, file=sys.stderr)
+            bar: Any = click.progressbar(length=total, label=label, file=sys.stderr, show_eta=True)
             bar.__enter__()
             state["bar"] = bar
         state["bar"].update(done - state["done"])
@@ -75,7 +127,10 @@ def progress_bar(label: str, *, enabled: bool = True) -> Iterator[Callable[[int,
 
 
 def emit_json(data: Any) -> None:
-    click.echo(json.dumps(data, indent=2))
+    """Print ``data`` as JSON on the command's stdout (the one :func:`handle_errors` kept)."""
+    ctx = click.get_current_context(silent=True)
+    out = ctx.meta.get("auvmission.stdout") if ctx is not None else None
+    click.echo(json.dumps(data, indent=2), file=out)
 
 
 config_option = click.option(
