@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import csv
 import io
-import json
 import math
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -19,10 +18,14 @@ from shapely.geometry import MultiPolygon, Polygon, shape
 from shapely.validation import explain_validity
 
 from auvmission.errors import InputError
+from auvmission.inputs import check_path, load_json, read_text
+from auvmission.limits import MAX_AREA_EXTENT_M, MAX_AREA_VERTICES
 
 Area: TypeAlias = Polygon | MultiPolygon
 
 AREA_SUFFIXES = (".geojson", ".json", ".kml", ".wkt", ".csv", ".txt")
+#: Metres per degree of latitude (mean), for the extent check.
+METRES_PER_DEGREE = 111_195.0
 
 
 def read_area(path: str | Path) -> Area:
@@ -33,27 +36,22 @@ def read_area(path: str | Path) -> Area:
     InputError
         When the file cannot be read or holds no valid polygon; the message names the problem.
     """
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8-sig")
-    except OSError as exc:
-        raise InputError(f"cannot read area file {path}: {exc.strerror or exc}") from None
-    except UnicodeDecodeError:
-        raise InputError(f"area file {path} is not a text file") from None
+    path = check_path(path, what="area file")
     suffix = path.suffix.lower()
+    if suffix not in AREA_SUFFIXES:
+        raise InputError(
+            f"area file {path} has an unknown type {suffix or '(none)'}: "
+            f"use one of {', '.join(AREA_SUFFIXES)}"
+        )
+    text = read_text(path, what="area file")
     if suffix in (".geojson", ".json"):
         rings = _rings_from_geojson(text, path)
     elif suffix == ".kml":
         rings = _rings_from_kml(text, path)
     elif suffix == ".wkt":
         rings = _rings_from_wkt(text, path)
-    elif suffix in (".csv", ".txt"):
-        rings = [(_ring_from_csv(text, path), [])]
     else:
-        raise InputError(
-            f"area file {path} has an unknown type {suffix or '(none)'}: "
-            f"use one of {', '.join(AREA_SUFFIXES)}"
-        )
+        rings = [(_ring_from_csv(text, path), [])]
     return area_from_rings(rings, source=str(path))
 
 
@@ -62,9 +60,22 @@ def area_from_rings(
     *,
     source: str = "area",
 ) -> Area:
-    """Build a checked area from (exterior, holes) rings of (lon, lat) vertices."""
+    """Build a checked area from (exterior, holes) rings of (lon, lat) vertices.
+
+    Raises
+    ------
+    InputError
+        When a ring has fewer than 3 vertices or a non-finite or out-of-range coordinate, the
+        polygon is invalid, or the area passes ``MAX_AREA_VERTICES`` or ``MAX_AREA_EXTENT_M``.
+    """
     if not rings:
         raise InputError(f"{source} holds no polygon")
+    vertices = sum(len(exterior) + sum(len(h) for h in holes) for exterior, holes in rings)
+    if vertices > MAX_AREA_VERTICES:
+        raise InputError(
+            f"{source} has {vertices:,} vertices, more than the limit of {MAX_AREA_VERTICES:,}: "
+            "simplify the polygon (a vertex every few metres is plenty)"
+        )
     polygons = []
     for exterior, holes in rings:
         for ring in [exterior, *holes]:
@@ -113,13 +124,45 @@ def _check_geography(area: Area, source: str) -> None:
             "crossing the antimeridian must be given with longitudes beyond 180 split into "
             "two polygons or shifted consistently"
         )
+    # the widest east-west extent is at the latitude nearest the equator
+    mid_lat = math.radians(min(abs(min_lat), abs(max_lat)) if min_lat * max_lat > 0 else 0.0)
+    north_m = (max_lat - min_lat) * METRES_PER_DEGREE
+    east_m = (max_lon - min_lon) * METRES_PER_DEGREE * math.cos(mid_lat)
+    extent_m = max(north_m, east_m)
+    if extent_m > MAX_AREA_EXTENT_M:
+        raise InputError(
+            f"{source}: the area extends about {extent_m / 1000:.0f} km, more than the limit of "
+            f"{MAX_AREA_EXTENT_M / 1000:.0f} km for one survey; larger areas belong to campaigns of "
+            "several surveys (not supported yet): split the area"
+        )
+
+
+def _members(obj: dict[str, Any], key: str, path: Path) -> list[Any]:
+    """The list under ``key`` of a GeoJSON object (absent or null: empty)."""
+    value = obj.get(key)
+    if value is None:
+        return []
+    if not isinstance(value, list):
+        raise InputError(f"area file {path}: {obj['type']} {key!r} must be a list, not {value!r:.40}")
+    return value
+
+
+def _vertex(point: Any, path: Path) -> tuple[float, float]:
+    """(lon, lat) of a GeoJSON position: a list of 2 or 3 numbers (a third, the height, ignored)."""
+    if (
+        not isinstance(point, list)
+        or not 2 <= len(point) <= 4
+        or not all(isinstance(v, int | float) and not isinstance(v, bool) for v in point)
+    ):
+        raise InputError(f"area file {path}: a vertex is not [lon, lat], it is {point!r:.60}")
+    try:
+        return float(point[0]), float(point[1])
+    except OverflowError:
+        raise InputError(f"area file {path}: a vertex has a coordinate too large for a number") from None
 
 
 def _rings_from_geojson(text: str, path: Path) -> list[Any]:
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise InputError(f"area file {path} is not valid JSON: {exc.msg} at line {exc.lineno}") from None
+    data = load_json(text, source=f"area file {path}")
     geometries: list[dict[str, Any]] = []
 
     def collect(obj: Any) -> None:
@@ -127,20 +170,20 @@ def _rings_from_geojson(text: str, path: Path) -> list[Any]:
             raise InputError(f"area file {path}: expected a GeoJSON object")
         kind = obj.get("type")
         if kind == "FeatureCollection":
-            for feature in obj.get("features") or []:
+            for feature in _members(obj, "features", path):
                 collect(feature)
         elif kind == "Feature":
             if obj.get("geometry") is not None:
                 collect(obj["geometry"])
         elif kind == "GeometryCollection":
-            for geom in obj.get("geometries") or []:
+            for geom in _members(obj, "geometries", path):
                 collect(geom)
         elif kind in ("Polygon", "MultiPolygon"):
             geometries.append(obj)
         elif kind in ("Point", "MultiPoint", "LineString", "MultiLineString"):
             return
         else:
-            raise InputError(f"area file {path}: unknown GeoJSON type {kind!r}")
+            raise InputError(f"area file {path}: unknown GeoJSON type {kind!r:.40}")
 
     collect(data)
     if not geometries:
@@ -154,10 +197,9 @@ def _rings_from_geojson(text: str, path: Path) -> list[Any]:
         for poly in polys:
             if not isinstance(poly, list) or not poly:
                 raise InputError(f"area file {path}: a polygon has no rings")
-            try:
-                parsed = [[(float(p[0]), float(p[1])) for p in ring] for ring in poly]
-            except (TypeError, ValueError, IndexError):
-                raise InputError(f"area file {path}: a vertex is not [lon, lat]") from None
+            if not all(isinstance(ring, list) for ring in poly):
+                raise InputError(f"area file {path}: a ring of a polygon is not a list of vertices")
+            parsed = [[_vertex(p, path) for p in ring] for ring in poly]
             rings.append((parsed[0], parsed[1:]))
     return rings
 
@@ -202,11 +244,13 @@ def _rings_from_kml(text: str, path: Path) -> list[Any]:
 def _rings_from_wkt(text: str, path: Path) -> list[Any]:
     try:
         geom = shapely.from_wkt(text.strip())
-    except shapely.errors.GEOSException as exc:
-        raise InputError(f"area file {path} is not valid WKT: {exc}") from None
+    except (shapely.errors.GEOSException, NotImplementedError, ValueError) as exc:
+        # NotImplementedError: curved geometries (CURVEPOLYGON, CIRCULARSTRING...)
+        raise InputError(f"area file {path} is not a WKT POLYGON or MULTIPOLYGON: {exc}") from None
     if geom is None or geom.geom_type not in ("Polygon", "MultiPolygon"):
         kind = None if geom is None else geom.geom_type
         raise InputError(f"area file {path}: WKT holds {kind}, not a POLYGON or MULTIPOLYGON")
+    geom = shapely.force_2d(geom)  # heights (Z) and measures (M) say nothing about the area
     polys = [geom] if geom.geom_type == "Polygon" else list(geom.geoms)
     return [(list(p.exterior.coords), [list(r.coords) for r in p.interiors]) for p in polys]
 
@@ -220,8 +264,11 @@ def _ring_from_csv(text: str, path: Path) -> list[tuple[float, float]]:
         cells = [c.strip() for c in row]
         if not cells or all(not c for c in cells) or cells[0].startswith("#"):
             continue
-        if len(cells) < 2:
-            raise InputError(f"area file {path}, line {row_no}: expected lat,lon")
+        if len(cells) < 2 or len(cells) <= max(lat_col, lon_col):
+            raise InputError(
+                f"area file {path}, line {row_no}: expected a latitude and a longitude in columns "
+                f"{lat_col + 1} and {lon_col + 1}, found {len(cells)} column(s)"
+            )
         try:
             lat, lon = float(cells[lat_col]), float(cells[lon_col])
         except ValueError:

@@ -12,6 +12,7 @@ WGS 84 longitude/latitude (x = lon, y = lat).
 from __future__ import annotations
 
 import csv
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -21,6 +22,7 @@ from pyproj import CRS, Transformer
 from pyproj.exceptions import CRSError
 
 from auvmission.errors import InfeasibleMissionError, InputError
+from auvmission.inputs import check_path, read_text
 
 #: Smallest depth (m) a waypoint is given when following the seabed at an altitude.
 MIN_WAYPOINT_DEPTH_M = 1.0
@@ -28,6 +30,8 @@ MIN_WAYPOINT_DEPTH_M = 1.0
 MIN_CLEARANCE_M = 1.0
 #: Step (m) at which the seabed is sampled along legs.
 SAMPLE_STEP_M = 10.0
+#: Largest magnitude of a grid header value (coordinates, cell size), in the grid's units.
+MAX_COORDINATE = 1e9
 
 
 @dataclass(frozen=True)
@@ -68,23 +72,20 @@ def _crs_name(text: str, source: str) -> str:
 
 def read_bathymetry(path: str | Path, *, crs: str = "") -> Bathymetry:
     """Read a ``.asc`` grid or an ``x,y,depth`` CSV (depth positive down)."""
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8-sig")
-    except OSError as exc:
-        raise InputError(f"cannot read bathymetry {path}: {exc.strerror or exc}") from None
+    path = check_path(path, what="bathymetry")
     suffix = path.suffix.lower()
-    if suffix == ".asc":
-        prj = path.with_suffix(".prj")
-        if not crs and prj.exists():
-            crs = prj.read_text(encoding="utf-8")
-        bathy = _read_asc(text, path, _crs_name(crs or "EPSG:4326", str(path)))
-    elif suffix in (".csv", ".txt", ".xyz"):
-        bathy = _read_csv(text, path, _crs_name(crs or "EPSG:4326", str(path)))
-    else:
+    if suffix not in (".asc", ".csv", ".txt", ".xyz"):
         raise InputError(
             f"bathymetry {path} has an unknown type: use .asc (ESRI ASCII grid) or .csv (x,y,depth)"
         )
+    text = read_text(path, what="bathymetry")
+    if suffix == ".asc":
+        prj = path.with_suffix(".prj")
+        if not crs and (prj.exists() or prj.is_symlink()):
+            crs = read_text(prj, what="projection file", max_bytes=1024 * 1024)
+        bathy = _read_asc(text, path, _crs_name(crs or "EPSG:4326", str(path)))
+    else:
+        bathy = _read_csv(text, path, _crs_name(crs or "EPSG:4326", str(path)))
     values = bathy.depth_m[np.isfinite(bathy.depth_m)]
     if not len(values):
         raise InputError(f"bathymetry {path} has no valid depths")
@@ -103,17 +104,23 @@ def _read_asc(text: str, path: Path, crs: str) -> Bathymetry:
         parts = line.split()
         if len(parts) == 2 and parts[0].replace("_", "").isalpha():
             try:
-                header[parts[0].lower()] = float(parts[1])
+                value = float(parts[1])
             except ValueError:
                 raise InputError(f"{path}:{row + 1}: header value {parts[1]!r} is not a number") from None
+            if not (math.isfinite(value) and abs(value) <= MAX_COORDINATE):
+                raise InputError(
+                    f"{path}:{row + 1}: header {parts[0]} = {parts[1]!r} must be a finite number "
+                    f"of magnitude at most {MAX_COORDINATE:g}"
+                )
+            header[parts[0].lower()] = value
         else:
             break
     for key in ("ncols", "nrows", "cellsize"):
         if key not in header:
             raise InputError(f"{path}: ESRI ASCII header lacks {key}")
     nx, ny, size = int(header["ncols"]), int(header["nrows"]), header["cellsize"]
-    if nx < 2 or ny < 2 or not size > 0:
-        raise InputError(f"{path}: the grid needs ncols, nrows >= 2 and cellsize > 0")
+    if nx < 2 or ny < 2 or not size > 0 or nx != header["ncols"] or ny != header["nrows"]:
+        raise InputError(f"{path}: the grid needs whole numbers ncols, nrows >= 2 and cellsize > 0")
     if "xllcenter" in header and "yllcenter" in header:
         x0, y0 = header["xllcenter"], header["yllcenter"]
     elif "xllcorner" in header and "yllcorner" in header:
@@ -126,6 +133,10 @@ def _read_asc(text: str, path: Path, crs: str) -> Bathymetry:
         raise InputError(f"{path}: the grid holds a value that is not a number") from None
     if len(values) != nx * ny:
         raise InputError(f"{path}: the grid holds {len(values)} values, the header says {nx} x {ny}")
+    nodata = header.get("nodata_value")
+    bad = ~np.isfinite(values) & ~(np.isnan(values) if nodata is None else values == nodata)
+    if bad.any():
+        raise InputError(f"{path}: the grid holds {int(bad.sum())} infinite value(s) (use nodata_value)")
     grid = values.reshape(ny, nx)[::-1]  # rows are written north first
     if "nodata_value" in header:
         grid = np.where(grid == header["nodata_value"], np.nan, grid)
@@ -141,7 +152,11 @@ def _read_csv(text: str, path: Path, crs: str) -> Bathymetry:
             continue
         try:
             rows.append([float(v) for v in rec[:3]])
-        except ValueError:
+            if not all(math.isfinite(v) for v in rows[-1]):
+                raise InputError(f"{path}:{n}: x, y and depth must be finite numbers, got {','.join(rec)!r}")
+        except ValueError as exc:
+            if isinstance(exc, InputError):
+                raise
             if n == 1 or not rows:
                 continue  # a header line
             raise InputError(f"{path}:{n}: expected x,y,depth numbers, got {','.join(rec)!r}") from None

@@ -36,6 +36,7 @@ from auvmission.bvn import bvn_rectangle
 from auvmission.config import MissionConfig
 from auvmission.errors import InputError
 from auvmission.items import Mission
+from auvmission.limits import MAX_MONTE_CARLO_SAMPLES
 from auvmission.navigation import InsError, NavigationModel, navigation_model
 from auvmission.pattern import Geometry, to_track_frame
 from auvmission.projection import AuvMissionWarning, Projection
@@ -550,6 +551,11 @@ def certainty_map(
     elif mode == "monte-carlo":
         rng = np.random.default_rng(config.optimizer.seed if seed is None else seed)
         n = samples or config.requirements.monte_carlo_samples
+        if not 1 <= n <= MAX_MONTE_CARLO_SAMPLES:
+            raise InputError(
+                f"samples = {n} is out of range: the monte-carlo model takes 1 to "
+                f"{MAX_MONTE_CARLO_SAMPLES:,} samples"
+            )
         prob, stderr = _monte_carlo(looks, ws.cells, model, intervals, n, rng, progress)
         bound = stderr
     else:

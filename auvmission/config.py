@@ -17,6 +17,8 @@ from pathlib import Path
 from typing import Any
 
 from auvmission.errors import InputError
+from auvmission.inputs import read_text
+from auvmission.limits import MAX_MONTE_CARLO_SAMPLES, MAX_TABLE_ROWS
 
 PROFILES = ("ardusub", "generic")
 LRC_MODELS = ("inverse-cube", "definite-range", "table")
@@ -26,10 +28,108 @@ START_CORNERS = ("sw", "se", "nw", "ne")
 SONAR_LEGS = ("parallel", "all")
 
 
-def _positive(section: str, name: str, value: float, *, allow_zero: bool = False) -> None:
-    if not math.isfinite(value) or value < 0 or (value == 0 and not allow_zero):
-        bound = ">= 0" if allow_zero else "> 0"
-        raise InputError(f"[{section}] {name} = {value!r} is out of range: it must be {bound}")
+@dataclass(frozen=True, slots=True)
+class Range:
+    """The valid values of a number of the mission file: finite, between ``low`` and ``high``.
+
+    >>> Range(0.0, 1.0, low_open=True).text()
+    '(0, 1]'
+    """
+
+    low: float
+    high: float
+    low_open: bool = False
+    high_open: bool = False
+
+    def contains(self, value: float) -> bool:
+        if not isinstance(value, int) and not math.isfinite(value):
+            return False
+        above = value > self.low if self.low_open else value >= self.low
+        below = value < self.high if self.high_open else value <= self.high
+        return above and below
+
+    def text(self) -> str:
+        low = ("(" if self.low_open else "[") + _number(self.low)
+        return f"{low}, {_number(self.high)}{')' if self.high_open else ']'}"
+
+
+def _number(value: float) -> str:
+    if value == 2**63 - 1:
+        return "2^63 - 1"
+    return f"{value:g}".replace("e+0", "e").replace("e+", "e")
+
+
+def _open(low: float, high: float) -> Range:
+    return Range(low, high, low_open=True)
+
+
+#: The range of every number of the mission file (the README's format table shows them).
+RANGES: dict[str, dict[str, Range]] = {
+    "survey": {
+        "angle_deg": Range(-360.0, 360.0),
+        "spacing_m": Range(0.5, 10_000.0),
+        "edge_offset_m": Range(0.0, 10_000.0),
+        "run_out_m": Range(0.0, 10_000.0),
+        "depth_m": _open(0.0, 11_000.0),
+        "altitude_m": Range(0.0, 1_000.0),
+    },
+    "vehicle": {
+        "speed_mps": Range(0.05, 20.0),
+        "vertical_speed_mps": Range(0.01, 10.0),
+        "surface_wait_s": Range(0.0, 86_400.0),
+        "endurance_s": _open(0.0, 3.2e7),
+        "hotel_power_w": Range(0.0, 1e6),
+        "propulsion_power_w": Range(0.0, 1e6),
+        "battery_wh": _open(0.0, 1e9),
+        "acceptance_radius_m": _open(0.0, 1_000.0),
+    },
+    "navigation": {
+        "fix_sigma_m": Range(0.0, 1_000.0),
+        "drift_sigma_mps": Range(0.0, 10.0),
+        "random_walk_m2ps": Range(0.0, 10_000.0),
+        "max_sigma_m": _open(0.0, 10_000.0),
+        "lbl_sigma_m": Range(0.0, 1_000.0),
+        "correlation_time_s": _open(0.0, 1e7),
+    },
+    "sensor": {
+        "c": _open(0.0, 1e9),
+        "max_range_m": _open(0.0, 10_000.0),
+        "nadir_gap_m": Range(0.0, 10_000.0),
+        "table_range_m": Range(0.0, 10_000.0),
+        "table_probability": Range(0.0, 1.0),
+    },
+    "requirements": {
+        "dmin": Range(0.0, 1.0, low_open=True, high_open=True),
+        "certainty": Range(0.0, 1.0, low_open=True, high_open=True),
+        "max_min_ratio": Range(0.0, 1.0),
+        "monte_carlo_samples": Range(1, MAX_MONTE_CARLO_SAMPLES),
+    },
+    "optimizer": {
+        "max_overlap": Range(0.0, 1.0, high_open=True),
+        "iterations": Range(0, 10_000_000),
+        "seed": Range(0, 2**63 - 1),
+        "cell_m": Range(0.1, 10_000.0),
+        "initial_temperature": _open(0.0, 1e6),
+        "min_temperature": _open(0.0, 1e6),
+        "cooling": Range(0.0, 1.0, low_open=True, high_open=True),
+        "max_cell_evaluations": Range(0.0, 1e15),
+    },
+}
+
+
+def _in_range(section: str, name: str, value: float, *, key: str | None = None) -> None:
+    """Refuse a number outside its documented range, naming the key and the range."""
+    valid = RANGES[section][key or name]
+    if not valid.contains(value):
+        raise InputError(f"[{section}] {name} = {value!r} is out of range: it must lie in {valid.text()}")
+
+
+def _check_ranges(section: str, config: Any) -> None:
+    for name in RANGES[section]:
+        if hasattr(config, name) and name != "cell_m":
+            value = getattr(config, name)
+            if not isinstance(value, str):
+                _in_range(section, name, value)
 
 
 def _choice(section: str, name: str, value: str, valid: tuple[str, ...]) -> None:
@@ -59,13 +159,9 @@ class SurveyConfig:
                     f"[survey] angle_deg = {self.angle_deg!r} is not valid: "
                     'use "auto" or degrees clockwise from north'
                 )
-        elif not math.isfinite(self.angle_deg):
-            raise InputError('[survey] angle_deg must be a finite number of degrees or "auto"')
-        _positive("survey", "spacing_m", self.spacing_m)
-        _positive("survey", "edge_offset_m", self.edge_offset_m, allow_zero=True)
-        _positive("survey", "run_out_m", self.run_out_m, allow_zero=True)
-        _positive("survey", "depth_m", self.depth_m)
-        _positive("survey", "altitude_m", self.altitude_m, allow_zero=True)
+        _check_ranges("survey", self)
+        if "\0" in self.bathymetry:
+            raise InputError(f"[survey] bathymetry = {self.bathymetry!r} holds a NUL byte")
         if self.altitude_m > 0 and not self.bathymetry:
             raise InputError(
                 "[survey] altitude_m needs a seabed: set [survey] bathymetry to a .asc or .csv grid"
@@ -88,10 +184,7 @@ class VehicleConfig:
     acceptance_radius_m: float = 2.0
 
     def __post_init__(self) -> None:
-        for name in ("speed_mps", "vertical_speed_mps", "endurance_s", "battery_wh", "acceptance_radius_m"):
-            _positive("vehicle", name, getattr(self, name))
-        for name in ("surface_wait_s", "hotel_power_w", "propulsion_power_w"):
-            _positive("vehicle", name, getattr(self, name), allow_zero=True)
+        _check_ranges("vehicle", self)
         _choice("vehicle", "profile", self.profile, PROFILES)
 
 
@@ -113,10 +206,7 @@ class NavigationConfig:
     correlation_time_s: float = 60.0
 
     def __post_init__(self) -> None:
-        for name in ("fix_sigma_m", "drift_sigma_mps", "random_walk_m2ps", "lbl_sigma_m"):
-            _positive("navigation", name, getattr(self, name), allow_zero=True)
-        _positive("navigation", "max_sigma_m", self.max_sigma_m)
-        _positive("navigation", "correlation_time_s", self.correlation_time_s)
+        _check_ranges("navigation", self)
         _choice("navigation", "model", self.model, NAVIGATION_MODELS)
 
 
@@ -132,9 +222,7 @@ class SensorConfig:
 
     def __post_init__(self) -> None:
         _choice("sensor", "lrc", self.lrc, LRC_MODELS)
-        _positive("sensor", "c", self.c)
-        _positive("sensor", "max_range_m", self.max_range_m)
-        _positive("sensor", "nadir_gap_m", self.nadir_gap_m, allow_zero=True)
+        _check_ranges("sensor", self)
         if self.nadir_gap_m >= self.max_range_m:
             raise InputError(
                 f"[sensor] nadir_gap_m = {self.nadir_gap_m} must be below max_range_m = {self.max_range_m}"
@@ -145,11 +233,16 @@ class SensorConfig:
                     '[sensor] lrc = "table" needs table = [[range_m, probability], ...] '
                     "with at least two rows"
                 )
+            if len(self.table) > MAX_TABLE_ROWS:
+                raise InputError(
+                    f"[sensor] table has {len(self.table)} rows, more than the limit of {MAX_TABLE_ROWS}"
+                )
+            for row, (range_m, probability) in enumerate(self.table, start=1):
+                _in_range("sensor", f"table row {row} range_m", range_m, key="table_range_m")
+                _in_range("sensor", f"table row {row} probability", probability, key="table_probability")
             ranges = [r for r, _ in self.table]
-            if any(b <= a for a, b in itertools.pairwise(ranges)) or ranges[0] < 0:
-                raise InputError("[sensor] table ranges must start at >= 0 and increase")
-            if any(not 0.0 <= p <= 1.0 for _, p in self.table):
-                raise InputError("[sensor] table probabilities must lie in [0, 1]")
+            if any(b <= a for a, b in itertools.pairwise(ranges)):
+                raise InputError("[sensor] table ranges must increase from row to row")
 
 
 @dataclass(frozen=True, slots=True)
@@ -163,14 +256,7 @@ class RequirementsConfig:
     monte_carlo_samples: int = 2000
 
     def __post_init__(self) -> None:
-        if not 0.0 < self.dmin < 1.0:
-            raise InputError(f"[requirements] dmin = {self.dmin} must lie in (0, 1)")
-        if not 0.0 < self.certainty < 1.0:
-            raise InputError(f"[requirements] certainty = {self.certainty} must lie in (0, 1)")
-        if not 0.0 <= self.max_min_ratio <= 1.0:
-            raise InputError(f"[requirements] max_min_ratio = {self.max_min_ratio} must lie in [0, 1]")
-        if self.monte_carlo_samples < 1:
-            raise InputError("[requirements] monte_carlo_samples must be >= 1")
+        _check_ranges("requirements", self)
         _choice("requirements", "observations", self.observations, OBSERVATION_MODES)
 
 
@@ -191,19 +277,17 @@ class OptimizerConfig:
 
     def __post_init__(self) -> None:
         _choice("optimizer", "method", self.method, ("anneal", "none"))
-        if not 0.0 <= self.max_overlap < 1.0:
-            raise InputError(f"[optimizer] max_overlap = {self.max_overlap} must lie in [0, 1)")
-        if self.iterations < 0:
-            raise InputError("[optimizer] iterations must be >= 0")
-        if len(self.cell_m) != 2 or any(not (v > 0 and math.isfinite(v)) for v in self.cell_m):
-            raise InputError("[optimizer] cell_m must be [along_track_m, cross_track_m], both > 0")
-        if not 0.0 < self.min_temperature < self.initial_temperature:
-            raise InputError("[optimizer] min_temperature must lie in (0, initial_temperature)")
-        if not 0.0 < self.cooling < 1.0:
-            raise InputError(f"[optimizer] cooling = {self.cooling} must lie in (0, 1)")
+        _check_ranges("optimizer", self)
+        if len(self.cell_m) != 2:
+            raise InputError("[optimizer] cell_m must be [along_track_m, cross_track_m]")
+        for name, value in zip(("along-track", "cross-track"), self.cell_m, strict=True):
+            _in_range("optimizer", f"cell_m {name}", value, key="cell_m")
+        if not self.min_temperature < self.initial_temperature:
+            raise InputError(
+                f"[optimizer] min_temperature = {self.min_temperature!r} must be below "
+                f"initial_temperature = {self.initial_temperature!r}"
+            )
         _choice("optimizer", "sonar_legs", self.sonar_legs, SONAR_LEGS)
-        if not self.max_cell_evaluations >= 0:
-            raise InputError("[optimizer] max_cell_evaluations must be >= 0 (0: no limit)")
 
 
 @dataclass(frozen=True, slots=True)
@@ -233,6 +317,13 @@ _SECTIONS: dict[str, type] = {
 }
 
 
+def _float(where: str, value: float) -> float:
+    try:
+        return float(value)
+    except OverflowError:  # an integer of hundreds of digits
+        raise InputError(f"{where} is out of range: the integer is too large for a number") from None
+
+
 def _coerce(section: str, key: str, value: Any, default: Any) -> Any:
     """Convert a TOML value to the type of the default, naming the key on failure."""
     where = f"[{section}] {key}"
@@ -245,11 +336,11 @@ def _coerce(section: str, key: str, value: Any, default: Any) -> Any:
             return value
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise InputError(f'{where} must be "auto" or a number of degrees, not {value!r}')
-        return float(value)
+        return _float(where, value)
     if isinstance(default, float):
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise InputError(f"{where} must be a number, not {value!r}")
-        return float(value)
+        return _float(where, value)
     if isinstance(default, int):
         if isinstance(value, bool) or not isinstance(value, int):
             raise InputError(f"{where} must be a whole number, not {value!r}")
@@ -265,7 +356,7 @@ def _coerce(section: str, key: str, value: Any, default: Any) -> Any:
             or not all(isinstance(v, int | float) and not isinstance(v, bool) for v in value)
         ):
             raise InputError(f"{where} must be [along_track_m, cross_track_m]")
-        return (float(value[0]), float(value[1]))
+        return (_float(where, value[0]), _float(where, value[1]))
     if key == "table":
         rows = []
         if not isinstance(value, list):
@@ -277,7 +368,7 @@ def _coerce(section: str, key: str, value: Any, default: Any) -> Any:
                 or not all(isinstance(v, int | float) and not isinstance(v, bool) for v in row)
             ):
                 raise InputError(f"{where} rows must be [range_m, probability]")
-            rows.append((float(row[0]), float(row[1])))
+            rows.append((_float(where, row[0]), _float(where, row[1])))
         return tuple(rows)
     raise InputError(f"{where} has an unsupported value {value!r}")  # pragma: no cover
 
@@ -307,13 +398,12 @@ def load_config(path: str | Path | None) -> MissionConfig:
     if path is None:
         return MissionConfig()
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise InputError(f"cannot read mission file {path}: {exc.strerror or exc}") from None
+    text = read_text(path, what="mission file")
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"mission file {path} is not valid TOML: {exc}") from None
+    except (ValueError, RecursionError) as exc:  # integers of thousands of digits, deep nesting
         raise InputError(f"mission file {path} is not valid TOML: {exc}") from None
     config = config_from_dict(data)
     bathy = config.survey.bathymetry

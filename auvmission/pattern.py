@@ -21,6 +21,7 @@ from numpy.typing import NDArray
 from shapely.geometry import MultiPolygon, Point, Polygon
 
 from auvmission.errors import InfeasibleMissionError, InputError
+from auvmission.limits import MAX_TRANSECTS
 
 Geometry: TypeAlias = Polygon | MultiPolygon
 
@@ -96,6 +97,12 @@ def uniform_offsets(
     inside the area's extent, at most ``spacing_m`` apart."""
     lo, hi = cross_track_extent(area_xy, angle_deg)
     count = _line_count(hi - lo, spacing_m, edge_offset_m)
+    if count > MAX_TRANSECTS:
+        raise InputError(
+            f"the area is {hi - lo:,.0f} m wide across the transects: spacing_m = {spacing_m:g} gives "
+            f"{count:,} transects, more than the limit of {MAX_TRANSECTS:,}: give a larger [survey] "
+            "spacing_m or split the area"
+        )
     if count == 0:
         raise InfeasibleMissionError(
             f"the area is {hi - lo:.2f} m wide across the transects, too small for one transect "

@@ -37,7 +37,9 @@ from auvmission.certainty import (
     prepare,
 )
 from auvmission.config import MissionConfig
+from auvmission.errors import InputError
 from auvmission.items import Mission
+from auvmission.limits import MAX_REPLAY_RUNS
 from auvmission.navigation import NavigationModel, navigation_model
 from auvmission.projection import Projection
 from auvmission.sensor import Lrc
@@ -304,6 +306,8 @@ def replay_mission(
     progress: Progress | None = None,
 ) -> Replay:
     """Replay a mission (as read from any ``.waypoints`` or ``.plan`` file) over an area."""
+    if not 1 <= runs <= MAX_REPLAY_RUNS:
+        raise InputError(f"runs = {runs} is out of range: it must lie in [1, {MAX_REPLAY_RUNS:,}]")
     projection = Projection.for_area(area, crs=config.survey.crs or None)
     timeline = build_timeline(mission, projection, config.vehicle)
     return replay_timeline(

@@ -283,10 +283,19 @@ def sonar_legs(timeline: Timeline, mode: str = "parallel") -> NDArray[np.bool_]:
     return legs & (off <= PARALLEL_TOLERANCE_DEG)
 
 
+#: Most samples of a sigma profile (23 days at 1 s).
+MAX_PROFILE_SAMPLES = 2_000_000
+
+
 def sigma_profile(
     timeline: Timeline, model: NavigationModel, *, step_s: float = 1.0
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Times and the 1-sigma position error along the mission (for figure 7 and statistics)."""
+    """Times and the 1-sigma position error along the mission (for figure 7 and statistics).
+
+    The step grows past ``step_s`` for missions so long that they would need more than
+    ``MAX_PROFILE_SAMPLES`` samples.
+    """
+    step_s = max(step_s, timeline.duration_s / MAX_PROFILE_SAMPLES)
     t = np.arange(0.0, timeline.duration_s + step_s, step_s)
     dive = np.searchsorted(timeline.fix_time_s, t, side="right") - 1
     tau = t - timeline.fix_time_s[dive]

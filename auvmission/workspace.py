@@ -10,6 +10,8 @@ import numpy as np
 import shapely
 from numpy.typing import NDArray
 
+from auvmission.errors import InfeasibleMissionError, InputError
+from auvmission.limits import MAX_MAP_CELLS
 from auvmission.pattern import Geometry, from_track_frame, to_track_frame
 from auvmission.timeline import Timeline
 
@@ -50,12 +52,21 @@ def make_workspace(area_xy: Geometry, angle_deg: float, cell_m: tuple[float, flo
     u1, v1 = uv.max(axis=0)
     nu = max(1, math.ceil((u1 - u0) / du - 1e-9))
     nv = max(1, math.ceil((v1 - v0) / dv - 1e-9))
+    if nu * nv > MAX_MAP_CELLS:
+        raise InputError(
+            f"a map of {du:g} m x {dv:g} m cells over this area would have {nu * nv:,} cells, more than "
+            f"the limit of {MAX_MAP_CELLS:,}: give larger [optimizer] cell_m"
+        )
     uc = u0 + (np.arange(nu) + 0.5) * du
     vc = v0 + (np.arange(nv) + 0.5) * dv
     uu, vv = np.meshgrid(uc, vc, indexing="ij")
     xy = from_track_frame(np.column_stack([uu.ravel(), vv.ravel()]), angle_deg)
     inside = shapely.contains_xy(area_xy, xy[:, 0], xy[:, 1])
     grid = np.full(nu * nv, -1, np.int64)
+    if not inside.any():
+        raise InfeasibleMissionError(
+            f"no centre of a {du:g} m x {dv:g} m cell lies inside the area: give smaller [optimizer] cell_m"
+        )
     grid[inside] = np.arange(int(inside.sum()))
     return Workspace(
         angle_deg=float(angle_deg),

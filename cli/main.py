@@ -20,6 +20,7 @@ import click
 
 from auvmission import __version__
 from auvmission.errors import AuvMissionError
+from cli.net import NetGroup
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -75,7 +76,12 @@ def progress_bar(label: str, *, enabled: bool = True) -> Iterator[Callable[[int,
 
 
 def emit_json(data: Any) -> None:
-    click.echo(json.dumps(data, indent=2))
+    """Print one strict JSON document (RFC 8259: no NaN or Infinity) on stdout."""
+    try:
+        text = json.dumps(data, indent=2, allow_nan=False)
+    except ValueError:
+        raise DomainError("the result holds a number that is not finite; no JSON was printed") from None
+    click.echo(text)
 
 
 config_option = click.option(
@@ -87,7 +93,7 @@ config_option = click.option(
 json_option = click.option("--json", "as_json", is_flag=True, help="Machine-readable output on stdout.")
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.group(cls=NetGroup, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="auvmission")
 def main() -> None:
     """Plan AUV search missions that account for navigation uncertainty, and deliver them

@@ -1,0 +1,140 @@
+"""Reading a user's input file: one place that checks what every reader must.
+
+:func:`read_text` refuses what is not a regular file (a FIFO would block the reader for ever, a
+directory or a device is no input), a file larger than ``MAX_INPUT_BYTES`` and text that is not
+UTF-8, naming the file; :func:`load_json` bounds the nesting depth (deep JSON exhausts Python's
+recursion) and refuses the non-standard constants ``NaN`` and ``Infinity``. Every reader of
+areas, mission files, bathymetry and missions should read through them.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import stat
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from auvmission.errors import InputError
+from auvmission.limits import MAX_INPUT_BYTES, MAX_JSON_DEPTH
+
+_KINDS = (
+    (stat.S_ISDIR, "a directory"),
+    (stat.S_ISFIFO, "a FIFO (named pipe)"),
+    (stat.S_ISCHR, "a character device"),
+    (stat.S_ISBLK, "a block device"),
+    (stat.S_ISSOCK, "a socket"),
+)
+
+
+def check_path(path: str | Path, *, what: str) -> Path:
+    """The path as a :class:`~pathlib.Path`, refusing one the system cannot name (a NUL byte)."""
+    text = os.fspath(path)
+    if "\0" in text:
+        raise InputError(f"{what} path {text!r} holds a NUL byte")
+    return Path(text)
+
+
+def read_bytes(path: str | Path, *, what: str, max_bytes: int = MAX_INPUT_BYTES) -> bytes:
+    """The content of a regular file of at most ``max_bytes`` bytes.
+
+    Parameters
+    ----------
+    path
+        The file.
+    what
+        What the file is, for messages (``"area file"``, ``"mission file"``...).
+    max_bytes
+        The largest size accepted.
+
+    Raises
+    ------
+    InputError
+        When the file cannot be opened, is not a regular file or is too large.
+    """
+    path = check_path(path, what=what)
+    try:
+        # O_NONBLOCK: opening a FIFO must not wait for a writer; it does nothing to a regular file.
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
+    except OSError as exc:
+        raise InputError(f"cannot read {what} {path}: {exc.strerror or exc}") from None
+    try:
+        mode = os.fstat(fd).st_mode
+        if not stat.S_ISREG(mode):
+            kind = next((name for test, name in _KINDS if test(mode)), "not a regular file")
+            raise InputError(f"{what} {path} is {kind}, not a regular file")
+        size = os.fstat(fd).st_size
+        if size > max_bytes:
+            raise InputError(f"{what} {path} is {size:,} bytes, more than the limit of {max_bytes:,}")
+        with os.fdopen(fd, "rb", closefd=False) as handle:
+            data = handle.read(max_bytes + 1)
+    except OSError as exc:
+        raise InputError(f"cannot read {what} {path}: {exc.strerror or exc}") from None
+    finally:
+        os.close(fd)
+    if len(data) > max_bytes:
+        raise InputError(f"{what} {path} is more than the limit of {max_bytes:,} bytes")
+    return data
+
+
+def read_text(path: str | Path, *, what: str, max_bytes: int = MAX_INPUT_BYTES) -> str:
+    """The UTF-8 text (a leading byte-order mark dropped) of a regular file; see :func:`read_bytes`.
+
+    >>> import tempfile, pathlib
+    >>> folder = pathlib.Path(tempfile.mkdtemp())
+    >>> read_text(folder, what="area file")
+    Traceback (most recent call last):
+    ...
+    auvmission.errors.InputError: area file ... is a directory, not a regular file
+    """
+    data = read_bytes(path, what=what, max_bytes=max_bytes)
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        line = data[: exc.start].count(b"\n") + 1
+        raise InputError(
+            f"{what} {path} is not UTF-8 text (byte 0x{data[exc.start]:02x} on line {line}); save it as UTF-8"
+        ) from None
+
+
+_JSON_STRING = re.compile(r'"(?:[^"\\]|\\.)*"', re.DOTALL)
+
+
+def json_depth(text: str) -> int:
+    """The deepest nesting of arrays and objects in JSON text (strings ignored).
+
+    >>> json_depth('{"a": [[1, 2], "]]]"]}')
+    3
+    """
+    bare = _JSON_STRING.sub("", text).encode("utf-8", "replace")
+    codes = np.frombuffer(bare, np.uint8)
+    step = np.isin(codes, (ord("["), ord("{"))).astype(np.int64) - np.isin(codes, (ord("]"), ord("}")))
+    return int(np.cumsum(step).max(initial=0))
+
+
+def _no_constant(name: str) -> Any:
+    raise ValueError(f"{name} is not a JSON number")
+
+
+def load_json(text: str, *, source: str, max_depth: int = MAX_JSON_DEPTH) -> Any:
+    """Parse JSON text, refusing nesting deeper than ``max_depth`` and ``NaN``/``Infinity``.
+
+    >>> load_json('[1, NaN]', source="x.json")
+    Traceback (most recent call last):
+    ...
+    auvmission.errors.InputError: x.json is not valid JSON: NaN is not a JSON number
+    """
+    depth = json_depth(text)
+    if depth > max_depth:
+        raise InputError(
+            f"{source} nests arrays and objects {depth} deep, more than the limit of {max_depth}"
+        )
+    try:
+        return json.loads(text, parse_constant=_no_constant)
+    except json.JSONDecodeError as exc:
+        raise InputError(f"{source} is not valid JSON: {exc.msg} at line {exc.lineno}") from None
+    except (ValueError, RecursionError) as exc:  # huge integers, NaN, a depth the scan missed
+        raise InputError(f"{source} is not valid JSON: {exc}") from None

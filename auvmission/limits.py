@@ -1,0 +1,28 @@
+"""The bounds on the work one command may be asked to do.
+
+Each limit stops an input that would make the work unbounded (memory or time) before the work
+starts; the error names the limit, its value and the key or file that passed it. The README's
+"Limits" table lists them.
+"""
+
+from __future__ import annotations
+
+#: Largest input file (area, mission file, bathymetry, mission) read, in bytes.
+MAX_INPUT_BYTES = 64 * 1024 * 1024
+#: Deepest nesting of arrays and objects in a JSON input (GeoJSON needs 4 or 5).
+MAX_JSON_DEPTH = 64
+#: Most vertices of a survey area, all rings summed.
+MAX_AREA_VERTICES = 20_000
+#: Largest extent of a survey area, in metres, east-west or north-south. Larger areas belong to
+#: campaigns of several surveys (not implemented yet).
+MAX_AREA_EXTENT_M = 50_000.0
+#: Most cells of the grid over the area's bounding box of one certainty map.
+MAX_MAP_CELLS = 10_000_000
+#: Most transects (sweep lines) of one lawnmower pattern.
+MAX_TRANSECTS = 5_000
+#: Most samples of the ``monte-carlo`` observation model.
+MAX_MONTE_CARLO_SAMPLES = 1_000_000
+#: Most replays of one ``replay`` command.
+MAX_REPLAY_RUNS = 1_000_000
+#: Most rows of a ``[sensor] table`` lateral range curve.
+MAX_TABLE_ROWS = 10_000

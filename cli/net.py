@@ -1,0 +1,116 @@
+"""The last-resort handler of the command line: a net under every command, not the check.
+
+Every reader and key checks its input where it enters; an exception that still escapes a command
+is a bug. The net turns it into one ``Error:`` line naming the command and the exception's type,
+exit 1, and removes the files the command had written to its output (``-o``) by then; the
+traceback is printed only with ``auvmission --debug <verb>``. Tests switch the net off
+(:data:`ENABLED` or ``AUVMISSION_NO_NET=1``) to prove that no input reaches it.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import sys
+import traceback
+from pathlib import Path
+from typing import Any
+
+import click
+
+#: The net catches unexpected exceptions (tests set it to ``False`` to see them).
+ENABLED = os.environ.get("AUVMISSION_NO_NET", "") in ("", "0")
+
+_DEBUG_KEY = "auvmission.debug"
+
+
+class UnexpectedError(click.ClickException):
+    """An exception the command did not expect: ``Error: ...`` on stderr and exit code 1."""
+
+    exit_code = 1
+
+
+def _outputs(ctx: click.Context) -> list[Path]:
+    """The output paths of a command (its ``-o`` folder or file, or ``plan``'s default folder)."""
+    paths = [ctx.params[key] for key in ("out_dir", "out_path") if ctx.params.get(key) is not None]
+    if ctx.info_name == "plan" and ctx.params.get("out_dir") is None and ctx.params.get("area_path"):
+        paths.append(Path(f"{Path(ctx.params['area_path']).stem}-mission"))  # plan's default
+    return [Path(p) for p in paths]
+
+
+def _snapshot(path: Path) -> set[Path] | None:
+    """The files under ``path`` now (``None``: the path does not exist)."""
+    if path.is_dir():
+        return set(path.rglob("*"))
+    return {path} if path.exists() else None
+
+
+def _remove_new(before: dict[Path, set[Path] | None]) -> list[Path]:
+    """Remove what appeared under each output path since its snapshot; the paths removed."""
+    removed: list[Path] = []
+    for path, old in before.items():
+        if old is None:
+            if path.is_dir():
+                shutil.rmtree(path, ignore_errors=True)
+                removed.append(path)
+            elif path.exists():
+                path.unlink(missing_ok=True)
+                removed.append(path)
+        elif path.is_dir():
+            for new in sorted(set(path.rglob("*")) - old, reverse=True):
+                if new.is_dir():
+                    shutil.rmtree(new, ignore_errors=True)
+                else:
+                    new.unlink(missing_ok=True)
+                removed.append(new)
+    return removed
+
+
+def _one_line(exc: BaseException) -> str:
+    text = " ".join(str(exc).split())
+    return text if len(text) <= 200 else text[:197] + "..."
+
+
+class NetCommand(click.Command):
+    """A command whose unexpected exceptions end in one ``Error:`` line (see the module)."""
+
+    def invoke(self, ctx: click.Context) -> Any:
+        if not ENABLED:
+            return super().invoke(ctx)
+        before = {path: _snapshot(path) for path in _outputs(ctx)}
+        try:
+            return super().invoke(ctx)
+        except (click.ClickException, click.exceptions.Exit, click.exceptions.Abort):
+            raise
+        except Exception as exc:
+            removed = _remove_new(before)
+            debug = bool(ctx.find_root().meta.get(_DEBUG_KEY))
+            if debug:
+                traceback.print_exception(exc, file=sys.stderr)
+            cleaned = f"; removed {len(removed)} file(s) it had written" if removed else ""
+            hint = "" if debug else "; run `auvmission --debug ...` for the traceback"
+            raise UnexpectedError(
+                f"{ctx.info_name} failed on an unexpected {type(exc).__name__}: {_one_line(exc)} "
+                f"(a bug in auvmission: please report it{hint}){cleaned}"
+            ) from None
+
+
+class NetGroup(click.Group):
+    """The ``auvmission`` group: a ``--debug`` flag, and every command a :class:`NetCommand`."""
+
+    command_class = NetCommand
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self.params.append(
+            click.Option(
+                ["--debug"],
+                is_flag=True,
+                help="Print the traceback of an unexpected error (a bug) after its Error: line.",
+            )
+        )
+
+    def parse_args(self, ctx: click.Context, args: list[str]) -> list[str]:
+        rest = super().parse_args(ctx, args)
+        ctx.meta[_DEBUG_KEY] = bool(ctx.params.pop("debug", False))
+        return rest
