@@ -70,13 +70,13 @@ def read_bytes(path: str | Path, *, what: str, max_bytes: int = MAX_INPUT_BYTES)
         if size > max_bytes:
             raise InputError(f"{what} {path} is {size:,} bytes, more than the limit of {max_bytes:,}")
         with os.fdopen(fd, "rb", closefd=False) as handle:
-            data = handle.read(max_bytes + 1)
+            data = handle.read(size + 1)  # one byte more shows a file that grew past its size
     except OSError as exc:
         raise InputError(f"cannot read {what} {path}: {exc.strerror or exc}") from None
     finally:
         os.close(fd)
-    if len(data) > max_bytes:
-        raise InputError(f"{what} {path} is more than the limit of {max_bytes:,} bytes")
+    if len(data) > size:
+        raise InputError(f"{what} {path} changed while it was read")
     return data
 
 

@@ -3,8 +3,8 @@
 Every run ends with exit 0 and a valid result, or exit 1 and one ``Error:`` line on stderr; never a
 traceback, never a file left behind on failure, ``--json`` stdout one strict JSON document (no
 NaN, no Infinity), within the time and memory bounds given. The CLI's last-resort net is switched
-off and numpy raises on every floating-point error, so an unchecked input shows as the exception it
-causes instead of a tidy line.
+off and numpy raises on overflow, division by zero and invalid operations, so an unchecked input
+shows as the exception it causes instead of a tidy line.
 """
 
 from __future__ import annotations
@@ -27,6 +27,12 @@ from cli.main import main
 #: runs take about a second and tens of MB).
 TIME_LIMIT_S = 30.0
 MEMORY_LIMIT_BYTES = 400 * 1024 * 1024
+
+
+#: numpy raises on overflow, division by zero and invalid operations (NaN made from numbers).
+#: Underflow is left to numpy's default (ignored): a tail probability that rounds to 0.0 is the
+#: right answer, not an error.
+FLOATING_POINT = {"over": "raise", "divide": "raise", "invalid": "raise", "under": "ignore"}
 
 
 @dataclass(frozen=True)
@@ -85,7 +91,7 @@ def run_cli(
     tracemalloc.start()
     start = time.perf_counter()
     try:
-        with net_off(), np.errstate(all="raise"):
+        with net_off(), np.errstate(**FLOATING_POINT):
             result = runner.invoke(main, argv, catch_exceptions=True)
         seconds = time.perf_counter() - start
         _, peak = tracemalloc.get_traced_memory()
