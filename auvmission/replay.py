@@ -308,6 +308,8 @@ def replay_mission(
     """Replay a mission (as read from any ``.waypoints`` or ``.plan`` file) over an area."""
     if not 1 <= runs <= MAX_REPLAY_RUNS:
         raise InputError(f"runs = {runs} is out of range: it must lie in [1, {MAX_REPLAY_RUNS:,}]")
+    if seed < 0:
+        raise InputError(f"seed = {seed} is out of range: a seed is a whole number >= 0")
     projection = Projection.for_area(area, crs=config.survey.crs or None)
     timeline = build_timeline(mission, projection, config.vehicle)
     return replay_timeline(

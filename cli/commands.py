@@ -9,7 +9,7 @@ import click
 from auvmission import formats, report
 from auvmission.area import read_area
 from auvmission.certainty import table_text
-from auvmission.config import load_config
+from auvmission.config import RANGES, load_config
 from auvmission.formats import read_mission
 from auvmission.items import DO_CHANGE_SPEED, command_name
 from auvmission.projection import Projection
@@ -201,6 +201,10 @@ def _utm_for(lon: float, lat: float) -> str:
 @handle_errors
 def convert(in_path: Path, out_path: Path, speed_mps: float | None) -> None:
     """Convert a mission between .waypoints, .plan and .geojson."""
+    if speed_mps is not None and not RANGES["vehicle"]["speed_mps"].contains(speed_mps):
+        raise DomainError(
+            f"--speed {speed_mps} is out of range: it must lie in {RANGES['vehicle']['speed_mps'].text()}"
+        )
     mission = read_mission(in_path)
     if out_path.suffix.lower() not in formats.MISSION_SUFFIXES:
         raise DomainError(f"{out_path} has an unknown type: use one of {', '.join(formats.MISSION_SUFFIXES)}")

@@ -16,14 +16,17 @@ import dataclasses
 import json
 import math
 import tempfile
+from functools import cache
 from pathlib import Path
 from typing import Any
 
 from hypothesis import event, given
 from hypothesis import strategies as st
 
-from auvmission.config import RANGES, MissionConfig
-from auvmission.formats import read_mission
+from auvmission.area import area_from_rings
+from auvmission.config import RANGES, MissionConfig, config_from_dict
+from auvmission.formats import mission_text, read_mission
+from auvmission.plan import initial_plan
 from tests.cli_harness import Outcome, run_cli, strict_json
 from tests.fuzz_strategies import (
     EDGE_NUMBERS,
@@ -127,14 +130,94 @@ def plan_in(folder: Path, area: Path, config_text: str | None = None) -> None:
     check_plan(outcome, out)
 
 
+@cache
+def small_waypoints() -> str:
+    """The small box's uniform mission (no surfacing) as .waypoints."""
+    config = config_from_dict(merged())
+    plan = initial_plan(area_from_rings([(list(map(tuple, BOX)), [])]), config)
+    return mission_text(plan.mission(), ".waypoints", cruise_speed_mps=1.5)
+
+
+def check_map(outcome: Outcome) -> None:
+    """A successful evaluate or replay printed a map summary in strict JSON."""
+    if outcome.exit_code == 0:
+        document = strict_json(outcome.stdout)
+        assert isinstance(document, dict) and 0.0 <= document["mean"] <= 1.0
+
+
 @fuzz(60)
-@given(text=mission_file())
-def test_fuzz_mission_files(text: str) -> None:
+@given(text=mission_file(), command=st.sampled_from(["plan", "plan", "evaluate", "replay"]))
+def test_fuzz_mission_files(text: str, command: str) -> None:
+    """A mutated mission file planned, or used to evaluate and replay the small mission."""
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
         (folder / "grid.asc").write_text(ASC)
-        (folder / "area.geojson").write_text(json.dumps({"type": "Polygon", "coordinates": [BOX]}))
-        plan_in(folder, folder / "area.geojson", text)
+        area = folder / "area.geojson"
+        area.write_text(json.dumps({"type": "Polygon", "coordinates": [BOX]}))
+        if command == "plan":
+            plan_in(folder, area, text)
+            return
+        (folder / "mission.toml").write_text(text)
+        mission = folder / "mission.waypoints"
+        mission.write_text(small_waypoints())
+        extra = ("--runs", "5", "--workers", "1") if command == "replay" else ()
+        outcome = run_cli(
+            command, mission, "--area", area, "--config", folder / "mission.toml", "--json", *extra
+        )
+        event(f"{command} exit {outcome.exit_code}")
+        check_map(outcome)
+
+
+OPTION_VALUES = st.one_of(
+    st.sampled_from(["0", "-1", "1", "5", "nan", "inf", "-inf", "1e999", "1e-308", "2147483648", "", "x"]),
+    st.sampled_from(["9223372036854775808", "1" * 400, "100000000000", "0.5"]),
+)
+
+
+@st.composite
+def command_line(draw: st.DrawFn) -> tuple[str, list[str]]:
+    """A command on the small mission with hostile option values."""
+    command = draw(st.sampled_from(["evaluate", "replay", "convert"]))
+    if command == "convert":
+        return command, ["--speed", draw(OPTION_VALUES)]
+    if command == "evaluate":
+        samples = ["--samples", draw(OPTION_VALUES)] if draw(st.booleans()) else []
+        mode = draw(st.sampled_from(["independent", "correlated", "monte-carlo", "bayes"]))
+        return command, ["--observations", mode, *samples]
+    return command, [
+        "--runs",
+        draw(st.one_of(OPTION_VALUES, st.just("3"))),
+        "--seed",
+        draw(OPTION_VALUES),
+        "--workers",
+        draw(st.sampled_from(["1", "0", "-1", "x"])),
+    ]
+
+
+@fuzz(30)
+@given(case=command_line())
+def test_fuzz_command_options(case: tuple[str, list[str]]) -> None:
+    """Option values of the wrong type are click's usage errors (exit 2); values of the right type
+    out of range are refused by the library (exit 1); nothing else happens."""
+    command, options = case
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = Path(tmp)
+        area = folder / "area.geojson"
+        area.write_text(json.dumps({"type": "Polygon", "coordinates": [BOX]}))
+        config = folder / "mission.toml"
+        config.write_text(toml_text(merged({"requirements": {"monte_carlo_samples": 50}})))
+        mission = folder / "mission.waypoints"
+        mission.write_text(small_waypoints())
+        if command == "convert":
+            out = folder / "out.plan"
+            outcome = run_cli("convert", mission, out, *options, outputs=(out,), usage_ok=True)
+            if outcome.exit_code == 0:
+                assert strict_json(out.read_text())
+        else:
+            args = (mission, "--area", area, "--config", config, "--json", *options)
+            outcome = run_cli(command, *args, usage_ok=True, time_limit_s=60.0)
+            check_map(outcome)
+        event(f"{command} exit {outcome.exit_code}")
 
 
 # --- areas -----------------------------------------------------------------------------------
