@@ -18,8 +18,9 @@ MAX_AREA_VERTICES = 20_000
 MAX_AREA_EXTENT_M = 50_000.0
 #: Most cells of the grid over the area's bounding box of one certainty map.
 MAX_MAP_CELLS = 10_000_000
-#: Most transects (sweep lines) of one lawnmower pattern.
-MAX_TRANSECTS = 5_000
+#: Most transects (sweep lines) of one lawnmower pattern (the greedy surfacing costs time
+#: quadratic in them: about 2 minutes at 470 transects on this project's machine).
+MAX_TRANSECTS = 1_000
 #: Most samples of the ``monte-carlo`` observation model.
 MAX_MONTE_CARLO_SAMPLES = 1_000_000
 #: Most replays of one ``replay`` command.

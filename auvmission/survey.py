@@ -5,6 +5,7 @@ This is what ``auvmission plan`` runs; it writes nothing (see :func:`write_surve
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -18,8 +19,10 @@ from auvmission.navigation import navigation_model
 from auvmission.optimize import optimise
 from auvmission.pictures import certainty_png, sigma_png
 from auvmission.plan import Plan, initial_plan
+from auvmission.projection import Projection
 from auvmission.surfacing import greedy_surfacing_result, greedy_surfacings, redistribute_surfacings
 from auvmission.timeline import Timeline, sigma_profile
+from auvmission.workspace import check_map_cells
 
 
 @dataclass(frozen=True)
@@ -70,6 +73,10 @@ def plan_survey(
     """Plan a survey: the optimised spacings and surfacings (or, without ``optimize``, the uniform
     lawnmower with greedy and redistributed surfacings), evaluated at full resolution, with the
     plan before optimisation (``initial``, the paper's table 1) and two baselines."""
+    with warnings.catch_warnings():  # initial_plan warns about the projection, once
+        warnings.simplefilter("ignore")
+        projection = Projection.for_area(area, crs=config.survey.crs or None)
+    check_map_cells(projection.project(area), config.optimizer.cell_m)
     first = initial_plan(area, config)
     first.check_clearance()
     if optimize and config.optimizer.method == "anneal":

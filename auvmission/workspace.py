@@ -44,6 +44,24 @@ class Workspace:
         return i, j
 
 
+def _too_many_cells(cells: int, cell_m: tuple[float, float]) -> InputError:
+    return InputError(
+        f"a map of {cell_m[0]:g} m x {cell_m[1]:g} m cells over this area would have {cells:,} cells, "
+        f"more than the limit of {MAX_MAP_CELLS:,}: give larger [optimizer] cell_m or split the area"
+    )
+
+
+def check_map_cells(area_xy: Geometry, cell_m: tuple[float, float]) -> None:
+    """Refuse, before any planning, an area whose map would pass ``MAX_MAP_CELLS`` at every heading.
+
+    The grid of any heading covers at least the area's minimum rotated rectangle, so this never
+    refuses a map that :func:`make_workspace` would build.
+    """
+    least = float(shapely.minimum_rotated_rectangle(area_xy).area) / (cell_m[0] * cell_m[1])
+    if least > MAX_MAP_CELLS:
+        raise _too_many_cells(math.ceil(least), cell_m)
+
+
 def make_workspace(area_xy: Geometry, angle_deg: float, cell_m: tuple[float, float]) -> Workspace:
     """Cells of ``cell_m`` = (along-track, cross-track) metres whose centres lie in the area."""
     du, dv = cell_m
@@ -53,10 +71,7 @@ def make_workspace(area_xy: Geometry, angle_deg: float, cell_m: tuple[float, flo
     nu = max(1, math.ceil((u1 - u0) / du - 1e-9))
     nv = max(1, math.ceil((v1 - v0) / dv - 1e-9))
     if nu * nv > MAX_MAP_CELLS:
-        raise InputError(
-            f"a map of {du:g} m x {dv:g} m cells over this area would have {nu * nv:,} cells, more than "
-            f"the limit of {MAX_MAP_CELLS:,}: give larger [optimizer] cell_m"
-        )
+        raise _too_many_cells(nu * nv, (du, dv))
     uc = u0 + (np.arange(nu) + 0.5) * du
     vc = v0 + (np.arange(nv) + 0.5) * dv
     uu, vv = np.meshgrid(uc, vc, indexing="ij")

@@ -501,3 +501,84 @@ def test_the_net_turns_a_bug_into_one_line_and_removes_what_was_written(
     )
     assert debug.exit_code == 1 and "Traceback" in debug.stderr and "ZeroDivisionError" in debug.stderr
     assert debug.stderr.strip().splitlines()[-1].startswith("Error: plan failed")
+
+
+# --- heavy inputs, in a child process with its address space bounded ----------------------------
+
+#: Bounds of a child process refusing a heavy input: its whole address space (the interpreter
+#: with numpy, scipy, shapely and pyproj loaded takes about 0.7 GiB of it) and its time.
+CHILD_ADDRESS_SPACE_BYTES = 2 * 1024**3
+CHILD_TIMEOUT_S = 60.0
+
+
+#: The child sets its own limit, then runs the CLI (no preexec_fn: the test process may have threads).
+BOUNDED_CHILD = (
+    "import resource, runpy, sys; "
+    "resource.setrlimit(resource.RLIMIT_AS, ({0}, {0})); "
+    "sys.argv[0] = 'auvmission'; "
+    "runpy.run_module('auvmission', run_name='__main__')"
+)
+
+
+def square(lon0: float, lat0: float, side_deg: float) -> dict[str, object]:
+    ring = [
+        [lon0, lat0],
+        [lon0 + side_deg, lat0],
+        [lon0 + side_deg, lat0 + side_deg],
+        [lon0, lat0 + side_deg],
+    ]
+    return {"type": "Polygon", "coordinates": [[*ring, ring[0]]]}
+
+
+def _circle(vertices: int) -> dict[str, object]:
+    angle = np.linspace(0.0, 2 * np.pi, vertices, endpoint=False)
+    ring = np.column_stack([-8.76 + 0.001 * np.cos(angle), 41.2 + 0.001 * np.sin(angle)]).tolist()
+    return {"type": "Polygon", "coordinates": [[*ring, ring[0]]]}
+
+
+HEAVY = {
+    "300-km-strip": (
+        {
+            "type": "Polygon",
+            "coordinates": [[[-9.0, 41.2], [-5.4, 41.2], [-5.4, 41.21], [-9.0, 41.21], [-9.0, 41.2]]],
+        },
+        {},
+        "campaign",
+    ),
+    "100000-vertices": (_circle(100_000), {}, "vertices"),
+    "49-km-square-at-5x1-m-cells": (square(-9.2, 41.0, 0.44), {"optimizer": {"cell_m": [5.0, 1.0]}}, "cells"),
+    "40-km-at-0.5-m-spacing": (
+        square(-9.2, 41.0, 0.36),
+        {"survey": {"spacing_m": 0.5}, "optimizer": {"cell_m": [100.0, 100.0]}},
+        "transects",
+    ),
+    "monte-carlo-2^63": (
+        {"type": "Polygon", "coordinates": [BOX]},
+        {"requirements": {"monte_carlo_samples": 2**63, "observations": "monte-carlo"}},
+        "monte_carlo_samples",
+    ),
+}
+
+
+@pytest.mark.parametrize("case", list(HEAVY))
+def test_heavy_inputs_are_refused_within_bounds(tmp_path: Path, case: str) -> None:
+    """Each input that once ran away with time or memory is refused by a limit, in a child whose
+    address space is bounded by ``CHILD_ADDRESS_SPACE_BYTES`` and time by ``CHILD_TIMEOUT_S``."""
+    doc, changes, word = HEAVY[case]
+    area = tmp_path / "area.geojson"
+    area.write_text(json.dumps(doc))
+    config = tmp_path / "mission.toml"
+    config.write_text(toml_text(merged(changes)))
+    out = tmp_path / "out"
+    args = ["plan", str(area), "--config", str(config), "-o", str(out)]
+    done = subprocess.run(
+        [sys.executable, "-c", BOUNDED_CHILD.format(CHILD_ADDRESS_SPACE_BYTES), *args],
+        capture_output=True,
+        text=True,
+        timeout=CHILD_TIMEOUT_S,
+        env={**os.environ, "PYTHONPATH": str(ROOT), "AUVMISSION_NO_NET": "1"},
+    )
+    lines = done.stderr.strip().splitlines()
+    assert done.returncode == 1, done.stderr
+    assert lines[-1].startswith("Error: ") and word in lines[-1] and "Traceback" not in done.stderr, lines
+    assert not out.exists()
