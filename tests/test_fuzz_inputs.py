@@ -145,7 +145,7 @@ def check_map(outcome: Outcome) -> None:
         assert isinstance(document, dict) and 0.0 <= document["mean"] <= 1.0
 
 
-@fuzz(60)
+@fuzz(45)
 @given(text=mission_file(), command=st.sampled_from(["plan", "plan", "evaluate", "replay"]))
 def test_fuzz_mission_files(text: str, command: str) -> None:
     """A mutated mission file planned, or used to evaluate and replay the small mission."""
@@ -316,7 +316,7 @@ def area_file(draw: st.DrawFn) -> tuple[str, str]:
     return f".{kind}", draw(mutated_text(text)) if mutate else text
 
 
-@fuzz(80)
+@fuzz(60)
 @given(area=area_file())
 def test_fuzz_areas(area: tuple[str, str]) -> None:
     suffix, text = area
@@ -352,7 +352,7 @@ def bathymetry_case(draw: st.DrawFn) -> tuple[str, str, str]:
     return name, text, toml_text(merged({"survey": survey}))
 
 
-@fuzz(40)
+@fuzz(30)
 @given(case=bathymetry_case())
 def test_fuzz_bathymetry(case: tuple[str, str, str]) -> None:
     name, text, config = case

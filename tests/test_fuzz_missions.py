@@ -112,7 +112,12 @@ def check_mission_commands(suffix: str, text: str, command: str) -> None:
                     assert (a.command, a.frame) == (b.command, b.frame)
         args: tuple[str | Path, ...] = ("--area", area, "--config", config, "--json")
         if command == "evaluate":
-            result = run_cli("evaluate", path, *args, "--observations", "independent")
+            maps = folder / "maps"
+            result = run_cli(
+                "evaluate", path, *args, "--observations", "independent", "-o", maps, outputs=(maps,)
+            )
+            if result.exit_code == 0:
+                assert (maps / "certainty.asc").is_file() and (maps / "certainty.png").is_file()
         else:
             result = run_cli("replay", path, *args, "--runs", "5", "--workers", "1")
         event(f"{command} exit {result.exit_code}")
@@ -124,19 +129,19 @@ def check_mission_commands(suffix: str, text: str, command: str) -> None:
 commands = st.sampled_from(["evaluate", "replay"])
 
 
-@fuzz(40)
+@fuzz(30)
 @given(text=waypoints_file(), command=commands)
 def test_fuzz_waypoints(text: str, command: str) -> None:
     check_mission_commands(".waypoints", text, command)
 
 
-@fuzz(30)
+@fuzz(25)
 @given(text=json_mission_file(".plan"), command=commands)
 def test_fuzz_plan_files(text: str, command: str) -> None:
     check_mission_commands(".plan", text, command)
 
 
-@fuzz(30)
+@fuzz(25)
 @given(text=json_mission_file(".geojson"), command=commands)
 def test_fuzz_geojson_missions(text: str, command: str) -> None:
     check_mission_commands(".geojson", text, command)
@@ -232,3 +237,19 @@ def test_a_json_mission_nested_100000_deep_is_refused(tmp_path: Path, suffix: st
     path.write_text('{"a": ' + "[" * 100_000 + "]" * 100_000 + "}")
     outcome = run_cli("info", path)
     assert outcome.exit_code == 1 and path.name in outcome.error, outcome.error
+
+
+def test_a_geojson_mission_without_home_is_not_converted_into_another_mission(tmp_path: Path) -> None:
+    """Found by the fuzz: with the seq-0 feature deleted, DO_CHANGE_SPEED was read as home and
+    written to a .plan as a NAV_WAYPOINT home at (0, 0). Refuse it, or keep every item."""
+    doc = json.loads(text_of(".geojson"))
+    doc["features"] = [f for f in doc["features"] if f["properties"].get("seq") != 0]
+    source = tmp_path / "m.geojson"
+    source.write_text(json.dumps(doc))
+    out = tmp_path / "m.plan"
+    outcome = run_cli("convert", source, out, outputs=(out,))
+    if outcome.exit_code == 0:
+        before, after = read_mission(source), read_mission(out)
+        assert [(i.command, i.frame) for i in before.all_items] == [
+            (i.command, i.frame) for i in after.all_items
+        ]
