@@ -582,3 +582,28 @@ def test_heavy_inputs_are_refused_within_bounds(tmp_path: Path, case: str) -> No
     assert done.returncode == 1, done.stderr
     assert lines[-1].startswith("Error: ") and word in lines[-1] and "Traceback" not in done.stderr, lines
     assert not out.exists()
+
+
+def test_auvmission_no_net_switches_the_net_off(tmp_path: Path, area: Path) -> None:
+    """With ``AUVMISSION_NO_NET=1`` the planted bug escapes as itself (what the tests rely on)."""
+    planted = (
+        "import auvmission.survey as s, runpy, sys; "
+        "s.certainty_png = lambda *a, **k: 1 / 0; "
+        "sys.argv[0] = 'auvmission'; runpy.run_module('auvmission', run_name='__main__')"
+    )
+    config = tmp_path / "m.toml"
+    config.write_text(toml_text(merged()))
+    for flag, escapes in (("1", True), ("", False)):
+        out = tmp_path / f"out{flag}"
+        args = ["plan", str(area), "--config", str(config), "-o", str(out), "--no-optimize"]
+        done = subprocess.run(
+            [sys.executable, "-c", planted, *args],
+            capture_output=True,
+            text=True,
+            timeout=CHILD_TIMEOUT_S,
+            env={**os.environ, "PYTHONPATH": str(ROOT), "AUVMISSION_NO_NET": flag},
+        )
+        assert done.returncode == 1
+        assert ("Traceback" in done.stderr) is escapes, done.stderr
+        assert "ZeroDivisionError" in done.stderr
+        assert out.exists() is escapes  # the net removes the half-written folder
