@@ -23,6 +23,7 @@ from pyproj.exceptions import CRSError
 
 from auvmission.errors import InfeasibleMissionError, InputError
 from auvmission.inputs import check_path, read_text
+from auvmission.limits import MAX_SOUNDINGS
 
 #: Smallest depth (m) a waypoint is given when following the seabed at an altitude.
 MIN_WAYPOINT_DEPTH_M = 1.0
@@ -164,6 +165,11 @@ def _read_csv(text: str, path: Path, crs: str) -> Bathymetry:
             raise InputError(f"{path}:{n}: expected three columns x,y,depth")
     if len(rows) < 3:
         raise InputError(f"{path}: at least three soundings are needed")
+    if len(rows) > MAX_SOUNDINGS:
+        raise InputError(
+            f"{path}: {len(rows):,} soundings, more than the limit of {MAX_SOUNDINGS:,}: "
+            "give the seabed as an .asc grid"
+        )
     data = np.array(rows)
     return Bathymetry(crs, str(path), data[:, 0], data[:, 1], data[:, 2], False)
 

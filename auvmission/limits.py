@@ -25,5 +25,7 @@ MAX_TRANSECTS = 1_000
 MAX_MONTE_CARLO_SAMPLES = 1_000_000
 #: Most replays of one ``replay`` command.
 MAX_REPLAY_RUNS = 1_000_000
+#: Most soundings of a scattered (CSV) bathymetry, triangulated when it is read.
+MAX_SOUNDINGS = 500_000
 #: Most rows of a ``[sensor] table`` lateral range curve.
 MAX_TABLE_ROWS = 10_000

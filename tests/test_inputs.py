@@ -607,3 +607,15 @@ def test_auvmission_no_net_switches_the_net_off(tmp_path: Path, area: Path) -> N
         assert ("Traceback" in done.stderr) is escapes, done.stderr
         assert "ZeroDivisionError" in done.stderr
         assert out.exists() is escapes  # the net removes the half-written folder
+
+
+def test_a_csv_bathymetry_past_the_soundings_limit_is_refused(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import auvmission.bathymetry
+
+    monkeypatch.setattr(auvmission.bathymetry, "MAX_SOUNDINGS", 8)
+    rows = [f"{-8.77 + 0.01 * i},{41.19 + 0.01 * j},30" for i in range(3) for j in range(3)]
+    (tmp_path / "grid.csv").write_text("\n".join(rows))
+    with pytest.raises(InputError, match="9 soundings, more than the limit of 8"):
+        auvmission.bathymetry.read_bathymetry(tmp_path / "grid.csv")
