@@ -12,8 +12,10 @@ deleted, or the text edited byte by byte. Example counts are bounded and derando
 from __future__ import annotations
 
 import json
+import math
 import os
 import tempfile
+import warnings
 from functools import cache
 from pathlib import Path
 
@@ -86,6 +88,13 @@ def json_mission_file(draw: st.DrawFn, suffix: str) -> str:
     return draw(mutated_json(json.loads(text)))
 
 
+def quiet_read(path: Path) -> Mission:
+    """A mission read as the CLI reads it (its warnings shown as lines, not raised)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return read_mission(path)
+
+
 def check_mission_commands(suffix: str, text: str, command: str) -> None:
     """Run ``info`` and ``convert`` (to the two other formats), then ``evaluate`` or ``replay``,
     on a mission file and check each outcome."""
@@ -106,7 +115,7 @@ def check_mission_commands(suffix: str, text: str, command: str) -> None:
             out = folder / f"converted{target}"
             converted = run_cli("convert", path, out, outputs=(out,))
             if converted.exit_code == 0:  # what was written reads back, item for item
-                source, again = read_mission(path), read_mission(out)
+                source, again = quiet_read(path), quiet_read(out)
                 assert len(again) == len(source)
                 for a, b in zip(source.all_items, again.all_items, strict=True):
                     assert (a.command, a.frame) == (b.command, b.frame)
@@ -175,15 +184,19 @@ def test_a_wpl_integer_field_that_is_not_an_integer_is_refused(
 
 
 @pytest.mark.parametrize("column", [4, 5, 6, 7], ids=["param1", "param2", "param3", "param4"])
-def test_a_wpl_nan_param_is_refused_or_reported(tmp_path: Path, column: int) -> None:
-    """ArduSub's profile promises no NaN parameter: a NaN read is refused, or the conversion that
-    changes it says so."""
-    outcome, out = mission_run(tmp_path, ".waypoints", wpl_with(2, column, "nan"))
+@pytest.mark.parametrize("target", [".plan", ".geojson"])
+def test_a_wpl_nan_param_is_refused_or_kept_as_nan(tmp_path: Path, column: int, target: str) -> None:
+    """A NaN param once became 0.0 on the way through convert (a value the file never held).
+    It is refused, or kept as NaN (MAVLink's "unchanged") in the file written."""
+    source = tmp_path / "mission.waypoints"
+    source.write_text(wpl_with(2, column, "nan"))
+    out = tmp_path / f"out{target}"
+    outcome = run_cli("convert", source, out, outputs=(out,))
     if outcome.exit_code == 1:
         assert "NaN" in outcome.error or "nan" in outcome.error, outcome.error
     else:
-        assert "Warning:" in outcome.stderr and "NaN" in outcome.stderr, outcome.stderr
-        assert "nan" not in out.read_text().lower()
+        item = quiet_read(out).all_items[1]  # file line 2 is seq 1
+        assert math.isnan(item.params[column - 4]), item.params
 
 
 def plan_with_items(items: object) -> str:
