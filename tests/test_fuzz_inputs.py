@@ -20,15 +20,8 @@ from functools import cache
 from pathlib import Path
 from typing import Any
 
-from hypothesis import event, given
-from hypothesis import strategies as st
-
-from auvmission.area import area_from_rings
-from auvmission.config import RANGES, MissionConfig, config_from_dict
-from auvmission.formats import mission_text, read_mission
-from auvmission.plan import initial_plan
-from tests.cli_harness import Outcome, run_cli, strict_json
-from tests.fuzz_strategies import (
+from cli_harness import Outcome, run_cli, strict_json
+from fuzz_strategies import (
     EDGE_NUMBERS,
     fuzz,
     hostile_numbers,
@@ -36,7 +29,14 @@ from tests.fuzz_strategies import (
     mutated_json,
     mutated_text,
 )
-from tests.test_inputs import ASC, BOX, merged, toml_text
+from hypothesis import event, given
+from hypothesis import strategies as st
+from test_inputs import ASC, BOX, merged, toml_text
+
+from auvmission.area import area_from_rings
+from auvmission.config import RANGES, MissionConfig, config_from_dict
+from auvmission.formats import mission_text, read_mission
+from auvmission.plan import initial_plan
 
 #: In-range values are drawn from these narrower ranges where the full range would make a run of
 #: the fuzz slow (fine cells, narrow spacings, many samples); the full ranges are tested at their

@@ -20,8 +20,11 @@ from functools import cache
 from pathlib import Path
 
 import pytest
+from cli_harness import Outcome, run_cli, strict_json
+from fuzz_strategies import HOSTILE_TOKENS, fuzz, mutated_json, mutated_text
 from hypothesis import event, given
 from hypothesis import strategies as st
+from test_inputs import BOX, merged, run_with_timeout, toml_text
 
 from auvmission.area import area_from_rings
 from auvmission.config import config_from_dict
@@ -29,9 +32,6 @@ from auvmission.formats import mission_text, read_mission
 from auvmission.items import Mission
 from auvmission.plan import initial_plan
 from auvmission.surfacing import greedy_surfacings
-from tests.cli_harness import Outcome, run_cli, strict_json
-from tests.fuzz_strategies import HOSTILE_TOKENS, fuzz, mutated_json, mutated_text
-from tests.test_inputs import BOX, merged, run_with_timeout, toml_text
 
 #: Tokens put in place of one field of a WPL line.
 WPL_TOKENS = [

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from cli_harness import Outcome, run_cli
 
 from auvmission.area import read_area
 from auvmission.config import RANGES, MissionConfig, config_from_dict
@@ -26,8 +27,8 @@ from auvmission.limits import (
     MAX_MAP_CELLS,
     MAX_MONTE_CARLO_SAMPLES,
 )
-from tests.cli_harness import Outcome, run_cli
-from tests.conftest import ROOT
+
+ROOT = Path(__file__).resolve().parent.parent
 
 #: A 125 m x 110 m box off Leixoes: a few transects and a few hundred cells.
 BOX = [[-8.7630, 41.2020], [-8.7615, 41.2020], [-8.7615, 41.2030], [-8.7630, 41.2030], [-8.7630, 41.2020]]
