@@ -39,6 +39,7 @@ from auvmission.bvn import bvn_rectangle
 from auvmission.config import MissionConfig
 from auvmission.errors import AuvMissionWarning, InputError
 from auvmission.items import Mission
+from auvmission.limits import MAX_MONTE_CARLO_SAMPLES
 from auvmission.navigation import InsError, NavigationModel, navigation_model
 from auvmission.pattern import Geometry, to_track_frame
 from auvmission.projection import Projection
@@ -63,10 +64,6 @@ SEARCH_SIGMAS = 8.0
 MAX_SEARCH_M = 5000.0
 
 Progress = Callable[[int, int], None]
-
-#: Most samples of the ``monte-carlo`` model: a per-cell standard error of at most 0.0016; the
-#: exact ``correlated`` model is there for more precision. More is refused, not run for days.
-MAX_MONTE_CARLO_SAMPLES = 100_000
 
 
 @dataclass(frozen=True)

@@ -32,6 +32,7 @@ from pathlib import Path
 from typing import Any
 
 from auvmission.errors import AuvMissionWarning, InputError
+from auvmission.inputs import read_text
 from auvmission.items import (
     AMSL_FRAMES,
     DO_JUMP,
@@ -678,6 +679,16 @@ def parse_geojson_mission(text: str, *, source: str = "mission") -> Mission:
         raise InputError(
             f'{source}: holds no mission items (features with role "item", as auvmission writes them)'
         )
+    for role, group in groups.items():
+        seqs = sorted(seq for seq, _ in group)
+        if seqs != list(range(len(seqs))):
+            missing = sorted(set(range(len(seqs))) - set(seqs))
+            what = f"seq {missing[0]} is missing" if missing else "a seq is repeated"
+            note = " (seq 0 is home)" if role == "item" and missing[:1] == [0] else ""
+            raise InputError(
+                f'{source}: the features with role "{role}" must have seq 0 to {len(seqs) - 1}, '
+                f"each once; {what}{note}"
+            )
     ordered = {k: [it for _, it in sorted(v, key=lambda pair: pair[0])] for k, v in groups.items()}
     items = ordered["item"]
     home = items[0] if items else UNSET_HOME
@@ -761,12 +772,7 @@ def read_mission(path: str | Path) -> Mission:
             f"mission file {path} has an unknown type {suffix or '(none)'}: "
             f"use one of {', '.join(MISSION_SUFFIXES)}"
         )
-    try:
-        text = path.read_text(encoding="utf-8-sig")
-    except OSError as exc:
-        raise InputError(f"cannot read mission file {path}: {exc.strerror or exc}") from None
-    except UnicodeDecodeError:
-        raise InputError(f"mission file {path} is not a text file") from None
+    text = read_text(path, what="mission file")  # a regular file of UTF-8 text, size bounded
     if suffix in WPL_SUFFIXES:
         mission = parse_waypoints(text, source=str(path))
     elif suffix == ".plan":

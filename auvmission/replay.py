@@ -41,6 +41,7 @@ from auvmission.certainty import (
 from auvmission.config import MissionConfig
 from auvmission.errors import AuvMissionError, InputError
 from auvmission.items import Mission
+from auvmission.limits import MAX_REPLAY_RUNS
 from auvmission.navigation import NavigationModel, navigation_model
 from auvmission.projection import Projection
 from auvmission.sensor import Lrc
@@ -53,9 +54,8 @@ SKIP_P = 1e-12
 CHUNK_ELEMENTS = 2_000_000
 #: Most runs in a chunk.
 MAX_CHUNK_RUNS = 256
-#: Most runs of one replay: a per-cell standard error of at most 0.0016 (0.00016 at P = 0.9975),
-#: about 4 minutes for the reference mission on 2 cores; more is refused, not run for hours.
-MAX_RUNS = 100_000
+#: Most runs of one replay (see :data:`auvmission.limits.MAX_REPLAY_RUNS`).
+MAX_RUNS = MAX_REPLAY_RUNS
 
 
 @dataclass(frozen=True)
@@ -342,6 +342,7 @@ def replay_mission(
     progress: Progress | None = None,
 ) -> Replay:
     """Replay a mission (as read from any ``.waypoints`` or ``.plan`` file) over an area."""
+    check_replay_arguments(runs=runs, seed=seed)
     projection = Projection.for_area(area, crs=config.survey.crs or None)
     timeline = build_timeline(
         mission, projection, config.vehicle, seabed=seabed_for(config.survey, projection.crs)

@@ -11,7 +11,7 @@ import numpy as np
 from auvmission import formats, outputs, report
 from auvmission.area import read_area
 from auvmission.certainty import MAX_MONTE_CARLO_SAMPLES, table_text
-from auvmission.config import MissionConfig, load_config
+from auvmission.config import RANGES, MissionConfig, load_config
 from auvmission.formats import read_mission
 from auvmission.items import DO_CHANGE_SPEED, Mission, command_name, mission_origin
 from auvmission.link import MAX_BAUD, MAX_WAIT_S
@@ -271,6 +271,10 @@ def convert(
     """Convert a mission between .waypoints/.txt, .plan and .geojson. A format that cannot keep
     what the mission means (a fence beside a mission in a .waypoints) is refused, unless the
     fence or rally points are dropped on purpose; the file written is read back and compared."""
+    if speed_mps is not None and not RANGES["vehicle"]["speed_mps"].contains(speed_mps):
+        raise DomainError(
+            f"--speed {speed_mps} is out of range: it must lie in {RANGES['vehicle']['speed_mps'].text()}"
+        )
     mission = read_mission(in_path)
     if out_path.suffix.lower() not in formats.MISSION_SUFFIXES:
         raise DomainError(f"{out_path} has an unknown type: use one of {', '.join(formats.MISSION_SUFFIXES)}")
