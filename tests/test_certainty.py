@@ -213,7 +213,7 @@ def test_correlated_bound_holds_against_replay_with_sigma_in_kilometres(
     from auvmission.replay import replay_mission
 
     cfg = load_config(reference_config).replace("optimizer", cell_m=(25.0, 5.0))
-    cfg = cfg.replace("navigation", max_sigma_m=100_000.0, **navigation)
+    cfg = cfg.replace("navigation", max_sigma_m=10_000.0, **navigation)  # no surfacing
     area = read_area(reference_area)
     mission = initial_plan(area, cfg).mission()
     replay = replay_mission(mission, area, cfg, runs=3000, seed=11, workers=1)
