@@ -170,6 +170,47 @@ def surfacing_items(
     return [up, hold, down]
 
 
+#: Items a surfacing manoeuvre adds after its vertex's waypoint (see :func:`surfacing_items`).
+ITEMS_PER_SURFACING = 3
+#: Items before the first vertex's waypoint: home (seq 0) and the speed command.
+ITEMS_BEFORE_PATH = 2
+
+
+def vertex_item_seqs(n_vertices: int, surfacing_vertices: set[int] | frozenset[int]) -> NDArray[np.int64]:
+    """The mission sequence number of each path vertex's waypoint in :func:`build_mission`'s
+    layout (the one place that layout is known)."""
+    extra = np.zeros(n_vertices, np.int64)
+    for v in surfacing_vertices:
+        if 0 <= v < n_vertices - 1:
+            extra[v + 1 :] += ITEMS_PER_SURFACING
+    return ITEMS_BEFORE_PATH + np.arange(n_vertices, dtype=np.int64) + extra
+
+
+def build_mission_layout(
+    lat_deg: NDArray[np.float64],
+    lon_deg: NDArray[np.float64],
+    depth_m: NDArray[np.float64],
+    surfacing_vertices: set[int] | frozenset[int],
+    *,
+    speed_mps: float,
+    profile: str,
+    wait_s: float,
+    acceptance_m: float,
+) -> tuple[Mission, NDArray[np.int64]]:
+    """As :func:`build_mission`, also returning which item (seq) each vertex became."""
+    mission = build_mission(
+        lat_deg,
+        lon_deg,
+        depth_m,
+        surfacing_vertices,
+        speed_mps=speed_mps,
+        profile=profile,
+        wait_s=wait_s,
+        acceptance_m=acceptance_m,
+    )
+    return mission, vertex_item_seqs(len(lat_deg), frozenset(surfacing_vertices))
+
+
 def build_mission(
     lat_deg: NDArray[np.float64],
     lon_deg: NDArray[np.float64],

@@ -1,5 +1,5 @@
-"""A survey plan: the area, its projection, the lawnmower pattern and the surfacing vertices,
-and its conversion to MAVLink mission items."""
+"""A survey plan: the area, its projection, the lawnmower pattern and where the vehicle surfaces,
+as a route in the projected plane (``route.py``) and, once written, as MAVLink mission items."""
 
 from __future__ import annotations
 
@@ -18,22 +18,27 @@ from auvmission.bathymetry import (
 )
 from auvmission.config import MissionConfig
 from auvmission.errors import InfeasibleMissionError
-from auvmission.items import Mission, build_mission
+from auvmission.items import Mission
 from auvmission.pattern import Geometry, Pattern, auto_angle, lawnmower, uniform_offsets
 from auvmission.projection import Projection
+from auvmission.route import Route, make_route, route_mission, route_timeline
 from auvmission.timeline import Timeline, build_timeline
 
 
 @dataclass(frozen=True)
 class Plan:
-    """Everything needed to write a mission: pattern, surfacings and depths, in one CRS."""
+    """Everything needed to write a mission: pattern, surfacings and depths, in one CRS.
+
+    ``surfacings`` are path positions on the pattern (vertex index plus the fraction of the way to
+    the next vertex; whole numbers surface at a vertex, others split the leg there).
+    """
 
     area: Area
     area_xy: Geometry
     projection: Projection
     pattern: Pattern
     config: MissionConfig
-    surfacing_vertices: tuple[int, ...] = ()
+    surfacings: tuple[float, ...] = ()
     depths_m: NDArray[np.float64] | None = field(default=None, repr=False)
     bathymetry: Bathymetry | None = field(default=None, repr=False)
 
@@ -65,46 +70,45 @@ class Plan:
             f"needed) at lat {float(lat[0]):.6f}, lon {float(lon[0]):.6f}"
         )
 
+    def route(self) -> Route:
+        """The path with its surfacings, in the projected plane."""
+        return make_route(self.pattern, self.vertex_depths_m(), self.surfacings)
+
     def mission(self) -> Mission:
         """The plan as MAVLink mission items (profile, speed and wait from the configuration)."""
-        lon, lat = self.projection.to_lonlat(self.pattern.path_xy[:, 0], self.pattern.path_xy[:, 1])
-        vehicle = self.config.vehicle
-        return build_mission(
-            lat,
-            lon,
-            self.vertex_depths_m(),
-            frozenset(self.surfacing_vertices),
-            speed_mps=vehicle.speed_mps,
-            profile=vehicle.profile,
-            wait_s=vehicle.surface_wait_s,
-            acceptance_m=vehicle.acceptance_radius_m,
-        )
+        return route_mission(self.route(), self.projection, self.config.vehicle)
 
     def timeline(self) -> Timeline:
+        """The timeline of the mission this plan writes (computed on the route)."""
+        return route_timeline(self.route(), self.config.vehicle)
+
+    def mission_timeline(self) -> Timeline:
+        """The timeline of the written mission items, as ``info`` and ``evaluate`` read them."""
         return build_timeline(self.mission(), self.projection, self.config.vehicle)
 
-    def with_pattern(self, pattern: Pattern, surfacing_vertices: tuple[int, ...] = ()) -> Plan:
+    def with_pattern(self, pattern: Pattern, surfacings: tuple[float, ...] = ()) -> Plan:
         return Plan(
             self.area,
             self.area_xy,
             self.projection,
             pattern,
             self.config,
-            surfacing_vertices,
+            tuple(sorted(set(float(s) for s in surfacings))),
             None
             if self.bathymetry is None
             else _vertex_depths(pattern, self.projection, self.config, self.bathymetry),
             self.bathymetry,
         )
 
-    def with_surfacings(self, surfacing_vertices: tuple[int, ...]) -> Plan:
+    def with_surfacings(self, surfacings: tuple[float, ...] | list[float]) -> Plan:
+        """The plan surfacing at the given path positions (vertex numbers surface at vertices)."""
         return Plan(
             self.area,
             self.area_xy,
             self.projection,
             self.pattern,
             self.config,
-            tuple(sorted(set(surfacing_vertices))),
+            tuple(sorted(set(float(s) for s in surfacings))),
             self.depths_m,
             self.bathymetry,
         )

@@ -1,8 +1,12 @@
 """Where the vehicle surfaces for a GPS fix (paper sections 4.2 and 4.3).
 
+Surfacings are path positions on the pattern (see ``route.py``): a whole number surfaces at a
+vertex, anything else splits that leg, so a transect longer than one dive at V_max is flown in
+pieces with a fix between them instead of passing the limit.
+
 ``greedy_surfacings`` walks the timeline and, whenever the variance would pass
 V_max = ``max_sigma_m**2`` on a sonar leg, inserts a surfacing at the start of the transect being
-flown (or, if that transect alone passes V_max, at the last vertex before the crossing).
+flown or, if that transect alone passes V_max, inside it at the last point the error still allows.
 ``redistribute_surfacings`` keeps their number and moves them to vertices as close as possible to
 evenly spaced in time, keeping the result only when it lowers the mean localisation error and
 still respects V_max.
@@ -10,6 +14,7 @@ still respects V_max.
 
 from __future__ import annotations
 
+import math
 import warnings
 from dataclasses import dataclass
 
@@ -19,21 +24,26 @@ from numpy.typing import NDArray
 from auvmission.navigation import NavigationModel, navigation_model
 from auvmission.plan import Plan
 from auvmission.projection import AuvMissionWarning
+from auvmission.route import position_at_time
 from auvmission.timeline import Timeline, mean_sigma_m, sonar_legs, vertex_times_s
 
-#: Items that a surfacing manoeuvre adds after its vertex's waypoint.
-ITEMS_PER_SURFACING = 3
-#: Items before vertex 0's waypoint (the speed command; home is seq 0).
-ITEMS_BEFORE_PATH = 2
 
-
-def vertex_seqs(n_vertices: int, surfacings: tuple[int, ...] | list[int]) -> NDArray[np.int64]:
-    """Mission sequence number of each path vertex's waypoint (see ``items.build_mission``)."""
-    extra = np.zeros(n_vertices, np.int64)
-    for v in surfacings:
-        if v < n_vertices - 1:
-            extra[v + 1 :] += ITEMS_PER_SURFACING
-    return ITEMS_BEFORE_PATH + np.arange(n_vertices) + extra
+def max_tau_s(model: NavigationModel, max_sigma_m: float) -> float:
+    """The longest time after a fix with sigma within ``max_sigma_m`` (inf for bounded models,
+    -inf when even the fix is beyond it)."""
+    if model.bounded:
+        return math.inf if float(model.sigma(0.0)) <= max_sigma_m else -math.inf
+    if float(model.sigma(0.0)) > max_sigma_m:
+        return -math.inf
+    lo, hi = 0.0, 1.0
+    while float(model.sigma(hi)) <= max_sigma_m:
+        lo, hi = hi, 2.0 * hi
+        if hi > 1e12:
+            return math.inf
+    for _ in range(80):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if float(model.sigma(mid)) <= max_sigma_m else (lo, mid)
+    return lo
 
 
 def last_look_tau_s(timeline: Timeline, half_cell_m: float) -> NDArray[np.float64]:
@@ -61,110 +71,105 @@ def sonar_sigma_violations(
 
 @dataclass(frozen=True, slots=True)
 class SurfacingResult:
-    vertices: tuple[int, ...]
-    too_long_transects: tuple[int, ...]
+    """Surfacing path positions, and the transects that needed a surfacing inside them."""
+
+    positions: tuple[float, ...]
+    split_transects: tuple[int, ...]
+
+    @property
+    def vertices(self) -> tuple[float, ...]:  # the name callers used before surfacings could split legs
+        return self.positions
 
 
-def greedy_surfacings(plan: Plan) -> tuple[int, ...]:
-    """Surfacing vertices so that sigma never passes max_sigma_m on a sonar leg (section 4.2)."""
-    return greedy_surfacing_result(plan).vertices
+def greedy_surfacings(plan: Plan) -> tuple[float, ...]:
+    """Surfacing positions so that sigma never passes max_sigma_m on a sonar leg (section 4.2)."""
+    return greedy_surfacing_result(plan).positions
 
 
 def greedy_surfacing_result(plan: Plan, *, warn: bool = True) -> SurfacingResult:
-    """As :func:`greedy_surfacings`, also naming transects that alone pass V_max (and warning
-    about them unless ``warn`` is false)."""
+    """As :func:`greedy_surfacings`, also naming the transects split by a surfacing (warning,
+    unless ``warn`` is false, when no placement can keep sigma within max_sigma_m)."""
     model = navigation_model(plan.config.navigation)
     if model.bounded:
         return SurfacingResult((), ())
     max_sigma = plan.config.navigation.max_sigma_m
-    if model.sigma(0.0) > max_sigma:
-        if not warn:
-            return SurfacingResult((), ())
-        warnings.warn(
-            f"fix_sigma_m exceeds max_sigma_m = {max_sigma}: no surfacing can meet V_max",
-            AuvMissionWarning,
-            stacklevel=2,
-        )
+    tau_max = max_tau_s(model, max_sigma)
+    if tau_max < 0:
+        if warn:
+            warnings.warn(
+                f"fix_sigma_m exceeds max_sigma_m = {max_sigma}: no surfacing can meet V_max",
+                AuvMissionWarning,
+                stacklevel=2,
+            )
         return SurfacingResult((), ())
     pattern = plan.pattern
     n = len(pattern.path_xy)
-    starts = set(pattern.transect_start_vertices.tolist())
-    surfacings: list[int] = []
-    too_long: list[int] = []
+    starts = {float(v) for v in pattern.transect_start_vertices.tolist()}
+    surfacings: list[float] = []
+    split: list[int] = []
+    hopeless = False
     skip_until = -1.0  # violations before this time are known not to be curable
     mode = plan.config.optimizer.sonar_legs
     half_cell = plan.config.optimizer.cell_m[0] / 2.0
-    for _ in range(4 * n + 4):
-        timeline = plan.with_surfacings(tuple(surfacings)).timeline()
+    for _ in range(4 * n + 64):
+        current = plan.with_surfacings(surfacings)
+        route = current.route()
+        timeline = current.timeline()
         hits = sonar_sigma_violations(timeline, model, max_sigma, mode=mode, half_cell_m=half_cell)
         hits = hits[timeline.t1_s[hits] > skip_until]
         if not len(hits):
             break
         k = int(hits[0])
-        seqs = vertex_seqs(n, surfacings)
-        times = vertex_times_s(timeline, seqs)
-        last_fix_time = timeline.fix_time_s[timeline.dive[k]]
-        # vertices reached after the last fix and no later than the start of the violating leg
-        candidates = [
-            v
-            for v in range(1, n - 1)
-            if last_fix_time < times[v] <= timeline.t0_s[k] + 1e-9 and v not in surfacings
+        times = vertex_times_s(timeline, route.vertex_seq)
+        last_fix_time = float(timeline.fix_time_s[timeline.dive[k]])
+        last_fix_pos = max([p for p in surfacings if p <= route.position[-1]], default=-1.0)
+        # transect starts reached after the last fix and no later than the start of the violating leg
+        start_candidates = [
+            float(route.position[j])
+            for j in range(1, len(route.position) - 1)
+            if last_fix_time < times[j] <= timeline.t0_s[k] + 1e-9
+            and float(route.position[j]) in starts
+            and float(route.position[j]) not in surfacings
         ]
-        start_candidates = [v for v in candidates if v in starts]
-        if start_candidates and not _leg_from(start_candidates[-1], timeline, times, k, model, max_sigma):
+        if start_candidates and not _leg_from(
+            times[np.flatnonzero(route.position == start_candidates[-1])[0]], timeline, k, model, max_sigma
+        ):
             chosen = start_candidates[-1]
-        elif candidates:
-            chosen = candidates[-1]
-            transect = int(pattern.vertex_transect[chosen])
-            if transect >= 0 and transect not in too_long:
-                too_long.append(transect)
         else:
-            # the violating leg starts right after a fix: nothing on the path can cure it
-            tr = int(pattern.vertex_transect[min(n - 1, _vertex_of(timeline, k, seqs))])
-            if tr >= 0 and tr not in too_long:
-                too_long.append(tr)
-            skip_until = float(timeline.t1_s[k])
-            continue
+            # inside the line: the last point at which the error still allows the looks before it
+            chosen = position_at_time(route, timeline, last_fix_time + tau_max)
+            if chosen <= last_fix_pos + 1e-9 or chosen >= n - 1 - 1e-9:
+                # even right after the fix the error passes the limit: nothing on the path cures it
+                hopeless = True
+                skip_until = float(timeline.t1_s[k])
+                continue
+            if abs(chosen - round(chosen)) > 1e-9:
+                tr = int(pattern.vertex_transect[math.floor(chosen)])
+                if tr >= 0 and tr not in split:
+                    split.append(tr)
         surfacings.append(chosen)
         surfacings.sort()
-    if too_long and warn:
+    if hopeless and warn:
         warnings.warn(
-            f"transect(s) {_ranges(sorted(t + 1 for t in too_long))} alone take longer "
-            f"than max_sigma_m = {max_sigma} m allows; surfacing at the vertex before the crossing",
+            f"max_sigma_m = {max_sigma} m cannot be kept on every sonar leg: the error passes it "
+            "within one descent after a fix",
             AuvMissionWarning,
             stacklevel=2,
         )
-    return SurfacingResult(tuple(surfacings), tuple(sorted(too_long)))
+    return SurfacingResult(tuple(surfacings), tuple(sorted(split)))
 
 
-def _ranges(numbers: list[int]) -> str:
-    """1, 2, 3, 5 -> "1-3, 5"."""
-    parts: list[str] = []
-    start = prev = None
-    for n in [*numbers, None]:
-        if n is not None and prev is not None and n == prev + 1:
-            prev = n
-            continue
-        if start is not None:
-            parts.append(str(start) if start == prev else f"{start}-{prev}")
-        start = prev = n
-    return ", ".join(parts)
-
-
-def _leg_from(
-    v: int, timeline: Timeline, times: NDArray[np.float64], k: int, model: NavigationModel, max_sigma: float
-) -> bool:
-    """Whether a fix at vertex v still leaves segment k over the limit (the transect is too long)."""
+def _leg_from(t_fix_s: float, timeline: Timeline, k: int, model: NavigationModel, max_sigma: float) -> bool:
+    """Whether a fix reached at ``t_fix_s`` still leaves segment k over the limit (the transect
+    is too long for one dive)."""
     # after the manoeuvre the error restarts; the descent costs the same as at the start
-    remaining = timeline.t1_s[k] - times[v] - 1e-9
+    remaining = timeline.t1_s[k] - t_fix_s - 1e-9
     return bool(model.sigma(remaining) > max_sigma)
 
 
-def _vertex_of(timeline: Timeline, k: int, seqs: NDArray[np.int64]) -> int:
-    return int(np.searchsorted(seqs, timeline.seq[k]))
-
-
-def redistribute_surfacings(plan: Plan, surfacings: tuple[int, ...]) -> tuple[tuple[int, ...], float, float]:
+def redistribute_surfacings(
+    plan: Plan, surfacings: tuple[float, ...]
+) -> tuple[tuple[float, ...], float, float]:
     """Move the surfacings towards even spacing in time (section 4.3).
 
     Returns the vertices kept and the mean localisation error before and after. The new
@@ -178,19 +183,20 @@ def redistribute_surfacings(plan: Plan, surfacings: tuple[int, ...]) -> tuple[tu
     if count == 0:
         return surfacings, before, before
     n = len(plan.pattern.path_xy)
-    plain = plan.with_surfacings(()).timeline()
-    times = vertex_times_s(plain, vertex_seqs(n, ()))
+    plain_plan = plan.with_surfacings(())
+    plain = plain_plan.timeline()
+    times = vertex_times_s(plain, plain_plan.route().vertex_seq)
     starts = [v for v in plan.pattern.transect_start_vertices.tolist() if 0 < v < n - 1]
     candidates = np.array(starts if len(starts) >= count else list(range(1, n - 1)))
     # each surfacing adds the same fixed time; even spacing of fixes over the whole mission
     manoeuvre = (base.duration_s - plain.duration_s) / count
     targets = [(k + 1) * plain.duration_s / (count + 1) for k in range(count)]
-    chosen: list[int] = []
+    chosen: list[float] = []
     for k, target in enumerate(targets):
         shifted = times[candidates] + k * manoeuvre
         order = np.argsort(np.abs(shifted - (target + k * manoeuvre)), kind="stable")
         for idx in order:
-            v = int(candidates[idx])
+            v = float(candidates[idx])
             if v not in chosen and (not chosen or v > chosen[-1]):
                 chosen.append(v)
                 break

@@ -1,0 +1,246 @@
+"""The route: the planned path in the projected plane, before it becomes mission items.
+
+A route is the lawnmower path with its surfacings: vertices (projected metres), the depth of each,
+which vertices the vehicle surfaces at for a GPS fix, what each leg is for (a transect flown with
+sonar, or a turn or transit) and where each vertex lies on the pattern's path (a *path position*:
+pattern vertex index plus the fraction of the way to the next vertex, so 3.25 is a quarter of the
+way from vertex 3 to vertex 4). A surfacing may sit anywhere on the path: the leg is split there,
+the vehicle ascends, holds for the fix, descends and continues the same line.
+
+The planner works on routes and their timelines (:func:`route_timeline`, the same kinematics as
+:func:`auvmission.timeline.build_timeline` without the detour through lat/lon and mission items);
+MAVLink items are made once, when the plan is written (:func:`route_mission`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from auvmission.config import VehicleConfig
+from auvmission.items import Mission, build_mission_layout, vertex_item_seqs
+from auvmission.pattern import Pattern
+from auvmission.projection import Projection
+from auvmission.timeline import SURFACE_DEPTH_M, Timeline
+
+#: Leg purposes.
+TRANSECT = 1
+TURN = 0
+#: Path positions closer than this to a pattern vertex are that vertex.
+POSITION_TOLERANCE = 1e-9
+
+
+@dataclass(frozen=True)
+class Route:
+    """Vertices, depths, surfacings and leg purposes of a planned path (see the module docstring).
+
+    ``surface[i]`` says whether the vehicle surfaces for a fix after reaching vertex i (never the
+    last: the mission ends with a surfacing anyway); ``purpose[k]`` is ``TRANSECT`` or ``TURN`` for
+    the leg from vertex k to k + 1; ``position[i]`` is vertex i's path position on the pattern;
+    ``vertex_seq[i]`` the mission item (seq) vertex i becomes.
+    """
+
+    xy_m: NDArray[np.float64]
+    depth_m: NDArray[np.float64]
+    surface: NDArray[np.bool_]
+    purpose: NDArray[np.int8]
+    position: NDArray[np.float64]
+    vertex_seq: NDArray[np.int64] = field(repr=False)
+
+    def __post_init__(self) -> None:
+        n = len(self.xy_m)
+        if n == 0:
+            raise ValueError("a route needs at least one vertex")
+        if self.xy_m.shape != (n, 2) or len(self.depth_m) != n or len(self.surface) != n:
+            raise ValueError("route arrays must have one row per vertex")
+        if len(self.purpose) != n - 1:
+            raise ValueError("a route has one purpose per leg")
+
+    @property
+    def surfacing_vertices(self) -> frozenset[int]:
+        return frozenset(int(v) for v in np.flatnonzero(self.surface))
+
+    @property
+    def length_m(self) -> float:
+        return float(np.hypot(*np.diff(self.xy_m, axis=0).T).sum())
+
+
+def leg_purposes(pattern: Pattern) -> NDArray[np.int8]:
+    """``TRANSECT`` for the legs of the pattern's path that fly a transect, ``TURN`` otherwise."""
+    vt = pattern.vertex_transect
+    starts = pattern.vertex_starts
+    same = (vt[:-1] == vt[1:]) & (vt[:-1] >= 0) & starts[:-1]
+    return np.where(same, TRANSECT, TURN).astype(np.int8)
+
+
+def make_route(
+    pattern: Pattern,
+    depths_m: NDArray[np.float64],
+    surfacings: tuple[float, ...] | list[float],
+) -> Route:
+    """The route of a pattern with surfacings at the given path positions (split where needed).
+
+    A position at a vertex surfaces there; one inside a leg adds a vertex at that point, at the
+    depth the vehicle passes it (linear between the leg's vertex depths).
+    """
+    path = pattern.path_xy
+    n = len(path)
+    purposes = leg_purposes(pattern)
+    xy: list[NDArray[np.float64]] = []
+    depth: list[float] = []
+    surface: list[bool] = []
+    purpose: list[int] = []
+    position: list[float] = []
+    cuts: dict[int, list[float]] = {}
+    at_vertex: set[int] = set()
+    for p in sorted(set(float(s) for s in surfacings)):
+        if not 0.0 <= p <= n - 1:
+            raise ValueError(f"path position {p} is outside the path (0 to {n - 1})")
+        v = math.floor(p + POSITION_TOLERANCE)
+        frac = p - v
+        if abs(frac) <= POSITION_TOLERANCE or v >= n - 1:
+            at_vertex.add(min(v, n - 1))
+        elif frac >= 1.0 - POSITION_TOLERANCE:
+            at_vertex.add(v + 1)
+        else:
+            cuts.setdefault(v, []).append(frac)
+    for v in range(n):
+        xy.append(path[v])
+        depth.append(float(depths_m[v]))
+        surface.append(v in at_vertex and v != n - 1)
+        position.append(float(v))
+        if v == n - 1:
+            break
+        for frac in cuts.get(v, []):
+            purpose.append(int(purposes[v]))
+            xy.append(path[v] + frac * (path[v + 1] - path[v]))
+            depth.append(float(depths_m[v] + frac * (depths_m[v + 1] - depths_m[v])))
+            surface.append(True)
+            position.append(v + frac)
+        purpose.append(int(purposes[v]))
+    surface_arr = np.array(surface, bool)
+    return Route(
+        xy_m=np.array(xy, float).reshape(-1, 2),
+        depth_m=np.array(depth, float),
+        surface=surface_arr,
+        purpose=np.array(purpose, np.int8),
+        position=np.array(position, float),
+        vertex_seq=vertex_item_seqs(len(xy), frozenset(np.flatnonzero(surface_arr).tolist())),
+    )
+
+
+def route_mission(route: Route, projection: Projection, vehicle: VehicleConfig) -> Mission:
+    """The route as MAVLink mission items (``items.build_mission``'s layout, ``route.vertex_seq``)."""
+    lon, lat = projection.to_lonlat(route.xy_m[:, 0], route.xy_m[:, 1])
+    mission, seqs = build_mission_layout(
+        np.asarray(lat, float),
+        np.asarray(lon, float),
+        route.depth_m,
+        route.surfacing_vertices,
+        speed_mps=vehicle.speed_mps,
+        profile=vehicle.profile,
+        wait_s=vehicle.surface_wait_s,
+        acceptance_m=vehicle.acceptance_radius_m,
+    )
+    if not np.array_equal(seqs, route.vertex_seq):  # pragma: no cover - one layout function
+        raise RuntimeError("the mission's item layout differs from the route's")
+    return mission
+
+
+def route_timeline(route: Route, vehicle: VehicleConfig) -> Timeline:
+    """The timeline of the mission :func:`route_mission` writes, computed on the route itself.
+
+    Same kinematics as :func:`auvmission.timeline.build_timeline` (acceptance radius, depth
+    changes at the vertical speed, a fix at the end of each surface hold), item for item.
+    """
+    accept = vehicle.acceptance_radius_m
+    speed, vz = vehicle.speed_mps, vehicle.vertical_speed_mps
+    rows: list[tuple[float, ...]] = []
+    seqs: list[int] = []
+    dives: list[int] = []
+    moving: list[bool] = []
+    fixes: list[tuple[float, float, float]] = [(0.0, float(route.xy_m[0, 0]), float(route.xy_m[0, 1]))]
+    px, py = float(route.xy_m[0, 0]), float(route.xy_m[0, 1])
+    depth = 0.0
+    t = 0.0
+
+    def move(seq: int, tx: float, ty: float, target_depth: float, accept_m: float) -> None:
+        nonlocal px, py, depth, t
+        horizontal = math.hypot(tx - px, ty - py)
+        ex, ey = tx, ty
+        if accept_m > 0.0 and horizontal > accept_m:
+            f = 1.0 - accept_m / horizontal
+            ex, ey = px + f * (tx - px), py + f * (ty - py)
+            horizontal -= accept_m
+        duration = max(horizontal / speed, abs(target_depth - depth) / vz)
+        if duration <= 0.0:
+            return
+        rows.append((px, py, ex, ey, depth, target_depth, t, t + duration))
+        seqs.append(seq)
+        dives.append(len(fixes) - 1)
+        moving.append(True)
+        px, py, depth, t = tx, ty, target_depth, t + duration
+
+    def hold(seq: int, seconds: float) -> None:
+        nonlocal t
+        if seconds <= 0.0:
+            return
+        rows.append((px, py, px, py, depth, depth, t, t + seconds))
+        seqs.append(seq)
+        dives.append(len(fixes) - 1)
+        moving.append(False)
+        t += seconds
+        if depth <= SURFACE_DEPTH_M and seconds >= vehicle.surface_wait_s:
+            fixes.append((t, px, py))
+
+    last = len(route.xy_m) - 1
+    for i in range(last + 1):
+        x, y = float(route.xy_m[i, 0]), float(route.xy_m[i, 1])
+        seq = int(route.vertex_seq[i])
+        move(seq, x, y, float(route.depth_m[i]), accept)
+        if route.surface[i] and i != last:
+            move(seq + 1, x, y, 0.0, accept if vehicle.profile == "generic" else 0.0)
+            hold(seq + 2, vehicle.surface_wait_s)
+            move(seq + 3, x, y, float(route.depth_m[i]), accept)
+    end_seq = int(route.vertex_seq[last]) + 1
+    x, y = float(route.xy_m[last, 0]), float(route.xy_m[last, 1])
+    move(end_seq, x, y, 0.0, accept if vehicle.profile == "generic" else 0.0)
+    arr = np.array(rows, float).reshape(-1, 8)
+    return Timeline(
+        xy0=arr[:, 0:2].copy(),
+        xy1=arr[:, 2:4].copy(),
+        depth0_m=arr[:, 4].copy(),
+        depth1_m=arr[:, 5].copy(),
+        t0_s=arr[:, 6].copy(),
+        t1_s=arr[:, 7].copy(),
+        dive=np.array(dives, np.int64),
+        seq=np.array(seqs, np.int64),
+        fix_time_s=np.array([f[0] for f in fixes]),
+        fix_xy=np.array([f[1:] for f in fixes]).reshape(-1, 2),
+        moving=np.array(moving, bool),
+    )
+
+
+def position_at_time(route: Route, timeline: Timeline, t_s: float) -> float:
+    """The path position of the vehicle at time ``t_s`` of a route's timeline (during a
+    surfacing manoeuvre: the position of its vertex)."""
+    k = int(np.clip(np.searchsorted(timeline.t1_s, t_s, side="left"), 0, len(timeline.t1_s) - 1))
+    seq = int(timeline.seq[k])
+    j = int(np.searchsorted(route.vertex_seq, seq, side="right")) - 1
+    if j < 0:
+        return 0.0
+    if route.vertex_seq[j] != seq or j == 0:
+        return float(route.position[j])  # a manoeuvre at vertex j, or the first descent
+    # the waypoint leg from vertex j - 1 to j; the timeline leg may end short (acceptance radius)
+    a, b = route.xy_m[j - 1], route.xy_m[j]
+    full = math.dist(a, b)
+    if full <= 0.0:
+        return float(route.position[j])
+    t0, t1 = float(timeline.t0_s[k]), float(timeline.t1_s[k])
+    covered = float(np.hypot(*(timeline.xy1[k] - timeline.xy0[k])))
+    frac_t = 0.0 if t1 <= t0 else min(max((t_s - t0) / (t1 - t0), 0.0), 1.0)
+    frac = frac_t * covered / full
+    return float(route.position[j - 1] + frac * (route.position[j] - route.position[j - 1]))
