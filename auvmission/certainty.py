@@ -36,10 +36,10 @@ from auvmission.bvn import bvn_rectangle
 from auvmission.config import MissionConfig
 from auvmission.errors import InputError
 from auvmission.items import Mission
-from auvmission.navigation import InsError, NavigationModel, navigation_model
+from auvmission.navigation import InsError, NavigationModel
 from auvmission.pattern import Geometry, to_track_frame
 from auvmission.projection import AuvMissionWarning, Projection
-from auvmission.sensor import Lrc
+from auvmission.setting import EvaluationSetting
 from auvmission.timeline import (
     Timeline,
     build_timeline,
@@ -197,19 +197,44 @@ def _correlated(
 
     ``quad_nodes`` > 0 integrates with that many nodes and skips the error estimate (the
     optimiser's fast scoring); 0 uses ``QUAD_NODES`` and estimates the error with half."""
-    miss = np.ones(cells)
-    bound = np.zeros(cells)
+    group_cell, _, group_miss, group_bound = correlated_groups(
+        looks, p, sigma, model, intervals, quad_nodes=quad_nodes
+    )
+    with np.errstate(divide="ignore"):
+        log_miss = np.bincount(group_cell, weights=np.log(np.maximum(group_miss, 0.0)), minlength=cells)
+    miss = np.exp(log_miss)
+    bound = np.bincount(group_cell, weights=group_bound, minlength=cells).astype(np.float64)
+    return 1.0 - miss, np.minimum(bound, miss)
+
+
+def correlated_groups(
+    looks: Looks,
+    p: NDArray[np.float64],
+    sigma: NDArray[np.float64],
+    model: NavigationModel,
+    intervals: tuple[tuple[float, float], ...],
+    *,
+    quad_nodes: int = 0,
+) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.float64], NDArray[np.float64]]:
+    """P(every look misses) per group of looks, a group being the looks of one cell in one dive
+    (one cell for bounded models): returns the cell, dive, miss probability and error bound of
+    each group. Groups are independent, so a cell's miss probability is their product."""
+    empty_i, empty_f = np.empty(0, np.int64), np.empty(0)
     if len(looks) == 0:
-        return 1.0 - miss, bound
-    certain = p >= 1.0 - NEGLIGIBLE
-    miss[np.unique(looks.cell[certain])] = 0.0
-    keep = (p > NEGLIGIBLE) & ~certain & (miss[looks.cell] > 0)
-    idx = np.flatnonzero(keep)
-    if not len(idx):
-        return 1.0 - miss, bound
+        return empty_i, empty_i, empty_f, empty_f
     # groups: one per (cell, dive); bounded models form one group per cell
     dive = np.zeros_like(looks.dive) if model.bounded else looks.dive
-    group_key = looks.cell[idx] * (int(dive.max()) + 1) + dive[idx]
+    n_dives = int(dive.max()) + 1
+    all_keys = looks.cell * n_dives + dive
+    certain = p >= 1.0 - NEGLIGIBLE
+    certain_keys = np.unique(all_keys[certain])
+    keep = (p > NEGLIGIBLE) & ~certain & ~np.isin(all_keys, certain_keys)
+    idx = np.flatnonzero(keep)
+    sure_cell, sure_dive = np.divmod(certain_keys, n_dives)
+    sure = (sure_cell.astype(np.int64), sure_dive.astype(np.int64), np.zeros(len(certain_keys)))
+    if not len(idx):
+        return sure[0], sure[1], sure[2], np.zeros(len(certain_keys))
+    group_key = all_keys[idx]
     order = np.lexsort((-p[idx], group_key))
     idx = idx[order]
     key = group_key[order]
@@ -299,11 +324,13 @@ def _correlated(
         others[rows, b_best] = False
         group_miss[multi] = pair_miss
         group_bound[multi] += np.where(others, np.maximum(extra, 0.0), 0.0).sum(axis=1)
-    with np.errstate(divide="ignore"):
-        log_miss = np.bincount(group_cell, weights=np.log(np.maximum(group_miss, 0.0)), minlength=cells)
-    miss = np.where(miss > 0, np.exp(log_miss), 0.0)
-    bound = np.bincount(group_cell, weights=group_bound, minlength=cells).astype(np.float64)
-    return 1.0 - miss, np.minimum(bound, miss)
+    group_dive = dive[idx[starts]]
+    return (
+        np.concatenate([group_cell, sure[0]]),
+        np.concatenate([group_dive, sure[1]]),
+        np.concatenate([group_miss, sure[2]]),
+        np.concatenate([group_bound, np.zeros(len(certain_keys))]),
+    )
 
 
 #: Gauss-Hermite nodes of the latent-variable integral (its error is estimated with half).
@@ -466,10 +493,12 @@ def prepare(
     angle_deg: float | None = None,
     workspace: Workspace | None = None,
     search_sigmas: float = SEARCH_SIGMAS,
+    setting: EvaluationSetting | None = None,
 ) -> Evaluation:
     """Workspace and looks of a timeline over an area (``workspace``, when given, must have been
     made for this area, heading and cell size: the optimiser reuses one)."""
-    mode = sonar_mode or config.optimizer.sonar_legs
+    resolved = setting or EvaluationSetting.from_config(config)
+    mode = sonar_mode or resolved.sonar_legs
     sonar = sonar_legs(timeline, mode)
     if not sonar.any():
         raise InputError(
@@ -480,16 +509,22 @@ def prepare(
         angle, ws = workspace.angle_deg, workspace
     else:
         angle = dominant_heading_deg(timeline, submerged_legs(timeline)) if angle_deg is None else angle_deg
-        ws = make_workspace(area_xy, angle, config.optimizer.cell_m)
-    model = navigation_model(config.navigation)
-    reach = Lrc.from_config(config.sensor).reach_m(config.requirements.dmin)
-    tau_end = timeline.t1_s - timeline.fix_time_s[timeline.dive]
-    radius = np.minimum(reach + search_sigmas * model.sigma(tau_end), MAX_SEARCH_M)
-    radius = np.maximum(radius, min(reach, config.sensor.max_range_m))
+        ws = make_workspace(area_xy, angle, resolved.cell_m)
+    radius = look_radius_m(timeline, resolved, search_sigmas)
     if workspace is None:
         ws = _within_look_budget(ws, area_xy, timeline, sonar, radius)
     looks = find_looks(ws, timeline, sonar, radius)
     return Evaluation(ws, looks, transect_lines_v(timeline, sonar, angle), angle)
+
+
+def look_radius_m(
+    timeline: Timeline, setting: EvaluationSetting, search_sigmas: float = SEARCH_SIGMAS
+) -> NDArray[np.float64]:
+    """How far from each segment looks are searched: the reach plus ``search_sigmas`` sigma of
+    the error at the segment's end (at most ``MAX_SEARCH_M``, at least the reach)."""
+    tau_end = timeline.t1_s - timeline.fix_time_s[timeline.dive]
+    radius = np.minimum(setting.reach_m + search_sigmas * setting.model.sigma(tau_end), MAX_SEARCH_M)
+    return np.maximum(radius, min(setting.reach_m, setting.lrc.max_range_m))
 
 
 #: Most looks (cell, leg pairs) one map holds (about 100 bytes each); a mission whose error grows
@@ -530,13 +565,14 @@ def certainty_map(
     seed: int | None = None,
     progress: Progress | None = None,
     quad_nodes: int = 0,
+    setting: EvaluationSetting | None = None,
 ) -> CertaintyMap:
     """P(Z >= D_min) over the workspace with the chosen observation model (``quad_nodes``: see
     ``_correlated``; the default is the full, error-estimated integral)."""
-    mode = observations or config.requirements.observations
-    lrc = Lrc.from_config(config.sensor)
-    intervals = lrc.hit_intervals(config.requirements.dmin)
-    model = navigation_model(config.navigation)
+    resolved = setting or EvaluationSetting.from_config(config)
+    mode = observations or resolved.observations
+    intervals = resolved.intervals
+    model = resolved.model
     looks, ws = evaluation.looks, evaluation.workspace
     sigma = look_sigma_m(looks, model)
     covered = zero_error_covered(looks, ws.cells, intervals)
@@ -561,7 +597,7 @@ def certainty_map(
         bound,
         covered,
         evaluation.lines_v_m,
-        config.requirements.certainty,
+        resolved.certainty,
         stderr,
     )
 
