@@ -24,6 +24,7 @@ OBSERVATION_MODES = ("correlated", "independent", "monte-carlo")
 NAVIGATION_MODELS = ("ins", "lbl")
 START_CORNERS = ("sw", "se", "nw", "ne")
 SONAR_LEGS = ("parallel", "all")
+OBJECTIVES = ("time", "certainty")
 
 
 def _positive(section: str, name: str, value: float, *, allow_zero: bool = False) -> None:
@@ -188,6 +189,9 @@ class OptimizerConfig:
     cooling: float = 0.995
     sonar_legs: str = "parallel"
     max_cell_evaluations: float = 5e7
+    # what the search minimises: "time" (the shortest mission meeting the requirement, then the
+    # least energy) or "certainty" (the paper's objective: fewest cells below C, then mean P)
+    objective: str = "time"
 
     def __post_init__(self) -> None:
         _choice("optimizer", "method", self.method, ("anneal", "none"))
@@ -204,6 +208,7 @@ class OptimizerConfig:
         _choice("optimizer", "sonar_legs", self.sonar_legs, SONAR_LEGS)
         if not self.max_cell_evaluations >= 0:
             raise InputError("[optimizer] max_cell_evaluations must be >= 0 (0: no limit)")
+        _choice("optimizer", "objective", self.objective, OBJECTIVES)
 
 
 @dataclass(frozen=True, slots=True)

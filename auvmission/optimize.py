@@ -55,6 +55,16 @@ from auvmission.errors import InfeasibleMissionError
 from auvmission.pattern import cross_track_extent, lawnmower, uniform_offsets
 from auvmission.plan import Plan
 from auvmission.sensor import Lrc
+from auvmission.shortest import TimeOptimisation, optimise_time
+from auvmission.spacing import (  # re-exported: the spacing machinery's old home
+    MIN_EDGE_M,
+    Bounds,
+    initial_widths,
+    mutate_widths,
+    offsets_from_widths,
+    project_widths,
+    width_bounds,
+)
 from auvmission.surfacing import greedy_surfacing_result, redistribute_surfacings
 from auvmission.workspace import make_workspace
 
@@ -77,8 +87,19 @@ ENERGY_SCALE = 0.01
 MEAN_WEIGHT = 0.01
 #: At most this many transects are added to the initial count.
 MAX_ADDED_TRANSECTS = 8
-#: Smallest distance (m) of the first and last line from the area's extent.
-MIN_EDGE_M = 0.1
+
+__all__ = [
+    "MIN_EDGE_M",
+    "Bounds",
+    "Candidate",
+    "Optimisation",
+    "Score",
+    "offsets_from_widths",
+    "optimise",
+    "optimise_certainty",
+    "project_widths",
+    "width_bounds",
+]
 
 
 @dataclass(frozen=True, slots=True)
@@ -130,6 +151,7 @@ class Optimisation:
 
     def summary(self) -> dict[str, object]:
         return {
+            "objective": "certainty",
             "met": self.met,
             "iterations": self.iterations,
             "evaluations": self.evaluations,
@@ -142,70 +164,6 @@ class Optimisation:
                 "redistributed": round(self.mean_sigma_after_m, 4),
             },
         }
-
-
-@dataclass(frozen=True)
-class Bounds:
-    lo: NDArray[np.float64]
-    hi: NDArray[np.float64]
-
-    def feasible(self, total: float) -> bool:
-        return bool(self.lo.sum() <= total + 1e-9 <= self.hi.sum() + 2e-9)
-
-
-def width_bounds(count: int, config: MissionConfig) -> Bounds:
-    """Allowed width of each of the count + 1 subareas (edges first and last)."""
-    lrc = Lrc.from_config(config.sensor)
-    reach = lrc.reach_m(config.requirements.dmin)
-    gap = config.sensor.nadir_gap_m
-    swath = 2.0 * reach
-    inner_lo = (1.0 - config.optimizer.max_overlap) * swath
-    lo = np.full(count + 1, inner_lo)
-    hi = np.full(count + 1, swath)
-    if gap > 0:
-        even = np.arange(count + 1) % 2 == 1  # 0-based odd = the paper's even subareas
-        lo[even] = max(2.0 * gap, 0.0)
-        hi[even] = reach - gap
-    lo[0] = lo[-1] = MIN_EDGE_M
-    hi[0] = hi[-1] = max(reach - gap, MIN_EDGE_M)
-    return Bounds(lo, np.maximum(hi, lo))
-
-
-def project_widths(
-    widths: NDArray[np.float64], bounds: Bounds, total: float, free: NDArray[np.bool_]
-) -> NDArray[np.float64] | None:
-    """Widths within bounds summing to ``total``, moving only the ``free`` ones by a common shift
-    (clipped); ``None`` when the free subareas cannot absorb the difference."""
-    out = np.clip(widths, bounds.lo, bounds.hi)
-    fixed_sum = out[~free].sum()
-    target = total - fixed_sum
-    lo, hi = bounds.lo[free], bounds.hi[free]
-    if not lo.sum() - 1e-9 <= target <= hi.sum() + 1e-9:
-        return None
-    if not free.any():
-        return out if abs(target) <= 1e-9 else None
-    base = out[free]
-    a, b = float((lo - base).min()), float((hi - base).max())
-    for _ in range(100):
-        mid = (a + b) / 2.0
-        if np.clip(base + mid, lo, hi).sum() < target:
-            a = mid
-        else:
-            b = mid
-    out[free] = np.clip(base + (a + b) / 2.0, lo, hi)
-    # absorb the last rounding in the widest free subarea with room
-    residual = total - out.sum()
-    room = np.flatnonzero(
-        free & (out + residual >= bounds.lo - 1e-12) & (out + residual <= bounds.hi + 1e-12)
-    )
-    if len(room):
-        out[room[np.argmax(out[room])]] += residual
-    return out
-
-
-def offsets_from_widths(widths: NDArray[np.float64], lo_m: float) -> NDArray[np.float64]:
-    """Cross-track line positions from subarea widths (edge, spacings..., edge)."""
-    return lo_m + np.cumsum(widths[:-1])
 
 
 class _Search:
@@ -280,47 +238,22 @@ def _mutate(
     nadir_gap: bool,
     rng: np.random.Generator,
 ) -> NDArray[np.float64] | None:
-    widths = cand.widths_m
-    k = len(widths)
-    failing = cand.score.failing > 0
-    quality = cand.subarea_failing if failing else -cand.subarea_mean
-    i = int(np.argmax(quality))
-    delta = float(rng.uniform(-1.0, 1.0)) * neighbourhood_m * temperature  # eq. 10
-    new_i = float(np.clip(widths[i] - delta, bounds.lo[i], bounds.hi[i]))  # eq. 9, within bounds
-    delta = widths[i] - new_i
-    if abs(delta) < 1e-9:
-        return None
-    others = np.ones(k, bool)
-    others[i] = False
-    if nadir_gap:
-        index = np.arange(k)
-        if i % 2 == 0:  # the paper's odd subareas (edges and between pairs) compensate each other
-            others &= index % 2 == 0
-        else:  # an even subarea (inside a pair) is compensated by its two neighbours only
-            others &= np.abs(index - i) == 1
-    if not others.any():
-        return None
-    if failing:
-        weights = 1.0 / (k * cand.subarea_failing + 1.0)  # eq. 12
-    else:
-        weights = np.maximum(cand.subarea_mean, 1e-12)  # eq. 13
-    weights = np.where(others, weights, 0.0)
-    weights /= weights.sum()  # eq. 14
-    trial = widths.copy()
-    trial[i] = new_i
-    trial += weights * delta  # eqs. 11 and 15: the others absorb what subarea i gave up
-    return project_widths(trial, bounds, total, others)
+    return mutate_widths(
+        cand.widths_m,
+        bounds,
+        total,
+        failing=cand.score.failing > 0,
+        subarea_failing=cand.subarea_failing,
+        subarea_mean=cand.subarea_mean,
+        neighbourhood_m=neighbourhood_m,
+        temperature=temperature,
+        nadir_gap=nadir_gap,
+        rng=rng,
+    )
 
 
 def _initial_widths(search: _Search, count: int, bounds: Bounds, spacing_m: float) -> NDArray[np.float64]:
-    edge = search.config.survey.edge_offset_m
-    if count == 1:
-        widths = np.array([search.total / 2.0, search.total / 2.0])
-    else:
-        inner = (search.total - 2.0 * edge) / (count - 1)
-        widths = np.concatenate([[edge], np.full(count - 1, inner), [edge]])
-    projected = project_widths(widths, bounds, search.total, np.ones(count + 1, bool))
-    return widths if projected is None else projected
+    return initial_widths(search.total, count, bounds, search.config.survey.edge_offset_m)
 
 
 def _anneal(
@@ -386,8 +319,17 @@ def _anneal(
     return best, step, stopped_by, history
 
 
-def optimise(base: Plan, *, progress: Progress | None = None) -> Optimisation:
-    """Optimise the transect spacings (and count) of a plan; see the module docstring."""
+def optimise(base: Plan, *, progress: Progress | None = None) -> Optimisation | TimeOptimisation:
+    """Optimise a plan for the configured objective: ``time`` (``shortest.optimise_time``, the
+    shortest mission meeting the requirement) or ``certainty`` (:func:`optimise_certainty`)."""
+    if base.config.optimizer.objective == "time":
+        return optimise_time(base, progress=progress)
+    return optimise_certainty(base, progress=progress)
+
+
+def optimise_certainty(base: Plan, *, progress: Progress | None = None) -> Optimisation:
+    """Optimise the transect spacings (and count) of a plan for the paper's objective; see the
+    module docstring."""
     config = base.config
     req = config.requirements
     search = _Search(base)

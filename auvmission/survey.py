@@ -85,6 +85,7 @@ def plan_survey(
         )
         optimizer = {
             "method": "none",
+            "objective": None,
             "mean_sigma_m": {"greedy": round(before, 4), "redistributed": round(after, 4)},
         }
     the_plan.check_clearance()

@@ -96,8 +96,11 @@ def test_mutation_keeps_the_total_width(nadir_gap: float, failing: bool) -> None
 
 
 def _quick(config_path: Path | None = None, **optimizer: object):
+    """A short search for the paper's objective (the certainty tests below)."""
     config = load_config(config_path)
-    return config.replace("optimizer", **{"iterations": 40, "cell_m": (25.0, 2.0), **optimizer})
+    return config.replace(
+        "optimizer", **{"iterations": 40, "cell_m": (25.0, 2.0), "objective": "certainty", **optimizer}
+    )
 
 
 def _concave_area() -> Area:
@@ -142,7 +145,7 @@ def test_optimiser_improves_on_the_uniform_plan(reference_area: Path, reference_
 
 def test_same_seed_same_mission_file(reference_area: Path, tmp_path: Path) -> None:
     toml = tmp_path / "quick.toml"
-    toml.write_text("[optimizer]\niterations = 30\ncell_m = [25.0, 2.0]\nseed = 7\n")
+    toml.write_text('[optimizer]\niterations = 30\ncell_m = [25.0, 2.0]\nseed = 7\nobjective = "certainty"\n')
     texts = []
     for run in ("a", "b", "c"):
         seed_toml = toml if run != "c" else tmp_path / "other.toml"
@@ -191,6 +194,7 @@ def test_reference_reaches_table_2_quality(
         reference_config.read_text().replace(
             'observations = "correlated"', f'observations = "{observations}"'
         )
+        + 'objective = "certainty"\n'
     )
     result = CliRunner().invoke(
         main, ["plan", str(reference_area), "--config", str(toml), "-o", str(tmp_path / "o"), "--json"]

@@ -1,0 +1,648 @@
+"""The shortest mission that meets the requirement (``[optimizer] objective = "time"``).
+
+Mission time is set almost entirely by two whole numbers: the number of lines N (each adds a
+transect and a turn) and the number of surfacings K (each adds an ascent, the wait for the fix and
+a descent); the spacings only lengthen or shorten the turns a little. The search therefore walks
+the (N, K) pairs in order of mission time, then energy, and for each pair anneals the spacings and
+the places of its K surfacings, anywhere on the path, until the requirement (``max_min_ratio``,
+the budgets, no sonar leg past ``max_sigma_m``) is met; the first pair whose plan meets it at full
+resolution is the answer.
+
+* K starts at the fewest surfacings that keep every dive within ``max_sigma_m``: with dives of
+  equal length in time (the balanced placement, also the annealing's starting point) that is a
+  closed form in the path's duration, the descent time and the longest dive V_max allows.
+* The lines start from the nominal count (``survey.spacing_m``): the fewest lines that meet the
+  requirement with a few spare surfacings (``EXTRA_FIXES``) is found by stepping down, or up,
+  from it; pairs with fewer lines are not searched. A pair that fails rules out every pair with
+  no more lines and no more surfacings.
+* The annealing's moves are the paper's width move (eqs. 9-15, ``spacing.mutate_widths``) and a
+  move of one surfacing along the path within the window where both dives next to it stay within
+  ``max_sigma_m``. Candidates are scored by :class:`auvmission.scoring.DiveScorer` on the coarse
+  search cells, so a surfacing move rescores two dives; a candidate that meets the requirement
+  there is checked at full resolution before it is accepted as the answer.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from auvmission.certainty import CertaintyMap, Progress, certainty_map, prepare
+from auvmission.errors import InfeasibleMissionError
+from auvmission.pattern import Pattern, cross_track_extent, lawnmower, uniform_offsets
+from auvmission.plan import Plan
+from auvmission.route import Route, position_at_time
+from auvmission.scoring import DiveScorer
+from auvmission.setting import EvaluationSetting
+from auvmission.spacing import Bounds, initial_widths, mutate_widths, offsets_from_widths, width_bounds
+from auvmission.surfacing import greedy_surfacing_result, max_tau_s, sonar_sigma_violations
+from auvmission.timeline import Timeline, sonar_legs, vertex_times_s
+from auvmission.workspace import make_workspace
+
+#: Search cells, look radius and quadrature (as the certainty objective's search).
+SEARCH_CELL_ALONG_M = 25.0
+SEARCH_SIGMAS = 4.0
+SEARCH_QUAD_NODES = 16
+#: Line counts up to this many above the nominal one (``survey.spacing_m``) are searched.
+MAX_EXTRA_LINES = 8
+#: Surfacings beyond the fewest that V_max needs that a line count is tried with.
+EXTRA_FIXES = 2
+#: A pair's annealing stops after this many steps without fewer failing cells or a higher mean.
+PAIR_PATIENCE = 60
+#: Share of the annealing moves that move a surfacing (the rest change the spacings).
+FIX_MOVE_SHARE = 0.5
+#: Share of the moves that shift one line (changing the two widths beside it; the rest of the
+#: spacing moves are the paper's, which change every width).
+LINE_MOVE_SHARE = 0.4
+#: Smallest line shift (m) of a line move.
+MIN_LINE_STEP_M = 0.25
+#: Share of the surfacing moves that put the surfacing at a transect start (the rest slide it).
+SNAP_SHARE = 0.5
+#: Timing margin (s) kept between a surfacing and the point where a dive would pass V_max (the
+#: acceptance radius shortens the leg before a surfacing; cells are looked at half a cell early).
+TIMING_MARGIN_S = 1.0
+#: Smallest time (s) between two surfacings.
+MIN_DIVE_S = 1.0
+#: Annealing energy: failing-cell fraction plus this weight times (1 - mean P).
+MEAN_WEIGHT = 0.01
+ENERGY_SCALE = 0.002
+#: Size of a line shift (of the nominal spacing) and of a surfacing slide (of the longest dive)
+#: at temperature 1; both shrink with the temperature.
+MOVE_SCALE = 0.25
+MEAN_TOLERANCE = 1e-5
+#: Full-resolution checks per pair before it is given up.
+MAX_CHECKS = 4
+
+
+@dataclass(frozen=True)
+class _Base:
+    """A line count's uniform pattern without surfacings: its timeline and the last look."""
+
+    plan: Plan
+    route: Route
+    timeline: Timeline
+    last_look_s: float
+    start_times_s: NDArray[np.float64]
+    start_positions: NDArray[np.float64]
+    vertex_times_s: NDArray[np.float64]
+
+    def times_of(self, positions: NDArray[np.float64]) -> NDArray[np.float64]:
+        """When the plan without surfacings passes the given path positions."""
+        return np.interp(positions, self.route.position, self.vertex_times_s)
+
+    def positions_of(self, times_s: NDArray[np.float64]) -> NDArray[np.float64]:
+        return np.array([position_at_time(self.route, self.timeline, float(t)) for t in times_s])
+
+
+@dataclass(frozen=True)
+class TimeCandidate:
+    """One candidate: spacings, surfacing path positions and its score."""
+
+    widths_m: NDArray[np.float64]
+    positions: NDArray[np.float64]
+    plan: Plan
+    timeline: Timeline
+    failing: int
+    cells: int
+    mean: float
+    sigma_ok: bool
+    over_budget: float
+    subarea_failing: NDArray[np.float64] = field(repr=False)
+    subarea_mean: NDArray[np.float64] = field(repr=False)
+
+    @property
+    def duration_s(self) -> float:
+        return self.timeline.duration_s
+
+    @property
+    def min_ratio(self) -> float:
+        return self.failing / max(1, self.cells)
+
+    def energy(self) -> float:
+        penalty = self.over_budget + (0.0 if self.sigma_ok else 1.0)
+        return 1e3 * penalty + self.min_ratio + MEAN_WEIGHT * (1.0 - self.mean)
+
+
+@dataclass(frozen=True)
+class PairResult:
+    """How one (lines, surfacings) pair went."""
+
+    lines: int
+    fixes: int
+    estimated_s: float
+    met: bool
+    steps: int
+    min_ratio: float
+
+    def to_dict(self) -> dict[str, object]:
+        return {
+            "lines": self.lines,
+            "fixes": self.fixes,
+            "estimated_duration_s": round(self.estimated_s, 1),
+            "met": self.met,
+            "steps": self.steps,
+            "search_min_ratio": round(self.min_ratio, 6),
+        }
+
+
+@dataclass(frozen=True)
+class TimeOptimisation:
+    """The chosen plan, its full-resolution map and the pairs the search tried."""
+
+    plan: Plan
+    widths_m: NDArray[np.float64]
+    certainty: CertaintyMap
+    met: bool
+    iterations: int
+    evaluations: int
+    scored_dives: int
+    rescored_dives: int
+    stopped_by: str
+    pairs: tuple[PairResult, ...]
+    max_overlap: float
+
+    def summary(self) -> dict[str, object]:
+        return {
+            "objective": "time",
+            "met": self.met,
+            "iterations": self.iterations,
+            "evaluations": self.evaluations,
+            "dives_scored": self.scored_dives,
+            "dives_rescored": self.rescored_dives,
+            "stopped_by": self.stopped_by,
+            "max_overlap": self.max_overlap,
+            "subarea_widths_m": [round(float(w), 4) for w in self.widths_m],
+            "pairs": [p.to_dict() for p in self.pairs],
+        }
+
+
+class _TimeSearch:
+    """Candidates of one area and mission file: builds, places surfacings, scores."""
+
+    def __init__(self, base: Plan) -> None:
+        self.base = base
+        config = self.config = base.config
+        along, cross = config.optimizer.cell_m
+        self.setting = EvaluationSetting.from_config(config)
+        self.angle = base.pattern.angle_deg
+        self.extent = cross_track_extent(base.area_xy, self.angle)
+        self.total = self.extent[1] - self.extent[0]
+        search_cells = (max(along, SEARCH_CELL_ALONG_M), cross)
+        self.workspace = make_workspace(base.area_xy, self.angle, search_cells)
+        self.scorer = DiveScorer(
+            self.workspace, self.setting, search_sigmas=SEARCH_SIGMAS, quad_nodes=SEARCH_QUAD_NODES
+        )
+        vehicle = config.vehicle
+        self.tau_max = max_tau_s(self.setting.model, self.setting.max_sigma_m)
+        depths = base.vertex_depths_m()
+        self.descent_s = float(np.max(depths)) / vehicle.vertical_speed_mps
+        self.margin_s = TIMING_MARGIN_S + vehicle.acceptance_radius_m / vehicle.speed_mps
+        self.margin_s += self.setting.half_cell_along_m / vehicle.speed_mps
+        self.evaluations = 0
+        self._bases: dict[bytes, _Base] = {}
+
+    # --- plans without surfacings -------------------------------------------------------------
+
+    def base_for(self, widths: NDArray[np.float64]) -> _Base:
+        key = np.round(widths, 9).tobytes()
+        found = self._bases.get(key)
+        if found is not None:
+            return found
+        survey = self.config.survey
+        pattern: Pattern = lawnmower(
+            self.base.area_xy,
+            self.angle,
+            offsets_from_widths(widths, self.extent[0]),
+            run_out_m=survey.run_out_m,
+            start_corner=survey.start_corner,
+        )
+        plan = self.base.with_pattern(pattern)
+        timeline = plan.timeline()
+        sonar = sonar_legs(timeline, self.setting.sonar_legs)
+        last = float(timeline.t1_s[sonar].max()) if sonar.any() else timeline.duration_s
+        route = plan.route()
+        starts = pattern.transect_start_vertices
+        starts = starts[(starts > 0) & (starts < len(pattern.path_xy) - 1)]
+        times = vertex_times_s(timeline, route.vertex_seq)
+        order = np.argsort(times[starts], kind="stable")
+        if len(self._bases) > 4096:
+            self._bases.clear()
+        made = self._bases[key] = _Base(
+            plan, route, timeline, last, times[starts][order], starts[order].astype(float), times
+        )
+        return made
+
+    def snapped(self, base: _Base, times: NDArray[np.float64]) -> NDArray[np.float64] | None:
+        """Surfacings at the transect starts nearest the given times (``None``: two would share one)."""
+        if not len(times) or not len(base.start_times_s):
+            return None
+        idx = np.abs(base.start_times_s[None, :] - times[:, None]).argmin(axis=1)
+        if len(np.unique(idx)) < len(idx):
+            return None
+        return base.start_positions[idx]
+
+    def greedy_count(self, base: _Base) -> int:
+        """How many surfacings the greedy rule (section 4.2) places on this pattern."""
+        return len(self.greedy_positions(base))
+
+    def greedy_positions(self, base: _Base) -> NDArray[np.float64]:
+        return np.array(greedy_surfacing_result(base.plan, warn=False).positions, float)
+
+    # --- surfacing times -----------------------------------------------------------------------
+
+    @property
+    def dive_s(self) -> float:
+        """The longest stretch of path (in time) between two surfacings V_max allows."""
+        return self.tau_max - self.descent_s - self.margin_s
+
+    def fewest_fixes(self, last_look_s: float) -> int | None:
+        """The fewest surfacings that keep every dive within V_max (``None``: none can)."""
+        if self.setting.model.bounded or math.isinf(self.tau_max):
+            return 0
+        first = self.tau_max - self.margin_s
+        if last_look_s <= first:
+            return 0
+        if self.dive_s <= MIN_DIVE_S:
+            return None
+        return math.ceil((last_look_s - first) / self.dive_s - 1e-9)
+
+    def balanced_times(self, last_look_s: float, count: int) -> NDArray[np.float64] | None:
+        """Surfacing times (on the plan without surfacings) giving dives of equal length."""
+        if count == 0:
+            return np.empty(0)
+        d, m = self.descent_s, self.margin_s
+        tau = (last_look_s + m + count * (d + m)) / (count + 1)
+        if tau > self.tau_max + 1e-9 or tau - d - m < MIN_DIVE_S:
+            return None
+        return (tau - m) + np.arange(count) * (tau - d - m)
+
+    def window(self, times: NDArray[np.float64], k: int, last_look_s: float) -> tuple[float, float]:
+        """Where surfacing k may go with both dives next to it within V_max."""
+        dive = self.dive_s if not math.isinf(self.tau_max) else math.inf
+        hi = (times[k - 1] + dive) if k > 0 else self.tau_max - self.margin_s
+        lo = (times[k + 1] - dive) if k + 1 < len(times) else last_look_s - dive
+        if k > 0:
+            lo = max(lo, times[k - 1] + MIN_DIVE_S)
+        if k + 1 < len(times):
+            hi = min(hi, times[k + 1] - MIN_DIVE_S)
+        return max(lo, MIN_DIVE_S), min(hi, last_look_s - MIN_DIVE_S)
+
+    # --- scoring --------------------------------------------------------------------------------
+
+    def evaluate(self, widths: NDArray[np.float64], positions: NDArray[np.float64]) -> TimeCandidate:
+        self.evaluations += 1
+        base = self.base_for(widths)
+        last = len(base.plan.pattern.path_xy) - 1
+        positions = np.clip(positions, 0.0, last)
+        plan = base.plan.with_surfacings(tuple(positions.tolist()))
+        timeline = plan.timeline()
+        setting = self.setting
+        sigma_ok = not len(
+            sonar_sigma_violations(
+                timeline,
+                setting.model,
+                setting.max_sigma_m,
+                mode=setting.sonar_legs,
+                half_cell_m=setting.half_cell_along_m,
+            )
+        )
+        scored = self.scorer.score(timeline)
+        prob = scored.probability
+        vehicle = self.config.vehicle
+        over = max(0.0, timeline.duration_s / vehicle.endurance_s - 1.0) + max(
+            0.0, timeline.energy_wh(vehicle) / vehicle.battery_wh - 1.0
+        )
+        offsets = offsets_from_widths(widths, self.extent[0])
+        index = np.searchsorted(offsets, self.workspace.v_m)
+        k = len(widths)
+        failing = (prob < setting.certainty).astype(float)
+        counts = np.maximum(np.bincount(index, minlength=k), 1)
+        sub_failing = np.bincount(index, weights=failing, minlength=k) / counts
+        sub_mean = np.bincount(index, weights=prob, minlength=k) / counts
+        return TimeCandidate(
+            widths,
+            positions,
+            plan,
+            timeline,
+            int(failing.sum()),
+            len(prob),
+            float(prob.mean()) if len(prob) else 0.0,
+            sigma_ok,
+            over,
+            sub_failing,
+            sub_mean,
+        )
+
+    def full_resolution(self, cand: TimeCandidate) -> CertaintyMap:
+        """The candidate's map as the report states it: full cells, full integral."""
+        return certainty_map(
+            prepare(
+                cand.timeline, cand.plan.area_xy, self.config, angle_deg=self.angle, setting=self.setting
+            ),
+            self.config,
+            setting=self.setting,
+        )
+
+    def meets(self, cand: TimeCandidate, limit_cells: int) -> bool:
+        return cand.sigma_ok and cand.over_budget == 0 and cand.failing <= limit_cells
+
+    @property
+    def exhausted(self) -> bool:
+        cap = self.config.optimizer.max_cell_evaluations
+        return bool(cap) and self.scorer.rescored_cells * 1.0 >= cap
+
+
+def _anneal_pair(
+    search: _TimeSearch,
+    count: int,
+    fixes: int,
+    rng: np.random.Generator,
+    *,
+    verify: bool,
+    max_steps: int,
+) -> tuple[TimeCandidate, CertaintyMap | None, int, bool]:
+    """Anneal spacings and surfacing places of one pair until it meets the requirement.
+
+    Returns the best candidate, its full-resolution map when ``verify`` and it met there, the
+    steps taken and whether the requirement was met (at full resolution when ``verify``).
+    """
+    opt = search.config.optimizer
+    bounds: Bounds = width_bounds(count, search.config)
+    widths = initial_widths(search.total, count, bounds, search.config.survey.edge_offset_m)
+    base = search.base_for(widths)
+    times = search.balanced_times(base.last_look_s, fixes)
+    starts = [np.empty(0) if times is None else base.positions_of(times)]
+    snapped = None if times is None else search.snapped(base, times)
+    if snapped is not None:
+        starts.append(snapped)
+    greedy = search.greedy_positions(base)
+    if len(greedy) == fixes or times is None:
+        starts.append(greedy)
+    current = min((search.evaluate(widths, p) for p in starts), key=lambda c: c.energy())
+    best = current
+    limit = math.floor(search.setting.max_min_ratio * current.cells + 1e-9)
+    checks = 0
+    temperature = opt.initial_temperature
+    since_best = 0
+    gap = search.config.sensor.nadir_gap_m > 0
+    steps = 0
+
+    def settled(cand: TimeCandidate) -> tuple[bool, CertaintyMap | None]:
+        nonlocal limit, checks
+        if not search.meets(cand, limit):
+            return False, None
+        if not verify:
+            return True, None
+        checks += 1
+        full = search.full_resolution(cand)
+        if full.min_ratio <= search.setting.max_min_ratio:
+            return True, full
+        limit = cand.failing - 1  # met on the coarse cells only: ask for fewer failing cells
+        return False, None
+
+    done, full = settled(best)
+    has_fixes = len(current.positions) > 0
+    while not done and steps < max_steps and checks < MAX_CHECKS:
+        if temperature < opt.min_temperature or since_best >= PAIR_PATIENCE or search.exhausted:
+            break
+        steps += 1
+        since_best += 1
+        move = float(rng.random())
+        trial = None
+        if has_fixes and move < FIX_MOVE_SHARE:
+            positions = _move_fix(search, current, temperature, rng)
+            if positions is not None:
+                trial = search.evaluate(current.widths_m, positions)
+        else:
+            if move < FIX_MOVE_SHARE + LINE_MOVE_SHARE or (not has_fixes and move < LINE_MOVE_SHARE):
+                moved = _move_line(
+                    current, bounds, MOVE_SCALE * search.config.survey.spacing_m * temperature, rng
+                )
+            else:
+                moved = mutate_widths(
+                    current.widths_m,
+                    bounds,
+                    search.total,
+                    failing=current.failing > 0,
+                    subarea_failing=current.subarea_failing,
+                    subarea_mean=current.subarea_mean,
+                    neighbourhood_m=search.config.survey.spacing_m,
+                    temperature=temperature,
+                    nadir_gap=gap,
+                    rng=rng,
+                )
+            if moved is not None:
+                trial = search.evaluate(moved, current.positions)
+        temperature *= opt.cooling
+        if trial is None:
+            continue
+        delta = trial.energy() - current.energy()
+        if delta <= 0 or rng.random() < math.exp(-delta / (ENERGY_SCALE * max(temperature, 1e-12))):
+            current = trial
+        if trial.energy() < best.energy():
+            if trial.failing < best.failing or trial.mean > best.mean + MEAN_TOLERANCE:
+                since_best = 0
+            best = trial
+            done, full = settled(best)
+    return best, full, steps, done
+
+
+def _move_fix(
+    search: _TimeSearch, cand: TimeCandidate, temperature: float, rng: np.random.Generator
+) -> NDArray[np.float64] | None:
+    """Move one surfacing: to a transect start between its neighbours, or along the path within
+    the window where both dives beside it stay within V_max."""
+    base = search.base_for(cand.widths_m)
+    times = base.times_of(cand.positions)
+    k = int(rng.integers(len(times)))
+    out = cand.positions.copy()
+    if rng.random() < SNAP_SHARE:
+        # V_max is checked on the timeline: a dive may pass it during a turn (no sonar data there)
+        before = times[k - 1] if k > 0 else 0.0
+        after = times[k + 1] if k + 1 < len(times) else base.last_look_s
+        ok = (base.start_times_s > before + MIN_DIVE_S) & (base.start_times_s < after - MIN_DIVE_S)
+        options = base.start_positions[ok & (base.start_positions != out[k])]
+        if not len(options):
+            return None
+        out[k] = float(options[int(rng.integers(len(options)))])
+        return out
+    lo, hi = search.window(times, k, base.last_look_s)
+    if lo > hi:
+        return None
+    step = float(rng.uniform(-1.0, 1.0)) * MOVE_SCALE * search.dive_s * temperature
+    t = min(max(times[k] + step, lo), hi)
+    out[k] = base.positions_of(np.array([t]))[0]
+    return out
+
+
+def _move_line(
+    cand: TimeCandidate, bounds: Bounds, step_m: float, rng: np.random.Generator
+) -> NDArray[np.float64] | None:
+    """Shrink a subarea with failing cells (drawn in proportion to them; the lowest mean when
+    none fails) by moving one of the lines beside it towards it; the neighbour grows."""
+    widths = cand.widths_m
+    k = len(widths)
+    if k < 2:
+        return None
+    weight = cand.subarea_failing * (cand.cells / k)
+    if weight.sum() > 0:
+        i = int(rng.choice(k, p=weight / weight.sum()))
+    else:
+        i = int(np.argmin(cand.subarea_mean))
+    sides = [j for j in (i - 1, i + 1) if 0 <= j < k]
+    j = sides[int(rng.integers(len(sides)))] if len(sides) > 1 else sides[0]
+    step = max(MIN_LINE_STEP_M, step_m) * float(rng.uniform(0.1, 1.0))
+    step = min(step, widths[i] - bounds.lo[i], bounds.hi[j] - widths[j])
+    if step <= 1e-9:
+        return None
+    out = widths.copy()
+    out[i] -= step
+    out[j] += step
+    return out
+
+
+def optimise_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimisation:
+    """The shortest plan that meets the requirement (see the module docstring)."""
+    config = base.config
+    search = _TimeSearch(base)
+    rng = np.random.default_rng(config.optimizer.seed)
+    survey = config.survey
+    nominal = len(
+        uniform_offsets(
+            base.area_xy, search.angle, spacing_m=survey.spacing_m, edge_offset_m=survey.edge_offset_m
+        )
+    )
+
+    def fits(count: int) -> bool:  # O_max allows the count and it leaves no gap at zero error
+        b = width_bounds(count, config)
+        return bool(b.lo.sum() <= search.total + 1e-9 and b.hi.sum() >= search.total - 1e-9)
+
+    counts = [n for n in range(1, nominal + MAX_EXTRA_LINES + 1) if fits(n)]
+    if not counts:
+        raise InfeasibleMissionError(
+            f"no transect count meets max_overlap = {config.optimizer.max_overlap} on this area"
+        )
+    budget = max(1, config.optimizer.iterations)
+    used = 0
+    tried: list[PairResult] = []
+    failed: list[tuple[int, int]] = []
+    fewest: dict[int, int | None] = {}
+    manoeuvre = _manoeuvre_s(search)
+
+    def fixes_for(n: int) -> int | None:
+        if n not in fewest:
+            widths = initial_widths(search.total, n, width_bounds(n, config), survey.edge_offset_m)
+            line_base = search.base_for(widths)
+            balanced = search.fewest_fixes(line_base.last_look_s)
+            greedy = search.greedy_count(line_base)
+            fewest[n] = greedy if balanced is None else min(balanced, greedy)
+        return fewest[n]
+
+    def estimate(n: int, k: int) -> float:
+        widths = initial_widths(search.total, n, width_bounds(n, config), survey.edge_offset_m)
+        return search.base_for(widths).timeline.duration_s + k * manoeuvre
+
+    def run(n: int, k: int, verify: bool) -> tuple[TimeCandidate, CertaintyMap | None, bool]:
+        nonlocal used
+        steps_left = max(1, budget - used)
+        cand, full, steps, met = _anneal_pair(search, n, k, rng, verify=verify, max_steps=steps_left)
+        used += steps
+        tried.append(PairResult(n, k, estimate(n, k), met, steps, cand.min_ratio))
+        if progress is not None:
+            progress(min(used, budget), budget)
+        if not met:
+            failed.append((n, k))
+        return cand, full, met
+
+    def dominated(n: int, k: int) -> bool:
+        return any(n <= fn and k <= fk for fn, fk in failed)
+
+    # 1. the fewest lines that meet the requirement with a few spare surfacings
+    start = min(counts, key=lambda n: abs(n - nominal))
+    index = counts.index(start)
+    feasible_count: int | None = None
+    best_any: TimeCandidate | None = None
+
+    def probe(n: int) -> bool:
+        nonlocal best_any
+        k0 = fixes_for(n)
+        if k0 is None:
+            return False
+        cand, _, met = run(n, k0 + EXTRA_FIXES, verify=False)
+        if best_any is None or cand.energy() < best_any.energy():
+            best_any = cand
+        return met
+
+    if probe(start):
+        feasible_count = start
+        while index > 0 and not search.exhausted and used < budget and probe(counts[index - 1]):
+            index -= 1
+            feasible_count = counts[index]
+    else:
+        while index + 1 < len(counts) and not search.exhausted and used < budget:
+            index += 1
+            if probe(counts[index]):
+                feasible_count = counts[index]
+                break
+    # 2. the pairs in order of mission time, from the fewest lines found to meet it
+    chosen: tuple[TimeCandidate, CertaintyMap] | None = None
+    stopped_by = "met"
+    if feasible_count is not None:
+        pairs = []
+        for n in counts:
+            k0 = fixes_for(n)
+            if n < feasible_count or k0 is None:
+                continue
+            for k in range(k0, k0 + EXTRA_FIXES + 1):
+                pairs.append((estimate(n, k), n, k))
+        for _, n, k in sorted(pairs):
+            if dominated(n, k):
+                continue
+            if search.exhausted or used >= budget:
+                stopped_by = "work_budget" if search.exhausted else "iterations"
+                break
+            cand, full, met = run(n, k, verify=True)
+            if best_any is None or cand.energy() < best_any.energy():
+                best_any = cand
+            if met and full is not None:
+                chosen = (cand, full)
+                break
+        else:
+            stopped_by = "no_pair_met"
+    else:
+        stopped_by = "no_line_count_met"
+    if chosen is None:
+        assert best_any is not None  # at least one pair was annealed
+        chosen = (best_any, search.full_resolution(best_any))
+        if stopped_by == "met":
+            stopped_by = "no_pair_met"
+    cand, cmap = chosen
+    met = bool(cmap.min_ratio <= search.setting.max_min_ratio and cand.over_budget == 0 and cand.sigma_ok)
+    reach = search.setting.reach_m
+    widths = cand.widths_m
+    overlap = 1.0 - float(np.min(widths[1:-1])) / (2.0 * reach) if len(widths) > 2 and reach > 0 else 0.0
+    return TimeOptimisation(
+        plan=cand.plan,
+        widths_m=widths,
+        certainty=cmap,
+        met=met,
+        iterations=used,
+        evaluations=search.evaluations,
+        scored_dives=search.scorer.scored_dives,
+        rescored_dives=search.scorer.rescored_dives,
+        stopped_by=stopped_by,
+        pairs=tuple(tried),
+        max_overlap=round(max(overlap, 0.0), 6),
+    )
+
+
+def _manoeuvre_s(search: _TimeSearch) -> float:
+    """What one surfacing adds to the mission time (ascent, wait, descent)."""
+    base = search.base
+    plain = base.timeline().duration_s
+    n = len(base.pattern.path_xy)
+    one = base.with_surfacings((float(n // 2),)).timeline().duration_s if n > 2 else plain
+    return max(0.0, one - plain)
