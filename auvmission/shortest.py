@@ -51,7 +51,7 @@ MAX_EXTRA_LINES = 8
 #: Surfacings beyond the fewest that V_max needs that a line count is tried with.
 EXTRA_FIXES = 2
 #: A pair's annealing stops after this many steps without fewer failing cells or a higher mean.
-PAIR_PATIENCE = 60
+PAIR_PATIENCE = 80
 #: Share of the annealing moves that move a surfacing (the rest change the spacings).
 FIX_MOVE_SHARE = 0.5
 #: Share of the moves that shift one line (changing the two widths beside it; the rest of the
@@ -66,15 +66,24 @@ SNAP_SHARE = 0.5
 TIMING_MARGIN_S = 1.0
 #: Smallest time (s) between two surfacings.
 MIN_DIVE_S = 1.0
-#: Annealing energy: failing-cell fraction plus this weight times (1 - mean P).
+#: Annealing energy: failing-cell fraction, plus this weight times the mean over cells of the
+#: decades by which a cell's miss probability exceeds 1 - C (a smooth measure of how far the
+#: failing cells are from passing), plus the next weight times (1 - mean P).
+SHORTFALL_WEIGHT = 0.1
 MEAN_WEIGHT = 0.01
 ENERGY_SCALE = 0.002
 #: Size of a line shift (of the nominal spacing) and of a surfacing slide (of the longest dive)
 #: at temperature 1; both shrink with the temperature.
 MOVE_SCALE = 0.25
-MEAN_TOLERANCE = 1e-5
 #: Full-resolution checks per pair before it is given up.
 MAX_CHECKS = 4
+#: Annealing chains per pair, each from another starting candidate.
+CHAINS = 3
+#: A pair is searched to this fraction of ``max_min_ratio`` on the coarse search cells (they
+#: see fewer failing cells than the full resolution that decides).
+SEARCH_TARGET = 0.8
+#: No further chain of a pair runs when the best so far fails this many times the target.
+HOPELESS = 4.0
 
 
 @dataclass(frozen=True)
@@ -110,6 +119,7 @@ class TimeCandidate:
     mean: float
     sigma_ok: bool
     over_budget: float
+    shortfall: float
     subarea_failing: NDArray[np.float64] = field(repr=False)
     subarea_mean: NDArray[np.float64] = field(repr=False)
 
@@ -122,8 +132,15 @@ class TimeCandidate:
         return self.failing / max(1, self.cells)
 
     def energy(self) -> float:
+        """The annealing's energy: penalties, then the failing-cell fraction plus how far the
+        failing cells are from C (``SHORTFALL_WEIGHT``), plus a little of 1 - mean P."""
         penalty = self.over_budget + (0.0 if self.sigma_ok else 1.0)
-        return 1e3 * penalty + self.min_ratio + MEAN_WEIGHT * (1.0 - self.mean)
+        return (
+            1e3 * penalty
+            + self.min_ratio
+            + SHORTFALL_WEIGHT * self.shortfall
+            + MEAN_WEIGHT * (1.0 - self.mean)
+        )
 
 
 @dataclass(frozen=True)
@@ -319,6 +336,9 @@ class _TimeSearch:
         index = np.searchsorted(offsets, self.workspace.v_m)
         k = len(widths)
         failing = (prob < setting.certainty).astype(float)
+        with np.errstate(divide="ignore"):
+            excess = np.log10(np.maximum(1.0 - prob, 1e-300) / (1.0 - setting.certainty))
+        shortfall = float(np.maximum(excess, 0.0).mean()) if len(prob) else 0.0
         counts = np.maximum(np.bincount(index, minlength=k), 1)
         sub_failing = np.bincount(index, weights=failing, minlength=k) / counts
         sub_mean = np.bincount(index, weights=prob, minlength=k) / counts
@@ -332,6 +352,7 @@ class _TimeSearch:
             float(prob.mean()) if len(prob) else 0.0,
             sigma_ok,
             over,
+            shortfall,
             sub_failing,
             sub_mean,
         )
@@ -355,6 +376,29 @@ class _TimeSearch:
         return bool(cap) and self.scorer.rescored_cells * 1.0 >= cap
 
 
+def _starts(
+    search: _TimeSearch, count: int, fixes: int, hints: list[NDArray[np.float64]]
+) -> list[TimeCandidate]:
+    """Starting candidates of a pair, best first: uniform spacing (and spacings found for this
+    line count before) with the balanced surfacings, the same snapped to transect starts, and the
+    greedy rule's surfacings when it places as many."""
+    bounds = width_bounds(count, search.config)
+    uniform = initial_widths(search.total, count, bounds, search.config.survey.edge_offset_m)
+    found: list[TimeCandidate] = []
+    for widths in [uniform, *hints]:
+        base = search.base_for(widths)
+        times = search.balanced_times(base.last_look_s, fixes)
+        placements = [] if times is None else [base.positions_of(times)]
+        snapped = None if times is None else search.snapped(base, times)
+        if snapped is not None:
+            placements.append(snapped)
+        greedy = search.greedy_positions(base)
+        if len(greedy) == fixes or not placements:
+            placements.append(greedy)
+        found.extend(search.evaluate(widths, p) for p in placements)
+    return sorted(found, key=lambda c: c.energy())
+
+
 def _anneal_pair(
     search: _TimeSearch,
     count: int,
@@ -363,32 +407,23 @@ def _anneal_pair(
     *,
     verify: bool,
     max_steps: int,
+    hints: list[NDArray[np.float64]] | None = None,
 ) -> tuple[TimeCandidate, CertaintyMap | None, int, bool]:
-    """Anneal spacings and surfacing places of one pair until it meets the requirement.
+    """Anneal spacings and surfacing places of one pair until it meets the requirement: one
+    chain from each of the ``CHAINS`` best starting candidates, until one meets it.
 
     Returns the best candidate, its full-resolution map when ``verify`` and it met there, the
     steps taken and whether the requirement was met (at full resolution when ``verify``).
     """
     opt = search.config.optimizer
     bounds: Bounds = width_bounds(count, search.config)
-    widths = initial_widths(search.total, count, bounds, search.config.survey.edge_offset_m)
-    base = search.base_for(widths)
-    times = search.balanced_times(base.last_look_s, fixes)
-    starts = [np.empty(0) if times is None else base.positions_of(times)]
-    snapped = None if times is None else search.snapped(base, times)
-    if snapped is not None:
-        starts.append(snapped)
-    greedy = search.greedy_positions(base)
-    if len(greedy) == fixes or times is None:
-        starts.append(greedy)
-    current = min((search.evaluate(widths, p) for p in starts), key=lambda c: c.energy())
-    best = current
-    limit = math.floor(search.setting.max_min_ratio * current.cells + 1e-9)
+    starts = _starts(search, count, fixes, hints or [])
+    best = starts[0]
+    limit = math.floor(SEARCH_TARGET * search.setting.max_min_ratio * best.cells + 1e-9)
     checks = 0
-    temperature = opt.initial_temperature
-    since_best = 0
-    gap = search.config.sensor.nadir_gap_m > 0
     steps = 0
+    gap = search.config.sensor.nadir_gap_m > 0
+    full: CertaintyMap | None = None
 
     def settled(cand: TimeCandidate) -> tuple[bool, CertaintyMap | None]:
         nonlocal limit, checks
@@ -404,49 +439,58 @@ def _anneal_pair(
         return False, None
 
     done, full = settled(best)
-    has_fixes = len(current.positions) > 0
-    while not done and steps < max_steps and checks < MAX_CHECKS:
-        if temperature < opt.min_temperature or since_best >= PAIR_PATIENCE or search.exhausted:
+    for chain, current in enumerate(starts[:CHAINS]):
+        if done or steps >= max_steps or checks >= MAX_CHECKS or search.exhausted:
             break
-        steps += 1
-        since_best += 1
-        move = float(rng.random())
-        trial = None
-        if has_fixes and move < FIX_MOVE_SHARE:
-            positions = _move_fix(search, current, temperature, rng)
-            if positions is not None:
-                trial = search.evaluate(current.widths_m, positions)
-        else:
-            if move < FIX_MOVE_SHARE + LINE_MOVE_SHARE or (not has_fixes and move < LINE_MOVE_SHARE):
-                moved = _move_line(
-                    current, bounds, MOVE_SCALE * search.config.survey.spacing_m * temperature, rng
-                )
+        if chain and best.failing > HOPELESS * max(limit, 1):
+            break  # a chain ended far from the requirement: the pair is given up
+        temperature = opt.initial_temperature
+        since_best = 0
+        chain_best = current
+        has_fixes = len(current.positions) > 0
+        while not done and steps < max_steps and checks < MAX_CHECKS:
+            if temperature < opt.min_temperature or since_best >= PAIR_PATIENCE or search.exhausted:
+                break
+            steps += 1
+            since_best += 1
+            move = float(rng.random())
+            trial = None
+            if has_fixes and move < FIX_MOVE_SHARE:
+                positions = _move_fix(search, current, temperature, rng)
+                if positions is not None:
+                    trial = search.evaluate(current.widths_m, positions)
             else:
-                moved = mutate_widths(
-                    current.widths_m,
-                    bounds,
-                    search.total,
-                    failing=current.failing > 0,
-                    subarea_failing=current.subarea_failing,
-                    subarea_mean=current.subarea_mean,
-                    neighbourhood_m=search.config.survey.spacing_m,
-                    temperature=temperature,
-                    nadir_gap=gap,
-                    rng=rng,
-                )
-            if moved is not None:
-                trial = search.evaluate(moved, current.positions)
-        temperature *= opt.cooling
-        if trial is None:
-            continue
-        delta = trial.energy() - current.energy()
-        if delta <= 0 or rng.random() < math.exp(-delta / (ENERGY_SCALE * max(temperature, 1e-12))):
-            current = trial
-        if trial.energy() < best.energy():
-            if trial.failing < best.failing or trial.mean > best.mean + MEAN_TOLERANCE:
-                since_best = 0
-            best = trial
-            done, full = settled(best)
+                if move < FIX_MOVE_SHARE + LINE_MOVE_SHARE or (not has_fixes and move < LINE_MOVE_SHARE):
+                    step_m = MOVE_SCALE * search.config.survey.spacing_m * temperature
+                    moved = _move_line(current, bounds, step_m, rng)
+                else:
+                    moved = mutate_widths(
+                        current.widths_m,
+                        bounds,
+                        search.total,
+                        failing=current.failing > 0,
+                        subarea_failing=current.subarea_failing,
+                        subarea_mean=current.subarea_mean,
+                        neighbourhood_m=search.config.survey.spacing_m,
+                        temperature=temperature,
+                        nadir_gap=gap,
+                        rng=rng,
+                    )
+                if moved is not None:
+                    trial = search.evaluate(moved, current.positions)
+            temperature *= opt.cooling
+            if trial is None:
+                continue
+            delta = trial.energy() - current.energy()
+            if delta <= 0 or rng.random() < math.exp(-delta / (ENERGY_SCALE * max(temperature, 1e-12))):
+                current = trial
+            if trial.energy() < chain_best.energy():
+                if trial.failing < chain_best.failing:
+                    since_best = 0
+                chain_best = trial
+                if trial.energy() < best.energy():
+                    best = trial
+                    done, full = settled(best)
     return best, full, steps, done
 
 
@@ -545,10 +589,18 @@ def optimise_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
         widths = initial_widths(search.total, n, width_bounds(n, config), survey.edge_offset_m)
         return search.base_for(widths).timeline.duration_s + k * manoeuvre
 
+    hints: dict[int, list[NDArray[np.float64]]] = {}
+    unverified: list[TimeCandidate] = []  # met on the search cells, not yet checked
+
     def run(n: int, k: int, verify: bool) -> tuple[TimeCandidate, CertaintyMap | None, bool]:
         nonlocal used
         steps_left = max(1, budget - used)
-        cand, full, steps, met = _anneal_pair(search, n, k, rng, verify=verify, max_steps=steps_left)
+        cand, full, steps, met = _anneal_pair(
+            search, n, k, rng, verify=verify, max_steps=steps_left, hints=hints.get(n, [])
+        )
+        hints.setdefault(n, []).append(cand.widths_m)
+        if met and full is None:
+            unverified.append(cand)
         used += steps
         tried.append(PairResult(n, k, estimate(n, k), met, steps, cand.min_ratio))
         if progress is not None:
@@ -614,6 +666,12 @@ def optimise_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
             stopped_by = "no_pair_met"
     else:
         stopped_by = "no_line_count_met"
+    if chosen is None:
+        for cand in sorted(unverified, key=lambda c: (c.duration_s, c.energy())):
+            cmap = search.full_resolution(cand)
+            if cmap.min_ratio <= search.setting.max_min_ratio:
+                chosen = (cand, cmap)
+                break
     if chosen is None:
         assert best_any is not None  # at least one pair was annealed
         chosen = (best_any, search.full_resolution(best_any))
