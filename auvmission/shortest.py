@@ -75,6 +75,9 @@ ENERGY_SCALE = 0.002
 #: Size of a line shift (of the nominal spacing) and of a surfacing slide (of the longest dive)
 #: at temperature 1; both shrink with the temperature.
 MOVE_SCALE = 0.25
+#: The replay a chosen plan must pass too: its expected empirical MinRatio over this many runs
+#: (the size of the acceptance replay, ``auvmission replay --runs 10000``) meets the requirement.
+REPLAY_RUNS = 10_000
 #: Full-resolution checks per pair before it is given up.
 MAX_CHECKS = 4
 #: Annealing chains per pair, each from another starting candidate.
@@ -82,8 +85,28 @@ CHAINS = 3
 #: A pair is searched to this fraction of ``max_min_ratio`` on the coarse search cells (they
 #: see fewer failing cells than the full resolution that decides).
 SEARCH_TARGET = 0.8
+#: A chain's best counts as progress when it lowers the expected failing cells by this many.
+PROGRESS_CELLS = 0.5
 #: No further chain of a pair runs when the best so far fails this many times the target.
 HOPELESS = 4.0
+
+
+def expected_replay_failures(prob: NDArray[np.float64], certainty: float, runs: int) -> float:
+    """The expected number of cells a ``runs``-run replay finds below C.
+
+    A replay estimates each cell's P(Z >= D_min) from ``runs`` sampled missions, with standard
+    error sqrt(P (1 - P) / runs); a cell a little above C is found below it with probability
+    Phi((C - P) / se), so a plan with many cells just above C fails such a check although the
+    exact map meets the requirement. The planner asks this expected count to meet it as well.
+    """
+    from scipy.special import ndtr
+
+    se = np.sqrt(np.clip(prob * (1.0 - prob), 0.0, None) / runs)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        z = np.where(
+            se > 0, (certainty - prob) / np.maximum(se, 1e-300), np.where(prob < certainty, np.inf, -np.inf)
+        )
+    return float(ndtr(z).sum())
 
 
 @dataclass(frozen=True)
@@ -120,6 +143,7 @@ class TimeCandidate:
     sigma_ok: bool
     over_budget: float
     shortfall: float
+    replay_failing: float
     subarea_failing: NDArray[np.float64] = field(repr=False)
     subarea_mean: NDArray[np.float64] = field(repr=False)
 
@@ -132,12 +156,13 @@ class TimeCandidate:
         return self.failing / max(1, self.cells)
 
     def energy(self) -> float:
-        """The annealing's energy: penalties, then the failing-cell fraction plus how far the
-        failing cells are from C (``SHORTFALL_WEIGHT``), plus a little of 1 - mean P."""
+        """The annealing's energy: penalties, then the fraction of cells a replay is expected to
+        find below C, plus how far the failing cells are from C (``SHORTFALL_WEIGHT``), plus a
+        little of 1 - mean P."""
         penalty = self.over_budget + (0.0 if self.sigma_ok else 1.0)
         return (
             1e3 * penalty
-            + self.min_ratio
+            + self.replay_failing / max(1, self.cells)
             + SHORTFALL_WEIGHT * self.shortfall
             + MEAN_WEIGHT * (1.0 - self.mean)
         )
@@ -339,6 +364,7 @@ class _TimeSearch:
         with np.errstate(divide="ignore"):
             excess = np.log10(np.maximum(1.0 - prob, 1e-300) / (1.0 - setting.certainty))
         shortfall = float(np.maximum(excess, 0.0).mean()) if len(prob) else 0.0
+        replay_failing = self.replay_failures(prob)
         counts = np.maximum(np.bincount(index, minlength=k), 1)
         sub_failing = np.bincount(index, weights=failing, minlength=k) / counts
         sub_mean = np.bincount(index, weights=prob, minlength=k) / counts
@@ -353,6 +379,7 @@ class _TimeSearch:
             sigma_ok,
             over,
             shortfall,
+            replay_failing,
             sub_failing,
             sub_mean,
         )
@@ -368,7 +395,22 @@ class _TimeSearch:
         )
 
     def meets(self, cand: TimeCandidate, limit_cells: int) -> bool:
-        return cand.sigma_ok and cand.over_budget == 0 and cand.failing <= limit_cells
+        return cand.sigma_ok and cand.over_budget == 0 and cand.replay_failing <= limit_cells
+
+    def confirmed(self, cmap: CertaintyMap) -> bool:
+        """Whether a full-resolution map meets the requirement, also as a ``REPLAY_RUNS`` replay
+        would measure it (see :func:`expected_replay_failures`)."""
+        ratio = self.setting.max_min_ratio
+        if cmap.min_ratio > ratio:
+            return False
+        return self.replay_failures(cmap.probability) <= ratio * max(1, len(cmap.probability))
+
+    def replay_failures(self, prob: NDArray[np.float64]) -> float:
+        """Cells a replay is expected to find below C. Under the independent model, a lower bound
+        of P for the fix-reset error the replay samples, cells are counted as the model has them."""
+        if self.setting.observations == "independent":
+            return float((prob < self.setting.certainty).sum())
+        return expected_replay_failures(prob, self.setting.certainty, REPLAY_RUNS)
 
     @property
     def exhausted(self) -> bool:
@@ -433,7 +475,7 @@ def _anneal_pair(
             return True, None
         checks += 1
         full = search.full_resolution(cand)
-        if full.min_ratio <= search.setting.max_min_ratio:
+        if search.confirmed(full):
             return True, full
         limit = cand.failing - 1  # met on the coarse cells only: ask for fewer failing cells
         return False, None
@@ -442,7 +484,7 @@ def _anneal_pair(
     for chain, current in enumerate(starts[:CHAINS]):
         if done or steps >= max_steps or checks >= MAX_CHECKS or search.exhausted:
             break
-        if chain and best.failing > HOPELESS * max(limit, 1):
+        if chain and best.replay_failing > HOPELESS * max(limit, 1):
             break  # a chain ended far from the requirement: the pair is given up
         temperature = opt.initial_temperature
         since_best = 0
@@ -485,7 +527,7 @@ def _anneal_pair(
             if delta <= 0 or rng.random() < math.exp(-delta / (ENERGY_SCALE * max(temperature, 1e-12))):
                 current = trial
             if trial.energy() < chain_best.energy():
-                if trial.failing < chain_best.failing:
+                if trial.replay_failing < chain_best.replay_failing - PROGRESS_CELLS:
                     since_best = 0
                 chain_best = trial
                 if trial.energy() < best.energy():
@@ -669,7 +711,7 @@ def optimise_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
     if chosen is None:
         for cand in sorted(unverified, key=lambda c: (c.duration_s, c.energy())):
             cmap = search.full_resolution(cand)
-            if cmap.min_ratio <= search.setting.max_min_ratio:
+            if search.confirmed(cmap):
                 chosen = (cand, cmap)
                 break
     if chosen is None:
