@@ -1,0 +1,141 @@
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from auvmission.area import read_area
+from auvmission.config import load_config
+from auvmission.errors import InputError
+from auvmission.formats import read_mission
+from auvmission.route import TRANSECT, leg_purposes
+from auvmission.setting import EvaluationSetting
+from auvmission.shortest import expected_replay_failures
+from auvmission.surfacing import sonar_sigma_violations
+from auvmission.survey import plan_survey
+from auvmission.timeline import build_timeline
+from cli.main import main
+
+SAMPLES = Path(__file__).resolve().parent.parent / "samples"
+QUICK = "[optimizer]\niterations = 200\ncell_m = [25.0, 2.0]\n"
+
+
+def _plan(area: Path, config: Path, out: Path) -> dict:
+    result = CliRunner().invoke(main, ["plan", str(area), "--config", str(config), "-o", str(out), "--json"])
+    assert result.exit_code == 0, result.output
+    return json.loads(result.stdout)
+
+
+def _info_duration_s(mission: Path, config: Path) -> float:
+    result = CliRunner().invoke(main, ["info", str(mission), "--config", str(config), "--json"])
+    assert result.exit_code == 0, result.output
+    return float(json.loads(result.stdout)["duration_s"])
+
+
+def test_the_time_objective_is_the_default_and_reported(reference_area: Path, tmp_path: Path) -> None:
+    toml = tmp_path / "quick.toml"
+    toml.write_text(QUICK)
+    report = _plan(reference_area, toml, tmp_path / "o")
+    assert load_config(None).optimizer.objective == "time"
+    assert report["optimizer"]["objective"] == "time"
+    assert report["requirement"]["met"] is True
+    # the figure the search minimised is the written file's, as `info` reads it
+    duration = _info_duration_s(tmp_path / "o" / "mission.waypoints", toml)
+    assert duration == pytest.approx(report["duration_s"], abs=1e-3)
+    assert all(not b["met"] or b["duration_s"] > duration for b in report["baselines"])
+    pairs = report["optimizer"]["pairs"]
+    assert any(p["met"] for p in pairs)
+
+
+def test_an_unknown_objective_names_the_valid_ones(tmp_path: Path) -> None:
+    toml = tmp_path / "bad.toml"
+    toml.write_text('[optimizer]\nobjective = "fastest"\n')
+    with pytest.raises(InputError, match=r"objective.*time, certainty"):
+        load_config(toml)
+
+
+def test_same_seed_same_file_with_the_time_objective(reference_area: Path, tmp_path: Path) -> None:
+    toml = tmp_path / "quick.toml"
+    toml.write_text(QUICK.replace("iterations = 200", "iterations = 60"))
+    texts = []
+    for run in ("a", "b"):
+        _plan(reference_area, toml, tmp_path / run)
+        texts.append((tmp_path / run / "mission.waypoints").read_text())
+    assert texts[0] == texts[1]
+
+
+def test_expected_replay_failures_counts_cells_near_c() -> None:
+    prob = np.array([0.5, 0.9975, 0.9999999, 1.0])
+    expected = expected_replay_failures(prob, 0.9975, 10_000)
+    assert expected == pytest.approx(1.0 + 0.5, abs=1e-6)  # a cell at C is measured below it half the time
+    assert expected_replay_failures(prob, 0.9975, 10**12) == pytest.approx(1.5, abs=1e-3)
+
+
+@pytest.mark.slow
+def test_long_lines_plan_with_surfacings_inside_the_lines() -> None:
+    """3 km transects, each longer than one dive at max_sigma_m: the plan surfaces inside the
+    lines, no sonar leg of the written mission passes max_sigma_m and the requirement is met."""
+    area = read_area(SAMPLES / "long-lines" / "area.geojson")
+    config = load_config(SAMPLES / "long-lines" / "mission.toml")
+    survey = plan_survey(area, config)
+    assert survey.met, survey.shortfall
+    purposes = leg_purposes(survey.plan.pattern)
+    inside = [p for p in survey.plan.surfacings if abs(p - round(p)) > 1e-6]
+    assert inside and all(purposes[int(p)] == TRANSECT for p in inside)
+    # read back from the file the vehicle gets
+    timeline = build_timeline(survey.mission, survey.plan.projection, config.vehicle)
+    setting = EvaluationSetting.from_config(config)
+    assert len(sonar_sigma_violations(timeline, setting.model, setting.max_sigma_m, half_cell_m=0.0)) == 0
+    assert len(timeline.fix_time_s) - 1 == len(survey.plan.surfacings)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("observations", ["correlated", "independent"])
+def test_reference_shortest_mission_meets_the_requirement(
+    observations: str, reference_area: Path, reference_config: Path, tmp_path: Path
+) -> None:
+    """The issue's bar on the reference: the written mission meets the requirement by
+    `evaluate` and by a 10,000-run `replay`, is shorter than the paper-objective plan of today
+    (3,701 s correlated, 3,959 s independent, `info`) and than every baseline that meets it."""
+    toml = tmp_path / "mission.toml"
+    toml.write_text(
+        reference_config.read_text().replace(
+            'observations = "correlated"', f'observations = "{observations}"'
+        )
+    )
+    report = _plan(reference_area, toml, tmp_path / "o")
+    mission = tmp_path / "o" / "mission.waypoints"
+    assert report["optimizer"]["objective"] == "time" and report["requirement"]["met"] is True
+    runner = CliRunner()
+    evaluated = runner.invoke(
+        main, ["evaluate", str(mission), "--area", str(reference_area), "--config", str(toml), "--json"]
+    )
+    assert evaluated.exit_code == 0, evaluated.output
+    assert json.loads(evaluated.stdout)["min_ratio"] <= 0.0025
+    replayed = runner.invoke(
+        main,
+        [
+            "replay",
+            str(mission),
+            "--area",
+            str(reference_area),
+            "--config",
+            str(toml),
+            "--runs",
+            "10000",
+            "--check",
+            "--json",
+        ],
+    )
+    assert replayed.exit_code == 0, replayed.output
+    assert json.loads(replayed.stdout)["min_ratio"] <= 0.0025
+    duration = _info_duration_s(mission, toml)
+    today = {"correlated": 3701.353, "independent": 3959.498}[observations]
+    assert duration < today
+    if observations == "independent":
+        assert duration <= 3761.0  # the issue's 5 % below today's
+    assert all(not b["met"] or b["duration_s"] > duration for b in report["baselines"])
+    assert len(read_mission(mission).items) > 0
