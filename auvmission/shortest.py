@@ -61,8 +61,9 @@ LINE_MOVE_SHARE = 0.4
 MIN_LINE_STEP_M = 0.25
 #: Share of the surfacing moves that put the surfacing at a transect start (the rest slide it).
 SNAP_SHARE = 0.5
-#: Timing margin (s) kept between a surfacing and the point where a dive would pass V_max (the
-#: acceptance radius shortens the leg before a surfacing; cells are looked at half a cell early).
+#: Timing margin (s) kept between a surfacing and the point where a dive would pass V_max (plus
+#: the acceptance radius and half a cell at the vehicle's speed: cells are looked at from their
+#: centres, so a leg's last look is half a cell before its end).
 TIMING_MARGIN_S = 1.0
 #: Smallest time (s) between two surfacings.
 MIN_DIVE_S = 1.0
@@ -348,7 +349,7 @@ class _TimeSearch:
                 setting.model,
                 setting.max_sigma_m,
                 mode=setting.sonar_legs,
-                half_cell_m=setting.half_cell_along_m,
+                half_cell_m=setting.half_cell_along_m,  # the last look of a leg, as the map takes it
             )
         )
         scored = self.scorer.score(timeline)

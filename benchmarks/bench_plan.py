@@ -1,19 +1,24 @@
-"""Wall time of the whole ``plan`` of the reference scenario, and how it grows with the area.
+"""Plan time against evaluation time on the reference, and how plan time grows with the area.
 
-The reference box (407.08 m x 500 m, ten 500 m transects) is widened across the transects to 1, 4
-and 16 times its area, so that each transect and dive keeps the reference's physics and only the
-number of transects grows (transects run grid north along the 500 m sides). Each size is planned
-as ``auvmission plan`` does it (uniform plan, optimiser, full-resolution evaluation of the result,
-table 1 and the two baselines), in one process, with the reference mission file whose time and
-energy budgets are scaled with the area (so that every size can meet the requirement).
+In one run on one machine:
 
-    python benchmarks/bench_plan.py            # 1, 4 and 16 x
-    python benchmarks/bench_plan.py 1          # the reference size alone
+1. the reference plan (``auvmission plan samples/reference/area.geojson --config
+   samples/reference/mission.toml``) and one full-resolution ``auvmission evaluate`` of the
+   mission it wrote, both timed as whole commands (a new Python process each), and their ratio;
+2. the plan time per km2 of the reference box widened across the transects to 1 and 4 times its
+   area (transects run grid north along the 500 m sides, so wider areas get more transects, not
+   longer ones; the time and energy budgets are scaled with the area), planned in this process as
+   ``auvmission plan`` does it.
+
+    python benchmarks/bench_plan.py            # 1 and 4 x
+    python benchmarks/bench_plan.py 1 4 16     # other sizes
 """
 
 from __future__ import annotations
 
+import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -23,6 +28,7 @@ from auvmission.projection import Projection
 from auvmission.survey import plan_survey
 
 ROOT = Path(__file__).resolve().parent.parent
+REFERENCE = ROOT / "samples" / "reference"
 WIDTH_M, LENGTH_M = 407.08, 500.0
 
 
@@ -34,26 +40,38 @@ def widened_reference(factor: int):
     return area_from_rings([(list(zip(lon.tolist(), lat.tolist(), strict=True)), [])])
 
 
+def timed_command(*args: str) -> float:
+    start = time.perf_counter()
+    subprocess.run([sys.executable, "-m", "auvmission", *args], check=True, capture_output=True)
+    return time.perf_counter() - start
+
+
 def main() -> None:
-    factors = [int(a) for a in sys.argv[1:]] or [1, 4, 16]
-    config = load_config(ROOT / "samples" / "reference" / "mission.toml")
-    # transects along the 500 m sides (grid north), so wider areas get more transects, not longer
-    config = config.replace("survey", angle_deg=0.0)
-    print("area    transects  fixes  iterations  evaluations  mean P %  MinRatio %  met  plan time s")
+    factors = [int(a) for a in sys.argv[1:]] or [1, 4]
+    area, config = str(REFERENCE / "area.geojson"), str(REFERENCE / "mission.toml")
+    with tempfile.TemporaryDirectory() as tmp:
+        plan_s = timed_command("plan", area, "--config", config, "-o", tmp, "--json")
+        eval_s = timed_command(
+            "evaluate", str(Path(tmp) / "mission.waypoints"), "--area", area, "--config", config, "--json"
+        )
+    print(f"reference plan {plan_s:.1f} s, one full-resolution evaluate {eval_s:.2f} s")
+    print(f"ratio plan / evaluate: {plan_s / eval_s:.1f}")
+    base = load_config(REFERENCE / "mission.toml").replace("survey", angle_deg=0.0)
+    print("area    km2    lines  fixes  duration h  MinRatio %  met  plan s  plan s per km2")
     for factor in factors:
-        area = widened_reference(factor)
-        vehicle = config.vehicle
-        scaled = config.replace(
+        widened = widened_reference(factor)
+        vehicle = base.vehicle
+        scaled = base.replace(
             "vehicle", endurance_s=vehicle.endurance_s * factor, battery_wh=vehicle.battery_wh * factor
         )
-        t = time.perf_counter()
-        survey = plan_survey(area, scaled)
-        elapsed = time.perf_counter() - t
-        opt = survey.report["optimizer"]
+        start = time.perf_counter()
+        survey = plan_survey(widened, scaled)
+        elapsed = time.perf_counter() - start
+        km2 = survey.plan.area_xy.area / 1e6
         print(
-            f"{factor:3d} x   {survey.report['transects']:9d}  {survey.report['fixes']:5d}  "
-            f"{opt['iterations']:10d}  {opt['evaluations']:11d}  {100 * survey.certainty.mean:8.3f}  "
-            f"{100 * survey.certainty.min_ratio:10.3f}  {'yes' if survey.met else ' no'}  {elapsed:11.1f}",
+            f"{factor:3d} x  {km2:5.2f}  {survey.report['lines']:5d}  {survey.report['fixes']:5d}  "
+            f"{survey.timeline.duration_s / 3600:10.2f}  {100 * survey.certainty.min_ratio:10.3f}  "
+            f"{'yes' if survey.met else ' no'}  {elapsed:6.1f}  {elapsed / km2:14.1f}",
             flush=True,
         )
 

@@ -8,6 +8,7 @@ import pytest
 from click.testing import CliRunner
 
 from auvmission.area import read_area
+from auvmission.certainty import prepare
 from auvmission.config import load_config
 from auvmission.errors import InputError
 from auvmission.formats import read_mission
@@ -85,10 +86,15 @@ def test_long_lines_plan_with_surfacings_inside_the_lines() -> None:
     purposes = leg_purposes(survey.plan.pattern)
     inside = [p for p in survey.plan.surfacings if abs(p - round(p)) > 1e-6]
     assert inside and all(purposes[int(p)] == TRANSECT for p in inside)
-    # read back from the file the vehicle gets
+    # read back from the file the vehicle gets: every look a sonar leg takes (at the cell
+    # centres, the last half a cell before the leg's end) is within max_sigma_m
     timeline = build_timeline(survey.mission, survey.plan.projection, config.vehicle)
     setting = EvaluationSetting.from_config(config)
-    assert len(sonar_sigma_violations(timeline, setting.model, setting.max_sigma_m, half_cell_m=0.0)) == 0
+    half = setting.half_cell_along_m
+    assert len(sonar_sigma_violations(timeline, setting.model, setting.max_sigma_m, half_cell_m=half)) == 0
+    looks = prepare(timeline, survey.plan.area_xy, config).looks
+    near = np.abs(looks.offset_m) <= setting.reach_m
+    assert float(setting.model.sigma(looks.tau_s[near]).max()) <= setting.max_sigma_m * (1 + 1e-9)
     assert len(timeline.fix_time_s) - 1 == len(survey.plan.surfacings)
 
 
