@@ -38,9 +38,9 @@ from auvmission.certainty import (
 )
 from auvmission.config import MissionConfig
 from auvmission.items import Mission
-from auvmission.navigation import NavigationModel, navigation_model
+from auvmission.navigation import NavigationModel
 from auvmission.projection import Projection
-from auvmission.sensor import Lrc
+from auvmission.setting import EvaluationSetting
 from auvmission.surfacing import last_look_tau_s
 from auvmission.timeline import Timeline, build_timeline, sonar_legs
 
@@ -214,10 +214,10 @@ def replay_timeline(
     """Replay a timeline ``runs`` times over an area (in the timeline's projected CRS)."""
     if runs < 1:
         raise ValueError("runs must be >= 1")
-    evaluation = prepare(timeline, area_xy, config)
+    setting = EvaluationSetting.from_config(config)
+    evaluation = prepare(timeline, area_xy, config, setting=setting)
     looks, ws = evaluation.looks, evaluation.workspace
-    model = navigation_model(config.navigation)
-    intervals = Lrc.from_config(config.sensor).hit_intervals(config.requirements.dmin)
+    model, intervals = setting.model, setting.intervals
     p = hit_probability(looks, look_sigma_m(looks, model), intervals)
     always = np.zeros(ws.cells, bool)
     always[looks.cell[p >= 1.0 - SKIP_P]] = True
@@ -274,7 +274,7 @@ def replay_timeline(
             for result in pool.map(_run_chunk, tasks):
                 collect(result)
     cell_area = float(np.prod(ws.cell_m))
-    sonar = sonar_legs(timeline, config.optimizer.sonar_legs)
+    sonar = sonar_legs(timeline, setting.sonar_legs)
     tau = last_look_tau_s(timeline, ws.cell_m[0] / 2.0)
     max_sigma = float(model.sigma(tau[sonar]).max()) if sonar.any() else 0.0
     return Replay(
@@ -287,7 +287,7 @@ def replay_timeline(
         holes=np.concatenate(holes),
         largest_hole_m2=np.concatenate(largest).astype(np.float64) * cell_area,
         first_run=first,
-        certainty=config.requirements.certainty,
+        certainty=setting.certainty,
         max_sigma_m=max_sigma,
         energy_wh=timeline.energy_wh(config.vehicle),
     )

@@ -320,7 +320,7 @@ class _TimeSearch:
         tau = (last_look_s + m + count * (d + m)) / (count + 1)
         if tau > self.tau_max + 1e-9 or tau - d - m < MIN_DIVE_S:
             return None
-        return (tau - m) + np.arange(count) * (tau - d - m)
+        return (tau - m) + np.arange(count, dtype=np.float64) * (tau - d - m)
 
     def window(self, times: NDArray[np.float64], k: int, last_look_s: float) -> tuple[float, float]:
         """Where surfacing k may go with both dives next to it within V_max."""

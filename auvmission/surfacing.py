@@ -21,10 +21,11 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from auvmission.navigation import NavigationModel, navigation_model
+from auvmission.navigation import NavigationModel
 from auvmission.plan import Plan
 from auvmission.projection import AuvMissionWarning
 from auvmission.route import position_at_time
+from auvmission.setting import EvaluationSetting
 from auvmission.timeline import Timeline, mean_sigma_m, sonar_legs, vertex_times_s
 
 
@@ -89,7 +90,7 @@ def greedy_surfacings(plan: Plan) -> tuple[float, ...]:
 def greedy_surfacing_result(plan: Plan, *, warn: bool = True) -> SurfacingResult:
     """As :func:`greedy_surfacings`, also naming the transects split by a surfacing (warning,
     unless ``warn`` is false, when no placement can keep sigma within max_sigma_m)."""
-    model = navigation_model(plan.config.navigation)
+    model = EvaluationSetting.from_config(plan.config).model
     if model.bounded:
         return SurfacingResult((), ())
     max_sigma = plan.config.navigation.max_sigma_m
@@ -176,7 +177,7 @@ def redistribute_surfacings(
     placement is kept only when it lowers the mean error and keeps sigma within max_sigma_m on
     every sonar leg; otherwise the original placement is returned (after == before).
     """
-    model = navigation_model(plan.config.navigation)
+    model = EvaluationSetting.from_config(plan.config).model
     base = plan.with_surfacings(surfacings).timeline()
     before = mean_sigma_m(base, model)
     count = len(surfacings)
