@@ -46,6 +46,9 @@ from auvmission.workspace import make_workspace
 SEARCH_CELL_ALONG_M = 25.0
 SEARCH_SIGMAS = 4.0
 SEARCH_QUAD_NODES = 16
+#: The whole search takes at most this many times ``iterations`` annealing steps (each pair at
+#: most ``iterations``); the work budget ``max_cell_evaluations`` may stop it earlier.
+PAIR_BUDGETS = 4
 #: Line counts up to this many above the nominal one (``survey.spacing_m``) are searched.
 MAX_EXTRA_LINES = 8
 #: Surfacings beyond the fewest that V_max needs that a line count is tried with.
@@ -612,7 +615,8 @@ def optimise_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
         raise InfeasibleMissionError(
             f"no transect count meets max_overlap = {config.optimizer.max_overlap} on this area"
         )
-    budget = max(1, config.optimizer.iterations)
+    # each pair anneals for at most `iterations` steps, the search for PAIR_BUDGETS times that
+    budget = max(1, PAIR_BUDGETS * config.optimizer.iterations)
     used = 0
     tried: list[PairResult] = []
     failed: list[tuple[int, int]] = []
@@ -634,10 +638,11 @@ def optimise_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
 
     hints: dict[int, list[NDArray[np.float64]]] = {}
     unverified: list[TimeCandidate] = []  # met on the search cells, not yet checked
+    probed: dict[tuple[int, int], TimeCandidate] = {}  # the probes that met on the search cells
 
     def run(n: int, k: int, verify: bool) -> tuple[TimeCandidate, CertaintyMap | None, bool]:
         nonlocal used
-        steps_left = max(1, budget - used)
+        steps_left = max(1, min(config.optimizer.iterations, budget - used))
         cand, full, steps, met = _anneal_pair(
             search, n, k, rng, verify=verify, max_steps=steps_left, hints=hints.get(n, [])
         )
@@ -669,6 +674,8 @@ def optimise_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
         cand, _, met = run(n, k0 + EXTRA_FIXES, verify=False)
         if best_any is None or cand.energy() < best_any.energy():
             best_any = cand
+        if met:
+            probed[(n, k0 + EXTRA_FIXES)] = cand
         return met
 
     if probe(start):
@@ -676,12 +683,19 @@ def optimise_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
         while index > 0 and not search.exhausted and used < budget and probe(counts[index - 1]):
             index -= 1
             feasible_count = counts[index]
-    else:
-        while index + 1 < len(counts) and not search.exhausted and used < budget:
-            index += 1
-            if probe(counts[index]):
-                feasible_count = counts[index]
+    else:  # more lines: double the step until a count meets it, then bisect
+        low, high, step = index, None, 1
+        while not search.exhausted and used < budget and low + 1 < len(counts):
+            trial = min(low + step, len(counts) - 1)
+            if probe(counts[trial]):
+                high = trial
                 break
+            low, step = trial, 2 * step
+        while high is not None and high - low > 1 and not search.exhausted and used < budget:
+            mid = (low + high) // 2
+            low, high = (low, mid) if probe(counts[mid]) else (mid, high)
+        if high is not None:
+            feasible_count = counts[high]
     # 2. the pairs in order of mission time, from the fewest lines found to meet it
     chosen: tuple[TimeCandidate, CertaintyMap] | None = None
     stopped_by = "met"
@@ -699,6 +713,11 @@ def optimise_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
             if search.exhausted or used >= budget:
                 stopped_by = "work_budget" if search.exhausted else "iterations"
                 break
+            if (n, k) in probed:  # met on the search cells while probing: check it first
+                cmap = search.full_resolution(probed[(n, k)])
+                if search.confirmed(cmap):
+                    chosen = (probed[(n, k)], cmap)
+                    break
             cand, full, met = run(n, k, verify=True)
             if best_any is None or cand.energy() < best_any.energy():
                 best_any = cand

@@ -191,16 +191,16 @@ def test_reference_reaches_table_2_quality(
     """The issue's bar: mean >= 99.7 % and MinRatio <= 0.25 % at full resolution, both models."""
     toml = tmp_path / "mission.toml"
     toml.write_text(
-        reference_config.read_text().replace(
-            'observations = "correlated"', f'observations = "{observations}"'
-        )
-        + 'objective = "certainty"\n'
+        reference_config.read_text()
+        .replace('observations = "correlated"', f'observations = "{observations}"')
+        .replace('objective = "time"', 'objective = "certainty"')
     )
     result = CliRunner().invoke(
         main, ["plan", str(reference_area), "--config", str(toml), "-o", str(tmp_path / "o"), "--json"]
     )
     assert result.exit_code == 0, result.output
     report = json.loads(result.stdout)
+    assert report["optimizer"]["objective"] == "certainty"
     final = report["certainty"]
     assert final["observations"] == observations
     assert final["cell_m"] == [5.0, 1.0]
