@@ -1,5 +1,9 @@
 """Transect spacing optimiser: simulated annealing over subarea widths (paper section 4.2).
 
+:func:`optimise` dispatches on ``[optimizer] objective``: ``time`` (the default) is the shortest
+mission that meets the requirement (``auvmission.shortest``); ``certainty`` is the paper's
+objective, :func:`optimise_certainty`, described below.
+
 The N sweep lines split the area's cross-track extent into N + 1 subareas: the two edges (area
 edge to first line, last line to area edge) and the N - 1 spacings between lines. Their widths
 ``s`` always sum to the extent, so moving one line changes two widths and the total holds.

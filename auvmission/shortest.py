@@ -739,6 +739,8 @@ def optimise_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
         chosen = (best_any, search.full_resolution(best_any))
         if stopped_by == "met":
             stopped_by = "no_pair_met"
+    if progress is not None:
+        progress(budget, budget)
     cand, cmap = chosen
     met = bool(cmap.min_ratio <= search.setting.max_min_ratio and cand.over_budget == 0 and cand.sigma_ok)
     reach = search.setting.reach_m
