@@ -26,6 +26,7 @@ OBSERVATION_MODES = ("correlated", "independent", "monte-carlo")
 NAVIGATION_MODELS = ("ins", "lbl")
 START_CORNERS = ("sw", "se", "nw", "ne")
 SONAR_LEGS = ("parallel", "all")
+OBJECTIVES = ("time", "certainty")
 
 
 @dataclass(frozen=True, slots=True)
@@ -274,6 +275,9 @@ class OptimizerConfig:
     cooling: float = 0.995
     sonar_legs: str = "parallel"
     max_cell_evaluations: float = 5e7
+    # what the search minimises: "time" (the shortest mission meeting the requirement, then the
+    # least energy) or "certainty" (the paper's objective: fewest cells below C, then mean P)
+    objective: str = "time"
 
     def __post_init__(self) -> None:
         _choice("optimizer", "method", self.method, ("anneal", "none"))
@@ -288,6 +292,7 @@ class OptimizerConfig:
                 f"initial_temperature = {self.initial_temperature!r}"
             )
         _choice("optimizer", "sonar_legs", self.sonar_legs, SONAR_LEGS)
+        _choice("optimizer", "objective", self.objective, OBJECTIVES)
 
 
 @dataclass(frozen=True, slots=True)

@@ -42,9 +42,9 @@ from auvmission.config import MissionConfig
 from auvmission.errors import AuvMissionError, InputError
 from auvmission.items import Mission
 from auvmission.limits import MAX_REPLAY_RUNS
-from auvmission.navigation import NavigationModel, navigation_model
+from auvmission.navigation import NavigationModel
 from auvmission.projection import Projection
-from auvmission.sensor import Lrc
+from auvmission.setting import EvaluationSetting
 from auvmission.surfacing import last_look_tau_s
 from auvmission.timeline import Timeline, build_timeline, seabed_for, sonar_legs
 
@@ -234,10 +234,10 @@ def replay_timeline(
         ``runs`` outside 1 to :data:`MAX_RUNS`, or a negative ``seed``.
     """
     check_replay_arguments(runs=runs, seed=seed)
-    evaluation = prepare(timeline, area_xy, config)
+    setting = EvaluationSetting.from_config(config)
+    evaluation = prepare(timeline, area_xy, config, setting=setting)
     looks, ws = evaluation.looks, evaluation.workspace
-    model = navigation_model(config.navigation)
-    intervals = Lrc.from_config(config.sensor).hit_intervals(config.requirements.dmin)
+    model, intervals = setting.model, setting.intervals
     p = hit_probability(looks, look_sigma_m(looks, model), intervals)
     always = np.zeros(ws.cells, bool)
     always[looks.cell[p >= 1.0 - SKIP_P]] = True
@@ -301,7 +301,7 @@ def replay_timeline(
         finally:  # on an interrupt too: drop the chunks not started, wait for the running ones
             pool.shutdown(wait=True, cancel_futures=True)
     cell_area = float(np.prod(ws.cell_m))
-    sonar = sonar_legs(timeline, config.optimizer.sonar_legs)
+    sonar = sonar_legs(timeline, setting.sonar_legs)
     tau = last_look_tau_s(timeline, ws.cell_m[0] / 2.0)
     max_sigma = float(model.sigma(tau[sonar]).max()) if sonar.any() else 0.0
     return Replay(
@@ -314,7 +314,7 @@ def replay_timeline(
         holes=np.concatenate(holes),
         largest_hole_m2=np.concatenate(largest).astype(np.float64) * cell_area,
         first_run=first,
-        certainty=config.requirements.certainty,
+        certainty=setting.certainty,
         max_sigma_m=max_sigma,
         energy_wh=timeline.energy_wh(config.vehicle),
     )

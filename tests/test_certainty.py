@@ -196,7 +196,7 @@ def test_a_map_past_the_look_budget_is_coarsened_with_a_warning(monkeypatch: pyt
     "navigation",
     [
         {"drift_sigma_mps": 0.0, "random_walk_m2ps": 500.0},  # sigma 1.2 km at the end
-        {"model": "lbl", "lbl_sigma_m": 1500.0, "correlation_time_s": 600.0},
+        {"model": "lbl", "lbl_sigma_m": 1000.0, "correlation_time_s": 600.0},
     ],
     ids=["random-walk-km", "lbl-km"],
 )
