@@ -164,6 +164,20 @@ def _init_pool_worker(job: _Job) -> None:
 ChunkResult = tuple[int, NDArray[Any], NDArray[Any], NDArray[Any], NDArray[Any], NDArray[Any]]
 
 
+def _stop_pool(pool: ProcessPoolExecutor) -> None:
+    """End a pool at once: terminate its workers, then shut it down without waiting.
+
+    An interrupt that lands while ``map`` is still submitting can leave the executor's queues
+    half-fed, and a graceful ``shutdown(wait=True)`` then waits for ever for workers blocked on an
+    empty queue (and so does the interpreter's exit, past any further Ctrl-C). Terminating the
+    workers first makes the stop certain. ``_processes`` is the executor's own table of worker
+    processes (a private attribute, unchanged since Python 3.8).
+    """
+    for process in list(getattr(pool, "_processes", {}).values()):
+        process.terminate()
+    pool.shutdown(wait=False, cancel_futures=True)
+
+
 def _run_chunk(task: tuple[int, int, np.random.SeedSequence]) -> ChunkResult:
     index, runs, seed = task
     job = _JOB
@@ -295,11 +309,14 @@ def replay_timeline(
             for result in pool.map(_run_chunk, tasks):
                 collect(result)
         except BrokenProcessPool:
+            _stop_pool(pool)
             raise AuvMissionError(
                 "a replay worker process died (out of memory, or killed); nothing was written"
             ) from None
-        finally:  # on an interrupt too: drop the chunks not started, wait for the running ones
-            pool.shutdown(wait=True, cancel_futures=True)
+        except BaseException:  # an interrupt: the workers' chunks are of no use any more
+            _stop_pool(pool)
+            raise
+        pool.shutdown(wait=True)
     cell_area = float(np.prod(ws.cell_m))
     sonar = sonar_legs(timeline, setting.sonar_legs)
     tau = last_look_tau_s(timeline, ws.cell_m[0] / 2.0)
