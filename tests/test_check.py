@@ -1,0 +1,216 @@
+"""The mission checker: each rule found in a hand-made mission, and nothing on a clean one."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from auvmission.bathymetry import read_bathymetry
+from auvmission.check import Finding, check_items, check_mission, check_timeline, has_errors
+from auvmission.config import MissionConfig, config_from_dict
+from auvmission.items import (
+    DO_CHANGE_SPEED,
+    DO_JUMP,
+    FRAME_GLOBAL,
+    FRAME_GLOBAL_RELATIVE_ALT,
+    FRAME_GLOBAL_TERRAIN_ALT,
+    FRAME_MISSION,
+    NAV_LAND,
+    NAV_LOITER_TIME,
+    NAV_SPLINE_WAYPOINT,
+    NAV_WAYPOINT,
+    Mission,
+    MissionItem,
+)
+from auvmission.navigation import navigation_model
+from auvmission.projection import Projection
+from auvmission.timeline import build_timeline
+
+SAMPLES = Path(__file__).resolve().parent.parent / "samples"
+LAT, LON = 41.205, -8.760  # off Leixoes, on the sample slope grid
+HOME = MissionItem(NAV_WAYPOINT, FRAME_GLOBAL, LAT, LON, 0.0)
+
+
+def wp(
+    dlat: float, depth_m: float, *, frame: int = FRAME_GLOBAL_RELATIVE_ALT, radius: float = 0.0
+) -> MissionItem:
+    return MissionItem(NAV_WAYPOINT, frame, LAT + dlat, LON, -depth_m, (0.0, radius, 0.0, 0.0))
+
+
+def clean_items() -> list[MissionItem]:
+    return [
+        MissionItem(DO_CHANGE_SPEED, FRAME_MISSION, params=(1.0, 1.5, -1.0, 0.0)),
+        wp(0.0, 10.0),
+        wp(0.002, 10.0),
+        MissionItem(NAV_LAND, FRAME_GLOBAL_RELATIVE_ALT, LAT + 0.002, LON, 0.0),
+    ]
+
+
+def codes(findings: list[Finding], seq: int | None = None) -> set[str]:
+    return {f.code for f in findings if seq is None or f.seq == seq}
+
+
+def test_a_clean_mission_has_no_finding() -> None:
+    assert check_items(Mission(HOME, tuple(clean_items()))) == []
+
+
+def mission_with(item: MissionItem) -> Mission:
+    items = clean_items()
+    items.insert(2, item)  # seq 3
+    return Mission(HOME, tuple(items))
+
+
+@pytest.mark.parametrize(
+    ("item", "code", "severity"),
+    [
+        pytest.param(wp(0.001, -5.0), "bad-altitude", "error", id="relative-positive-altitude"),
+        pytest.param(
+            MissionItem(NAV_WAYPOINT, FRAME_GLOBAL_TERRAIN_ALT, LAT, LON, -3.0),
+            "bad-altitude",
+            "error",
+            id="terrain-negative",
+        ),
+        pytest.param(
+            MissionItem(NAV_WAYPOINT, FRAME_GLOBAL_TERRAIN_ALT, LAT, LON, 5.0),
+            "terrain-frame",
+            "warning",
+            id="terrain-ok",
+        ),
+        pytest.param(
+            MissionItem(NAV_WAYPOINT, FRAME_GLOBAL, LAT, LON, -10.0),
+            "bad-frame",
+            "error",
+            id="absolute-frame",
+        ),
+        pytest.param(
+            MissionItem(NAV_SPLINE_WAYPOINT, FRAME_GLOBAL_RELATIVE_ALT, LAT, LON, -10.0),
+            "ignored-command",
+            "error",
+            id="spline-ignored",
+        ),
+        pytest.param(MissionItem(203, FRAME_MISSION), None, None, id="digicam-run-by-library"),
+        pytest.param(
+            MissionItem(31, FRAME_GLOBAL_RELATIVE_ALT, LAT, LON, -5.0),
+            "ignored-command",
+            "error",
+            id="loiter-to-alt",
+        ),
+        pytest.param(wp(0.001, 10.0, radius=3.0), "acceptance-radius", "warning", id="acceptance-radius"),
+        pytest.param(
+            MissionItem(DO_CHANGE_SPEED, FRAME_MISSION, params=(1.0, 0.0, -1, 0)),
+            "param-range",
+            "error",
+            id="speed-0",
+        ),
+        pytest.param(
+            MissionItem(183, FRAME_MISSION, params=(9.0, 5000.0, 0, 0)),
+            "param-range",
+            "error",
+            id="servo-pwm",
+        ),
+        pytest.param(
+            MissionItem(181, FRAME_MISSION, params=(0.5, 1.0, 0, 0)),
+            "param-range",
+            "error",
+            id="relay-instance",
+        ),
+        pytest.param(
+            MissionItem(DO_JUMP, FRAME_MISSION, params=(99.0, 1.0, 0, 0)),
+            "param-range",
+            "error",
+            id="jump-target",
+        ),
+        pytest.param(
+            MissionItem(NAV_LOITER_TIME, FRAME_GLOBAL_RELATIVE_ALT, LAT, LON, 0.0, (-5.0, 0, 0, 0)),
+            "param-range",
+            "error",
+            id="negative-hold",
+        ),
+        pytest.param(wp(0.001, 150.0), "too-deep", "error", id="past-depth-rating"),
+    ],
+)
+def test_each_rule_finds_its_item(item: MissionItem, code: str | None, severity: str | None) -> None:
+    findings = check_items(mission_with(item), vehicle="ardusub", max_depth_m=100.0)
+    if code is None:
+        assert findings == []
+        return
+    assert code in codes(findings, 3), findings
+    assert {f.severity for f in findings if f.code == code} == {severity}
+    assert has_errors(findings) == (severity == "error")
+
+
+def test_generic_vehicle_keeps_only_the_vehicle_independent_rules() -> None:
+    spline = mission_with(MissionItem(NAV_SPLINE_WAYPOINT, FRAME_GLOBAL_RELATIVE_ALT, LAT, LON, -10.0))
+    assert check_items(spline, vehicle="generic") == []
+    deep = mission_with(wp(0.001, 150.0))
+    assert codes(check_items(deep, vehicle="generic")) == {"too-deep"}
+
+
+def test_absolute_altitudes_are_depths_below_home() -> None:
+    """QGC's ArduSub plans give home at 584 m AMSL: an item at 469 m is 115 m deep."""
+    home = MissionItem(NAV_WAYPOINT, FRAME_GLOBAL, LAT, LON, 584.0)
+    deep = MissionItem(NAV_WAYPOINT, FRAME_GLOBAL, LAT + 0.001, LON, 469.0)
+    findings = check_items(Mission(home, (deep,)), vehicle="generic", max_depth_m=100.0)
+    assert codes(findings) == {"too-deep"}
+    assert "115 m" in findings[0].message
+
+
+def test_item_limit() -> None:
+    items = clean_items() + [wp(0.001 * k / 700, 10.0) for k in range(697)]
+    mission = Mission(HOME, tuple(items))
+    assert len(mission) == 702
+    assert "too-many-items" in codes(check_items(mission, max_items=700))
+    assert "too-many-items" not in codes(check_items(mission, max_items=702))
+    assert "too-many-items" not in codes(check_items(mission, max_items=0))
+
+
+def timeline_of(mission: Mission, config: MissionConfig):
+    projection = Projection.from_crs("EPSG:32629")
+    return build_timeline(mission, projection, config.vehicle), projection
+
+
+def test_sigma_and_budgets_from_the_flown_mission() -> None:
+    config = config_from_dict(
+        {
+            "navigation": {"drift_sigma_mps": 0.05, "max_sigma_m": 5.0},
+            "vehicle": {"endurance_s": 100.0, "battery_wh": 1.0},
+        }
+    )
+    mission = Mission(HOME, tuple(clean_items()))  # a 222 m leg at 1.5 m/s: sigma ~ 7.5 m
+    timeline, _ = timeline_of(mission, config)
+    findings = check_timeline(timeline, config, navigation_model(config.navigation))
+    assert codes(findings) == {"sigma", "endurance", "battery"}
+    assert {f.seq for f in findings if f.code == "sigma"} == {3}
+    relaxed = config_from_dict({"navigation": {"drift_sigma_mps": 0.05, "max_sigma_m": 50.0}})
+    timeline, _ = timeline_of(mission, relaxed)
+    assert check_timeline(timeline, relaxed, navigation_model(relaxed.navigation)) == []
+
+
+def test_seabed_clearance_with_bathymetry() -> None:
+    """The sample slope is 30.6 m deep at the first point: 30 m there clears it by 0.6 m."""
+    bathy = read_bathymetry(SAMPLES / "leixoes-slope.asc")
+    config = MissionConfig()
+    projection = Projection.from_crs("EPSG:32629")
+    lon, lat = projection.to_lonlat(np.array([519650.0, 519650.0]), np.array([4561040.0, 4561140.0]))
+    home = MissionItem(NAV_WAYPOINT, FRAME_GLOBAL, float(lat[0]), float(lon[0]), 0.0)
+
+    def at(depth_m: float) -> list[Finding]:
+        legs = tuple(
+            MissionItem(NAV_WAYPOINT, FRAME_GLOBAL_RELATIVE_ALT, float(la), float(lo), -depth_m)
+            for la, lo in zip(lat, lon, strict=True)
+        )
+        mission = Mission(home, legs)
+        timeline = build_timeline(mission, projection, config.vehicle)
+        return check_mission(
+            mission,
+            config,
+            timeline=timeline,
+            model=navigation_model(config.navigation),
+            bathymetry=bathy,
+            crs="EPSG:32629",
+        )
+
+    assert "seabed" in codes(at(30.0))
+    assert "seabed" not in codes(at(20.0))
