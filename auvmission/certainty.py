@@ -508,11 +508,13 @@ def prepare(
     made for this area, heading and cell size: the optimiser reuses one)."""
     resolved = setting or EvaluationSetting.from_config(config)
     mode = sonar_mode or resolved.sonar_legs
-    sonar = sonar_legs(timeline, mode)
+    sonar = sonar_legs(timeline, mode, payload=resolved.payload)
     if not sonar.any():
         raise InputError(
             "the mission has no sonar legs: no leg is flown below the surface"
-            + ("" if mode == "all" else " parallel to the dominant transect direction")
+            + {"all": "", "logged": " while the sonar logs"}.get(
+                mode, " parallel to the dominant transect direction"
+            )
         )
     if workspace is not None:
         angle, ws = workspace.angle_deg, workspace

@@ -38,6 +38,8 @@ from auvmission.items import (
     CONDITION_DELAY,
     DO_CHANGE_SPEED,
     DO_JUMP,
+    DO_SET_RELAY,
+    DO_SET_SERVO,
     FRAME_GLOBAL,
     FRAME_GLOBAL_INT,
     FRAME_GLOBAL_RELATIVE_ALT,
@@ -68,9 +70,7 @@ NAV_GUIDED_ENABLE = 92
 CONDITION_DISTANCE = 114
 CONDITION_YAW = 115
 DO_SET_HOME = 179
-DO_SET_RELAY = 181
 DO_REPEAT_RELAY = 182
-DO_SET_SERVO = 183
 DO_REPEAT_SERVO = 184
 DO_SET_ROI_LOCATION = 195
 DO_SET_ROI_WPNEXT_OFFSET = 196
@@ -387,7 +387,7 @@ def check_timeline(
 ) -> list[Finding]:
     """The findings of the flown mission: sigma on sonar legs, budgets, seabed clearance."""
     findings: list[Finding] = []
-    sonar = sonar_legs(timeline, sonar_mode)
+    sonar = sonar_legs(timeline, sonar_mode, payload=config.payload)
     if sonar.any():
         tau1 = timeline.t1_s - timeline.fix_time_s[timeline.dive]
         sigma = model.sigma(tau1)

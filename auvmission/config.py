@@ -1,5 +1,5 @@
 """The mission file: a TOML document with the sections survey, vehicle, navigation, sensor,
-requirements and optimizer (the format of ``shared/scenarios/reference/mission.toml``).
+requirements, optimizer and payload (the format of ``shared/scenarios/reference/mission.toml``).
 
 Every section is a frozen dataclass that checks its own values; unknown sections and keys are
 errors that name them. Keys left out take the documented defaults, which describe a small survey
@@ -25,7 +25,8 @@ LRC_MODELS = ("inverse-cube", "definite-range", "table")
 OBSERVATION_MODES = ("correlated", "independent", "monte-carlo")
 NAVIGATION_MODELS = ("ins", "lbl")
 START_CORNERS = ("sw", "se", "nw", "ne")
-SONAR_LEGS = ("parallel", "all")
+SONAR_LEGS = ("parallel", "all", "logged")
+SONAR_CONTROLS = ("none", "relay", "servo")
 OBJECTIVES = ("time", "certainty")
 
 
@@ -114,6 +115,12 @@ RANGES: dict[str, dict[str, Range]] = {
         "min_temperature": _open(0.0, 1e6),
         "cooling": Range(0.0, 1.0, low_open=True, high_open=True),
         "max_cell_evaluations": Range(0.0, 1e15),
+    },
+    "payload": {
+        "relay": Range(0, 15),
+        "servo_channel": Range(1, 32),
+        "pwm_on": Range(500, 2500),
+        "pwm_off": Range(500, 2500),
     },
 }
 
@@ -296,6 +303,34 @@ class OptimizerConfig:
 
 
 @dataclass(frozen=True, slots=True)
+class PayloadConfig:
+    """How the mission switches the sonar's logging: DO_SET_RELAY or DO_SET_SERVO commands that
+    bracket every sonar leg (``sonar_control``), or none."""
+
+    sonar_control: str = "none"
+    relay: int = 0
+    servo_channel: int = 9
+    pwm_on: int = 1900
+    pwm_off: int = 1100
+
+    def __post_init__(self) -> None:
+        _choice("payload", "sonar_control", self.sonar_control, SONAR_CONTROLS)
+        _check_ranges("payload", self)
+        if self.pwm_on == self.pwm_off:
+            raise InputError("[payload] pwm_on and pwm_off must differ")
+
+    def logging_switch(self, command: int, param1: float, param2: float) -> str | None:
+        """What a DO_SET_RELAY (181) or DO_SET_SERVO (183) command does to the sonar's logging:
+        ``"on"``, ``"off"``, ``"toggle"`` (relay param2 = 2), or None when it is not the sonar's
+        relay or servo channel (or ``sonar_control = "none"``)."""
+        if self.sonar_control == "relay" and command == 181 and param1 == self.relay:
+            return {0.0: "off", 1.0: "on", 2.0: "toggle"}.get(param2)
+        if self.sonar_control == "servo" and command == 183 and param1 == self.servo_channel:
+            return "on" if abs(param2 - self.pwm_on) < abs(param2 - self.pwm_off) else "off"
+        return None
+
+
+@dataclass(frozen=True, slots=True)
 class MissionConfig:
     """A whole mission file."""
 
@@ -305,6 +340,14 @@ class MissionConfig:
     sensor: SensorConfig = field(default_factory=SensorConfig)
     requirements: RequirementsConfig = field(default_factory=RequirementsConfig)
     optimizer: OptimizerConfig = field(default_factory=OptimizerConfig)
+    payload: PayloadConfig = field(default_factory=PayloadConfig)
+
+    def __post_init__(self) -> None:
+        if self.optimizer.sonar_legs == "logged" and self.payload.sonar_control == "none":
+            raise InputError(
+                '[optimizer] sonar_legs = "logged" needs [payload] sonar_control = "relay" or "servo" '
+                "(which commands switch the sonar)"
+            )
 
     def replace(self, section: str, **changes: Any) -> MissionConfig:
         """Return a copy with keys of one section changed (validated again)."""
@@ -319,6 +362,7 @@ _SECTIONS: dict[str, type] = {
     "sensor": SensorConfig,
     "requirements": RequirementsConfig,
     "optimizer": OptimizerConfig,
+    "payload": PayloadConfig,
 }
 
 

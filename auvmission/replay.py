@@ -301,7 +301,7 @@ def replay_timeline(
         finally:  # on an interrupt too: drop the chunks not started, wait for the running ones
             pool.shutdown(wait=True, cancel_futures=True)
     cell_area = float(np.prod(ws.cell_m))
-    sonar = sonar_legs(timeline, setting.sonar_legs)
+    sonar = sonar_legs(timeline, setting.sonar_legs, payload=setting.payload)
     tau = last_look_tau_s(timeline, ws.cell_m[0] / 2.0)
     max_sigma = float(model.sigma(tau[sonar]).max()) if sonar.any() else 0.0
     return Replay(

@@ -104,7 +104,7 @@ class DiveScorer:
 
     def score(self, timeline: Timeline) -> ScoredMap:
         """P(Z >= D_min) per cell of a timeline, rescoring only the dives not seen before."""
-        sonar = sonar_legs(timeline, self.setting.sonar_legs)
+        sonar = sonar_legs(timeline, self.setting.sonar_legs, payload=self.setting.payload)
         keys = self.dive_keys(timeline, sonar)
         missing = [(d, k) for d, k in keys if k not in self._cache]
         if missing:

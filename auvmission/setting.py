@@ -12,14 +12,15 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from auvmission.config import OBSERVATION_MODES, SONAR_LEGS, MissionConfig
+from auvmission.config import OBSERVATION_MODES, SONAR_LEGS, MissionConfig, PayloadConfig
 from auvmission.navigation import NavigationModel, navigation_model
 from auvmission.sensor import Lrc
 
 
 @dataclass(frozen=True, slots=True)
 class EvaluationSetting:
-    """Resolved navigation model, LRC, D_min, C, requirement, cell size and sonar-leg rule."""
+    """Resolved navigation model, LRC, D_min, C, requirement, cell size and sonar-leg rule (with
+    the payload commands that say when the sonar logs, for ``sonar_legs = "logged"``)."""
 
     model: NavigationModel
     lrc: Lrc
@@ -32,6 +33,7 @@ class EvaluationSetting:
     cell_m: tuple[float, float]
     sonar_legs: str
     max_sigma_m: float
+    payload: PayloadConfig = PayloadConfig()
 
     def __post_init__(self) -> None:
         if self.observations not in OBSERVATION_MODES:
@@ -67,6 +69,7 @@ class EvaluationSetting:
             cell_m=cell_m or config.optimizer.cell_m,
             sonar_legs=sonar_legs or config.optimizer.sonar_legs,
             max_sigma_m=config.navigation.max_sigma_m,
+            payload=config.payload,
         )
 
     @property

@@ -267,7 +267,7 @@ class _TimeSearch:
         )
         plan = self.base.with_pattern(pattern)
         timeline = plan.timeline()
-        sonar = sonar_legs(timeline, self.setting.sonar_legs)
+        sonar = sonar_legs(timeline, self.setting.sonar_legs, payload=self.setting.payload)
         last = float(timeline.t1_s[sonar].max()) if sonar.any() else timeline.duration_s
         route = plan.route()
         starts = pattern.transect_start_vertices

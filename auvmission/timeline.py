@@ -26,13 +26,15 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from auvmission.config import SurveyConfig, VehicleConfig
+from auvmission.config import PayloadConfig, SurveyConfig, VehicleConfig
 from auvmission.errors import InputError
 from auvmission.items import (
     AMSL_FRAMES,
     CONDITION_DELAY,
     DO_CHANGE_SPEED,
     DO_JUMP,
+    DO_SET_RELAY,
+    DO_SET_SERVO,
     GLOBAL_FRAMES,
     NAV_DELAY,
     NAV_LAND,
@@ -80,6 +82,9 @@ class Timeline:
     fix_xy: NDArray[np.float64]
     moving: NDArray[np.bool_]
     unsupported: tuple[tuple[int, str], ...] = field(default=())
+    #: payload commands (DO_SET_RELAY, DO_SET_SERVO) as ``(first segment after it, seq,
+    #: command, param1, param2)``, in the order executed
+    switches: tuple[tuple[int, int, int, float, float], ...] = field(default=())
 
     @property
     def duration_s(self) -> float:
@@ -203,6 +208,7 @@ def build_timeline(
     rows: list[tuple[float, float, float, float, float, float, float, float, int, int, bool]] = []
     fixes: list[tuple[float, float, float]] = [(0.0, *home_xy)]
     unsupported: dict[int, str] = {}
+    switches: list[tuple[int, int, int, float, float]] = []
     pos = home_xy
     depth = 0.0
     speed = vehicle.speed_mps
@@ -281,6 +287,9 @@ def build_timeline(
         elif cmd == DO_CHANGE_SPEED:
             if params[1] > 0:
                 speed = params[1]
+        elif cmd in (DO_SET_RELAY, DO_SET_SERVO):
+            # no motion; the sonar's logging may switch here (see logging_legs)
+            switches.append((len(rows), seq, cmd, float(params[0]), float(params[1])))
         elif cmd == DO_JUMP:
             target, repeat = int(params[0]), int(params[1])
             if repeat < 0 or not 1 <= target < len(items):
@@ -317,6 +326,7 @@ def build_timeline(
         fix_xy=np.array([f[1:] for f in fixes]),
         moving=np.array([r[10] for r in rows], bool),
         unsupported=tuple(sorted(unsupported.items())),
+        switches=tuple(switches),
     )
 
 
@@ -364,12 +374,39 @@ def submerged_legs(timeline: Timeline) -> NDArray[np.bool_]:
     )
 
 
-def sonar_legs(timeline: Timeline, mode: str = "parallel") -> NDArray[np.bool_]:
+def logging_legs(timeline: Timeline, payload: PayloadConfig) -> NDArray[np.bool_]:
+    """Per segment, whether the sonar logs: switched by the payload's DO_SET_RELAY or
+    DO_SET_SERVO commands (off at the start of the mission)."""
+    on = np.zeros(len(timeline.t0_s), dtype=bool)
+    state, since = False, 0
+    for first, _seq, command, param1, param2 in timeline.switches:
+        switch = payload.logging_switch(command, param1, param2)
+        if switch is None:
+            continue
+        on[since:first] = state
+        state = (not state) if switch == "toggle" else switch == "on"
+        since = first
+    on[since:] = state
+    return on
+
+
+def sonar_legs(
+    timeline: Timeline, mode: str = "parallel", *, payload: PayloadConfig | None = None
+) -> NDArray[np.bool_]:
     """Which segments carry usable sonar data.
 
     ``parallel``: submerged legs within 10 degrees of the dominant transect direction (turns
-    and connecting legs carry no usable data). ``all``: every submerged leg.
+    and connecting legs carry no usable data). ``all``: every submerged leg. ``logged``: every
+    moving leg while the payload's commands have the sonar logging (:func:`logging_legs`), so
+    that what is promised is what is logged.
     """
+    if mode == "logged":
+        if payload is None or payload.sonar_control == "none":
+            raise InputError(
+                'sonar_legs = "logged" needs [payload] sonar_control = "relay" or "servo" '
+                "(which commands switch the sonar)"
+            )
+        return timeline.moving & (timeline.horizontal_m > 0) & logging_legs(timeline, payload)
     legs = submerged_legs(timeline)
     if mode == "all":
         return legs

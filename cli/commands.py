@@ -11,7 +11,7 @@ import numpy as np
 from auvmission import formats, outputs, report
 from auvmission.area import read_area
 from auvmission.certainty import MAX_MONTE_CARLO_SAMPLES, table_text
-from auvmission.config import RANGES, MissionConfig, load_config
+from auvmission.config import RANGES, SONAR_LEGS, MissionConfig, load_config
 from auvmission.formats import read_mission
 from auvmission.items import DO_CHANGE_SPEED, Mission, command_name, mission_origin
 from auvmission.link import MAX_BAUD, MAX_WAIT_S
@@ -312,9 +312,10 @@ def convert(
 @click.option(
     "--sonar-legs",
     "sonar_mode",
-    type=click.Choice(["parallel", "all"]),
+    type=click.Choice(list(SONAR_LEGS)),
     default=None,
-    help="Which legs carry sonar data (default: parallel to the transects).",
+    help="Which legs carry sonar data: parallel to the transects, all submerged legs, or those "
+    "the payload commands log (default: the mission file's).",
 )
 @click.option(
     "--samples",

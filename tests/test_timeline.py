@@ -1,0 +1,111 @@
+"""The timeline: payload logging commands read back as the legs that carry sonar."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from auvmission import formats
+from auvmission.area import read_area
+from auvmission.certainty import evaluate_mission
+from auvmission.config import MissionConfig, PayloadConfig, load_config
+from auvmission.errors import InputError
+from auvmission.items import DO_SET_RELAY, DO_SET_SERVO, FRAME_MISSION, Mission, MissionItem
+from auvmission.projection import Projection
+from auvmission.timeline import build_timeline, logging_legs, sonar_legs
+
+SAMPLES = Path(__file__).resolve().parent.parent / "samples"
+REFERENCE_PLAN = SAMPLES / "reference-plan" / "mission.waypoints"
+
+
+def switch(payload: PayloadConfig, on: bool) -> MissionItem:
+    if payload.sonar_control == "relay":
+        return MissionItem(DO_SET_RELAY, FRAME_MISSION, params=(float(payload.relay), float(on), 0.0, 0.0))
+    pwm = payload.pwm_on if on else payload.pwm_off
+    channel = float(payload.servo_channel)
+    return MissionItem(DO_SET_SERVO, FRAME_MISSION, params=(channel, float(pwm), 0.0, 0.0))
+
+
+def with_logging(mission: Mission, leg_ends: list[int], payload: PayloadConfig) -> Mission:
+    """Insert an "on" command after the item a sonar leg starts from and an "off" after the item
+    it ends at (``leg_ends`` are the seqs of the items the legs fly to)."""
+    on_after = {s - 1 for s in leg_ends}
+    off_after = set(leg_ends)
+    items: list[MissionItem] = []
+    for seq, item in enumerate(mission.items, start=1):
+        items.append(item)
+        if seq in off_after:
+            items.append(switch(payload, False))
+        if seq in on_after:
+            items.append(switch(payload, True))
+    return Mission(mission.home, tuple(items))
+
+
+@pytest.fixture(scope="module")
+def reference():
+    mission = formats.read_mission(REFERENCE_PLAN)
+    config = load_config(SAMPLES / "reference" / "mission.toml")
+    area = read_area(SAMPLES / "reference" / "area.geojson")
+    projection = Projection.for_area(area)
+    timeline = build_timeline(mission, projection, config.vehicle)
+    parallel = sonar_legs(timeline, "parallel")
+    leg_ends = sorted({int(s) for s in timeline.seq[parallel]})
+    return mission, config, area, projection, leg_ends
+
+
+@pytest.mark.parametrize("control", ["relay", "servo"])
+def test_logged_legs_are_the_legs_between_on_and_off(reference, control: str) -> None:
+    mission, config, _, projection, leg_ends = reference
+    payload = PayloadConfig(sonar_control=control, relay=2, servo_channel=10)
+    blind = leg_ends[3]
+    logged = with_logging(mission, [s for s in leg_ends if s != blind], payload)
+    timeline = build_timeline(logged, projection, config.vehicle)
+    flown_to = np.array([int(s) for s in timeline.seq])
+    # the seqs moved by the inserted commands: map each segment back to the original item
+    original = np.array(_original_seqs(mission, logged))[flown_to - 1]
+    expected = np.isin(original, [s for s in leg_ends if s != blind]) & timeline.moving
+    assert np.array_equal(sonar_legs(timeline, "logged", payload=payload), expected)
+    assert not logging_legs(timeline, payload)[original == blind].any()
+    # another relay or channel is not the sonar's
+    other = PayloadConfig(sonar_control=control, relay=3, servo_channel=11)
+    assert not logging_legs(timeline, other).any()
+
+
+def _original_seqs(original: Mission, logged: Mission) -> list[int]:
+    """For each item of ``logged`` (seq 1...), the seq of the original item it is or follows."""
+    out, k = [], 0
+    originals = list(original.items)
+    for item in logged.items:
+        if k < len(originals) and item is originals[k]:
+            k += 1
+        out.append(k)
+    return out
+
+
+def test_a_transect_logged_off_is_blind_in_the_map(reference) -> None:
+    mission, config, area, _, leg_ends = reference
+    payload = PayloadConfig(sonar_control="relay")
+    config = config.replace("payload", sonar_control="relay").replace(
+        "optimizer", sonar_legs="logged", cell_m=(25.0, 1.0)
+    )
+    everything = with_logging(mission, leg_ends, payload)
+    all_logged, _, _ = evaluate_mission(everything, area, config)
+    parallel, _, _ = evaluate_mission(mission, area, config.replace("optimizer", sonar_legs="parallel"))
+    assert all_logged.mean == pytest.approx(parallel.mean, abs=1e-12)
+    assert np.allclose(all_logged.probability, parallel.probability, atol=1e-12)
+    blind = leg_ends[len(leg_ends) // 2]
+    one_off = with_logging(mission, [s for s in leg_ends if s != blind], payload)
+    missing, _, _ = evaluate_mission(one_off, area, config)
+    assert np.all(missing.probability <= parallel.probability + 1e-12)
+    assert missing.min_ratio > parallel.min_ratio + 0.02  # a whole transect's swath drops below C
+
+
+def test_logged_needs_a_payload_control() -> None:
+    with pytest.raises(InputError, match="sonar_control"):
+        MissionConfig().replace("optimizer", sonar_legs="logged")
+    mission = formats.read_mission(REFERENCE_PLAN)
+    timeline = build_timeline(mission, Projection.from_crs("EPSG:32629"), MissionConfig().vehicle)
+    with pytest.raises(InputError, match="sonar_control"):
+        sonar_legs(timeline, "logged")
