@@ -82,12 +82,12 @@ def _improve(jobs: Sequence[float], groups: list[list[int]]) -> list[list[int]]:
                         best_gain, best_move = gain, (other, a, b)
         if best_move is None:
             return groups
-        other, a, b = best_move
-        groups[worst].remove(a)
-        groups[other].append(a)
-        if b is not None:
-            groups[other].remove(b)
-            groups[worst].append(b)
+        target, moved, swapped = best_move
+        groups[worst].remove(moved)
+        groups[target].append(moved)
+        if swapped is not None:
+            groups[target].remove(swapped)
+            groups[worst].append(swapped)
 
 
 def _branch_and_bound(
