@@ -35,17 +35,12 @@ import numpy as np
 from auvmission.bathymetry import Bathymetry, clearance_problems
 from auvmission.config import MissionConfig
 from auvmission.items import (
+    AMSL_FRAMES,
     CONDITION_DELAY,
     DO_CHANGE_SPEED,
     DO_JUMP,
     DO_SET_RELAY,
     DO_SET_SERVO,
-    FRAME_GLOBAL,
-    FRAME_GLOBAL_INT,
-    FRAME_GLOBAL_RELATIVE_ALT,
-    FRAME_GLOBAL_RELATIVE_ALT_INT,
-    FRAME_GLOBAL_TERRAIN_ALT,
-    FRAME_GLOBAL_TERRAIN_ALT_INT,
     NAV_DELAY,
     NAV_LAND,
     NAV_LOITER_TIME,
@@ -54,9 +49,12 @@ from auvmission.items import (
     NAV_RETURN_TO_LAUNCH,
     NAV_SPLINE_WAYPOINT,
     NAV_WAYPOINT,
+    RELATIVE_FRAMES,
+    TERRAIN_FRAMES,
     Mission,
     MissionItem,
     command_name,
+    home_is_usable,
 )
 from auvmission.navigation import NavigationModel
 from auvmission.timeline import Timeline, sonar_legs
@@ -167,9 +165,6 @@ READ_PARAMS: dict[int, tuple[int, ...]] = {
     DO_SET_SERVO: (1, 2),
     DO_REPEAT_SERVO: (1, 2, 3, 4),
 }
-RELATIVE_FRAMES = frozenset({FRAME_GLOBAL_RELATIVE_ALT, FRAME_GLOBAL_RELATIVE_ALT_INT})
-TERRAIN_FRAMES = frozenset({FRAME_GLOBAL_TERRAIN_ALT, FRAME_GLOBAL_TERRAIN_ALT_INT})
-ABSOLUTE_FRAMES = frozenset({FRAME_GLOBAL, FRAME_GLOBAL_INT})
 
 
 @dataclass(frozen=True, slots=True)
@@ -263,7 +258,7 @@ def _depth_m(item: MissionItem, home_alt_m: float | None) -> float | None:
     """The item's depth below the surface (positive down) when its frame tells it."""
     if item.frame in RELATIVE_FRAMES:
         return -item.alt_m
-    if item.frame in ABSOLUTE_FRAMES and home_alt_m is not None:
+    if item.frame in AMSL_FRAMES and home_alt_m is not None:
         return home_alt_m - item.alt_m
     return None
 
@@ -302,7 +297,7 @@ def check_items(
             )
         )
     home = mission.home
-    home_alt = home.alt_m if (home.lat_deg, home.lon_deg) != (0.0, 0.0) else None
+    home_alt = home.alt_m if home_is_usable(mission) else None
     for seq, item in enumerate(items):
         if seq == 0:
             continue

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -129,6 +130,18 @@ def mission_with(item: MissionItem) -> Mission:
             id="negative-hold",
         ),
         pytest.param(wp(0.001, 150.0), "too-deep", "error", id="past-depth-rating"),
+        pytest.param(
+            MissionItem(NAV_LOITER_TIME, FRAME_GLOBAL_RELATIVE_ALT, LAT, LON, 0.0, (math.nan, 0, 0, 0)),
+            "nan-param",
+            "error",
+            id="nan-hold-time",
+        ),
+        pytest.param(
+            MissionItem(NAV_WAYPOINT, FRAME_GLOBAL_RELATIVE_ALT, LAT, LON, -5.0, (0, 0, 0, math.nan)),
+            None,
+            None,
+            id="nan-yaw-unread",
+        ),
     ],
 )
 def test_each_rule_finds_its_item(item: MissionItem, code: str | None, severity: str | None) -> None:
