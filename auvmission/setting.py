@@ -10,7 +10,7 @@ by :meth:`EvaluationSetting.from_config`.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from auvmission.config import OBSERVATION_MODES, SONAR_LEGS, MissionConfig, PayloadConfig
 from auvmission.navigation import NavigationModel, navigation_model
@@ -33,7 +33,7 @@ class EvaluationSetting:
     cell_m: tuple[float, float]
     sonar_legs: str
     max_sigma_m: float
-    payload: PayloadConfig = PayloadConfig()
+    payload: PayloadConfig = field(default_factory=PayloadConfig)
 
     def __post_init__(self) -> None:
         if self.observations not in OBSERVATION_MODES:
