@@ -630,6 +630,11 @@ def certainty_map(
 BOUND_TOLERANCE = 1e-2
 #: The error bound of a cell estimated by Monte Carlo, in standard errors.
 MC_BOUND_SIGMAS = 4.0
+#: Work budget of that estimate, in looks x samples (a few seconds on this project's 2-core machine):
+#: past it, fewer samples (down to :data:`MIN_FALLBACK_SAMPLES`), then only the loosest cells;
+#: the cells left keep their stated bound.
+MC_FALLBACK_LOOK_SAMPLES = 5e7
+MIN_FALLBACK_SAMPLES = 200
 
 
 def _tighten_by_monte_carlo(
@@ -648,6 +653,16 @@ def _tighten_by_monte_carlo(
     loose = np.flatnonzero(bound > BOUND_TOLERANCE)
     if not len(loose):
         return prob, bound, 0
+    # the loosest cells first, within the work budget (fewer samples first, then fewer cells)
+    loose = loose[np.argsort(-bound[loose], kind="stable")]
+    per_cell = np.bincount(looks.cell, minlength=len(prob))[loose]
+    total = int(per_cell.sum())
+    if total * samples > MC_FALLBACK_LOOK_SAMPLES:
+        samples = max(MIN_FALLBACK_SAMPLES, int(MC_FALLBACK_LOOK_SAMPLES // max(total, 1)))
+    fits = np.cumsum(per_cell) * samples <= MC_FALLBACK_LOOK_SAMPLES
+    fits[0] = True
+    left = int((~fits).sum())
+    loose = np.sort(loose[fits])
     index = np.full(len(prob), -1, np.int64)
     index[loose] = np.arange(len(loose))
     sel = index[looks.cell] >= 0
@@ -670,11 +685,17 @@ def _tighten_by_monte_carlo(
     prob, bound = prob.copy(), bound.copy()
     prob[cells] = np.clip(estimate, prob[cells], prob[cells] + bound[cells])
     bound[cells] = MC_BOUND_SIGMAS * stderr
+    rest = (
+        f"; {left} more cells keep their bound (up to {float(bound.max()):.3g}: the estimate's work "
+        "budget was spent)"
+        if left
+        else ""
+    )
     warnings.warn(
         f"the correlated map's bound reaches {worst:.3g} on {len(cells)} cells (three or more looks "
         "in one dive under random walk, LBL, non-parallel legs or a coarse quadrature); those cells "
         f"are estimated by Monte Carlo ({samples} samples), each within {MC_BOUND_SIGMAS:g} standard "
-        f"errors (at most {float(bound[cells].max()):.3g})",
+        f"errors (at most {float(bound[cells].max()):.3g}){rest}",
         AuvMissionWarning,
         stacklevel=3,
     )

@@ -32,7 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from auvmission.bathymetry import Bathymetry, clearance_problems
+from auvmission.bathymetry import Bathymetry, clearance_problems, read_bathymetry
 from auvmission.config import MissionConfig
 from auvmission.items import (
     AMSL_FRAMES,
@@ -56,10 +56,18 @@ from auvmission.items import (
     command_name,
     home_is_usable,
 )
-from auvmission.navigation import NavigationModel
-from auvmission.timeline import Timeline, sonar_legs
+from auvmission.navigation import NavigationModel, navigation_model
+from auvmission.timeline import FlownMission, Timeline, fly_mission, sonar_legs
 
-__all__ = ["SEVERITIES", "VEHICLES", "Finding", "check_items", "check_mission", "check_timeline"]
+__all__ = [
+    "SEVERITIES",
+    "VEHICLES",
+    "Finding",
+    "check_items",
+    "check_mission",
+    "check_timeline",
+    "has_errors",
+]
 
 VEHICLES = ("ardusub", "generic")
 SEVERITIES = ("error", "warning")
@@ -376,19 +384,19 @@ def check_timeline(
     config: MissionConfig,
     model: NavigationModel,
     *,
-    sonar_mode: str = "parallel",
+    budgets: bool = True,
     bathymetry: Bathymetry | None = None,
     crs: str = "",
 ) -> list[Finding]:
-    """The findings of the flown mission: sigma on sonar legs, budgets, seabed clearance."""
+    """The findings of the flown mission: sigma on sonar legs, budgets (unless ``budgets`` is
+    False), seabed clearance (with ``bathymetry`` in ``crs``)."""
     findings: list[Finding] = []
-    sonar = sonar_legs(timeline, sonar_mode, payload=config.payload)
+    sonar = sonar_legs(timeline, config.optimizer.sonar_legs, payload=config.payload)
     if sonar.any():
         tau1 = timeline.t1_s - timeline.fix_time_s[timeline.dive]
         sigma = model.sigma(tau1)
         over = np.flatnonzero(sonar & (sigma > config.navigation.max_sigma_m + 1e-9))
-        seqs = sorted({int(s) for s in timeline.seq[over]})
-        for seq in seqs:
+        for seq in sorted({int(s) for s in timeline.seq[over]}):
             worst = float(sigma[over][timeline.seq[over] == seq].max())
             findings.append(
                 Finding(
@@ -400,7 +408,7 @@ def check_timeline(
                 )
             )
     vehicle = config.vehicle
-    if timeline.duration_s > vehicle.endurance_s:
+    if budgets and timeline.duration_s > vehicle.endurance_s:
         findings.append(
             Finding(
                 "error",
@@ -410,7 +418,7 @@ def check_timeline(
             )
         )
     energy = timeline.energy_wh(vehicle)
-    if energy > vehicle.battery_wh:
+    if budgets and energy > vehicle.battery_wh:
         findings.append(
             Finding(
                 "error",
@@ -428,7 +436,8 @@ def check_timeline(
                 Finding(
                     "error",
                     "seabed",
-                    f"the path comes within {clearance:.2f} m of the seabed ({bathymetry.source})",
+                    f"the path comes within {clearance:.2f} m of the seabed ({bathymetry.source}); "
+                    "at least 1 m is needed",
                 )
             )
     return findings
@@ -438,26 +447,37 @@ def check_mission(
     mission: Mission,
     config: MissionConfig,
     *,
-    vehicle: str = "ardusub",
-    timeline: Timeline | None = None,
-    model: NavigationModel | None = None,
-    max_items: int = 700,
-    max_depth_m: float = 100.0,
-    bathymetry: Bathymetry | None = None,
-    crs: str = "",
+    vehicle: str | None = None,
+    budgets: bool = True,
+    flown: FlownMission | None = None,
 ) -> list[Finding]:
-    """Every finding of a mission: :func:`check_items`, then :func:`check_timeline` when the
-    executed timeline and the navigation model are given."""
-    findings = check_items(mission, vehicle=vehicle, max_items=max_items, max_depth_m=max_depth_m)
-    if timeline is not None and model is not None:
+    """Every finding of a mission: :func:`check_items` against the vehicle (default: the mission
+    file's ``[vehicle] profile``, its ``max_mission_items`` and ``max_depth_m``), then
+    :func:`check_timeline` on the mission as flown (:func:`auvmission.timeline.fly_mission`,
+    with the mission file's bathymetry for the seabed).
+
+    ``budgets=False`` leaves the time and energy budgets and the item limit out (``plan`` states
+    them as the plan's feasibility instead)."""
+    v = config.vehicle
+    findings = check_items(
+        mission,
+        vehicle=vehicle or v.profile,
+        max_items=v.max_mission_items if budgets else 0,
+        max_depth_m=v.max_depth_m,
+    )
+    flown = flown or fly_mission(mission, config)
+    if flown.timeline is not None:
+        bathymetry = None
+        if config.survey.bathymetry:
+            bathymetry = read_bathymetry(config.survey.bathymetry, crs=config.survey.bathymetry_crs)
         findings.extend(
             check_timeline(
-                timeline,
+                flown.timeline,
                 config,
-                model,
-                sonar_mode=config.optimizer.sonar_legs,
+                navigation_model(config.navigation),
+                budgets=budgets,
                 bathymetry=bathymetry,
-                crs=crs,
+                crs=flown.projection.crs,
             )
         )
     return findings

@@ -74,6 +74,7 @@ RANGES: dict[str, dict[str, Range]] = {
         "run_out_m": Range(0.0, 10_000.0),
         "depth_m": _open(0.0, 11_000.0),
         "altitude_m": Range(0.0, 1_000.0),
+        "fence_margin_m": Range(0.0, 10_000.0),
     },
     "vehicle": {
         "speed_mps": Range(0.05, 20.0),
@@ -84,6 +85,8 @@ RANGES: dict[str, dict[str, Range]] = {
         "propulsion_power_w": Range(0.0, 1e6),
         "battery_wh": _open(0.0, 1e9),
         "acceptance_radius_m": _open(0.0, 1_000.0),
+        "max_mission_items": Range(0, 65_535),
+        "max_depth_m": _open(0.0, 11_000.0),
     },
     "navigation": {
         "fix_sigma_m": Range(0.0, 1_000.0),
@@ -159,6 +162,7 @@ class SurveyConfig:
     bathymetry: str = ""
     bathymetry_crs: str = ""
     altitude_m: float = 0.0
+    fence_margin_m: float = 50.0
 
     def __post_init__(self) -> None:
         if isinstance(self.angle_deg, str):
@@ -190,6 +194,8 @@ class VehicleConfig:
     propulsion_power_w: float = 80.0
     battery_wh: float = 600.0
     acceptance_radius_m: float = 2.0
+    max_mission_items: int = 700
+    max_depth_m: float = 100.0
 
     def __post_init__(self) -> None:
         _check_ranges("vehicle", self)

@@ -15,17 +15,26 @@ from auvmission.plan import Plan
 from auvmission.timeline import Timeline
 
 
-def feasibility(timeline: Timeline, config: MissionConfig) -> dict[str, Any]:
-    """The mission's time and energy against the vehicle's budgets."""
+def feasibility(timeline: Timeline, config: MissionConfig, *, items: int | None = None) -> dict[str, Any]:
+    """The mission's time and energy against the vehicle's budgets, and (given ``items``, home
+    included) its item count against ``max_mission_items`` (0: no limit)."""
     vehicle = config.vehicle
     energy = timeline.energy_wh(vehicle)
-    return {
+    time_ok = timeline.duration_s <= vehicle.endurance_s
+    energy_ok = energy <= vehicle.battery_wh
+    out: dict[str, Any] = {
         "endurance_s": vehicle.endurance_s,
         "battery_wh": vehicle.battery_wh,
-        "time_ok": timeline.duration_s <= vehicle.endurance_s,
-        "energy_ok": energy <= vehicle.battery_wh,
-        "feasible": timeline.duration_s <= vehicle.endurance_s and energy <= vehicle.battery_wh,
+        "time_ok": time_ok,
+        "energy_ok": energy_ok,
     }
+    items_ok = True
+    if items is not None:
+        items_ok = not vehicle.max_mission_items or items <= vehicle.max_mission_items
+        out["max_mission_items"] = vehicle.max_mission_items
+        out["items_ok"] = items_ok
+    out["feasible"] = time_ok and energy_ok and items_ok
+    return out
 
 
 def surfacing_rows(plan: Plan, timeline: Timeline) -> list[dict[str, Any]]:
@@ -47,7 +56,7 @@ def mission_summary(mission: Mission, timeline: Timeline, config: MissionConfig)
         "fixes": len(timeline.fix_time_s) - 1,
         "max_time_between_fixes_s": round(timeline.max_time_between_fixes_s(), 3),
         "unsupported_items": [{"seq": s, "why": w} for s, w in timeline.unsupported],
-        "feasibility": feasibility(timeline, config),
+        "feasibility": feasibility(timeline, config, items=len(mission)),
     }
 
 

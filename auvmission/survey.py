@@ -6,6 +6,7 @@ the files all together or not at all).
 
 from __future__ import annotations
 
+import dataclasses
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -15,8 +16,11 @@ from typing import Any
 from auvmission import formats, report
 from auvmission.area import Area
 from auvmission.certainty import CertaintyMap, Progress, certainty_map, prepare
+from auvmission.check import Finding, check_mission
 from auvmission.config import MissionConfig
+from auvmission.fence import geofence_items, rally_items
 from auvmission.items import Mission
+from auvmission.kml import mission_kml
 from auvmission.navigation import navigation_model
 from auvmission.optimize import optimise
 from auvmission.outputs import write_files
@@ -24,7 +28,7 @@ from auvmission.pictures import certainty_png, sigma_png
 from auvmission.plan import Plan, initial_plan
 from auvmission.projection import Projection
 from auvmission.surfacing import greedy_surfacing_result, greedy_surfacings, redistribute_surfacings
-from auvmission.timeline import Timeline, sigma_profile
+from auvmission.timeline import FlownMission, Timeline, sigma_profile, sonar_legs
 from auvmission.workspace import check_map_cells
 
 
@@ -41,6 +45,7 @@ class Survey:
     report: dict[str, Any]
     met: bool
     shortfall: str
+    findings: tuple[Finding, ...] = ()
 
 
 def _baseline(plan: Plan, config: MissionConfig, name: str, description: str) -> dict[str, Any]:
@@ -100,12 +105,18 @@ def plan_survey(
         }
     the_plan.check_clearance()
     mission = the_plan.mission()
+    fence = geofence_items(the_plan.area_xy, the_plan.projection, config.survey.fence_margin_m)
+    mission = dataclasses.replace(mission, fence=fence, rally=rally_items(mission.home))
     timeline = the_plan.timeline()
     initial = certainty_map(
         prepare(first.timeline(), first.area_xy, config, angle_deg=first.pattern.angle_deg), config
     )
+    # the vehicle's rules (auvmission check); budgets and the item limit are the plan's feasibility
+    findings = tuple(
+        check_mission(mission, config, budgets=False, flown=FlownMission(the_plan.projection, None, timeline))
+    )
     req = config.requirements
-    feasible = report.feasibility(timeline, config)["feasible"]
+    feasible = report.feasibility(timeline, config, items=len(mission))["feasible"]
     met = final.min_ratio <= req.max_min_ratio and feasible
     shortfall = _shortfall(final, config, feasible)
     summary = report.plan_report(
@@ -123,8 +134,14 @@ def plan_survey(
         initial=initial.to_dict(),
         certainty=final.to_dict(),
         baselines=baselines(first),
+        check={
+            "vehicle": config.vehicle.profile,
+            "errors": sum(f.severity == "error" for f in findings),
+            "warnings": sum(f.severity == "warning" for f in findings),
+            "findings": [f.as_dict() for f in findings],
+        },
     )
-    return Survey(first, the_plan, mission, timeline, initial, final, summary, met, shortfall)
+    return Survey(first, the_plan, mission, timeline, initial, final, summary, met, shortfall, findings)
 
 
 def _shortfall(cmap: CertaintyMap, config: MissionConfig, feasible: bool) -> str:
@@ -137,7 +154,9 @@ def _shortfall(cmap: CertaintyMap, config: MissionConfig, feasible: bool) -> str
             f"(allowed {req.max_min_ratio:.3%}; mean {cmap.mean:.3%})"
         )
     if not feasible:
-        parts.append("the mission exceeds the vehicle's time or energy budget")
+        parts.append(
+            "the mission exceeds the vehicle's time or energy budget or its item limit (max_mission_items)"
+        )
     return "; ".join(parts)
 
 
@@ -146,6 +165,7 @@ SURVEY_FILES = (
     "mission.waypoints",
     "mission.plan",
     "mission.geojson",
+    "mission.kml",
     "report.json",
     "certainty.png",
     "sigma.png",
@@ -153,13 +173,20 @@ SURVEY_FILES = (
 
 
 def survey_files(survey: Survey) -> dict[str, str | bytes]:
-    """The contents of the mission files, report.json, certainty.png and sigma.png."""
+    """The contents of the mission files (the geofence and rally point are in the ``.plan`` and
+    ``.geojson``; a ``.waypoints`` file holds one mission type), the KML, report.json,
+    certainty.png and sigma.png."""
     config = survey.plan.config
     t, sigma = sigma_profile(survey.timeline, navigation_model(config.navigation))
+    mission_only = dataclasses.replace(survey.mission, fence=(), rally=())  # WPL: one type a file
+    sonar = sonar_legs(survey.timeline, config.optimizer.sonar_legs, payload=config.payload)
     files: dict[str, str | bytes] = {
-        "mission.waypoints": formats.waypoints_text(survey.mission),
+        "mission.waypoints": formats.waypoints_text(mission_only),
         "mission.plan": formats.plan_text(survey.mission, cruise_speed_mps=config.vehicle.speed_mps),
         "mission.geojson": report.dumps(report.plan_geojson(survey.plan, survey.mission, survey.timeline)),
+        "mission.kml": mission_kml(
+            survey.mission, survey.timeline, survey.plan.projection, sonar=sonar, area=survey.plan.area
+        ),
         "report.json": report.dumps(survey.report),
         "certainty.png": certainty_png(survey.certainty),
         "sigma.png": sigma_png(

@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from auvmission.config import PayloadConfig, SurveyConfig, VehicleConfig
+from auvmission.config import MissionConfig, PayloadConfig, SurveyConfig, VehicleConfig
 from auvmission.errors import InputError
 from auvmission.items import (
     AMSL_FRAMES,
@@ -49,10 +49,11 @@ from auvmission.items import (
     Mission,
     command_name,
     home_is_usable,
+    mission_origin,
     positional_items,
 )
 from auvmission.navigation import NavigationModel
-from auvmission.projection import Projection
+from auvmission.projection import Projection, utm_epsg
 
 #: A vehicle shallower than this (m) is at the surface and can get a GPS fix.
 SURFACE_DEPTH_M = 0.3
@@ -178,6 +179,29 @@ def seabed_for(survey: SurveyConfig, crs: str) -> Seabed | None:
 
     bathy = read_bathymetry(survey.bathymetry, crs=survey.bathymetry_crs)
     return lambda xy: bathy.depth_at(xy, crs)
+
+
+@dataclass(frozen=True)
+class FlownMission:
+    """Any mission file as flown: the plane it is flown in (the mission file's ``[survey] crs``,
+    else the UTM zone where the mission starts), the seabed, and the timeline (None when the
+    mission has no positional item: nothing is flown)."""
+
+    projection: Projection
+    seabed: Seabed | None
+    timeline: Timeline | None
+
+
+def fly_mission(mission: Mission, config: MissionConfig) -> FlownMission:
+    """Fly any mission (see :class:`FlownMission`); what ``info`` and ``check`` read."""
+    lon, lat = mission_origin(mission)
+    projection = Projection.from_crs(config.survey.crs or f"EPSG:{utm_epsg(lon, lat)}")
+    seabed = seabed_for(config.survey, projection.crs)
+    if not positional_items(mission):
+        return FlownMission(projection, seabed, None)
+    return FlownMission(
+        projection, seabed, build_timeline(mission, projection, config.vehicle, seabed=seabed)
+    )
 
 
 def start_index(mission: Mission) -> int:

@@ -11,14 +11,14 @@ import numpy as np
 from auvmission import formats, outputs, report
 from auvmission.area import read_area
 from auvmission.certainty import MAX_MONTE_CARLO_SAMPLES, table_text
+from auvmission.check import VEHICLES, Finding, check_mission
 from auvmission.config import RANGES, SONAR_LEGS, MissionConfig, load_config
 from auvmission.formats import read_mission
-from auvmission.items import DO_CHANGE_SPEED, Mission, command_name, mission_origin
+from auvmission.items import DO_CHANGE_SPEED, Mission, command_name
 from auvmission.link import MAX_BAUD, MAX_WAIT_S
-from auvmission.projection import Projection, utm_epsg
 from auvmission.replay import MAX_RUNS
 from auvmission.survey import SURVEY_FILES, plan_survey, write_survey
-from auvmission.timeline import build_timeline, item_depths_m, seabed_for
+from auvmission.timeline import fly_mission, item_depths_m
 from cli.main import (
     DomainError,
     config_option,
@@ -113,6 +113,15 @@ def plan(
     with progress_bar("Optimising spacings") as bar:
         survey = plan_survey(area, config, optimize=not no_optimize, progress=bar)
     summary = survey.report
+    errors = [f for f in survey.findings if f.severity == "error"]
+    if errors:
+        first = errors[0]
+        where = f"item {first.seq}: " if first.seq is not None else ""
+        more = f" (and {len(errors) - 1} more: auvmission check)" if len(errors) > 1 else ""
+        raise DomainError(
+            f"the planned mission breaks a rule of the {config.vehicle.profile} vehicle: "
+            f"{where}{first.message}{more}; nothing written"
+        )
     if strict and not survey.met:
         raise DomainError(f"the plan falls short of its requirement: {survey.shortfall}; nothing written")
     write_survey(survey, out_dir, done=lambda: output_pending(out_dir, written=True))
@@ -209,9 +218,8 @@ def info(mission_path: Path, config_path: Path | None, as_json: bool) -> None:
 def mission_info(mission: Mission, config: MissionConfig) -> dict:
     """The summary of ``info``: items, commands, depths, length, time, energy, fence, rally."""
     home = mission.home
-    lon, lat = mission_origin(mission)
-    projection = Projection.from_crs(config.survey.crs or f"EPSG:{utm_epsg(lon, lat)}")
-    seabed = seabed_for(config.survey, projection.crs)
+    flown = fly_mission(mission, config)
+    projection, seabed, timeline = flown.projection, flown.seabed, flown.timeline
     commands: dict[str, int] = {}
     for item in mission.items:
         name = command_name(item.command)
@@ -223,7 +231,7 @@ def mission_info(mission: Mission, config: MissionConfig) -> dict:
         "rally_points": len(mission.rally),
     }
     located = [seq for seq, it in enumerate(mission.all_items) if seq > 0 and it.has_position]
-    if not located:  # an empty (header-only, home-only, fence or rally) mission: nothing is flown
+    if not located or timeline is None:  # an empty (header-only, home-only, fence or rally) mission
         return {
             **base,
             "items": len(mission) if mission.home_set or mission.items else 0,
@@ -235,7 +243,6 @@ def mission_info(mission: Mission, config: MissionConfig) -> dict:
             "max_time_between_fixes_s": 0.0,
             "unsupported_items": [],
         }
-    timeline = build_timeline(mission, projection, config.vehicle, seabed=seabed)
     items = mission.all_items
     xs, ys = projection.to_xy([items[k].lon_deg for k in located], [items[k].lat_deg for k in located])
     xy = np.zeros((len(items), 2))
@@ -680,3 +687,63 @@ def clear(
         emit_json({"connect": url, "cleared": True})
     else:
         click.echo("the vehicle's mission is cleared")
+
+
+@main.command()
+@click.argument("mission_path", metavar="MISSION", type=click.Path(dir_okay=False, path_type=Path))
+@config_option
+@click.option(
+    "--vehicle",
+    type=click.Choice(list(VEHICLES)),
+    default=None,
+    help="Whose rules: ardusub (ArduSub's AUTO mode) or generic (default: the mission file's profile).",
+)
+@json_option
+@handle_errors
+def check(mission_path: Path, config_path: Path | None, vehicle: str | None, as_json: bool) -> None:
+    """Lint any MISSION against the vehicle: what it refuses, ignores or cannot fly. Exit 1 when
+    there is an error (the vehicle will not fly the mission as written), 0 with warnings only."""
+    config = load_config(config_path)
+    mission = read_mission(mission_path)
+    findings = check_mission(mission, config, vehicle=vehicle)
+    errors = sum(f.severity == "error" for f in findings)
+    warnings_ = len(findings) - errors
+    who = vehicle or config.vehicle.profile
+    if as_json:
+        emit_json(
+            {
+                "file": str(mission_path),
+                "vehicle": who,
+                "errors": errors,
+                "warnings": warnings_,
+                "findings": [f.as_dict() for f in findings],
+            }
+        )
+    else:
+        for line in findings_text(findings):
+            click.echo(line)
+        click.echo(f"{mission_path}: {errors} error(s), {warnings_} warning(s) for the {who} vehicle")
+    if errors:
+        raise DomainError(f"the {who} vehicle will not fly {mission_path} as written: {errors} error(s)")
+
+
+def findings_text(findings: list[Finding]) -> list[str]:
+    """One line per kind of finding: its severity, the items it concerns and what happens."""
+    groups: dict[tuple[str, str, str], list[int | None]] = {}
+    for f in findings:
+        groups.setdefault((f.severity, f.code, f.message), []).append(f.seq)
+    lines = []
+    for (severity, _code, message), seqs in groups.items():
+        items = [s for s in seqs if s is not None]
+        if not items:
+            where = "mission"
+        elif len(items) <= 6:
+            where = (
+                "item " + ", ".join(map(str, items))
+                if len(items) == 1
+                else "items " + ", ".join(map(str, items))
+            )
+        else:
+            where = f"items {', '.join(map(str, items[:5]))} and {len(items) - 5} more"
+        lines.append(f"{severity:<7}  {where}: {message}")
+    return lines

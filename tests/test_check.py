@@ -8,7 +8,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from auvmission.bathymetry import read_bathymetry
 from auvmission.check import Finding, check_items, check_mission, check_timeline, has_errors
 from auvmission.config import MissionConfig, config_from_dict
 from auvmission.items import (
@@ -203,8 +202,7 @@ def test_sigma_and_budgets_from_the_flown_mission() -> None:
 
 def test_seabed_clearance_with_bathymetry() -> None:
     """The sample slope is 30.6 m deep at the first point: 30 m there clears it by 0.6 m."""
-    bathy = read_bathymetry(SAMPLES / "leixoes-slope.asc")
-    config = MissionConfig()
+    config = MissionConfig().replace("survey", bathymetry=str(SAMPLES / "leixoes-slope.asc"))
     projection = Projection.from_crs("EPSG:32629")
     lon, lat = projection.to_lonlat(np.array([519650.0, 519650.0]), np.array([4561040.0, 4561140.0]))
     home = MissionItem(NAV_WAYPOINT, FRAME_GLOBAL, float(lat[0]), float(lon[0]), 0.0)
@@ -214,16 +212,17 @@ def test_seabed_clearance_with_bathymetry() -> None:
             MissionItem(NAV_WAYPOINT, FRAME_GLOBAL_RELATIVE_ALT, float(la), float(lo), -depth_m)
             for la, lo in zip(lat, lon, strict=True)
         )
-        mission = Mission(home, legs)
-        timeline = build_timeline(mission, projection, config.vehicle)
-        return check_mission(
-            mission,
-            config,
-            timeline=timeline,
-            model=navigation_model(config.navigation),
-            bathymetry=bathy,
-            crs="EPSG:32629",
-        )
+        return check_mission(Mission(home, legs), config)
 
     assert "seabed" in codes(at(30.0))
     assert "seabed" not in codes(at(20.0))
+
+
+def test_the_mission_files_limits_and_profile_are_used() -> None:
+    config = config_from_dict({"vehicle": {"max_mission_items": 4, "max_depth_m": 5.0, "profile": "generic"}})
+    spline = MissionItem(NAV_SPLINE_WAYPOINT, FRAME_GLOBAL_RELATIVE_ALT, LAT, LON, -10.0)
+    findings = check_mission(mission_with(spline), config)
+    assert {"too-many-items", "too-deep"} <= codes(findings)
+    assert "ignored-command" not in codes(findings)  # generic vehicle
+    assert "ignored-command" in codes(check_mission(mission_with(spline), config, vehicle="ardusub"))
+    assert "too-many-items" not in codes(check_mission(mission_with(spline), config, budgets=False))

@@ -34,6 +34,7 @@ def test_plan_reference_no_optimize(reference_area: Path, reference_config: Path
     assert report["crs"] == "EPSG:32629"
     assert sorted(p.name for p in out.iterdir() if p.suffix != ".png") == [
         "mission.geojson",
+        "mission.kml",
         "mission.plan",
         "mission.waypoints",
         "report.json",

@@ -1,0 +1,218 @@
+"""What a field team gets from ``plan``: the geofence and rally point, the KML, and a mission that
+passes ``auvmission check``; the fence uploads as its own mission type and downloads back."""
+
+from __future__ import annotations
+
+import json
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+import pytest
+import shapely
+from click.testing import CliRunner
+from mavlink_peers import ArduLikeVehicle, free_port
+from shapely.geometry import Polygon
+
+from auvmission.area import read_area
+from auvmission.fence import MAX_FENCE_VERTICES, fence_polygon_xy
+from auvmission.formats import read_mission
+from auvmission.items import FENCE_POLYGON_VERTEX_INCLUSION, RALLY_POINT
+from auvmission.projection import Projection
+from cli.main import main
+
+SAMPLES = Path(__file__).resolve().parent.parent / "samples"
+REFERENCE = SAMPLES / "reference"
+KML = "{http://www.opengis.net/kml/2.2}"
+
+
+def run(*args: str):
+    return CliRunner().invoke(main, list(args), catch_exceptions=False)
+
+
+@pytest.fixture(scope="module")
+def reference_plan(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("plan") / "ref"
+    result = run(
+        "plan", str(REFERENCE / "area.geojson"), "--config", str(REFERENCE / "mission.toml"),
+        "-o", str(out), "--no-optimize", "--json",
+    )  # fmt: skip
+    assert result.exit_code == 0, result.output
+    return out
+
+
+def test_the_plan_holds_an_inclusion_fence_around_the_area_and_a_rally_point_at_home(
+    reference_plan: Path,
+) -> None:
+    doc = json.loads((reference_plan / "mission.plan").read_text())
+    fence = doc["geoFence"]
+    assert fence["version"] == 2 and fence["circles"] == []
+    (polygon,) = fence["polygons"]
+    assert polygon["inclusion"] is True and polygon["version"] == 1
+    assert 3 <= len(polygon["polygon"]) <= MAX_FENCE_VERTICES
+    # in the plane: it holds the area grown by 0.9 margin and stays within the area grown by 2
+    area = read_area(REFERENCE / "area.geojson")
+    projection = Projection.for_area(area)
+    lat, lon = np.array(polygon["polygon"]).T
+    x, y = projection.to_xy(lon, lat)
+    ring = Polygon(np.column_stack([x, y]))
+    area_xy = projection.project(area)
+    assert ring.is_valid and ring.contains(shapely.buffer(area_xy, 45.0))
+    assert shapely.buffer(area_xy, 100.0).contains(ring)
+    home = read_mission(reference_plan / "mission.waypoints").home
+    (rally,) = doc["rallyPoints"]["points"]  # the .waypoints keeps 10 decimals
+    assert rally == pytest.approx([home.lat_deg, home.lon_deg, 0.0], abs=1e-9)
+    mission = read_mission(reference_plan / "mission.plan")
+    assert {it.command for it in mission.fence} == {FENCE_POLYGON_VERTEX_INCLUSION}
+    assert [it.command for it in mission.rally] == [RALLY_POINT]
+    assert read_mission(reference_plan / "mission.waypoints").fence == ()  # one type a WPL file
+    assert len(read_mission(reference_plan / "mission.geojson").fence) == len(mission.fence)
+
+
+def test_a_zero_margin_writes_no_fence(tmp_path: Path) -> None:
+    config = tmp_path / "m.toml"
+    config.write_text(
+        (REFERENCE / "mission.toml").read_text().replace("[vehicle]", "fence_margin_m = 0.0\n\n[vehicle]")
+    )
+    out = tmp_path / "out"
+    assert (
+        run(
+            "plan", str(REFERENCE / "area.geojson"), "--config", str(config), "-o", str(out), "--no-optimize"
+        ).exit_code
+        == 0
+    )
+    assert json.loads((out / "mission.plan").read_text())["geoFence"]["polygons"] == []
+
+
+@pytest.mark.parametrize("margin", [5.0, 50.0, 400.0])
+@pytest.mark.parametrize("sample", ["bay-island.geojson", "punta-del-este.csv", "iroise-large.wkt"])
+def test_the_fence_holds_any_area_with_a_bounded_vertex_count(sample: str, margin: float) -> None:
+    area = read_area(SAMPLES / sample)
+    area_xy = Projection.for_area(area).project(area)
+    fence = fence_polygon_xy(area_xy, margin)
+    assert fence.is_valid and len(fence.exterior.coords) - 1 <= MAX_FENCE_VERTICES
+    assert fence.contains(shapely.buffer(area_xy, 0.9 * margin))
+
+
+def test_the_kml_holds_every_waypoint_of_the_written_mission(reference_plan: Path) -> None:
+    root = ET.fromstring((reference_plan / "mission.kml").read_text())
+    folders = {f.findtext(f"{KML}name"): f for f in root.iter(f"{KML}Folder")}
+    assert set(folders) == {"Area", "Track", "Surfacings", "Waypoints"}
+    mission = read_mission(reference_plan / "mission.waypoints")
+    positional = [it for seq, it in enumerate(mission.all_items) if seq == 0 or it.has_position]
+    marks = folders["Waypoints"].findall(f"{KML}Placemark")
+    assert len(marks) == len(positional)
+    for mark, item in zip(marks, positional, strict=True):
+        lon, lat = (float(v) for v in mark.findtext(f"{KML}Point/{KML}coordinates").split(",")[:2])
+        assert (lat, lon) == pytest.approx((item.lat_deg, item.lon_deg), abs=1e-9)
+    report = json.loads((reference_plan / "report.json").read_text())
+    assert len(folders["Surfacings"].findall(f"{KML}Placemark")) == report["fixes"]
+
+
+def test_check_passes_what_plan_writes(reference_plan: Path) -> None:
+    report = json.loads((reference_plan / "report.json").read_text())
+    assert report["check"]["errors"] == 0
+    for name in ("mission.waypoints", "mission.plan"):
+        result = run(
+            "check", str(reference_plan / name), "--config", str(REFERENCE / "mission.toml"), "--json"
+        )
+        assert result.exit_code == 0, result.output
+        assert json.loads(result.stdout)["errors"] == 0
+
+
+def test_check_names_the_item_and_exits_1_on_an_error(tmp_path: Path) -> None:
+    mission = tmp_path / "bad.waypoints"
+    mission.write_text(
+        "QGC WPL 110\n"
+        "0\t1\t0\t16\t0\t0\t0\t0\t41.2\t-8.76\t0\t1\n"
+        "1\t0\t3\t16\t0\t0\t0\t0\t41.201\t-8.76\t5\t1\n"  # above the surface, relative to home
+        "2\t0\t3\t82\t0\t0\t0\t0\t41.202\t-8.76\t-10\t1\n"  # a spline: ArduSub skips it
+    )
+    result = CliRunner().invoke(main, ["check", str(mission)])
+    assert result.exit_code == 1
+    assert "item 1: NAV_WAYPOINT at altitude 5 m above home" in result.stdout
+    assert "item 2: ArduSub skips NAV_SPLINE_WAYPOINT" in result.stdout
+    assert result.stderr.strip().startswith("Error: the ardusub vehicle will not fly")
+    generic = CliRunner().invoke(main, ["check", str(mission), "--vehicle", "generic", "--json"])
+    assert generic.exit_code == 0 and json.loads(generic.stdout)["errors"] == 0
+
+
+def test_plan_refuses_a_mission_the_vehicle_would_not_fly(tmp_path: Path) -> None:
+    """A depth past the vehicle's rating is one of plan's own errors: nothing is written."""
+    config = tmp_path / "m.toml"
+    config.write_text(
+        (REFERENCE / "mission.toml").read_text().replace("[vehicle]", "[vehicle]\nmax_depth_m = 15.0")
+    )
+    out = tmp_path / "out"
+    result = CliRunner().invoke(
+        main,
+        ["plan", str(REFERENCE / "area.geojson"), "--config", str(config), "-o", str(out), "--no-optimize"],
+    )
+    assert result.exit_code == 1
+    assert "beyond the vehicle's 15 m (max_depth_m)" in result.stderr and "nothing written" in result.stderr
+    assert not out.exists()
+
+
+def test_the_planned_fence_uploads_as_mission_type_fence_and_downloads_back(
+    reference_plan: Path, tmp_path: Path
+) -> None:
+    port = free_port()
+    vehicle = ArduLikeVehicle(port)
+    vehicle.start()
+    url = f"udpout:127.0.0.1:{port}"
+    try:
+        up = CliRunner().invoke(
+            main, ["upload", str(reference_plan / "mission.plan"), "--connect", url, "--verify", "--json"]
+        )
+        assert up.exit_code == 0, up.output
+        planned = read_mission(reference_plan / "mission.plan")
+        summary = json.loads(up.stdout)
+        assert summary["verified"] and summary["by_type"]["fence"] == len(planned.fence)
+        assert [m.command for m in vehicle.stores[1]] == [FENCE_POLYGON_VERTEX_INCLUSION] * len(planned.fence)
+        out = tmp_path / "fence.plan"
+        down = CliRunner().invoke(
+            main, ["download", "--connect", url, "-o", str(out), "--only", "fence", "--only", "rally"]
+        )
+        assert down.exit_code == 0, down.output
+        back = read_mission(out)
+        assert [(f.command, f.params[0]) for f in back.fence] == [
+            (f.command, f.params[0]) for f in planned.fence
+        ]
+        assert np.allclose(
+            [(f.lat_deg, f.lon_deg) for f in back.fence],
+            [(f.lat_deg, f.lon_deg) for f in planned.fence],
+            atol=1e-7,
+        )
+        assert len(back.rally) == 1
+    finally:
+        vehicle.stop()
+
+
+SAMPLE_PLANS = [
+    pytest.param("reference/area.geojson", "reference/mission.toml", id="reference"),
+    pytest.param("reference/area.geojson", "terrain.toml", id="terrain"),
+    # the default mission file over these areas: a long correlated map (about 40 s and 20 s)
+    pytest.param("bay-island.geojson", None, id="bay-island", marks=pytest.mark.slow),
+    pytest.param("punta-del-este.csv", None, id="punta-del-este", marks=pytest.mark.slow),
+    pytest.param("long-lines/area.geojson", "long-lines/mission.toml", id="long-lines"),
+]
+
+
+@pytest.mark.parametrize(("area", "config"), SAMPLE_PLANS)
+def test_every_sample_plans_and_passes_check(area: str, config: str | None, tmp_path: Path) -> None:
+    """The check agrees with the plan: no vehicle-rule error, and a budget error only where the
+    plan itself says the mission exceeds the vehicle's budget."""
+    out = tmp_path / "out"
+    extra = ["--config", str(SAMPLES / config)] if config else []
+    planned = run("plan", str(SAMPLES / area), *extra, "-o", str(out), "--no-optimize", "--json")
+    assert planned.exit_code == 0, planned.output
+    report = json.loads(planned.stdout)
+    assert report["check"]["errors"] == 0
+    for name in ("mission.waypoints", "mission.plan"):
+        checked = CliRunner().invoke(main, ["check", str(out / name), *extra, "--json"])
+        found = json.loads(checked.stdout)["findings"]
+        errors = {f["code"] for f in found if f["severity"] == "error"}
+        budget = {"endurance", "battery", "too-many-items"}
+        assert errors <= budget, found
+        assert bool(errors) == (not report["feasibility"]["feasible"]), (errors, report["feasibility"])
+        assert checked.exit_code == (1 if errors else 0)
