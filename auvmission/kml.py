@@ -48,7 +48,9 @@ def _track_placemarks(
         return placemarks
     kind = sonar[index]
     # a new run starts where the kind changes or where consecutive segments do not touch
-    joined = np.all(np.isclose(timeline.xy1[index[:-1]], timeline.xy0[index[1:]], atol=1e-6), axis=1)
+    joined = np.all(
+        np.isclose(timeline.xy1[index[:-1]], timeline.xy0[index[1:]], rtol=0.0, atol=1e-6), axis=1
+    )
     breaks = np.flatnonzero((kind[1:] != kind[:-1]) | ~joined) + 1
     bounds = [0, *breaks.tolist(), len(index)]
     counters = {True: 0, False: 0}

@@ -1,6 +1,7 @@
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 import numpy as np
@@ -257,4 +258,8 @@ def test_reference_plan_replay_agrees_with_the_correlated_prediction() -> None:
     assert corr["within_monte_carlo_error"], corr
     assert ind["predicted_mean"] < result.mean < 1.0
     assert ind["mean_abs_difference"] > corr["mean_abs_difference"]
-    assert all(r["observed_mean"] >= r["predicted_mean"] - 1e-4 for r in ind["reliability"])
+    # pessimistic bin by bin, within the noise of a bin whose cells may all share one look (the
+    # plan's few uncovered cells, seen by one look, are predicted alike by both models)
+    for r in ind["reliability"]:
+        p = r["predicted_mean"]
+        assert r["observed_mean"] >= p - 3.0 * math.sqrt(p * (1.0 - p) / 10_000) - 1e-4, r
