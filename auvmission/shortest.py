@@ -228,7 +228,7 @@ class TimeOptimisation:
 class _TimeSearch:
     """Candidates of one area and mission file: builds, places surfacings, scores."""
 
-    def __init__(self, base: Plan) -> None:
+    def __init__(self, base: Plan, *, cell_along_m: float = SEARCH_CELL_ALONG_M) -> None:
         self.base = base
         config = self.config = base.config
         along, cross = config.optimizer.cell_m
@@ -236,7 +236,7 @@ class _TimeSearch:
         self.angle = base.pattern.angle_deg
         self.extent = cross_track_extent(base.area_xy, self.angle)
         self.total = self.extent[1] - self.extent[0]
-        search_cells = (max(along, SEARCH_CELL_ALONG_M), cross)
+        search_cells = (max(along, cell_along_m), cross)
         self.workspace = make_workspace(base.area_xy, self.angle, search_cells)
         self.scorer = DiveScorer(
             self.workspace, self.setting, search_sigmas=SEARCH_SIGMAS, quad_nodes=SEARCH_QUAD_NODES
@@ -454,16 +454,20 @@ def _anneal_pair(
     verify: bool,
     max_steps: int,
     hints: list[NDArray[np.float64]] | None = None,
+    starts: list[TimeCandidate] | None = None,
+    patience: int = PAIR_PATIENCE,
 ) -> tuple[TimeCandidate, CertaintyMap | None, int, bool]:
     """Anneal spacings and surfacing places of one pair until it meets the requirement: one
-    chain from each of the ``CHAINS`` best starting candidates, until one meets it.
+    chain from each of the ``CHAINS`` best starting candidates (``starts`` when given, else
+    :func:`_starts`), until one meets it; a chain stops after ``patience`` steps without progress.
 
     Returns the best candidate, its full-resolution map when ``verify`` and it met there, the
     steps taken and whether the requirement was met (at full resolution when ``verify``).
     """
     opt = search.config.optimizer
     bounds: Bounds = width_bounds(count, search.config)
-    starts = _starts(search, count, fixes, hints or [])
+    if not starts:
+        starts = _starts(search, count, fixes, hints or [])
     best = starts[0]
     limit = math.floor(SEARCH_TARGET * search.setting.max_min_ratio * best.cells + 1e-9)
     checks = 0
@@ -495,7 +499,7 @@ def _anneal_pair(
         chain_best = current
         has_fixes = len(current.positions) > 0
         while not done and steps < max_steps and checks < MAX_CHECKS:
-            if temperature < opt.min_temperature or since_best >= PAIR_PATIENCE or search.exhausted:
+            if temperature < opt.min_temperature or since_best >= patience or search.exhausted:
                 break
             steps += 1
             since_best += 1
