@@ -16,8 +16,6 @@ import stat
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from auvmission.errors import InputError
 from auvmission.limits import MAX_INPUT_BYTES, MAX_JSON_DEPTH
 
@@ -110,6 +108,8 @@ def json_depth(text: str) -> int:
     3
     """
     bare = _JSON_STRING.sub("", text).encode("utf-8", "replace")
+    import numpy as np  # here, not at the top: the CLI starts without numpy
+
     codes = np.frombuffer(bare, np.uint8)
     step = np.isin(codes, (ord("["), ord("{"))).astype(np.int64) - np.isin(codes, (ord("]"), ord("}")))
     return int(np.cumsum(step).max(initial=0))

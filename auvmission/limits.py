@@ -32,3 +32,9 @@ MAX_REPLAY_RUNS = 100_000
 MAX_SOUNDINGS = 500_000
 #: Most rows of a ``[sensor] table`` lateral range curve.
 MAX_TABLE_ROWS = 10_000
+#: MAVLink counts mission items (and numbers them) in 16 bits: home included, at most this many.
+MAX_MISSION_ITEMS = 65535
+#: Longest wait for the vehicle's heartbeat that is accepted (a day); longer is surely a typo.
+MAX_WAIT_S = 86400.0
+#: Fastest serial rate accepted (bits per second).
+MAX_BAUD = 10_000_000

@@ -38,6 +38,7 @@ os.environ.setdefault("MAVLINK20", "1")
 from pymavlink import mavutil
 
 from auvmission.errors import InputError, LinkError
+from auvmission.limits import MAX_BAUD, MAX_MISSION_ITEMS, MAX_WAIT_S
 from auvmission.items import FRAME_MISSION, UNSET_HOME, Mission, MissionItem, command_name
 
 if mavutil.mavlink.WIRE_PROTOCOL_VERSION != "2.0":  # pymavlink was imported before us without v2
@@ -117,11 +118,7 @@ def wire_xy(item: MissionItem) -> tuple[int, int]:
 Progress = Callable[[int, int], None]
 
 #: MAVLink counts mission items (and numbers them) in 16 bits: home included, at most this many.
-MAX_ITEMS = 65535
-#: Longest wait for the vehicle's heartbeat that is accepted (a day); longer is surely a typo.
-MAX_WAIT_S = 86400.0
-#: Fastest serial rate accepted (bits per second).
-MAX_BAUD = 10_000_000
+MAX_ITEMS = MAX_MISSION_ITEMS
 
 _RESULT_NAMES = {k: v.name.removeprefix("MAV_MISSION_") for k, v in mav.enums["MAV_MISSION_RESULT"].items()}
 _PARAM_NAMES = {

@@ -4,21 +4,19 @@ from __future__ import annotations
 
 import dataclasses
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import click
-import numpy as np
 
-from auvmission import formats, outputs, report
-from auvmission.area import read_area
-from auvmission.certainty import MAX_MONTE_CARLO_SAMPLES, table_text
-from auvmission.check import VEHICLES, Finding, check_mission
-from auvmission.config import RANGES, SONAR_LEGS, MissionConfig, load_config
-from auvmission.formats import read_mission
-from auvmission.items import DO_CHANGE_SPEED, Mission, command_name
-from auvmission.link import MAX_BAUD, MAX_WAIT_S
-from auvmission.replay import MAX_RUNS
-from auvmission.survey import SURVEY_FILES, plan_survey, write_survey
-from auvmission.timeline import fly_mission, item_depths_m
+# Only light modules at the top: ``auvmission --help``, ``info`` and ``check`` must not wait for
+# scipy, matplotlib or pymavlink; each command imports the library modules it uses.
+from auvmission.config import PROFILES, RANGES, SONAR_LEGS, load_config
+from auvmission.limits import MAX_BAUD, MAX_MONTE_CARLO_SAMPLES, MAX_REPLAY_RUNS, MAX_WAIT_S
+
+if TYPE_CHECKING:
+    from auvmission.check import Finding
+    from auvmission.config import MissionConfig
+    from auvmission.items import Mission
 from cli.main import (
     DomainError,
     config_option,
@@ -103,6 +101,11 @@ def plan(
 ) -> None:
     """Plan a survey of AREA and write mission.waypoints, mission.plan, mission.geojson and
     report.json (paper section 4.2: surfacings, then simulated annealing over the spacings)."""
+    from auvmission import outputs
+    from auvmission.area import read_area
+    from auvmission.certainty import table_text
+    from auvmission.survey import SURVEY_FILES, plan_survey, write_survey
+
     config = load_config(config_path)
     area = read_area(area_path)
     out_dir = out_dir or Path(f"{area_path.stem}-mission")
@@ -191,6 +194,8 @@ def _print_summary(summary: dict, out_dir: Path) -> None:
 @handle_errors
 def info(mission_path: Path, config_path: Path | None, as_json: bool) -> None:
     """Summarise any mission file (.waypoints, .txt, .plan or auvmission .geojson)."""
+    from auvmission.formats import read_mission
+
     config = load_config(config_path)
     mission = read_mission(mission_path)
     summary = {"file": str(mission_path), **mission_info(mission, config)}
@@ -217,6 +222,12 @@ def info(mission_path: Path, config_path: Path | None, as_json: bool) -> None:
 
 def mission_info(mission: Mission, config: MissionConfig) -> dict:
     """The summary of ``info``: items, commands, depths, length, time, energy, fence, rally."""
+    import numpy as np
+
+    from auvmission import report
+    from auvmission.items import command_name
+    from auvmission.timeline import fly_mission, item_depths_m
+
     home = mission.home
     flown = fly_mission(mission, config)
     projection, seabed, timeline = flown.projection, flown.seabed, flown.timeline
@@ -278,6 +289,10 @@ def convert(
     """Convert a mission between .waypoints/.txt, .plan and .geojson. A format that cannot keep
     what the mission means (a fence beside a mission in a .waypoints) is refused, unless the
     fence or rally points are dropped on purpose; the file written is read back and compared."""
+    from auvmission import formats, outputs
+    from auvmission.formats import read_mission
+    from auvmission.items import DO_CHANGE_SPEED
+
     if speed_mps is not None and not RANGES["vehicle"]["speed_mps"].contains(speed_mps):
         raise DomainError(
             f"--speed {speed_mps} is out of range: it must lie in {RANGES['vehicle']['speed_mps'].text()}"
@@ -350,7 +365,10 @@ def evaluate(
     as_json: bool,
 ) -> None:
     """Certainty map P(Z >= Dmin) of any MISSION over AREA (paper section 4.1)."""
-    from auvmission.certainty import evaluate_mission
+    from auvmission import outputs
+    from auvmission.area import read_area
+    from auvmission.certainty import evaluate_mission, table_text
+    from auvmission.formats import read_mission
     from auvmission.pictures import ascii_grid, certainty_png
 
     config = load_config(config_path)
@@ -389,10 +407,10 @@ def evaluate(
 @config_option
 @click.option(
     "--runs",
-    type=click.IntRange(1, MAX_RUNS),
+    type=click.IntRange(1, MAX_REPLAY_RUNS),
     default=1000,
     show_default=True,
-    help=f"Replays to fly (at most {MAX_RUNS:,}).",
+    help=f"Replays to fly (at most {MAX_REPLAY_RUNS:,}).",
 )
 @click.option(
     "--seed", type=click.IntRange(min=0), default=0, show_default=True, help="Seed of the simulated drift."
@@ -431,7 +449,10 @@ def replay(
 ) -> None:
     """Fly MISSION over AREA many times with simulated drift and GPS fixes, and compare the
     result with the planner's correlated and independent predictions."""
+    from auvmission import outputs, report
     from auvmission import replay as rp
+    from auvmission.area import read_area
+    from auvmission.formats import read_mission
     from auvmission.pictures import calibration_png, certainty_png
 
     config = load_config(config_path)
@@ -601,6 +622,8 @@ def upload(
 ) -> None:
     """Send MISSION (.waypoints/.txt, .plan or .geojson) to the vehicle: its mission, geofence
     and rally points, each as its own MAVLink mission type."""
+    from auvmission.formats import read_mission
+
     mission = read_mission(mission_path)
     summary = upload_mission(
         mission,
@@ -649,6 +672,9 @@ def download(
     as_json: bool,
 ) -> None:
     """Read the vehicle's mission (or its fence, rally points: --only) and write it to a file."""
+    from auvmission import formats, outputs
+    from auvmission.items import DO_CHANGE_SPEED
+
     if out_path.suffix.lower() not in formats.MISSION_SUFFIXES:
         raise DomainError(f"{out_path} has an unknown type: use one of {', '.join(formats.MISSION_SUFFIXES)}")
     outputs.check_file(out_path)  # before the download, not after it
@@ -694,7 +720,7 @@ def clear(
 @config_option
 @click.option(
     "--vehicle",
-    type=click.Choice(list(VEHICLES)),
+    type=click.Choice(list(PROFILES)),
     default=None,
     help="Whose rules: ardusub (ArduSub's AUTO mode) or generic (default: the mission file's profile).",
 )
@@ -703,6 +729,9 @@ def clear(
 def check(mission_path: Path, config_path: Path | None, vehicle: str | None, as_json: bool) -> None:
     """Lint any MISSION against the vehicle: what it refuses, ignores or cannot fly. Exit 1 when
     there is an error (the vehicle will not fly the mission as written), 0 with warnings only."""
+    from auvmission.check import check_mission
+    from auvmission.formats import read_mission
+
     config = load_config(config_path)
     mission = read_mission(mission_path)
     findings = check_mission(mission, config, vehicle=vehicle)

@@ -540,7 +540,8 @@ def test_parents_created_before_a_failure_are_removed(
 def test_an_interrupt_says_what_the_output_folder_holds(
     existing: bool, quick, tmp_path: Path, monkeypatch
 ) -> None:
-    import cli.commands
+    import auvmission.certainty
+    import auvmission.survey
 
     out = tmp_path / "out"
     if existing:
@@ -550,13 +551,13 @@ def test_an_interrupt_says_what_the_output_folder_holds(
     def interrupted(*args, **kwargs):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(cli.commands, "plan_survey", interrupted)  # Ctrl-C while planning
+    monkeypatch.setattr(auvmission.survey, "plan_survey", interrupted)  # Ctrl-C while planning
     result = CliRunner().invoke(main, command("plan", quick, out))
     said = f"{out} is as it was before" if existing else f"nothing was written ({out} was not created)"
     assert assert_one_error_line(result) == f"Error: interrupted; {said}"
     assert snapshot(out) == before
     monkeypatch.undo()
-    monkeypatch.setattr(cli.commands, "table_text", interrupted)  # Ctrl-C after the files are written
+    monkeypatch.setattr(auvmission.certainty, "table_text", interrupted)  # after the files are written
     result = CliRunner().invoke(main, command("plan", quick, out))
     assert assert_one_error_line(result) == f"Error: interrupted; {out} is complete; nothing more was written"
     assert sorted(p.name for p in out.iterdir()) == sorted(SURVEY_FILES)
