@@ -38,8 +38,8 @@ os.environ.setdefault("MAVLINK20", "1")
 from pymavlink import mavutil
 
 from auvmission.errors import InputError, LinkError
-from auvmission.limits import MAX_BAUD, MAX_MISSION_ITEMS, MAX_WAIT_S
 from auvmission.items import FRAME_MISSION, UNSET_HOME, Mission, MissionItem, command_name
+from auvmission.limits import MAX_BAUD, MAX_MISSION_ITEMS, MAX_WAIT_S
 
 if mavutil.mavlink.WIRE_PROTOCOL_VERSION != "2.0":  # pymavlink was imported before us without v2
     os.environ["MAVLINK20"] = "1"

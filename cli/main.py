@@ -70,9 +70,22 @@ def handle_errors(func: F) -> F:
                 raise DomainError(f"interrupted; {state}") from None
             finally:
                 for w in caught:
-                    click.echo(f"Warning: {w.message}", err=True)
+                    click.echo(f"Warning: {warning_text(w)}", err=True)
 
     return wrapper  # type: ignore[return-value]
+
+
+def warning_text(w: warnings.WarningMessage) -> str:
+    """A library warning as the user reads it. A numerical warning (numpy's overflow, division or
+    invalid value, which the tests turn into errors) is a bug of ours, and is said so in words,
+    with where it happened, instead of numpy's bare 'overflow encountered in multiply'."""
+    if issubclass(w.category, RuntimeWarning) and "encountered in" in str(w.message):
+        where = f"{Path(w.filename).name}:{w.lineno}"
+        return (
+            f"a numerical problem inside auvmission ({w.message}, at {where}): the figures may be "
+            "wrong; please report it with the command and its input files"
+        )
+    return str(w.message)
 
 
 #: Without a terminal, the progress is logged as a line this often (s), from this long on (s).

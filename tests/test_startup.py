@@ -45,3 +45,19 @@ def test_help_loads_no_heavy_library() -> None:
 @pytest.mark.parametrize("verb", ["info", "check"])
 def test_info_and_check_load_only_what_they_need(verb: str) -> None:
     assert loaded(verb, str(MISSION)) <= {"numpy", "shapely", "pyproj"}
+
+
+def test_a_numpy_warning_is_said_in_words() -> None:
+    import warnings
+
+    import numpy as np
+
+    from cli.main import warning_text
+
+    with warnings.catch_warnings(record=True) as caught, np.errstate(over="warn"):
+        warnings.simplefilter("always")
+        np.float64(1e308) * np.float64(10.0)
+    (w,) = caught
+    text = warning_text(w)
+    assert text.startswith("a numerical problem inside auvmission (overflow encountered")
+    assert "test_startup.py:" in text and "please report it" in text
