@@ -191,9 +191,10 @@ def test_the_planned_fence_uploads_as_mission_type_fence_and_downloads_back(
 SAMPLE_PLANS = [
     pytest.param("reference/area.geojson", "reference/mission.toml", id="reference"),
     pytest.param("reference/area.geojson", "terrain.toml", id="terrain"),
-    # the default mission file over these areas: a long correlated map (about 40 s and 20 s)
-    pytest.param("bay-island.geojson", None, id="bay-island", marks=pytest.mark.slow),
-    pytest.param("punta-del-este.csv", None, id="punta-del-este", marks=pytest.mark.slow),
+    # the default mission file (with coarser map cells: the items do not depend on them, and the
+    # default cells take a minute of correlated maps over these areas)
+    pytest.param("bay-island.geojson", None, id="bay-island"),
+    pytest.param("punta-del-este.csv", None, id="punta-del-este"),
     pytest.param("long-lines/area.geojson", "long-lines/mission.toml", id="long-lines"),
 ]
 
@@ -203,7 +204,10 @@ def test_every_sample_plans_and_passes_check(area: str, config: str | None, tmp_
     """The check agrees with the plan: no vehicle-rule error, and a budget error only where the
     plan itself says the mission exceeds the vehicle's budget."""
     out = tmp_path / "out"
-    extra = ["--config", str(SAMPLES / config)] if config else []
+    if config is None:
+        coarse = tmp_path / "coarse.toml"
+        coarse.write_text("[optimizer]\ncell_m = [25.0, 5.0]\n")
+    extra = ["--config", str(SAMPLES / config if config else coarse)]
     planned = run("plan", str(SAMPLES / area), *extra, "-o", str(out), "--no-optimize", "--json")
     assert planned.exit_code == 0, planned.output
     report = json.loads(planned.stdout)
