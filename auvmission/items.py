@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from auvmission.config import PayloadConfig
 from auvmission.errors import InputError
 
 # MAV_CMD
@@ -306,16 +307,85 @@ def surfacing_items(
 ITEMS_PER_SURFACING = 3
 #: Items before the first vertex's waypoint: home (seq 0) and the speed command.
 ITEMS_BEFORE_PATH = 2
+#: The items that follow a vertex's waypoint in :func:`build_mission`'s layout, by name:
+#: sonar logging off and on (the payload's command) and the surfacing manoeuvre's three items.
+SONAR_OFF, SONAR_ON, ASCEND, HOLD, DESCEND = "off", "on", "ascend", "hold", "descend"
 
 
-def vertex_item_seqs(n_vertices: int, surfacing_vertices: set[int] | frozenset[int]) -> NDArray[np.int64]:
+def switch_command(payload: PayloadConfig, on: bool) -> tuple[int, float, float]:
+    """The payload command that switches the sonar's logging on or off: ``(command, param1,
+    param2)`` of DO_SET_RELAY (relay instance, 1 or 0) or DO_SET_SERVO (channel, PWM)."""
+    if payload.sonar_control == "relay":
+        return DO_SET_RELAY, float(payload.relay), 1.0 if on else 0.0
+    if payload.sonar_control == "servo":
+        return DO_SET_SERVO, float(payload.servo_channel), float(payload.pwm_on if on else payload.pwm_off)
+    raise ValueError(f"sonar_control {payload.sonar_control!r} switches nothing")
+
+
+def switch_item(payload: PayloadConfig, on: bool) -> MissionItem:
+    """The DO_SET_RELAY or DO_SET_SERVO item of :func:`switch_command`."""
+    command, param1, param2 = switch_command(payload, on)
+    return MissionItem(command, FRAME_MISSION, params=(param1, param2, 0.0, 0.0))
+
+
+def vertex_steps(
+    n_vertices: int,
+    surfacing_vertices: set[int] | frozenset[int],
+    *,
+    sonar_leg: NDArray[np.bool_] | None = None,
+) -> tuple[tuple[str, ...], ...]:
+    """The layout of :func:`build_mission`: for each path vertex, the items that follow its
+    waypoint (the one place that layout is known).
+
+    A surfacing (not at the last vertex) adds ``ascend, hold, descend``. With ``sonar_leg`` (per
+    leg: whether it is flown with the sonar logging) the logging is switched on right after the
+    waypoint a sonar leg starts from and off right after the one a run of sonar legs ends at; it is
+    off during surfacings (off before the ascent, on again after the descent when the line goes on)
+    and at the end of the mission.
+    """
+    if sonar_leg is not None and len(sonar_leg) != max(n_vertices - 1, 0):
+        raise ValueError(f"sonar_leg has {len(sonar_leg)} entries for {max(n_vertices - 1, 0)} legs")
+    last = n_vertices - 1
+    logging = False
+    steps: list[tuple[str, ...]] = []
+    for v in range(n_vertices):
+        after: list[str] = []
+        surfaces = v in surfacing_vertices and v != last
+        wanted = sonar_leg is not None and v != last and bool(sonar_leg[v])
+        if logging and (surfaces or not wanted):
+            after.append(SONAR_OFF)
+            logging = False
+        if surfaces:
+            after.extend((ASCEND, HOLD, DESCEND))
+        if wanted and not logging:
+            after.append(SONAR_ON)
+            logging = True
+        steps.append(tuple(after))
+    return tuple(steps)
+
+
+def vertex_item_seqs(
+    n_vertices: int,
+    surfacing_vertices: set[int] | frozenset[int],
+    *,
+    sonar_leg: NDArray[np.bool_] | None = None,
+) -> NDArray[np.int64]:
     """The mission sequence number of each path vertex's waypoint in :func:`build_mission`'s
-    layout (the one place that layout is known)."""
-    extra = np.zeros(n_vertices, np.int64)
-    for v in surfacing_vertices:
-        if 0 <= v < n_vertices - 1:
-            extra[v + 1 :] += ITEMS_PER_SURFACING
-    return ITEMS_BEFORE_PATH + np.arange(n_vertices, dtype=np.int64) + extra
+    layout (:func:`vertex_steps`)."""
+    steps = vertex_steps(n_vertices, surfacing_vertices, sonar_leg=sonar_leg)
+    sizes = np.array([1 + len(s) for s in steps], np.int64)
+    return ITEMS_BEFORE_PATH + np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
+
+
+def _logged_legs(
+    payload: PayloadConfig | None, sonar_leg: NDArray[np.bool_] | None
+) -> NDArray[np.bool_] | None:
+    """``sonar_leg`` when the payload switches the sonar, else None (no logging commands)."""
+    if payload is None or payload.sonar_control == "none":
+        return None
+    if sonar_leg is None:
+        raise ValueError(f"sonar_control = {payload.sonar_control!r} needs the sonar legs of the path")
+    return sonar_leg
 
 
 def build_mission_layout(
@@ -328,6 +398,8 @@ def build_mission_layout(
     profile: str,
     wait_s: float,
     acceptance_m: float,
+    sonar_leg: NDArray[np.bool_] | None = None,
+    payload: PayloadConfig | None = None,
 ) -> tuple[Mission, NDArray[np.int64]]:
     """As :func:`build_mission`, also returning which item (seq) each vertex became."""
     mission = build_mission(
@@ -339,8 +411,11 @@ def build_mission_layout(
         profile=profile,
         wait_s=wait_s,
         acceptance_m=acceptance_m,
+        sonar_leg=sonar_leg,
+        payload=payload,
     )
-    return mission, vertex_item_seqs(len(lat_deg), frozenset(surfacing_vertices))
+    logged = _logged_legs(payload, sonar_leg)
+    return mission, vertex_item_seqs(len(lat_deg), frozenset(surfacing_vertices), sonar_leg=logged)
 
 
 def build_mission(
@@ -353,12 +428,29 @@ def build_mission(
     profile: str,
     wait_s: float,
     acceptance_m: float,
+    sonar_leg: NDArray[np.bool_] | None = None,
+    payload: PayloadConfig | None = None,
 ) -> Mission:
     """Mission items for a path: home at the first vertex on the surface, a speed command,
     a waypoint per vertex at its depth, a surfacing manoeuvre after each vertex listed in
-    ``surfacing_vertices``, and a last surfacing at the end."""
+    ``surfacing_vertices``, and a last surfacing at the end.
+
+    With a ``payload`` whose ``sonar_control`` is ``relay`` or ``servo``, its command switches the
+    sonar's logging on for the legs ``sonar_leg`` marks and off elsewhere (:func:`vertex_steps`);
+    ArduPilot runs a DO command that follows a waypoint when the vehicle reaches that waypoint.
+    """
     if len(lat_deg) == 0:
         raise InputError("a mission needs at least one vertex")
+    logged = _logged_legs(payload, sonar_leg)
+    steps = vertex_steps(len(lat_deg), frozenset(surfacing_vertices), sonar_leg=logged)
+    switches = (
+        {}
+        if payload is None or logged is None
+        else {
+            SONAR_ON: switch_item(payload, True),
+            SONAR_OFF: switch_item(payload, False),
+        }
+    )
     home = MissionItem(NAV_WAYPOINT, FRAME_GLOBAL, float(lat_deg[0]), float(lon_deg[0]), 0.0)
     items: list[MissionItem] = [
         MissionItem(DO_CHANGE_SPEED, FRAME_MISSION, params=(1.0, float(speed_mps), -1.0, 0.0))
@@ -368,10 +460,15 @@ def build_mission(
         zip(lat_deg.tolist(), lon_deg.tolist(), depth_m.tolist(), strict=True)
     ):
         items.append(waypoint(lat, lon, depth, acceptance_m=acceptance_m))
-        if i in surfacing_vertices and i != last:
-            items.extend(
-                surfacing_items(lat, lon, depth, profile=profile, wait_s=wait_s, acceptance_m=acceptance_m)
-            )
+        for step in steps[i]:
+            if step in switches:
+                items.append(switches[step])
+            elif step == ASCEND:
+                items.extend(
+                    surfacing_items(
+                        lat, lon, depth, profile=profile, wait_s=wait_s, acceptance_m=acceptance_m
+                    )
+                )
     lat, lon = float(lat_deg[last]), float(lon_deg[last])
     if profile == "ardusub":
         items.append(MissionItem(NAV_LAND, FRAME_GLOBAL_RELATIVE_ALT, lat, lon, 0.0))

@@ -72,7 +72,7 @@ class Plan:
 
     def route(self) -> Route:
         """The path with its surfacings, in the projected plane."""
-        return make_route(self.pattern, self.vertex_depths_m(), self.surfacings)
+        return make_route(self.pattern, self.vertex_depths_m(), self.surfacings, payload=self.config.payload)
 
     def mission(self) -> Mission:
         """The plan as MAVLink mission items (profile, speed and wait from the configuration)."""

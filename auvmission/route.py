@@ -20,8 +20,19 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from auvmission.config import VehicleConfig
-from auvmission.items import Mission, build_mission_layout, vertex_item_seqs
+from auvmission.config import PayloadConfig, VehicleConfig
+from auvmission.items import (
+    ASCEND,
+    DESCEND,
+    HOLD,
+    SONAR_OFF,
+    SONAR_ON,
+    Mission,
+    build_mission_layout,
+    switch_command,
+    vertex_item_seqs,
+    vertex_steps,
+)
 from auvmission.pattern import Pattern
 from auvmission.projection import Projection
 from auvmission.timeline import SURFACE_DEPTH_M, Timeline
@@ -40,7 +51,8 @@ class Route:
     ``surface[i]`` says whether the vehicle surfaces for a fix after reaching vertex i (never the
     last: the mission ends with a surfacing anyway); ``purpose[k]`` is ``TRANSECT`` or ``TURN`` for
     the leg from vertex k to k + 1; ``position[i]`` is vertex i's path position on the pattern;
-    ``vertex_seq[i]`` the mission item (seq) vertex i becomes.
+    ``vertex_seq[i]`` the mission item (seq) vertex i becomes; ``payload`` says whether and how the
+    mission switches the sonar's logging for the ``TRANSECT`` legs.
     """
 
     xy_m: NDArray[np.float64]
@@ -49,6 +61,7 @@ class Route:
     purpose: NDArray[np.int8]
     position: NDArray[np.float64]
     vertex_seq: NDArray[np.int64] = field(repr=False)
+    payload: PayloadConfig = field(default_factory=PayloadConfig)
 
     def __post_init__(self) -> None:
         n = len(self.xy_m)
@@ -67,6 +80,16 @@ class Route:
     def length_m(self) -> float:
         return float(np.hypot(*np.diff(self.xy_m, axis=0).T).sum())
 
+    @property
+    def logged_legs(self) -> NDArray[np.bool_] | None:
+        """Per leg, whether the mission has the sonar logging on it (the ``TRANSECT`` legs); None
+        when the payload switches nothing."""
+        return None if self.payload.sonar_control == "none" else self.purpose == TRANSECT
+
+    def steps(self) -> tuple[tuple[str, ...], ...]:
+        """The items after each vertex's waypoint (:func:`auvmission.items.vertex_steps`)."""
+        return vertex_steps(len(self.xy_m), self.surfacing_vertices, sonar_leg=self.logged_legs)
+
 
 def leg_purposes(pattern: Pattern) -> NDArray[np.int8]:
     """``TRANSECT`` for the legs of the pattern's path that fly a transect, ``TURN`` otherwise."""
@@ -80,12 +103,16 @@ def make_route(
     pattern: Pattern,
     depths_m: NDArray[np.float64],
     surfacings: tuple[float, ...] | list[float],
+    *,
+    payload: PayloadConfig | None = None,
 ) -> Route:
     """The route of a pattern with surfacings at the given path positions (split where needed).
 
     A position at a vertex surfaces there; one inside a leg adds a vertex at that point, at the
-    depth the vehicle passes it (linear between the leg's vertex depths).
+    depth the vehicle passes it (linear between the leg's vertex depths). ``payload`` (default:
+    none) says how the written mission switches the sonar for the transects.
     """
+    payload = payload or PayloadConfig()
     path = pattern.path_xy
     n = len(path)
     purposes = leg_purposes(pattern)
@@ -122,13 +149,19 @@ def make_route(
             position.append(v + frac)
         purpose.append(int(purposes[v]))
     surface_arr = np.array(surface, bool)
+    purpose_arr = np.array(purpose, np.int8)
     return Route(
         xy_m=np.array(xy, float).reshape(-1, 2),
         depth_m=np.array(depth, float),
         surface=surface_arr,
-        purpose=np.array(purpose, np.int8),
+        purpose=purpose_arr,
         position=np.array(position, float),
-        vertex_seq=vertex_item_seqs(len(xy), frozenset(np.flatnonzero(surface_arr).tolist())),
+        vertex_seq=vertex_item_seqs(
+            len(xy),
+            frozenset(np.flatnonzero(surface_arr).tolist()),
+            sonar_leg=None if payload.sonar_control == "none" else purpose_arr == TRANSECT,
+        ),
+        payload=payload,
     )
 
 
@@ -144,6 +177,8 @@ def route_mission(route: Route, projection: Projection, vehicle: VehicleConfig) 
         profile=vehicle.profile,
         wait_s=vehicle.surface_wait_s,
         acceptance_m=vehicle.acceptance_radius_m,
+        sonar_leg=route.logged_legs,
+        payload=route.payload,
     )
     if not np.array_equal(seqs, route.vertex_seq):  # pragma: no cover - one layout function
         raise RuntimeError("the mission's item layout differs from the route's")
@@ -154,11 +189,13 @@ def route_timeline(route: Route, vehicle: VehicleConfig) -> Timeline:
     """The timeline of the mission :func:`route_mission` writes, computed on the route itself.
 
     Same kinematics as :func:`auvmission.timeline.build_timeline` (acceptance radius, depth
-    changes at the vertical speed, a fix at the end of each surface hold), item for item.
+    changes at the vertical speed, a fix at the end of each surface hold, the payload's logging
+    commands as ``switches``), item for item.
     """
     accept = vehicle.acceptance_radius_m
     speed, vz = vehicle.speed_mps, vehicle.vertical_speed_mps
     rows: list[tuple[float, ...]] = []
+    switches: list[tuple[int, int, int, float, float]] = []
     seqs: list[int] = []
     dives: list[int] = []
     moving: list[bool] = []
@@ -197,15 +234,22 @@ def route_timeline(route: Route, vehicle: VehicleConfig) -> Timeline:
             fixes.append((t, px, py))
 
     last = len(route.xy_m) - 1
+    steps = route.steps()
     for i in range(last + 1):
         x, y = float(route.xy_m[i, 0]), float(route.xy_m[i, 1])
         seq = int(route.vertex_seq[i])
         move(seq, x, y, float(route.depth_m[i]), accept)
-        if route.surface[i] and i != last:
-            move(seq + 1, x, y, 0.0, accept if vehicle.profile == "generic" else 0.0)
-            hold(seq + 2, vehicle.surface_wait_s)
-            move(seq + 3, x, y, float(route.depth_m[i]), accept)
-    end_seq = int(route.vertex_seq[last]) + 1
+        for step in steps[i]:
+            seq += 1
+            if step in (SONAR_ON, SONAR_OFF):
+                switches.append((len(rows), seq, *switch_command(route.payload, step == SONAR_ON)))
+            elif step == ASCEND:
+                move(seq, x, y, 0.0, accept if vehicle.profile == "generic" else 0.0)
+            elif step == HOLD:
+                hold(seq, vehicle.surface_wait_s)
+            elif step == DESCEND:
+                move(seq, x, y, float(route.depth_m[i]), accept)
+    end_seq = int(route.vertex_seq[last]) + 1 + len(steps[last])
     x, y = float(route.xy_m[last, 0]), float(route.xy_m[last, 1])
     move(end_seq, x, y, 0.0, accept if vehicle.profile == "generic" else 0.0)
     arr = np.array(rows, float).reshape(-1, 8)
@@ -221,6 +265,7 @@ def route_timeline(route: Route, vehicle: VehicleConfig) -> Timeline:
         fix_time_s=np.array([f[0] for f in fixes]),
         fix_xy=np.array([f[1:] for f in fixes]).reshape(-1, 2),
         moving=np.array(moving, bool),
+        switches=tuple(switches),
     )
 
 

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from auvmission.config import PayloadConfig
 from auvmission.navigation import NavigationModel
 from auvmission.plan import Plan
 from auvmission.projection import AuvMissionWarning
@@ -63,9 +64,11 @@ def sonar_sigma_violations(
     *,
     mode: str = "parallel",
     half_cell_m: float = 0.0,
+    payload: PayloadConfig | None = None,
 ) -> NDArray[np.int64]:
-    """Indices of sonar segments whose last cell look sees sigma above ``max_sigma_m``."""
-    legs = sonar_legs(timeline, mode)
+    """Indices of sonar segments whose last cell look sees sigma above ``max_sigma_m``
+    (``payload``: the logging commands, for ``mode = "logged"``)."""
+    legs = sonar_legs(timeline, mode, payload=payload)
     tau = last_look_tau_s(timeline, half_cell_m)
     return np.flatnonzero(legs & (model.sigma(tau) > max_sigma_m * (1 + 1e-12)))
 
@@ -116,7 +119,9 @@ def greedy_surfacing_result(plan: Plan, *, warn: bool = True) -> SurfacingResult
         current = plan.with_surfacings(surfacings)
         route = current.route()
         timeline = current.timeline()
-        hits = sonar_sigma_violations(timeline, model, max_sigma, mode=mode, half_cell_m=half_cell)
+        hits = sonar_sigma_violations(
+            timeline, model, max_sigma, mode=mode, half_cell_m=half_cell, payload=plan.config.payload
+        )
         hits = hits[timeline.t1_s[hits] > skip_until]
         if not len(hits):
             break
@@ -208,8 +213,13 @@ def redistribute_surfacings(
     after = mean_sigma_m(trial, model)
     limit = plan.config.navigation.max_sigma_m
     mode, half = plan.config.optimizer.sonar_legs, plan.config.optimizer.cell_m[0] / 2
-    violates = len(sonar_sigma_violations(trial, model, limit, mode=mode, half_cell_m=half)) > 0
-    baseline_violates = len(sonar_sigma_violations(base, model, limit, mode=mode, half_cell_m=half)) > 0
+    payload = plan.config.payload
+    violates = (
+        len(sonar_sigma_violations(trial, model, limit, mode=mode, half_cell_m=half, payload=payload)) > 0
+    )
+    baseline_violates = (
+        len(sonar_sigma_violations(base, model, limit, mode=mode, half_cell_m=half, payload=payload)) > 0
+    )
     if after < before and (not violates or baseline_violates):
         return new, before, after
     return surfacings, before, before

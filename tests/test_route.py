@@ -1,0 +1,176 @@
+"""The route and its mission items: sonar logging commands bracket the sonar legs and nothing else;
+the planner's route timeline is the written mission's, logging included."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from auvmission import formats
+from auvmission.area import read_area
+from auvmission.certainty import evaluate_mission
+from auvmission.config import PayloadConfig, load_config
+from auvmission.items import (
+    DO_SET_RELAY,
+    DO_SET_SERVO,
+    NAV_LAND,
+    NAV_LOITER_TIME,
+    NAV_WAYPOINT,
+    Mission,
+)
+from auvmission.plan import Plan, initial_plan
+from auvmission.route import TRANSECT, Route
+from auvmission.surfacing import greedy_surfacing_result
+from cli.main import main
+
+SAMPLES = Path(__file__).resolve().parent.parent / "samples"
+CONTROLS = {
+    "relay": PayloadConfig(sonar_control="relay", relay=3),
+    "servo": PayloadConfig(sonar_control="servo", servo_channel=11, pwm_on=1800, pwm_off=1200),
+}
+
+
+def logging_state(payload: PayloadConfig, command: int, param1: float, param2: float) -> bool | None:
+    """What a written switch command means, read independently of the library: on, off, or None
+    when it is not the sonar's."""
+    if payload.sonar_control == "relay" and command == DO_SET_RELAY and param1 == payload.relay:
+        assert param2 in (0.0, 1.0)
+        return param2 == 1.0
+    if payload.sonar_control == "servo" and command == DO_SET_SERVO and param1 == payload.servo_channel:
+        assert param2 in (payload.pwm_on, payload.pwm_off)
+        return param2 == payload.pwm_on
+    return None
+
+
+def flown_states(mission: Mission, payload: PayloadConfig) -> dict[int, bool]:
+    """For each navigation item (seq), whether the sonar logs while the vehicle flies to it (the
+    switches after the previous navigation item have run); every switch must change the state."""
+    state = False
+    flown: dict[int, bool] = {}
+    for seq, item in enumerate(mission.all_items):
+        if seq == 0:
+            continue
+        if item.command in (DO_SET_RELAY, DO_SET_SERVO):
+            new = logging_state(payload, item.command, *item.params[:2])
+            assert new is not None, f"item {seq} switches something that is not the sonar"
+            assert new != state, f"item {seq} switches the sonar {'on' if new else 'off'} again"
+            state = new
+        elif item.command in (NAV_WAYPOINT, NAV_LAND, NAV_LOITER_TIME):
+            flown[seq] = state
+    assert not state, "the sonar is left logging at the end of the mission"
+    return flown
+
+
+def check_brackets(route: Route, mission: Mission, payload: PayloadConfig) -> None:
+    """The legs flown with logging are exactly the route's transect legs; every surfacing item,
+    the descent from home and the final ascent are flown with the sonar off."""
+    flown = flown_states(mission, payload)
+    vertex_of = {int(s): i for i, s in enumerate(route.vertex_seq)}
+    for seq, logging in flown.items():
+        item = mission.all_items[seq]
+        i = vertex_of.get(seq)
+        if i is None or i == 0:  # a surfacing item, the final ascent or the first descent
+            assert not logging, f"item {seq} ({item.command}) is flown with the sonar on"
+        else:
+            assert logging == (route.purpose[i - 1] == TRANSECT), f"leg {i - 1} to item {seq}"
+    assert sum(flown[int(s)] for s in route.vertex_seq[1:]) == int((route.purpose == TRANSECT).sum())
+
+
+@pytest.fixture(scope="module")
+def long_lines() -> Plan:
+    """The long-lines sample: surfacings inside its 3 km lines, and at transect starts."""
+    config = load_config(SAMPLES / "long-lines" / "mission.toml")
+    plan = initial_plan(read_area(SAMPLES / "long-lines" / "area.geojson"), config)
+    result = greedy_surfacing_result(plan)
+    assert result.split_transects
+    # and at a transect's end and the next one's start (a turn between two surfacings)
+    purpose = plan.route().purpose
+    end = next(v for v in range(1, len(purpose)) if purpose[v - 1] == TRANSECT and purpose[v] != TRANSECT)
+    start = next(
+        v for v in range(end + 1, len(purpose)) if purpose[v - 1] != TRANSECT and purpose[v] == TRANSECT
+    )
+    return plan.with_surfacings((*result.positions, float(end), float(start)))
+
+
+def with_payload(plan: Plan, payload: PayloadConfig, **vehicle: str) -> Plan:
+    config = dataclasses.replace(plan.config, payload=payload)
+    return dataclasses.replace(plan, config=config.replace("vehicle", **vehicle) if vehicle else config)
+
+
+@pytest.mark.parametrize("control", sorted(CONTROLS))
+@pytest.mark.parametrize("profile", ["ardusub", "generic"])
+def test_logging_commands_bracket_every_sonar_leg_and_nothing_else(
+    long_lines: Plan, control: str, profile: str
+) -> None:
+    payload = CONTROLS[control]
+    plan = with_payload(long_lines, payload, profile=profile)
+    route = plan.route()
+    inside = [p for p in plan.surfacings if abs(p - round(p)) > 1e-6]
+    at_vertex = [p for p in plan.surfacings if abs(p - round(p)) <= 1e-6]
+    assert inside and at_vertex  # both kinds of surfacing are checked
+    written = formats.parse_waypoints(formats.waypoints_text(plan.mission()))
+    check_brackets(route, written, payload)
+    # a surfacing inside a line: off after the split waypoint, on after the descent, line goes on
+    split = int(np.flatnonzero(np.isclose(route.position, inside[0]))[0])
+    seq = int(route.vertex_seq[split])
+    commands = [it.command for it in written.all_items[seq : seq + 7]]
+    switch = DO_SET_RELAY if control == "relay" else DO_SET_SERVO
+    up = NAV_LAND if profile == "ardusub" else NAV_WAYPOINT
+    assert commands == [NAV_WAYPOINT, switch, up, NAV_LOITER_TIME, NAV_WAYPOINT, switch, NAV_WAYPOINT]
+
+
+def test_without_sonar_control_the_mission_has_no_switch(long_lines: Plan) -> None:
+    mission = long_lines.mission()
+    assert not [it for it in mission.items if it.command in (DO_SET_RELAY, DO_SET_SERVO)]
+    assert long_lines.config.payload.sonar_control == "none"
+
+
+@pytest.mark.parametrize("control", sorted(CONTROLS))
+def test_the_route_timeline_is_the_written_missions_with_logging(long_lines: Plan, control: str) -> None:
+    plan = with_payload(long_lines, CONTROLS[control])
+    mine, written = plan.timeline(), plan.mission_timeline()
+    for name in ("xy0", "xy1", "depth0_m", "depth1_m", "t0_s", "t1_s", "fix_time_s", "fix_xy"):
+        np.testing.assert_allclose(getattr(mine, name), getattr(written, name), rtol=0, atol=1e-6)
+    assert np.array_equal(mine.seq, written.seq) and np.array_equal(mine.dive, written.dive)
+    assert mine.switches == written.switches and len(mine.switches) > 0
+    # the logging adds items, not time: the same timeline as without it, item numbers aside
+    plain = long_lines.timeline()
+    np.testing.assert_allclose(mine.t1_s, plain.t1_s, rtol=0, atol=1e-9)
+
+
+def test_planning_with_logged_legs_evaluates_as_the_parallel_map(
+    reference_area: Path, reference_config: Path, tmp_path: Path
+) -> None:
+    """``plan`` with a relay and ``sonar_legs = "logged"``: the written mission's logged legs are
+    its transects, so ``evaluate`` with "logged" gives the map "parallel" gives."""
+    text = reference_config.read_text().replace("cell_m = [5.0, 1.0]", "cell_m = [25.0, 1.0]")
+    plain_cfg = tmp_path / "plain.toml"
+    plain_cfg.write_text(text)
+    logged_cfg = tmp_path / "logged.toml"
+    logged_cfg.write_text(
+        text.replace("[optimizer]", '[optimizer]\nsonar_legs = "logged"')
+        + '\n[payload]\nsonar_control = "relay"\nrelay = 1\n'
+    )
+    reports = {}
+    for name, cfg in (("plain", plain_cfg), ("logged", logged_cfg)):
+        out = tmp_path / name
+        args = ["plan", str(reference_area), "--config", str(cfg), "-o", str(out), "--no-optimize", "--json"]
+        result = CliRunner().invoke(main, args, catch_exceptions=False)
+        assert result.exit_code == 0, result.output
+        reports[name] = json.loads(result.stdout)
+    # the planner saw the logged legs: the same surfacings and map as planning on "parallel"
+    assert reports["logged"]["certainty"]["mean"] == pytest.approx(reports["plain"]["certainty"]["mean"])
+    assert reports["logged"]["surfacings"] == reports["plain"]["surfacings"]
+    mission = formats.read_mission(tmp_path / "logged" / "mission.waypoints")
+    assert sum(it.command == DO_SET_RELAY for it in mission.items) > 0
+    area = read_area(reference_area)
+    config = load_config(logged_cfg)
+    logged, _, _ = evaluate_mission(mission, area, config)
+    parallel, _, _ = evaluate_mission(mission, area, config, sonar_mode="parallel")
+    assert logged.mean == pytest.approx(parallel.mean, abs=1e-12)
+    np.testing.assert_allclose(logged.probability, parallel.probability, rtol=0, atol=1e-12)
