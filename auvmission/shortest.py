@@ -353,6 +353,7 @@ class _TimeSearch:
                 setting.max_sigma_m,
                 mode=setting.sonar_legs,
                 half_cell_m=setting.half_cell_along_m,  # the last look of a leg, as the map takes it
+                payload=setting.payload,
             )
         )
         scored = self.scorer.score(timeline)
