@@ -143,11 +143,16 @@ def test_the_route_timeline_is_the_written_missions_with_logging(long_lines: Pla
     np.testing.assert_allclose(mine.t1_s, plain.t1_s, rtol=0, atol=1e-9)
 
 
+@pytest.mark.parametrize(
+    "optimize",
+    [pytest.param(False, id="no-optimize"), pytest.param(True, id="optimize", marks=pytest.mark.slow)],
+)
 def test_planning_with_logged_legs_evaluates_as_the_parallel_map(
-    reference_area: Path, reference_config: Path, tmp_path: Path
+    reference_area: Path, reference_config: Path, tmp_path: Path, optimize: bool
 ) -> None:
-    """``plan`` with a relay and ``sonar_legs = "logged"``: the written mission's logged legs are
-    its transects, so ``evaluate`` with "logged" gives the map "parallel" gives."""
+    """``plan`` with a relay and ``sonar_legs = "logged"``: the planner sees the transects as its
+    sonar legs (the same plan as with "parallel"), and the written mission's logged legs are its
+    transects, so ``evaluate`` with "logged" gives the map "parallel" gives."""
     text = reference_config.read_text().replace("cell_m = [5.0, 1.0]", "cell_m = [25.0, 1.0]")
     plain_cfg = tmp_path / "plain.toml"
     plain_cfg.write_text(text)
@@ -159,13 +164,15 @@ def test_planning_with_logged_legs_evaluates_as_the_parallel_map(
     reports = {}
     for name, cfg in (("plain", plain_cfg), ("logged", logged_cfg)):
         out = tmp_path / name
-        args = ["plan", str(reference_area), "--config", str(cfg), "-o", str(out), "--no-optimize", "--json"]
+        args = ["plan", str(reference_area), "--config", str(cfg), "-o", str(out), "--json"]
+        args += [] if optimize else ["--no-optimize"]
         result = CliRunner().invoke(main, args, catch_exceptions=False)
         assert result.exit_code == 0, result.output
         reports[name] = json.loads(result.stdout)
     # the planner saw the logged legs: the same surfacings and map as planning on "parallel"
     assert reports["logged"]["certainty"]["mean"] == pytest.approx(reports["plain"]["certainty"]["mean"])
     assert reports["logged"]["surfacings"] == reports["plain"]["surfacings"]
+    assert reports["logged"]["line_spacings_m"] == reports["plain"]["line_spacings_m"]
     mission = formats.read_mission(tmp_path / "logged" / "mission.waypoints")
     assert sum(it.command == DO_SET_RELAY for it in mission.items) > 0
     area = read_area(reference_area)
