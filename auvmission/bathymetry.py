@@ -2,8 +2,10 @@
 
 With a grid the planner checks that the survey depth clears the seabed, or (``survey.altitude_m``
 > 0) sets each waypoint's depth to the seabed depth minus the altitude, so that every surfacing
-costs the time of its real ascent and descent. Waypoints are at the transect ends; between them
-the vehicle's depth is linear, and :func:`clearance_problems` samples the seabed along each leg.
+costs the time of its real ascent and descent. Waypoints are at the transect ends, plus those
+:func:`tolerance_vertices` adds where the seabed departs from the straight depth profile of a leg
+by more than ``survey.terrain_tolerance_m``; between them the vehicle's depth is linear, and
+:func:`clearance_problems` samples the seabed along each leg.
 
 The grid's CRS is ``survey.bathymetry_crs`` when set, else the ``.prj`` beside an ``.asc``, else
 WGS 84 longitude/latitude (x = lon, y = lat).
@@ -31,6 +33,8 @@ MIN_WAYPOINT_DEPTH_M = 1.0
 MIN_CLEARANCE_M = 1.0
 #: Step (m) at which the seabed is sampled along legs.
 SAMPLE_STEP_M = 10.0
+#: Step (m) at which the seabed is sampled to place the tolerance waypoints.
+TOLERANCE_STEP_M = 0.5
 #: Largest magnitude of a grid header value (coordinates, cell size), in the grid's units.
 MAX_COORDINATE = 1e9
 
@@ -193,8 +197,68 @@ def waypoint_depths(
             f"lat {lat[0]:.6f}, lon {lon[0]:.6f}"
         )
     if altitude_m > 0:
-        return np.maximum(seabed - altitude_m, MIN_WAYPOINT_DEPTH_M)
+        return target_depths_m(seabed, altitude_m)
     return np.full(len(path_xy), depth_m)
+
+
+def target_depths_m(seabed_m: NDArray[np.float64], altitude_m: float) -> NDArray[np.float64]:
+    """The depth that keeps ``altitude_m`` above the seabed (at least ``MIN_WAYPOINT_DEPTH_M``)."""
+    return np.maximum(seabed_m - altitude_m, MIN_WAYPOINT_DEPTH_M)
+
+
+def tolerance_vertices(
+    path_xy: NDArray[np.float64],
+    bathy: Bathymetry,
+    crs: str,
+    *,
+    altitude_m: float,
+    tolerance_m: float,
+    step_m: float = TOLERANCE_STEP_M,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Vertices to add inside the legs of a path so that the straight depth profile between
+    vertices stays within ``tolerance_m`` of the depth ``altitude_m`` above the seabed.
+
+    Each leg is sampled every ``step_m`` at most; a leg whose samples depart from the straight
+    profile between its ends by more than the tolerance is split at the worst sample, and each
+    part is split again until every sample is within the tolerance (samples off the grid are not
+    judged). Returns the path positions of the added vertices (leg index plus the fraction of the
+    way along it, increasing) and their depths.
+    """
+    positions: list[float] = []
+    depths: list[float] = []
+    if len(path_xy) < 2:
+        return np.zeros(0), np.zeros(0)
+    fracs: list[NDArray[np.float64]] = []
+    points: list[NDArray[np.float64]] = []
+    for k in range(len(path_xy) - 1):
+        a, b = path_xy[k], path_xy[k + 1]
+        n = max(2, int(np.ceil(float(np.hypot(*(b - a))) / step_m)) + 1)
+        f = np.linspace(0.0, 1.0, n)
+        fracs.append(f)
+        points.append(a + f[:, None] * (b - a))
+    target = target_depths_m(bathy.depth_at(np.concatenate(points), crs), altitude_m)
+    start = 0
+    for k, f in enumerate(fracs):
+        d = target[start : start + len(f)]
+        start += len(f)
+        splits: list[int] = []
+        pending = [(0, len(f) - 1)]
+        while pending:
+            i0, i1 = pending.pop()
+            if i1 - i0 < 2 or not (np.isfinite(d[i0]) and np.isfinite(d[i1])):
+                continue
+            w = (f[i0 : i1 + 1] - f[i0]) / (f[i1] - f[i0])
+            error = np.abs(d[i0 : i1 + 1] - (d[i0] + w * (d[i1] - d[i0])))
+            error = np.where(np.isfinite(error), error, 0.0)
+            j = int(np.argmax(error))
+            if error[j] <= tolerance_m:
+                continue
+            splits.append(i0 + j)
+            pending += [(i0, i0 + j), (i0 + j, i1)]
+        for j in sorted(splits):
+            positions.append(k + float(f[j]))
+            depths.append(float(d[j]))
+    return np.array(positions, float), np.array(depths, float)
 
 
 def clearance_problems(

@@ -27,6 +27,7 @@ NAVIGATION_MODELS = ("ins", "lbl")
 START_CORNERS = ("sw", "se", "nw", "ne")
 SONAR_LEGS = ("parallel", "all", "logged")
 SONAR_CONTROLS = ("none", "relay", "servo")
+ALTITUDE_FRAMES = ("depth", "terrain")
 OBJECTIVES = ("time", "certainty")
 
 
@@ -74,6 +75,7 @@ RANGES: dict[str, dict[str, Range]] = {
         "run_out_m": Range(0.0, 10_000.0),
         "depth_m": _open(0.0, 11_000.0),
         "altitude_m": Range(0.0, 1_000.0),
+        "terrain_tolerance_m": Range(0.1, 1_000.0),
     },
     "vehicle": {
         "speed_mps": Range(0.05, 20.0),
@@ -147,7 +149,14 @@ def _choice(section: str, name: str, value: str, valid: tuple[str, ...]) -> None
 
 @dataclass(frozen=True, slots=True)
 class SurveyConfig:
-    """The lawnmower pattern: direction, spacing, insets and depth."""
+    """The lawnmower pattern: direction, spacing, insets and depth.
+
+    With ``altitude_m`` > 0 the vehicle flies that high above the seabed of ``bathymetry``:
+    ``altitude_frame = "depth"`` writes depths, with waypoints added where the seabed departs from
+    a leg's straight profile by more than ``terrain_tolerance_m``; ``"terrain"`` writes the
+    waypoints as altitudes above the terrain (MAV_FRAME_GLOBAL_TERRAIN_ALT), followed by the
+    vehicle's own rangefinder.
+    """
 
     angle_deg: float | str = "auto"
     spacing_m: float = 25.0
@@ -159,6 +168,8 @@ class SurveyConfig:
     bathymetry: str = ""
     bathymetry_crs: str = ""
     altitude_m: float = 0.0
+    altitude_frame: str = "depth"
+    terrain_tolerance_m: float = 2.0
 
     def __post_init__(self) -> None:
         if isinstance(self.angle_deg, str):
@@ -175,6 +186,16 @@ class SurveyConfig:
                 "[survey] altitude_m needs a seabed: set [survey] bathymetry to a .asc or .csv grid"
             )
         _choice("survey", "start_corner", self.start_corner, START_CORNERS)
+        _choice("survey", "altitude_frame", self.altitude_frame, ALTITUDE_FRAMES)
+        if self.altitude_frame == "terrain" and not self.altitude_m > 0:
+            raise InputError(
+                '[survey] altitude_frame = "terrain" needs altitude_m > 0 (the height above the seabed)'
+            )
+
+    @property
+    def follows_terrain(self) -> bool:
+        """Waypoints written as altitudes above the seabed (frame 10)."""
+        return self.altitude_frame == "terrain"
 
 
 @dataclass(frozen=True, slots=True)

@@ -251,8 +251,27 @@ def mission_origin(mission: Mission) -> tuple[float, float]:
     return first.lon_deg, first.lat_deg
 
 
-def waypoint(lat_deg: float, lon_deg: float, depth_m: float, *, acceptance_m: float) -> MissionItem:
-    """A NAV_WAYPOINT at a depth (altitude = -depth, relative to the surface)."""
+def waypoint(
+    lat_deg: float,
+    lon_deg: float,
+    depth_m: float,
+    *,
+    acceptance_m: float,
+    terrain_alt_m: float | None = None,
+) -> MissionItem:
+    """A NAV_WAYPOINT at a depth (altitude = -depth, relative to the surface), or, with
+    ``terrain_alt_m``, at that altitude above the seabed (MAV_FRAME_GLOBAL_TERRAIN_ALT)."""
+    if terrain_alt_m is not None:
+        if not terrain_alt_m >= 0.0:
+            raise ValueError(f"an altitude above the terrain must be >= 0, not {terrain_alt_m}")
+        return MissionItem(
+            NAV_WAYPOINT,
+            FRAME_GLOBAL_TERRAIN_ALT,
+            lat_deg,
+            lon_deg,
+            terrain_alt_m + 0.0,
+            (0.0, acceptance_m, 0.0, 0.0),
+        )
     return MissionItem(
         NAV_WAYPOINT,
         FRAME_GLOBAL_RELATIVE_ALT,
@@ -400,6 +419,7 @@ def build_mission_layout(
     acceptance_m: float,
     sonar_leg: NDArray[np.bool_] | None = None,
     payload: PayloadConfig | None = None,
+    terrain_alt_m: NDArray[np.float64] | None = None,
 ) -> tuple[Mission, NDArray[np.int64]]:
     """As :func:`build_mission`, also returning which item (seq) each vertex became."""
     mission = build_mission(
@@ -413,6 +433,7 @@ def build_mission_layout(
         acceptance_m=acceptance_m,
         sonar_leg=sonar_leg,
         payload=payload,
+        terrain_alt_m=terrain_alt_m,
     )
     logged = _logged_legs(payload, sonar_leg)
     return mission, vertex_item_seqs(len(lat_deg), frozenset(surfacing_vertices), sonar_leg=logged)
@@ -430,6 +451,7 @@ def build_mission(
     acceptance_m: float,
     sonar_leg: NDArray[np.bool_] | None = None,
     payload: PayloadConfig | None = None,
+    terrain_alt_m: NDArray[np.float64] | None = None,
 ) -> Mission:
     """Mission items for a path: home at the first vertex on the surface, a speed command,
     a waypoint per vertex at its depth, a surfacing manoeuvre after each vertex listed in
@@ -438,6 +460,10 @@ def build_mission(
     With a ``payload`` whose ``sonar_control`` is ``relay`` or ``servo``, its command switches the
     sonar's logging on for the legs ``sonar_leg`` marks and off elsewhere (:func:`vertex_steps`);
     ArduPilot runs a DO command that follows a waypoint when the vehicle reaches that waypoint.
+
+    With ``terrain_alt_m`` (per vertex, >= 0) the vertices' waypoints are written in
+    MAV_FRAME_GLOBAL_TERRAIN_ALT at that altitude above the seabed; home and the surfacing items
+    (the descent back to the vertex's depth included) stay relative to home.
     """
     if len(lat_deg) == 0:
         raise InputError("a mission needs at least one vertex")
@@ -459,7 +485,8 @@ def build_mission(
     for i, (lat, lon, depth) in enumerate(
         zip(lat_deg.tolist(), lon_deg.tolist(), depth_m.tolist(), strict=True)
     ):
-        items.append(waypoint(lat, lon, depth, acceptance_m=acceptance_m))
+        above = None if terrain_alt_m is None else float(terrain_alt_m[i])
+        items.append(waypoint(lat, lon, depth, acceptance_m=acceptance_m, terrain_alt_m=above))
         for step in steps[i]:
             if step in switches:
                 items.append(switches[step])

@@ -14,6 +14,7 @@ from auvmission.bathymetry import (
     Bathymetry,
     clearance_problems,
     read_bathymetry,
+    tolerance_vertices,
     waypoint_depths,
 )
 from auvmission.config import MissionConfig
@@ -21,7 +22,7 @@ from auvmission.errors import InfeasibleMissionError
 from auvmission.items import Mission
 from auvmission.pattern import Geometry, Pattern, auto_angle, lawnmower, uniform_offsets
 from auvmission.projection import Projection
-from auvmission.route import Route, make_route, route_mission, route_timeline
+from auvmission.route import Route, TerrainFollowing, make_route, route_mission, route_timeline
 from auvmission.timeline import Timeline, build_timeline
 
 
@@ -30,7 +31,9 @@ class Plan:
     """Everything needed to write a mission: pattern, surfacings and depths, in one CRS.
 
     ``surfacings`` are path positions on the pattern (vertex index plus the fraction of the way to
-    the next vertex; whole numbers surface at a vertex, others split the leg there).
+    the next vertex; whole numbers surface at a vertex, others split the leg there). ``added``
+    are the tolerance waypoints inside legs (path positions and depths) that keep the vehicle at
+    ``altitude_m`` above the seabed within ``terrain_tolerance_m``.
     """
 
     area: Area
@@ -41,6 +44,7 @@ class Plan:
     surfacings: tuple[float, ...] = ()
     depths_m: NDArray[np.float64] | None = field(default=None, repr=False)
     bathymetry: Bathymetry | None = field(default=None, repr=False)
+    added: tuple[NDArray[np.float64], NDArray[np.float64]] | None = field(default=None, repr=False)
 
     def vertex_depths_m(self) -> NDArray[np.float64]:
         """Depth of each path vertex: ``survey.depth_m``, or the seabed minus ``altitude_m``."""
@@ -48,13 +52,26 @@ class Plan:
             return self.depths_m
         return _vertex_depths(self.pattern, self.projection, self.config, self.bathymetry)
 
+    def terrain(self) -> TerrainFollowing | None:
+        """How the waypoints follow the seabed (``altitude_frame = "terrain"``), or None."""
+        survey = self.config.survey
+        if self.bathymetry is None or not survey.follows_terrain:
+            return None
+        bathy, crs = self.bathymetry, self.projection.crs
+        return TerrainFollowing(survey.altitude_m, lambda xy: bathy.depth_at(xy, crs))
+
     def check_clearance(self) -> None:
-        """Raise when the path comes closer than ``MIN_CLEARANCE_M`` to the seabed."""
+        """Raise when the path comes closer than ``MIN_CLEARANCE_M`` to the seabed (following the
+        terrain: when a waypoint's altitude above it is smaller)."""
         if self.bathymetry is None:
             return
-        found = clearance_problems(
-            self.pattern.path_xy, self.vertex_depths_m(), self.bathymetry, self.projection.crs
-        )
+        route = make_route(self.pattern, self.vertex_depths_m(), (), added=self.added, terrain=self.terrain())
+        if route.terrain_alt_m is not None:
+            k = int(np.argmin(route.terrain_alt_m))
+            low = float(route.terrain_alt_m[k])
+            found = None if low >= MIN_CLEARANCE_M else (low, route.xy_m[k])
+        else:
+            found = clearance_problems(route.xy_m, route.depth_m, self.bathymetry, self.projection.crs)
         if found is None:
             return
         clearance, xy = found
@@ -72,7 +89,14 @@ class Plan:
 
     def route(self) -> Route:
         """The path with its surfacings, in the projected plane."""
-        return make_route(self.pattern, self.vertex_depths_m(), self.surfacings, payload=self.config.payload)
+        return make_route(
+            self.pattern,
+            self.vertex_depths_m(),
+            self.surfacings,
+            payload=self.config.payload,
+            added=self.added,
+            terrain=self.terrain(),
+        )
 
     def mission(self) -> Mission:
         """The plan as MAVLink mission items (profile, speed and wait from the configuration)."""
@@ -98,6 +122,7 @@ class Plan:
             if self.bathymetry is None
             else _vertex_depths(pattern, self.projection, self.config, self.bathymetry),
             self.bathymetry,
+            _added_vertices(pattern, self.projection, self.config, self.bathymetry),
         )
 
     def with_surfacings(self, surfacings: tuple[float, ...] | list[float]) -> Plan:
@@ -111,6 +136,7 @@ class Plan:
             tuple(sorted(set(float(s) for s in surfacings))),
             self.depths_m,
             self.bathymetry,
+            self.added,
         )
 
 
@@ -132,7 +158,8 @@ def initial_plan(area: Area, config: MissionConfig) -> Plan:
     pattern = lawnmower(area_xy, angle, offsets, run_out_m=survey.run_out_m, start_corner=survey.start_corner)
     bathy = read_bathymetry(survey.bathymetry, crs=survey.bathymetry_crs) if survey.bathymetry else None
     depths = None if bathy is None else _vertex_depths(pattern, projection, config, bathy)
-    return Plan(area, area_xy, projection, pattern, config, depths_m=depths, bathymetry=bathy)
+    added = _added_vertices(pattern, projection, config, bathy)
+    return Plan(area, area_xy, projection, pattern, config, depths_m=depths, bathymetry=bathy, added=added)
 
 
 def _vertex_depths(
@@ -148,4 +175,20 @@ def _vertex_depths(
         depth_m=survey.depth_m,
         altitude_m=survey.altitude_m,
         to_lonlat=projection.to_lonlat,
+    )
+
+
+def _added_vertices(
+    pattern: Pattern, projection: Projection, config: MissionConfig, bathy: Bathymetry | None
+) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
+    """The tolerance waypoints (depth frame, following the seabed at ``altitude_m``), or None."""
+    survey = config.survey
+    if bathy is None or not survey.altitude_m > 0 or survey.follows_terrain:
+        return None
+    return tolerance_vertices(
+        pattern.path_xy,
+        bathy,
+        projection.crs,
+        altitude_m=survey.altitude_m,
+        tolerance_m=survey.terrain_tolerance_m,
     )

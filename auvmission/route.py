@@ -20,7 +20,9 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from auvmission.bathymetry import MIN_WAYPOINT_DEPTH_M
 from auvmission.config import PayloadConfig, VehicleConfig
+from auvmission.errors import InfeasibleMissionError
 from auvmission.items import (
     ASCEND,
     DESCEND,
@@ -35,7 +37,7 @@ from auvmission.items import (
 )
 from auvmission.pattern import Pattern
 from auvmission.projection import Projection
-from auvmission.timeline import SURFACE_DEPTH_M, Timeline
+from auvmission.timeline import SURFACE_DEPTH_M, Seabed, Timeline
 
 #: Leg purposes.
 TRANSECT = 1
@@ -52,7 +54,9 @@ class Route:
     last: the mission ends with a surfacing anyway); ``purpose[k]`` is ``TRANSECT`` or ``TURN`` for
     the leg from vertex k to k + 1; ``position[i]`` is vertex i's path position on the pattern;
     ``vertex_seq[i]`` the mission item (seq) vertex i becomes; ``payload`` says whether and how the
-    mission switches the sonar's logging for the ``TRANSECT`` legs.
+    mission switches the sonar's logging for the ``TRANSECT`` legs; ``terrain_alt_m[i]``, when
+    set, is vertex i's altitude above the seabed, written in MAV_FRAME_GLOBAL_TERRAIN_ALT (its
+    depth is the seabed's minus that altitude).
     """
 
     xy_m: NDArray[np.float64]
@@ -62,6 +66,7 @@ class Route:
     position: NDArray[np.float64]
     vertex_seq: NDArray[np.int64] = field(repr=False)
     payload: PayloadConfig = field(default_factory=PayloadConfig)
+    terrain_alt_m: NDArray[np.float64] | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
         n = len(self.xy_m)
@@ -99,18 +104,45 @@ def leg_purposes(pattern: Pattern) -> NDArray[np.int8]:
     return np.where(same, TRANSECT, TURN).astype(np.int8)
 
 
+@dataclass(frozen=True)
+class TerrainFollowing:
+    """Waypoints written as an altitude above the seabed (MAV_FRAME_GLOBAL_TERRAIN_ALT):
+    ``altitude_m`` above ``seabed`` (depth, m, positive down, at projected points; NaN off the
+    grid), never shallower than ``MIN_WAYPOINT_DEPTH_M``."""
+
+    altitude_m: float
+    seabed: Seabed
+
+    def altitudes_m(self, xy_m: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The commanded altitude above the seabed and the depth it makes at each point."""
+        seabed_m = np.asarray(self.seabed(xy_m), float)
+        if not np.isfinite(seabed_m).all():
+            k = int(np.flatnonzero(~np.isfinite(seabed_m))[0])
+            raise InfeasibleMissionError(
+                f"a waypoint at x = {xy_m[k, 0]:.1f}, y = {xy_m[k, 1]:.1f} m lies off the bathymetry "
+                "grid: its altitude above the seabed is unknown"
+            )
+        altitude = np.minimum(self.altitude_m, seabed_m - MIN_WAYPOINT_DEPTH_M)
+        return altitude, seabed_m - altitude
+
+
 def make_route(
     pattern: Pattern,
     depths_m: NDArray[np.float64],
     surfacings: tuple[float, ...] | list[float],
     *,
     payload: PayloadConfig | None = None,
+    added: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None,
+    terrain: TerrainFollowing | None = None,
 ) -> Route:
     """The route of a pattern with surfacings at the given path positions (split where needed).
 
-    A position at a vertex surfaces there; one inside a leg adds a vertex at that point, at the
-    depth the vehicle passes it (linear between the leg's vertex depths). ``payload`` (default:
-    none) says how the written mission switches the sonar for the transects.
+    ``added`` are vertices inside legs (path positions, increasing, and depths: the tolerance
+    waypoints of :func:`auvmission.bathymetry.tolerance_vertices`); they keep their leg's purpose.
+    A surfacing position at a vertex surfaces there; one inside a leg adds a vertex at that point,
+    at the depth the vehicle passes it (linear between the vertices around it). ``payload``
+    (default: none) says how the written mission switches the sonar for the transects;
+    ``terrain`` writes the path's waypoints as altitudes above the seabed.
     """
     payload = payload or PayloadConfig()
     path = pattern.path_xy
@@ -122,7 +154,14 @@ def make_route(
     purpose: list[int] = []
     position: list[float] = []
     cuts: dict[int, list[float]] = {}
+    knots: dict[int, list[tuple[float, float]]] = {}  # added vertices of each leg: (fraction, depth)
     at_vertex: set[int] = set()
+    if added is not None:
+        for p, d in zip(added[0].tolist(), added[1].tolist(), strict=True):
+            v = math.floor(p)
+            if not (0 <= v < n - 1 and POSITION_TOLERANCE < p - v < 1.0 - POSITION_TOLERANCE):
+                raise ValueError(f"added vertex at path position {p} is not inside a leg")
+            knots.setdefault(v, []).append((p - v, d))
     for p in sorted(set(float(s) for s in surfacings)):
         if not 0.0 <= p <= n - 1:
             raise ValueError(f"path position {p} is outside the path (0 to {n - 1})")
@@ -141,18 +180,33 @@ def make_route(
         position.append(float(v))
         if v == n - 1:
             break
+        profile = [(0.0, float(depths_m[v])), *knots.get(v, []), (1.0, float(depths_m[v + 1]))]
+        inside: dict[float, tuple[float, bool]] = {f: (d, False) for f, d in profile[1:-1]}
         for frac in cuts.get(v, []):
+            near = [f for f in inside if abs(f - frac) <= POSITION_TOLERANCE]
+            if near:  # a surfacing at an added vertex
+                inside[near[0]] = (inside[near[0]][0], True)
+                continue
+            k = next(i for i, (f, _) in enumerate(profile) if f > frac)
+            (fa, da), (fb, db) = profile[k - 1], profile[k]
+            inside[frac] = (da + (frac - fa) / (fb - fa) * (db - da), True)
+        for frac in sorted(inside):
             purpose.append(int(purposes[v]))
             xy.append(path[v] + frac * (path[v + 1] - path[v]))
-            depth.append(float(depths_m[v] + frac * (depths_m[v + 1] - depths_m[v])))
-            surface.append(True)
+            depth.append(float(inside[frac][0]))
+            surface.append(inside[frac][1])
             position.append(v + frac)
         purpose.append(int(purposes[v]))
     surface_arr = np.array(surface, bool)
     purpose_arr = np.array(purpose, np.int8)
+    xy_arr = np.array(xy, float).reshape(-1, 2)
+    depth_arr = np.array(depth, float)
+    altitude = None
+    if terrain is not None:
+        altitude, depth_arr = terrain.altitudes_m(xy_arr)
     return Route(
-        xy_m=np.array(xy, float).reshape(-1, 2),
-        depth_m=np.array(depth, float),
+        xy_m=xy_arr,
+        depth_m=depth_arr,
         surface=surface_arr,
         purpose=purpose_arr,
         position=np.array(position, float),
@@ -162,6 +216,7 @@ def make_route(
             sonar_leg=None if payload.sonar_control == "none" else purpose_arr == TRANSECT,
         ),
         payload=payload,
+        terrain_alt_m=altitude,
     )
 
 
@@ -179,6 +234,7 @@ def route_mission(route: Route, projection: Projection, vehicle: VehicleConfig) 
         acceptance_m=vehicle.acceptance_radius_m,
         sonar_leg=route.logged_legs,
         payload=route.payload,
+        terrain_alt_m=route.terrain_alt_m,
     )
     if not np.array_equal(seqs, route.vertex_seq):  # pragma: no cover - one layout function
         raise RuntimeError("the mission's item layout differs from the route's")

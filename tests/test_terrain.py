@@ -1,0 +1,213 @@
+"""Following the seabed: tolerance waypoints in the depth frame, and the terrain frame (10).
+
+The written missions are read back and judged against the grid independently of the planner:
+the grid parsed with numpy, bilinear interpolation by hand, lat/lon to UTM with pyproj.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+from pyproj import Transformer
+from sonar_logging import CONTROLS, check_brackets, with_payload
+
+from auvmission import formats
+from auvmission.area import read_area
+from auvmission.bathymetry import read_bathymetry, tolerance_vertices
+from auvmission.config import load_config
+from auvmission.errors import InputError
+from auvmission.items import (
+    FRAME_GLOBAL_RELATIVE_ALT,
+    FRAME_GLOBAL_TERRAIN_ALT,
+    NAV_LAND,
+    NAV_LOITER_TIME,
+    NAV_WAYPOINT,
+    Mission,
+)
+from auvmission.plan import initial_plan
+from auvmission.surfacing import greedy_surfacing_result
+from auvmission.timeline import build_timeline, seabed_for
+from cli.main import main
+
+SAMPLES = Path(__file__).resolve().parent.parent / "samples"
+SLOPE = SAMPLES / "leixoes-slope.asc"
+AREA = SAMPLES / "reference" / "area.geojson"
+ALTITUDE_M = 10.0  # samples/terrain.toml
+#: A hill on the sample slope, inside the reference area (EPSG:32629 metres), gentle enough that
+#: its legs stay sonar legs (depth change under 0.1 m per metre).
+HILL_X, HILL_Y, HILL_M, HILL_SIGMA_M = 520120.0, 4561540.0, 6.0, 60.0
+
+
+def read_grid(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Cell-centre x, y (increasing) and depth[y, x] of an ESRI ASCII grid with xllcenter."""
+    lines = path.read_text().splitlines()
+    header = {k.lower(): float(v) for k, v in (line.split() for line in lines[:6])}
+    grid = np.loadtxt(lines[6:])[::-1]
+    xs = header["xllcenter"] + header["cellsize"] * np.arange(int(header["ncols"]))
+    ys = header["yllcenter"] + header["cellsize"] * np.arange(int(header["nrows"]))
+    return xs, ys, grid
+
+
+def bilinear(xs: np.ndarray, ys: np.ndarray, grid: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    i = np.clip(np.searchsorted(xs, x) - 1, 0, len(xs) - 2)
+    j = np.clip(np.searchsorted(ys, y) - 1, 0, len(ys) - 2)
+    u = (x - xs[i]) / (xs[i + 1] - xs[i])
+    v = (y - ys[j]) / (ys[j + 1] - ys[j])
+    return (
+        grid[j, i] * (1 - u) * (1 - v)
+        + grid[j, i + 1] * u * (1 - v)
+        + grid[j + 1, i] * (1 - u) * v
+        + grid[j + 1, i + 1] * u * v
+    )
+
+
+@pytest.fixture(scope="module")
+def hill(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """samples/leixoes-slope.asc with a hill on it (a plane never departs from a straight leg)."""
+    xs, ys, grid = read_grid(SLOPE)
+    gx, gy = np.meshgrid(xs, ys)
+    bump = HILL_M * np.exp(-((gx - HILL_X) ** 2 + (gy - HILL_Y) ** 2) / (2 * HILL_SIGMA_M**2))
+    lines = SLOPE.read_text().splitlines()[:6]
+    lines += [" ".join(f"{d:.3f}" for d in row) for row in (grid - bump)[::-1]]
+    folder = tmp_path_factory.mktemp("hill")
+    (folder / "hill.asc").write_text("\n".join(lines) + "\n")
+    (folder / "hill.prj").write_text(SLOPE.with_suffix(".prj").read_text())
+    return folder / "hill.asc"
+
+
+def mission_file(tmp_path: Path, grid: Path, extra: str = "", name: str = "m.toml") -> Path:
+    text = (SAMPLES / "terrain.toml").read_text().replace('"leixoes-slope.asc"', json.dumps(str(grid)))
+    text = text.replace("cell_m = [5.0, 1.0]", "cell_m = [25.0, 1.0]")
+    path = tmp_path / name
+    path.write_text(text.replace("[survey]\n", "[survey]\n" + extra))
+    return path
+
+
+def plan_files(tmp_path: Path, config: Path, out: str = "out") -> Mission:
+    args = ["plan", str(AREA), "--config", str(config), "-o", str(tmp_path / out), "--no-optimize"]
+    result = CliRunner().invoke(main, args, catch_exceptions=False)
+    assert result.exit_code == 0, result.output
+    return formats.read_mission(tmp_path / out / "mission.waypoints")
+
+
+def sampled_altitudes(mission: Mission, grid: Path) -> np.ndarray:
+    """The vehicle's height above the grid's seabed every metre along the written path's
+    submerged waypoint legs (depth linear between waypoints, relative-frame depth = -alt)."""
+    xs, ys, depth = read_grid(grid)
+    to_utm = Transformer.from_crs("EPSG:4326", "EPSG:32629", always_xy=True)
+    legs = []
+    prev = None
+    for item in mission.items:
+        if item.command not in (NAV_WAYPOINT, NAV_LAND, NAV_LOITER_TIME):
+            continue
+        assert item.frame == FRAME_GLOBAL_RELATIVE_ALT
+        x, y = to_utm.transform(item.lon_deg, item.lat_deg)
+        here = (x, y, -item.alt_m)
+        if prev is not None and prev[2] > 0 and here[2] > 0 and np.hypot(x - prev[0], y - prev[1]) > 0:
+            legs.append((prev, here))
+        prev = here
+    heights = []
+    for (x0, y0, d0), (x1, y1, d1) in legs:
+        f = np.linspace(0.0, 1.0, int(np.ceil(np.hypot(x1 - x0, y1 - y0))) + 1)
+        seabed = bilinear(xs, ys, depth, x0 + f * (x1 - x0), y0 + f * (y1 - y0))
+        heights.append(seabed - (d0 + f * (d1 - d0)))
+    return np.concatenate(heights)
+
+
+@pytest.mark.parametrize("tolerance", [2.0, 0.5], ids=lambda t: f"tol{t:g}")
+def test_tolerance_waypoints_keep_the_altitude_within_tolerance(
+    hill: Path, tmp_path: Path, tolerance: float
+) -> None:
+    config = mission_file(tmp_path, hill, f"terrain_tolerance_m = {tolerance}\n")
+    mission = plan_files(tmp_path, config)
+    heights = sampled_altitudes(mission, hill)
+    assert np.abs(heights - ALTITUDE_M).max() <= tolerance + 1e-6
+    # the hill needed them: the same path without tolerance waypoints leaves the band
+    plain = plan_files(tmp_path, mission_file(tmp_path, SLOPE, name="slope.toml"), out="slope")
+    assert len(mission.items) > len(plain.items)
+    assert np.abs(sampled_altitudes(plain, hill) - ALTITUDE_M).max() > tolerance
+    # on the sample slope itself (a plane) no waypoint is needed and the band holds
+    assert np.abs(sampled_altitudes(plain, SLOPE) - ALTITUDE_M).max() <= tolerance + 1e-6
+
+
+def test_tolerance_vertices_split_at_the_worst_sample_until_within(hill: Path) -> None:
+    bathy = read_bathymetry(hill)
+    path = np.array([[HILL_X - 300.0, HILL_Y], [HILL_X + 300.0, HILL_Y + 10.0]])
+    positions, depths = tolerance_vertices(path, bathy, "EPSG:32629", altitude_m=5.0, tolerance_m=1.0)
+    assert (
+        len(positions) >= 2 and np.all(np.diff(positions) > 0) and np.all((0 < positions) & (positions < 1))
+    )
+    xy = path[0] + positions[:, None] * (path[1] - path[0])
+    np.testing.assert_allclose(depths, bathy.depth_at(xy, "EPSG:32629") - 5.0, atol=1e-9)
+    # the straight profile through the vertices is within 1 m of seabed - 5 m on a fine sampling
+    knots_f = np.concatenate([[0.0], positions, [1.0]])
+    ends = bathy.depth_at(path, "EPSG:32629") - 5.0
+    knots_d = np.concatenate([[ends[0]], depths, [ends[1]]])
+    f = np.linspace(0.0, 1.0, 6001)
+    target = bathy.depth_at(path[0] + f[:, None] * (path[1] - path[0]), "EPSG:32629") - 5.0
+    assert np.abs(np.interp(f, knots_f, knots_d) - target).max() <= 1.0 + 1e-3
+    # a plane needs none
+    flat, _ = tolerance_vertices(path, read_bathymetry(SLOPE), "EPSG:32629", altitude_m=5.0, tolerance_m=0.1)
+    assert len(flat) == 0
+
+
+def test_tolerance_waypoints_are_route_vertices_of_their_line(hill: Path) -> None:
+    """Added vertices keep their leg's purpose: logging brackets and surfacings work, and the
+    route's timeline is the written mission's."""
+    config = load_config(mission_file(Path(hill.parent), hill, "terrain_tolerance_m = 0.5\n"))
+    plan = initial_plan(read_area(AREA), config)
+    assert plan.added is not None and len(plan.added[0]) > 0
+    added = plan.added[0]
+    # surfacings at an added vertex, inside a leg between added vertices, and the greedy ones
+    pair = next(k for k in range(len(added) - 1) if np.floor(added[k]) == np.floor(added[k + 1]))
+    extra = [float(added[0]), float(0.5 * (added[pair] + added[pair + 1]))]
+    plan = plan.with_surfacings((*greedy_surfacing_result(plan, warn=False).positions, *extra))
+    plan = with_payload(plan, CONTROLS["relay"])
+    route = plan.route()
+    splits = {p for p in plan.surfacings if p != round(p)} - set(added.tolist())
+    assert len(route.xy_m) == len(plan.pattern.path_xy) + len(added) + len(splits)
+    assert route.surface[np.isclose(route.position, added[0])].all()
+    check_brackets(route, plan.mission(), CONTROLS["relay"])
+    mine = plan.timeline()
+    written = build_timeline(plan.mission(), plan.projection, config.vehicle)
+    for name in ("xy0", "xy1", "depth0_m", "depth1_m", "t0_s", "t1_s", "fix_time_s"):
+        np.testing.assert_allclose(getattr(mine, name), getattr(written, name), rtol=0, atol=1e-6)
+    assert np.array_equal(mine.seq, written.seq) and mine.switches == written.switches
+
+
+def test_terrain_frame_writes_non_negative_altitudes_above_the_seabed(hill: Path, tmp_path: Path) -> None:
+    config_path = mission_file(tmp_path, hill, 'altitude_frame = "terrain"\n')
+    mission = plan_files(tmp_path, config_path)
+    path_waypoints = [it for it in mission.items if it.frame == FRAME_GLOBAL_TERRAIN_ALT]
+    assert path_waypoints and all(it.command == NAV_WAYPOINT for it in path_waypoints)
+    assert all(it.alt_m >= 0 for it in path_waypoints)
+    assert {it.alt_m for it in path_waypoints} == {ALTITUDE_M}
+    # home and the surfacing items stay relative to home; no tolerance waypoints are needed
+    assert mission.home.frame == 0
+    others = [it for it in mission.items if it.frame != FRAME_GLOBAL_TERRAIN_ALT and it.lat_deg != 0.0]
+    assert others and all(it.frame == FRAME_GLOBAL_RELATIVE_ALT and it.alt_m <= 0 for it in others)
+    config = load_config(config_path)
+    plan = initial_plan(read_area(AREA), config)
+    assert len(path_waypoints) >= len(plan.pattern.path_xy)
+    # read back with the seabed, the written mission flies the planner's timeline
+    result = greedy_surfacing_result(plan, warn=False)
+    plan = plan.with_surfacings(result.positions)
+    written = build_timeline(
+        plan.mission(), plan.projection, config.vehicle, seabed=seabed_for(config.survey, plan.projection.crs)
+    )
+    mine = plan.timeline()
+    for name in ("xy0", "xy1", "depth0_m", "depth1_m", "t0_s", "t1_s"):
+        np.testing.assert_allclose(getattr(mine, name), getattr(written, name), rtol=0, atol=1e-6)
+
+
+def test_terrain_frame_needs_an_altitude(tmp_path: Path) -> None:
+    with pytest.raises(InputError, match="altitude_frame"):
+        load_config(mission_file(tmp_path, SLOPE, 'altitude_frame = "terrain"\n')).replace(
+            "survey", altitude_m=0.0
+        )
+    with pytest.raises(InputError, match="altitude_frame = 'seabed' is not valid: use one of depth, terrain"):
+        load_config(mission_file(tmp_path, SLOPE, 'altitude_frame = "seabed"\n'))
