@@ -14,9 +14,11 @@ WGS 84 longitude/latitude (x = lon, y = lat).
 from __future__ import annotations
 
 import csv
+import functools
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -53,19 +55,30 @@ class Bathymetry:
     def depth_at(self, xy: NDArray[np.float64], crs: str) -> NDArray[np.float64]:
         """Seabed depth (m, positive down) at points given in ``crs``; NaN off the grid."""
         xy = np.atleast_2d(np.asarray(xy, float))
-        tr = Transformer.from_crs(crs, self.crs, always_xy=True)
-        gx, gy = tr.transform(xy[:, 0], xy[:, 1])
+        gx, gy = _transformer(crs, self.crs).transform(xy[:, 0], xy[:, 1])
         pts = np.column_stack([gx, gy])
+        if self.gridded:
+            return np.asarray(self._interpolator(pts[:, ::-1]), float)
+        return np.asarray(self._interpolator(pts), float)
+
+    @functools.cached_property
+    def _interpolator(self) -> Any:
+        """The grid's bilinear (or the soundings' triangulated linear) interpolator, made once."""
         if self.gridded:
             from scipy.interpolate import RegularGridInterpolator
 
-            interp = RegularGridInterpolator(
+            return RegularGridInterpolator(
                 (self.y, self.x), self.depth_m, bounds_error=False, fill_value=np.nan
             )
-            return interp(pts[:, ::-1])
         from scipy.interpolate import LinearNDInterpolator
 
-        return LinearNDInterpolator(np.column_stack([self.x, self.y]), self.depth_m)(pts)
+        return LinearNDInterpolator(np.column_stack([self.x, self.y]), self.depth_m)
+
+
+@functools.lru_cache(maxsize=16)
+def _transformer(source_crs: str, target_crs: str) -> Transformer:
+    """A lon/lat-ordered transformer between two CRSs (made once: it costs milliseconds)."""
+    return Transformer.from_crs(source_crs, target_crs, always_xy=True)
 
 
 def _crs_name(text: str, source: str) -> str:

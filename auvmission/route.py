@@ -91,6 +91,12 @@ class Route:
         when the payload switches nothing."""
         return None if self.payload.sonar_control == "none" else self.purpose == TRANSECT
 
+    def pattern_index(self, vertices: NDArray[np.int64]) -> NDArray[np.int64]:
+        """The route index of pattern vertices (added and surfacing vertices come between them)."""
+        return np.searchsorted(self.position, np.asarray(vertices, float) - POSITION_TOLERANCE).astype(
+            np.int64
+        )
+
     def steps(self) -> tuple[tuple[str, ...], ...]:
         """The items after each vertex's waypoint (:func:`auvmission.items.vertex_steps`)."""
         return vertex_steps(len(self.xy_m), self.surfacing_vertices, sonar_leg=self.logged_legs)

@@ -273,11 +273,12 @@ class _TimeSearch:
         starts = pattern.transect_start_vertices
         starts = starts[(starts > 0) & (starts < len(pattern.path_xy) - 1)]
         times = vertex_times_s(timeline, route.vertex_seq)
-        order = np.argsort(times[starts], kind="stable")
+        start_times = times[route.pattern_index(starts)]  # tolerance waypoints lie between vertices
+        order = np.argsort(start_times, kind="stable")
         if len(self._bases) > 4096:
             self._bases.clear()
         made = self._bases[key] = _Base(
-            plan, route, timeline, last, times[starts][order], starts[order].astype(float), times
+            plan, route, timeline, last, start_times[order], starts[order].astype(float), times
         )
         return made
 

@@ -191,7 +191,8 @@ def redistribute_surfacings(
     n = len(plan.pattern.path_xy)
     plain_plan = plan.with_surfacings(())
     plain = plain_plan.timeline()
-    times = vertex_times_s(plain, plain_plan.route().vertex_seq)
+    plain_route = plain_plan.route()
+    times = vertex_times_s(plain, plain_route.vertex_seq)[plain_route.pattern_index(np.arange(n))]
     starts = [v for v in plan.pattern.transect_start_vertices.tolist() if 0 < v < n - 1]
     candidates = np.array(starts if len(starts) >= count else list(range(1, n - 1)))
     # each surfacing adds the same fixed time; even spacing of fixes over the whole mission
