@@ -20,11 +20,24 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from auvmission.config import VehicleConfig
-from auvmission.items import Mission, build_mission_layout, vertex_item_seqs
+from auvmission.bathymetry import MIN_WAYPOINT_DEPTH_M
+from auvmission.config import PayloadConfig, VehicleConfig
+from auvmission.errors import InfeasibleMissionError
+from auvmission.items import (
+    ASCEND,
+    DESCEND,
+    HOLD,
+    SONAR_OFF,
+    SONAR_ON,
+    Mission,
+    build_mission_layout,
+    switch_command,
+    vertex_item_seqs,
+    vertex_steps,
+)
 from auvmission.pattern import Pattern
 from auvmission.projection import Projection
-from auvmission.timeline import SURFACE_DEPTH_M, Timeline
+from auvmission.timeline import SURFACE_DEPTH_M, Seabed, Timeline
 
 #: Leg purposes.
 TRANSECT = 1
@@ -40,7 +53,10 @@ class Route:
     ``surface[i]`` says whether the vehicle surfaces for a fix after reaching vertex i (never the
     last: the mission ends with a surfacing anyway); ``purpose[k]`` is ``TRANSECT`` or ``TURN`` for
     the leg from vertex k to k + 1; ``position[i]`` is vertex i's path position on the pattern;
-    ``vertex_seq[i]`` the mission item (seq) vertex i becomes.
+    ``vertex_seq[i]`` the mission item (seq) vertex i becomes; ``payload`` says whether and how the
+    mission switches the sonar's logging for the ``TRANSECT`` legs; ``terrain_alt_m[i]``, when
+    set, is vertex i's altitude above the seabed, written in MAV_FRAME_GLOBAL_TERRAIN_ALT (its
+    depth is the seabed's minus that altitude).
     """
 
     xy_m: NDArray[np.float64]
@@ -49,6 +65,8 @@ class Route:
     purpose: NDArray[np.int8]
     position: NDArray[np.float64]
     vertex_seq: NDArray[np.int64] = field(repr=False)
+    payload: PayloadConfig = field(default_factory=PayloadConfig)
+    terrain_alt_m: NDArray[np.float64] | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
         n = len(self.xy_m)
@@ -67,6 +85,22 @@ class Route:
     def length_m(self) -> float:
         return float(np.hypot(*np.diff(self.xy_m, axis=0).T).sum())
 
+    @property
+    def logged_legs(self) -> NDArray[np.bool_] | None:
+        """Per leg, whether the mission has the sonar logging on it (the ``TRANSECT`` legs); None
+        when the payload switches nothing."""
+        return None if self.payload.sonar_control == "none" else self.purpose == TRANSECT
+
+    def pattern_index(self, vertices: NDArray[np.int64]) -> NDArray[np.int64]:
+        """The route index of pattern vertices (added and surfacing vertices come between them)."""
+        return np.searchsorted(self.position, np.asarray(vertices, float) - POSITION_TOLERANCE).astype(
+            np.int64
+        )
+
+    def steps(self) -> tuple[tuple[str, ...], ...]:
+        """The items after each vertex's waypoint (:func:`auvmission.items.vertex_steps`)."""
+        return vertex_steps(len(self.xy_m), self.surfacing_vertices, sonar_leg=self.logged_legs)
+
 
 def leg_purposes(pattern: Pattern) -> NDArray[np.int8]:
     """``TRANSECT`` for the legs of the pattern's path that fly a transect, ``TURN`` otherwise."""
@@ -76,16 +110,47 @@ def leg_purposes(pattern: Pattern) -> NDArray[np.int8]:
     return np.where(same, TRANSECT, TURN).astype(np.int8)
 
 
+@dataclass(frozen=True)
+class TerrainFollowing:
+    """Waypoints written as an altitude above the seabed (MAV_FRAME_GLOBAL_TERRAIN_ALT):
+    ``altitude_m`` above ``seabed`` (depth, m, positive down, at projected points; NaN off the
+    grid), never shallower than ``MIN_WAYPOINT_DEPTH_M``."""
+
+    altitude_m: float
+    seabed: Seabed
+
+    def altitudes_m(self, xy_m: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The commanded altitude above the seabed and the depth it makes at each point."""
+        seabed_m = np.asarray(self.seabed(xy_m), float)
+        if not np.isfinite(seabed_m).all():
+            k = int(np.flatnonzero(~np.isfinite(seabed_m))[0])
+            raise InfeasibleMissionError(
+                f"a waypoint at x = {xy_m[k, 0]:.1f}, y = {xy_m[k, 1]:.1f} m lies off the bathymetry "
+                "grid: its altitude above the seabed is unknown"
+            )
+        altitude = np.minimum(self.altitude_m, seabed_m - MIN_WAYPOINT_DEPTH_M)
+        return altitude, seabed_m - altitude
+
+
 def make_route(
     pattern: Pattern,
     depths_m: NDArray[np.float64],
     surfacings: tuple[float, ...] | list[float],
+    *,
+    payload: PayloadConfig | None = None,
+    added: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None,
+    terrain: TerrainFollowing | None = None,
 ) -> Route:
     """The route of a pattern with surfacings at the given path positions (split where needed).
 
-    A position at a vertex surfaces there; one inside a leg adds a vertex at that point, at the
-    depth the vehicle passes it (linear between the leg's vertex depths).
+    ``added`` are vertices inside legs (path positions, increasing, and depths: the tolerance
+    waypoints of :func:`auvmission.bathymetry.tolerance_vertices`); they keep their leg's purpose.
+    A surfacing position at a vertex surfaces there; one inside a leg adds a vertex at that point,
+    at the depth the vehicle passes it (linear between the vertices around it). ``payload``
+    (default: none) says how the written mission switches the sonar for the transects;
+    ``terrain`` writes the path's waypoints as altitudes above the seabed.
     """
+    payload = payload or PayloadConfig()
     path = pattern.path_xy
     n = len(path)
     purposes = leg_purposes(pattern)
@@ -95,7 +160,14 @@ def make_route(
     purpose: list[int] = []
     position: list[float] = []
     cuts: dict[int, list[float]] = {}
+    knots: dict[int, list[tuple[float, float]]] = {}  # added vertices of each leg: (fraction, depth)
     at_vertex: set[int] = set()
+    if added is not None:
+        for p, d in zip(added[0].tolist(), added[1].tolist(), strict=True):
+            v = math.floor(p)
+            if not (0 <= v < n - 1 and POSITION_TOLERANCE < p - v < 1.0 - POSITION_TOLERANCE):
+                raise ValueError(f"added vertex at path position {p} is not inside a leg")
+            knots.setdefault(v, []).append((p - v, d))
     for p in sorted(set(float(s) for s in surfacings)):
         if not 0.0 <= p <= n - 1:
             raise ValueError(f"path position {p} is outside the path (0 to {n - 1})")
@@ -114,21 +186,43 @@ def make_route(
         position.append(float(v))
         if v == n - 1:
             break
+        profile = [(0.0, float(depths_m[v])), *knots.get(v, []), (1.0, float(depths_m[v + 1]))]
+        inside: dict[float, tuple[float, bool]] = {f: (d, False) for f, d in profile[1:-1]}
         for frac in cuts.get(v, []):
+            near = [f for f in inside if abs(f - frac) <= POSITION_TOLERANCE]
+            if near:  # a surfacing at an added vertex
+                inside[near[0]] = (inside[near[0]][0], True)
+                continue
+            k = next(i for i, (f, _) in enumerate(profile) if f > frac)
+            (fa, da), (fb, db) = profile[k - 1], profile[k]
+            inside[frac] = (da + (frac - fa) / (fb - fa) * (db - da), True)
+        for frac in sorted(inside):
             purpose.append(int(purposes[v]))
             xy.append(path[v] + frac * (path[v + 1] - path[v]))
-            depth.append(float(depths_m[v] + frac * (depths_m[v + 1] - depths_m[v])))
-            surface.append(True)
+            depth.append(float(inside[frac][0]))
+            surface.append(inside[frac][1])
             position.append(v + frac)
         purpose.append(int(purposes[v]))
     surface_arr = np.array(surface, bool)
+    purpose_arr = np.array(purpose, np.int8)
+    xy_arr = np.array(xy, float).reshape(-1, 2)
+    depth_arr = np.array(depth, float)
+    altitude = None
+    if terrain is not None:
+        altitude, depth_arr = terrain.altitudes_m(xy_arr)
     return Route(
-        xy_m=np.array(xy, float).reshape(-1, 2),
-        depth_m=np.array(depth, float),
+        xy_m=xy_arr,
+        depth_m=depth_arr,
         surface=surface_arr,
-        purpose=np.array(purpose, np.int8),
+        purpose=purpose_arr,
         position=np.array(position, float),
-        vertex_seq=vertex_item_seqs(len(xy), frozenset(np.flatnonzero(surface_arr).tolist())),
+        vertex_seq=vertex_item_seqs(
+            len(xy),
+            frozenset(np.flatnonzero(surface_arr).tolist()),
+            sonar_leg=None if payload.sonar_control == "none" else purpose_arr == TRANSECT,
+        ),
+        payload=payload,
+        terrain_alt_m=altitude,
     )
 
 
@@ -144,6 +238,9 @@ def route_mission(route: Route, projection: Projection, vehicle: VehicleConfig) 
         profile=vehicle.profile,
         wait_s=vehicle.surface_wait_s,
         acceptance_m=vehicle.acceptance_radius_m,
+        sonar_leg=route.logged_legs,
+        payload=route.payload,
+        terrain_alt_m=route.terrain_alt_m,
     )
     if not np.array_equal(seqs, route.vertex_seq):  # pragma: no cover - one layout function
         raise RuntimeError("the mission's item layout differs from the route's")
@@ -154,11 +251,13 @@ def route_timeline(route: Route, vehicle: VehicleConfig) -> Timeline:
     """The timeline of the mission :func:`route_mission` writes, computed on the route itself.
 
     Same kinematics as :func:`auvmission.timeline.build_timeline` (acceptance radius, depth
-    changes at the vertical speed, a fix at the end of each surface hold), item for item.
+    changes at the vertical speed, a fix at the end of each surface hold, the payload's logging
+    commands as ``switches``), item for item.
     """
     accept = vehicle.acceptance_radius_m
     speed, vz = vehicle.speed_mps, vehicle.vertical_speed_mps
     rows: list[tuple[float, ...]] = []
+    switches: list[tuple[int, int, int, float, float]] = []
     seqs: list[int] = []
     dives: list[int] = []
     moving: list[bool] = []
@@ -197,15 +296,22 @@ def route_timeline(route: Route, vehicle: VehicleConfig) -> Timeline:
             fixes.append((t, px, py))
 
     last = len(route.xy_m) - 1
+    steps = route.steps()
     for i in range(last + 1):
         x, y = float(route.xy_m[i, 0]), float(route.xy_m[i, 1])
         seq = int(route.vertex_seq[i])
         move(seq, x, y, float(route.depth_m[i]), accept)
-        if route.surface[i] and i != last:
-            move(seq + 1, x, y, 0.0, accept if vehicle.profile == "generic" else 0.0)
-            hold(seq + 2, vehicle.surface_wait_s)
-            move(seq + 3, x, y, float(route.depth_m[i]), accept)
-    end_seq = int(route.vertex_seq[last]) + 1
+        for step in steps[i]:
+            seq += 1
+            if step in (SONAR_ON, SONAR_OFF):
+                switches.append((len(rows), seq, *switch_command(route.payload, step == SONAR_ON)))
+            elif step == ASCEND:
+                move(seq, x, y, 0.0, accept if vehicle.profile == "generic" else 0.0)
+            elif step == HOLD:
+                hold(seq, vehicle.surface_wait_s)
+            elif step == DESCEND:
+                move(seq, x, y, float(route.depth_m[i]), accept)
+    end_seq = int(route.vertex_seq[last]) + 1 + len(steps[last])
     x, y = float(route.xy_m[last, 0]), float(route.xy_m[last, 1])
     move(end_seq, x, y, 0.0, accept if vehicle.profile == "generic" else 0.0)
     arr = np.array(rows, float).reshape(-1, 8)
@@ -221,6 +327,7 @@ def route_timeline(route: Route, vehicle: VehicleConfig) -> Timeline:
         fix_time_s=np.array([f[0] for f in fixes]),
         fix_xy=np.array([f[1:] for f in fixes]).reshape(-1, 2),
         moving=np.array(moving, bool),
+        switches=tuple(switches),
     )
 
 
