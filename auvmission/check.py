@@ -417,6 +417,15 @@ def check_timeline(
                 f"past endurance_s = {vehicle.endurance_s:g} s",
             )
         )
+    elif budgets and timeline.duration_s > vehicle.usable_endurance_s:
+        findings.append(
+            Finding(
+                "warning",
+                "endurance",
+                f"the mission takes {timeline.duration_s:.0f} s, into the reserve: endurance_s less "
+                f"reserve_fraction = {vehicle.reserve_fraction:g} leaves {vehicle.usable_endurance_s:.0f} s",
+            )
+        )
     energy = timeline.energy_wh(vehicle)
     if budgets and energy > vehicle.battery_wh:
         findings.append(
@@ -424,6 +433,15 @@ def check_timeline(
                 "error",
                 "battery",
                 f"the mission needs {energy:.0f} Wh, past battery_wh = {vehicle.battery_wh:g} Wh",
+            )
+        )
+    elif budgets and energy > vehicle.usable_battery_wh:
+        findings.append(
+            Finding(
+                "warning",
+                "battery",
+                f"the mission needs {energy:.0f} Wh, into the reserve: battery_wh less "
+                f"reserve_fraction = {vehicle.reserve_fraction:g} leaves {vehicle.usable_battery_wh:.0f} Wh",
             )
         )
     if bathymetry is not None and len(timeline.xy0):

@@ -1,5 +1,5 @@
 """The mission file: a TOML document with the sections survey, vehicle, navigation, sensor,
-requirements, optimizer and payload (the format of ``shared/scenarios/reference/mission.toml``).
+requirements, optimizer, payload and campaign (the format of ``shared/scenarios/reference/mission.toml``).
 
 Every section is a frozen dataclass that checks its own values; unknown sections and keys are
 errors that name them. Keys left out take the documented defaults, which describe a small survey
@@ -89,6 +89,7 @@ RANGES: dict[str, dict[str, Range]] = {
         "acceptance_radius_m": _open(0.0, 1_000.0),
         "max_mission_items": Range(0, 65_535),
         "max_depth_m": _open(0.0, 11_000.0),
+        "reserve_fraction": Range(0.0, 1.0, high_open=True),
     },
     "navigation": {
         "fix_sigma_m": Range(0.0, 1_000.0),
@@ -126,6 +127,11 @@ RANGES: dict[str, dict[str, Range]] = {
         "servo_channel": Range(1, 32),
         "pwm_on": Range(500, 2500),
         "pwm_off": Range(500, 2500),
+    },
+    "campaign": {
+        "vehicles": Range(1, 1000),
+        "transit_speed_mps": Range(0.0, 20.0),
+        "turnaround_s": Range(0.0, 1e7),
     },
 }
 
@@ -217,10 +223,22 @@ class VehicleConfig:
     acceptance_radius_m: float = 2.0
     max_mission_items: int = 700
     max_depth_m: float = 100.0
+    # the part of endurance_s and battery_wh kept back: a mission (a sortie) must fit in the rest
+    reserve_fraction: float = 0.2
 
     def __post_init__(self) -> None:
         _check_ranges("vehicle", self)
         _choice("vehicle", "profile", self.profile, PROFILES)
+
+    @property
+    def usable_endurance_s(self) -> float:
+        """The time a mission may take: ``endurance_s`` less the reserve."""
+        return self.endurance_s * (1.0 - self.reserve_fraction)
+
+    @property
+    def usable_battery_wh(self) -> float:
+        """The energy a mission may use: ``battery_wh`` less the reserve."""
+        return self.battery_wh * (1.0 - self.reserve_fraction)
 
 
 @dataclass(frozen=True, slots=True)
@@ -358,6 +376,38 @@ class PayloadConfig:
 
 
 @dataclass(frozen=True, slots=True)
+class CampaignConfig:
+    """A large area flown as several sorties (see :mod:`auvmission.campaign`).
+
+    ``launch`` is the (lat, lon) every sortie starts from and returns to (None: each sortie
+    starts at its first waypoint, no transit); ``transit_speed_mps`` the speed of those transits
+    (0: the vehicle's ``speed_mps``); ``turnaround_s`` the time between two sorties of one vehicle
+    (recovery, battery swap, data download).
+    """
+
+    vehicles: int = 1
+    launch: tuple[float, float] | None = None
+    transit_speed_mps: float = 0.0
+    turnaround_s: float = 1800.0
+
+    def __post_init__(self) -> None:
+        _check_ranges("campaign", self)
+        if self.launch is not None:
+            lat, lon = self.launch
+            if not (
+                math.isfinite(lat) and -90.0 <= lat <= 90.0 and math.isfinite(lon) and -180.0 <= lon <= 360.0
+            ):
+                raise InputError(
+                    f"[campaign] launch = [{lat!r}, {lon!r}] is out of range: [lat, lon] with lat in "
+                    "[-90, 90] and lon in [-180, 360]"
+                )
+
+    def transit_mps(self, vehicle: VehicleConfig) -> float:
+        """The transit speed, m/s."""
+        return self.transit_speed_mps or vehicle.speed_mps
+
+
+@dataclass(frozen=True, slots=True)
 class MissionConfig:
     """A whole mission file."""
 
@@ -368,6 +418,7 @@ class MissionConfig:
     requirements: RequirementsConfig = field(default_factory=RequirementsConfig)
     optimizer: OptimizerConfig = field(default_factory=OptimizerConfig)
     payload: PayloadConfig = field(default_factory=PayloadConfig)
+    campaign: CampaignConfig = field(default_factory=CampaignConfig)
 
     def __post_init__(self) -> None:
         if self.optimizer.sonar_legs == "logged" and self.payload.sonar_control == "none":
@@ -390,6 +441,7 @@ _SECTIONS: dict[str, type] = {
     "requirements": RequirementsConfig,
     "optimizer": OptimizerConfig,
     "payload": PayloadConfig,
+    "campaign": CampaignConfig,
 }
 
 
@@ -432,6 +484,14 @@ def _coerce(section: str, key: str, value: Any, default: Any) -> Any:
             or not all(isinstance(v, int | float) and not isinstance(v, bool) for v in value)
         ):
             raise InputError(f"{where} must be [along_track_m, cross_track_m]")
+        return (_float(where, value[0]), _float(where, value[1]))
+    if key == "launch":
+        if (
+            not isinstance(value, list)
+            or len(value) != 2
+            or not all(isinstance(v, int | float) and not isinstance(v, bool) for v in value)
+        ):
+            raise InputError(f"{where} must be [lat, lon] in degrees")
         return (_float(where, value[0]), _float(where, value[1]))
     if key == "table":
         rows = []

@@ -213,8 +213,8 @@ class _Search:
         plan = self.plan_for(widths)
         timeline = plan.timeline()
         vehicle = config.vehicle
-        over = max(0.0, timeline.duration_s / vehicle.endurance_s - 1.0) + max(
-            0.0, timeline.energy_wh(vehicle) / vehicle.battery_wh - 1.0
+        over = max(0.0, timeline.duration_s / vehicle.usable_endurance_s - 1.0) + max(
+            0.0, timeline.energy_wh(vehicle) / vehicle.usable_battery_wh - 1.0
         )
         cmap = certainty_map(
             prepare(timeline, plan.area_xy, config, workspace=self.workspace, search_sigmas=SEARCH_SIGMAS),
@@ -450,8 +450,8 @@ def _over_budget(search: _Search, count: int) -> float:
         _initial_widths(search, count, bounds, search.config.survey.spacing_m)
     ).timeline()
     vehicle = search.config.vehicle
-    return max(0.0, timeline.duration_s / vehicle.endurance_s - 1.0) + max(
-        0.0, timeline.energy_wh(vehicle) / vehicle.battery_wh - 1.0
+    return max(0.0, timeline.duration_s / vehicle.usable_endurance_s - 1.0) + max(
+        0.0, timeline.energy_wh(vehicle) / vehicle.usable_battery_wh - 1.0
     )
 
 

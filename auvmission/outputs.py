@@ -187,26 +187,53 @@ def _existing_ancestor(path: Path, *, shown: Path | None = None) -> Path:
         raise _Failed(f"cannot write to {shown}: {here} is {_kind(st.st_mode)}, not a folder")
 
 
-def _check_target(path: Path) -> None:
-    """An existing ``path`` must be a file (or a link) that a new file may replace."""
+def _check_target(path: Path, *, folder: bool = False) -> None:
+    """An existing ``path`` must be a file (or a link) that a new file may replace, or, for a
+    ``folder`` of the set, a folder (replaced as a whole)."""
     try:
         st = os.lstat(path)
     except FileNotFoundError:
         return
     except OSError as exc:
         raise _Failed(f"cannot write {path}: {reason(exc)}") from None
+    if folder:
+        if not stat.S_ISDIR(st.st_mode):
+            raise _Failed(f"cannot write {path}: it is {_kind(st.st_mode)}, not a folder")
+        return
     if not (stat.S_ISREG(st.st_mode) or stat.S_ISLNK(st.st_mode)):
         raise _Failed(f"cannot write {path}: it is {_kind(st.st_mode)}, not a file")
 
 
+def _plain(name: str) -> bool:
+    return (
+        bool(name)
+        and not name.startswith(".")
+        and not any(sep and sep in name for sep in (os.sep, os.altsep))
+    )
+
+
 def _check_names(names: Iterable[str]) -> list[str]:
+    """Plain file names, or ``FOLDER/NAME`` (one folder level: a campaign's sortie folders)."""
     names = list(names)
     for name in names:
-        if not name or name.startswith(".") or any(sep and sep in name for sep in ("/", os.sep, os.altsep)):
-            raise ValueError(f"output name {name!r} must be a plain file name")
+        parts = name.split("/")
+        if len(parts) > 2 or not all(_plain(p) for p in parts):
+            raise ValueError(f"output name {name!r} must be a plain file name or FOLDER/NAME")
     if len(set(names)) != len(names):
         raise ValueError("output names must be distinct")
+    folders = {n.split("/")[0] for n in names if "/" in n}
+    if folders & set(names):
+        raise ValueError("an output name is both a file and a folder")
     return names
+
+
+def _entries(names: Iterable[str]) -> list[str]:
+    """The top-level entries (files and folders) of a set of names, in first-seen order."""
+    return list(dict.fromkeys(n.split("/")[0] for n in names))
+
+
+def _is_folder(entry: str, names: Iterable[str]) -> bool:
+    return any(n.startswith(entry + "/") for n in names)
 
 
 def _make_temp_dir(parent: Path, prefix: str) -> Path:
@@ -250,8 +277,8 @@ def check_folder(folder: str | Path, names: Iterable[str]) -> None:
     try:
         base = _existing_ancestor(folder)
         if base == folder:
-            for name in names:
-                _check_target(folder / name)
+            for entry in _entries(names):
+                _check_target(folder / entry, folder=_is_folder(entry, names))
         _probe(base, folder)
     except _Failed as exc:
         raise OutputError(f"{exc}; nothing was written") from None
@@ -474,9 +501,7 @@ def _create(folder: Path, base: Path, files: Mapping[str, Data], done: Callable[
             except OSError as exc:
                 raise _cannot_create(folder.parent, folder, exc) from None
         deliver(caught)
-        for name, data in files.items():
-            _write(staging[0] / name, data, shown=folder / name)
-        _fsync_dir(staging[0])
+        _write_all(staging[0], folder, files)
         with signals_held() as caught:
             try:
                 os.rename(staging[0], folder)
@@ -502,23 +527,22 @@ def _update(folder: Path, files: Mapping[str, Data], done: Callable[[], None] | 
             shutil.rmtree(s, ignore_errors=True)
 
     try:
-        for name in files:
-            _check_target(folder / name)
+        entries = _entries(files)
+        for entry in entries:
+            _check_target(folder / entry, folder=_is_folder(entry, files))
         with signals_held() as caught:
             try:
                 staging.append(_make_temp_dir(folder, ".auvmission-partial-"))
             except OSError as exc:
                 raise _cannot_create(folder, folder / next(iter(files), ""), exc) from None
         deliver(caught)
-        for name, data in files.items():
-            _write(staging[0] / name, data, shown=folder / name)
+        _write_all(staging[0], folder, files)
         try:
             os.mkdir(staging[0] / ".old")
         except OSError as exc:
             raise _Failed(f"cannot write to {folder}: {reason(exc)}") from None
-        _fsync_dir(staging[0])
         with signals_held() as caught:
-            _move_in(folder, staging[0], list(files))
+            _move_in(folder, staging[0], entries)
             _fsync_dir(folder)
             if done is not None:
                 done()
@@ -530,8 +554,24 @@ def _update(folder: Path, files: Mapping[str, Data], done: Callable[[], None] | 
     deliver(caught, f"{folder} is complete (the interrupt came as it was put in place)")
 
 
+def _write_all(staging: Path, folder: Path, files: Mapping[str, Data]) -> None:
+    """Write the set into the staging folder (its sub-folders first) and flush it."""
+    subfolders = [e for e in _entries(files) if _is_folder(e, files)]
+    for sub in subfolders:
+        try:
+            os.mkdir(staging / sub, 0o777)
+        except OSError as exc:
+            raise _Failed(f"cannot write {folder / sub}: {reason(exc)}") from None
+    for name, data in files.items():
+        _write(staging / name, data, shown=folder / name)
+    for sub in subfolders:
+        _fsync_dir(staging / sub)
+    _fsync_dir(staging)
+
+
 def _move_in(folder: Path, staging: Path, names: list[str]) -> None:
-    """Replace each file by its staged version; on a failure put the old ones back."""
+    """Replace each entry (a file, or a sub-folder as a whole) by its staged version; on a
+    failure put the old ones back."""
     moved: list[tuple[str, bool]] = []  # (name, an old version existed)
     target = folder
     try:
@@ -539,10 +579,13 @@ def _move_in(folder: Path, staging: Path, names: list[str]) -> None:
             target, old = folder / name, staging / ".old" / name
             had_old = os.path.lexists(target)
             if had_old:
-                try:
-                    os.link(target, old, follow_symlinks=False)
-                except (OSError, NotImplementedError):  # no hard links here (FAT, exFAT)
+                if (staging / name).is_dir():  # a folder is moved aside whole (no hard links)
                     os.rename(target, old)
+                else:
+                    try:
+                        os.link(target, old, follow_symlinks=False)
+                    except (OSError, NotImplementedError):  # no hard links here (FAT, exFAT)
+                        os.rename(target, old)
             moved.append((name, had_old))
             os.replace(staging / name, target)
     except OSError as exc:
@@ -562,6 +605,8 @@ def _put_back(folder: Path, staging: Path, moved: list[tuple[str, bool]]) -> str
     for name, had_old in reversed(moved):
         target = folder / name
         try:
+            if not os.path.lexists(staging / name) and os.path.isdir(target) and not os.path.islink(target):
+                os.rename(target, staging / name)  # the new folder had been moved in: back out
             if had_old:
                 os.replace(staging / ".old" / name, target)
             elif not os.path.lexists(staging / name):  # the new file had been moved in

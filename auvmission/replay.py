@@ -441,8 +441,9 @@ def predictions(replay: Replay, config: MissionConfig) -> dict[str, CertaintyMap
     }
 
 
-def check(replay: Replay, config: MissionConfig) -> list[str]:
-    """The requirements a replayed mission breaks, in words (empty when it keeps them all)."""
+def check(replay: Replay, config: MissionConfig, *, budgets: bool = True) -> list[str]:
+    """The requirements a replayed mission breaks, in words (empty when it keeps them all);
+    without ``budgets`` the time and energy are not checked (a campaign checks each sortie's)."""
     req, nav, vehicle = config.requirements, config.navigation, config.vehicle
     broken = []
     if replay.min_ratio > req.max_min_ratio:
@@ -454,10 +455,15 @@ def check(replay: Replay, config: MissionConfig) -> list[str]:
         broken.append(
             f"sigma reaches {replay.max_sigma_m:.2f} m on a sonar leg (max_sigma_m = {nav.max_sigma_m})"
         )
-    if replay.timeline.duration_s > vehicle.endurance_s:
+    reserve = f"less reserve_fraction = {vehicle.reserve_fraction:g}"
+    if budgets and replay.timeline.duration_s > vehicle.usable_endurance_s:
         broken.append(
-            f"the mission takes {replay.timeline.duration_s:.0f} s (endurance_s = {vehicle.endurance_s:.0f})"
+            f"the mission takes {replay.timeline.duration_s:.0f} s (endurance_s = {vehicle.endurance_s:.0f} "
+            f"{reserve}: {vehicle.usable_endurance_s:.0f} s)"
         )
-    if replay.energy_wh > vehicle.battery_wh:
-        broken.append(f"the mission needs {replay.energy_wh:.0f} Wh (battery_wh = {vehicle.battery_wh:.0f})")
+    if budgets and replay.energy_wh > vehicle.usable_battery_wh:
+        broken.append(
+            f"the mission needs {replay.energy_wh:.0f} Wh (battery_wh = {vehicle.battery_wh:.0f} "
+            f"{reserve}: {vehicle.usable_battery_wh:.0f} Wh)"
+        )
     return broken

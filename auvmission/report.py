@@ -16,15 +16,19 @@ from auvmission.timeline import Timeline
 
 
 def feasibility(timeline: Timeline, config: MissionConfig, *, items: int | None = None) -> dict[str, Any]:
-    """The mission's time and energy against the vehicle's budgets, and (given ``items``, home
-    included) its item count against ``max_mission_items`` (0: no limit)."""
+    """The mission's time and energy against the vehicle's budgets less the reserve
+    (``reserve_fraction``), and (given ``items``, home included) its item count against
+    ``max_mission_items`` (0: no limit)."""
     vehicle = config.vehicle
     energy = timeline.energy_wh(vehicle)
-    time_ok = timeline.duration_s <= vehicle.endurance_s
-    energy_ok = energy <= vehicle.battery_wh
+    time_ok = timeline.duration_s <= vehicle.usable_endurance_s
+    energy_ok = energy <= vehicle.usable_battery_wh
     out: dict[str, Any] = {
         "endurance_s": vehicle.endurance_s,
         "battery_wh": vehicle.battery_wh,
+        "reserve_fraction": vehicle.reserve_fraction,
+        "usable_endurance_s": round(vehicle.usable_endurance_s, 3),
+        "usable_battery_wh": round(vehicle.usable_battery_wh, 3),
         "time_ok": time_ok,
         "energy_ok": energy_ok,
     }

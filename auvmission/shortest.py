@@ -360,8 +360,8 @@ class _TimeSearch:
         scored = self.scorer.score(timeline)
         prob = scored.probability
         vehicle = self.config.vehicle
-        over = max(0.0, timeline.duration_s / vehicle.endurance_s - 1.0) + max(
-            0.0, timeline.energy_wh(vehicle) / vehicle.battery_wh - 1.0
+        over = max(0.0, timeline.duration_s / vehicle.usable_endurance_s - 1.0) + max(
+            0.0, timeline.energy_wh(vehicle) / vehicle.usable_battery_wh - 1.0
         )
         offsets = offsets_from_widths(widths, self.extent[0])
         index = np.searchsorted(offsets, self.workspace.v_m)

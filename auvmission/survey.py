@@ -40,7 +40,7 @@ class Survey:
     plan: Plan
     mission: Mission
     timeline: Timeline
-    initial: CertaintyMap
+    initial: CertaintyMap | None  # None for a campaign's sortie (no table 1, no baselines)
     certainty: CertaintyMap
     report: dict[str, Any]
     met: bool
@@ -76,11 +76,17 @@ def baselines(first: Plan) -> list[dict[str, Any]]:
 
 
 def plan_survey(
-    area: Area, config: MissionConfig, *, optimize: bool = True, progress: Progress | None = None
+    area: Area,
+    config: MissionConfig,
+    *,
+    optimize: bool = True,
+    progress: Progress | None = None,
+    compare: bool = True,
 ) -> Survey:
     """Plan a survey: the optimised spacings and surfacings (or, without ``optimize``, the uniform
     lawnmower with greedy and redistributed surfacings), evaluated at full resolution, with the
-    plan before optimisation (``initial``, the paper's table 1) and two baselines."""
+    plan before optimisation (``initial``, the paper's table 1) and two baselines (without
+    ``compare``, as for a campaign's sorties, neither: they cost two more full maps)."""
     with warnings.catch_warnings():  # initial_plan warns about the projection, once
         warnings.simplefilter("ignore")
         projection = Projection.for_area(area, crs=config.survey.crs or None)
@@ -108,8 +114,12 @@ def plan_survey(
     fence = geofence_items(the_plan.area_xy, the_plan.projection, config.survey.fence_margin_m)
     mission = dataclasses.replace(mission, fence=fence, rally=rally_items(mission.home))
     timeline = the_plan.timeline()
-    initial = certainty_map(
-        prepare(first.timeline(), first.area_xy, config, angle_deg=first.pattern.angle_deg), config
+    initial = (
+        certainty_map(
+            prepare(first.timeline(), first.area_xy, config, angle_deg=first.pattern.angle_deg), config
+        )
+        if compare
+        else None
     )
     # the vehicle's rules (auvmission check); budgets and the item limit are the plan's feasibility
     findings = tuple(
@@ -131,9 +141,9 @@ def plan_survey(
             "shortfall": shortfall,
         },
         optimizer=optimizer,
-        initial=initial.to_dict(),
+        **({"initial": initial.to_dict()} if initial is not None else {}),
         certainty=final.to_dict(),
-        baselines=baselines(first),
+        **({"baselines": baselines(first)} if compare else {}),
         check={
             "vehicle": config.vehicle.profile,
             "errors": sum(f.severity == "error" for f in findings),

@@ -52,10 +52,33 @@ def _check_link_arguments(url: str, baud: int, wait_s: float) -> None:
 area_option = click.option(
     "--area",
     "area_path",
-    required=True,
+    default=None,
     type=click.Path(dir_okay=False, path_type=Path),
-    help="The survey area the mission should cover.",
+    help="The survey area the mission should cover (a campaign folder holds its own).",
 )
+
+#: A mission file, or a campaign folder (``plan``'s output for an area one sortie cannot hold).
+MISSION_OR_CAMPAIGN = click.Path(path_type=Path)
+
+
+def _campaign_folder(path: Path, config_path: Path | None):
+    """The campaign folder at ``path``, or None when ``path`` is a mission file."""
+    from auvmission.campaign import is_campaign_dir, read_campaign
+
+    if not path.is_dir():
+        return None
+    if not is_campaign_dir(path):
+        raise click.BadParameter(
+            f"{path} is a folder without a campaign.json: give a mission file or a campaign folder",
+            param_hint="MISSION",
+        )
+    return read_campaign(path, config=load_config(config_path) if config_path is not None else None)
+
+
+def _need_area(area_path: Path | None) -> Path:
+    if area_path is None:
+        raise click.UsageError("Missing option '--area' (a mission file needs the area it should cover).")
+    return area_path
 
 
 @main.command()
@@ -86,6 +109,18 @@ area_option = click.option(
 )
 @click.option("--baud", type=BAUD, default=57600, show_default=True, help="Serial baud rate for --upload.")
 @click.option("--signing-key", default=None, help="MAVLink 2 signing key for --upload.")
+@click.option(
+    "--workers",
+    type=click.IntRange(1, 1024),
+    default=None,
+    help="A campaign's blocks: local Dask worker processes (default: every core).",
+)
+@click.option(
+    "--scheduler",
+    default=None,
+    metavar="ADDRESS",
+    help="A campaign's blocks: plan them on this dask.distributed scheduler (tcp://HOST:PORT).",
+)
 @json_option
 @handle_errors
 def plan(
@@ -97,14 +132,21 @@ def plan(
     upload_url: str | None,
     baud: int,
     signing_key: str | None,
+    workers: int | None,
+    scheduler: str | None,
     as_json: bool,
 ) -> None:
     """Plan a survey of AREA and write mission.waypoints, mission.plan, mission.geojson and
-    report.json (paper section 4.2: surfacings, then simulated annealing over the spacings)."""
+    report.json (paper section 4.2: surfacings, then simulated annealing over the spacings).
+
+    An area one sortie cannot hold (endurance or battery less the reserve, mission items) is
+    planned as a campaign: campaign.json, campaign.geojson, certainty.png and a folder of
+    mission files per sortie."""
     from auvmission import outputs
     from auvmission.area import read_area
+    from auvmission.campaign import Campaign, plan_area
     from auvmission.certainty import table_text
-    from auvmission.survey import SURVEY_FILES, plan_survey, write_survey
+    from auvmission.survey import SURVEY_FILES, write_survey
 
     config = load_config(config_path)
     area = read_area(area_path)
@@ -113,8 +155,30 @@ def plan(
     output_pending(out_dir)
     if upload_url is not None:
         _check_link_arguments(upload_url, baud, 10.0)
+    if scheduler is not None:
+        _check_scheduler(scheduler)
+
+    def announce(text: str) -> None:
+        click.echo(f"Campaign: {text}", err=True)
+
+    def block_done(done: int, total: int) -> None:
+        click.echo(f"Campaign: {done} of {total} blocks planned", err=True)
+
     with progress_bar("Optimising spacings") as bar:
-        survey = plan_survey(area, config, optimize=not no_optimize, progress=bar)
+        planned = plan_area(
+            area,
+            config,
+            optimize=not no_optimize,
+            scheduler=scheduler,
+            workers=workers,
+            progress=bar,
+            block_progress=block_done,
+            announce=announce,
+        )
+    if isinstance(planned, Campaign):
+        _finish_campaign(planned, out_dir, strict=strict, upload_url=upload_url, as_json=as_json)
+        return
+    survey = planned
     summary = survey.report
     errors = [f for f in survey.findings if f.severity == "error"]
     if errors:
@@ -131,8 +195,9 @@ def plan(
     if not survey.met:
         click.echo(f"Warning: the best plan found falls short: {survey.shortfall}", err=True)
     if not as_json:
-        click.echo("Before optimisation (table 1):")
-        click.echo(table_text(survey.initial))
+        if survey.initial is not None:
+            click.echo("Before optimisation (table 1):")
+            click.echo(table_text(survey.initial))
         click.echo("Planned mission (table 2):")
         click.echo(table_text(survey.certainty))
         click.echo(_baseline_text(summary))
@@ -163,6 +228,73 @@ def plan(
             click.echo(f"uploaded {up['items']} items to {upload_url} and verified them")
 
 
+def _check_scheduler(address: str) -> None:
+    """Refuse a scheduler address that is not ``tcp://HOST:PORT`` (or another Dask protocol)."""
+    import re
+
+    if not re.fullmatch(r"(tcp|tls|inproc|ucx|ws|wss)://[^\s/:]+(:\d{1,5})?/?", address):
+        raise click.BadParameter(
+            f"{address!r} is not a Dask scheduler address: give tcp://HOST:PORT", param_hint="--scheduler"
+        )
+
+
+def _finish_campaign(campaign, out_dir: Path, *, strict: bool, upload_url: str | None, as_json: bool) -> None:
+    """Check, write and report a planned campaign (the campaign branch of ``plan``)."""
+    from auvmission import outputs
+    from auvmission.campaign import campaign_files
+    from auvmission.certainty import table_text
+
+    for sortie in campaign.sorties:
+        errors = [f for f in sortie.survey.findings if f.severity == "error"]
+        if errors:
+            first = errors[0]
+            where = f"item {first.seq}: " if first.seq is not None else ""
+            raise DomainError(
+                f"{sortie.name}'s mission breaks a rule of the {campaign.config.vehicle.profile} vehicle: "
+                f"{where}{first.message}; nothing written"
+            )
+    if strict and not campaign.met:
+        raise DomainError(
+            f"the campaign falls short of its requirement: {campaign.shortfall}; nothing written"
+        )
+    files = campaign_files(campaign)
+    outputs.write_files(out_dir, files, done=lambda: output_pending(out_dir, written=True))
+    if not campaign.met:
+        click.echo(f"Warning: the campaign falls short: {campaign.shortfall}", err=True)
+    summary = campaign.summary()
+    if not as_json:
+        click.echo("Whole area, every sortie together:")
+        click.echo(table_text(campaign.certainty))
+        click.echo(_campaign_text(summary))
+        click.echo(f"written to {out_dir}/")
+    if upload_url is None:
+        if as_json:
+            emit_json(summary)
+    else:  # a failure: no JSON on stdout
+        raise DomainError(
+            f"not uploading: the plan is a campaign of {len(campaign.sorties)} sorties; upload each "
+            f"sortie's mission.waypoints with `auvmission upload` (files are written in {out_dir}/)"
+        )
+
+
+def _campaign_text(summary: dict) -> str:
+    lines = [
+        f"{summary['sorties']} sorties, campaign {summary['campaign_s'] / 3600:.2f} h "
+        f"({'optimal' if summary['schedule']['exact'] else 'heuristic'} schedule, "
+        f"bound {summary['schedule']['lower_bound_s'] / 3600:.2f} h)",
+        "Vehicle  sortie      start h  time h  energy Wh  fixes  items",
+    ]
+    for v in summary["vehicles"]:
+        for row in v["sorties"]:
+            lines.append(
+                f"{v['vehicle']:7d}  {row['sortie']:<10} {row['start_s'] / 3600:7.2f}  "
+                f"{row['duration_s'] / 3600:6.2f}  {row['energy_wh']:9.0f}  {row['fixes']:5d}  "
+                f"{row['items']:5d}"
+            )
+        lines.append(f"{v['vehicle']:7d}  ends at {v['end_s'] / 3600:.2f} h")
+    return "\n".join(lines)
+
+
 def _baseline_text(summary: dict) -> str:
     rows = [("this plan", summary["certainty"]["mean"], summary["certainty"]["min_ratio"], summary)]
     rows += [(b["name"], b["mean"], b["min_ratio"], b) for b in summary["baselines"]]
@@ -181,21 +313,26 @@ def _print_summary(summary: dict, out_dir: Path) -> None:
         f"{summary['transects']} transects, {len(summary['surfacings'])} surfacings, "
         f"{summary['items']} mission items, {summary['length_m'] / 1000:.2f} km, "
         f"{summary['duration_s'] / 3600:.2f} h, {summary['energy_wh']:.0f} Wh "
-        f"({'within' if feas['feasible'] else 'OVER'} budget: {feas['endurance_s'] / 3600:.2f} h, "
-        f"{feas['battery_wh']:.0f} Wh)"
+        f"({'within' if feas['feasible'] else 'OVER'} budget: {feas['usable_endurance_s'] / 3600:.2f} h, "
+        f"{feas['usable_battery_wh']:.0f} Wh after the {feas['reserve_fraction']:.0%} reserve)"
     )
     click.echo(f"written to {out_dir}/")
 
 
 @main.command()
-@click.argument("mission_path", metavar="MISSION", type=click.Path(dir_okay=False, path_type=Path))
+@click.argument("mission_path", metavar="MISSION", type=MISSION_OR_CAMPAIGN)
 @config_option
 @json_option
 @handle_errors
 def info(mission_path: Path, config_path: Path | None, as_json: bool) -> None:
-    """Summarise any mission file (.waypoints, .txt, .plan or auvmission .geojson)."""
+    """Summarise any mission file (.waypoints, .txt, .plan or auvmission .geojson), or a
+    campaign folder (every sortie and the whole campaign)."""
     from auvmission.formats import read_mission
 
+    folder = _campaign_folder(mission_path, config_path)
+    if folder is not None:
+        _campaign_info(folder, as_json)
+        return
     config = load_config(config_path)
     mission = read_mission(mission_path)
     summary = {"file": str(mission_path), **mission_info(mission, config)}
@@ -218,6 +355,45 @@ def info(mission_path: Path, config_path: Path | None, as_json: bool) -> None:
     )
     for row in summary["unsupported_items"]:
         click.echo(f"  item {row['seq']}: {row['why']}", err=True)
+
+
+def _campaign_info(folder, as_json: bool) -> None:
+    """``info`` of a campaign folder: each sortie's file as ``info`` reads it, and the totals."""
+    from auvmission.formats import read_mission
+
+    sorties = []
+    for path in folder.sortie_paths:
+        summary = mission_info(read_mission(path), folder.config)
+        sorties.append({"sortie": path.parent.name, "file": str(path), **summary})
+    plan = folder.summary
+    out = {
+        "campaign": str(folder.path),
+        "sorties": len(sorties),
+        "campaign_s": plan.get("campaign_s"),
+        "vehicles": plan.get("vehicles"),
+        "items": sum(s["items"] for s in sorties),
+        "length_m": round(sum(s["length_m"] for s in sorties), 3),
+        "duration_s": round(sum(s["duration_s"] for s in sorties), 3),
+        "energy_wh": round(sum(s["energy_wh"] for s in sorties), 3),
+        "fixes": sum(s["fixes"] for s in sorties),
+        "missions": sorties,
+    }
+    if as_json:
+        emit_json(out)
+        return
+    click.echo(f"{folder.path}: campaign of {len(sorties)} sorties")
+    for s in sorties:
+        click.echo(
+            f"  {s['sortie']}: {s['items']} items, {s['length_m'] / 1000:.3f} km, "
+            f"{s['duration_s'] / 60:.1f} min, {s['energy_wh']:.1f} Wh, {s['fixes']} GPS fixes"
+        )
+    click.echo(
+        f"  total: {out['length_m'] / 1000:.3f} km, {out['duration_s'] / 3600:.2f} h of missions, "
+        f"{out['energy_wh']:.0f} Wh, {out['fixes']} GPS fixes"
+    )
+    if isinstance(out["campaign_s"], int | float):
+        vehicles = len(plan.get("vehicles") or [])
+        click.echo(f"  campaign length {out['campaign_s'] / 3600:.2f} h with {vehicles} vehicle{"s" if vehicles != 1 else ""}")
 
 
 def mission_info(mission: Mission, config: MissionConfig) -> dict:
@@ -322,7 +498,7 @@ def convert(
 
 
 @main.command()
-@click.argument("mission_path", metavar="MISSION", type=click.Path(dir_okay=False, path_type=Path))
+@click.argument("mission_path", metavar="MISSION", type=MISSION_OR_CAMPAIGN)
 @area_option
 @config_option
 @click.option(
@@ -364,29 +540,40 @@ def evaluate(
     out_dir: Path | None,
     as_json: bool,
 ) -> None:
-    """Certainty map P(Z >= Dmin) of any MISSION over AREA (paper section 4.1)."""
+    """Certainty map P(Z >= Dmin) of any MISSION over AREA (paper section 4.1); of a campaign
+    folder, the whole area's map under every sortie (each from its own GPS fix)."""
     from auvmission import outputs
     from auvmission.area import read_area
+    from auvmission.campaign import evaluate_folder
     from auvmission.certainty import evaluate_mission, table_text
     from auvmission.formats import read_mission
     from auvmission.pictures import ascii_grid, certainty_png
 
-    config = load_config(config_path)
-    mission = read_mission(mission_path)
-    area = read_area(area_path)
+    folder = _campaign_folder(mission_path, config_path)
+    if folder is None:
+        config = load_config(config_path)
+        mission = read_mission(mission_path)
+        area = read_area(_need_area(area_path))
+    elif area_path is not None:
+        folder = dataclasses.replace(folder, area=read_area(area_path))
     if out_dir is not None:
         outputs.check_folder(out_dir, EVALUATE_FILES)
         output_pending(out_dir)
     with progress_bar("Monte Carlo") as bar:
-        cmap, projection, _ = evaluate_mission(
-            mission,
-            area,
-            config,
-            observations=observations,
-            sonar_mode=sonar_mode,
-            samples=samples,
-            progress=bar,
-        )
+        if folder is not None:
+            cmap, projection, _ = evaluate_folder(
+                folder, observations=observations, sonar_mode=sonar_mode, samples=samples, progress=bar
+            )
+        else:
+            cmap, projection, _ = evaluate_mission(
+                mission,
+                area,
+                config,
+                observations=observations,
+                sonar_mode=sonar_mode,
+                samples=samples,
+                progress=bar,
+            )
     if out_dir is not None:
         asc, prj = ascii_grid(cmap, projection.crs)
         files: dict[str, str | bytes] = {
@@ -402,7 +589,7 @@ def evaluate(
 
 
 @main.command()
-@click.argument("mission_path", metavar="MISSION", type=click.Path(dir_okay=False, path_type=Path))
+@click.argument("mission_path", metavar="MISSION", type=MISSION_OR_CAMPAIGN)
 @area_option
 @config_option
 @click.option(
@@ -452,19 +639,43 @@ def replay(
     from auvmission import outputs, report
     from auvmission import replay as rp
     from auvmission.area import read_area
+    from auvmission.campaign import folder_timeline, sortie_budget_problems
     from auvmission.formats import read_mission
     from auvmission.pictures import calibration_png, certainty_png
 
-    config = load_config(config_path)
-    mission = read_mission(mission_path)
-    area = read_area(area_path)
+    folder = _campaign_folder(mission_path, config_path)
+    if folder is None:
+        config = load_config(config_path)
+        mission = read_mission(mission_path)
+        area = read_area(_need_area(area_path))
+    else:
+        config = folder.config
+        area = read_area(area_path) if area_path is not None else folder.area
+    rp.check_replay_arguments(runs=runs, seed=seed)
     if out_dir is not None:
         outputs.check_folder(out_dir, REPLAY_FILES)
         output_pending(out_dir)
     with progress_bar(f"Replaying {runs} runs") as bar:
-        result = rp.replay_mission(mission, area, config, runs=runs, seed=seed, workers=workers, progress=bar)
+        if folder is not None:
+            timeline, projection, _ = folder_timeline(dataclasses.replace(folder, area=area))
+            result = rp.replay_timeline(
+                timeline,
+                projection.project(area),
+                config,
+                runs=runs,
+                seed=seed,
+                workers=workers,
+                progress=bar,
+            )
+        else:
+            result = rp.replay_mission(
+                mission, area, config, runs=runs, seed=seed, workers=workers, progress=bar
+            )
     tables = {name: rp.calibration(result, cmap) for name, cmap in rp.predictions(result, config).items()}
-    broken = rp.check(result, config)
+    if folder is None:
+        broken = rp.check(result, config)
+    else:  # the budgets are each sortie's, transits counted; the rest is the whole area's
+        broken = rp.check(result, config, budgets=False) + sortie_budget_problems(folder)
     summary = {**result.to_dict(), "calibration": tables, "check": {"passed": not broken, "broken": broken}}
     if out_dir is not None:
         one = result.first_run.astype(float)

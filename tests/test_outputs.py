@@ -245,9 +245,55 @@ def test_write_file_refuses_devices_and_folders(tmp_path: Path) -> None:
 
 
 def test_names_must_be_plain_file_names(tmp_path: Path) -> None:
-    for bad in ("", ".hidden", "a/b", "../x"):
+    for bad in ("", ".hidden", "a/b/c", "../x", "a/.b", "/x", "a/"):
         with pytest.raises(ValueError, match="plain file name"):
             write_files(tmp_path / "o", {bad: "x"})
+    with pytest.raises(ValueError, match="both a file and a folder"):
+        write_files(tmp_path / "o", {"a": "x", "a/b": "y"})
+    assert not (tmp_path / "o").exists()
+
+
+def test_sub_folders_are_written_and_replaced_whole(tmp_path: Path) -> None:
+    """A campaign's sortie folders: a new folder holds them all; in an existing folder each
+    sub-folder is replaced as a whole (files left from an earlier set go with it)."""
+    out = tmp_path / "c"
+    write_files(out, {"campaign.json": "1", "sortie-01/a": "x", "sortie-01/b": "y", "sortie-02/a": "z"})
+    assert sorted(p.relative_to(out).as_posix() for p in out.rglob("*") if p.is_file()) == [
+        "campaign.json",
+        "sortie-01/a",
+        "sortie-01/b",
+        "sortie-02/a",
+    ]
+    (out / "keep.txt").write_text("mine")
+    write_files(out, {"campaign.json": "2", "sortie-01/a": "x2"})
+    assert (out / "campaign.json").read_text() == "2"
+    assert sorted(p.name for p in (out / "sortie-01").iterdir()) == ["a"]
+    assert (out / "sortie-01" / "a").read_text() == "x2"
+    assert (out / "sortie-02" / "a").read_text() == "z"  # not in the set: untouched
+    assert (out / "keep.txt").read_text() == "mine"
+    assert not [p for p in out.iterdir() if p.name.startswith(".")]
+
+
+def test_a_failed_sub_folder_move_puts_every_entry_back(tmp_path: Path, monkeypatch) -> None:
+    out = tmp_path / "c"
+    write_files(out, {"campaign.json": "1", "sortie-01/a": "x", "sortie-02/a": "z"})
+    real = os.replace
+    calls = []
+
+    def failing(src, dst, *args, **kwargs):
+        calls.append(dst)
+        if str(dst).endswith("sortie-02") and calls.count(dst) == 1:  # the move in, not the undo
+            raise OSError(28, "No space left on device")
+        return real(src, dst, *args, **kwargs)
+
+    monkeypatch.setattr(os, "replace", failing)
+    with pytest.raises(OutputError, match="sortie-02.*as it was before"):
+        write_files(out, {"campaign.json": "2", "sortie-01/a": "x2", "sortie-02/a": "z2"})
+    monkeypatch.setattr(os, "replace", real)
+    assert (out / "campaign.json").read_text() == "1"
+    assert (out / "sortie-01" / "a").read_text() == "x"
+    assert (out / "sortie-02" / "a").read_text() == "z"
+    assert not [p for p in out.iterdir() if p.name.startswith(".")]
 
 
 # --- what the user sees: one Error: line, the path, the reason, the folder as it was --------

@@ -1,0 +1,939 @@
+"""Survey campaigns: an area too large for one sortie, cut into blocks, flown as sorties by one or
+more vehicles, the blocks planned as Dask tasks.
+
+How a campaign is planned (:func:`plan_campaign`):
+
+1. The whole area's uniform lawnmower with the greedy surfacings (section 4.2) is a quick
+   estimate of what the area costs: seconds, watt-hours and mission items per metre of transect.
+2. A sortie has the vehicle's ``endurance_s`` and ``battery_wh`` less ``reserve_fraction``,
+   less the transit from ``[campaign] launch`` to the area's farthest point and back, and
+   ``max_mission_items``. From the estimate, the metres of transect one sortie can hold follow
+   (with a margin); the area is cut, in the transect frame, into ``pieces`` along the transects
+   (only when a transect is too long for two of them to fit one sortie) and into strips of whole
+   transects across them, of equal widths. Each block is the area inside one such rectangle.
+3. Each block is planned as a survey area of its own (the same planner, objective and seed
+   rule as ``auvmission plan``, at the campaign's transect heading and in its CRS), so its lines
+   cover the block up to its seams with the neighbours: the union meets the requirement wherever
+   each block does, and the neighbours' looks across a seam only add certainty. Where a
+   transect is longer than a dive at ``max_sigma_m``, the planner surfaces inside it.
+4. A planned block whose sortie does not fit (transits counted) is cut in two, across the
+   transects while it has two lines or more, else along them, and both halves are planned again.
+5. The sorties are assigned to the vehicles and ordered to minimise the campaign's length
+   (:func:`auvmission.schedule.assign_sorties`).
+6. The whole area's certainty map is computed on the sorties' timelines together (each sortie
+   starts from a GPS fix, so its errors are independent of the others'), exactly as for one
+   mission whose dives are the sorties' dives: this is the map across the seams.
+
+Blocks are seeded by their name (``optimizer.seed`` and the block's place), never by the order in
+which workers finish, so a laptop and a cluster write the same files.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import shapely
+from shapely.geometry import Polygon
+
+from auvmission import report
+from auvmission.area import Area, area_to_geojson, parse_area_geometry
+from auvmission.certainty import CertaintyMap, certainty_map, prepare
+from auvmission.config import MissionConfig, config_from_dict, config_to_dict
+from auvmission.errors import InfeasibleMissionError, InputError
+from auvmission.navigation import navigation_model
+from auvmission.pattern import Geometry, from_track_frame, to_track_frame
+from auvmission.plan import Plan, initial_plan
+from auvmission.projection import Projection
+from auvmission.schedule import Schedule, assign_sorties
+from auvmission.surfacing import greedy_surfacings
+from auvmission.survey import SURVEY_FILES, Survey, plan_survey, survey_files
+from auvmission.timeline import Timeline, sonar_legs
+
+__all__ = [
+    "CAMPAIGN_FILE",
+    "Block",
+    "Campaign",
+    "Sortie",
+    "campaign_files",
+    "combine_timelines",
+    "is_campaign_dir",
+    "needs_campaign",
+    "plan_campaign",
+    "read_campaign",
+]
+
+#: The campaign's summary in its folder; its presence makes a folder a campaign folder.
+CAMPAIGN_FILE = "campaign.json"
+#: Share of a sortie's estimated capacity the block sizing aims at (the optimised plan of a block
+#: may take longer than the uniform estimate: more lines, more fixes).
+SIZING_MARGIN = 0.85
+#: Transects a block should hold at least before transects are cut along their length.
+MIN_LINES_PER_BLOCK = 2
+#: A block that does not fit is cut in two at most this many times over.
+MAX_SPLITS = 6
+#: Mission items besides the survey's (home, the first descent, the end): room kept in a sortie.
+FIXED_ITEMS = 8
+#: Block polygons smaller than this (m^2) are slivers of the cutting, dropped.
+MIN_BLOCK_M2 = 1.0
+
+Progress = Callable[[int, int], None]
+
+
+@dataclass(frozen=True)
+class Block:
+    """One block of the campaign: its name (place in the cutting), its polygon in the campaign's
+    CRS and the seed its plan uses."""
+
+    name: str
+    area_xy: Geometry
+    seed: int
+
+
+@dataclass(frozen=True)
+class Sortie:
+    """One planned block as a sortie: its survey, transits and budgets."""
+
+    name: str
+    block: Block
+    survey: Survey
+    transit_out_s: float
+    transit_back_s: float
+    duration_s: float
+    energy_wh: float
+    items: int
+    fixes: int
+    max_sigma_m: float
+    problems: tuple[str, ...]
+
+    @property
+    def fits(self) -> bool:
+        return not self.problems
+
+
+@dataclass(frozen=True)
+class Campaign:
+    """A planned campaign: sorties, their assignment to vehicles, and the whole area's map."""
+
+    area: Area
+    area_xy: Geometry
+    projection: Projection
+    angle_deg: float
+    config: MissionConfig
+    sorties: tuple[Sortie, ...]
+    schedule: Schedule
+    certainty: CertaintyMap
+    timeline: Timeline
+    launch_xy: tuple[float, float] | None
+    met: bool
+    shortfall: str
+    reason: str
+
+    def vehicle_of(self) -> dict[int, tuple[int, float]]:
+        """Sortie index -> (vehicle number from 1, start time s)."""
+        out: dict[int, tuple[int, float]] = {}
+        for v, (group, starts) in enumerate(zip(self.schedule.sorties, self.schedule.start_s, strict=True)):
+            for k, t in zip(group, starts, strict=True):
+                out[k] = (v + 1, t)
+        return out
+
+    def summary(self) -> dict[str, Any]:
+        """campaign.json (see the README's campaign section for the keys)."""
+        return campaign_summary(self)
+
+
+# --- sizing and cutting ---------------------------------------------------------------------------
+
+
+def _seed(base: int, name: str) -> int:
+    digest = hashlib.sha256(f"{base}:{name}".encode()).digest()
+    return int.from_bytes(digest[:8], "big") >> 1  # within [0, 2^63 - 1]
+
+
+def _transit_s(a: tuple[float, float] | None, b: Sequence[float], speed_mps: float) -> float:
+    if a is None:
+        return 0.0
+    return math.dist(a, (float(b[0]), float(b[1]))) / speed_mps
+
+
+def _launch_xy(config: MissionConfig, projection: Projection) -> tuple[float, float] | None:
+    launch = config.campaign.launch
+    if launch is None:
+        return None
+    x, y = projection.to_xy([launch[1]], [launch[0]])
+    return float(x[0]), float(y[0])
+
+
+@dataclass(frozen=True)
+class _Estimate:
+    """What the whole area costs on its uniform lawnmower with greedy surfacings."""
+
+    duration_s: float
+    energy_wh: float
+    items: int
+    transect_m: float
+    longest_m: float
+    lines: int
+
+
+def _estimate(first: Plan) -> _Estimate:
+    plan = first.with_surfacings(greedy_surfacings(first))
+    timeline = plan.timeline()
+    transects = first.pattern.transects
+    return _Estimate(
+        duration_s=timeline.duration_s,
+        energy_wh=timeline.energy_wh(first.config.vehicle),
+        items=len(plan.mission()),
+        transect_m=float(sum(t.length_m for t in transects)),
+        longest_m=float(max(t.length_m for t in transects)),
+        lines=len(first.pattern.offsets_m),
+    )
+
+
+def _farthest_transit_s(area_xy: Geometry, launch_xy: tuple[float, float] | None, speed: float) -> float:
+    if launch_xy is None:
+        return 0.0
+    pts = shapely.get_coordinates(area_xy)
+    return float(np.hypot(pts[:, 0] - launch_xy[0], pts[:, 1] - launch_xy[1]).max()) / speed
+
+
+def needs_campaign(first: Plan, est: _Estimate | None = None) -> bool:
+    """Whether the area's uniform plan with greedy surfacings (a quick estimate of the plan) is
+    beyond one sortie: the usable endurance or battery, or the item limit, transits counted."""
+    config = first.config
+    vehicle = config.vehicle
+    est = est or _estimate(first)
+    launch = _launch_xy(config, first.projection)
+    path = first.pattern.path_xy
+    speed = config.campaign.transit_mps(vehicle)
+    transit = _transit_s(launch, path[0], speed) + _transit_s(launch, path[-1], speed)
+    duration = est.duration_s + transit
+    energy = est.energy_wh + (vehicle.hotel_power_w + vehicle.propulsion_power_w) * transit / 3600.0
+    items_over = bool(vehicle.max_mission_items) and est.items > vehicle.max_mission_items
+    return duration > vehicle.usable_endurance_s or energy > vehicle.usable_battery_wh or items_over
+
+
+def _capacity_m(est: _Estimate, config: MissionConfig, transit_s: float) -> tuple[float, str]:
+    """Metres of transect one sortie can hold (with :data:`SIZING_MARGIN`), and what binds."""
+    vehicle = config.vehicle
+    per_m_s = est.duration_s / est.transect_m
+    per_m_wh = est.energy_wh / est.transect_m
+    transit_wh = (vehicle.hotel_power_w + vehicle.propulsion_power_w) * transit_s / 3600.0
+    limits = {
+        "endurance": (vehicle.usable_endurance_s - transit_s) / per_m_s,
+        "battery": (vehicle.usable_battery_wh - transit_wh) / per_m_wh if per_m_wh > 0 else math.inf,
+    }
+    if vehicle.max_mission_items:
+        limits["mission items"] = (vehicle.max_mission_items - FIXED_ITEMS) / (est.items / est.transect_m)
+    binding = min(limits, key=lambda k: limits[k])
+    return SIZING_MARGIN * limits[binding], binding
+
+
+def _rectangle(u0: float, u1: float, v0: float, v1: float, angle_deg: float) -> Polygon:
+    uv = np.array([[u0, v0], [u1, v0], [u1, v1], [u0, v1]])
+    return Polygon(from_track_frame(uv, angle_deg))
+
+
+def _clip(area_xy: Geometry, rect: Polygon) -> Geometry | None:
+    part = area_xy.intersection(rect)
+    polys = [g for g in getattr(part, "geoms", [part]) if g.geom_type == "Polygon" and g.area >= MIN_BLOCK_M2]
+    if not polys:
+        return None
+    return polys[0] if len(polys) == 1 else shapely.MultiPolygon(polys)
+
+
+def cut_blocks(area_xy: Geometry, angle_deg: float, *, strips: int, pieces: int, seed: int) -> list[Block]:
+    """The area cut into ``strips`` of equal width across the transects and ``pieces`` of equal
+    length along them (in the transect frame), named ``sSS-pPP``; empty cells are dropped."""
+    uv = to_track_frame(shapely.get_coordinates(area_xy), angle_deg)
+    (u_lo, v_lo), (u_hi, v_hi) = uv.min(axis=0), uv.max(axis=0)
+    # a little past the extent, so that no vertex of the area lies on the outer cut lines
+    pad = 1e-6 * max(u_hi - u_lo, v_hi - v_lo, 1.0)
+    u_edges = np.linspace(u_lo - pad, u_hi + pad, pieces + 1)
+    v_edges = np.linspace(v_lo - pad, v_hi + pad, strips + 1)
+    blocks = []
+    for s in range(strips):
+        for p in range(pieces):
+            rect = _rectangle(u_edges[p], u_edges[p + 1], v_edges[s], v_edges[s + 1], angle_deg)
+            part = _clip(area_xy, rect)
+            if part is not None:
+                name = f"s{s + 1:02d}-p{p + 1:02d}"
+                blocks.append(Block(name, part, _seed(seed, name)))
+    return blocks
+
+
+def _split(block: Block, angle_deg: float, spacing_m: float, seed: int) -> list[Block]:
+    """Cut a block in two: across the transects while it is two spacings wide, else along."""
+    uv = to_track_frame(shapely.get_coordinates(block.area_xy), angle_deg)
+    (u_lo, v_lo), (u_hi, v_hi) = uv.min(axis=0), uv.max(axis=0)
+    pad = 1.0
+    if v_hi - v_lo >= 2.0 * spacing_m:
+        mid = 0.5 * (v_lo + v_hi)
+        rects = [
+            _rectangle(u_lo - pad, u_hi + pad, v_lo - pad, mid, angle_deg),
+            _rectangle(u_lo - pad, u_hi + pad, mid, v_hi + pad, angle_deg),
+        ]
+    else:
+        mid = 0.5 * (u_lo + u_hi)
+        rects = [
+            _rectangle(u_lo - pad, mid, v_lo - pad, v_hi + pad, angle_deg),
+            _rectangle(mid, u_hi + pad, v_lo - pad, v_hi + pad, angle_deg),
+        ]
+    out = []
+    for tag, rect in zip("ab", rects, strict=True):
+        part = _clip(block.area_xy, rect)
+        if part is not None:
+            name = f"{block.name}{tag}"
+            out.append(Block(name, part, _seed(seed, name)))
+    return out
+
+
+def _layout(
+    first: Plan, config: MissionConfig, launch_xy: tuple[float, float] | None, est: _Estimate
+) -> tuple[int, int, str]:
+    """How many strips and pieces the area is cut into, and what binds a sortie."""
+    est = _estimate(first)
+    vehicle = config.vehicle
+    speed = config.campaign.transit_mps(vehicle)
+    transit = 2.0 * _farthest_transit_s(first.area_xy, launch_xy, speed)
+    nearest = 0.0
+    if launch_xy is not None:
+        nearest = 2.0 * float(first.area_xy.distance(shapely.Point(launch_xy))) / speed
+    usable = (
+        f"the usable endurance of {vehicle.usable_endurance_s:.0f} s "
+        f"(endurance_s less reserve_fraction = {vehicle.reserve_fraction:g})"
+    )
+    if nearest >= vehicle.usable_endurance_s:
+        raise InputError(
+            f"[campaign] launch is {nearest * speed / 2000.0:.1f} km from the area: the transit there and "
+            f"back alone takes {nearest:.0f} s, past {usable}"
+        )
+    if transit >= vehicle.usable_endurance_s:
+        raise InputError(
+            f"[campaign] launch is {transit * speed / 2000.0:.1f} km from the farthest part of the area: "
+            f"the transit there and back alone takes {transit:.0f} s, past {usable}"
+        )
+    capacity_m, binding = _capacity_m(est, config, transit)
+    length = est.longest_m
+    pieces = max(1, math.ceil(MIN_LINES_PER_BLOCK * length / capacity_m)) if capacity_m > 0 else 0
+    piece_m = length / pieces if pieces else 0.0
+    shortest_piece = max(2.0 * config.sensor.max_range_m, config.survey.spacing_m)
+    if capacity_m <= 0 or piece_m < shortest_piece:
+        raise InputError(
+            f"no sortie can hold even one transect: a sortie's {binding} (the usable budget less the "
+            "transits) "
+            f"holds about {max(capacity_m, 0.0):.0f} m of transect with its surfacings, short of a "
+            f"{min(length, shortest_piece):.0f} m piece; raise endurance_s, battery_wh or max_mission_items, "
+            "or bring [campaign] launch closer"
+        )
+    per_block = max(1, math.floor(capacity_m / piece_m))
+    strips = max(1, math.ceil(est.lines / per_block))
+    return strips, pieces, binding
+
+
+# --- planning -----------------------------------------------------------------------------------
+
+
+def plan_block(block_lonlat: Area, config: MissionConfig, optimize: bool) -> Survey:
+    """Plan one block as a survey area (a Dask task: module level, deterministic)."""
+    import warnings
+
+    with warnings.catch_warnings():
+        # the block's warnings (a coarse map, a loose bound) are the campaign's to report once
+        warnings.simplefilter("ignore")
+        return plan_survey(block_lonlat, config, optimize=optimize, compare=False)
+
+
+def _block_config(config: MissionConfig, crs: str, angle_deg: float, seed: int) -> MissionConfig:
+    return dataclasses.replace(
+        config,
+        survey=dataclasses.replace(config.survey, crs=crs, angle_deg=angle_deg),
+        optimizer=dataclasses.replace(config.optimizer, seed=seed),
+    )
+
+
+def _sortie(
+    name: str, block: Block, survey: Survey, config: MissionConfig, launch_xy: tuple[float, float] | None
+) -> Sortie:
+    vehicle = config.vehicle
+    timeline = survey.timeline
+    speed = config.campaign.transit_mps(vehicle)
+    out_s = _transit_s(launch_xy, timeline.xy0[0], speed)
+    back_s = _transit_s(launch_xy, timeline.xy1[-1], speed)
+    transit_wh = (vehicle.hotel_power_w + vehicle.propulsion_power_w) * (out_s + back_s) / 3600.0
+    duration = out_s + timeline.duration_s + back_s
+    energy = timeline.energy_wh(vehicle) + transit_wh
+    items = len(survey.mission)
+    sonar = sonar_legs(timeline, config.optimizer.sonar_legs, payload=config.payload)
+    model = navigation_model(config.navigation)
+    tau = timeline.t1_s - timeline.fix_time_s[timeline.dive]
+    max_sigma = float(model.sigma(tau[sonar]).max()) if sonar.any() else 0.0
+    problems = []
+    if duration > vehicle.usable_endurance_s:
+        problems.append(
+            f"takes {duration:.0f} s, past the usable endurance {vehicle.usable_endurance_s:.0f} s"
+        )
+    if energy > vehicle.usable_battery_wh:
+        problems.append(f"needs {energy:.0f} Wh, past the usable battery {vehicle.usable_battery_wh:.0f} Wh")
+    if vehicle.max_mission_items and items > vehicle.max_mission_items:
+        problems.append(f"has {items} items, past max_mission_items = {vehicle.max_mission_items}")
+    return Sortie(
+        name,
+        block,
+        survey,
+        out_s,
+        back_s,
+        duration,
+        energy,
+        items,
+        len(timeline.fix_time_s) - 1,
+        max_sigma,
+        tuple(problems),
+    )
+
+
+def combine_timelines(timelines: Sequence[Timeline], *, gap_s: float = 1.0) -> Timeline:
+    """The timelines one after another (each shifted to start ``gap_s`` after the previous ends),
+    as one timeline whose dives are all of theirs: each starts from its own GPS fix, so a map of
+    the result is the map of the sorties flown independently."""
+    if not timelines:
+        raise ValueError("no timelines to combine")
+    parts: dict[str, list[Any]] = {
+        k: [] for k in ("xy0", "xy1", "d0", "d1", "t0", "t1", "dive", "seq", "ft", "fxy", "mv")
+    }
+    switches: list[tuple[int, int, int, float, float]] = []
+    unsupported: list[tuple[int, str]] = []
+    t_offset, dive_offset, seg_offset, seq_offset = 0.0, 0, 0, 0
+    for tl in timelines:
+        parts["xy0"].append(tl.xy0)
+        parts["xy1"].append(tl.xy1)
+        parts["d0"].append(tl.depth0_m)
+        parts["d1"].append(tl.depth1_m)
+        parts["t0"].append(tl.t0_s + t_offset)
+        parts["t1"].append(tl.t1_s + t_offset)
+        parts["dive"].append(tl.dive + dive_offset)
+        parts["seq"].append(tl.seq + seq_offset)
+        parts["ft"].append(tl.fix_time_s + t_offset)
+        parts["fxy"].append(tl.fix_xy)
+        parts["mv"].append(tl.moving)
+        switches.extend((k + seg_offset, s + seq_offset, c, p1, p2) for k, s, c, p1, p2 in tl.switches)
+        unsupported.extend((s + seq_offset, w) for s, w in tl.unsupported)
+        t_offset += tl.duration_s + gap_s
+        dive_offset += len(tl.fix_time_s)
+        seg_offset += len(tl.t0_s)
+        seq_offset += int(tl.seq.max()) + 1 if len(tl.seq) else 0
+    cat = {k: np.concatenate(v) for k, v in parts.items()}
+    return Timeline(
+        xy0=cat["xy0"].reshape(-1, 2),
+        xy1=cat["xy1"].reshape(-1, 2),
+        depth0_m=cat["d0"],
+        depth1_m=cat["d1"],
+        t0_s=cat["t0"],
+        t1_s=cat["t1"],
+        dive=cat["dive"].astype(np.int64),
+        seq=cat["seq"].astype(np.int64),
+        fix_time_s=cat["ft"],
+        fix_xy=cat["fxy"].reshape(-1, 2),
+        moving=cat["mv"].astype(bool),
+        unsupported=tuple(unsupported),
+        switches=tuple(switches),
+    )
+
+
+def area_map(timeline: Timeline, area_xy: Geometry, angle_deg: float, config: MissionConfig) -> CertaintyMap:
+    """The certainty map of the whole area under a campaign's combined timeline."""
+    return certainty_map(prepare(timeline, area_xy, config, angle_deg=angle_deg), config)
+
+
+def plan_campaign(
+    area: Area,
+    config: MissionConfig,
+    *,
+    optimize: bool = True,
+    scheduler: str | None = None,
+    workers: int | None = None,
+    progress: Progress | None = None,
+    reason: str = "",
+    first: Plan | None = None,
+    estimate: _Estimate | None = None,
+) -> Campaign:
+    """Plan a campaign over ``area`` (see the module documentation).
+
+    Parameters
+    ----------
+    area
+        The survey area in (lon, lat).
+    config
+        The mission file; ``[campaign]`` and ``[vehicle]`` give the sorties' limits.
+    optimize
+        As ``plan --no-optimize`` when False (each block: uniform spacing, greedy surfacings).
+    scheduler, workers
+        Where the blocks are planned (:func:`auvmission.cluster.run_tasks`): an existing
+        ``dask.distributed`` scheduler's address, else a local one with ``workers`` processes.
+    progress
+        Called as ``progress(blocks planned, blocks known)``.
+    reason
+        Why the area is a campaign (kept in campaign.json).
+
+    Raises
+    ------
+    InputError
+        When a sortie cannot hold even one transect, or the launch point is so far away that
+        the transit alone passes the usable endurance.
+    InfeasibleMissionError
+        When a block does not fit a sortie even after :data:`MAX_SPLITS` cuts.
+    """
+    from auvmission.cluster import run_tasks
+
+    first = first or initial_plan(area, config)
+    projection, angle = first.projection, first.pattern.angle_deg
+    area_xy = first.area_xy
+    launch_xy = _launch_xy(config, projection)
+    strips, pieces, binding = _layout(first, config, launch_xy, estimate or _estimate(first))
+    base_seed = config.optimizer.seed
+    pending = cut_blocks(area_xy, angle, strips=strips, pieces=pieces, seed=base_seed)
+    done: list[tuple[Block, Survey]] = []
+    planned = 0
+    known = len(pending)
+    for round_ in range(MAX_SPLITS + 1):
+        if not pending:
+            break
+
+        def tick(k: int, _total: int, offset: int = planned, known: int = known) -> None:
+            if progress is not None:
+                progress(offset + k, known)
+
+        surveys = run_tasks(
+            plan_block,
+            [
+                (
+                    projection.unproject(b.area_xy),
+                    _block_config(config, projection.crs, angle, b.seed),
+                    optimize,
+                )
+                for b in pending
+            ],
+            scheduler=scheduler,
+            workers=workers,
+            names=[b.name for b in pending],
+            progress=tick,
+        )
+        planned += len(pending)
+        again: list[Block] = []
+        for block, survey in zip(pending, surveys, strict=True):
+            trial = _sortie(block.name, block, survey, config, launch_xy)
+            if trial.fits or round_ == MAX_SPLITS:
+                done.append((block, survey))
+            else:
+                again.extend(_split(block, angle, config.survey.spacing_m, base_seed))
+        if again:
+            known += len(again)
+        pending = again
+    done.sort(key=lambda bs: bs[0].name)
+    sorties = tuple(
+        _sortie(f"sortie-{k + 1:02d}", block, survey, config, launch_xy)
+        for k, (block, survey) in enumerate(done)
+    )
+    unfit = [s for s in sorties if not s.fits]
+    if unfit:
+        s = unfit[0]
+        raise InfeasibleMissionError(
+            f"block {s.block.name} does not fit one sortie even cut {MAX_SPLITS} times: it "
+            + "; ".join(s.problems)
+        )
+    schedule = assign_sorties(
+        [s.duration_s for s in sorties],
+        vehicles=config.campaign.vehicles,
+        turnaround_s=config.campaign.turnaround_s,
+    )
+    timeline = combine_timelines([s.survey.timeline for s in sorties])
+    cmap = area_map(timeline, area_xy, angle, config)
+    req = config.requirements
+    parts = []
+    if cmap.min_ratio > req.max_min_ratio:
+        parts.append(
+            f"{cmap.min_ratio:.3%} of the area's cells have P(Z >= Dmin) < C = {req.certainty} "
+            f"(allowed {req.max_min_ratio:.3%}; mean {cmap.mean:.3%})"
+        )
+    over = [s.name for s in sorties if s.max_sigma_m > config.navigation.max_sigma_m * (1 + 1e-9)]
+    if over:
+        parts.append(
+            f"a sonar leg passes max_sigma_m = {config.navigation.max_sigma_m:g} m in {', '.join(over)}"
+        )
+    return Campaign(
+        area=area,
+        area_xy=area_xy,
+        projection=projection,
+        angle_deg=angle,
+        config=config,
+        sorties=sorties,
+        schedule=schedule,
+        certainty=cmap,
+        timeline=timeline,
+        launch_xy=launch_xy,
+        met=not parts,
+        shortfall="; ".join(parts),
+        reason=reason or f"the area needs more than one sortie ({binding} binds)",
+    )
+
+
+# --- files ------------------------------------------------------------------------------------
+
+
+def _certainty_block(cmap: CertaintyMap, config: MissionConfig) -> dict[str, Any]:
+    return {
+        "observations": cmap.observations,
+        "cells": len(cmap.probability),
+        "cell_m": list(cmap.workspace.cell_m),
+        "mean": cmap.mean,
+        "min_ratio": cmap.min_ratio,
+        "max_min_ratio": config.requirements.max_min_ratio,
+        "certainty": config.requirements.certainty,
+        "met": cmap.min_ratio <= config.requirements.max_min_ratio,
+    }
+
+
+def _sortie_row(s: Sortie, start_s: float) -> dict[str, Any]:
+    return {
+        "sortie": s.name,
+        "block": s.block.name,
+        "start_s": round(start_s, 3),
+        "duration_s": round(s.duration_s, 3),
+        "mission_s": round(s.survey.timeline.duration_s, 3),
+        "transit_out_s": round(s.transit_out_s, 3),
+        "transit_back_s": round(s.transit_back_s, 3),
+        "energy_wh": round(s.energy_wh, 3),
+        "fixes": s.fixes,
+        "items": s.items,
+        "max_sigma_m": round(s.max_sigma_m, 4),
+        "lines": s.survey.report["lines"],
+        "area_m2": round(float(s.block.area_xy.area), 3),
+    }
+
+
+def campaign_summary(c: Campaign) -> dict[str, Any]:
+    """The contents of campaign.json."""
+    config = c.config
+    vehicle = config.vehicle
+    vehicles = []
+    for v, (group, starts, end) in enumerate(
+        zip(c.schedule.sorties, c.schedule.start_s, c.schedule.end_s, strict=True)
+    ):
+        vehicles.append(
+            {
+                "vehicle": v + 1,
+                "end_s": round(end, 3),
+                "sorties": [_sortie_row(c.sorties[k], t) for k, t in zip(group, starts, strict=True)],
+            }
+        )
+    launch = config.campaign.launch
+    return {
+        "sorties": len(c.sorties),
+        "campaign_s": round(c.schedule.makespan_s, 3),
+        "vehicles": vehicles,
+        "certainty": _certainty_block(c.certainty, config),
+        "requirement": {"met": c.met, "shortfall": c.shortfall},
+        "why": c.reason,
+        "schedule": {
+            "exact": c.schedule.exact,
+            "lower_bound_s": round(c.schedule.lower_bound_s, 3),
+            "turnaround_s": config.campaign.turnaround_s,
+        },
+        "sortie_limits": {
+            "usable_endurance_s": round(vehicle.usable_endurance_s, 3),
+            "usable_battery_wh": round(vehicle.usable_battery_wh, 3),
+            "reserve_fraction": vehicle.reserve_fraction,
+            "max_mission_items": vehicle.max_mission_items,
+            "max_sigma_m": config.navigation.max_sigma_m,
+        },
+        "launch": None if launch is None else {"lat": launch[0], "lon": launch[1]},
+        "transit_speed_mps": config.campaign.transit_mps(vehicle),
+        "crs": c.projection.crs,
+        "angle_deg": c.angle_deg,  # unrounded: evaluate DIR builds the same map grid
+        "area_m2": round(float(c.area_xy.area), 3),
+        "area": area_to_geojson(c.area),
+        "config": config_to_dict(config),
+    }
+
+
+def _lonlat(projection: Projection, xy: np.ndarray) -> list[list[float]]:
+    lon, lat = projection.to_lonlat(xy[:, 0], xy[:, 1])
+    return [[float(a), float(b)] for a, b in zip(lon, lat, strict=True)]
+
+
+def campaign_geojson(c: Campaign) -> dict[str, Any]:
+    """The area, the blocks and each sortie's track, by vehicle."""
+    who = c.vehicle_of()
+    features: list[dict[str, Any]] = [
+        {"type": "Feature", "geometry": area_to_geojson(c.area), "properties": {"role": "area"}}
+    ]
+    for k, s in enumerate(c.sorties):
+        vehicle, start = who[k]
+        props = {"sortie": s.name, "block": s.block.name, "vehicle": vehicle, "start_s": round(start, 3)}
+        features.append(
+            {
+                "type": "Feature",
+                "geometry": area_to_geojson(c.projection.unproject(s.block.area_xy)),
+                "properties": {"role": "block", **props},
+            }
+        )
+        tl = s.survey.timeline
+        track = np.vstack([tl.xy0[:1], tl.xy1])
+        if c.launch_xy is not None:
+            track = np.vstack([[c.launch_xy], track, [c.launch_xy]])
+        features.append(
+            {
+                "type": "Feature",
+                "geometry": {"type": "LineString", "coordinates": _lonlat(c.projection, track)},
+                "properties": {"role": "track", **props, "duration_s": round(s.duration_s, 3)},
+            }
+        )
+    if c.launch_xy is not None:
+        features.append(
+            {
+                "type": "Feature",
+                "geometry": {
+                    "type": "Point",
+                    "coordinates": _lonlat(c.projection, np.array([c.launch_xy]))[0],
+                },
+                "properties": {"role": "launch"},
+            }
+        )
+    return {"type": "FeatureCollection", "features": features}
+
+
+def sortie_report(c: Campaign, k: int) -> dict[str, Any]:
+    """A sortie's report.json: the plan's report with the sortie's place in the campaign."""
+    s = c.sorties[k]
+    vehicle, start = c.vehicle_of()[k]
+    return {**s.survey.report, "sortie": {"vehicle": vehicle, **_sortie_row(s, start)}}
+
+
+def campaign_files(c: Campaign) -> dict[str, str | bytes]:
+    """Every file of a campaign folder: campaign.json, campaign.geojson, certainty.png and each
+    sortie's plan files under ``sortie-NN/``."""
+    from auvmission.pictures import certainty_png
+
+    files: dict[str, str | bytes] = {
+        CAMPAIGN_FILE: report.dumps(campaign_summary(c)),
+        "campaign.geojson": report.dumps(campaign_geojson(c)),
+        "certainty.png": certainty_png(c.certainty, title=f"campaign of {len(c.sorties)} sorties"),
+    }
+    for k, s in enumerate(c.sorties):
+        for name, data in survey_files(s.survey).items():
+            files[f"{s.name}/{name}"] = data
+        files[f"{s.name}/report.json"] = report.dumps(sortie_report(c, k))
+    return files
+
+
+#: The files of each sortie folder.
+SORTIE_FILES = SURVEY_FILES
+
+
+# --- reading a campaign folder ----------------------------------------------------------------
+
+
+def is_campaign_dir(path: str | Path) -> bool:
+    """Whether ``path`` is a folder holding a campaign.json."""
+    path = Path(path)
+    return path.is_dir() and (path / CAMPAIGN_FILE).is_file()
+
+
+@dataclass(frozen=True)
+class CampaignFolder:
+    """A campaign folder as read back: its summary, area, mission file and sortie files."""
+
+    path: Path
+    summary: dict[str, Any]
+    area: Area
+    config: MissionConfig
+    sortie_paths: tuple[Path, ...]
+
+
+def read_campaign(path: str | Path, *, config: MissionConfig | None = None) -> CampaignFolder:
+    """Read a campaign folder written by ``auvmission plan``: campaign.json names the sorties
+    (each ``sortie-NN/mission.waypoints``), the area and the mission file it was planned with
+    (used unless ``config`` is given).
+
+    Raises
+    ------
+    InputError
+        When campaign.json is missing, not a campaign's, or names a sortie file that is missing.
+    """
+    from auvmission.inputs import load_json, read_text
+
+    folder = Path(path)
+    text = read_text(folder / CAMPAIGN_FILE, what="campaign file")
+    data = load_json(text, source=str(folder / CAMPAIGN_FILE))
+    where = f"{folder / CAMPAIGN_FILE}"
+    if not isinstance(data, dict) or not isinstance(data.get("vehicles"), list) or "area" not in data:
+        raise InputError(f"{where} is not an auvmission campaign file (no vehicles and area)")
+    try:
+        names = sorted(
+            str(row["sortie"])
+            for v in data["vehicles"]
+            for row in v["sorties"]  # type: ignore[index]
+        )
+    except (KeyError, TypeError):
+        raise InputError(f"{where}: every vehicle needs a list of sorties with a 'sortie' name") from None
+    paths = []
+    for name in names:
+        if not name or "/" in name or name.startswith("."):
+            raise InputError(f"{where}: sortie name {name!r} is not a folder name")
+        mission = folder / name / "mission.waypoints"
+        if not mission.is_file():
+            raise InputError(f"{where} names {name}, but {mission} is missing")
+        paths.append(mission)
+    if not isinstance(data["area"], dict):
+        raise InputError(f"{where}: 'area' must be a GeoJSON geometry")
+    area = parse_area_geometry(data["area"], source=where)
+    if config is None:
+        stored = data.get("config")
+        if not isinstance(stored, dict):
+            raise InputError(f"{where} holds no mission file ('config'): give --config")
+        # keys left at None (no launch point) are absent from a mission file
+        config = config_from_dict(
+            {
+                name: {k: v for k, v in table.items() if v is not None} if isinstance(table, dict) else table
+                for name, table in stored.items()
+            }
+        )
+    return CampaignFolder(folder, data, area, config, tuple(paths))
+
+
+def folder_timeline(folder: CampaignFolder) -> tuple[Timeline, Projection, list[Any]]:
+    """The sorties' mission files flown one after another (as ``info`` and ``evaluate`` read any
+    mission file), in the campaign's CRS; also each sortie's mission."""
+    from auvmission.formats import read_mission
+    from auvmission.timeline import build_timeline, seabed_for
+
+    crs = str(folder.summary.get("crs") or folder.config.survey.crs or "")
+    projection = Projection.for_area(folder.area, crs=crs or None)
+    seabed = seabed_for(folder.config.survey, projection.crs)
+    missions = [read_mission(p) for p in folder.sortie_paths]
+    timelines = [build_timeline(m, projection, folder.config.vehicle, seabed=seabed) for m in missions]
+    return combine_timelines(timelines), projection, missions
+
+
+def plan_area(
+    area: Area,
+    config: MissionConfig,
+    *,
+    optimize: bool = True,
+    scheduler: str | None = None,
+    workers: int | None = None,
+    progress: Progress | None = None,
+    block_progress: Progress | None = None,
+    announce: Callable[[str], None] | None = None,
+) -> Survey | Campaign:
+    """What ``auvmission plan`` plans: one survey when one sortie holds it, else a campaign.
+
+    The quick estimate (:func:`needs_campaign`) decides first; a survey planned as one mission
+    that then does not fit one sortie (usable endurance, battery or items; transits counted) is
+    planned again as a campaign. ``announce`` is told why, in one sentence; ``progress`` follows
+    the one survey's search, ``block_progress`` the campaign's blocks.
+    """
+    first = initial_plan(area, config)
+    estimate = _estimate(first)
+    reason = ""
+    if needs_campaign(first, estimate):
+        reason = "the area's uniform plan with its surfacings does not fit one sortie"
+    else:
+        survey = plan_survey(area, config, optimize=optimize, progress=progress)
+        sortie = _sortie(
+            "plan",
+            Block("whole", first.area_xy, config.optimizer.seed),
+            survey,
+            config,
+            _launch_xy(config, first.projection),
+        )
+        if sortie.fits:
+            return survey
+        reason = "the planned mission does not fit one sortie: it " + "; ".join(sortie.problems)
+    if announce is not None:
+        announce(f"{reason}: planning a campaign of sorties")
+    return plan_campaign(
+        area,
+        config,
+        optimize=optimize,
+        scheduler=scheduler,
+        workers=workers,
+        progress=block_progress,
+        reason=reason,
+    )
+
+
+def evaluate_folder(
+    folder: CampaignFolder,
+    *,
+    observations: str | None = None,
+    sonar_mode: str | None = None,
+    samples: int | None = None,
+    progress: Progress | None = None,
+) -> tuple[CertaintyMap, Projection, Timeline]:
+    """The whole area's certainty map of a campaign folder's sortie files, flown independently
+    (as :func:`auvmission.certainty.evaluate_mission` for one mission file)."""
+    timeline, projection, _ = folder_timeline(folder)
+    angle = folder.summary.get("angle_deg")
+    evaluation = prepare(
+        timeline,
+        projection.project(folder.area),
+        folder.config,
+        sonar_mode=sonar_mode,
+        angle_deg=float(angle) if isinstance(angle, int | float) else None,
+    )
+    cmap = certainty_map(
+        evaluation, folder.config, observations=observations, samples=samples, progress=progress
+    )
+    return cmap, projection, timeline
+
+
+def sortie_budget_problems(folder: CampaignFolder) -> list[str]:
+    """Each sortie file's time, energy and items against one sortie's limits (the usable
+    endurance and battery, ``max_mission_items``), with the transits campaign.json gives, in
+    words (empty when every sortie fits)."""
+    from auvmission.formats import read_mission
+    from auvmission.timeline import build_timeline, seabed_for
+
+    config = folder.config
+    vehicle = config.vehicle
+    crs = str(folder.summary.get("crs") or config.survey.crs or "")
+    projection = Projection.for_area(folder.area, crs=crs or None)
+    seabed = seabed_for(config.survey, projection.crs)
+    transits: dict[str, float] = {}
+    for v in folder.summary.get("vehicles", []):
+        for row in v.get("sorties", []) if isinstance(v, dict) else []:
+            if isinstance(row, dict):
+                out, back = row.get("transit_out_s", 0.0), row.get("transit_back_s", 0.0)
+                if isinstance(out, int | float) and isinstance(back, int | float):
+                    transits[str(row.get("sortie"))] = float(out) + float(back)
+    problems = []
+    power_w = vehicle.hotel_power_w + vehicle.propulsion_power_w
+    for path in folder.sortie_paths:
+        name = path.parent.name
+        mission = read_mission(path)
+        timeline = build_timeline(mission, projection, vehicle, seabed=seabed)
+        transit = transits.get(name, 0.0)
+        duration = timeline.duration_s + transit
+        energy = timeline.energy_wh(vehicle) + power_w * transit / 3600.0
+        if duration > vehicle.usable_endurance_s:
+            problems.append(
+                f"{name} takes {duration:.0f} s with its transits "
+                f"(usable endurance {vehicle.usable_endurance_s:.0f} s)"
+            )
+        if energy > vehicle.usable_battery_wh:
+            problems.append(
+                f"{name} needs {energy:.0f} Wh with its transits "
+                f"(usable battery {vehicle.usable_battery_wh:.0f} Wh)"
+            )
+        if vehicle.max_mission_items and len(mission) > vehicle.max_mission_items:
+            problems.append(
+                f"{name} has {len(mission)} items (max_mission_items = {vehicle.max_mission_items})"
+            )
+    return problems
