@@ -48,7 +48,7 @@ from auvmission.certainty import CertaintyMap, certainty_map, prepare
 from auvmission.config import MissionConfig, config_from_dict, config_to_dict
 from auvmission.errors import InfeasibleMissionError, InputError
 from auvmission.navigation import navigation_model
-from auvmission.pattern import Geometry, from_track_frame, to_track_frame
+from auvmission.pattern import Geometry, _line_count, cross_track_extent, from_track_frame, to_track_frame
 from auvmission.plan import Plan, initial_plan
 from auvmission.projection import Projection
 from auvmission.schedule import Schedule, assign_sorties
@@ -88,12 +88,20 @@ Progress = Callable[[int, int], None]
 
 @dataclass(frozen=True)
 class Block:
-    """One block of the campaign: its name (place in the cutting), its polygon in the campaign's
-    CRS and the seed its plan uses."""
+    """One block of the campaign: its name (its place in the cutting), the seed its plan uses,
+    its tile of the area (``area_xy``, in the campaign's CRS; the tiles do not overlap) and the
+    polygon it is planned over (``plan_xy``: the tile continued ``overlap_m`` past each seam
+    across the transects, so that its lines run over the seam and cover it on their own)."""
 
     name: str
     area_xy: Geometry
+    plan_xy: Geometry
     seed: int
+    #: the block's rectangle in the transect frame: u along the transects, v across
+    u_m: tuple[float, float]
+    v_m: tuple[float, float]
+    #: how far the planned lines continue past the low and high u seams (0 at the area's edge)
+    overlap_m: tuple[float, float]
 
 
 @dataclass(frozen=True)
@@ -248,9 +256,37 @@ def _clip(area_xy: Geometry, rect: Polygon) -> Geometry | None:
     return polys[0] if len(polys) == 1 else shapely.MultiPolygon(polys)
 
 
-def cut_blocks(area_xy: Geometry, angle_deg: float, *, strips: int, pieces: int, seed: int) -> list[Block]:
+def _block(
+    area_xy: Geometry,
+    angle_deg: float,
+    name: str,
+    seed: int,
+    u_m: tuple[float, float],
+    v_m: tuple[float, float],
+    overlap_m: tuple[float, float],
+) -> Block | None:
+    tile = _clip(area_xy, _rectangle(u_m[0], u_m[1], v_m[0], v_m[1], angle_deg))
+    if tile is None:
+        return None
+    planned = _clip(
+        area_xy, _rectangle(u_m[0] - overlap_m[0], u_m[1] + overlap_m[1], v_m[0], v_m[1], angle_deg)
+    )
+    return Block(name, tile, planned or tile, _seed(seed, name), u_m, v_m, overlap_m)
+
+
+def seam_overlap_m(config: MissionConfig) -> float:
+    """How far a block's lines continue past a seam across the transects: one map cell along
+    the track (so the block's own map holds the seam's cells), the waypoint acceptance radius
+    (a leg ends that far short) and ``max_sigma_m`` (the along-track error at the line's end)."""
+    return config.optimizer.cell_m[0] + config.vehicle.acceptance_radius_m + config.navigation.max_sigma_m
+
+
+def cut_blocks(
+    area_xy: Geometry, angle_deg: float, *, strips: int, pieces: int, seed: int, overlap_m: float = 0.0
+) -> list[Block]:
     """The area cut into ``strips`` of equal width across the transects and ``pieces`` of equal
-    length along them (in the transect frame), named ``sSS-pPP``; empty cells are dropped."""
+    length along them (in the transect frame), named ``sSS-pPP``; empty cells are dropped. The
+    tiles do not overlap; each block is planned ``overlap_m`` past its seams across the lines."""
     uv = to_track_frame(shapely.get_coordinates(area_xy), angle_deg)
     (u_lo, v_lo), (u_hi, v_hi) = uv.min(axis=0), uv.max(axis=0)
     # a little past the extent, so that no vertex of the area lies on the outer cut lines
@@ -260,37 +296,37 @@ def cut_blocks(area_xy: Geometry, angle_deg: float, *, strips: int, pieces: int,
     blocks = []
     for s in range(strips):
         for p in range(pieces):
-            rect = _rectangle(u_edges[p], u_edges[p + 1], v_edges[s], v_edges[s + 1], angle_deg)
-            part = _clip(area_xy, rect)
-            if part is not None:
-                name = f"s{s + 1:02d}-p{p + 1:02d}"
-                blocks.append(Block(name, part, _seed(seed, name)))
+            over = (overlap_m if p > 0 else 0.0, overlap_m if p < pieces - 1 else 0.0)
+            u = (float(u_edges[p]), float(u_edges[p + 1]))
+            v = (float(v_edges[s]), float(v_edges[s + 1]))
+            block = _block(area_xy, angle_deg, f"s{s + 1:02d}-p{p + 1:02d}", seed, u, v, over)
+            if block is not None:
+                blocks.append(block)
     return blocks
 
 
-def _split(block: Block, angle_deg: float, spacing_m: float, seed: int) -> list[Block]:
-    """Cut a block in two: across the transects while it is two spacings wide, else along."""
-    uv = to_track_frame(shapely.get_coordinates(block.area_xy), angle_deg)
-    (u_lo, v_lo), (u_hi, v_hi) = uv.min(axis=0), uv.max(axis=0)
-    pad = 1.0
-    if v_hi - v_lo >= 2.0 * spacing_m:
-        mid = 0.5 * (v_lo + v_hi)
-        rects = [
-            _rectangle(u_lo - pad, u_hi + pad, v_lo - pad, mid, angle_deg),
-            _rectangle(u_lo - pad, u_hi + pad, mid, v_hi + pad, angle_deg),
-        ]
+def _split(
+    block: Block, area_xy: Geometry, angle_deg: float, spacing_m: float, seed: int, overlap_m: float
+) -> list[Block]:
+    """Cut a block in two: across the transects while its tile is two spacings wide, else along
+    them (the new seam gets the overlap on both sides)."""
+    (u0, u1), (v0, v1) = block.u_m, block.v_m
+    tv = to_track_frame(shapely.get_coordinates(block.area_xy), angle_deg)[:, 1]
+    if float(tv.max() - tv.min()) >= 2.0 * spacing_m:
+        mid = 0.5 * (max(v0, float(tv.min())) + min(v1, float(tv.max())))
+        halves = [((u0, u1), (v0, mid), block.overlap_m), ((u0, u1), (mid, v1), block.overlap_m)]
     else:
-        mid = 0.5 * (u_lo + u_hi)
-        rects = [
-            _rectangle(u_lo - pad, mid, v_lo - pad, v_hi + pad, angle_deg),
-            _rectangle(mid, u_hi + pad, v_lo - pad, v_hi + pad, angle_deg),
+        tu = to_track_frame(shapely.get_coordinates(block.area_xy), angle_deg)[:, 0]
+        mid = 0.5 * (max(u0, float(tu.min())) + min(u1, float(tu.max())))
+        halves = [
+            ((u0, mid), (v0, v1), (block.overlap_m[0], overlap_m)),
+            ((mid, u1), (v0, v1), (overlap_m, block.overlap_m[1])),
         ]
     out = []
-    for tag, rect in zip("ab", rects, strict=True):
-        part = _clip(block.area_xy, rect)
+    for tag, (u, v, over) in zip("ab", halves, strict=True):
+        part = _block(area_xy, angle_deg, f"{block.name}{tag}", seed, u, v, over)
         if part is not None:
-            name = f"{block.name}{tag}"
-            out.append(Block(name, part, _seed(seed, name)))
+            out.append(part)
     return out
 
 
@@ -332,8 +368,18 @@ def _layout(
             f"{min(length, shortest_piece):.0f} m piece; raise endurance_s, battery_wh or max_mission_items, "
             "or bring [campaign] launch closer"
         )
-    per_block = max(1, math.floor(capacity_m / piece_m))
-    strips = max(1, math.ceil(est.lines / per_block))
+    # each strip is a small area of its own: its first and last lines edge_offset_m inside its
+    # seams, so it needs a line more than its share; and its lines run past seams along them
+    overlap = seam_overlap_m(config) if pieces > 1 else 0.0
+    block_line_m = piece_m + 2.0 * overlap
+    lo, hi = cross_track_extent(first.area_xy, first.pattern.angle_deg)
+    survey = config.survey
+    strips = max(1, math.ceil(est.lines / max(1, math.floor(capacity_m / block_line_m))))
+    while strips < est.lines:
+        lines = _line_count((hi - lo) / strips, survey.spacing_m, survey.edge_offset_m)
+        if lines * block_line_m <= capacity_m:
+            break
+        strips += 1
     return strips, pieces, binding
 
 
@@ -497,7 +543,8 @@ def plan_campaign(
     launch_xy = _launch_xy(config, projection)
     strips, pieces, binding = _layout(first, config, launch_xy, estimate or _estimate(first))
     base_seed = config.optimizer.seed
-    pending = cut_blocks(area_xy, angle, strips=strips, pieces=pieces, seed=base_seed)
+    overlap = seam_overlap_m(config)
+    pending = cut_blocks(area_xy, angle, strips=strips, pieces=pieces, seed=base_seed, overlap_m=overlap)
     done: list[tuple[Block, Survey]] = []
     planned = 0
     known = len(pending)
@@ -513,7 +560,7 @@ def plan_campaign(
             plan_block,
             [
                 (
-                    projection.unproject(b.area_xy),
+                    projection.unproject(b.plan_xy),
                     _block_config(config, projection.crs, angle, b.seed),
                     optimize,
                 )
@@ -531,7 +578,7 @@ def plan_campaign(
             if trial.fits or round_ == MAX_SPLITS:
                 done.append((block, survey))
             else:
-                again.extend(_split(block, angle, config.survey.spacing_m, base_seed))
+                again.extend(_split(block, area_xy, angle, config.survey.spacing_m, base_seed, overlap))
         if again:
             known += len(again)
         pending = again
@@ -848,7 +895,15 @@ def plan_area(
         survey = plan_survey(area, config, optimize=optimize, progress=progress)
         sortie = _sortie(
             "plan",
-            Block("whole", first.area_xy, config.optimizer.seed),
+            Block(
+                "whole",
+                first.area_xy,
+                first.area_xy,
+                config.optimizer.seed,
+                (0.0, 0.0),
+                (0.0, 0.0),
+                (0.0, 0.0),
+            ),
             survey,
             config,
             _launch_xy(config, first.projection),

@@ -393,7 +393,8 @@ def _campaign_info(folder, as_json: bool) -> None:
     )
     if isinstance(out["campaign_s"], int | float):
         vehicles = len(plan.get("vehicles") or [])
-        click.echo(f"  campaign length {out['campaign_s'] / 3600:.2f} h with {vehicles} vehicle{"s" if vehicles != 1 else ""}")
+        plural = "" if vehicles == 1 else "s"
+        click.echo(f"  campaign length {out['campaign_s'] / 3600:.2f} h with {vehicles} vehicle{plural}")
 
 
 def mission_info(mission: Mission, config: MissionConfig) -> dict:
@@ -551,9 +552,10 @@ def evaluate(
 
     folder = _campaign_folder(mission_path, config_path)
     if folder is None:
+        area_file = _need_area(area_path)
         config = load_config(config_path)
         mission = read_mission(mission_path)
-        area = read_area(_need_area(area_path))
+        area = read_area(area_file)
     elif area_path is not None:
         folder = dataclasses.replace(folder, area=read_area(area_path))
     if out_dir is not None:
@@ -645,9 +647,10 @@ def replay(
 
     folder = _campaign_folder(mission_path, config_path)
     if folder is None:
+        area_file = _need_area(area_path)
         config = load_config(config_path)
         mission = read_mission(mission_path)
-        area = read_area(_need_area(area_path))
+        area = read_area(area_file)
     else:
         config = folder.config
         area = read_area(area_path) if area_path is not None else folder.area

@@ -287,7 +287,7 @@ def test_a_failed_sub_folder_move_puts_every_entry_back(tmp_path: Path, monkeypa
         return real(src, dst, *args, **kwargs)
 
     monkeypatch.setattr(os, "replace", failing)
-    with pytest.raises(OutputError, match="sortie-02.*as it was before"):
+    with pytest.raises(OutputError, match=r"sortie-02.*as it was before"):
         write_files(out, {"campaign.json": "2", "sortie-01/a": "x2", "sortie-02/a": "z2"})
     monkeypatch.setattr(os, "replace", real)
     assert (out / "campaign.json").read_text() == "1"

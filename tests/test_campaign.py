@@ -1,0 +1,333 @@
+"""Campaigns: an area one sortie cannot hold, planned as sorties on Dask and read back.
+
+The quick mission file is the reference scenario with a one-hour-ish endurance (the reference
+mission takes about an hour: it needs three sorties), a short search and coarse cells.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+from dask_cluster import DaskCluster
+from pymavlink import mavwp
+from pyproj import Geod
+
+from auvmission.area import read_area
+from auvmission.campaign import (
+    combine_timelines,
+    cut_blocks,
+    plan_campaign,
+    read_campaign,
+)
+from auvmission.config import load_config
+from auvmission.navigation import navigation_model
+from auvmission.plan import initial_plan
+from auvmission.timeline import build_timeline, sonar_legs
+from cli.main import main
+
+ROOT = Path(__file__).resolve().parent.parent
+AREA = ROOT / "samples" / "reference" / "area.geojson"
+REFERENCE = (ROOT / "samples" / "reference" / "mission.toml").read_text()
+SORTIE_FILES = {"mission.waypoints", "mission.plan", "mission.geojson", "mission.kml", "report.json"}
+
+
+def quick_toml(tmp: Path, extra: str = "", **vehicle: float) -> Path:
+    text = REFERENCE
+    changes = {"endurance_s": 2400.0, **vehicle}
+    for key, value in changes.items():
+        text = re.sub(rf"^{key} = .*$", f"{key} = {value!r}", text, flags=re.M)
+    text = re.sub(r"^iterations = .*$", "iterations = 200", text, flags=re.M)
+    text = re.sub(r"^cell_m = .*$", "cell_m = [10.0, 2.0]", text, flags=re.M)
+    path = tmp / "quick.toml"
+    path.write_text(text + extra)
+    return path
+
+
+def run(*args: str) -> tuple[int, str, str]:
+    result = CliRunner().invoke(main, list(args), catch_exceptions=False)
+    return result.exit_code, result.stdout, result.stderr
+
+
+def files_of(folder: Path) -> dict[str, bytes]:
+    return {
+        p.relative_to(folder).as_posix(): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()
+    }
+
+
+LAUNCH = (
+    "\n[campaign]\nvehicles = 2\nlaunch = [41.2000, -8.7560]\ntransit_speed_mps = 1.5\nturnaround_s = 900.0\n"
+)
+
+
+@pytest.fixture(scope="module")
+def planned(tmp_path_factory: pytest.TempPathFactory) -> dict[str, object]:
+    tmp = tmp_path_factory.mktemp("campaign")
+    config = quick_toml(tmp, LAUNCH)
+    out = tmp / "out"
+    code, stdout, stderr = run(
+        "plan", str(AREA), "--config", str(config), "-o", str(out), "--workers", "2", "--json"
+    )
+    assert code == 0, stderr
+    return {"tmp": tmp, "config": config, "out": out, "stdout": stdout, "stderr": stderr}
+
+
+def test_plan_switches_to_a_campaign_and_says_so(planned: dict) -> None:
+    assert "does not fit one sortie: planning a campaign" in planned["stderr"]
+    assert re.search(r"Campaign: \d+ of \d+ blocks planned", planned["stderr"])
+    out: Path = planned["out"]
+    summary = json.loads(planned["stdout"])
+    assert summary == json.loads((out / "campaign.json").read_text())
+    assert summary["sorties"] >= 2
+    names = sorted(row["sortie"] for v in summary["vehicles"] for row in v["sorties"])
+    assert names == [f"sortie-{k:02d}" for k in range(1, summary["sorties"] + 1)]
+    top = {p.name for p in out.iterdir()}
+    assert {"campaign.json", "campaign.geojson", "certainty.png", *names} == top
+    for name in names:
+        assert SORTIE_FILES <= {p.name for p in (out / name).iterdir()}
+
+
+def test_every_sortie_fits_its_budgets_with_the_transits(planned: dict) -> None:
+    out: Path = planned["out"]
+    config = load_config(planned["config"])
+    vehicle = config.vehicle
+    summary = json.loads((out / "campaign.json").read_text())
+    geod = Geod(ellps="WGS84")
+    lat0, lon0 = config.campaign.launch
+    for v in summary["vehicles"]:
+        t = 0.0
+        for row in v["sorties"]:
+            # the vehicle's sorties follow each other with the turnaround between them
+            assert row["start_s"] == pytest.approx(t, abs=2e-3)
+            t = row["start_s"] + row["duration_s"] + config.campaign.turnaround_s
+            assert row["duration_s"] <= vehicle.usable_endurance_s
+            assert row["energy_wh"] <= vehicle.usable_battery_wh
+            assert row["items"] <= vehicle.max_mission_items
+            assert row["duration_s"] == pytest.approx(
+                row["mission_s"] + row["transit_out_s"] + row["transit_back_s"], abs=1e-2
+            )
+            wp = mavwp.MAVWPLoader()
+            assert wp.load(str(out / row["sortie"] / "mission.waypoints")) == row["items"]
+            first = wp.wp(0)  # home: where the sortie starts, on the surface with a fix
+            _, _, metres = geod.inv(lon0, lat0, first.y, first.x)
+            assert row["transit_out_s"] == pytest.approx(metres / 1.5, rel=2e-3)
+            report = json.loads((out / row["sortie"] / "report.json").read_text())
+            assert report["sortie"]["vehicle"] == v["vehicle"]
+            assert report["items"] == row["items"]
+        assert v["end_s"] == pytest.approx(t - config.campaign.turnaround_s, abs=2e-3)
+    assert summary["campaign_s"] == pytest.approx(max(v["end_s"] for v in summary["vehicles"]))
+    # two vehicles: shorter than one flying everything
+    one = sum(r["duration_s"] for v in summary["vehicles"] for r in v["sorties"])
+    assert summary["campaign_s"] < one
+
+
+def test_no_sonar_leg_passes_max_sigma_and_the_whole_area_meets_the_requirement(planned: dict) -> None:
+    out: Path = planned["out"]
+    config = load_config(planned["config"])
+    area = read_area(AREA)
+    folder = read_campaign(out)
+    plan = initial_plan(area, config)
+    model = navigation_model(config.navigation)
+    for path in folder.sortie_paths:
+        from auvmission.formats import read_mission
+
+        tl = build_timeline(read_mission(path), plan.projection, config.vehicle)
+        sonar = sonar_legs(tl, "parallel")
+        tau = tl.t1_s - tl.fix_time_s[tl.dive]
+        assert float(model.sigma(tau[sonar]).max()) <= config.navigation.max_sigma_m + 1e-6
+    summary = json.loads((out / "campaign.json").read_text())
+    cert = summary["certainty"]
+    assert cert["met"] and summary["requirement"]["met"]
+    assert cert["min_ratio"] <= config.requirements.max_min_ratio
+    # evaluate reads the folder: the same map from the written files
+    code, stdout, stderr = run("evaluate", str(out), "--json")
+    assert code == 0, stderr
+    evaluated = json.loads(stdout)
+    assert evaluated["cells"] == cert["cells"]
+    assert evaluated["min_ratio"] == pytest.approx(cert["min_ratio"], abs=2.0 / cert["cells"])
+    assert evaluated["mean"] == pytest.approx(cert["mean"], abs=1e-5)
+
+
+def test_the_map_across_seams_is_the_sorties_flown_independently(planned: dict) -> None:
+    """The combined timeline keeps each sortie's dives apart: its dive count is the sum, and each
+    dive's fix and segments are the sortie's own, shifted in time."""
+    folder = read_campaign(planned["out"])
+    config = folder.config
+    plan = initial_plan(folder.area, config)
+    from auvmission.formats import read_mission
+
+    parts = [build_timeline(read_mission(p), plan.projection, config.vehicle) for p in folder.sortie_paths]
+    tl = combine_timelines(parts)
+    assert len(tl.fix_time_s) == sum(len(p.fix_time_s) for p in parts)
+    assert np.all(np.diff(tl.t0_s) >= 0)
+    start = 0
+    for p in parts:
+        n = len(p.t0_s)
+        tau = tl.t0_s[start : start + n] - tl.fix_time_s[tl.dive[start : start + n]]
+        np.testing.assert_allclose(tau, p.tau0_s(), atol=1e-9)
+        start += n
+
+
+def test_info_and_replay_read_a_campaign_folder(planned: dict) -> None:
+    out: Path = planned["out"]
+    summary = json.loads((out / "campaign.json").read_text())
+    code, stdout, stderr = run("info", str(out), "--json")
+    assert code == 0, stderr
+    info = json.loads(stdout)
+    assert info["sorties"] == summary["sorties"]
+    assert info["items"] == sum(r["items"] for v in summary["vehicles"] for r in v["sorties"])
+    assert info["campaign_s"] == summary["campaign_s"]
+    code, stdout, stderr = run("replay", str(out), "--runs", "100", "--workers", "1", "--json")
+    assert code == 0, stderr
+    replayed = json.loads(stdout)
+    assert replayed["cells"] == summary["certainty"]["cells"]
+    assert replayed["max_sigma_m"] <= load_config(planned["config"]).navigation.max_sigma_m + 1e-6
+    assert not [b for b in replayed["check"]["broken"] if "takes" in b or "Wh" in b]
+    assert replayed["calibration"]["correlated"]["mean_abs_difference"] < 5e-3
+
+
+def test_campaign_geojson_holds_the_area_blocks_and_tracks(planned: dict) -> None:
+    out: Path = planned["out"]
+    gj = json.loads((out / "campaign.geojson").read_text())
+    roles = [f["properties"]["role"] for f in gj["features"]]
+    summary = json.loads((out / "campaign.json").read_text())
+    assert roles.count("area") == 1 and roles.count("launch") == 1
+    assert roles.count("block") == roles.count("track") == summary["sorties"]
+    tracks = [f for f in gj["features"] if f["properties"]["role"] == "track"]
+    for f in tracks:  # from launch and back to it
+        assert f["geometry"]["coordinates"][0] == f["geometry"]["coordinates"][-1]
+    assert {f["properties"]["vehicle"] for f in tracks} <= {1, 2}
+
+
+def test_blocks_tile_the_area(tmp_path: Path) -> None:
+    area = read_area(AREA)
+    plan = initial_plan(area, load_config(quick_toml(tmp_path)))
+    blocks = cut_blocks(plan.area_xy, plan.pattern.angle_deg, strips=3, pieces=2, seed=1)
+    assert len(blocks) == 6
+    total = sum(b.area_xy.area for b in blocks)
+    assert total == pytest.approx(plan.area_xy.area, rel=1e-9)
+    union = blocks[0].area_xy
+    for b in blocks[1:]:
+        assert union.intersection(b.area_xy).area < 1e-6
+        union = union.union(b.area_xy)
+    assert len({b.seed for b in blocks}) == 6
+    again = cut_blocks(plan.area_xy, plan.pattern.angle_deg, strips=3, pieces=2, seed=1)
+    assert [b.seed for b in again] == [b.seed for b in blocks]
+
+
+def test_long_transects_are_cut_along_and_surfaced_inside(tmp_path: Path) -> None:
+    """A 3 km x 400 m area with a short endurance: transects too long for two of them in a
+    sortie are cut along their length, and surfacings go inside the lines."""
+    area = read_area(ROOT / "samples" / "long-lines" / "area.geojson")
+    config = load_config(ROOT / "samples" / "long-lines" / "mission.toml")
+    config = config.replace("vehicle", endurance_s=3000.0).replace("optimizer", cell_m=(20.0, 2.0))
+    campaign = plan_campaign(area, config, workers=2, optimize=False)
+    assert any("-p02" in s.block.name for s in campaign.sorties)
+    limit = config.navigation.max_sigma_m
+    for s in campaign.sorties:
+        assert s.fits and s.max_sigma_m <= limit + 1e-6
+    assert any(not float(p).is_integer() for s in campaign.sorties for p in s.survey.plan.surfacings)
+    assert campaign.met, campaign.shortfall
+
+
+# --- bad campaign input: one line, exit 1, nothing written ---------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("extra", "vehicle", "message"),
+    [
+        ("\n[campaign]\nvehicles = 0\n", {}, r"\[campaign\] vehicles = 0 is out of range"),
+        (
+            "\n[campaign]\nlaunch = [45.0, -8.7]\n",
+            {},
+            r"launch is .* km from the area: the transit there and back",
+        ),
+        ("", {"endurance_s": 150.0}, r"no sortie can hold even one transect"),
+        ("\n[campaign]\nlaunch = [95.0, 0.0]\n", {}, r"\[campaign\] launch = .* out of range"),
+        ('\n[campaign]\nlaunch = "port"\n', {}, r"\[campaign\] launch must be \[lat, lon\]"),
+    ],
+)
+def test_bad_campaign_input_is_one_line_and_writes_nothing(
+    tmp_path: Path, extra: str, vehicle: dict, message: str
+) -> None:
+    config = quick_toml(tmp_path, extra, **vehicle)
+    out = tmp_path / "out"
+    code, _, stderr = run("plan", str(AREA), "--config", str(config), "-o", str(out), "--workers", "1")
+    assert code == 1
+    lines = [line for line in stderr.splitlines() if line.startswith("Error:")]
+    assert len(lines) == 1 and re.search(message, lines[0]), stderr
+    assert "Traceback" not in stderr
+    assert not out.exists()
+
+
+def test_a_folder_without_campaign_json_is_refused(tmp_path: Path) -> None:
+    code, _, stderr = run("info", str(tmp_path))
+    assert code != 0 and "campaign.json" in stderr
+    code, _, stderr = run("evaluate", str(AREA))
+    assert code != 0 and "--area" in stderr
+
+
+# --- on a real cluster: the same files, and a worker lost mid-plan --------------------------------
+
+
+def _plan_process(config: Path, out: Path, *extra: str) -> subprocess.Popen[bytes]:
+    return subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "auvmission",
+            "plan",
+            str(AREA),
+            "--config",
+            str(config),
+            "-o",
+            str(out),
+            *extra,
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+    )
+
+
+@pytest.mark.slow
+def test_a_cluster_writes_the_files_a_laptop_writes_and_survives_a_lost_worker(
+    tmp_path: Path, planned: dict
+) -> None:
+    from dask.distributed import Client
+
+    (tmp_path / "dask").mkdir()
+    cluster = DaskCluster(tmp_path / "dask", workers=2)
+    try:
+        out = tmp_path / "remote"
+        proc = _plan_process(planned["config"], out, "--scheduler", cluster.address)
+        killed = None
+        with Client(cluster.address, timeout=30, set_as_default=False) as client:
+            pids = client.run(os.getpid)  # worker address -> process id
+            deadline = time.monotonic() + 300
+            while proc.poll() is None and killed is None and time.monotonic() < deadline:
+                busy = [w for w, tasks in client.processing().items() if tasks]
+                if busy:  # a block is being planned there: kill that worker outright
+                    killed = pids[busy[0]]
+                    os.kill(killed, signal.SIGKILL)
+                time.sleep(0.05)
+        _, stderr = proc.communicate(timeout=900)
+        assert proc.returncode == 0, stderr.decode()
+        assert killed is not None, "the plan ended before a worker could be killed"
+        assert killed in [w.pid for w in cluster.workers]
+    finally:
+        cluster.close()
+    local = files_of(planned["out"])
+    remote = files_of(out)
+    assert sorted(local) == sorted(remote)
+    different = [name for name in local if local[name] != remote[name]]
+    assert not different, different
