@@ -52,7 +52,7 @@ from auvmission.pattern import Geometry, _line_count, cross_track_extent, from_t
 from auvmission.plan import Plan, initial_plan
 from auvmission.projection import Projection
 from auvmission.schedule import Schedule, assign_sorties
-from auvmission.surfacing import greedy_surfacings
+from auvmission.surfacing import greedy_surfacings, last_look_tau_s
 from auvmission.survey import SURVEY_FILES, Survey, plan_survey, survey_files
 from auvmission.timeline import Timeline, sonar_legs
 
@@ -418,7 +418,8 @@ def _sortie(
     items = len(survey.mission)
     sonar = sonar_legs(timeline, config.optimizer.sonar_legs, payload=config.payload)
     model = navigation_model(config.navigation)
-    tau = timeline.t1_s - timeline.fix_time_s[timeline.dive]
+    # at each leg's last cell look, as the planner's surfacings and the replay's check take it
+    tau = last_look_tau_s(timeline, config.optimizer.cell_m[0] / 2.0)
     max_sigma = float(model.sigma(tau[sonar]).max()) if sonar.any() else 0.0
     problems = []
     if duration > vehicle.usable_endurance_s:

@@ -32,6 +32,7 @@ from auvmission.campaign import (
 from auvmission.config import load_config
 from auvmission.navigation import navigation_model
 from auvmission.plan import initial_plan
+from auvmission.surfacing import last_look_tau_s
 from auvmission.timeline import build_timeline, sonar_legs
 from cli.main import main
 
@@ -142,7 +143,7 @@ def test_no_sonar_leg_passes_max_sigma_and_the_whole_area_meets_the_requirement(
 
         tl = build_timeline(read_mission(path), plan.projection, config.vehicle)
         sonar = sonar_legs(tl, "parallel")
-        tau = tl.t1_s - tl.fix_time_s[tl.dive]
+        tau = last_look_tau_s(tl, config.optimizer.cell_m[0] / 2.0)  # the replay's rule
         assert float(model.sigma(tau[sonar]).max()) <= config.navigation.max_sigma_m + 1e-6
     summary = json.loads((out / "campaign.json").read_text())
     cert = summary["certainty"]
