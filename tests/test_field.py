@@ -220,3 +220,32 @@ def test_every_sample_plans_and_passes_check(area: str, config: str | None, tmp_
         assert errors <= budget, found
         assert bool(errors) == (not report["feasibility"]["feasible"]), (errors, report["feasibility"])
         assert checked.exit_code == (1 if errors else 0)
+
+
+@pytest.mark.slow
+def test_the_campaign_sample_plans_into_sorties_that_each_pass_check(tmp_path: Path) -> None:
+    """samples/iroise-large.wkt with its mission file (three vehicles from Le Conquet) is a campaign;
+    every sortie's files pass `check` with the mission file (no error: each within the item limit,
+    the depth rating and the budgets). Without the optimiser and at coarser map cells (the items do
+    not depend on them), to keep it a few minutes."""
+    config = tmp_path / "large.toml"
+    config.write_text(
+        (SAMPLES / "large.toml").read_text().replace("cell_m = [25.0, 2.0]", "cell_m = [50.0, 5.0]")
+    )
+    out = tmp_path / "out"
+    planned = run(
+        "plan", str(SAMPLES / "iroise-large.wkt"), "--config", str(config), "-o", str(out), "--no-optimize",
+        "--json",
+    )  # fmt: skip
+    assert planned.exit_code == 0, planned.output
+    summary = json.loads(planned.stdout)
+    assert summary["sorties"] > 3 and len(summary["vehicles"]) == 3
+    rows = [row for v in summary["vehicles"] for row in v["sorties"]]
+    for row in rows:
+        assert row["items"] <= 700
+        assert row["duration_s"] <= 0.8 * 172_800.0 and row["energy_wh"] <= 0.8 * 20_000.0
+        for name in ("mission.waypoints", "mission.plan"):
+            args = ["check", str(out / row["sortie"] / name), "--config", str(config), "--json"]
+            checked = CliRunner().invoke(main, args)
+            assert checked.exit_code == 0, checked.output
+            assert json.loads(checked.stdout)["errors"] == 0
