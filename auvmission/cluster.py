@@ -65,7 +65,8 @@ def run_tasks(
         Address of an existing ``dask.distributed`` scheduler (``tcp://HOST:PORT``); None starts
         a local one with ``workers`` processes.
     workers
-        Processes of the local scheduler (default: every core).
+        Processes of the local scheduler (default: every core); 1 runs the tasks in this
+        process, one after another (the same results: tasks are deterministic).
     names
         A name per task (Dask keys; shown in Dask's dashboard).
     progress
@@ -87,6 +88,13 @@ def run_tasks(
     labels = list(names) if names is not None else [f"task-{k}" for k in range(total)]
     if len(labels) != total:
         raise ValueError("names must give one name a task")
+    if scheduler is None and workers == 1:  # one worker: this process, no cluster to start
+        results = []
+        for k, args in enumerate(arguments):
+            results.append(func(*args))
+            if progress is not None:
+                progress(k + 1, total)
+        return results
     cluster = None
     try:
         if scheduler:

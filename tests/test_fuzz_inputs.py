@@ -46,6 +46,7 @@ QUICK = {
     ("optimizer", "cell_m"): (4.0, 10_000.0),
     ("requirements", "monte_carlo_samples"): (1, 200),
     ("optimizer", "iterations"): (0, 50),
+    ("campaign", "vehicles"): (1, 5),
 }
 
 CHOICES = {
@@ -60,11 +61,13 @@ CHOICES = {
     "crs": ["", "EPSG:32629", "EPSG:3857", "EPSG:4326", "EPSG:32601", "+proj=utm +zone=29", "nonsense"],
     "bathymetry_crs": ["", "EPSG:4326", "EPSG:32629", "nonsense"],
     "bathymetry": ["", "missing.asc", "grid.txt", "/", "."],
+    # the small box is near 41.2 N, 8.76 W: beside it, a few km off, an ocean away, and wrong shapes
+    "launch": [[41.2, -8.76], [41.25, -8.7], [10.0, 100.0], [95.0, 0.0], [41.2], "port", [[1, 2], 3]],
 }
 
 SECTIONS = {
     name: [f.name for f in dataclasses.fields(type(getattr(MissionConfig(), name)))]
-    for name in ("survey", "vehicle", "navigation", "sensor", "requirements", "optimizer")
+    for name in ("survey", "vehicle", "navigation", "sensor", "requirements", "optimizer", "campaign")
 }
 
 
@@ -113,7 +116,14 @@ def check_plan(outcome: Outcome, out: Path) -> None:
     if outcome.exit_code != 0:
         return
     report = strict_json(outcome.stdout)
-    assert isinstance(report, dict) and report["transects"] >= 1
+    assert isinstance(report, dict)
+    if "campaign_s" in report:  # a campaign: its summary, and each sortie's mission reads back
+        assert strict_json((out / "campaign.json").read_text()) == report
+        for v in report["vehicles"]:
+            for row in v["sorties"]:
+                assert len(read_mission(out / row["sortie"] / "mission.waypoints")) == row["items"]
+        return
+    assert report["transects"] >= 1
     mission = read_mission(out / "mission.waypoints")
     assert len(mission) == report["items"]
     assert strict_json((out / "report.json").read_text()) == report
@@ -125,7 +135,19 @@ def plan_in(folder: Path, area: Path, config_text: str | None = None) -> None:
     config = folder / "mission.toml"
     config.write_text(config_text if config_text is not None else toml_text(merged()))
     out = folder / "out"
-    outcome = run_cli("plan", area, "--config", config, "-o", out, "--no-optimize", "--json", outputs=(out,))
+    outcome = run_cli(
+        "plan",
+        area,
+        "--config",
+        config,
+        "-o",
+        out,
+        "--no-optimize",
+        "--workers",
+        "1",
+        "--json",
+        outputs=(out,),
+    )
     event(f"exit {outcome.exit_code}")
     check_plan(outcome, out)
 

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from cli_harness import Outcome, run_cli
+from cli_harness import Outcome, run_cli, strict_json
 
 from auvmission.area import read_area
 from auvmission.config import RANGES, MissionConfig, config_from_dict
@@ -620,3 +620,32 @@ def test_a_csv_bathymetry_past_the_soundings_limit_is_refused(
     (tmp_path / "grid.csv").write_text("\n".join(rows))
     with pytest.raises(InputError, match="9 soundings, more than the limit of 8"):
         auvmission.bathymetry.read_bathymetry(tmp_path / "grid.csv")
+
+
+# --- campaigns --------------------------------------------------------------------------------
+
+
+def test_a_campaign_of_the_small_box_under_the_harness(tmp_path: Path, area: Path) -> None:
+    """A short endurance makes the small box a campaign; planned in this process (one worker),
+    with numpy raising on any floating-point error, within the harness's time and memory."""
+    text = toml_text(merged({"vehicle": {"endurance_s": 500.0}, "campaign": {"vehicles": 2}}))
+    outcome = plan(tmp_path, area, text, "--workers", "1")
+    assert outcome.exit_code == 0, outcome.error
+    summary = strict_json(outcome.stdout)
+    assert summary["sorties"] >= 2 and len(summary["vehicles"]) == 2
+    assert "planning a campaign" in outcome.stderr
+
+
+@pytest.mark.parametrize(
+    ("campaign", "words"),
+    [
+        ({"vehicles": 0}, ("[campaign] vehicles = 0", "[1, 1000]")),
+        ({"launch": [41.2]}, ("[campaign] launch must be [lat, lon]",)),
+        ({"launch": [41.2, float("nan")]}, ("[campaign] launch",)),
+        ({"launch": [60.0, -8.76]}, ("[campaign] launch is", "transit there and back alone")),
+        ({"turnaround_s": -1.0}, ("[campaign] turnaround_s",)),
+    ],
+)
+def test_bad_campaign_keys_are_refused(tmp_path: Path, area: Path, campaign: dict, words: tuple) -> None:
+    text = toml_text(merged({"vehicle": {"endurance_s": 500.0}, "campaign": campaign}))
+    refused(plan(tmp_path, area, text, "--workers", "1"), *words)
