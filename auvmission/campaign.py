@@ -256,6 +256,12 @@ def _clip(area_xy: Geometry, rect: Polygon) -> Geometry | None:
     return polys[0] if len(polys) == 1 else shapely.MultiPolygon(polys)
 
 
+def _parts(geometry: Geometry | None) -> list[Polygon]:
+    if geometry is None:
+        return []
+    return list(getattr(geometry, "geoms", [geometry]))
+
+
 def _block(
     area_xy: Geometry,
     angle_deg: float,
@@ -264,14 +270,73 @@ def _block(
     u_m: tuple[float, float],
     v_m: tuple[float, float],
     overlap_m: tuple[float, float],
-) -> Block | None:
+) -> list[Block]:
+    """The blocks of one rectangle: one, or, where the area leaves the rectangle in pieces that
+    no path inside it joins (a concave area, an island), one per connected piece of the polygon
+    it is planned over (named ``NAME-1``, ``NAME-2``, ...)."""
     tile = _clip(area_xy, _rectangle(u_m[0], u_m[1], v_m[0], v_m[1], angle_deg))
     if tile is None:
-        return None
-    planned = _clip(
-        area_xy, _rectangle(u_m[0] - overlap_m[0], u_m[1] + overlap_m[1], v_m[0], v_m[1], angle_deg)
+        return []
+    planned = (
+        _clip(area_xy, _rectangle(u_m[0] - overlap_m[0], u_m[1] + overlap_m[1], v_m[0], v_m[1], angle_deg))
+        or tile
     )
-    return Block(name, tile, planned or tile, _seed(seed, name), u_m, v_m, overlap_m)
+    groups: list[tuple[Polygon, list[Polygon]]] = []
+    for component in _parts(planned):
+        inside = [t for t in _parts(tile) if component.intersection(t).area > 0.5 * t.area]
+        if inside:
+            groups.append((component, inside))
+    if len(groups) == 1:
+        return [Block(name, tile, planned, _seed(seed, name), u_m, v_m, overlap_m)]
+    out = []
+    for k, (component, tiles) in enumerate(groups):
+        part_name = f"{name}-{k + 1}"
+        part_tile = tiles[0] if len(tiles) == 1 else shapely.MultiPolygon(tiles)
+        out.append(Block(part_name, part_tile, component, _seed(seed, part_name), u_m, v_m, overlap_m))
+    return out
+
+
+def _transect_m(block: Block, spacing_m: float, angle_deg: float) -> float:
+    """A block's metres of transect, estimated: its area over the spacing, plus the line more
+    that its own edges take (one transect's length)."""
+    u = to_track_frame(shapely.get_coordinates(block.plan_xy), angle_deg)[:, 0]
+    return float(block.plan_xy.area) / spacing_m + float(u.max() - u.min())
+
+
+def merge_blocks(
+    blocks: list[Block], capacity_m: float, spacing_m: float, angle_deg: float, seed: int
+) -> list[Block]:
+    """Join blocks that share a seam while one sortie holds them together (estimated in metres
+    of transect): where a concave area or an island leaves small pieces of a strip, they are
+    flown with their neighbours instead of as sorties of a few minutes. Deterministic: blocks
+    are taken in order, each joining the first group it shares a seam with that has room."""
+    groups: list[list[Block]] = []
+    loads: list[float] = []
+    for block in blocks:
+        need = _transect_m(block, spacing_m, angle_deg)
+        for k, group in enumerate(groups):
+            if loads[k] + need > capacity_m:
+                continue
+            if any(block.area_xy.intersection(g.area_xy).length > 1.0 for g in group):
+                group.append(block)
+                loads[k] = _transect_m(_joined(group, seed), spacing_m, angle_deg)
+                break
+        else:
+            groups.append([block])
+            loads.append(need)
+    return [_joined(group, seed) for group in groups]
+
+
+def _joined(group: list[Block], seed: int) -> Block:
+    if len(group) == 1:
+        return group[0]
+    name = "+".join(b.name for b in group) if len(group) <= 3 else f"{group[0].name}+{len(group) - 1}"
+    tile = shapely.union_all([b.area_xy for b in group])
+    planned = shapely.union_all([b.plan_xy for b in group])
+    u = (min(b.u_m[0] for b in group), max(b.u_m[1] for b in group))
+    v = (min(b.v_m[0] for b in group), max(b.v_m[1] for b in group))
+    over = (max(b.overlap_m[0] for b in group), max(b.overlap_m[1] for b in group))
+    return Block(name, tile, planned, _seed(seed, name), u, v, over)
 
 
 def seam_overlap_m(config: MissionConfig) -> float:
@@ -299,9 +364,7 @@ def cut_blocks(
             over = (overlap_m if p > 0 else 0.0, overlap_m if p < pieces - 1 else 0.0)
             u = (float(u_edges[p]), float(u_edges[p + 1]))
             v = (float(v_edges[s]), float(v_edges[s + 1]))
-            block = _block(area_xy, angle_deg, f"s{s + 1:02d}-p{p + 1:02d}", seed, u, v, over)
-            if block is not None:
-                blocks.append(block)
+            blocks.extend(_block(area_xy, angle_deg, f"s{s + 1:02d}-p{p + 1:02d}", seed, u, v, over))
     return blocks
 
 
@@ -324,16 +387,15 @@ def _split(
         ]
     out = []
     for tag, (u, v, over) in zip("ab", halves, strict=True):
-        part = _block(area_xy, angle_deg, f"{block.name}{tag}", seed, u, v, over)
-        if part is not None:
-            out.append(part)
+        out.extend(_block(area_xy, angle_deg, f"{block.name}{tag}", seed, u, v, over))
     return out
 
 
 def _layout(
     first: Plan, config: MissionConfig, launch_xy: tuple[float, float] | None, est: _Estimate
-) -> tuple[int, int, str]:
-    """How many strips and pieces the area is cut into, and what binds a sortie."""
+) -> tuple[int, int, str, float]:
+    """How many strips and pieces the area is cut into, what binds a sortie, and the metres of
+    transect one sortie holds (with the margin)."""
     est = _estimate(first)
     vehicle = config.vehicle
     speed = config.campaign.transit_mps(vehicle)
@@ -380,7 +442,7 @@ def _layout(
         if lines * block_line_m <= capacity_m:
             break
         strips += 1
-    return strips, pieces, binding
+    return strips, pieces, binding, capacity_m
 
 
 # --- planning -----------------------------------------------------------------------------------
@@ -542,10 +604,11 @@ def plan_campaign(
     projection, angle = first.projection, first.pattern.angle_deg
     area_xy = first.area_xy
     launch_xy = _launch_xy(config, projection)
-    strips, pieces, binding = _layout(first, config, launch_xy, estimate or _estimate(first))
+    strips, pieces, binding, capacity_m = _layout(first, config, launch_xy, estimate or _estimate(first))
     base_seed = config.optimizer.seed
     overlap = seam_overlap_m(config)
     pending = cut_blocks(area_xy, angle, strips=strips, pieces=pieces, seed=base_seed, overlap_m=overlap)
+    pending = merge_blocks(pending, capacity_m, config.survey.spacing_m, angle, base_seed)
     done: list[tuple[Block, Survey]] = []
     planned = 0
     known = len(pending)

@@ -332,3 +332,24 @@ def test_a_cluster_writes_the_files_a_laptop_writes_and_survives_a_lost_worker(
     assert sorted(local) == sorted(remote)
     different = [name for name in local if local[name] != remote[name]]
     assert not different, different
+
+
+def test_a_concave_area_with_an_island_is_cut_into_connected_blocks(tmp_path: Path) -> None:
+    """Strips of the bay leave pieces on both sides of the island: each piece is planned apart
+    (no path inside a strip joins them), and small pieces that share a seam are flown together."""
+    from auvmission.campaign import cut_blocks, merge_blocks
+
+    area = read_area(ROOT / "samples" / "bay-island.geojson")
+    config = load_config(None).replace("vehicle", endurance_s=6000.0).replace("optimizer", cell_m=(25.0, 5.0))
+    campaign = plan_campaign(area, config, workers=1, optimize=False)
+    assert len(campaign.sorties) >= 2
+    for s in campaign.sorties:
+        assert s.block.plan_xy.geom_type == "Polygon", s.block.name  # one connected piece
+        assert s.fits
+    tiles = [s.block.area_xy for s in campaign.sorties]
+    assert sum(t.area for t in tiles) == pytest.approx(campaign.area_xy.area, rel=1e-9)
+    assert any("+" in s.block.name for s in campaign.sorties)  # pieces joined with a neighbour
+    plan = initial_plan(area, config)
+    cut = cut_blocks(plan.area_xy, plan.pattern.angle_deg, strips=8, pieces=1, seed=1)
+    assert any(b.name.endswith("-2") for b in cut)
+    assert len(merge_blocks(cut, 1e12, config.survey.spacing_m, plan.pattern.angle_deg, 1)) < len(cut)
