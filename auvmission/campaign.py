@@ -52,9 +52,9 @@ from auvmission.pattern import Geometry, _line_count, cross_track_extent, from_t
 from auvmission.plan import Plan, initial_plan
 from auvmission.projection import Projection
 from auvmission.schedule import Schedule, assign_sorties
-from auvmission.surfacing import greedy_surfacings, last_look_tau_s
+from auvmission.surfacing import greedy_surfacings
 from auvmission.survey import SURVEY_FILES, Survey, plan_survey, survey_files
-from auvmission.timeline import Timeline, sonar_legs
+from auvmission.timeline import Timeline, last_look_tau_s, sonar_legs
 
 __all__ = [
     "CAMPAIGN_FILE",

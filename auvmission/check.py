@@ -57,7 +57,7 @@ from auvmission.items import (
     home_is_usable,
 )
 from auvmission.navigation import NavigationModel, navigation_model
-from auvmission.timeline import FlownMission, Timeline, fly_mission, sonar_legs
+from auvmission.timeline import FlownMission, Timeline, fly_mission, last_look_tau_s, sonar_legs
 
 __all__ = [
     "SEVERITIES",
@@ -393,8 +393,8 @@ def check_timeline(
     findings: list[Finding] = []
     sonar = sonar_legs(timeline, config.optimizer.sonar_legs, payload=config.payload)
     if sonar.any():
-        tau1 = timeline.t1_s - timeline.fix_time_s[timeline.dive]
-        sigma = model.sigma(tau1)
+        # at each leg's last cell look, as the planner's surfacings, the map and the replay take it
+        sigma = model.sigma(last_look_tau_s(timeline, config.optimizer.cell_m[0] / 2.0))
         over = np.flatnonzero(sonar & (sigma > config.navigation.max_sigma_m + 1e-9))
         for seq in sorted({int(s) for s in timeline.seq[over]}):
             worst = float(sigma[over][timeline.seq[over] == seq].max())

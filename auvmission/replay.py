@@ -45,8 +45,7 @@ from auvmission.limits import MAX_REPLAY_RUNS
 from auvmission.navigation import NavigationModel
 from auvmission.projection import Projection
 from auvmission.setting import EvaluationSetting
-from auvmission.surfacing import last_look_tau_s
-from auvmission.timeline import Timeline, build_timeline, seabed_for, sonar_legs
+from auvmission.timeline import Timeline, build_timeline, last_look_tau_s, seabed_for, sonar_legs
 
 #: Looks hitting with probability below this are skipped; above 1 - SKIP_P they always hit.
 SKIP_P = 1e-12

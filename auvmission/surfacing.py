@@ -27,7 +27,7 @@ from auvmission.plan import Plan
 from auvmission.projection import AuvMissionWarning
 from auvmission.route import position_at_time
 from auvmission.setting import EvaluationSetting
-from auvmission.timeline import Timeline, mean_sigma_m, sonar_legs, vertex_times_s
+from auvmission.timeline import Timeline, last_look_tau_s, mean_sigma_m, sonar_legs, vertex_times_s
 
 
 def max_tau_s(model: NavigationModel, max_sigma_m: float) -> float:
@@ -46,15 +46,6 @@ def max_tau_s(model: NavigationModel, max_sigma_m: float) -> float:
         mid = 0.5 * (lo + hi)
         lo, hi = (mid, hi) if float(model.sigma(mid)) <= max_sigma_m else (lo, mid)
     return lo
-
-
-def last_look_tau_s(timeline: Timeline, half_cell_m: float) -> NDArray[np.float64]:
-    """Time since the fix of the last cell look on each segment: cell centres lie half a cell
-    inside the ends of a leg, so the last look is half a cell before the leg's end."""
-    length = timeline.horizontal_m
-    frac = np.minimum(0.5, half_cell_m / np.maximum(length, 1e-9))
-    t_last = timeline.t1_s - frac * (timeline.t1_s - timeline.t0_s)
-    return t_last - timeline.fix_time_s[timeline.dive]
 
 
 def sonar_sigma_violations(

@@ -445,6 +445,15 @@ def sonar_legs(
 MAX_PROFILE_SAMPLES = 2_000_000
 
 
+def last_look_tau_s(timeline: Timeline, half_cell_m: float) -> NDArray[np.float64]:
+    """Time since the fix of the last cell look on each segment: cell centres lie half a cell
+    inside the ends of a leg, so the last look is half a cell before the leg's end."""
+    length = timeline.horizontal_m
+    frac = np.minimum(0.5, half_cell_m / np.maximum(length, 1e-9))
+    t_last = timeline.t1_s - frac * (timeline.t1_s - timeline.t0_s)
+    return t_last - timeline.fix_time_s[timeline.dive]
+
+
 def sigma_profile(
     timeline: Timeline, model: NavigationModel, *, step_s: float = 1.0
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:

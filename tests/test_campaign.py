@@ -32,8 +32,7 @@ from auvmission.campaign import (
 from auvmission.config import load_config
 from auvmission.navigation import navigation_model
 from auvmission.plan import initial_plan
-from auvmission.surfacing import last_look_tau_s
-from auvmission.timeline import build_timeline, sonar_legs
+from auvmission.timeline import build_timeline, last_look_tau_s, sonar_legs
 from cli.main import main
 
 ROOT = Path(__file__).resolve().parent.parent
