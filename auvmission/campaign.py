@@ -35,7 +35,6 @@ import hashlib
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -43,9 +42,10 @@ import shapely
 from shapely.geometry import Polygon
 
 from auvmission import report
-from auvmission.area import Area, area_to_geojson, parse_area_geometry
+from auvmission.area import Area, area_to_geojson
+from auvmission.campaign_folder import CAMPAIGN_FILE
 from auvmission.certainty import CertaintyMap, certainty_map, prepare
-from auvmission.config import MissionConfig, config_from_dict, config_to_dict
+from auvmission.config import MissionConfig, config_to_dict
 from auvmission.errors import InfeasibleMissionError, InputError
 from auvmission.navigation import navigation_model
 from auvmission.pattern import Geometry, _line_count, cross_track_extent, from_track_frame, to_track_frame
@@ -54,7 +54,7 @@ from auvmission.projection import Projection
 from auvmission.schedule import Schedule, assign_sorties
 from auvmission.surfacing import greedy_surfacings
 from auvmission.survey import SURVEY_FILES, Survey, plan_survey, survey_files
-from auvmission.timeline import Timeline, last_look_tau_s, sonar_legs
+from auvmission.timeline import Timeline, combine_timelines, last_look_tau_s, sonar_legs
 
 __all__ = [
     "CAMPAIGN_FILE",
@@ -62,20 +62,16 @@ __all__ = [
     "Campaign",
     "Sortie",
     "campaign_files",
-    "combine_timelines",
-    "is_campaign_dir",
     "needs_campaign",
+    "plan_area",
     "plan_campaign",
-    "read_campaign",
 ]
 
-#: The campaign's summary in its folder; its presence makes a folder a campaign folder.
-CAMPAIGN_FILE = "campaign.json"
 #: Share of a sortie's estimated capacity the block sizing aims at (the optimised plan of a block
 #: may take longer than the uniform estimate: more lines, more fixes).
 SIZING_MARGIN = 0.85
-#: Transects a block should hold at least before transects are cut along their length.
-MIN_LINES_PER_BLOCK = 2
+#: Most pieces a transect is cut into along its length.
+MAX_PIECES = 64
 #: A block that does not fit is cut in two at most this many times over.
 MAX_SPLITS = 6
 #: Mission items besides the survey's (home, the first descent, the end): room kept in a sortie.
@@ -396,7 +392,6 @@ def _layout(
 ) -> tuple[int, int, str, float]:
     """How many strips and pieces the area is cut into, what binds a sortie, and the metres of
     transect one sortie holds (with the margin)."""
-    est = _estimate(first)
     vehicle = config.vehicle
     speed = config.campaign.transit_mps(vehicle)
     transit = 2.0 * _farthest_transit_s(first.area_xy, launch_xy, speed)
@@ -419,29 +414,36 @@ def _layout(
         )
     capacity_m, binding = _capacity_m(est, config, transit)
     length = est.longest_m
-    pieces = max(1, math.ceil(MIN_LINES_PER_BLOCK * length / capacity_m)) if capacity_m > 0 else 0
-    piece_m = length / pieces if pieces else 0.0
-    shortest_piece = max(2.0 * config.sensor.max_range_m, config.survey.spacing_m)
-    if capacity_m <= 0 or piece_m < shortest_piece:
+    survey = config.survey
+    shortest_piece = max(2.0 * config.sensor.max_range_m, survey.spacing_m)
+    lo, hi = cross_track_extent(first.area_xy, first.pattern.angle_deg)
+    # Each strip is a small area of its own (its first and last lines edge_offset_m inside its
+    # seams: a line more than its share), and cutting the transects along adds a turn per line
+    # and the overlap past each seam: choose the cut that needs the fewest metres in all.
+    best: tuple[float, int, int] | None = None
+    most = min(MAX_PIECES, max(1, math.floor(length / shortest_piece)))
+    for pieces in range(1, most + 1):
+        overlap = seam_overlap_m(config) if pieces > 1 else 0.0
+        block_line_m = length / pieces + 2.0 * overlap
+        most_lines = math.floor(capacity_m / block_line_m)
+        whole = _line_count(hi - lo, survey.spacing_m, survey.edge_offset_m)
+        if most_lines < min(2, whole):  # a strip has two lines, one at each of its edges
+            continue
+        strips = 1
+        while _line_count((hi - lo) / strips, survey.spacing_m, survey.edge_offset_m) > most_lines:
+            strips += 1
+        lines = _line_count((hi - lo) / strips, survey.spacing_m, survey.edge_offset_m)
+        total = strips * pieces * lines * (block_line_m + survey.spacing_m)
+        if best is None or total < best[0] * (1.0 - 1e-9):
+            best = (total, strips, pieces)
+    if best is None:
         raise InputError(
             f"no sortie can hold even one transect: a sortie's {binding} (the usable budget less the "
-            "transits) "
-            f"holds about {max(capacity_m, 0.0):.0f} m of transect with its surfacings, short of a "
-            f"{min(length, shortest_piece):.0f} m piece; raise endurance_s, battery_wh or max_mission_items, "
-            "or bring [campaign] launch closer"
+            f"transits) holds about {max(capacity_m, 0.0):.0f} m of transect with its surfacings, short of "
+            f"a {min(length, shortest_piece):.0f} m piece; raise endurance_s, battery_wh or "
+            "max_mission_items, or bring [campaign] launch closer"
         )
-    # each strip is a small area of its own: its first and last lines edge_offset_m inside its
-    # seams, so it needs a line more than its share; and its lines run past seams along them
-    overlap = seam_overlap_m(config) if pieces > 1 else 0.0
-    block_line_m = piece_m + 2.0 * overlap
-    lo, hi = cross_track_extent(first.area_xy, first.pattern.angle_deg)
-    survey = config.survey
-    strips = max(1, math.ceil(est.lines / max(1, math.floor(capacity_m / block_line_m))))
-    while strips < est.lines:
-        lines = _line_count((hi - lo) / strips, survey.spacing_m, survey.edge_offset_m)
-        if lines * block_line_m <= capacity_m:
-            break
-        strips += 1
+    _, strips, pieces = best
     return strips, pieces, binding, capacity_m
 
 
@@ -504,54 +506,6 @@ def _sortie(
         len(timeline.fix_time_s) - 1,
         max_sigma,
         tuple(problems),
-    )
-
-
-def combine_timelines(timelines: Sequence[Timeline], *, gap_s: float = 1.0) -> Timeline:
-    """The timelines one after another (each shifted to start ``gap_s`` after the previous ends),
-    as one timeline whose dives are all of theirs: each starts from its own GPS fix, so a map of
-    the result is the map of the sorties flown independently."""
-    if not timelines:
-        raise ValueError("no timelines to combine")
-    parts: dict[str, list[Any]] = {
-        k: [] for k in ("xy0", "xy1", "d0", "d1", "t0", "t1", "dive", "seq", "ft", "fxy", "mv")
-    }
-    switches: list[tuple[int, int, int, float, float]] = []
-    unsupported: list[tuple[int, str]] = []
-    t_offset, dive_offset, seg_offset, seq_offset = 0.0, 0, 0, 0
-    for tl in timelines:
-        parts["xy0"].append(tl.xy0)
-        parts["xy1"].append(tl.xy1)
-        parts["d0"].append(tl.depth0_m)
-        parts["d1"].append(tl.depth1_m)
-        parts["t0"].append(tl.t0_s + t_offset)
-        parts["t1"].append(tl.t1_s + t_offset)
-        parts["dive"].append(tl.dive + dive_offset)
-        parts["seq"].append(tl.seq + seq_offset)
-        parts["ft"].append(tl.fix_time_s + t_offset)
-        parts["fxy"].append(tl.fix_xy)
-        parts["mv"].append(tl.moving)
-        switches.extend((k + seg_offset, s + seq_offset, c, p1, p2) for k, s, c, p1, p2 in tl.switches)
-        unsupported.extend((s + seq_offset, w) for s, w in tl.unsupported)
-        t_offset += tl.duration_s + gap_s
-        dive_offset += len(tl.fix_time_s)
-        seg_offset += len(tl.t0_s)
-        seq_offset += int(tl.seq.max()) + 1 if len(tl.seq) else 0
-    cat = {k: np.concatenate(v) for k, v in parts.items()}
-    return Timeline(
-        xy0=cat["xy0"].reshape(-1, 2),
-        xy1=cat["xy1"].reshape(-1, 2),
-        depth0_m=cat["d0"],
-        depth1_m=cat["d1"],
-        t0_s=cat["t0"],
-        t1_s=cat["t1"],
-        dive=cat["dive"].astype(np.int64),
-        seq=cat["seq"].astype(np.int64),
-        fix_time_s=cat["ft"],
-        fix_xy=cat["fxy"].reshape(-1, 2),
-        moving=cat["mv"].astype(bool),
-        unsupported=tuple(unsupported),
-        switches=tuple(switches),
     )
 
 
@@ -847,91 +801,6 @@ def campaign_files(c: Campaign) -> dict[str, str | bytes]:
 SORTIE_FILES = SURVEY_FILES
 
 
-# --- reading a campaign folder ----------------------------------------------------------------
-
-
-def is_campaign_dir(path: str | Path) -> bool:
-    """Whether ``path`` is a folder holding a campaign.json."""
-    path = Path(path)
-    return path.is_dir() and (path / CAMPAIGN_FILE).is_file()
-
-
-@dataclass(frozen=True)
-class CampaignFolder:
-    """A campaign folder as read back: its summary, area, mission file and sortie files."""
-
-    path: Path
-    summary: dict[str, Any]
-    area: Area
-    config: MissionConfig
-    sortie_paths: tuple[Path, ...]
-
-
-def read_campaign(path: str | Path, *, config: MissionConfig | None = None) -> CampaignFolder:
-    """Read a campaign folder written by ``auvmission plan``: campaign.json names the sorties
-    (each ``sortie-NN/mission.waypoints``), the area and the mission file it was planned with
-    (used unless ``config`` is given).
-
-    Raises
-    ------
-    InputError
-        When campaign.json is missing, not a campaign's, or names a sortie file that is missing.
-    """
-    from auvmission.inputs import load_json, read_text
-
-    folder = Path(path)
-    text = read_text(folder / CAMPAIGN_FILE, what="campaign file")
-    data = load_json(text, source=str(folder / CAMPAIGN_FILE))
-    where = f"{folder / CAMPAIGN_FILE}"
-    if not isinstance(data, dict) or not isinstance(data.get("vehicles"), list) or "area" not in data:
-        raise InputError(f"{where} is not an auvmission campaign file (no vehicles and area)")
-    try:
-        names = sorted(
-            str(row["sortie"])
-            for v in data["vehicles"]
-            for row in v["sorties"]  # type: ignore[index]
-        )
-    except (KeyError, TypeError):
-        raise InputError(f"{where}: every vehicle needs a list of sorties with a 'sortie' name") from None
-    paths = []
-    for name in names:
-        if not name or "/" in name or name.startswith("."):
-            raise InputError(f"{where}: sortie name {name!r} is not a folder name")
-        mission = folder / name / "mission.waypoints"
-        if not mission.is_file():
-            raise InputError(f"{where} names {name}, but {mission} is missing")
-        paths.append(mission)
-    if not isinstance(data["area"], dict):
-        raise InputError(f"{where}: 'area' must be a GeoJSON geometry")
-    area = parse_area_geometry(data["area"], source=where)
-    if config is None:
-        stored = data.get("config")
-        if not isinstance(stored, dict):
-            raise InputError(f"{where} holds no mission file ('config'): give --config")
-        # keys left at None (no launch point) are absent from a mission file
-        config = config_from_dict(
-            {
-                name: {k: v for k, v in table.items() if v is not None} if isinstance(table, dict) else table
-                for name, table in stored.items()
-            }
-        )
-    return CampaignFolder(folder, data, area, config, tuple(paths))
-
-
-def folder_timeline(folder: CampaignFolder) -> tuple[Timeline, Projection, list[Any]]:
-    """The sorties' mission files flown one after another (as ``info`` and ``evaluate`` read any
-    mission file), in the campaign's CRS; also each sortie's mission."""
-    from auvmission.formats import read_mission
-    from auvmission.timeline import build_timeline, seabed_for
-
-    crs = str(folder.summary.get("crs") or folder.config.survey.crs or "")
-    projection = Projection.for_area(folder.area, crs=crs or None)
-    seabed = seabed_for(folder.config.survey, projection.crs)
-    missions = [read_mission(p) for p in folder.sortie_paths]
-    timelines = [build_timeline(m, projection, folder.config.vehicle, seabed=seabed) for m in missions]
-    return combine_timelines(timelines), projection, missions
-
-
 def plan_area(
     area: Area,
     config: MissionConfig,
@@ -986,73 +855,3 @@ def plan_area(
         progress=block_progress,
         reason=reason,
     )
-
-
-def evaluate_folder(
-    folder: CampaignFolder,
-    *,
-    observations: str | None = None,
-    sonar_mode: str | None = None,
-    samples: int | None = None,
-    progress: Progress | None = None,
-) -> tuple[CertaintyMap, Projection, Timeline]:
-    """The whole area's certainty map of a campaign folder's sortie files, flown independently
-    (as :func:`auvmission.certainty.evaluate_mission` for one mission file)."""
-    timeline, projection, _ = folder_timeline(folder)
-    angle = folder.summary.get("angle_deg")
-    evaluation = prepare(
-        timeline,
-        projection.project(folder.area),
-        folder.config,
-        sonar_mode=sonar_mode,
-        angle_deg=float(angle) if isinstance(angle, int | float) else None,
-    )
-    cmap = certainty_map(
-        evaluation, folder.config, observations=observations, samples=samples, progress=progress
-    )
-    return cmap, projection, timeline
-
-
-def sortie_budget_problems(folder: CampaignFolder) -> list[str]:
-    """Each sortie file's time, energy and items against one sortie's limits (the usable
-    endurance and battery, ``max_mission_items``), with the transits campaign.json gives, in
-    words (empty when every sortie fits)."""
-    from auvmission.formats import read_mission
-    from auvmission.timeline import build_timeline, seabed_for
-
-    config = folder.config
-    vehicle = config.vehicle
-    crs = str(folder.summary.get("crs") or config.survey.crs or "")
-    projection = Projection.for_area(folder.area, crs=crs or None)
-    seabed = seabed_for(config.survey, projection.crs)
-    transits: dict[str, float] = {}
-    for v in folder.summary.get("vehicles", []):
-        for row in v.get("sorties", []) if isinstance(v, dict) else []:
-            if isinstance(row, dict):
-                out, back = row.get("transit_out_s", 0.0), row.get("transit_back_s", 0.0)
-                if isinstance(out, int | float) and isinstance(back, int | float):
-                    transits[str(row.get("sortie"))] = float(out) + float(back)
-    problems = []
-    power_w = vehicle.hotel_power_w + vehicle.propulsion_power_w
-    for path in folder.sortie_paths:
-        name = path.parent.name
-        mission = read_mission(path)
-        timeline = build_timeline(mission, projection, vehicle, seabed=seabed)
-        transit = transits.get(name, 0.0)
-        duration = timeline.duration_s + transit
-        energy = timeline.energy_wh(vehicle) + power_w * transit / 3600.0
-        if duration > vehicle.usable_endurance_s:
-            problems.append(
-                f"{name} takes {duration:.0f} s with its transits "
-                f"(usable endurance {vehicle.usable_endurance_s:.0f} s)"
-            )
-        if energy > vehicle.usable_battery_wh:
-            problems.append(
-                f"{name} needs {energy:.0f} Wh with its transits "
-                f"(usable battery {vehicle.usable_battery_wh:.0f} Wh)"
-            )
-        if vehicle.max_mission_items and len(mission) > vehicle.max_mission_items:
-            problems.append(
-                f"{name} has {len(mission)} items (max_mission_items = {vehicle.max_mission_items})"
-            )
-    return problems

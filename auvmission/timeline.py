@@ -20,8 +20,9 @@ home is not set (0, 0) or far from the mission, at the first positional item.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -479,3 +480,51 @@ def vertex_times_s(timeline: Timeline, vertex_seqs: NDArray[np.int64]) -> NDArra
     """Time at which the vehicle reaches the item of each given sequence number."""
     last = np.searchsorted(timeline.seq, vertex_seqs, side="right") - 1
     return np.where(last >= 0, timeline.t1_s[np.maximum(last, 0)], 0.0)
+
+
+def combine_timelines(timelines: Sequence[Timeline], *, gap_s: float = 1.0) -> Timeline:
+    """The timelines one after another (each shifted to start ``gap_s`` after the previous ends),
+    as one timeline whose dives are all of theirs: each starts from its own GPS fix, so a map of
+    the result is the map of the sorties flown independently."""
+    if not timelines:
+        raise ValueError("no timelines to combine")
+    parts: dict[str, list[NDArray[Any]]] = {
+        k: [] for k in ("xy0", "xy1", "d0", "d1", "t0", "t1", "dive", "seq", "ft", "fxy", "mv")
+    }
+    switches: list[tuple[int, int, int, float, float]] = []
+    unsupported: list[tuple[int, str]] = []
+    t_offset, dive_offset, seg_offset, seq_offset = 0.0, 0, 0, 0
+    for tl in timelines:
+        parts["xy0"].append(tl.xy0)
+        parts["xy1"].append(tl.xy1)
+        parts["d0"].append(tl.depth0_m)
+        parts["d1"].append(tl.depth1_m)
+        parts["t0"].append(tl.t0_s + t_offset)
+        parts["t1"].append(tl.t1_s + t_offset)
+        parts["dive"].append(tl.dive + dive_offset)
+        parts["seq"].append(tl.seq + seq_offset)
+        parts["ft"].append(tl.fix_time_s + t_offset)
+        parts["fxy"].append(tl.fix_xy)
+        parts["mv"].append(tl.moving)
+        switches.extend((k + seg_offset, s + seq_offset, c, p1, p2) for k, s, c, p1, p2 in tl.switches)
+        unsupported.extend((s + seq_offset, w) for s, w in tl.unsupported)
+        t_offset += tl.duration_s + gap_s
+        dive_offset += len(tl.fix_time_s)
+        seg_offset += len(tl.t0_s)
+        seq_offset += int(tl.seq.max()) + 1 if len(tl.seq) else 0
+    cat = {k: np.concatenate(v) for k, v in parts.items()}
+    return Timeline(
+        xy0=cat["xy0"].reshape(-1, 2),
+        xy1=cat["xy1"].reshape(-1, 2),
+        depth0_m=cat["d0"],
+        depth1_m=cat["d1"],
+        t0_s=cat["t0"],
+        t1_s=cat["t1"],
+        dive=cat["dive"].astype(np.int64),
+        seq=cat["seq"].astype(np.int64),
+        fix_time_s=cat["ft"],
+        fix_xy=cat["fxy"].reshape(-1, 2),
+        moving=cat["mv"].astype(bool),
+        unsupported=tuple(unsupported),
+        switches=tuple(switches),
+    )

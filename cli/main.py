@@ -3,162 +3,21 @@
 Exit codes: 0 success, 1 bad input, infeasible mission or link failure (``Error: ...`` on
 stderr), 2 usage. ``--json`` prints only machine-readable output on stdout; progress bars,
 warnings and logs go to stderr.
+
+This module holds the group and registers the commands of :mod:`cli.planning` and
+:mod:`cli.vehicle` on it; they import :mod:`cli.options`, never this module.
 """
 
 from __future__ import annotations
 
-import functools
-import json
-import math
-import sys
-import time
-import warnings
-from collections.abc import Callable, Iterator
-from contextlib import contextmanager, nullcontext, redirect_stdout
-from pathlib import Path
-from typing import Any, TypeVar
-
 import click
 
 from auvmission import __version__
-from auvmission.errors import AuvMissionError
-from cli import ignore_further_interrupts
+from cli import planning, vehicle
 from cli.net import NetGroup
+from cli.options import warning_text
 
-F = TypeVar("F", bound=Callable[..., Any])
-
-
-class DomainError(click.ClickException):
-    """A user or mission error: ``Error: ...`` on stderr and exit code 1."""
-
-    exit_code = 1
-
-
-#: ``ctx.meta`` key: what to say of the output when an interrupt comes before it is written
-#: (set by :func:`output_pending`).
-UNTOUCHED = "auvmission.untouched"
-
-
-def output_pending(path: Path, *, written: bool = False) -> None:
-    """Note that the command will write ``path`` (or, ``written``, has written it), so that an
-    interrupt says ``PATH is as it was before``, ``... was not created`` or ``PATH is
-    complete``."""
-    from auvmission.outputs import untouched
-
-    state = f"{path} is complete; nothing more was written" if written else untouched(path)
-    click.get_current_context().meta[UNTOUCHED] = state
-
-
-def handle_errors(func: F) -> F:
-    """Turn library errors and interrupts into one-line messages and show library warnings on
-    stderr; with ``--json`` anything but :func:`emit_json` that writes to stdout goes to stderr."""
-
-    @functools.wraps(func)
-    def wrapper(*args: Any, **kwargs: Any) -> Any:
-        ctx = click.get_current_context()
-        ctx.meta["auvmission.stdout"] = sys.stdout
-        quiet = redirect_stdout(sys.stderr) if kwargs.get("as_json") else nullcontext()
-        with warnings.catch_warnings(record=True) as caught, quiet:
-            warnings.simplefilter("always")
-            try:
-                return func(*args, **kwargs)
-            except AuvMissionError as exc:
-                raise DomainError(str(exc)) from None
-            except KeyboardInterrupt as exc:  # OutputInterrupted says what the output now holds
-                ignore_further_interrupts()
-                state = str(exc) or ctx.meta.get(UNTOUCHED) or "nothing was written"
-                raise DomainError(f"interrupted; {state}") from None
-            finally:
-                for w in caught:
-                    click.echo(f"Warning: {warning_text(w)}", err=True)
-
-    return wrapper  # type: ignore[return-value]
-
-
-def warning_text(w: warnings.WarningMessage) -> str:
-    """A library warning as the user reads it. A numerical warning (numpy's overflow, division or
-    invalid value, which the tests turn into errors) is a bug of ours, and is said so in words,
-    with where it happened, instead of numpy's bare 'overflow encountered in multiply'."""
-    if issubclass(w.category, RuntimeWarning) and "encountered in" in str(w.message):
-        where = f"{Path(w.filename).name}:{w.lineno}"
-        return (
-            f"a numerical problem inside auvmission ({w.message}, at {where}): the figures may be "
-            "wrong; please report it with the command and its input files"
-        )
-    return str(w.message)
-
-
-#: Without a terminal, the progress is logged as a line this often (s), from this long on (s).
-LOG_EVERY_S = 30.0
-LOG_AFTER_S = 5.0
-
-
-def _duration(seconds: float) -> str:
-    seconds = round(seconds)
-    if seconds < 90:
-        return f"{seconds} s"
-    if seconds < 5400:
-        return f"{seconds // 60} min {seconds % 60:02d} s"
-    return f"{seconds // 3600} h {seconds % 3600 // 60:02d} min"
-
-
-@contextmanager
-def progress_bar(label: str, *, enabled: bool = True) -> Iterator[Callable[[int, int], None]]:
-    """A progress callback ``(done, total)``: a bar with the time left on stderr when it is a
-    terminal; otherwise, for long work, a line with the time left every ``LOG_EVERY_S``."""
-    start = time.monotonic()
-    state: dict[str, Any] = {"bar": None, "done": 0, "first": None, "logged": -math.inf}
-
-    tty = enabled and sys.stderr.isatty()
-
-    def update(done: int, total: int) -> None:
-        if not enabled:
-            return
-        if not tty:
-            now = time.monotonic()
-            if state["first"] is None:  # the rate is measured from the first report on
-                state["first"] = (now, done)
-                return
-            t0, d0 = state["first"]
-            elapsed = now - start
-            if d0 < done < total and elapsed >= LOG_AFTER_S and elapsed - state["logged"] >= LOG_EVERY_S:
-                state["logged"] = elapsed
-                left = (now - t0) * (total - done) / (done - d0)
-                click.echo(f"{label}: {done:,} of {total:,} done, about {_duration(left)} left", err=True)
-            return
-        if state["bar"] is None:
-            bar: Any = click.progressbar(length=total, label=label, file=sys.stderr, show_eta=True)
-            bar.__enter__()
-            state["bar"] = bar
-        state["bar"].update(done - state["done"])
-        state["done"] = done
-
-    try:
-        yield update
-    finally:
-        if state["bar"] is not None:
-            state["bar"].__exit__(None, None, None)
-
-
-def emit_json(data: Any) -> None:
-    """Print one strict JSON document (RFC 8259: no NaN or Infinity) on the command's stdout
-    (the one :func:`handle_errors` kept)."""
-    try:
-        text = json.dumps(data, indent=2, allow_nan=False)
-    except ValueError:
-        raise DomainError("the result holds a number that is not finite; no JSON was printed") from None
-    ctx = click.get_current_context(silent=True)
-    out = ctx.meta.get("auvmission.stdout") if ctx is not None else None
-    click.echo(text, file=out)
-
-
-config_option = click.option(
-    "--config",
-    "config_path",
-    type=click.Path(dir_okay=False, path_type=Path),
-    help="Mission file (TOML); without it the documented defaults are used.",
-)
-json_option = click.option("--json", "as_json", is_flag=True, help="Machine-readable output on stdout.")
+__all__ = ["main", "warning_text"]
 
 
 @click.group(cls=NetGroup, context_settings={"help_option_names": ["-h", "--help"]})
@@ -168,4 +27,5 @@ def main() -> None:
     as MAVLink missions."""
 
 
-from cli import commands  # noqa: E402,F401  (registers the verbs on ``main``)
+for _command in (*planning.COMMANDS, *vehicle.COMMANDS):
+    main.add_command(_command)

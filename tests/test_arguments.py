@@ -260,11 +260,11 @@ def test_json_success_is_exactly_one_document(tmp_path: Path) -> None:
 
 
 def test_long_work_without_a_terminal_logs_the_time_left(monkeypatch, capsys) -> None:
-    import cli.main
+    import cli.options
 
     clock = {"now": 1000.0}
-    monkeypatch.setattr(cli.main.time, "monotonic", lambda: clock["now"])
-    with cli.main.progress_bar("Replaying") as update:
+    monkeypatch.setattr(cli.options.time, "monotonic", lambda: clock["now"])
+    with cli.options.progress_bar("Replaying") as update:
         for done, now in ((10, 1001.0), (20, 1010.0), (30, 1020.0), (80, 1041.0), (100, 1050.0)):
             clock["now"] = now
             update(done, 100)

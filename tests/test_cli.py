@@ -130,9 +130,11 @@ def test_plan_defaults_write_to_area_stem(tmp_path: Path, monkeypatch) -> None:
     monkeypatch.chdir(tmp_path)
     area = Path(__file__).resolve().parent.parent / "samples" / "punta-del-este.csv"
     (tmp_path / "coarse.toml").write_text(COARSE)
-    result = run("plan", str(area), "--no-optimize", "--config", "coarse.toml")
+    result = run("plan", str(area), "--no-optimize", "--config", "coarse.toml", "--workers", "1")
     assert result.exit_code == 0, result.output
-    assert (tmp_path / "punta-del-este-mission" / "mission.waypoints").exists()
+    # with the default vehicle (4 h, 600 Wh, 20 % reserve) this area takes two sorties
+    folder = tmp_path / "punta-del-este-mission"
+    assert (folder / "campaign.json").exists() and (folder / "sortie-01" / "mission.waypoints").exists()
 
 
 def test_info_and_convert(reference_area: Path, tmp_path: Path) -> None:

@@ -208,18 +208,26 @@ def test_every_sample_plans_and_passes_check(area: str, config: str | None, tmp_
         coarse = tmp_path / "coarse.toml"
         coarse.write_text("[optimizer]\ncell_m = [25.0, 5.0]\n")
     extra = ["--config", str(SAMPLES / config if config else coarse)]
-    planned = run("plan", str(SAMPLES / area), *extra, "-o", str(out), "--no-optimize", "--json")
+    planned = run(
+        "plan", str(SAMPLES / area), *extra, "-o", str(out), "--no-optimize", "--json", "--workers", "1"
+    )
     assert planned.exit_code == 0, planned.output
-    report = json.loads(planned.stdout)
-    assert report["check"]["errors"] == 0
-    for name in ("mission.waypoints", "mission.plan"):
-        checked = CliRunner().invoke(main, ["check", str(out / name), *extra, "--json"])
-        found = json.loads(checked.stdout)["findings"]
-        errors = {f["code"] for f in found if f["severity"] == "error"}
-        budget = {"endurance", "battery", "too-many-items"}
-        assert errors <= budget, found
-        assert bool(errors) == (not report["feasibility"]["feasible"]), (errors, report["feasibility"])
-        assert checked.exit_code == (1 if errors else 0)
+    summary = json.loads(planned.stdout)
+    if "campaign_s" in summary:  # more than one sortie holds: each sortie's files, each within budget
+        folders = [out / row["sortie"] for v in summary["vehicles"] for row in v["sorties"]]
+    else:
+        folders = [out]
+    for folder in folders:
+        report = json.loads((folder / "report.json").read_text())
+        assert report["check"]["errors"] == 0
+        for name in ("mission.waypoints", "mission.plan"):
+            checked = CliRunner().invoke(main, ["check", str(folder / name), *extra, "--json"])
+            found = json.loads(checked.stdout)["findings"]
+            errors = {f["code"] for f in found if f["severity"] == "error"}
+            budget = {"endurance", "battery", "too-many-items"}
+            assert errors <= budget, found
+            assert bool(errors) == (not report["feasibility"]["feasible"]), (errors, report["feasibility"])
+            assert checked.exit_code == (1 if errors else 0)
 
 
 @pytest.mark.slow

@@ -24,8 +24,8 @@ from auvmission.errors import OutputError
 from auvmission.formats import read_mission
 from auvmission.outputs import OutputInterrupted, check_file, check_folder, write_file, write_files
 from auvmission.survey import SURVEY_FILES
-from cli.commands import EVALUATE_FILES, REPLAY_FILES
 from cli.main import main
+from cli.planning import EVALUATE_FILES, REPLAY_FILES
 
 OLD = {"a.txt": "old a\n", "b.bin": b"old b", "c.json": '{"old": true}\n'}
 NEW = {"a.txt": "new a\n", "b.bin": b"new b" * 1000, "c.json": '{"new": true}\n', "d.txt": "new d\n"}

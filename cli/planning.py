@@ -1,4 +1,4 @@
-"""The verbs of the command line; each is a thin layer over one library function."""
+"""The planning verbs: plan, info, convert, evaluate, replay and check (thin layers over the library)."""
 
 from __future__ import annotations
 
@@ -10,63 +10,35 @@ import click
 
 # Only light modules at the top: ``auvmission --help``, ``info`` and ``check`` must not wait for
 # scipy, matplotlib or pymavlink; each command imports the library modules it uses.
-from auvmission.config import PROFILES, RANGES, SONAR_LEGS, load_config
-from auvmission.limits import MAX_BAUD, MAX_MONTE_CARLO_SAMPLES, MAX_REPLAY_RUNS, MAX_WAIT_S
+from auvmission.config import PROFILES, SONAR_LEGS, load_config
+from auvmission.limits import MAX_MONTE_CARLO_SAMPLES, MAX_REPLAY_RUNS, MAX_WAIT_S
 
 if TYPE_CHECKING:
     from auvmission.check import Finding
     from auvmission.config import MissionConfig
     from auvmission.items import Mission
-from cli.main import (
+from cli.options import (
+    BAUD,
+    MISSION_OR_CAMPAIGN,
     DomainError,
+    area_option,
+    check_link_arguments,
     config_option,
     emit_json,
+    finite,
     handle_errors,
     json_option,
-    main,
     output_pending,
     progress_bar,
 )
 
-#: The files ``evaluate -o`` and ``replay -o`` write.
-EVALUATE_FILES = ("certainty.png", "certainty.asc", "certainty.prj")
-REPLAY_FILES = ("replay.png", "replay-run0.png", "calibration.png", "replay.json")
-
-BAUD = click.IntRange(1, MAX_BAUD)
-
-
-def _finite(ctx: click.Context, param: click.Parameter, value: float) -> float:
-    if value != value:  # NaN passes click's range checks
-        raise click.BadParameter("nan is not a number of seconds")
-    return value
-
-
-def _check_link_arguments(url: str, baud: int, wait_s: float) -> None:
-    """Refuse a bad connection string, baud rate or wait before anything is sent."""
-    from auvmission.link import check_wait, parse_url
-
-    parse_url(url, baud=baud)
-    check_wait(wait_s)
-
-
-area_option = click.option(
-    "--area",
-    "area_path",
-    default=None,
-    type=click.Path(dir_okay=False, path_type=Path),
-    help="The survey area the mission should cover (a campaign folder holds its own).",
-)
-
-#: A mission file, or a campaign folder (``plan``'s output for an area one sortie cannot hold).
-MISSION_OR_CAMPAIGN = click.Path(path_type=Path)
-
 
 def _campaign_folder(path: Path, config_path: Path | None):
     """The campaign folder at ``path``, or None when ``path`` is a mission file."""
-    from auvmission.campaign import is_campaign_dir, read_campaign
-
     if not path.is_dir():
         return None
+    from auvmission.campaign_folder import is_campaign_dir, read_campaign
+
     if not is_campaign_dir(path):
         raise click.BadParameter(
             f"{path} is a folder without a campaign.json: give a mission file or a campaign folder",
@@ -81,7 +53,12 @@ def _need_area(area_path: Path | None) -> Path:
     return area_path
 
 
-@main.command()
+#: The files ``evaluate -o`` and ``replay -o`` write.
+EVALUATE_FILES = ("certainty.png", "certainty.asc", "certainty.prj")
+REPLAY_FILES = ("replay.png", "replay-run0.png", "calibration.png", "replay.json")
+
+
+@click.command()
 @click.argument("area_path", metavar="AREA", type=click.Path(dir_okay=False, path_type=Path))
 @config_option
 @click.option(
@@ -110,6 +87,15 @@ def _need_area(area_path: Path | None) -> Path:
 @click.option("--baud", type=BAUD, default=57600, show_default=True, help="Serial baud rate for --upload.")
 @click.option("--signing-key", default=None, help="MAVLink 2 signing key for --upload.")
 @click.option(
+    "--wait",
+    "wait_s",
+    type=click.FloatRange(0.1, MAX_WAIT_S),
+    callback=finite,
+    default=10.0,
+    show_default=True,
+    help=f"--upload: seconds to wait for the vehicle's heartbeat (at most {MAX_WAIT_S:g}).",
+)
+@click.option(
     "--workers",
     type=click.IntRange(1, 1024),
     default=None,
@@ -132,6 +118,7 @@ def plan(
     upload_url: str | None,
     baud: int,
     signing_key: str | None,
+    wait_s: float,
     workers: int | None,
     scheduler: str | None,
     as_json: bool,
@@ -154,7 +141,7 @@ def plan(
     outputs.check_folder(out_dir, SURVEY_FILES)  # before the work, not after it
     output_pending(out_dir)
     if upload_url is not None:
-        _check_link_arguments(upload_url, baud, 10.0)
+        check_link_arguments(upload_url, baud, wait_s)
     if scheduler is not None:
         _check_scheduler(scheduler)
 
@@ -206,6 +193,8 @@ def plan(
             raise DomainError(
                 "not uploading: the plan falls short of its requirement (files are written for review)"
             )
+        from cli.vehicle import upload_mission
+
         summary = {
             **summary,
             "upload": upload_mission(
@@ -213,7 +202,7 @@ def plan(
                 url=upload_url,
                 baud=baud,
                 signing_key=signing_key,
-                wait_s=10.0,
+                wait_s=wait_s,
                 target_system=None,
                 target_component=None,
                 verify=True,
@@ -319,7 +308,7 @@ def _print_summary(summary: dict, out_dir: Path) -> None:
     click.echo(f"written to {out_dir}/")
 
 
-@main.command()
+@click.command()
 @click.argument("mission_path", metavar="MISSION", type=MISSION_OR_CAMPAIGN)
 @config_option
 @json_option
@@ -443,7 +432,7 @@ def mission_info(mission: Mission, config: MissionConfig) -> dict:
     return {**base, "depth_m": depth, **report.mission_summary(mission, timeline, config)}
 
 
-@main.command()
+@click.command()
 @click.argument("in_path", metavar="IN", type=click.Path(dir_okay=False, path_type=Path))
 @click.argument("out_path", metavar="OUT", type=click.Path(path_type=Path))
 @click.option(
@@ -467,8 +456,9 @@ def convert(
     what the mission means (a fence beside a mission in a .waypoints) is refused, unless the
     fence or rally points are dropped on purpose; the file written is read back and compared."""
     from auvmission import formats, outputs
+    from auvmission.config import RANGES, VehicleConfig
+    from auvmission.delivery import cruise_speed_mps
     from auvmission.formats import read_mission
-    from auvmission.items import DO_CHANGE_SPEED
 
     if speed_mps is not None and not RANGES["vehicle"]["speed_mps"].contains(speed_mps):
         raise DomainError(
@@ -485,8 +475,7 @@ def convert(
         dropped.append(f"{len(mission.rally)} rally points")
         mission = dataclasses.replace(mission, rally=())
     if speed_mps is None:
-        speeds = [it.params[1] for it in mission.items if it.command == DO_CHANGE_SPEED and it.params[1] > 0]
-        speed_mps = speeds[0] if speeds else load_config(None).vehicle.speed_mps
+        speed_mps = cruise_speed_mps(mission, VehicleConfig().speed_mps)
     output_pending(out_path)
     text = formats.mission_text(mission, out_path.suffix.lower(), cruise_speed_mps=speed_mps)
     outputs.write_file(out_path, text, done=lambda: output_pending(out_path, written=True))
@@ -498,7 +487,7 @@ def convert(
     click.echo(f"{in_path} -> {out_path} ({kept}{note})", err=True)
 
 
-@main.command()
+@click.command()
 @click.argument("mission_path", metavar="MISSION", type=MISSION_OR_CAMPAIGN)
 @area_option
 @config_option
@@ -545,7 +534,7 @@ def evaluate(
     folder, the whole area's map under every sortie (each from its own GPS fix)."""
     from auvmission import outputs
     from auvmission.area import read_area
-    from auvmission.campaign import evaluate_folder
+    from auvmission.campaign_folder import evaluate_folder
     from auvmission.certainty import evaluate_mission, table_text
     from auvmission.formats import read_mission
     from auvmission.pictures import ascii_grid, certainty_png
@@ -590,7 +579,7 @@ def evaluate(
         click.echo(table_text(cmap))
 
 
-@main.command()
+@click.command()
 @click.argument("mission_path", metavar="MISSION", type=MISSION_OR_CAMPAIGN)
 @area_option
 @config_option
@@ -641,7 +630,7 @@ def replay(
     from auvmission import outputs, report
     from auvmission import replay as rp
     from auvmission.area import read_area
-    from auvmission.campaign import folder_timeline, sortie_budget_problems
+    from auvmission.campaign_folder import folder_timeline, sortie_budget_problems
     from auvmission.formats import read_mission
     from auvmission.pictures import calibration_png, certainty_png
 
@@ -729,207 +718,7 @@ def _replay_text(s: dict) -> str:
     return "\n".join(lines)
 
 
-# --- the MAVLink link -----------------------------------------------------------------------
-
-
-def link_options(func):
-    """--connect and the options every link command shares."""
-    options = [
-        click.option(
-            "--connect",
-            "url",
-            required=True,
-            help="udpin:HOST:PORT, udpout:HOST:PORT, tcp:HOST:PORT, serial:DEVICE[:BAUD] or a device path.",
-        ),
-        click.option("--baud", type=BAUD, default=57600, show_default=True, help="Serial baud rate."),
-        click.option("--target-system", type=click.IntRange(1, 255), default=None, help="Vehicle system id."),
-        click.option(
-            "--target-component", type=click.IntRange(0, 255), default=None, help="Vehicle component id."
-        ),
-        click.option(
-            "--signing-key",
-            default=None,
-            help="MAVLink 2 signing key: a file (32 bytes, or 64 hex digits) or 64 hex digits.",
-        ),
-        click.option(
-            "--wait",
-            "wait_s",
-            type=click.FloatRange(0.1, MAX_WAIT_S),
-            callback=_finite,
-            default=10.0,
-            show_default=True,
-            help=f"Seconds to wait for the vehicle's heartbeat (at most {MAX_WAIT_S:g}).",
-        ),
-    ]
-    for option in reversed(options):
-        func = option(func)
-    return func
-
-
-def _open_link(
-    url: str, baud: int, signing_key: str | None, wait_s: float, system: int | None, component: int | None
-):
-    from auvmission.link import connect, read_signing_key
-
-    key = read_signing_key(signing_key) if signing_key else None
-    link = connect(url, baud=baud, signing_key=key)
-    try:
-        vehicle = link.wait_vehicle(timeout_s=wait_s, system=system, component=component)
-    except BaseException:
-        link.close()
-        raise
-    click.echo(f"vehicle: {vehicle.describe()} on {url}", err=True)
-    return link
-
-
-def upload_mission(
-    mission, *, url, baud, signing_key, wait_s, target_system, target_component, verify, only=None
-) -> dict:
-    """Upload (and verify) what a mission file holds, each mission type in its own transfer
-    (``only``: one type); the summary for --json. Raises on any failure; the mission and the
-    link arguments are checked before anything is sent."""
-    from auvmission.link import check_mission, sendable_parts
-
-    check_mission(mission)
-    sendable_parts(mission, only)  # refuse what cannot be sent before opening the link
-    _check_link_arguments(url, baud, wait_s)
-    link = _open_link(url, baud, signing_key, wait_s, target_system, target_component)
-    with link, progress_bar("Uploading") as bar:
-        result = link.upload(mission, progress=bar, verify=verify, only=only)
-        vehicle = link.vehicle
-    return {
-        "connect": url,
-        "vehicle": {"system": vehicle.system, "component": vehicle.component, "autopilot": vehicle.autopilot},
-        "items": result.items,
-        "by_type": result.by_type,
-        "seconds": round(result.seconds, 3),
-        "requests": result.requests,
-        "resends": result.resends,
-        "verified": result.verified,
-        "note": result.note,
-    }
-
-
-@main.command()
-@click.argument("mission_path", metavar="MISSION", type=click.Path(dir_okay=False, path_type=Path))
-@link_options
-@click.option("--verify", is_flag=True, help="Download what was sent again and compare it item by item.")
-@click.option(
-    "--only",
-    type=click.Choice(["mission", "fence", "rally"]),
-    default=None,
-    help="Send only this MAVLink mission type (default: everything the file holds).",
-)
-@json_option
-@handle_errors
-def upload(
-    mission_path: Path,
-    url: str,
-    baud: int,
-    target_system: int | None,
-    target_component: int | None,
-    signing_key: str | None,
-    wait_s: float,
-    verify: bool,
-    only: str | None,
-    as_json: bool,
-) -> None:
-    """Send MISSION (.waypoints/.txt, .plan or .geojson) to the vehicle: its mission, geofence
-    and rally points, each as its own MAVLink mission type."""
-    from auvmission.formats import read_mission
-
-    mission = read_mission(mission_path)
-    summary = upload_mission(
-        mission,
-        url=url,
-        baud=baud,
-        signing_key=signing_key,
-        wait_s=wait_s,
-        target_system=target_system,
-        target_component=target_component,
-        verify=verify,
-        only=only,
-    )
-    if as_json:
-        emit_json({"file": str(mission_path), **summary})
-        return
-    checked = ", verified item by item" if summary["verified"] else ""
-    parts = ", ".join(f"{n} {k}" for k, n in summary["by_type"].items())
-    click.echo(f"uploaded {summary['items']} items ({parts}) in {summary['seconds']:.2f} s{checked}")
-    if summary["note"]:
-        click.echo(f"note: {summary['note']}", err=True)
-
-
-@main.command()
-@link_options
-@click.option(
-    "-o", "--output", "out_path", required=True, type=click.Path(path_type=Path),
-    help="Mission file to write (.waypoints, .plan or .geojson).",
-)  # fmt: skip
-@click.option(
-    "--only",
-    type=click.Choice(["mission", "fence", "rally"]),
-    multiple=True,
-    help="Mission types to read (repeatable; default: mission).",
-)
-@json_option
-@handle_errors
-def download(
-    url: str,
-    baud: int,
-    target_system: int | None,
-    target_component: int | None,
-    signing_key: str | None,
-    wait_s: float,
-    out_path: Path,
-    only: tuple[str, ...],
-    as_json: bool,
-) -> None:
-    """Read the vehicle's mission (or its fence, rally points: --only) and write it to a file."""
-    from auvmission import formats, outputs
-    from auvmission.items import DO_CHANGE_SPEED
-
-    if out_path.suffix.lower() not in formats.MISSION_SUFFIXES:
-        raise DomainError(f"{out_path} has an unknown type: use one of {', '.join(formats.MISSION_SUFFIXES)}")
-    outputs.check_file(out_path)  # before the download, not after it
-    output_pending(out_path)
-    link = _open_link(url, baud, signing_key, wait_s, target_system, target_component)
-    with link, progress_bar("Downloading") as bar:
-        mission = link.download_mission(progress=bar, kinds=tuple(dict.fromkeys(only)) or ("mission",))
-    speeds = [it.params[1] for it in mission.items if it.command == DO_CHANGE_SPEED and it.params[1] > 0]
-    speed_mps = speeds[0] if speeds else load_config(None).vehicle.speed_mps
-    text = formats.mission_text(mission, out_path.suffix.lower(), cruise_speed_mps=speed_mps)
-    outputs.write_file(out_path, text, done=lambda: output_pending(out_path, written=True))
-    if as_json:
-        emit_json({"connect": url, "items": len(mission), "file": str(out_path)})
-    else:
-        click.echo(f"downloaded {len(mission)} items to {out_path}")
-
-
-@main.command()
-@link_options
-@json_option
-@handle_errors
-def clear(
-    url: str,
-    baud: int,
-    target_system: int | None,
-    target_component: int | None,
-    signing_key: str | None,
-    wait_s: float,
-    as_json: bool,
-) -> None:
-    """Clear the vehicle's mission (MISSION_CLEAR_ALL)."""
-    link = _open_link(url, baud, signing_key, wait_s, target_system, target_component)
-    with link:
-        link.clear()
-    if as_json:
-        emit_json({"connect": url, "cleared": True})
-    else:
-        click.echo("the vehicle's mission is cleared")
-
-
-@main.command()
+@click.command()
 @click.argument("mission_path", metavar="MISSION", type=click.Path(dir_okay=False, path_type=Path))
 @config_option
 @click.option(
@@ -990,3 +779,7 @@ def findings_text(findings: list[Finding]) -> list[str]:
             where = f"items {', '.join(map(str, items[:5]))} and {len(items) - 5} more"
         lines.append(f"{severity:<7}  {where}: {message}")
     return lines
+
+
+#: The commands of this module, registered on the group by :mod:`cli.main`.
+COMMANDS = (plan, info, convert, evaluate, replay, check)

@@ -1,0 +1,189 @@
+"""A campaign folder read back: ``campaign.json``, the area and mission file it keeps, and the
+sorties' mission files flown one after another (what ``info``, ``evaluate`` and ``replay`` of a
+campaign folder read). Light on purpose: ``info DIR`` does not load the planner.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from auvmission.area import Area, parse_area_geometry
+from auvmission.config import MissionConfig, config_from_dict
+from auvmission.errors import InputError
+from auvmission.projection import Projection
+from auvmission.timeline import Timeline, combine_timelines
+
+if TYPE_CHECKING:
+    from auvmission.certainty import CertaintyMap
+
+__all__ = [
+    "CAMPAIGN_FILE",
+    "CampaignFolder",
+    "evaluate_folder",
+    "folder_timeline",
+    "is_campaign_dir",
+    "read_campaign",
+    "sortie_budget_problems",
+]
+
+#: The campaign's summary in its folder; its presence makes a folder a campaign folder.
+CAMPAIGN_FILE = "campaign.json"
+
+Progress = Callable[[int, int], None]
+
+
+def is_campaign_dir(path: str | Path) -> bool:
+    """Whether ``path`` is a folder holding a campaign.json."""
+    path = Path(path)
+    return path.is_dir() and (path / CAMPAIGN_FILE).is_file()
+
+
+@dataclass(frozen=True)
+class CampaignFolder:
+    """A campaign folder as read back: its summary, area, mission file and sortie files."""
+
+    path: Path
+    summary: dict[str, Any]
+    area: Area
+    config: MissionConfig
+    sortie_paths: tuple[Path, ...]
+
+
+def read_campaign(path: str | Path, *, config: MissionConfig | None = None) -> CampaignFolder:
+    """Read a campaign folder written by ``auvmission plan``: campaign.json names the sorties
+    (each ``sortie-NN/mission.waypoints``), the area and the mission file it was planned with
+    (used unless ``config`` is given).
+
+    Raises
+    ------
+    InputError
+        When campaign.json is missing, not a campaign's, or names a sortie file that is missing.
+    """
+    from auvmission.inputs import load_json, read_text
+
+    folder = Path(path)
+    text = read_text(folder / CAMPAIGN_FILE, what="campaign file")
+    data = load_json(text, source=str(folder / CAMPAIGN_FILE))
+    where = f"{folder / CAMPAIGN_FILE}"
+    if not isinstance(data, dict) or not isinstance(data.get("vehicles"), list) or "area" not in data:
+        raise InputError(f"{where} is not an auvmission campaign file (no vehicles and area)")
+    try:
+        names = sorted(
+            str(row["sortie"])
+            for v in data["vehicles"]
+            for row in v["sorties"]  # type: ignore[index]
+        )
+    except (KeyError, TypeError):
+        raise InputError(f"{where}: every vehicle needs a list of sorties with a 'sortie' name") from None
+    paths = []
+    for name in names:
+        if not name or "/" in name or name.startswith("."):
+            raise InputError(f"{where}: sortie name {name!r} is not a folder name")
+        mission = folder / name / "mission.waypoints"
+        if not mission.is_file():
+            raise InputError(f"{where} names {name}, but {mission} is missing")
+        paths.append(mission)
+    if not isinstance(data["area"], dict):
+        raise InputError(f"{where}: 'area' must be a GeoJSON geometry")
+    area = parse_area_geometry(data["area"], source=where)
+    if config is None:
+        stored = data.get("config")
+        if not isinstance(stored, dict):
+            raise InputError(f"{where} holds no mission file ('config'): give --config")
+        # keys left at None (no launch point) are absent from a mission file
+        config = config_from_dict(
+            {
+                name: {k: v for k, v in table.items() if v is not None} if isinstance(table, dict) else table
+                for name, table in stored.items()
+            }
+        )
+    return CampaignFolder(folder, data, area, config, tuple(paths))
+
+
+def folder_timeline(folder: CampaignFolder) -> tuple[Timeline, Projection, list[Any]]:
+    """The sorties' mission files flown one after another (as ``info`` and ``evaluate`` read any
+    mission file), in the campaign's CRS; also each sortie's mission."""
+    from auvmission.formats import read_mission
+    from auvmission.timeline import build_timeline, seabed_for
+
+    crs = str(folder.summary.get("crs") or folder.config.survey.crs or "")
+    projection = Projection.for_area(folder.area, crs=crs or None)
+    seabed = seabed_for(folder.config.survey, projection.crs)
+    missions = [read_mission(p) for p in folder.sortie_paths]
+    timelines = [build_timeline(m, projection, folder.config.vehicle, seabed=seabed) for m in missions]
+    return combine_timelines(timelines), projection, missions
+
+
+def evaluate_folder(
+    folder: CampaignFolder,
+    *,
+    observations: str | None = None,
+    sonar_mode: str | None = None,
+    samples: int | None = None,
+    progress: Progress | None = None,
+) -> tuple[CertaintyMap, Projection, Timeline]:
+    """The whole area's certainty map of a campaign folder's sortie files, flown independently
+    (as :func:`auvmission.certainty.evaluate_mission` for one mission file)."""
+    from auvmission.certainty import certainty_map, prepare
+
+    timeline, projection, _ = folder_timeline(folder)
+    angle = folder.summary.get("angle_deg")
+    evaluation = prepare(
+        timeline,
+        projection.project(folder.area),
+        folder.config,
+        sonar_mode=sonar_mode,
+        angle_deg=float(angle) if isinstance(angle, int | float) else None,
+    )
+    cmap = certainty_map(
+        evaluation, folder.config, observations=observations, samples=samples, progress=progress
+    )
+    return cmap, projection, timeline
+
+
+def sortie_budget_problems(folder: CampaignFolder) -> list[str]:
+    """Each sortie file's time, energy and items against one sortie's limits (the usable
+    endurance and battery, ``max_mission_items``), with the transits campaign.json gives, in
+    words (empty when every sortie fits)."""
+    from auvmission.formats import read_mission
+    from auvmission.timeline import build_timeline, seabed_for
+
+    config = folder.config
+    vehicle = config.vehicle
+    crs = str(folder.summary.get("crs") or config.survey.crs or "")
+    projection = Projection.for_area(folder.area, crs=crs or None)
+    seabed = seabed_for(config.survey, projection.crs)
+    transits: dict[str, float] = {}
+    for v in folder.summary.get("vehicles", []):
+        for row in v.get("sorties", []) if isinstance(v, dict) else []:
+            if isinstance(row, dict):
+                out, back = row.get("transit_out_s", 0.0), row.get("transit_back_s", 0.0)
+                if isinstance(out, int | float) and isinstance(back, int | float):
+                    transits[str(row.get("sortie"))] = float(out) + float(back)
+    problems = []
+    power_w = vehicle.hotel_power_w + vehicle.propulsion_power_w
+    for path in folder.sortie_paths:
+        name = path.parent.name
+        mission = read_mission(path)
+        timeline = build_timeline(mission, projection, vehicle, seabed=seabed)
+        transit = transits.get(name, 0.0)
+        duration = timeline.duration_s + transit
+        energy = timeline.energy_wh(vehicle) + power_w * transit / 3600.0
+        if duration > vehicle.usable_endurance_s:
+            problems.append(
+                f"{name} takes {duration:.0f} s with its transits "
+                f"(usable endurance {vehicle.usable_endurance_s:.0f} s)"
+            )
+        if energy > vehicle.usable_battery_wh:
+            problems.append(
+                f"{name} needs {energy:.0f} Wh with its transits "
+                f"(usable battery {vehicle.usable_battery_wh:.0f} Wh)"
+            )
+        if vehicle.max_mission_items and len(mission) > vehicle.max_mission_items:
+            problems.append(
+                f"{name} has {len(mission)} items (max_mission_items = {vehicle.max_mission_items})"
+            )
+    return problems

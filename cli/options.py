@@ -1,0 +1,235 @@
+"""What every command shares: error handling, progress, JSON output and the common options.
+
+The command modules (:mod:`cli.planning`, :mod:`cli.vehicle`) import this module; it imports
+none of them, and :mod:`cli.main` registers their commands on the group: imports run one way,
+``main -> commands -> options -> auvmission``.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import math
+import sys
+import time
+import warnings
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager, nullcontext, redirect_stdout
+from pathlib import Path
+from typing import Any, TypeVar
+
+import click
+
+from auvmission.errors import AuvMissionError
+from auvmission.limits import MAX_BAUD, MAX_WAIT_S
+from cli import ignore_further_interrupts
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+
+class DomainError(click.ClickException):
+    """A user or mission error: ``Error: ...`` on stderr and exit code 1."""
+
+    exit_code = 1
+
+
+#: ``ctx.meta`` key: what to say of the output when an interrupt comes before it is written
+#: (set by :func:`output_pending`).
+UNTOUCHED = "auvmission.untouched"
+
+
+def output_pending(path: Path, *, written: bool = False) -> None:
+    """Note that the command will write ``path`` (or, ``written``, has written it), so that an
+    interrupt says ``PATH is as it was before``, ``... was not created`` or ``PATH is
+    complete``."""
+    from auvmission.outputs import untouched
+
+    state = f"{path} is complete; nothing more was written" if written else untouched(path)
+    click.get_current_context().meta[UNTOUCHED] = state
+
+
+def handle_errors(func: F) -> F:
+    """Turn library errors and interrupts into one-line messages and show library warnings on
+    stderr; with ``--json`` anything but :func:`emit_json` that writes to stdout goes to stderr."""
+
+    @functools.wraps(func)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        ctx = click.get_current_context()
+        ctx.meta["auvmission.stdout"] = sys.stdout
+        quiet = redirect_stdout(sys.stderr) if kwargs.get("as_json") else nullcontext()
+        with warnings.catch_warnings(record=True) as caught, quiet:
+            warnings.simplefilter("always")
+            try:
+                return func(*args, **kwargs)
+            except AuvMissionError as exc:
+                raise DomainError(str(exc)) from None
+            except KeyboardInterrupt as exc:  # OutputInterrupted says what the output now holds
+                ignore_further_interrupts()
+                state = str(exc) or ctx.meta.get(UNTOUCHED) or "nothing was written"
+                raise DomainError(f"interrupted; {state}") from None
+            finally:
+                for w in caught:
+                    click.echo(f"Warning: {warning_text(w)}", err=True)
+
+    return wrapper  # type: ignore[return-value]
+
+
+def warning_text(w: warnings.WarningMessage) -> str:
+    """A library warning as the user reads it. A numerical warning (numpy's overflow, division or
+    invalid value, which the tests turn into errors) is a bug of ours, and is said so in words,
+    with where it happened, instead of numpy's bare 'overflow encountered in multiply'."""
+    if issubclass(w.category, RuntimeWarning) and "encountered in" in str(w.message):
+        where = f"{Path(w.filename).name}:{w.lineno}"
+        return (
+            f"a numerical problem inside auvmission ({w.message}, at {where}): the figures may be "
+            "wrong; please report it with the command and its input files"
+        )
+    return str(w.message)
+
+
+#: Without a terminal, the progress is logged as a line this often (s), from this long on (s).
+LOG_EVERY_S = 30.0
+LOG_AFTER_S = 5.0
+
+
+def _duration(seconds: float) -> str:
+    seconds = round(seconds)
+    if seconds < 90:
+        return f"{seconds} s"
+    if seconds < 5400:
+        return f"{seconds // 60} min {seconds % 60:02d} s"
+    return f"{seconds // 3600} h {seconds % 3600 // 60:02d} min"
+
+
+@contextmanager
+def progress_bar(label: str, *, enabled: bool = True) -> Iterator[Callable[[int, int], None]]:
+    """A progress callback ``(done, total)``: a bar with the time left on stderr when it is a
+    terminal; otherwise, for long work, a line with the time left every ``LOG_EVERY_S``."""
+    start = time.monotonic()
+    state: dict[str, Any] = {"bar": None, "done": 0, "first": None, "logged": -math.inf}
+
+    tty = enabled and sys.stderr.isatty()
+
+    def update(done: int, total: int) -> None:
+        if not enabled:
+            return
+        if not tty:
+            now = time.monotonic()
+            if state["first"] is None:  # the rate is measured from the first report on
+                state["first"] = (now, done)
+                return
+            t0, d0 = state["first"]
+            elapsed = now - start
+            if d0 < done < total and elapsed >= LOG_AFTER_S and elapsed - state["logged"] >= LOG_EVERY_S:
+                state["logged"] = elapsed
+                left = (now - t0) * (total - done) / (done - d0)
+                click.echo(f"{label}: {done:,} of {total:,} done, about {_duration(left)} left", err=True)
+            return
+        if state["bar"] is None:
+            bar: Any = click.progressbar(length=total, label=label, file=sys.stderr, show_eta=True)
+            bar.__enter__()
+            state["bar"] = bar
+        state["bar"].update(done - state["done"])
+        state["done"] = done
+
+    try:
+        yield update
+    finally:
+        if state["bar"] is not None:
+            state["bar"].__exit__(None, None, None)
+
+
+def emit_json(data: Any) -> None:
+    """Print one strict JSON document (RFC 8259: no NaN or Infinity) on the command's stdout
+    (the one :func:`handle_errors` kept)."""
+    try:
+        text = json.dumps(data, indent=2, allow_nan=False)
+    except ValueError:
+        raise DomainError("the result holds a number that is not finite; no JSON was printed") from None
+    ctx = click.get_current_context(silent=True)
+    out = ctx.meta.get("auvmission.stdout") if ctx is not None else None
+    click.echo(text, file=out)
+
+
+config_option = click.option(
+    "--config",
+    "config_path",
+    type=click.Path(dir_okay=False, path_type=Path),
+    help="Mission file (TOML); without it the documented defaults are used.",
+)
+json_option = click.option("--json", "as_json", is_flag=True, help="Machine-readable output on stdout.")
+
+
+BAUD = click.IntRange(1, MAX_BAUD)
+
+
+def finite(ctx: click.Context, param: click.Parameter, value: float) -> float:
+    if value != value:  # NaN passes click's range checks
+        raise click.BadParameter("nan is not a number of seconds")
+    return value
+
+
+def check_link_arguments(url: str, baud: int, wait_s: float) -> None:
+    """Refuse a bad connection string, baud rate or wait before anything is sent."""
+    from auvmission.delivery import check_link_arguments as check
+
+    check(url, baud, wait_s)
+
+
+area_option = click.option(
+    "--area",
+    "area_path",
+    default=None,
+    type=click.Path(dir_okay=False, path_type=Path),
+    help="The survey area the mission should cover (a campaign folder holds its own).",
+)
+
+#: A mission file, or a campaign folder (``plan``'s output for an area one sortie cannot hold).
+MISSION_OR_CAMPAIGN = click.Path(path_type=Path)
+
+
+def link_options(func):
+    """--connect and the options every link command shares."""
+    options = [
+        click.option(
+            "--connect",
+            "url",
+            required=True,
+            help="udpin:HOST:PORT, udpout:HOST:PORT, tcp:HOST:PORT, serial:DEVICE[:BAUD] or a device path.",
+        ),
+        click.option("--baud", type=BAUD, default=57600, show_default=True, help="Serial baud rate."),
+        click.option("--target-system", type=click.IntRange(1, 255), default=None, help="Vehicle system id."),
+        click.option(
+            "--target-component", type=click.IntRange(0, 255), default=None, help="Vehicle component id."
+        ),
+        click.option(
+            "--signing-key",
+            default=None,
+            help="MAVLink 2 signing key: a file (32 bytes, or 64 hex digits) or 64 hex digits.",
+        ),
+        click.option(
+            "--wait",
+            "wait_s",
+            type=click.FloatRange(0.1, MAX_WAIT_S),
+            callback=finite,
+            default=10.0,
+            show_default=True,
+            help=f"Seconds to wait for the vehicle's heartbeat (at most {MAX_WAIT_S:g}).",
+        ),
+    ]
+    for option in reversed(options):
+        func = option(func)
+    return func
+
+
+def open_link(
+    url: str, baud: int, signing_key: str | None, wait_s: float, system: int | None, component: int | None
+):
+    """The link to the vehicle (:func:`auvmission.delivery.open_vehicle`), said on stderr."""
+    from auvmission.delivery import open_vehicle
+
+    link = open_vehicle(
+        url, baud=baud, signing_key=signing_key, wait_s=wait_s, system=system, component=component
+    )
+    click.echo(f"vehicle: {link.vehicle.describe()} on {url}", err=True)
+    return link

@@ -1,0 +1,174 @@
+"""The vehicle verbs: upload, download and clear over a MAVLink link (thin layers over the
+library's :mod:`auvmission.link`)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from cli.options import (
+    DomainError,
+    emit_json,
+    handle_errors,
+    json_option,
+    link_options,
+    open_link,
+    output_pending,
+    progress_bar,
+)
+
+
+def upload_mission(
+    mission,
+    *,
+    url: str,
+    baud: int,
+    signing_key: str | None,
+    wait_s: float,
+    target_system: int | None,
+    target_component: int | None,
+    verify: bool,
+    only: str | None = None,
+) -> dict:
+    """:func:`auvmission.delivery.upload_to_vehicle` with a progress bar; the summary for --json."""
+    from auvmission.delivery import upload_to_vehicle
+
+    with progress_bar("Uploading") as bar:
+        report = upload_to_vehicle(
+            mission,
+            url,
+            baud=baud,
+            signing_key=signing_key,
+            wait_s=wait_s,
+            target_system=target_system,
+            target_component=target_component,
+            verify=verify,
+            only=only,
+            progress=bar,
+            on_vehicle=lambda who: click.echo(f"vehicle: {who} on {url}", err=True),
+        )
+    return report.to_dict()
+
+
+@click.command()
+@click.argument("mission_path", metavar="MISSION", type=click.Path(dir_okay=False, path_type=Path))
+@link_options
+@click.option("--verify", is_flag=True, help="Download what was sent again and compare it item by item.")
+@click.option(
+    "--only",
+    type=click.Choice(["mission", "fence", "rally"]),
+    default=None,
+    help="Send only this MAVLink mission type (default: everything the file holds).",
+)
+@json_option
+@handle_errors
+def upload(
+    mission_path: Path,
+    url: str,
+    baud: int,
+    target_system: int | None,
+    target_component: int | None,
+    signing_key: str | None,
+    wait_s: float,
+    verify: bool,
+    only: str | None,
+    as_json: bool,
+) -> None:
+    """Send MISSION (.waypoints/.txt, .plan or .geojson) to the vehicle: its mission, geofence
+    and rally points, each as its own MAVLink mission type."""
+    from auvmission.formats import read_mission
+
+    mission = read_mission(mission_path)
+    summary = upload_mission(
+        mission,
+        url=url,
+        baud=baud,
+        signing_key=signing_key,
+        wait_s=wait_s,
+        target_system=target_system,
+        target_component=target_component,
+        verify=verify,
+        only=only,
+    )
+    if as_json:
+        emit_json({"file": str(mission_path), **summary})
+        return
+    checked = ", verified item by item" if summary["verified"] else ""
+    parts = ", ".join(f"{n} {k}" for k, n in summary["by_type"].items())
+    click.echo(f"uploaded {summary['items']} items ({parts}) in {summary['seconds']:.2f} s{checked}")
+    if summary["note"]:
+        click.echo(f"note: {summary['note']}", err=True)
+
+
+@click.command()
+@link_options
+@click.option(
+    "-o", "--output", "out_path", required=True, type=click.Path(path_type=Path),
+    help="Mission file to write (.waypoints, .plan or .geojson).",
+)  # fmt: skip
+@click.option(
+    "--only",
+    type=click.Choice(["mission", "fence", "rally"]),
+    multiple=True,
+    help="Mission types to read (repeatable; default: mission).",
+)
+@json_option
+@handle_errors
+def download(
+    url: str,
+    baud: int,
+    target_system: int | None,
+    target_component: int | None,
+    signing_key: str | None,
+    wait_s: float,
+    out_path: Path,
+    only: tuple[str, ...],
+    as_json: bool,
+) -> None:
+    """Read the vehicle's mission (or its fence, rally points: --only) and write it to a file."""
+    from auvmission import formats, outputs
+    from auvmission.config import VehicleConfig
+    from auvmission.delivery import cruise_speed_mps
+
+    if out_path.suffix.lower() not in formats.MISSION_SUFFIXES:
+        raise DomainError(f"{out_path} has an unknown type: use one of {', '.join(formats.MISSION_SUFFIXES)}")
+    outputs.check_file(out_path)  # before the download, not after it
+    output_pending(out_path)
+    link = open_link(url, baud, signing_key, wait_s, target_system, target_component)
+    with link, progress_bar("Downloading") as bar:
+        mission = link.download_mission(progress=bar, kinds=tuple(dict.fromkeys(only)) or ("mission",))
+    speed_mps = cruise_speed_mps(mission, VehicleConfig().speed_mps)
+    text = formats.mission_text(mission, out_path.suffix.lower(), cruise_speed_mps=speed_mps)
+    outputs.write_file(out_path, text, done=lambda: output_pending(out_path, written=True))
+    if as_json:
+        emit_json({"connect": url, "items": len(mission), "file": str(out_path)})
+    else:
+        click.echo(f"downloaded {len(mission)} items to {out_path}")
+
+
+@click.command()
+@link_options
+@json_option
+@handle_errors
+def clear(
+    url: str,
+    baud: int,
+    target_system: int | None,
+    target_component: int | None,
+    signing_key: str | None,
+    wait_s: float,
+    as_json: bool,
+) -> None:
+    """Clear the vehicle's mission (MISSION_CLEAR_ALL)."""
+    link = open_link(url, baud, signing_key, wait_s, target_system, target_component)
+    with link:
+        link.clear()
+    if as_json:
+        emit_json({"connect": url, "cleared": True})
+    else:
+        click.echo("the vehicle's mission is cleared")
+
+
+#: The commands of this module, registered on the group by :mod:`cli.main`.
+COMMANDS = (upload, download, clear)
