@@ -460,6 +460,14 @@ def plan_block(block_lonlat: Area, config: MissionConfig, optimize: bool) -> Sur
         return plan_survey(block_lonlat, config, optimize=optimize, compare=False)
 
 
+def _short_for_budget(survey: Survey) -> bool:
+    """Whether a block's plan falls short of the requirement because no line count that meets
+    it fits the sortie (the time search's ``no_line_count_met``: the counts that would meet it
+    were over the budget or never reached)."""
+    optimizer = survey.report.get("optimizer", {})
+    return not survey.met and optimizer.get("stopped_by") == "no_line_count_met"
+
+
 def _block_config(config: MissionConfig, crs: str, angle_deg: float, seed: int) -> MissionConfig:
     return dataclasses.replace(
         config,
@@ -564,6 +572,7 @@ def plan_campaign(
     pending = cut_blocks(area_xy, angle, strips=strips, pieces=pieces, seed=base_seed, overlap_m=overlap)
     pending = merge_blocks(pending, capacity_m, config.survey.spacing_m, angle, base_seed)
     done: list[tuple[Block, Survey]] = []
+    short: set[str] = set()  # halves of a block that fell short: not halved again for it
     planned = 0
     known = len(pending)
     for round_ in range(MAX_SPLITS + 1):
@@ -593,10 +602,17 @@ def plan_campaign(
         again: list[Block] = []
         for block, survey in zip(pending, surveys, strict=True):
             trial = _sortie(block.name, block, survey, config, launch_xy)
-            if trial.fits or round_ == MAX_SPLITS:
-                done.append((block, survey))
-            else:
+            if not trial.fits and round_ < MAX_SPLITS:
                 again.extend(_split(block, area_xy, angle, config.survey.spacing_m, base_seed, overlap))
+            elif _short_for_budget(survey) and block.name not in short and round_ < MAX_SPLITS:
+                # it fits, but only by falling short: the lines and fixes it needs do not fit a
+                # sortie of this size. Its halves are planned once more (not again: a requirement
+                # no sortie can meet would halve them for ever)
+                halves = _split(block, area_xy, angle, config.survey.spacing_m, base_seed, overlap)
+                short.update(h.name for h in halves)
+                again.extend(halves)
+            else:
+                done.append((block, survey))
         if again:
             known += len(again)
         pending = again
