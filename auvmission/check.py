@@ -34,6 +34,7 @@ import numpy as np
 
 from auvmission.bathymetry import Bathymetry, clearance_problems, read_bathymetry
 from auvmission.config import MissionConfig
+from auvmission.errors import InputError
 from auvmission.items import (
     AMSL_FRAMES,
     CONDITION_DELAY,
@@ -187,7 +188,7 @@ class Finding:
 
     def __post_init__(self) -> None:
         if self.severity not in SEVERITIES:
-            raise ValueError(f"severity {self.severity!r} is not one of {', '.join(SEVERITIES)}")
+            raise InputError(f"severity {self.severity!r} is not one of {', '.join(SEVERITIES)}")
 
     def as_dict(self) -> dict[str, object]:
         return {"seq": self.seq, "severity": self.severity, "code": self.code, "message": self.message}
@@ -292,7 +293,7 @@ def check_items(
         The vehicle's depth rating.
     """
     if vehicle not in VEHICLES:
-        raise ValueError(f"vehicle {vehicle!r} is not one of {', '.join(VEHICLES)}")
+        raise InputError(f"vehicle {vehicle!r} is not one of {', '.join(VEHICLES)}")
     findings: list[Finding] = []
     items = mission.all_items
     if max_items and len(items) > max_items:

@@ -17,7 +17,7 @@ import os
 from collections.abc import Callable, Sequence
 from typing import Any, TypeVar
 
-from auvmission.errors import AuvMissionError
+from auvmission.errors import AuvMissionError, InputError
 
 __all__ = ["ClusterError", "run_tasks"]
 
@@ -83,10 +83,10 @@ def run_tasks(
     if total == 0:
         return []
     if workers is not None and workers < 1:
-        raise ValueError(f"workers = {workers} must be >= 1")
+        raise InputError(f"workers = {workers} must be >= 1")
     labels = list(names) if names is not None else [f"task-{k}" for k in range(total)]
     if len(labels) != total:
-        raise ValueError("names must give one name a task")
+        raise InputError("names must give one name a task")
     cluster = None
     try:
         if scheduler:

@@ -263,7 +263,7 @@ def waypoint(
     ``terrain_alt_m``, at that altitude above the seabed (MAV_FRAME_GLOBAL_TERRAIN_ALT)."""
     if terrain_alt_m is not None:
         if not terrain_alt_m >= 0.0:
-            raise ValueError(f"an altitude above the terrain must be >= 0, not {terrain_alt_m}")
+            raise InputError(f"an altitude above the terrain must be >= 0, not {terrain_alt_m}")
         return MissionItem(
             NAV_WAYPOINT,
             FRAME_GLOBAL_TERRAIN_ALT,
@@ -338,7 +338,7 @@ def switch_command(payload: PayloadConfig, on: bool) -> tuple[int, float, float]
         return DO_SET_RELAY, float(payload.relay), 1.0 if on else 0.0
     if payload.sonar_control == "servo":
         return DO_SET_SERVO, float(payload.servo_channel), float(payload.pwm_on if on else payload.pwm_off)
-    raise ValueError(f"sonar_control {payload.sonar_control!r} switches nothing")
+    raise InputError(f"sonar_control {payload.sonar_control!r} switches nothing")
 
 
 def switch_item(payload: PayloadConfig, on: bool) -> MissionItem:
@@ -363,7 +363,7 @@ def vertex_steps(
     and at the end of the mission.
     """
     if sonar_leg is not None and len(sonar_leg) != max(n_vertices - 1, 0):
-        raise ValueError(f"sonar_leg has {len(sonar_leg)} entries for {max(n_vertices - 1, 0)} legs")
+        raise InputError(f"sonar_leg has {len(sonar_leg)} entries for {max(n_vertices - 1, 0)} legs")
     last = n_vertices - 1
     logging = False
     steps: list[tuple[str, ...]] = []
@@ -403,7 +403,7 @@ def _logged_legs(
     if payload is None or payload.sonar_control == "none":
         return None
     if sonar_leg is None:
-        raise ValueError(f"sonar_control = {payload.sonar_control!r} needs the sonar legs of the path")
+        raise InputError(f"sonar_control = {payload.sonar_control!r} needs the sonar legs of the path")
     return sonar_leg
 
 

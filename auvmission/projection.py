@@ -17,7 +17,7 @@ from pyproj.exceptions import CRSError
 from auvmission.area import Area
 from auvmission.errors import AuvMissionWarning, InputError
 
-__all__ = ["AuvMissionWarning", "Projection", "utm_epsg"]
+__all__ = ["Projection", "utm_epsg"]
 
 
 def utm_epsg(lon_deg: float, lat_deg: float) -> int:

@@ -22,7 +22,7 @@ from numpy.typing import NDArray
 
 from auvmission.bathymetry import MIN_WAYPOINT_DEPTH_M
 from auvmission.config import PayloadConfig, VehicleConfig
-from auvmission.errors import InfeasibleMissionError
+from auvmission.errors import InfeasibleMissionError, InputError
 from auvmission.items import (
     ASCEND,
     DESCEND,
@@ -71,11 +71,11 @@ class Route:
     def __post_init__(self) -> None:
         n = len(self.xy_m)
         if n == 0:
-            raise ValueError("a route needs at least one vertex")
+            raise InputError("a route needs at least one vertex")
         if self.xy_m.shape != (n, 2) or len(self.depth_m) != n or len(self.surface) != n:
-            raise ValueError("route arrays must have one row per vertex")
+            raise InputError("route arrays must have one row per vertex")
         if len(self.purpose) != n - 1:
-            raise ValueError("a route has one purpose per leg")
+            raise InputError("a route has one purpose per leg")
 
     @property
     def surfacing_vertices(self) -> frozenset[int]:
@@ -166,11 +166,11 @@ def make_route(
         for p, d in zip(added[0].tolist(), added[1].tolist(), strict=True):
             v = math.floor(p)
             if not (0 <= v < n - 1 and POSITION_TOLERANCE < p - v < 1.0 - POSITION_TOLERANCE):
-                raise ValueError(f"added vertex at path position {p} is not inside a leg")
+                raise InputError(f"added vertex at path position {p} is not inside a leg")
             knots.setdefault(v, []).append((p - v, d))
     for p in sorted(set(float(s) for s in surfacings)):
         if not 0.0 <= p <= n - 1:
-            raise ValueError(f"path position {p} is outside the path (0 to {n - 1})")
+            raise InputError(f"path position {p} is outside the path (0 to {n - 1})")
         v = math.floor(p + POSITION_TOLERANCE)
         frac = p - v
         if abs(frac) <= POSITION_TOLERANCE or v >= n - 1:

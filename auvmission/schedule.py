@@ -18,6 +18,8 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+from auvmission.errors import InputError
+
 __all__ = ["EXACT_SORTIES", "Schedule", "assign_sorties"]
 
 #: Up to this many sorties the assignment is exact (branch and bound).
@@ -157,11 +159,11 @@ def assign_sorties(duration_s: Sequence[float], *, vehicles: int, turnaround_s: 
     (6.0, True)
     """
     if vehicles < 1:
-        raise ValueError(f"vehicles = {vehicles} must be >= 1")
+        raise InputError(f"vehicles = {vehicles} must be >= 1")
     if not (math.isfinite(turnaround_s) and turnaround_s >= 0):
-        raise ValueError(f"turnaround_s = {turnaround_s} must be a finite number >= 0")
+        raise InputError(f"turnaround_s = {turnaround_s} must be a finite number >= 0")
     if any(not (math.isfinite(d) and d >= 0) for d in duration_s):
-        raise ValueError("every sortie duration must be a finite number >= 0")
+        raise InputError("every sortie duration must be a finite number >= 0")
     # a vehicle's end = sum of (duration + turnaround) over its sorties, less one turnaround
     jobs = [float(d) + turnaround_s for d in duration_s]
     order = sorted(range(len(jobs)), key=lambda j: (-jobs[j], j))

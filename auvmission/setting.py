@@ -13,6 +13,7 @@ import math
 from dataclasses import dataclass, field
 
 from auvmission.config import OBSERVATION_MODES, SONAR_LEGS, MissionConfig, PayloadConfig
+from auvmission.errors import InputError
 from auvmission.navigation import NavigationModel, navigation_model
 from auvmission.sensor import Lrc
 
@@ -37,13 +38,13 @@ class EvaluationSetting:
 
     def __post_init__(self) -> None:
         if self.observations not in OBSERVATION_MODES:
-            raise ValueError(
+            raise InputError(
                 f"observations {self.observations!r} is not one of {', '.join(OBSERVATION_MODES)}"
             )
         if self.sonar_legs not in SONAR_LEGS:
-            raise ValueError(f"sonar_legs {self.sonar_legs!r} is not one of {', '.join(SONAR_LEGS)}")
+            raise InputError(f"sonar_legs {self.sonar_legs!r} is not one of {', '.join(SONAR_LEGS)}")
         if len(self.cell_m) != 2 or not all(c > 0 and math.isfinite(c) for c in self.cell_m):
-            raise ValueError(f"cell_m {self.cell_m!r} must be two positive sizes in metres")
+            raise InputError(f"cell_m {self.cell_m!r} must be two positive sizes in metres")
 
     @classmethod
     def from_config(

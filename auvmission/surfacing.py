@@ -22,9 +22,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from auvmission.config import PayloadConfig
+from auvmission.errors import AuvMissionWarning
 from auvmission.navigation import NavigationModel
 from auvmission.plan import Plan
-from auvmission.projection import AuvMissionWarning
 from auvmission.route import position_at_time
 from auvmission.setting import EvaluationSetting
 from auvmission.timeline import Timeline, mean_sigma_m, sonar_legs, vertex_times_s

@@ -176,7 +176,7 @@ def test_zero_sigma_is_the_cookie_cutter_geometry() -> None:
 
 def test_a_map_past_the_look_budget_is_coarsened_with_a_warning(monkeypatch: pytest.MonkeyPatch) -> None:
     import auvmission.certainty as certainty
-    from auvmission.projection import AuvMissionWarning
+    from auvmission.errors import AuvMissionWarning
 
     mission, area = _mission([0.0, 40.0, 80.0])
     cfg = _config(fix_sigma_m=1.0, drift_sigma_mps=0.05)
