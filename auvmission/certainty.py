@@ -37,6 +37,7 @@ from numpy.typing import NDArray
 from auvmission.area import Area
 from auvmission.bvn import bvn_rectangle
 from auvmission.config import MissionConfig
+from auvmission.enums import ObservationMode
 from auvmission.errors import AuvMissionWarning, InputError
 from auvmission.items import Mission
 from auvmission.limits import MAX_MONTE_CARLO_SAMPLES
@@ -589,17 +590,17 @@ def certainty_map(
     covered = zero_error_covered(looks, ws.cells, intervals)
     stderr = None
     mc_cells = 0
-    if mode == "independent":
+    if mode == ObservationMode.INDEPENDENT:
         prob = _independent(looks, hit_probability(looks, sigma, intervals), ws.cells)
         bound = np.zeros(ws.cells)
-    elif mode == "correlated":
+    elif mode == ObservationMode.CORRELATED:
         p = hit_probability(looks, sigma, intervals)
         prob, bound = _correlated(looks, p, sigma, ws.cells, model, intervals, quad_nodes=quad_nodes)
         if not quad_nodes:  # the full evaluation: no loose bound is left standing
             rng = np.random.default_rng(config.optimizer.seed if seed is None else seed)
             n = samples or config.requirements.monte_carlo_samples
             prob, bound, mc_cells = _tighten_by_monte_carlo(looks, prob, bound, model, intervals, n, rng)
-    elif mode == "monte-carlo":
+    elif mode == ObservationMode.MONTE_CARLO:
         rng = np.random.default_rng(config.optimizer.seed if seed is None else seed)
         n = samples or config.requirements.monte_carlo_samples
         if n > MAX_MONTE_CARLO_SAMPLES:
@@ -736,6 +737,10 @@ def table_text(cmap: CertaintyMap) -> str:
         )
     bound = float(cmap.error_bound.max()) if len(cmap.error_bound) else 0.0
     if bound > 0:
-        label = "Monte Carlo standard error" if cmap.observations == "monte-carlo" else "error bound"
+        label = (
+            "Monte Carlo standard error"
+            if cmap.observations == ObservationMode.MONTE_CARLO
+            else "error bound"
+        )
         lines.append(f"largest {label} of a cell: {bound:.2e}")
     return "\n".join(lines)

@@ -34,6 +34,7 @@ import numpy as np
 
 from auvmission.bathymetry import Bathymetry, clearance_problems, read_bathymetry
 from auvmission.config import MissionConfig
+from auvmission.enums import Profile, Severity
 from auvmission.errors import InputError
 from auvmission.items import (
     AMSL_FRAMES,
@@ -70,8 +71,8 @@ __all__ = [
     "has_errors",
 ]
 
-VEHICLES = ("ardusub", "generic")
-SEVERITIES = ("error", "warning")
+VEHICLES = Profile.values()
+SEVERITIES = Severity.values()
 
 NAV_GUIDED_ENABLE = 92
 CONDITION_DISTANCE = 114
@@ -275,7 +276,7 @@ def _depth_m(item: MissionItem, home_alt_m: float | None) -> float | None:
 def check_items(
     mission: Mission,
     *,
-    vehicle: str = "ardusub",
+    vehicle: str = Profile.ARDUSUB.value,
     max_items: int = 700,
     max_depth_m: float = 100.0,
 ) -> list[Finding]:
@@ -312,7 +313,7 @@ def check_items(
             continue
         name = command_name(item.command)
         findings.extend(_param_findings(seq, item, n_items=len(items)))
-        if vehicle == "ardusub":
+        if vehicle == Profile.ARDUSUB:
             if item.command not in ARDUSUB_COMMANDS | MISSION_LIBRARY_COMMANDS:
                 findings.append(Finding("error", "ignored-command", f"ArduSub skips {name} in AUTO", seq))
                 continue

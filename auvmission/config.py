@@ -16,19 +16,32 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from auvmission.enums import (
+    AltitudeFrame,
+    LrcModel,
+    NavigationModelKind,
+    Objective,
+    ObservationMode,
+    Profile,
+    SonarControl,
+    SonarLegs,
+    StartCorner,
+)
 from auvmission.errors import InputError
 from auvmission.inputs import read_text
 from auvmission.limits import MAX_MONTE_CARLO_SAMPLES, MAX_TABLE_ROWS
 
-PROFILES = ("ardusub", "generic")
-LRC_MODELS = ("inverse-cube", "definite-range", "table")
-OBSERVATION_MODES = ("correlated", "independent", "monte-carlo")
-NAVIGATION_MODELS = ("ins", "lbl")
-START_CORNERS = ("sw", "se", "nw", "ne")
-SONAR_LEGS = ("parallel", "all", "logged")
-SONAR_CONTROLS = ("none", "relay", "servo")
-ALTITUDE_FRAMES = ("depth", "terrain")
-OBJECTIVES = ("time", "certainty")
+# The valid names of each key, from :mod:`auvmission.enums` (kept here for the callers that
+# import them from the mission file's module).
+PROFILES = Profile.values()
+LRC_MODELS = LrcModel.values()
+OBSERVATION_MODES = ObservationMode.values()
+NAVIGATION_MODELS = NavigationModelKind.values()
+START_CORNERS = StartCorner.values()
+SONAR_LEGS = SonarLegs.values()
+SONAR_CONTROLS = SonarControl.values()
+ALTITUDE_FRAMES = AltitudeFrame.values()
+OBJECTIVES = Objective.values()
 
 
 @dataclass(frozen=True, slots=True)
@@ -191,7 +204,7 @@ class SurveyConfig:
             )
         _choice("survey", "start_corner", self.start_corner, START_CORNERS)
         _choice("survey", "altitude_frame", self.altitude_frame, ALTITUDE_FRAMES)
-        if self.altitude_frame == "terrain" and not self.altitude_m > 0:
+        if self.altitude_frame == AltitudeFrame.TERRAIN and not self.altitude_m > 0:
             raise InputError(
                 '[survey] altitude_frame = "terrain" needs altitude_m > 0 (the height above the seabed)'
             )
@@ -199,7 +212,7 @@ class SurveyConfig:
     @property
     def follows_terrain(self) -> bool:
         """Waypoints written as altitudes above the seabed (frame 10)."""
-        return self.altitude_frame == "terrain"
+        return self.altitude_frame == AltitudeFrame.TERRAIN
 
 
 @dataclass(frozen=True, slots=True)
@@ -262,7 +275,7 @@ class SensorConfig:
             raise InputError(
                 f"[sensor] nadir_gap_m = {self.nadir_gap_m} must be below max_range_m = {self.max_range_m}"
             )
-        if self.lrc == "table":
+        if self.lrc == LrcModel.TABLE:
             if len(self.table) < 2:
                 raise InputError(
                     '[sensor] lrc = "table" needs table = [[range_m, probability], ...] '
@@ -350,9 +363,9 @@ class PayloadConfig:
         """What a DO_SET_RELAY (181) or DO_SET_SERVO (183) command does to the sonar's logging:
         ``"on"``, ``"off"``, ``"toggle"`` (relay param2 = 2), or None when it is not the sonar's
         relay or servo channel (or ``sonar_control = "none"``)."""
-        if self.sonar_control == "relay" and command == 181 and param1 == self.relay:
+        if self.sonar_control == SonarControl.RELAY and command == 181 and param1 == self.relay:
             return {0.0: "off", 1.0: "on", 2.0: "toggle"}.get(param2)
-        if self.sonar_control == "servo" and command == 183 and param1 == self.servo_channel:
+        if self.sonar_control == SonarControl.SERVO and command == 183 and param1 == self.servo_channel:
             return "on" if abs(param2 - self.pwm_on) < abs(param2 - self.pwm_off) else "off"
         return None
 
@@ -370,7 +383,7 @@ class MissionConfig:
     payload: PayloadConfig = field(default_factory=PayloadConfig)
 
     def __post_init__(self) -> None:
-        if self.optimizer.sonar_legs == "logged" and self.payload.sonar_control == "none":
+        if self.optimizer.sonar_legs == SonarLegs.LOGGED and self.payload.sonar_control == SonarControl.NONE:
             raise InputError(
                 '[optimizer] sonar_legs = "logged" needs [payload] sonar_control = "relay" or "servo" '
                 "(which commands switch the sonar)"

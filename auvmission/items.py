@@ -20,6 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from auvmission.config import PayloadConfig
+from auvmission.enums import Profile, SonarControl
 from auvmission.errors import InputError
 
 # MAV_CMD
@@ -297,9 +298,10 @@ def surfacing_items(
     NAV_WAYPOINT back at depth. ``generic``: NAV_WAYPOINT at altitude 0, NAV_LOITER_TIME,
     NAV_WAYPOINT back at depth.
     """
-    if profile == "ardusub":
+    Profile.check("vehicle profile", profile)
+    if profile == Profile.ARDUSUB:
         up = MissionItem(NAV_LAND, FRAME_GLOBAL_RELATIVE_ALT, lat_deg, lon_deg, 0.0)
-    elif profile == "generic":
+    else:
         up = MissionItem(
             NAV_WAYPOINT,
             FRAME_GLOBAL_RELATIVE_ALT,
@@ -308,8 +310,6 @@ def surfacing_items(
             0.0,
             (0.0, acceptance_m, 0.0, 0.0),
         )
-    else:
-        raise InputError(f"vehicle profile {profile!r} is not one of ardusub, generic")
     hold = MissionItem(
         NAV_LOITER_TIME,
         FRAME_GLOBAL_RELATIVE_ALT,
@@ -334,9 +334,9 @@ SONAR_OFF, SONAR_ON, ASCEND, HOLD, DESCEND = "off", "on", "ascend", "hold", "des
 def switch_command(payload: PayloadConfig, on: bool) -> tuple[int, float, float]:
     """The payload command that switches the sonar's logging on or off: ``(command, param1,
     param2)`` of DO_SET_RELAY (relay instance, 1 or 0) or DO_SET_SERVO (channel, PWM)."""
-    if payload.sonar_control == "relay":
+    if payload.sonar_control == SonarControl.RELAY:
         return DO_SET_RELAY, float(payload.relay), 1.0 if on else 0.0
-    if payload.sonar_control == "servo":
+    if payload.sonar_control == SonarControl.SERVO:
         return DO_SET_SERVO, float(payload.servo_channel), float(payload.pwm_on if on else payload.pwm_off)
     raise InputError(f"sonar_control {payload.sonar_control!r} switches nothing")
 
@@ -497,7 +497,7 @@ def build_mission(
                     )
                 )
     lat, lon = float(lat_deg[last]), float(lon_deg[last])
-    if profile == "ardusub":
+    if profile == Profile.ARDUSUB:
         items.append(MissionItem(NAV_LAND, FRAME_GLOBAL_RELATIVE_ALT, lat, lon, 0.0))
     else:
         items.append(

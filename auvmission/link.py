@@ -37,6 +37,7 @@ os.environ.setdefault("MAVLINK20", "1")
 
 from pymavlink import mavutil
 
+from auvmission.enums import MissionType
 from auvmission.errors import InputError, LinkError
 from auvmission.items import FRAME_MISSION, UNSET_HOME, Mission, MissionItem, command_name
 from auvmission.limits import MAX_BAUD, MAX_MISSION_ITEMS, MAX_WAIT_S
@@ -59,10 +60,10 @@ GCS_SYSTEM = 255
 GCS_COMPONENT = mav.MAV_COMP_ID_MISSIONPLANNER
 MISSION_TYPE = mav.MAV_MISSION_TYPE_MISSION
 #: The MAVLink mission types a mission file may hold, by name.
-MISSION_TYPES = {
-    "mission": mav.MAV_MISSION_TYPE_MISSION,
-    "fence": mav.MAV_MISSION_TYPE_FENCE,
-    "rally": mav.MAV_MISSION_TYPE_RALLY,
+MISSION_TYPES: dict[str, int] = {
+    MissionType.MISSION.value: mav.MAV_MISSION_TYPE_MISSION,
+    MissionType.FENCE.value: mav.MAV_MISSION_TYPE_FENCE,
+    MissionType.RALLY.value: mav.MAV_MISSION_TYPE_RALLY,
 }
 INT32_MAX = 2**31 - 1
 

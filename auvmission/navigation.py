@@ -21,6 +21,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from auvmission.config import NavigationConfig
+from auvmission.enums import NavigationModelKind
 
 
 @dataclass(frozen=True, slots=True)
@@ -145,6 +146,6 @@ NavigationModel = InsError | LblError
 
 def navigation_model(config: NavigationConfig) -> NavigationModel:
     """The error model a mission file's [navigation] section describes."""
-    if config.model == "lbl":
+    if config.model == NavigationModelKind.LBL:
         return LblError(config.lbl_sigma_m, config.correlation_time_s)
     return InsError(config.fix_sigma_m, config.drift_sigma_mps, config.random_walk_m2ps)

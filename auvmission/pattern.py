@@ -20,6 +20,7 @@ import shapely
 from numpy.typing import NDArray
 from shapely.geometry import MultiPolygon, Point, Polygon
 
+from auvmission.enums import StartCorner
 from auvmission.errors import InfeasibleMissionError, InputError
 from auvmission.limits import MAX_TRANSECTS
 
@@ -294,7 +295,12 @@ def _cells(segments: list[list[tuple[float, float]]]) -> list[list[tuple[int, fl
     return cells
 
 
-_CORNER_SIGNS = {"sw": (-1, -1), "se": (1, -1), "nw": (-1, 1), "ne": (1, 1)}
+_CORNER_SIGNS = {
+    StartCorner.SW: (-1, -1),
+    StartCorner.SE: (1, -1),
+    StartCorner.NW: (-1, 1),
+    StartCorner.NE: (1, 1),
+}
 
 
 def lawnmower(
@@ -303,7 +309,7 @@ def lawnmower(
     offsets_m: NDArray[np.float64] | list[float],
     *,
     run_out_m: float = 0.0,
-    start_corner: str = "sw",
+    start_corner: str = StartCorner.SW.value,
 ) -> Pattern:
     """The boustrophedon pattern over an area with sweep lines at the given cross-track offsets.
 
@@ -320,8 +326,7 @@ def lawnmower(
     start_corner
         Compass corner where the mission starts: ``sw``, ``se``, ``nw`` or ``ne``.
     """
-    if start_corner not in _CORNER_SIGNS:
-        raise InputError(f"start corner {start_corner!r} is not one of sw, se, nw, ne")
+    StartCorner.check("start corner", start_corner)
     offsets = np.sort(np.asarray(offsets_m, float))
     segments = _line_segments(area_xy, angle_deg, offsets)
     cells = _cells(segments)
@@ -332,7 +337,7 @@ def lawnmower(
         )
     holes = shapely.union_all([Polygon(r) for p in getattr(area_xy, "geoms", [area_xy]) for r in p.interiors])
     router = _Router(area_xy, margin_m=run_out_m)
-    sx, sy = _CORNER_SIGNS[start_corner]
+    sx, sy = _CORNER_SIGNS[StartCorner(start_corner)]
     along, right = heading_vectors(angle_deg)
 
     def to_xy(u: float, line: int) -> tuple[float, float]:

@@ -39,6 +39,7 @@ from auvmission.certainty import (
     prepare,
 )
 from auvmission.config import MissionConfig
+from auvmission.enums import ObservationMode
 from auvmission.errors import AuvMissionError, InputError
 from auvmission.items import Mission
 from auvmission.limits import MAX_REPLAY_RUNS
@@ -437,7 +438,7 @@ def predictions(replay: Replay, config: MissionConfig) -> dict[str, CertaintyMap
     """The planner's correlated and independent maps of the replayed mission (same cells)."""
     return {
         mode: certainty_map(replay.evaluation, config, observations=mode)
-        for mode in ("correlated", "independent")
+        for mode in (ObservationMode.CORRELATED.value, ObservationMode.INDEPENDENT.value)
     }
 
 

@@ -22,6 +22,7 @@ from numpy.typing import NDArray
 
 from auvmission.bathymetry import MIN_WAYPOINT_DEPTH_M
 from auvmission.config import PayloadConfig, VehicleConfig
+from auvmission.enums import Profile
 from auvmission.errors import InfeasibleMissionError, InputError
 from auvmission.items import (
     ASCEND,
@@ -306,14 +307,14 @@ def route_timeline(route: Route, vehicle: VehicleConfig) -> Timeline:
             if step in (SONAR_ON, SONAR_OFF):
                 switches.append((len(rows), seq, *switch_command(route.payload, step == SONAR_ON)))
             elif step == ASCEND:
-                move(seq, x, y, 0.0, accept if vehicle.profile == "generic" else 0.0)
+                move(seq, x, y, 0.0, accept if vehicle.profile == Profile.GENERIC else 0.0)
             elif step == HOLD:
                 hold(seq, vehicle.surface_wait_s)
             elif step == DESCEND:
                 move(seq, x, y, float(route.depth_m[i]), accept)
     end_seq = int(route.vertex_seq[last]) + 1 + len(steps[last])
     x, y = float(route.xy_m[last, 0]), float(route.xy_m[last, 1])
-    move(end_seq, x, y, 0.0, accept if vehicle.profile == "generic" else 0.0)
+    move(end_seq, x, y, 0.0, accept if vehicle.profile == Profile.GENERIC else 0.0)
     arr = np.array(rows, float).reshape(-1, 8)
     return Timeline(
         xy0=arr[:, 0:2].copy(),

@@ -18,6 +18,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.special import ndtr
 
 from auvmission.config import SensorConfig
+from auvmission.enums import LrcModel
 from auvmission.errors import InputError
 
 
@@ -37,11 +38,10 @@ class Lrc:
     table_probability: tuple[float, ...] = ()
 
     def __post_init__(self) -> None:
-        if self.kind not in ("inverse-cube", "definite-range", "table"):
-            raise InputError(f"LRC {self.kind!r} is not inverse-cube, definite-range or table")
+        LrcModel.check("LRC", self.kind)
         if not 0 <= self.nadir_gap_m < self.max_range_m:
             raise InputError("the nadir gap must lie in [0, max_range_m)")
-        if self.kind == "inverse-cube" and self.c_m2 <= 0:
+        if self.kind == LrcModel.INVERSE_CUBE and self.c_m2 <= 0:
             raise InputError("the inverse-cube LRC needs c > 0")
 
     @classmethod
@@ -53,10 +53,10 @@ class Lrc:
     def __call__(self, r_m: ArrayLike) -> NDArray[np.float64]:
         """l(r) for signed or unsigned ranges."""
         r = np.abs(np.asarray(r_m, float))
-        if self.kind == "inverse-cube":
+        if self.kind == LrcModel.INVERSE_CUBE:
             with np.errstate(divide="ignore"):
                 value = -np.expm1(-self.c_m2 / np.maximum(r, 1e-300) ** 2)
-        elif self.kind == "definite-range":
+        elif self.kind == LrcModel.DEFINITE_RANGE:
             value = np.ones_like(r)
         else:
             value = np.interp(r, self.table_range_m, self.table_probability, right=0.0)
@@ -82,13 +82,13 @@ class Lrc:
 
     def _positive_intervals(self, dmin: float) -> list[tuple[float, float]]:
         g, rmax = self.nadir_gap_m, self.max_range_m
-        if self.kind == "inverse-cube":
+        if self.kind == LrcModel.INVERSE_CUBE:
             if dmin >= 1.0:
                 return []
             reach = math.sqrt(-self.c_m2 / math.log1p(-dmin))
             hi = min(reach, rmax)
             return [(g, hi)] if hi > g else []
-        if self.kind == "definite-range":
+        if self.kind == LrcModel.DEFINITE_RANGE:
             return [(g, rmax)] if dmin <= 1.0 else []
         # table: piecewise linear, find where it is >= dmin, clipped to [g, rmax]
         r = np.asarray(self.table_range_m, float)
@@ -137,9 +137,9 @@ class Lrc:
         of the CDF for a tabulated curve; zero for the definite-range curve (Y is 0 or 1).
         """
         y = np.asarray(y, float)
-        if self.kind == "definite-range":
+        if self.kind == LrcModel.DEFINITE_RANGE:
             return np.zeros_like(y)
-        if self.kind == "inverse-cube":
+        if self.kind == LrcModel.INVERSE_CUBE:
             with np.errstate(divide="ignore", invalid="ignore"):
                 u = -np.log1p(-y)
                 r = np.sqrt(self.c_m2 / u)

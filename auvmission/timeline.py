@@ -27,6 +27,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from auvmission.config import MissionConfig, PayloadConfig, SurveyConfig, VehicleConfig
+from auvmission.enums import SonarLegs
 from auvmission.errors import InputError
 from auvmission.items import (
     AMSL_FRAMES,
@@ -424,7 +425,7 @@ def sonar_legs(
     moving leg while the payload's commands have the sonar logging (:func:`logging_legs`), so
     that what is promised is what is logged.
     """
-    if mode == "logged":
+    if mode == SonarLegs.LOGGED:
         if payload is None or payload.sonar_control == "none":
             raise InputError(
                 'sonar_legs = "logged" needs [payload] sonar_control = "relay" or "servo" '

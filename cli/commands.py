@@ -10,7 +10,8 @@ import click
 
 # Only light modules at the top: ``auvmission --help``, ``info`` and ``check`` must not wait for
 # scipy, matplotlib or pymavlink; each command imports the library modules it uses.
-from auvmission.config import PROFILES, RANGES, SONAR_LEGS, load_config
+from auvmission.config import RANGES, load_config
+from auvmission.enums import MissionType, ObservationMode, Profile, SonarLegs
 from auvmission.limits import MAX_BAUD, MAX_MONTE_CARLO_SAMPLES, MAX_REPLAY_RUNS, MAX_WAIT_S
 
 if TYPE_CHECKING:
@@ -327,14 +328,14 @@ def convert(
 @config_option
 @click.option(
     "--observations",
-    type=click.Choice(["correlated", "independent", "monte-carlo"]),
+    type=click.Choice(ObservationMode.values()),
     default=None,
     help="How looks combine (default: the mission file's).",
 )
 @click.option(
     "--sonar-legs",
     "sonar_mode",
-    type=click.Choice(list(SONAR_LEGS)),
+    type=click.Choice(SonarLegs.values()),
     default=None,
     help="Which legs carry sonar data: parallel to the transects, all submerged legs, or those "
     "the payload commands log (default: the mission file's).",
@@ -602,7 +603,7 @@ def upload_mission(
 @click.option("--verify", is_flag=True, help="Download what was sent again and compare it item by item.")
 @click.option(
     "--only",
-    type=click.Choice(["mission", "fence", "rally"]),
+    type=click.Choice(MissionType.values()),
     default=None,
     help="Send only this MAVLink mission type (default: everything the file holds).",
 )
@@ -654,7 +655,7 @@ def upload(
 )  # fmt: skip
 @click.option(
     "--only",
-    type=click.Choice(["mission", "fence", "rally"]),
+    type=click.Choice(MissionType.values()),
     multiple=True,
     help="Mission types to read (repeatable; default: mission).",
 )
@@ -720,7 +721,7 @@ def clear(
 @config_option
 @click.option(
     "--vehicle",
-    type=click.Choice(list(PROFILES)),
+    type=click.Choice(Profile.values()),
     default=None,
     help="Whose rules: ardusub (ArduSub's AUTO mode) or generic (default: the mission file's profile).",
 )
