@@ -26,6 +26,16 @@ from auvmission.errors import InputError
 from auvmission.inputs import check_path, load_json, read_text
 from auvmission.limits import MAX_AREA_EXTENT_M, MAX_AREA_VERTICES
 
+__all__ = [
+    "AREA_SUFFIXES",
+    "METRES_PER_DEGREE",
+    "Area",
+    "area_from_rings",
+    "area_to_geojson",
+    "parse_area_geometry",
+    "read_area",
+]
+
 Area: TypeAlias = Polygon | MultiPolygon
 
 AREA_SUFFIXES = (".geojson", ".json", ".kml", ".wkt", ".csv", ".txt")
@@ -36,10 +46,30 @@ METRES_PER_DEGREE = 111_195.0
 def read_area(path: str | Path) -> Area:
     """Read and check a survey area file, choosing the reader by the file's suffix.
 
+    Parameters
+    ----------
+    path
+        A ``.geojson``/``.json``, ``.kml``, ``.wkt`` or ``.csv``/``.txt`` file of a polygon in
+        longitude/latitude (interior rings are no-go zones).
+
+    Returns
+    -------
+    Area
+        The checked shapely polygon (or multipolygon) in (lon, lat) degrees.
+
     Raises
     ------
     InputError
         When the file cannot be read or holds no valid polygon; the message names the problem.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "box.wkt"
+    >>> _ = path.write_text("POLYGON ((5 43, 5.01 43, 5.01 43.01, 5 43.01, 5 43))")
+    >>> area = read_area(path)
+    >>> area.geom_type, area.bounds
+    ('Polygon', (5.0, 43.0, 5.01, 43.01))
     """
     path = check_path(path, what="area file")
     suffix = path.suffix.lower()

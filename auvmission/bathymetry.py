@@ -29,6 +29,20 @@ from auvmission.errors import InfeasibleMissionError, InputError
 from auvmission.inputs import check_path, read_text
 from auvmission.limits import MAX_SOUNDINGS
 
+__all__ = [
+    "MAX_COORDINATE",
+    "MIN_CLEARANCE_M",
+    "MIN_WAYPOINT_DEPTH_M",
+    "SAMPLE_STEP_M",
+    "TOLERANCE_STEP_M",
+    "Bathymetry",
+    "clearance_problems",
+    "read_bathymetry",
+    "target_depths_m",
+    "tolerance_vertices",
+    "waypoint_depths",
+]
+
 #: Smallest depth (m) a waypoint is given when following the seabed at an altitude.
 MIN_WAYPOINT_DEPTH_M = 1.0
 #: Smallest clearance (m) between the vehicle and the seabed along a leg.

@@ -16,6 +16,12 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.special import ndtr, owens_t
 
+__all__ = [
+    "RHO_ONE",
+    "bvn_cdf",
+    "bvn_rectangle",
+]
+
 #: Correlations closer than this to +-1 are treated as exactly +-1.
 RHO_ONE = 1e-13
 _TINY = 1e-300

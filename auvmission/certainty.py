@@ -55,6 +55,33 @@ from auvmission.timeline import (
 )
 from auvmission.workspace import Looks, Workspace, find_looks, make_workspace
 
+__all__ = [
+    "BOUND_TOLERANCE",
+    "MAX_GROUP",
+    "MAX_LOOKS",
+    "MAX_SEARCH_M",
+    "MC_BOUND_SIGMAS",
+    "MC_FALLBACK_LOOK_SAMPLES",
+    "MIN_FALLBACK_SAMPLES",
+    "NEGLIGIBLE",
+    "QUAD_MAX_LOOKS",
+    "QUAD_NODES",
+    "SEARCH_SIGMAS",
+    "CertaintyMap",
+    "Evaluation",
+    "Progress",
+    "certainty_map",
+    "correlated_groups",
+    "evaluate_mission",
+    "hit_probability",
+    "look_radius_m",
+    "look_sigma_m",
+    "prepare",
+    "table_text",
+    "transect_lines_v",
+    "zero_error_covered",
+]
+
 #: Looks with a hit probability below this are dropped (their effect is below it too).
 NEGLIGIBLE = 1e-15
 #: Most looks of one cell in one dive that enter the pairwise computation.
@@ -713,7 +740,31 @@ def evaluate_mission(
     samples: int | None = None,
     progress: Progress | None = None,
 ) -> tuple[CertaintyMap, Projection, Timeline]:
-    """Evaluate any mission over an area: projection, timeline, looks and the certainty map."""
+    """Evaluate any mission over an area: projection, timeline, looks and the certainty map.
+
+    Parameters
+    ----------
+    mission
+        Any mission (as read by :func:`auvmission.formats.read_mission`).
+    area
+        The survey area in (lon, lat) degrees (:func:`auvmission.area.read_area`).
+    config
+        The mission file: vehicle, navigation error, sonar, requirement and map cells.
+    observations
+        ``correlated``, ``independent`` or ``monte-carlo`` (default: the mission file's).
+    sonar_mode
+        ``parallel``, ``all`` or ``logged``: which legs carry sonar data (default: the file's).
+    samples
+        Monte Carlo samples a cell (default: ``[requirements] monte_carlo_samples``).
+    progress
+        Called as ``progress(done, total)`` while the map is computed.
+
+    Returns
+    -------
+    tuple of (CertaintyMap, Projection, Timeline)
+        P(Z >= D_min) a cell of the area (paper section 4.1), the projection used and the
+        mission as flown.
+    """
     projection = Projection.for_area(area, crs=config.survey.crs or None)
     seabed = seabed_for(config.survey, projection.crs)
     timeline = build_timeline(mission, projection, config.vehicle, seabed=seabed)

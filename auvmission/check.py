@@ -458,8 +458,35 @@ def check_mission(
     :func:`check_timeline` on the mission as flown (:func:`auvmission.timeline.fly_mission`,
     with the mission file's bathymetry for the seabed).
 
-    ``budgets=False`` leaves the time and energy budgets and the item limit out (``plan`` states
-    them as the plan's feasibility instead)."""
+    Parameters
+    ----------
+    mission
+        Any mission (as read by :func:`auvmission.formats.read_mission`).
+    config
+        The mission file: the vehicle's profile, limits and budgets, the navigation error and
+        the bathymetry.
+    vehicle
+        ``ardusub`` or ``generic`` (default: ``[vehicle] profile``).
+    budgets
+        False leaves the time and energy budgets and the item limit out (``plan`` states them as
+        the plan's feasibility instead).
+    flown
+        The mission as flown, when the caller has it already.
+
+    Returns
+    -------
+    list of Finding
+        Each finding names the item, what the vehicle will do and a severity; see
+        :func:`has_errors`.
+
+    Examples
+    --------
+    >>> from auvmission.config import MissionConfig
+    >>> from auvmission.items import Mission, MissionItem
+    >>> lonely = Mission(MissionItem(16, 0, 43.0, 5.0, 0.0), (MissionItem(16, 3, 43.001, 5.0, 5.0),))
+    >>> [f.code for f in check_mission(lonely, MissionConfig()) if f.severity == "error"]
+    ['bad-altitude']
+    """
     v = config.vehicle
     findings = check_items(
         mission,

@@ -31,6 +31,31 @@ from auvmission.errors import InputError
 from auvmission.inputs import read_text
 from auvmission.limits import MAX_MONTE_CARLO_SAMPLES, MAX_TABLE_ROWS
 
+__all__ = [
+    "ALTITUDE_FRAMES",
+    "LRC_MODELS",
+    "NAVIGATION_MODELS",
+    "OBJECTIVES",
+    "OBSERVATION_MODES",
+    "PROFILES",
+    "RANGES",
+    "SONAR_CONTROLS",
+    "SONAR_LEGS",
+    "START_CORNERS",
+    "MissionConfig",
+    "NavigationConfig",
+    "OptimizerConfig",
+    "PayloadConfig",
+    "Range",
+    "RequirementsConfig",
+    "SensorConfig",
+    "SurveyConfig",
+    "VehicleConfig",
+    "config_from_dict",
+    "config_to_dict",
+    "load_config",
+]
+
 # The valid names of each key, from :mod:`auvmission.enums` (kept here for the callers that
 # import them from the mission file's module).
 PROFILES = Profile.values()
@@ -483,7 +508,30 @@ def config_from_dict(data: dict[str, Any]) -> MissionConfig:
 
 
 def load_config(path: str | Path | None) -> MissionConfig:
-    """Read a mission file; ``None`` gives the documented defaults."""
+    """Read and check a mission file (TOML); ``None`` gives the documented defaults.
+
+    Parameters
+    ----------
+    path
+        The mission file, or None for the defaults (a small survey AUV with a sidescan sonar).
+
+    Returns
+    -------
+    MissionConfig
+        The frozen, checked configuration of every section.
+
+    Raises
+    ------
+    InputError
+        When the file cannot be read, is not TOML, or holds an unknown section or key or a value
+        out of range; the message names the key and what is valid.
+
+    Examples
+    --------
+    >>> config = load_config(None)
+    >>> config.vehicle.profile, config.optimizer.objective
+    ('ardusub', 'time')
+    """
     if path is None:
         return MissionConfig()
     path = Path(path)

@@ -6,6 +6,15 @@ wrong and what would be valid, in one line, so the CLI can print it as ``Error: 
 
 from __future__ import annotations
 
+__all__ = [
+    "AuvMissionError",
+    "AuvMissionWarning",
+    "InfeasibleMissionError",
+    "InputError",
+    "LinkError",
+    "OutputError",
+]
+
 
 class AuvMissionError(Exception):
     """Base class of every auvmission error."""

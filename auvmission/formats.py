@@ -58,6 +58,35 @@ from auvmission.items import (
 )
 from auvmission.outputs import write_file
 
+__all__ = [
+    "COMPLEX_ITEM_VERSIONS",
+    "MISSION_SUFFIXES",
+    "PLAN_ALTITUDE_MODES",
+    "PLAN_FENCE_SHAPE_VERSION",
+    "PLAN_FENCE_VERSION",
+    "PLAN_FILE_VERSION",
+    "PLAN_MISSION_VERSION",
+    "PLAN_RALLY_VERSION",
+    "WPL_HEADER",
+    "WPL_SUFFIXES",
+    "ConversionLoss",
+    "atomic_write_bytes",
+    "atomic_write_text",
+    "geojson_text",
+    "item_features",
+    "mission_differences",
+    "mission_text",
+    "parse_geojson_mission",
+    "parse_plan",
+    "parse_waypoints",
+    "plan_document",
+    "plan_text",
+    "read_mission",
+    "warn_far_home",
+    "waypoints_text",
+    "write_mission",
+]
+
 MISSION_SUFFIXES = (".waypoints", ".txt", ".plan", ".geojson")
 WPL_SUFFIXES = (".waypoints", ".txt")
 WPL_HEADER = "QGC WPL 110"
@@ -389,6 +418,7 @@ def plan_document(mission: Mission, *, cruise_speed_mps: float) -> dict[str, Any
 
 
 def plan_text(mission: Mission, *, cruise_speed_mps: float) -> str:
+    """The text of a QGroundControl ``.plan`` file of the mission (see :func:`plan_document`)."""
     doc = plan_document(mission, cruise_speed_mps=cruise_speed_mps)
     return json.dumps(doc, indent=2, allow_nan=False) + "\n"
 
@@ -696,6 +726,7 @@ def parse_geojson_mission(text: str, *, source: str = "mission") -> Mission:
 
 
 def geojson_text(mission: Mission) -> str:
+    """The text of an auvmission GeoJSON mission: one feature an item (see :func:`item_features`)."""
     doc = {"type": "FeatureCollection", "features": item_features(mission)}
     return json.dumps(doc, indent=1, allow_nan=False) + "\n"
 
@@ -764,7 +795,35 @@ def mission_differences(original: Mission, copy: Mission) -> list[str]:
 
 
 def read_mission(path: str | Path) -> Mission:
-    """Read a ``.waypoints``/``.txt`` (QGC WPL 110), ``.plan`` or auvmission ``.geojson`` file."""
+    """Read a ``.waypoints``/``.txt`` (QGC WPL 110), ``.plan`` or auvmission ``.geojson`` file.
+
+    Parameters
+    ----------
+    path
+        The mission file; its suffix chooses the reader.
+
+    Returns
+    -------
+    Mission
+        Home, the mission items, the geofence and the rally points the file holds.
+
+    Raises
+    ------
+    InputError
+        When the file cannot be read or is not a valid mission of its type (the message names
+        the line or item).
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> from auvmission.items import Mission, MissionItem, waypoint
+    >>> home = MissionItem(16, 0, 43.0, 5.0, 0.0)
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "m.waypoints"
+    >>> mission = Mission(home, (waypoint(43.001, 5.0, 10.0, acceptance_m=2.0),))
+    >>> write_mission(path, mission, cruise_speed_mps=1.5)
+    >>> read_mission(path).items[0].alt_m
+    -10.0
+    """
     path = Path(path)
     suffix = path.suffix.lower()
     if suffix not in MISSION_SUFFIXES:
@@ -819,7 +878,23 @@ def mission_text(mission: Mission, suffix: str, *, cruise_speed_mps: float) -> s
 
 
 def write_mission(path: str | Path, mission: Mission, *, cruise_speed_mps: float) -> None:
-    """Write a mission file atomically, the type chosen by the suffix (see :func:`mission_text`)."""
+    """Write a mission file atomically, the type chosen by the suffix (see :func:`mission_text`).
+
+    Parameters
+    ----------
+    path
+        The file to write: ``.waypoints``/``.txt``, ``.plan`` or ``.geojson``. It is written to a
+        temporary file beside it and renamed over it, so it is never half-written.
+    mission
+        The mission to write.
+    cruise_speed_mps
+        The vehicle's cruise speed (the ``.plan`` format records it).
+
+    Raises
+    ------
+    InputError
+        When the suffix is not a mission type, or the format cannot hold what the mission holds.
+    """
     path = Path(path)
     text = mission_text(mission, path.suffix, cruise_speed_mps=cruise_speed_mps)
     atomic_write_text(path, text)

@@ -19,6 +19,14 @@ from typing import Any
 from auvmission.errors import InputError
 from auvmission.limits import MAX_INPUT_BYTES, MAX_JSON_DEPTH
 
+__all__ = [
+    "check_path",
+    "json_depth",
+    "load_json",
+    "read_bytes",
+    "read_text",
+]
+
 _KINDS = (
     (stat.S_ISDIR, "a directory"),
     (stat.S_ISFIFO, "a FIFO (named pipe)"),

@@ -7,6 +7,22 @@ starts; the error names the limit, its value and the key or file that passed it.
 
 from __future__ import annotations
 
+__all__ = [
+    "MAX_AREA_EXTENT_M",
+    "MAX_AREA_VERTICES",
+    "MAX_BAUD",
+    "MAX_INPUT_BYTES",
+    "MAX_JSON_DEPTH",
+    "MAX_MAP_CELLS",
+    "MAX_MISSION_ITEMS",
+    "MAX_MONTE_CARLO_SAMPLES",
+    "MAX_REPLAY_RUNS",
+    "MAX_SOUNDINGS",
+    "MAX_TABLE_ROWS",
+    "MAX_TRANSECTS",
+    "MAX_WAIT_S",
+]
+
 #: Largest input file (area, mission file, bathymetry, mission) read, in bytes.
 MAX_INPUT_BYTES = 64 * 1024 * 1024
 #: Deepest nesting of arrays and objects in a JSON input (GeoJSON needs 4 or 5).

@@ -33,6 +33,36 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
+__all__ = [
+    "DOWNLOAD_MIN_WAIT_S",
+    "GCS_COMPONENT",
+    "GCS_SYSTEM",
+    "HEARTBEAT_PERIOD_S",
+    "INT32_MAX",
+    "MAX_ITEMS",
+    "MISSION_TYPE",
+    "MISSION_TYPES",
+    "RETRIES",
+    "TIMEOUT_S",
+    "Link",
+    "Progress",
+    "UploadResult",
+    "Vehicle",
+    "check_baud",
+    "check_mission",
+    "check_wait",
+    "compare",
+    "compare_items",
+    "connect",
+    "mission_parts",
+    "os_reason",
+    "parse_url",
+    "read_signing_key",
+    "result_message",
+    "sendable_parts",
+    "wire_xy",
+]
+
 os.environ.setdefault("MAVLINK20", "1")
 
 from pymavlink import mavutil
@@ -289,7 +319,12 @@ class UploadResult:
 
 
 class Link:
-    """A MAVLink connection to one vehicle (use :func:`connect`)."""
+    """A MAVLink connection to one vehicle (use :func:`connect`).
+
+    :meth:`wait_vehicle` hears the vehicle's heartbeat; :meth:`upload` sends a mission (each
+    MAVLink mission type it holds) and verifies it, :meth:`download` and :meth:`download_mission`
+    read one back, :meth:`clear` clears it, :meth:`close` ends the connection.
+    """
 
     def __init__(
         self,
@@ -309,6 +344,7 @@ class Link:
 
     # -- plumbing ------------------------------------------------------------------------------
     def close(self) -> None:
+        """Close the connection (an error while closing is ignored)."""
         try:
             self.conn.close()  # type: ignore[attr-defined]
         except OSError:
@@ -793,7 +829,40 @@ def connect(
     timeout_s: float = TIMEOUT_S,
     retries: int = RETRIES,
 ) -> Link:
-    """Open a connection (nothing is sent until :meth:`Link.wait_vehicle`)."""
+    """Open a MAVLink connection to a vehicle (nothing is sent until :meth:`Link.wait_vehicle`).
+
+    Parameters
+    ----------
+    url
+        ``udpin:HOST:PORT``, ``udpout:HOST:PORT``, ``tcp:HOST:PORT``, ``serial:DEVICE[:BAUD]`` or a
+        device path.
+    baud
+        The serial baud rate (serial links only).
+    signing_key
+        The 32-byte MAVLink 2 signing key, or None to send unsigned.
+    timeout_s, retries
+        How long to wait for each answer of the vehicle, and how often to ask again.
+
+    Returns
+    -------
+    Link
+        The open link; :meth:`Link.wait_vehicle`, then :meth:`Link.upload`, :meth:`Link.download`
+        or :meth:`Link.clear`, and :meth:`Link.close`.
+
+    Raises
+    ------
+    InputError
+        When the URL is not one of the forms above.
+    LinkError
+        When the connection cannot be opened (the message says why).
+
+    Examples
+    --------
+    >>> link = connect("udpout:127.0.0.1:14599")
+    >>> link.url
+    'udpout:127.0.0.1:14599'
+    >>> link.close()
+    """
     device, kwargs = parse_url(url, baud=baud)
     try:
         with contextlib.redirect_stdout(io.StringIO()):  # pymavlink prints its TCP retries

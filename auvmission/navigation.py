@@ -23,6 +23,13 @@ from numpy.typing import ArrayLike, NDArray
 from auvmission.config import NavigationConfig
 from auvmission.enums import NavigationModelKind
 
+__all__ = [
+    "InsError",
+    "LblError",
+    "NavigationModel",
+    "navigation_model",
+]
+
 
 @dataclass(frozen=True, slots=True)
 class InsError:

@@ -24,6 +24,21 @@ from auvmission.enums import StartCorner
 from auvmission.errors import InfeasibleMissionError, InputError
 from auvmission.limits import MAX_TRANSECTS
 
+__all__ = [
+    "BOUNDARY_TOLERANCE_M",
+    "MIN_TRANSECT_M",
+    "Geometry",
+    "Pattern",
+    "Transect",
+    "auto_angle",
+    "cross_track_extent",
+    "from_track_frame",
+    "heading_vectors",
+    "lawnmower",
+    "to_track_frame",
+    "uniform_offsets",
+]
+
 Geometry: TypeAlias = Polygon | MultiPolygon
 
 #: Tolerance (m) for "inside the area" tests on points that lie on the boundary.

@@ -21,6 +21,13 @@ from pyproj import CRS
 from auvmission.certainty import CertaintyMap
 from auvmission.outputs import deliver, signals_held
 
+__all__ = [
+    "ascii_grid",
+    "calibration_png",
+    "certainty_png",
+    "sigma_png",
+]
+
 F = TypeVar("F", bound=Callable[..., Any])
 
 

@@ -49,6 +49,23 @@ from auvmission.setting import EvaluationSetting
 from auvmission.surfacing import last_look_tau_s
 from auvmission.timeline import Timeline, build_timeline, seabed_for, sonar_legs
 
+__all__ = [
+    "CHUNK_ELEMENTS",
+    "MAX_CHUNK_RUNS",
+    "MAX_RUNS",
+    "RELIABILITY_EDGES",
+    "SKIP_P",
+    "ChunkResult",
+    "Replay",
+    "binomial_mad",
+    "calibration",
+    "check",
+    "check_replay_arguments",
+    "predictions",
+    "replay_mission",
+    "replay_timeline",
+]
+
 #: Looks hitting with probability below this are skipped; above 1 - SKIP_P they always hit.
 SKIP_P = 1e-12
 #: Elements (runs x looks) of one chunk's error array.
@@ -359,7 +376,38 @@ def replay_mission(
     workers: int | None = None,
     progress: Progress | None = None,
 ) -> Replay:
-    """Replay a mission (as read from any ``.waypoints`` or ``.plan`` file) over an area."""
+    """Replay a mission (as read from any ``.waypoints`` or ``.plan`` file) over an area.
+
+    The mission is flown ``runs`` times with simulated navigation drift and GPS fixes; each run
+    draws where the sonar really looked, and the cells seen give the empirical P(Z >= D_min).
+
+    Parameters
+    ----------
+    mission
+        Any mission (as read by :func:`auvmission.formats.read_mission`).
+    area
+        The survey area in (lon, lat) degrees.
+    config
+        The mission file (vehicle, navigation error, sonar, requirement, map cells).
+    runs
+        Simulated flights (1 to :data:`auvmission.limits.MAX_REPLAY_RUNS`).
+    seed
+        Seed of the random drift: same seed, same replay.
+    workers
+        Processes to fly the runs in (default: every core).
+    progress
+        Called as ``progress(done, total)``.
+
+    Returns
+    -------
+    Replay
+        The empirical certainty a cell, with the runs' statistics.
+
+    Raises
+    ------
+    InputError
+        When ``runs`` or ``seed`` is out of range.
+    """
     check_replay_arguments(runs=runs, seed=seed)
     projection = Projection.for_area(area, crs=config.survey.crs or None)
     timeline = build_timeline(

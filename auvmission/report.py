@@ -14,6 +14,15 @@ from auvmission.items import Mission
 from auvmission.plan import Plan
 from auvmission.timeline import Timeline
 
+__all__ = [
+    "dumps",
+    "feasibility",
+    "mission_summary",
+    "plan_geojson",
+    "plan_report",
+    "surfacing_rows",
+]
+
 
 def feasibility(timeline: Timeline, config: MissionConfig, *, items: int | None = None) -> dict[str, Any]:
     """The mission's time and energy against the vehicle's budgets, and (given ``items``, home
@@ -124,4 +133,9 @@ def plan_geojson(plan: Plan, mission: Mission, timeline: Timeline) -> dict[str, 
 
 
 def dumps(data: Any) -> str:
+    """A report as indented JSON text with a final newline (the ``report.json`` file).
+
+    >>> dumps({"fixes": 6})
+    '{\\n  "fixes": 6\\n}\\n'
+    """
     return json.dumps(data, indent=2) + "\n"

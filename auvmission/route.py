@@ -40,6 +40,19 @@ from auvmission.pattern import Pattern
 from auvmission.projection import Projection
 from auvmission.timeline import SURFACE_DEPTH_M, Seabed, Timeline
 
+__all__ = [
+    "POSITION_TOLERANCE",
+    "TRANSECT",
+    "TURN",
+    "Route",
+    "TerrainFollowing",
+    "leg_purposes",
+    "make_route",
+    "position_at_time",
+    "route_mission",
+    "route_timeline",
+]
+
 #: Leg purposes.
 TRANSECT = 1
 TURN = 0

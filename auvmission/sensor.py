@@ -21,6 +21,11 @@ from auvmission.config import SensorConfig
 from auvmission.enums import LrcModel
 from auvmission.errors import InputError
 
+__all__ = [
+    "Lrc",
+    "interval_probability",
+]
+
 
 @dataclass(frozen=True, slots=True)
 class Lrc:

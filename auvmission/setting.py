@@ -17,6 +17,10 @@ from auvmission.errors import InputError
 from auvmission.navigation import NavigationModel, navigation_model
 from auvmission.sensor import Lrc
 
+__all__ = [
+    "EvaluationSetting",
+]
+
 
 @dataclass(frozen=True, slots=True)
 class EvaluationSetting:

@@ -29,6 +29,16 @@ from auvmission.route import position_at_time
 from auvmission.setting import EvaluationSetting
 from auvmission.timeline import Timeline, mean_sigma_m, sonar_legs, vertex_times_s
 
+__all__ = [
+    "SurfacingResult",
+    "greedy_surfacing_result",
+    "greedy_surfacings",
+    "last_look_tau_s",
+    "max_tau_s",
+    "redistribute_surfacings",
+    "sonar_sigma_violations",
+]
+
 
 def max_tau_s(model: NavigationModel, max_sigma_m: float) -> float:
     """The longest time after a fix with sigma within ``max_sigma_m`` (inf for bounded models,

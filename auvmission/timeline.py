@@ -56,6 +56,29 @@ from auvmission.items import (
 from auvmission.navigation import NavigationModel
 from auvmission.projection import Projection, utm_epsg
 
+__all__ = [
+    "MAX_EXECUTED_ITEMS",
+    "MAX_PROFILE_SAMPLES",
+    "MAX_SONAR_SLOPE",
+    "PARALLEL_TOLERANCE_DEG",
+    "SURFACE_DEPTH_M",
+    "FlownMission",
+    "Seabed",
+    "Timeline",
+    "build_timeline",
+    "dominant_heading_deg",
+    "fly_mission",
+    "item_depths_m",
+    "logging_legs",
+    "mean_sigma_m",
+    "seabed_for",
+    "sigma_profile",
+    "sonar_legs",
+    "start_index",
+    "submerged_legs",
+    "vertex_times_s",
+]
+
 #: A vehicle shallower than this (m) is at the surface and can get a GPS fix.
 SURFACE_DEPTH_M = 0.3
 #: Safety cap on executed items (DO_JUMP loops).

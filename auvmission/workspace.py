@@ -15,6 +15,14 @@ from auvmission.limits import MAX_MAP_CELLS
 from auvmission.pattern import Geometry, from_track_frame, to_track_frame
 from auvmission.timeline import Timeline
 
+__all__ = [
+    "Looks",
+    "Workspace",
+    "check_map_cells",
+    "find_looks",
+    "make_workspace",
+]
+
 
 @dataclass(frozen=True)
 class Workspace:
