@@ -1,0 +1,146 @@
+"""The import graph: imports go one way (no cycle, in the library or in cli/), and the library
+never imports click (the CLI is a thin layer over it)."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+PACKAGES = ("auvmission", "cli")
+
+
+def _module_name(path: Path) -> str:
+    parts = path.relative_to(ROOT).with_suffix("").parts
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def _is_type_checking(node: ast.If) -> bool:
+    test = node.test
+    return (isinstance(test, ast.Name) and test.id == "TYPE_CHECKING") or (
+        isinstance(test, ast.Attribute) and test.attr == "TYPE_CHECKING"
+    )
+
+
+def _imports(tree: ast.AST, modules: set[str], package: str) -> set[str]:
+    """The project modules a module imports when it runs (at the top or inside a function;
+    ``if TYPE_CHECKING:`` blocks, which never run, are left out)."""
+    found: set[str] = set()
+
+    def visit(node: ast.AST) -> None:
+        if isinstance(node, ast.If) and _is_type_checking(node):
+            for child in node.orelse:
+                visit(child)
+            return
+        if isinstance(node, ast.Import):
+            found.update(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:  # relative: from the module's own package
+                base = ".".join(
+                    [*package.split(".")[: len(package.split(".")) - node.level + 1], base]
+                ).strip(".")
+            found.add(base)
+            found.update(f"{base}.{alias.name}" for alias in node.names if f"{base}.{alias.name}" in modules)
+        for child in ast.iter_child_nodes(node):
+            visit(child)
+
+    visit(tree)
+    return {name for name in found if name in modules}
+
+
+def import_graph() -> dict[str, set[str]]:
+    """Module -> the project modules it imports."""
+    paths = {_module_name(p): p for pkg in PACKAGES for p in sorted((ROOT / pkg).rglob("*.py"))}
+    modules = set(paths)
+    graph = {}
+    for name, path in paths.items():
+        package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+        graph[name] = _imports(ast.parse(path.read_text(), str(path)), modules, package) - {name}
+    return graph
+
+
+def cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """The strongly connected components of more than one module (Tarjan's algorithm)."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on_stack: set[str] = set()
+    found: list[list[str]] = []
+
+    def strong(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on_stack.add(v)
+        for w in sorted(graph[v]):
+            if w not in index:
+                strong(w)
+                low[v] = min(low[v], low[w])
+            elif w in on_stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            component = []
+            while True:
+                w = stack.pop()
+                on_stack.discard(w)
+                component.append(w)
+                if w == v:
+                    break
+            if len(component) > 1:
+                found.append(sorted(component))
+
+    for v in sorted(graph):
+        if v not in index:
+            strong(v)
+    return found
+
+
+def test_the_cycle_finder_finds_a_cycle() -> None:
+    assert cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
+    assert cycles({"a": {"b"}, "b": set()}) == []
+    tree = ast.parse(
+        "import x.y\nfrom x import z\nif TYPE_CHECKING:\n    import x.w\ndef f():\n    import x.v\n"
+    )
+    assert _imports(tree, {"x.y", "x.z", "x.w", "x.v", "x"}, "x") == {"x.y", "x.z", "x", "x.v"}
+
+
+def test_the_graph_sees_the_project() -> None:
+    graph = import_graph()
+    assert "auvmission.errors" in graph["auvmission.config"]
+    assert "auvmission.survey" in graph["cli.commands"]  # an import inside a command counts
+    assert "auvmission.certainty" not in graph["auvmission"]  # the lazy names are not imports
+
+
+def test_no_import_cycle_in_the_library() -> None:
+    graph = import_graph()
+    library = {
+        k: {m for m in v if m.startswith("auvmission")}
+        for k, v in graph.items()
+        if k.startswith("auvmission")
+    }
+    assert cycles(library) == []
+
+
+@pytest.mark.xfail(
+    reason="cli/commands.py and cli/main.py import each other until the CLI is restructured (issue 14, the "
+    "CLI half); strict: this fails once the cycle is gone, to have this mark removed",
+    strict=True,
+)
+def test_no_import_cycle_in_the_cli() -> None:
+    assert cycles(import_graph()) == []
+
+
+def test_library_never_imports_click() -> None:
+    for path in sorted((ROOT / "auvmission").rglob("*.py")):
+        tree = ast.parse(path.read_text(), str(path))
+        for node in ast.walk(tree):
+            names = []
+            if isinstance(node, ast.Import):
+                names = [alias.name for alias in node.names]
+            elif isinstance(node, ast.ImportFrom) and not node.level:
+                names = [node.module or ""]
+            assert not any(n == "click" or n.startswith("click.") for n in names), (
+                f"{path.name} imports click"
+            )
