@@ -8,7 +8,6 @@ cells and connecting legs are routed inside the area.
 
 from __future__ import annotations
 
-import heapq
 import itertools
 import math
 from dataclasses import dataclass
@@ -193,6 +192,7 @@ class _Router:
             rings.extend(np.asarray(r.coords)[:-1] for r in p.interiors)
         self.nodes = np.concatenate(rings) if rings else np.empty((0, 2))
         self._visible: NDArray[np.bool_] | None = None
+        self._paths: tuple[NDArray[np.float64], NDArray[np.int32]] | None = None
 
     def _covers(self, a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.bool_]:
         lines = shapely.linestrings(np.stack([a, b], axis=-2))
@@ -212,43 +212,34 @@ class _Router:
             self._visible = vis | vis.T
         from_a = self._covers(np.repeat(pa[None], n, 0), self.nodes)
         to_b = self._covers(self.nodes, np.repeat(pb[None], n, 0))
-        dist = np.hypot(*(self.nodes[:, None, :] - self.nodes[None, :, :]).transpose(2, 0, 1))
-        # Dijkstra over nodes 0..n-1, source n (a), target n+1 (b).
-        best = {n: 0.0}
-        prev: dict[int, int] = {}
-        heap = [(0.0, n)]
-        done = set()
-        while heap:
-            d, u = heapq.heappop(heap)
-            if u in done:
-                continue
-            done.add(u)
-            if u == n + 1:
-                break
-            if u == n:
-                neigh = np.flatnonzero(from_a)
-                costs = np.hypot(*(self.nodes[neigh] - pa).T)
-            else:
-                neigh = np.flatnonzero(self._visible[u])
-                costs = dist[u, neigh]
-                if to_b[u]:
-                    nb = math.dist(self.nodes[u], pb)
-                    if d + nb < best.get(n + 1, math.inf):
-                        best[n + 1] = d + nb
-                        prev[n + 1] = u
-                        heapq.heappush(heap, (d + nb, n + 1))
-            for v, c in zip(neigh.tolist(), costs.tolist(), strict=True):
-                if d + c < best.get(v, math.inf):
-                    best[v] = d + c
-                    prev[v] = u
-                    heapq.heappush(heap, (d + c, v))
-        if n + 1 not in prev:
+        # The shortest paths between the area's vertices (scipy's csgraph, Dijkstra from every
+        # vertex, once a router); a path from a to b leaves a for a vertex u in sight of it and
+        # reaches b from a vertex v in sight of it: the shortest |a u| + D[u, v] + |v b|.
+        if self._paths is None:
+            from scipy.sparse import csr_array
+            from scipy.sparse.csgraph import shortest_path
+
+            i, j = np.nonzero(self._visible)
+            lengths = np.hypot(*(self.nodes[i] - self.nodes[j]).T)
+            graph = csr_array((lengths, (i, j)), shape=(n, n))  # a zero length stays an edge
+            self._paths = shortest_path(graph, method="D", directed=True, return_predecessors=True)
+        between, pred = self._paths
+        src, dst = np.flatnonzero(from_a), np.flatnonzero(to_b)
+        total = (
+            np.hypot(*(self.nodes[src] - pa).T)[:, None]
+            + between[np.ix_(src, dst)]
+            + np.hypot(*(self.nodes[dst] - pb).T)[None, :]
+        )
+        if not np.isfinite(total).any():
             raise InfeasibleMissionError(
                 "no path inside the area joins two of its parts; plan each part separately"
             )
-        path = [n + 1]
-        while path[-1] != n:
-            path.append(prev[path[-1]])
+        k = int(np.argmin(total))
+        u, v = int(src[k // len(dst)]), int(dst[k % len(dst)])
+        path = [n + 1, v]  # b, then the vertices back to u, then a (n)
+        while path[-1] != u:
+            path.append(int(pred[u, path[-1]]))
+        path.append(n)
         points = [b]
         for k in path[1:-1]:
             points.append((float(self.nodes[k][0]), float(self.nodes[k][1])))

@@ -1,5 +1,6 @@
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -7,7 +8,7 @@ import pytest
 import shapely
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
-from shapely.geometry import LineString, Polygon, box
+from shapely.geometry import LineString, MultiPolygon, Polygon, box
 
 from auvmission.errors import InfeasibleMissionError
 from auvmission.pattern import auto_angle, lawnmower, uniform_offsets
@@ -96,3 +97,31 @@ def test_run_out_extends_transects() -> None:
     area = box(0, 0, 500, 400)
     pattern = lawnmower(area, 90.0, [-100.0, -200.0], run_out_m=20.0)  # y = 100, 200
     assert pattern.transects[0].length_m == pytest.approx(540.0)
+
+
+def test_router_goes_round_a_hole_by_the_shortest_way() -> None:
+    """A 100 m square with a 40 m square hole in its middle: from the middle of the left side to
+    the middle of the right, the shortest path passes two corners of the hole (length known in
+    closed form), on the side chosen by nothing but length (the hole is shifted up by 5 m)."""
+    from auvmission.pattern import _Router
+
+    hole = [(30, 35), (70, 35), (70, 75), (30, 75)]
+    router = _Router(Polygon([(0, 0), (100, 0), (100, 100), (0, 100)], [hole]))
+    path = router.route((0.0, 50.0), (100.0, 50.0))
+    assert path[0] == (0.0, 50.0) and path[-1] == (100.0, 50.0)
+    assert path[1:-1] == [(30.0, 35.0), (70.0, 35.0)]  # below the hole: 15 m down, not 25 m up
+    length = sum(math.dist(p, q) for p, q in itertools.pairwise(path))
+    assert length == pytest.approx(2 * math.hypot(30, 15) + 40, rel=1e-12)
+    assert router.route((0.0, 10.0), (100.0, 10.0)) == [(0.0, 10.0), (100.0, 10.0)]  # in sight
+
+
+def test_router_starts_at_a_vertex_and_refuses_parts_it_cannot_join() -> None:
+    from auvmission.pattern import _Router
+
+    hole = [(30, 30), (70, 30), (70, 70), (30, 70)]
+    router = _Router(Polygon([(0, 0), (100, 0), (100, 100), (0, 100)], [hole]))
+    path = router.route((30.0, 30.0), (50.0, 80.0))  # a zero-length first edge, to the vertex itself
+    assert path[0] == (30.0, 30.0) and path[-1] == (50.0, 80.0)
+    two = MultiPolygon([Polygon([(0, 0), (10, 0), (10, 10), (0, 10)]), Polygon([(20, 0), (30, 0), (30, 10)])])
+    with pytest.raises(InfeasibleMissionError, match="no path inside the area"):
+        _Router(two).route((5.0, 5.0), (25.0, 2.0))
