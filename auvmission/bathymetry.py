@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import shapely
 from numpy.typing import NDArray
 from pyproj import CRS, Transformer
 from pyproj.exceptions import CRSError
@@ -37,6 +38,7 @@ __all__ = [
     "TOLERANCE_STEP_M",
     "Bathymetry",
     "clearance_problems",
+    "leg_samples",
     "read_bathymetry",
     "target_depths_m",
     "tolerance_vertices",
@@ -255,15 +257,10 @@ def tolerance_vertices(
     depths: list[float] = []
     if len(path_xy) < 2:
         return np.zeros(0), np.zeros(0)
-    fracs: list[NDArray[np.float64]] = []
-    points: list[NDArray[np.float64]] = []
-    for k in range(len(path_xy) - 1):
-        a, b = path_xy[k], path_xy[k + 1]
-        n = max(2, int(np.ceil(float(np.hypot(*(b - a))) / step_m)) + 1)
-        f = np.linspace(0.0, 1.0, n)
-        fracs.append(f)
-        points.append(a + f[:, None] * (b - a))
-    target = target_depths_m(bathy.depth_at(np.concatenate(points), crs), altitude_m)
+    xy, leg, frac = leg_samples(path_xy, step_m)
+    target = target_depths_m(bathy.depth_at(xy, crs), altitude_m)
+    counts = np.bincount(leg, minlength=len(path_xy) - 1)
+    fracs = np.split(frac, np.cumsum(counts)[:-1])
     start = 0
     for k, f in enumerate(fracs):
         d = target[start : start + len(f)]
@@ -288,22 +285,46 @@ def tolerance_vertices(
     return np.array(positions, float), np.array(depths, float)
 
 
+def leg_samples(
+    path_xy: NDArray[np.float64], step_m: float
+) -> tuple[NDArray[np.float64], NDArray[np.intp], NDArray[np.float64]]:
+    """Points every ``step_m`` at most along each leg of a path, both ends of every leg included
+    (``shapely.segmentize``): the points, the leg of each, and the fraction of the way along it.
+
+    A leg of length L gets ``ceil(L / step_m)`` equal parts (one when it is no longer than a
+    step); the fractions are ``i / parts``, exactly 0 and 1 at the ends.
+
+    >>> xy, leg, frac = leg_samples(np.array([[0.0, 0.0], [25.0, 0.0], [25.0, 5.0]]), 10.0)
+    >>> leg.tolist(), frac.round(3).tolist()
+    ([0, 0, 0, 0, 1, 1], [0.0, 0.333, 0.667, 1.0, 0.0, 1.0])
+    """
+    path = np.asarray(path_xy, float)
+    n_legs = len(path) - 1
+    moving = np.any(path[1:] != path[:-1], axis=1)  # GEOS cannot segmentize a leg of length 0
+    legs = shapely.linestrings(np.stack([path[:-1][moving], path[1:][moving]], axis=1))
+    dense, part = shapely.get_coordinates(shapely.segmentize(legs, step_m), return_index=True)
+    counts = np.full(n_legs, 2)  # a leg of length 0: its two (equal) ends
+    counts[moving] = np.bincount(part, minlength=int(moving.sum()))
+    leg = np.repeat(np.arange(n_legs), counts)
+    xy = np.repeat(path[:-1], counts, axis=0)
+    xy[moving[leg]] = dense
+    first = np.repeat(np.cumsum(counts) - counts, counts)
+    index = np.arange(len(leg)) - first
+    frac = index * (1.0 / (counts - 1))[leg]  # as numpy.linspace(0, 1, count) computes it
+    frac[index == counts[leg] - 1] = 1.0
+    return xy, leg, frac
+
+
 def clearance_problems(
     path_xy: NDArray[np.float64], depths_m: NDArray[np.float64], bathy: Bathymetry, crs: str
 ) -> tuple[float, NDArray[np.float64]] | None:
     """The smallest clearance above the seabed along the path and where, when below
     ``MIN_CLEARANCE_M``; ``None`` when the path clears the seabed everywhere sampled."""
-    pts, dep = [], []
-    for k in range(len(path_xy) - 1):
-        a, b = path_xy[k], path_xy[k + 1]
-        n = max(2, int(np.ceil(np.hypot(*(b - a)) / SAMPLE_STEP_M)) + 1)
-        f = np.linspace(0.0, 1.0, n)
-        pts.append(a + f[:, None] * (b - a))
-        dep.append(depths_m[k] + f * (depths_m[k + 1] - depths_m[k]))
-    if not pts:
+    if len(path_xy) < 2:
         return None
-    xy = np.concatenate(pts)
-    clearance = bathy.depth_at(xy, crs) - np.concatenate(dep)
+    xy, leg, frac = leg_samples(path_xy, SAMPLE_STEP_M)
+    depths = np.asarray(depths_m, float)
+    clearance = bathy.depth_at(xy, crs) - (depths[leg] + frac * (depths[leg + 1] - depths[leg]))
     ok = np.isfinite(clearance)
     if not ok.any():
         return None

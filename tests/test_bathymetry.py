@@ -111,3 +111,42 @@ def test_altitude_without_bathymetry_is_refused(tmp_path: Path) -> None:
     toml.write_text("[survey]\naltitude_m = 5.0\n")
     result = CliRunner().invoke(main, ["plan", "area.geojson", "--config", str(toml)])
     assert result.exit_code == 1 and "altitude_m needs a seabed" in result.output
+
+
+@pytest.mark.parametrize(
+    ("path", "step_m", "legs", "counts"),
+    [
+        ([[0.0, 0.0], [25.0, 0.0]], 10.0, 1, [4]),  # 25 m in three parts of 8.33 m
+        ([[0.0, 0.0], [20.0, 0.0]], 10.0, 1, [3]),  # an exact multiple: two parts
+        ([[0.0, 0.0], [3.0, 4.0], [3.0, 4.0], [3.0, 9.0]], 10.0, 3, [2, 2, 2]),  # short, zero, short
+        ([[5e5, 4e6], [5e5 + 300.0, 4e6 + 400.0], [5e5, 4e6]], 7.0, 2, [73, 73]),
+    ],
+    ids=["thirds", "exact", "zero-length-leg", "utm"],
+)
+def test_leg_samples_match_evenly_spaced_points(path, step_m: float, legs: int, counts: list[int]) -> None:
+    from auvmission.bathymetry import leg_samples
+
+    xy_path = np.array(path)
+    xy, leg, frac = leg_samples(xy_path, step_m)
+    assert np.bincount(leg, minlength=legs).tolist() == counts
+    expected_frac = np.concatenate([np.linspace(0.0, 1.0, c) for c in counts])
+    assert np.array_equal(frac, expected_frac)  # bit for bit, as the loop it replaced had them
+    a, b = xy_path[leg], xy_path[leg + 1]
+    assert np.allclose(xy, a + frac[:, None] * (b - a), rtol=0, atol=1e-9)
+    steps = np.hypot(*np.diff(xy, axis=0).T)[np.diff(leg) == 0]
+    assert (steps <= step_m + 1e-9).all()
+
+
+def test_depth_at_builds_its_transformer_and_interpolator_once() -> None:
+    from auvmission import bathymetry
+
+    bathy = read_bathymetry(SLOPE)
+    xy = np.array([[X0 + 100.0, Y0 + 100.0]])
+    bathy.depth_at(xy, "EPSG:32629")
+    interpolator = bathy._interpolator
+    before = bathymetry._transformer.cache_info()
+    for _ in range(3):
+        bathy.depth_at(xy, "EPSG:32629")
+    after = bathymetry._transformer.cache_info()
+    assert bathy._interpolator is interpolator
+    assert after.hits == before.hits + 3 and after.misses == before.misses
