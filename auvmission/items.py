@@ -86,7 +86,12 @@ __all__ = [
     "waypoint",
 ]
 
-# MAV_CMD
+# MAV_CMD. The numbers and names are MAVLink's; they are written here, not read from pymavlink's
+# enums, because importing pymavlink's dialect costs about 75 ms (python -X importtime), as much
+# as the whole start-up of ``auvmission info`` or ``check``, which read and name items without
+# pymavlink (tests/test_startup.py). tests/test_items.py checks every number and name here and
+# in auvmission.check against pymavlink.dialects.v20.ardupilotmega (MAVLink's common commands
+# and ArduPilot's), so the table cannot drift; :func:`command_name` asks pymavlink for the rest.
 NAV_WAYPOINT = 16
 NAV_LOITER_UNLIM = 17
 NAV_LOITER_TURNS = 18
