@@ -171,13 +171,16 @@ def look_sigma_m(looks: Looks, model: NavigationModel) -> NDArray[np.float64]:
 def hit_probability(
     looks: Looks, sigma_m: NDArray[np.float64], intervals: tuple[tuple[float, float], ...]
 ) -> NDArray[np.float64]:
-    """p_k = P(offset_k - e_k in S) = sum over S's intervals of normal-CDF differences."""
-    from scipy.special import ndtr
+    """p_k = P(offset_k - e_k in S) with e_k ~ N(0, sigma_k): P(R in -S) for R ~ N(-offset_k,
+    sigma_k), :func:`auvmission.sensor.interval_probability` over the mirrored intervals.
 
-    p = np.zeros(len(looks))
-    for lo, hi in intervals:
-        p += ndtr((looks.offset_m - lo) / sigma_m) - ndtr((looks.offset_m - hi) / sigma_m)
-    return np.clip(p, 0.0, 1.0)
+    The mirrored interval of [lo, hi] is [-hi, -lo], taken in the same order, so the terms are
+    the normal-CDF differences Phi((offset - lo) / sigma) - Phi((offset - hi) / sigma) bit for bit.
+    """
+    from auvmission.sensor import interval_probability  # scipy: loaded when first needed
+
+    mirrored = tuple((-hi, -lo) for lo, hi in intervals)
+    return interval_probability(mirrored, -looks.offset_m, sigma_m)
 
 
 def zero_error_covered(

@@ -176,5 +176,5 @@ def interval_probability(
     sigma = np.maximum(np.asarray(sigma_m, float), 1e-12)
     total = np.zeros(np.broadcast(mu, sigma).shape)
     for lo, hi in intervals:
-        total = total + ndtr((hi - mu) / sigma) - ndtr((lo - mu) / sigma)
+        total = total + (ndtr((hi - mu) / sigma) - ndtr((lo - mu) / sigma))
     return np.clip(total, 0.0, 1.0)
