@@ -23,6 +23,19 @@ __all__ = ["Projection", "utm_epsg"]
 def utm_epsg(lon_deg: float, lat_deg: float) -> int:
     """EPSG code of the WGS 84 UTM zone holding a point (the standard 6-degree zones).
 
+    The zones are pyproj's: ``pyproj.database.query_utm_crs_info`` gives the same zone for every
+    point inside one (tests/test_projection.py checks a lattice over the globe against it).
+    This formula stays because that query reads PROJ's database, 60 to 250 ms a call on this
+    machine against microseconds here (a plan asks three times, ``info`` and ``check`` once),
+    and because on the edges pyproj gives no single answer, where this one does:
+
+    - on a zone boundary (a multiple of 6 degrees) pyproj lists both zones; here the eastern one;
+    - on the equator it lists both hemispheres; here the northern one;
+    - at longitude 180 it gives zone 60; here zone 1, as at -180, and longitudes past 180 (an
+      area made continuous across the antimeridian) wrap to the zone they stand for;
+    - north of 84 N and south of 80 S (UTM's limits) it gives none; here the band's zone;
+    - neither applies the Norway (32V) and Svalbard (31X-37X) exceptions: the plain bands.
+
     >>> utm_epsg(-8.76, 41.2)
     32629
     >>> utm_epsg(-58.4, -34.6)

@@ -115,3 +115,46 @@ def test_antimeridian_areas_are_planned_in_the_zone_of_the_centroid(tmp_path) ->
         assert rep["transects"] == plain["transects"] and rep["length_m"] == pytest.approx(
             plain["length_m"], abs=0.01
         )
+
+
+# --- the zone against pyproj's database ------------------------------------------------------
+
+
+def test_utm_zone_is_pyprojs_inside_every_zone() -> None:
+    """Every point of a lattice (off the zone edges) lies in exactly one of pyproj's WGS 84 UTM
+    zones (their EPSG areas of use, from ``query_utm_crs_info``), and that zone is ours."""
+    from pyproj.database import query_utm_crs_info
+
+    zones = [(int(z.code), z.area_of_use.bounds) for z in query_utm_crs_info(datum_name="WGS 84")]
+    assert len(zones) == 120
+    checked = 0
+    for lon in np.arange(-179.75, 180.0, 0.5):
+        for lat in (-79.5, -45.2, -0.3, 0.3, 33.3, 60.0, 78.0, 83.9):
+            inside = [code for code, (w, s, e, n) in zones if w < lon < e and s < lat < n]
+            assert inside == [utm_epsg(float(lon), lat)], (lon, lat)
+            checked += 1
+    assert checked == 720 * 8
+
+
+@pytest.mark.parametrize(
+    ("lon", "lat", "pyproj_zones", "ours"),
+    [
+        (6.0, 45.0, ["32631", "32632"], 32632),  # a zone boundary: the eastern zone
+        (3.0, 0.0, ["32631", "32731"], 32631),  # the equator: the northern hemisphere
+        (180.0, -10.0, ["32760"], 32701),  # 180 is -180: zone 1, as the antimeridian areas wrap
+        (5.0, 85.0, [], 32631),  # north of UTM's 84 N
+        (5.0, -81.0, [], 32731),  # south of UTM's 80 S
+        (5.0, 60.0, ["32631"], 32631),  # southern Norway: no 32V exception in either
+        (20.0, 78.0, ["32634"], 32634),  # Svalbard: no 33X/35X exception in either
+    ],
+    ids=["boundary", "equator", "antimeridian", "north-pole", "south-pole", "norway", "svalbard"],
+)
+def test_utm_zone_on_pyprojs_edges(lon: float, lat: float, pyproj_zones: list[str], ours: int) -> None:
+    """Where pyproj gives no single zone (or zone 60 at 180), ours is the documented choice."""
+    from pyproj.aoi import AreaOfInterest
+    from pyproj.database import query_utm_crs_info
+
+    found = query_utm_crs_info(datum_name="WGS 84", area_of_interest=AreaOfInterest(lon, lat, lon, lat))
+    assert sorted(z.code for z in found) == pyproj_zones
+    assert utm_epsg(lon, lat) == ours
+    assert utm_epsg(lon + 360.0, lat) == utm_epsg(lon - 360.0, lat) == ours  # shifted longitudes wrap
