@@ -24,15 +24,32 @@ from __future__ import annotations
 import contextlib
 import io
 import math
-import os
 import re
-import statistics
 import time
-from collections import deque
-from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
+from auvmission.errors import InputError, LinkError
+from auvmission.items import UNSET_HOME, Mission, MissionItem
+from auvmission.limits import MAX_BAUD, MAX_WAIT_S
+from auvmission.transfer import DOWNLOAD_MIN_WAIT_S, Progress, UploadResult, UploadTransfer, download_items
+from auvmission.wire import (
+    INT32_MAX,
+    MAX_ITEMS,
+    MISSION_TYPE,
+    MISSION_TYPES,
+    check_mission,
+    compare,
+    compare_items,
+    mav,
+    mavutil,
+    mission_parts,
+    result_message,
+    sendable_parts,
+    wire_xy,
+)
+
+# The names of auvmission.wire and auvmission.transfer that callers import from here stay here.
 __all__ = [
     "DOWNLOAD_MIN_WAIT_S",
     "GCS_COMPONENT",
@@ -54,6 +71,7 @@ __all__ = [
     "compare",
     "compare_items",
     "connect",
+    "mav",
     "mission_parts",
     "os_reason",
     "parse_url",
@@ -63,104 +81,14 @@ __all__ = [
     "wire_xy",
 ]
 
-os.environ.setdefault("MAVLINK20", "1")
-
-from pymavlink import mavutil
-
-from auvmission.enums import MissionType
-from auvmission.errors import InputError, LinkError
-from auvmission.items import FRAME_MISSION, UNSET_HOME, Mission, MissionItem, command_name
-from auvmission.limits import MAX_BAUD, MAX_MISSION_ITEMS, MAX_WAIT_S
-
-if mavutil.mavlink.WIRE_PROTOCOL_VERSION != "2.0":  # pymavlink was imported before us without v2
-    os.environ["MAVLINK20"] = "1"
-    mavutil.set_dialect("ardupilotmega")
-
-mav = mavutil.mavlink
-
 #: Seconds to wait for the vehicle's next message in a transfer (mavlink.io recommends 1.5 s).
 TIMEOUT_S = 1.5
 #: Consecutive timeouts before a transfer is abandoned.
 RETRIES = 5
-#: Shortest wait (s) before a download re-requests an item (the adaptive wait is 4 round trips).
-DOWNLOAD_MIN_WAIT_S = 0.05
 #: Seconds between our GCS heartbeats.
 HEARTBEAT_PERIOD_S = 1.0
 GCS_SYSTEM = 255
 GCS_COMPONENT = mav.MAV_COMP_ID_MISSIONPLANNER
-MISSION_TYPE = mav.MAV_MISSION_TYPE_MISSION
-#: The MAVLink mission types a mission file may hold, by name.
-MISSION_TYPES: dict[str, int] = {
-    MissionType.MISSION.value: mav.MAV_MISSION_TYPE_MISSION,
-    MissionType.FENCE.value: mav.MAV_MISSION_TYPE_FENCE,
-    MissionType.RALLY.value: mav.MAV_MISSION_TYPE_RALLY,
-}
-INT32_MAX = 2**31 - 1
-
-
-def mission_parts(mission: Mission, only: str | None = None) -> dict[str, list[MissionItem]]:
-    """The items of each MAVLink mission type a mission holds (``only``: that type alone).
-
-    The mission type holds home and the items when there are items or a home; the fence and
-    rally types their items. A mission with nothing at all is an empty mission (count 0).
-    """
-    if only is not None and only not in MISSION_TYPES:
-        raise InputError(f"mission type {only!r} is not one of {', '.join(MISSION_TYPES)}")
-    parts: dict[str, list[MissionItem]] = {}
-    if mission.items or mission.home_set or mission.is_empty:
-        parts["mission"] = list(mission.all_items) if (mission.items or mission.home_set) else []
-    if mission.fence:
-        parts["fence"] = list(mission.fence)
-    if mission.rally:
-        parts["rally"] = list(mission.rally)
-    if only is not None:
-        if only not in parts:
-            raise InputError(f"the mission file holds no {only} items to send")
-        return {only: parts[only]}
-    return parts
-
-
-def sendable_parts(mission: Mission, only: str | None = None) -> dict[str, list[MissionItem]]:
-    """:func:`mission_parts`, after checking that every item can be sent unchanged."""
-    parts = mission_parts(mission, only)
-    for name, items in parts.items():
-        for seq, item in enumerate(items):
-            try:
-                wire_xy(item)
-            except InputError as exc:
-                raise InputError(f"{name} item {seq}: {exc}") from None
-    return parts
-
-
-def wire_xy(item: MissionItem) -> tuple[int, int]:
-    """x/y as MISSION_ITEM_INT carries them: degrees x 1e7, but plain whole numbers for
-    MAV_FRAME_MISSION (as QGroundControl and MAVSDK send them)."""
-    if item.frame == FRAME_MISSION:
-        for name, value in (("x (param5)", item.lat_deg), ("y (param6)", item.lon_deg)):
-            if not (value.is_integer() and abs(value) <= INT32_MAX):
-                raise InputError(
-                    f"{command_name(item.command)} in MAV_FRAME_MISSION has {name} = {value!r}: "
-                    "MISSION_ITEM_INT carries it as a whole number, so it cannot be sent unchanged"
-                )
-        return int(item.lat_deg), int(item.lon_deg)
-    return round(item.lat_deg * 1e7), round(item.lon_deg * 1e7)
-
-
-Progress = Callable[[int, int], None]
-
-#: MAVLink counts mission items (and numbers them) in 16 bits: home included, at most this many.
-MAX_ITEMS = MAX_MISSION_ITEMS
-
-_RESULT_NAMES = {k: v.name.removeprefix("MAV_MISSION_") for k, v in mav.enums["MAV_MISSION_RESULT"].items()}
-_PARAM_NAMES = {
-    6: "param1",
-    7: "param2",
-    8: "param3",
-    9: "param4",
-    10: "param5 (x, latitude)",
-    11: "param6 (y, longitude)",
-    12: "param7 (z, altitude)",
-}
 
 
 def os_reason(exc: BaseException) -> str:
@@ -190,22 +118,6 @@ def check_wait(wait_s: float) -> float:
             f"> 0 and at most {MAX_WAIT_S:g}"
         )
     return float(wait_s)
-
-
-def check_mission(mission: Mission) -> None:
-    """Refuse, before anything is sent, a mission longer than MAVLink can count: at most
-    :data:`MAX_ITEMS` items, home included (the items check their own fields)."""
-    for what, count in (
-        ("mission", len(mission.all_items)),
-        ("fence", len(mission.fence)),
-        ("rally points", len(mission.rally)),
-    ):
-        if count > MAX_ITEMS:
-            raise InputError(
-                f"the {what} has {count:,} items{' (home included)' if what == 'mission' else ''}; "
-                f"MAVLink counts mission items in 16 bits, at most {MAX_ITEMS:,}: split it into "
-                "several missions"
-            )
 
 
 def parse_url(url: str, *, baud: int = 57600) -> tuple[str, dict[str, object]]:
@@ -248,40 +160,6 @@ def read_signing_key(value: str) -> bytes:
     )
 
 
-def result_message(
-    result: int, *, count: int, item: MissionItem | None = None, seq: int | None = None
-) -> str:
-    """A MAV_MISSION_RESULT code in words, naming what it refers to."""
-    name = _RESULT_NAMES.get(result, f"result {result}")
-    what = (
-        f"item {seq} ({command_name(item.command)})"
-        if item is not None and seq is not None
-        else "the mission"
-    )
-    if result == mav.MAV_MISSION_NO_SPACE:
-        return f"the vehicle has no room for {count} items (NO_SPACE): it holds at most {count - 1} or fewer"
-    if result == mav.MAV_MISSION_UNSUPPORTED_FRAME:
-        return f"the vehicle does not support the frame of {what} (UNSUPPORTED_FRAME)"
-    if result == mav.MAV_MISSION_UNSUPPORTED:
-        return f"the vehicle does not support the command of {what} (UNSUPPORTED)"
-    if result in _PARAM_NAMES:
-        param = _PARAM_NAMES[result]
-        value = ""
-        if item is not None:
-            values = [*item.params, item.lat_deg, item.lon_deg, item.alt_m]
-            value = f" = {values[result - 6]:g}"
-        return f"the vehicle rejected {param}{value} of {what} ({name})"
-    if result == mav.MAV_MISSION_INVALID_SEQUENCE:
-        return f"the vehicle received {what} out of sequence (INVALID_SEQUENCE)"
-    if result == mav.MAV_MISSION_DENIED:
-        return "the vehicle denied the transfer (DENIED): another ground station is uploading, or it is busy"
-    if result == mav.MAV_MISSION_OPERATION_CANCELLED:
-        return "the vehicle cancelled the transfer (OPERATION_CANCELLED)"
-    if result == mav.MAV_MISSION_INVALID:
-        return f"the vehicle found {what} invalid (INVALID)"
-    return f"the vehicle rejected {what} ({name})"
-
-
 @dataclass(frozen=True, slots=True)
 class Vehicle:
     """The vehicle at the other end: its ids and what its heartbeat says."""
@@ -303,19 +181,6 @@ class Vehicle:
             f"({pilot.name.removeprefix('MAV_AUTOPILOT_') if pilot else self.autopilot}, "
             f"{kind.name.removeprefix('MAV_TYPE_') if kind else self.vehicle_type})"
         )
-
-
-@dataclass(frozen=True)
-class UploadResult:
-    """What an upload sent: items in all (``by_type``: per mission type), time, requests."""
-
-    items: int
-    seconds: float
-    requests: int
-    resends: int
-    verified: bool
-    note: str = ""
-    by_type: dict[str, int] = field(default_factory=dict)
 
 
 class Link:
@@ -525,128 +390,8 @@ class Link:
         self, items: list[MissionItem], *, progress: Progress | None = None, verify: bool = False
     ) -> UploadResult:
         """Send the items of one mission type (``self.mission_type``); raise :class:`LinkError`
-        unless the vehicle took them.
-
-        The vehicle drives the transfer. Before its first request the count is sent again every
-        ``timeout_s``; afterwards only requests are answered: a lost item or request is repaired
-        by the vehicle's own re-request, and resending items unasked would only reset its timer
-        (MAVSDK then never re-requests). ArduPilot is the exception: it re-requests only every
-        second, and it answers an item out of sequence with INVALID_SEQUENCE while the transfer
-        goes on, so with it a late request (a few round trips) is probed by resending the last
-        item requested; INVALID_SEQUENCE then shows that the next request was lost and the next
-        item is sent. The transfer is abandoned after ``retries`` x ``timeout_s`` without a new
-        item requested.
-        """
-        v = self._target()
-        count = len(items)
-        start = time.monotonic()
-        self._send("mission_count", v.system, v.component, count, self.mission_type)
-        sent: set[int] = set()
-        last: int | None = None
-        requests = resends = 0
-        count_resent = False
-        last_tx = last_progress = time.monotonic()
-        give_up = self.retries * self.timeout_s
-        samples: deque[float] = deque([self.timeout_s / 4], maxlen=16)  # request round trips
-        probing = False
-        probes = 0  # probes since the last request
-        while True:
-            # ArduPilot only: repair a loss before its 1 s re-request (see _probe_ardupilot)
-            fast = v.ardupilot and last is not None and probes < 4
-            # the median round trip ignores the samples that waited for a re-request
-            rtt = statistics.median(samples)
-            wait = min(self.timeout_s, max(0.05, 4.0 * rtt)) if fast else self.timeout_s
-            msg = self._recv(
-                ["MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"],
-                max(
-                    0.01,
-                    min(wait - (time.monotonic() - last_tx), give_up - (time.monotonic() - last_progress)),
-                ),
-            )
-            now = time.monotonic()
-            if msg is None:
-                if now - last_progress >= give_up:
-                    if len(sent) == count and self._holds(items):  # was only the final ACK lost?
-                        return UploadResult(
-                            count,
-                            now - start,
-                            requests,
-                            resends,
-                            True,
-                            "the final acknowledgement was lost; a download shows the mission on the vehicle",
-                        )
-                    done = f"after {len(sent)} of {count} items" if sent else "before it requested any item"
-                    raise LinkError(
-                        f"upload failed: the vehicle stopped answering {done} (nothing for {give_up:g} s); "
-                        f"{self._holds_now(bool(sent) or v.ardupilot)}"
-                    )
-                if last is None and now - last_tx >= wait:
-                    resends += 1
-                    count_resent = True
-                    self._send("mission_count", v.system, v.component, count, self.mission_type)
-                    last_tx = now
-                elif fast and last is not None and now - last_tx >= wait:
-                    # resend the item last requested: taken if it was lost; INVALID_SEQUENCE if
-                    # the vehicle has it and its next request was lost (answered below)
-                    resends += 1
-                    probing = True
-                    probes += 1
-                    self._send_item(last, items[last])
-                    last_tx = now
-                continue
-            kind = msg.get_type()  # type: ignore[attr-defined]
-            if kind == "MISSION_ACK":
-                result = msg.type  # type: ignore[attr-defined]
-                if result == mav.MAV_MISSION_ACCEPTED:
-                    if len(sent) == count:
-                        break
-                    if not sent:
-                        continue  # a stale acknowledgement of an earlier transfer
-                    raise LinkError(
-                        f"upload failed: the vehicle acknowledged after only {len(sent)} of {count} items; "
-                        f"{self._holds_now(True)}"
-                    )
-                if result == mav.MAV_MISSION_INVALID_SEQUENCE and sent:
-                    # ArduPilot keeps the transfer alive; after our probe it means the vehicle
-                    # holds item `last` and waits for the next, whose request was lost: send it
-                    if probing and last is not None and last + 1 < count:
-                        last += 1
-                        self._send_item(last, items[last])
-                        sent.add(last)
-                        probes = 0
-                        last_tx = last_progress = time.monotonic()
-                        if progress is not None:
-                            progress(len(sent), count)
-                    probing = False
-                    continue
-                if result == mav.MAV_MISSION_DENIED and count_resent and not sent:
-                    continue  # busy with the transfer our first count started
-                item = items[last] if last is not None else None
-                raise LinkError(
-                    "upload failed: "
-                    + result_message(result, count=count, item=item, seq=last)
-                    + f"; {self._holds_now(bool(sent) or v.ardupilot)}"
-                )
-            seq = msg.seq  # type: ignore[attr-defined]
-            if not 0 <= seq < count:
-                continue
-            requests += 1
-            probing = False
-            probes = 0
-            if last is not None and seq == last + 1 and seq not in sent:
-                samples.append(now - last_tx)
-            if seq not in sent:
-                last_progress = now
-            self._send_item(seq, items[seq])
-            last_tx = time.monotonic()
-            sent.add(seq)
-            last = seq
-            if progress is not None:
-                progress(len(sent), count)
-        elapsed = time.monotonic() - start
-        if verify:
-            self._verify_items(items)
-        return UploadResult(count, elapsed, requests, resends, verify)
+        unless the vehicle took them (:class:`auvmission.transfer.UploadTransfer`)."""
+        return UploadTransfer(self, items, progress).run(verify=verify)
 
     # -- download --------------------------------------------------------------------------------
     def download(self, *, progress: Progress | None = None, kind: str = "mission") -> list[MissionItem]:
@@ -659,46 +404,7 @@ class Link:
             self.mission_type = previous
 
     def _download_type(self, progress: Progress | None) -> list[MissionItem]:
-        v = self._target()
-        count = None
-        for _ in range(self.retries + 1):
-            self._send("mission_request_list", v.system, v.component, self.mission_type)
-            msg = self._recv(["MISSION_COUNT"], self.timeout_s)
-            if msg is not None:
-                count = msg.count  # type: ignore[attr-defined]
-                break
-        if count is None:
-            raise LinkError(
-                f"download failed: the vehicle did not answer MISSION_REQUEST_LIST ({self.retries} retries)"
-            )
-        items: list[MissionItem] = []
-        rtt = self.timeout_s / 4
-        for seq in range(count):
-            got = None
-            tries = 0
-            waited = 0.0
-            while got is None and waited < (self.retries + 1) * self.timeout_s:
-                tries += 1
-                sent_at = time.monotonic()
-                self._send("mission_request_int", v.system, v.component, seq, self.mission_type)
-                # an adaptive wait (a few round trips), never longer than timeout_s
-                deadline = sent_at + min(self.timeout_s, max(DOWNLOAD_MIN_WAIT_S, 4.0 * rtt))
-                while got is None and time.monotonic() < deadline:
-                    msg = self._recv(["MISSION_ITEM_INT", "MISSION_ITEM"], deadline - time.monotonic())
-                    if msg is not None and msg.seq == seq:  # type: ignore[attr-defined]
-                        got = msg
-                        if tries == 1:
-                            rtt = 0.8 * rtt + 0.2 * (time.monotonic() - sent_at)
-                waited += time.monotonic() - sent_at
-            if got is None:
-                raise LinkError(
-                    f"download failed: item {seq} of {count} never arrived ({self.retries} retries)"
-                )
-            items.append(_item_from_message(got))
-            if progress is not None:
-                progress(seq + 1, count)
-        self._send("mission_ack", v.system, v.component, mav.MAV_MISSION_ACCEPTED, self.mission_type)
-        return items
+        return download_items(self, progress)
 
     def download_mission(
         self, *, progress: Progress | None = None, kinds: tuple[str, ...] = ("mission",)
@@ -757,68 +463,6 @@ class Link:
         raise LinkError(
             f"clear failed: the vehicle did not acknowledge MISSION_CLEAR_ALL ({self.retries} retries)"
         )
-
-
-def _item_from_message(msg: object) -> MissionItem:
-    scaled = msg.get_type() == "MISSION_ITEM_INT" and msg.frame != FRAME_MISSION  # type: ignore[attr-defined]
-    lat = msg.x / 1e7 if scaled else msg.x  # type: ignore[attr-defined]
-    lon = msg.y / 1e7 if scaled else msg.y  # type: ignore[attr-defined]
-    return MissionItem(
-        msg.command,  # type: ignore[attr-defined]
-        msg.frame,  # type: ignore[attr-defined]
-        float(lat),
-        float(lon),
-        float(msg.z),  # type: ignore[attr-defined]
-        (float(msg.param1), float(msg.param2), float(msg.param3), float(msg.param4)),  # type: ignore[attr-defined]
-        bool(msg.autocontinue),  # type: ignore[attr-defined]
-    )
-
-
-def _f32(value: float) -> float:
-    import numpy as np
-
-    return float(np.float32(value))
-
-
-def _same_f32(a: float, b: float) -> bool:
-    return (math.isnan(a) and math.isnan(b)) or _f32(a) == _f32(b)
-
-
-def compare(mission: Mission, downloaded: list[MissionItem], *, ardupilot: bool) -> list[str]:
-    """Differences between a mission's mission-type items and what a vehicle returned (empty
-    when they agree); see :func:`compare_items`. ArduPilot returns its own home as item 0, so
-    from it items are compared from 1 on."""
-    return compare_items(list(mission.all_items), downloaded, skip_first=ardupilot)
-
-
-def compare_items(sent: list[MissionItem], downloaded: list[MissionItem], *, skip_first: bool) -> list[str]:
-    """Differences between items sent and items a vehicle returned, as the vehicle means them:
-    x/y as carried by MISSION_ITEM_INT (degrees to 1e-7, MAV_FRAME_MISSION whole numbers),
-    params and altitude to float32 precision, NaN equal to NaN."""
-    if skip_first and not sent and len(downloaded) == 1:
-        return []  # an empty mission sent: ArduPilot holds its own home alone
-    if len(downloaded) != len(sent):
-        return [f"the vehicle holds {len(downloaded)} items, {len(sent)} were sent"]
-    problems = []
-    for seq in range(1 if skip_first else 0, len(sent)):
-        a, b = sent[seq], downloaded[seq]
-        diffs = []
-        if a.command != b.command:
-            diffs.append(f"command {command_name(b.command)} instead of {command_name(a.command)}")
-        if a.frame != b.frame:
-            diffs.append(f"frame {b.frame} instead of {a.frame}")
-        elif wire_xy(a) != wire_xy(b):
-            diffs.append(f"x/y {b.lat_deg!r}, {b.lon_deg!r} instead of {a.lat_deg!r}, {a.lon_deg!r}")
-        if not _same_f32(a.alt_m, b.alt_m):
-            diffs.append(f"altitude {b.alt_m:g} instead of {a.alt_m:g}")
-        for k, (pa, pb) in enumerate(zip(a.params, b.params, strict=True), start=1):
-            if not _same_f32(pa, pb):
-                diffs.append(f"param{k} {pb:g} instead of {pa:g}")
-        if a.autocontinue != b.autocontinue:
-            diffs.append("autocontinue differs")
-        if diffs:
-            problems.append(f"item {seq}: " + ", ".join(diffs))
-    return problems
 
 
 def connect(

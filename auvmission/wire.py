@@ -1,0 +1,227 @@
+"""MAVLink on the wire: pymavlink in MAVLink 2, the mission types a mission file holds, items as
+MISSION_ITEM_INT carries them, the vehicle's result codes in words, and items compared as the
+vehicle holds them (x/y to 1e-7 degrees, params and altitude to float32).
+
+``MAVLINK20`` is set before pymavlink is first imported, so that every message is built with the
+v2 dialect; every module of auvmission that speaks MAVLink takes ``mav`` from here.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+
+__all__ = [
+    "INT32_MAX",
+    "MAX_ITEMS",
+    "MISSION_TYPE",
+    "MISSION_TYPES",
+    "check_mission",
+    "compare",
+    "compare_items",
+    "item_from_message",
+    "mav",
+    "mavutil",
+    "mission_parts",
+    "result_message",
+    "sendable_parts",
+    "wire_xy",
+]
+
+os.environ.setdefault("MAVLINK20", "1")
+
+from pymavlink import mavutil
+
+from auvmission.enums import MissionType
+from auvmission.errors import InputError
+from auvmission.items import FRAME_MISSION, Mission, MissionItem, command_name
+from auvmission.limits import MAX_MISSION_ITEMS
+
+if mavutil.mavlink.WIRE_PROTOCOL_VERSION != "2.0":  # pymavlink was imported before us without v2
+    os.environ["MAVLINK20"] = "1"
+    mavutil.set_dialect("ardupilotmega")
+
+#: pymavlink's MAVLink 2 module (message builders, enums, constants).
+mav = mavutil.mavlink
+
+MISSION_TYPE = mav.MAV_MISSION_TYPE_MISSION
+#: The MAVLink mission types a mission file may hold, by name.
+MISSION_TYPES: dict[str, int] = {
+    MissionType.MISSION.value: mav.MAV_MISSION_TYPE_MISSION,
+    MissionType.FENCE.value: mav.MAV_MISSION_TYPE_FENCE,
+    MissionType.RALLY.value: mav.MAV_MISSION_TYPE_RALLY,
+}
+INT32_MAX = 2**31 - 1
+#: MAVLink counts mission items (and numbers them) in 16 bits: home included, at most this many.
+MAX_ITEMS = MAX_MISSION_ITEMS
+_RESULT_NAMES = {k: v.name.removeprefix("MAV_MISSION_") for k, v in mav.enums["MAV_MISSION_RESULT"].items()}
+_PARAM_NAMES = {
+    6: "param1",
+    7: "param2",
+    8: "param3",
+    9: "param4",
+    10: "param5 (x, latitude)",
+    11: "param6 (y, longitude)",
+    12: "param7 (z, altitude)",
+}
+
+
+def mission_parts(mission: Mission, only: str | None = None) -> dict[str, list[MissionItem]]:
+    """The items of each MAVLink mission type a mission holds (``only``: that type alone).
+
+    The mission type holds home and the items when there are items or a home; the fence and
+    rally types their items. A mission with nothing at all is an empty mission (count 0).
+    """
+    if only is not None and only not in MISSION_TYPES:
+        raise InputError(f"mission type {only!r} is not one of {', '.join(MISSION_TYPES)}")
+    parts: dict[str, list[MissionItem]] = {}
+    if mission.items or mission.home_set or mission.is_empty:
+        parts["mission"] = list(mission.all_items) if (mission.items or mission.home_set) else []
+    if mission.fence:
+        parts["fence"] = list(mission.fence)
+    if mission.rally:
+        parts["rally"] = list(mission.rally)
+    if only is not None:
+        if only not in parts:
+            raise InputError(f"the mission file holds no {only} items to send")
+        return {only: parts[only]}
+    return parts
+
+
+def sendable_parts(mission: Mission, only: str | None = None) -> dict[str, list[MissionItem]]:
+    """:func:`mission_parts`, after checking that every item can be sent unchanged."""
+    parts = mission_parts(mission, only)
+    for name, items in parts.items():
+        for seq, item in enumerate(items):
+            try:
+                wire_xy(item)
+            except InputError as exc:
+                raise InputError(f"{name} item {seq}: {exc}") from None
+    return parts
+
+
+def wire_xy(item: MissionItem) -> tuple[int, int]:
+    """x/y as MISSION_ITEM_INT carries them: degrees x 1e7, but plain whole numbers for
+    MAV_FRAME_MISSION (as QGroundControl and MAVSDK send them)."""
+    if item.frame == FRAME_MISSION:
+        for name, value in (("x (param5)", item.lat_deg), ("y (param6)", item.lon_deg)):
+            if not (value.is_integer() and abs(value) <= INT32_MAX):
+                raise InputError(
+                    f"{command_name(item.command)} in MAV_FRAME_MISSION has {name} = {value!r}: "
+                    "MISSION_ITEM_INT carries it as a whole number, so it cannot be sent unchanged"
+                )
+        return int(item.lat_deg), int(item.lon_deg)
+    return round(item.lat_deg * 1e7), round(item.lon_deg * 1e7)
+
+
+def check_mission(mission: Mission) -> None:
+    """Refuse, before anything is sent, a mission longer than MAVLink can count: at most
+    :data:`MAX_ITEMS` items, home included (the items check their own fields)."""
+    for what, count in (
+        ("mission", len(mission.all_items)),
+        ("fence", len(mission.fence)),
+        ("rally points", len(mission.rally)),
+    ):
+        if count > MAX_ITEMS:
+            raise InputError(
+                f"the {what} has {count:,} items{' (home included)' if what == 'mission' else ''}; "
+                f"MAVLink counts mission items in 16 bits, at most {MAX_ITEMS:,}: split it into "
+                "several missions"
+            )
+
+
+def result_message(
+    result: int, *, count: int, item: MissionItem | None = None, seq: int | None = None
+) -> str:
+    """A MAV_MISSION_RESULT code in words, naming what it refers to."""
+    name = _RESULT_NAMES.get(result, f"result {result}")
+    what = (
+        f"item {seq} ({command_name(item.command)})"
+        if item is not None and seq is not None
+        else "the mission"
+    )
+    if result == mav.MAV_MISSION_NO_SPACE:
+        return f"the vehicle has no room for {count} items (NO_SPACE): it holds at most {count - 1} or fewer"
+    if result == mav.MAV_MISSION_UNSUPPORTED_FRAME:
+        return f"the vehicle does not support the frame of {what} (UNSUPPORTED_FRAME)"
+    if result == mav.MAV_MISSION_UNSUPPORTED:
+        return f"the vehicle does not support the command of {what} (UNSUPPORTED)"
+    if result in _PARAM_NAMES:
+        param = _PARAM_NAMES[result]
+        value = ""
+        if item is not None:
+            values = [*item.params, item.lat_deg, item.lon_deg, item.alt_m]
+            value = f" = {values[result - 6]:g}"
+        return f"the vehicle rejected {param}{value} of {what} ({name})"
+    if result == mav.MAV_MISSION_INVALID_SEQUENCE:
+        return f"the vehicle received {what} out of sequence (INVALID_SEQUENCE)"
+    if result == mav.MAV_MISSION_DENIED:
+        return "the vehicle denied the transfer (DENIED): another ground station is uploading, or it is busy"
+    if result == mav.MAV_MISSION_OPERATION_CANCELLED:
+        return "the vehicle cancelled the transfer (OPERATION_CANCELLED)"
+    if result == mav.MAV_MISSION_INVALID:
+        return f"the vehicle found {what} invalid (INVALID)"
+    return f"the vehicle rejected {what} ({name})"
+
+
+def item_from_message(msg: object) -> MissionItem:
+    """The mission item a MISSION_ITEM_INT (or legacy MISSION_ITEM) message carries."""
+    scaled = msg.get_type() == "MISSION_ITEM_INT" and msg.frame != FRAME_MISSION  # type: ignore[attr-defined]
+    lat = msg.x / 1e7 if scaled else msg.x  # type: ignore[attr-defined]
+    lon = msg.y / 1e7 if scaled else msg.y  # type: ignore[attr-defined]
+    return MissionItem(
+        msg.command,  # type: ignore[attr-defined]
+        msg.frame,  # type: ignore[attr-defined]
+        float(lat),
+        float(lon),
+        float(msg.z),  # type: ignore[attr-defined]
+        (float(msg.param1), float(msg.param2), float(msg.param3), float(msg.param4)),  # type: ignore[attr-defined]
+        bool(msg.autocontinue),  # type: ignore[attr-defined]
+    )
+
+
+def _f32(value: float) -> float:
+    import numpy as np
+
+    return float(np.float32(value))
+
+
+def _same_f32(a: float, b: float) -> bool:
+    return (math.isnan(a) and math.isnan(b)) or _f32(a) == _f32(b)
+
+
+def compare(mission: Mission, downloaded: list[MissionItem], *, ardupilot: bool) -> list[str]:
+    """Differences between a mission's mission-type items and what a vehicle returned (empty
+    when they agree); see :func:`compare_items`. ArduPilot returns its own home as item 0, so
+    from it items are compared from 1 on."""
+    return compare_items(list(mission.all_items), downloaded, skip_first=ardupilot)
+
+
+def compare_items(sent: list[MissionItem], downloaded: list[MissionItem], *, skip_first: bool) -> list[str]:
+    """Differences between items sent and items a vehicle returned, as the vehicle means them:
+    x/y as carried by MISSION_ITEM_INT (degrees to 1e-7, MAV_FRAME_MISSION whole numbers),
+    params and altitude to float32 precision, NaN equal to NaN."""
+    if skip_first and not sent and len(downloaded) == 1:
+        return []  # an empty mission sent: ArduPilot holds its own home alone
+    if len(downloaded) != len(sent):
+        return [f"the vehicle holds {len(downloaded)} items, {len(sent)} were sent"]
+    problems = []
+    for seq in range(1 if skip_first else 0, len(sent)):
+        a, b = sent[seq], downloaded[seq]
+        diffs = []
+        if a.command != b.command:
+            diffs.append(f"command {command_name(b.command)} instead of {command_name(a.command)}")
+        if a.frame != b.frame:
+            diffs.append(f"frame {b.frame} instead of {a.frame}")
+        elif wire_xy(a) != wire_xy(b):
+            diffs.append(f"x/y {b.lat_deg!r}, {b.lon_deg!r} instead of {a.lat_deg!r}, {a.lon_deg!r}")
+        if not _same_f32(a.alt_m, b.alt_m):
+            diffs.append(f"altitude {b.alt_m:g} instead of {a.alt_m:g}")
+        for k, (pa, pb) in enumerate(zip(a.params, b.params, strict=True), start=1):
+            if not _same_f32(pa, pb):
+                diffs.append(f"param{k} {pb:g} instead of {pa:g}")
+        if a.autocontinue != b.autocontinue:
+            diffs.append("autocontinue differs")
+        if diffs:
+            problems.append(f"item {seq}: " + ", ".join(diffs))
+    return problems
