@@ -1,0 +1,112 @@
+"""auvmission's GeoJSON missions: one feature an item (home, items, fence, rally) and the parser
+that reads them back; see :mod:`auvmission.formats`."""
+
+from __future__ import annotations
+
+import json
+from typing import Any
+
+from auvmission.errors import InputError
+from auvmission.format_fields import checked_item, json_int, json_number, json_param, parse_json
+from auvmission.items import (
+    GLOBAL_FRAMES,
+    UNSET_HOME,
+    Mission,
+    MissionItem,
+)
+
+__all__ = [
+    "geojson_text",
+    "item_features",
+    "parse_geojson_mission",
+]
+
+
+def _feature(item: MissionItem, role: str, seq: int, *, located: bool) -> dict[str, Any]:
+    return {
+        "type": "Feature",
+        "geometry": {"type": "Point", "coordinates": [item.lon_deg, item.lat_deg]} if located else None,
+        "properties": {
+            "role": role,
+            "seq": seq,
+            "command": item.command,
+            "frame": item.frame,
+            "params": [json_param(p) for p in item.params],
+            "lat": item.lat_deg,
+            "lon": item.lon_deg,
+            "alt_m": json_param(item.alt_m),
+            "autocontinue": item.autocontinue,
+        },
+    }
+
+
+def item_features(mission: Mission) -> list[dict[str, Any]]:
+    """One GeoJSON Point feature per mission item (role ``item``, home first), fence item (role
+    ``fence``) and rally point (``rally``); null geometry for items without a position."""
+    features = []
+    for seq, item in enumerate(mission.all_items):
+        located = item.frame in GLOBAL_FRAMES and (seq > 0 or mission.home_set)
+        features.append(_feature(item, "item", seq, located=located))
+    for role, group in (("fence", mission.fence), ("rally", mission.rally)):
+        features.extend(_feature(it, role, seq, located=True) for seq, it in enumerate(group))
+    return features
+
+
+def parse_geojson_mission(text: str, *, source: str = "mission") -> Mission:
+    """Read the mission items stored in an auvmission GeoJSON (features with role "item",
+    "fence" or "rally")."""
+    doc = parse_json(text, source)
+    features = doc.get("features") if isinstance(doc, dict) else None
+    if not isinstance(features, list):
+        raise InputError(f"{source}: not a GeoJSON FeatureCollection")
+    groups: dict[str, list[tuple[int, MissionItem]]] = {"item": [], "fence": [], "rally": []}
+    for feature in features:
+        props = feature.get("properties") if isinstance(feature, dict) else None
+        if (
+            not isinstance(props, dict)
+            or not isinstance(props.get("role"), str)
+            or props["role"] not in groups
+        ):
+            continue
+        where = f"{source}, {props['role']} feature {len(groups[props['role']]) + 1}"
+        params = props.get("params")
+        if not isinstance(params, list) or len(params) != 4:
+            raise InputError(f"{where}: params must be an array of 4 numbers or nulls")
+        auto = props.get("autocontinue", True)
+        if not isinstance(auto, bool):
+            raise InputError(f"{where}: autocontinue must be true or false")
+        item = checked_item(
+            where,
+            json_int(props.get("command"), "command", where, 0, 65535),
+            json_int(props.get("frame"), "frame", where, 0, 255),
+            json_number(props.get("lat"), "lat", where),
+            json_number(props.get("lon"), "lon", where),
+            json_number(props.get("alt_m"), "alt_m", where, allow_null=True),
+            tuple(json_number(v, f"param{k}", where, allow_null=True) for k, v in enumerate(params, 1)),
+            auto,
+        )
+        groups[props["role"]].append((json_int(props.get("seq"), "seq", where, 0, 2**31 - 1), item))
+    if not any(groups.values()):
+        raise InputError(
+            f'{source}: holds no mission items (features with role "item", as auvmission writes them)'
+        )
+    for role, group in groups.items():
+        seqs = sorted(seq for seq, _ in group)
+        if seqs != list(range(len(seqs))):
+            missing = sorted(set(range(len(seqs))) - set(seqs))
+            what = f"seq {missing[0]} is missing" if missing else "a seq is repeated"
+            note = " (seq 0 is home)" if role == "item" and missing[:1] == [0] else ""
+            raise InputError(
+                f'{source}: the features with role "{role}" must have seq 0 to {len(seqs) - 1}, '
+                f"each once; {what}{note}"
+            )
+    ordered = {k: [it for _, it in sorted(v, key=lambda pair: pair[0])] for k, v in groups.items()}
+    items = ordered["item"]
+    home = items[0] if items else UNSET_HOME
+    return Mission(home, tuple(items[1:]), tuple(ordered["fence"]), tuple(ordered["rally"]))
+
+
+def geojson_text(mission: Mission) -> str:
+    """The text of an auvmission GeoJSON mission: one feature an item (see :func:`item_features`)."""
+    doc = {"type": "FeatureCollection", "features": item_features(mission)}
+    return json.dumps(doc, indent=1, allow_nan=False) + "\n"

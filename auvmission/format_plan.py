@@ -1,0 +1,365 @@
+"""QGroundControl ``.plan`` mission files: the document (mission, geofence, rally points) and its
+parser, with QGroundControl's version checks; see :mod:`auvmission.formats`."""
+
+from __future__ import annotations
+
+import json
+import math
+import warnings
+from typing import Any
+
+from auvmission.errors import AuvMissionWarning, InputError
+from auvmission.format_fields import (
+    ConversionLoss,
+    checked_item,
+    json_int,
+    json_kind,
+    json_number,
+    json_param,
+    parse_json,
+)
+from auvmission.items import (
+    AMSL_FRAMES,
+    DO_JUMP,
+    FENCE_CIRCLE_EXCLUSION,
+    FENCE_CIRCLE_INCLUSION,
+    FENCE_POLYGON_VERTEX_EXCLUSION,
+    FENCE_POLYGON_VERTEX_INCLUSION,
+    FENCE_RETURN_POINT,
+    FRAME_GLOBAL,
+    FRAME_GLOBAL_RELATIVE_ALT,
+    RALLY_POINT,
+    RELATIVE_FRAMES,
+    TERRAIN_FRAMES,
+    Mission,
+    MissionItem,
+)
+
+__all__ = [
+    "COMPLEX_ITEM_VERSIONS",
+    "PLAN_ALTITUDE_MODES",
+    "PLAN_FENCE_SHAPE_VERSION",
+    "PLAN_FENCE_VERSION",
+    "PLAN_FILE_VERSION",
+    "PLAN_MISSION_VERSION",
+    "PLAN_RALLY_VERSION",
+    "parse_plan",
+    "plan_document",
+    "plan_text",
+]
+
+
+#: QGroundControl's versions: the plan file, its mission, geofence and rally objects.
+PLAN_FILE_VERSION = 1
+
+
+PLAN_MISSION_VERSION = 2
+
+
+PLAN_FENCE_VERSION = 2
+
+
+PLAN_RALLY_VERSION = 2
+
+
+PLAN_FENCE_SHAPE_VERSION = 1
+
+
+#: Complex items QGroundControl loads, with the versions it accepts.
+COMPLEX_ITEM_VERSIONS = {"survey": (2, 5), "CorridorScan": (2, 2), "StructureScan": (2, 3)}
+
+
+#: QGroundControl's AltitudeMode of a frame (1 relative, 2 absolute, 4 terrain frame).
+PLAN_ALTITUDE_MODES = {
+    **dict.fromkeys(RELATIVE_FRAMES, 1),
+    **dict.fromkeys(AMSL_FRAMES, 2),
+    **dict.fromkeys(TERRAIN_FRAMES, 4),
+}
+
+
+def _plan_fence(fence: tuple[MissionItem, ...]) -> dict[str, Any]:
+    """Fence items as a QGroundControl geoFence object (polygons, circles, breach return)."""
+    polygons: list[dict[str, Any]] = []
+    circles: list[dict[str, Any]] = []
+    doc: dict[str, Any] = {"circles": circles, "polygons": polygons, "version": PLAN_FENCE_VERSION}
+    k = 0
+    while k < len(fence):
+        item = fence[k]
+        if item.command in (FENCE_POLYGON_VERTEX_INCLUSION, FENCE_POLYGON_VERTEX_EXCLUSION):
+            count = int(item.params[0]) if item.params[0] >= 3 and item.params[0].is_integer() else 0
+            group = fence[k : k + count]
+            if count < 3 or len(group) < count or any(g.command != item.command for g in group):
+                raise ConversionLoss(
+                    f"fence item {k}: a polygon vertex whose param1 ({item.params[0]:g}) is not the "
+                    "vertex count of a polygon that follows it; a .plan cannot hold it"
+                )
+            polygons.append(
+                {
+                    "inclusion": item.command == FENCE_POLYGON_VERTEX_INCLUSION,
+                    "polygon": [[g.lat_deg, g.lon_deg] for g in group],
+                    "version": PLAN_FENCE_SHAPE_VERSION,
+                }
+            )
+            k += count
+        elif item.command in (FENCE_CIRCLE_INCLUSION, FENCE_CIRCLE_EXCLUSION):
+            circles.append(
+                {
+                    "circle": {"center": [item.lat_deg, item.lon_deg], "radius": item.params[0]},
+                    "inclusion": item.command == FENCE_CIRCLE_INCLUSION,
+                    "version": PLAN_FENCE_SHAPE_VERSION,
+                }
+            )
+            k += 1
+        else:  # FENCE_RETURN_POINT
+            doc["breachReturn"] = [item.lat_deg, item.lon_deg, item.alt_m]
+            k += 1
+    return doc
+
+
+def plan_document(mission: Mission, *, cruise_speed_mps: float) -> dict[str, Any]:
+    """The mission as a QGroundControl plan (JSON object); NaN params are written as null."""
+    items = []
+    for number, item in enumerate(mission.items, start=1):
+        entry: dict[str, Any] = {
+            "autoContinue": item.autocontinue,
+            "command": item.command,
+            "doJumpId": number,
+            "frame": item.frame,
+            "params": [json_param(p) for p in (*item.params, item.lat_deg, item.lon_deg, item.alt_m)],
+            "type": "SimpleItem",
+        }
+        if item.frame in PLAN_ALTITUDE_MODES:
+            entry["AMSLAltAboveTerrain"] = None
+            entry["Altitude"] = json_param(item.alt_m)
+            entry["AltitudeMode"] = PLAN_ALTITUDE_MODES[item.frame]
+        items.append(entry)
+    modes = {e["AltitudeMode"] for e in items if "AltitudeMode" in e}
+    home = mission.home
+    return {
+        "fileType": "Plan",
+        "geoFence": _plan_fence(mission.fence),
+        "groundStation": "auvmission",
+        "mission": {
+            "cruiseSpeed": cruise_speed_mps,
+            "firmwareType": 3,
+            "globalPlanAltitudeMode": modes.pop() if len(modes) == 1 else 0,  # 0: mixed
+            "hoverSpeed": cruise_speed_mps,
+            "items": items,
+            "plannedHomePosition": [home.lat_deg, home.lon_deg, home.alt_m],
+            "vehicleType": 12,
+            "version": PLAN_MISSION_VERSION,
+        },
+        "rallyPoints": {
+            "points": [[r.lat_deg, r.lon_deg, r.alt_m] for r in mission.rally],
+            "version": PLAN_RALLY_VERSION,
+        },
+        "version": PLAN_FILE_VERSION,
+    }
+
+
+def plan_text(mission: Mission, *, cruise_speed_mps: float) -> str:
+    """The text of a QGroundControl ``.plan`` file of the mission (see :func:`plan_document`)."""
+    doc = plan_document(mission, cruise_speed_mps=cruise_speed_mps)
+    return json.dumps(doc, indent=2, allow_nan=False) + "\n"
+
+
+def _plan_simple_item(entry: dict[str, Any], where: str) -> tuple[MissionItem, int | None]:
+    """A SimpleItem (``params`` of 7, or the old ``coordinate`` + 4 params) and its doJumpId."""
+    command = json_int(entry.get("command"), "command", where, 0, 65535)
+    frame = json_int(entry.get("frame", FRAME_GLOBAL_RELATIVE_ALT), "frame", where, 0, 255)
+    auto = entry.get("autoContinue", True)
+    if not isinstance(auto, bool):
+        raise InputError(f"{where}: autoContinue must be true or false, not {json_kind(auto)}")
+    raw = entry.get("params")
+    coordinate = entry.get("coordinate")
+    if coordinate is not None:  # QGroundControl's older form: params 1-4 and a coordinate
+        if not isinstance(coordinate, list) or len(coordinate) != 3:
+            raise InputError(f"{where}: coordinate must be [lat, lon, alt]")
+        if raw is None:
+            raw = [entry.get(f"param{k}", 0.0) for k in range(1, 5)]
+        if not isinstance(raw, list) or len(raw) != 4:
+            raise InputError(f"{where}: an item with a coordinate needs 4 params")
+        raw = [*raw, *coordinate]
+    if not isinstance(raw, list) or len(raw) != 7:
+        raise InputError(f"{where}: params must be an array of 7 numbers or nulls")
+    names = ("param1", "param2", "param3", "param4", "param5 (x)", "param6 (y)", "param7 (z)")
+    values = [json_number(v, n, where, allow_null=True) for v, n in zip(raw, names, strict=True)]
+    jump_id = entry.get("doJumpId")
+    jump = None if jump_id is None else json_int(jump_id, "doJumpId", where, 0, 2**31 - 1)
+    item = checked_item(where, command, frame, values[4], values[5], values[6], tuple(values[:4]), auto)
+    return item, jump
+
+
+def _plan_items(entries: Any, where: str, out: list[tuple[MissionItem, int | None, str]]) -> None:
+    if not isinstance(entries, list):
+        raise InputError(f"{where}: items must be an array, not {json_kind(entries)}")
+    for number, entry in enumerate(entries, start=1):
+        here = f"{where}, item {number}"
+        if not isinstance(entry, dict):
+            raise InputError(f"{here}: not an object")
+        kind = entry.get("type")
+        if kind in ("SimpleItem", "missionItem"):
+            item, jump = _plan_simple_item(entry, here)
+            out.append((item, jump, here))
+        elif kind == "ComplexItem":
+            complex_type = entry.get("complexItemType")
+            if isinstance(complex_type, str) and complex_type in COMPLEX_ITEM_VERSIONS:
+                lo, hi = COMPLEX_ITEM_VERSIONS[complex_type]
+                version = entry.get("version")
+                if (
+                    isinstance(version, bool)
+                    or not isinstance(version, int | float)
+                    or not lo <= version <= hi
+                ):
+                    raise InputError(
+                        f"{here}: {complex_type} items of version {version!r} are not supported "
+                        f"(QGroundControl reads versions {lo} to {hi})"
+                    )
+            transect = entry.get("TransectStyleComplexItem")
+            nested = transect.get("Items") if isinstance(transect, dict) else None
+            if not isinstance(nested, list):
+                raise InputError(
+                    f"{here}: complex item {str(complex_type)[:40]!r} holds no generated items; "
+                    "save it from QGroundControl after the survey is generated"
+                )
+            _plan_items(nested, here, out)
+        else:
+            raise InputError(f"{here}: unknown item type {str(kind)[:40]!r}")
+
+
+def _version(obj: dict[str, Any], expected: int, what: str, source: str) -> int | float | None:
+    version = obj.get("version")
+    if isinstance(version, bool) or not isinstance(version, int | float) or version != expected:
+        raise InputError(
+            f"{source}: {what} version {version!r} is not supported (QGroundControl reads {expected})"
+        )
+    return version
+
+
+def _plan_geofence(doc: Any, source: str) -> list[MissionItem]:
+    if doc is None:
+        return []
+    where = f"{source}, geoFence"
+    if not isinstance(doc, dict):
+        raise InputError(f"{where}: must be an object, not {json_kind(doc)}")
+    if doc.get("version") == 1:
+        if doc.get("polygons") or doc.get("circles"):
+            warnings.warn(
+                f"{where}: version 1 is ignored, as QGroundControl ignores it (the fence is not read)",
+                AuvMissionWarning,
+                stacklevel=3,
+            )
+        return []
+    _version(doc, PLAN_FENCE_VERSION, "geoFence", source)
+    fence: list[MissionItem] = []
+    polygons, circles = doc.get("polygons", []), doc.get("circles", [])
+    for key, value in (("polygons", polygons), ("circles", circles)):
+        if not isinstance(value, list):
+            raise InputError(f"{where}: {key} must be an array, not {json_kind(value)}")
+    for n, poly in enumerate(polygons, start=1):
+        here = f"{where}, polygon {n}"
+        if not isinstance(poly, dict) or not isinstance(poly.get("inclusion"), bool):
+            raise InputError(f"{here}: needs inclusion (true or false) and polygon")
+        _version(poly, PLAN_FENCE_SHAPE_VERSION, "geoFence polygon", here)
+        points = poly.get("polygon")
+        if not isinstance(points, list) or len(points) < 3:
+            raise InputError(f"{here}: polygon must hold at least 3 [lat, lon] vertices")
+        command = FENCE_POLYGON_VERTEX_INCLUSION if poly["inclusion"] else FENCE_POLYGON_VERTEX_EXCLUSION
+        for point in points:
+            lat, lon = _plan_latlon(point, here)
+            fence.append(
+                checked_item(here, command, FRAME_GLOBAL, lat, lon, 0.0, (float(len(points)), 0.0, 0.0, 0.0))
+            )
+    for n, circle in enumerate(circles, start=1):
+        here = f"{where}, circle {n}"
+        if not isinstance(circle, dict) or not isinstance(circle.get("inclusion"), bool):
+            raise InputError(f"{here}: needs inclusion (true or false) and circle")
+        _version(circle, PLAN_FENCE_SHAPE_VERSION, "geoFence circle", here)
+        body = circle.get("circle")
+        if not isinstance(body, dict):
+            raise InputError(f"{here}: circle must be an object with center and radius")
+        lat, lon = _plan_latlon(body.get("center"), here)
+        radius = json_number(body.get("radius"), "radius", here)
+        if radius <= 0:
+            raise InputError(f"{here}: radius must be positive")
+        command = FENCE_CIRCLE_INCLUSION if circle["inclusion"] else FENCE_CIRCLE_EXCLUSION
+        fence.append(checked_item(here, command, FRAME_GLOBAL, lat, lon, 0.0, (radius, 0.0, 0.0, 0.0)))
+    if "breachReturn" in doc:
+        point = doc["breachReturn"]
+        if not isinstance(point, list) or len(point) != 3:
+            raise InputError(f"{where}: breachReturn must be [lat, lon, alt]")
+        lat, lon = _plan_latlon(point[:2], where)
+        alt = json_number(point[2], "breachReturn altitude", where)
+        fence.append(checked_item(where, FENCE_RETURN_POINT, FRAME_GLOBAL_RELATIVE_ALT, lat, lon, alt))
+    return fence
+
+
+def _plan_latlon(point: Any, where: str) -> tuple[float, float]:
+    if not isinstance(point, list) or len(point) not in (2, 3):
+        raise InputError(f"{where}: a point must be [lat, lon]")
+    return json_number(point[0], "latitude", where), json_number(point[1], "longitude", where)
+
+
+def _plan_rally(doc: Any, source: str) -> list[MissionItem]:
+    if doc is None:
+        return []
+    where = f"{source}, rallyPoints"
+    if not isinstance(doc, dict):
+        raise InputError(f"{where}: must be an object, not {json_kind(doc)}")
+    if doc.get("version") == 1:
+        if doc.get("points"):
+            warnings.warn(
+                f"{where}: version 1 is ignored, as QGroundControl ignores it (the points are not read)",
+                AuvMissionWarning,
+                stacklevel=3,
+            )
+        return []
+    _version(doc, PLAN_RALLY_VERSION, "rallyPoints", source)
+    points = doc.get("points", [])
+    if not isinstance(points, list):
+        raise InputError(f"{where}: points must be an array, not {json_kind(points)}")
+    rally = []
+    for n, point in enumerate(points, start=1):
+        here = f"{where}, point {n}"
+        if not isinstance(point, list) or len(point) != 3:
+            raise InputError(f"{here}: a rally point must be [lat, lon, alt]")
+        lat, lon = _plan_latlon(point[:2], here)
+        alt = json_number(point[2], "altitude", here)
+        rally.append(checked_item(here, RALLY_POINT, FRAME_GLOBAL_RELATIVE_ALT, lat, lon, alt))
+    return rally
+
+
+def parse_plan(text: str, *, source: str = "mission") -> Mission:
+    """Read a QGroundControl plan; complex survey items are expanded into their items."""
+    doc = parse_json(text, source)
+    if not isinstance(doc, dict) or doc.get("fileType") != "Plan":
+        raise InputError(f'{source}: not a QGroundControl plan (fileType must be "Plan")')
+    _version(doc, PLAN_FILE_VERSION, "plan file", source)
+    mission = doc.get("mission")
+    if not isinstance(mission, dict):
+        raise InputError(f"{source}: the plan has no mission object")
+    _version(mission, PLAN_MISSION_VERSION, "mission", source)
+    home = mission.get("plannedHomePosition")
+    if not (isinstance(home, list) and len(home) == 3):
+        raise InputError(f"{source}: plannedHomePosition must be [lat, lon, alt]")
+    lat, lon, alt = (json_number(v, "plannedHomePosition", source) for v in home)
+    if "items" not in mission:
+        raise InputError(f"{source}: the mission has no items array")
+    entries: list[tuple[MissionItem, int | None, str]] = []
+    _plan_items(mission["items"], source, entries)
+    seq_of = {jump: seq for seq, (_, jump, _) in enumerate(entries, start=1) if jump is not None}
+    items = []
+    for item, _, where in entries:
+        if item.command == DO_JUMP and not math.isnan(item.params[0]):
+            target = seq_of.get(int(item.params[0]))
+            if target is None or not item.params[0].is_integer():
+                raise InputError(f"{where}: DO_JUMP to doJumpId {item.params[0]:g}, which no item has")
+            item = checked_item(
+                where, item.command, item.frame, item.lat_deg, item.lon_deg, item.alt_m,
+                (float(target), *item.params[1:]), item.autocontinue,
+            )  # fmt: skip
+        items.append(item)
+    home_item = checked_item(f"{source}, plannedHomePosition", 16, FRAME_GLOBAL, lat, lon, alt)
+    fence = _plan_geofence(doc.get("geoFence"), source)
+    rally = _plan_rally(doc.get("rallyPoints"), source)
+    return Mission(home_item, tuple(items), tuple(fence), tuple(rally))

@@ -1,0 +1,203 @@
+"""QGC WPL 110 mission files (``.waypoints``, and ``.txt`` as ArduPilot and MAVProxy save them):
+text and parser; see :mod:`auvmission.formats` for what every reader keeps and checks."""
+
+from __future__ import annotations
+
+import math
+import re
+import warnings
+from collections.abc import Iterable
+
+from auvmission.errors import AuvMissionWarning, InputError
+from auvmission.format_fields import ConversionLoss, checked_item
+from auvmission.items import (
+    DO_JUMP,
+    FENCE_COMMANDS,
+    GLOBAL_FRAMES,
+    RALLY_COMMANDS,
+    Mission,
+    MissionItem,
+    command_name,
+)
+
+__all__ = [
+    "WPL_HEADER",
+    "WPL_SUFFIXES",
+    "parse_waypoints",
+    "waypoints_text",
+]
+
+
+#: A WPL field as a whole number, and as a float (``nan`` included), before conversion.
+_INT = re.compile(r"[+-]?[0-9]{1,10}")
+_FLOAT = re.compile(
+    r"[+-]?([0-9]{1,400}(\.[0-9]{0,400})?|\.[0-9]{1,400})([eE][+-]?[0-9]{1,4})?|[+-]?nan", re.IGNORECASE
+)
+
+
+WPL_SUFFIXES = (".waypoints", ".txt")
+
+
+WPL_HEADER = "QGC WPL 110"
+
+
+#: (name, lowest, highest) of the WPL integer fields.
+_WPL_INTS = {0: ("seq", 0, 65535), 1: ("current", 0, 255), 2: ("frame", 0, 255), 3: ("command", 0, 65535)}
+
+
+_WPL_FLOATS = ("param1", "param2", "param3", "param4", "x (param5)", "y (param6)", "z (param7)")
+
+
+def _wpl_int(text: str, index: int, where: str) -> int:
+    name, lo, hi = _WPL_INTS.get(index, ("autocontinue", 0, 255))
+    if not _INT.fullmatch(text) or not lo <= int(text) <= hi:
+        raise InputError(f"{where}: {name} {text[:20]!r} is not a whole number in [{lo}, {hi}]")
+    return int(text)
+
+
+def _wpl_float(text: str, name: str, where: str) -> float:
+    if not _FLOAT.fullmatch(text):
+        raise InputError(f"{where}: {name} {text[:20]!r} is not a number")
+    value = float(text)
+    if math.isinf(value):
+        raise InputError(f"{where}: {name} {text[:20]!r} is not finite")
+    return value
+
+
+def _num(value: float) -> str:
+    """Shortest text that reads back as the same float (NaN as ``nan``, as pymavlink writes it)."""
+    if math.isnan(value):
+        return "nan"
+    value = float(value) + 0.0  # folds -0.0 into 0.0
+    if value.is_integer() and abs(value) < 1e15:
+        return f"{value:.1f}"
+    return repr(value)
+
+
+def _plain(value: float) -> str:
+    """A plain number in x/y (MAV_FRAME_MISSION): 10 decimals when exact, else in full."""
+    fixed = f"{value + 0.0:.10f}"
+    return fixed if float(fixed) == value else repr(value)
+
+
+def _coordinate(value: float) -> str:
+    """Latitude or longitude of a WPL line: 10 decimals (about 0.01 mm)."""
+    return f"{value + 0.0:.10f}"
+
+
+def _wpl_lines(items: Iterable[MissionItem], *, home_first: bool) -> list[str]:
+    lines = [WPL_HEADER]
+    for seq, item in enumerate(items):
+        fields = [
+            str(seq),
+            "1" if seq == 0 and home_first else "0",
+            str(item.frame),
+            str(item.command),
+            *(_num(p) for p in item.params),
+            _coordinate(item.lat_deg) if item.frame in GLOBAL_FRAMES else _plain(item.lat_deg),
+            _coordinate(item.lon_deg) if item.frame in GLOBAL_FRAMES else _plain(item.lon_deg),
+            _num(item.alt_m),
+            "1" if item.autocontinue else "0",
+        ]
+        lines.append("\t".join(fields))
+    return lines
+
+
+def waypoints_text(mission: Mission) -> str:
+    """The mission as QGC WPL 110: 12 tab-separated fields a line, home first.
+
+    A WPL file holds one MAVLink mission type, as ArduPilot and MAVProxy write them: a mission
+    (home first), or a fence, or rally points. A mission that holds more than one raises
+    :class:`ConversionLoss`.
+    """
+    kinds = [
+        name
+        for name, present in (
+            ("mission items", bool(mission.items) or mission.home_set),
+            (f"{len(mission.fence)} fence items", bool(mission.fence)),
+            (f"{len(mission.rally)} rally points", bool(mission.rally)),
+        )
+        if present
+    ]
+    if len(kinds) > 1:
+        raise ConversionLoss(
+            "a QGC WPL file holds one mission type, and this mission holds "
+            + " and ".join(kinds)
+            + ": write a .plan or .geojson, or leave the fence and rally points out (convert --drop-fence, "
+            "--drop-rally; download --only)"
+        )
+    if mission.fence:
+        return "\n".join(_wpl_lines(mission.fence, home_first=False)) + "\n"
+    if mission.rally:
+        return "\n".join(_wpl_lines(mission.rally, home_first=False)) + "\n"
+    if not mission.items and not mission.home_set:
+        return WPL_HEADER + "\n"
+    return "\n".join(_wpl_lines(mission.all_items, home_first=True)) + "\n"
+
+
+def parse_waypoints(text: str, *, source: str = "mission") -> Mission:
+    """Read QGC WPL 110 text (tabs or spaces between the 12 fields; ``#`` comments and blank
+    lines skipped). Line 0 is home, unless the file is a fence or rally file."""
+    rows = [
+        (number, line.strip())
+        for number, line in enumerate(text.splitlines(), start=1)
+        if line.strip() and not line.lstrip().startswith("#")
+    ]
+    if not rows or not rows[0][1].startswith("QGC WPL"):
+        raise InputError(f"{source}: not a QGC WPL file (the first line must be 'QGC WPL 110')")
+    version = rows[0][1].split()[-1]
+    if rows[0][1].split() != ["QGC", "WPL", "110"]:
+        raise InputError(f"{source}: QGC WPL version {version[:20]!r} is not supported (use 110)")
+    parsed: list[tuple[int, int, MissionItem]] = []  # (line, seq, item)
+    for line_no, line in rows[1:]:
+        where = f"{source}, line {line_no}"
+        fields = line.split("\t") if "\t" in line else line.split()
+        fields = [f.strip() for f in fields]
+        if len(fields) != 12:
+            raise InputError(f"{where}: expected 12 fields, found {len(fields)}")
+        seq, _current, frame, command = (_wpl_int(fields[k], k, where) for k in range(4))
+        values = [_wpl_float(f, name, where) for f, name in zip(fields[4:11], _WPL_FLOATS, strict=True)]
+        autocontinue = _wpl_int(fields[11], 11, where) != 0
+        item = checked_item(
+            where, command, frame, values[4], values[5], values[6], tuple(values[:4]), autocontinue
+        )
+        parsed.append((line_no, seq, item))
+    bad = [(number, seq, k) for k, (number, seq, _) in enumerate(parsed) if seq != k]
+    if bad:
+        first_line, seq, k = bad[0]
+        jump = next((number for number, _, it in parsed if it.command == DO_JUMP), None)
+        if jump is not None:
+            raise InputError(
+                f"{source}: line {first_line} has sequence number {seq} where {k} was expected, and the "
+                f"DO_JUMP of line {jump} names its target by sequence number: renumbering would change "
+                "where it jumps; number the items 0, 1, 2, ... in file order"
+            )
+        warnings.warn(
+            f"{source}: line {first_line} has sequence number {seq} where {k} was expected "
+            f"({len(bad)} such lines); the items are numbered in file order, as pymavlink and "
+            "MAVProxy load them",
+            AuvMissionWarning,
+            stacklevel=2,
+        )
+    return _split_types(parsed, source)
+
+
+def _split_types(parsed: list[tuple[int, int, MissionItem]], source: str) -> Mission:
+    """Home, mission items, fence and rally from WPL lines in file order."""
+    if not parsed:
+        return Mission()
+    fence = [it for _, _, it in parsed if it.command in FENCE_COMMANDS]
+    rally = [it for _, _, it in parsed if it.command in RALLY_COMMANDS]
+    first = parsed[0][2]
+    if first.command in FENCE_COMMANDS or first.command in RALLY_COMMANDS:
+        stray = next(
+            ((ln, it) for ln, _, it in parsed if it.command not in FENCE_COMMANDS | RALLY_COMMANDS), None
+        )
+        if stray is not None:
+            raise InputError(
+                f"{source}, line {stray[0]}: {command_name(stray[1].command)} in a fence or rally file "
+                "(its first item is not a home); a file holds one mission type"
+            )
+        return Mission(fence=tuple(fence), rally=tuple(rally))
+    items = tuple(it for _, _, it in parsed[1:] if it.command not in FENCE_COMMANDS | RALLY_COMMANDS)
+    return Mission(first, items, tuple(fence), tuple(rally))
