@@ -1,0 +1,88 @@
+"""Survey areas: the four file types read the same polygon, holes stay no-go zones, bad polygons
+are refused naming the file, an area across the antimeridian is made continuous."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+import shapely
+
+from auvmission.area import area_from_rings, area_to_geojson, parse_area_geometry, read_area
+from auvmission.errors import InputError
+
+BOX = [(5.0, 43.0), (5.01, 43.0), (5.01, 43.01), (5.0, 43.01), (5.0, 43.0)]
+HOLE = [(5.004, 43.004), (5.006, 43.004), (5.006, 43.006), (5.004, 43.006), (5.004, 43.004)]
+
+
+def _files(tmp_path: Path) -> dict[str, Path]:
+    ring = " ".join(f"{lon},{lat}" for lon, lat in BOX)
+    texts = {
+        "box.geojson": json.dumps({"type": "Polygon", "coordinates": [BOX]}),
+        "box.wkt": "POLYGON ((" + ", ".join(f"{lon} {lat}" for lon, lat in BOX) + "))",
+        "box.csv": "lat,lon\n" + "\n".join(f"{lat},{lon}" for lon, lat in BOX),
+        "box.kml": (
+            '<kml xmlns="http://www.opengis.net/kml/2.2"><Placemark><Polygon><outerBoundaryIs>'
+            f"<LinearRing><coordinates>{ring}</coordinates></LinearRing>"
+            "</outerBoundaryIs></Polygon></Placemark></kml>"
+        ),
+    }
+    out = {}
+    for name, text in texts.items():
+        (tmp_path / name).write_text(text)
+        out[name] = tmp_path / name
+    return out
+
+
+def test_the_four_formats_read_the_same_polygon(tmp_path: Path) -> None:
+    areas = {name: read_area(path) for name, path in _files(tmp_path).items()}
+    reference = shapely.Polygon(BOX)
+    for name, area in areas.items():
+        assert area.geom_type == "Polygon", name
+        assert area.symmetric_difference(reference).area < 1e-15, name
+
+
+def test_holes_are_kept_and_round_trip_through_geojson() -> None:
+    area = area_from_rings([(BOX, [HOLE])])
+    assert len(area.interiors) == 1
+    assert parse_area_geometry(area_to_geojson(area)).equals(area)
+
+
+@pytest.mark.parametrize(
+    ("rings", "match"),
+    [
+        (
+            [([(5.0, 43.0), (5.01, 43.01), (5.01, 43.0), (5.0, 43.01), (5.0, 43.0)], [])],
+            "(?i)self-intersection",
+        ),
+        ([([(5.0, 43.0), (5.01, 43.0), (5.0, 43.0)], [])], "at least 3 distinct vertices, got 2"),
+        ([([(5.0, 95.0), (5.01, 95.0), (5.01, 95.01), (5.0, 95.0)], [])], "(?i)latitude"),
+    ],
+    ids=["bow-tie", "two-points", "latitude-95"],
+)
+def test_bad_polygons_are_refused(rings, match: str) -> None:
+    with pytest.raises(InputError, match=match):
+        area_from_rings(rings)
+
+
+def test_unknown_suffix_and_missing_file(tmp_path: Path) -> None:
+    (tmp_path / "a.shp").write_text("x")
+    with pytest.raises(InputError, match=r"unknown type \.shp"):
+        read_area(tmp_path / "a.shp")
+    with pytest.raises(InputError):
+        read_area(tmp_path / "absent.geojson")
+
+
+def test_an_area_across_the_antimeridian_is_continuous() -> None:
+    ring = [
+        (179.997, -17.002),
+        (-179.999, -17.002),
+        (-179.999, -16.998),
+        (179.997, -16.998),
+        (179.997, -17.002),
+    ]
+    area = area_from_rings([(ring, [])])
+    west, _, east, _ = area.bounds
+    assert west == pytest.approx(179.997) and east == pytest.approx(180.001)  # past 180, in one piece
+    assert area.geom_type == "Polygon"

@@ -1,0 +1,67 @@
+"""The mission file: defaults, TOML reading, unknown sections and keys, ranges, and the round trip
+through a dictionary."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from auvmission.config import (
+    RANGES,
+    MissionConfig,
+    Range,
+    config_from_dict,
+    config_to_dict,
+    load_config,
+)
+from auvmission.errors import InputError
+
+REFERENCE = Path(__file__).resolve().parent.parent / "samples" / "reference" / "mission.toml"
+
+
+def test_the_reference_file_reads_and_reports() -> None:
+    config = load_config(REFERENCE)
+    assert config.survey.spacing_m == 45.0 and config.requirements.dmin == 0.9
+    data = config_to_dict(config)  # plain data for report.json
+    assert set(data) == {"survey", "vehicle", "navigation", "sensor", "requirements", "optimizer", "payload"}
+    assert data["vehicle"]["speed_mps"] == config.vehicle.speed_mps
+    assert config_from_dict({"vehicle": data["vehicle"]}).vehicle == config.vehicle
+
+
+def test_defaults_are_what_no_file_gives() -> None:
+    assert load_config(None) == MissionConfig() == config_from_dict({})
+
+
+@pytest.mark.parametrize(
+    ("data", "match"),
+    [
+        ({"vehicel": {}}, r"unknown section \[vehicel\]"),
+        ({"vehicle": {"sped_mps": 2.0}}, r"unknown key \[vehicle\] sped_mps: valid keys are speed_mps"),
+        ({"vehicle": {"speed_mps": -1.0}}, r"\[vehicle\] speed_mps = -1.0 is out of range"),
+        ({"vehicle": {"speed_mps": "fast"}}, r"\[vehicle\] speed_mps"),
+        (
+            {"requirements": {"certainty": 1.0}},
+            r"\[requirements\] certainty = 1.0 is out of range: .*\(0, 1\)",
+        ),
+        ({"survey": 3}, r"\[survey\] must be a table"),
+    ],
+    ids=["section", "key", "range", "type", "open-interval", "not-a-table"],
+)
+def test_bad_mission_files_name_the_key(data, match: str) -> None:
+    with pytest.raises(InputError, match=match):
+        config_from_dict(data)
+
+
+def test_a_file_that_is_not_toml(tmp_path: Path) -> None:
+    bad = tmp_path / "m.toml"
+    bad.write_text("[vehicle\nspeed = ")
+    with pytest.raises(InputError, match=r"m\.toml"):
+        load_config(bad)
+
+
+def test_ranges_say_what_is_valid() -> None:
+    assert Range(0.0, 1.0, low_open=True).text() == "(0, 1]"
+    assert Range(0.0, 1.0).contains(0.0) and not Range(0.0, 1.0, low_open=True).contains(0.0)
+    assert not Range(0.0, 1.0).contains(float("nan"))
+    assert "speed_mps" in RANGES["vehicle"]

@@ -1,0 +1,78 @@
+"""A survey planned end to end on a small area (no optimisation, coarse cells): the mission, its
+report, its files; and the report's figures against the timeline they come from
+(auvmission.survey, auvmission.report, auvmission.fence)."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+import shapely
+
+from auvmission import report
+from auvmission.area import area_from_rings
+from auvmission.config import MissionConfig, OptimizerConfig, SurveyConfig
+from auvmission.fence import fence_polygon_xy, geofence_items, rally_items
+from auvmission.items import FENCE_POLYGON_VERTEX_INCLUSION, RALLY_POINT
+from auvmission.survey import SURVEY_FILES, Survey, plan_survey, survey_files
+
+BOX = [(5.0, 43.0), (5.004, 43.0), (5.004, 43.002), (5.0, 43.002), (5.0, 43.0)]  # ~325 m x 222 m
+
+
+@pytest.fixture(scope="module")
+def survey() -> Survey:
+    config = MissionConfig(survey=SurveyConfig(spacing_m=45.0), optimizer=OptimizerConfig(cell_m=(10.0, 5.0)))
+    return plan_survey(area_from_rings([(BOX, [])]), config, optimize=False)
+
+
+def test_the_mission_starts_at_home_and_flies_the_transects(survey: Survey) -> None:
+    mission = survey.mission
+    assert mission.home_set and len(mission.items) > 5
+    assert survey.report["transects"] == len(survey.plan.pattern.transects) >= 3
+    assert survey.report["items"] == len(mission)
+    assert survey.met == (survey.shortfall == "")
+
+
+def test_the_report_figures_are_the_timelines(survey: Survey) -> None:
+    summary = report.mission_summary(survey.mission, survey.timeline, survey.plan.config)
+    assert survey.report["duration_s"] == pytest.approx(summary["duration_s"])
+    assert survey.report["length_m"] == pytest.approx(summary["length_m"])
+    feasible = report.feasibility(survey.timeline, survey.plan.config, items=len(survey.mission))
+    assert feasible["time_ok"] == (survey.timeline.duration_s <= survey.plan.config.vehicle.endurance_s)
+    assert json.loads(report.dumps(survey.report)) == json.loads(json.dumps(survey.report))
+
+
+def test_the_files_of_a_survey(survey: Survey) -> None:
+    files = survey_files(survey)
+    assert tuple(files) == SURVEY_FILES
+    assert files["mission.waypoints"].startswith("QGC WPL 110")
+    assert json.loads(files["report.json"])["items"] == len(survey.mission)
+
+
+def test_the_fence_surrounds_the_area_and_the_rally_point_is_home(survey: Survey) -> None:
+    margin = survey.plan.config.survey.fence_margin_m
+    polygon = fence_polygon_xy(survey.plan.area_xy, margin)
+    assert polygon.contains(shapely.buffer(survey.plan.area_xy, 0.9 * margin))
+    fence = geofence_items(survey.plan.area_xy, survey.plan.projection, margin)
+    assert {f.command for f in fence} == {FENCE_POLYGON_VERTEX_INCLUSION}
+    assert all(f.params[0] == len(fence) for f in fence)  # param1: the polygon's vertex count
+    assert survey.mission.fence == fence
+    (rally,) = rally_items(survey.mission.home)
+    assert (rally.command, rally.lat_deg, rally.lon_deg, rally.alt_m) == (
+        RALLY_POINT,
+        survey.mission.home.lat_deg,
+        survey.mission.home.lon_deg,
+        0.0,
+    )
+    assert geofence_items(survey.plan.area_xy, survey.plan.projection, 0.0) == ()
+
+
+def test_the_pictures_and_the_grid_of_the_map(survey: Survey) -> None:
+    from auvmission.pictures import ascii_grid, certainty_png
+
+    png = certainty_png(survey.certainty, title="test")
+    assert png.startswith(b"\x89PNG\r\n\x1a\n") and len(png) > 1000
+    asc, prj = ascii_grid(survey.certainty, survey.plan.projection.crs)
+    header = dict(line.split() for line in asc.splitlines()[:6])
+    assert {"ncols", "nrows", "xllcorner", "yllcorner", "cellsize", "NODATA_value"} <= set(header)
+    assert "UTM" in prj or "PROJCS" in prj
