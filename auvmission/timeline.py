@@ -48,6 +48,7 @@ from auvmission.items import (
     RELATIVE_FRAMES,
     TERRAIN_FRAMES,
     Mission,
+    MissionItem,
     command_name,
     home_is_usable,
     mission_origin,
@@ -235,6 +236,147 @@ def start_index(mission: Mission) -> int:
     return 0 if home_is_usable(mission) or not located else located[0][0]
 
 
+@dataclass
+class _Flight:
+    """The vehicle's state while :func:`build_timeline` executes a mission, item by item: where it
+    is, how deep, the time, its speed, and the segments, fixes and notes so far. Mutable: it is
+    the interpreter's state, not a value."""
+
+    items: tuple[MissionItem, ...]
+    xs: NDArray[np.float64]
+    ys: NDArray[np.float64]
+    depths: NDArray[np.float64]
+    home_xy: tuple[float, float]
+    vehicle: VehicleConfig
+    speed: float
+    pos: tuple[float, float]
+    depth: float = 0.0
+    t: float = 0.0
+    rows: list[tuple[float, float, float, float, float, float, float, float, int, int, bool]] = field(
+        default_factory=list
+    )
+    fixes: list[tuple[float, float, float]] = field(default_factory=list)
+    unsupported: dict[int, str] = field(default_factory=dict)
+    switches: list[tuple[int, int, int, float, float]] = field(default_factory=list)
+    jumps_left: dict[int, int] = field(default_factory=dict)
+
+    def move(self, seq: int, target: tuple[float, float], target_depth: float, accept_m: float = 0.0) -> None:
+        horizontal = math.dist(self.pos, target)
+        end = target
+        pos = self.pos
+        if accept_m > 0.0 and horizontal > accept_m:
+            # reached once within the acceptance radius: the leg (on the line from the previous
+            # waypoint, as ArduPilot tracks it) ends that far short, and the next leg starts on
+            # its own line at this waypoint; the corner is cut, the time of it saved
+            f = 1.0 - accept_m / horizontal
+            end = (pos[0] + f * (target[0] - pos[0]), pos[1] + f * (target[1] - pos[1]))
+            horizontal -= accept_m
+        vertical = abs(target_depth - self.depth)
+        duration = max(horizontal / self.speed, vertical / self.vehicle.vertical_speed_mps)
+        if duration <= 0.0:
+            return
+        self.rows.append(
+            (*pos, *end, self.depth, target_depth, self.t, self.t + duration, len(self.fixes) - 1, seq, True)
+        )
+        self.pos, self.depth, self.t = target, target_depth, self.t + duration
+
+    def hold(self, seq: int, seconds: float) -> None:
+        if seconds <= 0.0:
+            return
+        pos = self.pos
+        self.rows.append(
+            (*pos, *pos, self.depth, self.depth, self.t, self.t + seconds, len(self.fixes) - 1, seq, False)
+        )
+        self.t += seconds
+        if self.depth <= SURFACE_DEPTH_M and seconds >= self.vehicle.surface_wait_s:
+            self.fixes.append((self.t, *pos))
+
+    def target_of(self, seq: int) -> tuple[float, float]:
+        item = self.items[seq]
+        if item.frame not in GLOBAL_FRAMES:
+            raise InputError(
+                f"mission item {seq} ({command_name(item.command)}) uses frame {item.frame}; "
+                "only global frames (0, 3, 5, 6, 10, 11) can be flown"
+            )
+        if item.lat_deg == 0.0 and item.lon_deg == 0.0:
+            return self.pos  # ArduPilot: 0, 0 means "here"
+        return (float(self.xs[seq]), float(self.ys[seq]))
+
+    def depth_of(self, seq: int) -> float:
+        value = float(self.depths[seq])
+        return max(0.0, value) if math.isfinite(value) else 0.0
+
+    def execute(self, seq: int) -> int | None:
+        """Fly item ``seq``; the next item's seq, or None when the replay stops here."""
+        item = self.items[seq]
+        cmd = item.command
+        # NaN params mean "unchanged" or "the default": none of them moves or holds the vehicle
+        params = [0.0 if math.isnan(v) else v for v in item.params]
+        nxt = seq + 1
+        if cmd in (NAV_WAYPOINT, NAV_SPLINE_WAYPOINT):
+            # param 2 is the acceptance radius (0: the vehicle's own), used when not holding
+            own = self.vehicle.acceptance_radius_m
+            accept = (params[1] if params[1] > 0 else own) if cmd == NAV_WAYPOINT else 0.0
+            self.move(seq, self.target_of(seq), self.depth_of(seq), 0.0 if params[0] > 0 else accept)
+            self.hold(seq, params[0])
+        elif cmd == NAV_LAND:
+            self.move(seq, self.target_of(seq), 0.0)
+        elif cmd == NAV_LOITER_TIME:
+            self.move(seq, self.target_of(seq), self.depth_of(seq))
+            self.hold(seq, params[0])
+        elif cmd == NAV_RETURN_TO_LAUNCH:
+            self.move(seq, self.home_xy, 0.0)
+        elif cmd in (NAV_DELAY, CONDITION_DELAY):
+            self.hold(seq, max(0.0, params[0]))
+        elif cmd == DO_CHANGE_SPEED:
+            if params[1] > 0:
+                self.speed = params[1]
+        elif cmd in (DO_SET_RELAY, DO_SET_SERVO):
+            # no motion; the sonar's logging may switch here (see logging_legs)
+            self.switches.append((len(self.rows), seq, cmd, float(params[0]), float(params[1])))
+        elif cmd == DO_JUMP:
+            target, repeat = int(params[0]), int(params[1])
+            if repeat < 0 or not 1 <= target < len(self.items):
+                self.unsupported[seq] = f"{command_name(cmd)} to {target} repeating {repeat} (not followed)"
+            else:
+                left = self.jumps_left.setdefault(seq, repeat)
+                if left > 0:
+                    self.jumps_left[seq] = left - 1
+                    nxt = target
+        elif cmd == NAV_LOITER_UNLIM:
+            self.move(seq, self.target_of(seq), self.depth_of(seq))
+            self.unsupported[seq] = f"{command_name(cmd)} (the vehicle would stay here; replay stops)"
+            return None
+        elif cmd == NAV_LOITER_TURNS:
+            self.move(seq, self.target_of(seq), self.depth_of(seq))
+            self.unsupported[seq] = f"{command_name(cmd)} (flown as a waypoint, turns not modelled)"
+        else:
+            self.unsupported[seq] = f"{command_name(cmd)} (ignored)"
+        return nxt
+
+    def timeline(self) -> Timeline:
+        """The segments flown, as a :class:`Timeline`."""
+        rows = self.rows
+        if not rows:
+            raise InputError("the mission moves nowhere: it has no reachable waypoint")
+        arr = np.array([r[:8] for r in rows], float)
+        return Timeline(
+            xy0=arr[:, 0:2].copy(),
+            xy1=arr[:, 2:4].copy(),
+            depth0_m=arr[:, 4].copy(),
+            depth1_m=arr[:, 5].copy(),
+            t0_s=arr[:, 6].copy(),
+            t1_s=arr[:, 7].copy(),
+            dive=np.array([r[8] for r in rows], np.int64),
+            seq=np.array([r[9] for r in rows], np.int64),
+            fix_time_s=np.array([f[0] for f in self.fixes]),
+            fix_xy=np.array([f[1:] for f in self.fixes]),
+            moving=np.array([r[10] for r in rows], bool),
+            unsupported=tuple(sorted(self.unsupported.items())),
+            switches=tuple(self.switches),
+        )
+
+
 def build_timeline(
     mission: Mission,
     projection: Projection,
@@ -251,131 +393,19 @@ def build_timeline(
         lat[0], lon[0] = lat[start], lon[start]
     xs, ys = projection.to_xy(lon, lat)
     xy = np.column_stack([xs, ys])
-    depths = item_depths_m(mission, xy, seabed=seabed)
     home_xy = (float(xs[start]), float(ys[start]))
-    rows: list[tuple[float, float, float, float, float, float, float, float, int, int, bool]] = []
-    fixes: list[tuple[float, float, float]] = [(0.0, *home_xy)]
-    unsupported: dict[int, str] = {}
-    switches: list[tuple[int, int, int, float, float]] = []
-    pos = home_xy
-    depth = 0.0
-    speed = vehicle.speed_mps
-    t = 0.0
-    jumps_left: dict[int, int] = {}
-
-    def move(seq: int, target: tuple[float, float], target_depth: float, accept_m: float = 0.0) -> None:
-        nonlocal pos, depth, t
-        horizontal = math.dist(pos, target)
-        end = target
-        if accept_m > 0.0 and horizontal > accept_m:
-            # reached once within the acceptance radius: the leg (on the line from the previous
-            # waypoint, as ArduPilot tracks it) ends that far short, and the next leg starts on
-            # its own line at this waypoint; the corner is cut, the time of it saved
-            f = 1.0 - accept_m / horizontal
-            end = (pos[0] + f * (target[0] - pos[0]), pos[1] + f * (target[1] - pos[1]))
-            horizontal -= accept_m
-        vertical = abs(target_depth - depth)
-        duration = max(horizontal / speed, vertical / vehicle.vertical_speed_mps)
-        if duration <= 0.0:
-            return
-        rows.append((*pos, *end, depth, target_depth, t, t + duration, len(fixes) - 1, seq, True))
-        pos, depth, t = target, target_depth, t + duration
-
-    def hold(seq: int, seconds: float) -> None:
-        nonlocal t
-        if seconds <= 0.0:
-            return
-        rows.append((*pos, *pos, depth, depth, t, t + seconds, len(fixes) - 1, seq, False))
-        t += seconds
-        if depth <= SURFACE_DEPTH_M and seconds >= vehicle.surface_wait_s:
-            fixes.append((t, *pos))
-
-    def target_of(seq: int) -> tuple[float, float]:
-        item = items[seq]
-        if item.frame not in GLOBAL_FRAMES:
-            raise InputError(
-                f"mission item {seq} ({command_name(item.command)}) uses frame {item.frame}; "
-                "only global frames (0, 3, 5, 6, 10, 11) can be flown"
-            )
-        if item.lat_deg == 0.0 and item.lon_deg == 0.0:
-            return pos  # ArduPilot: 0, 0 means "here"
-        return (float(xs[seq]), float(ys[seq]))
-
-    def depth_of(seq: int) -> float:
-        value = float(depths[seq])
-        return max(0.0, value) if math.isfinite(value) else 0.0
-
-    seq = 1
+    flight = _Flight(
+        items, xs, ys, item_depths_m(mission, xy, seabed=seabed), home_xy, vehicle, vehicle.speed_mps, home_xy
+    )
+    flight.fixes.append((0.0, *home_xy))
+    seq: int | None = 1
     executed = 0
-    while seq < len(items):
+    while seq is not None and seq < len(items):
         executed += 1
         if executed > MAX_EXECUTED_ITEMS:
             raise InputError("the mission does not end: DO_JUMP loops run past a million items")
-        item = items[seq]
-        cmd = item.command
-        # NaN params mean "unchanged" or "the default": none of them moves or holds the vehicle
-        params = [0.0 if math.isnan(v) else v for v in item.params]
-        nxt = seq + 1
-        if cmd in (NAV_WAYPOINT, NAV_SPLINE_WAYPOINT):
-            # param 2 is the acceptance radius (0: the vehicle's own), used when not holding
-            accept = (
-                (params[1] if params[1] > 0 else vehicle.acceptance_radius_m) if cmd == NAV_WAYPOINT else 0.0
-            )
-            move(seq, target_of(seq), depth_of(seq), 0.0 if params[0] > 0 else accept)
-            hold(seq, params[0])
-        elif cmd == NAV_LAND:
-            move(seq, target_of(seq), 0.0)
-        elif cmd == NAV_LOITER_TIME:
-            move(seq, target_of(seq), depth_of(seq))
-            hold(seq, params[0])
-        elif cmd == NAV_RETURN_TO_LAUNCH:
-            move(seq, home_xy, 0.0)
-        elif cmd in (NAV_DELAY, CONDITION_DELAY):
-            hold(seq, max(0.0, params[0]))
-        elif cmd == DO_CHANGE_SPEED:
-            if params[1] > 0:
-                speed = params[1]
-        elif cmd in (DO_SET_RELAY, DO_SET_SERVO):
-            # no motion; the sonar's logging may switch here (see logging_legs)
-            switches.append((len(rows), seq, cmd, float(params[0]), float(params[1])))
-        elif cmd == DO_JUMP:
-            target, repeat = int(params[0]), int(params[1])
-            if repeat < 0 or not 1 <= target < len(items):
-                unsupported[seq] = f"{command_name(cmd)} to {target} repeating {repeat} (not followed)"
-            else:
-                left = jumps_left.setdefault(seq, repeat)
-                if left > 0:
-                    jumps_left[seq] = left - 1
-                    nxt = target
-        elif cmd == NAV_LOITER_UNLIM:
-            move(seq, target_of(seq), depth_of(seq))
-            unsupported[seq] = f"{command_name(cmd)} (the vehicle would stay here; replay stops)"
-            break
-        elif cmd == NAV_LOITER_TURNS:
-            move(seq, target_of(seq), depth_of(seq))
-            unsupported[seq] = f"{command_name(cmd)} (flown as a waypoint, turns not modelled)"
-        else:
-            unsupported[seq] = f"{command_name(cmd)} (ignored)"
-        seq = nxt
-
-    if not rows:
-        raise InputError("the mission moves nowhere: it has no reachable waypoint")
-    arr = np.array([r[:8] for r in rows], float)
-    return Timeline(
-        xy0=arr[:, 0:2].copy(),
-        xy1=arr[:, 2:4].copy(),
-        depth0_m=arr[:, 4].copy(),
-        depth1_m=arr[:, 5].copy(),
-        t0_s=arr[:, 6].copy(),
-        t1_s=arr[:, 7].copy(),
-        dive=np.array([r[8] for r in rows], np.int64),
-        seq=np.array([r[9] for r in rows], np.int64),
-        fix_time_s=np.array([f[0] for f in fixes]),
-        fix_xy=np.array([f[1:] for f in fixes]),
-        moving=np.array([r[10] for r in rows], bool),
-        unsupported=tuple(sorted(unsupported.items())),
-        switches=tuple(switches),
-    )
+        seq = flight.execute(seq)
+    return flight.timeline()
 
 
 #: Sonar legs are those within this many degrees of the mission's dominant transect direction.
