@@ -342,43 +342,74 @@ def lawnmower(
             f"{MIN_TRANSECT_M} m"
         )
     holes = shapely.union_all([Polygon(r) for p in getattr(area_xy, "geoms", [area_xy]) for r in p.interiors])
-    router = _Router(area_xy, margin_m=run_out_m)
-    sx, sy = _CORNER_SIGNS[StartCorner(start_corner)]
-    along, right = heading_vectors(angle_deg)
+    sweep = _Sweep(offsets, *heading_vectors(angle_deg), run_out_m, holes)
+    all_options = [sweep.options(c) for c in cells]
+    order = _visit_order(all_options, _CORNER_SIGNS[StartCorner(start_corner)])
+    transects, path, vertex_transect, vertex_starts = _join(
+        order, all_options, _Router(area_xy, margin_m=run_out_m), offsets
+    )
+    return Pattern(
+        angle_deg=float(angle_deg),
+        offsets_m=tuple(float(o) for o in offsets),
+        transects=tuple(transects),
+        path_xy=np.asarray(path, float),
+        vertex_transect=np.asarray(vertex_transect, np.int64),
+        vertex_starts=np.asarray(vertex_starts, bool),
+    )
 
-    def to_xy(u: float, line: int) -> tuple[float, float]:
-        p = u * along + offsets[line] * right
+
+#: A way to fly one cell: its legs as (start, end, sweep line), in order.
+_Option = list[tuple[tuple[float, float], tuple[float, float], int]]
+
+
+@dataclass(frozen=True)
+class _Sweep:
+    """The sweep lines of a pattern: positions on them, their run-outs, the ways to fly a cell."""
+
+    offsets: NDArray[np.float64]
+    along: NDArray[np.float64]
+    right: NDArray[np.float64]
+    run_out_m: float
+    holes: Geometry
+
+    def to_xy(self, u: float, line: int) -> tuple[float, float]:
+        p = u * self.along + self.offsets[line] * self.right
         return (float(p[0]), float(p[1]))
 
-    def extend(u0: float, u1: float, line: int) -> tuple[float, float]:
-        if run_out_m <= 0:
+    def extend(self, u0: float, u1: float, line: int) -> tuple[float, float]:
+        """A transect's ends with the run-out added, except where an end touches a hole."""
+        if self.run_out_m <= 0:
             return u0, u1
         a, b = u0, u1
-        if holes.is_empty or holes.distance(Point(to_xy(u0, line))) > BOUNDARY_TOLERANCE_M:
-            a = u0 - run_out_m
-        if holes.is_empty or holes.distance(Point(to_xy(u1, line))) > BOUNDARY_TOLERANCE_M:
-            b = u1 + run_out_m
+        holes = self.holes
+        if holes.is_empty or holes.distance(Point(self.to_xy(u0, line))) > BOUNDARY_TOLERANCE_M:
+            a = u0 - self.run_out_m
+        if holes.is_empty or holes.distance(Point(self.to_xy(u1, line))) > BOUNDARY_TOLERANCE_M:
+            b = u1 + self.run_out_m
         return a, b
 
-    def cell_options(
-        cell: list[tuple[int, float, float]],
-    ) -> list[list[tuple[tuple[float, float], tuple[float, float], int]]]:
+    def options(self, cell: list[tuple[int, float, float]]) -> list[_Option]:
+        """The four ways to fly a cell: its lines in either order, the first in either direction,
+        each next line in the other direction (a boustrophedon)."""
         options = []
         for rows in (cell, cell[::-1]):
             for first_forward in (True, False):
                 legs = []
                 forward = first_forward
                 for line, u0, u1 in rows:
-                    a, b = extend(u0, u1, line)
+                    a, b = self.extend(u0, u1, line)
                     s, e = (a, b) if forward else (b, a)
-                    legs.append((to_xy(s, line), to_xy(e, line), line))
+                    legs.append((self.to_xy(s, line), self.to_xy(e, line), line))
                     forward = not forward
                 options.append(legs)
         return options
 
-    # Start where the compass corner asks: the candidate start most in that direction.
-    all_options = [cell_options(c) for c in cells]
-    remaining = set(range(len(cells)))
+
+def _visit_order(all_options: list[list[_Option]], corner: tuple[int, int]) -> list[tuple[int, int]]:
+    """(cell, option) in flying order: first the start most in the compass corner's direction,
+    then, greedily, the nearest start of a cell not yet flown."""
+    sx, sy = corner
+    remaining = set(range(len(all_options)))
 
     def corner_score(p: tuple[float, float]) -> float:
         return sx * p[0] + sy * p[1]
@@ -398,7 +429,18 @@ def lawnmower(
         order.append((ci, oi))
         remaining.remove(ci)
         position = all_options[ci][oi][-1][1]
+    return order
 
+
+def _join(
+    order: list[tuple[int, int]],
+    all_options: list[list[_Option]],
+    router: _Router,
+    offsets: NDArray[np.float64],
+) -> tuple[list[Transect], list[tuple[float, float]], list[int], list[bool]]:
+    """The transects in order, joined by the router's shortest transits inside the area: the
+    transects, the path's vertices, each vertex's transect (-1: a transit vertex) and whether
+    it starts one."""
     transects: list[Transect] = []
     path: list[tuple[float, float]] = []
     vertex_transect: list[int] = []
@@ -415,11 +457,4 @@ def lawnmower(
             path.extend([start, end])
             vertex_transect.extend([index, index])
             vertex_starts.extend([True, False])
-    return Pattern(
-        angle_deg=float(angle_deg),
-        offsets_m=tuple(float(o) for o in offsets),
-        transects=tuple(transects),
-        path_xy=np.asarray(path, float),
-        vertex_transect=np.asarray(vertex_transect, np.int64),
-        vertex_starts=np.asarray(vertex_starts, bool),
-    )
+    return transects, path, vertex_transect, vertex_starts
