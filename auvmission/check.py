@@ -273,6 +273,66 @@ def _depth_m(item: MissionItem, home_alt_m: float | None) -> float | None:
     return None
 
 
+def _ardusub_findings(seq: int, item: MissionItem, name: str) -> list[Finding]:
+    """What ArduSub's AUTO mode does with an item: skips a command it does not run (the finding
+    ``ignored-command``: nothing more is said of the item), or an altitude or frame it refuses."""
+    found: list[Finding] = []
+    if item.command not in ARDUSUB_COMMANDS | MISSION_LIBRARY_COMMANDS:
+        found.append(Finding("error", "ignored-command", f"ArduSub skips {name} in AUTO", seq))
+        return found
+    if item.command in LOCATION_COMMANDS:
+        if item.frame in RELATIVE_FRAMES and item.alt_m > 0:
+            found.append(
+                Finding(
+                    "error",
+                    "bad-altitude",
+                    f"{name} at altitude {item.alt_m:g} m above home: ArduSub skips it "
+                    "(altitude above home must be negative, i.e. a depth)",
+                    seq,
+                )
+            )
+        elif item.frame in TERRAIN_FRAMES and item.alt_m < 0:
+            found.append(
+                Finding(
+                    "error",
+                    "bad-altitude",
+                    f"{name} at {item.alt_m:g} m above the seabed: ArduSub skips it "
+                    "(altitude above terrain must be positive)",
+                    seq,
+                )
+            )
+        elif item.frame in TERRAIN_FRAMES:
+            found.append(
+                Finding(
+                    "warning",
+                    "terrain-frame",
+                    f"{name} in the terrain frame: ArduSub 4.5 or newer with a working "
+                    "downward rangefinder is needed",
+                    seq,
+                )
+            )
+        elif item.frame not in RELATIVE_FRAMES:
+            found.append(
+                Finding(
+                    "error",
+                    "bad-frame",
+                    f"{name} in frame {item.frame}: ArduSub skips it (bad alt frame; use "
+                    "3, relative to home, or 10, above terrain)",
+                    seq,
+                )
+            )
+    if item.command == NAV_WAYPOINT and _finite(item.params[1]) and item.params[1] > 0:
+        found.append(
+            Finding(
+                "warning",
+                "acceptance-radius",
+                "ArduSub ignores the item's acceptance radius (param2) and uses its WPNAV_RADIUS",
+                seq,
+            )
+        )
+    return found
+
+
 def check_items(
     mission: Mission,
     *,
@@ -314,59 +374,10 @@ def check_items(
         name = command_name(item.command)
         findings.extend(_param_findings(seq, item, n_items=len(items)))
         if vehicle == Profile.ARDUSUB:
-            if item.command not in ARDUSUB_COMMANDS | MISSION_LIBRARY_COMMANDS:
-                findings.append(Finding("error", "ignored-command", f"ArduSub skips {name} in AUTO", seq))
+            ardusub = _ardusub_findings(seq, item, name)
+            findings.extend(ardusub)
+            if any(f.code == "ignored-command" for f in ardusub):
                 continue
-            if item.command in LOCATION_COMMANDS:
-                if item.frame in RELATIVE_FRAMES and item.alt_m > 0:
-                    findings.append(
-                        Finding(
-                            "error",
-                            "bad-altitude",
-                            f"{name} at altitude {item.alt_m:g} m above home: ArduSub skips it "
-                            "(altitude above home must be negative, i.e. a depth)",
-                            seq,
-                        )
-                    )
-                elif item.frame in TERRAIN_FRAMES and item.alt_m < 0:
-                    findings.append(
-                        Finding(
-                            "error",
-                            "bad-altitude",
-                            f"{name} at {item.alt_m:g} m above the seabed: ArduSub skips it "
-                            "(altitude above terrain must be positive)",
-                            seq,
-                        )
-                    )
-                elif item.frame in TERRAIN_FRAMES:
-                    findings.append(
-                        Finding(
-                            "warning",
-                            "terrain-frame",
-                            f"{name} in the terrain frame: ArduSub 4.5 or newer with a working "
-                            "downward rangefinder is needed",
-                            seq,
-                        )
-                    )
-                elif item.frame not in RELATIVE_FRAMES:
-                    findings.append(
-                        Finding(
-                            "error",
-                            "bad-frame",
-                            f"{name} in frame {item.frame}: ArduSub skips it (bad alt frame; use "
-                            "3, relative to home, or 10, above terrain)",
-                            seq,
-                        )
-                    )
-            if item.command == NAV_WAYPOINT and _finite(item.params[1]) and item.params[1] > 0:
-                findings.append(
-                    Finding(
-                        "warning",
-                        "acceptance-radius",
-                        "ArduSub ignores the item's acceptance radius (param2) and uses its WPNAV_RADIUS",
-                        seq,
-                    )
-                )
         if item.has_position:
             depth = _depth_m(item, home_alt)
             if depth is not None and depth > max_depth_m:

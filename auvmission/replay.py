@@ -20,6 +20,7 @@ from __future__ import annotations
 import math
 import os
 import signal
+from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
@@ -248,6 +249,73 @@ def _holes(missed: NDArray[np.bool_], grid: NDArray[np.int64]) -> tuple[NDArray[
     return holes, largest
 
 
+def _replay_job(evaluation: Evaluation, setting: EvaluationSetting) -> _Job:
+    """The looks a replay samples, in time order (sample paths need it): those neither certain
+    to hit (their cells are always seen) nor certain to miss."""
+    looks, ws = evaluation.looks, evaluation.workspace
+    model, intervals = setting.model, setting.intervals
+    p = hit_probability(looks, look_sigma_m(looks, model), intervals)
+    always = np.zeros(ws.cells, bool)
+    always[looks.cell[p >= 1.0 - SKIP_P]] = True
+    keep = (p > SKIP_P) & ~always[looks.cell]
+    order = np.flatnonzero(keep)
+    order = order[np.argsort(looks.t_s[order], kind="stable")]  # sample paths need time order
+    return _Job(
+        looks.cell[order],
+        looks.offset_m[order],
+        looks.normal[order],
+        looks.t_s[order],
+        looks.tau_s[order],
+        looks.dive[order],
+        always,
+        ws.cells,
+        ws.grid,
+        model,
+        intervals,
+    )
+
+
+def _chunk_tasks(runs: int, n_looks: int, seed: int) -> list[tuple[int, int, np.random.SeedSequence]]:
+    """(index, runs, seed sequence) of each chunk of runs: chunks of at most ``MAX_CHUNK_RUNS``
+    runs and ``CHUNK_ELEMENTS`` look samples, each with its own child of the seed."""
+    per_chunk = int(max(1, min(MAX_CHUNK_RUNS, CHUNK_ELEMENTS // max(1, n_looks), runs)))
+    sizes = [per_chunk] * (runs // per_chunk) + ([runs % per_chunk] if runs % per_chunk else [])
+    seeds = np.random.SeedSequence(seed).spawn(len(sizes))
+    return list(zip(range(len(sizes)), sizes, seeds, strict=True))
+
+
+def _fly_chunks(
+    job: _Job,
+    tasks: list[tuple[int, int, np.random.SeedSequence]],
+    workers: int,
+    collect: Callable[[ChunkResult], None],
+) -> None:
+    """Fly the chunks, in this process or in a pool of ``workers``, and collect each result."""
+    if workers <= 1 or len(tasks) == 1:
+        _init_worker(job)
+        try:
+            for task in tasks:
+                collect(_run_chunk(task))
+        finally:
+            _init_worker(None)  # type: ignore[arg-type]
+        return
+    pool = ProcessPoolExecutor(
+        max_workers=min(workers, len(tasks)), initializer=_init_pool_worker, initargs=(job,)
+    )
+    try:
+        for result in pool.map(_run_chunk, tasks):
+            collect(result)
+    except BrokenProcessPool:
+        _stop_pool(pool)
+        raise AuvMissionError(
+            "a replay worker process died (out of memory, or killed); nothing was written"
+        ) from None
+    except BaseException:  # an interrupt: the workers' chunks are of no use any more
+        _stop_pool(pool)
+        raise
+    pool.shutdown(wait=True)
+
+
 def replay_timeline(
     timeline: Timeline,
     area_xy: Any,
@@ -268,31 +336,9 @@ def replay_timeline(
     check_replay_arguments(runs=runs, seed=seed)
     setting = EvaluationSetting.from_config(config)
     evaluation = prepare(timeline, area_xy, config, setting=setting)
-    looks, ws = evaluation.looks, evaluation.workspace
-    model, intervals = setting.model, setting.intervals
-    p = hit_probability(looks, look_sigma_m(looks, model), intervals)
-    always = np.zeros(ws.cells, bool)
-    always[looks.cell[p >= 1.0 - SKIP_P]] = True
-    keep = (p > SKIP_P) & ~always[looks.cell]
-    order = np.flatnonzero(keep)
-    order = order[np.argsort(looks.t_s[order], kind="stable")]  # sample paths need time order
-    job = _Job(
-        looks.cell[order],
-        looks.offset_m[order],
-        looks.normal[order],
-        looks.t_s[order],
-        looks.tau_s[order],
-        looks.dive[order],
-        always,
-        ws.cells,
-        ws.grid,
-        model,
-        intervals,
-    )
-    per_chunk = int(max(1, min(MAX_CHUNK_RUNS, CHUNK_ELEMENTS // max(1, len(order)), runs)))
-    sizes = [per_chunk] * (runs // per_chunk) + ([runs % per_chunk] if runs % per_chunk else [])
-    seeds = np.random.SeedSequence(seed).spawn(len(sizes))
-    tasks = list(zip(range(len(sizes)), sizes, seeds, strict=True))
+    ws, model = evaluation.workspace, setting.model
+    job = _replay_job(evaluation, setting)
+    tasks = _chunk_tasks(runs, len(job.cell), seed)
     hits = np.zeros(ws.cells, np.int64)
     fractions: list[NDArray[np.float64]] = [np.empty(0)] * len(tasks)
     holes: list[NDArray[np.int64]] = [np.empty(0, np.int64)] * len(tasks)
@@ -312,29 +358,7 @@ def replay_timeline(
         if progress is not None:
             progress(done, runs)
 
-    if workers <= 1 or len(tasks) == 1:
-        _init_worker(job)
-        try:
-            for task in tasks:
-                collect(_run_chunk(task))
-        finally:
-            _init_worker(None)  # type: ignore[arg-type]
-    else:
-        pool = ProcessPoolExecutor(
-            max_workers=min(workers, len(tasks)), initializer=_init_pool_worker, initargs=(job,)
-        )
-        try:
-            for result in pool.map(_run_chunk, tasks):
-                collect(result)
-        except BrokenProcessPool:
-            _stop_pool(pool)
-            raise AuvMissionError(
-                "a replay worker process died (out of memory, or killed); nothing was written"
-            ) from None
-        except BaseException:  # an interrupt: the workers' chunks are of no use any more
-            _stop_pool(pool)
-            raise
-        pool.shutdown(wait=True)
+    _fly_chunks(job, tasks, workers, collect)
     cell_area = float(np.prod(ws.cell_m))
     sonar = sonar_legs(timeline, setting.sonar_legs, payload=setting.payload)
     tau = last_look_tau_s(timeline, ws.cell_m[0] / 2.0)
