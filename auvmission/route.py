@@ -22,7 +22,7 @@ from numpy.typing import NDArray
 
 from auvmission.bathymetry import MIN_WAYPOINT_DEPTH_M
 from auvmission.config import PayloadConfig, VehicleConfig
-from auvmission.enums import Profile
+from auvmission.enums import Profile, SonarControl
 from auvmission.errors import InfeasibleMissionError, InputError
 from auvmission.items import (
     ASCEND,
@@ -146,6 +146,41 @@ class TerrainFollowing:
         return altitude, seabed_m - altitude
 
 
+def _leg_knots(
+    added: tuple[NDArray[np.float64], NDArray[np.float64]] | None, n: int
+) -> dict[int, list[tuple[float, float]]]:
+    """The added vertices of each leg of an ``n``-vertex path: (fraction along it, depth)."""
+    knots: dict[int, list[tuple[float, float]]] = {}
+    if added is not None:
+        for p, d in zip(added[0].tolist(), added[1].tolist(), strict=True):
+            v = math.floor(p)
+            if not (0 <= v < n - 1 and POSITION_TOLERANCE < p - v < 1.0 - POSITION_TOLERANCE):
+                raise InputError(f"added vertex at path position {p} is not inside a leg")
+            knots.setdefault(v, []).append((p - v, d))
+    return knots
+
+
+def _surfacing_places(
+    surfacings: tuple[float, ...] | list[float], n: int
+) -> tuple[dict[int, list[float]], set[int]]:
+    """Where the surfacings fall on an ``n``-vertex path: inside legs (leg -> fractions along
+    it) and at vertices (within :data:`POSITION_TOLERANCE` of one)."""
+    cuts: dict[int, list[float]] = {}
+    at_vertex: set[int] = set()
+    for p in sorted(set(float(s) for s in surfacings)):
+        if not 0.0 <= p <= n - 1:
+            raise InputError(f"path position {p} is outside the path (0 to {n - 1})")
+        v = math.floor(p + POSITION_TOLERANCE)
+        frac = p - v
+        if abs(frac) <= POSITION_TOLERANCE or v >= n - 1:
+            at_vertex.add(min(v, n - 1))
+        elif frac >= 1.0 - POSITION_TOLERANCE:
+            at_vertex.add(v + 1)
+        else:
+            cuts.setdefault(v, []).append(frac)
+    return cuts, at_vertex
+
+
 def make_route(
     pattern: Pattern,
     depths_m: NDArray[np.float64],
@@ -173,26 +208,8 @@ def make_route(
     surface: list[bool] = []
     purpose: list[int] = []
     position: list[float] = []
-    cuts: dict[int, list[float]] = {}
-    knots: dict[int, list[tuple[float, float]]] = {}  # added vertices of each leg: (fraction, depth)
-    at_vertex: set[int] = set()
-    if added is not None:
-        for p, d in zip(added[0].tolist(), added[1].tolist(), strict=True):
-            v = math.floor(p)
-            if not (0 <= v < n - 1 and POSITION_TOLERANCE < p - v < 1.0 - POSITION_TOLERANCE):
-                raise InputError(f"added vertex at path position {p} is not inside a leg")
-            knots.setdefault(v, []).append((p - v, d))
-    for p in sorted(set(float(s) for s in surfacings)):
-        if not 0.0 <= p <= n - 1:
-            raise InputError(f"path position {p} is outside the path (0 to {n - 1})")
-        v = math.floor(p + POSITION_TOLERANCE)
-        frac = p - v
-        if abs(frac) <= POSITION_TOLERANCE or v >= n - 1:
-            at_vertex.add(min(v, n - 1))
-        elif frac >= 1.0 - POSITION_TOLERANCE:
-            at_vertex.add(v + 1)
-        else:
-            cuts.setdefault(v, []).append(frac)
+    knots = _leg_knots(added, n)
+    cuts, at_vertex = _surfacing_places(surfacings, n)
     for v in range(n):
         xy.append(path[v])
         depth.append(float(depths_m[v]))
@@ -233,7 +250,7 @@ def make_route(
         vertex_seq=vertex_item_seqs(
             len(xy),
             frozenset(np.flatnonzero(surface_arr).tolist()),
-            sonar_leg=None if payload.sonar_control == "none" else purpose_arr == TRANSECT,
+            sonar_leg=None if payload.sonar_control == SonarControl.NONE else purpose_arr == TRANSECT,
         ),
         payload=payload,
         terrain_alt_m=altitude,
