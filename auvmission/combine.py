@@ -206,7 +206,41 @@ def correlated_groups(
     group_bound = dropped.copy()
     # Groups of three or more parallel looks under the fix + velocity-bias model: the
     # latent-variable integral, its quadrature error estimated by halving the nodes.
-    quad = np.zeros(n_groups, bool)
+    quad = _latent_groups(
+        looks, p, model, intervals, idx, starts, sizes, group_miss, group_bound, quad_nodes=quad_nodes
+    )
+    # Pairs exactly (bivariate normal); larger groups that the integral does not cover
+    # (random walk, bounded model, non-parallel legs) get the bounded pairwise fallback.
+    multi = np.flatnonzero((sizes >= 2) & ~quad)
+    if len(multi):
+        group_miss[multi], extra_bound = _pairwise_groups(looks, p, sigma, model, intervals, table[multi])
+        group_bound[multi] += extra_bound
+    group_dive = dive[idx[starts]]
+    return (
+        np.concatenate([group_cell, sure[0]]),
+        np.concatenate([group_dive, sure[1]]),
+        np.concatenate([group_miss, sure[2]]),
+        np.concatenate([group_bound, np.zeros(len(certain_keys))]),
+    )
+
+
+def _latent_groups(
+    looks: Looks,
+    p: NDArray[np.float64],
+    model: NavigationModel,
+    intervals: tuple[tuple[float, float], ...],
+    idx: NDArray[np.int64],
+    starts: NDArray[np.int64],
+    sizes: NDArray[np.int64],
+    group_miss: NDArray[np.float64],
+    group_bound: NDArray[np.float64],
+    *,
+    quad_nodes: int,
+) -> NDArray[np.bool_]:
+    """Groups of three or more parallel looks under the fix + velocity-bias model: their miss
+    probability by the latent-variable integral (in ``group_miss``), its quadrature error
+    estimated by halving the nodes (in ``group_bound``); the groups it covered."""
+    quad = np.zeros(len(starts), bool)
     big = np.flatnonzero(sizes >= 3)
     if len(big) and isinstance(model, InsError) and model.random_walk_m2ps == 0.0:
         full = _full_table(idx, starts, sizes, big, QUAD_MAX_LOOKS)
@@ -230,58 +264,60 @@ def correlated_groups(
                 p, idx, starts, sizes, target, QUAD_MAX_LOOKS
             )
         quad[sel] = True
-    # Pairs exactly (bivariate normal); larger groups that the integral does not cover
-    # (random walk, bounded model, non-parallel legs) get the bounded pairwise fallback.
-    multi = np.flatnonzero((sizes >= 2) & ~quad)
-    if len(multi):
-        sub = table[multi]
-        pairs = [(a, b) for a in range(width) for b in range(a + 1, width)]
-        inter = np.zeros((len(multi), width, width))
-        valid_pair = np.zeros((len(multi), width, width), bool)
-        for a, b in pairs:
-            ok = np.flatnonzero((sub[:, a] >= 0) & (sub[:, b] >= 0))
-            if not len(ok):
-                continue
-            la, lb = sub[ok, a], sub[ok, b]
-            cov = model.covariance(
-                looks.t_s[la],
-                looks.tau_s[la],
-                looks.t_s[lb],
-                looks.tau_s[lb],
-                looks.dive[la] == looks.dive[lb],
-            )
-            dot = (looks.normal[la] * looks.normal[lb]).sum(axis=1)
-            rho = np.clip(dot * cov / (sigma[la] * sigma[lb]), -1.0, 1.0)
-            value = _pair_intersection(
-                looks.offset_m[la], sigma[la], looks.offset_m[lb], sigma[lb], rho, intervals
-            )
-            value = np.minimum(value, np.minimum(p[la], p[lb]))
-            inter[ok, a, b] = inter[ok, b, a] = value
-            valid_pair[ok, a, b] = valid_pair[ok, b, a] = True
-        pk = np.where(sub >= 0, p[np.maximum(sub, 0)], 0.0)
-        union = pk[:, :, None] + pk[:, None, :] - inter
-        union = np.where(valid_pair, union, -1.0)
-        flat = union.reshape(len(multi), -1).argmax(axis=1)
-        a_best, b_best = np.divmod(flat, width)
-        rows = np.arange(len(multi))
-        best_union = np.clip(union[rows, a_best, b_best], 0.0, 1.0)
-        pair_miss = 1.0 - best_union
-        # further looks: each adds at most min(P(H_k, not H_a), P(H_k, not H_b), pair miss)
-        extra_a = pk - inter[rows, a_best, :]
-        extra_b = pk - inter[rows, b_best, :]
-        extra = np.minimum(np.minimum(extra_a, extra_b), pair_miss[:, None])
-        others = sub >= 0
-        others[rows, a_best] = False
-        others[rows, b_best] = False
-        group_miss[multi] = pair_miss
-        group_bound[multi] += np.where(others, np.maximum(extra, 0.0), 0.0).sum(axis=1)
-    group_dive = dive[idx[starts]]
-    return (
-        np.concatenate([group_cell, sure[0]]),
-        np.concatenate([group_dive, sure[1]]),
-        np.concatenate([group_miss, sure[2]]),
-        np.concatenate([group_bound, np.zeros(len(certain_keys))]),
-    )
+    return quad
+
+
+def _pairwise_groups(
+    looks: Looks,
+    p: NDArray[np.float64],
+    sigma: NDArray[np.float64],
+    model: NavigationModel,
+    intervals: tuple[tuple[float, float], ...],
+    sub: NDArray[np.int64],
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Groups of two or more looks (rows of look indices, -1 padded): the miss probability of
+    the pair with the largest union (exact, bivariate normal) and the most the other looks can
+    add to the hit probability (the group's error bound)."""
+    width = sub.shape[1]
+    pairs = [(a, b) for a in range(width) for b in range(a + 1, width)]
+    inter = np.zeros((len(sub), width, width))
+    valid_pair = np.zeros((len(sub), width, width), bool)
+    for a, b in pairs:
+        ok = np.flatnonzero((sub[:, a] >= 0) & (sub[:, b] >= 0))
+        if not len(ok):
+            continue
+        la, lb = sub[ok, a], sub[ok, b]
+        cov = model.covariance(
+            looks.t_s[la],
+            looks.tau_s[la],
+            looks.t_s[lb],
+            looks.tau_s[lb],
+            looks.dive[la] == looks.dive[lb],
+        )
+        dot = (looks.normal[la] * looks.normal[lb]).sum(axis=1)
+        rho = np.clip(dot * cov / (sigma[la] * sigma[lb]), -1.0, 1.0)
+        value = _pair_intersection(
+            looks.offset_m[la], sigma[la], looks.offset_m[lb], sigma[lb], rho, intervals
+        )
+        value = np.minimum(value, np.minimum(p[la], p[lb]))
+        inter[ok, a, b] = inter[ok, b, a] = value
+        valid_pair[ok, a, b] = valid_pair[ok, b, a] = True
+    pk = np.where(sub >= 0, p[np.maximum(sub, 0)], 0.0)
+    union = pk[:, :, None] + pk[:, None, :] - inter
+    union = np.where(valid_pair, union, -1.0)
+    flat = union.reshape(len(sub), -1).argmax(axis=1)
+    a_best, b_best = np.divmod(flat, width)
+    rows = np.arange(len(sub))
+    best_union = np.clip(union[rows, a_best, b_best], 0.0, 1.0)
+    pair_miss = 1.0 - best_union
+    # further looks: each adds at most min(P(H_k, not H_a), P(H_k, not H_b), pair miss)
+    extra_a = pk - inter[rows, a_best, :]
+    extra_b = pk - inter[rows, b_best, :]
+    extra = np.minimum(np.minimum(extra_a, extra_b), pair_miss[:, None])
+    others = sub >= 0
+    others[rows, a_best] = False
+    others[rows, b_best] = False
+    return pair_miss, np.where(others, np.maximum(extra, 0.0), 0.0).sum(axis=1)
 
 
 #: Gauss-Hermite nodes of the latent-variable integral (its error is estimated with half).
