@@ -185,7 +185,8 @@ def read_mission(path: str | Path) -> Mission:
     Examples
     --------
     >>> import pathlib, tempfile
-    >>> from auvmission.items import Mission, MissionItem, waypoint
+    >>> from auvmission.build import waypoint
+    >>> from auvmission.items import Mission, MissionItem
     >>> home = MissionItem(16, 0, 43.0, 5.0, 0.0)
     >>> path = pathlib.Path(tempfile.mkdtemp()) / "m.waypoints"
     >>> mission = Mission(home, (waypoint(43.001, 5.0, 10.0, acceptance_m=2.0),))

@@ -21,21 +21,21 @@ import numpy as np
 from numpy.typing import NDArray
 
 from auvmission.bathymetry import MIN_WAYPOINT_DEPTH_M
-from auvmission.config import PayloadConfig, VehicleConfig
-from auvmission.enums import Profile, SonarControl
-from auvmission.errors import InfeasibleMissionError, InputError
-from auvmission.items import (
+from auvmission.build import (
     ASCEND,
     DESCEND,
     HOLD,
     SONAR_OFF,
     SONAR_ON,
-    Mission,
     build_mission_layout,
     switch_command,
     vertex_item_seqs,
     vertex_steps,
 )
+from auvmission.config import PayloadConfig, VehicleConfig
+from auvmission.enums import Profile, SonarControl
+from auvmission.errors import InfeasibleMissionError, InputError
+from auvmission.items import Mission
 from auvmission.pattern import Pattern
 from auvmission.projection import Projection
 from auvmission.timeline import SURFACE_DEPTH_M, Seabed, Timeline

@@ -7,11 +7,12 @@ import pytest
 from scipy.stats import multivariate_normal
 from shapely.geometry import box
 
+from auvmission.build import build_mission
 from auvmission.bvn import bvn_cdf, bvn_rectangle
 from auvmission.certainty import certainty_map, prepare
 from auvmission.config import MissionConfig
 from auvmission.errors import AuvMissionWarning
-from auvmission.items import Mission, build_mission
+from auvmission.items import Mission
 from auvmission.projection import Projection
 from auvmission.sensor import Lrc
 from auvmission.timeline import build_timeline

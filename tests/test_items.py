@@ -10,6 +10,7 @@ import pytest
 from pymavlink.dialects.v20 import ardupilotmega as dialect  # common plus ArduPilot's commands
 
 from auvmission import check, items
+from auvmission.build import build_mission, surfacing_items, waypoint
 from auvmission.config import PayloadConfig
 from auvmission.errors import InputError
 from auvmission.items import (
@@ -18,11 +19,8 @@ from auvmission.items import (
     NAV_WAYPOINT,
     Mission,
     MissionItem,
-    build_mission,
     command_name,
     great_circle_m,
-    surfacing_items,
-    waypoint,
 )
 
 #: Our constant name -> MAVLink's MAV_CMD name, where they differ (the fence and rally commands

@@ -9,8 +9,9 @@ from types import SimpleNamespace
 
 import pytest
 
+from auvmission.build import waypoint
 from auvmission.errors import LinkError
-from auvmission.items import MissionItem, waypoint
+from auvmission.items import MissionItem
 from auvmission.link import Vehicle
 from auvmission.transfer import UploadTransfer
 from auvmission.wire import mav

@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pytest
 
+from auvmission.build import waypoint
 from auvmission.errors import InputError
 from auvmission.items import (
     FENCE_POLYGON_VERTEX_INCLUSION,
@@ -15,7 +16,6 @@ from auvmission.items import (
     RALLY_POINT,
     Mission,
     MissionItem,
-    waypoint,
 )
 from auvmission.wire import compare_items, mav, mission_parts, result_message, sendable_parts, wire_xy
 
