@@ -112,7 +112,7 @@ class Route:
         )
 
     def steps(self) -> tuple[tuple[str, ...], ...]:
-        """The items after each vertex's waypoint (:func:`auvmission.items.vertex_steps`)."""
+        """The items after each vertex's waypoint (:func:`auvmission.build.vertex_steps`)."""
         return vertex_steps(len(self.xy_m), self.surfacing_vertices, sonar_leg=self.logged_legs)
 
 
@@ -258,7 +258,7 @@ def make_route(
 
 
 def route_mission(route: Route, projection: Projection, vehicle: VehicleConfig) -> Mission:
-    """The route as MAVLink mission items (``items.build_mission``'s layout, ``route.vertex_seq``)."""
+    """The route as MAVLink mission items (``build.build_mission``'s layout, ``route.vertex_seq``)."""
     lon, lat = projection.to_lonlat(route.xy_m[:, 0], route.xy_m[:, 1])
     mission, seqs = build_mission_layout(
         np.asarray(lat, float),
