@@ -4,6 +4,7 @@ never imports click (the CLI is a thin layer over it)."""
 from __future__ import annotations
 
 import ast
+import re
 from pathlib import Path
 
 import pytest
@@ -144,3 +145,31 @@ def test_library_never_imports_click() -> None:
             assert not any(n == "click" or n.startswith("click.") for n in names), (
                 f"{path.name} imports click"
             )
+
+
+def _layout_steps() -> list[set[str]]:
+    """The README's Layout table: the library's modules, step by step, top first."""
+    text = (ROOT / "README.md").read_text()
+    table = text.split("## Layout", 1)[1].split("| step | modules |", 1)[1].split("\n\n", 1)[0]
+    steps = []
+    for row in table.splitlines()[2:]:
+        modules_cell = row.split("|")[2]
+        steps.append(set(re.findall(r"`([a-z_]+)`", modules_cell)))
+    return steps
+
+
+def test_the_readme_layout_lists_every_module_and_imports_go_down_it() -> None:
+    steps = _layout_steps()
+    step = {module: k for k, modules in enumerate(steps) for module in modules}
+    modules = {p.stem for p in (ROOT / "auvmission").glob("*.py")} - {"__init__", "__main__"}
+    assert set(step) == modules, (
+        f"in the README's layout but not the code, or the reverse: {set(step) ^ modules}"
+    )
+    upward = sorted(
+        (name, dep)
+        for name, deps in import_graph().items()
+        if name.startswith("auvmission.")
+        for dep in deps
+        if dep.startswith("auvmission.") and step[dep.split(".")[1]] > step[name.split(".")[1]]
+    )
+    assert upward == [], f"imports up the README's layout: {upward}"
