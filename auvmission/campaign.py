@@ -61,10 +61,18 @@ __all__ = [
     "Block",
     "Campaign",
     "Sortie",
+    "area_map",
     "campaign_files",
+    "campaign_geojson",
+    "campaign_summary",
+    "cut_blocks",
+    "merge_blocks",
     "needs_campaign",
     "plan_area",
+    "plan_block",
     "plan_campaign",
+    "seam_overlap_m",
+    "sortie_report",
 ]
 
 #: Share of a sortie's estimated capacity the block sizing aims at (the optimised plan of a block

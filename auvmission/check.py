@@ -34,6 +34,8 @@ import numpy as np
 
 from auvmission.bathymetry import Bathymetry, clearance_problems, read_bathymetry
 from auvmission.config import MissionConfig
+from auvmission.enums import Profile, Severity
+from auvmission.errors import InputError
 from auvmission.items import (
     AMSL_FRAMES,
     CONDITION_DELAY,
@@ -69,8 +71,8 @@ __all__ = [
     "has_errors",
 ]
 
-VEHICLES = ("ardusub", "generic")
-SEVERITIES = ("error", "warning")
+VEHICLES = Profile.values()
+SEVERITIES = Severity.values()
 
 NAV_GUIDED_ENABLE = 92
 CONDITION_DISTANCE = 114
@@ -187,7 +189,7 @@ class Finding:
 
     def __post_init__(self) -> None:
         if self.severity not in SEVERITIES:
-            raise ValueError(f"severity {self.severity!r} is not one of {', '.join(SEVERITIES)}")
+            raise InputError(f"severity {self.severity!r} is not one of {', '.join(SEVERITIES)}")
 
     def as_dict(self) -> dict[str, object]:
         return {"seq": self.seq, "severity": self.severity, "code": self.code, "message": self.message}
@@ -271,10 +273,70 @@ def _depth_m(item: MissionItem, home_alt_m: float | None) -> float | None:
     return None
 
 
+def _ardusub_findings(seq: int, item: MissionItem, name: str) -> list[Finding]:
+    """What ArduSub's AUTO mode does with an item: skips a command it does not run (the finding
+    ``ignored-command``: nothing more is said of the item), or an altitude or frame it refuses."""
+    found: list[Finding] = []
+    if item.command not in ARDUSUB_COMMANDS | MISSION_LIBRARY_COMMANDS:
+        found.append(Finding("error", "ignored-command", f"ArduSub skips {name} in AUTO", seq))
+        return found
+    if item.command in LOCATION_COMMANDS:
+        if item.frame in RELATIVE_FRAMES and item.alt_m > 0:
+            found.append(
+                Finding(
+                    "error",
+                    "bad-altitude",
+                    f"{name} at altitude {item.alt_m:g} m above home: ArduSub skips it "
+                    "(altitude above home must be negative, i.e. a depth)",
+                    seq,
+                )
+            )
+        elif item.frame in TERRAIN_FRAMES and item.alt_m < 0:
+            found.append(
+                Finding(
+                    "error",
+                    "bad-altitude",
+                    f"{name} at {item.alt_m:g} m above the seabed: ArduSub skips it "
+                    "(altitude above terrain must be positive)",
+                    seq,
+                )
+            )
+        elif item.frame in TERRAIN_FRAMES:
+            found.append(
+                Finding(
+                    "warning",
+                    "terrain-frame",
+                    f"{name} in the terrain frame: ArduSub 4.5 or newer with a working "
+                    "downward rangefinder is needed",
+                    seq,
+                )
+            )
+        elif item.frame not in RELATIVE_FRAMES:
+            found.append(
+                Finding(
+                    "error",
+                    "bad-frame",
+                    f"{name} in frame {item.frame}: ArduSub skips it (bad alt frame; use "
+                    "3, relative to home, or 10, above terrain)",
+                    seq,
+                )
+            )
+    if item.command == NAV_WAYPOINT and _finite(item.params[1]) and item.params[1] > 0:
+        found.append(
+            Finding(
+                "warning",
+                "acceptance-radius",
+                "ArduSub ignores the item's acceptance radius (param2) and uses its WPNAV_RADIUS",
+                seq,
+            )
+        )
+    return found
+
+
 def check_items(
     mission: Mission,
     *,
-    vehicle: str = "ardusub",
+    vehicle: str = Profile.ARDUSUB.value,
     max_items: int = 700,
     max_depth_m: float = 100.0,
 ) -> list[Finding]:
@@ -292,7 +354,7 @@ def check_items(
         The vehicle's depth rating.
     """
     if vehicle not in VEHICLES:
-        raise ValueError(f"vehicle {vehicle!r} is not one of {', '.join(VEHICLES)}")
+        raise InputError(f"vehicle {vehicle!r} is not one of {', '.join(VEHICLES)}")
     findings: list[Finding] = []
     items = mission.all_items
     if max_items and len(items) > max_items:
@@ -311,60 +373,11 @@ def check_items(
             continue
         name = command_name(item.command)
         findings.extend(_param_findings(seq, item, n_items=len(items)))
-        if vehicle == "ardusub":
-            if item.command not in ARDUSUB_COMMANDS | MISSION_LIBRARY_COMMANDS:
-                findings.append(Finding("error", "ignored-command", f"ArduSub skips {name} in AUTO", seq))
+        if vehicle == Profile.ARDUSUB:
+            ardusub = _ardusub_findings(seq, item, name)
+            findings.extend(ardusub)
+            if any(f.code == "ignored-command" for f in ardusub):
                 continue
-            if item.command in LOCATION_COMMANDS:
-                if item.frame in RELATIVE_FRAMES and item.alt_m > 0:
-                    findings.append(
-                        Finding(
-                            "error",
-                            "bad-altitude",
-                            f"{name} at altitude {item.alt_m:g} m above home: ArduSub skips it "
-                            "(altitude above home must be negative, i.e. a depth)",
-                            seq,
-                        )
-                    )
-                elif item.frame in TERRAIN_FRAMES and item.alt_m < 0:
-                    findings.append(
-                        Finding(
-                            "error",
-                            "bad-altitude",
-                            f"{name} at {item.alt_m:g} m above the seabed: ArduSub skips it "
-                            "(altitude above terrain must be positive)",
-                            seq,
-                        )
-                    )
-                elif item.frame in TERRAIN_FRAMES:
-                    findings.append(
-                        Finding(
-                            "warning",
-                            "terrain-frame",
-                            f"{name} in the terrain frame: ArduSub 4.5 or newer with a working "
-                            "downward rangefinder is needed",
-                            seq,
-                        )
-                    )
-                elif item.frame not in RELATIVE_FRAMES:
-                    findings.append(
-                        Finding(
-                            "error",
-                            "bad-frame",
-                            f"{name} in frame {item.frame}: ArduSub skips it (bad alt frame; use "
-                            "3, relative to home, or 10, above terrain)",
-                            seq,
-                        )
-                    )
-            if item.command == NAV_WAYPOINT and _finite(item.params[1]) and item.params[1] > 0:
-                findings.append(
-                    Finding(
-                        "warning",
-                        "acceptance-radius",
-                        "ArduSub ignores the item's acceptance radius (param2) and uses its WPNAV_RADIUS",
-                        seq,
-                    )
-                )
         if item.has_position:
             depth = _depth_m(item, home_alt)
             if depth is not None and depth > max_depth_m:
@@ -474,8 +487,35 @@ def check_mission(
     :func:`check_timeline` on the mission as flown (:func:`auvmission.timeline.fly_mission`,
     with the mission file's bathymetry for the seabed).
 
-    ``budgets=False`` leaves the time and energy budgets and the item limit out (``plan`` states
-    them as the plan's feasibility instead)."""
+    Parameters
+    ----------
+    mission
+        Any mission (as read by :func:`auvmission.formats.read_mission`).
+    config
+        The mission file: the vehicle's profile, limits and budgets, the navigation error and
+        the bathymetry.
+    vehicle
+        ``ardusub`` or ``generic`` (default: ``[vehicle] profile``).
+    budgets
+        False leaves the time and energy budgets and the item limit out (``plan`` states them as
+        the plan's feasibility instead).
+    flown
+        The mission as flown, when the caller has it already.
+
+    Returns
+    -------
+    list of Finding
+        Each finding names the item, what the vehicle will do and a severity; see
+        :func:`has_errors`.
+
+    Examples
+    --------
+    >>> from auvmission.config import MissionConfig
+    >>> from auvmission.items import Mission, MissionItem
+    >>> lonely = Mission(MissionItem(16, 0, 43.0, 5.0, 0.0), (MissionItem(16, 3, 43.001, 5.0, 5.0),))
+    >>> [f.code for f in check_mission(lonely, MissionConfig()) if f.severity == "error"]
+    ['bad-altitude']
+    """
     v = config.vehicle
     findings = check_items(
         mission,

@@ -14,7 +14,7 @@ from typing import Any
 
 from auvmission.items import DO_CHANGE_SPEED, Mission
 
-__all__ = ["UploadReport", "cruise_speed_mps", "open_vehicle", "upload_to_vehicle"]
+__all__ = ["UploadReport", "check_link_arguments", "cruise_speed_mps", "open_vehicle", "upload_to_vehicle"]
 
 
 def cruise_speed_mps(mission: Mission, default_mps: float) -> float:

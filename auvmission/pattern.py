@@ -8,7 +8,6 @@ cells and connecting legs are routed inside the area.
 
 from __future__ import annotations
 
-import heapq
 import itertools
 import math
 from dataclasses import dataclass
@@ -20,8 +19,24 @@ import shapely
 from numpy.typing import NDArray
 from shapely.geometry import MultiPolygon, Point, Polygon
 
+from auvmission.enums import StartCorner
 from auvmission.errors import InfeasibleMissionError, InputError
 from auvmission.limits import MAX_TRANSECTS
+
+__all__ = [
+    "BOUNDARY_TOLERANCE_M",
+    "MIN_TRANSECT_M",
+    "Geometry",
+    "Pattern",
+    "Transect",
+    "auto_angle",
+    "cross_track_extent",
+    "from_track_frame",
+    "heading_vectors",
+    "lawnmower",
+    "to_track_frame",
+    "uniform_offsets",
+]
 
 Geometry: TypeAlias = Polygon | MultiPolygon
 
@@ -177,6 +192,7 @@ class _Router:
             rings.extend(np.asarray(r.coords)[:-1] for r in p.interiors)
         self.nodes = np.concatenate(rings) if rings else np.empty((0, 2))
         self._visible: NDArray[np.bool_] | None = None
+        self._paths: tuple[NDArray[np.float64], NDArray[np.int32]] | None = None
 
     def _covers(self, a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.bool_]:
         lines = shapely.linestrings(np.stack([a, b], axis=-2))
@@ -196,43 +212,34 @@ class _Router:
             self._visible = vis | vis.T
         from_a = self._covers(np.repeat(pa[None], n, 0), self.nodes)
         to_b = self._covers(self.nodes, np.repeat(pb[None], n, 0))
-        dist = np.hypot(*(self.nodes[:, None, :] - self.nodes[None, :, :]).transpose(2, 0, 1))
-        # Dijkstra over nodes 0..n-1, source n (a), target n+1 (b).
-        best = {n: 0.0}
-        prev: dict[int, int] = {}
-        heap = [(0.0, n)]
-        done = set()
-        while heap:
-            d, u = heapq.heappop(heap)
-            if u in done:
-                continue
-            done.add(u)
-            if u == n + 1:
-                break
-            if u == n:
-                neigh = np.flatnonzero(from_a)
-                costs = np.hypot(*(self.nodes[neigh] - pa).T)
-            else:
-                neigh = np.flatnonzero(self._visible[u])
-                costs = dist[u, neigh]
-                if to_b[u]:
-                    nb = math.dist(self.nodes[u], pb)
-                    if d + nb < best.get(n + 1, math.inf):
-                        best[n + 1] = d + nb
-                        prev[n + 1] = u
-                        heapq.heappush(heap, (d + nb, n + 1))
-            for v, c in zip(neigh.tolist(), costs.tolist(), strict=True):
-                if d + c < best.get(v, math.inf):
-                    best[v] = d + c
-                    prev[v] = u
-                    heapq.heappush(heap, (d + c, v))
-        if n + 1 not in prev:
+        # The shortest paths between the area's vertices (scipy's csgraph, Dijkstra from every
+        # vertex, once a router); a path from a to b leaves a for a vertex u in sight of it and
+        # reaches b from a vertex v in sight of it: the shortest |a u| + D[u, v] + |v b|.
+        if self._paths is None:
+            from scipy.sparse import csr_array
+            from scipy.sparse.csgraph import shortest_path
+
+            i, j = np.nonzero(self._visible)
+            lengths = np.hypot(*(self.nodes[i] - self.nodes[j]).T)
+            graph = csr_array((lengths, (i, j)), shape=(n, n))  # a zero length stays an edge
+            self._paths = shortest_path(graph, method="D", directed=True, return_predecessors=True)
+        between, pred = self._paths
+        src, dst = np.flatnonzero(from_a), np.flatnonzero(to_b)
+        total = (
+            np.hypot(*(self.nodes[src] - pa).T)[:, None]
+            + between[np.ix_(src, dst)]
+            + np.hypot(*(self.nodes[dst] - pb).T)[None, :]
+        )
+        if not np.isfinite(total).any():
             raise InfeasibleMissionError(
                 "no path inside the area joins two of its parts; plan each part separately"
             )
-        path = [n + 1]
-        while path[-1] != n:
-            path.append(prev[path[-1]])
+        k = int(np.argmin(total))
+        u, v = int(src[k // len(dst)]), int(dst[k % len(dst)])
+        path = [n + 1, v]  # b, then the vertices back to u, then a (n)
+        while path[-1] != u:
+            path.append(int(pred[u, path[-1]]))
+        path.append(n)
         points = [b]
         for k in path[1:-1]:
             points.append((float(self.nodes[k][0]), float(self.nodes[k][1])))
@@ -294,7 +301,12 @@ def _cells(segments: list[list[tuple[float, float]]]) -> list[list[tuple[int, fl
     return cells
 
 
-_CORNER_SIGNS = {"sw": (-1, -1), "se": (1, -1), "nw": (-1, 1), "ne": (1, 1)}
+_CORNER_SIGNS = {
+    StartCorner.SW: (-1, -1),
+    StartCorner.SE: (1, -1),
+    StartCorner.NW: (-1, 1),
+    StartCorner.NE: (1, 1),
+}
 
 
 def lawnmower(
@@ -303,7 +315,7 @@ def lawnmower(
     offsets_m: NDArray[np.float64] | list[float],
     *,
     run_out_m: float = 0.0,
-    start_corner: str = "sw",
+    start_corner: str = StartCorner.SW.value,
 ) -> Pattern:
     """The boustrophedon pattern over an area with sweep lines at the given cross-track offsets.
 
@@ -320,8 +332,7 @@ def lawnmower(
     start_corner
         Compass corner where the mission starts: ``sw``, ``se``, ``nw`` or ``ne``.
     """
-    if start_corner not in _CORNER_SIGNS:
-        raise InputError(f"start corner {start_corner!r} is not one of sw, se, nw, ne")
+    StartCorner.check("start corner", start_corner)
     offsets = np.sort(np.asarray(offsets_m, float))
     segments = _line_segments(area_xy, angle_deg, offsets)
     cells = _cells(segments)
@@ -331,43 +342,74 @@ def lawnmower(
             f"{MIN_TRANSECT_M} m"
         )
     holes = shapely.union_all([Polygon(r) for p in getattr(area_xy, "geoms", [area_xy]) for r in p.interiors])
-    router = _Router(area_xy, margin_m=run_out_m)
-    sx, sy = _CORNER_SIGNS[start_corner]
-    along, right = heading_vectors(angle_deg)
+    sweep = _Sweep(offsets, *heading_vectors(angle_deg), run_out_m, holes)
+    all_options = [sweep.options(c) for c in cells]
+    order = _visit_order(all_options, _CORNER_SIGNS[StartCorner(start_corner)])
+    transects, path, vertex_transect, vertex_starts = _join(
+        order, all_options, _Router(area_xy, margin_m=run_out_m), offsets
+    )
+    return Pattern(
+        angle_deg=float(angle_deg),
+        offsets_m=tuple(float(o) for o in offsets),
+        transects=tuple(transects),
+        path_xy=np.asarray(path, float),
+        vertex_transect=np.asarray(vertex_transect, np.int64),
+        vertex_starts=np.asarray(vertex_starts, bool),
+    )
 
-    def to_xy(u: float, line: int) -> tuple[float, float]:
-        p = u * along + offsets[line] * right
+
+#: A way to fly one cell: its legs as (start, end, sweep line), in order.
+_Option = list[tuple[tuple[float, float], tuple[float, float], int]]
+
+
+@dataclass(frozen=True)
+class _Sweep:
+    """The sweep lines of a pattern: positions on them, their run-outs, the ways to fly a cell."""
+
+    offsets: NDArray[np.float64]
+    along: NDArray[np.float64]
+    right: NDArray[np.float64]
+    run_out_m: float
+    holes: Geometry
+
+    def to_xy(self, u: float, line: int) -> tuple[float, float]:
+        p = u * self.along + self.offsets[line] * self.right
         return (float(p[0]), float(p[1]))
 
-    def extend(u0: float, u1: float, line: int) -> tuple[float, float]:
-        if run_out_m <= 0:
+    def extend(self, u0: float, u1: float, line: int) -> tuple[float, float]:
+        """A transect's ends with the run-out added, except where an end touches a hole."""
+        if self.run_out_m <= 0:
             return u0, u1
         a, b = u0, u1
-        if holes.is_empty or holes.distance(Point(to_xy(u0, line))) > BOUNDARY_TOLERANCE_M:
-            a = u0 - run_out_m
-        if holes.is_empty or holes.distance(Point(to_xy(u1, line))) > BOUNDARY_TOLERANCE_M:
-            b = u1 + run_out_m
+        holes = self.holes
+        if holes.is_empty or holes.distance(Point(self.to_xy(u0, line))) > BOUNDARY_TOLERANCE_M:
+            a = u0 - self.run_out_m
+        if holes.is_empty or holes.distance(Point(self.to_xy(u1, line))) > BOUNDARY_TOLERANCE_M:
+            b = u1 + self.run_out_m
         return a, b
 
-    def cell_options(
-        cell: list[tuple[int, float, float]],
-    ) -> list[list[tuple[tuple[float, float], tuple[float, float], int]]]:
+    def options(self, cell: list[tuple[int, float, float]]) -> list[_Option]:
+        """The four ways to fly a cell: its lines in either order, the first in either direction,
+        each next line in the other direction (a boustrophedon)."""
         options = []
         for rows in (cell, cell[::-1]):
             for first_forward in (True, False):
                 legs = []
                 forward = first_forward
                 for line, u0, u1 in rows:
-                    a, b = extend(u0, u1, line)
+                    a, b = self.extend(u0, u1, line)
                     s, e = (a, b) if forward else (b, a)
-                    legs.append((to_xy(s, line), to_xy(e, line), line))
+                    legs.append((self.to_xy(s, line), self.to_xy(e, line), line))
                     forward = not forward
                 options.append(legs)
         return options
 
-    # Start where the compass corner asks: the candidate start most in that direction.
-    all_options = [cell_options(c) for c in cells]
-    remaining = set(range(len(cells)))
+
+def _visit_order(all_options: list[list[_Option]], corner: tuple[int, int]) -> list[tuple[int, int]]:
+    """(cell, option) in flying order: first the start most in the compass corner's direction,
+    then, greedily, the nearest start of a cell not yet flown."""
+    sx, sy = corner
+    remaining = set(range(len(all_options)))
 
     def corner_score(p: tuple[float, float]) -> float:
         return sx * p[0] + sy * p[1]
@@ -387,7 +429,18 @@ def lawnmower(
         order.append((ci, oi))
         remaining.remove(ci)
         position = all_options[ci][oi][-1][1]
+    return order
 
+
+def _join(
+    order: list[tuple[int, int]],
+    all_options: list[list[_Option]],
+    router: _Router,
+    offsets: NDArray[np.float64],
+) -> tuple[list[Transect], list[tuple[float, float]], list[int], list[bool]]:
+    """The transects in order, joined by the router's shortest transits inside the area: the
+    transects, the path's vertices, each vertex's transect (-1: a transit vertex) and whether
+    it starts one."""
     transects: list[Transect] = []
     path: list[tuple[float, float]] = []
     vertex_transect: list[int] = []
@@ -404,11 +457,4 @@ def lawnmower(
             path.extend([start, end])
             vertex_transect.extend([index, index])
             vertex_starts.extend([True, False])
-    return Pattern(
-        angle_deg=float(angle_deg),
-        offsets_m=tuple(float(o) for o in offsets),
-        transects=tuple(transects),
-        path_xy=np.asarray(path, float),
-        vertex_transect=np.asarray(vertex_transect, np.int64),
-        vertex_starts=np.asarray(vertex_starts, bool),
-    )
+    return transects, path, vertex_transect, vertex_starts

@@ -17,9 +17,9 @@ number of processes. Looks that hit with probability below ``SKIP_P`` are left o
 
 from __future__ import annotations
 
-import math
 import os
 import signal
+from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
@@ -29,11 +29,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from auvmission.area import Area
+
+# the calibration's names stay importable from here (the CLI's replay command uses them)
+from auvmission.calibration import RELIABILITY_EDGES, binomial_mad, calibration, check, predictions
 from auvmission.certainty import (
     CertaintyMap,
     Evaluation,
     Progress,
-    certainty_map,
     hit_probability,
     look_sigma_m,
     prepare,
@@ -46,6 +48,23 @@ from auvmission.navigation import NavigationModel
 from auvmission.projection import Projection
 from auvmission.setting import EvaluationSetting
 from auvmission.timeline import Timeline, build_timeline, last_look_tau_s, seabed_for, sonar_legs
+
+__all__ = [
+    "CHUNK_ELEMENTS",
+    "MAX_CHUNK_RUNS",
+    "MAX_RUNS",
+    "RELIABILITY_EDGES",
+    "SKIP_P",
+    "ChunkResult",
+    "Replay",
+    "binomial_mad",
+    "calibration",
+    "check",
+    "check_replay_arguments",
+    "predictions",
+    "replay_mission",
+    "replay_timeline",
+]
 
 #: Looks hitting with probability below this are skipped; above 1 - SKIP_P they always hit.
 SKIP_P = 1e-12
@@ -229,6 +248,73 @@ def _holes(missed: NDArray[np.bool_], grid: NDArray[np.int64]) -> tuple[NDArray[
     return holes, largest
 
 
+def _replay_job(evaluation: Evaluation, setting: EvaluationSetting) -> _Job:
+    """The looks a replay samples, in time order (sample paths need it): those neither certain
+    to hit (their cells are always seen) nor certain to miss."""
+    looks, ws = evaluation.looks, evaluation.workspace
+    model, intervals = setting.model, setting.intervals
+    p = hit_probability(looks, look_sigma_m(looks, model), intervals)
+    always = np.zeros(ws.cells, bool)
+    always[looks.cell[p >= 1.0 - SKIP_P]] = True
+    keep = (p > SKIP_P) & ~always[looks.cell]
+    order = np.flatnonzero(keep)
+    order = order[np.argsort(looks.t_s[order], kind="stable")]  # sample paths need time order
+    return _Job(
+        looks.cell[order],
+        looks.offset_m[order],
+        looks.normal[order],
+        looks.t_s[order],
+        looks.tau_s[order],
+        looks.dive[order],
+        always,
+        ws.cells,
+        ws.grid,
+        model,
+        intervals,
+    )
+
+
+def _chunk_tasks(runs: int, n_looks: int, seed: int) -> list[tuple[int, int, np.random.SeedSequence]]:
+    """(index, runs, seed sequence) of each chunk of runs: chunks of at most ``MAX_CHUNK_RUNS``
+    runs and ``CHUNK_ELEMENTS`` look samples, each with its own child of the seed."""
+    per_chunk = int(max(1, min(MAX_CHUNK_RUNS, CHUNK_ELEMENTS // max(1, n_looks), runs)))
+    sizes = [per_chunk] * (runs // per_chunk) + ([runs % per_chunk] if runs % per_chunk else [])
+    seeds = np.random.SeedSequence(seed).spawn(len(sizes))
+    return list(zip(range(len(sizes)), sizes, seeds, strict=True))
+
+
+def _fly_chunks(
+    job: _Job,
+    tasks: list[tuple[int, int, np.random.SeedSequence]],
+    workers: int,
+    collect: Callable[[ChunkResult], None],
+) -> None:
+    """Fly the chunks, in this process or in a pool of ``workers``, and collect each result."""
+    if workers <= 1 or len(tasks) == 1:
+        _init_worker(job)
+        try:
+            for task in tasks:
+                collect(_run_chunk(task))
+        finally:
+            _init_worker(None)  # type: ignore[arg-type]
+        return
+    pool = ProcessPoolExecutor(
+        max_workers=min(workers, len(tasks)), initializer=_init_pool_worker, initargs=(job,)
+    )
+    try:
+        for result in pool.map(_run_chunk, tasks):
+            collect(result)
+    except BrokenProcessPool:
+        _stop_pool(pool)
+        raise AuvMissionError(
+            "a replay worker process died (out of memory, or killed); nothing was written"
+        ) from None
+    except BaseException:  # an interrupt: the workers' chunks are of no use any more
+        _stop_pool(pool)
+        raise
+    pool.shutdown(wait=True)
+
+
 def replay_timeline(
     timeline: Timeline,
     area_xy: Any,
@@ -249,31 +335,9 @@ def replay_timeline(
     check_replay_arguments(runs=runs, seed=seed)
     setting = EvaluationSetting.from_config(config)
     evaluation = prepare(timeline, area_xy, config, setting=setting)
-    looks, ws = evaluation.looks, evaluation.workspace
-    model, intervals = setting.model, setting.intervals
-    p = hit_probability(looks, look_sigma_m(looks, model), intervals)
-    always = np.zeros(ws.cells, bool)
-    always[looks.cell[p >= 1.0 - SKIP_P]] = True
-    keep = (p > SKIP_P) & ~always[looks.cell]
-    order = np.flatnonzero(keep)
-    order = order[np.argsort(looks.t_s[order], kind="stable")]  # sample paths need time order
-    job = _Job(
-        looks.cell[order],
-        looks.offset_m[order],
-        looks.normal[order],
-        looks.t_s[order],
-        looks.tau_s[order],
-        looks.dive[order],
-        always,
-        ws.cells,
-        ws.grid,
-        model,
-        intervals,
-    )
-    per_chunk = int(max(1, min(MAX_CHUNK_RUNS, CHUNK_ELEMENTS // max(1, len(order)), runs)))
-    sizes = [per_chunk] * (runs // per_chunk) + ([runs % per_chunk] if runs % per_chunk else [])
-    seeds = np.random.SeedSequence(seed).spawn(len(sizes))
-    tasks = list(zip(range(len(sizes)), sizes, seeds, strict=True))
+    ws, model = evaluation.workspace, setting.model
+    job = _replay_job(evaluation, setting)
+    tasks = _chunk_tasks(runs, len(job.cell), seed)
     hits = np.zeros(ws.cells, np.int64)
     fractions: list[NDArray[np.float64]] = [np.empty(0)] * len(tasks)
     holes: list[NDArray[np.int64]] = [np.empty(0, np.int64)] * len(tasks)
@@ -293,29 +357,7 @@ def replay_timeline(
         if progress is not None:
             progress(done, runs)
 
-    if workers <= 1 or len(tasks) == 1:
-        _init_worker(job)
-        try:
-            for task in tasks:
-                collect(_run_chunk(task))
-        finally:
-            _init_worker(None)  # type: ignore[arg-type]
-    else:
-        pool = ProcessPoolExecutor(
-            max_workers=min(workers, len(tasks)), initializer=_init_pool_worker, initargs=(job,)
-        )
-        try:
-            for result in pool.map(_run_chunk, tasks):
-                collect(result)
-        except BrokenProcessPool:
-            _stop_pool(pool)
-            raise AuvMissionError(
-                "a replay worker process died (out of memory, or killed); nothing was written"
-            ) from None
-        except BaseException:  # an interrupt: the workers' chunks are of no use any more
-            _stop_pool(pool)
-            raise
-        pool.shutdown(wait=True)
+    _fly_chunks(job, tasks, workers, collect)
     cell_area = float(np.prod(ws.cell_m))
     sonar = sonar_legs(timeline, setting.sonar_legs, payload=setting.payload)
     tau = last_look_tau_s(timeline, ws.cell_m[0] / 2.0)
@@ -357,7 +399,38 @@ def replay_mission(
     workers: int | None = None,
     progress: Progress | None = None,
 ) -> Replay:
-    """Replay a mission (as read from any ``.waypoints`` or ``.plan`` file) over an area."""
+    """Replay a mission (as read from any ``.waypoints`` or ``.plan`` file) over an area.
+
+    The mission is flown ``runs`` times with simulated navigation drift and GPS fixes; each run
+    draws where the sonar really looked, and the cells seen give the empirical P(Z >= D_min).
+
+    Parameters
+    ----------
+    mission
+        Any mission (as read by :func:`auvmission.formats.read_mission`).
+    area
+        The survey area in (lon, lat) degrees.
+    config
+        The mission file (vehicle, navigation error, sonar, requirement, map cells).
+    runs
+        Simulated flights (1 to :data:`auvmission.limits.MAX_REPLAY_RUNS`).
+    seed
+        Seed of the random drift: same seed, same replay.
+    workers
+        Processes to fly the runs in (default: every core).
+    progress
+        Called as ``progress(done, total)``.
+
+    Returns
+    -------
+    Replay
+        The empirical certainty a cell, with the runs' statistics.
+
+    Raises
+    ------
+    InputError
+        When ``runs`` or ``seed`` is out of range.
+    """
     check_replay_arguments(runs=runs, seed=seed)
     projection = Projection.for_area(area, crs=config.survey.crs or None)
     timeline = build_timeline(
@@ -366,103 +439,3 @@ def replay_mission(
     return replay_timeline(
         timeline, projection.project(area), config, runs=runs, seed=seed, workers=workers, progress=progress
     )
-
-
-# ---------------------------------------------------------------------------------------------
-# calibration: the planner's prediction against the replay
-
-#: Bin edges of predicted P(Z >= D_min) for the reliability table.
-RELIABILITY_EDGES = (0.0, 0.5, 0.9, 0.99, 0.9975, 0.999, 0.9999, 1.0)
-
-
-def binomial_mad(p: NDArray[np.float64], n: int) -> NDArray[np.float64]:
-    """E|X/n - p| for X ~ Binomial(n, p) (de Moivre's closed form), per element."""
-    from scipy.special import gammaln
-
-    p = np.clip(np.asarray(p, float), 0.0, 1.0)
-    m = np.floor(n * p)
-    out = np.zeros_like(p)
-    inner = (p > 0) & (p < 1) & (m + 1 <= n)
-    pi, mi = p[inner], m[inner]
-    log = (
-        math.log(2.0)
-        + (n - mi) * np.log1p(-pi)
-        + (mi + 1) * np.log(pi)
-        + np.log(mi + 1)
-        + gammaln(n + 1)
-        - gammaln(mi + 2)
-        - gammaln(n - mi)
-    )
-    out[inner] = np.exp(log) / n
-    return out
-
-
-def calibration(replay: Replay, predicted: CertaintyMap) -> dict[str, Any]:
-    """How a prediction compares with the replay cell by cell: mean absolute difference, the
-    difference expected from Monte Carlo noise alone if the prediction were exact, and a
-    reliability table (predicted bins against the observed frequency)."""
-    emp, pred = replay.probability, predicted.probability
-    mad = float(np.abs(emp - pred).mean())
-    noise = float(binomial_mad(pred, replay.runs).mean())
-    rows = []
-    edges = RELIABILITY_EDGES
-    for k in range(len(edges) - 1):
-        lo, hi = edges[k], edges[k + 1]
-        mask = (pred >= lo) & ((pred < hi) if k < len(edges) - 2 else (pred <= hi))
-        if not mask.any():
-            continue
-        rows.append(
-            {
-                "predicted_from": lo,
-                "predicted_to": hi,
-                "cells": int(mask.sum()),
-                "predicted_mean": float(pred[mask].mean()),
-                "observed_mean": float(emp[mask].mean()),
-            }
-        )
-    return {
-        "observations": predicted.observations,
-        "predicted_mean": predicted.mean,
-        "predicted_min_ratio": predicted.min_ratio,
-        "mean_difference": replay.mean - predicted.mean,
-        "mean_abs_difference": mad,
-        "monte_carlo_mad": noise,
-        "within_monte_carlo_error": mad <= 1.5 * noise + 1e-6,
-        "reliability": rows,
-    }
-
-
-def predictions(replay: Replay, config: MissionConfig) -> dict[str, CertaintyMap]:
-    """The planner's correlated and independent maps of the replayed mission (same cells)."""
-    return {
-        mode: certainty_map(replay.evaluation, config, observations=mode)
-        for mode in ("correlated", "independent")
-    }
-
-
-def check(replay: Replay, config: MissionConfig, *, budgets: bool = True) -> list[str]:
-    """The requirements a replayed mission breaks, in words (empty when it keeps them all);
-    without ``budgets`` the time and energy are not checked (a campaign checks each sortie's)."""
-    req, nav, vehicle = config.requirements, config.navigation, config.vehicle
-    broken = []
-    if replay.min_ratio > req.max_min_ratio:
-        broken.append(
-            f"empirical MinRatio {replay.min_ratio:.3%} exceeds the allowed {req.max_min_ratio:.3%} "
-            f"(cells with P(Z >= Dmin) < C = {req.certainty})"
-        )
-    if replay.max_sigma_m > nav.max_sigma_m * (1 + 1e-9):
-        broken.append(
-            f"sigma reaches {replay.max_sigma_m:.2f} m on a sonar leg (max_sigma_m = {nav.max_sigma_m})"
-        )
-    reserve = f"less reserve_fraction = {vehicle.reserve_fraction:g}"
-    if budgets and replay.timeline.duration_s > vehicle.usable_endurance_s:
-        broken.append(
-            f"the mission takes {replay.timeline.duration_s:.0f} s (endurance_s = {vehicle.endurance_s:.0f} "
-            f"{reserve}: {vehicle.usable_endurance_s:.0f} s)"
-        )
-    if budgets and replay.energy_wh > vehicle.usable_battery_wh:
-        broken.append(
-            f"the mission needs {replay.energy_wh:.0f} Wh (battery_wh = {vehicle.battery_wh:.0f} "
-            f"{reserve}: {vehicle.usable_battery_wh:.0f} Wh)"
-        )
-    return broken

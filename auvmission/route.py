@@ -21,23 +21,37 @@ import numpy as np
 from numpy.typing import NDArray
 
 from auvmission.bathymetry import MIN_WAYPOINT_DEPTH_M
-from auvmission.config import PayloadConfig, VehicleConfig
-from auvmission.errors import InfeasibleMissionError
-from auvmission.items import (
+from auvmission.build import (
     ASCEND,
     DESCEND,
     HOLD,
     SONAR_OFF,
     SONAR_ON,
-    Mission,
     build_mission_layout,
     switch_command,
     vertex_item_seqs,
     vertex_steps,
 )
+from auvmission.config import PayloadConfig, VehicleConfig
+from auvmission.enums import Profile, SonarControl
+from auvmission.errors import InfeasibleMissionError, InputError
+from auvmission.items import Mission
 from auvmission.pattern import Pattern
 from auvmission.projection import Projection
 from auvmission.timeline import SURFACE_DEPTH_M, Seabed, Timeline
+
+__all__ = [
+    "POSITION_TOLERANCE",
+    "TRANSECT",
+    "TURN",
+    "Route",
+    "TerrainFollowing",
+    "leg_purposes",
+    "make_route",
+    "position_at_time",
+    "route_mission",
+    "route_timeline",
+]
 
 #: Leg purposes.
 TRANSECT = 1
@@ -71,11 +85,11 @@ class Route:
     def __post_init__(self) -> None:
         n = len(self.xy_m)
         if n == 0:
-            raise ValueError("a route needs at least one vertex")
+            raise InputError("a route needs at least one vertex")
         if self.xy_m.shape != (n, 2) or len(self.depth_m) != n or len(self.surface) != n:
-            raise ValueError("route arrays must have one row per vertex")
+            raise InputError("route arrays must have one row per vertex")
         if len(self.purpose) != n - 1:
-            raise ValueError("a route has one purpose per leg")
+            raise InputError("a route has one purpose per leg")
 
     @property
     def surfacing_vertices(self) -> frozenset[int]:
@@ -98,7 +112,7 @@ class Route:
         )
 
     def steps(self) -> tuple[tuple[str, ...], ...]:
-        """The items after each vertex's waypoint (:func:`auvmission.items.vertex_steps`)."""
+        """The items after each vertex's waypoint (:func:`auvmission.build.vertex_steps`)."""
         return vertex_steps(len(self.xy_m), self.surfacing_vertices, sonar_leg=self.logged_legs)
 
 
@@ -132,6 +146,41 @@ class TerrainFollowing:
         return altitude, seabed_m - altitude
 
 
+def _leg_knots(
+    added: tuple[NDArray[np.float64], NDArray[np.float64]] | None, n: int
+) -> dict[int, list[tuple[float, float]]]:
+    """The added vertices of each leg of an ``n``-vertex path: (fraction along it, depth)."""
+    knots: dict[int, list[tuple[float, float]]] = {}
+    if added is not None:
+        for p, d in zip(added[0].tolist(), added[1].tolist(), strict=True):
+            v = math.floor(p)
+            if not (0 <= v < n - 1 and POSITION_TOLERANCE < p - v < 1.0 - POSITION_TOLERANCE):
+                raise InputError(f"added vertex at path position {p} is not inside a leg")
+            knots.setdefault(v, []).append((p - v, d))
+    return knots
+
+
+def _surfacing_places(
+    surfacings: tuple[float, ...] | list[float], n: int
+) -> tuple[dict[int, list[float]], set[int]]:
+    """Where the surfacings fall on an ``n``-vertex path: inside legs (leg -> fractions along
+    it) and at vertices (within :data:`POSITION_TOLERANCE` of one)."""
+    cuts: dict[int, list[float]] = {}
+    at_vertex: set[int] = set()
+    for p in sorted(set(float(s) for s in surfacings)):
+        if not 0.0 <= p <= n - 1:
+            raise InputError(f"path position {p} is outside the path (0 to {n - 1})")
+        v = math.floor(p + POSITION_TOLERANCE)
+        frac = p - v
+        if abs(frac) <= POSITION_TOLERANCE or v >= n - 1:
+            at_vertex.add(min(v, n - 1))
+        elif frac >= 1.0 - POSITION_TOLERANCE:
+            at_vertex.add(v + 1)
+        else:
+            cuts.setdefault(v, []).append(frac)
+    return cuts, at_vertex
+
+
 def make_route(
     pattern: Pattern,
     depths_m: NDArray[np.float64],
@@ -159,26 +208,8 @@ def make_route(
     surface: list[bool] = []
     purpose: list[int] = []
     position: list[float] = []
-    cuts: dict[int, list[float]] = {}
-    knots: dict[int, list[tuple[float, float]]] = {}  # added vertices of each leg: (fraction, depth)
-    at_vertex: set[int] = set()
-    if added is not None:
-        for p, d in zip(added[0].tolist(), added[1].tolist(), strict=True):
-            v = math.floor(p)
-            if not (0 <= v < n - 1 and POSITION_TOLERANCE < p - v < 1.0 - POSITION_TOLERANCE):
-                raise ValueError(f"added vertex at path position {p} is not inside a leg")
-            knots.setdefault(v, []).append((p - v, d))
-    for p in sorted(set(float(s) for s in surfacings)):
-        if not 0.0 <= p <= n - 1:
-            raise ValueError(f"path position {p} is outside the path (0 to {n - 1})")
-        v = math.floor(p + POSITION_TOLERANCE)
-        frac = p - v
-        if abs(frac) <= POSITION_TOLERANCE or v >= n - 1:
-            at_vertex.add(min(v, n - 1))
-        elif frac >= 1.0 - POSITION_TOLERANCE:
-            at_vertex.add(v + 1)
-        else:
-            cuts.setdefault(v, []).append(frac)
+    knots = _leg_knots(added, n)
+    cuts, at_vertex = _surfacing_places(surfacings, n)
     for v in range(n):
         xy.append(path[v])
         depth.append(float(depths_m[v]))
@@ -219,7 +250,7 @@ def make_route(
         vertex_seq=vertex_item_seqs(
             len(xy),
             frozenset(np.flatnonzero(surface_arr).tolist()),
-            sonar_leg=None if payload.sonar_control == "none" else purpose_arr == TRANSECT,
+            sonar_leg=None if payload.sonar_control == SonarControl.NONE else purpose_arr == TRANSECT,
         ),
         payload=payload,
         terrain_alt_m=altitude,
@@ -227,7 +258,7 @@ def make_route(
 
 
 def route_mission(route: Route, projection: Projection, vehicle: VehicleConfig) -> Mission:
-    """The route as MAVLink mission items (``items.build_mission``'s layout, ``route.vertex_seq``)."""
+    """The route as MAVLink mission items (``build.build_mission``'s layout, ``route.vertex_seq``)."""
     lon, lat = projection.to_lonlat(route.xy_m[:, 0], route.xy_m[:, 1])
     mission, seqs = build_mission_layout(
         np.asarray(lat, float),
@@ -247,6 +278,11 @@ def route_mission(route: Route, projection: Projection, vehicle: VehicleConfig) 
     return mission
 
 
+# route_timeline is 82 lines, on purpose: it is the optimisers' hot path (a timeline a
+# candidate), and it writes the kinematics of auvmission.timeline._Flight out again over the
+# route's arrays, item for item, so that both give the same timeline bit for bit
+# (tests/test_route.py and tests/test_surfacing.py compare them); folding it into _Flight would
+# build MissionItems first.
 def route_timeline(route: Route, vehicle: VehicleConfig) -> Timeline:
     """The timeline of the mission :func:`route_mission` writes, computed on the route itself.
 
@@ -306,14 +342,14 @@ def route_timeline(route: Route, vehicle: VehicleConfig) -> Timeline:
             if step in (SONAR_ON, SONAR_OFF):
                 switches.append((len(rows), seq, *switch_command(route.payload, step == SONAR_ON)))
             elif step == ASCEND:
-                move(seq, x, y, 0.0, accept if vehicle.profile == "generic" else 0.0)
+                move(seq, x, y, 0.0, accept if vehicle.profile == Profile.GENERIC else 0.0)
             elif step == HOLD:
                 hold(seq, vehicle.surface_wait_s)
             elif step == DESCEND:
                 move(seq, x, y, float(route.depth_m[i]), accept)
     end_seq = int(route.vertex_seq[last]) + 1 + len(steps[last])
     x, y = float(route.xy_m[last, 0]), float(route.xy_m[last, 1])
-    move(end_seq, x, y, 0.0, accept if vehicle.profile == "generic" else 0.0)
+    move(end_seq, x, y, 0.0, accept if vehicle.profile == Profile.GENERIC else 0.0)
     arr = np.array(rows, float).reshape(-1, 8)
     return Timeline(
         xy0=arr[:, 0:2].copy(),

@@ -22,12 +22,22 @@ import numpy as np
 from numpy.typing import NDArray
 
 from auvmission.config import PayloadConfig
+from auvmission.errors import AuvMissionWarning
 from auvmission.navigation import NavigationModel
 from auvmission.plan import Plan
-from auvmission.projection import AuvMissionWarning
 from auvmission.route import position_at_time
 from auvmission.setting import EvaluationSetting
 from auvmission.timeline import Timeline, last_look_tau_s, mean_sigma_m, sonar_legs, vertex_times_s
+
+__all__ = [
+    "SurfacingResult",
+    "greedy_surfacing_result",
+    "greedy_surfacings",
+    "last_look_tau_s",
+    "max_tau_s",
+    "redistribute_surfacings",
+    "sonar_sigma_violations",
+]
 
 
 def max_tau_s(model: NavigationModel, max_sigma_m: float) -> float:

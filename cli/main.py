@@ -13,9 +13,10 @@ from __future__ import annotations
 import click
 
 from auvmission import __version__
-from cli import planning, vehicle
 from cli.net import NetGroup
 from cli.options import warning_text
+from cli.planning import COMMANDS as PLANNING_COMMANDS
+from cli.vehicle import COMMANDS as VEHICLE_COMMANDS
 
 __all__ = ["main", "warning_text"]
 
@@ -27,5 +28,5 @@ def main() -> None:
     as MAVLink missions."""
 
 
-for _command in (*planning.COMMANDS, *vehicle.COMMANDS):
+for _command in (*PLANNING_COMMANDS, *VEHICLE_COMMANDS):
     main.add_command(_command)

@@ -22,7 +22,7 @@ import click
 
 from auvmission.errors import AuvMissionError
 from auvmission.limits import MAX_BAUD, MAX_WAIT_S
-from cli import ignore_further_interrupts
+from cli.signals import ignore_further_interrupts
 
 F = TypeVar("F", bound=Callable[..., Any])
 

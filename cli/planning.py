@@ -10,7 +10,8 @@ import click
 
 # Only light modules at the top: ``auvmission --help``, ``info`` and ``check`` must not wait for
 # scipy, matplotlib or pymavlink; each command imports the library modules it uses.
-from auvmission.config import PROFILES, SONAR_LEGS, load_config
+from auvmission.config import load_config
+from auvmission.enums import ObservationMode, Profile, SonarLegs
 from auvmission.limits import MAX_MONTE_CARLO_SAMPLES, MAX_REPLAY_RUNS, MAX_WAIT_S
 
 if TYPE_CHECKING:
@@ -493,14 +494,14 @@ def convert(
 @config_option
 @click.option(
     "--observations",
-    type=click.Choice(["correlated", "independent", "monte-carlo"]),
+    type=click.Choice(ObservationMode.values()),
     default=None,
     help="How looks combine (default: the mission file's).",
 )
 @click.option(
     "--sonar-legs",
     "sonar_mode",
-    type=click.Choice(list(SONAR_LEGS)),
+    type=click.Choice(SonarLegs.values()),
     default=None,
     help="Which legs carry sonar data: parallel to the transects, all submerged legs, or those "
     "the payload commands log (default: the mission file's).",
@@ -723,7 +724,7 @@ def _replay_text(s: dict) -> str:
 @config_option
 @click.option(
     "--vehicle",
-    type=click.Choice(list(PROFILES)),
+    type=click.Choice(Profile.values()),
     default=None,
     help="Whose rules: ardusub (ArduSub's AUTO mode) or generic (default: the mission file's profile).",
 )

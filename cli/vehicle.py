@@ -7,6 +7,7 @@ from pathlib import Path
 
 import click
 
+from auvmission.enums import MissionType
 from cli.options import (
     DomainError,
     emit_json,
@@ -57,7 +58,7 @@ def upload_mission(
 @click.option("--verify", is_flag=True, help="Download what was sent again and compare it item by item.")
 @click.option(
     "--only",
-    type=click.Choice(["mission", "fence", "rally"]),
+    type=click.Choice(MissionType.values()),
     default=None,
     help="Send only this MAVLink mission type (default: everything the file holds).",
 )
@@ -109,7 +110,7 @@ def upload(
 )  # fmt: skip
 @click.option(
     "--only",
-    type=click.Choice(["mission", "fence", "rally"]),
+    type=click.Choice(MissionType.values()),
     multiple=True,
     help="Mission types to read (repeatable; default: mission).",
 )

@@ -7,11 +7,12 @@ import pytest
 from scipy.stats import multivariate_normal
 from shapely.geometry import box
 
+from auvmission.build import build_mission
 from auvmission.bvn import bvn_cdf, bvn_rectangle
 from auvmission.certainty import certainty_map, prepare
 from auvmission.config import MissionConfig
 from auvmission.errors import AuvMissionWarning
-from auvmission.items import Mission, build_mission
+from auvmission.items import Mission
 from auvmission.projection import Projection
 from auvmission.sensor import Lrc
 from auvmission.timeline import build_timeline
@@ -176,7 +177,7 @@ def test_zero_sigma_is_the_cookie_cutter_geometry() -> None:
 
 def test_a_map_past_the_look_budget_is_coarsened_with_a_warning(monkeypatch: pytest.MonkeyPatch) -> None:
     import auvmission.certainty as certainty
-    from auvmission.projection import AuvMissionWarning
+    from auvmission.errors import AuvMissionWarning
 
     mission, area = _mission([0.0, 40.0, 80.0])
     cfg = _config(fix_sigma_m=1.0, drift_sigma_mps=0.05)
