@@ -55,6 +55,7 @@ from auvmission.schedule import Schedule, assign_sorties
 from auvmission.surfacing import greedy_surfacings
 from auvmission.survey import SURVEY_FILES, Survey, plan_survey, survey_files
 from auvmission.timeline import Timeline, combine_timelines, last_look_tau_s, sonar_legs
+from auvmission.workspace import check_map_cells
 
 __all__ = [
     "CAMPAIGN_FILE",
@@ -458,6 +459,16 @@ def _layout(
 # --- planning -----------------------------------------------------------------------------------
 
 
+def _check_map_cells(area: Area, config: MissionConfig) -> None:
+    """Refuse, before any work, an area whose map would pass the cell limit (as a plan does)."""
+    import warnings
+
+    with warnings.catch_warnings():  # initial_plan warns about the projection, once
+        warnings.simplefilter("ignore")
+        projection = Projection.for_area(area, crs=config.survey.crs or None)
+    check_map_cells(projection.project(area), config.optimizer.cell_m)
+
+
 def plan_block(block_lonlat: Area, config: MissionConfig, optimize: bool) -> Survey:
     """Plan one block as a survey area (a Dask task: module level, deterministic)."""
     import warnings
@@ -570,7 +581,9 @@ def plan_campaign(
     """
     from auvmission.cluster import run_tasks
 
-    first = first or initial_plan(area, config)
+    if first is None:
+        _check_map_cells(area, config)
+        first = initial_plan(area, config)
     projection, angle = first.projection, first.pattern.angle_deg
     area_xy = first.area_xy
     launch_xy = _launch_xy(config, projection)
@@ -843,6 +856,7 @@ def plan_area(
     planned again as a campaign. ``announce`` is told why, in one sentence; ``progress`` follows
     the one survey's search, ``block_progress`` the campaign's blocks.
     """
+    _check_map_cells(area, config)  # the whole area's map, before any planning
     first = initial_plan(area, config)
     estimate = _estimate(first)
     reason = ""

@@ -18,6 +18,7 @@ if TYPE_CHECKING:
     from auvmission.check import Finding
     from auvmission.config import MissionConfig
     from auvmission.items import Mission
+from cli.net import NetCommand
 from cli.options import (
     BAUD,
     MISSION_OR_CAMPAIGN,
@@ -59,7 +60,7 @@ EVALUATE_FILES = ("certainty.png", "certainty.asc", "certainty.prj")
 REPLAY_FILES = ("replay.png", "replay-run0.png", "calibration.png", "replay.json")
 
 
-@click.command()
+@click.command(cls=NetCommand)
 @click.argument("area_path", metavar="AREA", type=click.Path(dir_okay=False, path_type=Path))
 @config_option
 @click.option(
@@ -309,7 +310,7 @@ def _print_summary(summary: dict, out_dir: Path) -> None:
     click.echo(f"written to {out_dir}/")
 
 
-@click.command()
+@click.command(cls=NetCommand)
 @click.argument("mission_path", metavar="MISSION", type=MISSION_OR_CAMPAIGN)
 @config_option
 @json_option
@@ -433,7 +434,7 @@ def mission_info(mission: Mission, config: MissionConfig) -> dict:
     return {**base, "depth_m": depth, **report.mission_summary(mission, timeline, config)}
 
 
-@click.command()
+@click.command(cls=NetCommand)
 @click.argument("in_path", metavar="IN", type=click.Path(dir_okay=False, path_type=Path))
 @click.argument("out_path", metavar="OUT", type=click.Path(path_type=Path))
 @click.option(
@@ -488,7 +489,7 @@ def convert(
     click.echo(f"{in_path} -> {out_path} ({kept}{note})", err=True)
 
 
-@click.command()
+@click.command(cls=NetCommand)
 @click.argument("mission_path", metavar="MISSION", type=MISSION_OR_CAMPAIGN)
 @area_option
 @config_option
@@ -580,7 +581,7 @@ def evaluate(
         click.echo(table_text(cmap))
 
 
-@click.command()
+@click.command(cls=NetCommand)
 @click.argument("mission_path", metavar="MISSION", type=MISSION_OR_CAMPAIGN)
 @area_option
 @config_option
@@ -719,7 +720,7 @@ def _replay_text(s: dict) -> str:
     return "\n".join(lines)
 
 
-@click.command()
+@click.command(cls=NetCommand)
 @click.argument("mission_path", metavar="MISSION", type=click.Path(dir_okay=False, path_type=Path))
 @config_option
 @click.option(

@@ -8,6 +8,7 @@ from pathlib import Path
 import click
 
 from auvmission.enums import MissionType
+from cli.net import NetCommand
 from cli.options import (
     DomainError,
     emit_json,
@@ -52,7 +53,7 @@ def upload_mission(
     return report.to_dict()
 
 
-@click.command()
+@click.command(cls=NetCommand)
 @click.argument("mission_path", metavar="MISSION", type=click.Path(dir_okay=False, path_type=Path))
 @link_options
 @click.option("--verify", is_flag=True, help="Download what was sent again and compare it item by item.")
@@ -102,7 +103,7 @@ def upload(
         click.echo(f"note: {summary['note']}", err=True)
 
 
-@click.command()
+@click.command(cls=NetCommand)
 @link_options
 @click.option(
     "-o", "--output", "out_path", required=True, type=click.Path(path_type=Path),
@@ -148,7 +149,7 @@ def download(
         click.echo(f"downloaded {len(mission)} items to {out_path}")
 
 
-@click.command()
+@click.command(cls=NetCommand)
 @link_options
 @json_option
 @handle_errors

@@ -24,7 +24,16 @@ def test_the_reference_file_reads_and_reports() -> None:
     config = load_config(REFERENCE)
     assert config.survey.spacing_m == 45.0 and config.requirements.dmin == 0.9
     data = config_to_dict(config)  # plain data for report.json
-    assert set(data) == {"survey", "vehicle", "navigation", "sensor", "requirements", "optimizer", "payload"}
+    assert set(data) == {
+        "survey",
+        "vehicle",
+        "navigation",
+        "sensor",
+        "requirements",
+        "optimizer",
+        "payload",
+        "campaign",
+    }
     assert data["vehicle"]["speed_mps"] == config.vehicle.speed_mps
     assert config_from_dict({"vehicle": data["vehicle"]}).vehicle == config.vehicle
 

@@ -177,3 +177,12 @@ def test_the_readme_layout_lists_every_module_and_imports_go_down_it() -> None:
         if dep.startswith("auvmission.") and step[dep.split(".")[1]] > step[name.split(".")[1]]
     )
     assert upward == [], f"imports up the README's layout: {upward}"
+
+
+def test_every_command_has_the_net() -> None:
+    """Commands registered from their modules are the net's commands (an unexpected exception
+    ends in one line), as those the group creates itself would be."""
+    from cli.main import main
+    from cli.net import NetCommand
+
+    assert main.commands and all(isinstance(c, NetCommand) for c in main.commands.values())
