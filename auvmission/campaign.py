@@ -31,50 +31,29 @@ which workers finish, so a laptop and a cluster write the same files.
 from __future__ import annotations
 
 import dataclasses
-import hashlib
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 import shapely
-from shapely.geometry import Polygon
 
-from auvmission import report
-from auvmission.area import Area, area_to_geojson
-from auvmission.campaign_folder import CAMPAIGN_FILE
+from auvmission.area import Area
+from auvmission.blocks import Block, cut_blocks, merge_blocks, seam_overlap_m, split_block
 from auvmission.certainty import CertaintyMap, certainty_map, prepare
-from auvmission.config import MissionConfig, config_to_dict
+from auvmission.config import MissionConfig
 from auvmission.errors import InfeasibleMissionError, InputError
 from auvmission.navigation import navigation_model
-from auvmission.pattern import Geometry, _line_count, cross_track_extent, from_track_frame, to_track_frame
+from auvmission.pattern import Geometry, _line_count, cross_track_extent
 from auvmission.plan import Plan, initial_plan
 from auvmission.projection import Projection
 from auvmission.schedule import Schedule, assign_sorties
 from auvmission.surfacing import greedy_surfacings
-from auvmission.survey import SURVEY_FILES, Survey, plan_survey, survey_files
+from auvmission.survey import Survey, plan_survey
 from auvmission.timeline import Timeline, combine_timelines, last_look_tau_s, sonar_legs
 from auvmission.workspace import check_map_cells
 
-__all__ = [
-    "CAMPAIGN_FILE",
-    "Block",
-    "Campaign",
-    "Sortie",
-    "area_map",
-    "campaign_files",
-    "campaign_geojson",
-    "campaign_summary",
-    "cut_blocks",
-    "merge_blocks",
-    "needs_campaign",
-    "plan_area",
-    "plan_block",
-    "plan_campaign",
-    "seam_overlap_m",
-    "sortie_report",
-]
+__all__ = ["Campaign", "Sortie", "area_map", "needs_campaign", "plan_area", "plan_block", "plan_campaign"]
 
 #: Share of a sortie's estimated capacity the block sizing aims at (the optimised plan of a block
 #: may take longer than the uniform estimate: more lines, more fixes).
@@ -85,28 +64,8 @@ MAX_PIECES = 64
 MAX_SPLITS = 6
 #: Mission items besides the survey's (home, the first descent, the end): room kept in a sortie.
 FIXED_ITEMS = 8
-#: Block polygons smaller than this (m^2) are slivers of the cutting, dropped.
-MIN_BLOCK_M2 = 1.0
 
 Progress = Callable[[int, int], None]
-
-
-@dataclass(frozen=True)
-class Block:
-    """One block of the campaign: its name (its place in the cutting), the seed its plan uses,
-    its tile of the area (``area_xy``, in the campaign's CRS; the tiles do not overlap) and the
-    polygon it is planned over (``plan_xy``: the tile continued ``overlap_m`` past each seam
-    across the transects, so that its lines run over the seam and cover it on their own)."""
-
-    name: str
-    area_xy: Geometry
-    plan_xy: Geometry
-    seed: int
-    #: the block's rectangle in the transect frame: u along the transects, v across
-    u_m: tuple[float, float]
-    v_m: tuple[float, float]
-    #: how far the planned lines continue past the low and high u seams (0 at the area's edge)
-    overlap_m: tuple[float, float]
 
 
 @dataclass(frozen=True)
@@ -156,17 +115,8 @@ class Campaign:
                 out[k] = (v + 1, t)
         return out
 
-    def summary(self) -> dict[str, Any]:
-        """campaign.json (see the README's campaign section for the keys)."""
-        return campaign_summary(self)
-
 
 # --- sizing and cutting ---------------------------------------------------------------------------
-
-
-def _seed(base: int, name: str) -> int:
-    digest = hashlib.sha256(f"{base}:{name}".encode()).digest()
-    return int.from_bytes(digest[:8], "big") >> 1  # within [0, 2^63 - 1]
 
 
 def _transit_s(a: tuple[float, float] | None, b: Sequence[float], speed_mps: float) -> float:
@@ -246,154 +196,6 @@ def _capacity_m(est: _Estimate, config: MissionConfig, transit_s: float) -> tupl
         limits["mission items"] = (vehicle.max_mission_items - FIXED_ITEMS) / (est.items / est.transect_m)
     binding = min(limits, key=lambda k: limits[k])
     return SIZING_MARGIN * limits[binding], binding
-
-
-def _rectangle(u0: float, u1: float, v0: float, v1: float, angle_deg: float) -> Polygon:
-    uv = np.array([[u0, v0], [u1, v0], [u1, v1], [u0, v1]])
-    return Polygon(from_track_frame(uv, angle_deg))
-
-
-def _clip(area_xy: Geometry, rect: Polygon) -> Geometry | None:
-    part = area_xy.intersection(rect)
-    polys = [g for g in getattr(part, "geoms", [part]) if g.geom_type == "Polygon" and g.area >= MIN_BLOCK_M2]
-    if not polys:
-        return None
-    return polys[0] if len(polys) == 1 else shapely.MultiPolygon(polys)
-
-
-def _parts(geometry: Geometry | None) -> list[Polygon]:
-    if geometry is None:
-        return []
-    return list(getattr(geometry, "geoms", [geometry]))
-
-
-def _block(
-    area_xy: Geometry,
-    angle_deg: float,
-    name: str,
-    seed: int,
-    u_m: tuple[float, float],
-    v_m: tuple[float, float],
-    overlap_m: tuple[float, float],
-) -> list[Block]:
-    """The blocks of one rectangle: one, or, where the area leaves the rectangle in pieces that
-    no path inside it joins (a concave area, an island), one per connected piece of the polygon
-    it is planned over (named ``NAME-1``, ``NAME-2``, ...)."""
-    tile = _clip(area_xy, _rectangle(u_m[0], u_m[1], v_m[0], v_m[1], angle_deg))
-    if tile is None:
-        return []
-    planned = (
-        _clip(area_xy, _rectangle(u_m[0] - overlap_m[0], u_m[1] + overlap_m[1], v_m[0], v_m[1], angle_deg))
-        or tile
-    )
-    groups: list[tuple[Polygon, list[Polygon]]] = []
-    for component in _parts(planned):
-        inside = [t for t in _parts(tile) if component.intersection(t).area > 0.5 * t.area]
-        if inside:
-            groups.append((component, inside))
-    if len(groups) == 1:
-        return [Block(name, tile, planned, _seed(seed, name), u_m, v_m, overlap_m)]
-    out = []
-    for k, (component, tiles) in enumerate(groups):
-        part_name = f"{name}-{k + 1}"
-        part_tile = tiles[0] if len(tiles) == 1 else shapely.MultiPolygon(tiles)
-        out.append(Block(part_name, part_tile, component, _seed(seed, part_name), u_m, v_m, overlap_m))
-    return out
-
-
-def _transect_m(block: Block, spacing_m: float, angle_deg: float) -> float:
-    """A block's metres of transect, estimated: its area over the spacing, plus the line more
-    that its own edges take (one transect's length)."""
-    u = to_track_frame(shapely.get_coordinates(block.plan_xy), angle_deg)[:, 0]
-    return float(block.plan_xy.area) / spacing_m + float(u.max() - u.min())
-
-
-def merge_blocks(
-    blocks: list[Block], capacity_m: float, spacing_m: float, angle_deg: float, seed: int
-) -> list[Block]:
-    """Join blocks that share a seam while one sortie holds them together (estimated in metres
-    of transect): where a concave area or an island leaves small pieces of a strip, they are
-    flown with their neighbours instead of as sorties of a few minutes. Deterministic: blocks
-    are taken in order, each joining the first group it shares a seam with that has room."""
-    groups: list[list[Block]] = []
-    loads: list[float] = []
-    for block in blocks:
-        need = _transect_m(block, spacing_m, angle_deg)
-        for k, group in enumerate(groups):
-            if loads[k] + need > capacity_m:
-                continue
-            if any(block.area_xy.intersection(g.area_xy).length > 1.0 for g in group):
-                group.append(block)
-                loads[k] = _transect_m(_joined(group, seed), spacing_m, angle_deg)
-                break
-        else:
-            groups.append([block])
-            loads.append(need)
-    return [_joined(group, seed) for group in groups]
-
-
-def _joined(group: list[Block], seed: int) -> Block:
-    if len(group) == 1:
-        return group[0]
-    name = "+".join(b.name for b in group) if len(group) <= 3 else f"{group[0].name}+{len(group) - 1}"
-    tile = shapely.union_all([b.area_xy for b in group])
-    planned = shapely.union_all([b.plan_xy for b in group])
-    u = (min(b.u_m[0] for b in group), max(b.u_m[1] for b in group))
-    v = (min(b.v_m[0] for b in group), max(b.v_m[1] for b in group))
-    over = (max(b.overlap_m[0] for b in group), max(b.overlap_m[1] for b in group))
-    return Block(name, tile, planned, _seed(seed, name), u, v, over)
-
-
-def seam_overlap_m(config: MissionConfig) -> float:
-    """How far a block's lines continue past a seam across the transects: one map cell along
-    the track (so the block's own map holds the seam's cells), the waypoint acceptance radius
-    (a leg ends that far short) and ``max_sigma_m`` (the along-track error at the line's end)."""
-    return config.optimizer.cell_m[0] + config.vehicle.acceptance_radius_m + config.navigation.max_sigma_m
-
-
-def cut_blocks(
-    area_xy: Geometry, angle_deg: float, *, strips: int, pieces: int, seed: int, overlap_m: float = 0.0
-) -> list[Block]:
-    """The area cut into ``strips`` of equal width across the transects and ``pieces`` of equal
-    length along them (in the transect frame), named ``sSS-pPP``; empty cells are dropped. The
-    tiles do not overlap; each block is planned ``overlap_m`` past its seams across the lines."""
-    uv = to_track_frame(shapely.get_coordinates(area_xy), angle_deg)
-    (u_lo, v_lo), (u_hi, v_hi) = uv.min(axis=0), uv.max(axis=0)
-    # a little past the extent, so that no vertex of the area lies on the outer cut lines
-    pad = 1e-6 * max(u_hi - u_lo, v_hi - v_lo, 1.0)
-    u_edges = np.linspace(u_lo - pad, u_hi + pad, pieces + 1)
-    v_edges = np.linspace(v_lo - pad, v_hi + pad, strips + 1)
-    blocks = []
-    for s in range(strips):
-        for p in range(pieces):
-            over = (overlap_m if p > 0 else 0.0, overlap_m if p < pieces - 1 else 0.0)
-            u = (float(u_edges[p]), float(u_edges[p + 1]))
-            v = (float(v_edges[s]), float(v_edges[s + 1]))
-            blocks.extend(_block(area_xy, angle_deg, f"s{s + 1:02d}-p{p + 1:02d}", seed, u, v, over))
-    return blocks
-
-
-def _split(
-    block: Block, area_xy: Geometry, angle_deg: float, spacing_m: float, seed: int, overlap_m: float
-) -> list[Block]:
-    """Cut a block in two: across the transects while its tile is two spacings wide, else along
-    them (the new seam gets the overlap on both sides)."""
-    (u0, u1), (v0, v1) = block.u_m, block.v_m
-    tv = to_track_frame(shapely.get_coordinates(block.area_xy), angle_deg)[:, 1]
-    if float(tv.max() - tv.min()) >= 2.0 * spacing_m:
-        mid = 0.5 * (max(v0, float(tv.min())) + min(v1, float(tv.max())))
-        halves = [((u0, u1), (v0, mid), block.overlap_m), ((u0, u1), (mid, v1), block.overlap_m)]
-    else:
-        tu = to_track_frame(shapely.get_coordinates(block.area_xy), angle_deg)[:, 0]
-        mid = 0.5 * (max(u0, float(tu.min())) + min(u1, float(tu.max())))
-        halves = [
-            ((u0, mid), (v0, v1), (block.overlap_m[0], overlap_m)),
-            ((mid, u1), (v0, v1), (overlap_m, block.overlap_m[1])),
-        ]
-    out = []
-    for tag, (u, v, over) in zip("ab", halves, strict=True):
-        out.extend(_block(area_xy, angle_deg, f"{block.name}{tag}", seed, u, v, over))
-    return out
 
 
 def _layout(
@@ -541,6 +343,92 @@ def area_map(timeline: Timeline, area_xy: Geometry, angle_deg: float, config: Mi
     return certainty_map(prepare(timeline, area_xy, config, angle_deg=angle_deg), config)
 
 
+def _plan_blocks(
+    pending: list[Block],
+    config: MissionConfig,
+    *,
+    optimize: bool,
+    projection: Projection,
+    angle_deg: float,
+    area_xy: Geometry,
+    launch_xy: tuple[float, float] | None,
+    scheduler: str | None,
+    workers: int | None,
+    progress: Progress | None,
+) -> list[tuple[Block, Survey]]:
+    """Plan the blocks as Dask tasks, round after round: a block whose sortie does not fit is
+    cut in two and planned again (at most :data:`MAX_SPLITS` rounds), and so, once, is a block
+    that fits only by falling short of the requirement."""
+    from auvmission.cluster import run_tasks
+
+    angle = angle_deg
+    base_seed = config.optimizer.seed
+    overlap = seam_overlap_m(config)
+    done: list[tuple[Block, Survey]] = []
+    short: set[str] = set()  # halves of a block that fell short: not halved again for it
+    planned = 0
+    known = len(pending)
+    for round_ in range(MAX_SPLITS + 1):
+        if not pending:
+            break
+
+        def tick(k: int, _total: int, offset: int = planned, known: int = known) -> None:
+            if progress is not None:
+                progress(offset + k, known)
+
+        surveys = run_tasks(
+            plan_block,
+            [
+                (
+                    projection.unproject(b.plan_xy),
+                    _block_config(config, projection.crs, angle, b.seed),
+                    optimize,
+                )
+                for b in pending
+            ],
+            scheduler=scheduler,
+            workers=workers,
+            names=[b.name for b in pending],
+            progress=tick,
+        )
+        planned += len(pending)
+        again: list[Block] = []
+        for block, survey in zip(pending, surveys, strict=True):
+            trial = _sortie(block.name, block, survey, config, launch_xy)
+            if not trial.fits and round_ < MAX_SPLITS:
+                again.extend(split_block(block, area_xy, angle, config.survey.spacing_m, base_seed, overlap))
+            elif _short_for_budget(survey) and block.name not in short and round_ < MAX_SPLITS:
+                # it fits, but only by falling short: the lines and fixes it needs do not fit a
+                # sortie of this size. Its halves are planned once more (not again: a requirement
+                # no sortie can meet would halve them for ever)
+                halves = split_block(block, area_xy, angle, config.survey.spacing_m, base_seed, overlap)
+                short.update(h.name for h in halves)
+                again.extend(halves)
+            else:
+                done.append((block, survey))
+        if again:
+            known += len(again)
+        pending = again
+    return done
+
+
+def _shortfall(cmap: CertaintyMap, sorties: tuple[Sortie, ...], config: MissionConfig) -> str:
+    """What the campaign misses of its requirement across the whole area, in words ('' if none)."""
+    req = config.requirements
+    parts = []
+    if cmap.min_ratio > req.max_min_ratio:
+        parts.append(
+            f"{cmap.min_ratio:.3%} of the area's cells have P(Z >= Dmin) < C = {req.certainty} "
+            f"(allowed {req.max_min_ratio:.3%}; mean {cmap.mean:.3%})"
+        )
+    over = [s.name for s in sorties if s.max_sigma_m > config.navigation.max_sigma_m * (1 + 1e-9)]
+    if over:
+        parts.append(
+            f"a sonar leg passes max_sigma_m = {config.navigation.max_sigma_m:g} m in {', '.join(over)}"
+        )
+    return "; ".join(parts)
+
+
 def plan_campaign(
     area: Area,
     config: MissionConfig,
@@ -579,7 +467,6 @@ def plan_campaign(
     InfeasibleMissionError
         When a block does not fit a sortie even after :data:`MAX_SPLITS` cuts.
     """
-    from auvmission.cluster import run_tasks
 
     if first is None:
         _check_map_cells(area, config)
@@ -592,51 +479,18 @@ def plan_campaign(
     overlap = seam_overlap_m(config)
     pending = cut_blocks(area_xy, angle, strips=strips, pieces=pieces, seed=base_seed, overlap_m=overlap)
     pending = merge_blocks(pending, capacity_m, config.survey.spacing_m, angle, base_seed)
-    done: list[tuple[Block, Survey]] = []
-    short: set[str] = set()  # halves of a block that fell short: not halved again for it
-    planned = 0
-    known = len(pending)
-    for round_ in range(MAX_SPLITS + 1):
-        if not pending:
-            break
-
-        def tick(k: int, _total: int, offset: int = planned, known: int = known) -> None:
-            if progress is not None:
-                progress(offset + k, known)
-
-        surveys = run_tasks(
-            plan_block,
-            [
-                (
-                    projection.unproject(b.plan_xy),
-                    _block_config(config, projection.crs, angle, b.seed),
-                    optimize,
-                )
-                for b in pending
-            ],
-            scheduler=scheduler,
-            workers=workers,
-            names=[b.name for b in pending],
-            progress=tick,
-        )
-        planned += len(pending)
-        again: list[Block] = []
-        for block, survey in zip(pending, surveys, strict=True):
-            trial = _sortie(block.name, block, survey, config, launch_xy)
-            if not trial.fits and round_ < MAX_SPLITS:
-                again.extend(_split(block, area_xy, angle, config.survey.spacing_m, base_seed, overlap))
-            elif _short_for_budget(survey) and block.name not in short and round_ < MAX_SPLITS:
-                # it fits, but only by falling short: the lines and fixes it needs do not fit a
-                # sortie of this size. Its halves are planned once more (not again: a requirement
-                # no sortie can meet would halve them for ever)
-                halves = _split(block, area_xy, angle, config.survey.spacing_m, base_seed, overlap)
-                short.update(h.name for h in halves)
-                again.extend(halves)
-            else:
-                done.append((block, survey))
-        if again:
-            known += len(again)
-        pending = again
+    done = _plan_blocks(
+        pending,
+        config,
+        optimize=optimize,
+        projection=projection,
+        angle_deg=angle,
+        area_xy=area_xy,
+        launch_xy=launch_xy,
+        scheduler=scheduler,
+        workers=workers,
+        progress=progress,
+    )
     done.sort(key=lambda bs: bs[0].name)
     sorties = tuple(
         _sortie(f"sortie-{k + 1:02d}", block, survey, config, launch_xy)
@@ -656,18 +510,7 @@ def plan_campaign(
     )
     timeline = combine_timelines([s.survey.timeline for s in sorties])
     cmap = area_map(timeline, area_xy, angle, config)
-    req = config.requirements
-    parts = []
-    if cmap.min_ratio > req.max_min_ratio:
-        parts.append(
-            f"{cmap.min_ratio:.3%} of the area's cells have P(Z >= Dmin) < C = {req.certainty} "
-            f"(allowed {req.max_min_ratio:.3%}; mean {cmap.mean:.3%})"
-        )
-    over = [s.name for s in sorties if s.max_sigma_m > config.navigation.max_sigma_m * (1 + 1e-9)]
-    if over:
-        parts.append(
-            f"a sonar leg passes max_sigma_m = {config.navigation.max_sigma_m:g} m in {', '.join(over)}"
-        )
+    shortfall = _shortfall(cmap, sorties, config)
     return Campaign(
         area=area,
         area_xy=area_xy,
@@ -679,163 +522,10 @@ def plan_campaign(
         certainty=cmap,
         timeline=timeline,
         launch_xy=launch_xy,
-        met=not parts,
-        shortfall="; ".join(parts),
+        met=not shortfall,
+        shortfall=shortfall,
         reason=reason or f"the area needs more than one sortie ({binding} binds)",
     )
-
-
-# --- files ------------------------------------------------------------------------------------
-
-
-def _certainty_block(cmap: CertaintyMap, config: MissionConfig) -> dict[str, Any]:
-    return {
-        "observations": cmap.observations,
-        "cells": len(cmap.probability),
-        "cell_m": list(cmap.workspace.cell_m),
-        "mean": cmap.mean,
-        "min_ratio": cmap.min_ratio,
-        "max_min_ratio": config.requirements.max_min_ratio,
-        "certainty": config.requirements.certainty,
-        "met": cmap.min_ratio <= config.requirements.max_min_ratio,
-    }
-
-
-def _sortie_row(s: Sortie, start_s: float) -> dict[str, Any]:
-    return {
-        "sortie": s.name,
-        "block": s.block.name,
-        "start_s": round(start_s, 3),
-        "duration_s": round(s.duration_s, 3),
-        "mission_s": round(s.survey.timeline.duration_s, 3),
-        "transit_out_s": round(s.transit_out_s, 3),
-        "transit_back_s": round(s.transit_back_s, 3),
-        "energy_wh": round(s.energy_wh, 3),
-        "fixes": s.fixes,
-        "items": s.items,
-        "max_sigma_m": round(s.max_sigma_m, 4),
-        "lines": s.survey.report["lines"],
-        "area_m2": round(float(s.block.area_xy.area), 3),
-    }
-
-
-def campaign_summary(c: Campaign) -> dict[str, Any]:
-    """The contents of campaign.json."""
-    config = c.config
-    vehicle = config.vehicle
-    vehicles = []
-    for v, (group, starts, end) in enumerate(
-        zip(c.schedule.sorties, c.schedule.start_s, c.schedule.end_s, strict=True)
-    ):
-        vehicles.append(
-            {
-                "vehicle": v + 1,
-                "end_s": round(end, 3),
-                "sorties": [_sortie_row(c.sorties[k], t) for k, t in zip(group, starts, strict=True)],
-            }
-        )
-    launch = config.campaign.launch
-    return {
-        "sorties": len(c.sorties),
-        "campaign_s": round(c.schedule.makespan_s, 3),
-        "vehicles": vehicles,
-        "certainty": _certainty_block(c.certainty, config),
-        "requirement": {"met": c.met, "shortfall": c.shortfall},
-        "why": c.reason,
-        "schedule": {
-            "exact": c.schedule.exact,
-            "lower_bound_s": round(c.schedule.lower_bound_s, 3),
-            "turnaround_s": config.campaign.turnaround_s,
-        },
-        "sortie_limits": {
-            "usable_endurance_s": round(vehicle.usable_endurance_s, 3),
-            "usable_battery_wh": round(vehicle.usable_battery_wh, 3),
-            "reserve_fraction": vehicle.reserve_fraction,
-            "max_mission_items": vehicle.max_mission_items,
-            "max_sigma_m": config.navigation.max_sigma_m,
-        },
-        "launch": None if launch is None else {"lat": launch[0], "lon": launch[1]},
-        "transit_speed_mps": config.campaign.transit_mps(vehicle),
-        "crs": c.projection.crs,
-        "angle_deg": c.angle_deg,  # unrounded: evaluate DIR builds the same map grid
-        "area_m2": round(float(c.area_xy.area), 3),
-        "area": area_to_geojson(c.area),
-        "config": config_to_dict(config),
-    }
-
-
-def _lonlat(projection: Projection, xy: np.ndarray) -> list[list[float]]:
-    lon, lat = projection.to_lonlat(xy[:, 0], xy[:, 1])
-    return [[float(a), float(b)] for a, b in zip(lon, lat, strict=True)]
-
-
-def campaign_geojson(c: Campaign) -> dict[str, Any]:
-    """The area, the blocks and each sortie's track, by vehicle."""
-    who = c.vehicle_of()
-    features: list[dict[str, Any]] = [
-        {"type": "Feature", "geometry": area_to_geojson(c.area), "properties": {"role": "area"}}
-    ]
-    for k, s in enumerate(c.sorties):
-        vehicle, start = who[k]
-        props = {"sortie": s.name, "block": s.block.name, "vehicle": vehicle, "start_s": round(start, 3)}
-        features.append(
-            {
-                "type": "Feature",
-                "geometry": area_to_geojson(c.projection.unproject(s.block.area_xy)),
-                "properties": {"role": "block", **props},
-            }
-        )
-        tl = s.survey.timeline
-        track = np.vstack([tl.xy0[:1], tl.xy1])
-        if c.launch_xy is not None:
-            track = np.vstack([[c.launch_xy], track, [c.launch_xy]])
-        features.append(
-            {
-                "type": "Feature",
-                "geometry": {"type": "LineString", "coordinates": _lonlat(c.projection, track)},
-                "properties": {"role": "track", **props, "duration_s": round(s.duration_s, 3)},
-            }
-        )
-    if c.launch_xy is not None:
-        features.append(
-            {
-                "type": "Feature",
-                "geometry": {
-                    "type": "Point",
-                    "coordinates": _lonlat(c.projection, np.array([c.launch_xy]))[0],
-                },
-                "properties": {"role": "launch"},
-            }
-        )
-    return {"type": "FeatureCollection", "features": features}
-
-
-def sortie_report(c: Campaign, k: int) -> dict[str, Any]:
-    """A sortie's report.json: the plan's report with the sortie's place in the campaign."""
-    s = c.sorties[k]
-    vehicle, start = c.vehicle_of()[k]
-    return {**s.survey.report, "sortie": {"vehicle": vehicle, **_sortie_row(s, start)}}
-
-
-def campaign_files(c: Campaign) -> dict[str, str | bytes]:
-    """Every file of a campaign folder: campaign.json, campaign.geojson, certainty.png and each
-    sortie's plan files under ``sortie-NN/``."""
-    from auvmission.pictures import certainty_png
-
-    files: dict[str, str | bytes] = {
-        CAMPAIGN_FILE: report.dumps(campaign_summary(c)),
-        "campaign.geojson": report.dumps(campaign_geojson(c)),
-        "certainty.png": certainty_png(c.certainty, title=f"campaign of {len(c.sorties)} sorties"),
-    }
-    for k, s in enumerate(c.sorties):
-        for name, data in survey_files(s.survey).items():
-            files[f"{s.name}/{name}"] = data
-        files[f"{s.name}/report.json"] = report.dumps(sortie_report(c, k))
-    return files
-
-
-#: The files of each sortie folder.
-SORTIE_FILES = SURVEY_FILES
 
 
 def plan_area(

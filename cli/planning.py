@@ -232,7 +232,7 @@ def _check_scheduler(address: str) -> None:
 def _finish_campaign(campaign, out_dir: Path, *, strict: bool, upload_url: str | None, as_json: bool) -> None:
     """Check, write and report a planned campaign (the campaign branch of ``plan``)."""
     from auvmission import outputs
-    from auvmission.campaign import campaign_files
+    from auvmission.campaign_report import campaign_files, campaign_summary
     from auvmission.certainty import table_text
 
     for sortie in campaign.sorties:
@@ -252,7 +252,7 @@ def _finish_campaign(campaign, out_dir: Path, *, strict: bool, upload_url: str |
     outputs.write_files(out_dir, files, done=lambda: output_pending(out_dir, written=True))
     if not campaign.met:
         click.echo(f"Warning: the campaign falls short: {campaign.shortfall}", err=True)
-    summary = campaign.summary()
+    summary = campaign_summary(campaign)
     if not as_json:
         click.echo("Whole area, every sortie together:")
         click.echo(table_text(campaign.certainty))

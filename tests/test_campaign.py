@@ -23,7 +23,8 @@ from pymavlink import mavwp
 from pyproj import Geod
 
 from auvmission.area import read_area
-from auvmission.campaign import cut_blocks, plan_campaign
+from auvmission.blocks import cut_blocks
+from auvmission.campaign import plan_campaign
 from auvmission.campaign_folder import read_campaign
 from auvmission.config import load_config
 from auvmission.navigation import navigation_model
@@ -335,7 +336,7 @@ def test_a_cluster_writes_the_files_a_laptop_writes_and_survives_a_lost_worker(
 def test_a_concave_area_with_an_island_is_cut_into_connected_blocks(tmp_path: Path) -> None:
     """Strips of the bay leave pieces on both sides of the island: each piece is planned apart
     (no path inside a strip joins them), and small pieces that share a seam are flown together."""
-    from auvmission.campaign import cut_blocks, merge_blocks
+    from auvmission.blocks import merge_blocks
 
     area = read_area(ROOT / "samples" / "bay-island.geojson")
     config = load_config(None).replace("vehicle", endurance_s=6000.0).replace("optimizer", cell_m=(25.0, 5.0))
