@@ -50,6 +50,20 @@ from auvmission.errors import OutputError
 
 #: The contents of one output file (text is written as UTF-8 with ``\n`` line ends).
 Data = str | bytes
+__all__ = [
+    "HELD_SIGNALS",
+    "Data",
+    "OutputInterrupted",
+    "check_file",
+    "check_folder",
+    "deliver",
+    "reason",
+    "signals_held",
+    "untouched",
+    "write_file",
+    "write_files",
+]
+
 
 #: Signals held back while files are moved into place.
 HELD_SIGNALS = tuple(s for s in (signal.SIGINT, getattr(signal, "SIGTERM", None)) if s is not None)

@@ -25,6 +25,8 @@ from auvmission.projection import Projection
 from auvmission.route import Route, TerrainFollowing, make_route, route_mission, route_timeline
 from auvmission.timeline import Timeline, build_timeline
 
+__all__ = ["Plan", "initial_plan", "transect_angle"]
+
 
 @dataclass(frozen=True)
 class Plan:

@@ -31,6 +31,8 @@ from auvmission.surfacing import greedy_surfacing_result, greedy_surfacings, red
 from auvmission.timeline import FlownMission, Timeline, sigma_profile, sonar_legs
 from auvmission.workspace import check_map_cells
 
+__all__ = ["SURVEY_FILES", "Survey", "baselines", "plan_survey", "survey_files", "write_survey"]
+
 
 @dataclass(frozen=True)
 class Survey:
