@@ -586,8 +586,8 @@ def test_parents_created_before_a_failure_are_removed(
 def test_an_interrupt_says_what_the_output_folder_holds(
     existing: bool, quick, tmp_path: Path, monkeypatch
 ) -> None:
+    import auvmission.campaign
     import auvmission.certainty
-    import auvmission.survey
 
     out = tmp_path / "out"
     if existing:
@@ -597,7 +597,7 @@ def test_an_interrupt_says_what_the_output_folder_holds(
     def interrupted(*args, **kwargs):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(auvmission.survey, "plan_survey", interrupted)  # Ctrl-C while planning
+    monkeypatch.setattr(auvmission.campaign, "plan_survey", interrupted)  # Ctrl-C while planning
     result = CliRunner().invoke(main, command("plan", quick, out))
     said = f"{out} is as it was before" if existing else f"nothing was written ({out} was not created)"
     assert assert_one_error_line(result) == f"Error: interrupted; {said}"
