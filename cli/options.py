@@ -188,6 +188,19 @@ area_option = click.option(
 MISSION_OR_CAMPAIGN = click.Path(path_type=Path)
 
 
+def wait_option(what: str) -> Callable[[F], F]:
+    """``--wait``: a finite number of seconds to wait for the vehicle's heartbeat."""
+    return click.option(
+        "--wait",
+        "wait_s",
+        type=click.FloatRange(0.1, MAX_WAIT_S),
+        callback=finite,
+        default=10.0,
+        show_default=True,
+        help=f"{what} (at most {MAX_WAIT_S:g}).",
+    )
+
+
 def link_options(func):
     """--connect and the options every link command shares."""
     options = [
@@ -207,15 +220,7 @@ def link_options(func):
             default=None,
             help="MAVLink 2 signing key: a file (32 bytes, or 64 hex digits) or 64 hex digits.",
         ),
-        click.option(
-            "--wait",
-            "wait_s",
-            type=click.FloatRange(0.1, MAX_WAIT_S),
-            callback=finite,
-            default=10.0,
-            show_default=True,
-            help=f"Seconds to wait for the vehicle's heartbeat (at most {MAX_WAIT_S:g}).",
-        ),
+        wait_option("Seconds to wait for the vehicle's heartbeat"),
     ]
     for option in reversed(options):
         func = option(func)

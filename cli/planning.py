@@ -12,7 +12,7 @@ import click
 # scipy, matplotlib or pymavlink; each command imports the library modules it uses.
 from auvmission.config import load_config
 from auvmission.enums import ObservationMode, Profile, SonarLegs
-from auvmission.limits import MAX_MONTE_CARLO_SAMPLES, MAX_REPLAY_RUNS, MAX_WAIT_S
+from auvmission.limits import MAX_MONTE_CARLO_SAMPLES, MAX_REPLAY_RUNS
 
 if TYPE_CHECKING:
     from auvmission.check import Finding
@@ -27,11 +27,11 @@ from cli.options import (
     check_link_arguments,
     config_option,
     emit_json,
-    finite,
     handle_errors,
     json_option,
     output_pending,
     progress_bar,
+    wait_option,
 )
 
 
@@ -88,15 +88,7 @@ REPLAY_FILES = ("replay.png", "replay-run0.png", "calibration.png", "replay.json
 )
 @click.option("--baud", type=BAUD, default=57600, show_default=True, help="Serial baud rate for --upload.")
 @click.option("--signing-key", default=None, help="MAVLink 2 signing key for --upload.")
-@click.option(
-    "--wait",
-    "wait_s",
-    type=click.FloatRange(0.1, MAX_WAIT_S),
-    callback=finite,
-    default=10.0,
-    show_default=True,
-    help=f"--upload: seconds to wait for the vehicle's heartbeat (at most {MAX_WAIT_S:g}).",
-)
+@wait_option("--upload: seconds to wait for the vehicle's heartbeat")
 @click.option(
     "--workers",
     type=click.IntRange(1, 1024),
