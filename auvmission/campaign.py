@@ -8,9 +8,10 @@ How a campaign is planned (:func:`plan_campaign`):
 2. A sortie has the vehicle's ``endurance_s`` and ``battery_wh`` less ``reserve_fraction``,
    less the transit from ``[campaign] launch`` to the area's farthest point and back, and
    ``max_mission_items``. From the estimate, the metres of transect one sortie can hold follow
-   (with a margin); the area is cut, in the transect frame, into ``pieces`` along the transects
-   (only when a transect is too long for two of them to fit one sortie) and into strips of whole
-   transects across them, of equal widths. Each block is the area inside one such rectangle.
+   (with a margin). In the transect frame the area is cut into strips of equal widths across
+   the transects and pieces of equal lengths along them (:mod:`auvmission.blocks`): of the cuts
+   whose blocks fit a sortie, the one needing the fewest metres in all (a strip costs a line
+   more, a cut along the lines a turn per line and an overlap past the seam).
 3. Each block is planned as a survey area of its own (the same planner, objective and seed
    rule as ``auvmission plan``, at the campaign's transect heading and in its CRS), so its lines
    cover the block up to its seams with the neighbours: the union meets the requirement wherever
@@ -40,6 +41,7 @@ import shapely
 
 from auvmission.area import Area
 from auvmission.blocks import Block, cut_blocks, merge_blocks, seam_overlap_m, split_block
+from auvmission.campaign_folder import sortie_problems, transit_wh
 from auvmission.certainty import CertaintyMap, certainty_map, prepare
 from auvmission.config import MissionConfig
 from auvmission.errors import InfeasibleMissionError, InputError
@@ -177,7 +179,7 @@ def needs_campaign(first: Plan, est: _Estimate | None = None) -> bool:
     speed = config.campaign.transit_mps(vehicle)
     transit = _transit_s(launch, path[0], speed) + _transit_s(launch, path[-1], speed)
     duration = est.duration_s + transit
-    energy = est.energy_wh + (vehicle.hotel_power_w + vehicle.propulsion_power_w) * transit / 3600.0
+    energy = est.energy_wh + transit_wh(vehicle, transit)
     items_over = bool(vehicle.max_mission_items) and est.items > vehicle.max_mission_items
     return duration > vehicle.usable_endurance_s or energy > vehicle.usable_battery_wh or items_over
 
@@ -187,10 +189,11 @@ def _capacity_m(est: _Estimate, config: MissionConfig, transit_s: float) -> tupl
     vehicle = config.vehicle
     per_m_s = est.duration_s / est.transect_m
     per_m_wh = est.energy_wh / est.transect_m
-    transit_wh = (vehicle.hotel_power_w + vehicle.propulsion_power_w) * transit_s / 3600.0
     limits = {
         "endurance": (vehicle.usable_endurance_s - transit_s) / per_m_s,
-        "battery": (vehicle.usable_battery_wh - transit_wh) / per_m_wh if per_m_wh > 0 else math.inf,
+        "battery": (vehicle.usable_battery_wh - transit_wh(vehicle, transit_s)) / per_m_wh
+        if per_m_wh > 0
+        else math.inf,
     }
     if vehicle.max_mission_items:
         limits["mission items"] = (vehicle.max_mission_items - FIXED_ITEMS) / (est.items / est.transect_m)
@@ -305,24 +308,15 @@ def _sortie(
     speed = config.campaign.transit_mps(vehicle)
     out_s = _transit_s(launch_xy, timeline.xy0[0], speed)
     back_s = _transit_s(launch_xy, timeline.xy1[-1], speed)
-    transit_wh = (vehicle.hotel_power_w + vehicle.propulsion_power_w) * (out_s + back_s) / 3600.0
     duration = out_s + timeline.duration_s + back_s
-    energy = timeline.energy_wh(vehicle) + transit_wh
+    energy = timeline.energy_wh(vehicle) + transit_wh(vehicle, out_s + back_s)
     items = len(survey.mission)
     sonar = sonar_legs(timeline, config.optimizer.sonar_legs, payload=config.payload)
     model = navigation_model(config.navigation)
     # at each leg's last cell look, as the planner's surfacings and the replay's check take it
     tau = last_look_tau_s(timeline, config.optimizer.cell_m[0] / 2.0)
     max_sigma = float(model.sigma(tau[sonar]).max()) if sonar.any() else 0.0
-    problems = []
-    if duration > vehicle.usable_endurance_s:
-        problems.append(
-            f"takes {duration:.0f} s, past the usable endurance {vehicle.usable_endurance_s:.0f} s"
-        )
-    if energy > vehicle.usable_battery_wh:
-        problems.append(f"needs {energy:.0f} Wh, past the usable battery {vehicle.usable_battery_wh:.0f} Wh")
-    if vehicle.max_mission_items and items > vehicle.max_mission_items:
-        problems.append(f"has {items} items, past max_mission_items = {vehicle.max_mission_items}")
+    problems = sortie_problems(vehicle, duration, energy, items)
     return Sortie(
         name,
         block,

@@ -11,7 +11,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from auvmission.area import Area, parse_area_geometry
-from auvmission.config import MissionConfig, config_from_dict
+from auvmission.config import MissionConfig, VehicleConfig, config_from_dict
 from auvmission.errors import InputError
 from auvmission.projection import Projection
 from auvmission.timeline import Timeline, combine_timelines
@@ -27,6 +27,8 @@ __all__ = [
     "is_campaign_dir",
     "read_campaign",
     "sortie_budget_problems",
+    "sortie_problems",
+    "transit_wh",
 ]
 
 #: The campaign's summary in its folder; its presence makes a folder a campaign folder.
@@ -144,6 +146,28 @@ def evaluate_folder(
     return cmap, projection, timeline
 
 
+def transit_wh(vehicle: VehicleConfig, transit_s: float) -> float:
+    """Energy of a transit: hotel and propulsion power over its time."""
+    return (vehicle.hotel_power_w + vehicle.propulsion_power_w) * transit_s / 3600.0
+
+
+def sortie_problems(vehicle: VehicleConfig, duration_s: float, energy_wh: float, items: int) -> list[str]:
+    """What keeps a sortie (transits included) from fitting the vehicle, in words: the usable
+    endurance and battery (less ``reserve_fraction``) and ``max_mission_items`` (0: no limit)."""
+    problems = []
+    if duration_s > vehicle.usable_endurance_s:
+        problems.append(
+            f"takes {duration_s:.0f} s, past the usable endurance {vehicle.usable_endurance_s:.0f} s"
+        )
+    if energy_wh > vehicle.usable_battery_wh:
+        problems.append(
+            f"needs {energy_wh:.0f} Wh, past the usable battery {vehicle.usable_battery_wh:.0f} Wh"
+        )
+    if vehicle.max_mission_items and items > vehicle.max_mission_items:
+        problems.append(f"has {items} items, past max_mission_items = {vehicle.max_mission_items}")
+    return problems
+
+
 def sortie_budget_problems(folder: CampaignFolder) -> list[str]:
     """Each sortie file's time, energy and items against one sortie's limits (the usable
     endurance and battery, ``max_mission_items``), with the transits campaign.json gives, in
@@ -163,27 +187,16 @@ def sortie_budget_problems(folder: CampaignFolder) -> list[str]:
                 out, back = row.get("transit_out_s", 0.0), row.get("transit_back_s", 0.0)
                 if isinstance(out, int | float) and isinstance(back, int | float):
                     transits[str(row.get("sortie"))] = float(out) + float(back)
-    problems = []
-    power_w = vehicle.hotel_power_w + vehicle.propulsion_power_w
+    problems: list[str] = []
     for path in folder.sortie_paths:
         name = path.parent.name
         mission = read_mission(path)
         timeline = build_timeline(mission, projection, vehicle, seabed=seabed)
         transit = transits.get(name, 0.0)
         duration = timeline.duration_s + transit
-        energy = timeline.energy_wh(vehicle) + power_w * transit / 3600.0
-        if duration > vehicle.usable_endurance_s:
-            problems.append(
-                f"{name} takes {duration:.0f} s with its transits "
-                f"(usable endurance {vehicle.usable_endurance_s:.0f} s)"
-            )
-        if energy > vehicle.usable_battery_wh:
-            problems.append(
-                f"{name} needs {energy:.0f} Wh with its transits "
-                f"(usable battery {vehicle.usable_battery_wh:.0f} Wh)"
-            )
-        if vehicle.max_mission_items and len(mission) > vehicle.max_mission_items:
-            problems.append(
-                f"{name} has {len(mission)} items (max_mission_items = {vehicle.max_mission_items})"
-            )
+        energy = timeline.energy_wh(vehicle) + transit_wh(vehicle, transit)
+        problems.extend(
+            f"{name} {p} (transits included)"
+            for p in sortie_problems(vehicle, duration, energy, len(mission))
+        )
     return problems

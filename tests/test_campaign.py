@@ -352,3 +352,15 @@ def test_a_concave_area_with_an_island_is_cut_into_connected_blocks(tmp_path: Pa
     cut = cut_blocks(plan.area_xy, plan.pattern.angle_deg, strips=8, pieces=1, seed=1)
     assert any(b.name.endswith("-2") for b in cut)
     assert len(merge_blocks(cut, 1e12, config.survey.spacing_m, plan.pattern.angle_deg, 1)) < len(cut)
+
+
+def test_the_folder_budget_check_names_a_sortie_past_the_vehicle(planned: dict) -> None:
+    """replay DIR checks each sortie file (transits included) against the mission file it is given:
+    the planned one fits; a vehicle with half the endurance and 10 items does not."""
+    from auvmission.campaign_folder import sortie_budget_problems
+
+    assert sortie_budget_problems(read_campaign(planned["out"])) == []
+    small = load_config(planned["config"]).replace("vehicle", endurance_s=1200.0, max_mission_items=10)
+    found = sortie_budget_problems(read_campaign(planned["out"], config=small))
+    assert any(p.startswith("sortie-01 takes") and "transits included" in p for p in found), found
+    assert any("past max_mission_items = 10" in p for p in found), found
