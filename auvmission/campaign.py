@@ -57,7 +57,7 @@ from auvmission.workspace import check_map_cells
 
 __all__ = ["Campaign", "Sortie", "area_map", "needs_campaign", "plan_area", "plan_block", "plan_campaign"]
 
-#: Share of a sortie's estimated capacity the block sizing aims at (the optimised plan of a block
+#: Share of a sortie's estimated capacity the block sizing aims at (the optimized plan of a block
 #: may take longer than the uniform estimate: more lines, more fixes).
 SIZING_MARGIN = 0.85
 #: Most pieces a transect is cut into along its length.

@@ -172,7 +172,7 @@ def prepare(
     setting: EvaluationSetting | None = None,
 ) -> Evaluation:
     """Workspace and looks of a timeline over an area (``workspace``, when given, must have been
-    made for this area, heading and cell size: the optimiser reuses one)."""
+    made for this area, heading and cell size: the optimizer reuses one)."""
     resolved = setting or EvaluationSetting.from_config(config)
     mode = sonar_mode or resolved.sonar_legs
     sonar = sonar_legs(timeline, mode, payload=resolved.payload)

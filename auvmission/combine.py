@@ -147,7 +147,7 @@ def correlated_certainty(
     """Exact within-dive combination (see the module docstring); returns P and error bound.
 
     ``quad_nodes`` > 0 integrates with that many nodes and skips the error estimate (the
-    optimiser's fast scoring); 0 uses ``QUAD_NODES`` and estimates the error with half."""
+    optimizer's fast scoring); 0 uses ``QUAD_NODES`` and estimates the error with half."""
     group_cell, _, group_miss, group_bound = correlated_groups(
         looks, p, sigma, model, intervals, quad_nodes=quad_nodes
     )

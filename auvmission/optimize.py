@@ -1,8 +1,8 @@
-"""Transect spacing optimiser: simulated annealing over subarea widths (paper section 4.2).
+"""Transect spacing optimizer: simulated annealing over subarea widths (paper section 4.2).
 
-:func:`optimise` dispatches on ``[optimizer] objective``: ``time`` (the default) is the shortest
+:func:`optimize` dispatches on ``[optimizer] objective``: ``time`` (the default) is the shortest
 mission that meets the requirement (``auvmission.shortest``); ``certainty`` is the paper's
-objective, :func:`optimise_certainty`, described below.
+objective, :func:`optimize_certainty`, described below.
 
 The N sweep lines split the area's cross-track extent into N + 1 subareas: the two edges (area
 edge to first line, last line to area edge) and the N - 1 spacings between lines. Their widths
@@ -59,7 +59,7 @@ from auvmission.errors import InfeasibleMissionError
 from auvmission.pattern import cross_track_extent, lawnmower, uniform_offsets
 from auvmission.plan import Plan
 from auvmission.sensor import Lrc
-from auvmission.shortest import TimeOptimisation, optimise_time
+from auvmission.shortest import TimeOptimization, optimize_time
 from auvmission.spacing import (  # re-exported: the spacing machinery's old home
     MIN_EDGE_M,
     Bounds,
@@ -96,11 +96,11 @@ __all__ = [
     "MIN_EDGE_M",
     "Bounds",
     "Candidate",
-    "Optimisation",
+    "Optimization",
     "Score",
     "offsets_from_widths",
-    "optimise",
-    "optimise_certainty",
+    "optimize_certainty",
+    "optimize_plan",
     "project_widths",
     "width_bounds",
 ]
@@ -137,8 +137,8 @@ class Candidate:
 
 
 @dataclass(frozen=True)
-class Optimisation:
-    """The result of :func:`optimise`: the chosen plan and how the search went."""
+class Optimization:
+    """The result of :func:`optimize`: the chosen plan and how the search went."""
 
     plan: Plan
     widths_m: NDArray[np.float64]
@@ -323,16 +323,16 @@ def _anneal(
     return best, step, stopped_by, history
 
 
-def optimise(base: Plan, *, progress: Progress | None = None) -> Optimisation | TimeOptimisation:
-    """Optimise a plan for the configured objective: ``time`` (``shortest.optimise_time``, the
-    shortest mission meeting the requirement) or ``certainty`` (:func:`optimise_certainty`)."""
+def optimize_plan(base: Plan, *, progress: Progress | None = None) -> Optimization | TimeOptimization:
+    """Optimize a plan for the configured objective: ``time`` (``shortest.optimize_time``, the
+    shortest mission meeting the requirement) or ``certainty`` (:func:`optimize_certainty`)."""
     if base.config.optimizer.objective == "time":
-        return optimise_time(base, progress=progress)
-    return optimise_certainty(base, progress=progress)
+        return optimize_time(base, progress=progress)
+    return optimize_certainty(base, progress=progress)
 
 
-def optimise_certainty(base: Plan, *, progress: Progress | None = None) -> Optimisation:
-    """Optimise the transect spacings (and count) of a plan for the paper's objective; see the
+def optimize_certainty(base: Plan, *, progress: Progress | None = None) -> Optimization:
+    """Optimize the transect spacings (and count) of a plan for the paper's objective; see the
     module docstring."""
     config = base.config
     req = config.requirements
@@ -427,7 +427,7 @@ def optimise_certainty(base: Plan, *, progress: Progress | None = None) -> Optim
     _, sigma_before, sigma_after = redistribute_surfacings(greedy_plan, greedy)
     met = cmap.min_ratio <= req.max_min_ratio and full_score.over_budget == 0
     overlap = 1.0 - float(np.min(chosen.widths_m[1:-1])) / (2.0 * _reach(config)) if best_count > 1 else 0.0
-    return Optimisation(
+    return Optimization(
         plan=final_plan,
         widths_m=chosen.widths_m,
         certainty=cmap,

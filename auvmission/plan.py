@@ -151,7 +151,7 @@ def transect_angle(area_xy: Geometry, config: MissionConfig) -> float:
 
 
 def initial_plan(area: Area, config: MissionConfig) -> Plan:
-    """The uniform lawnmower over an area, before any surfacing or optimisation."""
+    """The uniform lawnmower over an area, before any surfacing or optimization."""
     survey = config.survey
     projection = Projection.for_area(area, crs=survey.crs or None)
     area_xy = projection.project(area)

@@ -278,7 +278,7 @@ def route_mission(route: Route, projection: Projection, vehicle: VehicleConfig) 
     return mission
 
 
-# route_timeline is 82 lines, on purpose: it is the optimisers' hot path (a timeline a
+# route_timeline is 82 lines, on purpose: it is the optimizers' hot path (a timeline a
 # candidate), and it writes the kinematics of auvmission.timeline._Flight out again over the
 # route's arrays, item for item, so that both give the same timeline bit for bit
 # (tests/test_route.py and tests/test_surfacing.py compare them); folding it into _Flight would

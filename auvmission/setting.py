@@ -1,7 +1,7 @@
 """The resolved evaluation setting: everything that turns looks into P(Z >= D_min), once.
 
 A mission file describes the navigation error, the sonar, the requirement and the cells in four
-sections; the certainty map, the optimiser, the surfacing rules and the replay all need the same
+sections; the certainty map, the optimizer, the surfacing rules and the replay all need the same
 resolved values (the error model object, the LRC and its hit intervals at D_min, the reach, C,
 the cell size and which legs carry sonar data). :class:`EvaluationSetting` holds them, built once
 by :meth:`EvaluationSetting.from_config`.

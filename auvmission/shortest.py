@@ -195,7 +195,7 @@ class PairResult:
 
 
 @dataclass(frozen=True)
-class TimeOptimisation:
+class TimeOptimization:
     """The chosen plan, its full-resolution map and the pairs the search tried."""
 
     plan: Plan
@@ -600,7 +600,7 @@ def _move_line(
     return out
 
 
-def optimise_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimisation:
+def optimize_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimization:
     """The shortest plan that meets the requirement (see the module docstring)."""
     config = base.config
     search = _TimeSearch(base)
@@ -752,7 +752,7 @@ def optimise_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
     reach = search.setting.reach_m
     widths = cand.widths_m
     overlap = 1.0 - float(np.min(widths[1:-1])) / (2.0 * reach) if len(widths) > 2 and reach > 0 else 0.0
-    return TimeOptimisation(
+    return TimeOptimization(
         plan=cand.plan,
         widths_m=widths,
         certainty=cmap,

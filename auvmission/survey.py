@@ -22,7 +22,7 @@ from auvmission.fence import geofence_items, rally_items
 from auvmission.items import Mission
 from auvmission.kml import mission_kml
 from auvmission.navigation import navigation_model
-from auvmission.optimize import optimise
+from auvmission.optimize import optimize_plan
 from auvmission.outputs import write_files
 from auvmission.pictures import certainty_png, sigma_png
 from auvmission.plan import Plan, initial_plan
@@ -36,7 +36,7 @@ __all__ = ["SURVEY_FILES", "Survey", "baselines", "plan_survey", "survey_files",
 
 @dataclass(frozen=True)
 class Survey:
-    """A planned survey: the plan before optimisation, the final plan and their evaluations."""
+    """A planned survey: the plan before optimization, the final plan and their evaluations."""
 
     first: Plan
     plan: Plan
@@ -85,9 +85,9 @@ def plan_survey(
     progress: Progress | None = None,
     compare: bool = True,
 ) -> Survey:
-    """Plan a survey: the optimised spacings and surfacings (or, without ``optimize``, the uniform
+    """Plan a survey: the optimized spacings and surfacings (or, without ``optimize``, the uniform
     lawnmower with greedy and redistributed surfacings), evaluated at full resolution, with the
-    plan before optimisation (``initial``, the paper's table 1) and two baselines (without
+    plan before optimization (``initial``, the paper's table 1) and two baselines (without
     ``compare``, as for a campaign's sorties, neither: they cost two more full maps)."""
     with warnings.catch_warnings():  # initial_plan warns about the projection, once
         warnings.simplefilter("ignore")
@@ -96,7 +96,7 @@ def plan_survey(
     first = initial_plan(area, config)
     first.check_clearance()
     if optimize and config.optimizer.method == "anneal":
-        result = optimise(first, progress=progress)
+        result = optimize_plan(first, progress=progress)
         the_plan, final = result.plan, result.certainty
         optimizer: dict[str, Any] = {"method": "anneal", **result.summary()}
     else:

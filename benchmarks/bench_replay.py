@@ -1,4 +1,4 @@
-"""Replay throughput: runs per second of the optimised reference mission.
+"""Replay throughput: runs per second of the optimized reference mission.
 
 Replays ``samples/reference-plan/mission.waypoints`` (the output of ``auvmission plan`` on the
 reference scenario) over the reference area with the reference mission file, at its 5 m x 1 m
@@ -29,7 +29,7 @@ def main() -> None:
     area = read_area(ROOT / "samples" / "reference" / "area.geojson")
     config = load_config(ROOT / "samples" / "reference" / "mission.toml")
     cores = os.cpu_count() or 1
-    print(f"{runs} runs of the optimised reference mission ({cores} cores)")
+    print(f"{runs} runs of the optimized reference mission ({cores} cores)")
     for workers in sorted({1, cores}):
         t = time.perf_counter()
         result = replay_mission(mission, area, config, runs=runs, seed=0, workers=workers)

@@ -73,7 +73,7 @@ REPLAY_FILES = ("replay.png", "replay-run0.png", "calibration.png", "replay.json
 @click.option(
     "--no-optimize",
     is_flag=True,
-    help="Skip the spacing optimiser: uniform spacing with greedy, redistributed surfacings.",
+    help="Skip the spacing optimizer: uniform spacing with greedy, redistributed surfacings.",
 )
 @click.option(
     "--strict",
@@ -145,7 +145,7 @@ def plan(
     def block_done(done: int, total: int) -> None:
         click.echo(f"Campaign: {done} of {total} blocks planned", err=True)
 
-    with progress_bar("Optimising spacings") as bar:
+    with progress_bar("Optimizing spacings") as bar:
         planned = plan_area(
             area,
             config,
@@ -177,7 +177,7 @@ def plan(
         click.echo(f"Warning: the best plan found falls short: {survey.shortfall}", err=True)
     if not as_json:
         if survey.initial is not None:
-            click.echo("Before optimisation (table 1):")
+            click.echo("Before optimization (table 1):")
             click.echo(table_text(survey.initial))
         click.echo("Planned mission (table 2):")
         click.echo(table_text(survey.certainty))

@@ -235,7 +235,7 @@ def test_long_transects_are_cut_along_and_surfaced_inside(tmp_path: Path) -> Non
     for s in campaign.sorties:
         assert s.fits and s.max_sigma_m <= limit + 1e-6
     assert any(not float(p).is_integer() for s in campaign.sorties for p in s.survey.plan.surfacings)
-    # without the optimiser the uniform spacing need not meet the requirement: the map says so
+    # without the optimizer the uniform spacing need not meet the requirement: the map says so
     assert campaign.met == (campaign.certainty.min_ratio <= config.requirements.max_min_ratio)
 
 

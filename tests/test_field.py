@@ -234,7 +234,7 @@ def test_every_sample_plans_and_passes_check(area: str, config: str | None, tmp_
 def test_the_campaign_sample_plans_into_sorties_that_each_pass_check(tmp_path: Path) -> None:
     """samples/iroise-large.wkt with its mission file (three vehicles from Le Conquet) is a campaign;
     every sortie's files pass `check` with the mission file (no error: each within the item limit,
-    the depth rating and the budgets). Without the optimiser and at coarser map cells (the items do
+    the depth rating and the budgets). Without the optimizer and at coarser map cells (the items do
     not depend on them), to keep it a few minutes."""
     config = tmp_path / "large.toml"
     config.write_text(

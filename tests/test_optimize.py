@@ -19,7 +19,7 @@ from auvmission.optimize import (
     Score,
     _mutate,
     offsets_from_widths,
-    optimise,
+    optimize_plan,
     project_widths,
     width_bounds,
 )
@@ -112,11 +112,11 @@ def _concave_area() -> Area:
 
 
 @pytest.mark.parametrize("nadir_gap", [0.0, 2.0], ids=["multibeam", "sidescan"])
-def test_optimiser_keeps_total_width_and_transects_inside(nadir_gap: float) -> None:
+def test_optimizer_keeps_total_width_and_transects_inside(nadir_gap: float) -> None:
     config = _quick().replace("sensor", nadir_gap_m=nadir_gap)
     area = _concave_area()
     base = initial_plan(area, config)
-    result = optimise(base)
+    result = optimize_plan(base)
     lo, hi = cross_track_extent(base.area_xy, base.pattern.angle_deg)
     assert result.widths_m.sum() == pytest.approx(hi - lo, abs=1e-6)
     offsets = offsets_from_widths(result.widths_m, lo)
@@ -130,12 +130,12 @@ def test_optimiser_keeps_total_width_and_transects_inside(nadir_gap: float) -> N
         assert np.all(result.widths_m[1:-1:2] <= bounds.hi[1] + 1e-9)
 
 
-def test_optimiser_improves_on_the_uniform_plan(reference_area: Path, reference_config: Path) -> None:
+def test_optimizer_improves_on_the_uniform_plan(reference_area: Path, reference_config: Path) -> None:
     """Judged independently of the search's own bookkeeping: the uniform plan with greedy
-    surfacings, evaluated on the same cells, has more cells below C than the optimised plan."""
+    surfacings, evaluated on the same cells, has more cells below C than the optimized plan."""
     config = _quick(reference_config, iterations=120)
     base = initial_plan(read_area(reference_area), config)
-    result = optimise(base)
+    result = optimize_plan(base)
     uniform = base.with_surfacings(greedy_surfacings(base))
     before = certainty_map(prepare(uniform.timeline(), base.area_xy, config), config)
     assert result.certainty.workspace.cell_m == before.workspace.cell_m
@@ -220,7 +220,7 @@ def test_over_budget_reduces_o_max_until_the_mission_fits(reference_area: Path) 
     config = _quick().replace("vehicle", endurance_s=6000.0)
     base = initial_plan(read_area(reference_area), config)
     uniform = len(base.pattern.offsets_m)
-    result = optimise(base)
+    result = optimize_plan(base)
     assert len(result.plan.pattern.offsets_m) < uniform
     assert result.plan.timeline().duration_s <= 6000.0
     assert result.transects_added == 0

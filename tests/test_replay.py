@@ -235,7 +235,7 @@ def _renumber(lines: list[str]) -> list[str]:
 
 @pytest.mark.slow
 def test_reference_plan_replay_agrees_with_the_correlated_prediction() -> None:
-    """The issue's bar: 10,000 replays of the optimised reference mission agree with the
+    """The issue's bar: 10,000 replays of the optimized reference mission agree with the
     correlated map (mean within 0.2 pp, per-cell difference at the Monte Carlo noise), and the
     independent map is pessimistic."""
     from auvmission.area import read_area

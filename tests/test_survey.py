@@ -1,4 +1,4 @@
-"""A survey planned end to end on a small area (no optimisation, coarse cells): the mission, its
+"""A survey planned end to end on a small area (no optimization, coarse cells): the mission, its
 report, its files; and the report's figures against the timeline they come from
 (auvmission.survey, auvmission.report, auvmission.fence)."""
 
