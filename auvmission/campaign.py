@@ -32,41 +32,29 @@ which workers finish, so a laptop and a cluster write the same files.
 from __future__ import annotations
 
 import dataclasses
-import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass
 
-import numpy as np
-import shapely
-
+from auvmission import sizing
 from auvmission.area import Area
 from auvmission.blocks import Block, cut_blocks, merge_blocks, seam_overlap_m, split_block
 from auvmission.campaign_folder import sortie_problems, transit_wh
 from auvmission.certainty import CertaintyMap, certainty_map, prepare
 from auvmission.config import MissionConfig
-from auvmission.errors import InfeasibleMissionError, InputError
+from auvmission.errors import InfeasibleMissionError
 from auvmission.navigation import navigation_model
-from auvmission.pattern import Geometry, _line_count, cross_track_extent
+from auvmission.pattern import Geometry
 from auvmission.plan import Plan, initial_plan
 from auvmission.projection import Projection
 from auvmission.schedule import Schedule, assign_sorties
-from auvmission.surfacing import greedy_surfacings
 from auvmission.survey import Survey, plan_survey
 from auvmission.timeline import Timeline, combine_timelines, last_look_tau_s, sonar_legs
 from auvmission.workspace import check_map_cells
 
-__all__ = ["Campaign", "Sortie", "area_map", "needs_campaign", "plan_area", "plan_block", "plan_campaign"]
+__all__ = ["Campaign", "Sortie", "area_map", "plan_area", "plan_block", "plan_campaign"]
 
-#: Share of a sortie's estimated capacity the block sizing aims at (the optimized plan of a block
-#: may take longer than the uniform estimate: more lines, more fixes).
-SIZING_MARGIN = 0.85
-#: Most pieces a transect is cut into along its length.
-MAX_PIECES = 64
 #: A block that does not fit is cut in two at most this many times over.
 MAX_SPLITS = 6
-#: Mission items besides the survey's (home, the first descent, the end): room kept in a sortie.
-FIXED_ITEMS = 8
-
 Progress = Callable[[int, int], None]
 
 
@@ -118,149 +106,6 @@ class Campaign:
         return out
 
 
-# --- sizing and cutting ---------------------------------------------------------------------------
-
-
-def _transit_s(a: tuple[float, float] | None, b: Sequence[float], speed_mps: float) -> float:
-    if a is None:
-        return 0.0
-    return math.dist(a, (float(b[0]), float(b[1]))) / speed_mps
-
-
-def _launch_xy(config: MissionConfig, projection: Projection) -> tuple[float, float] | None:
-    launch = config.campaign.launch
-    if launch is None:
-        return None
-    x, y = projection.to_xy([launch[1]], [launch[0]])
-    return float(x[0]), float(y[0])
-
-
-@dataclass(frozen=True)
-class _Estimate:
-    """What the whole area costs on its uniform lawnmower with greedy surfacings."""
-
-    duration_s: float
-    energy_wh: float
-    items: int
-    transect_m: float
-    longest_m: float
-    lines: int
-
-
-def _estimate(first: Plan) -> _Estimate:
-    plan = first.with_surfacings(greedy_surfacings(first))
-    timeline = plan.timeline()
-    transects = first.pattern.transects
-    return _Estimate(
-        duration_s=timeline.duration_s,
-        energy_wh=timeline.energy_wh(first.config.vehicle),
-        items=len(plan.mission()),
-        transect_m=float(sum(t.length_m for t in transects)),
-        longest_m=float(max(t.length_m for t in transects)),
-        lines=len(first.pattern.offsets_m),
-    )
-
-
-def _farthest_transit_s(area_xy: Geometry, launch_xy: tuple[float, float] | None, speed: float) -> float:
-    if launch_xy is None:
-        return 0.0
-    pts = shapely.get_coordinates(area_xy)
-    return float(np.hypot(pts[:, 0] - launch_xy[0], pts[:, 1] - launch_xy[1]).max()) / speed
-
-
-def needs_campaign(first: Plan, est: _Estimate | None = None) -> bool:
-    """Whether the area's uniform plan with greedy surfacings (a quick estimate of the plan) is
-    beyond one sortie: the usable endurance or battery, or the item limit, transits counted."""
-    config = first.config
-    vehicle = config.vehicle
-    est = est or _estimate(first)
-    launch = _launch_xy(config, first.projection)
-    path = first.pattern.path_xy
-    speed = config.campaign.transit_mps(vehicle)
-    transit = _transit_s(launch, path[0], speed) + _transit_s(launch, path[-1], speed)
-    duration = est.duration_s + transit
-    energy = est.energy_wh + transit_wh(vehicle, transit)
-    items_over = bool(vehicle.max_mission_items) and est.items > vehicle.max_mission_items
-    return duration > vehicle.usable_endurance_s or energy > vehicle.usable_battery_wh or items_over
-
-
-def _capacity_m(est: _Estimate, config: MissionConfig, transit_s: float) -> tuple[float, str]:
-    """Metres of transect one sortie can hold (with :data:`SIZING_MARGIN`), and what binds."""
-    vehicle = config.vehicle
-    per_m_s = est.duration_s / est.transect_m
-    per_m_wh = est.energy_wh / est.transect_m
-    limits = {
-        "endurance": (vehicle.usable_endurance_s - transit_s) / per_m_s,
-        "battery": (vehicle.usable_battery_wh - transit_wh(vehicle, transit_s)) / per_m_wh
-        if per_m_wh > 0
-        else math.inf,
-    }
-    if vehicle.max_mission_items:
-        limits["mission items"] = (vehicle.max_mission_items - FIXED_ITEMS) / (est.items / est.transect_m)
-    binding = min(limits, key=lambda k: limits[k])
-    return SIZING_MARGIN * limits[binding], binding
-
-
-def _layout(
-    first: Plan, config: MissionConfig, launch_xy: tuple[float, float] | None, est: _Estimate
-) -> tuple[int, int, str, float]:
-    """How many strips and pieces the area is cut into, what binds a sortie, and the metres of
-    transect one sortie holds (with the margin)."""
-    vehicle = config.vehicle
-    speed = config.campaign.transit_mps(vehicle)
-    transit = 2.0 * _farthest_transit_s(first.area_xy, launch_xy, speed)
-    nearest = 0.0
-    if launch_xy is not None:
-        nearest = 2.0 * float(first.area_xy.distance(shapely.Point(launch_xy))) / speed
-    usable = (
-        f"the usable endurance of {vehicle.usable_endurance_s:.0f} s "
-        f"(endurance_s less reserve_fraction = {vehicle.reserve_fraction:g})"
-    )
-    if nearest >= vehicle.usable_endurance_s:
-        raise InputError(
-            f"[campaign] launch is {nearest * speed / 2000.0:.1f} km from the area: the transit there and "
-            f"back alone takes {nearest:.0f} s, past {usable}"
-        )
-    if transit >= vehicle.usable_endurance_s:
-        raise InputError(
-            f"[campaign] launch is {transit * speed / 2000.0:.1f} km from the farthest part of the area: "
-            f"the transit there and back alone takes {transit:.0f} s, past {usable}"
-        )
-    capacity_m, binding = _capacity_m(est, config, transit)
-    length = est.longest_m
-    survey = config.survey
-    shortest_piece = max(2.0 * config.sensor.max_range_m, survey.spacing_m)
-    lo, hi = cross_track_extent(first.area_xy, first.pattern.angle_deg)
-    # Each strip is a small area of its own (its first and last lines edge_offset_m inside its
-    # seams: a line more than its share), and cutting the transects along adds a turn per line
-    # and the overlap past each seam: choose the cut that needs the fewest metres in all.
-    best: tuple[float, int, int] | None = None
-    most = min(MAX_PIECES, max(1, math.floor(length / shortest_piece)))
-    for pieces in range(1, most + 1):
-        overlap = seam_overlap_m(config) if pieces > 1 else 0.0
-        block_line_m = length / pieces + 2.0 * overlap
-        most_lines = math.floor(capacity_m / block_line_m)
-        whole = _line_count(hi - lo, survey.spacing_m, survey.edge_offset_m)
-        if most_lines < min(2, whole):  # a strip has two lines, one at each of its edges
-            continue
-        strips = 1
-        while _line_count((hi - lo) / strips, survey.spacing_m, survey.edge_offset_m) > most_lines:
-            strips += 1
-        lines = _line_count((hi - lo) / strips, survey.spacing_m, survey.edge_offset_m)
-        total = strips * pieces * lines * (block_line_m + survey.spacing_m)
-        if best is None or total < best[0] * (1.0 - 1e-9):
-            best = (total, strips, pieces)
-    if best is None:
-        raise InputError(
-            f"no sortie can hold even one transect: a sortie's {binding} (the usable budget less the "
-            f"transits) holds about {max(capacity_m, 0.0):.0f} m of transect with its surfacings, short of "
-            f"a {min(length, shortest_piece):.0f} m piece; raise endurance_s, battery_wh or "
-            "max_mission_items, or bring [campaign] launch closer"
-        )
-    _, strips, pieces = best
-    return strips, pieces, binding, capacity_m
-
-
 # --- planning -----------------------------------------------------------------------------------
 
 
@@ -306,8 +151,8 @@ def _sortie(
     vehicle = config.vehicle
     timeline = survey.timeline
     speed = config.campaign.transit_mps(vehicle)
-    out_s = _transit_s(launch_xy, timeline.xy0[0], speed)
-    back_s = _transit_s(launch_xy, timeline.xy1[-1], speed)
+    out_s = sizing.transit_s(launch_xy, timeline.xy0[0], speed)
+    back_s = sizing.transit_s(launch_xy, timeline.xy1[-1], speed)
     duration = out_s + timeline.duration_s + back_s
     energy = timeline.energy_wh(vehicle) + transit_wh(vehicle, out_s + back_s)
     items = len(survey.mission)
@@ -350,59 +195,45 @@ def _plan_blocks(
     workers: int | None,
     progress: Progress | None,
 ) -> list[tuple[Block, Survey]]:
-    """Plan the blocks as Dask tasks, round after round: a block whose sortie does not fit is
-    cut in two and planned again (at most :data:`MAX_SPLITS` rounds), and so, once, is a block
-    that fits only by falling short of the requirement."""
-    from auvmission.cluster import run_tasks
+    """Plan the blocks as Dask tasks on one pool of workers.
 
-    angle = angle_deg
+    A block whose sortie does not fit is cut in two, and so, once, is a block that fits only by
+    falling short of the requirement; its halves are submitted as soon as it comes back, so no
+    worker waits for the slowest block of a round. A block is cut at most :data:`MAX_SPLITS`
+    times. Which blocks are planned depends only on each block's own plan, never on which
+    finished first: a laptop and a cluster plan the same blocks.
+    """
+    from auvmission.cluster import TaskPool
+
     base_seed = config.optimizer.seed
     overlap = seam_overlap_m(config)
+    waiting: dict[str, tuple[Block, int, bool]] = {}  # name: block, cuts so far, halved for falling short
     done: list[tuple[Block, Survey]] = []
-    short: set[str] = set()  # halves of a block that fell short: not halved again for it
-    planned = 0
-    known = len(pending)
-    for round_ in range(MAX_SPLITS + 1):
-        if not pending:
-            break
 
-        def tick(k: int, _total: int, offset: int = planned, known: int = known) -> None:
-            if progress is not None:
-                progress(offset + k, known)
+    def submit(pool: TaskPool, block: Block, cuts: int, halved_short: bool) -> None:
+        waiting[block.name] = (block, cuts, halved_short)
+        block_config = _block_config(config, projection.crs, angle_deg, block.seed)
+        pool.submit(plan_block, projection.unproject(block.plan_xy), block_config, optimize, name=block.name)
 
-        surveys = run_tasks(
-            plan_block,
-            [
-                (
-                    projection.unproject(b.plan_xy),
-                    _block_config(config, projection.crs, angle, b.seed),
-                    optimize,
-                )
-                for b in pending
-            ],
-            scheduler=scheduler,
-            workers=workers,
-            names=[b.name for b in pending],
-            progress=tick,
-        )
-        planned += len(pending)
-        again: list[Block] = []
-        for block, survey in zip(pending, surveys, strict=True):
-            trial = _sortie(block.name, block, survey, config, launch_xy)
-            if not trial.fits and round_ < MAX_SPLITS:
-                again.extend(split_block(block, area_xy, angle, config.survey.spacing_m, base_seed, overlap))
-            elif _short_for_budget(survey) and block.name not in short and round_ < MAX_SPLITS:
-                # it fits, but only by falling short: the lines and fixes it needs do not fit a
-                # sortie of this size. Its halves are planned once more (not again: a requirement
-                # no sortie can meet would halve them for ever)
-                halves = split_block(block, area_xy, angle, config.survey.spacing_m, base_seed, overlap)
-                short.update(h.name for h in halves)
-                again.extend(halves)
+    with TaskPool(scheduler=scheduler, workers=workers) as pool:
+        for block in pending:
+            submit(pool, block, 0, False)
+        for planned, (name, survey) in enumerate(pool.completed(), start=1):
+            block, cuts, halved_short = waiting.pop(name)
+            fits = _sortie(block.name, block, survey, config, launch_xy).fits
+            # it fits, but only by falling short: the lines and fixes it needs do not fit a
+            # sortie of this size. Its halves are planned once more (not again: a requirement
+            # no sortie can meet would halve them for ever)
+            short = fits and _short_for_budget(survey) and not halved_short
+            if cuts < MAX_SPLITS and (not fits or short):
+                for half in split_block(
+                    block, area_xy, angle_deg, config.survey.spacing_m, base_seed, overlap
+                ):
+                    submit(pool, half, cuts + 1, short)
             else:
                 done.append((block, survey))
-        if again:
-            known += len(again)
-        pending = again
+            if progress is not None:
+                progress(planned, planned + len(waiting))
     return done
 
 
@@ -433,7 +264,7 @@ def plan_campaign(
     progress: Progress | None = None,
     reason: str = "",
     first: Plan | None = None,
-    estimate: _Estimate | None = None,
+    estimate: sizing.Estimate | None = None,
 ) -> Campaign:
     """Plan a campaign over ``area`` (see the module documentation).
 
@@ -467,8 +298,10 @@ def plan_campaign(
         first = initial_plan(area, config)
     projection, angle = first.projection, first.pattern.angle_deg
     area_xy = first.area_xy
-    launch_xy = _launch_xy(config, projection)
-    strips, pieces, binding, capacity_m = _layout(first, config, launch_xy, estimate or _estimate(first))
+    launch_xy = sizing.launch_xy(config, projection)
+    strips, pieces, binding, capacity_m = sizing.layout(
+        first, config, launch_xy, estimate or sizing.estimate(first)
+    )
     base_seed = config.optimizer.seed
     overlap = seam_overlap_m(config)
     pending = cut_blocks(area_xy, angle, strips=strips, pieces=pieces, seed=base_seed, overlap_m=overlap)
@@ -542,9 +375,9 @@ def plan_area(
     """
     _check_map_cells(area, config)  # the whole area's map, before any planning
     first = initial_plan(area, config)
-    estimate = _estimate(first)
+    estimate = sizing.estimate(first)
     reason = ""
-    if needs_campaign(first, estimate):
+    if sizing.needs_campaign(first, estimate):
         reason = "the area's uniform plan with its surfacings does not fit one sortie"
     else:
         survey = plan_survey(area, config, optimize=optimize, progress=progress)
@@ -561,7 +394,7 @@ def plan_area(
             ),
             survey,
             config,
-            _launch_xy(config, first.projection),
+            sizing.launch_xy(config, first.projection),
         )
         if sortie.fits:
             return survey

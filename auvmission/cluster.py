@@ -1,8 +1,13 @@
 """Independent planning tasks run on Dask: a local scheduler, or an existing cluster.
 
-:func:`run_tasks` submits one Dask task per argument and returns the results in the order of the
-arguments, whoever ran them. Tasks must be deterministic functions of their arguments (a block is
-planned with its own seed), so a laptop and a cluster give the same files. A worker lost while it
+:class:`TaskPool` holds one Dask client (a local cluster, an existing scheduler, or, for one
+local worker, this process) for as many tasks as a caller has, including tasks it submits while
+earlier ones are still running: a campaign submits the halves of a block as soon as that block
+comes back, instead of waiting for the round's slowest block. :func:`run_tasks` runs a fixed list
+of tasks on a pool and returns the results in the order of the arguments, whoever ran them.
+
+Tasks must be deterministic functions of their arguments (a block is planned with its own seed),
+so a laptop and a cluster give the same files. A worker lost while it
 runs a task does not lose the plan: the scheduler gives the task to another worker (Dask counts
 such losses per task and gives up after ``distributed.scheduler.allowed-failures``, 3 by
 default); an exception raised by the task itself is the task's answer and is raised here.
@@ -14,12 +19,13 @@ from __future__ import annotations
 
 import logging
 import os
-from collections.abc import Callable, Sequence
+from collections import deque
+from collections.abc import Callable, Iterator, Sequence
 from typing import Any, TypeVar
 
 from auvmission.errors import AuvMissionError, InputError
 
-__all__ = ["ClusterError", "run_tasks"]
+__all__ = ["ClusterError", "TaskPool", "run_tasks"]
 
 T = TypeVar("T")
 
@@ -44,6 +50,110 @@ def _local_cluster(workers: int) -> Any:
     )
 
 
+class TaskPool:
+    """Where tasks run, for as long as the ``with`` block lasts.
+
+    Parameters
+    ----------
+    scheduler
+        Address of an existing ``dask.distributed`` scheduler (``tcp://HOST:PORT``); None starts
+        a local one with ``workers`` processes.
+    workers
+        Processes of the local scheduler (default: every core); 1 runs the tasks in this
+        process, one after another, in the order submitted (the same results: tasks are
+        deterministic).
+
+    Raises
+    ------
+    ClusterError
+        On entry, when the scheduler cannot be reached.
+
+    Examples
+    --------
+    >>> with TaskPool(workers=1) as pool:
+    ...     pool.submit(pow, 2, 10, name="a")
+    ...     [(name, value) for name, value in pool.completed()]
+    [('a', 1024)]
+    """
+
+    def __init__(self, *, scheduler: str | None = None, workers: int | None = None) -> None:
+        if workers is not None and workers < 1:
+            raise InputError(f"workers = {workers} must be >= 1")
+        self.scheduler = scheduler
+        self.workers = workers
+        self._inline = scheduler is None and workers == 1
+        self._queue: deque[tuple[str, Callable[..., Any], tuple[Any, ...]]] = deque()
+        self._cluster: Any = None
+        self._client: Any = None
+        self._completed: Any = None
+        self._names: dict[str, str] = {}
+        self._token = os.urandom(4).hex()  # keys unique to this pool: a cluster may hold old ones
+
+    def __enter__(self) -> TaskPool:
+        if self._inline:
+            return self
+        from dask.distributed import Client, as_completed
+
+        try:
+            if self.scheduler:
+                try:
+                    self._client = Client(self.scheduler, timeout=CONNECT_TIMEOUT_S, set_as_default=False)
+                except (OSError, TimeoutError) as exc:
+                    raise ClusterError(
+                        f"cannot reach the Dask scheduler at {self.scheduler}: {exc}".rstrip(": ")
+                    ) from None
+            else:
+                self._cluster = _local_cluster(self.workers or os.cpu_count() or 1)
+                self._client = Client(self._cluster, set_as_default=False)
+            self._completed = as_completed(loop=self._client.loop)
+        except BaseException:
+            self.__exit__(None, None, None)
+            raise
+        return self
+
+    def __exit__(self, *_exc: object) -> None:
+        if self._client is not None:
+            self._client.close()
+            self._client = None
+        if self._cluster is not None:
+            self._cluster.close()
+            self._cluster = None
+
+    def submit(self, func: Callable[..., Any], *args: Any, name: str) -> None:
+        """Queue ``func(*args)`` under ``name`` (unique in the pool; a module-level function)."""
+        if self._inline:
+            self._queue.append((name, func, args))
+            return
+        key = f"auvmission-{name}-{self._token}"
+        self._names[key] = name
+        self._completed.add(self._client.submit(func, *args, key=key, pure=False))
+
+    def completed(self) -> Iterator[tuple[str, Any]]:
+        """``(name, result)`` of each task as it finishes, including tasks submitted meanwhile.
+
+        Raises
+        ------
+        ClusterError
+            When the cluster lost a task on too many workers.
+        Exception
+            What a task raised.
+        """
+        if self._inline:
+            while self._queue:
+                name, func, args = self._queue.popleft()
+                yield name, func(*args)
+            return
+        from distributed.scheduler import KilledWorker
+
+        for future in self._completed:
+            try:
+                result = future.result()
+            except KilledWorker as exc:
+                raise ClusterError(f"the Dask cluster lost a task on too many workers: {exc}") from None
+            yield self._names.pop(future.key), result
+            future.release()
+
+
 def run_tasks(
     func: Callable[..., T],
     arguments: Sequence[tuple[Any, ...]],
@@ -53,7 +163,8 @@ def run_tasks(
     names: Sequence[str] | None = None,
     progress: Callable[[int, int], None] | None = None,
 ) -> list[T]:
-    """Run ``func(*args)`` for every ``args`` of ``arguments`` as Dask tasks.
+    """Run ``func(*args)`` for every ``args`` of ``arguments`` as Dask tasks, on a
+    :class:`TaskPool`, and return the results in the order of ``arguments``.
 
     Parameters
     ----------
@@ -61,12 +172,8 @@ def run_tasks(
         A function importable by the workers (module level), deterministic in its arguments.
     arguments
         One tuple of positional arguments a task.
-    scheduler
-        Address of an existing ``dask.distributed`` scheduler (``tcp://HOST:PORT``); None starts
-        a local one with ``workers`` processes.
-    workers
-        Processes of the local scheduler (default: every core); 1 runs the tasks in this
-        process, one after another (the same results: tasks are deterministic).
+    scheduler, workers
+        As :class:`TaskPool`'s.
     names
         A name per task (Dask keys; shown in Dask's dashboard).
     progress
@@ -77,53 +184,20 @@ def run_tasks(
     ClusterError
         When the scheduler cannot be reached or a task was lost on too many workers.
     """
-    from dask.distributed import Client, as_completed
-    from distributed.scheduler import KilledWorker
-
     total = len(arguments)
-    if total == 0:
-        return []
     if workers is not None and workers < 1:
         raise InputError(f"workers = {workers} must be >= 1")
+    if total == 0:
+        return []
     labels = list(names) if names is not None else [f"task-{k}" for k in range(total)]
-    if len(labels) != total:
-        raise InputError("names must give one name a task")
-    if scheduler is None and workers == 1:  # one worker: this process, no cluster to start
-        results = []
-        for k, args in enumerate(arguments):
-            results.append(func(*args))
+    if len(labels) != total or len(set(labels)) != total:
+        raise InputError("names must give one distinct name a task")
+    results: dict[str, T] = {}
+    with TaskPool(scheduler=scheduler, workers=workers) as pool:
+        for label, args in zip(labels, arguments, strict=True):
+            pool.submit(func, *args, name=label)
+        for label, result in pool.completed():
+            results[label] = result
             if progress is not None:
-                progress(k + 1, total)
-        return results
-    cluster = None
-    try:
-        if scheduler:
-            try:
-                client = Client(scheduler, timeout=CONNECT_TIMEOUT_S, set_as_default=False)
-            except (OSError, TimeoutError) as exc:
-                raise ClusterError(
-                    f"cannot reach the Dask scheduler at {scheduler}: {exc}".rstrip(": ")
-                ) from None
-        else:
-            cluster = _local_cluster(workers or os.cpu_count() or 1)
-            client = Client(cluster, set_as_default=False)
-        try:
-            token = os.urandom(4).hex()  # keys unique to this run: a cluster may hold old ones
-            futures = [
-                client.submit(func, *args, key=f"auvmission-{label}-{token}", pure=False)
-                for label, args in zip(labels, arguments, strict=True)
-            ]
-            done = 0
-            for _ in as_completed(futures, loop=client.loop):
-                done += 1
-                if progress is not None:
-                    progress(done, total)
-            try:
-                return list(client.gather(futures))
-            except KilledWorker as exc:
-                raise ClusterError(f"the Dask cluster lost a task on too many workers: {exc}") from None
-        finally:
-            client.close()
-    finally:
-        if cluster is not None:
-            cluster.close()
+                progress(len(results), total)
+    return [results[label] for label in labels]

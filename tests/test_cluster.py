@@ -9,7 +9,8 @@ from collections.abc import Iterator
 import pytest
 from dask_cluster import DaskCluster
 
-from auvmission.cluster import ClusterError, run_tasks
+from auvmission.cluster import ClusterError, TaskPool, run_tasks
+from auvmission.errors import InputError
 from auvmission.schedule import assign_sorties
 
 
@@ -47,3 +48,34 @@ def test_a_task_error_is_raised_as_itself(dask_cluster: DaskCluster) -> None:
     func = functools.partial(assign_sorties, vehicles=0)
     with pytest.raises(ValueError, match="vehicles = 0"):
         run_tasks(func, [([1.0],)], scheduler=dask_cluster.address)
+
+
+def _grow(pool: TaskPool) -> dict[str, int]:
+    """Tasks that submit more tasks as they come back: a tree of halvings from two roots."""
+    pool.submit(pow, 2, 6, name="a")
+    pool.submit(pow, 2, 5, name="b")
+    seen: dict[str, int] = {}
+    for name, value in pool.completed():
+        seen[name] = value
+        if value > 8:  # "does not fit": submit its two halves now, as a campaign does
+            pool.submit(pow, 2, value.bit_length() - 2, name=f"{name}1")  # value / 2
+            pool.submit(pow, 2, value.bit_length() - 2, name=f"{name}2")
+    return seen
+
+
+def test_a_pool_takes_tasks_submitted_while_it_runs(dask_cluster: DaskCluster) -> None:
+    with TaskPool(workers=1) as pool:
+        inline = _grow(pool)
+    with TaskPool(scheduler=dask_cluster.address) as pool:
+        remote = _grow(pool)
+    assert inline == remote
+    # 64 halves three times (1 + 2 + 4 + 8 tasks), 32 twice (1 + 2 + 4)
+    assert len(inline) == 22
+    assert sorted(k for k, v in inline.items() if v == 8) == sorted(
+        [f"a{i}{j}{k}" for i in "12" for j in "12" for k in "12"] + [f"b{i}{j}" for i in "12" for j in "12"]
+    )
+
+
+def test_a_pool_refuses_no_workers() -> None:
+    with pytest.raises(InputError, match="workers = 0"):
+        TaskPool(workers=0)

@@ -1,0 +1,194 @@
+"""How big a campaign's blocks are: what the area costs on a quick estimate, what one sortie holds,
+and how the area is cut (strips across the transects, pieces along them).
+
+The whole area's uniform lawnmower with the greedy surfacings (section 4.2) is the estimate:
+seconds, watt-hours and mission items per metre of transect. A sortie has the vehicle's
+``endurance_s`` and ``battery_wh`` less ``reserve_fraction``, less the transit from ``[campaign]
+launch`` to the area's farthest point and back, and ``max_mission_items``; from the estimate
+follow the metres of transect it holds, with :data:`SIZING_MARGIN`. Of the cuts whose blocks fit,
+:func:`layout` takes the one needing the fewest metres in all.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+
+from auvmission.blocks import seam_overlap_m
+from auvmission.campaign_folder import transit_wh
+from auvmission.config import MissionConfig
+from auvmission.errors import InputError
+from auvmission.pattern import Geometry, _line_count, cross_track_extent
+from auvmission.plan import Plan
+from auvmission.projection import Projection
+from auvmission.surfacing import greedy_surfacings
+
+__all__ = [
+    "FIXED_ITEMS",
+    "MAX_PIECES",
+    "SIZING_MARGIN",
+    "Estimate",
+    "estimate",
+    "farthest_transit_s",
+    "launch_xy",
+    "layout",
+    "needs_campaign",
+    "sortie_capacity_m",
+    "transit_s",
+]
+
+#: Share of a sortie's estimated capacity the block sizing aims at (the optimized plan of a block
+#: may take longer than the uniform estimate: more lines, more fixes).
+SIZING_MARGIN = 0.85
+#: Most pieces a transect is cut into along its length.
+MAX_PIECES = 64
+#: Mission items besides the survey's (home, the first descent, the end): room kept in a sortie.
+FIXED_ITEMS = 8
+
+
+def transit_s(a: tuple[float, float] | None, b: Sequence[float], speed_mps: float) -> float:
+    """The straight surface transit from ``a`` to ``b`` (projected metres), s; 0 without ``a``."""
+    if a is None:
+        return 0.0
+    return math.dist(a, (float(b[0]), float(b[1]))) / speed_mps
+
+
+def launch_xy(config: MissionConfig, projection: Projection) -> tuple[float, float] | None:
+    """``[campaign] launch`` in the projected plane, or None when the mission file has none."""
+    launch = config.campaign.launch
+    if launch is None:
+        return None
+    x, y = projection.to_xy([launch[1]], [launch[0]])
+    return float(x[0]), float(y[0])
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """What the whole area costs on its uniform lawnmower with greedy surfacings."""
+
+    duration_s: float
+    energy_wh: float
+    items: int
+    transect_m: float
+    longest_m: float
+    lines: int
+
+
+def estimate(first: Plan) -> Estimate:
+    """What the area of ``first`` costs on its uniform lawnmower with the greedy surfacings."""
+    plan = first.with_surfacings(greedy_surfacings(first))
+    timeline = plan.timeline()
+    transects = first.pattern.transects
+    return Estimate(
+        duration_s=timeline.duration_s,
+        energy_wh=timeline.energy_wh(first.config.vehicle),
+        items=len(plan.mission()),
+        transect_m=float(sum(t.length_m for t in transects)),
+        longest_m=float(max(t.length_m for t in transects)),
+        lines=len(first.pattern.offsets_m),
+    )
+
+
+def farthest_transit_s(area_xy: Geometry, launch_xy: tuple[float, float] | None, speed: float) -> float:
+    """The transit from the launch point to the area's farthest vertex, s (0 without a launch)."""
+    if launch_xy is None:
+        return 0.0
+    pts = shapely.get_coordinates(area_xy)
+    return float(np.hypot(pts[:, 0] - launch_xy[0], pts[:, 1] - launch_xy[1]).max()) / speed
+
+
+def needs_campaign(first: Plan, est: Estimate | None = None) -> bool:
+    """Whether the area's uniform plan with greedy surfacings (a quick estimate of the plan) is
+    beyond one sortie: the usable endurance or battery, or the item limit, transits counted."""
+    config = first.config
+    vehicle = config.vehicle
+    est = est or estimate(first)
+    launch = launch_xy(config, first.projection)
+    path = first.pattern.path_xy
+    speed = config.campaign.transit_mps(vehicle)
+    transit = transit_s(launch, path[0], speed) + transit_s(launch, path[-1], speed)
+    duration = est.duration_s + transit
+    energy = est.energy_wh + transit_wh(vehicle, transit)
+    items_over = bool(vehicle.max_mission_items) and est.items > vehicle.max_mission_items
+    return duration > vehicle.usable_endurance_s or energy > vehicle.usable_battery_wh or items_over
+
+
+def sortie_capacity_m(est: Estimate, config: MissionConfig, transit_s: float) -> tuple[float, str]:
+    """Metres of transect one sortie can hold (with :data:`SIZING_MARGIN`), and what binds."""
+    vehicle = config.vehicle
+    per_m_s = est.duration_s / est.transect_m
+    per_m_wh = est.energy_wh / est.transect_m
+    limits = {
+        "endurance": (vehicle.usable_endurance_s - transit_s) / per_m_s,
+        "battery": (vehicle.usable_battery_wh - transit_wh(vehicle, transit_s)) / per_m_wh
+        if per_m_wh > 0
+        else math.inf,
+    }
+    if vehicle.max_mission_items:
+        limits["mission items"] = (vehicle.max_mission_items - FIXED_ITEMS) / (est.items / est.transect_m)
+    binding = min(limits, key=lambda k: limits[k])
+    return SIZING_MARGIN * limits[binding], binding
+
+
+def layout(
+    first: Plan, config: MissionConfig, launch_xy: tuple[float, float] | None, est: Estimate
+) -> tuple[int, int, str, float]:
+    """How many strips and pieces the area is cut into, what binds a sortie, and the metres of
+    transect one sortie holds (with the margin)."""
+    vehicle = config.vehicle
+    speed = config.campaign.transit_mps(vehicle)
+    transit = 2.0 * farthest_transit_s(first.area_xy, launch_xy, speed)
+    nearest = 0.0
+    if launch_xy is not None:
+        nearest = 2.0 * float(first.area_xy.distance(shapely.Point(launch_xy))) / speed
+    usable = (
+        f"the usable endurance of {vehicle.usable_endurance_s:.0f} s "
+        f"(endurance_s less reserve_fraction = {vehicle.reserve_fraction:g})"
+    )
+    if nearest >= vehicle.usable_endurance_s:
+        raise InputError(
+            f"[campaign] launch is {nearest * speed / 2000.0:.1f} km from the area: the transit there and "
+            f"back alone takes {nearest:.0f} s, past {usable}"
+        )
+    if transit >= vehicle.usable_endurance_s:
+        raise InputError(
+            f"[campaign] launch is {transit * speed / 2000.0:.1f} km from the farthest part of the area: "
+            f"the transit there and back alone takes {transit:.0f} s, past {usable}"
+        )
+    capacity_m, binding = sortie_capacity_m(est, config, transit)
+    length = est.longest_m
+    survey = config.survey
+    shortest_piece = max(2.0 * config.sensor.max_range_m, survey.spacing_m)
+    lo, hi = cross_track_extent(first.area_xy, first.pattern.angle_deg)
+    # Each strip is a small area of its own (its first and last lines edge_offset_m inside its
+    # seams: a line more than its share), and cutting the transects along adds a turn per line
+    # and the overlap past each seam: choose the cut that needs the fewest metres in all.
+    best: tuple[float, int, int] | None = None
+    most = min(MAX_PIECES, max(1, math.floor(length / shortest_piece)))
+    for pieces in range(1, most + 1):
+        overlap = seam_overlap_m(config) if pieces > 1 else 0.0
+        block_line_m = length / pieces + 2.0 * overlap
+        most_lines = math.floor(capacity_m / block_line_m)
+        whole = _line_count(hi - lo, survey.spacing_m, survey.edge_offset_m)
+        if most_lines < min(2, whole):  # a strip has two lines, one at each of its edges
+            continue
+        strips = 1
+        while _line_count((hi - lo) / strips, survey.spacing_m, survey.edge_offset_m) > most_lines:
+            strips += 1
+        lines = _line_count((hi - lo) / strips, survey.spacing_m, survey.edge_offset_m)
+        total = strips * pieces * lines * (block_line_m + survey.spacing_m)
+        if best is None or total < best[0] * (1.0 - 1e-9):
+            best = (total, strips, pieces)
+    if best is None:
+        raise InputError(
+            f"no sortie can hold even one transect: a sortie's {binding} (the usable budget less the "
+            f"transits) holds about {max(capacity_m, 0.0):.0f} m of transect with its surfacings, short of "
+            f"a {min(length, shortest_piece):.0f} m piece; raise endurance_s, battery_wh or "
+            "max_mission_items, or bring [campaign] launch closer"
+        )
+    _, strips, pieces = best
+    return strips, pieces, binding, capacity_m
