@@ -237,6 +237,26 @@ def _plan_blocks(
     return done
 
 
+def _sorties(
+    done: list[tuple[Block, Survey]], config: MissionConfig, launch_xy: tuple[float, float] | None
+) -> tuple[Sortie, ...]:
+    """The planned blocks as sorties named in the order of their blocks' names (never in the
+    order they were planned); refused if one still does not fit."""
+    done = sorted(done, key=lambda bs: bs[0].name)
+    sorties = tuple(
+        _sortie(f"sortie-{k + 1:02d}", block, survey, config, launch_xy)
+        for k, (block, survey) in enumerate(done)
+    )
+    unfit = [s for s in sorties if not s.fits]
+    if unfit:
+        s = unfit[0]
+        raise InfeasibleMissionError(
+            f"block {s.block.name} does not fit one sortie even cut {MAX_SPLITS} times: it "
+            + "; ".join(s.problems)
+        )
+    return sorties
+
+
 def _shortfall(cmap: CertaintyMap, sorties: tuple[Sortie, ...], config: MissionConfig) -> str:
     """What the campaign misses of its requirement across the whole area, in words ('' if none)."""
     req = config.requirements
@@ -254,6 +274,7 @@ def _shortfall(cmap: CertaintyMap, sorties: tuple[Sortie, ...], config: MissionC
     return "; ".join(parts)
 
 
+# Over 80 lines only for its docstring (the parameters a caller needs); its body is about 50.
 def plan_campaign(
     area: Area,
     config: MissionConfig,
@@ -318,18 +339,7 @@ def plan_campaign(
         workers=workers,
         progress=progress,
     )
-    done.sort(key=lambda bs: bs[0].name)
-    sorties = tuple(
-        _sortie(f"sortie-{k + 1:02d}", block, survey, config, launch_xy)
-        for k, (block, survey) in enumerate(done)
-    )
-    unfit = [s for s in sorties if not s.fits]
-    if unfit:
-        s = unfit[0]
-        raise InfeasibleMissionError(
-            f"block {s.block.name} does not fit one sortie even cut {MAX_SPLITS} times: it "
-            + "; ".join(s.problems)
-        )
+    sorties = _sorties(done, config, launch_xy)
     schedule = assign_sorties(
         [s.duration_s for s in sorties],
         vehicles=config.campaign.vehicles,
