@@ -19,12 +19,13 @@ either holding every file of the set or exactly as it was before:
   once that is done.
 
 :func:`write_file` writes one file the same way (a temporary file beside it, then a rename).
-:func:`check_folder` and :func:`check_file` refuse a destination before a long computation.
+:func:`~auvmission.destination.check_folder` and :func:`~auvmission.destination.check_file`
+refuse a destination before a long computation; :mod:`auvmission.holding` holds the signals.
 
 Every failure is an :class:`~auvmission.errors.OutputError` with a one-line message naming the
 path, the reason in words and what the destination now holds; an interrupt that arrives while
-files are written raises :class:`OutputInterrupted` (a ``KeyboardInterrupt``) whose message says
-the same.
+files are written raises :class:`~auvmission.holding.OutputInterrupted` (a ``KeyboardInterrupt``)
+whose message says the same.
 
 What no program can promise: a power cut or ``kill -9`` during the few renames that move files
 into an existing folder can leave a mix of old and new files there, with the staging folder and
@@ -35,283 +36,28 @@ from __future__ import annotations
 
 import errno
 import os
-import re
 import secrets
 import shutil
-import signal
-import stat
-import threading
-from collections.abc import Callable, Iterable, Iterator, Mapping
-from contextlib import contextmanager
+from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
-from typing import Any
 
+from auvmission.destination import (
+    Unwritable,
+    cannot_create,
+    check_names,
+    check_target,
+    existing_ancestor,
+    is_subfolder,
+    make_temp_dir,
+    reason,
+    top_entries,
+)
 from auvmission.errors import OutputError
+from auvmission.holding import OutputInterrupted, deliver, signals_held
 
 #: The contents of one output file (text is written as UTF-8 with ``\n`` line ends).
 Data = str | bytes
-__all__ = [
-    "HELD_SIGNALS",
-    "Data",
-    "OutputInterrupted",
-    "check_file",
-    "check_folder",
-    "deliver",
-    "reason",
-    "signals_held",
-    "untouched",
-    "write_file",
-    "write_files",
-]
-
-
-#: Signals held back while files are moved into place.
-HELD_SIGNALS = tuple(s for s in (signal.SIGINT, getattr(signal, "SIGTERM", None)) if s is not None)
-
-_REASONS = {
-    errno.ENOSPC: "no space left on the device (the disk is full)",
-    errno.EDQUOT: "the disk quota is exhausted",
-    errno.EROFS: "the file system is read-only",
-    errno.EACCES: "permission denied",
-    errno.EPERM: "the operation is not permitted there",
-    errno.ENOTDIR: "a part of the path is not a folder",
-    errno.EISDIR: "it is a folder",
-    errno.EIO: "input/output error (is the disk failing or unplugged?)",
-    errno.ENAMETOOLONG: "the name is too long",
-    errno.EXDEV: "it is on another file system",
-    errno.ENXIO: "no such device",
-}
-
-
-class OutputInterrupted(KeyboardInterrupt):
-    """An interrupt (SIGINT, or SIGTERM turned into one) that arrived while outputs were written;
-    its message says what the destination now holds."""
-
-
-class _Failed(Exception):
-    """A write step failed; the message names the path and the reason (internal)."""
-
-
-def reason(exc: OSError) -> str:
-    """The cause of an OS error in words, without its number (``[Errno 28]``)."""
-    if exc.errno in _REASONS:
-        return _REASONS[exc.errno]
-    text = exc.strerror or re.sub(r"^\[(Errno|WinError) -?\d+\]\s*", "", str(exc))
-    return text[:1].lower() + text[1:] if text else "unknown error"
-
-
-def _kind(mode: int) -> str:
-    if stat.S_ISDIR(mode):
-        return "a folder"
-    if stat.S_ISREG(mode):
-        return "a file"
-    if stat.S_ISCHR(mode):
-        return "a character device"
-    if stat.S_ISBLK(mode):
-        return "a block device"
-    if stat.S_ISFIFO(mode):
-        return "a named pipe"
-    if stat.S_ISSOCK(mode):
-        return "a socket"
-    return "a special file"
-
-
-# --- signals -------------------------------------------------------------------------------
-
-
-@contextmanager
-def signals_held() -> Iterator[list[int]]:
-    """Hold back SIGINT and SIGTERM inside the block; yields the list of signals that arrived.
-
-    Only the main thread can handle signals; elsewhere nothing is held. Pass the list to
-    :func:`deliver` after the block.
-    """
-    caught: list[int] = []
-    if threading.current_thread() is not threading.main_thread():
-        yield caught
-        return
-
-    def hold(signum: int, frame: object) -> None:
-        caught.append(signum)
-
-    previous: dict[int, Any] = {}
-    try:
-        for s in HELD_SIGNALS:  # one by one, so that an interrupt half-way restores the first
-            previous[s] = signal.signal(s, hold)
-        yield caught
-    finally:
-        for s, handler in previous.items():
-            signal.signal(s, signal.SIG_DFL if handler is None else handler)
-
-
-def deliver(caught: list[int], message: str | None = None) -> None:
-    """Act on the first signal held back by :func:`signals_held` as its handler would have.
-
-    A ``KeyboardInterrupt`` the handler raises becomes :class:`OutputInterrupted` with
-    ``message`` (when given).
-    """
-    if not caught:
-        return
-    signum = caught[0]
-    handler = signal.getsignal(signum)
-    if callable(handler):
-        try:
-            handler(signum, None)
-        except KeyboardInterrupt:
-            if message is None:
-                raise
-            raise OutputInterrupted(message) from None
-    elif handler == signal.SIG_DFL:
-        signal.raise_signal(signum)
-
-
-# --- checks --------------------------------------------------------------------------------
-
-
-def untouched(path: str | Path) -> str:
-    """How to say, later, that ``path`` was left as it is now: ``PATH is as it was before`` or
-    ``nothing was written (PATH was not created)``."""
-    path = Path(path)
-    if os.path.lexists(path):
-        return f"{path} is as it was before"
-    return f"nothing was written ({path} was not created)"
-
-
-def _existing_ancestor(path: Path, *, shown: Path | None = None) -> Path:
-    """``path`` itself when it is an existing folder, else its nearest existing ancestor, which
-    must be a folder (:class:`_Failed` otherwise, naming ``shown``, by default ``path``)."""
-    shown = path if shown is None else shown
-    here = path
-    while True:
-        try:
-            st = os.stat(here)
-        except (FileNotFoundError, NotADirectoryError):
-            if here == shown and os.path.lexists(here):
-                raise _Failed(f"cannot write to {shown}: it is a broken symbolic link") from None
-            if here.parent == here:
-                raise _Failed(f"cannot write to {shown}: no part of the path exists") from None
-            here = here.parent
-            continue
-        except OSError as exc:
-            raise _Failed(f"cannot write to {shown}: {here}: {reason(exc)}") from None
-        if stat.S_ISDIR(st.st_mode):
-            return here
-        if here == shown:
-            raise _Failed(f"cannot write to {shown}: it is {_kind(st.st_mode)}, not a folder")
-        raise _Failed(f"cannot write to {shown}: {here} is {_kind(st.st_mode)}, not a folder")
-
-
-def _check_target(path: Path, *, folder: bool = False) -> None:
-    """An existing ``path`` must be a file (or a link) that a new file may replace, or, for a
-    ``folder`` of the set, a folder (replaced as a whole)."""
-    try:
-        st = os.lstat(path)
-    except FileNotFoundError:
-        return
-    except OSError as exc:
-        raise _Failed(f"cannot write {path}: {reason(exc)}") from None
-    if folder:
-        if not stat.S_ISDIR(st.st_mode):
-            raise _Failed(f"cannot write {path}: it is {_kind(st.st_mode)}, not a folder")
-        return
-    if not (stat.S_ISREG(st.st_mode) or stat.S_ISLNK(st.st_mode)):
-        raise _Failed(f"cannot write {path}: it is {_kind(st.st_mode)}, not a file")
-
-
-def _plain(name: str) -> bool:
-    return (
-        bool(name)
-        and not name.startswith(".")
-        and not any(sep and sep in name for sep in (os.sep, os.altsep))
-    )
-
-
-def _check_names(names: Iterable[str]) -> list[str]:
-    """Plain file names, or ``FOLDER/NAME`` (one folder level: a campaign's sortie folders)."""
-    names = list(names)
-    for name in names:
-        parts = name.split("/")
-        if len(parts) > 2 or not all(_plain(p) for p in parts):
-            raise ValueError(f"output name {name!r} must be a plain file name or FOLDER/NAME")
-    if len(set(names)) != len(names):
-        raise ValueError("output names must be distinct")
-    folders = {n.split("/")[0] for n in names if "/" in n}
-    if folders & set(names):
-        raise ValueError("an output name is both a file and a folder")
-    return names
-
-
-def _entries(names: Iterable[str]) -> list[str]:
-    """The top-level entries (files and folders) of a set of names, in first-seen order."""
-    return list(dict.fromkeys(n.split("/")[0] for n in names))
-
-
-def _is_folder(entry: str, names: Iterable[str]) -> bool:
-    return any(n.startswith(entry + "/") for n in names)
-
-
-def _make_temp_dir(parent: Path, prefix: str) -> Path:
-    while True:
-        path = parent / f"{prefix}{secrets.token_hex(4)}"
-        try:
-            os.mkdir(path, 0o777)
-            return path
-        except FileExistsError:
-            continue
-
-
-def _cannot_create(parent: Path, target: Path, exc: OSError) -> _Failed:
-    if exc.errno == errno.ENOENT:  # the parent exists but takes no entries (/proc)
-        return _Failed(f"cannot write {target}: {parent} does not accept new files")
-    return _Failed(f"cannot write {target}: {reason(exc)}")
-
-
-def _probe(folder: Path, target: Path) -> None:
-    """Create and remove a folder in ``folder``: proof that ``target`` can be written there."""
-    with signals_held() as caught:
-        try:
-            os.rmdir(_make_temp_dir(folder, ".auvmission-probe-"))
-        except OSError as exc:
-            raise _cannot_create(folder, target, exc) from None
-    deliver(caught)
-
-
-def check_folder(folder: str | Path, names: Iterable[str]) -> None:
-    """Refuse, before any work is done, a folder that the files ``names`` cannot be written to.
-
-    Raises
-    ------
-    OutputError
-        The folder is a file or a device, a part of its path is a file, one of ``names`` in it
-        is a folder or a device, or nothing can be created there (read-only, permissions,
-        ``/proc``...). Nothing is left behind.
-    """
-    folder = Path(folder)
-    names = _check_names(names)
-    try:
-        base = _existing_ancestor(folder)
-        if base == folder:
-            for entry in _entries(names):
-                _check_target(folder / entry, folder=_is_folder(entry, names))
-        _probe(base, folder)
-    except _Failed as exc:
-        raise OutputError(f"{exc}; nothing was written") from None
-
-
-def check_file(path: str | Path) -> None:
-    """Refuse, before any work is done, a file path that cannot be written (see
-    :func:`check_folder`)."""
-    path = Path(path)
-    try:
-        base = _existing_ancestor(path.parent, shown=path)
-        if base == path.parent:
-            _check_target(path)
-        _probe(base, path)
-    except _Failed as exc:
-        raise OutputError(f"{exc}; nothing was written") from None
-
-
-# --- writing -------------------------------------------------------------------------------
+__all__ = ["Data", "write_file", "write_files"]
 
 
 def _write(path: Path, data: Data, *, shown: Path) -> None:
@@ -328,8 +74,8 @@ def _write(path: Path, data: Data, *, shown: Path) -> None:
             os.close(fd)
     except OSError as exc:
         if exc.errno == errno.ENOENT and path.parent.is_dir():  # a folder that takes no files
-            raise _cannot_create(shown.parent, shown, exc) from None
-        raise _Failed(f"cannot write {shown}: {reason(exc)}") from None
+            raise cannot_create(shown.parent, shown, exc) from None
+        raise Unwritable(f"cannot write {shown}: {reason(exc)}") from None
 
 
 def _fsync_dir(path: Path) -> None:
@@ -358,7 +104,7 @@ def _make_parents(folder: Path, base: Path, created: list[Path]) -> None:
         try:
             os.mkdir(path, 0o777)
         except OSError as exc:
-            raise _cannot_create(path.parent, path, exc) from None
+            raise cannot_create(path.parent, path, exc) from None
         created.append(path)
 
 
@@ -372,7 +118,7 @@ def _remove(paths: Iterable[Path]) -> None:
 
 def _failure(exc: BaseException, state: str, where: Path) -> BaseException | None:
     """The exception to raise for ``exc`` once the destination is back to ``state``."""
-    if isinstance(exc, _Failed):
+    if isinstance(exc, Unwritable):
         return OutputError(f"{exc}; {state}")
     if isinstance(exc, OutputInterrupted):
         return None
@@ -433,9 +179,9 @@ def write_file(path: str | Path, data: Data, *, done: Callable[[], None] | None 
         _remove(reversed(created))
 
     try:
-        base = _existing_ancestor(path.parent, shown=path)
+        base = existing_ancestor(path.parent, shown=path)
         if base == path.parent:
-            _check_target(path)
+            check_target(path)
         with signals_held() as caught:
             _make_parents(path.parent, base, created)
             tmp.append(path.parent / f".{path.name}.{secrets.token_hex(4)}.tmp")
@@ -445,7 +191,7 @@ def write_file(path: str | Path, data: Data, *, done: Callable[[], None] | None 
             try:
                 os.replace(tmp[0], path)
             except OSError as exc:
-                raise _Failed(f"cannot write {path}: {reason(exc)}") from None
+                raise Unwritable(f"cannot write {path}: {reason(exc)}") from None
             tmp.clear()
             _fsync_dir(path.parent)
             if done is not None:
@@ -485,10 +231,10 @@ def write_files(
         during the final renames is delivered after them (``folder`` is then complete).
     """
     folder = Path(folder)
-    _check_names(files)
+    check_names(files)
     try:
-        base = _existing_ancestor(folder)
-    except _Failed as exc:
+        base = existing_ancestor(folder)
+    except Unwritable as exc:
         raise OutputError(f"{exc}; nothing was written") from None
     if base == folder:
         _update(folder, files, done)
@@ -511,16 +257,16 @@ def _create(folder: Path, base: Path, files: Mapping[str, Data], done: Callable[
         with signals_held() as caught:
             _make_parents(folder.parent, base, created)
             try:
-                staging.append(_make_temp_dir(folder.parent, f".{folder.name}.partial-"))
+                staging.append(make_temp_dir(folder.parent, f".{folder.name}.partial-"))
             except OSError as exc:
-                raise _cannot_create(folder.parent, folder, exc) from None
+                raise cannot_create(folder.parent, folder, exc) from None
         deliver(caught)
         _write_all(staging[0], folder, files)
         with signals_held() as caught:
             try:
                 os.rename(staging[0], folder)
             except OSError as exc:
-                raise _Failed(f"cannot create {folder}: {reason(exc)}") from None
+                raise Unwritable(f"cannot create {folder}: {reason(exc)}") from None
             staging.clear()
             _fsync_dir(folder.parent)
             if done is not None:
@@ -541,20 +287,20 @@ def _update(folder: Path, files: Mapping[str, Data], done: Callable[[], None] | 
             shutil.rmtree(s, ignore_errors=True)
 
     try:
-        entries = _entries(files)
+        entries = top_entries(files)
         for entry in entries:
-            _check_target(folder / entry, folder=_is_folder(entry, files))
+            check_target(folder / entry, folder=is_subfolder(entry, files))
         with signals_held() as caught:
             try:
-                staging.append(_make_temp_dir(folder, ".auvmission-partial-"))
+                staging.append(make_temp_dir(folder, ".auvmission-partial-"))
             except OSError as exc:
-                raise _cannot_create(folder, folder / next(iter(files), ""), exc) from None
+                raise cannot_create(folder, folder / next(iter(files), ""), exc) from None
         deliver(caught)
         _write_all(staging[0], folder, files)
         try:
             os.mkdir(staging[0] / ".old")
         except OSError as exc:
-            raise _Failed(f"cannot write to {folder}: {reason(exc)}") from None
+            raise Unwritable(f"cannot write to {folder}: {reason(exc)}") from None
         with signals_held() as caught:
             _move_in(folder, staging[0], entries)
             _fsync_dir(folder)
@@ -570,12 +316,12 @@ def _update(folder: Path, files: Mapping[str, Data], done: Callable[[], None] | 
 
 def _write_all(staging: Path, folder: Path, files: Mapping[str, Data]) -> None:
     """Write the set into the staging folder (its sub-folders first) and flush it."""
-    subfolders = [e for e in _entries(files) if _is_folder(e, files)]
+    subfolders = [e for e in top_entries(files) if is_subfolder(e, files)]
     for sub in subfolders:
         try:
             os.mkdir(staging / sub, 0o777)
         except OSError as exc:
-            raise _Failed(f"cannot write {folder / sub}: {reason(exc)}") from None
+            raise Unwritable(f"cannot write {folder / sub}: {reason(exc)}") from None
     for name, data in files.items():
         _write(staging / name, data, shown=folder / name)
     for sub in subfolders:
@@ -611,7 +357,7 @@ def _move_in(folder: Path, staging: Path, names: list[str]) -> None:
                 f"of old and new files; the old versions of {', '.join(n for n, had in moved if had)} "
                 f"are in {staging / '.old'}"
             ) from None
-        raise _Failed(failed) from None
+        raise Unwritable(failed) from None
 
 
 def _put_back(folder: Path, staging: Path, moved: list[tuple[str, bool]]) -> str:

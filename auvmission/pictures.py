@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 from pyproj import CRS
 
 from auvmission.certainty import CertaintyMap
-from auvmission.outputs import deliver, signals_held
+from auvmission.holding import deliver, signals_held
 
 __all__ = [
     "ascii_grid",

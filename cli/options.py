@@ -42,7 +42,7 @@ def output_pending(path: Path, *, written: bool = False) -> None:
     """Note that the command will write ``path`` (or, ``written``, has written it), so that an
     interrupt says ``PATH is as it was before``, ``... was not created`` or ``PATH is
     complete``."""
-    from auvmission.outputs import untouched
+    from auvmission.destination import untouched
 
     state = f"{path} is complete; nothing more was written" if written else untouched(path)
     click.get_current_context().meta[UNTOUCHED] = state

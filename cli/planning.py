@@ -123,7 +123,7 @@ def plan(
     An area one sortie cannot hold (endurance or battery less the reserve, mission items) is
     planned as a campaign: campaign.json, campaign.geojson, certainty.png and a folder of
     mission files per sortie."""
-    from auvmission import outputs
+    from auvmission import destination
     from auvmission.area import read_area
     from auvmission.campaign import Campaign, plan_area
     from auvmission.certainty import table_text
@@ -132,7 +132,7 @@ def plan(
     config = load_config(config_path)
     area = read_area(area_path)
     out_dir = out_dir or Path(f"{area_path.stem}-mission")
-    outputs.check_folder(out_dir, SURVEY_FILES)  # before the work, not after it
+    destination.check_folder(out_dir, SURVEY_FILES)  # before the work, not after it
     output_pending(out_dir)
     if upload_url is not None:
         check_link_arguments(upload_url, baud, wait_s)
@@ -526,7 +526,7 @@ def evaluate(
 ) -> None:
     """Certainty map P(Z >= Dmin) of any MISSION over AREA (paper section 4.1); of a campaign
     folder, the whole area's map under every sortie (each from its own GPS fix)."""
-    from auvmission import outputs
+    from auvmission import destination, outputs
     from auvmission.area import read_area
     from auvmission.campaign_folder import evaluate_folder
     from auvmission.certainty import evaluate_mission, table_text
@@ -542,7 +542,7 @@ def evaluate(
     elif area_path is not None:
         folder = dataclasses.replace(folder, area=read_area(area_path))
     if out_dir is not None:
-        outputs.check_folder(out_dir, EVALUATE_FILES)
+        destination.check_folder(out_dir, EVALUATE_FILES)
         output_pending(out_dir)
     with progress_bar("Monte Carlo") as bar:
         if folder is not None:
@@ -621,7 +621,7 @@ def replay(
 ) -> None:
     """Fly MISSION over AREA many times with simulated drift and GPS fixes, and compare the
     result with the planner's correlated and independent predictions."""
-    from auvmission import outputs, report
+    from auvmission import destination, outputs, report
     from auvmission import replay as rp
     from auvmission.area import read_area
     from auvmission.campaign_folder import folder_timeline, sortie_budget_problems
@@ -639,7 +639,7 @@ def replay(
         area = read_area(area_path) if area_path is not None else folder.area
     rp.check_replay_arguments(runs=runs, seed=seed)
     if out_dir is not None:
-        outputs.check_folder(out_dir, REPLAY_FILES)
+        destination.check_folder(out_dir, REPLAY_FILES)
         output_pending(out_dir)
     with progress_bar(f"Replaying {runs} runs") as bar:
         if folder is not None:

@@ -129,13 +129,13 @@ def download(
     as_json: bool,
 ) -> None:
     """Read the vehicle's mission (or its fence, rally points: --only) and write it to a file."""
-    from auvmission import formats, outputs
+    from auvmission import destination, formats, outputs
     from auvmission.config import VehicleConfig
     from auvmission.delivery import cruise_speed_mps
 
     if out_path.suffix.lower() not in formats.MISSION_SUFFIXES:
         raise DomainError(f"{out_path} has an unknown type: use one of {', '.join(formats.MISSION_SUFFIXES)}")
-    outputs.check_file(out_path)  # before the download, not after it
+    destination.check_file(out_path)  # before the download, not after it
     output_pending(out_path)
     link = open_link(url, baud, signing_key, wait_s, target_system, target_component)
     with link, progress_bar("Downloading") as bar:

@@ -19,10 +19,12 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 
-from auvmission import outputs
+from auvmission import destination, holding
+from auvmission.destination import check_file, check_folder
 from auvmission.errors import OutputError
 from auvmission.formats import read_mission
-from auvmission.outputs import OutputInterrupted, check_file, check_folder, write_file, write_files
+from auvmission.holding import OutputInterrupted
+from auvmission.outputs import write_file, write_files
 from auvmission.survey import SURVEY_FILES
 from cli.main import main
 from cli.planning import EVALUATE_FILES, REPLAY_FILES
@@ -212,9 +214,9 @@ def test_an_interrupt_while_moving_is_delivered_after_the_set_is_complete(
 
 
 def test_signals_are_restored_after_holding_them(tmp_path: Path) -> None:
-    before = {s: signal.getsignal(s) for s in outputs.HELD_SIGNALS}
+    before = {s: signal.getsignal(s) for s in holding.HELD_SIGNALS}
     write_files(tmp_path / "out", NEW)
-    assert {s: signal.getsignal(s) for s in outputs.HELD_SIGNALS} == before
+    assert {s: signal.getsignal(s) for s in holding.HELD_SIGNALS} == before
 
 
 def test_write_file_creates_parents_and_replaces_a_file(tmp_path: Path) -> None:
@@ -547,9 +549,9 @@ def test_check_folder_leaves_nothing_behind(tmp_path: Path) -> None:
 
 def test_reasons_are_words() -> None:
     for code in (errno.ENOSPC, errno.EROFS, errno.EACCES, errno.ECONNREFUSED, errno.EBUSY):
-        text = outputs.reason(OSError(code, os.strerror(code)))
+        text = destination.reason(OSError(code, os.strerror(code)))
         assert text and "Errno" not in text and not text[0].isdigit()
-    assert outputs.reason(OSError("[Errno 5] odd")) == "odd"
+    assert destination.reason(OSError("[Errno 5] odd")) == "odd"
 
 
 def test_a_mount_point_as_the_folder_is_updated_in_place(tmpfs: Path) -> None:

@@ -1,0 +1,231 @@
+"""Where outputs go: a destination checked before the work, and a failed write in words.
+
+:func:`check_folder` and :func:`check_file` refuse, before a long computation, a destination that
+cannot be written (a file where a folder should be, a device, a read-only or forbidden place,
+``/proc``...), leaving nothing behind. :func:`reason` says an OS error's cause in words and
+:func:`untouched` what a path still holds. The other names are the steps that
+:mod:`auvmission.outputs` shares with these checks while it writes (:class:`Unwritable` never
+leaves the library). Tests: ``tests/test_destination.py``; the writes in ``tests/test_outputs.py``.
+"""
+
+from __future__ import annotations
+
+import errno
+import os
+import re
+import secrets
+import stat
+from collections.abc import Iterable
+from pathlib import Path
+
+from auvmission.errors import OutputError
+from auvmission.holding import deliver, signals_held
+
+__all__ = [
+    "Unwritable",
+    "cannot_create",
+    "check_file",
+    "check_folder",
+    "check_names",
+    "check_target",
+    "existing_ancestor",
+    "is_subfolder",
+    "make_temp_dir",
+    "reason",
+    "top_entries",
+    "untouched",
+]
+
+_REASONS = {
+    errno.ENOSPC: "no space left on the device (the disk is full)",
+    errno.EDQUOT: "the disk quota is exhausted",
+    errno.EROFS: "the file system is read-only",
+    errno.EACCES: "permission denied",
+    errno.EPERM: "the operation is not permitted there",
+    errno.ENOTDIR: "a part of the path is not a folder",
+    errno.EISDIR: "it is a folder",
+    errno.EIO: "input/output error (is the disk failing or unplugged?)",
+    errno.ENAMETOOLONG: "the name is too long",
+    errno.EXDEV: "it is on another file system",
+    errno.ENXIO: "no such device",
+}
+
+
+class Unwritable(Exception):
+    """A write step failed; the message names the path and the reason.
+
+    Raised by the checks here and by :mod:`auvmission.outputs` while it writes; it never leaves
+    the library: :mod:`auvmission.outputs` turns it into an
+    :class:`~auvmission.errors.OutputError` that also says what the destination now holds.
+    """
+
+
+def reason(exc: OSError) -> str:
+    """The cause of an OS error in words, without its number (``[Errno 28]``)."""
+    if exc.errno in _REASONS:
+        return _REASONS[exc.errno]
+    text = exc.strerror or re.sub(r"^\[(Errno|WinError) -?\d+\]\s*", "", str(exc))
+    return text[:1].lower() + text[1:] if text else "unknown error"
+
+
+def _kind(mode: int) -> str:
+    """What a ``st_mode`` is, in words (``a folder``, ``a named pipe``...)."""
+    if stat.S_ISDIR(mode):
+        return "a folder"
+    if stat.S_ISREG(mode):
+        return "a file"
+    if stat.S_ISCHR(mode):
+        return "a character device"
+    if stat.S_ISBLK(mode):
+        return "a block device"
+    if stat.S_ISFIFO(mode):
+        return "a named pipe"
+    if stat.S_ISSOCK(mode):
+        return "a socket"
+    return "a special file"
+
+
+def untouched(path: str | Path) -> str:
+    """How to say, later, that ``path`` was left as it is now: ``PATH is as it was before`` or
+    ``nothing was written (PATH was not created)``."""
+    path = Path(path)
+    if os.path.lexists(path):
+        return f"{path} is as it was before"
+    return f"nothing was written ({path} was not created)"
+
+
+def existing_ancestor(path: Path, *, shown: Path | None = None) -> Path:
+    """``path`` itself when it is an existing folder, else its nearest existing ancestor, which
+    must be a folder (:class:`Unwritable` otherwise, naming ``shown``, by default ``path``)."""
+    shown = path if shown is None else shown
+    here = path
+    while True:
+        try:
+            st = os.stat(here)
+        except (FileNotFoundError, NotADirectoryError):
+            if here == shown and os.path.lexists(here):
+                raise Unwritable(f"cannot write to {shown}: it is a broken symbolic link") from None
+            if here.parent == here:
+                raise Unwritable(f"cannot write to {shown}: no part of the path exists") from None
+            here = here.parent
+            continue
+        except OSError as exc:
+            raise Unwritable(f"cannot write to {shown}: {here}: {reason(exc)}") from None
+        if stat.S_ISDIR(st.st_mode):
+            return here
+        if here == shown:
+            raise Unwritable(f"cannot write to {shown}: it is {_kind(st.st_mode)}, not a folder")
+        raise Unwritable(f"cannot write to {shown}: {here} is {_kind(st.st_mode)}, not a folder")
+
+
+def check_target(path: Path, *, folder: bool = False) -> None:
+    """An existing ``path`` must be a file (or a link) that a new file may replace, or, for a
+    ``folder`` of the set, a folder (replaced as a whole)."""
+    try:
+        st = os.lstat(path)
+    except FileNotFoundError:
+        return
+    except OSError as exc:
+        raise Unwritable(f"cannot write {path}: {reason(exc)}") from None
+    if folder:
+        if not stat.S_ISDIR(st.st_mode):
+            raise Unwritable(f"cannot write {path}: it is {_kind(st.st_mode)}, not a folder")
+        return
+    if not (stat.S_ISREG(st.st_mode) or stat.S_ISLNK(st.st_mode)):
+        raise Unwritable(f"cannot write {path}: it is {_kind(st.st_mode)}, not a file")
+
+
+def _plain(name: str) -> bool:
+    return (
+        bool(name)
+        and not name.startswith(".")
+        and not any(sep and sep in name for sep in (os.sep, os.altsep))
+    )
+
+
+def check_names(names: Iterable[str]) -> list[str]:
+    """Plain file names, or ``FOLDER/NAME`` (one folder level: a campaign's sortie folders)."""
+    names = list(names)
+    for name in names:
+        parts = name.split("/")
+        if len(parts) > 2 or not all(_plain(p) for p in parts):
+            raise ValueError(f"output name {name!r} must be a plain file name or FOLDER/NAME")
+    if len(set(names)) != len(names):
+        raise ValueError("output names must be distinct")
+    folders = {n.split("/")[0] for n in names if "/" in n}
+    if folders & set(names):
+        raise ValueError("an output name is both a file and a folder")
+    return names
+
+
+def top_entries(names: Iterable[str]) -> list[str]:
+    """The top-level entries (files and folders) of a set of names, in first-seen order."""
+    return list(dict.fromkeys(n.split("/")[0] for n in names))
+
+
+def is_subfolder(entry: str, names: Iterable[str]) -> bool:
+    """Whether the top-level ``entry`` of ``names`` is a folder (some name is ``ENTRY/...``)."""
+    return any(n.startswith(entry + "/") for n in names)
+
+
+def make_temp_dir(parent: Path, prefix: str) -> Path:
+    """Create a new folder ``PREFIX`` + 8 random hex digits in ``parent`` (never an existing one)."""
+    while True:
+        path = parent / f"{prefix}{secrets.token_hex(4)}"
+        try:
+            os.mkdir(path, 0o777)
+            return path
+        except FileExistsError:
+            continue
+
+
+def cannot_create(parent: Path, target: Path, exc: OSError) -> Unwritable:
+    """The failure to report when nothing could be created in ``parent`` for ``target``."""
+    if exc.errno == errno.ENOENT:  # the parent exists but takes no entries (/proc)
+        return Unwritable(f"cannot write {target}: {parent} does not accept new files")
+    return Unwritable(f"cannot write {target}: {reason(exc)}")
+
+
+def _probe(folder: Path, target: Path) -> None:
+    """Create and remove a folder in ``folder``: proof that ``target`` can be written there."""
+    with signals_held() as caught:
+        try:
+            os.rmdir(make_temp_dir(folder, ".auvmission-probe-"))
+        except OSError as exc:
+            raise cannot_create(folder, target, exc) from None
+    deliver(caught)
+
+
+def check_folder(folder: str | Path, names: Iterable[str]) -> None:
+    """Refuse, before any work is done, a folder that the files ``names`` cannot be written to.
+
+    Raises
+    ------
+    OutputError
+        The folder is a file or a device, a part of its path is a file, one of ``names`` in it
+        is a folder or a device, or nothing can be created there (read-only, permissions,
+        ``/proc``...). Nothing is left behind.
+    """
+    folder = Path(folder)
+    names = check_names(names)
+    try:
+        base = existing_ancestor(folder)
+        if base == folder:
+            for entry in top_entries(names):
+                check_target(folder / entry, folder=is_subfolder(entry, names))
+        _probe(base, folder)
+    except Unwritable as exc:
+        raise OutputError(f"{exc}; nothing was written") from None
+
+
+def check_file(path: str | Path) -> None:
+    """Refuse, before any work is done, a file path that cannot be written (see
+    :func:`check_folder`)."""
+    path = Path(path)
+    try:
+        base = existing_ancestor(path.parent, shown=path)
+        if base == path.parent:
+            check_target(path)
+        _probe(base, path)
+    except Unwritable as exc:
+        raise OutputError(f"{exc}; nothing was written") from None
