@@ -53,7 +53,8 @@ if TYPE_CHECKING:  # the lazy names, for type checkers and editors
     from auvmission.area import Area, read_area
     from auvmission.certainty import CertaintyMap, evaluate_mission
     from auvmission.check import Finding, check_mission
-    from auvmission.config import MissionConfig, load_config
+    from auvmission.config import MissionConfig
+    from auvmission.config_file import load_config
     from auvmission.formats import read_mission, write_mission
     from auvmission.items import Mission, MissionItem
     from auvmission.link import Link, connect
@@ -68,7 +69,7 @@ _LAZY = {
     "Area": "auvmission.area",
     "read_area": "auvmission.area",
     "MissionConfig": "auvmission.config",
-    "load_config": "auvmission.config",
+    "load_config": "auvmission.config_file",
     "Survey": "auvmission.survey",
     "plan_survey": "auvmission.survey",
     "write_survey": "auvmission.survey",

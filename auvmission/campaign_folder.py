@@ -11,7 +11,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from auvmission.area import Area, parse_area_geometry
-from auvmission.config import MissionConfig, VehicleConfig, config_from_dict
+from auvmission.config import MissionConfig, VehicleConfig
+from auvmission.config_file import config_from_dict
 from auvmission.errors import InputError
 from auvmission.projection import Projection
 from auvmission.timeline import Timeline, combine_timelines

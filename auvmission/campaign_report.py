@@ -12,7 +12,8 @@ from auvmission.area import area_to_geojson
 from auvmission.campaign import Campaign, Sortie
 from auvmission.campaign_folder import CAMPAIGN_FILE
 from auvmission.certainty import CertaintyMap
-from auvmission.config import MissionConfig, config_to_dict
+from auvmission.config import MissionConfig
+from auvmission.config_file import config_to_dict
 from auvmission.projection import Projection
 from auvmission.survey import SURVEY_FILES, survey_files
 

@@ -1,9 +1,10 @@
 """The mission file: a TOML document with the sections survey, vehicle, navigation, sensor,
 requirements, optimizer, payload and campaign (the format of ``shared/scenarios/reference/mission.toml``).
 
-Every section is a frozen dataclass that checks its own values; unknown sections and keys are
-errors that name them. Keys left out take the documented defaults, which describe a small survey
-AUV with a sidescan sonar.
+Every section is a frozen dataclass that checks its own values (against the ranges of
+:mod:`auvmission.config_ranges`). Keys left out take the documented defaults, which describe a
+small survey AUV with a sidescan sonar. Reading the TOML (unknown sections and keys are errors that
+name them) is :mod:`auvmission.config_file`'s.
 """
 
 from __future__ import annotations
@@ -11,11 +12,10 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import math
-import tomllib
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
+from auvmission.config_ranges import check_ranges, choice, in_range
 from auvmission.enums import (
     AltitudeFrame,
     LrcModel,
@@ -28,8 +28,7 @@ from auvmission.enums import (
     StartCorner,
 )
 from auvmission.errors import InputError
-from auvmission.inputs import read_text
-from auvmission.limits import MAX_MONTE_CARLO_SAMPLES, MAX_TABLE_ROWS
+from auvmission.limits import MAX_TABLE_ROWS
 
 __all__ = [
     "ALTITUDE_FRAMES",
@@ -38,7 +37,7 @@ __all__ = [
     "OBJECTIVES",
     "OBSERVATION_MODES",
     "PROFILES",
-    "RANGES",
+    "SECTIONS",
     "SONAR_CONTROLS",
     "SONAR_LEGS",
     "START_CORNERS",
@@ -47,14 +46,10 @@ __all__ = [
     "NavigationConfig",
     "OptimizerConfig",
     "PayloadConfig",
-    "Range",
     "RequirementsConfig",
     "SensorConfig",
     "SurveyConfig",
     "VehicleConfig",
-    "config_from_dict",
-    "config_to_dict",
-    "load_config",
 ]
 
 # The valid names of each key, from :mod:`auvmission.enums` (kept here for the callers that
@@ -68,131 +63,6 @@ SONAR_LEGS = SonarLegs.values()
 SONAR_CONTROLS = SonarControl.values()
 ALTITUDE_FRAMES = AltitudeFrame.values()
 OBJECTIVES = Objective.values()
-
-
-@dataclass(frozen=True, slots=True)
-class Range:
-    """The valid values of a number of the mission file: finite, between ``low`` and ``high``.
-
-    >>> Range(0.0, 1.0, low_open=True).text()
-    '(0, 1]'
-    """
-
-    low: float
-    high: float
-    low_open: bool = False
-    high_open: bool = False
-
-    def contains(self, value: float) -> bool:
-        if not isinstance(value, int) and not math.isfinite(value):
-            return False
-        above = value > self.low if self.low_open else value >= self.low
-        below = value < self.high if self.high_open else value <= self.high
-        return above and below
-
-    def text(self) -> str:
-        low = ("(" if self.low_open else "[") + _number(self.low)
-        return f"{low}, {_number(self.high)}{')' if self.high_open else ']'}"
-
-
-def _number(value: float) -> str:
-    if value == 2**63 - 1:
-        return "2^63 - 1"
-    return f"{value:g}".replace("e+0", "e").replace("e+", "e")
-
-
-def _open(low: float, high: float) -> Range:
-    return Range(low, high, low_open=True)
-
-
-#: The range of every number of the mission file (the README's format table shows them).
-RANGES: dict[str, dict[str, Range]] = {
-    "survey": {
-        "angle_deg": Range(-360.0, 360.0),
-        "spacing_m": Range(0.5, 10_000.0),
-        "edge_offset_m": Range(0.0, 10_000.0),
-        "run_out_m": Range(0.0, 10_000.0),
-        "depth_m": _open(0.0, 11_000.0),
-        "altitude_m": Range(0.0, 1_000.0),
-        "terrain_tolerance_m": Range(0.1, 1_000.0),
-        "fence_margin_m": Range(0.0, 10_000.0),
-    },
-    "vehicle": {
-        "speed_mps": Range(0.05, 20.0),
-        "vertical_speed_mps": Range(0.01, 10.0),
-        "surface_wait_s": Range(0.0, 86_400.0),
-        "endurance_s": _open(0.0, 3.2e7),
-        "hotel_power_w": Range(0.0, 1e6),
-        "propulsion_power_w": Range(0.0, 1e6),
-        "battery_wh": _open(0.0, 1e9),
-        "acceptance_radius_m": _open(0.0, 1_000.0),
-        "max_mission_items": Range(0, 65_535),
-        "max_depth_m": _open(0.0, 11_000.0),
-        "reserve_fraction": Range(0.0, 1.0, high_open=True),
-    },
-    "navigation": {
-        "fix_sigma_m": Range(0.0, 1_000.0),
-        "drift_sigma_mps": Range(0.0, 10.0),
-        "random_walk_m2ps": Range(0.0, 10_000.0),
-        "max_sigma_m": _open(0.0, 10_000.0),
-        "lbl_sigma_m": Range(0.0, 1_000.0),
-        "correlation_time_s": _open(0.0, 1e7),
-    },
-    "sensor": {
-        "c": _open(0.0, 1e9),
-        "max_range_m": _open(0.0, 10_000.0),
-        "nadir_gap_m": Range(0.0, 10_000.0),
-        "table_range_m": Range(0.0, 10_000.0),
-        "table_probability": Range(0.0, 1.0),
-    },
-    "requirements": {
-        "dmin": Range(0.0, 1.0, low_open=True, high_open=True),
-        "certainty": Range(0.0, 1.0, low_open=True, high_open=True),
-        "max_min_ratio": Range(0.0, 1.0),
-        "monte_carlo_samples": Range(1, MAX_MONTE_CARLO_SAMPLES),
-    },
-    "optimizer": {
-        "max_overlap": Range(0.0, 1.0, high_open=True),
-        "iterations": Range(0, 10_000_000),
-        "seed": Range(0, 2**63 - 1),
-        "cell_m": Range(0.1, 10_000.0),
-        "initial_temperature": _open(0.0, 1e6),
-        "min_temperature": _open(0.0, 1e6),
-        "cooling": Range(0.0, 1.0, low_open=True, high_open=True),
-        "max_cell_evaluations": Range(0.0, 1e15),
-    },
-    "payload": {
-        "relay": Range(0, 15),
-        "servo_channel": Range(1, 32),
-        "pwm_on": Range(500, 2500),
-        "pwm_off": Range(500, 2500),
-    },
-    "campaign": {
-        "vehicles": Range(1, 1000),
-        "transit_speed_mps": Range(0.0, 20.0),
-        "turnaround_s": Range(0.0, 1e7),
-    },
-}
-
-
-def _in_range(section: str, name: str, value: float, *, key: str | None = None) -> None:
-    """Refuse a number outside its documented range, naming the key and the range."""
-    valid = RANGES[section][key or name]
-    if not valid.contains(value):
-        raise InputError(f"[{section}] {name} = {value!r} is out of range: it must lie in {valid.text()}")
-
-
-def _check_ranges(section: str, config: Any) -> None:
-    for name in RANGES[section]:
-        if hasattr(config, name) and name != "cell_m":
-            value = getattr(config, name)
-            if not isinstance(value, str):
-                _in_range(section, name, value)
-
-
-def _choice(section: str, name: str, value: str, valid: tuple[str, ...]) -> None:
-    if value not in valid:
-        raise InputError(f"[{section}] {name} = {value!r} is not valid: use one of {', '.join(valid)}")
 
 
 @dataclass(frozen=True, slots=True)
@@ -227,15 +97,15 @@ class SurveyConfig:
                     f"[survey] angle_deg = {self.angle_deg!r} is not valid: "
                     'use "auto" or degrees clockwise from north'
                 )
-        _check_ranges("survey", self)
+        check_ranges("survey", self)
         if "\0" in self.bathymetry:
             raise InputError(f"[survey] bathymetry = {self.bathymetry!r} holds a NUL byte")
         if self.altitude_m > 0 and not self.bathymetry:
             raise InputError(
                 "[survey] altitude_m needs a seabed: set [survey] bathymetry to a .asc or .csv grid"
             )
-        _choice("survey", "start_corner", self.start_corner, START_CORNERS)
-        _choice("survey", "altitude_frame", self.altitude_frame, ALTITUDE_FRAMES)
+        choice("survey", "start_corner", self.start_corner, START_CORNERS)
+        choice("survey", "altitude_frame", self.altitude_frame, ALTITUDE_FRAMES)
         if self.altitude_frame == AltitudeFrame.TERRAIN and not self.altitude_m > 0:
             raise InputError(
                 '[survey] altitude_frame = "terrain" needs altitude_m > 0 (the height above the seabed)'
@@ -266,8 +136,8 @@ class VehicleConfig:
     reserve_fraction: float = 0.2
 
     def __post_init__(self) -> None:
-        _check_ranges("vehicle", self)
-        _choice("vehicle", "profile", self.profile, PROFILES)
+        check_ranges("vehicle", self)
+        choice("vehicle", "profile", self.profile, PROFILES)
 
     @property
     def usable_endurance_s(self) -> float:
@@ -298,8 +168,8 @@ class NavigationConfig:
     correlation_time_s: float = 60.0
 
     def __post_init__(self) -> None:
-        _check_ranges("navigation", self)
-        _choice("navigation", "model", self.model, NAVIGATION_MODELS)
+        check_ranges("navigation", self)
+        choice("navigation", "model", self.model, NAVIGATION_MODELS)
 
 
 @dataclass(frozen=True, slots=True)
@@ -313,8 +183,8 @@ class SensorConfig:
     table: tuple[tuple[float, float], ...] = ()
 
     def __post_init__(self) -> None:
-        _choice("sensor", "lrc", self.lrc, LRC_MODELS)
-        _check_ranges("sensor", self)
+        choice("sensor", "lrc", self.lrc, LRC_MODELS)
+        check_ranges("sensor", self)
         if self.nadir_gap_m >= self.max_range_m:
             raise InputError(
                 f"[sensor] nadir_gap_m = {self.nadir_gap_m} must be below max_range_m = {self.max_range_m}"
@@ -330,8 +200,8 @@ class SensorConfig:
                     f"[sensor] table has {len(self.table)} rows, more than the limit of {MAX_TABLE_ROWS}"
                 )
             for row, (range_m, probability) in enumerate(self.table, start=1):
-                _in_range("sensor", f"table row {row} range_m", range_m, key="table_range_m")
-                _in_range("sensor", f"table row {row} probability", probability, key="table_probability")
+                in_range("sensor", f"table row {row} range_m", range_m, key="table_range_m")
+                in_range("sensor", f"table row {row} probability", probability, key="table_probability")
             ranges = [r for r, _ in self.table]
             if any(b <= a for a, b in itertools.pairwise(ranges)):
                 raise InputError("[sensor] table ranges must increase from row to row")
@@ -348,8 +218,8 @@ class RequirementsConfig:
     monte_carlo_samples: int = 2000
 
     def __post_init__(self) -> None:
-        _check_ranges("requirements", self)
-        _choice("requirements", "observations", self.observations, OBSERVATION_MODES)
+        check_ranges("requirements", self)
+        choice("requirements", "observations", self.observations, OBSERVATION_MODES)
 
 
 @dataclass(frozen=True, slots=True)
@@ -371,19 +241,19 @@ class OptimizerConfig:
     objective: str = "time"
 
     def __post_init__(self) -> None:
-        _choice("optimizer", "method", self.method, ("anneal", "none"))
-        _check_ranges("optimizer", self)
+        choice("optimizer", "method", self.method, ("anneal", "none"))
+        check_ranges("optimizer", self)
         if len(self.cell_m) != 2:
             raise InputError("[optimizer] cell_m must be [along_track_m, cross_track_m]")
         for name, value in zip(("along-track", "cross-track"), self.cell_m, strict=True):
-            _in_range("optimizer", f"cell_m {name}", value, key="cell_m")
+            in_range("optimizer", f"cell_m {name}", value, key="cell_m")
         if not self.min_temperature < self.initial_temperature:
             raise InputError(
                 f"[optimizer] min_temperature = {self.min_temperature!r} must be below "
                 f"initial_temperature = {self.initial_temperature!r}"
             )
-        _choice("optimizer", "sonar_legs", self.sonar_legs, SONAR_LEGS)
-        _choice("optimizer", "objective", self.objective, OBJECTIVES)
+        choice("optimizer", "sonar_legs", self.sonar_legs, SONAR_LEGS)
+        choice("optimizer", "objective", self.objective, OBJECTIVES)
 
 
 @dataclass(frozen=True, slots=True)
@@ -398,8 +268,8 @@ class PayloadConfig:
     pwm_off: int = 1100
 
     def __post_init__(self) -> None:
-        _choice("payload", "sonar_control", self.sonar_control, SONAR_CONTROLS)
-        _check_ranges("payload", self)
+        choice("payload", "sonar_control", self.sonar_control, SONAR_CONTROLS)
+        check_ranges("payload", self)
         if self.pwm_on == self.pwm_off:
             raise InputError("[payload] pwm_on and pwm_off must differ")
 
@@ -430,7 +300,7 @@ class CampaignConfig:
     turnaround_s: float = 1800.0
 
     def __post_init__(self) -> None:
-        _check_ranges("campaign", self)
+        check_ranges("campaign", self)
         if self.launch is not None:
             lat, lon = self.launch
             if not (
@@ -467,12 +337,22 @@ class MissionConfig:
             )
 
     def replace(self, section: str, **changes: Any) -> MissionConfig:
-        """Return a copy with keys of one section changed (validated again)."""
+        """Return a copy with keys of one section changed (validated again).
+
+        >>> config = MissionConfig().replace("vehicle", speed_mps=2.0)
+        >>> config.vehicle.speed_mps, MissionConfig().vehicle.speed_mps
+        (2.0, 1.5)
+        >>> MissionConfig().replace("vehicle", speed_mps=-1.0)
+        Traceback (most recent call last):
+        ...
+        auvmission.errors.InputError: [vehicle] speed_mps = -1.0 is out of range: it must lie in [0.05, 20]
+        """
         current = getattr(self, section)
         return dataclasses.replace(self, **{section: dataclasses.replace(current, **changes)})
 
 
-_SECTIONS: dict[str, type] = {
+#: The class of each section, by its name in the mission file.
+SECTIONS: dict[str, type] = {
     "survey": SurveyConfig,
     "vehicle": VehicleConfig,
     "navigation": NavigationConfig,
@@ -482,134 +362,3 @@ _SECTIONS: dict[str, type] = {
     "payload": PayloadConfig,
     "campaign": CampaignConfig,
 }
-
-
-def _float(where: str, value: float) -> float:
-    try:
-        return float(value)
-    except OverflowError:  # an integer of hundreds of digits
-        raise InputError(f"{where} is out of range: the integer is too large for a number") from None
-
-
-def _coerce(section: str, key: str, value: Any, default: Any) -> Any:
-    """Convert a TOML value to the type of the default, naming the key on failure."""
-    where = f"[{section}] {key}"
-    if isinstance(default, bool):
-        if not isinstance(value, bool):
-            raise InputError(f"{where} must be true or false, not {value!r}")
-        return value
-    if key == "angle_deg":
-        if isinstance(value, str):
-            return value
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            raise InputError(f'{where} must be "auto" or a number of degrees, not {value!r}')
-        return _float(where, value)
-    if isinstance(default, float):
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            raise InputError(f"{where} must be a number, not {value!r}")
-        return _float(where, value)
-    if isinstance(default, int):
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise InputError(f"{where} must be a whole number, not {value!r}")
-        return value
-    if isinstance(default, str):
-        if not isinstance(value, str):
-            raise InputError(f"{where} must be a string, not {value!r}")
-        return value
-    if key == "cell_m":
-        if (
-            not isinstance(value, list)
-            or len(value) != 2
-            or not all(isinstance(v, int | float) and not isinstance(v, bool) for v in value)
-        ):
-            raise InputError(f"{where} must be [along_track_m, cross_track_m]")
-        return (_float(where, value[0]), _float(where, value[1]))
-    if key == "launch":
-        if (
-            not isinstance(value, list)
-            or len(value) != 2
-            or not all(isinstance(v, int | float) and not isinstance(v, bool) for v in value)
-        ):
-            raise InputError(f"{where} must be [lat, lon] in degrees")
-        return (_float(where, value[0]), _float(where, value[1]))
-    if key == "table":
-        rows = []
-        if not isinstance(value, list):
-            raise InputError(f"{where} must be a list of [range_m, probability] rows")
-        for row in value:
-            if (
-                not isinstance(row, list)
-                or len(row) != 2
-                or not all(isinstance(v, int | float) and not isinstance(v, bool) for v in row)
-            ):
-                raise InputError(f"{where} rows must be [range_m, probability]")
-            rows.append((_float(where, row[0]), _float(where, row[1])))
-        return tuple(rows)
-    raise InputError(f"{where} has an unsupported value {value!r}")  # pragma: no cover
-
-
-def config_from_dict(data: dict[str, Any]) -> MissionConfig:
-    """Build a :class:`MissionConfig` from parsed TOML, rejecting unknown sections and keys."""
-    sections: dict[str, Any] = {}
-    for name, table in data.items():
-        if name not in _SECTIONS:
-            raise InputError(f"unknown section [{name}]: the mission file has {', '.join(_SECTIONS)}")
-        if not isinstance(table, dict):
-            raise InputError(f"[{name}] must be a table of keys")
-        cls = _SECTIONS[name]
-        defaults = {f.name: f for f in dataclasses.fields(cls)}
-        values: dict[str, Any] = {}
-        for key, value in table.items():
-            if key not in defaults:
-                raise InputError(f"unknown key [{name}] {key}: valid keys are {', '.join(defaults)}")
-            default = cls().__getattribute__(key)
-            values[key] = _coerce(name, key, value, default)
-        sections[name] = cls(**values)
-    return MissionConfig(**sections)
-
-
-def load_config(path: str | Path | None) -> MissionConfig:
-    """Read and check a mission file (TOML); ``None`` gives the documented defaults.
-
-    Parameters
-    ----------
-    path
-        The mission file, or None for the defaults (a small survey AUV with a sidescan sonar).
-
-    Returns
-    -------
-    MissionConfig
-        The frozen, checked configuration of every section.
-
-    Raises
-    ------
-    InputError
-        When the file cannot be read, is not TOML, or holds an unknown section or key or a value
-        out of range; the message names the key and what is valid.
-
-    Examples
-    --------
-    >>> config = load_config(None)
-    >>> config.vehicle.profile, config.optimizer.objective
-    ('ardusub', 'time')
-    """
-    if path is None:
-        return MissionConfig()
-    path = Path(path)
-    text = read_text(path, what="mission file")
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"mission file {path} is not valid TOML: {exc}") from None
-    except (ValueError, RecursionError) as exc:  # integers of thousands of digits, deep nesting
-        raise InputError(f"mission file {path} is not valid TOML: {exc}") from None
-    config = config_from_dict(data)
-    bathy = config.survey.bathymetry
-    if bathy and not Path(bathy).is_absolute():  # relative to the mission file
-        config = config.replace("survey", bathymetry=str(path.parent / bathy))
-    return config
-
-
-def config_to_dict(config: MissionConfig) -> dict[str, Any]:
-    """The configuration as plain data (for reports)."""
-    return dataclasses.asdict(config)

@@ -25,7 +25,7 @@ from pathlib import Path
 
 from auvmission.area import area_from_rings
 from auvmission.campaign import Campaign, plan_area
-from auvmission.config import load_config
+from auvmission.config_file import load_config
 from auvmission.projection import Projection
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -14,7 +14,7 @@ from pathlib import Path
 
 from auvmission.area import area_from_rings
 from auvmission.certainty import certainty_map, prepare
-from auvmission.config import load_config
+from auvmission.config_file import load_config
 from auvmission.plan import initial_plan
 from auvmission.projection import Projection
 from auvmission.surfacing import greedy_surfacings

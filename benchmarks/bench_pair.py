@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from auvmission.area import read_area
-from auvmission.config import load_config
+from auvmission.config_file import load_config
 from auvmission.formats import waypoints_text
 from auvmission.plan import initial_plan
 from auvmission.shortest import TimeCandidate, _anneal_pair, _TimeSearch

@@ -23,7 +23,7 @@ import time
 from pathlib import Path
 
 from auvmission.area import area_from_rings
-from auvmission.config import load_config
+from auvmission.config_file import load_config
 from auvmission.projection import Projection
 from auvmission.survey import plan_survey
 

@@ -16,7 +16,7 @@ import time
 from pathlib import Path
 
 from auvmission.area import read_area
-from auvmission.config import load_config
+from auvmission.config_file import load_config
 from auvmission.formats import read_mission
 from auvmission.replay import replay_mission
 

@@ -10,7 +10,7 @@ import click
 
 # Only light modules at the top: ``auvmission --help``, ``info`` and ``check`` must not wait for
 # scipy, matplotlib or pymavlink; each command imports the library modules it uses.
-from auvmission.config import load_config
+from auvmission.config_file import load_config
 from auvmission.enums import ObservationMode, Profile, SonarLegs
 from auvmission.limits import MAX_MONTE_CARLO_SAMPLES, MAX_REPLAY_RUNS
 
@@ -450,7 +450,8 @@ def convert(
     what the mission means (a fence beside a mission in a .waypoints) is refused, unless the
     fence or rally points are dropped on purpose; the file written is read back and compared."""
     from auvmission import formats, outputs
-    from auvmission.config import RANGES, VehicleConfig
+    from auvmission.config import VehicleConfig
+    from auvmission.config_ranges import RANGES
     from auvmission.delivery import cruise_speed_mps
     from auvmission.formats import read_mission
 

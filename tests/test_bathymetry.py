@@ -8,7 +8,7 @@ from click.testing import CliRunner
 
 from auvmission.area import read_area
 from auvmission.bathymetry import read_bathymetry
-from auvmission.config import load_config
+from auvmission.config_file import load_config
 from auvmission.plan import initial_plan
 from cli.main import main
 

@@ -26,7 +26,7 @@ from auvmission.area import read_area
 from auvmission.blocks import cut_blocks
 from auvmission.campaign import plan_campaign
 from auvmission.campaign_folder import read_campaign
-from auvmission.config import load_config
+from auvmission.config_file import load_config
 from auvmission.navigation import navigation_model
 from auvmission.plan import initial_plan
 from auvmission.timeline import build_timeline, combine_timelines, last_look_tau_s, sonar_legs

@@ -209,7 +209,7 @@ def test_correlated_bound_holds_against_replay_with_sigma_in_kilometres(
     leaves loose are estimated by Monte Carlo, and the map's mean lies within its stated mean
     bound (plus the replay's own noise) of the replay's mean."""
     from auvmission.area import read_area
-    from auvmission.config import load_config
+    from auvmission.config_file import load_config
     from auvmission.plan import initial_plan
     from auvmission.replay import replay_mission
 

@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from auvmission.check import Finding, check_items, check_mission, check_timeline, has_errors
-from auvmission.config import MissionConfig, config_from_dict
+from auvmission.config import MissionConfig
+from auvmission.config_file import config_from_dict
 from auvmission.items import (
     DO_CHANGE_SPEED,
     DO_JUMP,

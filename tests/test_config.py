@@ -7,14 +7,9 @@ from pathlib import Path
 
 import pytest
 
-from auvmission.config import (
-    RANGES,
-    MissionConfig,
-    Range,
-    config_from_dict,
-    config_to_dict,
-    load_config,
-)
+from auvmission.config import MissionConfig
+from auvmission.config_file import config_from_dict, config_to_dict, load_config
+from auvmission.config_ranges import RANGES, Range
 from auvmission.errors import InputError
 
 REFERENCE = Path(__file__).resolve().parent.parent / "samples" / "reference" / "mission.toml"

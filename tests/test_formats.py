@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 from pymavlink import mavwp
 
 from auvmission.area import read_area
-from auvmission.config import load_config
+from auvmission.config_file import load_config
 from auvmission.errors import AuvMissionWarning, InputError
 from auvmission.formats import (
     ConversionLoss,

@@ -34,7 +34,9 @@ from hypothesis import strategies as st
 from test_inputs import ASC, BOX, merged, toml_text
 
 from auvmission.area import area_from_rings
-from auvmission.config import RANGES, MissionConfig, config_from_dict
+from auvmission.config import MissionConfig
+from auvmission.config_file import config_from_dict
+from auvmission.config_ranges import RANGES
 from auvmission.formats import mission_text, read_mission
 from auvmission.plan import initial_plan
 

@@ -27,7 +27,7 @@ from hypothesis import strategies as st
 from test_inputs import BOX, merged, run_with_timeout, toml_text
 
 from auvmission.area import area_from_rings
-from auvmission.config import config_from_dict
+from auvmission.config_file import config_from_dict
 from auvmission.formats import mission_text, read_mission
 from auvmission.items import Mission
 from auvmission.plan import initial_plan

@@ -17,7 +17,9 @@ import pytest
 from cli_harness import Outcome, run_cli, strict_json
 
 from auvmission.area import read_area
-from auvmission.config import RANGES, MissionConfig, config_from_dict
+from auvmission.config import MissionConfig
+from auvmission.config_file import config_from_dict
+from auvmission.config_ranges import RANGES
 from auvmission.errors import InputError
 from auvmission.inputs import json_depth, load_json, read_text
 from auvmission.limits import (

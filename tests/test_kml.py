@@ -11,7 +11,7 @@ from fastkml import KML
 
 from auvmission import formats
 from auvmission.area import read_area
-from auvmission.config import load_config
+from auvmission.config_file import load_config
 from auvmission.kml import mission_kml
 from auvmission.projection import Projection
 from auvmission.timeline import build_timeline, sonar_legs

@@ -12,7 +12,7 @@ from shapely.geometry import Point, Polygon
 
 from auvmission.area import Area, read_area
 from auvmission.certainty import certainty_map, prepare
-from auvmission.config import load_config
+from auvmission.config_file import load_config
 from auvmission.optimize import (
     Bounds,
     Candidate,

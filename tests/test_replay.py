@@ -239,7 +239,7 @@ def test_reference_plan_replay_agrees_with_the_correlated_prediction() -> None:
     correlated map (mean within 0.2 pp, per-cell difference at the Monte Carlo noise), and the
     independent map is pessimistic."""
     from auvmission.area import read_area
-    from auvmission.config import load_config
+    from auvmission.config_file import load_config
     from auvmission.formats import read_mission
     from auvmission.replay import calibration, predictions, replay_mission
 

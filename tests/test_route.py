@@ -14,7 +14,7 @@ from sonar_logging import CONTROLS, check_brackets, with_payload
 from auvmission import formats
 from auvmission.area import read_area
 from auvmission.certainty import evaluate_mission
-from auvmission.config import load_config
+from auvmission.config_file import load_config
 from auvmission.items import (
     DO_SET_RELAY,
     DO_SET_SERVO,

@@ -7,7 +7,7 @@ import pytest
 
 from auvmission.area import read_area
 from auvmission.certainty import certainty_map, prepare
-from auvmission.config import load_config
+from auvmission.config_file import load_config
 from auvmission.optimize import offsets_from_widths
 from auvmission.pattern import cross_track_extent, lawnmower
 from auvmission.plan import initial_plan

@@ -9,7 +9,7 @@ from click.testing import CliRunner
 
 from auvmission.area import read_area
 from auvmission.certainty import prepare
-from auvmission.config import load_config
+from auvmission.config_file import load_config
 from auvmission.errors import InputError
 from auvmission.formats import read_mission
 from auvmission.route import TRANSECT, leg_purposes

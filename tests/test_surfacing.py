@@ -7,7 +7,7 @@ import pytest
 
 from auvmission.area import read_area
 from auvmission.certainty import prepare
-from auvmission.config import load_config
+from auvmission.config_file import load_config
 from auvmission.navigation import navigation_model
 from auvmission.plan import initial_plan
 from auvmission.surfacing import (

@@ -18,7 +18,7 @@ from sonar_logging import CONTROLS, check_brackets, with_payload
 from auvmission import formats
 from auvmission.area import read_area
 from auvmission.bathymetry import read_bathymetry, tolerance_vertices
-from auvmission.config import load_config
+from auvmission.config_file import load_config
 from auvmission.errors import InputError
 from auvmission.items import (
     FRAME_GLOBAL_RELATIVE_ALT,

@@ -10,7 +10,8 @@ import pytest
 from auvmission import formats
 from auvmission.area import read_area
 from auvmission.certainty import evaluate_mission
-from auvmission.config import MissionConfig, PayloadConfig, load_config
+from auvmission.config import MissionConfig, PayloadConfig
+from auvmission.config_file import load_config
 from auvmission.errors import InputError
 from auvmission.items import DO_SET_RELAY, DO_SET_SERVO, FRAME_MISSION, Mission, MissionItem
 from auvmission.projection import Projection

@@ -1,0 +1,152 @@
+"""Reading a mission file: TOML in, a checked :class:`~auvmission.config.MissionConfig` out.
+
+:func:`load_config` reads the file, :func:`config_from_dict` turns parsed TOML into the section
+dataclasses (unknown sections and keys, and values of the wrong type, are errors that name them
+and say what is valid), :func:`config_to_dict` gives the configuration back as plain data for
+reports. Tests: ``tests/test_config.py``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import tomllib
+from pathlib import Path
+from typing import Any
+
+from auvmission.config import SECTIONS, MissionConfig
+from auvmission.errors import InputError
+from auvmission.inputs import read_text
+
+__all__ = ["config_from_dict", "config_to_dict", "load_config"]
+
+
+def _float(where: str, value: float) -> float:
+    """A TOML number as a float, refusing an integer too large for one."""
+    try:
+        return float(value)
+    except OverflowError:  # an integer of hundreds of digits
+        raise InputError(f"{where} is out of range: the integer is too large for a number") from None
+
+
+def _coerce(section: str, key: str, value: Any, default: Any) -> Any:
+    """Convert a TOML value to the type of the default, naming the key on failure."""
+    where = f"[{section}] {key}"
+    if isinstance(default, bool):
+        if not isinstance(value, bool):
+            raise InputError(f"{where} must be true or false, not {value!r}")
+        return value
+    if key == "angle_deg":
+        if isinstance(value, str):
+            return value
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise InputError(f'{where} must be "auto" or a number of degrees, not {value!r}')
+        return _float(where, value)
+    if isinstance(default, float):
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise InputError(f"{where} must be a number, not {value!r}")
+        return _float(where, value)
+    if isinstance(default, int):
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise InputError(f"{where} must be a whole number, not {value!r}")
+        return value
+    if isinstance(default, str):
+        if not isinstance(value, str):
+            raise InputError(f"{where} must be a string, not {value!r}")
+        return value
+    if key == "cell_m":
+        if (
+            not isinstance(value, list)
+            or len(value) != 2
+            or not all(isinstance(v, int | float) and not isinstance(v, bool) for v in value)
+        ):
+            raise InputError(f"{where} must be [along_track_m, cross_track_m]")
+        return (_float(where, value[0]), _float(where, value[1]))
+    if key == "launch":
+        if (
+            not isinstance(value, list)
+            or len(value) != 2
+            or not all(isinstance(v, int | float) and not isinstance(v, bool) for v in value)
+        ):
+            raise InputError(f"{where} must be [lat, lon] in degrees")
+        return (_float(where, value[0]), _float(where, value[1]))
+    if key == "table":
+        rows = []
+        if not isinstance(value, list):
+            raise InputError(f"{where} must be a list of [range_m, probability] rows")
+        for row in value:
+            if (
+                not isinstance(row, list)
+                or len(row) != 2
+                or not all(isinstance(v, int | float) and not isinstance(v, bool) for v in row)
+            ):
+                raise InputError(f"{where} rows must be [range_m, probability]")
+            rows.append((_float(where, row[0]), _float(where, row[1])))
+        return tuple(rows)
+    raise InputError(f"{where} has an unsupported value {value!r}")  # pragma: no cover
+
+
+def config_from_dict(data: dict[str, Any]) -> MissionConfig:
+    """Build a :class:`MissionConfig` from parsed TOML, rejecting unknown sections and keys."""
+    sections: dict[str, Any] = {}
+    for name, table in data.items():
+        if name not in SECTIONS:
+            raise InputError(f"unknown section [{name}]: the mission file has {', '.join(SECTIONS)}")
+        if not isinstance(table, dict):
+            raise InputError(f"[{name}] must be a table of keys")
+        cls = SECTIONS[name]
+        defaults = {f.name: f for f in dataclasses.fields(cls)}
+        values: dict[str, Any] = {}
+        for key, value in table.items():
+            if key not in defaults:
+                raise InputError(f"unknown key [{name}] {key}: valid keys are {', '.join(defaults)}")
+            default = cls().__getattribute__(key)
+            values[key] = _coerce(name, key, value, default)
+        sections[name] = cls(**values)
+    return MissionConfig(**sections)
+
+
+def load_config(path: str | Path | None) -> MissionConfig:
+    """Read and check a mission file (TOML); ``None`` gives the documented defaults.
+
+    Parameters
+    ----------
+    path
+        The mission file, or None for the defaults (a small survey AUV with a sidescan sonar).
+
+    Returns
+    -------
+    MissionConfig
+        The frozen, checked configuration of every section.
+
+    Raises
+    ------
+    InputError
+        When the file cannot be read, is not TOML, or holds an unknown section or key or a value
+        out of range; the message names the key and what is valid.
+
+    Examples
+    --------
+    >>> config = load_config(None)
+    >>> config.vehicle.profile, config.optimizer.objective
+    ('ardusub', 'time')
+    """
+    if path is None:
+        return MissionConfig()
+    path = Path(path)
+    text = read_text(path, what="mission file")
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"mission file {path} is not valid TOML: {exc}") from None
+    except (ValueError, RecursionError) as exc:  # integers of thousands of digits, deep nesting
+        raise InputError(f"mission file {path} is not valid TOML: {exc}") from None
+    config = config_from_dict(data)
+    bathy = config.survey.bathymetry
+    if bathy and not Path(bathy).is_absolute():  # relative to the mission file
+        config = config.replace("survey", bathymetry=str(path.parent / bathy))
+    return config
+
+
+def config_to_dict(config: MissionConfig) -> dict[str, Any]:
+    """The configuration as plain data (for reports)."""
+    return dataclasses.asdict(config)
