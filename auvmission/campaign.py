@@ -52,7 +52,8 @@ from auvmission.projection import Projection
 from auvmission.schedule import Schedule, assign_sorties
 from auvmission.surfacing import greedy_surfacings
 from auvmission.survey import Survey, plan_survey
-from auvmission.timeline import Timeline, combine_timelines, last_look_tau_s, sonar_legs
+from auvmission.timeline import Timeline, combine_timelines
+from auvmission.timeline_queries import last_look_tau_s, sonar_legs
 from auvmission.workspace import check_map_cells
 
 __all__ = ["Campaign", "Sortie", "area_map", "needs_campaign", "plan_area", "plan_block", "plan_campaign"]

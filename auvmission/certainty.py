@@ -37,14 +37,8 @@ from auvmission.limits import MAX_MONTE_CARLO_SAMPLES
 from auvmission.pattern import Geometry, to_track_frame
 from auvmission.projection import Projection
 from auvmission.setting import EvaluationSetting
-from auvmission.timeline import (
-    Timeline,
-    build_timeline,
-    dominant_heading_deg,
-    seabed_for,
-    sonar_legs,
-    submerged_legs,
-)
+from auvmission.timeline import Timeline, build_timeline, seabed_for
+from auvmission.timeline_queries import dominant_heading_deg, sonar_legs, submerged_legs
 from auvmission.workspace import Looks, Workspace, find_looks, make_workspace
 
 __all__ = [

@@ -59,7 +59,8 @@ from auvmission.items import (
     home_is_usable,
 )
 from auvmission.navigation import NavigationModel, navigation_model
-from auvmission.timeline import FlownMission, Timeline, fly_mission, last_look_tau_s, sonar_legs
+from auvmission.timeline import FlownMission, Timeline, fly_mission
+from auvmission.timeline_queries import last_look_tau_s, sonar_legs
 
 __all__ = [
     "SEVERITIES",

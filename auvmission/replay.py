@@ -47,7 +47,8 @@ from auvmission.limits import MAX_REPLAY_RUNS
 from auvmission.navigation import NavigationModel
 from auvmission.projection import Projection
 from auvmission.setting import EvaluationSetting
-from auvmission.timeline import Timeline, build_timeline, last_look_tau_s, seabed_for, sonar_legs
+from auvmission.timeline import Timeline, build_timeline, seabed_for
+from auvmission.timeline_queries import last_look_tau_s, sonar_legs
 
 __all__ = [
     "CHUNK_ELEMENTS",

@@ -27,7 +27,8 @@ from auvmission.certainty import (
     look_sigma_m,
 )
 from auvmission.setting import EvaluationSetting
-from auvmission.timeline import Timeline, sonar_legs
+from auvmission.timeline import Timeline
+from auvmission.timeline_queries import sonar_legs
 from auvmission.workspace import Looks, Workspace, find_looks
 
 #: Dive contributions kept before the cache is emptied.

@@ -39,7 +39,8 @@ from auvmission.scoring import DiveScorer
 from auvmission.setting import EvaluationSetting
 from auvmission.spacing import Bounds, initial_widths, mutate_widths, offsets_from_widths, width_bounds
 from auvmission.surfacing import greedy_surfacing_result, max_tau_s, sonar_sigma_violations
-from auvmission.timeline import Timeline, sonar_legs, vertex_times_s
+from auvmission.timeline import Timeline
+from auvmission.timeline_queries import sonar_legs, vertex_times_s
 from auvmission.workspace import make_workspace
 
 #: Search cells, look radius and quadrature (as the certainty objective's search).

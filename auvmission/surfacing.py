@@ -27,7 +27,8 @@ from auvmission.navigation import NavigationModel
 from auvmission.plan import Plan
 from auvmission.route import position_at_time
 from auvmission.setting import EvaluationSetting
-from auvmission.timeline import Timeline, last_look_tau_s, mean_sigma_m, sonar_legs, vertex_times_s
+from auvmission.timeline import Timeline
+from auvmission.timeline_queries import last_look_tau_s, mean_sigma_m, sonar_legs, vertex_times_s
 
 __all__ = [
     "SurfacingResult",

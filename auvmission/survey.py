@@ -28,7 +28,8 @@ from auvmission.pictures import certainty_png, sigma_png
 from auvmission.plan import Plan, initial_plan
 from auvmission.projection import Projection
 from auvmission.surfacing import greedy_surfacing_result, greedy_surfacings, redistribute_surfacings
-from auvmission.timeline import FlownMission, Timeline, sigma_profile, sonar_legs
+from auvmission.timeline import FlownMission, Timeline
+from auvmission.timeline_queries import sigma_profile, sonar_legs
 from auvmission.workspace import check_map_cells
 
 __all__ = ["SURVEY_FILES", "Survey", "baselines", "plan_survey", "survey_files", "write_survey"]

@@ -29,7 +29,8 @@ from auvmission.campaign_folder import read_campaign
 from auvmission.config_file import load_config
 from auvmission.navigation import navigation_model
 from auvmission.plan import initial_plan
-from auvmission.timeline import build_timeline, combine_timelines, last_look_tau_s, sonar_legs
+from auvmission.timeline import build_timeline, combine_timelines
+from auvmission.timeline_queries import last_look_tau_s, sonar_legs
 from cli.main import main
 
 ROOT = Path(__file__).resolve().parent.parent

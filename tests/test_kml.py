@@ -14,7 +14,8 @@ from auvmission.area import read_area
 from auvmission.config_file import load_config
 from auvmission.kml import mission_kml
 from auvmission.projection import Projection
-from auvmission.timeline import build_timeline, sonar_legs
+from auvmission.timeline import build_timeline
+from auvmission.timeline_queries import sonar_legs
 
 SAMPLES = Path(__file__).resolve().parent.parent / "samples"
 NS = {"k": "http://www.opengis.net/kml/2.2"}

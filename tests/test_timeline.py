@@ -15,7 +15,8 @@ from auvmission.config_file import load_config
 from auvmission.errors import InputError
 from auvmission.items import DO_SET_RELAY, DO_SET_SERVO, FRAME_MISSION, Mission, MissionItem
 from auvmission.projection import Projection
-from auvmission.timeline import build_timeline, logging_legs, sonar_legs
+from auvmission.timeline import build_timeline
+from auvmission.timeline_queries import logging_legs, sonar_legs
 
 SAMPLES = Path(__file__).resolve().parent.parent / "samples"
 REFERENCE_PLAN = SAMPLES / "reference-plan" / "mission.waypoints"

@@ -1,0 +1,160 @@
+"""What a flown :class:`~auvmission.timeline.Timeline` tells: which legs carry sonar data, the
+mission's dominant transect direction, the 1-sigma position error along it and when each item is
+reached.
+
+The certainty map, the surfacing search, the checker and the replay read a timeline only through
+these queries (and the timeline's own properties). Tests: ``tests/test_timeline_queries.py``; the
+sonar legs of real missions also in ``tests/test_timeline.py``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from auvmission.config import PayloadConfig
+from auvmission.enums import SonarLegs
+from auvmission.errors import InputError
+from auvmission.navigation import NavigationModel
+from auvmission.timeline import SURFACE_DEPTH_M, Timeline
+
+__all__ = [
+    "MAX_PROFILE_SAMPLES",
+    "MAX_SONAR_SLOPE",
+    "PARALLEL_TOLERANCE_DEG",
+    "dominant_heading_deg",
+    "last_look_tau_s",
+    "logging_legs",
+    "mean_sigma_m",
+    "sigma_profile",
+    "sonar_legs",
+    "submerged_legs",
+    "vertex_times_s",
+]
+
+
+#: Sonar legs are those within this many degrees of the mission's dominant transect direction.
+PARALLEL_TOLERANCE_DEG = 10.0
+#: Largest depth change per metre travelled on a sonar leg (about 6 degrees of pitch).
+MAX_SONAR_SLOPE = 0.1
+
+
+def dominant_heading_deg(timeline: Timeline, mask: NDArray[np.bool_] | None = None) -> float:
+    """The length-weighted dominant leg direction, degrees in [0, 180).
+
+    The direction whose +-10 degree window holds the most length of submerged legs, refined to
+    the weighted mean direction of the legs inside that window.
+    """
+    d = timeline.xy1 - timeline.xy0
+    length = np.hypot(d[:, 0], d[:, 1])
+    use = (length > 0) if mask is None else (mask & (length > 0))
+    if not use.any():
+        return 0.0
+    heading = np.degrees(np.arctan2(d[use, 0], d[use, 1])) % 180.0
+    weight = length[use]
+    bins = np.arange(180)
+    diff = np.abs((heading[None, :] - bins[:, None] + 90.0) % 180.0 - 90.0)
+    score = (weight[None, :] * (diff <= PARALLEL_TOLERANCE_DEG)).sum(axis=1)
+    centre = bins[int(np.argmax(score))]
+    near = np.abs((heading - centre + 90.0) % 180.0 - 90.0) <= PARALLEL_TOLERANCE_DEG
+    doubled = np.radians(2.0 * heading[near])
+    mean = (
+        np.degrees(np.arctan2((weight[near] * np.sin(doubled)).sum(), (weight[near] * np.cos(doubled)).sum()))
+        / 2.0
+    )
+    return float(mean % 180.0)
+
+
+def submerged_legs(timeline: Timeline) -> NDArray[np.bool_]:
+    """Moving, horizontal-enough segments with both ends below the surface."""
+    horizontal = timeline.horizontal_m
+    return (
+        timeline.moving
+        & (horizontal > 0)
+        & (timeline.depth0_m > SURFACE_DEPTH_M)
+        & (timeline.depth1_m > SURFACE_DEPTH_M)
+        & (np.abs(timeline.depth1_m - timeline.depth0_m) <= MAX_SONAR_SLOPE * horizontal)
+    )
+
+
+def logging_legs(timeline: Timeline, payload: PayloadConfig) -> NDArray[np.bool_]:
+    """Per segment, whether the sonar logs: switched by the payload's DO_SET_RELAY or
+    DO_SET_SERVO commands (off at the start of the mission)."""
+    on = np.zeros(len(timeline.t0_s), dtype=bool)
+    state, since = False, 0
+    for first, _seq, command, param1, param2 in timeline.switches:
+        switch = payload.logging_switch(command, param1, param2)
+        if switch is None:
+            continue
+        on[since:first] = state
+        state = (not state) if switch == "toggle" else switch == "on"
+        since = first
+    on[since:] = state
+    return on
+
+
+def sonar_legs(
+    timeline: Timeline, mode: str = "parallel", *, payload: PayloadConfig | None = None
+) -> NDArray[np.bool_]:
+    """Which segments carry usable sonar data.
+
+    ``parallel``: submerged legs within 10 degrees of the dominant transect direction (turns
+    and connecting legs carry no usable data). ``all``: every submerged leg. ``logged``: every
+    moving leg while the payload's commands have the sonar logging (:func:`logging_legs`), so
+    that what is promised is what is logged.
+    """
+    if mode == SonarLegs.LOGGED:
+        if payload is None or payload.sonar_control == "none":
+            raise InputError(
+                'sonar_legs = "logged" needs [payload] sonar_control = "relay" or "servo" '
+                "(which commands switch the sonar)"
+            )
+        return timeline.moving & (timeline.horizontal_m > 0) & logging_legs(timeline, payload)
+    legs = submerged_legs(timeline)
+    if mode == "all":
+        return legs
+    heading = dominant_heading_deg(timeline, legs)
+    d = timeline.xy1 - timeline.xy0
+    leg_heading = np.degrees(np.arctan2(d[:, 0], d[:, 1])) % 180.0
+    off = np.abs((leg_heading - heading + 90.0) % 180.0 - 90.0)
+    return legs & (off <= PARALLEL_TOLERANCE_DEG)
+
+
+#: Most samples of a sigma profile (23 days at 1 s).
+MAX_PROFILE_SAMPLES = 2_000_000
+
+
+def last_look_tau_s(timeline: Timeline, half_cell_m: float) -> NDArray[np.float64]:
+    """Time since the fix of the last cell look on each segment: cell centres lie half a cell
+    inside the ends of a leg, so the last look is half a cell before the leg's end."""
+    length = timeline.horizontal_m
+    frac = np.minimum(0.5, half_cell_m / np.maximum(length, 1e-9))
+    t_last = timeline.t1_s - frac * (timeline.t1_s - timeline.t0_s)
+    return t_last - timeline.fix_time_s[timeline.dive]
+
+
+def sigma_profile(
+    timeline: Timeline, model: NavigationModel, *, step_s: float = 1.0
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Times and the 1-sigma position error along the mission (for figure 7 and statistics).
+
+    The step grows past ``step_s`` for missions so long that they would need more than
+    ``MAX_PROFILE_SAMPLES`` samples.
+    """
+    step_s = max(step_s, timeline.duration_s / MAX_PROFILE_SAMPLES)
+    t = np.arange(0.0, timeline.duration_s + step_s, step_s)
+    dive = np.searchsorted(timeline.fix_time_s, t, side="right") - 1
+    tau = t - timeline.fix_time_s[dive]
+    return t, model.sigma(tau)
+
+
+def mean_sigma_m(timeline: Timeline, model: NavigationModel) -> float:
+    """Time-averaged localisation error over the mission."""
+    _, sigma = sigma_profile(timeline, model)
+    return float(sigma.mean())
+
+
+def vertex_times_s(timeline: Timeline, vertex_seqs: NDArray[np.int64]) -> NDArray[np.float64]:
+    """Time at which the vehicle reaches the item of each given sequence number."""
+    last = np.searchsorted(timeline.seq, vertex_seqs, side="right") - 1
+    return np.where(last >= 0, timeline.t1_s[np.maximum(last, 0)], 0.0)
