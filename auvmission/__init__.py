@@ -52,9 +52,10 @@ from auvmission.errors import (
 if TYPE_CHECKING:  # the lazy names, for type checkers and editors
     from auvmission.area import Area, read_area
     from auvmission.certainty import CertaintyMap, evaluate_mission
-    from auvmission.check import Finding, check_mission
+    from auvmission.check import check_mission
     from auvmission.config import MissionConfig
     from auvmission.config_file import load_config
+    from auvmission.findings import Finding
     from auvmission.formats import read_mission, write_mission
     from auvmission.items import Mission, MissionItem
     from auvmission.link import Link, connect
@@ -77,7 +78,7 @@ _LAZY = {
     "evaluate_mission": "auvmission.certainty",
     "Replay": "auvmission.replay",
     "replay_mission": "auvmission.replay",
-    "Finding": "auvmission.check",
+    "Finding": "auvmission.findings",
     "check_mission": "auvmission.check",
     "Mission": "auvmission.items",
     "MissionItem": "auvmission.items",

@@ -1,396 +1,31 @@
 """A mission checker that knows the vehicle: what it refuses, ignores or cannot fly.
 
 :func:`check_mission` lints any mission (ours or anyone's) against a vehicle's rules and the
-mission file's budgets, and returns :class:`Finding` rows. A finding of severity ``error`` means
-the vehicle will not fly the mission as written (it skips an item, refuses the upload, runs out
-of battery or depth rating); a ``warning`` means it flies it, but not quite as a reader of the
-file would expect (an acceptance radius it ignores, a sonar leg past ``max_sigma_m``).
+mission file's budgets, and returns :class:`~auvmission.findings.Finding` rows. A finding of
+severity ``error`` means the vehicle will not fly the mission as written (it skips an item,
+refuses the upload, runs out of battery or depth rating); a ``warning`` means it flies it, but
+not quite as a reader of the file would expect (an acceptance radius it ignores, a sonar leg
+past ``max_sigma_m``).
 
-The ArduSub rules are those of ``ArduSub/commands_logic.cpp`` and ArduPilot's common mission
-library (``AP_Mission``) in ArduSub 4.5:
-
-- In AUTO, ArduSub runs NAV_WAYPOINT, NAV_LAND (surface), NAV_RETURN_TO_LAUNCH,
-  NAV_LOITER_UNLIM/TURNS/TIME, NAV_GUIDED_ENABLE, NAV_DELAY, CONDITION_DELAY/DISTANCE/YAW,
-  DO_CHANGE_SPEED, DO_SET_HOME, DO_SET_ROI*, DO_MOUNT_CONTROL and DO_GUIDED_LIMITS itself; the
-  common library runs DO_JUMP, DO_SET_RELAY/SERVO (and their REPEAT forms), the camera and a few
-  other DO commands. Anything else is skipped ("Skipping invalid cmd").
-- A command with a location is skipped unless its altitude frame is relative to home (frame 3
-  or 6) with altitude <= 0, or above terrain (frame 10 or 11, with a rangefinder) with altitude
-  >= 0: "Alt above home must be negative", "Alt above terrain must be positive", "Bad alt frame".
-- The per-item acceptance radius (NAV_WAYPOINT param 2) is ignored: the vehicle uses its own
-  WPNAV_RADIUS.
-
-The ``generic`` vehicle applies only the rules that hold for any MAVLink vehicle (item count,
-parameters that are NaN where a number is needed, depth rating, budgets, seabed).
+:func:`check_mission` runs the rules on the items (:mod:`auvmission.item_rules`, which lists
+ArduSub's) and then :func:`check_timeline` on the mission as flown: sigma on the sonar legs, the
+time and energy budgets, the seabed clearance. Tests: ``tests/test_check.py``.
 """
 
 from __future__ import annotations
-
-import math
-from collections.abc import Sequence
-from dataclasses import dataclass
 
 import numpy as np
 
 from auvmission.bathymetry import Bathymetry, clearance_problems, read_bathymetry
 from auvmission.config import MissionConfig
-from auvmission.enums import Profile, Severity
-from auvmission.errors import InputError
-from auvmission.items import (
-    AMSL_FRAMES,
-    CONDITION_DELAY,
-    DO_CHANGE_SPEED,
-    DO_JUMP,
-    DO_SET_RELAY,
-    DO_SET_SERVO,
-    NAV_DELAY,
-    NAV_LAND,
-    NAV_LOITER_TIME,
-    NAV_LOITER_TURNS,
-    NAV_LOITER_UNLIM,
-    NAV_RETURN_TO_LAUNCH,
-    NAV_SPLINE_WAYPOINT,
-    NAV_WAYPOINT,
-    RELATIVE_FRAMES,
-    TERRAIN_FRAMES,
-    Mission,
-    MissionItem,
-    command_name,
-    home_is_usable,
-)
+from auvmission.findings import Finding
+from auvmission.item_rules import check_items
+from auvmission.items import Mission
 from auvmission.navigation import NavigationModel, navigation_model
 from auvmission.timeline import FlownMission, Timeline, fly_mission
 from auvmission.timeline_queries import last_look_tau_s, sonar_legs
 
-__all__ = [
-    "SEVERITIES",
-    "VEHICLES",
-    "Finding",
-    "check_items",
-    "check_mission",
-    "check_timeline",
-    "has_errors",
-]
-
-VEHICLES = Profile.values()
-SEVERITIES = Severity.values()
-
-NAV_GUIDED_ENABLE = 92
-CONDITION_DISTANCE = 114
-CONDITION_YAW = 115
-DO_SET_HOME = 179
-DO_REPEAT_RELAY = 182
-DO_REPEAT_SERVO = 184
-DO_SET_ROI_LOCATION = 195
-DO_SET_ROI_WPNEXT_OFFSET = 196
-DO_SET_ROI_NONE = 197
-DO_CONTROL_VIDEO = 200
-DO_SET_ROI = 201
-DO_DIGICAM_CONFIGURE = 202
-DO_DIGICAM_CONTROL = 203
-DO_MOUNT_CONTROL = 205
-DO_SET_CAM_TRIGG_DIST = 206
-DO_PARACHUTE = 208
-DO_GRIPPER = 211
-DO_SET_RESUME_REPEAT_DIST = 215
-DO_SPRAYER = 216
-DO_SEND_SCRIPT_MESSAGE = 217
-DO_AUX_FUNCTION = 218
-DO_GUIDED_LIMITS = 222
-DO_GIMBAL_MANAGER_PITCHYAW = 1000
-
-#: Commands ArduSub's own ``start_command`` runs in AUTO.
-ARDUSUB_COMMANDS = frozenset(
-    {
-        NAV_WAYPOINT,
-        NAV_LAND,
-        NAV_RETURN_TO_LAUNCH,
-        NAV_LOITER_UNLIM,
-        NAV_LOITER_TURNS,
-        NAV_LOITER_TIME,
-        NAV_GUIDED_ENABLE,
-        NAV_DELAY,
-        CONDITION_DELAY,
-        CONDITION_DISTANCE,
-        CONDITION_YAW,
-        DO_CHANGE_SPEED,
-        DO_SET_HOME,
-        DO_SET_ROI_LOCATION,
-        DO_SET_ROI_WPNEXT_OFFSET,
-        DO_SET_ROI_NONE,
-        DO_SET_ROI,
-        DO_MOUNT_CONTROL,
-        DO_GUIDED_LIMITS,
-    }
-)
-#: Commands ArduPilot's common mission library runs for every vehicle.
-MISSION_LIBRARY_COMMANDS = frozenset(
-    {
-        DO_JUMP,
-        DO_SET_RELAY,
-        DO_REPEAT_RELAY,
-        DO_SET_SERVO,
-        DO_REPEAT_SERVO,
-        DO_CONTROL_VIDEO,
-        DO_DIGICAM_CONFIGURE,
-        DO_DIGICAM_CONTROL,
-        DO_SET_CAM_TRIGG_DIST,
-        DO_PARACHUTE,
-        DO_GRIPPER,
-        DO_SET_RESUME_REPEAT_DIST,
-        DO_SPRAYER,
-        DO_SEND_SCRIPT_MESSAGE,
-        DO_AUX_FUNCTION,
-        DO_GIMBAL_MANAGER_PITCHYAW,
-    }
-)
-#: Commands whose payload is a location, so ArduSub checks its altitude frame.
-LOCATION_COMMANDS = frozenset(
-    {
-        NAV_WAYPOINT,
-        NAV_LOITER_UNLIM,
-        NAV_LOITER_TURNS,
-        NAV_LOITER_TIME,
-        NAV_LAND,
-        NAV_SPLINE_WAYPOINT,
-        NAV_GUIDED_ENABLE,
-        DO_SET_HOME,
-        DO_SET_ROI,
-        DO_SET_ROI_LOCATION,
-    }
-)
-#: The parameters (1-based) each command reads; NaN there has no meaning to ArduPilot.
-READ_PARAMS: dict[int, tuple[int, ...]] = {
-    NAV_WAYPOINT: (1,),
-    NAV_LOITER_TURNS: (1, 3),
-    NAV_LOITER_TIME: (1,),
-    NAV_DELAY: (1, 2, 3, 4),
-    CONDITION_DELAY: (1,),
-    CONDITION_DISTANCE: (1,),
-    CONDITION_YAW: (1, 2, 3, 4),
-    DO_CHANGE_SPEED: (1, 2, 3),
-    DO_SET_HOME: (1,),
-    DO_JUMP: (1, 2),
-    DO_SET_RELAY: (1, 2),
-    DO_REPEAT_RELAY: (1, 2, 3),
-    DO_SET_SERVO: (1, 2),
-    DO_REPEAT_SERVO: (1, 2, 3, 4),
-}
-
-
-@dataclass(frozen=True, slots=True)
-class Finding:
-    """One problem of a mission: the item it concerns (None: the whole mission), what the
-    vehicle will do, and how bad it is (``error``: not flown as written; ``warning``)."""
-
-    severity: str
-    code: str
-    message: str
-    seq: int | None = None
-
-    def __post_init__(self) -> None:
-        if self.severity not in SEVERITIES:
-            raise InputError(f"severity {self.severity!r} is not one of {', '.join(SEVERITIES)}")
-
-    def as_dict(self) -> dict[str, object]:
-        return {"seq": self.seq, "severity": self.severity, "code": self.code, "message": self.message}
-
-
-def _finite(value: float) -> bool:
-    return math.isfinite(value)
-
-
-def _param_findings(seq: int, item: MissionItem, *, n_items: int) -> list[Finding]:
-    """NaN where the command needs a number, and values out of the command's range."""
-    out: list[Finding] = []
-    name = command_name(item.command)
-    p = item.params
-    for k in READ_PARAMS.get(item.command, ()):
-        if not _finite(p[k - 1]):
-            out.append(
-                Finding(
-                    "error",
-                    "nan-param",
-                    f"{name} param{k} is {p[k - 1]}, where the vehicle needs a number",
-                    seq,
-                )
-            )
-    if item.command in (NAV_WAYPOINT, NAV_LOITER_TIME, CONDITION_DELAY, NAV_DELAY) and _finite(p[0]):
-        if not 0 <= p[0] <= 65535:
-            what = "hold time" if item.command != CONDITION_DELAY else "delay"
-            out.append(
-                Finding(
-                    "error", "param-range", f"{name} {what} param1 = {p[0]:g} s is outside [0, 65535]", seq
-                )
-            )
-    if item.command == DO_CHANGE_SPEED and _finite(p[1]):
-        if p[1] == 0 or (p[1] < 0 and p[1] not in (-1.0, -2.0)):
-            out.append(
-                Finding(
-                    "error",
-                    "param-range",
-                    f"{name} speed param2 = {p[1]:g} m/s: the vehicle keeps its speed "
-                    "(give a positive speed, or -1 for no change)",
-                    seq,
-                )
-            )
-    if item.command in (DO_SET_RELAY, DO_SET_SERVO) and all(_finite(v) for v in p[:2]):
-        if not (float(p[0]).is_integer() and p[0] >= 0):
-            out.append(
-                Finding(
-                    "error", "param-range", f"{name} param1 = {p[0]:g} is not an instance/channel number", seq
-                )
-            )
-        if item.command == DO_SET_RELAY and p[1] not in (0.0, 1.0, 2.0):
-            out.append(
-                Finding(
-                    "error",
-                    "param-range",
-                    f"{name} param2 = {p[1]:g} is not 0 (off), 1 (on) or 2 (toggle)",
-                    seq,
-                )
-            )
-        if item.command == DO_SET_SERVO and not 500 <= p[1] <= 2500:
-            out.append(
-                Finding(
-                    "error", "param-range", f"{name} PWM param2 = {p[1]:g} us is outside [500, 2500]", seq
-                )
-            )
-    if item.command == DO_JUMP and _finite(p[0]) and not (float(p[0]).is_integer() and 1 <= p[0] < n_items):
-        out.append(
-            Finding(
-                "error", "param-range", f"{name} target param1 = {p[0]:g} is not an item of the mission", seq
-            )
-        )
-    return out
-
-
-def _depth_m(item: MissionItem, home_alt_m: float | None) -> float | None:
-    """The item's depth below the surface (positive down) when its frame tells it."""
-    if item.frame in RELATIVE_FRAMES:
-        return -item.alt_m
-    if item.frame in AMSL_FRAMES and home_alt_m is not None:
-        return home_alt_m - item.alt_m
-    return None
-
-
-def _ardusub_findings(seq: int, item: MissionItem, name: str) -> list[Finding]:
-    """What ArduSub's AUTO mode does with an item: skips a command it does not run (the finding
-    ``ignored-command``: nothing more is said of the item), or an altitude or frame it refuses."""
-    found: list[Finding] = []
-    if item.command not in ARDUSUB_COMMANDS | MISSION_LIBRARY_COMMANDS:
-        found.append(Finding("error", "ignored-command", f"ArduSub skips {name} in AUTO", seq))
-        return found
-    if item.command in LOCATION_COMMANDS:
-        if item.frame in RELATIVE_FRAMES and item.alt_m > 0:
-            found.append(
-                Finding(
-                    "error",
-                    "bad-altitude",
-                    f"{name} at altitude {item.alt_m:g} m above home: ArduSub skips it "
-                    "(altitude above home must be negative, i.e. a depth)",
-                    seq,
-                )
-            )
-        elif item.frame in TERRAIN_FRAMES and item.alt_m < 0:
-            found.append(
-                Finding(
-                    "error",
-                    "bad-altitude",
-                    f"{name} at {item.alt_m:g} m above the seabed: ArduSub skips it "
-                    "(altitude above terrain must be positive)",
-                    seq,
-                )
-            )
-        elif item.frame in TERRAIN_FRAMES:
-            found.append(
-                Finding(
-                    "warning",
-                    "terrain-frame",
-                    f"{name} in the terrain frame: ArduSub 4.5 or newer with a working "
-                    "downward rangefinder is needed",
-                    seq,
-                )
-            )
-        elif item.frame not in RELATIVE_FRAMES:
-            found.append(
-                Finding(
-                    "error",
-                    "bad-frame",
-                    f"{name} in frame {item.frame}: ArduSub skips it (bad alt frame; use "
-                    "3, relative to home, or 10, above terrain)",
-                    seq,
-                )
-            )
-    if item.command == NAV_WAYPOINT and _finite(item.params[1]) and item.params[1] > 0:
-        found.append(
-            Finding(
-                "warning",
-                "acceptance-radius",
-                "ArduSub ignores the item's acceptance radius (param2) and uses its WPNAV_RADIUS",
-                seq,
-            )
-        )
-    return found
-
-
-def check_items(
-    mission: Mission,
-    *,
-    vehicle: str = Profile.ARDUSUB.value,
-    max_items: int = 700,
-    max_depth_m: float = 100.0,
-) -> list[Finding]:
-    """The findings that the items alone show: count, commands, frames, parameters, depths.
-
-    Parameters
-    ----------
-    mission
-        The mission; home is seq 0 and is not executed.
-    vehicle
-        ``ardusub`` (ArduSub's rules, see the module docstring) or ``generic``.
-    max_items
-        The most items the vehicle holds, home included (0: no limit).
-    max_depth_m
-        The vehicle's depth rating.
-    """
-    if vehicle not in VEHICLES:
-        raise InputError(f"vehicle {vehicle!r} is not one of {', '.join(VEHICLES)}")
-    findings: list[Finding] = []
-    items = mission.all_items
-    if max_items and len(items) > max_items:
-        findings.append(
-            Finding(
-                "error",
-                "too-many-items",
-                f"{len(items)} items (home included); the vehicle holds at most {max_items} "
-                "(max_mission_items): it refuses the upload",
-            )
-        )
-    home = mission.home
-    home_alt = home.alt_m if home_is_usable(mission) else None
-    for seq, item in enumerate(items):
-        if seq == 0:
-            continue
-        name = command_name(item.command)
-        findings.extend(_param_findings(seq, item, n_items=len(items)))
-        if vehicle == Profile.ARDUSUB:
-            ardusub = _ardusub_findings(seq, item, name)
-            findings.extend(ardusub)
-            if any(f.code == "ignored-command" for f in ardusub):
-                continue
-        if item.has_position:
-            depth = _depth_m(item, home_alt)
-            if depth is not None and depth > max_depth_m:
-                findings.append(
-                    Finding(
-                        "error",
-                        "too-deep",
-                        f"{name} at {depth:g} m depth, beyond the vehicle's {max_depth_m:g} m (max_depth_m)",
-                        seq,
-                    )
-                )
-    return findings
+__all__ = ["check_mission", "check_timeline"]
 
 
 def check_timeline(
@@ -404,25 +39,42 @@ def check_timeline(
 ) -> list[Finding]:
     """The findings of the flown mission: sigma on sonar legs, budgets (unless ``budgets`` is
     False), seabed clearance (with ``bathymetry`` in ``crs``)."""
+    findings = _sigma_findings(timeline, config, model)
+    if budgets:
+        findings += _budget_findings(timeline, config)
+    if bathymetry is not None and len(timeline.xy0):
+        findings += _seabed_findings(timeline, bathymetry, crs)
+    return findings
+
+
+def _sigma_findings(timeline: Timeline, config: MissionConfig, model: NavigationModel) -> list[Finding]:
+    """A warning for each sonar leg whose position error passes ``max_sigma_m``."""
     findings: list[Finding] = []
     sonar = sonar_legs(timeline, config.optimizer.sonar_legs, payload=config.payload)
-    if sonar.any():
-        # at each leg's last cell look, as the planner's surfacings, the map and the replay take it
-        sigma = model.sigma(last_look_tau_s(timeline, config.optimizer.cell_m[0] / 2.0))
-        over = np.flatnonzero(sonar & (sigma > config.navigation.max_sigma_m + 1e-9))
-        for seq in sorted({int(s) for s in timeline.seq[over]}):
-            worst = float(sigma[over][timeline.seq[over] == seq].max())
-            findings.append(
-                Finding(
-                    "warning",
-                    "sigma",
-                    f"sonar leg to item {seq} reaches a position error of {worst:.2f} m, past "
-                    f"max_sigma_m = {config.navigation.max_sigma_m:g} m",
-                    seq,
-                )
+    if not sonar.any():
+        return findings
+    # at each leg's last cell look, as the planner's surfacings, the map and the replay take it
+    sigma = model.sigma(last_look_tau_s(timeline, config.optimizer.cell_m[0] / 2.0))
+    over = np.flatnonzero(sonar & (sigma > config.navigation.max_sigma_m + 1e-9))
+    for seq in sorted({int(s) for s in timeline.seq[over]}):
+        worst = float(sigma[over][timeline.seq[over] == seq].max())
+        findings.append(
+            Finding(
+                "warning",
+                "sigma",
+                f"sonar leg to item {seq} reaches a position error of {worst:.2f} m, past "
+                f"max_sigma_m = {config.navigation.max_sigma_m:g} m",
+                seq,
             )
+        )
+    return findings
+
+
+def _budget_findings(timeline: Timeline, config: MissionConfig) -> list[Finding]:
+    """An error past the endurance or the battery, a warning into their reserve."""
+    findings: list[Finding] = []
     vehicle = config.vehicle
-    if budgets and timeline.duration_s > vehicle.endurance_s:
+    if timeline.duration_s > vehicle.endurance_s:
         findings.append(
             Finding(
                 "error",
@@ -431,7 +83,7 @@ def check_timeline(
                 f"past endurance_s = {vehicle.endurance_s:g} s",
             )
         )
-    elif budgets and timeline.duration_s > vehicle.usable_endurance_s:
+    elif timeline.duration_s > vehicle.usable_endurance_s:
         findings.append(
             Finding(
                 "warning",
@@ -441,7 +93,7 @@ def check_timeline(
             )
         )
     energy = timeline.energy_wh(vehicle)
-    if budgets and energy > vehicle.battery_wh:
+    if energy > vehicle.battery_wh:
         findings.append(
             Finding(
                 "error",
@@ -449,7 +101,7 @@ def check_timeline(
                 f"the mission needs {energy:.0f} Wh, past battery_wh = {vehicle.battery_wh:g} Wh",
             )
         )
-    elif budgets and energy > vehicle.usable_battery_wh:
+    elif energy > vehicle.usable_battery_wh:
         findings.append(
             Finding(
                 "warning",
@@ -458,21 +110,25 @@ def check_timeline(
                 f"reserve_fraction = {vehicle.reserve_fraction:g} leaves {vehicle.usable_battery_wh:.0f} Wh",
             )
         )
-    if bathymetry is not None and len(timeline.xy0):
-        path = np.vstack([timeline.xy0, timeline.xy1[-1:]])
-        depths = np.append(timeline.depth0_m, timeline.depth1_m[-1])
-        problem = clearance_problems(path, depths, bathymetry, crs)
-        if problem is not None:
-            clearance, _ = problem
-            findings.append(
-                Finding(
-                    "error",
-                    "seabed",
-                    f"the path comes within {clearance:.2f} m of the seabed ({bathymetry.source}); "
-                    "at least 1 m is needed",
-                )
-            )
     return findings
+
+
+def _seabed_findings(timeline: Timeline, bathymetry: Bathymetry, crs: str) -> list[Finding]:
+    """An error where the path comes within 1 m of the seabed (``bathymetry``, in ``crs``)."""
+    path = np.vstack([timeline.xy0, timeline.xy1[-1:]])
+    depths = np.append(timeline.depth0_m, timeline.depth1_m[-1])
+    problem = clearance_problems(path, depths, bathymetry, crs)
+    if problem is None:
+        return []
+    clearance, _ = problem
+    return [
+        Finding(
+            "error",
+            "seabed",
+            f"the path comes within {clearance:.2f} m of the seabed ({bathymetry.source}); "
+            "at least 1 m is needed",
+        )
+    ]
 
 
 def check_mission(
@@ -540,8 +196,3 @@ def check_mission(
             )
         )
     return findings
-
-
-def has_errors(findings: Sequence[Finding]) -> bool:
-    """Whether any finding is an error (the vehicle will not fly the mission as written)."""
-    return any(f.severity == "error" for f in findings)

@@ -16,9 +16,10 @@ from typing import Any
 from auvmission import formats, report
 from auvmission.area import Area
 from auvmission.certainty import CertaintyMap, Progress, certainty_map, prepare
-from auvmission.check import Finding, check_mission
+from auvmission.check import check_mission
 from auvmission.config import MissionConfig
 from auvmission.fence import geofence_items, rally_items
+from auvmission.findings import Finding
 from auvmission.items import Mission
 from auvmission.kml import mission_kml
 from auvmission.navigation import navigation_model

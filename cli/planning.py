@@ -15,8 +15,8 @@ from auvmission.enums import ObservationMode, Profile, SonarLegs
 from auvmission.limits import MAX_MONTE_CARLO_SAMPLES, MAX_REPLAY_RUNS
 
 if TYPE_CHECKING:
-    from auvmission.check import Finding
     from auvmission.config import MissionConfig
+    from auvmission.findings import Finding
     from auvmission.items import Mission
 from cli.net import NetCommand
 from cli.options import (

@@ -8,9 +8,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from auvmission.check import Finding, check_items, check_mission, check_timeline, has_errors
+from auvmission.check import check_mission, check_timeline
 from auvmission.config import MissionConfig
 from auvmission.config_file import config_from_dict
+from auvmission.findings import Finding, has_errors
+from auvmission.item_rules import check_items
 from auvmission.items import (
     DO_CHANGE_SPEED,
     DO_JUMP,

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as dialect  # common plus ArduPilot's commands
 
-from auvmission import check, items
+from auvmission import item_rules, items
 from auvmission.build import build_mission, surfacing_items, waypoint
 from auvmission.config import PayloadConfig
 from auvmission.errors import InputError
@@ -44,7 +44,7 @@ def _commands(module) -> dict[str, int]:
     }
 
 
-@pytest.mark.parametrize("module", [items, check], ids=lambda m: m.__name__)
+@pytest.mark.parametrize("module", [items, item_rules], ids=lambda m: m.__name__)
 def test_command_numbers_are_pymavlinks(module) -> None:
     found = _commands(module)
     assert len(found) >= 15

@@ -1,0 +1,368 @@
+"""The mission checker's rules on the items alone: count, commands, frames, parameters, depths.
+
+:func:`check_items` returns :class:`~auvmission.findings.Finding` rows for what a vehicle refuses,
+skips or cannot reach in the items as written; :func:`auvmission.check.check_mission` adds the
+findings of the mission as flown.
+
+The ArduSub rules are those of ``ArduSub/commands_logic.cpp`` and ArduPilot's common mission
+library (``AP_Mission``) in ArduSub 4.5:
+
+- In AUTO, ArduSub runs NAV_WAYPOINT, NAV_LAND (surface), NAV_RETURN_TO_LAUNCH,
+  NAV_LOITER_UNLIM/TURNS/TIME, NAV_GUIDED_ENABLE, NAV_DELAY, CONDITION_DELAY/DISTANCE/YAW,
+  DO_CHANGE_SPEED, DO_SET_HOME, DO_SET_ROI*, DO_MOUNT_CONTROL and DO_GUIDED_LIMITS itself; the
+  common library runs DO_JUMP, DO_SET_RELAY/SERVO (and their REPEAT forms), the camera and a few
+  other DO commands. Anything else is skipped ("Skipping invalid cmd").
+- A command with a location is skipped unless its altitude frame is relative to home (frame 3
+  or 6) with altitude <= 0, or above terrain (frame 10 or 11, with a rangefinder) with altitude
+  >= 0: "Alt above home must be negative", "Alt above terrain must be positive", "Bad alt frame".
+- The per-item acceptance radius (NAV_WAYPOINT param 2) is ignored: the vehicle uses its own
+  WPNAV_RADIUS.
+
+The ``generic`` vehicle applies only the rules that hold for any MAVLink vehicle (item count,
+parameters that are NaN where a number is needed, depth rating, budgets, seabed).
+
+Tests: ``tests/test_check.py`` (the rules) and ``tests/test_items.py`` (the command numbers here
+are pymavlink's).
+"""
+
+from __future__ import annotations
+
+import math
+
+from auvmission.enums import Profile
+from auvmission.errors import InputError
+from auvmission.findings import Finding
+from auvmission.items import (
+    AMSL_FRAMES,
+    CONDITION_DELAY,
+    DO_CHANGE_SPEED,
+    DO_JUMP,
+    DO_SET_RELAY,
+    DO_SET_SERVO,
+    NAV_DELAY,
+    NAV_LAND,
+    NAV_LOITER_TIME,
+    NAV_LOITER_TURNS,
+    NAV_LOITER_UNLIM,
+    NAV_RETURN_TO_LAUNCH,
+    NAV_SPLINE_WAYPOINT,
+    NAV_WAYPOINT,
+    RELATIVE_FRAMES,
+    TERRAIN_FRAMES,
+    Mission,
+    MissionItem,
+    command_name,
+    home_is_usable,
+)
+
+__all__ = [
+    "ARDUSUB_COMMANDS",
+    "LOCATION_COMMANDS",
+    "MISSION_LIBRARY_COMMANDS",
+    "READ_PARAMS",
+    "VEHICLES",
+    "check_items",
+]
+
+#: The vehicles whose rules are known, from :class:`auvmission.enums.Profile`.
+VEHICLES = Profile.values()
+
+NAV_GUIDED_ENABLE = 92
+CONDITION_DISTANCE = 114
+CONDITION_YAW = 115
+DO_SET_HOME = 179
+DO_REPEAT_RELAY = 182
+DO_REPEAT_SERVO = 184
+DO_SET_ROI_LOCATION = 195
+DO_SET_ROI_WPNEXT_OFFSET = 196
+DO_SET_ROI_NONE = 197
+DO_CONTROL_VIDEO = 200
+DO_SET_ROI = 201
+DO_DIGICAM_CONFIGURE = 202
+DO_DIGICAM_CONTROL = 203
+DO_MOUNT_CONTROL = 205
+DO_SET_CAM_TRIGG_DIST = 206
+DO_PARACHUTE = 208
+DO_GRIPPER = 211
+DO_SET_RESUME_REPEAT_DIST = 215
+DO_SPRAYER = 216
+DO_SEND_SCRIPT_MESSAGE = 217
+DO_AUX_FUNCTION = 218
+DO_GUIDED_LIMITS = 222
+DO_GIMBAL_MANAGER_PITCHYAW = 1000
+
+#: Commands ArduSub's own ``start_command`` runs in AUTO.
+ARDUSUB_COMMANDS = frozenset(
+    {
+        NAV_WAYPOINT,
+        NAV_LAND,
+        NAV_RETURN_TO_LAUNCH,
+        NAV_LOITER_UNLIM,
+        NAV_LOITER_TURNS,
+        NAV_LOITER_TIME,
+        NAV_GUIDED_ENABLE,
+        NAV_DELAY,
+        CONDITION_DELAY,
+        CONDITION_DISTANCE,
+        CONDITION_YAW,
+        DO_CHANGE_SPEED,
+        DO_SET_HOME,
+        DO_SET_ROI_LOCATION,
+        DO_SET_ROI_WPNEXT_OFFSET,
+        DO_SET_ROI_NONE,
+        DO_SET_ROI,
+        DO_MOUNT_CONTROL,
+        DO_GUIDED_LIMITS,
+    }
+)
+#: Commands ArduPilot's common mission library runs for every vehicle.
+MISSION_LIBRARY_COMMANDS = frozenset(
+    {
+        DO_JUMP,
+        DO_SET_RELAY,
+        DO_REPEAT_RELAY,
+        DO_SET_SERVO,
+        DO_REPEAT_SERVO,
+        DO_CONTROL_VIDEO,
+        DO_DIGICAM_CONFIGURE,
+        DO_DIGICAM_CONTROL,
+        DO_SET_CAM_TRIGG_DIST,
+        DO_PARACHUTE,
+        DO_GRIPPER,
+        DO_SET_RESUME_REPEAT_DIST,
+        DO_SPRAYER,
+        DO_SEND_SCRIPT_MESSAGE,
+        DO_AUX_FUNCTION,
+        DO_GIMBAL_MANAGER_PITCHYAW,
+    }
+)
+#: Commands whose payload is a location, so ArduSub checks its altitude frame.
+LOCATION_COMMANDS = frozenset(
+    {
+        NAV_WAYPOINT,
+        NAV_LOITER_UNLIM,
+        NAV_LOITER_TURNS,
+        NAV_LOITER_TIME,
+        NAV_LAND,
+        NAV_SPLINE_WAYPOINT,
+        NAV_GUIDED_ENABLE,
+        DO_SET_HOME,
+        DO_SET_ROI,
+        DO_SET_ROI_LOCATION,
+    }
+)
+#: The parameters (1-based) each command reads; NaN there has no meaning to ArduPilot.
+READ_PARAMS: dict[int, tuple[int, ...]] = {
+    NAV_WAYPOINT: (1,),
+    NAV_LOITER_TURNS: (1, 3),
+    NAV_LOITER_TIME: (1,),
+    NAV_DELAY: (1, 2, 3, 4),
+    CONDITION_DELAY: (1,),
+    CONDITION_DISTANCE: (1,),
+    CONDITION_YAW: (1, 2, 3, 4),
+    DO_CHANGE_SPEED: (1, 2, 3),
+    DO_SET_HOME: (1,),
+    DO_JUMP: (1, 2),
+    DO_SET_RELAY: (1, 2),
+    DO_REPEAT_RELAY: (1, 2, 3),
+    DO_SET_SERVO: (1, 2),
+    DO_REPEAT_SERVO: (1, 2, 3, 4),
+}
+
+
+def _finite(value: float) -> bool:
+    """Whether a parameter is a number (not NaN or infinite)."""
+    return math.isfinite(value)
+
+
+def _param_findings(seq: int, item: MissionItem, *, n_items: int) -> list[Finding]:
+    """NaN where the command needs a number, and values out of the command's range."""
+    out: list[Finding] = []
+    name = command_name(item.command)
+    p = item.params
+    for k in READ_PARAMS.get(item.command, ()):
+        if not _finite(p[k - 1]):
+            out.append(
+                Finding(
+                    "error",
+                    "nan-param",
+                    f"{name} param{k} is {p[k - 1]}, where the vehicle needs a number",
+                    seq,
+                )
+            )
+    if item.command in (NAV_WAYPOINT, NAV_LOITER_TIME, CONDITION_DELAY, NAV_DELAY) and _finite(p[0]):
+        if not 0 <= p[0] <= 65535:
+            what = "hold time" if item.command != CONDITION_DELAY else "delay"
+            out.append(
+                Finding(
+                    "error", "param-range", f"{name} {what} param1 = {p[0]:g} s is outside [0, 65535]", seq
+                )
+            )
+    if item.command == DO_CHANGE_SPEED and _finite(p[1]):
+        if p[1] == 0 or (p[1] < 0 and p[1] not in (-1.0, -2.0)):
+            out.append(
+                Finding(
+                    "error",
+                    "param-range",
+                    f"{name} speed param2 = {p[1]:g} m/s: the vehicle keeps its speed "
+                    "(give a positive speed, or -1 for no change)",
+                    seq,
+                )
+            )
+    if item.command in (DO_SET_RELAY, DO_SET_SERVO) and all(_finite(v) for v in p[:2]):
+        if not (float(p[0]).is_integer() and p[0] >= 0):
+            out.append(
+                Finding(
+                    "error", "param-range", f"{name} param1 = {p[0]:g} is not an instance/channel number", seq
+                )
+            )
+        if item.command == DO_SET_RELAY and p[1] not in (0.0, 1.0, 2.0):
+            out.append(
+                Finding(
+                    "error",
+                    "param-range",
+                    f"{name} param2 = {p[1]:g} is not 0 (off), 1 (on) or 2 (toggle)",
+                    seq,
+                )
+            )
+        if item.command == DO_SET_SERVO and not 500 <= p[1] <= 2500:
+            out.append(
+                Finding(
+                    "error", "param-range", f"{name} PWM param2 = {p[1]:g} us is outside [500, 2500]", seq
+                )
+            )
+    if item.command == DO_JUMP and _finite(p[0]) and not (float(p[0]).is_integer() and 1 <= p[0] < n_items):
+        out.append(
+            Finding(
+                "error", "param-range", f"{name} target param1 = {p[0]:g} is not an item of the mission", seq
+            )
+        )
+    return out
+
+
+def _depth_m(item: MissionItem, home_alt_m: float | None) -> float | None:
+    """The item's depth below the surface (positive down) when its frame tells it."""
+    if item.frame in RELATIVE_FRAMES:
+        return -item.alt_m
+    if item.frame in AMSL_FRAMES and home_alt_m is not None:
+        return home_alt_m - item.alt_m
+    return None
+
+
+def _ardusub_findings(seq: int, item: MissionItem, name: str) -> list[Finding]:
+    """What ArduSub's AUTO mode does with an item: skips a command it does not run (the finding
+    ``ignored-command``: nothing more is said of the item), or an altitude or frame it refuses."""
+    found: list[Finding] = []
+    if item.command not in ARDUSUB_COMMANDS | MISSION_LIBRARY_COMMANDS:
+        found.append(Finding("error", "ignored-command", f"ArduSub skips {name} in AUTO", seq))
+        return found
+    if item.command in LOCATION_COMMANDS:
+        if item.frame in RELATIVE_FRAMES and item.alt_m > 0:
+            found.append(
+                Finding(
+                    "error",
+                    "bad-altitude",
+                    f"{name} at altitude {item.alt_m:g} m above home: ArduSub skips it "
+                    "(altitude above home must be negative, i.e. a depth)",
+                    seq,
+                )
+            )
+        elif item.frame in TERRAIN_FRAMES and item.alt_m < 0:
+            found.append(
+                Finding(
+                    "error",
+                    "bad-altitude",
+                    f"{name} at {item.alt_m:g} m above the seabed: ArduSub skips it "
+                    "(altitude above terrain must be positive)",
+                    seq,
+                )
+            )
+        elif item.frame in TERRAIN_FRAMES:
+            found.append(
+                Finding(
+                    "warning",
+                    "terrain-frame",
+                    f"{name} in the terrain frame: ArduSub 4.5 or newer with a working "
+                    "downward rangefinder is needed",
+                    seq,
+                )
+            )
+        elif item.frame not in RELATIVE_FRAMES:
+            found.append(
+                Finding(
+                    "error",
+                    "bad-frame",
+                    f"{name} in frame {item.frame}: ArduSub skips it (bad alt frame; use "
+                    "3, relative to home, or 10, above terrain)",
+                    seq,
+                )
+            )
+    if item.command == NAV_WAYPOINT and _finite(item.params[1]) and item.params[1] > 0:
+        found.append(
+            Finding(
+                "warning",
+                "acceptance-radius",
+                "ArduSub ignores the item's acceptance radius (param2) and uses its WPNAV_RADIUS",
+                seq,
+            )
+        )
+    return found
+
+
+def check_items(
+    mission: Mission,
+    *,
+    vehicle: str = Profile.ARDUSUB.value,
+    max_items: int = 700,
+    max_depth_m: float = 100.0,
+) -> list[Finding]:
+    """The findings that the items alone show: count, commands, frames, parameters, depths.
+
+    Parameters
+    ----------
+    mission
+        The mission; home is seq 0 and is not executed.
+    vehicle
+        ``ardusub`` (ArduSub's rules, see the module docstring) or ``generic``.
+    max_items
+        The most items the vehicle holds, home included (0: no limit).
+    max_depth_m
+        The vehicle's depth rating.
+    """
+    if vehicle not in VEHICLES:
+        raise InputError(f"vehicle {vehicle!r} is not one of {', '.join(VEHICLES)}")
+    findings: list[Finding] = []
+    items = mission.all_items
+    if max_items and len(items) > max_items:
+        findings.append(
+            Finding(
+                "error",
+                "too-many-items",
+                f"{len(items)} items (home included); the vehicle holds at most {max_items} "
+                "(max_mission_items): it refuses the upload",
+            )
+        )
+    home = mission.home
+    home_alt = home.alt_m if home_is_usable(mission) else None
+    for seq, item in enumerate(items):
+        if seq == 0:
+            continue
+        name = command_name(item.command)
+        findings.extend(_param_findings(seq, item, n_items=len(items)))
+        if vehicle == Profile.ARDUSUB:
+            ardusub = _ardusub_findings(seq, item, name)
+            findings.extend(ardusub)
+            if any(f.code == "ignored-command" for f in ardusub):
+                continue
+        if item.has_position:
+            depth = _depth_m(item, home_alt)
+            if depth is not None and depth > max_depth_m:
+                findings.append(
+                    Finding(
+                        "error",
+                        "too-deep",
+                        f"{name} at {depth:g} m depth, beyond the vehicle's {max_depth_m:g} m (max_depth_m)",
+                        seq,
+                    )
+                )
+    return findings
