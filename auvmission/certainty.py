@@ -19,14 +19,11 @@ from numpy.typing import NDArray
 
 from auvmission.area import Area
 from auvmission.combine import (
-    Progress,
     correlated_certainty,
     correlated_groups,
     hit_probability,
     independent_certainty,
     look_sigma_m,
-    monte_carlo_certainty,
-    tighten_by_monte_carlo,
     zero_error_covered,
 )
 from auvmission.config import MissionConfig
@@ -34,6 +31,7 @@ from auvmission.enums import ObservationMode
 from auvmission.errors import AuvMissionWarning, InputError
 from auvmission.items import Mission
 from auvmission.limits import MAX_MONTE_CARLO_SAMPLES
+from auvmission.monte_carlo import Progress, monte_carlo_certainty, tighten_by_monte_carlo
 from auvmission.pattern import Geometry, to_track_frame
 from auvmission.projection import Projection
 from auvmission.setting import EvaluationSetting
@@ -47,7 +45,7 @@ __all__ = [
     "SEARCH_SIGMAS",
     "CertaintyMap",
     "Evaluation",
-    "Progress",  # from auvmission.combine, for the modules that import it from here
+    "Progress",  # from auvmission.monte_carlo, for the modules that import it from here
     "certainty_map",
     "correlated_groups",  # from auvmission.combine (auvmission.scoring)
     "evaluate_mission",

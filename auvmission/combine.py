@@ -7,7 +7,8 @@ P(Z >= D_min) = 1 - P(every look misses). Three ways to combine looks:
 
 ``independent`` (:func:`independent_certainty`)
     eqs. 7-8: P(miss) = prod_k (1 - p_k).
-``correlated`` (:func:`correlated_certainty`)
+``correlated`` (:func:`correlated_certainty`, the latent-variable integral in
+:mod:`auvmission.latent`)
     exact for the Gaussian error model: looks of different dives are independent (product over
     dives); within a dive the errors are jointly normal with the dive covariance times the dot
     product of the legs' normals. Two looks: 1 - p_1 - p_2 + P(H_1 and H_2), the last a sum of
@@ -17,48 +18,36 @@ P(Z >= D_min) = 1 - P(every look misses). Three ways to combine looks:
     min(P(H_k, not H_a), P(H_k, not H_b), P(miss of the pair)); the sum is the cell's error bound.
     Where that bound passes ``BOUND_TOLERANCE`` (1 %; large random-walk or LBL errors, sigma in the
     kilometres, make it tens of percent) the cell is estimated by Monte Carlo instead
-    (:func:`tighten_by_monte_carlo`), within the interval the bound allows, and its error bound
-    becomes ``MC_BOUND_SIGMAS`` standard errors (a warning says how many cells).
-``monte-carlo`` (:func:`monte_carlo_certainty`)
+    (:func:`auvmission.monte_carlo.tighten_by_monte_carlo`), within the interval the bound
+    allows, and its error bound becomes ``MC_BOUND_SIGMAS`` standard errors (a warning says how
+    many cells).
+``monte-carlo`` (:func:`auvmission.monte_carlo.monte_carlo_certainty`)
     sampled error paths of the navigation model, the reference for the other two.
 
 The map itself (cells, looks, the statistics of the paper's tables) is :mod:`auvmission.certainty`.
+Tests: ``tests/test_combine.py``.
 """
 
 from __future__ import annotations
-
-import warnings
-from collections.abc import Callable
 
 import numpy as np
 from numpy.typing import NDArray
 
 from auvmission.bvn import bvn_rectangle
-from auvmission.errors import AuvMissionWarning
-from auvmission.navigation import InsError, NavigationModel
+from auvmission.latent import latent_groups
+from auvmission.navigation import NavigationModel
 from auvmission.workspace import Looks
 
 __all__ = [
-    "BOUND_TOLERANCE",
     "MAX_GROUP",
-    "MC_BOUND_SIGMAS",
-    "MC_FALLBACK_LOOK_SAMPLES",
-    "MIN_FALLBACK_SAMPLES",
     "NEGLIGIBLE",
-    "QUAD_MAX_LOOKS",
-    "QUAD_NODES",
-    "Progress",
     "correlated_certainty",
     "correlated_groups",
     "hit_probability",
     "independent_certainty",
     "look_sigma_m",
-    "monte_carlo_certainty",
-    "tighten_by_monte_carlo",
     "zero_error_covered",
 ]
-
-Progress = Callable[[int, int], None]
 
 
 #: Looks with a hit probability below this are dropped (their effect is below it too).
@@ -206,7 +195,7 @@ def correlated_groups(
     group_bound = dropped.copy()
     # Groups of three or more parallel looks under the fix + velocity-bias model: the
     # latent-variable integral, its quadrature error estimated by halving the nodes.
-    quad = _latent_groups(
+    quad = latent_groups(
         looks, p, model, intervals, idx, starts, sizes, group_miss, group_bound, quad_nodes=quad_nodes
     )
     # Pairs exactly (bivariate normal); larger groups that the integral does not cover
@@ -222,49 +211,6 @@ def correlated_groups(
         np.concatenate([group_miss, sure[2]]),
         np.concatenate([group_bound, np.zeros(len(certain_keys))]),
     )
-
-
-def _latent_groups(
-    looks: Looks,
-    p: NDArray[np.float64],
-    model: NavigationModel,
-    intervals: tuple[tuple[float, float], ...],
-    idx: NDArray[np.int64],
-    starts: NDArray[np.int64],
-    sizes: NDArray[np.int64],
-    group_miss: NDArray[np.float64],
-    group_bound: NDArray[np.float64],
-    *,
-    quad_nodes: int,
-) -> NDArray[np.bool_]:
-    """Groups of three or more parallel looks under the fix + velocity-bias model: their miss
-    probability by the latent-variable integral (in ``group_miss``), its quadrature error
-    estimated by halving the nodes (in ``group_bound``); the groups it covered."""
-    quad = np.zeros(len(starts), bool)
-    big = np.flatnonzero(sizes >= 3)
-    if len(big) and isinstance(model, InsError) and model.random_walk_m2ps == 0.0:
-        full = _full_table(idx, starts, sizes, big, QUAD_MAX_LOOKS)
-        li = np.maximum(full, 0)
-        dots = np.abs((looks.normal[li] * looks.normal[li[:, :1]]).sum(axis=2))
-        parallel = np.all((full < 0) | (dots > 1.0 - 1e-9), axis=1)
-        sel = big[parallel]
-        tables = full[parallel]
-        for chunk in np.array_split(np.arange(len(sel)), max(1, len(sel) // 1024)):
-            if not len(chunk):
-                continue
-            tab = tables[chunk]
-            target = sel[chunk]
-            if quad_nodes:
-                group_miss[target] = _latent_quadrature(looks, tab, model, intervals, quad_nodes)
-                continue
-            fine = _latent_quadrature(looks, tab, model, intervals, QUAD_NODES)
-            coarse = _latent_quadrature(looks, tab, model, intervals, QUAD_NODES // 2)
-            group_miss[target] = fine
-            group_bound[target] = np.abs(fine - coarse) + _dropped_beyond(
-                p, idx, starts, sizes, target, QUAD_MAX_LOOKS
-            )
-        quad[sel] = True
-    return quad
 
 
 def _pairwise_groups(
@@ -318,211 +264,3 @@ def _pairwise_groups(
     others[rows, a_best] = False
     others[rows, b_best] = False
     return pair_miss, np.where(others, np.maximum(extra, 0.0), 0.0).sum(axis=1)
-
-
-#: Gauss-Hermite nodes of the latent-variable integral (its error is estimated with half).
-QUAD_NODES = 48
-#: Most looks of one cell in one dive entering the latent-variable integral.
-QUAD_MAX_LOOKS = 12
-
-
-def _full_table(
-    idx: NDArray[np.int64],
-    starts: NDArray[np.int64],
-    sizes: NDArray[np.int64],
-    groups: NDArray[np.int64],
-    width: int,
-) -> NDArray[np.int64]:
-    """Look indices of the given groups, padded with -1 to ``width`` (strongest looks first)."""
-    width = int(min(width, sizes[groups].max()))
-    table = np.full((len(groups), width), -1, np.int64)
-    for r in range(width):
-        ok = sizes[groups] > r
-        table[ok, r] = idx[starts[groups[ok]] + r]
-    return table
-
-
-def _dropped_beyond(
-    p: NDArray[np.float64],
-    idx: NDArray[np.int64],
-    starts: NDArray[np.int64],
-    sizes: NDArray[np.int64],
-    groups: NDArray[np.int64],
-    width: int,
-) -> NDArray[np.float64]:
-    """Sum of the hit probabilities of the looks left out of a group beyond ``width``."""
-    out = np.zeros(len(groups))
-    extra = np.maximum(sizes[groups] - width, 0)
-    for r in range(int(extra.max()) if len(extra) else 0):
-        ok = extra > r
-        out[ok] += p[idx[starts[groups[ok]] + width + r]]
-    return out
-
-
-def _latent_quadrature(
-    looks: Looks,
-    table: NDArray[np.int64],
-    model: InsError,
-    intervals: tuple[tuple[float, float], ...],
-    nodes: int,
-) -> NDArray[np.float64]:
-    """P(every look of a group misses) for groups of parallel looks under the fix + velocity-bias
-    model, where each look's cross-track error is s_k (X + tau_k B) with X ~ N(0, fix^2) and
-    B ~ N(0, drift^2) shared by the dive. Conditional on one of X, B the hit set of the other
-    is a union of intervals, whose normal mass is exact; the remaining variable is integrated
-    with ``nodes`` Gauss-Hermite nodes (the smoother of the two, chosen per group)."""
-    g_count, _width = table.shape
-    valid = table >= 0
-    li = np.maximum(table, 0)
-    ref = looks.normal[li[:, 0]]
-    sign = np.sign((looks.normal[li] * ref[:, None, :]).sum(axis=2))
-    tau = looks.tau_s[li]
-    offset = looks.offset_m[li]
-    f, drift = model.fix_sigma_m, model.drift_sigma_mps
-    tau_min = np.where(valid, tau, np.inf).min(axis=1)
-    over_x = f < drift * tau_min  # integrate over X (nodes), exact in B
-    x_nodes, w = np.polynomial.hermite_e.hermegauss(nodes)
-    w = w / np.sqrt(2.0 * np.pi)
-    # J_k: the hit set of e_k / s_k, per interval of S
-    lo = np.stack([np.where(sign > 0, offset - hi, -(offset - lo_)) for lo_, hi in intervals], -1)
-    hi = np.stack([np.where(sign > 0, offset - lo_, -(offset - hi_)) for lo_, hi_ in intervals], -1)
-    # exact variable u with coefficient c_k, quadrature variable v with coefficient c'_k:
-    # c_k u + c'_k v in J_k  ->  u in (J_k - c'_k v) / c_k  (u, v standard normal)
-    c_exact = np.where(over_x[:, None], drift * tau, f)[..., None]  # (G, K, 1)
-    c_quad = np.where(over_x[:, None], f, drift * tau)[..., None]
-    c_exact = np.maximum(c_exact, 1e-300)
-    miss = np.zeros(g_count)
-    v = x_nodes[None, :, None, None]  # (1, Q, 1, 1)
-    lo_u = (lo[:, None] - c_quad[:, None] * v) / c_exact[:, None]  # (G, Q, K, I)
-    hi_u = (hi[:, None] - c_quad[:, None] * v) / c_exact[:, None]
-    pad = ~valid[:, None, :, None]
-    lo_u = np.where(pad, np.inf, lo_u).reshape(g_count, nodes, -1)
-    hi_u = np.where(pad, np.inf, hi_u).reshape(g_count, nodes, -1)
-    order = np.argsort(lo_u, axis=2)
-    lo_s = np.take_along_axis(lo_u, order, 2)
-    hi_s = np.take_along_axis(hi_u, order, 2)
-    reach = np.maximum.accumulate(hi_s, axis=2)
-    prev = np.concatenate([np.full((*reach.shape[:2], 1), -np.inf), reach[..., :-1]], axis=2)
-    start = np.maximum(lo_s, prev)
-    from scipy.special import ndtr
-
-    with np.errstate(invalid="ignore"):
-        piece = np.where(hi_s > start, ndtr(hi_s) - ndtr(start), 0.0)
-    piece = np.nan_to_num(piece, nan=0.0)
-    union = np.clip(piece.sum(axis=2), 0.0, 1.0)  # (G, Q)
-    miss = 1.0 - union @ w
-    return np.clip(miss, 0.0, 1.0)
-
-
-def monte_carlo_certainty(
-    looks: Looks,
-    cells: int,
-    model: NavigationModel,
-    intervals: tuple[tuple[float, float], ...],
-    samples: int,
-    rng: np.random.Generator,
-    progress: Progress | None,
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Empirical P(Z >= D_min) over sampled error paths (chunks of samples, vectorised)."""
-    hits = np.zeros(cells)
-    if len(looks) == 0:
-        return hits, hits
-    order = np.argsort(looks.t_s, kind="stable")
-    t, tau, dive = looks.t_s[order], looks.tau_s[order], looks.dive[order]
-    cell, offset, normal = looks.cell[order], looks.offset_m[order], looks.normal[order]
-    chunk = max(1, min(samples, 2_000_000 // max(1, len(looks))))
-    done = 0
-    while done < samples:
-        n = min(chunk, samples - done)
-        err = model.sample(t, dive, tau, n, rng)  # (n, looks, 2)
-        e_cross = (err * normal[None]).sum(axis=2)
-        r = offset[None, :] - e_cross
-        hit = np.zeros(r.shape, bool)
-        for lo, hi in intervals:
-            hit |= (r >= lo) & (r <= hi)
-        seen = np.zeros((n, cells), bool)
-        rows, cols = np.nonzero(hit)
-        seen[rows, cell[cols]] = True
-        hits += seen.sum(axis=0)
-        done += n
-        if progress:
-            progress(done, samples)
-    prob = hits / samples
-    return prob, np.sqrt(prob * (1 - prob) / samples)
-
-
-#: A correlated cell whose error bound passes this is estimated by Monte Carlo instead, when that
-#: at least halves its bound.
-BOUND_TOLERANCE = 1e-2
-#: The error bound of a cell estimated by Monte Carlo, in standard errors.
-MC_BOUND_SIGMAS = 4.0
-#: Work budget of that estimate, in looks x samples (a few seconds on this project's 2-core machine):
-#: past it, fewer samples (down to :data:`MIN_FALLBACK_SAMPLES`), then only the loosest cells;
-#: the cells left keep their stated bound.
-MC_FALLBACK_LOOK_SAMPLES = 5e7
-MIN_FALLBACK_SAMPLES = 200
-
-
-def tighten_by_monte_carlo(
-    looks: Looks,
-    prob: NDArray[np.float64],
-    bound: NDArray[np.float64],
-    model: NavigationModel,
-    intervals: tuple[tuple[float, float], ...],
-    samples: int,
-    rng: np.random.Generator,
-) -> tuple[NDArray[np.float64], NDArray[np.float64], int]:
-    """Cells whose bound passes :data:`BOUND_TOLERANCE`, estimated by Monte Carlo over their own
-    looks (the joint error of a subset of looks is sampled exactly), kept within
-    [lower bound, lower bound + bound]; their bound becomes MC_BOUND_SIGMAS standard errors (only
-    where that at least halves it)."""
-    loose = np.flatnonzero(bound > BOUND_TOLERANCE)
-    if not len(loose):
-        return prob, bound, 0
-    # the loosest cells first, within the work budget (fewer samples first, then fewer cells)
-    loose = loose[np.argsort(-bound[loose], kind="stable")]
-    per_cell = np.bincount(looks.cell, minlength=len(prob))[loose]
-    total = int(per_cell.sum())
-    if total * samples > MC_FALLBACK_LOOK_SAMPLES:
-        samples = max(MIN_FALLBACK_SAMPLES, int(MC_FALLBACK_LOOK_SAMPLES // max(total, 1)))
-    fits = np.cumsum(per_cell) * samples <= MC_FALLBACK_LOOK_SAMPLES
-    fits[0] = True
-    left = int((~fits).sum())
-    loose = np.sort(loose[fits])
-    index = np.full(len(prob), -1, np.int64)
-    index[loose] = np.arange(len(loose))
-    sel = index[looks.cell] >= 0
-    sub = Looks(
-        index[looks.cell[sel]],
-        looks.leg[sel],
-        looks.offset_m[sel],
-        looks.t_s[sel],
-        looks.tau_s[sel],
-        looks.dive[sel],
-        looks.normal[sel],
-    )
-    estimate, _ = monte_carlo_certainty(sub, len(loose), model, intervals, samples, rng, None)
-    stderr = np.sqrt((estimate * (1.0 - estimate) + 1.0 / samples) / samples)
-    better = MC_BOUND_SIGMAS * stderr < 0.5 * bound[loose]
-    if not better.any():
-        return prob, bound, 0
-    cells, estimate, stderr = loose[better], estimate[better], stderr[better]
-    worst = float(bound[cells].max())
-    prob, bound = prob.copy(), bound.copy()
-    prob[cells] = np.clip(estimate, prob[cells], prob[cells] + bound[cells])
-    bound[cells] = MC_BOUND_SIGMAS * stderr
-    rest = (
-        f"; {left} more cells keep their bound (up to {float(bound.max()):.3g}: the estimate's work "
-        "budget was spent)"
-        if left
-        else ""
-    )
-    warnings.warn(
-        f"the correlated map's bound reaches {worst:.3g} on {len(cells)} cells (three or more looks "
-        "in one dive under random walk, LBL, non-parallel legs or a coarse quadrature); those cells "
-        f"are estimated by Monte Carlo ({samples} samples), each within {MC_BOUND_SIGMAS:g} standard "
-        f"errors (at most {float(bound[cells].max()):.3g}){rest}",
-        AuvMissionWarning,
-        stacklevel=3,
-    )
-    return prob, bound, len(cells)

@@ -13,9 +13,9 @@ from auvmission.combine import (
     hit_probability,
     independent_certainty,
     look_sigma_m,
-    monte_carlo_certainty,
     zero_error_covered,
 )
+from auvmission.monte_carlo import monte_carlo_certainty
 from auvmission.navigation import InsError
 from auvmission.workspace import Looks
 
