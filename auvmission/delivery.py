@@ -32,7 +32,7 @@ def cruise_speed_mps(mission: Mission, default_mps: float) -> float:
 
 def check_link_arguments(url: str, baud: int, wait_s: float) -> None:
     """Refuse a bad connection string, baud rate or heartbeat wait (InputError)."""
-    from auvmission.link import check_wait, parse_url
+    from auvmission.link_options import check_wait, parse_url
 
     parse_url(url, baud=baud)
     check_wait(wait_s)
@@ -49,7 +49,8 @@ def open_vehicle(
 ) -> Any:
     """Connect and wait for the vehicle's heartbeat; the open :class:`auvmission.link.Link`
     (closed again when no vehicle answers)."""
-    from auvmission.link import connect, read_signing_key
+    from auvmission.link import connect
+    from auvmission.link_options import read_signing_key
 
     key = read_signing_key(signing_key) if signing_key else None
     link = connect(url, baud=baud, signing_key=key)
@@ -112,7 +113,7 @@ def upload_to_vehicle(
     heartbeat arrives. Raises on any failure (a link error, a vehicle that refuses an item, a
     download that differs from what was sent): an upload never half-succeeds silently.
     """
-    from auvmission.link import check_mission, sendable_parts
+    from auvmission.wire import check_mission, sendable_parts
 
     check_mission(mission)
     sendable_parts(mission, only)  # refuse what cannot be sent before opening the link

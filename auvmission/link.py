@@ -2,11 +2,8 @@
 
 The link runs on pymavlink's ``mavutil.mavlink_connection`` and speaks MAVLink 2 (``MAVLINK20`` is
 set before pymavlink is first imported, so that every message is built with the v2 dialect).
-Connection strings:
-
-* ``udpin:HOST:PORT`` listen for the vehicle; ``udpout:HOST:PORT`` send to it (also ``udp:``);
-* ``tcp:HOST:PORT`` connect to a TCP server (a simulator, a MAVLink router);
-* ``serial:DEVICE[:BAUD]`` or a bare device path (``/dev/ttyUSB0``, ``COM3``) for radios and tethers.
+The connection strings, and the checks of what a link is opened with, are
+:mod:`auvmission.link_options`'.
 
 The mission protocol follows mavlink.io (services/mission): the uploader sends MISSION_COUNT and
 answers each MISSION_REQUEST_INT (and the legacy MISSION_REQUEST, which ArduPilot still sends) with
@@ -16,30 +13,25 @@ every ``timeout_s``; a transfer that makes no progress for ``retries`` x ``timeo
 download re-requests an item after a few round trips (adaptive, at most ``timeout_s``). A
 transfer is reported as complete only on an ACCEPTED acknowledgement after every item was sent,
 or, when that acknowledgement is lost, after a download shows the vehicle holds exactly the
-mission sent.
+mission sent. The messages on the wire are :mod:`auvmission.wire`'s, the transfers' state machines
+:mod:`auvmission.transfer`'s. Tests: ``tests/test_link.py``.
 """
 
 from __future__ import annotations
 
 import contextlib
 import io
-import math
-import re
 import time
 from dataclasses import dataclass
-from pathlib import Path
 
-from auvmission.errors import InputError, LinkError
+from auvmission.errors import LinkError
 from auvmission.items import UNSET_HOME, Mission, MissionItem
-from auvmission.limits import MAX_BAUD, MAX_WAIT_S
-from auvmission.transfer import DOWNLOAD_MIN_WAIT_S, Progress, UploadResult, UploadTransfer, download_items
+from auvmission.link_options import check_wait, os_reason, parse_url
+from auvmission.transfer import Progress, UploadResult, UploadTransfer, download_items
 from auvmission.wire import (
-    INT32_MAX,
-    MAX_ITEMS,
     MISSION_TYPE,
     MISSION_TYPES,
     check_mission,
-    compare,
     compare_items,
     mav,
     mavutil,
@@ -49,36 +41,15 @@ from auvmission.wire import (
     wire_xy,
 )
 
-# The names of auvmission.wire and auvmission.transfer that callers import from here stay here.
 __all__ = [
-    "DOWNLOAD_MIN_WAIT_S",
     "GCS_COMPONENT",
     "GCS_SYSTEM",
     "HEARTBEAT_PERIOD_S",
-    "INT32_MAX",
-    "MAX_ITEMS",
-    "MISSION_TYPE",
-    "MISSION_TYPES",
     "RETRIES",
     "TIMEOUT_S",
     "Link",
-    "Progress",
-    "UploadResult",
     "Vehicle",
-    "check_baud",
-    "check_mission",
-    "check_wait",
-    "compare",
-    "compare_items",
     "connect",
-    "mav",
-    "mission_parts",
-    "os_reason",
-    "parse_url",
-    "read_signing_key",
-    "result_message",
-    "sendable_parts",
-    "wire_xy",
 ]
 
 #: Seconds to wait for the vehicle's next message in a transfer (mavlink.io recommends 1.5 s).
@@ -89,75 +60,6 @@ RETRIES = 5
 HEARTBEAT_PERIOD_S = 1.0
 GCS_SYSTEM = 255
 GCS_COMPONENT = mav.MAV_COMP_ID_MISSIONPLANNER
-
-
-def os_reason(exc: BaseException) -> str:
-    """An error's cause in words, without its number (``[Errno 111] Connection refused`` ->
-    ``connection refused``)."""
-    text = re.sub(r"\[(Errno|WinError) -?\d+\]\s*", "", getattr(exc, "strerror", None) or str(exc))
-    text = re.sub(r"\(-?\d+, '([^']*)'\)", r"\1", text)  # pyserial's "(25, 'Inappropriate ioctl')"
-    return text[:1].lower() + text[1:] if text else type(exc).__name__
-
-
-def check_baud(baud: object, *, where: str = "baud rate") -> int:
-    """A serial baud rate: a whole number of bits per second in 1 to :data:`MAX_BAUD`."""
-    if isinstance(baud, str):
-        if not re.fullmatch(r"\s*\d+\s*", baud):
-            raise InputError(f"{where} {baud!r} is not a number: use a rate such as 57600 or 115200")
-        baud = int(baud)
-    if isinstance(baud, bool) or not isinstance(baud, int) or not 1 <= baud <= MAX_BAUD:
-        raise InputError(f"{where} {baud!r} is not valid: use a rate such as 57600 or 115200")
-    return baud
-
-
-def check_wait(wait_s: float) -> float:
-    """A heartbeat wait: a finite number of seconds in (0, :data:`MAX_WAIT_S`]."""
-    if not (isinstance(wait_s, int | float) and math.isfinite(wait_s) and 0 < wait_s <= MAX_WAIT_S):
-        raise InputError(
-            f"the wait for the vehicle's heartbeat, {wait_s!r} s, must be a finite number of seconds "
-            f"> 0 and at most {MAX_WAIT_S:g}"
-        )
-    return float(wait_s)
-
-
-def parse_url(url: str, *, baud: int = 57600) -> tuple[str, dict[str, object]]:
-    """The pymavlink device string and keywords for a connection string (see the module doc)."""
-    url = url.strip()
-    m = re.fullmatch(r"(udpin|udpout|udp|tcp|tcpin):([^:]*):(\d{1,5})", url)
-    if m:
-        kind, host, port = m.groups()
-        if not 0 < int(port) < 65536:
-            raise InputError(f"connection {url!r}: port {port} is not in 1-65535")
-        kind = {"udp": "udpout"}.get(kind, kind)
-        return f"{kind}:{host or '0.0.0.0'}:{port}", {}
-    m = re.fullmatch(r"serial:([^:]+)(?::([^:]*))?", url)
-    if m:
-        device, rate = m.groups()
-        where = f"connection {url!r}: baud rate"
-        return device, {"baud": check_baud(rate, where=where) if rate is not None else check_baud(baud)}
-    if (url.startswith("/dev/") and ":" not in url) or re.fullmatch(r"COM\d+", url, re.IGNORECASE):
-        return url, {"baud": check_baud(baud)}
-    raise InputError(
-        f"connection {url!r} is not valid: use udpin:HOST:PORT, udpout:HOST:PORT, tcp:HOST:PORT, "
-        "serial:DEVICE[:BAUD] or a serial device path"
-    )
-
-
-def read_signing_key(value: str) -> bytes:
-    """A 32-byte MAVLink 2 signing key from a file (32 raw bytes or 64 hex digits) or hex."""
-    path = Path(value)
-    if path.is_file():
-        data = path.read_bytes()
-        text = data.strip()
-        if len(data) == 32:
-            return data
-        value = text.decode("ascii", errors="replace")
-    value = value.strip()
-    if re.fullmatch(r"[0-9a-fA-F]{64}", value):
-        return bytes.fromhex(value)
-    raise InputError(
-        "a signing key is 32 bytes: a file holding them (raw or as 64 hex digits), or 64 hex digits"
-    )
 
 
 @dataclass(frozen=True, slots=True)

@@ -20,8 +20,9 @@ from auvmission.certainty import MAX_MONTE_CARLO_SAMPLES
 from auvmission.errors import InputError
 from auvmission.formats import plan_text, waypoints_text
 from auvmission.items import FRAME_GLOBAL_RELATIVE_ALT, NAV_WAYPOINT, Mission, MissionItem
-from auvmission.link import MAX_ITEMS, check_baud, check_mission, check_wait, parse_url
+from auvmission.link_options import check_baud, check_wait, parse_url
 from auvmission.replay import MAX_RUNS, check_replay_arguments
+from auvmission.wire import MAX_ITEMS, check_mission
 from cli.main import main
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -22,7 +22,9 @@ from auvmission.items import (
     Mission,
     MissionItem,
 )
-from auvmission.link import compare, connect, mav, parse_url, read_signing_key, sendable_parts, wire_xy
+from auvmission.link import connect
+from auvmission.link_options import parse_url, read_signing_key
+from auvmission.wire import compare, mav, sendable_parts, wire_xy
 from cli.main import main
 
 

@@ -1,0 +1,65 @@
+"""auvmission.link_options: connection strings, baud rates, waits and signing keys, each refused
+with what is valid; an OS error in words."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import pytest
+
+from auvmission.errors import InputError
+from auvmission.limits import MAX_WAIT_S
+from auvmission.link_options import check_baud, check_wait, os_reason, parse_url, read_signing_key
+
+
+@pytest.mark.parametrize(
+    ("url", "device", "keywords"),
+    [
+        ("udpin::14550", "udpin:0.0.0.0:14550", {}),
+        ("udp:10.0.0.2:14550", "udpout:10.0.0.2:14550", {}),
+        ("tcp:127.0.0.1:5760", "tcp:127.0.0.1:5760", {}),
+        ("serial:/dev/ttyUSB0", "/dev/ttyUSB0", {"baud": 57600}),
+        (" /dev/ttyACM0 ", "/dev/ttyACM0", {"baud": 57600}),
+        ("COM3", "COM3", {"baud": 57600}),
+    ],
+    ids=["udpin-any", "udp-is-udpout", "tcp", "serial", "device-path", "windows"],
+)
+def test_connection_strings(url: str, device: str, keywords: dict[str, object]) -> None:
+    assert parse_url(url) == (device, keywords)
+
+
+@pytest.mark.parametrize(
+    "url", ["udp:host:0", "udp:host:70000", "http://x", "serial:/dev/x:fast", "/dev/a:b"]
+)
+def test_bad_connection_strings_say_what_is_valid(url: str) -> None:
+    with pytest.raises(InputError, match=rf"connection {url!r}"):
+        parse_url(url)
+
+
+def test_baud_and_wait() -> None:
+    assert check_baud("115200") == 115200 and check_baud(9600) == 9600
+    for bad in ("fast", 0, True, 1.5):
+        with pytest.raises(InputError, match="57600 or 115200"):
+            check_baud(bad)
+    assert check_wait(2) == 2.0 and check_wait(MAX_WAIT_S) == MAX_WAIT_S
+    for bad in (0.0, -1.0, math.inf, math.nan, MAX_WAIT_S * 2):
+        with pytest.raises(InputError, match="finite number of seconds"):
+            check_wait(bad)
+
+
+def test_signing_keys(tmp_path: Path) -> None:
+    raw = bytes(range(32))
+    (tmp_path / "raw.key").write_bytes(raw)
+    (tmp_path / "hex.key").write_text(raw.hex() + "\n")
+    assert read_signing_key(str(tmp_path / "raw.key")) == raw
+    assert read_signing_key(str(tmp_path / "hex.key")) == raw
+    assert read_signing_key(raw.hex().upper()) == raw
+    with pytest.raises(InputError, match="a signing key is 32 bytes"):
+        read_signing_key("00ff")
+
+
+def test_os_reasons_are_words() -> None:
+    assert os_reason(ConnectionRefusedError(111, "Connection refused")) == "connection refused"
+    assert os_reason(OSError("(25, 'Inappropriate ioctl for device')")) == "inappropriate ioctl for device"
+    assert os_reason(ValueError()) == "ValueError"
