@@ -278,11 +278,91 @@ def route_mission(route: Route, projection: Projection, vehicle: VehicleConfig) 
     return mission
 
 
-# route_timeline is 82 lines, on purpose: it is the optimizers' hot path (a timeline a
-# candidate), and it writes the kinematics of auvmission.timeline._Flight out again over the
-# route's arrays, item for item, so that both give the same timeline bit for bit
-# (tests/test_route.py and tests/test_surfacing.py compare them); folding it into _Flight would
-# build MissionItems first.
+class _RouteFlight:
+    """The kinematics of :class:`auvmission.timeline._Flight` written out again over a route's
+    floats (no MissionItems), so that both give the same timeline bit for bit
+    (tests/test_route.py and tests/test_surfacing.py compare them): the optimizers' hot path."""
+
+    __slots__ = (
+        "depth",
+        "dives",
+        "fixes",
+        "moving",
+        "px",
+        "py",
+        "rows",
+        "seqs",
+        "speed",
+        "switches",
+        "t",
+        "vz",
+        "wait_s",
+    )
+
+    def __init__(self, x: float, y: float, vehicle: VehicleConfig) -> None:
+        self.speed, self.vz, self.wait_s = (
+            vehicle.speed_mps,
+            vehicle.vertical_speed_mps,
+            vehicle.surface_wait_s,
+        )
+        self.rows: list[tuple[float, ...]] = []
+        self.switches: list[tuple[int, int, int, float, float]] = []
+        self.seqs: list[int] = []
+        self.dives: list[int] = []
+        self.moving: list[bool] = []
+        self.fixes: list[tuple[float, float, float]] = [(0.0, x, y)]
+        self.px, self.py, self.depth, self.t = x, y, 0.0, 0.0
+
+    def move(self, seq: int, tx: float, ty: float, target_depth: float, accept_m: float) -> None:
+        """Fly to ``(tx, ty)`` at ``target_depth``, the leg ending ``accept_m`` short."""
+        px, py = self.px, self.py
+        horizontal = math.hypot(tx - px, ty - py)
+        ex, ey = tx, ty
+        if accept_m > 0.0 and horizontal > accept_m:
+            f = 1.0 - accept_m / horizontal
+            ex, ey = px + f * (tx - px), py + f * (ty - py)
+            horizontal -= accept_m
+        duration = max(horizontal / self.speed, abs(target_depth - self.depth) / self.vz)
+        if duration <= 0.0:
+            return
+        self.rows.append((px, py, ex, ey, self.depth, target_depth, self.t, self.t + duration))
+        self.seqs.append(seq)
+        self.dives.append(len(self.fixes) - 1)
+        self.moving.append(True)
+        self.px, self.py, self.depth, self.t = tx, ty, target_depth, self.t + duration
+
+    def hold(self, seq: int, seconds: float) -> None:
+        """Stay ``seconds`` where the vehicle is; a hold on the surface long enough gets a fix."""
+        if seconds <= 0.0:
+            return
+        px, py, depth = self.px, self.py, self.depth
+        self.rows.append((px, py, px, py, depth, depth, self.t, self.t + seconds))
+        self.seqs.append(seq)
+        self.dives.append(len(self.fixes) - 1)
+        self.moving.append(False)
+        self.t += seconds
+        if depth <= SURFACE_DEPTH_M and seconds >= self.wait_s:
+            self.fixes.append((self.t, px, py))
+
+    def timeline(self) -> Timeline:
+        """The segments flown so far."""
+        arr = np.array(self.rows, float).reshape(-1, 8)
+        return Timeline(
+            xy0=arr[:, 0:2].copy(),
+            xy1=arr[:, 2:4].copy(),
+            depth0_m=arr[:, 4].copy(),
+            depth1_m=arr[:, 5].copy(),
+            t0_s=arr[:, 6].copy(),
+            t1_s=arr[:, 7].copy(),
+            dive=np.array(self.dives, np.int64),
+            seq=np.array(self.seqs, np.int64),
+            fix_time_s=np.array([f[0] for f in self.fixes]),
+            fix_xy=np.array([f[1:] for f in self.fixes]).reshape(-1, 2),
+            moving=np.array(self.moving, bool),
+            switches=tuple(self.switches),
+        )
+
+
 def route_timeline(route: Route, vehicle: VehicleConfig) -> Timeline:
     """The timeline of the mission :func:`route_mission` writes, computed on the route itself.
 
@@ -291,80 +371,30 @@ def route_timeline(route: Route, vehicle: VehicleConfig) -> Timeline:
     commands as ``switches``), item for item.
     """
     accept = vehicle.acceptance_radius_m
-    speed, vz = vehicle.speed_mps, vehicle.vertical_speed_mps
-    rows: list[tuple[float, ...]] = []
-    switches: list[tuple[int, int, int, float, float]] = []
-    seqs: list[int] = []
-    dives: list[int] = []
-    moving: list[bool] = []
-    fixes: list[tuple[float, float, float]] = [(0.0, float(route.xy_m[0, 0]), float(route.xy_m[0, 1]))]
-    px, py = float(route.xy_m[0, 0]), float(route.xy_m[0, 1])
-    depth = 0.0
-    t = 0.0
-
-    def move(seq: int, tx: float, ty: float, target_depth: float, accept_m: float) -> None:
-        nonlocal px, py, depth, t
-        horizontal = math.hypot(tx - px, ty - py)
-        ex, ey = tx, ty
-        if accept_m > 0.0 and horizontal > accept_m:
-            f = 1.0 - accept_m / horizontal
-            ex, ey = px + f * (tx - px), py + f * (ty - py)
-            horizontal -= accept_m
-        duration = max(horizontal / speed, abs(target_depth - depth) / vz)
-        if duration <= 0.0:
-            return
-        rows.append((px, py, ex, ey, depth, target_depth, t, t + duration))
-        seqs.append(seq)
-        dives.append(len(fixes) - 1)
-        moving.append(True)
-        px, py, depth, t = tx, ty, target_depth, t + duration
-
-    def hold(seq: int, seconds: float) -> None:
-        nonlocal t
-        if seconds <= 0.0:
-            return
-        rows.append((px, py, px, py, depth, depth, t, t + seconds))
-        seqs.append(seq)
-        dives.append(len(fixes) - 1)
-        moving.append(False)
-        t += seconds
-        if depth <= SURFACE_DEPTH_M and seconds >= vehicle.surface_wait_s:
-            fixes.append((t, px, py))
-
+    ascend_accept = accept if vehicle.profile == Profile.GENERIC else 0.0
+    flight = _RouteFlight(float(route.xy_m[0, 0]), float(route.xy_m[0, 1]), vehicle)
     last = len(route.xy_m) - 1
     steps = route.steps()
     for i in range(last + 1):
         x, y = float(route.xy_m[i, 0]), float(route.xy_m[i, 1])
         seq = int(route.vertex_seq[i])
-        move(seq, x, y, float(route.depth_m[i]), accept)
+        flight.move(seq, x, y, float(route.depth_m[i]), accept)
         for step in steps[i]:
             seq += 1
             if step in (SONAR_ON, SONAR_OFF):
-                switches.append((len(rows), seq, *switch_command(route.payload, step == SONAR_ON)))
+                flight.switches.append(
+                    (len(flight.rows), seq, *switch_command(route.payload, step == SONAR_ON))
+                )
             elif step == ASCEND:
-                move(seq, x, y, 0.0, accept if vehicle.profile == Profile.GENERIC else 0.0)
+                flight.move(seq, x, y, 0.0, ascend_accept)
             elif step == HOLD:
-                hold(seq, vehicle.surface_wait_s)
+                flight.hold(seq, vehicle.surface_wait_s)
             elif step == DESCEND:
-                move(seq, x, y, float(route.depth_m[i]), accept)
+                flight.move(seq, x, y, float(route.depth_m[i]), accept)
     end_seq = int(route.vertex_seq[last]) + 1 + len(steps[last])
     x, y = float(route.xy_m[last, 0]), float(route.xy_m[last, 1])
-    move(end_seq, x, y, 0.0, accept if vehicle.profile == Profile.GENERIC else 0.0)
-    arr = np.array(rows, float).reshape(-1, 8)
-    return Timeline(
-        xy0=arr[:, 0:2].copy(),
-        xy1=arr[:, 2:4].copy(),
-        depth0_m=arr[:, 4].copy(),
-        depth1_m=arr[:, 5].copy(),
-        t0_s=arr[:, 6].copy(),
-        t1_s=arr[:, 7].copy(),
-        dive=np.array(dives, np.int64),
-        seq=np.array(seqs, np.int64),
-        fix_time_s=np.array([f[0] for f in fixes]),
-        fix_xy=np.array([f[1:] for f in fixes]).reshape(-1, 2),
-        moving=np.array(moving, bool),
-        switches=tuple(switches),
-    )
+    flight.move(end_seq, x, y, 0.0, ascend_accept)
+    return flight.timeline()
 
 
 def position_at_time(route: Route, timeline: Timeline, t_s: float) -> float:
