@@ -48,7 +48,8 @@ from auvmission.plan import Plan, initial_plan
 from auvmission.projection import Projection
 from auvmission.schedule import Schedule, assign_sorties
 from auvmission.survey import Survey, plan_survey
-from auvmission.timeline import Timeline, combine_timelines, last_look_tau_s, sonar_legs
+from auvmission.timeline import Timeline, combine_timelines
+from auvmission.timeline_queries import last_look_tau_s, sonar_legs
 from auvmission.workspace import check_map_cells
 
 __all__ = ["Campaign", "Sortie", "area_map", "plan_area", "plan_block", "plan_campaign"]

@@ -16,9 +16,10 @@ from typing import Any
 from auvmission import formats, report
 from auvmission.area import Area
 from auvmission.certainty import CertaintyMap, Progress, certainty_map, prepare
-from auvmission.check import Finding, check_mission
+from auvmission.check import check_mission
 from auvmission.config import MissionConfig
 from auvmission.fence import geofence_items, rally_items
+from auvmission.findings import Finding
 from auvmission.items import Mission
 from auvmission.kml import mission_kml
 from auvmission.navigation import navigation_model
@@ -28,7 +29,8 @@ from auvmission.pictures import certainty_png, sigma_png
 from auvmission.plan import Plan, initial_plan
 from auvmission.projection import Projection
 from auvmission.surfacing import greedy_surfacing_result, greedy_surfacings, redistribute_surfacings
-from auvmission.timeline import FlownMission, Timeline, sigma_profile, sonar_legs
+from auvmission.timeline import FlownMission, Timeline
+from auvmission.timeline_queries import sigma_profile, sonar_legs
 from auvmission.workspace import check_map_cells
 
 __all__ = ["SURVEY_FILES", "Survey", "baselines", "plan_survey", "survey_files", "write_survey"]
