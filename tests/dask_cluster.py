@@ -62,5 +62,6 @@ class DaskCluster:
         for proc in [*getattr(self, "workers", []), self.scheduler]:
             try:
                 proc.wait(timeout=10)
-            except subprocess.TimeoutExpired:
+            except subprocess.TimeoutExpired:  # a loaded machine: a worker may take its time to leave
                 proc.kill()
+                proc.wait(timeout=10)

@@ -11,7 +11,7 @@ import shapely
 from auvmission import sizing
 from auvmission.area import area_from_rings
 from auvmission.blocks import cut_blocks, seam_overlap_m
-from auvmission.config import load_config
+from auvmission.config_file import load_config
 from auvmission.errors import InputError
 from auvmission.plan import initial_plan
 from auvmission.projection import Projection
