@@ -3,6 +3,7 @@ sortie's folder (the plan's files, its report with its place in the campaign).""
 
 from __future__ import annotations
 
+import os
 from typing import Any
 
 import numpy as np
@@ -92,8 +93,18 @@ def campaign_summary(c: Campaign) -> dict[str, Any]:
         "angle_deg": c.angle_deg,  # unrounded: evaluate DIR builds the same map grid
         "area_m2": round(float(c.area_xy.area), 3),
         "area": area_to_geojson(c.area),
-        "config": config_to_dict(config),
+        "config": _stored_config(config),
     }
+
+
+def _stored_config(config: MissionConfig) -> dict[str, Any]:
+    """The mission file as campaign.json keeps it: a relative bathymetry path (relative to where
+    the campaign was planned) made absolute, so ``info DIR`` finds it from any folder."""
+    stored = config_to_dict(config)
+    bathymetry = stored["survey"].get("bathymetry")
+    if bathymetry:
+        stored["survey"]["bathymetry"] = os.path.abspath(bathymetry)
+    return stored
 
 
 def _lonlat(projection: Projection, xy: np.ndarray) -> list[list[float]]:

@@ -365,3 +365,28 @@ def test_the_folder_budget_check_names_a_sortie_past_the_vehicle(planned: dict) 
     found = sortie_budget_problems(read_campaign(planned["out"], config=small))
     assert any(p.startswith("sortie-01 takes") and "transits included" in p for p in found), found
     assert any("past max_mission_items = 10" in p for p in found), found
+
+
+def test_a_campaign_planned_with_a_relative_bathymetry_reads_back_from_anywhere(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    data = tmp_path / "data"
+    data.mkdir()
+    for suffix in (".asc", ".prj"):
+        (data / f"leixoes-slope{suffix}").write_bytes(
+            (ROOT / "samples" / f"leixoes-slope{suffix}").read_bytes()
+        )
+    text = (ROOT / "samples" / "terrain.toml").read_text()
+    for key, value in {"endurance_s": "2400.0", "iterations": "100", "cell_m": "[10.0, 2.0]"}.items():
+        text = re.sub(rf"^{key} = .*$", f"{key} = {value}", text, flags=re.M)
+    (data / "quick.toml").write_text(text)
+    monkeypatch.chdir(tmp_path)  # the mission file given relative to here: data/leixoes-slope.asc
+    code, _, stderr = run("plan", str(AREA), "--config", "data/quick.toml", "-o", "out", "--workers", "1")
+    assert code == 0, stderr
+    assert (tmp_path / "out" / "campaign.json").exists()
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    monkeypatch.chdir(elsewhere)
+    code, stdout, stderr = run("evaluate", str(tmp_path / "out"), "--json")
+    assert code == 0, stderr
+    assert json.loads(stdout)["cells"] > 0
