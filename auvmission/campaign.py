@@ -366,6 +366,23 @@ def plan_campaign(
     )
 
 
+def _with_transits(survey: Survey, sortie: Sortie, config: MissionConfig) -> Survey:
+    """One mission flown from ``[campaign] launch``: its report says what the transits add (the
+    sortie's budgets were checked with them)."""
+    launch = config.campaign.launch
+    if launch is None:
+        return survey
+    block = {
+        "launch": list(launch),
+        "duration_s": round(sortie.duration_s, 3),
+        "mission_s": round(survey.timeline.duration_s, 3),
+        "transit_out_s": round(sortie.transit_out_s, 3),
+        "transit_back_s": round(sortie.transit_back_s, 3),
+        "energy_wh": round(sortie.energy_wh, 3),
+    }
+    return dataclasses.replace(survey, report={**survey.report, "sortie": block})
+
+
 def plan_area(
     area: Area,
     config: MissionConfig,
@@ -408,7 +425,7 @@ def plan_area(
             sizing.launch_xy(config, first.projection),
         )
         if sortie.fits:
-            return survey
+            return _with_transits(survey, sortie, config)
         reason = "the planned mission does not fit one sortie: it " + "; ".join(sortie.problems)
     if announce is not None:
         announce(f"{reason}: planning a campaign of sorties")

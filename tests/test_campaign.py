@@ -390,3 +390,25 @@ def test_a_campaign_planned_with_a_relative_bathymetry_reads_back_from_anywhere(
     code, stdout, stderr = run("evaluate", str(tmp_path / "out"), "--json")
     assert code == 0, stderr
     assert json.loads(stdout)["cells"] > 0
+
+
+def test_one_mission_from_a_launch_point_reports_its_transits(tmp_path: Path) -> None:
+    config = quick_toml(tmp_path, LAUNCH, endurance_s=14400.0)
+    out = tmp_path / "one"
+    code, _, stderr = run("plan", str(AREA), "--config", str(config), "-o", str(out), "--no-optimize")
+    assert code == 0, stderr
+    assert not (out / "campaign.json").exists()
+    report = json.loads((out / "report.json").read_text())
+    sortie = report["sortie"]
+    lat0, lon0 = load_config(config).campaign.launch
+    wp = mavwp.MAVWPLoader()
+    wp.load(str(out / "mission.waypoints"))
+    home = wp.wp(0)
+    _, _, metres = Geod(ellps="WGS84").inv(lon0, lat0, home.y, home.x)
+    assert sortie["launch"] == [lat0, lon0]
+    assert sortie["transit_out_s"] == pytest.approx(metres / 1.5, rel=2e-3)
+    assert sortie["mission_s"] == pytest.approx(report["duration_s"], abs=1e-2)
+    assert sortie["duration_s"] == pytest.approx(
+        sortie["mission_s"] + sortie["transit_out_s"] + sortie["transit_back_s"], abs=1e-2
+    )
+    assert sortie["energy_wh"] > report["energy_wh"]
