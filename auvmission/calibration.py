@@ -5,6 +5,8 @@ runs), and the requirements a replayed mission breaks, in words."""
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -17,7 +19,17 @@ from auvmission.enums import ObservationMode
 if TYPE_CHECKING:
     from auvmission.replay import Replay
 
-__all__ = ["RELIABILITY_EDGES", "binomial_mad", "calibration", "check", "predictions"]
+__all__ = [
+    "RELIABILITY_EDGES",
+    "Calibration",
+    "ReliabilityBin",
+    "ReplayReport",
+    "binomial_mad",
+    "calibration",
+    "check",
+    "predictions",
+    "replay_report",
+]
 
 #: Bin edges of predicted P(Z >= D_min) for the reliability table.
 RELIABILITY_EDGES = (0.0, 0.5, 0.9, 0.99, 0.9975, 0.999, 0.9999, 1.0)
@@ -45,7 +57,56 @@ def binomial_mad(p: NDArray[np.float64], n: int) -> NDArray[np.float64]:
     return out
 
 
-def calibration(replay: Replay, predicted: CertaintyMap) -> dict[str, Any]:
+@dataclass(frozen=True, slots=True)
+class ReliabilityBin:
+    """One bin of predicted P(Z >= D_min): its cells, their mean prediction and the frequency
+    the replay observed in them."""
+
+    predicted_from: float
+    predicted_to: float
+    cells: int
+    predicted_mean: float
+    observed_mean: float
+
+    def to_dict(self) -> dict[str, Any]:
+        """One row of ``reliability`` in replay.json."""
+        return {
+            "predicted_from": self.predicted_from,
+            "predicted_to": self.predicted_to,
+            "cells": self.cells,
+            "predicted_mean": self.predicted_mean,
+            "observed_mean": self.observed_mean,
+        }
+
+
+@dataclass(frozen=True, slots=True)
+class Calibration:
+    """A prediction against the replay (:func:`calibration`)."""
+
+    observations: str
+    predicted_mean: float
+    predicted_min_ratio: float
+    mean_difference: float
+    mean_abs_difference: float
+    monte_carlo_mad: float
+    within_monte_carlo_error: bool
+    reliability: tuple[ReliabilityBin, ...]
+
+    def to_dict(self) -> dict[str, Any]:
+        """One model's block of ``calibration`` in replay.json."""
+        return {
+            "observations": self.observations,
+            "predicted_mean": self.predicted_mean,
+            "predicted_min_ratio": self.predicted_min_ratio,
+            "mean_difference": self.mean_difference,
+            "mean_abs_difference": self.mean_abs_difference,
+            "monte_carlo_mad": self.monte_carlo_mad,
+            "within_monte_carlo_error": self.within_monte_carlo_error,
+            "reliability": [r.to_dict() for r in self.reliability],
+        }
+
+
+def calibration(replay: Replay, predicted: CertaintyMap) -> Calibration:
     """How a prediction compares with the replay cell by cell: mean absolute difference, the
     difference expected from Monte Carlo noise alone if the prediction were exact, and a
     reliability table (predicted bins against the observed frequency)."""
@@ -60,24 +121,18 @@ def calibration(replay: Replay, predicted: CertaintyMap) -> dict[str, Any]:
         if not mask.any():
             continue
         rows.append(
-            {
-                "predicted_from": lo,
-                "predicted_to": hi,
-                "cells": int(mask.sum()),
-                "predicted_mean": float(pred[mask].mean()),
-                "observed_mean": float(emp[mask].mean()),
-            }
+            ReliabilityBin(lo, hi, int(mask.sum()), float(pred[mask].mean()), float(emp[mask].mean()))
         )
-    return {
-        "observations": predicted.observations,
-        "predicted_mean": predicted.mean,
-        "predicted_min_ratio": predicted.min_ratio,
-        "mean_difference": replay.mean - predicted.mean,
-        "mean_abs_difference": mad,
-        "monte_carlo_mad": noise,
-        "within_monte_carlo_error": mad <= 1.5 * noise + 1e-6,
-        "reliability": rows,
-    }
+    return Calibration(
+        observations=predicted.observations,
+        predicted_mean=predicted.mean,
+        predicted_min_ratio=predicted.min_ratio,
+        mean_difference=replay.mean - predicted.mean,
+        mean_abs_difference=mad,
+        monte_carlo_mad=noise,
+        within_monte_carlo_error=mad <= 1.5 * noise + 1e-6,
+        reliability=tuple(rows),
+    )
 
 
 def predictions(replay: Replay, config: MissionConfig) -> dict[str, CertaintyMap]:
@@ -114,3 +169,35 @@ def check(replay: Replay, config: MissionConfig, *, budgets: bool = True) -> lis
             f"{reserve}: {vehicle.usable_battery_wh:.0f} Wh)"
         )
     return broken
+
+
+@dataclass(frozen=True)
+class ReplayReport:
+    """A replay with the planner's predictions of it and the requirements it breaks: what
+    ``replay`` prints and writes (replay.json is :meth:`to_dict`)."""
+
+    replay: Replay
+    calibration: dict[str, Calibration]  # by combination mode: correlated, independent
+    broken: tuple[str, ...]
+
+    @property
+    def passed(self) -> bool:
+        """Whether the replayed mission keeps every requirement."""
+        return not self.broken
+
+    def to_dict(self) -> dict[str, Any]:
+        """replay.json and ``replay --json``."""
+        return {
+            **self.replay.to_dict(),
+            "calibration": {name: c.to_dict() for name, c in self.calibration.items()},
+            "check": {"passed": self.passed, "broken": list(self.broken)},
+        }
+
+
+def replay_report(
+    replay: Replay, config: MissionConfig, *, budgets: bool = True, more_broken: Sequence[str] = ()
+) -> ReplayReport:
+    """Calibrate the replay against the correlated and independent maps (:func:`predictions`) and
+    :func:`check` it (``budgets`` and ``more_broken`` as a campaign needs: its sorties' budgets)."""
+    tables = {name: calibration(replay, cmap) for name, cmap in predictions(replay, config).items()}
+    return ReplayReport(replay, tables, (*check(replay, config, budgets=budgets), *more_broken))

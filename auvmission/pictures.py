@@ -12,7 +12,7 @@ from __future__ import annotations
 import functools
 import io
 from collections.abc import Callable
-from typing import Any, TypeVar
+from typing import TYPE_CHECKING, Any, TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -20,6 +20,9 @@ from pyproj import CRS
 
 from auvmission.certainty import CertaintyMap
 from auvmission.holding import deliver, signals_held
+
+if TYPE_CHECKING:
+    from auvmission.calibration import Calibration
 
 __all__ = [
     "ascii_grid",
@@ -165,7 +168,7 @@ def ascii_grid(cmap: CertaintyMap, crs: str) -> tuple[str, str]:
 
 
 @_interrupts_held
-def calibration_png(tables: dict[str, dict], *, runs: int) -> bytes:
+def calibration_png(tables: dict[str, Calibration], *, runs: int) -> bytes:
     """Reliability diagram, as PNG: the replay's observed frequency against each model's
     prediction."""
     import matplotlib
@@ -176,11 +179,10 @@ def calibration_png(tables: dict[str, dict], *, runs: int) -> bytes:
     fig, ax = plt.subplots(figsize=(5, 5), dpi=110)
     ax.plot([0, 1], [0, 1], color="grey", lw=0.8, ls="--", label="perfect calibration")
     for name, table in tables.items():
-        rows = table["reliability"]
-        pred = [r["predicted_mean"] for r in rows]
-        obs = [r["observed_mean"] for r in rows]
-        ax.plot(pred, obs, marker="o", label=f"{name} (MAD {table['mean_abs_difference']:.1e})")
-    lo = min(0.9, *(r["predicted_mean"] for t in tables.values() for r in t["reliability"]))
+        pred = [r.predicted_mean for r in table.reliability]
+        obs = [r.observed_mean for r in table.reliability]
+        ax.plot(pred, obs, marker="o", label=f"{name} (MAD {table.mean_abs_difference:.1e})")
+    lo = min(0.9, *(r.predicted_mean for t in tables.values() for r in t.reliability))
     ax.set_xlim(lo, 1.0)
     ax.set_ylim(lo, 1.0)
     ax.set_xlabel("predicted P(Z >= Dmin) (bin mean)")

@@ -29,9 +29,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 from auvmission.area import Area
-
-# the calibration's names stay importable from here (the CLI's replay command uses them)
-from auvmission.calibration import RELIABILITY_EDGES, binomial_mad, calibration, check, predictions
 from auvmission.certainty import (
     CertaintyMap,
     Evaluation,
@@ -54,15 +51,10 @@ __all__ = [
     "CHUNK_ELEMENTS",
     "MAX_CHUNK_RUNS",
     "MAX_RUNS",
-    "RELIABILITY_EDGES",
     "SKIP_P",
     "ChunkResult",
     "Replay",
-    "binomial_mad",
-    "calibration",
-    "check",
     "check_replay_arguments",
-    "predictions",
     "replay_mission",
     "replay_timeline",
 ]
@@ -115,7 +107,24 @@ class Replay:
             name, ev.workspace, prob, self.stderr, prob > 0, ev.lines_v_m, self.certainty, self.stderr
         )
 
+    @property
+    def detected_p05(self) -> float:
+        """The 5th percentile of the area detected per run."""
+        return float(np.quantile(self.detected_fraction, 0.05))
+
+    @property
+    def holes_per_run(self) -> float:
+        """Mean number of connected missed regions per run."""
+        return float(self.holes.mean())
+
+    @property
+    def largest_hole_max_m2(self) -> float:
+        """The largest missed region of any run, m2."""
+        return float(self.largest_hole_m2.max())
+
     def to_dict(self) -> dict[str, Any]:
+        """The replay's block of replay.json (:class:`auvmission.calibration.ReplayReport` adds
+        the calibration and the check)."""
         frac = self.detected_fraction
         cell_area = float(np.prod(self.evaluation.workspace.cell_m))
         return {
@@ -127,13 +136,13 @@ class Replay:
             "min_ratio": self.min_ratio,
             "detected_fraction": {
                 "mean": float(frac.mean()),
-                "p05": float(np.quantile(frac, 0.05)),
+                "p05": self.detected_p05,
                 "min": float(frac.min()),
             },
             "holes": {
-                "mean_per_run": float(self.holes.mean()),
+                "mean_per_run": self.holes_per_run,
                 "runs_with_holes": float((self.holes > 0).mean()),
-                "largest_m2": float(self.largest_hole_m2.max()),
+                "largest_m2": self.largest_hole_max_m2,
                 "largest_p95_m2": float(np.quantile(self.largest_hole_m2, 0.95)),
                 "cell_m2": cell_area,
             },

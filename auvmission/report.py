@@ -1,4 +1,5 @@
-"""Plan summaries (report.json) and the GeoJSON picture of a plan."""
+"""Plan summaries (report.json) and the GeoJSON picture of a plan (a mission's own summary is
+:mod:`auvmission.summaries`')."""
 
 from __future__ import annotations
 
@@ -8,46 +9,18 @@ from typing import Any
 import numpy as np
 
 from auvmission.area import area_to_geojson
-from auvmission.config import MissionConfig
 from auvmission.formats import item_features
 from auvmission.items import Mission
 from auvmission.plan import Plan
+from auvmission.summaries import summarize_mission
 from auvmission.timeline import Timeline
 
 __all__ = [
     "dumps",
-    "feasibility",
-    "mission_summary",
     "plan_geojson",
     "plan_report",
     "surfacing_rows",
 ]
-
-
-def feasibility(timeline: Timeline, config: MissionConfig, *, items: int | None = None) -> dict[str, Any]:
-    """The mission's time and energy against the vehicle's budgets less the reserve
-    (``reserve_fraction``), and (given ``items``, home included) its item count against
-    ``max_mission_items`` (0: no limit)."""
-    vehicle = config.vehicle
-    energy = timeline.energy_wh(vehicle)
-    time_ok = timeline.duration_s <= vehicle.usable_endurance_s
-    energy_ok = energy <= vehicle.usable_battery_wh
-    out: dict[str, Any] = {
-        "endurance_s": vehicle.endurance_s,
-        "battery_wh": vehicle.battery_wh,
-        "reserve_fraction": vehicle.reserve_fraction,
-        "usable_endurance_s": round(vehicle.usable_endurance_s, 3),
-        "usable_battery_wh": round(vehicle.usable_battery_wh, 3),
-        "time_ok": time_ok,
-        "energy_ok": energy_ok,
-    }
-    items_ok = True
-    if items is not None:
-        items_ok = not vehicle.max_mission_items or items <= vehicle.max_mission_items
-        out["max_mission_items"] = vehicle.max_mission_items
-        out["items_ok"] = items_ok
-    out["feasible"] = time_ok and energy_ok and items_ok
-    return out
 
 
 def surfacing_rows(plan: Plan, timeline: Timeline) -> list[dict[str, Any]]:
@@ -57,20 +30,6 @@ def surfacing_rows(plan: Plan, timeline: Timeline) -> list[dict[str, Any]]:
         {"index": k + 1, "lat": float(la), "lon": float(lo), "fix_time_s": float(t)}
         for k, (la, lo, t) in enumerate(zip(lat, lon, timeline.fix_time_s[1:], strict=True))
     ]
-
-
-def mission_summary(mission: Mission, timeline: Timeline, config: MissionConfig) -> dict[str, Any]:
-    """Length, time, energy and budgets of any mission."""
-    return {
-        "items": len(mission),
-        "length_m": round(timeline.length_m, 3),
-        "duration_s": round(timeline.duration_s, 3),
-        "energy_wh": round(timeline.energy_wh(config.vehicle), 3),
-        "fixes": len(timeline.fix_time_s) - 1,
-        "max_time_between_fixes_s": round(timeline.max_time_between_fixes_s(), 3),
-        "unsupported_items": [{"seq": s, "why": w} for s, w in timeline.unsupported],
-        "feasibility": feasibility(timeline, config, items=len(mission)),
-    }
 
 
 def plan_report(plan: Plan, mission: Mission, timeline: Timeline, **extra: Any) -> dict[str, Any]:
@@ -85,7 +44,7 @@ def plan_report(plan: Plan, mission: Mission, timeline: Timeline, **extra: Any) 
         "lines": len(offsets),
         "line_spacings_m": [round(float(s), 4) for s in np.diff(offsets)],
         "surfacings": surfacing_rows(plan, timeline),
-        **mission_summary(mission, timeline, plan.config),
+        **summarize_mission(mission, timeline, plan.config).to_dict(),
     }
     report.update(extra)
     return report

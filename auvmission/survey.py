@@ -28,17 +28,46 @@ from auvmission.outputs import write_files
 from auvmission.pictures import certainty_png, sigma_png
 from auvmission.plan import Plan, initial_plan
 from auvmission.projection import Projection
+from auvmission.summaries import MissionSummary, summarize_mission
 from auvmission.surfacing import greedy_surfacing_result, greedy_surfacings, redistribute_surfacings
 from auvmission.timeline import FlownMission, Timeline
 from auvmission.timeline_queries import sigma_profile, sonar_legs
 from auvmission.workspace import check_map_cells
 
-__all__ = ["SURVEY_FILES", "Survey", "baselines", "plan_survey", "survey_files", "write_survey"]
+__all__ = ["SURVEY_FILES", "Baseline", "Survey", "baselines", "plan_survey", "survey_files", "write_survey"]
+
+
+@dataclass(frozen=True, slots=True)
+class Baseline:
+    """A simple alternative plan on the same requirement: its map's mean and MinRatio, whether
+    it meets the requirement, and its mission's summary (``report.json``'s ``baselines``)."""
+
+    name: str
+    description: str
+    mean: float
+    min_ratio: float
+    met: bool
+    summary: MissionSummary
+
+    def to_dict(self) -> dict[str, Any]:
+        """One row of report.json's ``baselines``."""
+        return {
+            "name": self.name,
+            "description": self.description,
+            "mean": self.mean,
+            "min_ratio": self.min_ratio,
+            "met": self.met,
+            **self.summary.to_dict(),
+        }
 
 
 @dataclass(frozen=True)
 class Survey:
-    """A planned survey: the plan before optimization, the final plan and their evaluations."""
+    """A planned survey: the plan before optimization, the final plan and their evaluations.
+
+    ``report`` is report.json; ``summary`` (the final mission's length, time, energy and
+    budgets) and ``baselines`` are the typed results it was written from.
+    """
 
     first: Plan
     plan: Plan
@@ -49,34 +78,36 @@ class Survey:
     report: dict[str, Any]
     met: bool
     shortfall: str
+    summary: MissionSummary
     findings: tuple[Finding, ...] = ()
+    baselines: tuple[Baseline, ...] = ()
 
 
-def _baseline(plan: Plan, config: MissionConfig, name: str, description: str) -> dict[str, Any]:
+def _baseline(plan: Plan, config: MissionConfig, name: str, description: str) -> Baseline:
     mission = plan.mission()
     timeline = plan.timeline()
     cmap = certainty_map(prepare(timeline, plan.area_xy, config, angle_deg=plan.pattern.angle_deg), config)
-    return {
-        "name": name,
-        "description": description,
-        "mean": cmap.mean,
-        "min_ratio": cmap.min_ratio,
-        "met": cmap.min_ratio <= config.requirements.max_min_ratio,
-        **report.mission_summary(mission, timeline, config),
-    }
+    return Baseline(
+        name=name,
+        description=description,
+        mean=cmap.mean,
+        min_ratio=cmap.min_ratio,
+        met=cmap.min_ratio <= config.requirements.max_min_ratio,
+        summary=summarize_mission(mission, timeline, config),
+    )
 
 
-def baselines(first: Plan) -> list[dict[str, Any]]:
+def baselines(first: Plan) -> tuple[Baseline, ...]:
     """Two simple alternatives on the same requirement: uniform spacing with a fix before every
     transect, and uniform spacing with the greedy surfacings."""
     config = first.config
     starts = [int(v) for v in first.pattern.transect_start_vertices if v > 0]
     every = first.with_surfacings(tuple(starts))
     greedy = first.with_surfacings(greedy_surfacing_result(first, warn=False).vertices)
-    return [
+    return (
         _baseline(every, config, "fix-every-transect", "uniform spacing, a GPS fix before every transect"),
         _baseline(greedy, config, "greedy-uniform", "uniform spacing, greedy surfacings (section 4.2)"),
-    ]
+    )
 
 
 def plan_survey(
@@ -97,22 +128,7 @@ def plan_survey(
     check_map_cells(projection.project(area), config.optimizer.cell_m)
     first = initial_plan(area, config)
     first.check_clearance()
-    if optimize and config.optimizer.method == "anneal":
-        result = optimize_plan(first, progress=progress)
-        the_plan, final = result.plan, result.certainty
-        optimizer: dict[str, Any] = {"method": "anneal", **result.summary()}
-    else:
-        greedy = greedy_surfacings(first)
-        moved, before, after = redistribute_surfacings(first, greedy)
-        the_plan = first.with_surfacings(moved)
-        final = certainty_map(
-            prepare(the_plan.timeline(), the_plan.area_xy, config, angle_deg=first.pattern.angle_deg), config
-        )
-        optimizer = {
-            "method": "none",
-            "objective": None,
-            "mean_sigma_m": {"greedy": round(before, 4), "redistributed": round(after, 4)},
-        }
+    the_plan, final, optimizer = _optimized(first, optimize=optimize, progress=progress)
     the_plan.check_clearance()
     mission = the_plan.mission()
     fence = geofence_items(the_plan.area_xy, the_plan.projection, config.survey.fence_margin_m)
@@ -130,10 +146,12 @@ def plan_survey(
         check_mission(mission, config, budgets=False, flown=FlownMission(the_plan.projection, None, timeline))
     )
     req = config.requirements
-    feasible = report.feasibility(timeline, config, items=len(mission))["feasible"]
+    mission_summary = summarize_mission(mission, timeline, config)
+    feasible = mission_summary.feasibility.feasible
     met = final.min_ratio <= req.max_min_ratio and feasible
     shortfall = _shortfall(final, config, feasible)
-    summary = report.plan_report(
+    compared = baselines(first) if compare else ()
+    report_data = report.plan_report(
         the_plan,
         mission,
         timeline,
@@ -147,15 +165,58 @@ def plan_survey(
         optimizer=optimizer,
         **({"initial": initial.to_dict()} if initial is not None else {}),
         certainty=final.to_dict(),
-        **({"baselines": baselines(first)} if compare else {}),
-        check={
-            "vehicle": config.vehicle.profile,
-            "errors": sum(f.severity == "error" for f in findings),
-            "warnings": sum(f.severity == "warning" for f in findings),
-            "findings": [f.as_dict() for f in findings],
-        },
+        **({"baselines": [b.to_dict() for b in compared]} if compare else {}),
+        check=_check_block(findings, config),
     )
-    return Survey(first, the_plan, mission, timeline, initial, final, summary, met, shortfall, findings)
+    return Survey(
+        first,
+        the_plan,
+        mission,
+        timeline,
+        initial,
+        final,
+        report_data,
+        met,
+        shortfall,
+        mission_summary,
+        findings,
+        baselines=compared,
+    )
+
+
+def _optimized(
+    first: Plan, *, optimize: bool, progress: Progress | None
+) -> tuple[Plan, CertaintyMap, dict[str, Any]]:
+    """The final plan, its map and report.json's ``optimizer`` block: the annealing's, or (without
+    ``optimize``) the greedy surfacings, redistributed."""
+    config = first.config
+    if optimize and config.optimizer.method == "anneal":
+        result = optimize_plan(first, progress=progress)
+        the_plan, final = result.plan, result.certainty
+        optimizer: dict[str, Any] = {"method": "anneal", **result.summary()}
+    else:
+        greedy = greedy_surfacings(first)
+        moved, before, after = redistribute_surfacings(first, greedy)
+        the_plan = first.with_surfacings(moved)
+        final = certainty_map(
+            prepare(the_plan.timeline(), the_plan.area_xy, config, angle_deg=first.pattern.angle_deg), config
+        )
+        optimizer = {
+            "method": "none",
+            "objective": None,
+            "mean_sigma_m": {"greedy": round(before, 4), "redistributed": round(after, 4)},
+        }
+    return the_plan, final, optimizer
+
+
+def _check_block(findings: tuple[Finding, ...], config: MissionConfig) -> dict[str, Any]:
+    """report.json's ``check``: the vehicle's rules on the planned mission."""
+    return {
+        "vehicle": config.vehicle.profile,
+        "errors": sum(f.severity == "error" for f in findings),
+        "warnings": sum(f.severity == "warning" for f in findings),
+        "findings": [f.as_dict() for f in findings],
+    }
 
 
 def _shortfall(cmap: CertaintyMap, config: MissionConfig, feasible: bool) -> str:

@@ -15,9 +15,13 @@ from auvmission.enums import ObservationMode, Profile, SonarLegs
 from auvmission.limits import MAX_MONTE_CARLO_SAMPLES, MAX_REPLAY_RUNS
 
 if TYPE_CHECKING:
+    from auvmission.area import Area
+    from auvmission.calibration import ReplayReport
+    from auvmission.campaign import Campaign
     from auvmission.config import MissionConfig
     from auvmission.findings import Finding
-    from auvmission.items import Mission
+    from auvmission.mission_info import CampaignInfo, MissionInfo
+    from auvmission.survey import Survey
 from cli.net import NetCommand
 from cli.options import (
     BAUD,
@@ -125,7 +129,7 @@ def plan(
     mission files per sortie."""
     from auvmission import destination
     from auvmission.area import read_area
-    from auvmission.campaign import Campaign, plan_area
+    from auvmission.campaign import Campaign
     from auvmission.certainty import table_text
     from auvmission.survey import SURVEY_FILES, write_survey
 
@@ -139,6 +143,57 @@ def plan(
     if scheduler is not None:
         _check_scheduler(scheduler)
 
+    planned = _plan_with_progress(
+        area, config, optimize=not no_optimize, scheduler=scheduler, workers=workers
+    )
+    if isinstance(planned, Campaign):
+        _finish_campaign(planned, out_dir, strict=strict, upload_url=upload_url, as_json=as_json)
+        return
+    _refuse_broken_rules(planned.findings, config.vehicle.profile)
+    if strict and not planned.met:
+        raise DomainError(f"the plan falls short of its requirement: {planned.shortfall}; nothing written")
+    write_survey(planned, out_dir, done=lambda: output_pending(out_dir, written=True))
+    if not planned.met:
+        click.echo(f"Warning: the best plan found falls short: {planned.shortfall}", err=True)
+    if not as_json:
+        if planned.initial is not None:
+            click.echo("Before optimization (table 1):")
+            click.echo(table_text(planned.initial))
+        click.echo("Planned mission (table 2):")
+        click.echo(table_text(planned.certainty))
+        click.echo(_baseline_text(planned))
+    uploaded = None
+    if upload_url is not None:
+        if not planned.met:
+            raise DomainError(
+                "not uploading: the plan falls short of its requirement (files are written for review)"
+            )
+        from cli.vehicle import upload_mission
+
+        uploaded = upload_mission(
+            planned.mission,
+            url=upload_url,
+            baud=baud,
+            signing_key=signing_key,
+            wait_s=wait_s,
+            target_system=None,
+            target_component=None,
+            verify=True,
+        )
+    if as_json:
+        emit_json(planned.report if uploaded is None else {**planned.report, "upload": uploaded.to_dict()})
+    else:
+        click.echo(_plan_text(planned, out_dir))
+        if uploaded is not None:
+            click.echo(f"uploaded {uploaded.items} items to {upload_url} and verified them")
+
+
+def _plan_with_progress(
+    area: Area, config: MissionConfig, *, optimize: bool, scheduler: str | None, workers: int | None
+) -> Survey | Campaign:
+    """:func:`auvmission.campaign.plan_area` with a progress bar and the campaign's news on stderr."""
+    from auvmission.campaign import plan_area
+
     def announce(text: str) -> None:
         click.echo(f"Campaign: {text}", err=True)
 
@@ -146,69 +201,29 @@ def plan(
         click.echo(f"Campaign: {done} of {total} blocks planned", err=True)
 
     with progress_bar("Optimizing spacings") as bar:
-        planned = plan_area(
+        return plan_area(
             area,
             config,
-            optimize=not no_optimize,
+            optimize=optimize,
             scheduler=scheduler,
             workers=workers,
             progress=bar,
             block_progress=block_done,
             announce=announce,
         )
-    if isinstance(planned, Campaign):
-        _finish_campaign(planned, out_dir, strict=strict, upload_url=upload_url, as_json=as_json)
-        return
-    survey = planned
-    summary = survey.report
-    errors = [f for f in survey.findings if f.severity == "error"]
+
+
+def _refuse_broken_rules(findings: tuple[Finding, ...], profile: str) -> None:
+    """Refuse a planned mission that breaks a rule of the vehicle (nothing is written)."""
+    errors = [f for f in findings if f.severity == "error"]
     if errors:
         first = errors[0]
         where = f"item {first.seq}: " if first.seq is not None else ""
         more = f" (and {len(errors) - 1} more: auvmission check)" if len(errors) > 1 else ""
         raise DomainError(
-            f"the planned mission breaks a rule of the {config.vehicle.profile} vehicle: "
-            f"{where}{first.message}{more}; nothing written"
+            f"the planned mission breaks a rule of the {profile} vehicle: {where}{first.message}{more}; "
+            "nothing written"
         )
-    if strict and not survey.met:
-        raise DomainError(f"the plan falls short of its requirement: {survey.shortfall}; nothing written")
-    write_survey(survey, out_dir, done=lambda: output_pending(out_dir, written=True))
-    if not survey.met:
-        click.echo(f"Warning: the best plan found falls short: {survey.shortfall}", err=True)
-    if not as_json:
-        if survey.initial is not None:
-            click.echo("Before optimization (table 1):")
-            click.echo(table_text(survey.initial))
-        click.echo("Planned mission (table 2):")
-        click.echo(table_text(survey.certainty))
-        click.echo(_baseline_text(summary))
-    if upload_url is not None:
-        if not survey.met:
-            raise DomainError(
-                "not uploading: the plan falls short of its requirement (files are written for review)"
-            )
-        from cli.vehicle import upload_mission
-
-        summary = {
-            **summary,
-            "upload": upload_mission(
-                survey.mission,
-                url=upload_url,
-                baud=baud,
-                signing_key=signing_key,
-                wait_s=wait_s,
-                target_system=None,
-                target_component=None,
-                verify=True,
-            ),
-        }
-    if as_json:
-        emit_json(summary)
-    else:
-        _print_summary(summary, out_dir)
-        if "upload" in summary:
-            up = summary["upload"]
-            click.echo(f"uploaded {up['items']} items to {upload_url} and verified them")
 
 
 def _check_scheduler(address: str) -> None:
@@ -221,7 +236,9 @@ def _check_scheduler(address: str) -> None:
         )
 
 
-def _finish_campaign(campaign, out_dir: Path, *, strict: bool, upload_url: str | None, as_json: bool) -> None:
+def _finish_campaign(
+    campaign: Campaign, out_dir: Path, *, strict: bool, upload_url: str | None, as_json: bool
+) -> None:
     """Check, write and report a planned campaign (the campaign branch of ``plan``)."""
     from auvmission import outputs
     from auvmission.campaign_report import campaign_files, campaign_summary
@@ -244,15 +261,14 @@ def _finish_campaign(campaign, out_dir: Path, *, strict: bool, upload_url: str |
     outputs.write_files(out_dir, files, done=lambda: output_pending(out_dir, written=True))
     if not campaign.met:
         click.echo(f"Warning: the campaign falls short: {campaign.shortfall}", err=True)
-    summary = campaign_summary(campaign)
     if not as_json:
         click.echo("Whole area, every sortie together:")
         click.echo(table_text(campaign.certainty))
-        click.echo(_campaign_text(summary))
+        click.echo(_campaign_text(campaign))
         click.echo(f"written to {out_dir}/")
     if upload_url is None:
         if as_json:
-            emit_json(summary)
+            emit_json(campaign_summary(campaign))
     else:  # a failure: no JSON on stdout
         raise DomainError(
             f"not uploading: the plan is a campaign of {len(campaign.sorties)} sorties; upload each "
@@ -260,46 +276,51 @@ def _finish_campaign(campaign, out_dir: Path, *, strict: bool, upload_url: str |
         )
 
 
-def _campaign_text(summary: dict) -> str:
+def _campaign_text(campaign: Campaign) -> str:
+    """The campaign's schedule, as text: each vehicle's sorties, when they start and what they cost."""
+    schedule = campaign.schedule
     lines = [
-        f"{summary['sorties']} sorties, campaign {summary['campaign_s'] / 3600:.2f} h "
-        f"({'optimal' if summary['schedule']['exact'] else 'heuristic'} schedule, "
-        f"bound {summary['schedule']['lower_bound_s'] / 3600:.2f} h)",
+        f"{len(campaign.sorties)} sorties, campaign {schedule.makespan_s / 3600:.2f} h "
+        f"({'optimal' if schedule.exact else 'heuristic'} schedule, "
+        f"bound {schedule.lower_bound_s / 3600:.2f} h)",
         "Vehicle  sortie      start h  time h  energy Wh  fixes  items",
     ]
-    for v in summary["vehicles"]:
-        for row in v["sorties"]:
+    rows = zip(schedule.sorties, schedule.start_s, schedule.end_s, strict=True)
+    for vehicle, (group, starts, end) in enumerate(rows, start=1):
+        for k, start_s in zip(group, starts, strict=True):
+            s = campaign.sorties[k]
             lines.append(
-                f"{v['vehicle']:7d}  {row['sortie']:<10} {row['start_s'] / 3600:7.2f}  "
-                f"{row['duration_s'] / 3600:6.2f}  {row['energy_wh']:9.0f}  {row['fixes']:5d}  "
-                f"{row['items']:5d}"
+                f"{vehicle:7d}  {s.name:<10} {start_s / 3600:7.2f}  {s.duration_s / 3600:6.2f}  "
+                f"{s.energy_wh:9.0f}  {s.fixes:5d}  {s.items:5d}"
             )
-        lines.append(f"{v['vehicle']:7d}  ends at {v['end_s'] / 3600:.2f} h")
+        lines.append(f"{vehicle:7d}  ends at {end / 3600:.2f} h")
     return "\n".join(lines)
 
 
-def _baseline_text(summary: dict) -> str:
-    rows = [("this plan", summary["certainty"]["mean"], summary["certainty"]["min_ratio"], summary)]
-    rows += [(b["name"], b["mean"], b["min_ratio"], b) for b in summary["baselines"]]
+def _baseline_text(survey: Survey) -> str:
+    """The planned mission beside the baselines: mean P, MinRatio, fixes, time and energy."""
+    rows = [("this plan", survey.certainty.mean, survey.certainty.min_ratio, survey.summary)]
+    rows += [(b.name, b.mean, b.min_ratio, b.summary) for b in survey.baselines]
     lines = ["Plan                 mean P %  MinRatio %  fixes  time h  energy Wh"]
     for name, mean, ratio, s in rows:
         lines.append(
-            f"{name:<20} {100 * mean:8.3f}  {100 * ratio:10.3f}  {s['fixes']:5d}  "
-            f"{s['duration_s'] / 3600:6.2f}  {s['energy_wh']:9.0f}"
+            f"{name:<20} {100 * mean:8.3f}  {100 * ratio:10.3f}  {s.fixes:5d}  "
+            f"{s.duration_s / 3600:6.2f}  {s.energy_wh:9.0f}"
         )
     return "\n".join(lines)
 
 
-def _print_summary(summary: dict, out_dir: Path) -> None:
-    feas = summary["feasibility"]
-    click.echo(
-        f"{summary['transects']} transects, {len(summary['surfacings'])} surfacings, "
-        f"{summary['items']} mission items, {summary['length_m'] / 1000:.2f} km, "
-        f"{summary['duration_s'] / 3600:.2f} h, {summary['energy_wh']:.0f} Wh "
-        f"({'within' if feas['feasible'] else 'OVER'} budget: {feas['usable_endurance_s'] / 3600:.2f} h, "
-        f"{feas['usable_battery_wh']:.0f} Wh after the {feas['reserve_fraction']:.0%} reserve)"
+def _plan_text(survey: Survey, out_dir: Path) -> str:
+    """The planned mission in one line (against the budgets), and where it was written."""
+    s, feas = survey.summary, survey.summary.feasibility
+    return (
+        f"{len(survey.plan.pattern.transects)} transects, {s.fixes} surfacings, "
+        f"{s.items} mission items, {s.length_m / 1000:.2f} km, "
+        f"{s.duration_s / 3600:.2f} h, {s.energy_wh:.0f} Wh "
+        f"({'within' if feas.feasible else 'OVER'} budget: {feas.usable_endurance_s / 3600:.2f} h, "
+        f"{feas.usable_battery_wh:.0f} Wh after the {feas.reserve_fraction:.0%} reserve)"
+        f"\nwritten to {out_dir}/"
     )
-    click.echo(f"written to {out_dir}/")
 
 
 @click.command(cls=NetCommand)
@@ -311,119 +332,62 @@ def info(mission_path: Path, config_path: Path | None, as_json: bool) -> None:
     """Summarise any mission file (.waypoints, .txt, .plan or auvmission .geojson), or a
     campaign folder (every sortie and the whole campaign)."""
     from auvmission.formats import read_mission
+    from auvmission.mission_info import describe_campaign, describe_mission
 
     folder = _campaign_folder(mission_path, config_path)
     if folder is not None:
-        _campaign_info(folder, as_json)
+        campaign = describe_campaign(folder)
+        if as_json:
+            emit_json(campaign.to_dict())
+        else:
+            click.echo(_campaign_info_text(campaign))
         return
     config = load_config(config_path)
     mission = read_mission(mission_path)
-    summary = {"file": str(mission_path), **mission_info(mission, config)}
+    described = describe_mission(mission, config)
     if as_json:
-        emit_json(summary)
+        emit_json({"file": str(mission_path), **described.to_dict()})
         return
-    home = mission.home
-    click.echo(f"{mission_path}: {summary['items']} items (home included)")
-    click.echo(f"  home {home.lat_deg:.8f}, {home.lon_deg:.8f}" + ("" if mission.home_set else " (not set)"))
-    for name, count in summary["commands"].items():
-        click.echo(f"  {count:5d} x {name}")
-    if mission.fence or mission.rally:
-        click.echo(f"  fence: {len(mission.fence)} items, rally: {len(mission.rally)} points")
-    depth = summary["depth_m"]
-    if depth["max"] is not None:
-        click.echo(f"  depth {depth['min']:.2f} m to {depth['max']:.2f} m")
-    click.echo(
-        f"  {summary['length_m'] / 1000:.3f} km, {summary['duration_s'] / 60:.1f} min, "
-        f"{summary['energy_wh']:.1f} Wh, {summary['fixes']} GPS fixes"
+    click.echo(_info_text(mission_path, described))
+    for seq, why in described.unsupported:
+        click.echo(f"  item {seq}: {why}", err=True)
+
+
+def _info_text(path: Path, info: MissionInfo) -> str:
+    """``info`` of a mission file, as text."""
+    lines = [
+        f"{path}: {info.items} items (home included)",
+        f"  home {info.home_lat_deg:.8f}, {info.home_lon_deg:.8f}" + ("" if info.home_set else " (not set)"),
+    ]
+    lines += [f"  {count:5d} x {name}" for name, count in info.commands]
+    if info.fence_items or info.rally_points:
+        lines.append(f"  fence: {info.fence_items} items, rally: {info.rally_points} points")
+    if info.depth_max_m is not None:
+        lines.append(f"  depth {info.depth_min_m:.2f} m to {info.depth_max_m:.2f} m")
+    lines.append(
+        f"  {info.length_m / 1000:.3f} km, {info.duration_s / 60:.1f} min, "
+        f"{info.energy_wh:.1f} Wh, {info.fixes} GPS fixes"
     )
-    for row in summary["unsupported_items"]:
-        click.echo(f"  item {row['seq']}: {row['why']}", err=True)
+    return "\n".join(lines)
 
 
-def _campaign_info(folder, as_json: bool) -> None:
-    """``info`` of a campaign folder: each sortie's file as ``info`` reads it, and the totals."""
-    from auvmission.formats import read_mission
-
-    sorties = []
-    for path in folder.sortie_paths:
-        summary = mission_info(read_mission(path), folder.config)
-        sorties.append({"sortie": path.parent.name, "file": str(path), **summary})
-    plan = folder.summary
-    out = {
-        "campaign": str(folder.path),
-        "sorties": len(sorties),
-        "campaign_s": plan.get("campaign_s"),
-        "vehicles": plan.get("vehicles"),
-        "items": sum(s["items"] for s in sorties),
-        "length_m": round(sum(s["length_m"] for s in sorties), 3),
-        "duration_s": round(sum(s["duration_s"] for s in sorties), 3),
-        "energy_wh": round(sum(s["energy_wh"] for s in sorties), 3),
-        "fixes": sum(s["fixes"] for s in sorties),
-        "missions": sorties,
-    }
-    if as_json:
-        emit_json(out)
-        return
-    click.echo(f"{folder.path}: campaign of {len(sorties)} sorties")
-    for s in sorties:
-        click.echo(
-            f"  {s['sortie']}: {s['items']} items, {s['length_m'] / 1000:.3f} km, "
-            f"{s['duration_s'] / 60:.1f} min, {s['energy_wh']:.1f} Wh, {s['fixes']} GPS fixes"
+def _campaign_info_text(campaign: CampaignInfo) -> str:
+    """``info`` of a campaign folder, as text: each sortie's file and the totals."""
+    lines = [f"{campaign.path}: campaign of {len(campaign.sorties)} sorties"]
+    for s in campaign.sorties:
+        lines.append(
+            f"  {s.name}: {s.info.items} items, {s.info.length_m / 1000:.3f} km, "
+            f"{s.info.duration_s / 60:.1f} min, {s.info.energy_wh:.1f} Wh, {s.info.fixes} GPS fixes"
         )
-    click.echo(
-        f"  total: {out['length_m'] / 1000:.3f} km, {out['duration_s'] / 3600:.2f} h of missions, "
-        f"{out['energy_wh']:.0f} Wh, {out['fixes']} GPS fixes"
+    lines.append(
+        f"  total: {campaign.length_m / 1000:.3f} km, {campaign.duration_s / 3600:.2f} h of missions, "
+        f"{campaign.energy_wh:.0f} Wh, {campaign.fixes} GPS fixes"
     )
-    if isinstance(out["campaign_s"], int | float):
-        vehicles = len(plan.get("vehicles") or [])
+    if isinstance(campaign.campaign_s, int | float):
+        vehicles = len(campaign.vehicles or [])
         plural = "" if vehicles == 1 else "s"
-        click.echo(f"  campaign length {out['campaign_s'] / 3600:.2f} h with {vehicles} vehicle{plural}")
-
-
-def mission_info(mission: Mission, config: MissionConfig) -> dict:
-    """The summary of ``info``: items, commands, depths, length, time, energy, fence, rally."""
-    import numpy as np
-
-    from auvmission import report
-    from auvmission.items import command_name
-    from auvmission.timeline import fly_mission, item_depths_m
-
-    home = mission.home
-    flown = fly_mission(mission, config)
-    projection, seabed, timeline = flown.projection, flown.seabed, flown.timeline
-    commands: dict[str, int] = {}
-    for item in mission.items:
-        name = command_name(item.command)
-        commands[name] = commands.get(name, 0) + 1
-    base = {
-        "home": {"lat": home.lat_deg, "lon": home.lon_deg, "alt_m": home.alt_m, "set": mission.home_set},
-        "commands": commands,
-        "fence_items": len(mission.fence),
-        "rally_points": len(mission.rally),
-    }
-    located = [seq for seq, it in enumerate(mission.all_items) if seq > 0 and it.has_position]
-    if not located or timeline is None:  # an empty (header-only, home-only, fence or rally) mission
-        return {
-            **base,
-            "items": len(mission) if mission.home_set or mission.items else 0,
-            "depth_m": {"min": None, "max": None},
-            "length_m": 0.0,
-            "duration_s": 0.0,
-            "energy_wh": 0.0,
-            "fixes": 0,
-            "max_time_between_fixes_s": 0.0,
-            "unsupported_items": [],
-        }
-    items = mission.all_items
-    xs, ys = projection.to_xy([items[k].lon_deg for k in located], [items[k].lat_deg for k in located])
-    xy = np.zeros((len(items), 2))
-    xy[located] = np.column_stack([xs, ys])
-    depths = item_depths_m(mission, xy, seabed=seabed)[located]
-    below = depths[depths > 0]
-    depth = (
-        {"min": float(below.min()), "max": float(below.max())} if len(below) else {"min": None, "max": None}
-    )
-    return {**base, "depth_m": depth, **report.mission_summary(mission, timeline, config)}
+        lines.append(f"  campaign length {campaign.campaign_s / 3600:.2f} h with {vehicles} vehicle{plural}")
+    return "\n".join(lines)
 
 
 @click.command(cls=NetCommand)
@@ -625,6 +589,7 @@ def replay(
     from auvmission import destination, outputs, report
     from auvmission import replay as rp
     from auvmission.area import read_area
+    from auvmission.calibration import replay_report
     from auvmission.campaign_folder import folder_timeline, sortie_budget_problems
     from auvmission.formats import read_mission
     from auvmission.pictures import calibration_png, certainty_png
@@ -658,58 +623,59 @@ def replay(
             result = rp.replay_mission(
                 mission, area, config, runs=runs, seed=seed, workers=workers, progress=bar
             )
-    tables = {name: rp.calibration(result, cmap) for name, cmap in rp.predictions(result, config).items()}
     if folder is None:
-        broken = rp.check(result, config)
+        replayed = replay_report(result, config)
     else:  # the budgets are each sortie's, transits counted; the rest is the whole area's
-        broken = rp.check(result, config, budgets=False) + sortie_budget_problems(folder)
-    summary = {**result.to_dict(), "calibration": tables, "check": {"passed": not broken, "broken": broken}}
+        replayed = replay_report(result, config, budgets=False, more_broken=sortie_budget_problems(folder))
     if out_dir is not None:
         one = result.first_run.astype(float)
         files: dict[str, str | bytes] = {
             "replay.png": certainty_png(result.as_map(), title=f"replay of {runs} runs"),
             "replay-run0.png": certainty_png(result.as_map(one, "run 0"), title="run 0: detected cells"),
-            "calibration.png": calibration_png(tables, runs=runs),
-            "replay.json": report.dumps(summary),
+            "calibration.png": calibration_png(replayed.calibration, runs=runs),
+            "replay.json": report.dumps(replayed.to_dict()),
         }
         outputs.write_files(out_dir, files, done=lambda: output_pending(out_dir, written=True))
     if as_json:
-        emit_json(summary)
+        emit_json(replayed.to_dict())
     else:
-        click.echo(_replay_text(summary))
-    for row in summary["unsupported_items"]:
-        click.echo(f"Warning: item {row['seq']}: {row['why']}", err=True)
-    if do_check and broken:
-        raise DomainError("the mission breaks its requirement: " + "; ".join(broken))
+        click.echo(_replay_text(replayed))
+    for seq, why in result.timeline.unsupported:
+        click.echo(f"Warning: item {seq}: {why}", err=True)
+    if do_check and replayed.broken:
+        raise DomainError("the mission breaks its requirement: " + "; ".join(replayed.broken))
 
 
-def _replay_text(s: dict) -> str:
-    frac = s["detected_fraction"]
+def _replay_text(replayed: ReplayReport) -> str:
+    """The replay against the predictions, as text: coverage, holes, calibration and the check."""
+    r = replayed.replay
+    cell_m = r.evaluation.workspace.cell_m
+    frac = r.detected_fraction
+    timeline = r.timeline
     lines = [
-        f"{s['runs']} replays, {s['cells']} cells of {s['cell_m'][0]:g} m x {s['cell_m'][1]:g} m",
-        f"empirical mean P(Z >= Dmin) = {s['mean']:.3%}, MinRatio = {s['min_ratio']:.3%}",
-        f"area detected per run: mean {frac['mean']:.3%}, 5th percentile {frac['p05']:.3%}, "
-        f"worst {frac['min']:.3%}",
-        f"holes per run {s['holes']['mean_per_run']:.2f}, largest {s['holes']['largest_m2']:.0f} m2; "
-        f"max sigma {s['max_sigma_m']:.2f} m, longest between fixes {s['max_time_between_fixes_s']:.0f} s, "
-        f"{s['duration_s'] / 3600:.2f} h, {s['energy_wh']:.0f} Wh",
+        f"{r.runs} replays, {len(r.probability)} cells of {cell_m[0]:g} m x {cell_m[1]:g} m",
+        f"empirical mean P(Z >= Dmin) = {r.mean:.3%}, MinRatio = {r.min_ratio:.3%}",
+        f"area detected per run: mean {float(frac.mean()):.3%}, 5th percentile {r.detected_p05:.3%}, "
+        f"worst {float(frac.min()):.3%}",
+        f"holes per run {r.holes_per_run:.2f}, largest {r.largest_hole_max_m2:.0f} m2; "
+        f"max sigma {r.max_sigma_m:.2f} m, "
+        f"longest between fixes {timeline.max_time_between_fixes_s():.0f} s, "
+        f"{timeline.duration_s / 3600:.2f} h, {r.energy_wh:.0f} Wh",
         "Calibration   predicted mean  replay mean   |diff| per cell  MC noise",
     ]
-    for name, t in s["calibration"].items():
+    for name, t in replayed.calibration.items():
         lines.append(
-            f"{name:<12}  {t['predicted_mean']:14.4%}  {s['mean']:11.4%}  {t['mean_abs_difference']:15.2e}  "
-            f"{t['monte_carlo_mad']:8.2e}"
+            f"{name:<12}  {t.predicted_mean:14.4%}  {r.mean:11.4%}  {t.mean_abs_difference:15.2e}  "
+            f"{t.monte_carlo_mad:8.2e}"
         )
     lines.append("Reliability (correlated | independent): predicted bin -> cells, observed frequency")
-    for name, t in s["calibration"].items():
-        for r in t["reliability"]:
+    for name, t in replayed.calibration.items():
+        for b in t.reliability:
             lines.append(
-                f"  {name:<11} [{r['predicted_from']:.4f}, {r['predicted_to']:.4f}): {r['cells']:7d} cells, "
-                f"predicted {r['predicted_mean']:.5f}, observed {r['observed_mean']:.5f}"
+                f"  {name:<11} [{b.predicted_from:.4f}, {b.predicted_to:.4f}): {b.cells:7d} cells, "
+                f"predicted {b.predicted_mean:.5f}, observed {b.observed_mean:.5f}"
             )
-    lines.append(
-        "check: " + ("passed" if s["check"]["passed"] else "FAILED: " + "; ".join(s["check"]["broken"]))
-    )
+    lines.append("check: " + ("passed" if replayed.passed else "FAILED: " + "; ".join(replayed.broken)))
     return "\n".join(lines)
 
 

@@ -4,6 +4,7 @@ library's :mod:`auvmission.link`)."""
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import click
 
@@ -20,6 +21,9 @@ from cli.options import (
     progress_bar,
 )
 
+if TYPE_CHECKING:
+    from auvmission.delivery import UploadReport
+
 
 def upload_mission(
     mission,
@@ -32,8 +36,8 @@ def upload_mission(
     target_component: int | None,
     verify: bool,
     only: str | None = None,
-) -> dict:
-    """:func:`auvmission.delivery.upload_to_vehicle` with a progress bar; the summary for --json."""
+) -> UploadReport:
+    """:func:`auvmission.delivery.upload_to_vehicle` with a progress bar."""
     from auvmission.delivery import upload_to_vehicle
 
     with progress_bar("Uploading") as bar:
@@ -50,7 +54,7 @@ def upload_mission(
             progress=bar,
             on_vehicle=lambda who: click.echo(f"vehicle: {who} on {url}", err=True),
         )
-    return report.to_dict()
+    return report
 
 
 @click.command(cls=NetCommand)
@@ -82,7 +86,7 @@ def upload(
     from auvmission.formats import read_mission
 
     mission = read_mission(mission_path)
-    summary = upload_mission(
+    uploaded = upload_mission(
         mission,
         url=url,
         baud=baud,
@@ -94,13 +98,13 @@ def upload(
         only=only,
     )
     if as_json:
-        emit_json({"file": str(mission_path), **summary})
+        emit_json({"file": str(mission_path), **uploaded.to_dict()})
         return
-    checked = ", verified item by item" if summary["verified"] else ""
-    parts = ", ".join(f"{n} {k}" for k, n in summary["by_type"].items())
-    click.echo(f"uploaded {summary['items']} items ({parts}) in {summary['seconds']:.2f} s{checked}")
-    if summary["note"]:
-        click.echo(f"note: {summary['note']}", err=True)
+    checked = ", verified item by item" if uploaded.verified else ""
+    parts = ", ".join(f"{n} {k}" for k, n in uploaded.by_type.items())
+    click.echo(f"uploaded {uploaded.items} items ({parts}) in {uploaded.seconds:.2f} s{checked}")
+    if uploaded.note:
+        click.echo(f"note: {uploaded.note}", err=True)
 
 
 @click.command(cls=NetCommand)

@@ -11,10 +11,11 @@ from click.testing import CliRunner
 from scipy.special import ndtr
 from shapely.geometry import LineString, box
 
+from auvmission.calibration import binomial_mad
 from auvmission.config import MissionConfig
 from auvmission.formats import parse_waypoints
 from auvmission.projection import Projection
-from auvmission.replay import binomial_mad, replay_timeline
+from auvmission.replay import replay_timeline
 from auvmission.sensor import Lrc
 from auvmission.timeline import build_timeline
 from cli.main import main
@@ -239,9 +240,10 @@ def test_reference_plan_replay_agrees_with_the_correlated_prediction() -> None:
     correlated map (mean within 0.2 pp, per-cell difference at the Monte Carlo noise), and the
     independent map is pessimistic."""
     from auvmission.area import read_area
+    from auvmission.calibration import calibration, predictions
     from auvmission.config_file import load_config
     from auvmission.formats import read_mission
-    from auvmission.replay import calibration, predictions, replay_mission
+    from auvmission.replay import replay_mission
 
     root = Path(__file__).resolve().parent.parent / "samples"
     config = load_config(root / "reference" / "mission.toml")
@@ -254,12 +256,12 @@ def test_reference_plan_replay_agrees_with_the_correlated_prediction() -> None:
     )
     tables = {name: calibration(result, cmap) for name, cmap in predictions(result, config).items()}
     corr, ind = tables["correlated"], tables["independent"]
-    assert abs(corr["mean_difference"]) <= 0.002
-    assert corr["within_monte_carlo_error"], corr
-    assert ind["predicted_mean"] < result.mean < 1.0
-    assert ind["mean_abs_difference"] > corr["mean_abs_difference"]
+    assert abs(corr.mean_difference) <= 0.002
+    assert corr.within_monte_carlo_error, corr
+    assert ind.predicted_mean < result.mean < 1.0
+    assert ind.mean_abs_difference > corr.mean_abs_difference
     # pessimistic bin by bin, within the noise of a bin whose cells may all share one look (the
     # plan's few uncovered cells, seen by one look, are predicted alike by both models)
-    for r in ind["reliability"]:
-        p = r["predicted_mean"]
-        assert r["observed_mean"] >= p - 3.0 * math.sqrt(p * (1.0 - p) / 10_000) - 1e-4, r
+    for r in ind.reliability:
+        p = r.predicted_mean
+        assert r.observed_mean >= p - 3.0 * math.sqrt(p * (1.0 - p) / 10_000) - 1e-4, r

@@ -14,6 +14,7 @@ from auvmission.area import area_from_rings
 from auvmission.config import MissionConfig, OptimizerConfig, SurveyConfig
 from auvmission.fence import fence_polygon_xy, geofence_items, rally_items
 from auvmission.items import FENCE_POLYGON_VERTEX_INCLUSION, RALLY_POINT
+from auvmission.summaries import summarize_mission
 from auvmission.survey import SURVEY_FILES, Survey, plan_survey, survey_files
 
 BOX = [(5.0, 43.0), (5.004, 43.0), (5.004, 43.002), (5.0, 43.002), (5.0, 43.0)]  # ~325 m x 222 m
@@ -34,11 +35,14 @@ def test_the_mission_starts_at_home_and_flies_the_transects(survey: Survey) -> N
 
 
 def test_the_report_figures_are_the_timelines(survey: Survey) -> None:
-    summary = report.mission_summary(survey.mission, survey.timeline, survey.plan.config)
-    assert survey.report["duration_s"] == pytest.approx(summary["duration_s"])
-    assert survey.report["length_m"] == pytest.approx(summary["length_m"])
-    feasible = report.feasibility(survey.timeline, survey.plan.config, items=len(survey.mission))
-    assert feasible["time_ok"] == (survey.timeline.duration_s <= survey.plan.config.vehicle.endurance_s)
+    summary = summarize_mission(survey.mission, survey.timeline, survey.plan.config)
+    assert summary == survey.summary
+    assert survey.report["duration_s"] == pytest.approx(summary.duration_s)
+    assert survey.report["length_m"] == pytest.approx(summary.length_m)
+    assert survey.report["feasibility"] == summary.feasibility.to_dict()
+    usable_s = survey.plan.config.vehicle.usable_endurance_s
+    assert summary.feasibility.time_ok == (survey.timeline.duration_s <= usable_s)
+    assert [b.to_dict() for b in survey.baselines] == survey.report["baselines"]
     assert json.loads(report.dumps(survey.report)) == json.loads(json.dumps(survey.report))
 
 

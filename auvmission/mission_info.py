@@ -1,0 +1,211 @@
+"""What ``auvmission info`` says of a mission file or a campaign folder, as typed results.
+
+:func:`describe_mission` flies any mission (ours or anyone's) and gives a :class:`MissionInfo`:
+home, the commands and how often each occurs, fence and rally counts, the depths and the
+mission's :class:`~auvmission.summaries.MissionSummary`. :func:`describe_campaign` does it for
+every sortie of a campaign folder and adds the totals (:class:`CampaignInfo`). Their
+``to_dict`` is ``info --json``. Tests: ``tests/test_mission_info.py``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from auvmission.config import MissionConfig
+from auvmission.items import Mission, command_name
+from auvmission.summaries import MissionSummary, summarize_mission
+from auvmission.timeline import fly_mission, item_depths_m
+
+if TYPE_CHECKING:
+    from auvmission.campaign_folder import CampaignFolder
+
+__all__ = ["CampaignInfo", "MissionInfo", "SortieInfo", "describe_campaign", "describe_mission"]
+
+
+@dataclass(frozen=True, slots=True)
+class MissionInfo:
+    """A mission file at a glance. ``summary`` is None for a mission with nothing to fly (header
+    only, home only, a fence or rally points): its length, time and energy are then 0."""
+
+    home_lat_deg: float
+    home_lon_deg: float
+    home_alt_m: float
+    home_set: bool
+    commands: tuple[tuple[str, int], ...]  # (command name, count), in first-seen order
+    fence_items: int
+    rally_points: int
+    items: int  # home included (0 for an empty file)
+    depth_min_m: float | None  # None: no item below the surface
+    depth_max_m: float | None
+    summary: MissionSummary | None
+
+    @property
+    def length_m(self) -> float:
+        """Horizontal length flown, m."""
+        return self.summary.length_m if self.summary else 0.0
+
+    @property
+    def duration_s(self) -> float:
+        """Time flown, s."""
+        return self.summary.duration_s if self.summary else 0.0
+
+    @property
+    def energy_wh(self) -> float:
+        """Energy used, Wh."""
+        return self.summary.energy_wh if self.summary else 0.0
+
+    @property
+    def fixes(self) -> int:
+        """GPS fixes after the first."""
+        return self.summary.fixes if self.summary else 0
+
+    @property
+    def unsupported(self) -> tuple[tuple[int, str], ...]:
+        """``(seq, why)`` of the items the timeline could not fly."""
+        return self.summary.unsupported if self.summary else ()
+
+    def to_dict(self) -> dict[str, Any]:
+        """``info --json`` of a mission file (without its ``file``)."""
+        base = {
+            "home": {
+                "lat": self.home_lat_deg,
+                "lon": self.home_lon_deg,
+                "alt_m": self.home_alt_m,
+                "set": self.home_set,
+            },
+            "commands": dict(self.commands),
+            "fence_items": self.fence_items,
+            "rally_points": self.rally_points,
+        }
+        depth = {"min": self.depth_min_m, "max": self.depth_max_m}
+        if self.summary is None:
+            return {
+                **base,
+                "items": self.items,
+                "depth_m": depth,
+                "length_m": 0.0,
+                "duration_s": 0.0,
+                "energy_wh": 0.0,
+                "fixes": 0,
+                "max_time_between_fixes_s": 0.0,
+                "unsupported_items": [],
+            }
+        return {**base, "depth_m": depth, **self.summary.to_dict()}
+
+
+def describe_mission(mission: Mission, config: MissionConfig) -> MissionInfo:
+    """Fly ``mission`` with the mission file's vehicle and say what it holds and amounts to."""
+    home = mission.home
+    commands: dict[str, int] = {}
+    for item in mission.items:
+        name = command_name(item.command)
+        commands[name] = commands.get(name, 0) + 1
+    flown = fly_mission(mission, config)
+    located = [seq for seq, it in enumerate(mission.all_items) if seq > 0 and it.has_position]
+    depth_min = depth_max = None
+    summary = None
+    if located and flown.timeline is not None:
+        items = mission.all_items
+        lon = [items[k].lon_deg for k in located]
+        xs, ys = flown.projection.to_xy(lon, [items[k].lat_deg for k in located])
+        xy = np.zeros((len(items), 2))
+        xy[located] = np.column_stack([xs, ys])
+        depths = item_depths_m(mission, xy, seabed=flown.seabed)[located]
+        below = depths[depths > 0]
+        if len(below):
+            depth_min, depth_max = float(below.min()), float(below.max())
+        summary = summarize_mission(mission, flown.timeline, config)
+    return MissionInfo(
+        home_lat_deg=home.lat_deg,
+        home_lon_deg=home.lon_deg,
+        home_alt_m=home.alt_m,
+        home_set=mission.home_set,
+        commands=tuple(commands.items()),
+        fence_items=len(mission.fence),
+        rally_points=len(mission.rally),
+        items=summary.items if summary else (len(mission) if mission.home_set or mission.items else 0),
+        depth_min_m=depth_min,
+        depth_max_m=depth_max,
+        summary=summary,
+    )
+
+
+@dataclass(frozen=True, slots=True)
+class SortieInfo:
+    """One sortie of a campaign folder: its folder's name, its mission file and what it holds."""
+
+    name: str
+    path: Path
+    info: MissionInfo
+
+    def to_dict(self) -> dict[str, Any]:
+        """One row of ``missions`` in ``info --json`` of a campaign folder."""
+        return {"sortie": self.name, "file": str(self.path), **self.info.to_dict()}
+
+
+@dataclass(frozen=True, slots=True)
+class CampaignInfo:
+    """A campaign folder at a glance: every sortie and the totals. ``campaign_s`` (the schedule's
+    length) and ``vehicles`` (its rows) are campaign.json's, as written."""
+
+    path: Path
+    sorties: tuple[SortieInfo, ...]
+    campaign_s: Any
+    vehicles: Any
+
+    @property
+    def items(self) -> int:
+        """Items of every sortie (each counting its home)."""
+        return sum(s.info.items for s in self.sorties)
+
+    @property
+    def length_m(self) -> float:
+        """Length of every sortie, m (rounded to the millimetre)."""
+        return round(sum(s.info.length_m for s in self.sorties), 3)
+
+    @property
+    def duration_s(self) -> float:
+        """Time of every sortie, s (transits and turnarounds left out)."""
+        return round(sum(s.info.duration_s for s in self.sorties), 3)
+
+    @property
+    def energy_wh(self) -> float:
+        """Energy of every sortie, Wh."""
+        return round(sum(s.info.energy_wh for s in self.sorties), 3)
+
+    @property
+    def fixes(self) -> int:
+        """GPS fixes of every sortie."""
+        return sum(s.info.fixes for s in self.sorties)
+
+    def to_dict(self) -> dict[str, Any]:
+        """``info --json`` of a campaign folder."""
+        return {
+            "campaign": str(self.path),
+            "sorties": len(self.sorties),
+            "campaign_s": self.campaign_s,
+            "vehicles": self.vehicles,
+            "items": self.items,
+            "length_m": self.length_m,
+            "duration_s": self.duration_s,
+            "energy_wh": self.energy_wh,
+            "fixes": self.fixes,
+            "missions": [s.to_dict() for s in self.sorties],
+        }
+
+
+def describe_campaign(folder: CampaignFolder) -> CampaignInfo:
+    """:func:`describe_mission` of every sortie of a campaign folder, with the folder's mission
+    file, and campaign.json's schedule."""
+    from auvmission.formats import read_mission
+
+    sorties = tuple(
+        SortieInfo(path.parent.name, path, describe_mission(read_mission(path), folder.config))
+        for path in folder.sortie_paths
+    )
+    plan = folder.summary
+    return CampaignInfo(folder.path, sorties, plan.get("campaign_s"), plan.get("vehicles"))

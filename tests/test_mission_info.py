@@ -1,0 +1,41 @@
+"""auvmission.mission_info: what ``info`` says of a mission, typed; an empty mission has nothing
+to fly; the dictionary is ``info --json``'s."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from auvmission.config import MissionConfig
+from auvmission.formats import read_mission
+from auvmission.items import FRAME_GLOBAL_RELATIVE_ALT, NAV_WAYPOINT, Mission, MissionItem
+from auvmission.mission_info import describe_mission
+
+PLAN = Path(__file__).resolve().parent.parent / "samples" / "reference-plan" / "mission.waypoints"
+
+
+def test_a_planned_mission() -> None:
+    mission = read_mission(PLAN)
+    info = describe_mission(mission, MissionConfig())
+    assert info.items == len(mission) and info.summary is not None
+    assert sum(n for _, n in info.commands) == len(mission.items)
+    assert dict(info.commands)["NAV_WAYPOINT"] > 10
+    assert info.depth_min_m is not None and 0 < info.depth_min_m <= info.depth_max_m
+    data = info.to_dict()
+    assert data["depth_m"] == {"min": info.depth_min_m, "max": info.depth_max_m}
+    assert data["length_m"] == info.length_m > 1000.0 and data["fixes"] == info.fixes > 0
+    assert list(data)[:5] == ["home", "commands", "fence_items", "rally_points", "depth_m"]
+
+
+def test_a_mission_with_nothing_to_fly() -> None:
+    home = MissionItem(NAV_WAYPOINT, 0, 43.0, 5.0, 0.0)
+    info = describe_mission(Mission(home, ()), MissionConfig())
+    assert info.summary is None and info.length_m == 0.0 and info.fixes == 0 and info.unsupported == ()
+    assert info.to_dict()["items"] == info.items
+    assert "feasibility" not in info.to_dict()
+
+
+def test_depths_above_the_surface_are_not_depths() -> None:
+    home = MissionItem(NAV_WAYPOINT, 0, 43.0, 5.0, 0.0)
+    up = MissionItem(NAV_WAYPOINT, FRAME_GLOBAL_RELATIVE_ALT, 43.001, 5.0, 5.0)
+    info = describe_mission(Mission(home, (up,)), MissionConfig())
+    assert info.depth_min_m is None and info.depth_max_m is None
