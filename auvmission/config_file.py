@@ -28,6 +28,17 @@ def _float(where: str, value: float) -> float:
         raise InputError(f"{where} is out of range: the integer is too large for a number") from None
 
 
+def _pair(where: str, value: Any, refusal: str) -> tuple[float, float]:
+    """A TOML list of two numbers as a pair of floats; ``refusal`` is the error otherwise."""
+    if (
+        not isinstance(value, list)
+        or len(value) != 2
+        or not all(isinstance(v, int | float) and not isinstance(v, bool) for v in value)
+    ):
+        raise InputError(refusal)
+    return (_float(where, value[0]), _float(where, value[1]))
+
+
 def _coerce(section: str, key: str, value: Any, default: Any) -> Any:
     """Convert a TOML value to the type of the default, naming the key on failure."""
     where = f"[{section}] {key}"
@@ -54,34 +65,13 @@ def _coerce(section: str, key: str, value: Any, default: Any) -> Any:
             raise InputError(f"{where} must be a string, not {value!r}")
         return value
     if key == "cell_m":
-        if (
-            not isinstance(value, list)
-            or len(value) != 2
-            or not all(isinstance(v, int | float) and not isinstance(v, bool) for v in value)
-        ):
-            raise InputError(f"{where} must be [along_track_m, cross_track_m]")
-        return (_float(where, value[0]), _float(where, value[1]))
+        return _pair(where, value, f"{where} must be [along_track_m, cross_track_m]")
     if key == "launch":
-        if (
-            not isinstance(value, list)
-            or len(value) != 2
-            or not all(isinstance(v, int | float) and not isinstance(v, bool) for v in value)
-        ):
-            raise InputError(f"{where} must be [lat, lon] in degrees")
-        return (_float(where, value[0]), _float(where, value[1]))
+        return _pair(where, value, f"{where} must be [lat, lon] in degrees")
     if key == "table":
-        rows = []
         if not isinstance(value, list):
             raise InputError(f"{where} must be a list of [range_m, probability] rows")
-        for row in value:
-            if (
-                not isinstance(row, list)
-                or len(row) != 2
-                or not all(isinstance(v, int | float) and not isinstance(v, bool) for v in row)
-            ):
-                raise InputError(f"{where} rows must be [range_m, probability]")
-            rows.append((_float(where, row[0]), _float(where, row[1])))
-        return tuple(rows)
+        return tuple(_pair(where, row, f"{where} rows must be [range_m, probability]") for row in value)
     raise InputError(f"{where} has an unsupported value {value!r}")  # pragma: no cover
 
 

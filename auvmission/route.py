@@ -346,19 +346,12 @@ class _RouteFlight:
 
     def timeline(self) -> Timeline:
         """The segments flown so far."""
-        arr = np.array(self.rows, float).reshape(-1, 8)
-        return Timeline(
-            xy0=arr[:, 0:2].copy(),
-            xy1=arr[:, 2:4].copy(),
-            depth0_m=arr[:, 4].copy(),
-            depth1_m=arr[:, 5].copy(),
-            t0_s=arr[:, 6].copy(),
-            t1_s=arr[:, 7].copy(),
-            dive=np.array(self.dives, np.int64),
-            seq=np.array(self.seqs, np.int64),
-            fix_time_s=np.array([f[0] for f in self.fixes]),
-            fix_xy=np.array([f[1:] for f in self.fixes]).reshape(-1, 2),
-            moving=np.array(self.moving, bool),
+        return Timeline.from_segments(
+            np.array(self.rows, float),
+            dive=self.dives,
+            seq=self.seqs,
+            fixes=self.fixes,
+            moving=self.moving,
             switches=tuple(self.switches),
         )
 

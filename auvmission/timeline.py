@@ -105,6 +105,37 @@ class Timeline:
     #: command, param1, param2)``, in the order executed
     switches: tuple[tuple[int, int, int, float, float], ...] = field(default=())
 
+    @classmethod
+    def from_segments(
+        cls,
+        segments: NDArray[np.float64],
+        *,
+        dive: Sequence[int],
+        seq: Sequence[int],
+        fixes: Sequence[tuple[float, float, float]],
+        moving: Sequence[bool],
+        unsupported: tuple[tuple[int, str], ...] = (),
+        switches: tuple[tuple[int, int, int, float, float], ...] = (),
+    ) -> Timeline:
+        """A timeline from rows ``(x0, y0, x1, y1, depth0_m, depth1_m, t0_s, t1_s)`` (one a
+        segment), the segments' dives, items and motion, and the fixes as ``(t_s, x, y)``."""
+        arr = np.asarray(segments, float).reshape(-1, 8)
+        return cls(
+            xy0=arr[:, 0:2].copy(),
+            xy1=arr[:, 2:4].copy(),
+            depth0_m=arr[:, 4].copy(),
+            depth1_m=arr[:, 5].copy(),
+            t0_s=arr[:, 6].copy(),
+            t1_s=arr[:, 7].copy(),
+            dive=np.array(dive, np.int64),
+            seq=np.array(seq, np.int64),
+            fix_time_s=np.array([f[0] for f in fixes]),
+            fix_xy=np.array([f[1:] for f in fixes]).reshape(-1, 2),
+            moving=np.array(moving, bool),
+            unsupported=unsupported,
+            switches=switches,
+        )
+
     @property
     def duration_s(self) -> float:
         return float(self.t1_s[-1]) if len(self.t1_s) else 0.0
@@ -352,19 +383,12 @@ class _Flight:
         rows = self.rows
         if not rows:
             raise InputError("the mission moves nowhere: it has no reachable waypoint")
-        arr = np.array([r[:8] for r in rows], float)
-        return Timeline(
-            xy0=arr[:, 0:2].copy(),
-            xy1=arr[:, 2:4].copy(),
-            depth0_m=arr[:, 4].copy(),
-            depth1_m=arr[:, 5].copy(),
-            t0_s=arr[:, 6].copy(),
-            t1_s=arr[:, 7].copy(),
-            dive=np.array([r[8] for r in rows], np.int64),
-            seq=np.array([r[9] for r in rows], np.int64),
-            fix_time_s=np.array([f[0] for f in self.fixes]),
-            fix_xy=np.array([f[1:] for f in self.fixes]),
-            moving=np.array([r[10] for r in rows], bool),
+        return Timeline.from_segments(
+            np.array([r[:8] for r in rows], float),
+            dive=[r[8] for r in rows],
+            seq=[r[9] for r in rows],
+            fixes=self.fixes,
+            moving=[r[10] for r in rows],
             unsupported=tuple(sorted(self.unsupported.items())),
             switches=tuple(self.switches),
         )

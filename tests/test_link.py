@@ -23,7 +23,6 @@ from auvmission.items import (
     MissionItem,
 )
 from auvmission.link import connect
-from auvmission.link_options import parse_url, read_signing_key
 from auvmission.wire import compare, mav, sendable_parts, wire_xy
 from cli.main import main
 
@@ -71,38 +70,6 @@ def wait_for(predicate, timeout_s: float = 5.0) -> bool:
 
 def test_pymavlink_speaks_mavlink2() -> None:
     assert mav.WIRE_PROTOCOL_VERSION == "2.0"
-
-
-@pytest.mark.parametrize(
-    ("url", "device"),
-    [
-        ("udpin:0.0.0.0:14550", "udpin:0.0.0.0:14550"),
-        ("udpout:10.0.0.2:14550", "udpout:10.0.0.2:14550"),
-        ("udp:127.0.0.1:14550", "udpout:127.0.0.1:14550"),
-        ("tcp:127.0.0.1:5760", "tcp:127.0.0.1:5760"),
-        ("serial:/dev/ttyUSB0:115200", "/dev/ttyUSB0"),
-        ("/dev/ttyACM0", "/dev/ttyACM0"),
-    ],
-)
-def test_connection_strings(url: str, device: str) -> None:
-    assert parse_url(url)[0] == device
-
-
-@pytest.mark.parametrize("url", ["http://x", "udpin:host", "tcp:127.0.0.1:99999", ""])
-def test_bad_connection_strings(url: str) -> None:
-    with pytest.raises(InputError, match=r"is not valid|not in 1-65535"):
-        parse_url(url)
-
-
-def test_signing_key_forms(tmp_path: Path) -> None:
-    raw = bytes(range(32))
-    (tmp_path / "raw.key").write_bytes(raw)
-    (tmp_path / "hex.key").write_text(raw.hex() + "\n")
-    assert read_signing_key(str(tmp_path / "raw.key")) == raw
-    assert read_signing_key(str(tmp_path / "hex.key")) == raw
-    assert read_signing_key(raw.hex()) == raw
-    with pytest.raises(InputError, match="32 bytes"):
-        read_signing_key("abc")
 
 
 def _transport(kind: str):

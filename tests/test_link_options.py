@@ -17,20 +17,43 @@ from auvmission.link_options import check_baud, check_wait, os_reason, parse_url
     ("url", "device", "keywords"),
     [
         ("udpin::14550", "udpin:0.0.0.0:14550", {}),
+        ("udpin:0.0.0.0:14550", "udpin:0.0.0.0:14550", {}),
+        ("udpout:10.0.0.2:14550", "udpout:10.0.0.2:14550", {}),
         ("udp:10.0.0.2:14550", "udpout:10.0.0.2:14550", {}),
         ("tcp:127.0.0.1:5760", "tcp:127.0.0.1:5760", {}),
         ("serial:/dev/ttyUSB0", "/dev/ttyUSB0", {"baud": 57600}),
+        ("serial:/dev/ttyUSB0:115200", "/dev/ttyUSB0", {"baud": 115200}),
         (" /dev/ttyACM0 ", "/dev/ttyACM0", {"baud": 57600}),
         ("COM3", "COM3", {"baud": 57600}),
     ],
-    ids=["udpin-any", "udp-is-udpout", "tcp", "serial", "device-path", "windows"],
+    ids=[
+        "udpin-any",
+        "udpin",
+        "udpout",
+        "udp-is-udpout",
+        "tcp",
+        "serial",
+        "serial-baud",
+        "device-path",
+        "windows",
+    ],
 )
 def test_connection_strings(url: str, device: str, keywords: dict[str, object]) -> None:
     assert parse_url(url) == (device, keywords)
 
 
 @pytest.mark.parametrize(
-    "url", ["udp:host:0", "udp:host:70000", "http://x", "serial:/dev/x:fast", "/dev/a:b"]
+    "url",
+    [
+        "udp:host:0",
+        "udp:host:70000",
+        "tcp:127.0.0.1:99999",
+        "udpin:host",
+        "",
+        "http://x",
+        "serial:/dev/x:fast",
+        "/dev/a:b",
+    ],
 )
 def test_bad_connection_strings_say_what_is_valid(url: str) -> None:
     with pytest.raises(InputError, match=rf"connection {url!r}"):
