@@ -4,8 +4,9 @@ Exit codes: 0 success, 1 bad input, infeasible mission or link failure (``Error:
 stderr), 2 usage. ``--json`` prints only machine-readable output on stdout; progress bars,
 warnings and logs go to stderr.
 
-This module holds the group and registers the commands of :mod:`cli.planning` and
-:mod:`cli.vehicle` on it; they import :mod:`cli.options`, never this module.
+This module holds the group and registers the commands of :mod:`cli.planning`,
+:mod:`cli.evaluation` and :mod:`cli.vehicle` on it; they import :mod:`cli.options`, never this
+module.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from __future__ import annotations
 import click
 
 from auvmission import __version__
+from cli.evaluation import COMMANDS as EVALUATION_COMMANDS
 from cli.net import NetGroup
 from cli.options import warning_text
 from cli.planning import COMMANDS as PLANNING_COMMANDS
@@ -28,5 +30,5 @@ def main() -> None:
     as MAVLink missions."""
 
 
-for _command in (*PLANNING_COMMANDS, *VEHICLE_COMMANDS):
+for _command in (*PLANNING_COMMANDS, *EVALUATION_COMMANDS, *VEHICLE_COMMANDS):
     main.add_command(_command)

@@ -1,8 +1,8 @@
 """What every command shares: error handling, progress, JSON output and the common options.
 
-The command modules (:mod:`cli.planning`, :mod:`cli.vehicle`) import this module; it imports
-none of them, and :mod:`cli.main` registers their commands on the group: imports run one way,
-``main -> commands -> options -> auvmission``.
+The command modules (:mod:`cli.planning`, :mod:`cli.evaluation`, :mod:`cli.vehicle`) import
+this module; it imports none of them, and :mod:`cli.main` registers their commands on the group:
+imports run one way, ``main -> commands -> options -> auvmission``.
 """
 
 from __future__ import annotations
@@ -16,13 +16,16 @@ import warnings
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager, nullcontext, redirect_stdout
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import TYPE_CHECKING, Any, TypeVar
 
 import click
 
 from auvmission.errors import AuvMissionError
 from auvmission.limits import MAX_BAUD, MAX_WAIT_S
 from cli.signals import ignore_further_interrupts
+
+if TYPE_CHECKING:
+    from auvmission.campaign_folder import CampaignFolder
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -238,3 +241,26 @@ def open_link(
     )
     click.echo(f"vehicle: {link.vehicle.describe()} on {url}", err=True)
     return link
+
+
+def campaign_folder_of(path: Path, config_path: Path | None) -> CampaignFolder | None:
+    """The campaign folder at ``path``, or None when ``path`` is a mission file."""
+    if not path.is_dir():
+        return None
+    from auvmission.campaign_folder import is_campaign_dir, read_campaign
+
+    if not is_campaign_dir(path):
+        raise click.BadParameter(
+            f"{path} is a folder without a campaign.json: give a mission file or a campaign folder",
+            param_hint="MISSION",
+        )
+    from auvmission.config_file import load_config
+
+    return read_campaign(path, config=load_config(config_path) if config_path is not None else None)
+
+
+def need_area(area_path: Path | None) -> Path:
+    """The ``--area`` a mission file needs (a usage error without it)."""
+    if area_path is None:
+        raise click.UsageError("Missing option '--area' (a mission file needs the area it should cover).")
+    return area_path

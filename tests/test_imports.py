@@ -130,11 +130,14 @@ def test_the_cli_imports_one_way() -> None:
     """main registers the commands; the command modules import options, never main or each
     other's commands (plan --upload borrows vehicle's upload at run time: downwards too)."""
     graph = import_graph()
-    assert {"cli.planning", "cli.vehicle"} <= graph["cli.main"]
-    for name in ("cli.planning", "cli.vehicle", "cli.options"):
+    commands = ("cli.planning", "cli.evaluation", "cli.vehicle")
+    assert set(commands) <= graph["cli.main"]
+    for name in (*commands, "cli.options"):
         assert "cli.main" not in graph[name], name
-    assert "cli.planning" not in graph["cli.vehicle"] and "cli.planning" not in graph["cli.options"]
-    assert "cli.vehicle" not in graph["cli.options"]
+    for name in ("cli.planning", "cli.evaluation"):
+        assert name not in graph["cli.vehicle"] and name not in graph["cli.options"]
+    assert "cli.evaluation" not in graph["cli.planning"] and "cli.planning" not in graph["cli.evaluation"]
+    assert "cli.vehicle" not in graph["cli.options"] and "cli.vehicle" not in graph["cli.evaluation"]
 
 
 def test_library_never_imports_click() -> None:

@@ -25,7 +25,7 @@ import pytest
 from test_outputs import QUICK, assert_valid, snapshot
 
 from auvmission.survey import SURVEY_FILES
-from cli.planning import EVALUATE_FILES, REPLAY_FILES
+from cli.evaluation import EVALUATE_FILES, REPLAY_FILES
 
 ROOT = Path(__file__).resolve().parent.parent
 AREA = ROOT / "samples" / "reference" / "area.geojson"

@@ -26,8 +26,8 @@ from auvmission.formats import read_mission
 from auvmission.holding import OutputInterrupted
 from auvmission.outputs import write_file, write_files
 from auvmission.survey import SURVEY_FILES
+from cli.evaluation import EVALUATE_FILES, REPLAY_FILES
 from cli.main import main
-from cli.planning import EVALUATE_FILES, REPLAY_FILES
 
 OLD = {"a.txt": "old a\n", "b.bin": b"old b", "c.json": '{"old": true}\n'}
 NEW = {"a.txt": "new a\n", "b.bin": b"new b" * 1000, "c.json": '{"new": true}\n', "d.txt": "new d\n"}
