@@ -29,6 +29,7 @@ from cli.options import (
     handle_errors,
     json_option,
     need_area,
+    output_option,
     output_pending,
     progress_bar,
 )
@@ -62,13 +63,7 @@ REPLAY_FILES = ("replay.png", "replay-run0.png", "calibration.png", "replay.json
     default=None,
     help=f"Samples of the monte-carlo model (at most {MAX_MONTE_CARLO_SAMPLES:,}).",
 )
-@click.option(
-    "-o",
-    "--output",
-    "out_dir",
-    type=click.Path(path_type=Path),
-    help="Write certainty.png and certainty.asc/.prj here (all together or none).",
-)
+@output_option("Write certainty.png and certainty.asc/.prj here (all together or none).")
 @json_option
 @handle_errors
 def evaluate(
@@ -156,13 +151,7 @@ def evaluate(
     is_flag=True,
     help="Exit 1 when the mission breaks its requirement (MinRatio, max_sigma_m, budget).",
 )
-@click.option(
-    "-o",
-    "--output",
-    "out_dir",
-    type=click.Path(path_type=Path),
-    help="Write replay.png, replay-run0.png, calibration.png and replay.json here (all or none).",
-)
+@output_option("Write replay.png, replay-run0.png, calibration.png and replay.json here (all or none).")
 @json_option
 @handle_errors
 def replay(

@@ -191,6 +191,11 @@ area_option = click.option(
 MISSION_OR_CAMPAIGN = click.Path(path_type=Path)
 
 
+def output_option(what: str) -> Callable[[F], F]:
+    """``-o``/``--output``: the folder a command writes its files to (``out_dir``)."""
+    return click.option("-o", "--output", "out_dir", type=click.Path(path_type=Path), help=what)
+
+
 def wait_option(what: str) -> Callable[[F], F]:
     """``--wait``: a finite number of seconds to wait for the vehicle's heartbeat."""
     return click.option(

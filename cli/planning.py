@@ -30,6 +30,7 @@ from cli.options import (
     emit_json,
     handle_errors,
     json_option,
+    output_option,
     output_pending,
     progress_bar,
     wait_option,
@@ -39,13 +40,7 @@ from cli.options import (
 @click.command(cls=NetCommand)
 @click.argument("area_path", metavar="AREA", type=click.Path(dir_okay=False, path_type=Path))
 @config_option
-@click.option(
-    "-o",
-    "--output",
-    "out_dir",
-    type=click.Path(path_type=Path),
-    help="Output folder (default ./<area stem>-mission/); written all together or left as it was.",
-)
+@output_option("Output folder (default ./<area stem>-mission/); written all together or left as it was.")
 @click.option(
     "--no-optimize",
     is_flag=True,
