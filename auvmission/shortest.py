@@ -17,14 +17,20 @@ resolution is the answer.
   no more lines and no more surfacings.
 * The annealing's moves are the paper's width move (eqs. 9-15, ``spacing.mutate_widths``) and a
   move of one surfacing along the path within the window where both dives next to it stay within
-  ``max_sigma_m``. Candidates are scored by :class:`auvmission.scoring.DiveScorer` on the coarse
-  search cells, so a surfacing move rescores two dives; a candidate that meets the requirement
-  there is checked at full resolution before it is accepted as the answer.
+  ``max_sigma_m``. Candidates are scored by :class:`auvmission.scoring.SearchScorer`: on the
+  coarse search cells (a surfacing move rescores two dives), plus, exactly at full resolution,
+  the strips of a line that no leg of it sees (at a surfacing inside a line and past its ends:
+  often narrower than a search cell, so a one-row failure there would be missed). A candidate
+  that meets the requirement there is checked at full resolution before it is accepted as the
+  answer; a failed check lowers the pair's target by the ratio it measured.
+* A chain that ends near the requirement is polished by coordinate descent (each line and each
+  surfacing stepped either way by a fraction of a map cell, the steps halved when none helps).
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -35,7 +41,7 @@ from auvmission.errors import InfeasibleMissionError
 from auvmission.pattern import Pattern, cross_track_extent, lawnmower, uniform_offsets
 from auvmission.plan import Plan
 from auvmission.route import Route, position_at_time
-from auvmission.scoring import DiveScorer
+from auvmission.scoring import SearchScorer
 from auvmission.setting import EvaluationSetting
 from auvmission.spacing import Bounds, initial_widths, mutate_widths, offsets_from_widths, width_bounds
 from auvmission.surfacing import greedy_surfacing_result, max_tau_s, sonar_sigma_violations
@@ -53,8 +59,11 @@ PAIR_BUDGETS = 4
 MAX_EXTRA_LINES = 8
 #: Surfacings beyond the fewest that V_max needs that a line count is tried with.
 EXTRA_FIXES = 2
-#: A pair's annealing stops after this many steps without fewer failing cells or a higher mean.
+#: A chain stops after this many steps per decision (each spacing and each surfacing) without
+#: progress (``PROGRESS_CELLS``), and never after fewer than ``PAIR_PATIENCE``: a move changes one
+#: or a few decisions, so a chain must try each of them several times before it is judged stuck.
 PAIR_PATIENCE = 80
+PATIENCE_PER_DECISION = 20
 #: Share of the annealing moves that move a surfacing (the rest change the spacings).
 FIX_MOVE_SHARE = 0.5
 #: Share of the moves that shift one line (changing the two widths beside it; the rest of the
@@ -83,20 +92,37 @@ MOVE_SCALE = 0.25
 #: (the size of the acceptance replay, ``auvmission replay --runs 10000``) meets the requirement.
 REPLAY_RUNS = 10_000
 #: Full-resolution checks per pair before it is given up.
-MAX_CHECKS = 4
-#: Annealing chains per pair, each from another starting candidate.
+MAX_CHECKS = 8
+#: The polish (:func:`_polish`): first step in map cells, and how many times it is halved.
+POLISH_CELLS = 2.0
+POLISH_STEPS = 4
+#: Annealing chains per pair, each from another starting candidate; each chain that ends within
+#: ``HOPELESS`` times the target is polished (:func:`_polish`).
 CHAINS = 3
-#: A pair is searched to this fraction of ``max_min_ratio`` on the coarse search cells (they
-#: see fewer failing cells than the full resolution that decides).
-SEARCH_TARGET = 0.8
+#: A pair is searched to this fraction of ``max_min_ratio`` on the search cells before its best
+#: candidate is checked at full resolution. The search map scores the strips the coarse cells
+#: cannot see exactly (``scoring.SearchScorer``), so it is the requirement itself; a check that
+#: fails lowers the target by the ratio the check measured (full resolution to search map).
+SEARCH_TARGET = 1.0
 #: A chain's best counts as progress when it lowers the expected failing cells by this many.
 PROGRESS_CELLS = 0.5
 #: No further chain of a pair runs when the best so far fails this many times the target.
 HOPELESS = 4.0
+#: A pair is given up when its first chain, one patience into it, still fails this many times
+#: the target (pairs with too few lines or surfacings stay many times above it; pairs that meet
+#: it come down to a few times within one patience, then fall below as the temperature drops).
+GIVE_UP = 2.0 * HOPELESS
 
 
-def expected_replay_failures(prob: NDArray[np.float64], certainty: float, runs: int) -> float:
-    """The expected number of cells a ``runs``-run replay finds below C.
+def expected_replay_failures(
+    prob: NDArray[np.float64],
+    certainty: float,
+    runs: int,
+    *,
+    weight: NDArray[np.float64] | None = None,
+) -> float:
+    """The expected number of cells a ``runs``-run replay finds below C (``weight``: how many
+    cells each entry of ``prob`` stands for; default one).
 
     A replay estimates each cell's P(Z >= D_min) from ``runs`` sampled missions, with standard
     error sqrt(P (1 - P) / runs); a cell a little above C is found below it with probability
@@ -110,7 +136,8 @@ def expected_replay_failures(prob: NDArray[np.float64], certainty: float, runs: 
         z = np.where(
             se > 0, (certainty - prob) / np.maximum(se, 1e-300), np.where(prob < certainty, np.inf, -np.inf)
         )
-    return float(ndtr(z).sum())
+    below = ndtr(z)
+    return float(below.sum() if weight is None else (weight * below).sum())
 
 
 @dataclass(frozen=True)
@@ -238,8 +265,13 @@ class _TimeSearch:
         self.total = self.extent[1] - self.extent[0]
         search_cells = (max(along, cell_along_m), cross)
         self.workspace = make_workspace(base.area_xy, self.angle, search_cells)
-        self.scorer = DiveScorer(
-            self.workspace, self.setting, search_sigmas=SEARCH_SIGMAS, quad_nodes=SEARCH_QUAD_NODES
+        fine = (
+            self.workspace
+            if search_cells == (along, cross)
+            else make_workspace(base.area_xy, self.angle, (along, cross))
+        )
+        self.scorer = SearchScorer(
+            self.workspace, fine, self.setting, search_sigmas=SEARCH_SIGMAS, quad_nodes=SEARCH_QUAD_NODES
         )
         vehicle = config.vehicle
         self.tau_max = max_tau_s(self.setting.model, self.setting.max_sigma_m)
@@ -358,30 +390,31 @@ class _TimeSearch:
             )
         )
         scored = self.scorer.score(timeline)
-        prob = scored.probability
+        prob, weight = scored.probability, scored.weight
+        cells = scored.cells
         vehicle = self.config.vehicle
         over = max(0.0, timeline.duration_s / vehicle.endurance_s - 1.0) + max(
             0.0, timeline.energy_wh(vehicle) / vehicle.battery_wh - 1.0
         )
         offsets = offsets_from_widths(widths, self.extent[0])
-        index = np.searchsorted(offsets, self.workspace.v_m)
+        index = np.searchsorted(offsets, scored.v_m)
         k = len(widths)
-        failing = (prob < setting.certainty).astype(float)
+        failing = (prob < setting.certainty) * weight
         with np.errstate(divide="ignore"):
             excess = np.log10(np.maximum(1.0 - prob, 1e-300) / (1.0 - setting.certainty))
-        shortfall = float(np.maximum(excess, 0.0).mean()) if len(prob) else 0.0
-        replay_failing = self.replay_failures(prob)
-        counts = np.maximum(np.bincount(index, minlength=k), 1)
+        shortfall = float((weight * np.maximum(excess, 0.0)).sum()) / cells if cells else 0.0
+        replay_failing = self.replay_failures(prob, weight)
+        counts = np.maximum(np.bincount(index, weights=weight, minlength=k), 1.0)
         sub_failing = np.bincount(index, weights=failing, minlength=k) / counts
-        sub_mean = np.bincount(index, weights=prob, minlength=k) / counts
+        sub_mean = np.bincount(index, weights=prob * weight, minlength=k) / counts
         return TimeCandidate(
             widths,
             positions,
             plan,
             timeline,
-            int(failing.sum()),
-            len(prob),
-            float(prob.mean()) if len(prob) else 0.0,
+            round(float(failing.sum())),
+            round(cells),
+            scored.mean,
             sigma_ok,
             over,
             shortfall,
@@ -411,17 +444,19 @@ class _TimeSearch:
             return False
         return self.replay_failures(cmap.probability) <= ratio * max(1, len(cmap.probability))
 
-    def replay_failures(self, prob: NDArray[np.float64]) -> float:
-        """Cells a replay is expected to find below C. Under the independent model, a lower bound
-        of P for the fix-reset error the replay samples, cells are counted as the model has them."""
+    def replay_failures(self, prob: NDArray[np.float64], weight: NDArray[np.float64] | None = None) -> float:
+        """Cells a replay is expected to find below C (``weight``: cells each entry stands for).
+        Under the independent model, a lower bound of P for the fix-reset error the replay
+        samples, cells are counted as the model has them."""
         if self.setting.observations == "independent":
-            return float((prob < self.setting.certainty).sum())
-        return expected_replay_failures(prob, self.setting.certainty, REPLAY_RUNS)
+            below = prob < self.setting.certainty
+            return float(below.sum() if weight is None else (weight * below).sum())
+        return expected_replay_failures(prob, self.setting.certainty, REPLAY_RUNS, weight=weight)
 
     @property
     def exhausted(self) -> bool:
         cap = self.config.optimizer.max_cell_evaluations
-        return bool(cap) and self.scorer.rescored_cells * 1.0 >= cap
+        return bool(cap) and self.scorer.dives.rescored_cells * 1.0 >= cap
 
 
 def _starts(
@@ -457,11 +492,12 @@ def _anneal_pair(
     max_steps: int,
     hints: list[NDArray[np.float64]] | None = None,
     starts: list[TimeCandidate] | None = None,
-    patience: int = PAIR_PATIENCE,
+    patience: int | None = None,
 ) -> tuple[TimeCandidate, CertaintyMap | None, int, bool]:
     """Anneal spacings and surfacing places of one pair until it meets the requirement: one
     chain from each of the ``CHAINS`` best starting candidates (``starts`` when given, else
-    :func:`_starts`), until one meets it; a chain stops after ``patience`` steps without progress.
+    :func:`_starts`), until one meets it; a chain stops after ``patience`` steps without progress
+    (default: ``PATIENCE_PER_DECISION`` per spacing and surfacing, at least ``PAIR_PATIENCE``).
 
     Returns the best candidate, its full-resolution map when ``verify`` and it met there, the
     steps taken and whether the requirement was met (at full resolution when ``verify``).
@@ -470,12 +506,15 @@ def _anneal_pair(
     bounds: Bounds = width_bounds(count, search.config)
     if not starts:
         starts = _starts(search, count, fixes, hints or [])
+    if patience is None:
+        patience = max(PAIR_PATIENCE, PATIENCE_PER_DECISION * (len(starts[0].widths_m) + fixes))
     best = starts[0]
     limit = math.floor(SEARCH_TARGET * search.setting.max_min_ratio * best.cells + 1e-9)
     checks = 0
     steps = 0
     gap = search.config.sensor.nadir_gap_m > 0
     full: CertaintyMap | None = None
+    done = False
 
     def settled(cand: TimeCandidate) -> tuple[bool, CertaintyMap | None]:
         nonlocal limit, checks
@@ -487,8 +526,20 @@ def _anneal_pair(
         full = search.full_resolution(cand)
         if search.confirmed(full):
             return True, full
-        limit = cand.failing - 1  # met on the coarse cells only: ask for fewer failing cells
+        # met on the search cells only: ask for fewer, by how far the search map was short
+        allowed = search.setting.max_min_ratio * len(full.probability)
+        measured = max(search.replay_failures(full.probability), full.min_ratio * len(full.probability))
+        scaled = math.floor(cand.replay_failing * allowed / max(measured, 1e-9))
+        limit = min(limit, scaled, math.ceil(cand.replay_failing) - 1)
         return False, None
+
+    def improves(cand: TimeCandidate) -> bool:
+        """Keep a better candidate as the pair's best; whether it settles the pair."""
+        nonlocal best, done, full
+        if cand.energy() < best.energy():
+            best = cand
+            done, full = settled(best)
+        return done or checks >= MAX_CHECKS
 
     done, full = settled(best)
     for chain, current in enumerate(starts[:CHAINS]):
@@ -498,6 +549,7 @@ def _anneal_pair(
             break  # a chain ended far from the requirement: the pair is given up
         temperature = opt.initial_temperature
         since_best = 0
+        chain_steps = 0
         chain_best = current
         has_fixes = len(current.positions) > 0
         while not done and steps < max_steps and checks < MAX_CHECKS:
@@ -505,6 +557,9 @@ def _anneal_pair(
                 break
             steps += 1
             since_best += 1
+            chain_steps += 1
+            if not chain and chain_steps == patience and chain_best.replay_failing > GIVE_UP * max(limit, 1):
+                break  # far from the requirement one patience in: the pair is given up
             move = float(rng.random())
             trial = None
             if has_fixes and move < FIX_MOVE_SHARE:
@@ -543,7 +598,68 @@ def _anneal_pair(
                 if trial.energy() < best.energy():
                     best = trial
                     done, full = settled(best)
+        if done or steps >= max_steps or checks >= MAX_CHECKS or search.exhausted:
+            continue
+        if chain_best.replay_failing <= HOPELESS * max(limit, 1):
+            _, used = _polish(search, chain_best, bounds, max_steps=max_steps - steps, stop=improves)
+            steps += used
     return best, full, steps, done
+
+
+def _polish(
+    search: _TimeSearch,
+    cand: TimeCandidate,
+    bounds: Bounds,
+    *,
+    max_steps: int,
+    stop: Callable[[TimeCandidate], bool],
+) -> tuple[TimeCandidate, int]:
+    """Coordinate descent from a candidate: each line shifted, each surfacing slid, by a step
+    either way, the best of all that lowers the energy taken, until no step does; then the steps
+    are halved (``POLISH_STEPS`` levels, from ``POLISH_CELLS`` map cells: cross-track for lines,
+    along-track travel for surfacings). Stops after ``max_steps`` candidates or when ``stop``
+    says a candidate settles the pair.
+
+    The annealing finds the basin; near the requirement its random moves rarely hit the few
+    that still lower the failing cells (a surfacing's unseen strip moved off a row of cell
+    centres, a line shifted by a fraction of a metre), and this sweep tries each of them.
+    """
+    line_m = POLISH_CELLS * search.setting.cell_m[1]
+    fix_s = POLISH_CELLS * search.setting.cell_m[0] / search.config.vehicle.speed_mps
+    steps = 0
+    for _ in range(POLISH_STEPS):
+        improved = True
+        while improved and steps < max_steps:
+            improved = False
+            trials: list[TimeCandidate] = []
+            widths = cand.widths_m
+            for line in range(1, len(widths)):
+                for sign in (1.0, -1.0):
+                    out = widths.copy()
+                    out[line - 1] += sign * line_m
+                    out[line] -= sign * line_m
+                    if np.all(out >= bounds.lo - 1e-9) and np.all(out <= bounds.hi + 1e-9):
+                        trials.append(search.evaluate(out, cand.positions))
+            base = search.base_for(widths)
+            times = base.times_of(cand.positions)
+            for k in range(len(times)):
+                lo, hi = search.window(times, k, base.last_look_s)
+                for sign in (1.0, -1.0):
+                    t = times[k] + sign * fix_s
+                    if lo <= t <= hi:
+                        positions = cand.positions.copy()
+                        positions[k] = base.positions_of(np.array([t]))[0]
+                        trials.append(search.evaluate(widths, positions))
+            steps += len(trials)
+            if not trials:
+                break
+            better = min(trials, key=lambda c: c.energy())
+            if better.energy() < cand.energy():
+                cand, improved = better, True
+                if stop(cand):
+                    return cand, steps
+        line_m, fix_s = line_m / 2.0, fix_s / 2.0
+    return cand, steps
 
 
 def _move_fix(
@@ -759,8 +875,8 @@ def optimise_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
         met=met,
         iterations=used,
         evaluations=search.evaluations,
-        scored_dives=search.scorer.scored_dives,
-        rescored_dives=search.scorer.rescored_dives,
+        scored_dives=search.scorer.dives.scored_dives,
+        rescored_dives=search.scorer.dives.rescored_dives,
         stopped_by=stopped_by,
         pairs=tuple(tried),
         max_overlap=round(max(overlap, 0.0), 6),

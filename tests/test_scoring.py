@@ -6,13 +6,14 @@ import numpy as np
 import pytest
 
 from auvmission.area import read_area
-from auvmission.certainty import certainty_map, prepare
+from auvmission.certainty import certainty_map, look_radius_m, prepare
 from auvmission.config import load_config
 from auvmission.optimize import offsets_from_widths
-from auvmission.pattern import cross_track_extent, lawnmower
+from auvmission.pattern import cross_track_extent, lawnmower, to_track_frame
 from auvmission.plan import initial_plan
-from auvmission.scoring import DiveScorer
+from auvmission.scoring import DiveScorer, SearchScorer, line_gap_cells
 from auvmission.setting import EvaluationSetting
+from auvmission.timeline import sonar_legs
 from auvmission.workspace import make_workspace
 
 
@@ -64,3 +65,101 @@ def test_the_setting_resolves_the_mission_file(reference_config: Path) -> None:
     assert float(setting.model.sigma(0.0)) == pytest.approx(0.5)
     with pytest.raises(ValueError, match="observations"):
         EvaluationSetting.from_config(config, observations="guess")
+
+
+def _reference(reference_area: Path, reference_config: Path, observations: str = "correlated"):
+    config = load_config(reference_config).replace("requirements", observations=observations)
+    base = initial_plan(read_area(reference_area), config)
+    angle = base.pattern.angle_deg
+    fine = make_workspace(base.area_xy, angle, config.optimizer.cell_m)
+    coarse = make_workspace(base.area_xy, angle, (25.0, config.optimizer.cell_m[1]))
+    return (
+        config,
+        base,
+        SearchScorer(coarse, fine, EvaluationSetting.from_config(config), search_sigmas=4.0, quad_nodes=16),
+    )
+
+
+@pytest.mark.parametrize("observations", ["correlated", "independent"])
+def test_the_search_map_scores_its_gap_cells_as_the_full_map(
+    observations: str, reference_area: Path, reference_config: Path
+) -> None:
+    """Surfacings inside the lines: the cells the search map scores exactly (the ends of the
+    lines, then the gap cells) have the full-resolution map's P (same search radius and
+    quadrature) to 1e-9, and the search map stands for every full-resolution cell once."""
+    config, base, scorer = _reference(reference_area, reference_config, observations)
+    rng = np.random.default_rng(5)
+    n = len(base.pattern.path_xy)
+    gaps = 0
+    for _ in range(4):
+        fixes = np.sort(rng.uniform(0.5, n - 1.5, 5))
+        timeline = base.with_surfacings(tuple(fixes.tolist())).timeline()
+        scored = scorer.score(timeline)
+        full = certainty_map(
+            prepare(timeline, base.area_xy, config, workspace=scorer.fine, search_sigmas=4.0),
+            config,
+            quad_nodes=16,
+        )
+        coarse = scorer.coarse.cells
+        assert scored.cells == pytest.approx(scorer.fine.cells, abs=1e-9)
+        assert np.all(scored.weight >= 0)
+        cells = line_gap_cells(
+            scorer.fine,
+            timeline,
+            sonar_legs(timeline, "parallel"),
+            look_radius_m(timeline, scorer.setting, 4.0),
+            beyond_m=25.0,
+        )
+        cells = np.setdiff1d(cells, scorer.edge)
+        assert scored.gap_cells == len(cells) and scored.exact_cells == len(scorer.edge) + len(cells)
+        exact = np.concatenate([scorer.edge, cells])
+        np.testing.assert_allclose(scored.probability[coarse:], full.probability[exact], rtol=0, atol=1e-9)
+        gaps += len(cells)
+    assert gaps > 0
+
+
+def test_the_ends_of_the_lines_are_scored_exactly(reference_area: Path, reference_config: Path) -> None:
+    """The reference box: the five full-resolution rows (5 m) at each end of the 500 m lines are
+    within one search cell (25 m) of the edge, and no other cell is."""
+    _, _, scorer = _reference(reference_area, reference_config)
+    i = scorer.fine.ij[0]
+    rows = np.unique(i[scorer.edge])
+    np.testing.assert_array_equal(rows, [0, 1, 2, 3, 4, 95, 96, 97, 98, 99])
+    assert len(scorer.edge) == 10 * int((i == 0).sum())
+    assert scorer.weight.sum() + len(scorer.edge) == scorer.fine.cells
+
+
+@pytest.mark.parametrize(("past_centre_m", "in_strip"), [(1.0, True), (3.5, False)], ids=["on", "off"])
+def test_a_row_of_cell_centres_in_the_strip_a_surfacing_leaves_is_a_gap(
+    past_centre_m: float, in_strip: bool, reference_area: Path, reference_config: Path
+) -> None:
+    """A surfacing inside a transect: the vehicle reaches the split point within its acceptance
+    radius (2 m), so a strip of the line before the split is seen by no leg of that line. A row of
+    full-resolution cell centres inside the strip is scored exactly (and the cell on the line,
+    seen by the neighbours only, fails); a strip between two rows of centres leaves no gap."""
+    _, base, scorer = _reference(reference_area, reference_config)
+    fine = scorer.fine
+    path_uv = to_track_frame(base.pattern.path_xy, fine.angle_deg)
+    leg = next(v for v in range(len(path_uv) - 1) if abs(path_uv[v + 1, 0] - path_uv[v, 0]) > 100)
+    (ua, va), (ub, _) = path_uv[leg], path_uv[leg + 1]
+    heading = np.sign(ub - ua)
+    du = fine.cell_m[0]
+    row = int((ua + (ub - ua) / 2 - fine.origin_uv[0]) / du)
+    centre = fine.origin_uv[0] + (row + 0.5) * du
+    split = leg + (centre + heading * past_centre_m - ua) / (ub - ua)
+    timeline = base.with_surfacings((float(split),)).timeline()
+    scored = scorer.score(timeline)
+    i = fine.ij[0]
+    on_line = np.flatnonzero((i == row) & (np.abs(fine.v_m - va) <= fine.cell_m[1] / 2))
+    gap = scored.probability[scorer.coarse.cells + len(scorer.edge) :]
+    cells = line_gap_cells(
+        fine,
+        timeline,
+        sonar_legs(timeline, "parallel"),
+        look_radius_m(timeline, scorer.setting, 4.0),
+        beyond_m=25.0,
+    )
+    cells = np.setdiff1d(cells, scorer.edge)
+    assert (on_line[0] in cells) is in_strip
+    if in_strip:
+        assert gap[np.searchsorted(cells, on_line[0])] < scorer.setting.certainty
