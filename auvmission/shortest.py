@@ -91,6 +91,12 @@ MOVE_SCALE = 0.25
 #: The replay a chosen plan must pass too: its expected empirical MinRatio over this many runs
 #: (the size of the acceptance replay, ``auvmission replay --runs 10000``) meets the requirement.
 REPLAY_RUNS = 10_000
+#: ... with this many standard deviations of the count it finds to spare (cells counted as
+#: independent), and its expected count within ``REPLAY_SHARE`` of the allowed one: neighbouring
+#: cells share the replay's runs, so the count varies more than independent cells would (a
+#: plan expected at 86 % of the allowed count, 2 sd within it, was measured at 101 % of it).
+REPLAY_SIGMAS = 2.0
+REPLAY_SHARE = 0.8
 #: Full-resolution checks per pair before it is given up.
 MAX_CHECKS = 8
 #: The polish (:func:`_polish`): first step in map cells, and how many times it is halved.
@@ -120,9 +126,11 @@ def expected_replay_failures(
     runs: int,
     *,
     weight: NDArray[np.float64] | None = None,
+    sigmas: float = 0.0,
 ) -> float:
     """The expected number of cells a ``runs``-run replay finds below C (``weight``: how many
-    cells each entry of ``prob`` stands for; default one).
+    cells each entry of ``prob`` stands for; default one), plus ``sigmas`` standard deviations
+    of that number (cells are found below C independently: a sum of Bernoulli counts).
 
     A replay estimates each cell's P(Z >= D_min) from ``runs`` sampled missions, with standard
     error sqrt(P (1 - P) / runs); a cell a little above C is found below it with probability
@@ -137,7 +145,11 @@ def expected_replay_failures(
             se > 0, (certainty - prob) / np.maximum(se, 1e-300), np.where(prob < certainty, np.inf, -np.inf)
         )
     below = ndtr(z)
-    return float(below.sum() if weight is None else (weight * below).sum())
+    w = np.ones(len(prob)) if weight is None else weight
+    mean = float((w * below).sum())
+    if not sigmas:
+        return mean
+    return mean + sigmas * math.sqrt(float((w * below * (1.0 - below)).sum()))
 
 
 @dataclass(frozen=True)
@@ -442,16 +454,29 @@ class _TimeSearch:
         ratio = self.setting.max_min_ratio
         if cmap.min_ratio > ratio:
             return False
-        return self.replay_failures(cmap.probability) <= ratio * max(1, len(cmap.probability))
+        return self.replay_found(cmap.probability) <= ratio * max(1, len(cmap.probability))
 
-    def replay_failures(self, prob: NDArray[np.float64], weight: NDArray[np.float64] | None = None) -> float:
-        """Cells a replay is expected to find below C (``weight``: cells each entry stands for).
+    def replay_found(self, prob: NDArray[np.float64]) -> float:
+        """The count of cells below C a replay is held to (the margin of ``REPLAY_SIGMAS`` and
+        ``REPLAY_SHARE``), to compare with the allowed count."""
+        if self.setting.observations == "independent":  # counted as the model has them
+            return self.replay_failures(prob)
+        spread = self.replay_failures(prob, sigmas=REPLAY_SIGMAS)
+        return max(spread, self.replay_failures(prob) / REPLAY_SHARE)
+
+    def replay_failures(
+        self, prob: NDArray[np.float64], weight: NDArray[np.float64] | None = None, *, sigmas: float = 0.0
+    ) -> float:
+        """Cells a replay is expected to find below C (``weight``: cells each entry stands for;
+        ``sigmas``: plus that many standard deviations, see :func:`expected_replay_failures`).
         Under the independent model, a lower bound of P for the fix-reset error the replay
         samples, cells are counted as the model has them."""
         if self.setting.observations == "independent":
             below = prob < self.setting.certainty
             return float(below.sum() if weight is None else (weight * below).sum())
-        return expected_replay_failures(prob, self.setting.certainty, REPLAY_RUNS, weight=weight)
+        return expected_replay_failures(
+            prob, self.setting.certainty, REPLAY_RUNS, weight=weight, sigmas=sigmas
+        )
 
     @property
     def exhausted(self) -> bool:
@@ -528,7 +553,10 @@ def _anneal_pair(
             return True, full
         # met on the search cells only: ask for fewer, by how far the search map was short
         allowed = search.setting.max_min_ratio * len(full.probability)
-        measured = max(search.replay_failures(full.probability), full.min_ratio * len(full.probability))
+        measured = max(
+            search.replay_found(full.probability),
+            full.min_ratio * len(full.probability),
+        )
         scaled = math.floor(cand.replay_failing * allowed / max(measured, 1e-9))
         limit = min(limit, scaled, math.ceil(cand.replay_failing) - 1)
         return False, None

@@ -145,3 +145,15 @@ def test_reference_shortest_mission_meets_the_requirement(
         assert duration <= 3761.0  # the issue's 5 % below today's
     assert all(not b["met"] or b["duration_s"] > duration for b in report["baselines"])
     assert len(read_mission(mission).items) > 0
+
+
+def test_the_replay_margin_adds_the_spread_of_the_count() -> None:
+    """Cells found below C independently: the count's variance is the sum of q (1 - q)."""
+    prob = np.array([0.9975, 0.9975, 0.9975, 0.9975, 1.0])
+    mean = expected_replay_failures(prob, 0.9975, 10_000)
+    assert mean == pytest.approx(2.0, abs=1e-6)
+    assert expected_replay_failures(prob, 0.9975, 10_000, sigmas=2.0) == pytest.approx(
+        2.0 + 2.0 * 1.0, abs=1e-6
+    )
+    weight = np.array([2.0, 0.0, 0.0, 0.0, 5.0])
+    assert expected_replay_failures(prob, 0.9975, 10_000, weight=weight) == pytest.approx(1.0, abs=1e-6)
