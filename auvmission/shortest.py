@@ -59,11 +59,8 @@ PAIR_BUDGETS = 4
 MAX_EXTRA_LINES = 8
 #: Surfacings beyond the fewest that V_max needs that a line count is tried with.
 EXTRA_FIXES = 2
-#: A chain stops after this many steps per decision (each spacing and each surfacing) without
-#: progress (``PROGRESS_CELLS``), and never after fewer than ``PAIR_PATIENCE``: a move changes one
-#: or a few decisions, so a chain must try each of them several times before it is judged stuck.
+#: A pair's annealing chain stops after this many steps without progress (``PROGRESS_CELLS``).
 PAIR_PATIENCE = 80
-PATIENCE_PER_DECISION = 20
 #: Share of the annealing moves that move a surfacing (the rest change the spacings).
 FIX_MOVE_SHARE = 0.5
 #: Share of the moves that shift one line (changing the two widths beside it; the rest of the
@@ -102,6 +99,8 @@ MAX_CHECKS = 8
 #: The polish (:func:`_polish`): first step in map cells, and how many times it is halved.
 POLISH_CELLS = 2.0
 POLISH_STEPS = 4
+#: A polish evaluates at most this many patiences of candidates.
+POLISH_PATIENCES = 2
 #: Annealing chains per pair, each from another starting candidate; each chain that ends within
 #: ``HOPELESS`` times the target is polished (:func:`_polish`).
 CHAINS = 3
@@ -114,10 +113,6 @@ SEARCH_TARGET = 1.0
 PROGRESS_CELLS = 0.5
 #: No further chain of a pair runs when the best so far fails this many times the target.
 HOPELESS = 4.0
-#: A pair is given up when its first chain, one patience into it, still fails this many times
-#: the target (pairs with too few lines or surfacings stay many times above it; pairs that meet
-#: it come down to a few times within one patience, then fall below as the temperature drops).
-GIVE_UP = 2.0 * HOPELESS
 
 
 def expected_replay_failures(
@@ -517,12 +512,11 @@ def _anneal_pair(
     max_steps: int,
     hints: list[NDArray[np.float64]] | None = None,
     starts: list[TimeCandidate] | None = None,
-    patience: int | None = None,
+    patience: int = PAIR_PATIENCE,
 ) -> tuple[TimeCandidate, CertaintyMap | None, int, bool]:
     """Anneal spacings and surfacing places of one pair until it meets the requirement: one
     chain from each of the ``CHAINS`` best starting candidates (``starts`` when given, else
-    :func:`_starts`), until one meets it; a chain stops after ``patience`` steps without progress
-    (default: ``PATIENCE_PER_DECISION`` per spacing and surfacing, at least ``PAIR_PATIENCE``).
+    :func:`_starts`), until one meets it; a chain stops after ``patience`` steps without progress.
 
     Returns the best candidate, its full-resolution map when ``verify`` and it met there, the
     steps taken and whether the requirement was met (at full resolution when ``verify``).
@@ -531,8 +525,6 @@ def _anneal_pair(
     bounds: Bounds = width_bounds(count, search.config)
     if not starts:
         starts = _starts(search, count, fixes, hints or [])
-    if patience is None:
-        patience = max(PAIR_PATIENCE, PATIENCE_PER_DECISION * (len(starts[0].widths_m) + fixes))
     best = starts[0]
     limit = math.floor(SEARCH_TARGET * search.setting.max_min_ratio * best.cells + 1e-9)
     checks = 0
@@ -577,7 +569,6 @@ def _anneal_pair(
             break  # a chain ended far from the requirement: the pair is given up
         temperature = opt.initial_temperature
         since_best = 0
-        chain_steps = 0
         chain_best = current
         has_fixes = len(current.positions) > 0
         while not done and steps < max_steps and checks < MAX_CHECKS:
@@ -585,9 +576,6 @@ def _anneal_pair(
                 break
             steps += 1
             since_best += 1
-            chain_steps += 1
-            if not chain and chain_steps == patience and chain_best.replay_failing > GIVE_UP * max(limit, 1):
-                break  # far from the requirement one patience in: the pair is given up
             move = float(rng.random())
             trial = None
             if has_fixes and move < FIX_MOVE_SHARE:
@@ -629,7 +617,8 @@ def _anneal_pair(
         if done or steps >= max_steps or checks >= MAX_CHECKS or search.exhausted:
             continue
         if chain_best.replay_failing <= HOPELESS * max(limit, 1):
-            _, used = _polish(search, chain_best, bounds, max_steps=max_steps - steps, stop=improves)
+            budget = min(max_steps - steps, POLISH_PATIENCES * patience)
+            _, used = _polish(search, chain_best, bounds, max_steps=budget, stop=improves)
             steps += used
     return best, full, steps, done
 
