@@ -105,10 +105,12 @@ POLISH_PATIENCES = 2
 #: ``HOPELESS`` times the target is polished (:func:`_polish`).
 CHAINS = 3
 #: A pair is searched to this fraction of ``max_min_ratio`` on the search cells before its best
-#: candidate is checked at full resolution. The search map scores the strips the coarse cells
-#: cannot see exactly (``scoring.SearchScorer``), so it is the requirement itself; a check that
-#: fails lowers the target by the ratio the check measured (full resolution to search map).
-SEARCH_TARGET = 1.0
+#: candidate is checked at full resolution. The search map scores the line ends and the strips
+#: the coarse cells cannot see exactly (``scoring.SearchScorer``), but still counts fewer failing
+#: cells than the full map (20-35 % fewer under the independent model: rows just after a
+#: surfacing change faster than a search cell); a check that fails lowers the target by the
+#: ratio it measured (full resolution to search map).
+SEARCH_TARGET = 0.8
 #: A chain's best counts as progress when it lowers the expected failing cells by this many.
 PROGRESS_CELLS = 0.5
 #: No further chain of a pair runs when the best so far fails this many times the target.
