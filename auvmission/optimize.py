@@ -72,6 +72,25 @@ from auvmission.spacing import (  # re-exported: the spacing machinery's old hom
 from auvmission.surfacing import greedy_surfacing_result, redistribute_surfacings
 from auvmission.workspace import make_workspace
 
+#: The certainty objective's names, and those re-exported from ``spacing`` and ``shortest`` (their
+#: old home was here).
+__all__ = [
+    "MIN_EDGE_M",
+    "Bounds",
+    "Candidate",
+    "Optimization",
+    "Score",
+    "TimeOptimization",
+    "initial_widths",
+    "mutate_widths",
+    "offsets_from_widths",
+    "optimize_certainty",
+    "optimize_plan",
+    "optimize_time",
+    "project_widths",
+    "width_bounds",
+]
+
 #: Smallest along-track cell size (m) of the workspace the search scores candidates on (the error
 #: grows little along one cell; across the transects the configured cell size is kept).
 SEARCH_CELL_ALONG_M = 25.0

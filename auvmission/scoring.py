@@ -32,6 +32,18 @@ from auvmission.setting import EvaluationSetting
 from auvmission.timeline import Timeline, sonar_legs
 from auvmission.workspace import Looks, Workspace, find_looks
 
+__all__ = [
+    "DiveContribution",
+    "DiveScorer",
+    "ScoredMap",
+    "SearchMap",
+    "SearchScorer",
+    "along_track_edge_cells",
+    "cells_probability",
+    "line_gap_cells",
+    "unit_miss",
+]
+
 #: Dive contributions kept before the cache is emptied.
 MAX_CACHED_DIVES = 20_000
 

@@ -48,6 +48,8 @@ from auvmission.surfacing import greedy_surfacing_result, max_tau_s, sonar_sigma
 from auvmission.timeline import Timeline, sonar_legs, vertex_times_s
 from auvmission.workspace import make_workspace
 
+__all__ = ["PairResult", "TimeCandidate", "TimeOptimization", "expected_replay_failures", "optimize_time"]
+
 #: Search cells, look radius and quadrature (as the certainty objective's search).
 SEARCH_CELL_ALONG_M = 25.0
 SEARCH_SIGMAS = 4.0

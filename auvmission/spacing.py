@@ -15,6 +15,16 @@ from numpy.typing import NDArray
 from auvmission.config import MissionConfig
 from auvmission.sensor import Lrc
 
+__all__ = [
+    "MIN_EDGE_M",
+    "Bounds",
+    "initial_widths",
+    "mutate_widths",
+    "offsets_from_widths",
+    "project_widths",
+    "width_bounds",
+]
+
 #: Smallest distance (m) of the first and last line from the area's extent.
 MIN_EDGE_M = 0.1
 

@@ -32,7 +32,7 @@ VERBS = (
     "connect",
 )
 #: Modules that other branches own while issue 14 is open; they gain ``__all__`` when merged.
-NOT_YET = {"optimize", "scoring", "shortest", "spacing"}
+NOT_YET: set[str] = set()
 MODULES = sorted(info.name for info in pkgutil.iter_modules(auvmission.__path__) if info.name != "__main__")
 
 
