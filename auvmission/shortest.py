@@ -30,7 +30,7 @@ resolution is the answer.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -106,6 +106,15 @@ POLISH_PATIENCES = 2
 #: Annealing chains per pair, each from another starting candidate; each chain that ends within
 #: ``HOPELESS`` times the target is polished (:func:`_polish`).
 CHAINS = 3
+#: The coordinate scan (:func:`_scan`): places tried per surfacing or line, and how many times
+#: the spans are halved.
+SCAN_POINTS = 12
+SCAN_LEVELS = 3
+#: A pair that ends near the requirement on the search cells (within ``HOPELESS`` times the
+#: target) is annealed again on the map's own cells, from this many of its polished chain ends.
+FINE_CHAINS = 2
+#: Share of a pair's steps the search cells may use when a fine stage can follow.
+COARSE_SHARE = 0.6
 #: A pair is searched to this fraction of ``max_min_ratio`` on the search cells before its best
 #: candidate is checked at full resolution. The search map scores the line ends and the strips
 #: the coarse cells cannot see exactly (``scoring.SearchScorer``), but still counts fewer failing
@@ -292,6 +301,18 @@ class _TimeSearch:
         self.margin_s += self.setting.half_cell_along_m / vehicle.speed_mps
         self.evaluations = 0
         self._bases: dict[bytes, _Base] = {}
+        self._fine: _TimeSearch | None = None
+
+    @property
+    def refinable(self) -> bool:
+        """Whether the search cells are coarser than the map's (a fine stage can follow)."""
+        return self.workspace.cell_m != self.setting.cell_m
+
+    def fine(self) -> _TimeSearch:
+        """The same search on the map's own cells (made once; see :func:`_refine`)."""
+        if self._fine is None:
+            self._fine = _TimeSearch(self.base, cell_along_m=self.setting.cell_m[0])
+        return self._fine
 
     # --- plans without surfacings -------------------------------------------------------------
 
@@ -517,6 +538,8 @@ def _anneal_pair(
     hints: list[NDArray[np.float64]] | None = None,
     starts: list[TimeCandidate] | None = None,
     patience: int = PAIR_PATIENCE,
+    refine: bool = True,
+    extra: Sequence[TimeCandidate] = (),
 ) -> tuple[TimeCandidate, CertaintyMap | None, int, bool]:
     """Anneal spacings and surfacing places of one pair until it meets the requirement: one
     chain from each of the ``CHAINS`` best starting candidates (``starts`` when given, else
@@ -529,8 +552,9 @@ def _anneal_pair(
     bounds: Bounds = width_bounds(count, search.config)
     if not starts:
         starts = _starts(search, count, fixes, hints or [])
+    starts = sorted([*starts, *extra], key=lambda c: c.energy())
     best = starts[0]
-    limit = math.floor(SEARCH_TARGET * search.setting.max_min_ratio * best.cells + 1e-9)
+    limit = target = math.floor(SEARCH_TARGET * search.setting.max_min_ratio * best.cells + 1e-9)
     checks = 0
     steps = 0
     gap = search.config.sensor.nadir_gap_m > 0
@@ -566,16 +590,24 @@ def _anneal_pair(
         return done or checks >= MAX_CHECKS
 
     done, full = settled(best)
+    fine_next = verify and refine and search.refinable  # steps are kept for a fine stage
+    coarse_steps = max(1, math.floor(COARSE_SHARE * max_steps)) if fine_next else max_steps
+    scanned = refine and not done and len(starts[0].positions) > 0  # not again in a fine stage
+    if scanned:
+        cand, used = _scan(search, starts[0], bounds, max_steps=coarse_steps, stop=improves)
+        steps += used
+        starts = [cand, *starts[1:]]
+    near: list[TimeCandidate] = []  # polished chain ends: where a fine stage starts
     for chain, current in enumerate(starts[:CHAINS]):
-        if done or steps >= max_steps or checks >= MAX_CHECKS or search.exhausted:
+        if done or steps >= coarse_steps or checks >= MAX_CHECKS or search.exhausted:
             break
-        if chain and best.replay_failing > HOPELESS * max(limit, 1):
-            break  # a chain ended far from the requirement: the pair is given up
+        if (chain or scanned) and best.replay_failing > HOPELESS * max(limit, 1):
+            break  # a scan or a chain ended far from the requirement: the pair is given up
         temperature = opt.initial_temperature
         since_best = 0
         chain_best = current
         has_fixes = len(current.positions) > 0
-        while not done and steps < max_steps and checks < MAX_CHECKS:
+        while not done and steps < coarse_steps and checks < MAX_CHECKS:
             if temperature < opt.min_temperature or since_best >= patience or search.exhausted:
                 break
             steps += 1
@@ -618,12 +650,36 @@ def _anneal_pair(
                 if trial.energy() < best.energy():
                     best = trial
                     done, full = settled(best)
-        if done or steps >= max_steps or checks >= MAX_CHECKS or search.exhausted:
+        if done or steps >= coarse_steps or checks >= MAX_CHECKS or search.exhausted:
             continue
         if chain_best.replay_failing <= HOPELESS * max(limit, 1):
-            budget = min(max_steps - steps, POLISH_PATIENCES * patience)
-            _, used = _polish(search, chain_best, bounds, max_steps=budget, stop=improves)
+            budget = min(coarse_steps - steps, POLISH_PATIENCES * patience)
+            polished, used = _polish(search, chain_best, bounds, max_steps=budget, stop=improves)
             steps += used
+            near.append(polished)
+    if done or not fine_next or steps >= max_steps or search.exhausted:
+        return best, full, steps, done
+    if best.replay_failing > HOPELESS * max(target, 1):
+        return best, full, steps, done
+    fine = search.fine()
+    ends = {c.positions.tobytes() + c.widths_m.tobytes(): c for c in [best, *near]}
+    fine_starts = sorted(
+        (fine.evaluate(c.widths_m, c.positions) for c in ends.values()), key=lambda c: c.energy()
+    )
+    cand, fine_full, used, met = _anneal_pair(
+        fine,
+        count,
+        fixes,
+        rng,
+        verify=True,
+        max_steps=max_steps - steps,
+        starts=fine_starts[:FINE_CHAINS],
+        patience=patience,
+        refine=False,
+    )
+    steps += used
+    if met:
+        return cand, fine_full, steps, True
     return best, full, steps, done
 
 
@@ -680,6 +736,75 @@ def _polish(
                 if stop(cand):
                     return cand, steps
         line_m, fix_s = line_m / 2.0, fix_s / 2.0
+    return cand, steps
+
+
+def _scan(
+    search: _TimeSearch,
+    cand: TimeCandidate,
+    bounds: Bounds,
+    *,
+    max_steps: int,
+    stop: Callable[[TimeCandidate], bool],
+) -> tuple[TimeCandidate, int]:
+    """Coordinate search from a candidate: each surfacing in turn tried at ``SCAN_POINTS``
+    times spread over the window where both dives beside it stay within V_max, and each line in
+    turn at ``SCAN_POINTS`` shifts up to a quarter of the nominal spacing either way; the best of
+    each scan is kept when it lowers the energy. Sweeps repeat while one helps, then the spans
+    are halved (``SCAN_LEVELS`` levels), around the places found. Stops after ``max_steps``
+    candidates or when ``stop`` says a candidate settles the pair.
+
+    Unlike the annealing's random moves, a scan sees the whole window of a surfacing at once:
+    where the surfacings of a pair go decides most of its failing cells, and one moved from a
+    transect start to the middle of a line is a long way for a random walk.
+    """
+    span_m = search.config.survey.spacing_m / 4.0
+    steps = 0
+    for level in range(SCAN_LEVELS):
+        improved = True
+        while improved and steps < max_steps:
+            improved = False
+            for k in range(len(cand.positions)):
+                if steps >= max_steps:
+                    return cand, steps
+                base = search.base_for(cand.widths_m)
+                times = base.times_of(cand.positions)
+                lo, hi = search.window(times, k, base.last_look_s)
+                if lo > hi:
+                    continue
+                half = (hi - lo) / 2.0 ** (level + 1)
+                centre = (lo + hi) / 2.0 if level == 0 else float(times[k])
+                grid = np.clip(np.linspace(centre - half, centre + half, SCAN_POINTS), lo, hi)
+                trials = []
+                for t in np.unique(grid):
+                    positions = cand.positions.copy()
+                    positions[k] = base.positions_of(np.array([t]))[0]
+                    trials.append(search.evaluate(cand.widths_m, positions))
+                steps += len(trials)
+                better = min(trials, key=lambda c: c.energy())
+                if better.energy() < cand.energy():
+                    cand, improved = better, True
+                    if stop(cand):
+                        return cand, steps
+            shift = span_m / 2.0**level
+            for line in range(1, len(cand.widths_m)):
+                if steps >= max_steps:
+                    return cand, steps
+                trials = []
+                for d in np.linspace(-shift, shift, SCAN_POINTS):
+                    out = cand.widths_m.copy()
+                    out[line - 1] += d
+                    out[line] -= d
+                    if np.all(out >= bounds.lo - 1e-9) and np.all(out <= bounds.hi + 1e-9):
+                        trials.append(search.evaluate(out, cand.positions))
+                steps += len(trials)
+                if not trials:
+                    continue
+                better = min(trials, key=lambda c: c.energy())
+                if better.energy() < cand.energy():
+                    cand, improved = better, True
+                    if stop(cand):
+                        return cand, steps
     return cand, steps
 
 
@@ -787,7 +912,14 @@ def optimize_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
         nonlocal used
         steps_left = max(1, min(config.optimizer.iterations, budget - used))
         cand, full, steps, met = _anneal_pair(
-            search, n, k, rng, verify=verify, max_steps=steps_left, hints=hints.get(n, [])
+            search,
+            n,
+            k,
+            rng,
+            verify=verify,
+            max_steps=steps_left,
+            hints=hints.get(n, []),
+            extra=[probed[(n, k)]] if (n, k) in probed else [],
         )
         hints.setdefault(n, []).append(cand.widths_m)
         if met and full is None:

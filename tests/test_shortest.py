@@ -104,8 +104,8 @@ def test_reference_shortest_mission_meets_the_requirement(
     observations: str, reference_area: Path, reference_config: Path, tmp_path: Path
 ) -> None:
     """The issue's bar on the reference: the written mission meets the requirement by
-    `evaluate` and by a 10,000-run `replay`, is shorter than the paper-objective plan of today
-    (3,701 s correlated, 3,959 s independent, `info`) and than every baseline that meets it."""
+    `evaluate` and by a 10,000-run `replay`, is at least 5 % shorter than the paper-objective plan of
+    today (3,701 s correlated, 3,959 s independent, `info`) and than every baseline that meets it."""
     toml = tmp_path / "mission.toml"
     toml.write_text(
         reference_config.read_text().replace(
@@ -140,9 +140,7 @@ def test_reference_shortest_mission_meets_the_requirement(
     assert json.loads(replayed.stdout)["min_ratio"] <= 0.0025
     duration = _info_duration_s(mission, toml)
     today = {"correlated": 3701.353, "independent": 3959.498}[observations]
-    assert duration < today
-    if observations == "independent":
-        assert duration <= 3761.0  # the issue's 5 % below today's
+    assert duration <= 0.95 * today  # the issue's 5 % below today's: 3,516 s and 3,761 s
     assert all(not b["met"] or b["duration_s"] > duration for b in report["baselines"])
     assert len(read_mission(mission).items) > 0
 
@@ -157,3 +155,31 @@ def test_the_replay_margin_adds_the_spread_of_the_count() -> None:
     )
     weight = np.array([2.0, 0.0, 0.0, 0.0, 5.0])
     assert expected_replay_failures(prob, 0.9975, 10_000, weight=weight) == pytest.approx(1.0, abs=1e-6)
+
+
+def test_the_scan_moves_surfacings_across_their_whole_window(
+    reference_area: Path, reference_config: Path
+) -> None:
+    """One sweep of the coordinate scan from the balanced surfacings of the reference's 10-line,
+    5-surfacing pair (8.4 % of the cells expected below C in a replay) moves them into the lines
+    and at least halves that count; the energy never rises and no dive passes V_max."""
+    from auvmission.plan import initial_plan
+    from auvmission.shortest import SCAN_POINTS, _scan, _starts, _TimeSearch
+    from auvmission.spacing import width_bounds
+
+    config = load_config(reference_config)
+    search = _TimeSearch(initial_plan(read_area(reference_area), config))
+    start = _starts(search, 10, 5, [])[0]
+    seen: list[float] = []
+
+    def stop(cand) -> bool:  # records each improvement; never settles the pair
+        seen.append(cand.energy())
+        return False
+
+    cand, steps = _scan(search, start, width_bounds(10, config), max_steps=250, stop=stop)
+    assert 250 <= steps < 250 + SCAN_POINTS
+    assert cand.sigma_ok and len(cand.positions) == 5
+    assert cand.replay_failing < 0.5 * start.replay_failing
+    assert seen == sorted(seen, reverse=True) and seen[-1] == cand.energy() < start.energy()
+    transect_starts = search.base_for(cand.widths_m).start_positions
+    assert not np.isin(cand.positions, transect_starts).all()
