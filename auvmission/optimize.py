@@ -353,6 +353,9 @@ def optimize_plan(base: Plan, *, progress: Progress | None = None) -> Optimizati
 def optimize_certainty(base: Plan, *, progress: Progress | None = None) -> Optimization:
     """Optimize the transect spacings (and count) of a plan for the paper's objective; see the
     module docstring."""
+    # Long (about 110 lines) on purpose: the paper's annealing loop (section 4.2) as one
+    # procedure; the current and best candidates, the temperature, the work budget and the
+    # transect count added when the requirement is not met are shared by every step.
     config = base.config
     req = config.requirements
     search = _Search(base)

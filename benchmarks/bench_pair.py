@@ -22,14 +22,15 @@ import numpy as np
 from auvmission.area import read_area
 from auvmission.config import load_config
 from auvmission.formats import waypoints_text
+from auvmission.pair_search import anneal_pair
 from auvmission.plan import initial_plan
-from auvmission.shortest import TimeCandidate, _anneal_pair, _TimeSearch
+from auvmission.time_search import TimeCandidate, TimeSearch
 
 ROOT = Path(__file__).resolve().parent.parent
 REFERENCE = ROOT / "samples" / "reference"
 
 
-def report(label: str, search: _TimeSearch, cand: TimeCandidate, steps: int, seconds: float) -> None:
+def report(label: str, search: TimeSearch, cand: TimeCandidate, steps: int, seconds: float) -> None:
     full = search.full_resolution(cand)
     replay = search.replay_failures(full.probability) / max(1, len(full.probability))
     print(
@@ -56,18 +57,18 @@ def main() -> None:
     config = load_config(args.config)
     base = initial_plan(read_area(args.area), config)
     rng = np.random.default_rng(args.seed)
-    search = _TimeSearch(base)
+    search = TimeSearch(base)
     start = time.perf_counter()
-    cand, _, steps, _ = _anneal_pair(
+    cand, _, steps, _ = anneal_pair(
         search, args.lines, args.fixes, rng, verify=True, max_steps=args.steps, patience=args.patience
     )
     report("search", search, cand, steps, time.perf_counter() - start)
     if args.polish:
-        fine = _TimeSearch(base, cell_along_m=config.optimizer.cell_m[0])
+        fine = TimeSearch(base, cell_along_m=config.optimizer.cell_m[0])
         for _ in range(args.restarts):
             start = time.perf_counter()
             first = fine.evaluate(cand.widths_m, cand.positions)
-            cand, _, steps, met = _anneal_pair(
+            cand, _, steps, met = anneal_pair(
                 fine,
                 args.lines,
                 args.fixes,

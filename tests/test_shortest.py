@@ -163,20 +163,21 @@ def test_the_scan_moves_surfacings_across_their_whole_window(
     """One sweep of the coordinate scan from the balanced surfacings of the reference's 10-line,
     5-surfacing pair (8.4 % of the cells expected below C in a replay) moves them into the lines
     and at least halves that count; the energy never rises and no dive passes V_max."""
+    from auvmission.pair_search import SCAN_POINTS, pair_starts, scan
     from auvmission.plan import initial_plan
-    from auvmission.shortest import SCAN_POINTS, _scan, _starts, _TimeSearch
     from auvmission.spacing import width_bounds
+    from auvmission.time_search import TimeSearch
 
     config = load_config(reference_config)
-    search = _TimeSearch(initial_plan(read_area(reference_area), config))
-    start = _starts(search, 10, 5, [])[0]
+    search = TimeSearch(initial_plan(read_area(reference_area), config))
+    start = pair_starts(search, 10, 5, [])[0]
     seen: list[float] = []
 
     def stop(cand) -> bool:  # records each improvement; never settles the pair
         seen.append(cand.energy())
         return False
 
-    cand, steps = _scan(search, start, width_bounds(10, config), max_steps=250, stop=stop)
+    cand, steps = scan(search, start, width_bounds(10, config), max_steps=250, stop=stop)
     assert 250 <= steps < 250 + SCAN_POINTS
     assert cand.sigma_ok and len(cand.positions) == 5
     assert cand.replay_failing < 0.5 * start.replay_failing

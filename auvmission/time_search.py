@@ -1,0 +1,378 @@
+"""Candidates of the time search (:mod:`auvmission.shortest`): a plan built from transect
+spacings and surfacing path positions, and its score on the search map.
+
+:class:`TimeSearch` holds one area and mission file: the uniform pattern of each spacing
+(:class:`LineBase`, cached), the surfacing windows V_max allows, the incremental search map
+(:class:`auvmission.scoring.SearchScorer`) and the full-resolution check, with the replay margin
+(:func:`expected_replay_failures`) a chosen plan must keep.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from auvmission.certainty import CertaintyMap, certainty_map, prepare
+from auvmission.pattern import Pattern, cross_track_extent, lawnmower
+from auvmission.plan import Plan
+from auvmission.route import Route, position_at_time
+from auvmission.scoring import SearchScorer
+from auvmission.setting import EvaluationSetting
+from auvmission.spacing import offsets_from_widths
+from auvmission.surfacing import greedy_surfacing_result, max_tau_s, sonar_sigma_violations
+from auvmission.timeline import Timeline, sonar_legs, vertex_times_s
+from auvmission.workspace import make_workspace
+
+__all__ = ["LineBase", "TimeCandidate", "TimeSearch", "expected_replay_failures"]
+
+#: Search cells, look radius and quadrature (as the certainty objective's search).
+SEARCH_CELL_ALONG_M = 25.0
+SEARCH_SIGMAS = 4.0
+SEARCH_QUAD_NODES = 16
+#: Timing margin (s) kept between a surfacing and the point where a dive would pass V_max (plus
+#: the acceptance radius and half a cell at the vehicle's speed: cells are looked at from their
+#: centres, so a leg's last look is half a cell before its end).
+TIMING_MARGIN_S = 1.0
+#: Smallest time (s) between two surfacings.
+MIN_DIVE_S = 1.0
+#: Annealing energy: failing-cell fraction, plus this weight times the mean over cells of the
+#: decades by which a cell's miss probability exceeds 1 - C (a smooth measure of how far the
+#: failing cells are from passing), plus the next weight times (1 - mean P).
+SHORTFALL_WEIGHT = 0.1
+MEAN_WEIGHT = 0.01
+#: The replay a chosen plan must pass too: its expected empirical MinRatio over this many runs
+#: (the size of the acceptance replay, ``auvmission replay --runs 10000``) meets the requirement.
+REPLAY_RUNS = 10_000
+#: ... with this many standard deviations of the count it finds to spare (cells counted as
+#: independent), and its expected count within ``REPLAY_SHARE`` of the allowed one: neighbouring
+#: cells share the replay's runs, so the count varies more than independent cells would (a
+#: plan expected at 86 % of the allowed count, 2 sd within it, was measured at 101 % of it).
+REPLAY_SIGMAS = 2.0
+REPLAY_SHARE = 0.8
+
+
+def expected_replay_failures(
+    prob: NDArray[np.float64],
+    certainty: float,
+    runs: int,
+    *,
+    weight: NDArray[np.float64] | None = None,
+    sigmas: float = 0.0,
+) -> float:
+    """The expected number of cells a ``runs``-run replay finds below C (``weight``: how many
+    cells each entry of ``prob`` stands for; default one), plus ``sigmas`` standard deviations
+    of that number (cells are found below C independently: a sum of Bernoulli counts).
+
+    A replay estimates each cell's P(Z >= D_min) from ``runs`` sampled missions, with standard
+    error sqrt(P (1 - P) / runs); a cell a little above C is found below it with probability
+    Phi((C - P) / se), so a plan with many cells just above C fails such a check although the
+    exact map meets the requirement. The planner asks this expected count to meet it as well.
+    """
+    from scipy.special import ndtr
+
+    se = np.sqrt(np.clip(prob * (1.0 - prob), 0.0, None) / runs)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        z = np.where(
+            se > 0, (certainty - prob) / np.maximum(se, 1e-300), np.where(prob < certainty, np.inf, -np.inf)
+        )
+    below = ndtr(z)
+    w = np.ones(len(prob)) if weight is None else weight
+    mean = float((w * below).sum())
+    if not sigmas:
+        return mean
+    return mean + sigmas * math.sqrt(float((w * below * (1.0 - below)).sum()))
+
+
+@dataclass(frozen=True)
+class LineBase:
+    """A line count's uniform pattern without surfacings: its timeline and the last look."""
+
+    plan: Plan
+    route: Route
+    timeline: Timeline
+    last_look_s: float
+    start_times_s: NDArray[np.float64]
+    start_positions: NDArray[np.float64]
+    vertex_times_s: NDArray[np.float64]
+
+    def times_of(self, positions: NDArray[np.float64]) -> NDArray[np.float64]:
+        """When the plan without surfacings passes the given path positions."""
+        return np.interp(positions, self.route.position, self.vertex_times_s)
+
+    def positions_of(self, times_s: NDArray[np.float64]) -> NDArray[np.float64]:
+        return np.array([position_at_time(self.route, self.timeline, float(t)) for t in times_s])
+
+
+@dataclass(frozen=True)
+class TimeCandidate:
+    """One candidate: spacings, surfacing path positions and its score."""
+
+    widths_m: NDArray[np.float64]
+    positions: NDArray[np.float64]
+    plan: Plan
+    timeline: Timeline
+    failing: int
+    cells: int
+    mean: float
+    sigma_ok: bool
+    over_budget: float
+    shortfall: float
+    replay_failing: float
+    subarea_failing: NDArray[np.float64] = field(repr=False)
+    subarea_mean: NDArray[np.float64] = field(repr=False)
+
+    @property
+    def duration_s(self) -> float:
+        return self.timeline.duration_s
+
+    @property
+    def min_ratio(self) -> float:
+        return self.failing / max(1, self.cells)
+
+    def energy(self) -> float:
+        """The annealing's energy: penalties, then the fraction of cells a replay is expected to
+        find below C, plus how far the failing cells are from C (``SHORTFALL_WEIGHT``), plus a
+        little of 1 - mean P."""
+        penalty = self.over_budget + (0.0 if self.sigma_ok else 1.0)
+        return (
+            1e3 * penalty
+            + self.replay_failing / max(1, self.cells)
+            + SHORTFALL_WEIGHT * self.shortfall
+            + MEAN_WEIGHT * (1.0 - self.mean)
+        )
+
+
+class TimeSearch:
+    """Candidates of one area and mission file: builds, places surfacings, scores."""
+
+    def __init__(self, base: Plan, *, cell_along_m: float = SEARCH_CELL_ALONG_M) -> None:
+        self.base = base
+        config = self.config = base.config
+        along, cross = config.optimizer.cell_m
+        self.setting = EvaluationSetting.from_config(config)
+        self.angle = base.pattern.angle_deg
+        self.extent = cross_track_extent(base.area_xy, self.angle)
+        self.total = self.extent[1] - self.extent[0]
+        search_cells = (max(along, cell_along_m), cross)
+        self.workspace = make_workspace(base.area_xy, self.angle, search_cells)
+        fine = (
+            self.workspace
+            if search_cells == (along, cross)
+            else make_workspace(base.area_xy, self.angle, (along, cross))
+        )
+        self.scorer = SearchScorer(
+            self.workspace, fine, self.setting, search_sigmas=SEARCH_SIGMAS, quad_nodes=SEARCH_QUAD_NODES
+        )
+        vehicle = config.vehicle
+        self.tau_max = max_tau_s(self.setting.model, self.setting.max_sigma_m)
+        depths = base.vertex_depths_m()
+        self.descent_s = float(np.max(depths)) / vehicle.vertical_speed_mps
+        self.margin_s = TIMING_MARGIN_S + vehicle.acceptance_radius_m / vehicle.speed_mps
+        self.margin_s += self.setting.half_cell_along_m / vehicle.speed_mps
+        self.evaluations = 0
+        self._bases: dict[bytes, LineBase] = {}
+        self._fine: TimeSearch | None = None
+
+    @property
+    def refinable(self) -> bool:
+        """Whether the search cells are coarser than the map's (a fine stage can follow)."""
+        return self.workspace.cell_m != self.setting.cell_m
+
+    def fine(self) -> TimeSearch:
+        """The same search on the map's own cells (made once; the fine stage of
+        :func:`auvmission.pair_search.anneal_pair`)."""
+        if self._fine is None:
+            self._fine = TimeSearch(self.base, cell_along_m=self.setting.cell_m[0])
+        return self._fine
+
+    # --- plans without surfacings -------------------------------------------------------------
+
+    def base_for(self, widths: NDArray[np.float64]) -> LineBase:
+        key = np.round(widths, 9).tobytes()
+        found = self._bases.get(key)
+        if found is not None:
+            return found
+        survey = self.config.survey
+        pattern: Pattern = lawnmower(
+            self.base.area_xy,
+            self.angle,
+            offsets_from_widths(widths, self.extent[0]),
+            run_out_m=survey.run_out_m,
+            start_corner=survey.start_corner,
+        )
+        plan = self.base.with_pattern(pattern)
+        timeline = plan.timeline()
+        sonar = sonar_legs(timeline, self.setting.sonar_legs, payload=self.setting.payload)
+        last = float(timeline.t1_s[sonar].max()) if sonar.any() else timeline.duration_s
+        route = plan.route()
+        starts = pattern.transect_start_vertices
+        starts = starts[(starts > 0) & (starts < len(pattern.path_xy) - 1)]
+        times = vertex_times_s(timeline, route.vertex_seq)
+        start_times = times[route.pattern_index(starts)]  # tolerance waypoints lie between vertices
+        order = np.argsort(start_times, kind="stable")
+        if len(self._bases) > 4096:
+            self._bases.clear()
+        made = self._bases[key] = LineBase(
+            plan, route, timeline, last, start_times[order], starts[order].astype(float), times
+        )
+        return made
+
+    def snapped(self, base: LineBase, times: NDArray[np.float64]) -> NDArray[np.float64] | None:
+        """Surfacings at the transect starts nearest the given times (``None``: two would share one)."""
+        if not len(times) or not len(base.start_times_s):
+            return None
+        idx = np.abs(base.start_times_s[None, :] - times[:, None]).argmin(axis=1)
+        if len(np.unique(idx)) < len(idx):
+            return None
+        return base.start_positions[idx]
+
+    def greedy_count(self, base: LineBase) -> int:
+        """How many surfacings the greedy rule (section 4.2) places on this pattern."""
+        return len(self.greedy_positions(base))
+
+    def greedy_positions(self, base: LineBase) -> NDArray[np.float64]:
+        return np.array(greedy_surfacing_result(base.plan, warn=False).positions, float)
+
+    # --- surfacing times -----------------------------------------------------------------------
+
+    @property
+    def dive_s(self) -> float:
+        """The longest stretch of path (in time) between two surfacings V_max allows."""
+        return self.tau_max - self.descent_s - self.margin_s
+
+    def fewest_fixes(self, last_look_s: float) -> int | None:
+        """The fewest surfacings that keep every dive within V_max (``None``: none can)."""
+        if self.setting.model.bounded or math.isinf(self.tau_max):
+            return 0
+        first = self.tau_max - self.margin_s
+        if last_look_s <= first:
+            return 0
+        if self.dive_s <= MIN_DIVE_S:
+            return None
+        return math.ceil((last_look_s - first) / self.dive_s - 1e-9)
+
+    def balanced_times(self, last_look_s: float, count: int) -> NDArray[np.float64] | None:
+        """Surfacing times (on the plan without surfacings) giving dives of equal length."""
+        if count == 0:
+            return np.empty(0)
+        d, m = self.descent_s, self.margin_s
+        tau = (last_look_s + m + count * (d + m)) / (count + 1)
+        if tau > self.tau_max + 1e-9 or tau - d - m < MIN_DIVE_S:
+            return None
+        return (tau - m) + np.arange(count, dtype=np.float64) * (tau - d - m)
+
+    def window(self, times: NDArray[np.float64], k: int, last_look_s: float) -> tuple[float, float]:
+        """Where surfacing k may go with both dives next to it within V_max."""
+        dive = self.dive_s if not math.isinf(self.tau_max) else math.inf
+        hi = (times[k - 1] + dive) if k > 0 else self.tau_max - self.margin_s
+        lo = (times[k + 1] - dive) if k + 1 < len(times) else last_look_s - dive
+        if k > 0:
+            lo = max(lo, times[k - 1] + MIN_DIVE_S)
+        if k + 1 < len(times):
+            hi = min(hi, times[k + 1] - MIN_DIVE_S)
+        return max(lo, MIN_DIVE_S), min(hi, last_look_s - MIN_DIVE_S)
+
+    # --- scoring --------------------------------------------------------------------------------
+
+    def evaluate(self, widths: NDArray[np.float64], positions: NDArray[np.float64]) -> TimeCandidate:
+        self.evaluations += 1
+        base = self.base_for(widths)
+        last = len(base.plan.pattern.path_xy) - 1
+        positions = np.clip(positions, 0.0, last)
+        plan = base.plan.with_surfacings(tuple(positions.tolist()))
+        timeline = plan.timeline()
+        setting = self.setting
+        sigma_ok = not len(
+            sonar_sigma_violations(
+                timeline,
+                setting.model,
+                setting.max_sigma_m,
+                mode=setting.sonar_legs,
+                half_cell_m=setting.half_cell_along_m,  # the last look of a leg, as the map takes it
+                payload=setting.payload,
+            )
+        )
+        scored = self.scorer.score(timeline)
+        prob, weight = scored.probability, scored.weight
+        cells = scored.cells
+        vehicle = self.config.vehicle
+        over = max(0.0, timeline.duration_s / vehicle.usable_endurance_s - 1.0) + max(
+            0.0, timeline.energy_wh(vehicle) / vehicle.usable_battery_wh - 1.0
+        )
+        offsets = offsets_from_widths(widths, self.extent[0])
+        index = np.searchsorted(offsets, scored.v_m)
+        k = len(widths)
+        failing = (prob < setting.certainty) * weight
+        with np.errstate(divide="ignore"):
+            excess = np.log10(np.maximum(1.0 - prob, 1e-300) / (1.0 - setting.certainty))
+        shortfall = float((weight * np.maximum(excess, 0.0)).sum()) / cells if cells else 0.0
+        replay_failing = self.replay_failures(prob, weight)
+        counts = np.maximum(np.bincount(index, weights=weight, minlength=k), 1.0)
+        sub_failing = np.bincount(index, weights=failing, minlength=k) / counts
+        sub_mean = np.bincount(index, weights=prob * weight, minlength=k) / counts
+        return TimeCandidate(
+            widths,
+            positions,
+            plan,
+            timeline,
+            round(float(failing.sum())),
+            round(cells),
+            scored.mean,
+            sigma_ok,
+            over,
+            shortfall,
+            replay_failing,
+            sub_failing,
+            sub_mean,
+        )
+
+    def full_resolution(self, cand: TimeCandidate) -> CertaintyMap:
+        """The candidate's map as the report states it: full cells, full integral."""
+        return certainty_map(
+            prepare(
+                cand.timeline, cand.plan.area_xy, self.config, angle_deg=self.angle, setting=self.setting
+            ),
+            self.config,
+            setting=self.setting,
+        )
+
+    def meets(self, cand: TimeCandidate, limit_cells: int) -> bool:
+        return cand.sigma_ok and cand.over_budget == 0 and cand.replay_failing <= limit_cells
+
+    def confirmed(self, cmap: CertaintyMap) -> bool:
+        """Whether a full-resolution map meets the requirement, also as a ``REPLAY_RUNS`` replay
+        would measure it (see :func:`expected_replay_failures`)."""
+        ratio = self.setting.max_min_ratio
+        if cmap.min_ratio > ratio:
+            return False
+        return self.replay_found(cmap.probability) <= ratio * max(1, len(cmap.probability))
+
+    def replay_found(self, prob: NDArray[np.float64]) -> float:
+        """The count of cells below C a replay is held to (the margin of ``REPLAY_SIGMAS`` and
+        ``REPLAY_SHARE``), to compare with the allowed count."""
+        if self.setting.observations == "independent":  # counted as the model has them
+            return self.replay_failures(prob)
+        spread = self.replay_failures(prob, sigmas=REPLAY_SIGMAS)
+        return max(spread, self.replay_failures(prob) / REPLAY_SHARE)
+
+    def replay_failures(
+        self, prob: NDArray[np.float64], weight: NDArray[np.float64] | None = None, *, sigmas: float = 0.0
+    ) -> float:
+        """Cells a replay is expected to find below C (``weight``: cells each entry stands for;
+        ``sigmas``: plus that many standard deviations, see :func:`expected_replay_failures`).
+        Under the independent model, a lower bound of P for the fix-reset error the replay
+        samples, cells are counted as the model has them."""
+        if self.setting.observations == "independent":
+            below = prob < self.setting.certainty
+            return float(below.sum() if weight is None else (weight * below).sum())
+        return expected_replay_failures(
+            prob, self.setting.certainty, REPLAY_RUNS, weight=weight, sigmas=sigmas
+        )
+
+    @property
+    def exhausted(self) -> bool:
+        cap = self.config.optimizer.max_cell_evaluations
+        return bool(cap) and self.scorer.dives.rescored_cells * 1.0 >= cap
