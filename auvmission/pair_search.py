@@ -46,6 +46,8 @@ CHAINS = 3
 #: the spans are halved.
 SCAN_POINTS = 12
 SCAN_LEVELS = 3
+#: Sweeps at most per level of the scan.
+SCAN_SWEEPS = 2
 #: A pair that ends near the requirement on the search cells (within ``HOPELESS`` times the
 #: target) is annealed again on the map's own cells, from this many of its polished chain ends.
 FINE_CHAINS = 2
@@ -137,14 +139,12 @@ def anneal_pair(
             return True, None
         checks += 1
         full = search.full_resolution(cand)
-        if search.confirmed(full):
+        found = search.replay_count(cand, full)
+        allowed = search.setting.max_min_ratio * len(full.probability)
+        if full.min_ratio <= search.setting.max_min_ratio and found <= allowed:
             return True, full
         # met on the search cells only: ask for fewer, by how far the search map was short
-        allowed = search.setting.max_min_ratio * len(full.probability)
-        measured = max(
-            search.replay_found(full.probability),
-            full.min_ratio * len(full.probability),
-        )
+        measured = max(found, full.min_ratio * len(full.probability))
         scaled = math.floor(cand.replay_failing * allowed / max(measured, 1e-9))
         limit = min(limit, scaled, math.ceil(cand.replay_failing) - 1)
         return False, None
@@ -318,8 +318,9 @@ def scan(
     """Coordinate search from a candidate: each surfacing in turn tried at ``SCAN_POINTS``
     times spread over the window where both dives beside it stay within V_max, and each line in
     turn at ``SCAN_POINTS`` shifts up to a quarter of the nominal spacing either way; the best of
-    each scan is kept when it lowers the energy. Sweeps repeat while one helps, then the spans
-    are halved (``SCAN_LEVELS`` levels), around the places found. Stops after ``max_steps``
+    each scan is kept when it lowers the energy. Sweeps repeat while one helps (at most
+    ``SCAN_SWEEPS``), then the spans are halved (``SCAN_LEVELS`` levels), around the places
+    found. Stops after ``max_steps``
     candidates or when ``stop`` says a candidate settles the pair.
 
     Unlike the annealing's random moves, a scan sees the whole window of a surfacing at once:
@@ -329,9 +330,9 @@ def scan(
     span_m = search.config.survey.spacing_m / 4.0
     steps = 0
     for level in range(SCAN_LEVELS):
-        improved = True
-        while improved and steps < max_steps:
-            improved = False
+        improved, sweeps = True, 0
+        while improved and steps < max_steps and sweeps < SCAN_SWEEPS:
+            improved, sweeps = False, sweeps + 1
             for k in range(len(cand.positions)):
                 if steps >= max_steps:
                     return cand, steps

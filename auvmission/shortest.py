@@ -250,7 +250,7 @@ def optimize_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
                 break
             if (n, k) in probed:  # met on the search cells while probing: check it first
                 cmap = search.full_resolution(probed[(n, k)])
-                if search.confirmed(cmap):
+                if search.confirmed(probed[(n, k)], cmap):
                     chosen = (probed[(n, k)], cmap)
                     break
             cand, full, met = run(n, k, verify=True)
@@ -266,7 +266,7 @@ def optimize_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
     if chosen is None:
         for cand in sorted(unverified, key=lambda c: (c.duration_s, c.energy())):
             cmap = search.full_resolution(cand)
-            if search.confirmed(cmap):
+            if search.confirmed(cand, cmap):
                 chosen = (cand, cmap)
                 break
     if chosen is None:

@@ -10,7 +10,7 @@ spacings and surfacing path positions, and its score on the search map.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -84,6 +84,13 @@ def expected_replay_failures(
     if not sigmas:
         return mean
     return mean + sigmas * math.sqrt(float((w * below * (1.0 - below)).sum()))
+
+
+def _with_margin(prob: NDArray[np.float64], certainty: float) -> float:
+    """The cells a ``REPLAY_RUNS`` replay is expected to find below C, with the margin
+    (``REPLAY_SIGMAS`` standard deviations, and the expected count over ``REPLAY_SHARE``)."""
+    spread = expected_replay_failures(prob, certainty, REPLAY_RUNS, sigmas=REPLAY_SIGMAS)
+    return max(spread, expected_replay_failures(prob, certainty, REPLAY_RUNS) / REPLAY_SHARE)
 
 
 @dataclass(frozen=True)
@@ -165,6 +172,19 @@ class TimeSearch:
         )
         self.scorer = SearchScorer(
             self.workspace, fine, self.setting, search_sigmas=SEARCH_SIGMAS, quad_nodes=SEARCH_QUAD_NODES
+        )
+        # a replay samples the fix-reset error, which the correlated map predicts; under the
+        # independent model the search scores that map too (see :meth:`confirmed`)
+        self.replay_scorer = (
+            SearchScorer(
+                self.workspace,
+                fine,
+                replace(self.setting, observations="correlated"),
+                search_sigmas=SEARCH_SIGMAS,
+                quad_nodes=SEARCH_QUAD_NODES,
+            )
+            if self.setting.observations == "independent"
+            else None
         )
         vehicle = config.vehicle
         self.tau_max = max_tau_s(self.setting.model, self.setting.max_sigma_m)
@@ -310,6 +330,12 @@ class TimeSearch:
             excess = np.log10(np.maximum(1.0 - prob, 1e-300) / (1.0 - setting.certainty))
         shortfall = float((weight * np.maximum(excess, 0.0)).sum()) / cells if cells else 0.0
         replay_failing = self.replay_failures(prob, weight)
+        if self.replay_scorer is not None:  # what a replay finds, from the correlated map
+            truth = self.replay_scorer.score(timeline)
+            found = expected_replay_failures(
+                truth.probability, setting.certainty, REPLAY_RUNS, weight=truth.weight
+            )
+            replay_failing = max(replay_failing, found)
         counts = np.maximum(np.bincount(index, weights=weight, minlength=k), 1.0)
         sub_failing = np.bincount(index, weights=failing, minlength=k) / counts
         sub_mean = np.bincount(index, weights=prob * weight, minlength=k) / counts
@@ -329,34 +355,45 @@ class TimeSearch:
             sub_mean,
         )
 
-    def full_resolution(self, cand: TimeCandidate) -> CertaintyMap:
-        """The candidate's map as the report states it: full cells, full integral."""
+    def full_resolution(self, cand: TimeCandidate, *, observations: str | None = None) -> CertaintyMap:
+        """The candidate's map as the report states it: full cells, full integral (under
+        ``observations`` when given, else the mission file's model)."""
         return certainty_map(
             prepare(
                 cand.timeline, cand.plan.area_xy, self.config, angle_deg=self.angle, setting=self.setting
             ),
             self.config,
             setting=self.setting,
+            observations=observations,
         )
 
     def meets(self, cand: TimeCandidate, limit_cells: int) -> bool:
         return cand.sigma_ok and cand.over_budget == 0 and cand.replay_failing <= limit_cells
 
-    def confirmed(self, cmap: CertaintyMap) -> bool:
-        """Whether a full-resolution map meets the requirement, also as a ``REPLAY_RUNS`` replay
-        would measure it (see :func:`expected_replay_failures`)."""
+    def confirmed(self, cand: TimeCandidate, cmap: CertaintyMap) -> bool:
+        """Whether a candidate's full-resolution map meets the requirement, also as a
+        ``REPLAY_RUNS`` replay would measure it (see :func:`expected_replay_failures`).
+
+        A replay samples the fix-reset error, which the correlated map predicts exactly. Under
+        the independent model (pessimistic on the whole, but not cell by cell: a cell it puts
+        just below C may be found below it by a replay's chance too) the replay's count is
+        therefore taken from the candidate's correlated map, with the same margin: a 10/6
+        reference plan at 0.248 % in the independent map, accepted on that map alone, measured
+        0.251 % in a 10,000-run replay and failed ``--check``.
+        """
         ratio = self.setting.max_min_ratio
         if cmap.min_ratio > ratio:
             return False
-        return self.replay_found(cmap.probability) <= ratio * max(1, len(cmap.probability))
+        return self.replay_count(cand, cmap) <= ratio * max(1, len(cmap.probability))
 
-    def replay_found(self, prob: NDArray[np.float64]) -> float:
-        """The count of cells below C a replay is held to (the margin of ``REPLAY_SIGMAS`` and
-        ``REPLAY_SHARE``), to compare with the allowed count."""
-        if self.setting.observations == "independent":  # counted as the model has them
-            return self.replay_failures(prob)
-        spread = self.replay_failures(prob, sigmas=REPLAY_SIGMAS)
-        return max(spread, self.replay_failures(prob) / REPLAY_SHARE)
+    def replay_count(self, cand: TimeCandidate, cmap: CertaintyMap) -> float:
+        """The count of cells below C a replay of the candidate is held to (with the margin of
+        ``REPLAY_SIGMAS`` and ``REPLAY_SHARE``; from its correlated map under the independent
+        model, see :meth:`confirmed`), to compare with the allowed count."""
+        if self.setting.observations == "independent":
+            true = self.full_resolution(cand, observations="correlated")
+            return _with_margin(true.probability, self.setting.certainty)
+        return _with_margin(cmap.probability, self.setting.certainty)
 
     def replay_failures(
         self, prob: NDArray[np.float64], weight: NDArray[np.float64] | None = None, *, sigmas: float = 0.0

@@ -184,3 +184,36 @@ def test_the_scan_moves_surfacings_across_their_whole_window(
     assert seen == sorted(seen, reverse=True) and seen[-1] == cand.energy() < start.energy()
     transect_starts = search.base_for(cand.widths_m).start_positions
     assert not np.isin(cand.positions, transect_starts).all()
+
+
+def test_independent_model_holds_the_replay_to_the_correlated_map(
+    reference_area: Path, reference_config: Path, tmp_path: Path
+) -> None:
+    """A replay samples the fix-reset error, which the correlated map predicts: under the
+    independent model a candidate's replay count comes from its correlated map (the independent
+    map is pessimistic on the whole but not cell by cell), with the replay margin."""
+    from auvmission.pair_search import pair_starts
+    from auvmission.plan import initial_plan
+    from auvmission.time_search import TimeSearch, expected_replay_failures
+
+    toml = tmp_path / "mission.toml"
+    toml.write_text(
+        reference_config.read_text().replace('observations = "correlated"', 'observations = "independent"')
+    )
+    config = load_config(toml)
+    search = TimeSearch(initial_plan(read_area(reference_area), config))
+    assert search.replay_scorer is not None
+    cand = pair_starts(search, 10, 6, [])[0]
+    independent = search.full_resolution(cand)
+    correlated = search.full_resolution(cand, observations="correlated")
+    assert not np.allclose(independent.probability, correlated.probability)
+    expected = expected_replay_failures(correlated.probability, 0.9975, 10_000)
+    assert search.replay_count(cand, independent) >= expected / 0.8 - 1e-9
+    assert (
+        search.replay_count(cand, independent)
+        >= expected_replay_failures(correlated.probability, 0.9975, 10_000, sigmas=2.0) - 1e-9
+    )
+    # the search map counts what a replay is expected to find too
+    truth = search.replay_scorer.score(cand.timeline)
+    found = expected_replay_failures(truth.probability, 0.9975, 10_000, weight=truth.weight)
+    assert cand.replay_failing >= found - 1e-9
