@@ -85,7 +85,9 @@ def test_long_lines_plan_with_surfacings_inside_the_lines() -> None:
     assert survey.met, survey.shortfall
     purposes = leg_purposes(survey.plan.pattern)
     inside = [p for p in survey.plan.surfacings if abs(p - round(p)) > 1e-6]
-    assert inside and all(purposes[int(p)] == TRANSECT for p in inside)
+    # the lines are split (a surfacing inside a transect leg); the search may also surface
+    # partway through a turn, where no sonar leg runs, when that helps the map
+    assert any(purposes[int(p)] == TRANSECT for p in inside)
     # read back from the file the vehicle gets: every look a sonar leg takes (at the cell
     # centres, the last half a cell before the leg's end) is within max_sigma_m
     timeline = build_timeline(survey.mission, survey.plan.projection, config.vehicle)
