@@ -72,6 +72,25 @@ from auvmission.spacing import (  # re-exported: the spacing machinery's old hom
 from auvmission.surfacing import greedy_surfacing_result, redistribute_surfacings
 from auvmission.workspace import make_workspace
 
+#: The certainty objective's names, and those re-exported from ``spacing`` and ``shortest`` (their
+#: old home was here).
+__all__ = [
+    "MIN_EDGE_M",
+    "Bounds",
+    "Candidate",
+    "Optimization",
+    "Score",
+    "TimeOptimization",
+    "initial_widths",
+    "mutate_widths",
+    "offsets_from_widths",
+    "optimize_certainty",
+    "optimize_plan",
+    "optimize_time",
+    "project_widths",
+    "width_bounds",
+]
+
 #: Smallest along-track cell size (m) of the workspace the search scores candidates on (the error
 #: grows little along one cell; across the transects the configured cell size is kept).
 SEARCH_CELL_ALONG_M = 25.0
@@ -334,6 +353,9 @@ def optimize_plan(base: Plan, *, progress: Progress | None = None) -> Optimizati
 def optimize_certainty(base: Plan, *, progress: Progress | None = None) -> Optimization:
     """Optimize the transect spacings (and count) of a plan for the paper's objective; see the
     module docstring."""
+    # Long (about 110 lines) on purpose: the paper's annealing loop (section 4.2) as one
+    # procedure; the current and best candidates, the temperature, the work budget and the
+    # transect count added when the requirement is not met are shared by every step.
     config = base.config
     req = config.requirements
     search = _Search(base)

@@ -85,7 +85,9 @@ def test_long_lines_plan_with_surfacings_inside_the_lines() -> None:
     assert survey.met, survey.shortfall
     purposes = leg_purposes(survey.plan.pattern)
     inside = [p for p in survey.plan.surfacings if abs(p - round(p)) > 1e-6]
-    assert inside and all(purposes[int(p)] == TRANSECT for p in inside)
+    # the lines are split (a surfacing inside a transect leg); the search may also surface
+    # partway through a turn, where no sonar leg runs, when that helps the map
+    assert any(purposes[int(p)] == TRANSECT for p in inside)
     # read back from the file the vehicle gets: every look a sonar leg takes (at the cell
     # centres, the last half a cell before the leg's end) is within max_sigma_m
     timeline = build_timeline(survey.mission, survey.plan.projection, config.vehicle)
@@ -104,8 +106,8 @@ def test_reference_shortest_mission_meets_the_requirement(
     observations: str, reference_area: Path, reference_config: Path, tmp_path: Path
 ) -> None:
     """The issue's bar on the reference: the written mission meets the requirement by
-    `evaluate` and by a 10,000-run `replay`, is shorter than the paper-objective plan of today
-    (3,701 s correlated, 3,959 s independent, `info`) and than every baseline that meets it."""
+    `evaluate` and by a 10,000-run `replay`, is at least 5 % shorter than the paper-objective plan of
+    today (3,701 s correlated, 3,959 s independent, `info`) and than every baseline that meets it."""
     toml = tmp_path / "mission.toml"
     toml.write_text(
         reference_config.read_text().replace(
@@ -140,8 +142,80 @@ def test_reference_shortest_mission_meets_the_requirement(
     assert json.loads(replayed.stdout)["min_ratio"] <= 0.0025
     duration = _info_duration_s(mission, toml)
     today = {"correlated": 3701.353, "independent": 3959.498}[observations]
-    assert duration < today
-    if observations == "independent":
-        assert duration <= 3761.0  # the issue's 5 % below today's
+    assert duration <= 0.95 * today  # the issue's 5 % below today's: 3,516 s and 3,761 s
     assert all(not b["met"] or b["duration_s"] > duration for b in report["baselines"])
     assert len(read_mission(mission).items) > 0
+
+
+def test_the_replay_margin_adds_the_spread_of_the_count() -> None:
+    """Cells found below C independently: the count's variance is the sum of q (1 - q)."""
+    prob = np.array([0.9975, 0.9975, 0.9975, 0.9975, 1.0])
+    mean = expected_replay_failures(prob, 0.9975, 10_000)
+    assert mean == pytest.approx(2.0, abs=1e-6)
+    assert expected_replay_failures(prob, 0.9975, 10_000, sigmas=2.0) == pytest.approx(
+        2.0 + 2.0 * 1.0, abs=1e-6
+    )
+    weight = np.array([2.0, 0.0, 0.0, 0.0, 5.0])
+    assert expected_replay_failures(prob, 0.9975, 10_000, weight=weight) == pytest.approx(1.0, abs=1e-6)
+
+
+def test_the_scan_moves_surfacings_across_their_whole_window(
+    reference_area: Path, reference_config: Path
+) -> None:
+    """One sweep of the coordinate scan from the balanced surfacings of the reference's 10-line,
+    5-surfacing pair (8.4 % of the cells expected below C in a replay) moves them into the lines
+    and at least halves that count; the energy never rises and no dive passes V_max."""
+    from auvmission.pair_search import SCAN_POINTS, pair_starts, scan
+    from auvmission.plan import initial_plan
+    from auvmission.spacing import width_bounds
+    from auvmission.time_search import TimeSearch
+
+    config = load_config(reference_config)
+    search = TimeSearch(initial_plan(read_area(reference_area), config))
+    start = pair_starts(search, 10, 5, [])[0]
+    seen: list[float] = []
+
+    def stop(cand) -> bool:  # records each improvement; never settles the pair
+        seen.append(cand.energy())
+        return False
+
+    cand, steps = scan(search, start, width_bounds(10, config), max_steps=250, stop=stop)
+    assert 250 <= steps < 250 + SCAN_POINTS
+    assert cand.sigma_ok and len(cand.positions) == 5
+    assert cand.replay_failing < 0.5 * start.replay_failing
+    assert seen == sorted(seen, reverse=True) and seen[-1] == cand.energy() < start.energy()
+    transect_starts = search.base_for(cand.widths_m).start_positions
+    assert not np.isin(cand.positions, transect_starts).all()
+
+
+def test_independent_model_holds_the_replay_to_the_correlated_map(
+    reference_area: Path, reference_config: Path, tmp_path: Path
+) -> None:
+    """A replay samples the fix-reset error, which the correlated map predicts: under the
+    independent model a candidate's replay count comes from its correlated map (the independent
+    map is pessimistic on the whole but not cell by cell), with the replay margin."""
+    from auvmission.pair_search import pair_starts
+    from auvmission.plan import initial_plan
+    from auvmission.time_search import TimeSearch, expected_replay_failures
+
+    toml = tmp_path / "mission.toml"
+    toml.write_text(
+        reference_config.read_text().replace('observations = "correlated"', 'observations = "independent"')
+    )
+    config = load_config(toml)
+    search = TimeSearch(initial_plan(read_area(reference_area), config))
+    assert search.replay_scorer is not None
+    cand = pair_starts(search, 10, 6, [])[0]
+    independent = search.full_resolution(cand)
+    correlated = search.full_resolution(cand, observations="correlated")
+    assert not np.allclose(independent.probability, correlated.probability)
+    expected = expected_replay_failures(correlated.probability, 0.9975, 10_000)
+    assert search.replay_count(cand, independent) >= expected / 0.8 - 1e-9
+    assert (
+        search.replay_count(cand, independent)
+        >= expected_replay_failures(correlated.probability, 0.9975, 10_000, sigmas=2.0) - 1e-9
+    )
+    # the search map counts what a replay is expected to find too
+    truth = search.replay_scorer.score(cand.timeline)
+    found = expected_replay_failures(truth.probability, 0.9975, 10_000, weight=truth.weight)
+    assert cand.replay_failing >= found - 1e-9
