@@ -1,6 +1,7 @@
 from __future__ import annotations
 
 import os
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
@@ -22,3 +23,19 @@ def reference_area() -> Path:
 @pytest.fixture
 def reference_config() -> Path:
     return REFERENCE / "mission.toml"
+
+
+@pytest.fixture(autouse=True)
+def _python_interrupt_handlers() -> Iterator[None]:
+    """Every test starts with Python's own SIGINT and SIGTERM handling, whatever an earlier test
+    (or a library it drove: Dask, multiprocessing) left installed, and gets it back after."""
+    import signal
+
+    previous = signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous[0] if previous[0] is not None else signal.SIG_DFL)
+        signal.signal(signal.SIGTERM, previous[1] if previous[1] is not None else signal.SIG_DFL)
