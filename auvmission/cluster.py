@@ -37,17 +37,36 @@ class ClusterError(AuvMissionError):
     """The Dask scheduler cannot be reached, or the cluster lost a task for good."""
 
 
+#: Dask's settings for the local workers that differ from its defaults. Both defaults cost the
+#: planner time and buy it nothing: the statistical profiler samples every task's stack each
+#: 10 ms (for the dashboard), and ``MALLOC_TRIM_THRESHOLD_`` fixes glibc's trim threshold, which
+#: also stops glibc from raising its mmap threshold, so each of the planner's large temporary
+#: arrays is mapped and unmapped again (measured on the reference plan in one process: ten times
+#: the page faults and six times the system time). The BLAS libraries keep Dask's one thread a
+#: worker: the workers are the parallelism.
+LOCAL_WORKER_CONFIG: dict[str, object] = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.nanny.pre-spawn-environ": {
+        "OMP_NUM_THREADS": 1,
+        "MKL_NUM_THREADS": 1,
+        "OPENBLAS_NUM_THREADS": 1,
+    },
+}
+
+
 def _local_cluster(workers: int) -> Any:
+    import dask
     from dask.distributed import LocalCluster
 
-    return LocalCluster(
-        n_workers=workers,
-        threads_per_worker=1,  # the planner is NumPy-bound: one task per process
-        processes=True,
-        host="127.0.0.1",
-        dashboard_address="127.0.0.1:0",  # no fixed port: another cluster may hold 8787
-        silence_logs=logging.ERROR,
-    )
+    with dask.config.set(LOCAL_WORKER_CONFIG):  # read as the workers start, in this call
+        return LocalCluster(
+            n_workers=workers,
+            threads_per_worker=1,  # the planner is NumPy-bound: one task per process
+            processes=True,
+            host="127.0.0.1",
+            dashboard_address="127.0.0.1:0",  # no fixed port: another cluster may hold 8787
+            silence_logs=logging.ERROR,
+        )
 
 
 class TaskPool:

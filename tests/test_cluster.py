@@ -39,6 +39,19 @@ def test_cluster_and_local_runs_agree(dask_cluster: DaskCluster) -> None:
     assert seen == [(k, 6) for k in range(1, 7)]
 
 
+def _worker_settings(_: int) -> tuple[str | None, bool]:
+    import os
+
+    import dask
+
+    profiling = bool(dask.config.get("distributed.worker.profile.enabled"))
+    return os.environ.get("MALLOC_TRIM_THRESHOLD_"), profiling
+
+
+def test_local_workers_run_without_the_profiler_and_the_trim_threshold() -> None:
+    assert run_tasks(_worker_settings, [(0,), (1,)], workers=2) == [(None, False)] * 2
+
+
 def test_an_unreachable_scheduler_is_one_clear_error() -> None:
     with pytest.raises(ClusterError, match=re.escape("cannot reach the Dask scheduler at tcp://127.0.0.1:9")):
         run_tasks(len, [("x",)], scheduler="tcp://127.0.0.1:9")
