@@ -97,7 +97,13 @@ def test_planning_with_logged_legs_evaluates_as_the_parallel_map(
     """``plan`` with a relay and ``sonar_legs = "logged"``: the planner sees the transects as its
     sonar legs (the same plan as with "parallel"), and the written mission's logged legs are its
     transects, so ``evaluate`` with "logged" gives the map "parallel" gives."""
-    text = reference_config.read_text().replace("cell_m = [5.0, 1.0]", "cell_m = [25.0, 1.0]")
+    # a coarse map and a short search: the claim is that both configurations plan alike
+    text = (
+        reference_config.read_text()
+        .replace("cell_m = [5.0, 1.0]", "cell_m = [25.0, 1.0]")
+        .replace("iterations = 3000", "iterations = 300")
+    )
+    assert "iterations = 300\n" in text
     plain_cfg = tmp_path / "plain.toml"
     plain_cfg.write_text(text)
     logged_cfg = tmp_path / "logged.toml"
