@@ -38,3 +38,13 @@ def run() -> None:
     finally:  # interpreter shutdown (thread joins, atexit) is not interrupted
         signal.signal(signal.SIGINT, signal.SIG_IGN)
         signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        _forget_caught_interrupts()
+
+
+def _forget_caught_interrupts() -> None:
+    """CPython remembers a KeyboardInterrupt that left any ``exec``'d or ``eval``'d string (the
+    methods dataclasses and namedtuples build while modules load) as unhandled and, at the end
+    of ``python -m auvmission``, kills the process with SIGINT: exit -2 after the program caught
+    the interrupt, said so and exited with 1. Running a string clears that mark; an interrupt
+    that really leaves the program sets it again on its way out."""
+    exec("pass", {})

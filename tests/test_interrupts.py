@@ -151,3 +151,35 @@ def test_an_interrupt_leaves_the_output_absent_or_complete(kind: str, k: int, ba
         assert proc.returncode == 0 or complete, why
     leftovers = [p.name for p in work.iterdir() if p.name.startswith(".")]
     assert leftovers == [], why
+
+
+#: ``info`` whose mission reader is interrupted inside code run by ``exec`` (as dataclasses and
+#: namedtuples build their methods while modules load), run as ``python -m`` runs the program.
+INTERRUPTED_IN_EXEC = """
+import sys
+import auvmission.formats
+
+def read_mission(path):
+    exec("raise KeyboardInterrupt")
+
+auvmission.formats.read_mission = read_mission
+from cli import run
+run()
+"""
+
+
+def test_an_interrupt_caught_inside_exec_still_ends_the_program_with_exit_1(tmp_path: Path) -> None:
+    """CPython marks a KeyboardInterrupt that leaves ``exec``'d code as unhandled and, when a
+    program run with ``python -m`` exits, kills it with SIGINT, though the program caught it."""
+    (tmp_path / "interrupted_in_exec.py").write_text(INTERRUPTED_IN_EXEC)
+    mission = ROOT / "samples" / "reference-plan" / "mission.waypoints"
+    env = {**os.environ, "PYTHONPATH": f"{ROOT}{os.pathsep}{tmp_path}"}
+    proc = subprocess.run(
+        [sys.executable, "-m", "interrupted_in_exec", "info", str(mission)],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert proc.returncode == 1, proc.stderr
+    assert proc.stderr.strip() == "Error: interrupted; nothing was written", proc.stderr
