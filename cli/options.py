@@ -60,6 +60,7 @@ def handle_errors(func: F) -> F:
         ctx = click.get_current_context()
         ctx.meta["auvmission.stdout"] = sys.stdout
         quiet = redirect_stdout(sys.stderr) if kwargs.get("as_json") else nullcontext()
+        interrupted = False
         with warnings.catch_warnings(record=True) as caught, quiet:
             warnings.simplefilter("always")
             try:
@@ -68,11 +69,14 @@ def handle_errors(func: F) -> F:
                 raise DomainError(str(exc)) from None
             except KeyboardInterrupt as exc:  # OutputInterrupted says what the output now holds
                 ignore_further_interrupts()
+                interrupted = True
                 state = str(exc) or ctx.meta.get(UNTOUCHED) or "nothing was written"
                 raise DomainError(f"interrupted; {state}") from None
             finally:
                 for w in caught:
-                    click.echo(f"Warning: {warning_text(w)}", err=True)
+                    # an import cut short by the interrupt leaves its file to the collector
+                    if not (interrupted and issubclass(w.category, ResourceWarning)):
+                        click.echo(f"Warning: {warning_text(w)}", err=True)
 
     return wrapper  # type: ignore[return-value]
 

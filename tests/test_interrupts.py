@@ -19,6 +19,7 @@ import signal
 import subprocess
 import sys
 import time
+import warnings
 from pathlib import Path
 
 import pytest
@@ -183,3 +184,27 @@ def test_an_interrupt_caught_inside_exec_still_ends_the_program_with_exit_1(tmp_
     )
     assert proc.returncode == 1, proc.stderr
     assert proc.stderr.strip() == "Error: interrupted; nothing was written", proc.stderr
+
+
+def test_an_interrupted_command_shows_no_unclosed_file_warnings(monkeypatch) -> None:
+    """An interrupt that cuts an import short leaves the file it was reading to the garbage
+    collector; its ResourceWarning is not shown beside the one line that says what happened.
+    Other warnings still are."""
+    from click.testing import CliRunner
+
+    import auvmission.formats
+    from cli.main import main
+
+    def read_mission(path):
+        open(path, "rb")  # dropped unclosed, as an interrupted import does
+        warnings.warn("a warning the user should see", stacklevel=1)
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(auvmission.formats, "read_mission", read_mission)
+    mission = ROOT / "samples" / "reference-plan" / "mission.waypoints"
+    result = CliRunner().invoke(main, ["info", str(mission)])
+    assert result.exit_code == 1
+    assert result.output.splitlines() == [
+        "Warning: a warning the user should see",
+        "Error: interrupted; nothing was written",
+    ], result.output
