@@ -27,6 +27,7 @@ from auvmission.certainty import (
     look_radius_m,
     look_sigma_m,
 )
+from auvmission.combine import unique_keys
 from auvmission.pattern import to_track_frame
 from auvmission.setting import EvaluationSetting
 from auvmission.timeline import Timeline
@@ -117,9 +118,11 @@ class DiveScorer:
             keys.append((int(d), np.round(rows, 6).tobytes()))
         return keys
 
-    def score(self, timeline: Timeline) -> ScoredMap:
-        """P(Z >= D_min) per cell of a timeline, rescoring only the dives not seen before."""
-        sonar = sonar_legs(timeline, self.setting.sonar_legs, payload=self.setting.payload)
+    def score(self, timeline: Timeline, *, sonar: NDArray[np.bool_] | None = None) -> ScoredMap:
+        """P(Z >= D_min) per cell of a timeline, rescoring only the dives not seen before
+        (``sonar``: the timeline's sonar legs, when the caller has them)."""
+        if sonar is None:
+            sonar = sonar_legs(timeline, self.setting.sonar_legs, payload=self.setting.payload)
         keys = self.dive_keys(timeline, sonar)
         missing = [(d, k) for d, k in keys if k not in self._cache]
         if missing:
@@ -145,7 +148,7 @@ class DiveScorer:
         legs = sonar & np.isin(units, wanted)
         radius = look_radius_m(timeline, setting, self.search_sigmas)
         looks = find_looks(self.workspace, timeline, legs, radius)
-        self.rescored_cells += len(np.unique(looks.cell))
+        self.rescored_cells += len(unique_keys(looks.cell)[0])
         sigma = look_sigma_m(looks, setting.model)
         p = hit_probability(looks, sigma, setting.intervals)
         cell, unit, miss = self._group_miss(looks, p, sigma)
@@ -185,7 +188,7 @@ def unit_miss(
     if observations == "independent":
         n_units = int(units.max()) + 1
         key = looks.cell * n_units + units
-        uniq, inverse = np.unique(key, return_inverse=True)
+        uniq, inverse = unique_keys(key)
         with np.errstate(divide="ignore"):
             log_miss = np.bincount(inverse, weights=np.log1p(-p), minlength=len(uniq))
         cell, unit = np.divmod(uniq, n_units)
@@ -197,13 +200,20 @@ def unit_miss(
         group_log = np.log(np.maximum(group_miss, 0.0))
     # cells a dive reaches with negligible looks only miss with probability 1
     n_units = int(units.max()) + 1
-    reached = np.unique(looks.cell * n_units + units)
-    key = np.concatenate([group_cell * n_units + group_unit, reached])
-    weight = np.concatenate([group_log, np.zeros(len(reached))])
-    uniq, inverse = np.unique(key, return_inverse=True)
-    log_miss = np.bincount(inverse, weights=weight, minlength=len(uniq))
-    cell, unit = np.divmod(uniq, n_units)
-    return cell.astype(np.int64), unit.astype(np.int64), np.exp(log_miss)
+    reached, _ = unique_keys(looks.cell * n_units + units)
+    group_key = group_cell * n_units + group_unit
+    at = np.minimum(np.searchsorted(reached, group_key), len(reached) - 1)
+    if np.all(reached[at] == group_key) and np.bincount(at, minlength=1).max() <= 1:
+        unit_log = np.zeros(len(reached))
+        unit_log[at] += group_log  # one group per (cell, dive) at most, as correlated_groups makes them
+    else:  # several groups of one (cell, dive): their product
+        key = np.concatenate([group_key, reached])
+        uniq, inverse = unique_keys(key)
+        weight = np.r_[group_log, np.zeros(len(reached))]
+        unit_log = np.bincount(inverse, weights=weight, minlength=len(uniq)).astype(np.float64)
+        reached = uniq
+    cell, unit = np.divmod(reached, n_units)
+    return cell.astype(np.int64), unit.astype(np.int64), np.exp(unit_log)
 
 
 def line_gap_cells(
@@ -396,17 +406,21 @@ class SearchScorer:
             replace(fine, grid=grid), setting, search_sigmas=search_sigmas, quad_nodes=quad_nodes
         )
 
-    def score(self, timeline: Timeline) -> SearchMap:
-        """The search map of a timeline (the coarse and the edge cells reuse unchanged dives)."""
-        scored = self.dives.score(timeline)
+    def score(self, timeline: Timeline, *, sonar: NDArray[np.bool_] | None = None) -> SearchMap:
+        """The search map of a timeline (the coarse and the edge cells reuse unchanged dives;
+        ``sonar``: the timeline's sonar legs, when the caller has them)."""
+        setting = self.setting
+        if sonar is None:
+            sonar = sonar_legs(timeline, setting.sonar_legs, payload=setting.payload)
+        scored = self.dives.score(timeline, sonar=sonar)
         if self.same:
             return SearchMap(scored.probability, self.weight, self.coarse.v_m, 0, 0)
-        setting = self.setting
-        sonar = sonar_legs(timeline, setting.sonar_legs, payload=setting.payload)
         radius = look_radius_m(timeline, setting, self.search_sigmas)
         gaps = line_gap_cells(self.fine, timeline, sonar, radius, beyond_m=self.coarse.cell_m[0])
         gaps = gaps[~self._is_edge[gaps]]
-        edge = self.edges.score(timeline).probability[self.edge] if len(self.edge) else np.empty(0)
+        edge = np.empty(0)
+        if len(self.edge):
+            edge = self.edges.score(timeline, sonar=sonar).probability[self.edge]
         gap = cells_probability(
             self.fine, gaps, timeline, sonar, radius, setting, quad_nodes=self.quad_nodes, ij=self._fine_ij
         )

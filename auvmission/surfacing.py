@@ -67,10 +67,12 @@ def sonar_sigma_violations(
     mode: str = "parallel",
     half_cell_m: float = 0.0,
     payload: PayloadConfig | None = None,
+    sonar: NDArray[np.bool_] | None = None,
 ) -> NDArray[np.int64]:
     """Indices of sonar segments whose last cell look sees sigma above ``max_sigma_m``
-    (``payload``: the logging commands, for ``mode = "logged"``)."""
-    legs = sonar_legs(timeline, mode, payload=payload)
+    (``payload``: the logging commands, for ``mode = "logged"``; ``sonar``: the sonar legs
+    of ``mode``, when the caller has them)."""
+    legs = sonar_legs(timeline, mode, payload=payload) if sonar is None else sonar
     tau = last_look_tau_s(timeline, half_cell_m)
     return np.flatnonzero(legs & (model.sigma(tau) > max_sigma_m * (1 + 1e-12)))
 

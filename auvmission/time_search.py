@@ -306,6 +306,7 @@ class TimeSearch:
         plan = base.plan.with_surfacings(tuple(positions.tolist()))
         timeline = plan.timeline()
         setting = self.setting
+        sonar = sonar_legs(timeline, setting.sonar_legs, payload=setting.payload)
         sigma_ok = not len(
             sonar_sigma_violations(
                 timeline,
@@ -314,9 +315,10 @@ class TimeSearch:
                 mode=setting.sonar_legs,
                 half_cell_m=setting.half_cell_along_m,  # the last look of a leg, as the map takes it
                 payload=setting.payload,
+                sonar=sonar,
             )
         )
-        scored = self.scorer.score(timeline)
+        scored = self.scorer.score(timeline, sonar=sonar)
         prob, weight = scored.probability, scored.weight
         cells = scored.cells
         vehicle = self.config.vehicle
@@ -332,7 +334,7 @@ class TimeSearch:
         shortfall = float((weight * np.maximum(excess, 0.0)).sum()) / cells if cells else 0.0
         replay_failing = self.replay_failures(prob, weight)
         if self.replay_scorer is not None:  # what a replay finds, from the correlated map
-            truth = self.replay_scorer.score(timeline)
+            truth = self.replay_scorer.score(timeline, sonar=sonar)
             found = expected_replay_failures(
                 truth.probability, setting.certainty, REPLAY_RUNS, weight=truth.weight
             )
