@@ -41,19 +41,20 @@ def bvn_cdf(h: ArrayLike, k: ArrayLike, rho: ArrayLike) -> NDArray[np.float64]:
     kk = np.where(k == 0.0, _TINY, k)
     r = np.where(general, rho, 0.0)
     s = np.sqrt((1.0 - r) * (1.0 + r))
+    phi_h, phi_k = ndtr(h), ndtr(k)
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         a_h = (kk - r * hh) / (hh * s)
         a_k = (hh - r * kk) / (kk * s)
         beta = np.where((hh * kk > 0) | ((hh * kk == 0) & (hh + kk >= 0)), 0.0, 0.5)
-        value = 0.5 * (ndtr(h) + ndtr(k)) - owens_t(hh, a_h) - owens_t(kk, a_k) - beta
-    # infinite limits
-    value = np.where(np.isposinf(h), ndtr(k), value)
-    value = np.where(np.isposinf(k), ndtr(h), value)
-    value = np.where(np.isneginf(h) | np.isneginf(k), 0.0, value)
-    # exact degenerate cases
-    plus = ndtr(np.minimum(h, k))
-    minus = np.maximum(0.0, ndtr(h) - ndtr(-k))
-    value = np.where(general, value, np.where(np.asarray(rho) > 0, plus, minus))
+        value = 0.5 * (phi_h + phi_k) - owens_t(hh, a_h) - owens_t(kk, a_k) - beta
+    if not (np.isfinite(h).all() and np.isfinite(k).all()):  # infinite limits
+        value = np.where(np.isposinf(h), phi_k, value)
+        value = np.where(np.isposinf(k), phi_h, value)
+        value = np.where(np.isneginf(h) | np.isneginf(k), 0.0, value)
+    if not general.all():  # exact degenerate cases
+        plus = ndtr(np.minimum(h, k))
+        minus = np.maximum(0.0, phi_h - ndtr(-k))
+        value = np.where(general, value, np.where(np.asarray(rho) > 0, plus, minus))
     return np.clip(value, 0.0, 1.0)
 
 
