@@ -298,8 +298,8 @@ def polish(
             steps += len(trials)
             if not trials:
                 break
-            better = min(trials, key=lambda c: c.energy())
-            if better.energy() < cand.energy():
+            better = _better(trials, cand)
+            if better is not None:
                 cand, improved = better, True
                 if stop(cand):
                     return cand, steps
@@ -350,8 +350,8 @@ def scan(
                     positions[k] = base.positions_of(np.array([t]))[0]
                     trials.append(search.evaluate(cand.widths_m, positions))
                 steps += len(trials)
-                better = min(trials, key=lambda c: c.energy())
-                if better.energy() < cand.energy():
+                better = _better(trials, cand)
+                if better is not None:
                     cand, improved = better, True
                     if stop(cand):
                         return cand, steps
@@ -367,14 +367,21 @@ def scan(
                     if np.all(out >= bounds.lo - 1e-9) and np.all(out <= bounds.hi + 1e-9):
                         trials.append(search.evaluate(out, cand.positions))
                 steps += len(trials)
-                if not trials:
-                    continue
-                better = min(trials, key=lambda c: c.energy())
-                if better.energy() < cand.energy():
+                better = _better(trials, cand)
+                if better is not None:
                     cand, improved = better, True
                     if stop(cand):
                         return cand, steps
     return cand, steps
+
+
+def _better(trials: Sequence[TimeCandidate], cand: TimeCandidate) -> TimeCandidate | None:
+    """The trial of lowest energy when it is lower than the candidate's (the first such of
+    equal energies), else ``None``."""
+    if not trials:
+        return None
+    best = min(trials, key=lambda c: c.energy())
+    return best if best.energy() < cand.energy() else None
 
 
 def _move_fix(
