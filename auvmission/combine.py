@@ -46,7 +46,6 @@ __all__ = [
     "hit_probability",
     "independent_certainty",
     "look_sigma_m",
-    "unique_keys",
     "zero_error_covered",
 ]
 
@@ -55,25 +54,6 @@ __all__ = [
 NEGLIGIBLE = 1e-15
 #: Most looks of one cell in one dive that enter the pairwise computation.
 MAX_GROUP = 8
-
-
-def unique_keys(
-    keys: NDArray[np.int64],
-) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
-    """``np.unique(keys, return_inverse=True)``, by one pass when ``keys`` are sorted already
-    (keys of looks, ``cell * n + dive``, are: looks come sorted by cell, then time), else by
-    ``np.unique``. The same arrays either way.
-
-    >>> [a.tolist() for a in unique_keys(np.array([3, 3, 5, 9, 9]))]
-    [[3, 5, 9], [0, 0, 1, 2, 2]]
-    >>> [a.tolist() for a in unique_keys(np.array([5, 3, 5]))]
-    [[3, 5], [1, 0, 1]]
-    """
-    if len(keys) and bool(np.all(keys[1:] >= keys[:-1])):
-        first = np.r_[True, keys[1:] != keys[:-1]]
-        return keys[first], np.cumsum(first) - 1
-    uniq, inverse = np.unique(keys, return_inverse=True)
-    return uniq, inverse.reshape(-1)
 
 
 def look_sigma_m(looks: Looks, model: NavigationModel) -> NDArray[np.float64]:
@@ -187,12 +167,8 @@ def correlated_groups(
     n_dives = int(dive.max()) + 1
     all_keys = looks.cell * n_dives + dive
     certain = p >= 1.0 - NEGLIGIBLE
-    # groups with a certain look miss with probability 0; their other looks are not needed
-    group_keys, group_index = unique_keys(all_keys)
-    has_certain = np.zeros(len(group_keys), bool)
-    has_certain[group_index[certain]] = True
-    certain_keys = group_keys[has_certain]
-    keep = (p > NEGLIGIBLE) & ~has_certain[group_index]
+    certain_keys = np.unique(all_keys[certain])
+    keep = (p > NEGLIGIBLE) & ~certain & ~np.isin(all_keys, certain_keys)
     idx = np.flatnonzero(keep)
     sure_cell, sure_dive = np.divmod(certain_keys, n_dives)
     sure = (sure_cell.astype(np.int64), sure_dive.astype(np.int64), np.zeros(len(certain_keys)))

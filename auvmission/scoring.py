@@ -27,7 +27,6 @@ from auvmission.certainty import (
     look_radius_m,
     look_sigma_m,
 )
-from auvmission.combine import unique_keys
 from auvmission.pattern import to_track_frame
 from auvmission.setting import EvaluationSetting
 from auvmission.timeline import Timeline
@@ -148,7 +147,7 @@ class DiveScorer:
         legs = sonar & np.isin(units, wanted)
         radius = look_radius_m(timeline, setting, self.search_sigmas)
         looks = find_looks(self.workspace, timeline, legs, radius)
-        self.rescored_cells += len(unique_keys(looks.cell)[0])
+        self.rescored_cells += len(np.unique(looks.cell))
         sigma = look_sigma_m(looks, setting.model)
         p = hit_probability(looks, sigma, setting.intervals)
         cell, unit, miss = self._group_miss(looks, p, sigma)
@@ -188,7 +187,7 @@ def unit_miss(
     if observations == "independent":
         n_units = int(units.max()) + 1
         key = looks.cell * n_units + units
-        uniq, inverse = unique_keys(key)
+        uniq, inverse = np.unique(key, return_inverse=True)
         with np.errstate(divide="ignore"):
             log_miss = np.bincount(inverse, weights=np.log1p(-p), minlength=len(uniq))
         cell, unit = np.divmod(uniq, n_units)
@@ -200,20 +199,13 @@ def unit_miss(
         group_log = np.log(np.maximum(group_miss, 0.0))
     # cells a dive reaches with negligible looks only miss with probability 1
     n_units = int(units.max()) + 1
-    reached, _ = unique_keys(looks.cell * n_units + units)
-    group_key = group_cell * n_units + group_unit
-    at = np.minimum(np.searchsorted(reached, group_key), len(reached) - 1)
-    if np.all(reached[at] == group_key) and np.bincount(at, minlength=1).max() <= 1:
-        unit_log = np.zeros(len(reached))
-        unit_log[at] += group_log  # one group per (cell, dive) at most, as correlated_groups makes them
-    else:  # several groups of one (cell, dive): their product
-        key = np.concatenate([group_key, reached])
-        uniq, inverse = unique_keys(key)
-        weight = np.r_[group_log, np.zeros(len(reached))]
-        unit_log = np.bincount(inverse, weights=weight, minlength=len(uniq)).astype(np.float64)
-        reached = uniq
-    cell, unit = np.divmod(reached, n_units)
-    return cell.astype(np.int64), unit.astype(np.int64), np.exp(unit_log)
+    reached = np.unique(looks.cell * n_units + units)
+    key = np.concatenate([group_cell * n_units + group_unit, reached])
+    weight = np.concatenate([group_log, np.zeros(len(reached))])
+    uniq, inverse = np.unique(key, return_inverse=True)
+    log_miss = np.bincount(inverse, weights=weight, minlength=len(uniq))
+    cell, unit = np.divmod(uniq, n_units)
+    return cell.astype(np.int64), unit.astype(np.int64), np.exp(log_miss)
 
 
 def line_gap_cells(

@@ -13,7 +13,6 @@ from auvmission.combine import (
     hit_probability,
     independent_certainty,
     look_sigma_m,
-    unique_keys,
     zero_error_covered,
 )
 from auvmission.monte_carlo import monte_carlo_certainty
@@ -74,17 +73,3 @@ def test_correlated_agrees_with_monte_carlo() -> None:
 def test_zero_error_cover_is_the_hit_set() -> None:
     looks = _looks([1.0, 10.0, 40.0], [0.0, 0.0, 0.0], [0, 0, 0], cell=[0, 1, 2])
     assert zero_error_covered(looks, 3, S).tolist() == [False, True, False]
-
-
-@pytest.mark.parametrize("presorted", [True, False], ids=["sorted", "unsorted"])
-def test_unique_keys_is_np_unique(presorted: bool) -> None:
-    rng = np.random.default_rng(7)
-    for size in (0, 1, 2, 50, 1000):
-        keys = rng.integers(0, max(1, size // 3), size)
-        if presorted:
-            keys = np.sort(keys)
-        uniq, inverse = unique_keys(keys)
-        want, want_inverse = np.unique(keys, return_inverse=True)
-        assert uniq.dtype == want.dtype
-        np.testing.assert_array_equal(uniq, want)
-        np.testing.assert_array_equal(inverse, want_inverse)
