@@ -25,10 +25,22 @@ from auvmission.items import (
 )
 from auvmission.projection import Projection
 
-__all__ = ["MAX_FENCE_VERTICES", "fence_polygon_xy", "geofence_items", "rally_items"]
+__all__ = ["MAX_FENCE_VERTICES", "fence_polygon_xy", "fenced_region", "geofence_items", "rally_items"]
 
 #: Most vertices of the inclusion polygon.
 MAX_FENCE_VERTICES = 60
+
+
+def fenced_region(area_xy: Area, path_xy: np.ndarray) -> Area:
+    """What the fence must hold: the area, and the mission's path where it leaves the area (run-outs
+    and transect ends extended past an oblique edge, ``[survey] run_out_m`` and ``cover_ends_m``;
+    the path within a metre of the area leaves it unchanged)."""
+    if len(path_xy) < 2:
+        return area_xy
+    path = shapely.linestrings(np.asarray(path_xy, float))
+    if shapely.covers(shapely.buffer(area_xy, 1.0), path):
+        return area_xy
+    return shapely.union(area_xy, shapely.buffer(path, 1.0, quad_segs=2))
 
 
 def fence_polygon_xy(area_xy: Area, margin_m: float) -> Polygon:

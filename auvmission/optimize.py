@@ -56,8 +56,8 @@ from numpy.typing import NDArray
 from auvmission.certainty import CertaintyMap, Progress, certainty_map, prepare
 from auvmission.config import MissionConfig
 from auvmission.errors import InfeasibleMissionError
-from auvmission.pattern import cross_track_extent, lawnmower, uniform_offsets
-from auvmission.plan import Plan
+from auvmission.pattern import cross_track_extent, uniform_offsets
+from auvmission.plan import Plan, survey_pattern
 from auvmission.sensor import Lrc
 from auvmission.shortest import TimeOptimization, optimize_time
 from auvmission.spacing import (  # re-exported: the spacing machinery's old home
@@ -205,15 +205,8 @@ class _Search:
         self.with_redistribution = with_redistribution
 
     def plan_for(self, widths: NDArray[np.float64]) -> Plan:
-        survey = self.config.survey
         offsets = offsets_from_widths(widths, self.extent[0])
-        pattern = lawnmower(
-            self.base.area_xy,
-            self.angle,
-            offsets,
-            run_out_m=survey.run_out_m,
-            start_corner=survey.start_corner,
-        )
+        pattern = survey_pattern(self.base.area_xy, self.angle, offsets, self.config)
         plan = self.base.with_pattern(pattern)
         surfacings = greedy_surfacing_result(plan, warn=False).vertices
         if self.with_redistribution:

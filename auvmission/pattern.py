@@ -44,6 +44,9 @@ Geometry: TypeAlias = Polygon | MultiPolygon
 BOUNDARY_TOLERANCE_M = 1e-3
 #: Transect pieces shorter than this (m) are not flown.
 MIN_TRANSECT_M = 1.0
+#: A transect end is extended to cover the area beside it (``cover_m``) only when the area
+#: reaches at least this far (m) past it: a square corner, up to projection rounding, reaches 0.
+MIN_COVER_M = 0.5
 
 
 def heading_vectors(angle_deg: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -315,6 +318,7 @@ def lawnmower(
     offsets_m: NDArray[np.float64] | list[float],
     *,
     run_out_m: float = 0.0,
+    cover_m: float = 0.0,
     start_corner: str = StartCorner.SW.value,
 ) -> Pattern:
     """The boustrophedon pattern over an area with sweep lines at the given cross-track offsets.
@@ -329,6 +333,14 @@ def lawnmower(
         Cross-track positions of the sweep lines (see :func:`uniform_offsets`).
     run_out_m
         Straight extension past each outer end of a transect (not into holes).
+    cover_m
+        Longest extension of a transect end past the area's edge so that the transect passes
+        abeam of the area beside it: where the edge is oblique to the transects, the area goes on
+        past a transect's end on one side, and a sonar that looks sideways sees none of that
+        wedge from this transect. An end is extended as far as the area reaches past it within
+        the transect's strip (half-way to the neighbouring sweep lines, to the area's edge for the
+        outermost ones), at most ``cover_m``; not at an end on a hole, not half-way into the gap
+        to the next piece of the same sweep line. The run-out is added past the extended end.
     start_corner
         Compass corner where the mission starts: ``sw``, ``se``, ``nw`` or ``ne``.
     """
@@ -343,10 +355,14 @@ def lawnmower(
         )
     holes = shapely.union_all([Polygon(r) for p in getattr(area_xy, "geoms", [area_xy]) for r in p.interiors])
     sweep = _Sweep(offsets, *heading_vectors(angle_deg), run_out_m, holes)
+    if cover_m > 0:
+        sweep = _CoveringSweep(
+            offsets, sweep.along, sweep.right, run_out_m, holes, area_xy, cover_m, segments
+        )
     all_options = [sweep.options(c) for c in cells]
     order = _visit_order(all_options, _CORNER_SIGNS[StartCorner(start_corner)])
     transects, path, vertex_transect, vertex_starts = _join(
-        order, all_options, _Router(area_xy, margin_m=run_out_m), offsets
+        order, all_options, _Router(area_xy, margin_m=run_out_m + cover_m), offsets
     )
     return Pattern(
         angle_deg=float(angle_deg),
@@ -381,12 +397,16 @@ class _Sweep:
         if self.run_out_m <= 0:
             return u0, u1
         a, b = u0, u1
-        holes = self.holes
-        if holes.is_empty or holes.distance(Point(self.to_xy(u0, line))) > BOUNDARY_TOLERANCE_M:
+        if self._open(u0, line):
             a = u0 - self.run_out_m
-        if holes.is_empty or holes.distance(Point(self.to_xy(u1, line))) > BOUNDARY_TOLERANCE_M:
+        if self._open(u1, line):
             b = u1 + self.run_out_m
         return a, b
+
+    def _open(self, u: float, line: int) -> bool:
+        """Whether a transect end is on the area's outer boundary (not on a no-go hole)."""
+        holes = self.holes
+        return bool(holes.is_empty or holes.distance(Point(self.to_xy(u, line))) > BOUNDARY_TOLERANCE_M)
 
     def options(self, cell: list[tuple[int, float, float]]) -> list[_Option]:
         """The four ways to fly a cell: its lines in either order, the first in either direction,
@@ -403,6 +423,57 @@ class _Sweep:
                     forward = not forward
                 options.append(legs)
         return options
+
+
+@dataclass(frozen=True)
+class _CoveringSweep(_Sweep):
+    """Sweep lines whose transect ends reach past an oblique edge of the area (``cover_m`` of
+    :func:`lawnmower`), then the run-out."""
+
+    area: Geometry
+    cover_m: float
+    segments: list[list[tuple[float, float]]]
+
+    def extend(self, u0: float, u1: float, line: int) -> tuple[float, float]:
+        before = [p1 for _, p1 in self.segments[line] if p1 < u0]
+        after = [p0 for p0, _ in self.segments[line] if p0 > u1]
+        room_before = (u0 - max(before)) / 2.0 if before else math.inf
+        room_after = (min(after) - u1) / 2.0 if after else math.inf
+        a = u0 - min(self._reach(u0, line, -1.0), room_before)
+        b = u1 + min(self._reach(u1, line, 1.0), room_after)
+        return super().extend(a, b, line)
+
+    def _reach(self, u: float, line: int, direction: float) -> float:
+        """How far (m) the area goes on past a transect end inside the transect's strip, within
+        ``cover_m`` (0 at an end on a hole or below ``MIN_COVER_M``)."""
+        if not self._open(u, line):
+            return 0.0
+        offsets = self.offsets
+        v = offsets[line]
+        below = (v - offsets[line - 1]) / 2.0 if line > 0 else v - self._extent[0]
+        above = (offsets[line + 1] - v) / 2.0 if line + 1 < len(offsets) else self._extent[1] - v
+        far = u + direction * self.cover_m
+        corners = [(u, v - below), (far, v - below), (far, v + above), (u, v + above)]
+        window = Polygon([self._xy(cu, cv) for cu, cv in corners])
+        piece = shapely.intersection(self.area, window)
+        end = Point(self.to_xy(u, line))
+        reach = 0.0
+        for part in getattr(piece, "geoms", [piece]):
+            if part.is_empty or part.area <= 0.0 or part.distance(end) > BOUNDARY_TOLERANCE_M:
+                continue
+            along = np.asarray(part.exterior.coords) @ self.along
+            reach = max(reach, float(np.max(direction * (along - u))))
+        return min(reach, self.cover_m) if reach >= MIN_COVER_M else 0.0
+
+    def _xy(self, u: float, v: float) -> tuple[float, float]:
+        p = u * self.along + v * self.right
+        return (float(p[0]), float(p[1]))
+
+    @cached_property
+    def _extent(self) -> tuple[float, float]:
+        """The area's cross-track extent (the outermost strips reach its edges)."""
+        v = shapely.get_coordinates(self.area) @ self.right
+        return float(v.min()), float(v.max())
 
 
 def _visit_order(all_options: list[list[_Option]], corner: tuple[int, int]) -> list[tuple[int, int]]:

@@ -25,7 +25,7 @@ from auvmission.projection import Projection
 from auvmission.route import Route, TerrainFollowing, make_route, route_mission, route_timeline
 from auvmission.timeline import Timeline, build_timeline
 
-__all__ = ["Plan", "initial_plan", "transect_angle"]
+__all__ = ["Plan", "initial_plan", "survey_pattern", "transect_angle"]
 
 
 @dataclass(frozen=True)
@@ -150,6 +150,22 @@ def transect_angle(area_xy: Geometry, config: MissionConfig) -> float:
     return float(survey.angle_deg) % 180.0
 
 
+def survey_pattern(
+    area_xy: Geometry, angle_deg: float, offsets_m: NDArray[np.float64], config: MissionConfig
+) -> Pattern:
+    """The lawnmower on the given sweep lines with the mission file's run-outs, end cover and
+    start corner (``[survey]``)."""
+    survey = config.survey
+    return lawnmower(
+        area_xy,
+        angle_deg,
+        offsets_m,
+        run_out_m=survey.run_out_m,
+        cover_m=survey.cover_ends_m,
+        start_corner=survey.start_corner,
+    )
+
+
 def initial_plan(area: Area, config: MissionConfig) -> Plan:
     """The uniform lawnmower over an area, before any surfacing or optimization."""
     survey = config.survey
@@ -157,7 +173,7 @@ def initial_plan(area: Area, config: MissionConfig) -> Plan:
     area_xy = projection.project(area)
     angle = transect_angle(area_xy, config)
     offsets = uniform_offsets(area_xy, angle, spacing_m=survey.spacing_m, edge_offset_m=survey.edge_offset_m)
-    pattern = lawnmower(area_xy, angle, offsets, run_out_m=survey.run_out_m, start_corner=survey.start_corner)
+    pattern = survey_pattern(area_xy, angle, offsets, config)
     bathy = read_bathymetry(survey.bathymetry, crs=survey.bathymetry_crs) if survey.bathymetry else None
     depths = None if bathy is None else _vertex_depths(pattern, projection, config, bathy)
     added = _added_vertices(pattern, projection, config, bathy)

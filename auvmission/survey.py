@@ -18,7 +18,7 @@ from auvmission.area import Area
 from auvmission.certainty import CertaintyMap, Progress, certainty_map, prepare
 from auvmission.check import check_mission
 from auvmission.config import MissionConfig
-from auvmission.fence import geofence_items, rally_items
+from auvmission.fence import fenced_region, geofence_items, rally_items
 from auvmission.findings import Finding
 from auvmission.items import Mission
 from auvmission.kml import mission_kml
@@ -131,7 +131,8 @@ def plan_survey(
     the_plan, final, optimizer = _optimized(first, optimize=optimize, progress=progress)
     the_plan.check_clearance()
     mission = the_plan.mission()
-    fence = geofence_items(the_plan.area_xy, the_plan.projection, config.survey.fence_margin_m)
+    fenced = fenced_region(the_plan.area_xy, the_plan.pattern.path_xy)
+    fence = geofence_items(fenced, the_plan.projection, config.survey.fence_margin_m)
     mission = dataclasses.replace(mission, fence=fence, rally=rally_items(mission.home))
     timeline = the_plan.timeline()
     initial = (

@@ -16,8 +16,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from auvmission.certainty import CertaintyMap, certainty_map, prepare
-from auvmission.pattern import Pattern, cross_track_extent, lawnmower
-from auvmission.plan import Plan
+from auvmission.pattern import cross_track_extent
+from auvmission.plan import Plan, survey_pattern
 from auvmission.route import Route, position_at_time
 from auvmission.scoring import SearchScorer
 from auvmission.setting import EvaluationSetting
@@ -216,13 +216,8 @@ class TimeSearch:
         found = self._bases.get(key)
         if found is not None:
             return found
-        survey = self.config.survey
-        pattern: Pattern = lawnmower(
-            self.base.area_xy,
-            self.angle,
-            offsets_from_widths(widths, self.extent[0]),
-            run_out_m=survey.run_out_m,
-            start_corner=survey.start_corner,
+        pattern = survey_pattern(
+            self.base.area_xy, self.angle, offsets_from_widths(widths, self.extent[0]), self.config
         )
         plan = self.base.with_pattern(pattern)
         timeline = plan.timeline()

@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 from shapely.geometry import LineString, MultiPolygon, Polygon, box
 
 from auvmission.errors import InfeasibleMissionError
-from auvmission.pattern import auto_angle, lawnmower, uniform_offsets
+from auvmission.pattern import Pattern, auto_angle, lawnmower, uniform_offsets
 
 
 def _random_polygon(seed: int, holes: bool) -> Polygon:
@@ -125,3 +125,57 @@ def test_router_starts_at_a_vertex_and_refuses_parts_it_cannot_join() -> None:
     two = MultiPolygon([Polygon([(0, 0), (10, 0), (10, 10), (0, 10)]), Polygon([(20, 0), (30, 0), (30, 10)])])
     with pytest.raises(InfeasibleMissionError, match="no path inside the area"):
         _Router(two).route((5.0, 5.0), (25.0, 2.0))
+
+
+def _strip_uncovered(area: Polygon, angle: float, pattern_offsets: np.ndarray, pattern: Pattern) -> int:
+    """Points of a 2 m grid over the area that no transect passes abeam of within their strip
+    (half-way to the neighbouring sweep lines)."""
+    from auvmission.pattern import to_track_frame
+
+    minx, miny, maxx, maxy = area.bounds
+    gx, gy = np.meshgrid(np.arange(minx, maxx, 2.0), np.arange(miny, maxy, 2.0))
+    points = np.column_stack([gx.ravel(), gy.ravel()])
+    points = points[shapely.contains_xy(area.buffer(-0.5), points[:, 0], points[:, 1])]
+    uv = to_track_frame(points, angle)
+    offsets = np.sort(pattern_offsets)
+    edges = np.r_[-np.inf, (offsets[1:] + offsets[:-1]) / 2.0, np.inf]
+    line = np.searchsorted(edges, uv[:, 1]) - 1
+    seen = np.zeros(len(points), bool)
+    for t in pattern.transects:
+        u = to_track_frame(np.array([t.start_xy, t.end_xy]), angle)[:, 0]
+        seen |= (line == t.line) & (uv[:, 0] >= u.min() - 1e-6) & (uv[:, 0] <= u.max() + 1e-6)
+    return int((~seen).sum())
+
+
+@pytest.mark.parametrize("angle", [0.0, 37.0, 90.0, 151.0], ids=lambda a: f"{a}deg")
+def test_covered_ends_pass_abeam_of_every_point_of_an_oblique_area(angle: float) -> None:
+    area = Polygon([(0, 0), (600, 0), (250, 500)])
+    offsets = uniform_offsets(area, angle, spacing_m=40.0, edge_offset_m=2.0)
+    assert _strip_uncovered(area, angle, offsets, lawnmower(area, angle, offsets)) > 100
+    covered = lawnmower(area, angle, offsets, cover_m=1000.0)
+    assert _strip_uncovered(area, angle, offsets, covered) == 0
+    capped = lawnmower(area, angle, offsets, cover_m=10.0)
+    for t in capped.transects:  # no end further than cover_m outside the area
+        assert area.distance(shapely.Point(t.start_xy)) <= 10.0 + 1e-6
+        assert area.distance(shapely.Point(t.end_xy)) <= 10.0 + 1e-6
+    # the fence-free router joins the extended ends (the path's transits stay near the area)
+    assert area.buffer(10.0 + 1e-2).covers(LineString(capped.path_xy))
+
+
+def test_covered_ends_leave_square_ends_and_hole_edges_alone() -> None:
+    rect = box(0, 0, 400, 500)
+    offsets = uniform_offsets(rect, 0.0, spacing_m=45.0, edge_offset_m=1.04)
+    plain = lawnmower(rect, 0.0, offsets)
+    assert np.array_equal(lawnmower(rect, 0.0, offsets, cover_m=25.0).path_xy, plain.path_xy)
+    # a hole with an oblique edge: the transects that end on it are not extended into it
+    hole = [(150, 200), (300, 150), (260, 330)]
+    area = Polygon([(0, 0), (500, 0), (500, 500), (0, 500)], [hole])
+    offsets = uniform_offsets(area, 0.0, spacing_m=30.0, edge_offset_m=2.0)
+    covered = lawnmower(area, 0.0, offsets, cover_m=25.0)
+    inside = Polygon(hole)
+    on_hole = 0
+    for t in covered.transects:
+        assert LineString([t.start_xy, t.end_xy]).intersection(inside).length <= 1e-6
+        on_hole += sum(inside.distance(shapely.Point(p)) <= 1e-3 for p in (t.start_xy, t.end_xy))
+    assert on_hole >= 8  # ends on the hole's oblique edges, where they stay
+    assert np.array_equal(covered.path_xy, lawnmower(area, 0.0, offsets).path_xy)  # square outside

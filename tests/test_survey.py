@@ -12,7 +12,7 @@ import shapely
 from auvmission import report
 from auvmission.area import area_from_rings
 from auvmission.config import MissionConfig, OptimizerConfig, SurveyConfig
-from auvmission.fence import fence_polygon_xy, geofence_items, rally_items
+from auvmission.fence import fence_polygon_xy, fenced_region, geofence_items, rally_items
 from auvmission.items import FENCE_POLYGON_VERTEX_INCLUSION, RALLY_POINT
 from auvmission.summaries import summarize_mission
 from auvmission.survey import SURVEY_FILES, Survey, plan_survey, survey_files
@@ -80,3 +80,20 @@ def test_the_pictures_and_the_grid_of_the_map(survey: Survey) -> None:
     header = dict(line.split() for line in asc.splitlines()[:6])
     assert {"ncols", "nrows", "xllcorner", "yllcorner", "cellsize", "NODATA_value"} <= set(header)
     assert "UTM" in prj or "PROJCS" in prj
+
+
+def test_the_fence_holds_transect_ends_extended_past_an_oblique_edge() -> None:
+    from shapely.geometry import LineString, Polygon
+
+    from auvmission.pattern import lawnmower, uniform_offsets
+
+    area = Polygon([(0, 0), (600, 0), (250, 500)])
+    offsets = uniform_offsets(area, 0.0, spacing_m=40.0, edge_offset_m=2.0)
+    path = lawnmower(area, 0.0, offsets, cover_m=25.0).path_xy
+    track = LineString(path)
+    margin = 20.0
+    assert not fence_polygon_xy(area, margin).contains(track.buffer(0.5 * margin))  # the ends leave
+    fence = fence_polygon_xy(fenced_region(area, path), margin)
+    assert fence.contains(track.buffer(0.8 * margin)) and fence.contains(area.buffer(0.9 * margin))
+    plain = lawnmower(area, 0.0, offsets).path_xy  # a path inside the area keeps the area's fence
+    assert fenced_region(area, plain) is area
