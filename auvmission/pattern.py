@@ -339,8 +339,10 @@ def lawnmower(
         past a transect's end on one side, and a sonar that looks sideways sees none of that
         wedge from this transect. An end is extended as far as the area reaches past it within
         the transect's strip (half-way to the neighbouring sweep lines, to the area's edge for the
-        outermost ones), at most ``cover_m``; not at an end on a hole, not half-way into the gap
-        to the next piece of the same sweep line. The run-out is added past the extended end.
+        outermost ones), at most ``cover_m``; only at an end on the area's convex hull (not on a
+        hole, not in a concavity, where the area wraps round something that may be land), and
+        not half-way into the gap to the next piece of the same sweep line. The run-out is added
+        past the extended end.
     start_corner
         Compass corner where the mission starts: ``sw``, ``se``, ``nw`` or ``ne``.
     """
@@ -446,8 +448,9 @@ class _CoveringSweep(_Sweep):
     def _reach(self, u: float, line: int, direction: float) -> float:
         """How far (m) the area goes on past a transect end inside the transect's strip, within
         ``cover_m`` (0 at an end on a hole or below ``MIN_COVER_M``)."""
-        if not self._open(u, line):
-            return 0.0
+        end = Point(self.to_xy(u, line))
+        if not self._open(u, line) or self._hull.exterior.distance(end) > BOUNDARY_TOLERANCE_M:
+            return 0.0  # an end on a hole, or in a concavity (the area wraps round something)
         offsets = self.offsets
         v = offsets[line]
         below = (v - offsets[line - 1]) / 2.0 if line > 0 else v - self._extent[0]
@@ -456,7 +459,6 @@ class _CoveringSweep(_Sweep):
         corners = [(u, v - below), (far, v - below), (far, v + above), (u, v + above)]
         window = Polygon([self._xy(cu, cv) for cu, cv in corners])
         piece = shapely.intersection(self.area, window)
-        end = Point(self.to_xy(u, line))
         reach = 0.0
         for part in getattr(piece, "geoms", [piece]):
             if part.is_empty or part.area <= 0.0 or part.distance(end) > BOUNDARY_TOLERANCE_M:
@@ -468,6 +470,10 @@ class _CoveringSweep(_Sweep):
     def _xy(self, u: float, v: float) -> tuple[float, float]:
         p = u * self.along + v * self.right
         return (float(p[0]), float(p[1]))
+
+    @cached_property
+    def _hull(self) -> Polygon:
+        return shapely.convex_hull(self.area)
 
     @cached_property
     def _extent(self) -> tuple[float, float]:

@@ -179,3 +179,18 @@ def test_covered_ends_leave_square_ends_and_hole_edges_alone() -> None:
         on_hole += sum(inside.distance(shapely.Point(p)) <= 1e-3 for p in (t.start_xy, t.end_xy))
     assert on_hole >= 8  # ends on the hole's oblique edges, where they stay
     assert np.array_equal(covered.path_xy, lawnmower(area, 0.0, offsets).path_xy)  # square outside
+
+
+def test_covered_ends_stay_out_of_a_concavity() -> None:
+    """A notch in the area's edge (it may be a headland): the transects ending on its oblique
+    sides are not extended into it; those on the outer oblique edge are."""
+    area = Polygon([(0, 0), (600, 0), (600, 350), (350, 450), (300, 200), (250, 450), (0, 450)])
+    offsets = uniform_offsets(area, 0.0, spacing_m=30.0, edge_offset_m=2.0)
+    covered = lawnmower(area, 0.0, offsets, cover_m=25.0)
+    notch = shapely.convex_hull(area).difference(area)
+    outside = 0
+    for t in covered.transects:
+        leg = LineString([t.start_xy, t.end_xy])
+        assert leg.intersection(notch).length <= 1e-6
+        outside += leg.difference(area.buffer(1e-6)).length > 1.0
+    assert outside >= 3  # the lines ending on the sloping edge from (600, 350) to (350, 450)
