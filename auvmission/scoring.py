@@ -126,7 +126,9 @@ class DiveScorer:
         missing = [(d, k) for d, k in keys if k not in self._cache]
         if missing:
             if len(self._cache) + len(missing) > MAX_CACHED_DIVES:
+                # emptied: this timeline's other dives are gone too, so they are scored again
                 self._cache.clear()
+                missing = keys
             self._cache.update(self._contributions(timeline, sonar, missing))
         log_miss = np.zeros(self.workspace.cells)
         with np.errstate(divide="ignore"):

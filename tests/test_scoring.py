@@ -163,3 +163,26 @@ def test_a_row_of_cell_centres_in_the_strip_a_surfacing_leaves_is_a_gap(
     assert (on_line[0] in cells) is in_strip
     if in_strip:
         assert gap[np.searchsorted(cells, on_line[0])] < scorer.setting.certainty
+
+
+def test_a_full_dive_cache_is_emptied_without_losing_the_timeline_being_scored(
+    reference_area: Path, reference_config: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """When the cache is full it is emptied; the dives of the timeline being scored that were
+    in it are scored again (they were looked up after the emptying: a KeyError on long searches)."""
+    import auvmission.scoring as scoring
+
+    config = load_config(reference_config)
+    base = initial_plan(read_area(reference_area), config)
+    ws = make_workspace(base.area_xy, base.pattern.angle_deg, (25.0, 2.0))
+    scorer = DiveScorer(ws, EvaluationSetting.from_config(config), search_sigmas=4.0, quad_nodes=16)
+    n = len(base.pattern.path_xy)
+    first = base.with_surfacings((n / 4, n / 2, 3 * n / 4)).timeline()
+    moved = base.with_surfacings((n / 4, n / 2, 3 * n / 4 + 0.5)).timeline()  # the last fix moved
+    whole = scorer.score(moved).probability
+    fresh = DiveScorer(ws, EvaluationSetting.from_config(config), search_sigmas=4.0, quad_nodes=16)
+    fresh.score(first)
+    monkeypatch.setattr(scoring, "MAX_CACHED_DIVES", len(fresh._cache))
+    scored = fresh.score(moved)  # a new dive passes the limit: emptied, then all 4 scored
+    assert scored.rescored == scored.dives == 4
+    np.testing.assert_array_equal(scored.probability, whole)
