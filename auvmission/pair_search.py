@@ -48,6 +48,10 @@ SCAN_POINTS = 12
 SCAN_LEVELS = 3
 #: Sweeps at most per level of the scan.
 SCAN_SWEEPS = 2
+#: A scan ends after a level when its best, improved this many times over by each level left,
+#: would still be hopeless (``HOPELESS`` times the target; no level has been seen to improve it
+#: twice over): a pair hundreds of times the target learns it in a third of the steps.
+SCAN_GAIN = 4.0
 #: A pair that ends near the requirement on the search cells (within ``HOPELESS`` times the
 #: target) is annealed again on the map's own cells, from this many of its polished chain ends.
 FINE_CHAINS = 2
@@ -162,7 +166,8 @@ def anneal_pair(
     coarse_steps = max(1, math.floor(COARSE_SHARE * max_steps)) if fine_next else max_steps
     scanned = refine and not done and len(starts[0].positions) > 0  # not again in a fine stage
     if scanned:
-        cand, used = scan(search, starts[0], bounds, max_steps=coarse_steps, stop=improves)
+        far = HOPELESS * max(limit, 1)
+        cand, used = scan(search, starts[0], bounds, max_steps=coarse_steps, stop=improves, hopeless=far)
         steps += used
         starts = [cand, *starts[1:]]
     near: list[TimeCandidate] = []  # polished chain ends: where a fine stage starts
@@ -314,6 +319,7 @@ def scan(
     *,
     max_steps: int,
     stop: Callable[[TimeCandidate], bool],
+    hopeless: float = math.inf,
 ) -> tuple[TimeCandidate, int]:
     """Coordinate search from a candidate: each surfacing in turn tried at ``SCAN_POINTS``
     times spread over the window where both dives beside it stay within V_max, and each line in
@@ -321,7 +327,9 @@ def scan(
     each scan is kept when it lowers the energy. Sweeps repeat while one helps (at most
     ``SCAN_SWEEPS``), then the spans are halved (``SCAN_LEVELS`` levels), around the places
     found. Stops after ``max_steps``
-    candidates or when ``stop`` says a candidate settles the pair.
+    candidates, when ``stop`` says a candidate settles the pair, or after a level when the best
+    would still fail more than ``hopeless`` (expected replay failures) if each level left cut its
+    failures by ``SCAN_GAIN``.
 
     Unlike the annealing's random moves, a scan sees the whole window of a surfacing at once:
     where the surfacings of a pair go decides most of its failing cells, and one moved from a
@@ -330,6 +338,8 @@ def scan(
     span_m = search.config.survey.spacing_m / 4.0
     steps = 0
     for level in range(SCAN_LEVELS):
+        if level and cand.replay_failing > hopeless * SCAN_GAIN ** (SCAN_LEVELS - level):
+            return cand, steps
         improved, sweeps = True, 0
         while improved and steps < max_steps and sweeps < SCAN_SWEEPS:
             improved, sweeps = False, sweeps + 1

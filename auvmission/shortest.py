@@ -13,8 +13,11 @@ resolution is the answer.
   closed form in the path's duration, the descent time and the longest dive V_max allows.
 * The lines start from the nominal count (``survey.spacing_m``): the fewest lines that meet the
   requirement with a few spare surfacings (``EXTRA_FIXES``) is found by stepping down, or up,
-  from it; pairs with fewer lines are not searched. A pair that fails rules out every pair with
-  no more lines and no more surfacings.
+  from it; pairs with fewer lines are not searched. When no line count meets it so, the walk is
+  made again with a surfacing before every transect (where the error, not the spacing, is what
+  fails: a sidescan's nadir gap, seen from the next line, needs a small error), and the pairs
+  then go up to that many surfacings. A pair that fails rules out every pair with no more lines
+  and no more surfacings.
 * Each pair starts with a coordinate scan (:func:`auvmission.pair_search.scan`): every
   surfacing in turn tried across the whole window where both dives beside it stay within
   ``max_sigma_m``, every line shifted up to a quarter of the nominal spacing either way, the
@@ -41,6 +44,7 @@ The candidates (a plan from spacings and surfacing positions, and its score) are
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -160,6 +164,10 @@ def optimize_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
             fewest[n] = greedy if balanced is None else min(balanced, greedy)
         return fewest[n]
 
+    def transect_starts(n: int) -> int:  # transects after the first (their starts)
+        widths = initial_widths(search.total, n, width_bounds(n, config), survey.edge_offset_m)
+        return len(search.base_for(widths).start_positions)
+
     def estimate(n: int, k: int) -> float:
         widths = initial_widths(search.total, n, width_bounds(n, config), survey.edge_offset_m)
         return search.base_for(widths).timeline.duration_s + k * manoeuvre
@@ -195,42 +203,56 @@ def optimize_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
     def dominated(n: int, k: int) -> bool:
         return any(n <= fn and k <= fk for fn, fk in failed)
 
-    # 1. the fewest lines that meet the requirement with a few spare surfacings
-    start = min(counts, key=lambda n: abs(n - nominal))
-    index = counts.index(start)
-    feasible_count: int | None = None
+    # 1. the fewest lines that meet the requirement with a few spare surfacings; when no line
+    #    count does, with a surfacing before every transect (the error, not the spacing, may be
+    #    what fails: a sidescan's nadir gap seen from the next line needs a small error)
     best_any: TimeCandidate | None = None
 
-    def probe(n: int) -> bool:
+    def probe(n: int, extra: Callable[[int], int]) -> bool:
         nonlocal best_any
         k0 = fixes_for(n)
         if k0 is None:
             return False
-        cand, _, met = run(n, k0 + EXTRA_FIXES, verify=False)
+        k = k0 + extra(n)
+        cand, _, met = run(n, k, verify=False)
         if best_any is None or cand.energy() < best_any.energy():
             best_any = cand
         if met:
-            probed[(n, k0 + EXTRA_FIXES)] = cand
+            probed[(n, k)] = cand
         return met
 
-    if probe(start):
-        feasible_count = start
-        while index > 0 and not search.exhausted and used < budget and probe(counts[index - 1]):
-            index -= 1
-            feasible_count = counts[index]
-    else:  # more lines: double the step until a count meets it, then bisect
+    def fewest_lines(extra: Callable[[int], int]) -> int | None:
+        """The fewest lines that meet the requirement with ``extra(n)`` spare surfacings."""
+        index = counts.index(min(counts, key=lambda n: abs(n - nominal)))
+        if probe(counts[index], extra):
+            while index > 0 and not search.exhausted and used < budget and probe(counts[index - 1], extra):
+                index -= 1
+            return counts[index]
+        # more lines: double the step until a count meets it, then bisect
         low, high, step = index, None, 1
         while not search.exhausted and used < budget and low + 1 < len(counts):
             trial = min(low + step, len(counts) - 1)
-            if probe(counts[trial]):
+            if probe(counts[trial], extra):
                 high = trial
                 break
             low, step = trial, 2 * step
         while high is not None and high - low > 1 and not search.exhausted and used < budget:
             mid = (low + high) // 2
-            low, high = (low, mid) if probe(counts[mid]) else (mid, high)
-        if high is not None:
-            feasible_count = counts[high]
+            low, high = (low, mid) if probe(counts[mid], extra) else (mid, high)
+        return None if high is None else counts[high]
+
+    def every_transect(n: int) -> int:  # spare surfacings that put one before every transect
+        k0 = fixes_for(n) or 0
+        return max(2 * EXTRA_FIXES, transect_starts(n) - k0)
+
+    def few(n: int) -> int:  # the spare surfacings of the first walk
+        return EXTRA_FIXES
+
+    extra: Callable[[int], int] = few
+    feasible_count = fewest_lines(extra)
+    if feasible_count is None and not search.exhausted and used < budget:
+        extra = every_transect
+        feasible_count = fewest_lines(extra)
     # 2. the pairs in order of mission time, from the fewest lines found to meet it
     chosen: tuple[TimeCandidate, CertaintyMap] | None = None
     stopped_by = "met"
@@ -240,7 +262,7 @@ def optimize_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
             k0 = fixes_for(n)
             if n < feasible_count or k0 is None:
                 continue
-            for k in range(k0, k0 + EXTRA_FIXES + 1):
+            for k in range(k0, k0 + extra(n) + 1):
                 pairs.append((estimate(n, k), n, k))
         for _, n, k in sorted(pairs):
             if dominated(n, k):

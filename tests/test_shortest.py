@@ -219,3 +219,48 @@ def test_independent_model_holds_the_replay_to_the_correlated_map(
     truth = search.replay_scorer.score(cand.timeline)
     found = expected_replay_failures(truth.probability, 0.9975, 10_000, weight=truth.weight)
     assert cand.replay_failing >= found - 1e-9
+
+
+def test_when_no_line_count_meets_it_with_a_few_fixes_one_before_every_transect_is_tried(
+    reference_config: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A fast-drifting INS whose V_max needs no surfacing, on a 160 m x 400 m box: no line
+    count meets the requirement without a fix (no spare ones allowed here), so the walk is made
+    again with a fix before every transect, which meets it."""
+    import auvmission.shortest as shortest
+    from auvmission.area import area_from_rings
+
+    monkeypatch.setattr(shortest, "EXTRA_FIXES", 0)
+    lat0, lon0 = 41.205, -8.76
+    east, north = 1.0 / (111320 * np.cos(np.radians(lat0))), 1.0 / 110540
+    ring = [(lon0 + x * east, lat0 + y * north) for x, y in [(0, 0), (160, 0), (160, 400), (0, 400)]]
+    config = load_config(reference_config)
+    config = config.replace("navigation", drift_sigma_mps=0.03, max_sigma_m=60.0)
+    config = config.replace("optimizer", iterations=60, cell_m=(10.0, 2.0))
+    survey = plan_survey(area_from_rings([(ring, [])]), config, optimize=True, compare=False)
+    pairs = survey.report["optimizer"]["pairs"]
+    assert not any(p["met"] for p in pairs if p["fixes"] == 0)
+    assert survey.met and len(survey.plan.surfacings) > 0
+    assert any(p["met"] and p["fixes"] > 0 for p in pairs)
+
+
+def test_a_scan_far_from_the_requirement_ends_after_a_level(
+    reference_area: Path, reference_config: Path
+) -> None:
+    """The reference's 10-line, 4-surfacing pair: a scan told that any failing cell is hopeless
+    ends after its first level; told a count just below what that level reached, cut by
+    ``SCAN_GAIN`` for each level left, it goes on."""
+    from auvmission.pair_search import SCAN_GAIN, SCAN_LEVELS, pair_starts, scan
+    from auvmission.plan import initial_plan
+    from auvmission.spacing import width_bounds
+    from auvmission.time_search import TimeSearch
+
+    config = load_config(reference_config)
+    search = TimeSearch(initial_plan(read_area(reference_area), config))
+    start = pair_starts(search, 10, 4, [])[0]
+    bounds = width_bounds(10, config)
+    first, steps = scan(search, start, bounds, max_steps=2000, stop=lambda c: False, hopeless=0.0)
+    assert 0 < steps < 2000 and first.replay_failing < start.replay_failing
+    near = 1.01 * first.replay_failing / SCAN_GAIN ** (SCAN_LEVELS - 1)
+    _, more = scan(search, start, bounds, max_steps=steps + 24, stop=lambda c: False, hopeless=near)
+    assert more > steps
