@@ -441,45 +441,83 @@ class _CoveringSweep(_Sweep):
         after = [p0 for p0, _ in self.segments[line] if p0 > u1]
         room_before = (u0 - max(before)) / 2.0 if before else math.inf
         room_after = (min(after) - u1) / 2.0 if after else math.inf
-        a = u0 - min(self._reach(u0, line, -1.0), room_before)
-        b = u1 + min(self._reach(u1, line, 1.0), room_after)
+        reach = self._reaches
+        a = u0 - min(reach.get((line, u0, -1.0), 0.0), room_before)
+        b = u1 + min(reach.get((line, u1, 1.0), 0.0), room_after)
         return super().extend(a, b, line)
 
-    def _reach(self, u: float, line: int, direction: float) -> float:
-        """How far (m) the area goes on past a transect end inside the transect's strip, within
-        ``cover_m`` (0 at an end on a hole or below ``MIN_COVER_M``)."""
-        end = Point(self.to_xy(u, line))
-        if not self._open(u, line) or self._hull.exterior.distance(end) > BOUNDARY_TOLERANCE_M:
-            return 0.0  # an end on a hole, or in a concavity (the area wraps round something)
-        offsets = self.offsets
-        v = offsets[line]
-        below = (v - offsets[line - 1]) / 2.0 if line > 0 else v - self._extent[0]
-        above = (offsets[line + 1] - v) / 2.0 if line + 1 < len(offsets) else self._extent[1] - v
-        far = u + direction * self.cover_m
-        corners = [(u, v - below), (far, v - below), (far, v + above), (u, v + above)]
-        window = Polygon([self._xy(cu, cv) for cu, cv in corners])
-        piece = shapely.intersection(self.area, window)
-        reach = 0.0
-        for part in getattr(piece, "geoms", [piece]):
-            if part.is_empty or part.area <= 0.0 or part.distance(end) > BOUNDARY_TOLERANCE_M:
-                continue
-            along = np.asarray(part.exterior.coords) @ self.along
-            reach = max(reach, float(np.max(direction * (along - u))))
-        return min(reach, self.cover_m) if reach >= MIN_COVER_M else 0.0
-
-    def _xy(self, u: float, v: float) -> tuple[float, float]:
-        p = u * self.along + v * self.right
-        return (float(p[0]), float(p[1]))
-
     @cached_property
-    def _hull(self) -> Polygon:
-        return shapely.convex_hull(self.area)
+    def _reaches(self) -> dict[tuple[int, float, float], float]:
+        """How far (m) the area goes on past each transect end inside the transect's strip,
+        within ``cover_m``: only the ends where it is at least ``MIN_COVER_M`` (not on a hole,
+        nor in a concavity: an end on the area's convex hull). Quick vectorised tests first
+        (the area past ``MIN_COVER_M`` in the strip; square ends have none), then the piece of
+        the area beside the end for the few ends that pass them."""
+        ends = [
+            (line, u, d)
+            for line, pieces in enumerate(self.segments)
+            for u0, u1 in pieces
+            for u, d in ((u0, -1.0), (u1, 1.0))
+        ]
+        if not ends:
+            return {}
+        line = np.array([e[0] for e in ends])
+        u = np.array([e[1] for e in ends])
+        d = np.array([e[2] for e in ends])
+        v = self.offsets[line]
+        coords_v = shapely.get_coordinates(self.area) @ self.right
+        lo_v, hi_v = float(coords_v.min()), float(coords_v.max())
+        padded = np.r_[2.0 * lo_v - self.offsets[0], self.offsets, 2.0 * hi_v - self.offsets[-1]]
+        below = (v - padded[line]) / 2.0  # half-way to the neighbour; to the edge for the outermost
+        above = (padded[line + 2] - v) / 2.0
+        points = shapely.points(u[:, None] * self.along + v[:, None] * self.right)
+        holes = self.holes
+        on_hull = shapely.distance(shapely.convex_hull(self.area).exterior, points) <= BOUNDARY_TOLERANCE_M
+        if not holes.is_empty:
+            on_hull &= shapely.distance(holes, points) > BOUNDARY_TOLERANCE_M
+        near, far = u + d * MIN_COVER_M, u + d * self.cover_m
+        past = shapely.polygons(self._corners(near, far, v - below, v + above))
+        prepared = shapely.from_wkb(shapely.to_wkb(self.area))  # a copy: the caller's stays as is
+        shapely.prepare(prepared)
+        found: dict[tuple[int, float, float], float] = {}
+        for i in np.flatnonzero(on_hull & shapely.intersects(prepared, past)).tolist():
+            window = shapely.polygons(
+                self._corners(
+                    u[i : i + 1],
+                    far[i : i + 1],
+                    v[i : i + 1] - below[i : i + 1],
+                    v[i : i + 1] + above[i : i + 1],
+                )
+            )[0]
+            piece = shapely.intersection(self.area, window)
+            reach = 0.0
+            for part in getattr(piece, "geoms", [piece]):
+                if part.is_empty or part.area <= 0.0 or part.distance(points[i]) > BOUNDARY_TOLERANCE_M:
+                    continue
+                along = np.asarray(part.exterior.coords) @ self.along
+                reach = max(reach, float(np.max(d[i] * (along - u[i]))))
+            if reach >= MIN_COVER_M:
+                found[ends[i]] = min(reach, self.cover_m)
+        return found
 
-    @cached_property
-    def _extent(self) -> tuple[float, float]:
-        """The area's cross-track extent (the outermost strips reach its edges)."""
-        v = shapely.get_coordinates(self.area) @ self.right
-        return float(v.min()), float(v.max())
+    def _corners(
+        self,
+        u_a: NDArray[np.float64],
+        u_b: NDArray[np.float64],
+        v_a: NDArray[np.float64],
+        v_b: NDArray[np.float64],
+    ) -> NDArray[np.float64]:
+        """(n, 4, 2) corners in x, y of the track-frame rectangles [u_a, u_b] x [v_a, v_b]."""
+        uv = np.stack(
+            [
+                np.stack([u_a, v_a], -1),
+                np.stack([u_b, v_a], -1),
+                np.stack([u_b, v_b], -1),
+                np.stack([u_a, v_b], -1),
+            ],
+            1,
+        )
+        return uv[..., :1] * self.along + uv[..., 1:2] * self.right
 
 
 def _visit_order(all_options: list[list[_Option]], corner: tuple[int, int]) -> list[tuple[int, int]]:
