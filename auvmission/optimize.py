@@ -57,7 +57,7 @@ from auvmission.certainty import CertaintyMap, Progress, certainty_map, prepare
 from auvmission.config import MissionConfig
 from auvmission.errors import InfeasibleMissionError
 from auvmission.pattern import cross_track_extent, uniform_offsets
-from auvmission.plan import Plan, survey_pattern
+from auvmission.plan import Plan
 from auvmission.sensor import Lrc
 from auvmission.shortest import TimeOptimization, optimize_time
 from auvmission.spacing import (  # re-exported: the spacing machinery's old home
@@ -206,7 +206,7 @@ class _Search:
 
     def plan_for(self, widths: NDArray[np.float64]) -> Plan:
         offsets = offsets_from_widths(widths, self.extent[0])
-        pattern = survey_pattern(self.base.area_xy, self.angle, offsets, self.config)
+        pattern = self.base.pattern_for(self.angle, offsets)
         plan = self.base.with_pattern(pattern)
         surfacings = greedy_surfacing_result(plan, warn=False).vertices
         if self.with_redistribution:

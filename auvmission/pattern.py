@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cached_property
 from typing import TypeAlias
@@ -319,6 +320,7 @@ def lawnmower(
     *,
     run_out_m: float = 0.0,
     cover_m: float = 0.0,
+    cover_allowed: Callable[[NDArray[np.float64]], NDArray[np.bool_]] | None = None,
     start_corner: str = StartCorner.SW.value,
 ) -> Pattern:
     """The boustrophedon pattern over an area with sweep lines at the given cross-track offsets.
@@ -343,6 +345,9 @@ def lawnmower(
         hole, not in a concavity, where the area wraps round something that may be land), and
         not half-way into the gap to the next piece of the same sweep line. The run-out is added
         past the extended end.
+    cover_allowed
+        Which extended ends (x, y rows) may be flown (e.g. where the bathymetry knows the
+        seabed); an end that may not keeps its place on the edge.
     start_corner
         Compass corner where the mission starts: ``sw``, ``se``, ``nw`` or ``ne``.
     """
@@ -359,7 +364,7 @@ def lawnmower(
     sweep = _Sweep(offsets, *heading_vectors(angle_deg), run_out_m, holes)
     if cover_m > 0:
         sweep = _CoveringSweep(
-            offsets, sweep.along, sweep.right, run_out_m, holes, area_xy, cover_m, segments
+            offsets, sweep.along, sweep.right, run_out_m, holes, area_xy, cover_m, segments, cover_allowed
         )
     all_options = [sweep.options(c) for c in cells]
     order = _visit_order(all_options, _CORNER_SIGNS[StartCorner(start_corner)])
@@ -435,6 +440,7 @@ class _CoveringSweep(_Sweep):
     area: Geometry
     cover_m: float
     segments: list[list[tuple[float, float]]]
+    allowed: Callable[[NDArray[np.float64]], NDArray[np.bool_]] | None = None
 
     def extend(self, u0: float, u1: float, line: int) -> tuple[float, float]:
         before = [p1 for _, p1 in self.segments[line] if p1 < u0]
@@ -498,6 +504,13 @@ class _CoveringSweep(_Sweep):
                 reach = max(reach, float(np.max(d[i] * (along - u[i]))))
             if reach >= MIN_COVER_M:
                 found[ends[i]] = min(reach, self.cover_m)
+        if found and self.allowed is not None:
+            keys = list(found)
+            at = np.array(
+                [(k[1] + k[2] * found[k]) * self.along + self.offsets[k[0]] * self.right for k in keys]
+            )
+            ok = np.asarray(self.allowed(at), bool)
+            found = {k: found[k] for k, keep in zip(keys, ok.tolist(), strict=True) if keep}
         return found
 
     def _corners(

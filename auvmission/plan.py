@@ -112,6 +112,18 @@ class Plan:
         """The timeline of the written mission items, as ``info`` and ``evaluate`` read them."""
         return build_timeline(self.mission(), self.projection, self.config.vehicle)
 
+    def pattern_for(self, angle_deg: float, offsets_m: NDArray[np.float64]) -> Pattern:
+        """The lawnmower over this plan's area on other sweep lines, by its mission file
+        (:func:`survey_pattern`, transect ends extended only where its bathymetry knows the seabed)."""
+        return survey_pattern(
+            self.area_xy,
+            angle_deg,
+            offsets_m,
+            self.config,
+            bathymetry=self.bathymetry,
+            crs=self.projection.crs,
+        )
+
     def with_pattern(self, pattern: Pattern, surfacings: tuple[float, ...] = ()) -> Plan:
         return Plan(
             self.area,
@@ -151,17 +163,30 @@ def transect_angle(area_xy: Geometry, config: MissionConfig) -> float:
 
 
 def survey_pattern(
-    area_xy: Geometry, angle_deg: float, offsets_m: NDArray[np.float64], config: MissionConfig
+    area_xy: Geometry,
+    angle_deg: float,
+    offsets_m: NDArray[np.float64],
+    config: MissionConfig,
+    *,
+    bathymetry: Bathymetry | None = None,
+    crs: str = "",
 ) -> Pattern:
     """The lawnmower on the given sweep lines with the mission file's run-outs, end cover and
-    start corner (``[survey]``)."""
+    start corner (``[survey]``); with ``bathymetry`` (in the plan's ``crs``), a transect end is
+    extended only where the seabed is known."""
     survey = config.survey
+
+    def known(xy: NDArray[np.float64]) -> NDArray[np.bool_]:
+        assert bathymetry is not None
+        return np.isfinite(bathymetry.depth_at(xy, crs))
+
     return lawnmower(
         area_xy,
         angle_deg,
         offsets_m,
         run_out_m=survey.run_out_m,
         cover_m=survey.cover_ends_m,
+        cover_allowed=None if bathymetry is None else known,
         start_corner=survey.start_corner,
     )
 
@@ -173,8 +198,8 @@ def initial_plan(area: Area, config: MissionConfig) -> Plan:
     area_xy = projection.project(area)
     angle = transect_angle(area_xy, config)
     offsets = uniform_offsets(area_xy, angle, spacing_m=survey.spacing_m, edge_offset_m=survey.edge_offset_m)
-    pattern = survey_pattern(area_xy, angle, offsets, config)
     bathy = read_bathymetry(survey.bathymetry, crs=survey.bathymetry_crs) if survey.bathymetry else None
+    pattern = survey_pattern(area_xy, angle, offsets, config, bathymetry=bathy, crs=projection.crs)
     depths = None if bathy is None else _vertex_depths(pattern, projection, config, bathy)
     added = _added_vertices(pattern, projection, config, bathy)
     return Plan(area, area_xy, projection, pattern, config, depths_m=depths, bathymetry=bathy, added=added)

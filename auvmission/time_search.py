@@ -17,7 +17,7 @@ from numpy.typing import NDArray
 
 from auvmission.certainty import CertaintyMap, certainty_map, prepare
 from auvmission.pattern import cross_track_extent
-from auvmission.plan import Plan, survey_pattern
+from auvmission.plan import Plan
 from auvmission.route import Route, position_at_time
 from auvmission.scoring import SearchScorer
 from auvmission.setting import EvaluationSetting
@@ -216,9 +216,7 @@ class TimeSearch:
         found = self._bases.get(key)
         if found is not None:
             return found
-        pattern = survey_pattern(
-            self.base.area_xy, self.angle, offsets_from_widths(widths, self.extent[0]), self.config
-        )
+        pattern = self.base.pattern_for(self.angle, offsets_from_widths(widths, self.extent[0]))
         plan = self.base.with_pattern(pattern)
         timeline = plan.timeline()
         sonar = sonar_legs(timeline, self.setting.sonar_legs, payload=self.setting.payload)

@@ -214,3 +214,32 @@ def test_terrain_frame_needs_an_altitude(tmp_path: Path) -> None:
         )
     with pytest.raises(InputError, match="altitude_frame = 'seabed' is not valid: use one of depth, terrain"):
         load_config(mission_file(tmp_path, SLOPE, 'altitude_frame = "seabed"\n'))
+
+
+def test_transect_ends_are_extended_only_where_the_bathymetry_knows_the_seabed(
+    tmp_path: Path, reference_config: Path
+) -> None:
+    """A triangle with soundings at its corners moved 2 % outwards: the seabed is known a few
+    metres past its edges only, so no transect end is extended past them by more (each would be
+    a waypoint off the bathymetry); without bathymetry the same ends are extended."""
+    import shapely
+
+    from auvmission.area import area_from_rings
+
+    lat0, lon0 = 41.205, -8.76
+    east, north = 1.0 / (111320 * np.cos(np.radians(lat0))), 1.0 / 110540
+    triangle = np.array([(0.0, 0.0), (600.0, 0.0), (250.0, 500.0)])
+    corners = [(lon0 + x * east, lat0 + y * north) for x, y in triangle]
+    grown = triangle.mean(axis=0) + 1.02 * (triangle - triangle.mean(axis=0))  # 3 to 6 m wider
+    rows = [f"{float(lon0 + x * east)!r},{float(lat0 + y * north)!r},40.0\n" for x, y in grown.tolist()]
+    soundings = tmp_path / "corners.csv"
+    soundings.write_text("x,y,depth\n" + "".join(rows))
+    area = area_from_rings([(corners, [])])
+    config = load_config(reference_config)
+    plain = initial_plan(area, config)
+    assert not plain.area_xy.buffer(0.5).covers(shapely.LineString(plain.pattern.path_xy))  # extended
+    survey = config.replace("survey", bathymetry=str(soundings))
+    plan = initial_plan(area, survey)
+    ends = np.array([p for t in plan.pattern.transects for p in (t.start_xy, t.end_xy)])
+    assert np.isfinite(plan.bathymetry.depth_at(ends, plan.projection.crs)).all()
+    assert len(plan.pattern.transects) == len(plain.pattern.transects)
