@@ -44,6 +44,7 @@ The candidates (a plan from spacings and surfacing positions, and its score) are
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -56,7 +57,7 @@ from auvmission.pair_search import anneal_pair
 from auvmission.pattern import uniform_offsets
 from auvmission.plan import Plan
 from auvmission.spacing import initial_widths, width_bounds
-from auvmission.time_search import TimeCandidate, TimeSearch, expected_replay_failures
+from auvmission.time_search import REPLAY_RUNS, TimeCandidate, TimeSearch, expected_replay_failures
 
 __all__ = ["PairResult", "TimeCandidate", "TimeOptimization", "expected_replay_failures", "optimize_time"]
 
@@ -106,6 +107,7 @@ class TimeOptimization:
     stopped_by: str
     pairs: tuple[PairResult, ...]
     max_overlap: float
+    replay_margin: bool = False
 
     def summary(self) -> dict[str, object]:
         return {
@@ -117,6 +119,7 @@ class TimeOptimization:
             "dives_rescored": self.rescored_dives,
             "stopped_by": self.stopped_by,
             "max_overlap": self.max_overlap,
+            "replay_margin": self.replay_margin,
             "subarea_widths_m": [round(float(w), 4) for w in self.widths_m],
             "pairs": [p.to_dict() for p in self.pairs],
         }
@@ -291,6 +294,7 @@ def optimize_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
             if search.confirmed(cand, cmap):
                 chosen = (cand, cmap)
                 break
+    margin = chosen is not None  # every way above checked the replay margin too
     if chosen is None:
         assert best_any is not None  # at least one pair was annealed
         chosen = (best_any, search.full_resolution(best_any))
@@ -300,6 +304,15 @@ def optimize_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
         progress(budget, budget)
     cand, cmap = chosen
     met = bool(cmap.min_ratio <= search.setting.max_min_ratio and cand.over_budget == 0 and cand.sigma_ok)
+    if met and not margin:
+        margin = search.confirmed(cand, cmap)
+        if not margin:
+            warnings.warn(
+                f"the plan meets the requirement on its map ({100 * cmap.min_ratio:.3f} % of the cells "
+                f"below C, allowed {100 * search.setting.max_min_ratio:.3f} %) but without the margin a "
+                f"{REPLAY_RUNS:,}-run replay needs: `auvmission replay --check` may find it short",
+                stacklevel=2,
+            )
     reach = search.setting.reach_m
     widths = cand.widths_m
     overlap = 1.0 - float(np.min(widths[1:-1])) / (2.0 * reach) if len(widths) > 2 and reach > 0 else 0.0
@@ -315,6 +328,7 @@ def optimize_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
         stopped_by=stopped_by,
         pairs=tuple(tried),
         max_overlap=round(max(overlap, 0.0), 6),
+        replay_margin=bool(met and margin),
     )
 
 

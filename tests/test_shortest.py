@@ -7,8 +7,9 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from auvmission.area import read_area
+from auvmission.area import Area, read_area
 from auvmission.certainty import prepare
+from auvmission.config import MissionConfig
 from auvmission.config_file import load_config
 from auvmission.errors import InputError
 from auvmission.formats import read_mission
@@ -221,26 +222,31 @@ def test_independent_model_holds_the_replay_to_the_correlated_map(
     assert cand.replay_failing >= found - 1e-9
 
 
-def test_when_no_line_count_meets_it_with_a_few_fixes_one_before_every_transect_is_tried(
-    reference_config: Path, monkeypatch: pytest.MonkeyPatch
-) -> None:
-    """A fast-drifting INS whose V_max needs no surfacing, on a 160 m x 400 m box: no line
-    count meets the requirement without a fix (no spare ones allowed here), so the walk is made
-    again with a fix before every transect, which meets it."""
-    import auvmission.shortest as shortest
+def _drifting_box(reference_config: Path) -> tuple[Area, MissionConfig]:
+    """A 160 m x 400 m box and a fast-drifting INS whose V_max needs no surfacing (a quick search)."""
     from auvmission.area import area_from_rings
 
-    monkeypatch.setattr(shortest, "EXTRA_FIXES", 0)
     lat0, lon0 = 41.205, -8.76
     east, north = 1.0 / (111320 * np.cos(np.radians(lat0))), 1.0 / 110540
     ring = [(lon0 + x * east, lat0 + y * north) for x, y in [(0, 0), (160, 0), (160, 400), (0, 400)]]
     config = load_config(reference_config)
     config = config.replace("navigation", drift_sigma_mps=0.03, max_sigma_m=60.0)
-    config = config.replace("optimizer", iterations=60, cell_m=(10.0, 2.0))
-    survey = plan_survey(area_from_rings([(ring, [])]), config, optimize=True, compare=False)
+    return area_from_rings([(ring, [])]), config.replace("optimizer", iterations=60, cell_m=(10.0, 2.0))
+
+
+def test_when_no_line_count_meets_it_with_a_few_fixes_one_before_every_transect_is_tried(
+    reference_config: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The drifting box: no line count meets the requirement without a fix (no spare ones
+    allowed here), so the walk is made again with a fix before every transect, which meets it."""
+    import auvmission.shortest as shortest
+
+    monkeypatch.setattr(shortest, "EXTRA_FIXES", 0)
+    area, config = _drifting_box(reference_config)
+    survey = plan_survey(area, config, optimize=True, compare=False)
     pairs = survey.report["optimizer"]["pairs"]
     assert not any(p["met"] for p in pairs if p["fixes"] == 0)
-    assert survey.met and len(survey.plan.surfacings) > 0
+    assert survey.met and len(survey.plan.surfacings) > 0 and survey.report["optimizer"]["replay_margin"]
     assert any(p["met"] and p["fixes"] > 0 for p in pairs)
 
 
@@ -264,3 +270,18 @@ def test_a_scan_far_from_the_requirement_ends_after_a_level(
     near = 1.01 * first.replay_failing / SCAN_GAIN ** (SCAN_LEVELS - 1)
     _, more = scan(search, start, bounds, max_steps=steps + 24, stop=lambda c: False, hopeless=near)
     assert more > steps
+
+
+def test_a_plan_met_on_its_map_without_the_replay_margin_says_so(
+    reference_config: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """No candidate keeps the replay margin (made so here): the search ends on its budget and
+    writes its best plan, which meets the requirement on its map, with a warning and
+    ``replay_margin`` false in the report."""
+    from auvmission.time_search import TimeSearch
+
+    monkeypatch.setattr(TimeSearch, "replay_count", lambda self, cand, cmap: float("inf"))
+    area, config = _drifting_box(reference_config)
+    with pytest.warns(UserWarning, match="replay --check"):
+        survey = plan_survey(area, config, optimize=True, compare=False)
+    assert survey.met and survey.report["optimizer"]["replay_margin"] is False
