@@ -49,8 +49,9 @@ SCAN_LEVELS = 3
 #: Sweeps at most per level of the scan.
 SCAN_SWEEPS = 2
 #: A scan ends after a level when its best, improved this many times over by each level left,
-#: would still be hopeless (``HOPELESS`` times the target; no level has been seen to improve it
-#: twice over): a pair hundreds of times the target learns it in a third of the steps.
+#: would still be hopeless (``HOPELESS`` times the target; on the reference's pairs the second
+#: and third levels improved it 1.6 times at most): a pair hundreds of times the target learns
+#: it in a third of the steps.
 SCAN_GAIN = 4.0
 #: A pair that ends near the requirement on the search cells (within ``HOPELESS`` times the
 #: target) is annealed again on the map's own cells, from this many of its polished chain ends.
