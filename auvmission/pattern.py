@@ -476,7 +476,7 @@ class _CoveringSweep(_Sweep):
         padded = np.r_[2.0 * lo_v - self.offsets[0], self.offsets, 2.0 * hi_v - self.offsets[-1]]
         below = (v - padded[line]) / 2.0  # half-way to the neighbour; to the edge for the outermost
         above = (padded[line + 2] - v) / 2.0
-        points = shapely.points(u[:, None] * self.along + v[:, None] * self.right)
+        points = shapely.points(self._xy(u, v))
         holes = self.holes
         on_hull = shapely.distance(shapely.convex_hull(self.area).exterior, points) <= BOUNDARY_TOLERANCE_M
         if not holes.is_empty:
@@ -506,10 +506,8 @@ class _CoveringSweep(_Sweep):
                 found[ends[i]] = min(reach, self.cover_m)
         if found and self.allowed is not None:
             keys = list(found)
-            at = np.array(
-                [(k[1] + k[2] * found[k]) * self.along + self.offsets[k[0]] * self.right for k in keys]
-            )
-            ok = np.asarray(self.allowed(at), bool)
+            reached = np.array([k[1] + k[2] * found[k] for k in keys])
+            ok = np.asarray(self.allowed(self._xy(reached, self.offsets[[k[0] for k in keys]])), bool)
             found = {k: found[k] for k, keep in zip(keys, ok.tolist(), strict=True) if keep}
         return found
 
@@ -521,16 +519,11 @@ class _CoveringSweep(_Sweep):
         v_b: NDArray[np.float64],
     ) -> NDArray[np.float64]:
         """(n, 4, 2) corners in x, y of the track-frame rectangles [u_a, u_b] x [v_a, v_b]."""
-        uv = np.stack(
-            [
-                np.stack([u_a, v_a], -1),
-                np.stack([u_b, v_a], -1),
-                np.stack([u_b, v_b], -1),
-                np.stack([u_a, v_b], -1),
-            ],
-            1,
-        )
-        return uv[..., :1] * self.along + uv[..., 1:2] * self.right
+        return self._xy(np.stack([u_a, u_b, u_b, u_a], 1), np.stack([v_a, v_a, v_b, v_b], 1))
+
+    def _xy(self, u: NDArray[np.float64], v: NDArray[np.float64]) -> NDArray[np.float64]:
+        """x, y (in a last axis) of track-frame points (along-track u, cross-track v)."""
+        return u[..., None] * self.along + v[..., None] * self.right
 
 
 def _visit_order(all_options: list[list[_Option]], corner: tuple[int, int]) -> list[tuple[int, int]]:

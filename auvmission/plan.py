@@ -3,6 +3,7 @@ as a route in the projected plane (``route.py``) and, once written, as MAVLink m
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -175,20 +176,24 @@ def survey_pattern(
     start corner (``[survey]``); with ``bathymetry`` (in the plan's ``crs``), a transect end is
     extended only where the seabed is known."""
     survey = config.survey
-
-    def known(xy: NDArray[np.float64]) -> NDArray[np.bool_]:
-        assert bathymetry is not None
-        return np.isfinite(bathymetry.depth_at(xy, crs))
-
     return lawnmower(
         area_xy,
         angle_deg,
         offsets_m,
         run_out_m=survey.run_out_m,
         cover_m=survey.cover_ends_m,
-        cover_allowed=None if bathymetry is None else known,
+        cover_allowed=None if bathymetry is None else _seabed_known(bathymetry, crs),
         start_corner=survey.start_corner,
     )
+
+
+def _seabed_known(bathymetry: Bathymetry, crs: str) -> Callable[[NDArray[np.float64]], NDArray[np.bool_]]:
+    """Whether the bathymetry knows the seabed at points (x, y rows in ``crs``)."""
+
+    def known(xy: NDArray[np.float64]) -> NDArray[np.bool_]:
+        return np.isfinite(bathymetry.depth_at(xy, crs))
+
+    return known
 
 
 def initial_plan(area: Area, config: MissionConfig) -> Plan:
