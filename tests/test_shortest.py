@@ -224,14 +224,12 @@ def test_independent_model_holds_the_replay_to_the_correlated_map(
 
 def _drifting_box(reference_config: Path) -> tuple[Area, MissionConfig]:
     """A 160 m x 400 m box and a fast-drifting INS whose V_max needs no surfacing (a quick search)."""
-    from auvmission.area import area_from_rings
+    from metric_area import area_from_metres
 
-    lat0, lon0 = 41.205, -8.76
-    east, north = 1.0 / (111320 * np.cos(np.radians(lat0))), 1.0 / 110540
-    ring = [(lon0 + x * east, lat0 + y * north) for x, y in [(0, 0), (160, 0), (160, 400), (0, 400)]]
     config = load_config(reference_config)
     config = config.replace("navigation", drift_sigma_mps=0.03, max_sigma_m=60.0)
-    return area_from_rings([(ring, [])]), config.replace("optimizer", iterations=60, cell_m=(10.0, 2.0))
+    area = area_from_metres([(0, 0), (160, 0), (160, 400), (0, 400)])
+    return area, config.replace("optimizer", iterations=60, cell_m=(10.0, 2.0))
 
 
 def test_when_no_line_count_meets_it_with_a_few_fixes_one_before_every_transect_is_tried(

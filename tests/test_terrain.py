@@ -223,18 +223,13 @@ def test_transect_ends_are_extended_only_where_the_bathymetry_knows_the_seabed(
     metres past its edges only, so no transect end is extended past them by more (each would be
     a waypoint off the bathymetry); without bathymetry the same ends are extended."""
     import shapely
+    from metric_area import area_from_metres, lonlat
 
-    from auvmission.area import area_from_rings
-
-    lat0, lon0 = 41.205, -8.76
-    east, north = 1.0 / (111320 * np.cos(np.radians(lat0))), 1.0 / 110540
     triangle = np.array([(0.0, 0.0), (600.0, 0.0), (250.0, 500.0)])
-    corners = [(lon0 + x * east, lat0 + y * north) for x, y in triangle]
     grown = triangle.mean(axis=0) + 1.02 * (triangle - triangle.mean(axis=0))  # 3 to 6 m wider
-    rows = [f"{float(lon0 + x * east)!r},{float(lat0 + y * north)!r},40.0\n" for x, y in grown.tolist()]
     soundings = tmp_path / "corners.csv"
-    soundings.write_text("x,y,depth\n" + "".join(rows))
-    area = area_from_rings([(corners, [])])
+    soundings.write_text("x,y,depth\n" + "".join(f"{lon!r},{lat!r},40.0\n" for lon, lat in lonlat(grown)))
+    area = area_from_metres(triangle)
     config = load_config(reference_config)
     plain = initial_plan(area, config)
     assert not plain.area_xy.buffer(0.5).covers(shapely.LineString(plain.pattern.path_xy))  # extended
