@@ -35,6 +35,10 @@ __all__ = [
 
 #: Sonar legs are those within this many degrees of the mission's dominant transect direction.
 PARALLEL_TOLERANCE_DEG = 10.0
+#: The dominant direction is the mean of the legs within this many degrees of the direction that
+#: holds the most leg length (the transects): a long connecting leg a few degrees off them, which
+#: is still a sonar leg, does not turn the map's cells away from the transects.
+TRANSECT_TOLERANCE_DEG = 0.5
 #: Largest depth change per metre travelled on a sonar leg (about 6 degrees of pitch).
 MAX_SONAR_SLOPE = 0.1
 
@@ -42,8 +46,11 @@ MAX_SONAR_SLOPE = 0.1
 def dominant_heading_deg(timeline: Timeline, mask: NDArray[np.bool_] | None = None) -> float:
     """The length-weighted dominant leg direction, degrees in [0, 180).
 
-    The direction whose +-10 degree window holds the most length of submerged legs, refined to
-    the weighted mean direction of the legs inside that window.
+    The whole degree whose +-10 degree window holds the most length of submerged legs; within
+    it, the tenth of a degree whose +-0.5 degree window holds the most (the middle one of those
+    that hold the same); refined to the weighted
+    mean direction of the legs inside that narrow window (the transects: the map's cells are
+    aligned with them, as the planner aligns its own).
     """
     d = timeline.xy1 - timeline.xy0
     length = np.hypot(d[:, 0], d[:, 1])
@@ -52,11 +59,18 @@ def dominant_heading_deg(timeline: Timeline, mask: NDArray[np.bool_] | None = No
         return 0.0
     heading = np.degrees(np.arctan2(d[use, 0], d[use, 1])) % 180.0
     weight = length[use]
-    bins = np.arange(180)
-    diff = np.abs((heading[None, :] - bins[:, None] + 90.0) % 180.0 - 90.0)
-    score = (weight[None, :] * (diff <= PARALLEL_TOLERANCE_DEG)).sum(axis=1)
-    centre = bins[int(np.argmax(score))]
-    near = np.abs((heading - centre + 90.0) % 180.0 - 90.0) <= PARALLEL_TOLERANCE_DEG
+
+    def off(centre: NDArray[np.float64] | float) -> NDArray[np.float64]:
+        return np.abs((heading - np.asarray(centre)[..., None] + 90.0) % 180.0 - 90.0)
+
+    bins = np.arange(180.0)
+    score = (weight * (off(bins) <= PARALLEL_TOLERANCE_DEG)).sum(axis=1)
+    coarse = bins[int(np.argmax(score))]
+    fine = coarse + np.arange(-10.0 * PARALLEL_TOLERANCE_DEG, 10.0 * PARALLEL_TOLERANCE_DEG + 1.0) / 10.0
+    score = (weight * (off(fine) <= TRANSECT_TOLERANCE_DEG)).sum(axis=1)
+    tied = np.flatnonzero(score == score.max())
+    centre = fine[tied[len(tied) // 2]]  # the middle of the windows that hold the transects
+    near = off(centre) <= TRANSECT_TOLERANCE_DEG
     doubled = np.radians(2.0 * heading[near])
     mean = (
         np.degrees(np.arctan2((weight[near] * np.sin(doubled)).sum(), (weight[near] * np.cos(doubled)).sum()))

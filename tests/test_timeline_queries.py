@@ -69,3 +69,36 @@ def test_times_and_sigma() -> None:
     t, sigma = sigma_profile(timeline, model, step_s=10.0)
     assert t[0] == 0.0 and t[-1] >= timeline.duration_s and np.allclose(sigma, 2.0)
     assert mean_sigma_m(timeline, model) == pytest.approx(2.0)
+
+
+def test_a_long_connecting_leg_off_the_transects_does_not_turn_the_dominant_direction() -> None:
+    """Four 600 m transects at 30 degrees, joined by short turns, and a 500 m connecting leg at
+    33 degrees (still a sonar leg: within 10 degrees): the map's cells follow the transects. A
+    weighted mean of every leg within 10 degrees gave 30.5 degrees, and the map of a mission
+    planned on 30-degree cells then counted three times as many cells below C."""
+    along = np.array([np.sin(np.radians(30.0)), np.cos(np.radians(30.0))])
+    right = np.array([along[1], -along[0]])
+    points = []
+    for k in range(4):
+        ends = [0.0, 600.0] if k % 2 == 0 else [600.0, 0.0]
+        points += [u * along + 40.0 * k * right for u in ends]
+    back = points[-1] + 500.0 * np.array([np.sin(np.radians(213.0)), np.cos(np.radians(213.0))])
+    xy = np.array([*points, back])
+    n = len(xy) - 1
+    t = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(xy, axis=0).T))])
+    timeline = Timeline(
+        xy0=xy[:-1],
+        xy1=xy[1:],
+        depth0_m=np.full(n, 10.0),
+        depth1_m=np.full(n, 10.0),
+        t0_s=t[:-1],
+        t1_s=t[1:],
+        dive=np.zeros(n, dtype=np.int64),
+        seq=np.arange(1, n + 1, dtype=np.int64),
+        fix_time_s=np.array([0.0]),
+        fix_xy=np.array([[0.0, 0.0]]),
+        moving=np.ones(n, dtype=bool),
+    )
+    legs = submerged_legs(timeline)
+    assert dominant_heading_deg(timeline, legs) == pytest.approx(30.0, abs=1e-9)
+    assert sonar_legs(timeline, "parallel")[-1]  # the connecting leg still carries sonar data
