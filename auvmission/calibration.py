@@ -15,6 +15,7 @@ from numpy.typing import NDArray
 from auvmission.certainty import CertaintyMap, certainty_map
 from auvmission.config import MissionConfig
 from auvmission.enums import ObservationMode
+from auvmission.limits import CHECK_REPLAY_RUNS
 
 if TYPE_CHECKING:
     from auvmission.replay import Replay
@@ -149,9 +150,15 @@ def check(replay: Replay, config: MissionConfig, *, budgets: bool = True) -> lis
     req, nav, vehicle = config.requirements, config.navigation, config.vehicle
     broken = []
     if replay.min_ratio > req.max_min_ratio:
+        fewer = (
+            f" at {replay.runs:,} runs (a plan keeps its margin for {CHECK_REPLAY_RUNS:,}: with fewer, "
+            "cells a little above C are found below it more often)"
+            if replay.runs < CHECK_REPLAY_RUNS
+            else ""
+        )
         broken.append(
             f"empirical MinRatio {replay.min_ratio:.3%} exceeds the allowed {req.max_min_ratio:.3%} "
-            f"(cells with P(Z >= Dmin) < C = {req.certainty})"
+            f"(cells with P(Z >= Dmin) < C = {req.certainty}){fewer}"
         )
     if replay.max_sigma_m > nav.max_sigma_m * (1 + 1e-9):
         broken.append(

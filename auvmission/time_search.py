@@ -16,6 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from auvmission.certainty import CertaintyMap, certainty_map, prepare
+from auvmission.limits import CHECK_REPLAY_RUNS
 from auvmission.pattern import cross_track_extent
 from auvmission.plan import Plan
 from auvmission.route import Route, position_at_time
@@ -45,8 +46,8 @@ MIN_DIVE_S = 1.0
 SHORTFALL_WEIGHT = 0.1
 MEAN_WEIGHT = 0.01
 #: The replay a chosen plan must pass too: its expected empirical MinRatio over this many runs
-#: (the size of the acceptance replay, ``auvmission replay --runs 10000``) meets the requirement.
-REPLAY_RUNS = 10_000
+#: (the size of the acceptance replay, ``auvmission replay --check``) meets the requirement.
+REPLAY_RUNS = CHECK_REPLAY_RUNS
 #: ... with this many standard deviations of the count it finds to spare (cells counted as
 #: independent), and its expected count within ``REPLAY_SHARE`` of the allowed one: neighbouring
 #: cells share the replay's runs, so the count varies more than independent cells would (a

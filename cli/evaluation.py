@@ -13,7 +13,7 @@ import click
 # imports the library modules it uses.
 from auvmission.config_file import load_config
 from auvmission.enums import ObservationMode, Profile, SonarLegs
-from auvmission.limits import MAX_MONTE_CARLO_SAMPLES, MAX_REPLAY_RUNS
+from auvmission.limits import CHECK_REPLAY_RUNS, MAX_MONTE_CARLO_SAMPLES, MAX_REPLAY_RUNS
 
 if TYPE_CHECKING:
     from auvmission.calibration import ReplayReport
@@ -37,6 +37,8 @@ from cli.options import (
 #: The files ``evaluate -o`` and ``replay -o`` write.
 EVALUATE_FILES = ("certainty.png", "certainty.asc", "certainty.prj")
 REPLAY_FILES = ("replay.png", "replay-run0.png", "calibration.png", "replay.json")
+#: Replays of ``replay`` without ``--runs`` and ``--check`` (a quick look at the calibration).
+DEFAULT_REPLAY_RUNS = 1000
 
 
 @click.command(cls=NetCommand)
@@ -132,9 +134,9 @@ def evaluate(
 @click.option(
     "--runs",
     type=click.IntRange(1, MAX_REPLAY_RUNS),
-    default=1000,
-    show_default=True,
-    help=f"Replays to fly (at most {MAX_REPLAY_RUNS:,}).",
+    default=None,
+    help=f"Replays to fly (at most {MAX_REPLAY_RUNS:,}; default {DEFAULT_REPLAY_RUNS:,}, and "
+    f"{CHECK_REPLAY_RUNS:,} with --check: the acceptance replay a plan keeps its margin for).",
 )
 @click.option(
     "--seed", type=click.IntRange(min=0), default=0, show_default=True, help="Seed of the simulated drift."
@@ -158,7 +160,7 @@ def replay(
     mission_path: Path,
     area_path: Path,
     config_path: Path | None,
-    runs: int,
+    runs: int | None,
     seed: int,
     workers: int | None,
     do_check: bool,
@@ -175,6 +177,8 @@ def replay(
     from auvmission.formats import read_mission
     from auvmission.pictures import calibration_png, certainty_png
 
+    if runs is None:
+        runs = CHECK_REPLAY_RUNS if do_check else DEFAULT_REPLAY_RUNS
     folder = campaign_folder_of(mission_path, config_path)
     if folder is None:
         area_file = need_area(area_path)

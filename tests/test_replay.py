@@ -219,6 +219,57 @@ def test_replay_cli_on_a_hand_written_waypoints_file(tmp_path: Path) -> None:
     assert unchecked.exit_code == 0 and "check: FAILED" in unchecked.output
 
 
+def test_replay_check_flies_the_acceptance_replay_unless_told_how_many_runs(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """``replay --check`` without ``--runs`` flies as many runs as a plan keeps its margin for
+    (at 1,000 runs the reference plan, 0.101 % of its cells below C, was measured at 0.253 % and
+    failed); without ``--check`` a quick 1,000. Both counts are made small here to keep the test
+    short: what is tested is which one each command flies."""
+    import cli.evaluation
+
+    monkeypatch.setattr(cli.evaluation, "DEFAULT_REPLAY_RUNS", 40)
+    monkeypatch.setattr(cli.evaluation, "CHECK_REPLAY_RUNS", 70)
+    mission = tmp_path / "m.waypoints"
+    mission.write_text(_wpl([(0.0, 0.0), (0.0, 300.0), (45.0, 300.0), (45.0, 0.0)]))
+    lon, lat = PROJ.to_lonlat(
+        np.array([-30.0, 120.0, 120.0, -30.0]) + ORIGIN[0], np.array([0.0, 0.0, 300.0, 300.0]) + ORIGIN[1]
+    )
+    ring = [[float(a), float(b)] for a, b in zip(lon, lat, strict=True)]
+    area = tmp_path / "area.geojson"
+    area.write_text(json.dumps({"type": "Polygon", "coordinates": [[*ring, ring[0]]]}))
+    args = ["replay", str(mission), "--area", str(area), "--json"]
+    runs = {}
+    for extra in ([], ["--check"], ["--check", "--runs", "30"]):
+        result = CliRunner().invoke(main, [*args, *extra])
+        runs[" ".join(extra)] = json.loads(result.stdout)["runs"]
+    assert runs == {"": 40, "--check": 70, "--check --runs 30": 30}
+
+
+def test_a_check_with_fewer_runs_than_a_plan_keeps_its_margin_for_says_so() -> None:
+    """The MinRatio a short replay finds above the allowed one is stated with its run count and
+    why fewer runs find more cells below C; at the acceptance size it is stated plainly."""
+    from types import SimpleNamespace
+
+    from auvmission.calibration import check
+    from auvmission.limits import CHECK_REPLAY_RUNS
+
+    config = _config(fix_sigma_m=0.5, drift_sigma_mps=0.01)
+    prob = np.array([0.9] * 3 + [1.0] * 997)  # 0.3 % below C, the allowed 0.25 %
+    timeline = SimpleNamespace(duration_s=10.0)
+    for runs, said in ((1000, True), (CHECK_REPLAY_RUNS, False)):
+        replay = SimpleNamespace(
+            runs=runs,
+            min_ratio=float((prob < config.requirements.certainty).mean()),
+            max_sigma_m=0.0,
+            timeline=timeline,
+            energy_wh=0.0,
+        )
+        (broken,) = check(replay, config)  # type: ignore[arg-type]
+        assert "exceeds the allowed 0.250%" in broken
+        assert ("at 1,000 runs (a plan keeps its margin for 10,000" in broken) is said
+
+
 def test_replay_reports_unsupported_items(tmp_path: Path) -> None:
     text = _wpl([(0.0, 0.0), (0.0, 300.0), (45.0, 300.0), (45.0, 0.0)]).rstrip("\n").split("\n")
     text.insert(3, "2\t0\t3\t203\t0\t0\t0\t0\t0\t0\t0\t1")  # DO_DIGICAM_CONTROL
