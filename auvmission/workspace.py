@@ -21,6 +21,7 @@ __all__ = [
     "check_map_cells",
     "find_looks",
     "make_workspace",
+    "sampled_workspace",
 ]
 
 
@@ -97,6 +98,43 @@ def make_workspace(area_xy: Geometry, angle_deg: float, cell_m: tuple[float, flo
         origin_uv=(float(u0), float(v0)),
         u_m=uu.ravel()[inside],
         v_m=vv.ravel()[inside],
+        xy=xy[inside],
+        grid=grid.reshape(nu, nv),
+        v_extent_m=(float(v0), float(v1)),
+    )
+
+
+def sampled_workspace(
+    area_xy: Geometry, angle_deg: float, cell_m: tuple[float, float], rng: np.random.Generator
+) -> Workspace:
+    """:func:`make_workspace`'s grid with one point drawn uniformly in each cell instead of its
+    centre (the points outside the area left out): a uniform sample of the area, so that the
+    fraction of points below C estimates the fraction of the area below C without bias, wherever
+    the cell centres fall. A strip narrower than a cell that a map of centres may miss entirely
+    (the few metres of a line no leg of it sees) is hit in proportion to its area."""
+    du, dv = cell_m
+    uv = to_track_frame(shapely.get_coordinates(area_xy), angle_deg)
+    u0, v0 = uv.min(axis=0)
+    u1, v1 = uv.max(axis=0)
+    nu = max(1, math.ceil((u1 - u0) / du - 1e-9))
+    nv = max(1, math.ceil((v1 - v0) / dv - 1e-9))
+    if nu * nv > MAX_MAP_CELLS:
+        raise _too_many_cells(nu * nv, (du, dv))
+    i, j = np.meshgrid(np.arange(nu), np.arange(nv), indexing="ij")
+    uu = u0 + (i.ravel() + rng.random(nu * nv)) * du
+    vv = v0 + (j.ravel() + rng.random(nu * nv)) * dv
+    xy = from_track_frame(np.column_stack([uu, vv]), angle_deg)
+    inside = shapely.contains_xy(area_xy, xy[:, 0], xy[:, 1])
+    if not inside.any():
+        raise InfeasibleMissionError(f"no point drawn in a {du:g} m x {dv:g} m cell lies inside the area")
+    grid = np.full(nu * nv, -1, np.int64)
+    grid[inside] = np.arange(int(inside.sum()))
+    return Workspace(
+        angle_deg=float(angle_deg),
+        cell_m=(float(du), float(dv)),
+        origin_uv=(float(u0), float(v0)),
+        u_m=uu[inside],
+        v_m=vv[inside],
         xy=xy[inside],
         grid=grid.reshape(nu, nv),
         v_extent_m=(float(v0), float(v1)),
