@@ -209,6 +209,7 @@ def build_mission_layout(
     depth_m: NDArray[np.float64],
     surfacing_vertices: set[int] | frozenset[int],
     *,
+    approach: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]] | None = None,
     speed_mps: float,
     profile: str,
     wait_s: float,
@@ -223,6 +224,7 @@ def build_mission_layout(
         lon_deg,
         depth_m,
         surfacing_vertices,
+        approach=approach,
         speed_mps=speed_mps,
         profile=profile,
         wait_s=wait_s,
@@ -241,6 +243,7 @@ def build_mission(
     depth_m: NDArray[np.float64],
     surfacing_vertices: set[int] | frozenset[int],
     *,
+    approach: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]] | None = None,
     speed_mps: float,
     profile: str,
     wait_s: float,
@@ -260,6 +263,10 @@ def build_mission(
     With ``terrain_alt_m`` (per vertex, >= 0) the vertices' waypoints are written in
     MAV_FRAME_GLOBAL_TERRAIN_ALT at that altitude above the seabed; home and the surfacing items
     (the descent back to the vertex's depth included) stay relative to home.
+
+    With ``approach`` (latitude, longitude and depth per vertex) each vertex's waypoint is
+    written there and its surfacing items at the vertex (a surfacing inside a transect, whose
+    waypoint is written the acceptance radius further on: :func:`auvmission.route.approach_points`).
     """
     if len(lat_deg) == 0:
         raise InputError("a mission needs at least one vertex")
@@ -282,7 +289,11 @@ def build_mission(
         zip(lat_deg.tolist(), lon_deg.tolist(), depth_m.tolist(), strict=True)
     ):
         above = None if terrain_alt_m is None else float(terrain_alt_m[i])
-        items.append(waypoint(lat, lon, depth, acceptance_m=acceptance_m, terrain_alt_m=above))
+        if approach is None:
+            items.append(waypoint(lat, lon, depth, acceptance_m=acceptance_m, terrain_alt_m=above))
+        else:
+            way = (float(approach[0][i]), float(approach[1][i]), float(approach[2][i]))
+            items.append(waypoint(*way, acceptance_m=acceptance_m, terrain_alt_m=above))
         for step in steps[i]:
             if step in switches:
                 items.append(switches[step])

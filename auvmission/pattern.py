@@ -319,6 +319,7 @@ def lawnmower(
     offsets_m: NDArray[np.float64] | list[float],
     *,
     run_out_m: float = 0.0,
+    finish_m: float = 0.0,
     cover_m: float = 0.0,
     cover_allowed: Callable[[NDArray[np.float64]], NDArray[np.bool_]] | None = None,
     start_corner: str = StartCorner.SW.value,
@@ -335,6 +336,10 @@ def lawnmower(
         Cross-track positions of the sweep lines (see :func:`uniform_offsets`).
     run_out_m
         Straight extension past each outer end of a transect (not into holes).
+    finish_m
+        Least extension past the outer end where each transect is left (the run-out, when
+        longer, stands): a vehicle that turns for the next waypoint this far short of it (its
+        acceptance radius) still flies the transect to the area's edge.
     cover_m
         Longest extension of a transect end past the area's edge so that the transect passes
         abeam of the area beside it: where the edge is oblique to the transects, the area goes on
@@ -361,15 +366,24 @@ def lawnmower(
             f"{MIN_TRANSECT_M} m"
         )
     holes = shapely.union_all([Polygon(r) for p in getattr(area_xy, "geoms", [area_xy]) for r in p.interiors])
-    sweep = _Sweep(offsets, *heading_vectors(angle_deg), run_out_m, holes)
+    sweep = _Sweep(offsets, *heading_vectors(angle_deg), run_out_m, holes, finish_m)
     if cover_m > 0:
         sweep = _CoveringSweep(
-            offsets, sweep.along, sweep.right, run_out_m, holes, area_xy, cover_m, segments, cover_allowed
+            offsets,
+            sweep.along,
+            sweep.right,
+            run_out_m,
+            holes,
+            finish_m,
+            area_xy,
+            cover_m,
+            segments,
+            cover_allowed,
         )
     all_options = [sweep.options(c) for c in cells]
     order = _visit_order(all_options, _CORNER_SIGNS[StartCorner(start_corner)])
     transects, path, vertex_transect, vertex_starts = _join(
-        order, all_options, _Router(area_xy, margin_m=run_out_m + cover_m), offsets
+        order, all_options, _Router(area_xy, margin_m=max(run_out_m, finish_m) + cover_m), offsets
     )
     return Pattern(
         angle_deg=float(angle_deg),
@@ -394,6 +408,7 @@ class _Sweep:
     right: NDArray[np.float64]
     run_out_m: float
     holes: Geometry
+    finish_m: float
 
     def to_xy(self, u: float, line: int) -> tuple[float, float]:
         p = u * self.along + self.offsets[line] * self.right
@@ -409,6 +424,15 @@ class _Sweep:
         if self._open(u1, line):
             b = u1 + self.run_out_m
         return a, b
+
+    def finished(self, u: float, end: float, direction: float, line: int) -> float:
+        """The end where a transect is left (``end``, its run-out added, past the end ``u`` in
+        ``direction``) taken on to ``finish_m`` past ``u``'s edge when the run-out is shorter
+        (an end on the area's outer boundary only)."""
+        extra = self.finish_m - (self.run_out_m if self.run_out_m > 0 else 0.0)
+        if extra <= 0 or not self._open(u, line):
+            return end
+        return end + direction * extra
 
     def _open(self, u: float, line: int) -> bool:
         """Whether a transect end is on the area's outer boundary (not on a no-go hole)."""
@@ -426,6 +450,7 @@ class _Sweep:
                 for line, u0, u1 in rows:
                     a, b = self.extend(u0, u1, line)
                     s, e = (a, b) if forward else (b, a)
+                    e = self.finished(u1 if forward else u0, e, 1.0 if forward else -1.0, line)
                     legs.append((self.to_xy(s, line), self.to_xy(e, line), line))
                     forward = not forward
                 options.append(legs)

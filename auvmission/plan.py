@@ -99,6 +99,7 @@ class Plan:
             payload=self.config.payload,
             added=self.added,
             terrain=self.terrain(),
+            approach_m=self.config.vehicle.acceptance_radius_m,
         )
 
     def mission(self) -> Mission:
@@ -174,13 +175,20 @@ def survey_pattern(
 ) -> Pattern:
     """The lawnmower on the given sweep lines with the mission file's run-outs, end cover and
     start corner (``[survey]``); with ``bathymetry`` (in the plan's ``crs``), a transect end is
-    extended only where the seabed is known."""
+    extended only where the seabed is known.
+
+    Each transect is flown at least the vehicle's acceptance radius past the edge where it is
+    left: the vehicle turns for the next waypoint that far short of it (``auvmission.timeline``),
+    so without it the sonar leg would stop short of the area's edge, and a strip that wide at
+    the end of every line would be seen by none of its looks (narrower than a map cell: a map
+    aligned with the transects may put no cell centre in it)."""
     survey = config.survey
     return lawnmower(
         area_xy,
         angle_deg,
         offsets_m,
         run_out_m=survey.run_out_m,
+        finish_m=config.vehicle.acceptance_radius_m,
         cover_m=survey.cover_ends_m,
         cover_allowed=None if bathymetry is None else _seabed_known(bathymetry, crs),
         start_corner=survey.start_corner,

@@ -5,7 +5,11 @@ which vertices the vehicle surfaces at for a GPS fix, what each leg is for (a tr
 sonar, or a turn or transit) and where each vertex lies on the pattern's path (a *path position*:
 pattern vertex index plus the fraction of the way to the next vertex, so 3.25 is a quarter of the
 way from vertex 3 to vertex 4). A surfacing may sit anywhere on the path: the leg is split there,
-the vehicle ascends, holds for the fix, descends and continues the same line.
+the vehicle ascends, holds for the fix, descends and continues the same line. Inside a transect
+the waypoint it surfaces after is written its acceptance radius further on (the *approach
+point*): the vehicle turns for the next item that far short of a waypoint, so it leaves the line
+at the split point itself and goes on from there after the fix, and no strip of the line goes
+unseen between the two (the surfacing items themselves are at the split point).
 
 The planner works on routes and their timelines (:func:`route_timeline`, the same kinematics as
 :func:`auvmission.timeline.build_timeline` without the detour through lat/lon and mission items);
@@ -46,6 +50,7 @@ __all__ = [
     "TURN",
     "Route",
     "TerrainFollowing",
+    "approach_points",
     "leg_purposes",
     "make_route",
     "position_at_time",
@@ -81,6 +86,10 @@ class Route:
     vertex_seq: NDArray[np.int64] = field(repr=False)
     payload: PayloadConfig = field(default_factory=PayloadConfig)
     terrain_alt_m: NDArray[np.float64] | None = field(default=None, repr=False)
+    #: where each vertex's waypoint is written and its depth there (the vertex itself but at a
+    #: surfacing inside a transect: its approach point, see the module docstring); None: the vertices
+    approach_xy_m: NDArray[np.float64] | None = field(default=None, repr=False)
+    approach_depth_m: NDArray[np.float64] | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
         n = len(self.xy_m)
@@ -90,6 +99,12 @@ class Route:
             raise InputError("route arrays must have one row per vertex")
         if len(self.purpose) != n - 1:
             raise InputError("a route has one purpose per leg")
+
+    def waypoints(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Where each vertex's waypoint is written (projected metres) and its depth there."""
+        if self.approach_xy_m is None or self.approach_depth_m is None:
+            return self.xy_m, self.depth_m
+        return self.approach_xy_m, self.approach_depth_m
 
     @property
     def surfacing_vertices(self) -> frozenset[int]:
@@ -189,6 +204,7 @@ def make_route(
     payload: PayloadConfig | None = None,
     added: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None,
     terrain: TerrainFollowing | None = None,
+    approach_m: float = 0.0,
 ) -> Route:
     """The route of a pattern with surfacings at the given path positions (split where needed).
 
@@ -197,7 +213,9 @@ def make_route(
     A surfacing position at a vertex surfaces there; one inside a leg adds a vertex at that point,
     at the depth the vehicle passes it (linear between the vertices around it). ``payload``
     (default: none) says how the written mission switches the sonar for the transects;
-    ``terrain`` writes the path's waypoints as altitudes above the seabed.
+    ``terrain`` writes the path's waypoints as altitudes above the seabed. ``approach_m`` (the
+    vehicle's acceptance radius) puts the waypoint of a surfacing inside a transect that far on
+    along the line (:func:`approach_points`).
     """
     payload = payload or PayloadConfig()
     path = pattern.path_xy
@@ -241,6 +259,19 @@ def make_route(
     altitude = None
     if terrain is not None:
         altitude, depth_arr = terrain.altitudes_m(xy_arr)
+    approach_xy = approach_points(xy_arr, surface_arr, purpose_arr, approach_m)
+    approach_depth = None
+    if approach_xy is not None:
+        approach_depth = depth_arr.copy()
+        if terrain is not None and altitude is not None:  # the same altitude, over the seabed there
+            moved = np.flatnonzero(np.any(approach_xy != xy_arr, axis=1))
+            seabed_m = np.asarray(terrain.seabed(approach_xy[moved]), float)
+            if not np.isfinite(seabed_m).all():
+                raise InfeasibleMissionError(
+                    "a surfacing's approach point lies off the bathymetry grid: its altitude above "
+                    "the seabed is unknown"
+                )
+            approach_depth[moved] = seabed_m - altitude[moved]
     return Route(
         xy_m=xy_arr,
         depth_m=depth_arr,
@@ -254,17 +285,47 @@ def make_route(
         ),
         payload=payload,
         terrain_alt_m=altitude,
+        approach_xy_m=approach_xy,
+        approach_depth_m=approach_depth,
     )
+
+
+def approach_points(
+    xy_m: NDArray[np.float64], surface: NDArray[np.bool_], purpose: NDArray[np.int8], approach_m: float
+) -> NDArray[np.float64] | None:
+    """The waypoint positions of a route's vertices: each vertex, but a surfacing vertex between
+    two legs of a transect moved ``approach_m`` on along the leg after it (at most half that
+    leg), so that a vehicle turning for the next item that far short of the waypoint leaves the
+    line at the vertex. None when no vertex moves."""
+    n = len(xy_m)
+    if approach_m <= 0 or n < 3:
+        return None
+    inner = np.flatnonzero(surface[1 : n - 1]) + 1
+    inner = inner[(purpose[inner - 1] == TRANSECT) & (purpose[inner] == TRANSECT)]
+    if not len(inner):
+        return None
+    out = xy_m.copy()
+    step = xy_m[inner + 1] - xy_m[inner]
+    length = np.hypot(step[:, 0], step[:, 1])
+    ok = length > 0
+    shift = np.minimum(approach_m, length / 2.0)
+    out[inner[ok]] += step[ok] * (shift[ok] / length[ok])[:, None]
+    return out
 
 
 def route_mission(route: Route, projection: Projection, vehicle: VehicleConfig) -> Mission:
     """The route as MAVLink mission items (``build.build_mission``'s layout, ``route.vertex_seq``)."""
     lon, lat = projection.to_lonlat(route.xy_m[:, 0], route.xy_m[:, 1])
+    approach = None
+    if route.approach_xy_m is not None and route.approach_depth_m is not None:
+        a_lon, a_lat = projection.to_lonlat(route.approach_xy_m[:, 0], route.approach_xy_m[:, 1])
+        approach = (np.asarray(a_lat, float), np.asarray(a_lon, float), route.approach_depth_m)
     mission, seqs = build_mission_layout(
         np.asarray(lat, float),
         np.asarray(lon, float),
         route.depth_m,
         route.surfacing_vertices,
+        approach=approach,
         speed_mps=vehicle.speed_mps,
         profile=vehicle.profile,
         wait_s=vehicle.surface_wait_s,
@@ -368,10 +429,11 @@ def route_timeline(route: Route, vehicle: VehicleConfig) -> Timeline:
     flight = _RouteFlight(float(route.xy_m[0, 0]), float(route.xy_m[0, 1]), vehicle)
     last = len(route.xy_m) - 1
     steps = route.steps()
+    way_xy, way_depth = route.waypoints()
     for i in range(last + 1):
         x, y = float(route.xy_m[i, 0]), float(route.xy_m[i, 1])
         seq = int(route.vertex_seq[i])
-        flight.move(seq, x, y, float(route.depth_m[i]), accept)
+        flight.move(seq, float(way_xy[i, 0]), float(way_xy[i, 1]), float(way_depth[i]), accept)
         for step in steps[i]:
             seq += 1
             if step in (SONAR_ON, SONAR_OFF):

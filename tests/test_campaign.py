@@ -357,14 +357,17 @@ def test_a_concave_area_with_an_island_is_cut_into_connected_blocks(tmp_path: Pa
 
 def test_the_folder_budget_check_names_a_sortie_past_the_vehicle(planned: dict) -> None:
     """replay DIR checks each sortie file (transits included) against the mission file it is given:
-    the planned one fits; a vehicle with half the endurance and 10 items does not."""
+    the planned one fits; a vehicle with half the endurance and one item fewer than the longest
+    sortie holds does not."""
     from auvmission.campaign_folder import sortie_budget_problems
 
     assert sortie_budget_problems(read_campaign(planned["out"])) == []
-    small = load_config(planned["config"]).replace("vehicle", endurance_s=1200.0, max_mission_items=10)
+    summary = json.loads(planned["stdout"])
+    items = max(row["items"] for v in summary["vehicles"] for row in v["sorties"])
+    small = load_config(planned["config"]).replace("vehicle", endurance_s=1200.0, max_mission_items=items - 1)
     found = sortie_budget_problems(read_campaign(planned["out"], config=small))
     assert any(p.startswith("sortie-01 takes") and "transits included" in p for p in found), found
-    assert any("past max_mission_items = 10" in p for p in found), found
+    assert any(f"past max_mission_items = {items - 1}" in p for p in found), found
 
 
 def test_a_campaign_planned_with_a_relative_bathymetry_reads_back_from_anywhere(

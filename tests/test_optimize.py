@@ -121,7 +121,8 @@ def test_optimizer_keeps_total_width_and_transects_inside(nadir_gap: float) -> N
     assert result.widths_m.sum() == pytest.approx(hi - lo, abs=1e-6)
     offsets = offsets_from_widths(result.widths_m, lo)
     assert np.allclose(result.plan.pattern.offsets_m, offsets)
-    grown = base.area_xy.buffer(1e-3)
+    # transects end up to the acceptance radius past the edge they are left at (pattern.finish_m)
+    grown = base.area_xy.buffer(config.vehicle.acceptance_radius_m + 1e-3)
     for transect in result.plan.pattern.transects:
         assert grown.contains(Point(transect.start_xy)) and grown.contains(Point(transect.end_xy))
     bounds = width_bounds(len(offsets), config)

@@ -194,3 +194,29 @@ def test_covered_ends_stay_out_of_a_concavity() -> None:
         assert leg.intersection(notch).length <= 1e-6
         outside += leg.difference(area.buffer(1e-6)).length > 1.0
     assert outside >= 3  # the lines ending on the sloping edge from (600, 350) to (350, 450)
+
+
+def test_a_transect_is_flown_past_the_edge_it_is_left_at_by_the_finish_distance() -> None:
+    """A vehicle turns for the next waypoint its acceptance radius short of it: ``finish_m``
+    takes each transect that far past the outer edge where it is left (not where it is
+    started, not into a hole), and a longer run-out stands."""
+    area = Polygon(box(0, 0, 100, 300).exterior.coords, [box(40, 140, 70, 160).exterior.coords])
+    offsets = [10.0, 50.0, 90.0]  # the middle line meets the hole
+    plain = lawnmower(area, 0.0, offsets)
+    finished = lawnmower(area, 0.0, offsets, finish_m=2.0)
+    assert len(plain.transects) == 4  # the middle line in two pieces, one end of each on the hole
+    moved_ends = 0
+    for before, after in zip(plain.transects, finished.transects, strict=True):
+        (x0, y0), (x1, y1) = before.start_xy, before.end_xy
+        (a0, b0), (a1, b1) = after.start_xy, after.end_xy
+        assert (a0, b0) == (x0, y0)  # started where it was
+        on_hole = shapely.distance(shapely.LinearRing(area.interiors[0]), shapely.Point(x1, y1)) < 1e-6
+        moved = 0.0 if on_hole else 2.0
+        moved_ends += not on_hole
+        assert math.hypot(a1 - x1, b1 - y1) == pytest.approx(moved, abs=1e-9)
+        assert abs(b1 - b0) == pytest.approx(abs(y1 - y0) + moved, abs=1e-9)  # along the line
+    assert moved_ends == 3
+    longer = lawnmower(area, 0.0, offsets, run_out_m=5.0, finish_m=2.0)
+    assert [(t.start_xy, t.end_xy) for t in longer.transects] == [
+        (t.start_xy, t.end_xy) for t in lawnmower(area, 0.0, offsets, run_out_m=5.0).transects
+    ]

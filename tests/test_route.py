@@ -3,7 +3,9 @@ the planner's route timeline is the written mission's, logging included."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
+import math
 from pathlib import Path
 
 import numpy as np
@@ -131,3 +133,37 @@ def test_planning_with_logged_legs_evaluates_as_the_parallel_map(
     parallel, _, _ = evaluate_mission(mission, area, config, sonar_mode="parallel")
     assert logged.mean == pytest.approx(parallel.mean, abs=1e-12)
     np.testing.assert_allclose(logged.probability, parallel.probability, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("profile", ["ardusub", "generic"])
+def test_a_surfacing_inside_a_line_leaves_no_strip_of_it_unseen(long_lines: Plan, profile: str) -> None:
+    """The vehicle turns for the next item its acceptance radius short of a waypoint, so the
+    waypoint a surfacing inside a line follows is written that far on along the line and the
+    surfacing at the split point: the sonar leg ends at the split point and the line goes on
+    from it after the fix (written, a 2 m strip of the line was seen by none of its legs). The
+    waypoints of other surfacings stay where they are."""
+    from auvmission.timeline_queries import sonar_legs
+
+    plan = dataclasses.replace(long_lines, config=long_lines.config.replace("vehicle", profile=profile))
+    accept = plan.config.vehicle.acceptance_radius_m
+    route = plan.route()
+    written = formats.parse_waypoints(formats.waypoints_text(plan.mission()))
+    inside = [p for p in plan.surfacings if abs(p - round(p)) > 1e-6]
+    for timeline in (plan.timeline(), plan.mission_timeline()):
+        sonar = sonar_legs(timeline)
+        for p in inside:
+            split = route.xy_m[int(np.flatnonzero(np.isclose(route.position, p))[0])]
+            ends = np.hypot(*(timeline.xy1[sonar] - split).T).min()
+            starts = np.hypot(*(timeline.xy0[sonar] - split).T).min()
+            assert ends < 1e-6 and starts < 1e-6
+    projection = plan.projection
+    for v in route.surfacing_vertices:
+        seq = int(route.vertex_seq[v])
+        way, up = written.all_items[seq], written.all_items[seq + 1]
+        ux, uy = projection.to_xy([up.lon_deg], [up.lat_deg])
+        wx, wy = projection.to_xy([way.lon_deg], [way.lat_deg])
+        vx, vy = route.xy_m[v]
+        assert math.hypot(float(ux[0]) - vx, float(uy[0]) - vy) < 1e-3  # surfaces at the vertex
+        in_line = any(abs(route.position[v] - p) < 1e-9 for p in inside)
+        moved = math.hypot(float(wx[0]) - vx, float(wy[0]) - vy)
+        assert moved == pytest.approx(accept if in_line else 0.0, abs=1e-3)

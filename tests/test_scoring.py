@@ -4,15 +4,18 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from numpy.typing import NDArray
 
 from auvmission.area import read_area
 from auvmission.certainty import certainty_map, look_radius_m, prepare
 from auvmission.config_file import load_config
 from auvmission.optimize import offsets_from_widths
 from auvmission.pattern import cross_track_extent, lawnmower, to_track_frame
-from auvmission.plan import initial_plan
+from auvmission.plan import Plan, initial_plan
+from auvmission.route import make_route, route_timeline
 from auvmission.scoring import DiveScorer, SearchScorer, line_gap_cells
 from auvmission.setting import EvaluationSetting
+from auvmission.timeline import Timeline
 from auvmission.timeline_queries import sonar_legs
 from auvmission.workspace import make_workspace
 
@@ -67,6 +70,15 @@ def test_the_setting_resolves_the_mission_file(reference_config: Path) -> None:
         EvaluationSetting.from_config(config, observations="guess")
 
 
+def _strip_left(base: Plan, surfacings: tuple[float, ...]) -> Timeline:
+    """The plan's pattern with surfacings whose waypoints are written at the split points (no
+    approach point, ``route.approach_points``): the vehicle leaves each line its acceptance radius
+    before the split, so a strip of the line is seen by no leg of it, as a line's end on a no-go
+    hole is. Gap cells of the search map to score."""
+    route = make_route(base.pattern, base.vertex_depths_m(), surfacings, approach_m=0.0)
+    return route_timeline(route, base.config.vehicle)
+
+
 def _reference(reference_area: Path, reference_config: Path, observations: str = "correlated"):
     config = load_config(reference_config).replace("requirements", observations=observations)
     base = initial_plan(read_area(reference_area), config)
@@ -84,16 +96,17 @@ def _reference(reference_area: Path, reference_config: Path, observations: str =
 def test_the_search_map_scores_its_gap_cells_as_the_full_map(
     observations: str, reference_area: Path, reference_config: Path
 ) -> None:
-    """Surfacings inside the lines: the cells the search map scores exactly (the ends of the
-    lines, then the gap cells) have the full-resolution map's P (same search radius and
-    quadrature) to 1e-9, and the search map stands for every full-resolution cell once."""
+    """Surfacings inside the lines that leave strips of them unseen (:func:`_strip_left`): the
+    cells the search map scores exactly (the ends of the lines, then the gap cells) have the
+    full-resolution map's P (same search radius and quadrature) to 1e-9, and the search map
+    stands for every full-resolution cell once."""
     config, base, scorer = _reference(reference_area, reference_config, observations)
     rng = np.random.default_rng(5)
     n = len(base.pattern.path_xy)
     gaps = 0
     for _ in range(4):
         fixes = np.sort(rng.uniform(0.5, n - 1.5, 5))
-        timeline = base.with_surfacings(tuple(fixes.tolist())).timeline()
+        timeline = _strip_left(base, tuple(fixes.tolist()))
         scored = scorer.score(timeline)
         full = certainty_map(
             prepare(timeline, base.area_xy, config, workspace=scorer.fine, search_sigmas=4.0),
@@ -133,10 +146,12 @@ def test_the_ends_of_the_lines_are_scored_exactly(reference_area: Path, referenc
 def test_a_row_of_cell_centres_in_the_strip_a_surfacing_leaves_is_a_gap(
     past_centre_m: float, in_strip: bool, reference_area: Path, reference_config: Path
 ) -> None:
-    """A surfacing inside a transect: the vehicle reaches the split point within its acceptance
-    radius (2 m), so a strip of the line before the split is seen by no leg of that line. A row of
-    full-resolution cell centres inside the strip is scored exactly (and the cell on the line,
-    seen by the neighbours only, fails); a strip between two rows of centres leaves no gap."""
+    """A surfacing inside a transect written at the split point (:func:`_strip_left`): the vehicle
+    reaches it within its acceptance radius (2 m), so a strip of the line before the split is seen
+    by no leg of that line. A row of full-resolution cell centres inside the strip is scored
+    exactly (and the cell on the line, seen by the neighbours only, fails); a strip between two
+    rows of centres leaves no gap. The plan writes the waypoint 2 m beyond the split instead,
+    and leaves no strip there at all."""
     _, base, scorer = _reference(reference_area, reference_config)
     fine = scorer.fine
     path_uv = to_track_frame(base.pattern.path_xy, fine.angle_deg)
@@ -147,22 +162,27 @@ def test_a_row_of_cell_centres_in_the_strip_a_surfacing_leaves_is_a_gap(
     row = int((ua + (ub - ua) / 2 - fine.origin_uv[0]) / du)
     centre = fine.origin_uv[0] + (row + 0.5) * du
     split = leg + (centre + heading * past_centre_m - ua) / (ub - ua)
-    timeline = base.with_surfacings((float(split),)).timeline()
-    scored = scorer.score(timeline)
     i = fine.ij[0]
     on_line = np.flatnonzero((i == row) & (np.abs(fine.v_m - va) <= fine.cell_m[1] / 2))
+
+    def gap_cells(timeline: Timeline) -> NDArray[np.int64]:
+        cells = line_gap_cells(
+            fine,
+            timeline,
+            sonar_legs(timeline, "parallel"),
+            look_radius_m(timeline, scorer.setting, 4.0),
+            beyond_m=25.0,
+        )
+        return np.setdiff1d(cells, scorer.edge)
+
+    timeline = _strip_left(base, (float(split),))
+    scored = scorer.score(timeline)
     gap = scored.probability[scorer.coarse.cells + len(scorer.edge) :]
-    cells = line_gap_cells(
-        fine,
-        timeline,
-        sonar_legs(timeline, "parallel"),
-        look_radius_m(timeline, scorer.setting, 4.0),
-        beyond_m=25.0,
-    )
-    cells = np.setdiff1d(cells, scorer.edge)
+    cells = gap_cells(timeline)
     assert (on_line[0] in cells) is in_strip
     if in_strip:
         assert gap[np.searchsorted(cells, on_line[0])] < scorer.setting.certainty
+    assert on_line[0] not in gap_cells(base.with_surfacings((float(split),)).timeline())
 
 
 def test_a_full_dive_cache_is_emptied_without_losing_the_timeline_being_scored(

@@ -57,7 +57,10 @@ def test_the_fence_surrounds_the_area_and_the_rally_point_is_home(survey: Survey
     margin = survey.plan.config.survey.fence_margin_m
     polygon = fence_polygon_xy(survey.plan.area_xy, margin)
     assert polygon.contains(shapely.buffer(survey.plan.area_xy, 0.9 * margin))
-    fence = geofence_items(survey.plan.area_xy, survey.plan.projection, margin)
+    # the area and the path's 2 m past the edges where the transects are left (the acceptance radius)
+    held = fenced_region(survey.plan.area_xy, survey.plan.pattern.path_xy)
+    assert held.contains(shapely.linestrings(survey.plan.pattern.path_xy))
+    fence = geofence_items(held, survey.plan.projection, margin)
     assert {f.command for f in fence} == {FENCE_POLYGON_VERTEX_INCLUSION}
     assert all(f.params[0] == len(fence) for f in fence)  # param1: the polygon's vertex count
     assert survey.mission.fence == fence
