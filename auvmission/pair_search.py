@@ -15,7 +15,7 @@ from auvmission.certainty import CertaintyMap
 from auvmission.spacing import Bounds, initial_widths, mutate_widths, width_bounds
 from auvmission.time_search import MIN_DIVE_S, TimeCandidate, TimeSearch
 
-__all__ = ["anneal_pair", "pair_starts", "polish", "scan"]
+__all__ = ["SEARCH_TARGET", "anneal_pair", "pair_starts", "polish", "scan"]
 
 #: A pair's annealing chain stops after this many steps without progress (``PROGRESS_CELLS``).
 PAIR_PATIENCE = 80
@@ -146,10 +146,13 @@ def anneal_pair(
         full = search.full_resolution(cand)
         found = search.replay_count(cand, full)
         allowed = search.setting.max_min_ratio * len(full.probability)
+        area = 0.0
         if full.min_ratio <= search.setting.max_min_ratio and found <= allowed:
-            return True, full
+            area = search.area_failing(cand) * len(full.probability)  # the area, not the centres
+            if area <= allowed:
+                return True, full
         # met on the search cells only: ask for fewer, by how far the search map was short
-        measured = max(found, full.min_ratio * len(full.probability))
+        measured = max(found, full.min_ratio * len(full.probability), area)
         scaled = math.floor(cand.replay_failing * allowed / max(measured, 1e-9))
         limit = min(limit, scaled, math.ceil(cand.replay_failing) - 1)
         return False, None
@@ -272,8 +275,8 @@ def polish(
     says a candidate settles the pair.
 
     The annealing finds the basin; near the requirement its random moves rarely hit the few
-    that still lower the failing cells (a surfacing's unseen strip moved off a row of cell
-    centres, a line shifted by a fraction of a metre), and this sweep tries each of them.
+    that still lower the failing cells (a surfacing slid by a fraction of a cell, a line shifted
+    by a fraction of a metre), and this sweep tries each of them.
     """
     line_m = POLISH_CELLS * search.setting.cell_m[1]
     fix_s = POLISH_CELLS * search.setting.cell_m[0] / search.config.vehicle.speed_mps

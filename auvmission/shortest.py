@@ -16,7 +16,9 @@ resolution is the answer.
   from it; pairs with fewer lines are not searched. When no line count meets it so, the walk is
   made again with a surfacing before every transect (where the error, not the spacing, is what
   fails: a sidescan's nadir gap, seen from the next line, needs a small error), and the pairs
-  then go up to that many surfacings. A pair that fails rules out every pair with no more lines
+  then go up to that many surfacings. A line count whose probe ends near the requirement
+  (within ``NEAR_PROBE`` times the target) is probed once more with one surfacing more, and its
+  pairs then go up to that many. A pair that fails rules out every pair with no more lines
   and no more surfacings.
 * Each pair starts with a coordinate scan (:func:`auvmission.pair_search.scan`): every
   surfacing in turn tried across the whole window where both dives beside it stay within
@@ -53,7 +55,7 @@ from numpy.typing import NDArray
 
 from auvmission.certainty import CertaintyMap, Progress
 from auvmission.errors import InfeasibleMissionError
-from auvmission.pair_search import anneal_pair
+from auvmission.pair_search import SEARCH_TARGET, anneal_pair
 from auvmission.pattern import uniform_offsets
 from auvmission.plan import Plan
 from auvmission.spacing import initial_widths, width_bounds
@@ -68,6 +70,11 @@ PAIR_BUDGETS = 4
 MAX_EXTRA_LINES = 8
 #: Surfacings beyond the fewest that V_max needs that a line count is tried with.
 EXTRA_FIXES = 2
+#: A line count whose probe ends within this many times the pair's target (``SEARCH_TARGET`` of
+#: the allowed count, on the search cells) is probed once more with one surfacing more before
+#: more lines are tried: under the independent model the reference's 10 lines with 6 surfacings
+#: ended at 1.2 times the target, and 10 with 7 (3,741 s) meets it where 11 lines took 3,854 s.
+NEAR_PROBE = 1.5
 
 
 @dataclass(frozen=True)
@@ -108,6 +115,7 @@ class TimeOptimization:
     pairs: tuple[PairResult, ...]
     max_overlap: float
     replay_margin: bool = False
+    area_min_ratio: float = 0.0
 
     def summary(self) -> dict[str, object]:
         return {
@@ -120,6 +128,7 @@ class TimeOptimization:
             "stopped_by": self.stopped_by,
             "max_overlap": self.max_overlap,
             "replay_margin": self.replay_margin,
+            "area_min_ratio": round(self.area_min_ratio, 6),
             "subarea_widths_m": [round(float(w), 4) for w in self.widths_m],
             "pairs": [p.to_dict() for p in self.pairs],
         }
@@ -211,17 +220,26 @@ def optimize_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
     #    what fails: a sidescan's nadir gap seen from the next line needs a small error)
     best_any: TimeCandidate | None = None
 
+    more: dict[int, int] = {}  # line counts probed again with one surfacing more (``NEAR_PROBE``)
+
+    def near(cand: TimeCandidate) -> bool:
+        target = SEARCH_TARGET * search.setting.max_min_ratio * cand.cells
+        return cand.sigma_ok and cand.over_budget == 0 and cand.replay_failing <= NEAR_PROBE * target
+
     def probe(n: int, extra: Callable[[int], int]) -> bool:
         nonlocal best_any
         k0 = fixes_for(n)
         if k0 is None:
             return False
-        k = k0 + extra(n)
+        k = k0 + extra(n) + more.get(n, 0)
         cand, _, met = run(n, k, verify=False)
         if best_any is None or cand.energy() < best_any.energy():
             best_any = cand
         if met:
             probed[(n, k)] = cand
+        elif n not in more and near(cand) and not search.exhausted and used < budget:
+            more[n] = 1
+            return probe(n, extra)
         return met
 
     def fewest_lines(extra: Callable[[int], int]) -> int | None:
@@ -265,7 +283,7 @@ def optimize_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
             k0 = fixes_for(n)
             if n < feasible_count or k0 is None:
                 continue
-            for k in range(k0, k0 + extra(n) + 1):
+            for k in range(k0, k0 + extra(n) + more.get(n, 0) + 1):
                 pairs.append((estimate(n, k), n, k))
         for _, n, k in sorted(pairs):
             if dominated(n, k):
@@ -307,10 +325,22 @@ def optimize_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
     if met and not margin:
         margin = search.confirmed(cand, cmap)
         if not margin:
+            allowed = search.setting.max_min_ratio
+            replay_ok = search.replay_count(cand, cmap) <= allowed * max(1, len(cmap.probability))
+            if replay_ok:
+                area = 100 * search.area_failing(cand)
+                short = (
+                    f"over the area itself: points drawn in the cells put up to {area:.3f} % of it "
+                    "below C (`benchmarks/area_fraction.py` measures it)"
+                )
+            else:
+                short = (
+                    f"with the margin a {REPLAY_RUNS:,}-run replay needs: `auvmission replay --check` "
+                    "may find it short"
+                )
             warnings.warn(
                 f"the plan meets the requirement on its map ({100 * cmap.min_ratio:.3f} % of the cells "
-                f"below C, allowed {100 * search.setting.max_min_ratio:.3f} %) but without the margin a "
-                f"{REPLAY_RUNS:,}-run replay needs: `auvmission replay --check` may find it short",
+                f"below C, allowed {100 * allowed:.3f} %) but not {short}",
                 stacklevel=2,
             )
     reach = search.setting.reach_m
@@ -329,6 +359,7 @@ def optimize_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
         pairs=tuple(tried),
         max_overlap=round(max(overlap, 0.0), 6),
         replay_margin=bool(met and margin),
+        area_min_ratio=search.area_failing(cand),
     )
 
 

@@ -26,7 +26,7 @@ from auvmission.spacing import offsets_from_widths
 from auvmission.surfacing import greedy_surfacing_result, max_tau_s, sonar_sigma_violations
 from auvmission.timeline import Timeline
 from auvmission.timeline_queries import sonar_legs, vertex_times_s
-from auvmission.workspace import make_workspace
+from auvmission.workspace import Workspace, make_workspace, sampled_workspace
 
 __all__ = ["LineBase", "TimeCandidate", "TimeSearch", "expected_replay_failures"]
 
@@ -54,6 +54,9 @@ REPLAY_RUNS = CHECK_REPLAY_RUNS
 #: plan expected at 86 % of the allowed count, 2 sd within it, was measured at 101 % of it).
 REPLAY_SIGMAS = 2.0
 REPLAY_SHARE = 0.8
+#: A chosen plan's area below C (points drawn in the cells, ``TimeSearch.area_failing``) meets
+#: the requirement with this many standard deviations of its sampling error to spare.
+AREA_SIGMAS = 2.0
 
 
 def expected_replay_failures(
@@ -197,6 +200,7 @@ class TimeSearch:
         self.evaluations = 0
         self._bases: dict[bytes, LineBase] = {}
         self._fine: TimeSearch | None = None
+        self._points: Workspace | None = None
 
     @property
     def refinable(self) -> bool:
@@ -364,6 +368,26 @@ class TimeSearch:
             observations=observations,
         )
 
+    def area_failing(self, cand: TimeCandidate) -> float:
+        """The fraction of the area below C, with ``AREA_SIGMAS`` standard deviations of its
+        sampling error to spare: the candidate's map at one point drawn uniformly in each map
+        cell (:func:`auvmission.workspace.sampled_workspace`; the same points for every candidate,
+        drawn from the optimizer's seed), a count of n points below C held as n + 2 sqrt(n) (each
+        point falls below C or not by where it was drawn; the variance of the count is at most
+        n). Cell centres are points the search could learn: a stretch of a line where P falls
+        below C, shorter than a cell, costs nothing on them wherever it falls between two rows of
+        centres (a surfacing placed so on 25 m cells left 0.52 % of the area below C where its
+        centres counted 0.16 %)."""
+        if self._points is None:
+            rng = np.random.default_rng([self.config.optimizer.seed, 0x5A4D])
+            self._points = sampled_workspace(self.base.area_xy, self.angle, self.setting.cell_m, rng)
+        evaluation = prepare(
+            cand.timeline, cand.plan.area_xy, self.config, workspace=self._points, setting=self.setting
+        )
+        prob = certainty_map(evaluation, self.config, setting=self.setting).probability
+        below = float((prob < self.setting.certainty).sum())
+        return (below + AREA_SIGMAS * math.sqrt(below)) / max(1, len(prob))
+
     def meets(self, cand: TimeCandidate, limit_cells: int) -> bool:
         return cand.sigma_ok and cand.over_budget == 0 and cand.replay_failing <= limit_cells
 
@@ -377,11 +401,16 @@ class TimeSearch:
         therefore taken from the candidate's correlated map, with the same margin: a 10/6
         reference plan at 0.248 % in the independent map, accepted on that map alone, measured
         0.251 % in a 10,000-run replay and failed ``--check``.
+
+        The area itself must meet the requirement too, not only the cell centres
+        (:meth:`area_failing`).
         """
         ratio = self.setting.max_min_ratio
         if cmap.min_ratio > ratio:
             return False
-        return self.replay_count(cand, cmap) <= ratio * max(1, len(cmap.probability))
+        if self.replay_count(cand, cmap) > ratio * max(1, len(cmap.probability)):
+            return False
+        return self.area_failing(cand) <= ratio
 
     def replay_count(self, cand: TimeCandidate, cmap: CertaintyMap) -> float:
         """The count of cells below C a replay of the candidate is held to (with the margin of

@@ -283,3 +283,19 @@ def test_a_plan_met_on_its_map_without_the_replay_margin_says_so(
     with pytest.warns(UserWarning, match="replay --check"):
         survey = plan_survey(area, config, optimize=True, compare=False)
     assert survey.met and survey.report["optimizer"]["replay_margin"] is False
+
+
+def test_a_plan_met_on_its_cell_centres_but_not_over_the_area_says_so(
+    reference_config: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """No candidate meets the requirement over the area (points drawn in the cells; made so
+    here): the search writes its best plan, which meets it on its cell centres, with a warning
+    that says so, and ``area_min_ratio`` in the report."""
+    from auvmission.time_search import TimeSearch
+
+    monkeypatch.setattr(TimeSearch, "area_failing", lambda self, cand: 0.5)
+    area, config = _drifting_box(reference_config)
+    with pytest.warns(UserWarning, match="over the area itself: points drawn in the cells put up to 50.000"):
+        survey = plan_survey(area, config, optimize=True, compare=False)
+    optimizer = survey.report["optimizer"]
+    assert survey.met and optimizer["replay_margin"] is False and optimizer["area_min_ratio"] == 0.5
