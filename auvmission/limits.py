@@ -47,7 +47,7 @@ MAX_REPLAY_RUNS = 100_000
 #: Replays of ``replay --check`` when ``--runs`` is not given: the acceptance replay, the size a
 #: plan keeps its margin for (``auvmission.time_search.REPLAY_RUNS``). With fewer runs a cell's
 #: estimate is noisier, and cells a little above C are found below it more often: at 1,000 runs
-#: the reference plan (0.101 % of its cells below C) was measured at 0.253 %.
+#: an earlier reference plan (0.101 % of its cells below C) was measured at 0.253 %.
 CHECK_REPLAY_RUNS = 10_000
 #: Most soundings of a scattered (CSV) bathymetry, triangulated when it is read.
 MAX_SOUNDINGS = 500_000

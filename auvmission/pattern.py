@@ -339,7 +339,8 @@ def lawnmower(
     finish_m
         Least extension past the outer end where each transect is left (the run-out, when
         longer, stands): a vehicle that turns for the next waypoint this far short of it (its
-        acceptance radius) still flies the transect to the area's edge.
+        acceptance radius) still flies the transect to the area's edge. Only where
+        ``cover_allowed`` allows the extended end.
     cover_m
         Longest extension of a transect end past the area's edge so that the transect passes
         abeam of the area beside it: where the edge is oblique to the transects, the area goes on
@@ -366,7 +367,7 @@ def lawnmower(
             f"{MIN_TRANSECT_M} m"
         )
     holes = shapely.union_all([Polygon(r) for p in getattr(area_xy, "geoms", [area_xy]) for r in p.interiors])
-    sweep = _Sweep(offsets, *heading_vectors(angle_deg), run_out_m, holes, finish_m)
+    sweep = _Sweep(offsets, *heading_vectors(angle_deg), run_out_m, holes, finish_m, cover_allowed)
     if cover_m > 0:
         sweep = _CoveringSweep(
             offsets,
@@ -375,6 +376,7 @@ def lawnmower(
             run_out_m,
             holes,
             finish_m,
+            cover_allowed,
             area_xy,
             cover_m,
             segments,
@@ -409,6 +411,7 @@ class _Sweep:
     run_out_m: float
     holes: Geometry
     finish_m: float
+    finish_allowed: Callable[[NDArray[np.float64]], NDArray[np.bool_]] | None
 
     def to_xy(self, u: float, line: int) -> tuple[float, float]:
         p = u * self.along + self.offsets[line] * self.right
@@ -432,7 +435,13 @@ class _Sweep:
         extra = self.finish_m - (self.run_out_m if self.run_out_m > 0 else 0.0)
         if extra <= 0 or not self._open(u, line):
             return end
-        return end + direction * extra
+        further = end + direction * extra
+        if (
+            self.finish_allowed is not None
+            and not self.finish_allowed(np.array([self.to_xy(further, line)]))[0]
+        ):
+            return end  # e.g. past the bathymetry grid: the end stays where it is
+        return further
 
     def _open(self, u: float, line: int) -> bool:
         """Whether a transect end is on the area's outer boundary (not on a no-go hole)."""

@@ -220,3 +220,15 @@ def test_a_transect_is_flown_past_the_edge_it_is_left_at_by_the_finish_distance(
     assert [(t.start_xy, t.end_xy) for t in longer.transects] == [
         (t.start_xy, t.end_xy) for t in lawnmower(area, 0.0, offsets, run_out_m=5.0).transects
     ]
+
+
+def test_a_transect_end_is_not_flown_past_the_edge_where_it_may_not_be() -> None:
+    """``cover_allowed`` (with bathymetry: where the seabed is known) holds the finish too: an
+    end whose extension it refuses stays on the edge."""
+    area = box(0, 0, 100, 300)
+    offsets = [10.0, 50.0, 90.0]
+    north_unknown = lawnmower(
+        area, 0.0, offsets, finish_m=2.0, cover_allowed=lambda xy: np.asarray(xy)[:, 1] < 300.0
+    )
+    ends = [t.end_xy[1] for t in north_unknown.transects]
+    assert sorted(ends) == pytest.approx([-2.0, 300.0, 300.0])  # south ends extended, north ones not

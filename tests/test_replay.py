@@ -223,9 +223,9 @@ def test_replay_check_flies_the_acceptance_replay_unless_told_how_many_runs(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """``replay --check`` without ``--runs`` flies as many runs as a plan keeps its margin for
-    (at 1,000 runs the reference plan, 0.101 % of its cells below C, was measured at 0.253 % and
-    failed); without ``--check`` a quick 1,000. Both counts are made small here to keep the test
-    short: what is tested is which one each command flies."""
+    (at 1,000 runs an earlier reference plan, 0.101 % of its cells below C, was measured at
+    0.253 % and failed); without ``--check`` a quick 1,000. Both counts are made small here to
+    keep the test short: what is tested is which one each command flies."""
     import cli.evaluation
 
     monkeypatch.setattr(cli.evaluation, "DEFAULT_REPLAY_RUNS", 40)
