@@ -73,7 +73,7 @@ EXTRA_FIXES = 2
 #: A line count whose probe ends within this many times the pair's target (``SEARCH_TARGET`` of
 #: the allowed count, on the search cells) is probed once more with one surfacing more before
 #: more lines are tried: under the independent model the reference's 10 lines with 6 surfacings
-#: ended at 1.2 times the target, and 10 with 7 (3,741 s) meets it where 11 lines took 3,854 s.
+#: ended at 1.2 times the target, and 10 with 7 (3,740 s) meets it where 11 lines took 3,854 s.
 NEAR_PROBE = 1.5
 
 
