@@ -73,35 +73,7 @@ def check_map_cells(area_xy: Geometry, cell_m: tuple[float, float]) -> None:
 
 def make_workspace(area_xy: Geometry, angle_deg: float, cell_m: tuple[float, float]) -> Workspace:
     """Cells of ``cell_m`` = (along-track, cross-track) metres whose centres lie in the area."""
-    du, dv = cell_m
-    uv = to_track_frame(shapely.get_coordinates(area_xy), angle_deg)
-    u0, v0 = uv.min(axis=0)
-    u1, v1 = uv.max(axis=0)
-    nu = max(1, math.ceil((u1 - u0) / du - 1e-9))
-    nv = max(1, math.ceil((v1 - v0) / dv - 1e-9))
-    if nu * nv > MAX_MAP_CELLS:
-        raise _too_many_cells(nu * nv, (du, dv))
-    uc = u0 + (np.arange(nu) + 0.5) * du
-    vc = v0 + (np.arange(nv) + 0.5) * dv
-    uu, vv = np.meshgrid(uc, vc, indexing="ij")
-    xy = from_track_frame(np.column_stack([uu.ravel(), vv.ravel()]), angle_deg)
-    inside = shapely.contains_xy(area_xy, xy[:, 0], xy[:, 1])
-    grid = np.full(nu * nv, -1, np.int64)
-    if not inside.any():
-        raise InfeasibleMissionError(
-            f"no centre of a {du:g} m x {dv:g} m cell lies inside the area: give smaller [optimizer] cell_m"
-        )
-    grid[inside] = np.arange(int(inside.sum()))
-    return Workspace(
-        angle_deg=float(angle_deg),
-        cell_m=(float(du), float(dv)),
-        origin_uv=(float(u0), float(v0)),
-        u_m=uu.ravel()[inside],
-        v_m=vv.ravel()[inside],
-        xy=xy[inside],
-        grid=grid.reshape(nu, nv),
-        v_extent_m=(float(v0), float(v1)),
-    )
+    return _cell_points(area_xy, angle_deg, cell_m, None)
 
 
 def sampled_workspace(
@@ -112,6 +84,14 @@ def sampled_workspace(
     fraction of points below C estimates the fraction of the area below C without bias, wherever
     the cell centres fall. A strip narrower than a cell that a map of centres may miss entirely
     (the few metres of a line no leg of it sees) is hit in proportion to its area."""
+    return _cell_points(area_xy, angle_deg, cell_m, rng)
+
+
+def _cell_points(
+    area_xy: Geometry, angle_deg: float, cell_m: tuple[float, float], rng: np.random.Generator | None
+) -> Workspace:
+    """One point per cell of the area's grid, inside the area: the centre, or (``rng``) a point
+    drawn uniformly in the cell."""
     du, dv = cell_m
     uv = to_track_frame(shapely.get_coordinates(area_xy), angle_deg)
     u0, v0 = uv.min(axis=0)
@@ -121,12 +101,16 @@ def sampled_workspace(
     if nu * nv > MAX_MAP_CELLS:
         raise _too_many_cells(nu * nv, (du, dv))
     i, j = np.meshgrid(np.arange(nu), np.arange(nv), indexing="ij")
-    uu = u0 + (i.ravel() + rng.random(nu * nv)) * du
-    vv = v0 + (j.ravel() + rng.random(nu * nv)) * dv
+    fu, fv = (0.5, 0.5) if rng is None else (rng.random(nu * nv), rng.random(nu * nv))
+    uu = u0 + (i.ravel() + fu) * du
+    vv = v0 + (j.ravel() + fv) * dv
     xy = from_track_frame(np.column_stack([uu, vv]), angle_deg)
     inside = shapely.contains_xy(area_xy, xy[:, 0], xy[:, 1])
     if not inside.any():
-        raise InfeasibleMissionError(f"no point drawn in a {du:g} m x {dv:g} m cell lies inside the area")
+        what = "centre of a" if rng is None else "point drawn in a"
+        raise InfeasibleMissionError(
+            f"no {what} {du:g} m x {dv:g} m cell lies inside the area: give smaller [optimizer] cell_m"
+        )
     grid = np.full(nu * nv, -1, np.int64)
     grid[inside] = np.arange(int(inside.sum()))
     return Workspace(
