@@ -46,6 +46,7 @@ __all__ = [
     "hit_probability",
     "independent_certainty",
     "look_sigma_m",
+    "unique_keys",
     "zero_error_covered",
 ]
 
@@ -54,6 +55,20 @@ __all__ = [
 NEGLIGIBLE = 1e-15
 #: Most looks of one cell in one dive that enter the pairwise computation.
 MAX_GROUP = 8
+
+
+def unique_keys(keys: NDArray[np.int64]) -> NDArray[np.int64]:
+    """The distinct values of an integer array, sorted: ``np.unique(keys)`` by a stable sort
+    (numpy 2's hash-based ``unique`` is several times slower on the maps' (cell, dive) keys,
+    which arrive nearly sorted).
+
+    >>> unique_keys(np.array([3, 1, 3, 2, 1])).tolist()
+    [1, 2, 3]
+    """
+    ordered = np.sort(keys, kind="stable")
+    if len(ordered) < 2:
+        return ordered
+    return ordered[np.r_[True, ordered[1:] != ordered[:-1]]]
 
 
 def look_sigma_m(looks: Looks, model: NavigationModel) -> NDArray[np.float64]:
@@ -167,7 +182,7 @@ def correlated_groups(
     n_dives = int(dive.max()) + 1
     all_keys = looks.cell * n_dives + dive
     certain = p >= 1.0 - NEGLIGIBLE
-    certain_keys = np.unique(all_keys[certain])
+    certain_keys = unique_keys(all_keys[certain])
     keep = (p > NEGLIGIBLE) & ~certain & ~np.isin(all_keys, certain_keys)
     idx = np.flatnonzero(keep)
     sure_cell, sure_dive = np.divmod(certain_keys, n_dives)

@@ -27,6 +27,7 @@ from auvmission.certainty import (
     look_radius_m,
     look_sigma_m,
 )
+from auvmission.combine import unique_keys
 from auvmission.pattern import to_track_frame
 from auvmission.setting import EvaluationSetting
 from auvmission.timeline import Timeline
@@ -51,10 +52,11 @@ MAX_CACHED_DIVES = 20_000
 
 @dataclass(frozen=True, slots=True)
 class DiveContribution:
-    """The cells one dive's sonar legs reach and the probability that all its looks miss each."""
+    """The cells one dive's sonar legs reach and the log of the probability that all its looks
+    miss each (kept as the log: a candidate adds the logs of all its dives)."""
 
     cells: NDArray[np.int64]
-    miss: NDArray[np.float64]
+    log_miss: NDArray[np.float64]
 
 
 @dataclass(frozen=True, slots=True)
@@ -131,10 +133,9 @@ class DiveScorer:
                 missing = keys
             self._cache.update(self._contributions(timeline, sonar, missing))
         log_miss = np.zeros(self.workspace.cells)
-        with np.errstate(divide="ignore"):
-            for _, key in keys:
-                part = self._cache[key]
-                log_miss[part.cells] += np.log(part.miss)
+        for _, key in keys:
+            part = self._cache[key]
+            log_miss[part.cells] += part.log_miss
         self.scored_dives += len(keys)
         self.rescored_dives += len(missing)
         return ScoredMap(-np.expm1(log_miss), len(keys), len(missing))
@@ -149,16 +150,18 @@ class DiveScorer:
         legs = sonar & np.isin(units, wanted)
         radius = look_radius_m(timeline, setting, self.search_sigmas)
         looks = find_looks(self.workspace, timeline, legs, radius)
-        self.rescored_cells += len(np.unique(looks.cell))
+        self.rescored_cells += int(np.count_nonzero(np.diff(looks.cell))) + int(len(looks) > 0)  # sorted
         sigma = look_sigma_m(looks, setting.model)
         p = hit_probability(looks, sigma, setting.intervals)
         cell, unit, miss = self._group_miss(looks, p, sigma)
         out: dict[bytes, DiveContribution] = {}
         order = np.argsort(unit, kind="stable")
-        cell, unit, miss = cell[order], unit[order], miss[order]
+        cell, unit = cell[order], unit[order]
+        with np.errstate(divide="ignore"):
+            log_miss = np.log(miss[order])
         bounds = np.searchsorted(unit, wanted), np.searchsorted(unit, wanted, side="right")
         for (_, key), lo, hi in zip(dives, bounds[0].tolist(), bounds[1].tolist(), strict=True):
-            out[key] = DiveContribution(cell[lo:hi].copy(), miss[lo:hi].copy())
+            out[key] = DiveContribution(cell[lo:hi].copy(), log_miss[lo:hi].copy())
         return out
 
     def _group_miss(
@@ -189,7 +192,8 @@ def unit_miss(
     if observations == "independent":
         n_units = int(units.max()) + 1
         key = looks.cell * n_units + units
-        uniq, inverse = np.unique(key, return_inverse=True)
+        uniq = unique_keys(key)
+        inverse = np.searchsorted(uniq, key)
         with np.errstate(divide="ignore"):
             log_miss = np.bincount(inverse, weights=np.log1p(-p), minlength=len(uniq))
         cell, unit = np.divmod(uniq, n_units)
@@ -201,12 +205,10 @@ def unit_miss(
         group_log = np.log(np.maximum(group_miss, 0.0))
     # cells a dive reaches with negligible looks only miss with probability 1
     n_units = int(units.max()) + 1
-    reached = np.unique(looks.cell * n_units + units)
-    key = np.concatenate([group_cell * n_units + group_unit, reached])
-    weight = np.concatenate([group_log, np.zeros(len(reached))])
-    uniq, inverse = np.unique(key, return_inverse=True)
-    log_miss = np.bincount(inverse, weights=weight, minlength=len(uniq))
-    cell, unit = np.divmod(uniq, n_units)
+    reached = unique_keys(looks.cell * n_units + units)  # every group is one of them
+    inverse = np.searchsorted(reached, group_cell * n_units + group_unit)
+    log_miss = np.bincount(inverse, weights=group_log, minlength=len(reached))
+    cell, unit = np.divmod(reached, n_units)
     return cell.astype(np.int64), unit.astype(np.int64), np.exp(log_miss)
 
 
@@ -393,12 +395,14 @@ class SearchScorer:
         stood_for[self.edge] = False
         self.weight = np.bincount(self.parent[stood_for], minlength=coarse.cells).astype(float)
         self._is_edge = ~stood_for
+        # the edge cells alone, numbered in their order among the fine cells (``edge`` is sorted)
         i, j = self._fine_ij
         grid = np.full_like(fine.grid, -1)
-        grid[i[self.edge], j[self.edge]] = self.edge
-        self.edges = DiveScorer(
-            replace(fine, grid=grid), setting, search_sigmas=search_sigmas, quad_nodes=quad_nodes
+        grid[i[self.edge], j[self.edge]] = np.arange(len(self.edge))
+        edges = replace(
+            fine, u_m=fine.u_m[self.edge], v_m=fine.v_m[self.edge], xy=fine.xy[self.edge], grid=grid
         )
+        self.edges = DiveScorer(edges, setting, search_sigmas=search_sigmas, quad_nodes=quad_nodes)
 
     def score(self, timeline: Timeline, *, sonar: NDArray[np.bool_] | None = None) -> SearchMap:
         """The search map of a timeline (the coarse and the edge cells reuse unchanged dives;
@@ -414,7 +418,7 @@ class SearchScorer:
         gaps = gaps[~self._is_edge[gaps]]
         edge = np.empty(0)
         if len(self.edge):
-            edge = self.edges.score(timeline, sonar=sonar).probability[self.edge]
+            edge = self.edges.score(timeline, sonar=sonar).probability
         gap = cells_probability(
             self.fine, gaps, timeline, sonar, radius, setting, quad_nodes=self.quad_nodes, ij=self._fine_ij
         )
