@@ -12,7 +12,7 @@ import itertools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cached_property, lru_cache
 from typing import TypeAlias
 
 import numpy as np
@@ -172,6 +172,13 @@ class Pattern:
         """Index in ``path_xy`` of each transect's start vertex, in transect order."""
         idx = np.flatnonzero(self.vertex_starts)
         return idx[np.argsort(self.vertex_transect[idx], kind="stable")]
+
+
+@lru_cache(maxsize=8)
+def _router(area_xy: Geometry, margin_m: float) -> _Router:
+    """The router of an area, built once: a planner's search lays thousands of patterns over
+    one area, and a router keeps the visibility graph and shortest paths it has computed."""
+    return _Router(area_xy, margin_m=margin_m)
 
 
 class _Router:
@@ -385,7 +392,7 @@ def lawnmower(
     all_options = [sweep.options(c) for c in cells]
     order = _visit_order(all_options, _CORNER_SIGNS[StartCorner(start_corner)])
     transects, path, vertex_transect, vertex_starts = _join(
-        order, all_options, _Router(area_xy, margin_m=max(run_out_m, finish_m) + cover_m), offsets
+        order, all_options, _router(area_xy, max(run_out_m, finish_m) + cover_m), offsets
     )
     return Pattern(
         angle_deg=float(angle_deg),
@@ -445,22 +452,30 @@ class _Sweep:
 
     def _open(self, u: float, line: int) -> bool:
         """Whether a transect end is on the area's outer boundary (not on a no-go hole)."""
-        holes = self.holes
-        return bool(holes.is_empty or holes.distance(Point(self.to_xy(u, line))) > BOUNDARY_TOLERANCE_M)
+        return self._no_holes or self.holes.distance(Point(self.to_xy(u, line))) > BOUNDARY_TOLERANCE_M
+
+    @cached_property
+    def _no_holes(self) -> bool:
+        return bool(self.holes.is_empty)
 
     def options(self, cell: list[tuple[int, float, float]]) -> list[_Option]:
         """The four ways to fly a cell: its lines in either order, the first in either direction,
         each next line in the other direction (a boustrophedon)."""
+        # each row flown either way: (start, end) in x, y
+        ways: dict[tuple[int, bool], tuple[tuple[float, float], tuple[float, float]]] = {}
+        for line, u0, u1 in cell:
+            a, b = self.extend(u0, u1, line)
+            for forward in (True, False):
+                s, e = (a, b) if forward else (b, a)
+                e = self.finished(u1 if forward else u0, e, 1.0 if forward else -1.0, line)
+                ways[line, forward] = (self.to_xy(s, line), self.to_xy(e, line))
         options = []
         for rows in (cell, cell[::-1]):
             for first_forward in (True, False):
                 legs = []
                 forward = first_forward
-                for line, u0, u1 in rows:
-                    a, b = self.extend(u0, u1, line)
-                    s, e = (a, b) if forward else (b, a)
-                    e = self.finished(u1 if forward else u0, e, 1.0 if forward else -1.0, line)
-                    legs.append((self.to_xy(s, line), self.to_xy(e, line), line))
+                for line, _, _ in rows:
+                    legs.append((*ways[line, forward], line))
                     forward = not forward
                 options.append(legs)
         return options
