@@ -47,6 +47,7 @@ best plan found is returned with its shortfall.
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -59,6 +60,7 @@ from auvmission.errors import InfeasibleMissionError
 from auvmission.pattern import cross_track_extent, uniform_offsets
 from auvmission.plan import Plan
 from auvmission.sensor import Lrc
+from auvmission.setting import EvaluationSetting
 from auvmission.shortest import TimeOptimization, optimize_time
 from auvmission.spacing import (  # re-exported: the spacing machinery's old home
     MIN_EDGE_M,
@@ -70,6 +72,7 @@ from auvmission.spacing import (  # re-exported: the spacing machinery's old hom
     width_bounds,
 )
 from auvmission.surfacing import greedy_surfacing_result, redistribute_surfacings
+from auvmission.time_search import area_failing, area_points, area_short, map_only_warning
 from auvmission.workspace import make_workspace
 
 #: The certainty objective's names, and those re-exported from ``spacing`` and ``shortest`` (their
@@ -171,6 +174,7 @@ class Optimization:
     mean_sigma_before_m: float
     mean_sigma_after_m: float
     history: list[tuple[int, float, float]] = field(repr=False, default_factory=list)
+    area_min_ratio: float = 0.0
 
     def summary(self) -> dict[str, object]:
         return {
@@ -181,6 +185,7 @@ class Optimization:
             "transects_added": self.transects_added,
             "max_overlap": self.max_overlap,
             "stopped_by": self.stopped_by,
+            "area_min_ratio": round(self.area_min_ratio, 6),
             "subarea_widths_m": [round(float(w), 4) for w in self.widths_m],
             "mean_sigma_m": {
                 "greedy": round(self.mean_sigma_before_m, 4),
@@ -441,6 +446,12 @@ def optimize_certainty(base: Plan, *, progress: Progress | None = None) -> Optim
     greedy = greedy_surfacing_result(greedy_plan).vertices
     _, sigma_before, sigma_after = redistribute_surfacings(greedy_plan, greedy)
     met = cmap.min_ratio <= req.max_min_ratio and full_score.over_budget == 0
+    # the area itself, not only the cell centres (as the time objective's plans are confirmed)
+    setting = EvaluationSetting.from_config(config)
+    points = area_points(final_plan.area_xy, search.angle, setting, config.optimizer.seed)
+    area = area_failing(final_plan.timeline(), final_plan.area_xy, config, points, setting)
+    if met and area > req.max_min_ratio:
+        warnings.warn(map_only_warning(cmap.min_ratio, req.max_min_ratio, area_short(area)), stacklevel=2)
     overlap = 1.0 - float(np.min(chosen.widths_m[1:-1])) / (2.0 * _reach(config)) if best_count > 1 else 0.0
     return Optimization(
         plan=final_plan,
@@ -455,6 +466,7 @@ def optimize_certainty(base: Plan, *, progress: Progress | None = None) -> Optim
         mean_sigma_before_m=sigma_before,
         mean_sigma_after_m=sigma_after,
         history=history,
+        area_min_ratio=area,
     )
 
 

@@ -59,7 +59,14 @@ from auvmission.pair_search import SEARCH_TARGET, anneal_pair
 from auvmission.pattern import uniform_offsets
 from auvmission.plan import Plan
 from auvmission.spacing import initial_widths, width_bounds
-from auvmission.time_search import REPLAY_RUNS, TimeCandidate, TimeSearch, expected_replay_failures
+from auvmission.time_search import (
+    REPLAY_RUNS,
+    TimeCandidate,
+    TimeSearch,
+    area_short,
+    expected_replay_failures,
+    map_only_warning,
+)
 
 __all__ = ["PairResult", "TimeCandidate", "TimeOptimization", "expected_replay_failures", "optimize_time"]
 
@@ -328,21 +335,13 @@ def optimize_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
             allowed = search.setting.max_min_ratio
             replay_ok = search.replay_count(cand, cmap) <= allowed * max(1, len(cmap.probability))
             if replay_ok:
-                area = 100 * search.area_failing(cand)
-                short = (
-                    f"over the area itself: points drawn in the cells put up to {area:.3f} % of it "
-                    "below C (`benchmarks/area_fraction.py` measures it)"
-                )
+                short = area_short(search.area_failing(cand))
             else:
                 short = (
                     f"with the margin a {REPLAY_RUNS:,}-run replay needs: `auvmission replay --check` "
                     "may find it short"
                 )
-            warnings.warn(
-                f"the plan meets the requirement on its map ({100 * cmap.min_ratio:.3f} % of the cells "
-                f"below C, allowed {100 * allowed:.3f} %) but not {short}",
-                stacklevel=2,
-            )
+            warnings.warn(map_only_warning(cmap.min_ratio, allowed, short), stacklevel=2)
     reach = search.setting.reach_m
     widths = cand.widths_m
     overlap = 1.0 - float(np.min(widths[1:-1])) / (2.0 * reach) if len(widths) > 2 and reach > 0 else 0.0

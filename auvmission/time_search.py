@@ -16,8 +16,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from auvmission.certainty import CertaintyMap, certainty_map, prepare
+from auvmission.config import MissionConfig
 from auvmission.limits import CHECK_REPLAY_RUNS
-from auvmission.pattern import cross_track_extent
+from auvmission.pattern import Geometry, cross_track_extent
 from auvmission.plan import Plan
 from auvmission.route import Route, position_at_time
 from auvmission.scoring import SearchScorer
@@ -28,7 +29,16 @@ from auvmission.timeline import Timeline
 from auvmission.timeline_queries import sonar_legs, vertex_times_s
 from auvmission.workspace import Workspace, make_workspace, sampled_workspace
 
-__all__ = ["LineBase", "TimeCandidate", "TimeSearch", "expected_replay_failures"]
+__all__ = [
+    "LineBase",
+    "TimeCandidate",
+    "TimeSearch",
+    "area_failing",
+    "area_points",
+    "area_short",
+    "expected_replay_failures",
+    "map_only_warning",
+]
 
 #: Search cells, look radius and quadrature (as the certainty objective's search).
 SEARCH_CELL_ALONG_M = 25.0
@@ -57,6 +67,46 @@ REPLAY_SHARE = 0.8
 #: A chosen plan's area below C (points drawn in the cells, ``TimeSearch.area_failing``) meets
 #: the requirement with this many standard deviations of its sampling error to spare.
 AREA_SIGMAS = 2.0
+
+
+def area_points(area_xy: Geometry, angle_deg: float, setting: EvaluationSetting, seed: int) -> Workspace:
+    """One point drawn uniformly in each map cell (:func:`auvmission.workspace.sampled_workspace`),
+    the same points for a seed: where :func:`area_failing` looks."""
+    rng = np.random.default_rng([seed, 0x5A4D])
+    return sampled_workspace(area_xy, angle_deg, setting.cell_m, rng)
+
+
+def area_failing(
+    timeline: Timeline,
+    area_xy: Geometry,
+    config: MissionConfig,
+    points: Workspace,
+    setting: EvaluationSetting,
+) -> float:
+    """The fraction of the area below C under a timeline, with ``AREA_SIGMAS`` standard deviations
+    of its sampling error to spare: the map at the points of :func:`area_points`, a count of n
+    points below C held as n + 2 sqrt(n) (each point falls below C or not by where it was drawn;
+    the variance of the count is at most n)."""
+    evaluation = prepare(timeline, area_xy, config, workspace=points, setting=setting)
+    prob = certainty_map(evaluation, config, setting=setting).probability
+    below = float((prob < setting.certainty).sum())
+    return (below + AREA_SIGMAS * math.sqrt(below)) / max(1, len(prob))
+
+
+def map_only_warning(map_ratio: float, allowed: float, short: str) -> str:
+    """The warning for a plan that meets the requirement on its map but not ``short`` (how)."""
+    return (
+        f"the plan meets the requirement on its map ({100 * map_ratio:.3f} % of the cells "
+        f"below C, allowed {100 * allowed:.3f} %) but not {short}"
+    )
+
+
+def area_short(area: float) -> str:
+    """How a plan falls short over the area (:func:`area_failing`), for :func:`map_only_warning`."""
+    return (
+        f"over the area itself: points drawn in the cells put up to {100 * area:.3f} % of it "
+        "below C (`benchmarks/area_fraction.py` measures it)"
+    )
 
 
 def expected_replay_failures(
@@ -370,23 +420,15 @@ class TimeSearch:
 
     def area_failing(self, cand: TimeCandidate) -> float:
         """The fraction of the area below C, with ``AREA_SIGMAS`` standard deviations of its
-        sampling error to spare: the candidate's map at one point drawn uniformly in each map
-        cell (:func:`auvmission.workspace.sampled_workspace`; the same points for every candidate,
-        drawn from the optimizer's seed), a count of n points below C held as n + 2 sqrt(n) (each
-        point falls below C or not by where it was drawn; the variance of the count is at most
-        n). Cell centres are points the search could learn: a stretch of a line where P falls
-        below C, shorter than a cell, costs nothing on them wherever it falls between two rows of
-        centres (a surfacing placed so on 25 m cells left 0.52 % of the area below C where its
-        centres counted 0.16 %)."""
+        sampling error to spare (:func:`area_failing`; the same points for every candidate, drawn
+        from the optimizer's seed). Cell centres are points the search could learn: a stretch of
+        a line where P falls below C, shorter than a cell, costs nothing on them wherever it falls
+        between two rows of centres (a surfacing placed so on 25 m cells left 0.52 % of the area
+        below C where its centres counted 0.16 %)."""
         if self._points is None:
-            rng = np.random.default_rng([self.config.optimizer.seed, 0x5A4D])
-            self._points = sampled_workspace(self.base.area_xy, self.angle, self.setting.cell_m, rng)
-        evaluation = prepare(
-            cand.timeline, cand.plan.area_xy, self.config, workspace=self._points, setting=self.setting
-        )
-        prob = certainty_map(evaluation, self.config, setting=self.setting).probability
-        below = float((prob < self.setting.certainty).sum())
-        return (below + AREA_SIGMAS * math.sqrt(below)) / max(1, len(prob))
+            seed = self.config.optimizer.seed
+            self._points = area_points(self.base.area_xy, self.angle, self.setting, seed)
+        return area_failing(cand.timeline, cand.plan.area_xy, self.config, self._points, self.setting)
 
     def meets(self, cand: TimeCandidate, limit_cells: int) -> bool:
         return cand.sigma_ok and cand.over_budget == 0 and cand.replay_failing <= limit_cells

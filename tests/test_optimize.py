@@ -1,6 +1,7 @@
 from __future__ import annotations
 
 import json
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -103,6 +104,34 @@ def _quick(config_path: Path | None = None, **optimizer: object):
     )
 
 
+def test_a_certainty_plan_met_on_its_cell_centres_but_not_over_the_area_says_so(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """The paper's objective is checked over the area as the time objective's plans are (made to
+    fail here): the plan, met on its cell centres, is written with a warning that says so, and
+    ``area_min_ratio`` is in the summary."""
+    import auvmission.optimize as optimize_module
+
+    monkeypatch.setattr(optimize_module, "area_failing", lambda *args: 0.9)
+    config = _quick().replace("requirements", max_min_ratio=0.5)
+    base = initial_plan(_concave_area(), config)
+    with pytest.warns(UserWarning, match="over the area itself: points drawn in the cells put up to 90.000"):
+        result = optimize_plan(base)
+    assert result.met and result.summary()["area_min_ratio"] == 0.9
+
+
+def test_a_certainty_plan_reports_its_area_below_c() -> None:
+    """Without a shortfall there is no warning, and the summary gives the area's fraction below C
+    (points drawn in the cells, with its sampling margin): near the centres' on this plan."""
+    config = _quick().replace("requirements", max_min_ratio=0.5)
+    base = initial_plan(_concave_area(), config)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        result = optimize_plan(base)
+    area = result.summary()["area_min_ratio"]
+    assert isinstance(area, float) and abs(area - result.certainty.min_ratio) <= 0.01  # 1.7 %, 1.3 %
+
+
 def _concave_area() -> Area:
     lon0, lat0 = -8.72, 41.2
     ring = [(0, 0), (600, 0), (600, 450), (350, 450), (300, 200), (250, 450), (0, 450)]
@@ -111,6 +140,9 @@ def _concave_area() -> Area:
     return Polygon(shell, [list(island.exterior.coords)])
 
 
+# the short sidescan search meets the requirement on its 25 m cells' centres, not over the area
+# (0.039 % against 0.324 %: a line's nadir beside the island): the warning says so, rightly
+@pytest.mark.filterwarnings("ignore:the plan meets the requirement on its map")
 @pytest.mark.parametrize("nadir_gap", [0.0, 2.0], ids=["multibeam", "sidescan"])
 def test_optimizer_keeps_total_width_and_transects_inside(nadir_gap: float) -> None:
     config = _quick().replace("sensor", nadir_gap_m=nadir_gap)
@@ -206,6 +238,7 @@ def test_reference_reaches_table_2_quality(
     assert final["observations"] == observations
     assert final["cell_m"] == [5.0, 1.0]
     assert final["mean"] >= 0.997 and final["min_ratio"] <= 0.0025
+    assert report["optimizer"]["area_min_ratio"] <= 0.0025  # over the area too, not only the centres
     assert report["requirement"]["met"] is True
     assert report["initial"]["min_ratio"] > 0.2  # the uniform plan without surfacings (table 1)
     names = [b["name"] for b in report["baselines"]]
