@@ -167,3 +167,32 @@ def test_a_surfacing_inside_a_line_leaves_no_strip_of_it_unseen(long_lines: Plan
         in_line = any(abs(route.position[v] - p) < 1e-9 for p in inside)
         moved = math.hypot(float(wx[0]) - vx, float(wy[0]) - vy)
         assert moved == pytest.approx(accept if in_line else 0.0, abs=1e-3)
+
+
+def test_an_approach_point_off_the_bathymetry_grid_is_refused_in_one_line(long_lines: Plan) -> None:
+    """Terrain following: the waypoint of a surfacing inside a line is written the acceptance
+    radius on along it, at the same altitude over the seabed there. Where the grid does not
+    reach that point (its seabed unknown: NaN), the route is refused with a one-line error
+    rather than written at a made-up depth."""
+    from auvmission.errors import InfeasibleMissionError
+    from auvmission.route import TerrainFollowing, approach_points, make_route
+
+    plan = long_lines
+    accept = plan.config.vehicle.acceptance_radius_m
+    route = plan.route()
+    approach = approach_points(route.xy_m, route.surface, route.purpose, accept)
+    assert approach is not None
+    moved = np.flatnonzero(np.any(approach != route.xy_m, axis=1))
+    hole = approach[moved[0]]  # the first approach point: the grid has a hole there
+
+    def seabed(xy: np.ndarray) -> np.ndarray:
+        near = np.hypot(*(np.asarray(xy, float) - hole).T) < 0.5
+        return np.where(near, np.nan, 60.0)
+
+    depths = plan.vertex_depths_m()
+    terrain = TerrainFollowing(10.0, seabed)
+    kept = make_route(plan.pattern, depths, plan.surfacings, terrain=terrain, approach_m=0.0)
+    assert kept.terrain_alt_m is not None  # every route vertex is on the grid
+    with pytest.raises(InfeasibleMissionError, match="approach point lies off the bathymetry grid") as info:
+        make_route(plan.pattern, depths, plan.surfacings, terrain=terrain, approach_m=accept)
+    assert "\n" not in str(info.value)
