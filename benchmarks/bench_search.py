@@ -23,6 +23,7 @@ REFERENCE = ROOT / "samples" / "reference"
 
 CHILD = """
 import sys, time
+import auvmission
 from auvmission.area import read_area
 from auvmission.config_file import load_config
 from auvmission.survey import plan_survey
@@ -30,6 +31,7 @@ config = load_config(sys.argv[1]).replace("optimizer", iterations=int(sys.argv[2
 area = read_area(sys.argv[3])
 start = time.process_time()
 plan_survey(area, config, compare=False)
+print(auvmission.__file__)
 print(time.process_time() - start)
 """
 
@@ -38,10 +40,15 @@ def cpu_seconds(code: Path, steps: int) -> float:
     """CPU time of one search with the auvmission package found in ``code``."""
     env = {**os.environ, "PYTHONPATH": str(code)}
     args = [str(REFERENCE / "mission.toml"), str(steps), str(REFERENCE / "area.geojson")]
+    # run in ``code``: ``python -c`` puts the working directory first on the path, so run from
+    # this checkout, both children would import this checkout's package whatever PYTHONPATH says
     done = subprocess.run(
-        [sys.executable, "-c", CHILD, *args], env=env, capture_output=True, text=True, check=True
+        [sys.executable, "-c", CHILD, *args], env=env, capture_output=True, text=True, check=True, cwd=code
     )
-    return float(done.stdout.split()[-1])
+    *_, package, seconds = done.stdout.split()
+    if not Path(package).resolve().is_relative_to(code.resolve()):
+        raise SystemExit(f"the child imported {package}, not the package in {code}")
+    return float(seconds)
 
 
 def main() -> None:
