@@ -205,8 +205,8 @@ def find_looks(
     t = timeline.t0_s[leg] + frac * (timeline.t1_s[leg] - timeline.t0_s[leg])
     dive = timeline.dive[leg]
     tau = t - timeline.fix_time_s[dive]
-    direction = timeline.xy1[leg] - timeline.xy0[leg]
+    direction = timeline.xy1[legs] - timeline.xy0[legs]  # per leg, then per look
     direction /= np.hypot(direction[:, 0], direction[:, 1])[:, None]
-    normal = np.column_stack([direction[:, 1], -direction[:, 0]])
+    normal = np.column_stack([direction[:, 1], -direction[:, 0]])[np.searchsorted(legs, leg)]
     order = np.lexsort((t, cell))
     return Looks(cell[order], leg[order], offset[order], t[order], tau[order], dive[order], normal[order])
