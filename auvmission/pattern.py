@@ -387,7 +387,6 @@ def lawnmower(
             area_xy,
             cover_m,
             segments,
-            cover_allowed,
         )
     all_options = [sweep.options(c) for c in cells]
     order = _visit_order(all_options, _CORNER_SIGNS[StartCorner(start_corner)])
@@ -418,7 +417,8 @@ class _Sweep:
     run_out_m: float
     holes: Geometry
     finish_m: float
-    finish_allowed: Callable[[NDArray[np.float64]], NDArray[np.bool_]] | None
+    #: which extended ends (x, y rows) may be flown, for the finish and the end cover alike
+    allowed: Callable[[NDArray[np.float64]], NDArray[np.bool_]] | None
 
     def to_xy(self, u: float, line: int) -> tuple[float, float]:
         p = u * self.along + self.offsets[line] * self.right
@@ -443,10 +443,7 @@ class _Sweep:
         if extra <= 0 or not self._open(u, line):
             return end
         further = end + direction * extra
-        if (
-            self.finish_allowed is not None
-            and not self.finish_allowed(np.array([self.to_xy(further, line)]))[0]
-        ):
+        if self.allowed is not None and not self.allowed(np.array([self.to_xy(further, line)]))[0]:
             return end  # e.g. past the bathymetry grid: the end stays where it is
         return further
 
@@ -489,7 +486,6 @@ class _CoveringSweep(_Sweep):
     area: Geometry
     cover_m: float
     segments: list[list[tuple[float, float]]]
-    allowed: Callable[[NDArray[np.float64]], NDArray[np.bool_]] | None = None
 
     def extend(self, u0: float, u1: float, line: int) -> tuple[float, float]:
         before = [p1 for _, p1 in self.segments[line] if p1 < u0]
