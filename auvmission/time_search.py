@@ -251,6 +251,7 @@ class TimeSearch:
         self._bases: dict[bytes, LineBase] = {}
         self._fine: TimeSearch | None = None
         self._points: Workspace | None = None
+        self._area: dict[bytes, float] = {}  # area_failing of the candidates checked so far
 
     @property
     def refinable(self) -> bool:
@@ -425,10 +426,15 @@ class TimeSearch:
         a line where P falls below C, shorter than a cell, costs nothing on them wherever it falls
         between two rows of centres (a surfacing placed so on 25 m cells left 0.52 % of the area
         below C where its centres counted 0.16 %)."""
-        if self._points is None:
-            seed = self.config.optimizer.seed
-            self._points = area_points(self.base.area_xy, self.angle, self.setting, seed)
-        return area_failing(cand.timeline, cand.plan.area_xy, self.config, self._points, self.setting)
+        key = cand.widths_m.tobytes() + cand.positions.tobytes()
+        if key not in self._area:  # a chosen plan is asked again for its report and warning
+            if self._points is None:
+                seed = self.config.optimizer.seed
+                self._points = area_points(self.base.area_xy, self.angle, self.setting, seed)
+            self._area[key] = area_failing(
+                cand.timeline, cand.plan.area_xy, self.config, self._points, self.setting
+            )
+        return self._area[key]
 
     def meets(self, cand: TimeCandidate, limit_cells: int) -> bool:
         return cand.sigma_ok and cand.over_budget == 0 and cand.replay_failing <= limit_cells
