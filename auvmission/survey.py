@@ -83,10 +83,26 @@ class Survey:
     baselines: tuple[Baseline, ...] = ()
 
 
+def _map_of(plan: Plan, label: str) -> CertaintyMap:
+    """The full map of a plan that is not the one written (the plan before optimization, a
+    baseline): a warning its map gives says whose map it is, so that it is not read as the
+    written plan's (a sidescan's plan before optimization, without a surfacing, warned of its
+    Monte Carlo cells at 0.069 while the written plan's map had none)."""
+    config = plan.config
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        cmap = certainty_map(
+            prepare(plan.timeline(), plan.area_xy, config, angle_deg=plan.pattern.angle_deg), config
+        )
+    for found in caught:
+        warnings.warn(f"{label}, not the written plan: {found.message}", found.category, stacklevel=2)
+    return cmap
+
+
 def _baseline(plan: Plan, config: MissionConfig, name: str, description: str) -> Baseline:
     mission = plan.mission()
     timeline = plan.timeline()
-    cmap = certainty_map(prepare(timeline, plan.area_xy, config, angle_deg=plan.pattern.angle_deg), config)
+    cmap = _map_of(plan, f"the map of baseline {name!r} (report.json's baselines)")
     return Baseline(
         name=name,
         description=description,
@@ -136,11 +152,7 @@ def plan_survey(
     mission = dataclasses.replace(mission, fence=fence, rally=rally_items(mission.home))
     timeline = the_plan.timeline()
     initial = (
-        certainty_map(
-            prepare(first.timeline(), first.area_xy, config, angle_deg=first.pattern.angle_deg), config
-        )
-        if compare
-        else None
+        _map_of(first, "the map of the plan before optimization (report.json's initial)") if compare else None
     )
     # the vehicle's rules (auvmission check); budgets and the item limit are the plan's feasibility
     findings = tuple(

@@ -100,3 +100,33 @@ def test_the_fence_holds_transect_ends_extended_past_an_oblique_edge() -> None:
     assert fence.contains(track.buffer(0.8 * margin)) and fence.contains(area.buffer(0.9 * margin))
     plain = lawnmower(area, 0.0, offsets).path_xy  # a path inside the area keeps the area's fence
     assert fenced_region(area, plain) is area
+
+
+def test_a_warning_of_a_map_that_is_not_the_written_plans_says_whose_it_is(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """The plan before optimization and the baselines are mapped too; a warning from one of their
+    maps (a sidescan's plan before optimization, with no surfacing, spends its Monte Carlo budget)
+    must not read as the written plan's."""
+    import warnings
+
+    from auvmission import survey as survey_module
+
+    real = survey_module.certainty_map
+
+    def warning_map(*args, **kwargs):  # type: ignore[no-untyped-def]
+        warnings.warn("a loose map", UserWarning, stacklevel=2)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(survey_module, "certainty_map", warning_map)
+    config = MissionConfig(survey=SurveyConfig(spacing_m=45.0), optimizer=OptimizerConfig(cell_m=(10.0, 5.0)))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        plan_survey(area_from_rings([(BOX, [])]), config, optimize=False)
+    texts = [str(w.message) for w in caught if "a loose map" in str(w.message)]
+    assert texts.count("a loose map") == 1  # the written plan's own map (no optimization)
+    labelled = [t for t in texts if t != "a loose map"]
+    assert len(labelled) == 3 and all(t.endswith("not the written plan: a loose map") for t in labelled)
+    assert sum("before optimization" in t for t in labelled) == 1
+    assert sum("baseline 'fix-every-transect'" in t for t in labelled) == 1
+    assert sum("baseline 'greedy-uniform'" in t for t in labelled) == 1
