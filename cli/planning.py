@@ -167,7 +167,7 @@ def _plan_with_progress(
     def block_done(done: int, total: int) -> None:
         click.echo(f"Campaign: {done} of {total} blocks planned", err=True)
 
-    with progress_bar("Optimizing spacings") as bar:
+    with progress_bar("Optimizing spacings", budget=True) as bar:
         return plan_area(
             area,
             config,

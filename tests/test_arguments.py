@@ -276,3 +276,20 @@ def test_long_work_without_a_terminal_logs_the_time_left(monkeypatch, capsys) ->
         "Replaying: 20 of 100 done, about 72 s left",
         "Replaying: 80 of 100 done, about 11 s left",
     ]
+
+
+def test_a_search_logs_the_most_time_its_budget_can_take(monkeypatch, capsys) -> None:
+    """The optimizer's total is its step budget, which a search that meets the requirement stops
+    short of (the reference plan: 4,596 of 12,000 steps): its time left is an upper bound."""
+    import cli.options
+
+    clock = {"now": 1000.0}
+    monkeypatch.setattr(cli.options.time, "monotonic", lambda: clock["now"])
+    with cli.options.progress_bar("Optimizing spacings", budget=True) as update:
+        for done, now in ((10, 1001.0), (20, 1010.0), (40, 1012.0)):
+            clock["now"] = now
+            update(done, 100)
+    assert capsys.readouterr().err.splitlines() == [
+        "Optimizing spacings: 20 of at most 100 steps done, at most about 72 s left "
+        "(it stops once it meets the requirement)"
+    ]
