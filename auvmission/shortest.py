@@ -82,6 +82,8 @@ EXTRA_FIXES = 2
 #: more lines are tried: under the independent model the reference's 10 lines with 6 surfacings
 #: ended at 1.2 times the target, and 10 with 7 (3,740 s) meets it where 11 lines took 3,854 s.
 NEAR_PROBE = 1.5
+#: The progress is reported every this many candidates of a pair, and at the end of each pair.
+PROGRESS_EVERY = 10
 
 
 @dataclass(frozen=True)
@@ -195,8 +197,25 @@ def optimize_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
     unverified: list[TimeCandidate] = []  # met on the search cells, not yet checked
     probed: dict[tuple[int, int], TimeCandidate] = {}  # the probes that met on the search cells
 
+    shown = 0  # the progress shown so far: it never goes back
+
+    def show(done: int) -> None:
+        nonlocal shown
+        if progress is not None and done > shown:
+            shown = min(done, budget)
+            progress(shown, budget)
+
     def run(n: int, k: int, verify: bool) -> tuple[TimeCandidate, CertaintyMap | None, bool]:
         nonlocal used
+        ticks = 0
+
+        def tick() -> None:  # each candidate of the pair (about one step)
+            nonlocal ticks
+            ticks += 1
+            if ticks % PROGRESS_EVERY == 0:
+                show(used + ticks)
+
+        search.on_evaluate = tick
         steps_left = max(1, min(config.optimizer.iterations, budget - used))
         cand, full, steps, met = anneal_pair(
             search,
@@ -212,9 +231,9 @@ def optimize_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
         if met and full is None:
             unverified.append(cand)
         used += steps
+        search.on_evaluate = None
         tried.append(PairResult(n, k, estimate(n, k), met, steps, cand.min_ratio))
-        if progress is not None:
-            progress(min(used, budget), budget)
+        show(used)
         if not met:
             failed.append((n, k))
         return cand, full, met
@@ -325,8 +344,7 @@ def optimize_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
         chosen = (best_any, search.full_resolution(best_any))
         if stopped_by == "met":
             stopped_by = "no_pair_met"
-    if progress is not None:
-        progress(budget, budget)
+    show(budget)
     cand, cmap = chosen
     met = bool(cmap.min_ratio <= search.setting.max_min_ratio and cand.over_budget == 0 and cand.sigma_ok)
     if met and not margin:

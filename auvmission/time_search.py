@@ -10,6 +10,7 @@ spacings and surfacing path positions, and its score on the search map.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -248,6 +249,9 @@ class TimeSearch:
         self.margin_s = TIMING_MARGIN_S + vehicle.acceptance_radius_m / vehicle.speed_mps
         self.margin_s += self.setting.half_cell_along_m / vehicle.speed_mps
         self.evaluations = 0
+        #: Called after each candidate (of this search or of its fine stage): the progress bar
+        #: follows a pair's steps, not only its end (a pair of a large area takes minutes).
+        self.on_evaluate: Callable[[], None] | None = None
         self._bases: dict[bytes, LineBase] = {}
         self._fine: TimeSearch | None = None
         self._points: Workspace | None = None
@@ -263,6 +267,7 @@ class TimeSearch:
         :func:`auvmission.pair_search.anneal_pair`)."""
         if self._fine is None:
             self._fine = TimeSearch(self.base, cell_along_m=self.setting.cell_m[0])
+        self._fine.on_evaluate = self.on_evaluate
         return self._fine
 
     # --- plans without surfacings -------------------------------------------------------------
@@ -349,6 +354,8 @@ class TimeSearch:
 
     def evaluate(self, widths: NDArray[np.float64], positions: NDArray[np.float64]) -> TimeCandidate:
         self.evaluations += 1
+        if self.on_evaluate is not None:
+            self.on_evaluate()
         base = self.base_for(widths)
         last = len(base.plan.pattern.path_xy) - 1
         positions = np.clip(positions, 0.0, last)

@@ -299,3 +299,21 @@ def test_a_plan_met_on_its_cell_centres_but_not_over_the_area_says_so(
         survey = plan_survey(area, config, optimize=True, compare=False)
     optimizer = survey.report["optimizer"]
     assert survey.met and optimizer["replay_margin"] is False and optimizer["area_min_ratio"] == 0.5
+
+
+def test_the_progress_follows_a_pairs_steps_and_never_goes_back(reference_config: Path) -> None:
+    """The progress bar hears of a pair while it is searched, not only when it ends (one pair of
+    a large area takes minutes), never goes back, never passes the budget, and ends full."""
+    import auvmission.shortest as shortest
+
+    area, config = _drifting_box(reference_config)
+    calls: list[tuple[int, int]] = []
+    survey = plan_survey(
+        area, config, optimize=True, compare=False, progress=lambda d, t: calls.append((d, t))
+    )
+    pairs = survey.report["optimizer"]["pairs"]
+    budget = shortest.PAIR_BUDGETS * config.optimizer.iterations
+    done = [d for d, _ in calls]
+    assert {t for _, t in calls} == {budget} and done == sorted(done) and done[-1] == budget
+    assert len(set(done)) == len(done) and max(done) <= budget
+    assert any(0 < d < pairs[0]["steps"] for d in done)  # within the first pair
