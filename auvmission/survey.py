@@ -28,6 +28,7 @@ from auvmission.outputs import write_files
 from auvmission.pictures import certainty_png, sigma_png
 from auvmission.plan import Plan, initial_plan
 from auvmission.projection import Projection
+from auvmission.shortest import PAIR_BUDGETS
 from auvmission.summaries import MissionSummary, summarize_mission
 from auvmission.surfacing import greedy_surfacing_result, greedy_surfacings, redistribute_surfacings
 from auvmission.timeline import FlownMission, Timeline
@@ -162,7 +163,7 @@ def plan_survey(
     mission_summary = summarize_mission(mission, timeline, config)
     feasible = mission_summary.feasibility.feasible
     met = final.min_ratio <= req.max_min_ratio and feasible
-    shortfall = _shortfall(final, config, feasible)
+    shortfall = _shortfall(final, config, feasible, optimizer)
     compared = baselines(first) if compare else ()
     report_data = report.plan_report(
         the_plan,
@@ -232,8 +233,9 @@ def _check_block(findings: tuple[Finding, ...], config: MissionConfig) -> dict[s
     }
 
 
-def _shortfall(cmap: CertaintyMap, config: MissionConfig, feasible: bool) -> str:
-    """What the plan misses of its requirement, in words ('' when it meets it)."""
+def _shortfall(cmap: CertaintyMap, config: MissionConfig, feasible: bool, optimizer: dict[str, Any]) -> str:
+    """What the plan misses of its requirement, in words ('' when it meets it), and whether the
+    search's budget stopped it first."""
     req = config.requirements
     parts = []
     if cmap.min_ratio > req.max_min_ratio:
@@ -241,11 +243,27 @@ def _shortfall(cmap: CertaintyMap, config: MissionConfig, feasible: bool) -> str
             f"{cmap.min_ratio:.3%} of the cells have P(Z >= Dmin) < C = {req.certainty} "
             f"(allowed {req.max_min_ratio:.3%}; mean {cmap.mean:.3%})"
         )
+        parts.extend(_spent(optimizer, config))
     if not feasible:
         parts.append(
             "the mission exceeds the vehicle's time or energy budget or its item limit (max_mission_items)"
         )
     return "; ".join(parts)
+
+
+def _spent(optimizer: dict[str, Any], config: MissionConfig) -> list[str]:
+    """That the search's budget ran out before a plan met the requirement, in words (a search
+    that ran out may have missed a plan that meets it: on a 6.5 km x 500 m box, 4 pairs of
+    146-153 lines took the 12,000 steps and none finished its scan)."""
+    if optimizer.get("stopped_by") == "work_budget":
+        return ["the search spent its work budget ([optimizer] max_cell_evaluations) before a plan met it"]
+    budget = PAIR_BUDGETS * config.optimizer.iterations
+    if optimizer.get("objective") == "time" and optimizer.get("iterations", 0) >= budget:
+        return [
+            f"the search spent its whole step budget ({PAIR_BUDGETS} x [optimizer] iterations = "
+            f"{budget:,} steps) before a plan met it; a larger iterations may find one"
+        ]
+    return []
 
 
 #: The files a plan writes (:func:`survey_files`).

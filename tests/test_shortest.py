@@ -317,3 +317,19 @@ def test_the_progress_follows_a_pairs_steps_and_never_goes_back(reference_config
     assert {t for _, t in calls} == {budget} and done == sorted(done) and done[-1] == budget
     assert len(set(done)) == len(done) and max(done) <= budget
     assert any(0 < d < pairs[0]["steps"] for d in done)  # within the first pair
+
+
+def test_a_plan_short_because_its_search_ran_out_of_steps_says_so(
+    reference_area: Path, reference_config: Path
+) -> None:
+    """A search that spent its whole step budget before a plan met the requirement may have
+    missed one: the shortfall (the warning, report.json, ``--strict``'s error) says so and what
+    to raise; a plan short without a search (``--no-optimize``) does not."""
+    config = load_config(reference_config).replace("optimizer", iterations=2, cell_m=(25.0, 2.0))
+    area = read_area(reference_area)
+    survey = plan_survey(area, config, compare=False)
+    assert not survey.met and survey.report["optimizer"]["iterations"] >= 8
+    assert "the search spent its whole step budget (4 x [optimizer] iterations = 8 steps)" in survey.shortfall
+    assert survey.report["requirement"]["shortfall"] == survey.shortfall
+    plain = plan_survey(area, config, optimize=False, compare=False)
+    assert not plain.met and "budget" not in plain.shortfall
