@@ -333,3 +333,28 @@ def test_a_plan_short_because_its_search_ran_out_of_steps_says_so(
     assert survey.report["requirement"]["shortfall"] == survey.shortfall
     plain = plan_survey(area, config, optimize=False, compare=False)
     assert not plain.met and "budget" not in plain.shortfall
+
+
+def test_the_walk_reaches_line_counts_past_eight_above_the_nominal_one(reference_config: Path) -> None:
+    """A fixed number of lines above the nominal count does not scale with the area: this 1 km x
+    50 m box's nominal spacing (100 m) gives 11 lines, and the requirement needs more than 11 + 8
+    (the old bound, under which no line count met it); up to twice the nominal count they are
+    searched."""
+    from metric_area import area_from_metres
+
+    import auvmission.shortest as shortest
+    from auvmission.pattern import uniform_offsets
+
+    config = load_config(reference_config)
+    config = config.replace("survey", spacing_m=100.0, angle_deg=0.0)
+    config = config.replace("optimizer", iterations=60, cell_m=(5.0, 2.0))
+    area = area_from_metres([(0, 0), (1000, 0), (1000, 50), (0, 50)])
+    survey = plan_survey(area, config, compare=False)
+    plan = survey.plan
+    nominal = len(
+        uniform_offsets(
+            plan.area_xy, plan.pattern.angle_deg, spacing_m=100.0, edge_offset_m=config.survey.edge_offset_m
+        )
+    )
+    assert survey.met and survey.report["optimizer"]["replay_margin"]
+    assert survey.report["lines"] > nominal + shortest.MAX_EXTRA_LINES
