@@ -132,10 +132,12 @@ def plan_block(block_lonlat: Area, config: MissionConfig, optimize: bool) -> Sur
 
 def _short_for_budget(survey: Survey) -> bool:
     """Whether a block's plan falls short of the requirement because no line count that meets
-    it fits the sortie (the time search's ``no_line_count_met``: the counts that would meet it
-    were over the budget or never reached)."""
+    it fits the sortie, or the time search ran out of steps or work first (its
+    ``no_line_count_met``, ``iterations`` or ``work_budget``: a smaller block is a smaller search)."""
     optimizer = survey.report.get("optimizer", {})
-    return not survey.met and optimizer.get("stopped_by") == "no_line_count_met"
+    stopped = optimizer.get("stopped_by")
+    spent = stopped in ("no_line_count_met", "iterations", "work_budget")
+    return not survey.met and optimizer.get("objective") == "time" and spent
 
 
 def _block_config(config: MissionConfig, crs: str, angle_deg: float, seed: int) -> MissionConfig:

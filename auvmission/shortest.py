@@ -334,6 +334,8 @@ def optimize_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
                 break
         else:
             stopped_by = "no_pair_met"
+    elif search.exhausted or used >= budget:  # the walk ran out before a line count met it
+        stopped_by = "work_budget" if search.exhausted else "iterations"
     else:
         stopped_by = "no_line_count_met"
     if chosen is None:

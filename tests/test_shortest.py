@@ -335,20 +335,23 @@ def test_a_plan_short_because_its_search_ran_out_of_steps_says_so(
     assert not plain.met and "budget" not in plain.shortfall
 
 
-def test_the_walk_reaches_line_counts_past_eight_above_the_nominal_one(reference_config: Path) -> None:
-    """A fixed number of lines above the nominal count does not scale with the area: this 1 km x
-    50 m box's nominal spacing (100 m) gives 11 lines, and the requirement needs more than 11 + 8
-    (the old bound, under which no line count met it); up to twice the nominal count they are
-    searched."""
+def _wide_short_box(reference_config: Path, **optimizer: float) -> tuple[Area, MissionConfig]:
+    """A 1 km x 50 m box whose nominal spacing (100 m, 11 lines) is far too wide (a quick search)."""
     from metric_area import area_from_metres
 
+    config = load_config(reference_config).replace("survey", spacing_m=100.0, angle_deg=0.0)
+    config = config.replace("optimizer", iterations=60, cell_m=(5.0, 2.0), **optimizer)
+    return area_from_metres([(0, 0), (1000, 0), (1000, 50), (0, 50)]), config
+
+
+def test_the_walk_reaches_line_counts_past_eight_above_the_nominal_one(reference_config: Path) -> None:
+    """A fixed number of lines above the nominal count does not scale with the area: the wide
+    short box needs more than its 11 nominal lines + 8 (the old bound, under which no line count
+    met it); up to twice the nominal count they are searched."""
     import auvmission.shortest as shortest
     from auvmission.pattern import uniform_offsets
 
-    config = load_config(reference_config)
-    config = config.replace("survey", spacing_m=100.0, angle_deg=0.0)
-    config = config.replace("optimizer", iterations=60, cell_m=(5.0, 2.0))
-    area = area_from_metres([(0, 0), (1000, 0), (1000, 50), (0, 50)])
+    area, config = _wide_short_box(reference_config)
     survey = plan_survey(area, config, compare=False)
     plan = survey.plan
     nominal = len(
@@ -358,3 +361,14 @@ def test_the_walk_reaches_line_counts_past_eight_above_the_nominal_one(reference
     )
     assert survey.met and survey.report["optimizer"]["replay_margin"]
     assert survey.report["lines"] > nominal + shortest.MAX_EXTRA_LINES
+
+
+def test_a_walk_stopped_by_the_work_budget_says_so(reference_config: Path) -> None:
+    """The work budget (``max_cell_evaluations``) ends the walk after its first line count, which
+    fails: report.json says ``work_budget``, not that no line count meets it, and so does the
+    shortfall (the 16x box's walk was ended so at 153 lines and reported no_line_count_met)."""
+    area, config = _wide_short_box(reference_config, max_cell_evaluations=1.0)
+    survey = plan_survey(area, config, compare=False)
+    assert len(survey.report["optimizer"]["pairs"]) == 1
+    assert not survey.met and survey.report["optimizer"]["stopped_by"] == "work_budget"
+    assert "the search spent its work budget ([optimizer] max_cell_evaluations)" in survey.shortfall
