@@ -73,11 +73,7 @@ __all__ = ["PairResult", "TimeCandidate", "TimeOptimization", "expected_replay_f
 #: The whole search takes at most this many times ``iterations`` annealing steps (each pair at
 #: most ``iterations``); the work budget ``max_cell_evaluations`` may stop it earlier.
 PAIR_BUDGETS = 4
-#: Line counts up to this many above the nominal one (``survey.spacing_m``), or up to twice the
-#: nominal one when that is more, are searched (within ``max_overlap``). A fixed number of lines
-#: alone would not scale: the 16x reference box (6.5 km x 500 m, 146 nominal lines) still failed
-#: at 153 lines (3.8 % of its cells below C) with 154 the most it could try, where the 4x box met
-#: with 8 % more lines than its nominal 38 (about 158 at 16x).
+#: Line counts up to this many above the nominal one (``survey.spacing_m``) are searched.
 MAX_EXTRA_LINES = 8
 #: Surfacings beyond the fewest that V_max needs that a line count is tried with.
 EXTRA_FIXES = 2
@@ -167,7 +163,7 @@ def optimize_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
         b = width_bounds(count, config)
         return bool(b.lo.sum() <= search.total + 1e-9 and b.hi.sum() >= search.total - 1e-9)
 
-    counts = [n for n in range(1, nominal + max(MAX_EXTRA_LINES, nominal) + 1) if fits(n)]
+    counts = [n for n in range(1, nominal + MAX_EXTRA_LINES + 1) if fits(n)]
     if not counts:
         raise InfeasibleMissionError(
             f"no transect count meets max_overlap = {config.optimizer.max_overlap} on this area"

@@ -336,31 +336,13 @@ def test_a_plan_short_because_its_search_ran_out_of_steps_says_so(
 
 
 def _wide_short_box(reference_config: Path, **optimizer: float) -> tuple[Area, MissionConfig]:
-    """A 1 km x 50 m box whose nominal spacing (100 m, 11 lines) is far too wide (a quick search)."""
+    """A 1 km x 50 m box whose nominal spacing (100 m, 11 lines) is far too wide (a quick search:
+    its first line counts fail)."""
     from metric_area import area_from_metres
 
     config = load_config(reference_config).replace("survey", spacing_m=100.0, angle_deg=0.0)
     config = config.replace("optimizer", iterations=60, cell_m=(5.0, 2.0), **optimizer)
     return area_from_metres([(0, 0), (1000, 0), (1000, 50), (0, 50)]), config
-
-
-def test_the_walk_reaches_line_counts_past_eight_above_the_nominal_one(reference_config: Path) -> None:
-    """A fixed number of lines above the nominal count does not scale with the area: the wide
-    short box needs more than its 11 nominal lines + 8 (the old bound, under which no line count
-    met it); up to twice the nominal count they are searched."""
-    import auvmission.shortest as shortest
-    from auvmission.pattern import uniform_offsets
-
-    area, config = _wide_short_box(reference_config)
-    survey = plan_survey(area, config, compare=False)
-    plan = survey.plan
-    nominal = len(
-        uniform_offsets(
-            plan.area_xy, plan.pattern.angle_deg, spacing_m=100.0, edge_offset_m=config.survey.edge_offset_m
-        )
-    )
-    assert survey.met and survey.report["optimizer"]["replay_margin"]
-    assert survey.report["lines"] > nominal + shortest.MAX_EXTRA_LINES
 
 
 def test_a_walk_stopped_by_the_work_budget_says_so(reference_config: Path) -> None:
