@@ -28,7 +28,6 @@ from auvmission.outputs import write_files
 from auvmission.pictures import certainty_png, sigma_png
 from auvmission.plan import Plan, initial_plan
 from auvmission.projection import Projection
-from auvmission.shortest import PAIR_BUDGETS
 from auvmission.summaries import MissionSummary, summarize_mission
 from auvmission.surfacing import greedy_surfacing_result, greedy_surfacings, redistribute_surfacings
 from auvmission.timeline import FlownMission, Timeline
@@ -243,7 +242,7 @@ def _shortfall(cmap: CertaintyMap, config: MissionConfig, feasible: bool, optimi
             f"{cmap.min_ratio:.3%} of the cells have P(Z >= Dmin) < C = {req.certainty} "
             f"(allowed {req.max_min_ratio:.3%}; mean {cmap.mean:.3%})"
         )
-        parts.extend(_spent(optimizer, config))
+        parts.extend(_spent(optimizer))
     if not feasible:
         parts.append(
             "the mission exceeds the vehicle's time or energy budget or its item limit (max_mission_items)"
@@ -251,17 +250,17 @@ def _shortfall(cmap: CertaintyMap, config: MissionConfig, feasible: bool, optimi
     return "; ".join(parts)
 
 
-def _spent(optimizer: dict[str, Any], config: MissionConfig) -> list[str]:
+def _spent(optimizer: dict[str, Any]) -> list[str]:
     """That the search's budget ran out before a plan met the requirement, in words (a search
     that ran out may have missed a plan that meets it: on a 6.5 km x 500 m box, 4 pairs of
     146-153 lines took the 12,000 steps and none finished its scan)."""
-    if optimizer.get("stopped_by") == "work_budget":
+    stopped = optimizer.get("stopped_by")
+    if stopped == "work_budget":
         return ["the search spent its work budget ([optimizer] max_cell_evaluations) before a plan met it"]
-    budget = PAIR_BUDGETS * config.optimizer.iterations
-    if optimizer.get("objective") == "time" and optimizer.get("iterations", 0) >= budget:
+    if optimizer.get("objective") == "time" and stopped == "iterations":
         return [
-            f"the search spent its whole step budget ({PAIR_BUDGETS} x [optimizer] iterations = "
-            f"{budget:,} steps) before a plan met it; a larger iterations may find one"
+            f"the search spent its whole step budget ({optimizer['iterations']:,} steps, from [optimizer] "
+            "iterations) before a plan met it; a larger iterations may find one"
         ]
     return []
 

@@ -328,8 +328,11 @@ def test_a_plan_short_because_its_search_ran_out_of_steps_says_so(
     config = load_config(reference_config).replace("optimizer", iterations=2, cell_m=(25.0, 2.0))
     area = read_area(reference_area)
     survey = plan_survey(area, config, compare=False)
-    assert not survey.met and survey.report["optimizer"]["iterations"] >= 8
-    assert "the search spent its whole step budget (4 x [optimizer] iterations = 8 steps)" in survey.shortfall
+    optimizer = survey.report["optimizer"]
+    assert not survey.met and optimizer["stopped_by"] == "iterations" and optimizer["iterations"] >= 8
+    steps = f"{optimizer['iterations']:,}"
+    spent = f"the search spent its whole step budget ({steps} steps, from [optimizer] iterations)"
+    assert spent in survey.shortfall
     assert survey.report["requirement"]["shortfall"] == survey.shortfall
     plain = plan_survey(area, config, optimize=False, compare=False)
     assert not plain.met and "budget" not in plain.shortfall
