@@ -96,6 +96,7 @@ class PairResult:
     met: bool
     steps: int
     min_ratio: float
+    best_fixes: int  # the surfacings of the pair's best candidate (a start may have another count)
 
     def to_dict(self) -> dict[str, object]:
         return {
@@ -105,6 +106,7 @@ class PairResult:
             "met": self.met,
             "steps": self.steps,
             "search_min_ratio": round(self.min_ratio, 6),
+            "best_fixes": self.best_fixes,
         }
 
 
@@ -228,11 +230,19 @@ def optimize_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
             extra=[probed[(n, k)]] if (n, k) in probed else [],
         )
         hints.setdefault(n, []).append(cand.widths_m)
+        fixes = len(cand.positions)
+        if met and fixes != k:
+            # met with another count than the pair's (a start may have one surfacing more): not
+            # this pair's answer, but that pair's, checked first when the walk comes to it
+            probed.setdefault((n, fixes), cand)
+            if verify:
+                met, full = False, None
+                unverified.append(cand)
         if met and full is None:
             unverified.append(cand)
         used += steps
         search.on_evaluate = None
-        tried.append(PairResult(n, k, estimate(n, k), met, steps, cand.min_ratio))
+        tried.append(PairResult(n, k, estimate(n, k), met and fixes == k, steps, cand.min_ratio, fixes))
         show(used)
         if not met:
             failed.append((n, k))
@@ -262,7 +272,7 @@ def optimize_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
         if best_any is None or cand.energy() < best_any.energy():
             best_any = cand
         if met:
-            probed[(n, k)] = cand
+            probed[(n, len(cand.positions))] = cand
         elif n not in more and near(cand) and not search.exhausted and used < budget:
             more[n] = 1
             return probe(n, extra)

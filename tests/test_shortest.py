@@ -357,3 +357,35 @@ def test_a_walk_stopped_by_the_work_budget_says_so(reference_config: Path) -> No
     assert len(survey.report["optimizer"]["pairs"]) == 1
     assert not survey.met and survey.report["optimizer"]["stopped_by"] == "work_budget"
     assert "the search spent its work budget ([optimizer] max_cell_evaluations)" in survey.shortfall
+
+
+def test_a_pair_met_with_another_count_of_surfacings_is_that_pairs_answer(
+    reference_area: Path, reference_config: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A pair's search may start from the greedy rule's surfacings on spacings found before,
+    which can place one surfacing more than the pair's (the reference's 10-line, 4-surfacing pair
+    searched 5-surfacing candidates so). A candidate that meets the requirement with another
+    count is not the pair's answer: its entry in ``pairs`` says it did not meet with its own
+    count and how many its best had, and the candidate is checked when the walk comes to its
+    own pair (here the next one), so no plan is written under a pair it does not belong to."""
+    import auvmission.shortest as shortest
+
+    real = shortest.anneal_pair
+    config = load_config(reference_config).replace("optimizer", iterations=200, cell_m=(25.0, 2.0))
+    area = read_area(reference_area)
+    plain = plan_survey(area, config, compare=False).report["optimizer"]["pairs"]
+    checked = [p for p in plain if p["steps"] and not p["met"]]
+    lines, fixes = checked[-1]["lines"], checked[-1]["fixes"]  # a pair the walk tried and failed
+    assert any(p["lines"] == lines and p["fixes"] == fixes + 1 and p["met"] for p in plain)
+
+    def one_more(search, count, k, rng, **kw):  # that pair's search meets with one surfacing more
+        return real(search, count, k + 1 if (count, k) == (lines, fixes) else k, rng, **kw)
+
+    monkeypatch.setattr(shortest, "anneal_pair", one_more)
+    survey = plan_survey(area, config, compare=False)
+    pairs = survey.report["optimizer"]["pairs"]
+    entry = next(p for p in pairs if (p["lines"], p["fixes"]) == (lines, fixes))
+    assert entry["best_fixes"] == fixes + 1 and entry["met"] is False
+    assert all(p["best_fixes"] == p["fixes"] for p in pairs if p["met"])
+    assert survey.met and len(survey.plan.surfacings) == fixes + 1
+    assert survey.report["lines"] == lines
