@@ -80,6 +80,7 @@ def pair_starts(
     bounds = width_bounds(count, search.config)
     uniform = initial_widths(search.total, count, bounds, search.config.survey.edge_offset_m)
     found: list[TimeCandidate] = []
+    other: list[tuple[NDArray[np.float64], NDArray[np.float64]]] = []  # greedy, another count
     for widths in [uniform, *hints]:
         base = search.base_for(widths)
         times = search.balanced_times(base.last_look_s, fixes)
@@ -88,9 +89,13 @@ def pair_starts(
         if snapped is not None:
             placements.append(snapped)
         greedy = search.greedy_positions(base)
-        if len(greedy) == fixes or not placements:
+        if len(greedy) == fixes:
             placements.append(greedy)
+        elif not placements:
+            other.append((widths, greedy))
         found.extend(search.evaluate(widths, p) for p in placements)
+    if not found:  # no start has the pair's count: the greedy rule's, whatever it places
+        found = [search.evaluate(widths, p) for widths, p in other]
     return sorted(found, key=lambda c: c.energy())
 
 
@@ -175,9 +180,11 @@ def anneal_pair(
         steps += used
         starts = [cand, *starts[1:]]
     near: list[TimeCandidate] = []  # polished chain ends: where a fine stage starts
+    ran = 0  # chains run
     for chain, current in enumerate(starts[:CHAINS]):
         if done or steps >= coarse_steps or checks >= MAX_CHECKS or search.exhausted:
             break
+        ran = chain + 1
         if (chain or scanned) and best.replay_failing > HOPELESS * max(limit, 1):
             break  # a scan or a chain ended far from the requirement: the pair is given up
         temperature = opt.initial_temperature
@@ -234,29 +241,46 @@ def anneal_pair(
             polished, used = polish(search, chain_best, bounds, max_steps=budget, stop=improves)
             steps += used
             near.append(polished)
-    if done or not fine_next or steps >= max_steps or search.exhausted:
+    if done or steps >= max_steps or search.exhausted or best.replay_failing > HOPELESS * max(target, 1):
         return best, full, steps, done
-    if best.replay_failing > HOPELESS * max(target, 1):
-        return best, full, steps, done
-    fine = search.fine()
-    ends = {c.positions.tobytes() + c.widths_m.tobytes(): c for c in [best, *near]}
-    fine_starts = sorted(
-        (fine.evaluate(c.widths_m, c.positions) for c in ends.values()), key=lambda c: c.energy()
-    )
-    cand, fine_full, used, met = anneal_pair(
-        fine,
-        count,
-        fixes,
-        rng,
-        verify=True,
-        max_steps=max_steps - steps,
-        starts=fine_starts[:FINE_CHAINS],
-        patience=patience,
-        refine=False,
-    )
-    steps += used
-    if met:
-        return cand, fine_full, steps, True
+    if fine_next:
+        fine = search.fine()
+        ends = {c.positions.tobytes() + c.widths_m.tobytes(): c for c in [best, *near]}
+        fine_starts = sorted(
+            (fine.evaluate(c.widths_m, c.positions) for c in ends.values()), key=lambda c: c.energy()
+        )
+        cand, fine_full, used, met = anneal_pair(
+            fine,
+            count,
+            fixes,
+            rng,
+            verify=True,
+            max_steps=max_steps - steps,
+            starts=fine_starts[:FINE_CHAINS],
+            patience=patience,
+            refine=False,
+        )
+        steps += used
+        if met:
+            return cand, fine_full, steps, True
+    # the steps left go to chains from the starts no chain ran from (the reference's 10-line,
+    # 5-surfacing pair met so, from its fourth start, after its fine stage had ended)
+    rest = starts[ran:]
+    if rest and steps < max_steps and checks < MAX_CHECKS and not search.exhausted:
+        cand, more_full, used, met = anneal_pair(
+            search,
+            count,
+            fixes,
+            rng,
+            verify=verify,
+            max_steps=max_steps - steps,
+            starts=rest,
+            patience=patience,
+            refine=False,
+        )
+        steps += used
+        if met:
+            return cand, more_full, steps, True
     return best, full, steps, done
 
 

@@ -1,6 +1,7 @@
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 import numpy as np
@@ -389,3 +390,64 @@ def test_a_pair_met_with_another_count_of_surfacings_is_that_pairs_answer(
     assert all(p["best_fixes"] == p["fixes"] for p in pairs if p["met"])
     assert survey.met and len(survey.plan.surfacings) == fixes + 1
     assert survey.report["lines"] == lines
+
+
+def test_a_pairs_starts_have_its_count_of_surfacings(reference_area: Path, reference_config: Path) -> None:
+    """Where the balanced placement of a pair's count breaks V_max, its start is the greedy
+    rule's surfacings, but only on spacings where that rule places the pair's count: on spacings
+    found before where it places one more (here the reference's second line 3 m over), that
+    start was searched under the pair's name (the reference's 10/4 pair searched 5-surfacing
+    candidates so). Only a pair with no start of its count at all starts from the greedy rule's."""
+    from auvmission.pair_search import pair_starts
+    from auvmission.plan import initial_plan
+    from auvmission.spacing import initial_widths, width_bounds
+    from auvmission.time_search import TimeSearch
+
+    config = load_config(reference_config)
+    search = TimeSearch(initial_plan(read_area(reference_area), config))
+    uniform = initial_widths(search.total, 10, width_bounds(10, config), config.survey.edge_offset_m)
+    hint = uniform.copy()
+    hint[1] += 3.0
+    hint[2] -= 3.0
+    assert search.balanced_times(search.base_for(hint).last_look_s, 4) is None
+    assert (
+        search.greedy_count(search.base_for(uniform)) == 4 and search.greedy_count(search.base_for(hint)) == 5
+    )
+    starts = pair_starts(search, 10, 4, [hint])
+    assert starts and all(len(c.positions) == 4 for c in starts)
+    fallback = pair_starts(search, 10, 3, [])  # no placement of 3 anywhere: the greedy rule's 4
+    assert [len(c.positions) for c in fallback] == [4]
+
+
+def test_a_pairs_steps_left_go_to_the_starts_no_chain_ran_from(
+    reference_area: Path, reference_config: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A pair whose chains (and fine stage) end without meeting the requirement, with steps
+    left, anneals from the starts no chain ran from, a chain each (``CHAINS`` = 1 here), within
+    the pair's steps (the reference's 10/5 pair met so, from its fourth start)."""
+    import auvmission.pair_search as pair_search
+    from auvmission.plan import initial_plan
+    from auvmission.time_search import TimeSearch
+
+    monkeypatch.setattr(pair_search, "CHAINS", 1)
+    monkeypatch.setattr(pair_search, "HOPELESS", math.inf)  # this quick pair is far from it
+    calls: list[dict] = []
+    real = pair_search.anneal_pair
+
+    def recorded(*args, **kw):
+        calls.append(kw)
+        return real(*args, **kw)
+
+    monkeypatch.setattr(pair_search, "anneal_pair", recorded)
+    config = load_config(reference_config).replace("optimizer", iterations=200, cell_m=(25.0, 2.0))
+    search = TimeSearch(initial_plan(read_area(reference_area), config))
+    starts = pair_search.pair_starts(search, 10, 4, [])
+    hints = [c.widths_m + 0.0 for c in starts]
+    rng = np.random.default_rng(1)
+    _, _, steps, _ = real(search, 10, 5, rng, verify=True, max_steps=3000, hints=hints)
+    first = pair_search.pair_starts(search, 10, 5, hints)
+    assert len(first) == 4 and steps < 3000
+    rest = [kw for kw in calls if kw.get("refine") is False]
+    assert rest and len(rest[0]["starts"]) == 3  # the three starts after the first
+    assert [len(kw["starts"]) for kw in rest] == [3, 2, 1][: len(rest)]  # a chain each (CHAINS = 1)
+    assert all(kw["max_steps"] < 3000 for kw in rest)
