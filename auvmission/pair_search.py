@@ -76,7 +76,8 @@ def pair_starts(
 ) -> list[TimeCandidate]:
     """Starting candidates of a pair, best first: uniform spacing (and spacings found for this
     line count before) with the balanced surfacings, the same snapped to transect starts, and the
-    greedy rule's surfacings when it places as many."""
+    greedy rule's surfacings when it places as many; only a pair with no start of its count at
+    all starts from the greedy rule's, whatever it places."""
     bounds = width_bounds(count, search.config)
     uniform = initial_widths(search.total, count, bounds, search.config.survey.edge_offset_m)
     found: list[TimeCandidate] = []
@@ -120,12 +121,13 @@ def anneal_pair(
     progress; one that ends near the requirement is polished, :func:`polish`), then, when
     ``verify`` and ``refine`` and the search cells are coarser than the map's, a fine stage:
     the same on the map's own cells from the polished chain ends, with the steps
-    ``COARSE_SHARE`` left over.
+    ``COARSE_SHARE`` left over; then, with steps still left, one chain from each start no chain
+    ran from (the pair given up as before when its best is hopeless).
 
     Returns the best candidate, its full-resolution map when ``verify`` and it met there, the
     steps taken and whether the requirement was met (at full resolution when ``verify``).
     """
-    # Long (about 160 lines) on purpose: the scan, the chains, the polish and the fine stage
+    # Long (about 180 lines) on purpose: the scan, the chains, the polish and the fine stage
     # share the pair's best candidate, its target and its full-resolution checks (``settled``,
     # ``improves``); as separate functions they would pass all of that state back and forth.
     opt = search.config.optimizer

@@ -25,7 +25,8 @@ resolution is the answer.
   ``max_sigma_m``, every line shifted up to a quarter of the nominal spacing either way, the
   best of each scan kept, the spans halved when a sweep no longer helps. A pair that a scan
   leaves far from the requirement (``HOPELESS`` times the target) is given up; otherwise
-  annealing chains follow.
+  annealing chains follow (and, with the pair's steps left after them and the fine stage, one
+  chain from each start no chain ran from).
 * The annealing's moves are the paper's width move (eqs. 9-15, ``spacing.mutate_widths``) and a
   move of one surfacing along the path within the window where both dives next to it stay within
   ``max_sigma_m``. Candidates are scored by :class:`auvmission.scoring.SearchScorer`: on the
@@ -96,7 +97,7 @@ class PairResult:
     met: bool
     steps: int
     min_ratio: float
-    best_fixes: int  # the surfacings of the pair's best candidate (a start may have another count)
+    best_fixes: int  # the surfacings of its best (a pair with no start of its count has another)
 
     def to_dict(self) -> dict[str, object]:
         return {
@@ -232,8 +233,9 @@ def optimize_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
         hints.setdefault(n, []).append(cand.widths_m)
         fixes = len(cand.positions)
         if met and fixes != k:
-            # met with another count than the pair's (a start may have one surfacing more): not
-            # this pair's answer, but that pair's, checked first when the walk comes to it
+            # met with another count than the pair's (a pair with no start of its count starts from
+            # the greedy rule's): not this pair's answer, but that count's pair's, checked first
+            # when the walk comes to it
             probed.setdefault((n, fixes), cand)
             if verify:
                 met, full = False, None
