@@ -366,9 +366,10 @@ def test_a_pair_met_with_another_count_of_surfacings_is_that_pairs_answer(
     """A pair with no start of its own count starts from the greedy rule's surfacings, which may
     be one more (and until the starts were restricted to the pair's count, the reference's
     10-line, 4-surfacing pair searched 5-surfacing candidates so). A candidate that meets the
-    requirement with another count is not the pair's answer: its entry in ``pairs`` says it did not meet with its own
-    count and how many its best had, and the candidate is checked when the walk comes to its
-    own pair (here the next one), so no plan is written under a pair it does not belong to."""
+    requirement with another count is not the pair's answer: its entry in ``pairs`` says it did
+    not meet with its own count and how many its best had, and the candidate is checked when the
+    walk comes to its own pair (here the next one), so no plan is written under a pair it does
+    not belong to."""
     import auvmission.shortest as shortest
 
     real = shortest.anneal_pair
