@@ -198,7 +198,8 @@ def optimize_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
 
     hints: dict[int, list[NDArray[np.float64]]] = {}
     unverified: list[TimeCandidate] = []  # met on the search cells, not yet checked
-    probed: dict[tuple[int, int], TimeCandidate] = {}  # the probes that met on the search cells
+    # met on the search cells while probing, or with another count than their pair: by pair
+    probed: dict[tuple[int, int], TimeCandidate] = {}
 
     shown = 0  # the progress shown so far: it never goes back
 
@@ -232,16 +233,14 @@ def optimize_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
         )
         hints.setdefault(n, []).append(cand.widths_m)
         fixes = len(cand.positions)
-        if met and fixes != k:
-            # met with another count than the pair's (a pair with no start of its count starts from
-            # the greedy rule's): not this pair's answer, but that count's pair's, checked first
-            # when the walk comes to it
-            probed.setdefault((n, fixes), cand)
-            if verify:
-                met, full = False, None
-                unverified.append(cand)
-        if met and full is None:
+        # met with another count than the pair's (a pair with no start of its count starts from
+        # the greedy rule's): not this pair's answer, but that count's pair's
+        other = met and fixes != k
+        if met and (full is None or other):  # not checked as this pair's answer
+            probed.setdefault((n, fixes), cand)  # checked first when the walk comes to its pair
             unverified.append(cand)
+        if other and verify:
+            met, full = False, None
         used += steps
         search.on_evaluate = None
         tried.append(PairResult(n, k, estimate(n, k), met and fixes == k, steps, cand.min_ratio, fixes))
@@ -273,9 +272,7 @@ def optimize_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
         cand, _, met = run(n, k, verify=False)
         if best_any is None or cand.energy() < best_any.energy():
             best_any = cand
-        if met:
-            probed[(n, len(cand.positions))] = cand
-        elif n not in more and near(cand) and not search.exhausted and used < budget:
+        if not met and n not in more and near(cand) and not search.exhausted and used < budget:
             more[n] = 1
             return probe(n, extra)
         return met
