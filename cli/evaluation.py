@@ -277,7 +277,8 @@ def _replay_text(replayed: ReplayReport) -> str:
 @handle_errors
 def check(mission_path: Path, config_path: Path | None, vehicle: str | None, as_json: bool) -> None:
     """Lint any MISSION against the vehicle: what it refuses, ignores or cannot fly. Exit 1 when
-    there is an error (the vehicle will not fly the mission as written), 0 with warnings only."""
+    there is an error (the vehicle will not fly the mission as written, or flies it and its sonar
+    records nothing), 0 with warnings only."""
     from auvmission.check import check_mission
     from auvmission.formats import read_mission
 
@@ -302,7 +303,25 @@ def check(mission_path: Path, config_path: Path | None, vehicle: str | None, as_
             click.echo(line)
         click.echo(f"{mission_path}: {errors} error(s), {warnings_} warning(s) for the {who} vehicle")
     if errors:
-        raise DomainError(f"the {who} vehicle will not fly {mission_path} as written: {errors} error(s)")
+        raise DomainError(check_failure(findings, who, mission_path))
+
+
+#: Error findings of a mission the vehicle flies as written although the survey records nothing.
+RECORDS_NOTHING = frozenset({"no-logging"})
+
+
+def check_failure(findings: list[Finding], who: str, mission_path: Path) -> str:
+    """The one line of a failed check: the vehicle will not fly the mission as written, or flies
+    it and its sonar records nothing (``RECORDS_NOTHING``), or both."""
+    codes = {f.code for f in findings if f.severity == "error"}
+    errors = sum(f.severity == "error" for f in findings)
+    silent = bool(codes & RECORDS_NOTHING)
+    if codes - RECORDS_NOTHING:
+        what = f"the {who} vehicle will not fly {mission_path} as written"
+        what += ", and its sonar would record nothing" if silent else ""
+    else:
+        what = f"the {who} vehicle would fly {mission_path}, but its sonar would record nothing"
+    return f"{what}: {errors} error(s)"
 
 
 def findings_text(findings: list[Finding]) -> list[str]:

@@ -137,6 +137,30 @@ def test_check_names_the_item_and_exits_1_on_an_error(tmp_path: Path) -> None:
     assert generic.exit_code == 0 and json.loads(generic.stdout)["errors"] == 0
 
 
+@pytest.mark.parametrize("spline", [False, True], ids=["records-nothing", "and-will-not-fly"])
+def test_checks_last_line_says_a_mission_that_flies_but_never_logs_records_nothing(
+    tmp_path: Path, spline: bool
+) -> None:
+    """A ``no-logging`` error is a survey that records nothing, not a mission the vehicle refuses:
+    the last line says which of the two (or both) the errors are."""
+    mission = tmp_path / "silent.waypoints"
+    mission.write_text(
+        "QGC WPL 110\n"
+        "0\t1\t0\t16\t0\t0\t0\t0\t41.2\t-8.76\t0\t1\n"
+        "1\t0\t3\t16\t0\t0\t0\t0\t41.2\t-8.76\t-10\t1\n"
+        f"2\t0\t3\t{82 if spline else 16}\t0\t0\t0\t0\t41.202\t-8.76\t-10\t1\n"
+        "3\t0\t3\t21\t0\t0\t0\t0\t41.202\t-8.76\t0\t1\n"
+    )
+    config = tmp_path / "logged.toml"
+    config.write_text('[payload]\nsonar_control = "relay"\n[optimizer]\nsonar_legs = "logged"\n')
+    result = CliRunner().invoke(main, ["check", str(mission), "--config", str(config)])
+    assert result.exit_code == 1
+    assert "no DO_SET_RELAY switches the sonar on" in result.stdout
+    last = result.stderr.strip()
+    assert last.endswith(f"its sonar would record nothing: {2 if spline else 1} error(s)"), last
+    assert ("will not fly" in last) is spline, last
+
+
 def test_plan_refuses_a_mission_the_vehicle_would_not_fly(tmp_path: Path) -> None:
     """A depth past the vehicle's rating is one of plan's own errors: nothing is written."""
     config = tmp_path / "m.toml"
