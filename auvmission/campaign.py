@@ -175,7 +175,7 @@ def _sortie(
         duration,
         energy,
         items,
-        len(timeline.fix_time_s) - 1,
+        timeline.fixes,
         max_sigma,
         tuple(problems),
     )

@@ -150,7 +150,7 @@ class Replay:
             "max_time_between_fixes_s": self.timeline.max_time_between_fixes_s(),
             "duration_s": self.timeline.duration_s,
             "energy_wh": self.energy_wh,
-            "fixes": len(self.timeline.fix_time_s) - 1,
+            "fixes": self.timeline.fixes,
             "unsupported_items": [{"seq": s, "why": w} for s, w in self.timeline.unsupported],
         }
 

@@ -114,7 +114,7 @@ def summarize_mission(mission: Mission, timeline: Timeline, config: MissionConfi
         length_m=round(timeline.length_m, 3),
         duration_s=round(timeline.duration_s, 3),
         energy_wh=round(timeline.energy_wh(config.vehicle), 3),
-        fixes=len(timeline.fix_time_s) - 1,
+        fixes=timeline.fixes,
         max_time_between_fixes_s=round(timeline.max_time_between_fixes_s(), 3),
         unsupported=tuple(timeline.unsupported),
         feasibility=feasibility_of(timeline, config, items=len(mission)),

@@ -105,6 +105,8 @@ class Timeline:
     #: follows the seabed there (flying to, or holding at, a terrain-frame item: frames 10, 11),
     #: NaN on a segment flown in depth; None when no segment follows the seabed
     terrain_alt_m: NDArray[np.float64] | None = field(default=None)
+    #: missions flown one after another (:func:`combine_timelines`), each from its own first fix
+    sorties: int = field(default=1)
 
     @classmethod
     def from_segments(
@@ -161,6 +163,11 @@ class Timeline:
         """Hotel load over the whole mission plus propulsion while moving."""
         joules = vehicle.hotel_power_w * self.duration_s + vehicle.propulsion_power_w * self.moving_s
         return joules / 3600.0
+
+    @property
+    def fixes(self) -> int:
+        """GPS fixes after each sortie's first (the one it starts from)."""
+        return len(self.fix_time_s) - self.sorties
 
     def tau0_s(self) -> NDArray[np.float64]:
         """Time since the dive's fix at each segment start."""
@@ -357,4 +364,5 @@ def combine_timelines(timelines: Sequence[Timeline], *, gap_s: float = 1.0) -> T
         unsupported=tuple(unsupported),
         switches=tuple(switches),
         terrain_alt_m=cat["alt"] if np.isfinite(cat["alt"]).any() else None,
+        sorties=sum(tl.sorties for tl in timelines),
     )

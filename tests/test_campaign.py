@@ -188,6 +188,9 @@ def test_info_and_replay_read_a_campaign_folder(planned: dict) -> None:
     assert code == 0, stderr
     replayed = json.loads(stdout)
     assert replayed["cells"] == summary["certainty"]["cells"]
+    # every sortie starts from a fix of its own: those are not counted, as campaign.json does not
+    fixes = sum(r["fixes"] for v in summary["vehicles"] for r in v["sorties"])
+    assert replayed["fixes"] == info["fixes"] == fixes, (replayed["fixes"], info["fixes"], fixes)
     assert replayed["max_sigma_m"] <= load_config(planned["config"]).navigation.max_sigma_m + 1e-6
     assert not [b for b in replayed["check"]["broken"] if "takes" in b or "Wh" in b]
     assert replayed["calibration"]["correlated"]["mean_abs_difference"] < 5e-3
