@@ -321,6 +321,7 @@ def check_mission(
         vehicle=vehicle or v.profile,
         max_items=v.max_mission_items if budgets else 0,
         max_depth_m=v.max_depth_m,
+        radius_m=v.acceptance_radius_m,
     )
     findings += _logging_findings(mission, config)
     if flown is None:

@@ -1,5 +1,5 @@
 """The mission file: a TOML document with the sections survey, vehicle, navigation, sensor,
-requirements, optimizer, payload and campaign (the format of ``shared/scenarios/reference/mission.toml``).
+requirements, optimizer, payload and campaign (the format of ``samples/reference/mission.toml``).
 
 Every section is a frozen dataclass that checks its own values (against the ranges of
 :mod:`auvmission.config_ranges`). Keys left out take the documented defaults, which describe a

@@ -275,7 +275,7 @@ def _depth_m(item: MissionItem, home_alt_m: float | None) -> float | None:
     return None
 
 
-def _ardusub_findings(seq: int, item: MissionItem, name: str) -> list[Finding]:
+def _ardusub_findings(seq: int, item: MissionItem, name: str, radius_m: float | None = None) -> list[Finding]:
     """What ArduSub's AUTO mode does with an item: skips a command it does not run (the finding
     ``ignored-command``: nothing more is said of the item), or an altitude or frame it refuses."""
     found: list[Finding] = []
@@ -323,15 +323,20 @@ def _ardusub_findings(seq: int, item: MissionItem, name: str) -> list[Finding]:
                     seq,
                 )
             )
-    if item.command == NAV_WAYPOINT and _finite(item.params[1]) and item.params[1] > 0:
-        found.append(
-            Finding(
-                "warning",
-                "acceptance-radius",
-                "ArduSub ignores the item's acceptance radius (param2) and uses its WPNAV_RADIUS",
-                seq,
+    radius = item.params[1]
+    if item.command == NAV_WAYPOINT and _finite(radius) and radius > 0:
+        # param2 equal to the vehicle's own radius (as our plans write it) changes nothing
+        if radius_m is None or not math.isclose(radius, radius_m, rel_tol=1e-6, abs_tol=1e-6):
+            own = "" if radius_m is None else f" (acceptance_radius_m = {radius_m:g} m)"
+            found.append(
+                Finding(
+                    "warning",
+                    "acceptance-radius",
+                    f"ArduSub ignores the item's acceptance radius (param2 = {radius:g} m) and uses "
+                    f"its WPNAV_RADIUS{own}",
+                    seq,
+                )
             )
-        )
     return found
 
 
@@ -352,6 +357,7 @@ def check_items(
     vehicle: str = Profile.ARDUSUB.value,
     max_items: int = 700,
     max_depth_m: float = 100.0,
+    radius_m: float | None = None,
 ) -> list[Finding]:
     """The findings that the items alone show: count, commands, frames, parameters, depths.
 
@@ -365,6 +371,9 @@ def check_items(
         The most items the vehicle holds, home included (0: no limit).
     max_depth_m
         The vehicle's depth rating.
+    radius_m
+        The vehicle's WPNAV_RADIUS (``acceptance_radius_m``): an ArduSub waypoint's param2 equal to
+        it is not warned about (ignoring it changes nothing); None warns every param2 > 0.
     """
     if vehicle not in VEHICLES:
         raise InputError(f"vehicle {vehicle!r} is not one of {', '.join(VEHICLES)}")
@@ -388,7 +397,7 @@ def check_items(
         name = command_name(item.command)
         findings.extend(_param_findings(seq, item, n_items=len(items)))
         if vehicle == Profile.ARDUSUB:
-            ardusub = _ardusub_findings(seq, item, name)
+            ardusub = _ardusub_findings(seq, item, name, radius_m)
             findings.extend(ardusub)
             if any(f.code == "ignored-command" for f in ardusub):
                 continue

@@ -91,8 +91,9 @@ def plan(
     scheduler: str | None,
     as_json: bool,
 ) -> None:
-    """Plan a survey of AREA and write mission.waypoints, mission.plan, mission.geojson and
-    report.json (paper section 4.2: surfacings, then simulated annealing over the spacings).
+    """Plan a survey of AREA and write mission.waypoints, mission.plan, mission.geojson,
+    mission.kml, report.json, certainty.png and sigma.png (paper section 4.2: surfacings, then
+    simulated annealing over the spacings).
 
     An area one sortie cannot hold (endurance or battery less the reserve, mission items) is
     planned as a campaign: campaign.json, campaign.geojson, certainty.png and a folder of

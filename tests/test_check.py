@@ -419,3 +419,20 @@ def test_a_sonar_whose_switches_are_swapped_is_said_to_log_the_turns() -> None:
     assert "logging-off-transects" not in codes(check_mission(logged(False), config))
     swapped = [f for f in check_mission(logged(True), config) if f.code == "logging-off-transects"]
     assert len(swapped) == 1 and swapped[0].severity == "warning" and "swapped" in swapped[0].message
+
+
+@pytest.mark.parametrize(
+    ("radius", "warned"), [(2.0, False), (3.0, True)], ids=["own-radius", "other-radius"]
+)
+def test_a_param2_equal_to_the_vehicles_own_radius_is_not_warned(radius: float, warned: bool) -> None:
+    """ArduSub flies every waypoint with WPNAV_RADIUS (``acceptance_radius_m``): a param2 of the
+    same value (as our plans write it) changes nothing, so only another value is warned."""
+    config = config_from_dict({"vehicle": {"acceptance_radius_m": 2.0}})
+    items = clean_items()
+    items.insert(2, wp(0.001, 10.0, radius=radius))
+    findings = check_mission(Mission(HOME, tuple(items)), config)
+    findings = [f for f in findings if f.code == "acceptance-radius"]
+    assert bool(findings) is warned, findings
+    if warned:
+        assert findings[0].seq == 3 and "param2 = 3 m" in findings[0].message
+        assert "acceptance_radius_m = 2 m" in findings[0].message

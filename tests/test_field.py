@@ -118,6 +118,9 @@ def test_check_passes_what_plan_writes(reference_plan: Path) -> None:
         )
         assert result.exit_code == 0, result.output
         assert json.loads(result.stdout)["errors"] == 0
+        # its waypoints' param2 is the vehicle's own radius: nothing for ArduSub to ignore
+        codes = {f["code"] for f in json.loads(result.stdout)["findings"]}
+        assert "acceptance-radius" not in codes, codes
 
 
 def test_check_names_the_item_and_exits_1_on_an_error(tmp_path: Path) -> None:
