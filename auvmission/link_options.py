@@ -55,13 +55,21 @@ def check_wait(wait_s: float) -> float:
 
 def _check_host(host: str, url: str) -> None:
     """Refuse a host name that does not resolve (it would be heard from as a silent vehicle)."""
-    if not host or re.fullmatch(r"[0-9.]+|\[?[0-9a-fA-F:]+\]?", host):
-        return  # an address: nothing to resolve
+    import ipaddress
     import socket
 
     try:
+        ipaddress.ip_address(host.strip("[]"))
+        return  # an address: nothing to resolve
+    except ValueError:
+        if not host:
+            return  # every interface (udpin) or the default
+
+    try:
         socket.getaddrinfo(host, None)
-    except (OSError, UnicodeError) as exc:
+    except UnicodeError:  # an empty or over-long label ("1..2"): not a name at all
+        raise InputError(f"connection {url!r}: host {host!r} is not a valid host name or address") from None
+    except OSError as exc:
         raise InputError(f"connection {url!r}: host {host!r} does not resolve ({exc.args[-1]})") from None
 
 

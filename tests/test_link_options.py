@@ -4,6 +4,7 @@ with what is valid; an OS error in words."""
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 
 import pytest
@@ -96,3 +97,24 @@ def test_a_host_name_that_does_not_resolve_is_refused_not_heard_as_a_silent_vehi
         parse_url("udpout:nosuchhost.invalid:14550")  # .invalid never resolves (RFC 2606)
     assert parse_url("udpout:localhost:14550") == ("udpout:localhost:14550", {})
     assert parse_url("udpin::14550") == ("udpin:0.0.0.0:14550", {})
+
+
+@pytest.mark.parametrize(
+    ("host", "why"),
+    [
+        ("...", "is not a valid host name or address"),
+        ("1..2", "is not a valid host name or address"),
+        ("192.168.2.300", "does not resolve"),
+        ("999.1.1.1", "does not resolve"),
+    ],
+)
+@pytest.mark.parametrize("kind", ["udpout", "udp", "tcp"])
+def test_digits_and_dots_that_are_no_address_are_refused_not_sent_to(kind: str, host: str, why: str) -> None:
+    """Found by an audit: a host of digits and dots was taken as an address unresolved, so
+    ``udpout:...:14550`` failed on an unexpected UnicodeError and ``udpout:192.168.2.300:14550``
+    waited 10 s, then said no vehicle was heard."""
+    from auvmission.link_options import parse_url
+
+    with pytest.raises(InputError, match=re.escape(f"host {host!r} {why}")):
+        parse_url(f"{kind}:{host}:14550")
+    assert parse_url(f"{kind}:127.0.0.1:14550")[0].endswith(":127.0.0.1:14550")
