@@ -353,7 +353,9 @@ def replay_timeline(
     holes: list[NDArray[np.int64]] = [np.empty(0, np.int64)] * len(tasks)
     largest: list[NDArray[np.int64]] = [np.empty(0, np.int64)] * len(tasks)
     first = np.zeros(ws.cells, bool)
-    workers = workers or os.cpu_count() or 1
+    # more processes than cores fly no faster and each holds the job (about 90 MB here)
+    cores = os.cpu_count() or 1
+    workers = min(workers or cores, cores)
     done = 0
 
     def collect(result: ChunkResult) -> None:
@@ -427,7 +429,7 @@ def replay_mission(
     seed
         Seed of the random drift: same seed, same replay.
     workers
-        Processes to fly the runs in (default: every core).
+        Processes to fly the runs in (default, and at most: every core).
     progress
         Called as ``progress(done, total)``.
 

@@ -22,6 +22,7 @@ from cli.net import NetCommand
 from cli.options import (
     MISSION_OR_CAMPAIGN,
     DomainError,
+    GivenPath,
     area_option,
     campaign_folder_of,
     config_option,
@@ -143,9 +144,9 @@ def evaluate(
 )
 @click.option(
     "--workers",
-    type=click.IntRange(min=1),
+    type=click.IntRange(1, 1024),
     default=None,
-    help="Processes to use (default: all cores; the result does not depend on it).",
+    help="Processes to use (default, and at most: all cores; the result does not depend on it).",
 )
 @click.option(
     "--check",
@@ -265,7 +266,7 @@ def _replay_text(replayed: ReplayReport) -> str:
 
 
 @click.command(cls=NetCommand)
-@click.argument("mission_path", metavar="MISSION", type=click.Path(dir_okay=False, path_type=Path))
+@click.argument("mission_path", metavar="MISSION", type=GivenPath(dir_okay=False, path_type=Path))
 @config_option
 @click.option(
     "--vehicle",

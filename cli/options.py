@@ -227,10 +227,20 @@ def emit_json(data: Any) -> None:
     click.echo(text, file=out)
 
 
+class GivenPath(click.Path):
+    """``click.Path`` that refuses an empty name: ``-o ""`` (a script's unset variable) would
+    otherwise mean the current folder, and a plan would be written over whatever is there."""
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
+        if isinstance(value, str) and value == "":
+            self.fail("an empty path: give a file or folder name", param, ctx)
+        return super().convert(value, param, ctx)
+
+
 config_option = click.option(
     "--config",
     "config_path",
-    type=click.Path(dir_okay=False, path_type=Path),
+    type=GivenPath(dir_okay=False, path_type=Path),
     help="Mission file (TOML); without it the documented defaults are used.",
 )
 json_option = click.option("--json", "as_json", is_flag=True, help="Machine-readable output on stdout.")
@@ -256,17 +266,17 @@ area_option = click.option(
     "--area",
     "area_path",
     default=None,
-    type=click.Path(dir_okay=False, path_type=Path),
+    type=GivenPath(dir_okay=False, path_type=Path),
     help="The survey area the mission should cover (a campaign folder holds its own).",
 )
 
 #: A mission file, or a campaign folder (``plan``'s output for an area one sortie cannot hold).
-MISSION_OR_CAMPAIGN = click.Path(path_type=Path)
+MISSION_OR_CAMPAIGN = GivenPath(path_type=Path)
 
 
 def output_option(what: str) -> Callable[[F], F]:
     """``-o``/``--output``: the folder a command writes its files to (``out_dir``)."""
-    return click.option("-o", "--output", "out_dir", type=click.Path(path_type=Path), help=what)
+    return click.option("-o", "--output", "out_dir", type=GivenPath(path_type=Path), help=what)
 
 
 def wait_option(what: str) -> Callable[[F], F]:

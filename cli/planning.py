@@ -25,6 +25,7 @@ from cli.options import (
     BAUD,
     MISSION_OR_CAMPAIGN,
     DomainError,
+    GivenPath,
     campaign_folder_of,
     check_link_arguments,
     config_option,
@@ -41,7 +42,7 @@ from cli.options import (
 
 
 @click.command(cls=NetCommand)
-@click.argument("area_path", metavar="AREA", type=click.Path(dir_okay=False, path_type=Path))
+@click.argument("area_path", metavar="AREA", type=GivenPath(dir_okay=False, path_type=Path))
 @config_option
 @output_option("Output folder (default ./<area stem>-mission/); written all together or left as it was.")
 @click.option(
@@ -390,8 +391,8 @@ def _campaign_info_text(campaign: CampaignInfo) -> str:
 
 
 @click.command(cls=NetCommand)
-@click.argument("in_path", metavar="IN", type=click.Path(dir_okay=False, path_type=Path))
-@click.argument("out_path", metavar="OUT", type=click.Path(path_type=Path))
+@click.argument("in_path", metavar="IN", type=GivenPath(dir_okay=False, path_type=Path))
+@click.argument("out_path", metavar="OUT", type=GivenPath(path_type=Path))
 @click.option(
     "--speed",
     "speed_mps",

@@ -12,6 +12,7 @@ from auvmission.enums import MissionType
 from cli.net import NetCommand
 from cli.options import (
     DomainError,
+    GivenPath,
     emit_json,
     handle_errors,
     json_option,
@@ -67,9 +68,7 @@ def _one_mission_file(ctx: click.Context, param: click.Parameter, value: Path) -
 
 
 @click.command(cls=NetCommand)
-@click.argument(
-    "mission_path", metavar="MISSION", type=click.Path(path_type=Path), callback=_one_mission_file
-)
+@click.argument("mission_path", metavar="MISSION", type=GivenPath(path_type=Path), callback=_one_mission_file)
 @link_options
 @click.option("--verify", is_flag=True, help="Download what was sent again and compare it item by item.")
 @click.option(
@@ -123,7 +122,7 @@ def upload(
 @click.command(cls=NetCommand)
 @link_options
 @click.option(
-    "-o", "--output", "out_path", required=True, type=click.Path(path_type=Path),
+    "-o", "--output", "out_path", required=True, type=GivenPath(path_type=Path),
     help="Mission file to write (.waypoints, .plan or .geojson).",
 )  # fmt: skip
 @click.option(

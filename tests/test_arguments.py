@@ -293,3 +293,27 @@ def test_a_search_logs_the_most_time_its_budget_can_take(monkeypatch, capsys) ->
         "Optimizing spacings: 20 of at most 100 steps done, at most about 72 s left "
         "(it stops once it meets the requirement)"
     ]
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["plan", str(AREA), "--no-optimize", "-o", ""],
+        ["plan", ""],
+        ["plan", str(AREA), "--config", "", "--no-optimize"],
+        ["info", ""],
+        ["convert", str(ROOT / "samples" / "reference-plan" / "mission.waypoints"), ""],
+        ["evaluate", str(ROOT / "samples" / "reference-plan" / "mission.waypoints"), "--area", ""],
+    ],
+    ids=["plan-output", "plan-area", "config", "info", "convert-out", "evaluate-area"],
+)
+def test_an_empty_path_is_bad_input_not_the_current_folder(
+    args: list[str], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Found by an audit: ``plan AREA -o ""`` (a script's unset $OUT) wrote the seven files into
+    the current folder, over any plan there, and exited 0."""
+    monkeypatch.chdir(tmp_path)
+    result = CliRunner().invoke(main, args)
+    assert result.exit_code == 1, result.output
+    assert "an empty path" in result.stderr and len(result.stderr.strip().splitlines()) == 1
+    assert list(tmp_path.iterdir()) == []

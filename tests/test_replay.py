@@ -166,6 +166,27 @@ def test_seed_decides_the_result_not_the_worker_count() -> None:
     assert np.array_equal(one.holes, two.holes)
 
 
+def test_no_more_worker_processes_than_cores(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Found by an audit: ``replay --workers 800`` would start a process a chunk, each holding
+    the job (about 90 MB for the reference): more than the cores fly no faster."""
+    import auvmission.replay as replay_module
+
+    started: list[int] = []
+
+    def fly(job: object, tasks: list, workers: int, collect: object) -> None:
+        started.append(workers)
+        raise KeyboardInterrupt  # the count is all this test needs
+
+    monkeypatch.setattr(replay_module, "_fly_chunks", fly)
+    monkeypatch.setattr(replay_module.os, "cpu_count", lambda: 3)
+    legs = [(0.0, 0.0), (0.0, 300.0), (60.0, 300.0), (60.0, 0.0)]
+    area = box(ORIGIN[0] - 30, ORIGIN[1], ORIGIN[0] + 90, ORIGIN[1] + 300)
+    for asked in (800, None, 2):
+        with pytest.raises(KeyboardInterrupt):
+            _replay(_wpl(legs), area, _config(), runs=100, workers=asked)
+    assert started == [3, 3, 2]
+
+
 def test_binomial_mad_matches_simulation() -> None:
     rng = np.random.default_rng(2)
     for p, n in ((0.5, 100), (0.9975, 10_000), (0.99, 300), (1e-3, 2000)):
