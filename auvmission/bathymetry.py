@@ -26,7 +26,7 @@ import numpy as np
 import shapely
 from numpy.typing import NDArray
 from pyproj import CRS, Transformer
-from pyproj.exceptions import CRSError
+from pyproj.exceptions import CRSError, ProjError
 
 from auvmission.errors import InfeasibleMissionError, InputError
 from auvmission.inputs import check_path, read_text
@@ -101,10 +101,14 @@ def _transformer(source_crs: str, target_crs: str) -> Transformer:
 
 
 def _crs_name(text: str, source: str) -> str:
+    """The CRS's WKT, refused when PROJ cannot read it or transform from it to lon/lat (a body
+    that is not the Earth, a degenerate ellipsoid)."""
     try:
-        return CRS.from_user_input(text).to_wkt()
-    except CRSError as exc:
-        raise InputError(f"{source}: unknown CRS {text[:60]!r}: {exc}") from None
+        crs = CRS.from_user_input(text)
+        Transformer.from_crs(crs, CRS.from_epsg(4326), always_xy=True)
+        return crs.to_wkt()
+    except (CRSError, ProjError) as exc:
+        raise InputError(f"{source}: unknown or unusable CRS {text[:60]!r}: {exc}") from None
 
 
 def read_bathymetry(path: str | Path, *, crs: str = "") -> Bathymetry:

@@ -12,7 +12,7 @@ import numpy as np
 import shapely
 from numpy.typing import ArrayLike, NDArray
 from pyproj import CRS, Proj, Transformer
-from pyproj.exceptions import CRSError
+from pyproj.exceptions import CRSError, ProjError
 
 from auvmission.area import Area
 from auvmission.errors import AuvMissionWarning, InputError
@@ -52,6 +52,10 @@ def utm_epsg(lon_deg: float, lat_deg: float) -> int:
     return (32600 if lat_deg >= 0 else 32700) + zone
 
 
+#: Largest error (degrees; about 1 cm) of a vertex projected to a named CRS and back.
+ROUND_TRIP_DEG = 1e-7
+
+
 @dataclass(frozen=True, slots=True)
 class Projection:
     """A geographic <-> projected transformation pair for one plan."""
@@ -65,7 +69,7 @@ class Projection:
         """A projection to a named CRS (``"EPSG:32629"``, a PROJ string, or an EPSG code)."""
         try:
             target = CRS.from_user_input(crs)
-        except CRSError as exc:
+        except (CRSError, ProjError) as exc:
             raise InputError(f"unknown CRS {crs!r}: {exc}") from None
         if not target.is_projected:
             raise InputError(f"CRS {crs!r} is not projected: name a metric CRS such as a UTM zone")
@@ -77,11 +81,12 @@ class Projection:
             )
         geographic = CRS.from_epsg(4326)
         name = target.to_string()
-        return cls(
-            name,
-            Transformer.from_crs(geographic, target, always_xy=True),
-            Transformer.from_crs(target, geographic, always_xy=True),
-        )
+        try:
+            forward = Transformer.from_crs(geographic, target, always_xy=True)
+            inverse = Transformer.from_crs(target, geographic, always_xy=True)
+        except ProjError as exc:  # a body that is not the Earth, a degenerate ellipsoid or scale
+            raise InputError(f"CRS {crs!r} cannot be used: {exc}") from None
+        return cls(name, forward, inverse)
 
     @classmethod
     def for_area(cls, area: Area, *, crs: str | None = None) -> Projection:
@@ -89,6 +94,7 @@ class Projection:
         warns when the area spans zones; a polar area needs a ``crs``."""
         if crs:
             named = cls.from_crs(crs)
+            named.check_round_trip(area)
             named.check_scale(area)
             return named
         _, min_lat, _, max_lat = area.bounds
@@ -116,6 +122,24 @@ class Projection:
                 stacklevel=2,
             )
         return cls.from_crs(f"EPSG:{epsg}")
+
+    def check_round_trip(self, area: Area) -> None:
+        """Refuse a CRS in which the area's vertices do not project to finite coordinates that
+        come back to within a millimetre or so (off the CRS's domain, such as the far side of
+        an orthographic view, or a false easting so large that metres are lost)."""
+        lon, lat = shapely.get_coordinates(area).T
+        x, y = self.to_xy(lon, lat)
+        if np.isfinite(x).all() and np.isfinite(y).all():
+            back_lon, back_lat = self.to_lonlat(x, y)
+            with np.errstate(invalid="ignore"):
+                off = np.hypot((back_lon - lon + 180.0) % 360.0 - 180.0, back_lat - lat)
+        else:
+            off = np.array([np.inf])
+        if not np.isfinite(off).all() or float(off.max()) > ROUND_TRIP_DEG:
+            raise InputError(
+                f"the area does not project to {self.crs} and back (outside the CRS's domain, or "
+                "coordinates too large to keep metres): name a CRS made for the area in [survey] crs"
+            )
 
     def check_scale(self, area: Area) -> None:
         """Refuse a CRS whose scale over the area is off by more than :data:`MAX_SCALE_ERROR`

@@ -184,3 +184,20 @@ def test_a_leg_to_a_terrain_altitude_follows_the_seabed_over_a_ridge(tmp_path: P
     np.testing.assert_allclose(depth[leg == 1], 25.0 + 5.0 * frac, rtol=0, atol=1e-9)
     clearance, where = clearance_problems(path, depths, bathy, CRS, altitudes_m=into)
     assert clearance == pytest.approx(20.0 - 27.5, abs=1e-3) and where[1] == pytest.approx(path[0, 1] + 300.0)
+
+
+@pytest.mark.parametrize(
+    "crs",
+    [
+        "+proj=tmerc +lat_0=41.2 +lon_0=-8.76 +a=1e-300 +b=1e-300",
+        "+proj=tmerc +lat_0=41.2 +lon_0=-8.76 +k=1e-9",
+    ],
+    ids=["not-the-earth", "scale-zero"],
+)
+def test_a_bathymetry_crs_proj_cannot_transform_is_refused_when_read(crs: str) -> None:
+    """Found by an audit: a ``bathymetry_crs`` (or ``.prj``) PROJ reads but cannot transform to
+    lon/lat reached the last-resort handler (a ProjError) when the plan first sampled the seabed."""
+    from auvmission.errors import InputError
+
+    with pytest.raises(InputError, match="unknown or unusable CRS"):
+        read_bathymetry(SLOPE, crs=crs)

@@ -195,6 +195,27 @@ def test_a_named_crs_in_feet_or_off_scale_over_the_area_is_refused() -> None:
     )
 
 
+@pytest.mark.parametrize(
+    ("crs", "why"),
+    [
+        ("+proj=tmerc +lat_0=41.2 +lon_0=-8.76 +k=1e-9", "cannot be used"),
+        ("+proj=tmerc +lat_0=41.2 +lon_0=-8.76 +a=1e-300 +b=1e-300", "cannot be used"),
+        ("+proj=ortho +lat_0=-41.2 +lon_0=171.24", "does not project to"),
+        ("+proj=gnom +lat_0=-41.2 +lon_0=171.24", "does not project to"),
+        ("+proj=tmerc +lat_0=41.2 +lon_0=-8.76 +x_0=1e30", "does not project to"),
+    ],
+    ids=["scale-zero", "not-the-earth", "far-side-ortho", "far-side-gnomonic", "huge-false-easting"],
+)
+def test_a_crs_proj_cannot_use_or_the_area_is_outside_of_is_refused(crs: str, why: str) -> None:
+    """Found by an audit: these reached the last-resort handler (a ProjError from the
+    transformer; an area projected to infinite or precision-less coordinates, then a Point or a
+    LineString where a polygon was expected)."""
+    from auvmission.errors import InputError
+
+    with pytest.raises(InputError, match=why):
+        Projection.for_area(_box(-8.76, 41.2), crs=crs)
+
+
 def test_a_polar_area_is_planned_only_in_a_crs_named_for_it() -> None:
     from auvmission.errors import InputError
 
