@@ -467,9 +467,19 @@ def area_to_geojson(area: Area) -> dict[str, Any]:
     return shapely.geometry.mapping(area)  # type: ignore[no-any-return]
 
 
-def parse_area_geometry(geometry: dict[str, Any], *, source: str = "area") -> Area:
-    """A checked area from a GeoJSON geometry mapping."""
-    geom = shape(geometry)
+def parse_area_geometry(geometry: Any, *, source: str = "area") -> Area:
+    """A checked area from a GeoJSON geometry mapping (a Polygon or MultiPolygon)."""
+    kind = geometry.get("type") if isinstance(geometry, dict) else None
+    if kind not in ("Polygon", "MultiPolygon"):
+        raise InputError(
+            f"{source}: the area is not a GeoJSON Polygon or MultiPolygon ({kind or geometry!r:.40})"
+        )
+    try:
+        geom = shape(geometry)
+    except (KeyError, IndexError, TypeError, ValueError, AttributeError, shapely.errors.ShapelyError):
+        raise InputError(f"{source}: the area's coordinates are not those of a {kind}") from None
+    if geom.is_empty:
+        raise InputError(f"{source}: the area {kind} has no coordinates")
     polys = [geom] if geom.geom_type == "Polygon" else list(geom.geoms)
     return area_from_rings(
         [(list(p.exterior.coords), [list(r.coords) for r in p.interiors]) for p in polys],

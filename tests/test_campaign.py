@@ -196,6 +196,34 @@ def test_info_and_replay_read_a_campaign_folder(planned: dict) -> None:
     assert replayed["calibration"]["correlated"]["mean_abs_difference"] < 5e-3
 
 
+@pytest.mark.parametrize(
+    ("area", "why"),
+    [
+        ({"type": "Point", "coordinates": [-8.76, 41.2]}, "is not a GeoJSON Polygon or MultiPolygon"),
+        ({"type": "Polygon"}, "are not those of a Polygon"),
+        ({"type": "Blob"}, "is not a GeoJSON Polygon or MultiPolygon"),
+        ({"type": "Polygon", "coordinates": "x"}, "are not those of a Polygon"),
+    ],
+    ids=["point", "no-coordinates", "unknown-type", "string-coordinates"],
+)
+@pytest.mark.parametrize("verb", ["info", "evaluate"])
+def test_a_damaged_campaign_area_is_one_line(
+    planned: dict, tmp_path: Path, area: dict, why: str, verb: str
+) -> None:
+    """Found by an audit: a campaign.json whose ``area`` is not a polygon reached the last-resort
+    handler (AttributeError, KeyError, GeometryTypeError, ValueError)."""
+    import shutil
+
+    folder = tmp_path / "damaged"
+    shutil.copytree(planned["out"], folder)
+    summary = json.loads((folder / "campaign.json").read_text())
+    summary["area"] = area
+    (folder / "campaign.json").write_text(json.dumps(summary))
+    code, stdout, stderr = run(verb, str(folder), "--json")
+    assert code == 1 and stdout == "", stderr
+    assert why in stderr and len(stderr.strip().splitlines()) == 1, stderr
+
+
 def test_campaign_geojson_holds_the_area_blocks_and_tracks(planned: dict) -> None:
     out: Path = planned["out"]
     gj = json.loads((out / "campaign.geojson").read_text())
