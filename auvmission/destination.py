@@ -188,6 +188,37 @@ def cannot_create(parent: Path, target: Path, exc: OSError) -> Unwritable:
     return Unwritable(f"cannot write {target}: {reason(exc)}")
 
 
+#: Bytes that the staging names of :mod:`auvmission.outputs` add to a name: a new folder is built
+#: as ``.NAME.partial-XXXXXXXX``, a file written as ``.NAME.XXXXXXXX.tmp``.
+FOLDER_STAGING_BYTES = 18
+FILE_STAGING_BYTES = 14
+
+
+def _name_max(folder: Path) -> int:
+    """The longest name (bytes) the file system of ``folder`` takes (255 where it cannot say)."""
+    try:
+        return int(os.pathconf(folder, "PC_NAME_MAX"))
+    except (OSError, ValueError):
+        return 255
+
+
+def _check_name_length(base: Path, path: Path, staging_bytes: int) -> None:
+    """Refuse a path whose missing parts (from ``base``, the existing folder) are longer than the
+    file system takes, its last part with the bytes its staging name adds (written under that
+    name first, it would fail after the work)."""
+    limit = _name_max(base)
+    missing = path.relative_to(base).parts if path != base and path.is_relative_to(base) else ()
+    for k, part in enumerate(missing):
+        extra = staging_bytes if k == len(missing) - 1 else 0
+        size = len(os.fsencode(part))
+        if size + extra > limit:
+            staged = f" here, as it is written under a staging name {extra} bytes longer" if extra else ""
+            raise Unwritable(
+                f"cannot write {path}: the name {part[:24]!r}... is too long ({size} bytes; at most "
+                f"{limit - extra}{staged})"
+            )
+
+
 def _probe(folder: Path, target: Path) -> None:
     """Create and remove a folder in ``folder``: proof that ``target`` can be written there."""
     with signals_held() as caught:
@@ -215,6 +246,7 @@ def check_folder(folder: str | Path, names: Iterable[str]) -> None:
         if base == folder:
             for entry in top_entries(names):
                 check_target(folder / entry, folder=is_subfolder(entry, names))
+        _check_name_length(base, folder, FOLDER_STAGING_BYTES)
         _probe(base, folder)
     except Unwritable as exc:
         raise OutputError(f"{exc}; nothing was written") from None
@@ -276,6 +308,7 @@ def check_file(path: str | Path) -> None:
         base = existing_ancestor(path.parent, shown=path)
         if base == path.parent:
             check_target(path)
+        _check_name_length(base, path, FILE_STAGING_BYTES)
         _probe(base, path)
     except Unwritable as exc:
         raise OutputError(f"{exc}; nothing was written") from None

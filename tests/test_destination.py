@@ -48,3 +48,19 @@ def test_reasons_are_words_and_untouched_says_what_is_there(tmp_path: Path) -> N
     assert reason(OSError("[Errno 5] Odd thing")) == "odd thing"
     assert untouched(tmp_path) == f"{tmp_path} is as it was before"
     assert untouched(tmp_path / "no") == f"nothing was written ({tmp_path / 'no'} was not created)"
+
+
+def test_a_name_too_long_for_its_staging_name_is_refused_before_the_work(tmp_path: Path) -> None:
+    """Found by an audit: a folder name of 238-255 bytes (a file name of 242-255) can be created,
+    but its staging name (18 or 14 bytes longer) cannot, so a plan failed after its work and a
+    download after the vehicle was heard."""
+    limit = os.pathconf(tmp_path, "PC_NAME_MAX")
+    check_folder(tmp_path / ("d" * (limit - 18)), ["a.txt"])  # the longest that can be staged
+    with pytest.raises(OutputError, match=r"is too long \(\d+ bytes; at most \d+ here.*nothing was written"):
+        check_folder(tmp_path / ("d" * (limit - 17)), ["a.txt"])
+    check_file(tmp_path / ("f" * (limit - 14)))
+    with pytest.raises(OutputError, match="is too long"):
+        check_file(tmp_path / ("f" * (limit - 13)))
+    with pytest.raises(OutputError, match=r"is too long"):
+        check_folder(tmp_path / "new" / ("p" * (limit + 1)) / "out", ["a.txt"])  # a missing part
+    assert list(tmp_path.iterdir()) == []
