@@ -19,8 +19,10 @@ from __future__ import annotations
 
 import logging
 import os
+import sys
 from collections import deque
 from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
 from typing import Any, TypeVar
 
 from auvmission.errors import AuvMissionError, InputError
@@ -57,16 +59,50 @@ LOCAL_WORKER_CONFIG: dict[str, object] = {
 def _local_cluster(workers: int) -> Any:
     import dask
     from dask.distributed import LocalCluster
+    from distributed.deploy.spec import SpecCluster
 
-    with dask.config.set(LOCAL_WORKER_CONFIG):  # read as the workers start, in this call
-        return LocalCluster(
-            n_workers=workers,
-            threads_per_worker=1,  # the planner is NumPy-bound: one task per process
-            processes=True,
-            host="127.0.0.1",
-            dashboard_address="127.0.0.1:0",  # no fixed port: another cluster may hold 8787
-            silence_logs=logging.ERROR,
-        )
+    before = set(SpecCluster._instances)
+    with dask.config.set(LOCAL_WORKER_CONFIG), _workers_quiet():  # config read as workers start
+        try:
+            return LocalCluster(
+                n_workers=workers,
+                threads_per_worker=1,  # the planner is NumPy-bound: one task per process
+                processes=True,
+                host="127.0.0.1",
+                dashboard_address="127.0.0.1:0",  # no fixed port: another cluster may hold 8787
+                silence_logs=logging.ERROR,
+            )
+        except BaseException:  # an interrupt while it starts: the cluster is never returned
+            # Dask's exit hook would close it and assert on its half-started workers, printing
+            # a traceback after the program's one ``Error:`` line (so would the event loop, for
+            # the start it abandoned); its worker processes end with this one
+            for cluster in set(SpecCluster._instances) - before:
+                SpecCluster._instances.discard(cluster)
+            for name in ("asyncio", "distributed", "tornado"):
+                logging.getLogger(name).setLevel(logging.CRITICAL + 1)
+            raise
+
+
+@contextmanager
+def _workers_quiet() -> Iterator[None]:
+    """The worker processes the local cluster starts write their standard error to the null
+    device (this process's own is back once they are started).
+
+    A terminal's Ctrl-C goes to the whole process group: worker processes still starting
+    (importing, unpickling) printed a traceback each, or "can't initialize signals", around the
+    one ``Error: interrupted`` line. A worker's failures reach this process as the tasks' errors
+    (its log is silenced to errors anyway), so nothing of use goes with it.
+    """
+    sys.stderr.flush()
+    saved = os.dup(2)
+    null = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(null, 2)
+        yield
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+        os.close(null)
 
 
 class TaskPool:

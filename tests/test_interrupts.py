@@ -208,3 +208,33 @@ def test_an_interrupted_command_shows_no_unclosed_file_warnings(monkeypatch) -> 
         "Warning: a warning the user should see",
         "Error: interrupted; nothing was written",
     ], result.output
+
+
+@pytest.mark.parametrize("delay_s", [0.0, 0.4, 0.8, 1.2])
+def test_ctrl_c_while_a_campaign_starts_its_workers_is_one_line(tmp_path: Path, delay_s: float) -> None:
+    """Found by an audit: a Ctrl-C while the local Dask cluster started its worker processes
+    printed their tracebacks ("KeyboardInterrupt" in spawn_main, "can't initialize signals") and
+    Dask's exit hook's ``AssertionError: Status.init`` around the one ``Error:`` line."""
+    text = (ROOT / "samples" / "reference" / "mission.toml").read_text()
+    config = tmp_path / "campaign.toml"
+    config.write_text(text.replace("endurance_s = 14400.0", "endurance_s = 2500.0"))
+    out = tmp_path / "out"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "auvmission", "plan", str(AREA), "--config", str(config), "--no-optimize",
+         "--workers", "2", "-o", str(out)],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True,
+    )  # fmt: skip
+    assert proc.stderr is not None
+    first = proc.stderr.readline()  # the campaign is decided: its cluster starts next
+    assert first.startswith("Campaign:"), first
+    time.sleep(delay_s)
+    os.killpg(proc.pid, signal.SIGINT)
+    _, rest = proc.communicate(timeout=120)
+    lines = [line for line in rest.splitlines() if not line.startswith("Campaign: ")]
+    assert "Traceback" not in rest and "Fatal Python error" not in rest, rest
+    if proc.returncode == 0:  # it finished first: nothing was interrupted
+        return
+    assert proc.returncode == 1 and lines == [
+        f"Error: interrupted; nothing was written ({out} was not created)"
+    ], rest
+    assert not out.exists()
