@@ -41,7 +41,7 @@ __all__ = [
 ]
 
 _REASONS = {
-    errno.ENOSPC: "no space left on the device (the disk is full)",
+    errno.ENOSPC: "no space left on the device (the disk is full, or out of inodes)",
     errno.EDQUOT: "the disk quota is exhausted",
     errno.EROFS: "the file system is read-only",
     errno.EACCES: "permission denied",

@@ -73,6 +73,24 @@ def _check_host(host: str, url: str) -> None:
         raise InputError(f"connection {url!r}: host {host!r} does not resolve ({exc.args[-1]})") from None
 
 
+def _check_serial_device(device: str, url: str) -> None:
+    """Refuse a serial device that exists but is no device (a file, a folder): the link would
+    be opened and fail on its first write (``serial:/etc/passwd`` said "cannot send on ...:
+    write"). A missing one is the link's to report."""
+    import os
+    import stat
+
+    try:
+        mode = os.stat(device).st_mode
+    except OSError:
+        return
+    if not stat.S_ISCHR(mode):
+        what = (
+            "a folder" if stat.S_ISDIR(mode) else "a file" if stat.S_ISREG(mode) else "not a character device"
+        )
+        raise InputError(f"connection {url!r}: {device} is {what}, not a serial port")
+
+
 def parse_url(url: str, *, baud: int = 57600) -> tuple[str, dict[str, object]]:
     """The pymavlink device string and keywords for a connection string (see the module doc).
 
@@ -94,8 +112,10 @@ def parse_url(url: str, *, baud: int = 57600) -> tuple[str, dict[str, object]]:
     if m:
         device, rate = m.groups()
         where = f"connection {url!r}: baud rate"
+        _check_serial_device(device, url)
         return device, {"baud": check_baud(rate, where=where) if rate is not None else check_baud(baud)}
     if (url.startswith("/dev/") and ":" not in url) or re.fullmatch(r"COM\d+", url, re.IGNORECASE):
+        _check_serial_device(url, url)
         return url, {"baud": check_baud(baud)}
     raise InputError(
         f"connection {url!r} is not valid: use udpin:HOST:PORT, udpout:HOST:PORT, tcp:HOST:PORT, "

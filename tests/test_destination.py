@@ -43,7 +43,7 @@ def test_names_are_plain_or_one_folder_deep() -> None:
 def test_reasons_are_words_and_untouched_says_what_is_there(tmp_path: Path) -> None:
     assert (
         reason(OSError(errno.ENOSPC, os.strerror(errno.ENOSPC)))
-        == "no space left on the device (the disk is full)"
+        == "no space left on the device (the disk is full, or out of inodes)"
     )
     assert reason(OSError("[Errno 5] Odd thing")) == "odd thing"
     assert untouched(tmp_path) == f"{tmp_path} is as it was before"

@@ -118,3 +118,17 @@ def test_digits_and_dots_that_are_no_address_are_refused_not_sent_to(kind: str, 
     with pytest.raises(InputError, match=re.escape(f"host {host!r} {why}")):
         parse_url(f"{kind}:{host}:14550")
     assert parse_url(f"{kind}:127.0.0.1:14550")[0].endswith(":127.0.0.1:14550")
+
+
+@pytest.mark.parametrize("kind", ["file", "folder"])
+def test_a_serial_device_that_is_a_file_or_folder_is_refused_before_it_is_opened(
+    tmp_path: Path, kind: str
+) -> None:
+    """Found by an audit: ``--connect serial:/etc/passwd`` opened the file and failed on its
+    first write with "cannot send on ...: write"."""
+    device = tmp_path / "ttyFAKE"
+    device.mkdir() if kind == "folder" else device.write_text("not a port")
+    for url in (f"serial:{device}", f"serial:{device}:115200"):
+        with pytest.raises(InputError, match=f"is a {kind}, not a serial port"):
+            parse_url(url)
+    assert parse_url("serial:/dev/null") == ("/dev/null", {"baud": 57600})  # a character device
