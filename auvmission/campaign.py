@@ -51,6 +51,7 @@ from auvmission.schedule import Schedule, assign_sorties
 from auvmission.survey import Survey, plan_survey
 from auvmission.timeline import Timeline, combine_timelines
 from auvmission.timeline_queries import last_look_tau_s, sonar_legs
+from auvmission.transit import check_transit_nodes
 from auvmission.workspace import check_map_cells
 
 __all__ = ["Campaign", "Sortie", "area_map", "plan_area", "plan_block", "plan_campaign"]
@@ -112,13 +113,16 @@ class Campaign:
 
 
 def _check_map_cells(area: Area, config: MissionConfig) -> None:
-    """Refuse, before any work, an area whose map would pass the cell limit (as a plan does)."""
+    """Refuse, before any work, an area whose map would pass the cell limit, or whose transits
+    would pass the router's node limit (as a plan does)."""
     import warnings
 
     with warnings.catch_warnings():  # initial_plan warns about the projection, once
         warnings.simplefilter("ignore")
         projection = Projection.for_area(area, crs=config.survey.crs or None)
-    check_map_cells(projection.project(area), config.optimizer.cell_m)
+    area_xy = projection.project(area)
+    check_map_cells(area_xy, config.optimizer.cell_m)
+    check_transit_nodes(area_xy)
 
 
 def plan_block(block_lonlat: Area, config: MissionConfig, optimize: bool) -> Survey:

@@ -20,6 +20,7 @@ __all__ = [
     "MAX_SOUNDINGS",
     "MAX_TABLE_ROWS",
     "MAX_TRANSECTS",
+    "MAX_TRANSIT_NODES",
     "MAX_WAIT_S",
 ]
 
@@ -37,6 +38,10 @@ MAX_MAP_CELLS = 10_000_000
 #: Most transects (sweep lines) of one lawnmower pattern (the greedy surfacing costs time
 #: quadratic in them: about 2 minutes at 470 transects on this project's machine).
 MAX_TRANSECTS = 1_000
+#: Most vertices of an area where a transit between its transects may have to turn (reflex
+#: corners of its outline, corners of its no-go zones): the router's visibility graph and its
+#: shortest paths cost time and memory quadratic in them or more.
+MAX_TRANSIT_NODES = 1_000
 #: Most samples of the ``monte-carlo`` observation model: a per-cell standard error below 0.0016
 #: (the exact correlated model needs none).
 MAX_MONTE_CARLO_SAMPLES = 100_000

@@ -23,6 +23,7 @@ from shapely.geometry import MultiPolygon, Point, Polygon
 from auvmission.enums import StartCorner
 from auvmission.errors import InfeasibleMissionError, InputError
 from auvmission.limits import MAX_TRANSECTS
+from auvmission.transit import BOUNDARY_TOLERANCE_M, Router
 
 __all__ = [
     "BOUNDARY_TOLERANCE_M",
@@ -41,8 +42,6 @@ __all__ = [
 
 Geometry: TypeAlias = Polygon | MultiPolygon
 
-#: Tolerance (m) for "inside the area" tests on points that lie on the boundary.
-BOUNDARY_TOLERANCE_M = 1e-3
 #: Transect pieces shorter than this (m) are not flown.
 MIN_TRANSECT_M = 1.0
 #: A transect end is extended to cover the area beside it (``cover_m``) only when the area
@@ -175,87 +174,10 @@ class Pattern:
 
 
 @lru_cache(maxsize=8)
-def _router(area_xy: Geometry, margin_m: float) -> _Router:
+def _router(area_xy: Geometry, margin_m: float) -> Router:
     """The router of an area, built once: a planner's search lays thousands of patterns over
     one area, and a router keeps the visibility graph and shortest paths it has computed."""
-    return _Router(area_xy, margin_m=margin_m)
-
-
-class _Router:
-    """Shortest paths inside an area (visibility graph over its vertices)."""
-
-    def __init__(self, area_xy: Geometry, *, margin_m: float = 0.0) -> None:
-        if margin_m > 0:
-            # Run-outs turn outside the area: let transits use a margin around the outer
-            # boundary, but never the no-go holes.
-            polys = [area_xy] if isinstance(area_xy, Polygon) else list(area_xy.geoms)
-            grown = shapely.union_all(
-                [Polygon(p.exterior).buffer(margin_m, join_style="mitre") for p in polys]
-            )
-            holes = [Polygon(r) for p in polys for r in p.interiors]
-            area_xy = grown.difference(shapely.union_all(holes)) if holes else grown
-        self.region = area_xy.buffer(BOUNDARY_TOLERANCE_M)
-        shapely.prepare(self.region)
-        rings = []
-        polys = [area_xy] if isinstance(area_xy, Polygon) else list(area_xy.geoms)
-        for p in polys:
-            rings.append(np.asarray(p.exterior.coords)[:-1])
-            rings.extend(np.asarray(r.coords)[:-1] for r in p.interiors)
-        self.nodes = np.concatenate(rings) if rings else np.empty((0, 2))
-        self._visible: NDArray[np.bool_] | None = None
-        self._paths: tuple[NDArray[np.float64], NDArray[np.int32]] | None = None
-
-    def _covers(self, a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.bool_]:
-        lines = shapely.linestrings(np.stack([a, b], axis=-2))
-        return np.asarray(shapely.covers(self.region, lines))
-
-    def route(self, a: tuple[float, float], b: tuple[float, float]) -> list[tuple[float, float]]:
-        """Points from ``a`` to ``b`` (both included) along a shortest path inside the area."""
-        pa, pb = np.asarray(a, float), np.asarray(b, float)
-        if self._covers(pa[None], pb[None])[0]:
-            return [a, b]
-        n = len(self.nodes)
-        if self._visible is None:
-            i, j = np.triu_indices(n, 1)
-            vis = np.zeros((n, n), bool)
-            ok = self._covers(self.nodes[i], self.nodes[j])
-            vis[i[ok], j[ok]] = True
-            self._visible = vis | vis.T
-        from_a = self._covers(np.repeat(pa[None], n, 0), self.nodes)
-        to_b = self._covers(self.nodes, np.repeat(pb[None], n, 0))
-        # The shortest paths between the area's vertices (scipy's csgraph, Dijkstra from every
-        # vertex, once a router); a path from a to b leaves a for a vertex u in sight of it and
-        # reaches b from a vertex v in sight of it: the shortest |a u| + D[u, v] + |v b|.
-        if self._paths is None:
-            from scipy.sparse import csr_array
-            from scipy.sparse.csgraph import shortest_path
-
-            i, j = np.nonzero(self._visible)
-            lengths = np.hypot(*(self.nodes[i] - self.nodes[j]).T)
-            graph = csr_array((lengths, (i, j)), shape=(n, n))  # a zero length stays an edge
-            self._paths = shortest_path(graph, method="D", directed=True, return_predecessors=True)
-        between, pred = self._paths
-        src, dst = np.flatnonzero(from_a), np.flatnonzero(to_b)
-        total = (
-            np.hypot(*(self.nodes[src] - pa).T)[:, None]
-            + between[np.ix_(src, dst)]
-            + np.hypot(*(self.nodes[dst] - pb).T)[None, :]
-        )
-        if not np.isfinite(total).any():
-            raise InfeasibleMissionError(
-                "no path inside the area joins two of its parts; plan each part separately"
-            )
-        k = int(np.argmin(total))
-        u, v = int(src[k // len(dst)]), int(dst[k % len(dst)])
-        path = [n + 1, v]  # b, then the vertices back to u, then a (n)
-        while path[-1] != u:
-            path.append(int(pred[u, path[-1]]))
-        path.append(n)
-        points = [b]
-        for k in path[1:-1]:
-            points.append((float(self.nodes[k][0]), float(self.nodes[k][1])))
-        points.append(a)
-        return points[::-1]
+    return Router(area_xy, margin_m=margin_m)
 
 
 def _line_segments(
@@ -601,7 +523,7 @@ def _visit_order(all_options: list[list[_Option]], corner: tuple[int, int]) -> l
 def _join(
     order: list[tuple[int, int]],
     all_options: list[list[_Option]],
-    router: _Router,
+    router: Router,
     offsets: NDArray[np.float64],
 ) -> tuple[list[Transect], list[tuple[float, float]], list[int], list[bool]]:
     """The transects in order, joined by the router's shortest transits inside the area: the

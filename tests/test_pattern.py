@@ -1,7 +1,9 @@
 from __future__ import annotations
 
 import itertools
+import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -103,7 +105,7 @@ def test_router_goes_round_a_hole_by_the_shortest_way() -> None:
     """A 100 m square with a 40 m square hole in its middle: from the middle of the left side to
     the middle of the right, the shortest path passes two corners of the hole (length known in
     closed form), on the side chosen by nothing but length (the hole is shifted up by 5 m)."""
-    from auvmission.pattern import _Router
+    from auvmission.transit import Router as _Router
 
     hole = [(30, 35), (70, 35), (70, 75), (30, 75)]
     router = _Router(Polygon([(0, 0), (100, 0), (100, 100), (0, 100)], [hole]))
@@ -116,7 +118,7 @@ def test_router_goes_round_a_hole_by_the_shortest_way() -> None:
 
 
 def test_router_starts_at_a_vertex_and_refuses_parts_it_cannot_join() -> None:
-    from auvmission.pattern import _Router
+    from auvmission.transit import Router as _Router
 
     hole = [(30, 30), (70, 30), (70, 70), (30, 70)]
     router = _Router(Polygon([(0, 0), (100, 0), (100, 100), (0, 100)], [hole]))
@@ -125,6 +127,134 @@ def test_router_starts_at_a_vertex_and_refuses_parts_it_cannot_join() -> None:
     two = MultiPolygon([Polygon([(0, 0), (10, 0), (10, 10), (0, 10)]), Polygon([(20, 0), (30, 0), (30, 10)])])
     with pytest.raises(InfeasibleMissionError, match="no path inside the area"):
         _Router(two).route((5.0, 5.0), (25.0, 2.0))
+
+
+def _full_graph_length(
+    region: Polygon | MultiPolygon, a: tuple[float, float], b: tuple[float, float]
+) -> float:
+    """The shortest path from a to b in a region by brute force: a visibility graph over a, b and
+    every vertex of every ring, every pair tested (as the router was before it kept only the
+    vertices where a path can bend)."""
+    from scipy.sparse import csr_array
+    from scipy.sparse.csgraph import shortest_path
+
+    covering = region.buffer(1e-3)
+    nodes = np.concatenate([np.array([a, b]), shapely.get_coordinates(region)])
+    i, j = np.triu_indices(len(nodes), 1)
+    ok = shapely.covers(covering, shapely.linestrings(np.stack([nodes[i], nodes[j]], axis=-2)))
+    i, j = i[ok], j[ok]
+    lengths = np.hypot(*(nodes[i] - nodes[j]).T) + 1e-300  # an edge of zero length stays an edge
+    graph = csr_array((lengths, (i, j)), shape=(len(nodes), len(nodes)))
+    return float(shortest_path(graph, method="D", directed=False, indices=0)[1])
+
+
+def _many_holes(seed: int) -> Polygon:
+    """A concave outer ring with up to 25 small random holes (triangles, squares and L shapes),
+    each ring given clockwise or counter-clockwise at random."""
+    rng = np.random.default_rng(seed)
+    n = 16
+    angles = np.sort(rng.uniform(0, 2 * math.pi, n))
+    radii = rng.uniform(250, 500, n)
+    outer = np.column_stack([radii * np.cos(angles), radii * np.sin(angles)])
+    inside = Polygon(outer).buffer(-20)
+    shapes = [
+        np.array([(0, 0), (1, 0), (0.5, 0.9)]),
+        np.array([(0, 0), (1, 0), (1, 1), (0, 1)]),
+        np.array([(0, 0), (1, 0), (1, 0.4), (0.4, 0.4), (0.4, 1), (0, 1)]),  # L: one reflex corner
+    ]
+    holes: list[Polygon] = []
+    for _ in range(60):
+        if len(holes) == 25:
+            break
+        shape = shapes[int(rng.integers(3))] * rng.uniform(10, 60)
+        t = rng.uniform(0, 2 * math.pi)
+        rot = np.array([[math.cos(t), -math.sin(t)], [math.sin(t), math.cos(t)]])
+        hole = Polygon(shape @ rot.T + rng.uniform(-300, 300, 2))
+        if inside.contains(hole) and all(hole.distance(h) > 5 for h in holes):
+            holes.append(hole)
+    rings = [np.asarray(h.exterior.coords)[:: int(rng.choice([-1, 1]))] for h in holes]
+    return Polygon(outer[:: int(rng.choice([-1, 1]))], rings)
+
+
+def _point_inside(area: Polygon, rng: np.random.Generator) -> tuple[float, float]:
+    x0, y0, x1, y1 = area.bounds
+    while True:
+        p = (float(rng.uniform(x0, x1)), float(rng.uniform(y0, y1)))
+        if area.contains(shapely.Point(p)):
+            return p
+
+
+@pytest.mark.parametrize("margin_m", [0.0, 15.0], ids=["area", "margin"])
+@pytest.mark.parametrize("seed", range(4), ids=lambda s: f"seed{s}")
+def test_router_over_many_holes_finds_the_full_graph_paths(seed: int, margin_m: float) -> None:
+    """The router keeps only the vertices where a shortest path can bend (reflex corners of the
+    outline, corners of the holes convex seen from the hole), whatever the rings' orientation;
+    its paths are as short as those of the graph over every vertex, and stay inside the area."""
+    from auvmission.pattern import _router
+
+    area = _many_holes(seed)
+    region = area
+    if margin_m > 0:
+        grown = Polygon(area.exterior).buffer(margin_m, join_style="mitre")
+        region = grown.difference(shapely.union_all([Polygon(r) for r in area.interiors]))
+    router = _router(area, margin_m)
+    assert len(router.nodes) < len(shapely.get_coordinates(region)) - len(area.interiors) - 1
+    rng = np.random.default_rng(100 + seed)
+    detours = 0
+    for _ in range(25):
+        a, b = _point_inside(area, rng), _point_inside(area, rng)
+        path = router.route(a, b)
+        assert path[0] == a and path[-1] == b
+        length = sum(math.dist(p, q) for p, q in itertools.pairwise(path))
+        assert length == pytest.approx(_full_graph_length(region, a, b), rel=1e-9, abs=1e-6)
+        assert region.buffer(1e-3).covers(LineString(path))
+        detours += len(path) > 2
+    assert detours >= 5  # the holes are in the way of many of the transits
+
+
+def test_bend_vertices_are_the_reflex_corners_whatever_the_orientation() -> None:
+    from auvmission.transit import bend_vertices
+
+    ell = [(0, 0), (100, 0), (100, 40), (40, 40), (40, 100), (0, 100)]  # reflex at (40, 40)
+    hole = [(10, 10), (30, 10), (30, 20), (20, 20), (20, 30), (10, 30)]  # L hole: (20, 20) is not
+    for outer in (ell, ell[::-1]):
+        for inner in (hole, hole[::-1]):
+            nodes = {tuple(p) for p in bend_vertices(Polygon(outer, [inner])).tolist()}
+            assert nodes == {
+                (40.0, 40.0),
+                (10.0, 10.0),
+                (30.0, 10.0),
+                (30.0, 20.0),
+                (20.0, 30.0),
+                (10.0, 30.0),
+            }
+
+
+def test_an_area_with_too_many_no_go_corners_is_refused_before_planning(tmp_path: Path) -> None:
+    """Three hundred 1 m square no-go zones (1,204 vertices, well within the vertex limit) give
+    the router 1,200 corners to turn at: refused at once, in one line naming the count and the
+    limit, before any planning (the router's graph over them would cost minutes)."""
+    from cli_harness import run_cli
+
+    lon0, lat0, step = -8.7630, 41.2020, 0.0001  # about 8 m east, 11 m north
+    outer = [[lon0, lat0], [lon0 + 0.0032, lat0], [lon0 + 0.0032, lat0 + 0.0031], [lon0, lat0 + 0.0031]]
+    holes = []
+    for i in range(20):
+        for j in range(15):
+            x, y = lon0 + step * (1.5 * i + 1), lat0 + step * (2 * j + 1)
+            holes.append([[x, y], [x + 0.000012, y], [x + 0.000012, y + 0.000009], [x, y + 0.000009], [x, y]])
+    area = tmp_path / "holes.geojson"
+    area.write_text(json.dumps({"type": "Polygon", "coordinates": [[*outer, outer[0]], *holes]}))
+    config = tmp_path / "mission.toml"
+    config.write_text("[survey]\nspacing_m = 40.0\n[optimizer]\ncell_m = [10.0, 2.0]\n")
+    out = tmp_path / "out"
+    outcome = run_cli("plan", area, "--config", config, "-o", out, "--no-optimize", outputs=(out,))
+    assert outcome.exit_code == 1
+    assert outcome.stderr.strip().splitlines() == [f"Error: {outcome.error}"]
+    assert "1,200 vertices where a transit may have to turn" in outcome.error
+    assert "more than the limit of 1,000" in outcome.error  # auvmission.limits.MAX_TRANSIT_NODES
+    assert "no-go zones" in outcome.error
+    assert outcome.seconds < 20
 
 
 def _strip_uncovered(area: Polygon, angle: float, pattern_offsets: np.ndarray, pattern: Pattern) -> int:
