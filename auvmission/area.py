@@ -24,6 +24,7 @@ import shapely
 from shapely.geometry import MultiPolygon, Polygon, shape
 from shapely.validation import explain_validity
 
+from auvmission import precount
 from auvmission.errors import AuvMissionWarning, InputError
 from auvmission.inputs import check_path, load_json, read_text
 from auvmission.limits import MAX_AREA_EXTENT_M, MAX_AREA_VERTICES
@@ -82,6 +83,7 @@ def read_area(path: str | Path) -> Area:
             f"use one of {', '.join(AREA_SUFFIXES)}"
         )
     text = read_text(path, what="area file")
+    _check_vertices_before_parsing(text, suffix, path)
     if suffix in (".geojson", ".json"):
         rings = _rings_from_geojson(text, path)
     elif suffix == ".kml":
@@ -91,6 +93,25 @@ def read_area(path: str | Path) -> Area:
     else:
         rings = [(_ring_from_csv(text, path), [])]
     return area_from_rings(rings, source=str(path))
+
+
+def _check_vertices_before_parsing(text: str, suffix: str, path: Path) -> None:
+    """Refuse a file whose raw text already shows more than ``MAX_AREA_VERTICES`` vertices (a
+    lower bound: :mod:`auvmission.precount`), before parsing it costs gigabytes."""
+    stop = MAX_AREA_VERTICES + 1
+    if suffix in (".geojson", ".json"):
+        least = precount.geojson_vertices(text, stop)
+    elif suffix == ".kml":
+        least = precount.kml_vertices(text, stop)
+    elif suffix == ".wkt":
+        least = precount.wkt_vertices(text)
+    else:
+        least = precount.csv_rows(text, stop)
+    if least > MAX_AREA_VERTICES:
+        raise InputError(
+            f"{path} has at least {least:,} vertices, more than the limit of {MAX_AREA_VERTICES:,}: "
+            "simplify the polygon (a vertex every few metres is plenty)"
+        )
 
 
 def area_from_rings(

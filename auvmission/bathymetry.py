@@ -28,6 +28,7 @@ from numpy.typing import NDArray
 from pyproj import CRS, Transformer
 from pyproj.exceptions import CRSError
 
+from auvmission import precount
 from auvmission.errors import InfeasibleMissionError, InputError
 from auvmission.inputs import check_path, read_text
 from auvmission.limits import MAX_SOUNDINGS
@@ -183,6 +184,12 @@ def _read_asc(text: str, path: Path, crs: str) -> Bathymetry:
 
 
 def _read_csv(text: str, path: Path, crs: str) -> Bathymetry:
+    least = precount.soundings(text, MAX_SOUNDINGS + 1)
+    if least > MAX_SOUNDINGS:  # before the rows cost gigabytes
+        raise InputError(
+            f"{path}: at least {least:,} soundings, more than the limit of {MAX_SOUNDINGS:,}: "
+            "give the seabed as an .asc grid"
+        )
     rows = []
     for n, rec in enumerate(csv.reader(text.splitlines()), start=1):
         if not rec or rec[0].lstrip().startswith("#"):

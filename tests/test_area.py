@@ -7,6 +7,7 @@ import json
 import warnings
 from pathlib import Path
 
+import numpy as np
 import pytest
 import shapely
 
@@ -222,3 +223,84 @@ def test_postgis_ewkt_in_wgs84_is_read_and_another_srid_is_refused(tmp_path: Pat
     path.write_text(f"SRID=3857;{wkt}\n")
     with pytest.raises(InputError, match="SRID=3857; an area is WGS 84 lon/lat"):
         read_area(path)
+
+
+# --- the vertex limit, counted on the raw text before parsing -----------------------------------
+
+#: The vertex limit in these tests (``MAX_AREA_VERTICES`` patched): small files, the same checks.
+LIMIT = 60
+
+
+def _circle(n: int) -> list[tuple[float, float]]:
+    """n vertices of a closed ring (the last repeats the first) round a point off Marseille."""
+    t = np.linspace(0.0, 2.0 * np.pi, n)
+    t[-1] = 0.0
+    return [(5.0 + 0.005 * float(np.cos(a)), 43.0 + 0.005 * float(np.sin(a))) for a in t]
+
+
+def _area_text(suffix: str, n: int) -> str:
+    """An area file of n vertices (as ``area_from_rings`` counts them) in one format."""
+    ring = _circle(n)
+    if suffix == ".geojson":
+        return json.dumps(
+            {"type": "Feature", "properties": {}, "geometry": {"type": "Polygon", "coordinates": [ring]}}
+        )
+    if suffix == ".wkt":
+        return "POLYGON ((" + ", ".join(f"{lon} {lat}" for lon, lat in ring) + "))"
+    if suffix == ".csv":
+        return (
+            "lat,lon\n"
+            + "\n".join(f"{lat},{lon}" for lon, lat in ring[:-1])
+            + f"\n{ring[0][1]},{ring[0][0]}\n"
+        )
+    tuples = " ".join(f"{lon},{lat},0" for lon, lat in ring)  # lon,lat,alt: two commas a vertex
+    return (
+        '<kml xmlns="http://www.opengis.net/kml/2.2"><Placemark><!-- a comment --><Polygon>'
+        f"<outerBoundaryIs><LinearRing><coordinates>\n{tuples}\n</coordinates></LinearRing>"
+        "</outerBoundaryIs></Polygon></Placemark></kml>"
+    )
+
+
+_PARSERS = {
+    ".geojson": "_rings_from_geojson",
+    ".wkt": "_rings_from_wkt",
+    ".csv": "_ring_from_csv",
+    ".kml": "_rings_from_kml",
+}
+
+
+@pytest.mark.parametrize("suffix", list(_PARSERS), ids=lambda s: s[1:])
+def test_a_file_past_the_vertex_limit_is_refused_before_it_is_parsed(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, suffix: str
+) -> None:
+    """One vertex over the limit: refused on the raw text ("at least"), the reader never called
+    (a 60 MB file took gigabytes and half a minute to parse before its count was checked)."""
+    import auvmission.area
+
+    monkeypatch.setattr(auvmission.area, "MAX_AREA_VERTICES", LIMIT)
+    path = tmp_path / f"area{suffix}"
+    path.write_text(_area_text(suffix, LIMIT + 1))
+
+    def never(*args: object) -> None:
+        raise AssertionError("the file was parsed")
+
+    monkeypatch.setattr(auvmission.area, _PARSERS[suffix], never)
+    with pytest.raises(
+        InputError, match=rf"has at least {LIMIT + 1} vertices, more than the limit of {LIMIT}:"
+    ):
+        read_area(path)
+
+
+@pytest.mark.parametrize("suffix", list(_PARSERS), ids=lambda s: s[1:])
+def test_a_file_at_the_vertex_limit_is_read(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, suffix: str
+) -> None:
+    import auvmission.area
+
+    monkeypatch.setattr(auvmission.area, "MAX_AREA_VERTICES", LIMIT)
+    path = tmp_path / f"area{suffix}"
+    path.write_text(_area_text(suffix, LIMIT))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", AuvMissionWarning)
+        area = read_area(path)
+    assert len(area.exterior.coords) == LIMIT

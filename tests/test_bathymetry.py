@@ -9,6 +9,7 @@ from click.testing import CliRunner
 from auvmission.area import read_area
 from auvmission.bathymetry import read_bathymetry
 from auvmission.config_file import load_config
+from auvmission.errors import InputError
 from auvmission.plan import initial_plan
 from cli.main import main
 
@@ -184,3 +185,26 @@ def test_a_leg_to_a_terrain_altitude_follows_the_seabed_over_a_ridge(tmp_path: P
     np.testing.assert_allclose(depth[leg == 1], 25.0 + 5.0 * frac, rtol=0, atol=1e-9)
     clearance, where = clearance_problems(path, depths, bathy, CRS, altitudes_m=into)
     assert clearance == pytest.approx(20.0 - 27.5, abs=1e-3) and where[1] == pytest.approx(path[0, 1] + 300.0)
+
+
+@pytest.mark.parametrize("count", [50, 51], ids=["at-the-limit", "one-over"])
+def test_a_csv_past_the_soundings_limit_is_refused_before_its_rows_are_read(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, count: int
+) -> None:
+    """One sounding over the limit (patched to 50): refused on the raw text, in words that say
+    so ("at least"); at the limit, read (a 60 MB CSV took 2.9 GB and 45 s before its count was
+    checked)."""
+    import auvmission.bathymetry
+
+    monkeypatch.setattr(auvmission.bathymetry, "MAX_SOUNDINGS", 50)
+    grid = [(-8.77 + 0.001 * (k % 7), 41.19 + 0.001 * (k // 7)) for k in range(count)]
+    rows = ["lon,lat,depth", "# a comment", "", *(f"{lon:.4f},{lat:.4f},30" for lon, lat in grid)]
+    path = tmp_path / "soundings.csv"
+    path.write_text("\n".join(rows) + "\n")
+    if count > 50:
+        with pytest.raises(
+            InputError, match=r"at least 51 soundings, more than the limit of 50: give the seabed"
+        ):
+            read_bathymetry(path)
+    else:
+        assert len(read_bathymetry(path).depth_m) == count
