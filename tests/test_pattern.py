@@ -129,23 +129,35 @@ def test_router_starts_at_a_vertex_and_refuses_parts_it_cannot_join() -> None:
         _Router(two).route((5.0, 5.0), (25.0, 2.0))
 
 
-def _full_graph_length(
-    region: Polygon | MultiPolygon, a: tuple[float, float], b: tuple[float, float]
-) -> float:
-    """The shortest path from a to b in a region by brute force: a visibility graph over a, b and
-    every vertex of every ring, every pair tested (as the router was before it kept only the
-    vertices where a path can bend)."""
-    from scipy.sparse import csr_array
-    from scipy.sparse.csgraph import shortest_path
+class _FullGraph:
+    """Shortest paths in a region by brute force: a visibility graph over every vertex of every
+    ring, every pair tested (as the router was before it kept only the vertices where a path can
+    bend), with a and b added for each query."""
 
-    covering = region.buffer(1e-3)
-    nodes = np.concatenate([np.array([a, b]), shapely.get_coordinates(region)])
-    i, j = np.triu_indices(len(nodes), 1)
-    ok = shapely.covers(covering, shapely.linestrings(np.stack([nodes[i], nodes[j]], axis=-2)))
-    i, j = i[ok], j[ok]
-    lengths = np.hypot(*(nodes[i] - nodes[j]).T) + 1e-300  # an edge of zero length stays an edge
-    graph = csr_array((lengths, (i, j)), shape=(len(nodes), len(nodes)))
-    return float(shortest_path(graph, method="D", directed=False, indices=0)[1])
+    def __init__(self, region: Polygon | MultiPolygon) -> None:
+        self.covering = region.buffer(1e-3)
+        self.nodes = shapely.get_coordinates(region)
+        i, j = np.triu_indices(len(self.nodes), 1)
+        self.vis = np.zeros((len(self.nodes), len(self.nodes)), bool)
+        self.vis[i, j] = self._covers(self.nodes[i], self.nodes[j])
+
+    def _covers(self, p: np.ndarray, q: np.ndarray) -> np.ndarray:
+        return np.asarray(shapely.covers(self.covering, shapely.linestrings(np.stack([p, q], axis=-2))))
+
+    def length(self, a: tuple[float, float], b: tuple[float, float]) -> float:
+        from scipy.sparse import csr_array
+        from scipy.sparse.csgraph import shortest_path
+
+        nodes = np.concatenate([np.array([a, b]), self.nodes])
+        m = len(nodes)
+        vis = np.zeros((m, m), bool)
+        vis[2:, 2:] = self.vis
+        for k in (0, 1):
+            vis[k, k + 1 :] = self._covers(np.repeat(nodes[k : k + 1], m - k - 1, 0), nodes[k + 1 :])
+        i, j = np.nonzero(vis)
+        lengths = np.hypot(*(nodes[i] - nodes[j]).T) + 1e-300  # an edge of zero length stays an edge
+        graph = csr_array((lengths, (i, j)), shape=(m, m))
+        return float(shortest_path(graph, method="D", directed=False, indices=0)[1])
 
 
 def _many_holes(seed: int) -> Polygon:
@@ -199,6 +211,7 @@ def test_router_over_many_holes_finds_the_full_graph_paths(seed: int, margin_m: 
         region = grown.difference(shapely.union_all([Polygon(r) for r in area.interiors]))
     router = _router(area, margin_m)
     assert len(router.nodes) < len(shapely.get_coordinates(region)) - len(area.interiors) - 1
+    full = _FullGraph(region)
     rng = np.random.default_rng(100 + seed)
     detours = 0
     for _ in range(25):
@@ -206,7 +219,7 @@ def test_router_over_many_holes_finds_the_full_graph_paths(seed: int, margin_m: 
         path = router.route(a, b)
         assert path[0] == a and path[-1] == b
         length = sum(math.dist(p, q) for p, q in itertools.pairwise(path))
-        assert length == pytest.approx(_full_graph_length(region, a, b), rel=1e-9, abs=1e-6)
+        assert length == pytest.approx(full.length(a, b), rel=1e-9, abs=1e-6)
         assert region.buffer(1e-3).covers(LineString(path))
         detours += len(path) > 2
     assert detours >= 5  # the holes are in the way of many of the transits
