@@ -9,6 +9,7 @@ from click.testing import CliRunner
 from auvmission.area import read_area
 from auvmission.bathymetry import read_bathymetry
 from auvmission.config_file import load_config
+from auvmission.errors import InputError
 from auvmission.plan import initial_plan
 from cli.main import main
 
@@ -201,3 +202,26 @@ def test_a_bathymetry_crs_proj_cannot_transform_is_refused_when_read(crs: str) -
 
     with pytest.raises(InputError, match="unknown or unusable CRS"):
         read_bathymetry(SLOPE, crs=crs)
+
+
+@pytest.mark.parametrize("count", [50, 51], ids=["at-the-limit", "one-over"])
+def test_a_csv_past_the_soundings_limit_is_refused_before_its_rows_are_read(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, count: int
+) -> None:
+    """One sounding over the limit (patched to 50): refused on the raw text, in words that say
+    so ("at least"); at the limit, read (a 60 MB CSV took 2.9 GB and 45 s before its count was
+    checked)."""
+    import auvmission.bathymetry
+
+    monkeypatch.setattr(auvmission.bathymetry, "MAX_SOUNDINGS", 50)
+    grid = [(-8.77 + 0.001 * (k % 7), 41.19 + 0.001 * (k // 7)) for k in range(count)]
+    rows = ["lon,lat,depth", "# a comment", "", *(f"{lon:.4f},{lat:.4f},30" for lon, lat in grid)]
+    path = tmp_path / "soundings.csv"
+    path.write_text("\n".join(rows) + "\n")
+    if count > 50:
+        with pytest.raises(
+            InputError, match=r"at least 51 soundings, more than the limit of 50: give the seabed"
+        ):
+            read_bathymetry(path)
+    else:
+        assert len(read_bathymetry(path).depth_m) == count
