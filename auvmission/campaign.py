@@ -51,7 +51,6 @@ from auvmission.schedule import Schedule, assign_sorties
 from auvmission.survey import Survey, plan_survey
 from auvmission.timeline import Timeline, combine_timelines
 from auvmission.timeline_queries import last_look_tau_s, sonar_legs
-from auvmission.transit import check_transit_nodes
 from auvmission.workspace import check_map_cells
 
 __all__ = ["Campaign", "Sortie", "area_map", "plan_area", "plan_block", "plan_campaign"]
@@ -122,7 +121,6 @@ def _check_map_cells(area: Area, config: MissionConfig) -> None:
         projection = Projection.for_area(area, crs=config.survey.crs or None)
     area_xy = projection.project(area)
     check_map_cells(area_xy, config.optimizer.cell_m)
-    check_transit_nodes(area_xy)
 
 
 def plan_block(block_lonlat: Area, config: MissionConfig, optimize: bool) -> Survey:

@@ -40,8 +40,10 @@ MAX_MAP_CELLS = 10_000_000
 MAX_TRANSECTS = 1_000
 #: Most vertices of an area where a transit between its transects may have to turn (reflex
 #: corners of its outline, corners of its no-go zones): the router's visibility graph and its
-#: shortest paths cost time and memory quadratic in them or more.
-MAX_TRANSIT_NODES = 1_000
+#: shortest paths cost time and memory quadratic in them or more (measured on 2 shared cores:
+#: 3.5 s and 106 MB at 1,000, 32 s and 184 MB at 2,000, 82 s at 2,560). Checked only when a
+#: transit needs the graph: a detailed outline whose transits all go straight is not refused.
+MAX_TRANSIT_NODES = 2_000
 #: Most samples of the ``monte-carlo`` observation model: a per-cell standard error below 0.0016
 #: (the exact correlated model needs none).
 MAX_MONTE_CARLO_SAMPLES = 100_000

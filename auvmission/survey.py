@@ -32,7 +32,6 @@ from auvmission.summaries import MissionSummary, summarize_mission
 from auvmission.surfacing import greedy_surfacing_result, greedy_surfacings, redistribute_surfacings
 from auvmission.timeline import FlownMission, Timeline
 from auvmission.timeline_queries import sigma_profile, sonar_legs
-from auvmission.transit import check_transit_nodes
 from auvmission.workspace import check_map_cells
 
 __all__ = ["SURVEY_FILES", "Baseline", "Survey", "baselines", "plan_survey", "survey_files", "write_survey"]
@@ -146,7 +145,6 @@ def plan_survey(
         projection = Projection.for_area(area, crs=config.survey.crs or None)
     area_xy = projection.project(area)
     check_map_cells(area_xy, config.optimizer.cell_m)
-    check_transit_nodes(area_xy)
     first = initial_plan(area, config)
     first.check_clearance()
     told = stage or (lambda _: None)

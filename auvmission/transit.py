@@ -6,7 +6,7 @@ seen from inside the area, passes 180 degrees, and the vertices of a hole that a
 the hole. The router's visibility graph has those vertices only, and only the segments that are
 tangent to the boundary at both ends (a segment that cuts into the corner of an obstacle at one
 end is never part of a shortest path); its size is bounded by :data:`MAX_TRANSIT_NODES`, checked
-by :func:`check_transit_nodes` before any planning.
+by :func:`check_transit_nodes` when a transit first needs the graph.
 """
 
 from __future__ import annotations
@@ -80,10 +80,12 @@ def bend_vertices(area_xy: Polygon | MultiPolygon, margin_m: float = 0.0) -> NDA
     return _bends(transit_region(area_xy, margin_m))[0]
 
 
-def check_transit_nodes(area_xy: Polygon | MultiPolygon, *, source: str = "the area") -> None:
-    """Refuse, before any planning, an area whose transit router would pass
-    :data:`MAX_TRANSIT_NODES` (its visibility graph costs time and memory quadratic in them)."""
-    count = len(bend_vertices(area_xy))
+def check_transit_nodes(count: int, *, source: str = "the area") -> None:
+    """Refuse a router of more than :data:`MAX_TRANSIT_NODES` nodes (``count``): its visibility
+    graph costs time and memory quadratic in them. Checked when a transit first needs the graph
+    (a line of the pattern cut by a no-go zone, a concave outline between two cells), which is
+    the first pattern a plan lays, before any search: an area whose transits all go straight
+    needs none, whatever its outline."""
     if count > MAX_TRANSIT_NODES:
         raise InputError(
             f"{source} has {count:,} vertices where a transit may have to turn (reflex corners of its "
@@ -107,11 +109,6 @@ class Router:
         self.region = region.buffer(BOUNDARY_TOLERANCE_M)
         shapely.prepare(self.region)
         self.nodes, self._before, self._after = _bends(region)
-        if len(self.nodes) > MAX_TRANSIT_NODES:  # the net; plans check the area before they start
-            raise InputError(
-                f"the area has {len(self.nodes):,} vertices where a transit may have to turn, more than "
-                f"the limit of {MAX_TRANSIT_NODES:,}: use fewer or simpler no-go zones or a simpler outline"
-            )
         self._graph: object | None = None
         self._dist = np.empty((0, 0))
         self._pred = np.empty((0, 0), np.int32)
@@ -160,6 +157,7 @@ class Router:
 
         n = len(self.nodes)
         if self._graph is None:
+            check_transit_nodes(n)
             self._graph = self._visibility_graph()
             self._dist = np.full((n, n), np.inf)
             self._pred = np.full((n, n), -9999, np.int32)

@@ -1,9 +1,7 @@
 from __future__ import annotations
 
 import itertools
-import json
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -243,31 +241,30 @@ def test_bend_vertices_are_the_reflex_corners_whatever_the_orientation() -> None
             }
 
 
-def test_an_area_with_too_many_no_go_corners_is_refused_before_planning(tmp_path: Path) -> None:
-    """Three hundred 1 m square no-go zones (1,204 vertices, well within the vertex limit) give
-    the router 1,200 corners to turn at: refused at once, in one line naming the count and the
-    limit, before any planning (the router's graph over them would cost minutes)."""
-    from cli_harness import run_cli
+def test_a_router_past_the_corner_limit_refuses_the_first_transit_that_needs_it() -> None:
+    """Found by an audit: 3,990 small no-go zones (19,955 vertices, within the vertex limit) took
+    20 GB for the router's graph. Past ``MAX_TRANSIT_NODES`` corners a transit that must be routed
+    is refused in words naming the count and the limit; a transit that goes straight needs no
+    graph, so an area whose transits all do is planned whatever its corners (a 600-zone area
+    planned in 21 s)."""
+    from auvmission.errors import InputError
+    from auvmission.limits import MAX_TRANSIT_NODES
+    from auvmission.transit import Router
 
-    lon0, lat0, step = -8.7630, 41.2020, 0.0001  # about 8 m east, 11 m north
-    outer = [[lon0, lat0], [lon0 + 0.0032, lat0], [lon0 + 0.0032, lat0 + 0.0031], [lon0, lat0 + 0.0031]]
-    holes = []
-    for i in range(20):
-        for j in range(15):
-            x, y = lon0 + step * (1.5 * i + 1), lat0 + step * (2 * j + 1)
-            holes.append([[x, y], [x + 0.000012, y], [x + 0.000012, y + 0.000009], [x, y + 0.000009], [x, y]])
-    area = tmp_path / "holes.geojson"
-    area.write_text(json.dumps({"type": "Polygon", "coordinates": [[*outer, outer[0]], *holes]}))
-    config = tmp_path / "mission.toml"
-    config.write_text("[survey]\nspacing_m = 40.0\n[optimizer]\ncell_m = [10.0, 2.0]\n")
-    out = tmp_path / "out"
-    outcome = run_cli("plan", area, "--config", config, "-o", out, "--no-optimize", outputs=(out,))
-    assert outcome.exit_code == 1
-    assert outcome.stderr.strip().splitlines() == [f"Error: {outcome.error}"]
-    assert "1,200 vertices where a transit may have to turn" in outcome.error
-    assert "more than the limit of 1,000" in outcome.error  # auvmission.limits.MAX_TRANSIT_NODES
-    assert "no-go zones" in outcome.error
-    assert outcome.seconds < 20
+    side = math.ceil(math.sqrt(MAX_TRANSIT_NODES / 4 + 1))  # square zones of 4 corners each
+    holes = [
+        [(10.0 * i + 4.0, 10.0 * j + 4.0), (10.0 * i + 6.0, 10.0 * j + 4.0),
+         (10.0 * i + 6.0, 10.0 * j + 6.0), (10.0 * i + 4.0, 10.0 * j + 6.0)]
+        for i in range(side) for j in range(side)
+    ]  # fmt: skip
+    outer = [(0.0, 0.0), (10.0 * side, 0.0), (10.0 * side, 10.0 * side), (0.0, 10.0 * side)]
+    router = Router(Polygon(outer, holes))
+    assert len(router.nodes) == 4 * side * side > MAX_TRANSIT_NODES
+    assert router.route((1.0, 1.0), (1.0, 9.0)) == [(1.0, 1.0), (1.0, 9.0)]  # straight: no graph
+    with pytest.raises(InputError, match=rf"{4 * side * side:,} vertices where a transit may have to turn"):
+        router.route((3.0, 5.0), (7.0, 5.0))  # through the first zone: routed round it
+    small = Router(Polygon(outer, holes[:10]))
+    assert len(small.route((3.0, 5.0), (7.0, 5.0))) > 2  # under the limit: routed
 
 
 def _strip_uncovered(area: Polygon, angle: float, pattern_offsets: np.ndarray, pattern: Pattern) -> int:
