@@ -32,6 +32,7 @@ from auvmission import precount
 from auvmission.errors import InfeasibleMissionError, InputError
 from auvmission.inputs import check_path, read_text
 from auvmission.limits import MAX_SOUNDINGS
+from auvmission.projection import proj_reason
 
 __all__ = [
     "MAX_COORDINATE",
@@ -109,7 +110,7 @@ def _crs_name(text: str, source: str) -> str:
         Transformer.from_crs(crs, CRS.from_epsg(4326), always_xy=True)
         return crs.to_wkt()
     except (CRSError, ProjError) as exc:
-        raise InputError(f"{source}: unknown or unusable CRS {text[:60]!r}: {exc}") from None
+        raise InputError(f"{source}: unknown or unusable CRS {text[:60]!r}: {proj_reason(exc)}") from None
 
 
 def read_bathymetry(path: str | Path, *, crs: str = "") -> Bathymetry:

@@ -5,6 +5,7 @@ by default, or a CRS the user names. One transformer pair per plan, always in (x
 from __future__ import annotations
 
 import math
+import re
 import warnings
 from dataclasses import dataclass, field
 
@@ -52,6 +53,16 @@ def utm_epsg(lon_deg: float, lat_deg: float) -> int:
     return (32600 if lat_deg >= 0 else 32700) + zone
 
 
+def proj_reason(exc: Exception) -> str:
+    """PROJ's reason for an error, without its advice to override a check by an environment
+    variable (an operator should name another CRS, not switch PROJ's checks off).
+
+    >>> proj_reason(ValueError("bodies differ. You may override this check by setting X to YES.)"))
+    'bodies differ.)'
+    """
+    return re.sub(r"\s*You may override this check[^.)]*\.?", "", str(exc))
+
+
 #: Largest error (degrees; about 1 cm) of a vertex projected to a named CRS and back.
 ROUND_TRIP_DEG = 1e-7
 
@@ -85,7 +96,7 @@ class Projection:
             forward = Transformer.from_crs(geographic, target, always_xy=True)
             inverse = Transformer.from_crs(target, geographic, always_xy=True)
         except ProjError as exc:  # a body that is not the Earth, a degenerate ellipsoid or scale
-            raise InputError(f"CRS {crs!r} cannot be used: {exc}") from None
+            raise InputError(f"CRS {crs!r} cannot be used: {proj_reason(exc)}") from None
         return cls(name, forward, inverse)
 
     @classmethod

@@ -200,8 +200,9 @@ def test_a_bathymetry_crs_proj_cannot_transform_is_refused_when_read(crs: str) -
     lon/lat reached the last-resort handler (a ProjError) when the plan first sampled the seabed."""
     from auvmission.errors import InputError
 
-    with pytest.raises(InputError, match="unknown or unusable CRS"):
+    with pytest.raises(InputError, match="unknown or unusable CRS") as refused:
         read_bathymetry(SLOPE, crs=crs)
+    assert "environment variable" not in str(refused.value)  # PROJ's advice to switch its check off
 
 
 @pytest.mark.parametrize("count", [50, 51], ids=["at-the-limit", "one-over"])

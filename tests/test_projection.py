@@ -212,8 +212,9 @@ def test_a_crs_proj_cannot_use_or_the_area_is_outside_of_is_refused(crs: str, wh
     LineString where a polygon was expected)."""
     from auvmission.errors import InputError
 
-    with pytest.raises(InputError, match=why):
+    with pytest.raises(InputError, match=why) as refused:
         Projection.for_area(_box(-8.76, 41.2), crs=crs)
+    assert "environment variable" not in str(refused.value)  # PROJ's advice to switch its check off
 
 
 def test_a_polar_area_is_planned_only_in_a_crs_named_for_it() -> None:
