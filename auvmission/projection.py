@@ -18,7 +18,7 @@ from pyproj.exceptions import CRSError, ProjError
 from auvmission.area import Area
 from auvmission.errors import AuvMissionWarning, InputError
 
-__all__ = ["MAX_SCALE_ERROR", "WARN_SCALE_ERROR", "Projection", "utm_epsg"]
+__all__ = ["MAX_SCALE_ERROR", "ROUND_TRIP_DEG", "WARN_SCALE_ERROR", "Projection", "proj_reason", "utm_epsg"]
 
 #: A named CRS whose scale is off by more than this anywhere over the area is refused, and one off
 #: by more than the warning's is planned with a warning (a UTM zone is off by at most 0.1 % in
