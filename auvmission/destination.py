@@ -33,6 +33,8 @@ __all__ = [
     "check_plan_kind",
     "check_target",
     "existing_ancestor",
+    "file_staging_name",
+    "folder_staging_prefix",
     "is_subfolder",
     "make_temp_dir",
     "reason",
@@ -188,10 +190,15 @@ def cannot_create(parent: Path, target: Path, exc: OSError) -> Unwritable:
     return Unwritable(f"cannot write {target}: {reason(exc)}")
 
 
-#: Bytes that the staging names of :mod:`auvmission.outputs` add to a name: a new folder is built
-#: as ``.NAME.partial-XXXXXXXX``, a file written as ``.NAME.XXXXXXXX.tmp``.
-FOLDER_STAGING_BYTES = 18
-FILE_STAGING_BYTES = 14
+def folder_staging_prefix(name: str) -> str:
+    """The name a new folder ``name`` is built under, less the 8 random hex digits
+    :func:`make_temp_dir` adds: ``.NAME.partial-``."""
+    return f".{name}.partial-"
+
+
+def file_staging_name(name: str) -> str:
+    """The name a file ``name`` is written under before it is put in place: ``.NAME.XXXXXXXX.tmp``."""
+    return f".{name}.{secrets.token_hex(4)}.tmp"
 
 
 def _name_max(folder: Path) -> int:
@@ -202,15 +209,19 @@ def _name_max(folder: Path) -> int:
         return 255
 
 
-def _check_name_length(base: Path, path: Path, staging_bytes: int) -> None:
+def _check_name_length(base: Path, path: Path, *, folder: bool) -> None:
     """Refuse a path whose missing parts (from ``base``, the existing folder) are longer than the
-    file system takes, its last part with the bytes its staging name adds (written under that
-    name first, it would fail after the work)."""
+    file system takes, its last part under its staging name (a ``folder`` is built under
+    :func:`folder_staging_prefix`, a file written under :func:`file_staging_name`: with a name
+    too long for them it would fail after the work)."""
     limit = _name_max(base)
     missing = path.relative_to(base).parts if path != base and path.is_relative_to(base) else ()
     for k, part in enumerate(missing):
-        extra = staging_bytes if k == len(missing) - 1 else 0
         size = len(os.fsencode(part))
+        extra = 0
+        if k == len(missing) - 1:
+            staged = folder_staging_prefix(part) + "0" * 8 if folder else file_staging_name(part)
+            extra = len(os.fsencode(staged)) - size
         if size + extra > limit:
             staged = f" here, as it is written under a staging name {extra} bytes longer" if extra else ""
             raise Unwritable(
@@ -246,7 +257,7 @@ def check_folder(folder: str | Path, names: Iterable[str]) -> None:
         if base == folder:
             for entry in top_entries(names):
                 check_target(folder / entry, folder=is_subfolder(entry, names))
-        _check_name_length(base, folder, FOLDER_STAGING_BYTES)
+        _check_name_length(base, folder, folder=True)
         _probe(base, folder)
     except Unwritable as exc:
         raise OutputError(f"{exc}; nothing was written") from None
@@ -308,7 +319,7 @@ def check_file(path: str | Path) -> None:
         base = existing_ancestor(path.parent, shown=path)
         if base == path.parent:
             check_target(path)
-        _check_name_length(base, path, FILE_STAGING_BYTES)
+        _check_name_length(base, path, folder=False)
         _probe(base, path)
     except Unwritable as exc:
         raise OutputError(f"{exc}; nothing was written") from None

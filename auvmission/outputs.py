@@ -36,7 +36,6 @@ from __future__ import annotations
 
 import errno
 import os
-import secrets
 import shutil
 from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
@@ -47,6 +46,8 @@ from auvmission.destination import (
     check_names,
     check_target,
     existing_ancestor,
+    file_staging_name,
+    folder_staging_prefix,
     is_subfolder,
     make_temp_dir,
     reason,
@@ -184,7 +185,7 @@ def write_file(path: str | Path, data: Data, *, done: Callable[[], None] | None 
             check_target(path)
         with signals_held() as caught:
             _make_parents(path.parent, base, created)
-            tmp.append(path.parent / f".{path.name}.{secrets.token_hex(4)}.tmp")
+            tmp.append(path.parent / file_staging_name(path.name))
         deliver(caught)
         _write(tmp[0], data, shown=path)
         with signals_held() as caught:
@@ -257,7 +258,7 @@ def _create(folder: Path, base: Path, files: Mapping[str, Data], done: Callable[
         with signals_held() as caught:
             _make_parents(folder.parent, base, created)
             try:
-                staging.append(make_temp_dir(folder.parent, f".{folder.name}.partial-"))
+                staging.append(make_temp_dir(folder.parent, folder_staging_prefix(folder.name)))
             except OSError as exc:
                 raise cannot_create(folder.parent, folder, exc) from None
         deliver(caught)
