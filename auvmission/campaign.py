@@ -112,15 +112,13 @@ class Campaign:
 
 
 def _check_map_cells(area: Area, config: MissionConfig) -> None:
-    """Refuse, before any work, an area whose map would pass the cell limit, or whose transits
-    would pass the router's node limit (as a plan does)."""
+    """Refuse, before any work, an area whose map would pass the cell limit (as a plan does)."""
     import warnings
 
     with warnings.catch_warnings():  # initial_plan warns about the projection, once
         warnings.simplefilter("ignore")
         projection = Projection.for_area(area, crs=config.survey.crs or None)
-    area_xy = projection.project(area)
-    check_map_cells(area_xy, config.optimizer.cell_m)
+    check_map_cells(projection.project(area), config.optimizer.cell_m)
 
 
 def plan_block(block_lonlat: Area, config: MissionConfig, optimize: bool) -> Survey:

@@ -4,10 +4,12 @@ counted on the raw text before it is parsed.
 A 60 MB area file takes gigabytes and tens of seconds to parse before its vertex count can be
 checked against ``MAX_AREA_VERTICES``; these counts look at the text only (C-speed string and
 regular-expression scans, no list of the values) and stop as soon as they pass ``stop``. Each is a
-lower bound of what the reader would count: a file that a reader accepts is never refused by its
-count, whatever the count says. Where a file holds constructs that could make the raw count pass
-the parsed one (a KML ``Update``, ``CDATA`` or ``ENTITY``; a GeoJSON ``MultiLineString``), the
-count is 0 and the reader's own limit stands.
+lower bound of what the reader would count on well-formed files. Where a file holds constructs
+that could make the raw count pass the parsed one (a KML ``Update``, ``CDATA`` or ``ENTITY``; a
+GeoJSON ``MultiLineString``), the count is 0 and the reader's own limit stands. Two cases can
+still count more than the reader, near the limit only: arrays of numbers three deep under a
+``"coordinates"`` key inside a GeoJSON feature's properties, and rings of a malformed KML outside
+any Polygon.
 """
 
 from __future__ import annotations

@@ -136,8 +136,8 @@ class Projection:
 
     def check_round_trip(self, area: Area) -> None:
         """Refuse a CRS in which the area's vertices do not project to finite coordinates that
-        come back to within a millimetre or so (off the CRS's domain, such as the far side of
-        an orthographic view, or a false easting so large that metres are lost)."""
+        come back to within about a centimetre (``ROUND_TRIP_DEG``): off the CRS's domain, such as
+        the far side of an orthographic view, or a false easting so large that metres are lost."""
         lon, lat = shapely.get_coordinates(area).T
         x, y = self.to_xy(lon, lat)
         if np.isfinite(x).all() and np.isfinite(y).all():

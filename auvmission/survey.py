@@ -143,8 +143,7 @@ def plan_survey(
     with warnings.catch_warnings():  # initial_plan warns about the projection, once
         warnings.simplefilter("ignore")
         projection = Projection.for_area(area, crs=config.survey.crs or None)
-    area_xy = projection.project(area)
-    check_map_cells(area_xy, config.optimizer.cell_m)
+    check_map_cells(projection.project(area), config.optimizer.cell_m)
     first = initial_plan(area, config)
     first.check_clearance()
     told = stage or (lambda _: None)
