@@ -297,8 +297,8 @@ def polish(
     """Coordinate descent from a candidate: each line shifted, each surfacing slid, by a step
     either way, the best of all that lowers the energy taken, until no step does; then the steps
     are halved (``POLISH_STEPS`` levels, from ``POLISH_CELLS`` map cells: cross-track for lines,
-    along-track travel for surfacings). Stops after ``max_steps`` candidates or when ``stop``
-    says a candidate settles the pair.
+    along-track travel for surfacings). Stops after ``max_steps`` candidates, when the work budget
+    (``max_cell_evaluations``) is spent, or when ``stop`` says a candidate settles the pair.
 
     The annealing finds the basin; near the requirement its random moves rarely hit the few
     that still lower the failing cells (a surfacing slid by a fraction of a cell, a line shifted
@@ -309,7 +309,7 @@ def polish(
     steps = 0
     for _ in range(POLISH_STEPS):
         improved = True
-        while improved and steps < max_steps:
+        while improved and steps < max_steps and not search.exhausted:
             improved = False
             trials: list[TimeCandidate] = []
             widths = cand.widths_m
@@ -356,10 +356,10 @@ def scan(
     turn at ``SCAN_POINTS`` shifts up to a quarter of the nominal spacing either way; the best of
     each scan is kept when it lowers the energy. Sweeps repeat while one helps (at most
     ``SCAN_SWEEPS``), then the spans are halved (``SCAN_LEVELS`` levels), around the places
-    found. Stops after ``max_steps``
-    candidates, when ``stop`` says a candidate settles the pair, or after a level when the best
-    would still fail more than ``hopeless`` (expected replay failures) if each level left cut its
-    failures by ``SCAN_GAIN``.
+    found. Stops after ``max_steps`` candidates, when the work budget (``max_cell_evaluations``)
+    is spent (checked before each surfacing's or line's trials), when ``stop`` says a candidate
+    settles the pair, or after a level when the best would still fail more than ``hopeless``
+    (expected replay failures) if each level left cut its failures by ``SCAN_GAIN``.
 
     Unlike the annealing's random moves, a scan sees the whole window of a surfacing at once:
     where the surfacings of a pair go decides most of its failing cells, and one moved from a
@@ -374,7 +374,7 @@ def scan(
         while improved and steps < max_steps and sweeps < SCAN_SWEEPS:
             improved, sweeps = False, sweeps + 1
             for k in range(len(cand.positions)):
-                if steps >= max_steps:
+                if steps >= max_steps or search.exhausted:
                     return cand, steps
                 base = search.base_for(cand.widths_m)
                 times = base.times_of(cand.positions)
@@ -397,7 +397,7 @@ def scan(
                         return cand, steps
             shift = span_m / 2.0**level
             for line in range(1, len(cand.widths_m)):
-                if steps >= max_steps:
+                if steps >= max_steps or search.exhausted:
                     return cand, steps
                 trials = []
                 for d in np.linspace(-shift, shift, SCAN_POINTS):

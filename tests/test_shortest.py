@@ -452,3 +452,33 @@ def test_a_pairs_steps_left_go_to_the_starts_no_chain_ran_from(
     assert rest and len(rest[0]["starts"]) == 3  # the three starts after the first
     assert [len(kw["starts"]) for kw in rest] == [3, 2, 1][: len(rest)]  # a chain each (CHAINS = 1)
     assert all(kw["max_steps"] < 3000 for kw in rest)
+
+
+def test_the_scan_and_the_polish_stop_when_the_work_budget_is_spent(
+    reference_area: Path, reference_config: Path
+) -> None:
+    """The work budget (``max_cell_evaluations``) ends a scan and a polish too, not only the
+    annealing: spent here by the pair's starts, neither makes a trial (a scan of a large area's
+    pair takes thousands of steps; the 16x box's ran on past its budget so). Without the budget
+    the same scan goes on to its step limit."""
+    from auvmission.pair_search import SCAN_POINTS, pair_starts, polish, scan
+    from auvmission.plan import initial_plan
+    from auvmission.spacing import width_bounds
+    from auvmission.time_search import TimeSearch
+
+    config = load_config(reference_config).replace("optimizer", cell_m=(25.0, 2.0), max_cell_evaluations=1.0)
+    search = TimeSearch(initial_plan(read_area(reference_area), config))
+    start = pair_starts(search, 10, 5, [])[0]
+    assert search.exhausted and len(start.positions) == 5
+    bounds = width_bounds(10, config)
+    _, steps = scan(search, start, bounds, max_steps=500, stop=lambda c: False)
+    assert steps == 0
+    _, polished = polish(search, start, bounds, max_steps=500, stop=lambda c: False)
+    assert polished == 0
+    unbounded = TimeSearch(
+        initial_plan(read_area(reference_area), config.replace("optimizer", max_cell_evaluations=0.0))
+    )
+    _, steps = scan(
+        unbounded, pair_starts(unbounded, 10, 5, [])[0], bounds, max_steps=40, stop=lambda c: False
+    )
+    assert steps >= 40 > SCAN_POINTS
