@@ -31,8 +31,6 @@ VERBS = (
     "write_mission",
     "connect",
 )
-#: Modules that other branches own while issue 14 is open; they gain ``__all__`` when merged.
-NOT_YET: set[str] = set()
 MODULES = sorted(info.name for info in pkgutil.iter_modules(auvmission.__path__) if info.name != "__main__")
 
 
@@ -80,8 +78,6 @@ def test_help_shows_the_verbs() -> None:
 
 @pytest.mark.parametrize("name", MODULES)
 def test_every_module_declares_its_public_names(name: str) -> None:
-    if name in NOT_YET:
-        pytest.skip(f"auvmission/{name}.py is another branch's while issue 14 is open")
     module = importlib.import_module(f"auvmission.{name}")
     assert isinstance(module.__all__, list), name
     tree = ast.parse((LIBRARY / f"{name}.py").read_text())
