@@ -294,7 +294,8 @@ def check_mission(
         The mission file: the vehicle's profile, limits and budgets, the navigation error and
         the bathymetry.
     vehicle
-        ``ardusub`` or ``generic`` (default: ``[vehicle] profile``).
+        ``ardusub`` or ``generic`` (default: ``[vehicle] profile``): whose rules the items follow,
+        and how the mission is flown (an ArduSub vehicle skips the items it refuses).
     budgets
         False leaves the time and energy budgets and the item limit out (``plan`` states them as
         the plan's feasibility instead).
@@ -311,14 +312,18 @@ def check_mission(
     --------
     >>> from auvmission.config import MissionConfig
     >>> from auvmission.items import Mission, MissionItem
-    >>> lonely = Mission(MissionItem(16, 0, 43.0, 5.0, 0.0), (MissionItem(16, 3, 43.001, 5.0, 5.0),))
-    >>> [f.code for f in check_mission(lonely, MissionConfig()) if f.severity == "error"]
+    >>> above = MissionItem(16, 3, 43.001, 5.0, 5.0)  # 5 m above home: ArduSub skips it
+    >>> deep = MissionItem(16, 3, 43.002, 5.0, -10.0)
+    >>> mission = Mission(MissionItem(16, 0, 43.0, 5.0, 0.0), (above, deep))
+    >>> [f.code for f in check_mission(mission, MissionConfig()) if f.severity == "error"]
     ['bad-altitude']
     """
+    if vehicle and vehicle != config.vehicle.profile:  # the mission flown by that vehicle too
+        config = config.replace("vehicle", profile=vehicle)
     v = config.vehicle
     findings = check_items(
         mission,
-        vehicle=vehicle or v.profile,
+        vehicle=v.profile,
         max_items=v.max_mission_items if budgets else 0,
         max_depth_m=v.max_depth_m,
         radius_m=v.acceptance_radius_m,

@@ -3,7 +3,8 @@
 :class:`Flight` is the interpreter :func:`auvmission.timeline.build_timeline` runs: each item
 moves the vehicle, holds it, changes its speed, switches the sonar's logging or jumps, as the
 module docstring of :mod:`auvmission.timeline` says; ArduSub's readings (altitude 0, its own
-waypoint radius, CONDITION_DELAY) are kept here.
+waypoint radius, CONDITION_DELAY, the items it skips: :func:`auvmission.item_rules.ardusub_skips`)
+are kept here.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from numpy.typing import NDArray
 from auvmission.config import VehicleConfig
 from auvmission.enums import Profile
 from auvmission.errors import InputError
+from auvmission.item_rules import ardusub_skips
 from auvmission.items import (
     CONDITION_DELAY,
     DO_CHANGE_SPEED,
@@ -81,6 +83,8 @@ class Flight:
     )
     fixes: list[tuple[float, float, float]] = field(default_factory=list)
     unsupported: dict[int, str] = field(default_factory=dict)
+    #: the items an ``ardusub`` vehicle skipped (:func:`auvmission.item_rules.ardusub_skips`)
+    skipped: list[int] = field(default_factory=list)
     switches: list[tuple[int, int, int, float, float]] = field(default_factory=list)
     jumps_left: dict[int, int] = field(default_factory=dict)
     #: When the next DO command may run (CONDITION_DELAY), and the DO commands held back till then.
@@ -246,6 +250,12 @@ class Flight:
         """Fly item ``seq``; the next item's seq, or None when the replay stops here."""
         item = self.items[seq]
         cmd = item.command
+        if self.vehicle.profile == Profile.ARDUSUB and ardusub_skips(item):
+            # its start_command refuses the item and the mission library goes on to the next one,
+            # as `auvmission check` says (an error): the vehicle neither goes there nor waits
+            self.unsupported[seq] = f"{command_name(cmd)} (skipped: ArduSub does not fly it as written)"
+            self.skipped.append(seq)
+            return seq + 1
         # NaN params mean "unchanged" or "the default": none of them moves or holds the vehicle
         params = [0.0 if math.isnan(v) else v for v in item.params]
         nxt = seq + 1

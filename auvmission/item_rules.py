@@ -61,7 +61,9 @@ __all__ = [
     "LOCATION_COMMANDS",
     "MISSION_LIBRARY_COMMANDS",
     "READ_PARAMS",
+    "SKIPPED_CODES",
     "VEHICLES",
+    "ardusub_skips",
     "check_items",
 ]
 
@@ -273,6 +275,24 @@ def _depth_m(item: MissionItem, home_alt_m: float | None) -> float | None:
     if item.frame in AMSL_FRAMES and home_alt_m is not None:
         return home_alt_m - item.alt_m
     return None
+
+
+#: The codes of :func:`check_items`' errors that mean ArduSub skips the item in AUTO (its
+#: ``start_command`` refuses it and the mission library moves on to the next item).
+SKIPPED_CODES = frozenset({"ignored-command", "bad-altitude", "bad-frame"})
+
+
+def ardusub_skips(item: MissionItem) -> bool:
+    """Whether ArduSub skips the item in AUTO (a command it does not run, or a location whose
+    altitude or frame it refuses): the rule ``check`` reports, which the timeline flies by.
+
+    >>> from auvmission.items import MissionItem
+    >>> ardusub_skips(MissionItem(82, 3, 41.2, -8.76, -10.0))  # NAV_SPLINE_WAYPOINT
+    True
+    >>> ardusub_skips(MissionItem(16, 3, 41.2, -8.76, -10.0))  # NAV_WAYPOINT 10 m deep
+    False
+    """
+    return any(f.code in SKIPPED_CODES for f in _ardusub_findings(0, item, command_name(item.command)))
 
 
 def _ardusub_findings(seq: int, item: MissionItem, name: str, radius_m: float | None = None) -> list[Finding]:

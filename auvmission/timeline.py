@@ -11,7 +11,11 @@ the vertical speed (simultaneously with horizontal motion; the slower of the two
 time), surfaces on NAV_LAND, holds on NAV_LOITER_TIME and NAV_DELAY, and takes a GPS fix at the end
 of a hold on the surface that lasts at least the vehicle's ``surface_wait_s``. A CONDITION_DELAY
 holds back the DO commands after it, not the vehicle: they run that long into the flight to the
-next navigation item, or never when it is reached first (ArduPilot's mission library).
+next navigation item, or never when it is reached first (ArduPilot's mission library). An
+``ardusub`` vehicle skips the items ArduSub refuses in AUTO, as ``auvmission check`` reports them
+(:func:`auvmission.item_rules.ardusub_skips`: a command it does not run, such as
+NAV_SPLINE_WAYPOINT, or a location in a frame or at an altitude it refuses): it neither goes there
+nor waits, and the timeline lists the item as not flown.
 
 Depths come from each item's frame (:func:`item_depths_m`): relative frames (3, 6) are -altitude
 (for an ``ardusub`` vehicle an altitude of exactly 0 on a waypoint or loiter, in any frame, keeps the
@@ -304,6 +308,11 @@ def build_timeline(
         seq = flight.execute(seq)
     rows = flight.rows
     if not rows:
+        if flight.skipped:
+            raise InputError(
+                "the mission moves nowhere: ArduSub skips every item that would move it "
+                '(`auvmission check` says why; [vehicle] profile = "generic" flies them)'
+            )
         raise InputError("the mission moves nowhere: it has no reachable waypoint")
     return Timeline.from_segments(
         np.array([r[:8] for r in rows], float),

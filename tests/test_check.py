@@ -294,12 +294,15 @@ def test_an_altitude_of_zero_keeps_the_altitude_in_every_frame(frame: int, kept:
 )
 def test_a_mission_no_timeline_can_fly_keeps_its_item_findings(item: MissionItem, why: str) -> None:
     """An item in a frame no timeline flies, or a terrain frame without the seabed, is a
-    ``not-modelled`` error beside the item rules' findings, not an exception that hides them."""
+    ``not-modelled`` error beside the item rules' findings, not an exception that hides them (a
+    generic vehicle: an ArduSub vehicle skips a frame-2 waypoint, which its timeline models)."""
     items = clean_items()
     items.insert(2, item)
-    items.insert(1, wp(0.0005, 10.0, radius=5.0))  # an item finding that must still be reported
-    findings = check_mission(Mission(HOME, tuple(items)), MissionConfig())
-    assert "acceptance-radius" in codes(findings, 2), findings
+    items.insert(1, wp(0.0005, 150.0))  # an item finding that must still be reported
+    findings = check_mission(
+        Mission(HOME, tuple(items)), MissionConfig().replace("vehicle", profile="generic")
+    )
+    assert "too-deep" in codes(findings, 2), findings
     modelled = [f for f in findings if f.code == "not-modelled"]
     assert len(modelled) == 1 and modelled[0].severity == "error" and modelled[0].seq is None
     assert re.search(why, modelled[0].message), modelled[0].message

@@ -5,7 +5,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import pytest
+
 from auvmission.config import MissionConfig
+from auvmission.errors import InputError
 from auvmission.formats import read_mission
 from auvmission.items import FRAME_GLOBAL_RELATIVE_ALT, NAV_WAYPOINT, Mission, MissionItem
 from auvmission.mission_info import describe_mission
@@ -37,5 +40,9 @@ def test_a_mission_with_nothing_to_fly() -> None:
 def test_depths_above_the_surface_are_not_depths() -> None:
     home = MissionItem(NAV_WAYPOINT, 0, 43.0, 5.0, 0.0)
     up = MissionItem(NAV_WAYPOINT, FRAME_GLOBAL_RELATIVE_ALT, 43.001, 5.0, 5.0)
-    info = describe_mission(Mission(home, (up,)), MissionConfig())
+    generic = MissionConfig().replace("vehicle", profile="generic")
+    info = describe_mission(Mission(home, (up,)), generic)
     assert info.depth_min_m is None and info.depth_max_m is None
+    # ArduSub skips a waypoint above home (check's bad-altitude): this mission would not move
+    with pytest.raises(InputError, match="ArduSub skips every item that would move it"):
+        describe_mission(Mission(home, (up,)), MissionConfig())

@@ -242,8 +242,10 @@ def test_the_legs_to_terrain_frame_items_carry_their_altitude_above_the_seabed(t
 
 def test_under_ardusub_a_terrain_or_sea_level_waypoint_at_zero_keeps_the_altitude() -> None:
     """do_nav_wp keeps the current altitude in the command's frame when its altitude is 0: a
-    terrain-frame waypoint at 0 after one at 8 m keeps 8 m above the seabed (not the seabed), an
-    above-sea-level waypoint at 0 keeps the depth (not the surface)."""
+    terrain-frame waypoint at 0 after one at 8 m keeps 8 m above the seabed (not the seabed). (An
+    above-sea-level waypoint ArduSub skips altogether, as ``check`` says: bad alt frame; a generic
+    vehicle at 0 above sea level goes to the surface, and an ArduSub mission of nothing else moves
+    nowhere.)"""
     home = MissionItem(16, 0, 41.2, -8.76, 0.0)
     a, b = (41.2005, -8.76), (41.201, -8.76)
     proj = Projection.from_crs("EPSG:32629")
@@ -257,9 +259,41 @@ def test_under_ardusub_a_terrain_or_sea_level_waypoint_at_zero_keeps_the_altitud
     assert flown.terrain_alt_m is not None and flown.terrain_alt_m[-1] == 8.0
     assert flown.depth1_m[-1] == pytest.approx(32.0)
     sea_level = (MissionItem(16, 0, *a, -20.0), MissionItem(16, 0, *b, 0.0))
-    kept = build_timeline(Mission(home, sea_level), proj, config.vehicle)
-    assert kept.depth1_m[-1] == pytest.approx(20.0)
+    with pytest.raises(InputError, match="ArduSub skips every item that would move it"):
+        build_timeline(Mission(home, sea_level), proj, config.vehicle)
     generic = build_timeline(
         Mission(home, sea_level), proj, config.replace("vehicle", profile="generic").vehicle
     )
     assert generic.depth1_m[-1] == pytest.approx(0.0)
+
+
+def test_under_ardusub_the_items_check_says_it_skips_are_not_flown() -> None:
+    """Found by an audit: ``check`` said ArduSub skips a NAV_SPLINE_WAYPOINT (and a waypoint above
+    home, or in the sea-level frame), while the timeline flew it, so ``evaluate``, ``replay`` and
+    ``info`` described a path the vehicle would not take. Under ardusub the vehicle now goes from
+    the waypoint before to the one after, and the timeline lists the skipped item; the generic
+    profile still flies it."""
+    from auvmission.items import NAV_SPLINE_WAYPOINT
+
+    home = MissionItem(16, 0, 41.2, -8.76, 0.0)
+    a, c = (41.2005, -8.76), (41.2015, -8.76)
+    detour = (41.201, -8.755)  # about 420 m east of the line from a to c
+    proj = Projection.from_crs("EPSG:32629")
+    ardusub, generic = MissionConfig().vehicle, MissionConfig().replace("vehicle", profile="generic").vehicle
+    direct = build_timeline(
+        Mission(home, (MissionItem(16, 3, *a, -10.0), MissionItem(16, 3, *c, -10.0))), proj, ardusub
+    )
+    for skipped in (
+        MissionItem(NAV_SPLINE_WAYPOINT, 3, *detour, -10.0),
+        MissionItem(16, 3, *detour, 5.0),  # 5 m above home
+        MissionItem(16, 0, *detour, -10.0),  # the sea-level frame
+    ):
+        mission = Mission(home, (MissionItem(16, 3, *a, -10.0), skipped, MissionItem(16, 3, *c, -10.0)))
+        flown = build_timeline(mission, proj, ardusub)
+        assert flown.duration_s == pytest.approx(direct.duration_s, abs=1e-9)
+        assert 2 not in set(flown.seq.tolist())
+        assert [s for s, why in flown.unsupported if "skipped" in why] == [2]
+        east = float(proj.to_xy(np.array([detour[1]]), np.array([detour[0]]))[0][0])
+        assert float(np.max(flown.xy1[:, 0])) < east - 300.0
+        other = build_timeline(mission, proj, generic)
+        assert 2 in set(other.seq.tolist()) and other.duration_s > direct.duration_s + 300.0
