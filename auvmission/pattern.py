@@ -174,10 +174,10 @@ class Pattern:
 
 
 @lru_cache(maxsize=8)
-def _router(area_xy: Geometry, margin_m: float) -> Router:
+def _router(area_xy: Geometry, margin_m: float, near_m: float) -> Router:
     """The router of an area, built once: a planner's search lays thousands of patterns over
     one area, and a router keeps the visibility graph and shortest paths it has computed."""
-    return Router(area_xy, margin_m=margin_m)
+    return Router(area_xy, margin_m=margin_m, near_m=near_m)
 
 
 def _line_segments(
@@ -313,7 +313,11 @@ def lawnmower(
     all_options = [sweep.options(c) for c in cells]
     order = _visit_order(all_options, _CORNER_SIGNS[StartCorner(start_corner)])
     transects, path, vertex_transect, vertex_starts = _join(
-        order, all_options, _router(area_xy, max(run_out_m, finish_m) + cover_m), offsets
+        order,
+        all_options,
+        # the end cover reaches past ends on the convex hull only; run-out and finish past any
+        _router(area_xy, max(run_out_m, finish_m) + cover_m, max(run_out_m, finish_m)),
+        offsets,
     )
     return Pattern(
         angle_deg=float(angle_deg),

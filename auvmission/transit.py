@@ -25,15 +25,39 @@ __all__ = ["Router", "bend_vertices", "check_transit_nodes", "transit_region"]
 BOUNDARY_TOLERANCE_M = 1e-3
 #: Most segments tested for visibility at once (bounds the memory of the graph's construction).
 VISIBILITY_CHUNK = 100_000
+#: Concavities (the convex hull less the area) smaller than this share of the hull are none: a
+#: convex area's hull differs from it by rounding only.
+POCKET_SHARE = 1e-9
 
 
-def transit_region(area_xy: Polygon | MultiPolygon, margin_m: float = 0.0) -> Polygon | MultiPolygon:
+def transit_region(
+    area_xy: Polygon | MultiPolygon, margin_m: float = 0.0, *, near_m: float | None = None
+) -> Polygon | MultiPolygon:
     """Where transits may go: the area, and with ``margin_m`` > 0 a margin that wide around its
-    outer boundary (run-outs turn outside the area), never the no-go holes."""
+    outer boundary outside its convex hull (run-outs and extended transect ends turn there),
+    never the no-go holes.
+
+    Inside the hull, in the area's concavities (a notch, the water round a headland: what the
+    area wraps round may be land or a pier), the margin is only ``near_m`` wide (default: all of
+    ``margin_m``, as with no concavity): the run-out and the acceptance radius reach that far past
+    an end there, while the end cover, which reaches past ends on the hull only, does not. A
+    margin as wide as the end cover there let transits cut across a U-shaped area's notch up to
+    27 m outside the area.
+    """
     if margin_m <= 0:
         return area_xy
     polys = [area_xy] if isinstance(area_xy, Polygon) else list(area_xy.geoms)
-    grown = shapely.union_all([Polygon(p.exterior).buffer(margin_m, join_style="mitre") for p in polys])
+    outer = [Polygon(p.exterior) for p in polys]
+    grown = shapely.union_all([p.buffer(margin_m, join_style="mitre") for p in outer])
+    near = margin_m if near_m is None else min(max(near_m, 0.0), margin_m)
+    if near < margin_m:
+        hull = shapely.convex_hull(area_xy)
+        pockets = hull.difference(shapely.union_all(outer))
+        if pockets.area > POCKET_SHARE * hull.area:
+            kept = (
+                shapely.union_all([p.buffer(near, join_style="mitre") for p in outer]) if near > 0 else None
+            )
+            grown = grown.difference(pockets if kept is None else pockets.difference(kept))
     holes = [Polygon(r) for p in polys for r in p.interiors]
     region: Polygon | MultiPolygon = grown.difference(shapely.union_all(holes)) if holes else grown
     return region
@@ -104,8 +128,10 @@ def _side(d: NDArray[np.float64], w: NDArray[np.float64]) -> NDArray[np.float64]
 class Router:
     """Shortest paths inside an area (visibility graph over the vertices where they can bend)."""
 
-    def __init__(self, area_xy: Polygon | MultiPolygon, *, margin_m: float = 0.0) -> None:
-        region = transit_region(area_xy, margin_m)
+    def __init__(
+        self, area_xy: Polygon | MultiPolygon, *, margin_m: float = 0.0, near_m: float | None = None
+    ) -> None:
+        region = transit_region(area_xy, margin_m, near_m=near_m)
         self.region = region.buffer(BOUNDARY_TOLERANCE_M)
         shapely.prepare(self.region)
         self.nodes, self._before, self._after = _bends(region)

@@ -194,20 +194,30 @@ def _point_inside(area: Polygon, rng: np.random.Generator) -> tuple[float, float
             return p
 
 
-@pytest.mark.parametrize("margin_m", [0.0, 15.0], ids=["area", "margin"])
+@pytest.mark.parametrize(
+    ("margin_m", "near_m"), [(0.0, 0.0), (15.0, 15.0), (15.0, 2.0)], ids=["area", "margin", "concave-margin"]
+)
 @pytest.mark.parametrize("seed", range(4), ids=lambda s: f"seed{s}")
-def test_router_over_many_holes_finds_the_full_graph_paths(seed: int, margin_m: float) -> None:
+def test_router_over_many_holes_finds_the_full_graph_paths(seed: int, margin_m: float, near_m: float) -> None:
     """The router keeps only the vertices where a shortest path can bend (reflex corners of the
     outline, corners of the holes convex seen from the hole), whatever the rings' orientation;
-    its paths are as short as those of the graph over every vertex, and stay inside the area."""
+    its paths are as short as those of the graph over every vertex, and stay inside the area
+    (with its margin: all of it, or only ``near_m`` of it in the outline's concavities)."""
     from auvmission.pattern import _router
+    from auvmission.transit import transit_region
 
     area = _many_holes(seed)
     region = area
-    if margin_m > 0:
+    if margin_m > 0 and near_m == margin_m:
         grown = Polygon(area.exterior).buffer(margin_m, join_style="mitre")
         region = grown.difference(shapely.union_all([Polygon(r) for r in area.interiors]))
-    router = _router(area, margin_m)
+    elif margin_m > 0:
+        region = transit_region(area, margin_m, near_m=near_m)
+        pockets = shapely.convex_hull(area).difference(Polygon(area.exterior))
+        assert pockets.area > 0 and region.intersection(pockets).area < pockets.area
+        far = pockets.difference(Polygon(area.exterior).buffer(near_m + 1e-6, join_style="mitre"))
+        assert region.intersection(far).area < 1e-6
+    router = _router(area, margin_m, near_m)
     assert len(router.nodes) < len(shapely.get_coordinates(region)) - len(area.interiors) - 1
     full = _FullGraph(region)
     rng = np.random.default_rng(100 + seed)
@@ -334,6 +344,29 @@ def test_covered_ends_stay_out_of_a_concavity() -> None:
         assert leg.intersection(notch).length <= 1e-6
         outside += leg.difference(area.buffer(1e-6)).length > 1.0
     assert outside >= 3  # the lines ending on the sloping edge from (600, 350) to (350, 450)
+
+
+def test_transits_keep_out_of_a_concavity_but_for_the_finish_distance() -> None:
+    """Found by an audit: in a U-shaped area, the transit from one arm to the other cut across
+    the notch (which may be land or a pier) up to 27 m outside the area, in the margin the end
+    cover needs past ends on the convex hull. In a concavity transits now keep within the finish
+    distance (the acceptance radius) of the area; past the hull the covered ends still turn."""
+    area = Polygon([(0, 0), (440, 0), (440, 400), (330, 400), (330, 130), (120, 130), (120, 400), (0, 400)])
+    offsets = uniform_offsets(area, 0.0, spacing_m=45.0, edge_offset_m=1.0)
+    pattern = lawnmower(area, 0.0, offsets, finish_m=2.0, cover_m=25.0)
+    path = LineString(pattern.path_xy)
+    notch = shapely.convex_hull(area).difference(area)
+    assert path.intersection(notch).length > 0  # the finish distance past the notch's edges
+    assert path.difference(area.buffer(2.0 + 1e-3, join_style="mitre")).intersection(notch).length < 1e-6
+    arms = [line for line in range(len(offsets)) if offsets[line] < 120 or offsets[line] > 330]
+    assert len({t.line for t in pattern.transects} & set(arms)) == len(arms)  # both arms flown
+    oblique = Polygon(
+        [(0, 0), (440, 0), (440, 400), (330, 420), (330, 130), (120, 130), (120, 400), (0, 380)]
+    )
+    covered = lawnmower(
+        oblique, 0.0, uniform_offsets(oblique, 0.0, spacing_m=45.0, edge_offset_m=1.0), cover_m=25.0
+    )
+    assert LineString(covered.path_xy).difference(oblique.buffer(1e-3)).length > 10.0  # ends past the hull
 
 
 def test_a_transect_is_flown_past_the_edge_it_is_left_at_by_the_finish_distance() -> None:
