@@ -357,9 +357,14 @@ def test_frame_0_depths_are_below_home_altitude(tmp_path: Path) -> None:
         _wp(47.3990, 8.5470, 574.0, 0, 3),
     ]
     path = _plan_file(tmp_path / "lake.plan", items, home=[47.3977, 8.5456, 584.0])
-    result = run("info", str(path), "--json")
+    generic = tmp_path / "generic.toml"
+    generic.write_text('[vehicle]\nprofile = "generic"\n')
+    result = run("info", str(path), "--config", str(generic), "--json")
     assert result.exit_code == 0, result.output
     assert json.loads(result.stdout)["depth_m"] == {"min": 10.0, "max": 15.0}
+    # ArduSub refuses a location above sea level (bad alt frame, as check says) and skips it
+    ardusub = run("info", str(path), "--json")
+    assert ardusub.exit_code == 1 and "ArduSub skips every item that would move it" in ardusub.stderr
 
 
 def _slope_grid(path: Path) -> None:
