@@ -146,6 +146,9 @@ def area_from_rings(
         merged = shapely.union_all(polygons)  # the halves of an RFC 7946 split join at 180
         if merged.geom_type in ("Polygon", "MultiPolygon") and merged.is_valid:
             area = merged
+    if all(Polygon(p.exterior).convex_hull.area <= 0 for p in polygons):
+        # before validity: a ring whose vertices lie on one line is also "self-intersecting"
+        raise InputError(f"{source}: the polygon has no area (its vertices lie on one line)")
     if not area.is_valid:
         reason = explain_validity(area)
         if len(polygons) > 1 and all(p.is_valid for p in polygons):

@@ -137,8 +137,11 @@ def waypoints_text(mission: Mission) -> str:
         name
         for name, present in (
             ("mission items", bool(mission.items) or mission.home_set),
-            (f"{len(mission.fence)} fence items", bool(mission.fence)),
-            (f"{len(mission.rally)} rally points", bool(mission.rally)),
+            (f"{len(mission.fence)} fence item{'s' if len(mission.fence) != 1 else ''}", bool(mission.fence)),
+            (
+                f"{len(mission.rally)} rally point{'s' if len(mission.rally) != 1 else ''}",
+                bool(mission.rally),
+            ),
         )
         if present
     ]

@@ -121,13 +121,14 @@ def _duration(seconds: float) -> str:
 
 @contextmanager
 def progress_bar(
-    label: str, *, enabled: bool = True, budget: bool = False
+    label: str, *, enabled: bool = True, budget: bool = False, stops: str = "once it meets the requirement"
 ) -> Iterator[Callable[[int, int], None]]:
     """A progress callback ``(done, total)``: a bar with the time left on stderr when it is a
     terminal; otherwise, for long work, a line with the time left every ``LOG_EVERY_S``.
 
     ``budget``: the total is a budget that the work usually stops short of (the optimizer's
-    steps), so the time left is said to be the most it can take."""
+    steps), so the time left is said to be the most it can take, and when it stops short
+    (``stops``: "once it meets the requirement", for the time search)."""
     start = time.monotonic()
     state: dict[str, Any] = {"bar": None, "done": 0, "first": None, "logged": -math.inf}
 
@@ -149,12 +150,12 @@ def progress_bar(
                 left = (now - t0) * (total - done) / (done - d0)
                 if budget:
                     text = f"{done:,} of at most {total:,} steps done, at most about {_duration(left)} left"
-                    click.echo(f"{label}: {text} (it stops once it meets the requirement)", err=True)
+                    click.echo(f"{label}: {text} (it stops {stops})", err=True)
                 else:
                     click.echo(f"{label}: {done:,} of {total:,} done, about {_duration(left)} left", err=True)
             return
         if state["bar"] is None:
-            shown = f"{label} (steps of its budget; it stops once met)" if budget else label
+            shown = f"{label} (steps of its budget; it stops {stops})" if budget else label
             bar: Any = click.progressbar(length=total, label=shown, file=sys.stderr, show_eta=True)
             bar.__enter__()
             state["bar"] = bar

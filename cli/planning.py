@@ -128,7 +128,8 @@ def plan(
     write_survey(planned, out_dir, done=lambda: output_pending(out_dir, written=True))
     _launch_note(config)
     if not planned.met:
-        click.echo(f"Warning: the best plan found falls short: {planned.shortfall}", err=True)
+        which = "the best plan found" if not no_optimize else "the plan (not optimized: --no-optimize)"
+        click.echo(f"Warning: {which} falls short: {planned.shortfall}", err=True)
     if not as_json:
         if planned.initial is not None:
             click.echo("Before optimization (table 1):")
@@ -185,7 +186,14 @@ def _plan_with_progress(
         click.echo(f"Campaign: {done} of {total} blocks planned", err=True)
         note_output()
 
-    with progress_bar("Optimizing spacings", budget=True) as bar, heartbeat("Planning") as stage:
+    # the time search stops at its first plan that meets the requirement; the paper's annealing
+    # goes on improving, and stops when it no longer does (or at its budget)
+    by_time = config.optimizer.objective == "time"
+    stops = "once it meets the requirement" if by_time else "once it no longer improves"
+    with (
+        progress_bar("Optimizing spacings", budget=True, stops=stops) as bar,
+        heartbeat("Planning") as stage,
+    ):
         return plan_area(
             area,
             config,
@@ -431,10 +439,10 @@ def convert(
         raise DomainError(f"{out_path} has an unknown type: use one of {', '.join(formats.MISSION_SUFFIXES)}")
     dropped = []
     if drop_fence and mission.fence:
-        dropped.append(f"{len(mission.fence)} fence items")
+        dropped.append(f"{len(mission.fence)} fence item{'s' if len(mission.fence) != 1 else ''}")
         mission = dataclasses.replace(mission, fence=())
     if drop_rally and mission.rally:
-        dropped.append(f"{len(mission.rally)} rally points")
+        dropped.append(f"{len(mission.rally)} rally point{'s' if len(mission.rally) != 1 else ''}")
         mission = dataclasses.replace(mission, rally=())
     source = read_text(in_path, what="mission file") if in_path.suffix.lower() == ".plan" else ""
     planned = plan_settings(source).get("cruiseSpeed", VehicleConfig().speed_mps)  # a .plan's own

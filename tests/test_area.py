@@ -108,8 +108,13 @@ NEXT_SQUARE = [[-8.75, 41.20], [-8.74, 41.20], [-8.74, 41.21], [-8.75, 41.21], [
             "its polygons overlap or share an edge .*: join them into one polygon",
         ),
         ("a.wkt", "POLYGONN ((0 0, 1 0, 1 1, 0 0))", "MULTIPOLYGON: Unknown type: 'POLYGONN'"),
+        (  # found by an audit: said "the polygon intersects itself"
+            "a.wkt",
+            "POLYGON ((-8.70 41.20, -8.69 41.21, -8.68 41.22, -8.70 41.20))",
+            "the polygon has no area \\(its vertices lie on one line\\)$",
+        ),
     ],
-    ids=["5000-digits", "shared-edge", "wkt-unknown-type"],
+    ids=["5000-digits", "shared-edge", "wkt-unknown-type", "collinear"],
 )
 def test_area_errors_are_in_the_readers_words(name: str, text: str, message: str, tmp_path: Path) -> None:
     """Found by an audit: Python's and GEOS's words (set_int_max_str_digits, ParseException) and

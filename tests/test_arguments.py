@@ -296,6 +296,42 @@ def test_a_search_logs_the_most_time_its_budget_can_take(monkeypatch, capsys) ->
 
 
 @pytest.mark.parametrize(
+    ("objective", "stops"),
+    [("time", "once it meets the requirement"), ("certainty", "once it no longer improves")],
+)
+def test_the_search_progress_says_when_its_objective_stops(
+    objective: str, stops: str, reference_area: Path, tmp_path: Path, monkeypatch
+) -> None:
+    """Found by an audit: under ``objective = "certainty"`` the progress said the search stops
+    once it meets the requirement; the paper's annealing goes on, and stops when it no longer
+    improves."""
+    import contextlib
+
+    import auvmission.campaign
+    import cli.planning
+
+    said: list[str] = []
+
+    @contextlib.contextmanager
+    def recorded(label: str, **kwargs):
+        said.append(kwargs.get("stops", ""))
+        yield lambda done, total: None
+
+    def refused(*args, **kwargs):
+        raise InputError("stopped by the test")
+
+    monkeypatch.setattr(cli.planning, "progress_bar", recorded)
+    monkeypatch.setattr(auvmission.campaign, "plan_area", refused)
+    toml = tmp_path / "m.toml"
+    toml.write_text(f'[optimizer]\nobjective = "{objective}"\n')
+    result = CliRunner().invoke(
+        main, ["plan", str(reference_area), "--config", str(toml), "-o", str(tmp_path / "o")]
+    )
+    assert result.exit_code == 1 and "stopped by the test" in result.stderr
+    assert said == [stops]
+
+
+@pytest.mark.parametrize(
     "args",
     [
         ["plan", str(AREA), "--no-optimize", "-o", ""],

@@ -1,5 +1,6 @@
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import os
@@ -283,6 +284,9 @@ def test_a_plan_with_two_fence_polygons_and_rally_points_survives_conversion(tmp
     with pytest.raises(ConversionLoss, match="8 fence items and 2 rally points"):
         write_mission(tmp_path / "m.waypoints", mission, cruise_speed_mps=1.0)
     assert not (tmp_path / "m.waypoints").exists()
+    one = dataclasses.replace(mission, rally=mission.rally[:1])
+    with pytest.raises(ConversionLoss, match="8 fence items and 1 rally point:"):  # not "1 rally points"
+        write_mission(tmp_path / "m.waypoints", one, cruise_speed_mps=1.0)
 
 
 def test_null_params_are_kept(tmp_path: Path) -> None:
