@@ -30,6 +30,8 @@ def test_plan_reference_no_optimize(reference_area: Path, reference_config: Path
     assert result.exit_code == 0, result.output
     report = json.loads(result.stdout)
     assert report["transects"] == 10
+    # nothing was searched: the warning does not speak of the best plan found
+    assert "Warning: the plan (not optimized: --no-optimize) falls short" in result.stderr
     assert report["line_spacings_m"] == pytest.approx([45.0] * 9, abs=1e-4)
     assert report["crs"] == "EPSG:32629"
     assert sorted(p.name for p in out.iterdir() if p.suffix != ".png") == [
