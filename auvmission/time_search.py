@@ -37,6 +37,7 @@ __all__ = [
     "area_failing",
     "area_points",
     "area_short",
+    "clustered_replay_spread",
     "expected_replay_failures",
     "map_only_warning",
 ]
@@ -65,6 +66,16 @@ REPLAY_RUNS = CHECK_REPLAY_RUNS
 #: plan expected at 86 % of the allowed count, 2 sd within it, was measured at 101 % of it).
 REPLAY_SIGMAS = 2.0
 REPLAY_SHARE = 0.8
+#: A cell belongs to a cluster of :func:`clustered_replay_spread` when the standard deviation of
+#: its being found below C is at least this (a cell far above or below C is found so or not).
+CLUSTER_SD = 1e-3
+#: Longest cluster (m along a column): the error grows along a dive, so cells far apart on one
+#: line are found below C by different runs.
+CLUSTER_M = 50.0
+#: Standard deviations of the clustered count a chosen plan keeps to spare: with 2, the
+#: reference plan (69 +- 11 cells in a replay against 101 allowed) was refused; with 1.5 it keeps
+#: it, and refuses the 6,000-cell plan that failed 2 of 12 replays.
+CLUSTER_SIGMAS = 1.5
 #: A chosen plan's area below C (points drawn in the cells, ``TimeSearch.area_failing``) meets
 #: the requirement with this many standard deviations of its sampling error to spare.
 AREA_SIGMAS = 2.0
@@ -142,11 +153,61 @@ def expected_replay_failures(
     return mean + sigmas * math.sqrt(float((w * below * (1.0 - below)).sum()))
 
 
-def _with_margin(prob: NDArray[np.float64], certainty: float) -> float:
-    """The cells a ``REPLAY_RUNS`` replay is expected to find below C, with the margin
-    (``REPLAY_SIGMAS`` standard deviations, and the expected count over ``REPLAY_SHARE``)."""
-    spread = expected_replay_failures(prob, certainty, REPLAY_RUNS, sigmas=REPLAY_SIGMAS)
-    return max(spread, expected_replay_failures(prob, certainty, REPLAY_RUNS) / REPLAY_SHARE)
+def clustered_replay_spread(cmap: CertaintyMap, runs: int) -> float:
+    """The standard deviation of the count of cells a ``runs``-run replay finds below C, with
+    neighbouring cells of a map column taken as found below C together.
+
+    A replay samples one error path per dive and run; the cells of a column (one cross-track
+    offset) that follow one another along a transect are seen by the same legs at nearly the
+    same times, so a run that misses one misses its neighbours: their counts go up and down
+    together. The cells a replay may find either way (``CLUSTER_SD`` or more of their own
+    standard deviation) are cut into clusters: unbroken stretches of a column, at most
+    ``CLUSTER_M`` long, perfectly correlated within (a cluster's standard deviation is the sum of
+    its cells'), independent of one another.
+
+    Measured (12 and 13 seeds of a 10,000-run replay): a 6,000-cell plan of 10 m x 2 m cells
+    found 10.2 +- 4.3 cells below C (allowed 15; 2 of the 12 above it), where this gives
+    10.4 +- 3.5 and the independent cells' sum +- 2.0; the reference plan (40,700 cells of 5 m x
+    1 m) found 69.2 +- 11.2 (allowed 101; none above it), where this gives 78.7 +- 13.6 and the
+    independent sum +- 5.2.
+    """
+    from scipy.special import ndtr
+
+    prob, certainty = cmap.probability, cmap.certainty
+    if not len(prob):
+        return 0.0
+    se = np.sqrt(np.clip(prob * (1.0 - prob), 0.0, None) / runs)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        z = np.where(
+            se > 0, (certainty - prob) / np.maximum(se, 1e-300), np.where(prob < certainty, np.inf, -np.inf)
+        )
+    below = ndtr(z)
+    sd = np.sqrt(below * (1.0 - below))
+    i, j = cmap.workspace.ij  # along, across
+    order = np.lexsort((i, j))
+    order = order[sd[order] >= CLUSTER_SD]
+    if not len(order):
+        return 0.0
+    broken = (np.diff(j[order]) != 0) | (np.diff(i[order]) != 1)
+    starts = np.r_[0, np.flatnonzero(broken) + 1]
+    stretch = np.repeat(np.arange(len(starts)), np.diff(np.r_[starts, len(order)]))
+    along = np.arange(len(order)) - starts[stretch]  # cells from its stretch's first
+    per = max(1, int(CLUSTER_M // cmap.workspace.cell_m[0]))
+    cluster = np.unique(np.column_stack([stretch, along // per]), axis=0, return_inverse=True)[1]
+    sums = np.bincount(cluster.ravel(), weights=sd[order])
+    return float(np.sqrt((sums**2).sum()))
+
+
+def _with_margin(cmap: CertaintyMap) -> float:
+    """The cells a ``REPLAY_RUNS`` replay is expected to find below C, with the margin:
+    ``REPLAY_SIGMAS`` standard deviations of the count of independent cells, ``CLUSTER_SIGMAS``
+    of the clustered one (:func:`clustered_replay_spread`), and the expected count over
+    ``REPLAY_SHARE``, whichever is largest."""
+    prob, certainty = cmap.probability, cmap.certainty
+    mean = expected_replay_failures(prob, certainty, REPLAY_RUNS)
+    independent = expected_replay_failures(prob, certainty, REPLAY_RUNS, sigmas=REPLAY_SIGMAS)
+    clustered = mean + CLUSTER_SIGMAS * clustered_replay_spread(cmap, REPLAY_RUNS)
+    return max(independent, clustered, mean / REPLAY_SHARE)
 
 
 @dataclass(frozen=True)
@@ -473,8 +534,8 @@ class TimeSearch:
         model, see :meth:`confirmed`), to compare with the allowed count."""
         if self.setting.observations == "independent":
             true = self.full_resolution(cand, observations="correlated")
-            return _with_margin(true.probability, self.setting.certainty)
-        return _with_margin(cmap.probability, self.setting.certainty)
+            return _with_margin(true)
+        return _with_margin(cmap)
 
     def replay_failures(
         self, prob: NDArray[np.float64], weight: NDArray[np.float64] | None = None, *, sigmas: float = 0.0
