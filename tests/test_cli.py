@@ -157,6 +157,11 @@ def test_info_and_convert(reference_area: Path, tmp_path: Path) -> None:
     result = run("info", str(out / "mission.waypoints"), "--json")
     assert result.exit_code == 0
     assert json.loads(result.stdout)["items"] > 10
+    # without --config, the text says whose vehicle its time and energy are (found by an audit)
+    text = run("info", str(out / "mission.waypoints"))
+    assert text.exit_code == 0 and "the default vehicle's speeds, powers and surface wait" in text.stdout
+    given = run("info", str(out / "mission.waypoints"), "--config", str(tmp_path / "coarse.toml"))
+    assert given.exit_code == 0 and "default vehicle" not in given.stdout
     converted = tmp_path / "c.plan"
     assert run("convert", str(out / "mission.waypoints"), str(converted)).exit_code == 0
     back = tmp_path / "back.waypoints"
