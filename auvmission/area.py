@@ -36,6 +36,7 @@ __all__ = [
     "Area",
     "area_from_rings",
     "area_to_geojson",
+    "line_to_geojson",
     "parse_area_geometry",
     "read_area",
 ]
@@ -489,6 +490,45 @@ def area_to_geojson(area: Area) -> dict[str, Any]:
         ]
         return shapely.geometry.mapping(MultiPolygon(polys))  # type: ignore[no-any-return]
     return shapely.geometry.mapping(area)  # type: ignore[no-any-return]
+
+
+def line_to_geojson(coordinates: list[list[float]]) -> dict[str, Any]:
+    """A line of (lon, lat) points as a GeoJSON geometry: a LineString, or, where it crosses the
+    antimeridian, a MultiLineString cut at 180 degrees with longitudes in [-180, 180] (RFC 7946,
+    section 3.1.9: a GIS draws the uncut line the long way round the globe).
+
+    >>> line_to_geojson([[179.99, -17.0], [-179.99, -17.0]])["coordinates"]
+    [[[179.99, -17.0], [180.0, -17.0]], [[-180.0, -17.0], [-179.99, -17.0]]]
+    """
+    lon = np.array([c[0] for c in coordinates], float)
+    if len(lon) < 2 or not (np.abs(np.diff(lon)) > 180.0).any():
+        return {"type": "LineString", "coordinates": coordinates}
+    unwrapped = np.unwrap(lon, period=360.0)
+    lat = [float(c[1]) for c in coordinates]
+    parts: list[list[list[float]]] = []
+    window: int | None = None  # which 360-degree copy of [-180, 180] the part lies in
+    for k in range(1, len(lon)):
+        x0, x1, y0, y1 = float(unwrapped[k - 1]), float(unwrapped[k]), lat[k - 1], lat[k]
+        lo, hi = sorted((x0, x1))
+        seams = [
+            180.0 + 360.0 * n
+            for n in range(math.ceil((lo - 180.0) / 360.0), math.floor((hi - 180.0) / 360.0) + 1)
+        ]
+        inner = sorted((m for m in seams if lo < m < hi), reverse=x1 < x0)
+        cuts = [x0, *inner, x1]
+        ys = [y0, *(y0 + (y1 - y0) * (x - x0) / (x1 - x0) for x in inner), y1]
+        for (xa, ya), (xb, yb) in itertools.pairwise(zip(cuts, ys, strict=True)):
+            if xa == xb and window is not None:
+                w = window
+            else:
+                w = math.floor(((xa + xb) / 2.0 + 180.0) / 360.0)
+            a, b = [xa - 360.0 * w, ya], [xb - 360.0 * w, yb]
+            if w != window:
+                parts.append([a, b])
+                window = w
+            else:
+                parts[-1].append(b)
+    return {"type": "MultiLineString", "coordinates": [p for p in parts if len(p) >= 2]}
 
 
 def parse_area_geometry(geometry: Any, *, source: str = "area") -> Area:

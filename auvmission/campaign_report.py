@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 
 from auvmission import report
-from auvmission.area import area_to_geojson
+from auvmission.area import area_to_geojson, line_to_geojson
 from auvmission.campaign import Campaign, Sortie
 from auvmission.campaign_folder import CAMPAIGN_FILE
 from auvmission.certainty import CertaintyMap
@@ -135,7 +135,7 @@ def campaign_geojson(c: Campaign) -> dict[str, Any]:
         features.append(
             {
                 "type": "Feature",
-                "geometry": {"type": "LineString", "coordinates": _lonlat(c.projection, track)},
+                "geometry": line_to_geojson(_lonlat(c.projection, track)),
                 "properties": {"role": "track", **props, "duration_s": round(s.duration_s, 3)},
             }
         )

@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from auvmission.area import area_to_geojson
+from auvmission.area import area_to_geojson, line_to_geojson
 from auvmission.formats import item_features
 from auvmission.items import Mission
 from auvmission.plan import Plan
@@ -62,7 +62,7 @@ def plan_geojson(plan: Plan, mission: Mission, timeline: Timeline) -> dict[str, 
         {"type": "Feature", "geometry": area_to_geojson(plan.area), "properties": {"role": "area"}},
         {
             "type": "Feature",
-            "geometry": {"type": "LineString", "coordinates": lonlat(plan.pattern.path_xy)},
+            "geometry": line_to_geojson(lonlat(plan.pattern.path_xy)),
             "properties": {"role": "path", "length_m": round(timeline.length_m, 3)},
         },
     ]
@@ -70,10 +70,7 @@ def plan_geojson(plan: Plan, mission: Mission, timeline: Timeline) -> dict[str, 
         features.append(
             {
                 "type": "Feature",
-                "geometry": {
-                    "type": "LineString",
-                    "coordinates": lonlat(np.array([tr.start_xy, tr.end_xy])),
-                },
+                "geometry": line_to_geojson(lonlat(np.array([tr.start_xy, tr.end_xy]))),
                 "properties": {
                     "role": "transect",
                     "index": index,

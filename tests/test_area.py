@@ -3,6 +3,7 @@ are refused naming the file, an area across the antimeridian is made continuous.
 
 from __future__ import annotations
 
+import itertools
 import json
 import warnings
 from pathlib import Path
@@ -10,6 +11,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 import shapely
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from auvmission.area import area_from_rings, area_to_geojson, parse_area_geometry, read_area
 from auvmission.errors import AuvMissionWarning, InputError
@@ -309,3 +312,42 @@ def test_a_file_at_the_vertex_limit_is_read(
         warnings.simplefilter("ignore", AuvMissionWarning)
         area = read_area(path)
     assert len(area.exterior.coords) == LIMIT
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    st.lists(st.tuples(st.floats(-180.0, 180.0), st.floats(-80.0, 80.0)), min_size=2, max_size=12).map(
+        lambda pts: [[x, y] for x, y in pts]
+    )
+)
+def test_a_line_across_the_antimeridian_is_cut_there(coordinates: list[list[float]]) -> None:
+    """A line whose steps of more than 180 degrees of longitude go the short way round is cut at
+    180 (RFC 7946; found by an audit: a plan's path jumped from 179.9999 to -179.9997): every
+    longitude in [-180, 180], no part steps across, the parts meet at +-180 at one latitude, and
+    the line's points are all there, in order; a line that never steps so is as it was."""
+    from auvmission.area import line_to_geojson
+
+    geometry = line_to_geojson(coordinates)
+    lon = np.array([c[0] for c in coordinates])
+    if not (np.abs(np.diff(lon)) > 180.0).any():
+        assert geometry == {"type": "LineString", "coordinates": coordinates}
+        return
+    assert geometry["type"] == "MultiLineString"
+    parts = geometry["coordinates"]
+    for part in parts:
+        assert len(part) >= 2 and all(-180.0 <= x <= 180.0 for x, _ in part)
+        assert all(abs(b[0] - a[0]) <= 180.0 for a, b in itertools.pairwise(part))
+    for before, after in itertools.pairwise(parts):
+        assert abs(before[-1][0]) == 180.0 and after[0][0] == -before[-1][0]
+        assert after[0][1] == pytest.approx(before[-1][1], abs=1e-9)
+
+    def same(p: list[float], c: list[float]) -> bool:  # one place: longitudes 360 degrees apart
+        dx = (p[0] - c[0] + 180.0) % 360.0 - 180.0
+        return abs(dx) < 1e-7 and abs(p[1] - c[1]) < 1e-9
+
+    out = [p for part in parts for p in part]
+    at = 0
+    for c in coordinates:  # each point of the line, in order, among the parts' points
+        while at < len(out) and not same(out[at], c):
+            at += 1
+        assert at < len(out), (c, parts)

@@ -1,5 +1,7 @@
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 import shapely
@@ -107,6 +109,11 @@ def test_antimeridian_areas_are_planned_in_the_zone_of_the_centroid(tmp_path) ->
         doc = json.loads((out / "mission.geojson").read_text())
         area_feature = next(f for f in doc["features"] if f["properties"]["role"] == "area")
         assert area_feature["geometry"]["type"] == "MultiPolygon"  # split at 180 as RFC 7946 asks
+        # and so is the path (found by an audit: it jumped from 179.9999 to -179.9997)
+        path = next(f for f in doc["features"] if f["properties"]["role"] == "path")["geometry"]
+        assert path["type"] == "MultiLineString"
+        for line in path["coordinates"]:
+            assert all(abs(b[0] - a[0]) < 1.0 for a, b in itertools.pairwise(line))
     plain = reports["plain"]
     area_m2 = Geod(ellps="WGS84").geometry_area_perimeter(shapely.box(-0.003, S, 0.001, N))[0]
     assert abs(plain["area_m2"]) == pytest.approx(abs(area_m2), rel=2e-3)  # the same place, not 360 degrees
