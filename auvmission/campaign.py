@@ -36,6 +36,9 @@ import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass
 
+import shapely
+from shapely.geometry import Polygon
+
 from auvmission import sizing
 from auvmission.area import Area
 from auvmission.blocks import Block, cut_blocks, merge_blocks, seam_overlap_m, split_block
@@ -121,14 +124,33 @@ def _check_map_cells(area: Area, config: MissionConfig) -> None:
     check_map_cells(projection.project(area), config.optimizer.cell_m)
 
 
-def plan_block(block_lonlat: Area, config: MissionConfig, optimize: bool) -> Survey:
-    """Plan one block as a survey area (a Dask task: module level, deterministic)."""
+#: Shapely's mitre limit: a mitred buffer of d reaches at most this times d past a sharp corner.
+MITRE_LIMIT = 5.0
+
+
+def plan_block(
+    block_lonlat: Area, config: MissionConfig, optimize: bool, no_go: Area | None = None
+) -> Survey:
+    """Plan one block as a survey area (a Dask task: module level, deterministic); ``no_go``: the
+    area's no-go zones the block's edge cuts through, which its paths must not enter."""
     import warnings
 
     with warnings.catch_warnings():
         # the block's warnings (a coarse map, a loose bound) are the campaign's to report once
         warnings.simplefilter("ignore")
-        return plan_survey(block_lonlat, config, optimize=optimize, compare=False)
+        return plan_survey(block_lonlat, config, optimize=optimize, compare=False, no_go=no_go)
+
+
+def _no_go_beside(block: Block, holes_xy: Geometry | None, reach_m: float) -> Geometry | None:
+    """The area's no-go zones near a block's polygon (where its paths may turn outside it: within
+    ``reach_m``, and at its sharp corners, where the transit margin is mitred, up to
+    ``MITRE_LIMIT`` times that), or None: a hole the block's edge cuts through is no longer a hole
+    of the block, and without it a transect end was extended 27 m onto an island and a transit
+    cut across it."""
+    if holes_xy is None:
+        return None
+    near = holes_xy.intersection(block.plan_xy.buffer(MITRE_LIMIT * reach_m))
+    return None if near.is_empty or near.area <= 0 else near
 
 
 def _short_for_budget(survey: Survey) -> bool:
@@ -211,13 +233,26 @@ def _plan_blocks(
 
     base_seed = config.optimizer.seed
     overlap = seam_overlap_m(config)
+    holes = [Polygon(r) for p in getattr(area_xy, "geoms", [area_xy]) for r in p.interiors]
+    holes_xy = shapely.union_all(holes) if holes else None
+    # how far a block's path may go past its polygon: run-out or acceptance radius, end cover
+    ends = config.survey
+    reach_m = max(ends.run_out_m, config.vehicle.acceptance_radius_m) + ends.cover_ends_m + 1.0
     waiting: dict[str, tuple[Block, int, bool]] = {}  # name: block, cuts so far, halved for falling short
     done: list[tuple[Block, Survey]] = []
 
     def submit(pool: TaskPool, block: Block, cuts: int, halved_short: bool) -> None:
         waiting[block.name] = (block, cuts, halved_short)
         block_config = _block_config(config, projection.crs, angle_deg, block.seed)
-        pool.submit(plan_block, projection.unproject(block.plan_xy), block_config, optimize, name=block.name)
+        no_go = _no_go_beside(block, holes_xy, reach_m)
+        pool.submit(
+            plan_block,
+            projection.unproject(block.plan_xy),
+            block_config,
+            optimize,
+            None if no_go is None else projection.unproject(no_go),
+            name=block.name,
+        )
 
     with TaskPool(scheduler=scheduler, workers=workers) as pool:
         for block in pending:

@@ -174,10 +174,10 @@ class Pattern:
 
 
 @lru_cache(maxsize=8)
-def _router(area_xy: Geometry, margin_m: float, near_m: float) -> Router:
+def _router(area_xy: Geometry, margin_m: float, near_m: float, no_go_xy: Geometry | None = None) -> Router:
     """The router of an area, built once: a planner's search lays thousands of patterns over
     one area, and a router keeps the visibility graph and shortest paths it has computed."""
-    return Router(area_xy, margin_m=margin_m, near_m=near_m)
+    return Router(area_xy, margin_m=margin_m, near_m=near_m, no_go_xy=no_go_xy)
 
 
 def _line_segments(
@@ -252,6 +252,7 @@ def lawnmower(
     cover_m: float = 0.0,
     cover_allowed: Callable[[NDArray[np.float64]], NDArray[np.bool_]] | None = None,
     start_corner: str = StartCorner.SW.value,
+    no_go_xy: Geometry | None = None,
 ) -> Pattern:
     """The boustrophedon pattern over an area with sweep lines at the given cross-track offsets.
 
@@ -285,6 +286,9 @@ def lawnmower(
         seabed); an end that may not keeps its place on the edge.
     start_corner
         Compass corner where the mission starts: ``sw``, ``se``, ``nw`` or ``ne``.
+    no_go_xy
+        No-go zones beside the area that are not its holes (a campaign block's share of an
+        island its edge cuts through): ends on them are not extended, and no transit enters them.
     """
     StartCorner.check("start corner", start_corner)
     offsets = np.sort(np.asarray(offsets_m, float))
@@ -295,7 +299,10 @@ def lawnmower(
             "the area is too small for one transect: no sweep line crosses it for at least "
             f"{MIN_TRANSECT_M} m"
         )
-    holes = shapely.union_all([Polygon(r) for p in getattr(area_xy, "geoms", [area_xy]) for r in p.interiors])
+    holes = shapely.union_all(
+        [Polygon(r) for p in getattr(area_xy, "geoms", [area_xy]) for r in p.interiors]
+        + ([] if no_go_xy is None else [no_go_xy])
+    )
     sweep = _Sweep(offsets, *heading_vectors(angle_deg), run_out_m, holes, finish_m, cover_allowed)
     if cover_m > 0:
         sweep = _CoveringSweep(
@@ -316,7 +323,7 @@ def lawnmower(
         order,
         all_options,
         # the end cover reaches past ends on the convex hull only; run-out and finish past any
-        _router(area_xy, max(run_out_m, finish_m) + cover_m, max(run_out_m, finish_m)),
+        _router(area_xy, max(run_out_m, finish_m) + cover_m, max(run_out_m, finish_m), no_go_xy),
         offsets,
     )
     return Pattern(

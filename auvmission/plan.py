@@ -48,6 +48,8 @@ class Plan:
     depths_m: NDArray[np.float64] | None = field(default=None, repr=False)
     bathymetry: Bathymetry | None = field(default=None, repr=False)
     added: tuple[NDArray[np.float64], NDArray[np.float64]] | None = field(default=None, repr=False)
+    #: no-go zones beside the area that are not its holes (a campaign block's share of an island)
+    no_go_xy: Geometry | None = field(default=None, repr=False)
 
     def vertex_depths_m(self) -> NDArray[np.float64]:
         """Depth of each path vertex: ``survey.depth_m``, or the seabed minus ``altitude_m``."""
@@ -124,6 +126,7 @@ class Plan:
             self.config,
             bathymetry=self.bathymetry,
             crs=self.projection.crs,
+            no_go_xy=self.no_go_xy,
         )
 
     def with_pattern(self, pattern: Pattern, surfacings: tuple[float, ...] = ()) -> Plan:
@@ -139,6 +142,7 @@ class Plan:
             else _vertex_depths(pattern, self.projection, self.config, self.bathymetry),
             self.bathymetry,
             _added_vertices(pattern, self.projection, self.config, self.bathymetry),
+            self.no_go_xy,
         )
 
     def with_surfacings(self, surfacings: tuple[float, ...] | list[float]) -> Plan:
@@ -153,6 +157,7 @@ class Plan:
             self.depths_m,
             self.bathymetry,
             self.added,
+            self.no_go_xy,
         )
 
 
@@ -172,6 +177,7 @@ def survey_pattern(
     *,
     bathymetry: Bathymetry | None = None,
     crs: str = "",
+    no_go_xy: Geometry | None = None,
 ) -> Pattern:
     """The lawnmower on the given sweep lines with the mission file's run-outs, end cover and
     start corner (``[survey]``); with ``bathymetry`` (in the plan's ``crs``), a transect end is
@@ -181,7 +187,8 @@ def survey_pattern(
     left: the vehicle turns for the next waypoint that far short of it (``auvmission.timeline``),
     so without it the sonar leg would stop short of the area's edge, and a strip that wide at
     the end of every line would be seen by none of its looks (narrower than a map cell: a map
-    aligned with the transects may put no cell centre in it)."""
+    aligned with the transects may put no cell centre in it). ``no_go_xy``: no-go zones beside
+    the area that are not its holes (:func:`auvmission.pattern.lawnmower`)."""
     survey = config.survey
     return lawnmower(
         area_xy,
@@ -192,6 +199,7 @@ def survey_pattern(
         cover_m=survey.cover_ends_m,
         cover_allowed=None if bathymetry is None else _seabed_known(bathymetry, crs),
         start_corner=survey.start_corner,
+        no_go_xy=no_go_xy,
     )
 
 
@@ -204,18 +212,33 @@ def _seabed_known(bathymetry: Bathymetry, crs: str) -> Callable[[NDArray[np.floa
     return known
 
 
-def initial_plan(area: Area, config: MissionConfig) -> Plan:
-    """The uniform lawnmower over an area, before any surfacing or optimization."""
+def initial_plan(area: Area, config: MissionConfig, *, no_go: Area | None = None) -> Plan:
+    """The uniform lawnmower over an area, before any surfacing or optimization (``no_go``, in
+    lon/lat: no-go zones beside the area that are not its holes, as a campaign block's share of
+    an island its edge cuts through)."""
     survey = config.survey
     projection = Projection.for_area(area, crs=survey.crs or None)
     area_xy = projection.project(area)
+    no_go_xy = None if no_go is None else projection.project(no_go)
     angle = transect_angle(area_xy, config)
     offsets = uniform_offsets(area_xy, angle, spacing_m=survey.spacing_m, edge_offset_m=survey.edge_offset_m)
     bathy = read_bathymetry(survey.bathymetry, crs=survey.bathymetry_crs) if survey.bathymetry else None
-    pattern = survey_pattern(area_xy, angle, offsets, config, bathymetry=bathy, crs=projection.crs)
+    pattern = survey_pattern(
+        area_xy, angle, offsets, config, bathymetry=bathy, crs=projection.crs, no_go_xy=no_go_xy
+    )
     depths = None if bathy is None else _vertex_depths(pattern, projection, config, bathy)
     added = _added_vertices(pattern, projection, config, bathy)
-    return Plan(area, area_xy, projection, pattern, config, depths_m=depths, bathymetry=bathy, added=added)
+    return Plan(
+        area,
+        area_xy,
+        projection,
+        pattern,
+        config,
+        depths_m=depths,
+        bathymetry=bathy,
+        added=added,
+        no_go_xy=no_go_xy,
+    )
 
 
 def _vertex_depths(

@@ -134,17 +134,20 @@ def plan_survey(
     progress: Progress | None = None,
     compare: bool = True,
     stage: Callable[[str], None] | None = None,
+    no_go: Area | None = None,
 ) -> Survey:
     """Plan a survey: the optimized spacings and surfacings (or, without ``optimize``, the uniform
     lawnmower with greedy and redistributed surfacings), evaluated at full resolution, with the
     plan before optimization (``initial``, the paper's table 1) and two baselines (without
     ``compare``, as for a campaign's sorties, neither: they cost two more full maps). ``stage`` is
-    told, in words, what the plan does next (the full maps, which can take minutes)."""
+    told, in words, what the plan does next (the full maps, which can take minutes). ``no_go``
+    (lon, lat): no-go zones beside the area that are not its holes (a campaign block's share of
+    an island its edge cuts through), which no path enters."""
     with warnings.catch_warnings():  # initial_plan warns about the projection, once
         warnings.simplefilter("ignore")
         projection = Projection.for_area(area, crs=config.survey.crs or None)
     check_map_cells(projection.project(area), config.optimizer.cell_m)
-    first = initial_plan(area, config)
+    first = initial_plan(area, config, no_go=no_go)
     first.check_clearance()
     told = stage or (lambda _: None)
     told("optimizing spacings and surfacings" if optimize else "mapping the plan at full resolution")

@@ -31,7 +31,11 @@ POCKET_SHARE = 1e-9
 
 
 def transit_region(
-    area_xy: Polygon | MultiPolygon, margin_m: float = 0.0, *, near_m: float | None = None
+    area_xy: Polygon | MultiPolygon,
+    margin_m: float = 0.0,
+    *,
+    near_m: float | None = None,
+    no_go_xy: Polygon | MultiPolygon | None = None,
 ) -> Polygon | MultiPolygon:
     """Where transits may go: the area, and with ``margin_m`` > 0 a margin that wide around its
     outer boundary outside its convex hull (run-outs and extended transect ends turn there),
@@ -43,9 +47,12 @@ def transit_region(
     an end there, while the end cover, which reaches past ends on the hull only, does not. A
     margin as wide as the end cover there let transits cut across a U-shaped area's notch up to
     27 m outside the area.
+
+    ``no_go_xy``: no-go zones beside the area that are not its holes (a campaign block's share of
+    an island the block's edge cuts through): never entered either, margin or not.
     """
     if margin_m <= 0:
-        return area_xy
+        return area_xy if no_go_xy is None else area_xy.difference(no_go_xy)
     polys = [area_xy] if isinstance(area_xy, Polygon) else list(area_xy.geoms)
     outer = [Polygon(p.exterior) for p in polys]
     grown = shapely.union_all([p.buffer(margin_m, join_style="mitre") for p in outer])
@@ -59,6 +66,8 @@ def transit_region(
             )
             grown = grown.difference(pockets if kept is None else pockets.difference(kept))
     holes = [Polygon(r) for p in polys for r in p.interiors]
+    if no_go_xy is not None:
+        holes.append(no_go_xy)
     region: Polygon | MultiPolygon = grown.difference(shapely.union_all(holes)) if holes else grown
     return region
 
@@ -129,9 +138,14 @@ class Router:
     """Shortest paths inside an area (visibility graph over the vertices where they can bend)."""
 
     def __init__(
-        self, area_xy: Polygon | MultiPolygon, *, margin_m: float = 0.0, near_m: float | None = None
+        self,
+        area_xy: Polygon | MultiPolygon,
+        *,
+        margin_m: float = 0.0,
+        near_m: float | None = None,
+        no_go_xy: Polygon | MultiPolygon | None = None,
     ) -> None:
-        region = transit_region(area_xy, margin_m, near_m=near_m)
+        region = transit_region(area_xy, margin_m, near_m=near_m, no_go_xy=no_go_xy)
         self.region = region.buffer(BOUNDARY_TOLERANCE_M)
         shapely.prepare(self.region)
         self.nodes, self._before, self._after = _bends(region)

@@ -380,6 +380,16 @@ def test_a_concave_area_with_an_island_is_cut_into_connected_blocks(tmp_path: Pa
     tiles = [s.block.area_xy for s in campaign.sorties]
     assert sum(t.area for t in tiles) == pytest.approx(campaign.area_xy.area, rel=1e-9)
     assert any("+" in s.block.name for s in campaign.sorties)  # pieces joined with a neighbour
+    # no sortie's path enters the island, where a block's edge cuts through it too (found by an
+    # audit: a transect end was extended 27 m onto it and a transit cut 73 m across it)
+    import shapely
+    from shapely.geometry import LineString, Polygon
+
+    island = shapely.union_all([Polygon(r) for r in campaign.area_xy.interiors]).buffer(-0.5)
+    assert any(s.block.plan_xy.distance(island) < 1.0 for s in campaign.sorties)
+    for s in campaign.sorties:
+        assert s.survey.plan.projection.crs == campaign.projection.crs
+        assert LineString(s.survey.plan.pattern.path_xy).intersection(island).length < 1e-6, s.block.name
     plan = initial_plan(area, config)
     cut = cut_blocks(plan.area_xy, plan.pattern.angle_deg, strips=8, pieces=1, seed=1)
     assert any(b.name.endswith("-2") for b in cut)
