@@ -81,6 +81,11 @@ def read_campaign(path: str | Path, *, config: MissionConfig | None = None) -> C
         )
     except (KeyError, TypeError):
         raise InputError(f"{where}: every vehicle needs a list of sorties with a 'sortie' name") from None
+    if not names:  # found by an audit: "vehicles": [] reached the last-resort handler
+        raise InputError(f"{where} names no sortie: it is not a campaign that can be flown")
+    twice = sorted({n for n in names if names.count(n) > 1})
+    if twice:  # found by an audit: a sortie listed twice was counted and mapped twice
+        raise InputError(f"{where} names sortie {twice[0]} more than once")
     paths = []
     for name in names:
         if not name or "/" in name or name.startswith("."):

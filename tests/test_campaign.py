@@ -301,6 +301,31 @@ def test_bad_campaign_input_is_one_line_and_writes_nothing(
     assert not out.exists()
 
 
+@pytest.mark.parametrize("damage", ["no-vehicles", "twice"])
+@pytest.mark.parametrize("verb", ["info", "evaluate", "replay"])
+def test_a_campaign_json_naming_no_sortie_or_one_twice_is_one_line(
+    planned: dict, tmp_path: Path, damage: str, verb: str
+) -> None:
+    """Found by an audit: ``"vehicles": []`` reached the last-resort handler in evaluate and
+    replay (and info said "0 sorties"); a sortie listed twice was counted and mapped twice."""
+    import shutil
+
+    folder = tmp_path / "damaged"
+    shutil.copytree(planned["out"], folder)
+    summary = json.loads((folder / "campaign.json").read_text())
+    if damage == "no-vehicles":
+        summary["vehicles"] = []
+    else:
+        sorties = summary["vehicles"][0]["sorties"]
+        sorties.append(dict(sorties[0]))
+    (folder / "campaign.json").write_text(json.dumps(summary))
+    extra = ["--runs", "10", "--workers", "1"] if verb == "replay" else []
+    code, stdout, stderr = run(verb, str(folder), *extra, "--json")
+    assert code == 1 and stdout == "", stderr
+    why = "names no sortie" if damage == "no-vehicles" else "more than once"
+    assert why in stderr and len(stderr.strip().splitlines()) == 1, stderr
+
+
 def test_a_folder_without_campaign_json_is_refused(tmp_path: Path) -> None:
     code, _, stderr = run("info", str(tmp_path))
     assert code != 0 and "campaign.json" in stderr
