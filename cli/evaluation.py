@@ -313,10 +313,14 @@ RECORDS_NOTHING = frozenset({"no-logging"})
 
 def check_failure(findings: list[Finding], who: str, mission_path: Path) -> str:
     """The one line of a failed check: the vehicle will not fly the mission as written, or flies
-    it and its sonar records nothing (``RECORDS_NOTHING``), or both."""
+    it and its sonar records nothing (``RECORDS_NOTHING``), or both; or, when the only error is
+    that the mission could not be flown here (``not-modelled``: a frame no timeline flies, a
+    terrain frame without the bathymetry), that its flight was not checked."""
     codes = {f.code for f in findings if f.severity == "error"}
     errors = sum(f.severity == "error" for f in findings)
     silent = bool(codes & RECORDS_NOTHING)
+    if codes == {"not-modelled"}:  # found by an audit: it blamed the vehicle for our own limit
+        return f"{mission_path} could not be flown here, so its flight was not checked: {errors} error(s)"
     if codes - RECORDS_NOTHING:
         what = f"the {who} vehicle will not fly {mission_path} as written"
         what += ", and its sonar would record nothing" if silent else ""

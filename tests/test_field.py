@@ -140,6 +140,23 @@ def test_check_names_the_item_and_exits_1_on_an_error(tmp_path: Path) -> None:
     assert generic.exit_code == 0 and json.loads(generic.stdout)["errors"] == 0
 
 
+def test_checks_last_line_does_not_blame_the_vehicle_for_a_mission_it_could_not_fly(tmp_path: Path) -> None:
+    """Found by an audit: a terrain-frame waypoint without the bathymetry (not modelled, the only
+    error) ended in "the ardusub vehicle will not fly it as written"; the vehicle would."""
+    mission = tmp_path / "terrain.waypoints"
+    mission.write_text(
+        "QGC WPL 110\n"
+        "0\t1\t0\t16\t0\t0\t0\t0\t41.2\t-8.76\t0\t1\n"
+        "1\t0\t3\t16\t0\t0\t0\t0\t41.201\t-8.76\t-10\t1\n"
+        "2\t0\t10\t16\t0\t0\t0\t0\t41.202\t-8.76\t5\t1\n"  # 5 m above the seabed
+    )
+    result = CliRunner().invoke(main, ["check", str(mission)])
+    assert result.exit_code == 1
+    last = result.stderr.strip().splitlines()[-1]
+    assert "could not be flown here, so its flight was not checked" in last, result.output
+    assert "will not fly" not in last
+
+
 @pytest.mark.parametrize("spline", [False, True], ids=["records-nothing", "and-will-not-fly"])
 def test_checks_last_line_says_a_mission_that_flies_but_never_logs_records_nothing(
     tmp_path: Path, spline: bool
