@@ -408,7 +408,7 @@ def _campaign_info_text(campaign: CampaignInfo) -> str:
     "speed_mps",
     type=float,
     default=None,
-    help="Cruise speed written in a .plan (default: the mission's DO_CHANGE_SPEED).",
+    help="Cruise speed written in a .plan (default: the mission's DO_CHANGE_SPEED); only for a .plan.",
 )
 @click.option(
     "--drop-fence", is_flag=True, help="Leave the geofence out (for a format with no place for it)."
@@ -439,6 +439,11 @@ def convert(
     mission = read_mission(in_path)
     if out_path.suffix.lower() not in formats.MISSION_SUFFIXES:
         raise DomainError(f"{out_path} has an unknown type: use one of {', '.join(formats.MISSION_SUFFIXES)}")
+    if speed_mps is not None and out_path.suffix.lower() != ".plan":  # found by an audit: ignored
+        raise DomainError(
+            f"--speed sets a .plan's cruise speed; {out_path.suffix} files have no place for it "
+            "(the vehicle's speed there is the mission's DO_CHANGE_SPEED)"
+        )
     dropped = []
     if drop_fence and mission.fence:
         dropped.append(f"{len(mission.fence)} fence item{'s' if len(mission.fence) != 1 else ''}")

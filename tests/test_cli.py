@@ -167,6 +167,11 @@ def test_info_and_convert(reference_area: Path, tmp_path: Path) -> None:
     back = tmp_path / "back.waypoints"
     assert run("convert", str(converted), str(back)).exit_code == 0
     assert back.read_text() == (out / "mission.waypoints").read_text()
+    # --speed has no place in a .waypoints file: refused, not ignored (found by an audit)
+    ignored = tmp_path / "speed.waypoints"
+    refused = run("convert", str(converted), str(ignored), "--speed", "0.7")
+    assert refused.exit_code == 1 and "--speed sets a .plan's cruise speed" in refused.stderr
+    assert not ignored.exists()
 
 
 GOOD = [[-8.76, 41.20], [-8.75, 41.20], [-8.75, 41.21], [-8.76, 41.21], [-8.76, 41.20]]
