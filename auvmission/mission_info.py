@@ -150,12 +150,15 @@ class SortieInfo:
 @dataclass(frozen=True, slots=True)
 class CampaignInfo:
     """A campaign folder at a glance: every sortie and the totals. ``campaign_s`` (the schedule's
-    length) and ``vehicles`` (its rows) are campaign.json's, as written."""
+    length) and ``vehicles`` (its rows) are campaign.json's, as written. Each sortie's own figures
+    leave its transits out; ``budget_problems`` says, in words, which sorties do not fit the
+    vehicle with the transits campaign.json gives (``replay DIR`` checks the same)."""
 
     path: Path
     sorties: tuple[SortieInfo, ...]
     campaign_s: Any
     vehicles: Any
+    budget_problems: tuple[str, ...] = ()
 
     @property
     def items(self) -> int:
@@ -194,6 +197,7 @@ class CampaignInfo:
             "duration_s": self.duration_s,
             "energy_wh": self.energy_wh,
             "fixes": self.fixes,
+            "budget_problems": list(self.budget_problems),
             "missions": [s.to_dict() for s in self.sorties],
         }
 

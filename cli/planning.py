@@ -344,7 +344,13 @@ def info(mission_path: Path, config_path: Path | None, as_json: bool) -> None:
 
     folder = campaign_folder_of(mission_path, config_path)
     if folder is not None:
-        campaign = describe_campaign(folder)
+        from auvmission.campaign_folder import sortie_budget_problems
+
+        # each sortie's own figures leave its transits out; whether it fits is said with them
+        # (found by an audit: every sortie said feasible where replay DIR found 8 past the budget)
+        campaign = dataclasses.replace(
+            describe_campaign(folder), budget_problems=tuple(sortie_budget_problems(folder))
+        )
         if as_json:
             emit_json(campaign.to_dict())
         else:
@@ -397,6 +403,8 @@ def _campaign_info_text(campaign: CampaignInfo) -> str:
         vehicles = len(campaign.vehicles or [])
         plural = "" if vehicles == 1 else "s"
         lines.append(f"  campaign length {campaign.campaign_s / 3600:.2f} h with {vehicles} vehicle{plural}")
+    lines.append("  (each sortie's time and energy without its transits)")
+    lines += [f"  does not fit: {p}" for p in campaign.budget_problems]
     return "\n".join(lines)
 
 

@@ -436,6 +436,25 @@ def test_the_folder_budget_check_names_a_sortie_past_the_vehicle(planned: dict) 
     assert any(f"past max_mission_items = {items - 1}" in p for p in found), found
 
 
+def test_info_of_a_campaign_says_which_sorties_do_not_fit_with_their_transits(
+    planned: dict, tmp_path: Path
+) -> None:
+    """Found by an audit: ``info DIR`` with a shorter endurance called every sortie feasible (its
+    own figures leave the transits out) where ``replay DIR`` found them past the budget. It now
+    lists, in the text and in ``--json``, the sorties that do not fit with their transits."""
+    fits = run("info", str(planned["out"]), "--json")
+    assert fits[0] == 0 and json.loads(fits[1])["budget_problems"] == []
+    small = tmp_path / "small.toml"
+    small.write_text(
+        re.sub(r"^endurance_s = .*$", "endurance_s = 1200.0", Path(planned["config"]).read_text(), flags=re.M)
+    )
+    code, stdout, _ = run("info", str(planned["out"]), "--config", str(small), "--json")
+    problems = json.loads(stdout)["budget_problems"]
+    assert code == 0 and any(p.startswith("sortie-01 takes") and "transits included" in p for p in problems)
+    code, text, _ = run("info", str(planned["out"]), "--config", str(small))
+    assert code == 0 and "does not fit: sortie-01 takes" in text and "without its transits" in text
+
+
 def test_a_campaign_planned_with_a_relative_bathymetry_reads_back_from_anywhere(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
