@@ -113,7 +113,9 @@ def read_campaign(path: str | Path, *, config: MissionConfig | None = None) -> C
 
 def folder_timeline(folder: CampaignFolder) -> tuple[Timeline, Projection, list[Any]]:
     """The sorties' mission files flown one after another (as ``info`` and ``evaluate`` read any
-    mission file), in the campaign's CRS; also each sortie's mission."""
+    mission file), in the campaign's CRS, each starting as the one before ends (no gap: the
+    replay's time, energy and longest time between fixes are the sorties' own; with a second
+    between them each sortie added one); also each sortie's mission."""
     from auvmission.formats import read_mission
     from auvmission.timeline import build_timeline, seabed_for
 
@@ -122,7 +124,7 @@ def folder_timeline(folder: CampaignFolder) -> tuple[Timeline, Projection, list[
     seabed = seabed_for(folder.config.survey, projection.crs)
     missions = [read_mission(p) for p in folder.sortie_paths]
     timelines = [build_timeline(m, projection, folder.config.vehicle, seabed=seabed) for m in missions]
-    return combine_timelines(timelines), projection, missions
+    return combine_timelines(timelines, gap_s=0.0), projection, missions
 
 
 def evaluate_folder(

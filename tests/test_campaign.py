@@ -191,6 +191,16 @@ def test_info_and_replay_read_a_campaign_folder(planned: dict) -> None:
     # every sortie starts from a fix of its own: those are not counted, as campaign.json does not
     fixes = sum(r["fixes"] for v in summary["vehicles"] for r in v["sorties"])
     assert replayed["fixes"] == info["fixes"] == fixes, (replayed["fixes"], info["fixes"], fixes)
+    # the sorties' own time and energy, with nothing between them (found by an audit: a second
+    # was added per sortie, to the time, the energy and the longest time between fixes)
+    assert replayed["duration_s"] == pytest.approx(info["duration_s"], abs=1e-3)
+    assert replayed["energy_wh"] == pytest.approx(info["energy_wh"], abs=1e-3)
+    longest = []
+    for row in info["missions"]:
+        args = ["--area", str(AREA), "--config", str(planned["config"]), "--runs", "10", "--workers", "1"]
+        code, one, _ = run("replay", row["file"], *args, "--json")
+        longest.append(json.loads(one)["max_time_between_fixes_s"])
+    assert replayed["max_time_between_fixes_s"] == pytest.approx(max(longest), abs=1e-6)
     assert replayed["max_sigma_m"] <= load_config(planned["config"]).navigation.max_sigma_m + 1e-6
     assert not [b for b in replayed["check"]["broken"] if "takes" in b or "Wh" in b]
     assert replayed["calibration"]["correlated"]["mean_abs_difference"] < 5e-3
