@@ -518,17 +518,25 @@ def line_to_geojson(coordinates: list[list[float]]) -> dict[str, Any]:
         cuts = [x0, *inner, x1]
         ys = [y0, *(y0 + (y1 - y0) * (x - x0) / (x1 - x0) for x in inner), y1]
         for (xa, ya), (xb, yb) in itertools.pairwise(zip(cuts, ys, strict=True)):
-            if xa == xb and window is not None:
+            if abs(xb - xa) < 1e-9 and window is not None:  # no length: stays in its part
                 w = window
             else:
                 w = math.floor(((xa + xb) / 2.0 + 180.0) / 360.0)
-            a, b = [xa - 360.0 * w, ya], [xb - 360.0 * w, yb]
+            a, b = [_on_seam(xa - 360.0 * w), ya], [_on_seam(xb - 360.0 * w), yb]
             if w != window:
                 parts.append([a, b])
                 window = w
             else:
                 parts[-1].append(b)
     return {"type": "MultiLineString", "coordinates": [p for p in parts if len(p) >= 2]}
+
+
+def _on_seam(lon: float) -> float:
+    """A longitude in [-180, 180], one within a rounding error of +-180 put on it
+    (179.99999999999997 seen from the west is the seam)."""
+    if abs(abs(lon) - 180.0) < 1e-9:
+        return math.copysign(180.0, lon)
+    return min(max(lon, -180.0), 180.0)
 
 
 def parse_area_geometry(geometry: Any, *, source: str = "area") -> Area:

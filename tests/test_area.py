@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import shapely
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from auvmission.area import area_from_rings, area_to_geojson, parse_area_geometry, read_area
@@ -315,6 +315,10 @@ def test_a_file_at_the_vertex_limit_is_read(
 
 
 @settings(max_examples=300, deadline=None)
+@example([[179.99999999999997, 0.0], [-1.0, 0.0]])  # rounding errors at 180 (found by CI)
+@example([[0.0, 0.0], [179.99999999999997, 0.0], [-1.0, 0.0]])
+@example([[1.0, 0.0], [-179.99999999999997, 0.0], [0.0, 0.0]])
+@example([[-152.8952588279629, 0.0], [180.0, 0.0], [0.0, 0.0]])
 @given(
     st.lists(st.tuples(st.floats(-180.0, 180.0), st.floats(-80.0, 80.0)), min_size=2, max_size=12).map(
         lambda pts: [[x, y] for x, y in pts]
@@ -336,7 +340,7 @@ def test_a_line_across_the_antimeridian_is_cut_there(coordinates: list[list[floa
     parts = geometry["coordinates"]
     for part in parts:
         assert len(part) >= 2 and all(-180.0 <= x <= 180.0 for x, _ in part)
-        assert all(abs(b[0] - a[0]) <= 180.0 for a, b in itertools.pairwise(part))
+        assert all(abs(b[0] - a[0]) <= 180.0 + 1e-9 for a, b in itertools.pairwise(part))  # 180: either way
     for before, after in itertools.pairwise(parts):
         assert abs(before[-1][0]) == 180.0 and after[0][0] == -before[-1][0]
         assert after[0][1] == pytest.approx(before[-1][1], abs=1e-9)
