@@ -121,6 +121,19 @@ def area_short(area: float) -> str:
     )
 
 
+def _found_below(prob: NDArray[np.float64], certainty: float, runs: int) -> NDArray[np.float64]:
+    """Each cell's probability that a ``runs``-run replay finds it below C: Phi((C - P) / se),
+    se = sqrt(P (1 - P) / runs) (a cell of P 0 or 1 is found as it is)."""
+    from scipy.special import ndtr
+
+    se = np.sqrt(np.clip(prob * (1.0 - prob), 0.0, None) / runs)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        z = np.where(
+            se > 0, (certainty - prob) / np.maximum(se, 1e-300), np.where(prob < certainty, np.inf, -np.inf)
+        )
+    return np.asarray(ndtr(z), dtype=np.float64)
+
+
 def expected_replay_failures(
     prob: NDArray[np.float64],
     certainty: float,
@@ -138,14 +151,7 @@ def expected_replay_failures(
     Phi((C - P) / se), so a plan with many cells just above C fails such a check although the
     exact map meets the requirement. The planner asks this expected count to meet it as well.
     """
-    from scipy.special import ndtr
-
-    se = np.sqrt(np.clip(prob * (1.0 - prob), 0.0, None) / runs)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        z = np.where(
-            se > 0, (certainty - prob) / np.maximum(se, 1e-300), np.where(prob < certainty, np.inf, -np.inf)
-        )
-    below = ndtr(z)
+    below = _found_below(prob, certainty, runs)
     w = np.ones(len(prob)) if weight is None else weight
     mean = float((w * below).sum())
     if not sigmas:
@@ -171,17 +177,9 @@ def clustered_replay_spread(cmap: CertaintyMap, runs: int) -> float:
     1 m) found 69.2 +- 11.2 (allowed 101; none above it), where this gives 78.7 +- 13.6 and the
     independent sum +- 5.2.
     """
-    from scipy.special import ndtr
-
-    prob, certainty = cmap.probability, cmap.certainty
-    if not len(prob):
+    if not len(cmap.probability):
         return 0.0
-    se = np.sqrt(np.clip(prob * (1.0 - prob), 0.0, None) / runs)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        z = np.where(
-            se > 0, (certainty - prob) / np.maximum(se, 1e-300), np.where(prob < certainty, np.inf, -np.inf)
-        )
-    below = ndtr(z)
+    below = _found_below(cmap.probability, cmap.certainty, runs)
     sd = np.sqrt(below * (1.0 - below))
     i, j = cmap.workspace.ij  # along, across
     order = np.lexsort((i, j))
