@@ -137,17 +137,20 @@ def evaluate_folder(
 ) -> tuple[CertaintyMap, Projection, Timeline]:
     """The whole area's certainty map of a campaign folder's sortie files, flown independently
     (as :func:`auvmission.certainty.evaluate_mission` for one mission file)."""
-    from auvmission.certainty import certainty_map, prepare
+    from auvmission.certainty import certainty_map, prepare, warn_if_unseen
 
-    timeline, projection, _ = folder_timeline(folder)
+    timeline, projection, missions = folder_timeline(folder)
     angle = folder.summary.get("angle_deg")
+    area_xy = projection.project(folder.area)
     evaluation = prepare(
         timeline,
-        projection.project(folder.area),
+        area_xy,
         folder.config,
         sonar_mode=sonar_mode,
         angle_deg=float(angle) if isinstance(angle, int | float) else None,
     )
+    # found by an audit: a folder evaluated over another area said nothing (a mission file did)
+    warn_if_unseen(evaluation, folder.area, area_xy, timeline, missions)
     cmap = certainty_map(
         evaluation, folder.config, observations=observations, samples=samples, progress=progress
     )

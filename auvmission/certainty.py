@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 import warnings
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -56,6 +57,7 @@ __all__ = [
     "prepare",
     "table_text",
     "transect_lines_v",
+    "warn_if_unseen",
 ]
 
 #: Looks are searched within the sonar's reach plus this many sigma of the navigation error
@@ -327,23 +329,33 @@ def evaluate_mission(
     timeline = build_timeline(mission, projection, config.vehicle, seabed=seabed)
     area_xy = projection.project(area)
     evaluation = prepare(timeline, area_xy, config, sonar_mode=sonar_mode)
-    if not len(evaluation.looks):
-        gap_m = shapely.distance(area_xy, shapely.MultiPoint(np.r_[timeline.xy0, timeline.xy1]))
-        if gap_m > FAR_IN_PROJECTION_M:  # the area's projection means nothing so far away
-            centre = area.representative_point()
-            gaps = [
-                great_circle_m(centre.y, centre.x, it.lat_deg, it.lon_deg)
-                for _, it in positional_items(mission)
-            ]
-            gap_m = min(gaps, default=gap_m)
-        warnings.warn(
-            f"the mission's sonar legs look at none of the area's cells (its nearest point is "
-            f"{gap_m:,.0f} m from the area): is it this area's mission?",
-            AuvMissionWarning,
-            stacklevel=2,
-        )
+    warn_if_unseen(evaluation, area, area_xy, timeline, [mission])
     cmap = certainty_map(evaluation, config, observations=observations, samples=samples, progress=progress)
     return cmap, projection, timeline
+
+
+def warn_if_unseen(
+    evaluation: Evaluation, area: Area, area_xy: Geometry, timeline: Timeline, missions: Sequence[Mission]
+) -> None:
+    """Warn when the missions' sonar legs look at none of the area's cells (the mission of
+    another area, or the wrong ``--area``), saying how far their nearest point is."""
+    if len(evaluation.looks):
+        return
+    gap_m = shapely.distance(area_xy, shapely.MultiPoint(np.r_[timeline.xy0, timeline.xy1]))
+    if gap_m > FAR_IN_PROJECTION_M:  # the area's projection means nothing so far away
+        centre = area.representative_point()
+        gaps = [
+            great_circle_m(centre.y, centre.x, it.lat_deg, it.lon_deg)
+            for mission in missions
+            for _, it in positional_items(mission)
+        ]
+        gap_m = min(gaps, default=gap_m)
+    warnings.warn(
+        f"the mission's sonar legs look at none of the area's cells (its nearest point is "
+        f"{gap_m:,.0f} m from the area): is it this area's mission?",
+        AuvMissionWarning,
+        stacklevel=3,
+    )
 
 
 def table_text(cmap: CertaintyMap) -> str:

@@ -336,6 +336,19 @@ def test_a_campaign_json_naming_no_sortie_or_one_twice_is_one_line(
     assert why in stderr and len(stderr.strip().splitlines()) == 1, stderr
 
 
+def test_a_campaign_folder_evaluated_over_another_area_says_so(planned: dict, tmp_path: Path) -> None:
+    """Found by an audit: a campaign folder evaluated with the ``--area`` of somewhere else gave
+    100 % of the cells below C and no word; a mission file gets the warning, and now so does a
+    folder."""
+    far = tmp_path / "far.geojson"
+    box = [[5.0, 43.0], [5.005, 43.0], [5.005, 43.004], [5.0, 43.004], [5.0, 43.0]]
+    far.write_text(json.dumps({"type": "Polygon", "coordinates": [box]}))
+    code, _, stderr = run("evaluate", str(planned["out"]), "--area", str(far), "--json")
+    assert code == 0 and "look at none of the area's cells" in stderr, stderr
+    code, _, stderr = run("evaluate", str(planned["out"]), "--json")
+    assert code == 0 and "look at none" not in stderr
+
+
 def test_a_folder_without_campaign_json_is_refused(tmp_path: Path) -> None:
     code, _, stderr = run("info", str(tmp_path))
     assert code != 0 and "campaign.json" in stderr
