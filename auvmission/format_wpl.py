@@ -20,6 +20,7 @@ from auvmission.items import (
     Mission,
     MissionItem,
     command_name,
+    counted,
     too_many_items,
 )
 
@@ -137,11 +138,8 @@ def waypoints_text(mission: Mission) -> str:
         name
         for name, present in (
             ("mission items", bool(mission.items) or mission.home_set),
-            (f"{len(mission.fence)} fence item{'s' if len(mission.fence) != 1 else ''}", bool(mission.fence)),
-            (
-                f"{len(mission.rally)} rally point{'s' if len(mission.rally) != 1 else ''}",
-                bool(mission.rally),
-            ),
+            (counted(len(mission.fence), "fence item"), bool(mission.fence)),
+            (counted(len(mission.rally), "rally point"), bool(mission.rally)),
         )
         if present
     ]

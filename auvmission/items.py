@@ -62,6 +62,7 @@ __all__ = [
     "Mission",
     "MissionItem",
     "command_name",
+    "counted",
     "great_circle_m",
     "home_distance_m",
     "home_is_usable",
@@ -324,6 +325,15 @@ def mission_origin(mission: Mission) -> tuple[float, float]:
         return mission.home.lon_deg, mission.home.lat_deg
     first = located[0][1]
     return first.lon_deg, first.lat_deg
+
+
+def counted(count: int, noun: str) -> str:
+    """A count and its noun, singular for one (the words a conversion reports).
+
+    >>> counted(1, "rally point"), counted(8, "fence item")
+    ('1 rally point', '8 fence items')
+    """
+    return f"{count:,} {noun}{'' if count == 1 else 's'}"
 
 
 def too_many_items(mission: Mission) -> str | None:

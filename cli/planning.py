@@ -439,6 +439,7 @@ def convert(
     from auvmission.format_plan import plan_settings, plan_settings_changes
     from auvmission.formats import read_mission
     from auvmission.inputs import read_text
+    from auvmission.items import counted
 
     if speed_mps is not None and not RANGES["vehicle"]["speed_mps"].contains(speed_mps):
         raise DomainError(
@@ -454,10 +455,10 @@ def convert(
         )
     dropped = []
     if drop_fence and mission.fence:
-        dropped.append(f"{len(mission.fence)} fence item{'s' if len(mission.fence) != 1 else ''}")
+        dropped.append(counted(len(mission.fence), "fence item"))
         mission = dataclasses.replace(mission, fence=())
     if drop_rally and mission.rally:
-        dropped.append(f"{len(mission.rally)} rally point{'s' if len(mission.rally) != 1 else ''}")
+        dropped.append(counted(len(mission.rally), "rally point"))
         mission = dataclasses.replace(mission, rally=())
     source = read_text(in_path, what="mission file") if in_path.suffix.lower() == ".plan" else ""
     planned = plan_settings(source).get("cruiseSpeed", VehicleConfig().speed_mps)  # a .plan's own
@@ -474,9 +475,13 @@ def convert(
                 stacklevel=1,
             )
     outputs.write_file(out_path, text, done=lambda: output_pending(out_path, written=True))
-    kept = (
-        f"{len(mission.items)} mission items, {len(mission.fence)} fence items, "
-        f"{len(mission.rally)} rally points"
+    kept = ", ".join(
+        counted(n, noun)
+        for n, noun in (
+            (len(mission.items), "mission item"),
+            (len(mission.fence), "fence item"),
+            (len(mission.rally), "rally point"),
+        )
     )
     note = f"; dropped {', '.join(dropped)} as asked" if dropped else ""
     click.echo(f"{in_path} -> {out_path} ({kept}{note})", err=True)

@@ -287,6 +287,16 @@ def test_a_plan_with_two_fence_polygons_and_rally_points_survives_conversion(tmp
     one = dataclasses.replace(mission, rally=mission.rally[:1])
     with pytest.raises(ConversionLoss, match="8 fence items and 1 rally point:"):  # not "1 rally points"
         write_mission(tmp_path / "m.waypoints", one, cruise_speed_mps=1.0)
+    # and convert's summary line counts so too (found by an audit: "1 rally points")
+    from click.testing import CliRunner
+
+    from cli.main import main
+
+    single = tmp_path / "one.plan"
+    single.write_text(_plan([_simple()], fence=fence, rally={"points": rally["points"][:1], "version": 2}))
+    done = CliRunner().invoke(main, ["convert", str(single), str(tmp_path / "one.geojson")])
+    assert done.exit_code == 0, done.output
+    assert "1 mission item, 8 fence items, 1 rally point)" in done.stderr, done.stderr
 
 
 def test_null_params_are_kept(tmp_path: Path) -> None:
