@@ -531,7 +531,16 @@ def parse_plan(text: str, *, source: str = "mission") -> Mission:
     home = mission.get("plannedHomePosition")
     if not (isinstance(home, list) and len(home) == 3):
         raise InputError(f"{source}: plannedHomePosition must be [lat, lon, alt]")
-    lat, lon, alt = (json_number(v, "plannedHomePosition", source) for v in home)
+    lat, lon = (json_number(v, "plannedHomePosition", source) for v in home[:2])
+    alt = json_number(home[2], "plannedHomePosition altitude", source, allow_null=True)
+    if math.isnan(alt):  # QGroundControl writes an unknown altitude as null and loads it as NaN
+        warnings.warn(
+            f"{source}: plannedHomePosition has no altitude (null); read as 0 m "
+            "(the vehicle sets its own home when it arms)",
+            AuvMissionWarning,
+            stacklevel=2,
+        )
+        alt = 0.0
     if "items" not in mission:
         raise InputError(f"{source}: the mission has no items array")
     entries: list[tuple[MissionItem, int | None, str]] = []

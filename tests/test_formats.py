@@ -231,6 +231,19 @@ def test_header_only_and_home_only_are_empty_missions(text: str, items: int, tmp
     assert mission_differences(mission, read_mission(path)) == []
 
 
+def test_a_plan_whose_home_altitude_is_null_is_read_as_qgroundcontrol_reads_it_and_says_so(
+    tmp_path: Path,
+) -> None:
+    # QGroundControl writes an unknown (NaN) altitude as null and loads it again without complaint
+    text = _plan([_simple()], home=(41.2, -8.7, None))
+    with pytest.warns(AuvMissionWarning, match="plannedHomePosition has no altitude .* read as 0 m"):
+        mission = parse_plan(text)
+    assert (mission.home.lat_deg, mission.home.lon_deg, mission.home.alt_m) == (41.2, -8.7, 0.0)
+    assert len(mission.items) == 1
+    with pytest.raises(InputError, match="plannedHomePosition must be a number, not null"):
+        parse_plan(_plan([_simple()], home=(None, -8.7, 0.0)))
+
+
 def test_fence_and_rally_files_keep_their_type(tmp_path: Path) -> None:
     fence = parse_waypoints(FENCE_TXT)
     assert not fence.home_set and fence.items == () and len(fence.fence) == 6
