@@ -17,6 +17,7 @@ The verbs, importable from the package itself (``from auvmission import plan_sur
 ``plan_survey``        plan a survey of an area -> :class:`Survey`
 ``write_survey``       write a survey's files (``.waypoints``, ``.plan``, GeoJSON, ...)
 ``evaluate_mission``   the certainty map P(Z >= D_min) of any mission over an area
+                       -> (:class:`CertaintyMap`, :class:`Projection`, timeline)
 ``replay_mission``     fly any mission many times with simulated drift -> :class:`Replay`
 ``check_mission``      lint a mission against the vehicle's rules -> :class:`Finding` list
 ``read_mission``       read a ``.waypoints``/``.txt``, ``.plan`` or GeoJSON mission -> :class:`Mission`

@@ -36,6 +36,7 @@ __all__ = [
     "Area",
     "area_from_rings",
     "area_to_geojson",
+    "checked_area",
     "line_to_geojson",
     "parse_area_geometry",
     "read_area",
@@ -165,6 +166,32 @@ def area_from_rings(
     return area
 
 
+def checked_area(area: Any, *, source: str = "area") -> Area:
+    """An area a script made itself (a shapely Polygon or MultiPolygon in (lon, lat) degrees)
+    checked as :func:`read_area` checks a file's: the same :class:`InputError` for an empty,
+    invalid or out-of-range polygon, and for anything that is not a polygon.
+
+    >>> checked_area(Polygon([(0, 0), (1, 1), (1, 0), (0, 1)]))
+    Traceback (most recent call last):
+    ...
+    auvmission.errors.InputError: area: the polygon intersects itself (Self-intersection[0.5 0.5])
+    """
+    if not isinstance(area, Polygon | MultiPolygon):
+        raise InputError(
+            f"{source} must be a shapely Polygon or MultiPolygon in (lon, lat) degrees "
+            f"(read_area reads one from a file), not a {type(area).__name__}"
+        )
+    if area.is_empty:
+        raise InputError(f"{source}: the area has no coordinates")
+    polygons = [area] if isinstance(area, Polygon) else list(area.geoms)
+    if any(p.is_empty for p in polygons):
+        raise InputError(f"{source}: a polygon of the area has no coordinates")
+    return area_from_rings(
+        [(list(p.exterior.coords), [list(r.coords) for r in p.interiors]) for p in polygons],
+        source=source,
+    )
+
+
 def _check_ring(ring: list[tuple[float, float]], source: str) -> None:
     distinct = list(dict.fromkeys(ring))
     if len(distinct) < 3:
@@ -172,6 +199,11 @@ def _check_ring(ring: list[tuple[float, float]], source: str) -> None:
     for lon, lat in ring:
         if not (math.isfinite(lon) and math.isfinite(lat)):
             raise InputError(f"{source}: a vertex has a non-finite coordinate")
+        if abs(lat) > 1000.0 or abs(lon) > 1000.0:
+            raise InputError(
+                f"{source}: a vertex at ({lon:g}, {lat:g}) looks like projected metres: an area is "
+                "given in (lon, lat) degrees"
+            )
         if not -90.0 <= lat <= 90.0:
             hint = (
                 " (the coordinates look like lat,lon swapped: GeoJSON, KML and WKT take lon,lat)"
@@ -552,8 +584,4 @@ def parse_area_geometry(geometry: Any, *, source: str = "area") -> Area:
         raise InputError(f"{source}: the area's coordinates are not those of a {kind}") from None
     if geom.is_empty:
         raise InputError(f"{source}: the area {kind} has no coordinates")
-    polys = [geom] if geom.geom_type == "Polygon" else list(geom.geoms)
-    return area_from_rings(
-        [(list(p.exterior.coords), [list(r.coords) for r in p.interiors]) for p in polys],
-        source=source,
-    )
+    return checked_area(geom, source=source)

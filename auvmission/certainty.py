@@ -19,7 +19,8 @@ import numpy as np
 import shapely
 from numpy.typing import NDArray
 
-from auvmission.area import Area
+from auvmission.area import Area, checked_area
+from auvmission.arguments import instance_of, one_of, whole_number
 from auvmission.combine import (
     correlated_certainty,
     correlated_groups,
@@ -28,7 +29,7 @@ from auvmission.combine import (
     look_sigma_m,
     zero_error_covered,
 )
-from auvmission.config import MissionConfig
+from auvmission.config import OBSERVATION_MODES, SONAR_LEGS, MissionConfig
 from auvmission.enums import ObservationMode
 from auvmission.errors import AuvMissionWarning, InputError
 from auvmission.items import Mission, great_circle_m, positional_items
@@ -49,6 +50,7 @@ __all__ = [
     "Evaluation",
     "Progress",  # from auvmission.monte_carlo, for the modules that import it from here
     "certainty_map",
+    "checked_inputs",
     "correlated_groups",  # from auvmission.combine (auvmission.scoring)
     "evaluate_mission",
     "hit_probability",  # from auvmission.combine (auvmission.scoring, auvmission.replay)
@@ -168,6 +170,8 @@ def prepare(
 ) -> Evaluation:
     """Workspace and looks of a timeline over an area (``workspace``, when given, must have been
     made for this area, heading and cell size: the optimizer reuses one)."""
+    if sonar_mode is not None:
+        one_of(sonar_mode, "sonar_mode", SONAR_LEGS)
     resolved = setting or EvaluationSetting.from_config(config)
     mode = sonar_mode or resolved.sonar_legs
     sonar = sonar_legs(timeline, mode, payload=resolved.payload)
@@ -244,6 +248,10 @@ def certainty_map(
 ) -> CertaintyMap:
     """P(Z >= D_min) over the workspace with the chosen observation model (``quad_nodes``: see
     ``correlated_certainty``; the default is the full, error-estimated integral)."""
+    if observations is not None:
+        one_of(observations, "observations", OBSERVATION_MODES)
+    if samples is not None:
+        whole_number(samples, "samples", 1, MAX_MONTE_CARLO_SAMPLES)
     resolved = setting or EvaluationSetting.from_config(config)
     mode = observations or resolved.observations
     intervals = resolved.intervals
@@ -265,13 +273,7 @@ def certainty_map(
             prob, bound, mc_cells = tighten_by_monte_carlo(looks, prob, bound, model, intervals, n, rng)
     elif mode == ObservationMode.MONTE_CARLO:
         rng = np.random.default_rng(config.optimizer.seed if seed is None else seed)
-        n = samples or config.requirements.monte_carlo_samples
-        if n > MAX_MONTE_CARLO_SAMPLES:
-            where = "samples" if samples else "[requirements] monte_carlo_samples"
-            raise InputError(
-                f"{where} = {n} is more than the limit of {MAX_MONTE_CARLO_SAMPLES:,} Monte Carlo samples "
-                "(a per-cell standard error below 0.0016; the exact correlated model needs none)"
-            )
+        n = samples or config.requirements.monte_carlo_samples  # both checked: at most the limit
         prob, stderr = monte_carlo_certainty(looks, ws.cells, model, intervals, n, rng, progress)
         bound = stderr
     else:
@@ -287,6 +289,15 @@ def certainty_map(
         stderr,
         mc_cells,
     )
+
+
+def checked_inputs(mission: Any, area: Any, config: Any) -> Area:
+    """A verb's mission, area and mission file checked before any work (an :class:`InputError`
+    naming what is wrong: a path where a :class:`Mission` belongs, an invalid polygon); the
+    area as :func:`auvmission.area.checked_area` returns it."""
+    instance_of(mission, "mission", Mission, "a Mission (read one with read_mission)")
+    instance_of(config, "config", MissionConfig, "a MissionConfig (load one with load_config)")
+    return checked_area(area)
 
 
 def evaluate_mission(
@@ -323,7 +334,15 @@ def evaluate_mission(
     tuple of (CertaintyMap, Projection, Timeline)
         P(Z >= D_min) a cell of the area (paper section 4.1), the projection used and the
         mission as flown.
+
+    Raises
+    ------
+    InputError
+        When an argument is of the wrong type or out of range (``samples``: 1 to
+        :data:`auvmission.limits.MAX_MONTE_CARLO_SAMPLES`), the area is not a valid polygon, or
+        the mission cannot be flown or has no sonar legs.
     """
+    area = checked_inputs(mission, area, config)
     projection = Projection.for_area(area, crs=config.survey.crs or None)
     seabed = seabed_for(config.survey, projection.crs)
     timeline = build_timeline(mission, projection, config.vehicle, seabed=seabed)

@@ -19,8 +19,9 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from auvmission.arguments import instance_of, one_of
 from auvmission.bathymetry import Bathymetry, clearance_problems, path_depth_samples, read_bathymetry
-from auvmission.config import MissionConfig
+from auvmission.config import PROFILES, MissionConfig
 from auvmission.enums import SonarControl, SonarLegs
 from auvmission.errors import InputError
 from auvmission.findings import Finding
@@ -306,7 +307,13 @@ def check_mission(
     -------
     list of Finding
         Each finding names the item, what the vehicle will do and a severity; see
-        :func:`has_errors`.
+        :func:`auvmission.findings.has_errors`.
+
+    Raises
+    ------
+    InputError
+        When ``mission`` is not a Mission, ``config`` not a MissionConfig, or ``vehicle`` not a
+        profile.
 
     Examples
     --------
@@ -318,6 +325,10 @@ def check_mission(
     >>> [f.code for f in check_mission(mission, MissionConfig()) if f.severity == "error"]
     ['bad-altitude']
     """
+    instance_of(mission, "mission", Mission, "a Mission (read one with read_mission)")
+    instance_of(config, "config", MissionConfig, "a MissionConfig (load one with load_config)")
+    if vehicle is not None:
+        one_of(vehicle, "vehicle", PROFILES)
     if vehicle and vehicle != config.vehicle.profile:  # the mission flown by that vehicle too
         config = config.replace("vehicle", profile=vehicle)
     v = config.vehicle

@@ -9,6 +9,7 @@ import math
 import warnings
 from typing import Any
 
+from auvmission.arguments import positive_number
 from auvmission.errors import AuvMissionWarning, InputError
 from auvmission.format_fields import (
     ConversionLoss,
@@ -204,6 +205,7 @@ def plan_document(mission: Mission, *, cruise_speed_mps: float) -> dict[str, Any
 
     Home, rally points and the fence return point are written as :func:`plan_mission` says.
     """
+    cruise_speed_mps = positive_number(cruise_speed_mps, "cruise_speed_mps", "m/s")
     mission = plan_mission(mission)
     items = []
     for number, item in enumerate(mission.items, start=1):

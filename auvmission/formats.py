@@ -36,6 +36,7 @@ import math
 import warnings
 from pathlib import Path
 
+from auvmission.arguments import instance_of, positive_number
 from auvmission.errors import AuvMissionWarning, InputError
 from auvmission.format_fields import (
     ConversionLoss,
@@ -264,6 +265,8 @@ def warn_far_home(mission: Mission, source: str) -> None:
 def mission_text(mission: Mission, suffix: str, *, cruise_speed_mps: float) -> str:
     """The text of a mission file of the given type, checked by reading it back: a format that
     cannot keep what the mission means raises :class:`ConversionLoss` naming what it would lose."""
+    instance_of(mission, "mission", Mission, "a Mission (read one with read_mission)")
+    positive_number(cruise_speed_mps, "cruise_speed_mps", "m/s")  # a .plan records it
     suffix = suffix.lower()
     if suffix in WPL_SUFFIXES:
         mission = wpl_mission(mission)

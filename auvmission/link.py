@@ -24,7 +24,8 @@ import io
 import time
 from dataclasses import dataclass
 
-from auvmission.errors import LinkError
+from auvmission.arguments import instance_of, positive_number, whole_number
+from auvmission.errors import InputError, LinkError
 from auvmission.items import UNSET_HOME, Mission, MissionItem
 from auvmission.link_options import check_wait, os_reason, parse_url
 from auvmission.transfer import Progress, UploadResult, UploadTransfer, download_items
@@ -398,9 +399,16 @@ def connect(
     Raises
     ------
     InputError
-        When the URL is not one of the forms above.
+        When the URL is not one of the forms above, the key is not 32 bytes, or ``timeout_s`` or
+        ``retries`` is not a number above 0 (``retries``: a whole number >= 0).
     LinkError
         When the connection cannot be opened (the message says why).
+
+    Notes
+    -----
+    Importing :mod:`auvmission.link` sets ``MAVLINK20=1`` in this process's environment before
+    pymavlink is first imported, so pymavlink speaks MAVLink 2 (the ardupilotmega dialect) for
+    the whole process, for a script's own pymavlink connections as well.
 
     Examples
     --------
@@ -409,6 +417,11 @@ def connect(
     'udpout:127.0.0.1:14599'
     >>> link.close()
     """
+    instance_of(url, "url", str, "a connection string such as udpout:HOST:PORT")
+    if signing_key is not None and not (isinstance(signing_key, bytes) and len(signing_key) == 32):
+        raise InputError("signing_key must be 32 bytes (bytes.fromhex of 64 hex digits), or None")
+    timeout_s = positive_number(timeout_s, "timeout_s", "s")
+    retries = whole_number(retries, "retries", 0)
     device, kwargs = parse_url(url, baud=baud)
     try:
         with contextlib.redirect_stdout(io.StringIO()):  # pymavlink prints its TCP retries

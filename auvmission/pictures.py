@@ -47,16 +47,20 @@ def _interrupts_held(func: F) -> F:
     return wrapper  # type: ignore[return-value]
 
 
-def _png(fig: Any) -> bytes:
-    """A figure as PNG bytes (the figure is released)."""
-    import matplotlib.pyplot as plt
+def _figure(width_in: float, height_in: float) -> tuple[Any, Any]:
+    """A figure and its axes, made without pyplot: a caller's matplotlib backend and pyplot's
+    figures are left as they are (a notebook keeps plotting inline)."""
+    from matplotlib.figure import Figure
 
-    try:
-        buffer = io.BytesIO()
-        fig.savefig(buffer, format="png", bbox_inches="tight")
-        return buffer.getvalue()
-    finally:
-        plt.close(fig)
+    fig = Figure(figsize=(width_in, height_in), dpi=110)
+    return fig, fig.subplots()
+
+
+def _png(fig: Any) -> bytes:
+    """A figure as PNG bytes (rendered by Agg, whatever backend the process has chosen)."""
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", bbox_inches="tight")
+    return buffer.getvalue()
 
 
 def _grid(cmap: CertaintyMap, values: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -70,17 +74,12 @@ def _grid(cmap: CertaintyMap, values: NDArray[np.float64]) -> NDArray[np.float64
 @_interrupts_held
 def certainty_png(cmap: CertaintyMap, *, title: str = "") -> bytes:
     """P(Z >= D_min) in the track frame, as PNG: yellow where the certainty C is met."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     grid = _grid(cmap, cmap.probability)
     ws = cmap.workspace
     u0, v0 = ws.origin_uv
     nu, nv = grid.shape
     extent = (v0 - v0, nv * ws.cell_m[1], u0 - u0, nu * ws.cell_m[0])
-    fig, ax = plt.subplots(figsize=(6, 6), dpi=110)
+    fig, ax = _figure(6, 6)
     image = ax.imshow(
         grid,
         origin="lower",
@@ -116,12 +115,7 @@ def sigma_png(
 ) -> bytes:
     """Localisation error along the mission with the surfacings, as PNG (like the paper's
     figure 7)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(7, 3), dpi=110)
+    fig, ax = _figure(7, 3)
     ax.plot(t_s, sigma_m, lw=1)
     ax.axhline(max_sigma_m, color="red", lw=0.8, ls="--", label="max_sigma_m")
     for t in fixes_s[1:]:
@@ -171,12 +165,7 @@ def ascii_grid(cmap: CertaintyMap, crs: str) -> tuple[str, str]:
 def calibration_png(tables: dict[str, Calibration], *, runs: int) -> bytes:
     """Reliability diagram, as PNG: the replay's observed frequency against each model's
     prediction."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(5, 5), dpi=110)
+    fig, ax = _figure(5, 5)
     ax.plot([0, 1], [0, 1], color="grey", lw=0.8, ls="--", label="perfect calibration")
     for name, table in tables.items():
         pred = [r.predicted_mean for r in table.reliability]

@@ -29,10 +29,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from auvmission.area import Area
+from auvmission.arguments import whole_number
 from auvmission.certainty import (
     CertaintyMap,
     Evaluation,
     Progress,
+    checked_inputs,
     hit_probability,
     look_sigma_m,
     prepare,
@@ -342,7 +344,7 @@ def replay_timeline(
     InputError
         ``runs`` outside 1 to :data:`MAX_RUNS`, or a negative ``seed``.
     """
-    check_replay_arguments(runs=runs, seed=seed)
+    check_replay_arguments(runs=runs, seed=seed, workers=workers)
     setting = EvaluationSetting.from_config(config)
     evaluation = prepare(timeline, area_xy, config, setting=setting)
     ws, model = evaluation.workspace, setting.model
@@ -390,15 +392,18 @@ def replay_timeline(
     )
 
 
-def check_replay_arguments(*, runs: int, seed: int) -> None:
-    """Refuse a number of runs outside 1 to :data:`MAX_RUNS` and a negative seed (InputError)."""
-    if not 1 <= runs <= MAX_RUNS:
+def check_replay_arguments(*, runs: int, seed: int, workers: int | None = None) -> None:
+    """Refuse a number of runs that is not a whole number from 1 to :data:`MAX_RUNS`, a seed that
+    is not a whole number >= 0 and a worker count below 1 (InputError)."""
+    if isinstance(runs, int) and not isinstance(runs, bool) and not 1 <= runs <= MAX_RUNS:
         raise InputError(
             f"runs = {runs} is outside 1 to {MAX_RUNS:,} (the replay's limit: {MAX_RUNS:,} runs give a "
             "per-cell standard error below 0.0016)"
         )
-    if seed < 0:
-        raise InputError(f"seed = {seed} must be a whole number >= 0")
+    whole_number(runs, "runs", 1, MAX_RUNS)
+    whole_number(seed, "seed", 0)
+    if workers is not None:
+        whole_number(workers, "workers", 1)
 
 
 def replay_mission(
@@ -441,9 +446,11 @@ def replay_mission(
     Raises
     ------
     InputError
-        When ``runs`` or ``seed`` is out of range.
+        When an argument is of the wrong type or out of range (``runs``, ``seed``, ``workers``),
+        or the area is not a valid polygon.
     """
-    check_replay_arguments(runs=runs, seed=seed)
+    area = checked_inputs(mission, area, config)
+    check_replay_arguments(runs=runs, seed=seed, workers=workers)
     projection = Projection.for_area(area, crs=config.survey.crs or None)
     timeline = build_timeline(
         mission, projection, config.vehicle, seabed=seabed_for(config.survey, projection.crs)

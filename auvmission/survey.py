@@ -14,7 +14,8 @@ from pathlib import Path
 from typing import Any
 
 from auvmission import formats, report
-from auvmission.area import Area
+from auvmission.area import Area, checked_area
+from auvmission.arguments import instance_of
 from auvmission.certainty import CertaintyMap, Progress, certainty_map, prepare
 from auvmission.check import check_mission
 from auvmission.config import MissionConfig
@@ -137,12 +138,46 @@ def plan_survey(
     no_go: Area | None = None,
 ) -> Survey:
     """Plan a survey: the optimized spacings and surfacings (or, without ``optimize``, the uniform
-    lawnmower with greedy and redistributed surfacings), evaluated at full resolution, with the
-    plan before optimization (``initial``, the paper's table 1) and two baselines (without
-    ``compare``, as for a campaign's sorties, neither: they cost two more full maps). ``stage`` is
-    told, in words, what the plan does next (the full maps, which can take minutes). ``no_go``
-    (lon, lat): no-go zones beside the area that are not its holes (a campaign block's share of
-    an island its edge cuts through), which no path enters."""
+    lawnmower with greedy and redistributed surfacings), evaluated at full resolution.
+
+    Parameters
+    ----------
+    area
+        The survey area in (lon, lat) degrees (:func:`auvmission.area.read_area`, or a shapely
+        polygon checked as it checks a file's).
+    config
+        The mission file (:func:`auvmission.config_file.load_config`).
+    optimize
+        False plans as ``plan --no-optimize`` does.
+    progress
+        Called as ``progress(done, total)`` while the search runs.
+    compare
+        False leaves out the plan before optimization (``Survey.initial`` is None and the report
+        has no ``initial``) and the two baselines: they cost three more full maps (a campaign's
+        sorties are planned so).
+    stage
+        Told, in words, what the plan does next (the full maps can take minutes).
+    no_go
+        (lon, lat) no-go zones beside the area that are not its holes (a campaign block's share
+        of an island its edge cuts through), which no path enters.
+
+    Returns
+    -------
+    Survey
+        The plan, its mission items, timeline, certainty maps (``initial``: the paper's table 1,
+        ``certainty``: table 2), baselines, check findings and ``report`` (report.json).
+
+    Raises
+    ------
+    InputError
+        When the area or the mission file is not valid, or the area cannot be planned (its map
+        too large, a survey depth below the seabed, ...).
+    InfeasibleMissionError
+        When the area cannot be planned as asked (too small for one transect, no transect count
+        within the overlap limit, a bathymetry that does not cover the waypoints).
+    """
+    area = checked_area(area)
+    instance_of(config, "config", MissionConfig, "a MissionConfig (load one with load_config)")
     with warnings.catch_warnings():  # initial_plan warns about the projection, once
         warnings.simplefilter("ignore")
         projection = Projection.for_area(area, crs=config.survey.crs or None)
@@ -314,5 +349,14 @@ def survey_files(survey: Survey) -> dict[str, str | bytes]:
 
 def write_survey(survey: Survey, out_dir: Path, *, done: Callable[[], None] | None = None) -> None:
     """Write :data:`SURVEY_FILES` into ``out_dir``, all of them or none
-    (:func:`auvmission.outputs.write_files`, which calls ``done`` once they are in place)."""
+    (:func:`auvmission.outputs.write_files`, which calls ``done`` once they are in place).
+
+    Raises
+    ------
+    InputError
+        When ``survey`` is not a :class:`Survey`.
+    OutputError
+        When a file cannot be written (nothing is left behind).
+    """
+    instance_of(survey, "survey", Survey, "a Survey (plan one with plan_survey)")
     write_files(out_dir, survey_files(survey), done=done)

@@ -9,12 +9,15 @@ import gc
 import json
 import math
 import socket
+import subprocess
+import sys
 import warnings
 from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
 from mavlink_peers import free_port
+from shapely.geometry import MultiPolygon, Polygon
 
 from auvmission.certainty import MAX_MONTE_CARLO_SAMPLES
 from auvmission.errors import InputError
@@ -353,3 +356,163 @@ def test_an_empty_path_is_bad_input_not_the_current_folder(
     assert result.exit_code == 1, result.output
     assert "an empty path" in result.stderr and len(result.stderr.strip().splitlines()) == 1
     assert list(tmp_path.iterdir()) == []
+
+
+# --- the library's verbs, called from a script: InputError naming the argument ----------------
+
+REFERENCE_PLAN = ROOT / "samples" / "reference-plan"
+BOW_TIE = Polygon([(-8.76, 41.2), (-8.75, 41.21), (-8.75, 41.2), (-8.76, 41.21)])
+NOT_AREAS = {
+    "path": lambda: str(AREA),
+    "empty": Polygon,
+    "empty-multi": MultiPolygon,
+    "bow-tie": lambda: BOW_TIE,
+    "nan-vertex": lambda: Polygon([(-8.76, 41.2), (math.nan, 41.21), (-8.75, 41.2)]),
+    "inf-vertex": lambda: Polygon([(-8.76, 41.2), (math.inf, 41.21), (-8.75, 41.2)]),
+    "utm-metres": lambda: Polygon([(500000, 4500000), (500500, 4500000), (500500, 4500500)]),
+}
+AREA_MESSAGES = {
+    "path": "area must be a shapely Polygon or MultiPolygon .* not a str",
+    "empty": "area: the area has no coordinates",
+    "empty-multi": "area: the area has no coordinates",
+    "bow-tie": "the polygon intersects itself",
+    "nan-vertex": "non-finite coordinate",
+    "inf-vertex": "non-finite coordinate",
+    "utm-metres": "looks like projected metres",
+}
+
+
+@pytest.fixture(scope="module")
+def reference() -> tuple[Mission, object, object]:
+    from auvmission.area import read_area
+    from auvmission.config_file import load_config
+    from auvmission.formats import read_mission
+
+    mission = read_mission(REFERENCE_PLAN / "mission.waypoints")
+    return mission, read_area(AREA), load_config(ROOT / "samples" / "reference" / "mission.toml")
+
+
+@pytest.mark.parametrize("case", sorted(NOT_AREAS))
+@pytest.mark.parametrize("verb", ["plan", "evaluate", "replay"])
+def test_a_verb_given_a_bad_area_refuses_it_as_read_area_would(verb: str, case: str, reference) -> None:
+    from auvmission import evaluate_mission, plan_survey, replay_mission
+
+    mission, _, config = reference
+    call = {
+        "plan": lambda a: plan_survey(a, config, optimize=False),
+        "evaluate": lambda a: evaluate_mission(mission, a, config),
+        "replay": lambda a: replay_mission(mission, a, config, runs=10),
+    }[verb]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # shapely's, on making a NaN vertex
+        area = NOT_AREAS[case]()
+    with pytest.raises(InputError, match=AREA_MESSAGES[case]):
+        call(area)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"samples": -5}, "samples = -5 is outside the whole numbers from 1 to 100,000"),
+        ({"samples": 0}, "samples = 0 is outside"),
+        ({"samples": 2.5}, "samples must be a whole number from 1 to 100,000, not 2.5"),
+        ({"samples": "10"}, "samples must be a whole number"),
+        ({"sonar_mode": "ALL"}, "sonar_mode 'ALL' is not one of parallel, all, logged"),
+        ({"sonar_mode": "none"}, "sonar_mode 'none' is not one of"),
+        ({"observations": "exact"}, "observations 'exact' is not one of"),
+    ],
+)
+def test_evaluate_mission_refuses_arguments_it_cannot_use(kwargs: dict, message: str, reference) -> None:
+    from auvmission import evaluate_mission
+
+    mission, area, config = reference
+    observations = kwargs.pop("observations", "monte-carlo")
+    with pytest.raises(InputError, match=message):
+        evaluate_mission(mission, area, config, observations=observations, **kwargs)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"runs": 2.5}, "runs must be a whole number from 1 to 100,000, not 2.5"),
+        ({"runs": "10"}, "runs must be a whole number"),
+        ({"runs": True}, "runs must be a whole number"),
+        ({"runs": 10, "seed": None}, "seed must be a whole number >= 0, not None"),
+        ({"runs": 10, "seed": 1.5}, "seed must be a whole number"),
+        ({"runs": 10, "workers": 0}, "workers = 0 is outside the whole numbers >= 1"),
+        ({"runs": 10, "workers": -1}, "workers = -1 is outside"),
+    ],
+)
+def test_replay_mission_refuses_arguments_it_cannot_use(kwargs: dict, message: str, reference) -> None:
+    from auvmission import replay_mission
+
+    mission, area, config = reference
+    with pytest.raises(InputError, match=message):
+        replay_mission(mission, area, config, **kwargs)
+
+
+def test_a_path_where_a_verb_wants_an_object_is_named(reference, tmp_path: Path) -> None:
+    from auvmission import check_mission, evaluate_mission, plan_survey, write_survey
+
+    mission, area, config = reference
+    path = str(REFERENCE_PLAN / "mission.waypoints")
+    with pytest.raises(InputError, match=r"config must be a MissionConfig .* not a str"):
+        plan_survey(area, "mission.toml")
+    with pytest.raises(InputError, match=r"mission must be a Mission .*read_mission.* not a str"):
+        evaluate_mission(path, area, config)
+    with pytest.raises(InputError, match="mission must be a Mission"):
+        check_mission(path, config)
+    with pytest.raises(InputError, match=r"config must be a MissionConfig .* not a dict"):
+        check_mission(mission, {})
+    with pytest.raises(InputError, match="vehicle 'ArduSub' is not one of"):
+        check_mission(mission, config, vehicle="ArduSub")
+    with pytest.raises(InputError, match=r"survey must be a Survey .* not a NoneType"):
+        write_survey(None, tmp_path / "out")
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("speed", [-1.0, 0.0, "1.5", math.nan, math.inf, True])
+@pytest.mark.parametrize("suffix", [".plan", ".waypoints"])
+def test_write_mission_refuses_a_cruise_speed_no_vehicle_has(
+    speed: object, suffix: str, tmp_path: Path
+) -> None:
+    from auvmission import write_mission
+
+    path = tmp_path / f"m{suffix}"
+    with pytest.raises(InputError, match="cruise_speed_mps must be a finite number above 0 m/s"):
+        write_mission(path, mission_of(3), cruise_speed_mps=speed)
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"url": None}, "url must be a connection string .* not a NoneType"),
+        ({"signing_key": b"12345"}, "signing_key must be 32 bytes"),
+        ({"signing_key": "ab" * 32}, "signing_key must be 32 bytes"),
+        ({"timeout_s": math.nan}, "timeout_s must be a finite number above 0 s, not nan"),
+        ({"timeout_s": -1}, "timeout_s must be a finite number above 0 s"),
+        ({"retries": -1}, "retries = -1 is outside the whole numbers >= 0"),
+        ({"retries": 1.5}, "retries must be a whole number >= 0, not 1.5"),
+    ],
+)
+def test_connect_refuses_arguments_a_link_cannot_use(kwargs: dict, message: str, listener) -> None:
+    from auvmission import connect
+
+    url = kwargs.pop("url", f"udpout:127.0.0.1:{listener.getsockname()[1]}")
+    with pytest.raises(InputError, match=message):
+        connect(url, **kwargs)
+    assert received_nothing(listener)
+
+
+def test_pictures_leave_the_callers_matplotlib_backend_alone() -> None:
+    script = (
+        "import matplotlib; matplotlib.use('svg')\n"
+        "import numpy as np\n"
+        "from auvmission.pictures import sigma_png\n"
+        "png = sigma_png(np.arange(3.0), np.arange(3.0), np.zeros(1), max_sigma_m=2.0)\n"
+        "assert png.startswith(b'\\x89PNG'), png[:8]\n"
+        "print(matplotlib.get_backend())\n"
+    )
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, check=True)
+    assert done.stdout.strip() == "svg"
