@@ -480,7 +480,15 @@ def _plan_geofence(doc: Any, source: str) -> list[MissionItem]:
         if not isinstance(point, list) or len(point) != 3:
             raise InputError(f"{where}: breachReturn must be [lat, lon, alt]")
         lat, lon = _plan_latlon(point[:2], where)
-        alt = json_number(point[2], "breachReturn altitude", where)
+        alt = json_number(point[2], "breachReturn altitude", where, allow_null=True)
+        if math.isnan(alt):  # QGroundControl writes the return altitude it was never given as null
+            warnings.warn(
+                f"{where}: breachReturn has no altitude (null); read as 0 m (ArduPilot's fence keeps "
+                "only the return point's position)",
+                AuvMissionWarning,
+                stacklevel=3,
+            )
+            alt = 0.0
         fence.append(checked_item(where, FENCE_RETURN_POINT, FRAME_GLOBAL_RELATIVE_ALT, lat, lon, alt))
     return fence
 

@@ -244,6 +244,24 @@ def test_a_plan_whose_home_altitude_is_null_is_read_as_qgroundcontrol_reads_it_a
         parse_plan(_plan([_simple()], home=(None, -8.7, 0.0)))
 
 
+def test_a_breach_return_point_without_altitude_is_read_at_its_position_and_said_so() -> None:
+    # QGroundControl's return altitude defaults to NaN, which it saves as null
+    square = [[41.2, -8.71], [41.2, -8.69], [41.21, -8.69]]
+    fence = {
+        "circles": [],
+        "polygons": [{"inclusion": True, "polygon": square, "version": 1}],
+        "breachReturn": [41.205, -8.7, None],
+        "version": 2,
+    }
+    with pytest.warns(AuvMissionWarning, match="breachReturn has no altitude .* read as 0 m"):
+        mission = parse_plan(_plan([_simple()], fence=fence))
+    back = mission.fence[-1]
+    assert (back.command, back.lat_deg, back.lon_deg, back.alt_m) == (5000, 41.205, -8.7, 0.0)
+    fence["breachReturn"] = [None, -8.7, 10.0]
+    with pytest.raises(InputError, match="latitude must be a number, not null"):
+        parse_plan(_plan([_simple()], fence=fence))
+
+
 def test_fence_and_rally_files_keep_their_type(tmp_path: Path) -> None:
     fence = parse_waypoints(FENCE_TXT)
     assert not fence.home_set and fence.items == () and len(fence.fence) == 6
