@@ -16,6 +16,8 @@ from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 from mavlink_peers import free_port
 from shapely.geometry import MultiPolygon, Polygon
 
@@ -516,3 +518,89 @@ def test_pictures_leave_the_callers_matplotlib_backend_alone() -> None:
     )
     done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, check=True)
     assert done.stdout.strip() == "svg"
+
+
+# any value a script may pass: the verb runs, or refuses it in one InputError (hypothesis)
+ANY_VALUE = st.one_of(
+    st.none(),
+    st.booleans(),
+    st.integers(-(10**6), 10**6),
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.text(max_size=8),
+    st.sampled_from(["parallel", "all", "logged", "correlated", "independent", "ardusub", "generic"]),
+    st.lists(st.integers(0, 3), max_size=2),
+    st.binary(max_size=40),
+)
+FUZZ = settings(
+    max_examples=40, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow]
+)
+
+
+def _whole(value: object, low: int, high: int | None = None) -> bool:
+    ok = isinstance(value, int) and not isinstance(value, bool)
+    return ok and value >= low and (high is None or value <= high)
+
+
+@FUZZ
+@given(samples=ANY_VALUE, sonar_mode=ANY_VALUE)
+def test_evaluate_mission_runs_or_refuses_any_argument(samples, sonar_mode, reference) -> None:
+    from auvmission import evaluate_mission
+
+    mission, area, config = reference
+    try:  # the independent model: samples are checked, and a valid count costs nothing
+        cmap, _, _ = evaluate_mission(
+            mission, area, config, observations="independent", samples=samples, sonar_mode=sonar_mode
+        )
+    except InputError:
+        return
+    assert samples is None or _whole(samples, 1, MAX_MONTE_CARLO_SAMPLES)
+    assert sonar_mode in (None, "", "parallel", "all")  # "logged": this mission logs nothing
+    assert 0.0 <= cmap.min_ratio <= 1.0
+
+
+@FUZZ
+@given(runs=ANY_VALUE, seed=ANY_VALUE, workers=ANY_VALUE)
+def test_replay_arguments_are_valid_or_one_input_error(runs, seed, workers) -> None:
+    # the verb's own check, before any work (a valid count of runs would fly them)
+    try:
+        check_replay_arguments(runs=runs, seed=seed, workers=workers)
+    except InputError:
+        return
+    assert _whole(runs, 1, MAX_RUNS) and _whole(seed, 0) and (workers is None or _whole(workers, 1))
+
+
+@FUZZ
+@given(speed=ANY_VALUE, vehicle=ANY_VALUE)
+def test_writing_and_checking_run_or_refuse_any_argument(speed, vehicle, reference, tmp_path_factory) -> None:
+    from auvmission import check_mission, write_mission
+
+    mission, _, config = reference
+    folder = tmp_path_factory.mktemp("fuzz")
+    try:
+        write_mission(folder / "m.plan", mission, cruise_speed_mps=speed)
+    except InputError:
+        assert list(folder.iterdir()) == []
+    else:
+        assert isinstance(speed, int | float) and not isinstance(speed, bool)
+        assert math.isfinite(speed) and speed > 0
+    try:
+        check_mission(mission, config, vehicle=vehicle)
+    except InputError:
+        return
+    assert vehicle in (None, "", "ardusub", "generic")
+
+
+@FUZZ
+@given(key=ANY_VALUE, timeout_s=ANY_VALUE, retries=ANY_VALUE)
+def test_connect_opens_or_refuses_any_argument(key, timeout_s, retries) -> None:
+    from auvmission import connect
+
+    try:
+        link = connect(
+            f"udpout:127.0.0.1:{free_port()}", signing_key=key, timeout_s=timeout_s, retries=retries
+        )
+    except InputError:
+        return
+    link.close()
+    assert key is None or (isinstance(key, bytes) and len(key) == 32)
+    assert _whole(retries, 0) and math.isfinite(timeout_s) and timeout_s > 0
