@@ -186,8 +186,12 @@ def checked_area(area: Any, *, source: str = "area") -> Area:
     polygons = [area] if isinstance(area, Polygon) else list(area.geoms)
     if any(p.is_empty for p in polygons):
         raise InputError(f"{source}: a polygon of the area has no coordinates")
+
+    def flat(coords: Any) -> list[tuple[float, float]]:  # a Z (or M) value is not the area's
+        return [(float(c[0]), float(c[1])) for c in coords]
+
     return area_from_rings(
-        [(list(p.exterior.coords), [list(r.coords) for r in p.interiors]) for p in polygons],
+        [(flat(p.exterior.coords), [flat(r.coords) for r in p.interiors]) for p in polygons],
         source=source,
     )
 

@@ -412,6 +412,14 @@ def test_a_verb_given_a_bad_area_refuses_it_as_read_area_would(verb: str, case: 
         call(area)
 
 
+def test_a_polygon_with_heights_is_the_area_of_its_lon_lat() -> None:
+    from auvmission.area import checked_area
+
+    flat = checked_area(Polygon([(-8.76, 41.2), (-8.75, 41.2), (-8.75, 41.21)]))
+    high = checked_area(Polygon([(-8.76, 41.2, 5.0), (-8.75, 41.2, 5.0), (-8.75, 41.21, -3.0)]))
+    assert not high.has_z and high.equals_exact(flat, 0.0)
+
+
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
