@@ -49,7 +49,7 @@ from __future__ import annotations
 
 import warnings
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -98,6 +98,9 @@ class PairResult:
     steps: int
     min_ratio: float
     best_fixes: int  # the surfacings of its best (a pair with no start of its count has another)
+    #: Whether its best passed the full-resolution map with the replay margin (``met`` of a
+    #: probe is on the search cells only: such a candidate is checked later, or never).
+    confirmed: bool = False
 
     def to_dict(self) -> dict[str, object]:
         return {
@@ -105,6 +108,7 @@ class PairResult:
             "fixes": self.fixes,
             "estimated_duration_s": round(self.estimated_s, 1),
             "met": self.met,
+            "confirmed": self.confirmed,
             "steps": self.steps,
             "search_min_ratio": round(self.min_ratio, 6),
             "best_fixes": self.best_fixes,
@@ -175,6 +179,8 @@ def optimize_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
     budget = max(1, PAIR_BUDGETS * config.optimizer.iterations)
     used = 0
     tried: list[PairResult] = []
+    bests: list[TimeCandidate] = []  # each tried pair's best, as ``tried``
+    passed: set[int] = set()  # the candidates (id) that passed the full-resolution check
     failed: list[tuple[int, int]] = []
     fewest: dict[int, int | None] = {}
     manoeuvre = _manoeuvre_s(search)
@@ -244,6 +250,9 @@ def optimize_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
         used += steps
         search.on_evaluate = None
         tried.append(PairResult(n, k, estimate(n, k), met and fixes == k, steps, cand.min_ratio, fixes))
+        bests.append(cand)
+        if met and full is not None:  # checked by anneal_pair (verify)
+            passed.add(id(cand))
         show(used)
         if not met:
             failed.append((n, k))
@@ -330,6 +339,7 @@ def optimize_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
                 cmap = search.full_resolution(probed[(n, k)])
                 if search.confirmed(probed[(n, k)], cmap):
                     chosen = (probed[(n, k)], cmap)
+                    passed.add(id(chosen[0]))
                     break
             cand, full, met = run(n, k, verify=True)
             if best_any is None or cand.energy() < best_any.energy():
@@ -348,6 +358,7 @@ def optimize_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
             cmap = search.full_resolution(cand)
             if search.confirmed(cand, cmap):
                 chosen = (cand, cmap)
+                passed.add(id(cand))
                 break
     margin = chosen is not None  # every way above checked the replay margin too
     if chosen is None:
@@ -360,7 +371,9 @@ def optimize_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
     met = bool(cmap.min_ratio <= search.setting.max_min_ratio and cand.over_budget == 0 and cand.sigma_ok)
     if met and not margin:
         margin = search.confirmed(cand, cmap)
-        if not margin:
+        if margin:
+            passed.add(id(cand))
+        else:
             allowed = search.setting.max_min_ratio
             replay_ok = search.replay_count(cand, cmap) <= allowed * max(1, len(cmap.probability))
             if replay_ok:
@@ -384,7 +397,7 @@ def optimize_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
         scored_dives=search.scorer.dives.scored_dives,
         rescored_dives=search.scorer.dives.rescored_dives,
         stopped_by=stopped_by,
-        pairs=tuple(tried),
+        pairs=tuple(replace(p, confirmed=id(c) in passed) for p, c in zip(tried, bests, strict=True)),
         max_overlap=round(max(overlap, 0.0), 6),
         replay_margin=bool(met and margin),
         area_min_ratio=search.area_failing(cand),

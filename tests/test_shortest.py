@@ -284,6 +284,19 @@ def test_a_plan_met_on_its_map_without_the_replay_margin_says_so(
     with pytest.warns(UserWarning, match="replay --check"):
         survey = plan_survey(area, config, optimize=True, compare=False)
     assert survey.met and survey.report["optimizer"]["replay_margin"] is False
+    # the pairs met on the search cells are not said to have passed the check none passed
+    pairs = survey.report["optimizer"]["pairs"]
+    assert any(p["met"] for p in pairs) and not any(p["confirmed"] for p in pairs)
+
+
+def test_the_pair_of_the_written_plan_is_the_one_confirmed(reference_config: Path) -> None:
+    area, config = _drifting_box(reference_config)
+    survey = plan_survey(area, config, optimize=True, compare=False)
+    report = survey.report
+    assert survey.met and report["optimizer"]["replay_margin"] is True
+    confirmed = [p for p in report["optimizer"]["pairs"] if p["confirmed"]]
+    assert len(confirmed) == 1 and confirmed[0]["met"]
+    assert (confirmed[0]["lines"], confirmed[0]["best_fixes"]) == (report["lines"], report["fixes"])
 
 
 def test_a_plan_met_on_its_cell_centres_but_not_over_the_area_says_so(
