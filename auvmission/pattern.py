@@ -32,6 +32,7 @@ __all__ = [
     "Pattern",
     "Transect",
     "auto_angle",
+    "candidate_headings",
     "cross_track_extent",
     "from_track_frame",
     "heading_vectors",
@@ -42,6 +43,8 @@ __all__ = [
 
 Geometry: TypeAlias = Polygon | MultiPolygon
 
+#: Hull directions closer than this (degrees) are one candidate heading (:func:`candidate_headings`).
+SAME_HEADING_DEG = 1e-3
 #: Transect pieces shorter than this (m) are not flown.
 MIN_TRANSECT_M = 1.0
 #: A transect end is extended to cover the area beside it (``cover_m``) only when the area
@@ -78,25 +81,35 @@ def cross_track_extent(area_xy: Geometry, angle_deg: float) -> tuple[float, floa
     return float(v.min()), float(v.max())
 
 
-def auto_angle(area_xy: Geometry, *, spacing_m: float, edge_offset_m: float) -> float:
-    """The transect heading (degrees in [0, 180)) that needs the fewest transects.
-
-    Candidates are the directions of the convex hull's edges (the minimum width is reached
-    flush with one of them); ties go to the smaller cross-track width.
-    """
+def candidate_headings(
+    area_xy: Geometry, *, spacing_m: float, edge_offset_m: float
+) -> list[tuple[int, float, float]]:
+    """(transects, cross-track width, heading) of each direction of the convex hull's edges
+    (the minimum width is reached flush with one of them), fewest transects first, ties to the
+    smaller width, then the smaller heading (degrees in [0, 180)); of directions within
+    :data:`SAME_HEADING_DEG` of each other (a rectangle's opposite sides, projected), only the
+    first."""
     hull = np.asarray(area_xy.convex_hull.exterior.coords)
-    best: tuple[int, float, float] | None = None
+    keys = []
     for (x0, y0), (x1, y1) in itertools.pairwise(hull):
         if math.hypot(x1 - x0, y1 - y0) < 1e-9:
             continue
         heading = math.degrees(math.atan2(x1 - x0, y1 - y0)) % 180.0
         lo, hi = cross_track_extent(area_xy, heading)
         width = hi - lo
-        count = _line_count(width, spacing_m, edge_offset_m)
-        key = (count, round(width, 6), heading)
-        if best is None or key < best:
-            best = key
-    assert best is not None  # a valid polygon has a hull with edges
+        keys.append((_line_count(width, spacing_m, edge_offset_m), round(width, 6), heading))
+    assert keys  # a valid polygon has a hull with edges
+    kept: list[tuple[int, float, float]] = []
+    for key in sorted(keys):
+        if all(abs((key[2] - k[2] + 90.0) % 180.0 - 90.0) > SAME_HEADING_DEG for k in kept):
+            kept.append(key)
+    return kept
+
+
+def auto_angle(area_xy: Geometry, *, spacing_m: float, edge_offset_m: float) -> float:
+    """The transect heading (degrees in [0, 180)) that needs the fewest transects (ties go to
+    the smaller cross-track width): :func:`candidate_headings`' first."""
+    best = candidate_headings(area_xy, spacing_m=spacing_m, edge_offset_m=edge_offset_m)[0]
     return round(best[2], 9) % 180.0
 
 

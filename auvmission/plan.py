@@ -19,9 +19,16 @@ from auvmission.bathymetry import (
     waypoint_depths,
 )
 from auvmission.config import MissionConfig
-from auvmission.errors import InfeasibleMissionError
+from auvmission.errors import AuvMissionError, InfeasibleMissionError
 from auvmission.items import Mission
-from auvmission.pattern import Geometry, Pattern, auto_angle, lawnmower, uniform_offsets
+from auvmission.pattern import (
+    Geometry,
+    Pattern,
+    auto_angle,
+    candidate_headings,
+    lawnmower,
+    uniform_offsets,
+)
 from auvmission.projection import Projection
 from auvmission.route import Route, TerrainFollowing, make_route, route_mission, route_timeline
 from auvmission.timeline import Timeline, build_timeline
@@ -161,12 +168,45 @@ class Plan:
         )
 
 
-def transect_angle(area_xy: Geometry, config: MissionConfig) -> float:
-    """The configured transect heading, or the one needing the fewest transects."""
+#: ``angle_deg = "auto"`` lays the uniform lawnmower along at most this many hull directions
+#: (those needing the fewest transects) ...
+AUTO_HEADINGS = 8
+#: ... and only along those needing at most this many times the fewest transects.
+AUTO_LINE_SLACK = 1.25
+
+
+def transect_angle(area_xy: Geometry, config: MissionConfig, *, no_go_xy: Geometry | None = None) -> float:
+    """The configured transect heading; for ``"auto"``, the hull direction whose uniform
+    lawnmower (the mission file's run-outs and end covers, its transits round the holes and
+    ``no_go_xy``) is the shortest path, among the :data:`AUTO_HEADINGS` needing the fewest
+    transects. The heading is the area's: a bathymetry, which may stop end covers where the
+    seabed is not known, does not turn it.
+
+    The count of transects alone misjudges a concave area: across an L-shape's arms the lines
+    are cut into pieces whose oblique ends and transits cost more than one line saved (an audit's
+    L: 12 lines in 17 pieces, 5,353 m, against 13 lines along an arm, 4,890 m; planned, 5,123 s
+    against 2,957 s). Ties go to fewer transects, then the smaller width."""
     survey = config.survey
-    if isinstance(survey.angle_deg, str):
-        return auto_angle(area_xy, spacing_m=survey.spacing_m, edge_offset_m=survey.edge_offset_m)
-    return float(survey.angle_deg) % 180.0
+    if not isinstance(survey.angle_deg, str):
+        return float(survey.angle_deg) % 180.0
+    spacing, edge = survey.spacing_m, survey.edge_offset_m
+    headings = candidate_headings(area_xy, spacing_m=spacing, edge_offset_m=edge)
+    fewest = headings[0][0]
+    best: tuple[float, int, float, float] | None = None
+    for count, width, heading in headings[:AUTO_HEADINGS]:
+        if count > AUTO_LINE_SLACK * fewest:
+            break
+        try:
+            offsets = uniform_offsets(area_xy, heading, spacing_m=spacing, edge_offset_m=edge)
+            pattern = survey_pattern(area_xy, heading, offsets, config, no_go_xy=no_go_xy)
+        except AuvMissionError:  # no lawnmower this way (none may cross it for a whole transect)
+            continue
+        key = (round(pattern.length_m, 6), count, width, heading)
+        if best is None or key < best:
+            best = key
+    if best is None:  # the planner refuses the area with the reason the fewest transects give
+        return auto_angle(area_xy, spacing_m=spacing, edge_offset_m=edge)
+    return round(best[3], 9) % 180.0
 
 
 def survey_pattern(
@@ -220,7 +260,7 @@ def initial_plan(area: Area, config: MissionConfig, *, no_go: Area | None = None
     projection = Projection.for_area(area, crs=survey.crs or None)
     area_xy = projection.project(area)
     no_go_xy = None if no_go is None else projection.project(no_go)
-    angle = transect_angle(area_xy, config)
+    angle = transect_angle(area_xy, config, no_go_xy=no_go_xy)
     offsets = uniform_offsets(area_xy, angle, spacing_m=survey.spacing_m, edge_offset_m=survey.edge_offset_m)
     bathy = read_bathymetry(survey.bathymetry, crs=survey.bathymetry_crs) if survey.bathymetry else None
     pattern = survey_pattern(

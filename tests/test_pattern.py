@@ -69,6 +69,42 @@ def test_auto_angle_takes_fewest_transects() -> None:
     assert angle % 180 == pytest.approx(90.0)  # transects along the 500 m sides (east-west)
 
 
+@pytest.mark.parametrize("turn_deg", [0.0, 12.0, 101.0])
+def test_auto_heading_of_an_l_shape_runs_along_an_arm_not_across_both(turn_deg: float) -> None:
+    """Fewest transects would cross both arms diagonally (12 lines against 13, cut into pieces
+    with oblique ends); the shortest uniform lawnmower runs along one arm."""
+    from shapely import affinity
+
+    from auvmission.config_file import load_config
+    from auvmission.plan import survey_pattern, transect_angle
+
+    config = load_config(None)
+    survey = config.survey
+    arms = shapely.union_all([box(0, 0, 500, 200), box(0, 0, 200, 500)])
+    area = affinity.rotate(arms, turn_deg, origin=(0, 0))
+    fewest = auto_angle(area, spacing_m=survey.spacing_m, edge_offset_m=survey.edge_offset_m)
+    chosen = transect_angle(area, config)
+    along_arm = [(90.0 - turn_deg) % 180.0, (-turn_deg) % 180.0]  # clockwise from north
+    assert min(abs(chosen - a) for a in along_arm) < 1e-6
+    assert abs(((fewest - chosen + 90.0) % 180.0) - 90.0) > 30.0  # the count alone: diagonal
+
+    def length(heading: float) -> float:
+        offsets = uniform_offsets(
+            area, heading, spacing_m=survey.spacing_m, edge_offset_m=survey.edge_offset_m
+        )
+        return survey_pattern(area, heading, offsets, config).length_m
+
+    assert length(chosen) < length(fewest)
+
+
+def test_auto_heading_of_a_rectangle_is_along_its_long_sides_as_before() -> None:
+    from auvmission.config_file import load_config
+    from auvmission.plan import transect_angle
+
+    assert transect_angle(box(0, 0, 500, 400), load_config(None)) % 180 == pytest.approx(90.0)
+    assert transect_angle(box(0, 0, 400, 900), load_config(None)) % 180 == pytest.approx(0.0)
+
+
 def test_uniform_spacing_never_exceeds_nominal() -> None:
     area = box(0, 0, 1000, 407.08)
     offsets = uniform_offsets(area, 90.0, spacing_m=45.0, edge_offset_m=1.04)
