@@ -175,6 +175,8 @@ class Optimization:
     mean_sigma_after_m: float
     history: list[tuple[int, float, float]] = field(repr=False, default_factory=list)
     area_min_ratio: float = 0.0
+    #: The warning of a plan met on its map only ('' when none): report.json's requirement.caveat.
+    caveat: str = ""
 
     def summary(self) -> dict[str, object]:
         return {
@@ -191,6 +193,7 @@ class Optimization:
                 "greedy": round(self.mean_sigma_before_m, 4),
                 "redistributed": round(self.mean_sigma_after_m, 4),
             },
+            "caveat": self.caveat,
         }
 
 
@@ -450,8 +453,10 @@ def optimize_certainty(base: Plan, *, progress: Progress | None = None) -> Optim
     setting = EvaluationSetting.from_config(config)
     points = area_points(final_plan.area_xy, search.angle, setting, config.optimizer.seed)
     area = area_failing(final_plan.timeline(), final_plan.area_xy, config, points, setting)
+    caveat = ""
     if met and area > req.max_min_ratio:
-        warnings.warn(map_only_warning(cmap.min_ratio, req.max_min_ratio, area_short(area)), stacklevel=2)
+        caveat = map_only_warning(cmap.min_ratio, req.max_min_ratio, area_short(area))
+        warnings.warn(caveat, stacklevel=2)
     overlap = 1.0 - float(np.min(chosen.widths_m[1:-1])) / (2.0 * _reach(config)) if best_count > 1 else 0.0
     return Optimization(
         plan=final_plan,
@@ -467,6 +472,7 @@ def optimize_certainty(base: Plan, *, progress: Progress | None = None) -> Optim
         mean_sigma_after_m=sigma_after,
         history=history,
         area_min_ratio=area,
+        caveat=caveat,
     )
 
 

@@ -132,6 +132,8 @@ class TimeOptimization:
     max_overlap: float
     replay_margin: bool = False
     area_min_ratio: float = 0.0
+    #: The warning of a plan met on its map only ('' when none): report.json's requirement.caveat.
+    caveat: str = ""
 
     def summary(self) -> dict[str, object]:
         return {
@@ -147,6 +149,7 @@ class TimeOptimization:
             "area_min_ratio": round(self.area_min_ratio, 6),
             "subarea_widths_m": [round(float(w), 4) for w in self.widths_m],
             "pairs": [p.to_dict() for p in self.pairs],
+            "caveat": self.caveat,
         }
 
 
@@ -369,6 +372,7 @@ def optimize_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
     show(budget)
     cand, cmap = chosen
     met = bool(cmap.min_ratio <= search.setting.max_min_ratio and cand.over_budget == 0 and cand.sigma_ok)
+    caveat = ""
     if met and not margin:
         margin = search.confirmed(cand, cmap)
         if margin:
@@ -383,7 +387,8 @@ def optimize_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
                     f"with the margin a {REPLAY_RUNS:,}-run replay needs: `auvmission replay --check` "
                     "may find it short"
                 )
-            warnings.warn(map_only_warning(cmap.min_ratio, allowed, short), stacklevel=2)
+            caveat = map_only_warning(cmap.min_ratio, allowed, short)
+            warnings.warn(caveat, stacklevel=2)
     reach = search.setting.reach_m
     widths = cand.widths_m
     overlap = 1.0 - float(np.min(widths[1:-1])) / (2.0 * reach) if len(widths) > 2 and reach > 0 else 0.0
@@ -401,6 +406,7 @@ def optimize_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
         max_overlap=round(max(overlap, 0.0), 6),
         replay_margin=bool(met and margin),
         area_min_ratio=search.area_failing(cand),
+        caveat=caveat,
     )
 
 

@@ -207,6 +207,7 @@ def plan_survey(
     feasible = mission_summary.feasibility.feasible
     met = final.min_ratio <= req.max_min_ratio and feasible
     shortfall = _shortfall(final, config, feasible, optimizer)
+    caveat = str(optimizer.pop("caveat", ""))  # the warning of a plan met on its map only
     if compare:
         told("mapping the two baselines")
     compared = baselines(first) if compare else ()
@@ -220,6 +221,7 @@ def plan_survey(
             "observations": final.observations,
             "met": met,
             "shortfall": shortfall,
+            "caveat": caveat,
         },
         optimizer=optimizer,
         **({"initial": initial.to_dict()} if initial is not None else {}),

@@ -118,6 +118,7 @@ def test_a_certainty_plan_met_on_its_cell_centres_but_not_over_the_area_says_so(
     with pytest.warns(UserWarning, match="over the area itself: points drawn in the cells put up to 90.000"):
         result = optimize_plan(base)
     assert result.met and result.summary()["area_min_ratio"] == 0.9
+    assert "over the area itself" in result.summary()["caveat"]  # report.json's requirement.caveat
 
 
 def test_a_certainty_plan_reports_its_area_below_c() -> None:

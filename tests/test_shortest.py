@@ -284,6 +284,9 @@ def test_a_plan_met_on_its_map_without_the_replay_margin_says_so(
     with pytest.warns(UserWarning, match="replay --check"):
         survey = plan_survey(area, config, optimize=True, compare=False)
     assert survey.met and survey.report["optimizer"]["replay_margin"] is False
+    caveat = survey.report["requirement"]["caveat"]  # what --json says, beside met
+    assert caveat.startswith("the plan meets the requirement on its map") and "replay --check" in caveat
+    assert "caveat" not in survey.report["optimizer"]
     # the pairs met on the search cells are not said to have passed the check none passed
     pairs = survey.report["optimizer"]["pairs"]
     assert any(p["met"] for p in pairs) and not any(p["confirmed"] for p in pairs)
@@ -294,6 +297,7 @@ def test_the_pair_of_the_written_plan_is_the_one_confirmed(reference_config: Pat
     survey = plan_survey(area, config, optimize=True, compare=False)
     report = survey.report
     assert survey.met and report["optimizer"]["replay_margin"] is True
+    assert report["requirement"]["caveat"] == ""
     confirmed = [p for p in report["optimizer"]["pairs"] if p["confirmed"]]
     assert len(confirmed) == 1 and confirmed[0]["met"]
     assert (confirmed[0]["lines"], confirmed[0]["best_fixes"]) == (report["lines"], report["fixes"])
@@ -313,6 +317,7 @@ def test_a_plan_met_on_its_cell_centres_but_not_over_the_area_says_so(
         survey = plan_survey(area, config, optimize=True, compare=False)
     optimizer = survey.report["optimizer"]
     assert survey.met and optimizer["replay_margin"] is False and optimizer["area_min_ratio"] == 0.5
+    assert "over the area itself" in survey.report["requirement"]["caveat"]
 
 
 def test_the_progress_follows_a_pairs_steps_and_never_goes_back(reference_config: Path) -> None:
