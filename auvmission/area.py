@@ -153,12 +153,23 @@ def area_from_rings(
         raise InputError(f"{source}: the polygon has no area (its vertices lie on one line)")
     if not area.is_valid:
         reason = explain_validity(area)
+        where = _where(reason)
         if len(polygons) > 1 and all(p.is_valid for p in polygons):
             raise InputError(
-                f"{source}: its polygons overlap or share an edge ({reason}): join them into one polygon"
+                f"{source}: its polygons overlap or share an edge{where}: join them into one polygon"
             )
-        if "Self-intersection" in reason or "Ring Self-intersection" in reason:
-            raise InputError(f"{source}: the polygon intersects itself ({reason})")
+        if "Self-intersection" in reason:
+            outline_crossed = [
+                p for p in polygons if any(Polygon(r).intersects(p.exterior) for r in p.interiors)
+            ]
+            if outline_crossed and all(Polygon(p.exterior).is_valid for p in polygons):
+                raise InputError(
+                    f"{source}: a hole (no-go zone) crosses or touches the area's outline{where}"
+                )
+            raise InputError(f"{source}: the polygon intersects itself{where}")
+        for words, plain in _INVALID_WORDS.items():
+            if reason.startswith(words):
+                raise InputError(f"{source}: the polygon is not valid: {plain}{where}")
         raise InputError(f"{source}: the polygon is not valid ({reason})")
     if area.area <= 0:
         raise InputError(f"{source}: the polygon has no area")
@@ -174,7 +185,7 @@ def checked_area(area: Any, *, source: str = "area") -> Area:
     >>> checked_area(Polygon([(0, 0), (1, 1), (1, 0), (0, 1)]))
     Traceback (most recent call last):
     ...
-    auvmission.errors.InputError: area: the polygon intersects itself (Self-intersection[0.5 0.5])
+    auvmission.errors.InputError: area: the polygon intersects itself near lon 0.500000, lat 0.500000
     """
     if not isinstance(area, Polygon | MultiPolygon):
         raise InputError(
@@ -194,6 +205,29 @@ def checked_area(area: Any, *, source: str = "area") -> Area:
         [(flat(p.exterior.coords), [flat(r.coords) for r in p.interiors]) for p in polygons],
         source=source,
     )
+
+
+#: GEOS's reasons for an invalid polygon (:func:`shapely.validation.explain_validity`), in words.
+_INVALID_WORDS = {
+    "Hole lies outside shell": "a hole (no-go zone) lies outside the area's outline",
+    "Nested holes": "a hole lies inside another hole",
+    "Holes are nested": "a hole lies inside another hole",
+    "Interior is disconnected": "its holes cut the area into parts",
+    "Nested shells": "one outline lies inside another",
+    "Duplicate Rings": "a ring is given twice",
+}
+
+
+def _where(reason: str) -> str:
+    """Where GEOS found the fault (its ``[x y]``), as ``" near lon X, lat Y"`` ('' if none)."""
+    found = re.search(r"\[(\S+) (\S+)\]", reason)
+    if not found:
+        return ""
+    try:
+        lon, lat = float(found.group(1)), float(found.group(2))
+    except ValueError:
+        return ""
+    return f" near lon {((lon + 180.0) % 360.0) - 180.0:.6f}, lat {lat:.6f}"
 
 
 def _check_ring(ring: list[tuple[float, float]], source: str) -> None:

@@ -59,7 +59,7 @@ def test_holes_are_kept_and_round_trip_through_geojson() -> None:
     [
         (
             [([(5.0, 43.0), (5.01, 43.01), (5.01, 43.0), (5.0, 43.01), (5.0, 43.0)], [])],
-            "(?i)self-intersection",
+            "the polygon intersects itself near lon 5.005000, lat 43.005000$",
         ),
         ([([(5.0, 43.0), (5.01, 43.0), (5.0, 43.0)], [])], "at least 3 distinct vertices, got 2"),
         ([([(5.0, 95.0), (5.01, 95.0), (5.01, 95.01), (5.0, 95.0)], [])], "(?i)latitude"),
@@ -127,6 +127,47 @@ def test_area_errors_are_in_the_readers_words(name: str, text: str, message: str
     with pytest.raises(InputError, match=message) as caught:
         read_area(path)
     assert "Exception" not in str(caught.value) and "sys." not in str(caught.value)
+
+
+OUTLINE = [[-8.80, 41.24], [-8.78, 41.24], [-8.78, 41.26], [-8.80, 41.26], [-8.80, 41.24]]
+
+
+@pytest.mark.parametrize(
+    ("rings", "message"),
+    [
+        (
+            [OUTLINE, [[-8.77, 41.25], [-8.765, 41.25], [-8.765, 41.255], [-8.77, 41.25]]],
+            "not valid: a hole \\(no-go zone\\) lies outside the area's outline "
+            "near lon -8.770000, lat 41.250000$",
+        ),
+        (
+            [OUTLINE, [[-8.785, 41.25], [-8.775, 41.25], [-8.775, 41.255], [-8.785, 41.25]]],
+            "a hole \\(no-go zone\\) crosses or touches the area's outline "
+            "near lon -8.780000, lat 41.250000$",
+        ),
+        (
+            [
+                OUTLINE,
+                [[-8.795, 41.245], [-8.785, 41.245], [-8.785, 41.255], [-8.795, 41.255], [-8.795, 41.245]],
+                [[-8.792, 41.248], [-8.788, 41.248], [-8.788, 41.252], [-8.792, 41.248]],
+            ],
+            "not valid: a hole lies inside another hole near lon -8.792000, lat 41.248000$",
+        ),
+        (
+            [[[-8.80, 41.24], [-8.78, 41.26], [-8.78, 41.24], [-8.80, 41.26], [-8.80, 41.24]]],
+            "the polygon intersects itself near lon -8.790000, lat 41.250000$",
+        ),
+    ],
+    ids=["hole-outside", "hole-crossing", "nested-holes", "bow-tie"],
+)
+def test_an_invalid_polygon_is_said_in_words_with_where(rings: list, message: str, tmp_path: Path) -> None:
+    """Found by an audit: GEOS's own words ("Hole lies outside shell[-8.77 41.25]"), and a hole
+    across the outline said to be the polygon intersecting itself."""
+    path = tmp_path / "a.geojson"
+    path.write_text(json.dumps({"type": "Polygon", "coordinates": rings}))
+    with pytest.raises(InputError, match=message) as caught:
+        read_area(path)
+    assert "[" not in str(caught.value)
 
 
 def test_a_geojson_area_in_another_crs_is_refused_not_read_as_degrees(tmp_path: Path) -> None:
