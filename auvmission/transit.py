@@ -25,6 +25,9 @@ __all__ = ["Router", "bend_vertices", "check_transit_nodes", "transit_region"]
 BOUNDARY_TOLERANCE_M = 1e-3
 #: Most segments tested for visibility at once (bounds the memory of the graph's construction).
 VISIBILITY_CHUNK = 100_000
+#: Most routes a router keeps (:meth:`Router.route`): a search lays thousands of patterns whose
+#: unchanged lines ask for the same transits again.
+ROUTE_CACHE = 50_000
 #: Concavities (the convex hull less the area) smaller than this share of the hull are none: a
 #: convex area's hull differs from it by rounding only.
 POCKET_SHARE = 1e-9
@@ -153,6 +156,7 @@ class Router:
         self._dist = np.empty((0, 0))
         self._pred = np.empty((0, 0), np.int32)
         self._done = np.empty(0, bool)
+        self._routes: dict[tuple[float, float, float, float], list[tuple[float, float]]] = {}
 
     def _covers(self, a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.bool_]:
         lines = shapely.linestrings(np.stack([a, b], axis=-2))
@@ -212,7 +216,18 @@ class Router:
         return self._dist[sources], self._pred[sources]
 
     def route(self, a: tuple[float, float], b: tuple[float, float]) -> list[tuple[float, float]]:
-        """Points from ``a`` to ``b`` (both included) along a shortest path inside the area."""
+        """Points from ``a`` to ``b`` (both included) along a shortest path inside the area (a
+        route asked for before is the one found then: the same points, kept for the search)."""
+        key = (float(a[0]), float(a[1]), float(b[0]), float(b[1]))
+        found = self._routes.get(key)
+        if found is None:
+            found = self._route(a, b)
+            if len(self._routes) >= ROUTE_CACHE:
+                self._routes.clear()
+            self._routes[key] = found
+        return list(found)
+
+    def _route(self, a: tuple[float, float], b: tuple[float, float]) -> list[tuple[float, float]]:
         pa, pb = np.asarray(a, float), np.asarray(b, float)
         if self._covers(pa[None], pb[None])[0]:
             return [a, b]

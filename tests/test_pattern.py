@@ -151,6 +151,19 @@ def test_router_goes_round_a_hole_by_the_shortest_way() -> None:
     assert router.route((0.0, 10.0), (100.0, 10.0)) == [(0.0, 10.0), (100.0, 10.0)]  # in sight
 
 
+def test_a_route_asked_again_is_the_one_found_then_and_a_caller_cannot_change_it() -> None:
+    from auvmission.transit import Router as _Router
+
+    hole = [(30, 35), (70, 35), (70, 75), (30, 75)]
+    router = _Router(Polygon([(0, 0), (100, 0), (100, 100), (0, 100)], [hole]))
+    first = router.route((0.0, 50.0), (100.0, 50.0))
+    first.append((1.0, 1.0))  # the caller's list, not the router's
+    again = router.route(np.array([0.0, 50.0]), (100.0, 50.0))  # the same point as an array
+    assert again == first[:-1] and len(again) == 4
+    fresh = _Router(Polygon([(0, 0), (100, 0), (100, 100), (0, 100)], [hole]))
+    assert fresh.route((0.0, 50.0), (100.0, 50.0)) == again
+
+
 def test_router_starts_at_a_vertex_and_refuses_parts_it_cannot_join() -> None:
     from auvmission.transit import Router as _Router
 
