@@ -67,7 +67,8 @@ class Survey:
     """A planned survey: the plan before optimization, the final plan and their evaluations.
 
     ``report`` is report.json; ``summary`` (the final mission's length, time, energy and
-    budgets) and ``baselines`` are the typed results it was written from.
+    budgets) and ``baselines`` are the typed results it was written from; ``caveat`` the
+    warning of a plan met on its map only ('' when none; report.json's requirement.caveat).
     """
 
     first: Plan
@@ -82,6 +83,7 @@ class Survey:
     summary: MissionSummary
     findings: tuple[Finding, ...] = ()
     baselines: tuple[Baseline, ...] = ()
+    caveat: str = ""
 
 
 def _map_of(plan: Plan, label: str) -> CertaintyMap:
@@ -242,6 +244,7 @@ def plan_survey(
         mission_summary,
         findings,
         baselines=compared,
+        caveat=caveat,
     )
 
 

@@ -53,7 +53,8 @@ from cli.options import (
 @click.option(
     "--strict",
     is_flag=True,
-    help="Exit 1 and write nothing when the plan falls short of the requirement or the budget.",
+    help="Exit 1 and write nothing when the plan falls short of the requirement or the budget, "
+    "or meets it on its map only (not over the area, or without the margin a replay needs).",
 )
 @click.option(
     "--upload",
@@ -124,6 +125,8 @@ def plan(
     _refuse_broken_rules(planned.findings, config.vehicle.profile)
     if strict and not planned.met:
         raise DomainError(f"the plan falls short of its requirement: {planned.shortfall}; nothing written")
+    if strict and planned.caveat:  # --strict writes only a plan that keeps its margin too
+        raise DomainError(f"{planned.caveat}; --strict: nothing written")
     destination.check_plan_kind(out_dir, SURVEY_FILES)
     write_survey(planned, out_dir, done=lambda: output_pending(out_dir, written=True))
     _launch_note(config)

@@ -292,6 +292,44 @@ def test_a_plan_met_on_its_map_without_the_replay_margin_says_so(
     assert any(p["met"] for p in pairs) and not any(p["confirmed"] for p in pairs)
 
 
+def test_strict_writes_no_plan_met_on_its_map_only(
+    reference_config: Path, monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    """--strict refuses what the planner itself doubts: a plan met on its map but without the
+    replay margin (made so here) is written by ``plan`` with a warning, and by ``plan --strict``
+    not at all."""
+    from auvmission.area import area_to_geojson
+    from auvmission.time_search import TimeSearch
+
+    monkeypatch.setattr(TimeSearch, "replay_count", lambda self, cand, cmap: float("inf"))
+    area, _ = _drifting_box(reference_config)
+    area_file = tmp_path / "box.geojson"
+    area_file.write_text(json.dumps(area_to_geojson(area)))
+    toml = tmp_path / "drifting.toml"
+    text = reference_config.read_text()
+    for key in ("drift_sigma_mps = 0.016", "max_sigma_m = 9.0", "iterations = 3000", "cell_m = [5.0, 1.0]"):
+        assert key in text
+    toml.write_text(
+        text.replace("drift_sigma_mps = 0.016", "drift_sigma_mps = 0.03")
+        .replace("max_sigma_m = 9.0", "max_sigma_m = 60.0")
+        .replace("iterations = 3000", "iterations = 60")
+        .replace("cell_m = [5.0, 1.0]", "cell_m = [10.0, 2.0]")
+    )
+    runner = CliRunner()
+    strict = runner.invoke(
+        main, ["plan", str(area_file), "--config", str(toml), "-o", str(tmp_path / "s"), "--strict"]
+    )
+    assert strict.exit_code == 1, strict.output
+    assert "replay --check" in strict.output and "--strict: nothing written" in strict.output
+    assert not (tmp_path / "s").exists()
+    lenient = runner.invoke(
+        main, ["plan", str(area_file), "--config", str(toml), "-o", str(tmp_path / "l"), "--json"]
+    )
+    assert lenient.exit_code == 0, lenient.output
+    report = json.loads(lenient.stdout)
+    assert report["requirement"]["met"] is True and report["requirement"]["caveat"]
+
+
 def test_the_pair_of_the_written_plan_is_the_one_confirmed(reference_config: Path) -> None:
     area, config = _drifting_box(reference_config)
     survey = plan_survey(area, config, optimize=True, compare=False)
