@@ -24,8 +24,9 @@ def _shown(value: Any) -> str:
     return text if len(text) <= 40 else text[:37] + "..."
 
 
-def whole_number(value: Any, name: str, low: int, high: int | None = None) -> int:
-    """``value`` as an int when it is a whole number (not a bool) from ``low`` to ``high``.
+def whole_number(value: Any, name: str, low: int, high: int | None = None, *, why: str = "") -> int:
+    """``value`` as an int when it is a whole number (not a bool) from ``low`` to ``high``
+    (``why``: the reason for the range, said when a number is outside it).
 
     >>> whole_number(3, "runs", 1, 10)
     3
@@ -39,7 +40,8 @@ def whole_number(value: Any, name: str, low: int, high: int | None = None) -> in
         raise InputError(f"{name} must be a whole number {span}, not {_shown(value)}")
     number = int(value)
     if number < low or (high is not None and number > high):
-        raise InputError(f"{name} = {number:,} is outside the whole numbers {span}")
+        because = f" ({why})" if why else ""
+        raise InputError(f"{name} = {number:,} is outside the whole numbers {span}{because}")
     return number
 
 

@@ -40,7 +40,7 @@ from auvmission.certainty import (
     prepare,
 )
 from auvmission.config import MissionConfig
-from auvmission.errors import AuvMissionError, InputError
+from auvmission.errors import AuvMissionError
 from auvmission.items import Mission
 from auvmission.limits import MAX_REPLAY_RUNS
 from auvmission.navigation import NavigationModel
@@ -342,7 +342,7 @@ def replay_timeline(
     Raises
     ------
     InputError
-        ``runs`` outside 1 to :data:`MAX_RUNS`, or a negative ``seed``.
+        ``runs``, ``seed`` or ``workers`` that :func:`check_replay_arguments` refuses.
     """
     check_replay_arguments(runs=runs, seed=seed, workers=workers)
     setting = EvaluationSetting.from_config(config)
@@ -395,12 +395,8 @@ def replay_timeline(
 def check_replay_arguments(*, runs: int, seed: int, workers: int | None = None) -> None:
     """Refuse a number of runs that is not a whole number from 1 to :data:`MAX_RUNS`, a seed that
     is not a whole number >= 0 and a worker count below 1 (InputError)."""
-    if isinstance(runs, int) and not isinstance(runs, bool) and not 1 <= runs <= MAX_RUNS:
-        raise InputError(
-            f"runs = {runs} is outside 1 to {MAX_RUNS:,} (the replay's limit: {MAX_RUNS:,} runs give a "
-            "per-cell standard error below 0.0016)"
-        )
-    whole_number(runs, "runs", 1, MAX_RUNS)
+    why = f"the replay's limit: {MAX_RUNS:,} runs give a per-cell standard error below 0.0016"
+    whole_number(runs, "runs", 1, MAX_RUNS, why=why)
     whole_number(seed, "seed", 0)
     if workers is not None:
         whole_number(workers, "workers", 1)

@@ -104,7 +104,10 @@ def test_a_serial_url_with_a_bad_rate_is_refused_in_words(url: str) -> None:
 
 def test_replay_arguments_are_bounded() -> None:
     check_replay_arguments(runs=MAX_RUNS, seed=0)
-    with pytest.raises(InputError, match="runs = 100001 is outside 1 to 100,000"):
+    with pytest.raises(
+        InputError,
+        match=r"runs = 100,001 is outside the whole numbers from 1 to 100,000 \(the replay's limit",
+    ):
         check_replay_arguments(runs=MAX_RUNS + 1, seed=0)
     with pytest.raises(InputError, match="seed = -1"):
         check_replay_arguments(runs=10, seed=-1)
