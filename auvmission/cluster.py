@@ -78,9 +78,26 @@ def _local_cluster(workers: int) -> Any:
             # the start it abandoned); its worker processes end with this one
             for cluster in set(SpecCluster._instances) - before:
                 SpecCluster._instances.discard(cluster)
-            for name in ("asyncio", "distributed", "tornado"):
-                logging.getLogger(name).setLevel(logging.CRITICAL + 1)
+            _silence_dask()
             raise
+
+
+def _silence_dask() -> dict[str, int]:
+    """Stop this process's Dask, Tornado and asyncio loggers (each one Dask's logging setup gave
+    a level of its own, such as ``distributed.client``, as well as their parents), and return
+    their levels as they were.
+
+    For a pool that ends with an exception: its scheduler and client still log as they close,
+    and the local cluster's own silencing ends when it is closed, so a comm its workers closed
+    first (a terminal's Ctrl-C reaches them too) was logged with a traceback after the
+    program's one ``Error:`` line.
+    """
+    names = {"asyncio", "distributed", "tornado"}
+    names.update(n for n in logging.root.manager.loggerDict if n.split(".")[0] in names)
+    levels = {name: logging.getLogger(name).level for name in sorted(names)}
+    for name in levels:
+        logging.getLogger(name).setLevel(logging.CRITICAL + 1)
+    return levels
 
 
 @contextmanager
@@ -161,18 +178,28 @@ class TaskPool:
                 self._cluster = _local_cluster(self.workers or os.cpu_count() or 1)
                 self._client = Client(self._cluster, set_as_default=False)
             self._completed = as_completed(loop=self._client.loop)
-        except BaseException:
-            self.__exit__(None, None, None)
+        except BaseException as exc:
+            self.__exit__(type(exc), exc, exc.__traceback__)
             raise
         return self
 
-    def __exit__(self, *_exc: object) -> None:
-        if self._client is not None:
-            self._client.close()
-            self._client = None
-        if self._cluster is not None:
-            self._cluster.close()
-            self._cluster = None
+    def __exit__(self, exc_type: type[BaseException] | None, *_exc: object) -> None:
+        """Close the client and the local cluster. When the block ends with an exception, Dask's
+        loggers are silenced while they close (:func:`_silence_dask`); after an interrupt or
+        ``SystemExit`` they stay silenced, since the program is ending and Dask goes on closing
+        in its exit hooks."""
+        levels = _silence_dask() if exc_type is not None and not self._inline else {}
+        try:
+            if self._client is not None:
+                self._client.close()
+                self._client = None
+            if self._cluster is not None:
+                self._cluster.close()
+                self._cluster = None
+        finally:
+            if exc_type is not None and issubclass(exc_type, Exception):
+                for name, level in levels.items():
+                    logging.getLogger(name).setLevel(level)
 
     def submit(self, func: Callable[..., Any], *args: Any, name: str) -> None:
         """Queue ``func(*args)`` under ``name`` (unique in the pool; a module-level function)."""

@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import functools
+import logging
 import re
+import subprocess
+import sys
 from collections.abc import Iterator
 
 import pytest
@@ -92,3 +95,42 @@ def test_a_pool_takes_tasks_submitted_while_it_runs(dask_cluster: DaskCluster) -
 def test_a_pool_refuses_no_workers() -> None:
     with pytest.raises(InputError, match="workers = 0"):
         TaskPool(workers=0)
+
+
+#: A pool interrupted inside its block, then what Dask's scheduler and client still log as they
+#: finish closing: a comm the workers closed first (a terminal's Ctrl-C reaches them too).
+INTERRUPTED_POOL = """
+import logging, sys
+from auvmission.cluster import TaskPool
+try:
+    with TaskPool(workers=2) as pool:
+        pool.submit(pow, 2, 3, name="a")
+        raise KeyboardInterrupt
+except KeyboardInterrupt:
+    pass
+logging.getLogger("distributed.batched").info("Batched Comm Closed", exc_info=ValueError("closed"))
+logging.getLogger("distributed.client").warning("Client closing")
+print("Error: interrupted", file=sys.stderr)
+"""
+
+
+def test_an_interrupted_pool_leaves_dask_silent_as_the_program_ends() -> None:
+    """Found by CI: a Ctrl-C just after a campaign's cluster started printed the scheduler's
+    "Batched Comm Closed" traceback after the one ``Error:`` line, at INFO level once the local
+    cluster's own silencing had ended with it."""
+    proc = subprocess.run(
+        [sys.executable, "-c", INTERRUPTED_POOL], capture_output=True, text=True, timeout=120, check=False
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stderr == "Error: interrupted\n", proc.stderr
+
+
+def test_a_pool_ended_by_an_error_gives_dask_its_log_levels_back() -> None:
+    import distributed  # noqa: F401  (its import sets its levels)
+
+    names = ("distributed", "distributed.client", "tornado")
+    levels = {name: logging.getLogger(name).level for name in names}
+    with pytest.raises(ValueError, match="a task's error"), TaskPool(workers=2) as pool:
+        pool.submit(pow, 2, 3, name="a")
+        raise ValueError("a task's error")
+    assert {name: logging.getLogger(name).level for name in levels} == levels
