@@ -45,13 +45,18 @@ class ClusterError(AuvMissionError):
 #: also stops glibc from raising its mmap threshold, so each of the planner's large temporary
 #: arrays is mapped and unmapped again (measured on the reference plan in one process: ten times
 #: the page faults and six times the system time). The BLAS libraries keep Dask's one thread a
-#: worker: the workers are the parallelism.
+#: worker: the workers are the parallelism. The workers log errors only: their standard error
+#: is the null device when the cluster starts them (:func:`_workers_quiet`), but a worker the
+#: nanny starts again later (one a terminal's Ctrl-C stopped before this process closed the
+#: cluster) writes to this process's terminal, and Dask's own logging would print its start and
+#: its closing comms there, at INFO.
 LOCAL_WORKER_CONFIG: dict[str, object] = {
     "distributed.worker.profile.enabled": False,
     "distributed.nanny.pre-spawn-environ": {
         "OMP_NUM_THREADS": 1,
         "MKL_NUM_THREADS": 1,
         "OPENBLAS_NUM_THREADS": 1,
+        "DASK_LOGGING__DISTRIBUTED": "error",  # read as the worker imports distributed
     },
 }
 

@@ -42,17 +42,18 @@ def test_cluster_and_local_runs_agree(dask_cluster: DaskCluster) -> None:
     assert seen == [(k, 6) for k in range(1, 7)]
 
 
-def _worker_settings(_: int) -> tuple[str | None, bool]:
+def _worker_settings(_: int) -> tuple[str | None, bool, int]:
     import os
 
     import dask
 
     profiling = bool(dask.config.get("distributed.worker.profile.enabled"))
-    return os.environ.get("MALLOC_TRIM_THRESHOLD_"), profiling
+    logs = logging.getLogger("distributed.batched").getEffectiveLevel()
+    return os.environ.get("MALLOC_TRIM_THRESHOLD_"), profiling, logs
 
 
-def test_local_workers_run_without_the_profiler_and_the_trim_threshold() -> None:
-    assert run_tasks(_worker_settings, [(0,), (1,)], workers=2) == [(None, False)] * 2
+def test_local_workers_run_without_the_profiler_and_the_trim_threshold_and_log_errors_only() -> None:
+    assert run_tasks(_worker_settings, [(0,), (1,)], workers=2) == [(None, False, logging.ERROR)] * 2
 
 
 def test_an_unreachable_scheduler_is_one_clear_error() -> None:
