@@ -61,6 +61,7 @@ from auvmission.items import (
     FAR_HOME_M,
     FENCE_CIRCLE_EXCLUSION,
     FENCE_CIRCLE_INCLUSION,
+    FENCE_POLYGON_VERTEX_INCLUSION,
     FENCE_RETURN_POINT,
     GLOBAL_FRAMES,
     Mission,
@@ -166,12 +167,18 @@ def _fence_in_shape_order(fence: tuple[MissionItem, ...]) -> tuple[MissionItem, 
     return (*polygons, *circles, *returns)
 
 
+#: Fence shapes whose param2 is their inclusion group (MAVLink: the vehicle must be inside all the
+#: inclusion zones of one group, and inside at least one group); 0 (or NaN) is no group.
+INCLUSION_GROUP_COMMANDS = frozenset({FENCE_POLYGON_VERTEX_INCLUSION, FENCE_CIRCLE_INCLUSION})
+
+
 def mission_differences(original: Mission, copy: Mission) -> list[str]:
     """What ``copy`` means differently from ``original`` (empty when they mean the same).
 
     Home is compared only when set (0, 0 is "not set" in every format). Fence vertices and
-    circles are compared by command, position and param1 (the vertex count or radius): MAVLink
-    gives them no altitude and no other parameter; the fence's shapes in any order.
+    circles are compared by command, position, param1 (the vertex count or radius) and, for the
+    inclusion shapes, param2 (their inclusion group; NaN counts as 0, no group): MAVLink gives
+    them no altitude and no other parameter; the fence's shapes in any order.
     """
     problems: list[str] = []
     if original.home_set or copy.home_set:
@@ -189,9 +196,17 @@ def mission_differences(original: Mission, copy: Mission) -> list[str]:
         for k, (a, b) in enumerate(zip(a_items, b_items, strict=True)):
             shape = name == "fence item" and a.command != FENCE_RETURN_POINT
             if shape:
-                extra = [p for p in (*a.params[1:], a.alt_m) if not (p == 0.0 or math.isnan(p))]
+                grouped = a.command in INCLUSION_GROUP_COMMANDS
+                reserved = a.params[2:] if grouped else a.params[1:]
+                extra = [p for p in (*reserved, a.alt_m) if not (p == 0.0 or math.isnan(p))]
                 if extra:
-                    problems.append(f"{name} {k}: its params 2-4 and altitude ({extra}) have no place")
+                    which = "params 3-4" if grouped else "params 2-4"
+                    problems.append(f"{name} {k}: its {which} and altitude ({extra}) have no place")
+                group_a, group_b = (0.0 if math.isnan(g) else g for g in (a.params[1], b.params[1]))
+                if grouped and not _same_value(group_a, group_b, 1e-9 * max(1.0, abs(group_a))):
+                    problems.append(
+                        f"{name} {k}: inclusion group (param2) {group_b!r} instead of {group_a!r}"
+                    )
             problems += [
                 f"{name} {k + (name == 'mission item')}: {d}"
                 for d in _item_differences(a, b, shape_only=shape)

@@ -622,6 +622,28 @@ def test_a_fence_whose_circle_comes_first_converts_to_a_plan() -> None:
     assert mission_differences(mission, Mission(fence=(*vertices, wider))) != []
 
 
+def test_an_inclusion_group_is_kept_where_a_format_can_and_refused_where_it_cannot(tmp_path: Path) -> None:
+    """Found by an audit: a fence whose inclusion polygon is in group 1 (param2, MAVLink's
+    inclusion group of FENCE_POLYGON_VERTEX_INCLUSION and FENCE_CIRCLE_INCLUSION) was refused in
+    every format, even .waypoints to .waypoints, as a reserved param with no place."""
+    corners = ((43.1, 5.9), (43.2, 5.9), (43.2, 6.0))
+    vertices = tuple(MissionItem(5001, 0, lat, lon, 0.0, (3.0, 1.0, 0.0, 0.0)) for lat, lon in corners)
+    circle = MissionItem(5003, 0, 43.15, 5.95, 0.0, (900.0, 1.0, 0.0, 0.0))
+    mission = Mission(fence=(*vertices, circle))
+    for suffix in (".waypoints", ".geojson"):
+        write_mission(tmp_path / f"f{suffix}", mission, cruise_speed_mps=1.5)
+        back = read_mission(tmp_path / f"f{suffix}")
+        assert back.fence == mission.fence and mission_differences(mission, back) == []
+    with pytest.raises(InputError, match=r"fence item 0: inclusion group \(param2\) 0.0 instead of 1.0"):
+        write_mission(tmp_path / "f.plan", mission, cruise_speed_mps=1.5)  # a .plan has no groups
+    assert not (tmp_path / "f.plan").exists()
+    no_group = (3.0, math.nan, 0.0, 0.0)
+    ungrouped = Mission(fence=tuple(dataclasses.replace(v, params=no_group) for v in vertices))
+    assert mission_differences(ungrouped, parse_plan(plan_text(ungrouped, cruise_speed_mps=1.5))) == []
+    exclusion = Mission(fence=tuple(dataclasses.replace(v, command=5002) for v in vertices))
+    assert any("params 2-4" in p for p in mission_differences(exclusion, exclusion))  # reserved there
+
+
 def test_a_do_commands_x_y_in_a_global_frame_are_its_params_not_a_position(tmp_path: Path) -> None:
     """Found by an audit: DO_DIGICAM_CONTROL (session 1, zoom 200, as Mission Planner writes it in
     frame 3) was refused as a position outside the Earth."""
