@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 from auvmission.config import VehicleConfig
 from auvmission.enums import Profile
 from auvmission.errors import InputError
-from auvmission.item_rules import ardusub_skips
+from auvmission.item_rules import ardusub_skips, time_of_day
 from auvmission.items import (
     CONDITION_DELAY,
     DO_CHANGE_SPEED,
@@ -277,8 +277,14 @@ class Flight:
             self.hold(seq, params[0])
         elif cmd == NAV_RETURN_TO_LAUNCH:
             self.move(seq, self.home_xy, 0.0)
-        elif cmd == NAV_DELAY:
-            self.hold(seq, max(0.0, params[0]))
+        elif cmd == NAV_DELAY:  # seconds, or (param1 <= 0) until a time of day, hh:mm:ss UTC
+            if params[0] > 0:
+                self.hold(seq, params[0])
+            elif (until := time_of_day(params)) is not None:
+                self.unsupported[seq] = (
+                    f"{command_name(cmd)} until {until} UTC (a time of day: the wait "
+                    "depends on when it is flown, up to a day; not modelled, 0 s)"
+                )
         elif cmd == CONDITION_DELAY:  # the vehicle flies on; the DO commands after it wait
             self.do_clock = max(self.do_clock, self.t) + max(0.0, params[0])
         elif cmd in (DO_CHANGE_SPEED, DO_SET_RELAY, DO_SET_SERVO):

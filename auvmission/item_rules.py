@@ -28,6 +28,7 @@ are pymavlink's).
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 from auvmission.enums import Profile
 from auvmission.errors import InputError
@@ -65,6 +66,7 @@ __all__ = [
     "VEHICLES",
     "ardusub_skips",
     "check_items",
+    "time_of_day",
 ]
 
 #: The vehicles whose rules are known, from :class:`auvmission.enums.Profile`.
@@ -180,6 +182,27 @@ def _finite(value: float) -> bool:
     return math.isfinite(value)
 
 
+def time_of_day(params: Sequence[float]) -> str | None:
+    """The time of day (``hh:mm:ss`` UTC, ``--`` for a field it ignores) that a NAV_DELAY with
+    these params waits for, or None when it waits for none.
+
+    ArduPilot's mission library reads param1 as a delay in seconds when it is above 0; otherwise
+    (MAVLink: -1) params 2-4 are the hour, minute and second UTC to wait for, -1 ignoring one,
+    and with all three -1 it does not wait.
+
+    >>> time_of_day((-1.0, 14.0, 30.0, 0.0)), time_of_day((-1.0, -1.0, 10.0, -1.0))
+    ('14:30:00', '--:10:--')
+    >>> time_of_day((20.0, 14.0, 30.0, 0.0)), time_of_day((-1.0, -1.0, -1.0, -1.0))
+    (None, None)
+    """
+    if params[0] > 0:
+        return None
+    fields = [int(p) if _finite(p) else -1 for p in params[1:4]]
+    if all(f == -1 for f in fields):
+        return None
+    return ":".join("--" if f == -1 else f"{f:02d}" for f in fields)
+
+
 def _param_findings(seq: int, item: MissionItem, *, n_items: int) -> list[Finding]:
     """NaN where the command needs a number, and values out of the command's range."""
     out: list[Finding] = []
@@ -195,7 +218,18 @@ def _param_findings(seq: int, item: MissionItem, *, n_items: int) -> list[Findin
                     seq,
                 )
             )
-    if item.command in (NAV_WAYPOINT, NAV_LOITER_TIME, CONDITION_DELAY, NAV_DELAY) and _finite(p[0]):
+    if item.command == NAV_DELAY and _finite(p[0]) and time_of_day(p) is not None:
+        zero = " (param1 = 0 is no delay in seconds: a time of day)" if p[0] == 0 else ""
+        out.append(
+            Finding(
+                "warning",
+                "time-of-day",
+                f"{name} waits until {time_of_day(p)} UTC{zero}: how long depends on when the "
+                "mission is flown, up to a day; the timeline counts 0 s",
+                seq,
+            )
+        )
+    if item.command in (NAV_WAYPOINT, NAV_LOITER_TIME, CONDITION_DELAY) and _finite(p[0]):
         if not 0 <= p[0] <= 65535:
             what = "hold time" if item.command != CONDITION_DELAY else "delay"
             out.append(

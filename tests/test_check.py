@@ -141,6 +141,22 @@ def mission_with(item: MissionItem) -> Mission:
             "error",
             id="negative-hold",
         ),
+        pytest.param(  # found by an audit: refused as a hold time outside [0, 65535]
+            MissionItem(93, FRAME_MISSION, params=(-1.0, 14.0, 30.0, 0.0)),
+            "time-of-day",
+            "warning",
+            id="nav-delay-until-a-time-of-day",
+        ),
+        pytest.param(
+            MissionItem(93, FRAME_MISSION, params=(0.0, 0.0, 0.0, 0.0)),
+            "time-of-day",
+            "warning",
+            id="nav-delay-0-waits-for-midnight",
+        ),
+        pytest.param(
+            MissionItem(93, FRAME_MISSION, params=(-1.0, -1.0, -1.0, -1.0)), None, None, id="no-delay"
+        ),
+        pytest.param(MissionItem(93, FRAME_MISSION, params=(90_000.0, 0, 0, 0)), None, None, id="long-delay"),
         pytest.param(wp(0.001, 150.0), "too-deep", "error", id="past-depth-rating"),
         pytest.param(
             MissionItem(NAV_LOITER_TIME, FRAME_GLOBAL_RELATIVE_ALT, LAT, LON, 0.0, (math.nan, 0, 0, 0)),

@@ -207,6 +207,31 @@ def test_a_condition_delay_holds_back_the_do_commands_after_it_not_the_vehicle()
     assert twice.t1_s[legs].tolist() == pytest.approx([twice.t1_s[0] + 30.0])
 
 
+def test_a_nav_delay_holds_its_seconds_and_lists_a_time_of_day_as_not_modelled() -> None:
+    """Found by an audit: a NAV_DELAY until 14:30 UTC (param1 = -1, params 2-4 the time; ArduPilot's
+    mission library waits for it whenever param1 is not above 0) was modelled as no wait, and
+    nothing said so."""
+    home = MissionItem(16, 0, 41.2, -8.76, 0.0)
+    proj = Projection.from_crs("EPSG:32629")
+    vehicle = MissionConfig().vehicle
+
+    def flown(params: tuple[float, float, float, float]) -> Timeline:
+        items = (
+            MissionItem(16, 3, 41.2, -8.76, -10.0),
+            MissionItem(93, FRAME_MISSION, params=params),
+            MissionItem(16, 3, 41.2054, -8.76, -10.0),
+        )
+        return build_timeline(Mission(home, items), proj, vehicle)
+
+    plain = flown((-1.0, -1.0, -1.0, -1.0))  # every field ignored: no wait
+    assert plain.unsupported == ()
+    assert flown((90.0, 14.0, 30.0, 0.0)).duration_s == pytest.approx(plain.duration_s + 90.0)
+    until = flown((-1.0, 14.0, 30.0, 0.0))
+    assert until.duration_s == pytest.approx(plain.duration_s)
+    assert [(seq, "14:30:00 UTC" in why) for seq, why in until.unsupported] == [(2, True)]
+    assert "00:00:00 UTC" in flown((0.0, 0.0, 0.0, 0.0)).unsupported[0][1]
+
+
 def test_the_legs_to_terrain_frame_items_carry_their_altitude_above_the_seabed(tmp_path: Path) -> None:
     """A leg to a terrain-frame item follows the seabed (the checks place the vehicle along it
     by its altitude, not by a straight depth): the timeline records the commanded altitude on
