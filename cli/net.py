@@ -75,6 +75,18 @@ def _remove_new(existed: dict[Path, bool]) -> list[Path]:
     return removed
 
 
+def _quiet_standard_streams() -> None:
+    """Point standard output and error at the null device (their buffered text is dropped), so
+    that neither the exit nor the interpreter's last flush writes to a closed pipe again."""
+    null = os.open(os.devnull, os.O_WRONLY)
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            os.dup2(null, stream.fileno())
+        except (OSError, ValueError):  # no file descriptor (a test's captured stream)
+            pass
+    os.close(null)
+
+
 def _one_line(exc: BaseException) -> str:
     text = " ".join(str(exc).split())
     return text if len(text) <= 200 else text[:197] + "..."
@@ -103,6 +115,11 @@ class NetCommand(click.Command):
             return super().invoke(ctx)
         except (click.ClickException, click.exceptions.Exit, click.exceptions.Abort):
             raise
+        except BrokenPipeError:
+            # the reader of the output went away (``| head``): stop quietly, as Unix tools do; the
+            # files written stay (they are written whole), and nothing more goes to the pipe
+            _quiet_standard_streams()
+            raise click.exceptions.Exit(1) from None
         except Exception as exc:
             removed = _remove_new(existed)
             debug = bool(ctx.find_root().meta.get(_DEBUG_KEY))

@@ -598,3 +598,20 @@ def test_a_plan_with_a_launch_point_says_its_transits_are_not_in_the_files(
         str(tmp_path / "p"),
     )
     assert "launch" not in without.stderr
+
+
+@pytest.mark.parametrize("args", [["info"], ["info", "--json"], ["check"]])
+def test_a_reader_that_goes_away_ends_the_command_quietly(args: list[str]) -> None:
+    """Found by an audit: ``auvmission info FILE | head`` (a pipe closed before the output was
+    written) ended in "Error: info failed on an unexpected BrokenPipeError ... a bug"."""
+    mission = Path(__file__).resolve().parent.parent / "samples" / "reference-plan" / "mission.waypoints"
+    with subprocess.Popen(
+        [sys.executable, "-m", "auvmission", args[0], str(mission), *args[1:]],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    ) as proc:
+        assert proc.stdout is not None and proc.stderr is not None
+        proc.stdout.close()  # the reader is gone before the command writes a line
+        err = proc.stderr.read().decode()
+        assert proc.wait(timeout=60) == 1
+    assert err == ""
