@@ -15,6 +15,8 @@ from auvmission.items import (
     DO_JUMP,
     FENCE_COMMANDS,
     GLOBAL_FRAMES,
+    NAV_TAKEOFF,
+    NAV_WAYPOINT,
     RALLY_COMMANDS,
     UNSET_HOME,
     Mission,
@@ -226,6 +228,12 @@ def parse_waypoints(text: str, *, source: str = "mission") -> Mission:
     return _split_types(parsed, source)
 
 
+#: Commands a home line is written with: NAV_WAYPOINT (Mission Planner, QGroundControl, MAVProxy,
+#: auvmission), 0 (some Mission Planner files) and NAV_TAKEOFF (some older files). A first line
+#: with another command is still home, as ArduPilot reads it, but not what its writer meant.
+HOME_COMMANDS = frozenset({0, NAV_WAYPOINT, NAV_TAKEOFF})
+
+
 def _split_types(parsed: list[tuple[int, int, MissionItem]], source: str) -> Mission:
     """Home, mission items, fence and rally from WPL lines in file order."""
     if not parsed:
@@ -244,6 +252,15 @@ def _split_types(parsed: list[tuple[int, int, MissionItem]], source: str) -> Mis
             )
         return Mission(fence=tuple(fence), rally=tuple(rally))
     kept = [k for k, (_, _, it) in enumerate(parsed) if it.command not in FENCE_COMMANDS | RALLY_COMMANDS]
+    if first.command not in HOME_COMMANDS:
+        warnings.warn(
+            f"{source}, line {parsed[0][0]}: its first item, {command_name(first.command)}, is read as "
+            "home (item 0), as ArduPilot takes item 0 of a mission: only its position is used, and "
+            "the vehicle does not run it; if it belongs to the mission, put a home line "
+            "(NAV_WAYPOINT) before it",
+            AuvMissionWarning,
+            stacklevel=3,
+        )
     items = [parsed[k][2] for k in kept[1:]]
     if len(kept) < len(parsed):
         items = _jumps_renumbered(parsed, kept, items, source)

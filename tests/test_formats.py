@@ -622,6 +622,21 @@ def test_a_fence_whose_circle_comes_first_converts_to_a_plan() -> None:
     assert mission_differences(mission, Mission(fence=(*vertices, wider))) != []
 
 
+def test_a_first_line_that_is_no_home_is_read_as_home_and_said() -> None:
+    """Found by an audit: a file whose only line was a command auvmission does not know (5005, in
+    the shape of ArduPilot's home-circle fence test file) was read as an unset home without a
+    word, and converted to an empty mission."""
+    odd = "QGC WPL 110\n0\t0\t0\t5005\t50\t0\t0\t0\t0\t0\t0\t0\n"
+    with pytest.warns(AuvMissionWarning, match=r"line 2: its first item, MAV_CMD 5005, is read as home"):
+        assert parse_waypoints(odd).items == ()
+    with pytest.warns(AuvMissionWarning, match="its first item, NAV_LOITER_TIME, is read as home"):
+        parse_waypoints(odd.replace("\t5005\t", "\t19\t"))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        for home in ("16", "0", "22"):  # the home lines other tools write
+            parse_waypoints(odd.replace("\t5005\t", f"\t{home}\t"))
+
+
 def test_an_inclusion_group_is_kept_where_a_format_can_and_refused_where_it_cannot(tmp_path: Path) -> None:
     """Found by an audit: a fence whose inclusion polygon is in group 1 (param2, MAVLink's
     inclusion group of FENCE_POLYGON_VERTEX_INCLUSION and FENCE_CIRCLE_INCLUSION) was refused in
