@@ -35,6 +35,7 @@ __all__ = [
     "FENCE_POLYGON_VERTEX_EXCLUSION",
     "FENCE_POLYGON_VERTEX_INCLUSION",
     "FENCE_RETURN_POINT",
+    "FLOAT32_MAX",
     "FRAME_GLOBAL",
     "FRAME_GLOBAL_INT",
     "FRAME_GLOBAL_RELATIVE_ALT",
@@ -190,6 +191,8 @@ POSITIONAL_DO_COMMANDS = frozenset({179, 189, 192, 195, 201})
 #: Largest x/y of an item in a global frame that MISSION_ITEM_INT carries (degrees x 1e7 in an
 #: int32); a DO_ or CONDITION_ command's x/y (not a position) may be anything up to it.
 MAX_GLOBAL_XY = (2**31 - 1) / 1e7
+#: The largest finite 32-bit float: MAVLink's params and z are 32-bit floats (``float`` fields).
+FLOAT32_MAX = 3.4028234663852886e38
 
 
 @dataclass(frozen=True, slots=True)
@@ -210,6 +213,12 @@ class MissionItem:
             raise InputError(f"mission item {name} needs 4 params, has {len(self.params)}")
         if any(math.isinf(v) for v in (*self.params, self.lat_deg, self.lon_deg, self.alt_m)):
             raise InputError(f"mission item {name} has an infinite parameter")
+        for label, value in (*((f"param{k + 1}", v) for k, v in enumerate(self.params)), ("z", self.alt_m)):
+            if abs(value) > FLOAT32_MAX:  # NaN passes
+                raise InputError(
+                    f"mission item {name} has {label} = {value:g}, beyond the +-3.4e38 of MAVLink's "
+                    "32-bit floats: no link can carry it"
+                )
         positional = self.frame in GLOBAL_FRAMES and (
             self.command in NAV_COMMANDS or self.command in FENCE_COMMANDS or self.command in RALLY_COMMANDS
         )

@@ -4,6 +4,7 @@ dialect, which holds the common one), the item's own checks, and the layout of a
 from __future__ import annotations
 
 import math
+import struct
 
 import numpy as np
 import pytest
@@ -76,12 +77,21 @@ def test_frame_numbers_are_pymavlinks() -> None:
         ({"lat_deg": math.nan}, "x/y .* NaN"),
         ({"lat_deg": 91.0}, "outside lat"),
         ({"alt_m": math.nan}, "altitude is NaN"),
+        # found by an audit: read and converted, then unsendable (struct.pack of a float32)
+        ({"params": (1e308, 0.0, 0.0, 0.0)}, r"param1 = 1e\+308, beyond the \+-3.4e38"),
+        ({"params": (0.0, 0.0, 0.0, -3.5e38)}, "param4 = -3.5e.38, beyond"),
+        ({"alt_m": 4e38}, "z = 4e.38, beyond"),
     ],
-    ids=["three-params", "infinite", "nan-xy", "lat-91", "nan-alt"],
+    ids=["three-params", "infinite", "nan-xy", "lat-91", "nan-alt", "param-1e308", "param4", "z"],
 )
 def test_mission_item_refuses_what_mavlink_cannot_carry(kwargs, match: str) -> None:
     with pytest.raises(InputError, match=match):
         MissionItem(NAV_WAYPOINT, **kwargs)
+
+
+def test_the_largest_float32_is_carried() -> None:
+    assert MissionItem(NAV_WAYPOINT, params=(items.FLOAT32_MAX, 0.0, 0.0, 0.0)).params[0] > 3.4e38
+    assert struct.unpack("<f", struct.pack("<f", items.FLOAT32_MAX))[0] == items.FLOAT32_MAX
 
 
 def test_waypoint_is_minus_depth_and_terrain_is_above_the_seabed() -> None:
