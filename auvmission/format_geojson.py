@@ -115,8 +115,11 @@ def parse_geojson_mission(text: str, *, source: str = "mission") -> Mission:
     return Mission(home, tuple(items[1:]), tuple(ordered["fence"]), tuple(ordered["rally"]))
 
 
-#: Most difference (degrees) between a feature's point and its properties' lat/lon.
-GEOMETRY_TOLERANCE_DEG = 1e-9
+#: Most difference (degrees) between a feature's point and its properties' lat/lon: MAVLink's own
+#: step (1e-7 degrees, about 1 cm), so that a file saved again by a GIS tool that rounds its
+#: points to 7 decimals (GDAL's GeoJSON default under RFC 7946) still reads; a point moved further
+#: is refused.
+GEOMETRY_TOLERANCE_DEG = 1e-7
 
 
 def _check_geometry(feature: dict[str, Any], item: MissionItem, where: str) -> None:

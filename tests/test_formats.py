@@ -609,6 +609,18 @@ def test_a_geojson_point_moved_away_from_its_properties_is_refused(tmp_path: Pat
     assert parse_geojson_mission(json.dumps(doc)).items == mission.items
 
 
+def test_a_geojson_saved_again_with_points_at_7_decimals_is_read() -> None:
+    """Found by an audit: a mission .geojson saved again by a GIS tool (GDAL rounds points to 7
+    decimals under RFC 7946) was refused as moved; a point moved by 2e-7 degrees still is."""
+    mission = Mission(MissionItem(16, 0, 43.1, 5.9), (MissionItem(16, 3, 43.123456789, 5.987654321, -5.0),))
+    doc = json.loads(geojson_text(mission))
+    doc["features"][1]["geometry"]["coordinates"] = [5.9876543, 43.1234568]
+    assert parse_geojson_mission(json.dumps(doc)).items == mission.items  # the properties are read
+    doc["features"][1]["geometry"]["coordinates"] = [5.9876545, 43.1234568]
+    with pytest.raises(InputError, match="is not where its properties lat/lon put the item"):
+        parse_geojson_mission(json.dumps(doc))
+
+
 def test_a_fence_whose_circle_comes_first_converts_to_a_plan() -> None:
     """A .plan keeps polygons before circles; the fence means the same in any order of its shapes."""
     circle = MissionItem(5004, 0, 43.15, 5.95, 0.0, (30.0, 0.0, 0.0, 0.0))
