@@ -39,6 +39,7 @@ from auvmission.items import (
     Mission,
     MissionItem,
     command_name,
+    counted,
 )
 
 __all__ = [
@@ -52,6 +53,7 @@ __all__ = [
     "PLAN_SETTINGS",
     "parse_plan",
     "plan_document",
+    "plan_editing_losses",
     "plan_mission",
     "plan_settings",
     "plan_settings_changes",
@@ -280,6 +282,59 @@ def plan_settings(text: str) -> dict[str, float]:
         for k in PLAN_SETTINGS
         if isinstance(mission.get(k), int | float) and not isinstance(mission.get(k), bool)
     }
+
+
+def plan_editing_losses(text: str) -> list[str]:
+    """What QGroundControl's editing of a ``.plan`` text keeps that a mission written from it
+    does not, in words: each survey or corridor scan (complex item) becomes the simple items
+    QGroundControl generated for it, and an item of AltitudeMode 3 (QGroundControl's "calculated
+    above terrain": it uploads the AMSL altitude it computed from its terrain data) keeps that
+    altitude as an absolute one. The vehicle is sent the same items either way.
+
+    >>> [loss] = plan_editing_losses('{"mission": {"items": [{"type": "ComplexItem", '
+    ...     '"complexItemType": "survey", "TransectStyleComplexItem": {"Items": [{}, {}]}}]}}')
+    >>> loss.split(":")[0]
+    'its survey (mission item 1) is written as the 2 simple items QGroundControl generated for it'
+    """
+    try:
+        doc = parse_json(text, "plan")
+    except InputError:
+        return []
+    mission = doc.get("mission") if isinstance(doc, dict) else None
+    entries = mission.get("items") if isinstance(mission, dict) else None
+    if not isinstance(entries, list):
+        return []
+    losses: list[str] = []
+    above_terrain = 0
+
+    def counts_above_terrain(entry: Any) -> None:
+        nonlocal above_terrain
+        if isinstance(entry, dict) and entry.get("AltitudeMode") == 3:
+            above_terrain += 1
+
+    for number, entry in enumerate(entries, start=1):
+        if not isinstance(entry, dict):
+            continue
+        if entry.get("type") == "ComplexItem":
+            transect = entry.get("TransectStyleComplexItem")
+            generated = transect.get("Items") if isinstance(transect, dict) else None
+            count = len(generated) if isinstance(generated, list) else 0
+            losses.append(
+                f"its {entry.get('complexItemType')} (mission item {number}) is written as the "
+                f"{counted(count, 'simple item')} QGroundControl generated for it: its polygon and "
+                "settings are not kept"
+            )
+            for inner in generated or []:
+                counts_above_terrain(inner)
+        else:
+            counts_above_terrain(entry)
+    if above_terrain:
+        losses.append(
+            f"{counted(above_terrain, 'item')} of AltitudeMode 3 (calculated above terrain) "
+            f"{'keeps' if above_terrain == 1 else 'keep'} the AMSL altitude QGroundControl computed, "
+            "as an absolute altitude: QGroundControl will not compute it again from its terrain data"
+        )
+    return losses
 
 
 def plan_settings_changes(before: str, after: str) -> list[str]:

@@ -439,7 +439,7 @@ def convert(
     from auvmission.config_ranges import RANGES
     from auvmission.delivery import cruise_speed_mps
     from auvmission.errors import AuvMissionWarning
-    from auvmission.format_plan import plan_settings, plan_settings_changes
+    from auvmission.format_plan import plan_editing_losses, plan_settings, plan_settings_changes
     from auvmission.formats import read_mission
     from auvmission.inputs import read_text
     from auvmission.items import counted
@@ -470,6 +470,8 @@ def convert(
         speed_mps = cruise_speed_mps(mission, planned if in_range else VehicleConfig().speed_mps)
     output_pending(out_path)
     text = formats.mission_text(mission, out_path.suffix.lower(), cruise_speed_mps=speed_mps)
+    for loss in plan_editing_losses(source) if source else []:
+        warnings.warn(f"{in_path}: {loss}", AuvMissionWarning, stacklevel=1)
     if source and out_path.suffix.lower() == ".plan":
         for change in plan_settings_changes(source, text):
             warnings.warn(

@@ -512,6 +512,32 @@ def test_convert_keeps_a_plans_cruise_speed_and_says_which_settings_it_writes_ot
     assert "cruiseSpeed" not in result.stderr
 
 
+@pytest.mark.parametrize("suffix", [".plan", ".waypoints"])
+def test_convert_says_what_qgroundcontrols_editing_loses(suffix: str, tmp_path: Path) -> None:
+    """Found by an audit: a survey (complex item) became its generated simple items, and an item
+    of AltitudeMode 3 (calculated above terrain) an absolute altitude, without a word; the vehicle
+    gets the same items, but QGroundControl can no longer edit the survey or follow the terrain."""
+    above = {**_wp(41.2, -8.7, 569.0, 0, 1), "AltitudeMode": 3, "Altitude": 10, "AMSLAltAboveTerrain": 569}
+    survey = {
+        "type": "ComplexItem",
+        "complexItemType": "survey",
+        "version": 5,
+        "TransectStyleComplexItem": {"Items": [_wp(41.2, -8.7, -10.0, 3, 2), _wp(41.201, -8.7, -10.0, 3, 3)]},
+    }
+    src = _plan_file(tmp_path / "s.plan", [above, survey], home=[41.2, -8.7, 584.0])
+    out = tmp_path / f"o{suffix}"
+    result = CliRunner().invoke(main, ["convert", str(src), str(out)])
+    assert result.exit_code == 0, result.output
+    assert (
+        "its survey (mission item 2) is written as the 2 simple items QGroundControl generated"
+        in result.stderr
+    )
+    assert "1 item of AltitudeMode 3 (calculated above terrain) keeps the AMSL altitude" in result.stderr
+    plain = _plan_file(tmp_path / "p.plan", [_wp(41.2, -8.7, -10.0, 3, 1)], home=[41.2, -8.7, 0.0])
+    quiet = CliRunner().invoke(main, ["convert", str(plain), str(out)])
+    assert quiet.exit_code == 0 and "QGroundControl" not in quiet.stderr
+
+
 def test_running_out_of_memory_is_one_line_and_writes_nothing(
     reference_area: Path, tmp_path: Path, monkeypatch
 ) -> None:
