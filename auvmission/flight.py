@@ -59,6 +59,11 @@ _NAVIGATION = frozenset(
 )
 
 
+#: DO_CHANGE_SPEED speed types (param1, MAVLink's SPEED_TYPE) that set a vertical speed: climb
+#: and descent.
+VERTICAL_SPEED_TYPES = (2.0, 3.0)
+
+
 @dataclass
 class Flight:
     """The vehicle's state while :func:`auvmission.timeline.build_timeline` executes a mission,
@@ -191,7 +196,16 @@ class Flight:
 
     def _run(self, seq: int, cmd: int, param1: float, param2: float) -> None:
         if cmd == DO_CHANGE_SPEED:
-            if param2 > 0:
+            # param1 is the speed type: 0 air, 1 ground, 2 climb, 3 descent (MAVLink's SPEED_TYPE);
+            # ArduSub's do_change_speed sets the horizontal speed whatever the type
+            vertical = param1 in VERTICAL_SPEED_TYPES and self.vehicle.profile != Profile.ARDUSUB
+            if vertical and param2 > 0:
+                which = "climb" if param1 == 2 else "descent"
+                self.unsupported[seq] = (
+                    f"{command_name(cmd)} of the {which} speed (speed type {param1:g}): not modelled, "
+                    "the horizontal speed is kept"
+                )
+            elif param2 > 0:
                 self.speed = param2
         else:  # no motion; the sonar's logging may switch here (see logging_legs)
             self.switches.append((len(self.rows), seq, cmd, float(param1), float(param2)))

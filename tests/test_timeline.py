@@ -232,6 +232,31 @@ def test_a_nav_delay_holds_its_seconds_and_lists_a_time_of_day_as_not_modelled()
     assert "00:00:00 UTC" in flown((0.0, 0.0, 0.0, 0.0)).unsupported[0][1]
 
 
+@pytest.mark.parametrize("profile", ["ardusub", "generic"])
+def test_a_climb_speed_change_keeps_the_horizontal_speed_except_on_ardusub(profile: str) -> None:
+    """Found by an audit: DO_CHANGE_SPEED of the climb speed (speed type 2) was flown as the
+    horizontal speed on any vehicle; ArduSub's do_change_speed does so whatever the type."""
+    home = MissionItem(16, 0, 41.2, -8.76, 0.0)
+    proj = Projection.from_crs("EPSG:32629")
+    vehicle = MissionConfig().replace("vehicle", profile=profile).vehicle
+
+    def flown(speed_type: float) -> Timeline:
+        items = (
+            MissionItem(16, 3, 41.2, -8.76, -10.0),
+            MissionItem(178, FRAME_MISSION, params=(speed_type, 0.3, -1.0, 0.0)),
+            MissionItem(16, 3, 41.2054, -8.76, -10.0),
+        )
+        return build_timeline(Mission(home, items), proj, vehicle)
+
+    ground, climb = flown(1.0), flown(2.0)
+    assert ground.duration_s > 1000.0  # 600 m at 0.3 m/s
+    if profile == "ardusub":
+        assert climb.duration_s == pytest.approx(ground.duration_s) and climb.unsupported == ()
+    else:
+        assert climb.duration_s < ground.duration_s / 3
+        assert [(seq, "climb speed" in why) for seq, why in climb.unsupported] == [(2, True)]
+
+
 def test_the_legs_to_terrain_frame_items_carry_their_altitude_above_the_seabed(tmp_path: Path) -> None:
     """A leg to a terrain-frame item follows the seabed (the checks place the vehicle along it
     by its altitude, not by a straight depth): the timeline records the commanded altitude on
