@@ -598,18 +598,26 @@ def parse_plan(text: str, *, source: str = "mission") -> Mission:
         raise InputError(f"{source}: plannedHomePosition must be [lat, lon, alt]")
     lat, lon = (json_number(v, "plannedHomePosition", source) for v in home[:2])
     alt = json_number(home[2], "plannedHomePosition altitude", source, allow_null=True)
-    if math.isnan(alt):  # QGroundControl writes an unknown altitude as null and loads it as NaN
-        warnings.warn(
-            f"{source}: plannedHomePosition has no altitude (null); read as 0 m "
-            "(the vehicle sets its own home when it arms)",
-            AuvMissionWarning,
-            stacklevel=2,
-        )
-        alt = 0.0
     if "items" not in mission:
         raise InputError(f"{source}: the mission has no items array")
     entries: list[tuple[MissionItem, int | None, str]] = []
     _plan_items(mission["items"], source, entries)
+    if math.isnan(alt):  # QGroundControl writes an unknown altitude as null and loads it as NaN
+        amsl = sum(1 for it, _, _ in entries if it.frame in AMSL_FRAMES and it.command in NAV_COMMANDS)
+        depths = (
+            f"; the {counted(amsl, 'positional item')} given above sea level (frame 0 or 5) then "
+            f"{'has its depth' if amsl == 1 else 'have their depths'} below sea level, right at sea "
+            "but not on a lake: give home's altitude"
+            if amsl
+            else ""
+        )
+        warnings.warn(
+            f"{source}: plannedHomePosition has no altitude (null); read as 0 m "
+            f"(the vehicle sets its own home when it arms){depths}",
+            AuvMissionWarning,
+            stacklevel=2,
+        )
+        alt = 0.0
     seq_of: dict[int, int] = {}
     repeated: set[int] = set()
     for seq, (_, jump, _) in enumerate(entries, start=1):

@@ -242,6 +242,15 @@ def test_a_plan_whose_home_altitude_is_null_is_read_as_qgroundcontrol_reads_it_a
     assert len(mission.items) == 1
     with pytest.raises(InputError, match="plannedHomePosition must be a number, not null"):
         parse_plan(_plan([_simple()], home=(None, -8.7, 0.0)))
+    # found by an audit: a lake's waypoints above sea level read from a home at 0 m are "above the
+    # surface" (depths unknown); the warning says so when there are such items
+    lake = _plan([_simple(frame=0, params=(0, 0, 0, None, 41.201, -8.7, 569.0))], home=(41.2, -8.7, None))
+    with pytest.warns(AuvMissionWarning, match=r"the 1 positional item given above sea level .* lake"):
+        parse_plan(lake)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        parse_plan(text)
+    assert all("sea level" not in str(w.message) for w in caught)
 
 
 def test_a_breach_return_point_without_altitude_is_read_at_its_position_and_said_so() -> None:
