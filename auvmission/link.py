@@ -20,7 +20,9 @@ mission sent. The messages on the wire are :mod:`auvmission.wire`'s, the transfe
 from __future__ import annotations
 
 import contextlib
+import errno
 import io
+import socket
 import time
 from dataclasses import dataclass
 
@@ -47,6 +49,8 @@ __all__ = [
     "GCS_SYSTEM",
     "HEARTBEAT_PERIOD_S",
     "RETRIES",
+    "TCP_CONNECT_ATTEMPTS",
+    "TCP_CONNECT_TIMEOUT_S",
     "TIMEOUT_S",
     "Link",
     "Vehicle",
@@ -368,6 +372,17 @@ class Link:
         )
 
 
+#: Seconds each attempt to open a TCP connection may take, and the attempts (pymavlink's, 1 s
+#: apart: a simulator that is restarting is listening again within them).
+TCP_CONNECT_TIMEOUT_S = 5.0
+TCP_CONNECT_ATTEMPTS = 3
+
+
+def _closed() -> None:
+    """A TCP link's end of file or reset: the vehicle (or the router) closed the connection."""
+    raise ConnectionError("the other end closed the TCP connection")
+
+
 def connect(
     url: str,
     *,
@@ -423,17 +438,36 @@ def connect(
     timeout_s = positive_number(timeout_s, "timeout_s", "s")
     retries = whole_number(retries, "retries", 0)
     device, kwargs = parse_url(url, baud=baud)
+    before = socket.getdefaulttimeout()
     try:
+        # pymavlink's TCP connect has no timeout of its own: a host that drops the connection
+        # attempts (switched off, behind a firewall) held it for minutes; each attempt now gives
+        # up after TCP_CONNECT_TIMEOUT_S (pymavlink then sets the socket non-blocking)
+        socket.setdefaulttimeout(TCP_CONNECT_TIMEOUT_S)
         with contextlib.redirect_stdout(io.StringIO()):  # pymavlink prints its TCP retries
             conn = mavutil.mavlink_connection(
                 device,
                 source_system=GCS_SYSTEM,
                 source_component=GCS_COMPONENT,
                 autoreconnect=False,
+                retries=TCP_CONNECT_ATTEMPTS,
                 **kwargs,
             )
     except Exception as exc:  # pymavlink raises OSError, serial.SerialException, socket errors
-        raise LinkError(f"cannot open {url}: {os_reason(exc)}") from None
+        # a timed-out attempt, or the next one on the same socket (still connecting: EALREADY)
+        unanswered = isinstance(exc, TimeoutError) or getattr(exc, "errno", None) in (
+            errno.EALREADY,
+            errno.EINPROGRESS,
+        )
+        reason = f"no answer within {TCP_CONNECT_TIMEOUT_S:g} s" if unanswered else os_reason(exc)
+        raise LinkError(f"cannot open {url}: {reason}") from None
+    finally:
+        socket.setdefaulttimeout(before)
+    if isinstance(conn, mavutil.mavtcp):
+        # a vehicle that closes the connection: pymavlink prints a line and returns no data,
+        # again and again (a flood of "EOF on TCP socket" while the transfer waited); it is the
+        # end of the link
+        conn.handle_eof = conn.handle_disconnect = _closed  # type: ignore[method-assign]
     if signing_key is not None:
         conn.setup_signing(signing_key, sign_outgoing=True)
     return Link(conn, url, timeout_s=timeout_s, retries=retries)

@@ -508,3 +508,67 @@ def test_a_fence_without_mission_items_leaves_the_vehicles_mission_alone() -> No
     ]
     with pytest.raises(InputError, match="holds no mission items to send"):
         mission_parts(Mission(home, (), fence), "mission")
+
+
+def test_a_tcp_vehicle_that_closes_the_link_is_one_error_not_a_flood(capfd) -> None:
+    """Found by an audit: a vehicle that closed its TCP connection mid-upload made pymavlink print
+    "EOF on TCP socket" over a million times while the transfer waited, then "stopped answering"."""
+    import threading
+
+    from pymavlink.dialects.v20 import ardupilotmega
+
+    server = socket.create_server(("127.0.0.1", 0))
+    port = server.getsockname()[1]
+
+    def vehicle() -> None:  # one heartbeat, then it hangs up once the upload begins
+        conn, _ = server.accept()
+        peer = ardupilotmega.MAVLink(None, srcSystem=1, srcComponent=1)
+        hb = peer.heartbeat_encode(mav.MAV_TYPE_SUBMARINE, mav.MAV_AUTOPILOT_ARDUPILOTMEGA, 0, 0, 0)
+        conn.sendall(hb.pack(peer))
+        time.sleep(0.5)
+        conn.close()
+
+    thread = threading.Thread(target=vehicle, daemon=True)
+    thread.start()
+    with connect(f"tcp:127.0.0.1:{port}") as link:
+        link.wait_vehicle(timeout_s=5.0)
+        thread.join(timeout=5.0)
+        start = time.monotonic()
+        with pytest.raises(LinkError, match="the other end closed the TCP connection"):
+            link.upload(big_mission(20))
+        assert time.monotonic() - start < 5.0
+    server.close()
+    out, err = capfd.readouterr()
+    assert "EOF on TCP socket" not in out + err and "closed by peer" not in out + err
+
+
+def test_a_tcp_host_that_never_answers_is_given_up_in_seconds(monkeypatch) -> None:
+    """Found by an audit: a TCP host that drops connection attempts (switched off, firewalled)
+    held `upload --connect tcp:...` for minutes: pymavlink's connect has no timeout. Here a
+    listener whose backlog is full drops them; each attempt gives up after the timeout."""
+    import auvmission.link
+
+    monkeypatch.setattr(auvmission.link, "TCP_CONNECT_TIMEOUT_S", 0.3)
+    listener = socket.socket()
+    listener.bind(("127.0.0.1", 0))
+    listener.listen(0)
+    port = listener.getsockname()[1]
+    fill = []
+    for _ in range(3):  # fill the backlog: the kernel drops the next SYNs
+        s = socket.socket()
+        s.setblocking(False)
+        try:
+            s.connect(("127.0.0.1", port))
+        except BlockingIOError:
+            pass
+        fill.append(s)
+    start = time.monotonic()
+    try:
+        with pytest.raises(LinkError, match=r"cannot open tcp:127.0.0.1:\d+: no answer within 0.3 s"):
+            connect(f"tcp:127.0.0.1:{port}")
+    finally:
+        for s in fill:
+            s.close()
+        listener.close()
+    assert time.monotonic() - start < 10.0
+    assert socket.getdefaulttimeout() is None  # the process's default is given back
