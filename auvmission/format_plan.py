@@ -30,6 +30,7 @@ from auvmission.items import (
     FENCE_RETURN_POINT,
     FRAME_GLOBAL,
     FRAME_GLOBAL_RELATIVE_ALT,
+    HOME_COMMANDS,
     NAV_COMMANDS,
     NAV_WAYPOINT,
     POSITIONAL_DO_COMMANDS,
@@ -174,6 +175,12 @@ def plan_mission(mission: Mission) -> Mission:
     """
     dropped: list[str] = []
     home = mission.home
+    if not mission.home_set and home.command not in HOME_COMMANDS:
+        raise ConversionLoss(
+            f"a .plan file cannot keep this mission: item 0, {command_name(home.command)}, is no home "
+            "(a vehicle that is not ArduPilot flies item 0 as a mission item), and a .plan holds home "
+            "as a position only; write a .waypoints or .geojson file"
+        )
     what = [f"command {home.command}"] if home.command not in (0, NAV_WAYPOINT) else []
     what += _unkept(home, FRAME_GLOBAL)
     if what and mission.home_set:

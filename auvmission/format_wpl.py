@@ -15,8 +15,7 @@ from auvmission.items import (
     DO_JUMP,
     FENCE_COMMANDS,
     GLOBAL_FRAMES,
-    NAV_TAKEOFF,
-    NAV_WAYPOINT,
+    HOME_COMMANDS,
     RALLY_COMMANDS,
     UNSET_HOME,
     Mission,
@@ -228,12 +227,6 @@ def parse_waypoints(text: str, *, source: str = "mission") -> Mission:
     return _split_types(parsed, source)
 
 
-#: Commands a home line is written with: NAV_WAYPOINT (Mission Planner, QGroundControl, MAVProxy,
-#: auvmission), 0 (some Mission Planner files) and NAV_TAKEOFF (some older files). A first line
-#: with another command is still home, as ArduPilot reads it, but not what its writer meant.
-HOME_COMMANDS = frozenset({0, NAV_WAYPOINT, NAV_TAKEOFF})
-
-
 def _split_types(parsed: list[tuple[int, int, MissionItem]], source: str) -> Mission:
     """Home, mission items, fence and rally from WPL lines in file order."""
     if not parsed:
@@ -255,8 +248,8 @@ def _split_types(parsed: list[tuple[int, int, MissionItem]], source: str) -> Mis
     if first.command not in HOME_COMMANDS:
         warnings.warn(
             f"{source}, line {parsed[0][0]}: its first item, {command_name(first.command)}, is read as "
-            "home (item 0), as ArduPilot takes item 0 of a mission: only its position is used, and "
-            "the vehicle does not run it; if it belongs to the mission, put a home line "
+            "home (item 0): ArduPilot takes item 0 as home and does not run it, while a vehicle that "
+            "is not ArduPilot (PX4) flies it as a mission item; for ArduPilot, put a home line "
             "(NAV_WAYPOINT) before it",
             AuvMissionWarning,
             stacklevel=3,

@@ -44,6 +44,7 @@ __all__ = [
     "FRAME_GLOBAL_TERRAIN_ALT_INT",
     "FRAME_MISSION",
     "GLOBAL_FRAMES",
+    "HOME_COMMANDS",
     "MAX_GLOBAL_XY",
     "NAV_COMMANDS",
     "NAV_DELAY",
@@ -255,6 +256,11 @@ class MissionItem:
         return self.frame in GLOBAL_FRAMES and self.command in NAV_COMMANDS
 
 
+#: Commands a home line is written with: NAV_WAYPOINT (Mission Planner, QGroundControl, MAVProxy,
+#: auvmission), 0 (some Mission Planner files) and NAV_TAKEOFF (some older files). A first line
+#: with another command is still home, as ArduPilot reads it, but not what its writer meant (and
+#: a vehicle that is not ArduPilot flies item 0 as a mission item).
+HOME_COMMANDS = frozenset({0, NAV_WAYPOINT, NAV_TAKEOFF})
 #: The home of a mission file that has none (header-only files, fence or rally files).
 UNSET_HOME = MissionItem(NAV_WAYPOINT, FRAME_GLOBAL, 0.0, 0.0, 0.0)
 

@@ -658,6 +658,25 @@ def test_a_first_line_that_is_no_home_is_read_as_home_and_said() -> None:
             parse_waypoints(odd.replace("\t5005\t", f"\t{home}\t"))
 
 
+def test_an_item_0_that_is_no_home_is_kept_where_a_format_can_and_refused_by_a_plan(tmp_path: Path) -> None:
+    """Found by an audit: a mission downloaded from a vehicle that is not ArduPilot (item 0 a real
+    mission item, here a speed change) lost item 0 in a .plan, without a word; uploaded again, it
+    became a waypoint to 0, 0."""
+    speed = MissionItem(178, 2, 0.0, 0.0, 0.0, (1.0, 2.5, -1.0, 0.0))
+    mission = Mission(speed, (MissionItem(16, 3, 41.0001, -8.7, -10.0),))
+    for suffix in (".waypoints", ".geojson"):
+        write_mission(tmp_path / f"m{suffix}", mission, cruise_speed_mps=1.5)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", AuvMissionWarning)  # the .waypoints says it: item 0
+            back = read_mission(tmp_path / f"m{suffix}")
+        assert back.home == speed and mission_differences(mission, back) == []
+    with pytest.raises(InputError, match=r"item 0, DO_CHANGE_SPEED, is no home .* write a .waypoints or"):
+        write_mission(tmp_path / "m.plan", mission, cruise_speed_mps=1.5)
+    assert not (tmp_path / "m.plan").exists()
+    unset = Mission(MissionItem(16, 0, 0.0, 0.0, 0.0), mission.items)
+    assert "item 0, DO_CHANGE_SPEED, is no home" in mission_differences(mission, unset)[0]
+
+
 def test_an_inclusion_group_is_kept_where_a_format_can_and_refused_where_it_cannot(tmp_path: Path) -> None:
     """Found by an audit: a fence whose inclusion polygon is in group 1 (param2, MAVLink's
     inclusion group of FENCE_POLYGON_VERTEX_INCLUSION and FENCE_CIRCLE_INCLUSION) was refused in
