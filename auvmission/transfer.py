@@ -10,7 +10,7 @@ import time
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from auvmission.errors import LinkError
 from auvmission.items import MissionItem
@@ -210,6 +210,20 @@ class UploadTransfer:
             self.progress(len(self.sent), self.count)
 
 
+def _answer(link: Link, types: list[str], timeout_s: float, asked: str) -> Any:
+    """The vehicle's next message of ``types`` in a download, or None after the timeout; a
+    MISSION_ACK that refuses the request ends the download with the vehicle's reason (mavlink.io:
+    an error acknowledgement ends the operation). INVALID_SEQUENCE is let pass: a late duplicate
+    of an upload's acknowledgement, or a request the vehicle answers again."""
+    msg: Any = link._recv([*types, "MISSION_ACK"], timeout_s)
+    if msg is None or msg.get_type() != "MISSION_ACK":
+        return msg
+    result = int(msg.type)
+    if result in (mav.MAV_MISSION_ACCEPTED, mav.MAV_MISSION_INVALID_SEQUENCE):
+        return None
+    raise LinkError(f"download failed: the vehicle refused {asked}: {result_message(result, count=0)}")
+
+
 def download_items(link: Link, progress: Progress | None) -> list[MissionItem]:
     """The items of one mission type (``link.mission_type``) read from the vehicle: the count,
     then each item, re-requested after an adaptive wait (a few round trips, at most
@@ -218,7 +232,7 @@ def download_items(link: Link, progress: Progress | None) -> list[MissionItem]:
     count = None
     for _ in range(link.retries + 1):
         link._send("mission_request_list", v.system, v.component, link.mission_type)
-        msg = link._recv(["MISSION_COUNT"], link.timeout_s)
+        msg = _answer(link, ["MISSION_COUNT"], link.timeout_s, "MISSION_REQUEST_LIST")
         if msg is not None:
             count = msg.count  # type: ignore[attr-defined]
             break
@@ -239,7 +253,9 @@ def download_items(link: Link, progress: Progress | None) -> list[MissionItem]:
             # an adaptive wait (a few round trips), never longer than timeout_s
             deadline = sent_at + min(link.timeout_s, max(DOWNLOAD_MIN_WAIT_S, 4.0 * rtt))
             while got is None and time.monotonic() < deadline:
-                msg = link._recv(["MISSION_ITEM_INT", "MISSION_ITEM"], deadline - time.monotonic())
+                msg = _answer(
+                    link, ["MISSION_ITEM_INT", "MISSION_ITEM"], deadline - time.monotonic(), f"item {seq}"
+                )
                 if msg is not None and msg.seq == seq:  # type: ignore[attr-defined]
                     got = msg
                     if tries == 1:

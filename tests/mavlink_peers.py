@@ -82,8 +82,10 @@ class ArduLikeVehicle(threading.Thread):
         reject: tuple[int, int] | None = None,
         signing_key: bytes | None = None,
         use_request_int: bool = False,
+        deny_download: int | None = None,
     ) -> None:
         super().__init__(daemon=True)
+        self.deny_download = deny_download  # a MAV_MISSION_RESULT answering MISSION_REQUEST_LIST
         self.conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", source_system=1, source_component=1)
         if signing_key is not None:
             self.conn.setup_signing(signing_key, sign_outgoing=True)
@@ -195,6 +197,8 @@ class ArduLikeVehicle(threading.Thread):
                 self._request(self.expected)
         elif kind == "MISSION_ITEM":  # ArduPilot accepts it; we never send it
             self.log.append("plain MISSION_ITEM")
+        elif kind == "MISSION_REQUEST_LIST" and self.deny_download is not None:
+            self._ack(self.deny_download, mission_type)
         elif kind == "MISSION_REQUEST_LIST":
             self.conn.mav.mission_count_send(255, 190, len(self.stores[mission_type]), mission_type)
         elif kind in ("MISSION_REQUEST_INT", "MISSION_REQUEST") and msg.seq < len(self.stores[mission_type]):

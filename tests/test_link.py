@@ -214,6 +214,25 @@ def test_a_nack_gives_its_specific_message(vehicle_kw: dict, message: str, tmp_p
     assert kept == ("capacity" in vehicle_kw), result.output
 
 
+def test_a_download_the_vehicle_refuses_says_why_at_once(tmp_path: Path) -> None:
+    """Found by an audit: a MISSION_ACK DENIED answering MISSION_REQUEST_LIST was ignored, and the
+    download failed 10 s later as "the vehicle did not answer"."""
+    port = free_port()
+    vehicle = ArduLikeVehicle(port, deny_download=mav.MAV_MISSION_DENIED)
+    vehicle.start()
+    out = tmp_path / "d.waypoints"
+    start = time.monotonic()
+    try:
+        result = CliRunner().invoke(
+            main, ["download", "--connect", f"udpout:127.0.0.1:{port}", "-o", str(out)]
+        )
+    finally:
+        vehicle.stop()
+    assert result.exit_code == 1 and not out.exists()
+    assert "download failed: the vehicle refused MISSION_REQUEST_LIST: the vehicle denied" in result.output
+    assert time.monotonic() - start < 5.0
+
+
 def test_no_vehicle_heard_is_a_clear_error() -> None:
     result = CliRunner().invoke(
         main, ["clear", "--connect", f"udpout:127.0.0.1:{free_port()}", "--wait", "1"]
