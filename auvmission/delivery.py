@@ -52,7 +52,7 @@ def open_vehicle(
     from auvmission.link import connect
     from auvmission.link_options import read_signing_key
 
-    key = read_signing_key(signing_key) if signing_key else None
+    key = read_signing_key(signing_key) if signing_key is not None else None  # "" (an unset $KEY) is refused
     link = connect(url, baud=baud, signing_key=key)
     try:
         link.wait_vehicle(timeout_s=wait_s, system=system, component=component)

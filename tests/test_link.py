@@ -338,8 +338,10 @@ def _as_item(msg) -> MissionItem:
         (["upload", "MISSION", "--connect", "/dev/ttyNOPE", "--wait", "1"], "cannot open /dev/ttyNOPE"),
         (["download", "--connect", "udpout:127.0.0.1:9", "-o", "OUT.csv"], "has an unknown type"),
         (["upload", "MISSION", "--connect", "udpout:127.0.0.1:9", "--signing-key", "abc"], "32 bytes"),
+        # found by an audit: an empty key (a script's unset $KEY) sent unsigned without a word
+        (["upload", "MISSION", "--connect", "udpout:127.0.0.1:9", "--signing-key", ""], "32 bytes"),
     ],
-    ids=["bad-url", "no-serial-device", "bad-output-type", "bad-key"],
+    ids=["bad-url", "no-serial-device", "bad-output-type", "bad-key", "empty-key"],
 )
 def test_link_commands_refuse_bad_input_in_one_line(args: list[str], message: str, tmp_path: Path) -> None:
     mission = tmp_path / "m.waypoints"
