@@ -303,7 +303,9 @@ def link_options(func):
             help="udpin:HOST:PORT, udpout:HOST:PORT, tcp:HOST:PORT, serial:DEVICE[:BAUD] or a device path.",
         ),
         click.option("--baud", type=BAUD, default=57600, show_default=True, help="Serial baud rate."),
-        click.option("--target-system", type=click.IntRange(1, 255), default=None, help="Vehicle system id."),
+        click.option(  # 255 is auvmission's own system id (a ground station's), never a vehicle's
+            "--target-system", type=click.IntRange(1, 254), default=None, help="Vehicle system id (1-254)."
+        ),
         click.option(
             "--target-component", type=click.IntRange(0, 255), default=None, help="Vehicle component id."
         ),

@@ -340,8 +340,10 @@ def _as_item(msg) -> MissionItem:
         (["upload", "MISSION", "--connect", "udpout:127.0.0.1:9", "--signing-key", "abc"], "32 bytes"),
         # found by an audit: an empty key (a script's unset $KEY) sent unsigned without a word
         (["upload", "MISSION", "--connect", "udpout:127.0.0.1:9", "--signing-key", ""], "32 bytes"),
+        # the ground station's own id: a vehicle with it was never heard, whatever the wait
+        (["upload", "MISSION", "--connect", "udpout:127.0.0.1:9", "--target-system", "255"], "1<=x<=254"),
     ],
-    ids=["bad-url", "no-serial-device", "bad-output-type", "bad-key", "empty-key"],
+    ids=["bad-url", "no-serial-device", "bad-output-type", "bad-key", "empty-key", "target-255"],
 )
 def test_link_commands_refuse_bad_input_in_one_line(args: list[str], message: str, tmp_path: Path) -> None:
     mission = tmp_path / "m.waypoints"
