@@ -237,16 +237,24 @@ class Link:
         )
 
     def _holds_now(self, started: bool) -> str:
+        """What the vehicle holds of the mission type under way after a failed upload, in words."""
         v = self._target()
+        kind = {code: name for name, code in MISSION_TYPES.items()}.get(self.mission_type, "mission")
+        what = {"rally": "rally points"}.get(kind, kind)
         if not started:
-            return "the vehicle still holds its previous mission"
+            return f"the vehicle still holds its previous {what}"
+        if v.ardupilot and kind == "fence":  # received into a buffer, written once complete
+            return (
+                "an ArduPilot vehicle keeps its previous fence until a fence upload completes "
+                "(MissionItemProtocol_Fence): it still holds it"
+            )
         if v.ardupilot:
             return (
-                "an ArduPilot vehicle drops its mission when an upload starts: it now holds an "
-                "incomplete mission; upload again or clear it before arming"
+                f"an ArduPilot vehicle drops its {what} when an upload starts: it now holds an "
+                f"incomplete {what}; upload again or clear it before arming"
             )
         return (
-            "a vehicle following the MAVLink mission protocol keeps its previous mission when an "
+            f"a vehicle following the MAVLink mission protocol keeps its previous {what} when an "
             "upload fails; download it to be sure"
         )
 

@@ -595,3 +595,22 @@ def test_a_tcp_host_that_never_answers_is_given_up_in_seconds(monkeypatch) -> No
         listener.close()
     assert time.monotonic() - start < 10.0
     assert socket.getdefaulttimeout() is None  # the process's default is given back
+
+
+def test_a_failed_fence_upload_says_what_becomes_of_the_fence(tmp_path: Path) -> None:
+    """Found by an audit: a refused fence was reported as "the vehicle still holds its previous
+    mission"; ArduPilot receives a fence into a buffer and keeps the old one until it is complete."""
+    port = free_port()
+    vehicle = ArduLikeVehicle(port, reject=(3, mav.MAV_MISSION_INVALID_PARAM1))
+    vehicle.start()
+    src = _fenced_plan(tmp_path / "fenced.plan")
+    try:
+        result = CliRunner().invoke(
+            main, ["upload", str(src), "--connect", f"udpout:127.0.0.1:{port}", "--only", "fence"]
+        )
+    finally:
+        vehicle.stop()
+    assert result.exit_code == 1
+    assert "fence: upload failed" in result.output
+    assert "keeps its previous fence until a fence upload completes" in result.output
+    assert "previous mission" not in result.output and "drops its" not in result.output
