@@ -75,10 +75,21 @@ class Vehicle:
     component: int
     autopilot: int
     vehicle_type: int
+    #: Its heartbeat came in MAVLink 1 (auvmission speaks MAVLink 2).
+    mavlink1: bool = False
 
     @property
     def ardupilot(self) -> bool:
         return self.autopilot == mav.MAV_AUTOPILOT_ARDUPILOTMEGA
+
+    def silence_hint(self) -> str:
+        """Why the vehicle may not answer at all, in words ('' when nothing is known)."""
+        if self.mavlink1:
+            return (
+                " (its heartbeat came in MAVLink 1, and auvmission speaks MAVLink 2 only: set the "
+                "vehicle's or router's link to MAVLink 2)"
+            )
+        return ""
 
     def describe(self) -> str:
         pilot = mav.enums["MAV_AUTOPILOT"].get(self.autopilot)
@@ -198,7 +209,8 @@ class Link:
                 continue
             if component is None and msg.autopilot == mav.MAV_AUTOPILOT_INVALID:  # type: ignore[attr-defined]
                 continue  # a peripheral (camera, gimbal), not an autopilot
-            self.vehicle = Vehicle(src, comp, msg.autopilot, msg.type)  # type: ignore[attr-defined]
+            v1 = bytes(msg.get_msgbuf())[:1] == b"\xfe"  # type: ignore[attr-defined]  # MAVLink 1's magic
+            self.vehicle = Vehicle(src, comp, msg.autopilot, msg.type, v1)  # type: ignore[attr-defined]
             self.conn.target_system, self.conn.target_component = src, comp  # type: ignore[attr-defined]
             return self.vehicle
         which = (

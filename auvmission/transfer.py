@@ -134,7 +134,7 @@ class UploadTransfer:
             done = (
                 f"after {len(self.sent)} of {self.count} items"
                 if self.sent
-                else "before it requested any item"
+                else "before it requested any item" + v.silence_hint()
             )
             raise LinkError(
                 f"upload failed: the vehicle stopped answering {done} (nothing for {give_up:g} s); "
@@ -239,6 +239,7 @@ def download_items(link: Link, progress: Progress | None) -> list[MissionItem]:
     if count is None:
         raise LinkError(
             f"download failed: the vehicle did not answer MISSION_REQUEST_LIST ({link.retries} retries)"
+            + v.silence_hint()
         )
     items: list[MissionItem] = []
     rtt = link.timeout_s / 4

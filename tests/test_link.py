@@ -614,3 +614,35 @@ def test_a_failed_fence_upload_says_what_becomes_of_the_fence(tmp_path: Path) ->
     assert "fence: upload failed" in result.output
     assert "keeps its previous fence until a fence upload completes" in result.output
     assert "previous mission" not in result.output and "drops its" not in result.output
+
+
+def test_a_vehicle_that_speaks_mavlink_1_is_named_when_it_does_not_answer() -> None:
+    """Found by an audit: a MAVLink 1 vehicle (its heartbeat heard, our MAVLink 2 messages not
+    understood) failed as "stopped answering" with no hint why."""
+    import threading
+
+    from pymavlink import mavutil
+
+    port = free_port()
+    peer = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", source_system=1, source_component=1)
+    stop = threading.Event()
+
+    def vehicle() -> None:  # heartbeats in MAVLink 1, deaf to everything else
+        while not stop.is_set():
+            peer.recv_match(blocking=True, timeout=0.1)
+            hb = peer.mav.heartbeat_encode(mav.MAV_TYPE_SUBMARINE, mav.MAV_AUTOPILOT_PX4, 0, 0, 0)
+            peer.mav.send(hb, force_mavlink1=True)
+
+    thread = threading.Thread(target=vehicle, daemon=True)
+    thread.start()
+    try:
+        with connect(f"udpout:127.0.0.1:{port}", timeout_s=0.2, retries=2) as link:
+            assert link.wait_vehicle(timeout_s=5.0).mavlink1
+            with pytest.raises(LinkError, match="its heartbeat came in MAVLink 1"):
+                link.upload(big_mission(5))
+            with pytest.raises(LinkError, match=r"did not answer MISSION_REQUEST_LIST .* MAVLink 1"):
+                link.download()
+    finally:
+        stop.set()
+        thread.join(timeout=5.0)
+        peer.close()
