@@ -106,6 +106,11 @@ def parse_url(url: str, *, baud: int = 57600) -> tuple[str, dict[str, object]]:
         if not 0 < int(port) < 65536:
             raise InputError(f"connection {url!r}: port {port} is not in 1-65535")
         kind = {"udp": "udpout"}.get(kind, kind)
+        if not host and kind in ("udpout", "tcp"):  # found by an audit: sent to 0.0.0.0
+            raise InputError(
+                f"connection {url!r} names no host to send to: give the vehicle's address "
+                f"({kind}:HOST:{port}); an empty host means every local address only with udpin and tcpin"
+            )
         _check_host(host, url)
         return f"{kind}:{host or '0.0.0.0'}:{port}", {}
     m = re.fullmatch(r"serial:([^:]+)(?::([^:]*))?", url)
