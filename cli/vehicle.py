@@ -153,6 +153,12 @@ def download(
     if out_path.suffix.lower() not in formats.MISSION_SUFFIXES:
         raise DomainError(f"{out_path} has an unknown type: use one of {', '.join(formats.MISSION_SUFFIXES)}")
     destination.check_file(out_path)  # before the download, not after it
+    kinds = tuple(dict.fromkeys(only))
+    if out_path.suffix.lower() in formats.WPL_SUFFIXES and len(kinds) > 1:  # found by an audit: after
+        raise DomainError(
+            f"a {out_path.suffix} file holds one mission type, not {' and '.join(kinds)}: "
+            "download to a .plan or .geojson, or one --only at a time"
+        )
     output_pending(out_path)
     link = open_link(url, baud, signing_key, wait_s, target_system, target_component)
     with link, progress_bar("Downloading") as bar:

@@ -342,14 +342,21 @@ def _as_item(msg) -> MissionItem:
         (["upload", "MISSION", "--connect", "udpout:127.0.0.1:9", "--signing-key", ""], "32 bytes"),
         # the ground station's own id: a vehicle with it was never heard, whatever the wait
         (["upload", "MISSION", "--connect", "udpout:127.0.0.1:9", "--target-system", "255"], "1<=x<=254"),
+        # found by an audit: refused only after the download
+        (
+            ["download", "--connect", "udpout:127.0.0.1:9", "-o", "OUT.waypoints", "--only", "mission",
+             "--only", "fence", "--wait", "1"],
+            "holds one mission type, not mission and fence",
+        ),  # fmt: skip
     ],
-    ids=["bad-url", "no-serial-device", "bad-output-type", "bad-key", "empty-key", "target-255"],
+    ids=["bad-url", "no-serial-device", "bad-output-type", "bad-key", "empty-key", "target-255", "two-types"],
 )
 def test_link_commands_refuse_bad_input_in_one_line(args: list[str], message: str, tmp_path: Path) -> None:
     mission = tmp_path / "m.waypoints"
     mission.write_text(waypoints_text(big_mission(5)))
     out = tmp_path / "out.csv"
-    args = [str(mission) if a == "MISSION" else str(out) if a == "OUT.csv" else a for a in args]
+    outs = {"OUT.csv": str(out), "OUT.waypoints": str(tmp_path / "out.waypoints")}
+    args = [str(mission) if a == "MISSION" else outs.get(a, a) for a in args]
     result = CliRunner().invoke(main, args)
     assert result.exit_code == 1
     assert message in result.output
