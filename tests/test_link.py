@@ -344,10 +344,9 @@ def _as_item(msg) -> MissionItem:
         (["upload", "MISSION", "--connect", "udpout:127.0.0.1:9", "--target-system", "255"], "1<=x<=254"),
         # found by an audit: refused only after the download
         (
-            ["download", "--connect", "udpout:127.0.0.1:9", "-o", "OUT.waypoints", "--only", "mission",
-             "--only", "fence", "--wait", "1"],
+            "download --connect udpout:127.0.0.1:9 -o OUT.waypoints --only mission --only fence".split(),
             "holds one mission type, not mission and fence",
-        ),  # fmt: skip
+        ),
     ],
     ids=["bad-url", "no-serial-device", "bad-output-type", "bad-key", "empty-key", "target-255", "two-types"],
 )
