@@ -293,12 +293,26 @@ def _shortfall(cmap: CertaintyMap, config: MissionConfig, feasible: bool, optimi
             f"{cmap.min_ratio:.3%} of the cells have P(Z >= Dmin) < C = {req.certainty} "
             f"(allowed {req.max_min_ratio:.3%}; mean {cmap.mean:.3%})"
         )
+        if cmap.uncovered_ratio >= UNSEEN_SHARE * req.max_min_ratio:
+            # found by an audit: a star's spike tips, which no transect reaches, took 0.23 % of the
+            # 0.25 % allowed, and the warning only asked for a longer search
+            parts.append(
+                f"{cmap.uncovered_ratio:.3%} of the cells are seen by no sonar leg even without "
+                "navigation error (report.json's certainty.uncovered_ratio: acute corners, narrow notches or "
+                "the sides of no-go zones the transects end short of), which no search of these "
+                "transects can change: see certainty.png"
+            )
         parts.extend(_spent(optimizer))
     if not feasible:
         parts.append(
             "the mission exceeds the vehicle's time or energy budget or its item limit (max_mission_items)"
         )
     return "; ".join(parts)
+
+
+#: A plan that falls short says how many cells no sonar leg sees when they are at least this share
+#: of the cells allowed below C.
+UNSEEN_SHARE = 0.5
 
 
 def _spent(optimizer: dict[str, Any]) -> list[str]:

@@ -130,3 +130,21 @@ def test_a_warning_of_a_map_that_is_not_the_written_plans_says_whose_it_is(
     assert sum("before optimization" in t for t in labelled) == 1
     assert sum("baseline 'fix-every-transect'" in t for t in labelled) == 1
     assert sum("baseline 'greedy-uniform'" in t for t in labelled) == 1
+
+
+def test_a_shortfall_says_when_cells_no_sonar_leg_sees_take_the_allowance() -> None:
+    """Found by an audit: a star whose spike tips no transect reaches (0.23 % of the cells, of the
+    0.25 % allowed) fell short with only "a larger iterations may find one"."""
+    from types import SimpleNamespace
+
+    from auvmission.survey import _shortfall
+
+    config = MissionConfig()
+    allowed = config.requirements.max_min_ratio
+    ran_out = {"objective": "time", "stopped_by": "iterations", "iterations": 12_000}
+    tips = SimpleNamespace(min_ratio=3.3 * allowed, mean=0.997, uncovered_ratio=0.92 * allowed)
+    said = _shortfall(tips, config, True, ran_out)  # type: ignore[arg-type]
+    assert "seen by no sonar leg even without navigation error" in said and "certainty.png" in said
+    assert "a larger iterations may find one" in said
+    few = SimpleNamespace(min_ratio=3.3 * allowed, mean=0.997, uncovered_ratio=0.1 * allowed)
+    assert "no sonar leg" not in _shortfall(few, config, True, ran_out)  # type: ignore[arg-type]
