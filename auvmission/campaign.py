@@ -465,8 +465,9 @@ def plan_area(
     first = initial_plan(area, config)
     estimate = sizing.estimate(first)
     reason = ""
-    if sizing.needs_campaign(first, estimate):
-        reason = "the area's uniform plan with its surfacings does not fit one sortie"
+    beyond = sizing.beyond_one_sortie(first, estimate)
+    if beyond:
+        reason = "the area's uniform plan with its surfacings does not fit one sortie: " + "; ".join(beyond)
     else:
         survey = plan_survey(area, config, optimize=optimize, progress=progress, stage=stage)
         sortie = _sortie(

@@ -32,6 +32,7 @@ __all__ = [
     "MAX_PIECES",
     "SIZING_MARGIN",
     "Estimate",
+    "beyond_one_sortie",
     "estimate",
     "farthest_transit_s",
     "launch_xy",
@@ -106,6 +107,12 @@ def farthest_transit_s(area_xy: Geometry, launch_xy: tuple[float, float] | None,
 def needs_campaign(first: Plan, est: Estimate | None = None) -> bool:
     """Whether the area's uniform plan with greedy surfacings (a quick estimate of the plan) is
     beyond one sortie: the usable endurance or battery, or the item limit, transits counted."""
+    return bool(beyond_one_sortie(first, est))
+
+
+def beyond_one_sortie(first: Plan, est: Estimate | None = None) -> list[str]:
+    """Which limits of one sortie the area's uniform plan with greedy surfacings passes, in words
+    (empty when it fits): the usable endurance or battery (transits counted), the item limit."""
     config = first.config
     vehicle = config.vehicle
     est = est or estimate(first)
@@ -115,8 +122,18 @@ def needs_campaign(first: Plan, est: Estimate | None = None) -> bool:
     transit = transit_s(launch, path[0], speed) + transit_s(launch, path[-1], speed)
     duration = est.duration_s + transit
     energy = est.energy_wh + transit_wh(vehicle, transit)
-    items_over = bool(vehicle.max_mission_items) and est.items > vehicle.max_mission_items
-    return duration > vehicle.usable_endurance_s or energy > vehicle.usable_battery_wh or items_over
+    beyond = []
+    if duration > vehicle.usable_endurance_s:
+        beyond.append(
+            f"{duration / 3600:.2f} h with its transits, beyond the usable endurance of "
+            f"{vehicle.usable_endurance_s / 3600:.2f} h"
+        )
+    if energy > vehicle.usable_battery_wh:
+        beyond.append(f"{energy:,.0f} Wh, beyond the usable battery of {vehicle.usable_battery_wh:,.0f} Wh")
+    if vehicle.max_mission_items and est.items > vehicle.max_mission_items:
+        limit = vehicle.max_mission_items
+        beyond.append(f"{est.items:,} mission items, beyond max_mission_items = {limit:,}")
+    return beyond
 
 
 def sortie_capacity_m(est: Estimate, config: MissionConfig, transit_s: float) -> tuple[float, str]:

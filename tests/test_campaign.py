@@ -80,7 +80,10 @@ def planned(tmp_path_factory: pytest.TempPathFactory) -> dict[str, object]:
 
 
 def test_plan_switches_to_a_campaign_and_says_so(planned: dict) -> None:
-    assert "does not fit one sortie: planning a campaign" in planned["stderr"]
+    # found by an audit: the reason named no limit (the sweep's 59 items against 30)
+    assert re.search(
+        r"does not fit one sortie: [^\n]*, beyond the usable [^\n]*: planning a campaign", planned["stderr"]
+    )
     assert re.search(r"Campaign: \d+ of \d+ blocks planned", planned["stderr"])
     out: Path = planned["out"]
     summary = json.loads(planned["stdout"])
