@@ -304,7 +304,10 @@ def build_timeline(
     while seq is not None and seq < len(items):
         executed += 1
         if executed > MAX_EXECUTED_ITEMS:
-            raise InputError("the mission does not end: DO_JUMP loops run past a million items")
+            raise InputError(
+                f"the mission runs past {MAX_EXECUTED_ITEMS:,} items flown (its DO_JUMP loops: one that "
+                "repeats forever, or so many times): too long to model"
+            )
         seq = flight.execute(seq)
     rows = flight.rows
     if not rows:

@@ -347,3 +347,22 @@ def test_under_ardusub_the_items_check_says_it_skips_are_not_flown() -> None:
         assert float(np.max(flown.xy1[:, 0])) < east - 300.0
         other = build_timeline(mission, proj, generic)
         assert 2 in set(other.seq.tolist()) and other.duration_s > direct.duration_s + 300.0
+
+
+def test_a_loop_too_long_to_model_is_one_error_saying_so(monkeypatch) -> None:
+    """A DO_JUMP loop repeated so many times that the flown items pass the limit is refused in
+    words (an audit found "does not end" said of a finite loop of a million repeats; a negative
+    repeat, forever, is not followed and `check` refuses it)."""
+    import auvmission.timeline
+
+    monkeypatch.setattr(auvmission.timeline, "MAX_EXECUTED_ITEMS", 1_000)
+    home = MissionItem(16, 0, 41.2, -8.76, 0.0)
+    proj = Projection.from_crs("EPSG:32629")
+    for repeat in (400.0, 1_000_000.0):
+        items = (
+            MissionItem(16, 3, 41.2, -8.76, -10.0),
+            MissionItem(16, 3, 41.2001, -8.76, -10.0),
+            MissionItem(177, FRAME_MISSION, params=(1.0, repeat, 0.0, 0.0)),
+        )
+        with pytest.raises(InputError, match=r"runs past 1,000 items flown \(its DO_JUMP loops"):
+            build_timeline(Mission(home, items), proj, MissionConfig().vehicle)
