@@ -64,8 +64,8 @@ def transit_region(
         hull = shapely.convex_hull(area_xy)
         pockets = hull.difference(shapely.union_all(outer))
         if pockets.area > POCKET_SHARE * hull.area:
-            kept = (
-                shapely.union_all([p.buffer(near, join_style="mitre") for p in outer]) if near > 0 else None
+            kept = (  # bevelled: a mitred corner of a wiggly coast reaches up to 5 x near past it
+                shapely.union_all([p.buffer(near, join_style="bevel") for p in outer]) if near > 0 else None
             )
             grown = grown.difference(pockets if kept is None else pockets.difference(kept))
     holes = [Polygon(r) for p in polys for r in p.interiors]

@@ -282,6 +282,22 @@ def test_router_over_many_holes_finds_the_full_graph_paths(seed: int, margin_m: 
     assert detours >= 5  # the holes are in the way of many of the transits
 
 
+def test_transits_in_a_concavity_stay_within_the_near_margin_of_a_wiggly_coast() -> None:
+    """Found by an audit: on a 1,500-vertex coast, waypoints of transits in its bays lay up to
+    3.7 m outside it where 2 m (the acceptance radius) was allowed: the mitred margin's corners
+    reach up to five times its width past the sharp bumps of a wiggly shore."""
+    from auvmission.transit import transit_region
+
+    x = np.linspace(0.0, 400.0, 201)
+    shore = 150.0 + 40.0 * np.sin(x / 60.0) + 3.0 * np.sign(np.sin(x * 1.7))  # bays, and sharp bumps
+    area = Polygon([(0.0, 0.0), (400.0, 0.0), *zip(x[::-1], shore[::-1], strict=True)])
+    assert area.is_valid
+    region = transit_region(area, 30.0, near_m=2.0)
+    pockets = shapely.convex_hull(area).difference(area)
+    beyond = region.intersection(pockets).difference(area.buffer(2.0 + 1e-6))  # true distance
+    assert beyond.area < 1e-6, beyond.area
+
+
 def test_bend_vertices_are_the_reflex_corners_whatever_the_orientation() -> None:
     from auvmission.transit import bend_vertices
 
