@@ -137,7 +137,8 @@ def tighten_by_monte_carlo(
     )
     warnings.warn(
         f"the correlated map's bound reaches {worst:.3g} on {len(cells)} cells (three or more looks "
-        "in one dive under random walk, LBL, non-parallel legs or a coarse quadrature); those cells "
+        "of a cell in one dive that the exact integral does not take: legs that are not parallel, "
+        "more than 8 looks, a random-walk or LBL error, or a coarse quadrature); those cells "
         f"are estimated by Monte Carlo ({samples} samples), each within {MC_BOUND_SIGMAS:g} standard "
         f"errors (at most {float(bound[cells].max()):.3g}){rest}",
         AuvMissionWarning,
