@@ -136,8 +136,11 @@ class UploadTransfer:
                 if self.sent
                 else "before it requested any item" + v.silence_hint()
             )
+            checked = (  # found by an audit: the check's own wait was not said
+                ", nor did a download show that it holds the mission" if len(self.sent) == self.count else ""
+            )
             raise LinkError(
-                f"upload failed: the vehicle stopped answering {done} (nothing for {give_up:g} s); "
+                f"upload failed: the vehicle stopped answering {done} (nothing for {give_up:g} s{checked}); "
                 f"{link._holds_now(bool(self.sent) or v.ardupilot)}"
             )
         if self.last is None and now - self.last_tx >= wait:

@@ -83,9 +83,12 @@ class ArduLikeVehicle(threading.Thread):
         signing_key: bytes | None = None,
         use_request_int: bool = False,
         deny_download: int | None = None,
+        mute_when_complete: bool = False,
     ) -> None:
         super().__init__(daemon=True)
         self.deny_download = deny_download  # a MAV_MISSION_RESULT answering MISSION_REQUEST_LIST
+        self.mute_when_complete = mute_when_complete  # no final ACK, and deaf after the last item
+        self.muted = False
         self.conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", source_system=1, source_component=1)
         if signing_key is not None:
             self.conn.setup_signing(signing_key, sign_outgoing=True)
@@ -157,7 +160,8 @@ class ArduLikeVehicle(threading.Thread):
             if msg is None:
                 continue
             self.peer_seen = True
-            self._handle(msg)
+            if not self.muted:
+                self._handle(msg)
 
     def _handle(self, msg: Any) -> None:
         kind = msg.get_type()
@@ -192,6 +196,9 @@ class ArduLikeVehicle(threading.Thread):
                 keep = self.incoming[1:] if self.incoming_type == 0 else self.incoming
                 self.stores[self.incoming_type] = [*self._empty(self.incoming_type), *keep]
                 self.incoming = None
+                if self.mute_when_complete:
+                    self.muted = True
+                    return
                 self._ack(mav.MAV_MISSION_ACCEPTED)
             else:
                 self._request(self.expected)

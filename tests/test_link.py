@@ -652,3 +652,21 @@ def test_a_vehicle_that_speaks_mavlink_1_is_named_when_it_does_not_answer() -> N
         stop.set()
         thread.join(timeout=5.0)
         peer.close()
+
+
+def test_a_vehicle_silent_after_the_last_item_is_said_to_be_unchecked() -> None:
+    """Found by an audit: a vehicle that took every item and then fell silent failed after about
+    twice the documented wait, its message naming only the first: the download that would show
+    whether it holds the mission waits too."""
+    port = free_port()
+    vehicle = ArduLikeVehicle(port, use_request_int=True, mute_when_complete=True)
+    vehicle.start()
+    try:
+        with connect(f"udpout:127.0.0.1:{port}", timeout_s=0.3, retries=2) as link:
+            link.wait_vehicle(timeout_s=5.0)
+            with pytest.raises(
+                LinkError, match=r"after 6 of 6 items \(nothing for 0.6 s, nor did a download"
+            ):
+                link.upload(big_mission(6))
+    finally:
+        vehicle.stop()
