@@ -65,6 +65,9 @@ class UploadTransfer:
     requests: int = 0
     resends: int = 0
     count_resent: bool = False
+    #: The vehicle answered a repeated count with DENIED (busy with the first, or with another
+    #: ground station's upload): said if the transfer then dies.
+    denied: bool = False
     probing: bool = False
     probes: int = 0  # probes since the last request
     start: float = 0.0
@@ -134,7 +137,9 @@ class UploadTransfer:
             done = (
                 f"after {len(self.sent)} of {self.count} items"
                 if self.sent
-                else "before it requested any item" + v.silence_hint()
+                else "before it requested any item"
+                + (" (it answered a repeated MISSION_COUNT with DENIED: busy)" if self.denied else "")
+                + v.silence_hint()
             )
             checked = (  # found by an audit: the check's own wait was not said
                 ", nor did a download show that it holds the mission" if len(self.sent) == self.count else ""
@@ -184,6 +189,7 @@ class UploadTransfer:
             self.probing = False
             return False
         if result == mav.MAV_MISSION_DENIED and self.count_resent and not self.sent:
+            self.denied = True
             return False  # busy with the transfer our first count started
         item = self.items[self.last] if self.last is not None else None
         # a count refused before any item (NO_SPACE, DENIED): ArduPilot answers it before it

@@ -84,11 +84,14 @@ class ArduLikeVehicle(threading.Thread):
         use_request_int: bool = False,
         deny_download: int | None = None,
         mute_when_complete: bool = False,
+        busy: bool = False,
     ) -> None:
         super().__init__(daemon=True)
         self.deny_download = deny_download  # a MAV_MISSION_RESULT answering MISSION_REQUEST_LIST
         self.mute_when_complete = mute_when_complete  # no final ACK, and deaf after the last item
         self.muted = False
+        self.busy = busy  # ignores the first MISSION_COUNT and answers every later one DENIED
+        self.counts_seen = 0
         self.conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", source_system=1, source_component=1)
         if signing_key is not None:
             self.conn.setup_signing(signing_key, sign_outgoing=True)
@@ -166,7 +169,11 @@ class ArduLikeVehicle(threading.Thread):
     def _handle(self, msg: Any) -> None:
         kind = msg.get_type()
         mission_type = getattr(msg, "mission_type", 0)
-        if kind == "MISSION_COUNT":
+        if kind == "MISSION_COUNT" and self.busy:
+            self.counts_seen += 1
+            if self.counts_seen > 1:
+                self._ack(mav.MAV_MISSION_DENIED, mission_type)
+        elif kind == "MISSION_COUNT":
             self.last_rx = time.monotonic()
             self.incoming_type = mission_type
             if msg.count > self.capacity:

@@ -670,3 +670,18 @@ def test_a_vehicle_silent_after_the_last_item_is_said_to_be_unchecked() -> None:
                 link.upload(big_mission(6))
     finally:
         vehicle.stop()
+
+
+def test_a_vehicle_that_denies_each_repeated_count_is_said_to_be_busy() -> None:
+    """Found by an audit: DENIED answering a repeated MISSION_COUNT (read as busy with the first
+    count's transfer) was forgotten, and the upload ended as plain silence."""
+    port = free_port()
+    vehicle = ArduLikeVehicle(port, busy=True)
+    vehicle.start()
+    try:
+        with connect(f"udpout:127.0.0.1:{port}", timeout_s=0.3, retries=2) as link:
+            link.wait_vehicle(timeout_s=5.0)
+            with pytest.raises(LinkError, match="repeated MISSION_COUNT with DENIED"):
+                link.upload(big_mission(6))
+    finally:
+        vehicle.stop()
