@@ -113,6 +113,12 @@ def plan(
     output_pending(out_dir)
     if upload_url is not None:
         check_link_arguments(upload_url, baud, wait_s)
+        if signing_key is not None:  # found by an audit: refused only after the plan was written
+            from auvmission.link_options import read_signing_key
+
+            read_signing_key(signing_key)
+    elif signing_key is not None:
+        raise DomainError("--signing-key signs the --upload; without --upload nothing is sent")
     if scheduler is not None:
         _check_scheduler(scheduler)
 
@@ -146,18 +152,24 @@ def plan(
             raise DomainError(
                 "not uploading: the plan falls short of its requirement (files are written for review)"
             )
+        from auvmission.errors import AuvMissionError
         from cli.vehicle import upload_mission
 
-        uploaded = upload_mission(
-            planned.mission,
-            url=upload_url,
-            baud=baud,
-            signing_key=signing_key,
-            wait_s=wait_s,
-            target_system=None,
-            target_component=None,
-            verify=True,
-        )
+        try:
+            uploaded = upload_mission(
+                planned.mission,
+                url=upload_url,
+                baud=baud,
+                signing_key=signing_key,
+                wait_s=wait_s,
+                target_system=None,
+                target_component=None,
+                verify=True,
+            )
+        except AuvMissionError as exc:  # the plan is written: say so, and how to send it later
+            raise DomainError(
+                f"{exc} (the plan's files are written in {out_dir}/: send them with `auvmission upload`)"
+            ) from None
     if as_json:
         emit_json(planned.report if uploaded is None else {**planned.report, "upload": uploaded.to_dict()})
     else:

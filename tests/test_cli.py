@@ -641,3 +641,24 @@ def test_a_reader_that_goes_away_ends_the_command_quietly(args: list[str]) -> No
         err = proc.stderr.read().decode()
         assert proc.wait(timeout=60) == 1
     assert err == ""
+
+
+def test_plan_upload_checks_its_key_before_planning_and_says_a_failed_upload_left_the_files(
+    reference_area: Path, tmp_path: Path
+) -> None:
+    """Found by an audit: `plan --upload URL --signing-key zz` planned and wrote the files, then
+    refused the key; and an upload that failed after the files were written did not say so."""
+    text = (Path(__file__).resolve().parent.parent / "samples" / "reference" / "mission.toml").read_text()
+    config = tmp_path / "loose.toml"
+    config.write_text(text.replace("[requirements]\n", "[requirements]\nmax_min_ratio = 0.5\n", 1))
+    out = tmp_path / "p"
+    base = ["plan", str(reference_area), "--config", str(config), "--no-optimize", "-o", str(out)]
+    bad_key = CliRunner().invoke(main, [*base, "--upload", "tcp:127.0.0.1:1", "--signing-key", "zz"])
+    assert bad_key.exit_code == 1 and "a signing key is 32 bytes" in bad_key.output and not out.exists()
+    alone = CliRunner().invoke(main, [*base, "--signing-key", "zz"])
+    assert alone.exit_code == 1 and "without --upload nothing is sent" in alone.output and not out.exists()
+    refused = CliRunner().invoke(main, [*base, "--upload", "tcp:127.0.0.1:1", "--wait", "1"])
+    assert refused.exit_code == 1, refused.output
+    assert (
+        f"the plan's files are written in {out}/" in refused.output and (out / "mission.waypoints").exists()
+    )
