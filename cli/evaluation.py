@@ -225,15 +225,16 @@ def replay(
     if as_json:
         emit_json(replayed.to_dict())
     else:
-        click.echo(_replay_text(replayed))
+        click.echo(_replay_text(replayed, checked=do_check))
     for seq, why in result.timeline.unsupported:
         click.echo(f"Warning: item {seq}: {why}", err=True)
     if do_check and replayed.broken:
         raise DomainError("the mission breaks its requirement: " + "; ".join(replayed.broken))
 
 
-def _replay_text(replayed: ReplayReport) -> str:
-    """The replay against the predictions, as text: coverage, holes, calibration and the check."""
+def _replay_text(replayed: ReplayReport, *, checked: bool) -> str:
+    """The replay against the predictions, as text: coverage, holes, calibration and the check
+    (``checked``: asked for with ``--check``; else the requirement's verdict, which exits 0)."""
     r = replayed.replay
     cell_m = r.evaluation.workspace.cell_m
     frac = r.detected_fraction
@@ -261,7 +262,11 @@ def _replay_text(replayed: ReplayReport) -> str:
                 f"  {name:<11} [{b.predicted_from:.4f}, {b.predicted_to:.4f}): {b.cells:7d} cells, "
                 f"predicted {b.predicted_mean:.5f}, observed {b.observed_mean:.5f}"
             )
-    lines.append("check: " + ("passed" if replayed.passed else "FAILED: " + "; ".join(replayed.broken)))
+    if checked:
+        lines.append("check: " + ("passed" if replayed.passed else "FAILED: " + "; ".join(replayed.broken)))
+    else:  # found by an audit: "check: FAILED" with exit 0, when no check was asked for
+        verdict = "met" if replayed.passed else "not met: " + "; ".join(replayed.broken)
+        lines.append(f"requirement: {verdict} (`--check` exits 1 when it is not)")
     return "\n".join(lines)
 
 

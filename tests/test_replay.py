@@ -237,7 +237,9 @@ def test_replay_cli_on_a_hand_written_waypoints_file(tmp_path: Path) -> None:
     assert checked.exit_code == 1
     assert "breaks its requirement" in checked.output and "max_sigma_m = 2.0" in checked.output
     unchecked = CliRunner().invoke(main, args)
-    assert unchecked.exit_code == 0 and "check: FAILED" in unchecked.output
+    # found by an audit: "check: FAILED" with exit 0; without --check it is the requirement's verdict
+    assert unchecked.exit_code == 0 and "requirement: not met: " in unchecked.output
+    assert "FAILED" not in unchecked.output and "check: FAILED" in checked.output
 
 
 def test_replay_check_flies_the_acceptance_replay_unless_told_how_many_runs(
