@@ -477,6 +477,7 @@ def convert(
         mission = dataclasses.replace(mission, rally=())
     source = read_text(in_path, what="mission file") if in_path.suffix.lower() == ".plan" else ""
     planned = plan_settings(source).get("cruiseSpeed", VehicleConfig().speed_mps)  # a .plan's own
+    asked = speed_mps is not None
     if speed_mps is None:
         in_range = RANGES["vehicle"]["speed_mps"].contains(planned)
         speed_mps = cruise_speed_mps(mission, planned if in_range else VehicleConfig().speed_mps)
@@ -486,22 +487,21 @@ def convert(
         warnings.warn(f"{in_path}: {loss}", AuvMissionWarning, stacklevel=1)
     if source and out_path.suffix.lower() == ".plan":
         for change in plan_settings_changes(source, text):
-            warnings.warn(
-                f"{in_path}: the mission's {change} (auvmission writes ArduSub plans)",
-                AuvMissionWarning,
-                stacklevel=1,
-            )
+            speed = change.startswith(("cruiseSpeed", "hoverSpeed"))
+            why = "as --speed asks" if asked and speed else "auvmission writes ArduSub plans"
+            warnings.warn(f"{in_path}: the mission's {change} ({why})", AuvMissionWarning, stacklevel=1)
     outputs.write_file(out_path, text, done=lambda: output_pending(out_path, written=True))
     kept = ", ".join(
         counted(n, noun)
         for n, noun in (
-            (len(mission.items), "mission item"),
+            (len(mission.items), "mission item"),  # after home, which is said apart
             (len(mission.fence), "fence item"),
             (len(mission.rally), "rally point"),
         )
     )
     note = f"; dropped {', '.join(dropped)} as asked" if dropped else ""
-    click.echo(f"{in_path} -> {out_path} ({kept}{note})", err=True)
+    home = "home and " if mission.home_set else ""  # found by an audit: info counts home, this did not
+    click.echo(f"{in_path} -> {out_path} ({home}{kept}{note})", err=True)
 
 
 #: The commands of this module, registered on the group by :mod:`cli.main`.

@@ -662,3 +662,14 @@ def test_plan_upload_checks_its_key_before_planning_and_says_a_failed_upload_lef
     assert (
         f"the plan's files are written in {out}/" in refused.output and (out / "mission.waypoints").exists()
     )
+
+
+def test_convert_counts_home_apart_and_gives_speed_its_own_reason(tmp_path: Path) -> None:
+    """Found by an audit: convert said "41 mission items" where info says "42 items (home
+    included)", and `--speed 1.0` was explained as "auvmission writes ArduSub plans"."""
+    plan = Path(__file__).resolve().parent.parent / "samples" / "reference-plan" / "mission.plan"
+    result = CliRunner().invoke(main, ["convert", str(plan), str(tmp_path / "o.plan"), "--speed", "1.0"])
+    assert result.exit_code == 0, result.output
+    assert "(home and 41 mission items, 15 fence items, 1 rally point)" in result.stderr
+    assert "cruiseSpeed 2.0 is written as 1.0 (as --speed asks)" in result.stderr
+    assert "ArduSub plans" not in result.stderr
