@@ -189,14 +189,16 @@ def clear(
     wait_s: float,
     as_json: bool,
 ) -> None:
-    """Clear the vehicle's mission (MISSION_CLEAR_ALL)."""
+    """Clear the vehicle's mission (MISSION_CLEAR_ALL of the mission type; its geofence and rally
+    points are left)."""
     link = open_link(url, baud, signing_key, wait_s, target_system, target_component)
     with link:
         link.clear()
     if as_json:
         emit_json({"connect": url, "cleared": True})
     else:
-        click.echo("the vehicle's mission is cleared")
+        # found by an audit: the fence and rally points stay (MISSION_CLEAR_ALL of the mission type)
+        click.echo("the vehicle's mission is cleared (its geofence and rally points are left)")
 
 
 #: The commands of this module, registered on the group by :mod:`cli.main`.

@@ -263,6 +263,7 @@ def test_cli_upload_download_clear_with_an_ardupilot_like_vehicle(tmp_path: Path
         assert back.home.lat_deg == pytest.approx(ArduLikeVehicle.HOME[0], abs=1e-7)  # its own home
         cleared = CliRunner().invoke(main, ["clear", "--connect", url])
         assert cleared.exit_code == 0 and len(vehicle.stored) == 1
+        assert "its geofence and rally points are left" in cleared.output  # other mission types
     finally:
         vehicle.stop()
 
