@@ -431,7 +431,8 @@ def _campaign_info_text(campaign: CampaignInfo) -> str:
     "speed_mps",
     type=float,
     default=None,
-    help="Cruise speed written in a .plan (default: the mission's DO_CHANGE_SPEED); only for a .plan.",
+    help="Cruise speed written in a .plan, m/s in [0.05, 20] (default: the mission's DO_CHANGE_SPEED); "
+    "only for a .plan.",
 )
 @click.option(
     "--drop-fence", is_flag=True, help="Leave the geofence out (for a format with no place for it)."

@@ -673,3 +673,10 @@ def test_convert_counts_home_apart_and_gives_speed_its_own_reason(tmp_path: Path
     assert "(home and 41 mission items, 15 fence items, 1 rally point)" in result.stderr
     assert "cruiseSpeed 2.0 is written as 1.0 (as --speed asks)" in result.stderr
     assert "ArduSub plans" not in result.stderr
+
+
+def test_convert_help_gives_the_speed_range_the_option_checks() -> None:
+    from auvmission.config_ranges import RANGES
+
+    shown = " ".join(CliRunner().invoke(main, ["convert", "--help"]).output.split())
+    assert f"m/s in {RANGES['vehicle']['speed_mps'].text()}" in shown
