@@ -47,9 +47,8 @@ class ClusterError(AuvMissionError):
 #: the page faults and six times the system time). The BLAS libraries keep Dask's one thread a
 #: worker: the workers are the parallelism. The workers log errors only: their standard error
 #: is the null device when the cluster starts them (:func:`_workers_quiet`), but a worker the
-#: nanny starts again later (one a terminal's Ctrl-C stopped before this process closed the
-#: cluster) writes to this process's terminal, and Dask's own logging would print its start and
-#: its closing comms there, at INFO.
+#: nanny starts again later, after one died, writes to this process's terminal, where Dask's own
+#: logging would print its start and its closing comms at INFO.
 LOCAL_WORKER_CONFIG: dict[str, object] = {
     "distributed.worker.profile.enabled": False,
     "distributed.nanny.pre-spawn-environ": {
