@@ -64,7 +64,6 @@ from auvmission.items import (
     FENCE_POLYGON_VERTEX_INCLUSION,
     FENCE_RETURN_POINT,
     GLOBAL_FRAMES,
-    HOME_COMMANDS,
     Mission,
     MissionItem,
     command_name,
@@ -186,13 +185,6 @@ def mission_differences(original: Mission, copy: Mission) -> list[str]:
         problems += [f"home: {d}" for d in _item_differences(original.home, copy.home, shape_only=True)]
         if not _same_value(original.home.alt_m, copy.home.alt_m, 1e-6):
             problems.append(f"home altitude {copy.home.alt_m!r} instead of {original.home.alt_m!r}")
-    elif original.home.command not in HOME_COMMANDS and copy.home.command != original.home.command:
-        # item 0 without a position, and no home's command: a mission item of a vehicle that is not
-        # ArduPilot (downloaded from it), which a format that holds home as a position drops
-        problems.append(
-            f"item 0, {command_name(original.home.command)}, is no home (a vehicle that is not "
-            f"ArduPilot flies item 0 as a mission item) and would become {command_name(copy.home.command)}"
-        )
     for name, a_items, b_items in (
         ("mission item", original.items, copy.items),
         ("fence item", _fence_in_shape_order(original.fence), _fence_in_shape_order(copy.fence)),

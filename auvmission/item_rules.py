@@ -218,13 +218,13 @@ def _param_findings(seq: int, item: MissionItem, *, n_items: int) -> list[Findin
                     seq,
                 )
             )
-    if item.command == NAV_DELAY and _finite(p[0]) and time_of_day(p) is not None:
+    if item.command == NAV_DELAY and _finite(p[0]) and (until := time_of_day(p)) is not None:
         zero = " (param1 = 0 is no delay in seconds: a time of day)" if p[0] == 0 else ""
         out.append(
             Finding(
                 "warning",
                 "time-of-day",
-                f"{name} waits until {time_of_day(p)} UTC{zero}: how long depends on when the "
+                f"{name} waits until {until} UTC{zero}: how long depends on when the "
                 "mission is flown, up to a day; the timeline counts 0 s",
                 seq,
             )

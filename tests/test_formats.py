@@ -673,8 +673,6 @@ def test_an_item_0_that_is_no_home_is_kept_where_a_format_can_and_refused_by_a_p
     with pytest.raises(InputError, match=r"item 0, DO_CHANGE_SPEED, is no home .* write a .waypoints or"):
         write_mission(tmp_path / "m.plan", mission, cruise_speed_mps=1.5)
     assert not (tmp_path / "m.plan").exists()
-    unset = Mission(MissionItem(16, 0, 0.0, 0.0, 0.0), mission.items)
-    assert "item 0, DO_CHANGE_SPEED, is no home" in mission_differences(mission, unset)[0]
 
 
 def test_an_inclusion_group_is_kept_where_a_format_can_and_refused_where_it_cannot(tmp_path: Path) -> None:
