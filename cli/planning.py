@@ -119,6 +119,8 @@ def plan(
             read_signing_key(signing_key)
     elif signing_key is not None:
         raise DomainError("--signing-key signs the --upload; without --upload nothing is sent")
+    else:
+        _refuse_link_options_without_upload()
     if scheduler is not None:
         _check_scheduler(scheduler)
 
@@ -128,6 +130,7 @@ def plan(
     if isinstance(planned, Campaign):
         _finish_campaign(planned, out_dir, strict=strict, upload_url=upload_url, as_json=as_json)
         return
+    _unused_campaign_options(scheduler, workers)
     _refuse_broken_rules(planned.findings, config.vehicle.profile)
     if strict and not planned.met:
         raise DomainError(f"the plan falls short of its requirement: {planned.shortfall}; nothing written")
@@ -245,6 +248,32 @@ def _refuse_broken_rules(findings: tuple[Finding, ...], profile: str) -> None:
             f"the planned mission breaks a rule of the {profile} vehicle: {where}{first.message}{more}; "
             "nothing written"
         )
+
+
+def _given(name: str) -> bool:
+    """Whether the command line gave option ``name`` (not its default)."""
+    from click.core import ParameterSource
+
+    return click.get_current_context().get_parameter_source(name) == ParameterSource.COMMANDLINE
+
+
+def _refuse_link_options_without_upload() -> None:
+    """Refuse --baud and --wait without --upload: they set a link that is never opened."""
+    for name, option in (("baud", "--baud"), ("wait_s", "--wait")):
+        if _given(name):
+            raise DomainError(f"{option} sets the --upload's link; without --upload nothing is sent")
+
+
+def _unused_campaign_options(scheduler: str | None, workers: int | None) -> None:
+    """Say that --scheduler or --workers went unused: the area fits one sortie, planned here."""
+    unused = [o for o, v in (("--scheduler", scheduler), ("--workers", workers)) if v is not None]
+    if unused:
+        click.echo(
+            f"Note: {' and '.join(unused)} not used: the area fits one sortie, planned in this "
+            "process (they plan a campaign's blocks)",
+            err=True,
+        )
+        note_output()
 
 
 def _check_scheduler(address: str) -> None:

@@ -643,6 +643,30 @@ def test_a_reader_that_goes_away_ends_the_command_quietly(args: list[str]) -> No
     assert err == ""
 
 
+@pytest.mark.parametrize("option", [["--baud", "115200"], ["--wait", "3"]])
+def test_plan_refuses_link_options_without_upload(
+    reference_area: Path, tmp_path: Path, option: list[str]
+) -> None:
+    """Found by an audit: `plan --baud` and `plan --wait` without --upload were taken and unused."""
+    out = tmp_path / "p"
+    result = CliRunner().invoke(main, ["plan", str(reference_area), "--no-optimize", "-o", str(out), *option])
+    assert result.exit_code == 1 and f"{option[0]} sets the --upload's link" in result.output
+    assert not out.exists()
+
+
+def test_plan_says_campaign_options_went_unused_on_one_sortie(reference_area: Path, tmp_path: Path) -> None:
+    """Found by an audit: `plan --workers` and `--scheduler` on an area of one sortie were taken and
+    silently unused; the plan is made, with a note."""
+    out = tmp_path / "p"
+    result = CliRunner().invoke(
+        main, ["plan", str(reference_area), "--no-optimize", "-o", str(out), "--workers", "2", "--json"]
+    )
+    assert result.exit_code == 0, result.output
+    assert "Note: --workers not used: the area fits one sortie" in result.stderr
+    assert (out / "mission.waypoints").exists()
+    json.loads(result.stdout)
+
+
 def test_plan_upload_checks_its_key_before_planning_and_says_a_failed_upload_left_the_files(
     reference_area: Path, tmp_path: Path
 ) -> None:
