@@ -303,6 +303,8 @@ class Link:
             resends += result.resends
             if result.note:
                 notes.append(f"{name}: {result.note}")
+        if "mission" in counts and counts["mission"] and not self._target().ardupilot:
+            notes.append(self._home_note(mission))
         return UploadResult(
             sum(counts.values()),
             time.monotonic() - start,
@@ -311,6 +313,20 @@ class Link:
             verify,
             "; ".join(notes),
             counts,
+        )
+
+    def _home_note(self, mission: Mission) -> str:
+        """What item 0 becomes on a vehicle that is not ArduPilot: the file's home line, sent as
+        item 0 as a mission file lists it, is a mission item there (MAVLink's rule, PX4's)."""
+        home = mission.home
+        where = (
+            "unset: a waypoint at 0 deg N 0 deg E"
+            if not mission.home_set
+            else f"a waypoint at {home.lat_deg:.7f}, {home.lon_deg:.7f}, z {home.alt_m:g} m"
+        )
+        return (
+            f"mission: item 0 is the file's home line, and {self._target().describe()} is not "
+            f"ArduPilot: it takes item 0 as a mission item, not as its home ({where})"
         )
 
     def _upload_type(

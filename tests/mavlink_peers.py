@@ -85,8 +85,11 @@ class ArduLikeVehicle(threading.Thread):
         deny_download: int | None = None,
         mute_when_complete: bool = False,
         busy: bool = False,
+        generic: bool = False,
     ) -> None:
         super().__init__(daemon=True)
+        # a generic autopilot (MAVLink's rule, PX4's): item 0 is a mission item, no home of its own
+        self.generic = generic
         self.deny_download = deny_download  # a MAV_MISSION_RESULT answering MISSION_REQUEST_LIST
         self.mute_when_complete = mute_when_complete  # no final ACK, and deaf after the last item
         self.muted = False
@@ -124,7 +127,7 @@ class ArduLikeVehicle(threading.Thread):
         self.stores[0] = items
 
     def _empty(self, mission_type: int) -> list[Any]:
-        return [self._home_item()] if mission_type == 0 else []
+        return [self._home_item()] if mission_type == 0 and not self.generic else []
 
     def stop(self) -> None:
         self.stop_event.set()
@@ -148,7 +151,8 @@ class ArduLikeVehicle(threading.Thread):
         while not self.stop_event.is_set():
             now = time.monotonic()
             if self.peer_seen and now - last_hb > 1.0:
-                self.conn.mav.heartbeat_send(mav.MAV_TYPE_SUBMARINE, mav.MAV_AUTOPILOT_ARDUPILOTMEGA, 0, 0, 0)
+                pilot = mav.MAV_AUTOPILOT_GENERIC if self.generic else mav.MAV_AUTOPILOT_ARDUPILOTMEGA
+                self.conn.mav.heartbeat_send(mav.MAV_TYPE_SUBMARINE, pilot, 0, 0, 0)
                 last_hb = now
             if self.incoming is not None:
                 if now - self.last_rx > 8.0:
@@ -200,7 +204,7 @@ class ArduLikeVehicle(threading.Thread):
             self.incoming.append(msg)
             self.expected += 1
             if self.expected == self.count:
-                keep = self.incoming[1:] if self.incoming_type == 0 else self.incoming
+                keep = self.incoming[1:] if self.incoming_type == 0 and not self.generic else self.incoming
                 self.stores[self.incoming_type] = [*self._empty(self.incoming_type), *keep]
                 self.incoming = None
                 if self.mute_when_complete:

@@ -686,3 +686,27 @@ def test_a_vehicle_that_denies_each_repeated_count_is_said_to_be_busy() -> None:
                 link.upload(big_mission(6))
     finally:
         vehicle.stop()
+
+
+@pytest.mark.parametrize("generic", [True, False])
+def test_an_upload_to_a_vehicle_that_is_not_ardupilot_says_what_item_0_becomes(generic: bool) -> None:
+    """Found by an audit: a mission file's home line goes as item 0, which ArduPilot keeps as its
+    home but MAVLink's other autopilots (PX4, a generic one) take as the first mission item; the
+    upload said nothing of it."""
+    port = free_port()
+    vehicle = ArduLikeVehicle(port, generic=generic)
+    vehicle.start()
+    mission = big_mission(5)
+    try:
+        with connect(f"udpout:127.0.0.1:{port}", timeout_s=0.3, retries=2) as link:
+            link.wait_vehicle(timeout_s=5.0)
+            result = link.upload(mission, verify=True)
+    finally:
+        vehicle.stop()
+    assert result.verified and result.items == len(mission.all_items)
+    said = "is not ArduPilot: it takes item 0 as a mission item, not as its home" in result.note
+    assert said == generic
+    if generic:
+        home = mission.home
+        assert f"a waypoint at {home.lat_deg:.7f}, {home.lon_deg:.7f}" in result.note
+        assert len(vehicle.stored) == len(mission.all_items)  # item 0 kept as sent
