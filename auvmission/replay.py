@@ -56,9 +56,13 @@ __all__ = [
     "SKIP_P",
     "ChunkResult",
     "Replay",
+    "ReplayJob",
     "check_replay_arguments",
+    "flown_timeline",
+    "replay_job",
     "replay_mission",
     "replay_timeline",
+    "seen_in_runs",
 ]
 
 #: Looks hitting with probability below this are skipped; above 1 - SKIP_P they always hit.
@@ -158,8 +162,8 @@ class Replay:
 
 
 @dataclass(frozen=True)
-class _Job:
-    """What every chunk needs (sent once to each worker process)."""
+class ReplayJob:
+    """The looks a replay samples and what every chunk needs (sent once to each worker process)."""
 
     cell: NDArray[np.int64]
     offset: NDArray[np.float64]
@@ -173,16 +177,53 @@ class _Job:
     model: NavigationModel
     intervals: tuple[tuple[float, float], ...]
 
+    def restricted(self, cells: NDArray[np.bool_]) -> ReplayJob:
+        """The same job for some of its cells only (``cells``: a mask over them), numbered anew
+        in their order; the looks of the other cells are left out (each run's error path is the
+        same at the looks kept), and so is the grid (no holes are counted)."""
+        index = np.cumsum(cells) - 1
+        keep = cells[self.cell]
+        return ReplayJob(
+            index[self.cell[keep]],
+            self.offset[keep],
+            self.normal[keep],
+            self.t[keep],
+            self.tau[keep],
+            self.dive[keep],
+            self.always[cells],
+            int(cells.sum()),
+            np.empty((0, 0), np.int64),
+            self.model,
+            self.intervals,
+        )
 
-_JOB: _Job | None = None
+
+def seen_in_runs(job: ReplayJob, runs: int, rng: np.random.Generator) -> NDArray[np.bool_]:
+    """(runs, cells): whether each of ``runs`` runs sees each cell of the job (one error path of
+    the navigation model per run, a cell seen when a look's true range is in a hit interval)."""
+    seen = np.zeros((runs, job.cells), bool)
+    seen[:, job.always] = True
+    if len(job.t):
+        err = job.model.sample(job.t, job.dive, job.tau, runs, rng)  # (runs, looks, 2)
+        across = err[..., 0] * job.normal[None, :, 0] + err[..., 1] * job.normal[None, :, 1]
+        r = job.offset[None, :] - across  # true signed range to the cell
+        hit = np.zeros(r.shape, bool)
+        for lo, hi in job.intervals:
+            hit |= (r >= lo) & (r <= hi)
+        rows, cols = np.nonzero(hit)
+        seen[rows, job.cell[cols]] = True
+    return seen
 
 
-def _init_worker(job: _Job) -> None:
+_JOB: ReplayJob | None = None
+
+
+def _init_worker(job: ReplayJob) -> None:
     global _JOB
     _JOB = job
 
 
-def _init_pool_worker(job: _Job) -> None:
+def _init_pool_worker(job: ReplayJob) -> None:
     """A worker process leaves SIGINT (Ctrl-C reaches the whole process group) and SIGTERM to
     its parent, which stops the pool; a worker never prints a traceback of its own."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
@@ -213,18 +254,7 @@ def _run_chunk(task: tuple[int, int, np.random.SeedSequence]) -> ChunkResult:
     job = _JOB
     if job is None:  # pragma: no cover - set by the initializer or the serial path
         raise RuntimeError("replay worker not initialised")
-    rng = np.random.default_rng(seed)
-    seen = np.zeros((runs, job.cells), bool)
-    seen[:, job.always] = True
-    if len(job.t):
-        err = job.model.sample(job.t, job.dive, job.tau, runs, rng)  # (runs, looks, 2)
-        across = err[..., 0] * job.normal[None, :, 0] + err[..., 1] * job.normal[None, :, 1]
-        r = job.offset[None, :] - across  # true signed range to the cell
-        hit = np.zeros(r.shape, bool)
-        for lo, hi in job.intervals:
-            hit |= (r >= lo) & (r <= hi)
-        rows, cols = np.nonzero(hit)
-        seen[rows, job.cell[cols]] = True
+    seen = seen_in_runs(job, runs, np.random.default_rng(seed))
     holes, largest = _holes(~seen, job.grid)
     return (
         index,
@@ -260,7 +290,7 @@ def _holes(missed: NDArray[np.bool_], grid: NDArray[np.int64]) -> tuple[NDArray[
     return holes, largest
 
 
-def _replay_job(evaluation: Evaluation, setting: EvaluationSetting) -> _Job:
+def replay_job(evaluation: Evaluation, setting: EvaluationSetting) -> ReplayJob:
     """The looks a replay samples, in time order (sample paths need it): those neither certain
     to hit (their cells are always seen) nor certain to miss."""
     looks, ws = evaluation.looks, evaluation.workspace
@@ -271,7 +301,7 @@ def _replay_job(evaluation: Evaluation, setting: EvaluationSetting) -> _Job:
     keep = (p > SKIP_P) & ~always[looks.cell]
     order = np.flatnonzero(keep)
     order = order[np.argsort(looks.t_s[order], kind="stable")]  # sample paths need time order
-    return _Job(
+    return ReplayJob(
         looks.cell[order],
         looks.offset_m[order],
         looks.normal[order],
@@ -296,7 +326,7 @@ def _chunk_tasks(runs: int, n_looks: int, seed: int) -> list[tuple[int, int, np.
 
 
 def _fly_chunks(
-    job: _Job,
+    job: ReplayJob,
     tasks: list[tuple[int, int, np.random.SeedSequence]],
     workers: int,
     collect: Callable[[ChunkResult], None],
@@ -348,7 +378,7 @@ def replay_timeline(
     setting = EvaluationSetting.from_config(config)
     evaluation = prepare(timeline, area_xy, config, setting=setting)
     ws, model = evaluation.workspace, setting.model
-    job = _replay_job(evaluation, setting)
+    job = replay_job(evaluation, setting)
     tasks = _chunk_tasks(runs, len(job.cell), seed)
     hits = np.zeros(ws.cells, np.int64)
     fractions: list[NDArray[np.float64]] = [np.empty(0)] * len(tasks)
@@ -445,12 +475,19 @@ def replay_mission(
         When an argument is of the wrong type or out of range (``runs``, ``seed``, ``workers``),
         or the area is not a valid polygon.
     """
-    area = checked_inputs(mission, area, config)
     check_replay_arguments(runs=runs, seed=seed, workers=workers)
+    timeline, area_xy = flown_timeline(mission, area, config)
+    return replay_timeline(
+        timeline, area_xy, config, runs=runs, seed=seed, workers=workers, progress=progress
+    )
+
+
+def flown_timeline(mission: Mission, area: Area, config: MissionConfig) -> tuple[Timeline, Any]:
+    """The timeline a replay flies of a mission, and the area in its projected CRS (the inputs
+    checked as :func:`auvmission.certainty.checked_inputs` checks them)."""
+    area = checked_inputs(mission, area, config)
     projection = Projection.for_area(area, crs=config.survey.crs or None)
     timeline = build_timeline(
         mission, projection, config.vehicle, seabed=seabed_for(config.survey, projection.crs)
     )
-    return replay_timeline(
-        timeline, projection.project(area), config, runs=runs, seed=seed, workers=workers, progress=progress
-    )
+    return timeline, projection.project(area)
