@@ -15,7 +15,7 @@ from numpy.typing import NDArray
 from auvmission.certainty import CertaintyMap, certainty_map
 from auvmission.config import MissionConfig
 from auvmission.enums import ObservationMode
-from auvmission.limits import CHECK_REPLAY_RUNS
+from auvmission.limits import CHECK_REPLAY_RUNS, MAX_REPLAY_RUNS
 
 if TYPE_CHECKING:
     from auvmission.replay import Replay
@@ -33,6 +33,10 @@ __all__ = [
 ]
 
 #: Bin edges of predicted P(Z >= D_min) for the reliability table.
+#: A replay that fails where the exact map meets the requirement suggests this many times its
+#: runs: the reference plan's count, 74 +- 17 cells at 10,000 runs (allowed 102; about 1 replay
+#: in 14 failed), is 66 +- 7 at 40,000 (``benchmarks/replay_margin.py``).
+CLOSER_RUNS = 4
 RELIABILITY_EDGES = (0.0, 0.5, 0.9, 0.99, 0.9975, 0.999, 0.9999, 1.0)
 
 
@@ -144,9 +148,13 @@ def predictions(replay: Replay, config: MissionConfig) -> dict[str, CertaintyMap
     }
 
 
-def check(replay: Replay, config: MissionConfig, *, budgets: bool = True) -> list[str]:
+def check(
+    replay: Replay, config: MissionConfig, *, budgets: bool = True, exact_min_ratio: float | None = None
+) -> list[str]:
     """The requirements a replayed mission breaks, in words (empty when it keeps them all);
-    without ``budgets`` the time and energy are not checked (a campaign checks each sortie's)."""
+    without ``budgets`` the time and energy are not checked (a campaign checks each sortie's).
+    ``exact_min_ratio`` (the exact correlated map's MinRatio, which the replay samples) is named
+    when the replay's MinRatio fails where the exact map meets the requirement."""
     req, nav, vehicle = config.requirements, config.navigation, config.vehicle
     broken = []
     if replay.min_ratio > req.max_min_ratio:
@@ -156,9 +164,18 @@ def check(replay: Replay, config: MissionConfig, *, budgets: bool = True) -> lis
             if replay.runs < CHECK_REPLAY_RUNS
             else ""
         )
+        exact = ""
+        if exact_min_ratio is not None and exact_min_ratio <= req.max_min_ratio:
+            more = min(CLOSER_RUNS * replay.runs, MAX_REPLAY_RUNS)
+            closer = f", and a replay of {more:,} runs measures it closer" if more > replay.runs else ""
+            exact = (
+                f"; the exact correlated map puts {exact_min_ratio:.3%} below C: the count of cells a "
+                "replay finds below C varies from seed to seed (the cells one dive sees are found "
+                f"below C together){closer}"
+            )
         broken.append(
             f"empirical MinRatio {replay.min_ratio:.3%} exceeds the allowed {req.max_min_ratio:.3%} "
-            f"(cells with P(Z >= Dmin) < C = {req.certainty}){fewer}"
+            f"(cells with P(Z >= Dmin) < C = {req.certainty}){fewer}{exact}"
         )
     if replay.max_sigma_m > nav.max_sigma_m * (1 + 1e-9):
         broken.append(
@@ -206,5 +223,8 @@ def replay_report(
 ) -> ReplayReport:
     """Calibrate the replay against the correlated and independent maps (:func:`predictions`) and
     :func:`check` it (``budgets`` and ``more_broken`` as a campaign needs: its sorties' budgets)."""
-    tables = {name: calibration(replay, cmap) for name, cmap in predictions(replay, config).items()}
-    return ReplayReport(replay, tables, (*check(replay, config, budgets=budgets), *more_broken))
+    maps = predictions(replay, config)
+    tables = {name: calibration(replay, cmap) for name, cmap in maps.items()}
+    exact = maps[ObservationMode.CORRELATED.value].min_ratio
+    broken = check(replay, config, budgets=budgets, exact_min_ratio=exact)
+    return ReplayReport(replay, tables, (*broken, *more_broken))

@@ -339,3 +339,24 @@ def test_reference_plan_replay_agrees_with_the_correlated_prediction() -> None:
     for r in ind.reliability:
         p = r.predicted_mean
         assert r.observed_mean >= p - 3.0 * math.sqrt(p * (1.0 - p) / 10_000) - 1e-4, r
+
+
+def test_a_check_that_fails_where_the_exact_map_meets_the_requirement_says_so() -> None:
+    """A replay's count of cells below C varies from seed to seed, more than independent cells
+    would make it (the reference plan, 0.157 % below C on its exact map, failed 1 replay in about
+    14 at 10,000 runs): a failed check names the exact map's MinRatio and suggests more runs."""
+    from auvmission.calibration import predictions, replay_report
+
+    legs = [(0.0, 0.0), (0.0, 300.0), (60.0, 300.0), (60.0, 0.0)]
+    cfg = _config(fix_sigma_m=1.0, drift_sigma_mps=0.04).replace("requirements", certainty=0.99)
+    area = box(ORIGIN[0] - 30, ORIGIN[1], ORIGIN[0] + 90, ORIGIN[1] + 300)
+    result, _ = _replay(_wpl(legs), area, cfg, runs=1_000)
+    exact = predictions(result, cfg)["correlated"].min_ratio
+    assert result.min_ratio > exact  # this seed finds more cells below C than the exact map has
+    between = cfg.replace("requirements", max_min_ratio=(exact + result.min_ratio) / 2)
+    [said] = [b for b in replay_report(result, between).broken if b.startswith("empirical MinRatio")]
+    assert f"the exact correlated map puts {exact:.3%} below C" in said
+    assert "a replay of 4,000 runs measures it closer" in said
+    below = cfg.replace("requirements", max_min_ratio=exact / 2)
+    [plain] = [b for b in replay_report(result, below).broken if b.startswith("empirical MinRatio")]
+    assert "exact correlated map" not in plain
