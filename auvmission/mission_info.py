@@ -17,7 +17,7 @@ import numpy as np
 
 from auvmission.config import MissionConfig
 from auvmission.items import Mission, command_name
-from auvmission.summaries import MissionSummary, summarize_mission
+from auvmission.summaries import Feasibility, MissionSummary, feasibility_of, summarize_mission
 from auvmission.timeline import fly_mission, item_depths_m
 
 if TYPE_CHECKING:
@@ -42,6 +42,8 @@ class MissionInfo:
     depth_min_m: float | None  # None: no item below the surface
     depth_max_m: float | None
     summary: MissionSummary | None
+    #: The budgets (with no time and no energy when there is nothing to fly).
+    feasibility: Feasibility
 
     @property
     def length_m(self) -> float:
@@ -93,6 +95,7 @@ class MissionInfo:
                 "fixes": 0,
                 "max_time_between_fixes_s": 0.0,
                 "unsupported_items": [],
+                "feasibility": self.feasibility.to_dict(),
             }
         return {**base, "depth_m": depth, **self.summary.to_dict()}
 
@@ -119,6 +122,7 @@ def describe_mission(mission: Mission, config: MissionConfig) -> MissionInfo:
         if len(below):
             depth_min, depth_max = float(below.min()), float(below.max())
         summary = summarize_mission(mission, flown.timeline, config)
+    count = summary.items if summary else (len(mission) if mission.home_set or mission.items else 0)
     return MissionInfo(
         home_lat_deg=home.lat_deg,
         home_lon_deg=home.lon_deg,
@@ -127,10 +131,11 @@ def describe_mission(mission: Mission, config: MissionConfig) -> MissionInfo:
         commands=tuple(commands.items()),
         fence_items=len(mission.fence),
         rally_points=len(mission.rally),
-        items=summary.items if summary else (len(mission) if mission.home_set or mission.items else 0),
+        items=count,
         depth_min_m=depth_min,
         depth_max_m=depth_max,
         summary=summary,
+        feasibility=summary.feasibility if summary else feasibility_of(None, config, items=count),
     )
 
 

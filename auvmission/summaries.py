@@ -83,13 +83,17 @@ class MissionSummary:
         }
 
 
-def feasibility_of(timeline: Timeline, config: MissionConfig, *, items: int | None = None) -> Feasibility:
+def feasibility_of(
+    timeline: Timeline | None, config: MissionConfig, *, items: int | None = None
+) -> Feasibility:
     """The mission's time and energy against the vehicle's budgets less the reserve
     (``reserve_fraction``), and (given ``items``, home included) its item count against
-    ``max_mission_items`` (0: no limit)."""
+    ``max_mission_items`` (0: no limit); ``timeline`` None for a mission with nothing to fly
+    (no time, no energy)."""
     vehicle = config.vehicle
-    energy = timeline.energy_wh(vehicle)
-    time_ok = timeline.duration_s <= vehicle.usable_endurance_s
+    energy = timeline.energy_wh(vehicle) if timeline is not None else 0.0
+    duration = timeline.duration_s if timeline is not None else 0.0
+    time_ok = duration <= vehicle.usable_endurance_s
     energy_ok = energy <= vehicle.usable_battery_wh
     limit = vehicle.max_mission_items
     items_ok = None if items is None else (not limit or items <= limit)

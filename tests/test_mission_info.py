@@ -33,8 +33,11 @@ def test_a_mission_with_nothing_to_fly() -> None:
     home = MissionItem(NAV_WAYPOINT, 0, 43.0, 5.0, 0.0)
     info = describe_mission(Mission(home, ()), MissionConfig())
     assert info.summary is None and info.length_m == 0.0 and info.fixes == 0 and info.unsupported == ()
-    assert info.to_dict()["items"] == info.items
-    assert "feasibility" not in info.to_dict()
+    data = info.to_dict()
+    assert data["items"] == info.items
+    # a script reads the same keys whatever the file holds: nothing to fly is within the budgets
+    assert set(data) == set(describe_mission(read_mission(PLAN), MissionConfig()).to_dict())
+    assert data["feasibility"]["feasible"] and data["feasibility"]["items_ok"]
 
 
 def test_depths_above_the_surface_are_not_depths() -> None:
