@@ -10,6 +10,7 @@ from __future__ import annotations
 import functools
 import json
 import math
+import os
 import sys
 import time
 import warnings
@@ -235,6 +236,10 @@ class GivenPath(click.Path):
     def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
         if isinstance(value, str) and value == "":
             self.fail("an empty path: give a file or folder name", param, ctx)
+        if not self.dir_okay and isinstance(value, str | os.PathLike) and os.path.isdir(value):
+            inside = os.path.join(value, "mission.waypoints")
+            hint = f" (a plan's folder: give {inside})" if os.path.isfile(inside) else ""
+            self.fail(f"{os.fspath(value)} is a folder, not a file{hint}", param, ctx)
         return super().convert(value, param, ctx)
 
 

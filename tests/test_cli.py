@@ -284,7 +284,7 @@ def test_a_command_line_of_the_wrong_shape_is_a_usage_error_exit_2() -> None:
         (["upload", "{mission}", "--wait", "abc"], "Invalid value for '--wait': 'abc' is not a valid float"),
         (["upload", "{mission}", "--target-system", "999"], "Invalid value for '--target-system': 999"),
         (["download", "-o", "{tmp}/d.waypoints", "--baud", "x"], "Invalid value for '--baud'"),
-        (["plan", "{tmp}", "-o", "{tmp}/out"], "Invalid value for 'AREA': File '{tmp}' is a directory"),
+        (["plan", "{tmp}", "-o", "{tmp}/out"], "Invalid value for 'AREA': {tmp} is a folder, not a file"),
         (["plan", "{area}", "--config", "{tmp}", "-o", "{tmp}/out"], "Invalid value for '--config'"),
         (["plan", "{area}", "--scheduler", "foo", "-o", "{tmp}/out"], "'foo' is not a Dask scheduler"),
         (["evaluate", "{tmp}", "--area", "{area}"], "is a folder without a campaign.json"),
@@ -704,3 +704,20 @@ def test_convert_help_gives_the_speed_range_the_option_checks() -> None:
 
     shown = " ".join(CliRunner().invoke(main, ["convert", "--help"]).output.split())
     assert f"m/s in {RANGES['vehicle']['speed_mps'].text()}" in shown
+
+
+def test_a_folder_where_a_file_is_wanted_is_named_as_such(reference_area: Path, tmp_path: Path) -> None:
+    """Found by an audit: `check PLAN_FOLDER` said click's "File ... is a directory"; it now says the
+    path is a folder and, for a plan's folder, which file to give."""
+    plan_folder = tmp_path / "plan"
+    plan_folder.mkdir()
+    (plan_folder / "mission.waypoints").write_text("QGC WPL 110\n")
+    checked = CliRunner().invoke(main, ["check", str(plan_folder)])
+    assert checked.exit_code == 1
+    assert (
+        f"is a folder, not a file (a plan's folder: give {plan_folder / 'mission.waypoints'})"
+        in checked.output
+    )
+    planned = CliRunner().invoke(main, ["plan", str(tmp_path), "-o", str(tmp_path / "out")])
+    assert planned.exit_code == 1 and "is a folder, not a file" in planned.output
+    assert "a plan's folder" not in planned.output and not (tmp_path / "out").exists()
