@@ -74,7 +74,11 @@ CLUSTER_SD = 1e-3
 CLUSTER_M = 50.0
 #: Standard deviations of the clustered count a chosen plan keeps to spare: with 2, the
 #: reference plan (69 +- 11 cells in a replay against 101 allowed) was refused; with 1.5 it keeps
-#: it, and refuses the 6,000-cell plan that failed 2 of 12 replays.
+#: it, and refuses the 6,000-cell plan that failed 2 of 12 replays. How often a kept plan still
+#: fails is measured by :mod:`auvmission.rehearsal`: 200 rehearsed replays of the reference plan
+#: found 74 +- 19 cells and 8 % above the allowed count (its clusters are longer than 50 m), two
+#: plans with long lines 1 % or fewer; a rule with clusters a column long refuses the reference
+#: plan for one 4 % longer (README, "The replay margin").
 CLUSTER_SIGMAS = 1.5
 #: A chosen plan's area below C (points drawn in the cells, ``TimeSearch.area_failing``) meets
 #: the requirement with this many standard deviations of its sampling error to spare.
