@@ -343,8 +343,8 @@ def test_reference_plan_replay_agrees_with_the_correlated_prediction() -> None:
 
 def test_a_check_that_fails_where_the_exact_map_meets_the_requirement_says_so() -> None:
     """A replay's count of cells below C varies from seed to seed, more than independent cells
-    would make it (the reference plan, 0.157 % below C on its exact map, failed 1 replay in about
-    14 at 10,000 runs): a failed check names the exact map's MinRatio and suggests more runs."""
+    would make it (the reference plan, 0.157 % below C on its exact map, fails about 1 replay in
+    12 at 10,000 runs): a failed check names the exact map's MinRatio and suggests more runs."""
     from auvmission.calibration import predictions, replay_report
 
     legs = [(0.0, 0.0), (0.0, 300.0), (60.0, 300.0), (60.0, 0.0)]
