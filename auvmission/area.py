@@ -485,6 +485,8 @@ def _rings_from_wkt(text: str, path: Path) -> list[Any]:
     except (shapely.errors.GEOSException, NotImplementedError, ValueError) as exc:
         # NotImplementedError: curved geometries (CURVEPOLYGON, CIRCULARSTRING...)
         reason = re.sub(r"^\w+Exception: ", "", str(exc))  # GEOS's exception names
+        if "do not form a closed linestring" in reason:
+            reason = "a ring does not end where it starts (a WKT ring repeats its first point last)"
         raise InputError(f"area file {path} is not a WKT POLYGON or MULTIPOLYGON: {reason}") from None
     if geom is None or geom.geom_type not in ("Polygon", "MultiPolygon"):
         kind = None if geom is None else geom.geom_type

@@ -116,8 +116,13 @@ NEXT_SQUARE = [[-8.75, 41.20], [-8.74, 41.20], [-8.74, 41.21], [-8.75, 41.21], [
             "POLYGON ((-8.70 41.20, -8.69 41.21, -8.68 41.22, -8.70 41.20))",
             "the polygon has no area \\(its vertices lie on one line\\)$",
         ),
+        (  # found by an audit: GEOS's "Points of LinearRing do not form a closed linestring"
+            "a.wkt",
+            "POLYGON ((-8.70 41.20, -8.69 41.20, -8.69 41.21, -8.70 41.21))",
+            "a ring does not end where it starts \\(a WKT ring repeats its first point last\\)$",
+        ),
     ],
-    ids=["5000-digits", "shared-edge", "wkt-unknown-type", "collinear"],
+    ids=["5000-digits", "shared-edge", "wkt-unknown-type", "collinear", "wkt-open-ring"],
 )
 def test_area_errors_are_in_the_readers_words(name: str, text: str, message: str, tmp_path: Path) -> None:
     """Found by an audit: Python's and GEOS's words (set_int_max_str_digits, ParseException) and
