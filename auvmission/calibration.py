@@ -173,9 +173,12 @@ def check(
                 "replay finds below C varies from seed to seed (the cells one dive sees are found "
                 f"below C together){closer}"
             )
+        cells = len(replay.probability)
+        found = round(replay.min_ratio * cells)
         broken.append(
             f"empirical MinRatio {replay.min_ratio:.3%} exceeds the allowed {req.max_min_ratio:.3%} "
-            f"(cells with P(Z >= Dmin) < C = {req.certainty}){fewer}{exact}"
+            f"(cells with P(Z >= Dmin) < C = {req.certainty}: {found:,} of {cells:,}, where "
+            f"{req.max_min_ratio * cells:,.2f} are allowed){fewer}{exact}"
         )
     if replay.max_sigma_m > nav.max_sigma_m * (1 + 1e-9):
         broken.append(

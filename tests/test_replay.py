@@ -284,12 +284,13 @@ def test_a_check_with_fewer_runs_than_a_plan_keeps_its_margin_for_says_so() -> N
         replay = SimpleNamespace(
             runs=runs,
             min_ratio=float((prob < config.requirements.certainty).mean()),
+            probability=prob,
             max_sigma_m=0.0,
             timeline=timeline,
             energy_wh=0.0,
         )
         (broken,) = check(replay, config)  # type: ignore[arg-type]
-        assert "exceeds the allowed 0.250%" in broken
+        assert "exceeds the allowed 0.250%" in broken and ": 3 of 1,000, where 2.50 are allowed" in broken
         assert ("at 1,000 runs (a plan keeps its margin for 10,000" in broken) is said
 
 
@@ -357,6 +358,8 @@ def test_a_check_that_fails_where_the_exact_map_meets_the_requirement_says_so() 
     [said] = [b for b in replay_report(result, between).broken if b.startswith("empirical MinRatio")]
     assert f"the exact correlated map puts {exact:.3%} below C" in said
     assert "a replay of 4,000 runs measures it closer" in said
+    found, cells = round(result.min_ratio * len(result.probability)), len(result.probability)
+    assert f": {found:,} of {cells:,}, where" in said  # the count, not only the share
     below = cfg.replace("requirements", max_min_ratio=exact / 2)
     [plain] = [b for b in replay_report(result, below).broken if b.startswith("empirical MinRatio")]
     assert "exact correlated map" not in plain
