@@ -134,6 +134,9 @@ class TimeOptimization:
     area_min_ratio: float = 0.0
     #: The warning of a plan met on its map only ('' when none): report.json's requirement.caveat.
     caveat: str = ""
+    #: The count of cells below C a 10,000-run replay is expected to find, its clustered standard
+    #: deviation, the count with the margin and the count allowed (``TimeSearch.replay_figures``).
+    replay_count: dict[str, float] | None = None
 
     def summary(self) -> dict[str, object]:
         return {
@@ -146,6 +149,7 @@ class TimeOptimization:
             "stopped_by": self.stopped_by,
             "max_overlap": self.max_overlap,
             "replay_margin": self.replay_margin,
+            "replay_count": self.replay_count,
             "area_min_ratio": round(self.area_min_ratio, 6),
             "subarea_widths_m": [round(float(w), 4) for w in self.widths_m],
             "pairs": [p.to_dict() for p in self.pairs],
@@ -407,6 +411,7 @@ def optimize_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
         replay_margin=bool(met and margin),
         area_min_ratio=search.area_failing(cand),
         caveat=caveat,
+        replay_count=search.replay_figures(cand, cmap),
     )
 
 

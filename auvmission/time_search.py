@@ -539,6 +539,23 @@ class TimeSearch:
             return _with_margin(true)
         return _with_margin(cmap)
 
+    def replay_figures(self, cand: TimeCandidate, cmap: CertaintyMap) -> dict[str, float]:
+        """The count of cells below C a ``REPLAY_RUNS`` replay of the candidate is expected to
+        find, the clustered standard deviation of that count, the count with the margin the
+        plan is held to (:meth:`replay_count`) and the count allowed: report.json's
+        ``optimizer.replay_count`` (from the correlated map under the independent model)."""
+        true = (
+            self.full_resolution(cand, observations="correlated")
+            if self.setting.observations == "independent"
+            else cmap
+        )
+        return {
+            "expected": round(expected_replay_failures(true.probability, true.certainty, REPLAY_RUNS), 2),
+            "clustered_sd": round(clustered_replay_spread(true, REPLAY_RUNS), 2),
+            "held_to": round(_with_margin(true), 2),
+            "allowed": round(self.setting.max_min_ratio * len(true.probability), 2),
+        }
+
     def replay_failures(
         self, prob: NDArray[np.float64], weight: NDArray[np.float64] | None = None, *, sigmas: float = 0.0
     ) -> float:

@@ -339,6 +339,12 @@ def test_the_pair_of_the_written_plan_is_the_one_confirmed(reference_config: Pat
     confirmed = [p for p in report["optimizer"]["pairs"] if p["confirmed"]]
     assert len(confirmed) == 1 and confirmed[0]["met"]
     assert (confirmed[0]["lines"], confirmed[0]["best_fixes"]) == (report["lines"], report["fixes"])
+    # the margin in cells: held to at most the count allowed, above the count expected
+    count = report["optimizer"]["replay_count"]
+    assert count["expected"] + 1.5 * count["clustered_sd"] <= count["held_to"] + 0.01
+    assert count["held_to"] <= count["allowed"]
+    cells = report["certainty"]["cells"]
+    assert count["allowed"] == round(config.requirements.max_min_ratio * cells, 2)
 
 
 def test_a_plan_met_on_its_cell_centres_but_not_over_the_area_says_so(
