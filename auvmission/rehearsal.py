@@ -10,8 +10,9 @@ of how often it passes the allowed count.
 
 :func:`rehearse_replays` measures that instead of modelling it. A cell is found below C in a
 replay with the binomial probability of ``runs`` draws of its miss probability (from the exact
-correlated map, which the replay samples); a cell whose probability is within ``SURE`` of 1 is
-counted in every replay, one within ``SURE`` of 0 in none, and the others, the cells near C, are
+correlated map, which the replay samples; :func:`auvmission.time_search.found_below_probability`);
+a cell whose probability is within ``SURE`` of 1 is counted in every replay, one within ``SURE``
+of 0 in none, and the others, the cells near C, are
 flown as the replay flies them (:func:`auvmission.replay.seen_in_runs`: the same looks, the same
 error paths) in as many independent replays as asked. Their counts are the distribution of the
 count itself, at a fraction of a whole replay's cost.
@@ -43,50 +44,16 @@ from auvmission.replay import (
     seen_in_runs,
 )
 from auvmission.setting import EvaluationSetting
+from auvmission.time_search import fewest_misses, found_below_probability
 from auvmission.timeline import Timeline
 
-__all__ = [
-    "SURE",
-    "Rehearsal",
-    "fewest_misses",
-    "found_below_probability",
-    "rehearse_mission",
-    "rehearse_replays",
-]
+__all__ = ["SURE", "Rehearsal", "rehearse_mission", "rehearse_replays"]
 
 #: A cell found below C with a probability within this of 0 or 1 is counted as found so in no
 #: replay or in every one (over 100,000 cells, fewer than 1e-4 cells are expected to differ).
 SURE = 1e-9
 #: The quantiles of the count that :meth:`Rehearsal.to_dict` gives.
 QUANTILES = (0.5, 0.9, 0.95, 0.99)
-
-
-def found_below_probability(prob: NDArray[np.float64], certainty: float, runs: int) -> NDArray[np.float64]:
-    """The probability that a ``runs``-run replay finds each cell below C: P(F >= t) for its
-    F ~ Binomial(runs, 1 - P) missed runs, t the fewest misses that put (runs - F) / runs below C.
-
-    >>> found_below_probability(np.array([1.0, 0.0, 0.9975]), 0.9975, 10_000).round(3).tolist()
-    [0.0, 1.0, 0.447]
-    """
-    from scipy.special import bdtrc
-
-    fewest = fewest_misses(runs, certainty)
-    if fewest > runs:
-        return np.zeros(len(prob))
-    q = np.clip(1.0 - prob, 0.0, 1.0)
-    return np.asarray(bdtrc(fewest - 1, runs, q), dtype=np.float64)
-
-
-def fewest_misses(runs: int, certainty: float) -> int:
-    """The fewest missed runs of ``runs`` that put a cell's empirical P below C, as a replay
-    computes it (hits / runs < C); ``runs + 1`` when none do (C = 0).
-
-    >>> fewest_misses(10_000, 0.9975), fewest_misses(1_000, 0.9975)
-    (26, 3)
-    """
-    misses = np.arange(1, runs + 1)
-    below = np.flatnonzero((runs - misses) / runs < certainty)
-    return int(misses[below[0]]) if len(below) else runs + 1
 
 
 @dataclass(frozen=True, slots=True)

@@ -39,6 +39,8 @@ __all__ = [
     "area_short",
     "clustered_replay_spread",
     "expected_replay_failures",
+    "fewest_misses",
+    "found_below_probability",
     "map_only_warning",
 ]
 
@@ -69,16 +71,12 @@ REPLAY_SHARE = 0.8
 #: A cell belongs to a cluster of :func:`clustered_replay_spread` when the standard deviation of
 #: its being found below C is at least this (a cell far above or below C is found so or not).
 CLUSTER_SD = 1e-3
-#: Longest cluster (m along a column): the error grows along a dive, so cells far apart on one
-#: line are found below C by different runs.
-CLUSTER_M = 50.0
-#: Standard deviations of the clustered count a chosen plan keeps to spare: with 2, the
-#: reference plan (69 +- 11 cells in a replay against 101 allowed) was refused; with 1.5 it keeps
-#: it, and refuses the 6,000-cell plan that failed 2 of 12 replays. How often a kept plan still
-#: fails is measured by :mod:`auvmission.rehearsal`: 200 rehearsed replays of the reference plan
-#: found 74 +- 19 cells and 8 % above the allowed count (its clusters are longer than 50 m), two
-#: plans with long lines 1 % or fewer; a rule with clusters a column long refuses the reference
-#: plan for one 4 % longer (README, "The replay margin").
+#: Standard deviations of the clustered count a chosen plan keeps to spare, about its binomial
+#: expected count. How often a kept plan still fails is measured by :mod:`auvmission.rehearsal`:
+#: 200 rehearsed replays of the reference plan (74.9 +- 17.3 here, held to 100.8 of 101.75)
+#: found 74 +- 19 cells and 8 % above the allowed count, other plans 2 % or fewer; with 2 the
+#: reference plan is refused (a rule that refused it, tried, planned one 4 % longer; README,
+#: "The replay margin").
 CLUSTER_SIGMAS = 1.5
 #: A chosen plan's area below C (points drawn in the cells, ``TimeSearch.area_failing``) meets
 #: the requirement with this many standard deviations of its sampling error to spare.
@@ -138,6 +136,34 @@ def _found_below(prob: NDArray[np.float64], certainty: float, runs: int) -> NDAr
     return np.asarray(ndtr(z), dtype=np.float64)
 
 
+def found_below_probability(prob: NDArray[np.float64], certainty: float, runs: int) -> NDArray[np.float64]:
+    """The probability that a ``runs``-run replay finds each cell below C: P(F >= t) for its
+    F ~ Binomial(runs, 1 - P) missed runs, t the fewest misses that put (runs - F) / runs below C.
+
+    >>> found_below_probability(np.array([1.0, 0.0, 0.9975]), 0.9975, 10_000).round(3).tolist()
+    [0.0, 1.0, 0.447]
+    """
+    from scipy.special import bdtrc
+
+    fewest = fewest_misses(runs, certainty)
+    if fewest > runs:
+        return np.zeros(len(prob))
+    q = np.clip(1.0 - prob, 0.0, 1.0)
+    return np.asarray(bdtrc(fewest - 1, runs, q), dtype=np.float64)
+
+
+def fewest_misses(runs: int, certainty: float) -> int:
+    """The fewest missed runs of ``runs`` that put a cell's empirical P below C, as a replay
+    computes it (hits / runs < C); ``runs + 1`` when none do (C = 0).
+
+    >>> fewest_misses(10_000, 0.9975), fewest_misses(1_000, 0.9975)
+    (26, 3)
+    """
+    misses = np.arange(1, runs + 1)
+    below = np.flatnonzero((runs - misses) / runs < certainty)
+    return int(misses[below[0]]) if len(below) else runs + 1
+
+
 def expected_replay_failures(
     prob: NDArray[np.float64],
     certainty: float,
@@ -171,19 +197,21 @@ def clustered_replay_spread(cmap: CertaintyMap, runs: int) -> float:
     offset) that follow one another along a transect are seen by the same legs at nearly the
     same times, so a run that misses one misses its neighbours: their counts go up and down
     together. The cells a replay may find either way (``CLUSTER_SD`` or more of their own
-    standard deviation) are cut into clusters: unbroken stretches of a column, at most
-    ``CLUSTER_M`` long, perfectly correlated within (a cluster's standard deviation is the sum of
-    its cells'), independent of one another.
+    standard deviation, found below C with the binomial probability of
+    :func:`found_below_probability`) are cut into clusters: the unbroken stretches of a column,
+    perfectly correlated within (a cluster's standard deviation is the sum of its cells'),
+    independent of one another.
 
-    Measured (12 and 13 seeds of a 10,000-run replay): a 6,000-cell plan of 10 m x 2 m cells
-    found 10.2 +- 4.3 cells below C (allowed 15; 2 of the 12 above it), where this gives
-    10.4 +- 3.5 and the independent cells' sum +- 2.0; the reference plan (40,700 cells of 5 m x
-    1 m) found 69.2 +- 11.2 (allowed 101; none above it), where this gives 78.7 +- 13.6 and the
-    independent sum +- 5.2.
+    Measured by :mod:`auvmission.rehearsal` (100 to 200 rehearsed 10,000-run replays each; the
+    README's "The replay margin"): the reference plan's count has a standard deviation of 19.1
+    where this gives 17.0, the pentagon's 15.9 (14.2), the long-lines plan's 5.4 (5.6) and the
+    diagonal strip's 37.2 (27.9). Stretches cut at 50 m, as before, gave 13.6, 11.5, 4.3 and
+    20.9: the cells of one column stay together over a whole dive (the error grows along it, but
+    the run that misses a cell early in the dive drifts further still later in it).
     """
     if not len(cmap.probability):
         return 0.0
-    below = _found_below(cmap.probability, cmap.certainty, runs)
+    below = found_below_probability(cmap.probability, cmap.certainty, runs)
     sd = np.sqrt(below * (1.0 - below))
     i, j = cmap.workspace.ij  # along, across
     order = np.lexsort((i, j))
@@ -191,25 +219,29 @@ def clustered_replay_spread(cmap: CertaintyMap, runs: int) -> float:
     if not len(order):
         return 0.0
     broken = (np.diff(j[order]) != 0) | (np.diff(i[order]) != 1)
-    starts = np.r_[0, np.flatnonzero(broken) + 1]
-    stretch = np.repeat(np.arange(len(starts)), np.diff(np.r_[starts, len(order)]))
-    along = np.arange(len(order)) - starts[stretch]  # cells from its stretch's first
-    per = max(1, int(CLUSTER_M // cmap.workspace.cell_m[0]))
-    cluster = np.unique(np.column_stack([stretch, along // per]), axis=0, return_inverse=True)[1]
-    sums = np.bincount(cluster.ravel(), weights=sd[order])
+    stretch = np.cumsum(np.r_[0, broken])
+    sums = np.bincount(stretch, weights=sd[order])
     return float(np.sqrt((sums**2).sum()))
 
 
 def _with_margin(cmap: CertaintyMap) -> float:
     """The cells a ``REPLAY_RUNS`` replay is expected to find below C, with the margin:
     ``REPLAY_SIGMAS`` standard deviations of the count of independent cells, ``CLUSTER_SIGMAS``
-    of the clustered one (:func:`clustered_replay_spread`), and the expected count over
-    ``REPLAY_SHARE``, whichever is largest."""
+    of the clustered one (:func:`clustered_replay_spread`, about the binomial expected count of
+    :func:`found_below_probability`), and the expected count over ``REPLAY_SHARE``, whichever is
+    largest."""
     prob, certainty = cmap.probability, cmap.certainty
     mean = expected_replay_failures(prob, certainty, REPLAY_RUNS)
     independent = expected_replay_failures(prob, certainty, REPLAY_RUNS, sigmas=REPLAY_SIGMAS)
-    clustered = mean + CLUSTER_SIGMAS * clustered_replay_spread(cmap, REPLAY_RUNS)
+    clustered = _binomial_expected(cmap) + CLUSTER_SIGMAS * clustered_replay_spread(cmap, REPLAY_RUNS)
     return max(independent, clustered, mean / REPLAY_SHARE)
+
+
+def _binomial_expected(cmap: CertaintyMap) -> float:
+    """The count of cells a ``REPLAY_RUNS`` replay finds below C on average (binomial: the normal
+    approximation of :func:`expected_replay_failures` puts the reference plan at 78.7 cells
+    where rehearsed replays found 74.3 and whole ones 73.6, and this gives 74.9)."""
+    return float(found_below_probability(cmap.probability, cmap.certainty, REPLAY_RUNS).sum())
 
 
 @dataclass(frozen=True)
@@ -550,7 +582,7 @@ class TimeSearch:
             else cmap
         )
         return {
-            "expected": round(expected_replay_failures(true.probability, true.certainty, REPLAY_RUNS), 2),
+            "expected": round(_binomial_expected(true), 2),
             "clustered_sd": round(clustered_replay_spread(true, REPLAY_RUNS), 2),
             "held_to": round(_with_margin(true), 2),
             "allowed": round(self.setting.max_min_ratio * len(true.probability), 2),

@@ -562,35 +562,35 @@ def _column_map(probability_of, cell_m: tuple[float, float] = (5.0, 1.0)):
 
 def test_the_replay_spread_takes_the_cells_of_a_column_stretch_as_one() -> None:
     """Neighbouring cells of a column are seen by the same legs: a replay finds them below C
-    together. The spread sums their standard deviations within a stretch of at most
-    ``CLUSTER_M``, and adds the stretches' variances; isolated cells add as independent ones,
-    cells far from C add nothing. A plan whose count keeps the independent margin but not the
-    clustered one is not confirmed (a 6,000-cell plan that kept the first failed 2 of 12
-    replays)."""
-    from scipy.special import ndtr
-
-    from auvmission.time_search import CLUSTER_M, CLUSTER_SIGMAS, _with_margin, clustered_replay_spread
+    together. The spread sums their standard deviations within an unbroken stretch of a column,
+    and adds the stretches' variances; isolated cells add as independent ones, cells far from C
+    add nothing. A plan whose count keeps the independent margin but not the clustered one is
+    not confirmed (a 6,000-cell plan that kept the first failed 2 of 12 replays)."""
+    from auvmission.time_search import (
+        CLUSTER_SIGMAS,
+        _binomial_expected,
+        _with_margin,
+        clustered_replay_spread,
+        found_below_probability,
+    )
 
     near = 0.9975 + 0.0002  # a cell a 10,000-run replay finds below C now and then
-    se = math.sqrt(near * (1 - near) / 10_000)
-    b = float(ndtr((0.9975 - near) / se))
+    b = float(found_below_probability(np.array([near]), 0.9975, 10_000)[0])
     one = math.sqrt(b * (1 - b))
-    per = int(CLUSTER_M // 5.0)
-    # one column all near C (40 cells of 5 m): 40 / per stretches of `per` cells
+    # one column all near C (40 cells of 5 m): one stretch
     column = _column_map(lambda i, j: near if j == 3 else 1.0)
-    assert clustered_replay_spread(column, 10_000) == pytest.approx(math.sqrt(40 / per) * per * one, rel=1e-9)
+    assert clustered_replay_spread(column, 10_000) == pytest.approx(40 * one, rel=1e-9)
     # every other cell of that column: none touch, so they add as independent cells
     isolated = _column_map(lambda i, j: near if j == 3 and i % 2 == 0 else 1.0)
     assert clustered_replay_spread(isolated, 10_000) == pytest.approx(math.sqrt(20) * one, rel=1e-9)
     assert clustered_replay_spread(_column_map(lambda i, j: 1.0), 10_000) == 0.0
     # two columns side by side are two clusters, not one
     two = _column_map(lambda i, j: near if j in (3, 4) else 1.0)
-    assert clustered_replay_spread(two, 10_000) == pytest.approx(
-        math.sqrt(2) * math.sqrt(40 / per) * per * one
-    )
-    # the margin is the clustered one where it is the larger
+    assert clustered_replay_spread(two, 10_000) == pytest.approx(math.sqrt(2) * 40 * one)
+    # the margin is the clustered one where it is the larger (about the binomial expected count)
     mean = expected_replay_failures(column.probability, 0.9975, 10_000)
     independent = expected_replay_failures(column.probability, 0.9975, 10_000, sigmas=2.0)
-    clustered = mean + CLUSTER_SIGMAS * clustered_replay_spread(column, 10_000)
+    assert _binomial_expected(column) == pytest.approx(40 * b)
+    clustered = _binomial_expected(column) + CLUSTER_SIGMAS * clustered_replay_spread(column, 10_000)
     assert clustered > max(independent, mean / 0.8)
     assert _with_margin(column) == pytest.approx(clustered)
