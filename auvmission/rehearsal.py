@@ -12,10 +12,10 @@ of how often it passes the allowed count.
 replay with the binomial probability of ``runs`` draws of its miss probability (from the exact
 correlated map, which the replay samples; :func:`auvmission.time_search.found_below_probability`);
 a cell whose probability is within ``SURE`` of 1 is counted in every replay, one within ``SURE``
-of 0 in none, and the others, the cells near C, are
-flown as the replay flies them (:func:`auvmission.replay.seen_in_runs`: the same looks, the same
-error paths) in as many independent replays as asked. Their counts are the distribution of the
-count itself, at a fraction of a whole replay's cost.
+of 0 in none, and the others, the cells near C, are flown as the replay flies them
+(:func:`auvmission.replay.seen_in_runs`: the same looks, the same error paths) in as many
+independent replays as asked. Their counts are the distribution of the count itself, at a
+fraction of a whole replay's cost.
 """
 
 from __future__ import annotations
