@@ -351,6 +351,7 @@ class TimeSearch:
         self._fine: TimeSearch | None = None
         self._points: Workspace | None = None
         self._area: dict[bytes, float] = {}  # area_failing of the candidates checked so far
+        self._correlated: tuple[bytes, CertaintyMap] | None = None  # see _replayed_map
 
     @property
     def refinable(self) -> bool:
@@ -566,21 +567,24 @@ class TimeSearch:
         """The count of cells below C a replay of the candidate is held to (with the margin of
         ``REPLAY_SIGMAS`` and ``REPLAY_SHARE``; from its correlated map under the independent
         model, see :meth:`confirmed`), to compare with the allowed count."""
-        if self.setting.observations == "independent":
-            true = self.full_resolution(cand, observations="correlated")
-            return _with_margin(true)
-        return _with_margin(cmap)
+        return _with_margin(self._replayed_map(cand, cmap))
+
+    def _replayed_map(self, cand: TimeCandidate, cmap: CertaintyMap) -> CertaintyMap:
+        """The map a replay samples: ``cmap``, or under the independent model the candidate's
+        correlated map (the last one made is kept: a chosen plan is asked for it again)."""
+        if self.setting.observations != "independent":
+            return cmap
+        key = cand.widths_m.tobytes() + cand.positions.tobytes()
+        if self._correlated is None or self._correlated[0] != key:
+            self._correlated = (key, self.full_resolution(cand, observations="correlated"))
+        return self._correlated[1]
 
     def replay_figures(self, cand: TimeCandidate, cmap: CertaintyMap) -> dict[str, float]:
         """The count of cells below C a ``REPLAY_RUNS`` replay of the candidate is expected to
         find, the clustered standard deviation of that count, the count with the margin the
         plan is held to (:meth:`replay_count`) and the count allowed: report.json's
         ``optimizer.replay_count`` (from the correlated map under the independent model)."""
-        true = (
-            self.full_resolution(cand, observations="correlated")
-            if self.setting.observations == "independent"
-            else cmap
-        )
+        true = self._replayed_map(cand, cmap)
         return {
             "expected": round(_binomial_expected(true), 2),
             "clustered_sd": round(clustered_replay_spread(true, REPLAY_RUNS), 2),
