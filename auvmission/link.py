@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 from auvmission.arguments import instance_of, positive_number, whole_number
 from auvmission.errors import InputError, LinkError
-from auvmission.items import UNSET_HOME, Mission, MissionItem
+from auvmission.items import UNSET_HOME, Mission, MissionItem, command_name
 from auvmission.link_options import check_wait, os_reason, parse_url
 from auvmission.transfer import Progress, UploadResult, UploadTransfer, download_items
 from auvmission.wire import (
@@ -41,6 +41,7 @@ from auvmission.wire import (
     mission_parts,
     result_message,
     sendable_parts,
+    sends_home,
     wire_xy,
 )
 
@@ -283,7 +284,8 @@ class Link:
         ``verify`` download each again and compare it; raise :class:`LinkError` unless the
         vehicle took everything."""
         check_mission(mission)
-        parts = sendable_parts(mission, only)
+        ardupilot = self._target().ardupilot
+        parts = sendable_parts(mission, only, ardupilot=ardupilot)
         start = time.monotonic()
         requests = resends = 0
         notes = []
@@ -303,7 +305,7 @@ class Link:
             resends += result.resends
             if result.note:
                 notes.append(f"{name}: {result.note}")
-        if "mission" in counts and counts["mission"] and not self._target().ardupilot:
+        if "mission" in counts and not ardupilot and (mission.items or mission.home_set):
             notes.append(self._home_note(mission))
         return UploadResult(
             sum(counts.values()),
@@ -316,17 +318,23 @@ class Link:
         )
 
     def _home_note(self, mission: Mission) -> str:
-        """What item 0 becomes on a vehicle that is not ArduPilot: the file's home line, sent as
-        item 0 as a mission file lists it, is a mission item there (MAVLink's rule, PX4's)."""
-        home = mission.home
-        where = (
-            "unset: a waypoint at 0 deg N 0 deg E"
-            if not mission.home_set
-            else f"a waypoint at {home.lat_deg:.7f}, {home.lon_deg:.7f}, z {home.alt_m:g} m"
+        """What became of the file's item 0 on a vehicle that is not ArduPilot
+        (:func:`auvmission.wire.sends_home`): a home line is not sent (item 0 is a mission item
+        there), another item is sent as the vehicle's first mission item."""
+        who = self._target().describe()
+        if sends_home(mission, False):
+            return (
+                f"mission: item 0, {command_name(mission.home.command)}, is no home line: sent to "
+                f"{who} as its first mission item"
+            )
+        shift = (
+            "the file's item 1 is the vehicle's item 0"
+            if mission.items
+            else "the file holds home alone, so the vehicle's mission is now empty"
         )
         return (
-            f"mission: item 0 is the file's home line, and {self._target().describe()} is not "
-            f"ArduPilot: it takes item 0 as a mission item, not as its home ({where})"
+            f"mission: home not sent: {who} is not ArduPilot, and takes item 0 as a mission item, "
+            f"not as its home (as QGroundControl and MAVSDK send a plan to it); {shift}"
         )
 
     def _upload_type(
@@ -357,6 +365,8 @@ class Link:
         items = got.get("mission", [])
         if "mission" in got and not items and len(kinds) == 1:
             raise LinkError("the vehicle holds no mission")
+        if not self._target().ardupilot:  # item 0 is a mission item there, and no home is held
+            items = [UNSET_HOME, *items]
         return Mission(
             items[0] if items else UNSET_HOME,
             tuple(items[1:]),
@@ -382,7 +392,7 @@ class Link:
 
     def verify(self, mission: Mission, *, only: str | None = None) -> None:
         """Download each mission type the mission holds and compare it item by item."""
-        for name, items in mission_parts(mission, only).items():
+        for name, items in mission_parts(mission, only, ardupilot=self._target().ardupilot).items():
             self.mission_type = MISSION_TYPES[name]
             try:
                 self._verify_items(items)

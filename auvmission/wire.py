@@ -26,6 +26,7 @@ __all__ = [
     "mission_parts",
     "result_message",
     "sendable_parts",
+    "sends_home",
     "wire_xy",
     "xy_scale",
 ]
@@ -36,7 +37,7 @@ from pymavlink import mavutil
 
 from auvmission.enums import MissionType
 from auvmission.errors import InputError
-from auvmission.items import FRAME_MISSION, Mission, MissionItem, command_name, too_many_items
+from auvmission.items import FRAME_MISSION, HOME_COMMANDS, Mission, MissionItem, command_name, too_many_items
 from auvmission.limits import MAX_MISSION_ITEMS
 
 if mavutil.mavlink.WIRE_PROTOCOL_VERSION != "2.0":  # pymavlink was imported before us without v2
@@ -68,14 +69,32 @@ _PARAM_NAMES = {
 }
 
 
-def mission_parts(mission: Mission, only: str | None = None) -> dict[str, list[MissionItem]]:
-    """The items of each MAVLink mission type a mission holds (``only``: that type alone).
+def sends_home(mission: Mission, ardupilot: bool) -> bool:
+    """Whether item 0 of a mission file goes to a vehicle as its item 0: always to ArduPilot,
+    which keeps it as its home; to another autopilot (PX4, a generic one), where item 0 is a
+    mission item, only when it is no home line (a mission item another tool downloaded from such
+    a vehicle). QGroundControl sends a ``.waypoints`` file's home line and a ``.plan``'s planned
+    home to ArduPilot only, as MAVSDK's ``.plan`` import does.
+
+    >>> home = MissionItem(16, 0, 41.2, -8.7, 0.0)
+    >>> sends_home(Mission(home), True), sends_home(Mission(home), False)
+    (True, False)
+    """
+    return ardupilot or mission.home.command not in HOME_COMMANDS
+
+
+def mission_parts(
+    mission: Mission, only: str | None = None, *, ardupilot: bool = True
+) -> dict[str, list[MissionItem]]:
+    """The items of each MAVLink mission type a mission holds (``only``: that type alone), as
+    they go to a vehicle (``ardupilot``: its autopilot; see :func:`sends_home`).
 
     The mission type holds home and the items when there are items, or a home alone (a
     home-only mission file); the fence and rally types their items. A mission with nothing at
     all is an empty mission (count 0). A fence or rally points without mission items send no
     mission type: the planned home that every ``.plan`` holds would replace the vehicle's
-    mission with home alone.
+    mission with home alone. To a vehicle that is not ArduPilot the mission type holds the items
+    without the home line (a home-only file: an empty mission).
     """
     if only is not None and only not in MISSION_TYPES:
         raise InputError(f"mission type {only!r} is not one of {', '.join(MISSION_TYPES)}")
@@ -83,6 +102,8 @@ def mission_parts(mission: Mission, only: str | None = None) -> dict[str, list[M
     home_only = mission.home_set and not (mission.fence or mission.rally)
     if mission.items or home_only or mission.is_empty:
         parts["mission"] = list(mission.all_items) if (mission.items or mission.home_set) else []
+        if parts["mission"] and not sends_home(mission, ardupilot):
+            parts["mission"] = list(mission.items)
     if mission.fence:
         parts["fence"] = list(mission.fence)
     if mission.rally:
@@ -94,9 +115,11 @@ def mission_parts(mission: Mission, only: str | None = None) -> dict[str, list[M
     return parts
 
 
-def sendable_parts(mission: Mission, only: str | None = None) -> dict[str, list[MissionItem]]:
+def sendable_parts(
+    mission: Mission, only: str | None = None, *, ardupilot: bool = True
+) -> dict[str, list[MissionItem]]:
     """:func:`mission_parts`, after checking that every item can be sent unchanged."""
-    parts = mission_parts(mission, only)
+    parts = mission_parts(mission, only, ardupilot=ardupilot)
     for name, items in parts.items():
         for seq, item in enumerate(items):
             try:
@@ -217,10 +240,12 @@ def _same_f32(a: float, b: float) -> bool:
 
 
 def compare(mission: Mission, downloaded: list[MissionItem], *, ardupilot: bool) -> list[str]:
-    """Differences between a mission's mission-type items and what a vehicle returned (empty
-    when they agree); see :func:`compare_items`. ArduPilot returns its own home as item 0, so
-    from it items are compared from 1 on."""
-    return compare_items(list(mission.all_items), downloaded, skip_first=ardupilot)
+    """Differences between a mission's mission-type items, as they were sent
+    (:func:`sends_home`), and what a vehicle returned (empty when they agree); see
+    :func:`compare_items`. ArduPilot returns its own home as item 0, so from it items are
+    compared from 1 on."""
+    sent = mission.all_items if sends_home(mission, ardupilot) else mission.items
+    return compare_items(list(sent), downloaded, skip_first=ardupilot)
 
 
 def compare_items(sent: list[MissionItem], downloaded: list[MissionItem], *, skip_first: bool) -> list[str]:

@@ -23,7 +23,7 @@ from auvmission.items import (
     MissionItem,
 )
 from auvmission.link import connect
-from auvmission.wire import compare, mav, sendable_parts, wire_xy
+from auvmission.wire import compare, compare_items, mav, sendable_parts, wire_xy
 from cli.main import main
 
 
@@ -48,9 +48,10 @@ def big_mission(n: int) -> Mission:
 
 
 def check_received(plan, mission: Mission) -> None:
-    """What MAVSDK's server received, field by field, against what we sent."""
+    """What MAVSDK's server received, field by field, against the file: its items without the
+    home line (MAVSDK's server is a generic autopilot, where item 0 is a mission item)."""
     got = plan.mission_items
-    sent = mission.all_items
+    sent = mission.items
     assert len(got) == len(sent)
     for seq, (g, s) in enumerate(zip(got, sent, strict=True)):
         assert g.seq == seq and g.command == s.command and g.frame == s.frame
@@ -88,7 +89,7 @@ def _transport(kind: str):
 @pytest.mark.parametrize("kind", ["udp", "tcp", "serial"])
 def test_mavsdk_vehicle_upload_download_verify_clear_1000_items(kind: str) -> None:
     vehicle_url, our_url, line = _transport(kind)
-    mission = big_mission(1000)
+    mission = big_mission(1001)  # home and 1,000 items
     try:
         with mavsdk_vehicle(vehicle_url) as vehicle:
             link = None
@@ -119,7 +120,7 @@ def test_mavsdk_vehicle_upload_download_verify_clear_1000_items(kind: str) -> No
 
 def test_mavsdk_vehicle_through_5_percent_loss_both_ways() -> None:
     port = free_port()
-    mission = big_mission(1000)
+    mission = big_mission(1001)
     with mavsdk_vehicle(f"udpin://0.0.0.0:{port}") as vehicle:
         relay = LossyRelay(port, loss=0.05, seed=5)
         relay.start()
@@ -379,10 +380,10 @@ def test_mavsdk_receives_mission_frame_params_unscaled() -> None:
         MissionItem(DO_CHANGE_SPEED, 2, -3.0, 7.0, 0.0, (1.0, 1.5, -1.0, 0.0)),
     )
     got, back = _through_mavsdk(Mission(home, items), port)
-    assert (got[1].command, got[1].frame, got[1].x, got[1].y) == (203, 2, 1, 0)
-    assert (got[3].x, got[3].y) == (-3, 7)
-    assert got[2].x == round(41.2036 * 1e7) and math.isnan(got[2].param4)
-    assert back[1].lat_deg == 1.0 and math.isnan(back[2].params[3])
+    assert (got[0].command, got[0].frame, got[0].x, got[0].y) == (203, 2, 1, 0)
+    assert (got[2].x, got[2].y) == (-3, 7)
+    assert got[1].x == round(41.2036 * 1e7) and math.isnan(got[1].param4)
+    assert back[0].lat_deg == 1.0 and math.isnan(back[1].params[3])
 
 
 def _through_mavsdk(mission: Mission, port: int) -> tuple[list, list[MissionItem]]:
@@ -473,10 +474,11 @@ def test_mavsdk_receives_fence_and_rally_as_their_own_mission_types(tmp_path: Pa
             main, ["upload", str(src), "--connect", f"udpout:127.0.0.1:{port}", "--verify", "--json"]
         )
         assert up.exit_code == 0, up.output
-        assert json.loads(up.stdout)["by_type"] == {"mission": 12, "fence": 5, "rally": 2}
+        # the mission's 11 items: no home line to a generic autopilot
+        assert json.loads(up.stdout)["by_type"] == {"mission": 11, "fence": 5, "rally": 2}
         assert wait_for(lambda: len(vehicle.received) == 3)
     plans = [plan.mission_items for _, plan in vehicle.received]
-    assert [len(p) for p in plans] == [12, 5, 2]
+    assert [len(p) for p in plans] == [11, 5, 2]
     assert {it.mission_type for it in plans[1]} == {mav.MAV_MISSION_TYPE_FENCE}
     assert {it.mission_type for it in plans[2]} == {mav.MAV_MISSION_TYPE_RALLY}
     assert [it.command for it in plans[1]] == [5001] * 4 + [5004]
@@ -511,8 +513,8 @@ def test_mavsdk_receives_local_frame_x_y_in_metres_times_1e4() -> None:
     port = free_port()
     home = MissionItem(NAV_WAYPOINT, 0, 41.2035, -8.7633, 0.0)
     got, back = _through_mavsdk(Mission(home, (MissionItem(NAV_WAYPOINT, 1, 10.5, 20.25, 5.0),)), port)
-    assert (got[1].frame, got[1].x, got[1].y) == (1, 105_000, 202_500)  # MAVLink: metres x 1e4
-    assert (back[1].lat_deg, back[1].lon_deg) == (10.5, 20.25)
+    assert (got[0].frame, got[0].x, got[0].y) == (1, 105_000, 202_500)  # MAVLink: metres x 1e4
+    assert (back[0].lat_deg, back[0].lon_deg) == (10.5, 20.25)
     far = Mission(home, (MissionItem(NAV_WAYPOINT, 1, 500_000.0, 0.0, 5.0),))
     with pytest.raises(
         InputError, match=r"^mission item 1: NAV_WAYPOINT in local frame 1 .* at most 214,748"
@@ -688,25 +690,67 @@ def test_a_vehicle_that_denies_each_repeated_count_is_said_to_be_busy() -> None:
         vehicle.stop()
 
 
-@pytest.mark.parametrize("generic", [True, False])
-def test_an_upload_to_a_vehicle_that_is_not_ardupilot_says_what_item_0_becomes(generic: bool) -> None:
-    """Found by an audit: a mission file's home line goes as item 0, which ArduPilot keeps as its
-    home but MAVLink's other autopilots (PX4, a generic one) take as the first mission item; the
-    upload said nothing of it."""
+def _upload_to(generic: bool, mission: Mission) -> tuple[object, list[MissionItem], Mission]:
+    """Upload (verified) to the ArduPilot-like vehicle or its generic mode: the result, the
+    items it stored, and the mission downloaded again."""
     port = free_port()
     vehicle = ArduLikeVehicle(port, generic=generic)
     vehicle.start()
-    mission = big_mission(5)
     try:
         with connect(f"udpout:127.0.0.1:{port}", timeout_s=0.3, retries=2) as link:
             link.wait_vehicle(timeout_s=5.0)
             result = link.upload(mission, verify=True)
+            back = link.download_mission()
     finally:
         vehicle.stop()
-    assert result.verified and result.items == len(mission.all_items)
-    said = "is not ArduPilot: it takes item 0 as a mission item, not as its home" in result.note
-    assert said == generic
+    return result, [_as_item(m) for m in vehicle.stored], back
+
+
+@pytest.mark.parametrize("generic", [True, False])
+def test_the_home_line_goes_to_ardupilot_only(generic: bool) -> None:
+    """Found by an audit: a mission file's home line went as item 0 to every vehicle. ArduPilot
+    keeps it as its home; MAVLink's other autopilots (PX4, a generic one) fly item 0 as the first
+    mission item: a waypoint at the launch point, or at 0 deg N 0 deg E for a file with no home.
+    QGroundControl sends a .waypoints home line and a .plan's planned home to ArduPilot only, and
+    MAVSDK's .plan import adds home for ArduPilot only."""
+    mission = big_mission(5)
+    result, stored, back = _upload_to(generic, mission)
+    assert result.verified
     if generic:
-        home = mission.home
-        assert f"a waypoint at {home.lat_deg:.7f}, {home.lon_deg:.7f}" in result.note
-        assert len(vehicle.stored) == len(mission.all_items)  # item 0 kept as sent
+        assert result.items == len(mission.items) == len(stored)
+        assert compare(mission, stored, ardupilot=False) == []  # the items, no home line
+        assert "home not sent" in result.note and "the file's item 1 is the vehicle's item 0" in result.note
+        # downloaded: no home on the vehicle, every item after an unset home line
+        assert not back.home_set
+        assert compare_items(list(mission.items), list(back.items), skip_first=False) == []
+        _, stored_again, _ = _upload_to(False, back)  # that download, to ArduPilot: the same items
+        assert compare(mission, stored_again, ardupilot=True) == []
+    else:
+        assert result.items == len(mission.all_items) and compare(mission, stored, ardupilot=True) == []
+        assert result.note == ""
+        assert compare_items(list(mission.items), list(back.items), skip_first=False) == []
+
+
+def test_an_item_0_that_is_no_home_goes_to_a_generic_vehicle_as_its_first_item() -> None:
+    """A file another tool downloaded from a generic vehicle (item 0 a speed change, no home
+    line) keeps its item 0 there, and the note says so."""
+    speed = MissionItem(DO_CHANGE_SPEED, 2, params=(1.0, 1.5, -1.0, 0.0))
+    mission = Mission(speed, big_mission(4).items)
+    result, stored, _ = _upload_to(True, mission)
+    assert len(stored) == len(mission.all_items) and compare(mission, stored, ardupilot=False) == []
+    assert "item 0, DO_CHANGE_SPEED, is no home line: sent to" in result.note
+
+
+def test_a_home_only_file_empties_a_generic_vehicle_s_mission_and_says_so() -> None:
+    home = MissionItem(NAV_WAYPOINT, 0, 41.2035, -8.7633, 0.0)
+    port = free_port()
+    vehicle = ArduLikeVehicle(port, generic=True)
+    vehicle.start()
+    try:
+        with connect(f"udpout:127.0.0.1:{port}", timeout_s=0.3, retries=2) as link:
+            link.wait_vehicle(timeout_s=5.0)
+            result = link.upload(Mission(home), verify=True)
+    finally:
+        vehicle.stop()
+    assert result.items == 0 and vehicle.stored == []
+    assert "the file holds home alone, so the vehicle's mission is now empty" in result.note
