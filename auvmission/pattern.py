@@ -285,12 +285,15 @@ def lawnmower(
         acceptance radius) still flies the transect to the area's edge. Only where
         ``cover_allowed`` allows the extended end.
     cover_m
-        Longest extension of a transect end past the area's edge so that the transect passes
-        abeam of the area beside it: where the edge is oblique to the transects, the area goes on
-        past a transect's end on one side, and a sonar that looks sideways sees none of that
-        wedge from this transect. An end is extended as far as the area reaches past it within
-        the transect's strip (half-way to the neighbouring sweep lines, to the area's edge for the
-        outermost ones), at most ``cover_m``; only at an end on the area's convex hull (not on a
+        Farthest (m) an extended transect end may go from the area, where a transect end is
+        extended past the area's edge so that the transect passes abeam of the area beside it:
+        where the edge is oblique to the transects, the area goes on past a transect's end on one
+        side, and a sonar that looks sideways sees none of that wedge from this transect. An end
+        is extended as far as the area reaches past it within the transect's strip (half-way to
+        the neighbouring sweep lines, to the area's edge for the outermost ones), however long
+        that is (an edge nearly parallel to the transects leaves a long thin wedge beside the
+        outermost line), as long as the end stays within ``cover_m`` of the area; only at an
+        end on the area's convex hull (not on a
         hole, not in a concavity, where the area wraps round something that may be land), and
         not half-way into the gap to the next piece of the same sweep line. The run-out is added
         past the extended end.
@@ -445,11 +448,11 @@ class _CoveringSweep(_Sweep):
 
     @cached_property
     def _reaches(self) -> dict[tuple[int, float, float], float]:
-        """How far (m) the area goes on past each transect end inside the transect's strip,
-        within ``cover_m``: only the ends where it is at least ``MIN_COVER_M`` (not on a hole,
-        nor in a concavity: an end on the area's convex hull). Quick vectorised tests first
-        (the area past ``MIN_COVER_M`` in the strip; square ends have none), then the piece of
-        the area beside the end for the few ends that pass them."""
+        """How far (m) the area goes on past each transect end inside the transect's strip, as
+        far as the end stays within ``cover_m`` of the area: only the ends where it is at least
+        ``MIN_COVER_M`` (not on a hole, nor in a concavity: an end on the area's convex hull).
+        Quick vectorised tests first (the area past ``MIN_COVER_M`` in the strip; square ends
+        have none), then the piece of the area beside the end for the few ends that pass them."""
         ends = [
             (line, u, d)
             for line, pieces in enumerate(self.segments)
@@ -472,7 +475,8 @@ class _CoveringSweep(_Sweep):
         on_hull = shapely.distance(shapely.convex_hull(self.area).exterior, points) <= BOUNDARY_TOLERANCE_M
         if not holes.is_empty:
             on_hull &= shapely.distance(holes, points) > BOUNDARY_TOLERANCE_M
-        near, far = u + d * MIN_COVER_M, u + d * self.cover_m
+        span = float(np.ptp(shapely.get_coordinates(self.area) @ self.along))
+        near, far = u + d * MIN_COVER_M, u + d * (span + MIN_COVER_M)
         past = shapely.polygons(self._corners(near, far, v - below, v + above))
         prepared = shapely.from_wkb(shapely.to_wkb(self.area))  # a copy: the caller's stays as is
         shapely.prepare(prepared)
@@ -494,13 +498,29 @@ class _CoveringSweep(_Sweep):
                 along = np.asarray(part.exterior.coords) @ self.along
                 reach = max(reach, float(np.max(d[i] * (along - u[i]))))
             if reach >= MIN_COVER_M:
-                found[ends[i]] = min(reach, self.cover_m)
+                found[ends[i]] = self._within_cover(float(u[i]), float(d[i]), float(v[i]), reach)
         if found and self.allowed is not None:
             keys = list(found)
             reached = np.array([k[1] + k[2] * found[k] for k in keys])
             ok = np.asarray(self.allowed(self._xy(reached, self.offsets[[k[0] for k in keys]])), bool)
             found = {k: found[k] for k, keep in zip(keys, ok.tolist(), strict=True) if keep}
         return found
+
+    def _within_cover(self, u: float, d: float, v: float, reach: float) -> float:
+        """The longest extension, up to ``reach``, of the transect end at ``u`` (direction ``d``,
+        cross-track ``v``) whose end is within ``cover_m`` of the area (found by bisection: past a
+        convex boundary the distance grows along the extension)."""
+
+        def off(r: float) -> float:
+            return float(shapely.distance(self.area, Point(self._xy(np.array(u + d * r), np.array(v)))))
+
+        if off(reach) <= self.cover_m:
+            return reach
+        lo, hi = 0.0, reach
+        for _ in range(40):
+            mid = (lo + hi) / 2.0
+            lo, hi = (mid, hi) if off(mid) <= self.cover_m else (lo, mid)
+        return lo
 
     def _corners(
         self,

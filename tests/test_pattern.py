@@ -377,6 +377,27 @@ def test_covered_ends_pass_abeam_of_every_point_of_an_oblique_area(angle: float)
     assert area.buffer(10.0 + 1e-2).covers(LineString(capped.path_xy))
 
 
+def test_the_outermost_line_covers_the_long_wedge_of_an_edge_nearly_parallel_to_it() -> None:
+    """Found by an audit (samples/punta-del-este.csv): an edge 1.5 degrees off the transects cut
+    the outermost line to the stretch where the area reaches its offset, and the end cover (then
+    at most 25 m long) left the rest of the thin wedge beside it, up to 24 m from the next line
+    and failing. The end now goes as far as the wedge does, within ``cover_m`` of the area."""
+    area = Polygon([(0, 0), (400, 0), (418, 700), (0, 700)])
+    offsets = uniform_offsets(area, 0.0, spacing_m=40.0, edge_offset_m=2.0)
+    assert _strip_uncovered(area, 0.0, offsets, lawnmower(area, 0.0, offsets)) > 100
+    covered = lawnmower(area, 0.0, offsets, cover_m=25.0)
+    assert _strip_uncovered(area, 0.0, offsets, covered) == 0
+    last = [t for t in covered.transects if t.line == len(offsets) - 1]
+    assert len(last) == 1 and abs(last[0].start_xy[1] - last[0].end_xy[1]) > 600.0  # the wedge's length
+    for t in covered.transects:
+        for p in (t.start_xy, t.end_xy):
+            assert area.distance(shapely.Point(p)) <= 25.0 + 1e-6
+    capped = lawnmower(area, 0.0, offsets, cover_m=10.0)  # past 10 m from the area: stops there
+    for t in capped.transects:
+        for p in (t.start_xy, t.end_xy):
+            assert area.distance(shapely.Point(p)) <= 10.0 + 1e-6
+
+
 def test_covered_ends_leave_square_ends_and_hole_edges_alone() -> None:
     rect = box(0, 0, 400, 500)
     offsets = uniform_offsets(rect, 0.0, spacing_m=45.0, edge_offset_m=1.04)
