@@ -7,7 +7,10 @@ algorithm to near double precision::
     a_h = (k - rho h) / (h sqrt(1 - rho^2)),  a_k = (h - rho k) / (k sqrt(1 - rho^2))
     beta = 0 if h k > 0 or (h k = 0 and h + k >= 0), else 1/2
 
-with the degenerate correlations rho = +-1 handled exactly.
+with the degenerate correlations rho = +-1 handled exactly. A limit beyond ``FAR`` standard
+deviations, where Phi is 0 or 1 to double precision, makes the CDF the other margin's Phi (or
+0) to within Phi(-FAR) < 1e-16, as close as the formula's own rounding; such limits (most of a
+certainty map's: the hit intervals of a look far from a cell) skip Owen's T.
 """
 
 from __future__ import annotations
@@ -17,6 +20,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.special import ndtr, owens_t
 
 __all__ = [
+    "FAR",
     "RHO_ONE",
     "bvn_cdf",
     "bvn_rectangle",
@@ -24,6 +28,9 @@ __all__ = [
 
 #: Correlations closer than this to +-1 are treated as exactly +-1.
 RHO_ONE = 1e-13
+#: A limit this many standard deviations out: Phi(FAR) is 1.0 in double precision, and the CDF
+#: is the other margin's Phi (h >= FAR), or 0 (h <= -FAR), to within Phi(-FAR) = 5e-17.
+FAR = 8.3
 _TINY = 1e-300
 
 
@@ -37,16 +44,21 @@ def bvn_cdf(h: ArrayLike, k: ArrayLike, rho: ArrayLike) -> NDArray[np.float64]:
     rho = np.clip(rho, -1.0, 1.0)
     one_minus = 1.0 - np.abs(rho)
     general = one_minus > RHO_ONE
-    hh = np.where(h == 0.0, _TINY, h)
-    kk = np.where(k == 0.0, _TINY, k)
-    r = np.where(general, rho, 0.0)
-    s = np.sqrt((1.0 - r) * (1.0 + r))
     phi_h, phi_k = ndtr(h), ndtr(k)
-    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-        a_h = (kk - r * hh) / (hh * s)
-        a_k = (hh - r * kk) / (kk * s)
-        beta = np.where((hh * kk > 0) | ((hh * kk == 0) & (hh + kk >= 0)), 0.0, 0.5)
-        value = 0.5 * (phi_h + phi_k) - owens_t(hh, a_h) - owens_t(kk, a_k) - beta
+    far = (np.abs(h) >= FAR) | (np.abs(k) >= FAR)
+    value = np.where(h >= FAR, phi_k, np.where(k >= FAR, phi_h, 0.0))
+    near = ~far
+    if near.any():
+        hn, kn = h[near], k[near]
+        hh = np.where(hn == 0.0, _TINY, hn)
+        kk = np.where(kn == 0.0, _TINY, kn)
+        r = np.where(general[near], rho[near], 0.0)
+        s = np.sqrt((1.0 - r) * (1.0 + r))
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+            a_h = (kk - r * hh) / (hh * s)
+            a_k = (hh - r * kk) / (kk * s)
+            beta = np.where((hh * kk > 0) | ((hh * kk == 0) & (hh + kk >= 0)), 0.0, 0.5)
+            value[near] = 0.5 * (phi_h[near] + phi_k[near]) - owens_t(hh, a_h) - owens_t(kk, a_k) - beta
     if not (np.isfinite(h).all() and np.isfinite(k).all()):  # infinite limits
         value = np.where(np.isposinf(h), phi_k, value)
         value = np.where(np.isposinf(k), phi_h, value)
