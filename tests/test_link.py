@@ -754,3 +754,29 @@ def test_a_home_only_file_empties_a_generic_vehicle_s_mission_and_says_so() -> N
         vehicle.stop()
     assert result.items == 0 and vehicle.stored == []
     assert "the file holds home alone, so the vehicle's mission is now empty" in result.note
+
+
+def test_a_download_from_a_generic_vehicle_counts_its_items_and_says_home_is_unset(tmp_path: Path) -> None:
+    """Found by an audit: the count said one item more than the vehicle held (the file's unset
+    home line), and nothing said why the file's home was 0, 0."""
+    src = tmp_path / "m.waypoints"
+    mission = big_mission(6)
+    src.write_text(waypoints_text(mission))
+    out = tmp_path / "back.waypoints"
+    port = free_port()
+    vehicle = ArduLikeVehicle(port, generic=True)
+    vehicle.start()
+    try:
+        url = f"udpout:127.0.0.1:{port}"
+        up = CliRunner().invoke(main, ["upload", str(src), "--connect", url, "--verify"])
+        assert up.exit_code == 0, up.output
+        down = CliRunner().invoke(main, ["download", "--connect", url, "-o", str(out), "--json"])
+        assert down.exit_code == 0, down.output
+        held = len(vehicle.stored)
+    finally:
+        vehicle.stop()
+    report = json.loads(down.stdout)
+    assert report["items"] == held == len(mission.items)
+    assert "its mission holds no home, so the file's home line is unset" in report["note"]
+    back = read_mission(out)
+    assert not back.home_set and compare_items(list(mission.items), list(back.items), skip_first=False) == []
