@@ -50,6 +50,8 @@ MIN_TRANSECT_M = 1.0
 #: A transect end is extended to cover the area beside it (``cover_m``) only when the area
 #: reaches at least this far (m) past it: a square corner, up to projection rounding, reaches 0.
 MIN_COVER_M = 0.5
+#: An extended end is checked (``cover_allowed``) at points this far apart (m) along its extension.
+COVER_STEP_M = 1.0
 
 
 def heading_vectors(angle_deg: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -293,13 +295,14 @@ def lawnmower(
         the neighbouring sweep lines, to the area's edge for the outermost ones), however long
         that is (an edge nearly parallel to the transects leaves a long thin wedge beside the
         outermost line), as long as the end stays within ``cover_m`` of the area; only at an
-        end on the area's convex hull (not on a
-        hole, not in a concavity, where the area wraps round something that may be land), and
-        not half-way into the gap to the next piece of the same sweep line. The run-out is added
-        past the extended end.
+        end on the area's convex hull (not on a hole, not in a concavity, where the area wraps
+        round something that may be land), and not half-way into the gap to the next piece of
+        the same sweep line. The run-out is added past the extended end.
     cover_allowed
-        Which extended ends (x, y rows) may be flown (e.g. where the bathymetry knows the
-        seabed); an end that may not keeps its place on the edge.
+        Which points (x, y rows) may be flown (e.g. where the bathymetry knows the seabed): an
+        extended end goes on only as far as every point of its extension may be flown (checked
+        ``COVER_STEP_M`` apart; an end left less than ``MIN_COVER_M`` keeps its place on the
+        edge), and the finish only where its end may.
     start_corner
         Compass corner where the mission starts: ``sw``, ``se``, ``nw`` or ``ne``.
     no_go_xy
@@ -500,11 +503,32 @@ class _CoveringSweep(_Sweep):
             if reach >= MIN_COVER_M:
                 found[ends[i]] = self._within_cover(float(u[i]), float(d[i]), float(v[i]), reach)
         if found and self.allowed is not None:
-            keys = list(found)
-            reached = np.array([k[1] + k[2] * found[k] for k in keys])
-            ok = np.asarray(self.allowed(self._xy(reached, self.offsets[[k[0] for k in keys]])), bool)
-            found = {k: found[k] for k, keep in zip(keys, ok.tolist(), strict=True) if keep}
+            found = self._allowed_reaches(found, self.allowed)
         return found
+
+    def _allowed_reaches(
+        self,
+        found: dict[tuple[int, float, float], float],
+        allowed: Callable[[NDArray[np.float64]], NDArray[np.bool_]],
+    ) -> dict[tuple[int, float, float], float]:
+        """Each extension cut back to its stretch from the edge that may be flown all along
+        (``allowed`` at points ``COVER_STEP_M`` apart: a long extension may pass where the
+        bathymetry does not know the seabed although its end is known); one left shorter than
+        ``MIN_COVER_M`` is dropped (the end stays on the edge)."""
+        keys = list(found)
+        steps = [np.linspace(0.0, found[k], max(2, math.ceil(found[k] / COVER_STEP_M) + 1)) for k in keys]
+        u = np.concatenate([k[1] + k[2] * r for k, r in zip(keys, steps, strict=True)])
+        v = np.concatenate([np.full(len(r), self.offsets[k[0]]) for k, r in zip(keys, steps, strict=True)])
+        ok = np.asarray(allowed(self._xy(u, v)), bool)
+        kept: dict[tuple[int, float, float], float] = {}
+        start = 0
+        for key, r in zip(keys, steps, strict=True):
+            bad = np.flatnonzero(~ok[start + 1 : start + len(r)])  # r[0]: the end on the edge
+            start += len(r)
+            reach = float(r[-1]) if not len(bad) else float(r[bad[0]])  # the last point allowed
+            if reach >= MIN_COVER_M:
+                kept[key] = reach
+        return kept
 
     def _within_cover(self, u: float, d: float, v: float, reach: float) -> float:
         """The longest extension, up to ``reach``, of the transect end at ``u`` (direction ``d``,

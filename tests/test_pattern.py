@@ -398,6 +398,26 @@ def test_the_outermost_line_covers_the_long_wedge_of_an_edge_nearly_parallel_to_
             assert area.distance(shapely.Point(p)) <= 10.0 + 1e-6
 
 
+def test_a_long_covered_end_stops_where_it_may_no_longer_be_flown() -> None:
+    """An extension is checked all along, not at its end only: where the seabed is unknown in
+    a band that a long extension crosses (its end known again beyond), the end stops before it."""
+    area = Polygon([(0, 0), (400, 0), (418, 700), (0, 700)])
+    offsets = uniform_offsets(area, 0.0, spacing_m=40.0, edge_offset_m=2.0)
+
+    def allowed(xy: np.ndarray) -> np.ndarray:
+        xy = np.asarray(xy)
+        return ~((xy[:, 0] > 400.0) & (xy[:, 1] > 200.0) & (xy[:, 1] < 250.0))
+
+    pattern = lawnmower(area, 0.0, offsets, cover_m=25.0, cover_allowed=allowed)
+    for t in pattern.transects:
+        a, b = np.asarray(t.start_xy), np.asarray(t.end_xy)
+        along = a + np.linspace(0.0, 1.0, 2000)[:, None] * (b - a)
+        assert allowed(along).all()
+    last = [t for t in pattern.transects if t.line == len(offsets) - 1]
+    assert len(last) == 1
+    assert 250.0 <= min(last[0].start_xy[1], last[0].end_xy[1]) <= 252.0  # as far as allowed
+
+
 def test_covered_ends_leave_square_ends_and_hole_edges_alone() -> None:
     rect = box(0, 0, 400, 500)
     offsets = uniform_offsets(rect, 0.0, spacing_m=45.0, edge_offset_m=1.04)
