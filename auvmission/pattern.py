@@ -18,7 +18,7 @@ from typing import TypeAlias
 import numpy as np
 import shapely
 from numpy.typing import NDArray
-from shapely.geometry import MultiPolygon, Point, Polygon
+from shapely.geometry import LineString, MultiPolygon, Point, Polygon
 
 from auvmission.enums import StartCorner
 from auvmission.errors import InfeasibleMissionError, InputError
@@ -500,6 +500,8 @@ class _CoveringSweep(_Sweep):
                     continue
                 along = np.asarray(part.exterior.coords) @ self.along
                 reach = max(reach, float(np.max(d[i] * (along - u[i]))))
+            if reach >= MIN_COVER_M and not holes.is_empty:
+                reach = self._short_of_holes(float(u[i]), float(d[i]), float(v[i]), reach)
             if reach >= MIN_COVER_M:
                 found[ends[i]] = self._within_cover(float(u[i]), float(d[i]), float(v[i]), reach)
         if found and self.allowed is not None:
@@ -529,6 +531,17 @@ class _CoveringSweep(_Sweep):
             if reach >= MIN_COVER_M:
                 kept[key] = reach
         return kept
+
+    def _short_of_holes(self, u: float, d: float, v: float, reach: float) -> float:
+        """``reach`` cut back to stop short of the no-go zones (a hole of the area, or land
+        beside a campaign block) that the extension would cross, by the run-out or the finish
+        and a metre more."""
+        ends = self._xy(np.array([u, u + d * reach]), np.array([v, v]))
+        hit = shapely.intersection(LineString(ends), self.holes)
+        if hit.is_empty:
+            return reach
+        first = float(np.min(d * (shapely.get_coordinates(hit) @ self.along - u)))
+        return max(0.0, first - max(self.run_out_m, self.finish_m) - 1.0)
 
     def _within_cover(self, u: float, d: float, v: float, reach: float) -> float:
         """The longest extension, up to ``reach``, of the transect end at ``u`` (direction ``d``,

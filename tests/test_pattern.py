@@ -418,6 +418,19 @@ def test_a_long_covered_end_stops_where_it_may_no_longer_be_flown() -> None:
     assert 250.0 <= min(last[0].start_xy[1], last[0].end_xy[1]) <= 252.0  # as far as allowed
 
 
+def test_a_long_covered_end_stops_short_of_a_no_go_zone_beside_the_area() -> None:
+    """A no-go zone outside the area (land beside a campaign block) that a long extension would
+    cross: the end stops short of it by the run-out and a metre."""
+    area = Polygon([(0, 0), (400, 0), (418, 700), (0, 700)])
+    offsets = uniform_offsets(area, 0.0, spacing_m=40.0, edge_offset_m=2.0)
+    islet = box(401.0, 200.0, 430.0, 250.0)
+    pattern = lawnmower(area, 0.0, offsets, cover_m=25.0, run_out_m=3.0, no_go_xy=islet)
+    for t in pattern.transects:
+        assert LineString([t.start_xy, t.end_xy]).distance(islet) >= 1.0 - 1e-6
+    last = [t for t in pattern.transects if t.line == len(offsets) - 1]
+    assert len(last) == 1 and 250.0 < min(last[0].start_xy[1], last[0].end_xy[1]) < 260.0
+
+
 def test_covered_ends_leave_square_ends_and_hole_edges_alone() -> None:
     rect = box(0, 0, 400, 500)
     offsets = uniform_offsets(rect, 0.0, spacing_m=45.0, edge_offset_m=1.04)
