@@ -305,7 +305,11 @@ class Link:
             resends += result.resends
             if result.note:
                 notes.append(f"{name}: {result.note}")
-        if "mission" in counts and not ardupilot and (mission.items or mission.home_set):
+        if (
+            "mission" in counts
+            and not ardupilot
+            and (mission.items or mission.home_set or sends_home(mission, False))
+        ):
             notes.append(self._home_note(mission))
         return UploadResult(
             sum(counts.values()),

@@ -94,15 +94,18 @@ def mission_parts(
     all is an empty mission (count 0). A fence or rally points without mission items send no
     mission type: the planned home that every ``.plan`` holds would replace the vehicle's
     mission with home alone. To a vehicle that is not ArduPilot the mission type holds the items
-    without the home line (a home-only file: an empty mission).
+    without the home line (a home-only file: an empty mission), or, where item 0 is no home line,
+    every item (item 0 is a mission item there, whatever else the file holds).
     """
     if only is not None and only not in MISSION_TYPES:
         raise InputError(f"mission type {only!r} is not one of {', '.join(MISSION_TYPES)}")
     parts: dict[str, list[MissionItem]] = {}
     home_only = mission.home_set and not (mission.fence or mission.rally)
-    if mission.items or home_only or mission.is_empty:
+    if not ardupilot and sends_home(mission, ardupilot):  # item 0 a mission item there
+        parts["mission"] = list(mission.all_items)
+    elif mission.items or home_only or mission.is_empty:
         parts["mission"] = list(mission.all_items) if (mission.items or mission.home_set) else []
-        if parts["mission"] and not sends_home(mission, ardupilot):
+        if parts["mission"] and not ardupilot:
             parts["mission"] = list(mission.items)
     if mission.fence:
         parts["fence"] = list(mission.fence)
@@ -241,11 +244,11 @@ def _same_f32(a: float, b: float) -> bool:
 
 def compare(mission: Mission, downloaded: list[MissionItem], *, ardupilot: bool) -> list[str]:
     """Differences between a mission's mission-type items, as they were sent
-    (:func:`sends_home`), and what a vehicle returned (empty when they agree); see
+    (:func:`mission_parts`), and what a vehicle returned (empty when they agree); see
     :func:`compare_items`. ArduPilot returns its own home as item 0, so from it items are
     compared from 1 on."""
-    sent = mission.all_items if sends_home(mission, ardupilot) else mission.items
-    return compare_items(list(sent), downloaded, skip_first=ardupilot)
+    sent = mission_parts(mission, ardupilot=ardupilot).get("mission", [])
+    return compare_items(sent, downloaded, skip_first=ardupilot)
 
 
 def compare_items(sent: list[MissionItem], downloaded: list[MissionItem], *, skip_first: bool) -> list[str]:

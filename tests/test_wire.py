@@ -7,17 +7,30 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from auvmission.build import waypoint
 from auvmission.errors import InputError
 from auvmission.items import (
     FENCE_POLYGON_VERTEX_INCLUSION,
     FRAME_MISSION,
+    HOME_COMMANDS,
+    NAV_WAYPOINT,
     RALLY_POINT,
     Mission,
     MissionItem,
 )
-from auvmission.wire import compare_items, mav, mission_parts, result_message, sendable_parts, wire_xy
+from auvmission.wire import (
+    compare,
+    compare_items,
+    mav,
+    mission_parts,
+    result_message,
+    sendable_parts,
+    sends_home,
+    wire_xy,
+)
 
 HOME = MissionItem(16, 0, 43.0, 5.0, 0.0)
 
@@ -65,3 +78,44 @@ def test_items_compare_as_the_vehicle_holds_them() -> None:
     (problem,) = compare_items(sent, moved, skip_first=False)
     assert problem.startswith("item 1: x/y")
     assert compare_items(sent, sent[:1], skip_first=False) == ["the vehicle holds 1 items, 2 were sent"]
+
+
+@st.composite
+def _missions(draw: st.DrawFn) -> Mission:
+    """Missions with a home line of any of the commands files hold at item 0 (set or unset), a
+    few items, fence vertices and rally points."""
+    command = draw(st.sampled_from([0, NAV_WAYPOINT, 22, 178, 203]))
+    lat, lon = draw(st.sampled_from([(0.0, 0.0), (41.2, -8.7), (-34.9, -54.9)]))
+    home = MissionItem(command, 0, lat, lon, 0.0)
+    point = st.builds(
+        lambda a, b: MissionItem(NAV_WAYPOINT, 3, 41.2 + a, -8.7 + b, -10.0),
+        st.floats(-0.01, 0.01),
+        st.floats(-0.01, 0.01),
+    )
+    items = tuple(draw(st.lists(point, max_size=4)))
+    fence = tuple(
+        MissionItem(5003, 0, 41.2, -8.7, 0.0, (100.0, 0.0, 0.0, 0.0)) for _ in range(draw(st.integers(0, 1)))
+    )
+    rally = tuple(MissionItem(5100, 3, 41.2, -8.7, 0.0) for _ in range(draw(st.integers(0, 2))))
+    return Mission(home, items, fence, rally)
+
+
+@settings(max_examples=200, deadline=None)
+@given(_missions())
+def test_a_vehicle_that_is_not_ardupilot_gets_the_same_parts_without_a_home_line(mission: Mission) -> None:
+    """What goes to PX4 or a generic autopilot is what goes to ArduPilot, less item 0 where it
+    is a home line (and only then), the fence and rally points unchanged; each compares equal
+    with what was sent to it."""
+    ardu = mission_parts(mission, ardupilot=True)
+    other = mission_parts(mission, ardupilot=False)
+    for name in ("fence", "rally"):
+        assert ardu.get(name) == other.get(name)
+    if mission.home.command in HOME_COMMANDS:
+        assert ardu.keys() == other.keys()
+        if "mission" in ardu:
+            assert other["mission"] == ardu["mission"][1:]
+    else:  # item 0 is no home line: a mission item there, sent whatever else the file holds
+        assert other["mission"] == list(mission.all_items)
+    assert compare(mission, other.get("mission", []), ardupilot=False) == []
+    assert sends_home(mission, False) == (mission.home.command not in HOME_COMMANDS)
+    assert sends_home(mission, True)
