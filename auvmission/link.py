@@ -336,9 +336,16 @@ class Link:
             if mission.items
             else "the file holds home alone, so the vehicle's mission is now empty"
         )
+        home = mission.home
+        line = (
+            f"{command_name(home.command)} at {home.lat_deg:.7f}, {home.lon_deg:.7f}"
+            if mission.home_set
+            else "unset"
+        )
         return (
-            f"mission: home not sent: {who} is not ArduPilot, and takes item 0 as a mission item, "
-            f"not as its home (as QGroundControl and MAVSDK send a plan to it); {shift}"
+            f"mission: home not sent (item 0, {line}): {who} is not ArduPilot, and takes item 0 "
+            f"as a mission item, not as its home (as QGroundControl and MAVSDK send a plan to "
+            f"it); {shift}"
         )
 
     def _upload_type(

@@ -719,7 +719,11 @@ def test_the_home_line_goes_to_ardupilot_only(generic: bool) -> None:
     if generic:
         assert result.items == len(mission.items) == len(stored)
         assert compare(mission, stored, ardupilot=False) == []  # the items, no home line
-        assert "home not sent" in result.note and "the file's item 1 is the vehicle's item 0" in result.note
+        home = mission.home
+        assert (
+            f"home not sent (item 0, NAV_WAYPOINT at {home.lat_deg:.7f}, {home.lon_deg:.7f})" in result.note
+        )
+        assert "the file's item 1 is the vehicle's item 0" in result.note
         # downloaded: no home on the vehicle, every item after an unset home line
         assert not back.home_set
         assert compare_items(list(mission.items), list(back.items), skip_first=False) == []
