@@ -48,6 +48,9 @@ __all__ = [
 
 #: Dive contributions kept before the cache is emptied.
 MAX_CACHED_DIVES = 20_000
+#: ... and bytes they may hold (a dive's cells grow with the area: 20,000 dives of a 0.5 km2
+#: area's fine stage held 1.9 GB; the reference's whole search holds 227 MB).
+MAX_CACHED_BYTES = 512_000_000
 
 
 @dataclass(frozen=True, slots=True)
@@ -101,6 +104,7 @@ class DiveScorer:
         self.quad_nodes = quad_nodes
         self.observations = "independent" if setting.observations == "independent" else "correlated"
         self._cache: dict[bytes, DiveContribution] = {}
+        self._cached_bytes = 0
         self.rescored_dives = 0
         self.scored_dives = 0
         self.rescored_cells = 0
@@ -127,11 +131,14 @@ class DiveScorer:
         keys = self.dive_keys(timeline, sonar)
         missing = [(d, k) for d, k in keys if k not in self._cache]
         if missing:
-            if len(self._cache) + len(missing) > MAX_CACHED_DIVES:
+            if len(self._cache) + len(missing) > MAX_CACHED_DIVES or self._cached_bytes > MAX_CACHED_BYTES:
                 # emptied: this timeline's other dives are gone too, so they are scored again
                 self._cache.clear()
+                self._cached_bytes = 0
                 missing = keys
-            self._cache.update(self._contributions(timeline, sonar, missing))
+            made = self._contributions(timeline, sonar, missing)
+            self._cache.update(made)
+            self._cached_bytes += sum(p.cells.nbytes + p.log_miss.nbytes for p in made.values())
         log_miss = np.zeros(self.workspace.cells)
         for _, key in keys:
             part = self._cache[key]

@@ -206,3 +206,29 @@ def test_a_full_dive_cache_is_emptied_without_losing_the_timeline_being_scored(
     scored = fresh.score(moved)  # a new dive passes the limit: emptied, then all 4 scored
     assert scored.rescored == scored.dives == 4
     np.testing.assert_array_equal(scored.probability, whole)
+
+
+def test_the_dive_cache_holds_at_most_its_bytes_and_scores_the_same(
+    reference_area: Path, reference_config: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Found by an audit: the cache was bounded by its count of dives only, and a dive's cells
+    grow with the area (a 0.5 km2 plan's search held 1.9 GB). Bounded by bytes too, it is
+    emptied before it holds more than the bound and one timeline's dives, and scores the same."""
+    import auvmission.scoring as scoring
+
+    config = load_config(reference_config)
+    base = initial_plan(read_area(reference_area), config)
+    ws = make_workspace(base.area_xy, base.pattern.angle_deg, (25.0, 2.0))
+    setting = EvaluationSetting.from_config(config)
+    n = len(base.pattern.path_xy)
+    timelines = [base.with_surfacings((n / 4 + k, n / 2, 3 * n / 4 - k)).timeline() for k in range(6)]
+    roomy = DiveScorer(ws, setting, search_sigmas=4.0, quad_nodes=16)
+    expected = [roomy.score(t).probability for t in timelines]
+    one = max(p.cells.nbytes + p.log_miss.nbytes for p in roomy._cache.values())
+    monkeypatch.setattr(scoring, "MAX_CACHED_BYTES", 3 * one)
+    tight = DiveScorer(ws, setting, search_sigmas=4.0, quad_nodes=16)
+    for t, want in zip(timelines, expected, strict=True):
+        np.testing.assert_array_equal(tight.score(t).probability, want)
+        held = sum(p.cells.nbytes + p.log_miss.nbytes for p in tight._cache.values())
+        assert held <= 3 * one + 4 * one  # the bound, and one timeline's four dives
+    assert tight.rescored_dives > roomy.rescored_dives  # it was emptied
