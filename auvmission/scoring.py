@@ -48,9 +48,10 @@ __all__ = [
 
 #: Dive contributions kept before the cache is emptied.
 MAX_CACHED_DIVES = 20_000
-#: ... and bytes they may hold (a dive's cells grow with the area: 20,000 dives of a 0.5 km2
-#: area's fine stage held 1.9 GB; the reference's whole search holds 227 MB).
-MAX_CACHED_BYTES = 512_000_000
+#: ... and bytes they may hold, per scorer (a dive's cells grow with the area: the plan of the
+#: 0.5 km2 samples/punta-del-este.csv peaked at 1.48 GB with 512 MB, 1.10 GB with this, the same
+#: plan with 0.1 % more dives rescored; the reference's search holds at most 227 MB).
+MAX_CACHED_BYTES = 256_000_000
 
 
 @dataclass(frozen=True, slots=True)
