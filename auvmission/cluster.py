@@ -120,10 +120,43 @@ def _workers_quiet() -> Iterator[None]:
     try:
         os.dup2(null, 2)
         yield
+    except BaseException:  # an interrupt while they start: their start goes on in Dask's thread
+        if _stderr_is_fd2():
+            _stderr_beside(saved)
+            saved = -1
+        raise
     finally:
-        os.dup2(saved, 2)
-        os.close(saved)
+        if saved >= 0:
+            os.dup2(saved, 2)
+            os.close(saved)
         os.close(null)
+
+
+def _stderr_beside(terminal: int) -> None:
+    """This process's ``sys.stderr`` on ``terminal`` (a copy of its standard error), while the
+    descriptor 2 that new processes inherit stays (or becomes) the null device.
+
+    Found by an audit: after a Ctrl-C while the local cluster started (or while it ran: the
+    nanny starts a worker that the Ctrl-C ended again), Dask's event loop, which runs on in its
+    own thread until this process ends, still started worker processes; with standard error back
+    on the terminal, each printed ``EOFError: Ran out of input`` (its parent gone before its
+    start was sent) after the program's one ``Error:`` line.
+    """
+    sys.stderr.flush()
+    null = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(null, 2)
+    os.close(null)
+    encoding = getattr(sys.stderr, "encoding", None) or "utf-8"
+    sys.stderr = open(terminal, "w", encoding=encoding, errors="backslashreplace", buffering=1)
+
+
+def _stderr_is_fd2() -> bool:
+    """Whether ``sys.stderr`` writes to descriptor 2 (not a capture, such as click's test runner,
+    which :func:`_stderr_beside` must leave alone)."""
+    try:
+        return bool(sys.stderr.fileno() == 2)
+    except (AttributeError, OSError, ValueError):
+        return False
 
 
 class TaskPool:
@@ -193,6 +226,13 @@ class TaskPool:
         ``SystemExit`` they stay silenced, since the program is ending and Dask goes on closing
         in its exit hooks."""
         levels = _silence_dask() if exc_type is not None and not self._inline else {}
+        if (
+            exc_type is not None
+            and not issubclass(exc_type, Exception)
+            and not self._inline
+            and _stderr_is_fd2()
+        ):
+            _stderr_beside(os.dup(2))  # the program ends: workers the nanny starts again stay quiet
         try:
             if self._client is not None:
                 self._client.close()

@@ -23,6 +23,7 @@ from auvmission.items import (
     MissionItem,
 )
 from auvmission.link import connect
+from auvmission.transfer import UploadResult
 from auvmission.wire import compare, compare_items, mav, sendable_parts, wire_xy
 from cli.main import main
 
@@ -690,9 +691,11 @@ def test_a_vehicle_that_denies_each_repeated_count_is_said_to_be_busy() -> None:
         vehicle.stop()
 
 
-def _upload_to(generic: bool, mission: Mission) -> tuple[object, list[MissionItem], Mission]:
+def _upload_to(
+    generic: bool, mission: Mission, *, download: bool = True
+) -> tuple[UploadResult, list[MissionItem], Mission | None]:
     """Upload (verified) to the ArduPilot-like vehicle or its generic mode: the result, the
-    items it stored, and the mission downloaded again."""
+    items it stored, and the mission downloaded again (with ``download``)."""
     port = free_port()
     vehicle = ArduLikeVehicle(port, generic=generic)
     vehicle.start()
@@ -700,7 +703,7 @@ def _upload_to(generic: bool, mission: Mission) -> tuple[object, list[MissionIte
         with connect(f"udpout:127.0.0.1:{port}", timeout_s=0.3, retries=2) as link:
             link.wait_vehicle(timeout_s=5.0)
             result = link.upload(mission, verify=True)
-            back = link.download_mission()
+            back = link.download_mission() if download else None
     finally:
         vehicle.stop()
     return result, [_as_item(m) for m in vehicle.stored], back
@@ -747,16 +750,8 @@ def test_an_item_0_that_is_no_home_goes_to_a_generic_vehicle_as_its_first_item()
 
 def test_a_home_only_file_empties_a_generic_vehicle_s_mission_and_says_so() -> None:
     home = MissionItem(NAV_WAYPOINT, 0, 41.2035, -8.7633, 0.0)
-    port = free_port()
-    vehicle = ArduLikeVehicle(port, generic=True)
-    vehicle.start()
-    try:
-        with connect(f"udpout:127.0.0.1:{port}", timeout_s=0.3, retries=2) as link:
-            link.wait_vehicle(timeout_s=5.0)
-            result = link.upload(Mission(home), verify=True)
-    finally:
-        vehicle.stop()
-    assert result.items == 0 and vehicle.stored == []
+    result, stored, _ = _upload_to(True, Mission(home), download=False)
+    assert result.items == 0 and stored == []
     assert "the file holds home alone, so the vehicle's mission is now empty" in result.note
 
 
