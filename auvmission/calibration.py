@@ -32,11 +32,11 @@ __all__ = [
     "replay_report",
 ]
 
-#: Bin edges of predicted P(Z >= D_min) for the reliability table.
 #: A replay that fails where the exact map meets the requirement suggests this many times its
 #: runs: the reference plan's count, 74 +- 19 cells at 10,000 runs (allowed 102; 16 of 200
 #: rehearsed replays failed, 2 of 40 whole ones), is 66 +- 7 at 40,000 (``benchmarks/replay_margin.py``).
 CLOSER_RUNS = 4
+#: Bin edges of predicted P(Z >= D_min) for the reliability table.
 RELIABILITY_EDGES = (0.0, 0.5, 0.9, 0.99, 0.9975, 0.999, 0.9999, 1.0)
 
 

@@ -204,7 +204,8 @@ def clustered_replay_spread(cmap: CertaintyMap, runs: int) -> float:
 
     Measured by :mod:`auvmission.rehearsal` (100 to 200 rehearsed 10,000-run replays each; the
     README's "The replay margin"): the reference plan's count has a standard deviation of 19.1
-    where this gives 17.0, the pentagon's 15.9 (14.2), the long-lines plan's 5.4 (5.6) and the
+    where this gives 17.3, the pentagon's (as planned before the end cover reached long wedges)
+    15.9 (14.2), the long-lines plan's 5.4 (5.6) and the
     diagonal strip's 37.2 (27.9). Stretches cut at 50 m, as before, gave 13.6, 11.5, 4.3 and
     20.9: the cells of one column stay together over a whole dive (the error grows along it, but
     the run that misses a cell early in the dive drifts further still later in it).

@@ -101,7 +101,7 @@ def mission_parts(
         raise InputError(f"mission type {only!r} is not one of {', '.join(MISSION_TYPES)}")
     parts: dict[str, list[MissionItem]] = {}
     home_only = mission.home_set and not (mission.fence or mission.rally)
-    if not ardupilot and sends_home(mission, ardupilot):  # item 0 a mission item there
+    if not ardupilot and mission.home.command not in HOME_COMMANDS:  # item 0 a mission item there
         parts["mission"] = list(mission.all_items)
     elif mission.items or home_only or mission.is_empty:
         parts["mission"] = list(mission.all_items) if (mission.items or mission.home_set) else []

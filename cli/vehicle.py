@@ -166,17 +166,17 @@ def download(
     speed_mps = cruise_speed_mps(mission, VehicleConfig().speed_mps)
     text = formats.mission_text(mission, out_path.suffix.lower(), cruise_speed_mps=speed_mps)
     outputs.write_file(out_path, text, done=lambda: output_pending(out_path, written=True))
-    ardupilot = link.vehicle is None or link.vehicle.ardupilot
+    vehicle = link.vehicle
+    ardupilot = vehicle is None or vehicle.ardupilot
     held = mission_parts(mission, ardupilot=ardupilot)  # as the vehicle holds them
     by_type = {kind: len(held.get(kind, [])) for kind in tuple(dict.fromkeys(only)) or ("mission",)}
     total = sum(by_type.values())
-    note = (
-        ""
-        if ardupilot or not by_type.get("mission")
-        else f"{link.vehicle.describe() if link.vehicle else 'the vehicle'} is not ArduPilot: its "
-        "mission holds no home, so the file's home line is unset (0, 0) and its item 1 is the "
-        "vehicle's item 0"
-    )
+    note = ""
+    if vehicle is not None and not ardupilot and by_type.get("mission"):
+        note = (
+            f"{vehicle.describe()} is not ArduPilot: its mission holds no home, so the file's home "
+            "line is unset (0, 0) and its item 1 is the vehicle's item 0"
+        )
     if as_json:
         emit_json({"connect": url, "items": total, "by_type": by_type, "file": str(out_path), "note": note})
     else:
