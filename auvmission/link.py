@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 from auvmission.arguments import instance_of, positive_number, whole_number
 from auvmission.errors import InputError, LinkError
-from auvmission.items import UNSET_HOME, Mission, MissionItem, command_name
+from auvmission.items import DO_JUMP, UNSET_HOME, Mission, MissionItem, command_name
 from auvmission.link_options import check_wait, os_reason, parse_url
 from auvmission.transfer import Progress, UploadResult, UploadTransfer, download_items
 from auvmission.wire import (
@@ -36,6 +36,7 @@ from auvmission.wire import (
     MISSION_TYPES,
     check_mission,
     compare_items,
+    jumps_moved,
     mav,
     mavutil,
     mission_parts,
@@ -336,6 +337,8 @@ class Link:
             if mission.items
             else "the file holds home alone, so the vehicle's mission is now empty"
         )
+        if any(item.command == DO_JUMP for item in mission.items):
+            shift += ", and each DO_JUMP's target is numbered so (one less than in the file)"
         home = mission.home
         line = (
             f"{command_name(home.command)} at {home.lat_deg:.7f}, {home.lon_deg:.7f}"
@@ -377,7 +380,7 @@ class Link:
         if "mission" in got and not items and len(kinds) == 1:
             raise LinkError("the vehicle holds no mission")
         if not self._target().ardupilot:  # item 0 is a mission item there, and no home is held
-            items = [UNSET_HOME, *items]
+            items = [UNSET_HOME, *jumps_moved(items, 1)]
         return Mission(
             items[0] if items else UNSET_HOME,
             tuple(items[1:]),

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import os
+from dataclasses import replace
 
 __all__ = [
     "INT32_MAX",
@@ -21,6 +22,7 @@ __all__ = [
     "compare",
     "compare_items",
     "item_from_message",
+    "jumps_moved",
     "mav",
     "mavutil",
     "mission_parts",
@@ -37,7 +39,15 @@ from pymavlink import mavutil
 
 from auvmission.enums import MissionType
 from auvmission.errors import InputError
-from auvmission.items import FRAME_MISSION, HOME_COMMANDS, Mission, MissionItem, command_name, too_many_items
+from auvmission.items import (
+    DO_JUMP,
+    FRAME_MISSION,
+    HOME_COMMANDS,
+    Mission,
+    MissionItem,
+    command_name,
+    too_many_items,
+)
 from auvmission.limits import MAX_MISSION_ITEMS
 
 if mavutil.mavlink.WIRE_PROTOCOL_VERSION != "2.0":  # pymavlink was imported before us without v2
@@ -106,7 +116,7 @@ def mission_parts(
     elif mission.items or home_only or mission.is_empty:
         parts["mission"] = list(mission.all_items) if (mission.items or mission.home_set) else []
         if parts["mission"] and not ardupilot:
-            parts["mission"] = list(mission.items)
+            parts["mission"] = jumps_moved(list(mission.items), -1)
     if mission.fence:
         parts["fence"] = list(mission.fence)
     if mission.rally:
@@ -116,6 +126,33 @@ def mission_parts(
             raise InputError(f"the mission file holds no {only} items to send")
         return {only: parts[only]}
     return parts
+
+
+def jumps_moved(items: list[MissionItem], by: int) -> list[MissionItem]:
+    """The items with each DO_JUMP's target (param1, the sequence number of an item) moved ``by``
+    places, for a home line taken off the front of a mission (-1: to a vehicle that is not
+    ArduPilot, which numbers the items from the first mission item, as QGroundControl sends
+    them) or put in front of it (+1: a download from one). A jump to the home line itself is
+    refused: such a vehicle does not hold it. A target that is no whole number is left as it
+    is (``check`` reports it).
+
+    >>> jump = MissionItem(177, 2, 0.0, 0.0, 0.0, (2.0, 3.0, 0.0, 0.0))
+    >>> [it.params[0] for it in jumps_moved([jump], -1)], [it.params[0] for it in jumps_moved([jump], 1)]
+    ([1.0], [3.0])
+    """
+    out = []
+    for seq, item in enumerate(items):
+        target = item.params[0]
+        if item.command == DO_JUMP and math.isfinite(target) and target.is_integer() and target >= 0:
+            if target + by < 0:
+                raise InputError(
+                    f"mission item {seq + 1}: DO_JUMP to item {int(target)}, the home line, which a "
+                    "vehicle that is not ArduPilot does not hold (its item 0 is the file's item 1): "
+                    "jump to a mission item instead"
+                )
+            item = replace(item, params=(target + by, *item.params[1:]))
+        out.append(item)
+    return out
 
 
 def sendable_parts(

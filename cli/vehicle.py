@@ -148,6 +148,7 @@ def download(
     from auvmission import destination, formats, outputs
     from auvmission.config import VehicleConfig
     from auvmission.delivery import cruise_speed_mps
+    from auvmission.items import DO_JUMP
     from auvmission.wire import mission_parts
 
     if out_path.suffix.lower() not in formats.MISSION_SUFFIXES:
@@ -177,6 +178,8 @@ def download(
             f"{vehicle.describe()} is not ArduPilot: its mission holds no home, so the file's home "
             "line is unset (0, 0) and its item 1 is the vehicle's item 0"
         )
+        if any(item.command == DO_JUMP for item in mission.items):
+            note += ", so each DO_JUMP's target is one more than on the vehicle"
     if as_json:
         emit_json({"connect": url, "items": total, "by_type": by_type, "file": str(out_path), "note": note})
     else:

@@ -15,6 +15,7 @@ from auvmission.errors import AuvMissionWarning, InputError, LinkError
 from auvmission.formats import read_mission, waypoints_text
 from auvmission.items import (
     DO_CHANGE_SPEED,
+    DO_JUMP,
     FRAME_GLOBAL_RELATIVE_ALT,
     NAV_LAND,
     NAV_LOITER_TIME,
@@ -779,3 +780,60 @@ def test_a_download_from_a_generic_vehicle_counts_its_items_and_says_home_is_uns
     assert "its mission holds no home, so the file's home line is unset" in report["note"]
     back = read_mission(out)
     assert not back.home_set and compare_items(list(mission.items), list(back.items), skip_first=False) == []
+
+
+def _jump_loop() -> Mission:
+    """Home, waypoints A and B, a jump back to A (item 1) three times, then a landing."""
+    home = MissionItem(NAV_WAYPOINT, 0, 41.2035, -8.7633, 0.0)
+    a = MissionItem(NAV_WAYPOINT, FRAME_GLOBAL_RELATIVE_ALT, 41.204, -8.763, -10.0)
+    b = MissionItem(NAV_WAYPOINT, FRAME_GLOBAL_RELATIVE_ALT, 41.214, -8.763, -10.0)
+    jump = MissionItem(DO_JUMP, 2, params=(1.0, 3.0, 0.0, 0.0))
+    land = MissionItem(NAV_LAND, FRAME_GLOBAL_RELATIVE_ALT, 41.214, -8.763, 0.0)
+    return Mission(home, (a, b, jump, land))
+
+
+@pytest.mark.parametrize("generic", [True, False])
+def test_a_do_jump_goes_to_the_same_waypoint_on_every_autopilot(generic: bool) -> None:
+    """Found by an audit: without the home line every item of a generic vehicle's mission is one
+    place lower, but DO_JUMP kept the file's target: the loop back to waypoint A went to B (1.2
+    km flown instead of 7.8 km), and the verified upload said nothing. QGroundControl lowers the
+    target by one for such a vehicle; so does the upload now, and the download raises it again."""
+    mission = _jump_loop()
+    result, stored, back = _upload_to(generic, mission)
+    assert result.verified
+    jump = next(k for k, it in enumerate(stored) if it.command == DO_JUMP)
+    target = int(stored[jump].params[0])
+    assert stored[target] == mission.items[0]  # waypoint A, whatever the numbering
+    assert ("each DO_JUMP's target is numbered so" in result.note) == generic
+    assert back is not None and back.items == mission.items  # the download numbers it as the file
+
+
+def test_a_jump_to_the_home_line_is_refused_for_a_generic_vehicle() -> None:
+    home, a, b, _, land = _jump_loop().all_items
+    mission = Mission(home, (a, b, MissionItem(DO_JUMP, 2, params=(0.0, 1.0, 0.0, 0.0)), land))
+    with pytest.raises(InputError, match="DO_JUMP to item 0, the home line, which a vehicle that is not"):
+        sendable_parts(mission, ardupilot=False)
+    assert len(sendable_parts(mission, ardupilot=True)["mission"]) == 5
+
+
+def test_a_download_from_a_generic_vehicle_keeps_its_loop_for_check_and_info(tmp_path: Path) -> None:
+    """The downloaded file's jump goes to the waypoint the vehicle's did: ``check`` finds no
+    error in it and ``info`` follows the loop as the vehicle flies it."""
+    src, out = tmp_path / "loop.waypoints", tmp_path / "back.waypoints"
+    src.write_text(waypoints_text(_jump_loop()))
+    port = free_port()
+    vehicle = ArduLikeVehicle(port, generic=True)
+    vehicle.start()
+    try:
+        url = f"udpout:127.0.0.1:{port}"
+        assert CliRunner().invoke(main, ["upload", str(src), "--connect", url, "--verify"]).exit_code == 0
+        down = CliRunner().invoke(main, ["download", "--connect", url, "-o", str(out), "--json"])
+        assert down.exit_code == 0, down.output
+    finally:
+        vehicle.stop()
+    assert "each DO_JUMP's target is one more than on the vehicle" in json.loads(down.stdout)["note"]
+    check = CliRunner().invoke(main, ["check", str(out), "--json"])
+    assert check.exit_code == 0, check.output
+    infos = [json.loads(CliRunner().invoke(main, ["info", str(p), "--json"]).stdout) for p in (src, out)]
+    src_m, out_m = (info["length_m"] for info in infos)
+    assert out_m > 7000 and 0 < src_m - out_m < 100  # the loop both ways; the file's leg from home alone
