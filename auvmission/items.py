@@ -59,6 +59,7 @@ __all__ = [
     "POSITIONAL_DO_COMMANDS",
     "RALLY_COMMANDS",
     "RALLY_POINT",
+    "RAW_XY_COMMANDS",
     "RELATIVE_FRAMES",
     "TERRAIN_FRAMES",
     "UNSET_HOME",
@@ -189,6 +190,11 @@ def command_name(command: int) -> str:
 #: DO_ commands whose x/y are a position (DO_SET_HOME, DO_LAND_START, DO_REPOSITION,
 #: DO_SET_ROI_LOCATION, DO_SET_ROI): their latitude and longitude are checked as a NAV_'s.
 POSITIONAL_DO_COMMANDS = frozenset({179, 189, 192, 195, 201})
+#: Commands whose x/y (param5/param6) ArduPilot reads from MISSION_ITEM_INT as whole numbers in
+#: every frame, not as degrees x 1e7 (``AP_Mission``'s exception list: DO_DIGICAM_CONFIGURE,
+#: DO_DIGICAM_CONTROL, NAV_ATTITUDE_TIME, DO_GIMBAL_MANAGER_PITCHYAW), as Mission Planner sends
+#: them: a camera's shooting command 1 in frame 3 is x = 1 on the wire, not 10,000,000.
+RAW_XY_COMMANDS = frozenset({202, 203, 42703, 1000})
 #: Largest x/y of an item in a global frame that MISSION_ITEM_INT carries (degrees x 1e7 in an
 #: int32); a DO_ or CONDITION_ command's x/y (not a position) may be anything up to it.
 MAX_GLOBAL_XY = (2**31 - 1) / 1e7
@@ -242,9 +248,10 @@ class MissionItem:
                     f"mission item {name} has position "
                     f"({self.lat_deg}, {self.lon_deg}) outside lat [-90, 90], lon [-180, 180]"
                 )
-            # a DO_ or CONDITION_ command's x/y are its own params (DO_DIGICAM_CONTROL's session
-            # and zoom), carried in a global frame as degrees x 1e7 in 32 bits
-            if max(abs(self.lat_deg), abs(self.lon_deg)) > MAX_GLOBAL_XY:
+            # a DO_ or CONDITION_ command's x/y are its own params, carried in a global frame as
+            # degrees x 1e7 in 32 bits (but for RAW_XY_COMMANDS: whole numbers, see wire_xy)
+            beyond = max(abs(self.lat_deg), abs(self.lon_deg)) > MAX_GLOBAL_XY
+            if beyond and self.command not in RAW_XY_COMMANDS:
                 raise InputError(
                     f"mission item {name} has x/y (param5/param6) ({self.lat_deg}, {self.lon_deg}) beyond "
                     f"+-{MAX_GLOBAL_XY}, which MISSION_ITEM_INT cannot carry in a global frame (x 1e7 in "

@@ -22,6 +22,7 @@ __all__ = [
     "compare",
     "compare_items",
     "item_from_message",
+    "item_xy_scale",
     "jumps_moved",
     "mav",
     "mavutil",
@@ -43,6 +44,7 @@ from auvmission.items import (
     DO_JUMP,
     FRAME_MISSION,
     HOME_COMMANDS,
+    RAW_XY_COMMANDS,
     Mission,
     MissionItem,
     command_name,
@@ -186,15 +188,27 @@ def xy_scale(frame: int) -> float:
     return 1e4 if frame in LOCAL_FRAMES else 1e7
 
 
+def item_xy_scale(command: int, frame: int) -> float:
+    """What MISSION_ITEM_INT multiplies an item's x/y by: :func:`xy_scale` of its frame, but 1 for
+    the commands ArduPilot reads as whole numbers in every frame (``RAW_XY_COMMANDS``).
+
+    >>> item_xy_scale(16, 3), item_xy_scale(203, 3)
+    (10000000.0, 1.0)
+    """
+    return 1.0 if command in RAW_XY_COMMANDS else xy_scale(frame)
+
+
 def wire_xy(item: MissionItem) -> tuple[int, int]:
     """x/y as MISSION_ITEM_INT carries them: degrees x 1e7, metres x 1e4 in a local frame, and
-    plain whole numbers for MAV_FRAME_MISSION (as QGroundControl and MAVSDK send them); one that
-    does not fit its 32 bits is refused (before anything is sent)."""
-    if item.frame == FRAME_MISSION:
+    plain whole numbers for MAV_FRAME_MISSION (as QGroundControl and MAVSDK send them) and for
+    ``RAW_XY_COMMANDS`` in any frame (as ArduPilot reads them and Mission Planner sends them); one
+    that does not fit its 32 bits is refused (before anything is sent)."""
+    if item.frame == FRAME_MISSION or item.command in RAW_XY_COMMANDS:
+        where = "MAV_FRAME_MISSION" if item.frame == FRAME_MISSION else f"frame {item.frame}"
         for name, value in (("x (param5)", item.lat_deg), ("y (param6)", item.lon_deg)):
             if not (value.is_integer() and abs(value) <= INT32_MAX):
                 raise InputError(
-                    f"{command_name(item.command)} in MAV_FRAME_MISSION has {name} = {value!r}: "
+                    f"{command_name(item.command)} in {where} has {name} = {value!r}: "
                     "MISSION_ITEM_INT carries it as a whole number, so it cannot be sent unchanged"
                 )
         return int(item.lat_deg), int(item.lon_deg)
@@ -255,7 +269,8 @@ def result_message(
 
 def item_from_message(msg: object) -> MissionItem:
     """The mission item a MISSION_ITEM_INT (or legacy MISSION_ITEM) message carries."""
-    scale = xy_scale(msg.frame) if msg.get_type() == "MISSION_ITEM_INT" else 1.0  # type: ignore[attr-defined]
+    is_int = msg.get_type() == "MISSION_ITEM_INT"  # type: ignore[attr-defined]
+    scale = item_xy_scale(msg.command, msg.frame) if is_int else 1.0  # type: ignore[attr-defined]
     lat = msg.x / scale  # type: ignore[attr-defined]
     lon = msg.y / scale  # type: ignore[attr-defined]
     return MissionItem(

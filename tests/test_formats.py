@@ -714,7 +714,9 @@ def test_a_do_commands_x_y_in_a_global_frame_are_its_params_not_a_position(tmp_p
     with pytest.raises(InputError, match=r"DO_SET_ROI_LOCATION has position \(1.0, 200.0\) outside"):
         parse_waypoints(text.replace("\t203\t", "\t195\t"))  # a DO_ command that goes to a position
     with pytest.raises(InputError, match=r"beyond .* which MISSION_ITEM_INT cannot carry"):
-        parse_waypoints(text.replace("\t1\t200\t", "\t1\t300\t"))
+        parse_waypoints(text.replace("\t1\t200\t", "\t1\t300\t").replace("\t203\t", "\t183\t"))
+    # a camera command's x/y go as whole numbers (as ArduPilot reads them), past 214.7 too
+    assert parse_waypoints(text.replace("\t1\t200\t", "\t1\t300\t")).items[1].lon_deg == 300.0
 
 
 def test_what_a_format_cannot_number_is_said_in_the_missions_terms() -> None:

@@ -13,6 +13,7 @@ from mavlink_peers import ArduLikeVehicle, LossyRelay, PtyLine, free_port, mavsd
 
 from auvmission.errors import AuvMissionWarning, InputError, LinkError
 from auvmission.formats import read_mission, waypoints_text
+from auvmission.item_rules import DO_DIGICAM_CONFIGURE, DO_DIGICAM_CONTROL
 from auvmission.items import (
     DO_CHANGE_SPEED,
     DO_JUMP,
@@ -837,3 +838,27 @@ def test_a_download_from_a_generic_vehicle_keeps_its_loop_for_check_and_info(tmp
     infos = [json.loads(CliRunner().invoke(main, ["info", str(p), "--json"]).stdout) for p in (src, out)]
     src_m, out_m = (info["length_m"] for info in infos)
     assert out_m > 7000 and 0 < src_m - out_m < 100  # the loop both ways; the file's leg from home alone
+
+
+@pytest.mark.parametrize("frame", [0, 2, 3])
+def test_a_camera_command_s_x_and_y_go_as_whole_numbers_in_every_frame(frame: int) -> None:
+    """Found by an audit: DO_DIGICAM_CONTROL in frame 3 (as Mission Planner writes it) went with
+    its shooting command x 1e7, so 1 arrived as 10,000,000 and the camera never fired, and the
+    verified upload said nothing; a download made 1 of ArduPilot's x = 1 0.0000001. ArduPilot
+    reads these commands' x/y as whole numbers in every frame (AP_Mission's exception list)."""
+    home, a, b, _, land = _jump_loop().all_items
+    shoot = MissionItem(DO_DIGICAM_CONTROL, frame, 1.0, 7.0, 0.0)
+    configure = MissionItem(DO_DIGICAM_CONFIGURE, frame, 2.0, 0.0, 0.0, (1.0, 125.0, 4.0, 100.0))
+    mission = Mission(home, (a, shoot, configure, b, land))
+    result, stored, back = _upload_to(False, mission)
+    assert result.verified
+    # the vehicle's x/y as it stored them (the helper reads them as degrees x 1e7)
+    wire = {(m.command, round(m.lat_deg * 1e7), round(m.lon_deg * 1e7)) for m in stored}
+    assert (DO_DIGICAM_CONTROL, 1, 7) in wire and (DO_DIGICAM_CONFIGURE, 2, 0) in wire
+    assert back is not None and back.items == mission.items
+
+
+def test_a_camera_command_s_fractional_x_is_refused_before_sending() -> None:
+    item = MissionItem(DO_DIGICAM_CONTROL, 3, 0.5, 0.0, 0.0)
+    with pytest.raises(InputError, match=r"DO_DIGICAM_CONTROL in frame 3 has x \(param5\) = 0.5"):
+        wire_xy(item)

@@ -84,7 +84,7 @@ def test_items_compare_as_the_vehicle_holds_them() -> None:
 def _missions(draw: st.DrawFn) -> Mission:
     """Missions with a home line of any of the commands files hold at item 0 (set or unset), a
     few items, fence vertices and rally points."""
-    command = draw(st.sampled_from([0, NAV_WAYPOINT, 22, 178, 203]))
+    command = draw(st.sampled_from([0, NAV_WAYPOINT, 22, 178, 183]))
     lat, lon = draw(st.sampled_from([(0.0, 0.0), (41.2, -8.7), (-34.9, -54.9)]))
     home = MissionItem(command, 0, lat, lon, 0.0)
     point = st.builds(
