@@ -118,7 +118,9 @@ def describe_mission(mission: Mission, config: MissionConfig) -> MissionInfo:
         xy = np.zeros((len(items), 2))
         xy[located] = np.column_stack([xs, ys])
         depths = item_depths_m(mission, xy, seabed=flown.seabed)[located]
-        below = depths[depths > 0]
+        # the depths the vehicle goes to: of the items it flies (not one ArduSub skips)
+        reached = np.isin(located, flown.timeline.seq)
+        below = depths[reached & (depths > 0)]
         if len(below):
             depth_min, depth_max = float(below.min()), float(below.max())
         summary = summarize_mission(mission, flown.timeline, config)

@@ -49,3 +49,17 @@ def test_depths_above_the_surface_are_not_depths() -> None:
     # ArduSub skips a waypoint above home (check's bad-altitude): this mission would not move
     with pytest.raises(InputError, match="ArduSub skips every item that would move it"):
         describe_mission(Mission(home, (up,)), MissionConfig())
+
+
+def test_the_depth_range_is_of_the_items_the_vehicle_flies() -> None:
+    """Found by an audit: a frame-0 waypoint at 50 m, which ArduSub skips (and ``info`` leaves out
+    of the length and time), still gave the depth range its 50 m."""
+    home = MissionItem(NAV_WAYPOINT, 0, 41.2034577, -8.76309, 0.0)
+    wp = [
+        MissionItem(NAV_WAYPOINT, FRAME_GLOBAL_RELATIVE_ALT, 41.204 + 5e-4 * k, -8.763, -10.0)
+        for k in range(3)
+    ]
+    skipped = MissionItem(NAV_WAYPOINT, 0, 41.2045, -8.763, -50.0)
+    info = describe_mission(Mission(home, (wp[0], skipped, wp[1], wp[2])), MissionConfig())
+    assert (info.depth_min_m, info.depth_max_m) == (10.0, 10.0)
+    assert info.summary is not None and any("skipped" in why for _, why in info.summary.unsupported)
