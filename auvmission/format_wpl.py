@@ -55,7 +55,8 @@ _WPL_FLOATS = ("param1", "param2", "param3", "param4", "x (param5)", "y (param6)
 
 
 def _wpl_int(text: str, index: int, where: str) -> int:
-    name, lo, hi = _WPL_INTS.get(index, ("autocontinue", 0, 255))
+    # autocontinue is a flag: MAVProxy sends another value as it is, QGroundControl reads it as 0
+    name, lo, hi = _WPL_INTS.get(index, ("autocontinue", 0, 1))
     if not _INT.fullmatch(text) or not lo <= int(text) <= hi:
         raise InputError(f"{where}: {name} {text[:20]!r} is not a whole number in [{lo}, {hi}]")
     return int(text)

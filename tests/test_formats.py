@@ -406,6 +406,16 @@ def test_wpl_fields_are_checked(field: str, column: int) -> None:
         parse_waypoints(text)
 
 
+@pytest.mark.parametrize("flag", ["2", "255"])
+def test_an_autocontinue_that_is_no_flag_is_refused(flag: str) -> None:
+    """Found by an audit: autocontinue 2 was read as 1 (true) and written so, where
+    QGroundControl reads it as false (only 1 is true there) and MAVProxy sends it as it is."""
+    text = "QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t41.2\t-8.7\t0\t1\n"
+    text += f"1\t0\t3\t16\t0\t0\t0\t0\t41.201\t-8.7\t-10\t{flag}\n"
+    with pytest.raises(InputError, match=rf"line 3: autocontinue '{flag}' is not a whole number in \[0, 1\]"):
+        parse_waypoints(text)
+
+
 @pytest.mark.parametrize("key", ["frame", "autoContinue"])
 def test_a_plan_item_without_its_frame_or_autocontinue_is_refused(key: str) -> None:
     """QGroundControl (MissionItem::load) and MAVSDK (mission_import) require both keys: read as
