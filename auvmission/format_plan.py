@@ -58,6 +58,7 @@ __all__ = [
     "plan_mission",
     "plan_settings",
     "plan_settings_changes",
+    "plan_settings_lost",
     "plan_text",
 ]
 
@@ -353,6 +354,18 @@ def plan_settings_changes(before: str, after: str) -> list[str]:
         for k in PLAN_SETTINGS
         if k in old and old[k] != new.get(k)
     ]
+
+
+def plan_settings_lost(before: str, after: str) -> dict[str, float]:
+    """The mission settings of ``before`` (a ``.plan`` text) that ``after`` gives otherwise, with
+    their values in ``before``: what a conversion through a format without them loses.
+
+    >>> plan_settings_lost('{"mission": {"cruiseSpeed": 3, "vehicleType": 12}}',
+    ...                    '{"mission": {"cruiseSpeed": 1.5, "vehicleType": 12}}')
+    {'cruiseSpeed': 3}
+    """
+    old, new = plan_settings(before), plan_settings(after)
+    return {k: v for k, v in old.items() if v != new.get(k)}
 
 
 def plan_text(mission: Mission, *, cruise_speed_mps: float) -> str:

@@ -481,7 +481,12 @@ def convert(
     from auvmission.config_ranges import RANGES
     from auvmission.delivery import cruise_speed_mps
     from auvmission.errors import AuvMissionWarning
-    from auvmission.format_plan import plan_editing_losses, plan_settings, plan_settings_changes
+    from auvmission.format_plan import (
+        plan_editing_losses,
+        plan_settings,
+        plan_settings_changes,
+        plan_settings_lost,
+    )
     from auvmission.formats import read_mission
     from auvmission.inputs import read_text
     from auvmission.items import counted
@@ -520,6 +525,15 @@ def convert(
             speed = change.startswith(("cruiseSpeed", "hoverSpeed"))
             why = "as --speed asks" if asked and speed else "auvmission writes ArduSub plans"
             warnings.warn(f"{in_path}: the mission's {change} ({why})", AuvMissionWarning, stacklevel=1)
+    elif source:  # found by an audit: a .plan's speeds went without a word through a .geojson
+        again = formats.mission_text(mission, ".plan", cruise_speed_mps=speed_mps)
+        for key, value in plan_settings_lost(source, again).items():
+            warnings.warn(
+                f"{in_path}: the mission's {key} {value!r} is not kept: a {out_path.suffix} file has no "
+                f"place for it (a .plan written from it says {plan_settings(again).get(key)!r})",
+                AuvMissionWarning,
+                stacklevel=1,
+            )
     outputs.write_file(out_path, text, done=lambda: output_pending(out_path, written=True))
     kept = ", ".join(
         counted(n, noun)

@@ -699,6 +699,27 @@ def test_convert_counts_home_apart_and_gives_speed_its_own_reason(tmp_path: Path
     assert "ArduSub plans" not in result.stderr
 
 
+@pytest.mark.parametrize("suffix", [".geojson", ".waypoints"])
+def test_convert_says_a_plan_s_speeds_a_format_has_no_place_for(tmp_path: Path, suffix: str) -> None:
+    """Found by an audit: .plan -> .geojson -> .plan turned cruiseSpeed 1.2 and hoverSpeed 0.8
+    into 0.9 and 0.9 without a word; the step that loses them now says so."""
+    plan = Path(__file__).resolve().parent.parent / "samples" / "reference-plan" / "mission.plan"
+    doc = json.loads(plan.read_text())
+    doc["mission"]["cruiseSpeed"], doc["mission"]["hoverSpeed"] = 1.2, 0.8
+    src = tmp_path / "qgc.plan"
+    src.write_text(json.dumps(doc))
+    args = ["convert", str(src), str(tmp_path / f"o{suffix}"), "--drop-fence", "--drop-rally"]
+    result = CliRunner().invoke(main, args)
+    assert result.exit_code == 0, result.output
+    for key, value in (("cruiseSpeed", 1.2), ("hoverSpeed", 0.8)):
+        assert (
+            f"the mission's {key} {value} is not kept: a {suffix} file has no place for it" in result.stderr
+        )
+    # a .plan of the mission's own speed loses nothing: not a word
+    quiet = CliRunner().invoke(main, [*args[:1], str(plan), str(tmp_path / f"p{suffix}"), *args[3:]])
+    assert quiet.exit_code == 0 and "not kept" not in quiet.stderr
+
+
 def test_convert_help_gives_the_speed_range_the_option_checks() -> None:
     from auvmission.config_ranges import RANGES
 
