@@ -24,6 +24,7 @@ from auvmission.bathymetry import Bathymetry, clearance_problems, path_depth_sam
 from auvmission.config import PROFILES, MissionConfig
 from auvmission.enums import SonarControl, SonarLegs
 from auvmission.errors import InputError
+from auvmission.fence import fence_problems
 from auvmission.findings import Finding
 from auvmission.item_rules import check_items
 from auvmission.items import Mission
@@ -340,6 +341,10 @@ def check_mission(
         radius_m=v.acceptance_radius_m,
     )
     findings += _logging_findings(mission, config)
+    findings += [
+        Finding("error", "fence-refused", f"{why}: the vehicle refuses the fence upload")
+        for why in fence_problems(mission.fence)
+    ]
     if flown is None:
         try:
             flown = fly_mission(mission, config)

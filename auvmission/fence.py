@@ -17,7 +17,11 @@ from shapely.geometry import Polygon
 
 from auvmission.area import Area
 from auvmission.items import (
+    FENCE_CIRCLE_EXCLUSION,
+    FENCE_CIRCLE_INCLUSION,
+    FENCE_POLYGON_VERTEX_EXCLUSION,
     FENCE_POLYGON_VERTEX_INCLUSION,
+    FENCE_RETURN_POINT,
     FRAME_GLOBAL,
     FRAME_GLOBAL_RELATIVE_ALT,
     RALLY_POINT,
@@ -25,7 +29,14 @@ from auvmission.items import (
 )
 from auvmission.projection import Projection
 
-__all__ = ["MAX_FENCE_VERTICES", "fence_polygon_xy", "fenced_region", "geofence_items", "rally_items"]
+__all__ = [
+    "MAX_FENCE_VERTICES",
+    "fence_polygon_xy",
+    "fence_problems",
+    "fenced_region",
+    "geofence_items",
+    "rally_items",
+]
 
 #: Most vertices of the inclusion polygon.
 MAX_FENCE_VERTICES = 60
@@ -84,3 +95,48 @@ def geofence_items(area_xy: Area, projection: Projection, margin_m: float) -> tu
 def rally_items(home: MissionItem) -> tuple[MissionItem, ...]:
     """One rally point at home, on the surface (altitude 0 relative to home)."""
     return (MissionItem(RALLY_POINT, FRAME_GLOBAL_RELATIVE_ALT, home.lat_deg, home.lon_deg, 0.0),)
+
+
+_POLYGON_VERTICES = (FENCE_POLYGON_VERTEX_INCLUSION, FENCE_POLYGON_VERTEX_EXCLUSION)
+_CIRCLES = (FENCE_CIRCLE_INCLUSION, FENCE_CIRCLE_EXCLUSION)
+
+
+def fence_problems(fence: tuple[MissionItem, ...] | list[MissionItem]) -> list[str]:
+    """Why a vehicle would refuse these fence items, in words (none: a valid fence), by the rules
+    ArduPilot's fence upload checks (``AC_PolyFence_loader::validate_fence``): each polygon is its
+    vertices one after another, each giving the polygon's vertex count (param1, at least 3) and
+    the polygon's kind; a circle's radius (param1) is positive; there is one return point at most.
+
+    >>> v = [MissionItem(5001, 0, 41.20 + 0.01 * k, -8.77, 0.0, (4.0, 0, 0, 0)) for k in range(3)]
+    >>> fence_problems(v)
+    ['fence item 0: a polygon of 4 vertices (its param1) has 3']
+    """
+    problems: list[str] = []
+    k = 0
+    returns = 0
+    while k < len(fence):
+        item = fence[k]
+        count = item.params[0]
+        if item.command in _POLYGON_VERTICES:
+            valid = count.is_integer() and count >= 3
+            n = int(count) if valid else len(fence)  # an invalid count: its run of vertices, once
+            run = 1
+            while run < n and k + run < len(fence):
+                other = fence[k + run]
+                if other.command != item.command or other.params[0] != count:
+                    break
+                run += 1
+            if not valid:
+                problems.append(f"fence item {k}: a polygon vertex count (param1) of {count:g}, below 3")
+            elif run < n:
+                problems.append(f"fence item {k}: a polygon of {n} vertices (its param1) has {run}")
+            k += run
+            continue
+        if item.command in _CIRCLES and not count > 0:
+            problems.append(f"fence item {k}: a circle of radius (param1) {count:g} m; it must be positive")
+        if item.command == FENCE_RETURN_POINT:
+            returns += 1
+            if returns == 2:
+                problems.append(f"fence item {k}: a second return point (a fence holds one)")
+        k += 1
+    return problems

@@ -455,3 +455,54 @@ def test_a_param2_equal_to_the_vehicles_own_radius_is_not_warned(radius: float, 
     if warned:
         assert findings[0].seq == 3 and "param2 = 3 m" in findings[0].message
         assert "acceptance_radius_m = 2 m" in findings[0].message
+
+
+def _vertex(command: int, count: float, k: int) -> MissionItem:
+    return MissionItem(
+        command, 0, 41.20 + 0.01 * (k % 3), -8.77 + 0.01 * (k // 3), 0.0, (count, 0.0, 0.0, 0.0)
+    )
+
+
+_HOME = MissionItem(16, 0, 41.2, -8.77, 0.0)
+_WP = MissionItem(16, 3, 41.201, -8.77, -10.0)
+
+
+@pytest.mark.parametrize(
+    ("fence", "said"),
+    [
+        (
+            [_vertex(5001, 4.0, k) for k in range(3)],
+            "fence item 0: a polygon of 4 vertices (its param1) has 3",
+        ),
+        (
+            [_vertex(5001, 2.0, k) for k in range(2)],
+            "fence item 0: a polygon vertex count (param1) of 2, below 3",
+        ),
+        (
+            [*(_vertex(5001, 3.0, k) for k in range(2)), _vertex(5002, 3.0, 2)],
+            "fence item 0: a polygon of 3 vertices (its param1) has 2",
+        ),
+        ([MissionItem(5004, 0, 41.2, -8.77, 0.0, (-10.0, 0, 0, 0))], "a circle of radius (param1) -10 m"),
+        ([MissionItem(5003, 0, 41.2, -8.77, 0.0, (0.0, 0, 0, 0))], "a circle of radius (param1) 0 m"),
+        ([MissionItem(5000, 0, 41.2, -8.77, 0.0)] * 2, "fence item 1: a second return point"),
+    ],
+    ids=["short-polygon", "two-vertices", "mixed-kinds", "negative-circle", "zero-circle", "two-returns"],
+)
+def test_check_finds_the_fence_a_vehicle_refuses(fence: list[MissionItem], said: str) -> None:
+    """Found by an audit: ``check`` passed fences that ``convert`` refuses and ArduPilot's fence
+    upload rejects (``AC_PolyFence_loader::validate_fence``)."""
+    findings = check_mission(Mission(_HOME, (_WP,), tuple(fence)), MissionConfig())
+    refused = [f for f in findings if f.code == "fence-refused"]
+    assert refused and all(f.severity == "error" for f in refused)
+    assert said in refused[0].message and len(refused) == (2 if said.endswith("has 2") else 1)
+
+
+def test_a_valid_fence_is_no_finding() -> None:
+    square = [_vertex(5001, 4.0, k) for k in (0, 1, 4, 3)]
+    hole = [_vertex(5002, 3.0, k) for k in range(3)]
+    extras = [
+        MissionItem(5003, 0, 41.2, -8.77, 0.0, (500.0, 0, 0, 0)),
+        MissionItem(5000, 0, 41.2, -8.77, 0.0),
+    ]
+    findings = check_mission(Mission(_HOME, (_WP,), (*square, *hole, *extras)), MissionConfig())
+    assert not [f for f in findings if f.code == "fence-refused"]
