@@ -207,8 +207,20 @@ def plan_survey(
     req = config.requirements
     mission_summary = summarize_mission(mission, timeline, config)
     feasible = mission_summary.feasibility.feasible
-    met = final.min_ratio <= req.max_min_ratio and feasible
+    # found by an audit: a plan whose sonar legs pass max_sigma_m (fix_sigma_m above it, or
+    # --no-optimize's greedy surfacings where a dive cannot be kept within it) said it met its
+    # requirement, and `replay --check` of the same mission failed it
+    sigma = [f for f in findings if f.code == "sigma"]
+    met = final.min_ratio <= req.max_min_ratio and feasible and not sigma
     shortfall = _shortfall(final, config, feasible, optimizer)
+    if sigma:
+        shortfall = "; ".join(
+            [
+                *([shortfall] if shortfall else []),
+                f"{len(sigma)} sonar leg(s) pass max_sigma_m = {config.navigation.max_sigma_m:g} m "
+                "(report.json's check lists them)",
+            ]
+        )
     caveat = str(optimizer.pop("caveat", ""))  # the warning of a plan met on its map only
     if compare:
         told("mapping the two baselines")

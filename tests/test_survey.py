@@ -148,3 +148,21 @@ def test_a_shortfall_says_when_cells_no_sonar_leg_sees_take_the_allowance() -> N
     assert "a larger iterations may find one" in said
     few = SimpleNamespace(min_ratio=3.3 * allowed, mean=0.997, uncovered_ratio=0.1 * allowed)
     assert "no sonar leg" not in _shortfall(few, config, True, ran_out)  # type: ignore[arg-type]
+
+
+def test_a_plan_whose_sonar_legs_pass_max_sigma_does_not_meet_its_requirement() -> None:
+    """Found by an audit: with fix_sigma_m above max_sigma_m no surfacing can keep a dive within
+    V_max; the plan said it met its requirement (and ``plan --strict`` wrote it) where ``replay
+    --check`` of the same mission failed it on max_sigma_m."""
+    from auvmission.config import NavigationConfig
+
+    config = MissionConfig(
+        survey=SurveyConfig(spacing_m=45.0),
+        optimizer=OptimizerConfig(cell_m=(10.0, 5.0)),
+        navigation=NavigationConfig(fix_sigma_m=9.5, max_sigma_m=9.0),
+    )
+    with pytest.warns(UserWarning, match="fix_sigma_m exceeds max_sigma_m"):
+        planned = plan_survey(area_from_rings([(BOX, [])]), config, optimize=False)
+    assert [f for f in planned.findings if f.code == "sigma"]
+    assert not planned.met and "pass max_sigma_m = 9 m" in planned.shortfall
+    assert planned.report["requirement"]["met"] is False
