@@ -9,6 +9,7 @@ import sys
 from typing import Any
 
 from cli.signals import _interrupt, ignore_further_interrupts
+from cli.streams import report_stream_full, stream_full
 
 
 def _unraisable(info: Any) -> None:
@@ -20,9 +21,31 @@ def _unraisable(info: Any) -> None:
     sys.__unraisablehook__(info)
 
 
+def _closed_standard_streams() -> list[int]:
+    """Standard input, output and error that the program was started without (``>&-``), each now
+    the null device: a file the program opens later would otherwise take its number, and what is
+    printed would go into that file."""
+    closed = []
+    for fd in (0, 1, 2):
+        try:
+            os.fstat(fd)
+        except OSError:
+            closed.append(fd)
+    for fd in closed:
+        null = os.open(os.devnull, os.O_RDWR)  # the lowest free number: fd itself
+        if null != fd:
+            os.dup2(null, fd)
+            os.close(null)
+    return closed
+
+
 def run() -> None:
     """The ``auvmission`` program: an interrupt (SIGINT, SIGTERM) at any moment, even while the
-    program loads or exits, ends it with one line and no traceback."""
+    program loads or exits, ends it with one line and no traceback; a standard output that is
+    closed, or full (a full disk, a file size limit), is one ``Error:`` line too."""
+    if 1 in _closed_standard_streams():  # found by an audit: --json went to standard error
+        os.write(2, b"Error: standard output is closed: give it a file or /dev/null (>/dev/null)\n")
+        os._exit(1)
     try:
         try:
             signal.signal(signal.SIGINT, _interrupt)
@@ -34,7 +57,13 @@ def run() -> None:
             sys.stderr.write("Error: interrupted; nothing was written\n")
             sys.stderr.flush()
             os._exit(1)  # nothing to clean up yet; a normal exit could report death by SIGINT
-        main()
+        try:
+            main()
+        except OSError as exc:  # --help or --version to a full output, before any command's net
+            if not stream_full(exc):
+                raise
+            report_stream_full(exc)
+            os._exit(1)
     finally:  # interpreter shutdown (thread joins, atexit) is not interrupted
         signal.signal(signal.SIGINT, signal.SIG_IGN)
         signal.signal(signal.SIGTERM, signal.SIG_IGN)

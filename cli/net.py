@@ -18,6 +18,8 @@ from typing import Any
 
 import click
 
+from cli.streams import quiet_standard_streams, report_stream_full, stream_full
+
 #: The net catches unexpected exceptions (tests set it to ``False`` to see them).
 ENABLED = os.environ.get("AUVMISSION_NO_NET", "") in ("", "0")
 
@@ -56,35 +58,25 @@ def _outputs(ctx: click.Context) -> list[Path]:
     return [Path(p) for p in paths]
 
 
-def _remove_new(existed: dict[Path, bool]) -> list[Path]:
-    """Remove each output path that did not exist before the command; the paths removed.
+def _remove_new(existed: dict[Path, bool]) -> list[str]:
+    """Remove each output path that did not exist before the command; what was removed, in words
+    (``the folder OUT/ (7 files)``, ``the file OUT.waypoints``).
 
     Inside an output folder that existed, nothing is touched: the outputs are written as a set
     (:func:`auvmission.outputs.write_files`), which leaves the folder as it was on any failure.
     """
-    removed: list[Path] = []
+    removed: list[str] = []
     for path, was in existed.items():
         if was:
             continue
         if path.is_dir() and not path.is_symlink():
+            files = sum(len(names) for _, _, names in os.walk(path))
             shutil.rmtree(path, ignore_errors=True)
-            removed.append(path)
+            removed.append(f"the folder {path}/ ({files} file{'s' if files != 1 else ''})")
         elif os.path.lexists(path):
             path.unlink(missing_ok=True)
-            removed.append(path)
+            removed.append(f"the file {path}")
     return removed
-
-
-def _quiet_standard_streams() -> None:
-    """Point standard output and error at the null device (their buffered text is dropped), so
-    that neither the exit nor the interpreter's last flush writes to a closed pipe again."""
-    null = os.open(os.devnull, os.O_WRONLY)
-    for stream in (sys.stdout, sys.stderr):
-        try:
-            os.dup2(null, stream.fileno())
-        except (OSError, ValueError):  # no file descriptor (a test's captured stream)
-            pass
-    os.close(null)
 
 
 def _one_line(exc: BaseException) -> str:
@@ -118,19 +110,29 @@ class NetCommand(click.Command):
         except BrokenPipeError:
             # the reader of the output went away (``| head``): stop quietly, as Unix tools do; the
             # files written stay (they are written whole), and nothing more goes to the pipe
-            _quiet_standard_streams()
+            quiet_standard_streams()
+            raise click.exceptions.Exit(1) from None
+        except OSError as exc:
+            if not stream_full(exc):  # found by an audit: a full output was called a bug, and
+                raise _unexpected(ctx, exc, existed) from None  # a whole plan removed
+            report_stream_full(exc)
             raise click.exceptions.Exit(1) from None
         except Exception as exc:
-            removed = _remove_new(existed)
-            debug = bool(ctx.find_root().meta.get(_DEBUG_KEY))
-            if debug:
-                traceback.print_exception(exc, file=sys.stderr)
-            cleaned = f"; removed {len(removed)} file(s) it had written" if removed else ""
-            hint = "" if debug else "; run `auvmission --debug ...` for the traceback"
-            raise UnexpectedError(
-                f"{ctx.info_name} failed on an unexpected {type(exc).__name__}: {_one_line(exc)} "
-                f"(a bug in auvmission: please report it{hint}){cleaned}"
-            ) from None
+            raise _unexpected(ctx, exc, existed) from None
+
+
+def _unexpected(ctx: click.Context, exc: Exception, existed: dict[Path, bool]) -> UnexpectedError:
+    """The one line of an exception no command expected, after removing the outputs it created."""
+    removed = _remove_new(existed)
+    debug = bool(ctx.find_root().meta.get(_DEBUG_KEY))
+    if debug:
+        traceback.print_exception(exc, file=sys.stderr)
+    cleaned = f"; removed {', '.join(removed)} it had written" if removed else ""
+    hint = "" if debug else "; run `auvmission --debug ...` for the traceback"
+    return UnexpectedError(
+        f"{ctx.info_name} failed on an unexpected {type(exc).__name__}: {_one_line(exc)} "
+        f"(a bug in auvmission: please report it{hint}){cleaned}"
+    )
 
 
 class NetGroup(click.Group):
