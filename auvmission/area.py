@@ -352,9 +352,14 @@ def _check_geojson_crs(data: Any, path: Path) -> None:
     name = props.get("name") if isinstance(props, dict) else None
     if isinstance(name, str) and any(name.upper().replace(" ", "").endswith(n) for n in LONLAT_CRS_NAMES):
         return
+    what = (
+        f"its crs member names {name[:60]!r}"
+        if isinstance(name, str)
+        else "its crs member names no coordinate system by name (a GeoJSON 2008 crs is "
+        '{"type": "name", "properties": {"name": ...}})'
+    )
     raise InputError(
-        f"area file {path}: its crs member names {str(name)[:60]!r}; an area is read in WGS 84 "
-        "longitude/latitude (RFC 7946): save it as such"
+        f"area file {path}: {what}; an area is read in WGS 84 longitude/latitude (RFC 7946): save it as such"
     )
 
 

@@ -98,6 +98,11 @@ def config_from_dict(data: dict[str, Any]) -> MissionConfig:
     """Build a :class:`MissionConfig` from parsed TOML, rejecting unknown sections and keys."""
     sections: dict[str, Any] = {}
     for name, table in data.items():
+        if name not in SECTIONS and not isinstance(table, dict):  # found by an audit: "section"
+            raise InputError(
+                f"key {name} is outside every section: give it under its section, one of "
+                f"{', '.join(f'[{s}]' for s in SECTIONS)}"
+            )
         if name not in SECTIONS:
             raise InputError(f"unknown section [{name}]: the mission file has {', '.join(SECTIONS)}")
         if not isinstance(table, dict):

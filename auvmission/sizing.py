@@ -226,7 +226,8 @@ def layout(
         raise InputError(
             f"no sortie can hold a block of two lines: a sortie's max_mission_items = "
             f"{config.vehicle.max_mission_items} (less the {FIXED_ITEMS} items every mission has, with a "
-            f"margin) holds {item_lines} line(s) of about {_items_per_line(est):.1f} items each (their ends, "
+            f"margin) holds {max(item_lines, 0)} line(s) of about {_items_per_line(est):.1f} items each "
+            "(their ends, "
             "surfacings and sonar switches); raise max_mission_items"
         )
     if best is None:

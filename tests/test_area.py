@@ -191,6 +191,11 @@ def test_a_geojson_area_in_another_crs_is_refused_not_read_as_degrees(tmp_path: 
         else:
             with pytest.raises(InputError, match="its crs member names 'EPSG:32629'"):
                 read_area(path)
+    # found by an audit: a crs given as a plain string, or a link, "names 'None'"
+    for crs in ("EPSG:4326", {"type": "link", "properties": {"href": "http://example.com/crs"}}):
+        path.write_text(json.dumps({"type": "Polygon", "coordinates": [ring], "crs": crs}))
+        with pytest.raises(InputError, match="its crs member names no coordinate system by name"):
+            read_area(path)
 
 
 HOLE_2 = [(5.001, 43.001), (5.002, 43.001), (5.002, 43.002), (5.001, 43.002), (5.001, 43.001)]

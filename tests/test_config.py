@@ -49,8 +49,10 @@ def test_defaults_are_what_no_file_gives() -> None:
             r"\[requirements\] certainty = 1.0 is out of range: .*\(0, 1\)",
         ),
         ({"survey": 3}, r"\[survey\] must be a table"),
+        # found by an audit: a key before any section was called an unknown section
+        ({"spacing_m": 30.0}, r"key spacing_m is outside every section: give it under its section"),
     ],
-    ids=["section", "key", "range", "type", "open-interval", "not-a-table"],
+    ids=["section", "key", "range", "type", "open-interval", "not-a-table", "key-outside-sections"],
 )
 def test_bad_mission_files_name_the_key(data, match: str) -> None:
     with pytest.raises(InputError, match=match):

@@ -67,6 +67,9 @@ def test_an_item_bound_campaign_is_cut_by_its_lines_not_into_more_pieces() -> No
     assert capacity_m == pytest.approx(lines * est.longest_m, rel=0.05)
     with pytest.raises(InputError, match=r"max_mission_items = 4 \(less the 3 items every mission has"):
         sizing.layout(first, CONFIG.replace("vehicle", max_mission_items=4), None, est)
+    # found by an audit: fewer items than every mission has "held -1 line(s)"
+    with pytest.raises(InputError, match=r"max_mission_items = 1 .* holds 0 line\(s\)"):
+        sizing.layout(first, CONFIG.replace("vehicle", max_mission_items=1), None, est)
 
 
 def test_the_uniform_estimate_of_a_small_area_needs_no_campaign() -> None:
