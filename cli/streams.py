@@ -10,7 +10,9 @@ import os
 import sys
 
 #: What a write to a standard stream fails with when its place cannot take more.
-FULL_ERRNOS = frozenset({errno.ENOSPC, errno.EFBIG, errno.EDQUOT})
+FULL_ERRNOS = frozenset(
+    code for code in (errno.ENOSPC, errno.EFBIG, getattr(errno, "EDQUOT", None)) if code is not None
+)  # no EDQUOT on Windows
 
 
 def stream_full(exc: BaseException) -> bool:
