@@ -79,6 +79,8 @@ class Vehicle:
     vehicle_type: int
     #: Its heartbeat came in MAVLink 1 (auvmission speaks MAVLink 2).
     mavlink1: bool = False
+    #: Its heartbeat was signed (MAVLink 2 signing).
+    signed: bool = False
 
     @property
     def ardupilot(self) -> bool:
@@ -198,6 +200,7 @@ class Link:
         check_wait(timeout_s)
         deadline = time.monotonic() + timeout_s
         self._heartbeat(force=True)
+        heard: dict[tuple[int, int], None] = {}  # the other ids heard, in order
         while time.monotonic() < deadline:
             msg = self._recv(["HEARTBEAT"], min(0.5, max(0.0, deadline - time.monotonic())))
             if msg is None:
@@ -205,6 +208,7 @@ class Link:
             if msg.type == mav.MAV_TYPE_GCS or msg.get_srcSystem() == GCS_SYSTEM:  # type: ignore[attr-defined]
                 continue
             src, comp = msg.get_srcSystem(), msg.get_srcComponent()  # type: ignore[attr-defined]
+            heard[src, comp] = None
             if system is not None and src != system:
                 continue
             if component is not None and comp != component:
@@ -212,16 +216,19 @@ class Link:
             if component is None and msg.autopilot == mav.MAV_AUTOPILOT_INVALID:  # type: ignore[attr-defined]
                 continue  # a peripheral (camera, gimbal), not an autopilot
             v1 = bytes(msg.get_msgbuf())[:1] == b"\xfe"  # type: ignore[attr-defined]  # MAVLink 1's magic
-            self.vehicle = Vehicle(src, comp, msg.autopilot, msg.type, v1)  # type: ignore[attr-defined]
+            raw = bytes(msg.get_msgbuf())  # type: ignore[attr-defined]
+            signed = not v1 and len(raw) > 2 and bool(raw[2] & 0x01)  # MAVLink 2's incompat flag: signed
+            self.vehicle = Vehicle(src, comp, msg.autopilot, msg.type, v1, signed)  # type: ignore[attr-defined]
             self.conn.target_system, self.conn.target_component = src, comp  # type: ignore[attr-defined]
             return self.vehicle
-        which = (
-            ""
-            if system is None
-            else f" with system id {system}" + ("" if component is None else f", component {component}")
-        )
+        asked = [f"system id {system}"] if system is not None else []
+        asked += [f"component {component}"] if component is not None else []
+        which = f" with {', '.join(asked)}" if asked else ""
+        # found by an audit: --target-component alone said "no HEARTBEAT" where heartbeats came
+        others = ", ".join(f"system {a} component {b}" for a, b in heard)
+        got = f"heard only {others}" if others else "no HEARTBEAT"
         raise LinkError(
-            f"no vehicle{which} heard on {self.url} within {timeout_s:g} s (no HEARTBEAT); "
+            f"no vehicle{which} heard on {self.url} within {timeout_s:g} s ({got}); "
             "nothing was sent, the vehicle's mission is unchanged"
         )
 
@@ -250,17 +257,42 @@ class Link:
             self.mission_type,
         )
 
-    def _holds_now(self, started: bool) -> str:
-        """What the vehicle holds of the mission type under way after a failed upload, in words."""
+    def silence_hint(self) -> str:
+        """Why the vehicle may not answer at all, in words ('' when nothing is known)."""
+        v = self._target()
+        if v.signed and not self.conn.mav.signing.sign_outgoing:  # type: ignore[attr-defined]
+            return (
+                " (its heartbeat is signed and this link does not sign: a vehicle that requires "
+                "signing ignores unsigned messages; give --signing-key)"
+            )
+        return v.silence_hint()
+
+    def _holds_now(self, sent: str) -> str:
+        """What the vehicle holds of the mission type under way after a failed upload, in words,
+        as far as is known: ``sent`` is ``none`` (no item was requested, the count refused),
+        ``unheard`` (no item was requested and nothing answered the count), ``some`` or ``all``
+        (every item sent, and no acknowledgement nor a download shows what the vehicle took)."""
         v = self._target()
         kind = {code: name for name, code in MISSION_TYPES.items()}.get(self.mission_type, "mission")
         what = {"rally": "rally points"}.get(kind, kind)
-        if not started:
+        if sent == "none" or (sent == "unheard" and not v.ardupilot):
             return f"the vehicle still holds its previous {what}"
-        if v.ardupilot and kind == "fence":  # received into a buffer, written once complete
+        fence = v.ardupilot and kind == "fence"  # received into a buffer, written once complete
+        if sent == "all":  # found by an audit: a mission whose last acknowledgement was lost
+            other = f"its previous {what}" if fence or not v.ardupilot else f"an incomplete {what}"
+            return f"it holds the new {what} (its acknowledgement lost) or {other}: download it to see" + (
+                "" if fence or not v.ardupilot else ", or upload again or clear it before arming"
+            )
+        if fence:
             return (
                 "an ArduPilot vehicle keeps its previous fence until a fence upload completes "
                 "(MissionItemProtocol_Fence): it still holds it"
+            )
+        if sent == "unheard":  # found by an audit: said "incomplete" as a fact
+            return (
+                f"an ArduPilot vehicle drops its {what} when it takes the count, and nothing shows "
+                f"whether this one did: it holds its previous {what}, or none; download it to see, "
+                "or upload again or clear it before arming"
             )
         if v.ardupilot:
             return (
@@ -312,6 +344,8 @@ class Link:
             and (mission.items or mission.home_set or sends_home(mission, False))
         ):
             notes.append(self._home_note(mission))
+        if "mission" not in counts and only is None:  # found by an audit: said by the text only
+            notes.append("the file holds no mission items: the vehicle's mission is as it was")
         return UploadResult(
             sum(counts.values()),
             time.monotonic() - start,

@@ -117,7 +117,16 @@ class UploadTransfer:
             self._on_request(msg.seq, now)  # type: ignore[attr-defined]
         elapsed = time.monotonic() - self.start
         if verify:
-            link._verify_items(self.items)
+            try:
+                link._verify_items(self.items)
+            except LinkError as exc:
+                if str(exc).startswith("verify failed"):
+                    raise
+                # found by an audit: a download that failed after an accepted upload hid it
+                raise LinkError(
+                    f"the vehicle accepted the upload ({self.count} items), but the download to "
+                    f"verify it failed ({exc}): it holds the new mission, not verified"
+                ) from None
         return UploadResult(self.count, elapsed, self.requests, self.resends, verify)
 
     def _on_silence(self, now: float, *, wait: float, fast: bool, give_up: float) -> UploadResult | None:
@@ -139,14 +148,14 @@ class UploadTransfer:
                 if self.sent
                 else "before it requested any item"
                 + (" (it answered a repeated MISSION_COUNT with DENIED: busy)" if self.denied else "")
-                + v.silence_hint()
+                + link.silence_hint()
             )
             checked = (  # found by an audit: the check's own wait was not said
                 ", nor did a download show that it holds the mission" if len(self.sent) == self.count else ""
             )
             raise LinkError(
                 f"upload failed: the vehicle stopped answering {done} (nothing for {give_up:g} s{checked}); "
-                f"{link._holds_now(bool(self.sent) or v.ardupilot)}"
+                f"{link._holds_now(self._sent_state())}"
             )
         if self.last is None and now - self.last_tx >= wait:
             self.resends += 1
@@ -163,6 +172,12 @@ class UploadTransfer:
             self.last_tx = now
         return None
 
+    def _sent_state(self) -> str:
+        """How far the transfer went, for :meth:`auvmission.link.Link._holds_now`."""
+        if not self.sent:
+            return "unheard"
+        return "all" if len(self.sent) == self.count else "some"
+
     def _on_ack(self, result: int) -> bool:
         """A MISSION_ACK: True when the transfer is complete; raise when the vehicle refused."""
         link = self.link
@@ -173,7 +188,7 @@ class UploadTransfer:
                 return False  # a stale acknowledgement of an earlier transfer
             raise LinkError(
                 f"upload failed: the vehicle acknowledged after only {len(self.sent)} of {self.count} "
-                f"items; {link._holds_now(True)}"
+                f"items; {link._holds_now('some')}"
             )
         if result == mav.MAV_MISSION_INVALID_SEQUENCE and self.sent:
             # ArduPilot keeps the transfer alive; after our probe it means the vehicle holds item
@@ -197,7 +212,7 @@ class UploadTransfer:
         raise LinkError(
             "upload failed: "
             + result_message(result, count=self.count, item=item, seq=self.last)
-            + f"; {link._holds_now(bool(self.sent))}"
+            + f"; {link._holds_now('some' if self.sent else 'none')}"
         )
 
     def _on_request(self, seq: int, now: float) -> None:
@@ -248,7 +263,7 @@ def download_items(link: Link, progress: Progress | None) -> list[MissionItem]:
     if count is None:
         raise LinkError(
             f"download failed: the vehicle did not answer MISSION_REQUEST_LIST ({link.retries} retries)"
-            + v.silence_hint()
+            + link.silence_hint()
         )
     items: list[MissionItem] = []
     rtt = link.timeout_s / 4
@@ -271,8 +286,10 @@ def download_items(link: Link, progress: Progress | None) -> list[MissionItem]:
                     if tries == 1:
                         rtt = 0.8 * rtt + 0.2 * (time.monotonic() - sent_at)
             waited += time.monotonic() - sent_at
-        if got is None:
-            raise LinkError(f"download failed: item {seq} of {count} never arrived ({link.retries} retries)")
+        if got is None:  # found by an audit: "(5 retries)" where the adaptive wait sent 23
+            raise LinkError(
+                f"download failed: item {seq} of {count} never arrived ({tries} requests in {waited:.1f} s)"
+            )
         items.append(item_from_message(got))
         if progress is not None:
             progress(seq + 1, count)

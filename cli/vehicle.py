@@ -115,8 +115,6 @@ def upload(
     click.echo(f"uploaded {uploaded.items} items ({parts}) in {uploaded.seconds:.2f} s{checked}")
     if uploaded.note:
         click.echo(f"note: {uploaded.note}", err=True)
-    if "mission" not in uploaded.by_type and only is None:
-        click.echo("note: the file holds no mission items: the vehicle's mission is as it was", err=True)
 
 
 @click.command(cls=NetCommand)

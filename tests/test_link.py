@@ -862,3 +862,114 @@ def test_a_camera_command_s_fractional_x_is_refused_before_sending() -> None:
     item = MissionItem(DO_DIGICAM_CONTROL, 3, 0.5, 0.0, 0.0)
     with pytest.raises(InputError, match=r"DO_DIGICAM_CONTROL in frame 3 has x \(param5\) = 0.5"):
         wire_xy(item)
+
+
+def _failed_upload(vehicle: ArduLikeVehicle, port: int, mission: Mission, *, verify: bool = False) -> str:
+    """The LinkError of an upload to ``vehicle`` on ``port`` (started here), with short timeouts."""
+    vehicle.start()
+    try:
+        with connect(f"udpout:127.0.0.1:{port}", timeout_s=0.3, retries=2) as link:
+            link.wait_vehicle(timeout_s=5.0)
+            with pytest.raises(LinkError) as failed:
+                link.upload(mission, verify=verify)
+    finally:
+        vehicle.stop()
+    return str(failed.value)
+
+
+def test_an_upload_the_vehicle_never_answered_says_its_mission_is_unknown() -> None:
+    """Found by an audit: an ArduPilot vehicle that requires signing ignored an unsigned upload,
+    kept its mission, and the error said it "now holds an incomplete mission"."""
+    port = free_port()
+    vehicle = ArduLikeVehicle(port, signing_key=bytes(range(32)))
+    said = _failed_upload(vehicle, port, big_mission(6))
+    assert "its heartbeat is signed and this link does not sign" in said and "--signing-key" in said
+    assert "nothing shows whether this one did: it holds its previous mission, or none" in said
+    assert "now holds an incomplete" not in said
+
+
+def test_an_upload_whose_last_acknowledgement_is_lost_says_it_may_be_whole() -> None:
+    """Found by an audit: a vehicle that stored every item and then went silent was said to hold
+    an incomplete mission; it held the whole new one."""
+    mission = big_mission(6)
+    port = free_port()
+    vehicle = ArduLikeVehicle(port, mute_when_complete=True)
+    said = _failed_upload(vehicle, port, mission)
+    assert len(vehicle.stored) == len(mission.all_items)  # the whole new mission
+    assert "it holds the new mission (its acknowledgement lost) or an incomplete mission" in said
+
+
+def test_a_verify_whose_download_fails_says_the_upload_was_accepted() -> None:
+    """Found by an audit: the error named the failed download only, as if the upload had failed."""
+    mission = big_mission(6)
+    port = free_port()
+    vehicle = ArduLikeVehicle(port, deny_download=mav.MAV_MISSION_DENIED)
+    said = _failed_upload(vehicle, port, mission, verify=True)
+    assert said.startswith("mission: the vehicle accepted the upload (6 items), but the download to verify")
+    assert said.endswith("it holds the new mission, not verified")
+    assert len(vehicle.stored) == len(mission.all_items)
+
+
+class _StallingVehicle(ArduLikeVehicle):
+    """Answers no request for item 3 or later of a download; counts them."""
+
+    asked = 0
+
+    def _handle(self, msg) -> None:  # type: ignore[no-untyped-def]
+        if msg.get_type() in ("MISSION_REQUEST_INT", "MISSION_REQUEST") and msg.seq >= 3:
+            self.asked += 1
+            return
+        super()._handle(msg)
+
+
+def test_a_download_that_stalls_says_how_many_requests_it_sent() -> None:
+    """Found by an audit: it said "(5 retries)" where its adaptive wait had sent 23 requests."""
+    port = free_port()
+    vehicle = _StallingVehicle(port)
+    vehicle.start()
+    try:
+        with connect(f"udpout:127.0.0.1:{port}", timeout_s=0.3, retries=2) as link:
+            link.wait_vehicle(timeout_s=5.0)
+            link.upload(big_mission(8))
+            with pytest.raises(LinkError) as failed:
+                link.download()
+    finally:
+        vehicle.stop()
+    assert f"item 3 of 8 never arrived ({vehicle.asked} requests in " in str(failed.value)
+
+
+def test_a_target_component_alone_that_is_not_heard_names_it_and_what_was_heard() -> None:
+    """Found by an audit: `--target-component 5` alone said "no HEARTBEAT" though one came."""
+    port = free_port()
+    vehicle = ArduLikeVehicle(port)
+    vehicle.start()
+    try:
+        with connect(f"udpout:127.0.0.1:{port}", timeout_s=0.3, retries=2) as link:
+            with pytest.raises(LinkError) as failed:
+                link.wait_vehicle(timeout_s=1.5, component=5)
+    finally:
+        vehicle.stop()
+    assert "no vehicle with component 5 heard" in str(failed.value)
+    assert "(heard only system 1 component 1)" in str(failed.value)
+
+
+def test_upload_json_gives_the_note_of_a_file_without_mission_items(tmp_path: Path) -> None:
+    """Found by an audit: the text said the vehicle's mission was as it was; --json said nothing."""
+    from auvmission.formats import plan_text
+
+    fenced = read_mission(_fenced_plan(tmp_path / "fenced.plan"))
+    src = tmp_path / "fence-only.plan"
+    src.write_text(plan_text(Mission(fenced.home, (), fenced.fence, fenced.rally), cruise_speed_mps=1.0))
+    port = free_port()
+    vehicle = ArduLikeVehicle(port)
+    vehicle.start()
+    try:
+        url = f"udpout:127.0.0.1:{port}"
+        result = CliRunner().invoke(main, ["upload", str(src), "--connect", url, "--json"])
+    finally:
+        vehicle.stop()
+    assert result.exit_code == 0, result.output
+    assert (
+        "the file holds no mission items: the vehicle's mission is as it was"
+        in json.loads(result.stdout)["note"]
+    )

@@ -58,8 +58,11 @@ class ScriptedLink:
     def _holds(self, items) -> bool:
         return self.holds
 
-    def _holds_now(self, started: bool) -> str:
-        return "holds-now"
+    def _holds_now(self, sent: str) -> str:
+        return f"holds-now {sent}"
+
+    def silence_hint(self) -> str:
+        return ""
 
     def _verify_items(self, items) -> None:
         raise AssertionError("not asked to verify")
