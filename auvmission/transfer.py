@@ -141,7 +141,7 @@ class UploadTransfer:
                     self.requests,
                     self.resends,
                     True,
-                    "the final acknowledgement was lost; a download shows the mission on the vehicle",
+                    "the final acknowledgement was lost; a download shows the items on the vehicle",
                 )
             done = (
                 f"after {len(self.sent)} of {self.count} items"
