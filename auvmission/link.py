@@ -432,8 +432,11 @@ class Link:
         except LinkError:
             return False
 
-    def _verify_items(self, items: list[MissionItem]) -> None:
-        problems = compare_items(items, self._download_type(None), skip_first=self._ardupilot_home())
+    def _verify_items(self, items: list[MissionItem], held: list[MissionItem] | None = None) -> None:
+        """Compare the items sent with those the vehicle holds (``held``: downloaded already)."""
+        if held is None:
+            held = self._download_type(None)
+        problems = compare_items(items, held, skip_first=self._ardupilot_home())
         if problems:
             more = f" (and {len(problems) - 3} more)" if len(problems) > 3 else ""
             raise LinkError("verify failed: " + "; ".join(problems[:3]) + more)

@@ -118,15 +118,13 @@ class UploadTransfer:
         elapsed = time.monotonic() - self.start
         if verify:
             try:
-                link._verify_items(self.items)
-            except LinkError as exc:
-                if str(exc).startswith("verify failed"):
-                    raise
-                # found by an audit: a download that failed after an accepted upload hid it
+                held = link._download_type(None)
+            except LinkError as exc:  # found by an audit: it hid that the upload was accepted
                 raise LinkError(
                     f"the vehicle accepted the upload ({self.count} items), but the download to "
                     f"verify it failed ({exc}): it holds the new mission, not verified"
                 ) from None
+            link._verify_items(self.items, held)
         return UploadResult(self.count, elapsed, self.requests, self.resends, verify)
 
     def _on_silence(self, now: float, *, wait: float, fast: bool, give_up: float) -> UploadResult | None:
