@@ -30,7 +30,7 @@ from auvmission.item_rules import check_items
 from auvmission.items import Mission
 from auvmission.navigation import NavigationModel, navigation_model
 from auvmission.timeline import FlownMission, Timeline, fly_mission
-from auvmission.timeline_queries import last_look_tau_s, sonar_legs
+from auvmission.timeline_queries import last_look_tau_s, logging_legs, sonar_legs
 
 __all__ = ["check_mission", "check_timeline"]
 
@@ -48,8 +48,10 @@ def check_timeline(
     False), seabed clearance and the depth of the legs that follow the seabed (with
     ``bathymetry`` in ``crs``)."""
     sonar = sonar_legs(timeline, config.optimizer.sonar_legs, payload=config.payload)
-    findings = _sigma_findings(timeline, sonar, config, model) + _transect_logging_findings(
-        timeline, sonar, config
+    findings = (
+        _sigma_findings(timeline, sonar, config, model)
+        + _transect_logging_findings(timeline, sonar, config)
+        + _unlogged_findings(timeline, sonar, config)
     )
     if budgets:
         findings += _budget_findings(timeline, config)
@@ -126,6 +128,31 @@ def _transect_logging_findings(
             "on and off commands swapped?",
         )
     ]
+
+
+def _unlogged_findings(timeline: Timeline, sonar: NDArray[np.bool_], config: MissionConfig) -> list[Finding]:
+    """With ``[payload] sonar_control`` and a ``sonar_legs`` mode other than ``logged``: a warning for
+    each leg the mode counts as a sonar leg while the mission's logging commands have the sonar
+    off there (found by an audit: a plan's transit along a no-go hole, parallel to the transects,
+    was in its map and flown with the sonar off, 5.9 % of the cells below C where the logged legs
+    give 7.3 %)."""
+    if config.payload.sonar_control == SonarControl.NONE or config.optimizer.sonar_legs == SonarLegs.LOGGED:
+        return []
+    unlogged = sonar & ~logging_legs(timeline, config.payload)
+    findings = []
+    for seq in sorted({int(s) for s in timeline.seq[unlogged]}):
+        metres = float(timeline.horizontal_m[unlogged][timeline.seq[unlogged] == seq].sum())
+        findings.append(
+            Finding(
+                "warning",
+                "unlogged-sonar-leg",
+                f"the leg to item {seq} ({metres:.0f} m) counts as a sonar leg (sonar_legs = "
+                f'"{config.optimizer.sonar_legs}") but the mission has the sonar logging off there: the '
+                'map counts data the sonar does not record (sonar_legs = "logged" counts what it logs)',
+                seq,
+            )
+        )
+    return findings
 
 
 def _budget_findings(timeline: Timeline, config: MissionConfig) -> list[Finding]:

@@ -506,3 +506,27 @@ def test_a_valid_fence_is_no_finding() -> None:
     ]
     findings = check_mission(Mission(_HOME, (_WP,), (*square, *hole, *extras)), MissionConfig())
     assert not [f for f in findings if f.code == "fence-refused"]
+
+
+@pytest.mark.parametrize(
+    ("mode", "logged", "warned"),
+    [("parallel", False, True), ("parallel", True, False), ("logged", False, False)],
+)
+def test_a_leg_the_map_counts_but_the_sonar_does_not_log_is_a_warning(
+    mode: str, logged: bool, warned: bool
+) -> None:
+    """Found by an audit: with sonar logging commands and sonar_legs = "parallel", a plan's
+    transit along a no-go hole, parallel to the transects, was in its map while its commands had
+    the sonar off there; check said nothing."""
+    config = config_from_dict({"payload": {"sonar_control": "relay"}, "optimizer": {"sonar_legs": mode}})
+    down, line, far, land = clean_items()[0], wp(0.0, 10.0), wp(0.002, 10.0), clean_items()[3]
+    more = wp(0.004, 10.0)  # a second leg along the line: logged, or flown with the sonar off
+    items = [down, relay(1.0), line, far, *([] if logged else [relay(0.0)]), more, relay(0.0), land]
+    found = [f for f in check_mission(Mission(HOME, tuple(items)), config) if f.code == "unlogged-sonar-leg"]
+    assert bool(found) == warned, found
+    if warned:
+        assert found[0].severity == "warning" and found[0].seq == items.index(more) + 1
+        assert (
+            'counts as a sonar leg (sonar_legs = "parallel") but the mission has the sonar logging off'
+            in found[0].message
+        )
