@@ -138,7 +138,10 @@ def _unlogged_findings(timeline: Timeline, sonar: NDArray[np.bool_], config: Mis
     give 7.3 %)."""
     if config.payload.sonar_control == SonarControl.NONE or config.optimizer.sonar_legs == SonarLegs.LOGGED:
         return []
-    unlogged = sonar & ~logging_legs(timeline, config.payload)
+    logged = logging_legs(timeline, config.payload)
+    if not logged.any():  # never switched on: the no-logging finding says so, once
+        return []
+    unlogged = sonar & ~logged
     findings = []
     for seq in sorted({int(s) for s in timeline.seq[unlogged]}):
         metres = float(timeline.horizontal_m[unlogged][timeline.seq[unlogged] == seq].sum())

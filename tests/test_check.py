@@ -343,6 +343,8 @@ def test_a_mission_that_never_switches_the_sonar_on_is_found(mode: str) -> None:
     assert "switch relay 1" in findings[0].message
     logged = [*items[:2], relay(1.0), items[2], relay(0.0), *items[3:]]
     assert "no-logging" not in codes(check_mission(Mission(HOME, tuple(logged)), config))
+    # said once, not again for every leg the map counts
+    assert "unlogged-sonar-leg" not in codes(check_mission(Mission(HOME, tuple(other)), config))
 
 
 def test_a_sonar_switched_on_only_at_the_surface_records_nothing() -> None:
