@@ -109,6 +109,7 @@ class Plan:
             added=self.added,
             terrain=self.terrain(),
             approach_m=self.config.vehicle.acceptance_radius_m,
+            sonar_legs=self.config.optimizer.sonar_legs,
         )
 
     def mission(self) -> Mission:

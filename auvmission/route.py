@@ -37,12 +37,13 @@ from auvmission.build import (
     vertex_steps,
 )
 from auvmission.config import PayloadConfig, VehicleConfig
-from auvmission.enums import Profile, SonarControl
+from auvmission.enums import Profile, SonarControl, SonarLegs
 from auvmission.errors import InfeasibleMissionError, InputError
 from auvmission.items import Mission
 from auvmission.pattern import Pattern
 from auvmission.projection import Projection
 from auvmission.timeline import SURFACE_DEPTH_M, Seabed, Timeline
+from auvmission.timeline_queries import PARALLEL_TOLERANCE_DEG
 
 __all__ = [
     "POSITION_TOLERANCE",
@@ -52,6 +53,7 @@ __all__ = [
     "TerrainFollowing",
     "approach_points",
     "leg_purposes",
+    "logged_legs",
     "make_route",
     "position_at_time",
     "route_mission",
@@ -63,6 +65,11 @@ TRANSECT = 1
 TURN = 0
 #: Path positions closer than this to a pattern vertex are that vertex.
 POSITION_TOLERANCE = 1e-9
+#: How much wider than the map's window for a leg parallel to the lines a turn or transit is
+#: logged in (``sonar_legs = "parallel"``): the map takes the lines' direction from the flown
+#: legs, which may differ from the pattern's by a little, and logging a leg the map leaves out
+#: costs nothing.
+LOGGING_MARGIN_DEG = 1.0
 
 
 @dataclass(frozen=True)
@@ -73,7 +80,8 @@ class Route:
     last: the mission ends with a surfacing anyway); ``purpose[k]`` is ``TRANSECT`` or ``TURN`` for
     the leg from vertex k to k + 1; ``position[i]`` is vertex i's path position on the pattern;
     ``vertex_seq[i]`` the mission item (seq) vertex i becomes; ``payload`` says whether and how the
-    mission switches the sonar's logging for the ``TRANSECT`` legs; ``terrain_alt_m[i]``, when
+    mission switches the sonar's logging, ``logged[k]`` whether it logs on leg k (the ``TRANSECT``
+    legs and the others the map counts, :func:`logged_legs`); ``terrain_alt_m[i]``, when
     set, is vertex i's altitude above the seabed, written in MAV_FRAME_GLOBAL_TERRAIN_ALT (its
     depth is the seabed's minus that altitude).
     """
@@ -85,6 +93,7 @@ class Route:
     position: NDArray[np.float64]
     vertex_seq: NDArray[np.int64] = field(repr=False)
     payload: PayloadConfig = field(default_factory=PayloadConfig)
+    logged: NDArray[np.bool_] | None = field(default=None, repr=False)
     terrain_alt_m: NDArray[np.float64] | None = field(default=None, repr=False)
     #: where each vertex's waypoint is written and its depth there (the vertex itself but at a
     #: surfacing inside a transect: its approach point, see the module docstring); None: the vertices
@@ -99,6 +108,8 @@ class Route:
             raise InputError("route arrays must have one row per vertex")
         if len(self.purpose) != n - 1:
             raise InputError("a route has one purpose per leg")
+        if self.logged is not None and len(self.logged) != n - 1:
+            raise InputError("a route has one logging flag per leg")
 
     def waypoints(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Where each vertex's waypoint is written (projected metres) and its depth there."""
@@ -116,9 +127,11 @@ class Route:
 
     @property
     def logged_legs(self) -> NDArray[np.bool_] | None:
-        """Per leg, whether the mission has the sonar logging on it (the ``TRANSECT`` legs); None
-        when the payload switches nothing."""
-        return None if self.payload.sonar_control == "none" else self.purpose == TRANSECT
+        """Per leg, whether the mission has the sonar logging on it (``logged``, by default the
+        ``TRANSECT`` legs); None when the payload switches nothing."""
+        if self.payload.sonar_control == SonarControl.NONE:
+            return None
+        return self.purpose == TRANSECT if self.logged is None else self.logged
 
     def pattern_index(self, vertices: NDArray[np.int64]) -> NDArray[np.int64]:
         """The route index of pattern vertices (added and surfacing vertices come between them)."""
@@ -129,6 +142,35 @@ class Route:
     def steps(self) -> tuple[tuple[str, ...], ...]:
         """The items after each vertex's waypoint (:func:`auvmission.build.vertex_steps`)."""
         return vertex_steps(len(self.xy_m), self.surfacing_vertices, sonar_leg=self.logged_legs)
+
+
+def logged_legs(
+    xy_m: NDArray[np.float64], purpose: NDArray[np.int8], angle_deg: float, sonar_legs: str
+) -> NDArray[np.bool_]:
+    """The legs of a route the written mission logs the sonar on: the ``TRANSECT`` legs, and every
+    other leg the map of ``sonar_legs`` counts, so that the map counts no data the sonar does not
+    record: with ``parallel``, the turns and transits within ``PARALLEL_TOLERANCE_DEG`` (and
+    :data:`LOGGING_MARGIN_DEG`) of the lines' heading ``angle_deg`` (a transit along a no-go zone's
+    edge, say); with ``all``, every leg; with ``logged`` (the map counts what is logged), only the
+    ``TRANSECT`` legs.
+
+    >>> xy = np.array([[0.0, 0.0], [0.0, 100.0], [40.0, 100.0], [40.0, 160.0], [40.0, 160.0]])
+    >>> purpose = np.array([TRANSECT, TURN, TURN, TURN], np.int8)
+    >>> logged_legs(xy, purpose, 0.0, "parallel").tolist()
+    [True, False, True, False]
+    >>> logged_legs(xy, purpose, 0.0, "logged").tolist()
+    [True, False, False, False]
+    """
+    transect = purpose == TRANSECT
+    if sonar_legs == SonarLegs.LOGGED:
+        return transect
+    d = np.diff(np.asarray(xy_m, float), axis=0)
+    moves = np.hypot(d[:, 0], d[:, 1]) > 0.0
+    if sonar_legs == SonarLegs.ALL:
+        return transect | moves
+    heading = np.degrees(np.arctan2(d[:, 0], d[:, 1])) % 180.0
+    off = np.abs((heading - angle_deg % 180.0 + 90.0) % 180.0 - 90.0)
+    return transect | (moves & (off <= PARALLEL_TOLERANCE_DEG + LOGGING_MARGIN_DEG))
 
 
 def leg_purposes(pattern: Pattern) -> NDArray[np.int8]:
@@ -205,6 +247,7 @@ def make_route(
     added: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None,
     terrain: TerrainFollowing | None = None,
     approach_m: float = 0.0,
+    sonar_legs: str = SonarLegs.LOGGED,
 ) -> Route:
     """The route of a pattern with surfacings at the given path positions (split where needed).
 
@@ -212,10 +255,11 @@ def make_route(
     waypoints of :func:`auvmission.bathymetry.tolerance_vertices`); they keep their leg's purpose.
     A surfacing position at a vertex surfaces there; one inside a leg adds a vertex at that point,
     at the depth the vehicle passes it (linear between the vertices around it). ``payload``
-    (default: none) says how the written mission switches the sonar for the transects;
-    ``terrain`` writes the path's waypoints as altitudes above the seabed. ``approach_m`` (the
-    vehicle's acceptance radius) puts the waypoint of a surfacing inside a transect that far on
-    along the line (:func:`approach_points`).
+    (default: none) says how the written mission switches the sonar: on for the transects and
+    for the other legs the map of ``sonar_legs`` counts (:func:`logged_legs`; the default,
+    ``logged``, the transects alone); ``terrain`` writes the path's waypoints as altitudes above
+    the seabed. ``approach_m`` (the vehicle's acceptance radius) puts the waypoint of a surfacing
+    inside a transect that far on along the line (:func:`approach_points`).
     """
     payload = payload or PayloadConfig()
     path = pattern.path_xy
@@ -255,6 +299,9 @@ def make_route(
     surface_arr = np.array(surface, bool)
     purpose_arr = np.array(purpose, np.int8)
     xy_arr = np.array(xy, float).reshape(-1, 2)
+    logged = None
+    if payload.sonar_control != SonarControl.NONE:
+        logged = logged_legs(xy_arr, purpose_arr, pattern.angle_deg, sonar_legs)
     depth_arr = np.array(depth, float)
     altitude = None
     if terrain is not None:
@@ -281,9 +328,10 @@ def make_route(
         vertex_seq=vertex_item_seqs(
             len(xy),
             frozenset(np.flatnonzero(surface_arr).tolist()),
-            sonar_leg=None if payload.sonar_control == SonarControl.NONE else purpose_arr == TRANSECT,
+            sonar_leg=logged,
         ),
         payload=payload,
+        logged=logged,
         terrain_alt_m=altitude,
         approach_xy_m=approach_xy,
         approach_depth_m=approach_depth,

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import dataclasses
 
+import numpy as np
+
 from auvmission.config import PayloadConfig
 from auvmission.items import DO_SET_RELAY, DO_SET_SERVO, NAV_LAND, NAV_LOITER_TIME, NAV_WAYPOINT, Mission
 from auvmission.plan import Plan
@@ -46,19 +48,43 @@ def flown_states(mission: Mission, payload: PayloadConfig) -> dict[int, bool]:
     return flown
 
 
-def check_brackets(route: Route, mission: Mission, payload: PayloadConfig) -> None:
-    """The legs flown with logging are exactly the route's transect legs; every surfacing item,
-    the descent from home and the final ascent are flown with the sonar off."""
+def _counted_legs(route: Route, mode: str) -> tuple[list[bool], list[bool]]:
+    """Per leg of the route, whether the map of ``mode`` counts it as a sonar leg, and whether it
+    lies within 1 degree of that rule's edge (either way is right there): the transects; with
+    ``all`` every other leg that moves; with ``parallel`` the other legs within 10 degrees of the
+    lines' heading (the length-weighted mean direction of the transect legs, as axes)."""
+    d = np.diff(route.xy_m, axis=0)
+    length = np.hypot(d[:, 0], d[:, 1])
+    transect = route.purpose == TRANSECT
+    if mode == "logged":
+        return transect.tolist(), [False] * len(transect)
+    if mode == "all":
+        return (transect | (length > 0)).tolist(), [False] * len(transect)
+    doubled = 2.0 * np.arctan2(d[:, 0], d[:, 1])
+    w = length * transect
+    lines = np.degrees(np.arctan2((w * np.sin(doubled)).sum(), (w * np.cos(doubled)).sum()) / 2.0)
+    heading = np.degrees(np.arctan2(d[:, 0], d[:, 1]))
+    off = np.abs((heading - lines + 90.0) % 180.0 - 90.0)
+    counted = transect | ((length > 0) & (off <= 10.0))
+    edge = ~transect & (length > 0) & (off > 9.0) & (off < 11.0)
+    return counted.tolist(), edge.tolist()
+
+
+def check_brackets(route: Route, mission: Mission, payload: PayloadConfig, mode: str = "parallel") -> None:
+    """The legs flown with logging are exactly the route's legs the map of ``sonar_legs = mode``
+    counts (the transects, and with ``parallel`` or ``all`` the other legs it counts); every
+    surfacing item, the descent from home and the final ascent are flown with the sonar off."""
     flown = flown_states(mission, payload)
+    counted, edge = _counted_legs(route, mode)
     vertex_of = {int(s): i for i, s in enumerate(route.vertex_seq)}
     for seq, logging in flown.items():
         item = mission.all_items[seq]
         i = vertex_of.get(seq)
         if i is None or i == 0:  # a surfacing item, the final ascent or the first descent
             assert not logging, f"item {seq} ({item.command}) is flown with the sonar on"
-        else:
-            assert logging == (route.purpose[i - 1] == TRANSECT), f"leg {i - 1} to item {seq}"
-    assert sum(flown[int(s)] for s in route.vertex_seq[1:]) == int((route.purpose == TRANSECT).sum())
+        elif not edge[i - 1]:
+            assert logging == counted[i - 1], f"leg {i - 1} to item {seq}"
+    assert sum(flown[int(s)] for s in route.vertex_seq[1:]) >= int((route.purpose == TRANSECT).sum())
 
 
 def with_payload(plan: Plan, payload: PayloadConfig, **vehicle: str) -> Plan:

@@ -11,11 +11,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 from click.testing import CliRunner
+from metric_area import lonlat
 from sonar_logging import CONTROLS, check_brackets, with_payload
 
 from auvmission import formats
-from auvmission.area import read_area
+from auvmission.area import area_from_rings, read_area
 from auvmission.certainty import evaluate_mission
+from auvmission.check import check_mission
 from auvmission.config_file import load_config
 from auvmission.items import (
     DO_SET_RELAY,
@@ -27,6 +29,7 @@ from auvmission.items import (
 from auvmission.plan import Plan, initial_plan
 from auvmission.route import TRANSECT
 from auvmission.surfacing import greedy_surfacing_result
+from auvmission.timeline_queries import logging_legs, sonar_legs
 from cli.main import main
 
 SAMPLES = Path(__file__).resolve().parent.parent / "samples"
@@ -133,6 +136,34 @@ def test_planning_with_logged_legs_evaluates_as_the_parallel_map(
     parallel, _, _ = evaluate_mission(mission, area, config, sonar_mode="parallel")
     assert logged.mean == pytest.approx(parallel.mean, abs=1e-12)
     np.testing.assert_allclose(logged.probability, parallel.probability, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("mode", ["parallel", "all", "logged"])
+@pytest.mark.parametrize("control", sorted(CONTROLS))
+def test_the_sonar_logs_every_leg_the_map_counts(mode: str, control: str) -> None:
+    """Found by an audit: a transit past a no-go zone, running along the lines, was a sonar leg in
+    the map of ``sonar_legs = "parallel"`` (and every turn in the map of ``"all"``) while the
+    written mission had the sonar's logging off there: the map counted data the sonar never
+    recorded. The sonar now logs on every leg the map counts; with ``"logged"`` on the transects."""
+    hole = [(183.0, 420.0), (256.0, 420.0), (256.0, 451.0), (183.0, 451.0)]
+    area = area_from_rings([(lonlat([(0, 0), (400, 0), (400, 500), (0, 500)]), [lonlat(hole)])])
+    config = load_config(SAMPLES / "reference" / "mission.toml").replace("survey", angle_deg=0.0)
+    config = dataclasses.replace(config, payload=CONTROLS[control]).replace("optimizer", sonar_legs=mode)
+    plan = initial_plan(area, config).with_surfacings((5.0, 11.0))
+    route, mission = plan.route(), plan.mission()
+    flown = plan.mission_timeline()
+    counted = sonar_legs(flown, mode, payload=config.payload)
+    transect_seqs = set(route.vertex_seq[1:][route.purpose == TRANSECT].tolist())
+    others = {int(s) for s in flown.seq[counted]} - transect_seqs
+    # the case: legs besides the transects that the map counts (a turn or transit along the lines)
+    assert bool(others) == (mode != "logged"), others
+    check_brackets(route, formats.parse_waypoints(formats.waypoints_text(mission)), config.payload, mode)
+    logged = logging_legs(flown, config.payload)
+    assert not (counted & ~logged).any()
+    assert "unlogged-sonar-leg" not in {f.code for f in check_mission(mission, config)}
+    # logging adds items, not time, and the planner's route timeline is the written mission's
+    assert plan.timeline().switches == flown.switches
+    np.testing.assert_allclose(plan.timeline().t1_s, flown.t1_s, rtol=0, atol=1e-6)
 
 
 @pytest.mark.parametrize("profile", ["ardusub", "generic"])
