@@ -440,8 +440,10 @@ def _check_altitude(entry: dict[str, Any], item: MissionItem, where: str) -> Non
 
 
 def _plan_items(
-    entries: Any, where: str, out: list[tuple[MissionItem, int | None, str]], *, nested: bool = False
+    entries: Any, where: str, out: list[tuple[MissionItem, int | None, str, bool]], *, nested: bool = False
 ) -> None:
+    """The items of ``entries``, a complex item's generated items expanded in place: each with its
+    doJumpId, where it is and whether it is one of a complex item's (``nested``)."""
     if not isinstance(entries, list):
         raise InputError(f"{where}: items must be an array, not {json_kind(entries)}")
     for number, entry in enumerate(entries, start=1):
@@ -451,7 +453,7 @@ def _plan_items(
         kind = entry.get("type")
         if kind in ("SimpleItem", "missionItem"):
             item, jump = _plan_simple_item(entry, here)
-            out.append((item, jump, here))
+            out.append((item, jump, here, nested))
         elif kind == "ComplexItem" and nested:
             raise InputError(f"{here}: a complex item inside a complex item's generated items")
         elif kind == "ComplexItem":
@@ -603,6 +605,60 @@ def _plan_rally(doc: Any, source: str) -> list[MissionItem]:
     return rally
 
 
+def _jump_targets(entries: list[tuple[MissionItem, int | None, str, bool]]) -> list[MissionItem]:
+    """The items with each DO_JUMP's doJumpId made the sequence number of its target, as
+    QGroundControl's ``MissionController`` loads a plan: the doJumpId is param1 truncated to a
+    whole number (said, when it was not one), the target a simple item of the mission's own list
+    (a complex item's generated items are not searched: QGroundControl refuses the plan, and so
+    does this), and a DO_JUMP among a complex item's generated items keeps its param1, which
+    QGroundControl uploads as it is (a sequence number)."""
+    seq_of: dict[int, int] = {}
+    inside: dict[int, int] = {}  # doJumpIds only a complex item's generated items have
+    repeated: set[int] = set()
+    for seq, (_, jump, _, nested) in enumerate(entries, start=1):
+        if jump is None:
+            continue
+        if nested:
+            inside.setdefault(jump, seq)
+        else:
+            if jump in seq_of:
+                repeated.add(jump)
+            seq_of.setdefault(jump, seq)
+    items = []
+    for item, _, where, nested in entries:
+        if item.command == DO_JUMP and not nested and not math.isnan(item.params[0]):
+            param = item.params[0]
+            jump_id = int(param)  # toward zero, as QGroundControl's static_cast<int>
+            target = seq_of.get(jump_id)
+            if target is None:
+                found = (
+                    f", which only an item of a complex item's generated items has (item {inside[jump_id]} "
+                    "of the mission): QGroundControl looks for the target among the mission's simple "
+                    'items alone and refuses such a plan ("Could not find doJumpId")'
+                    if jump_id in inside
+                    else ", which no item has"
+                )
+                raise InputError(f"{where}: DO_JUMP to doJumpId {param:g}{found}")
+            if jump_id in repeated:
+                raise InputError(
+                    f"{where}: DO_JUMP to doJumpId {param:g}, which more than one item has: "
+                    "where it jumps is not clear"
+                )
+            if not param.is_integer():
+                warnings.warn(
+                    f"{where}: DO_JUMP to doJumpId {param:g} is read as a jump to doJumpId {jump_id} "
+                    f"(item {target}), as QGroundControl reads it: a doJumpId is a whole number",
+                    AuvMissionWarning,
+                    stacklevel=3,
+                )
+            item = checked_item(
+                where, item.command, item.frame, item.lat_deg, item.lon_deg, item.alt_m,
+                (float(target), *item.params[1:]), item.autocontinue,
+            )  # fmt: skip
+        items.append(item)
+    return items
+
+
 def parse_plan(text: str, *, source: str = "mission") -> Mission:
     """Read a QGroundControl plan; complex survey items are expanded into their items."""
     doc = parse_json(text, source)
@@ -620,10 +676,10 @@ def parse_plan(text: str, *, source: str = "mission") -> Mission:
     alt = json_number(home[2], "plannedHomePosition altitude", source, allow_null=True)
     if "items" not in mission:
         raise InputError(f"{source}: the mission has no items array")
-    entries: list[tuple[MissionItem, int | None, str]] = []
+    entries: list[tuple[MissionItem, int | None, str, bool]] = []
     _plan_items(mission["items"], source, entries)
     if math.isnan(alt):  # QGroundControl writes an unknown altitude as null and loads it as NaN
-        amsl = sum(1 for it, _, _ in entries if it.frame in AMSL_FRAMES and it.command in NAV_COMMANDS)
+        amsl = sum(1 for it, _, _, _ in entries if it.frame in AMSL_FRAMES and it.command in NAV_COMMANDS)
         depths = (
             f"; the {counted(amsl, 'positional item')} given above sea level (frame 0 or 5) then "
             f"{'has its depth' if amsl == 1 else 'have their depths'} below sea level, right at sea "
@@ -638,29 +694,7 @@ def parse_plan(text: str, *, source: str = "mission") -> Mission:
             stacklevel=2,
         )
         alt = 0.0
-    seq_of: dict[int, int] = {}
-    repeated: set[int] = set()
-    for seq, (_, jump, _) in enumerate(entries, start=1):
-        if jump is not None:
-            if jump in seq_of:
-                repeated.add(jump)
-            seq_of.setdefault(jump, seq)
-    items = []
-    for item, _, where in entries:
-        if item.command == DO_JUMP and not math.isnan(item.params[0]):
-            target = seq_of.get(int(item.params[0]))
-            if target is None or not item.params[0].is_integer():
-                raise InputError(f"{where}: DO_JUMP to doJumpId {item.params[0]:g}, which no item has")
-            if int(item.params[0]) in repeated:
-                raise InputError(
-                    f"{where}: DO_JUMP to doJumpId {item.params[0]:g}, which more than one item has: "
-                    "where it jumps is not clear"
-                )
-            item = checked_item(
-                where, item.command, item.frame, item.lat_deg, item.lon_deg, item.alt_m,
-                (float(target), *item.params[1:]), item.autocontinue,
-            )  # fmt: skip
-        items.append(item)
+    items = _jump_targets(entries)
     home_item = checked_item(f"{source}, plannedHomePosition", 16, FRAME_GLOBAL, lat, lon, alt)
     fence = _plan_geofence(doc.get("geoFence"), source)
     rally = _plan_rally(doc.get("rallyPoints"), source)

@@ -617,6 +617,34 @@ def test_a_do_jump_to_a_doJumpId_two_items_have_is_refused() -> None:
     assert mission.items[3].params[0] == 3.0  # a target no other item shares is kept
 
 
+def _jump(target: float, jump_id: int = 9) -> dict:
+    return _simple(177, 2, (target, 2, 0, 0, 0, 0, 0), jump_id=jump_id)
+
+
+def test_a_do_jump_reads_its_target_as_qgroundcontrol_loads_it() -> None:
+    """QGroundControl's ``MissionController`` looks for a DO_JUMP's doJumpId (param1 cast to an
+    int) among the mission's simple items only: a jump into a survey's generated items makes it
+    refuse the plan ("Could not find doJumpId"), a fractional doJumpId is cut to a whole number,
+    and a DO_JUMP inside a survey's items is uploaded with its param1 as it is."""
+    survey = _complex("survey", [_simple(jump_id=2), _simple(jump_id=3)])
+    # a jump into the survey: refused, saying why, where it was read before as a jump to item 3
+    with pytest.raises(InputError, match=r"doJumpId 3, which only an item of a complex item's .*item 3 of"):
+        parse_plan(_plan([_simple(jump_id=1), survey, _jump(3)]))
+    with pytest.raises(InputError, match="doJumpId 5, which no item has"):
+        parse_plan(_plan([_simple(jump_id=1), survey, _jump(5)]))
+    # a jump to a simple item after the survey: the target's sequence number counts the survey's items
+    mission = parse_plan(_plan([_simple(jump_id=1), survey, _simple(jump_id=4), _jump(4)]))
+    assert mission.items[4].params[0] == 4.0
+    # a fractional doJumpId: cut toward zero, said
+    with pytest.warns(AuvMissionWarning, match=r"doJumpId 4.7 is read as a jump to doJumpId 4 \(item 4\)"):
+        mission = parse_plan(_plan([_simple(jump_id=1), survey, _simple(jump_id=4), _jump(4.7)]))
+    assert mission.items[4].params[0] == 4.0
+    # a DO_JUMP among a survey's generated items: its param1 is kept (QGroundControl uploads it)
+    inner = _complex("survey", [_simple(jump_id=2), _jump(1.0, jump_id=3)])
+    mission = parse_plan(_plan([_simple(jump_id=7), inner]))
+    assert mission.items[2].params[0] == 1.0
+
+
 def test_a_geojson_point_moved_away_from_its_properties_is_refused(tmp_path: Path) -> None:
     """Found by an audit: a point moved in a GIS tool was read where its properties still put it."""
     mission = Mission(MissionItem(16, 0, 43.1, 5.9), (MissionItem(16, 3, 43.1001, 5.9001, -5.0),))
