@@ -40,6 +40,12 @@ resolution is the answer.
 * A pair still near the requirement after that is annealed again on the map's own cells (a fine
   stage, ``COARSE_SHARE`` of the pair's steps being kept for it), from its polished chain ends:
   there the search map is the full map but for the quadrature.
+* When the walk ends with no plan that meets the requirement (its step or work budget spent, or
+  no pair met it), the uniform plan with a fix before every transect (report.json's
+  ``fix-every-transect`` baseline) is mapped too, and the written plan is the shortest of the
+  two that meets the requirement, with the replay margin first (``optimizer.fallback`` names
+  the baseline when it is that one): a plan that misses the requirement is never written where
+  the plain baseline meets it.
 
 The candidates (a plan from spacings and surfacing positions, and its score) are
 :mod:`auvmission.time_search`'s; one pair's search is :mod:`auvmission.pair_search`'s.
@@ -55,7 +61,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from auvmission.certainty import CertaintyMap, Progress
-from auvmission.errors import InfeasibleMissionError
+from auvmission.errors import AuvMissionWarning, InfeasibleMissionError
 from auvmission.pair_search import SEARCH_TARGET, anneal_pair
 from auvmission.pattern import uniform_offsets
 from auvmission.plan import Plan
@@ -137,6 +143,9 @@ class TimeOptimization:
     #: The count of cells below C a 10,000-run replay is expected to find, its clustered standard
     #: deviation, the count with the margin and the count allowed (``TimeSearch.replay_figures``).
     replay_count: dict[str, float] | None = None
+    #: The baseline written instead of the search's best when the search found no plan that meets
+    #: the requirement and the baseline does ('' when the plan is the search's own).
+    fallback: str = ""
 
     def summary(self) -> dict[str, object]:
         return {
@@ -154,6 +163,7 @@ class TimeOptimization:
             "subarea_widths_m": [round(float(w), 4) for w in self.widths_m],
             "pairs": [p.to_dict() for p in self.pairs],
             "caveat": self.caveat,
+            "fallback": self.fallback or None,
         }
 
 
@@ -368,11 +378,12 @@ def optimize_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
                 passed.add(id(cand))
                 break
     margin = chosen is not None  # every way above checked the replay margin too
+    fallback = ""
     if chosen is None:
         assert best_any is not None  # at least one pair was annealed
-        chosen = (best_any, search.full_resolution(best_any))
         if stopped_by == "met":
             stopped_by = "no_pair_met"
+        chosen, fallback = _fallback(search, best_any)
     show(budget)
     cand, cmap = chosen
     met = bool(cmap.min_ratio <= search.setting.max_min_ratio and cand.over_budget == 0 and cand.sigma_ok)
@@ -393,6 +404,15 @@ def optimize_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
                 )
             caveat = map_only_warning(cmap.min_ratio, allowed, short)
             warnings.warn(caveat, stacklevel=2)
+    if fallback and met:
+        warnings.warn(
+            f"the search found no plan that meets the requirement ({_STOPPED.get(stopped_by, stopped_by)}); "
+            f"written: the {fallback} baseline (uniform spacing, a GPS fix before every transect, "
+            f"{cand.duration_s:,.0f} s), which meets it; a larger [optimizer] iterations or "
+            "max_cell_evaluations may find a shorter plan",
+            AuvMissionWarning,
+            stacklevel=2,
+        )
     reach = search.setting.reach_m
     widths = cand.widths_m
     overlap = 1.0 - float(np.min(widths[1:-1])) / (2.0 * reach) if len(widths) > 2 and reach > 0 else 0.0
@@ -412,7 +432,46 @@ def optimize_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
         area_min_ratio=search.area_failing(cand),
         caveat=caveat,
         replay_count=search.replay_figures(cand, cmap),
+        fallback=fallback,
     )
+
+
+#: What ``stopped_by`` says of a walk that found no plan meeting the requirement, in words.
+_STOPPED = {
+    "work_budget": "its work budget, [optimizer] max_cell_evaluations, ran out first",
+    "iterations": "its step budget, from [optimizer] iterations, ran out first",
+    "no_pair_met": "no pair of line and surfacing counts it searched met it",
+    "no_line_count_met": "no line count it searched met it",
+}
+
+#: The baseline the search falls back on (report.json's ``baselines`` name).
+FALLBACK = "fix-every-transect"
+
+
+def _fallback(search: TimeSearch, best: TimeCandidate) -> tuple[tuple[TimeCandidate, CertaintyMap], str]:
+    """The search's best candidate or, when it meets the requirement and the best does not (or
+    meets it without the replay margin while it has it, or is shorter meeting it as well), the
+    uniform pattern with a fix before every transect: report.json's ``fix-every-transect``
+    baseline, and its name ('' for the search's best)."""
+    base = search.base
+    lo, hi = search.extent
+    widths = np.diff(np.array([lo, *base.pattern.offsets_m, hi], float))
+    line_base = search.base_for(widths)
+    options = [(best, ""), (search.evaluate(widths, line_base.start_positions), FALLBACK)]
+    ratio = search.setting.max_min_ratio
+
+    def rank(entry: tuple[TimeCandidate, CertaintyMap, str]) -> tuple[bool, bool, float, float, bool]:
+        cand, cmap, name = entry
+        meets = cmap.min_ratio <= ratio and cand.over_budget == 0 and cand.sigma_ok
+        confirmed = meets and search.confirmed(cand, cmap)
+        # among those that meet it the shortest, then the least energy; else the search's best
+        if not meets:
+            return (True, True, 0.0, 0.0, bool(name))
+        return (not confirmed, False, cand.duration_s, cand.energy(), bool(name))
+
+    mapped = [(cand, search.full_resolution(cand), name) for cand, name in options]
+    cand, cmap, name = min(mapped, key=rank)
+    return (cand, cmap), name
 
 
 def _manoeuvre_s(search: TimeSearch) -> float:

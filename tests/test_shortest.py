@@ -387,18 +387,51 @@ def test_a_plan_short_because_its_search_ran_out_of_steps_says_so(
 ) -> None:
     """A search that spent its whole step budget before a plan met the requirement may have
     missed one: the shortfall (the warning, report.json, ``--strict``'s error) says so and what
-    to raise; a plan short without a search (``--no-optimize``) does not."""
+    to raise; a plan short without a search (``--no-optimize``) does not. (With 60 m nominal
+    spacing, so that the fix-every-transect baseline misses the requirement too: 22 % below C.)"""
     config = load_config(reference_config).replace("optimizer", iterations=2, cell_m=(25.0, 2.0))
+    config = config.replace("survey", spacing_m=60.0)
     area = read_area(reference_area)
     survey = plan_survey(area, config, compare=False)
     optimizer = survey.report["optimizer"]
     assert not survey.met and optimizer["stopped_by"] == "iterations" and optimizer["iterations"] >= 8
+    assert optimizer["fallback"] is None
     steps = f"{optimizer['iterations']:,}"
     spent = f"the search spent its whole step budget ({steps} steps, from [optimizer] iterations)"
     assert spent in survey.shortfall
     assert survey.report["requirement"]["shortfall"] == survey.shortfall
     plain = plan_survey(area, config, optimize=False, compare=False)
     assert not plain.met and "budget" not in plain.shortfall
+
+
+@pytest.mark.parametrize("budget", ["iterations", "max_cell_evaluations"])
+def test_a_search_that_finds_no_plan_meeting_it_writes_the_baseline_that_does(
+    reference_area: Path, reference_config: Path, tmp_path: Path, budget: str
+) -> None:
+    """Found measuring punta-del-este: a search that ran out of its budget wrote its best plan,
+    0.343 % below C, where report.json's fix-every-transect baseline met the requirement at 1.3 %
+    more mission time. Such a search now writes the baseline (it meets the requirement, with
+    the replay margin here), says so on stderr and in ``optimizer.fallback``, and its report's
+    shortfall is empty."""
+    cfg = tmp_path / "short.toml"
+    limit = "iterations = 2" if budget == "iterations" else "iterations = 3000\nmax_cell_evaluations = 1000"
+    cfg.write_text(reference_config.read_text().replace("iterations = 3000", limit))
+    out = tmp_path / "out"
+    args = ["plan", str(reference_area), "--config", str(cfg), "-o", str(out), "--json"]
+    result = CliRunner().invoke(main, args, catch_exceptions=False)
+    assert result.exit_code == 0, result.output
+    report = json.loads(result.stdout)
+    optimizer = report["optimizer"]
+    assert optimizer["stopped_by"] == ("iterations" if budget == "iterations" else "work_budget")
+    assert optimizer["fallback"] == "fix-every-transect" and optimizer["replay_margin"]
+    assert report["requirement"]["met"] and report["requirement"]["shortfall"] == ""
+    assert "written: the fix-every-transect baseline" in result.stderr
+    [baseline] = [b for b in report["baselines"] if b["name"] == "fix-every-transect"]
+    assert baseline["met"] and report["duration_s"] == baseline["duration_s"]
+    assert report["fixes"] == baseline["fixes"] == report["transects"] - 1
+    # the written mission is that plan: a fix before every transect, as info reads the file
+    info = CliRunner().invoke(main, ["info", str(out / "mission.waypoints"), "--json"])
+    assert json.loads(info.stdout)["fixes"] == baseline["fixes"]
 
 
 def _wide_short_box(reference_config: Path, **optimizer: float) -> tuple[Area, MissionConfig]:
