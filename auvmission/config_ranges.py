@@ -71,7 +71,7 @@ RANGES: dict[str, dict[str, Range]] = {
     "vehicle": {
         "speed_mps": Range(0.05, 20.0),
         "vertical_speed_mps": Range(0.01, 10.0),
-        "surface_wait_s": Range(0.0, 86_400.0),
+        "surface_wait_s": _open(0.0, 86_400.0),  # a fix takes time: a 0 s hold fixes nothing
         "endurance_s": _open(0.0, 3.2e7),
         "hotel_power_w": Range(0.0, 1e6),
         "propulsion_power_w": Range(0.0, 1e6),

@@ -51,8 +51,22 @@ def test_defaults_are_what_no_file_gives() -> None:
         ({"survey": 3}, r"\[survey\] must be a table"),
         # found by an audit: a key before any section was called an unknown section
         ({"spacing_m": 30.0}, r"key spacing_m is outside every section: give it under its section"),
+        # found by an audit: a 0 s wait planned surfacings that got no fix (8 of them, 0 fixes)
+        (
+            {"vehicle": {"surface_wait_s": 0.0}},
+            r"\[vehicle\] surface_wait_s = 0.0 is out of range: .*\(0, 86400\]",
+        ),
     ],
-    ids=["section", "key", "range", "type", "open-interval", "not-a-table", "key-outside-sections"],
+    ids=[
+        "section",
+        "key",
+        "range",
+        "type",
+        "open-interval",
+        "not-a-table",
+        "key-outside-sections",
+        "no-fix-wait",
+    ],
 )
 def test_bad_mission_files_name_the_key(data, match: str) -> None:
     with pytest.raises(InputError, match=match):
