@@ -39,7 +39,12 @@ from auvmission.pattern import Geometry, to_track_frame
 from auvmission.projection import Projection
 from auvmission.setting import EvaluationSetting
 from auvmission.timeline import Timeline, build_timeline, seabed_for
-from auvmission.timeline_queries import dominant_heading_deg, sonar_legs, submerged_legs
+from auvmission.timeline_queries import (
+    TRANSECT_TOLERANCE_DEG,
+    dominant_heading_deg,
+    sonar_legs,
+    submerged_legs,
+)
 from auvmission.workspace import Looks, Workspace, find_looks, make_workspace
 
 __all__ = [
@@ -56,6 +61,7 @@ __all__ = [
     "hit_probability",  # from auvmission.combine (auvmission.scoring, auvmission.replay)
     "look_radius_m",
     "look_sigma_m",  # from auvmission.combine (auvmission.scoring, auvmission.replay)
+    "mission_heading_deg",
     "prepare",
     "table_text",
     "transect_lines_v",
@@ -185,13 +191,40 @@ def prepare(
     if workspace is not None:
         angle, ws = workspace.angle_deg, workspace
     else:
-        angle = dominant_heading_deg(timeline, submerged_legs(timeline)) if angle_deg is None else angle_deg
+        angle = mission_heading_deg(timeline, config) if angle_deg is None else angle_deg
         ws = make_workspace(area_xy, angle, resolved.cell_m)
     radius = look_radius_m(timeline, resolved, search_sigmas)
     if workspace is None:
         ws = _within_look_budget(ws, area_xy, timeline, sonar, radius)
     looks = find_looks(ws, timeline, sonar, radius)
     return Evaluation(ws, looks, transect_lines_v(timeline, sonar, angle), angle)
+
+
+def mission_heading_deg(timeline: Timeline, config: MissionConfig) -> float:
+    """The heading a mission file's map is laid along: its legs' dominant direction, or the
+    mission file's ``[survey] angle_deg`` (as the plan lays its lines, modulo 180) when that is a
+    number the legs run within ``TRANSECT_TOLERANCE_DEG`` of, so that a map of a planned mission
+    has the plan's own cells; a direction a hair short of 180 degrees is 0 (found by an audit: a
+    plan at angle_deg = 0 had cells one way, its ``evaluate`` at 179.9999997 degrees the other,
+    23,985 against 23,988 cells and 0.108 % below C against 0.175 %).
+
+    >>> from auvmission.config import MissionConfig, SurveyConfig
+    >>> from auvmission.timeline import Timeline
+    >>> north = Timeline.from_segments(
+    ...     np.array([[0.0, 0.0, -1e-6, 500.0, 20.0, 20.0, 0.0, 250.0]]), dive=[0], seq=[1],
+    ...     fixes=[(0.0, 0.0, 0.0)], moving=[True])
+    >>> mission_heading_deg(north, MissionConfig())
+    0.0
+    >>> mission_heading_deg(north, MissionConfig(survey=SurveyConfig(angle_deg=180.0)))
+    0.0
+    """
+    inferred = dominant_heading_deg(timeline, submerged_legs(timeline))
+    configured = config.survey.angle_deg
+    if not isinstance(configured, str):
+        plan = float(configured) % 180.0
+        if abs((inferred - plan + 90.0) % 180.0 - 90.0) <= TRANSECT_TOLERANCE_DEG:
+            return plan
+    return 0.0 if inferred > 180.0 - 1e-6 else inferred
 
 
 def look_radius_m(

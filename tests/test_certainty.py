@@ -1,9 +1,12 @@
 from __future__ import annotations
 
 import itertools
+import json
+from pathlib import Path
 
 import numpy as np
 import pytest
+from click.testing import CliRunner
 from scipy.stats import multivariate_normal
 from shapely.geometry import box
 
@@ -16,6 +19,7 @@ from auvmission.items import Mission
 from auvmission.projection import Projection
 from auvmission.sensor import Lrc
 from auvmission.timeline import build_timeline
+from cli.main import main
 
 
 @pytest.mark.parametrize("seed", range(6), ids=lambda s: f"seed{s}")
@@ -232,8 +236,6 @@ def test_correlated_bound_holds_against_replay_with_sigma_in_kilometres(
 def test_evaluating_a_mission_over_an_area_it_never_sees_says_so() -> None:
     """Found by an audit: a mission evaluated over an area far away gave a table of 0 % and
     spacings of -6,935 km without a word."""
-    from pathlib import Path
-
     from auvmission.area import area_from_rings, read_area
     from auvmission.certainty import evaluate_mission
     from auvmission.config_file import load_config
@@ -253,8 +255,6 @@ def test_a_mission_on_another_continent_is_said_to_be_as_far_as_it_is() -> None:
     """Found by an audit: the distance was taken in the area's UTM zone, meaningless so far away
     (22,676 km for a mission in Fiji over an area off Portugal, 17,000 km apart: more than half
     the Earth's circumference)."""
-    from pathlib import Path
-
     from auvmission.area import read_area
     from auvmission.certainty import evaluate_mission
     from auvmission.config_file import load_config
@@ -300,3 +300,37 @@ def test_a_subarea_without_cells_says_so_in_the_table() -> None:
     lines = table_text(cmap).splitlines()  # type: ignore[arg-type]
     assert lines[3].split()[:2] == ["1", "99.900"]
     assert lines[4].split() == ["2", "no", "cells", "0.400"]
+
+
+@pytest.mark.parametrize("angle", [0.0, 180.0])
+def test_evaluate_of_a_plan_at_a_fixed_angle_has_the_plans_cells(tmp_path: Path, angle: float) -> None:
+    """Found by an audit: at 65 N (the grid 1 degree off true north) a plan with angle_deg = 0
+    laid its cells one way and ``evaluate`` of its file, taking the legs' heading of 179.99999
+    degrees, the other: other cells (25,264 against 25,271 here), another MinRatio, its subareas
+    in reverse order. The map of a planned mission now has the plan's own cells."""
+    east, north = 1.0 / (111320 * np.cos(np.radians(65.0))), 1.0 / 110540
+    corners = [(0, 0), (400, 0), (400, 200), (150, 200), (150, 500), (0, 500), (0, 0)]
+    ring = [[10.3 + x * east, 65.0 + y * north] for x, y in corners]
+    area = tmp_path / "l.geojson"
+    area.write_text(json.dumps({"type": "Polygon", "coordinates": [ring]}))
+    reference = Path(__file__).resolve().parent.parent / "samples" / "reference" / "mission.toml"
+    cfg = tmp_path / "m.toml"
+    cfg.write_text(reference.read_text().replace('angle_deg = "auto"', f"angle_deg = {angle}"))
+    out = tmp_path / "out"
+    runner = CliRunner()
+    planned = runner.invoke(
+        main, ["plan", str(area), "--config", str(cfg), "--no-optimize", "-o", str(out), "--json"]
+    )
+    assert planned.exit_code == 0, planned.output
+    report = json.loads(planned.stdout)["certainty"]
+    for name in ("mission.waypoints", "mission.plan"):
+        args = ["evaluate", str(out / name), "--area", str(area), "--config", str(cfg), "--json"]
+        result = runner.invoke(main, args)
+        assert result.exit_code == 0, result.output
+        found = json.loads(result.stdout)
+        assert found["cells"] == report["cells"]
+        assert found["min_ratio"] == pytest.approx(report["min_ratio"], abs=1e-12)
+        assert found["mean"] == pytest.approx(report["mean"], abs=1e-9)
+        assert [s["mean"] for s in found["subareas"]] == pytest.approx(
+            [s["mean"] for s in report["subareas"]]
+        )
