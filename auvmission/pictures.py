@@ -90,14 +90,15 @@ def certainty_png(cmap: CertaintyMap, *, title: str = "") -> bytes:
         aspect="equal",
         interpolation="nearest",
     )
-    ax.contour(
-        np.linspace(0, nv * ws.cell_m[1], nv),
-        np.linspace(0, nu * ws.cell_m[0], nu),
-        np.nan_to_num(grid, nan=1.0),
-        levels=[cmap.certainty],
-        colors="red",
-        linewidths=0.6,
-    )
+    if min(nu, nv) >= 2:  # a contour needs two rows and two columns of cells (a 3 m area has one)
+        ax.contour(
+            np.linspace(0, nv * ws.cell_m[1], nv),
+            np.linspace(0, nu * ws.cell_m[0], nu),
+            np.nan_to_num(grid, nan=1.0),
+            levels=[cmap.certainty],
+            colors="red",
+            linewidths=0.6,
+        )
     fig.colorbar(image, ax=ax, label="P(Z >= Dmin)")
     ax.set_xlabel("cross-track (m)")
     ax.set_ylabel("along-track (m)")

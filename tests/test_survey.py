@@ -5,6 +5,7 @@ report, its files; and the report's figures against the timeline they come from
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import pytest
 import shapely
@@ -166,3 +167,17 @@ def test_a_plan_whose_sonar_legs_pass_max_sigma_does_not_meet_its_requirement() 
     assert [f for f in planned.findings if f.code == "sigma"]
     assert not planned.met and "pass max_sigma_m = 9 m" in planned.shortfall
     assert planned.report["requirement"]["met"] is False
+
+
+def test_an_area_of_one_row_of_cells_is_planned_and_drawn() -> None:
+    """Found by an audit: a 3 m x 3 m area planned, then failed drawing certainty.png ("Input z must
+    be at least a (2, 2) shaped array": the contour of a map one cell long)."""
+    from metric_area import area_from_metres
+
+    from auvmission.config_file import load_config
+
+    config = load_config(Path(__file__).resolve().parent.parent / "samples" / "reference" / "mission.toml")
+    survey = plan_survey(area_from_metres([(0, 0), (3, 0), (3, 3), (0, 3)]), config, optimize=False)
+    assert min(survey.certainty.workspace.grid.shape) == 1
+    files = survey_files(survey)
+    assert set(files) == set(SURVEY_FILES) and bytes(files["certainty.png"]).startswith(b"\x89PNG")
