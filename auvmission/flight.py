@@ -39,10 +39,15 @@ from auvmission.items import (
     command_name,
 )
 
-__all__ = ["SURFACE_DEPTH_M", "Flight"]
+__all__ = ["ACCEPT_TOLERANCE_M", "SURFACE_DEPTH_M", "Flight"]
 
 #: A vehicle shallower than this (m) is at the surface and can get a GPS fix.
 SURFACE_DEPTH_M = 0.3
+#: A waypoint this little (m) beyond the acceptance radius is within it: a planned surfacing's
+#: waypoint lies exactly the radius from the one before it, and whether the lat/lon of a file's
+#: rounding put it a micrometre inside or outside made that leg 2 m long or 0 m (found by an
+#: audit: one plan's length differed by 6 m between its .waypoints, its .plan and report.json).
+ACCEPT_TOLERANCE_M = 1e-3
 
 #: The navigation commands the timeline flies: the DO commands after one run while the next is flown.
 _NAVIGATION = frozenset(
@@ -110,7 +115,7 @@ class Flight:
         horizontal = math.dist(self.pos, target)
         end = target
         pos = self.pos
-        if accept_m > 0.0 and horizontal > accept_m:
+        if accept_m > 0.0 and horizontal > accept_m + ACCEPT_TOLERANCE_M:
             # reached once within the acceptance radius: the leg (on the line from the previous
             # waypoint, as ArduPilot tracks it) ends that far short, and the next leg starts on
             # its own line at this waypoint; the corner is cut, the time of it saved

@@ -39,6 +39,7 @@ from auvmission.build import (
 from auvmission.config import PayloadConfig, VehicleConfig
 from auvmission.enums import Profile, SonarControl, SonarLegs
 from auvmission.errors import InfeasibleMissionError, InputError
+from auvmission.flight import ACCEPT_TOLERANCE_M
 from auvmission.items import Mission
 from auvmission.pattern import Pattern
 from auvmission.projection import Projection
@@ -441,7 +442,7 @@ class _RouteFlight:
         px, py = self.px, self.py
         horizontal = math.hypot(tx - px, ty - py)
         ex, ey = tx, ty
-        if accept_m > 0.0 and horizontal > accept_m:
+        if accept_m > 0.0 and horizontal > accept_m + ACCEPT_TOLERANCE_M:
             f = 1.0 - accept_m / horizontal
             ex, ey = px + f * (tx - px), py + f * (ty - py)
             horizontal -= accept_m

@@ -63,3 +63,35 @@ def test_the_depth_range_is_of_the_items_the_vehicle_flies() -> None:
     info = describe_mission(Mission(home, (wp[0], skipped, wp[1], wp[2])), MissionConfig())
     assert (info.depth_min_m, info.depth_max_m) == (10.0, 10.0)
     assert info.summary is not None and any("skipped" in why for _, why in info.summary.unsupported)
+
+
+@pytest.mark.parametrize("profile", ["generic", "ardusub"])
+def test_every_file_of_a_plan_has_its_reports_length(tmp_path: Path, profile: str) -> None:
+    """Found by an audit: with the generic profile a surfacing's ascent waypoint lies exactly the
+    acceptance radius from the waypoint before it, and the lat/lon rounding of each file decided
+    whether that leg was 2 m long or 0 m: one plan's length was 5,269 m in report.json, 5,263 m
+    in ``info`` of its .waypoints and 5,267 m of its .plan."""
+    import json
+
+    from click.testing import CliRunner
+
+    from cli.main import main
+
+    samples = Path(__file__).resolve().parent.parent / "samples"
+    text = (samples / "reference" / "mission.toml").read_text()
+    cfg = tmp_path / "m.toml"
+    cfg.write_text(text.replace('profile = "ardusub"', f'profile = "{profile}"'))
+    out = tmp_path / "out"
+    runner = CliRunner()
+    area = str(samples / "diagonal-strip.geojson")
+    args = ["plan", area, "--config", str(cfg), "--no-optimize", "-o", str(out), "--json"]
+    planned = runner.invoke(main, args)
+    assert planned.exit_code == 0, planned.output
+    report = json.loads(planned.stdout)
+    assert report["fixes"] > 0
+    for name in ("mission.waypoints", "mission.plan", "mission.geojson"):
+        info = runner.invoke(main, ["info", str(out / name), "--config", str(cfg), "--json"])
+        assert info.exit_code == 0, info.output
+        found = json.loads(info.stdout)
+        assert found["length_m"] == pytest.approx(report["length_m"], abs=0.01), name
+        assert found["duration_s"] == pytest.approx(report["duration_s"], abs=0.01), name
