@@ -49,6 +49,9 @@ def _sortie_row(s: Sortie, start_s: float) -> dict[str, Any]:
         "max_sigma_m": round(s.max_sigma_m, 4),
         "lines": s.survey.report["lines"],
         "area_m2": round(float(s.block.area_xy.area), 3),
+        # its own report's warning for its block alone ('' when none); the campaign's verdict is the
+        # whole area's map, every sortie together (its requirement)
+        "caveat": s.survey.report.get("requirement", {}).get("caveat", ""),
     }
 
 

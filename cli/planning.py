@@ -313,6 +313,15 @@ def _finish_campaign(
     _launch_note(campaign.config)
     if not campaign.met:
         click.echo(f"Warning: the campaign falls short: {campaign.shortfall}", err=True)
+    verdict = "meets it" if campaign.met else "falls short, as said above"
+    for sortie in campaign.sorties:  # a sortie's own warning, for its block alone
+        caveat = sortie.survey.report.get("requirement", {}).get("caveat", "")
+        if caveat:
+            click.echo(
+                f"Note: {sortie.name}'s report.json, for its block alone: {caveat}; the campaign's "
+                f"requirement is the whole area's map, every sortie together, which {verdict}",
+                err=True,
+            )
     if not as_json:
         click.echo("Whole area, every sortie together:")
         click.echo(table_text(campaign.certainty))

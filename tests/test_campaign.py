@@ -526,3 +526,32 @@ def test_one_mission_from_a_launch_point_reports_its_transits(tmp_path: Path) ->
         sortie["mission_s"] + sortie["transit_out_s"] + sortie["transit_back_s"], abs=1e-2
     )
     assert sortie["energy_wh"] > report["energy_wh"]
+
+
+def test_a_sorties_own_caveat_is_in_campaign_json_and_said(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Found by an audit: a sortie's report.json said its plan met the requirement "on its map
+    only" (for its block alone) while campaign.json and stderr said nothing of it. Each sortie's
+    row of campaign.json now carries its own caveat, and ``plan`` notes it, saying that the
+    campaign's requirement is the whole area's map."""
+    import auvmission.campaign as campaign_module
+
+    real = campaign_module.plan_area
+
+    def with_caveat(*args: object, **kwargs: object) -> object:
+        planned = real(*args, **kwargs)
+        planned.sorties[0].survey.report["requirement"]["caveat"] = "the block's own warning"
+        return planned
+
+    monkeypatch.setattr(campaign_module, "plan_area", with_caveat)
+    out = tmp_path / "out"
+    code, stdout, stderr = run(
+        "plan", str(AREA), "--config", str(quick_toml(tmp_path)), "--no-optimize", "-o", str(out), "--json"
+    )
+    assert code == 0, stderr
+    rows = {row["sortie"]: row for v in json.loads(stdout)["vehicles"] for row in v["sorties"]}
+    assert rows["sortie-01"]["caveat"] == "the block's own warning"
+    assert all(row["caveat"] == "" for name, row in rows.items() if name != "sortie-01")
+    assert "Note: sortie-01's report.json, for its block alone: the block's own warning" in stderr
+    assert "the whole area's map, every sortie together" in stderr
