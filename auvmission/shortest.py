@@ -439,7 +439,9 @@ def optimize_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
 #: What ``stopped_by`` says of a walk that found no plan meeting the requirement, in words.
 _STOPPED = {
     "work_budget": "its work budget, [optimizer] max_cell_evaluations, ran out first",
-    "iterations": "its step budget, from [optimizer] iterations, ran out first",
+    "iterations": (
+        f"its step budget, [optimizer] iterations for each of at most {PAIR_BUDGETS} pairs, ran out first"
+    ),
     "no_pair_met": "no pair of line and surfacing counts it searched met it",
     "no_line_count_met": "no line count it searched met it",
 }

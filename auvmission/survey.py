@@ -29,6 +29,7 @@ from auvmission.outputs import write_files
 from auvmission.pictures import certainty_png, sigma_png
 from auvmission.plan import Plan, initial_plan
 from auvmission.projection import Projection
+from auvmission.shortest import PAIR_BUDGETS
 from auvmission.summaries import MissionSummary, summarize_mission
 from auvmission.surfacing import greedy_surfacing_result, greedy_surfacings, redistribute_surfacings
 from auvmission.timeline import FlownMission, Timeline
@@ -314,7 +315,7 @@ def _shortfall(cmap: CertaintyMap, config: MissionConfig, feasible: bool, optimi
                 "the sides of no-go zones the transects end short of), which no search of these "
                 "transects can change: see certainty.png"
             )
-        parts.extend(_spent(optimizer))
+        parts.extend(_spent(optimizer, config.optimizer.iterations))
     if not feasible:
         parts.append(
             "the mission exceeds the vehicle's time or energy budget or its item limit (max_mission_items)"
@@ -327,7 +328,7 @@ def _shortfall(cmap: CertaintyMap, config: MissionConfig, feasible: bool, optimi
 UNSEEN_SHARE = 0.5
 
 
-def _spent(optimizer: dict[str, Any]) -> list[str]:
+def _spent(optimizer: dict[str, Any], iterations: int) -> list[str]:
     """That the search's budget ran out before a plan met the requirement, in words (a search
     that ran out may have missed a plan that meets it: on a 6.5 km x 500 m box, 4 pairs of
     146-153 lines took the 12,000 steps and none finished its scan)."""
@@ -336,8 +337,9 @@ def _spent(optimizer: dict[str, Any]) -> list[str]:
         return ["the search spent its work budget ([optimizer] max_cell_evaluations) before a plan met it"]
     if optimizer.get("objective") == "time" and stopped == "iterations":
         return [
-            f"the search spent its whole step budget ({optimizer['iterations']:,} steps, from [optimizer] "
-            "iterations) before a plan met it; a larger iterations may find one"
+            f"the search spent its whole step budget ({optimizer['iterations']:,} steps; the budget is "
+            f"[optimizer] iterations = {iterations:,} for each of at most {PAIR_BUDGETS} pairs of line and "
+            "surfacing counts) before a plan met it; a larger iterations may find one"
         ]
     return []
 

@@ -397,7 +397,10 @@ def test_a_plan_short_because_its_search_ran_out_of_steps_says_so(
     assert not survey.met and optimizer["stopped_by"] == "iterations" and optimizer["iterations"] >= 8
     assert optimizer["fallback"] is None
     steps = f"{optimizer['iterations']:,}"
-    spent = f"the search spent its whole step budget ({steps} steps, from [optimizer] iterations)"
+    spent = (
+        f"the search spent its whole step budget ({steps} steps; the budget is [optimizer] iterations "
+        "= 2 for each of at most 4 pairs of line and surfacing counts)"
+    )
     assert spent in survey.shortfall
     assert survey.report["requirement"]["shortfall"] == survey.shortfall
     plain = plan_survey(area, config, optimize=False, compare=False)
