@@ -29,6 +29,7 @@ from auvmission.outputs import write_files
 from auvmission.pictures import certainty_png, sigma_png
 from auvmission.plan import Plan, initial_plan
 from auvmission.projection import Projection
+from auvmission.setting import EvaluationSetting
 from auvmission.shortest import PAIR_BUDGETS
 from auvmission.summaries import MissionSummary, summarize_mission
 from auvmission.surfacing import greedy_surfacing_result, greedy_surfacings, redistribute_surfacings
@@ -311,9 +312,8 @@ def _shortfall(cmap: CertaintyMap, config: MissionConfig, feasible: bool, optimi
             # 0.25 % allowed, and the warning only asked for a longer search
             parts.append(
                 f"{cmap.uncovered_ratio:.3%} of the cells are seen by no sonar leg even without "
-                "navigation error (report.json's certainty.uncovered_ratio: acute corners, narrow notches or "
-                "the sides of no-go zones the transects end short of), which no search of these "
-                "transects can change: see certainty.png"
+                f"navigation error (report.json's certainty.uncovered_ratio: {_unseen_causes(config)}), "
+                "which no search of these transects can change: see certainty.png"
             )
         parts.extend(_spent(optimizer, config.optimizer.iterations))
     if not feasible:
@@ -321,6 +321,25 @@ def _shortfall(cmap: CertaintyMap, config: MissionConfig, feasible: bool, optimi
             "the mission exceeds the vehicle's time or energy budget or its item limit (max_mission_items)"
         )
     return "; ".join(parts)
+
+
+def _unseen_causes(config: MissionConfig) -> str:
+    """Why cells are seen by no sonar leg at zero error, in words: the sonar's hit set at D_min
+    when its nadir gap leaves less of it across a transect than the lines' spacing (found by an
+    audit: a 29 m gap against l(r) >= D_min out to 30 m saw 2 m in 45, 95.5 % of a rectangle
+    unseen, and the warning blamed acute corners), else the area's shape."""
+    shape = "acute corners, narrow notches or the sides of no-go zones the transects end short of"
+    gap = config.sensor.nadir_gap_m
+    intervals = EvaluationSetting.from_config(config).intervals
+    seen = sum(hi - lo for lo, hi in intervals)
+    if gap > 0.0 and seen < config.survey.spacing_m:
+        sides = ", ".join(f"{abs(lo):.1f} to {abs(hi):.1f} m" for lo, hi in intervals if lo >= 0.0)
+        return (
+            f"the sonar sees at Dmin only {seen:.1f} m across each transect ({sides} to each side, with "
+            f"[sensor] nadir_gap_m = {gap:g}), less than the lines' spacing_m = {config.survey.spacing_m:g}; "
+            f"or {shape}"
+        )
+    return shape
 
 
 #: A plan that falls short says how many cells no sonar leg sees when they are at least this share

@@ -181,3 +181,21 @@ def test_an_area_of_one_row_of_cells_is_planned_and_drawn() -> None:
     assert min(survey.certainty.workspace.grid.shape) == 1
     files = survey_files(survey)
     assert set(files) == set(SURVEY_FILES) and bytes(files["certainty.png"]).startswith(b"\x89PNG")
+
+
+def test_cells_a_wide_nadir_gap_leaves_unseen_are_blamed_on_the_gap() -> None:
+    """Found by an audit: with nadir_gap_m = 29 against l(r) >= Dmin out to 30 m a plain
+    rectangle was 95.5 % unseen, and the shortfall blamed acute corners and narrow notches."""
+    from metric_area import area_from_metres
+
+    from auvmission.config_file import load_config
+
+    config = load_config(Path(__file__).resolve().parent.parent / "samples" / "reference" / "mission.toml")
+    config = config.replace("sensor", nadir_gap_m=29.0)
+    area = area_from_metres([(0, 0), (200, 0), (200, 150), (0, 150)])
+    survey = plan_survey(area, config, optimize=False, compare=False)
+    assert survey.certainty.uncovered_ratio > 0.9
+    said = "the sonar sees at Dmin only 2.0 m across each transect (29.0 to 30.0 m to each side"
+    assert said in survey.shortfall
+    plain = plan_survey(area, config.replace("sensor", nadir_gap_m=0.0), optimize=False, compare=False)
+    assert "the sonar sees" not in plain.shortfall
