@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 import warnings
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -522,6 +523,14 @@ def convert(
     source = read_text(in_path, what="mission file") if in_path.suffix.lower() == ".plan" else ""
     planned = plan_settings(source).get("cruiseSpeed", VehicleConfig().speed_mps)  # a .plan's own
     asked = speed_mps is not None
+    flown = cruise_speed_mps(mission, math.nan)  # the mission's own DO_CHANGE_SPEED, if any
+    if asked and math.isfinite(flown) and flown != speed_mps:  # found by an audit: said nothing
+        warnings.warn(
+            f"--speed {speed_mps:g} sets the .plan's cruiseSpeed (what QGroundControl shows and estimates "
+            f"with); the vehicle flies at the mission's own DO_CHANGE_SPEED, {flown:g} m/s",
+            AuvMissionWarning,
+            stacklevel=1,
+        )
     if speed_mps is None:
         in_range = RANGES["vehicle"]["speed_mps"].contains(planned)
         speed_mps = cruise_speed_mps(mission, planned if in_range else VehicleConfig().speed_mps)

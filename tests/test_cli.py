@@ -697,6 +697,11 @@ def test_convert_counts_home_apart_and_gives_speed_its_own_reason(tmp_path: Path
     assert "(home and 41 mission items, 15 fence items, 1 rally point)" in result.stderr
     assert "cruiseSpeed 2.0 is written as 1.0 (as --speed asks)" in result.stderr
     assert "ArduSub plans" not in result.stderr
+    # found by an audit: the vehicle still flies the mission's own DO_CHANGE_SPEED, said now
+    said = "--speed 1 sets the .plan's cruiseSpeed (what QGroundControl shows and estimates with); the "
+    assert said + "vehicle flies at the mission's own DO_CHANGE_SPEED, 2 m/s" in result.stderr
+    same = CliRunner().invoke(main, ["convert", str(plan), str(tmp_path / "s.plan"), "--speed", "2.0"])
+    assert same.exit_code == 0 and "DO_CHANGE_SPEED" not in same.stderr
 
 
 @pytest.mark.parametrize("suffix", [".geojson", ".waypoints"])
