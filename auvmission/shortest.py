@@ -42,10 +42,10 @@ resolution is the answer.
   there the search map is the full map but for the quadrature.
 * When the walk ends with no plan that meets the requirement (its step or work budget spent, or
   no pair met it), the uniform plan with a fix before every transect (report.json's
-  ``fix-every-transect`` baseline) is mapped too, and the written plan is the shortest of the
-  two that meets the requirement, with the replay margin first (``optimizer.fallback`` names
-  the baseline when it is that one): a plan that misses the requirement is never written where
-  the plain baseline meets it.
+  ``fix-every-transect`` baseline) is mapped too, and the written plan is the shorter of the
+  two that meet the requirement on their maps (``optimizer.fallback`` names the baseline when it
+  is that one; a plan without the replay margin keeps its warning): a plan that misses the
+  requirement is never written where the plain baseline meets it.
 
 The candidates (a plan from spacings and surfacing positions, and its score) are
 :mod:`auvmission.time_search`'s; one pair's search is :mod:`auvmission.pair_search`'s.
@@ -451,10 +451,13 @@ FALLBACK = "fix-every-transect"
 
 
 def _fallback(search: TimeSearch, best: TimeCandidate) -> tuple[tuple[TimeCandidate, CertaintyMap], str]:
-    """The search's best candidate or, when it meets the requirement and the best does not (or
-    meets it without the replay margin while it has it, or is shorter meeting it as well), the
-    uniform pattern with a fix before every transect: report.json's ``fix-every-transect``
-    baseline, and its name ('' for the search's best)."""
+    """The search's best candidate or, when it meets the requirement on its map and the best does
+    not (or is shorter, meeting it too), the uniform pattern with a fix before every transect:
+    report.json's ``fix-every-transect`` baseline, and its name ('' for the search's best). Of
+    two that meet it the shorter is written, with or without the replay margin (a plan without
+    it is written with its warning, as before): the 4 x box of ``bench_plan.py`` met it on its
+    map at 3.94 h without the margin, a 10,000-run replay then passing it at 0.211 %, where its
+    baseline kept the margin at 4.32 h."""
     base = search.base
     lo, hi = search.extent
     widths = np.diff(np.array([lo, *base.pattern.offsets_m, hi], float))
@@ -462,18 +465,31 @@ def _fallback(search: TimeSearch, best: TimeCandidate) -> tuple[tuple[TimeCandid
     options = [(best, ""), (search.evaluate(widths, line_base.start_positions), FALLBACK)]
     ratio = search.setting.max_min_ratio
 
-    def rank(entry: tuple[TimeCandidate, CertaintyMap, str]) -> tuple[bool, bool, float, float, bool]:
+    def rank(entry: tuple[TimeCandidate, CertaintyMap, str]) -> tuple[bool, float, bool, float, bool]:
         cand, cmap, name = entry
         meets = cmap.min_ratio <= ratio and cand.over_budget == 0 and cand.sigma_ok
         confirmed = meets and search.confirmed(cand, cmap)
-        # among those that meet it the shortest, then the least energy; else the search's best
-        if not meets:
-            return (True, True, 0.0, 0.0, bool(name))
-        return (not confirmed, False, cand.duration_s, cand.energy(), bool(name))
+        return fallback_rank(meets, confirmed, cand.duration_s, cand.energy(), baseline=bool(name))
 
     mapped = [(cand, search.full_resolution(cand), name) for cand, name in options]
     cand, cmap, name = min(mapped, key=rank)
     return (cand, cmap), name
+
+
+def fallback_rank(
+    meets: bool, confirmed: bool, duration_s: float, energy: float, *, baseline: bool
+) -> tuple[bool, float, bool, float, bool]:
+    """The order of :func:`_fallback`'s choice (the least first): a plan that meets the
+    requirement on its map before one that does not, then the shorter, then the one with the
+    replay margin, then the lower annealing energy; of none that meets it, the search's best.
+
+    >>> sorted([(True, False, 3.0, 0.1, False), (True, True, 4.0, 0.0, True)],
+    ...        key=lambda r: fallback_rank(*r[:4], baseline=r[4]))[0][2]
+    3.0
+    """
+    if not meets:
+        return (True, 0.0, True, 0.0, baseline)
+    return (False, duration_s, not confirmed, energy, baseline)
 
 
 def _manoeuvre_s(search: TimeSearch) -> float:

@@ -437,6 +437,26 @@ def test_a_search_that_finds_no_plan_meeting_it_writes_the_baseline_that_does(
     assert json.loads(info.stdout)["fixes"] == baseline["fixes"]
 
 
+def test_the_fallback_writes_the_shorter_of_two_plans_that_meet_it() -> None:
+    """Of the search's best and the fix-every-transect baseline: one that meets the requirement
+    on its map before one that does not (punta-del-este: the best at 0.343 % below C, the
+    baseline at 0.210 %), and of two that meet it the shorter, with the replay margin or not (the
+    4 x box of bench_plan.py: its best at 3.94 h without the margin, which a 10,000-run replay
+    passed, against its baseline's 4.32 h with it); with the same time, the one with the margin."""
+    from auvmission.shortest import fallback_rank
+
+    def chosen(*rows: tuple[bool, bool, float, float, bool]) -> int:
+        ranks = [fallback_rank(m, c, d, e, baseline=b) for m, c, d, e, b in rows]
+        return ranks.index(min(ranks))
+
+    best_short, baseline_met = (False, False, 9235.0, 0.01, False), (True, False, 9354.0, 0.02, True)
+    assert chosen(best_short, baseline_met) == 1
+    best_met, baseline_margin = (True, False, 14184.0, 0.002, False), (True, True, 15537.0, 0.0, True)
+    assert chosen(best_met, baseline_margin) == 0
+    assert chosen((True, False, 100.0, 0.0, False), (True, True, 100.0, 0.1, True)) == 1
+    assert chosen((False, False, 100.0, 0.5, False), (False, False, 90.0, 0.1, True)) == 0
+
+
 def _wide_short_box(reference_config: Path, **optimizer: float) -> tuple[Area, MissionConfig]:
     """A 1 km x 50 m box whose nominal spacing (100 m, 11 lines) is far too wide (a quick search:
     its first line counts fail)."""
