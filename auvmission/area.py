@@ -37,6 +37,7 @@ __all__ = [
     "area_from_rings",
     "area_to_geojson",
     "checked_area",
+    "kept_clear",
     "line_to_geojson",
     "parse_area_geometry",
     "read_area",
@@ -544,6 +545,34 @@ def _ring_from_csv(text: str, path: Path) -> list[tuple[float, float]]:
             stacklevel=4,
         )
     return points
+
+
+def kept_clear(area_xy: Area, margin_m: float, no_go_xy: Area | None = None) -> tuple[Area, Area | None]:
+    """The projected area with its no-go zones (its holes) grown by ``margin_m`` (``[survey]
+    no_go_margin_m``: the standoff a vehicle keeps from them), and ``no_go_xy`` (zones beside
+    the area) grown alike: what is searched and entered. Mitred, so that a grown corner is never
+    nearer the zone than the margin. With no margin, or no zone, the inputs as they are.
+
+    >>> from shapely.geometry import box
+    >>> ring = box(0, 0, 100, 100).exterior
+    >>> grown, _ = kept_clear(Polygon(ring, [box(40, 40, 60, 60).exterior]), 5.0)
+    >>> round(grown.area, 6), round(Polygon(ring, [box(40, 40, 60, 60).exterior]).area, 6)
+    (9100.0, 9600.0)
+    """
+    if margin_m <= 0.0:
+        return area_xy, no_go_xy
+    parts = [area_xy] if isinstance(area_xy, Polygon) else list(area_xy.geoms)
+    holes = [Polygon(ring) for part in parts for ring in part.interiors]
+    grown_beside = None if no_go_xy is None else no_go_xy.buffer(margin_m, join_style="mitre")
+    if not holes:
+        return area_xy, grown_beside
+    zones = shapely.union_all(holes).buffer(margin_m, join_style="mitre")
+    kept = area_xy.difference(zones)
+    if kept.is_empty or not isinstance(kept, Polygon | MultiPolygon):
+        raise InputError(
+            f"[survey] no_go_margin_m = {margin_m:g} leaves nothing of the area outside its grown no-go zones"
+        )
+    return kept, grown_beside
 
 
 def area_to_geojson(area: Area) -> dict[str, Any]:

@@ -164,9 +164,10 @@ def _short_for_budget(survey: Survey) -> bool:
 
 
 def _block_config(config: MissionConfig, crs: str, angle_deg: float, seed: int) -> MissionConfig:
+    # the blocks are cut from the area with its no-go zones already grown by no_go_margin_m
     return dataclasses.replace(
         config,
-        survey=dataclasses.replace(config.survey, crs=crs, angle_deg=angle_deg),
+        survey=dataclasses.replace(config.survey, crs=crs, angle_deg=angle_deg, no_go_margin_m=0.0),
         optimizer=dataclasses.replace(config.optimizer, seed=seed),
     )
 

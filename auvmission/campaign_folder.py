@@ -10,7 +10,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from auvmission.area import Area, parse_area_geometry
+from auvmission.area import Area, kept_clear, parse_area_geometry
 from auvmission.config import MissionConfig, VehicleConfig
 from auvmission.config_file import config_from_dict
 from auvmission.errors import InputError
@@ -141,7 +141,7 @@ def evaluate_folder(
 
     timeline, projection, missions = folder_timeline(folder)
     angle = folder.summary.get("angle_deg")
-    area_xy = projection.project(folder.area)
+    area_xy, _ = kept_clear(projection.project(folder.area), folder.config.survey.no_go_margin_m)
     evaluation = prepare(
         timeline,
         area_xy,

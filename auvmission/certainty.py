@@ -19,7 +19,7 @@ import numpy as np
 import shapely
 from numpy.typing import NDArray
 
-from auvmission.area import Area, checked_area
+from auvmission.area import Area, checked_area, kept_clear
 from auvmission.arguments import instance_of, one_of, whole_number
 from auvmission.combine import (
     correlated_certainty,
@@ -379,7 +379,7 @@ def evaluate_mission(
     projection = Projection.for_area(area, crs=config.survey.crs or None)
     seabed = seabed_for(config.survey, projection.crs)
     timeline = build_timeline(mission, projection, config.vehicle, seabed=seabed)
-    area_xy = projection.project(area)
+    area_xy, _ = kept_clear(projection.project(area), config.survey.no_go_margin_m)
     evaluation = prepare(timeline, area_xy, config, sonar_mode=sonar_mode)
     warn_if_unseen(evaluation, area, area_xy, timeline, [mission])
     cmap = certainty_map(evaluation, config, observations=observations, samples=samples, progress=progress)

@@ -90,6 +90,7 @@ class SurveyConfig:
     altitude_frame: str = "depth"
     terrain_tolerance_m: float = 2.0
     fence_margin_m: float = 50.0
+    no_go_margin_m: float = 0.0
 
     def __post_init__(self) -> None:
         if isinstance(self.angle_deg, str):

@@ -67,6 +67,7 @@ RANGES: dict[str, dict[str, Range]] = {
         "altitude_m": Range(0.0, 1_000.0),
         "terrain_tolerance_m": Range(0.1, 1_000.0),
         "fence_margin_m": Range(0.0, 10_000.0),
+        "no_go_margin_m": Range(0.0, 1_000.0),
     },
     "vehicle": {
         "speed_mps": Range(0.05, 20.0),

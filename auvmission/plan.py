@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from auvmission.area import Area
+from auvmission.area import Area, kept_clear
 from auvmission.bathymetry import (
     MIN_CLEARANCE_M,
     Bathymetry,
@@ -259,8 +259,11 @@ def initial_plan(area: Area, config: MissionConfig, *, no_go: Area | None = None
     an island its edge cuts through)."""
     survey = config.survey
     projection = Projection.for_area(area, crs=survey.crs or None)
-    area_xy = projection.project(area)
-    no_go_xy = None if no_go is None else projection.project(no_go)
+    area_xy, no_go_xy = kept_clear(
+        projection.project(area),
+        survey.no_go_margin_m,
+        None if no_go is None else projection.project(no_go),
+    )
     angle = transect_angle(area_xy, config, no_go_xy=no_go_xy)
     offsets = uniform_offsets(area_xy, angle, spacing_m=survey.spacing_m, edge_offset_m=survey.edge_offset_m)
     bathy = read_bathymetry(survey.bathymetry, crs=survey.bathymetry_crs) if survey.bathymetry else None

@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from auvmission.area import Area
+from auvmission.area import Area, kept_clear
 from auvmission.arguments import whole_number
 from auvmission.certainty import (
     CertaintyMap,
@@ -490,4 +490,4 @@ def flown_timeline(mission: Mission, area: Area, config: MissionConfig) -> tuple
     timeline = build_timeline(
         mission, projection, config.vehicle, seabed=seabed_for(config.survey, projection.crs)
     )
-    return timeline, projection.project(area)
+    return timeline, kept_clear(projection.project(area), config.survey.no_go_margin_m)[0]

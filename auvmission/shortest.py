@@ -75,7 +75,14 @@ from auvmission.time_search import (
     map_only_warning,
 )
 
-__all__ = ["PairResult", "TimeCandidate", "TimeOptimization", "expected_replay_failures", "optimize_time"]
+__all__ = [
+    "PairResult",
+    "TimeCandidate",
+    "TimeOptimization",
+    "expected_replay_failures",
+    "fallback_rank",
+    "optimize_time",
+]
 
 #: The whole search takes at most this many times ``iterations`` annealing steps (each pair at
 #: most ``iterations``); the work budget ``max_cell_evaluations`` may stop it earlier.

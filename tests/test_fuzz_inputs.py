@@ -54,6 +54,9 @@ QUICK = {
 CHOICES = {
     "angle_deg": ["auto", "north", "AUTO"],
     "start_corner": ["sw", "se", "nw", "ne", "SW", "x"],
+    # found when a new key moved the draws: these two choices had no values here (a KeyError)
+    "altitude_frame": ["depth", "terrain", "sky"],
+    "objective": ["time", "certainty", "shortest"],
     "profile": ["ardusub", "generic", "px4"],
     "model": ["ins", "lbl", "gps"],
     "lrc": ["inverse-cube", "definite-range", "table", "cube"],

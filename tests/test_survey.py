@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 import shapely
 
@@ -199,3 +200,43 @@ def test_cells_a_wide_nadir_gap_leaves_unseen_are_blamed_on_the_gap() -> None:
     assert said in survey.shortfall
     plain = plan_survey(area, config.replace("sensor", nadir_gap_m=0.0), optimize=False, compare=False)
     assert "the sonar sees" not in plain.shortfall
+
+
+@pytest.mark.parametrize("margin", [0.0, 5.0])
+def test_no_go_margin_keeps_the_path_clear_of_the_holes_and_out_of_the_map(margin: float) -> None:
+    """Found by an audit: transits ran along a hole's edge, and a turn its acceptance radius short
+    of a corner cut up to 1.97 m into the hole. ``[survey] no_go_margin_m`` grows the holes: no
+    leg comes nearer than the margin, a turn's cut corner stays out, and ``evaluate`` of the
+    written mission leaves the grown zone out of its map as the plan does."""
+    from metric_area import lonlat
+
+    from auvmission.certainty import evaluate_mission
+    from auvmission.config_file import load_config
+
+    config = load_config(Path(__file__).resolve().parent.parent / "samples" / "reference" / "mission.toml")
+    config = config.replace("survey", angle_deg=0.0, no_go_margin_m=margin)
+    hole = [(150.0, 180.0), (260.0, 180.0), (260.0, 300.0), (150.0, 300.0)]
+    area = area_from_rings([(lonlat([(0, 0), (400, 0), (400, 500), (0, 500)]), [lonlat(hole)])])
+    survey = plan_survey(area, config, optimize=False, compare=False)
+    zone = shapely.Polygon(survey.plan.projection.project(area).interiors[0])
+    route = survey.plan.route()
+    legs = shapely.LineString(route.xy_m)
+    clearance = legs.distance(zone)
+    radius = config.vehicle.acceptance_radius_m
+    if margin == 0.0:  # the path runs along the hole's edge
+        assert clearance < 1e-6
+    else:
+        assert clearance >= margin - 1e-6
+        # the chord a turn cuts, from the acceptance radius short of each vertex to the next one
+        xy = route.xy_m
+        for a, b, c in zip(xy[:-2], xy[1:-1], xy[2:], strict=True):
+            length = float(np.hypot(*(b - a)))
+            if length > radius:
+                start = b - (b - a) * (radius / length)
+                assert shapely.LineString([start, c]).distance(zone) > 0.0
+    cmap, _, _ = evaluate_mission(survey.mission, area, config)
+    assert len(cmap.probability) == len(survey.certainty.probability)
+    assert cmap.min_ratio == pytest.approx(survey.certainty.min_ratio, abs=1e-12)
+    if margin:
+        plain = plan_survey(area, config.replace("survey", no_go_margin_m=0.0), optimize=False, compare=False)
+        assert len(survey.certainty.probability) < len(plain.certainty.probability)
