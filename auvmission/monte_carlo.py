@@ -15,6 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from auvmission.errors import AuvMissionWarning
+from auvmission.items import counted
 from auvmission.navigation import NavigationModel
 from auvmission.workspace import Looks
 
@@ -81,6 +82,10 @@ MC_FALLBACK_LOOK_SAMPLES = 5e7
 MIN_FALLBACK_SAMPLES = 200
 
 
+def _keeps(count: int) -> str:
+    return "keeps its bound" if count == 1 else "keep their bound"
+
+
 def tighten_by_monte_carlo(
     looks: Looks,
     prob: NDArray[np.float64],
@@ -101,6 +106,7 @@ def tighten_by_monte_carlo(
     loose = loose[np.argsort(-bound[loose], kind="stable")]
     per_cell = np.bincount(looks.cell, minlength=len(prob))[loose]
     total = int(per_cell.sum())
+    asked = samples
     if total * samples > MC_FALLBACK_LOOK_SAMPLES:
         samples = max(MIN_FALLBACK_SAMPLES, int(MC_FALLBACK_LOOK_SAMPLES // max(total, 1)))
     fits = np.cumsum(per_cell) * samples <= MC_FALLBACK_LOOK_SAMPLES
@@ -124,23 +130,31 @@ def tighten_by_monte_carlo(
     better = MC_BOUND_SIGMAS * stderr < 0.5 * bound[loose]
     if not better.any():
         return prob, bound, 0
+    kept = loose[~better]  # where the estimate would not halve the bound: the bound is kept
+    kept_max = float(bound[kept].max()) if len(kept) else 0.0
     cells, estimate, stderr = loose[better], estimate[better], stderr[better]
     worst = float(bound[cells].max())
     prob, bound = prob.copy(), bound.copy()
     prob[cells] = np.clip(estimate, prob[cells], prob[cells] + bound[cells])
     bound[cells] = MC_BOUND_SIGMAS * stderr
     rest = (
-        f"; {left} more cells keep their bound (up to {float(bound.max()):.3g}: the estimate's work "
-        "budget was spent)"
-        if left
+        f"; {counted(len(kept), 'more cell')} {_keeps(len(kept))} (up to {kept_max:.3g}), which "
+        f"{MC_BOUND_SIGMAS:g} standard errors of the estimate would not halve"
+        if len(kept)
         else ""
     )
+    if left:
+        rest += (
+            f"; {counted(left, 'more cell')} {_keeps(left)} (the estimate's work budget was spent; "
+            f"the map's largest bound is {float(bound.max()):.3g})"
+        )
+    fewer = f" of the {asked} asked, as its work budget allows" if samples < asked else ""
     warnings.warn(
-        f"the correlated map's bound reaches {worst:.3g} on {len(cells)} cells (three or more looks "
-        "of a cell in one dive that the exact integral does not take: legs that are not parallel, "
+        f"the correlated map's bound reaches {worst:.3g} on {counted(len(cells), 'cell')} (three or "
+        "more looks of a cell in one dive that the exact integral does not take: legs that are not parallel, "
         "more than 8 looks, a random-walk or LBL error, or a coarse quadrature); those cells "
-        f"are estimated by Monte Carlo ({samples} samples), each within {MC_BOUND_SIGMAS:g} standard "
-        f"errors (at most {float(bound[cells].max()):.3g}){rest}",
+        f"are estimated by Monte Carlo ({samples} samples{fewer}), each within {MC_BOUND_SIGMAS:g} "
+        f"standard errors (at most {float(bound[cells].max()):.3g}){rest}",
         AuvMissionWarning,
         stacklevel=3,
     )

@@ -68,3 +68,29 @@ def test_nothing_loose_nothing_done() -> None:
         looks, np.array([0.5]), np.array([0.0]), MODEL, S, 100, np.random.default_rng(0)
     )
     assert count == 0 and prob.tolist() == [0.5] and bound.tolist() == [0.0]
+
+
+def test_the_warning_names_the_cells_whose_bound_it_keeps() -> None:
+    """Found by an audit: the warning said every loose cell was now within "at most 0.039"
+    where the map's largest bound was 0.077 (cells the estimate would not have halved keep their
+    own bound, said nothing of), and the samples cut by the work budget went unsaid."""
+    import re
+    import warnings
+
+    looks = one_look_a_cell([29.0, 15.0], [600.0, 600.0])
+    p = hit_probability(looks, look_sigma_m(looks, MODEL), S)
+    lower = np.array([p[0] - 0.2, max(p[1] - 0.015, 0.0)])  # 0.3 will halve; 0.02 will not at 200 samples
+    bound = np.array([0.3, 0.02])
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        _, new_bound, count = tighten_by_monte_carlo(
+            looks, lower, bound, MODEL, S, 200, np.random.default_rng(2)
+        )
+    [message] = [str(w.message) for w in caught]
+    assert count == 1
+    assert (
+        "1 more cell keeps its bound (up to 0.02), which 4 standard errors of the estimate would not halve"
+        in message
+    )
+    stated = max(float(x) for x in re.findall(r"(?:at most|up to) ([0-9.e-]+)", message))
+    assert stated == pytest.approx(float(new_bound.max()), rel=1e-2)
