@@ -436,9 +436,14 @@ def _info_text(path: Path, info: MissionInfo) -> str:
         lines.append(f"  depth {info.depth_min_m:.2f} m to {info.depth_max_m:.2f} m")
     lines.append(
         f"  {info.length_m / 1000:.3f} km, {info.duration_s / 60:.1f} min, "
-        f"{info.energy_wh:.1f} Wh, {info.fixes} GPS fixes"
+        f"{info.energy_wh:.1f} Wh, {_fixes(info.fixes)}"
     )
     return "\n".join(lines)
+
+
+def _fixes(count: int) -> str:
+    """``1 GPS fix``, ``5 GPS fixes`` (found by an audit: "1 GPS fixes")."""
+    return f"{count} GPS fix{'' if count == 1 else 'es'}"
 
 
 def _campaign_info_text(campaign: CampaignInfo) -> str:
@@ -447,11 +452,11 @@ def _campaign_info_text(campaign: CampaignInfo) -> str:
     for s in campaign.sorties:
         lines.append(
             f"  {s.name}: {s.info.items} items, {s.info.length_m / 1000:.3f} km, "
-            f"{s.info.duration_s / 60:.1f} min, {s.info.energy_wh:.1f} Wh, {s.info.fixes} GPS fixes"
+            f"{s.info.duration_s / 60:.1f} min, {s.info.energy_wh:.1f} Wh, {_fixes(s.info.fixes)}"
         )
     lines.append(
         f"  total: {campaign.length_m / 1000:.3f} km, {campaign.duration_s / 3600:.2f} h of missions, "
-        f"{campaign.energy_wh:.0f} Wh, {campaign.fixes} GPS fixes"
+        f"{campaign.energy_wh:.0f} Wh, {_fixes(campaign.fixes)}"
     )
     if isinstance(campaign.campaign_s, int | float):
         vehicles = len(campaign.vehicles or [])

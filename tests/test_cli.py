@@ -747,3 +747,10 @@ def test_a_folder_where_a_file_is_wanted_is_named_as_such(reference_area: Path, 
     planned = CliRunner().invoke(main, ["plan", str(tmp_path), "-o", str(tmp_path / "out")])
     assert planned.exit_code == 1 and "is a folder, not a file" in planned.output
     assert "a plan's folder" not in planned.output and not (tmp_path / "out").exists()
+
+
+def test_one_gps_fix_is_one_fix() -> None:
+    """Found by an audit: ``info`` said "1 GPS fixes"."""
+    from cli.planning import _fixes
+
+    assert [_fixes(n) for n in (0, 1, 5)] == ["0 GPS fixes", "1 GPS fix", "5 GPS fixes"]
