@@ -30,7 +30,7 @@ from auvmission.combine import (
     zero_error_covered,
 )
 from auvmission.config import OBSERVATION_MODES, SONAR_LEGS, MissionConfig
-from auvmission.enums import ObservationMode
+from auvmission.enums import ObservationMode, SonarLegs
 from auvmission.errors import AuvMissionWarning, InputError
 from auvmission.items import Mission, great_circle_m, positional_items
 from auvmission.limits import MAX_MONTE_CARLO_SAMPLES
@@ -42,6 +42,7 @@ from auvmission.timeline import Timeline, build_timeline, seabed_for
 from auvmission.timeline_queries import (
     TRANSECT_TOLERANCE_DEG,
     dominant_heading_deg,
+    near_parallel_left_out,
     sonar_legs,
     submerged_legs,
 )
@@ -66,6 +67,7 @@ __all__ = [
     "table_text",
     "transect_lines_v",
     "warn_if_unseen",
+    "warn_near_parallel",
 ]
 
 #: Looks are searched within the sonar's reach plus this many sigma of the navigation error
@@ -381,9 +383,19 @@ def evaluate_mission(
     timeline = build_timeline(mission, projection, config.vehicle, seabed=seabed)
     area_xy, _ = kept_clear(projection.project(area), config.survey.no_go_margin_m)
     evaluation = prepare(timeline, area_xy, config, sonar_mode=sonar_mode)
+    warn_near_parallel(timeline, sonar_mode or config.optimizer.sonar_legs)
     warn_if_unseen(evaluation, area, area_xy, timeline, [mission])
     cmap = certainty_map(evaluation, config, observations=observations, samples=samples, progress=progress)
     return cmap, projection, timeline
+
+
+def warn_near_parallel(timeline: Timeline, mode: str) -> None:
+    """Warn when ``sonar_legs = "parallel"`` leaves out legs that run nearly along the lines
+    (:func:`auvmission.timeline_queries.near_parallel_left_out`)."""
+    if mode == SonarLegs.PARALLEL:
+        said = near_parallel_left_out(timeline)
+        if said:
+            warnings.warn(said, AuvMissionWarning, stacklevel=3)
 
 
 def warn_if_unseen(

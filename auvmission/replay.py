@@ -38,6 +38,7 @@ from auvmission.certainty import (
     hit_probability,
     look_sigma_m,
     prepare,
+    warn_near_parallel,
 )
 from auvmission.config import MissionConfig
 from auvmission.errors import AuvMissionError
@@ -477,6 +478,7 @@ def replay_mission(
     """
     check_replay_arguments(runs=runs, seed=seed, workers=workers)
     timeline, area_xy = flown_timeline(mission, area, config)
+    warn_near_parallel(timeline, config.optimizer.sonar_legs)
     return replay_timeline(
         timeline, area_xy, config, runs=runs, seed=seed, workers=workers, progress=progress
     )

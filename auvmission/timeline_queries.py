@@ -26,6 +26,7 @@ __all__ = [
     "last_look_tau_s",
     "logging_legs",
     "mean_sigma_m",
+    "near_parallel_left_out",
     "sigma_profile",
     "sonar_legs",
     "submerged_legs",
@@ -133,6 +134,37 @@ def sonar_legs(
     leg_heading = np.degrees(np.arctan2(d[:, 0], d[:, 1])) % 180.0
     off = np.abs((leg_heading - heading + 90.0) % 180.0 - 90.0)
     return legs & (off <= PARALLEL_TOLERANCE_DEG)
+
+
+#: Legs this far off the lines' direction (degrees), beyond the parallel window, are the ones
+#: :func:`near_parallel_left_out` reports: a zigzag's, not a lawnmower's turns.
+NEAR_PARALLEL_DEG = 20.0
+#: ... when they are at least this share of the sonar legs' length.
+NEAR_PARALLEL_SHARE = 0.05
+
+
+def near_parallel_left_out(timeline: Timeline) -> str:
+    """A warning ('' for none) when ``sonar_legs = "parallel"`` leaves out submerged legs that run
+    nearly along the lines, 10 to 20 degrees off their direction, at least
+    :data:`NEAR_PARALLEL_SHARE` of the counted legs' length (found by an audit: a zigzag whose legs
+    are all within 6 degrees of north lost half of them to the window around one heading, mean
+    84 % against 97 % with "all", and nothing was said)."""
+    legs = submerged_legs(timeline)
+    counted = sonar_legs(timeline, SonarLegs.PARALLEL)
+    heading = dominant_heading_deg(timeline, legs)
+    d = timeline.xy1 - timeline.xy0
+    off = np.abs((np.degrees(np.arctan2(d[:, 0], d[:, 1])) % 180.0 - heading + 90.0) % 180.0 - 90.0)
+    near = legs & ~counted & (off <= NEAR_PARALLEL_DEG)
+    length = timeline.horizontal_m
+    near_m, counted_m = float(length[near].sum()), float(length[counted].sum())
+    if near_m <= 0.0 or near_m < NEAR_PARALLEL_SHARE * counted_m:
+        return ""
+    return (
+        f'{near_m:.0f} m of legs below the surface run {PARALLEL_TOLERANCE_DEG:g} to {NEAR_PARALLEL_DEG:g} '
+        f"degrees off the lines' direction ({heading:.1f} degrees) and are no sonar legs under "
+        f'sonar_legs = "parallel" (against {counted_m:.0f} m that are): if the sonar records along them, '
+        'give sonar_legs = "all" (or --sonar-legs all)'
+    )
 
 
 #: Most samples of a sigma profile (23 days at 1 s).

@@ -334,3 +334,40 @@ def test_evaluate_of_a_plan_at_a_fixed_angle_has_the_plans_cells(tmp_path: Path,
         assert [s["mean"] for s in found["subareas"]] == pytest.approx(
             [s["mean"] for s in report["subareas"]]
         )
+
+
+def test_legs_nearly_along_the_lines_that_parallel_leaves_out_are_said() -> None:
+    """Found by an audit: a zigzag whose six legs all lie within 6 degrees of north lost half of
+    them to the parallel window round one heading (mean 84 % against 97 % with "all") without a
+    word. Such legs, 10 to 20 degrees off the lines, are now said; a lawnmower's turns are not."""
+    import warnings
+
+    from auvmission.certainty import evaluate_mission
+    from auvmission.config_file import load_config
+    from auvmission.formats import read_mission
+
+    xs = np.array([0.0, 30.0, 0.0, 30.0, 0.0, 30.0, 0.0]) + ORIGIN[0]
+    ys = np.arange(7) * 300.0 + ORIGIN[1]
+    lon, lat = PROJ.to_lonlat(xs, ys)
+    zigzag = build_mission(
+        lat, lon, np.full(7, 20.0), set(), speed_mps=2.0, profile="ardusub", wait_s=60.0, acceptance_m=2.0
+    )
+    area = PROJ.unproject(box(ORIGIN[0] - 40, ORIGIN[1], ORIGIN[0] + 70, ORIGIN[1] + 1800))
+    config = _config(drift_sigma_mps=0.005)
+    with pytest.warns(
+        AuvMissionWarning, match=r"run 10 to 20 degrees off the lines' direction .* sonar_legs = \"all\""
+    ):
+        evaluate_mission(zigzag, area, config)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        evaluate_mission(zigzag, area, config, sonar_mode="all")
+        root = Path(__file__).resolve().parent.parent / "samples"
+        reference = read_mission(root / "reference-plan" / "mission.waypoints")
+        from auvmission.area import read_area
+
+        evaluate_mission(
+            reference,
+            read_area(root / "reference" / "area.geojson"),
+            load_config(root / "reference" / "mission.toml"),
+        )
+    assert not [w for w in caught if "degrees off the lines" in str(w.message)]
