@@ -310,7 +310,9 @@ def certainty_map(
         rng = np.random.default_rng(config.optimizer.seed if seed is None else seed)
         n = samples or config.requirements.monte_carlo_samples  # both checked: at most the limit
         prob, stderr = monte_carlo_certainty(looks, ws.cells, model, intervals, n, rng, progress)
-        bound = stderr
+        # the standard error, but never 0 where every sample agreed (found by an audit: a 1-sample
+        # map stated 0 as its largest error and read as exact); as the correlated map's fallback
+        bound = np.sqrt((prob * (1.0 - prob) + 1.0 / n) / n)
     else:
         raise InputError(f"observations {mode!r} is not correlated, independent or monte-carlo")
     return CertaintyMap(

@@ -160,7 +160,7 @@ def near_parallel_left_out(timeline: Timeline) -> str:
     if near_m <= 0.0 or near_m < NEAR_PARALLEL_SHARE * counted_m:
         return ""
     return (
-        f'{near_m:.0f} m of legs below the surface run {PARALLEL_TOLERANCE_DEG:g} to {NEAR_PARALLEL_DEG:g} '
+        f"{near_m:.0f} m of legs below the surface run {PARALLEL_TOLERANCE_DEG:g} to {NEAR_PARALLEL_DEG:g} "
         f"degrees off the lines' direction ({heading:.1f} degrees) and are no sonar legs under "
         f'sonar_legs = "parallel" (against {counted_m:.0f} m that are): if the sonar records along them, '
         'give sonar_legs = "all" (or --sonar-legs all)'

@@ -371,3 +371,15 @@ def test_legs_nearly_along_the_lines_that_parallel_leaves_out_are_said() -> None
             load_config(root / "reference" / "mission.toml"),
         )
     assert not [w for w in caught if "degrees off the lines" in str(w.message)]
+
+
+def test_a_monte_carlo_map_never_states_a_zero_error() -> None:
+    """Found by an audit: ``observations = "monte-carlo"`` with one sample stated a largest error of
+    0 (each cell's estimate is 0 or 1, its binomial standard error 0) and read as an exact map."""
+    mission, area_xy = _mission([0.0, 40.0, 80.0])
+    config = _config(drift_sigma_mps=0.01)
+    evaluation = prepare(build_timeline(mission, PROJ, config.vehicle), area_xy, config)
+    for samples in (1, 50):
+        cmap = certainty_map(evaluation, config, observations="monte-carlo", samples=samples)
+        assert cmap.error_bound.min() >= 1.0 / samples - 1e-12
+        assert cmap.to_dict()["max_error_bound"] > 0.0
