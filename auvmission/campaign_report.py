@@ -51,7 +51,7 @@ def _sortie_row(s: Sortie, start_s: float) -> dict[str, Any]:
         "area_m2": round(float(s.block.area_xy.area), 3),
         # its own report's warning for its block alone ('' when none); the campaign's verdict is the
         # whole area's map, every sortie together (its requirement)
-        "caveat": s.survey.report.get("requirement", {}).get("caveat", ""),
+        "caveat": s.survey.caveat,
     }
 
 

@@ -316,11 +316,10 @@ def _finish_campaign(
         click.echo(f"Warning: the campaign falls short: {campaign.shortfall}", err=True)
     verdict = "meets it" if campaign.met else "falls short, as said above"
     for sortie in campaign.sorties:  # a sortie's own warning, for its block alone
-        caveat = sortie.survey.report.get("requirement", {}).get("caveat", "")
-        if caveat:
+        if sortie.survey.caveat:
             click.echo(
-                f"Note: {sortie.name}'s report.json, for its block alone: {caveat}; the campaign's "
-                f"requirement is the whole area's map, every sortie together, which {verdict}",
+                f"Note: {sortie.name}'s report.json, for its block alone: {sortie.survey.caveat}; the "
+                f"campaign's requirement is the whole area's map, every sortie together, which {verdict}",
                 err=True,
             )
     if not as_json:

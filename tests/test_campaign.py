@@ -6,6 +6,7 @@ mission takes about an hour: it needs three sorties), a short search and coarse 
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import re
@@ -541,8 +542,11 @@ def test_a_sorties_own_caveat_is_in_campaign_json_and_said(
 
     def with_caveat(*args: object, **kwargs: object) -> object:
         planned = real(*args, **kwargs)
-        planned.sorties[0].survey.report["requirement"]["caveat"] = "the block's own warning"
-        return planned
+        first = planned.sorties[0]
+        survey = dataclasses.replace(first.survey, caveat="the block's own warning")
+        return dataclasses.replace(
+            planned, sorties=(dataclasses.replace(first, survey=survey), *planned.sorties[1:])
+        )
 
     monkeypatch.setattr(campaign_module, "plan_area", with_caveat)
     out = tmp_path / "out"
