@@ -215,8 +215,8 @@ class Link:
                 continue
             if component is None and msg.autopilot == mav.MAV_AUTOPILOT_INVALID:  # type: ignore[attr-defined]
                 continue  # a peripheral (camera, gimbal), not an autopilot
-            v1 = bytes(msg.get_msgbuf())[:1] == b"\xfe"  # type: ignore[attr-defined]  # MAVLink 1's magic
             raw = bytes(msg.get_msgbuf())  # type: ignore[attr-defined]
+            v1 = raw[:1] == b"\xfe"  # MAVLink 1's magic
             signed = not v1 and len(raw) > 2 and bool(raw[2] & 0x01)  # MAVLink 2's incompat flag: signed
             self.vehicle = Vehicle(src, comp, msg.autopilot, msg.type, v1, signed)  # type: ignore[attr-defined]
             self.conn.target_system, self.conn.target_component = src, comp  # type: ignore[attr-defined]
