@@ -610,8 +610,9 @@ def _jump_targets(entries: list[tuple[MissionItem, int | None, str, bool]]) -> l
     QGroundControl's ``MissionController`` loads a plan: the doJumpId is param1 truncated to a
     whole number (said, when it was not one), the target a simple item of the mission's own list
     (a complex item's generated items are not searched: QGroundControl refuses the plan, and so
-    does this), and a DO_JUMP among a complex item's generated items keeps its param1, which
-    QGroundControl uploads as it is (a sequence number)."""
+    does this; of simple items that share the doJumpId, the first, said), and a DO_JUMP among a
+    complex item's generated items keeps its param1, which QGroundControl uploads as it is (a
+    sequence number)."""
     seq_of: dict[int, int] = {}
     inside: dict[int, int] = {}  # doJumpIds only a complex item's generated items have
     repeated: set[int] = set()
@@ -640,9 +641,11 @@ def _jump_targets(entries: list[tuple[MissionItem, int | None, str, bool]]) -> l
                 )
                 raise InputError(f"{where}: DO_JUMP to doJumpId {param:g}{found}")
             if jump_id in repeated:
-                raise InputError(
-                    f"{where}: DO_JUMP to doJumpId {param:g}, which more than one item has: "
-                    "where it jumps is not clear"
+                warnings.warn(
+                    f"{where}: DO_JUMP to doJumpId {jump_id}, which more than one item has, is read as "
+                    f"a jump to the first of them (item {target}), as QGroundControl loads it",
+                    AuvMissionWarning,
+                    stacklevel=3,
                 )
             if not param.is_integer():
                 warnings.warn(

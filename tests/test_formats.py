@@ -607,14 +607,21 @@ def test_complex_items_qgroundcontrol_would_fly_differently_are_refused(entry: d
     assert len(parse_plan(_plan([_simple(jump_id=1), _complex("survey", [_simple(jump_id=2)])])).items) == 2
 
 
-def test_a_do_jump_to_a_doJumpId_two_items_have_is_refused() -> None:
+def test_a_do_jump_to_a_doJumpId_two_items_have_goes_to_the_first_as_qgroundcontrol_loads_it() -> None:
+    """QGroundControl's ``MissionController`` takes the first simple item with the doJumpId (its
+    search loop breaks there); an earlier version refused such a plan."""
+
     def jump(target: int) -> dict:
         return _simple(177, 2, (target, 2, 0, 0, 0, 0, 0), jump_id=4)
 
-    with pytest.raises(InputError, match="doJumpId 3, which more than one item has"):
-        parse_plan(_plan([_simple(jump_id=3), _simple(jump_id=2), _simple(jump_id=3), jump(3)]))
-    mission = parse_plan(_plan([_simple(jump_id=3), _simple(jump_id=3), _simple(jump_id=2), jump(2)]))
-    assert mission.items[3].params[0] == 3.0  # a target no other item shares is kept
+    shared = r"doJumpId 3, which more than one item has, .* first of them \(item 1\)"
+    with pytest.warns(AuvMissionWarning, match=shared):
+        mission = parse_plan(_plan([_simple(jump_id=3), _simple(jump_id=2), _simple(jump_id=3), jump(3)]))
+    assert mission.items[3].params[0] == 1.0
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        mission = parse_plan(_plan([_simple(jump_id=3), _simple(jump_id=3), _simple(jump_id=2), jump(2)]))
+    assert mission.items[3].params[0] == 3.0  # a target no other item shares: no warning
 
 
 def _jump(target: float, jump_id: int = 9) -> dict:
