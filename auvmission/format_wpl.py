@@ -165,8 +165,9 @@ def waypoints_text(mission: Mission) -> str:
 
 
 def parse_waypoints(text: str, *, source: str = "mission") -> Mission:
-    """Read QGC WPL 110 text (tabs or spaces between the 12 fields; ``#`` comments and blank
-    lines skipped). Line 0 is home, unless the file is a fence or rally file."""
+    """Read QGC WPL 110 text (the 12 fields parted by any run of tabs and spaces, as pymavlink
+    and MAVProxy read them; ``#`` comments and blank lines skipped). Line 0 is home, unless the
+    file is a fence or rally file."""
     rows = [
         (number, line.strip())
         for number, line in enumerate(text.splitlines(), start=1)
@@ -181,8 +182,7 @@ def parse_waypoints(text: str, *, source: str = "mission") -> Mission:
     flagged: list[int] = []  # lines after the first with current set
     for line_no, line in rows[1:]:
         where = f"{source}, line {line_no}"
-        fields = line.split("\t") if "\t" in line else line.split()
-        fields = [f.strip() for f in fields]
+        fields = line.split()  # found by an audit: a line of tabs and spaces, or two tabs, was refused
         if len(fields) != 12:
             raise InputError(f"{where}: expected 12 fields, found {len(fields)}")
         seq, current, frame, command = (_wpl_int(fields[k], k, where) for k in range(4))

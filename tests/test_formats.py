@@ -108,6 +108,27 @@ def test_hand_written_waypoints_with_spaces() -> None:
 
 
 @pytest.mark.parametrize(
+    "line",
+    ["1 0 3 16\t0\t0\t0\t0\t41.201\t-8.7\t-5\t1", "1\t0\t3\t16\t\t0\t0\t0\t0\t41.201\t-8.7\t-5\t1"],
+    ids=["tabs-and-spaces", "two-tabs"],
+)
+def test_wpl_fields_parted_by_any_run_of_whitespace_read_as_pymavlink_reads_them(
+    tmp_path: Path, line: str
+) -> None:
+    """Found by an audit: a line of tabs and spaces, or with two tabs in a row, was refused
+    ("expected 12 fields, found 9"), where pymavlink's loader reads it."""
+    text = f"QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t41.2\t-8.7\t0\t1\n{line}\n"
+    mission = parse_waypoints(text)
+    path = tmp_path / "m.waypoints"
+    path.write_text(text)
+    loader = mavwp.MAVWPLoader()
+    assert loader.load(str(path)) == 2
+    theirs = loader.wp(1)
+    assert len(mission.items) == 1 and mission.items[0].command == theirs.command == 16
+    assert (mission.items[0].lat_deg, mission.items[0].alt_m) == (theirs.x, theirs.z) == (41.201, -5.0)
+
+
+@pytest.mark.parametrize(
     ("text", "message"),
     [
         ("hello", "not a QGC WPL"),
