@@ -7,6 +7,7 @@ import dataclasses
 import json
 import math
 import warnings
+from collections.abc import Mapping
 from typing import Any
 
 from auvmission.arguments import positive_number
@@ -60,6 +61,7 @@ __all__ = [
     "plan_settings_changes",
     "plan_settings_lost",
     "plan_text",
+    "written_plan_settings",
 ]
 
 
@@ -244,18 +246,19 @@ def plan_document(mission: Mission, *, cruise_speed_mps: float) -> dict[str, Any
         items.append(entry)
     modes = {e["AltitudeMode"] for e in items if "AltitudeMode" in e}
     home = mission.home
+    settings = written_plan_settings(cruise_speed_mps)
     return {
         "fileType": "Plan",
         "geoFence": _plan_fence(mission.fence),
         "groundStation": "auvmission",
         "mission": {
-            "cruiseSpeed": cruise_speed_mps,
-            "firmwareType": 3,
+            "cruiseSpeed": settings["cruiseSpeed"],
+            "firmwareType": settings["firmwareType"],
             "globalPlanAltitudeMode": modes.pop() if len(modes) == 1 else 0,  # 0: mixed
-            "hoverSpeed": cruise_speed_mps,
+            "hoverSpeed": settings["hoverSpeed"],
             "items": items,
             "plannedHomePosition": [home.lat_deg, home.lon_deg, home.alt_m],
-            "vehicleType": 12,
+            "vehicleType": settings["vehicleType"],
             "version": PLAN_MISSION_VERSION,
         },
         "rallyPoints": {
@@ -270,6 +273,20 @@ def plan_document(mission: Mission, *, cruise_speed_mps: float) -> dict[str, Any
 #: speeds (for its estimates; the vehicle is not sent them) and the firmware and vehicle type
 #: (auvmission writes ArduPilot, 3, and a submarine, 12).
 PLAN_SETTINGS = ("cruiseSpeed", "hoverSpeed", "firmwareType", "vehicleType")
+
+
+def written_plan_settings(cruise_speed_mps: float) -> dict[str, float]:
+    """The :data:`PLAN_SETTINGS` a ``.plan`` auvmission writes with this cruise speed carries.
+
+    >>> written_plan_settings(1.5)
+    {'cruiseSpeed': 1.5, 'hoverSpeed': 1.5, 'firmwareType': 3, 'vehicleType': 12}
+    """
+    return {
+        "cruiseSpeed": cruise_speed_mps,
+        "hoverSpeed": cruise_speed_mps,
+        "firmwareType": 3,
+        "vehicleType": 12,
+    }
 
 
 def plan_settings(text: str) -> dict[str, float]:
@@ -356,16 +373,16 @@ def plan_settings_changes(before: str, after: str) -> list[str]:
     ]
 
 
-def plan_settings_lost(before: str, after: str) -> dict[str, float]:
-    """The mission settings of ``before`` (a ``.plan`` text) that ``after`` gives otherwise, with
+def plan_settings_lost(before: str, after: Mapping[str, float]) -> dict[str, float]:
+    """The mission settings of ``before`` (a ``.plan`` text) that ``after`` (the settings a
+    ``.plan`` written later would carry, :func:`written_plan_settings`) gives otherwise, with
     their values in ``before``: what a conversion through a format without them loses.
 
-    >>> plan_settings_lost('{"mission": {"cruiseSpeed": 3, "vehicleType": 12}}',
-    ...                    '{"mission": {"cruiseSpeed": 1.5, "vehicleType": 12}}')
+    >>> plan_settings_lost('{"mission": {"cruiseSpeed": 3, "vehicleType": 12}}', written_plan_settings(1.5))
     {'cruiseSpeed': 3}
     """
-    old, new = plan_settings(before), plan_settings(after)
-    return {k: v for k, v in old.items() if v != new.get(k)}
+    old = plan_settings(before)
+    return {k: v for k, v in old.items() if v != after.get(k)}
 
 
 def plan_text(mission: Mission, *, cruise_speed_mps: float) -> str:

@@ -68,6 +68,7 @@ from auvmission.items import (
     MissionItem,
     command_name,
     home_distance_m,
+    too_many_items,
 )
 from auvmission.outputs import write_file
 
@@ -91,6 +92,7 @@ __all__ = [
     "mission_differences",
     "mission_text",
     "parse_geojson_mission",
+    "parse_mission_text",
     "parse_plan",
     "parse_waypoints",
     "plan_document",
@@ -253,14 +255,27 @@ def read_mission(path: str | Path) -> Mission:
             f"use one of {', '.join(MISSION_SUFFIXES)}"
         )
     text = read_text(path, what="mission file")  # a regular file of UTF-8 text, size bounded
-    if suffix in WPL_SUFFIXES:
-        mission = parse_waypoints(text, source=str(path))
-    elif suffix == ".plan":
-        mission = parse_plan(text, source=str(path))
-    else:
-        mission = parse_geojson_mission(text, source=str(path))
+    mission = parse_mission_text(text, suffix, source=str(path))
     warn_far_home(mission, str(path))
+    unnumbered = too_many_items(mission)  # found by an audit: read, and written as .plan, silently
+    if unnumbered:
+        warnings.warn(
+            f"{path}: {unnumbered}: no MAVLink upload can carry it", AuvMissionWarning, stacklevel=2
+        )
     return mission
+
+
+def parse_mission_text(text: str, suffix: str, *, source: str = "mission") -> Mission:
+    """Read the text of a mission file of the given type (``.waypoints``/``.txt``, ``.plan`` or
+    ``.geojson``), as :func:`read_mission` reads a file."""
+    suffix = suffix.lower()
+    if suffix in WPL_SUFFIXES:
+        return parse_waypoints(text, source=source)
+    if suffix == ".plan":
+        return parse_plan(text, source=source)
+    if suffix == ".geojson":
+        return parse_geojson_mission(text, source=source)
+    raise InputError(f"unknown mission file type {suffix!r}: use one of {', '.join(MISSION_SUFFIXES)}")
 
 
 def warn_far_home(mission: Mission, source: str) -> None:

@@ -55,6 +55,7 @@ from auvmission.items import (
     MissionItem,
     command_name,
     home_is_usable,
+    too_many_items,
 )
 
 __all__ = [
@@ -433,7 +434,10 @@ def check_items(
         raise InputError(f"vehicle {vehicle!r} is not one of {', '.join(VEHICLES)}")
     findings: list[Finding] = []
     items = mission.all_items
-    if max_items and len(items) > max_items:
+    unnumbered = too_many_items(mission)  # found by an audit: checked only against max_items
+    if unnumbered:
+        findings.append(Finding("error", "too-many-items", f"{unnumbered}: no MAVLink upload can carry it"))
+    elif max_items and len(items) > max_items:
         findings.append(
             Finding(
                 "error",

@@ -500,6 +500,7 @@ def convert(
         plan_settings,
         plan_settings_changes,
         plan_settings_lost,
+        written_plan_settings,
     )
     from auvmission.formats import read_mission
     from auvmission.inputs import read_text
@@ -548,25 +549,31 @@ def convert(
             why = "as --speed asks" if asked and speed else "auvmission writes ArduSub plans"
             warnings.warn(f"{in_path}: the mission's {change} ({why})", AuvMissionWarning, stacklevel=1)
     elif source:  # found by an audit: a .plan's speeds went without a word through a .geojson
-        again = formats.mission_text(mission, ".plan", cruise_speed_mps=speed_mps)
+        # what a .plan converted from the file written says: its DO_CHANGE_SPEED, or the default
+        # (found by an audit: this compared against the source's own cruiseSpeed, so said nothing)
+        again = written_plan_settings(cruise_speed_mps(mission, VehicleConfig().speed_mps))
         for key, value in plan_settings_lost(source, again).items():
             warnings.warn(
                 f"{in_path}: the mission's {key} {value!r} is not kept: a {out_path.suffix} file has no "
-                f"place for it (a .plan written from it says {plan_settings(again).get(key)!r})",
+                f"place for it (a .plan written from it says {again[key]!r})",
                 AuvMissionWarning,
                 stacklevel=1,
             )
     outputs.write_file(out_path, text, done=lambda: output_pending(out_path, written=True))
+    with warnings.catch_warnings():  # said above: the summary says what the file holds
+        warnings.simplefilter("ignore", AuvMissionWarning)
+        written = formats.parse_mission_text(text, out_path.suffix, source=str(out_path))
     kept = ", ".join(
         counted(n, noun)
         for n, noun in (
-            (len(mission.items), "mission item"),  # after home, which is said apart
-            (len(mission.fence), "fence item"),
-            (len(mission.rally), "rally point"),
+            (len(written.items), "mission item"),  # after home, which is said apart
+            (len(written.fence), "fence item"),
+            (len(written.rally), "rally point"),
         )
     )
     note = f"; dropped {', '.join(dropped)} as asked" if dropped else ""
-    home = "home and " if mission.home_set else ""  # found by an audit: info counts home, this did not
+    # found by audits: info counts home, this did not; a home the format drops was still said
+    home = "home and " if written.home_set else ""
     click.echo(f"{in_path} -> {out_path} ({home}{kept}{note})", err=True)
 
 

@@ -725,6 +725,123 @@ def test_convert_says_a_plan_s_speeds_a_format_has_no_place_for(tmp_path: Path, 
     assert quiet.exit_code == 0 and "not kept" not in quiet.stderr
 
 
+def qgc_plan(items: list, *, cruise: float = 3.0, hover: float = 2.0, fence: list | None = None) -> dict:
+    """A .plan in QGroundControl's shape: an ArduSub mission of the given items."""
+    return {
+        "fileType": "Plan",
+        "groundStation": "QGroundControl",
+        "version": 1,
+        "geoFence": {"circles": [], "polygons": fence or [], "version": 2},
+        "rallyPoints": {"points": [], "version": 2},
+        "mission": {
+            "version": 2,
+            "firmwareType": 3,
+            "vehicleType": 12,
+            "cruiseSpeed": cruise,
+            "hoverSpeed": hover,
+            "globalPlanAltitudeMode": 1,
+            "plannedHomePosition": [43.1, 5.9, 0],
+            "items": items,
+        },
+    }
+
+
+def qgc_waypoint(jump_id: int, lat: float, lon: float, alt: float = -10.0) -> dict:
+    return {
+        "autoContinue": True,
+        "command": 16,
+        "doJumpId": jump_id,
+        "frame": 3,
+        "params": [0, 0, 0, None, lat, lon, alt],
+        "type": "SimpleItem",
+    }
+
+
+@pytest.mark.parametrize("suffix", [".geojson", ".waypoints"])
+def test_convert_says_a_plan_s_speeds_are_lost_when_no_do_change_speed_keeps_them(
+    tmp_path: Path, suffix: str
+) -> None:
+    """Found by an audit: without a DO_CHANGE_SPEED (QGroundControl's usual plan) cruiseSpeed 3
+    went through a .waypoints without a word, and hoverSpeed's warning named 3 where a .plan
+    written from the file says 1.5 (the default)."""
+    src = tmp_path / "qgc.plan"
+    src.write_text(json.dumps(qgc_plan([qgc_waypoint(1, 43.101, 5.901)])))
+    out = tmp_path / f"o{suffix}"
+    result = CliRunner().invoke(main, ["convert", str(src), str(out)])
+    assert result.exit_code == 0, result.output
+    for key, value in (("cruiseSpeed", 3.0), ("hoverSpeed", 2.0)):
+        said = f"the mission's {key} {value} is not kept: a {suffix} file has no place for it"
+        assert f"{said} (a .plan written from it says 1.5)" in result.stderr
+    back = CliRunner().invoke(main, ["convert", str(out), str(tmp_path / "back.plan")])
+    assert back.exit_code == 0, back.output
+    settings = json.loads((tmp_path / "back.plan").read_text())["mission"]
+    assert settings["cruiseSpeed"] == settings["hoverSpeed"] == 1.5  # as the warning said
+
+
+def test_convert_to_a_format_that_keeps_it_is_not_refused_by_a_plan_only_rule(tmp_path: Path) -> None:
+    """Found by an audit: a survey's generated DO_JUMP with param1 0 (a .plan keeps it inside its
+    survey) was refused on the way to a .geojson, because the speeds were compared on a .plan
+    written again from the mission, which has no doJumpId 0."""
+    jump = {"autoContinue": True, "command": 177, "doJumpId": 3, "frame": 2, "params": [0, 1, 0, 0, 0, 0, 0]}
+    survey = {
+        "type": "ComplexItem",
+        "complexItemType": "survey",
+        "version": 5,
+        "TransectStyleComplexItem": {
+            "version": 1,
+            "Items": [
+                qgc_waypoint(1, 43.101, 5.901),
+                qgc_waypoint(2, 43.102, 5.901),
+                {**jump, "type": "SimpleItem"},
+            ],
+        },
+    }
+    src = tmp_path / "survey.plan"
+    src.write_text(json.dumps(qgc_plan([survey], cruise=1.5, hover=1.5)))
+    result = CliRunner().invoke(main, ["convert", str(src), str(tmp_path / "o.geojson")])
+    assert result.exit_code == 0, result.output
+    assert "(home and 3 mission items, 0 fence items, 0 rally points)" in result.stderr
+    assert "is not kept: a .geojson" not in result.stderr  # its speeds are the default's
+
+
+def test_convert_s_summary_says_what_the_file_written_holds(tmp_path: Path) -> None:
+    """Found by an audit: a fence-only .plan written as a .waypoints (a fence file, no home)
+    warned that its planned home was not kept, then said "home and 0 mission items"."""
+    polygon = {"inclusion": True, "polygon": [[43.1, 5.9], [43.11, 5.9], [43.11, 5.91]], "version": 1}
+    src = tmp_path / "fence.plan"
+    src.write_text(json.dumps(qgc_plan([], fence=[polygon])))
+    result = CliRunner().invoke(main, ["convert", str(src), str(tmp_path / "fence.waypoints")])
+    assert result.exit_code == 0, result.output
+    assert "planned home position" in result.stderr and "is not kept" in result.stderr
+    assert "(0 mission items, 3 fence items, 0 rally points)" in result.stderr
+    kept = CliRunner().invoke(main, ["convert", str(src), str(tmp_path / "fence.geojson")])
+    assert kept.exit_code == 0 and "(home and 0 mission items, 3 fence items" in kept.stderr
+
+
+def test_a_mission_mavlink_cannot_number_is_said_on_reading_and_is_an_error_to_check(tmp_path: Path) -> None:
+    """Found by an audit: 65,536 items (home included) were read by info and written as a .plan
+    without a word, and `check` with no vehicle item limit passed them."""
+    from auvmission.item_rules import check_items
+    from auvmission.items import Mission, MissionItem
+
+    lines = ["QGC WPL 110", "0\t1\t0\t16\t0\t0\t0\t0\t43.1\t5.9\t0\t1"]
+    lines += [f"{k}\t0\t3\t16\t0\t0\t0\t0\t43.1\t5.9\t-10\t1" for k in range(1, 65536)]
+    src = tmp_path / "long.waypoints"
+    src.write_text("\n".join(lines) + "\n")
+    result = CliRunner().invoke(main, ["convert", str(src), str(tmp_path / "long.plan")])
+    assert result.exit_code == 0, result.output
+    said = "the mission has 65,536 items (home included); MAVLink counts mission items in 16 bits"
+    assert said in result.stderr and "no MAVLink upload can carry it" in result.stderr
+    home = MissionItem(16, 0, 43.1, 5.9, 0.0)
+    waypoints = tuple(MissionItem(16, 3, 43.1, 5.9, -10.0) for _ in range(3))
+    fence = tuple(MissionItem(5001, 0, 43.1, 5.9, 0.0, (3.0, 0.0, 0.0, 0.0)) for _ in range(65536))
+    findings = check_items(Mission(home, waypoints, fence=fence), max_items=0)
+    assert [f.message for f in findings if f.code == "too-many-items"] == [
+        "the fence has 65,536 items; MAVLink counts mission items in 16 bits, at most 65,535: "
+        "no MAVLink upload can carry it"
+    ]
+
+
 def test_convert_help_gives_the_speed_range_the_option_checks() -> None:
     from auvmission.config_ranges import RANGES
 
