@@ -43,9 +43,13 @@ def run() -> None:
     """The ``auvmission`` program: an interrupt (SIGINT, SIGTERM) at any moment, even while the
     program loads or exits, ends it with one line and no traceback; a standard output that is
     closed, or full (a full disk, a file size limit), is one ``Error:`` line too."""
-    if 1 in _closed_standard_streams():  # found by an audit: --json went to standard error
+    closed = _closed_standard_streams()
+    if 1 in closed:  # found by an audit: --json went to standard error
         os.write(2, b"Error: standard output is closed: give it a file or /dev/null (>/dev/null)\n")
         os._exit(1)
+    if 2 in closed and sys.stderr is None:  # found by an audit: progress bars failed on None, and
+        # click wrote the Error: line to standard output; warnings and errors now go unseen
+        sys.stderr = open(2, "w", encoding="utf-8", errors="backslashreplace", closefd=False)
     try:
         try:
             signal.signal(signal.SIGINT, _interrupt)

@@ -3,6 +3,7 @@ as a process, with its output on a full device or closed."""
 
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
@@ -14,6 +15,7 @@ from auvmission.survey import SURVEY_FILES
 
 ROOT = Path(__file__).resolve().parent.parent
 PLANNED = ROOT / "samples" / "reference-plan" / "mission.waypoints"
+REFERENCE = ROOT / "samples" / "reference"
 FULL_LINE = "the command's output (standard output or error) cannot be written: No space left on device"
 
 pytestmark = pytest.mark.skipif(not os.path.exists("/dev/full"), reason="needs /dev/full (Linux)")
@@ -66,3 +68,31 @@ def test_a_closed_standard_output_is_refused() -> None:
     assert done.stderr.strip().splitlines() == [
         "Error: standard output is closed: give it a file or /dev/null (>/dev/null)"
     ]
+
+
+@pytest.mark.parametrize(
+    ("args", "code"),
+    [
+        (f"info {PLANNED} --json", 0),
+        ("info /no/such/mission.waypoints --json", 1),
+        (f"evaluate {PLANNED} --area {REFERENCE}/area.geojson --config {REFERENCE}/mission.toml --json", 0),
+    ],
+    ids=["info", "error", "evaluate"],
+)
+def test_a_closed_standard_error_leaves_standard_output_to_the_json(args: str, code: int) -> None:
+    """Found by an audit: with standard error closed (``2>&-``), every command with a progress
+    bar ended in a bug's AttributeError (``sys.stderr`` was None), and an Error: line went to
+    standard output, where --json is. Now the command runs; its messages go unseen."""
+    done = subprocess.run(
+        ["bash", "-c", f"{sys.executable} -m auvmission {args} 2>&-"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
+    assert done.returncode == code, done.stdout
+    if code == 0:
+        assert isinstance(json.loads(done.stdout), dict)
+    else:
+        assert done.stdout == ""
