@@ -12,6 +12,7 @@ from numpy.typing import NDArray
 from auvmission.area import Area, kept_clear
 from auvmission.bathymetry import (
     MIN_CLEARANCE_M,
+    MIN_WAYPOINT_DEPTH_M,
     Bathymetry,
     clearance_problems,
     read_bathymetry,
@@ -97,6 +98,31 @@ class Plan:
         raise InfeasibleMissionError(
             f"with {how} the vehicle passes {clearance:.1f} m from the seabed (at least {MIN_CLEARANCE_M} m "
             f"needed) at lat {float(lat[0]):.6f}, lon {float(lon[0]):.6f}"
+        )
+
+    def altitude_shortfall(self) -> str | None:
+        """Where waypoints in the depth frame cannot keep ``altitude_m`` above the seabed (it is
+        shallower than ``altitude_m`` plus ``MIN_WAYPOINT_DEPTH_M`` there, so they are written at
+        that least depth), in words; None when every one keeps it (found by an audit: the
+        vehicle flew 2 m above a 3 m seabed where 5 m was asked, without a word)."""
+        survey = self.config.survey
+        if self.bathymetry is None or not survey.altitude_m > 0 or survey.follows_terrain:
+            return None
+        route = make_route(self.pattern, self.vertex_depths_m(), (), added=self.added)
+        seabed = self.bathymetry.depth_at(route.xy_m, self.projection.crs)
+        short = seabed - route.depth_m < survey.altitude_m - 1e-6
+        clamped = (route.depth_m == MIN_WAYPOINT_DEPTH_M) & short
+        where = np.flatnonzero(clamped)
+        if not len(where):
+            return None
+        k = where[np.argmin(seabed[where])]
+        lon, lat = self.projection.to_lonlat(route.xy_m[k : k + 1, 0], route.xy_m[k : k + 1, 1])
+        return (
+            f"{len(where)} waypoint(s) cannot keep altitude_m = {survey.altitude_m:g} m above the seabed, "
+            f"which is shallower than {survey.altitude_m + MIN_WAYPOINT_DEPTH_M:g} m there: they are written "
+            f"at {MIN_WAYPOINT_DEPTH_M:g} m depth, the least a waypoint is, down to "
+            f"{float(seabed[k]) - MIN_WAYPOINT_DEPTH_M:.1f} m above the seabed (at lat {float(lat[0]):.6f}, "
+            f"lon {float(lon[0]):.6f})"
         )
 
     def route(self) -> Route:

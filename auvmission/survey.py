@@ -19,6 +19,7 @@ from auvmission.arguments import instance_of
 from auvmission.certainty import CertaintyMap, Progress, certainty_map, prepare
 from auvmission.check import check_mission
 from auvmission.config import MissionConfig
+from auvmission.errors import AuvMissionWarning
 from auvmission.fence import fenced_region, geofence_items, rally_items
 from auvmission.findings import Finding
 from auvmission.items import Mission
@@ -192,6 +193,9 @@ def plan_survey(
     told("optimizing spacings and surfacings" if optimize else "mapping the plan at full resolution")
     the_plan, final, optimizer = _optimized(first, optimize=optimize, progress=progress)
     the_plan.check_clearance()
+    shortfall = the_plan.altitude_shortfall()
+    if shortfall is not None:
+        warnings.warn(shortfall, AuvMissionWarning, stacklevel=2)
     mission = the_plan.mission()
     fenced = fenced_region(the_plan.area_xy, the_plan.pattern.path_xy)
     fence = geofence_items(fenced, the_plan.projection, config.survey.fence_margin_m)
