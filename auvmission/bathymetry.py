@@ -179,7 +179,10 @@ def _read_asc(text: str, path: Path, crs: str) -> Bathymetry:
     nodata = header.get("nodata_value")
     bad = ~np.isfinite(values) & ~(np.isnan(values) if nodata is None else values == nodata)
     if bad.any():
-        raise InputError(f"{path}: the grid holds {int(bad.sum())} infinite value(s) (use nodata_value)")
+        raise InputError(
+            f"{path}: the grid holds {int(bad.sum())} value(s) that are not finite numbers (nan or inf): "
+            "mark cells without a depth with nodata_value"
+        )
     grid = values.reshape(ny, nx)[::-1]  # rows are written north first
     if "nodata_value" in header:
         grid = np.where(grid == header["nodata_value"], np.nan, grid)
@@ -219,7 +222,17 @@ def _read_csv(text: str, path: Path, crs: str) -> Bathymetry:
             "give the seabed as an .asc grid"
         )
     data = np.array(rows)
-    return Bathymetry(crs, str(path), data[:, 0], data[:, 1], data[:, 2], False)
+    bathy = Bathymetry(crs, str(path), data[:, 0], data[:, 1], data[:, 2], False)
+    from scipy.spatial import QhullError
+
+    try:  # triangulated once, here: a set of soundings that spans no area is said as it is read
+        bathy._interpolator  # noqa: B018
+    except (QhullError, ValueError):
+        raise InputError(
+            f"{path}: the soundings do not span an area (all on one line, or repeated points): "
+            "give at least three soundings not in a line"
+        ) from None
+    return bathy
 
 
 def waypoint_depths(

@@ -89,8 +89,17 @@ def test_fixed_depth_below_the_seabed_is_refused(reference_area: Path, tmp_path:
         ("nohead.asc", "ncols 2\nnrows 2\ncellsize 1\n1 2\n3 4\n", "xllcorner"),
         ("bad.csv", "x,y,depth\n0,0,1\n1,0,oops\n", "expected x,y,depth"),
         ("grid.tif", "II*", "unknown type"),
+        # found by an audit: soundings spanning no area were a traceback (QhullError)
+        ("line.csv", "x,y,depth\n-8.6,41.18,20\n-8.59,41.19,21\n-8.58,41.2,22\n", "do not span an area"),
+        ("same.csv", "x,y,depth\n-8.6,41.18,20\n-8.6,41.18,21\n-8.6,41.18,22\n", "do not span an area"),
+        # and a NaN among a grid's values was called infinite
+        (
+            "nan.asc",
+            "ncols 2\nnrows 2\nxllcorner 0\nyllcorner 0\ncellsize 1\nnodata_value -9\n1 nan\n3 4\n",
+            "not finite numbers (nan or inf)",
+        ),
     ],
-    ids=["elevation", "short-grid", "no-origin", "bad-csv", "geotiff"],
+    ids=["elevation", "short-grid", "no-origin", "bad-csv", "geotiff", "collinear", "repeated", "nan-grid"],
 )
 def test_bad_bathymetry_is_a_one_line_error(
     name: str, text: str, message: str, reference_area: Path, tmp_path: Path
