@@ -59,8 +59,13 @@ def proj_reason(exc: Exception) -> str:
 
     >>> proj_reason(ValueError("bodies differ. You may override this check by setting X to YES.)"))
     'bodies differ.)'
+
+    Its lines are joined into one, as an error is said on one line:
+
+    >>> proj_reason(ValueError("Invalid projection: foo\\n(Internal Proj Error: bad)"))
+    'Invalid projection: foo (Internal Proj Error: bad)'
     """
-    return re.sub(r"\s*You may override this check[^.)]*\.?", "", str(exc))
+    return " ".join(re.sub(r"\s*You may override this check[^.)]*\.?", "", str(exc)).split())
 
 
 #: Largest error (degrees; about 1 cm) of a vertex projected to a named CRS and back.
@@ -81,7 +86,8 @@ class Projection:
         try:
             target = CRS.from_user_input(crs)
         except (CRSError, ProjError) as exc:
-            raise InputError(f"unknown CRS {crs!r}: {exc}") from None
+            shown = crs if isinstance(crs, int) else " ".join(crs.split())
+            raise InputError(f"unknown CRS {str(shown)[:80]!r}: {proj_reason(exc)}") from None
         if not target.is_projected:
             raise InputError(f"CRS {crs!r} is not projected: name a metric CRS such as a UTM zone")
         units = {axis.unit_name for axis in target.axis_info[:2]}
@@ -110,10 +116,12 @@ class Projection:
             return named
         _, min_lat, _, max_lat = area.bounds
         if max_lat > 84.0 or min_lat < -80.0:
+            # found by an audit: a southern area was offered the north pole's projection
+            pole, mid = (90, max_lat) if max_lat > 84.0 else (-90, min_lat), 0.5 * (min_lat + max_lat)
             raise InputError(
-                f"the area reaches latitude {max_lat if max_lat > 84 else min_lat:.4f}, outside UTM "
-                "(80 S to 84 N): name a polar stereographic CRS true to scale there in [survey] crs "
-                "(a PROJ string such as '+proj=stere +lat_0=90 +lat_ts=86 +lon_0=0 +datum=WGS84')"
+                f"the area reaches latitude {pole[1]:.4f}, outside UTM (80 S to 84 N): name a polar "
+                "stereographic CRS true to scale there in [survey] crs (a PROJ string such as "
+                f"'+proj=stere +lat_0={pole[0]} +lat_ts={mid:.2f} +lon_0=0 +datum=WGS84')"
             )
         centroid = area.centroid
         epsg = utm_epsg(centroid.x, centroid.y)

@@ -234,3 +234,29 @@ def test_a_polar_area_is_planned_only_in_a_crs_named_for_it() -> None:
         Projection.for_area(area, crs="EPSG:3413")
     polar = Projection.for_area(area, crs="+proj=stere +lat_0=90 +lat_ts=86 +lon_0=0 +datum=WGS84")
     assert polar.scale_error(area) < 1e-3
+
+
+@pytest.mark.parametrize("lat", [85.99, -80.5, -89.0], ids=["north", "south", "near-the-south-pole"])
+def test_a_polar_area_is_offered_a_crs_of_its_own_pole_that_plans_it(lat: float) -> None:
+    """Found by an audit: a southern area was offered the north pole's stereographic CRS,
+    which is off scale there; the CRS offered is the area's own pole's, true to scale at it."""
+    import re
+
+    from auvmission.errors import InputError
+
+    area = _box(10.0, lat, 0.06)
+    with pytest.raises(InputError) as refused:
+        Projection.for_area(area)
+    offered = re.search(r"'(\+proj=stere [^']+)'", str(refused.value))
+    assert offered is not None and f"+lat_0={90 if lat > 0 else -90} " in offered.group(1)
+    assert Projection.for_area(area, crs=offered.group(1)).scale_error(area) < 1e-4
+
+
+@pytest.mark.parametrize("crs", ["+proj=nosuch +lat_0=1", 'PROJCS["x",\n  GEOGCS['])
+def test_an_unknown_crs_is_said_on_one_line(crs: str) -> None:
+    """Found by an audit: PROJ's reason and a WKT's own line breaks made the error several lines."""
+    from auvmission.errors import InputError
+
+    with pytest.raises(InputError, match="unknown CRS") as refused:
+        Projection.from_crs(crs)
+    assert "\n" not in str(refused.value)
