@@ -28,6 +28,7 @@ from dataclasses import dataclass
 
 from auvmission.arguments import instance_of, positive_number, whole_number
 from auvmission.errors import InputError, LinkError
+from auvmission.holding import OutputInterrupted
 from auvmission.items import DO_JUMP, UNSET_HOME, Mission, MissionItem, command_name
 from auvmission.link_options import check_wait, os_reason, parse_url
 from auvmission.transfer import Progress, UploadResult, UploadTransfer, download_items
@@ -327,10 +328,10 @@ class Link:
             self.mission_type = MISSION_TYPES[name]
             try:
                 result = self._upload_type(items, progress=progress, verify=verify)
-            except LinkError as exc:
+            except (LinkError, OutputInterrupted) as exc:
                 done = [f"{n} ({c} items)" for n, c in counts.items()]
                 sent = f" (already sent and accepted: {', '.join(done)})" if done else ""
-                raise LinkError(f"{name}: {exc}{sent}") from None
+                raise type(exc)(f"{name}: {exc}{sent}") from None
             finally:
                 self.mission_type = MISSION_TYPE
             counts[name] = result.items

@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 from auvmission.errors import LinkError
+from auvmission.holding import OutputInterrupted
 from auvmission.items import MissionItem
 from auvmission.wire import item_from_message, mav, result_message
 
@@ -74,6 +75,8 @@ class UploadTransfer:
     last_tx: float = 0.0
     last_progress: float = 0.0
     samples: deque[float] = field(default_factory=lambda: deque(maxlen=16))  # request round trips
+    accepted: bool = False  # the vehicle acknowledged every item
+    beyond: int | None = None  # the last item requested that the upload does not have
 
     @property
     def count(self) -> int:
@@ -82,6 +85,25 @@ class UploadTransfer:
     def run(self, *, verify: bool = False) -> UploadResult:
         """Send the items (``link.mission_type``); raise :class:`LinkError` unless the vehicle
         took them; with ``verify`` download them again and compare."""
+        try:
+            return self._run(verify=verify)
+        except OutputInterrupted:
+            raise
+        except KeyboardInterrupt:  # found by an audit: said "nothing was written" mid-upload
+            raise OutputInterrupted(self._interrupted()) from None
+
+    def _interrupted(self) -> str:
+        """What an interrupt left on the vehicle, in words."""
+        link = self.link
+        if self.accepted:
+            return (
+                f"the vehicle had accepted the upload ({self.count} items), and the download to verify "
+                "it was stopped: it holds the new mission, not verified"
+            )
+        done = f"after {len(self.sent)} of {self.count} items" if self.sent else "before any item was sent"
+        return f"the upload was stopped {done}; {link._holds_now(self._sent_state())}"
+
+    def _run(self, *, verify: bool) -> UploadResult:
         link, v = self.link, self.link._target()
         self.start = time.monotonic()
         link._send("mission_count", v.system, v.component, self.count, link.mission_type)
@@ -116,6 +138,7 @@ class UploadTransfer:
                 continue
             self._on_request(msg.seq, now)  # type: ignore[attr-defined]
         elapsed = time.monotonic() - self.start
+        self.accepted = True
         if verify:
             try:
                 held = link._download_type(None)
@@ -151,6 +174,11 @@ class UploadTransfer:
             checked = (  # found by an audit: the check's own wait was not said
                 ", nor did a download show that it holds the mission" if len(self.sent) == self.count else ""
             )
+            if self.beyond is not None:  # found by an audit: said as plain silence
+                checked += (
+                    f"; it asked for item {self.beyond}, which this upload of {self.count} items does "
+                    "not have (another ground station's transfer, or a count it misread)"
+                )
             raise LinkError(
                 f"upload failed: the vehicle stopped answering {done} (nothing for {give_up:g} s{checked}); "
                 f"{link._holds_now(self._sent_state())}"
@@ -216,6 +244,7 @@ class UploadTransfer:
     def _on_request(self, seq: int, now: float) -> None:
         """A MISSION_REQUEST(_INT) for item ``seq``: send it (again, if asked again)."""
         if not 0 <= seq < self.count:
+            self.beyond = seq  # said if the transfer then dies (a stale request is ignored)
             return
         self.requests += 1
         self.probing = False

@@ -157,6 +157,7 @@ def plan(
                 "not uploading: the plan falls short of its requirement (files are written for review)"
             )
         from auvmission.errors import AuvMissionError
+        from auvmission.holding import OutputInterrupted
         from cli.vehicle import upload_mission
 
         try:
@@ -174,6 +175,8 @@ def plan(
             raise DomainError(
                 f"{exc} (the plan's files are written in {out_dir}/: send them with `auvmission upload`)"
             ) from None
+        except OutputInterrupted as exc:  # what the vehicle holds, and that the files are whole
+            raise OutputInterrupted(f"{out_dir} is complete; {exc}") from None
     if as_json:
         emit_json(planned.report if uploaded is None else {**planned.report, "upload": uploaded.to_dict()})
     else:

@@ -11,6 +11,7 @@ import click
 from auvmission.enums import MissionType
 from cli.net import NetCommand
 from cli.options import (
+    UNTOUCHED,
     DomainError,
     GivenPath,
     emit_json,
@@ -96,6 +97,8 @@ def upload(
     from auvmission.formats import read_mission
 
     mission = read_mission(mission_path)
+    # an interrupt once items go says what the vehicle holds (auvmission.transfer); before, this
+    click.get_current_context().meta[UNTOUCHED] = "nothing was sent to the vehicle"
     uploaded = upload_mission(
         mission,
         url=url,
@@ -204,6 +207,9 @@ def clear(
     points are left)."""
     link = open_link(url, baud, signing_key, wait_s, target_system, target_component)
     with link:
+        click.get_current_context().meta[UNTOUCHED] = (
+            "MISSION_CLEAR_ALL may have reached the vehicle: download its mission to see if it was cleared"
+        )
         link.clear()
     if as_json:
         emit_json({"connect": url, "cleared": True})

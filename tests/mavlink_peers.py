@@ -86,8 +86,10 @@ class ArduLikeVehicle(threading.Thread):
         mute_when_complete: bool = False,
         busy: bool = False,
         generic: bool = False,
+        count_offset: int = 0,
     ) -> None:
         super().__init__(daemon=True)
+        self.count_offset = count_offset  # a vehicle that misreads MISSION_COUNT by this many
         # a generic autopilot (MAVLink's rule, PX4's): item 0 is a mission item, no home of its own
         self.generic = generic
         self.deny_download = deny_download  # a MAV_MISSION_RESULT answering MISSION_REQUEST_LIST
@@ -188,7 +190,7 @@ class ArduLikeVehicle(threading.Thread):
                 self.incoming = None
                 self._ack(mav.MAV_MISSION_ACCEPTED)
                 return
-            self.count, self.expected, self.incoming = msg.count, 0, []
+            self.count, self.expected, self.incoming = msg.count + self.count_offset, 0, []
             self._request(0)
         elif kind == "MISSION_ITEM_INT" and self.incoming is not None:
             if mission_type != self.incoming_type:

@@ -973,3 +973,97 @@ def test_upload_json_gives_the_note_of_a_file_without_mission_items(tmp_path: Pa
         "the file holds no mission items: the vehicle's mission is as it was"
         in json.loads(result.stdout)["note"]
     )
+
+
+@pytest.mark.parametrize("at", [0, 3, "verify"], ids=["before-any-item", "after-3-items", "while-verifying"])
+def test_an_interrupted_upload_says_what_the_vehicle_now_holds(
+    at: int | str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Found by an audit: an upload interrupted after items had gone said "nothing was written",
+    though the ArduPilot vehicle had dropped its mission for the part received."""
+    import auvmission.link
+    import auvmission.transfer
+
+    if at == "verify":
+
+        def stop_verify(self, progress):
+            raise KeyboardInterrupt
+
+        monkeypatch.setattr(auvmission.link.Link, "_download_type", stop_verify)
+    else:
+        on_request = auvmission.transfer.UploadTransfer._on_request
+
+        def stop_after(self, seq, now):
+            if len(self.sent) == at:
+                raise KeyboardInterrupt
+            on_request(self, seq, now)
+
+        monkeypatch.setattr(auvmission.transfer.UploadTransfer, "_on_request", stop_after)
+    port = free_port()
+    vehicle = ArduLikeVehicle(port)
+    vehicle.start()
+    src = tmp_path / "m.waypoints"
+    src.write_text(waypoints_text(big_mission(6)))
+    try:
+        url = f"udpout:127.0.0.1:{port}"
+        result = CliRunner().invoke(main, ["upload", str(src), "--connect", url, "--verify"])
+    finally:
+        vehicle.stop()
+    assert result.exit_code == 1
+    said = result.output.strip().splitlines()[-1]
+    assert said.startswith("Error: interrupted; mission: ") and "nothing was written" not in said
+    if at == "verify":
+        assert "accepted the upload (6 items)" in said and "not verified" in said
+    elif at == 0:
+        assert "stopped before any item was sent" in said and "holds its previous mission, or none" in said
+    else:
+        assert "stopped after 3 of 6 items" in said and "now holds an incomplete mission" in said
+
+
+def test_a_vehicle_that_asks_for_an_item_the_upload_does_not_have_is_said_to() -> None:
+    """Found by an audit: requests for an item past the count were ignored (rightly: a stale
+    request), and the failure then read as a vehicle that stopped answering."""
+    port = free_port()
+    vehicle = ArduLikeVehicle(port, count_offset=1)
+    vehicle.start()
+    try:
+        with connect(f"udpout:127.0.0.1:{port}", timeout_s=0.3, retries=2) as link:
+            link.wait_vehicle(timeout_s=5.0)
+            with pytest.raises(
+                LinkError, match=r"it asked for item 6, which this upload of 6 items does not"
+            ):
+                link.upload(big_mission(6))
+    finally:
+        vehicle.stop()
+
+
+def test_an_interrupted_plan_upload_says_the_files_are_whole_and_what_the_vehicle_holds(
+    reference_area: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import auvmission.transfer
+
+    on_request = auvmission.transfer.UploadTransfer._on_request
+
+    def stop_after(self, seq, now):
+        if len(self.sent) == 2:
+            raise KeyboardInterrupt
+        on_request(self, seq, now)
+
+    monkeypatch.setattr(auvmission.transfer.UploadTransfer, "_on_request", stop_after)
+    port = free_port()
+    vehicle = ArduLikeVehicle(port)
+    vehicle.start()
+    toml = tmp_path / "quick.toml"
+    toml.write_text("[requirements]\ncertainty = 0.9\n[optimizer]\niterations = 10\ncell_m = [25.0, 2.0]\n")
+    out = tmp_path / "out"
+    try:
+        args = ["plan", str(reference_area), "--config", str(toml), "-o", str(out)]
+        result = CliRunner().invoke(main, [*args, "--upload", f"udpout:127.0.0.1:{port}"])
+    finally:
+        vehicle.stop()
+    assert result.exit_code == 1
+    said = result.output.strip().splitlines()[-1]
+    assert said.startswith(
+        f"Error: interrupted; {out} is complete; mission: the upload was stopped after 2 of"
+    )
+    assert "incomplete mission" in said and (out / "mission.waypoints").is_file()
