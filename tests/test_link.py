@@ -1067,3 +1067,24 @@ def test_an_interrupted_plan_upload_says_the_files_are_whole_and_what_the_vehicl
         f"Error: interrupted; {out} is complete; mission: the upload was stopped after 2 of"
     )
     assert "incomplete mission" in said and (out / "mission.waypoints").is_file()
+
+
+def test_an_interrupted_clear_says_the_mission_may_be_cleared(monkeypatch: pytest.MonkeyPatch) -> None:
+    import auvmission.link
+
+    def stop(self):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(auvmission.link.Link, "clear", stop)
+    port = free_port()
+    vehicle = ArduLikeVehicle(port)
+    vehicle.start()
+    try:
+        result = CliRunner().invoke(main, ["clear", "--connect", f"udpout:127.0.0.1:{port}"])
+    finally:
+        vehicle.stop()
+    assert result.exit_code == 1
+    assert result.output.strip().splitlines()[-1] == (
+        "Error: interrupted; MISSION_CLEAR_ALL may have reached the vehicle: download its mission to see "
+        "if it was cleared"
+    )
