@@ -486,6 +486,16 @@ def _rings_from_wkt(text: str, path: Path) -> list[Any]:
                 "(SRID=4326): transform it to EPSG:4326 first"
             )
         text = text[srid.end() :]
+    for token in re.split(r"[\s(),;]+", text):  # found by an audit: GEOS read these as it could
+        try:
+            value = float(token)
+        except ValueError:
+            continue  # a geometry's name, EMPTY
+        if not math.isfinite(value):
+            raise InputError(
+                f"area file {path}: WKT coordinate {token[:40]!r} is not a finite number "
+                "(an area's coordinates are longitudes and latitudes in degrees)"
+            )
     try:
         geom = shapely.from_wkt(text)
     except (shapely.errors.GEOSException, NotImplementedError, ValueError) as exc:
@@ -530,6 +540,11 @@ def _ring_from_csv(text: str, path: Path) -> list[tuple[float, float]]:
                     header = True
                     continue
             raise InputError(f"area file {path}, line {row_no}: {row!r} is not lat,lon") from None
+        if not (math.isfinite(lat) and math.isfinite(lon)):  # found by an audit: a swap hint
+            raise InputError(
+                f"area file {path}, line {row_no}: latitude and longitude must be finite numbers, "
+                f"got {cells[lat_col][:40]!r}, {cells[lon_col][:40]!r}"
+            )
         if not -90.0 <= lat <= 90.0 and -90.0 <= lon <= 90.0:
             order = "its header says" if header else "a CSV without a header is lat,lon"
             raise InputError(

@@ -121,8 +121,33 @@ NEXT_SQUARE = [[-8.75, 41.20], [-8.74, 41.20], [-8.74, 41.21], [-8.75, 41.21], [
             "POLYGON ((-8.70 41.20, -8.69 41.20, -8.69 41.21, -8.70 41.21))",
             "a ring does not end where it starts \\(a WKT ring repeats its first point last\\)$",
         ),
+        # found by an audit: a numerical warning of ours first, or the open-ring message
+        (
+            "a.wkt",
+            "POLYGON ((-8.7 41.2, -8.69 nan, -8.69 41.21, -8.7 41.2))",
+            "WKT coordinate 'nan' is not a",
+        ),
+        (
+            "a.wkt",
+            "POLYGON ((-8.7 41.2e99999, -8.69 41.2, -8.69 41.21, -8.7 41.2e99999))",
+            "WKT coordinate '41.2e99999' is not a finite number",
+        ),
+        (
+            "a.csv",
+            "lat,lon\n1e400,-8.6\n41.2,-8.59\n41.21,-8.59\n",
+            "line 2: latitude and longitude must be fin",
+        ),
     ],
-    ids=["5000-digits", "shared-edge", "wkt-unknown-type", "collinear", "wkt-open-ring"],
+    ids=[
+        "5000-digits",
+        "shared-edge",
+        "wkt-unknown-type",
+        "collinear",
+        "wkt-open-ring",
+        "wkt-nan",
+        "wkt-overflow",
+        "csv-overflow",
+    ],
 )
 def test_area_errors_are_in_the_readers_words(name: str, text: str, message: str, tmp_path: Path) -> None:
     """Found by an audit: Python's and GEOS's words (set_int_max_str_digits, ParseException) and
