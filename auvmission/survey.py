@@ -338,6 +338,12 @@ def _unseen_causes(config: MissionConfig) -> str:
     seen = sum(hi - lo for lo, hi in intervals)
     if gap > 0.0 and seen < config.survey.spacing_m:
         sides = ", ".join(f"{abs(lo):.1f} to {abs(hi):.1f} m" for lo, hi in intervals if lo >= 0.0)
+        if not sides:  # found by an audit: "( to each side"
+            return (
+                f"the sonar sees nothing at Dmin across a transect ([sensor] nadir_gap_m = {gap:g} hides "
+                "all of the range where l(r) >= Dmin); "
+                f"or {shape}"
+            )
         return (
             f"the sonar sees at Dmin only {seen:.1f} m across each transect ({sides} to each side, with "
             f"[sensor] nadir_gap_m = {gap:g}), less than the lines' spacing_m = {config.survey.spacing_m:g}; "

@@ -200,6 +200,11 @@ def test_cells_a_wide_nadir_gap_leaves_unseen_are_blamed_on_the_gap() -> None:
     assert said in survey.shortfall
     plain = plan_survey(area, config.replace("sensor", nadir_gap_m=0.0), optimize=False, compare=False)
     assert "the sonar sees" not in plain.shortfall
+    # found by an audit: a gap that hides all of that range was said "( to each side"
+    blind = plan_survey(area, config.replace("sensor", nadir_gap_m=40.0), optimize=False, compare=False)
+    assert "the sonar sees nothing at Dmin across a transect ([sensor] nadir_gap_m = 40 hides" in (
+        blind.shortfall
+    )
 
 
 @pytest.mark.parametrize("margin", [0.0, 5.0])
