@@ -12,7 +12,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
-from auvmission.errors import LinkError
+from auvmission.errors import InputError, LinkError
 from auvmission.holding import OutputInterrupted
 from auvmission.items import MissionItem
 from auvmission.wire import item_from_message, mav, result_message
@@ -317,7 +317,13 @@ def download_items(link: Link, progress: Progress | None) -> list[MissionItem]:
             raise LinkError(
                 f"download failed: item {seq} of {count} never arrived ({tries} requests in {waited:.1f} s)"
             )
-        items.append(item_from_message(got))
+        try:
+            items.append(item_from_message(got))
+        except InputError as exc:  # found by an audit: said without the item or the download
+            raise LinkError(
+                f"download failed: the vehicle's item {seq} of {count} is not a mission item auvmission "
+                f"can hold ({exc})"
+            ) from None
         if progress is not None:
             progress(seq + 1, count)
     link._send("mission_ack", v.system, v.component, mav.MAV_MISSION_ACCEPTED, link.mission_type)

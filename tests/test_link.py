@@ -1088,3 +1088,24 @@ def test_an_interrupted_clear_says_the_mission_may_be_cleared(monkeypatch: pytes
         "Error: interrupted; MISSION_CLEAR_ALL may have reached the vehicle: download its mission to see "
         "if it was cleared"
     )
+
+
+def test_a_downloaded_item_that_cannot_be_read_names_it_and_the_download() -> None:
+    """Found by an audit: a vehicle's item with an infinite parameter was said in the item
+    reader's words alone, without the download or the item's number."""
+    port = free_port()
+    vehicle = ArduLikeVehicle(port)
+    vehicle.start()
+    bad = mav.MAVLink_mission_item_int_message(
+        0, 0, 1, 3, mav.MAV_CMD_NAV_WAYPOINT, 0, 1, math.inf, 0, 0, 0, 412000000, -86000000, -5.0, 0
+    )
+    vehicle.stored = [vehicle.stored[0], bad]
+    try:
+        with connect(f"udpout:127.0.0.1:{port}", timeout_s=0.3, retries=2) as link:
+            link.wait_vehicle(timeout_s=5.0)
+            with pytest.raises(
+                LinkError, match=r"^download failed: the vehicle's item 1 of 2 is not a mission"
+            ):
+                link.download_mission()
+    finally:
+        vehicle.stop()
