@@ -36,6 +36,11 @@ class DomainError(click.ClickException):
 
     exit_code = 1
 
+    def format_message(self) -> str:
+        """The message on one line: a line break (a file name may hold one) is written ``\\n``
+        (found by an audit: an area file named with a newline made the error two lines)."""
+        return super().format_message().replace("\r", "\\r").replace("\n", "\\n")
+
 
 #: ``ctx.meta`` key: what to say of the output when an interrupt comes before it is written
 #: (set by :func:`output_pending`).
@@ -85,7 +90,7 @@ def handle_errors(func: F) -> F:
                 for w in caught:
                     # an import cut short by the interrupt leaves its file to the collector
                     if not (interrupted and issubclass(w.category, ResourceWarning)):
-                        text = warning_text(w)
+                        text = warning_text(w).replace("\r", "\\r").replace("\n", "\\n")
                         if text not in shown:  # the same warning of two steps (a plan's two projections) once
                             shown.add(text)
                             click.echo(f"Warning: {text}", err=True)

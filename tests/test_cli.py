@@ -871,3 +871,13 @@ def test_one_gps_fix_is_one_fix() -> None:
     from cli.planning import _fixes
 
     assert [_fixes(n) for n in (0, 1, 5)] == ["0 GPS fixes", "1 GPS fix", "5 GPS fixes"]
+
+
+def test_a_file_name_with_a_line_break_is_said_on_one_line(tmp_path: Path) -> None:
+    """Found by an audit: an area file named with a newline made the error two lines."""
+    area = tmp_path / "a\nb.geojson"
+    area.write_text("garbage")
+    for args in (["plan", str(area), "-o", str(tmp_path / "out")], ["info", str(area)]):
+        result = CliRunner().invoke(main, args)
+        assert result.exit_code == 1
+        assert result.stderr.count("\n") == 1 and "a\\nb.geojson" in result.stderr, result.stderr
