@@ -289,12 +289,29 @@ def _sorties(
     )
     unfit = [s for s in sorties if not s.fits]
     if unfit:
-        s = unfit[0]
-        raise InfeasibleMissionError(
-            f"block {s.block.name} does not fit one sortie even cut {MAX_SPLITS} times: it "
-            + "; ".join(s.problems)
-        )
+        raise InfeasibleMissionError(_unfit_reason(unfit[0], config))
     return sorties
+
+
+def _unfit_reason(s: Sortie, config: MissionConfig) -> str:
+    """Why a campaign cannot be planned: a piece of the area, cut as far as a campaign cuts, that
+    still does not fit a sortie, in the operator's words (found by an audit: it was named by its
+    internal block id alone, and the 9 km run-outs that made it so were not said)."""
+    (u0, u1), (v0, v1) = s.block.u_m, s.block.v_m
+    lines = len(s.survey.plan.pattern.offsets_m)
+    what = (
+        f"a piece of the area {u1 - u0:.0f} m along the transects by {v1 - v0:.0f} m across, with "
+        f"{lines} transect(s), cut {MAX_SPLITS} times (the most a campaign cuts; block {s.block.name}), "
+        "does not fit one sortie: it " + "; ".join(s.problems)
+    )
+    run_out = config.survey.run_out_m
+    share = 2.0 * run_out * lines / config.vehicle.speed_mps / max(s.duration_s, 1e-9)
+    if run_out > 0 and share > 0.25:
+        return (
+            f"{what}; the run-outs (2 x [survey] run_out_m = {2 * run_out:g} m a transect) take "
+            f"{share:.0%} of its time: shorten run_out_m"
+        )
+    return f"{what}; give the vehicle more endurance or battery ([vehicle] endurance_s, battery_wh)"
 
 
 def _shortfall(cmap: CertaintyMap, sorties: tuple[Sortie, ...], config: MissionConfig) -> str:

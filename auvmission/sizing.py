@@ -203,11 +203,16 @@ def layout(
     # seams: a line more than its share), and cutting the transects along adds a turn per line
     # and the overlap past each seam: choose the cut that needs the fewest metres in all.
     best: tuple[float, int, int, float] | None = None
-    most = min(MAX_PIECES, max(1, math.floor(length / shortest_piece)))
+    # a transect's length holds its run-outs, and every piece of it has its own (found by an
+    # audit: 9 km run-outs on 500 m lines were cut into 3.7 km "pieces" that were 18.1 km each,
+    # and a campaign planned 127 blocks for minutes before it said none fits a sortie)
+    run_outs = 2.0 * survey.run_out_m
+    inside = max(length - run_outs, 0.0)
+    most = min(MAX_PIECES, max(1, math.floor(inside / shortest_piece)))
     shortest_line_m = math.inf  # the shortest line of a block any cut gives
     for pieces in range(1, most + 1):
         overlap = seam_overlap_m(config) if pieces > 1 else 0.0
-        block_line_m = length / pieces + 2.0 * overlap
+        block_line_m = inside / pieces + 2.0 * overlap + run_outs
         shortest_line_m = min(shortest_line_m, block_line_m)
         most_lines = math.floor(capacity_m / block_line_m)
         if item_lines is not None:
@@ -235,8 +240,11 @@ def layout(
             f"no sortie can hold a block of two lines: a sortie's {binding} (the usable budget less the "
             f"transits, with a margin) holds about {max(capacity_m, 0.0):.0f} m of transect with its "
             f"surfacings, short of two lines of {shortest_line_m:.0f} m (the shortest piece of a line, "
-            "with its overlaps); raise endurance_s, battery_wh or max_mission_items, or bring "
-            "[campaign] launch closer"
+            "with its overlaps"
+            + (f" and its run-outs, 2 x [survey] run_out_m = {run_outs:g} m" if run_outs else "")
+            + "); raise endurance_s, battery_wh or max_mission_items, "
+            + ("shorten run_out_m, " if run_outs else "")
+            + "or bring [campaign] launch closer"
         )
     _, strips, pieces, line_m = best
     if item_lines is not None and item_lines * line_m < capacity_m:  # the items bind this cut

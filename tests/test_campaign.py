@@ -559,3 +559,36 @@ def test_a_sorties_own_caveat_is_in_campaign_json_and_said(
     assert all(row["caveat"] == "" for name, row in rows.items() if name != "sortie-01")
     assert "Note: sortie-01's report.json, for its block alone: the block's own warning" in stderr
     assert "the whole area's map, every sortie together" in stderr
+
+
+def test_a_piece_that_fits_no_sortie_is_said_in_the_operator_s_words(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Found by an audit: a block that fits no sortie was named by its internal id alone. Blocks
+    sized three times too large and never cut again stand in for the rare case."""
+    import auvmission.campaign
+    import auvmission.sizing
+    from auvmission.errors import InfeasibleMissionError
+
+    monkeypatch.setattr(auvmission.sizing, "SIZING_MARGIN", 3.0)
+    monkeypatch.setattr(auvmission.campaign, "MAX_SPLITS", 0)
+    config = load_config(quick_toml(tmp_path))
+    with pytest.raises(InfeasibleMissionError) as refused:
+        plan_campaign(read_area(AREA), config, workers=1, optimize=False)
+    said = str(refused.value)
+    assert re.match(r"a piece of the area \d+ m along the transects by \d+ m across, with \d+ transect", said)
+    assert "does not fit one sortie: it takes" in said and said.endswith(
+        "([vehicle] endurance_s, battery_wh)"
+    )
+
+
+def test_run_outs_that_leave_no_room_for_two_lines_are_refused_before_planning(tmp_path: Path) -> None:
+    """Found by an audit: 9 km run-outs on 500 m lines were cut along into pieces that each kept
+    their 18 km of run-outs, and 127 blocks were planned for minutes before none fit."""
+    config = load_config(quick_toml(tmp_path, endurance_s=14400.0)).replace("survey", run_out_m=9000.0)
+    from auvmission.errors import InputError
+
+    with pytest.raises(
+        InputError, match=r"its run-outs, 2 x \[survey\] run_out_m = 18000 m\); .* shorten run_out_m"
+    ):
+        plan_campaign(read_area(AREA), config, workers=1, optimize=False)
