@@ -33,6 +33,7 @@ which workers finish, so a laptop and a cluster write the same files.
 from __future__ import annotations
 
 import dataclasses
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -45,7 +46,7 @@ from auvmission.blocks import Block, cut_blocks, merge_blocks, seam_overlap_m, s
 from auvmission.campaign_folder import sortie_problems, transit_wh
 from auvmission.certainty import CertaintyMap, certainty_map, prepare
 from auvmission.config import MissionConfig
-from auvmission.errors import InfeasibleMissionError, InputError
+from auvmission.errors import AuvMissionWarning, InfeasibleMissionError, InputError
 from auvmission.navigation import navigation_model
 from auvmission.pattern import Geometry
 from auvmission.plan import Plan, initial_plan
@@ -116,8 +117,6 @@ class Campaign:
 
 def _check_map_cells(area: Area, config: MissionConfig) -> None:
     """Refuse, before any work, an area whose map would pass the cell limit (as a plan does)."""
-    import warnings
-
     with warnings.catch_warnings():  # initial_plan warns about the projection, once
         warnings.simplefilter("ignore")
         projection = Projection.for_area(area, crs=config.survey.crs or None)
@@ -133,8 +132,6 @@ def plan_block(
 ) -> Survey:
     """Plan one block as a survey area (a Dask task: module level, deterministic); ``no_go``: the
     area's no-go zones the block's edge cuts through, which its paths must not enter."""
-    import warnings
-
     with warnings.catch_warnings():
         # the block's warnings (a coarse map, a loose bound) are the campaign's to report once
         warnings.simplefilter("ignore")
@@ -397,6 +394,10 @@ def plan_campaign(
         progress=progress,
     )
     sorties = _sorties(done, config, launch_xy)
+    for sortie in sorties:  # the blocks' own warnings are silenced (plan_block); this one matters
+        shortfall_here = sortie.survey.plan.altitude_shortfall()
+        if shortfall_here is not None:
+            warnings.warn(f"{sortie.name}: {shortfall_here}", AuvMissionWarning, stacklevel=2)
     schedule = assign_sorties(
         [s.duration_s for s in sorties],
         vehicles=config.campaign.vehicles,

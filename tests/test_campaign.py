@@ -592,3 +592,26 @@ def test_run_outs_that_leave_no_room_for_two_lines_are_refused_before_planning(t
         InputError, match=r"its run-outs, 2 x \[survey\] run_out_m = 18000 m\); .* shorten run_out_m"
     ):
         plan_campaign(read_area(AREA), config, workers=1, optimize=False)
+
+
+def test_a_sortie_whose_waypoints_cannot_keep_altitude_m_is_warned_about(tmp_path: Path) -> None:
+    """The blocks' own warnings are silenced (the campaign reports them once); a seabed too
+    shallow for ``altitude_m`` is said per sortie, as a single plan says it."""
+    import warnings
+
+    from synthetic_seabed import write_grid
+
+    from auvmission.errors import AuvMissionWarning
+
+    write_grid(tmp_path / "shallow.asc", lambda x, y: np.full_like(x, 6.0))
+    toml = quick_toml(tmp_path)
+    toml.write_text(
+        toml.read_text().replace("[survey]\n", '[survey]\nbathymetry = "shallow.asc"\naltitude_m = 10.0\n', 1)
+    )
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        campaign = plan_campaign(read_area(AREA), load_config(toml), workers=1, optimize=False)
+    said = [str(w.message) for w in caught if issubclass(w.category, AuvMissionWarning)]
+    assert len(campaign.sorties) > 1
+    for s in campaign.sorties:
+        assert any(m.startswith(f"{s.name}: ") and "cannot keep altitude_m = 10 m" in m for m in said), said
