@@ -103,15 +103,19 @@ class Plan:
     def altitude_shortfall(self) -> str | None:
         """Where waypoints in the depth frame cannot keep ``altitude_m`` above the seabed (it is
         shallower than ``altitude_m`` plus ``MIN_WAYPOINT_DEPTH_M`` there, so they are written at
-        that least depth), in words; None when every one keeps it (found by an audit: the
-        vehicle flew 2 m above a 3 m seabed where 5 m was asked, without a word)."""
+        that least depth; in the terrain frame their altitude is written less so), in words; None
+        when every one keeps it (found by an audit: the vehicle flew 2 m above a 3 m seabed where
+        5 m was asked, without a word)."""
         survey = self.config.survey
-        if self.bathymetry is None or not survey.altitude_m > 0 or survey.follows_terrain:
+        if self.bathymetry is None or not survey.altitude_m > 0:
             return None
-        route = make_route(self.pattern, self.vertex_depths_m(), (), added=self.added)
+        route = make_route(self.pattern, self.vertex_depths_m(), (), added=self.added, terrain=self.terrain())
         seabed = self.bathymetry.depth_at(route.xy_m, self.projection.crs)
-        short = seabed - route.depth_m < survey.altitude_m - 1e-6
-        clamped = (route.depth_m == MIN_WAYPOINT_DEPTH_M) & short
+        if route.terrain_alt_m is not None:  # the terrain frame: the altitude written is cut so
+            clamped = route.terrain_alt_m < survey.altitude_m - 1e-6
+        else:
+            short = seabed - route.depth_m < survey.altitude_m - 1e-6
+            clamped = (route.depth_m == MIN_WAYPOINT_DEPTH_M) & short
         where = np.flatnonzero(clamped)
         if not len(where):
             return None

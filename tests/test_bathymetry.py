@@ -237,7 +237,10 @@ def test_a_csv_past_the_soundings_limit_is_refused_before_its_rows_are_read(
         assert len(read_bathymetry(path).depth_m) == count
 
 
-def test_waypoints_a_shallow_seabed_brings_above_it_than_altitude_m_are_warned_about(tmp_path: Path) -> None:
+@pytest.mark.parametrize("frame", ["depth", "terrain"])
+def test_waypoints_a_shallow_seabed_brings_above_it_than_altitude_m_are_warned_about(
+    frame: str, tmp_path: Path
+) -> None:
     """Found by an audit: over a seabed shallower than ``altitude_m`` plus the least waypoint
     depth, the waypoints were written at that least depth, nearer the seabed than asked, and
     the plan said nothing."""
@@ -251,13 +254,20 @@ def test_waypoints_a_shallow_seabed_brings_above_it_than_altitude_m_are_warned_a
     area = read_area(SAMPLES / "reference" / "area.geojson")
     text = (SAMPLES / "terrain.toml").read_text()
     toml = tmp_path / "shallow.toml"
-    toml.write_text(text.replace('"leixoes-slope.asc"', '"shallow.asc"'))
+    frame_line = f'altitude_frame = "{frame}"\n'
+    toml.write_text(
+        text.replace('"leixoes-slope.asc"', '"shallow.asc"').replace("[survey]\n", f"[survey]\n{frame_line}")
+    )
     write_grid(tmp_path / "shallow.asc", lambda x, y: np.full_like(x, 6.0))  # 6 m deep everywhere
     config = load_config(toml)
     message = initial_plan(area, config).altitude_shortfall()
     assert message is not None and "cannot keep altitude_m = 10 m above the seabed" in message
     assert "down to 5.0 m above the seabed" in message  # 6 m seabed, waypoints at 1 m depth
-    assert initial_plan(area, load_config(SAMPLES / "terrain.toml")).altitude_shortfall() is None
+    deep = (SAMPLES / "terrain.toml").read_text().replace("[survey]\n", f"[survey]\n{frame_line}")
+    (tmp_path / "deep.toml").write_text(
+        deep.replace('"leixoes-slope.asc"', f'"{SAMPLES / "leixoes-slope.asc"}"')
+    )
+    assert initial_plan(area, load_config(tmp_path / "deep.toml")).altitude_shortfall() is None
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         plan_survey(area, config, optimize=False, compare=False)
