@@ -170,7 +170,10 @@ def parse_waypoints(text: str, *, source: str = "mission") -> Mission:
     file is a fence or rally file."""
     rows = [
         (number, line.strip())
-        for number, line in enumerate(text.splitlines(), start=1)
+        # lines end at \n, \r\n or \r only, as a file read in text mode (pymavlink's) ends them;
+        # str.splitlines also ends them at a form feed or U+2028 (found by an audit: a comment
+        # holding U+2028 was read on as data, and later errors named the wrong line)
+        for number, line in enumerate(text.replace("\r\n", "\n").replace("\r", "\n").split("\n"), start=1)
         if line.strip() and not line.lstrip().startswith("#")
     ]
     if not rows or not rows[0][1].startswith("QGC WPL"):

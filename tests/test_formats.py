@@ -128,6 +128,22 @@ def test_wpl_fields_parted_by_any_run_of_whitespace_read_as_pymavlink_reads_them
     assert (mission.items[0].lat_deg, mission.items[0].alt_m) == (theirs.x, theirs.z) == (41.201, -5.0)
 
 
+def test_wpl_lines_end_where_a_text_file_s_lines_end(tmp_path: Path) -> None:
+    """Found by an audit: U+2028 in a comment ended the line there (str.splitlines), so the rest
+    of the comment was read as data; and a form feed made later errors name the wrong line."""
+    home = "0\t1\t0\t16\t0\t0\t0\t0\t41.2\t-8.7\t0\t1"
+    text = (
+        f"QGC WPL 110\n# a note\u2028 of the crew\n{home}\n1\t0\t3\t16\t0\t0\t0\t0\t41.201\t-8.7\t-5\t1\x0c\n"
+    )
+    mission = parse_waypoints(text)
+    path = tmp_path / "m.waypoints"
+    path.write_text(text, encoding="utf-8")
+    loader = mavwp.MAVWPLoader()
+    assert loader.load(str(path)) == 2 and len(mission.items) == 1
+    with pytest.raises(InputError, match=r"line 4: "):
+        parse_waypoints(f"QGC WPL 110\n{home}\x0c\n{home}\r\n1\t0\t3\t16\t0\t0\t0\t0\t41.201\tz\t-5\t1\n")
+
+
 @pytest.mark.parametrize(
     ("text", "message"),
     [
