@@ -59,8 +59,12 @@ def _coerce(section: str, key: str, value: Any, default: Any) -> Any:
             raise InputError(f"{where} must be a number, not {_shown(value)}")
         return _float(where, value)
     if isinstance(default, int):
+        # a whole float is the number it writes (found by an audit: `iterations = 1e4` was
+        # refused as "not a whole number, not 10000.0")
+        if isinstance(value, float) and value.is_integer() and abs(value) <= 2.0**53:
+            return int(value)
         if isinstance(value, bool) or not isinstance(value, int):
-            raise InputError(f"{where} must be a whole number, not {value!r}")
+            raise InputError(f"{where} must be a whole number, not {_shown(value)}")
         return value
     if isinstance(default, str):
         if not isinstance(value, str):

@@ -73,6 +73,23 @@ def test_bad_mission_files_name_the_key(data, match: str) -> None:
         config_from_dict(data)
 
 
+def test_a_whole_number_key_takes_a_whole_float_and_refuses_a_fraction(tmp_path: Path) -> None:
+    """Found by an audit: `iterations = 1e4` was refused as "not a whole number, not 10000.0"."""
+    toml = tmp_path / "m.toml"
+    toml.write_text("[optimizer]\niterations = 1e4\nseed = 3.0\n[vehicle]\nmax_mission_items = 700.0\n")
+    config = load_config(toml)
+    assert (config.optimizer.iterations, config.optimizer.seed, config.vehicle.max_mission_items) == (
+        10000,
+        3,
+        700,
+    )
+    assert isinstance(config.optimizer.iterations, int)
+    with pytest.raises(InputError, match=r"\[optimizer\] iterations must be a whole number, not 2.5"):
+        config_from_dict({"optimizer": {"iterations": 2.5}})
+    with pytest.raises(InputError, match=r"\[optimizer\] seed must be a whole number, not 'x'"):
+        config_from_dict({"optimizer": {"seed": "x"}})
+
+
 def test_a_file_that_is_not_toml(tmp_path: Path) -> None:
     bad = tmp_path / "m.toml"
     bad.write_text("[vehicle\nspeed = ")
