@@ -298,6 +298,17 @@ def _param_findings(seq: int, item: MissionItem, *, n_items: int) -> list[Findin
                 seq,
             )
         )
+    if item.command == DO_JUMP and _finite(p[1]) and p[1] > MAX_JUMP_REPEATS:
+        # found by an audit: AP_Mission keeps the count in an int16_t (Jump_Command.num_times)
+        out.append(
+            Finding(
+                "error",
+                "param-range",
+                f"{name} repeat count param2 = {p[1]:g} is more than ArduPilot's 16-bit count holds "
+                f"({MAX_JUMP_REPEATS:,}): the vehicle would not repeat the loop as written",
+                seq,
+            )
+        )
     return out
 
 
@@ -310,6 +321,11 @@ def _depth_m(item: MissionItem, home_alt_m: float | None) -> float | None:
     if item.frame in AMSL_FRAMES and home_alt_m is not None:
         return home_alt_m - item.alt_m
     return None
+
+
+#: The most repeats of a DO_JUMP ArduPilot holds (AP_Mission's ``Jump_Command.num_times`` is an
+#: int16_t; a negative count jumps forever).
+MAX_JUMP_REPEATS = 32767
 
 
 #: The codes of :func:`check_items`' errors that mean ArduSub skips the item in AUTO (its

@@ -271,6 +271,18 @@ def test_a_do_jump_that_repeats_forever_is_an_error() -> None:
         assert "endless-loop" not in codes(twice)
 
 
+def test_a_do_jump_repeat_count_past_16_bits_is_an_error() -> None:
+    """Found by an audit: 40,000 repeats were modelled as flown, but ArduPilot keeps the count in
+    16 bits (at most 32,767)."""
+
+    def jump(times: float) -> list:
+        return check_items(mission_with(MissionItem(177, 2, 0.0, 0.0, 0.0, (1.0, times, 0.0, 0.0))))
+
+    past = [f for f in jump(40000.0) if f.code == "param-range"]
+    assert len(past) == 1 and "40000 is more than ArduPilot's 16-bit count holds (32,767)" in past[0].message
+    assert not [f for f in jump(32767.0) if f.code == "param-range"]
+
+
 def test_an_altitude_of_zero_below_the_surface_is_said_to_keep_the_depth() -> None:
     """Found by an audit: a waypoint at altitude 0 with a hold, meant as a surfacing, passed
     check; ArduSub keeps its depth there (do_nav_wp reads 0 as not given)."""
