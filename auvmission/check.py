@@ -27,9 +27,9 @@ from auvmission.errors import InputError
 from auvmission.fence import fence_problems
 from auvmission.findings import Finding
 from auvmission.item_rules import check_items
-from auvmission.items import Mission
+from auvmission.items import NAV_LOITER_UNLIM, Mission
 from auvmission.navigation import NavigationModel, navigation_model
-from auvmission.timeline import FlownMission, Timeline, fly_mission
+from auvmission.timeline import SURFACE_DEPTH_M, FlownMission, Timeline, fly_mission
 from auvmission.timeline_queries import last_look_tau_s, logging_legs, sonar_legs
 
 __all__ = ["check_mission", "check_timeline"]
@@ -303,6 +303,44 @@ def _terrain_depth_findings(
     return findings
 
 
+def _end_findings(mission: Mission, timeline: Timeline) -> list[Finding]:
+    """Where the flown mission leaves the vehicle (found by an audit: a NAV_LOITER_UNLIM at depth,
+    and a mission whose last item is below the surface, passed with no finding). ArduSub's
+    ``verify_loiter_unlimited`` never completes, and after the last item its ``exit_mission``
+    loiters where the vehicle is (else holds depth): either way it stays there, submerged unless
+    at the surface, until the operator takes over or the battery runs out."""
+    items = mission.all_items
+    for seq, _ in timeline.unsupported:
+        if 0 <= seq < len(items) and items[seq].command == NAV_LOITER_UNLIM:
+            depth = float(timeline.depth1_m[-1])
+            below = depth > SURFACE_DEPTH_M
+            where = f"at {depth:.1f} m depth" if below else "at the surface"
+            later = len(items) - 1 - seq
+            return [
+                Finding(
+                    "error" if below else "warning",
+                    "endless-loiter",
+                    f"NAV_LOITER_UNLIM: the vehicle holds here {where} until the operator takes over "
+                    "(it never completes)"
+                    + (f"; the {later} item(s) after it are never flown" if later else ""),
+                    seq,
+                )
+            ]
+    depth = float(timeline.depth1_m[-1])
+    if depth <= SURFACE_DEPTH_M:
+        return []
+    return [
+        Finding(
+            "warning",
+            "ends-submerged",
+            f"the mission ends {depth:.1f} m deep: after its last item the vehicle holds there (ArduSub "
+            "loiters) until the operator takes over; end it with a surfacing (NAV_LAND, or a waypoint "
+            "at altitude 0) to recover the vehicle",
+            len(items) - 1,
+        )
+    ]
+
+
 def check_mission(
     mission: Mission,
     config: MissionConfig,
@@ -382,6 +420,7 @@ def check_mission(
             findings.append(Finding("error", "not-modelled", f"{exc}; {NOT_MODELLED}"))
             return findings
     if flown.timeline is not None:
+        findings += _end_findings(mission, flown.timeline)
         bathymetry = None
         if config.survey.bathymetry:
             bathymetry = read_bathymetry(config.survey.bathymetry, crs=config.survey.bathymetry_crs)

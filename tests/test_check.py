@@ -23,6 +23,7 @@ from auvmission.items import (
     FRAME_MISSION,
     NAV_LAND,
     NAV_LOITER_TIME,
+    NAV_LOITER_UNLIM,
     NAV_SPLINE_WAYPOINT,
     NAV_WAYPOINT,
     Mission,
@@ -544,3 +545,22 @@ def test_a_leg_the_map_counts_but_the_sonar_does_not_log_is_a_warning(
             'counts as a sonar leg (sonar_legs = "parallel") but the mission has the sonar logging off'
             in found[0].message
         )
+
+
+def test_a_mission_that_leaves_the_vehicle_under_water_says_so() -> None:
+    """Found by an audit: a NAV_LOITER_UNLIM at depth, and a mission whose last item is 10 m deep,
+    passed with no finding; ArduSub holds there (the loiter never completes; after the last item
+    exit_mission loiters) until the operator takes over."""
+    config = MissionConfig()
+    clean = check_mission(Mission(HOME, tuple(clean_items())), config)
+    assert not codes(clean) & {"endless-loiter", "ends-submerged"}
+    loiter = MissionItem(NAV_LOITER_UNLIM, FRAME_GLOBAL_RELATIVE_ALT, LAT + 0.001, LON, -10.0)
+    items = clean_items()
+    items.insert(2, loiter)  # seq 3
+    found = [f for f in check_mission(Mission(HOME, tuple(items)), config) if f.code == "endless-loiter"]
+    assert len(found) == 1 and found[0].severity == "error" and found[0].seq == 3
+    assert "holds here at 10.0 m depth" in found[0].message and "the 2 item(s) after it" in found[0].message
+    deep = check_mission(Mission(HOME, tuple(clean_items()[:-1])), config)  # without the NAV_LAND
+    ends = [f for f in deep if f.code == "ends-submerged"]
+    assert len(ends) == 1 and ends[0].severity == "warning" and ends[0].seq == 3
+    assert ends[0].message.startswith("the mission ends 10.0 m deep")
