@@ -239,13 +239,25 @@ def _param_findings(seq: int, item: MissionItem, *, n_items: int) -> list[Findin
                 )
             )
     if item.command == DO_CHANGE_SPEED and _finite(p[1]):
-        if p[1] == 0 or (p[1] < 0 and p[1] not in (-1.0, -2.0)):
+        if p[1] == 0:  # meant as a stop, perhaps: the vehicle does not stop
             out.append(
                 Finding(
                     "error",
                     "param-range",
-                    f"{name} speed param2 = {p[1]:g} m/s: the vehicle keeps its speed "
+                    f"{name} speed param2 = 0 m/s: the vehicle keeps its speed, it does not stop "
                     "(give a positive speed, or -1 for no change)",
+                    seq,
+                )
+            )
+        elif p[1] < 0 and p[1] not in (-1.0, -2.0):
+            # found by an audit: an error, though the vehicle flies it as -1 (ArduSub takes a
+            # speed only above 0)
+            out.append(
+                Finding(
+                    "warning",
+                    "param-range",
+                    f"{name} speed param2 = {p[1]:g} m/s is no speed: the vehicle keeps its speed, as "
+                    "with -1 (no change)",
                     seq,
                 )
             )

@@ -109,6 +109,12 @@ def mission_with(item: MissionItem) -> Mission:
             "error",
             id="speed-0",
         ),
+        pytest.param(  # found by an audit: an error, though flown as -1 (no change)
+            MissionItem(DO_CHANGE_SPEED, FRAME_MISSION, params=(1.0, -5.0, -1, 0)),
+            "param-range",
+            "warning",
+            id="speed-negative",
+        ),
         pytest.param(
             MissionItem(183, FRAME_MISSION, params=(9.0, 5000.0, 0, 0)),
             "param-range",
