@@ -482,6 +482,23 @@ def check_items(
             continue
         name = command_name(item.command)
         findings.extend(_param_findings(seq, item, n_items=len(items)))
+        if item.command == DO_SET_HOME:  # found by an audit: run by ArduSub, said nothing of
+            current = item.params[0] == 1 or (item.lat_deg == 0 and item.lon_deg == 0 and item.alt_m == 0)
+            to = (
+                "the vehicle's position when it runs it"
+                if current
+                else f"{item.lat_deg:.7f}, {item.lon_deg:.7f}"
+            )
+            findings.append(
+                Finding(
+                    "warning",
+                    "set-home",
+                    f"{name} moves home to {to}: the return-to-launch target and the datum of every later "
+                    "altitude relative to home (frame 3: its depths) move with it, which auvmission does "
+                    "not model (it flies the mission with the first home)",
+                    seq,
+                )
+            )
         if vehicle == Profile.ARDUSUB:
             ardusub = _ardusub_findings(seq, item, name, radius_m)
             findings.extend(ardusub)

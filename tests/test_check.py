@@ -570,3 +570,20 @@ def test_a_mission_that_leaves_the_vehicle_under_water_says_so() -> None:
     ends = [f for f in deep if f.code == "ends-submerged"]
     assert len(ends) == 1 and ends[0].severity == "warning" and ends[0].seq == 3
     assert ends[0].message.startswith("the mission ends 10.0 m deep")
+
+
+@pytest.mark.parametrize("current", [True, False], ids=["current-position", "a-position"])
+def test_a_do_set_home_is_said_to_move_the_datum_and_the_rtl_target(current: bool) -> None:
+    """Found by an audit: ArduSub runs DO_SET_HOME (the new home is the RTL target and the datum
+    of relative altitudes after it), and check said nothing while the timeline ignored it."""
+    params = (1.0 if current else 0.0, 0.0, 0.0, 0.0)
+    found = [
+        f
+        for f in check_items(
+            mission_with(MissionItem(179, FRAME_GLOBAL_RELATIVE_ALT, LAT, LON, -50.0, params))
+        )
+        if f.code == "set-home"
+    ]
+    assert len(found) == 1 and found[0].severity == "warning" and found[0].seq == 3
+    to = "the vehicle's position when it runs it" if current else f"{LAT:.7f}, {LON:.7f}"
+    assert found[0].message.startswith(f"DO_SET_HOME moves home to {to}: the return-to-launch target")
