@@ -61,9 +61,11 @@ from auvmission.items import (
     FAR_HOME_M,
     FENCE_CIRCLE_EXCLUSION,
     FENCE_CIRCLE_INCLUSION,
+    FENCE_COMMANDS,
     FENCE_POLYGON_VERTEX_INCLUSION,
     FENCE_RETURN_POINT,
     GLOBAL_FRAMES,
+    RALLY_COMMANDS,
     Mission,
     MissionItem,
     command_name,
@@ -272,10 +274,44 @@ def parse_mission_text(text: str, suffix: str, *, source: str = "mission") -> Mi
     if suffix in WPL_SUFFIXES:
         return parse_waypoints(text, source=source)
     if suffix == ".plan":
-        return parse_plan(text, source=source)
+        return _in_place(parse_plan(text, source=source), source, PLAN_PLACES)
     if suffix == ".geojson":
-        return parse_geojson_mission(text, source=source)
+        return _in_place(parse_geojson_mission(text, source=source), source, GEOJSON_PLACES)
     raise InputError(f"unknown mission file type {suffix!r}: use one of {', '.join(MISSION_SUFFIXES)}")
+
+
+#: Where a .plan and an auvmission GeoJSON keep the mission, the fence and the rally points.
+PLAN_PLACES = {
+    "mission": "mission.items",
+    "fence": "geoFence (as polygons and circles)",
+    "rally": "rallyPoints",
+}
+GEOJSON_PLACES = {"mission": 'role "item"', "fence": 'role "fence"', "rally": 'role "rally"'}
+
+
+def _in_place(mission: Mission, source: str, places: dict[str, str]) -> Mission:
+    """The mission, refused when a fence or rally command is among its mission items or another
+    command among its fence or rally items (found by an audit: a rally point read as a mission
+    item and uploaded so, and a waypoint read as a fence item; a .waypoints file sorts them by
+    command, these formats say by place where each goes)."""
+    groups = {"mission": mission.items, "fence": mission.fence, "rally": mission.rally}
+    for kind, items in groups.items():
+        for k, item in enumerate(items):
+            belongs = (
+                "fence"
+                if item.command in FENCE_COMMANDS
+                else "rally"
+                if item.command in RALLY_COMMANDS
+                else "mission"
+            )
+            if belongs != kind:
+                what = {"mission": "a mission item", "fence": "a fence item", "rally": "a rally point"}
+                number = f"item {k + 1}" if kind == "mission" else f"{kind} item {k}"
+                raise InputError(
+                    f"{source}: {number} ({places[kind]}) is {command_name(item.command)}, "
+                    f"{what[belongs]}: it goes under {places[belongs]}"
+                )
+    return mission
 
 
 def warn_far_home(mission: Mission, source: str) -> None:

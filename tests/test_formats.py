@@ -22,6 +22,7 @@ from auvmission.formats import (
     geojson_text,
     mission_differences,
     parse_geojson_mission,
+    parse_mission_text,
     parse_plan,
     parse_waypoints,
     plan_text,
@@ -939,3 +940,53 @@ def test_a_plan_items_null_x_y_are_read_as_zero_where_the_command_goes_nowhere()
     assert (mission.items[0].lat_deg, mission.items[0].lon_deg) == (0.0, 0.0)
     with pytest.raises(InputError, match="x/y"):
         parse_plan(_plan([_simple(params=(0, 0, 0, 0, None, None, -10.0))]))
+
+
+def _wp(lat: float, command: int = 16) -> MissionItem:
+    return MissionItem(command, 3, lat, -8.76, -10.0)
+
+
+@pytest.mark.parametrize(
+    ("place", "command", "message"),
+    [
+        (
+            "item",
+            5100,
+            r'item 2 \(role "item"\) is NAV_RALLY_POINT, a rally point: it goes under role "rally"',
+        ),
+        ("item", 5001, r'item 2 \(role "item"\) is NAV_FENCE_POLYGON_VERTEX_INCLUSION, a fence item'),
+        (
+            "fence",
+            16,
+            r'fence item 0 \(role "fence"\) is NAV_WAYPOINT, a mission item: it goes under role "item"',
+        ),
+        ("rally", 5003, r'rally item 0 \(role "rally"\) is NAV_FENCE_CIRCLE_INCLUSION, a fence item'),
+    ],
+    ids=["rally-as-item", "fence-as-item", "waypoint-as-fence", "circle-as-rally"],
+)
+def test_a_geojson_item_in_the_wrong_place_is_refused(place: str, command: int, message: str) -> None:
+    """Found by an audit: a rally point or fence vertex under role "item" was read (and would be
+    uploaded) as a mission item, and a waypoint under role "fence" as a fence item."""
+    mission = Mission(_wp(41.2), (_wp(41.201), _wp(41.202)), rally=(MissionItem(5100, 3, 41.2, -8.76, 0.0),))
+    doc = json.loads(geojson_text(mission))
+    roles = [f["properties"]["role"] for f in doc["features"]]
+    if place == "fence":  # a copy of item 1 as the file's one fence item
+        doc["features"].append(json.loads(json.dumps(doc["features"][1])))
+        doc["features"][-1]["properties"].update(role="fence", seq=0)
+        k = len(doc["features"]) - 1
+    else:
+        k = roles.index(place) + (2 if place == "item" else 0)
+    doc["features"][k]["properties"]["command"] = command
+    with pytest.raises(InputError, match=message):
+        parse_mission_text(json.dumps(doc), ".geojson", source="m.geojson")
+
+
+def test_a_plan_s_rally_point_among_its_mission_items_is_refused() -> None:
+    mission = Mission(MissionItem(16, 0, 41.2, -8.76, 0.0), (_wp(41.201), _wp(41.202)))
+    doc = json.loads(plan_text(mission, cruise_speed_mps=1.5))
+    doc["mission"]["items"][1]["command"] = 5100
+    with pytest.raises(
+        InputError,
+        match=r"item 2 \(mission.items\) is NAV_RALLY_POINT, a rally point: it goes under rallyPoints",
+    ):
+        parse_mission_text(json.dumps(doc), ".plan", source="m.plan")
