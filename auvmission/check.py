@@ -29,6 +29,7 @@ from auvmission.findings import Finding
 from auvmission.item_rules import check_items
 from auvmission.items import NAV_LOITER_UNLIM, Mission
 from auvmission.navigation import NavigationModel, navigation_model
+from auvmission.projection import Projection
 from auvmission.timeline import SURFACE_DEPTH_M, FlownMission, Timeline, fly_mission
 from auvmission.timeline_queries import last_look_tau_s, logging_legs, sonar_legs
 
@@ -221,13 +222,21 @@ def _seabed_findings(timeline: Timeline, bathymetry: Bathymetry, crs: str) -> li
     problem = clearance_problems(path, depths, bathymetry, crs, altitudes_m=altitudes)
     if problem is None:
         return []
-    clearance, _ = problem
+    clearance, xy = problem
+    # the leg it lies on (found by an audit: "within -4.00 m", with no item and no place)
+    a, b = timeline.xy0, timeline.xy1
+    ab = b - a
+    t = np.clip(np.einsum("ij,ij->i", xy - a, ab) / np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-12), 0, 1)
+    k = int(np.argmin(np.hypot(*(a + t[:, None] * ab - xy).T)))
+    lon, lat = Projection.from_crs(crs).to_lonlat(xy[:1], xy[1:])
+    how = f"goes {-clearance:.2f} m below" if clearance < 0 else f"comes within {clearance:.2f} m of"
     return [
         Finding(
             "error",
             "seabed",
-            f"the path comes within {clearance:.2f} m of the seabed ({bathymetry.source}); "
-            "at least 1 m is needed",
+            f"the path {how} the seabed ({bathymetry.source}) on the leg to this item, at lat "
+            f"{float(lat[0]):.6f}, lon {float(lon[0]):.6f}; at least 1 m is needed",
+            int(timeline.seq[k]),
         )
     ]
 

@@ -252,6 +252,14 @@ def test_seabed_clearance_with_bathymetry() -> None:
 
     assert "seabed" in codes(at(30.0))
     assert "seabed" not in codes(at(20.0))
+    # found by an audit: "comes within -4.00 m", naming no item and no place
+    (below,) = [f for f in at(34.0) if f.code == "seabed"]
+    assert below.seq == 1 and re.match(
+        r"the path goes 3\.\d\d m below the seabed .* on the leg to this item", below.message
+    )
+    where = re.search(r"at lat (-?[\d.]+), lon (-?[\d.]+)", below.message)
+    assert where is not None
+    assert abs(float(where.group(1)) - lat[0]) < 1e-5 and abs(float(where.group(2)) - lon[0]) < 1e-5
 
 
 def test_the_mission_files_limits_and_profile_are_used() -> None:
