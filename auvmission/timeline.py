@@ -52,6 +52,7 @@ from auvmission.flight import SURFACE_DEPTH_M, Flight
 from auvmission.items import (
     AMSL_FRAMES,
     GLOBAL_FRAMES,
+    NAV_COMMANDS,
     RELATIVE_FRAMES,
     TERRAIN_FRAMES,
     Mission,
@@ -257,12 +258,42 @@ class FlownMission:
     timeline: Timeline | None
 
 
+def _refuse_unflyable(mission: Mission, vehicle: VehicleConfig) -> None:
+    """Refuse a mission that has items meant to move the vehicle and none it flies to a position
+    (found by an audit: waypoints in a local frame, or in a frame ArduSub refuses, were 0 km and
+    feasible to ``info``, where an all-spline mission was said to move nowhere)."""
+    from auvmission.item_rules import ardusub_skips
+
+    ardusub = vehicle.profile == "ardusub"
+    moving = [
+        (seq, it)
+        for seq, it in enumerate(mission.all_items)
+        if seq > 0
+        and (it.command in NAV_COMMANDS or (ardusub and ardusub_skips(it)))
+        and not (it.command in NAV_COMMANDS and it.frame in GLOBAL_FRAMES)
+    ]
+    if not moving:
+        return
+    seq, item = moving[0]
+    more = f" (and {len(moving) - 1} more)" if len(moving) > 1 else ""
+    why = (
+        "ArduSub skips it"
+        if ardusub and ardusub_skips(item)
+        else "its frame is no global position, which auvmission does not fly"
+    )
+    raise InputError(
+        f"the mission moves nowhere: item {seq}, {command_name(item.command)} in frame {item.frame}, "
+        f"goes to no position the vehicle flies ({why}){more}; `auvmission check` says why"
+    )
+
+
 def fly_mission(mission: Mission, config: MissionConfig) -> FlownMission:
     """Fly any mission (see :class:`FlownMission`); what ``info`` and ``check`` read."""
     lon, lat = mission_origin(mission)
     projection = Projection.from_crs(config.survey.crs or f"EPSG:{utm_epsg(lon, lat)}")
     seabed = seabed_for(config.survey, projection.crs)
     if not positional_items(mission):
+        _refuse_unflyable(mission, config.vehicle)
         return FlownMission(projection, seabed, None)
     return FlownMission(
         projection, seabed, build_timeline(mission, projection, config.vehicle, seabed=seabed)

@@ -95,3 +95,25 @@ def test_every_file_of_a_plan_has_its_reports_length(tmp_path: Path, profile: st
         found = json.loads(info.stdout)
         assert found["length_m"] == pytest.approx(report["length_m"], abs=0.01), name
         assert found["duration_s"] == pytest.approx(report["duration_s"], abs=0.01), name
+
+
+@pytest.mark.parametrize(
+    ("command", "frame", "profile", "why"),
+    [
+        (NAV_WAYPOINT, 1, "ardusub", "ArduSub skips it"),
+        (NAV_WAYPOINT, 77, "ardusub", "ArduSub skips it"),
+        (NAV_WAYPOINT, 1, "generic", "its frame is no global position"),
+        (82, FRAME_GLOBAL_RELATIVE_ALT, "ardusub", "ArduSub skips every item"),  # NAV_SPLINE_WAYPOINT
+    ],
+    ids=["local-frame", "unknown-frame", "local-frame-generic", "spline"],
+)
+def test_a_mission_whose_moves_go_nowhere_is_refused_not_called_0_km(
+    command: int, frame: int, profile: str, why: str
+) -> None:
+    """Found by an audit: waypoints in a local or unknown frame were 0 km, 0 min and feasible
+    to ``info`` (an all-spline mission was said to move nowhere)."""
+    home = MissionItem(NAV_WAYPOINT, 0, 41.2, -8.76, 0.0)
+    moves = tuple(MissionItem(command, frame, 41.2 + k * 1e-3, -8.76, -10.0) for k in (1, 2))
+    config = MissionConfig().replace("vehicle", profile=profile)
+    with pytest.raises(InputError, match=rf"^the mission moves nowhere: .*{why}"):
+        describe_mission(Mission(home, moves), config)
