@@ -346,10 +346,19 @@ def mission_text(mission: Mission, suffix: str, *, cruise_speed_mps: float) -> s
         raise InputError(f"unknown mission file type {suffix!r}: use one of {', '.join(MISSION_SUFFIXES)}")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", AuvMissionWarning)
-        problems = mission_differences(mission, back(text, source=f"the {suffix} file"))
+        try:
+            copy = back(text, source=f"the {suffix} text it would be")
+        except InputError as exc:  # found by an audit: read as a fault of some .plan input
+            raise ConversionLoss(f"a {suffix} file cannot keep this mission: {exc}") from None
+        problems = mission_differences(mission, copy)
     if problems:
         more = f" (and {len(problems) - 3} more)" if len(problems) > 3 else ""
-        raise ConversionLoss(f"a {suffix} file cannot keep this mission: " + "; ".join(problems[:3]) + more)
+        # found by an audit: "group 0.0 instead of 1.0" read as the input's group being 0
+        raise ConversionLoss(
+            f"a {suffix} file cannot keep this mission (read back, it would hold): "
+            + "; ".join(problems[:3])
+            + more
+        )
     return text
 
 

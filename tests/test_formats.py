@@ -990,3 +990,26 @@ def test_a_plan_s_rally_point_among_its_mission_items_is_refused() -> None:
         match=r"item 2 \(mission.items\) is NAV_RALLY_POINT, a rally point: it goes under rallyPoints",
     ):
         parse_mission_text(json.dumps(doc), ".plan", source="m.plan")
+
+
+def test_a_conversion_s_refusal_says_it_is_the_file_written_that_cannot_keep_it() -> None:
+    """Found by an audit: a fence circle of radius 0 was refused as "the .plan file, geoFence,
+    circle 2: radius must be positive" (read as a fault of some .plan input), and an inclusion
+    group as "0.0 instead of 1.0" (read as the input's group being 0)."""
+    from auvmission.formats import mission_text
+
+    home = MissionItem(16, 0, 41.2, -8.76, 0.0)
+    circle = Mission(home, fence=(MissionItem(5004, 0, 41.2, -8.76, 0.0, (0.0, 0.0, 0.0, 0.0)),))
+    with pytest.raises(
+        ConversionLoss, match=r"^a \.plan file cannot keep this mission: the \.plan text it would be, "
+    ):
+        mission_text(circle, ".plan", cruise_speed_mps=1.5)
+    square = [(41.19, -8.77), (41.21, -8.77), (41.21, -8.75), (41.19, -8.75)]
+    grouped = Mission(
+        home, fence=tuple(MissionItem(5001, 0, la, lo, 0.0, (4.0, 1.0, 0.0, 0.0)) for la, lo in square)
+    )
+    with pytest.raises(
+        ConversionLoss,
+        match=r"\(read back, it would hold\): fence item 0: inclusion group \(param2\) 0.0 instead of 1.0",
+    ):
+        mission_text(grouped, ".plan", cruise_speed_mps=1.5)
