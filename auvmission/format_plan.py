@@ -309,6 +309,27 @@ def plan_settings(text: str) -> dict[str, float]:
     }
 
 
+def unread_plan_settings(text: str) -> dict[str, Any]:
+    """The :data:`PLAN_SETTINGS` a ``.plan`` text gives as something other than a number (nor
+    null): they are not read (found by an audit: ``cruiseSpeed: "fast"`` became 1.5 m/s without
+    a word).
+
+    >>> unread_plan_settings('{"mission": {"cruiseSpeed": "fast", "hoverSpeed": null, "vehicleType": 12}}')
+    {'cruiseSpeed': 'fast'}
+    """
+    try:
+        doc = parse_json(text, "plan")
+    except InputError:
+        return {}
+    mission = doc.get("mission") if isinstance(doc, dict) else None
+    if not isinstance(mission, dict):
+        return {}
+    numbers = plan_settings(text)
+    return {
+        k: mission[k] for k in PLAN_SETTINGS if k in mission and mission[k] is not None and k not in numbers
+    }
+
+
 def plan_editing_losses(text: str) -> list[str]:
     """What QGroundControl's editing of a ``.plan`` text keeps that a mission written from it
     does not, in words: each survey or corridor scan (complex item) becomes the simple items

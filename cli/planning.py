@@ -503,6 +503,7 @@ def convert(
         plan_settings,
         plan_settings_changes,
         plan_settings_lost,
+        unread_plan_settings,
         written_plan_settings,
     )
     from auvmission.formats import read_mission
@@ -544,6 +545,14 @@ def convert(
         speed_mps = cruise_speed_mps(mission, planned if in_range else VehicleConfig().speed_mps)
     output_pending(out_path)
     text = formats.mission_text(mission, out_path.suffix.lower(), cruise_speed_mps=speed_mps)
+    for key, value in unread_plan_settings(source).items() if source else ():
+        speed = key in ("cruiseSpeed", "hoverSpeed") and out_path.suffix.lower() == ".plan"
+        written_as = f"{speed_mps:g} m/s is written" if speed else "it is not kept"
+        warnings.warn(
+            f"{in_path}: the mission's {key} {value!r} is not a number: {written_as}",
+            AuvMissionWarning,
+            stacklevel=1,
+        )
     for loss in plan_editing_losses(source) if source else []:
         warnings.warn(f"{in_path}: {loss}", AuvMissionWarning, stacklevel=1)
     if source and out_path.suffix.lower() == ".plan":

@@ -881,3 +881,14 @@ def test_a_file_name_with_a_line_break_is_said_on_one_line(tmp_path: Path) -> No
         result = CliRunner().invoke(main, args)
         assert result.exit_code == 1
         assert result.stderr.count("\n") == 1 and "a\\nb.geojson" in result.stderr, result.stderr
+
+
+@pytest.mark.parametrize("suffix", [".plan", ".waypoints"])
+def test_convert_says_a_plan_s_speed_that_is_no_number_is_not_read(tmp_path: Path, suffix: str) -> None:
+    """Found by an audit: cruiseSpeed "fast" became 1.5 m/s without a word."""
+    src = tmp_path / "qgc.plan"
+    src.write_text(json.dumps(qgc_plan([qgc_waypoint(1, 43.101, 5.901)], cruise="fast")))
+    result = CliRunner().invoke(main, ["convert", str(src), str(tmp_path / f"o{suffix}")])
+    assert result.exit_code == 0, result.output
+    kept = "1.5 m/s is written" if suffix == ".plan" else "it is not kept"
+    assert f"the mission's cruiseSpeed 'fast' is not a number: {kept}" in result.stderr
