@@ -532,6 +532,16 @@ def _ring_from_csv(text: str, path: Path) -> list[tuple[float, float]]:
         except ValueError:
             if not points:
                 names = [c.lower() for c in cells]
+                for label, aliases in (
+                    ("latitude", ("lat", "latitude")),
+                    ("longitude", ("lon", "lng", "long", "longitude")),
+                ):
+                    columns = [i + 1 for i, n in enumerate(names) if n in aliases]
+                    if len(columns) > 1:  # found by an audit: the first was taken without a word
+                        raise InputError(
+                            f"area file {path}, line {row_no}: the header names a {label} in columns "
+                            f"{', '.join(map(str, columns))}: name each once"
+                        ) from None
                 lat_col = next((i for i, n in enumerate(names) if n in ("lat", "latitude")), -1)
                 lon_col = next(
                     (i for i, n in enumerate(names) if n in ("lon", "lng", "long", "longitude")), -1

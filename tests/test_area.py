@@ -137,6 +137,11 @@ NEXT_SQUARE = [[-8.75, 41.20], [-8.74, 41.20], [-8.74, 41.21], [-8.75, 41.21], [
             "lat,lon\n1e400,-8.6\n41.2,-8.59\n41.21,-8.59\n",
             "line 2: latitude and longitude must be fin",
         ),
+        (
+            "a.csv",
+            "lat,lon,lat\n41.2,-8.6,41.3\n41.2,-8.59,41.3\n41.21,-8.59,41.3\n",
+            "latitude in columns 1, 3",
+        ),
     ],
     ids=[
         "5000-digits",
@@ -147,6 +152,7 @@ NEXT_SQUARE = [[-8.75, 41.20], [-8.74, 41.20], [-8.74, 41.21], [-8.75, 41.21], [
         "wkt-nan",
         "wkt-overflow",
         "csv-overflow",
+        "csv-two-latitudes",
     ],
 )
 def test_area_errors_are_in_the_readers_words(name: str, text: str, message: str, tmp_path: Path) -> None:
