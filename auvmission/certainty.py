@@ -103,18 +103,27 @@ class CertaintyMap:
     def uncovered_ratio(self) -> float:
         return float((~self.covered).mean()) if len(self.covered) else 0.0
 
+    def _lines_across(self) -> NDArray[np.float64]:
+        """The transect lines within the area's extent across them (found by an audit: the lines
+        of a mission 17,000 km away made subareas of -17,163,060 m)."""
+        lo, hi = self.workspace.v_extent_m
+        lines = np.asarray(self.lines_v_m, float)
+        return lines[(lines >= lo) & (lines <= hi)]
+
     def subarea_index(self) -> NDArray[np.int64]:
-        """Subarea of each cell: 0 before the first line, i between lines i and i+1, N after."""
-        return np.searchsorted(self.lines_v_m, self.workspace.v_m).astype(np.int64)
+        """Subarea of each cell: 0 before the first line, i between lines i and i+1, N after
+        (of the lines within the area's extent)."""
+        return np.searchsorted(self._lines_across(), self.workspace.v_m).astype(np.int64)
 
     def subareas(self) -> list[dict[str, Any]]:
-        """Per subarea (between consecutive transect lines, plus the two edges): mean, MinRatio
-        contribution (its cells below C over all cells) and spacing."""
-        n_lines = len(self.lines_v_m)
+        """Per subarea (between consecutive transect lines within the area's extent, plus the two
+        edges): mean, MinRatio contribution (its cells below C over all cells) and spacing."""
+        lines = self._lines_across()
+        n_lines = len(lines)
         index = self.subarea_index()
         total = max(1, len(self.probability))
         lo, hi = self.workspace.v_extent_m
-        bounds = np.concatenate([[lo], self.lines_v_m, [hi]])
+        bounds = np.concatenate([[lo], lines, [hi]])
         rows = []
         for s in range(n_lines + 1):
             mask = index == s

@@ -249,6 +249,10 @@ def test_evaluating_a_mission_over_an_area_it_never_sees_says_so() -> None:
     with pytest.warns(AuvMissionWarning, match=r"look at none of the area's cells .* m from the area"):
         cmap, _, _ = evaluate_mission(mission, far, config)
     assert cmap.mean == 0.0
+    # and the subareas are the area's own: no line of the far mission parts them
+    (whole,) = cmap.subareas()
+    lo, hi = cmap.workspace.v_extent_m
+    assert whole["spacing_m"] == pytest.approx(hi - lo) and whole["cells"] == len(cmap.probability)
 
 
 def test_a_mission_on_another_continent_is_said_to_be_as_far_as_it_is() -> None:
