@@ -153,7 +153,8 @@ def write_file(path: str | Path, data: Data, *, done: Callable[[], None] | None 
     """Write one file so that it is either complete or as it was (temporary file + rename).
 
     Missing parent folders are created (and removed again on failure). An existing ``path``
-    must be a file: a folder, a device such as ``/dev/null`` or a pipe is refused.
+    must be a file: a folder, a device such as ``/dev/null`` or a pipe is refused. A symbolic
+    link is followed: the file it points to is written, and the link stays.
 
     Raises
     ------
@@ -166,6 +167,8 @@ def write_file(path: str | Path, data: Data, *, done: Callable[[], None] | None 
     reports a later interrupt then knows that the file is complete.
     """
     path = Path(path)
+    if path.is_symlink():  # found by an audit: the link was replaced by a file beside its target
+        path = Path(os.path.realpath(path))  # written where it points (/dev/null is then refused)
     existed = os.path.lexists(path)
     state = f"{path} is as it was before" if existed else "nothing was written"
     created: list[Path] = []

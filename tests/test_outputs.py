@@ -246,6 +246,21 @@ def test_write_file_refuses_devices_and_folders(tmp_path: Path) -> None:
         check_file(tmp_path / "d.plan")
 
 
+def test_write_file_follows_a_symbolic_link_and_keeps_it(tmp_path: Path) -> None:
+    """Found by an audit: a link to /dev/null was replaced by a file (the device refusal went
+    round it), and so was a link to a file elsewhere."""
+    (tmp_path / "null.plan").symlink_to("/dev/null")
+    with pytest.raises(OutputError, match="/dev/null: it is a character device, not a file"):
+        write_file(tmp_path / "null.plan", "x")
+    assert (tmp_path / "null.plan").is_symlink()
+    (tmp_path / "shared").mkdir()
+    (tmp_path / "shared" / "m.plan").write_text("old")
+    (tmp_path / "m.plan").symlink_to(tmp_path / "shared" / "m.plan")
+    write_file(tmp_path / "m.plan", "new")
+    assert (tmp_path / "m.plan").is_symlink() and (tmp_path / "shared" / "m.plan").read_text() == "new"
+    assert sorted(p.name for p in (tmp_path / "shared").iterdir()) == ["m.plan"]  # no staging file left
+
+
 def test_names_must_be_plain_file_names(tmp_path: Path) -> None:
     for bad in ("", ".hidden", "a/b/c", "../x", "a/.b", "/x", "a/"):
         with pytest.raises(ValueError, match="plain file name"):
