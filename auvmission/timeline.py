@@ -52,7 +52,11 @@ from auvmission.flight import SURFACE_DEPTH_M, Flight
 from auvmission.items import (
     AMSL_FRAMES,
     GLOBAL_FRAMES,
-    NAV_COMMANDS,
+    NAV_LOITER_TIME,
+    NAV_LOITER_TURNS,
+    NAV_LOITER_UNLIM,
+    NAV_SPLINE_WAYPOINT,
+    NAV_WAYPOINT,
     RELATIVE_FRAMES,
     TERRAIN_FRAMES,
     Mission,
@@ -258,6 +262,11 @@ class FlownMission:
     timeline: Timeline | None
 
 
+#: The commands that move the vehicle to the position they give (a DO command, an RTL or a
+#: NAV_LAND "here" does not: a mission of them alone is flown as nothing to fly).
+MOVES = frozenset({NAV_WAYPOINT, NAV_LOITER_UNLIM, NAV_LOITER_TURNS, NAV_LOITER_TIME, NAV_SPLINE_WAYPOINT})
+
+
 def _refuse_unflyable(mission: Mission, vehicle: VehicleConfig) -> None:
     """Refuse a mission that has items meant to move the vehicle and none it flies to a position
     (found by an audit: waypoints in a local frame, or in a frame ArduSub refuses, were 0 km and
@@ -269,8 +278,8 @@ def _refuse_unflyable(mission: Mission, vehicle: VehicleConfig) -> None:
         (seq, it)
         for seq, it in enumerate(mission.all_items)
         if seq > 0
-        and (it.command in NAV_COMMANDS or (ardusub and ardusub_skips(it)))
-        and not (it.command in NAV_COMMANDS and it.frame in GLOBAL_FRAMES)
+        and it.command in MOVES
+        and (it.frame not in GLOBAL_FRAMES or (ardusub and ardusub_skips(it)))
     ]
     if not moving:
         return

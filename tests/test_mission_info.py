@@ -117,3 +117,12 @@ def test_a_mission_whose_moves_go_nowhere_is_refused_not_called_0_km(
     config = MissionConfig().replace("vehicle", profile=profile)
     with pytest.raises(InputError, match=rf"^the mission moves nowhere: .*{why}"):
         describe_mission(Mission(home, moves), config)
+
+
+def test_a_mission_of_commands_that_move_to_no_position_of_their_own_is_nothing_to_fly() -> None:
+    """A DO command ArduSub ignores, or an RTL, gives no position to go to: such a mission is
+    not refused as one whose moves go nowhere."""
+    home = MissionItem(NAV_WAYPOINT, 0, 41.2, -8.76, 0.0)
+    items = (MissionItem(203, 2, 0.0, 0.0, 0.0), MissionItem(20, 2, 0.0, 0.0, 0.0))  # DIGICAM, RTL
+    info = describe_mission(Mission(home, items), MissionConfig())
+    assert info.length_m == 0.0
