@@ -61,6 +61,7 @@ __all__ = [
     "plan_settings_changes",
     "plan_settings_lost",
     "plan_text",
+    "unread_plan_settings",
     "written_plan_settings",
 ]
 

@@ -61,6 +61,7 @@ from auvmission.items import (
 __all__ = [
     "ARDUSUB_COMMANDS",
     "LOCATION_COMMANDS",
+    "MAX_JUMP_REPEATS",
     "MISSION_LIBRARY_COMMANDS",
     "READ_PARAMS",
     "SKIPPED_CODES",
