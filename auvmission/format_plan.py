@@ -296,18 +296,22 @@ def plan_settings(text: str) -> dict[str, float]:
     >>> plan_settings('{"mission": {"cruiseSpeed": 3, "firmwareType": 12, "hoverSpeed": null}}')
     {'cruiseSpeed': 3, 'firmwareType': 12}
     """
-    try:
-        doc = parse_json(text, "plan")
-    except InputError:
-        return {}
-    mission = doc.get("mission") if isinstance(doc, dict) else None
-    if not isinstance(mission, dict):
-        return {}
+    mission = _mission_object(text)
     return {
         k: mission[k]
         for k in PLAN_SETTINGS
         if isinstance(mission.get(k), int | float) and not isinstance(mission.get(k), bool)
     }
+
+
+def _mission_object(text: str) -> dict[str, Any]:
+    """A ``.plan`` text's ``mission`` object ({} when the text is not a plan)."""
+    try:
+        doc = parse_json(text, "plan")
+    except InputError:
+        return {}
+    mission = doc.get("mission") if isinstance(doc, dict) else None
+    return mission if isinstance(mission, dict) else {}
 
 
 def unread_plan_settings(text: str) -> dict[str, Any]:
@@ -318,13 +322,7 @@ def unread_plan_settings(text: str) -> dict[str, Any]:
     >>> unread_plan_settings('{"mission": {"cruiseSpeed": "fast", "hoverSpeed": null, "vehicleType": 12}}')
     {'cruiseSpeed': 'fast'}
     """
-    try:
-        doc = parse_json(text, "plan")
-    except InputError:
-        return {}
-    mission = doc.get("mission") if isinstance(doc, dict) else None
-    if not isinstance(mission, dict):
-        return {}
+    mission = _mission_object(text)
     numbers = plan_settings(text)
     return {
         k: mission[k] for k in PLAN_SETTINGS if k in mission and mission[k] is not None and k not in numbers
@@ -343,12 +341,7 @@ def plan_editing_losses(text: str) -> list[str]:
     >>> loss.split(":")[0]
     'its survey (mission item 1) is written as the 2 simple items QGroundControl generated for it'
     """
-    try:
-        doc = parse_json(text, "plan")
-    except InputError:
-        return []
-    mission = doc.get("mission") if isinstance(doc, dict) else None
-    entries = mission.get("items") if isinstance(mission, dict) else None
+    entries = _mission_object(text).get("items")
     if not isinstance(entries, list):
         return []
     losses: list[str] = []
