@@ -5,7 +5,10 @@ import math
 import os
 import socket
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
+from typing import Any
 
 import pytest
 from click.testing import CliRunner
@@ -24,7 +27,7 @@ from auvmission.items import (
     Mission,
     MissionItem,
 )
-from auvmission.link import connect
+from auvmission.link import Link, connect
 from auvmission.transfer import UploadResult
 from auvmission.wire import compare, compare_items, mav, sendable_parts, wire_xy
 from cli.main import main
@@ -61,6 +64,21 @@ def check_received(plan, mission: Mission) -> None:
         assert g.x == round(s.lat_deg * 1e7) and g.y == round(s.lon_deg * 1e7)
         assert g.z == pytest.approx(s.alt_m, rel=1e-6)
         assert [g.param1, g.param2, g.param3, g.param4] == pytest.approx(list(s.params), rel=1e-6)
+
+
+@contextmanager
+def vehicle_link(**vehicle_kw: Any) -> Iterator[tuple[ArduLikeVehicle, Link]]:
+    """An ArduPilot-like vehicle (``vehicle_kw``: its options) and a link to it, with short waits
+    (0.3 s, 2 retries), its heartbeat heard; the vehicle is stopped afterwards."""
+    port = free_port()
+    vehicle = ArduLikeVehicle(port, **vehicle_kw)
+    vehicle.start()
+    try:
+        with connect(f"udpout:127.0.0.1:{port}", timeout_s=0.3, retries=2) as link:
+            link.wait_vehicle(timeout_s=5.0)
+            yield vehicle, link
+    finally:
+        vehicle.stop()
 
 
 def wait_for(predicate, timeout_s: float = 5.0) -> bool:
@@ -297,12 +315,16 @@ def test_signing_keeps_unsigned_ground_stations_out(tmp_path: Path) -> None:
         vehicle.stop()
 
 
+#: A plan that is quick to make: a low certainty, a short search, coarse cells.
+QUICK_PLAN = "[requirements]\ncertainty = 0.9\n[optimizer]\niterations = 10\ncell_m = [25.0, 2.0]\n"
+
+
 def test_plan_upload_sends_the_planned_mission(reference_area: Path, tmp_path: Path) -> None:
     port = free_port()
     vehicle = ArduLikeVehicle(port)
     vehicle.start()
     toml = tmp_path / "quick.toml"
-    toml.write_text("[requirements]\ncertainty = 0.9\n[optimizer]\niterations = 10\ncell_m = [25.0, 2.0]\n")
+    toml.write_text(QUICK_PLAN)
     out = tmp_path / "out"
     try:
         result = CliRunner().invoke(
@@ -664,33 +686,17 @@ def test_a_vehicle_silent_after_the_last_item_is_said_to_be_unchecked() -> None:
     """Found by an audit: a vehicle that took every item and then fell silent failed after about
     twice the documented wait, its message naming only the first: the download that would show
     whether it holds the mission waits too."""
-    port = free_port()
-    vehicle = ArduLikeVehicle(port, use_request_int=True, mute_when_complete=True)
-    vehicle.start()
-    try:
-        with connect(f"udpout:127.0.0.1:{port}", timeout_s=0.3, retries=2) as link:
-            link.wait_vehicle(timeout_s=5.0)
-            with pytest.raises(
-                LinkError, match=r"after 6 of 6 items \(nothing for 0.6 s, nor did a download"
-            ):
-                link.upload(big_mission(6))
-    finally:
-        vehicle.stop()
+    with vehicle_link(use_request_int=True, mute_when_complete=True) as (_, link):
+        with pytest.raises(LinkError, match=r"after 6 of 6 items \(nothing for 0.6 s, nor did a download"):
+            link.upload(big_mission(6))
 
 
 def test_a_vehicle_that_denies_each_repeated_count_is_said_to_be_busy() -> None:
     """Found by an audit: DENIED answering a repeated MISSION_COUNT (read as busy with the first
     count's transfer) was forgotten, and the upload ended as plain silence."""
-    port = free_port()
-    vehicle = ArduLikeVehicle(port, busy=True)
-    vehicle.start()
-    try:
-        with connect(f"udpout:127.0.0.1:{port}", timeout_s=0.3, retries=2) as link:
-            link.wait_vehicle(timeout_s=5.0)
-            with pytest.raises(LinkError, match="repeated MISSION_COUNT with DENIED"):
-                link.upload(big_mission(6))
-    finally:
-        vehicle.stop()
+    with vehicle_link(busy=True) as (_, link):
+        with pytest.raises(LinkError, match="repeated MISSION_COUNT with DENIED"):
+            link.upload(big_mission(6))
 
 
 def _upload_to(
@@ -975,6 +981,21 @@ def test_upload_json_gives_the_note_of_a_file_without_mission_items(tmp_path: Pa
     )
 
 
+def interrupt_after(monkeypatch: pytest.MonkeyPatch, items: int) -> None:
+    """Make an upload be interrupted (as by Ctrl-C) when the vehicle asks for the item after
+    ``items`` items were sent."""
+    import auvmission.transfer
+
+    on_request = auvmission.transfer.UploadTransfer._on_request
+
+    def stop_after(self, seq, now):
+        if len(self.sent) == items:
+            raise KeyboardInterrupt
+        on_request(self, seq, now)
+
+    monkeypatch.setattr(auvmission.transfer.UploadTransfer, "_on_request", stop_after)
+
+
 @pytest.mark.parametrize("at", [0, 3, "verify"], ids=["before-any-item", "after-3-items", "while-verifying"])
 def test_an_interrupted_upload_says_what_the_vehicle_now_holds(
     at: int | str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
@@ -991,14 +1012,7 @@ def test_an_interrupted_upload_says_what_the_vehicle_now_holds(
 
         monkeypatch.setattr(auvmission.link.Link, "_download_type", stop_verify)
     else:
-        on_request = auvmission.transfer.UploadTransfer._on_request
-
-        def stop_after(self, seq, now):
-            if len(self.sent) == at:
-                raise KeyboardInterrupt
-            on_request(self, seq, now)
-
-        monkeypatch.setattr(auvmission.transfer.UploadTransfer, "_on_request", stop_after)
+        interrupt_after(monkeypatch, at)
     port = free_port()
     vehicle = ArduLikeVehicle(port)
     vehicle.start()
@@ -1023,38 +1037,20 @@ def test_an_interrupted_upload_says_what_the_vehicle_now_holds(
 def test_a_vehicle_that_asks_for_an_item_the_upload_does_not_have_is_said_to() -> None:
     """Found by an audit: requests for an item past the count were ignored (rightly: a stale
     request), and the failure then read as a vehicle that stopped answering."""
-    port = free_port()
-    vehicle = ArduLikeVehicle(port, count_offset=1)
-    vehicle.start()
-    try:
-        with connect(f"udpout:127.0.0.1:{port}", timeout_s=0.3, retries=2) as link:
-            link.wait_vehicle(timeout_s=5.0)
-            with pytest.raises(
-                LinkError, match=r"it asked for item 6, which this upload of 6 items does not"
-            ):
-                link.upload(big_mission(6))
-    finally:
-        vehicle.stop()
+    with vehicle_link(count_offset=1) as (_, link):
+        with pytest.raises(LinkError, match=r"it asked for item 6, which this upload of 6 items does not"):
+            link.upload(big_mission(6))
 
 
 def test_an_interrupted_plan_upload_says_the_files_are_whole_and_what_the_vehicle_holds(
     reference_area: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    import auvmission.transfer
-
-    on_request = auvmission.transfer.UploadTransfer._on_request
-
-    def stop_after(self, seq, now):
-        if len(self.sent) == 2:
-            raise KeyboardInterrupt
-        on_request(self, seq, now)
-
-    monkeypatch.setattr(auvmission.transfer.UploadTransfer, "_on_request", stop_after)
+    interrupt_after(monkeypatch, 2)
     port = free_port()
     vehicle = ArduLikeVehicle(port)
     vehicle.start()
     toml = tmp_path / "quick.toml"
-    toml.write_text("[requirements]\ncertainty = 0.9\n[optimizer]\niterations = 10\ncell_m = [25.0, 2.0]\n")
+    toml.write_text(QUICK_PLAN)
     out = tmp_path / "out"
     try:
         args = ["plan", str(reference_area), "--config", str(toml), "-o", str(out)]
@@ -1093,19 +1089,10 @@ def test_an_interrupted_clear_says_the_mission_may_be_cleared(monkeypatch: pytes
 def test_a_downloaded_item_that_cannot_be_read_names_it_and_the_download() -> None:
     """Found by an audit: a vehicle's item with an infinite parameter was said in the item
     reader's words alone, without the download or the item's number."""
-    port = free_port()
-    vehicle = ArduLikeVehicle(port)
-    vehicle.start()
     bad = mav.MAVLink_mission_item_int_message(
         0, 0, 1, 3, mav.MAV_CMD_NAV_WAYPOINT, 0, 1, math.inf, 0, 0, 0, 412000000, -86000000, -5.0, 0
     )
-    vehicle.stored = [vehicle.stored[0], bad]
-    try:
-        with connect(f"udpout:127.0.0.1:{port}", timeout_s=0.3, retries=2) as link:
-            link.wait_vehicle(timeout_s=5.0)
-            with pytest.raises(
-                LinkError, match=r"^download failed: the vehicle's item 1 of 2 is not a mission"
-            ):
-                link.download_mission()
-    finally:
-        vehicle.stop()
+    with vehicle_link() as (vehicle, link):
+        vehicle.stored = [vehicle.stored[0], bad]
+        with pytest.raises(LinkError, match=r"^download failed: the vehicle's item 1 of 2 is not a mission"):
+            link.download_mission()
