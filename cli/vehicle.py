@@ -68,6 +68,18 @@ def _one_mission_file(ctx: click.Context, param: click.Parameter, value: Path) -
     return value
 
 
+def _one_type(ctx: click.Context, param: click.Parameter, value: tuple[str, ...]) -> str | None:
+    """One ``--only`` type, or None (found by an audit: ``--only mission --only fence`` sent the
+    fence alone, the last one given, and said it succeeded)."""
+    if len(set(value)) > 1:
+        raise click.BadParameter(
+            f"give one mission type ({', '.join(value)} were given), or leave --only out to send "
+            "everything the file holds",
+            param_hint="--only",
+        )
+    return value[0] if value else None
+
+
 @click.command(cls=NetCommand)
 @click.argument("mission_path", metavar="MISSION", type=GivenPath(path_type=Path), callback=_one_mission_file)
 @link_options
@@ -75,7 +87,8 @@ def _one_mission_file(ctx: click.Context, param: click.Parameter, value: Path) -
 @click.option(
     "--only",
     type=click.Choice(MissionType.values()),
-    default=None,
+    multiple=True,
+    callback=_one_type,
     help="Send only this MAVLink mission type (default: everything the file holds).",
 )
 @json_option

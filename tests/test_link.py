@@ -374,8 +374,22 @@ def _as_item(msg) -> MissionItem:
             "download --connect udpout:127.0.0.1:9 -o OUT.waypoints --only mission --only fence".split(),
             "holds one mission type, not mission and fence",
         ),
+        # found by an audit: the last --only was sent alone, and said to succeed
+        (
+            "upload MISSION --connect udpout:127.0.0.1:9 --only mission --only fence".split(),
+            "give one mission type (mission, fence were given)",
+        ),
     ],
-    ids=["bad-url", "no-serial-device", "bad-output-type", "bad-key", "empty-key", "target-255", "two-types"],
+    ids=[
+        "bad-url",
+        "no-serial-device",
+        "bad-output-type",
+        "bad-key",
+        "empty-key",
+        "target-255",
+        "two-types",
+        "upload-two-types",
+    ],
 )
 def test_link_commands_refuse_bad_input_in_one_line(args: list[str], message: str, tmp_path: Path) -> None:
     mission = tmp_path / "m.waypoints"
