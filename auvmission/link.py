@@ -324,14 +324,19 @@ class Link:
         requests = resends = 0
         notes = []
         counts: dict[str, int] = {}
-        for name, items in parts.items():
+        names = list(parts)
+        for k, (name, items) in enumerate(parts.items()):
             self.mission_type = MISSION_TYPES[name]
             try:
                 result = self._upload_type(items, progress=progress, verify=verify)
             except (LinkError, OutputInterrupted) as exc:
                 done = [f"{n} ({c} items)" for n, c in counts.items()]
                 sent = f" (already sent and accepted: {', '.join(done)})" if done else ""
-                raise type(exc)(f"{name}: {exc}{sent}") from None
+                # found by an audit: a failed verify of the mission did not say that the fence
+                # and rally points in the file were never sent
+                rest = names[k + 1 :]
+                unsent = f"; not sent: {', '.join(rest)} (the vehicle keeps its own)" if rest else ""
+                raise type(exc)(f"{name}: {exc}{sent}{unsent}") from None
             finally:
                 self.mission_type = MISSION_TYPE
             counts[name] = result.items

@@ -1110,3 +1110,21 @@ def test_a_downloaded_item_that_cannot_be_read_names_it_and_the_download() -> No
         vehicle.stored = [vehicle.stored[0], bad]
         with pytest.raises(LinkError, match=r"^download failed: the vehicle's item 1 of 2 is not a mission"):
             link.download_mission()
+
+
+def test_a_failed_mission_upload_says_the_fence_and_rally_points_were_not_sent(tmp_path: Path) -> None:
+    """Found by an audit: a mission item the vehicle refused (or a failed verify) ended the upload,
+    and the message did not say that the file's fence and rally points were never sent."""
+    port = free_port()
+    vehicle = ArduLikeVehicle(port, reject=(3, mav.MAV_MISSION_INVALID_PARAM1))
+    vehicle.start()
+    src = _fenced_plan(tmp_path / "fenced.plan")
+    try:
+        result = CliRunner().invoke(main, ["upload", str(src), "--connect", f"udpout:127.0.0.1:{port}"])
+    finally:
+        vehicle.stop()
+    assert result.exit_code == 1
+    said = result.output.strip().splitlines()[-1]
+    assert said.startswith("Error: mission: upload failed")
+    assert said.endswith("; not sent: fence, rally (the vehicle keeps its own)")
+    assert vehicle.stores[1] == [] and vehicle.stores[2] == []
