@@ -199,10 +199,12 @@ class UploadTransfer:
         return None
 
     def _sent_state(self) -> str:
-        """How far the transfer went, for :meth:`auvmission.link.Link._holds_now`."""
+        """How far the transfer went, for :meth:`auvmission.link.Link._holds_now`: a vehicle
+        still asking for an item past the count has not completed it (found by an audit: said
+        to hold the new mission, perhaps)."""
         if not self.sent:
             return "unheard"
-        return "all" if len(self.sent) == self.count else "some"
+        return "all" if len(self.sent) == self.count and self.beyond is None else "some"
 
     def _on_ack(self, result: int) -> bool:
         """A MISSION_ACK: True when the transfer is complete; raise when the vehicle refused."""

@@ -1052,8 +1052,15 @@ def test_a_vehicle_that_asks_for_an_item_the_upload_does_not_have_is_said_to() -
     """Found by an audit: requests for an item past the count were ignored (rightly: a stale
     request), and the failure then read as a vehicle that stopped answering."""
     with vehicle_link(count_offset=1) as (_, link):
-        with pytest.raises(LinkError, match=r"it asked for item 6, which this upload of 6 items does not"):
+        with pytest.raises(
+            LinkError, match=r"it asked for item 6, which this upload of 6 items does not"
+        ) as failed:
             link.upload(big_mission(6))
+    # a vehicle still asking has not completed the transfer (found by an audit: "it holds the new
+    # mission (its acknowledgement lost) or an incomplete mission")
+    assert "now holds an incomplete mission" in str(failed.value) and "the new mission" not in str(
+        failed.value
+    )
 
 
 def test_an_interrupted_plan_upload_says_the_files_are_whole_and_what_the_vehicle_holds(
