@@ -160,7 +160,7 @@ def load_config(path: str | Path | None) -> MissionConfig:
     if path is None:
         return MissionConfig()
     path = Path(path)
-    text = read_text(path, what="mission file")
+    text = read_text(path, what="TOML mission file")
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
