@@ -95,6 +95,9 @@ def test_a_file_that_is_not_toml(tmp_path: Path) -> None:
     bad.write_text("[vehicle\nspeed = ")
     with pytest.raises(InputError, match=r"m\.toml"):
         load_config(bad)
+    # found by an audit: "cannot read mission file", read as the MISSION argument
+    with pytest.raises(InputError, match=r"^cannot read TOML mission file .*absent\.toml"):
+        load_config(tmp_path / "absent.toml")
 
 
 def test_ranges_say_what_is_valid() -> None:
