@@ -140,6 +140,11 @@ def read_signing_key(value: str) -> bytes:
     value = value.strip()
     if re.fullmatch(r"[0-9a-fA-F]{64}", value):
         return bytes.fromhex(value)
-    raise InputError(
-        "a signing key is 32 bytes: a file holding them (raw or as 64 hex digits), or 64 hex digits"
-    )
+    rule = "a signing key is 32 bytes: a file holding them (raw or as 64 hex digits), or 64 hex digits"
+    # found by an audit: a mistyped key file's name was answered with the rule alone
+    if path.is_dir():
+        raise InputError(f"signing key {str(path)[:80]!r} is a folder; {rule}")
+    if not path.is_file() and not re.fullmatch(r"[0-9a-fA-F]*", value):
+        # the value is not repeated: it may be a key mistyped, which stderr and logs should not hold
+        raise InputError(f"the signing key given is no file of that name, nor 64 hex digits; {rule}")
+    raise InputError(rule)

@@ -74,6 +74,19 @@ def test_baud_and_wait() -> None:
             check_wait(bad)
 
 
+def test_a_signing_key_that_names_no_file_or_a_folder_says_so(tmp_path: Path) -> None:
+    """Found by an audit: a mistyped key file, or a folder, was answered with the rule alone."""
+    with pytest.raises(InputError, match=r"^signing key '.*' is a folder; a signing key is 32 bytes"):
+        read_signing_key(str(tmp_path))
+    with pytest.raises(
+        InputError, match=r"^the signing key given is no file of that name, nor 64 hex"
+    ) as caught:
+        read_signing_key(str(tmp_path / "mistyped.key"))
+    assert "mistyped" not in str(caught.value)  # a key mistyped is not repeated
+    with pytest.raises(InputError, match=r"^a signing key is 32 bytes"):
+        read_signing_key("00ff")
+
+
 def test_signing_keys(tmp_path: Path) -> None:
     raw = bytes(range(32))
     (tmp_path / "raw.key").write_bytes(raw)
