@@ -195,7 +195,8 @@ def replay(
         output_pending(out_dir)
     with progress_bar(f"Replaying {runs} runs") as bar:
         if folder is not None:
-            timeline, projection, _ = folder_timeline(dataclasses.replace(folder, area=area))
+            timeline, projection, missions = folder_timeline(dataclasses.replace(folder, area=area))
+            rp.warn_if_out_of_reach(missions, area, projection.project(area), timeline, config)
             result = rp.replay_timeline(
                 timeline,
                 projection.project(area),

@@ -363,3 +363,28 @@ def test_a_check_that_fails_where_the_exact_map_meets_the_requirement_says_so() 
     below = cfg.replace("requirements", max_min_ratio=exact / 2)
     [plain] = [b for b in replay_report(result, below).broken if b.startswith("empirical MinRatio")]
     assert "exact correlated map" not in plain
+
+
+def test_a_replay_over_an_area_its_sonar_never_reaches_says_so() -> None:
+    """Found by an audit: a replay of a mission over another area said only that the requirement
+    was not met at so few runs; evaluate warned that the sonar looks at none of the area."""
+    import warnings
+
+    from auvmission.area import area_from_rings, read_area
+    from auvmission.config_file import load_config
+    from auvmission.errors import AuvMissionWarning
+    from auvmission.formats import read_mission
+    from auvmission.replay import replay_mission
+
+    root = Path(__file__).resolve().parent.parent
+    mission = read_mission(root / "samples" / "reference-plan" / "mission.waypoints")
+    config = load_config(root / "samples" / "reference" / "mission.toml")
+    own = read_area(root / "samples" / "reference" / "area.geojson")
+    lon0, lat0, _, _ = own.bounds
+    far = area_from_rings([([(lon0 + 0.1, lat0), (lon0 + 0.101, lat0), (lon0 + 0.101, lat0 + 0.001)], [])])
+    with pytest.warns(AuvMissionWarning, match=r"look at none of the area's cells .* m from the area"):
+        replay_mission(mission, far, config, runs=2, workers=1)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        replay_mission(mission, own, config.replace("optimizer", cell_m=(25.0, 5.0)), runs=2, workers=1)
+    assert not [w for w in caught if "look at none" in str(w.message)]
