@@ -12,6 +12,7 @@ __all__ = [
     "InfeasibleMissionError",
     "InputError",
     "LinkError",
+    "LinkLost",
     "OutputError",
 ]
 
@@ -30,6 +31,11 @@ class InfeasibleMissionError(AuvMissionError):
 
 class LinkError(AuvMissionError):
     """The MAVLink link failed: vehicle not heard, link lost, or mission rejected."""
+
+
+class LinkLost(LinkError):
+    """The link itself failed while sending or receiving (a TCP connection closed or reset, a
+    serial device gone): what a transfer under way left on the vehicle is said by the transfer."""
 
 
 class AuvMissionWarning(UserWarning):

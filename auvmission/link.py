@@ -27,7 +27,7 @@ import time
 from dataclasses import dataclass
 
 from auvmission.arguments import instance_of, positive_number, whole_number
-from auvmission.errors import InputError, LinkError
+from auvmission.errors import InputError, LinkError, LinkLost
 from auvmission.holding import OutputInterrupted
 from auvmission.items import DO_JUMP, UNSET_HOME, Mission, MissionItem, command_name
 from auvmission.link_options import check_wait, os_reason, parse_url
@@ -157,13 +157,13 @@ class Link:
                     mav.MAV_TYPE_GCS, mav.MAV_AUTOPILOT_INVALID, 0, 0, mav.MAV_STATE_ACTIVE
                 )
             except OSError as exc:
-                raise LinkError(f"cannot send on {self.url}: {os_reason(exc)}") from None
+                raise LinkLost(f"cannot send on {self.url}: {os_reason(exc)}") from None
 
     def _send(self, name: str, *args: object) -> None:
         try:
             getattr(self.mav, f"{name}_send")(*args)
         except OSError as exc:
-            raise LinkError(f"cannot send on {self.url}: {os_reason(exc)}") from None
+            raise LinkLost(f"cannot send on {self.url}: {os_reason(exc)}") from None
 
     def _recv(self, types: list[str], timeout_s: float) -> object | None:
         """The next message of one of ``types`` from the vehicle, or ``None`` after the timeout."""
@@ -176,7 +176,7 @@ class Link:
             try:
                 msg = self.conn.recv_match(type=types, blocking=True, timeout=min(left, 0.2))  # type: ignore[attr-defined]
             except (OSError, ConnectionError) as exc:
-                raise LinkError(f"the link {self.url} failed: {os_reason(exc)}") from None
+                raise LinkLost(f"the link {self.url} failed: {os_reason(exc)}") from None
             if msg is None:
                 continue
             if self.vehicle is not None:

@@ -12,7 +12,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
-from auvmission.errors import InputError, LinkError
+from auvmission.errors import InputError, LinkError, LinkLost
 from auvmission.holding import OutputInterrupted
 from auvmission.items import MissionItem
 from auvmission.wire import item_from_message, mav, result_message
@@ -91,17 +91,22 @@ class UploadTransfer:
             raise
         except KeyboardInterrupt:  # found by an audit: said "nothing was written" mid-upload
             raise OutputInterrupted(self._interrupted()) from None
+        except LinkLost as exc:  # found by an audit: a TCP link closed mid-upload said only that
+            raise LinkError(f"upload failed: {exc}, {self._left()}") from None
 
     def _interrupted(self) -> str:
         """What an interrupt left on the vehicle, in words."""
-        link = self.link
         if self.accepted:
             return (
                 f"the vehicle had accepted the upload ({self.count} items), and the download to verify "
                 "it was stopped: it holds the new mission, not verified"
             )
+        return f"the upload was stopped {self._left()}"
+
+    def _left(self) -> str:
+        """How far the transfer went and what the vehicle holds of it, in words."""
         done = f"after {len(self.sent)} of {self.count} items" if self.sent else "before any item was sent"
-        return f"the upload was stopped {done}; {link._holds_now(self._sent_state())}"
+        return f"{done}; {self.link._holds_now(self._sent_state())}"
 
     def _run(self, *, verify: bool) -> UploadResult:
         link, v = self.link, self.link._target()

@@ -605,9 +605,13 @@ def test_a_tcp_vehicle_that_closes_the_link_is_one_error_not_a_flood(capfd) -> N
         link.wait_vehicle(timeout_s=5.0)
         thread.join(timeout=5.0)
         start = time.monotonic()
-        with pytest.raises(LinkError, match="the other end closed the TCP connection"):
+        with pytest.raises(LinkError, match="the other end closed the TCP connection") as lost:
             link.upload(big_mission(20))
         assert time.monotonic() - start < 5.0
+    # found by an audit: what the vehicle holds was not said
+    assert "before any item was sent; an ArduPilot vehicle drops its mission when it takes the count" in str(
+        lost.value
+    )
     server.close()
     out, err = capfd.readouterr()
     assert "EOF on TCP socket" not in out + err and "closed by peer" not in out + err
