@@ -313,8 +313,11 @@ def _refuse_mixing(folder: Path, found: str) -> None:
 
 def check_file(path: str | Path) -> None:
     """Refuse, before any work is done, a file path that cannot be written (see
-    :func:`check_folder`)."""
+    :func:`check_folder`); a symbolic link is checked where it points, as it is written there
+    (:func:`auvmission.outputs.write_file`)."""
     path = Path(path)
+    if path.is_symlink():
+        path = Path(os.path.realpath(path))
     try:
         base = existing_ancestor(path.parent, shown=path)
         if base == path.parent:

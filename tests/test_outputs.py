@@ -252,6 +252,8 @@ def test_write_file_follows_a_symbolic_link_and_keeps_it(tmp_path: Path) -> None
     (tmp_path / "null.plan").symlink_to("/dev/null")
     with pytest.raises(OutputError, match="/dev/null: it is a character device, not a file"):
         write_file(tmp_path / "null.plan", "x")
+    with pytest.raises(OutputError, match="/dev/null: it is a character device, not a file"):
+        check_file(tmp_path / "null.plan")  # before the work (a download) is done
     assert (tmp_path / "null.plan").is_symlink()
     (tmp_path / "shared").mkdir()
     (tmp_path / "shared" / "m.plan").write_text("old")
