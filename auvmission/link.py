@@ -417,8 +417,9 @@ class Link:
         """The vehicle's mission types ``kinds`` as one :class:`Mission`."""
         got = {kind: self.download(progress=progress, kind=kind) for kind in kinds}
         items = got.get("mission", [])
-        if "mission" in got and not items and len(kinds) == 1:
-            raise LinkError("the vehicle holds no mission")
+        if not any(got.values()):  # found by an audit: refused for the mission alone, written for two
+            what = {"mission": "mission", "fence": "fence", "rally": "rally points"}
+            raise LinkError(f"the vehicle holds no {' and no '.join(what[k] for k in kinds)}")
         if not self._target().ardupilot:  # item 0 is a mission item there, and no home is held
             items = [UNSET_HOME, *jumps_moved(items, 1)]
         return Mission(

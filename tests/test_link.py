@@ -1139,3 +1139,20 @@ def test_a_failed_mission_upload_says_the_fence_and_rally_points_were_not_sent(t
     assert said.startswith("Error: mission: upload failed")
     assert said.endswith("; not sent: fence, rally (the vehicle keeps its own)")
     assert vehicle.stores[1] == [] and vehicle.stores[2] == []
+
+
+@pytest.mark.parametrize(
+    ("kinds", "said"),
+    [
+        (("mission",), "the vehicle holds no mission"),
+        (("mission", "fence"), "the vehicle holds no mission and no fence"),
+        (("fence", "rally"), "the vehicle holds no fence and no rally points"),
+    ],
+)
+def test_a_download_of_nothing_is_refused_whatever_types_are_asked(kinds: tuple[str, ...], said: str) -> None:
+    """Found by an audit: an empty generic vehicle's mission was an error, but asked with its
+    fence it was written as a file of nothing."""
+    with vehicle_link(generic=True) as (_, link):
+        link.clear()  # a generic vehicle's cleared mission holds no item at all
+        with pytest.raises(LinkError, match=f"^{said}$"):
+            link.download_mission(kinds=kinds)
