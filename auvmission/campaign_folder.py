@@ -22,6 +22,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "CAMPAIGN_FILE",
+    "MAX_TRANSIT_S",
     "CampaignFolder",
     "evaluate_folder",
     "folder_timeline",
@@ -179,6 +180,24 @@ def sortie_problems(vehicle: VehicleConfig, duration_s: float, energy_wh: float,
     return problems
 
 
+#: Most seconds a transit campaign.json gives may be (a transit of more than a year is no
+#: transit: a damaged file).
+MAX_TRANSIT_S = 3.2e7
+
+
+def _transit_s(row: dict[str, Any], key: str, name: str) -> float:
+    """A sortie's transit time from campaign.json (0 when not given), refused unless it is a
+    number of seconds from 0 to :data:`MAX_TRANSIT_S` (found by an audit: -1e9 or true said
+    every sortie fits, 1e308 said "takes inf s")."""
+    value = row.get(key, 0.0)
+    if isinstance(value, bool) or not isinstance(value, int | float) or not 0.0 <= value <= MAX_TRANSIT_S:
+        raise InputError(
+            f"campaign.json: sortie {name[:40]!r}'s {key} = {str(value)[:40]} must be a number of seconds "
+            f"from 0 to {MAX_TRANSIT_S:g}"
+        )
+    return float(value)
+
+
 def sortie_budget_problems(folder: CampaignFolder) -> list[str]:
     """Each sortie file's time, energy and items against one sortie's limits (the usable
     endurance and battery, ``max_mission_items``), with the transits campaign.json gives, in
@@ -195,14 +214,18 @@ def sortie_budget_problems(folder: CampaignFolder) -> list[str]:
     for v in folder.summary.get("vehicles", []):
         for row in v.get("sorties", []) if isinstance(v, dict) else []:
             if isinstance(row, dict):
-                out, back = row.get("transit_out_s", 0.0), row.get("transit_back_s", 0.0)
-                if isinstance(out, int | float) and isinstance(back, int | float):
-                    transits[str(row.get("sortie"))] = float(out) + float(back)
+                name = str(row.get("sortie"))
+                transits[name] = sum(
+                    _transit_s(row, key, name) for key in ("transit_out_s", "transit_back_s")
+                )
     problems: list[str] = []
     for path in folder.sortie_paths:
         name = path.parent.name
         mission = read_mission(path)
-        timeline = build_timeline(mission, projection, vehicle, seabed=seabed)
+        try:
+            timeline = build_timeline(mission, projection, vehicle, seabed=seabed)
+        except InputError as exc:  # found by an audit: "the mission moves nowhere", naming no sortie
+            raise InputError(f"{path}: {exc}") from None
         transit = transits.get(name, 0.0)
         duration = timeline.duration_s + transit
         energy = timeline.energy_wh(vehicle) + transit_wh(vehicle, transit)

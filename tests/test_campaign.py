@@ -615,3 +615,22 @@ def test_a_sortie_whose_waypoints_cannot_keep_altitude_m_is_warned_about(tmp_pat
     assert len(campaign.sorties) > 1
     for s in campaign.sorties:
         assert any(m.startswith(f"{s.name}: ") and "cannot keep altitude_m = 10 m" in m for m in said), said
+
+
+@pytest.mark.parametrize("value", [-1e9, True, 1e308, "900"], ids=["negative", "true", "huge", "text"])
+def test_a_campaign_json_transit_that_is_no_time_is_one_line(
+    planned: dict, tmp_path: Path, value: object
+) -> None:
+    """Found by an audit: a transit of -1e9 s or true said every sortie fits; 1e308 said "takes
+    inf s"."""
+    import shutil
+
+    folder = tmp_path / "damaged"
+    shutil.copytree(planned["out"], folder)
+    summary = json.loads((folder / "campaign.json").read_text())
+    summary["vehicles"][0]["sorties"][0]["transit_out_s"] = value
+    (folder / "campaign.json").write_text(json.dumps(summary))
+    code, stdout, stderr = run("info", str(folder), "--json")
+    assert code == 1 and stdout == "", stderr
+    assert "transit_out_s" in stderr and "must be a number of seconds from 0 to" in stderr
+    assert len(stderr.strip().splitlines()) == 1, stderr
