@@ -128,6 +128,8 @@ class Link:
         self.retries = retries
         self.vehicle: Vehicle | None = None
         self._last_heartbeat = 0.0
+        #: Unsigned heartbeats a signing link refused (counted by :func:`connect`).
+        self.unsigned_heartbeats = 0
         self.mission_type = MISSION_TYPE  # of the transfer under way
 
     # -- plumbing ------------------------------------------------------------------------------
@@ -228,6 +230,11 @@ class Link:
         # found by an audit: --target-component alone said "no HEARTBEAT" where heartbeats came
         others = ", ".join(f"system {a} component {b}" for a, b in heard)
         got = f"heard only {others}" if others else "no HEARTBEAT"
+        if self.unsigned_heartbeats and not others:
+            got = (
+                f"{self.unsigned_heartbeats} unsigned HEARTBEAT(s), which a signing link ignores: the "
+                "vehicle does not sign; give no signing key, or set this key on the vehicle"
+            )
         raise LinkError(
             f"no vehicle{which} heard on {self.url} within {timeout_s:g} s ({got}); "
             "nothing was sent, the vehicle's mission is unchanged"
@@ -572,6 +579,15 @@ def connect(
         # again and again (a flood of "EOF on TCP socket" while the transfer waited); it is the
         # end of the link
         conn.handle_eof = conn.handle_disconnect = _closed  # type: ignore[method-assign]
+    link = Link(conn, url, timeout_s=timeout_s, retries=retries)
     if signing_key is not None:
-        conn.setup_signing(signing_key, sign_outgoing=True)
-    return Link(conn, url, timeout_s=timeout_s, retries=retries)
+        # unsigned messages are still refused; their heartbeats are counted, so that a vehicle
+        # that does not sign is said to be one (found by an audit: "no vehicle heard", though it
+        # sent its heartbeats)
+        def unsigned(_mav: object, msg_id: int) -> bool:
+            if msg_id == mav.MAVLINK_MSG_ID_HEARTBEAT:
+                link.unsigned_heartbeats += 1
+            return False
+
+        conn.setup_signing(signing_key, sign_outgoing=True, allow_unsigned_callback=unsigned)
+    return link

@@ -1156,3 +1156,19 @@ def test_a_download_of_nothing_is_refused_whatever_types_are_asked(kinds: tuple[
         link.clear()  # a generic vehicle's cleared mission holds no item at all
         with pytest.raises(LinkError, match=f"^{said}$"):
             link.download_mission(kinds=kinds)
+
+
+def test_a_signing_link_to_a_vehicle_that_does_not_sign_says_so() -> None:
+    """Found by an audit: with a signing key and a vehicle that does not sign, the error said no
+    vehicle was heard, though its (unsigned, so ignored) heartbeats came."""
+    port = free_port()
+    vehicle = ArduLikeVehicle(port)
+    vehicle.start()
+    try:
+        with connect(f"udpout:127.0.0.1:{port}", signing_key=os.urandom(32)) as link:
+            with pytest.raises(
+                LinkError, match=r"\(\d+ unsigned HEARTBEAT\(s\), which a signing link ignores"
+            ):
+                link.wait_vehicle(timeout_s=2.5)
+    finally:
+        vehicle.stop()
