@@ -41,7 +41,6 @@ from auvmission.wire import (
     mav,
     mavutil,
     mission_parts,
-    result_message,
     sendable_parts,
     sends_home,
     wire_xy,
@@ -477,7 +476,13 @@ class Link:
                 continue
             if msg.type == mav.MAV_MISSION_ACCEPTED:  # type: ignore[attr-defined]
                 return
-            raise LinkError("clear failed: " + result_message(msg.type, count=0))  # type: ignore[attr-defined]
+            # found by an audit: worded as a mission the vehicle rejected
+            code = int(msg.type)  # type: ignore[attr-defined]
+            entry = mav.enums["MAV_MISSION_RESULT"].get(code)
+            name = entry.name.removeprefix("MAV_MISSION_") if entry is not None else f"result {code}"
+            raise LinkError(
+                f"clear failed: the vehicle answered MISSION_CLEAR_ALL with {name}; its mission is unchanged"
+            )
         raise LinkError(
             f"clear failed: the vehicle did not acknowledge MISSION_CLEAR_ALL ({self.retries} retries)"
         )

@@ -244,7 +244,10 @@ def result_message(
         else "the mission"
     )
     if result == mav.MAV_MISSION_NO_SPACE:
-        return f"the vehicle has no room for {count} items (NO_SPACE): it holds at most {count - 1} or fewer"
+        return (
+            f"the vehicle has no room for {count} items (NO_SPACE): it holds fewer (its own limit; "
+            "ArduSub's depends on its storage)"
+        )
     if result == mav.MAV_MISSION_UNSUPPORTED_FRAME:
         return f"the vehicle does not support the frame of {what} (UNSUPPORTED_FRAME)"
     if result == mav.MAV_MISSION_UNSUPPORTED:

@@ -87,8 +87,10 @@ class ArduLikeVehicle(threading.Thread):
         busy: bool = False,
         generic: bool = False,
         count_offset: int = 0,
+        clear_result: int | None = None,
     ) -> None:
         super().__init__(daemon=True)
+        self.clear_result = clear_result  # a MAV_MISSION_RESULT refusing MISSION_CLEAR_ALL
         self.count_offset = count_offset  # a vehicle that misreads MISSION_COUNT by this many
         # a generic autopilot (MAVLink's rule, PX4's): item 0 is a mission item, no home of its own
         self.generic = generic
@@ -227,6 +229,8 @@ class ArduLikeVehicle(threading.Thread):
                 255, 190, msg.seq, it.frame, it.command, 0, it.autocontinue,
                 it.param1, it.param2, it.param3, it.param4, it.x, it.y, it.z, mission_type,
             )  # fmt: skip
+        elif kind == "MISSION_CLEAR_ALL" and self.clear_result is not None:
+            self._ack(self.clear_result, mission_type)
         elif kind == "MISSION_CLEAR_ALL":
             self.stores[mission_type] = self._empty(mission_type)
             self._ack(mav.MAV_MISSION_ACCEPTED, mission_type)

@@ -1172,3 +1172,14 @@ def test_a_signing_link_to_a_vehicle_that_does_not_sign_says_so() -> None:
                 link.wait_vehicle(timeout_s=2.5)
     finally:
         vehicle.stop()
+
+
+def test_a_refused_clear_is_said_as_a_clear() -> None:
+    """Found by an audit: an ERROR answering MISSION_CLEAR_ALL read "the vehicle rejected the
+    mission (ERROR)"."""
+    with vehicle_link(clear_result=mav.MAV_MISSION_ERROR) as (vehicle, link):
+        with pytest.raises(
+            LinkError, match=r"^clear failed: the vehicle answered MISSION_CLEAR_ALL with ERROR; its"
+        ):
+            link.clear()
+        assert len(vehicle.stored) == 1  # its mission (home) is unchanged
