@@ -238,9 +238,22 @@ class GivenPath(click.Path):
     """``click.Path`` that refuses an empty name: ``-o ""`` (a script's unset variable) would
     otherwise mean the current folder, and a plan would be written over whatever is there."""
 
+    def __init__(self, *args: Any, names_file: bool = False, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        #: The path names a file to write (a trailing slash is refused; a folder is refused
+        #: later, with the other reasons a file cannot be written there).
+        self.names_file = names_file
+
     def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
         if isinstance(value, str) and value == "":
             self.fail("an empty path: give a file or folder name", param, ctx)
+        if (
+            (self.names_file or not self.dir_okay)
+            and isinstance(value, str)
+            and value.endswith(("/", os.sep))
+        ):
+            # found by an audit: `-o dir.plan/` wrote a file named dir.plan
+            self.fail(f"{value} ends with a slash, so it names a folder, not a file", param, ctx)
         if not self.dir_okay and isinstance(value, str | os.PathLike) and os.path.isdir(value):
             inside = os.path.join(value, "mission.waypoints")
             hint = f" (a plan's folder: give {inside})" if os.path.isfile(inside) else ""

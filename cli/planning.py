@@ -471,7 +471,7 @@ def _campaign_info_text(campaign: CampaignInfo) -> str:
 
 @click.command(cls=NetCommand)
 @click.argument("in_path", metavar="IN", type=GivenPath(dir_okay=False, path_type=Path))
-@click.argument("out_path", metavar="OUT", type=GivenPath(path_type=Path))
+@click.argument("out_path", metavar="OUT", type=GivenPath(names_file=True, path_type=Path))
 @click.option(
     "--speed",
     "speed_mps",

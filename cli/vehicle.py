@@ -136,7 +136,7 @@ def upload(
 @click.command(cls=NetCommand)
 @link_options
 @click.option(
-    "-o", "--output", "out_path", required=True, type=GivenPath(path_type=Path),
+    "-o", "--output", "out_path", required=True, type=GivenPath(names_file=True, path_type=Path),
     help="Mission file to write (.waypoints, .plan or .geojson).",
 )  # fmt: skip
 @click.option(

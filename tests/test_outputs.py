@@ -555,6 +555,10 @@ def test_convert_refuses_a_bad_output_in_one_line(quick, tmp_path: Path) -> None
         result = CliRunner().invoke(main, ["convert", str(quick["mission"]), str(out)])
         assert_one_error_line(result, str(out), reason)
     assert (tmp_path / "afile").read_text() == "x" and list((tmp_path / "d.plan").iterdir()) == []
+    # found by an audit: a trailing slash (a folder meant) wrote a file of that name
+    result = CliRunner().invoke(main, ["convert", str(quick["mission"]), f"{tmp_path / 'new.plan'}/"])
+    assert_one_error_line(result, "ends with a slash, so it names a folder, not a file")
+    assert not (tmp_path / "new.plan").exists()
 
 
 def test_check_folder_leaves_nothing_behind(tmp_path: Path) -> None:
