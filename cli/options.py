@@ -330,7 +330,12 @@ def link_options(func):
             "--target-system", type=click.IntRange(1, 254), default=None, help="Vehicle system id (1-254)."
         ),
         click.option(
-            "--target-component", type=click.IntRange(0, 255), default=None, help="Vehicle component id."
+            # 0 is MAV_COMP_ID_ALL, no component's own id: no heartbeat comes from it (found by an
+            # audit: accepted, then "no vehicle with component 0 heard")
+            "--target-component",
+            type=click.IntRange(1, 255),
+            default=None,
+            help="Vehicle component id.",
         ),
         click.option(
             "--signing-key",

@@ -374,6 +374,8 @@ def _as_item(msg) -> MissionItem:
             "download --connect udpout:127.0.0.1:9 -o OUT.waypoints --only mission --only fence".split(),
             "holds one mission type, not mission and fence",
         ),
+        # found by an audit: accepted, then "no vehicle with component 0 heard"
+        (["upload", "MISSION", "--connect", "udpout:127.0.0.1:9", "--target-component", "0"], "1<=x<=255"),
         # found by an audit: the last --only was sent alone, and said to succeed
         (
             "upload MISSION --connect udpout:127.0.0.1:9 --only mission --only fence".split(),
@@ -387,6 +389,7 @@ def _as_item(msg) -> MissionItem:
         "bad-key",
         "empty-key",
         "target-255",
+        "component-0",
         "two-types",
         "upload-two-types",
     ],
