@@ -389,8 +389,8 @@ def _as_item(msg) -> MissionItem:
         "bad-key",
         "empty-key",
         "target-255",
-        "component-0",
         "two-types",
+        "component-0",
         "upload-two-types",
     ],
 )
