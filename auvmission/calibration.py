@@ -161,7 +161,9 @@ def check(
         fewer = (
             f" at {replay.runs:,} runs (a plan keeps its margin for {CHECK_REPLAY_RUNS:,}: with fewer, "
             "cells a little above C are found below it more often)"
-            if replay.runs < CHECK_REPLAY_RUNS
+            # found by an audit: said of a replay over an area its sonar never saw, where more
+            # runs change nothing
+            if replay.runs < CHECK_REPLAY_RUNS and (replay.probability > 0).any()
             else ""
         )
         exact = ""

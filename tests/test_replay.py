@@ -383,7 +383,12 @@ def test_a_replay_over_an_area_its_sonar_never_reaches_says_so() -> None:
     lon0, lat0, _, _ = own.bounds
     far = area_from_rings([([(lon0 + 0.1, lat0), (lon0 + 0.101, lat0), (lon0 + 0.101, lat0 + 0.001)], [])])
     with pytest.warns(AuvMissionWarning, match=r"look at none of the area's cells .* m from the area"):
-        replay_mission(mission, far, config, runs=2, workers=1)
+        unseen = replay_mission(mission, far, config, runs=2, workers=1)
+    from auvmission.calibration import check
+
+    # and its verdict does not blame the number of runs, which changes nothing there
+    (broken,) = [b for b in check(unseen, config) if "MinRatio" in b]
+    assert "runs" not in broken, broken
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         replay_mission(mission, own, config.replace("optimizer", cell_m=(25.0, 5.0)), runs=2, workers=1)
