@@ -349,12 +349,30 @@ def link_options(func):
     return func
 
 
+def note_unused_baud(url: str, baud: int) -> None:
+    """Say when a ``--baud`` given on the command line is not the rate the link uses (found by an
+    audit: taken without a word with a UDP or TCP link, and under a serial URL's own rate)."""
+    ctx = click.get_current_context(silent=True)
+    source = ctx.get_parameter_source("baud") if ctx is not None else None
+    if source is None or source == click.core.ParameterSource.DEFAULT:
+        return
+    from auvmission.link_options import parse_url
+
+    _, kwargs = parse_url(url, baud=baud)
+    if "baud" not in kwargs:
+        click.echo(f"Warning: --baud {baud} is a serial link's rate: {url} does not use it", err=True)
+    elif kwargs["baud"] != baud:
+        own = kwargs["baud"]
+        click.echo(f"Warning: --baud {baud} is not used: {url} gives its own rate, {own}", err=True)
+
+
 def open_link(
     url: str, baud: int, signing_key: str | None, wait_s: float, system: int | None, component: int | None
 ):
     """The link to the vehicle (:func:`auvmission.delivery.open_vehicle`), said on stderr."""
     from auvmission.delivery import open_vehicle
 
+    note_unused_baud(url, baud)
     link = open_vehicle(
         url, baud=baud, signing_key=signing_key, wait_s=wait_s, system=system, component=component
     )

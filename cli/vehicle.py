@@ -18,6 +18,7 @@ from cli.options import (
     handle_errors,
     json_option,
     link_options,
+    note_unused_baud,
     open_link,
     output_pending,
     progress_bar,
@@ -41,6 +42,8 @@ def upload_mission(
 ) -> UploadReport:
     """:func:`auvmission.delivery.upload_to_vehicle` with a progress bar."""
     from auvmission.delivery import upload_to_vehicle
+
+    note_unused_baud(url, baud)
 
     with progress_bar("Uploading") as bar:
         report = upload_to_vehicle(

@@ -1186,3 +1186,12 @@ def test_a_refused_clear_is_said_as_a_clear() -> None:
         ):
             link.clear()
         assert len(vehicle.stored) == 1  # its mission (home) is unchanged
+
+
+def test_a_baud_rate_a_link_does_not_use_is_said() -> None:
+    """Found by an audit: --baud was taken without a word with a UDP link."""
+    url = f"udpout:127.0.0.1:{free_port()}"
+    given = CliRunner().invoke(main, ["clear", "--connect", url, "--wait", "0.2", "--baud", "115200"])
+    assert f"Warning: --baud 115200 is a serial link's rate: {url} does not use it" in given.stderr
+    default = CliRunner().invoke(main, ["clear", "--connect", url, "--wait", "0.2"])
+    assert "--baud" not in default.stderr
