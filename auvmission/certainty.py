@@ -68,7 +68,6 @@ __all__ = [
     "transect_lines_v",
     "warn_if_unseen",
     "warn_near_parallel",
-    "warn_unseen_area",
 ]
 
 #: Looks are searched within the sonar's reach plus this many sigma of the navigation error
@@ -417,14 +416,6 @@ def warn_if_unseen(
     another area, or the wrong ``--area``), saying how far their nearest point is."""
     if len(evaluation.looks):
         return
-    warn_unseen_area(area, area_xy, timeline, missions, stacklevel=4)
-
-
-def warn_unseen_area(
-    area: Area, area_xy: Geometry, timeline: Timeline, missions: Sequence[Mission], *, stacklevel: int = 3
-) -> None:
-    """Warn that the missions' sonar legs look at none of the area's cells, saying how far their
-    nearest point is (on the sphere when the area's projection means nothing so far away)."""
     gap_m = shapely.distance(area_xy, shapely.MultiPoint(np.r_[timeline.xy0, timeline.xy1]))
     if gap_m > FAR_IN_PROJECTION_M:  # the area's projection means nothing so far away
         centre = area.representative_point()
@@ -438,7 +429,7 @@ def warn_unseen_area(
         f"the mission's sonar legs look at none of the area's cells (its nearest point is "
         f"{gap_m:,.0f} m from the area): is it this area's mission?",
         AuvMissionWarning,
-        stacklevel=stacklevel,
+        stacklevel=3,
     )
 
 

@@ -26,7 +26,6 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-import shapely
 from numpy.typing import NDArray
 
 from auvmission.area import Area, kept_clear
@@ -39,8 +38,8 @@ from auvmission.certainty import (
     hit_probability,
     look_sigma_m,
     prepare,
+    warn_if_unseen,
     warn_near_parallel,
-    warn_unseen_area,
 )
 from auvmission.config import MissionConfig
 from auvmission.errors import AuvMissionError
@@ -66,7 +65,6 @@ __all__ = [
     "replay_mission",
     "replay_timeline",
     "seen_in_runs",
-    "warn_if_out_of_reach",
 ]
 
 #: Looks hitting with probability below this are skipped; above 1 - SKIP_P they always hit.
@@ -482,26 +480,13 @@ def replay_mission(
     check_replay_arguments(runs=runs, seed=seed, workers=workers)
     timeline, area_xy = flown_timeline(mission, area, config)
     warn_near_parallel(timeline, config.optimizer.sonar_legs)
-    warn_if_out_of_reach([mission], area, area_xy, timeline, config)
-    return replay_timeline(
+    replayed = replay_timeline(
         timeline, area_xy, config, runs=runs, seed=seed, workers=workers, progress=progress
     )
-
-
-def warn_if_out_of_reach(
-    missions: list[Mission], area: Area, area_xy: Any, timeline: Timeline, config: MissionConfig
-) -> None:
-    """Warn, as ``evaluate`` does, when no sonar leg comes within the sonar's range of the area
-    (found by an audit: a replay over the wrong area said only that the requirement was not met
-    at so few runs)."""
-    legs = sonar_legs(timeline, config.optimizer.sonar_legs, payload=config.payload)
-    if legs.any():
-        lines = shapely.multilinestrings(
-            [[a, b] for a, b in zip(timeline.xy0[legs], timeline.xy1[legs], strict=True)]
-        )
-        if shapely.distance(area_xy, lines) <= config.sensor.max_range_m:
-            return
-    warn_unseen_area(area, area_xy, timeline, missions, stacklevel=4)
+    # as evaluate warns (found by an audit: a replay over the wrong area said only that the
+    # requirement was not met at so few runs)
+    warn_if_unseen(replayed.evaluation, area, area_xy, timeline, [mission])
+    return replayed
 
 
 def flown_timeline(mission: Mission, area: Area, config: MissionConfig) -> tuple[Timeline, Any]:

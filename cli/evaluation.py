@@ -175,6 +175,7 @@ def replay(
     from auvmission.area import read_area
     from auvmission.calibration import replay_report
     from auvmission.campaign_folder import folder_timeline, sortie_budget_problems
+    from auvmission.certainty import warn_if_unseen
     from auvmission.formats import read_mission
     from auvmission.pictures import calibration_png, certainty_png
 
@@ -196,16 +197,11 @@ def replay(
     with progress_bar(f"Replaying {runs} runs") as bar:
         if folder is not None:
             timeline, projection, missions = folder_timeline(dataclasses.replace(folder, area=area))
-            rp.warn_if_out_of_reach(missions, area, projection.project(area), timeline, config)
+            area_xy = projection.project(area)
             result = rp.replay_timeline(
-                timeline,
-                projection.project(area),
-                config,
-                runs=runs,
-                seed=seed,
-                workers=workers,
-                progress=bar,
+                timeline, area_xy, config, runs=runs, seed=seed, workers=workers, progress=bar
             )
+            warn_if_unseen(result.evaluation, area, area_xy, timeline, missions)
         else:
             result = rp.replay_mission(
                 mission, area, config, runs=runs, seed=seed, workers=workers, progress=bar

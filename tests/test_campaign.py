@@ -634,3 +634,14 @@ def test_a_campaign_json_transit_that_is_no_time_is_one_line(
     assert code == 1 and stdout == "", stderr
     assert "transit_out_s" in stderr and "must be a number of seconds from 0 to" in stderr
     assert len(stderr.strip().splitlines()) == 1, stderr
+
+
+def test_a_campaign_replayed_over_an_area_its_sonar_never_sees_says_so(planned: dict, tmp_path: Path) -> None:
+    """Found by an audit: a folder replayed over another area said nothing of it (its evaluate did)."""
+    lon0, lat0, _, _ = read_area(AREA).bounds
+    ring = [[lon0 + 0.1, lat0], [lon0 + 0.101, lat0], [lon0 + 0.101, lat0 + 0.001], [lon0 + 0.1, lat0]]
+    far = tmp_path / "far.geojson"
+    far.write_text(json.dumps({"type": "Polygon", "coordinates": [ring]}))
+    code, _, stderr = run("replay", str(planned["out"]), "--area", str(far), "--runs", "2", "--workers", "1")
+    assert code == 0, stderr
+    assert "look at none of the area's cells" in stderr
