@@ -402,16 +402,17 @@ def clearance_problems(
     crs: str,
     *,
     altitudes_m: NDArray[np.float64] | None = None,
-) -> tuple[float, NDArray[np.float64]] | None:
-    """The smallest clearance above the seabed along the path and where, when below
-    ``MIN_CLEARANCE_M``; ``None`` when the path clears the seabed everywhere sampled.
+) -> tuple[float, NDArray[np.float64], int] | None:
+    """The smallest clearance above the seabed along the path, where, and on which leg (leg k
+    from vertex k to k + 1), when below ``MIN_CLEARANCE_M``; ``None`` when the path clears the
+    seabed everywhere sampled.
 
     ``altitudes_m`` (per vertex, NaN but where the leg to it follows the seabed) are the
     terrain-frame legs' altitudes (:func:`path_depth_samples`): on such a leg the clearance is
     the commanded altitude, where the grid knows the seabed."""
     if len(path_xy) < 2:
         return None
-    xy, _, seabed, depth = path_depth_samples(path_xy, depths_m, bathy, crs, altitudes_m=altitudes_m)
+    xy, leg, seabed, depth = path_depth_samples(path_xy, depths_m, bathy, crs, altitudes_m=altitudes_m)
     clearance = seabed - depth
     ok = np.isfinite(clearance)
     if not ok.any():
@@ -419,4 +420,4 @@ def clearance_problems(
     worst = int(np.nanargmin(np.where(ok, clearance, np.inf)))
     if clearance[worst] >= MIN_CLEARANCE_M:
         return None
-    return float(clearance[worst]), xy[worst]
+    return float(clearance[worst]), xy[worst], int(leg[worst])

@@ -222,12 +222,9 @@ def _seabed_findings(timeline: Timeline, bathymetry: Bathymetry, crs: str) -> li
     problem = clearance_problems(path, depths, bathymetry, crs, altitudes_m=altitudes)
     if problem is None:
         return []
-    clearance, xy = problem
-    # the leg it lies on (found by an audit: "within -4.00 m", with no item and no place)
-    a, b = timeline.xy0, timeline.xy1
-    ab = b - a
-    t = np.clip(np.einsum("ij,ij->i", xy - a, ab) / np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-12), 0, 1)
-    k = int(np.argmin(np.hypot(*(a + t[:, None] * ab - xy).T)))
+    # where, and the leg's item (found by an audit: "within -4.00 m", with no item and no place);
+    # leg k of the flown path is segment k
+    clearance, xy, k = problem
     lon, lat = Projection.from_crs(crs).to_lonlat(xy[:1], xy[1:])
     how = f"goes {-clearance:.2f} m below" if clearance < 0 else f"comes within {clearance:.2f} m of"
     return [

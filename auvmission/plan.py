@@ -73,21 +73,25 @@ class Plan:
         bathy, crs = self.bathymetry, self.projection.crs
         return TerrainFollowing(survey.altitude_m, lambda xy: bathy.depth_at(xy, crs))
 
+    def _path_route(self) -> Route:
+        """The path without its surfacings, at the depths (or terrain altitudes) it is flown at."""
+        return make_route(self.pattern, self.vertex_depths_m(), (), added=self.added, terrain=self.terrain())
+
     def check_clearance(self) -> None:
         """Raise when the path comes closer than ``MIN_CLEARANCE_M`` to the seabed (following the
         terrain: when a waypoint's altitude above it is smaller)."""
         if self.bathymetry is None:
             return
-        route = make_route(self.pattern, self.vertex_depths_m(), (), added=self.added, terrain=self.terrain())
+        route = self._path_route()
         if route.terrain_alt_m is not None:
             k = int(np.argmin(route.terrain_alt_m))
             low = float(route.terrain_alt_m[k])
-            found = None if low >= MIN_CLEARANCE_M else (low, route.xy_m[k])
+            found = None if low >= MIN_CLEARANCE_M else (low, route.xy_m[k], k)
         else:
             found = clearance_problems(route.xy_m, route.depth_m, self.bathymetry, self.projection.crs)
         if found is None:
             return
-        clearance, xy = found
+        clearance, xy, _ = found
         lon, lat = self.projection.to_lonlat(xy[:1], xy[1:])
         survey = self.config.survey
         how = (
@@ -109,7 +113,7 @@ class Plan:
         survey = self.config.survey
         if self.bathymetry is None or not survey.altitude_m > 0:
             return None
-        route = make_route(self.pattern, self.vertex_depths_m(), (), added=self.added, terrain=self.terrain())
+        route = self._path_route()
         seabed = self.bathymetry.depth_at(route.xy_m, self.projection.crs)
         if route.terrain_alt_m is not None:  # the terrain frame: the altitude written is cut so
             clamped = route.terrain_alt_m < survey.altitude_m - 1e-6

@@ -182,7 +182,7 @@ def test_a_leg_to_a_terrain_altitude_follows_the_seabed_over_a_ridge(tmp_path: P
     np.testing.assert_allclose(seabed - depth, 10.0, rtol=0, atol=1e-3)  # the commanded altitude
     assert clearance_problems(path, depths, bathy, CRS, altitudes_m=terrain) is None
     # straight in depth, the same legs cut 10 m into the ridge
-    clearance, where = clearance_problems(path, depths, bathy, CRS)
+    clearance, where, _ = clearance_problems(path, depths, bathy, CRS)
     assert clearance == pytest.approx(-10.0, abs=1e-3)
     assert where[1] == pytest.approx(0.5 * (LINE_Y0 + LINE_Y1))
     # from a depth-frame waypoint 30 m deep (10 m above the seabed) to one 15 m above the seabed
@@ -192,7 +192,7 @@ def test_a_leg_to_a_terrain_altitude_follows_the_seabed_over_a_ridge(tmp_path: P
     frac = np.linspace(0.0, 1.0, int((leg == 0).sum()))
     np.testing.assert_allclose((seabed - depth)[leg == 0], 10.0 + 5.0 * frac, rtol=0, atol=1e-3)
     np.testing.assert_allclose(depth[leg == 1], 25.0 + 5.0 * frac, rtol=0, atol=1e-9)
-    clearance, where = clearance_problems(path, depths, bathy, CRS, altitudes_m=into)
+    clearance, where, _ = clearance_problems(path, depths, bathy, CRS, altitudes_m=into)
     assert clearance == pytest.approx(20.0 - 27.5, abs=1e-3) and where[1] == pytest.approx(path[0, 1] + 300.0)
 
 
