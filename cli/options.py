@@ -37,9 +37,13 @@ class DomainError(click.ClickException):
     exit_code = 1
 
     def format_message(self) -> str:
-        """The message on one line: a line break (a file name may hold one) is written ``\\n``
-        (found by an audit: an area file named with a newline made the error two lines)."""
-        return super().format_message().replace("\r", "\\r").replace("\n", "\\n")
+        return one_line(super().format_message())
+
+
+def one_line(text: str) -> str:
+    """``text`` on one line: a line break (a file name may hold one) is written ``\\n`` (found by
+    an audit: an area file named with a newline made the error two lines)."""
+    return text.replace("\r", "\\r").replace("\n", "\\n")
 
 
 #: ``ctx.meta`` key: what to say of the output when an interrupt comes before it is written
@@ -90,7 +94,7 @@ def handle_errors(func: F) -> F:
                 for w in caught:
                     # an import cut short by the interrupt leaves its file to the collector
                     if not (interrupted and issubclass(w.category, ResourceWarning)):
-                        text = warning_text(w).replace("\r", "\\r").replace("\n", "\\n")
+                        text = one_line(warning_text(w))
                         if text not in shown:  # the same warning of two steps (a plan's two projections) once
                             shown.add(text)
                             click.echo(f"Warning: {text}", err=True)
