@@ -546,8 +546,8 @@ def convert(
     output_pending(out_path)
     text = formats.mission_text(mission, out_path.suffix.lower(), cruise_speed_mps=speed_mps)
     for key, value in unread_plan_settings(source).items() if source else ():
-        speed = key in ("cruiseSpeed", "hoverSpeed") and out_path.suffix.lower() == ".plan"
-        written_as = f"{speed_mps:g} m/s is written" if speed else "it is not kept"
+        to_plan = out_path.suffix.lower() == ".plan"
+        written_as = f"{written_plan_settings(speed_mps)[key]!r} is written" if to_plan else "it is not kept"
         warnings.warn(
             f"{in_path}: the mission's {key} {value!r} is not a number: {written_as}",
             AuvMissionWarning,

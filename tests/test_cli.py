@@ -890,5 +890,5 @@ def test_convert_says_a_plan_s_speed_that_is_no_number_is_not_read(tmp_path: Pat
     src.write_text(json.dumps(qgc_plan([qgc_waypoint(1, 43.101, 5.901)], cruise="fast")))
     result = CliRunner().invoke(main, ["convert", str(src), str(tmp_path / f"o{suffix}")])
     assert result.exit_code == 0, result.output
-    kept = "1.5 m/s is written" if suffix == ".plan" else "it is not kept"
+    kept = "1.5 is written" if suffix == ".plan" else "it is not kept"
     assert f"the mission's cruiseSpeed 'fast' is not a number: {kept}" in result.stderr
