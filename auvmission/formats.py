@@ -218,13 +218,16 @@ def mission_differences(original: Mission, copy: Mission) -> list[str]:
     return problems
 
 
-def read_mission(path: str | Path) -> Mission:
+def read_mission(path: str | Path, *, warn_unnumbered: bool = True) -> Mission:
     """Read a ``.waypoints``/``.txt`` (QGC WPL 110), ``.plan`` or auvmission ``.geojson`` file.
 
     Parameters
     ----------
     path
         The mission file; its suffix chooses the reader.
+    warn_unnumbered
+        Warn when the mission holds more items than MAVLink can number (``check`` says it as an
+        error instead, and passes False so that it is not said twice).
 
     Returns
     -------
@@ -260,7 +263,7 @@ def read_mission(path: str | Path) -> Mission:
     mission = parse_mission_text(text, suffix, source=str(path))
     warn_far_home(mission, str(path))
     unnumbered = too_many_items(mission)  # found by an audit: read, and written as .plan, silently
-    if unnumbered:
+    if unnumbered and warn_unnumbered:
         warnings.warn(
             f"{path}: {unnumbered}: no MAVLink upload can carry it", AuvMissionWarning, stacklevel=2
         )

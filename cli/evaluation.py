@@ -286,7 +286,7 @@ def check(mission_path: Path, config_path: Path | None, vehicle: str | None, as_
     from auvmission.formats import read_mission
 
     config = load_config(config_path)
-    mission = read_mission(mission_path)
+    mission = read_mission(mission_path, warn_unnumbered=False)  # its error says it once
     findings = check_mission(mission, config, vehicle=vehicle)
     errors = sum(f.severity == "error" for f in findings)
     warnings_ = len(findings) - errors

@@ -832,6 +832,8 @@ def test_a_mission_mavlink_cannot_number_is_said_on_reading_and_is_an_error_to_c
     assert result.exit_code == 0, result.output
     said = "the mission has 65,536 items (home included); MAVLink counts mission items in 16 bits"
     assert said in result.stderr and "no MAVLink upload can carry it" in result.stderr
+    checked = CliRunner().invoke(main, ["check", str(src)])
+    assert checked.exit_code == 1 and checked.stderr.count(said) + checked.stdout.count(said) == 1
     home = MissionItem(16, 0, 43.1, 5.9, 0.0)
     waypoints = tuple(MissionItem(16, 3, 43.1, 5.9, -10.0) for _ in range(3))
     fence = tuple(MissionItem(5001, 0, 43.1, 5.9, 0.0, (3.0, 0.0, 0.0, 0.0)) for _ in range(65536))
