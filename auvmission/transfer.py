@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Any
 from auvmission.errors import InputError, LinkError, LinkLost
 from auvmission.holding import OutputInterrupted
 from auvmission.items import MissionItem
-from auvmission.wire import item_from_message, mav, result_message
+from auvmission.wire import RESULT_NAMES, MISSION_TYPES, item_from_message, mav, result_message
 
 if TYPE_CHECKING:
     from auvmission.link import Link
@@ -268,16 +268,21 @@ class UploadTransfer:
             self.progress(len(self.sent), self.count)
 
 
-def _answer(link: Link, types: list[str], timeout_s: float, asked: str) -> Any:
+def _answer(
+    link: Link, types: list[str], timeout_s: float, asked: str, passed: list[int] | None = None
+) -> Any:
     """The vehicle's next message of ``types`` in a download, or None after the timeout; a
     MISSION_ACK that refuses the request ends the download with the vehicle's reason (mavlink.io:
-    an error acknowledgement ends the operation). INVALID_SEQUENCE is let pass: a late duplicate
-    of an upload's acknowledgement, or a request the vehicle answers again."""
+    an error acknowledgement ends the operation). ACCEPTED and INVALID_SEQUENCE are let pass (a
+    late duplicate of an upload's acknowledgement, or a request the vehicle answers again), and
+    their results appended to ``passed``."""
     msg: Any = link._recv([*types, "MISSION_ACK"], timeout_s)
     if msg is None or msg.get_type() != "MISSION_ACK":
         return msg
     result = int(msg.type)
     if result in (mav.MAV_MISSION_ACCEPTED, mav.MAV_MISSION_INVALID_SEQUENCE):
+        if passed is not None:
+            passed.append(result)
         return None
     raise LinkError(f"download failed: the vehicle refused {asked}: {result_message(result, count=0)}")
 
@@ -288,12 +293,21 @@ def download_items(link: Link, progress: Progress | None) -> list[MissionItem]:
     ``timeout_s``); raise :class:`LinkError` after ``retries`` unanswered requests."""
     v = link._target()
     count = None
+    acks: list[int] = []
     for _ in range(link.retries + 1):
         link._send("mission_request_list", v.system, v.component, link.mission_type)
-        msg = _answer(link, ["MISSION_COUNT"], link.timeout_s, "MISSION_REQUEST_LIST")
+        msg = _answer(link, ["MISSION_COUNT"], link.timeout_s, "MISSION_REQUEST_LIST", acks)
         if msg is not None:
             count = msg.count  # type: ignore[attr-defined]
             break
+    if count is None and acks:  # found by an audit: acknowledged, yet said not to answer
+        results = ", ".join(sorted({RESULT_NAMES.get(r, str(r)) for r in acks}))
+        kind = {code: name for name, code in MISSION_TYPES.items()}.get(link.mission_type, "mission")
+        raise LinkError(
+            f"download failed: the vehicle answered MISSION_REQUEST_LIST with MISSION_ACK ({results}) "
+            f"instead of MISSION_COUNT, {len(acks)} times in {link.retries + 1} requests: it does not "
+            f"serve {kind} downloads"
+        )
     if count is None:
         raise LinkError(
             f"download failed: the vehicle did not answer MISSION_REQUEST_LIST ({link.retries} retries)"

@@ -18,6 +18,7 @@ __all__ = [
     "MAX_ITEMS",
     "MISSION_TYPE",
     "MISSION_TYPES",
+    "RESULT_NAMES",
     "check_mission",
     "compare",
     "compare_items",
@@ -69,7 +70,7 @@ MISSION_TYPES: dict[str, int] = {
 INT32_MAX = 2**31 - 1
 #: MAVLink counts mission items (and numbers them) in 16 bits: home included, at most this many.
 MAX_ITEMS = MAX_MISSION_ITEMS
-_RESULT_NAMES = {k: v.name.removeprefix("MAV_MISSION_") for k, v in mav.enums["MAV_MISSION_RESULT"].items()}
+RESULT_NAMES = {k: v.name.removeprefix("MAV_MISSION_") for k, v in mav.enums["MAV_MISSION_RESULT"].items()}
 _PARAM_NAMES = {
     6: "param1",
     7: "param2",
@@ -237,7 +238,7 @@ def result_message(
     result: int, *, count: int, item: MissionItem | None = None, seq: int | None = None
 ) -> str:
     """A MAV_MISSION_RESULT code in words, naming what it refers to."""
-    name = _RESULT_NAMES.get(result, f"result {result}")
+    name = RESULT_NAMES.get(result, f"result {result}")
     what = (
         f"item {seq} ({command_name(item.command)})"
         if item is not None and seq is not None

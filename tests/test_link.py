@@ -255,6 +255,20 @@ def test_a_download_the_vehicle_refuses_says_why_at_once(tmp_path: Path) -> None
     assert time.monotonic() - start < 5.0
 
 
+def test_a_download_answered_by_an_acceptance_says_what_the_vehicle_answered() -> None:
+    """Found by an audit: a vehicle answering MISSION_REQUEST_LIST with MISSION_ACK ACCEPTED (no
+    MISSION_COUNT) was reported as one that "did not answer"."""
+    with vehicle_link(deny_download=mav.MAV_MISSION_ACCEPTED) as (_, link):
+        with pytest.raises(LinkError) as raised:
+            link.download()
+    said = str(raised.value)
+    assert said.startswith(
+        "download failed: the vehicle answered MISSION_REQUEST_LIST with MISSION_ACK (ACCEPTED) "
+        "instead of MISSION_COUNT, 3 times in 3 requests"
+    ), said
+    assert "did not answer" not in said
+
+
 def test_no_vehicle_heard_is_a_clear_error() -> None:
     result = CliRunner().invoke(
         main, ["clear", "--connect", f"udpout:127.0.0.1:{free_port()}", "--wait", "1"]
