@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Any
 from auvmission.errors import InputError, LinkError, LinkLost
 from auvmission.holding import OutputInterrupted
 from auvmission.items import MissionItem
-from auvmission.wire import RESULT_NAMES, MISSION_TYPES, item_from_message, mav, result_message
+from auvmission.wire import MISSION_TYPES, RESULT_NAMES, item_from_message, mav, result_message
 
 if TYPE_CHECKING:
     from auvmission.link import Link
