@@ -11,7 +11,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from click.testing import CliRunner
+from click.testing import CliRunner, Result
 from mavlink_peers import ArduLikeVehicle, LossyRelay, PtyLine, free_port, mavsdk_vehicle
 
 from auvmission.errors import AuvMissionWarning, InputError, LinkError
@@ -333,7 +333,9 @@ def test_signing_keeps_unsigned_ground_stations_out(tmp_path: Path) -> None:
 QUICK_PLAN = "[requirements]\ncertainty = 0.9\n[optimizer]\niterations = 10\ncell_m = [25.0, 2.0]\n"
 
 
-def test_plan_upload_sends_the_planned_mission(reference_area: Path, tmp_path: Path) -> None:
+def plan_and_upload(area: Path, tmp_path: Path, *extra: str) -> tuple[ArduLikeVehicle, Result, Path]:
+    """``plan`` of QUICK_PLAN over ``area`` into ``tmp_path/out``, uploaded to an ArduPilot-like
+    vehicle (stopped afterwards): the vehicle, the command's result and the plan's folder."""
     port = free_port()
     vehicle = ArduLikeVehicle(port)
     vehicle.start()
@@ -341,22 +343,15 @@ def test_plan_upload_sends_the_planned_mission(reference_area: Path, tmp_path: P
     toml.write_text(QUICK_PLAN)
     out = tmp_path / "out"
     try:
-        result = CliRunner().invoke(
-            main,
-            [
-                "plan",
-                str(reference_area),
-                "--config",
-                str(toml),
-                "-o",
-                str(out),
-                "--upload",
-                f"udpout:127.0.0.1:{port}",
-                "--json",
-            ],
-        )
+        args = ["plan", str(area), "--config", str(toml), "-o", str(out), *extra]
+        result = CliRunner().invoke(main, [*args, "--upload", f"udpout:127.0.0.1:{port}"])
     finally:
         vehicle.stop()
+    return vehicle, result, out
+
+
+def test_plan_upload_sends_the_planned_mission(reference_area: Path, tmp_path: Path) -> None:
+    vehicle, result, out = plan_and_upload(reference_area, tmp_path, "--json")
     assert result.exit_code == 0, result.output
     report = json.loads(result.stdout)
     assert report["upload"]["verified"] is True
@@ -1088,17 +1083,7 @@ def test_an_interrupted_plan_upload_says_the_files_are_whole_and_what_the_vehicl
     reference_area: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     interrupt_after(monkeypatch, 2)
-    port = free_port()
-    vehicle = ArduLikeVehicle(port)
-    vehicle.start()
-    toml = tmp_path / "quick.toml"
-    toml.write_text(QUICK_PLAN)
-    out = tmp_path / "out"
-    try:
-        args = ["plan", str(reference_area), "--config", str(toml), "-o", str(out)]
-        result = CliRunner().invoke(main, [*args, "--upload", f"udpout:127.0.0.1:{port}"])
-    finally:
-        vehicle.stop()
+    _, result, out = plan_and_upload(reference_area, tmp_path)
     assert result.exit_code == 1
     said = result.output.strip().splitlines()[-1]
     assert said.startswith(
