@@ -29,6 +29,8 @@ __all__ = [
 QUAD_NODES = 48
 #: Most looks of one cell in one dive entering the latent-variable integral.
 QUAD_MAX_LOOKS = 12
+#: Groups integrated at once: the integral's arrays hold about 12 x 48 x 48 floats a group.
+QUAD_CHUNK_GROUPS = 256
 
 
 def full_table(
@@ -144,7 +146,7 @@ def latent_groups(
         parallel = np.all((full < 0) | (dots > 1.0 - 1e-9), axis=1)
         sel = big[parallel]
         tables = full[parallel]
-        for chunk in np.array_split(np.arange(len(sel)), max(1, len(sel) // 1024)):
+        for chunk in np.array_split(np.arange(len(sel)), max(1, len(sel) // QUAD_CHUNK_GROUPS)):
             if not len(chunk):
                 continue
             tab = tables[chunk]

@@ -55,3 +55,40 @@ def test_tables_pad_and_count_what_they_leave_out() -> None:
     assert dropped_beyond(p, idx, starts, sizes, np.array([0, 1]), 1).tolist() == pytest.approx(
         [0.6 + 0.7, 0.9]
     )
+
+
+def test_the_integral_of_a_group_does_not_depend_on_the_groups_integrated_with_it(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """The groups are integrated in chunks (QUAD_CHUNK_GROUPS) to bound memory: the chunks must
+    part whole groups, so that a cell's certainty is the same whatever the chunk size."""
+    import auvmission.latent as latent
+
+    rng = np.random.default_rng(11)
+    cells, per = 600, 3
+    n = cells * per
+    looks = Looks(
+        np.repeat(np.arange(cells), per),
+        np.tile(np.arange(per), cells),
+        rng.uniform(-30.0, 30.0, n),
+        rng.uniform(100.0, 1500.0, n),
+        rng.uniform(100.0, 1500.0, n),
+        np.zeros(n, np.int64),
+        np.tile([0.0, 1.0], (n, 1)),
+    )
+    sigma = look_sigma_m(looks, MODEL)
+    p = hit_probability(looks, sigma, S)
+    sizes: list[int] = []
+    quadrature = latent.latent_quadrature
+    monkeypatch.setattr(
+        latent, "latent_quadrature", lambda lk, tab, *a: sizes.append(len(tab)) or quadrature(lk, tab, *a)
+    )
+    maps = []
+    for chunk in (4096, 7, 64):
+        monkeypatch.setattr(latent, "QUAD_CHUNK_GROUPS", chunk)
+        sizes.clear()
+        maps.append(correlated_certainty(looks, p, sigma, cells, MODEL, S))
+        assert len(sizes) == 2 * max(1, sum(sizes) // 2 // chunk)  # fine and coarse, per chunk
+    for prob, bound in maps[1:]:
+        assert np.allclose(prob, maps[0][0], rtol=0.0, atol=1e-12)
+        assert np.allclose(bound, maps[0][1], rtol=0.0, atol=1e-12)
