@@ -165,7 +165,7 @@ def area_from_rings(
             ]
             if outline_crossed and all(Polygon(p.exterior).is_valid for p in polygons):
                 raise InputError(
-                    f"{source}: a hole (no-go zone) crosses or touches the area's outline{where}"
+                    f"{source}: a hole (no-go zone) crosses the area's outline or runs along it{where}"
                 )
             raise InputError(f"{source}: the polygon intersects itself{where}")
         for words, plain in _INVALID_WORDS.items():

@@ -13,6 +13,7 @@ import pytest
 import shapely
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
+from shapely.geometry import Point
 
 from auvmission.area import area_from_rings, area_to_geojson, parse_area_geometry, read_area
 from auvmission.errors import AuvMissionWarning, InputError
@@ -178,7 +179,12 @@ OUTLINE = [[-8.80, 41.24], [-8.78, 41.24], [-8.78, 41.26], [-8.80, 41.26], [-8.8
         ),
         (
             [OUTLINE, [[-8.785, 41.25], [-8.775, 41.25], [-8.775, 41.255], [-8.785, 41.25]]],
-            "a hole \\(no-go zone\\) crosses or touches the area's outline "
+            "a hole \\(no-go zone\\) crosses the area's outline or runs along it "
+            "near lon -8.780000, lat 41.250000$",
+        ),
+        (
+            [OUTLINE, [[-8.79, 41.25], [-8.78, 41.25], [-8.78, 41.255], [-8.79, 41.25]]],
+            "a hole \\(no-go zone\\) crosses the area's outline or runs along it "
             "near lon -8.780000, lat 41.250000$",
         ),
         (
@@ -194,7 +200,7 @@ OUTLINE = [[-8.80, 41.24], [-8.78, 41.24], [-8.78, 41.26], [-8.80, 41.26], [-8.8
             "the polygon intersects itself near lon -8.790000, lat 41.250000$",
         ),
     ],
-    ids=["hole-outside", "hole-crossing", "nested-holes", "bow-tie"],
+    ids=["hole-outside", "hole-crossing", "hole-along-outline", "nested-holes", "bow-tie"],
 )
 def test_an_invalid_polygon_is_said_in_words_with_where(rings: list, message: str, tmp_path: Path) -> None:
     """Found by an audit: GEOS's own words ("Hole lies outside shell[-8.77 41.25]"), and a hole
@@ -204,6 +210,17 @@ def test_an_invalid_polygon_is_said_in_words_with_where(rings: list, message: st
     with pytest.raises(InputError, match=message) as caught:
         read_area(path)
     assert "[" not in str(caught.value)
+
+
+def test_a_hole_touching_the_outline_at_one_point_is_a_valid_no_go_zone(tmp_path: Path) -> None:
+    """A hole that meets the outline at one vertex is a valid polygon (OGC), unlike one along an
+    edge: it is read, and its inside is no part of the area."""
+    hole = [[-8.79, 41.25], [-8.78, 41.25], [-8.785, 41.255], [-8.79, 41.25]]
+    path = tmp_path / "a.geojson"
+    path.write_text(json.dumps({"type": "Polygon", "coordinates": [OUTLINE, hole]}))
+    area = read_area(path)
+    assert len(area.interiors) == 1
+    assert not area.contains(Point(-8.785, 41.252)) and area.contains(Point(-8.795, 41.252))
 
 
 def test_a_geojson_area_in_another_crs_is_refused_not_read_as_degrees(tmp_path: Path) -> None:
