@@ -26,8 +26,8 @@ from auvmission.enums import SonarControl, SonarLegs
 from auvmission.errors import InputError
 from auvmission.fence import fence_problems
 from auvmission.findings import Finding
-from auvmission.item_rules import check_items
-from auvmission.items import NAV_LOITER_UNLIM, Mission
+from auvmission.item_rules import check_items, jump_target_valid
+from auvmission.items import DO_JUMP, NAV_LOITER_UNLIM, Mission
 from auvmission.navigation import NavigationModel, navigation_model
 from auvmission.projection import Projection
 from auvmission.timeline import SURFACE_DEPTH_M, FlownMission, Timeline, fly_mission
@@ -335,14 +335,24 @@ def _end_findings(mission: Mission, timeline: Timeline) -> list[Finding]:
     depth = float(timeline.depth1_m[-1])
     if depth <= SURFACE_DEPTH_M:
         return []
+    last, where = len(items) - 1, ": after its last item"
+    for seq, _ in timeline.unsupported:  # found by an audit: a DO_JUMP to no item ends the mission
+        item = items[seq] if 0 <= seq < len(items) else None
+        if item is not None and item.command == DO_JUMP and not jump_target_valid(item.params[0], len(items)):
+            later = len(items) - 1 - seq
+            last, where = (
+                seq,
+                " at its DO_JUMP to no item"
+                + (f" (the {later} item(s) after it are never flown):" if later else ":"),
+            )
     return [
         Finding(
             "warning",
             "ends-submerged",
-            f"the mission ends {depth:.1f} m deep: after its last item the vehicle holds there (ArduSub "
+            f"the mission ends {depth:.1f} m deep{where} the vehicle holds there (ArduSub "
             "loiters) until the operator takes over; end it with a surfacing (NAV_LAND, or a waypoint "
             "at altitude 0) to recover the vehicle",
-            len(items) - 1,
+            last,
         )
     ]
 

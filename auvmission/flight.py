@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 from auvmission.config import VehicleConfig
 from auvmission.enums import Profile
 from auvmission.errors import InputError
-from auvmission.item_rules import ardusub_skips, time_of_day
+from auvmission.item_rules import JUMP_FOREVER, ardusub_skips, jump_target_valid, time_of_day
 from auvmission.items import (
     CONDITION_DELAY,
     DO_CHANGE_SPEED,
@@ -309,10 +309,22 @@ class Flight:
         elif cmd in (DO_CHANGE_SPEED, DO_SET_RELAY, DO_SET_SERVO):
             self.do(seq, cmd, params)
         elif cmd == DO_JUMP:
+            # AP_Mission holds the target in a uint16 and the count in an int16, truncated
             target, repeat = int(params[0]), int(params[1])
-            if repeat < 0 or not 1 <= target < len(self.items):
-                self.unsupported[seq] = f"{command_name(cmd)} to {target} repeating {repeat} (not followed)"
-            else:
+            if not jump_target_valid(target, len(self.items)):
+                # found by an audit (it was skipped): AP_Mission's get_next_cmd fails on a target
+                # of home or past the mission, and the mission completes here
+                self.unsupported[seq] = (
+                    f"{command_name(cmd)} to {target}, not an item of the mission (ArduPilot ends "
+                    "the mission here; replay stops)"
+                )
+                return None
+            if repeat == JUMP_FOREVER:
+                self.unsupported[seq] = (
+                    f"{command_name(cmd)} to {target} repeating forever (not followed: the vehicle "
+                    "would loop until its battery runs out)"
+                )
+            else:  # a count below -1 never jumps (it has run 0 times, not fewer than the count)
                 left = self.jumps_left.setdefault(seq, repeat)
                 if left > 0:
                     self.jumps_left[seq] = left - 1

@@ -60,6 +60,7 @@ from auvmission.items import (
 
 __all__ = [
     "ARDUSUB_COMMANDS",
+    "JUMP_FOREVER",
     "LOCATION_COMMANDS",
     "MAX_JUMP_REPEATS",
     "MISSION_LIBRARY_COMMANDS",
@@ -68,6 +69,7 @@ __all__ = [
     "VEHICLES",
     "ardusub_skips",
     "check_items",
+    "jump_target_valid",
     "time_of_day",
 ]
 
@@ -295,19 +297,34 @@ def _param_findings(seq: int, item: MissionItem, *, n_items: int) -> list[Findin
                 )
             )
     if item.command == DO_JUMP and _finite(p[0]) and not (float(p[0]).is_integer() and 1 <= p[0] < n_items):
+        ends = "" if jump_target_valid(p[0], n_items) else ": ArduPilot ends the mission here"
         out.append(
             Finding(
-                "error", "param-range", f"{name} target param1 = {p[0]:g} is not an item of the mission", seq
+                "error",
+                "param-range",
+                f"{name} target param1 = {p[0]:g} is not an item of the mission{ends}",
+                seq,
             )
         )
-    if item.command == DO_JUMP and _finite(p[1]) and p[1] < 0:
-        # ArduPilot's AP_Mission: a negative repeat count jumps forever
+    if item.command == DO_JUMP and _finite(p[1]) and int(p[1]) == JUMP_FOREVER:
         out.append(
             Finding(
                 "error",
                 "endless-loop",
                 f"{name} repeats forever (param2 = {p[1]:g}): the vehicle would loop until its battery "
                 "runs out; give the number of repeats",
+                seq,
+            )
+        )
+    elif item.command == DO_JUMP and _finite(p[1]) and int(p[1]) < JUMP_FOREVER:
+        # found by an audit: said to repeat forever, as only -1 does
+        out.append(
+            Finding(
+                "warning",
+                "jump-never",
+                f"{name} repeat count param2 = {p[1]:g} never jumps (ArduPilot repeats forever only at "
+                "-1, and otherwise while it has jumped fewer times than the count): the items it "
+                "would repeat are flown once",
                 seq,
             )
         )
@@ -337,8 +354,22 @@ def _depth_m(item: MissionItem, home_alt_m: float | None) -> float | None:
 
 
 #: The most repeats of a DO_JUMP ArduPilot holds (AP_Mission's ``Jump_Command.num_times`` is an
-#: int16_t; a negative count jumps forever).
+#: int16_t).
 MAX_JUMP_REPEATS = 32767
+#: The DO_JUMP repeat count that jumps forever (AP_MISSION_JUMP_REPEAT_FOREVER); any other
+#: negative count never jumps (AP_Mission jumps while it has run fewer times than the count).
+JUMP_FOREVER = -1
+
+
+def jump_target_valid(target: float, n_items: int) -> bool:
+    """Whether a DO_JUMP target (param1, NaN for none) is an item ArduPilot jumps to: AP_Mission's
+    get_next_cmd fails on home (0) or a target past the mission's ``n_items`` (home included),
+    and the mission then completes at the jump.
+
+    >>> jump_target_valid(3.0, 5), jump_target_valid(0.0, 5), jump_target_valid(5.0, 5)
+    (True, False, False)
+    """
+    return bool(_finite(target)) and 1 <= int(target) < n_items
 
 
 #: The codes of :func:`check_items`' errors that mean ArduSub skips the item in AUTO (its

@@ -286,6 +286,42 @@ def test_a_do_jump_that_repeats_forever_is_an_error() -> None:
         assert "endless-loop" not in codes(twice)
 
 
+def test_only_a_repeat_count_of_minus_one_is_said_to_repeat_forever() -> None:
+    """Found by an audit: -2 was said to loop forever; AP_Mission repeats forever only at -1
+    (AP_MISSION_JUMP_REPEAT_FOREVER), and jumps while it has run fewer times than the count, so
+    -2 never jumps (-1.5 is -1 in its int16_t)."""
+    for repeat, code in ((-2.0, "jump-never"), (-1.5, "endless-loop"), (-300.0, "jump-never")):
+        findings = check_items(mission_with(MissionItem(177, 2, 0.0, 0.0, 0.0, (1.0, repeat, 0.0, 0.0))))
+        assert [f.code for f in findings if f.code in ("jump-never", "endless-loop")] == [code]
+    never = check_items(mission_with(MissionItem(177, 2, 0.0, 0.0, 0.0, (1.0, -2.0, 0.0, 0.0))))
+    assert not has_errors(never)
+    assert [f.message for f in never if f.code == "jump-never"] == [
+        "DO_JUMP repeat count param2 = -2 never jumps (ArduPilot repeats forever only at -1, and "
+        "otherwise while it has jumped fewer times than the count): the items it would repeat are flown once"
+    ]
+
+
+def test_a_do_jump_to_no_item_says_the_mission_ends_there(tmp_path: Path) -> None:
+    """Found by an audit: the error named the target only, and the mission was flown on past the
+    jump; ArduPilot ends the mission at it, here 10 m deep."""
+    home = MissionItem(16, 0, 41.2, -8.76, 0.0)
+    items = (
+        MissionItem(16, 3, 41.2, -8.76, -10.0),
+        MissionItem(16, 3, 41.201, -8.76, -10.0),
+        MissionItem(177, 2, 0.0, 0.0, 0.0, (9.0, 1.0, 0.0, 0.0)),
+        MissionItem(21, 3, 41.201, -8.76, 0.0),
+    )
+    findings = check_mission(Mission(home, items), MissionConfig(), budgets=False)
+    said = {f.code: f.message for f in findings}
+    assert said["param-range"].endswith(
+        "DO_JUMP target param1 = 9 is not an item of the mission: ArduPilot ends the mission here"
+    )
+    assert said["ends-submerged"].startswith(
+        "the mission ends 10.0 m deep at its DO_JUMP to no item (the 1 item(s) after it are never flown): "
+    )
+    assert [f.seq for f in findings if f.code == "ends-submerged"] == [3]
+
+
 def test_a_do_jump_repeat_count_past_16_bits_is_an_error() -> None:
     """Found by an audit: 40,000 repeats were modelled as flown, but ArduPilot keeps the count in
     16 bits (at most 32,767)."""

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -347,6 +348,36 @@ def test_under_ardusub_the_items_check_says_it_skips_are_not_flown() -> None:
         assert float(np.max(flown.xy1[:, 0])) < east - 300.0
         other = build_timeline(mission, proj, generic)
         assert 2 in set(other.seq.tolist()) and other.duration_s > direct.duration_s + 300.0
+
+
+def test_a_do_jump_to_no_item_ends_the_mission_there_as_ardupilot_does() -> None:
+    """Found by an audit: a DO_JUMP whose target is no item (past the mission, home, NaN) was
+    skipped and the items after it flown; AP_Mission's get_next_cmd fails on such a target and
+    the mission completes at the jump. A repeat count below -1 never jumps (only -1 is forever)."""
+    home = MissionItem(16, 0, 41.2, -8.76, 0.0)
+    proj = Projection.from_crs("EPSG:32629")
+    a, b = MissionItem(16, 3, 41.2, -8.76, -10.0), MissionItem(16, 3, 41.201, -8.76, -10.0)
+    far = MissionItem(16, 3, 41.21, -8.76, -10.0)
+    up = MissionItem(21, 3, 41.21, -8.76, 0.0)
+    vehicle = MissionConfig().vehicle
+    before = build_timeline(Mission(home, (a, b)), proj, vehicle)
+    for target in (9.0, 0.0, math.nan, -2.0, 70_000.0):
+        jump = MissionItem(177, FRAME_MISSION, params=(target, 1.0, 0.0, 0.0))
+        flown = build_timeline(Mission(home, (a, b, jump, far, up)), proj, vehicle)
+        assert flown.duration_s == pytest.approx(before.duration_s, abs=1e-9), target
+        assert set(flown.seq.tolist()) <= {0, 1, 2} and float(flown.depth1_m[-1]) == pytest.approx(10.0)
+        assert [why for s, why in flown.unsupported if s == 3] == [
+            f"DO_JUMP to {0 if math.isnan(target) else int(target)}, not an item of the mission "
+            "(ArduPilot ends the mission here; replay stops)"
+        ]
+    once = build_timeline(Mission(home, (a, b, far, up)), proj, vehicle)
+    never = MissionItem(177, FRAME_MISSION, params=(1.0, -2.0, 0.0, 0.0))
+    flown = build_timeline(Mission(home, (a, b, never, far, up)), proj, vehicle)
+    assert flown.duration_s == pytest.approx(once.duration_s, abs=1e-9) and not flown.unsupported
+    twice = MissionItem(177, FRAME_MISSION, params=(1.0, 1.0, 0.0, 0.0))
+    assert (
+        build_timeline(Mission(home, (a, b, twice, far, up)), proj, vehicle).duration_s > once.duration_s + 60
+    )
 
 
 def test_a_loop_too_long_to_model_is_one_error_saying_so(monkeypatch) -> None:
