@@ -124,6 +124,11 @@ def _plan_fence(fence: tuple[MissionItem, ...]) -> dict[str, Any]:
             )
             k += count
         elif item.command in (FENCE_CIRCLE_INCLUSION, FENCE_CIRCLE_EXCLUSION):
+            if not (math.isfinite(item.params[0]) and item.params[0] > 0):  # found by an audit
+                raise ConversionLoss(
+                    f"fence item {k}: a circle whose radius (param1) is {item.params[0]:g}; a .plan "
+                    "holds a circle's radius as a positive number"
+                )
             circles.append(
                 {
                     "circle": {"center": [item.lat_deg, item.lon_deg], "radius": item.params[0]},
@@ -223,11 +228,11 @@ def plan_document(mission: Mission, *, cruise_speed_mps: float) -> dict[str, Any
     items = []
     for number, item in enumerate(mission.items, start=1):
         target = item.params[0]
-        if (
-            item.command == DO_JUMP
-            and not math.isnan(target)
-            and not (1 <= target <= len(mission.items) and target.is_integer())
+        if item.command == DO_JUMP and not (
+            math.isfinite(target) and 1 <= target <= len(mission.items) and target.is_integer()
         ):
+            # found by an audit: a NaN target was written as null, and QGroundControl refuses
+            # the file ("Could not find doJumpId")
             raise ConversionLoss(
                 f"mission item {number}: DO_JUMP to item {target:g}, which is not a mission item; "
                 "a .plan names a jump's target by the doJumpId of an item"
@@ -247,6 +252,12 @@ def plan_document(mission: Mission, *, cruise_speed_mps: float) -> dict[str, Any
         items.append(entry)
     modes = {e["AltitudeMode"] for e in items if "AltitudeMode" in e}
     home = mission.home
+    for k, point in enumerate(mission.rally):  # found by an audit: a NaN crashed the JSON writer
+        if not all(math.isfinite(v) for v in (point.lat_deg, point.lon_deg, point.alt_m)):
+            raise ConversionLoss(
+                f"rally point {k}: its position ({point.lat_deg:g}, {point.lon_deg:g}, "
+                f"altitude {point.alt_m:g}) is not all numbers; a .plan holds numbers only"
+            )
     settings = written_plan_settings(cruise_speed_mps)
     return {
         "fileType": "Plan",

@@ -337,31 +337,33 @@ def mission_text(mission: Mission, suffix: str, *, cruise_speed_mps: float) -> s
     instance_of(mission, "mission", Mission, "a Mission (read one with read_mission)")
     positive_number(cruise_speed_mps, "cruise_speed_mps", "m/s")  # a .plan records it
     suffix = suffix.lower()
-    if suffix in WPL_SUFFIXES:
-        mission = wpl_mission(mission)
-        text, back = waypoints_text(mission), parse_waypoints
-    elif suffix == ".plan":
-        mission = plan_mission(mission)
-        text, back = plan_text(mission, cruise_speed_mps=cruise_speed_mps), parse_plan
-    elif suffix == ".geojson":
-        text, back = geojson_text(mission), parse_geojson_mission
-    else:
+    if suffix not in MISSION_SUFFIXES:
         raise InputError(f"unknown mission file type {suffix!r}: use one of {', '.join(MISSION_SUFFIXES)}")
+    cannot = f"a {suffix} file cannot keep this mission"
+    try:
+        if suffix in WPL_SUFFIXES:
+            mission = wpl_mission(mission)
+            text, back = waypoints_text(mission), parse_waypoints
+        elif suffix == ".plan":
+            mission = plan_mission(mission)
+            text, back = plan_text(mission, cruise_speed_mps=cruise_speed_mps), parse_plan
+        else:
+            text, back = geojson_text(mission), parse_geojson_mission
+    except ConversionLoss as exc:  # each refusal says it is the file to be written that cannot
+        if str(exc).startswith(cannot):
+            raise
+        raise ConversionLoss(f"{cannot}: {exc}") from None
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", AuvMissionWarning)
         try:
             copy = back(text, source=f"the {suffix} text it would be")
         except InputError as exc:  # found by an audit: read as a fault of some .plan input
-            raise ConversionLoss(f"a {suffix} file cannot keep this mission: {exc}") from None
+            raise ConversionLoss(f"{cannot}: {exc}") from None
         problems = mission_differences(mission, copy)
     if problems:
         more = f" (and {len(problems) - 3} more)" if len(problems) > 3 else ""
         # found by an audit: "group 0.0 instead of 1.0" read as the input's group being 0
-        raise ConversionLoss(
-            f"a {suffix} file cannot keep this mission (read back, it would hold): "
-            + "; ".join(problems[:3])
-            + more
-        )
+        raise ConversionLoss(f"{cannot} (read back, it would hold): " + "; ".join(problems[:3]) + more)
     return text
 
 

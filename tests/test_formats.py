@@ -818,6 +818,24 @@ def test_what_a_format_cannot_number_is_said_in_the_missions_terms() -> None:
         plan_text(home_jump, cruise_speed_mps=1.5)
 
 
+def test_what_a_plan_cannot_hold_as_a_number_is_refused_in_words() -> None:
+    """Found by an audit: a fence circle of NaN radius and a rally point of NaN altitude (read from
+    a .waypoints) crashed the JSON writer ("a bug in auvmission"), and a DO_JUMP to NaN was
+    written as null, a file QGroundControl refuses ("Could not find doJumpId")."""
+    home = MissionItem(16, 0, 41.18, -8.71)
+    circle = MissionItem(5004, 0, 41.18, -8.71, 0.0, (math.nan, 0.0, 0.0, 0.0))
+    with pytest.raises(ConversionLoss, match=r"^fence item 0: a circle whose radius \(param1\) is nan"):
+        plan_text(Mission(home, (), fence=(circle,)), cruise_speed_mps=1.5)
+    rally = MissionItem(5100, 2, 41.18, -8.71, math.nan)
+    with pytest.raises(ConversionLoss, match=r"^rally point 0: its position \(41.18, -8.71, altitude nan\)"):
+        plan_text(Mission(home, (), rally=(rally,)), cruise_speed_mps=1.5)
+    jump = MissionItem(177, 2, 0.0, 0.0, 0.0, (math.nan, 1.0, 0.0, 0.0))
+    with pytest.raises(
+        ConversionLoss, match="mission item 1: DO_JUMP to item nan, which is not a mission item"
+    ):
+        plan_text(Mission(home, (jump,)), cruise_speed_mps=1.5)
+
+
 def test_a_plan_item_whose_shown_altitude_is_not_its_param7_is_warned_about() -> None:
     """QGroundControl shows ``Altitude`` and uploads param7: a file where they differ is read as
     uploaded (param7), with a warning; the plans auvmission writes never differ."""
@@ -1001,7 +1019,8 @@ def test_a_conversion_s_refusal_says_it_is_the_file_written_that_cannot_keep_it(
     home = MissionItem(16, 0, 41.2, -8.76, 0.0)
     circle = Mission(home, fence=(MissionItem(5004, 0, 41.2, -8.76, 0.0, (0.0, 0.0, 0.0, 0.0)),))
     with pytest.raises(
-        ConversionLoss, match=r"^a \.plan file cannot keep this mission: the \.plan text it would be, "
+        ConversionLoss,
+        match=r"^a \.plan file cannot keep this mission: fence item 0: a circle whose radius \(param1\) is 0",
     ):
         mission_text(circle, ".plan", cruise_speed_mps=1.5)
     square = [(41.19, -8.77), (41.21, -8.77), (41.21, -8.75), (41.19, -8.75)]
