@@ -462,21 +462,30 @@ def _plan_simple_item(entry: dict[str, Any], where: str) -> tuple[MissionItem, i
 
 def _check_altitude(entry: dict[str, Any], item: MissionItem, where: str) -> None:
     """Warn when a plan item's ``AltitudeMode`` and ``Altitude`` (what QGroundControl shows) are
-    not its frame and param7 (what it uploads, and what is read here), in the modes that hold the
-    same number (1 relative, 2 absolute; the terrain modes' Altitude is above the terrain)."""
+    not its frame and param7 (what it uploads, and what is read here), in the modes that send the
+    number shown (1 relative, 2 absolute, 4 the terrain frame); in mode 3 (above terrain, sent as
+    an absolute altitude) it is ``AMSLAltAboveTerrain`` that is sent, in an absolute frame."""
     mode, shown = entry.get("AltitudeMode"), entry.get("Altitude")
+    if isinstance(mode, int | float) and not isinstance(mode, bool) and float(mode) == 3.0:
+        shown, key, frame_ok = (
+            entry.get("AMSLAltAboveTerrain"),
+            "AMSLAltAboveTerrain",
+            item.frame in AMSL_FRAMES,
+        )
+    else:
+        key, frame_ok = "Altitude", PLAN_ALTITUDE_MODES.get(item.frame) == mode
     if not all(isinstance(v, int | float) and not isinstance(v, bool) for v in (mode, shown)):
         return
     mode_n, shown_m = float(mode), float(shown)  # type: ignore[arg-type]
-    if mode_n not in (1.0, 2.0) or not math.isfinite(shown_m) or math.isnan(item.alt_m):
+    if mode_n not in (1.0, 2.0, 3.0, 4.0) or not math.isfinite(shown_m) or math.isnan(item.alt_m):
         return
-    same_mode = PLAN_ALTITUDE_MODES.get(item.frame) == mode_n
-    if same_mode and abs(shown_m - item.alt_m) <= 1e-6 * max(1.0, abs(item.alt_m)):
+    if frame_ok and abs(shown_m - item.alt_m) <= 1e-6 * max(1.0, abs(item.alt_m)):
         return
+    # found by an audit: modes 3 and 4 were never compared
     warnings.warn(
-        f"{where}: its AltitudeMode {mode!r} and Altitude {shown!r} (what QGroundControl shows) are not "
-        f"its frame {item.frame} and param7 {item.alt_m!r} (what QGroundControl uploads, and what is "
-        "read here)",
+        f"{where}: its AltitudeMode {mode!r} and {key} {shown!r} (what QGroundControl shows it sends) are "
+        f"not its frame {item.frame} and param7 {item.alt_m!r} (what QGroundControl uploads, and what "
+        "is read here)",
         AuvMissionWarning,
         stacklevel=2,
     )

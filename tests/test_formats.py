@@ -846,6 +846,21 @@ def test_a_plan_item_whose_shown_altitude_is_not_its_param7_is_warned_about() ->
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         parse_plan(_plan([{**item, "Altitude": -10.0}]))
+    # found by an audit: the terrain modes were never compared; 4 sends Altitude in frame 10, 3
+    # sends AMSLAltAboveTerrain in an absolute frame
+    terrain = {**item, "AltitudeMode": 4, "Altitude": 5.0}
+    with pytest.warns(
+        AuvMissionWarning, match=r"AltitudeMode 4 and Altitude 5.0 .* frame 3 and param7 -10.0"
+    ):
+        parse_plan(_plan([terrain]))
+    above = {**item, "AltitudeMode": 3, "Altitude": 5.0, "AMSLAltAboveTerrain": 7.5}
+    with pytest.warns(AuvMissionWarning, match=r"AltitudeMode 3 and AMSLAltAboveTerrain 7.5 .* frame 3 and"):
+        parse_plan(_plan([above]))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        sent = {**above, "frame": 0, "params": [*above["params"][:6], 7.5]}
+        assert parse_plan(_plan([sent])).items[0].alt_m == 7.5
+        parse_plan(_plan([{**terrain, "frame": 10, "params": [*terrain["params"][:6], 5.0]}]))
         parse_plan(_plan([{**item, "AltitudeMode": 3}]))  # above the terrain: another number
         read_mission(Path(__file__).parent.parent / "samples" / "reference-plan" / "mission.plan")
 
