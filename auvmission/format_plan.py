@@ -537,6 +537,12 @@ def _generated_items(entry: dict[str, Any], here: str) -> list[Any]:
             f"{here}: {complex_type} items of version {version!r} are not supported "
             f"(QGroundControl reads versions {lo} to {hi})"
         )
+    if complex_type == "survey" and version < 4:  # found by an audit: read from items QGC ignores
+        raise InputError(
+            f"{here}: survey items of version {version!r} are not supported: QGroundControl rebuilds a "
+            "version 2 or 3 survey from its polygon and camera settings, and reads none of the items "
+            "it holds; save it again from QGroundControl"
+        )
     transect = entry.get("TransectStyleComplexItem")
     items = transect.get("Items") if isinstance(transect, dict) else None
     if not isinstance(items, list) or not items:
@@ -547,12 +553,19 @@ def _generated_items(entry: dict[str, Any], here: str) -> list[Any]:
     return items
 
 
-def _version(obj: dict[str, Any], expected: int, what: str, source: str) -> int | float | None:
+def _version(
+    obj: dict[str, Any], expected: int, what: str, source: str, *, checked: bool = True
+) -> int | float | None:
+    """The object's version, refused unless it is ``expected``: the version QGroundControl reads
+    (``checked``), or, where it checks none (the mission object), the one it writes."""
     version = obj.get("version")
     if isinstance(version, bool) or not isinstance(version, int | float) or version != expected:
-        raise InputError(
-            f"{source}: {what} version {version!r} is not supported (QGroundControl reads {expected})"
+        said = (
+            f"QGroundControl reads {expected}"
+            if checked
+            else f"auvmission reads {expected}, the version QGroundControl writes"
         )
+        raise InputError(f"{source}: {what} version {version!r} is not supported ({said})")
     return version
 
 
@@ -562,10 +575,11 @@ def _plan_geofence(doc: Any, source: str) -> list[MissionItem]:
     where = f"{source}, geoFence"
     if not isinstance(doc, dict):
         raise InputError(f"{where}: must be an object, not {json_kind(doc)}")
-    if doc.get("version") == 1:
-        if doc.get("polygons") or doc.get("circles"):
+    if doc.get("version") == 1 or "version" not in doc:  # found by an audit: none was refused
+        if doc.get("polygons") or doc.get("circles") or doc.get("breachReturn"):
+            which = "version 1" if "version" in doc else "a fence without a version"
             warnings.warn(
-                f"{where}: version 1 is ignored, as QGroundControl ignores it (the fence is not read)",
+                f"{where}: {which} is ignored, as QGroundControl ignores it (the fence is not read)",
                 AuvMissionWarning,
                 stacklevel=3,
             )
@@ -723,7 +737,7 @@ def parse_plan(text: str, *, source: str = "mission") -> Mission:
     mission = doc.get("mission")
     if not isinstance(mission, dict):
         raise InputError(f"{source}: the plan has no mission object")
-    _version(mission, PLAN_MISSION_VERSION, "mission", source)
+    _version(mission, PLAN_MISSION_VERSION, "mission", source, checked=False)
     home = mission.get("plannedHomePosition")
     if not (isinstance(home, list) and len(home) == 3):
         raise InputError(f"{source}: plannedHomePosition must be [lat, lon, alt]")

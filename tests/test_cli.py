@@ -471,7 +471,7 @@ def test_invalid_plan_versions_are_one_line_errors(change, message, tmp_path: Pa
     for verb in (["info"], ["convert", "OUT"]):
         args = [str(tmp_path / "o.waypoints") if a == "OUT" else a for a in verb]
         result = CliRunner().invoke(main, [args[0], str(path), *args[1:]])
-        assert result.exit_code == 1 and "not supported (QGroundControl reads" in result.output
+        assert result.exit_code == 1 and "not supported (" in result.output and "reads" in result.output
         assert len(result.output.strip().splitlines()) == 1 and "Traceback" not in result.output
 
 

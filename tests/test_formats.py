@@ -432,6 +432,23 @@ def test_plan_versions_are_checked_as_qgroundcontrol_does(kwargs, items, message
         parse_plan(_plan(items, **kwargs))
 
 
+def test_a_geofence_of_version_1_or_none_is_ignored_as_qgroundcontrol_ignores_it() -> None:
+    """Found by an audit: a geoFence without a version was refused, where QGroundControl's
+    GeoFenceController ignores it as it ignores version 1; the mission object's version, which
+    QGroundControl does not check, is refused without saying QGroundControl checks it."""
+    circle = {"circle": {"center": [41.2, -8.7], "radius": 50.0}, "inclusion": True, "version": 1}
+    for fence in ({"circles": [circle], "polygons": []}, {"circles": [circle], "polygons": [], "version": 1}):
+        with pytest.warns(
+            AuvMissionWarning, match=r"geoFence: (version 1|a fence without a version) is ignored"
+        ):
+            assert parse_plan(_plan([_simple()], fence=fence)).fence == ()
+    assert len(parse_plan(_plan([_simple()], fence={**fence, "version": 2})).fence) == 1
+    with pytest.raises(
+        InputError, match=r"mission version 3 is not supported \(auvmission reads 2, the version"
+    ):
+        parse_plan(_plan([], mission_version=3))
+
+
 @pytest.mark.parametrize(
     "field", ["inf", "1e999", "-inf", "1" * 5000], ids=["inf", "1e999", "-inf", "5000-digits"]
 )
@@ -635,8 +652,9 @@ def _complex(kind: object, items: object, version: int = 4) -> dict:
         (_complex("StructureScan", [_simple()], 3), "StructureScan items are not supported"),
         (_complex("vtolLandingPattern", [_simple()], 1), "vtolLandingPattern items are not supported"),
         (_complex("survey", [_complex("survey", [_simple()])]), "a complex item inside a complex item"),
+        (_complex("survey", [_simple()], 3), "version 3 are not supported: QGroundControl rebuilds"),
     ],
-    ids=["no-items", "type-not-a-string", "unknown-type", "structure-scan", "landing", "nested"],
+    ids=["no-items", "type-not-a-string", "unknown-type", "structure-scan", "landing", "nested", "survey-v3"],
 )
 def test_complex_items_qgroundcontrol_would_fly_differently_are_refused(entry: dict, message: str) -> None:
     """Found by an audit: a survey without generated items was dropped from the mission."""
