@@ -427,13 +427,17 @@ def info(mission_path: Path, config_path: Path | None, as_json: bool) -> None:
 
 def _info_text(path: Path, info: MissionInfo) -> str:
     """``info`` of a mission file, as text."""
+    from auvmission.items import counted
+
     lines = [
-        f"{path}: {info.items} items (home included)",
+        f"{path}: {counted(info.items, 'item')} (home included)",
         f"  home {info.home_lat_deg:.8f}, {info.home_lon_deg:.8f}" + ("" if info.home_set else " (not set)"),
     ]
     lines += [f"  {count:5d} x {name}" for name, count in info.commands]
     if info.fence_items or info.rally_points:
-        lines.append(f"  fence: {info.fence_items} items, rally: {info.rally_points} points")
+        lines.append(
+            f"  fence: {counted(info.fence_items, 'item')}, rally: {counted(info.rally_points, 'point')}"
+        )
     if info.depth_max_m is not None:
         lines.append(f"  depth {info.depth_min_m:.2f} m to {info.depth_max_m:.2f} m")
     lines.append(

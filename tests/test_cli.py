@@ -844,6 +844,16 @@ def test_a_mission_mavlink_cannot_number_is_said_on_reading_and_is_an_error_to_c
     ]
 
 
+def test_info_counts_one_item_and_one_point_in_the_singular(tmp_path: Path) -> None:
+    src = tmp_path / "one.waypoints"
+    src.write_text("QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t43.1\t5.9\t0\t1\n")
+    result = CliRunner().invoke(main, ["info", str(src)])
+    assert result.exit_code == 0 and f"{src}: 1 item (home included)" in result.stdout
+    rally = tmp_path / "rally.waypoints"
+    rally.write_text("QGC WPL 110\n0\t0\t3\t5100\t0\t0\t0\t0\t43.1\t5.9\t10\t1\n")
+    assert "rally: 1 point\n" in CliRunner().invoke(main, ["info", str(rally)]).stdout
+
+
 def test_convert_help_gives_the_speed_range_the_option_checks() -> None:
     from auvmission.config_ranges import RANGES
 
