@@ -15,11 +15,12 @@ What the readers keep and check (the formats are described in the README):
   is an empty mission; a mission whose first line is numbered 1 (no home line) is refused; a
   DO_JUMP keeps its target item when fence or rally lines before it are taken out; the
   ``current`` flag is not kept (a warning says so when a line after home has it);
-* ``.plan``: the plan, mission, geofence, rally and survey versions are checked as QGroundControl
-  checks them; old simple items (``coordinate`` + 4 params) are converted; DO_JUMP targets given
-  as ``doJumpId`` become sequence numbers (a repeated target id is refused); surveys and corridor
-  scans are expanded into their generated items, and complex items without them (or of a type
-  whose items a plan does not hold) are refused;
+* ``.plan``: the plan, geofence, rally and survey versions are checked as QGroundControl checks
+  them (the mission object's, which it does not check, must be the one it writes); old simple
+  items (``coordinate`` + 4 params) are converted; DO_JUMP targets given as ``doJumpId`` become
+  sequence numbers (a target id that several items share goes to the first, with a warning, as
+  QGroundControl loads it); surveys and corridor scans are expanded into their generated items,
+  and complex items without them (or of a type whose items a plan does not hold) are refused;
 * GeoJSON: a feature's point must be where its properties put the item.
 
 A writer that cannot keep something raises :class:`ConversionLoss` (an :class:`InputError`)
