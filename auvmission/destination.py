@@ -122,9 +122,10 @@ def existing_ancestor(path: Path, *, shown: Path | None = None) -> Path:
         raise Unwritable(f"cannot write to {shown}: {here} is {_kind(st.st_mode)}, not a folder")
 
 
-def check_target(path: Path, *, folder: bool = False) -> None:
+def check_target(path: Path, *, folder: bool = False, holds: Iterable[str] = ()) -> None:
     """An existing ``path`` must be a file (or a link) that a new file may replace, or, for a
-    ``folder`` of the set, a folder (replaced as a whole)."""
+    ``folder`` of the set, a folder (replaced as a whole) that holds nothing but files of the
+    names it will hold (``holds``): anything else in it would be lost with it."""
     try:
         st = os.lstat(path)
     except FileNotFoundError:
@@ -134,6 +135,18 @@ def check_target(path: Path, *, folder: bool = False) -> None:
     if folder:
         if not stat.S_ISDIR(st.st_mode):
             raise Unwritable(f"cannot write {path}: it is {_kind(st.st_mode)}, not a folder")
+        written = set(holds)
+        try:
+            inside = sorted(os.listdir(path))
+        except OSError as exc:
+            raise Unwritable(f"cannot write {path}: {reason(exc)}") from None
+        for name in inside:  # found by an audit: a re-planned campaign lost a sortie folder's notes
+            if name not in written:
+                raise Unwritable(
+                    f"cannot write {path}: it holds {name}, which this command does not write, and "
+                    "the folder is replaced whole: move it out first"
+                )
+            check_target(path / name)
         return
     if not (stat.S_ISREG(st.st_mode) or stat.S_ISLNK(st.st_mode)):
         raise Unwritable(f"cannot write {path}: it is {_kind(st.st_mode)}, not a file")
@@ -256,7 +269,8 @@ def check_folder(folder: str | Path, names: Iterable[str]) -> None:
         base = existing_ancestor(folder)
         if base == folder:
             for entry in top_entries(names):
-                check_target(folder / entry, folder=is_subfolder(entry, names))
+                inside = [n.split("/", 1)[1] for n in names if n.startswith(entry + "/")]
+                check_target(folder / entry, folder=is_subfolder(entry, names), holds=inside)
         _check_name_length(base, folder, folder=True)
         _probe(base, folder)
     except Unwritable as exc:
@@ -295,13 +309,22 @@ def check_plan_kind(folder: str | Path, names: Iterable[str]) -> None:
         _refuse_mixing(folder, f"sortie folders this campaign does not write ({', '.join(stale[:3])}{more})")
 
 
-def check_campaign_destination(folder: str | Path) -> None:
+def check_campaign_destination(folder: str | Path, sortie_files: Iterable[str] | None = None) -> None:
     """Refuse, as soon as a campaign is decided and before its blocks are planned, a folder that
     holds a single plan's mission files (see :func:`check_plan_kind`, which runs again before
-    writing, when the campaign's sortie folders are known)."""
+    writing, when the campaign's sortie folders are known), or a sortie folder holding more than
+    the files a sortie's folder holds (``sortie_files``; it is replaced whole)."""
     folder = Path(folder)
     if (folder / PLAN_MISSION).exists():
         _refuse_mixing(folder, f"a single plan's mission files ({PLAN_MISSION})")
+    if sortie_files is None or not folder.is_dir():
+        return
+    holds = list(sortie_files)
+    try:
+        for sortie in sorted(p for p in folder.glob("sortie-*") if p.is_dir() and not p.is_symlink()):
+            check_target(sortie, folder=True, holds=holds)
+    except Unwritable as exc:
+        raise OutputError(f"{exc}; nothing was written") from None
 
 
 def _refuse_mixing(folder: Path, found: str) -> None:

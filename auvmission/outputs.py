@@ -293,7 +293,8 @@ def _update(folder: Path, files: Mapping[str, Data], done: Callable[[], None] | 
     try:
         entries = top_entries(files)
         for entry in entries:
-            check_target(folder / entry, folder=is_subfolder(entry, files))
+            inside = [n.split("/", 1)[1] for n in files if n.startswith(entry + "/")]
+            check_target(folder / entry, folder=is_subfolder(entry, files), holds=inside)
         with signals_held() as caught:
             try:
                 staging.append(make_temp_dir(folder, ".auvmission-partial-"))

@@ -274,7 +274,9 @@ def test_names_must_be_plain_file_names(tmp_path: Path) -> None:
 
 def test_sub_folders_are_written_and_replaced_whole(tmp_path: Path) -> None:
     """A campaign's sortie folders: a new folder holds them all; in an existing folder each
-    sub-folder is replaced as a whole (files left from an earlier set go with it)."""
+    sub-folder is replaced as a whole, so one holding anything the set does not write there (a
+    user's notes, an earlier set's file) is refused, and nothing is written (found by an audit:
+    a re-planned campaign deleted the notes in a sortie folder)."""
     out = tmp_path / "c"
     write_files(out, {"campaign.json": "1", "sortie-01/a": "x", "sortie-01/b": "y", "sortie-02/a": "z"})
     assert sorted(p.relative_to(out).as_posix() for p in out.rglob("*") if p.is_file()) == [
@@ -284,6 +286,18 @@ def test_sub_folders_are_written_and_replaced_whole(tmp_path: Path) -> None:
         "sortie-02/a",
     ]
     (out / "keep.txt").write_text("mine")
+    with pytest.raises(OutputError, match=r"sortie-01: it holds b, which this command does not write"):
+        write_files(out, {"campaign.json": "2", "sortie-01/a": "x2"})
+    assert (out / "campaign.json").read_text() == "1" and (out / "sortie-01" / "b").read_text() == "y"
+    (out / "sortie-01" / "notes.txt").write_text("mine")
+    with pytest.raises(OutputError, match=r"sortie-01: it holds notes.txt, .* move it out first"):
+        write_files(out, {"campaign.json": "2", "sortie-01/a": "x2", "sortie-01/b": "y2"})
+    (out / "sortie-01" / "notes.txt").unlink()
+    (out / "sortie-01" / "b").unlink()
+    (out / "sortie-01" / "b").mkdir()
+    with pytest.raises(OutputError, match=r"sortie-01/b: it is a folder, not a file"):
+        write_files(out, {"campaign.json": "2", "sortie-01/a": "x2", "sortie-01/b": "y2"})
+    (out / "sortie-01" / "b").rmdir()
     write_files(out, {"campaign.json": "2", "sortie-01/a": "x2"})
     assert (out / "campaign.json").read_text() == "2"
     assert sorted(p.name for p in (out / "sortie-01").iterdir()) == ["a"]
@@ -700,6 +714,24 @@ def test_a_campaign_is_refused_before_its_blocks_where_a_single_plan_is(tmp_path
     assert "holds a single plan's mission files" in result.stderr
     assert "blocks planned" not in result.stderr  # refused before any block
     assert sorted(p.name for p in folder.iterdir()) == ["mission.waypoints"]
+
+
+def test_a_sortie_folder_holding_other_files_is_refused_before_any_block_is_planned(tmp_path: Path) -> None:
+    """Found by an audit: a campaign planned again into its folder replaced each sortie folder
+    whole, and a user's notes in one were lost without a word."""
+    from auvmission.campaign_report import SORTIE_FILES
+    from auvmission.destination import check_campaign_destination
+
+    folder = tmp_path / "out"
+    for n in (1, 2):
+        (folder / f"sortie-0{n}").mkdir(parents=True)
+        for name in SORTIE_FILES:
+            (folder / f"sortie-0{n}" / name).write_text("old")
+    check_campaign_destination(folder, SORTIE_FILES)  # a campaign's own files: replaced
+    (folder / "sortie-02" / "notes.txt").write_text("mine")
+    with pytest.raises(OutputError, match=r"sortie-02: it holds notes.txt, .*; nothing was written$"):
+        check_campaign_destination(folder, SORTIE_FILES)
+    assert (folder / "sortie-02" / "notes.txt").read_text() == "mine"
 
 
 def test_stale_sortie_folders_are_all_counted(tmp_path: Path) -> None:
