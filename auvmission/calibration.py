@@ -28,6 +28,7 @@ __all__ = [
     "binomial_mad",
     "calibration",
     "check",
+    "fewest_runs",
     "predictions",
     "replay_report",
 ]
@@ -148,6 +149,16 @@ def predictions(replay: Replay, config: MissionConfig) -> dict[str, CertaintyMap
     }
 
 
+def fewest_runs(certainty: float) -> int:
+    """The fewest replay runs in which a cell at exactly ``certainty`` misses at least once on
+    average: with fewer, a replay finds most cells a little below C above it.
+
+    >>> fewest_runs(0.9975), fewest_runs(0.9)
+    (400, 10)
+    """
+    return math.ceil(1.0 / (1.0 - certainty) - 1e-9)
+
+
 def check(
     replay: Replay, config: MissionConfig, *, budgets: bool = True, exact_min_ratio: float | None = None
 ) -> list[str]:
@@ -181,6 +192,14 @@ def check(
             f"empirical MinRatio {replay.min_ratio:.3%} exceeds the allowed {req.max_min_ratio:.3%} "
             f"(cells with P(Z >= Dmin) < C = {req.certainty}: {found:,} of {cells:,}, where "
             f"{req.max_min_ratio * cells:,.2f} are allowed){fewer}{exact}"
+        )
+    elif (replay.probability > 0).any() and replay.runs < (needed := fewest_runs(req.certainty)):
+        # found by an audit: 10 runs passed a mission with 11 % of its cells below C, where a
+        # cell far below C is most often seen in no missed run at all
+        broken.append(
+            f"{replay.runs:,} runs are too few to check C = {req.certainty}: a cell at C misses in fewer "
+            f"than one of them on average, so cells below C are found above it; fly at least "
+            f"{needed:,} (a plan keeps its margin for {CHECK_REPLAY_RUNS:,})"
         )
     if replay.max_sigma_m > nav.max_sigma_m * (1 + 1e-9):
         broken.append(

@@ -294,6 +294,32 @@ def test_a_check_with_fewer_runs_than_a_plan_keeps_its_margin_for_says_so() -> N
         assert ("at 1,000 runs (a plan keeps its margin for 10,000" in broken) is said
 
 
+def test_a_check_of_too_few_runs_to_see_a_cell_at_c_miss_does_not_pass() -> None:
+    """Found by an audit: `replay --check --runs 10` passed a mission with 11 % of its cells
+    below C = 0.9975: a cell at C misses in one run of 400 on average, so in 10 runs most cells
+    below C miss in none and are found at P = 1. Such a replay cannot pass its check."""
+    from types import SimpleNamespace
+
+    from auvmission.calibration import check, fewest_runs
+
+    config = _config(fix_sigma_m=0.5, drift_sigma_mps=0.01).replace("requirements", certainty=0.9975)
+    assert fewest_runs(0.9975) == 400
+    prob = np.ones(1000)  # every cell seen in every run
+    for runs, short in ((10, True), (399, True), (400, False), (10_000, False)):
+        timeline = SimpleNamespace(duration_s=1.0)
+        replay = SimpleNamespace(
+            runs=runs, min_ratio=0.0, probability=prob, max_sigma_m=0.0, timeline=timeline, energy_wh=0.0
+        )
+        broken = check(replay, config)  # type: ignore[arg-type]
+        assert bool(broken) == short, (runs, broken)
+        if short:
+            assert broken == [
+                f"{runs:,} runs are too few to check C = 0.9975: a cell at C misses in fewer than one of "
+                "them on average, so cells below C are found above it; fly at least 400 (a plan keeps "
+                "its margin for 10,000)"
+            ]
+
+
 def test_replay_reports_unsupported_items(tmp_path: Path) -> None:
     text = _wpl([(0.0, 0.0), (0.0, 300.0), (45.0, 300.0), (45.0, 0.0)]).rstrip("\n").split("\n")
     text.insert(3, "2\t0\t3\t203\t0\t0\t0\t0\t0\t0\t0\t1")  # DO_DIGICAM_CONTROL
