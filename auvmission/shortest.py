@@ -41,11 +41,12 @@ resolution is the answer.
   stage, ``COARSE_SHARE`` of the pair's steps being kept for it), from its polished chain ends:
   there the search map is the full map but for the quadrature.
 * When the walk ends with no plan that meets the requirement (its step or work budget spent, or
-  no pair met it), the uniform plan with a fix before every transect (report.json's
-  ``fix-every-transect`` baseline) is mapped too, and the written plan is the shorter of the
-  two that meet the requirement on their maps (``optimizer.fallback`` names the baseline when it
-  is that one; a plan without the replay margin keeps its warning): a plan that misses the
-  requirement is never written where the plain baseline meets it.
+  no pair met it), report.json's two baselines on the uniform pattern are mapped too (a fix
+  before every transect, ``fix-every-transect``, and the greedy surfacings, ``greedy-uniform``),
+  and the written plan is the shortest of those that meet the requirement on their maps
+  (``optimizer.fallback`` names the baseline when it is one; a plan without the replay margin
+  keeps its warning): a plan that misses the requirement is never written where a baseline
+  meets it.
 
 The candidates (a plan from spacings and surfacing positions, and its score) are
 :mod:`auvmission.time_search`'s; one pair's search is :mod:`auvmission.pair_search`'s.
@@ -66,6 +67,7 @@ from auvmission.pair_search import SEARCH_TARGET, anneal_pair
 from auvmission.pattern import uniform_offsets
 from auvmission.plan import Plan
 from auvmission.spacing import initial_widths, width_bounds
+from auvmission.surfacing import greedy_surfacing_result
 from auvmission.time_search import (
     REPLAY_RUNS,
     TimeCandidate,
@@ -414,7 +416,7 @@ def optimize_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
     if fallback and met:
         warnings.warn(
             f"the search found no plan that meets the requirement ({_STOPPED.get(stopped_by, stopped_by)}); "
-            f"written: the {fallback} baseline (uniform spacing, a GPS fix before every transect, "
+            f"written: the {fallback} baseline ({FALLBACKS[fallback]}, "
             f"{cand.duration_s:,.0f} s), which meets it; a larger [optimizer] iterations or "
             "max_cell_evaluations may find a shorter plan",
             AuvMissionWarning,
@@ -453,14 +455,20 @@ _STOPPED = {
     "no_line_count_met": "no line count it searched met it",
 }
 
-#: The baseline the search falls back on (report.json's ``baselines`` name).
+#: The baseline the search falls back on first (report.json's ``baselines`` name).
 FALLBACK = "fix-every-transect"
+#: The baselines it may fall back on (report.json's ``baselines``), in words.
+FALLBACKS = {
+    FALLBACK: "uniform spacing, a GPS fix before every transect",
+    "greedy-uniform": "uniform spacing, the greedy surfacings",
+}
 
 
 def _fallback(search: TimeSearch, best: TimeCandidate) -> tuple[tuple[TimeCandidate, CertaintyMap], str]:
-    """The search's best candidate or, when it meets the requirement on its map and the best does
-    not (or is shorter, meeting it too), the uniform pattern with a fix before every transect:
-    report.json's ``fix-every-transect`` baseline, and its name ('' for the search's best). Of
+    """The search's best candidate or, when one meets the requirement on its map and the best does
+    not (or is shorter, meeting it too), a baseline on the uniform pattern: a fix before every
+    transect (report.json's ``fix-every-transect``) or the greedy surfacings (``greedy-uniform``),
+    and its name ('' for the search's best). Of
     two that meet it the shorter is written, with or without the replay margin (a plan without
     it is written with its warning, as before): the 4 x box of ``bench_plan.py`` met it on its
     map at 3.94 h without the margin, a 10,000-run replay then passing it at 0.211 %, where its
@@ -469,7 +477,14 @@ def _fallback(search: TimeSearch, best: TimeCandidate) -> tuple[tuple[TimeCandid
     lo, hi = search.extent
     widths = np.diff(np.array([lo, *base.pattern.offsets_m, hi], float))
     line_base = search.base_for(widths)
-    options = [(best, ""), (search.evaluate(widths, line_base.start_positions), FALLBACK)]
+    greedy = np.array(greedy_surfacing_result(line_base.plan, warn=False).positions, float)
+    options = [
+        (best, ""),
+        (search.evaluate(widths, line_base.start_positions), FALLBACK),
+        # found by an audit: a short search wrote a plan that missed the requirement beside a
+        # greedy-uniform baseline, the --no-optimize plan, that met it
+        (search.evaluate(widths, greedy), "greedy-uniform"),
+    ]
     ratio = search.setting.max_min_ratio
 
     def rank(entry: tuple[TimeCandidate, CertaintyMap, str]) -> tuple[bool, float, bool, float, bool]:

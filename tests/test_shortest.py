@@ -437,6 +437,34 @@ def test_a_search_that_finds_no_plan_meeting_it_writes_the_baseline_that_does(
     assert json.loads(info.stdout)["fixes"] == baseline["fixes"]
 
 
+def test_a_search_that_finds_no_plan_meeting_it_may_write_the_greedy_baseline(tmp_path: Path) -> None:
+    """Found by an audit: a short search over a 600 m x 20 m strip wrote its best plan, 10.6 %
+    below C where 9 % are allowed, beside a greedy-uniform baseline (the --no-optimize plan)
+    that met it and was shorter; only the fix-every-transect baseline was a fallback."""
+    lon0, lat0 = -8.76, 41.2
+    ring = [
+        [lon0, lat0],
+        [lon0 + 0.0071634, lat0],
+        [lon0 + 0.0071634, lat0 + 0.00018087],
+        [lon0, lat0 + 0.00018087],
+    ]
+    area = tmp_path / "strip.geojson"
+    area.write_text(json.dumps({"type": "Polygon", "coordinates": [[*ring, ring[0]]]}))
+    cfg = tmp_path / "strip.toml"
+    cfg.write_text(
+        "[survey]\nangle_deg = 0.0\nedge_offset_m = 2.0\n[requirements]\ncertainty = 0.6\n"
+        "max_min_ratio = 0.09\n[optimizer]\ncell_m = [5.0, 1.0]\niterations = 10\n"
+    )
+    args = ["plan", str(area), "--config", str(cfg), "-o", str(tmp_path / "out"), "--json"]
+    result = CliRunner().invoke(main, args, catch_exceptions=False)
+    assert result.exit_code == 0, result.output
+    report = json.loads(result.stdout)
+    assert report["optimizer"]["fallback"] == "greedy-uniform" and report["requirement"]["met"]
+    [baseline] = [b for b in report["baselines"] if b["name"] == "greedy-uniform"]
+    assert baseline["met"] and report["duration_s"] == baseline["duration_s"]
+    assert "written: the greedy-uniform baseline (uniform spacing, the greedy surfacings" in result.stderr
+
+
 def test_the_fallback_writes_the_shorter_of_two_plans_that_meet_it() -> None:
     """Of the search's best and the fix-every-transect baseline: one that meets the requirement
     on its map before one that does not (punta-del-este: the best at 0.343 % below C, the
