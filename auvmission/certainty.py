@@ -42,6 +42,7 @@ from auvmission.timeline import Timeline, build_timeline, seabed_for
 from auvmission.timeline_queries import (
     TRANSECT_TOLERANCE_DEG,
     dominant_heading_deg,
+    length_share_along,
     near_parallel_left_out,
     sonar_legs,
     submerged_legs,
@@ -49,6 +50,7 @@ from auvmission.timeline_queries import (
 from auvmission.workspace import Looks, Workspace, find_looks, make_workspace
 
 __all__ = [
+    "CONFIGURED_SHARE",
     "MAX_LOOKS",
     "MAX_SEARCH_M",
     "SEARCH_SIGMAS",
@@ -211,6 +213,12 @@ def prepare(
     return Evaluation(ws, looks, transect_lines_v(timeline, sonar, angle), angle)
 
 
+#: The share of a mission's submerged leg length that must run along the mission file's
+#: ``[survey] angle_deg`` for its map to be laid along it when the legs' dominant direction is
+#: another (a plan's transects over a strip narrower than its spacing are shorter than its turns).
+CONFIGURED_SHARE = 0.25
+
+
 def mission_heading_deg(timeline: Timeline, config: MissionConfig) -> float:
     """The heading a mission file's map is laid along: its legs' dominant direction, or the
     mission file's ``[survey] angle_deg`` (as the plan lays its lines, modulo 180) when that is a
@@ -229,11 +237,17 @@ def mission_heading_deg(timeline: Timeline, config: MissionConfig) -> float:
     >>> mission_heading_deg(north, MissionConfig(survey=SurveyConfig(angle_deg=180.0)))
     0.0
     """
-    inferred = dominant_heading_deg(timeline, submerged_legs(timeline))
+    submerged = submerged_legs(timeline)
+    inferred = dominant_heading_deg(timeline, submerged)
     configured = config.survey.angle_deg
     if not isinstance(configured, str):
         plan = float(configured) % 180.0
         if abs((inferred - plan + 90.0) % 180.0 - 90.0) <= TRANSECT_TOLERANCE_DEG:
+            return plan
+        # found by an audit: over a strip narrower than the spacing the turns between its
+        # transects are longer than they are, and the map of the plan's own mission was laid
+        # across the plan's lines, with the turns as its sonar legs
+        if length_share_along(timeline, plan, TRANSECT_TOLERANCE_DEG, submerged) >= CONFIGURED_SHARE:
             return plan
     return 0.0 if inferred > 180.0 - 1e-6 else inferred
 

@@ -24,6 +24,7 @@ __all__ = [
     "PARALLEL_TOLERANCE_DEG",
     "dominant_heading_deg",
     "last_look_tau_s",
+    "length_share_along",
     "logging_legs",
     "mean_sigma_m",
     "near_parallel_left_out",
@@ -42,6 +43,22 @@ PARALLEL_TOLERANCE_DEG = 10.0
 TRANSECT_TOLERANCE_DEG = 0.5
 #: Largest depth change per metre travelled on a sonar leg (about 6 degrees of pitch).
 MAX_SONAR_SLOPE = 0.1
+
+
+def length_share_along(
+    timeline: Timeline, heading_deg: float, tolerance_deg: float, mask: NDArray[np.bool_] | None = None
+) -> float:
+    """The share of the leg length (of the legs of ``mask``) that runs within ``tolerance_deg``
+    of ``heading_deg`` (either way), 0 when there is none."""
+    d = timeline.xy1 - timeline.xy0
+    length = np.hypot(d[:, 0], d[:, 1])
+    use = (length > 0) if mask is None else (mask & (length > 0))
+    total = float(length[use].sum())
+    if total <= 0:
+        return 0.0
+    heading = np.degrees(np.arctan2(d[use, 0], d[use, 1])) % 180.0
+    off = np.abs((heading - heading_deg % 180.0 + 90.0) % 180.0 - 90.0)
+    return float(length[use][off <= tolerance_deg].sum()) / total
 
 
 def dominant_heading_deg(timeline: Timeline, mask: NDArray[np.bool_] | None = None) -> float:
