@@ -41,12 +41,14 @@ __all__ = [
     "SAMPLE_STEP_M",
     "TOLERANCE_STEP_M",
     "Bathymetry",
+    "UnknownSeabed",
     "clearance_problems",
     "leg_samples",
     "path_depth_samples",
     "read_bathymetry",
     "target_depths_m",
     "tolerance_vertices",
+    "unknown_seabed",
     "waypoint_depths",
 ]
 
@@ -393,6 +395,48 @@ def path_depth_samples(
     along = a0 + frac * (a1 - a0)
     depth = np.where(follows, np.maximum(seabed - along, 0.0), depth)
     return xy, leg, seabed, depth
+
+
+@dataclass(frozen=True, slots=True)
+class UnknownSeabed:
+    """Where a submerged path passes over cells the grid has no depth for (NODATA, or off it):
+    how many legs do, the longest such stretch (m, at the sampling step), a point of it and its
+    leg (leg k from vertex k to k + 1)."""
+
+    legs: int
+    longest_m: float
+    xy: NDArray[np.float64]
+    leg: int
+
+
+def unknown_seabed(
+    path_xy: NDArray[np.float64],
+    depths_m: NDArray[np.float64],
+    bathy: Bathymetry,
+    crs: str,
+    *,
+    altitudes_m: NDArray[np.float64] | None = None,
+    surface_m: float = 0.5,
+) -> UnknownSeabed | None:
+    """The stretches of a path below ``surface_m`` whose seabed the grid does not know, where
+    :func:`clearance_problems` can judge nothing; None when there is none (found by an audit: a
+    200 m NODATA hole under ten legs was neither checked nor said)."""
+    if len(path_xy) < 2:
+        return None
+    xy, leg, seabed, depth = path_depth_samples(path_xy, depths_m, bathy, crs, altitudes_m=altitudes_m)
+    blind = np.isnan(seabed) & ~(depth <= surface_m)
+    if not blind.any():
+        return None
+    legs = leg[blind]
+    counts = np.bincount(legs)
+    worst = int(np.argmax(counts))
+    on = np.flatnonzero(blind & (leg == worst))
+    return UnknownSeabed(
+        legs=int(np.count_nonzero(counts)),
+        longest_m=float(len(on) * SAMPLE_STEP_M),
+        xy=xy[on[len(on) // 2]],
+        leg=worst,
+    )
 
 
 def clearance_problems(

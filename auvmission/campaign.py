@@ -394,10 +394,11 @@ def plan_campaign(
         progress=progress,
     )
     sorties = _sorties(done, config, launch_xy)
-    for sortie in sorties:  # the blocks' own warnings are silenced (plan_block); this one matters
-        shortfall_here = sortie.survey.plan.altitude_shortfall()
-        if shortfall_here is not None:
-            warnings.warn(f"{sortie.name}: {shortfall_here}", AuvMissionWarning, stacklevel=2)
+    for sortie in sorties:  # the blocks' own warnings are silenced (plan_block); these matter
+        planned = sortie.survey.plan
+        for said in (planned.altitude_shortfall(), planned.unknown_seabed()):
+            if said is not None:
+                warnings.warn(f"{sortie.name}: {said}", AuvMissionWarning, stacklevel=2)
     schedule = assign_sorties(
         [s.duration_s for s in sorties],
         vehicles=config.campaign.vehicles,

@@ -20,7 +20,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from auvmission.arguments import instance_of, one_of
-from auvmission.bathymetry import Bathymetry, clearance_problems, path_depth_samples, read_bathymetry
+from auvmission.bathymetry import (
+    Bathymetry,
+    UnknownSeabed,
+    clearance_problems,
+    path_depth_samples,
+    read_bathymetry,
+    unknown_seabed,
+)
 from auvmission.config import PROFILES, MissionConfig
 from auvmission.enums import SonarControl, SonarLegs
 from auvmission.errors import InputError
@@ -219,9 +226,11 @@ def _seabed_findings(timeline: Timeline, bathymetry: Bathymetry, crs: str) -> li
     to a terrain-frame item follows the seabed at its altitude
     (:func:`auvmission.bathymetry.path_depth_samples`)."""
     path, depths, altitudes = _flown_path(timeline)
+    unknown = unknown_seabed(path, depths, bathymetry, crs, altitudes_m=altitudes)
+    blind = [] if unknown is None else [_unknown_seabed_finding(unknown, bathymetry, crs, timeline)]
     problem = clearance_problems(path, depths, bathymetry, crs, altitudes_m=altitudes)
     if problem is None:
-        return []
+        return blind
     # where, and the leg's item (found by an audit: "within -4.00 m", with no item and no place);
     # leg k of the flown path is segment k
     clearance, xy, k = problem
@@ -234,8 +243,24 @@ def _seabed_findings(timeline: Timeline, bathymetry: Bathymetry, crs: str) -> li
             f"the path {how} the seabed ({bathymetry.source}) on the leg to this item, at lat "
             f"{float(lat[0]):.6f}, lon {float(lon[0]):.6f}; at least 1 m is needed",
             int(timeline.seq[k]),
-        )
+        ),
+        *blind,
     ]
+
+
+def _unknown_seabed_finding(
+    unknown: UnknownSeabed, bathymetry: Bathymetry, crs: str, timeline: Timeline
+) -> Finding:
+    """A warning where the submerged path passes over cells of no depth: nothing is checked there."""
+    lon, lat = Projection.from_crs(crs).to_lonlat(unknown.xy[:1], unknown.xy[1:])
+    return Finding(
+        "warning",
+        "seabed-unknown",
+        f"{unknown.legs} submerged leg(s) pass over cells that {bathymetry.source} gives no depth "
+        f"(NODATA, or off the grid), for up to {unknown.longest_m:.0f} m on the leg to this item "
+        f"(at lat {float(lat[0]):.6f}, lon {float(lon[0]):.6f}): the seabed clearance is not checked there",
+        int(timeline.seq[unknown.leg]),
+    )
 
 
 def _logging_findings(mission: Mission, config: MissionConfig) -> list[Finding]:

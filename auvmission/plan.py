@@ -17,6 +17,7 @@ from auvmission.bathymetry import (
     clearance_problems,
     read_bathymetry,
     tolerance_vertices,
+    unknown_seabed,
     waypoint_depths,
 )
 from auvmission.config import MissionConfig
@@ -131,6 +132,23 @@ class Plan:
             f"at {MIN_WAYPOINT_DEPTH_M:g} m depth, the least a waypoint is, down to "
             f"{float(seabed[k]) - MIN_WAYPOINT_DEPTH_M:.1f} m above the seabed (at lat {float(lat[0]):.6f}, "
             f"lon {float(lon[0]):.6f})"
+        )
+
+    def unknown_seabed(self) -> str | None:
+        """Where the submerged path passes over cells the bathymetry has no depth for (NODATA,
+        or off the grid), whose seabed clearance nothing can check, in words; None when there
+        is none or no bathymetry (found by an audit: a 200 m NODATA hole under ten legs)."""
+        if self.bathymetry is None:
+            return None
+        route = self.route()
+        found = unknown_seabed(route.xy_m, route.depth_m, self.bathymetry, self.projection.crs)
+        if found is None:
+            return None
+        lon, lat = self.projection.to_lonlat(found.xy[:1], found.xy[1:])
+        return (
+            f"{found.legs} submerged leg(s) pass over cells that {self.bathymetry.source} gives no depth "
+            f"(NODATA, or off the grid), for up to {found.longest_m:.0f} m (at lat {float(lat[0]):.6f}, "
+            f"lon {float(lon[0]):.6f}): their seabed clearance is not checked there"
         )
 
     def route(self) -> Route:

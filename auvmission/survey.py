@@ -193,9 +193,9 @@ def plan_survey(
     told("optimizing spacings and surfacings" if optimize else "mapping the plan at full resolution")
     the_plan, final, optimizer = _optimized(first, optimize=optimize, progress=progress)
     the_plan.check_clearance()
-    shortfall = the_plan.altitude_shortfall()
-    if shortfall is not None:
-        warnings.warn(shortfall, AuvMissionWarning, stacklevel=2)
+    for said in (the_plan.altitude_shortfall(), the_plan.unknown_seabed()):
+        if said is not None:
+            warnings.warn(said, AuvMissionWarning, stacklevel=2)
     mission = the_plan.mission()
     fenced = fenced_region(the_plan.area_xy, the_plan.pattern.path_xy)
     fence = geofence_items(fenced, the_plan.projection, config.survey.fence_margin_m)

@@ -273,3 +273,58 @@ def test_waypoints_a_shallow_seabed_brings_above_it_than_altitude_m_are_warned_a
         plan_survey(area, config, optimize=False, compare=False)
     said = [str(w.message) for w in caught if issubclass(w.category, AuvMissionWarning)]
     assert any("cannot keep altitude_m = 10 m" in m for m in said), said
+
+
+def test_legs_over_cells_of_no_depth_are_said_where_nothing_can_check_them(tmp_path: Path) -> None:
+    """Found by an audit: ten legs crossed a 200 m NODATA hole inside the grid, flown straight in
+    depth with nothing checked and nothing said (the waypoints were on the grid). A leg over
+    cells of no depth is now a warning of `check`, with the stretch and where; the same leg
+    over a grid that knows the seabed is not."""
+    from synthetic_seabed import CRS, LINE_X, LINE_Y0, LINE_Y1, MID_Y, line_mission, write_grid
+
+    from auvmission.bathymetry import unknown_seabed
+    from auvmission.check import check_mission
+    from auvmission.config import MissionConfig
+    from auvmission.items import FRAME_GLOBAL_RELATIVE_ALT
+
+    def holed(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        return np.where(np.abs(y - MID_Y) < 50.0, np.nan, 40.0 + 0.0 * x)
+
+    grid = write_grid(tmp_path / "holed.asc", holed)
+    path = np.array([[LINE_X, LINE_Y0], [LINE_X, LINE_Y1]])
+    found = unknown_seabed(path, np.array([20.0, 20.0]), read_bathymetry(grid), CRS)
+    assert found is not None and found.legs == 1 and found.leg == 0
+    assert 80.0 <= found.longest_m <= 120.0 and abs(found.xy[1] - MID_Y) < 50.0
+    assert unknown_seabed(path, np.array([0.0, 0.0]), read_bathymetry(grid), CRS) is None  # on the surface
+    mission = line_mission((FRAME_GLOBAL_RELATIVE_ALT, -20.0), (FRAME_GLOBAL_RELATIVE_ALT, -20.0))
+    config = MissionConfig().replace("survey", bathymetry=str(grid))
+    [said] = [f for f in check_mission(mission, config, budgets=False) if f.code == "seabed-unknown"]
+    assert said.severity == "warning" and said.seq == 3
+    assert said.message.startswith("1 submerged leg(s) pass over cells that ")
+    assert "the seabed clearance is not checked there" in said.message
+    full = write_grid(tmp_path / "full.asc", lambda x, y: 40.0 + 0.0 * x)
+    plain = check_mission(mission, MissionConfig().replace("survey", bathymetry=str(full)), budgets=False)
+    assert "seabed-unknown" not in {f.code for f in plain}
+
+
+def test_a_plan_over_a_hole_in_its_grid_says_where_its_clearance_is_not_checked(tmp_path: Path) -> None:
+    """The plan's side of the finding above: the reference area over the sample slope with a
+    200 m square of NODATA inside it (its waypoints all on the grid)."""
+    lines = (SAMPLES / "leixoes-slope.asc").read_text().splitlines()
+    header, rows = lines[:6], [row.split() for row in lines[6:]]
+    for r in range(40, 60):
+        rows[r][40:60] = ["-9999"] * 20
+    (tmp_path / "holes.asc").write_text("\n".join(header + [" ".join(row) for row in rows]) + "\n")
+    (tmp_path / "holes.prj").write_text((SAMPLES / "leixoes-slope.prj").read_text())
+    toml = tmp_path / "holes.toml"
+    toml.write_text((SAMPLES / "terrain.toml").read_text().replace('"leixoes-slope.asc"', '"holes.asc"'))
+    area = read_area(SAMPLES / "reference" / "area.geojson")
+    said = initial_plan(area, load_config(toml)).unknown_seabed()
+    assert said is not None and "gives no depth (NODATA, or off the grid), for up to" in said
+    whole = (
+        (SAMPLES / "terrain.toml")
+        .read_text()
+        .replace('"leixoes-slope.asc"', f'"{SAMPLES / "leixoes-slope.asc"}"')
+    )
+    (tmp_path / "whole.toml").write_text(whole)
+    assert initial_plan(area, load_config(tmp_path / "whole.toml")).unknown_seabed() is None
