@@ -208,7 +208,7 @@ def prepare(
         ws = make_workspace(area_xy, angle, resolved.cell_m)
     radius = look_radius_m(timeline, resolved, search_sigmas)
     if workspace is None:
-        ws = _within_look_budget(ws, area_xy, timeline, sonar, radius)
+        ws = _within_look_budget(ws, area_xy, timeline, sonar, radius, resolved.reach_m)
     looks = find_looks(ws, timeline, sonar, radius)
     return Evaluation(ws, looks, transect_lines_v(timeline, sonar, angle), angle)
 
@@ -262,8 +262,9 @@ def look_radius_m(
     return np.maximum(radius, min(setting.reach_m, setting.lrc.max_range_m))
 
 
-#: Most looks (cell, leg pairs) one map holds (about 100 bytes each); a mission whose error grows
-#: so large that every leg may see every cell is evaluated on coarser cells instead.
+#: Most looks (cell, leg pairs) one map holds (about 500 bytes each at the map's peak: an audit
+#: measured 5 GB at the limit); a mission whose error grows so large that every leg may see
+#: every cell, or an area mapped on very small cells, is evaluated on coarser cells instead.
 MAX_LOOKS = 10_000_000
 #: Beyond this distance from the area (m), its projection's distances mean nothing: the great circle is said.
 FAR_IN_PROJECTION_M = 100_000.0
@@ -275,6 +276,7 @@ def _within_look_budget(
     timeline: Timeline,
     sonar: NDArray[np.bool_],
     radius: NDArray[np.float64],
+    reach_m: float,
 ) -> Workspace:
     du, dv = ws.cell_m
     length = timeline.horizontal_m[sonar]
@@ -284,9 +286,17 @@ def _within_look_budget(
         return ws
     factor = math.sqrt(estimate / MAX_LOOKS)
     coarse = (du * factor, dv * factor)
+    # found by an audit: 0.25 m x 0.1 m cells were said to be a position error that lets every leg
+    # see cells far away
+    far = float(np.median(radius[sonar])) > 2.0 * reach_m
+    cause = (
+        "this mission's position error lets every leg see cells far away"
+        if far
+        else f"the cells are too small for the area and its legs (cell_m = [{du:g}, {dv:g}])"
+    )
     warnings.warn(
-        f"this mission's position error lets every leg see cells far away (about {estimate:.1e} looks "
-        f"at {du:g} m x {dv:g} m cells); its map is evaluated at {coarse[0]:.3g} m x {coarse[1]:.3g} m cells",
+        f"{cause} (about {estimate:.1e} looks at {du:g} m x {dv:g} m cells, at most {MAX_LOOKS:.0e} "
+        f"in one map); its map is evaluated at {coarse[0]:.3g} m x {coarse[1]:.3g} m cells",
         AuvMissionWarning,
         stacklevel=3,
     )

@@ -194,6 +194,20 @@ def test_a_map_past_the_look_budget_is_coarsened_with_a_warning(monkeypatch: pyt
     assert coarse.workspace.cell_m[0] > full.workspace.cell_m[0]
     m_full, m_coarse = certainty_map(full, cfg), certainty_map(coarse, cfg)
     assert m_coarse.mean == pytest.approx(m_full.mean, abs=0.02)
+    # found by an audit: small cells were blamed on the position error; its cause is said
+    calm = _config(fix_sigma_m=0.5, drift_sigma_mps=0.0005)
+    tl = build_timeline(mission, PROJ, calm.vehicle)
+    monkeypatch.setattr(certainty, "MAX_LOOKS", 10**9)
+    few = len(prepare(tl, area, calm).looks)
+    monkeypatch.setattr(certainty, "MAX_LOOKS", few // 4)
+    with pytest.warns(AuvMissionWarning, match=r"^the cells are too small for the area and its legs"):
+        prepare(tl, area, calm)
+    far = _config(fix_sigma_m=1.0, drift_sigma_mps=0.5)
+    tl = build_timeline(mission, PROJ, far.vehicle)
+    with pytest.warns(
+        AuvMissionWarning, match=r"^this mission's position error lets every leg see cells far"
+    ):
+        prepare(tl, area, far)
 
 
 @pytest.mark.slow
