@@ -212,7 +212,10 @@ class TaskPool:
                         f"cannot reach the Dask scheduler at {self.scheduler}: {exc}".rstrip(": ")
                     ) from None
             else:
-                self._cluster = _local_cluster(self.workers or os.cpu_count() or 1)
+                # found by an audit: --workers 1024 started 1,024 interpreters (about 55 MB each);
+                # more processes than cores plan no faster, as replay's workers are capped
+                cores = os.cpu_count() or 1
+                self._cluster = _local_cluster(min(self.workers or cores, cores))
                 self._client = Client(self._cluster, set_as_default=False)
             self._completed = as_completed(loop=self._client.loop)
         except BaseException as exc:

@@ -93,6 +93,25 @@ def test_a_pool_takes_tasks_submitted_while_it_runs(dask_cluster: DaskCluster) -
     )
 
 
+def test_local_workers_are_capped_at_the_cores(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Found by an audit: `plan --workers 1024` would start 1,024 worker processes (about 55 MB
+    each), where more than the cores plan no faster (replay caps its workers so)."""
+    import auvmission.cluster as cluster
+
+    started: list[int] = []
+
+    def fake(n: int) -> None:
+        started.append(n)
+        raise RuntimeError("no cluster in this test")
+
+    monkeypatch.setattr(cluster, "_local_cluster", fake)
+    monkeypatch.setattr(cluster.os, "cpu_count", lambda: 3)
+    for asked, got in ((1024, 3), (2, 2), (None, 3)):
+        with pytest.raises(RuntimeError, match="no cluster"), TaskPool(workers=asked) as _:
+            pass
+        assert started[-1] == got
+
+
 def test_a_pool_refuses_no_workers() -> None:
     with pytest.raises(InputError, match="workers = 0"):
         TaskPool(workers=0)
