@@ -602,8 +602,23 @@ def kept_clear(area_xy: Area, margin_m: float, no_go_xy: Area | None = None) -> 
 
 def area_to_geojson(area: Area) -> dict[str, Any]:
     """The area as a GeoJSON geometry (lon, lat); an area crossing the antimeridian is split at
-    180 degrees into a MultiPolygon with longitudes in [-180, 180] (RFC 7946, section 3.1.9)."""
+    180 degrees into a MultiPolygon with longitudes in [-180, 180] (RFC 7946, section 3.1.9),
+    whether its longitudes run on past 180 or wrap to -180 (a geometry taken back from the
+    projection, whose longitudes are wrapped).
+
+    >>> area_to_geojson(shapely.box(179.99, -17.01, 180.01, -17.0))["type"]
+    'MultiPolygon'
+    >>> wrapped = [(179.99, -17.01), (-179.99, -17.01), (-179.99, -17.0), (179.99, -17.0)]
+    >>> area_to_geojson(shapely.Polygon(wrapped))["type"]
+    'MultiPolygon'
+    """
     min_lon, _, max_lon, _ = area.bounds
+    if max_lon - min_lon > 180.0:  # found by an audit: a wrapped block drawn round the globe
+        turn = np.array([360.0, 0.0])
+        unwrapped = shapely.transform(area, lambda c: np.where(c < 0.0, c + turn, c))
+        if unwrapped.bounds[2] - unwrapped.bounds[0] < 180.0:
+            area = unwrapped
+            min_lon, _, max_lon, _ = area.bounds
     if max_lon > 180.0 or min_lon < -180.0:
         west = shapely.box(-360.0, -90.0, -180.0, 90.0)
         middle = shapely.box(-180.0, -90.0, 180.0, 90.0)

@@ -14,6 +14,7 @@ import itertools
 
 import numpy as np
 import pygeoif
+import shapely
 from fastkml import KML, Document, Folder, LineStyle, Placemark, PolyStyle, Style, StyleUrl
 from fastkml.geometry import create_kml_geometry
 from numpy.typing import NDArray
@@ -79,6 +80,12 @@ def _track_placemarks(
     return placemarks
 
 
+def _wrapped(polygon: shapely.Polygon) -> shapely.Polygon:
+    """The polygon with its longitudes in [-180, 180], as KML has them (found by an audit: an
+    area across the antimeridian was written with longitudes past 180; the track was wrapped)."""
+    return shapely.transform(polygon, lambda c: np.column_stack([(c[:, 0] + 180.0) % 360.0 - 180.0, c[:, 1]]))
+
+
 def mission_kml(
     mission: Mission,
     timeline: Timeline,
@@ -123,7 +130,7 @@ def mission_kml(
                     Placemark(
                         name=f"area {k + 1}" if len(polygons) > 1 else "area",
                         style_url=StyleUrl(url="#area"),
-                        kml_geometry=create_kml_geometry(pygeoif.shape(polygon)),
+                        kml_geometry=create_kml_geometry(pygeoif.shape(_wrapped(polygon))),
                     )
                     for k, polygon in enumerate(polygons)
                 ],

@@ -92,3 +92,21 @@ def test_kml_reads_back_with_fastkml(reference_kml) -> None:
     assert names == ["Area", "Track", "Surfacings", "Waypoints"]
     area = document.features[0].features[0]
     assert area.geometry.geom_type == "Polygon"
+
+
+def test_an_area_across_the_antimeridian_is_written_with_longitudes_in_range() -> None:
+    """Found by an audit: the area's polygon went past 180 degrees (its track was wrapped)."""
+    import shapely
+
+    from auvmission.build import waypoint
+    from auvmission.items import Mission, MissionItem
+
+    area = shapely.box(179.995, -17.001, 180.005, -17.0)
+    projection = Projection.from_crs("EPSG:32701")
+    mission = Mission(
+        MissionItem(16, 0, -17.0005, 179.996, 0.0), (waypoint(-17.0005, -179.996, 10.0, acceptance_m=2.0),)
+    )
+    timeline = build_timeline(mission, projection, load_config(None).vehicle)
+    root = ET.fromstring(mission_kml(mission, timeline, projection, sonar=sonar_legs(timeline), area=area))
+    ring = coords(folder(root, "Area").find(".//k:coordinates", NS).text)  # type: ignore[union-attr]
+    assert np.all(np.abs(ring[:, 0]) <= 180.0) and ring[:, 0].min() < -179.99 and ring[:, 0].max() > 179.99
