@@ -512,6 +512,10 @@ def _rings_from_wkt(text: str, path: Path) -> list[Any]:
     return [(list(p.exterior.coords), [list(r.coords) for r in p.interiors]) for p in polys]
 
 
+#: Column separators a CSV area is sometimes written with, which its reader does not take.
+_OTHER_SEPARATORS = ((";", "semicolons"), ("\t", "tabs"), ("|", "bars"))
+
+
 def _ring_from_csv(text: str, path: Path) -> list[tuple[float, float]]:
     """CSV of ``lat,lon`` vertices, one per line; a header line naming lat/lon is allowed."""
     points: list[tuple[float, float]] = []
@@ -523,9 +527,11 @@ def _ring_from_csv(text: str, path: Path) -> list[tuple[float, float]]:
         if not cells or all(not c for c in cells) or cells[0].startswith("#"):
             continue
         if len(cells) < 2 or len(cells) <= max(lat_col, lon_col):
+            seps = (n for sep, n in _OTHER_SEPARATORS if len(cells) == 1 and sep in cells[0])
+            other = next((f" (parted by {n}: the columns must be parted by commas)" for n in seps), "")
             raise InputError(
                 f"area file {path}, line {row_no}: expected a latitude and a longitude in columns "
-                f"{lat_col + 1} and {lon_col + 1}, found {len(cells)} column(s)"
+                f"{lat_col + 1} and {lon_col + 1}, found {len(cells)} column(s){other}"
             )
         try:
             lat, lon = float(cells[lat_col]), float(cells[lon_col])

@@ -143,6 +143,11 @@ NEXT_SQUARE = [[-8.75, 41.20], [-8.74, 41.20], [-8.74, 41.21], [-8.75, 41.21], [
             "lat,lon,lat\n41.2,-8.6,41.3\n41.2,-8.59,41.3\n41.21,-8.59,41.3\n",
             "latitude in columns 1, 3",
         ),
+        (
+            "a.csv",
+            "lat;lon\n41.2;-8.6\n41.2;-8.59\n41.21;-8.59\n",
+            r"found 1 column\(s\) \(parted by semicolons: the columns must be parted by commas\)$",
+        ),
     ],
     ids=[
         "5000-digits",
@@ -154,6 +159,7 @@ NEXT_SQUARE = [[-8.75, 41.20], [-8.74, 41.20], [-8.74, 41.21], [-8.75, 41.21], [
         "wkt-overflow",
         "csv-overflow",
         "csv-two-latitudes",
+        "csv-semicolons",
     ],
 )
 def test_area_errors_are_in_the_readers_words(name: str, text: str, message: str, tmp_path: Path) -> None:
