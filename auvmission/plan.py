@@ -319,9 +319,19 @@ def initial_plan(area: Area, config: MissionConfig, *, no_go: Area | None = None
     angle = transect_angle(area_xy, config, no_go_xy=no_go_xy)
     offsets = uniform_offsets(area_xy, angle, spacing_m=survey.spacing_m, edge_offset_m=survey.edge_offset_m)
     bathy = read_bathymetry(survey.bathymetry, crs=survey.bathymetry_crs) if survey.bathymetry else None
-    pattern = survey_pattern(
-        area_xy, angle, offsets, config, bathymetry=bathy, crs=projection.crs, no_go_xy=no_go_xy
-    )
+    try:
+        pattern = survey_pattern(
+            area_xy, angle, offsets, config, bathymetry=bathy, crs=projection.crs, no_go_xy=no_go_xy
+        )
+    except InfeasibleMissionError as exc:
+        before = len(getattr(area, "geoms", [area]))
+        if survey.no_go_margin_m > 0 and len(getattr(area_xy, "geoms", [area_xy])) > before:
+            # found by an audit: the parts were said to be the area's, where the margin made them
+            raise InfeasibleMissionError(
+                f"{exc} ([survey] no_go_margin_m = {survey.no_go_margin_m:g} parts the area where its "
+                "no-go zones, grown by it, reach its edge or each other: a smaller margin keeps it whole)"
+            ) from None
+        raise
     depths = None if bathy is None else _vertex_depths(pattern, projection, config, bathy)
     added = _added_vertices(pattern, projection, config, bathy)
     return Plan(

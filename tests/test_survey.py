@@ -207,6 +207,25 @@ def test_cells_a_wide_nadir_gap_leaves_unseen_are_blamed_on_the_gap() -> None:
     )
 
 
+def test_a_margin_that_parts_the_area_says_so() -> None:
+    """Found by an audit: a hole leaving 10 m strips beside it, grown by no_go_margin_m = 15,
+    parted the area, and the error said only that no path joins "its parts" (of a one-piece
+    area). It now names the margin; without the margin the area plans."""
+    from metric_area import lonlat
+
+    from auvmission.errors import InfeasibleMissionError
+    from auvmission.plan import initial_plan
+
+    hole = [(10.0, 150.0), (390.0, 150.0), (390.0, 250.0), (10.0, 250.0)]
+    area = area_from_rings([(lonlat([(0, 0), (400, 0), (400, 400), (0, 400)]), [lonlat(hole)])])
+    config = MissionConfig().replace("survey", angle_deg=0.0)
+    with pytest.raises(
+        InfeasibleMissionError, match=r"\(\[survey\] no_go_margin_m = 15 parts the area where"
+    ):
+        initial_plan(area, config.replace("survey", no_go_margin_m=15.0))
+    assert len(initial_plan(area, config).pattern.path_xy) > 4
+
+
 @pytest.mark.parametrize("margin", [0.0, 5.0])
 def test_no_go_margin_keeps_the_path_clear_of_the_holes_and_out_of_the_map(margin: float) -> None:
     """Found by an audit: transits ran along a hole's edge, and a turn its acceptance radius short
