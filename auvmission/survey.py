@@ -336,6 +336,12 @@ def _unseen_causes(config: MissionConfig) -> str:
     gap = config.sensor.nadir_gap_m
     intervals = EvaluationSetting.from_config(config).intervals
     seen = sum(hi - lo for lo, hi in intervals)
+    if gap <= 0.0 and seen < config.survey.spacing_m:  # found by an audit: blamed on the shape
+        reach = max((max(abs(lo), abs(hi)) for lo, hi in intervals), default=0.0)
+        return (
+            f"the sonar sees at Dmin only {seen:.1f} m across each transect ({reach:.1f} m to each side, "
+            f"where l(r) >= Dmin), less than the lines' spacing_m = {config.survey.spacing_m:g}; or {shape}"
+        )
     if gap > 0.0 and seen < config.survey.spacing_m:
         sides = ", ".join(f"{abs(lo):.1f} to {abs(hi):.1f} m" for lo, hi in intervals if lo >= 0.0)
         if not sides:  # found by an audit: "( to each side"

@@ -200,6 +200,12 @@ def test_cells_a_wide_nadir_gap_leaves_unseen_are_blamed_on_the_gap() -> None:
     assert said in survey.shortfall
     plain = plan_survey(area, config.replace("sensor", nadir_gap_m=0.0), optimize=False, compare=False)
     assert "the sonar sees" not in plain.shortfall
+    # found by an audit: a short range without a nadir gap was blamed on the area's shape
+    short = config.replace("sensor", nadir_gap_m=0.0, max_range_m=10.0).replace("survey", spacing_m=45.0)
+    narrow = plan_survey(area, short, optimize=False, compare=False)
+    assert "the sonar sees at Dmin only 20.0 m across each transect (10.0 m to each side, where" in (
+        narrow.shortfall
+    )
     # found by an audit: a gap that hides all of that range was said "( to each side"
     blind = plan_survey(area, config.replace("sensor", nadir_gap_m=40.0), optimize=False, compare=False)
     assert "the sonar sees nothing at Dmin across a transect ([sensor] nadir_gap_m = 40 hides" in (
