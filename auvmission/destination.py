@@ -26,6 +26,7 @@ __all__ = [
     "PLAN_MISSION",
     "Unwritable",
     "cannot_create",
+    "check_beside_plan",
     "check_campaign_destination",
     "check_file",
     "check_folder",
@@ -325,6 +326,28 @@ def check_campaign_destination(folder: str | Path, sortie_files: Iterable[str] |
             check_target(sortie, folder=True, holds=holds)
     except Unwritable as exc:
         raise OutputError(f"{exc}; nothing was written") from None
+
+
+def check_beside_plan(folder: str | Path, names: Iterable[str], plan_names: Iterable[str], who: str) -> None:
+    """Refuse to write ``names`` (``who``'s files) into a plan's or campaign's folder where one of
+    them would replace a file of the plan's own (``plan_names``): found by an audit, ``evaluate
+    -o`` into a plan's folder replaced its certainty.png without a word.
+
+    Raises
+    ------
+    OutputError
+        Naming the file; nothing was written.
+    """
+    folder = Path(folder)
+    if not ((folder / PLAN_MISSION).exists() or (folder / CAMPAIGN_INDEX).exists()):
+        return
+    ours = set(plan_names)
+    for name in names:
+        if name in ours and os.path.lexists(folder / name):
+            raise OutputError(
+                f"{folder} holds a plan, and its {name} is the plan's: this {who} would replace it; "
+                "give another folder; nothing was written"
+            )
 
 
 def _refuse_mixing(folder: Path, found: str) -> None:

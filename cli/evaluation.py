@@ -97,7 +97,10 @@ def evaluate(
     elif area_path is not None:
         folder = dataclasses.replace(folder, area=read_area(area_path))
     if out_dir is not None:
+        from auvmission.survey import SURVEY_FILES
+
         destination.check_folder(out_dir, EVALUATE_FILES)
+        destination.check_beside_plan(out_dir, EVALUATE_FILES, SURVEY_FILES, "evaluate")
         output_pending(out_dir)
     with progress_bar("Monte Carlo") as bar:
         if folder is not None:

@@ -744,3 +744,34 @@ def test_stale_sortie_folders_are_all_counted(tmp_path: Path) -> None:
         check_plan_kind(
             folder, ["campaign.json", "sortie-01/mission.waypoints", "sortie-02/mission.waypoints"]
         )
+
+
+def test_evaluate_into_a_plans_folder_does_not_replace_the_plans_picture(tmp_path: Path) -> None:
+    """Found by an audit: `evaluate -o DIR` into a plan's folder replaced its certainty.png (the
+    plan's map) with its own, without a word; its files go beside other files as before."""
+    from click.testing import CliRunner
+
+    from cli.main import main
+
+    root = Path(__file__).resolve().parent.parent
+    area = root / "samples" / "reference" / "area.geojson"
+    config = tmp_path / "coarse.toml"
+    config.write_text("[optimizer]\ncell_m = [25.0, 5.0]\n")
+    out = tmp_path / "out"
+    planned = CliRunner().invoke(
+        main, ["plan", str(area), "--config", str(config), "--no-optimize", "-o", str(out)]
+    )
+    assert planned.exit_code == 0, planned.output
+    picture = (out / "certainty.png").read_bytes()
+    args = ["evaluate", str(out / "mission.waypoints"), "--area", str(area), "--config", str(config)]
+    refused = CliRunner().invoke(main, [*args, "-o", str(out)])
+    assert (
+        refused.exit_code == 1
+        and "its certainty.png is the plan's: this evaluate would replace it" in refused.output
+    )
+    assert (out / "certainty.png").read_bytes() == picture and not (out / "certainty.asc").exists()
+    other = tmp_path / "other"
+    other.mkdir()
+    (other / "notes.txt").write_text("mine")
+    assert CliRunner().invoke(main, [*args, "-o", str(other)]).exit_code == 0
+    assert (other / "certainty.png").exists() and (other / "notes.txt").read_text() == "mine"
