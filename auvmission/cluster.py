@@ -159,6 +159,27 @@ def _stderr_is_fd2() -> bool:
         return False
 
 
+def _check_scheduler_host(address: str) -> None:
+    """Refuse a scheduler whose host name does not resolve, in those words (found by an audit: it
+    was said to have timed out after 10 s)."""
+    import socket
+    from urllib.parse import urlsplit
+
+    try:
+        host = urlsplit(address).hostname
+    except ValueError:
+        return  # Dask says what is wrong with it
+    if not host or address.startswith("inproc://"):
+        return
+    try:
+        socket.getaddrinfo(host, None)
+    except (OSError, UnicodeError) as exc:
+        why = exc.args[-1] if exc.args else type(exc).__name__
+        raise ClusterError(
+            f"cannot reach the Dask scheduler at {address}: host {host!r} does not resolve ({why})"
+        ) from None
+
+
 class TaskPool:
     """Where tasks run, for as long as the ``with`` block lasts.
 
@@ -205,6 +226,7 @@ class TaskPool:
 
         try:
             if self.scheduler:
+                _check_scheduler_host(self.scheduler)
                 try:
                     self._client = Client(self.scheduler, timeout=CONNECT_TIMEOUT_S, set_as_default=False)
                 except (OSError, TimeoutError) as exc:

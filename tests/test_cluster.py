@@ -61,6 +61,12 @@ def test_an_unreachable_scheduler_is_one_clear_error() -> None:
         run_tasks(len, [("x",)], scheduler="tcp://127.0.0.1:9")
 
 
+def test_a_scheduler_whose_host_does_not_resolve_says_so_at_once() -> None:
+    """Found by an audit: it was said to have timed out after 10 s."""
+    with pytest.raises(ClusterError, match=r"host 'nosuchhost\.invalid' does not resolve"):
+        run_tasks(len, [("x",)], scheduler="tcp://nosuchhost.invalid:8786")
+
+
 def test_a_task_error_is_raised_as_itself(dask_cluster: DaskCluster) -> None:
     func = functools.partial(assign_sorties, vehicles=0)
     with pytest.raises(ValueError, match="vehicles = 0"):
