@@ -167,6 +167,21 @@ def area_from_rings(
                 raise InputError(
                     f"{source}: a hole (no-go zone) crosses the area's outline or runs along it{where}"
                 )
+            # found by an audit: a hole given twice, or two holes sharing an edge, were said to be
+            # the polygon intersecting itself
+            for p in polygons:
+                holes = [Polygon(r) for r in p.interiors]
+                if not all(h.is_valid for h in holes):
+                    continue
+                for i, a in enumerate(holes):
+                    for b in holes[i + 1 :]:
+                        if a.equals(b):
+                            raise InputError(f"{source}: a hole (no-go zone) is given twice{where}")
+                        if a.intersection(b).length > 0 or a.intersection(b).area > 0:
+                            raise InputError(
+                                f"{source}: two holes (no-go zones) overlap or share an edge{where}: "
+                                "join them into one hole"
+                            )
             raise InputError(f"{source}: the polygon intersects itself{where}")
         for words, plain in _INVALID_WORDS.items():
             if reason.startswith(words):

@@ -205,8 +205,28 @@ OUTLINE = [[-8.80, 41.24], [-8.78, 41.24], [-8.78, 41.26], [-8.80, 41.26], [-8.8
             [[[-8.80, 41.24], [-8.78, 41.26], [-8.78, 41.24], [-8.80, 41.26], [-8.80, 41.24]]],
             "the polygon intersects itself near lon -8.790000, lat 41.250000$",
         ),
+        (
+            [OUTLINE, *[[[-8.79, 41.245], [-8.785, 41.245], [-8.785, 41.25], [-8.79, 41.245]]] * 2],
+            "a hole \\(no-go zone\\) is given twice near lon",
+        ),
+        (
+            [
+                OUTLINE,
+                [[-8.79, 41.245], [-8.785, 41.245], [-8.785, 41.25], [-8.79, 41.25], [-8.79, 41.245]],
+                [[-8.785, 41.245], [-8.782, 41.245], [-8.782, 41.25], [-8.785, 41.25], [-8.785, 41.245]],
+            ],
+            "two holes \\(no-go zones\\) overlap or share an edge near lon .*: join them into one hole$",
+        ),
     ],
-    ids=["hole-outside", "hole-crossing", "hole-along-outline", "nested-holes", "bow-tie"],
+    ids=[
+        "hole-outside",
+        "hole-crossing",
+        "hole-along-outline",
+        "nested-holes",
+        "bow-tie",
+        "hole-twice",
+        "holes-sharing-an-edge",
+    ],
 )
 def test_an_invalid_polygon_is_said_in_words_with_where(rings: list, message: str, tmp_path: Path) -> None:
     """Found by an audit: GEOS's own words ("Hole lies outside shell[-8.77 41.25]"), and a hole
