@@ -170,11 +170,11 @@ def area_from_rings(
             # found by an audit: a hole given twice, or two holes sharing an edge, were said to be
             # the polygon intersecting itself
             for p in polygons:
-                holes = [Polygon(r) for r in p.interiors]
-                if not all(h.is_valid for h in holes):
+                zones = [Polygon(r) for r in p.interiors]
+                if not all(z.is_valid for z in zones):
                     continue
-                for i, a in enumerate(holes):
-                    for b in holes[i + 1 :]:
+                for i, a in enumerate(zones):
+                    for b in zones[i + 1 :]:
                         if a.equals(b):
                             raise InputError(f"{source}: a hole (no-go zone) is given twice{where}")
                         if a.intersection(b).length > 0 or a.intersection(b).area > 0:
