@@ -70,6 +70,7 @@ __all__ = [
     "ardusub_skips",
     "check_items",
     "jump_target_valid",
+    "payload_frame_refusal",
     "time_of_day",
 ]
 
@@ -374,7 +375,7 @@ def jump_target_valid(target: float, n_items: int) -> bool:
 
 #: The codes of :func:`check_items`' errors that mean ArduSub skips the item in AUTO (its
 #: ``start_command`` refuses it and the mission library moves on to the next item).
-SKIPPED_CODES = frozenset({"ignored-command", "bad-altitude", "bad-frame"})
+SKIPPED_CODES = frozenset({"ignored-command", "bad-altitude", "bad-frame", "payload-frame"})
 
 
 def ardusub_skips(item: MissionItem) -> bool:
@@ -390,12 +391,83 @@ def ardusub_skips(item: MissionItem) -> bool:
     return any(f.code in SKIPPED_CODES for f in _ardusub_findings(0, item, command_name(item.command)))
 
 
+def _c_int(value: float, bits: int, signed: bool) -> int:
+    """A parameter as AP_Mission's C conversion to a small integer stores it (truncated; NaN and
+    out-of-range values as 0, which is what the firmware's conversion gives on its boards)."""
+    if not math.isfinite(value):
+        return 0
+    v = int(value)
+    lo, hi = (-(1 << (bits - 1)), (1 << (bits - 1)) - 1) if signed else (0, (1 << bits) - 1)
+    return v if lo <= v <= hi else 0
+
+
+def _payload(item: MissionItem) -> bytes | None:
+    """The first 8 bytes of AP_Mission's command union for a command that carries no location and
+    that the mission library hands to ArduSub's ``start_command`` (its packed structs: the change
+    of speed, the delays, the distance, the yaw), or None for the others."""
+    import struct
+
+    p = item.params
+    f = [float(v) if math.isfinite(v) else math.nan for v in p]
+    if item.command == NAV_RETURN_TO_LAUNCH:
+        return bytes(8)  # nothing is stored: the union stays zero
+    if item.command in (CONDITION_DELAY, CONDITION_DISTANCE):  # float seconds / metres
+        return struct.pack("<f", f[0]) + bytes(4)
+    if item.command == NAV_DELAY:  # float seconds; int8 hour, minute, second UTC
+        return struct.pack("<fbbb", f[0], *(_c_int(v, 8, True) for v in p[1:4])) + bytes(1)
+    if item.command == CONDITION_YAW:  # float angle, float rate, int8 direction, uint8 relative
+        return struct.pack("<ff", f[0], f[1])
+    if item.command == DO_CHANGE_SPEED:  # uint8 speed type, float speed, float throttle (packed)
+        return struct.pack("<Bff", _c_int(p[0], 8, False), f[1], f[2])[:8]
+    return None
+
+
+def payload_frame_refusal(item: MissionItem) -> str | None:
+    """Why ArduSub's ``start_command`` refuses a command that carries no location, in words; None
+    when it runs it. Upstream ArduSub checks the altitude frame of every command it starts, reading
+    ``cmd.content.location`` whatever the command stores in that union: the location's frame
+    bits are the first byte of the command's own struct and its altitude the int32 of bytes 4-7,
+    so a NAV_RETURN_TO_LAUNCH (nothing stored: the absolute frame) is always skipped, a
+    CONDITION_DELAY of 30 s (first byte 0: absolute) too, and a DO_CHANGE_SPEED only runs as
+    ``1, speed, -1`` (above home, a negative altitude) or a like form. Found by an audit.
+
+    >>> payload_frame_refusal(MissionItem(178, 2, params=(1.0, 1.5, -1.0, 0.0))) is None
+    True
+    >>> payload_frame_refusal(MissionItem(20, 2))
+    'its stored parameters read as a location in the absolute frame'
+    """
+    raw = _payload(item)
+    if raw is None:
+        return None
+    flags = raw[0]
+    alt = int.from_bytes(raw[4:8], "little", signed=True)
+    if flags & 0b100:  # terrain_alt: above terrain, which must not be negative
+        return None if alt >= 0 else "its stored parameters read as a location below the seabed"
+    if flags & 0b1000:  # origin_alt
+        return "its stored parameters read as a location above the EKF origin"
+    if flags & 0b1:  # relative_alt: above home, which must not be positive
+        return None if alt <= 0 else "its stored parameters read as a location above home"
+    return "its stored parameters read as a location in the absolute frame"
+
+
 def _ardusub_findings(seq: int, item: MissionItem, name: str, radius_m: float | None = None) -> list[Finding]:
     """What ArduSub's AUTO mode does with an item: skips a command it does not run (the finding
     ``ignored-command``: nothing more is said of the item), or an altitude or frame it refuses."""
     found: list[Finding] = []
     if item.command not in ARDUSUB_COMMANDS | MISSION_LIBRARY_COMMANDS:
         found.append(Finding("error", "ignored-command", f"ArduSub skips {name} in AUTO", seq))
+        return found
+    refused = payload_frame_refusal(item)
+    if refused is not None:
+        found.append(
+            Finding(
+                "error",
+                "payload-frame",
+                f"{name}: ArduSub skips it ({refused}: its start_command checks every command's altitude "
+                "frame as a waypoint's)",
+                seq,
+            )
+        )
         return found
     if item.command in LOCATION_COMMANDS:
         if item.frame in RELATIVE_FRAMES and item.alt_m > 0:

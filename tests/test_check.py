@@ -181,6 +181,8 @@ def mission_with(item: MissionItem) -> Mission:
 )
 def test_each_rule_finds_its_item(item: MissionItem, code: str | None, severity: str | None) -> None:
     findings = check_items(mission_with(item), vehicle="ardusub", max_depth_m=100.0)
+    if item.command == 93:  # the NAV_DELAY rules; ArduSub skips these delays besides (payload-frame)
+        findings = [f for f in findings if f.code != "payload-frame"]
     if code is None:
         assert findings == []
         return
@@ -631,3 +633,58 @@ def test_a_do_set_home_is_said_to_move_the_datum_and_the_rtl_target(current: boo
     assert len(found) == 1 and found[0].severity == "warning" and found[0].seq == 3
     to = "the vehicle's position when it runs it" if current else f"{LAT:.7f}, {LON:.7f}"
     assert found[0].message.startswith(f"DO_SET_HOME moves home to {to}: the return-to-launch target")
+
+
+@pytest.mark.parametrize(
+    ("command", "params", "skipped"),
+    [
+        (20, (0.0, 0.0, 0.0, 0.0), True),  # NAV_RETURN_TO_LAUNCH: nothing stored, the absolute frame
+        (178, (1.0, 1.5, -1.0, 0.0), False),  # our plans' DO_CHANGE_SPEED: above home, negative
+        (178, (0.0, 1.5, -1.0, 0.0), True),  # speed type 0: the absolute frame
+        (178, (1.0, 1.5, 0.0, 0.0), True),  # throttle 0: above home at a positive "altitude"
+        (178, (2.0, 1.5, -1.0, 0.0), True),  # type 2: the loiter bit only, the absolute frame
+        (112, (30.0, 0.0, 0.0, 0.0), True),  # CONDITION_DELAY 30 s: first byte 0
+        (93, (30.0, -1.0, -1.0, -1.0), True),  # NAV_DELAY 30 s
+        (114, (50.0, 0.0, 0.0, 0.0), True),  # CONDITION_DISTANCE 50 m
+    ],
+    ids=[
+        "rtl",
+        "speed-1-v-minus-1",
+        "speed-type-0",
+        "speed-throttle-0",
+        "speed-type-2",
+        "delay",
+        "nav-delay",
+        "distance",
+    ],
+)
+def test_ardusub_reads_a_commands_parameters_as_a_location_and_skips_what_it_refuses(
+    command: int, params: tuple[float, ...], skipped: bool
+) -> None:
+    """Found by an audit: upstream ArduSub's start_command checks the altitude frame of every
+    command it starts, reading the command union as a location (its frame bits are the first
+    byte of the command's own struct, its altitude bytes 4-7), and skips what it refuses:
+    NAV_RETURN_TO_LAUNCH always, a 30 s delay, most DO_CHANGE_SPEED forms but ``1, v, -1``.
+    `check` says so, and the timeline skips the item as the vehicle does."""
+    from auvmission.item_rules import ardusub_skips
+
+    item = MissionItem(command, 2, 0.0, 0.0, 0.0, params)
+    findings = check_items(mission_with(item))
+    assert ("payload-frame" in codes(findings, 3)) == skipped
+    assert ardusub_skips(item) == skipped
+    assert "payload-frame" not in codes(check_items(mission_with(item), vehicle="generic"))
+
+
+def test_a_return_to_launch_ardusub_skips_is_not_flown() -> None:
+    from auvmission.config import MissionConfig
+    from auvmission.projection import Projection
+    from auvmission.timeline import build_timeline
+
+    home = MissionItem(16, 0, 41.2, -8.76, 0.0)
+    out = MissionItem(16, 3, 41.201, -8.76, -10.0)
+    mission = Mission(home, (out, MissionItem(20, 2)))
+    proj = Projection.from_crs("EPSG:32629")
+    flown = build_timeline(mission, proj, MissionConfig().vehicle)
+    assert float(flown.depth1_m[-1]) == pytest.approx(10.0)  # it ends at the waypoint, 10 m deep
+    generic = build_timeline(mission, proj, MissionConfig().replace("vehicle", profile="generic").vehicle)
+    assert float(generic.depth1_m[-1]) == pytest.approx(0.0) and generic.duration_s > flown.duration_s + 60

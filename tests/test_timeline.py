@@ -166,7 +166,9 @@ def test_a_condition_delay_holds_back_the_do_commands_after_it_not_the_vehicle()
     a, b, c = (41.2, -8.76), (41.2054, -8.76), (41.2054, -8.759)  # A to B: about 600 m
     payload = PayloadConfig(sonar_control="relay")
     proj = Projection.from_crs("EPSG:32629")
-    vehicle = MissionConfig().vehicle
+    # the mission library's rule, on a vehicle that starts the command (ArduSub skips a delay whose
+    # seconds read as a location frame it refuses: tests/test_check.py)
+    vehicle = MissionConfig().replace("vehicle", profile="generic").vehicle
 
     def flown(delay_s: float | None) -> Timeline:
         delay = [] if delay_s is None else [MissionItem(112, FRAME_MISSION, params=(delay_s, 0.0, 0.0, 0.0))]
@@ -214,7 +216,7 @@ def test_a_nav_delay_holds_its_seconds_and_lists_a_time_of_day_as_not_modelled()
     nothing said so."""
     home = MissionItem(16, 0, 41.2, -8.76, 0.0)
     proj = Projection.from_crs("EPSG:32629")
-    vehicle = MissionConfig().vehicle
+    vehicle = MissionConfig().replace("vehicle", profile="generic").vehicle  # ArduSub skips them
 
     def flown(params: tuple[float, float, float, float]) -> Timeline:
         items = (
@@ -236,7 +238,9 @@ def test_a_nav_delay_holds_its_seconds_and_lists_a_time_of_day_as_not_modelled()
 @pytest.mark.parametrize("profile", ["ardusub", "generic"])
 def test_a_climb_speed_change_keeps_the_horizontal_speed_except_on_ardusub(profile: str) -> None:
     """Found by an audit: DO_CHANGE_SPEED of the climb speed (speed type 2) was flown as the
-    horizontal speed on any vehicle; ArduSub's do_change_speed does so whatever the type."""
+    horizontal speed on any vehicle. ArduSub's do_change_speed would take it whatever the type,
+    but its start_command skips it first (a later audit: speed type 2 reads as a location in the
+    absolute frame), so the vehicle keeps its speed there too."""
     home = MissionItem(16, 0, 41.2, -8.76, 0.0)
     proj = Projection.from_crs("EPSG:32629")
     vehicle = MissionConfig().replace("vehicle", profile=profile).vehicle
@@ -252,7 +256,8 @@ def test_a_climb_speed_change_keeps_the_horizontal_speed_except_on_ardusub(profi
     ground, climb = flown(1.0), flown(2.0)
     assert ground.duration_s > 1000.0  # 600 m at 0.3 m/s
     if profile == "ardusub":
-        assert climb.duration_s == pytest.approx(ground.duration_s) and climb.unsupported == ()
+        assert climb.duration_s < ground.duration_s / 3
+        assert [(seq, "skipped" in why) for seq, why in climb.unsupported] == [(2, True)]
     else:
         assert climb.duration_s < ground.duration_s / 3
         assert [(seq, "climb speed" in why) for seq, why in climb.unsupported] == [(2, True)]
