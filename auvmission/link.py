@@ -439,9 +439,19 @@ class Link:
         """Item 0 of a downloaded mission is the vehicle's own home (ArduPilot), not ours."""
         return self._target().ardupilot and self.mission_type == MISSION_TYPE
 
+    def _kept_kind(self) -> str | None:
+        """The mission type under way when the vehicle is ArduPilot, which keeps only part of
+        some items (:func:`auvmission.wire.ardupilot_kept`), else None (compared in full)."""
+        if not self._target().ardupilot:
+            return None
+        return {code: name for name, code in MISSION_TYPES.items()}.get(self.mission_type, "mission")
+
     def _holds(self, items: list[MissionItem]) -> bool:
         try:
-            return not compare_items(items, self._download_type(None), skip_first=self._ardupilot_home())
+            held = self._download_type(None)
+            return not compare_items(
+                items, held, skip_first=self._ardupilot_home(), ardupilot_kind=self._kept_kind()
+            )
         except LinkError:
             return False
 
@@ -449,7 +459,9 @@ class Link:
         """Compare the items sent with those the vehicle holds (``held``: downloaded already)."""
         if held is None:
             held = self._download_type(None)
-        problems = compare_items(items, held, skip_first=self._ardupilot_home())
+        problems = compare_items(
+            items, held, skip_first=self._ardupilot_home(), ardupilot_kind=self._kept_kind()
+        )
         if problems:
             more = f" (and {len(problems) - 3} more)" if len(problems) > 3 else ""
             raise LinkError("verify failed: " + "; ".join(problems[:3]) + more)

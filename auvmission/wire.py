@@ -304,17 +304,95 @@ def compare(mission: Mission, downloaded: list[MissionItem], *, ardupilot: bool)
     :func:`compare_items`. ArduPilot returns its own home as item 0, so from it items are
     compared from 1 on."""
     sent = mission_parts(mission, ardupilot=ardupilot).get("mission", [])
-    return compare_items(sent, downloaded, skip_first=ardupilot)
+    return compare_items(
+        sent, downloaded, skip_first=ardupilot, ardupilot_kind="mission" if ardupilot else None
+    )
 
 
-def compare_items(sent: list[MissionItem], downloaded: list[MissionItem], *, skip_first: bool) -> list[str]:
+#: What ArduPilot's mission library keeps of a mission command's params (0-based), for the
+#: commands whose storage is known (``AP_Mission::mavlink_int_to_mission_cmd`` and back, on a vehicle
+#: that is not a plane): a waypoint keeps its hold time only (its acceptance radius is dropped), a
+#: surfacing or a loiter its first param, a speed change its type, speed and throttle; each is
+#: kept as the whole number or float32 it is stored as. Other commands are compared in full.
+ARDUPILOT_KEPT_PARAMS: dict[int, tuple[int, ...]] = {
+    16: (0,),  # NAV_WAYPOINT: the hold (uint16 seconds)
+    17: (),  # NAV_LOITER_UNLIM
+    18: (0,),  # NAV_LOITER_TURNS
+    19: (0,),  # NAV_LOITER_TIME: the hold (its direction comes back as param3 = +-1)
+    21: (0,),  # NAV_LAND (its yaw direction comes back as param4 = +-1)
+    20: (),  # NAV_RETURN_TO_LAUNCH
+    178: (0, 1, 2),  # DO_CHANGE_SPEED
+    181: (0, 1),  # DO_SET_RELAY
+    183: (0, 1),  # DO_SET_SERVO
+    DO_JUMP: (0, 1),
+}
+#: ArduPilot's whole-number params (the rest are floats): a waypoint's hold, a relay or servo, a jump.
+_WHOLE_PARAMS = {(16, 0), (18, 0), (19, 0), (21, 0), (178, 0), (181, 0), (181, 1), (183, 0), (183, 1)}
+_WHOLE_PARAMS |= {(DO_JUMP, 0), (DO_JUMP, 1)}
+#: The commands of ``ARDUPILOT_KEPT_PARAMS`` that store no position.
+_NO_LOCATION = frozenset({20, 178, 181, 183, DO_JUMP})
+#: Frames that hold the same altitude (a frame and its _INT twin), as ArduPilot returns either.
+_SAME_FRAME = {6: 3, 5: 0, 11: 10}
+
+
+def ardupilot_kept(item: MissionItem, kind: str) -> MissionItem:
+    """The item as an ArduPilot vehicle keeps it and returns it (found by an audit: a verify
+    compared every field, and ArduSub returns a waypoint without its acceptance radius, a
+    surfacing with a yaw direction, fence items without autocontinue and rally points in frame 6):
+    the fields it does not keep are set to what both sides then agree on. ``kind`` is the mission
+    type: ``mission``, ``fence`` or ``rally``.
+
+    >>> sent = MissionItem(16, 3, 41.2, -8.7, -10.0, (0.0, 2.0, 0.0, math.nan))
+    >>> back = MissionItem(16, 6, 41.2, -8.7, -10.0, (0.0, 0.0, 0.0, 0.0))
+    >>> ardupilot_kept(sent, "mission") == ardupilot_kept(back, "mission")
+    True
+    """
+    frame = _SAME_FRAME.get(item.frame, item.frame)
+    if kind != "mission":  # fence and rally: position, altitude, command, param1 (count, radius)
+        alt = float(round(item.alt_m)) if kind == "rally" else 0.0  # rally altitudes: whole metres
+        first = (item.params[0], 0.0, 0.0, 0.0)
+        return MissionItem(item.command, frame, item.lat_deg, item.lon_deg, alt, first)
+    kept = ARDUPILOT_KEPT_PARAMS.get(item.command)
+    if kept is None:
+        return replace(item, frame=frame, autocontinue=True)
+    values = [0.0, 0.0, 0.0, 0.0]
+    for k in kept:
+        value = item.params[k]
+        whole = (item.command, k) in _WHOLE_PARAMS and math.isfinite(value)
+        values[k] = float(int(value)) if whole else value
+    params = (values[0], values[1], values[2], values[3])
+    if item.command in _NO_LOCATION:  # nothing of a position is stored
+        return replace(
+            item,
+            frame=FRAME_MISSION,
+            lat_deg=0.0,
+            lon_deg=0.0,
+            alt_m=0.0,
+            params=params,
+            autocontinue=True,
+        )
+    alt = round(item.alt_m, 2) if math.isfinite(item.alt_m) else item.alt_m  # stored in centimetres
+    return replace(item, frame=frame, alt_m=alt, params=params, autocontinue=True)
+
+
+def compare_items(
+    sent: list[MissionItem],
+    downloaded: list[MissionItem],
+    *,
+    skip_first: bool,
+    ardupilot_kind: str | None = None,
+) -> list[str]:
     """Differences between items sent and items a vehicle returned, as the vehicle means them:
     x/y as carried by MISSION_ITEM_INT (degrees to 1e-7, MAV_FRAME_MISSION whole numbers),
-    params and altitude to float32 precision, NaN equal to NaN."""
+    params and altitude to float32 precision, NaN equal to NaN; from an ArduPilot vehicle
+    (``ardupilot_kind``: the mission type) only what it keeps (:func:`ardupilot_kept`)."""
     if skip_first and not sent and len(downloaded) == 1:
         return []  # an empty mission sent: ArduPilot holds its own home alone
     if len(downloaded) != len(sent):
         return [f"the vehicle holds {len(downloaded)} items, {len(sent)} were sent"]
+    if ardupilot_kind is not None:
+        sent = [ardupilot_kept(i, ardupilot_kind) for i in sent]
+        downloaded = [ardupilot_kept(i, ardupilot_kind) for i in downloaded]
     problems = []
     for seq in range(1 if skip_first else 0, len(sent)):
         a, b = sent[seq], downloaded[seq]

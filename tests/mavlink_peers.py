@@ -88,8 +88,13 @@ class ArduLikeVehicle(threading.Thread):
         generic: bool = False,
         count_offset: int = 0,
         clear_result: int | None = None,
+        stored_form: bool = False,
     ) -> None:
         super().__init__(daemon=True)
+        # downloads give items as ArduPilot's storage returns them (found by an audit: a waypoint
+        # without its acceptance radius, a surfacing with a yaw direction, DO commands in frame 0,
+        # fence items without autocontinue, rally points in frame 6 at whole metres)
+        self.stored_form = stored_form
         self.clear_result = clear_result  # a MAV_MISSION_RESULT refusing MISSION_CLEAR_ALL
         self.count_offset = count_offset  # a vehicle that misreads MISSION_COUNT by this many
         # a generic autopilot (MAVLink's rule, PX4's): item 0 is a mission item, no home of its own
@@ -225,10 +230,24 @@ class ArduLikeVehicle(threading.Thread):
             self.conn.mav.mission_count_send(255, 190, len(self.stores[mission_type]), mission_type)
         elif kind in ("MISSION_REQUEST_INT", "MISSION_REQUEST") and msg.seq < len(self.stores[mission_type]):
             it = self.stores[mission_type][msg.seq]
+            frame, auto, p, z = it.frame, it.autocontinue, [it.param1, it.param2, it.param3, it.param4], it.z
+            if self.stored_form and msg.seq > 0 and mission_type == 0:
+                auto, z = 1, round(z, 2)
+                if it.command == 16:  # NAV_WAYPOINT: the hold time only (a uint16)
+                    p = [float(int(p[0])), 0.0, 0.0, 0.0]
+                elif it.command == 21:  # NAV_LAND: abort altitude, yaw direction +1
+                    p = [float(int(p[0])), 0.0, 0.0, 1.0]
+                elif it.command == 19:  # NAV_LOITER_TIME: the hold, direction +1 in param3
+                    p = [float(int(p[0])), 0.0, 1.0, 0.0]
+                if it.command in (177, 178, 181, 183):
+                    frame = 0
+            elif self.stored_form and mission_type == 1:
+                auto = 0
+            elif self.stored_form and mission_type == 2:
+                frame, auto, z = 6, 0, float(round(z))
             self.conn.mav.mission_item_int_send(
-                255, 190, msg.seq, it.frame, it.command, 0, it.autocontinue,
-                it.param1, it.param2, it.param3, it.param4, it.x, it.y, it.z, mission_type,
-            )  # fmt: skip
+                255, 190, msg.seq, frame, it.command, 0, auto, *p, it.x, it.y, z, mission_type
+            )
         elif kind == "MISSION_CLEAR_ALL" and self.clear_result is not None:
             self._ack(self.clear_result, mission_type)
         elif kind == "MISSION_CLEAR_ALL":

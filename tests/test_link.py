@@ -1194,3 +1194,30 @@ def test_a_baud_rate_a_link_does_not_use_is_said() -> None:
     assert f"Warning: --baud 115200 is a serial link's rate: {url} does not use it" in given.stderr
     default = CliRunner().invoke(main, ["clear", "--connect", url, "--wait", "0.2"])
     assert "--baud" not in default.stderr
+
+
+def test_a_verify_against_ardupilots_stored_form_passes_and_still_sees_a_change() -> None:
+    """Found by an audit: a verify compared every field, and ArduPilot returns a waypoint without
+    its acceptance radius (param2), a surfacing with a yaw direction in param4, DO commands in
+    another frame, fence items without autocontinue and rally points in frame 6 at whole metres:
+    every `plan --upload` to an ArduSub would have failed its verify. Only what ArduPilot keeps is
+    compared now; a moved waypoint still fails."""
+    mission = read_mission(
+        Path(__file__).resolve().parent.parent / "samples" / "reference-plan" / "mission.plan"
+    )
+    assert mission.fence and mission.rally
+    with vehicle_link(stored_form=True) as (_, link):
+        result = link.upload(mission, verify=True)
+        assert result.verified
+        held = link.download()
+    assert [i.params[1] for i in held[1:] if i.command == NAV_WAYPOINT] == [0.0] * sum(
+        i.command == NAV_WAYPOINT for i in mission.items
+    )  # the vehicle did drop the radius
+    items = [mission.home, *mission.items]
+    moved = [*items]
+    k = next(n for n, i in enumerate(items) if n > 0 and i.command == NAV_WAYPOINT)
+    moved[k] = MissionItem(
+        NAV_WAYPOINT, moved[k].frame, moved[k].lat_deg + 1e-5, moved[k].lon_deg, moved[k].alt_m
+    )
+    [problem] = compare_items(items, moved, skip_first=True, ardupilot_kind="mission")
+    assert problem.startswith(f"item {k}: x/y ")
