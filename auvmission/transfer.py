@@ -138,6 +138,9 @@ class UploadTransfer:
                     return lost_ack
                 continue
             if msg.get_type() == "MISSION_ACK":  # type: ignore[attr-defined]
+                lost_ack = self._after_probe_error(msg.type)  # type: ignore[attr-defined]
+                if lost_ack is not None:
+                    return lost_ack
                 if self._on_ack(msg.type):  # type: ignore[attr-defined]
                     break
                 continue
@@ -145,6 +148,7 @@ class UploadTransfer:
         elapsed = time.monotonic() - self.start
         self.accepted = True
         if verify:
+            self._drain_probe_answers()
             try:
                 held = link._download_type(None)
             except LinkError as exc:  # found by an audit: it hid that the upload was accepted
@@ -202,6 +206,41 @@ class UploadTransfer:
             link._send_item(self.last, self.items[self.last])
             self.last_tx = now
         return None
+
+    def _after_probe_error(self, result: int) -> UploadResult | None:
+        """An ERROR that our probe of the last item drew (found by an audit): ArduPilot answers an
+        item that comes after a transfer it completed with ERROR (it is no longer receiving), so
+        the final acknowledgement was lost; an UploadResult when a download shows the vehicle
+        holds the items, else None (the ERROR is then the vehicle's refusal)."""
+        if not (
+            result == mav.MAV_MISSION_ERROR
+            and self.link._target().ardupilot
+            and self.probing
+            and self.last == self.count - 1
+            and len(self.sent) == self.count
+        ):
+            return None
+        if not self.link._holds(self.items):
+            return None
+        return UploadResult(
+            self.count,
+            time.monotonic() - self.start,
+            self.requests,
+            self.resends,
+            True,
+            "the final acknowledgement was lost; a download shows the items on the vehicle",
+        )
+
+    def _drain_probe_answers(self) -> None:
+        """Before a verify's download, let the answers to our probes come in and be dropped
+        (found by an audit: a late acknowledgement drew ERRORs for the probes, which the download
+        then read as a refusal of its list request)."""
+        if not self.resends:
+            return
+        deadline = time.monotonic() + min(1.0, 4.0 * statistics.median(self.samples))
+        while (left := deadline - time.monotonic()) > 0:
+            if self.link._recv(["MISSION_ACK"], left) is None:
+                break
 
     def _sent_state(self) -> str:
         """How far the transfer went, for :meth:`auvmission.link.Link._holds_now`: a vehicle

@@ -89,8 +89,14 @@ class ArduLikeVehicle(threading.Thread):
         count_offset: int = 0,
         clear_result: int | None = None,
         stored_form: bool = False,
+        drop_final_acks: int = 0,
+        strict_items: bool = False,
     ) -> None:
         super().__init__(daemon=True)
+        self.drop_final_acks = drop_final_acks  # final ACCEPTED acknowledgements lost on the way
+        # an item sent when no upload is under way is answered ERROR, as ArduPilot answers it
+        # (GCS_Common handle_mission_item: not receiving)
+        self.strict_items = strict_items
         # downloads give items as ArduPilot's storage returns them (found by an audit: a waypoint
         # without its acceptance radius, a surfacing with a yaw direction, DO commands in frame 0,
         # fence items without autocontinue, rally points in frame 6 at whole metres)
@@ -219,9 +225,14 @@ class ArduLikeVehicle(threading.Thread):
                 if self.mute_when_complete:
                     self.muted = True
                     return
+                if self.drop_final_acks > 0:
+                    self.drop_final_acks -= 1
+                    return
                 self._ack(mav.MAV_MISSION_ACCEPTED)
             else:
                 self._request(self.expected)
+        elif kind == "MISSION_ITEM_INT" and self.strict_items:
+            self._ack(mav.MAV_MISSION_ERROR, mission_type)
         elif kind == "MISSION_ITEM":  # ArduPilot accepts it; we never send it
             self.log.append("plain MISSION_ITEM")
         elif kind == "MISSION_REQUEST_LIST" and self.deny_download is not None:

@@ -1221,3 +1221,18 @@ def test_a_verify_against_ardupilots_stored_form_passes_and_still_sees_a_change(
     )
     [problem] = compare_items(items, moved, skip_first=True, ardupilot_kind="mission")
     assert problem.startswith(f"item {k}: x/y ")
+
+
+@pytest.mark.parametrize("verify", [False, True])
+def test_a_lost_final_acknowledgement_that_a_probe_draws_an_error_for_is_checked_by_a_download(
+    verify: bool,
+) -> None:
+    """Found by an audit: ArduPilot answers an item sent after a transfer it completed with ERROR;
+    when the final ACCEPTED was lost, our probe of the last item drew that ERROR and the upload
+    said the vehicle rejected its last item and held an incomplete mission, where it held the
+    whole new one. A download now shows what it holds, and a verify is not misled by it."""
+    mission = big_mission(12)
+    with vehicle_link(drop_final_acks=1, strict_items=True) as (vehicle, link):
+        result = link.upload(mission, verify=verify)
+    assert "the final acknowledgement was lost" in result.note
+    assert len(vehicle.stored) == len(mission.all_items)
