@@ -295,16 +295,21 @@ class Link:
                 "an ArduPilot vehicle keeps its previous fence until a fence upload completes "
                 "(MissionItemProtocol_Fence): it still holds it"
             )
+        # found by an audit: ArduPilot cuts its mission to the new count when it takes it
+        # (AP_Mission::truncate) and writes each new item over the old one at its place, so a
+        # failed upload leaves new items followed by old ones, which may look complete
         if sent == "unheard":  # found by an audit: said "incomplete" as a fact
             return (
-                f"an ArduPilot vehicle drops its {what} when it takes the count, and nothing shows "
-                f"whether this one did: it holds its previous {what}, or none; download it to see, "
-                "or upload again or clear it before arming"
+                f"an ArduPilot vehicle cuts its {what} to the new count when it takes the count, and "
+                f"nothing shows whether this one did: it holds its previous {what}, perhaps cut short; "
+                "download it to see, or upload again or clear it before arming"
             )
         if v.ardupilot:
             return (
-                f"an ArduPilot vehicle drops its {what} when an upload starts: it now holds an "
-                f"incomplete {what}; upload again or clear it before arming"
+                f"an ArduPilot vehicle cuts its {what} to the new count when an upload starts and writes "
+                f"each new item over the old one: it now holds an incomplete {what}, the new items "
+                f"received followed by what is left of its previous one; upload again or clear it "
+                "before arming"
             )
         return (
             f"a vehicle following the MAVLink mission protocol keeps its previous {what} when an "

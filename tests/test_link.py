@@ -200,7 +200,7 @@ def test_link_that_dies_mid_upload_fails_within_the_timeout_and_says_so(tmp_path
         vehicle.stop()
     assert result.exit_code == 1
     assert "upload failed: the vehicle stopped answering after" in result.output
-    assert "ArduPilot vehicle drops its mission" in result.output
+    assert "ArduPilot vehicle cuts its mission to the new count" in result.output
     assert "uploaded" not in result.output
     assert elapsed < 20
 
@@ -621,8 +621,9 @@ def test_a_tcp_vehicle_that_closes_the_link_is_one_error_not_a_flood(capfd) -> N
             link.upload(big_mission(20))
         assert time.monotonic() - start < 5.0
     # found by an audit: what the vehicle holds was not said
-    assert "before any item was sent; an ArduPilot vehicle drops its mission when it takes the count" in str(
-        lost.value
+    assert (
+        "before any item was sent; an ArduPilot vehicle cuts its mission to the new count when it takes"
+        in str(lost.value)
     )
     server.close()
     out, err = capfd.readouterr()
@@ -677,7 +678,7 @@ def test_a_failed_fence_upload_says_what_becomes_of_the_fence(tmp_path: Path) ->
     assert result.exit_code == 1
     assert "fence: upload failed" in result.output
     assert "keeps its previous fence until a fence upload completes" in result.output
-    assert "previous mission" not in result.output and "drops its" not in result.output
+    assert "previous mission" not in result.output and "cuts its" not in result.output
 
 
 def test_a_vehicle_that_speaks_mavlink_1_is_named_when_it_does_not_answer() -> None:
@@ -920,7 +921,7 @@ def test_an_upload_the_vehicle_never_answered_says_its_mission_is_unknown() -> N
     vehicle = ArduLikeVehicle(port, signing_key=bytes(range(32)))
     said = _failed_upload(vehicle, port, big_mission(6))
     assert "its heartbeat is signed and this link does not sign" in said and "--signing-key" in said
-    assert "nothing shows whether this one did: it holds its previous mission, or none" in said
+    assert "nothing shows whether this one did: it holds its previous mission, perhaps cut short" in said
     assert "now holds an incomplete" not in said
 
 
@@ -1059,7 +1060,10 @@ def test_an_interrupted_upload_says_what_the_vehicle_now_holds(
     if at == "verify":
         assert "accepted the upload (6 items)" in said and "not verified" in said
     elif at == 0:
-        assert "stopped before any item was sent" in said and "holds its previous mission, or none" in said
+        assert (
+            "stopped before any item was sent" in said
+            and "holds its previous mission, perhaps cut short" in said
+        )
     else:
         assert "stopped after 3 of 6 items" in said and "now holds an incomplete mission" in said
 
