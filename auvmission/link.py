@@ -189,6 +189,10 @@ class Link:
                 target = getattr(msg, "target_system", None)
                 if target not in (None, 0, GCS_SYSTEM):
                     continue
+                # found by an audit: an acknowledgement to another ground station's component on
+                # our system id (MAVProxy's 230) aborted our upload
+                if getattr(msg, "target_component", None) not in (None, 0, GCS_COMPONENT):
+                    continue
             if getattr(msg, "mission_type", MISSION_TYPE) != self.mission_type:
                 continue
             return msg

@@ -1240,3 +1240,26 @@ def test_a_lost_final_acknowledgement_that_a_probe_draws_an_error_for_is_checked
         result = link.upload(mission, verify=verify)
     assert "the final acknowledgement was lost" in result.note
     assert len(vehicle.stored) == len(mission.all_items)
+
+
+def test_an_acknowledgement_to_another_ground_stations_component_is_not_ours() -> None:
+    """Found by an audit: a MISSION_ACK DENIED the vehicle sent to MAVProxy (255/230), on our
+    system id, aborted our upload as a refusal."""
+    mission = big_mission(12)
+
+    class _OtherGcs(ArduLikeVehicle):
+        def _request(self, seq: int) -> None:
+            if seq == 5:
+                self.conn.mav.mission_ack_send(255, 230, mav.MAV_MISSION_DENIED, 0)
+            super()._request(seq)
+
+    port = free_port()
+    vehicle = _OtherGcs(port)
+    vehicle.start()
+    try:
+        with connect(f"udpout:127.0.0.1:{port}", timeout_s=0.3, retries=2) as link:
+            link.wait_vehicle(timeout_s=5.0)
+            assert link.upload(mission, verify=True).verified
+    finally:
+        vehicle.stop()
+    assert len(vehicle.stored) == len(mission.all_items)
