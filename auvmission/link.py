@@ -129,6 +129,7 @@ class Link:
         self._last_heartbeat = 0.0
         #: Unsigned heartbeats a signing link refused (counted by :func:`connect`).
         self.unsigned_heartbeats = 0
+        self.badsig_heartbeats = 0  # heartbeats signed with another key than ours
         self.mission_type = MISSION_TYPE  # of the transfer under way
 
     # -- plumbing ------------------------------------------------------------------------------
@@ -233,7 +234,12 @@ class Link:
         # found by an audit: --target-component alone said "no HEARTBEAT" where heartbeats came
         others = ", ".join(f"system {a} component {b}" for a, b in heard)
         got = f"heard only {others}" if others else "no HEARTBEAT"
-        if self.unsigned_heartbeats and not others:
+        if self.badsig_heartbeats and not others:
+            got = (
+                f"{self.badsig_heartbeats} HEARTBEAT(s) signed with another key: the vehicle signs "
+                "with a key other than this one; give the vehicle's key"
+            )
+        elif self.unsigned_heartbeats and not others:
             got = (
                 f"{self.unsigned_heartbeats} unsigned HEARTBEAT(s), which a signing link ignores: the "
                 "vehicle does not sign; give no signing key, or set this key on the vehicle"
@@ -610,9 +616,19 @@ def connect(
         # unsigned messages are still refused; their heartbeats are counted, so that a vehicle
         # that does not sign is said to be one (found by an audit: "no vehicle heard", though it
         # sent its heartbeats)
-        def unsigned(_mav: object, msg_id: int) -> bool:
+        seen_bad = [0]
+
+        def unsigned(parser: object, msg_id: int) -> bool:
+            # pymavlink asks this of a message signed with another key too (found by an audit:
+            # a wrong key was said to be a vehicle that does not sign); its bad-signature count
+            # tells the two apart
+            bad = int(getattr(getattr(parser, "signing", None), "badsig_count", 0))
+            wrong_key, seen_bad[0] = bad > seen_bad[0], bad
             if msg_id == mav.MAVLINK_MSG_ID_HEARTBEAT:
-                link.unsigned_heartbeats += 1
+                if wrong_key:
+                    link.badsig_heartbeats += 1
+                else:
+                    link.unsigned_heartbeats += 1
             return False
 
         conn.setup_signing(signing_key, sign_outgoing=True, allow_unsigned_callback=unsigned)

@@ -1164,6 +1164,22 @@ def test_a_download_of_nothing_is_refused_whatever_types_are_asked(kinds: tuple[
             link.download_mission(kinds=kinds)
 
 
+def test_a_signing_link_to_a_vehicle_that_signs_with_another_key_says_so() -> None:
+    """Found by an audit: a wrong key was said to be a vehicle that does not sign (pymavlink asks
+    the unsigned callback of a message signed with another key too)."""
+    port = free_port()
+    vehicle = ArduLikeVehicle(port, signing_key=bytes(range(32)))
+    vehicle.start()
+    try:
+        with connect(f"udpout:127.0.0.1:{port}", signing_key=bytes(range(1, 33))) as link:
+            with pytest.raises(
+                LinkError, match=r"\(\d+ HEARTBEAT\(s\) signed with another key: the vehicle signs"
+            ):
+                link.wait_vehicle(timeout_s=2.5)
+    finally:
+        vehicle.stop()
+
+
 def test_a_signing_link_to_a_vehicle_that_does_not_sign_says_so() -> None:
     """Found by an audit: with a signing key and a vehicle that does not sign, the error said no
     vehicle was heard, though its (unsigned, so ignored) heartbeats came."""
