@@ -258,9 +258,17 @@ class UploadTransfer:
                 return True
             if not self.sent:
                 return False  # a stale acknowledgement of an earlier transfer
+            # found by an audit: a generic vehicle was said to keep its previous mission, where
+            # its ACCEPTED means it took what it had received as its mission
+            holds = (
+                link._holds_now("some")
+                if link._target().ardupilot
+                else f"an acceptance means the vehicle took the {len(self.sent)} items it received as its "
+                "mission: it holds an incomplete mission; download it to see, or upload again"
+            )
             raise LinkError(
                 f"upload failed: the vehicle acknowledged after only {len(self.sent)} of {self.count} "
-                f"items; {link._holds_now('some')}"
+                f"items; {holds}"
             )
         if result == mav.MAV_MISSION_INVALID_SEQUENCE and self.sent:
             # ArduPilot keeps the transfer alive; after our probe it means the vehicle holds item

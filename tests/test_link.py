@@ -1279,3 +1279,16 @@ def test_an_acknowledgement_to_another_ground_stations_component_is_not_ours() -
     finally:
         vehicle.stop()
     assert len(vehicle.stored) == len(mission.all_items)
+
+
+def test_a_generic_vehicle_that_accepts_early_is_said_to_hold_what_it_took() -> None:
+    """Found by an audit: a generic vehicle that acknowledged ACCEPTED after 6 of 11 items was
+    said to keep its previous mission; its acceptance means it took the 6 it had received (a generic
+    vehicle is sent the 11 mission items, no home)."""
+    with vehicle_link(generic=True, count_offset=-5) as (_, link):
+        with pytest.raises(LinkError) as failed:
+            link.upload(big_mission(12))
+    said = str(failed.value)
+    assert "acknowledged after only 6 of 11 items" in said
+    assert "took the 6 items it received as its mission: it holds an incomplete mission" in said
+    assert "keeps its previous" not in said
