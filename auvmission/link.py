@@ -438,7 +438,10 @@ class Link:
         """The vehicle's mission types ``kinds`` as one :class:`Mission`."""
         got = {kind: self.download(progress=progress, kind=kind) for kind in kinds}
         items = got.get("mission", [])
-        if not any(got.values()):  # found by an audit: refused for the mission alone, written for two
+        # ArduPilot returns its own home as item 0: its mission alone is no mission (found by an
+        # audit: a home-only file was written, "downloaded 1 items")
+        held = {k: v[1:] if k == "mission" and self._target().ardupilot else v for k, v in got.items()}
+        if not any(held.values()):  # found by an audit: refused for the mission alone, written for two
             what = {"mission": "mission", "fence": "fence", "rally": "rally points"}
             raise LinkError(f"the vehicle holds no {' and no '.join(what[k] for k in kinds)}")
         if not self._target().ardupilot:  # item 0 is a mission item there, and no home is held

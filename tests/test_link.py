@@ -1155,11 +1155,15 @@ def test_a_failed_mission_upload_says_the_fence_and_rally_points_were_not_sent(t
         (("fence", "rally"), "the vehicle holds no fence and no rally points"),
     ],
 )
-def test_a_download_of_nothing_is_refused_whatever_types_are_asked(kinds: tuple[str, ...], said: str) -> None:
+@pytest.mark.parametrize("generic", [True, False], ids=["generic", "ardupilot"])
+def test_a_download_of_nothing_is_refused_whatever_types_are_asked(
+    kinds: tuple[str, ...], said: str, generic: bool
+) -> None:
     """Found by an audit: an empty generic vehicle's mission was an error, but asked with its
-    fence it was written as a file of nothing."""
-    with vehicle_link(generic=True) as (_, link):
-        link.clear()  # a generic vehicle's cleared mission holds no item at all
+    fence it was written as a file of nothing; an ArduPilot vehicle's, its own home alone, was
+    written as a home-only file."""
+    with vehicle_link(generic=generic) as (_, link):
+        link.clear()  # a cleared mission: nothing on a generic vehicle, ArduPilot's home alone
         with pytest.raises(LinkError, match=f"^{said}$"):
             link.download_mission(kinds=kinds)
 
