@@ -208,6 +208,32 @@ def time_of_day(params: Sequence[float]) -> str | None:
     return ":".join("--" if f == -1 else f"{f:02d}" for f in fields)
 
 
+#: The params (1-based) that ArduPilot takes as NaN on upload, by command
+#: (``AP_Mission::sanity_check_params``); every other NaN (or infinity) refuses the upload.
+NAN_ALLOWED = {16: (4,), 21: (4,), 22: (4,), 84: (4,), 85: (3, 4)}
+
+
+def _upload_nan_findings(seq: int, item: MissionItem, name: str) -> list[Finding]:
+    """NaN params ArduPilot's mission library refuses the upload for (found by an audit: passed,
+    or said to store garbage; the vehicle answers MAV_MISSION_INVALID_PARAMn to the whole upload)."""
+    allowed = NAN_ALLOWED.get(item.command, ())
+    return [
+        Finding(
+            "error",
+            "nan-param",
+            f"{name} param{k} is {v}: ArduPilot refuses the whole upload (INVALID_PARAM{k}; "
+            + (
+                f"this command takes a NaN in {' and '.join(f'param{a}' for a in allowed)} only)"
+                if allowed
+                else "this command takes no NaN param)"
+            ),
+            seq,
+        )
+        for k, v in enumerate(item.params, start=1)
+        if (math.isnan(v) and k not in allowed) or math.isinf(v)
+    ]
+
+
 def _param_findings(seq: int, item: MissionItem, *, n_items: int) -> list[Finding]:
     """NaN where the command needs a number, and values out of the command's range."""
     out: list[Finding] = []
@@ -585,7 +611,13 @@ def check_items(
         if seq == 0:
             continue
         name = command_name(item.command)
-        findings.extend(_param_findings(seq, item, n_items=len(items)))
+        own = _param_findings(seq, item, n_items=len(items))
+        if vehicle == Profile.ARDUSUB.value:
+            refused = _upload_nan_findings(seq, item, name)
+            said = {f.message.split(" is ")[0] for f in refused}
+            own = [f for f in own if not (f.code == "nan-param" and f.message.split(" is ")[0] in said)]
+            findings.extend(refused)
+        findings.extend(own)
         if item.command == DO_SET_HOME:  # found by an audit: run by ArduSub, said nothing of
             current = item.params[0] == 1 or (item.lat_deg == 0 and item.lon_deg == 0 and item.alt_m == 0)
             to = (

@@ -688,3 +688,30 @@ def test_a_return_to_launch_ardusub_skips_is_not_flown() -> None:
     assert float(flown.depth1_m[-1]) == pytest.approx(10.0)  # it ends at the waypoint, 10 m deep
     generic = build_timeline(mission, proj, MissionConfig().replace("vehicle", profile="generic").vehicle)
     assert float(generic.depth1_m[-1]) == pytest.approx(0.0) and generic.duration_s > flown.duration_s + 60
+
+
+def test_a_nan_param_ardupilot_refuses_at_upload_is_an_error_saying_so() -> None:
+    """Found by an audit: NaN in a waypoint's param3, a speed change's param4, a loiter's param4
+    or a relay's param3 passed `check`; ArduPilot's sanity_check_params refuses the whole upload
+    (INVALID_PARAMn). A waypoint's or a surfacing's param4 may be NaN (its yaw)."""
+    nan = math.nan
+    refused = {
+        MissionItem(16, 3, 41.2, -8.76, -10.0, (0.0, 0.0, nan, 0.0)): 3,
+        MissionItem(178, 2, params=(1.0, 1.5, -1.0, nan)): 4,
+        MissionItem(19, 3, 41.2, -8.76, 0.0, (60.0, 0.0, 0.0, nan)): 4,
+        MissionItem(181, 2, params=(0.0, 1.0, nan, 0.0)): 3,
+    }
+    for item, k in refused.items():
+        said = [f.message for f in check_items(mission_with(item)) if f.code == "nan-param" and f.seq == 3]
+        assert (
+            len(said) == 1
+            and f"param{k} is nan: ArduPilot refuses the whole upload (INVALID_PARAM{k}" in said[0]
+        )
+        assert not [
+            f for f in check_items(mission_with(item), vehicle="generic") if "refuses the whole" in f.message
+        ]
+    for item in (
+        MissionItem(16, 3, 41.2, -8.76, -10.0, (0.0, 0.0, 0.0, nan)),
+        MissionItem(21, 3, 41.2, -8.76, 0.0, (0.0, 0.0, 0.0, nan)),
+    ):
+        assert "nan-param" not in codes(check_items(mission_with(item)))
