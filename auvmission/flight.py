@@ -290,7 +290,17 @@ class Flight:
             )
             self.hold(seq, params[0])
         elif cmd == NAV_LAND:
-            self.move(seq, self.target_of(seq), 0.0)
+            spot = self.target_of(seq)
+            radius = self.vehicle.acceptance_radius_m
+            if (
+                self.vehicle.profile == Profile.ARDUSUB
+                and math.dist(self.pos, spot) > radius + ACCEPT_TOLERANCE_M
+            ):
+                # found by an audit (it was flown as one slanted climb): ArduSub's do_surface goes
+                # to the location at the depth it is at, and verify_surface then ascends there
+                self.move(seq, spot, self.depth, radius)
+                spot = self.pos
+            self.move(seq, spot, 0.0)
         elif cmd == NAV_LOITER_TIME:
             self.move(seq, self.target_of(seq), self.depth_of(seq), target_alt=self.alt_of(seq))
             self.hold(seq, params[0])

@@ -402,3 +402,27 @@ def test_a_loop_too_long_to_model_is_one_error_saying_so(monkeypatch) -> None:
         )
         with pytest.raises(InputError, match=r"runs past 1,000 items flown \(its DO_JUMP loops"):
             build_timeline(Mission(home, items), proj, MissionConfig().vehicle)
+
+
+def test_a_surfacing_elsewhere_goes_there_at_depth_then_rises_on_ardusub() -> None:
+    """Found by an audit: a NAV_LAND 111 m from the vehicle was flown as one slanted climb;
+    ArduSub's do_surface goes to the location at the depth it is at, and verify_surface then
+    ascends there (a generic vehicle keeps the slanted climb)."""
+    home = MissionItem(16, 0, 41.2, -8.76, 0.0)
+    proj = Projection.from_crs("EPSG:32629")
+    items = (MissionItem(16, 3, 41.2, -8.76, -30.0), MissionItem(21, 3, 41.201, -8.76, 0.0))
+    sub = MissionConfig().vehicle
+    flown = build_timeline(Mission(home, items), proj, sub)
+    last = flown.seq == 2
+    assert np.allclose(flown.depth0_m[last][0], 30.0) and np.allclose(flown.depth1_m[last][-1], 0.0)
+    flat = last & np.isclose(flown.depth0_m, 30.0) & np.isclose(flown.depth1_m, 30.0)
+    assert flat.any()  # the way there, at 30 m
+    rise = last & (flown.horizontal_m < 1e-6)
+    assert rise.any() and np.isclose(flown.depth1_m[rise][-1], 0.0)  # then straight up
+    across = float(flown.horizontal_m[last].sum())
+    expected = across / sub.speed_mps + 30.0 / sub.vertical_speed_mps
+    assert float((flown.t1_s - flown.t0_s)[last].sum()) == pytest.approx(expected, rel=1e-6)
+    slanted = build_timeline(
+        Mission(home, items), proj, MissionConfig().replace("vehicle", profile="generic").vehicle
+    )
+    assert slanted.duration_s < flown.duration_s - 30.0
