@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 from auvmission.config import VehicleConfig
 from auvmission.enums import Profile
 from auvmission.errors import InputError
-from auvmission.item_rules import JUMP_FOREVER, ardusub_skips, jump_target_valid, time_of_day
+from auvmission.item_rules import JUMP_FOREVER, MAX_JUMP_LOOPS, ardusub_skips, jump_target_valid, time_of_day
 from auvmission.items import (
     CONDITION_DELAY,
     DO_CHANGE_SPEED,
@@ -329,11 +329,25 @@ class Flight:
                     "the mission here; replay stops)"
                 )
                 return None
-            if repeat == JUMP_FOREVER:
+            # found by an audit: AP_Mission's get_next_cmd follows at most MAX_JUMP_LOOPS jumps
+            # in one search for the next command, and fails past them: a loop of jumps alone (a
+            # jump to itself, to another jump) ends the mission
+            only_jumps = all(
+                i.command == DO_JUMP for i in self.items[min(target, seq) : max(target, seq) + 1]
+            )
+            if repeat == JUMP_FOREVER and not only_jumps:
                 self.unsupported[seq] = (
                     f"{command_name(cmd)} to {target} repeating forever (not followed: the vehicle "
                     "would loop until its battery runs out)"
                 )
+            elif only_jumps and (
+                repeat == JUMP_FOREVER or self.jumps_left.get(seq, repeat) >= MAX_JUMP_LOOPS
+            ):
+                self.unsupported[seq] = (
+                    f"{command_name(cmd)} to {target}: a loop of jumps alone, past the {MAX_JUMP_LOOPS} "
+                    "jumps ArduPilot follows in one search (the mission ends here; replay stops)"
+                )
+                return None
             else:  # a count below -1 never jumps (it has run 0 times, not fewer than the count)
                 left = self.jumps_left.setdefault(seq, repeat)
                 if left > 0:

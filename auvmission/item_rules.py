@@ -62,6 +62,7 @@ __all__ = [
     "ARDUSUB_COMMANDS",
     "JUMP_FOREVER",
     "LOCATION_COMMANDS",
+    "MAX_JUMP_LOOPS",
     "MAX_JUMP_REPEATS",
     "MISSION_LIBRARY_COMMANDS",
     "READ_PARAMS",
@@ -386,6 +387,9 @@ MAX_JUMP_REPEATS = 32767
 #: The DO_JUMP repeat count that jumps forever (AP_MISSION_JUMP_REPEAT_FOREVER); any other
 #: negative count never jumps (AP_Mission jumps while it has run fewer times than the count).
 JUMP_FOREVER = -1
+#: The most DO_JUMPs AP_Mission's get_next_cmd follows in one search for the next command; past
+#: them it fails, and the mission completes.
+MAX_JUMP_LOOPS = 64
 
 
 def jump_target_valid(target: float, n_items: int) -> bool:

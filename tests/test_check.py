@@ -586,8 +586,10 @@ def test_a_leg_the_map_counts_but_the_sonar_does_not_log_is_a_warning(
     transit along a no-go hole, parallel to the transects, was in its map while its commands had
     the sonar off there; check said nothing."""
     config = config_from_dict({"payload": {"sonar_control": "relay"}, "optimizer": {"sonar_legs": mode}})
-    down, line, far, land = clean_items()[0], wp(0.0, 10.0), wp(0.002, 10.0), clean_items()[3]
+    down, line, far = clean_items()[0], wp(0.0, 10.0), wp(0.002, 10.0)
     more = wp(0.004, 10.0)  # a second leg along the line: logged, or flown with the sonar off
+    # the surfacing where the line ends (ArduSub would go to another one at depth, sonar off)
+    land = MissionItem(NAV_LAND, FRAME_GLOBAL_RELATIVE_ALT, LAT + 0.004, LON, 0.0)
     items = [down, relay(1.0), line, far, *([] if logged else [relay(0.0)]), more, relay(0.0), land]
     found = [f for f in check_mission(Mission(HOME, tuple(items)), config) if f.code == "unlogged-sonar-leg"]
     assert bool(found) == warned, found

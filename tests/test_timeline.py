@@ -426,3 +426,24 @@ def test_a_surfacing_elsewhere_goes_there_at_depth_then_rises_on_ardusub() -> No
         Mission(home, items), proj, MissionConfig().replace("vehicle", profile="generic").vehicle
     )
     assert slanted.duration_s < flown.duration_s - 30.0
+
+
+def test_a_loop_of_jumps_alone_past_64_ends_the_mission_as_ardupilot_does() -> None:
+    """Found by an audit: a DO_JUMP to itself repeated 70 times (or forever) was flown past; the
+    mission library's get_next_cmd follows at most 64 jumps in one search, then fails, and the
+    mission completes there. A few repeats (3) are followed and lead on."""
+    home = MissionItem(16, 0, 41.2, -8.76, 0.0)
+    proj = Projection.from_crs("EPSG:32629")
+    vehicle = MissionConfig().vehicle
+    a, up = MissionItem(16, 3, 41.2, -8.76, -10.0), MissionItem(21, 3, 41.2, -8.76, 0.0)
+
+    def flown(repeat: float) -> Timeline:
+        jump = MissionItem(177, FRAME_MISSION, params=(2.0, repeat, 0.0, 0.0))  # to itself
+        return build_timeline(Mission(home, (a, jump, up)), proj, vehicle)
+
+    for repeat in (64.0, 70.0, -1.0):
+        ended = flown(repeat)
+        assert float(ended.depth1_m[-1]) == pytest.approx(10.0), repeat
+        assert [s for s, why in ended.unsupported if "past the 64 jumps" in why] == [2]
+    for repeat in (3.0, 63.0):
+        assert float(flown(repeat).depth1_m[-1]) == pytest.approx(0.0), repeat
