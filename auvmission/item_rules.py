@@ -325,7 +325,13 @@ def _param_findings(seq: int, item: MissionItem, *, n_items: int) -> list[Findin
                 )
             )
     if item.command == DO_JUMP and _finite(p[0]) and not (float(p[0]).is_integer() and 1 <= p[0] < n_items):
-        ends = "" if jump_target_valid(p[0], n_items) else ": ArduPilot ends the mission here"
+        # ArduPilot refuses such a jump at upload (MissionItemProtocol_Waypoints: a target of home or
+        # past the count), and its get_next_cmd would end the mission at it
+        ends = (
+            ""
+            if jump_target_valid(p[0], n_items)
+            else ": ArduPilot refuses the whole upload (ERROR), and would end the mission here"
+        )
         out.append(
             Finding(
                 "error",

@@ -13,12 +13,14 @@ import os
 from dataclasses import replace
 
 __all__ = [
+    "ARDUPILOT_KEPT_PARAMS",
     "INT32_MAX",
     "LOCAL_FRAMES",
     "MAX_ITEMS",
     "MISSION_TYPE",
     "MISSION_TYPES",
     "RESULT_NAMES",
+    "ardupilot_kept",
     "check_mission",
     "compare",
     "compare_items",

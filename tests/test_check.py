@@ -316,7 +316,8 @@ def test_a_do_jump_to_no_item_says_the_mission_ends_there(tmp_path: Path) -> Non
     findings = check_mission(Mission(home, items), MissionConfig(), budgets=False)
     said = {f.code: f.message for f in findings}
     assert said["param-range"].endswith(
-        "DO_JUMP target param1 = 9 is not an item of the mission: ArduPilot ends the mission here"
+        "DO_JUMP target param1 = 9 is not an item of the mission: ArduPilot refuses the whole upload "
+        "(ERROR), and would end the mission here"
     )
     assert said["ends-submerged"].startswith(
         "the mission ends 10.0 m deep at its DO_JUMP to no item (the 1 item(s) after it are never flown): "
