@@ -54,6 +54,7 @@ The candidates (a plan from spacings and surfacing positions, and its score) are
 
 from __future__ import annotations
 
+import math
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, replace
@@ -457,6 +458,9 @@ _STOPPED = {
 
 #: The baseline the search falls back on first (report.json's ``baselines`` name).
 FALLBACK = "fix-every-transect"
+#: The greedy-uniform baseline is mapped for the fallback only when its search map puts at most
+#: this many times the allowed share of cells below C.
+GREEDY_NEAR = 2.0
 #: The baselines it may fall back on (report.json's ``baselines``), in words.
 FALLBACKS = {
     FALLBACK: "uniform spacing, a GPS fix before every transect",
@@ -477,23 +481,30 @@ def _fallback(search: TimeSearch, best: TimeCandidate) -> tuple[tuple[TimeCandid
     lo, hi = search.extent
     widths = np.diff(np.array([lo, *base.pattern.offsets_m, hi], float))
     line_base = search.base_for(widths)
-    greedy = np.array(greedy_surfacing_result(line_base.plan, warn=False).positions, float)
-    options = [
-        (best, ""),
-        (search.evaluate(widths, line_base.start_positions), FALLBACK),
-        # found by an audit: a short search wrote a plan that missed the requirement beside a
-        # greedy-uniform baseline, the --no-optimize plan, that met it
-        (search.evaluate(widths, greedy), "greedy-uniform"),
-    ]
+    options = [(best, ""), (search.evaluate(widths, line_base.start_positions), FALLBACK)]
     ratio = search.setting.max_min_ratio
+
+    def meets(cand: TimeCandidate, cmap: CertaintyMap) -> bool:
+        return cmap.min_ratio <= ratio and cand.over_budget == 0 and cand.sigma_ok
 
     def rank(entry: tuple[TimeCandidate, CertaintyMap, str]) -> tuple[bool, float, bool, float, bool]:
         cand, cmap, name = entry
-        meets = cmap.min_ratio <= ratio and cand.over_budget == 0 and cand.sigma_ok
-        confirmed = meets and search.confirmed(cand, cmap)
-        return fallback_rank(meets, confirmed, cand.duration_s, cand.energy(), baseline=bool(name))
+        met = meets(cand, cmap)
+        confirmed = met and search.confirmed(cand, cmap)
+        return fallback_rank(met, confirmed, cand.duration_s, cand.energy(), baseline=bool(name))
 
     mapped = [(cand, search.full_resolution(cand), name) for cand, name in options]
+    # found by an audit: a short search wrote a plan that missed the requirement beside a
+    # greedy-uniform baseline, the --no-optimize plan, that met it. It is mapped at full
+    # resolution only where it may be written: near the requirement on the search map and
+    # shorter than every option that meets it (a full map of a plan with few surfacings is the
+    # dearest of all: the 4 x box's took a minute)
+    positions = np.array(greedy_surfacing_result(line_base.plan, warn=False).positions, float)
+    greedy = search.evaluate(widths, positions)
+    shortest = min((c.duration_s for c, m, _ in mapped if meets(c, m)), default=math.inf)
+    near = greedy.min_ratio <= GREEDY_NEAR * ratio and greedy.sigma_ok and greedy.over_budget == 0
+    if near and greedy.duration_s < shortest:
+        mapped.append((greedy, search.full_resolution(greedy), "greedy-uniform"))
     cand, cmap, name = min(mapped, key=rank)
     return (cand, cmap), name
 

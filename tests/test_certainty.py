@@ -334,21 +334,29 @@ def test_evaluate_of_a_plan_at_a_fixed_angle_has_the_plans_cells(tmp_path: Path,
     reference = Path(__file__).resolve().parent.parent / "samples" / "reference" / "mission.toml"
     cfg = tmp_path / "m.toml"
     cfg.write_text(reference.read_text().replace('angle_deg = "auto"', f"angle_deg = {angle}"))
-    out = tmp_path / "out"
+    _evaluate_has_the_plans_map(area, cfg, tmp_path / "out", ("mission.waypoints", "mission.plan"))
+
+
+def _evaluate_has_the_plans_map(
+    area: Path, cfg: Path, out: Path, names: tuple[str, ...], *, mean_abs: float = 1e-9
+) -> None:
+    """``plan --no-optimize`` of the area, then ``evaluate`` of each of its files ``names``: the
+    same cells, MinRatio, mean (to ``mean_abs``: the files round positions) and subareas as the
+    plan's map."""
     runner = CliRunner()
     planned = runner.invoke(
         main, ["plan", str(area), "--config", str(cfg), "--no-optimize", "-o", str(out), "--json"]
     )
     assert planned.exit_code == 0, planned.output
     report = json.loads(planned.stdout)["certainty"]
-    for name in ("mission.waypoints", "mission.plan"):
+    for name in names:
         args = ["evaluate", str(out / name), "--area", str(area), "--config", str(cfg), "--json"]
         result = runner.invoke(main, args)
         assert result.exit_code == 0, result.output
         found = json.loads(result.stdout)
         assert found["cells"] == report["cells"]
         assert found["min_ratio"] == pytest.approx(report["min_ratio"], abs=1e-12)
-        assert found["mean"] == pytest.approx(report["mean"], abs=1e-9)
+        assert found["mean"] == pytest.approx(report["mean"], abs=mean_abs)
         assert [s["mean"] for s in found["subareas"]] == pytest.approx(
             [s["mean"] for s in report["subareas"]]
         )
@@ -361,27 +369,10 @@ def test_evaluate_of_a_plan_over_a_strip_narrower_than_its_spacing_has_the_plans
     spacing) the turns between the 20 m transects are longer than they are; ``evaluate`` of the
     plan's own file laid its map along the turns (85 degrees), with the turns as its sonar legs:
     2,416 cells and 10.6 % below C against the plan's 2,404 and 8.2 %, and the replay failed."""
-    lon0, lat0 = -8.76, 41.2
-    east, north = lon0 + 0.0071634, lat0 + 0.00018087
-    area = tmp_path / "strip.geojson"
-    ring = [[lon0, lat0], [east, lat0], [east, north], [lon0, north], [lon0, lat0]]
-    area.write_text(json.dumps({"type": "Polygon", "coordinates": [ring]}))
-    cfg = tmp_path / "strip.toml"
-    cfg.write_text(
-        "[survey]\nangle_deg = 0.0\nedge_offset_m = 2.0\n[requirements]\ncertainty = 0.6\n"
-        "max_min_ratio = 0.09\n[optimizer]\ncell_m = [5.0, 1.0]\n"
-    )
-    out = tmp_path / "out"
-    runner = CliRunner()
-    planned = runner.invoke(
-        main, ["plan", str(area), "--config", str(cfg), "--no-optimize", "-o", str(out), "--json"]
-    )
-    assert planned.exit_code == 0, planned.output
-    report = json.loads(planned.stdout)["certainty"]
-    args = ["evaluate", str(out / "mission.waypoints"), "--area", str(area), "--config", str(cfg), "--json"]
-    found = json.loads(runner.invoke(main, args).stdout)
-    assert found["cells"] == report["cells"]
-    assert found["min_ratio"] == pytest.approx(report["min_ratio"], abs=1e-12)
+    from metric_area import narrow_strip_files
+
+    area, cfg = narrow_strip_files(tmp_path)
+    _evaluate_has_the_plans_map(area, cfg, tmp_path / "out", ("mission.waypoints",), mean_abs=1e-8)
 
 
 def test_legs_nearly_along_the_lines_that_parallel_leaves_out_are_said() -> None:

@@ -67,11 +67,14 @@ def check_received(plan, mission: Mission) -> None:
 
 
 @contextmanager
-def vehicle_link(**vehicle_kw: Any) -> Iterator[tuple[ArduLikeVehicle, Link]]:
-    """An ArduPilot-like vehicle (``vehicle_kw``: its options) and a link to it, with short waits
-    (0.3 s, 2 retries), its heartbeat heard; the vehicle is stopped afterwards."""
+def vehicle_link(
+    kind: type[ArduLikeVehicle] = ArduLikeVehicle, **vehicle_kw: Any
+) -> Iterator[tuple[ArduLikeVehicle, Link]]:
+    """An ArduPilot-like vehicle (``kind``, a subclass that misbehaves; ``vehicle_kw``: its
+    options) and a link to it, with short waits (0.3 s, 2 retries), its heartbeat heard; the
+    vehicle is stopped afterwards."""
     port = free_port()
-    vehicle = ArduLikeVehicle(port, **vehicle_kw)
+    vehicle = kind(port, **vehicle_kw)
     vehicle.start()
     try:
         with connect(f"udpout:127.0.0.1:{port}", timeout_s=0.3, retries=2) as link:
@@ -1273,15 +1276,8 @@ def test_an_acknowledgement_to_another_ground_stations_component_is_not_ours() -
                 self.conn.mav.mission_ack_send(255, 230, mav.MAV_MISSION_DENIED, 0)
             super()._request(seq)
 
-    port = free_port()
-    vehicle = _OtherGcs(port)
-    vehicle.start()
-    try:
-        with connect(f"udpout:127.0.0.1:{port}", timeout_s=0.3, retries=2) as link:
-            link.wait_vehicle(timeout_s=5.0)
-            assert link.upload(mission, verify=True).verified
-    finally:
-        vehicle.stop()
+    with vehicle_link(_OtherGcs) as (vehicle, link):
+        assert link.upload(mission, verify=True).verified
     assert len(vehicle.stored) == len(mission.all_items)
 
 

@@ -441,20 +441,9 @@ def test_a_search_that_finds_no_plan_meeting_it_may_write_the_greedy_baseline(tm
     """Found by an audit: a short search over a 600 m x 20 m strip wrote its best plan, 10.6 %
     below C where 9 % are allowed, beside a greedy-uniform baseline (the --no-optimize plan)
     that met it and was shorter; only the fix-every-transect baseline was a fallback."""
-    lon0, lat0 = -8.76, 41.2
-    ring = [
-        [lon0, lat0],
-        [lon0 + 0.0071634, lat0],
-        [lon0 + 0.0071634, lat0 + 0.00018087],
-        [lon0, lat0 + 0.00018087],
-    ]
-    area = tmp_path / "strip.geojson"
-    area.write_text(json.dumps({"type": "Polygon", "coordinates": [[*ring, ring[0]]]}))
-    cfg = tmp_path / "strip.toml"
-    cfg.write_text(
-        "[survey]\nangle_deg = 0.0\nedge_offset_m = 2.0\n[requirements]\ncertainty = 0.6\n"
-        "max_min_ratio = 0.09\n[optimizer]\ncell_m = [5.0, 1.0]\niterations = 10\n"
-    )
+    from metric_area import narrow_strip_files
+
+    area, cfg = narrow_strip_files(tmp_path, iterations=10)
     args = ["plan", str(area), "--config", str(cfg), "-o", str(tmp_path / "out"), "--json"]
     result = CliRunner().invoke(main, args, catch_exceptions=False)
     assert result.exit_code == 0, result.output
