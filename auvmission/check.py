@@ -375,8 +375,8 @@ def _end_findings(mission: Mission, timeline: Timeline) -> list[Finding]:
             "warning",
             "ends-submerged",
             f"the mission ends {depth:.1f} m deep{where} the vehicle holds there (ArduSub "
-            "loiters) until the operator takes over; end it with a surfacing (NAV_LAND, or a waypoint "
-            "at altitude 0) to recover the vehicle",
+            "loiters) until the operator takes over; end it with a surfacing (NAV_LAND: ArduSub keeps "
+            "its depth at a waypoint at altitude 0) to recover the vehicle",
             last,
         )
     ]

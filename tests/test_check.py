@@ -619,6 +619,8 @@ def test_a_mission_that_leaves_the_vehicle_under_water_says_so() -> None:
     ends = [f for f in deep if f.code == "ends-submerged"]
     assert len(ends) == 1 and ends[0].severity == "warning" and ends[0].seq == 3
     assert ends[0].message.startswith("the mission ends 10.0 m deep")
+    # found by an audit: it advised a waypoint at altitude 0, which ArduSub flies at its depth
+    assert "(NAV_LAND: ArduSub keeps its depth at a waypoint at altitude 0)" in ends[0].message
 
 
 @pytest.mark.parametrize("current", [True, False], ids=["current-position", "a-position"])
