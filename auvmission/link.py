@@ -482,7 +482,11 @@ class Link:
         )
         if problems:
             more = f" (and {len(problems) - 3} more)" if len(problems) > 3 else ""
-            raise LinkError("verify failed: " + "; ".join(problems[:3]) + more)
+            # found by an audit: it did not say that the vehicle accepted, and holds, what differs
+            raise LinkError(
+                "verify failed: the vehicle accepted the upload, and what it holds differs from what was "
+                "sent: " + "; ".join(problems[:3]) + more
+            )
 
     def verify(self, mission: Mission, *, only: str | None = None) -> None:
         """Download each mission type the mission holds and compare it item by item."""

@@ -1292,3 +1292,19 @@ def test_a_generic_vehicle_that_accepts_early_is_said_to_hold_what_it_took() -> 
     assert "acknowledged after only 6 of 11 items" in said
     assert "took the 6 items it received as its mission: it holds an incomplete mission" in said
     assert "keeps its previous" not in said
+
+
+def test_a_verify_that_finds_a_difference_says_the_vehicle_accepted_and_holds_it() -> None:
+    """Found by an audit: "verify failed: item 2: ..." did not say that the vehicle had accepted
+    the upload and now holds the items that differ."""
+    mission = big_mission(8)
+    with vehicle_link() as (vehicle, link):
+        link.upload(mission)
+        vehicle.stores[0][2].x += 1000  # the vehicle holds item 2 about 10 m away
+        with pytest.raises(LinkError) as failed:
+            link.verify(mission)
+    said = str(failed.value)
+    assert said.startswith(
+        "mission: verify failed: the vehicle accepted the upload, and what it holds differs"
+    )
+    assert "item 2: x/y" in said
