@@ -28,6 +28,7 @@ are pymavlink's).
 from __future__ import annotations
 
 import math
+import struct
 from collections.abc import Sequence
 
 from auvmission.enums import Profile
@@ -214,6 +215,15 @@ def time_of_day(params: Sequence[float]) -> str | None:
 NAN_ALLOWED = {16: (4,), 21: (4,), 22: (4,), 84: (4,), 85: (3, 4)}
 
 
+def _upload_refused_params(item: MissionItem) -> frozenset[int]:
+    """The params (1-based) whose NaN or infinity ArduPilot's mission library refuses the upload
+    for (``AP_Mission::sanity_check_params``)."""
+    allowed = NAN_ALLOWED.get(item.command, ())
+    return frozenset(
+        k for k, v in enumerate(item.params, start=1) if (math.isnan(v) and k not in allowed) or math.isinf(v)
+    )
+
+
 def _upload_nan_findings(seq: int, item: MissionItem, name: str) -> list[Finding]:
     """NaN params ArduPilot's mission library refuses the upload for (found by an audit: passed,
     or said to store garbage; the vehicle answers MAV_MISSION_INVALID_PARAMn to the whole upload)."""
@@ -231,17 +241,20 @@ def _upload_nan_findings(seq: int, item: MissionItem, name: str) -> list[Finding
             seq,
         )
         for k, v in enumerate(item.params, start=1)
-        if (math.isnan(v) and k not in allowed) or math.isinf(v)
+        if k in _upload_refused_params(item)
     ]
 
 
-def _param_findings(seq: int, item: MissionItem, *, n_items: int) -> list[Finding]:
-    """NaN where the command needs a number, and values out of the command's range."""
+def _param_findings(
+    seq: int, item: MissionItem, *, n_items: int, said: frozenset[int] = frozenset()
+) -> list[Finding]:
+    """NaN where the command needs a number (but in the params ``said`` already), and values out
+    of the command's range."""
     out: list[Finding] = []
     name = command_name(item.command)
     p = item.params
     for k in READ_PARAMS.get(item.command, ()):
-        if not _finite(p[k - 1]):
+        if not _finite(p[k - 1]) and k not in said:
             out.append(
                 Finding(
                     "error",
@@ -441,8 +454,6 @@ def _payload(item: MissionItem) -> bytes | None:
     """The first 8 bytes of AP_Mission's command union for a command that carries no location and
     that the mission library hands to ArduSub's ``start_command`` (its packed structs: the change
     of speed, the delays, the distance, the yaw), or None for the others."""
-    import struct
-
     p = item.params
     f = [float(v) if math.isfinite(v) else math.nan for v in p]
     if item.command == NAV_RETURN_TO_LAUNCH:
@@ -621,13 +632,11 @@ def check_items(
         if seq == 0:
             continue
         name = command_name(item.command)
-        own = _param_findings(seq, item, n_items=len(items))
-        if vehicle == Profile.ARDUSUB.value:
-            refused = _upload_nan_findings(seq, item, name)
-            said = {f.message.split(" is ")[0] for f in refused}
-            own = [f for f in own if not (f.code == "nan-param" and f.message.split(" is ")[0] in said)]
-            findings.extend(refused)
-        findings.extend(own)
+        ardupilot = vehicle == Profile.ARDUSUB.value
+        if ardupilot:
+            findings.extend(_upload_nan_findings(seq, item, name))
+        said = _upload_refused_params(item) if ardupilot else frozenset()
+        findings.extend(_param_findings(seq, item, n_items=len(items), said=said))
         if item.command == DO_SET_HOME:  # found by an audit: run by ArduSub, said nothing of
             current = item.params[0] == 1 or (item.lat_deg == 0 and item.lon_deg == 0 and item.alt_m == 0)
             to = (

@@ -41,6 +41,7 @@ from auvmission.wire import (
     mav,
     mavutil,
     mission_parts,
+    mission_type_name,
     sendable_parts,
     sends_home,
     wire_xy,
@@ -290,7 +291,7 @@ class Link:
         ``unheard`` (no item was requested and nothing answered the count), ``some`` or ``all``
         (every item sent, and no acknowledgement nor a download shows what the vehicle took)."""
         v = self._target()
-        kind = {code: name for name, code in MISSION_TYPES.items()}.get(self.mission_type, "mission")
+        kind = mission_type_name(self.mission_type)
         what = {"rally": "rally points"}.get(kind, kind)
         if sent == "none" or (sent == "unheard" and not v.ardupilot):
             return f"the vehicle still holds its previous {what}"
@@ -462,7 +463,7 @@ class Link:
         some items (:func:`auvmission.wire.ardupilot_kept`), else None (compared in full)."""
         if not self._target().ardupilot:
             return None
-        return {code: name for name, code in MISSION_TYPES.items()}.get(self.mission_type, "mission")
+        return mission_type_name(self.mission_type)
 
     def _holds(self, items: list[MissionItem]) -> bool:
         try:

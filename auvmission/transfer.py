@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Any
 from auvmission.errors import InputError, LinkError, LinkLost
 from auvmission.holding import OutputInterrupted
 from auvmission.items import MissionItem
-from auvmission.wire import MISSION_TYPES, RESULT_NAMES, item_from_message, mav, result_message
+from auvmission.wire import RESULT_NAMES, item_from_message, mav, mission_type_name, result_message
 
 if TYPE_CHECKING:
     from auvmission.link import Link
@@ -349,7 +349,7 @@ def download_items(link: Link, progress: Progress | None) -> list[MissionItem]:
             break
     if count is None and acks:  # found by an audit: acknowledged, yet said not to answer
         results = ", ".join(sorted({RESULT_NAMES.get(r, str(r)) for r in acks}))
-        kind = {code: name for name, code in MISSION_TYPES.items()}.get(link.mission_type, "mission")
+        kind = mission_type_name(link.mission_type)
         raise LinkError(
             f"download failed: the vehicle answered MISSION_REQUEST_LIST with MISSION_ACK ({results}) "
             f"instead of MISSION_COUNT, {len(acks)} times in {link.retries + 1} requests: it does not "

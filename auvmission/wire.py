@@ -30,6 +30,7 @@ __all__ = [
     "mav",
     "mavutil",
     "mission_parts",
+    "mission_type_name",
     "result_message",
     "sendable_parts",
     "sends_home",
@@ -69,6 +70,18 @@ MISSION_TYPES: dict[str, int] = {
     MissionType.FENCE.value: mav.MAV_MISSION_TYPE_FENCE,
     MissionType.RALLY.value: mav.MAV_MISSION_TYPE_RALLY,
 }
+
+
+def mission_type_name(code: int) -> str:
+    """The name of a MAVLink mission type (``mission``, ``fence``, ``rally``; ``mission`` for an
+    unknown code).
+
+    >>> mission_type_name(mav.MAV_MISSION_TYPE_FENCE)
+    'fence'
+    """
+    return next((name for name, c in MISSION_TYPES.items() if c == code), "mission")
+
+
 INT32_MAX = 2**31 - 1
 #: MAVLink counts mission items (and numbers them) in 16 bits: home included, at most this many.
 MAX_ITEMS = MAX_MISSION_ITEMS
