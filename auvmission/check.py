@@ -34,7 +34,7 @@ from auvmission.errors import InputError
 from auvmission.fence import fence_problems
 from auvmission.findings import Finding
 from auvmission.item_rules import check_items, jump_target_valid
-from auvmission.items import DO_JUMP, NAV_LOITER_UNLIM, Mission
+from auvmission.items import DO_JUMP, NAV_LOITER_UNLIM, Mission, command_name
 from auvmission.navigation import NavigationModel, navigation_model
 from auvmission.projection import Projection
 from auvmission.timeline import SURFACE_DEPTH_M, FlownMission, Timeline, fly_mission
@@ -382,6 +382,20 @@ def _end_findings(mission: Mission, timeline: Timeline) -> list[Finding]:
     ]
 
 
+def _not_run_findings(mission: Mission, timeline: Timeline) -> list[Finding]:
+    """A warning for each DO or condition command the vehicle reaches but never runs (found by an
+    audit: a sonar switch after an item ArduSub skips was said to run): the timeline's note says
+    why (a condition that does not hold before the next navigation item, or a skipped item before
+    it, where ArduPilot's mission library stops running DO commands)."""
+    notes = dict(timeline.unsupported)
+    items = mission.all_items
+    return [
+        Finding("warning", "not-run", notes.get(seq, command_name(items[seq].command)), seq)
+        for seq in timeline.not_run
+        if 0 <= seq < len(items)
+    ]
+
+
 def check_mission(
     mission: Mission,
     config: MissionConfig,
@@ -462,6 +476,7 @@ def check_mission(
             return findings
     if flown.timeline is not None:
         findings += _end_findings(mission, flown.timeline)
+        findings += _not_run_findings(mission, flown.timeline)
         bathymetry = None
         if config.survey.bathymetry:
             bathymetry = read_bathymetry(config.survey.bathymetry, crs=config.survey.bathymetry_crs)

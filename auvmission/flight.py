@@ -10,6 +10,7 @@ are kept here.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -18,7 +19,15 @@ from numpy.typing import NDArray
 from auvmission.config import VehicleConfig
 from auvmission.enums import Profile
 from auvmission.errors import InputError
-from auvmission.item_rules import JUMP_FOREVER, MAX_JUMP_LOOPS, ardusub_skips, jump_target_valid, time_of_day
+from auvmission.item_rules import (
+    CONDITION_DISTANCE,
+    JUMP_FOREVER,
+    MAX_JUMP_LOOPS,
+    ardusub_skips,
+    is_navigation,
+    jump_target_valid,
+    time_of_day,
+)
 from auvmission.items import (
     CONDITION_DELAY,
     DO_CHANGE_SPEED,
@@ -49,19 +58,22 @@ SURFACE_DEPTH_M = 0.3
 #: audit: one plan's length differed by 6 m between its .waypoints, its .plan and report.json).
 ACCEPT_TOLERANCE_M = 1e-3
 
-#: The navigation commands the timeline flies: the DO commands after one run while the next is flown.
-_NAVIGATION = frozenset(
-    {
-        NAV_WAYPOINT,
-        NAV_SPLINE_WAYPOINT,
-        NAV_LAND,
-        NAV_LOITER_TIME,
-        NAV_RETURN_TO_LAUNCH,
-        NAV_DELAY,
-        NAV_LOITER_UNLIM,
-        NAV_LOITER_TURNS,
-    }
-)
+
+def _within_s(to_target_m: float, travel_m: float, leg_s: float, within_m: float) -> float:
+    """When (s after it starts) a leg that starts ``to_target_m`` from its destination and flies
+    ``travel_m`` towards it in ``leg_s`` comes within ``within_m`` of it; inf when it does not.
+
+    >>> _within_s(100.0, 100.0, 50.0, 20.0), _within_s(100.0, 70.0, 35.0, 20.0)
+    (40.0, inf)
+    >>> _within_s(10.0, 10.0, 5.0, 20.0)
+    0.0
+    """
+    if to_target_m <= within_m:
+        return 0.0
+    short = to_target_m - within_m
+    if travel_m < short - 1e-9 or travel_m <= 0.0:
+        return math.inf
+    return leg_s * short / travel_m
 
 
 #: DO_CHANGE_SPEED speed types (param1, MAVLink's SPEED_TYPE) that set a vertical speed: climb
@@ -97,9 +109,22 @@ class Flight:
     skipped: list[int] = field(default_factory=list)
     switches: list[tuple[int, int, int, float, float]] = field(default_factory=list)
     jumps_left: dict[int, int] = field(default_factory=dict)
-    #: When the next DO command may run (CONDITION_DELAY), and the DO commands held back till then.
+    #: When the next DO command may run (CONDITION_DELAY), and the DO commands held back till then
+    #: (due, seq, command, param1, param2, the condition that held it back).
     do_clock: float = 0.0
-    deferred: list[tuple[float, int, int, float, float]] = field(default_factory=list)
+    deferred: list[tuple[float, int, int, float, float, str]] = field(default_factory=list)
+    #: After a CONDITION_DISTANCE: the conditions and DO commands that follow it, as ``(kind,
+    #: value, seq, command, param1, param2)`` (kind "delay", "distance" or "do"), timed when the
+    #: leg to the next navigation item starts (``_open_gate``), from ``gate_clock``.
+    gate: list[tuple[str, float, int, int, float, float]] = field(default_factory=list)
+    gate_clock: float = 0.0
+    #: Whether a DO or condition command has been reached since the last navigation item, and why
+    #: the DO commands until the next one are not run ('' when they are): ArduPilot's mission
+    #: library runs them one after another from the first, up to a navigation item, flown or not.
+    do_since_nav: bool = False
+    do_cut: str = ""
+    #: The DO and condition commands the vehicle never runs (an ArduSub-skipped item before them).
+    not_run: list[int] = field(default_factory=list)
 
     def move(
         self,
@@ -113,6 +138,7 @@ class Flight:
         when the target is a terrain-frame item)."""
         self.alt = target_alt
         horizontal = math.dist(self.pos, target)
+        to_target = horizontal
         end = target
         pos = self.pos
         if accept_m > 0.0 and horizontal > accept_m + ACCEPT_TOLERANCE_M:
@@ -123,6 +149,9 @@ class Flight:
             end = (pos[0] + f * (target[0] - pos[0]), pos[1] + f * (target[1] - pos[1]))
             horizontal -= accept_m
         depth = self.depth
+        if self.gate:
+            leg_s = max(horizontal / self.speed, abs(target_depth - depth) / self.vehicle.vertical_speed_mps)
+            self._open_gate(lambda d: _within_s(to_target, horizontal, leg_s, d) + self.t)
         while True:
             vertical = abs(target_depth - depth)
             duration = max(horizontal / self.speed, vertical / self.vehicle.vertical_speed_mps)
@@ -160,6 +189,8 @@ class Flight:
         self.pos, self.depth, self.t = target, target_depth, self.t + duration
 
     def hold(self, seq: int, seconds: float) -> None:
+        if self.gate:  # held at the destination: within any distance of it
+            self._open_gate(lambda d: self.t)
         if seconds <= 0.0:
             return
         pos = self.pos
@@ -191,13 +222,29 @@ class Flight:
             self.fixes.append((self.t, *pos))
 
     def do(self, seq: int, cmd: int, params: list[float]) -> None:
-        """Run a DO command now, or when the CONDITION_DELAYs before it since the last navigation
-        command was reached have run out (ArduPilot's mission library holds the DO commands after
-        a condition until it is met)."""
-        if self.do_clock > self.t:
-            self.deferred.append((self.do_clock, seq, cmd, params[0], params[1]))
+        """Run a DO command now, or when the CONDITION_DELAYs and CONDITION_DISTANCEs before it
+        since the last navigation command was reached hold (ArduPilot's mission library holds the
+        DO commands after a condition until it is met)."""
+        if self.gate:
+            self.gate.append(("do", 0.0, seq, cmd, params[0], params[1]))
+        elif self.do_clock > self.t:
+            self.deferred.append((self.do_clock, seq, cmd, params[0], params[1], "a CONDITION_DELAY"))
         else:
             self._run(seq, cmd, params[0], params[1])
+
+    def _open_gate(self, reached_at: Callable[[float], float]) -> None:
+        """Time the commands after a CONDITION_DISTANCE as the leg to the next navigation item
+        starts: ``reached_at(d)`` is when the vehicle comes within d metres (horizontally) of its
+        destination on it, inf when it does not (ArduPilot's verify_within_distance)."""
+        clock = self.gate_clock
+        for kind, value, seq, cmd, p1, p2 in self.gate:
+            if kind == "delay":
+                clock += max(0.0, value)
+            elif kind == "distance":
+                clock = max(clock, reached_at(max(0.0, value)))
+            else:
+                self.deferred.append((clock, seq, cmd, p1, p2, "a CONDITION_DISTANCE"))
+        self.gate.clear()
 
     def _run(self, seq: int, cmd: int, param1: float, param2: float) -> None:
         if cmd == DO_CHANGE_SPEED:
@@ -219,19 +266,24 @@ class Flight:
         """Run the held-back DO commands that are due by now (each at its own time: a later
         CONDITION_DELAY holds back only the commands after it)."""
         while self.deferred and self.deferred[0][0] <= self.t:
-            _, seq, cmd, p1, p2 = self.deferred.pop(0)
+            _, seq, cmd, p1, p2, _ = self.deferred.pop(0)
             self._run(seq, cmd, p1, p2)
 
     def reached(self) -> None:
         """A navigation command is done: the DO commands still held back by a condition are
         dropped, as ArduPilot drops them when it moves on to the next navigation command."""
-        for _, seq, cmd, _, _ in self.deferred:
+        held = [(seq, cmd, cause) for _, seq, cmd, _, _, cause in self.deferred]
+        held += [(seq, cmd, "a CONDITION_DISTANCE") for kind, _, seq, cmd, _, _ in self.gate if kind == "do"]
+        for seq, cmd, cause in held:
             self.unsupported[seq] = (
-                f"{command_name(cmd)} after a CONDITION_DELAY (not run: the vehicle reached the next "
-                "navigation item first, and ArduPilot then drops it)"
+                f"{command_name(cmd)} after {cause} (not run: the vehicle reached the next "
+                "navigation item before the condition held, and ArduPilot then drops it)"
             )
+            self.not_run.append(seq)
         self.deferred.clear()
+        self.gate.clear()
         self.do_clock = self.t
+        self.do_since_nav, self.do_cut = False, ""
 
     def target_of(self, seq: int) -> tuple[float, float]:
         item = self.items[seq]
@@ -269,11 +321,35 @@ class Flight:
         """Fly item ``seq``; the next item's seq, or None when the replay stops here."""
         item = self.items[seq]
         cmd = item.command
+        navigation = is_navigation(cmd)
+        if not navigation and cmd != DO_JUMP:  # DO_JUMPs are followed by the search itself
+            if self.do_cut:
+                self.unsupported[seq] = f"{command_name(cmd)} {self.do_cut}"
+                self.not_run.append(seq)
+                return seq + 1
+            self.do_since_nav = True
         if self.vehicle.profile == Profile.ARDUSUB and ardusub_skips(item):
             # its start_command refuses the item and the mission library goes on to the next one,
             # as `auvmission check` says (an error): the vehicle neither goes there nor waits
             self.unsupported[seq] = f"{command_name(cmd)} (skipped: ArduSub does not fly it as written)"
             self.skipped.append(seq)
+            # found by an audit: AP_Mission's advance_current_do_cmd runs the DO commands one
+            # after another from the first after a navigation item, and stops at the next
+            # navigation item, started or not; a refused CONDITION_DISTANCE (distance 0 to reach)
+            # never completes. The DO commands after either wait for the next navigation item
+            # flown, which drops them
+            if navigation and self.do_since_nav:
+                self.do_cut = (
+                    f"(not run: it follows item {seq}, {command_name(cmd)}, which ArduSub skips; "
+                    "ArduPilot runs the DO commands after a navigation item only up to the next one, "
+                    "flown or skipped)"
+                )
+            elif cmd == CONDITION_DISTANCE:
+                self.do_cut = (
+                    f"(not run: it follows item {seq}, a CONDITION_DISTANCE that ArduSub refuses and "
+                    "that so never holds; ArduPilot drops the DO commands after it at the next "
+                    "navigation item)"
+                )
             return seq + 1
         # NaN params mean "unchanged" or "the default": none of them moves or holds the vehicle
         params = [0.0 if math.isnan(v) else v for v in item.params]
@@ -315,7 +391,14 @@ class Flight:
                     "depends on when it is flown, up to a day; not modelled, 0 s)"
                 )
         elif cmd == CONDITION_DELAY:  # the vehicle flies on; the DO commands after it wait
-            self.do_clock = max(self.do_clock, self.t) + max(0.0, params[0])
+            if self.gate:
+                self.gate.append(("delay", params[0], seq, cmd, 0.0, 0.0))
+            else:
+                self.do_clock = max(self.do_clock, self.t) + max(0.0, params[0])
+        elif cmd == CONDITION_DISTANCE:  # the DO commands after it wait till the vehicle is near
+            if not self.gate:
+                self.gate_clock = max(self.do_clock, self.t)
+            self.gate.append(("distance", params[0], seq, cmd, 0.0, 0.0))
         elif cmd in (DO_CHANGE_SPEED, DO_SET_RELAY, DO_SET_SERVO):
             self.do(seq, cmd, params)
         elif cmd == DO_JUMP:
@@ -362,6 +445,6 @@ class Flight:
             self.unsupported[seq] = f"{command_name(cmd)} (flown as a waypoint, turns not modelled)"
         else:
             self.unsupported[seq] = f"{command_name(cmd)} (ignored)"
-        if cmd in _NAVIGATION:
+        if navigation:  # flown, or (ignored) started and done at once: the DO commands before it end
             self.reached()
         return nxt

@@ -71,6 +71,7 @@ __all__ = [
     "VEHICLES",
     "ardusub_skips",
     "check_items",
+    "is_navigation",
     "jump_target_valid",
     "payload_frame_refusal",
     "time_of_day",
@@ -409,6 +410,22 @@ JUMP_FOREVER = -1
 #: The most DO_JUMPs AP_Mission's get_next_cmd follows in one search for the next command; past
 #: them it fails, and the mission completes.
 MAX_JUMP_LOOPS = 64
+
+
+#: Commands past MAV_CMD_NAV_LAST (95) that ArduPilot's mission library takes as navigation
+#: commands too (``is_nav_cmd``: NAV_SET_YAW_SPEED, NAV_SCRIPT_TIME, NAV_ATTITUDE_TIME).
+_LATE_NAV_COMMANDS = frozenset({213, 42702, 42703})
+
+
+def is_navigation(command: int) -> bool:
+    """Whether ArduPilot's mission library takes a command as a navigation command (one the
+    vehicle flies, which ends the DO commands before it), as its ``is_nav_cmd`` does: every
+    command up to MAV_CMD_NAV_LAST (95) and three later ones.
+
+    >>> is_navigation(16), is_navigation(82), is_navigation(112), is_navigation(42702)
+    (True, True, False, True)
+    """
+    return command <= 95 or command in _LATE_NAV_COMMANDS
 
 
 def jump_target_valid(target: float, n_items: int) -> bool:

@@ -116,6 +116,9 @@ class Timeline:
     terrain_alt_m: NDArray[np.float64] | None = field(default=None)
     #: missions flown one after another (:func:`combine_timelines`), each from its own first fix
     sorties: int = field(default=1)
+    #: the DO and condition commands the vehicle reaches but never runs (their ``unsupported``
+    #: note says why: a condition not met before the next navigation item, an item ArduSub skips)
+    not_run: tuple[int, ...] = field(default=())
 
     @classmethod
     def from_segments(
@@ -129,6 +132,7 @@ class Timeline:
         unsupported: tuple[tuple[int, str], ...] = (),
         switches: tuple[tuple[int, int, int, float, float], ...] = (),
         terrain_alt_m: Sequence[float] | None = None,
+        not_run: tuple[int, ...] = (),
     ) -> Timeline:
         """A timeline from rows ``(x0, y0, x1, y1, depth0_m, depth1_m, t0_s, t1_s)`` (one a
         segment), the segments' dives, items and motion, the fixes as ``(t_s, x, y)``, and the
@@ -150,6 +154,7 @@ class Timeline:
             unsupported=unsupported,
             switches=switches,
             terrain_alt_m=alt if alt is not None and np.isfinite(alt).any() else None,
+            not_run=not_run,
         )
 
     @property
@@ -366,6 +371,7 @@ def build_timeline(
         unsupported=tuple(sorted(flight.unsupported.items())),
         switches=tuple(flight.switches),
         terrain_alt_m=[r[11] for r in rows],
+        not_run=tuple(sorted(set(flight.not_run))),
     )
 
 
@@ -380,6 +386,7 @@ def combine_timelines(timelines: Sequence[Timeline], *, gap_s: float = 1.0) -> T
     }
     switches: list[tuple[int, int, int, float, float]] = []
     unsupported: list[tuple[int, str]] = []
+    not_run: list[int] = []
     t_offset, dive_offset, seg_offset, seq_offset = 0.0, 0, 0, 0
     for tl in timelines:
         parts["xy0"].append(tl.xy0)
@@ -396,6 +403,7 @@ def combine_timelines(timelines: Sequence[Timeline], *, gap_s: float = 1.0) -> T
         parts["alt"].append(np.full(len(tl.t0_s), np.nan) if tl.terrain_alt_m is None else tl.terrain_alt_m)
         switches.extend((k + seg_offset, s + seq_offset, c, p1, p2) for k, s, c, p1, p2 in tl.switches)
         unsupported.extend((s + seq_offset, w) for s, w in tl.unsupported)
+        not_run.extend(s + seq_offset for s in tl.not_run)
         t_offset += tl.duration_s + gap_s
         dive_offset += len(tl.fix_time_s)
         seg_offset += len(tl.t0_s)
@@ -417,4 +425,5 @@ def combine_timelines(timelines: Sequence[Timeline], *, gap_s: float = 1.0) -> T
         switches=tuple(switches),
         terrain_alt_m=cat["alt"] if np.isfinite(cat["alt"]).any() else None,
         sorties=sum(tl.sorties for tl in timelines),
+        not_run=tuple(not_run),
     )

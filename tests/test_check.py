@@ -720,3 +720,19 @@ def test_a_nan_param_ardupilot_refuses_at_upload_is_an_error_saying_so() -> None
         MissionItem(21, 3, 41.2, -8.76, 0.0, (0.0, 0.0, 0.0, nan)),
     ):
         assert "nan-param" not in codes(check_items(mission_with(item)))
+
+
+def test_a_do_command_the_vehicle_never_runs_is_a_warning() -> None:
+    """Found by an audit: DO commands after an item ArduSub skips were said to run. A speed change
+    that runs, then an always-refused NAV_RETURN_TO_LAUNCH: the second speed change after it is
+    never run (AP_Mission stops its DO commands at the skipped navigation item), and `check` says so
+    at its item; a generic vehicle flies the return and runs it."""
+    speed = MissionItem(DO_CHANGE_SPEED, FRAME_MISSION, params=(1.0, 1.2, -1.0, 0.0))
+    items = [*clean_items()[:2], speed, MissionItem(20, FRAME_MISSION), speed, *clean_items()[2:]]
+    mission = Mission(HOME, tuple(items))
+    findings = check_mission(mission, MissionConfig())
+    said = [f for f in findings if f.code == "not-run"]
+    assert [(f.seq, f.severity) for f in said] == [(5, "warning")]
+    assert "NAV_RETURN_TO_LAUNCH, which ArduSub skips" in said[0].message
+    assert "not-run" not in codes(check_mission(mission, MissionConfig(), vehicle="generic"))
+    assert "not-run" not in codes(check_mission(Mission(HOME, tuple(clean_items())), MissionConfig()))

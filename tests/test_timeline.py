@@ -210,6 +210,82 @@ def test_a_condition_delay_holds_back_the_do_commands_after_it_not_the_vehicle()
     assert twice.t1_s[legs].tolist() == pytest.approx([twice.t1_s[0] + 30.0])
 
 
+def test_ardusub_runs_no_do_command_past_a_skipped_navigation_item_after_a_do_command() -> None:
+    """Found by an audit: AP_Mission runs the DO commands after a navigation item one after
+    another from the first, and stops at the next navigation item, flown or not. A sonar switch
+    after an item ArduSub skips (NAV_RETURN_TO_LAUNCH, always refused), with a DO command before
+    that item, is never run; without one before, it runs."""
+    home = MissionItem(16, 0, 41.2, -8.76, 0.0)
+    a, b, c = (41.2, -8.76), (41.2054, -8.76), (41.2054, -8.759)
+    payload = PayloadConfig(sonar_control="relay")
+    proj = Projection.from_crs("EPSG:32629")
+    vehicle = MissionConfig().vehicle  # ardusub
+    speed = MissionItem(178, FRAME_MISSION, params=(1.0, 1.2, -1.0, 0.0))  # runs on ArduSub
+    rtl = MissionItem(20, FRAME_MISSION)
+
+    def flown(*between: MissionItem) -> Timeline:
+        items = (
+            MissionItem(16, 3, *a, -10.0),
+            *between,
+            switch(payload, True),
+            MissionItem(16, 3, *b, -10.0),
+            switch(payload, False),
+            MissionItem(16, 3, *c, -10.0),
+        )
+        return build_timeline(Mission(home, items), proj, vehicle)
+
+    cut = flown(speed, rtl)
+    assert cut.not_run == (4,)
+    assert not sonar_legs(cut, "logged", payload=payload).any()
+    assert "item 3, NAV_RETURN_TO_LAUNCH" in dict(cut.unsupported)[4]
+    kept = flown(rtl, speed)  # the skipped item first: the DO commands after it all run
+    assert kept.not_run == ()
+    assert sonar_legs(kept, "logged", payload=payload).sum() == 1
+    assert flown(speed).not_run == ()
+
+
+def test_a_condition_distance_holds_back_the_do_commands_until_the_vehicle_is_near() -> None:
+    """Found by an audit: CONDITION_DISTANCE was ignored, and the DO commands after it ran at once.
+    ArduPilot's mission library runs them when the vehicle is within the distance of the next
+    waypoint; a distance that ArduSub refuses (whole metres) never holds, and they never run."""
+    home = MissionItem(16, 0, 41.2, -8.76, 0.0)
+    a, b, c = (41.2, -8.76), (41.2054, -8.76), (41.2054, -8.759)
+    payload = PayloadConfig(sonar_control="relay")
+    proj = Projection.from_crs("EPSG:32629")
+
+    def flown(profile: str, distance_m: float, *more: MissionItem) -> Timeline:
+        items = (
+            MissionItem(16, 3, *a, -10.0),
+            MissionItem(114, FRAME_MISSION, params=(distance_m, 0.0, 0.0, 0.0)),
+            *more,
+            switch(payload, True),
+            MissionItem(16, 3, *b, -10.0),
+            switch(payload, False),
+            MissionItem(16, 3, *c, -10.0),
+        )
+        vehicle = MissionConfig().replace("vehicle", profile=profile).vehicle
+        return build_timeline(Mission(home, items), proj, vehicle)
+
+    near = flown("generic", 100.0)
+    legs = sonar_legs(near, "logged", payload=payload)
+    x, y = proj.to_xy([a[1], b[1]], [a[0], b[0]])
+    ab = float(np.hypot(x[1] - x[0], y[1] - y[0]))  # A to B, flown level
+    speed = MissionConfig().vehicle.speed_mps
+    start = float(near.t0_s[legs][0])
+    assert start == pytest.approx(near.t1_s[0] + (ab - 100.0) / speed)
+    assert near.not_run == ()
+    # a delay after the distance counts from when it holds
+    later = flown("generic", 100.0, MissionItem(112, FRAME_MISSION, params=(20.0, 0.0, 0.0, 0.0)))
+    assert float(later.t0_s[sonar_legs(later, "logged", payload=payload)][0]) == pytest.approx(start + 20.0)
+    # farther than the leg: at once; never near enough before B is reached: never
+    far = flown("generic", 5_000.0)
+    assert float(far.t0_s[sonar_legs(far, "logged", payload=payload)][0]) == pytest.approx(near.t1_s[0])
+    assert flown("generic", 1.0).not_run == (3,)
+    refused = flown("ardusub", 100.0)  # 100.0 m: first byte 0, the absolute frame, refused
+    assert refused.not_run == (3,) and not sonar_legs(refused, "logged", payload=payload).any()
+    assert "CONDITION_DISTANCE that ArduSub refuses" in dict(refused.unsupported)[3]
+
+
 def test_a_nav_delay_holds_its_seconds_and_lists_a_time_of_day_as_not_modelled() -> None:
     """Found by an audit: a NAV_DELAY until 14:30 UTC (param1 = -1, params 2-4 the time; ArduPilot's
     mission library waits for it whenever param1 is not above 0) was modelled as no wait, and
