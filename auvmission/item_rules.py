@@ -11,7 +11,9 @@ library (``AP_Mission``) in ArduSub 4.5:
   NAV_LOITER_UNLIM/TURNS/TIME, NAV_GUIDED_ENABLE, NAV_DELAY, CONDITION_DELAY/DISTANCE/YAW,
   DO_CHANGE_SPEED, DO_SET_HOME, DO_SET_ROI*, DO_MOUNT_CONTROL and DO_GUIDED_LIMITS itself; the
   common library runs DO_JUMP, DO_SET_RELAY/SERVO (and their REPEAT forms), the camera and a few
-  other DO commands. Anything else is skipped ("Skipping invalid cmd").
+  other DO commands. Anything else is skipped ("Skipping invalid cmd"), or, when the mission
+  library cannot store it (a command its conversion does not know, a location in a frame it
+  does not store), the whole upload is refused.
 - A command with a location is skipped unless its altitude frame is relative to home (frame 3
   or 6) with altitude <= 0, or above terrain (frame 10 or 11, with a rangefinder) with altitude
   >= 0: "Alt above home must be negative", "Alt above terrain must be positive", "Bad alt frame".
@@ -151,6 +153,86 @@ MISSION_LIBRARY_COMMANDS = frozenset(
         DO_GIMBAL_MANAGER_PITCHYAW,
     }
 )
+#: Commands ArduPilot's mission library can store (``AP_Mission::mavlink_int_to_mission_cmd``):
+#: it refuses an upload with any other command, whole (MAV_MISSION_UNSUPPORTED). Those that
+#: ArduSub or the library runs are kept apart (``ARDUSUB_COMMANDS``, ``MISSION_LIBRARY_COMMANDS``):
+#: some of them (DO_SET_ROI_LOCATION, DO_CONTROL_VIDEO) are missing from the conversion of some
+#: versions, which this rule does not claim.
+AP_MISSION_STORED = frozenset(
+    {
+        *range(16, 23),  # NAV_WAYPOINT .. NAV_TAKEOFF
+        30,  # NAV_CONTINUE_AND_CHANGE_ALT
+        31,  # NAV_LOITER_TO_ALT
+        NAV_SPLINE_WAYPOINT,
+        83,  # NAV_ALTITUDE_WAIT
+        84,  # NAV_VTOL_TAKEOFF
+        85,  # NAV_VTOL_LAND
+        NAV_GUIDED_ENABLE,
+        NAV_DELAY,
+        94,  # NAV_PAYLOAD_PLACE
+        CONDITION_DELAY,
+        CONDITION_DISTANCE,
+        CONDITION_YAW,
+        DO_JUMP,
+        DO_CHANGE_SPEED,
+        DO_SET_HOME,
+        DO_SET_RELAY,
+        DO_REPEAT_RELAY,
+        DO_SET_SERVO,
+        DO_REPEAT_SERVO,
+        189,  # DO_LAND_START
+        191,  # DO_GO_AROUND
+        193,  # DO_PAUSE_CONTINUE
+        194,  # DO_SET_REVERSE
+        DO_SET_ROI,
+        DO_DIGICAM_CONFIGURE,
+        DO_DIGICAM_CONTROL,
+        DO_MOUNT_CONTROL,
+        DO_SET_CAM_TRIGG_DIST,
+        207,  # DO_FENCE_ENABLE
+        DO_PARACHUTE,
+        210,  # DO_INVERTED_FLIGHT
+        DO_GRIPPER,
+        212,  # DO_AUTOTUNE_ENABLE
+        213,  # NAV_SET_YAW_SPEED
+        DO_SET_RESUME_REPEAT_DIST,
+        DO_SPRAYER,
+        DO_SEND_SCRIPT_MESSAGE,
+        DO_AUX_FUNCTION,
+        DO_GUIDED_LIMITS,
+        223,  # DO_ENGINE_CONTROL
+        DO_GIMBAL_MANAGER_PITCHYAW,
+        3000,  # DO_VTOL_TRANSITION
+        42600,  # DO_WINCH
+        42702,  # NAV_SCRIPT_TIME
+        42703,  # NAV_ATTITUDE_TIME
+    }
+)
+#: Commands ArduPilot's mission library stores with a location (``AP_Mission::stored_in_location``),
+#: and the frames it stores one in: an upload with such a command in another frame (1, local NED;
+#: 4, local ENU; ...) is refused whole (MAV_MISSION_UNSUPPORTED_FRAME).
+AP_LOCATION_STORED = frozenset(
+    {
+        16,
+        17,
+        18,
+        19,
+        21,
+        22,
+        30,
+        31,
+        NAV_SPLINE_WAYPOINT,
+        NAV_GUIDED_ENABLE,
+        DO_SET_HOME,
+        189,
+        191,
+        DO_SET_ROI,
+        84,
+        85,
+        94,
+    }
+)
+AP_LOCATION_FRAMES = frozenset({0, 2, 3, 5, 6, 10, 11})
 #: Commands whose payload is a location, so ArduSub checks its altitude frame.
 LOCATION_COMMANDS = frozenset(
     {
@@ -441,7 +523,11 @@ def jump_target_valid(target: float, n_items: int) -> bool:
 
 #: The codes of :func:`check_items`' errors that mean ArduSub skips the item in AUTO (its
 #: ``start_command`` refuses it and the mission library moves on to the next item).
-SKIPPED_CODES = frozenset({"ignored-command", "bad-altitude", "bad-frame", "payload-frame"})
+#: The upload refusals of a command or frame ArduPilot cannot store are in it too: a timeline of
+#: such a file (which no ArduPilot vehicle holds) flies the rest.
+SKIPPED_CODES = frozenset(
+    {"ignored-command", "bad-altitude", "bad-frame", "payload-frame", "upload-unsupported", "upload-frame"}
+)
 
 
 def ardusub_skips(item: MissionItem) -> bool:
@@ -519,7 +605,21 @@ def _ardusub_findings(seq: int, item: MissionItem, name: str, radius_m: float | 
     ``ignored-command``: nothing more is said of the item), or an altitude or frame it refuses."""
     found: list[Finding] = []
     if item.command not in ARDUSUB_COMMANDS | MISSION_LIBRARY_COMMANDS:
-        found.append(Finding("error", "ignored-command", f"ArduSub skips {name} in AUTO", seq))
+        if item.command not in AP_MISSION_STORED:  # found by an audit: said to be skipped in flight
+            why = (
+                f"{name}: ArduPilot refuses the whole upload (MAV_MISSION_UNSUPPORTED: its mission "
+                "library stores no such command)"
+            )
+            found.append(Finding("error", "upload-unsupported", why, seq))
+        else:
+            found.append(Finding("error", "ignored-command", f"ArduSub skips {name} in AUTO", seq))
+        return found
+    if item.command in AP_LOCATION_STORED and item.frame not in AP_LOCATION_FRAMES:
+        why = (
+            f"{name} in frame {item.frame}: ArduPilot refuses the whole upload "
+            "(MAV_MISSION_UNSUPPORTED_FRAME: it stores a location in frame 0, 2, 3, 5, 6, 10 or 11 only)"
+        )
+        found.append(Finding("error", "upload-frame", why, seq))
         return found
     refused = payload_frame_refusal(item)
     if refused is not None:
@@ -674,7 +774,7 @@ def check_items(
         if vehicle == Profile.ARDUSUB:
             ardusub = _ardusub_findings(seq, item, name, radius_m)
             findings.extend(ardusub)
-            if any(f.code == "ignored-command" for f in ardusub):
+            if any(f.code in ("ignored-command", "upload-unsupported") for f in ardusub):
                 continue
             if item.command == NAV_LAND:
                 surfaced = True

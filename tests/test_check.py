@@ -96,6 +96,14 @@ def mission_with(item: MissionItem) -> Mission:
             id="spline-ignored",
         ),
         pytest.param(MissionItem(203, FRAME_MISSION), None, None, id="digicam-run-by-library"),
+        # found by an audit: said to be skipped in flight; ArduPilot refuses such an upload whole
+        pytest.param(MissionItem(65000, FRAME_MISSION), "upload-unsupported", "error", id="unknown-command"),
+        pytest.param(
+            MissionItem(176, FRAME_MISSION), "upload-unsupported", "error", id="set-mode-not-stored"
+        ),
+        pytest.param(
+            MissionItem(NAV_WAYPOINT, 1, LAT, LON, -10.0), "upload-frame", "error", id="local-ned-frame"
+        ),
         pytest.param(
             MissionItem(31, FRAME_GLOBAL_RELATIVE_ALT, LAT, LON, -5.0),
             "ignored-command",
