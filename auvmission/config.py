@@ -151,6 +151,21 @@ class VehicleConfig:
         """The energy a mission may use: ``battery_wh`` less the reserve."""
         return self.battery_wh * (1.0 - self.reserve_fraction)
 
+    @property
+    def hold_s(self) -> float:
+        """The surfacing's hold a plan writes and flies: ``surface_wait_s``, rounded up to whole
+        seconds for ArduSub, whose mission library keeps a hold time in whole seconds (found by
+        an audit: a wait of 45.5 s was written as such, and the vehicle held 45 s).
+
+        >>> VehicleConfig(surface_wait_s=45.5).hold_s
+        46.0
+        >>> VehicleConfig(surface_wait_s=45.5, profile="generic").hold_s
+        45.5
+        """
+        if self.profile == "ardusub":
+            return float(math.ceil(self.surface_wait_s - 1e-9))
+        return self.surface_wait_s
+
 
 @dataclass(frozen=True, slots=True)
 class NavigationConfig:

@@ -26,6 +26,7 @@ from auvmission.item_rules import (
     ardusub_skips,
     is_navigation,
     jump_target_valid,
+    stored_hold_s,
     time_of_day,
 )
 from auvmission.items import (
@@ -354,17 +355,20 @@ class Flight:
         # NaN params mean "unchanged" or "the default": none of them moves or holds the vehicle
         params = [0.0 if math.isnan(v) else v for v in item.params]
         nxt = seq + 1
+        held = params[0]  # a waypoint's or loiter's hold; ArduSub keeps it in whole seconds
+        if self.vehicle.profile == Profile.ARDUSUB and cmd in (NAV_WAYPOINT, NAV_LOITER_TIME):
+            held = stored_hold_s(held)
         if cmd in (NAV_WAYPOINT, NAV_SPLINE_WAYPOINT):
             # param 2 is the acceptance radius (0: the vehicle's own), used when not holding;
             # ArduSub never reads it (do_nav_wp: WPNAV_RADIUS, the vehicle's own, for every waypoint)
             own = self.vehicle.acceptance_radius_m
             per_item = params[1] > 0 and self.vehicle.profile != Profile.ARDUSUB
             accept = (params[1] if per_item else own) if cmd == NAV_WAYPOINT else 0.0
-            hold_here = params[0] > 0
+            hold_here = held > 0
             self.move(
                 seq, self.target_of(seq), self.depth_of(seq), 0.0 if hold_here else accept, self.alt_of(seq)
             )
-            self.hold(seq, params[0])
+            self.hold(seq, held)
         elif cmd == NAV_LAND:
             spot = self.target_of(seq)
             radius = self.vehicle.acceptance_radius_m
@@ -379,7 +383,7 @@ class Flight:
             self.move(seq, spot, 0.0)
         elif cmd == NAV_LOITER_TIME:
             self.move(seq, self.target_of(seq), self.depth_of(seq), target_alt=self.alt_of(seq))
-            self.hold(seq, params[0])
+            self.hold(seq, held)
         elif cmd == NAV_RETURN_TO_LAUNCH:
             self.move(seq, self.home_xy, 0.0)
         elif cmd == NAV_DELAY:  # seconds, or (param1 <= 0) until a time of day, hh:mm:ss UTC

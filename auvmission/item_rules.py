@@ -76,6 +76,7 @@ __all__ = [
     "is_navigation",
     "jump_target_valid",
     "payload_frame_refusal",
+    "stored_hold_s",
     "time_of_day",
 ]
 
@@ -543,6 +544,16 @@ def ardusub_skips(item: MissionItem) -> bool:
     return any(f.code in SKIPPED_CODES for f in _ardusub_findings(0, item, command_name(item.command)))
 
 
+def stored_hold_s(seconds: float) -> float:
+    """The hold time (s) ArduPilot's mission library keeps of a NAV_WAYPOINT's or
+    NAV_LOITER_TIME's param1: whole seconds in a uint16 (``cmd.p1``), truncated.
+
+    >>> stored_hold_s(45.9), stored_hold_s(60.0), stored_hold_s(-3.0)
+    (45.0, 60.0, 0.0)
+    """
+    return float(_c_int(seconds, 16, False))
+
+
 def _c_int(value: float, bits: int, signed: bool) -> int:
     """A parameter as AP_Mission's C conversion to a small integer stores it (truncated; NaN and
     out-of-range values as 0, which is what the firmware's conversion gives on its boards)."""
@@ -674,6 +685,21 @@ def _ardusub_findings(seq: int, item: MissionItem, name: str, radius_m: float | 
                     seq,
                 )
             )
+    hold = item.params[0]
+    if (
+        item.command in (NAV_WAYPOINT, NAV_LOITER_TIME)
+        and _finite(hold)
+        and stored_hold_s(hold) != max(hold, 0.0)
+    ):
+        found.append(
+            Finding(
+                "warning",
+                "hold-seconds",
+                f"{name} holds {hold:g} s: ArduSub holds {stored_hold_s(hold):g} s (its mission library "
+                "keeps a hold time in whole seconds, 0 to 65,535)",
+                seq,
+            )
+        )
     radius = item.params[1]
     if item.command == NAV_WAYPOINT and _finite(radius) and radius > 0:
         # param2 equal to the vehicle's own radius (as our plans write it) changes nothing

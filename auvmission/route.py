@@ -377,7 +377,7 @@ def route_mission(route: Route, projection: Projection, vehicle: VehicleConfig) 
         approach=approach,
         speed_mps=vehicle.speed_mps,
         profile=vehicle.profile,
-        wait_s=vehicle.surface_wait_s,
+        wait_s=vehicle.hold_s,
         acceptance_m=vehicle.acceptance_radius_m,
         sonar_leg=route.logged_legs,
         payload=route.payload,
@@ -511,7 +511,7 @@ def route_timeline(route: Route, vehicle: VehicleConfig) -> Timeline:
             elif step == ASCEND:
                 flight.move(seq, x, y, 0.0, ascend_accept)
             elif step == HOLD:
-                flight.hold(seq, vehicle.surface_wait_s)
+                flight.hold(seq, vehicle.hold_s)
             elif step == DESCEND:
                 flight.move(seq, x, y, float(route.depth_m[i]), accept)
     end_seq = int(route.vertex_seq[last]) + 1 + len(steps[last])

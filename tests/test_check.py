@@ -96,6 +96,12 @@ def mission_with(item: MissionItem) -> Mission:
             id="spline-ignored",
         ),
         pytest.param(MissionItem(203, FRAME_MISSION), None, None, id="digicam-run-by-library"),
+        pytest.param(
+            MissionItem(NAV_LOITER_TIME, FRAME_GLOBAL_RELATIVE_ALT, LAT, LON, -10.0, (30.5, 0.0, 0.0, 0.0)),
+            "hold-seconds",
+            "warning",
+            id="hold-in-whole-seconds",
+        ),
         # found by an audit: said to be skipped in flight; ArduPilot refuses such an upload whole
         pytest.param(MissionItem(65000, FRAME_MISSION), "upload-unsupported", "error", id="unknown-command"),
         pytest.param(
@@ -744,3 +750,14 @@ def test_a_do_command_the_vehicle_never_runs_is_a_warning() -> None:
     assert "NAV_RETURN_TO_LAUNCH, which ArduSub skips" in said[0].message
     assert "not-run" not in codes(check_mission(mission, MissionConfig(), vehicle="generic"))
     assert "not-run" not in codes(check_mission(Mission(HOME, tuple(clean_items())), MissionConfig()))
+
+
+def test_ardusub_holds_whole_seconds_in_the_timeline() -> None:
+    """Found by an audit: a 30.9 s hold was flown as such; ArduSub keeps 30 s (a uint16 of seconds)."""
+    hold = MissionItem(NAV_LOITER_TIME, FRAME_GLOBAL_RELATIVE_ALT, LAT, LON, -10.0, (30.9, 0.0, 0.0, 0.0))
+    mission = Mission(HOME, (wp(0.0, 10.0), hold))
+    proj = Projection.from_crs("EPSG:32629")
+    ardusub = build_timeline(mission, proj, MissionConfig().vehicle)
+    generic = build_timeline(mission, proj, MissionConfig().replace("vehicle", profile="generic").vehicle)
+    held = [float((t.t1_s - t.t0_s)[~t.moving].sum()) for t in (ardusub, generic)]
+    assert held == pytest.approx([30.0, 30.9])

@@ -227,3 +227,23 @@ def test_an_approach_point_off_the_bathymetry_grid_is_refused_in_one_line(long_l
     with pytest.raises(InfeasibleMissionError, match="approach point lies off the bathymetry grid") as info:
         make_route(plan.pattern, depths, plan.surfacings, terrain=terrain, approach_m=accept)
     assert "\n" not in str(info.value)
+
+
+@pytest.mark.parametrize("profile", ["ardusub", "generic"])
+def test_a_fractional_surface_wait_is_written_as_the_hold_the_vehicle_keeps(
+    long_lines: Plan, profile: str
+) -> None:
+    """Found by an audit: surface_wait_s = 45.5 was written as a 45.5 s hold, which ArduSub keeps in
+    whole seconds (45 s, short of the wait its fix needs): the file then had no fix where the
+    plan had one. ArduSub's plans hold the wait rounded up, and the plan's timeline is the file's."""
+    vehicle = dataclasses.replace(long_lines.config.vehicle, surface_wait_s=45.5, profile=profile)
+    plan = dataclasses.replace(
+        long_lines, config=long_lines.config.replace("vehicle", **dataclasses.asdict(vehicle))
+    )
+    written = formats.parse_waypoints(formats.waypoints_text(plan.mission()))
+    holds = {it.params[0] for it in written.items if it.command == NAV_LOITER_TIME}
+    assert holds == ({46.0} if profile == "ardusub" else {45.5})
+    mine, flown = plan.timeline(), plan.mission_timeline()
+    np.testing.assert_allclose(mine.t1_s, flown.t1_s, rtol=0, atol=1e-6)
+    assert len(mine.fix_time_s) == len(flown.fix_time_s) == len(plan.surfacings) + 1
+    assert "hold-seconds" not in {f.code for f in check_mission(written, plan.config)}
