@@ -520,6 +520,7 @@ class Link:
             )
         raise LinkError(
             f"clear failed: the vehicle did not acknowledge MISSION_CLEAR_ALL ({self.retries} retries)"
+            + self.silence_hint()
         )
 
 

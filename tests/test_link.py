@@ -928,6 +928,14 @@ def test_an_upload_the_vehicle_never_answered_says_its_mission_is_unknown() -> N
     assert "now holds an incomplete" not in said
 
 
+def test_a_clear_the_signing_vehicle_ignored_says_to_give_the_key() -> None:
+    """Found by an audit: `clear` against a vehicle that requires signing, without a key, said only
+    that it was not acknowledged; upload and download named the signing."""
+    with vehicle_link(signing_key=bytes(range(32))) as (_, link):
+        with pytest.raises(LinkError, match=r"did not acknowledge MISSION_CLEAR_ALL .*give --signing-key"):
+            link.clear()
+
+
 def test_an_upload_whose_last_acknowledgement_is_lost_says_it_may_be_whole() -> None:
     """Found by an audit: a vehicle that stored every item and then went silent was said to hold
     an incomplete mission; it held the whole new one."""
