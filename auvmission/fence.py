@@ -98,6 +98,11 @@ def rally_items(home: MissionItem) -> tuple[MissionItem, ...]:
 
 
 _POLYGON_VERTICES = (FENCE_POLYGON_VERTEX_INCLUSION, FENCE_POLYGON_VERTEX_EXCLUSION)
+#: The most vertices of a fence polygon ArduPilot takes (its count is a uint8:
+#: ``MissionItemProtocol_Fence``, param1 > 255 is INVALID_PARAM1).
+MAX_POLYGON_VERTICES = 255
+#: The frames ArduPilot's fence upload takes (any other is UNSUPPORTED_FRAME; MAV_FRAME_MISSION too).
+FENCE_FRAMES = frozenset({0, 3, 5, 6, 10, 11})
 _CIRCLES = (FENCE_CIRCLE_INCLUSION, FENCE_CIRCLE_EXCLUSION)
 
 
@@ -117,8 +122,13 @@ def fence_problems(fence: tuple[MissionItem, ...] | list[MissionItem]) -> list[s
     while k < len(fence):
         item = fence[k]
         count = item.params[0]
+        if item.frame not in FENCE_FRAMES:  # found by an audit: passed
+            problems.append(
+                f"fence item {k}: frame {item.frame}; ArduPilot's fence upload takes frames 0, 3, 5, 6, 10 "
+                "and 11 only (UNSUPPORTED_FRAME)"
+            )
         if item.command in _POLYGON_VERTICES:
-            valid = count.is_integer() and count >= 3
+            valid = count.is_integer() and 3 <= count <= MAX_POLYGON_VERTICES
             n = int(count) if valid else len(fence)  # an invalid count: its run of vertices, once
             run = 1
             while run < n and k + run < len(fence):
@@ -127,7 +137,13 @@ def fence_problems(fence: tuple[MissionItem, ...] | list[MissionItem]) -> list[s
                     break
                 run += 1
             if not valid:
-                problems.append(f"fence item {k}: a polygon vertex count (param1) of {count:g}, below 3")
+                if not count.is_integer():
+                    why = "not a whole number"
+                elif count > MAX_POLYGON_VERTICES:
+                    why = f"above the {MAX_POLYGON_VERTICES} ArduPilot takes (INVALID_PARAM1: a uint8)"
+                else:
+                    why = "below 3"
+                problems.append(f"fence item {k}: a polygon vertex count (param1) of {count:g}, {why}")
             elif run < n:
                 problems.append(f"fence item {k}: a polygon of {n} vertices (its param1) has {run}")
             k += run

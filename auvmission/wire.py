@@ -364,8 +364,12 @@ def ardupilot_kept(item: MissionItem, kind: str) -> MissionItem:
     """
     frame = _SAME_FRAME.get(item.frame, item.frame)
     if kind != "mission":  # fence and rally: position, altitude, command, param1 (count, radius)
-        alt = float(round(item.alt_m)) if kind == "rally" else 0.0  # rally altitudes: whole metres
+        # found by an audit: a fence comes back in frame 0 whatever it was sent in (its items keep
+        # no frame: MissionItemProtocol_Fence), and a rally altitude as the whole metres of an
+        # int16, truncated (MissionItemProtocol_Rally: ``ret.alt = cmd.z``)
+        alt = float(math.trunc(item.alt_m)) if kind == "rally" and math.isfinite(item.alt_m) else 0.0
         first = (item.params[0], 0.0, 0.0, 0.0)
+        frame = frame if kind == "rally" else 0
         return MissionItem(item.command, frame, item.lat_deg, item.lon_deg, alt, first)
     kept = ARDUPILOT_KEPT_PARAMS.get(item.command)
     if kept is None:

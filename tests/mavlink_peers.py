@@ -99,7 +99,7 @@ class ArduLikeVehicle(threading.Thread):
         self.strict_items = strict_items
         # downloads give items as ArduPilot's storage returns them (found by an audit: a waypoint
         # without its acceptance radius, a surfacing with a yaw direction, DO commands in frame 0,
-        # fence items without autocontinue, rally points in frame 6 at whole metres)
+        # fence items in frame 0 without autocontinue, rally points in frame 6 at whole metres)
         self.stored_form = stored_form
         self.clear_result = clear_result  # a MAV_MISSION_RESULT refusing MISSION_CLEAR_ALL
         self.count_offset = count_offset  # a vehicle that misreads MISSION_COUNT by this many
@@ -252,10 +252,10 @@ class ArduLikeVehicle(threading.Thread):
                     p = [float(int(p[0])), 0.0, 1.0, 0.0]
                 if it.command in (177, 178, 181, 183):
                     frame = 0
-            elif self.stored_form and mission_type == 1:
-                auto = 0
-            elif self.stored_form and mission_type == 2:
-                frame, auto, z = 6, 0, float(round(z))
+            elif self.stored_form and mission_type == 1:  # no frame, no altitude kept
+                frame, auto, z = 0, 0, 0.0
+            elif self.stored_form and mission_type == 2:  # an int16 of metres, truncated
+                frame, auto, z = 6, 0, float(int(z))
             self.conn.mav.mission_item_int_send(
                 255, 190, msg.seq, frame, it.command, 0, auto, *p, it.x, it.y, z, mission_type
             )

@@ -567,8 +567,23 @@ _WP = MissionItem(16, 3, 41.201, -8.77, -10.0)
         ([MissionItem(5004, 0, 41.2, -8.77, 0.0, (-10.0, 0, 0, 0))], "a circle of radius (param1) -10 m"),
         ([MissionItem(5003, 0, 41.2, -8.77, 0.0, (0.0, 0, 0, 0))], "a circle of radius (param1) 0 m"),
         ([MissionItem(5000, 0, 41.2, -8.77, 0.0)] * 2, "fence item 1: a second return point"),
+        # found by an audit: passed, and ArduPilot refuses them (MissionItemProtocol_Fence)
+        (
+            [_vertex(5001, 300.0, k) for k in range(300)],
+            "a polygon vertex count (param1) of 300, above the 255 ArduPilot takes",
+        ),
+        ([MissionItem(5000, 2, 41.2, -8.77, 0.0)], "fence item 0: frame 2; ArduPilot's fence upload takes"),
     ],
-    ids=["short-polygon", "two-vertices", "mixed-kinds", "negative-circle", "zero-circle", "two-returns"],
+    ids=[
+        "short-polygon",
+        "two-vertices",
+        "mixed-kinds",
+        "negative-circle",
+        "zero-circle",
+        "two-returns",
+        "past-255-vertices",
+        "mission-frame",
+    ],
 )
 def test_check_finds_the_fence_a_vehicle_refuses(fence: list[MissionItem], said: str) -> None:
     """Found by an audit: ``check`` passed fences that ``convert`` refuses and ArduPilot's fence

@@ -1,5 +1,6 @@
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import os
@@ -1256,6 +1257,21 @@ def test_a_verify_against_ardupilots_stored_form_passes_and_still_sees_a_change(
     )
     [problem] = compare_items(items, moved, skip_first=True, ardupilot_kind="mission")
     assert problem.startswith(f"item {k}: x/y ")
+
+
+def test_a_verify_of_a_fence_return_point_and_a_rally_altitude_as_ardupilot_keeps_them() -> None:
+    """Found by an audit: ArduPilot returns every fence item in frame 0 (it keeps no frame), so the
+    return point of a .plan (frame 3) failed its verify, and a rally point at 2.6 m comes back at
+    2 m (an int16, truncated), which a rounding comparison called 3."""
+    base = read_mission(
+        Path(__file__).resolve().parent.parent / "samples" / "reference-plan" / "mission.plan"
+    )
+    home = base.home
+    back = MissionItem(5000, 3, home.lat_deg, home.lon_deg, 0.0)
+    rally = MissionItem(5100, 3, home.lat_deg, home.lon_deg, 2.6)
+    mission = dataclasses.replace(base, fence=(*base.fence, back), rally=(rally,))
+    with vehicle_link(stored_form=True) as (_, link):
+        assert link.upload(mission, verify=True).verified
 
 
 @pytest.mark.parametrize("verify", [False, True])
