@@ -567,7 +567,8 @@ def _c_int(value: float, bits: int, signed: bool) -> int:
 def _payload(item: MissionItem) -> bytes | None:
     """The first 8 bytes of AP_Mission's command union for a command that carries no location and
     that the mission library hands to ArduSub's ``start_command`` (its packed structs: the change
-    of speed, the delays, the distance, the yaw), or None for the others."""
+    of speed, the delays, the distance, the yaw, the mount's angles, the guided limits), or None
+    for the others."""
     p = item.params
     f = [float(v) if math.isfinite(v) else math.nan for v in p]
     if item.command == NAV_RETURN_TO_LAUNCH:
@@ -580,6 +581,12 @@ def _payload(item: MissionItem) -> bytes | None:
         return struct.pack("<ff", f[0], f[1])
     if item.command == DO_CHANGE_SPEED:  # uint8 speed type, float speed, float throttle (packed)
         return struct.pack("<Bff", _c_int(p[0], 8, False), f[1], f[2])[:8]
+    # found by an audit: said to run; float pitch, roll, yaw / float alt_min, alt_max, horiz_max
+    # (the time limit of DO_GUIDED_LIMITS is kept apart, in p1)
+    if item.command == DO_MOUNT_CONTROL:
+        return struct.pack("<ff", f[0], f[1])
+    if item.command == DO_GUIDED_LIMITS:
+        return struct.pack("<ff", f[1], f[2])
     return None
 
 

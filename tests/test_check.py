@@ -680,6 +680,8 @@ def test_a_do_set_home_is_said_to_move_the_datum_and_the_rtl_target(current: boo
         (112, (30.0, 0.0, 0.0, 0.0), True),  # CONDITION_DELAY 30 s: first byte 0
         (93, (30.0, -1.0, -1.0, -1.0), True),  # NAV_DELAY 30 s
         (114, (50.0, 0.0, 0.0, 0.0), True),  # CONDITION_DISTANCE 50 m
+        (205, (-45.0, 0.0, 0.0, 0.0), True),  # DO_MOUNT_CONTROL: the pitch's first byte 0
+        (222, (60.0, 0.0, 0.0, 0.0), True),  # DO_GUIDED_LIMITS: alt_min 0
     ],
     ids=[
         "rtl",
@@ -690,6 +692,8 @@ def test_a_do_set_home_is_said_to_move_the_datum_and_the_rtl_target(current: boo
         "delay",
         "nav-delay",
         "distance",
+        "mount-control",
+        "guided-limits",
     ],
 )
 def test_ardusub_reads_a_commands_parameters_as_a_location_and_skips_what_it_refuses(
