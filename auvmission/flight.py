@@ -126,6 +126,9 @@ class Flight:
     do_cut: str = ""
     #: The DO and condition commands the vehicle never runs (an ArduSub-skipped item before them).
     not_run: list[int] = field(default_factory=list)
+    #: The seabed depth at points (the mission file's bathymetry), for a terrain-frame item at
+    #: 0, 0: "here", its depth read where the vehicle is when it gets there.
+    seabed: Callable[[NDArray[np.float64]], NDArray[np.float64]] | None = None
 
     def move(
         self,
@@ -303,6 +306,15 @@ class Flight:
             # ArduSub's do_nav_wp (and its loiters): an altitude of 0 is "not provided", and the
             # vehicle keeps its current altitude in the item's frame; NAV_LAND is how it surfaces
             return self.depth
+        if item.frame in TERRAIN_FRAMES and item.lat_deg == 0.0 and item.lon_deg == 0.0 and self.seabed:
+            below = float(self.seabed(np.array([self.pos], float))[0])
+            if not math.isfinite(below):
+                raise InputError(
+                    f"mission item {seq} ({command_name(item.command)}) is in frame {item.frame} at 0, 0 "
+                    "(where the vehicle is), and the vehicle is off the bathymetry grid there: its depth "
+                    "is unknown"
+                )
+            return max(0.0, below - item.alt_m)
         value = float(self.depths[seq])
         return max(0.0, value) if math.isfinite(value) else 0.0
 

@@ -225,6 +225,10 @@ def item_depths_m(
                     "(frame 0) and the file has no usable home altitude to measure its depth from"
                 )
             depth[seq] = surface_amsl_m - it.alt_m
+        elif it.frame in TERRAIN_FRAMES and it.lat_deg == 0.0 and it.lon_deg == 0.0:
+            # 0, 0 is "here" to ArduPilot: the seabed where the vehicle is, which the flight
+            # reads when it gets there (found by an audit: looked up at 0 N 0 E, off the grid)
+            depth[seq] = math.nan
         elif it.frame in TERRAIN_FRAMES:
             terrain.append(seq)
     if terrain:
@@ -341,7 +345,15 @@ def build_timeline(
     xy = np.column_stack([xs, ys])
     home_xy = (float(xs[start]), float(ys[start]))
     flight = Flight(
-        items, xs, ys, item_depths_m(mission, xy, seabed=seabed), home_xy, vehicle, vehicle.speed_mps, home_xy
+        items,
+        xs,
+        ys,
+        item_depths_m(mission, xy, seabed=seabed),
+        home_xy,
+        vehicle,
+        vehicle.speed_mps,
+        home_xy,
+        seabed=seabed,
     )
     flight.fixes.append((0.0, *home_xy))
     seq: int | None = 1

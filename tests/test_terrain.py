@@ -18,6 +18,7 @@ from sonar_logging import CONTROLS, check_brackets, with_payload
 from auvmission import formats
 from auvmission.area import read_area
 from auvmission.bathymetry import read_bathymetry, tolerance_vertices
+from auvmission.check import check_mission
 from auvmission.config_file import load_config
 from auvmission.errors import InputError
 from auvmission.items import (
@@ -27,10 +28,11 @@ from auvmission.items import (
     NAV_LOITER_TIME,
     NAV_WAYPOINT,
     Mission,
+    MissionItem,
 )
 from auvmission.plan import initial_plan
 from auvmission.surfacing import greedy_surfacing_result
-from auvmission.timeline import build_timeline, seabed_for
+from auvmission.timeline import build_timeline, fly_mission, seabed_for
 from cli.main import main
 
 SAMPLES = Path(__file__).resolve().parent.parent / "samples"
@@ -272,3 +274,21 @@ def test_transect_ends_are_extended_only_where_the_bathymetry_knows_the_seabed(
     ends = np.array([p for t in plan.pattern.transects for p in (t.start_xy, t.end_xy)])
     assert np.isfinite(plan.bathymetry.depth_at(ends, plan.projection.crs)).all()
     assert len(plan.pattern.transects) == len(plain.pattern.transects)
+
+
+def test_a_terrain_frame_item_at_0_0_takes_the_seabed_where_the_vehicle_is(tmp_path: Path) -> None:
+    """Found by an audit: a terrain-frame waypoint at 0, 0 (ArduPilot: "here", a change of height
+    only) was looked up on the bathymetry at 0 N 0 E, and `info` refused the file as off the grid.
+    It is flown at its height above the seabed where the vehicle is."""
+    lat, lon = 41.2050, -8.7600
+    here = MissionItem(16, 10, 0.0, 0.0, 10.0)
+    items = (MissionItem(16, 3, lat, lon, -10.0), here, MissionItem(21, 3, lat + 0.0005, lon, 0.0))
+    mission = Mission(MissionItem(16, 0, lat, lon, 0.0), items)
+    config = load_config(mission_file(tmp_path, SLOPE))
+    result = fly_mission(mission, config)
+    flown = result.timeline
+    assert flown is not None
+    seabed = float(read_bathymetry(SLOPE).depth_at(flown.xy1[:1], result.projection.crs)[0])
+    at_here = np.flatnonzero(flown.seq == 2)
+    assert len(at_here) and flown.depth1_m[at_here[-1]] == pytest.approx(seabed - 10.0, abs=1e-6)
+    assert "not-modelled" not in {f.code for f in check_mission(mission, config)}
