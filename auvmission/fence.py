@@ -5,8 +5,10 @@ MultiPolygon joined by their convex hull when the buffer leaves them apart) grow
 ``[survey] fence_margin_m`` in the projected plane, simplified so that no vertex of the fence
 lies more than a tenth of the margin inside the exact buffer, and cut to at most
 :data:`MAX_FENCE_VERTICES` vertices (ArduPilot keeps fences in a small storage area). The rally
-point is home on the surface: where the vehicle goes when the fence is breached or the
-mission is abandoned.
+point is home on the surface: where a vehicle that acts on a breach or an abandoned mission goes.
+ArduSub does neither (found by an audit): its ``fence_check`` only reports a breach, the action
+being commented out, and its RTL goes home, not to a rally point; there the fence and the rally
+point are what the ground station shows and the log records.
 """
 
 from __future__ import annotations
