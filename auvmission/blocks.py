@@ -86,17 +86,17 @@ def _block(
     u_m: tuple[float, float],
     v_m: tuple[float, float],
     overlap_m: tuple[float, float],
+    plan_area_xy: Geometry | None = None,
 ) -> list[Block]:
     """The blocks of one rectangle: one, or, where the area leaves the rectangle in pieces that
     no path inside it joins (a concave area, an island), one per connected piece of the polygon
-    it is planned over (named ``NAME-1``, ``NAME-2``, ...)."""
+    it is planned over (named ``NAME-1``, ``NAME-2``, ...). The tile is cut from ``area_xy``,
+    the polygon planned over from ``plan_area_xy`` (default: ``area_xy``)."""
     tile = _clip(area_xy, _rectangle(u_m[0], u_m[1], v_m[0], v_m[1], angle_deg))
     if tile is None:
         return []
-    planned = (
-        _clip(area_xy, _rectangle(u_m[0] - overlap_m[0], u_m[1] + overlap_m[1], v_m[0], v_m[1], angle_deg))
-        or tile
-    )
+    reach = _rectangle(u_m[0] - overlap_m[0], u_m[1] + overlap_m[1], v_m[0], v_m[1], angle_deg)
+    planned = _clip(area_xy if plan_area_xy is None else plan_area_xy, reach) or tile
     groups: list[tuple[Polygon, list[Polygon]]] = []
     for component in _parts(planned):
         inside = [t for t in _parts(tile) if component.intersection(t).area > 0.5 * t.area]
@@ -188,7 +188,10 @@ def split_block(
     block: Block, area_xy: Geometry, angle_deg: float, spacing_m: float, seed: int, overlap_m: float
 ) -> list[Block]:
     """Cut a block in two: across the transects while its tile is two spacings wide, else along
-    them (the new seam gets the overlap on both sides)."""
+    them (the new seam gets the overlap on both sides). The halves are cut from the block's own
+    tile and planned over its own polygon (found by an audit: cut from the whole area ``area_xy``
+    within the block's rectangle, a piece of a concave area or a joined group took the ground of
+    its neighbours in that rectangle, flown twice); ``area_xy`` is kept for the callers."""
     (u0, u1), (v0, v1) = block.u_m, block.v_m
     tv = to_track_frame(shapely.get_coordinates(block.area_xy), angle_deg)[:, 1]
     if float(tv.max() - tv.min()) >= 2.0 * spacing_m:
@@ -203,5 +206,5 @@ def split_block(
         ]
     out = []
     for tag, (u, v, over) in zip("ab", halves, strict=True):
-        out.extend(_block(area_xy, angle_deg, f"{block.name}{tag}", seed, u, v, over))
+        out.extend(_block(block.area_xy, angle_deg, f"{block.name}{tag}", seed, u, v, over, block.plan_xy))
     return out

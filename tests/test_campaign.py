@@ -417,6 +417,45 @@ def test_a_cluster_writes_the_files_a_laptop_writes_and_survives_a_lost_worker(
     assert not different, different
 
 
+def _tiles_partition(blocks: list, area) -> None:  # type: ignore[type-arg, no-untyped-def]
+    """The tiles of ``blocks`` cover ``area`` once: their areas sum to it, and no two overlap."""
+    assert sum(b.area_xy.area for b in blocks) == pytest.approx(area.area, rel=1e-9)
+    for k, a in enumerate(blocks):
+        for b in blocks[k + 1 :]:
+            assert a.area_xy.intersection(b.area_xy).area < 1e-6, (a.name, b.name)
+
+
+def test_a_block_cut_in_two_keeps_to_its_own_tile() -> None:
+    """Found by an audit: a block that did not fit was cut in two from the whole area within its
+    rectangle, so a piece of a concave area (one arm of a U) or a group of joined blocks took the
+    ground of its neighbours in that rectangle, and a campaign flew it twice (24 sorties over
+    1.03 km2 of a 0.66 km2 area). The halves are cut from the block's own tile."""
+    from shapely.geometry import Polygon
+
+    from auvmission.blocks import merge_blocks, split_block
+
+    u_shape = Polygon(
+        [(0, 0), (1000, 0), (1000, 1000), (700, 1000), (700, 400), (300, 400), (300, 1000), (0, 1000)]
+    )
+    blocks = cut_blocks(u_shape, 0.0, strips=1, pieces=2, seed=1, overlap_m=16.0)
+    arm = next(b for b in blocks if b.name.endswith("-1"))
+    halves = split_block(arm, u_shape, 0.0, 45.0, 1, 16.0)
+    assert len(halves) == 2
+    _tiles_partition([*(b for b in blocks if b is not arm), *halves], u_shape)
+    assert all(h.plan_xy.difference(arm.plan_xy).area < 1e-6 for h in halves)
+    # a group of joined blocks: its rectangle holds ground of blocks outside the group
+    cut_corner = Polygon([(0, 0), (900, 0), (900, 600), (600, 900), (0, 900)])
+    cut = cut_blocks(cut_corner, 0.0, strips=3, pieces=3, seed=1, overlap_m=16.0)
+    from auvmission.blocks import _transect_m
+
+    groups = merge_blocks(cut, 2.5 * max(_transect_m(b, 45.0, 0.0) for b in cut), 45.0, 0.0, 1)
+    joined = [g for g in groups if "+" in g.name]
+    assert joined
+    for group in joined:
+        halves = split_block(group, cut_corner, 0.0, 45.0, 1, 16.0)
+        _tiles_partition([*(g for g in groups if g is not group), *halves], cut_corner)
+
+
 def test_a_concave_area_with_an_island_is_cut_into_connected_blocks(tmp_path: Path) -> None:
     """Strips of the bay leave pieces on both sides of the island: each piece is planned apart
     (no path inside a strip joins them), and small pieces that share a seam are flown together."""
