@@ -33,6 +33,7 @@ which workers finish, so a laptop and a cluster write the same files.
 from __future__ import annotations
 
 import dataclasses
+import os
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -161,10 +162,16 @@ def _short_for_budget(survey: Survey) -> bool:
 
 
 def _block_config(config: MissionConfig, crs: str, angle_deg: float, seed: int) -> MissionConfig:
-    # the blocks are cut from the area with its no-go zones already grown by no_go_margin_m
+    # the blocks are cut from the area with its no-go zones already grown by no_go_margin_m; a
+    # relative bathymetry path is made absolute (found by an audit: a dask.distributed worker
+    # resolved it against its own folder, and every block failed to read it)
+    survey = config.survey
+    bathymetry = os.path.abspath(survey.bathymetry) if survey.bathymetry else ""
     return dataclasses.replace(
         config,
-        survey=dataclasses.replace(config.survey, crs=crs, angle_deg=angle_deg, no_go_margin_m=0.0),
+        survey=dataclasses.replace(
+            survey, crs=crs, angle_deg=angle_deg, no_go_margin_m=0.0, bathymetry=bathymetry
+        ),
         optimizer=dataclasses.replace(config.optimizer, seed=seed),
     )
 

@@ -684,3 +684,24 @@ def test_a_campaign_replayed_over_an_area_its_sonar_never_sees_says_so(planned: 
     code, _, stderr = run("replay", str(planned["out"]), "--area", str(far), "--runs", "2", "--workers", "1")
     assert code == 0, stderr
     assert "look at none of the area's cells" in stderr
+
+
+def test_a_block_names_its_bathymetry_by_an_absolute_path(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Found by an audit: a mission file given by a relative path kept its bathymetry relative to
+    the planning folder, and a dask.distributed worker, in a folder of its own, could not read it
+    (every block failed); a laptop's run read it. A block's configuration names it absolutely."""
+    from auvmission.bathymetry import read_bathymetry
+    from auvmission.campaign import _block_config
+
+    for name in ("terrain.toml", "leixoes-slope.asc", "leixoes-slope.prj"):
+        (tmp_path / name).write_bytes((ROOT / "samples" / name).read_bytes())
+    monkeypatch.chdir(tmp_path)
+    config = load_config(Path("terrain.toml"))
+    assert not Path(config.survey.bathymetry).is_absolute()
+    block = _block_config(config, "EPSG:32629", 0.0, 1)
+    assert Path(block.survey.bathymetry).is_absolute()
+    (tmp_path / "worker").mkdir()
+    monkeypatch.chdir(tmp_path / "worker")  # a worker's own folder
+    read_bathymetry(block.survey.bathymetry)
