@@ -515,6 +515,8 @@ def plan_area(
         if sortie.fits:
             return _with_transits(survey, sortie, config)
         reason = "the planned mission does not fit one sortie: it " + "; ".join(sortie.problems)
+    # found by an audit: a launch too far was refused after the campaign was announced
+    sizing.check_launch(first.area_xy, config, sizing.launch_xy(config, first.projection))
     if announce is not None:
         announce(f"{reason}: planning a campaign of sorties")
     if stage is not None:

@@ -33,6 +33,7 @@ __all__ = [
     "SIZING_MARGIN",
     "Estimate",
     "beyond_one_sortie",
+    "check_launch",
     "estimate",
     "farthest_transit_s",
     "launch_xy",
@@ -136,9 +137,11 @@ def beyond_one_sortie(first: Plan, est: Estimate | None = None) -> list[str]:
     return beyond
 
 
-def sortie_capacity_m(est: Estimate, config: MissionConfig, transit_s: float) -> tuple[float, str]:
-    """Metres of transect one sortie's time and energy hold (with :data:`SIZING_MARGIN`), and
-    which of them binds (the item limit is a count of lines: :func:`sortie_lines`)."""
+def sortie_capacity_m(
+    est: Estimate, config: MissionConfig, transit_s: float, *, margin: float = SIZING_MARGIN
+) -> tuple[float, str]:
+    """Metres of transect one sortie's time and energy hold (with ``margin``), and which of them
+    binds (the item limit is a count of lines: :func:`sortie_lines`)."""
     vehicle = config.vehicle
     per_m_s = est.duration_s / est.transect_m
     per_m_wh = est.energy_wh / est.transect_m
@@ -149,18 +152,18 @@ def sortie_capacity_m(est: Estimate, config: MissionConfig, transit_s: float) ->
         else math.inf,
     }
     binding = min(limits, key=lambda k: limits[k])
-    return SIZING_MARGIN * limits[binding], binding
+    return margin * limits[binding], binding
 
 
-def sortie_lines(est: Estimate, config: MissionConfig) -> int | None:
-    """Lines one sortie's ``max_mission_items`` holds (with :data:`SIZING_MARGIN`), None without a
-    limit. Items come with lines (their ends, the sonar's switches) and with the surfacings, which
-    the estimate's lines share out at their full length: a block of shorter lines (a transect cut
+def sortie_lines(est: Estimate, config: MissionConfig, *, margin: float = SIZING_MARGIN) -> int | None:
+    """Lines one sortie's ``max_mission_items`` holds (with ``margin``), None without a limit.
+    Items come with lines (their ends, the sonar's switches) and with the surfacings, which the
+    estimate's lines share out at their full length: a block of shorter lines (a transect cut
     into pieces) has no more items a line, so the count does not depend on the cut."""
     limit = config.vehicle.max_mission_items
     if not limit:
         return None
-    return math.floor(SIZING_MARGIN * (limit - FIXED_ITEMS) / _items_per_line(est))
+    return math.floor(margin * (limit - FIXED_ITEMS) / _items_per_line(est))
 
 
 def _items_per_line(est: Estimate) -> float:
@@ -168,17 +171,15 @@ def _items_per_line(est: Estimate) -> float:
     return max(est.items - FIXED_ITEMS, 1) / max(est.lines, 1)
 
 
-def layout(
-    first: Plan, config: MissionConfig, launch_xy: tuple[float, float] | None, est: Estimate
-) -> tuple[int, int, str, float]:
-    """How many strips and pieces the area is cut into, what binds a sortie, and the metres of
-    transect one sortie holds (with the margin)."""
+def check_launch(area_xy: Geometry, config: MissionConfig, launch_xy: tuple[float, float] | None) -> float:
+    """The transit there and back to the area's farthest point (s); an InputError when the launch
+    point is so far that a transit alone passes the usable endurance."""
     vehicle = config.vehicle
     speed = config.campaign.transit_mps(vehicle)
-    transit = 2.0 * farthest_transit_s(first.area_xy, launch_xy, speed)
+    transit = 2.0 * farthest_transit_s(area_xy, launch_xy, speed)
     nearest = 0.0
     if launch_xy is not None:
-        nearest = 2.0 * float(first.area_xy.distance(shapely.Point(launch_xy))) / speed
+        nearest = 2.0 * float(area_xy.distance(shapely.Point(launch_xy))) / speed
     usable = (
         f"the usable endurance of {vehicle.usable_endurance_s:.0f} s "
         f"(endurance_s less reserve_fraction = {vehicle.reserve_fraction:g})"
@@ -193,8 +194,15 @@ def layout(
             f"[campaign] launch is {transit * speed / 2000.0:.1f} km from the farthest part of the area: "
             f"the transit there and back alone takes {transit:.0f} s, past {usable}"
         )
-    capacity_m, binding = sortie_capacity_m(est, config, transit)
-    item_lines = sortie_lines(est, config)
+    return transit
+
+
+def layout(
+    first: Plan, config: MissionConfig, launch_xy: tuple[float, float] | None, est: Estimate
+) -> tuple[int, int, str, float]:
+    """How many strips and pieces the area is cut into, what binds a sortie, and the metres of
+    transect one sortie holds (with the margin)."""
+    transit = check_launch(first.area_xy, config, launch_xy)
     length = est.longest_m
     survey = config.survey
     shortest_piece = max(2.0 * config.sensor.max_range_m, survey.spacing_m)
@@ -202,7 +210,6 @@ def layout(
     # Each strip is a small area of its own (its first and last lines edge_offset_m inside its
     # seams: a line more than its share), and cutting the transects along adds a turn per line
     # and the overlap past each seam: choose the cut that needs the fewest metres in all.
-    best: tuple[float, int, int, float] | None = None
     # a transect's length holds its run-outs, and every piece of it has its own (found by an
     # audit: 9 km run-outs on 500 m lines were cut into 3.7 km "pieces" that were 18.1 km each,
     # and a campaign planned 127 blocks for minutes before it said none fits a sortie)
@@ -210,35 +217,50 @@ def layout(
     inside = max(length - run_outs, 0.0)
     most = min(MAX_PIECES, max(1, math.floor(inside / shortest_piece)))
     shortest_line_m = math.inf  # the shortest line of a block any cut gives
-    for pieces in range(1, most + 1):
-        overlap = seam_overlap_m(config) if pieces > 1 else 0.0
-        block_line_m = inside / pieces + 2.0 * overlap + run_outs
-        shortest_line_m = min(shortest_line_m, block_line_m)
-        most_lines = math.floor(capacity_m / block_line_m)
-        if item_lines is not None:
-            most_lines = min(most_lines, item_lines)
-        whole = _line_count(hi - lo, survey.spacing_m, survey.edge_offset_m)
-        if most_lines < min(2, whole):  # a strip has two lines, one at each of its edges
-            continue
-        strips = 1
-        while _line_count((hi - lo) / strips, survey.spacing_m, survey.edge_offset_m) > most_lines:
-            strips += 1
-        lines = _line_count((hi - lo) / strips, survey.spacing_m, survey.edge_offset_m)
-        total = strips * pieces * lines * (block_line_m + survey.spacing_m)
-        if best is None or total < best[0] * (1.0 - 1e-9):
-            best = (total, strips, pieces, block_line_m)
+
+    def best_cut(capacity_m: float, item_lines: int | None) -> tuple[float, int, int, float] | None:
+        nonlocal shortest_line_m
+        best: tuple[float, int, int, float] | None = None
+        for pieces in range(1, most + 1):
+            overlap = seam_overlap_m(config) if pieces > 1 else 0.0
+            block_line_m = inside / pieces + 2.0 * overlap + run_outs
+            shortest_line_m = min(shortest_line_m, block_line_m)
+            most_lines = math.floor(capacity_m / block_line_m)
+            if item_lines is not None:
+                most_lines = min(most_lines, item_lines)
+            whole = _line_count(hi - lo, survey.spacing_m, survey.edge_offset_m)
+            if most_lines < min(2, whole):  # a strip has two lines, one at each of its edges
+                continue
+            strips = 1
+            while _line_count((hi - lo) / strips, survey.spacing_m, survey.edge_offset_m) > most_lines:
+                strips += 1
+            lines = _line_count((hi - lo) / strips, survey.spacing_m, survey.edge_offset_m)
+            total = strips * pieces * lines * (block_line_m + survey.spacing_m)
+            if best is None or total < best[0] * (1.0 - 1e-9):
+                best = (total, strips, pieces, block_line_m)
+        return best
+
+    capacity_m, binding = sortie_capacity_m(est, config, transit)
+    item_lines = sortie_lines(est, config)
+    best = best_cut(capacity_m, item_lines)
+    if best is None:
+        # found by an audit: refused where two-line sorties fit, the margin (which sizes the
+        # blocks, not whether any fits) taking it below two lines; the blocks of two lines are
+        # planned without it, and each sortie is still checked against the budgets as planned
+        capacity_m, binding = sortie_capacity_m(est, config, transit, margin=1.0)
+        item_lines = sortie_lines(est, config, margin=1.0)
+        best = best_cut(capacity_m, item_lines)
     if best is None and item_lines is not None and item_lines < 2:
         raise InputError(
             f"no sortie can hold a block of two lines: a sortie's max_mission_items = "
-            f"{config.vehicle.max_mission_items} (less the {FIXED_ITEMS} items every mission has, with a "
-            f"margin) holds {max(item_lines, 0)} line(s) of about {_items_per_line(est):.1f} items each "
-            "(their ends, "
+            f"{config.vehicle.max_mission_items} (less the {FIXED_ITEMS} items every mission has) holds "
+            f"{max(item_lines, 0)} line(s) of about {_items_per_line(est):.1f} items each (their ends, "
             "surfacings and sonar switches); raise max_mission_items"
         )
     if best is None:
         raise InputError(
             f"no sortie can hold a block of two lines: a sortie's {binding} (the usable budget less the "
-            f"transits, with a margin) holds about {max(capacity_m, 0.0):.0f} m of transect with its "
+            f"transits) holds about {max(capacity_m, 0.0):.0f} m of transect with its "
             f"surfacings, short of two lines of {shortest_line_m:.0f} m (the shortest piece of a line, "
             "with its overlaps"
             + (f" and its run-outs, 2 x [survey] run_out_m = {run_outs:g} m" if run_outs else "")

@@ -313,6 +313,8 @@ def test_bad_campaign_input_is_one_line_and_writes_nothing(
     assert len(lines) == 1 and re.search(message, lines[0]), stderr
     assert "Traceback" not in stderr
     assert not out.exists()
+    if "launch is" in message:  # found by an audit: refused after the campaign was announced
+        assert "planning a campaign" not in stderr
 
 
 @pytest.mark.parametrize("damage", ["no-vehicles", "twice"])
@@ -705,3 +707,21 @@ def test_a_block_names_its_bathymetry_by_an_absolute_path(
     (tmp_path / "worker").mkdir()
     monkeypatch.chdir(tmp_path / "worker")  # a worker's own folder
     read_bathymetry(block.survey.bathymetry)
+
+
+def test_two_line_sorties_that_fit_are_planned_where_the_sizing_margin_leaves_one(tmp_path: Path) -> None:
+    """Found by an audit: max_mission_items = 10 was refused ("holds 1 line(s) of about 3.2 items"),
+    the sizing margin taking it below two lines, where the planner's two-line sorties hold 7
+    items. The margin sizes the blocks; whether any fits is the estimate's without it."""
+    config = quick_toml(tmp_path, "", endurance_s=14400.0)
+    config.write_text(config.read_text().replace("[vehicle]\n", "[vehicle]\nmax_mission_items = 10\n", 1))
+    out = tmp_path / "out"
+    code, _, stderr = run(
+        "plan", str(AREA), "--config", str(config), "-o", str(out), "--no-optimize", "--workers", "1"
+    )
+    assert code == 0, stderr
+    from auvmission.formats import read_mission
+
+    paths = read_campaign(out).sortie_paths
+    assert len(paths) >= 2
+    assert all(len(read_mission(path).all_items) <= 10 for path in paths)
