@@ -138,10 +138,11 @@ def beyond_one_sortie(first: Plan, est: Estimate | None = None) -> list[str]:
 
 
 def sortie_capacity_m(
-    est: Estimate, config: MissionConfig, transit_s: float, *, margin: float = SIZING_MARGIN
+    est: Estimate, config: MissionConfig, transit_s: float, *, margin: float | None = None
 ) -> tuple[float, str]:
-    """Metres of transect one sortie's time and energy hold (with ``margin``), and which of them
-    binds (the item limit is a count of lines: :func:`sortie_lines`)."""
+    """Metres of transect one sortie's time and energy hold (with ``margin``, default
+    :data:`SIZING_MARGIN`), and which of them binds (the item limit is a count of lines:
+    :func:`sortie_lines`)."""
     vehicle = config.vehicle
     per_m_s = est.duration_s / est.transect_m
     per_m_wh = est.energy_wh / est.transect_m
@@ -152,10 +153,10 @@ def sortie_capacity_m(
         else math.inf,
     }
     binding = min(limits, key=lambda k: limits[k])
-    return margin * limits[binding], binding
+    return (SIZING_MARGIN if margin is None else margin) * limits[binding], binding
 
 
-def sortie_lines(est: Estimate, config: MissionConfig, *, margin: float = SIZING_MARGIN) -> int | None:
+def sortie_lines(est: Estimate, config: MissionConfig, *, margin: float | None = None) -> int | None:
     """Lines one sortie's ``max_mission_items`` holds (with ``margin``), None without a limit.
     Items come with lines (their ends, the sonar's switches) and with the surfacings, which the
     estimate's lines share out at their full length: a block of shorter lines (a transect cut
@@ -163,7 +164,8 @@ def sortie_lines(est: Estimate, config: MissionConfig, *, margin: float = SIZING
     limit = config.vehicle.max_mission_items
     if not limit:
         return None
-    return math.floor(margin * (limit - FIXED_ITEMS) / _items_per_line(est))
+    share = SIZING_MARGIN if margin is None else margin
+    return math.floor(share * (limit - FIXED_ITEMS) / _items_per_line(est))
 
 
 def _items_per_line(est: Estimate) -> float:
