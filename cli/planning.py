@@ -124,6 +124,11 @@ def plan(
         _refuse_link_options_without_upload()
     if scheduler is not None:
         _check_scheduler(scheduler)
+        if workers is not None:  # found by an audit: taken without a word, and unused
+            raise DomainError(
+                "--workers sets the local processes that plan a campaign's blocks; with --scheduler "
+                "the cluster's workers plan them: give one of the two"
+            )
 
     planned = _plan_with_progress(
         area, config, out_dir, optimize=not no_optimize, scheduler=scheduler, workers=workers
@@ -285,9 +290,14 @@ def _check_scheduler(address: str) -> None:
     """Refuse a scheduler address that is not ``tcp://HOST:PORT`` (or another Dask protocol)."""
     import re
 
-    if not re.fullmatch(r"(tcp|tls|inproc|ucx|ws|wss)://[^\s/:]+(:\d{1,5})?/?", address):
+    found = re.fullmatch(r"(tcp|tls|inproc|ucx|ws|wss)://[^\s/:]+(?::(\d{1,5}))?/?", address)
+    if not found:
         raise click.BadParameter(
             f"{address!r} is not a Dask scheduler address: give tcp://HOST:PORT", param_hint="--scheduler"
+        )
+    if found.group(2) is not None and not 1 <= int(found.group(2)) <= 65535:  # found by an audit
+        raise click.BadParameter(
+            f"{address!r} names port {int(found.group(2))}: a port is 1 to 65535", param_hint="--scheduler"
         )
 
 

@@ -287,6 +287,14 @@ def test_a_command_line_of_the_wrong_shape_is_a_usage_error_exit_2() -> None:
         (["plan", "{tmp}", "-o", "{tmp}/out"], "Invalid value for 'AREA': {tmp} is a folder, not a file"),
         (["plan", "{area}", "--config", "{tmp}", "-o", "{tmp}/out"], "Invalid value for '--config'"),
         (["plan", "{area}", "--scheduler", "foo", "-o", "{tmp}/out"], "'foo' is not a Dask scheduler"),
+        (
+            ["plan", "{area}", "--scheduler", "tcp://127.0.0.1:99999", "-o", "{tmp}/out"],
+            "port 99999: a port is 1",
+        ),
+        (
+            ["plan", "{area}", "--scheduler", "tcp://127.0.0.1:8786", "--workers", "2", "-o", "{tmp}/out"],
+            "with --scheduler the cluster's workers plan them",
+        ),
         (["evaluate", "{tmp}", "--area", "{area}"], "is a folder without a campaign.json"),
         (["upload", "{tmp}", "--connect", "udpout:127.0.0.1:9"], "is a folder, not a mission file"),
         (["evaluate", "{mission}", "--area", "{area}", "--samples", "0"], "Invalid value for '--samples'"),
