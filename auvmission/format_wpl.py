@@ -159,7 +159,9 @@ def waypoints_text(mission: Mission) -> str:
         return "\n".join(_wpl_lines(mission.fence, home_first=False)) + "\n"
     if mission.rally:
         return "\n".join(_wpl_lines(mission.rally, home_first=False)) + "\n"
-    if not mission.items and not mission.home_set:
+    if not mission.items and not mission.home_set and mission.home == UNSET_HOME:
+        # found by an audit: an item 0 that is no home (a PX4 mission of one speed change) was
+        # dropped here, the file written empty; only the unset home alone is no line at all
         return WPL_HEADER + "\n"
     return "\n".join(_wpl_lines(mission.all_items, home_first=True)) + "\n"
 

@@ -180,13 +180,16 @@ INCLUSION_GROUP_COMMANDS = frozenset({FENCE_POLYGON_VERTEX_INCLUSION, FENCE_CIRC
 def mission_differences(original: Mission, copy: Mission) -> list[str]:
     """What ``copy`` means differently from ``original`` (empty when they mean the same).
 
-    Home is compared only when set (0, 0 is "not set" in every format). Fence vertices and
+    Home is compared when set (0, 0 is "not set" in every format), or when either is not the
+    unset home (an item 0 without a position). Fence vertices and
     circles are compared by command, position, param1 (the vertex count or radius) and, for the
     inclusion shapes, param2 (their inclusion group; NaN counts as 0, no group): MAVLink gives
     them no altitude and no other parameter; the fence's shapes in any order.
     """
     problems: list[str] = []
-    if original.home_set or copy.home_set:
+    # found by an audit: an item 0 at 0, 0 that is no home (a speed change) was not compared,
+    # and a writer that dropped it passed
+    if original.home_set or copy.home_set or original.home != copy.home:
         problems += [f"home: {d}" for d in _item_differences(original.home, copy.home, shape_only=True)]
         if not _same_value(original.home.alt_m, copy.home.alt_m, 1e-6):
             problems.append(f"home altitude {copy.home.alt_m!r} instead of {original.home.alt_m!r}")
@@ -202,8 +205,10 @@ def mission_differences(original: Mission, copy: Mission) -> list[str]:
             shape = name == "fence item" and a.command != FENCE_RETURN_POINT
             if shape:
                 grouped = a.command in INCLUSION_GROUP_COMMANDS
-                reserved = a.params[2:] if grouped else a.params[1:]
-                extra = [p for p in (*reserved, a.alt_m) if not (p == 0.0 or math.isnan(p))]
+                start = 2 if grouped else 1
+                # found by an audit: refused for every format, where .waypoints and .geojson keep them
+                kept = zip((*a.params[start:], a.alt_m), (*b.params[start:], b.alt_m), strict=True)
+                extra = [p for p, q in kept if not (p == 0.0 or math.isnan(p) or _same_value(p, q, 1e-9))]
                 if extra:
                     which = "params 3-4" if grouped else "params 2-4"
                     problems.append(f"{name} {k}: its {which} and altitude ({extra}) have no place")

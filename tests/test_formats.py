@@ -765,15 +765,35 @@ def test_an_item_0_that_is_no_home_is_kept_where_a_format_can_and_refused_by_a_p
     became a waypoint to 0, 0."""
     speed = MissionItem(178, 2, 0.0, 0.0, 0.0, (1.0, 2.5, -1.0, 0.0))
     mission = Mission(speed, (MissionItem(16, 3, 41.0001, -8.7, -10.0),))
-    for suffix in (".waypoints", ".geojson"):
-        write_mission(tmp_path / f"m{suffix}", mission, cruise_speed_mps=1.5)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", AuvMissionWarning)  # the .waypoints says it: item 0
-            back = read_mission(tmp_path / f"m{suffix}")
-        assert back.home == speed and mission_differences(mission, back) == []
+    # found by an audit: item 0 alone (a one-item mission) was written as an empty .waypoints
+    for kept in (mission, Mission(speed)):
+        for suffix in (".waypoints", ".geojson"):
+            write_mission(tmp_path / f"m{suffix}", kept, cruise_speed_mps=1.5)
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", AuvMissionWarning)  # the .waypoints says it: item 0
+                back = read_mission(tmp_path / f"m{suffix}")
+            assert back.home == speed and mission_differences(kept, back) == []
+    assert mission_differences(Mission(speed), Mission()) != []
     with pytest.raises(InputError, match=r"item 0, DO_CHANGE_SPEED, is no home .* write a .waypoints or"):
         write_mission(tmp_path / "m.plan", mission, cruise_speed_mps=1.5)
     assert not (tmp_path / "m.plan").exists()
+
+
+def test_a_fence_altitude_is_kept_where_a_format_can_and_refused_where_it_cannot(tmp_path: Path) -> None:
+    """Found by an audit: fence vertices with an altitude (MAVLink gives them none, some tools
+    write one) could be converted to no format, .waypoints to .waypoints included; the .waypoints
+    and .geojson writers keep every field, and only a .plan has no place for it."""
+    corners = ((43.0, 5.0), (43.0, 5.01), (43.01, 5.01))
+    mission = Mission(
+        fence=tuple(MissionItem(5001, 0, lat, lon, 100.0, (3.0, 0.0, 0.0, 0.0)) for lat, lon in corners)
+    )
+    for suffix in (".waypoints", ".geojson"):
+        write_mission(tmp_path / f"f{suffix}", mission, cruise_speed_mps=1.5)
+        assert read_mission(tmp_path / f"f{suffix}").fence == mission.fence
+    with pytest.raises(
+        InputError, match=r"fence item 0: its params 3-4 and altitude \(\[100.0\]\) have no place"
+    ):
+        write_mission(tmp_path / "f.plan", mission, cruise_speed_mps=1.5)
 
 
 def test_an_inclusion_group_is_kept_where_a_format_can_and_refused_where_it_cannot(tmp_path: Path) -> None:
@@ -795,7 +815,12 @@ def test_an_inclusion_group_is_kept_where_a_format_can_and_refused_where_it_cann
     ungrouped = Mission(fence=tuple(dataclasses.replace(v, params=no_group) for v in vertices))
     assert mission_differences(ungrouped, parse_plan(plan_text(ungrouped, cruise_speed_mps=1.5))) == []
     exclusion = Mission(fence=tuple(dataclasses.replace(v, command=5002) for v in vertices))
-    assert any("params 2-4" in p for p in mission_differences(exclusion, exclusion))  # reserved there
+    # reserved there: a .plan, which has no place for it, loses it
+    dropped = dataclasses.replace(
+        exclusion, fence=tuple(dataclasses.replace(v, params=(3.0, 0.0, 0.0, 0.0)) for v in exclusion.fence)
+    )
+    assert any("params 2-4" in p for p in mission_differences(exclusion, dropped))
+    assert mission_differences(exclusion, exclusion) == []
 
 
 def test_a_do_commands_x_y_in_a_global_frame_are_its_params_not_a_position(tmp_path: Path) -> None:
