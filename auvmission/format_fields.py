@@ -16,6 +16,7 @@ from auvmission.items import (
 __all__ = [
     "ConversionLoss",
     "checked_item",
+    "json_float_or_none",
     "json_int",
     "json_kind",
     "json_number",
@@ -39,6 +40,21 @@ def json_number(value: Any, name: str, where: str, *, allow_null: bool = False) 
     if not math.isfinite(value):
         raise InputError(f"{where}: {name} must be finite")
     return float(value)
+
+
+def json_float_or_none(value: Any) -> float | None:
+    """A JSON number as a float, or None when it is no number (a bool, a string, null) or one no
+    float holds (an integer of hundreds of digits): for the fields that are only compared.
+
+    >>> json_float_or_none(2), json_float_or_none(True), json_float_or_none(10**400)
+    (2.0, None, None)
+    """
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        return None
+    try:
+        return float(value)
+    except OverflowError:  # found by an audit: a 401-digit Altitude reached the last-resort handler
+        return None
 
 
 def json_int(value: Any, name: str, where: str, lo: int, hi: int) -> int:

@@ -7,7 +7,14 @@ import json
 from typing import Any
 
 from auvmission.errors import InputError
-from auvmission.format_fields import checked_item, json_int, json_number, json_param, parse_json
+from auvmission.format_fields import (
+    checked_item,
+    json_float_or_none,
+    json_int,
+    json_number,
+    json_param,
+    parse_json,
+)
 from auvmission.items import (
     GLOBAL_FRAMES,
     POSITIONAL_DO_COMMANDS,
@@ -131,8 +138,8 @@ def _check_geometry(feature: dict[str, Any], item: MissionItem, where: str) -> N
     coords = geometry.get("coordinates")
     if not isinstance(coords, list) or len(coords) < 2:
         return
-    lon, lat = coords[0], coords[1]
-    if not all(isinstance(v, int | float) and not isinstance(v, bool) for v in (lon, lat)):
+    lon, lat = json_float_or_none(coords[0]), json_float_or_none(coords[1])
+    if lon is None or lat is None:  # no number, or none a float holds (found by an audit)
         return
     if abs(lon - item.lon_deg) > GEOMETRY_TOLERANCE_DEG or abs(lat - item.lat_deg) > GEOMETRY_TOLERANCE_DEG:
         raise InputError(

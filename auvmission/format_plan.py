@@ -15,6 +15,7 @@ from auvmission.errors import AuvMissionWarning, InputError
 from auvmission.format_fields import (
     ConversionLoss,
     checked_item,
+    json_float_or_none,
     json_int,
     json_kind,
     json_number,
@@ -466,17 +467,18 @@ def _check_altitude(entry: dict[str, Any], item: MissionItem, where: str) -> Non
     number shown (1 relative, 2 absolute, 4 the terrain frame); in mode 3 (above terrain, sent as
     an absolute altitude) it is ``AMSLAltAboveTerrain`` that is sent, in an absolute frame."""
     mode, shown = entry.get("AltitudeMode"), entry.get("Altitude")
-    if isinstance(mode, int | float) and not isinstance(mode, bool) and float(mode) == 3.0:
+    mode_n = json_float_or_none(mode)
+    if mode_n == 3.0:
         shown, key, frame_ok = (
             entry.get("AMSLAltAboveTerrain"),
             "AMSLAltAboveTerrain",
             item.frame in AMSL_FRAMES,
         )
     else:
-        key, frame_ok = "Altitude", PLAN_ALTITUDE_MODES.get(item.frame) == mode
-    if not all(isinstance(v, int | float) and not isinstance(v, bool) for v in (mode, shown)):
+        key, frame_ok = "Altitude", PLAN_ALTITUDE_MODES.get(item.frame) == mode_n
+    shown_m = json_float_or_none(shown)
+    if mode_n is None or shown_m is None:
         return
-    mode_n, shown_m = float(mode), float(shown)  # type: ignore[arg-type]
     if mode_n not in (1.0, 2.0, 3.0, 4.0) or not math.isfinite(shown_m) or math.isnan(item.alt_m):
         return
     if frame_ok and abs(shown_m - item.alt_m) <= 1e-6 * max(1.0, abs(item.alt_m)):

@@ -183,6 +183,36 @@ def test_a_wpl_integer_field_that_is_not_an_integer_is_refused(
     assert outcome.exit_code == 1 and "line 3" in outcome.error, outcome.error
 
 
+@pytest.mark.parametrize(
+    ("suffix", "key"),
+    [
+        (".plan", "Altitude"),
+        (".plan", "AltitudeMode"),
+        (".plan", "AMSLAltAboveTerrain"),
+        (".geojson", "coordinates"),
+    ],
+)
+def test_a_number_no_float_holds_in_a_compared_field_is_no_crash(
+    tmp_path: Path, suffix: str, key: str
+) -> None:
+    """Found by an audit: a 401-digit integer as a .plan item's Altitude, AltitudeMode or
+    AMSLAltAboveTerrain (which are only compared with what is read), or as a GeoJSON point's
+    longitude, reached the last-resort handler (OverflowError)."""
+    data = json.loads(text_of(suffix))
+    huge = 10**400
+    if suffix == ".plan":
+        item = data["mission"]["items"][1]
+        item[key] = huge
+        if key == "AMSLAltAboveTerrain":
+            item["AltitudeMode"] = 3
+    else:
+        feature = next(f for f in data["features"] if (f.get("geometry") or {}).get("type") == "Point")
+        feature["geometry"]["coordinates"][0] = huge
+    outcome, _ = mission_run(tmp_path, suffix, json.dumps(data))
+    assert "unexpected" not in outcome.error and "Traceback" not in outcome.error, outcome.error
+    assert outcome.exit_code in (0, 1)
+
+
 @pytest.mark.parametrize("column", [4, 5, 6, 7], ids=["param1", "param2", "param3", "param4"])
 @pytest.mark.parametrize("target", [".plan", ".geojson"])
 def test_a_wpl_nan_param_is_refused_or_kept_as_nan(tmp_path: Path, column: int, target: str) -> None:
