@@ -277,16 +277,20 @@ def _jumps_renumbered(
     for k, item in zip(kept[1:], items, strict=True):
         target = item.params[0]
         if item.command == DO_JUMP and math.isfinite(target) and 0 <= target < len(parsed):
-            if int(target) == target and int(target) not in new_seq:
+            # the item the file's numbering names: ArduPilot cuts a fractional target to a whole
+            # one (found by an audit: 3.5 was kept, and named another item once the lines moved)
+            named = int(target)
+            if named not in new_seq:
                 raise InputError(
-                    f"{source}, line {parsed[k][0]}: DO_JUMP to item {int(target)}, a "
-                    f"{command_name(parsed[int(target)][2].command)} line, not a mission item"
+                    f"{source}, line {parsed[k][0]}: DO_JUMP to item {named}, a "
+                    f"{command_name(parsed[named][2].command)} line, not a mission item"
                 )
-            if int(target) == target and new_seq[int(target)] != target:
-                moved = float(new_seq[int(target)])
+            if new_seq[named] != named:
+                moved = float(new_seq[named])
                 item = dataclasses.replace(item, params=(moved, *item.params[1:]))
+                cut = "" if named == target else f" ({target:g}, cut to {named} as ArduPilot cuts it)"
                 warnings.warn(
-                    f"{source}, line {parsed[k][0]}: DO_JUMP to item {int(target)} is now to item "
+                    f"{source}, line {parsed[k][0]}: DO_JUMP to item {named}{cut} is now to item "
                     f"{int(moved)}: the fence and rally lines before it are kept apart from the mission",
                     AuvMissionWarning,
                     stacklevel=3,

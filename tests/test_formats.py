@@ -600,6 +600,13 @@ def test_fence_and_rally_lines_inside_a_mission_file_leave_do_jump_targets_on_th
     assert mission.all_items[2].lat_deg == 43.102  # the item it jumped to in the file
     with pytest.raises(InputError, match="DO_JUMP to item 1, a NAV_RALLY_POINT line"):
         parse_waypoints("\n".join([*lines[:-1], jump.replace("\t3\t2\t", "\t1\t2\t")]) + "\n")
+    # found by an audit: a fractional target (ArduPilot cuts it to a whole one) was kept, and named
+    # another item once the rally line was taken out
+    with pytest.warns(
+        AuvMissionWarning, match=r"DO_JUMP to item 3 \(3.5, cut to 3 as ArduPilot cuts it\) is now"
+    ):
+        cut = parse_waypoints("\n".join([*lines[:-1], jump.replace("\t3\t2\t", "\t3.5\t2\t")]) + "\n")
+    assert cut.items[2].params[0] == 2.0
 
 
 def test_a_wpl_mission_without_its_home_line_is_refused_not_read_one_waypoint_short() -> None:
