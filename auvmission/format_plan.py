@@ -435,8 +435,16 @@ def _plan_simple_item(entry: dict[str, Any], where: str) -> tuple[MissionItem, i
     if coordinate is not None:  # QGroundControl's older form: params 1-4 and a coordinate
         if not isinstance(coordinate, list) or len(coordinate) != 3:
             raise InputError(f"{where}: coordinate must be [lat, lon, alt]")
-        if raw is None:
-            raw = [entry.get(f"param{k}", 0.0) for k in range(1, 5)]
+        if raw is None:  # the oldest form: param1-4 keys, each required, a null read as 0
+            # (found by an audit: a null was read as NaN; QGroundControl's _convertJsonV1ToV2 takes
+            # each with toDouble(), which gives 0, and refuses an item without all four)
+            missing = [f"param{k}" for k in range(1, 5) if f"param{k}" not in entry]
+            if missing:
+                raise InputError(
+                    f"{where}: {', '.join(missing)} missing (an item with a coordinate and no params "
+                    "array needs param1-4, as QGroundControl requires)"
+                )
+            raw = [0.0 if entry[f"param{k}"] is None else entry[f"param{k}"] for k in range(1, 5)]
         if not isinstance(raw, list) or len(raw) != 4:
             raise InputError(f"{where}: an item with a coordinate needs 4 params")
         raw = [*raw, *coordinate]

@@ -399,6 +399,17 @@ def test_old_qgc_simple_items_are_converted() -> None:
     mission = parse_plan(_plan([old]))
     item = mission.items[0]
     assert (item.lat_deg, item.lon_deg, item.alt_m, item.params) == (41.201, -8.7, -12.0, (0, 2, 0, 0))
+    # the oldest form, param1-4 keys: a null is 0 (QGroundControl's toDouble), a missing key refused
+    # (found by an audit: a null was read as NaN, and a missing key as 0)
+    oldest = {k: v for k, v in old.items() if k != "params"} | {
+        "param1": 0,
+        "param2": None,
+        "param3": 0,
+        "param4": None,
+    }
+    assert parse_plan(_plan([oldest])).items[0].params == (0.0, 0.0, 0.0, 0.0)
+    with pytest.raises(InputError, match=r"param4 missing \(an item with a coordinate and no params array"):
+        parse_plan(_plan([{k: v for k, v in oldest.items() if k != "param4"}]))
 
 
 def test_do_jump_targets_are_qgc_jump_ids() -> None:
