@@ -703,7 +703,14 @@ def _jump_targets(entries: list[tuple[MissionItem, int | None, str, bool]]) -> l
             seq_of.setdefault(jump, seq)
     items = []
     for item, _, where, nested in entries:
-        if item.command == DO_JUMP and not nested and not math.isnan(item.params[0]):
+        if item.command == DO_JUMP and not nested and math.isnan(item.params[0]):
+            # found by an audit: read and converted with a NaN target; QGroundControl casts it to
+            # an int that no doJumpId is, and refuses the plan
+            raise InputError(
+                f"{where}: DO_JUMP to a null doJumpId (param1): QGroundControl finds no item of it and "
+                'refuses the plan ("Could not find doJumpId")'
+            )
+        if item.command == DO_JUMP and not nested:
             param = item.params[0]
             jump_id = int(param)  # toward zero, as QGroundControl's static_cast<int>
             target = seq_of.get(jump_id)

@@ -713,6 +713,11 @@ def test_a_do_jump_reads_its_target_as_qgroundcontrol_loads_it() -> None:
         parse_plan(_plan([_simple(jump_id=1), survey, _jump(3)]))
     with pytest.raises(InputError, match="doJumpId 5, which no item has"):
         parse_plan(_plan([_simple(jump_id=1), survey, _jump(5)]))
+    # found by an audit: a null target was read, and converted, as NaN
+    null_target = _jump(5)
+    null_target["params"][0] = None
+    with pytest.raises(InputError, match=r"DO_JUMP to a null doJumpId \(param1\): QGroundControl"):
+        parse_plan(_plan([_simple(jump_id=1), null_target]))
     # a jump to a simple item after the survey: the target's sequence number counts the survey's items
     mission = parse_plan(_plan([_simple(jump_id=1), survey, _simple(jump_id=4), _jump(4)]))
     assert mission.items[4].params[0] == 4.0
