@@ -362,8 +362,11 @@ def check_file(path: str | Path) -> None:
     :func:`check_folder`); a symbolic link is checked where it points, as it is written there
     (:func:`auvmission.outputs.write_file`)."""
     path = Path(path)
-    if path.is_symlink():
-        path = Path(os.path.realpath(path))
+    try:
+        if path.is_symlink():
+            path = Path(os.path.realpath(path))
+    except OSError as exc:  # found by an audit: a name too long (ENAMETOOLONG) raised from here
+        raise OutputError(f"cannot write {path}: {exc.strerror or exc}; nothing was written") from None
     try:
         base = existing_ancestor(path.parent, shown=path)
         if base == path.parent:

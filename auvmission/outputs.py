@@ -167,8 +167,11 @@ def write_file(path: str | Path, data: Data, *, done: Callable[[], None] | None 
     reports a later interrupt then knows that the file is complete.
     """
     path = Path(path)
-    if path.is_symlink():  # found by an audit: the link was replaced by a file beside its target
-        path = Path(os.path.realpath(path))  # written where it points (/dev/null is then refused)
+    try:
+        if path.is_symlink():  # found by an audit: the link was replaced by a file beside its target
+            path = Path(os.path.realpath(path))  # written where it points (/dev/null is then refused)
+    except OSError as exc:  # found by an audit: a name too long (ENAMETOOLONG) raised from here
+        raise OutputError(f"cannot write {path}: {exc.strerror or exc}; nothing was written") from None
     existed = os.path.lexists(path)
     state = f"{path} is as it was before" if existed else "nothing was written"
     created: list[Path] = []

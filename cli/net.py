@@ -69,7 +69,11 @@ def _remove_new(existed: dict[Path, bool]) -> list[str]:
     for path, was in existed.items():
         if was:
             continue
-        if path.is_dir() and not path.is_symlink():
+        try:
+            is_folder = path.is_dir() and not path.is_symlink()
+        except OSError:  # found by an audit: a name too long raised here, in the last resort
+            continue
+        if is_folder:
             files = sum(len(names) for _, _, names in os.walk(path))
             shutil.rmtree(path, ignore_errors=True)
             removed.append(f"the folder {path}/ ({files} file{'s' if files != 1 else ''})")

@@ -238,6 +238,12 @@ def emit_json(data: Any) -> None:
     click.echo(text, file=out)
 
 
+#: The longest path and file name (bytes) Linux and macOS file systems take (PATH_MAX with its
+#: terminating NUL, NAME_MAX).
+MAX_PATH_BYTES = 4096
+MAX_NAME_BYTES = 255
+
+
 class GivenPath(click.Path):
     """``click.Path`` that refuses an empty name: ``-o ""`` (a script's unset variable) would
     otherwise mean the current folder, and a plan would be written over whatever is there."""
@@ -251,6 +257,19 @@ class GivenPath(click.Path):
     def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
         if isinstance(value, str) and value == "":
             self.fail("an empty path: give a file or folder name", param, ctx)
+        if isinstance(value, str | os.PathLike):
+            # found by an audit: a name past the file system's limit raised ENAMETOOLONG from
+            # os.stat (is_dir, is_symlink) deep inside, and a traceback escaped
+            raw = os.fsencode(value)
+            longest = max((len(part) for part in raw.split(os.fsencode(os.sep))), default=0)
+            if len(raw) >= MAX_PATH_BYTES or longest > MAX_NAME_BYTES:
+                what = (
+                    f"a path of {len(raw):,} bytes (at most {MAX_PATH_BYTES - 1:,})"
+                    if len(raw) >= MAX_PATH_BYTES
+                    else f"a name of {longest} bytes in it (at most {MAX_NAME_BYTES})"
+                )
+                shown = os.fsdecode(raw[:40]) + "..."
+                self.fail(f"{shown} is too long: {what}", param, ctx)
         if (
             (self.names_file or not self.dir_okay)
             and isinstance(value, str)

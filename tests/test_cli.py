@@ -295,6 +295,10 @@ def test_a_command_line_of_the_wrong_shape_is_a_usage_error_exit_2() -> None:
             ["plan", "{area}", "--scheduler", "tcp://127.0.0.1:8786", "--workers", "2", "-o", "{tmp}/out"],
             "with --scheduler the cluster's workers plan them",
         ),
+        # found by an audit: a name past the file system's limit ended in a traceback
+        (["convert", "{mission}", "{tmp}/" + "b" * 300 + ".plan"], "is too long: a name of 305 bytes in it"),
+        (["info", "b" * 300 + ".waypoints"], "is too long: a name of 310 bytes in it (at most 255)"),
+        (["convert", "{mission}", "a/" * 2100 + "x.plan"], "is too long: a path of 4,206 bytes"),
         (["evaluate", "{tmp}", "--area", "{area}"], "is a folder without a campaign.json"),
         (["upload", "{tmp}", "--connect", "udpout:127.0.0.1:9"], "is a folder, not a mission file"),
         (["evaluate", "{mission}", "--area", "{area}", "--samples", "0"], "Invalid value for '--samples'"),
