@@ -9,8 +9,6 @@ past 180 (up to 360), so that it projects in one piece.
 
 from __future__ import annotations
 
-import csv
-import io
 import itertools
 import math
 import re
@@ -26,7 +24,7 @@ from shapely.validation import explain_validity
 
 from auvmission import precount
 from auvmission.errors import AuvMissionWarning, InputError
-from auvmission.inputs import check_path, load_json, read_text
+from auvmission.inputs import check_path, load_json, read_csv_rows, read_text
 from auvmission.limits import MAX_AREA_EXTENT_M, MAX_AREA_VERTICES
 
 __all__ = [
@@ -534,10 +532,12 @@ _OTHER_SEPARATORS = ((";", "semicolons"), ("\t", "tabs"), ("|", "bars"))
 def _ring_from_csv(text: str, path: Path) -> list[tuple[float, float]]:
     """CSV of ``lat,lon`` vertices, one per line; a header line naming lat/lon is allowed."""
     points: list[tuple[float, float]] = []
-    reader = csv.reader(io.StringIO(text))
+    # lines end at \n, \r\n or \r (found by an audit: a classic Mac file's \r alone, and a cell
+    # past the csv module's limit, reached the last-resort handler as csv.Error)
+    lines = text.replace("\r\n", "\n").replace("\r", "\n").split("\n")
     lat_col, lon_col = 0, 1
     header = False
-    for row_no, row in enumerate(reader, start=1):
+    for row_no, row in read_csv_rows(lines, f"area file {path}"):
         cells = [c.strip() for c in row]
         if not cells or all(not c for c in cells) or cells[0].startswith("#"):
             continue

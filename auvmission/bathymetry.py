@@ -15,7 +15,6 @@ WGS 84 longitude/latitude (x = lon, y = lat).
 
 from __future__ import annotations
 
-import csv
 import functools
 import math
 from dataclasses import dataclass
@@ -30,7 +29,7 @@ from pyproj.exceptions import CRSError, ProjError
 
 from auvmission import precount
 from auvmission.errors import InfeasibleMissionError, InputError
-from auvmission.inputs import check_path, read_text
+from auvmission.inputs import check_path, read_csv_rows, read_text
 from auvmission.limits import MAX_SOUNDINGS
 from auvmission.projection import proj_reason
 
@@ -201,7 +200,7 @@ def _read_csv(text: str, path: Path, crs: str) -> Bathymetry:
             "give the seabed as an .asc grid"
         )
     rows = []
-    for n, rec in enumerate(csv.reader(text.splitlines()), start=1):
+    for n, rec in read_csv_rows(text.splitlines(), str(path)):
         if not rec or rec[0].lstrip().startswith("#"):
             continue
         try:

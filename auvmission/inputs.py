@@ -9,10 +9,12 @@ areas, mission files, bathymetry and missions should read through them.
 
 from __future__ import annotations
 
+import csv
 import json
 import os
 import re
 import stat
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -25,6 +27,7 @@ __all__ = [
     "load_json",
     "plain_parse_error",
     "read_bytes",
+    "read_csv_rows",
     "read_text",
 ]
 
@@ -162,3 +165,19 @@ def plain_parse_error(exc: BaseException) -> str:
     if "Exceeds the limit" in text and "digits" in text:
         return "a number has more than 4,300 digits"
     return text
+
+
+def read_csv_rows(lines: list[str], source: str) -> Iterator[tuple[int, list[str]]]:
+    """The rows of CSV lines, numbered from 1; a line the csv module refuses (a cell past its
+    size limit, a quote left open) is one InputError naming it."""
+    reader = csv.reader(lines)
+    row_no = 0
+    while True:
+        try:
+            row = next(reader)
+        except StopIteration:
+            return
+        except csv.Error as exc:
+            raise InputError(f"{source}, line {reader.line_num}: not a CSV row ({exc})") from None
+        row_no = reader.line_num
+        yield row_no, row

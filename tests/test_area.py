@@ -339,6 +339,19 @@ def test_a_csv_without_a_header_says_it_reads_lat_lon(tmp_path: Path) -> None:
         assert read_area(path).symmetric_difference(shapely.Polygon(BOX)).area < 1e-15
 
 
+def test_a_csv_with_mac_line_ends_reads_and_a_huge_cell_is_one_line(tmp_path: Path) -> None:
+    """Found by an audit: a CSV whose lines end in a lone \\r (classic Mac), and one with a cell
+    past the csv module's 131,072 characters, reached the last-resort handler as csv.Error."""
+    path = tmp_path / "area.csv"
+    path.write_bytes(("lon,lat\r" + "\r".join(f"{lon},{lat}" for lon, lat in BOX) + "\r").encode())
+    assert read_area(path).symmetric_difference(shapely.Polygon(BOX)).area < 1e-15
+    path.write_text(
+        "lon,lat\n" + "\n".join(f"{lon},{lat}" for lon, lat in BOX) + "\n" + "x" * 200_000 + ",1\n"
+    )
+    with pytest.raises(InputError, match=r"line 7: not a CSV row \(field larger than field limit"):
+        read_area(path)
+
+
 def test_a_csv_whose_columns_look_swapped_says_what_a_csv_takes(tmp_path: Path) -> None:
     """The hint spoke of GeoJSON, KML and WKT (lon,lat) for a CSV, which takes lat,lon."""
     path = tmp_path / "area.csv"
