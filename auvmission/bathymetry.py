@@ -30,7 +30,7 @@ from pyproj.exceptions import CRSError, ProjError
 from auvmission import precount
 from auvmission.errors import InfeasibleMissionError, InputError
 from auvmission.inputs import check_path, read_csv_rows, read_text
-from auvmission.limits import MAX_SOUNDINGS
+from auvmission.limits import MAX_SEABED_M, MAX_SOUNDINGS
 from auvmission.projection import proj_reason
 
 __all__ = [
@@ -133,6 +133,12 @@ def read_bathymetry(path: str | Path, *, crs: str = "") -> Bathymetry:
     values = bathy.depth_m[np.isfinite(bathy.depth_m)]
     if not len(values):
         raise InputError(f"bathymetry {path} has no valid depths")
+    worst = float(np.abs(values).max())
+    if worst > MAX_SEABED_M:  # found by an audit: 1e160 m reached the numerics (overflow)
+        raise InputError(
+            f"bathymetry {path} holds a depth of {worst:g} m: no seabed is deeper, nor land higher, "
+            f"than {MAX_SEABED_M:,.0f} m (is the grid in metres, and are its nodata cells marked?)"
+        )
     if np.median(values) < 0:
         raise InputError(
             f"bathymetry {path} looks like elevation (mostly negative); give depth positive down"
@@ -189,6 +195,11 @@ def _read_asc(text: str, path: Path, crs: str) -> Bathymetry:
         grid = np.where(grid == header["nodata_value"], np.nan, grid)
     xs = (x0 + size * np.arange(nx)).astype(np.float64)
     ys = (y0 + size * np.arange(ny)).astype(np.float64)
+    if not (np.all(np.diff(xs) > 0) and np.all(np.diff(ys) > 0)):  # found by an audit: a crash
+        raise InputError(
+            f"{path}: cellsize {size:g} is too small for its corner ({x0:g}, {y0:g}): neighbouring "
+            "cells have the same coordinate"
+        )
     return Bathymetry(crs, str(path), xs, ys, grid, True)
 
 

@@ -17,6 +17,7 @@ __all__ = [
     "MAX_MISSION_ITEMS",
     "MAX_MONTE_CARLO_SAMPLES",
     "MAX_REPLAY_RUNS",
+    "MAX_SEABED_M",
     "MAX_SOUNDINGS",
     "MAX_TABLE_ROWS",
     "MAX_TRANSECTS",
@@ -58,6 +59,9 @@ MAX_REPLAY_RUNS = 100_000
 CHECK_REPLAY_RUNS = 10_000
 #: Most soundings of a scattered (CSV) bathymetry, triangulated when it is read.
 MAX_SOUNDINGS = 500_000
+#: The deepest seabed (and highest land) a bathymetry may give, metres: the ocean's deepest is
+#: about 10,935 m.
+MAX_SEABED_M = 11_000.0
 #: Most rows of a ``[sensor] table`` lateral range curve.
 MAX_TABLE_ROWS = 10_000
 #: MAVLink counts mission items (and numbers them) in 16 bits: home included, at most this many.

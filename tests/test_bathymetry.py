@@ -98,8 +98,34 @@ def test_fixed_depth_below_the_seabed_is_refused(reference_area: Path, tmp_path:
             "ncols 2\nnrows 2\nxllcorner 0\nyllcorner 0\ncellsize 1\nnodata_value -9\n1 nan\n3 4\n",
             "not finite numbers (nan or inf)",
         ),
+        # found by an audit: a cellsize whose cells share coordinates, and depths of 1e160 m, crashed
+        (
+            "tiny.asc",
+            "ncols 2\nnrows 2\nxllcorner 500000\nyllcorner 4500000\ncellsize 1e-300\n1 2\n3 4\n",
+            "too small for its corner",
+        ),
+        (
+            "deep.asc",
+            "ncols 2\nnrows 2\nxllcorner 0\nyllcorner 0\ncellsize 1\n1e160 2\n3 4\n",
+            "a depth of 1e+160 m",
+        ),
+        ("deep.csv", "x,y,depth\n-8.6,41.18,20\n-8.59,41.19,21\n-8.58,41.18,2e4\n", "a depth of 20000 m"),
+        ("cell.csv", "x,y,depth\n" + "x" * 200_000 + ",1,2\n", "not a CSV row"),
     ],
-    ids=["elevation", "short-grid", "no-origin", "bad-csv", "geotiff", "collinear", "repeated", "nan-grid"],
+    ids=[
+        "elevation",
+        "short-grid",
+        "no-origin",
+        "bad-csv",
+        "geotiff",
+        "collinear",
+        "repeated",
+        "nan-grid",
+        "tiny-cells",
+        "deep-grid",
+        "deep-csv",
+        "huge-cell",
+    ],
 )
 def test_bad_bathymetry_is_a_one_line_error(
     name: str, text: str, message: str, reference_area: Path, tmp_path: Path
