@@ -493,9 +493,12 @@ def _rings_from_wkt(text: str, path: Path) -> list[Any]:
     text = text.strip()
     srid = re.match(r"(?i)SRID=(-?\d+);", text)  # PostGIS's EWKT (ST_AsEWKT)
     if srid:
-        if int(srid.group(1)) != 4326:
+        digits = srid.group(1).lstrip("-").lstrip("0") or "0"
+        # found by an audit: an SRID of thousands of digits passed int()'s limit and crashed
+        if len(digits) > 9 or int(srid.group(1)) != 4326:
+            named = srid.group(1) if len(srid.group(1)) <= 12 else srid.group(1)[:12] + "..."
             raise InputError(
-                f"area file {path}: its EWKT names SRID={srid.group(1)}; an area is WGS 84 lon/lat "
+                f"area file {path}: its EWKT names SRID={named}; an area is WGS 84 lon/lat "
                 "(SRID=4326): transform it to EPSG:4326 first"
             )
         text = text[srid.end() :]

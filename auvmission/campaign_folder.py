@@ -5,6 +5,7 @@ campaign folder read). Light on purpose: ``info DIR`` does not load the planner.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -14,6 +15,7 @@ from auvmission.area import Area, kept_clear, parse_area_geometry
 from auvmission.config import MissionConfig, VehicleConfig
 from auvmission.config_file import config_from_dict
 from auvmission.errors import InputError
+from auvmission.format_fields import json_float_or_none
 from auvmission.projection import Projection
 from auvmission.timeline import Timeline, combine_timelines
 
@@ -141,15 +143,17 @@ def evaluate_folder(
     from auvmission.certainty import certainty_map, prepare, warn_if_unseen
 
     timeline, projection, missions = folder_timeline(folder)
-    angle = folder.summary.get("angle_deg")
+    given = folder.summary.get("angle_deg")
+    angle = json_float_or_none(given)
+    number = isinstance(given, int | float) and not isinstance(given, bool)
+    if number and not (angle is not None and math.isfinite(angle) and abs(angle) <= 360.0):
+        # found by an audit: 1e400, or a 401-digit integer, reached the last-resort handler
+        raise InputError(
+            f"{folder.path / CAMPAIGN_FILE}: angle_deg = {given!s:.40} is no "
+            "transect heading (degrees, -360 to 360)"
+        )
     area_xy, _ = kept_clear(projection.project(folder.area), folder.config.survey.no_go_margin_m)
-    evaluation = prepare(
-        timeline,
-        area_xy,
-        folder.config,
-        sonar_mode=sonar_mode,
-        angle_deg=float(angle) if isinstance(angle, int | float) else None,
-    )
+    evaluation = prepare(timeline, area_xy, folder.config, sonar_mode=sonar_mode, angle_deg=angle)
     # found by an audit: a folder evaluated over another area said nothing (a mission file did)
     warn_if_unseen(evaluation, folder.area, area_xy, timeline, missions)
     cmap = certainty_map(

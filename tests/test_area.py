@@ -369,6 +369,9 @@ def test_postgis_ewkt_in_wgs84_is_read_and_another_srid_is_refused(tmp_path: Pat
     path.write_text(f"SRID=3857;{wkt}\n")
     with pytest.raises(InputError, match="SRID=3857; an area is WGS 84 lon/lat"):
         read_area(path)
+    path.write_text(f"SRID={'9' * 5000};{wkt}\n")  # found by an audit: past int()'s digit limit, a crash
+    with pytest.raises(InputError, match=r"SRID=999999999999\.\.\.; an area is WGS 84"):
+        read_area(path)
 
 
 # --- the vertex limit, counted on the raw text before parsing -----------------------------------

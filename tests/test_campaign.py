@@ -342,6 +342,26 @@ def test_a_campaign_json_naming_no_sortie_or_one_twice_is_one_line(
     assert why in stderr and len(stderr.strip().splitlines()) == 1, stderr
 
 
+@pytest.mark.parametrize("angle", ["1e400", "9" * 401])
+def test_a_campaign_json_with_a_heading_no_float_holds_is_one_line(
+    planned: dict, tmp_path: Path, angle: str
+) -> None:
+    """Found by an audit: an angle_deg of 1e400 or 401 digits in campaign.json reached the
+    last-resort handler in evaluate."""
+    import shutil
+
+    folder = tmp_path / "damaged"
+    shutil.copytree(planned["out"], folder)
+    text = (folder / "campaign.json").read_text()
+    summary = json.loads(text)
+    text = text.replace(f'"angle_deg": {json.dumps(summary["angle_deg"])}', f'"angle_deg": {angle}', 1)
+    assert angle in text
+    (folder / "campaign.json").write_text(text)
+    code, stdout, stderr = run("evaluate", str(folder), "--json")
+    assert code == 1 and stdout == "" and "is no transect heading" in stderr, stderr
+    assert len(stderr.strip().splitlines()) == 1, stderr
+
+
 def test_a_campaign_folder_evaluated_over_another_area_says_so(planned: dict, tmp_path: Path) -> None:
     """Found by an audit: a campaign folder evaluated with the ``--area`` of somewhere else gave
     100 % of the cells below C and no word; a mission file gets the warning, and now so does a
