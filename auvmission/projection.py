@@ -112,6 +112,7 @@ class Projection:
         if crs:
             named = cls.from_crs(crs)
             named.check_round_trip(area)
+            named.check_handedness(area)
             named.check_scale(area)
             return named
         _, min_lat, _, max_lat = area.bounds
@@ -158,6 +159,23 @@ class Projection:
             raise InputError(
                 f"the area does not project to {self.crs} and back (outside the CRS's domain, or "
                 "coordinates too large to keep metres): name a CRS made for the area in [survey] crs"
+            )
+
+    def check_handedness(self, area: Area) -> None:
+        """Refuse a CRS whose axes are mirrored at the area (one of them west or south, as
+        ``+axis=wnu``): a plan's headings and start corner, measured from its x axis to its y
+        axis, would turn the other way on the sea (found by an audit: transects at -29.9 degrees
+        where 30 were asked, without a word). A CRS turned but not mirrored (westing and southing,
+        a polar one) is taken."""
+        centroid = area.centroid
+        lon = np.array([centroid.x, centroid.x + 1e-4, centroid.x])
+        lat = np.array([centroid.y, centroid.y, centroid.y + 1e-4])
+        x, y = self.to_xy(lon, lat)
+        east, north = (x[1] - x[0], y[1] - y[0]), (x[2] - x[0], y[2] - y[0])
+        if east[0] * north[1] - east[1] * north[0] < 0:
+            raise InputError(
+                f"{self.crs} has mirrored axes at the area (an axis pointing west or south alone): a "
+                "plan's headings would turn the other way; name a CRS with east and north axes"
             )
 
     def check_scale(self, area: Area) -> None:

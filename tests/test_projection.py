@@ -224,6 +224,21 @@ def test_a_crs_proj_cannot_use_or_the_area_is_outside_of_is_refused(crs: str, wh
     assert "environment variable" not in str(refused.value)  # PROJ's advice to switch its check off
 
 
+@pytest.mark.parametrize("axis", ["wnu", "esu"])
+def test_a_crs_with_mirrored_axes_is_refused_and_a_turned_one_taken(axis: str) -> None:
+    """Found by an audit: with ``+axis=wnu`` a plan's transects asked at 30 degrees ran at -29.9
+    degrees, and its start corner moved, without a word. Westing and southing together (a turn,
+    as South Africa's Lo systems) and polar CRSs keep their sense of turning, and are taken."""
+    from auvmission.errors import InputError
+
+    area = _box(-8.76, 41.2)
+    with pytest.raises(InputError, match="has mirrored axes at the area"):
+        Projection.for_area(area, crs=f"+proj=tmerc +lat_0=41.2 +lon_0=-8.76 +axis={axis} +datum=WGS84")
+    Projection.for_area(area, crs="+proj=tmerc +lat_0=41.2 +lon_0=-8.76 +axis=wsu +datum=WGS84")
+    polar = _box(10.0, 85.99, 0.06)
+    Projection.for_area(polar, crs="+proj=stere +lat_0=90 +lat_ts=86 +lon_0=0 +datum=WGS84")
+
+
 def test_a_polar_area_is_planned_only_in_a_crs_named_for_it() -> None:
     from auvmission.errors import InputError
 
