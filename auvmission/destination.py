@@ -248,9 +248,17 @@ def _probe(folder: Path, target: Path) -> None:
     """Create and remove a folder in ``folder``: proof that ``target`` can be written there."""
     with signals_held() as caught:
         try:
-            os.rmdir(make_temp_dir(folder, ".auvmission-probe-"))
+            made = make_temp_dir(folder, ".auvmission-probe-")
         except OSError as exc:
             raise cannot_create(folder, target, exc) from None
+        try:
+            os.rmdir(made)
+        except OSError as exc:  # found by an audit: an append-only folder; the probe was left unsaid
+            raise Unwritable(
+                f"cannot write {target}: {folder} lets a folder be made in it but not removed "
+                f"({reason(exc)}: an append-only folder?), so no file of it could be replaced; the empty "
+                f"folder {made.name} made to find this out could not be removed either"
+            ) from None
     deliver(caught)
 
 

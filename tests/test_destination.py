@@ -64,3 +64,20 @@ def test_a_name_too_long_for_its_staging_name_is_refused_before_the_work(tmp_pat
     with pytest.raises(OutputError, match=r"is too long"):
         check_folder(tmp_path / "new" / ("p" * (limit + 1)) / "out", ["a.txt"])  # a missing part
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_folder_that_keeps_what_is_made_in_it_says_its_probe_was_left(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Found by an audit: in an append-only folder (chattr +a) the write probe's folder could be
+    made but not removed; the refusal said nothing of the folder it left there."""
+    import auvmission.destination
+
+    def refuse(path: object) -> None:
+        raise PermissionError(errno.EPERM, "Operation not permitted", str(path))
+
+    monkeypatch.setattr(auvmission.destination.os, "rmdir", refuse)
+    with pytest.raises(
+        OutputError, match=r"lets a folder be made in it but not removed .* \.auvmission-probe-"
+    ):
+        check_folder(tmp_path / "out", ["a.txt"])
