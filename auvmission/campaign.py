@@ -489,6 +489,8 @@ def plan_area(
     """
     _check_map_cells(area, config)  # the whole area's map, before any planning
     _check_before_planning(config)
+    if stage is not None:  # found by an audit: minutes on a large area without a word
+        stage("laying out the area's lawnmower and estimating whether one sortie holds it")
     first = initial_plan(area, config)
     estimate = sizing.estimate(first)
     reason = ""

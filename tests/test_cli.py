@@ -597,10 +597,20 @@ def test_long_work_without_a_count_says_what_it_is_doing(
 ) -> None:
     """Found by an audit: an LBL plan without optimization mapped for minutes with nothing on
     stderr. Every LOG_EVERY_S of silence, `plan` says which step it is in (here every 0.5 s)."""
+    import time
+
+    import auvmission.sizing
     import cli.options
 
     monkeypatch.setattr(cli.options, "LOG_EVERY_S", 0.5)
     monkeypatch.setattr(cli.options, "LOG_AFTER_S", 0.0)
+    estimate = auvmission.sizing.estimate
+
+    def slow_estimate(*args, **kwargs):  # type: ignore[no-untyped-def]
+        time.sleep(1.6)  # the estimate of a large area takes minutes
+        return estimate(*args, **kwargs)
+
+    monkeypatch.setattr(auvmission.sizing, "estimate", slow_estimate)
     out = tmp_path / "out"
     result = CliRunner().invoke(
         main, ["plan", str(reference_area), "-o", str(out), "--no-optimize", "--json"]
@@ -609,6 +619,8 @@ def test_long_work_without_a_count_says_what_it_is_doing(
     said = [line for line in result.stderr.splitlines() if line.startswith("Planning: still ")]
     assert said and all(" in all)" in line for line in said)
     assert any("mapping the plan before optimization (table 1)" in line for line in said)
+    # found by an audit: the estimate of a 45 km box ran 10 minutes without a line
+    assert any("estimating whether one sortie holds it" in line for line in said)
     json.loads(result.stdout)  # the lines never reach stdout
 
 
