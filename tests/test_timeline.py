@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from numpy.typing import NDArray
 
 from auvmission import formats
 from auvmission.area import read_area
@@ -158,54 +159,63 @@ def test_ardusub_flies_every_waypoint_with_its_own_radius_whatever_param2_says()
     assert flown(30.0, "generic") < flown(0.0, "generic") - 30.0
 
 
+#: Waypoints A, B and C; A to B about 600 m (``logged_after_a``).
+_A, _B, _C = (41.2, -8.76), (41.2054, -8.76), (41.2054, -8.759)
+_RELAY = PayloadConfig(sonar_control="relay")
+_PROJ = Projection.from_crs("EPSG:32629")
+
+
+def logged_after_a(profile: str, *between: MissionItem) -> Timeline:
+    """Waypoint A, ``between``, the sonar's relay on, B, the relay off, C, flown by ``profile``."""
+    items = (
+        MissionItem(16, 3, *_A, -10.0),
+        *between,
+        switch(_RELAY, True),
+        MissionItem(16, 3, *_B, -10.0),
+        switch(_RELAY, False),
+        MissionItem(16, 3, *_C, -10.0),
+    )
+    vehicle = MissionConfig().replace("vehicle", profile=profile).vehicle
+    return build_timeline(Mission(MissionItem(16, 0, *_A, 0.0), items), _PROJ, vehicle)
+
+
+def _logged(timeline: Timeline) -> NDArray[np.bool_]:
+    return sonar_legs(timeline, "logged", payload=_RELAY)
+
+
+def _delay(seconds: float) -> MissionItem:
+    return MissionItem(112, FRAME_MISSION, params=(seconds, 0.0, 0.0, 0.0))
+
+
 def test_a_condition_delay_holds_back_the_do_commands_after_it_not_the_vehicle() -> None:
     """Found by an audit: CONDITION_DELAY was flown as a stop. In ArduPilot's mission library it is
     a condition: the vehicle flies on to the next waypoint, and the DO commands after it run once
-    the delay has passed, or never when that waypoint is reached first."""
-    home = MissionItem(16, 0, 41.2, -8.76, 0.0)
-    a, b, c = (41.2, -8.76), (41.2054, -8.76), (41.2054, -8.759)  # A to B: about 600 m
-    payload = PayloadConfig(sonar_control="relay")
-    proj = Projection.from_crs("EPSG:32629")
-    # the mission library's rule, on a vehicle that starts the command (ArduSub skips a delay whose
-    # seconds read as a location frame it refuses: tests/test_check.py)
-    vehicle = MissionConfig().replace("vehicle", profile="generic").vehicle
-
-    def flown(delay_s: float | None) -> Timeline:
-        delay = [] if delay_s is None else [MissionItem(112, FRAME_MISSION, params=(delay_s, 0.0, 0.0, 0.0))]
-        items = (
-            MissionItem(16, 3, *a, -10.0),
-            *delay,
-            switch(payload, True),
-            MissionItem(16, 3, *b, -10.0),
-            switch(payload, False),
-            MissionItem(16, 3, *c, -10.0),
-        )
-        return build_timeline(Mission(home, items), proj, vehicle)
-
-    plain, delayed, late = flown(None), flown(60.0), flown(10_000.0)
+    the delay has passed, or never when that waypoint is reached first. The mission library's rule,
+    on a vehicle that starts the command (ArduSub skips a delay whose seconds read as a location
+    frame it refuses: tests/test_check.py)."""
+    plain, delayed, late = (logged_after_a("generic", *d) for d in ((), (_delay(60.0),), (_delay(10_000.0),)))
     assert delayed.duration_s == pytest.approx(plain.duration_s)  # no stop
-    logged = sonar_legs(delayed, "logged", payload=payload)
-    starts = delayed.t0_s[logged]
+    starts = delayed.t0_s[_logged(delayed)]
     assert len(starts) == 1 and starts[0] == pytest.approx(delayed.t1_s[0] + 60.0)  # 60 s after A
 
     def logged_s(timeline: Timeline) -> float:
-        legs = sonar_legs(timeline, "logged", payload=payload)
-        return float((timeline.t1_s - timeline.t0_s)[legs].sum())
+        return float((timeline.t1_s - timeline.t0_s)[_logged(timeline)].sum())
 
     assert logged_s(delayed) == pytest.approx(logged_s(plain) - 60.0)
-    assert not sonar_legs(late, "logged", payload=payload).any()  # B reached first: never switched on
+    assert not _logged(late).any()  # B reached first: never switched on
     assert any("CONDITION_DELAY" in note for _, note in late.unsupported)
     # two delays: on 10 s after A, off 20 s later, each at its own time
     items = (
-        MissionItem(16, 3, *a, -10.0),
-        MissionItem(112, FRAME_MISSION, params=(10.0, 0.0, 0.0, 0.0)),
-        switch(payload, True),
-        MissionItem(112, FRAME_MISSION, params=(20.0, 0.0, 0.0, 0.0)),
-        switch(payload, False),
-        MissionItem(16, 3, *b, -10.0),
+        MissionItem(16, 3, *_A, -10.0),
+        _delay(10.0),
+        switch(_RELAY, True),
+        _delay(20.0),
+        switch(_RELAY, False),
+        MissionItem(16, 3, *_B, -10.0),
     )
-    twice = build_timeline(Mission(home, items), proj, vehicle)
-    legs = sonar_legs(twice, "logged", payload=payload)
+    vehicle = MissionConfig().replace("vehicle", profile="generic").vehicle
+    twice = build_timeline(Mission(MissionItem(16, 0, *_A, 0.0), items), _PROJ, vehicle)
+    legs = _logged(twice)
     assert twice.t0_s[legs].tolist() == pytest.approx([twice.t1_s[0] + 10.0])
     assert twice.t1_s[legs].tolist() == pytest.approx([twice.t1_s[0] + 30.0])
 
@@ -215,74 +225,44 @@ def test_ardusub_runs_no_do_command_past_a_skipped_navigation_item_after_a_do_co
     another from the first, and stops at the next navigation item, flown or not. A sonar switch
     after an item ArduSub skips (NAV_RETURN_TO_LAUNCH, always refused), with a DO command before
     that item, is never run; without one before, it runs."""
-    home = MissionItem(16, 0, 41.2, -8.76, 0.0)
-    a, b, c = (41.2, -8.76), (41.2054, -8.76), (41.2054, -8.759)
-    payload = PayloadConfig(sonar_control="relay")
-    proj = Projection.from_crs("EPSG:32629")
-    vehicle = MissionConfig().vehicle  # ardusub
     speed = MissionItem(178, FRAME_MISSION, params=(1.0, 1.2, -1.0, 0.0))  # runs on ArduSub
     rtl = MissionItem(20, FRAME_MISSION)
-
-    def flown(*between: MissionItem) -> Timeline:
-        items = (
-            MissionItem(16, 3, *a, -10.0),
-            *between,
-            switch(payload, True),
-            MissionItem(16, 3, *b, -10.0),
-            switch(payload, False),
-            MissionItem(16, 3, *c, -10.0),
-        )
-        return build_timeline(Mission(home, items), proj, vehicle)
-
-    cut = flown(speed, rtl)
+    cut = logged_after_a("ardusub", speed, rtl)
     assert cut.not_run == (4,)
-    assert not sonar_legs(cut, "logged", payload=payload).any()
+    assert not _logged(cut).any()
     assert "item 3, NAV_RETURN_TO_LAUNCH" in dict(cut.unsupported)[4]
-    kept = flown(rtl, speed)  # the skipped item first: the DO commands after it all run
+    kept = logged_after_a("ardusub", rtl, speed)  # the skipped item first: the DO commands all run
     assert kept.not_run == ()
-    assert sonar_legs(kept, "logged", payload=payload).sum() == 1
-    assert flown(speed).not_run == ()
+    assert _logged(kept).sum() == 1
+    assert logged_after_a("ardusub", speed).not_run == ()
 
 
 def test_a_condition_distance_holds_back_the_do_commands_until_the_vehicle_is_near() -> None:
     """Found by an audit: CONDITION_DISTANCE was ignored, and the DO commands after it ran at once.
     ArduPilot's mission library runs them when the vehicle is within the distance of the next
     waypoint; a distance that ArduSub refuses (whole metres) never holds, and they never run."""
-    home = MissionItem(16, 0, 41.2, -8.76, 0.0)
-    a, b, c = (41.2, -8.76), (41.2054, -8.76), (41.2054, -8.759)
-    payload = PayloadConfig(sonar_control="relay")
-    proj = Projection.from_crs("EPSG:32629")
 
     def flown(profile: str, distance_m: float, *more: MissionItem) -> Timeline:
-        items = (
-            MissionItem(16, 3, *a, -10.0),
-            MissionItem(114, FRAME_MISSION, params=(distance_m, 0.0, 0.0, 0.0)),
-            *more,
-            switch(payload, True),
-            MissionItem(16, 3, *b, -10.0),
-            switch(payload, False),
-            MissionItem(16, 3, *c, -10.0),
+        return logged_after_a(
+            profile, MissionItem(114, FRAME_MISSION, params=(distance_m, 0.0, 0.0, 0.0)), *more
         )
-        vehicle = MissionConfig().replace("vehicle", profile=profile).vehicle
-        return build_timeline(Mission(home, items), proj, vehicle)
 
     near = flown("generic", 100.0)
-    legs = sonar_legs(near, "logged", payload=payload)
-    x, y = proj.to_xy([a[1], b[1]], [a[0], b[0]])
+    x, y = _PROJ.to_xy([_A[1], _B[1]], [_A[0], _B[0]])
     ab = float(np.hypot(x[1] - x[0], y[1] - y[0]))  # A to B, flown level
     speed = MissionConfig().vehicle.speed_mps
-    start = float(near.t0_s[legs][0])
+    start = float(near.t0_s[_logged(near)][0])
     assert start == pytest.approx(near.t1_s[0] + (ab - 100.0) / speed)
     assert near.not_run == ()
     # a delay after the distance counts from when it holds
-    later = flown("generic", 100.0, MissionItem(112, FRAME_MISSION, params=(20.0, 0.0, 0.0, 0.0)))
-    assert float(later.t0_s[sonar_legs(later, "logged", payload=payload)][0]) == pytest.approx(start + 20.0)
+    later = flown("generic", 100.0, _delay(20.0))
+    assert float(later.t0_s[_logged(later)][0]) == pytest.approx(start + 20.0)
     # farther than the leg: at once; never near enough before B is reached: never
     far = flown("generic", 5_000.0)
-    assert float(far.t0_s[sonar_legs(far, "logged", payload=payload)][0]) == pytest.approx(near.t1_s[0])
+    assert float(far.t0_s[_logged(far)][0]) == pytest.approx(near.t1_s[0])
     assert flown("generic", 1.0).not_run == (3,)
     refused = flown("ardusub", 100.0)  # 100.0 m: first byte 0, the absolute frame, refused
-    assert refused.not_run == (3,) and not sonar_legs(refused, "logged", payload=payload).any()
+    assert refused.not_run == (3,) and not _logged(refused).any()
     assert "CONDITION_DISTANCE that ArduSub refuses" in dict(refused.unsupported)[3]
 
 
