@@ -226,11 +226,24 @@ def note_output(*, bar: bool | None = None) -> None:
         _OUTPUT["bar"] = 1.0 if bar else 0.0
 
 
+def _valid_text(data: Any) -> Any:
+    """``data`` with each string made valid Unicode: a file name that is not UTF-8 comes in with
+    lone surrogates (Python's surrogateescape), which ``json.dumps`` writes as ``\\udcff`` escapes
+    that strict parsers refuse (found by an audit); each lone surrogate becomes U+FFFD."""
+    if isinstance(data, str):
+        return data.encode("utf-16", "surrogatepass").decode("utf-16", "replace")
+    if isinstance(data, dict):
+        return {_valid_text(k): _valid_text(v) for k, v in data.items()}
+    if isinstance(data, list | tuple):
+        return [_valid_text(v) for v in data]
+    return data
+
+
 def emit_json(data: Any) -> None:
     """Print one strict JSON document (RFC 8259: no NaN or Infinity) on the command's stdout
     (the one :func:`handle_errors` kept)."""
     try:
-        text = json.dumps(data, indent=2, allow_nan=False)
+        text = json.dumps(_valid_text(data), indent=2, allow_nan=False)
     except ValueError:
         raise DomainError("the result holds a number that is not finite; no JSON was printed") from None
     ctx = click.get_current_context(silent=True)

@@ -928,3 +928,18 @@ def test_convert_says_a_plan_s_speed_that_is_no_number_is_not_read(tmp_path: Pat
     assert result.exit_code == 0, result.output
     kept = "1.5 is written" if suffix == ".plan" else "it is not kept"
     assert f"the mission's cruiseSpeed 'fast' is not a number: {kept}" in result.stderr
+
+
+def test_json_output_of_a_file_whose_name_is_not_utf8_is_strict(tmp_path: Path) -> None:
+    """Found by an audit: `info --json` of a file named with a byte that is not UTF-8 printed the
+    name with a lone surrogate escape (\\udcff), which strict JSON parsers refuse."""
+    source = Path(__file__).resolve().parent.parent / "samples" / "reference-plan" / "mission.waypoints"
+    import os
+
+    odd = os.path.join(os.fsencode(tmp_path), b"m\xff.waypoints")
+    with open(odd, "wb") as handle:
+        handle.write(source.read_bytes())
+    result = CliRunner().invoke(main, ["info", os.fsdecode(odd), "--json"])
+    assert result.exit_code == 0, result.output
+    assert "\\udcff" not in result.stdout
+    json.loads(result.stdout).get("file", "").encode("utf-8")  # valid Unicode throughout
