@@ -113,6 +113,12 @@ def read_text(path: str | Path, *, what: str, max_bytes: int = MAX_INPUT_BYTES) 
 _JSON_STRING = re.compile(r'"(?:[^"\\]|\\.)*"', re.DOTALL)
 
 
+#: Characters :func:`json_depth` scans at a time, and the brackets it counts.
+_DEPTH_CHUNK = 1 << 22
+_OPENERS = (ord("["), ord("{"))
+_CLOSERS = (ord("]"), ord("}"))
+
+
 def json_depth(text: str) -> int:
     """The deepest nesting of arrays and objects in JSON text (strings ignored).
 
@@ -123,8 +129,14 @@ def json_depth(text: str) -> int:
     import numpy as np  # here, not at the top: the CLI starts without numpy
 
     codes = np.frombuffer(bare, np.uint8)
-    step = np.isin(codes, (ord("["), ord("{"))).astype(np.int64) - np.isin(codes, (ord("]"), ord("}")))
-    return int(np.cumsum(step).max(initial=0))
+    # in chunks (found by an audit: 16 bytes a character, 1.1 GB for a 57 MB file of empty arrays)
+    depth = deepest = 0
+    for start in range(0, len(codes), _DEPTH_CHUNK):
+        part = codes[start : start + _DEPTH_CHUNK]
+        step = np.isin(part, _OPENERS).astype(np.int8) - np.isin(part, _CLOSERS).astype(np.int8)
+        run = np.cumsum(step, dtype=np.int64) + depth
+        deepest, depth = max(deepest, int(run.max())), int(run[-1])
+    return deepest
 
 
 def _no_constant(name: str) -> Any:

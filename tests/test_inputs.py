@@ -471,6 +471,24 @@ def test_json_depth_ignores_brackets_in_strings_and_load_json_bounds_it() -> Non
         load_json("[" + "1" * 5000 + "]", source="x")
 
 
+@pytest.mark.parametrize("chunk", [1, 2, 3, 7])
+def test_json_depth_scanned_in_chunks_is_the_depth_of_the_whole(
+    chunk: int, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Found by an audit: the depth scan took 16 bytes a character (1.1 GB for a 57 MB GeoJSON
+    of empty arrays); it goes in chunks now, which must not change the depth it finds."""
+    import random
+
+    import auvmission.inputs
+
+    rng = random.Random(7)
+    texts = ["".join(rng.choice("[]{}a,") for _ in range(rng.randint(0, 40))) for _ in range(200)]
+    whole = [json_depth(t) for t in texts]
+    monkeypatch.setattr(auvmission.inputs, "_DEPTH_CHUNK", chunk)
+    assert [json_depth(t) for t in texts] == whole
+    assert max(whole) > 3  # deep ones among them
+
+
 # --- the net ---------------------------------------------------------------------------------
 
 
