@@ -23,6 +23,7 @@ from auvmission.item_rules import (
     CONDITION_DISTANCE,
     JUMP_FOREVER,
     MAX_JUMP_LOOPS,
+    MAX_JUMP_SLOTS,
     ardusub_skips,
     is_navigation,
     jump_target_valid,
@@ -447,6 +448,13 @@ class Flight:
                     "jumps ArduPilot follows in one search (the mission ends here; replay stops)"
                 )
                 return None
+            elif seq not in self.jumps_left and len(self.jumps_left) >= MAX_JUMP_SLOTS:
+                # AP_Mission's get_jump_times_run: with its tracking slots full, a new DO_JUMP
+                # counts as run out, and the mission goes on past it
+                self.unsupported[seq] = (
+                    f"{command_name(cmd)} to {target}, the DO_JUMP past the {MAX_JUMP_SLOTS} ArduPilot "
+                    "tracks (15 on boards with little memory): it never jumps"
+                )
             else:  # a count below -1 never jumps (it has run 0 times, not fewer than the count)
                 left = self.jumps_left.setdefault(seq, repeat)
                 if left > 0:

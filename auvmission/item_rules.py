@@ -67,6 +67,7 @@ __all__ = [
     "LOCATION_COMMANDS",
     "MAX_JUMP_LOOPS",
     "MAX_JUMP_REPEATS",
+    "MAX_JUMP_SLOTS",
     "MISSION_LIBRARY_COMMANDS",
     "READ_PARAMS",
     "SKIPPED_CODES",
@@ -493,6 +494,10 @@ JUMP_FOREVER = -1
 #: The most DO_JUMPs AP_Mission's get_next_cmd follows in one search for the next command; past
 #: them it fails, and the mission completes.
 MAX_JUMP_LOOPS = 64
+#: The DO_JUMPs whose repeats AP_Mission tracks (AP_MISSION_MAX_NUM_DO_JUMP_COMMANDS: 100 on boards
+#: with memory, 15 on the others); a DO_JUMP past them counts as run out and never jumps.
+MAX_JUMP_SLOTS = 100
+FEW_JUMP_SLOTS = 15
 
 
 #: Commands past MAV_CMD_NAV_LAST (95) that ArduPilot's mission library takes as navigation
@@ -773,6 +778,18 @@ def check_items(
                 "too-many-items",
                 f"{len(items)} items (home included); the vehicle holds at most {max_items} "
                 "(max_mission_items): it refuses the upload",
+            )
+        )
+    jumps = sum(1 for item in items[1:] if item.command == DO_JUMP)
+    if vehicle == Profile.ARDUSUB.value and jumps > FEW_JUMP_SLOTS:  # found by an audit: unsaid
+        past = jumps > MAX_JUMP_SLOTS
+        findings.append(
+            Finding(
+                "error" if past else "warning",
+                "jump-slots",
+                f"{jumps} DO_JUMPs: ArduPilot tracks the repeats of {MAX_JUMP_SLOTS} "
+                f"({FEW_JUMP_SLOTS} on boards with little memory), and a DO_JUMP past them never jumps"
+                + ("" if past else "; on such a board the later ones would not"),
             )
         )
     home = mission.home

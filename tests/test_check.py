@@ -780,3 +780,25 @@ def test_ardusub_holds_whole_seconds_in_the_timeline() -> None:
     generic = build_timeline(mission, proj, MissionConfig().replace("vehicle", profile="generic").vehicle)
     held = [float((t.t1_s - t.t0_s)[~t.moving].sum()) for t in (ardusub, generic)]
     assert held == pytest.approx([30.0, 30.9])
+
+
+@pytest.mark.parametrize(("jumps", "severity"), [(15, None), (16, "warning"), (101, "error")])
+def test_more_do_jumps_than_ardupilot_tracks_are_said_and_the_last_ones_never_jump(
+    jumps: int, severity: str | None
+) -> None:
+    """Found by an audit: ArduPilot tracks the repeats of 100 DO_JUMPs (15 on boards with little
+    memory); a DO_JUMP past them counts as run out and never jumps (AP_Mission's
+    get_jump_times_run). Each waypoint here is flown twice, by a DO_JUMP back to it, but for the
+    101st."""
+    items: list[MissionItem] = []
+    for k in range(jumps):  # waypoints a and b, then a DO_JUMP back to a once
+        items += [wp(0.0002 * k, 10.0), wp(0.0002 * k + 0.0001, 10.0)]
+        items.append(MissionItem(DO_JUMP, FRAME_MISSION, params=(float(3 * k + 1), 1.0, 0.0, 0.0)))
+    mission = Mission(HOME, tuple(items))
+    said = [f for f in check_items(mission, vehicle="ardusub") if f.code == "jump-slots"]
+    assert [f.severity for f in said] == ([] if severity is None else [severity])
+    flown = build_timeline(mission, Projection.from_crs("EPSG:32629"), MissionConfig().vehicle)
+    twice = {int(s) for s in np.unique(flown.seq) if np.count_nonzero(flown.seq == s) >= 2 and s % 3 == 1}
+    assert len(twice) == min(jumps, 100)  # the waypoints a flown again
+    if jumps > 100:
+        assert "past the 100 ArduPilot tracks" in dict(flown.unsupported)[3 * jumps]
