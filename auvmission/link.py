@@ -131,6 +131,8 @@ class Link:
         #: Unsigned heartbeats a signing link refused (counted by :func:`connect`).
         self.unsigned_heartbeats = 0
         self.badsig_heartbeats = 0  # heartbeats signed with another key than ours
+        #: Whether the last download got a legacy MISSION_ITEM (x/y as float32 degrees).
+        self.float_items = False
         self.mission_type = MISSION_TYPE  # of the transfer under way
 
     # -- plumbing ------------------------------------------------------------------------------
@@ -469,7 +471,11 @@ class Link:
         try:
             held = self._download_type(None)
             return not compare_items(
-                items, held, skip_first=self._ardupilot_home(), ardupilot_kind=self._kept_kind()
+                items,
+                held,
+                skip_first=self._ardupilot_home(),
+                ardupilot_kind=self._kept_kind(),
+                float_xy=self.float_items,
             )
         except LinkError:
             return False
@@ -479,7 +485,11 @@ class Link:
         if held is None:
             held = self._download_type(None)
         problems = compare_items(
-            items, held, skip_first=self._ardupilot_home(), ardupilot_kind=self._kept_kind()
+            items,
+            held,
+            skip_first=self._ardupilot_home(),
+            ardupilot_kind=self._kept_kind(),
+            float_xy=self.float_items,
         )
         if problems:
             more = f" (and {len(problems) - 3} more)" if len(problems) > 3 else ""

@@ -362,6 +362,7 @@ def download_items(link: Link, progress: Progress | None) -> list[MissionItem]:
         )
     items: list[MissionItem] = []
     rtt = link.timeout_s / 4
+    link.float_items = False
     for seq in range(count):
         got = None
         tries = 0
@@ -385,6 +386,8 @@ def download_items(link: Link, progress: Progress | None) -> list[MissionItem]:
             raise LinkError(
                 f"download failed: item {seq} of {count} never arrived ({tries} requests in {waited:.1f} s)"
             )
+        # a legacy MISSION_ITEM carries x/y as float32 degrees: a verify compares them so
+        link.float_items = link.float_items or got.get_type() == "MISSION_ITEM"  # type: ignore[attr-defined]
         try:
             items.append(item_from_message(got))
         except InputError as exc:  # found by an audit: said without the item or the download

@@ -394,17 +394,37 @@ def ardupilot_kept(item: MissionItem, kind: str) -> MissionItem:
     return replace(item, frame=frame, alt_m=alt, params=params, autocontinue=True)
 
 
+def _same_xy(sent: MissionItem, back: MissionItem, float_xy: bool) -> bool:
+    """Whether the vehicle returned the x/y sent: as MISSION_ITEM_INT carries them, or (a legacy
+    MISSION_ITEM reply, ``float_xy``) the float32 of what it was sent and stored."""
+    if not float_xy:
+        return wire_xy(sent) == wire_xy(back)
+    import numpy as np
+
+    scale = item_xy_scale(sent.command, sent.frame)
+    x, y = wire_xy(sent)
+    # within two float32 steps: the vehicle's own conversion (ArduPilot: x * 1.0e-7f, in float32)
+    # may round once more than ours
+    return all(
+        abs(v / scale - got) <= 2.0 * abs(float(np.spacing(np.float32(got))))
+        for v, got in ((x, back.lat_deg), (y, back.lon_deg))
+    )
+
+
 def compare_items(
     sent: list[MissionItem],
     downloaded: list[MissionItem],
     *,
     skip_first: bool,
     ardupilot_kind: str | None = None,
+    float_xy: bool = False,
 ) -> list[str]:
     """Differences between items sent and items a vehicle returned, as the vehicle means them:
-    x/y as carried by MISSION_ITEM_INT (degrees to 1e-7, MAV_FRAME_MISSION whole numbers),
-    params and altitude to float32 precision, NaN equal to NaN; from an ArduPilot vehicle
-    (``ardupilot_kind``: the mission type) only what it keeps (:func:`ardupilot_kept`)."""
+    x/y as carried by MISSION_ITEM_INT (degrees to 1e-7, MAV_FRAME_MISSION whole numbers), or
+    as float32 when the vehicle returned legacy MISSION_ITEMs (``float_xy``; found by an audit:
+    such a reply failed its verify on rounding), params and altitude to float32 precision, NaN
+    equal to NaN; from an ArduPilot vehicle (``ardupilot_kind``: the mission type) only what it
+    keeps (:func:`ardupilot_kept`)."""
     if skip_first and not sent and len(downloaded) == 1:
         return []  # an empty mission sent: ArduPilot holds its own home alone
     if len(downloaded) != len(sent):
@@ -420,7 +440,7 @@ def compare_items(
             diffs.append(f"command {command_name(b.command)} instead of {command_name(a.command)}")
         if a.frame != b.frame:
             diffs.append(f"frame {b.frame} instead of {a.frame}")
-        elif wire_xy(a) != wire_xy(b):
+        elif not _same_xy(a, b, float_xy):
             diffs.append(f"x/y {b.lat_deg!r}, {b.lon_deg!r} instead of {a.lat_deg!r}, {a.lon_deg!r}")
         if not _same_f32(a.alt_m, b.alt_m):
             diffs.append(f"altitude {b.alt_m:g} instead of {a.alt_m:g}")

@@ -91,8 +91,11 @@ class ArduLikeVehicle(threading.Thread):
         stored_form: bool = False,
         drop_final_acks: int = 0,
         strict_items: bool = False,
+        float_items: bool = False,
     ) -> None:
         super().__init__(daemon=True)
+        # downloads answered with the legacy MISSION_ITEM (float x/y: float32 degrees)
+        self.float_items = float_items
         self.drop_final_acks = drop_final_acks  # final ACCEPTED acknowledgements lost on the way
         # an item sent when no upload is under way is answered ERROR, as ArduPilot answers it
         # (GCS_Common handle_mission_item: not receiving)
@@ -256,9 +259,16 @@ class ArduLikeVehicle(threading.Thread):
                 frame, auto, z = 0, 0, 0.0
             elif self.stored_form and mission_type == 2:  # an int16 of metres, truncated
                 frame, auto, z = 6, 0, float(int(z))
-            self.conn.mav.mission_item_int_send(
-                255, 190, msg.seq, frame, it.command, 0, auto, *p, it.x, it.y, z, mission_type
-            )
+            if self.float_items:
+                scaled = it.get_type() == "MISSION_ITEM_INT" and it.frame != 2
+                x, y = (it.x / 1e7, it.y / 1e7) if scaled else (float(it.x), float(it.y))
+                self.conn.mav.mission_item_send(
+                    255, 190, msg.seq, frame, it.command, 0, auto, *p, x, y, z, mission_type
+                )
+            else:
+                self.conn.mav.mission_item_int_send(
+                    255, 190, msg.seq, frame, it.command, 0, auto, *p, it.x, it.y, z, mission_type
+                )
         elif kind == "MISSION_CLEAR_ALL" and self.clear_result is not None:
             self._ack(self.clear_result, mission_type)
         elif kind == "MISSION_CLEAR_ALL":

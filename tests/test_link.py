@@ -1332,3 +1332,21 @@ def test_a_verify_that_finds_a_difference_says_the_vehicle_accepted_and_holds_it
         "mission: verify failed: the vehicle accepted the upload, and what it holds differs"
     )
     assert "item 2: x/y" in said
+
+
+def test_a_verify_against_legacy_float_items_passes_and_still_sees_a_change() -> None:
+    """Found by an audit: a vehicle that answers a download with legacy MISSION_ITEMs (x/y as
+    float32 degrees, about 0.4 m at 41 N) failed every verify on the rounding. x/y are compared
+    to float32 then; a waypoint moved by a few metres still fails."""
+    mission = read_mission(
+        Path(__file__).resolve().parent.parent / "samples" / "reference-plan" / "mission.waypoints"
+    )
+    with vehicle_link(float_items=True) as (_, link):
+        assert link.upload(mission, verify=True).verified
+        assert link.float_items
+        items = [mission.home, *mission.items]
+        k = next(n for n, i in enumerate(items) if n > 0 and i.command == NAV_WAYPOINT)
+        moved = [*items]
+        moved[k] = dataclasses.replace(items[k], lat_deg=items[k].lat_deg + 3e-5)
+        with pytest.raises(LinkError, match=f"verify failed: .*item {k}: x/y"):
+            link._verify_items(moved)
