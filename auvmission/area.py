@@ -25,7 +25,7 @@ from shapely.validation import explain_validity
 from auvmission import precount
 from auvmission.errors import AuvMissionWarning, InputError
 from auvmission.inputs import check_path, load_json, read_csv_rows, read_text
-from auvmission.limits import MAX_AREA_EXTENT_M, MAX_AREA_VERTICES
+from auvmission.limits import MAX_AREA_EXTENT_M, MAX_AREA_VERTICES, MAX_KML_ELEMENTS
 
 __all__ = [
     "AREA_SUFFIXES",
@@ -464,6 +464,12 @@ def _kml_boundary_rings(boundary: ET.Element, path: Path) -> list[list[tuple[flo
 
 
 def _rings_from_kml(text: str, path: Path) -> list[Any]:
+    tags = text.count("<")  # at least the elements (and comments) ElementTree would build
+    if tags > MAX_KML_ELEMENTS:  # found by an audit: 15 M empty elements took 1.7 GB
+        raise InputError(
+            f"area file {path} holds about {tags:,} XML tags, more than the limit of "
+            f"{MAX_KML_ELEMENTS:,} elements: an area needs a polygon, not a whole map"
+        )
     try:
         root = ET.fromstring(text)
     except ET.ParseError as exc:

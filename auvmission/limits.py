@@ -13,6 +13,7 @@ __all__ = [
     "MAX_BAUD",
     "MAX_INPUT_BYTES",
     "MAX_JSON_DEPTH",
+    "MAX_KML_ELEMENTS",
     "MAX_MAP_CELLS",
     "MAX_MISSION_ITEMS",
     "MAX_MONTE_CARLO_SAMPLES",
@@ -25,6 +26,9 @@ __all__ = [
     "MAX_WAIT_S",
 ]
 
+#: Most XML elements of a KML area file parsed (an area is a polygon or a few; ElementTree takes
+#: about 100 bytes an element, and 15 M empty elements in a 57 MB file took 1.7 GB).
+MAX_KML_ELEMENTS = 1_000_000
 #: Largest input file (area, mission file, bathymetry, mission) read, in bytes.
 MAX_INPUT_BYTES = 64 * 1024 * 1024
 #: Deepest nesting of arrays and objects in a JSON input (GeoJSON needs 4 or 5).

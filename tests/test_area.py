@@ -352,6 +352,23 @@ def test_a_csv_with_mac_line_ends_reads_and_a_huge_cell_is_one_line(tmp_path: Pa
         read_area(path)
 
 
+def test_a_kml_of_more_elements_than_an_area_needs_is_refused_before_it_is_parsed(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Found by an audit: a 57 MB KML of 15 M empty elements took 1.7 GB to parse; the tags are
+    counted on the raw text first (here with the limit lowered to 50)."""
+    import auvmission.area
+
+    monkeypatch.setattr(auvmission.area, "MAX_KML_ELEMENTS", 50)
+    path = tmp_path / "area.kml"
+    polygon = f'<Polygon id="p1"><outerBoundaryIs>{_ring(BOX)}</outerBoundaryIs></Polygon>'
+    path.write_text(_kml(polygon))
+    assert read_area(path).symmetric_difference(shapely.Polygon(BOX)).area < 1e-15
+    path.write_text(_kml(polygon).replace("</Document>", "<a/>" * 60 + "</Document>"))
+    with pytest.raises(InputError, match=r"holds about \d+ XML tags, more than the limit of 50 elements"):
+        read_area(path)
+
+
 def test_a_csv_whose_columns_look_swapped_says_what_a_csv_takes(tmp_path: Path) -> None:
     """The hint spoke of GeoJSON, KML and WKT (lon,lat) for a CSV, which takes lat,lon."""
     path = tmp_path / "area.csv"
