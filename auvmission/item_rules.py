@@ -313,20 +313,21 @@ def _upload_nan_findings(seq: int, item: MissionItem, name: str) -> list[Finding
     """NaN params ArduPilot's mission library refuses the upload for (found by an audit: passed,
     or said to store garbage; the vehicle answers MAV_MISSION_INVALID_PARAMn to the whole upload)."""
     allowed = NAN_ALLOWED.get(item.command, ())
+    refused = _upload_refused_params(item)
+    takes = (
+        f"this command takes a NaN in {' and '.join(f'param{a}' for a in allowed)} only)"
+        if allowed
+        else "this command takes no NaN param)"
+    )
     return [
         Finding(
             "error",
             "nan-param",
-            f"{name} param{k} is {v}: ArduPilot refuses the whole upload (INVALID_PARAM{k}; "
-            + (
-                f"this command takes a NaN in {' and '.join(f'param{a}' for a in allowed)} only)"
-                if allowed
-                else "this command takes no NaN param)"
-            ),
+            f"{name} param{k} is {v}: ArduPilot refuses the whole upload (INVALID_PARAM{k}; {takes}",
             seq,
         )
         for k, v in enumerate(item.params, start=1)
-        if k in _upload_refused_params(item)
+        if k in refused
     ]
 
 
