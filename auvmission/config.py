@@ -140,6 +140,11 @@ class VehicleConfig:
     def __post_init__(self) -> None:
         check_ranges("vehicle", self)
         choice("vehicle", "profile", self.profile, PROFILES)
+        if self.profile == "ardusub" and self.hold_s > 65535:  # AP_Mission keeps a hold in a uint16
+            raise InputError(
+                f"[vehicle] surface_wait_s = {self.surface_wait_s!r} is longer than the 65,535 s an "
+                'ArduSub hold can be ([vehicle] profile = "ardusub")'
+            )
 
     @property
     def usable_endurance_s(self) -> float:

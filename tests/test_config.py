@@ -56,6 +56,11 @@ def test_defaults_are_what_no_file_gives() -> None:
             {"vehicle": {"surface_wait_s": 0.0}},
             r"\[vehicle\] surface_wait_s = 0.0 is out of range: .*\(0, 86400\]",
         ),
+        # AP_Mission keeps a hold in a uint16 of seconds: a longer wait would be stored as 0
+        (
+            {"vehicle": {"surface_wait_s": 70000.0}},
+            r"surface_wait_s = 70000.0 is longer than the 65,535 s an ArduSub hold can be",
+        ),
     ],
     ids=[
         "section",
@@ -66,6 +71,7 @@ def test_defaults_are_what_no_file_gives() -> None:
         "not-a-table",
         "key-outside-sections",
         "no-fix-wait",
+        "wait-past-a-uint16",
     ],
 )
 def test_bad_mission_files_name_the_key(data, match: str) -> None:
