@@ -76,7 +76,7 @@ def campaign_summary(c: Campaign) -> dict[str, Any]:
         "campaign_s": round(c.schedule.makespan_s, 3),
         "vehicles": vehicles,
         "certainty": _certainty_block(c.certainty, config),
-        "requirement": {"met": c.met, "shortfall": c.shortfall},
+        "requirement": {"met": c.met, "shortfall": c.shortfall, "caveat": c.caveat},
         "why": c.reason,
         "schedule": {
             "exact": c.schedule.exact,

@@ -70,12 +70,12 @@ from auvmission.plan import Plan
 from auvmission.spacing import initial_widths, width_bounds
 from auvmission.surfacing import greedy_surfacing_result
 from auvmission.time_search import (
-    REPLAY_RUNS,
     TimeCandidate,
     TimeSearch,
     area_short,
     expected_replay_failures,
     map_only_warning,
+    replay_short,
 )
 
 __all__ = [
@@ -408,10 +408,7 @@ def optimize_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
             if replay_ok:
                 short = area_short(search.area_failing(cand))
             else:
-                short = (
-                    f"with the margin a {REPLAY_RUNS:,}-run replay needs: `auvmission replay --check` "
-                    "may find it short"
-                )
+                short = replay_short()
             caveat = map_only_warning(cmap.min_ratio, allowed, short)
             warnings.warn(caveat, stacklevel=2)
     if fallback and met:

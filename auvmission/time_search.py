@@ -42,6 +42,8 @@ __all__ = [
     "fewest_misses",
     "found_below_probability",
     "map_only_warning",
+    "replay_held_count",
+    "replay_short",
 ]
 
 #: Search cells, look radius and quadrature (as the certainty objective's search).
@@ -225,7 +227,15 @@ def clustered_replay_spread(cmap: CertaintyMap, runs: int) -> float:
     return float(np.sqrt((sums**2).sum()))
 
 
-def _with_margin(cmap: CertaintyMap) -> float:
+def replay_short() -> str:
+    """How a plan falls short of the replay margin (:func:`replay_held_count`), for
+    :func:`map_only_warning`."""
+    return (
+        f"with the margin a {REPLAY_RUNS:,}-run replay needs: `auvmission replay --check` may find it short"
+    )
+
+
+def replay_held_count(cmap: CertaintyMap) -> float:
     """The cells a ``REPLAY_RUNS`` replay is expected to find below C, with the margin:
     ``REPLAY_SIGMAS`` standard deviations of the count of independent cells, ``CLUSTER_SIGMAS``
     of the clustered one (:func:`clustered_replay_spread`, about the binomial expected count of
@@ -568,7 +578,7 @@ class TimeSearch:
         """The count of cells below C a replay of the candidate is held to (with the margin of
         ``REPLAY_SIGMAS`` and ``REPLAY_SHARE``; from its correlated map under the independent
         model, see :meth:`confirmed`), to compare with the allowed count."""
-        return _with_margin(self._replayed_map(cand, cmap))
+        return replay_held_count(self._replayed_map(cand, cmap))
 
     def _replayed_map(self, cand: TimeCandidate, cmap: CertaintyMap) -> CertaintyMap:
         """The map a replay samples: ``cmap``, or under the independent model the candidate's
@@ -589,7 +599,7 @@ class TimeSearch:
         return {
             "expected": round(_binomial_expected(true), 2),
             "clustered_sd": round(clustered_replay_spread(true, REPLAY_RUNS), 2),
-            "held_to": round(_with_margin(true), 2),
+            "held_to": round(replay_held_count(true), 2),
             "allowed": round(self.setting.max_min_ratio * len(true.probability), 2),
         }
 

@@ -322,6 +322,8 @@ def _finish_campaign(
         raise DomainError(
             f"the campaign falls short of its requirement: {campaign.shortfall}; nothing written"
         )
+    if strict and campaign.caveat:  # --strict writes only a campaign that keeps its margin too
+        raise DomainError(f"{campaign.caveat}; --strict: nothing written")
     files = campaign_files(campaign)
     destination.check_plan_kind(out_dir, files)
     outputs.write_files(out_dir, files, done=lambda: output_pending(out_dir, written=True))

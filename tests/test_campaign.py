@@ -745,3 +745,56 @@ def test_two_line_sorties_that_fit_are_planned_where_the_sizing_margin_leaves_on
     paths = read_campaign(out).sortie_paths
     assert len(paths) >= 2
     assert all(len(read_mission(path).all_items) <= 10 for path in paths)
+
+
+@pytest.mark.parametrize("objective", ["time", "certainty"])
+def test_a_campaign_met_on_its_map_only_is_warned_about(tmp_path: Path, objective: str) -> None:
+    """Found by an audit: a campaign was "met" on the cell centres of its whole area's map alone,
+    where a single plan is held to the area between them and, under the time objective, to the
+    margin a 10,000-run replay needs. Allowed exactly the cells its map puts below C, a plan's
+    timeline meets the map but neither of these."""
+    import auvmission.campaign as campaign_module
+
+    config = load_config(quick_toml(tmp_path))
+    config = dataclasses.replace(config, optimizer=dataclasses.replace(config.optimizer, objective=objective))
+    plan = initial_plan(read_area(AREA), config)
+    timeline = plan.timeline()
+    angle = plan.pattern.angle_deg
+    cmap = campaign_module.area_map(timeline, plan.area_xy, angle, config)
+    failing = cmap.min_ratio
+    assert 0 < failing < 0.5
+    exact = dataclasses.replace(
+        config, requirements=dataclasses.replace(config.requirements, max_min_ratio=failing)
+    )
+    said = campaign_module._caveat(cmap, timeline, plan.area_xy, angle, exact)
+    assert said.startswith("the plan meets the requirement on its map")
+    assert ("replay --check" in said) == (objective == "time")
+    roomy = dataclasses.replace(
+        config, requirements=dataclasses.replace(config.requirements, max_min_ratio=0.9)
+    )
+    assert campaign_module._caveat(cmap, timeline, plan.area_xy, angle, roomy) == ""
+
+
+def test_plan_strict_writes_no_campaign_met_on_its_map_only(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A campaign's caveat is in campaign.json and said; ``--strict`` writes none of it."""
+    import auvmission.campaign as campaign_module
+
+    monkeypatch.setattr(campaign_module, "_caveat", lambda *args: "met on its map only")
+    monkeypatch.setattr(campaign_module, "_shortfall", lambda *args: "")
+    config = str(quick_toml(tmp_path))
+    strict = tmp_path / "strict"
+    code, _, stderr = run(
+        "plan", str(AREA), "--config", config, "--no-optimize", "-o", str(strict), "--strict"
+    )
+    assert code == 1
+    assert "Error: met on its map only; --strict: nothing written" in stderr
+    assert not strict.exists() or not any(strict.iterdir())
+    out = tmp_path / "out"
+    code, stdout, stderr = run(
+        "plan", str(AREA), "--config", config, "--no-optimize", "-o", str(out), "--json"
+    )
+    assert code == 0, stderr
+    assert json.loads(stdout)["requirement"]["caveat"] == "met on its map only"
+    assert "met on its map only" in stderr

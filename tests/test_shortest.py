@@ -642,9 +642,9 @@ def test_the_replay_spread_takes_the_cells_of_a_column_stretch_as_one() -> None:
     from auvmission.time_search import (
         CLUSTER_SIGMAS,
         _binomial_expected,
-        _with_margin,
         clustered_replay_spread,
         found_below_probability,
+        replay_held_count,
     )
 
     near = 0.9975 + 0.0002  # a cell a 10,000-run replay finds below C now and then
@@ -666,4 +666,4 @@ def test_the_replay_spread_takes_the_cells_of_a_column_stretch_as_one() -> None:
     assert _binomial_expected(column) == pytest.approx(40 * b)
     clustered = _binomial_expected(column) + CLUSTER_SIGMAS * clustered_replay_spread(column, 10_000)
     assert clustered > max(independent, mean / 0.8)
-    assert _with_margin(column) == pytest.approx(clustered)
+    assert replay_held_count(column) == pytest.approx(clustered)
