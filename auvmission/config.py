@@ -297,10 +297,19 @@ class PayloadConfig:
 
     def logging_switch(self, command: int, param1: float, param2: float) -> str | None:
         """What a DO_SET_RELAY (181) or DO_SET_SERVO (183) command does to the sonar's logging:
-        ``"on"``, ``"off"``, ``"toggle"`` (relay param2 = 2), or None when it is not the sonar's
-        relay or servo channel (or ``sonar_control = "none"``)."""
+        ``"on"``, ``"off"``, ``"toggle"``, or None when it is not the sonar's relay or servo channel
+        (or ``sonar_control = "none"``). ArduPilot stores a relay's state as a whole number of 0 to
+        255 (param2 cut to it) and switches the relay off at 0, on at 1 and toggles it at any other
+        state (``do_set_relay``); a state outside that range is None (``check`` refuses it).
+
+        >>> relay = PayloadConfig(sonar_control="relay")
+        >>> [relay.logging_switch(181, 0.0, v) for v in (0.0, 0.5, 1.9, 2.0, 3.0, 256.0)]
+        ['off', 'off', 'on', 'toggle', 'toggle', None]
+        """
         if self.sonar_control == SonarControl.RELAY and command == 181 and param1 == self.relay:
-            return {0.0: "off", 1.0: "on", 2.0: "toggle"}.get(param2)
+            if not 0.0 <= param2 < 256.0:
+                return None
+            return {0: "off", 1: "on"}.get(int(param2), "toggle")
         if self.sonar_control == SonarControl.SERVO and command == 183 and param1 == self.servo_channel:
             return "on" if abs(param2 - self.pwm_on) < abs(param2 - self.pwm_off) else "off"
         return None

@@ -408,12 +408,25 @@ def _param_findings(
                     seq,
                 )
             )
-        if item.command == DO_SET_RELAY and p[1] not in (0.0, 1.0, 2.0):
+        if item.command == DO_SET_RELAY and not 0.0 <= p[1] < 256.0:
             out.append(
                 Finding(
                     "error",
                     "param-range",
-                    f"{name} param2 = {p[1]:g} is not 0 (off), 1 (on) or 2 (toggle)",
+                    f"{name} param2 = {p[1]:g} is no relay state: ArduPilot stores it as a whole "
+                    "number of 0 to 255 (0 off, 1 on, 2 toggle)",
+                    seq,
+                )
+            )
+        elif item.command == DO_SET_RELAY and p[1] not in (0.0, 1.0, 2.0):
+            state = int(p[1])  # found by an audit: the vehicle toggles where the map ignored it
+            does = {0: "switches the relay off", 1: "switches the relay on"}.get(state, "toggles the relay")
+            out.append(
+                Finding(
+                    "warning",
+                    "param-range",
+                    f"{name} param2 = {p[1]:g} is not 0 (off), 1 (on) or 2 (toggle): ArduPilot stores "
+                    f"it as {state} and {does}",
                     seq,
                 )
             )

@@ -437,6 +437,43 @@ def test_a_sonar_switched_on_only_at_the_surface_records_nothing() -> None:
     assert "records nothing" in findings[0].message
 
 
+@pytest.mark.parametrize(
+    ("state", "as_", "severity", "said"),
+    [
+        (3.0, 2.0, "warning", "stores it as 3 and toggles the relay"),
+        (255.0, 2.0, "warning", "stores it as 255 and toggles the relay"),
+        (0.5, 0.0, "warning", "stores it as 0 and switches the relay off"),
+        (1.5, 1.0, "warning", "stores it as 1 and switches the relay on"),
+        (256.0, None, "error", "no relay state"),
+        (-1.0, None, "error", "no relay state"),
+    ],
+)
+def test_a_relay_state_is_read_as_ardupilot_stores_it(
+    state: float, as_: float | None, severity: str, said: str
+) -> None:
+    """Found by an audit: ArduPilot cuts a DO_SET_RELAY state to a whole number of 0 to 255 and
+    toggles the relay at any state but 0 and 1 (``do_set_relay``), where the logging model
+    ignored every state but 0, 1 and 2 and ``check`` called them all errors. A state past the
+    stored range stays an error, and unmodelled."""
+    from auvmission.timeline_queries import logging_legs
+
+    config = config_from_dict({"payload": {"sonar_control": "relay"}, "optimizer": {"sonar_legs": "logged"}})
+    items = clean_items()
+
+    def mission(last: float) -> Mission:  # on over the first line, then ``last``, then a second line
+        return Mission(HOME, (*items[:2], relay(1.0), items[2], relay(last), wp(0.004, 10.0), items[3]))
+
+    findings = [f for f in check_mission(mission(state), config) if f.code == "param-range"]
+    assert [(f.severity, f.seq) for f in findings] == [(severity, 5)], findings
+    assert said in findings[0].message
+    legs = logging_legs(timeline_of(mission(state), config)[0], config.payload)
+    if as_ is None:  # unmodelled: the sonar stays on
+        assert legs.tolist() == logging_legs(timeline_of(mission(1.0), config)[0], config.payload).tolist()
+    else:
+        assert legs.tolist() == logging_legs(timeline_of(mission(as_), config)[0], config.payload).tolist()
+        assert legs.any() and legs[-1] == (as_ == 1.0)  # toggled off, off, or on
+
+
 TERRAIN = FRAME_GLOBAL_TERRAIN_ALT
 
 
