@@ -44,6 +44,7 @@ from pymavlink import mavutil
 
 from auvmission.enums import MissionType
 from auvmission.errors import InputError
+from auvmission.item_rules import AP_LOCATION_STORED
 from auvmission.items import (
     DO_JUMP,
     FRAME_MISSION,
@@ -325,41 +326,105 @@ def compare(mission: Mission, downloaded: list[MissionItem], *, ardupilot: bool)
 
 
 #: What ArduPilot's mission library keeps of a mission command's params (0-based), for the
-#: commands whose storage is known (``AP_Mission::mavlink_int_to_mission_cmd`` and back, on a vehicle
-#: that is not a plane): a waypoint keeps its hold time only (its acceptance radius is dropped), a
-#: surfacing or a loiter its first param, a speed change its type, speed and throttle; each is
-#: kept as the whole number or float32 it is stored as. Other commands are compared in full.
+#: commands whose storage is known (``AP_Mission::mavlink_int_to_mission_cmd`` and back,
+#: ``mission_cmd_to_mavlink_int``, on a vehicle that is not a plane): a waypoint keeps its hold
+#: time only (its acceptance radius is dropped), a surfacing its abort altitude and yaw direction,
+#: a speed change its type, speed and throttle; each is kept as the whole number or float32 it is
+#: stored as, and the loiters as :func:`_loiter_params` says. Other commands are compared in full.
 ARDUPILOT_KEPT_PARAMS: dict[int, tuple[int, ...]] = {
     16: (0,),  # NAV_WAYPOINT: the hold (uint16 seconds)
-    17: (),  # NAV_LOITER_UNLIM
-    18: (0,),  # NAV_LOITER_TURNS
-    19: (0,),  # NAV_LOITER_TIME: the hold (its direction comes back as param3 = +-1)
-    21: (0,),  # NAV_LAND (its yaw direction comes back as param4 = +-1)
+    17: (2,),  # NAV_LOITER_UNLIM: the radius and direction (see _loiter_params)
+    18: (0, 2, 3),  # NAV_LOITER_TURNS: turns, radius and direction, xtrack
+    19: (0, 2, 3),  # NAV_LOITER_TIME: the hold, direction (+-1), xtrack
     20: (),  # NAV_RETURN_TO_LAUNCH
+    21: (0, 3),  # NAV_LAND: abort altitude, yaw direction (+-1)
+    22: (0,),  # NAV_TAKEOFF
+    30: (0,),  # NAV_CONTINUE_AND_CHANGE_ALT
+    82: (0,),  # NAV_SPLINE_WAYPOINT: the hold
+    92: (0,),  # NAV_GUIDED_ENABLE
+    112: (0,),  # CONDITION_DELAY
+    114: (0,),  # CONDITION_DISTANCE
     178: (0, 1, 2),  # DO_CHANGE_SPEED
+    179: (0,),  # DO_SET_HOME
     181: (0, 1),  # DO_SET_RELAY
     183: (0, 1),  # DO_SET_SERVO
+    189: (),  # DO_LAND_START
+    201: (0,),  # DO_SET_ROI
+    205: (0, 1, 2),  # DO_MOUNT_CONTROL
+    206: (0, 2),  # DO_SET_CAM_TRIGG_DIST: distance, trigger
+    207: (0,),  # DO_FENCE_ENABLE
     DO_JUMP: (0, 1),
 }
-#: ArduPilot's whole-number params (the rest are floats): a waypoint's hold, a relay or servo, a jump.
-_WHOLE_PARAMS = {(16, 0), (18, 0), (19, 0), (21, 0), (178, 0), (181, 0), (181, 1), (183, 0), (183, 1)}
+#: ArduPilot's whole-number params (the rest are floats): holds, turns, a relay or servo, a jump,
+#: a trigger, the options of a take-off, a height change, a guided switch, home and ROI modes.
+_WHOLE_PARAMS = {(16, 0), (18, 0), (19, 0), (21, 0), (22, 0), (30, 0), (82, 0), (92, 0), (178, 0)}
+_WHOLE_PARAMS |= {(179, 0), (181, 0), (181, 1), (183, 0), (183, 1), (201, 0), (206, 2), (207, 0)}
 _WHOLE_PARAMS |= {(DO_JUMP, 0), (DO_JUMP, 1)}
-#: The commands of ``ARDUPILOT_KEPT_PARAMS`` that store no position.
-_NO_LOCATION = frozenset({20, 178, 181, 183, DO_JUMP})
-#: Frames that hold the same altitude (a frame and its _INT twin), as ArduPilot returns either.
-_SAME_FRAME = {6: 3, 5: 0, 11: 10}
+#: Commands whose x/y/z ArduPilot keeps although they store no location (their payload).
+_PAYLOAD_XYZ = frozenset({202, 203, 1000, 42702, 42703})
+#: Frames that hold the same altitude, as ArduPilot returns a location (``relative_alt``,
+#: ``terrain_alt``): a frame and its _INT twin, and MAV_FRAME_MISSION stored as global.
+_SAME_FRAME = {6: 3, 5: 0, 2: 0, 11: 10}
+#: The _INT frames and the frames they are the twins of.
+_INT_TWIN = {5: 0, 6: 3, 11: 10}
+#: Fence and rally items whose param1 ArduPilot returns as 0: the fence's return point and a rally
+#: point (MissionItemProtocol_Fence and _Rally keep none).
+_NO_FIRST_PARAM = frozenset({5000, 5100})
 
 
-def ardupilot_kept(item: MissionItem, kind: str) -> MissionItem:
-    """The item as an ArduPilot vehicle keeps it and returns it (found by an audit: a verify
+def _whole(value: float) -> float:
+    """A param stored in a whole-number field: the float32 the wire carries, cut toward zero."""
+    import numpy as np
+
+    return float(int(np.float32(value))) if math.isfinite(value) else value
+
+
+def _stored_alt_m(alt_m: float) -> float:
+    """The altitude ArduPilot returns for one it was sent (found by an audit: it was taken as rounded
+    to the centimetre): ``location.alt = packet.z * 100.0f``, whole centimetres cut toward zero from
+    the float32 product (-2.1 m is stored as -209 cm), returned as ``alt * 0.01f``."""
+    import numpy as np
+
+    if not math.isfinite(alt_m) or abs(alt_m) >= 2.0**23 / 100.0:
+        return alt_m
+    return int(np.float32(alt_m) * np.float32(100.0)) / 100.0  # int() cuts toward zero
+
+
+def _loiter_params(command: int, p: tuple[float, float, float, float]) -> tuple[float, float, float, float]:
+    """The params of a loiter as ArduPilot stores and returns them (found by an audit: its radius
+    and direction were not compared, so a changed loiter verified): LOITER_UNLIM its radius as a
+    uint16 with the direction as its sign; LOITER_TURNS its turns (at most 255), its radius as a
+    uint8 of metres up to 255 and of tens of metres beyond, its direction and xtrack; LOITER_TIME
+    its hold, the direction as +-1 and its xtrack."""
+    import numpy as np
+
+    def f32(v: float) -> float:
+        return float(np.float32(v))
+
+    ccw = p[2] < 0
+    xtrack = 1.0 if p[3] > 0 else 0.0
+    if command == 17:
+        radius = float(int(min(abs(f32(p[2])), 65535.0)))
+        return (0.0, 0.0, -radius if ccw else radius, 0.0)
+    if command == 18:
+        turns = float(int(min(255.0, max(f32(p[0]), 0.0))))
+        size = abs(f32(p[2]))
+        radius = float(int(size)) if size <= 255 else 10.0 * int(min(255.0, size * 0.1))
+        return (turns, 0.0, -radius if ccw else radius, xtrack)
+    return (_whole(p[0]), 0.0, -1.0 if ccw else 1.0, xtrack)
+
+
+def ardupilot_kept(item: MissionItem, kind: str, *, returned: bool = False) -> MissionItem:
+    """The item as an ArduPilot vehicle keeps it and returns it (found by audits: a verify
     compared every field, and ArduSub returns a waypoint without its acceptance radius, a
     surfacing with a yaw direction, fence items without autocontinue and rally points in frame 6):
     the fields it does not keep are set to what both sides then agree on. ``kind`` is the mission
-    type: ``mission``, ``fence`` or ``rally``.
+    type: ``mission``, ``fence`` or ``rally``; ``returned``: the item is one the vehicle returned
+    (its altitude is whole centimetres already), not one sent to it.
 
-    >>> sent = MissionItem(16, 3, 41.2, -8.7, -10.0, (0.0, 2.0, 0.0, math.nan))
-    >>> back = MissionItem(16, 6, 41.2, -8.7, -10.0, (0.0, 0.0, 0.0, 0.0))
-    >>> ardupilot_kept(sent, "mission") == ardupilot_kept(back, "mission")
+    >>> sent = MissionItem(16, 3, 41.2, -8.7, -2.1, (0.0, 2.0, 0.0, math.nan))
+    >>> back = MissionItem(16, 6, 41.2, -8.7, -2.09, (0.0, 0.0, 0.0, 0.0))
+    >>> ardupilot_kept(sent, "mission") == ardupilot_kept(back, "mission", returned=True)
     True
     """
     frame = _SAME_FRAME.get(item.frame, item.frame)
@@ -368,29 +433,31 @@ def ardupilot_kept(item: MissionItem, kind: str) -> MissionItem:
         # no frame: MissionItemProtocol_Fence), and a rally altitude as the whole metres of an
         # int16, truncated (MissionItemProtocol_Rally: ``ret.alt = cmd.z``)
         alt = float(math.trunc(item.alt_m)) if kind == "rally" and math.isfinite(item.alt_m) else 0.0
-        first = (item.params[0], 0.0, 0.0, 0.0)
+        first = 0.0 if item.command in _NO_FIRST_PARAM else item.params[0]
         frame = frame if kind == "rally" else 0
-        return MissionItem(item.command, frame, item.lat_deg, item.lon_deg, alt, first)
+        return MissionItem(item.command, frame, item.lat_deg, item.lon_deg, alt, (first, 0.0, 0.0, 0.0))
+    params = item.params
     kept = ARDUPILOT_KEPT_PARAMS.get(item.command)
-    if kept is None:
-        return replace(item, frame=frame, autocontinue=True)
-    values = [0.0, 0.0, 0.0, 0.0]
-    for k in kept:
-        value = item.params[k]
-        whole = (item.command, k) in _WHOLE_PARAMS and math.isfinite(value)
-        values[k] = float(int(value)) if whole else value
-    params = (values[0], values[1], values[2], values[3])
-    if item.command in _NO_LOCATION:  # nothing of a position is stored
+    if kept is not None:
+        values = [0.0, 0.0, 0.0, 0.0]
+        for k in kept:
+            whole = (item.command, k) in _WHOLE_PARAMS
+            values[k] = _whole(params[k]) if whole else params[k]
+        if item.command == 21:  # the yaw direction comes back as +-1 (``is_negative``)
+            values[3] = -1.0 if params[3] <= -1.1920929e-07 else 1.0
+        params = (values[0], values[1], values[2], values[3])
+        if item.command in (17, 18, 19):
+            params = _loiter_params(item.command, item.params)
+    if item.command not in AP_LOCATION_STORED:  # no frame is stored, and no position
+        if item.command in _PAYLOAD_XYZ:
+            return replace(item, frame=FRAME_MISSION, params=params, autocontinue=True)
         return replace(
-            item,
-            frame=FRAME_MISSION,
-            lat_deg=0.0,
-            lon_deg=0.0,
-            alt_m=0.0,
-            params=params,
-            autocontinue=True,
+            item, frame=FRAME_MISSION, lat_deg=0.0, lon_deg=0.0, alt_m=0.0, params=params, autocontinue=True
         )
-    alt = round(item.alt_m, 2) if math.isfinite(item.alt_m) else item.alt_m  # stored in centimetres
+    if returned:  # whole centimetres as float32: read back exactly
+        alt = round(item.alt_m * 100.0) / 100.0 if math.isfinite(item.alt_m) else item.alt_m
+    else:
+        alt = _stored_alt_m(item.alt_m)
     return replace(item, frame=frame, alt_m=alt, params=params, autocontinue=True)
 
 
@@ -431,14 +498,16 @@ def compare_items(
         return [f"the vehicle holds {len(downloaded)} items, {len(sent)} were sent"]
     if ardupilot_kind is not None:
         sent = [ardupilot_kept(i, ardupilot_kind) for i in sent]
-        downloaded = [ardupilot_kept(i, ardupilot_kind) for i in downloaded]
+        downloaded = [ardupilot_kept(i, ardupilot_kind, returned=True) for i in downloaded]
     problems = []
     for seq in range(1 if skip_first else 0, len(sent)):
         a, b = sent[seq], downloaded[seq]
         diffs = []
         if a.command != b.command:
             diffs.append(f"command {command_name(b.command)} instead of {command_name(a.command)}")
-        if a.frame != b.frame:
+        # a frame and its _INT twin mean the same altitude (found by an audit: PX4 returns every
+        # positional item in an _INT frame when asked with MISSION_REQUEST_INT)
+        if _INT_TWIN.get(a.frame, a.frame) != _INT_TWIN.get(b.frame, b.frame):
             diffs.append(f"frame {b.frame} instead of {a.frame}")
         elif not _same_xy(a, b, float_xy):
             diffs.append(f"x/y {b.lat_deg!r}, {b.lon_deg!r} instead of {a.lat_deg!r}, {a.lon_deg!r}")

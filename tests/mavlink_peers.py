@@ -17,6 +17,7 @@ from typing import Any
 
 os.environ.setdefault("MAVLINK20", "1")
 
+import numpy as np
 from pymavlink import mavutil
 
 mav = mavutil.mavlink
@@ -245,35 +246,76 @@ class ArduLikeVehicle(threading.Thread):
         elif kind in ("MISSION_REQUEST_INT", "MISSION_REQUEST") and msg.seq < len(self.stores[mission_type]):
             it = self.stores[mission_type][msg.seq]
             frame, auto, p, z = it.frame, it.autocontinue, [it.param1, it.param2, it.param3, it.param4], it.z
+            x, y = it.x, it.y
             if self.stored_form and msg.seq > 0 and mission_type == 0:
-                auto, z = 1, round(z, 2)
-                if it.command == 16:  # NAV_WAYPOINT: the hold time only (a uint16)
-                    p = [float(int(p[0])), 0.0, 0.0, 0.0]
-                elif it.command == 21:  # NAV_LAND: abort altitude, yaw direction +1
-                    p = [float(int(p[0])), 0.0, 0.0, 1.0]
-                elif it.command == 19:  # NAV_LOITER_TIME: the hold, direction +1 in param3
-                    p = [float(int(p[0])), 0.0, 1.0, 0.0]
-                if it.command in (177, 178, 181, 183):
-                    frame = 0
+                frame, auto, p, x, y, z = _ardupilot_stored(it)
             elif self.stored_form and mission_type == 1:  # no frame, no altitude kept
                 frame, auto, z = 0, 0, 0.0
-            elif self.stored_form and mission_type == 2:  # an int16 of metres, truncated
-                frame, auto, z = 6, 0, float(int(z))
+                if it.command == 5000:  # the return point: no param1
+                    p = [0.0, 0.0, 0.0, 0.0]
+            elif self.stored_form and mission_type == 2:  # an int16 of metres, truncated; no param1
+                frame, auto, z, p = 6, 0, float(int(z)), [0.0, 0.0, 0.0, 0.0]
             if self.float_items:
                 scaled = it.get_type() == "MISSION_ITEM_INT" and it.frame != 2
-                x, y = (it.x / 1e7, it.y / 1e7) if scaled else (float(it.x), float(it.y))
+                x, y = (x / 1e7, y / 1e7) if scaled else (float(x), float(y))
                 self.conn.mav.mission_item_send(
                     255, 190, msg.seq, frame, it.command, 0, auto, *p, x, y, z, mission_type
                 )
             else:
                 self.conn.mav.mission_item_int_send(
-                    255, 190, msg.seq, frame, it.command, 0, auto, *p, it.x, it.y, z, mission_type
+                    255, 190, msg.seq, frame, it.command, 0, auto, *p, x, y, z, mission_type
                 )
         elif kind == "MISSION_CLEAR_ALL" and self.clear_result is not None:
             self._ack(self.clear_result, mission_type)
         elif kind == "MISSION_CLEAR_ALL":
             self.stores[mission_type] = self._empty(mission_type)
             self._ack(mav.MAV_MISSION_ACCEPTED, mission_type)
+
+
+#: ArduPilot's ``stored_in_location`` commands.
+_IN_LOCATION = {16, 17, 18, 19, 21, 22, 30, 31, 82, 92, 179, 189, 191, 201, 84, 85, 94}
+
+
+def _ardupilot_stored(it: Any) -> tuple[int, int, list[float], int, int, float]:
+    """A mission item as ArduPilot's AP_Mission stores and returns it (frame, autocontinue, params,
+    x, y, z), written from ``mavlink_int_to_mission_cmd`` and ``mission_cmd_to_mavlink_int`` for the
+    commands auvmission's tests send: float32 arithmetic, whole numbers cut toward zero."""
+    f32 = np.float32
+    p = [float(f32(v)) for v in (it.param1, it.param2, it.param3, it.param4)]
+    out = [0.0, 0.0, 0.0, 0.0]
+    if it.command in (16, 22, 30, 82, 92, 179, 201, 207):
+        out[0] = float(int(p[0]))
+    elif it.command == 17:
+        out[2] = float(int(abs(p[2]))) * (-1.0 if p[2] < 0 else 1.0)
+    elif it.command == 18:
+        radius = abs(p[2])
+        stored = int(radius) if radius <= 255 else int(min(255.0, radius * 0.1))
+        sign = -1.0 if p[2] < 0 else 1.0
+        out = [
+            float(int(min(255.0, p[0]))),
+            0.0,
+            sign * stored * (10 if radius > 255 else 1),
+            float(p[3] > 0),
+        ]
+    elif it.command == 19:
+        out = [float(int(p[0])), 0.0, -1.0 if p[2] < 0 else 1.0, float(p[3] > 0)]
+    elif it.command == 21:
+        out = [float(int(p[0])), 0.0, 0.0, -1.0 if p[3] <= -1.1920929e-07 else 1.0]
+    elif it.command in (177, 181, 183):
+        out = [float(int(p[0])), float(int(p[1])), 0.0, 0.0]
+    elif it.command == 178:
+        out = [float(int(p[0])), p[1], p[2], 0.0]
+    elif it.command in (112, 114):
+        out[0] = p[0]
+    elif it.command == 20:
+        pass
+    else:
+        out = p
+    if it.command not in _IN_LOCATION:
+        return 0, 1, out, 0, 0, 0.0
+    frame = {2: 0, 5: 0, 6: 3, 11: 10}.get(it.frame, it.frame)
+    z = float(f32(int(f32(it.z) * f32(100.0))) * f32(0.01))  # location.alt in cm, then * 0.01f
+    return frame, 1, out, it.x, it.y, z
 
 
 # --- a lossy UDP relay -----------------------------------------------------------------------

@@ -1350,3 +1350,55 @@ def test_a_verify_against_legacy_float_items_passes_and_still_sees_a_change() ->
         moved[k] = dataclasses.replace(items[k], lat_deg=items[k].lat_deg + 3e-5)
         with pytest.raises(LinkError, match=f"verify failed: .*item {k}: x/y"):
             link._verify_items(moved)
+
+
+def test_a_verify_takes_ardupilots_stored_altitudes_loiters_and_condition_commands() -> None:
+    """Found by an audit: ArduPilot stores an altitude as whole centimetres cut toward zero from
+    a float32 product (-2.1 m comes back as -2.09 m), where the verify rounded it, so a faithful
+    upload of about half of all depths failed; it returns a CONDITION_DELAY in frame 0 with no
+    position, and a rally point or fence return point without param1. These verify now."""
+    home = MissionItem(NAV_WAYPOINT, 0, 41.2035, -8.7633, 0.0)
+    here = (41.2035, -8.7633)
+    items = [
+        MissionItem(NAV_WAYPOINT, FRAME_GLOBAL_RELATIVE_ALT, *here, depth, (0.0, 2.0, 0.0, 0.0))
+        for depth in (-2.1, -1.05, -12.347, -20.123, -0.07)
+    ]
+    items += [
+        MissionItem(112, 2, params=(5.0, 0.0, 0.0, 0.0)),  # CONDITION_DELAY as QGC writes it
+        MissionItem(112, 3, 0.0, 0.0, 0.0, (7.0, 0.0, 0.0, 0.0)),  # ... and as Mission Planner does
+        MissionItem(18, FRAME_GLOBAL_RELATIVE_ALT, *here, -3.3, (2.0, 0.0, -30.0, 1.0)),  # LOITER_TURNS
+        MissionItem(17, FRAME_GLOBAL_RELATIVE_ALT, *here, -3.3, (0.0, 0.0, 12.0, 0.0)),  # LOITER_UNLIM
+    ]
+    rally = (MissionItem(5100, FRAME_GLOBAL_RELATIVE_ALT, *here, 2.0, (1.0, 0.0, 0.0, 0.0)),)
+    fence = (MissionItem(5000, FRAME_GLOBAL_RELATIVE_ALT, *here, 0.0, (1.0, 0.0, 0.0, 0.0)),)
+    mission = Mission(home, tuple(items), fence=fence, rally=rally)
+    with vehicle_link(stored_form=True) as (_, link):
+        assert link.upload(mission, verify=True).verified
+        held = link.download()
+    assert [i.alt_m for i in held[1:6]] == pytest.approx([-2.09, -1.04, -12.34, -20.12, -0.07], abs=1e-5)
+
+
+@pytest.mark.parametrize(
+    ("sent", "held"),
+    [
+        ((2.0, 0.0, 30.0, 0.0), (2.0, 0.0, -30.0, 0.0)),  # LOITER_TURNS clockwise, held anticlockwise
+        ((2.0, 0.0, 30.0, 0.0), (2.0, 0.0, 44.0, 0.0)),  # its radius changed
+        ((2.0, 0.0, 30.0, 0.0), (2.0, 0.0, 30.0, 1.0)),  # its xtrack changed
+        ((3.0, 0.0, 30.0, 0.0), (2.0, 0.0, 30.0, 0.0)),  # its turns changed
+    ],
+)
+def test_a_changed_loiter_fails_its_verify(sent: tuple, held: tuple) -> None:  # type: ignore[type-arg]
+    """Found by an audit: the loiters' radius, direction and xtrack were not compared, so a loiter
+    the vehicle held turned the other way, or on another circle, verified."""
+    here = (41.2035, -8.7633)
+    home = MissionItem(NAV_WAYPOINT, 0, *here, 0.0)
+    a = [home, MissionItem(18, FRAME_GLOBAL_RELATIVE_ALT, *here, -3.0, sent)]
+    b = [home, MissionItem(18, FRAME_GLOBAL_RELATIVE_ALT, *here, -3.0, held)]
+    assert compare_items(a, a, skip_first=True, ardupilot_kind="mission") == []
+    [problem] = compare_items(a, b, skip_first=True, ardupilot_kind="mission")
+    assert problem.startswith("item 1: param")
+    unlimited = [home, MissionItem(17, FRAME_GLOBAL_RELATIVE_ALT, *here, -3.0, (0.0, 0.0, 12.0, 0.0))]
+    turned = [home, MissionItem(17, FRAME_GLOBAL_RELATIVE_ALT, *here, -3.0, (0.0, 0.0, -12.0, 0.0))]
+    assert compare_items(unlimited, turned, skip_first=True, ardupilot_kind="mission") == [
+        "item 1: param3 -12 instead of 12"
+    ]

@@ -3,6 +3,7 @@ result codes in words, and items compared as the vehicle holds them."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -78,6 +79,12 @@ def test_items_compare_as_the_vehicle_holds_them() -> None:
     (problem,) = compare_items(sent, moved, skip_first=False)
     assert problem.startswith("item 1: x/y")
     assert compare_items(sent, sent[:1], skip_first=False) == ["the vehicle holds 1 items, 2 were sent"]
+    # found by an audit: PX4 returns a waypoint of frame 3 in frame 6, its _INT twin (the same
+    # altitude); another frame is still a difference
+    as_px4 = [HOME, dataclasses.replace(sent[1], frame=6)]
+    assert compare_items(sent, as_px4, skip_first=False) == []
+    (other,) = compare_items(sent, [HOME, dataclasses.replace(sent[1], frame=5)], skip_first=False)
+    assert other == "item 1: frame 5 instead of 3"
 
 
 @st.composite
