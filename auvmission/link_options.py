@@ -15,6 +15,7 @@ Every refusal is an :class:`~auvmission.errors.InputError` that says what is val
 from __future__ import annotations
 
 import math
+import os
 import re
 from pathlib import Path
 
@@ -128,11 +129,22 @@ def parse_url(url: str, *, baud: int = 57600) -> tuple[str, dict[str, object]]:
     )
 
 
+#: A signing key file holds 32 bytes, or 64 hex digits and white space: more is read no further.
+_KEY_FILE_MAX = 4096
+
+
 def read_signing_key(value: str) -> bytes:
     """A 32-byte MAVLink 2 signing key from a file (32 raw bytes or 64 hex digits) or hex."""
     path = Path(value)
-    if path.is_file():
-        data = path.read_bytes()
+    # os.path, not Path: found by an audit, a value past the file system's name limit raised
+    # ENAMETOOLONG from Path.is_file (Python 3.11) and ended as "a bug in auvmission"
+    is_file, is_dir = os.path.isfile(value), os.path.isdir(value)
+    if is_file:
+        try:
+            with path.open("rb") as f:
+                data = f.read(_KEY_FILE_MAX)
+        except OSError as exc:
+            raise InputError(f"signing key file {str(path)[:80]!r} cannot be read: {exc.strerror}") from None
         text = data.strip()
         if len(data) == 32:
             return data
@@ -142,9 +154,9 @@ def read_signing_key(value: str) -> bytes:
         return bytes.fromhex(value)
     rule = "a signing key is 32 bytes: a file holding them (raw or as 64 hex digits), or 64 hex digits"
     # found by an audit: a mistyped key file's name was answered with the rule alone
-    if path.is_dir():
+    if is_dir:
         raise InputError(f"signing key {str(path)[:80]!r} is a folder; {rule}")
-    if not path.is_file() and not re.fullmatch(r"[0-9a-fA-F]*", value):
+    if not is_file and not re.fullmatch(r"[0-9a-fA-F]*", value):
         # the value is not repeated: it may be a key mistyped, which stderr and logs should not hold
         raise InputError(f"the signing key given is no file of that name, nor 64 hex digits; {rule}")
     raise InputError(rule)

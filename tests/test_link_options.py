@@ -87,6 +87,16 @@ def test_a_signing_key_that_names_no_file_or_a_folder_says_so(tmp_path: Path) ->
         read_signing_key("00ff")
 
 
+@pytest.mark.parametrize("value", ["a" * 300, "g" * 300, "x/" * 2100, "k" * 5000])
+def test_a_signing_key_past_the_file_systems_name_limits_is_one_line(value: str) -> None:
+    """Found by an audit: a value past the file system's name limits raised ENAMETOOLONG from
+    Path.is_file and ended as "a bug in auvmission" (a traceback without the last-resort handler),
+    its text echoed."""
+    with pytest.raises(InputError, match=r"signing key") as caught:
+        read_signing_key(value)
+    assert value[:40] not in str(caught.value)
+
+
 def test_signing_keys(tmp_path: Path) -> None:
     raw = bytes(range(32))
     (tmp_path / "raw.key").write_bytes(raw)
