@@ -88,7 +88,7 @@ class NavigationModelKind(OptionEnum):
 
 
 class StartCorner(OptionEnum):
-    """``[survey] start_corner``: the corner of the pattern's frame where the first transect starts."""
+    """``[survey] start_corner``: the compass corner where the first transect starts."""
 
     SW = "sw"
     SE = "se"

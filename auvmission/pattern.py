@@ -33,6 +33,7 @@ __all__ = [
     "Transect",
     "auto_angle",
     "candidate_headings",
+    "corner_direction",
     "cross_track_extent",
     "from_track_frame",
     "heading_vectors",
@@ -257,6 +258,20 @@ _CORNER_SIGNS = {
 }
 
 
+def corner_direction(start_corner: str, north_quadrant: int = 0) -> tuple[int, int]:
+    """The grid direction of a compass corner (``start_corner``), true north being
+    ``north_quadrant`` quarter turns clockwise from the grid's y axis
+    (:meth:`auvmission.projection.Projection.north_quadrant`).
+
+    >>> corner_direction("sw"), corner_direction("sw", 2), corner_direction("ne", 1)
+    ((-1, -1), (1, 1), (1, -1))
+    """
+    sx, sy = _CORNER_SIGNS[StartCorner(start_corner)]
+    nx, ny = ((0, 1), (1, 0), (0, -1), (-1, 0))[north_quadrant % 4]
+    ex, ey = ny, -nx  # east: north turned a quarter clockwise (the axes are not mirrored)
+    return sx * ex + sy * nx, sx * ey + sy * ny
+
+
 def lawnmower(
     area_xy: Geometry,
     angle_deg: float,
@@ -268,6 +283,7 @@ def lawnmower(
     cover_allowed: Callable[[NDArray[np.float64]], NDArray[np.bool_]] | None = None,
     start_corner: str = StartCorner.SW.value,
     no_go_xy: Geometry | None = None,
+    north_quadrant: int = 0,
 ) -> Pattern:
     """The boustrophedon pattern over an area with sweep lines at the given cross-track offsets.
 
@@ -308,6 +324,9 @@ def lawnmower(
     no_go_xy
         No-go zones beside the area that are not its holes (a campaign block's share of an
         island its edge cuts through): ends on them are not extended, and no transit enters them.
+    north_quadrant
+        Quarter turns from the grid's y axis to true north (:func:`corner_direction`): the start
+        corner is the compass's, not the grid's.
     """
     StartCorner.check("start corner", start_corner)
     offsets = np.sort(np.asarray(offsets_m, float))
@@ -337,7 +356,7 @@ def lawnmower(
             segments,
         )
     all_options = [sweep.options(c) for c in cells]
-    order = _visit_order(all_options, _CORNER_SIGNS[StartCorner(start_corner)])
+    order = _visit_order(all_options, corner_direction(start_corner, north_quadrant))
     transects, path, vertex_transect, vertex_starts = _join(
         order,
         all_options,

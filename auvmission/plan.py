@@ -176,6 +176,11 @@ class Plan:
         """The timeline of the written mission items, as ``info`` and ``evaluate`` read them."""
         return build_timeline(self.mission(), self.projection, self.config.vehicle)
 
+    @property
+    def north_quadrant(self) -> int:
+        """Where true north is on the plan's grid (:meth:`Projection.north_quadrant`)."""
+        return self.projection.north_quadrant(self.area)
+
     def pattern_for(self, angle_deg: float, offsets_m: NDArray[np.float64]) -> Pattern:
         """The lawnmower over this plan's area on other sweep lines, by its mission file
         (:func:`survey_pattern`, transect ends extended only where its bathymetry knows the seabed)."""
@@ -187,6 +192,7 @@ class Plan:
             bathymetry=self.bathymetry,
             crs=self.projection.crs,
             no_go_xy=self.no_go_xy,
+            north_quadrant=self.north_quadrant,
         )
 
     def with_pattern(self, pattern: Pattern, surfacings: tuple[float, ...] = ()) -> Plan:
@@ -228,7 +234,9 @@ AUTO_HEADINGS = 8
 AUTO_LINE_SLACK = 1.25
 
 
-def transect_angle(area_xy: Geometry, config: MissionConfig, *, no_go_xy: Geometry | None = None) -> float:
+def transect_angle(
+    area_xy: Geometry, config: MissionConfig, *, no_go_xy: Geometry | None = None, north_quadrant: int = 0
+) -> float:
     """The configured transect heading; for ``"auto"``, the hull direction whose uniform
     lawnmower (the mission file's run-outs and end covers, its transits round the holes and
     ``no_go_xy``) is the shortest path, among the :data:`AUTO_HEADINGS` needing the fewest
@@ -251,7 +259,9 @@ def transect_angle(area_xy: Geometry, config: MissionConfig, *, no_go_xy: Geomet
             break
         try:
             offsets = uniform_offsets(area_xy, heading, spacing_m=spacing, edge_offset_m=edge)
-            pattern = survey_pattern(area_xy, heading, offsets, config, no_go_xy=no_go_xy)
+            pattern = survey_pattern(
+                area_xy, heading, offsets, config, no_go_xy=no_go_xy, north_quadrant=north_quadrant
+            )
         except AuvMissionError:  # no lawnmower this way (none may cross it for a whole transect)
             continue
         key = (round(pattern.length_m, 6), count, width, heading)
@@ -271,6 +281,7 @@ def survey_pattern(
     bathymetry: Bathymetry | None = None,
     crs: str = "",
     no_go_xy: Geometry | None = None,
+    north_quadrant: int = 0,
 ) -> Pattern:
     """The lawnmower on the given sweep lines with the mission file's run-outs, end cover and
     start corner (``[survey]``); with ``bathymetry`` (in the plan's ``crs``), a transect end is
@@ -281,7 +292,8 @@ def survey_pattern(
     so without it the sonar leg would stop short of the area's edge, and a strip that wide at
     the end of every line would be seen by none of its looks (narrower than a map cell: a map
     aligned with the transects may put no cell centre in it). ``no_go_xy``: no-go zones beside
-    the area that are not its holes (:func:`auvmission.pattern.lawnmower`)."""
+    the area that are not its holes, ``north_quadrant``: where true north is on the grid, for the
+    compass's start corner (:func:`auvmission.pattern.lawnmower`)."""
     survey = config.survey
     return lawnmower(
         area_xy,
@@ -293,6 +305,7 @@ def survey_pattern(
         cover_allowed=None if bathymetry is None else _seabed_known(bathymetry, crs),
         start_corner=survey.start_corner,
         no_go_xy=no_go_xy,
+        north_quadrant=north_quadrant,
     )
 
 
@@ -316,12 +329,20 @@ def initial_plan(area: Area, config: MissionConfig, *, no_go: Area | None = None
         survey.no_go_margin_m,
         None if no_go is None else projection.project(no_go),
     )
-    angle = transect_angle(area_xy, config, no_go_xy=no_go_xy)
+    quadrant = projection.north_quadrant(area)
+    angle = transect_angle(area_xy, config, no_go_xy=no_go_xy, north_quadrant=quadrant)
     offsets = uniform_offsets(area_xy, angle, spacing_m=survey.spacing_m, edge_offset_m=survey.edge_offset_m)
     bathy = read_bathymetry(survey.bathymetry, crs=survey.bathymetry_crs) if survey.bathymetry else None
     try:
         pattern = survey_pattern(
-            area_xy, angle, offsets, config, bathymetry=bathy, crs=projection.crs, no_go_xy=no_go_xy
+            area_xy,
+            angle,
+            offsets,
+            config,
+            bathymetry=bathy,
+            crs=projection.crs,
+            no_go_xy=no_go_xy,
+            north_quadrant=quadrant,
         )
     except InfeasibleMissionError as exc:
         before = len(getattr(area, "geoms", [area]))

@@ -167,16 +167,30 @@ class Projection:
         axis, would turn the other way on the sea (found by an audit: transects at -29.9 degrees
         where 30 were asked, without a word). A CRS turned but not mirrored (westing and southing,
         a polar one) is taken."""
-        centroid = area.centroid
-        lon = np.array([centroid.x, centroid.x + 1e-4, centroid.x])
-        lat = np.array([centroid.y, centroid.y, centroid.y + 1e-4])
-        x, y = self.to_xy(lon, lat)
-        east, north = (x[1] - x[0], y[1] - y[0]), (x[2] - x[0], y[2] - y[0])
+        east, north = self._compass_axes(area)
         if east[0] * north[1] - east[1] * north[0] < 0:
             raise InputError(
                 f"{self.crs} has mirrored axes at the area (an axis pointing west or south alone): a "
                 "plan's headings would turn the other way; name a CRS with east and north axes"
             )
+
+    def _compass_axes(self, area: Area) -> tuple[tuple[float, float], tuple[float, float]]:
+        """The grid directions of true east and true north at the area's centroid (not unit)."""
+        centroid = area.centroid
+        lon = np.array([centroid.x, centroid.x + 1e-4, centroid.x])
+        lat = np.array([centroid.y, centroid.y, centroid.y + 1e-4])
+        x, y = self.to_xy(lon, lat)
+        return (float(x[1] - x[0]), float(y[1] - y[0])), (float(x[2] - x[0]), float(y[2] - y[0]))
+
+    def north_quadrant(self, area: Area) -> int:
+        """Quarter turns (clockwise) from the grid's y axis to true north at the area, to the
+        nearest: 0 in UTM and any CRS with north up, 2 with westing and southing, any of 0 to 3
+        in a polar one. The start corner is taken on the compass by it (found by an audit:
+        ``start_corner = "sw"`` started a westing-and-southing CRS's plan in the north-east)."""
+        _, (nx, ny) = self._compass_axes(area)
+        if not (math.isfinite(nx) and math.isfinite(ny)) or (nx == 0.0 and ny == 0.0):
+            return 0
+        return round(math.degrees(math.atan2(nx, ny)) / 90.0) % 4
 
     def check_scale(self, area: Area) -> None:
         """Refuse a CRS whose scale over the area is off by more than :data:`MAX_SCALE_ERROR`

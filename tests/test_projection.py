@@ -275,3 +275,40 @@ def test_an_unknown_crs_is_said_on_one_line(crs: str) -> None:
     with pytest.raises(InputError, match="unknown CRS") as refused:
         Projection.from_crs(crs)
     assert "\n" not in str(refused.value)
+
+
+@pytest.mark.parametrize("corner", ["sw", "se", "nw", "ne"])
+@pytest.mark.parametrize(
+    "crs",
+    [
+        "+proj=tmerc +lat_0=41.2 +lon_0=-8.76 +axis=wsu +datum=WGS84",  # westing and southing
+        "+proj=stere +lat_0=90 +lat_ts=41 +lon_0=-98.76 +datum=WGS84",  # north a quarter turn right
+    ],
+)
+def test_the_start_corner_is_the_compass_s_in_a_turned_crs(corner: str, crs: str) -> None:
+    """Found by an audit: ``start_corner = "sw"`` was taken in the grid's axes, so a CRS with
+    westing and southing started the plan at the north-east corner. The corner is the compass's
+    now, as in UTM: the first waypoint is the one a plan in UTM starts at."""
+    import dataclasses
+
+    from auvmission.config import MissionConfig
+    from auvmission.plan import initial_plan
+
+    area = shapely.Polygon([(-8.770, 41.195), (-8.762, 41.195), (-8.762, 41.199), (-8.770, 41.199)])
+    base = MissionConfig()
+    survey = dataclasses.replace(base.survey, start_corner=corner, angle_deg=0.0)
+    config = dataclasses.replace(base, survey=survey)
+    utm = initial_plan(area, config)
+    turned = initial_plan(area, dataclasses.replace(config, survey=dataclasses.replace(survey, crs=crs)))
+    assert turned.north_quadrant != 0 and utm.north_quadrant == 0
+
+    def first(plan) -> tuple[float, float]:  # type: ignore[no-untyped-def]
+        lon, lat = plan.projection.to_lonlat(plan.pattern.path_xy[:1, 0], plan.pattern.path_xy[:1, 1])
+        return float(lon[0]), float(lat[0])
+
+    (lon_u, lat_u), (lon_t, lat_t) = first(utm), first(turned)
+    south = lat_u < 41.197
+    west = lon_u < -8.766
+    assert south == corner.startswith("s") and west == corner.endswith("w")
+    distance = Geod(ellps="WGS84").inv(lon_u, lat_u, lon_t, lat_t)[2]
+    assert distance < 60.0, (first(utm), first(turned))  # the same corner (lines at another angle)
