@@ -577,7 +577,7 @@ def connect(
     ------
     InputError
         When the URL is not one of the forms above, the key is not 32 bytes, or ``timeout_s`` or
-        ``retries`` is not a number above 0 (``retries``: a whole number >= 0).
+        ``retries`` is not a number above 0 (``retries``: a whole number >= 1).
     LinkError
         When the connection cannot be opened (the message says why).
 
@@ -598,7 +598,10 @@ def connect(
     if signing_key is not None and not (isinstance(signing_key, bytes) and len(signing_key) == 32):
         raise InputError("signing_key must be 32 bytes (bytes.fromhex of 64 hex digits), or None")
     timeout_s = positive_number(timeout_s, "timeout_s", "s")
-    retries = whole_number(retries, "retries", 0)
+    # found by an audit: 0 was taken, and a transfer then gave up at the first silence (no wait at all)
+    retries = whole_number(
+        retries, "retries", 1, why="a transfer gives up after retries x timeout_s of silence"
+    )
     device, kwargs = parse_url(url, baud=baud)
     before = socket.getdefaulttimeout()
     try:

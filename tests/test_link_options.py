@@ -157,3 +157,15 @@ def test_a_serial_device_that_is_a_file_or_folder_is_refused_before_it_is_opened
         with pytest.raises(InputError, match=f"is a {kind}, not a serial port"):
             parse_url(url)
     assert parse_url("serial:/dev/null") == ("/dev/null", {"baud": 57600})  # a character device
+
+
+@pytest.mark.parametrize("retries", [0, -1, 1.5, True])
+def test_connect_refuses_retries_that_would_not_wait(retries: object) -> None:
+    """Found by an audit: ``connect(retries=0)`` was taken, and a transfer then gave up at the
+    first silence of the link (its budget is retries x timeout_s)."""
+    from auvmission.link import connect
+
+    with pytest.raises(
+        InputError, match=r"^retries (must be a whole number|= .* is outside the whole numbers) >= 1"
+    ):
+        connect("udpout:127.0.0.1:14599", retries=retries)  # type: ignore[arg-type]
