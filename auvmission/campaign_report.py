@@ -34,7 +34,7 @@ def _certainty_block(cmap: CertaintyMap, config: MissionConfig) -> dict[str, Any
     }
 
 
-def _sortie_row(s: Sortie, start_s: float) -> dict[str, Any]:
+def _sortie_row(s: Sortie, start_s: float, projection: Projection) -> dict[str, Any]:
     return {
         "sortie": s.name,
         "block": s.block.name,
@@ -48,7 +48,7 @@ def _sortie_row(s: Sortie, start_s: float) -> dict[str, Any]:
         "items": s.items,
         "max_sigma_m": round(s.max_sigma_m, 4),
         "lines": s.survey.report["lines"],
-        "area_m2": round(float(s.block.area_xy.area), 3),
+        "area_m2": round(projection.true_area_m2(s.block.area_xy), 3),  # on the ellipsoid
         # its own report's warning for its block alone ('' when none); the campaign's verdict is the
         # whole area's map, every sortie together (its requirement)
         "caveat": s.survey.caveat,
@@ -67,7 +67,9 @@ def campaign_summary(c: Campaign) -> dict[str, Any]:
             {
                 "vehicle": v + 1,
                 "end_s": round(end, 3),
-                "sorties": [_sortie_row(c.sorties[k], t) for k, t in zip(group, starts, strict=True)],
+                "sorties": [
+                    _sortie_row(c.sorties[k], t, c.projection) for k, t in zip(group, starts, strict=True)
+                ],
             }
         )
     launch = config.campaign.launch
@@ -94,7 +96,7 @@ def campaign_summary(c: Campaign) -> dict[str, Any]:
         "transit_speed_mps": config.campaign.transit_mps(vehicle),
         "crs": c.projection.crs,
         "angle_deg": c.angle_deg,  # unrounded: evaluate DIR builds the same map grid
-        "area_m2": round(float(c.area_xy.area), 3),
+        "area_m2": round(c.projection.true_area_m2(c.area_xy), 3),
         "area": area_to_geojson(c.area),
         "config": _stored_config(config),
     }
@@ -160,7 +162,7 @@ def sortie_report(c: Campaign, k: int) -> dict[str, Any]:
     """A sortie's report.json: the plan's report with the sortie's place in the campaign."""
     s = c.sorties[k]
     vehicle, start = c.vehicle_of()[k]
-    return {**s.survey.report, "sortie": {"vehicle": vehicle, **_sortie_row(s, start)}}
+    return {**s.survey.report, "sortie": {"vehicle": vehicle, **_sortie_row(s, start, c.projection)}}
 
 
 def campaign_files(c: Campaign) -> dict[str, str | bytes]:

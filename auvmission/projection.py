@@ -242,6 +242,22 @@ class Projection:
         """A shapely geometry in (lon, lat) projected to (x, y)."""
         return shapely.transform(geometry, lambda c: np.column_stack(self.to_xy(c[:, 0], c[:, 1])))
 
+    def true_area_m2(self, geometry: shapely.Geometry) -> float:
+        """The area of a projected geometry on the WGS 84 ellipsoid (found by an audit: report.json
+        gave the grid's, 0.17 % over at a UTM zone's edge); its edges are taken as geodesics
+        between its vertices, which cross the antimeridian the short way.
+
+        >>> utm = Projection.from_crs("EPSG:32629")
+        >>> x, y = utm.to_xy([-8.76], [41.2])
+        >>> square = shapely.box(x[0], y[0], x[0] + 1000.0, y[0] + 1000.0)
+        >>> round(utm.true_area_m2(square) / square.area, 4)  # 1 / 0.9996^2 near the central meridian
+        1.0008
+        """
+        from pyproj import Geod
+
+        area, _ = Geod(ellps="WGS84").geometry_area_perimeter(self.unproject(geometry))
+        return abs(float(area))
+
     def unproject(self, geometry: shapely.Geometry) -> shapely.Geometry:
         """A shapely geometry in (x, y) back to (lon, lat)."""
         return shapely.transform(geometry, lambda c: np.column_stack(self.to_lonlat(c[:, 0], c[:, 1])))

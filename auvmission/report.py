@@ -38,7 +38,7 @@ def plan_report(plan: Plan, mission: Mission, timeline: Timeline, **extra: Any) 
     offsets = np.asarray(pattern.offsets_m)
     report: dict[str, Any] = {
         "crs": plan.projection.crs,
-        "area_m2": round(float(plan.area_xy.area), 3),
+        "area_m2": round(plan.projection.true_area_m2(plan.area_xy), 3),
         "angle_deg": round(pattern.angle_deg, 6),
         "transects": len(pattern.transects),
         "lines": len(offsets),

@@ -116,7 +116,9 @@ def test_antimeridian_areas_are_planned_in_the_zone_of_the_centroid(tmp_path) ->
             assert all(abs(b[0] - a[0]) < 1.0 for a, b in itertools.pairwise(line))
     plain = reports["plain"]
     area_m2 = Geod(ellps="WGS84").geometry_area_perimeter(shapely.box(-0.003, S, 0.001, N))[0]
-    assert abs(plain["area_m2"]) == pytest.approx(abs(area_m2), rel=2e-3)  # the same place, not 360 degrees
+    # the same place, not 360 degrees; on the ellipsoid (found by an audit: the grid's area, 0.17 % over
+    # at the zone's edge, where this area lies)
+    assert abs(plain["area_m2"]) == pytest.approx(abs(area_m2), rel=1e-5)
     for name, rep in reports.items():
         assert rep["crs"] == "EPSG:32760", name
         assert rep["transects"] == plain["transects"] and rep["length_m"] == pytest.approx(
