@@ -513,7 +513,9 @@ def _plan_items(
         if not isinstance(entry, dict):
             raise InputError(f"{here}: not an object")
         kind = entry.get("type")
-        if kind in ("SimpleItem", "missionItem"):
+        # found by an audit: QGroundControl's mission loader takes "SimpleItem" and "ComplexItem"
+        # alone ("Unknown item type"); the old "missionItem" only inside a complex item's items
+        if kind == "SimpleItem" or (kind == "missionItem" and nested):
             item, jump = _plan_simple_item(entry, here)
             out.append((item, jump, here, nested))
         elif kind == "ComplexItem" and nested:
@@ -554,6 +556,14 @@ def _generated_items(entry: dict[str, Any], here: str) -> list[Any]:
             "it holds; save it again from QGroundControl"
         )
     transect = entry.get("TransectStyleComplexItem")
+    inner = transect.get("version", 0) if isinstance(transect, dict) else 0
+    if isinstance(inner, bool) or not isinstance(inner, int | float) or inner not in (0, 1, 2):
+        # found by an audit: not checked; QGroundControl takes 1 (older releases) or 2 (0 or none
+        # is read as 1, and 1 migrated to 2) and refuses any other
+        raise InputError(
+            f"{here}: {complex_type}'s TransectStyleComplexItem version {str(inner)[:40]} is not "
+            "supported (QGroundControl reads 1 and 2)"
+        )
     items = transect.get("Items") if isinstance(transect, dict) else None
     if not isinstance(items, list) or not items:
         raise InputError(
@@ -755,6 +765,13 @@ def parse_plan(text: str, *, source: str = "mission") -> Mission:
     if not isinstance(mission, dict):
         raise InputError(f"{source}: the plan has no mission object")
     _version(mission, PLAN_MISSION_VERSION, "mission", source, checked=False)
+    firmware = mission.get("firmwareType")
+    if isinstance(firmware, bool) or not isinstance(firmware, int | float):
+        # found by an audit: QGroundControl refuses a mission without it (a required key of
+        # _loadJsonMissionFileV2)
+        raise InputError(
+            f"{source}: the mission's firmwareType must be a number (QGroundControl requires it)"
+        )
     home = mission.get("plannedHomePosition")
     if not (isinstance(home, list) and len(home) == 3):
         raise InputError(f"{source}: plannedHomePosition must be [lat, lon, alt]")

@@ -681,6 +681,34 @@ def test_complex_items_qgroundcontrol_would_fly_differently_are_refused(entry: d
     assert len(parse_plan(_plan([_simple(jump_id=1), _complex("survey", [_simple(jump_id=2)])])).items) == 2
 
 
+def _inner_version(version: object) -> dict:
+    entry = _complex("survey", [_simple(jump_id=2)])
+    entry["TransectStyleComplexItem"]["version"] = version
+    return entry
+
+
+def test_a_plan_qgroundcontrol_refuses_to_load_is_refused() -> None:
+    """Found by an audit: three plans QGroundControl refuses were read: a survey whose
+    TransectStyleComplexItem version is not 1 or 2 (``TransectStyleComplexItem::_load``), a
+    mission without firmwareType (a required key of ``_loadJsonMissionFileV2``) and a top-level
+    item of type "missionItem" (that loop takes "SimpleItem" and "ComplexItem" alone)."""
+    for version in (3, 1.5, "2", True):
+        with pytest.raises(
+            InputError, match=r"TransectStyleComplexItem version .* \(QGroundControl reads 1 and 2\)"
+        ):
+            parse_plan(_plan([_simple(jump_id=1), _inner_version(version)]))
+    for version in (0, 1, 2):
+        assert len(parse_plan(_plan([_simple(jump_id=1), _inner_version(version)])).items) == 2
+    doc = json.loads(_plan([_simple()]))
+    del doc["mission"]["firmwareType"]
+    with pytest.raises(InputError, match="firmwareType must be a number"):
+        parse_plan(json.dumps(doc))
+    legacy = {**_simple(), "type": "missionItem"}
+    with pytest.raises(InputError, match="unknown item type 'missionItem'"):
+        parse_plan(_plan([legacy]))
+    assert len(parse_plan(_plan([_complex("survey", [legacy])])).items) == 1  # inside a survey: taken
+
+
 def test_a_do_jump_to_a_doJumpId_two_items_have_goes_to_the_first_as_qgroundcontrol_loads_it() -> None:
     """QGroundControl's ``MissionController`` takes the first simple item with the doJumpId (its
     search loop breaks there); an earlier version refused such a plan."""
