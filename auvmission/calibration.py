@@ -160,10 +160,16 @@ def fewest_runs(certainty: float) -> int:
 
 
 def check(
-    replay: Replay, config: MissionConfig, *, budgets: bool = True, exact_min_ratio: float | None = None
+    replay: Replay,
+    config: MissionConfig,
+    *,
+    budgets: bool = True,
+    exact_min_ratio: float | None = None,
+    items: int | None = None,
 ) -> list[str]:
     """The requirements a replayed mission breaks, in words (empty when it keeps them all);
-    without ``budgets`` the time and energy are not checked (a campaign checks each sortie's).
+    without ``budgets`` the time and energy are not checked (a campaign checks each sortie's);
+    ``items`` (the mission's, home included) is held to ``max_mission_items``.
     ``exact_min_ratio`` (the exact correlated map's MinRatio, which the replay samples) is named
     when the replay's MinRatio fails where the exact map meets the requirement."""
     req, nav, vehicle = config.requirements, config.navigation, config.vehicle
@@ -216,6 +222,12 @@ def check(
             f"the mission needs {replay.energy_wh:.0f} Wh (battery_wh = {vehicle.battery_wh:.0f} "
             f"{reserve}: {vehicle.usable_battery_wh:.0f} Wh)"
         )
+    if budgets and items is not None and vehicle.max_mission_items and items > vehicle.max_mission_items:
+        # found by an audit: not checked, where `check`, `info` and a campaign's replay hold it
+        broken.append(
+            f"the mission has {items} items (home included): the vehicle holds at most "
+            f"{vehicle.max_mission_items} (max_mission_items)"
+        )
     return broken
 
 
@@ -243,12 +255,18 @@ class ReplayReport:
 
 
 def replay_report(
-    replay: Replay, config: MissionConfig, *, budgets: bool = True, more_broken: Sequence[str] = ()
+    replay: Replay,
+    config: MissionConfig,
+    *,
+    budgets: bool = True,
+    more_broken: Sequence[str] = (),
+    items: int | None = None,
 ) -> ReplayReport:
     """Calibrate the replay against the correlated and independent maps (:func:`predictions`) and
-    :func:`check` it (``budgets`` and ``more_broken`` as a campaign needs: its sorties' budgets)."""
+    :func:`check` it (``budgets`` and ``more_broken`` as a campaign needs: its sorties' budgets;
+    ``items``: the mission's item count, home included, for ``max_mission_items``)."""
     maps = predictions(replay, config)
     tables = {name: calibration(replay, cmap) for name, cmap in maps.items()}
     exact = maps[ObservationMode.CORRELATED.value].min_ratio
-    broken = check(replay, config, budgets=budgets, exact_min_ratio=exact)
+    broken = check(replay, config, budgets=budgets, exact_min_ratio=exact, items=items)
     return ReplayReport(replay, tables, (*broken, *more_broken))

@@ -210,7 +210,7 @@ def replay(
                 mission, area, config, runs=runs, seed=seed, workers=workers, progress=bar
             )
     if folder is None:
-        replayed = replay_report(result, config)
+        replayed = replay_report(result, config, items=len(mission))
     else:  # the budgets are each sortie's, transits counted; the rest is the whole area's
         replayed = replay_report(result, config, budgets=False, more_broken=sortie_budget_problems(folder))
     if out_dir is not None:

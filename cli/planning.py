@@ -20,6 +20,7 @@ if TYPE_CHECKING:
     from auvmission.config import MissionConfig
     from auvmission.findings import Finding
     from auvmission.mission_info import CampaignInfo, MissionInfo
+    from auvmission.summaries import Feasibility
     from auvmission.survey import Survey
 from cli.net import NetCommand
 from cli.options import (
@@ -457,7 +458,26 @@ def _info_text(path: Path, info: MissionInfo) -> str:
         f"  {info.length_m / 1000:.3f} km, {info.duration_s / 60:.1f} min, "
         f"{info.energy_wh:.1f} Wh, {_fixes(info.fixes)}"
     )
+    if info.summary is not None and info.summary.fixes:
+        lines.append(f"  longest time between fixes {info.summary.max_time_between_fixes_s / 60:.1f} min")
+    lines.append("  " + _budget_text(info.feasibility))
     return "\n".join(lines)
+
+
+def _budget_text(f: Feasibility) -> str:
+    """The budget verdict of ``info`` (found by an audit: only ``--json`` carried it): within, or
+    what is over, with the usable budgets (less the reserve)."""
+    over = [
+        what
+        for what, ok in (("time", f.time_ok), ("energy", f.energy_ok), ("items", f.items_ok))
+        if ok is False
+    ]
+    reserve = f"after the {f.reserve_fraction:.0%} reserve"
+    limits = f"usable {f.usable_endurance_s:.0f} s and {f.usable_battery_wh:.0f} Wh {reserve}"
+    if f.max_mission_items:
+        limits += f"; at most {f.max_mission_items} items"
+    verdict = "OVER budget: " + ", ".join(over) if over else "within budget"
+    return f"{verdict} ({limits})"
 
 
 def _fixes(count: int) -> str:

@@ -943,3 +943,20 @@ def test_json_output_of_a_file_whose_name_is_not_utf8_is_strict(tmp_path: Path) 
     assert result.exit_code == 0, result.output
     assert "\\udcff" not in result.stdout
     json.loads(result.stdout).get("file", "").encode("utf-8")  # valid Unicode throughout
+
+
+def test_info_text_says_whether_the_mission_fits_its_budgets(tmp_path: Path) -> None:
+    """Found by an audit: only ``info --json`` gave the budget verdict; the text of a mission
+    over its time, energy and item limits said nothing of it."""
+    mission = Path(__file__).resolve().parent.parent / "samples" / "reference-plan" / "mission.waypoints"
+    tight = tmp_path / "tight.toml"
+    tight.write_text("[vehicle]\nendurance_s = 3000.0\nbattery_wh = 100.0\nmax_mission_items = 30\n")
+    result = CliRunner().invoke(main, ["info", str(mission), "--config", str(tight)])
+    assert result.exit_code == 0, result.output
+    assert (
+        "  OVER budget: time, energy, items (usable 2400 s and 80 Wh after the 20% reserve; at most 30 items)"
+        in (result.stdout)
+    )
+    assert "longest time between fixes" in result.stdout
+    roomy = CliRunner().invoke(main, ["info", str(mission)])
+    assert "  within budget (usable " in roomy.stdout

@@ -419,3 +419,38 @@ def test_a_replay_over_an_area_its_sonar_never_reaches_says_so() -> None:
         warnings.simplefilter("always")
         replay_mission(mission, own, config.replace("optimizer", cell_m=(25.0, 5.0)), runs=2, workers=1)
     assert not [w for w in caught if "look at none" in str(w.message)]
+
+
+def test_replay_check_holds_a_mission_to_its_item_limit(tmp_path: Path) -> None:
+    """Found by an audit: ``replay --check`` of one mission never held it to
+    ``max_mission_items``, where ``check``, ``info`` and a campaign folder's replay do."""
+    mission = tmp_path / "m.waypoints"
+    mission.write_text(_wpl([(0.0, 0.0), (0.0, 300.0), (45.0, 300.0), (45.0, 0.0)]))
+    lon, lat = PROJ.to_lonlat(
+        np.array([-30.0, 120.0, 120.0, -30.0]) + ORIGIN[0], np.array([0.0, 0.0, 300.0, 300.0]) + ORIGIN[1]
+    )
+    ring = [[float(a), float(b)] for a, b in zip(lon, lat, strict=True)]
+    area = tmp_path / "area.geojson"
+    area.write_text(json.dumps({"type": "Polygon", "coordinates": [[*ring, ring[0]]]}))
+    items = len(parse_waypoints(mission.read_text()))
+    broken = {}
+    for limit in (items - 1, items):
+        config = tmp_path / f"limit{limit}.toml"
+        config.write_text(f"[vehicle]\nmax_mission_items = {limit}\n")
+        args = [
+            "replay",
+            str(mission),
+            "--area",
+            str(area),
+            "--config",
+            str(config),
+            "--runs",
+            "50",
+            "--json",
+        ]
+        result = CliRunner().invoke(main, args)
+        assert result.exit_code == 0, result.output
+        broken[limit] = [b for b in json.loads(result.stdout)["check"]["broken"] if "items" in b]
+    said = f"the mission has {items} items (home included): the vehicle holds at most {items - 1}"
+    assert broken[items - 1] == [f"{said} (max_mission_items)"]
+    assert broken[items] == []
