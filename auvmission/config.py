@@ -80,6 +80,7 @@ class SurveyConfig:
     spacing_m: float = 25.0
     edge_offset_m: float = 5.0
     run_out_m: float = 0.0
+    surfacing_overlap_m: float = 0.0
     cover_ends_m: float = 25.0
     depth_m: float = 10.0
     start_corner: str = "sw"

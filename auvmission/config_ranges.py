@@ -62,6 +62,7 @@ RANGES: dict[str, dict[str, Range]] = {
         "spacing_m": Range(0.5, 10_000.0),
         "edge_offset_m": Range(0.0, 10_000.0),
         "run_out_m": Range(0.0, 10_000.0),
+        "surfacing_overlap_m": Range(0.0, 1_000.0),
         "cover_ends_m": Range(0.0, 10_000.0),
         "depth_m": _open(0.0, 11_000.0),
         "altitude_m": Range(0.0, 1_000.0),

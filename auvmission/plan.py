@@ -160,7 +160,9 @@ class Plan:
             payload=self.config.payload,
             added=self.added,
             terrain=self.terrain(),
-            approach_m=self.config.vehicle.acceptance_radius_m,
+            # the waypoint of a surfacing inside a line: the acceptance radius further on, and the
+            # overlap past the split point (the vehicle then comes back to it to surface)
+            approach_m=self.config.vehicle.acceptance_radius_m + self.config.survey.surfacing_overlap_m,
             sonar_legs=self.config.optimizer.sonar_legs,
         )
 

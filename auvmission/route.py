@@ -491,6 +491,7 @@ def route_timeline(route: Route, vehicle: VehicleConfig) -> Timeline:
     commands as ``switches``, the altitude of the legs that follow the seabed), item for item.
     """
     accept = vehicle.acceptance_radius_m
+    ardusub = vehicle.profile == Profile.ARDUSUB
     ascend_accept = accept if vehicle.profile == Profile.GENERIC else 0.0
     flight = _RouteFlight(float(route.xy_m[0, 0]), float(route.xy_m[0, 1]), vehicle)
     last = len(route.xy_m) - 1
@@ -509,7 +510,13 @@ def route_timeline(route: Route, vehicle: VehicleConfig) -> Timeline:
                     (len(flight.rows), seq, *switch_command(route.payload, step == SONAR_ON))
                 )
             elif step == ASCEND:
-                flight.move(seq, x, y, 0.0, ascend_accept)
+                if ardusub and math.hypot(flight.px - x, flight.py - y) > accept + ACCEPT_TOLERANCE_M:
+                    # ArduSub's do_surface goes to the location at the depth it is at, then ascends
+                    # (:mod:`auvmission.flight`): back from a surfacing overlap
+                    flight.move(seq, x, y, flight.depth, accept)
+                    flight.move(seq, x, y, 0.0, 0.0)
+                else:
+                    flight.move(seq, x, y, 0.0, ascend_accept)
             elif step == HOLD:
                 flight.hold(seq, vehicle.hold_s)
             elif step == DESCEND:

@@ -353,6 +353,8 @@ class TimeSearch:
         depths = base.vertex_depths_m()
         self.descent_s = float(np.max(depths)) / vehicle.vertical_speed_mps
         self.margin_s = TIMING_MARGIN_S + vehicle.acceptance_radius_m / vehicle.speed_mps
+        # a surfacing inside a line goes on past the split point and back (``surfacing_overlap_m``)
+        self.margin_s += 2.0 * config.survey.surfacing_overlap_m / vehicle.speed_mps
         self.margin_s += self.setting.half_cell_along_m / vehicle.speed_mps
         self.evaluations = 0
         #: Called after each candidate (of this search or of its fine stage): the progress bar

@@ -247,3 +247,45 @@ def test_a_fractional_surface_wait_is_written_as_the_hold_the_vehicle_keeps(
     np.testing.assert_allclose(mine.t1_s, flown.t1_s, rtol=0, atol=1e-6)
     assert len(mine.fix_time_s) == len(flown.fix_time_s) == len(plan.surfacings) + 1
     assert "hold-seconds" not in {f.code for f in check_mission(written, plan.config)}
+
+
+@pytest.mark.parametrize("profile", ["ardusub", "generic"])
+def test_a_surfacing_overlap_goes_past_the_split_point_and_back(long_lines: Plan, profile: str) -> None:
+    """``[survey] surfacing_overlap_m``: at a surfacing inside a line the vehicle goes that far
+    past the split point before it comes back to surface there, so that the line after the fix
+    starts before the point where the one before it ended, whatever the along-track error (an
+    audit's Monte Carlo found the strip between them unseen). The planner's route timeline is the
+    written mission's; at 0 the plan is as before."""
+    overlap = 20.0
+    base = with_payload(long_lines, CONTROLS["relay"], profile=profile)
+    plan = dataclasses.replace(base, config=base.config.replace("survey", surfacing_overlap_m=overlap))
+    mine, written = plan.timeline(), plan.mission_timeline()
+    for name in ("xy0", "xy1", "depth0_m", "depth1_m", "t0_s", "t1_s", "fix_time_s", "fix_xy"):
+        np.testing.assert_allclose(getattr(mine, name), getattr(written, name), rtol=0, atol=1e-6)
+    assert mine.switches == written.switches
+    route = plan.route()
+    inside = [p for p in plan.surfacings if abs(p - round(p)) > 1e-6]
+    before = base.timeline()
+    extra = mine.duration_s - before.duration_s
+    speed = plan.config.vehicle.speed_mps
+    assert extra > 0.0
+    for p in inside:
+        k = int(np.flatnonzero(np.isclose(route.position, p))[0])
+        split, ahead = route.xy_m[k], route.xy_m[k + 1]
+        along = (ahead - split) / np.linalg.norm(ahead - split)
+        # the farthest point along the line the vehicle reaches at depth before the fix there
+        fix = int(np.flatnonzero(np.all(np.isclose(mine.fix_xy, split, atol=0.5), axis=1))[0])
+        normal = np.array([-along[1], along[0]])
+        on_line = (np.abs((mine.xy0 - split) @ normal) < 0.5) & (np.abs((mine.xy1 - split) @ normal) < 0.5)
+        dive = (mine.dive == fix - 1) & (mine.depth1_m > 1.0) & on_line
+        reach = float(np.max((mine.xy1[dive] - split) @ along))
+        assert reach == pytest.approx(overlap, abs=1e-6)
+        # and the logging is off on the way back (against the line, at depth or climbing)
+        near = np.abs((mine.xy0 - split) @ along) <= overlap + plan.config.vehicle.acceptance_radius_m + 1.0
+        back = (mine.dive == fix - 1) & on_line & near & (((mine.xy1 - mine.xy0) @ along) < -1.0)
+        assert back.any() and not logging_legs(mine, plan.config.payload)[back].any()
+    # each overlap costs its way out and back at the vehicle's speed, or less (the way back hidden
+    # in a slanted ascent)
+    assert extra <= len(inside) * 2.0 * overlap / speed + 1e-6
+    zero = dataclasses.replace(base, config=base.config.replace("survey", surfacing_overlap_m=0.0))
+    np.testing.assert_allclose(zero.timeline().t1_s, before.t1_s, rtol=0, atol=0)
