@@ -5,6 +5,9 @@ In one run on one machine:
 1. the reference plan (``auvmission plan samples/reference/area.geojson --config
    samples/reference/mission.toml``) and one full-resolution ``auvmission evaluate`` of the
    mission it wrote, both timed as whole commands (a new Python process each), and their ratio;
+   and ``plan --no-optimize`` the same way: the work every plan does besides its search (table
+   1's map, the baselines' maps, the written plan's map, the pictures and files), the floor of
+   the ratio;
 2. the plan time per km2 of the reference box widened across the transects to 1 and 4 times its
    area (transects run grid north along the 500 m sides, so wider areas get more transects, not
    longer ones; the time and energy budgets are scaled with the area), planned in this process as
@@ -54,8 +57,15 @@ def main() -> None:
         eval_s = timed_command(
             "evaluate", str(Path(tmp) / "mission.waypoints"), "--area", area, "--config", config, "--json"
         )
+        fixed_s = timed_command(
+            "plan", area, "--config", config, "-o", str(Path(tmp) / "fixed"), "--no-optimize", "--json"
+        )
     print(f"reference plan {plan_s:.1f} s, one full-resolution evaluate {eval_s:.2f} s")
     print(f"ratio plan / evaluate: {plan_s / eval_s:.1f}")
+    print(
+        f"plan --no-optimize (no search) {fixed_s:.1f} s: ratio {fixed_s / eval_s:.1f}, the floor of the "
+        f"ratio; the search is {plan_s - fixed_s:.1f} s of the plan"
+    )
     base = load_config(REFERENCE / "mission.toml").replace("survey", angle_deg=0.0)
     print("area    km2    lines  fixes  duration h  MinRatio %  met  plan s  plan s per km2")
     for factor in factors:
