@@ -9,7 +9,11 @@ the vehicle ascends, holds for the fix, descends and continues the same line. In
 the waypoint it surfaces after is written its acceptance radius further on (the *approach
 point*): the vehicle turns for the next item that far short of a waypoint, so it leaves the line
 at the split point itself and goes on from there after the fix, and no strip of the line goes
-unseen between the two (the surfacing items themselves are at the split point).
+unseen between the two (the surfacing items themselves are at the split point). With ``[survey]
+surfacing_overlap_m`` the approach point is that much further on: the vehicle goes on past the
+split point and comes back to it to surface (ArduSub's ``do_surface`` goes to the location at the
+depth it is at, then ascends), so that an along-track error leaves no strip between the dive
+before and the one after unseen.
 
 The planner works on routes and their timelines (:func:`route_timeline`, the same kinematics as
 :func:`auvmission.timeline.build_timeline` without the detour through lat/lon and mission items);
