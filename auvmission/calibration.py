@@ -194,10 +194,16 @@ def check(
             )
         cells = len(replay.probability)
         found = round(replay.min_ratio * cells)
+        along = (
+            "; the error along the track was sampled (--along-track), which the maps leave out: "
+            "[survey] run_out_m and surfacing_overlap_m cover a line's ends and its surfacings"
+            if replay.along_track
+            else ""
+        )
         broken.append(
             f"empirical MinRatio {replay.min_ratio:.3%} exceeds the allowed {req.max_min_ratio:.3%} "
             f"(cells with P(Z >= Dmin) < C = {req.certainty}: {found:,} of {cells:,}, where "
-            f"{req.max_min_ratio * cells:,.2f} are allowed){fewer}{exact}"
+            f"{req.max_min_ratio * cells:,.2f} are allowed){fewer}{exact}{along}"
         )
     elif (replay.probability > 0).any() and replay.runs < (needed := fewest_runs(req.certainty)):
         # found by an audit: 10 runs passed a mission with 11 % of its cells below C, where a
@@ -267,6 +273,7 @@ def replay_report(
     ``items``: the mission's item count, home included, for ``max_mission_items``)."""
     maps = predictions(replay, config)
     tables = {name: calibration(replay, cmap) for name, cmap in maps.items()}
-    exact = maps[ObservationMode.CORRELATED.value].min_ratio
+    # the exact map leaves the along-track error out: no hint from it for a replay that samples it
+    exact = None if replay.along_track else maps[ObservationMode.CORRELATED.value].min_ratio
     broken = check(replay, config, budgets=budgets, exact_min_ratio=exact, items=items)
     return ReplayReport(replay, tables, (*broken, *more_broken))

@@ -17,6 +17,7 @@ number of processes. Looks that hit with probability below ``SKIP_P`` are left o
 
 from __future__ import annotations
 
+import math
 import os
 import signal
 from collections.abc import Callable
@@ -50,21 +51,28 @@ from auvmission.projection import Projection
 from auvmission.setting import EvaluationSetting
 from auvmission.timeline import Timeline, build_timeline, seabed_for
 from auvmission.timeline_queries import last_look_tau_s, sonar_legs
+from auvmission.workspace import Looks
 
 __all__ = [
+    "ALONG_FAR_SIGMAS",
     "CHUNK_ELEMENTS",
     "MAX_CHUNK_RUNS",
     "MAX_RUNS",
+    "RUN_ANGLE_DEG",
+    "RUN_GAP_M",
     "SKIP_P",
+    "AlongTrack",
     "ChunkResult",
     "Replay",
     "ReplayJob",
+    "along_track_of",
     "check_replay_arguments",
     "flown_timeline",
     "replay_job",
     "replay_mission",
     "replay_timeline",
     "seen_in_runs",
+    "sonar_runs",
 ]
 
 #: Looks hitting with probability below this are skipped; above 1 - SKIP_P they always hit.
@@ -93,6 +101,8 @@ class Replay:
     certainty: float = 0.0
     max_sigma_m: float = 0.0
     energy_wh: float = 0.0
+    #: Whether the error along the track was sampled too (``replay --along-track``; not in the maps).
+    along_track: bool = False
 
     @property
     def mean(self) -> float:
@@ -138,6 +148,7 @@ class Replay:
         return {
             "runs": self.runs,
             "seed": self.seed,
+            "along_track": self.along_track,
             "cells": len(self.probability),
             "cell_m": list(self.evaluation.workspace.cell_m),
             "mean": self.mean,
@@ -178,6 +189,9 @@ class ReplayJob:
     grid: NDArray[np.int64]
     model: NavigationModel
     intervals: tuple[tuple[float, float], ...]
+    #: With the along-track error: each look's leg direction, and how far along it the cell lies
+    #: from the start of the look's sonar run and before its end (:func:`sonar_runs`).
+    along: AlongTrack | None = None
 
     def restricted(self, cells: NDArray[np.bool_]) -> ReplayJob:
         """The same job for some of its cells only (``cells``: a mask over them), numbered anew
@@ -197,7 +211,76 @@ class ReplayJob:
             np.empty((0, 0), np.int64),
             self.model,
             self.intervals,
+            None if self.along is None else self.along.subset(keep),
         )
+
+
+@dataclass(frozen=True)
+class AlongTrack:
+    """Per look of a replay job: the unit direction of its leg, and the cell's distance along it
+    from the start of the look's sonar run and before the run's end."""
+
+    direction: NDArray[np.float64]
+    from_start_m: NDArray[np.float64]
+    to_end_m: NDArray[np.float64]
+
+    def subset(self, keep: NDArray[np.bool_] | NDArray[np.int64]) -> AlongTrack:
+        return AlongTrack(self.direction[keep], self.from_start_m[keep], self.to_end_m[keep])
+
+
+#: Consecutive sonar legs of one dive within this angle of each other, and no farther apart
+#: than the acceptance radius and this much (the timeline's legs end that far short of a
+#: waypoint), are one run of the sonar: a straight line the vehicle flies on.
+RUN_ANGLE_DEG = 1.0
+RUN_GAP_M = 0.5
+
+
+def sonar_runs(
+    timeline: Timeline, sonar: NDArray[np.bool_], accept_m: float
+) -> tuple[NDArray[np.int64], NDArray[np.float64], NDArray[np.float64]]:
+    """The straight runs of the sonar legs: each segment's run (-1 for none), and each run's start
+    and end point (the first leg's start, the last one's end)."""
+    run = np.full(len(sonar), -1, np.int64)
+    starts: list[NDArray[np.float64]] = []
+    ends: list[NDArray[np.float64]] = []
+    cos_limit = math.cos(math.radians(RUN_ANGLE_DEG))
+    previous = -2
+    for k in np.flatnonzero(sonar).tolist():
+        d = timeline.xy1[k] - timeline.xy0[k]
+        length = float(np.hypot(*d))
+        if length <= 0.0:
+            continue
+        u = d / length
+        joined = False
+        if previous == k - 1 and timeline.dive[k] == timeline.dive[previous]:
+            p = timeline.xy1[previous] - timeline.xy0[previous]
+            gap = float(np.hypot(*(timeline.xy0[k] - timeline.xy1[previous])))
+            joined = (
+                float(p @ u) / max(float(np.hypot(*p)), 1e-12) >= cos_limit and gap <= accept_m + RUN_GAP_M
+            )
+        if joined:
+            run[k] = len(starts) - 1
+            ends[-1] = timeline.xy1[k]
+        else:
+            run[k] = len(starts)
+            starts.append(timeline.xy0[k])
+            ends.append(timeline.xy1[k])
+        previous = k
+    return run, np.array(starts, float).reshape(-1, 2), np.array(ends, float).reshape(-1, 2)
+
+
+def along_track_of(
+    timeline: Timeline, looks: Looks, ws_xy: NDArray[np.float64], sonar: NDArray[np.bool_], accept_m: float
+) -> AlongTrack:
+    """The along-track geometry of every look (:class:`AlongTrack`)."""
+    run, starts, ends = sonar_runs(timeline, sonar, accept_m)
+    d = timeline.xy1[looks.leg] - timeline.xy0[looks.leg]
+    u = d / np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-12)[:, None]
+    r = run[looks.leg]
+    cell = ws_xy[looks.cell]
+    from_start = np.einsum("ij,ij->i", cell - starts[r], u)
+    to_end = np.einsum("ij,ij->i", ends[r] - cell, u)
+    return AlongTrack(u, from_start, to_end)
 
 
 def seen_in_runs(job: ReplayJob, runs: int, rng: np.random.Generator) -> NDArray[np.bool_]:
@@ -212,6 +295,10 @@ def seen_in_runs(job: ReplayJob, runs: int, rng: np.random.Generator) -> NDArray
         hit = np.zeros(r.shape, bool)
         for lo, hi in job.intervals:
             hit |= (r >= lo) & (r <= hi)
+        if job.along is not None:  # the cell is abeam of the vehicle's true track within the run
+            a = job.along
+            ahead = err[..., 0] * a.direction[None, :, 0] + err[..., 1] * a.direction[None, :, 1]
+            hit &= (a.from_start_m[None, :] - ahead >= 0.0) & (a.to_end_m[None, :] + ahead >= 0.0)
         rows, cols = np.nonzero(hit)
         seen[rows, job.cell[cols]] = True
     return seen
@@ -292,14 +379,22 @@ def _holes(missed: NDArray[np.bool_], grid: NDArray[np.int64]) -> tuple[NDArray[
     return holes, largest
 
 
-def replay_job(evaluation: Evaluation, setting: EvaluationSetting) -> ReplayJob:
+def replay_job(
+    evaluation: Evaluation, setting: EvaluationSetting, *, along: AlongTrack | None = None
+) -> ReplayJob:
     """The looks a replay samples, in time order (sample paths need it): those neither certain
-    to hit (their cells are always seen) nor certain to miss."""
+    to hit (their cells are always seen) nor certain to miss. With ``along`` (the looks'
+    along-track geometry) a look is certain to hit only as far from its run's ends as the error
+    cannot reach (``ALONG_FAR_SIGMAS`` sigma)."""
     looks, ws = evaluation.looks, evaluation.workspace
     model, intervals = setting.model, setting.intervals
-    p = hit_probability(looks, look_sigma_m(looks, model), intervals)
+    sigma = look_sigma_m(looks, model)
+    p = hit_probability(looks, sigma, intervals)
     always = np.zeros(ws.cells, bool)
-    always[looks.cell[p >= 1.0 - SKIP_P]] = True
+    certain = p >= 1.0 - SKIP_P
+    if along is not None:
+        certain &= np.minimum(along.from_start_m, along.to_end_m) >= ALONG_FAR_SIGMAS * sigma
+    always[looks.cell[certain]] = True
     keep = (p > SKIP_P) & ~always[looks.cell]
     order = np.flatnonzero(keep)
     order = order[np.argsort(looks.t_s[order], kind="stable")]  # sample paths need time order
@@ -315,7 +410,13 @@ def replay_job(evaluation: Evaluation, setting: EvaluationSetting) -> ReplayJob:
         ws.grid,
         model,
         intervals,
+        None if along is None else along.subset(order),
     )
+
+
+#: Standard deviations of the navigation error beyond which a look's cell is certain to lie on
+#: its run, along the track (Phi(-8.3) < 1e-16).
+ALONG_FAR_SIGMAS = 8.3
 
 
 def _chunk_tasks(runs: int, n_looks: int, seed: int) -> list[tuple[int, int, np.random.SeedSequence]]:
@@ -368,8 +469,12 @@ def replay_timeline(
     seed: int = 0,
     workers: int | None = None,
     progress: Progress | None = None,
+    along_track: bool = False,
 ) -> Replay:
-    """Replay a timeline ``runs`` times over an area (in the timeline's projected CRS).
+    """Replay a timeline ``runs`` times over an area (in the timeline's projected CRS);
+    ``along_track``: sample the error along the track too, so that a cell is seen only where it
+    lies abeam of the vehicle's true track within the sonar run (not in the maps, which take
+    the error across the track, as the paper does: README, "Along-track error").
 
     Raises
     ------
@@ -380,7 +485,11 @@ def replay_timeline(
     setting = EvaluationSetting.from_config(config)
     evaluation = prepare(timeline, area_xy, config, setting=setting)
     ws, model = evaluation.workspace, setting.model
-    job = replay_job(evaluation, setting)
+    along = None
+    if along_track:
+        sonar = sonar_legs(timeline, setting.sonar_legs, payload=setting.payload)
+        along = along_track_of(timeline, evaluation.looks, ws.xy, sonar, config.vehicle.acceptance_radius_m)
+    job = replay_job(evaluation, setting, along=along)
     tasks = _chunk_tasks(runs, len(job.cell), seed)
     hits = np.zeros(ws.cells, np.int64)
     fractions: list[NDArray[np.float64]] = [np.empty(0)] * len(tasks)
@@ -421,6 +530,7 @@ def replay_timeline(
         certainty=setting.certainty,
         max_sigma_m=max_sigma,
         energy_wh=timeline.energy_wh(config.vehicle),
+        along_track=along_track,
     )
 
 
@@ -443,6 +553,7 @@ def replay_mission(
     seed: int = 0,
     workers: int | None = None,
     progress: Progress | None = None,
+    along_track: bool = False,
 ) -> Replay:
     """Replay a mission (as read from any ``.waypoints`` or ``.plan`` file) over an area.
 
@@ -465,6 +576,8 @@ def replay_mission(
         Processes to fly the runs in (default, and at most: every core).
     progress
         Called as ``progress(done, total)``.
+    along_track
+        Sample the error along the track too (:func:`replay_timeline`).
 
     Returns
     -------
@@ -481,7 +594,14 @@ def replay_mission(
     timeline, area_xy = flown_timeline(mission, area, config)
     warn_near_parallel(timeline, config.optimizer.sonar_legs)
     replayed = replay_timeline(
-        timeline, area_xy, config, runs=runs, seed=seed, workers=workers, progress=progress
+        timeline,
+        area_xy,
+        config,
+        runs=runs,
+        seed=seed,
+        workers=workers,
+        progress=progress,
+        along_track=along_track,
     )
     # as evaluate warns (found by an audit: a replay over the wrong area said only that the
     # requirement was not met at so few runs)

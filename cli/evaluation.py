@@ -157,6 +157,12 @@ def evaluate(
     is_flag=True,
     help="Exit 1 when the mission breaks its requirement (MinRatio, max_sigma_m, budget).",
 )
+@click.option(
+    "--along-track",
+    is_flag=True,
+    help="Sample the navigation error along the track too: a cell is seen only abeam of the "
+    "vehicle's true track within a line (the maps, as the paper, take the error across it).",
+)
 @output_option("Write replay.png, replay-run0.png, calibration.png and replay.json here (all or none).")
 @json_option
 @handle_errors
@@ -168,6 +174,7 @@ def replay(
     seed: int,
     workers: int | None,
     do_check: bool,
+    along_track: bool,
     out_dir: Path | None,
     as_json: bool,
 ) -> None:
@@ -202,12 +209,26 @@ def replay(
             timeline, projection, missions = folder_timeline(dataclasses.replace(folder, area=area))
             area_xy = projection.project(area)
             result = rp.replay_timeline(
-                timeline, area_xy, config, runs=runs, seed=seed, workers=workers, progress=bar
+                timeline,
+                area_xy,
+                config,
+                runs=runs,
+                seed=seed,
+                workers=workers,
+                progress=bar,
+                along_track=along_track,
             )
             warn_if_unseen(result.evaluation, area, area_xy, timeline, missions)
         else:
             result = rp.replay_mission(
-                mission, area, config, runs=runs, seed=seed, workers=workers, progress=bar
+                mission,
+                area,
+                config,
+                runs=runs,
+                seed=seed,
+                workers=workers,
+                progress=bar,
+                along_track=along_track,
             )
     if folder is None:
         replayed = replay_report(result, config, items=len(mission))
@@ -248,6 +269,13 @@ def _replay_text(replayed: ReplayReport, *, checked: bool) -> str:
         f"max sigma {r.max_sigma_m:.2f} m, "
         f"longest between fixes {timeline.max_time_between_fixes_s():.0f} s, "
         f"{timeline.duration_s / 3600:.2f} h, {r.energy_wh:.0f} Wh",
+    ]
+    if r.along_track:
+        lines.append(
+            "the error along the track sampled too (--along-track): not in the maps, which the "
+            "calibration compares with"
+        )
+    lines += [
         "Calibration   predicted mean  replay mean   |diff| per cell  MC noise",
     ]
     for name, t in replayed.calibration.items():

@@ -288,6 +288,7 @@ def test_a_check_with_fewer_runs_than_a_plan_keeps_its_margin_for_says_so() -> N
             max_sigma_m=0.0,
             timeline=timeline,
             energy_wh=0.0,
+            along_track=False,
         )
         (broken,) = check(replay, config)  # type: ignore[arg-type]
         assert "exceeds the allowed 0.250%" in broken and ": 3 of 1,000, where 2.50 are allowed" in broken
@@ -454,3 +455,62 @@ def test_replay_check_holds_a_mission_to_its_item_limit(tmp_path: Path) -> None:
     said = f"the mission has {items} items (home included): the vehicle holds at most {items - 1}"
     assert broken[items - 1] == [f"{said} (max_mission_items)"]
     assert broken[items] == []
+
+
+def test_the_along_track_error_replayed_gives_the_closed_form_at_a_line_s_ends() -> None:
+    """``replay --along-track``: one line in one dive under a pure velocity bias (isotropic, so
+    its components across and along the line are independent normals). A cell is seen when its
+    cross-track range is within reach and it lies abeam of the true track within the line, so
+    P = P(across) x (Phi(y / s) - Phi((y - end) / s)), s the error's sigma at the cell's look:
+    near the line's end it drops, where the map's model (across only) keeps it."""
+    sigma_b, length = 0.03, 400.0
+    cfg = _config(fix_sigma_m=0.0, drift_sigma_mps=sigma_b)
+    legs = [(0.0, 0.0), (0.0, length)]  # one line: no other look to make up for its misses
+    area = box(ORIGIN[0] - 20, ORIGIN[1], ORIGIN[0] + 30, ORIGIN[1] + length)
+    runs = 20_000
+    text = _wpl(legs)
+    plain, timeline = _replay(text, area, cfg, runs=runs)
+    along, _ = _replay(text, area, cfg, runs=runs, along_track=True)
+    assert along.along_track and not plain.along_track and along.to_dict()["along_track"] is True
+    ws = along.evaluation.workspace
+    x, y = ws.xy[:, 0] - ORIGIN[0], ws.xy[:, 1] - ORIGIN[1]
+    north = (np.abs(timeline.xy1[:, 0] - timeline.xy0[:, 0]) < 1e-6) & (
+        timeline.xy1[:, 1] - timeline.xy0[:, 1] > 1
+    )
+    first = int(np.flatnonzero(north)[0])  # the line (after the descent)
+    end = float(timeline.xy1[first, 1] - ORIGIN[1])  # the acceptance radius short of the waypoint
+    t0, t1 = timeline.t0_s[first], timeline.t1_s[first]
+    y0 = float(timeline.xy0[first, 1] - ORIGIN[1])
+    tau = t0 + (y - y0) / (end - y0) * (t1 - t0) - timeline.fix_time_s[0]
+    s = sigma_b * tau
+    reach = _reach(cfg)
+    across = ndtr((x + reach) / s) - ndtr((x - reach) / s)
+    expected = across * (ndtr(y / s) - ndtr((y - end) / s))
+    inside = (y > 0) & (y < end) & (x > -15) & (x < 15)
+    se = np.sqrt(np.maximum(expected * (1 - expected), 1e-4) / runs)
+    z = (along.probability - expected)[inside] / se[inside]
+    assert np.abs(z).max() < 5.0, float(np.abs(z).max())
+    near_end = inside & (y > end - 10)
+    assert expected[near_end].max() < 0.9  # the effect is there to be found
+    assert (plain.probability[near_end] > along.probability[near_end] + 0.1).all()
+
+
+def test_an_along_track_replay_takes_a_line_through_its_waypoints_as_one_run() -> None:
+    """A waypoint inside a line (a tolerance waypoint, or a split the vehicle flies on through)
+    joins its two legs into one run of the sonar: the along-track error moves the line's ends,
+    not the joints between its legs, so the cells beside the joint keep what they had."""
+    from auvmission.replay import sonar_runs
+    from auvmission.timeline_queries import sonar_legs
+
+    cfg = _config(fix_sigma_m=0.5, drift_sigma_mps=0.03)
+    text = _wpl([(0.0, 0.0), (0.0, 200.0), (0.0, 400.0)])
+    area = box(ORIGIN[0] - 20, ORIGIN[1], ORIGIN[0] + 20, ORIGIN[1] + 400.0)
+    plain, timeline = _replay(text, area, cfg, runs=4000)
+    along, _ = _replay(text, area, cfg, runs=4000, along_track=True)
+    sonar = sonar_legs(timeline)
+    run, starts, ends = sonar_runs(timeline, sonar, cfg.vehicle.acceptance_radius_m)
+    assert sonar.sum() == 2 and len(starts) == 1 and set(run[sonar].tolist()) == {0}
+    assert ends[0][1] - ORIGIN[1] == pytest.approx(400.0 - ACCEPT, abs=1e-3)  # the line's end
+    y = along.evaluation.workspace.xy[:, 1] - ORIGIN[1]
+    joint = (y > 150.0) & (y < 250.0)
+    assert np.array_equal(along.probability[joint], plain.probability[joint])
