@@ -113,11 +113,28 @@ class SurveyConfig:
             raise InputError(
                 '[survey] altitude_frame = "terrain" needs altitude_m > 0 (the height above the seabed)'
             )
+        if 0.0 < self.surfacing_overlap_m < MIN_SURFACING_OVERLAP_M:
+            # found by an audit: an overlap of a millimetre was decided by the files' rounding
+            raise InputError(
+                f"[survey] surfacing_overlap_m = {self.surfacing_overlap_m:g} is too short to be flown: "
+                f"give 0 (none) or at least {MIN_SURFACING_OVERLAP_M:g} m"
+            )
+        if self.surfacing_overlap_m > 0 and self.altitude_m > 0:
+            # found by an audit: the way on and back is flown at one depth, below the seabed on a slope
+            raise InputError(
+                "[survey] surfacing_overlap_m is not built for terrain following (altitude_m > 0): the "
+                "way past a surfacing and back is flown at one depth, which a sloping seabed may rise "
+                "above; give surfacing_overlap_m = 0 or altitude_m = 0"
+            )
 
     @property
     def follows_terrain(self) -> bool:
         """Waypoints written as altitudes above the seabed (frame 10)."""
         return self.altitude_frame == AltitudeFrame.TERRAIN
+
+
+#: The shortest ``[survey] surfacing_overlap_m`` but 0: shorter ones are not flown apart from none.
+MIN_SURFACING_OVERLAP_M = 0.1
 
 
 @dataclass(frozen=True, slots=True)

@@ -119,6 +119,7 @@ def greedy_surfacing_result(plan: Plan, *, warn: bool = True) -> SurfacingResult
     skip_until = -1.0  # violations before this time are known not to be curable
     mode = plan.config.optimizer.sonar_legs
     half_cell = plan.config.optimizer.cell_m[0] / 2.0
+    overlap_s = 2.0 * plan.config.survey.surfacing_overlap_m / plan.config.vehicle.speed_mps
     for _ in range(4 * n + 64):
         current = plan.with_surfacings(surfacings)
         route = current.route()
@@ -146,8 +147,9 @@ def greedy_surfacing_result(plan: Plan, *, warn: bool = True) -> SurfacingResult
         ):
             chosen = start_candidates[-1]
         else:
-            # inside the line: the last point at which the error still allows the looks before it
-            chosen = position_at_time(route, timeline, last_fix_time + tau_max)
+            # inside the line: the last point at which the error still allows the looks before it,
+            # and the way past it and back (found by an audit: the overlap was not left room for)
+            chosen = position_at_time(route, timeline, last_fix_time + tau_max - overlap_s)
             if chosen <= last_fix_pos + 1e-9 or chosen >= n - 1 - 1e-9:
                 # even right after the fix the error passes the limit: nothing on the path cures it
                 hopeless = True

@@ -505,8 +505,8 @@ def test_write_mission_refuses_a_cruise_speed_no_vehicle_has(
         ({"signing_key": "ab" * 32}, "signing_key must be 32 bytes"),
         ({"timeout_s": math.nan}, "timeout_s must be a finite number above 0 s, not nan"),
         ({"timeout_s": -1}, "timeout_s must be a finite number above 0 s"),
-        ({"retries": -1}, "retries = -1 is outside the whole numbers >= 0"),
-        ({"retries": 1.5}, "retries must be a whole number >= 0, not 1.5"),
+        ({"retries": 0}, "retries = 0 is outside the whole numbers >= 1"),
+        ({"retries": 1.5}, "retries must be a whole number >= 1, not 1.5"),
     ],
 )
 def test_connect_refuses_arguments_a_link_cannot_use(kwargs: dict, message: str, listener) -> None:
@@ -614,4 +614,4 @@ def test_connect_opens_or_refuses_any_argument(key, timeout_s, retries) -> None:
         return
     link.close()
     assert key is None or (isinstance(key, bytes) and len(key) == 32)
-    assert _whole(retries, 0) and math.isfinite(timeout_s) and timeout_s > 0
+    assert _whole(retries, 1) and math.isfinite(timeout_s) and timeout_s > 0

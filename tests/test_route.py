@@ -289,3 +289,53 @@ def test_a_surfacing_overlap_goes_past_the_split_point_and_back(long_lines: Plan
     assert extra <= len(inside) * 2.0 * overlap / speed + 1e-6
     zero = dataclasses.replace(base, config=base.config.replace("survey", surfacing_overlap_m=0.0))
     np.testing.assert_allclose(zero.timeline().t1_s, before.t1_s, rtol=0, atol=0)
+
+
+def test_the_greedy_surfacings_leave_room_for_the_overlap() -> None:
+    """Found by an audit: with ``surfacing_overlap_m`` the greedy rule put a surfacing inside a
+    line where the error reaches max_sigma_m, and the way past it and back then passed the limit
+    (40 legs over it on the long-lines sample, and a false "cannot be kept" warning)."""
+    import warnings
+
+    from auvmission.setting import EvaluationSetting
+    from auvmission.surfacing import sonar_sigma_violations
+
+    config = load_config(SAMPLES / "long-lines" / "mission.toml").replace("survey", surfacing_overlap_m=25.0)
+    plan = initial_plan(read_area(SAMPLES / "long-lines" / "area.geojson"), config)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        result = greedy_surfacing_result(plan)
+    assert result.split_transects
+    timeline = plan.with_surfacings(result.positions).timeline()
+    setting = EvaluationSetting.from_config(config)
+    over = sonar_sigma_violations(
+        timeline,
+        setting.model,
+        setting.max_sigma_m,
+        mode=setting.sonar_legs,
+        half_cell_m=setting.half_cell_along_m,
+        payload=setting.payload,
+    )
+    assert not len(over)
+
+
+@pytest.mark.parametrize(
+    ("survey", "said"),
+    [
+        ({"surfacing_overlap_m": 0.001}, "too short to be flown"),
+        (
+            {"surfacing_overlap_m": 10.0, "altitude_m": 5.0, "bathymetry": "seabed.asc"},
+            "not built for terrain following",
+        ),
+    ],
+)
+def test_a_surfacing_overlap_that_cannot_be_flown_is_refused(survey: dict, said: str) -> None:
+    """Found by an audit: an overlap of a millimetre was flown or not by the files' rounding (the
+    .plan's timeline differed from report.json's), and on a sloping seabed the way past a
+    surfacing and back, flown at one depth, went below the seabed."""
+    from auvmission.config_file import config_from_dict
+    from auvmission.errors import InputError
+
+    with pytest.raises(InputError, match=said):
+        config_from_dict({"survey": survey})
+    config_from_dict({"survey": {"surfacing_overlap_m": 0.1}})
