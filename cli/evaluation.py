@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import click
 
@@ -205,31 +205,20 @@ def replay(
         destination.check_folder(out_dir, REPLAY_FILES)
         output_pending(out_dir)
     with progress_bar(f"Replaying {runs} runs") as bar:
+        flying: dict[str, Any] = {
+            "runs": runs,
+            "seed": seed,
+            "workers": workers,
+            "progress": bar,
+            "along_track": along_track,
+        }
         if folder is not None:
             timeline, projection, missions = folder_timeline(dataclasses.replace(folder, area=area))
             area_xy = projection.project(area)
-            result = rp.replay_timeline(
-                timeline,
-                area_xy,
-                config,
-                runs=runs,
-                seed=seed,
-                workers=workers,
-                progress=bar,
-                along_track=along_track,
-            )
+            result = rp.replay_timeline(timeline, area_xy, config, **flying)
             warn_if_unseen(result.evaluation, area, area_xy, timeline, missions)
         else:
-            result = rp.replay_mission(
-                mission,
-                area,
-                config,
-                runs=runs,
-                seed=seed,
-                workers=workers,
-                progress=bar,
-                along_track=along_track,
-            )
+            result = rp.replay_mission(mission, area, config, **flying)
     if folder is None:
         replayed = replay_report(result, config, items=len(mission))
     else:  # the budgets are each sortie's, transits counted; the rest is the whole area's

@@ -242,6 +242,19 @@ def test_replay_cli_on_a_hand_written_waypoints_file(tmp_path: Path) -> None:
     assert "FAILED" not in unchecked.output and "check: FAILED" in checked.output
 
 
+def _two_line_files(tmp_path: Path) -> tuple[Path, Path]:
+    """A two-line mission file and an area file around it."""
+    mission = tmp_path / "m.waypoints"
+    mission.write_text(_wpl([(0.0, 0.0), (0.0, 300.0), (45.0, 300.0), (45.0, 0.0)]))
+    lon, lat = PROJ.to_lonlat(
+        np.array([-30.0, 120.0, 120.0, -30.0]) + ORIGIN[0], np.array([0.0, 0.0, 300.0, 300.0]) + ORIGIN[1]
+    )
+    ring = [[float(a), float(b)] for a, b in zip(lon, lat, strict=True)]
+    area = tmp_path / "area.geojson"
+    area.write_text(json.dumps({"type": "Polygon", "coordinates": [[*ring, ring[0]]]}))
+    return mission, area
+
+
 def test_replay_check_flies_the_acceptance_replay_unless_told_how_many_runs(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
@@ -253,14 +266,7 @@ def test_replay_check_flies_the_acceptance_replay_unless_told_how_many_runs(
 
     monkeypatch.setattr(cli.evaluation, "DEFAULT_REPLAY_RUNS", 40)
     monkeypatch.setattr(cli.evaluation, "CHECK_REPLAY_RUNS", 70)
-    mission = tmp_path / "m.waypoints"
-    mission.write_text(_wpl([(0.0, 0.0), (0.0, 300.0), (45.0, 300.0), (45.0, 0.0)]))
-    lon, lat = PROJ.to_lonlat(
-        np.array([-30.0, 120.0, 120.0, -30.0]) + ORIGIN[0], np.array([0.0, 0.0, 300.0, 300.0]) + ORIGIN[1]
-    )
-    ring = [[float(a), float(b)] for a, b in zip(lon, lat, strict=True)]
-    area = tmp_path / "area.geojson"
-    area.write_text(json.dumps({"type": "Polygon", "coordinates": [[*ring, ring[0]]]}))
+    mission, area = _two_line_files(tmp_path)
     args = ["replay", str(mission), "--area", str(area), "--json"]
     runs = {}
     for extra in ([], ["--check"], ["--check", "--runs", "30"]):
@@ -425,14 +431,7 @@ def test_a_replay_over_an_area_its_sonar_never_reaches_says_so() -> None:
 def test_replay_check_holds_a_mission_to_its_item_limit(tmp_path: Path) -> None:
     """Found by an audit: ``replay --check`` of one mission never held it to
     ``max_mission_items``, where ``check``, ``info`` and a campaign folder's replay do."""
-    mission = tmp_path / "m.waypoints"
-    mission.write_text(_wpl([(0.0, 0.0), (0.0, 300.0), (45.0, 300.0), (45.0, 0.0)]))
-    lon, lat = PROJ.to_lonlat(
-        np.array([-30.0, 120.0, 120.0, -30.0]) + ORIGIN[0], np.array([0.0, 0.0, 300.0, 300.0]) + ORIGIN[1]
-    )
-    ring = [[float(a), float(b)] for a, b in zip(lon, lat, strict=True)]
-    area = tmp_path / "area.geojson"
-    area.write_text(json.dumps({"type": "Polygon", "coordinates": [[*ring, ring[0]]]}))
+    mission, area = _two_line_files(tmp_path)
     items = len(parse_waypoints(mission.read_text()))
     broken = {}
     for limit in (items - 1, items):
