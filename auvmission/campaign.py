@@ -53,16 +53,8 @@ from auvmission.pattern import Geometry
 from auvmission.plan import Plan, initial_plan
 from auvmission.projection import Projection
 from auvmission.schedule import Schedule, assign_sorties
-from auvmission.setting import EvaluationSetting
 from auvmission.survey import Survey, plan_survey
-from auvmission.time_search import (
-    area_failing,
-    area_points,
-    area_short,
-    map_only_warning,
-    replay_held_count,
-    replay_short,
-)
+from auvmission.time_search import map_only_caveat
 from auvmission.timeline import Timeline, combine_timelines
 from auvmission.timeline_queries import last_look_tau_s, sonar_legs
 from auvmission.workspace import check_map_cells
@@ -352,24 +344,8 @@ def _caveat(
     cmap: CertaintyMap, timeline: Timeline, area_xy: Geometry, angle_deg: float, config: MissionConfig
 ) -> str:
     """The warning of a campaign that meets its requirement on the whole area's map only ('' when
-    none), held to what a single plan is (:mod:`auvmission.shortest`, :mod:`auvmission.optimize`):
-    under the time objective the count a ``replay --check`` of the campaign is expected to find,
-    with its margin (from the correlated map under the independent model, the fix-reset error a
-    replay samples), and under either objective the area between the cell centres."""
-    setting = EvaluationSetting.from_config(config)
-    allowed = config.requirements.max_min_ratio
-    if config.optimizer.objective == "time":
-        replayed = cmap
-        if setting.observations == "independent":
-            evaluation = prepare(timeline, area_xy, config, angle_deg=angle_deg, setting=setting)
-            replayed = certainty_map(evaluation, config, setting=setting, observations="correlated")
-        if replay_held_count(replayed) > allowed * max(1, len(replayed.probability)):
-            return map_only_warning(cmap.min_ratio, allowed, replay_short())
-    points = area_points(area_xy, angle_deg, setting, config.optimizer.seed)
-    area = area_failing(timeline, area_xy, config, points, setting)
-    if area > allowed:
-        return map_only_warning(cmap.min_ratio, allowed, area_short(area))
-    return ""
+    none), held to what a single plan is (:func:`auvmission.time_search.map_only_caveat`)."""
+    return map_only_caveat(cmap, timeline, area_xy, angle_deg, config, subject="the campaign")
 
 
 # Over 80 lines only for its docstring (the parameters a caller needs); its body is about 50.

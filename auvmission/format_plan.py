@@ -526,6 +526,16 @@ def _plan_items(
             raise InputError(f"{here}: unknown item type {str(kind)[:40]!r}")
 
 
+def _qt_int(value: Any) -> int | None:
+    """A JSON value as Qt's ``QJsonValue::toInt()`` reads a number: itself when it is a whole
+    number an int holds, else 0; None for a missing key or one that is no number."""
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        return None
+    if not math.isfinite(value) or value != int(value) or not -(2**31) <= value < 2**31:
+        return 0
+    return int(value)
+
+
 def _generated_items(entry: dict[str, Any], here: str) -> list[Any]:
     """The generated items of a survey or corridor scan, checked as QGroundControl loads it: its
     version, and items that are there (with none, QGroundControl makes them from the polygon)."""
@@ -556,13 +566,14 @@ def _generated_items(entry: dict[str, Any], here: str) -> list[Any]:
             "it holds; save it again from QGroundControl"
         )
     transect = entry.get("TransectStyleComplexItem")
-    inner = transect.get("version", 0) if isinstance(transect, dict) else 0
-    if isinstance(inner, bool) or not isinstance(inner, int | float) or inner not in (0, 1, 2):
-        # found by an audit: not checked; QGroundControl takes 1 (older releases) or 2 (0 or none
-        # is read as 1, and 1 migrated to 2) and refuses any other
+    inner = transect.get("version") if isinstance(transect, dict) else None
+    if isinstance(transect, dict) and _qt_int(inner) not in (0, 1, 2):
+        # found by audits: not checked; QGroundControl requires the key, reads it as Qt's toInt()
+        # (0 for a number that is no whole int), takes 1 (older releases) or 2 (0 read as 1, and 1
+        # migrated to 2) and refuses any other
         raise InputError(
             f"{here}: {complex_type}'s TransectStyleComplexItem version {str(inner)[:40]} is not "
-            "supported (QGroundControl reads 1 and 2)"
+            "supported (QGroundControl requires one, and reads 1 and 2)"
         )
     items = transect.get("Items") if isinstance(transect, dict) else None
     if not isinstance(items, list) or not items:

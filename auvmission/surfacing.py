@@ -120,6 +120,7 @@ def greedy_surfacing_result(plan: Plan, *, warn: bool = True) -> SurfacingResult
     mode = plan.config.optimizer.sonar_legs
     half_cell = plan.config.optimizer.cell_m[0] / 2.0
     overlap_s = 2.0 * plan.config.survey.surfacing_overlap_m / plan.config.vehicle.speed_mps
+    too_long = False  # the way past a surfacing and back alone passes the dive V_max allows
     for _ in range(4 * n + 64):
         current = plan.with_surfacings(surfacings)
         route = current.route()
@@ -152,6 +153,10 @@ def greedy_surfacing_result(plan: Plan, *, warn: bool = True) -> SurfacingResult
             chosen = position_at_time(route, timeline, last_fix_time + tau_max - overlap_s)
             if chosen <= last_fix_pos + 1e-9 or chosen >= n - 1 - 1e-9:
                 # even right after the fix the error passes the limit: nothing on the path cures it
+                # (or the overlap takes the whole dive: found by an audit, that was not said)
+                too_long |= overlap_s > 0 and position_at_time(route, timeline, last_fix_time + tau_max) > (
+                    last_fix_pos + 1e-9
+                )
                 hopeless = True
                 skip_until = float(timeline.t1_s[k])
                 continue
@@ -161,7 +166,16 @@ def greedy_surfacing_result(plan: Plan, *, warn: bool = True) -> SurfacingResult
                     split.append(tr)
         surfacings.append(chosen)
         surfacings.sort()
-    if hopeless and warn:
+    if hopeless and warn and too_long:
+        overlap = plan.config.survey.surfacing_overlap_m
+        warnings.warn(
+            f"max_sigma_m = {max_sigma} m cannot be kept on every sonar leg: [survey] "
+            f"surfacing_overlap_m = {overlap:g} m takes {overlap_s:.0f} s of a dive (the way past a "
+            f"surfacing and back), more than V_max leaves after the line before it; give a shorter one",
+            AuvMissionWarning,
+            stacklevel=2,
+        )
+    elif hopeless and warn:
         warnings.warn(
             f"max_sigma_m = {max_sigma} m cannot be kept on every sonar leg: the error passes it "
             "within one descent after a fix",

@@ -34,6 +34,7 @@ from auvmission.setting import EvaluationSetting
 from auvmission.shortest import PAIR_BUDGETS
 from auvmission.summaries import MissionSummary, summarize_mission
 from auvmission.surfacing import greedy_surfacing_result, greedy_surfacings, redistribute_surfacings
+from auvmission.time_search import map_only_caveat
 from auvmission.timeline import FlownMission, Timeline
 from auvmission.timeline_queries import sigma_profile, sonar_legs
 from auvmission.workspace import check_map_cells
@@ -228,6 +229,11 @@ def plan_survey(
             ]
         )
     caveat = str(optimizer.pop("caveat", ""))  # the warning of a plan met on its map only
+    if met and not optimize:  # found by an audit: --no-optimize's plans were held to the map alone
+        angle = the_plan.pattern.angle_deg
+        caveat = map_only_caveat(final, timeline, the_plan.area_xy, angle, config)
+        if caveat:
+            warnings.warn(caveat, AuvMissionWarning, stacklevel=2)
     if compare:
         told("mapping the two baselines")
     compared = baselines(first) if compare else ()

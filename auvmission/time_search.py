@@ -41,6 +41,7 @@ __all__ = [
     "expected_replay_failures",
     "fewest_misses",
     "found_below_probability",
+    "map_only_caveat",
     "map_only_warning",
     "replay_held_count",
     "replay_short",
@@ -109,12 +110,44 @@ def area_failing(
     return (below + AREA_SIGMAS * math.sqrt(below)) / max(1, len(prob))
 
 
-def map_only_warning(map_ratio: float, allowed: float, short: str) -> str:
-    """The warning for a plan that meets the requirement on its map but not ``short`` (how)."""
+def map_only_warning(map_ratio: float, allowed: float, short: str, *, subject: str = "the plan") -> str:
+    """The warning for a plan (``subject``) that meets the requirement on its map but not
+    ``short`` (how)."""
     return (
-        f"the plan meets the requirement on its map ({100 * map_ratio:.3f} % of the cells "
+        f"{subject} meets the requirement on its map ({100 * map_ratio:.3f} % of the cells "
         f"below C, allowed {100 * allowed:.3f} %) but not {short}"
     )
+
+
+def map_only_caveat(
+    cmap: CertaintyMap,
+    timeline: Timeline,
+    area_xy: Geometry,
+    angle_deg: float,
+    config: MissionConfig,
+    *,
+    subject: str = "the plan",
+) -> str:
+    """The warning of a plan (or campaign: ``subject``) whose map ``cmap`` meets the requirement,
+    when it does so on the map only ('' when not), as the search holds its plans: under the
+    time objective the count a ``replay --check`` is expected to find, with its margin
+    (:func:`replay_held_count`; from the correlated map under the independent model, the
+    fix-reset error a replay samples), and under either objective the area between the cell
+    centres (:func:`area_failing`)."""
+    setting = EvaluationSetting.from_config(config)
+    allowed = config.requirements.max_min_ratio
+    if config.optimizer.objective == "time":
+        replayed = cmap
+        if setting.observations == "independent":
+            evaluation = prepare(timeline, area_xy, config, angle_deg=angle_deg, setting=setting)
+            replayed = certainty_map(evaluation, config, setting=setting, observations="correlated")
+        if replay_held_count(replayed) > allowed * max(1, len(replayed.probability)):
+            return map_only_warning(cmap.min_ratio, allowed, replay_short(), subject=subject)
+    points = area_points(area_xy, angle_deg, setting, config.optimizer.seed)
+    area = area_failing(timeline, area_xy, config, points, setting)
+    if area > allowed:
+        return map_only_warning(cmap.min_ratio, allowed, area_short(area), subject=subject)
+    return ""
 
 
 def area_short(area: float) -> str:

@@ -365,6 +365,8 @@ _PAYLOAD_XYZ = frozenset({202, 203, 1000, 42702, 42703})
 #: Frames that hold the same altitude, as ArduPilot returns a location (``relative_alt``,
 #: ``terrain_alt``): a frame and its _INT twin, and MAV_FRAME_MISSION stored as global.
 _SAME_FRAME = {6: 3, 5: 0, 2: 0, 11: 10}
+#: float32's epsilon, ArduPilot's FLT_EPSILON (``is_negative``).
+FLT_EPSILON = 2.0**-23
 #: The _INT frames and the frames they are the twins of.
 _INT_TWIN = {5: 0, 6: 3, 11: 10}
 #: Fence and rally items whose param1 ArduPilot returns as 0: the fence's return point and a rally
@@ -401,8 +403,9 @@ def _loiter_params(command: int, p: tuple[float, float, float, float]) -> tuple[
     def f32(v: float) -> float:
         return float(np.float32(v))
 
-    ccw = p[2] < 0
-    xtrack = 1.0 if p[3] > 0 else 0.0
+    # the signs of the float32 the wire carries (found by an audit: -1e-46 is -0.0 there, not < 0)
+    ccw = f32(p[2]) < 0
+    xtrack = 1.0 if f32(p[3]) > 0 else 0.0
     if command == 17:
         radius = float(int(min(abs(f32(p[2])), 65535.0)))
         return (0.0, 0.0, -radius if ccw else radius, 0.0)
@@ -443,8 +446,8 @@ def ardupilot_kept(item: MissionItem, kind: str, *, returned: bool = False) -> M
         for k in kept:
             whole = (item.command, k) in _WHOLE_PARAMS
             values[k] = _whole(params[k]) if whole else params[k]
-        if item.command == 21:  # the yaw direction comes back as +-1 (``is_negative``)
-            values[3] = -1.0 if params[3] <= -1.1920929e-07 else 1.0
+        if item.command == 21:  # the yaw direction comes back as +-1 (``is_negative``: <= -FLT_EPSILON)
+            values[3] = -1.0 if _f32(params[3]) <= -FLT_EPSILON else 1.0
         params = (values[0], values[1], values[2], values[3])
         if item.command in (17, 18, 19):
             params = _loiter_params(item.command, item.params)

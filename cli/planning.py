@@ -464,6 +464,11 @@ def _info_text(path: Path, info: MissionInfo) -> str:
     return "\n".join(lines)
 
 
+def _budget(value: float) -> str:
+    """A budget in whole units, or to three figures below 100 (a 0.4 Wh budget is not "0 Wh")."""
+    return f"{value:.0f}" if value >= 100 else f"{value:.3g}"
+
+
 def _budget_text(f: Feasibility) -> str:
     """The budget verdict of ``info`` (found by an audit: only ``--json`` carried it): within, or
     what is over, with the usable budgets (less the reserve)."""
@@ -473,7 +478,7 @@ def _budget_text(f: Feasibility) -> str:
         if ok is False
     ]
     reserve = f"after the {f.reserve_fraction:.0%} reserve"
-    limits = f"usable {f.usable_endurance_s:.0f} s and {f.usable_battery_wh:.0f} Wh {reserve}"
+    limits = f"usable {_budget(f.usable_endurance_s)} s and {_budget(f.usable_battery_wh)} Wh {reserve}"
     if f.max_mission_items:
         limits += f"; at most {f.max_mission_items} items"
     verdict = "OVER budget: " + ", ".join(over) if over else "within budget"

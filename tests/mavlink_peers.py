@@ -286,7 +286,7 @@ def _ardupilot_stored(it: Any) -> tuple[int, int, list[float], int, int, float]:
     if it.command in (16, 22, 30, 82, 92, 179, 201, 207):
         out[0] = float(int(p[0]))
     elif it.command == 17:
-        out[2] = float(int(abs(p[2]))) * (-1.0 if p[2] < 0 else 1.0)
+        out[2] = float(int(abs(p[2]))) * (-1.0 if p[2] < 0 else 1.0)  # p: the float32 values
     elif it.command == 18:
         radius = abs(p[2])
         stored = int(radius) if radius <= 255 else int(min(255.0, radius * 0.1))
@@ -300,7 +300,12 @@ def _ardupilot_stored(it: Any) -> tuple[int, int, list[float], int, int, float]:
     elif it.command == 19:
         out = [float(int(p[0])), 0.0, -1.0 if p[2] < 0 else 1.0, float(p[3] > 0)]
     elif it.command == 21:
-        out = [float(int(p[0])), 0.0, 0.0, -1.0 if p[3] <= -1.1920929e-07 else 1.0]
+        out = [
+            float(int(p[0])),
+            0.0,
+            0.0,
+            -1.0 if p[3] <= -(2.0**-23) else 1.0,
+        ]  # is_negative: <= -FLT_EPSILON
     elif it.command in (177, 181, 183):
         out = [float(int(p[0])), float(int(p[1])), 0.0, 0.0]
     elif it.command == 178:

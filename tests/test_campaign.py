@@ -767,7 +767,7 @@ def test_a_campaign_met_on_its_map_only_is_warned_about(tmp_path: Path, objectiv
         config, requirements=dataclasses.replace(config.requirements, max_min_ratio=failing)
     )
     said = campaign_module._caveat(cmap, timeline, plan.area_xy, angle, exact)
-    assert said.startswith("the plan meets the requirement on its map")
+    assert said.startswith("the campaign meets the requirement on its map")
     assert ("replay --check" in said) == (objective == "time")
     roomy = dataclasses.replace(
         config, requirements=dataclasses.replace(config.requirements, max_min_ratio=0.9)

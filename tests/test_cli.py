@@ -534,7 +534,10 @@ def test_convert_says_what_qgroundcontrols_editing_loses(suffix: str, tmp_path: 
         "type": "ComplexItem",
         "complexItemType": "survey",
         "version": 5,
-        "TransectStyleComplexItem": {"Items": [_wp(41.2, -8.7, -10.0, 3, 2), _wp(41.201, -8.7, -10.0, 3, 3)]},
+        "TransectStyleComplexItem": {
+            "version": 2,
+            "Items": [_wp(41.2, -8.7, -10.0, 3, 2), _wp(41.201, -8.7, -10.0, 3, 3)],
+        },
     }
     src = _plan_file(tmp_path / "s.plan", [above, survey], home=[41.2, -8.7, 584.0])
     out = tmp_path / f"o{suffix}"

@@ -657,7 +657,7 @@ def _complex(kind: object, items: object, version: int = 4) -> dict:
         "type": "ComplexItem",
         "complexItemType": kind,
         "version": version,
-        "TransectStyleComplexItem": {"Items": items},
+        "TransectStyleComplexItem": {"version": 2, "Items": items},
     }
 
 
@@ -683,7 +683,10 @@ def test_complex_items_qgroundcontrol_would_fly_differently_are_refused(entry: d
 
 def _inner_version(version: object) -> dict:
     entry = _complex("survey", [_simple(jump_id=2)])
-    entry["TransectStyleComplexItem"]["version"] = version
+    if version is None:
+        del entry["TransectStyleComplexItem"]["version"]
+    else:
+        entry["TransectStyleComplexItem"]["version"] = version
     return entry
 
 
@@ -692,12 +695,13 @@ def test_a_plan_qgroundcontrol_refuses_to_load_is_refused() -> None:
     TransectStyleComplexItem version is not 1 or 2 (``TransectStyleComplexItem::_load``), a
     mission without firmwareType (a required key of ``_loadJsonMissionFileV2``) and a top-level
     item of type "missionItem" (that loop takes "SimpleItem" and "ComplexItem" alone)."""
-    for version in (3, 1.5, "2", True):
+    for version in (3, -1, "2", True, None):  # None: no version key (QGroundControl requires one)
         with pytest.raises(
-            InputError, match=r"TransectStyleComplexItem version .* \(QGroundControl reads 1 and 2\)"
+            InputError, match=r"TransectStyleComplexItem version .* \(QGroundControl requires"
         ):
             parse_plan(_plan([_simple(jump_id=1), _inner_version(version)]))
-    for version in (0, 1, 2):
+    # 1.5 and 1e10 are read as Qt's toInt() reads them: 0, taken as 1
+    for version in (0, 1, 2, 1.5, 1e10):
         assert len(parse_plan(_plan([_simple(jump_id=1), _inner_version(version)])).items) == 2
     doc = json.loads(_plan([_simple()]))
     del doc["mission"]["firmwareType"]

@@ -19,6 +19,7 @@ from auvmission.area import area_from_rings, read_area
 from auvmission.certainty import evaluate_mission
 from auvmission.check import check_mission
 from auvmission.config_file import load_config
+from auvmission.errors import AuvMissionWarning
 from auvmission.items import (
     DO_SET_RELAY,
     DO_SET_SERVO,
@@ -339,3 +340,45 @@ def test_a_surfacing_overlap_that_cannot_be_flown_is_refused(survey: dict, said:
     with pytest.raises(InputError, match=said):
         config_from_dict({"survey": survey})
     config_from_dict({"survey": {"surfacing_overlap_m": 0.1}})
+
+
+def test_an_overlap_longer_than_a_dive_allows_is_said_by_its_name() -> None:
+    """Found by an audit: ``surfacing_overlap_m = 1000`` (1,000 s of way on and back, more than a
+    dive allows) left the long-lines plan one surfacing, and the warning said the error passes
+    max_sigma_m within one descent after a fix, which is not why."""
+    config = load_config(SAMPLES / "long-lines" / "mission.toml").replace(
+        "survey", surfacing_overlap_m=1000.0
+    )
+    plan = initial_plan(read_area(SAMPLES / "long-lines" / "area.geojson"), config)
+    with pytest.warns(AuvMissionWarning, match=r"surfacing_overlap_m = 1000 m takes 1\d\d\d s of a dive"):
+        greedy_surfacing_result(plan)
+
+
+def test_plan_no_optimize_holds_a_plan_to_the_area_and_the_replay_margin(
+    reference_area: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Found by an audit: ``plan --no-optimize`` took a plan that meets the requirement on its map
+    as met, without the area and replay-margin checks a searched plan (and a campaign) is held
+    to, so ``--strict`` wrote it. The caveat is asked for (here made to say so) and refused."""
+    import auvmission.survey as survey_module
+
+    asked = []
+
+    def caveat(*args: object, **kwargs: object) -> str:
+        asked.append(args)
+        return "met on its map only"
+
+    monkeypatch.setattr(survey_module, "map_only_caveat", caveat)
+    config = tmp_path / "roomy.toml"
+    config.write_text(
+        "[requirements]\nmax_min_ratio = 0.99\n[optimizer]\ncell_m = [25.0, 2.0]\n"
+        "[navigation]\nmax_sigma_m = 1000.0\n"
+    )
+    out = tmp_path / "out"
+    args = ["plan", str(reference_area), "--config", str(config), "--no-optimize", "-o", str(out)]
+    result = CliRunner().invoke(main, [*args, "--strict"])
+    assert result.exit_code == 1 and "met on its map only; --strict: nothing written" in result.stderr
+    assert asked and not out.exists()
+    result = CliRunner().invoke(main, [*args, "--json"])
+    assert result.exit_code == 0, result.output
+    assert json.loads(result.stdout)["requirement"]["caveat"] == "met on its map only"

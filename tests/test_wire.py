@@ -126,3 +126,19 @@ def test_a_vehicle_that_is_not_ardupilot_gets_the_same_parts_without_a_home_line
     assert compare(mission, other.get("mission", []), ardupilot=False) == []
     assert sends_home(mission, False) == (mission.home.command not in HOME_COMMANDS)
     assert sends_home(mission, True)
+
+
+def test_a_loiter_s_direction_is_the_sign_of_the_float32_the_wire_carries() -> None:
+    """Found by an audit: a LOITER_TIME with param3 = -1e-46 (or a NAV_LAND with param4 of
+    -1e-46) is -0.0 on the wire, so ArduPilot keeps it clockwise (+1); the verify called the
+    faithful upload changed. -FLT_EPSILON is negative to ArduPilot's ``is_negative``."""
+    from auvmission.wire import FLT_EPSILON
+
+    home = MissionItem(16, 0, 43.0, 5.0, 0.0)
+    sent = [home, MissionItem(19, 3, 43.0, 5.0, -5.0, (30.0, 0.0, -1e-46, 1e-46))]
+    back = [home, MissionItem(19, 3, 43.0, 5.0, -5.0, (30.0, 0.0, 1.0, 0.0))]
+    assert compare_items(sent, back, skip_first=True, ardupilot_kind="mission") == []
+    for p4, held in ((-1e-46, 1.0), (-FLT_EPSILON, -1.0)):
+        land = [home, MissionItem(21, 3, 43.0, 5.0, 0.0, (0.0, 0.0, 0.0, p4))]
+        stored = [home, MissionItem(21, 3, 43.0, 5.0, 0.0, (0.0, 0.0, 0.0, held))]
+        assert compare_items(land, stored, skip_first=True, ardupilot_kind="mission") == [], p4
