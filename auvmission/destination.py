@@ -37,6 +37,7 @@ __all__ = [
     "file_staging_name",
     "folder_staging_prefix",
     "is_subfolder",
+    "link_followed",
     "make_temp_dir",
     "reason",
     "top_entries",
@@ -365,16 +366,26 @@ def _refuse_mixing(folder: Path, found: str) -> None:
     )
 
 
+def link_followed(path: Path) -> Path:
+    """The file to write for ``path``: a symbolic link's target (the link stays), the path itself
+    otherwise; a link that loops is refused (found by an audit: it was replaced by a file)."""
+    try:
+        if not path.is_symlink():
+            return path
+        target = Path(os.path.realpath(path))  # a loop is left a link
+        looped = target.is_symlink()
+    except OSError as exc:  # found by an audit: a name too long (ENAMETOOLONG) raised from here
+        raise OutputError(f"cannot write {path}: {exc.strerror or exc}; nothing was written") from None
+    if looped:
+        raise OutputError(f"cannot write {path}: it is a symbolic link that loops; nothing was written")
+    return target
+
+
 def check_file(path: str | Path) -> None:
     """Refuse, before any work is done, a file path that cannot be written (see
     :func:`check_folder`); a symbolic link is checked where it points, as it is written there
     (:func:`auvmission.outputs.write_file`)."""
-    path = Path(path)
-    try:
-        if path.is_symlink():
-            path = Path(os.path.realpath(path))
-    except OSError as exc:  # found by an audit: a name too long (ENAMETOOLONG) raised from here
-        raise OutputError(f"cannot write {path}: {exc.strerror or exc}; nothing was written") from None
+    path = link_followed(Path(path))
     try:
         base = existing_ancestor(path.parent, shown=path)
         if base == path.parent:

@@ -49,6 +49,7 @@ from auvmission.destination import (
     file_staging_name,
     folder_staging_prefix,
     is_subfolder,
+    link_followed,
     make_temp_dir,
     reason,
     top_entries,
@@ -166,12 +167,9 @@ def write_file(path: str | Path, data: Data, *, done: Callable[[], None] | None 
     ``done`` is called as soon as the file is in place, with interrupts still held back: whoever
     reports a later interrupt then knows that the file is complete.
     """
-    path = Path(path)
-    try:
-        if path.is_symlink():  # found by an audit: the link was replaced by a file beside its target
-            path = Path(os.path.realpath(path))  # written where it points (/dev/null is then refused)
-    except OSError as exc:  # found by an audit: a name too long (ENAMETOOLONG) raised from here
-        raise OutputError(f"cannot write {path}: {exc.strerror or exc}; nothing was written") from None
+    # found by an audit: a link was replaced by a file beside its target; it is written where it
+    # points (/dev/null is then refused), and a link that loops is refused
+    path = link_followed(Path(path))
     existed = os.path.lexists(path)
     state = f"{path} is as it was before" if existed else "nothing was written"
     created: list[Path] = []

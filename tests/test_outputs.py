@@ -261,6 +261,15 @@ def test_write_file_follows_a_symbolic_link_and_keeps_it(tmp_path: Path) -> None
     write_file(tmp_path / "m.plan", "new")
     assert (tmp_path / "m.plan").is_symlink() and (tmp_path / "shared" / "m.plan").read_text() == "new"
     assert sorted(p.name for p in (tmp_path / "shared").iterdir()) == ["m.plan"]  # no staging file left
+    # found by an audit: a link that loops (to itself, or through another) was replaced by a file
+    (tmp_path / "self.plan").symlink_to("self.plan")
+    (tmp_path / "a.plan").symlink_to("b.plan")
+    (tmp_path / "b.plan").symlink_to("a.plan")
+    for name in ("self.plan", "a.plan"):
+        for write in (lambda p: write_file(p, "x"), check_file):
+            with pytest.raises(OutputError, match=f"cannot write .*{name}: it is a symbolic link that loops"):
+                write(tmp_path / name)
+    assert all((tmp_path / n).is_symlink() for n in ("self.plan", "a.plan", "b.plan"))
 
 
 def test_names_must_be_plain_file_names(tmp_path: Path) -> None:
