@@ -362,13 +362,13 @@ _WHOLE_PARAMS |= {(179, 0), (181, 0), (181, 1), (183, 0), (183, 1), (201, 0), (2
 _WHOLE_PARAMS |= {(DO_JUMP, 0), (DO_JUMP, 1)}
 #: Commands whose x/y/z ArduPilot keeps although they store no location (their payload).
 _PAYLOAD_XYZ = frozenset({202, 203, 1000, 42702, 42703})
-#: Frames that hold the same altitude, as ArduPilot returns a location (``relative_alt``,
-#: ``terrain_alt``): a frame and its _INT twin, and MAV_FRAME_MISSION stored as global.
-_SAME_FRAME = {6: 3, 5: 0, 2: 0, 11: 10}
-#: float32's epsilon, ArduPilot's FLT_EPSILON (``is_negative``).
-FLT_EPSILON = 2.0**-23
 #: The _INT frames and the frames they are the twins of.
 _INT_TWIN = {5: 0, 6: 3, 11: 10}
+#: Frames that hold the same altitude, as ArduPilot returns a location (``relative_alt``,
+#: ``terrain_alt``): a frame and its _INT twin, and MAV_FRAME_MISSION stored as global.
+_SAME_FRAME = {**_INT_TWIN, 2: 0}
+#: float32's epsilon, ArduPilot's FLT_EPSILON (``is_negative``).
+FLT_EPSILON = 2.0**-23
 #: Fence and rally items whose param1 ArduPilot returns as 0: the fence's return point and a rally
 #: point (MissionItemProtocol_Fence and _Rally keep none).
 _NO_FIRST_PARAM = frozenset({5000, 5100})
@@ -398,20 +398,15 @@ def _loiter_params(command: int, p: tuple[float, float, float, float]) -> tuple[
     uint16 with the direction as its sign; LOITER_TURNS its turns (at most 255), its radius as a
     uint8 of metres up to 255 and of tens of metres beyond, its direction and xtrack; LOITER_TIME
     its hold, the direction as +-1 and its xtrack."""
-    import numpy as np
-
-    def f32(v: float) -> float:
-        return float(np.float32(v))
-
     # the signs of the float32 the wire carries (found by an audit: -1e-46 is -0.0 there, not < 0)
-    ccw = f32(p[2]) < 0
-    xtrack = 1.0 if f32(p[3]) > 0 else 0.0
+    ccw = _f32(p[2]) < 0
+    xtrack = 1.0 if _f32(p[3]) > 0 else 0.0
     if command == 17:
-        radius = float(int(min(abs(f32(p[2])), 65535.0)))
+        radius = float(int(min(abs(_f32(p[2])), 65535.0)))
         return (0.0, 0.0, -radius if ccw else radius, 0.0)
     if command == 18:
-        turns = float(int(min(255.0, max(f32(p[0]), 0.0))))
-        size = abs(f32(p[2]))
+        turns = float(int(min(255.0, max(_f32(p[0]), 0.0))))
+        size = abs(_f32(p[2]))
         radius = float(int(size)) if size <= 255 else 10.0 * int(min(255.0, size * 0.1))
         return (turns, 0.0, -radius if ccw else radius, xtrack)
     return (_whole(p[0]), 0.0, -1.0 if ccw else 1.0, xtrack)
@@ -441,7 +436,9 @@ def ardupilot_kept(item: MissionItem, kind: str, *, returned: bool = False) -> M
         return MissionItem(item.command, frame, item.lat_deg, item.lon_deg, alt, (first, 0.0, 0.0, 0.0))
     params = item.params
     kept = ARDUPILOT_KEPT_PARAMS.get(item.command)
-    if kept is not None:
+    if item.command in (17, 18, 19):
+        params = _loiter_params(item.command, item.params)
+    elif kept is not None:
         values = [0.0, 0.0, 0.0, 0.0]
         for k in kept:
             whole = (item.command, k) in _WHOLE_PARAMS
@@ -449,8 +446,6 @@ def ardupilot_kept(item: MissionItem, kind: str, *, returned: bool = False) -> M
         if item.command == 21:  # the yaw direction comes back as +-1 (``is_negative``: <= -FLT_EPSILON)
             values[3] = -1.0 if _f32(params[3]) <= -FLT_EPSILON else 1.0
         params = (values[0], values[1], values[2], values[3])
-        if item.command in (17, 18, 19):
-            params = _loiter_params(item.command, item.params)
     if item.command not in AP_LOCATION_STORED:  # no frame is stored, and no position
         if item.command in _PAYLOAD_XYZ:
             return replace(item, frame=FRAME_MISSION, params=params, autocontinue=True)

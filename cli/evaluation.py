@@ -264,9 +264,7 @@ def _replay_text(replayed: ReplayReport, *, checked: bool) -> str:
             "the error along the track sampled too (--along-track): not in the maps, which the "
             "calibration compares with"
         )
-    lines += [
-        "Calibration   predicted mean  replay mean   |diff| per cell  MC noise",
-    ]
+    lines.append("Calibration   predicted mean  replay mean   |diff| per cell  MC noise")
     for name, t in replayed.calibration.items():
         lines.append(
             f"{name:<12}  {t.predicted_mean:14.4%}  {r.mean:11.4%}  {t.mean_abs_difference:15.2e}  "
