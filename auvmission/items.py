@@ -70,6 +70,7 @@ __all__ = [
     "great_circle_m",
     "home_distance_m",
     "home_is_usable",
+    "mission_centre",
     "mission_origin",
     "positional_items",
     "too_many_items",
@@ -350,6 +351,22 @@ def mission_origin(mission: Mission) -> tuple[float, float]:
         return mission.home.lon_deg, mission.home.lat_deg
     first = located[0][1]
     return first.lon_deg, first.lat_deg
+
+
+def mission_centre(mission: Mission) -> tuple[float, float]:
+    """(lon, lat) of the middle of what the mission spans: its positional items and a usable
+    home, longitudes taken continuous from the origin (across the antimeridian) and wrapped back
+    to [-180, 180). ``info`` and ``check`` fly a mission in the UTM zone of this point, as a plan
+    is made in its area's centroid's (found by an audit: they took the zone of the first point,
+    off by a zone at a boundary)."""
+    lon0, lat0 = mission_origin(mission)
+    points = [(it.lon_deg, it.lat_deg) for _, it in positional_items(mission)]
+    if home_is_usable(mission) or not points:
+        points.append((lon0, lat0))
+    lons = [lon0 + (lon - lon0 + 180.0) % 360.0 - 180.0 for lon, _ in points]
+    lats = [lat for _, lat in points]
+    lon = 0.5 * (min(lons) + max(lons))
+    return (lon + 180.0) % 360.0 - 180.0, 0.5 * (min(lats) + max(lats))
 
 
 def counted(count: int, noun: str) -> str:

@@ -62,7 +62,7 @@ from auvmission.items import (
     Mission,
     command_name,
     home_is_usable,
-    mission_origin,
+    mission_centre,
     positional_items,
 )
 from auvmission.projection import Projection, utm_epsg
@@ -309,7 +309,7 @@ def _refuse_unflyable(mission: Mission, vehicle: VehicleConfig) -> None:
 
 def fly_mission(mission: Mission, config: MissionConfig) -> FlownMission:
     """Fly any mission (see :class:`FlownMission`); what ``info`` and ``check`` read."""
-    lon, lat = mission_origin(mission)
+    lon, lat = mission_centre(mission)
     projection = Projection.from_crs(config.survey.crs or f"EPSG:{utm_epsg(lon, lat)}")
     seabed = seabed_for(config.survey, projection.crs)
     if not positional_items(mission):

@@ -57,3 +57,20 @@ def test_items_not_counted_leave_their_keys_out(flown) -> None:
     f = feasibility_of(timeline, config)
     assert f.items_ok is None and f.feasible
     assert "items_ok" not in f.to_dict() and "max_mission_items" not in f.to_dict()
+
+
+def test_a_mission_is_flown_in_the_zone_of_its_middle_not_of_its_first_point() -> None:
+    """Found by an audit: ``info`` and ``check`` flew a mission in the UTM zone of its first
+    point. A mission that starts 100 m west of the 6 W boundary and runs 40 km east lies in zone
+    30 but for its start: it is flown in zone 30, as a plan of its area is made; and across the
+    antimeridian the middle is taken on the continuous longitudes, not the mean of -179 and 179."""
+    from auvmission.items import Mission, MissionItem
+
+    def line(*lons: float) -> Mission:
+        items = tuple(MissionItem(16, 3, 41.2, lon, -5.0) for lon in lons)
+        return Mission(MissionItem(16, 0, 0.0, 0.0, 0.0), items)
+
+    assert fly_mission(line(-6.0012, -5.5, -5.52), MissionConfig()).projection.crs == "EPSG:32630"
+    assert fly_mission(line(-6.2, -6.0012), MissionConfig()).projection.crs == "EPSG:32629"
+    assert fly_mission(line(179.99, -179.9, -179.8), MissionConfig()).projection.crs == "EPSG:32601"
+    assert fly_mission(line(179.8, 179.9, -179.99), MissionConfig()).projection.crs == "EPSG:32660"
