@@ -52,6 +52,7 @@ from auvmission.navigation import navigation_model
 from auvmission.pattern import Geometry
 from auvmission.plan import Plan, initial_plan
 from auvmission.projection import Projection
+from auvmission.replay import AlongTrackExposure
 from auvmission.schedule import Schedule, assign_sorties
 from auvmission.survey import Survey, plan_survey
 from auvmission.time_search import map_only_caveat
@@ -108,6 +109,11 @@ class Campaign:
     #: the cell centres, or the margin a replay needs, as a single plan's (campaign.json's
     #: requirement.caveat; ``plan --strict`` writes no campaign that has one).
     caveat: str = ""
+
+    @property
+    def along_track(self) -> AlongTrackExposure | None:
+        """The sorties' largest along-track errors (campaign.json's ``along_track``)."""
+        return AlongTrackExposure.worst([s.survey.along_track for s in self.sorties if s.survey.along_track])
 
     def vehicle_of(self) -> dict[int, tuple[int, float]]:
         """Sortie index -> (vehicle number from 1, start time s)."""

@@ -79,6 +79,7 @@ def campaign_summary(c: Campaign) -> dict[str, Any]:
         "vehicles": vehicles,
         "certainty": _certainty_block(c.certainty, config),
         "requirement": {"met": c.met, "shortfall": c.shortfall, "caveat": c.caveat},
+        "along_track": None if c.along_track is None else c.along_track.to_dict(),
         "why": c.reason,
         "schedule": {
             "exact": c.schedule.exact,

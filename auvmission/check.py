@@ -21,6 +21,7 @@ from numpy.typing import NDArray
 
 from auvmission.arguments import instance_of, one_of
 from auvmission.bathymetry import (
+    MIN_WAYPOINT_DEPTH_M,
     Bathymetry,
     UnknownSeabed,
     clearance_problems,
@@ -38,7 +39,7 @@ from auvmission.items import DO_JUMP, NAV_LOITER_UNLIM, Mission, command_name
 from auvmission.navigation import NavigationModel, navigation_model
 from auvmission.projection import Projection
 from auvmission.timeline import SURFACE_DEPTH_M, FlownMission, Timeline, fly_mission
-from auvmission.timeline_queries import last_look_tau_s, logging_legs, sonar_legs
+from auvmission.timeline_queries import flown_path, last_look_tau_s, logging_legs, sonar_legs
 
 __all__ = ["check_mission", "check_timeline"]
 
@@ -209,23 +210,11 @@ def _budget_findings(timeline: Timeline, config: MissionConfig) -> list[Finding]
     return findings
 
 
-def _flown_path(
-    timeline: Timeline,
-) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64] | None]:
-    """The timeline as a path: a vertex at each segment's start and the last one's end (leg k is
-    segment k), the depth there, and the altitude above the seabed the vehicle holds on arriving
-    there when the leg to it follows the seabed (NaN elsewhere; None when no leg does)."""
-    path = np.vstack([timeline.xy0, timeline.xy1[-1:]])
-    depths = np.append(timeline.depth0_m, timeline.depth1_m[-1])
-    alt = timeline.terrain_alt_m
-    return path, depths, None if alt is None else np.append(np.nan, alt)
-
-
 def _seabed_findings(timeline: Timeline, bathymetry: Bathymetry, crs: str) -> list[Finding]:
     """An error where the path comes within 1 m of the seabed (``bathymetry``, in ``crs``); a leg
     to a terrain-frame item follows the seabed at its altitude
     (:func:`auvmission.bathymetry.path_depth_samples`)."""
-    path, depths, altitudes = _flown_path(timeline)
+    path, depths, altitudes = flown_path(timeline)
     unknown = unknown_seabed(path, depths, bathymetry, crs, altitudes_m=altitudes)
     blind = [] if unknown is None else [_unknown_seabed_finding(unknown, bathymetry, crs, timeline)]
     problem = clearance_problems(path, depths, bathymetry, crs, altitudes_m=altitudes)
@@ -307,13 +296,15 @@ def _terrain_depth_findings(
     """An error for each terrain-frame item the leg to which goes past ``max_depth_m``: the
     vehicle follows the seabed there, so the leg's deepest point is the deepest seabed sampled
     along it (on the grid) less the altitude, wherever it lies between the leg's ends; the error
-    the depth frames give for an item too deep (``too-deep``). A leg's start is the previous
+    the depth frames give for an item too deep (``too-deep``); and one for each such leg that
+    comes up to less than ``MIN_WAYPOINT_DEPTH_M`` of depth, over a seabed shallower than the
+    altitude and that (``too-shallow``). A leg's start is the previous
     leg's end (or a depth-frame item, which :func:`check_items` judges), and a hold stays where
     its leg ended: neither is judged again."""
-    path, depths, altitudes = _flown_path(timeline)
+    path, depths, altitudes = flown_path(timeline)
     if altitudes is None:
         return []
-    _, leg, _, depth = path_depth_samples(path, depths, bathymetry, crs, altitudes_m=altitudes)
+    _, leg, seabed, depth = path_depth_samples(path, depths, bathymetry, crs, altitudes_m=altitudes)
     start = np.append(True, leg[1:] != leg[:-1])
     judged = np.isfinite(altitudes[leg + 1]) & timeline.moving[leg] & ~start
     over = np.flatnonzero(judged & (depth > max_depth_m))
@@ -328,6 +319,24 @@ def _terrain_depth_findings(
                 f"the leg to item {seq} follows the seabed {altitudes[leg[worst] + 1]:g} m above it "
                 f"(terrain frame) down to {depth[worst]:.2f} m depth, beyond the vehicle's "
                 f"{max_depth_m:g} m (max_depth_m)",
+                seq,
+            )
+        )
+    # found by an audit: over a shoal shallower than the altitude the leg would follow the seabed
+    # up through the surface (the depth is cut at 0 there), and nothing said so
+    shallow = np.flatnonzero(judged & (depth < MIN_WAYPOINT_DEPTH_M))
+    for seq in sorted({int(s) for s in timeline.seq[leg[shallow]]}):
+        mine = shallow[timeline.seq[leg[shallow]] == seq]
+        worst = int(mine[np.lexsort((seabed[mine], depth[mine]))[0]])  # shallowest, then over the least water
+        findings.append(
+            Finding(
+                "error",
+                "too-shallow",
+                f"the leg to item {seq} follows the seabed {altitudes[leg[worst] + 1]:g} m above it "
+                f"(terrain frame) over a seabed {seabed[worst]:.2f} m deep, up to {depth[worst]:.2f} m "
+                f"depth, less than the {MIN_WAYPOINT_DEPTH_M:g} m a waypoint keeps (at the surface "
+                "where the seabed is shallower than the altitude): lower the altitude, or plan in "
+                "the depth frame there",
                 seq,
             )
         )

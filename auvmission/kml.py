@@ -83,7 +83,15 @@ def _track_placemarks(
 def _wrapped(polygon: shapely.Polygon) -> shapely.Polygon:
     """The polygon with its longitudes in [-180, 180], as KML has them (found by an audit: an
     area across the antimeridian was written with longitudes past 180; the track was wrapped)."""
-    return shapely.transform(polygon, lambda c: np.column_stack([(c[:, 0] + 180.0) % 360.0 - 180.0, c[:, 1]]))
+
+    def wrap(c: NDArray[np.float64]) -> NDArray[np.float64]:
+        lon = c[:, 0]
+        # a longitude already in range is kept as it was read: (lon + 180) % 360 - 180 moves it in
+        # its last digits (-8.76330649 became -8.76330648999999)
+        inside = (lon >= -180.0) & (lon <= 180.0)
+        return np.column_stack([np.where(inside, lon, (lon + 180.0) % 360.0 - 180.0), c[:, 1]])
+
+    return shapely.transform(polygon, wrap)
 
 
 def mission_kml(

@@ -14,11 +14,13 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from auvmission.config import MissionConfig
 from auvmission.items import Mission, command_name
 from auvmission.summaries import Feasibility, MissionSummary, feasibility_of, summarize_mission
-from auvmission.timeline import fly_mission, item_depths_m
+from auvmission.timeline import FlownMission, fly_mission, item_depths_m
+from auvmission.timeline_queries import flown_path
 
 if TYPE_CHECKING:
     from auvmission.campaign_folder import CampaignFolder
@@ -100,6 +102,28 @@ class MissionInfo:
         return {**base, "depth_m": depth, **self.summary.to_dict()}
 
 
+def _followed_depths(flown: FlownMission, config: MissionConfig) -> NDArray[np.float64]:
+    """The depths the vehicle passes through on the legs that follow the seabed (terrain frame),
+    sampled along them: between their waypoints it goes as deep and as shallow as the seabed
+    makes it (found by an audit: `info` gave the waypoints' depths only, 15.6 m at the least
+    over a shoal the legs rose to the surface above)."""
+    timeline = flown.timeline
+    if timeline is None or timeline.terrain_alt_m is None or not config.survey.bathymetry:
+        return np.empty(0)
+    from auvmission.bathymetry import path_depth_samples, read_bathymetry
+
+    bathymetry = read_bathymetry(config.survey.bathymetry, crs=config.survey.bathymetry_crs)
+    path, depths, altitudes = flown_path(timeline)
+    if altitudes is None:
+        return np.empty(0)
+    _, leg, _, depth = path_depth_samples(
+        path, depths, bathymetry, flown.projection.crs, altitudes_m=altitudes
+    )
+    start = np.append(True, leg[1:] != leg[:-1])  # a leg's start is where the leg before it ended
+    follows = np.isfinite(altitudes[leg + 1]) & timeline.moving[leg] & ~start & np.isfinite(depth)
+    return depth[follows]
+
+
 def describe_mission(mission: Mission, config: MissionConfig) -> MissionInfo:
     """Fly ``mission`` with the mission file's vehicle and say what it holds and amounts to."""
     home = mission.home
@@ -120,7 +144,7 @@ def describe_mission(mission: Mission, config: MissionConfig) -> MissionInfo:
         depths = item_depths_m(mission, xy, seabed=flown.seabed)[located]
         # the depths the vehicle goes to: of the items it flies (not one ArduSub skips)
         reached = np.isin(located, flown.timeline.seq)
-        below = depths[reached & (depths > 0)]
+        below = np.concatenate([depths[reached & (depths > 0)], _followed_depths(flown, config)])
         if len(below):
             depth_min, depth_max = float(below.min()), float(below.max())
         summary = summarize_mission(mission, flown.timeline, config)

@@ -62,9 +62,11 @@ __all__ = [
     "RUN_GAP_M",
     "SKIP_P",
     "AlongTrack",
+    "AlongTrackExposure",
     "ChunkResult",
     "Replay",
     "ReplayJob",
+    "along_track_exposure",
     "along_track_of",
     "check_replay_arguments",
     "flown_timeline",
@@ -267,6 +269,156 @@ def sonar_runs(
             ends.append(timeline.xy1[k])
         previous = k
     return run, np.array(starts, float).reshape(-1, 2), np.array(ends, float).reshape(-1, 2)
+
+
+@dataclass(frozen=True, slots=True)
+class AlongTrackExposure:
+    """How far a plan's sonar runs end from where they are planned along the track (the 1-sigma
+    navigation error when the vehicle reaches them, which the maps leave out), against the
+    run-out past the lines' ends and the overlap at surfacings inside lines that cover it.
+
+    A cell at the edge seen by one run is missed by it when the run ends short of it, with the
+    probability Phi(-margin / sigma); it stays within 1 - C when the margin is at least
+    ``needed_sigmas`` = Phi^-1(C) sigmas. ``surfacing_sigma_m`` is 0 for a plan with no
+    surfacing inside a line.
+
+    >>> e = AlongTrackExposure(9.0, 0.0, 2.807, 0.0, 0.0)
+    >>> e.covered, round(e.run_out_needed_m, 1)
+    (False, 25.3)
+    >>> AlongTrackExposure(9.0, 0.0, 2.807, 30.0, 0.0).note() is None
+    True
+    """
+
+    line_end_sigma_m: float
+    surfacing_sigma_m: float
+    needed_sigmas: float
+    run_out_m: float
+    overlap_m: float
+    inner_surfacings: int = 0
+
+    @classmethod
+    def worst(cls, exposures: list[AlongTrackExposure]) -> AlongTrackExposure | None:
+        """The largest errors of several plans with one mission file (a campaign's sorties),
+        their surfacings inside lines counted together; None for none."""
+        if not exposures:
+            return None
+        first = exposures[0]
+        return cls(
+            max(e.line_end_sigma_m for e in exposures),
+            max(e.surfacing_sigma_m for e in exposures),
+            first.needed_sigmas,
+            first.run_out_m,
+            first.overlap_m,
+            sum(e.inner_surfacings for e in exposures),
+        )
+
+    @property
+    def run_out_needed_m(self) -> float:
+        return self.needed_sigmas * self.line_end_sigma_m
+
+    @property
+    def overlap_needed_m(self) -> float:
+        return self.needed_sigmas * self.surfacing_sigma_m
+
+    @property
+    def covered(self) -> bool:
+        return self.run_out_m >= self.run_out_needed_m and self.overlap_m >= self.overlap_needed_m
+
+    def note(self) -> str | None:
+        """What the maps leave out, in words, with the keys that cover it (None when covered)."""
+        if self.covered:
+            return None
+        parts = []
+        if self.run_out_m < self.run_out_needed_m:
+            parts.append(
+                f"up to {self.line_end_sigma_m:.1f} m (1 sigma) off at the lines' ends, which [survey] "
+                f"run_out_m = {self.run_out_m:g} does not cover ({self.run_out_needed_m:.1f} m covers "
+                f"Phi^-1(C) = {self.needed_sigmas:.2f} sigma)"
+            )
+        if self.overlap_m < self.overlap_needed_m:
+            parts.append(
+                f"up to {self.surfacing_sigma_m:.1f} m off at the {self.inner_surfacings} surfacing(s) "
+                f"inside lines, which surfacing_overlap_m = {self.overlap_m:g} does not cover "
+                f"({self.overlap_needed_m:.1f} m would)"
+            )
+        return (
+            "the maps leave out the navigation error along the lines (README: Along-track error): "
+            f"the sonar runs end {', and '.join(parts)}; `auvmission replay --along-track --check` "
+            "counts the cells below C this leaves"
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        """report.json's ``along_track``."""
+        return {
+            "line_end_sigma_m": round(self.line_end_sigma_m, 3),
+            "surfacing_sigma_m": round(self.surfacing_sigma_m, 3),
+            "inner_surfacings": self.inner_surfacings,
+            "needed_sigmas": round(self.needed_sigmas, 4),
+            "run_out_m": self.run_out_m,
+            "run_out_needed_m": round(self.run_out_needed_m, 3),
+            "surfacing_overlap_m": self.overlap_m,
+            "surfacing_overlap_needed_m": round(self.overlap_needed_m, 3),
+            "covered": self.covered,
+        }
+
+
+def _inside(region: Any, xy: NDArray[np.float64]) -> NDArray[np.bool_]:
+    import shapely
+
+    if region.is_empty or not len(xy):
+        return np.zeros(len(xy), bool)
+    return np.asarray(shapely.contains_xy(region, xy[:, 0], xy[:, 1]), bool)
+
+
+def along_track_exposure(
+    timeline: Timeline,
+    area_xy: Any,
+    path_xy: NDArray[np.float64],
+    surfacings: tuple[float, ...],
+    config: MissionConfig,
+) -> AlongTrackExposure:
+    """The :class:`AlongTrackExposure` of a planned route: its timeline, its area in the plane,
+    and its surfacings as positions on the pattern's path ``path_xy`` (vertex index plus the
+    fraction of the way to the next vertex).
+
+    The line ends are the sonar runs' starts and ends on or outside the area's edge (not 1 m
+    inside it), at the error when the vehicle is there. A surfacing 1 m or more inside the area
+    is inside a line; the k-th surfacing ends dive k (dive 0 starts at launch), at that dive's
+    largest error on a sonar leg.
+    """
+    from statistics import NormalDist
+
+    setting = EvaluationSetting.from_config(config)
+    sonar = sonar_legs(timeline, setting.sonar_legs, payload=setting.payload)
+    model = setting.model
+    needed = NormalDist().inv_cdf(setting.certainty)
+    run, _, _ = sonar_runs(timeline, sonar, config.vehicle.acceptance_radius_m)
+    inner = area_xy.buffer(-1.0)
+    valid = np.flatnonzero(run >= 0)
+    _, first = np.unique(run[valid], return_index=True)
+    _, from_last = np.unique(run[valid][::-1], return_index=True)
+    first, last = valid[first], valid[len(valid) - 1 - from_last]
+    ends_xy = np.vstack([timeline.xy0[first], timeline.xy1[last]])
+    dive = np.concatenate([timeline.dive[first], timeline.dive[last]])
+    tau = np.concatenate([timeline.t0_s[first], timeline.t1_s[last]]) - timeline.fix_time_s[dive]
+    on_edge = ~_inside(inner, ends_xy)
+    line_end = float(model.sigma(tau[on_edge]).max()) if on_edge.any() else 0.0
+    path = np.asarray(path_xy, np.float64)
+    at = np.array(sorted(surfacings), np.float64)
+    vertex = np.minimum(np.floor(at).astype(np.int64), len(path) - 2)
+    points = path[vertex] + (at - vertex)[:, None] * (path[vertex + 1] - path[vertex])
+    inside = np.flatnonzero(_inside(inner, points)).tolist()
+    ending = sonar & np.isin(timeline.dive, inside)  # the sonar legs of the dives that end inside a line
+    tau_end = timeline.t1_s[ending] - timeline.fix_time_s[timeline.dive[ending]]
+    split = float(model.sigma(tau_end).max()) if ending.any() else 0.0
+    return AlongTrackExposure(
+        line_end,
+        split,
+        needed,
+        config.survey.run_out_m,
+        config.survey.surfacing_overlap_m,
+        len(inside),
+    )
 
 
 def along_track_of(

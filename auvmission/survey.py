@@ -30,6 +30,7 @@ from auvmission.outputs import write_files
 from auvmission.pictures import certainty_png, sigma_png
 from auvmission.plan import Plan, initial_plan
 from auvmission.projection import Projection
+from auvmission.replay import AlongTrackExposure, along_track_exposure
 from auvmission.setting import EvaluationSetting
 from auvmission.shortest import PAIR_BUDGETS
 from auvmission.summaries import MissionSummary, summarize_mission
@@ -72,7 +73,9 @@ class Survey:
 
     ``report`` is report.json; ``summary`` (the final mission's length, time, energy and
     budgets) and ``baselines`` are the typed results it was written from; ``caveat`` the
-    warning of a plan met on its map only ('' when none; report.json's requirement.caveat).
+    warning of a plan met on its map only ('' when none; report.json's requirement.caveat);
+    ``along_track`` how far its sonar runs' ends move along the track (report.json's
+    ``along_track``; see :class:`auvmission.replay.AlongTrackExposure`).
     """
 
     first: Plan
@@ -88,6 +91,8 @@ class Survey:
     findings: tuple[Finding, ...] = ()
     baselines: tuple[Baseline, ...] = ()
     caveat: str = ""
+    #: how far the sonar runs' ends move along the track, which the maps leave out
+    along_track: AlongTrackExposure | None = None
 
 
 def _map_of(plan: Plan, label: str) -> CertaintyMap:
@@ -234,6 +239,9 @@ def plan_survey(
         caveat = map_only_caveat(final, timeline, the_plan.area_xy, angle, config)
         if caveat:
             warnings.warn(caveat, AuvMissionWarning, stacklevel=2)
+    along = along_track_exposure(
+        timeline, the_plan.area_xy, the_plan.pattern.path_xy, the_plan.surfacings, config
+    )
     if compare:
         told("mapping the two baselines")
     compared = baselines(first) if compare else ()
@@ -254,6 +262,7 @@ def plan_survey(
         certainty=final.to_dict(),
         **({"baselines": [b.to_dict() for b in compared]} if compare else {}),
         check=_check_block(findings, config),
+        along_track=along.to_dict(),
     )
     return Survey(
         first,
@@ -269,6 +278,7 @@ def plan_survey(
         findings,
         baselines=compared,
         caveat=caveat,
+        along_track=along,
     )
 
 

@@ -23,6 +23,7 @@ __all__ = [
     "MAX_SONAR_SLOPE",
     "PARALLEL_TOLERANCE_DEG",
     "dominant_heading_deg",
+    "flown_path",
     "last_look_tau_s",
     "length_share_along",
     "logging_legs",
@@ -222,3 +223,15 @@ def vertex_times_s(timeline: Timeline, vertex_seqs: NDArray[np.int64]) -> NDArra
     """Time at which the vehicle reaches the item of each given sequence number."""
     last = np.searchsorted(timeline.seq, vertex_seqs, side="right") - 1
     return np.where(last >= 0, timeline.t1_s[np.maximum(last, 0)], 0.0)
+
+
+def flown_path(
+    timeline: Timeline,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64] | None]:
+    """The timeline as a path: a vertex at each segment's start and the last one's end (leg k is
+    segment k), the depth there, and the altitude above the seabed the vehicle holds on arriving
+    there when the leg to it follows the seabed (NaN elsewhere; None when no leg does)."""
+    path = np.vstack([timeline.xy0, timeline.xy1[-1:]])
+    depths = np.append(timeline.depth0_m, timeline.depth1_m[-1])
+    alt = timeline.terrain_alt_m
+    return path, depths, None if alt is None else np.append(np.nan, alt)

@@ -20,6 +20,7 @@ if TYPE_CHECKING:
     from auvmission.config import MissionConfig
     from auvmission.findings import Finding
     from auvmission.mission_info import CampaignInfo, MissionInfo
+    from auvmission.replay import AlongTrackExposure
     from auvmission.summaries import Feasibility
     from auvmission.survey import Survey
 from cli.net import NetCommand
@@ -146,6 +147,7 @@ def plan(
     destination.check_plan_kind(out_dir, SURVEY_FILES)
     write_survey(planned, out_dir, done=lambda: output_pending(out_dir, written=True))
     _launch_note(config)
+    _along_track_note(planned.along_track)
     if not planned.met:
         which = "the best plan found" if not no_optimize else "the plan (not optimized: --no-optimize)"
         click.echo(f"Warning: {which} falls short: {planned.shortfall}", err=True)
@@ -248,6 +250,14 @@ def _launch_note(config: MissionConfig) -> None:
         note_output()
 
 
+def _along_track_note(exposure: AlongTrackExposure | None) -> None:
+    """Say how far the sonar runs' ends move along the track where nothing covers it."""
+    said = exposure.note() if exposure is not None else None
+    if said is not None:
+        click.echo(f"Note: {said}", err=True)
+        note_output()
+
+
 def _refuse_broken_rules(findings: tuple[Finding, ...], profile: str) -> None:
     """Refuse a planned mission that breaks a rule of the vehicle (nothing is written)."""
     errors = [f for f in findings if f.severity == "error"]
@@ -329,6 +339,7 @@ def _finish_campaign(
     destination.check_plan_kind(out_dir, files)
     outputs.write_files(out_dir, files, done=lambda: output_pending(out_dir, written=True))
     _launch_note(campaign.config)
+    _along_track_note(campaign.along_track)
     if not campaign.met:
         click.echo(f"Warning: the campaign falls short: {campaign.shortfall}", err=True)
     verdict = "meets it" if campaign.met else "falls short, as said above"

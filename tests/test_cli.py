@@ -55,6 +55,12 @@ def test_plan_reference_no_optimize(reference_area: Path, reference_config: Path
         assert 0.0 <= report[block]["min_ratio"] <= 1.0
     assert report["certainty"]["mean"] > report["initial"]["mean"]
     assert len(report["surfacings"]) == 4
+    # the error along the track, which the maps leave out, is said where nothing covers it
+    along = report["along_track"]
+    assert along["covered"] is False and along["run_out_m"] == 0.0 and along["inner_surfacings"] == 0
+    assert 8.0 < along["line_end_sigma_m"] <= 9.0 and along["run_out_needed_m"] > 22.0
+    assert f"{along['run_out_needed_m']:.1f} m covers" in result.stderr
+    assert "Note: the maps leave out the navigation error along the lines" in result.stderr
 
 
 def test_evaluate_reproduces_the_reference_figures(

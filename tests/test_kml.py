@@ -110,3 +110,14 @@ def test_an_area_across_the_antimeridian_is_written_with_longitudes_in_range() -
     root = ET.fromstring(mission_kml(mission, timeline, projection, sonar=sonar_legs(timeline), area=area))
     ring = coords(folder(root, "Area").find(".//k:coordinates", NS).text)  # type: ignore[union-attr]
     assert np.all(np.abs(ring[:, 0]) <= 180.0) and ring[:, 0].min() < -179.99 and ring[:, 0].max() > 179.99
+
+
+def test_the_area_is_written_with_its_coordinates_as_read(reference_kml) -> None:
+    """The wrap into [-180, 180] moved longitudes already in range in their last digits
+    (-8.76330649 was written -8.76330648999999): the area's ring is written as it was read."""
+    import shapely
+
+    text, _, _ = reference_kml
+    ring = coords(folder(ET.fromstring(text), "Area").find(".//k:coordinates", NS).text)  # type: ignore[union-attr]
+    read = shapely.get_coordinates(read_area(SAMPLES / "reference" / "area.geojson").exterior)
+    assert np.array_equal(ring, read) or np.array_equal(ring, read[::-1])

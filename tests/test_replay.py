@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import shapely
 from click.testing import CliRunner
-from scipy.special import ndtr
+from scipy.special import ndtr, ndtri
 from shapely.geometry import LineString, box
 
 from auvmission.calibration import binomial_mad
@@ -513,3 +513,80 @@ def test_an_along_track_replay_takes_a_line_through_its_waypoints_as_one_run() -
     y = along.evaluation.workspace.xy[:, 1] - ORIGIN[1]
     joint = (y > 150.0) & (y < 250.0)
     assert np.array_equal(along.probability[joint], plain.probability[joint])
+
+
+def _greedy_plan(name: str, **survey: float):
+    from auvmission.area import read_area
+    from auvmission.config_file import load_config
+    from auvmission.plan import initial_plan
+    from auvmission.surfacing import greedy_surfacing_result
+
+    sample = Path(__file__).resolve().parent.parent / "samples" / name
+    config = load_config(sample / "mission.toml")
+    if survey:
+        config = config.replace("survey", **survey)
+    plan = initial_plan(read_area(sample / "area.geojson"), config)
+    return plan.with_surfacings(greedy_surfacing_result(plan, warn=False).vertices)
+
+
+def _exposure(plan):
+    from auvmission.replay import along_track_exposure
+
+    return along_track_exposure(
+        plan.timeline(), plan.area_xy, plan.pattern.path_xy, plan.surfacings, plan.config
+    )
+
+
+def test_the_along_track_exposure_is_the_error_where_the_sonar_runs_end() -> None:
+    """The maps leave the error along the track out; ``plan`` says how far the sonar runs' ends
+    move and what covers it. The reference plan surfaces at the lines' ends only: the largest
+    error at a line's end is its largest on any sonar leg, none is inside a line, and the run-out
+    needed is Phi^-1(C) of it; with that run-out the note goes."""
+    from auvmission.navigation import navigation_model
+    from auvmission.timeline_queries import sonar_legs
+
+    plan = _greedy_plan("reference")
+    exposure = _exposure(plan)
+    timeline = plan.timeline()
+    sonar = sonar_legs(timeline, plan.config.optimizer.sonar_legs)
+    model = navigation_model(plan.config.navigation)
+    largest = float(model.sigma(timeline.t1_s[sonar] - timeline.fix_time_s[timeline.dive[sonar]]).max())
+    assert exposure.line_end_sigma_m == pytest.approx(largest, rel=1e-12)
+    assert exposure.surfacing_sigma_m == 0.0 and exposure.inner_surfacings == 0
+    z = float(ndtri(plan.config.requirements.certainty))
+    assert exposure.needed_sigmas == pytest.approx(z, rel=1e-9) and not exposure.covered
+    note = exposure.note()
+    assert note is not None and "run_out_m = 0 " in note and f"{z * largest:.1f} m" in note
+    assert "surfacing_overlap_m" not in note
+    covered = _exposure(_greedy_plan("reference", run_out_m=math.ceil(z * largest) + 1.0))
+    assert covered.covered and covered.note() is None
+
+
+def test_the_along_track_exposure_at_surfacings_inside_lines() -> None:
+    """long-lines surfaces inside its lines: each such surfacing is found, and its error is the
+    one where the vehicle leaves the line to surface, found here from the timeline's vertex at the
+    split point (not from the dive numbering the exposure uses)."""
+    from auvmission.navigation import navigation_model
+
+    plan = _greedy_plan("long-lines")
+    exposure = _exposure(plan)
+    timeline = plan.timeline()
+    model = navigation_model(plan.config.navigation)
+    path = plan.pattern.path_xy
+    inner = plan.area_xy.buffer(-1.0)
+    sigmas = []
+    for s in plan.surfacings:
+        k = int(s)
+        point = path[k] + (s - k) * (path[min(k + 1, len(path) - 1)] - path[k])
+        if not inner.contains(shapely.Point(point)):
+            continue
+        near = np.flatnonzero((np.hypot(*(timeline.xy1 - point).T) < 3.0) & (timeline.depth1_m > 1.0))
+        first = near[0]  # the vehicle reaches the split point at depth, then ascends
+        sigmas.append(float(model.sigma(timeline.t1_s[first] - timeline.fix_time_s[timeline.dive[first]])))
+    assert exposure.inner_surfacings == len(sigmas) > 0
+    assert exposure.surfacing_sigma_m == pytest.approx(max(sigmas), abs=0.05)
+    note = exposure.note()
+    assert note is not None and f"the {len(sigmas)} surfacing(s) inside lines" in note
+    assert exposure.to_dict()["surfacing_overlap_needed_m"] == pytest.approx(
+        exposure.needed_sigmas * exposure.surfacing_sigma_m, abs=1e-3
+    )

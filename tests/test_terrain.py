@@ -7,6 +7,7 @@ the grid parsed with numpy, bilinear interpolation by hand, lat/lon to UTM with 
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -292,3 +293,36 @@ def test_a_terrain_frame_item_at_0_0_takes_the_seabed_where_the_vehicle_is(tmp_p
     at_here = np.flatnonzero(flown.seq == 2)
     assert len(at_here) and flown.depth1_m[at_here[-1]] == pytest.approx(seabed - 10.0, abs=1e-6)
     assert "not-modelled" not in {f.code for f in check_mission(mission, config)}
+
+
+def test_a_leg_that_follows_the_seabed_up_through_the_surface_is_an_error(tmp_path: Path) -> None:
+    """Found by an audit: over a shoal shallower than the altitude, a terrain-frame leg follows
+    the seabed up to the surface between its waypoints (its depth is cut at 0), and `check` said
+    nothing while `info` gave the waypoints' depths only. A hill 55 m high on the sample slope
+    (59.4 m deep there) rises to 4.4 m depth, under a leg 10 m above the seabed: an error at the
+    leg's item, and `info`'s depth range reaches the surface."""
+    from auvmission.check import check_mission
+    from auvmission.mission_info import describe_mission
+
+    grid = hill_grid(tmp_path / "shoal.asc", 55.0)
+    config = load_config(mission_file(tmp_path, grid, 'altitude_frame = "terrain"\n'))
+    west, east, lat = -8.761810, -8.758231, 41.204980
+    items = (
+        MissionItem(16, 3, lat, west, -20.0),
+        MissionItem(16, 10, lat, west + 0.0004, ALTITUDE_M),
+        MissionItem(16, 10, lat, east, ALTITUDE_M),
+        MissionItem(21, 3, lat, east, 0.0),
+    )
+    mission = Mission(MissionItem(16, 0, lat, west, 0.0), items)
+    shallow = [f for f in check_mission(mission, config) if f.code == "too-shallow"]
+    assert [(f.seq, f.severity) for f in shallow] == [(3, "error")]
+    found = re.search(r"over a seabed ([\d.]+) m deep, up to 0.00 m depth", shallow[0].message)
+    assert found is not None and 4.4 <= float(found.group(1)) < 5.0  # the hill's top, sampled every 10 m
+    info = describe_mission(mission, config)
+    assert info.depth_min_m == pytest.approx(0.0, abs=1e-9)
+    flat = load_config(
+        mission_file(tmp_path, hill_grid(tmp_path / "low.asc", 40.0), 'altitude_frame = "terrain"\n')
+    )
+    assert not [
+        f for f in check_mission(mission, flat) if f.code == "too-shallow"
+    ]  # 19.4 m deep: 9.4 m under it
