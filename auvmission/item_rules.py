@@ -126,8 +126,7 @@ ARDUSUB_COMMANDS = frozenset(
         CONDITION_YAW,
         DO_CHANGE_SPEED,
         DO_SET_HOME,
-        DO_SET_ROI_LOCATION,
-        DO_SET_ROI_WPNEXT_OFFSET,
+        DO_SET_ROI_LOCATION,  # DO_SET_ROI_WPNEXT_OFFSET (196) is in no version's start_command (audit)
         DO_SET_ROI_NONE,
         DO_SET_ROI,
         DO_MOUNT_CONTROL,
@@ -726,6 +725,8 @@ def _ardusub_findings(seq: int, item: MissionItem, name: str, radius_m: float | 
                 seq,
             )
         )
+    if item.command == NAV_LOITER_TURNS:
+        found += _circle_findings(seq, item, name)
     radius = item.params[1]
     if item.command == NAV_WAYPOINT and _finite(radius) and radius > 0:
         # param2 equal to the vehicle's own radius (as our plans write it) changes nothing
@@ -740,6 +741,39 @@ def _ardusub_findings(seq: int, item: MissionItem, name: str, radius_m: float | 
                     seq,
                 )
             )
+    return found
+
+
+def _circle_findings(seq: int, item: MissionItem, name: str) -> list[Finding]:
+    """What ArduSub circles of a NAV_LOITER_TURNS (found by an audit: passed without a word).
+    The mission library keeps MIN(255, turns) in the low byte of ``cmd.p1``, truncated, and the
+    radius in its high byte, whole metres up to 255 and tens beyond (with a flag); ArduSub's
+    ``do_circle`` reads the high byte as metres without the flag, and ``verify_circle`` ends the
+    item after the low byte's turns (0: as soon as it reaches the circle's edge)."""
+    turns, radius = item.params[0], item.params[2]
+    found: list[Finding] = []
+    if _finite(turns) and turns != float(kept := _c_int(min(255.0, turns), 16, False) & 0xFF):
+        what = "leaves as soon as it reaches the circle's edge" if kept == 0 else f"circles {kept} turn(s)"
+        found.append(
+            Finding(
+                "warning",
+                "loiter-turns",
+                f"{name} of {turns:g} turns: ArduSub {what} (its mission library keeps whole turns, "
+                "at most 255)",
+                seq,
+            )
+        )
+    if _finite(radius) and abs(radius) > 255.0:
+        flown = min(255, int(abs(radius) * 0.1))
+        found.append(
+            Finding(
+                "warning",
+                "loiter-radius",
+                f"{name} of radius {abs(radius):g} m: ArduSub circles at {flown} m (a radius above 255 m "
+                "is stored in tens of metres, which its do_circle reads as metres)",
+                seq,
+            )
+        )
     return found
 
 

@@ -23,6 +23,7 @@ from auvmission.items import (
     FRAME_MISSION,
     NAV_LAND,
     NAV_LOITER_TIME,
+    NAV_LOITER_TURNS,
     NAV_LOITER_UNLIM,
     NAV_SPLINE_WAYPOINT,
     NAV_WAYPOINT,
@@ -106,6 +107,30 @@ def mission_with(item: MissionItem) -> Mission:
         pytest.param(MissionItem(65000, FRAME_MISSION), "upload-unsupported", "error", id="unknown-command"),
         pytest.param(
             MissionItem(176, FRAME_MISSION), "upload-unsupported", "error", id="set-mode-not-stored"
+        ),
+        # found by an audit: passed clean; no ArduSub's start_command runs it, nor does the
+        # mission library store it
+        pytest.param(
+            MissionItem(196, FRAME_MISSION), "upload-unsupported", "error", id="roi-wpnext-offset-not-run"
+        ),
+        # found by an audit: ArduSub circles whole turns and reads a radius stored in tens as metres
+        pytest.param(
+            MissionItem(NAV_LOITER_TURNS, FRAME_GLOBAL_RELATIVE_ALT, LAT, LON, -10.0, (0.5, 0, 20.0, 0)),
+            "loiter-turns",
+            "warning",
+            id="loiter-half-a-turn",
+        ),
+        pytest.param(
+            MissionItem(NAV_LOITER_TURNS, FRAME_GLOBAL_RELATIVE_ALT, LAT, LON, -10.0, (2.0, 0, 400.0, 0)),
+            "loiter-radius",
+            "warning",
+            id="loiter-radius-in-tens",
+        ),
+        pytest.param(
+            MissionItem(NAV_LOITER_TURNS, FRAME_GLOBAL_RELATIVE_ALT, LAT, LON, -10.0, (2.0, 0, -255.0, 0)),
+            None,
+            None,
+            id="loiter-kept-as-written",
         ),
         pytest.param(
             MissionItem(NAV_WAYPOINT, 1, LAT, LON, -10.0), "upload-frame", "error", id="local-ned-frame"
