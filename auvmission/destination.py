@@ -368,7 +368,9 @@ def _refuse_mixing(folder: Path, found: str) -> None:
 
 def link_followed(path: Path) -> Path:
     """The file to write for ``path``: a symbolic link's target (the link stays), the path itself
-    otherwise; a link that loops is refused (found by an audit: it was replaced by a file)."""
+    otherwise; a link that loops is refused (found by an audit: it was replaced by a file), and
+    so is one into a folder that does not exist (a link is followed, not built: no folder is
+    made for it)."""
     try:
         if not path.is_symlink():
             return path
@@ -378,6 +380,11 @@ def link_followed(path: Path) -> Path:
         raise OutputError(f"cannot write {path}: {exc.strerror or exc}; nothing was written") from None
     if looped:
         raise OutputError(f"cannot write {path}: it is a symbolic link that loops; nothing was written")
+    if not target.parent.is_dir():  # found by an audit: the link's missing folder was created
+        raise OutputError(
+            f"cannot write {path}: it is a symbolic link to {target}, in a folder that does not exist; "
+            "nothing was written"
+        )
     return target
 
 

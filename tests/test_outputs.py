@@ -270,6 +270,17 @@ def test_write_file_follows_a_symbolic_link_and_keeps_it(tmp_path: Path) -> None
             with pytest.raises(OutputError, match=f"cannot write .*{name}: it is a symbolic link that loops"):
                 write(tmp_path / name)
     assert all((tmp_path / n).is_symlink() for n in ("self.plan", "a.plan", "b.plan"))
+    # found by an audit: a dangling link into a folder that does not exist made that folder
+    (tmp_path / "far.plan").symlink_to(tmp_path / "missing" / "deeper" / "m.plan")
+    for write in (lambda p: write_file(p, "x"), check_file):
+        with pytest.raises(
+            OutputError, match=r"far\.plan: it is a symbolic link to .*, in a folder that does not"
+        ):
+            write(tmp_path / "far.plan")
+    assert not (tmp_path / "missing").exists() and (tmp_path / "far.plan").is_symlink()
+    (tmp_path / "near.plan").symlink_to(tmp_path / "shared" / "new.plan")  # dangling, folder there
+    write_file(tmp_path / "near.plan", "made")
+    assert (tmp_path / "shared" / "new.plan").read_text() == "made"
 
 
 def test_names_must_be_plain_file_names(tmp_path: Path) -> None:
@@ -383,7 +394,9 @@ def assert_one_error_line(result, *needles: str) -> str:
     assert len(errors) == 1, result.stderr
     assert "Traceback" not in result.output and "[Errno" not in result.stderr
     assert not [
-        line for line in result.stderr.splitlines() if line and not line.startswith(("Error:", "Warning:"))
+        line
+        for line in result.stderr.splitlines()
+        if line and not line.startswith(("Error:", "Warning:", "Note:"))
     ]
     for needle in needles:
         assert needle in errors[0], errors[0]
