@@ -166,12 +166,15 @@ def check(
     budgets: bool = True,
     exact_min_ratio: float | None = None,
     items: int | None = None,
+    map_min_ratio: float | None = None,
 ) -> list[str]:
     """The requirements a replayed mission breaks, in words (empty when it keeps them all);
     without ``budgets`` the time and energy are not checked (a campaign checks each sortie's);
     ``items`` (the mission's, home included) is held to ``max_mission_items``.
     ``exact_min_ratio`` (the exact correlated map's MinRatio, which the replay samples) is named
-    when the replay's MinRatio fails where the exact map meets the requirement."""
+    when the replay's MinRatio fails where the exact map meets the requirement; for a replay of
+    the error along the track, ``map_min_ratio`` (the correlated map's, which leaves it out) says
+    whether a failure is the along-track error's or the mission's without it."""
     req, nav, vehicle = config.requirements, config.navigation, config.vehicle
     broken = []
     if replay.min_ratio > req.max_min_ratio:
@@ -194,12 +197,18 @@ def check(
             )
         cells = len(replay.probability)
         found = round(replay.min_ratio * cells)
-        along = (
-            "; the error along the track was sampled (--along-track), which the maps leave out: "
-            "[survey] run_out_m and surfacing_overlap_m cover a line's ends and its surfacings"
-            if replay.along_track
-            else ""
-        )
+        along = ""
+        if replay.along_track and map_min_ratio is not None and map_min_ratio > req.max_min_ratio:
+            # found by an audit: the run-out hint was given where the mission fails without it too
+            along = (
+                "; the error along the track was sampled (--along-track), which the maps leave out, "
+                f"but the correlated map puts {map_min_ratio:.3%} below C without it"
+            )
+        elif replay.along_track:
+            along = (
+                "; the error along the track was sampled (--along-track), which the maps leave out: "
+                "[survey] run_out_m and surfacing_overlap_m cover a line's ends and its surfacings"
+            )
         broken.append(
             f"empirical MinRatio {replay.min_ratio:.3%} exceeds the allowed {req.max_min_ratio:.3%} "
             f"(cells with P(Z >= Dmin) < C = {req.certainty}: {found:,} of {cells:,}, where "
@@ -274,6 +283,9 @@ def replay_report(
     maps = predictions(replay, config)
     tables = {name: calibration(replay, cmap) for name, cmap in maps.items()}
     # the exact map leaves the along-track error out: no hint from it for a replay that samples it
-    exact = None if replay.along_track else maps[ObservationMode.CORRELATED.value].min_ratio
-    broken = check(replay, config, budgets=budgets, exact_min_ratio=exact, items=items)
+    correlated = maps[ObservationMode.CORRELATED.value].min_ratio
+    exact = None if replay.along_track else correlated
+    broken = check(
+        replay, config, budgets=budgets, exact_min_ratio=exact, items=items, map_min_ratio=correlated
+    )
     return ReplayReport(replay, tables, (*broken, *more_broken))

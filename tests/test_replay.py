@@ -299,6 +299,13 @@ def test_a_check_with_fewer_runs_than_a_plan_keeps_its_margin_for_says_so() -> N
         (broken,) = check(replay, config)  # type: ignore[arg-type]
         assert "exceeds the allowed 0.250%" in broken and ": 3 of 1,000, where 2.50 are allowed" in broken
         assert ("at 1,000 runs (a plan keeps its margin for 10,000" in broken) is said
+    # found by an audit: under --along-track the run-out hint was given where the correlated map,
+    # without the along-track error, fails too; it says so instead
+    replay.along_track = True
+    for map_ratio, hinted in ((0.001, True), (0.004, False)):
+        (broken,) = check(replay, config, map_min_ratio=map_ratio)  # type: ignore[arg-type]
+        assert ("run_out_m and surfacing_overlap_m cover" in broken) is hinted
+        assert ("the correlated map puts 0.400% below C without it" in broken) is not hinted
 
 
 def test_a_check_of_too_few_runs_to_see_a_cell_at_c_miss_does_not_pass() -> None:
