@@ -103,8 +103,8 @@ class MissionInfo:
 
 
 def _followed_depths(flown: FlownMission, config: MissionConfig) -> NDArray[np.float64]:
-    """The depths the vehicle passes through on the legs that follow the seabed (terrain frame),
-    sampled along them: between their waypoints it goes as deep and as shallow as the seabed
+    """The depths the vehicle passes through on the legs that follow the seabed from one
+    terrain-frame item to another, sampled along them: between their waypoints it goes as deep and as shallow as the seabed
     makes it (found by an audit: `info` gave the waypoints' depths only, 15.6 m at the least
     over a shoal the legs rose to the surface above)."""
     timeline = flown.timeline
@@ -120,7 +120,10 @@ def _followed_depths(flown: FlownMission, config: MissionConfig) -> NDArray[np.f
         path, depths, bathymetry, flown.projection.crs, altitudes_m=altitudes
     )
     start = np.append(True, leg[1:] != leg[:-1])  # a leg's start is where the leg before it ended
-    follows = np.isfinite(altitudes[leg + 1]) & timeline.moving[leg] & ~start & np.isfinite(depth)
+    # between two terrain-frame items: a leg from the surface or a depth item converges on its
+    # altitude as it goes, through every depth between (the descent, not a depth it works at)
+    between = np.isfinite(altitudes[leg]) & np.isfinite(altitudes[leg + 1])
+    follows = between & timeline.moving[leg] & ~start & np.isfinite(depth)
     return depth[follows]
 
 
