@@ -104,9 +104,9 @@ class MissionInfo:
 
 def _followed_depths(flown: FlownMission, config: MissionConfig) -> NDArray[np.float64]:
     """The depths the vehicle passes through on the legs that follow the seabed from one
-    terrain-frame item to another, sampled along them: between their waypoints it goes as deep and as shallow as the seabed
-    makes it (found by an audit: `info` gave the waypoints' depths only, 15.6 m at the least
-    over a shoal the legs rose to the surface above)."""
+    terrain-frame item to another, sampled along them: between their waypoints it goes as deep
+    and as shallow as the seabed makes it (found by an audit: `info` gave the waypoints' depths
+    only, 15.6 m at the least over a shoal the legs rose to the surface above)."""
     timeline = flown.timeline
     if timeline is None or timeline.terrain_alt_m is None or not config.survey.bathymetry:
         return np.empty(0)
