@@ -292,12 +292,16 @@ CAMPAIGN_INDEX = "campaign.json"
 PLAN_MISSION = "mission.waypoints"
 
 
-def check_plan_kind(folder: str | Path, names: Iterable[str]) -> None:
+def check_plan_kind(folder: str | Path, names: Iterable[str]) -> list[str]:
     """Refuse to write a plan's files (``names``) into a folder holding another plan's that
     they would mix with: a single plan where a campaign is (``info`` and ``evaluate`` of the
-    folder would read the old campaign), a campaign where a single plan's mission files are, or a
-    campaign beside sortie folders of an earlier, larger one. Writing the same kind again (the
-    same names) is replacing it, and other files are never looked at.
+    folder would read the old campaign), or a campaign where a single plan's mission files are.
+    Writing the same kind again (the same names) is replacing it, and other files are never
+    looked at, but for an earlier campaign's sortie folders that a campaign of fewer sorties
+    does not write: they go with the old campaign (found by an audit: a re-planned campaign was
+    refused for them only after every block was planned), and are returned for
+    :func:`auvmission.outputs.write_files` to remove. Such a folder holding anything a sortie's
+    folder does not, or a link, is refused: nothing but the old campaign's own files is removed.
 
     Raises
     ------
@@ -306,17 +310,29 @@ def check_plan_kind(folder: str | Path, names: Iterable[str]) -> None:
     """
     folder = Path(folder)
     if not folder.is_dir():
-        return
+        return []
+    names = list(names)
     entries = set(top_entries(names))
     if CAMPAIGN_INDEX not in entries:
         if (folder / CAMPAIGN_INDEX).exists():
             _refuse_mixing(folder, f"a campaign ({CAMPAIGN_INDEX})")
-        return
+        return []
     check_campaign_destination(folder)
     stale = sorted(p.name for p in folder.glob("sortie-*") if p.is_dir() and p.name not in entries)
-    if stale:
+    if stale and not (folder / CAMPAIGN_INDEX).is_file():  # sortie folders of no campaign here
         more = f" and {len(stale) - 3} more" if len(stale) > 3 else ""
         _refuse_mixing(folder, f"sortie folders this campaign does not write ({', '.join(stale[:3])}{more})")
+    sortie_files = {n.split("/", 1)[1] for n in names if n.startswith("sortie-") and "/" in n}
+    try:
+        for name in stale:
+            if (folder / name).is_symlink():
+                raise Unwritable(
+                    f"cannot remove {folder / name}, an earlier campaign's: it is a symbolic link"
+                )
+            check_target(folder / name, folder=True, holds=sortie_files)
+    except Unwritable as exc:
+        raise OutputError(f"{exc}; nothing was written") from None
+    return stale
 
 
 def check_campaign_destination(folder: str | Path, sortie_files: Iterable[str] | None = None) -> None:

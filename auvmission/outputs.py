@@ -37,7 +37,7 @@ from __future__ import annotations
 import errno
 import os
 import shutil
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
 
 from auvmission.destination import (
@@ -208,12 +208,18 @@ def write_file(path: str | Path, data: Data, *, done: Callable[[], None] | None 
 
 
 def write_files(
-    folder: str | Path, files: Mapping[str, Data], *, done: Callable[[], None] | None = None
+    folder: str | Path,
+    files: Mapping[str, Data],
+    *,
+    done: Callable[[], None] | None = None,
+    remove: Sequence[str] = (),
 ) -> None:
     """Write a set of files into ``folder``: afterwards it holds all of them, or it is as it was.
 
     See the module documentation for how (a staging folder, then renames) and for what cannot
-    be promised. Files in ``folder`` whose names are not in ``files`` are never touched.
+    be promised. Files in ``folder`` whose names are not in ``files`` are never touched, but for
+    the entries named in ``remove`` (an earlier campaign's sortie folders that this one does not
+    write), which go with the same moves: afterwards they are gone, or the folder is as it was.
 
     Parameters
     ----------
@@ -242,7 +248,7 @@ def write_files(
     except Unwritable as exc:
         raise OutputError(f"{exc}; nothing was written") from None
     if base == folder:
-        _update(folder, files, done)
+        _update(folder, files, done, [r for r in remove if r not in top_entries(files)])
     else:
         _create(folder, base, files, done)
 
@@ -282,8 +288,11 @@ def _create(folder: Path, base: Path, files: Mapping[str, Data], done: Callable[
     deliver(caught, f"{folder} is complete (the interrupt came as it was put in place)")
 
 
-def _update(folder: Path, files: Mapping[str, Data], done: Callable[[], None] | None) -> None:
-    """Stage the files inside an existing folder, then move them in one by one."""
+def _update(
+    folder: Path, files: Mapping[str, Data], done: Callable[[], None] | None, remove: Sequence[str] = ()
+) -> None:
+    """Stage the files inside an existing folder, then move them in one by one (and the entries
+    to ``remove`` out, into the staging folder's old versions)."""
     state = f"{folder} is as it was before"
     staging: list[Path] = []
 
@@ -308,7 +317,7 @@ def _update(folder: Path, files: Mapping[str, Data], done: Callable[[], None] | 
         except OSError as exc:
             raise Unwritable(f"cannot write to {folder}: {reason(exc)}") from None
         with signals_held() as caught:
-            _move_in(folder, staging[0], entries)
+            _move_in(folder, staging[0], [*entries, *remove])
             _fsync_dir(folder)
             if done is not None:
                 done()
@@ -336,14 +345,19 @@ def _write_all(staging: Path, folder: Path, files: Mapping[str, Data]) -> None:
 
 
 def _move_in(folder: Path, staging: Path, names: list[str]) -> None:
-    """Replace each entry (a file, or a sub-folder as a whole) by its staged version; on a
-    failure put the old ones back."""
+    """Replace each entry (a file, or a sub-folder as a whole) by its staged version, or move it
+    out where none is staged (an entry to remove); on a failure put the old ones back."""
     moved: list[tuple[str, bool]] = []  # (name, an old version existed)
     target = folder
     try:
         for name in names:
             target, old = folder / name, staging / ".old" / name
             had_old = os.path.lexists(target)
+            if not os.path.lexists(staging / name):  # an entry to remove: moved out whole
+                if had_old:
+                    os.rename(target, old)
+                moved.append((name, had_old))
+                continue
             if had_old:
                 if (staging / name).is_dir():  # a folder is moved aside whole (no hard links)
                     os.rename(target, old)

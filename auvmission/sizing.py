@@ -156,16 +156,29 @@ def sortie_capacity_m(
     return (SIZING_MARGIN if margin is None else margin) * limits[binding], binding
 
 
-def sortie_lines(est: Estimate, config: MissionConfig, *, margin: float | None = None) -> int | None:
+def sortie_lines(
+    est: Estimate, config: MissionConfig, *, margin: float | None = None, per_line: float | None = None
+) -> int | None:
     """Lines one sortie's ``max_mission_items`` holds (with ``margin``), None without a limit.
     Items come with lines (their ends, the sonar's switches) and with the surfacings, which the
     estimate's lines share out at their full length: a block of shorter lines (a transect cut
-    into pieces) has no more items a line, so the count does not depend on the cut."""
+    into pieces) has no more items a line, so the count does not depend on the cut. ``per_line``
+    prices a line otherwise (:func:`bare_items_per_line`: without its surfacings)."""
     limit = config.vehicle.max_mission_items
     if not limit:
         return None
     share = SIZING_MARGIN if margin is None else margin
-    return math.floor(share * (limit - FIXED_ITEMS) / _items_per_line(est))
+    return math.floor(share * (limit - FIXED_ITEMS) / (per_line or _items_per_line(est)))
+
+
+def bare_items_per_line(first: Plan) -> float:
+    """The mission items a line of the lawnmower takes without a surfacing (its ends, the sonar's
+    switches), besides the :data:`FIXED_ITEMS`: the least a line of any block costs. A block of
+    short lines needs fewer surfacings than the estimate's full lines (found by an audit: a
+    campaign whose sorties all held 9 items was refused at max_mission_items = 9, at the
+    estimate's 3.2 items a line)."""
+    lines = max(len(first.pattern.offsets_m), 1)
+    return max(len(first.with_surfacings(()).mission().all_items) - FIXED_ITEMS, 1) / lines
 
 
 def _items_per_line(est: Estimate) -> float:
@@ -249,15 +262,18 @@ def layout(
         # found by an audit: refused where two-line sorties fit, the margin (which sizes the
         # blocks, not whether any fits) taking it below two lines; the blocks of two lines are
         # planned without it, and each sortie is still checked against the budgets as planned
+        # and each line priced at its items without surfacings: a block's sorties are checked
+        # against the item limit as planned, and a block that passes it is cut again
+        bare = bare_items_per_line(first)
         capacity_m, binding = sortie_capacity_m(est, config, transit, margin=1.0)
-        item_lines = sortie_lines(est, config, margin=1.0)
+        item_lines = sortie_lines(est, config, margin=1.0, per_line=bare)
         best = best_cut(capacity_m, item_lines)
     if best is None and item_lines is not None and item_lines < 2:
         raise InputError(
             f"no sortie can hold a block of two lines: a sortie's max_mission_items = "
             f"{config.vehicle.max_mission_items} (less the {FIXED_ITEMS} items every mission has) holds "
-            f"{max(item_lines, 0)} line(s) of about {_items_per_line(est):.1f} items each (their ends, "
-            "surfacings and sonar switches); raise max_mission_items"
+            f"{max(item_lines, 0)} line(s) of at least {bare_items_per_line(first):.1f} items each (their "
+            "ends and sonar switches, without a surfacing); raise max_mission_items"
         )
     if best is None:
         raise InputError(

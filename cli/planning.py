@@ -336,8 +336,16 @@ def _finish_campaign(
     if strict and campaign.caveat:  # --strict writes only a campaign that keeps its margin too
         raise DomainError(f"{campaign.caveat}; --strict: nothing written")
     files = campaign_files(campaign)
-    destination.check_plan_kind(out_dir, files)
-    outputs.write_files(out_dir, files, done=lambda: output_pending(out_dir, written=True))
+    stale = destination.check_plan_kind(out_dir, files)
+    outputs.write_files(out_dir, files, done=lambda: output_pending(out_dir, written=True), remove=stale)
+    if stale:
+        more = f" and {len(stale) - 3} more" if len(stale) > 3 else ""
+        click.echo(
+            f"Note: {out_dir} held an earlier campaign of more sorties: its {', '.join(stale[:3])}{more} "
+            "went with it",
+            err=True,
+        )
+        note_output()
     _launch_note(campaign.config)
     _along_track_note(campaign.along_track)
     if not campaign.met:

@@ -729,12 +729,20 @@ def test_a_block_names_its_bathymetry_by_an_absolute_path(
     read_bathymetry(block.survey.bathymetry)
 
 
-def test_two_line_sorties_that_fit_are_planned_where_the_sizing_margin_leaves_one(tmp_path: Path) -> None:
+@pytest.mark.parametrize("items", [9, 10])
+def test_two_line_sorties_that_fit_are_planned_where_the_sizing_margin_leaves_one(
+    tmp_path: Path, items: int
+) -> None:
     """Found by an audit: max_mission_items = 10 was refused ("holds 1 line(s) of about 3.2 items"),
     the sizing margin taking it below two lines, where the planner's two-line sorties hold 7
-    items. The margin sizes the blocks; whether any fits is the estimate's without it."""
+    items. The margin sizes the blocks; whether any fits is the estimate's without it. And at 9
+    (a later audit) the estimate's 3.2 items a line, with the surfacings of its full lines, took
+    it below two: a line is then priced without its surfacings, and the sorties are checked as
+    planned."""
     config = quick_toml(tmp_path, "", endurance_s=14400.0)
-    config.write_text(config.read_text().replace("[vehicle]\n", "[vehicle]\nmax_mission_items = 10\n", 1))
+    config.write_text(
+        config.read_text().replace("[vehicle]\n", f"[vehicle]\nmax_mission_items = {items}\n", 1)
+    )
     out = tmp_path / "out"
     code, _, stderr = run(
         "plan", str(AREA), "--config", str(config), "-o", str(out), "--no-optimize", "--workers", "1"
@@ -744,7 +752,7 @@ def test_two_line_sorties_that_fit_are_planned_where_the_sizing_margin_leaves_on
 
     paths = read_campaign(out).sortie_paths
     assert len(paths) >= 2
-    assert all(len(read_mission(path).all_items) <= 10 for path in paths)
+    assert all(len(read_mission(path).all_items) <= items for path in paths)
 
 
 @pytest.mark.parametrize("objective", ["time", "certainty"])
@@ -798,3 +806,28 @@ def test_plan_strict_writes_no_campaign_met_on_its_map_only(
     assert code == 0, stderr
     assert json.loads(stdout)["requirement"]["caveat"] == "met on its map only"
     assert "met on its map only" in stderr
+
+
+def test_a_campaign_of_fewer_sorties_replaces_an_earlier_one_whole(planned: dict, tmp_path: Path) -> None:
+    """Found by an audit: a campaign re-planned into the folder of an earlier one with more
+    sorties was refused for their extra sortie folders, after every block was planned; they go
+    with the earlier campaign, and `info` of the folder reads the new one."""
+    import shutil
+
+    folder = tmp_path / "again"
+    shutil.copytree(planned["out"], folder)
+    extra = [f"sortie-{k:02d}" for k in (90, 91)]
+    for name in extra:
+        shutil.copytree(folder / "sortie-01", folder / name)
+    config = quick_toml(tmp_path, LAUNCH)
+    code, _, stderr = run(
+        "plan", str(AREA), "--config", str(config), "-o", str(folder), "--no-optimize", "--workers", "1"
+    )
+    assert code == 0, stderr
+    (note,) = [line for line in stderr.splitlines() if "held an earlier campaign of more sorties" in line]
+    assert note.endswith("went with it") and all(name in note for name in extra), note
+    summary = json.loads((folder / "campaign.json").read_text())
+    names = {f"sortie-{k:02d}" for k in range(1, summary["sorties"] + 1)}
+    assert {p.name for p in folder.iterdir() if p.name.startswith("sortie-")} == names
+    code, stdout, _ = run("info", str(folder), "--json")
+    assert code == 0 and len(json.loads(stdout)["missions"]) == summary["sorties"]

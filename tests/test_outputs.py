@@ -708,9 +708,23 @@ def test_a_plan_and_a_campaign_are_never_mixed_in_one_folder(tmp_path: Path) -> 
     (folder / "sortie-02").mkdir()
     with pytest.raises(OutputError, match=r"holds a campaign \(campaign.json\)"):
         check_plan_kind(folder, SURVEY_FILES)
+    # found by an audit: a campaign of fewer sorties was refused for the earlier one's other
+    # sortie folders, after every block was planned; they go with the old campaign
+    assert check_plan_kind(folder, campaign) == ["sortie-02"]
+    (folder / "sortie-02" / "notes.txt").write_text("mine")
+    with pytest.raises(
+        OutputError, match=r"sortie-02: it holds notes.txt, which this command does not write"
+    ):
+        check_plan_kind(folder, campaign)
+    (folder / "sortie-02" / "notes.txt").unlink()
+    assert check_plan_kind(folder, [*campaign, "sortie-02/mission.waypoints"]) == []  # the same again
+    write_files(folder, {"campaign.json": "{}", "sortie-01/mission.waypoints": "new"}, remove=["sortie-02"])
+    assert sorted(p.name for p in folder.iterdir()) == ["campaign.json", "notes.txt", "sortie-01"]
+    (folder / "sortie-02").mkdir()
+    (folder / "campaign.json").unlink()  # sortie folders of no campaign are never removed
     with pytest.raises(OutputError, match=r"sortie folders this campaign does not write \(sortie-02"):
         check_plan_kind(folder, campaign)
-    check_plan_kind(folder, [*campaign, "sortie-02/mission.waypoints"])  # the same campaign again
+    (folder / "campaign.json").write_text("{}")
     (folder / "campaign.json").unlink()
     (folder / "mission.waypoints").write_text("QGC WPL 110\n")
     with pytest.raises(OutputError, match="holds a single plan's mission files"):
@@ -797,3 +811,26 @@ def test_evaluate_into_a_plans_folder_does_not_replace_the_plans_picture(tmp_pat
     (other / "notes.txt").write_text("mine")
     assert CliRunner().invoke(main, [*args, "-o", str(other)]).exit_code == 0
     assert (other / "certainty.png").exists() and (other / "notes.txt").read_text() == "mine"
+
+
+def test_an_entry_to_remove_is_put_back_when_a_move_fails(tmp_path: Path, monkeypatch) -> None:
+    """``remove`` (an earlier campaign's extra sortie folders) goes with the same moves: when one
+    fails, the removed folder is back with the old files."""
+    folder = tmp_path / "out"
+    write_files(folder, {"campaign.json": "old", "sortie-01/m.txt": "one", "sortie-02/m.txt": "two"})
+    real = os.rename
+
+    def failing(src, dst):
+        if Path(src).name == "sortie-02":  # moving the old folder out fails
+            raise OSError(errno.EIO, os.strerror(errno.EIO))
+        return real(src, dst)
+
+    monkeypatch.setattr(os, "rename", failing)
+    with pytest.raises(OutputError, match="is as it was before"):
+        write_files(folder, {"campaign.json": "new", "sortie-01/m.txt": "ONE"}, remove=["sortie-02"])
+    monkeypatch.undo()
+    assert (folder / "campaign.json").read_text() == "old" and (
+        folder / "sortie-01" / "m.txt"
+    ).read_text() == "one"
+    assert (folder / "sortie-02" / "m.txt").read_text() == "two"
+    assert not [p for p in folder.iterdir() if p.name.startswith(".")]
