@@ -92,6 +92,12 @@ def test_plan_switches_to_a_campaign_and_says_so(planned: dict) -> None:
     assert summary["sorties"] >= 2
     names = sorted(row["sortie"] for v in summary["vehicles"] for row in v["sorties"])
     assert names == [f"sortie-{k:02d}" for k in range(1, summary["sorties"] + 1)]
+    # the error along the track the maps leave out: the sorties' largest, said on stderr too
+    along = summary["along_track"]
+    sorties = [json.loads((out / n / "report.json").read_text())["along_track"] for n in names]
+    assert along["line_end_sigma_m"] == max(a["line_end_sigma_m"] for a in sorties) > 0.0
+    assert along["inner_surfacings"] == sum(a["inner_surfacings"] for a in sorties)
+    assert along["covered"] is False and "Note: the maps leave out the navigation error" in planned["stderr"]
     top = {p.name for p in out.iterdir()}
     assert {"campaign.json", "campaign.geojson", "certainty.png", *names} == top
     for name in names:
