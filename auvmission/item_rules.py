@@ -69,6 +69,7 @@ __all__ = [
     "MAX_JUMP_REPEATS",
     "MAX_JUMP_SLOTS",
     "MISSION_LIBRARY_COMMANDS",
+    "NEWER_LIBRARY_COMMANDS",
     "READ_PARAMS",
     "SKIPPED_CODES",
     "VEHICLES",
@@ -154,6 +155,11 @@ MISSION_LIBRARY_COMMANDS = frozenset(
         DO_GIMBAL_MANAGER_PITCHYAW,
     }
 )
+#: Camera commands newer ArduPilot mission libraries store and run themselves (AP_Mission's
+#: ``start_command_camera`` with AP_Camera's capture, video, zoom and focus: about 4.4 on), where
+#: older ones refuse the whole upload: IMAGE_START/STOP_CAPTURE, VIDEO_START/STOP_CAPTURE,
+#: SET_CAMERA_ZOOM, SET_CAMERA_FOCUS (found by an audit: refused outright, as the older library).
+NEWER_LIBRARY_COMMANDS = frozenset({2000, 2001, 2500, 2501, 531, 532})
 #: Commands ArduPilot's mission library can store (``AP_Mission::mavlink_int_to_mission_cmd``):
 #: it refuses an upload with any other command, whole (MAV_MISSION_UNSUPPORTED). Those that
 #: ArduSub or the library runs are kept apart (``ARDUSUB_COMMANDS``, ``MISSION_LIBRARY_COMMANDS``):
@@ -640,6 +646,14 @@ def _ardusub_findings(seq: int, item: MissionItem, name: str, radius_m: float | 
     """What ArduSub's AUTO mode does with an item: skips a command it does not run (the finding
     ``ignored-command``: nothing more is said of the item), or an altitude or frame it refuses."""
     found: list[Finding] = []
+    if item.command in NEWER_LIBRARY_COMMANDS:
+        why = (
+            f"{name}: newer ArduPilot mission libraries (about 4.4 on) store and run it with the "
+            "vehicle's camera; older ones refuse the whole upload (MAV_MISSION_UNSUPPORTED), which "
+            "`upload` then reports"
+        )
+        found.append(Finding("warning", "camera-command", why, seq))
+        return found
     if item.command not in ARDUSUB_COMMANDS | MISSION_LIBRARY_COMMANDS:
         if item.command not in AP_MISSION_STORED:  # found by an audit: said to be skipped in flight
             why = (

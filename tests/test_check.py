@@ -113,6 +113,19 @@ def mission_with(item: MissionItem) -> Mission:
         pytest.param(
             MissionItem(196, FRAME_MISSION), "upload-unsupported", "error", id="roi-wpnext-offset-not-run"
         ),
+        # found by an audit: refused as an upload ArduPilot refuses, which only older ones do
+        pytest.param(
+            MissionItem(2000, FRAME_MISSION, params=(0, 2.0, 0, 0)),
+            "camera-command",
+            "warning",
+            id="image-capture",
+        ),
+        pytest.param(
+            MissionItem(531, FRAME_MISSION, params=(1, 50.0, 0, 0)),
+            "camera-command",
+            "warning",
+            id="camera-zoom",
+        ),
         # found by an audit: ArduSub circles whole turns and reads a radius stored in tens as metres
         pytest.param(
             MissionItem(NAV_LOITER_TURNS, FRAME_GLOBAL_RELATIVE_ALT, LAT, LON, -10.0, (0.5, 0, 20.0, 0)),
