@@ -135,6 +135,10 @@ def _check_map_cells(area: Area, config: MissionConfig) -> None:
     check_map_cells(projection.project(area), config.optimizer.cell_m)
 
 
+#: An area whose uniform estimate needs at most this share of a sortie's limits is planned as one
+#: mission first, and becomes a campaign only when that plan does not fit (the searched plan may
+#: be shorter than the estimate's greedy surfacings on the uniform lawnmower).
+NEAR_ONE_SORTIE = 1.25
 #: Shapely's mitre limit: a mitred buffer of d reaches at most this times d past a sharp corner.
 MITRE_LIMIT = 5.0
 
@@ -518,7 +522,10 @@ def plan_area(
     estimate = sizing.estimate(first)
     reason = ""
     beyond = sizing.beyond_one_sortie(first, estimate)
-    if beyond:
+    # found by an audit: an area whose estimate passed the endurance by 5 % was cut into two
+    # sorties, where its searched plan, 15 % shorter, fits one: near a sortie's limits, the
+    # single plan is made first and decides
+    if beyond and sizing.overrun(first, estimate) > NEAR_ONE_SORTIE:
         reason = "the area's uniform plan with its surfacings does not fit one sortie: " + "; ".join(beyond)
     else:
         survey = plan_survey(area, config, optimize=optimize, progress=progress, stage=stage)

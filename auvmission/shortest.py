@@ -40,6 +40,16 @@ resolution is the answer.
 * A pair still near the requirement after that is annealed again on the map's own cells (a fine
   stage, ``COARSE_SHARE`` of the pair's steps being kept for it), from its polished chain ends:
   there the search map is the full map but for the quadrature.
+* A pair whose estimate passes the usable endurance (by ``BUDGET_SLACK``) is not searched, and
+  a probe too long for it tries fewer lines, not more: a pair that fails on its budget rules out
+  no shorter pair.
+* Once the walk has a plan, one line fewer than its fewest is tried with as many surfacings as
+  keep it shorter than that plan (at most ``MAX_FEWER_FIXES`` more than the walk tried), then
+  the fewest of them that meet the requirement, by bisection, with random numbers of its own
+  (the walk before it is unchanged): where a surfacing costs little beside a line (a shallow
+  survey, a short fix wait) many surfacings on fewer lines are the shorter mission.
+* The two baselines are scored too, and one shorter than the search's plan that meets the
+  requirement with the replay margin is written instead (``optimizer.fallback`` names it).
 * When the walk ends with no plan that meets the requirement (its step or work budget spent, or
   no pair met it), report.json's two baselines on the uniform pattern are mapped too (a fix
   before every transect, ``fix-every-transect``, and the greedy surfacings, ``greedy-uniform``),
@@ -94,11 +104,17 @@ PAIR_BUDGETS = 4
 MAX_EXTRA_LINES = 8
 #: Surfacings beyond the fewest that V_max needs that a line count is tried with.
 EXTRA_FIXES = 2
+#: Surfacings beyond those the walk tried that one line fewer is tried with, at most (where a
+#: surfacing costs little beside a line: see ``optimize_time``'s third step).
+MAX_FEWER_FIXES = 32
 #: A line count whose probe ends within this many times the pair's target (``SEARCH_TARGET`` of
 #: the allowed count, on the search cells) is probed once more with one surfacing more before
 #: more lines are tried: under the independent model the reference's 10 lines with 6 surfacings
 #: ended at 1.2 times the target, and 10 with 7 (3,740 s) meets it where 11 lines took 3,854 s.
 NEAR_PROBE = 1.5
+#: A pair whose estimate (uniform spacing) passes the usable endurance by more than this share
+#: is not searched: the spacings change a mission's time by its turns only.
+BUDGET_SLACK = 0.02
 #: The progress is reported every this many candidates of a pair, and at the end of each pair.
 PROGRESS_EVERY = 10
 
@@ -281,9 +297,22 @@ def optimize_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
         if met and full is not None:  # checked by anneal_pair (verify)
             passed.add(id(cand))
         show(used)
-        if not met:
+        if not met and not covered_over_budget(cand):  # a pair too long rules out no shorter one
             failed.append((n, k))
         return cand, full, met
+
+    def too_long(n: int, k: int) -> bool:
+        """Whether a pair's estimate passes the usable endurance by more than ``BUDGET_SLACK``:
+        no spacing brings it within (found by an audit, with ``covered_over_budget``)."""
+        return estimate(n, k) > (1.0 + BUDGET_SLACK) * config.vehicle.usable_endurance_s
+
+    def covered_over_budget(cand: TimeCandidate) -> bool:
+        """Whether a candidate meets the requirement on the search cells but for its budgets:
+        more lines or surfacings only lengthen it (found by an audit: a box whose estimate passed
+        the endurance by 5 % probed 8 lines with 4 surfacings, over the budget, then more lines
+        and no fewer, and 7 lines with 1, 1,224 s, were never tried)."""
+        target = SEARCH_TARGET * search.setting.max_min_ratio * cand.cells
+        return cand.over_budget > 0 and cand.sigma_ok and cand.replay_failing <= target
 
     def dominated(n: int, k: int) -> bool:
         return any(n <= fn and k <= fk for fn, fk in failed)
@@ -305,13 +334,17 @@ def optimize_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
         if k0 is None:
             return False
         k = k0 + extra(n) + more.get(n, 0)
+        while k > k0 and too_long(n, k):  # the spare surfacings the endurance leaves room for
+            k -= 1
+        if too_long(n, k):  # too long even with the fewest: fewer lines may fit, more cannot
+            return True
         cand, _, met = run(n, k, verify=False)
         if best_any is None or cand.energy() < best_any.energy():
             best_any = cand
         if not met and n not in more and near(cand) and not search.exhausted and used < budget:
             more[n] = 1
             return probe(n, extra)
-        return met
+        return met or covered_over_budget(cand)  # too long with this many: fewer lines may do
 
     def fewest_lines(extra: Callable[[int], int]) -> int | None:
         """The fewest lines that meet the requirement with ``extra(n)`` spare surfacings."""
@@ -345,6 +378,45 @@ def optimize_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
     if feasible_count is None and not search.exhausted and used < budget:
         extra = every_transect
         feasible_count = fewest_lines(extra)
+
+    def _fewer_lines(found_s: float, feasible: int) -> tuple[TimeCandidate, CertaintyMap] | None:
+        """3. One line fewer than the fewest found with the walk's spare surfacings, with every
+        surfacing more that keeps it shorter than the plan found (found by an audit: on a
+        shallow survey with a short fix wait a surfacing costs a twentieth of a line, and 5
+        lines with 14 surfacings took 3,534 s where the walk wrote 6 with 7 in 3,921 s). Its
+        most surfacings are tried first; when they meet the requirement the fewest that do is
+        bisected for. Its own random numbers: the walk before it is as it was."""
+        index = counts.index(feasible)
+        if index == 0 or search.exhausted or used >= budget:
+            return None
+        n = counts[index - 1]
+        k0 = fixes_for(n)
+        if k0 is None or manoeuvre <= 0:
+            return None
+        tried_k = max((p.fixes for p in tried if p.lines == n), default=k0 + extra(n) + more.get(n, 0))
+        top = math.ceil((found_s - estimate(n, 0)) / manoeuvre) - 1  # estimate(n, top) < found_s
+        top = min(top, tried_k + MAX_FEWER_FIXES)
+        if top <= tried_k:
+            return None
+        nonlocal rng
+        walk_rng, rng = rng, np.random.default_rng([config.optimizer.seed, n, top])
+        best: tuple[TimeCandidate, CertaintyMap] | None = None
+        low, high = tried_k, top
+        k = top
+        while low < high and not search.exhausted and used < budget:
+            cand, full, met = run(n, k, verify=True)
+            if met and full is not None and cand.duration_s < found_s:
+                best, high = (cand, full), k
+            elif best is None:
+                break  # the most surfacings do not meet it: no fewer do
+            else:
+                low = k
+            k = (low + high) // 2
+            if k <= low:
+                break
+        rng = walk_rng
+        return best
+
     # 2. the pairs in order of mission time, from the fewest lines found to meet it
     chosen: tuple[TimeCandidate, CertaintyMap] | None = None
     stopped_by = "met"
@@ -357,7 +429,7 @@ def optimize_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
             for k in range(k0, k0 + extra(n) + more.get(n, 0) + 1):
                 pairs.append((estimate(n, k), n, k))
         for _, n, k in sorted(pairs):
-            if dominated(n, k):
+            if dominated(n, k) or too_long(n, k):
                 continue
             if search.exhausted or used >= budget:
                 stopped_by = "work_budget" if search.exhausted else "iterations"
@@ -380,6 +452,10 @@ def optimize_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
         stopped_by = "work_budget" if search.exhausted else "iterations"
     else:
         stopped_by = "no_line_count_met"
+    if chosen is not None and feasible_count is not None:
+        fewer = _fewer_lines(chosen[0].duration_s, feasible_count)
+        if fewer is not None:
+            chosen = fewer
     if chosen is None:
         for cand in sorted(unverified, key=lambda c: (c.duration_s, c.energy())):
             cmap = search.full_resolution(cand)
@@ -389,6 +465,17 @@ def optimize_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
                 break
     margin = chosen is not None  # every way above checked the replay margin too
     fallback = ""
+    shorter = _shorter_baseline(search, chosen[0]) if chosen is not None else None
+    if shorter is not None:  # found by an audit: a short search wrote 2,448 s beside 2,201 s
+        searched_s = chosen[0].duration_s if chosen is not None else 0.0
+        chosen, fallback = shorter
+        warnings.warn(
+            f"written: the {fallback} baseline ({FALLBACKS[fallback]}, {chosen[0].duration_s:,.0f} s), "
+            f"which meets the requirement with the replay margin and is shorter than the search's "
+            f"best ({searched_s:,.0f} s); a larger [optimizer] iterations may find a shorter plan",
+            AuvMissionWarning,
+            stacklevel=2,
+        )
     if chosen is None:
         assert best_any is not None  # at least one pair was annealed
         if stopped_by == "met":
@@ -411,7 +498,7 @@ def optimize_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
                 short = replay_short()
             caveat = map_only_warning(cmap.min_ratio, allowed, short)
             warnings.warn(caveat, stacklevel=2)
-    if fallback and met:
+    if fallback and met and shorter is None:
         warnings.warn(
             f"the search found no plan that meets the requirement ({_STOPPED.get(stopped_by, stopped_by)}); "
             f"written: the {fallback} baseline ({FALLBACKS[fallback]}, "
@@ -465,6 +552,49 @@ FALLBACKS = {
 }
 
 
+def _baseline_widths(search: TimeSearch) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The uniform pattern's subarea widths and its transect starts (the baselines' pattern)."""
+    lo, hi = search.extent
+    widths = np.diff(np.array([lo, *search.base.pattern.offsets_m, hi], float))
+    return widths, np.asarray(search.base_for(widths).start_positions, float)
+
+
+def _shorter_baseline(
+    search: TimeSearch, chosen: TimeCandidate
+) -> tuple[tuple[TimeCandidate, CertaintyMap], str] | None:
+    """A baseline shorter than the search's confirmed plan that meets the requirement with the
+    replay margin too, and its name (None when there is none): the search's plan is written only
+    where no baseline beats it. A baseline is mapped at full resolution only when it is shorter
+    and near the requirement on the search cells (most often neither: the reference's are
+    longer)."""
+    widths, starts = _baseline_widths(search)
+    line_base = search.base_for(widths)
+    ratio = search.setting.max_min_ratio
+    options = [
+        (lambda: search.evaluate(widths, starts), FALLBACK),
+        (
+            lambda: search.evaluate(
+                widths, np.array(greedy_surfacing_result(line_base.plan, warn=False).positions, float)
+            ),
+            "greedy-uniform",
+        ),
+    ]
+    found: list[tuple[TimeCandidate, CertaintyMap, str]] = []
+    for make, name in options:
+        cand = make()
+        if cand.duration_s >= chosen.duration_s or not (cand.sigma_ok and cand.over_budget == 0):
+            continue
+        if cand.min_ratio > GREEDY_NEAR * ratio:
+            continue
+        cmap = search.full_resolution(cand)
+        if cmap.min_ratio <= ratio and search.confirmed(cand, cmap):
+            found.append((cand, cmap, name))
+    if not found:
+        return None
+    cand, cmap, name = min(found, key=lambda e: (e[0].duration_s, e[0].energy()))
+    return (cand, cmap), name
+
+
 def _fallback(search: TimeSearch, best: TimeCandidate) -> tuple[tuple[TimeCandidate, CertaintyMap], str]:
     """The search's best candidate or, when one meets the requirement on its map and the best does
     not (or is shorter, meeting it too), a baseline on the uniform pattern: a fix before every
@@ -474,11 +604,9 @@ def _fallback(search: TimeSearch, best: TimeCandidate) -> tuple[tuple[TimeCandid
     it is written with its warning, as before): the 4 x box of ``bench_plan.py`` met it on its
     map at 3.94 h without the margin, a 10,000-run replay then passing it at 0.211 %, where its
     baseline kept the margin at 4.32 h."""
-    base = search.base
-    lo, hi = search.extent
-    widths = np.diff(np.array([lo, *base.pattern.offsets_m, hi], float))
+    widths, starts = _baseline_widths(search)
     line_base = search.base_for(widths)
-    options = [(best, ""), (search.evaluate(widths, line_base.start_positions), FALLBACK)]
+    options = [(best, ""), (search.evaluate(widths, starts), FALLBACK)]
     ratio = search.setting.max_min_ratio
 
     def meets(cand: TimeCandidate, cmap: CertaintyMap) -> bool:

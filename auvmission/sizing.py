@@ -39,6 +39,7 @@ __all__ = [
     "launch_xy",
     "layout",
     "needs_campaign",
+    "overrun",
     "sortie_capacity_m",
     "sortie_lines",
     "transit_s",
@@ -111,18 +112,35 @@ def needs_campaign(first: Plan, est: Estimate | None = None) -> bool:
     return bool(beyond_one_sortie(first, est))
 
 
-def beyond_one_sortie(first: Plan, est: Estimate | None = None) -> list[str]:
-    """Which limits of one sortie the area's uniform plan with greedy surfacings passes, in words
-    (empty when it fits): the usable endurance or battery (transits counted), the item limit."""
+def _one_sortie_needs(first: Plan, est: Estimate) -> tuple[float, float]:
+    """The estimate's seconds and watt-hours with the transits from and to the launch point."""
     config = first.config
     vehicle = config.vehicle
-    est = est or estimate(first)
     launch = launch_xy(config, first.projection)
     path = first.pattern.path_xy
     speed = config.campaign.transit_mps(vehicle)
     transit = transit_s(launch, path[0], speed) + transit_s(launch, path[-1], speed)
-    duration = est.duration_s + transit
-    energy = est.energy_wh + transit_wh(vehicle, transit)
+    return est.duration_s + transit, est.energy_wh + transit_wh(vehicle, transit)
+
+
+def overrun(first: Plan, est: Estimate | None = None) -> float:
+    """The largest share of a sortie's limits (usable endurance and battery, items) the
+    estimate needs: above 1 it does not fit one sortie."""
+    vehicle = first.config.vehicle
+    est = est or estimate(first)
+    duration, energy = _one_sortie_needs(first, est)
+    shares = [duration / max(vehicle.usable_endurance_s, 1e-9), energy / max(vehicle.usable_battery_wh, 1e-9)]
+    if vehicle.max_mission_items:
+        shares.append(est.items / vehicle.max_mission_items)
+    return max(shares)
+
+
+def beyond_one_sortie(first: Plan, est: Estimate | None = None) -> list[str]:
+    """Which limits of one sortie the area's uniform plan with greedy surfacings passes, in words
+    (empty when it fits): the usable endurance or battery (transits counted), the item limit."""
+    vehicle = first.config.vehicle
+    est = est or estimate(first)
+    duration, energy = _one_sortie_needs(first, est)
     beyond = []
     if duration > vehicle.usable_endurance_s:
         beyond.append(

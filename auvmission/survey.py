@@ -34,7 +34,12 @@ from auvmission.replay import AlongTrackExposure, along_track_exposure
 from auvmission.setting import EvaluationSetting
 from auvmission.shortest import PAIR_BUDGETS
 from auvmission.summaries import MissionSummary, summarize_mission
-from auvmission.surfacing import greedy_surfacing_result, greedy_surfacings, redistribute_surfacings
+from auvmission.surfacing import (
+    greedy_surfacing_result,
+    greedy_surfacings,
+    redistribute_surfacings,
+    sonar_sigma_violations,
+)
 from auvmission.time_search import map_only_caveat
 from auvmission.timeline import FlownMission, Timeline
 from auvmission.timeline_queries import sigma_profile, sonar_legs
@@ -112,16 +117,31 @@ def _map_of(plan: Plan, label: str) -> CertaintyMap:
 
 
 def _baseline(plan: Plan, config: MissionConfig, name: str, description: str) -> Baseline:
+    """A baseline, ``met`` as a plan is: MinRatio, the budgets and the item limit, and no sonar
+    leg past ``max_sigma_m`` (found by an audit: a baseline whose legs passed it said it met
+    the requirement, shorter than the written plan)."""
     mission = plan.mission()
     timeline = plan.timeline()
     cmap = _map_of(plan, f"the map of baseline {name!r} (report.json's baselines)")
+    summary = summarize_mission(mission, timeline, config)
+    setting = EvaluationSetting.from_config(config)
+    over = sonar_sigma_violations(
+        timeline,
+        setting.model,
+        setting.max_sigma_m,
+        mode=setting.sonar_legs,
+        half_cell_m=setting.half_cell_along_m,
+        payload=setting.payload,
+    )
     return Baseline(
         name=name,
         description=description,
         mean=cmap.mean,
         min_ratio=cmap.min_ratio,
-        met=cmap.min_ratio <= config.requirements.max_min_ratio,
-        summary=summarize_mission(mission, timeline, config),
+        met=cmap.min_ratio <= config.requirements.max_min_ratio
+        and summary.feasibility.feasible
+        and not len(over),
+        summary=summary,
     )
 
 

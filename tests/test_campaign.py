@@ -837,3 +837,23 @@ def test_a_campaign_of_fewer_sorties_replaces_an_earlier_one_whole(planned: dict
     assert {p.name for p in folder.iterdir() if p.name.startswith("sortie-")} == names
     code, stdout, _ = run("info", str(folder), "--json")
     assert code == 0 and len(json.loads(stdout)["missions"]) == summary["sorties"]
+
+
+def test_an_area_near_one_sortie_is_planned_as_one_when_its_plan_fits() -> None:
+    """Found by an audit: a box whose uniform estimate passed the usable endurance by 5 % was
+    cut into two sorties (0.44 h of vehicle time) where its searched plan, 0.34 h, fits one. Near
+    a sortie's limits the single plan is made first, and it is the answer when it fits."""
+    from metric_area import area_from_metres
+
+    from auvmission.campaign import plan_area
+    from auvmission.plan import initial_plan
+    from auvmission.sizing import beyond_one_sortie
+    from auvmission.survey import Survey
+
+    config = load_config(ROOT / "samples" / "reference" / "mission.toml")
+    config = config.replace("vehicle", endurance_s=1800.0).replace("survey", angle_deg=0.0)
+    area = area_from_metres([(0.0, 0.0), (300.0, 0.0), (300.0, 250.0), (0.0, 250.0)])
+    assert beyond_one_sortie(initial_plan(area, config))  # the estimate alone says two sorties
+    planned = plan_area(area, config)
+    assert isinstance(planned, Survey) and planned.met
+    assert planned.timeline.duration_s <= config.vehicle.usable_endurance_s

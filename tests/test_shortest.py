@@ -12,7 +12,7 @@ from auvmission.area import Area, read_area
 from auvmission.certainty import prepare
 from auvmission.config import MissionConfig
 from auvmission.config_file import load_config
-from auvmission.errors import InputError
+from auvmission.errors import AuvMissionWarning, InputError
 from auvmission.formats import read_mission
 from auvmission.route import TRANSECT, leg_purposes
 from auvmission.setting import EvaluationSetting
@@ -511,7 +511,8 @@ def test_a_pair_met_with_another_count_of_surfacings_is_that_pairs_answer(
     config = load_config(reference_config).replace("optimizer", iterations=200, cell_m=(25.0, 2.0))
     area = read_area(reference_area)
     plain = plan_survey(area, config, compare=False).report["optimizer"]["pairs"]
-    checked = [p for p in plain if p["steps"] and not p["met"]]
+    walk = plain[: next(i for i, p in enumerate(plain) if p["confirmed"]) + 1]  # not the fewer-lines step
+    checked = [p for p in walk if p["steps"] and not p["met"]]
     lines, fixes = checked[-1]["lines"], checked[-1]["fixes"]  # a pair the walk tried and failed
     assert any(p["lines"] == lines and p["fixes"] == fixes + 1 and p["met"] for p in plain)
 
@@ -667,3 +668,82 @@ def test_the_replay_spread_takes_the_cells_of_a_column_stretch_as_one() -> None:
     clustered = _binomial_expected(column) + CLUSTER_SIGMAS * clustered_replay_spread(column, 10_000)
     assert clustered > max(independent, mean / 0.8)
     assert replay_held_count(column) == pytest.approx(clustered)
+
+
+def _box_plan(width_m: float, length_m: float, *, compare: bool = True, **changes: dict[str, object]):
+    """plan_survey of a box (metres east and north off Leixoes) with the reference's mission
+    file, its sections changed as given."""
+    from metric_area import area_from_metres
+
+    config = load_config(Path(__file__).resolve().parent.parent / "samples" / "reference" / "mission.toml")
+    for section, values in changes.items():
+        config = config.replace(section, **values)
+    area = area_from_metres([(0.0, 0.0), (width_m, 0.0), (width_m, length_m), (0.0, length_m)])
+    return plan_survey(area, config, compare=compare)
+
+
+def test_one_line_fewer_with_many_more_surfacings_is_tried_where_a_surfacing_is_cheap() -> None:
+    """Found by an audit: 5 m deep with a 10 s fix wait a surfacing costs about 30 s where a line
+    costs 600 s, and line counts below the fewest that met the requirement with 2 spare
+    surfacings were never tried: 6 lines with 7 surfacings (3,921 s) were written where 5 with
+    14 took 3,534 s. One line fewer is tried with the most surfacings that keep it shorter,
+    then the fewest that meet it, and the plan written is shorter than the walk's and meets
+    the requirement, checked by evaluate's map."""
+    from auvmission.certainty import certainty_map
+
+    survey = _box_plan(
+        200.0,
+        1200.0,
+        compare=False,
+        survey={"depth_m": 5.0, "angle_deg": 0.0},
+        vehicle={"surface_wait_s": 10.0},
+        optimizer={"cell_m": (25.0, 2.0)},
+    )
+    pairs = survey.report["optimizer"]["pairs"]
+    walk = next(p for p in pairs if p["confirmed"])
+    assert survey.met and survey.report["lines"] < walk["lines"]
+    assert survey.timeline.duration_s < walk["estimated_duration_s"]
+    config = survey.plan.config
+    cmap = certainty_map(prepare(survey.timeline, survey.plan.area_xy, config), config)
+    assert cmap.min_ratio <= config.requirements.max_min_ratio
+    assert not len(sonar_sigma_violations(survey.timeline, EvaluationSetting.from_config(config).model, 9.0))
+
+
+def test_a_pair_too_long_for_the_endurance_rules_out_no_shorter_pair() -> None:
+    """Found by an audit: with 1,440 s of usable endurance the probe of 8 lines with 4
+    surfacings (1,749 s) failed on its budget and ruled out every pair with no more lines and
+    surfacings, so more lines were tried and 7 with 1 (1,224 s, which meets the requirement)
+    never: the area was cut into a campaign. Pairs too long to fit are not searched."""
+    survey = _box_plan(300.0, 250.0, survey={"angle_deg": 0.0}, vehicle={"endurance_s": 1800.0})
+    assert survey.met and survey.summary.feasibility.feasible
+    usable = survey.plan.config.vehicle.usable_endurance_s
+    assert survey.timeline.duration_s <= usable
+    assert all(p["estimated_duration_s"] <= 1.02 * usable for p in survey.report["optimizer"]["pairs"])
+
+
+def test_a_baseline_is_met_only_with_its_legs_within_max_sigma_and_a_shorter_one_is_written() -> None:
+    """Found by an audit: report.json's fix-every-transect baseline said met where its sonar
+    legs passed max_sigma_m = 2 m (MinRatio alone was tested); and with 20 steps a pair the
+    search confirmed (2,448 s) was written beside a baseline that met the requirement with the
+    replay margin in 2,201 s. A baseline's met holds the sigma rule and the budgets too, and a
+    shorter baseline that meets it fully is written instead (optimizer.fallback names it)."""
+    strict = _box_plan(300.0, 250.0, survey={"angle_deg": 0.0}, navigation={"max_sigma_m": 2.0})
+    for baseline in strict.baselines:
+        if baseline.met:
+            assert baseline.summary.duration_s >= strict.timeline.duration_s - 1e-6
+    every = next(b for b in strict.baselines if b.name == "fix-every-transect")
+    assert every.min_ratio <= 0.0025 and not every.met  # its legs pass 2 m
+    with pytest.warns(
+        AuvMissionWarning, match="written: the fix-every-transect baseline .* shorter than the search"
+    ):
+        short = _box_plan(
+            300.0,
+            250.0,
+            survey={"angle_deg": 0.0},
+            navigation={"drift_sigma_mps": 0.04},
+            optimizer={"iterations": 20},
+        )
+    assert short.report["optimizer"]["fallback"] == "fix-every-transect"
+    met = [b for b in short.baselines if b.met]
+    assert short.met and met
+    assert short.timeline.duration_s <= min(b.summary.duration_s for b in met) + 1e-3
