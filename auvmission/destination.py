@@ -319,9 +319,15 @@ def check_plan_kind(folder: str | Path, names: Iterable[str]) -> list[str]:
         return []
     check_campaign_destination(folder)
     stale = sorted(p.name for p in folder.glob("sortie-*") if p.is_dir() and p.name not in entries)
-    if stale and not (folder / CAMPAIGN_INDEX).is_file():  # sortie folders of no campaign here
-        more = f" and {len(stale) - 3} more" if len(stale) > 3 else ""
-        _refuse_mixing(folder, f"sortie folders this campaign does not write ({', '.join(stale[:3])}{more})")
+    earlier = _earlier_sorties(folder)
+    # found by an audit: a sortie-02-backup folder was removed with the old campaign; only the
+    # old campaign's own sortie-NN folders (by its campaign.json's count) go with it
+    foreign = [name for name in stale if name not in earlier]
+    if foreign:
+        more = f" and {len(foreign) - 3} more" if len(foreign) > 3 else ""
+        _refuse_mixing(
+            folder, f"sortie folders this campaign does not write ({', '.join(foreign[:3])}{more})"
+        )
     sortie_files = {n.split("/", 1)[1] for n in names if n.startswith("sortie-") and "/" in n}
     try:
         for name in stale:
@@ -333,6 +339,21 @@ def check_plan_kind(folder: str | Path, names: Iterable[str]) -> list[str]:
     except Unwritable as exc:
         raise OutputError(f"{exc}; nothing was written") from None
     return stale
+
+
+def _earlier_sorties(folder: Path) -> set[str]:
+    """The sortie folder names of the campaign a folder's campaign.json describes (``sortie-01``
+    to its ``sorties`` count; none when there is no such file or it does not say)."""
+    import json
+
+    try:
+        with open(folder / CAMPAIGN_INDEX, "rb") as handle:
+            count = json.loads(handle.read(1 << 26)).get("sorties")  # a campaign.json is far smaller
+    except (OSError, ValueError, AttributeError):
+        return set()
+    if not isinstance(count, int) or isinstance(count, bool) or not 0 < count < 100_000:
+        return set()
+    return {f"sortie-{k:02d}" for k in range(1, count + 1)}
 
 
 def check_campaign_destination(folder: str | Path, sortie_files: Iterable[str] | None = None) -> None:

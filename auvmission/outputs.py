@@ -354,9 +354,9 @@ def _move_in(folder: Path, staging: Path, names: list[str]) -> None:
             target, old = folder / name, staging / ".old" / name
             had_old = os.path.lexists(target)
             if not os.path.lexists(staging / name):  # an entry to remove: moved out whole
-                if had_old:
+                if had_old:  # (gone already: nothing to move, nor to put back)
                     os.rename(target, old)
-                moved.append((name, had_old))
+                    moved.append((name, True))
                 continue
             if had_old:
                 if (staging / name).is_dir():  # a folder is moved aside whole (no hard links)

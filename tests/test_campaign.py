@@ -822,9 +822,12 @@ def test_a_campaign_of_fewer_sorties_replaces_an_earlier_one_whole(planned: dict
 
     folder = tmp_path / "again"
     shutil.copytree(planned["out"], folder)
-    extra = [f"sortie-{k:02d}" for k in (90, 91)]
+    earlier = json.loads((folder / "campaign.json").read_text())
+    count = earlier["sorties"]
+    extra = [f"sortie-{k:02d}" for k in (count + 1, count + 2)]  # an earlier campaign of two more
     for name in extra:
         shutil.copytree(folder / "sortie-01", folder / name)
+    (folder / "campaign.json").write_text(json.dumps({**earlier, "sorties": count + 2}))
     config = quick_toml(tmp_path, LAUNCH)
     code, _, stderr = run(
         "plan", str(AREA), "--config", str(config), "-o", str(folder), "--no-optimize", "--workers", "1"

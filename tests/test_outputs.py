@@ -703,7 +703,7 @@ def test_a_plan_and_a_campaign_are_never_mixed_in_one_folder(tmp_path: Path) -> 
     (folder / "notes.txt").write_text("kept")
     check_plan_kind(folder, SURVEY_FILES)
     check_plan_kind(folder, campaign)
-    (folder / "campaign.json").write_text("{}")
+    (folder / "campaign.json").write_text('{"sorties": 2}')
     (folder / "sortie-01").mkdir()
     (folder / "sortie-02").mkdir()
     with pytest.raises(OutputError, match=r"holds a campaign \(campaign.json\)"):
@@ -718,13 +718,22 @@ def test_a_plan_and_a_campaign_are_never_mixed_in_one_folder(tmp_path: Path) -> 
         check_plan_kind(folder, campaign)
     (folder / "sortie-02" / "notes.txt").unlink()
     assert check_plan_kind(folder, [*campaign, "sortie-02/mission.waypoints"]) == []  # the same again
+    # found by an audit: a sortie-02-backup folder went with the old campaign; only its own
+    # sortie-NN folders (by campaign.json's count) do
+    (folder / "sortie-02-backup").mkdir()
+    with pytest.raises(
+        OutputError, match=r"sortie folders this campaign does not write \(sortie-02-backup\)"
+    ):
+        check_plan_kind(folder, campaign)
+    (folder / "sortie-02-backup").rmdir()
     write_files(folder, {"campaign.json": "{}", "sortie-01/mission.waypoints": "new"}, remove=["sortie-02"])
     assert sorted(p.name for p in folder.iterdir()) == ["campaign.json", "notes.txt", "sortie-01"]
     (folder / "sortie-02").mkdir()
-    (folder / "campaign.json").unlink()  # sortie folders of no campaign are never removed
-    with pytest.raises(OutputError, match=r"sortie folders this campaign does not write \(sortie-02"):
-        check_plan_kind(folder, campaign)
-    (folder / "campaign.json").write_text("{}")
+    for index in ("{}", '{"sorties": 1}', "not json"):  # sortie folders of no campaign here are kept
+        (folder / "campaign.json").write_text(index)
+        with pytest.raises(OutputError, match=r"sortie folders this campaign does not write \(sortie-02"):
+            check_plan_kind(folder, campaign)
+    (folder / "campaign.json").write_text('{"sorties": 2}')
     (folder / "campaign.json").unlink()
     (folder / "mission.waypoints").write_text("QGC WPL 110\n")
     with pytest.raises(OutputError, match="holds a single plan's mission files"):
