@@ -324,7 +324,12 @@ def _terrain_depth_findings(
         )
     # found by an audit: over a shoal shallower than the altitude the leg would follow the seabed
     # up through the surface (the depth is cut at 0 there), and nothing said so
-    shallow = np.flatnonzero(judged & (depth < MIN_WAYPOINT_DEPTH_M))
+    # a leg from the surface or a depth-frame item converges on its altitude, through every depth
+    # between (found by an audit: a descent from home was an error "up to 0.42 m"); it is
+    # judged only where the seabed brings it shallower than both its ends
+    between = np.isfinite(altitudes[leg]) & np.isfinite(altitudes[leg + 1])
+    rises = depth < np.minimum(depths[leg], depths[leg + 1]) - 0.5
+    shallow = np.flatnonzero(judged & (between | rises) & (depth < MIN_WAYPOINT_DEPTH_M))
     for seq in sorted({int(s) for s in timeline.seq[leg[shallow]]}):
         mine = shallow[timeline.seq[leg[shallow]] == seq]
         worst = int(mine[np.lexsort((seabed[mine], depth[mine]))[0]])  # shallowest, then over the least water

@@ -320,6 +320,19 @@ def test_a_leg_that_follows_the_seabed_up_through_the_surface_is_an_error(tmp_pa
     assert found is not None and 4.4 <= float(found.group(1)) < 5.0  # the hill's top, sampled every 10 m
     info = describe_mission(mission, config)
     assert info.depth_min_m == pytest.approx(0.0, abs=1e-9)
+    # found by a later audit: a leg from the surface into the terrain frame converges on its
+    # altitude from depth 0, and was an error "up to 0.42 m"; it is judged where the seabed
+    # rises above both its ends' depths only
+    level = hill_grid(tmp_path / "level.asc", 0.0)
+    _, _, grid = read_grid(level)
+    lines = level.read_text().splitlines()[:6] + [" ".join(["20.000"] * grid.shape[1])] * grid.shape[0]
+    level.write_text("\n".join(lines) + "\n")  # 20 m deep everywhere: no shoal
+    from_home = Mission(MissionItem(16, 0, lat - 0.002, west, 0.0), items[1:])  # 240 m: 0.4 m at 10 m
+    assert not [
+        f
+        for f in check_mission(from_home, load_config(mission_file(tmp_path, level)))
+        if f.code == "too-shallow"
+    ]
     flat = load_config(
         mission_file(tmp_path, hill_grid(tmp_path / "low.asc", 40.0), 'altitude_frame = "terrain"\n')
     )
