@@ -279,14 +279,17 @@ class AlongTrackExposure:
 
     A cell at the edge seen by one run is missed by it when the run ends short of it, with the
     probability Phi(-margin / sigma); it stays within 1 - C when the margin is at least
-    ``needed_sigmas`` = Phi^-1(C) sigmas. ``surfacing_sigma_m`` is 0 for a plan with no
-    surfacing inside a line.
+    ``needed_sigmas`` = Phi^-1(C) sigmas. A line's end on a no-go hole has no run-out (a line is
+    not flown into a hole), so any error there is uncovered. A figure is 0 where there is no
+    such end; ``terrain`` (``altitude_m`` > 0) says that the overlap cannot be flown.
 
     >>> e = AlongTrackExposure(9.0, 0.0, 2.807, 0.0, 0.0)
     >>> e.covered, round(e.run_out_needed_m, 1)
     (False, 25.3)
     >>> AlongTrackExposure(9.0, 0.0, 2.807, 30.0, 0.0).note() is None
     True
+    >>> AlongTrackExposure(9.0, 0.0, 2.807, 30.0, 0.0, hole_end_sigma_m=4.0).covered
+    False
     """
 
     line_end_sigma_m: float
@@ -295,11 +298,14 @@ class AlongTrackExposure:
     run_out_m: float
     overlap_m: float
     inner_surfacings: int = 0
+    hole_end_sigma_m: float = 0.0
+    hole_ends: int = 0
+    terrain: bool = False
 
     @classmethod
     def worst(cls, exposures: list[AlongTrackExposure]) -> AlongTrackExposure | None:
         """The largest errors of several plans with one mission file (a campaign's sorties),
-        their surfacings inside lines counted together; None for none."""
+        their surfacings inside lines and line ends on holes counted together; None for none."""
         if not exposures:
             return None
         first = exposures[0]
@@ -310,6 +316,9 @@ class AlongTrackExposure:
             first.run_out_m,
             first.overlap_m,
             sum(e.inner_surfacings for e in exposures),
+            max(e.hole_end_sigma_m for e in exposures),
+            sum(e.hole_ends for e in exposures),
+            first.terrain,
         )
 
     @property
@@ -322,24 +331,40 @@ class AlongTrackExposure:
 
     @property
     def covered(self) -> bool:
-        return self.run_out_m >= self.run_out_needed_m and self.overlap_m >= self.overlap_needed_m
+        return (
+            self.run_out_m >= self.run_out_needed_m
+            and self.overlap_m >= self.overlap_needed_m
+            and self.hole_end_sigma_m == 0.0
+        )
 
     def note(self) -> str | None:
-        """What the maps leave out, in words, with the keys that cover it (None when covered)."""
+        """What the maps leave out, in words, with the keys that cover it (None when covered).
+        The figures are lower bounds: a run-out or an overlap lengthens its dive, and the error
+        at its end grows with it (rounded up, to a tenth of a metre)."""
         if self.covered:
             return None
         parts = []
         if self.run_out_m < self.run_out_needed_m:
             parts.append(
                 f"up to {self.line_end_sigma_m:.1f} m (1 sigma) off at the lines' ends, which [survey] "
-                f"run_out_m = {self.run_out_m:g} does not cover ({self.run_out_needed_m:.1f} m covers "
-                f"Phi^-1(C) = {self.needed_sigmas:.2f} sigma)"
+                f"run_out_m = {self.run_out_m:g} does not cover (at least {_up(self.run_out_needed_m)} m "
+                f"does: Phi^-1(C) = {self.needed_sigmas:.2f} sigma)"
             )
         if self.overlap_m < self.overlap_needed_m:
+            cover = (
+                "which terrain following (altitude_m > 0) cannot fly with surfacing_overlap_m"
+                if self.terrain
+                else f"which surfacing_overlap_m = {self.overlap_m:g} does not cover (at least "
+                f"{_up(self.overlap_needed_m)} m does)"
+            )
             parts.append(
                 f"up to {self.surfacing_sigma_m:.1f} m off at the {self.inner_surfacings} surfacing(s) "
-                f"inside lines, which surfacing_overlap_m = {self.overlap_m:g} does not cover "
-                f"({self.overlap_needed_m:.1f} m would)"
+                f"inside lines, {cover}"
+            )
+        if self.hole_end_sigma_m > 0.0:
+            parts.append(
+                f"up to {self.hole_end_sigma_m:.1f} m off at {self.hole_ends} line end(s) on no-go zones, "
+                "where no run-out is flown"
             )
         return (
             "the maps leave out the navigation error along the lines (README: Along-track error): "
@@ -353,6 +378,8 @@ class AlongTrackExposure:
             "line_end_sigma_m": round(self.line_end_sigma_m, 3),
             "surfacing_sigma_m": round(self.surfacing_sigma_m, 3),
             "inner_surfacings": self.inner_surfacings,
+            "hole_end_sigma_m": round(self.hole_end_sigma_m, 3),
+            "hole_ends": self.hole_ends,
             "needed_sigmas": round(self.needed_sigmas, 4),
             "run_out_m": self.run_out_m,
             "run_out_needed_m": round(self.run_out_needed_m, 3),
@@ -362,12 +389,13 @@ class AlongTrackExposure:
         }
 
 
-def _inside(region: Any, xy: NDArray[np.float64]) -> NDArray[np.bool_]:
-    import shapely
+def _up(metres: float) -> str:
+    """A needed length rounded up to a tenth of a metre (the note never says less than needed).
 
-    if region.is_empty or not len(xy):
-        return np.zeros(len(xy), bool)
-    return np.asarray(shapely.contains_xy(region, xy[:, 0], xy[:, 1]), bool)
+    >>> _up(24.84), _up(25.0)
+    ('24.9', '25.0')
+    """
+    return f"{math.ceil(metres * 10.0 - 1e-9) / 10.0:.1f}"
 
 
 def along_track_exposure(
@@ -379,21 +407,33 @@ def along_track_exposure(
 ) -> AlongTrackExposure:
     """The :class:`AlongTrackExposure` of a planned route: its timeline, its area in the plane,
     and its surfacings as positions on the pattern's path ``path_xy`` (vertex index plus the
-    fraction of the way to the next vertex).
+    fraction of the way to the next vertex: a fraction is a surfacing inside a line).
 
-    The line ends are the sonar runs' starts and ends on or outside the area's edge (not 1 m
-    inside it), at the error when the vehicle is there. A surfacing 1 m or more inside the area
-    is inside a line; the k-th surfacing ends dive k (dive 0 starts at launch), at that dive's
-    largest error on a sonar leg.
+    The k-th surfacing ends dive k (dive 0 starts at launch): one inside a line counts at that
+    dive's largest error on a sonar leg. The sonar runs' starts and ends away from those split
+    points (farther than the overlap, the acceptance radius and a metre) are the lines' ends, at
+    the error when the vehicle is there; one nearer a hole of the area than its outline is on a
+    no-go zone.
     """
     from statistics import NormalDist
+
+    import shapely
 
     setting = EvaluationSetting.from_config(config)
     sonar = sonar_legs(timeline, setting.sonar_legs, payload=setting.payload)
     model = setting.model
     needed = NormalDist().inv_cdf(setting.certainty)
-    run, _, _ = sonar_runs(timeline, sonar, config.vehicle.acceptance_radius_m)
-    inner = area_xy.buffer(-1.0)
+    accept = config.vehicle.acceptance_radius_m
+    overlap = config.survey.surfacing_overlap_m
+    path = np.asarray(path_xy, np.float64)
+    at = np.array(sorted(surfacings), np.float64)
+    inside = np.flatnonzero(np.abs(at - np.round(at)) > 1e-9)
+    vertex = np.minimum(np.floor(at[inside]).astype(np.int64), len(path) - 2)
+    splits = path[vertex] + (at[inside] - vertex)[:, None] * (path[vertex + 1] - path[vertex])
+    ending = sonar & np.isin(timeline.dive, inside)  # the sonar legs of the dives that end inside a line
+    tau_end = timeline.t1_s[ending] - timeline.fix_time_s[timeline.dive[ending]]
+    split = float(model.sigma(tau_end).max()) if ending.any() else 0.0
+    run, _, _ = sonar_runs(timeline, sonar, accept)
     valid = np.flatnonzero(run >= 0)
     _, first = np.unique(run[valid], return_index=True)
     _, from_last = np.unique(run[valid][::-1], return_index=True)
@@ -401,23 +441,29 @@ def along_track_exposure(
     ends_xy = np.vstack([timeline.xy0[first], timeline.xy1[last]])
     dive = np.concatenate([timeline.dive[first], timeline.dive[last]])
     tau = np.concatenate([timeline.t0_s[first], timeline.t1_s[last]]) - timeline.fix_time_s[dive]
-    on_edge = ~_inside(inner, ends_xy)
-    line_end = float(model.sigma(tau[on_edge]).max()) if on_edge.any() else 0.0
-    path = np.asarray(path_xy, np.float64)
-    at = np.array(sorted(surfacings), np.float64)
-    vertex = np.minimum(np.floor(at).astype(np.int64), len(path) - 2)
-    points = path[vertex] + (at - vertex)[:, None] * (path[vertex + 1] - path[vertex])
-    inside = np.flatnonzero(_inside(inner, points)).tolist()
-    ending = sonar & np.isin(timeline.dive, inside)  # the sonar legs of the dives that end inside a line
-    tau_end = timeline.t1_s[ending] - timeline.fix_time_s[timeline.dive[ending]]
-    split = float(model.sigma(tau_end).max()) if ending.any() else 0.0
+    line_end = np.ones(len(ends_xy), bool)
+    if len(splits) and len(ends_xy):
+        gap = np.hypot(*(ends_xy[:, None, :] - splits[None, :, :]).transpose(2, 0, 1)).min(axis=1)
+        line_end = gap > overlap + accept + RUN_GAP_M + 1.0
+    polygons = list(getattr(area_xy, "geoms", [area_xy]))
+    holes = shapely.MultiLineString([ring.coords for poly in polygons for ring in poly.interiors])
+    outline = shapely.MultiLineString([poly.exterior.coords for poly in polygons])
+    on_hole = np.zeros(len(ends_xy), bool)
+    if not holes.is_empty and len(ends_xy):
+        points = shapely.points(ends_xy)
+        on_hole = shapely.distance(points, holes) < shapely.distance(points, outline)
+    sigma = model.sigma(tau) if len(tau) else np.empty(0)
+    outer, hole = line_end & ~on_hole, line_end & on_hole
     return AlongTrackExposure(
-        line_end,
+        float(sigma[outer].max()) if outer.any() else 0.0,
         split,
         needed,
         config.survey.run_out_m,
-        config.survey.surfacing_overlap_m,
+        overlap,
         len(inside),
+        float(sigma[hole].max()) if hole.any() else 0.0,
+        int(hole.sum()),
+        config.survey.altitude_m > 0,
     )
 
 

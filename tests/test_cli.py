@@ -1,6 +1,7 @@
 from __future__ import annotations
 
 import json
+import math
 import subprocess
 import sys
 from pathlib import Path
@@ -59,7 +60,7 @@ def test_plan_reference_no_optimize(reference_area: Path, reference_config: Path
     along = report["along_track"]
     assert along["covered"] is False and along["run_out_m"] == 0.0 and along["inner_surfacings"] == 0
     assert 8.0 < along["line_end_sigma_m"] <= 9.0 and along["run_out_needed_m"] > 22.0
-    assert f"{along['run_out_needed_m']:.1f} m covers" in result.stderr
+    assert f"at least {math.ceil(along['run_out_needed_m'] * 10) / 10:.1f} m does" in result.stderr
     assert "Note: the maps leave out the navigation error along the lines" in result.stderr
 
 

@@ -597,3 +597,63 @@ def test_the_along_track_exposure_at_surfacings_inside_lines() -> None:
     assert exposure.to_dict()["surfacing_overlap_needed_m"] == pytest.approx(
         exposure.needed_sigmas * exposure.surfacing_sigma_m, abs=1e-3
     )
+
+
+def test_the_along_track_exposure_at_a_hole_and_beside_a_close_edge() -> None:
+    """Found by an audit: a line's end on a no-go hole was held to run_out_m, which no line is
+    flown past a hole with, so a plan with holes said "covered"; and a surfacing inside the
+    outermost line with edge_offset_m < 1 m was counted as a line's end (it lay within the
+    1 m the test took for the edge). Ends on a hole are uncovered whatever the run-out, and a
+    surfacing is inside a line by its path position (a fraction of a leg)."""
+    import shapely
+    from metric_area import area_from_metres
+
+    from auvmission.area import area_from_rings
+    from auvmission.config_file import load_config
+    from auvmission.plan import initial_plan
+    from auvmission.surfacing import greedy_surfacing_result
+
+    config = load_config(Path(__file__).resolve().parent.parent / "samples" / "reference" / "mission.toml")
+    config = config.replace("survey", angle_deg=0.0, run_out_m=30.0)
+    outer = area_from_metres([(0.0, 0.0), (400.0, 0.0), (400.0, 500.0), (0.0, 500.0)])
+    hole = area_from_metres([(150.0, 200.0), (250.0, 200.0), (250.0, 280.0), (150.0, 280.0)])
+    with_hole = area_from_rings([(list(outer.exterior.coords), [list(hole.exterior.coords)])])
+    for area, holed in ((outer, False), (with_hole, True)):
+        plan = initial_plan(area, config)
+        plan = plan.with_surfacings(greedy_surfacing_result(plan, warn=False).positions)
+        exposure = _exposure(plan)
+        assert (exposure.hole_ends > 0) is holed and (exposure.hole_end_sigma_m > 0) is holed
+        assert exposure.covered is not holed  # 30 m of run-out covers the outline's ends
+        if holed:
+            note = exposure.note()
+            assert note is not None and "line end(s) on no-go zones, where no run-out is flown" in note
+    tight = config.replace("survey", edge_offset_m=0.5, run_out_m=0.0).replace(
+        "navigation", drift_sigma_mps=0.045
+    )
+    plan = initial_plan(outer, tight)
+    plan = plan.with_surfacings(greedy_surfacing_result(plan, warn=False).positions)
+    fractions = [s for s in plan.surfacings if abs(s - round(s)) > 1e-9]
+    assert _exposure(plan).inner_surfacings == len(fractions) > 0
+    outermost = [s for s in fractions if int(s) in (0, len(plan.pattern.path_xy) - 2)]
+    path = plan.pattern.path_xy
+    near_edge = [
+        s
+        for s in fractions
+        if plan.area_xy.exterior.distance(
+            shapely.Point(path[int(s)] + (s - int(s)) * (path[int(s) + 1] - path[int(s)]))
+        )
+        < 1.0
+    ]
+    assert near_edge or outermost  # the case the 1 m edge test missed is in the plan
+
+
+def test_the_along_track_note_names_what_can_cover_it() -> None:
+    """Found by an audit: the note asked a terrain-following plan for surfacing_overlap_m, which
+    the mission file refuses with altitude_m > 0, and its figure, rounded down, contradicted it
+    ("24.8 does not cover (24.8 m would)"): figures are rounded up and are lower bounds."""
+    from auvmission.replay import AlongTrackExposure
+
+    terrain = AlongTrackExposure(5.0, 9.0, 2.8, 20.0, 0.0, 3, terrain=True).note()
+    assert terrain is not None and "terrain following (altitude_m > 0) cannot fly" in terrain
+    close = AlongTrackExposure(1.0, 24.84 / 2.8, 2.8, 5.0, 24.8, 4).note()
+    assert close is not None and "surfacing_overlap_m = 24.8 does not cover (at least 24.9 m does)" in close
