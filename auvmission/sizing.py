@@ -32,6 +32,7 @@ __all__ = [
     "MAX_PIECES",
     "SIZING_MARGIN",
     "Estimate",
+    "bare_items_per_line",
     "beyond_one_sortie",
     "check_launch",
     "estimate",
