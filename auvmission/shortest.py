@@ -374,8 +374,14 @@ def optimize_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
         return EXTRA_FIXES
 
     extra: Callable[[int], int] = few
-    feasible_count = fewest_lines(extra)
-    if feasible_count is None and not search.exhausted and used < budget:
+    # found by an audit: where no placement keeps max_sigma_m (the error passes it within one
+    # descent after a fix), no plan meets the requirement, and the walk searched for minutes
+    # before it said so; the baselines are mapped instead
+    unreachable = not greedy_surfacing_result(base, warn=False).kept
+    if unreachable:
+        greedy_surfacing_result(base)  # says why, in its words
+    feasible_count = None if unreachable else fewest_lines(extra)
+    if feasible_count is None and not unreachable and not search.exhausted and used < budget:
         extra = every_transect
         feasible_count = fewest_lines(extra)
 
@@ -448,6 +454,10 @@ def optimize_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
                 break
         else:
             stopped_by = "no_pair_met"
+    elif unreachable:
+        stopped_by = "max_sigma_unreachable"
+        widths, starts = _baseline_widths(search)
+        best_any = search.evaluate(widths, starts)  # the fallback's start: no pair was annealed
     elif search.exhausted or used >= budget:  # the walk ran out before a line count met it
         stopped_by = "work_budget" if search.exhausted else "iterations"
     else:
@@ -481,6 +491,8 @@ def optimize_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
         if stopped_by == "met":
             stopped_by = "no_pair_met"
         chosen, fallback = _fallback(search, best_any)
+        if unreachable and not fallback:  # its best is the baseline itself
+            fallback = FALLBACK
     show(budget)
     cand, cmap = chosen
     met = bool(cmap.min_ratio <= search.setting.max_min_ratio and cand.over_budget == 0 and cand.sigma_ok)
@@ -538,6 +550,7 @@ _STOPPED = {
     ),
     "no_pair_met": "no pair of line and surfacing counts it searched met it",
     "no_line_count_met": "no line count it searched met it",
+    "max_sigma_unreachable": "max_sigma_m cannot be kept on every sonar leg, so none can: not searched",
 }
 
 #: The baseline the search falls back on first (report.json's ``baselines`` name).

@@ -83,6 +83,9 @@ class SurfacingResult:
 
     positions: tuple[float, ...]
     split_transects: tuple[int, ...]
+    #: False when no placement keeps every sonar leg within max_sigma_m (the error passes it
+    #: within one descent after a fix, or fix_sigma_m is beyond it): no plan meets the requirement.
+    kept: bool = True
 
     @property
     def vertices(self) -> tuple[float, ...]:  # the name callers used before surfacings could split legs
@@ -109,7 +112,7 @@ def greedy_surfacing_result(plan: Plan, *, warn: bool = True) -> SurfacingResult
                 AuvMissionWarning,
                 stacklevel=2,
             )
-        return SurfacingResult((), ())
+        return SurfacingResult((), (), kept=False)
     pattern = plan.pattern
     n = len(pattern.path_xy)
     starts = {float(v) for v in pattern.transect_start_vertices.tolist()}
@@ -182,7 +185,7 @@ def greedy_surfacing_result(plan: Plan, *, warn: bool = True) -> SurfacingResult
             AuvMissionWarning,
             stacklevel=2,
         )
-    return SurfacingResult(tuple(surfacings), tuple(sorted(split)))
+    return SurfacingResult(tuple(surfacings), tuple(sorted(split)), kept=not hopeless)
 
 
 def _leg_from(t_fix_s: float, timeline: Timeline, k: int, model: NavigationModel, max_sigma: float) -> bool:

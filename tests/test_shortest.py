@@ -747,3 +747,16 @@ def test_a_baseline_is_met_only_with_its_legs_within_max_sigma_and_a_shorter_one
     met = [b for b in short.baselines if b.met]
     assert short.met and met
     assert short.timeline.duration_s <= min(b.summary.duration_s for b in met) + 1e-3
+
+
+def test_a_max_sigma_no_placement_keeps_is_not_searched() -> None:
+    """Found by an audit: with max_sigma_m = 0.6 m the error passes it within one descent after
+    a fix, so no plan meets the requirement, and the walk searched for minutes (2 min 42 s on a
+    small box) before it said so. It is not searched: the baselines are mapped, and the plan
+    falls short, saying why."""
+    with pytest.warns(AuvMissionWarning, match="cannot be kept on every sonar leg"):
+        survey = _box_plan(300.0, 250.0, survey={"angle_deg": 0.0}, navigation={"max_sigma_m": 0.6})
+    optimizer = survey.report["optimizer"]
+    assert optimizer["stopped_by"] == "max_sigma_unreachable" and optimizer["pairs"] == []
+    assert optimizer["fallback"] == "fix-every-transect" and not survey.met
+    assert "pass max_sigma_m = 0.6 m" in survey.shortfall
