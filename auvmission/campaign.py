@@ -544,9 +544,16 @@ def plan_area(
             config,
             sizing.launch_xy(config, first.projection),
         )
-        if sortie.fits:
+        if sortie.fits and (survey.met or not beyond):
             return _with_transits(survey, sortie, config)
-        reason = "the planned mission does not fit one sortie: it " + "; ".join(sortie.problems)
+        if sortie.fits:  # near the limits, one sortie fits only by falling short (found by an audit)
+            reason = (
+                "the area's uniform plan with its surfacings does not fit one sortie: "
+                + "; ".join(beyond)
+                + f", and the one mission that fits falls short of the requirement ({survey.shortfall})"
+            )
+        else:
+            reason = "the planned mission does not fit one sortie: it " + "; ".join(sortie.problems)
     # found by an audit: a launch too far was refused after the campaign was announced
     sizing.check_launch(first.area_xy, config, sizing.launch_xy(config, first.projection))
     if announce is not None:

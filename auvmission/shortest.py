@@ -227,6 +227,7 @@ def optimize_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
     failed: list[tuple[int, int]] = []
     fewest: dict[int, int | None] = {}
     manoeuvre = _manoeuvre_s(search)
+    manoeuvre_wh = _manoeuvre_s(search, energy=True)
 
     def fixes_for(n: int) -> int | None:
         if n not in fewest:
@@ -302,9 +303,19 @@ def optimize_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
         return cand, full, met
 
     def too_long(n: int, k: int) -> bool:
-        """Whether a pair's estimate passes the usable endurance by more than ``BUDGET_SLACK``:
-        no spacing brings it within (found by an audit, with ``covered_over_budget``)."""
-        return estimate(n, k) > (1.0 + BUDGET_SLACK) * config.vehicle.usable_endurance_s
+        """Whether a pair's estimate passes the usable endurance, or the least energy it can take
+        passes the usable battery, by more than ``BUDGET_SLACK``: no spacing brings it within
+        (found by an audit, with ``covered_over_budget``; the battery by a later one: a probe
+        of 7 lines with 3 surfacings, 76 Wh of 73.6, ruled out 7 with 2, 71.5 Wh, which met it)."""
+        vehicle = config.vehicle
+        slack = 1.0 + BUDGET_SLACK
+        if estimate(n, k) > slack * vehicle.usable_endurance_s:
+            return True
+        return energy_for(n) + k * manoeuvre_wh > slack * vehicle.usable_battery_wh
+
+    def energy_for(n: int) -> float:  # the line count's uniform plan without surfacings
+        widths = initial_widths(search.total, n, width_bounds(n, config), survey.edge_offset_m)
+        return search.base_for(widths).timeline.energy_wh(config.vehicle)
 
     def covered_over_budget(cand: TimeCandidate) -> bool:
         """Whether a candidate meets the requirement on the search cells but for its budgets:
@@ -392,35 +403,44 @@ def optimize_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
         lines with 14 surfacings took 3,534 s where the walk wrote 6 with 7 in 3,921 s). Its
         most surfacings are tried first; when they meet the requirement the fewest that do is
         bisected for. Its own random numbers: the walk before it is as it was."""
-        index = counts.index(feasible)
-        if index == 0 or search.exhausted or used >= budget:
-            return None
-        n = counts[index - 1]
-        k0 = fixes_for(n)
-        if k0 is None or manoeuvre <= 0:
-            return None
-        tried_k = max((p.fixes for p in tried if p.lines == n), default=k0 + extra(n) + more.get(n, 0))
-        top = math.ceil((found_s - estimate(n, 0)) / manoeuvre) - 1  # estimate(n, top) < found_s
-        top = min(top, tried_k + MAX_FEWER_FIXES)
-        if top <= tried_k:
-            return None
         nonlocal rng
-        walk_rng, rng = rng, np.random.default_rng([config.optimizer.seed, n, top])
         best: tuple[TimeCandidate, CertaintyMap] | None = None
-        low, high = tried_k, top
-        k = top
-        while low < high and not search.exhausted and used < budget:
-            cand, full, met = run(n, k, verify=True)
-            if met and full is not None and cand.duration_s < found_s:
-                best, high = (cand, full), k
-            elif best is None:
-                break  # the most surfacings do not meet it: no fewer do
-            else:
-                low = k
-            k = (low + high) // 2
-            if k <= low:
+        index = counts.index(feasible)
+        # and on down, one count at a time, while a count finds a shorter plan (found by a
+        # later audit: from 6 lines the step reached 5 with 8 surfacings, 3,347 s, where 4 with
+        # 13 took 2,883 s)
+        while index > 0 and not search.exhausted and used < budget and manoeuvre > 0:
+            index -= 1
+            n = counts[index]
+            k0 = fixes_for(n)
+            if k0 is None:
                 break
-        rng = walk_rng
+            tried_k = max((p.fixes for p in tried if p.lines == n), default=k0 + extra(n) + more.get(n, 0))
+            top = math.ceil((found_s - estimate(n, 0)) / manoeuvre) - 1  # estimate(n, top) < found_s
+            top = min(top, tried_k + MAX_FEWER_FIXES)
+            while top > tried_k and too_long(n, top):
+                top -= 1
+            if top <= tried_k:
+                break
+            walk_rng, rng = rng, np.random.default_rng([config.optimizer.seed, n, top])
+            found: tuple[TimeCandidate, CertaintyMap] | None = None
+            low, high = tried_k, top
+            k = top
+            while low < high and not search.exhausted and used < budget:
+                cand, full, met = run(n, k, verify=True)
+                if met and full is not None and cand.duration_s < found_s:
+                    found, high = (cand, full), k
+                elif found is None:
+                    break  # the most surfacings do not meet it: no fewer do
+                else:
+                    low = k
+                k = (low + high) // 2
+                if k <= low:
+                    break
+            rng = walk_rng
+            if found is None:
+                break
+            best, found_s = found, found[0].duration_s
         return best
 
     # 2. the pairs in order of mission time, from the fewest lines found to meet it
@@ -434,9 +454,12 @@ def optimize_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
                 continue
             for k in range(k0, k0 + extra(n) + more.get(n, 0) + 1):
                 pairs.append((estimate(n, k), n, k))
+        walked = skipped = 0
         for _, n, k in sorted(pairs):
             if dominated(n, k) or too_long(n, k):
+                skipped += too_long(n, k)
                 continue
+            walked += 1
             if search.exhausted or used >= budget:
                 stopped_by = "work_budget" if search.exhausted else "iterations"
                 break
@@ -452,8 +475,8 @@ def optimize_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
             if met and full is not None:
                 chosen = (cand, full)
                 break
-        else:
-            stopped_by = "no_pair_met"
+        else:  # found by an audit: "no pair met" where every pair was too long to be searched
+            stopped_by = "no_pair_fits" if skipped and not walked else "no_pair_met"
     elif unreachable:
         stopped_by = "max_sigma_unreachable"
         widths, starts = _baseline_widths(search)
@@ -487,7 +510,10 @@ def optimize_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
             stacklevel=2,
         )
     if chosen is None:
-        assert best_any is not None  # at least one pair was annealed
+        if best_any is None:  # found by an audit: every pair too long for the budgets, none annealed
+            widths, starts = _baseline_widths(search)
+            best_any = search.evaluate(widths, starts)
+            stopped_by = stopped_by if unreachable else "no_pair_fits"
         if stopped_by == "met":
             stopped_by = "no_pair_met"
         chosen, fallback = _fallback(search, best_any)
@@ -551,6 +577,7 @@ _STOPPED = {
     "no_pair_met": "no pair of line and surfacing counts it searched met it",
     "no_line_count_met": "no line count it searched met it",
     "max_sigma_unreachable": "max_sigma_m cannot be kept on every sonar leg, so none can: not searched",
+    "no_pair_fits": "every pair of line and surfacing counts passes the usable endurance or battery",
 }
 
 #: The baseline the search falls back on first (report.json's ``baselines`` name).
@@ -663,10 +690,14 @@ def fallback_rank(
     return (False, duration_s, not confirmed, energy, baseline)
 
 
-def _manoeuvre_s(search: TimeSearch) -> float:
-    """What one surfacing adds to the mission time (ascent, wait, descent)."""
+def _manoeuvre_s(search: TimeSearch, *, energy: bool = False) -> float:
+    """What one surfacing adds to the mission time (ascent, wait, descent), or with ``energy``
+    to its energy (Wh)."""
     base = search.base
-    plain = base.timeline().duration_s
+    vehicle = search.config.vehicle
     n = len(base.pattern.path_xy)
-    one = base.with_surfacings((float(n // 2),)).timeline().duration_s if n > 2 else plain
-    return max(0.0, one - plain)
+    plain = base.timeline()
+    one = base.with_surfacings((float(n // 2),)).timeline() if n > 2 else plain
+    if energy:
+        return max(0.0, one.energy_wh(vehicle) - plain.energy_wh(vehicle))
+    return max(0.0, one.duration_s - plain.duration_s)

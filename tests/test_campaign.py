@@ -860,3 +860,20 @@ def test_an_area_near_one_sortie_is_planned_as_one_when_its_plan_fits() -> None:
     planned = plan_area(area, config)
     assert isinstance(planned, Survey) and planned.met
     assert planned.timeline.duration_s <= config.vehicle.usable_endurance_s
+
+
+def test_near_one_sortie_a_single_plan_that_fits_only_by_falling_short_is_a_campaign() -> None:
+    """Found by a later audit: with 1,300 s usable the one mission that fits (7 lines, 1
+    surfacing, 1,226 s) leaves 3.5 % of the cells below C, and it was written where the version
+    before planned a campaign that meets the requirement; near the limits, one mission is taken
+    only when it meets it."""
+    from metric_area import area_from_metres
+
+    from auvmission.campaign import Campaign, plan_area
+
+    config = load_config(ROOT / "samples" / "reference" / "mission.toml")
+    config = config.replace("vehicle", endurance_s=1625.0).replace("optimizer", iterations=200)
+    area = area_from_metres([(0.0, 0.0), (300.0, 0.0), (300.0, 250.0), (0.0, 250.0)])
+    planned = plan_area(area, config, workers=1)
+    assert isinstance(planned, Campaign) and planned.met
+    assert "the one mission that fits falls short of the requirement" in planned.reason

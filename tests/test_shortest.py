@@ -682,26 +682,27 @@ def _box_plan(width_m: float, length_m: float, *, compare: bool = True, **change
     return plan_survey(area, config, compare=compare)
 
 
+@pytest.mark.slow
 def test_one_line_fewer_with_many_more_surfacings_is_tried_where_a_surfacing_is_cheap() -> None:
     """Found by an audit: 5 m deep with a 10 s fix wait a surfacing costs about 30 s where a line
     costs 600 s, and line counts below the fewest that met the requirement with 2 spare
     surfacings were never tried: 6 lines with 7 surfacings (3,921 s) were written where 5 with
-    14 took 3,534 s. One line fewer is tried with the most surfacings that keep it shorter,
+    14 took 3,534 s. Fewer lines are tried with the most surfacings that keep them shorter,
     then the fewest that meet it, and the plan written is shorter than the walk's and meets
     the requirement, checked by evaluate's map."""
+    from auvmission.area import area_from_rings
     from auvmission.certainty import certainty_map
 
-    survey = _box_plan(
-        200.0,
-        1200.0,
-        compare=False,
-        survey={"depth_m": 5.0, "angle_deg": 0.0},
-        vehicle={"surface_wait_s": 10.0},
-        optimizer={"cell_m": (25.0, 2.0)},
-    )
+    config = load_config(Path(__file__).resolve().parent.parent / "samples" / "reference" / "mission.toml")
+    config = config.replace("survey", depth_m=5.0).replace("vehicle", surface_wait_s=10.0)
+    east, north = -8.74567335243553, 41.201800990544804  # 1,200 m x 200 m off Leixoes (the audit's)
+    ring = [(-8.76, 41.2), (east, 41.2), (east, north), (-8.76, north), (-8.76, 41.2)]
+    survey = plan_survey(area_from_rings([(ring, [])]), config, compare=False)
     pairs = survey.report["optimizer"]["pairs"]
     walk = next(p for p in pairs if p["confirmed"])
-    assert survey.met and survey.report["lines"] < walk["lines"]
+    # and on down while a count finds a shorter plan (found by a later audit: it stopped at one
+    # line fewer, 5 with 8 surfacings in 3,347 s, where 4 with 13 took 2,883 s)
+    assert survey.met and survey.report["lines"] <= walk["lines"] - 2
     assert survey.timeline.duration_s < walk["estimated_duration_s"]
     config = survey.plan.config
     cmap = certainty_map(prepare(survey.timeline, survey.plan.area_xy, config), config)
@@ -760,3 +761,23 @@ def test_a_max_sigma_no_placement_keeps_is_not_searched() -> None:
     assert optimizer["stopped_by"] == "max_sigma_unreachable" and optimizer["pairs"] == []
     assert optimizer["fallback"] == "fix-every-transect" and not survey.met
     assert "pass max_sigma_m = 0.6 m" in survey.shortfall
+
+
+def test_pairs_too_long_for_the_battery_or_all_pairs_are_said_so() -> None:
+    """Found by a later audit: the battery was not held like the endurance (a probe of 7 lines
+    with 3 surfacings, 76 Wh of 73.6, ruled out 7 with 2, 71.5 Wh, which meets the requirement);
+    and where every pair was too long to search, no candidate was made and the fallback failed
+    an assertion ("a bug in auvmission")."""
+    survey = _box_plan(300.0, 250.0, vehicle={"battery_wh": 92.0}, optimizer={"iterations": 200})
+    assert survey.met and survey.report["lines"] == 7
+    assert survey.summary.energy_wh <= survey.plan.config.vehicle.usable_battery_wh
+    narrow = _box_plan(
+        300.0,
+        250.0,
+        compare=False,
+        survey={"spacing_m": 60.0},
+        vehicle={"endurance_s": 1268.0},
+        optimizer={"iterations": 200, "max_overlap": 0.05},
+    )
+    optimizer = narrow.report["optimizer"]
+    assert not narrow.met and optimizer["stopped_by"] == "no_pair_fits" and optimizer["pairs"] == []
