@@ -37,6 +37,7 @@ __all__ = [
     "last_look_tau_s",
     "max_tau_s",
     "redistribute_surfacings",
+    "setting_sigma_violations",
     "sonar_sigma_violations",
 ]
 
@@ -75,6 +76,19 @@ def sonar_sigma_violations(
     legs = sonar_legs(timeline, mode, payload=payload) if sonar is None else sonar
     tau = last_look_tau_s(timeline, half_cell_m)
     return np.flatnonzero(legs & (model.sigma(tau) > max_sigma_m * (1 + 1e-12)))
+
+
+def setting_sigma_violations(timeline: Timeline, setting: EvaluationSetting) -> NDArray[np.int64]:
+    """:func:`sonar_sigma_violations` of a timeline under an evaluation setting: its navigation
+    model, ``max_sigma_m``, sonar-leg rule, half a cell along and logging commands."""
+    return sonar_sigma_violations(
+        timeline,
+        setting.model,
+        setting.max_sigma_m,
+        mode=setting.sonar_legs,
+        half_cell_m=setting.half_cell_along_m,
+        payload=setting.payload,
+    )
 
 
 @dataclass(frozen=True, slots=True)

@@ -38,7 +38,7 @@ from auvmission.surfacing import (
     greedy_surfacing_result,
     greedy_surfacings,
     redistribute_surfacings,
-    sonar_sigma_violations,
+    setting_sigma_violations,
 )
 from auvmission.time_search import map_only_caveat
 from auvmission.timeline import FlownMission, Timeline
@@ -124,15 +124,7 @@ def _baseline(plan: Plan, config: MissionConfig, name: str, description: str) ->
     timeline = plan.timeline()
     cmap = _map_of(plan, f"the map of baseline {name!r} (report.json's baselines)")
     summary = summarize_mission(mission, timeline, config)
-    setting = EvaluationSetting.from_config(config)
-    over = sonar_sigma_violations(
-        timeline,
-        setting.model,
-        setting.max_sigma_m,
-        mode=setting.sonar_legs,
-        half_cell_m=setting.half_cell_along_m,
-        payload=setting.payload,
-    )
+    over = setting_sigma_violations(timeline, EvaluationSetting.from_config(config))
     return Baseline(
         name=name,
         description=description,

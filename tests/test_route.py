@@ -299,7 +299,7 @@ def test_the_greedy_surfacings_leave_room_for_the_overlap() -> None:
     import warnings
 
     from auvmission.setting import EvaluationSetting
-    from auvmission.surfacing import sonar_sigma_violations
+    from auvmission.surfacing import setting_sigma_violations
 
     config = load_config(SAMPLES / "long-lines" / "mission.toml").replace("survey", surfacing_overlap_m=25.0)
     plan = initial_plan(read_area(SAMPLES / "long-lines" / "area.geojson"), config)
@@ -308,16 +308,7 @@ def test_the_greedy_surfacings_leave_room_for_the_overlap() -> None:
         result = greedy_surfacing_result(plan)
     assert result.split_transects
     timeline = plan.with_surfacings(result.positions).timeline()
-    setting = EvaluationSetting.from_config(config)
-    over = sonar_sigma_violations(
-        timeline,
-        setting.model,
-        setting.max_sigma_m,
-        mode=setting.sonar_legs,
-        half_cell_m=setting.half_cell_along_m,
-        payload=setting.payload,
-    )
-    assert not len(over)
+    assert not len(setting_sigma_violations(timeline, EvaluationSetting.from_config(config)))
 
 
 @pytest.mark.parametrize(
