@@ -40,14 +40,18 @@ resolution is the answer.
 * A pair still near the requirement after that is annealed again on the map's own cells (a fine
   stage, ``COARSE_SHARE`` of the pair's steps being kept for it), from its polished chain ends:
   there the search map is the full map but for the quadrature.
-* A pair whose estimate passes the usable endurance (by ``BUDGET_SLACK``) is not searched, and
-  a probe too long for it tries fewer lines, not more: a pair that fails on its budget rules out
-  no shorter pair.
+* A pair whose estimate passes the usable endurance, or whose estimated energy passes the
+  usable battery (by ``BUDGET_SLACK``), is not searched, and a probe too long for them takes
+  fewer spare surfacings or tries fewer lines, not more: a pair that fails on its budget rules
+  out no shorter pair (``no_pair_fits`` when every pair is too long).
 * Once the walk has a plan, one line fewer than its fewest is tried with as many surfacings as
   keep it shorter than that plan (at most ``MAX_FEWER_FIXES`` more than the walk tried), then
-  the fewest of them that meet the requirement, by bisection, with random numbers of its own
-  (the walk before it is unchanged): where a surfacing costs little beside a line (a shallow
-  survey, a short fix wait) many surfacings on fewer lines are the shorter mission.
+  the fewest of them that meet the requirement, by bisection, and on down a line at a time while
+  a count finds a shorter plan, with random numbers of its own (the walk before it is
+  unchanged): where a surfacing costs little beside a line (a shallow survey, a short fix wait)
+  many surfacings on fewer lines are the shorter mission.
+* Where no placement keeps ``max_sigma_m`` (the error passes it within one descent after a fix)
+  nothing is searched: no plan can meet the requirement (``max_sigma_unreachable``).
 * The two baselines are scored too, and one shorter than the search's plan that meets the
   requirement with the replay margin is written instead (``optimizer.fallback`` names it).
 * When the walk ends with no plan that meets the requirement (its step or work budget spent, or
@@ -303,8 +307,9 @@ def optimize_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
         return cand, full, met
 
     def too_long(n: int, k: int) -> bool:
-        """Whether a pair's estimate passes the usable endurance, or the least energy it can take
-        passes the usable battery, by more than ``BUDGET_SLACK``: no spacing brings it within
+        """Whether a pair's estimate passes the usable endurance, or its estimated energy (the
+        line count's energy without surfacings, and each surfacing's) passes the usable battery,
+        by more than ``BUDGET_SLACK``: no spacing brings it within
         (found by an audit, with ``covered_over_budget``; the battery by a later one: a probe
         of 7 lines with 3 surfacings, 76 Wh of 73.6, ruled out 7 with 2, 71.5 Wh, which met it)."""
         vehicle = config.vehicle
@@ -402,7 +407,8 @@ def optimize_time(base: Plan, *, progress: Progress | None = None) -> TimeOptimi
         shallow survey with a short fix wait a surfacing costs a twentieth of a line, and 5
         lines with 14 surfacings took 3,534 s where the walk wrote 6 with 7 in 3,921 s). Its
         most surfacings are tried first; when they meet the requirement the fewest that do is
-        bisected for. Its own random numbers: the walk before it is as it was."""
+        bisected for, and the next count down is tried against that plan. Its own random
+        numbers: the walk before it is as it was."""
         nonlocal rng
         best: tuple[TimeCandidate, CertaintyMap] | None = None
         index = counts.index(feasible)
