@@ -404,6 +404,8 @@ def along_track_exposure(
     path_xy: NDArray[np.float64],
     surfacings: tuple[float, ...],
     config: MissionConfig,
+    *,
+    no_go_xy: Any = None,
 ) -> AlongTrackExposure:
     """The :class:`AlongTrackExposure` of a planned route: its timeline, its area in the plane,
     and its surfacings as positions on the pattern's path ``path_xy`` (vertex index plus the
@@ -413,7 +415,8 @@ def along_track_exposure(
     dive's largest error on a sonar leg. The sonar runs' starts and ends away from those split
     points (farther than the overlap, the acceptance radius and a metre) are the lines' ends, at
     the error when the vehicle is there; one nearer a hole of the area than its outline is on a
-    no-go zone.
+    no-go zone, and so is one on the edge of ``no_go_xy`` (no-go zones beside the area, which is
+    cut by them: a campaign block's share of an island; no line is flown past them either).
     """
     from statistics import NormalDist
 
@@ -449,9 +452,12 @@ def along_track_exposure(
     holes = shapely.MultiLineString([ring.coords for poly in polygons for ring in poly.interiors])
     outline = shapely.MultiLineString([poly.exterior.coords for poly in polygons])
     on_hole = np.zeros(len(ends_xy), bool)
-    if not holes.is_empty and len(ends_xy):
-        points = shapely.points(ends_xy)
+    points = shapely.points(ends_xy) if len(ends_xy) else None
+    if not holes.is_empty and points is not None:
         on_hole = shapely.distance(points, holes) < shapely.distance(points, outline)
+    if no_go_xy is not None and not no_go_xy.is_empty and points is not None:
+        # a line's end at the edge the area shares with a no-go zone beside it
+        on_hole |= shapely.distance(points, no_go_xy) <= 1.0
     sigma = model.sigma(tau) if len(tau) else np.empty(0)
     outer, hole = line_end & ~on_hole, line_end & on_hole
     return AlongTrackExposure(

@@ -252,7 +252,12 @@ def plan_survey(
         if caveat:
             warnings.warn(caveat, AuvMissionWarning, stacklevel=2)
     along = along_track_exposure(
-        timeline, the_plan.area_xy, the_plan.pattern.path_xy, the_plan.surfacings, config
+        timeline,
+        the_plan.area_xy,
+        the_plan.pattern.path_xy,
+        the_plan.surfacings,
+        config,
+        no_go_xy=the_plan.no_go_xy,
     )
     if compare:
         told("mapping the two baselines")

@@ -657,3 +657,34 @@ def test_the_along_track_note_names_what_can_cover_it() -> None:
     assert terrain is not None and "terrain following (altitude_m > 0) cannot fly" in terrain
     close = AlongTrackExposure(1.0, 24.84 / 2.8, 2.8, 5.0, 24.8, 4).note()
     assert close is not None and "surfacing_overlap_m = 24.8 does not cover (at least 24.9 m does)" in close
+
+
+def test_a_line_end_on_a_no_go_zone_beside_the_area_is_uncovered() -> None:
+    """A campaign block's share of an island is a no-go zone beside its area, not a hole of it,
+    and no line is flown past it either: a line's end on it is uncovered by run_out_m, as one on
+    a hole is (the exposure took it for the outline's, covered by 30 m of run-out)."""
+    from metric_area import area_from_metres
+
+    from auvmission.config_file import load_config
+    from auvmission.plan import initial_plan
+    from auvmission.surfacing import greedy_surfacing_result
+
+    config = load_config(Path(__file__).resolve().parent.parent / "samples" / "reference" / "mission.toml")
+    config = config.replace("survey", angle_deg=90.0, run_out_m=30.0)  # lines east-west
+    island = area_from_metres([(350.0, 200.0), (450.0, 200.0), (450.0, 280.0), (350.0, 280.0)])
+    box = area_from_metres([(0.0, 0.0), (400.0, 0.0), (400.0, 500.0), (0.0, 500.0)])
+    area = box.difference(island)  # the island cuts the box's east edge: a notch, not a hole
+    plan = initial_plan(area, config, no_go=island)
+    plan = plan.with_surfacings(greedy_surfacing_result(plan, warn=False).positions)
+    exposure = _exposure(plan)
+    from auvmission.replay import along_track_exposure
+
+    beside = along_track_exposure(
+        plan.timeline(),
+        plan.area_xy,
+        plan.pattern.path_xy,
+        plan.surfacings,
+        plan.config,
+        no_go_xy=plan.no_go_xy,
+    )
+    assert exposure.hole_ends == 0 and beside.hole_ends > 0 and not beside.covered
