@@ -297,10 +297,9 @@ def _terrain_depth_findings(
     vehicle follows the seabed there, so the leg's deepest point is the deepest seabed sampled
     along it (on the grid) less the altitude, wherever it lies between the leg's ends; the error
     the depth frames give for an item too deep (``too-deep``); and one for each such leg that
-    comes up to less than ``MIN_WAYPOINT_DEPTH_M`` of depth, over a seabed shallower than the
-    altitude and that (``too-shallow``). A leg's start is the previous
-    leg's end (or a depth-frame item, which :func:`check_items` judges), and a hold stays where
-    its leg ended: neither is judged again."""
+    the seabed brings up to less than ``MIN_WAYPOINT_DEPTH_M`` of depth (``too-shallow``). A
+    leg's start is the previous leg's end (or a depth-frame item, which :func:`check_items`
+    judges), and a hold stays where its leg ended: neither is judged again."""
     path, depths, altitudes = flown_path(timeline)
     if altitudes is None:
         return []

@@ -291,7 +291,7 @@ def layout(
         raise InputError(
             f"no sortie can hold a block of two lines: a sortie's max_mission_items = "
             f"{config.vehicle.max_mission_items} (less the {FIXED_ITEMS} items every mission has) holds "
-            f"{max(item_lines, 0)} line(s) of at least {bare_items_per_line(first):.1f} items each (their "
+            f"{max(item_lines, 0)} line(s) of at least {bare:.1f} items each (their "
             "ends and sonar switches, without a surfacing); raise max_mission_items"
         )
     if best is None:
