@@ -351,7 +351,7 @@ def plan_editing_losses(text: str) -> list[str]:
     >>> [loss] = plan_editing_losses('{"mission": {"items": [{"type": "ComplexItem", '
     ...     '"complexItemType": "survey", "TransectStyleComplexItem": {"Items": [{}, {}]}}]}}')
     >>> loss.split(":")[0]
-    'its survey (mission item 1) is written as the 2 simple items QGroundControl generated for it'
+    'its survey (mission items 1 to 2) is written as the 2 simple items QGroundControl generated for it'
     """
     entries = _mission_object(text).get("items")
     if not isinstance(entries, list):
@@ -364,22 +364,29 @@ def plan_editing_losses(text: str) -> list[str]:
         if isinstance(entry, dict) and entry.get("AltitudeMode") == 3:
             above_terrain += 1
 
-    for number, entry in enumerate(entries, start=1):
+    seq = 1  # the mission item the entry becomes (home is item 0)
+    for entry in entries:
         if not isinstance(entry, dict):
+            seq += 1
             continue
         if entry.get("type") == "ComplexItem":
             transect = entry.get("TransectStyleComplexItem")
             generated = transect.get("Items") if isinstance(transect, dict) else None
             count = len(generated) if isinstance(generated, list) else 0
+            # numbered as the mission written is (found by an audit: the entry's place in the
+            # file's items array was given, and a second survey named an item of the first)
+            where = f"mission items {seq} to {seq + count - 1}" if count > 1 else f"mission item {seq}"
             losses.append(
-                f"its {entry.get('complexItemType')} (mission item {number}) is written as the "
+                f"its {entry.get('complexItemType')} ({where}) is written as the "
                 f"{counted(count, 'simple item')} QGroundControl generated for it: its polygon and "
                 "settings are not kept"
             )
             for inner in generated or []:
                 counts_above_terrain(inner)
+            seq += count
         else:
             counts_above_terrain(entry)
+            seq += 1
     if above_terrain:
         losses.append(
             f"{counted(above_terrain, 'item')} of AltitudeMode 3 (calculated above terrain) "
@@ -616,8 +623,9 @@ def _plan_geofence(doc: Any, source: str) -> list[MissionItem]:
             )
         return []
     _version(doc, PLAN_FENCE_VERSION, "geoFence", source)
+    _required(doc, ("circles", "polygons"), where)
     fence: list[MissionItem] = []
-    polygons, circles = doc.get("polygons", []), doc.get("circles", [])
+    polygons, circles = doc["polygons"], doc["circles"]
     for key, value in (("polygons", polygons), ("circles", circles)):
         if not isinstance(value, list):
             raise InputError(f"{where}: {key} must be an array, not {json_kind(value)}")
@@ -667,6 +675,17 @@ def _plan_geofence(doc: Any, source: str) -> list[MissionItem]:
     return fence
 
 
+def _required(doc: dict[str, Any], keys: tuple[str, ...], where: str) -> None:
+    """Refuse an object without one of ``keys``, as QGroundControl's loader refuses it (found by
+    an audit: a geoFence without polygons was read as one with none)."""
+    missing = [key for key in keys if key not in doc]
+    if missing:
+        raise InputError(
+            f"{where}: it has no {' and no '.join(missing)} (QGroundControl requires "
+            f"{'them' if len(keys) > 1 else 'it'} and refuses the plan without)"
+        )
+
+
 def _plan_latlon(point: Any, where: str) -> tuple[float, float]:
     if not isinstance(point, list) or len(point) not in (2, 3):
         raise InputError(f"{where}: a point must be [lat, lon]")
@@ -688,7 +707,8 @@ def _plan_rally(doc: Any, source: str) -> list[MissionItem]:
             )
         return []
     _version(doc, PLAN_RALLY_VERSION, "rallyPoints", source)
-    points = doc.get("points", [])
+    _required(doc, ("points",), where)
+    points = doc["points"]
     if not isinstance(points, list):
         raise InputError(f"{where}: points must be an array, not {json_kind(points)}")
     rally = []
@@ -786,6 +806,16 @@ def parse_plan(text: str, *, source: str = "mission") -> Mission:
     home = mission.get("plannedHomePosition")
     if not (isinstance(home, list) and len(home) == 3):
         raise InputError(f"{source}: plannedHomePosition must be [lat, lon, alt]")
+    if home[0] is None and home[1] is None:
+        # QGroundControl writes a home it does not know as nulls and loads them as an invalid
+        # coordinate (found by an audit: refused as "must be a number")
+        warnings.warn(
+            f"{source}: plannedHomePosition has no position (null): home is not set (the vehicle "
+            "sets its own when it arms)",
+            AuvMissionWarning,
+            stacklevel=2,
+        )
+        home = [0.0, 0.0, 0.0 if home[2] is None else home[2]]
     lat, lon = (json_number(v, "plannedHomePosition", source) for v in home[:2])
     alt = json_number(home[2], "plannedHomePosition altitude", source, allow_null=True)
     if "items" not in mission:

@@ -181,8 +181,11 @@ def parse_waypoints(text: str, *, source: str = "mission") -> Mission:
     if not rows or not rows[0][1].startswith("QGC WPL"):
         raise InputError(f"{source}: not a QGC WPL file (the first line must be 'QGC WPL 110')")
     version = rows[0][1].split()[-1]
-    if rows[0][1].split() != ["QGC", "WPL", "110"]:
-        raise InputError(f"{source}: QGC WPL version {version[:20]!r} is not supported (use 110)")
+    # QGC WPL 120 is an older QGroundControl's file: no home line (found by an audit: refused,
+    # where QGroundControl reads it, and editing its header to 110 reads its first item as home)
+    no_home = rows[0][1].split() == ["QGC", "WPL", "120"]
+    if rows[0][1].split() != ["QGC", "WPL", "110"] and not no_home:
+        raise InputError(f"{source}: QGC WPL version {version[:20]!r} is not supported (use 110 or 120)")
     parsed: list[tuple[int, int, MissionItem]] = []  # (line, seq, item)
     flagged: list[int] = []  # lines after the first with current set
     for line_no, line in rows[1:]:
@@ -199,7 +202,12 @@ def parse_waypoints(text: str, *, source: str = "mission") -> Mission:
             where, command, frame, values[4], values[5], values[6], tuple(values[:4]), autocontinue
         )
         parsed.append((line_no, seq, item))
-    if parsed and parsed[0][1] != 0 and parsed[0][2].command not in FENCE_COMMANDS | RALLY_COMMANDS:
+    if (
+        not no_home
+        and parsed
+        and parsed[0][1] != 0
+        and parsed[0][2].command not in FENCE_COMMANDS | RALLY_COMMANDS
+    ):
         raise InputError(
             f"{source}, line {parsed[0][0]}: the first item has sequence number {parsed[0][1]}, not 0: "
             "the file has no home line (item 0), and reading this item as home would leave it out of "
@@ -230,7 +238,37 @@ def parse_waypoints(text: str, *, source: str = "mission") -> Mission:
             AuvMissionWarning,
             stacklevel=2,
         )
+    if no_home:
+        parsed = _home_put_in_front(parsed, source)
     return _split_types(parsed, source)
+
+
+def _home_put_in_front(
+    parsed: list[tuple[int, int, MissionItem]], source: str
+) -> list[tuple[int, int, MissionItem]]:
+    """The lines of a QGC WPL 120 file read as QGroundControl's ``_loadTextMissionFile`` reads
+    them: every line a mission item, an unset home put in front, and each DO_JUMP's target (a
+    whole number, as QGroundControl casts it) moved up one to stay on its item."""
+    items = []
+    moved = 0
+    for _, _, item in parsed:
+        target = item.params[0]
+        if item.command == DO_JUMP and math.isfinite(target) and 0 <= target < 65535:
+            item = dataclasses.replace(item, params=(float(int(target) + 1), *item.params[1:]))
+            moved += 1
+        items.append(item)
+    named = "its target" if moved == 1 else "their targets"
+    jumps = f", and {counted(moved, 'DO_JUMP')} moved up one to stay on {named}" if moved else ""
+    warnings.warn(
+        f"{source}: QGC WPL 120 (an older QGroundControl's file) has no home line: read as "
+        f"QGroundControl reads it, every line a mission item and home not set{jumps}",
+        AuvMissionWarning,
+        stacklevel=3,
+    )
+    home_line = parsed[0][0] if parsed else 1
+    return [(home_line, 0, UNSET_HOME)] + [
+        (line, seq, it) for (line, seq, _), it in zip(parsed, items, strict=True)
+    ]
 
 
 def _split_types(parsed: list[tuple[int, int, MissionItem]], source: str) -> Mission:

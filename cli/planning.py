@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 import warnings
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -578,6 +579,13 @@ def convert(
     mission = read_mission(in_path)
     if out_path.suffix.lower() not in formats.MISSION_SUFFIXES:
         raise DomainError(f"{out_path} has an unknown type: use one of {', '.join(formats.MISSION_SUFFIXES)}")
+    if out_path.exists() and os.path.samefile(in_path, out_path):
+        # found by an audit: a .plan converted onto itself lost its survey polygons, the only
+        # copy of them, with a warning and exit 0
+        raise DomainError(
+            f"{out_path} is the file being converted: write the conversion to another file "
+            "(a conversion may leave out what only the source holds)"
+        )
     if speed_mps is not None and out_path.suffix.lower() != ".plan":  # found by an audit: ignored
         raise DomainError(
             f"--speed sets a .plan's cruise speed; {out_path.suffix} files have no place for it "

@@ -546,14 +546,16 @@ def test_convert_says_what_qgroundcontrols_editing_loses(suffix: str, tmp_path: 
             "Items": [_wp(41.2, -8.7, -10.0, 3, 2), _wp(41.201, -8.7, -10.0, 3, 3)],
         },
     }
-    src = _plan_file(tmp_path / "s.plan", [above, survey], home=[41.2, -8.7, 584.0])
+    # found by a later audit: a second survey was named by its place in the file's items array
+    # (item 3 here), not as the mission written numbers it (items 4 to 5)
+    src = _plan_file(tmp_path / "s.plan", [above, survey, survey], home=[41.2, -8.7, 584.0])
     out = tmp_path / f"o{suffix}"
     result = CliRunner().invoke(main, ["convert", str(src), str(out)])
     assert result.exit_code == 0, result.output
-    assert (
-        "its survey (mission item 2) is written as the 2 simple items QGroundControl generated"
-        in result.stderr
-    )
+    for where in ("mission items 2 to 3", "mission items 4 to 5"):
+        assert (
+            f"its survey ({where}) is written as the 2 simple items QGroundControl generated" in result.stderr
+        )
     assert "1 item of AltitudeMode 3 (calculated above terrain) keeps the AMSL altitude" in result.stderr
     plain = _plan_file(tmp_path / "p.plan", [_wp(41.2, -8.7, -10.0, 3, 1)], home=[41.2, -8.7, 0.0])
     quiet = CliRunner().invoke(main, ["convert", str(plain), str(out)])

@@ -626,6 +626,46 @@ def test_a_wpl_mission_without_its_home_line_is_refused_not_read_one_waypoint_sh
         parse_waypoints(text + "\n")
 
 
+def test_a_qgc_wpl_120_file_is_read_as_qgroundcontrol_reads_it() -> None:
+    """Found by an audit: refused, where QGroundControl's ``_loadTextMissionFile`` reads it as a
+    mission without a home line (every line an item, each DO_JUMP's target moved up one); an
+    operator who edited its header to 110 would lose its first waypoint to home."""
+    jump = "3\t0\t2\t177\t1\t2\t0\t0\t0\t0\t0\t1"
+    lines = ["QGC WPL 120", *(_WP.format(seq=k, lat=f"43.10{k}") for k in range(3)), jump]
+    with pytest.warns(AuvMissionWarning, match="QGC WPL 120 .* has no home line: read as QGroundControl"):
+        mission = parse_waypoints("\n".join(lines) + "\n")
+    assert not mission.home_set and len(mission.items) == 4
+    assert [it.lat_deg for it in mission.items[:3]] == [43.1, 43.101, 43.102]
+    assert mission.items[3].params[0] == 2.0  # item 1 of the file: 43.101, now seq 2
+    assert mission.all_items[2].lat_deg == 43.101
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert parse_waypoints(waypoints_text(mission)) == mission  # written as 110, the same mission
+    with pytest.raises(InputError, match=r"QGC WPL version '130' is not supported \(use 110 or 120\)"):
+        parse_waypoints("QGC WPL 130\n" + _HOME + "\n")
+
+
+def test_a_plan_without_qgroundcontrol_s_required_fence_or_rally_keys_is_refused() -> None:
+    """Found by an audit: a geoFence without polygons (or rallyPoints without points) was read as
+    one with none, where QGroundControl refuses the plan."""
+    with pytest.raises(InputError, match=r"geoFence: it has no polygons \(QGroundControl requires them"):
+        parse_plan(_plan([_simple()], fence={"circles": [], "version": 2}))
+    with pytest.raises(InputError, match=r"rallyPoints: it has no points \(QGroundControl requires it"):
+        parse_plan(_plan([_simple()], rally={"version": 2}))
+
+
+def test_a_plan_s_null_planned_home_position_is_read_as_home_not_set() -> None:
+    """Found by an audit: QGroundControl writes a home it does not know as nulls and loads them
+    as an invalid coordinate; they were refused as "must be a number"."""
+    with pytest.warns(
+        AuvMissionWarning, match=r"plannedHomePosition has no position \(null\): home is not set"
+    ):
+        mission = parse_plan(_plan([_simple()], home=(None, None, None)))
+    assert not mission.home_set and len(mission.items) == 1
+    with pytest.raises(InputError, match="plannedHomePosition must be a number, not null"):
+        parse_plan(_plan([_simple()], home=(41.2, None, 0.0)))
+
+
 def test_a_current_flag_after_home_is_said_not_to_be_kept() -> None:
     text = "\n".join(["QGC WPL 110", _HOME, _WP.format(seq=1, lat=43.101).replace("\t0\t3", "\t1\t3", 1)])
     with pytest.warns(AuvMissionWarning, match="line 3: its current flag is set .* it is not kept"):

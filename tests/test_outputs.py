@@ -597,6 +597,18 @@ def test_convert_refuses_a_bad_output_in_one_line(quick, tmp_path: Path) -> None
     assert not (tmp_path / "new.plan").exists()
 
 
+def test_convert_refuses_to_write_over_the_file_it_converts(quick, tmp_path: Path) -> None:
+    """Found by an audit: a .plan converted onto itself lost its survey polygons (the only copy),
+    with a warning and exit 0; through a second name (a symbolic link) too."""
+    src = tmp_path / "m.waypoints"
+    src.write_bytes(quick["mission"].read_bytes())
+    (tmp_path / "link.waypoints").symlink_to(src)
+    for out in (src, tmp_path / "link.waypoints"):
+        result = CliRunner().invoke(main, ["convert", str(src), str(out)])
+        assert_one_error_line(result, "is the file being converted: write the conversion to another file")
+    assert src.read_bytes() == quick["mission"].read_bytes()
+
+
 def test_check_folder_leaves_nothing_behind(tmp_path: Path) -> None:
     check_folder(tmp_path / "a" / "b", SURVEY_FILES)
     check_folder(tmp_path, SURVEY_FILES)
