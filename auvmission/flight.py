@@ -27,6 +27,7 @@ from auvmission.item_rules import (
     ardusub_skips,
     is_navigation,
     jump_target_valid,
+    stored_circle,
     stored_hold_s,
     time_of_day,
 )
@@ -77,6 +78,15 @@ def _within_s(to_target_m: float, travel_m: float, leg_s: float, within_m: float
         return math.inf
     return leg_s * short / travel_m
 
+
+#: AC_Circle's turn rate (deg/s, CIRCLE_RATE's default): a circle of a small radius is flown
+#: at it, slower than the vehicle's speed.
+CIRCLE_RATE_DEG_S = 20.0
+#: A modelled circle's turn is flown as a polygon of sides about this long (m), 16 to 72 of them
+#: (a 16-gon is 0.6 % shorter than its circle; its legs are timed as the circle's arcs).
+CIRCLE_SIDE_M = 20.0
+CIRCLE_MIN_SIDES = 16
+CIRCLE_MAX_SIDES = 72
 
 #: DO_CHANGE_SPEED speed types (param1, MAVLink's SPEED_TYPE) that set a vertical speed: climb
 #: and descent.
@@ -130,6 +140,9 @@ class Flight:
     #: The seabed depth at points (the mission file's bathymetry), for a terrain-frame item at
     #: 0, 0: "here", its depth read where the vehicle is when it gets there.
     seabed: Callable[[NDArray[np.float64]], NDArray[np.float64]] | None = None
+    #: The radius (m) a NAV_LOITER_TURNS of radius 0 circles at: the last circle's (AC_Circle
+    #: keeps it), CIRCLE_RADIUS before any.
+    circle_radius_m: float = 10.0
 
     def move(
         self,
@@ -192,6 +205,44 @@ class Flight:
             )
         )
         self.pos, self.depth, self.t = target, target_depth, self.t + duration
+
+    def circle(self, seq: int, params: list[float]) -> None:
+        """ArduSub's ``do_circle`` and ``verify_circle`` (found by an audit: a NAV_LOITER_TURNS
+        was flown as a waypoint, and 100 turns at depth, about 6,300 s, took no time): to the
+        circle's edge nearest the vehicle, then the whole turns the mission library keeps round
+        the centre, back to where they began (none: on at once). AC_Circle flies a turn at the
+        vehicle's speed, or at its rate (CIRCLE_RATE) where that is slower; the turns are flown
+        as a polygon of timed legs at the centre's depth. A radius of 0 is the last circle's, or
+        CIRCLE_RADIUS before any."""
+        centre = self.target_of(seq)
+        depth, alt = self.depth_of(seq), self.alt_of(seq)
+        turns, radius = stored_circle(params[0], params[2])
+        r = float(radius) if radius > 0 else self.circle_radius_m
+        self.circle_radius_m = r
+        dx, dy = self.pos[0] - centre[0], self.pos[1] - centre[1]
+        away = math.hypot(dx, dy)
+        a0 = math.atan2(dy, dx) if away > 0.0 else self._heading() + math.pi  # behind the vehicle
+        edge = (centre[0] + r * math.cos(a0), centre[1] + r * math.sin(a0))
+        self.move(seq, edge, depth, 0.0, alt)
+        if turns == 0:
+            return
+        omega = min(math.radians(CIRCLE_RATE_DEG_S), self.speed / r)  # rad/s
+        sides = min(CIRCLE_MAX_SIDES, max(CIRCLE_MIN_SIDES, math.ceil(2.0 * math.pi * r / CIRCLE_SIDE_M)))
+        step = (1.0 if params[2] < 0 else -1.0) * 2.0 * math.pi / sides  # clockwise unless radius < 0
+        speed, saved = 2.0 * r * math.sin(math.pi / sides) * sides * omega / (2.0 * math.pi), self.speed
+        self.speed = speed
+        for k in range(1, turns * sides + 1):
+            a = a0 + step * k
+            self.move(seq, (centre[0] + r * math.cos(a), centre[1] + r * math.sin(a)), depth, 0.0, alt)
+        if self.speed == speed:  # no DO_CHANGE_SPEED ran on the way round
+            self.speed = saved
+
+    def _heading(self) -> float:
+        """The direction (rad from east) of the last leg that moved, else east."""
+        for x0, y0, x1, y1, *_ in reversed(self.rows):
+            if (x1, y1) != (x0, y0):
+                return math.atan2(y1 - y0, x1 - x0)
+        return 0.0
 
     def hold(self, seq: int, seconds: float) -> None:
         if self.gate:  # held at the destination: within any distance of it
@@ -464,6 +515,8 @@ class Flight:
             self.move(seq, self.target_of(seq), self.depth_of(seq), target_alt=self.alt_of(seq))
             self.unsupported[seq] = f"{command_name(cmd)} (the vehicle would stay here; replay stops)"
             return None
+        elif cmd == NAV_LOITER_TURNS and self.vehicle.profile == Profile.ARDUSUB:
+            self.circle(seq, params)
         elif cmd == NAV_LOITER_TURNS:
             self.move(seq, self.target_of(seq), self.depth_of(seq), target_alt=self.alt_of(seq))
             self.unsupported[seq] = f"{command_name(cmd)} (flown as a waypoint, turns not modelled)"

@@ -78,6 +78,7 @@ __all__ = [
     "is_navigation",
     "jump_target_valid",
     "payload_frame_refusal",
+    "stored_circle",
     "stored_hold_s",
     "time_of_day",
 ]
@@ -578,6 +579,21 @@ def stored_hold_s(seconds: float) -> float:
     return float(_c_int(seconds, 16, False))
 
 
+def stored_circle(turns: float, radius: float) -> tuple[int, int]:
+    """The whole turns and the radius (m) ArduSub circles of a NAV_LOITER_TURNS's param1 and
+    param3: the mission library keeps MIN(255, turns) in the low byte of ``cmd.p1``, truncated,
+    and the radius in its high byte, whole metres up to 255 and tens beyond (with a flag that
+    ArduSub's ``do_circle`` does not read: it circles at a tenth of such a radius).
+
+    >>> stored_circle(2.7, 20.9), stored_circle(300.0, -40.0), stored_circle(3.0, 1000.0)
+    ((2, 20), (255, 40), (3, 100))
+    """
+    kept_turns = _c_int(min(255.0, turns), 16, False) & 0xFF
+    size = abs(radius) if math.isfinite(radius) else 0.0
+    kept_radius = int(size) if size <= 255.0 else min(255, int(size * 0.1))
+    return kept_turns, kept_radius
+
+
 def _c_int(value: float, bits: int, signed: bool) -> int:
     """A parameter as AP_Mission's C conversion to a small integer stores it (truncated; NaN and
     out-of-range values as 0, which is what the firmware's conversion gives on its boards)."""
@@ -765,8 +781,9 @@ def _circle_findings(seq: int, item: MissionItem, name: str) -> list[Finding]:
     ``do_circle`` reads the high byte as metres without the flag, and ``verify_circle`` ends the
     item after the low byte's turns (0: as soon as it reaches the circle's edge)."""
     turns, radius = item.params[0], item.params[2]
+    kept, flown = stored_circle(turns, radius)
     found: list[Finding] = []
-    if _finite(turns) and turns != float(kept := _c_int(min(255.0, turns), 16, False) & 0xFF):
+    if _finite(turns) and turns != float(kept):
         what = "leaves as soon as it reaches the circle's edge" if kept == 0 else f"circles {kept} turn(s)"
         found.append(
             Finding(
@@ -778,7 +795,6 @@ def _circle_findings(seq: int, item: MissionItem, name: str) -> list[Finding]:
             )
         )
     if _finite(radius) and abs(radius) > 255.0:
-        flown = min(255, int(abs(radius) * 0.1))
         found.append(
             Finding(
                 "warning",

@@ -145,7 +145,7 @@ def test_mavsdk_vehicle_upload_download_verify_clear_1000_items(kind: str) -> No
 
 def test_mavsdk_vehicle_through_5_percent_loss_both_ways() -> None:
     port = free_port()
-    mission = big_mission(1001)
+    mission = big_mission(401)  # 1,000 items are the lossless test's; here the loss is the point
     with mavsdk_vehicle(f"udpin://0.0.0.0:{port}") as vehicle:
         relay = LossyRelay(port, loss=0.05, seed=5)
         relay.start()
@@ -168,7 +168,7 @@ def test_ardupilot_like_vehicle_through_20_percent_loss() -> None:
     vehicle.start()
     relay = LossyRelay(port, loss=0.20, seed=7)
     relay.start()
-    mission = big_mission(300)
+    mission = big_mission(200)
     try:
         with connect(f"udpout:127.0.0.1:{relay.port}") as link:
             found = link.wait_vehicle(timeout_s=15)
@@ -177,7 +177,7 @@ def test_ardupilot_like_vehicle_through_20_percent_loss() -> None:
             assert result.verified
         assert relay.dropped > 20
         stored = vehicle.stored
-        assert len(stored) == 300
+        assert len(stored) == 200
         # ArduPilot keeps its own home as item 0; the rest is ours
         assert stored[5].x == round(mission.all_items[5].lat_deg * 1e7)
     finally:

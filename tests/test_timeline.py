@@ -15,7 +15,7 @@ from auvmission.certainty import evaluate_mission
 from auvmission.config import MissionConfig, PayloadConfig
 from auvmission.config_file import load_config
 from auvmission.errors import InputError
-from auvmission.items import DO_SET_RELAY, DO_SET_SERVO, FRAME_MISSION, Mission, MissionItem
+from auvmission.items import DO_SET_RELAY, DO_SET_SERVO, FRAME_MISSION, NAV_LOITER_TURNS, Mission, MissionItem
 from auvmission.projection import Projection
 from auvmission.timeline import Timeline, build_timeline
 from auvmission.timeline_queries import logging_legs, sonar_legs
@@ -503,3 +503,49 @@ def test_a_loop_of_jumps_alone_past_64_ends_the_mission_as_ardupilot_does() -> N
         assert [s for s, why in ended.unsupported if "past the 64 jumps" in why] == [2]
     for repeat in (3.0, 63.0):
         assert float(flown(repeat).depth1_m[-1]) == pytest.approx(0.0), repeat
+
+
+def test_ardusub_circles_a_loiter_turns_its_whole_turns_at_its_speed_or_rate() -> None:
+    """Found by an audit: a NAV_LOITER_TURNS was flown as a waypoint, and 100 turns at depth took
+    no time, so evaluate, check and replay --check passed a mission whose error grew to 100 m.
+    ArduSub's do_circle goes to the circle's edge nearest the vehicle and circles the whole turns
+    AP_Mission keeps, at the vehicle's speed or at AC_Circle's 20 deg/s where that is slower."""
+    home = MissionItem(16, 0, 41.2, -8.76, 0.0)
+    proj = Projection.from_crs("EPSG:32629")
+    vehicle = MissionConfig().vehicle  # 1.5 m/s
+    start = MissionItem(16, 3, 41.2, -8.76, -10.0)
+    centre = (41.2005, -8.76)  # about 55 m north of start
+
+    def flown(p1: float, p3: float) -> Timeline:
+        circle = MissionItem(NAV_LOITER_TURNS, 3, *centre, -10.0, (p1, 0.0, p3, 0.0))
+        return build_timeline(Mission(home, (start, circle)), proj, vehicle)
+
+    cx, cy = proj.to_xy([centre[1]], [centre[0]])
+    sx, sy = proj.to_xy([-8.76], [41.2])
+    to_edge_s = (math.dist((cx[0], cy[0]), (sx[0], sy[0])) - 20.0) / vehicle.speed_mps
+    wide = flown(3.7, 20.0)  # 3 whole turns of 20 m at 1.5 m/s (the rate allows 7 m/s)
+    assert wide.t1_s[-1] - wide.t0_s[1] == pytest.approx(to_edge_s + 3 * 2 * math.pi * 20.0 / 1.5, rel=1e-6)
+    ends = wide.xy1[wide.seq == 2]
+    radii = np.hypot(ends[:, 0] - cx[0], ends[:, 1] - cy[0])
+    assert np.allclose(radii, 20.0, atol=1e-6) and len(ends) == 1 + 3 * 16  # to the edge, a 16-gon each turn
+    assert np.allclose(ends[-1], ends[0], atol=1e-6)  # back where the turns began
+
+    # clockwise seen from above for a positive radius, counter-clockwise for a negative one
+    def turning(p3: float) -> float:  # the z of the cross product of the last two legs
+        (ax, ay), (bx, by) = np.diff(flown(1.0, p3).xy1[-3:], axis=0)
+        return float(ax * by - ay * bx)
+
+    turn_of = {p3: turning(p3) for p3 in (20.0, -20.0)}
+    assert turn_of[20.0] < 0.0 < turn_of[-20.0]
+    tight = flown(2.0, 2.0)  # 2 m: the rate (20 deg/s, 18 s a turn) is slower than 1.5 m/s
+    assert tight.t1_s[-1] - tight.t0_s[1] == pytest.approx(
+        (math.dist((cx[0], cy[0]), (sx[0], sy[0])) - 2.0) / 1.5 + 2 * 18.0, rel=1e-6
+    )
+    none = flown(0.0, 20.0)  # no turns: on as soon as it reaches the edge
+    assert none.t1_s[-1] - none.t0_s[1] == pytest.approx(to_edge_s, rel=1e-6)
+    generic = build_timeline(
+        Mission(home, (start, MissionItem(NAV_LOITER_TURNS, 3, *centre, -10.0, (3.0, 0.0, 20.0, 0.0)))),
+        proj,
+        MissionConfig().replace("vehicle", profile="generic").vehicle,
+    )
+    assert "turns not modelled" in dict(generic.unsupported)[2]
