@@ -104,11 +104,11 @@ def evaluate(
         output_pending(out_dir)
     with progress_bar("Monte Carlo") as bar:
         if folder is not None:
-            cmap, projection, _ = evaluate_folder(
+            cmap, projection, timeline = evaluate_folder(
                 folder, observations=observations, sonar_mode=sonar_mode, samples=samples, progress=bar
             )
         else:
-            cmap, projection, _ = evaluate_mission(
+            cmap, projection, timeline = evaluate_mission(
                 mission,
                 area,
                 config,
@@ -129,6 +129,10 @@ def evaluate(
         emit_json(cmap.to_dict())
     else:
         click.echo(table_text(cmap))
+    # the items the map's timeline could not fly as the vehicle does, as replay and info say them
+    # (found by an audit: a skipped NAV_SPLINE_WAYPOINT put 5.4 % of the cells below C unsaid)
+    for seq, why in timeline.unsupported:
+        click.echo(f"Warning: item {seq}: {why}", err=True)
 
 
 @click.command(cls=NetCommand)

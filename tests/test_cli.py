@@ -135,6 +135,27 @@ def test_evaluate_bad_mission_exit_1(reference_area: Path, tmp_path: Path) -> No
 COARSE = "[optimizer]\ncell_m = [25.0, 5.0]\n[navigation]\ndrift_sigma_mps = 0.002\n"
 
 
+def test_evaluate_says_what_its_timeline_could_not_fly(
+    reference_area: Path, reference_config: Path, tmp_path: Path
+) -> None:
+    """Found by an audit: replay and info said an item the timeline flies otherwise than written
+    (a NAV_SPLINE_WAYPOINT ArduSub skips); evaluate, whose map it changes, said nothing."""
+    plan = Path(__file__).resolve().parent.parent / "samples" / "reference-plan"
+    lines = (plan / "mission.waypoints").read_text().splitlines()
+    fields = lines[5].split("\t")
+    assert fields[3] == "16"
+    fields[3] = "82"  # NAV_SPLINE_WAYPOINT
+    lines[5] = "\t".join(fields)
+    mission = tmp_path / "m.waypoints"
+    mission.write_text("\n".join(lines) + "\n")
+    cfg = tmp_path / "m.toml"
+    cfg.write_text(reference_config.read_text().replace("cell_m = [5.0, 1.0]", "cell_m = [25.0, 5.0]"))
+    result = run("evaluate", str(mission), "--area", str(reference_area), "--config", str(cfg))
+    assert result.exit_code == 0, result.output
+    said = "Warning: item 4: NAV_SPLINE_WAYPOINT (skipped: ArduSub does not fly it as written)"
+    assert said in result.stderr
+
+
 def test_plan_defaults_write_to_area_stem(tmp_path: Path, monkeypatch) -> None:
     monkeypatch.chdir(tmp_path)
     area = Path(__file__).resolve().parent.parent / "samples" / "punta-del-este.csv"
