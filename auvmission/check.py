@@ -406,6 +406,10 @@ def _not_run_findings(mission: Mission, timeline: Timeline) -> list[Finding]:
         Finding("warning", "not-run", notes.get(seq, command_name(items[seq].command)), seq)
         for seq in timeline.not_run
         if 0 <= seq < len(items)
+    ] + [
+        Finding("warning", "runs-early", notes.get(seq, command_name(items[seq].command)), seq)
+        for seq in timeline.run_early
+        if 0 <= seq < len(items)
     ]
 
 

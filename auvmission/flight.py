@@ -137,6 +137,8 @@ class Flight:
     do_cut: str = ""
     #: The DO and condition commands the vehicle never runs (an ArduSub-skipped item before them).
     not_run: list[int] = field(default_factory=list)
+    #: The DO commands after a loop that also run as its last pass starts (:meth:`_run_past_jump`).
+    run_early: list[int] = field(default_factory=list)
     #: The seabed depth at points (the mission file's bathymetry), for a terrain-frame item at
     #: 0, 0: "here", its depth read where the vehicle is when it gets there.
     seabed: Callable[[NDArray[np.float64]], NDArray[np.float64]] | None = None
@@ -236,6 +238,36 @@ class Flight:
             self.move(seq, (centre[0] + r * math.cos(a), centre[1] + r * math.sin(a)), depth, 0.0, alt)
         if self.speed == speed:  # no DO_CHANGE_SPEED ran on the way round
             self.speed = saved
+
+    def _run_past_jump(self, jump: int) -> None:
+        """The DO commands after a DO_JUMP whose last repeat was just taken, while DO commands
+        before it run (found by an audit: the timeline ran them only after the loop). AP_Mission's
+        navigation search counts the jump out as it takes it; its DO chain then goes on from the
+        DO commands before the jump through it, now run out (``get_next_do_cmd`` follows jumps
+        without counting them), to the DO commands after it, up to the next navigation item or
+        a jump still to be taken: they run as the loop's last pass starts, and again after it."""
+        k = jump + 1
+        while k < len(self.items):
+            item = self.items[k]
+            if is_navigation(item.command):
+                return
+            if item.command == DO_JUMP:
+                repeat = int(item.params[1]) if math.isfinite(item.params[1]) else 0
+                if repeat == JUMP_FOREVER or self.jumps_left.get(k, repeat) > 0:
+                    return  # it would jump: the chain goes to its target, a navigation item
+                k += 1
+                continue
+            self.execute(k)
+            if k not in self.not_run:
+                self.run_early.append(k)
+                self.unsupported.setdefault(
+                    k,
+                    f"{command_name(item.command)} runs early too, as the last pass of the loop of "
+                    f"item {jump} (DO_JUMP) starts: with DO commands before a jump, ArduPilot's mission "
+                    "library goes on through it once its last repeat is taken, to the DO commands "
+                    "after it (they run again after the loop)",
+                )
+            k += 1
 
     def _heading(self) -> float:
         """The direction (rad from east) of the last leg that moved, else east."""
@@ -511,6 +543,8 @@ class Flight:
                 if left > 0:
                     self.jumps_left[seq] = left - 1
                     nxt = target
+                    if left == 1 and self.do_since_nav and not self.do_cut:
+                        self._run_past_jump(seq)
         elif cmd == NAV_LOITER_UNLIM:
             self.move(seq, self.target_of(seq), self.depth_of(seq), target_alt=self.alt_of(seq))
             self.unsupported[seq] = f"{command_name(cmd)} (the vehicle would stay here; replay stops)"

@@ -121,6 +121,9 @@ class Timeline:
     #: the DO and condition commands the vehicle reaches but never runs (their ``unsupported``
     #: note says why: a condition not met before the next navigation item, an item ArduSub skips)
     not_run: tuple[int, ...] = field(default=())
+    #: the DO commands after a loop that also run as its last pass starts (ArduPilot's DO chain
+    #: through a DO_JUMP counted out: their ``unsupported`` note says so)
+    run_early: tuple[int, ...] = field(default=())
 
     @classmethod
     def from_segments(
@@ -135,6 +138,7 @@ class Timeline:
         switches: tuple[tuple[int, int, int, float, float], ...] = (),
         terrain_alt_m: Sequence[float] | None = None,
         not_run: tuple[int, ...] = (),
+        run_early: tuple[int, ...] = (),
     ) -> Timeline:
         """A timeline from rows ``(x0, y0, x1, y1, depth0_m, depth1_m, t0_s, t1_s)`` (one a
         segment), the segments' dives, items and motion, the fixes as ``(t_s, x, y)``, and the
@@ -157,6 +161,7 @@ class Timeline:
             switches=switches,
             terrain_alt_m=alt if alt is not None and np.isfinite(alt).any() else None,
             not_run=not_run,
+            run_early=run_early,
         )
 
     @property
@@ -386,6 +391,7 @@ def build_timeline(
         switches=tuple(flight.switches),
         terrain_alt_m=[r[11] for r in rows],
         not_run=tuple(sorted(set(flight.not_run))),
+        run_early=tuple(sorted(set(flight.run_early))),
     )
 
 
@@ -401,6 +407,7 @@ def combine_timelines(timelines: Sequence[Timeline], *, gap_s: float = 1.0) -> T
     switches: list[tuple[int, int, int, float, float]] = []
     unsupported: list[tuple[int, str]] = []
     not_run: list[int] = []
+    run_early: list[int] = []
     t_offset, dive_offset, seg_offset, seq_offset = 0.0, 0, 0, 0
     for tl in timelines:
         parts["xy0"].append(tl.xy0)
@@ -418,6 +425,7 @@ def combine_timelines(timelines: Sequence[Timeline], *, gap_s: float = 1.0) -> T
         switches.extend((k + seg_offset, s + seq_offset, c, p1, p2) for k, s, c, p1, p2 in tl.switches)
         unsupported.extend((s + seq_offset, w) for s, w in tl.unsupported)
         not_run.extend(s + seq_offset for s in tl.not_run)
+        run_early.extend(s + seq_offset for s in tl.run_early)
         t_offset += tl.duration_s + gap_s
         dive_offset += len(tl.fix_time_s)
         seg_offset += len(tl.t0_s)
@@ -440,4 +448,5 @@ def combine_timelines(timelines: Sequence[Timeline], *, gap_s: float = 1.0) -> T
         terrain_alt_m=cat["alt"] if np.isfinite(cat["alt"]).any() else None,
         sorties=sum(tl.sorties for tl in timelines),
         not_run=tuple(not_run),
+        run_early=tuple(run_early),
     )

@@ -12,6 +12,7 @@ from numpy.typing import NDArray
 from auvmission import formats
 from auvmission.area import read_area
 from auvmission.certainty import evaluate_mission
+from auvmission.check import check_mission
 from auvmission.config import MissionConfig, PayloadConfig
 from auvmission.config_file import load_config
 from auvmission.errors import InputError
@@ -549,3 +550,37 @@ def test_ardusub_circles_a_loiter_turns_its_whole_turns_at_its_speed_or_rate() -
         MissionConfig().replace("vehicle", profile="generic").vehicle,
     )
     assert "turns not modelled" in dict(generic.unsupported)[2]
+
+
+def test_the_do_commands_after_a_loop_run_as_its_last_pass_starts_when_do_commands_precede_its_jump() -> None:
+    """Found by an audit: AP_Mission's navigation search counts a DO_JUMP out as it takes its last
+    repeat, and its DO chain, running the DO commands before the jump, then goes on through the
+    jump (get_next_do_cmd counts nothing) to the DO commands after it: a speed change after the
+    loop set the speed of its last pass. Without a DO command before the jump, nothing changes."""
+    home = MissionItem(16, 0, 41.2, -8.76, 0.0)
+    a, b, c = (41.2, -8.76), (41.2027, -8.76), (41.2027, -8.7564)
+    relay = MissionItem(DO_SET_RELAY, FRAME_MISSION, params=(0.0, 1.0, 0.0, 0.0))
+    loop = [
+        MissionItem(16, 3, *a, -20.0),
+        MissionItem(16, 3, *b, -20.0),
+        relay,
+        MissionItem(177, FRAME_MISSION, params=(1.0, 1.0, 0.0, 0.0)),  # to item 1 (a), once
+        MissionItem(178, FRAME_MISSION, params=(1.0, 2.0, -1.0, 0.0)),  # 2 m/s
+        MissionItem(16, 3, *c, -20.0),
+    ]
+    proj = Projection.from_crs("EPSG:32629")
+    vehicle = MissionConfig().vehicle  # 1.5 m/s
+
+    def speeds(items: list[MissionItem]) -> NDArray[np.float64]:
+        tl = build_timeline(Mission(home, tuple(items)), proj, vehicle)
+        level = (tl.depth0_m == 20.0) & (tl.depth1_m == 20.0) & tl.moving
+        run = np.hypot(*(tl.xy1 - tl.xy0).T)[level] / (tl.t1_s - tl.t0_s)[level]
+        return np.round(run, 6)
+
+    # a->b at 1.5, b->a and a->b (the last pass) at 2 once the chain ran through the jump, b->c at 2
+    assert list(speeds(loop)) == [1.5, 2.0, 2.0, 2.0]
+    assert list(speeds([it for it in loop if it is not relay])) == [1.5, 1.5, 1.5, 2.0]
+    tl = build_timeline(Mission(home, tuple(loop)), proj, vehicle)
+    assert tl.run_early == (5,) and "runs early too" in dict(tl.unsupported)[5]
+    findings = check_mission(Mission(home, tuple(loop)), MissionConfig(), budgets=False)
+    assert [f.code for f in findings if f.seq == 5] == ["runs-early"]
