@@ -27,6 +27,7 @@ from auvmission.item_rules import (
     ardusub_skips,
     is_navigation,
     jump_target_valid,
+    stored_alt_m,
     stored_circle,
     stored_hold_s,
     time_of_day,
@@ -53,8 +54,9 @@ from auvmission.items import (
 
 __all__ = ["ACCEPT_TOLERANCE_M", "SURFACE_DEPTH_M", "Flight"]
 
-#: A vehicle shallower than this (m) is at the surface and can get a GPS fix.
-SURFACE_DEPTH_M = 0.3
+#: A vehicle this shallow (m) is at the surface and can get a GPS fix: ArduSub's SURFACE_DEPTH
+#: default, -10 cm (found by an audit: 0.3 m counted a hold 25 cm under water as a fix).
+SURFACE_DEPTH_M = 0.1
 #: A waypoint this little (m) beyond the acceptance radius is within it: a planned surfacing's
 #: waypoint lies exactly the radius from the one before it, and whether the lat/lon of a file's
 #: rounding put it a micrometre inside or outside made that leg 2 m long or 0 m (found by an
@@ -388,7 +390,13 @@ class Flight:
         item = self.items[seq]
         if self._keeps_altitude(item):
             # ArduSub's do_nav_wp (and its loiters): an altitude of 0 is "not provided", and the
-            # vehicle keeps its current altitude in the item's frame; NAV_LAND is how it surfaces
+            # vehicle keeps its current altitude in the item's frame; NAV_LAND is how it surfaces.
+            # In a terrain frame that is its height above the seabed, which it then follows (found
+            # by an audit: after legs flown in depth the item was flown level at that depth)
+            if item.frame in TERRAIN_FRAMES:
+                kept, below = self._kept_terrain_alt(), self._seabed_at(self.target_of(seq))
+                if math.isfinite(kept) and math.isfinite(below):
+                    return max(0.0, below - kept)
             return self.depth
         if item.frame in TERRAIN_FRAMES and item.lat_deg == 0.0 and item.lon_deg == 0.0 and self.seabed:
             below = float(self.seabed(np.array([self.pos], float))[0])
@@ -407,12 +415,28 @@ class Flight:
         item = self.items[seq]
         if item.frame not in TERRAIN_FRAMES:
             return math.nan
-        return self.alt if self._keeps_altitude(item) else item.alt_m
+        return self._kept_terrain_alt() if self._keeps_altitude(item) else item.alt_m
+
+    def _seabed_at(self, xy: tuple[float, float]) -> float:
+        """The seabed's depth (m) at ``xy``, NaN off the grid or without one."""
+        return float(self.seabed(np.array([xy], float))[0]) if self.seabed else math.nan
+
+    def _kept_terrain_alt(self) -> float:
+        """The height above the seabed a terrain-frame item at altitude 0 keeps: the one the
+        vehicle holds, or, where it flies in depth, its height above the seabed where it is (NaN
+        off the grid)."""
+        if math.isfinite(self.alt):
+            return self.alt
+        return self._seabed_at(self.pos) - self.depth
 
     def _keeps_altitude(self, item: MissionItem) -> bool:
         """Whether ArduSub keeps the vehicle's current altitude (in the item's frame) for this
         item: a location at altitude exactly 0, "not provided" to ``do_nav_wp``, in any frame."""
-        return self.vehicle.profile == Profile.ARDUSUB and item.frame in GLOBAL_FRAMES and item.alt_m == 0.0
+        return (
+            self.vehicle.profile == Profile.ARDUSUB
+            and item.frame in GLOBAL_FRAMES
+            and stored_alt_m(item.alt_m) == 0.0
+        )
 
     def execute(self, seq: int) -> int | None:
         """Fly item ``seq``; the next item's seq, or None when the replay stops here."""

@@ -33,6 +33,8 @@ import math
 import struct
 from collections.abc import Sequence
 
+import numpy as np
+
 from auvmission.enums import Profile
 from auvmission.errors import InputError
 from auvmission.findings import Finding
@@ -78,6 +80,7 @@ __all__ = [
     "is_navigation",
     "jump_target_valid",
     "payload_frame_refusal",
+    "stored_alt_m",
     "stored_circle",
     "stored_hold_s",
     "time_of_day",
@@ -579,6 +582,20 @@ def stored_hold_s(seconds: float) -> float:
     return float(_c_int(seconds, 16, False))
 
 
+def stored_alt_m(alt_m: float) -> float:
+    """The altitude (m) ArduPilot's mission library keeps of an item's z: whole centimetres of
+    ``packet.z * 100.0f``, truncated (found by an audit: -0.005 m was read as a surfacing, where
+    ArduSub keeps 0, "not given", and holds its depth).
+
+    >>> stored_alt_m(-0.005), stored_alt_m(0.004), stored_alt_m(-20.0), stored_alt_m(-0.019)
+    (0.0, 0.0, -20.0, -0.01)
+    """
+    if not math.isfinite(alt_m) or abs(alt_m) >= 83_000.0:  # past LOCATION_ALT_MAX_M: refused anyway
+        return alt_m
+    cm = int(np.float32(alt_m) * np.float32(100.0))
+    return cm / 100.0
+
+
 def stored_circle(turns: float, radius: float) -> tuple[int, int]:
     """The whole turns and the radius (m) ArduSub circles of a NAV_LOITER_TURNS's param1 and
     param3: the mission library keeps MIN(255, turns) in the low byte of ``cmd.p1``, truncated,
@@ -700,7 +717,7 @@ def _ardusub_findings(seq: int, item: MissionItem, name: str, radius_m: float | 
         )
         return found
     if item.command in LOCATION_COMMANDS:
-        if item.frame in RELATIVE_FRAMES and item.alt_m > 0:
+        if item.frame in RELATIVE_FRAMES and stored_alt_m(item.alt_m) > 0:
             found.append(
                 Finding(
                     "error",
@@ -710,7 +727,7 @@ def _ardusub_findings(seq: int, item: MissionItem, name: str, radius_m: float | 
                     seq,
                 )
             )
-        elif item.frame in TERRAIN_FRAMES and item.alt_m < 0:
+        elif item.frame in TERRAIN_FRAMES and stored_alt_m(item.alt_m) < 0:
             found.append(
                 Finding(
                     "error",
@@ -907,18 +924,23 @@ def check_items(
             if item.command == NAV_LAND:
                 surfaced = True
             elif item.command in LOCATION_COMMANDS and item.frame in GLOBAL_FRAMES:
-                if item.alt_m == 0.0 and not surfaced:
+                if stored_alt_m(item.alt_m) == 0.0 and not surfaced:
                     kept = "height above the seabed" if item.frame in TERRAIN_FRAMES else "depth"
+                    zero = (
+                        "0"
+                        if item.alt_m == 0.0
+                        else f"{item.alt_m:g} m, which ArduPilot keeps as 0 (whole centimetres),"
+                    )
                     findings.append(
                         Finding(
                             "warning",
                             "keeps-depth",
-                            f"{name} at altitude 0 keeps the vehicle's {kept} (ArduSub reads 0 as not "
-                            "given, in any frame); it does not surface here: NAV_LAND surfaces",
+                            f"{name} at altitude {zero} keeps the vehicle's {kept} (ArduSub reads 0 as "
+                            "not given, in any frame); it does not surface here: NAV_LAND surfaces",
                             seq,
                         )
                     )
-                elif item.alt_m != 0.0:
+                elif stored_alt_m(item.alt_m) != 0.0:
                     surfaced = _at_the_surface(item, home_alt)
         if item.has_position:
             depth = _depth_m(item, home_alt)

@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 from auvmission.config import MissionConfig
 from auvmission.items import Mission, command_name
 from auvmission.summaries import Feasibility, MissionSummary, feasibility_of, summarize_mission
-from auvmission.timeline import FlownMission, fly_mission, item_depths_m
+from auvmission.timeline import FlownMission, fly_mission
 from auvmission.timeline_queries import flown_path
 
 if TYPE_CHECKING:
@@ -139,15 +139,14 @@ def describe_mission(mission: Mission, config: MissionConfig) -> MissionInfo:
     depth_min = depth_max = None
     summary = None
     if located and flown.timeline is not None:
-        items = mission.all_items
-        lon = [items[k].lon_deg for k in located]
-        xs, ys = flown.projection.to_xy(lon, [items[k].lat_deg for k in located])
-        xy = np.zeros((len(items), 2))
-        xy[located] = np.column_stack([xs, ys])
-        depths = item_depths_m(mission, xy, seabed=flown.seabed)[located]
-        # the depths the vehicle goes to: of the items it flies (not one ArduSub skips)
-        reached = np.isin(located, flown.timeline.seq)
-        below = np.concatenate([depths[reached & (depths > 0)], _followed_depths(flown, config)])
+        # the depths the vehicle goes to: where it is as it reaches each positional item it flies
+        # (not one ArduSub skips; found by an audit: an item's commanded depth was given, and one
+        # at altitude 0, which keeps the depth or the height above the seabed, read as the surface
+        # or the seabed)
+        seqs = flown.timeline.seq
+        reached = np.append(seqs[1:] != seqs[:-1], True) & np.isin(seqs, located)
+        depths = flown.timeline.depth1_m[reached]
+        below = np.concatenate([depths[depths > 0], _followed_depths(flown, config)])
         if len(below):
             depth_min, depth_max = float(below.min()), float(below.max())
         summary = summarize_mission(mission, flown.timeline, config)

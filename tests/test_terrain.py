@@ -31,6 +31,7 @@ from auvmission.items import (
     Mission,
     MissionItem,
 )
+from auvmission.mission_info import describe_mission
 from auvmission.plan import initial_plan
 from auvmission.surfacing import greedy_surfacing_result
 from auvmission.timeline import build_timeline, fly_mission, seabed_for
@@ -293,6 +294,36 @@ def test_a_terrain_frame_item_at_0_0_takes_the_seabed_where_the_vehicle_is(tmp_p
     at_here = np.flatnonzero(flown.seq == 2)
     assert len(at_here) and flown.depth1_m[at_here[-1]] == pytest.approx(seabed - 10.0, abs=1e-6)
     assert "not-modelled" not in {f.code for f in check_mission(mission, config)}
+
+
+def test_a_terrain_frame_item_at_altitude_0_keeps_the_height_above_the_seabed_it_comes_at(
+    tmp_path: Path,
+) -> None:
+    """Found by an audit: after legs flown in depth, a terrain-frame waypoint at altitude 0 (to
+    ArduSub's do_nav_wp: its current altitude in the item's frame, its height above the seabed)
+    was flown level at the depth, while check said the height is kept, and `info` gave the
+    seabed's own depth as the depth the vehicle goes to."""
+    lat, lon = 41.2035, -8.7631
+    items = (
+        MissionItem(16, 3, lat, lon, -20.0),
+        MissionItem(16, 10, lat, lon + 0.0048, 0.0),  # about 400 m east, over a deeper seabed
+        MissionItem(21, 3, lat, lon + 0.0048, 0.0),
+    )
+    mission = Mission(MissionItem(16, 0, lat, lon, 0.0), items)
+    config = load_config(mission_file(tmp_path, SLOPE))
+    result = fly_mission(mission, config)
+    flown = result.timeline
+    assert flown is not None
+    grid = read_bathymetry(SLOPE)
+    at_a = np.flatnonzero(flown.seq == 1)[-1]
+    at_b = np.flatnonzero(flown.seq == 2)[-1]
+    height = float(grid.depth_at(flown.xy1[at_a : at_a + 1], result.projection.crs)[0]) - 20.0
+    b_xy = np.column_stack(result.projection.to_xy([lon + 0.0048], [lat]))
+    seabed_b = float(grid.depth_at(b_xy, result.projection.crs)[0])
+    assert seabed_b - 20.0 > 5.0  # the seabed deepens on the way: a level leg would be wrong
+    assert flown.depth1_m[at_b] == pytest.approx(seabed_b - height, abs=1e-6)
+    info = describe_mission(mission, config)
+    assert info.depth_max_m == pytest.approx(seabed_b - height, abs=0.5) and info.depth_max_m < seabed_b - 5.0
 
 
 def test_a_leg_that_follows_the_seabed_up_through_the_surface_is_an_error(tmp_path: Path) -> None:

@@ -584,3 +584,40 @@ def test_the_do_commands_after_a_loop_run_as_its_last_pass_starts_when_do_comman
     assert tl.run_early == (5,) and "runs early too" in dict(tl.unsupported)[5]
     findings = check_mission(Mission(home, tuple(loop)), MissionConfig(), budgets=False)
     assert [f.code for f in findings if f.seq == 5] == ["runs-early"]
+
+
+def test_ardusub_keeps_an_altitude_in_whole_centimetres_and_surfaces_within_10_cm() -> None:
+    """Found by an audit: AP_Mission keeps ``packet.z * 100.0f`` as whole centimetres, so a
+    waypoint at -0.005 m is at altitude 0 to ArduSub (it keeps its depth: no fix), and one at
+    +0.004 m is not above home (it is flown, not skipped); and a hold 25 cm under water counted as
+    a GPS fix, where ArduSub's SURFACE_DEPTH is 10 cm."""
+    home = MissionItem(16, 0, 41.2, -8.76, 0.0)
+    proj = Projection.from_crs("EPSG:32629")
+    config = MissionConfig()
+
+    def flown(alt_m: float) -> Timeline:
+        return build_timeline(Mission(home, _surfacing_at(alt_m)), proj, config.vehicle)
+
+    for alt in (-0.005, 0.004):
+        kept = flown(alt)
+        assert len(kept.fix_time_s) == 1 and float(np.min(kept.depth1_m[1:])) == pytest.approx(20.0)
+        assert 2 not in dict(kept.unsupported)  # flown (at its depth), not skipped
+        found = check_mission(Mission(home, _surfacing_at(alt)), config, budgets=False)
+        assert [f.code for f in found if f.seq == 2] == ["keeps-depth"]
+        assert "which ArduPilot keeps as 0 (whole centimetres)" in next(
+            f.message for f in found if f.seq == 2
+        )
+    assert len(flown(-0.01).fix_time_s) == 2  # 1 cm: a surfacing, and at the surface
+    assert len(flown(-0.25).fix_time_s) == 1  # 25 cm under water: no fix
+    assert len(flown(-0.1).fix_time_s) == 2
+
+
+def _surfacing_at(alt_m: float) -> tuple[MissionItem, ...]:
+    """20 m deep to a waypoint at ``alt_m`` held 60 s (a surfacing when it reaches the surface),
+    and back down."""
+    a, b = (41.2005, -8.76), (41.201, -8.76)
+    return (
+        MissionItem(16, 3, *a, -20.0),
+        MissionItem(16, 3, *b, alt_m, (60.0, 0.0, 0.0, 0.0)),
+        MissionItem(16, 3, *a, -20.0),
+    )
