@@ -147,6 +147,8 @@ class Flight:
     #: The radius (m) a NAV_LOITER_TURNS of radius 0 circles at: the last circle's (AC_Circle
     #: keeps it), CIRCLE_RADIUS before any.
     circle_radius_m: float = 10.0
+    #: The time held at the surface since the vehicle last came up or took a fix.
+    surface_held_s: float = 0.0
 
     def move(
         self,
@@ -209,6 +211,8 @@ class Flight:
             )
         )
         self.pos, self.depth, self.t = target, target_depth, self.t + duration
+        if max(depth, target_depth) > SURFACE_DEPTH_M:
+            self.surface_held_s = 0.0
 
     def circle(self, seq: int, params: list[float]) -> None:
         """ArduSub's ``do_circle`` and ``verify_circle`` (found by an audit: a NAV_LOITER_TURNS
@@ -308,8 +312,13 @@ class Flight:
             (*pos, *pos, self.depth, self.depth, self.t, end_t, len(self.fixes) - 1, seq, False, self.alt)
         )
         self.t = end_t
-        if self.depth <= SURFACE_DEPTH_M and seconds >= self.vehicle.surface_wait_s:
-            self.fixes.append((self.t, *pos))
+        if self.depth <= SURFACE_DEPTH_M:
+            # the holds at the surface since the vehicle came up add up (found by an audit: 60 s
+            # held as two loiters of 30 s took no fix); its moves there do not count
+            self.surface_held_s += seconds
+            if self.surface_held_s >= self.vehicle.surface_wait_s:
+                self.fixes.append((self.t, *pos))
+                self.surface_held_s = 0.0
 
     def do(self, seq: int, cmd: int, params: list[float]) -> None:
         """Run a DO command now, or when the CONDITION_DELAYs and CONDITION_DISTANCEs before it

@@ -621,3 +621,26 @@ def _surfacing_at(alt_m: float) -> tuple[MissionItem, ...]:
         MissionItem(16, 3, *b, alt_m, (60.0, 0.0, 0.0, 0.0)),
         MissionItem(16, 3, *a, -20.0),
     )
+
+
+def test_holds_at_the_surface_add_up_to_a_fix() -> None:
+    """Found by an audit: 60 s at the surface held as two NAV_LOITER_TIMEs of 30 s took no fix,
+    where one of 60 s took one; a dive between the holds starts the count again."""
+    home = MissionItem(16, 0, 41.2, -8.76, 0.0)
+    spot = (41.2005, -8.76)
+    proj = Projection.from_crs("EPSG:32629")
+    vehicle = MissionConfig().vehicle  # surface_wait_s = 60
+    down = MissionItem(16, 3, *spot, -20.0)
+    land = MissionItem(21, 3, *spot, 0.0)
+
+    def hold(seconds: float) -> MissionItem:
+        return MissionItem(19, 3, *spot, 0.0, (seconds, 0.0, 0.0, 0.0))
+
+    def fixes(items: tuple[MissionItem, ...]) -> int:
+        return len(build_timeline(Mission(home, items), proj, vehicle).fix_time_s) - 1
+
+    assert fixes((down, land, hold(60.0), down)) == 1
+    assert fixes((down, land, hold(30.0), hold(30.0), down)) == 1
+    assert fixes((down, land, hold(30.0), hold(20.0), down)) == 0
+    assert fixes((down, land, hold(30.0), down, land, hold(30.0), down)) == 0
+    assert fixes((down, land, hold(60.0), hold(60.0), down)) == 2
