@@ -407,8 +407,8 @@ def _not_run_findings(mission: Mission, timeline: Timeline) -> list[Finding]:
         for seq in timeline.not_run
         if 0 <= seq < len(items)
     ] + [
-        Finding("warning", "runs-early", notes.get(seq, command_name(items[seq].command)), seq)
-        for seq in timeline.run_early
+        Finding("warning", "runs-early", note, seq)
+        for seq, note in timeline.run_early
         if 0 <= seq < len(items)
     ]
 

@@ -89,6 +89,9 @@ CIRCLE_RATE_DEG_S = 20.0
 CIRCLE_SIDE_M = 20.0
 CIRCLE_MIN_SIDES = 16
 CIRCLE_MAX_SIDES = 72
+CIRCLE_MAX_LEGS = 4096
+#: ArduSub starts circling where it is when it is within this (m) of the circle's edge.
+CIRCLE_EDGE_M = 3.0
 
 #: DO_CHANGE_SPEED speed types (param1, MAVLink's SPEED_TYPE) that set a vertical speed: climb
 #: and descent.
@@ -139,8 +142,11 @@ class Flight:
     do_cut: str = ""
     #: The DO and condition commands the vehicle never runs (an ArduSub-skipped item before them).
     not_run: list[int] = field(default_factory=list)
-    #: The DO commands after a loop that also run as its last pass starts (:meth:`_run_past_jump`).
-    run_early: list[int] = field(default_factory=list)
+    #: The DO commands after a loop that also ran as its last pass started (:meth:`_run_past_jump`),
+    #: with their notes; and those of its chain not run yet (held back by a condition), each with
+    #: its loop's DO_JUMP.
+    run_early: dict[int, str] = field(default_factory=dict)
+    early_pending: dict[int, int] = field(default_factory=dict)
     #: The seabed depth at points (the mission file's bathymetry), for a terrain-frame item at
     #: 0, 0: "here", its depth read where the vehicle is when it gets there.
     seabed: Callable[[NDArray[np.float64]], NDArray[np.float64]] | None = None
@@ -216,8 +222,10 @@ class Flight:
 
     def circle(self, seq: int, params: list[float]) -> None:
         """ArduSub's ``do_circle`` and ``verify_circle`` (found by an audit: a NAV_LOITER_TURNS
-        was flown as a waypoint, and 100 turns at depth, about 6,300 s, took no time): to the
-        circle's edge nearest the vehicle, then the whole turns the mission library keeps round
+        was flown as a waypoint, and 100 turns at depth, about 6,300 s, took no time), as ArduSub
+        4.5 flies them (:func:`auvmission.item_rules.stored_circle`; counter-clockwise for a
+        negative radius): to the circle's edge nearest the vehicle (unless within 3 m of it,
+        ``auto_circle_movetoedge_start``), then the whole turns the mission library keeps round
         the centre, back to where they began (none: on at once). AC_Circle flies a turn at the
         vehicle's speed, or at its rate (CIRCLE_RATE) where that is slower; the turns are flown
         as a polygon of timed legs at the centre's depth. A radius of 0 is the last circle's, or
@@ -231,11 +239,17 @@ class Flight:
         away = math.hypot(dx, dy)
         a0 = math.atan2(dy, dx) if away > 0.0 else self._heading() + math.pi  # behind the vehicle
         edge = (centre[0] + r * math.cos(a0), centre[1] + r * math.sin(a0))
-        self.move(seq, edge, depth, 0.0, alt)
+        if math.hypot(math.dist(self.pos, edge), depth - self.depth) > CIRCLE_EDGE_M:
+            self.move(seq, edge, depth, 0.0, alt)
+        else:  # circles from where it is, at the centre's depth (its first side goes there)
+            self.alt = alt
         if turns == 0:
             return
         omega = min(math.radians(CIRCLE_RATE_DEG_S), self.speed / r)  # rad/s
         sides = min(CIRCLE_MAX_SIDES, max(CIRCLE_MIN_SIDES, math.ceil(2.0 * math.pi * r / CIRCLE_SIDE_M)))
+        # many turns on fewer sides (found by an audit: 255 turns in a loop of DO_JUMPs made
+        # millions of legs): at most CIRCLE_MAX_LEGS legs a circle, on no fewer than 8 sides
+        sides = max(8, min(sides, CIRCLE_MAX_LEGS // turns))
         step = (1.0 if params[2] < 0 else -1.0) * 2.0 * math.pi / sides  # clockwise unless radius < 0
         speed, saved = 2.0 * r * math.sin(math.pi / sides) * sides * omega / (2.0 * math.pi), self.speed
         self.speed = speed
@@ -263,16 +277,13 @@ class Flight:
                     return  # it would jump: the chain goes to its target, a navigation item
                 k += 1
                 continue
+            # said when it runs (_run): a condition may hold it back past the pass, which drops it
+            # (found by an audit: one held back and dropped was said to run early, and not to run)
+            self.early_pending[k] = jump
             self.execute(k)
-            if k not in self.not_run:
-                self.run_early.append(k)
-                self.unsupported.setdefault(
-                    k,
-                    f"{command_name(item.command)} runs early too, as the last pass of the loop of "
-                    f"item {jump} (DO_JUMP) starts: with DO commands before a jump, ArduPilot's mission "
-                    "library goes on through it once its last repeat is taken, to the DO commands "
-                    "after it (they run again after the loop)",
-                )
+            held = {s for _, s, *_ in self.deferred} | {g[2] for g in self.gate if g[0] == "do"}
+            if k not in held:
+                self.early_pending.pop(k, None)  # run, or never run (skipped, not modelled)
             k += 1
 
     def _heading(self) -> float:
@@ -346,6 +357,14 @@ class Flight:
         self.gate.clear()
 
     def _run(self, seq: int, cmd: int, param1: float, param2: float) -> None:
+        jump = self.early_pending.pop(seq, None)
+        if jump is not None:
+            self.run_early[seq] = (
+                f"{command_name(cmd)} runs early too, as the last pass of the loop of item {jump} "
+                "(DO_JUMP) starts: with DO commands before a jump, ArduPilot's mission library goes on "
+                "through it once its last repeat is taken, to the DO commands after it (they run "
+                "again after the loop)"
+            )
         if cmd == DO_CHANGE_SPEED:
             # param1 is the speed type: 0 air, 1 ground, 2 climb, 3 descent (MAVLink's SPEED_TYPE);
             # ArduSub's do_change_speed sets the horizontal speed whatever the type
@@ -374,6 +393,8 @@ class Flight:
         held = [(seq, cmd, cause) for _, seq, cmd, _, _, cause in self.deferred]
         held += [(seq, cmd, "a CONDITION_DISTANCE") for kind, _, seq, cmd, _, _ in self.gate if kind == "do"]
         for seq, cmd, cause in held:
+            if self.early_pending.pop(seq, None) is not None:
+                continue  # its early run is dropped; it runs after the loop
             self.unsupported[seq] = (
                 f"{command_name(cmd)} after {cause} (not run: the vehicle reached the next "
                 "navigation item before the condition held, and ArduPilot then drops it)"

@@ -608,8 +608,6 @@ def _version(
 
 
 def _plan_geofence(doc: Any, source: str) -> list[MissionItem]:
-    if doc is None:
-        return []
     where = f"{source}, geoFence"
     if not isinstance(doc, dict):
         raise InputError(f"{where}: must be an object, not {json_kind(doc)}")
@@ -693,8 +691,6 @@ def _plan_latlon(point: Any, where: str) -> tuple[float, float]:
 
 
 def _plan_rally(doc: Any, source: str) -> list[MissionItem]:
-    if doc is None:
-        return []
     where = f"{source}, rallyPoints"
     if not isinstance(doc, dict):
         raise InputError(f"{where}: must be an object, not {json_kind(doc)}")
@@ -840,6 +836,8 @@ def parse_plan(text: str, *, source: str = "mission") -> Mission:
         alt = 0.0
     items = _jump_targets(entries)
     home_item = checked_item(f"{source}, plannedHomePosition", 16, FRAME_GLOBAL, lat, lon, alt)
+    # found by an audit: a plan without them was read, where PlanMasterController refuses it
+    _required(doc, ("geoFence", "rallyPoints"), source)
     fence = _plan_geofence(doc.get("geoFence"), source)
     rally = _plan_rally(doc.get("rallyPoints"), source)
     return Mission(home_item, tuple(items), tuple(fence), tuple(rally))

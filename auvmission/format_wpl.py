@@ -251,7 +251,14 @@ def _home_put_in_front(
     whole number, as QGroundControl casts it) moved up one to stay on its item."""
     items = []
     moved = 0
-    for _, _, item in parsed:
+    for line, _, item in parsed:
+        if item.command in FENCE_COMMANDS | RALLY_COMMANDS:
+            # found by an audit: split off as fence, where QGroundControl reads it as an item
+            raise InputError(
+                f"{source}, line {line}: {command_name(item.command)} in a QGC WPL 120 file, which "
+                "QGroundControl reads as mission items only (it would upload this line as one); "
+                "give the fence or rally points in their own file"
+            )
         target = item.params[0]
         if item.command == DO_JUMP and math.isfinite(target) and 0 <= target < 65535:
             item = dataclasses.replace(item, params=(float(int(target) + 1), *item.params[1:]))

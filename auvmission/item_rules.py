@@ -597,17 +597,18 @@ def stored_alt_m(alt_m: float) -> float:
 
 
 def stored_circle(turns: float, radius: float) -> tuple[int, int]:
-    """The whole turns and the radius (m) ArduSub circles of a NAV_LOITER_TURNS's param1 and
-    param3: the mission library keeps MIN(255, turns) in the low byte of ``cmd.p1``, truncated,
-    and the radius in its high byte, whole metres up to 255 and tens beyond (with a flag that
-    ArduSub's ``do_circle`` does not read: it circles at a tenth of such a radius).
+    """The whole turns and the radius (m) ArduSub 4.5 circles of a NAV_LOITER_TURNS's param1
+    and param3: the mission library keeps MIN(255, turns) in the low byte of ``cmd.p1``,
+    truncated, and the radius in its high byte, whole metres up to 255 and whole tens beyond
+    (with a flag, which its ``do_circle`` reads as ten times the byte; before 4.5 it did not, and
+    circled at a tenth of such a radius: ``check`` says so).
 
-    >>> stored_circle(2.7, 20.9), stored_circle(300.0, -40.0), stored_circle(3.0, 1000.0)
-    ((2, 20), (255, 40), (3, 100))
+    >>> stored_circle(2.7, 20.9), stored_circle(300.0, -40.0), stored_circle(3.0, 1009.0)
+    ((2, 20), (255, 40), (3, 1000))
     """
     kept_turns = _c_int(min(255.0, turns), 16, False) & 0xFF
     size = abs(radius) if math.isfinite(radius) else 0.0
-    kept_radius = int(size) if size <= 255.0 else min(255, int(size * 0.1))
+    kept_radius = int(size) if size <= 255.0 else 10 * int(min(255.0, size * 0.1))
     return kept_turns, kept_radius
 
 
@@ -812,12 +813,15 @@ def _circle_findings(seq: int, item: MissionItem, name: str) -> list[Finding]:
             )
         )
     if _finite(radius) and abs(radius) > 255.0:
+        # found by an audit: the version was not said (4.5's do_circle reads the flag, older
+        # ones did not)
         found.append(
             Finding(
                 "warning",
                 "loiter-radius",
-                f"{name} of radius {abs(radius):g} m: ArduSub circles at {flown} m (a radius above 255 m "
-                "is stored in tens of metres, which its do_circle reads as metres)",
+                f"{name} of radius {abs(radius):g} m: ArduSub 4.5 and later circle at {flown} m, older "
+                f"versions at {flown // 10} m (a radius above 255 m is stored in whole tens of metres, "
+                "with a flag that do_circle reads only since 4.5); the timeline flies 4.5's",
                 seq,
             )
         )

@@ -72,6 +72,12 @@ class MissionInfo:
         """``(seq, why)`` of the items the timeline could not fly."""
         return self.summary.unsupported if self.summary else ()
 
+    @property
+    def notes(self) -> tuple[tuple[int, str], ...]:
+        """``(seq, note)`` of the items the timeline flies otherwise than written, or whose flight
+        it says (a DO command run early by a loop), in item order."""
+        return tuple(sorted((*self.unsupported, *self.summary.run_early))) if self.summary else ()
+
     def to_dict(self) -> dict[str, Any]:
         """``info --json`` of a mission file (without its ``file``)."""
         base = {
@@ -97,6 +103,7 @@ class MissionInfo:
                 "fixes": 0,
                 "max_time_between_fixes_s": 0.0,
                 "unsupported_items": [],
+                "runs_early": [],
                 "feasibility": self.feasibility.to_dict(),
             }
         return {**base, "depth_m": depth, **self.summary.to_dict()}

@@ -173,6 +173,7 @@ class Replay:
             "energy_wh": self.energy_wh,
             "fixes": self.timeline.fixes,
             "unsupported_items": [{"seq": s, "why": w} for s, w in self.timeline.unsupported],
+            "runs_early": [{"seq": s, "why": w} for s, w in self.timeline.run_early],
         }
 
 

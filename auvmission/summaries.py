@@ -68,6 +68,8 @@ class MissionSummary:
     max_time_between_fixes_s: float
     unsupported: tuple[tuple[int, str], ...]
     feasibility: Feasibility
+    #: ``(seq, note)`` of the DO commands after a loop that also run as its last pass starts
+    run_early: tuple[tuple[int, str], ...] = ()
 
     def to_dict(self) -> dict[str, Any]:
         """The mission's block of report.json and ``info --json``."""
@@ -79,6 +81,7 @@ class MissionSummary:
             "fixes": self.fixes,
             "max_time_between_fixes_s": self.max_time_between_fixes_s,
             "unsupported_items": [{"seq": s, "why": w} for s, w in self.unsupported],
+            "runs_early": [{"seq": s, "why": w} for s, w in self.run_early],
             "feasibility": self.feasibility.to_dict(),
         }
 
@@ -122,4 +125,5 @@ def summarize_mission(mission: Mission, timeline: Timeline, config: MissionConfi
         max_time_between_fixes_s=round(timeline.max_time_between_fixes_s(), 3),
         unsupported=tuple(timeline.unsupported),
         feasibility=feasibility_of(timeline, config, items=len(mission)),
+        run_early=tuple(timeline.run_early),
     )

@@ -69,6 +69,7 @@ from auvmission.projection import Projection, utm_epsg
 
 __all__ = [
     "MAX_EXECUTED_ITEMS",
+    "MAX_FLOWN_LEGS",
     "SURFACE_DEPTH_M",
     "FlownMission",
     "Seabed",
@@ -85,6 +86,9 @@ __all__ = [
 #: once. Found by an audit: at 1,000,000 a 31-line file of DO_JUMP loops took 3.3 GB to evaluate
 #: (about 5 KB an item flown); this cap holds that to about 500 MB.
 MAX_EXECUTED_ITEMS = 100_000
+#: Safety cap on the legs a timeline flies (found by an audit: a NAV_LOITER_TURNS of 255 turns
+#: in a loop of DO_JUMPs made millions of them, and ran out of memory).
+MAX_FLOWN_LEGS = 400_000
 
 
 @dataclass(frozen=True)
@@ -121,9 +125,9 @@ class Timeline:
     #: the DO and condition commands the vehicle reaches but never runs (their ``unsupported``
     #: note says why: a condition not met before the next navigation item, an item ArduSub skips)
     not_run: tuple[int, ...] = field(default=())
-    #: the DO commands after a loop that also run as its last pass starts (ArduPilot's DO chain
-    #: through a DO_JUMP counted out: their ``unsupported`` note says so)
-    run_early: tuple[int, ...] = field(default=())
+    #: ``(seq, note)`` of the DO commands after a loop that also run as its last pass starts
+    #: (ArduPilot's DO chain through a DO_JUMP counted out): modelled, and said
+    run_early: tuple[tuple[int, str], ...] = field(default=())
 
     @classmethod
     def from_segments(
@@ -138,7 +142,7 @@ class Timeline:
         switches: tuple[tuple[int, int, int, float, float], ...] = (),
         terrain_alt_m: Sequence[float] | None = None,
         not_run: tuple[int, ...] = (),
-        run_early: tuple[int, ...] = (),
+        run_early: tuple[tuple[int, str], ...] = (),
     ) -> Timeline:
         """A timeline from rows ``(x0, y0, x1, y1, depth0_m, depth1_m, t0_s, t1_s)`` (one a
         segment), the segments' dives, items and motion, the fixes as ``(t_s, x, y)``, and the
@@ -163,6 +167,12 @@ class Timeline:
             not_run=not_run,
             run_early=run_early,
         )
+
+    @property
+    def notes(self) -> tuple[tuple[int, str], ...]:
+        """``(seq, note)`` of every item the timeline flies otherwise than written, or whose
+        flight it says (``unsupported`` and ``run_early``), in item order."""
+        return tuple(sorted((*self.unsupported, *self.run_early)))
 
     @property
     def duration_s(self) -> float:
@@ -373,6 +383,11 @@ def build_timeline(
                 "repeats forever, or so many times): too long to model"
             )
         seq = flight.execute(seq)
+        if len(flight.rows) > MAX_FLOWN_LEGS:
+            raise InputError(
+                f"the mission flies more than {MAX_FLOWN_LEGS:,} legs (its DO_JUMP loops and "
+                "NAV_LOITER_TURNS circles): too long to model"
+            )
     rows = flight.rows
     if not rows:
         if flight.skipped:
@@ -391,7 +406,7 @@ def build_timeline(
         switches=tuple(flight.switches),
         terrain_alt_m=[r[11] for r in rows],
         not_run=tuple(sorted(set(flight.not_run))),
-        run_early=tuple(sorted(set(flight.run_early))),
+        run_early=tuple(sorted(flight.run_early.items())),
     )
 
 
@@ -407,7 +422,7 @@ def combine_timelines(timelines: Sequence[Timeline], *, gap_s: float = 1.0) -> T
     switches: list[tuple[int, int, int, float, float]] = []
     unsupported: list[tuple[int, str]] = []
     not_run: list[int] = []
-    run_early: list[int] = []
+    run_early: list[tuple[int, str]] = []
     t_offset, dive_offset, seg_offset, seq_offset = 0.0, 0, 0, 0
     for tl in timelines:
         parts["xy0"].append(tl.xy0)
@@ -425,7 +440,7 @@ def combine_timelines(timelines: Sequence[Timeline], *, gap_s: float = 1.0) -> T
         switches.extend((k + seg_offset, s + seq_offset, c, p1, p2) for k, s, c, p1, p2 in tl.switches)
         unsupported.extend((s + seq_offset, w) for s, w in tl.unsupported)
         not_run.extend(s + seq_offset for s in tl.not_run)
-        run_early.extend(s + seq_offset for s in tl.run_early)
+        run_early.extend((s + seq_offset, w) for s, w in tl.run_early)
         t_offset += tl.duration_s + gap_s
         dive_offset += len(tl.fix_time_s)
         seg_offset += len(tl.t0_s)

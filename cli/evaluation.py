@@ -131,7 +131,7 @@ def evaluate(
         click.echo(table_text(cmap))
     # the items the map's timeline could not fly as the vehicle does, as replay and info say them
     # (found by an audit: a skipped NAV_SPLINE_WAYPOINT put 5.4 % of the cells below C unsaid)
-    for seq, why in timeline.unsupported:
+    for seq, why in timeline.notes:
         click.echo(f"Warning: item {seq}: {why}", err=True)
 
 
@@ -240,7 +240,7 @@ def replay(
         emit_json(replayed.to_dict())
     else:
         click.echo(_replay_text(replayed, checked=do_check))
-    for seq, why in result.timeline.unsupported:
+    for seq, why in result.timeline.notes:
         click.echo(f"Warning: item {seq}: {why}", err=True)
     if do_check and replayed.broken:
         raise DomainError("the mission breaks its requirement: " + "; ".join(replayed.broken))

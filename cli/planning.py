@@ -455,7 +455,7 @@ def info(mission_path: Path, config_path: Path | None, as_json: bool) -> None:
     click.echo(_info_text(mission_path, described))
     if config_path is None:  # found by an audit: the energy was the default vehicle's, unsaid
         click.echo("  (the default vehicle's speeds, powers and surface wait: give --config for yours)")
-    for seq, why in described.unsupported:
+    for seq, why in described.notes:
         click.echo(f"  item {seq}: {why}", err=True)
 
 

@@ -641,6 +641,9 @@ def test_a_qgc_wpl_120_file_is_read_as_qgroundcontrol_reads_it() -> None:
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         assert parse_waypoints(waypoints_text(mission)) == mission  # written as 110, the same mission
+    fence = "4\t0\t0\t5003\t50\t0\t0\t0\t43.1\t5.9\t0\t1"
+    with pytest.raises(InputError, match="line 6: NAV_FENCE_CIRCLE_INCLUSION in a QGC WPL 120 file"):
+        parse_waypoints("\n".join([*lines, fence]) + "\n")
     with pytest.raises(InputError, match=r"QGC WPL version '130' is not supported \(use 110 or 120\)"):
         parse_waypoints("QGC WPL 130\n" + _HOME + "\n")
 
@@ -652,6 +655,14 @@ def test_a_plan_without_qgroundcontrol_s_required_fence_or_rally_keys_is_refused
         parse_plan(_plan([_simple()], fence={"circles": [], "version": 2}))
     with pytest.raises(InputError, match=r"rallyPoints: it has no points \(QGroundControl requires it"):
         parse_plan(_plan([_simple()], rally={"version": 2}))
+    # nor a plan without them at all (PlanMasterController requires both objects)
+    for key in ("geoFence", "rallyPoints"):
+        doc = json.loads(_plan([_simple()]))
+        del doc[key]
+        with pytest.raises(InputError, match=f"it has no {key} .QGroundControl requires them"):
+            parse_plan(json.dumps(doc))
+        with pytest.raises(InputError, match=f"{key}: must be an object, not null"):
+            parse_plan(json.dumps({**doc, key: None}))
 
 
 def test_a_plan_s_null_planned_home_position_is_read_as_home_not_set() -> None:

@@ -38,6 +38,7 @@ def test_the_summary_is_the_timelines(flown) -> None:
         "fixes",
         "max_time_between_fixes_s",
         "unsupported_items",
+        "runs_early",
         "feasibility",
     ]
     assert data["feasibility"] == s.feasibility.to_dict() and data["feasibility"]["items_ok"] is True

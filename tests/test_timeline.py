@@ -581,7 +581,8 @@ def test_the_do_commands_after_a_loop_run_as_its_last_pass_starts_when_do_comman
     assert list(speeds(loop)) == [1.5, 2.0, 2.0, 2.0]
     assert list(speeds([it for it in loop if it is not relay])) == [1.5, 1.5, 1.5, 2.0]
     tl = build_timeline(Mission(home, tuple(loop)), proj, vehicle)
-    assert tl.run_early == (5,) and "runs early too" in dict(tl.unsupported)[5]
+    assert [s for s, _ in tl.run_early] == [5] and "runs early too" in dict(tl.run_early)[5]
+    assert 5 not in dict(tl.unsupported)  # modelled: a note, not an item flown otherwise
     findings = check_mission(Mission(home, tuple(loop)), MissionConfig(), budgets=False)
     assert [f.code for f in findings if f.seq == 5] == ["runs-early"]
 
@@ -644,3 +645,54 @@ def test_holds_at_the_surface_add_up_to_a_fix() -> None:
     assert fixes((down, land, hold(30.0), hold(20.0), down)) == 0
     assert fixes((down, land, hold(30.0), down, land, hold(30.0), down)) == 0
     assert fixes((down, land, hold(60.0), hold(60.0), down)) == 2
+
+
+def test_a_do_command_a_condition_holds_back_past_a_loop_s_last_pass_runs_after_it_only() -> None:
+    """Found by an audit: with a CONDITION_DELAY longer than the last pass before the jump, the
+    DO command after the loop, whose early run the next navigation item drops, was said both to
+    run early and not to run; it runs after the loop, and nothing is said."""
+    home = MissionItem(16, 0, 41.2, -8.76, 0.0)
+    a, b, c = (41.2, -8.76), (41.2005, -8.76), (41.2005, -8.7564)  # a to b: 37 s
+    items = (
+        MissionItem(16, 3, *a, -20.0),
+        MissionItem(16, 3, *b, -20.0),
+        # CONDITION_DELAY of 100 s (a value whose stored bits ArduSub's frame check passes)
+        MissionItem(112, FRAME_MISSION, params=(100.00001, 0.0, 0.0, 0.0)),
+        MissionItem(177, FRAME_MISSION, params=(1.0, 1.0, 0.0, 0.0)),
+        MissionItem(178, FRAME_MISSION, params=(1.0, 2.0, -1.0, 0.0)),
+        MissionItem(16, 3, *c, -20.0),
+    )
+    tl = build_timeline(Mission(home, items), Projection.from_crs("EPSG:32629"), MissionConfig().vehicle)
+    assert tl.run_early == () and 5 not in tl.not_run and not tl.unsupported
+    last = tl.seq == 6
+    took = tl.t1_s[last].max() - tl.t0_s[last].min()
+    assert np.hypot(*(tl.xy1 - tl.xy0)[last].T).sum() / took > 1.5  # the speed changed on the way
+    findings = check_mission(Mission(home, items), MissionConfig(), budgets=False)
+    assert not [f for f in findings if f.seq == 5]
+
+
+def test_a_circle_is_flown_as_ardusub_4_5_stores_it_and_a_runaway_of_circles_is_refused() -> None:
+    """Found by an audit: a radius above 255 m was flown at a tenth (old ArduSub) while the
+    direction was 4.5's; a vehicle within 3 m of the edge flew a leg to it; and 255 turns in a
+    loop of DO_JUMPs built millions of legs until memory ran out."""
+    home = MissionItem(16, 0, 41.2, -8.76, 0.0)
+    proj = Projection.from_crs("EPSG:32629")
+    vehicle = MissionConfig().vehicle
+    start = MissionItem(16, 3, 41.2, -8.76, -10.0)
+    wide = MissionItem(NAV_LOITER_TURNS, 3, 41.2, -8.76 + 0.012, -10.0, (1.0, 0.0, 1009.0, 0.0))
+    tl = build_timeline(Mission(home, (start, wide)), proj, vehicle)
+    turn = tl.seq == 2
+    cx, cy = proj.to_xy([-8.76 + 0.012], [41.2])
+    radii = np.hypot(tl.xy1[turn][:, 0] - cx[0], tl.xy1[turn][:, 1] - cy[0])
+    assert np.allclose(radii, 1000.0, atol=1e-6)  # stored in whole tens, read back as such
+    # 2 m from the edge of a 20 m circle: it circles from there, with no leg to the edge
+    near = MissionItem(NAV_LOITER_TURNS, 3, 41.2 + 18.0 / 111_000, -8.76, -10.0, (1.0, 0.0, 20.0, 0.0))
+    tl = build_timeline(Mission(home, (start, near)), proj, vehicle)
+    assert (tl.seq == 2).sum() == 16
+    loop = (
+        start,
+        MissionItem(NAV_LOITER_TURNS, 3, 41.2, -8.757, -10.0, (255.0, 0.0, 250.0, 0.0)),
+        MissionItem(177, FRAME_MISSION, params=(2.0, 30000.0, 0.0, 0.0)),
+    )
+    with pytest.raises(InputError, match=r"flies more than 400,000 legs .*too long to model"):
+        build_timeline(Mission(home, loop), proj, vehicle)
