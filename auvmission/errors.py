@@ -38,6 +38,12 @@ class LinkLost(LinkError):
     serial device gone): what a transfer under way left on the vehicle is said by the transfer."""
 
 
+class MissionTypeIgnored(LinkError):
+    """The vehicle answered a fence or rally transfer as a mission transfer: it does not read
+    MAVLink's mission type (ArduPilot before 4.0; a MAVLink 1 link carries none). An upload's
+    MISSION_COUNT then started a mission upload on it, which cut its mission."""
+
+
 class AuvMissionWarning(UserWarning):
     """Something the user should know, which does not stop the command."""
 

@@ -27,7 +27,7 @@ import time
 from dataclasses import dataclass
 
 from auvmission.arguments import instance_of, positive_number, whole_number
-from auvmission.errors import InputError, LinkError, LinkLost
+from auvmission.errors import InputError, LinkError, LinkLost, MissionTypeIgnored
 from auvmission.holding import OutputInterrupted
 from auvmission.items import DO_JUMP, UNSET_HOME, Mission, MissionItem, command_name
 from auvmission.link_options import check_wait, os_reason, parse_url
@@ -38,6 +38,7 @@ from auvmission.wire import (
     check_mission,
     compare_items,
     jumps_moved,
+    kept_otherwise,
     mav,
     mavutil,
     mission_parts,
@@ -134,6 +135,8 @@ class Link:
         #: Whether the last download got a legacy MISSION_ITEM (x/y as float32 degrees).
         self.float_items = False
         self.mission_type = MISSION_TYPE  # of the transfer under way
+        #: A mission's MISSION_COUNT came while a fence or rally download waited for its own.
+        self.counted_as_mission = False
 
     # -- plumbing ------------------------------------------------------------------------------
     def close(self) -> None:
@@ -198,8 +201,27 @@ class Link:
                 if getattr(msg, "target_component", None) not in (None, 0, GCS_COMPONENT):
                     continue
             if getattr(msg, "mission_type", MISSION_TYPE) != self.mission_type:
+                if self.mission_type != MISSION_TYPE and self.vehicle is not None:
+                    self._answered_as_mission(msg)
                 continue
             return msg
+
+    def _answered_as_mission(self, msg: object) -> None:
+        """A mission-type answer (type 0) while a fence or rally transfer is under way (found by
+        an audit: an upload's fence count wiped the mission of a vehicle that does not read the
+        mission type, and the error said the mission was kept). A request for item 0 is the
+        start of the mission upload our count began on it; a MISSION_COUNT, the answer to a
+        download's request list, is kept to be said when the download gives up (a late copy of
+        a mission download's may come)."""
+        kind = msg.get_type()  # type: ignore[attr-defined]
+        if kind in ("MISSION_REQUEST", "MISSION_REQUEST_INT") and msg.seq == 0:  # type: ignore[attr-defined]
+            raise MissionTypeIgnored(
+                f"the vehicle took the {mission_type_name(self.mission_type)}'s MISSION_COUNT as a "
+                "mission upload (it asked for mission item 0): it does not read MAVLink's mission "
+                "type (ArduPilot before 4.0, or a MAVLink 1 link), and its mission is now cut short"
+            )
+        if kind == "MISSION_COUNT":
+            self.counted_as_mission = True
 
     # -- finding the vehicle ---------------------------------------------------------------------
     def wait_vehicle(
@@ -344,6 +366,7 @@ class Link:
         check_mission(mission)
         ardupilot = self._target().ardupilot
         parts = sendable_parts(mission, only, ardupilot=ardupilot)
+        self._refuse_unsendable(parts)
         start = time.monotonic()
         requests = resends = 0
         notes = []
@@ -356,6 +379,12 @@ class Link:
             except (LinkError, OutputInterrupted) as exc:
                 done = [f"{n} ({c} items)" for n, c in counts.items()]
                 sent = f" (already sent and accepted: {', '.join(done)})" if done else ""
+                if isinstance(exc, MissionTypeIgnored):  # its mission is lost, not kept
+                    sent = (
+                        f" (the mission sent before it, {counts['mission']} items, is lost with it)"
+                        if "mission" in counts
+                        else ""
+                    ) + f"; upload the mission again (--only mission): this vehicle takes no {name} transfer"
                 # found by an audit: a failed verify of the mission did not say that the fence
                 # and rally points in the file were never sent
                 rest = names[k + 1 :]
@@ -385,6 +414,38 @@ class Link:
             "; ".join(notes),
             counts,
         )
+
+    def _refuse_unsendable(self, parts: dict[str, list[MissionItem]]) -> None:
+        """Refuse, before anything is sent, what the vehicle would not keep as the file says:
+        a fence or rally over a MAVLink 1 link, which carries no mission type (the vehicle would
+        take it as a mission upload and lose its mission), and, to ArduPilot, an item its
+        mission library keeps otherwise (:func:`auvmission.wire.kept_otherwise`; found by an
+        audit: a hold of 2.7 s was verified as sent, where the vehicle holds 2 s)."""
+        vehicle = self._target()
+        other = [name for name in parts if name != "mission"]
+        if other and vehicle.mavlink1:
+            raise LinkError(
+                "the vehicle's heartbeat came in MAVLink 1, which carries no mission type: its "
+                f"{' and '.join(other)} upload would reach it as a mission upload and replace its "
+                "mission; nothing was sent "
+                "(send the mission alone with --only mission)"
+            )
+        if not vehicle.ardupilot:
+            return
+        changes = [
+            (name, seq, why)
+            for name, items in parts.items()
+            for seq, item in enumerate(items)
+            if not (name == "mission" and seq == 0)  # home: not run
+            and (why := kept_otherwise(item, name)) is not None
+        ]
+        if changes:
+            name, seq, why = changes[0]
+            more = f" (and {len(changes) - 1} more)" if len(changes) > 1 else ""
+            raise LinkError(
+                f"{name} item {seq}: {why}{more}: ArduPilot would fly another mission than the file "
+                "says; nothing was sent (write the values it keeps, as `auvmission check` says)"
+            )
 
     def _home_note(self, mission: Mission) -> str:
         """What became of the file's item 0 on a vehicle that is not ArduPilot

@@ -12,7 +12,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
-from auvmission.errors import InputError, LinkError, LinkLost
+from auvmission.errors import InputError, LinkError, LinkLost, MissionTypeIgnored
 from auvmission.holding import OutputInterrupted
 from auvmission.items import MissionItem
 from auvmission.wire import RESULT_NAMES, item_from_message, mav, mission_type_name, result_message
@@ -291,7 +291,9 @@ class UploadTransfer:
         # truncates its mission (MissionItemProtocol::handle_mission_count), so it keeps it too
         raise LinkError(
             "upload failed: "
-            + result_message(result, count=self.count, item=item, seq=self.last)
+            + result_message(
+                result, count=self.count, item=item, seq=self.last, kind=mission_type_name(link.mission_type)
+            )
             + f"; {link._holds_now('some' if self.sent else 'none')}"
         )
 
@@ -331,7 +333,8 @@ def _answer(
         if passed is not None:
             passed.append(result)
         return None
-    raise LinkError(f"download failed: the vehicle refused {asked}: {result_message(result, count=0)}")
+    said = result_message(result, count=0, kind=mission_type_name(link.mission_type))
+    raise LinkError(f"download failed: the vehicle refused {asked}: {said}")
 
 
 def download_items(link: Link, progress: Progress | None) -> list[MissionItem]:
@@ -341,6 +344,7 @@ def download_items(link: Link, progress: Progress | None) -> list[MissionItem]:
     v = link._target()
     count = None
     acks: list[int] = []
+    link.counted_as_mission = False
     for _ in range(link.retries + 1):
         link._send("mission_request_list", v.system, v.component, link.mission_type)
         msg = _answer(link, ["MISSION_COUNT"], link.timeout_s, "MISSION_REQUEST_LIST", acks)
@@ -354,6 +358,13 @@ def download_items(link: Link, progress: Progress | None) -> list[MissionItem]:
             f"download failed: the vehicle answered MISSION_REQUEST_LIST with MISSION_ACK ({results}) "
             f"instead of MISSION_COUNT, {len(acks)} times in {link.retries + 1} requests: it does not "
             f"serve {kind} downloads"
+        )
+    if count is None and link.counted_as_mission:  # found by an audit: said not to answer
+        kind = mission_type_name(link.mission_type)
+        raise MissionTypeIgnored(
+            f"download failed: the vehicle answered the {kind}'s MISSION_REQUEST_LIST with its "
+            "mission's MISSION_COUNT: it does not read MAVLink's mission type (ArduPilot before 4.0, "
+            f"or a MAVLink 1 link), and serves no {kind} this way"
         )
     if count is None:
         raise LinkError(

@@ -27,6 +27,7 @@ __all__ = [
     "item_from_message",
     "item_xy_scale",
     "jumps_moved",
+    "kept_otherwise",
     "mav",
     "mavutil",
     "mission_parts",
@@ -44,7 +45,7 @@ from pymavlink import mavutil
 
 from auvmission.enums import MissionType
 from auvmission.errors import InputError
-from auvmission.item_rules import AP_LOCATION_STORED
+from auvmission.item_rules import AP_LOCATION_STORED, READ_PARAMS
 from auvmission.items import (
     DO_JUMP,
     FRAME_MISSION,
@@ -251,9 +252,10 @@ def check_mission(mission: Mission) -> None:
 
 
 def result_message(
-    result: int, *, count: int, item: MissionItem | None = None, seq: int | None = None
+    result: int, *, count: int, item: MissionItem | None = None, seq: int | None = None, kind: str = "mission"
 ) -> str:
-    """A MAV_MISSION_RESULT code in words, naming what it refers to."""
+    """A MAV_MISSION_RESULT code in words, naming what it refers to (``kind``: the mission type of
+    the transfer)."""
     name = RESULT_NAMES.get(result, f"result {result}")
     what = (
         f"item {seq} ({command_name(item.command)})"
@@ -267,6 +269,10 @@ def result_message(
         )
     if result == mav.MAV_MISSION_UNSUPPORTED_FRAME:
         return f"the vehicle does not support the frame of {what} (UNSUPPORTED_FRAME)"
+    if result == mav.MAV_MISSION_UNSUPPORTED and item is None and kind != "mission":
+        # found by an audit: said of a command; ArduPilot built without a fence (or rally
+        # points) answers so for the whole mission type
+        return f"the vehicle does not take {kind} transfers (UNSUPPORTED)"
     if result == mav.MAV_MISSION_UNSUPPORTED:
         return f"the vehicle does not support the command of {what} (UNSUPPORTED)"
     if result in _PARAM_NAMES:
@@ -457,6 +463,47 @@ def ardupilot_kept(item: MissionItem, kind: str, *, returned: bool = False) -> M
     else:
         alt = _stored_alt_m(item.alt_m)
     return replace(item, frame=frame, alt_m=alt, params=params, autocontinue=True)
+
+
+def kept_otherwise(item: MissionItem, kind: str) -> str | None:
+    """What of an item ArduPilot's mission library keeps otherwise than it is written, in a way
+    that changes what the vehicle does, in words; None when it keeps its meaning (found by an
+    audit: a verify compares what ArduPilot keeps, so these verified as sent). A parameter the
+    vehicle reads cut to a whole number (a hold of 2.7 s, 2.5 turns) or to whole tens (a circle's
+    radius above 255 m), an altitude under a centimetre kept as 0 ("keep the altitude"),
+    autocontinue 0 (not kept: it goes on), a rally altitude cut to whole metres. ``kind`` is
+    the mission type.
+
+    >>> hold = MissionItem(16, 3, 41.2, -8.7, -10.0, (2.7, 0.0, 0.0, 0.0))
+    >>> kept_otherwise(hold, "mission")
+    'NAV_WAYPOINT param1 2.7 is kept as 2'
+    >>> kept_otherwise(replace(hold, params=(2.0, 0.0, 0.0, 0.0)), "mission") is None
+    True
+    """
+    if kind == "rally":
+        alt = item.alt_m
+        if math.isfinite(alt) and float(math.trunc(alt)) != alt:
+            name = command_name(item.command)
+            return f"{name} altitude {alt:g} m is kept as {math.trunc(alt)} m (whole metres)"
+        return None
+    if kind != "mission":
+        return None
+    kept = ardupilot_kept(item, "mission")
+    for k in READ_PARAMS.get(item.command, ()):
+        sent = item.params[k - 1]
+        if math.isfinite(sent) and not _same_f32(sent, kept.params[k - 1]):
+            return f"{command_name(item.command)} param{k} {sent:g} is kept as {kept.params[k - 1]:g}"
+    if item.command in AP_LOCATION_STORED and item.alt_m != 0.0 and _stored_alt_m(item.alt_m) == 0.0:
+        return (
+            f"{command_name(item.command)} altitude {item.alt_m:g} m is kept as 0 (whole centimetres), "
+            "which ArduSub reads as: keep the altitude"
+        )
+    if not item.autocontinue:
+        return (
+            f"{command_name(item.command)} autocontinue 0 is not kept (ArduPilot goes on to the next "
+            "item whatever it says)"
+        )
+    return None
 
 
 def _same_xy(sent: MissionItem, back: MissionItem, float_xy: bool) -> bool:

@@ -4,6 +4,7 @@ import dataclasses
 import json
 import math
 import os
+import re
 import socket
 import time
 from collections.abc import Iterator
@@ -15,7 +16,7 @@ import pytest
 from click.testing import CliRunner, Result
 from mavlink_peers import ArduLikeVehicle, LossyRelay, PtyLine, free_port, mavsdk_vehicle
 
-from auvmission.errors import AuvMissionWarning, InputError, LinkError
+from auvmission.errors import AuvMissionWarning, InputError, LinkError, MissionTypeIgnored
 from auvmission.formats import read_mission, waypoints_text
 from auvmission.item_rules import DO_DIGICAM_CONFIGURE, DO_DIGICAM_CONTROL
 from auvmission.items import (
@@ -1262,16 +1263,22 @@ def test_a_verify_against_ardupilots_stored_form_passes_and_still_sees_a_change(
 def test_a_verify_of_a_fence_return_point_and_a_rally_altitude_as_ardupilot_keeps_them() -> None:
     """Found by an audit: ArduPilot returns every fence item in frame 0 (it keeps no frame), so the
     return point of a .plan (frame 3) failed its verify, and a rally point at 2.6 m comes back at
-    2 m (an int16, truncated), which a rounding comparison called 3."""
+    2 m (an int16, truncated), which a rounding comparison called 3; a later audit: that 2 m is
+    not what the file says, so such a rally point is now refused before anything is sent."""
     base = read_mission(
         Path(__file__).resolve().parent.parent / "samples" / "reference-plan" / "mission.plan"
     )
     home = base.home
     back = MissionItem(5000, 3, home.lat_deg, home.lon_deg, 0.0)
-    rally = MissionItem(5100, 3, home.lat_deg, home.lon_deg, 2.6)
+    rally = MissionItem(5100, 3, home.lat_deg, home.lon_deg, 2.0)
     mission = dataclasses.replace(base, fence=(*base.fence, back), rally=(rally,))
-    with vehicle_link(stored_form=True) as (_, link):
+    with vehicle_link(stored_form=True) as (vehicle, link):
         assert link.upload(mission, verify=True).verified
+        sent = len(vehicle.stored)
+        cut = dataclasses.replace(mission, rally=(dataclasses.replace(rally, alt_m=2.6),))
+        with pytest.raises(LinkError, match=r"rally item 0: NAV_RALLY_POINT altitude 2.6 m is kept as 2 m"):
+            link.upload(cut, verify=True)
+        assert len(vehicle.stored) == sent
 
 
 @pytest.mark.parametrize("verify", [False, True])
@@ -1402,3 +1409,89 @@ def test_a_changed_loiter_fails_its_verify(sent: tuple, held: tuple) -> None:  #
     assert compare_items(unlimited, turned, skip_first=True, ardupilot_kind="mission") == [
         "item 1: param3 -12 instead of 12"
     ]
+
+
+@pytest.mark.parametrize(
+    ("item", "said"),
+    [
+        (
+            MissionItem(16, 3, 41.2036, -8.7633, -10.0, (2.7, 0.0, 0.0, 0.0)),
+            "NAV_WAYPOINT param1 2.7 is kept as 2",
+        ),
+        (MissionItem(18, 3, 41.2036, -8.7633, -10.0, (2.5, 0.0, 20.0, 0.0)), "param1 2.5 is kept as 2"),
+        (MissionItem(18, 3, 41.2036, -8.7633, -10.0, (2.0, 0.0, 305.0, 0.0)), "param3 305 is kept as 300"),
+        (MissionItem(16, 3, 41.2036, -8.7633, -0.005), "altitude -0.005 m is kept as 0"),
+        (MissionItem(16, 3, 41.2036, -8.7633, -10.0, autocontinue=False), "autocontinue 0 is not kept"),
+    ],
+    ids=["hold", "turns", "radius", "altitude", "autocontinue"],
+)
+def test_an_upload_ardupilot_would_keep_otherwise_is_refused_before_anything_is_sent(
+    item: MissionItem, said: str
+) -> None:
+    """Found by an audit: a verify compares what ArduPilot keeps, so a hold of 2.7 s, 2.5 turns,
+    a radius of 305 m, an altitude under a centimetre or autocontinue 0 verified as sent, where
+    the vehicle flies 2 s, 2 turns, 300 m, "keep the altitude" and goes on."""
+    mission = big_mission(5)
+    mission = dataclasses.replace(mission, items=(*mission.items, item))
+    with vehicle_link() as (vehicle, link):
+        with pytest.raises(LinkError, match=rf"mission item 5: .*{re.escape(said)}.*nothing was sent"):
+            link.upload(mission)
+        assert len(vehicle.stored) == 1  # its own home alone: nothing was sent
+
+
+class _TypeBlindVehicle(ArduLikeVehicle):
+    """ArduPilot before 4.0 (or a MAVLink 1 link): it reads no mission type, so every transfer
+    is a mission transfer, and it answers as one (type 0)."""
+
+    def _handle(self, msg: Any) -> None:
+        if hasattr(msg, "mission_type"):
+            msg.mission_type = 0
+        super()._handle(msg)
+
+
+def test_a_fence_upload_a_vehicle_takes_as_a_mission_upload_says_the_mission_is_lost() -> None:
+    """Found by an audit: to a vehicle that reads no mission type the fence's MISSION_COUNT
+    started a mission upload, which cut its mission, and the error said the vehicle "still holds"
+    the mission sent before it (its requests, of type 0, were dropped unheard)."""
+    base = read_mission(
+        Path(__file__).resolve().parent.parent / "samples" / "reference-plan" / "mission.plan"
+    )
+    assert base.fence
+    with vehicle_link(_TypeBlindVehicle) as (_, link):
+        with pytest.raises(MissionTypeIgnored) as raised:
+            link.upload(base)
+        said = str(raised.value)
+        assert "fence: the vehicle took the fence's MISSION_COUNT as a mission upload" in said
+        assert f"the mission sent before it, {len(base.all_items)} items, is lost with it" in said
+        assert "upload the mission again (--only mission)" in said and "still holds" not in said
+        with pytest.raises(MissionTypeIgnored, match="took the fence's MISSION_COUNT as a mission upload"):
+            link.upload(base, only="fence")
+        # a download: answered with the mission's count, said so (it was "did not answer")
+        with pytest.raises(
+            MissionTypeIgnored, match="answered the fence's MISSION_REQUEST_LIST with its mission"
+        ):
+            link.download(kind="fence")
+
+
+class _NoFenceVehicle(ArduLikeVehicle):
+    """ArduPilot built without a fence: it answers the fence type's count with UNSUPPORTED."""
+
+    def _handle(self, msg: Any) -> None:
+        if (
+            msg.get_type() in ("MISSION_COUNT", "MISSION_REQUEST_LIST")
+            and getattr(msg, "mission_type", 0) == 1
+        ):
+            self._ack(mav.MAV_MISSION_UNSUPPORTED, 1)
+            return
+        super()._handle(msg)
+
+
+def test_a_vehicle_without_a_fence_is_said_to_take_no_fence_transfers() -> None:
+    """Found by an audit: UNSUPPORTED for the fence type was said as a command the vehicle does
+    not support."""
+    base = read_mission(
+        Path(__file__).resolve().parent.parent / "samples" / "reference-plan" / "mission.plan"
+    )
+    with vehicle_link(_NoFenceVehicle) as (_, link):
+        with pytest.raises(LinkError, match=r"the vehicle does not take fence transfers \(UNSUPPORTED\)"):
+            link.upload(base, only="fence")
