@@ -67,6 +67,10 @@ TIMEOUT_S = 1.5
 RETRIES = 5
 #: Seconds between our GCS heartbeats.
 HEARTBEAT_PERIOD_S = 1.0
+#: After the first vehicle is heard, how long (s) to listen for another one on the link when
+#: no system id is given: a heartbeat period and a little more (found by an audit: of two
+#: vehicles on one link, the first heard silently got the mission).
+OTHER_VEHICLE_WAIT_S = 1.2
 GCS_SYSTEM = 255
 GCS_COMPONENT = mav.MAV_COMP_ID_MISSIONPLANNER
 
@@ -247,6 +251,8 @@ class Link:
                 continue
             if component is None and msg.autopilot == mav.MAV_AUTOPILOT_INVALID:  # type: ignore[attr-defined]
                 continue  # a peripheral (camera, gimbal), not an autopilot
+            if system is None:
+                self._refuse_a_second_vehicle(src, comp)
             raw = bytes(msg.get_msgbuf())  # type: ignore[attr-defined]
             v1 = raw[:1] == b"\xfe"  # MAVLink 1's magic
             signed = not v1 and len(raw) > 2 and bool(raw[2] & 0x01)  # MAVLink 2's incompat flag: signed
@@ -273,6 +279,27 @@ class Link:
             f"no vehicle{which} heard on {self.url} within {timeout_s:g} s ({got}); "
             "nothing was sent, the vehicle's mission is unchanged"
         )
+
+    def _refuse_a_second_vehicle(self, src: int, comp: int) -> None:
+        """Listen a heartbeat period more; refuse when another vehicle (an autopilot of another
+        system id) is heard on the link: which one should get the mission is for the operator
+        to say."""
+        end = time.monotonic() + OTHER_VEHICLE_WAIT_S
+        while (left := end - time.monotonic()) > 0:
+            msg = self._recv(["HEARTBEAT"], left)
+            if msg is None:
+                continue
+            other = msg.get_srcSystem()  # type: ignore[attr-defined]
+            if (
+                other in (src, GCS_SYSTEM)
+                or msg.type == mav.MAV_TYPE_GCS  # type: ignore[attr-defined]
+                or msg.autopilot == mav.MAV_AUTOPILOT_INVALID  # type: ignore[attr-defined]
+            ):
+                continue
+            raise LinkError(
+                f"two vehicles are on {self.url}: system {src} (component {comp}) and system {other}; "
+                "give the one to send to with --target-system; nothing was sent"
+            )
 
     def _target(self) -> Vehicle:
         if self.vehicle is None:

@@ -68,6 +68,12 @@ from cli.options import (
 )
 @click.option("--baud", type=BAUD, default=57600, show_default=True, help="Serial baud rate for --upload.")
 @click.option("--signing-key", default=None, help="MAVLink 2 signing key for --upload.")
+@click.option(  # found by an audit: of two vehicles on one link, plan --upload could not choose
+    "--target-system",
+    type=click.IntRange(1, 254),
+    default=None,
+    help="--upload: the vehicle's system id (1-254), when the link carries more than one.",
+)
 @wait_option("--upload: seconds to wait for the vehicle's heartbeat")
 @click.option(
     "--workers",
@@ -92,6 +98,7 @@ def plan(
     upload_url: str | None,
     baud: int,
     signing_key: str | None,
+    target_system: int | None,
     wait_s: float,
     workers: int | None,
     scheduler: str | None,
@@ -176,7 +183,7 @@ def plan(
                 baud=baud,
                 signing_key=signing_key,
                 wait_s=wait_s,
-                target_system=None,
+                target_system=target_system,
                 target_component=None,
                 verify=True,
             )
@@ -281,7 +288,7 @@ def _given(name: str) -> bool:
 
 def _refuse_link_options_without_upload() -> None:
     """Refuse --baud and --wait without --upload: they set a link that is never opened."""
-    for name, option in (("baud", "--baud"), ("wait_s", "--wait")):
+    for name, option in (("baud", "--baud"), ("wait_s", "--wait"), ("target_system", "--target-system")):
         if _given(name):
             raise DomainError(f"{option} sets the --upload's link; without --upload nothing is sent")
 

@@ -39,3 +39,12 @@ def _python_interrupt_handlers() -> Iterator[None]:
     finally:
         signal.signal(signal.SIGINT, previous[0] if previous[0] is not None else signal.SIG_DFL)
         signal.signal(signal.SIGTERM, previous[1] if previous[1] is not None else signal.SIG_DFL)
+
+
+@pytest.fixture(autouse=True)
+def _the_first_vehicle_heard_at_once(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A link in a test takes the first vehicle heard without listening a heartbeat period more
+    for a second one (1.2 s a connection; tests/test_link.py tests that listen on its own)."""
+    import auvmission.link
+
+    monkeypatch.setattr(auvmission.link, "OTHER_VEHICLE_WAIT_S", 0.0)

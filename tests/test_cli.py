@@ -700,7 +700,7 @@ def test_a_reader_that_goes_away_ends_the_command_quietly(args: list[str]) -> No
     assert err == ""
 
 
-@pytest.mark.parametrize("option", [["--baud", "115200"], ["--wait", "3"]])
+@pytest.mark.parametrize("option", [["--baud", "115200"], ["--wait", "3"], ["--target-system", "2"]])
 def test_plan_refuses_link_options_without_upload(
     reference_area: Path, tmp_path: Path, option: list[str]
 ) -> None:

@@ -15,6 +15,7 @@ from typing import Any
 import pytest
 from click.testing import CliRunner, Result
 from mavlink_peers import ArduLikeVehicle, LossyRelay, PtyLine, free_port, mavsdk_vehicle
+from pymavlink import mavutil
 
 from auvmission.errors import AuvMissionWarning, InputError, LinkError, MissionTypeIgnored
 from auvmission.formats import read_mission, waypoints_text
@@ -1495,3 +1496,44 @@ def test_a_vehicle_without_a_fence_is_said_to_take_no_fence_transfers() -> None:
     with vehicle_link(_NoFenceVehicle) as (_, link):
         with pytest.raises(LinkError, match=r"the vehicle does not take fence transfers \(UNSUPPORTED\)"):
             link.upload(base, only="fence")
+
+
+class _VehicleCallingOut(ArduLikeVehicle):
+    """An ArduPilot-like vehicle of system id ``system`` that sends to a ground station
+    listening on ``gcs_port`` (several of them share one link)."""
+
+    def __init__(self, gcs_port: int, system: int) -> None:
+        super().__init__(free_port())
+        self.conn.close()
+        self.conn = mavutil.mavlink_connection(
+            f"udpout:127.0.0.1:{gcs_port}", source_system=system, source_component=1
+        )
+        self.peer_seen = True
+        self.system = system
+
+    def _handle(self, msg: Any) -> None:
+        if getattr(msg, "target_system", None) in (None, 0, self.system):
+            super()._handle(msg)
+
+
+def test_two_vehicles_on_one_link_are_refused_unless_one_is_named(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Found by an audit: with two vehicles on one link, the first heartbeat heard chose which
+    got the mission, said only in a line of stderr. Without --target-system the link now listens
+    a heartbeat period more and refuses; naming one sends to it."""
+    import auvmission.link
+
+    monkeypatch.setattr(auvmission.link, "OTHER_VEHICLE_WAIT_S", 1.2)
+    port = free_port()
+    vehicles = [_VehicleCallingOut(port, 1), _VehicleCallingOut(port, 2)]
+    for v in vehicles:
+        v.start()
+    try:
+        with connect(f"udpin:127.0.0.1:{port}", timeout_s=0.3, retries=2) as link:
+            with pytest.raises(LinkError, match=r"two vehicles are on .*: system \d .* and system \d; give"):
+                link.wait_vehicle(timeout_s=5.0)
+            assert link.wait_vehicle(timeout_s=5.0, system=2).system == 2
+            link.upload(big_mission(4))
+        assert len(vehicles[1].stored) == 4 and len(vehicles[0].stored) == 1
+    finally:
+        for v in vehicles:
+            v.stop()
