@@ -13,6 +13,7 @@ __all__ = [
     "InputError",
     "LinkError",
     "LinkLost",
+    "MissionTypeIgnored",
     "OutputError",
 ]
 
