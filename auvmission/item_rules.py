@@ -758,6 +758,18 @@ def _ardusub_findings(seq: int, item: MissionItem, name: str, radius_m: float | 
                     seq,
                 )
             )
+    if not item.autocontinue and is_navigation(item.command):
+        # found by an audit: `upload` refuses it (ArduPilot keeps no autocontinue), and `check`
+        # said nothing
+        found.append(
+            Finding(
+                "warning",
+                "autocontinue",
+                f"{name} has autocontinue 0, which ArduPilot does not keep: it goes on to the next "
+                "item (and `upload` refuses the file: set autocontinue 1)",
+                seq,
+            )
+        )
     hold = item.params[0]
     if (
         item.command in (NAV_WAYPOINT, NAV_LOITER_TIME)

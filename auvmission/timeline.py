@@ -391,8 +391,10 @@ def build_timeline(
     rows = flight.rows
     if not rows:
         if flight.skipped:
+            first = flight.skipped[0]  # found by an audit: the README said it is named; it was not
             raise InputError(
-                "the mission moves nowhere: ArduSub skips every item that would move it "
+                "the mission moves nowhere: ArduSub skips every item that would move it, the first "
+                f"item {first}, {command_name(items[first].command)} "
                 '(`auvmission check` says why; [vehicle] profile = "generic" flies them)'
             )
         raise InputError("the mission moves nowhere: it has no reachable waypoint")

@@ -45,7 +45,7 @@ from pymavlink import mavutil
 
 from auvmission.enums import MissionType
 from auvmission.errors import InputError
-from auvmission.item_rules import AP_LOCATION_STORED, READ_PARAMS
+from auvmission.item_rules import AP_LOCATION_STORED, READ_PARAMS, is_navigation
 from auvmission.items import (
     DO_JUMP,
     FRAME_MISSION,
@@ -498,7 +498,7 @@ def kept_otherwise(item: MissionItem, kind: str) -> str | None:
             f"{command_name(item.command)} altitude {item.alt_m:g} m is kept as 0 (whole centimetres), "
             "which ArduSub reads as: keep the altitude"
         )
-    if not item.autocontinue:
+    if not item.autocontinue and is_navigation(item.command):  # a DO command's means nothing
         return (
             f"{command_name(item.command)} autocontinue 0 is not kept (ArduPilot goes on to the next "
             "item whatever it says)"

@@ -145,6 +145,13 @@ def mission_with(item: MissionItem) -> Mission:
             None,
             id="loiter-kept-as-written",
         ),
+        # found by an audit: `upload` refuses it (ArduPilot keeps no autocontinue); check was silent
+        pytest.param(
+            MissionItem(NAV_WAYPOINT, FRAME_GLOBAL_RELATIVE_ALT, LAT, LON, -10.0, autocontinue=False),
+            "autocontinue",
+            "warning",
+            id="autocontinue-0",
+        ),
         pytest.param(
             MissionItem(NAV_WAYPOINT, 1, LAT, LON, -10.0), "upload-frame", "error", id="local-ned-frame"
         ),

@@ -103,7 +103,7 @@ def test_every_file_of_a_plan_has_its_reports_length(tmp_path: Path, profile: st
         (NAV_WAYPOINT, 1, "ardusub", "ArduSub skips it"),
         (NAV_WAYPOINT, 77, "ardusub", "ArduSub skips it"),
         (NAV_WAYPOINT, 1, "generic", "its frame is no global position"),
-        (82, FRAME_GLOBAL_RELATIVE_ALT, "ardusub", "ArduSub skips every item"),  # NAV_SPLINE_WAYPOINT
+        (82, FRAME_GLOBAL_RELATIVE_ALT, "ardusub", "ArduSub skips every item .*item 1, NAV_SPLINE"),
     ],
     ids=["local-frame", "unknown-frame", "local-frame-generic", "spline"],
 )
