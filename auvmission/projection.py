@@ -252,11 +252,21 @@ class Projection:
         >>> square = shapely.box(x[0], y[0], x[0] + 1000.0, y[0] + 1000.0)
         >>> round(utm.true_area_m2(square) / square.area, 4)  # 1 / 0.9996^2 near the central meridian
         1.0008
+
+        Each polygon is oriented first (found by an audit: pyproj sums its rings' signed areas, so
+        a hole wound as its outline was added, and two parts wound apart cancelled out).
         """
         from pyproj import Geod
+        from shapely.geometry.polygon import orient
 
-        area, _ = Geod(ellps="WGS84").geometry_area_perimeter(self.unproject(geometry))
-        return abs(float(area))
+        geod = Geod(ellps="WGS84")
+        parts = getattr(geometry, "geoms", [geometry])
+        total = 0.0
+        for part in parts:
+            if isinstance(part, shapely.Polygon) and not part.is_empty:
+                area, _ = geod.geometry_area_perimeter(self.unproject(orient(part, sign=1.0)))
+                total += abs(float(area))
+        return total
 
     def unproject(self, geometry: shapely.Geometry) -> shapely.Geometry:
         """A shapely geometry in (x, y) back to (lon, lat)."""

@@ -314,3 +314,21 @@ def test_the_start_corner_is_the_compass_s_in_a_turned_crs(corner: str, crs: str
     assert south == corner.startswith("s") and west == corner.endswith("w")
     distance = Geod(ellps="WGS84").inv(lon_u, lat_u, lon_t, lat_t)[2]
     assert distance < 60.0, (first(utm), first(turned))  # the same corner (lines at another angle)
+
+
+def test_the_true_area_does_not_depend_on_how_the_rings_are_wound() -> None:
+    """Found by an audit: pyproj sums a polygon's rings' signed areas, so a hole wound as its
+    outline was added (130,000 m2 for 110,000), and two parts wound apart cancelled out (0 m2)."""
+    utm = Projection.from_crs("EPSG:32629")
+    x, y = (v[0] for v in utm.to_xy([-8.76], [41.2]))
+    outer = [(x, y), (x + 400, y), (x + 400, y + 300), (x, y + 300)]
+    hole = [(x + 100, y + 100), (x + 200, y + 100), (x + 200, y + 200), (x + 100, y + 200)]
+    areas = {
+        round(utm.true_area_m2(shapely.Polygon(o, [h])), 3)
+        for o in (outer, outer[::-1])
+        for h in (hole, hole[::-1])
+    }
+    assert len(areas) == 1 and areas.pop() == pytest.approx(110_000, rel=2e-3)  # grid area within 0.2 %
+    square = shapely.Polygon(outer)
+    apart = shapely.MultiPolygon([square, shapely.Polygon([(a + 1000, b) for a, b in outer[::-1]])])
+    assert utm.true_area_m2(apart) == pytest.approx(2 * utm.true_area_m2(square), rel=1e-6)
