@@ -39,6 +39,7 @@ __all__ = [
     "line_to_geojson",
     "parse_area_geometry",
     "read_area",
+    "zones_at_the_edge",
 ]
 
 Area: TypeAlias = Polygon | MultiPolygon
@@ -600,6 +601,29 @@ def _ring_from_csv(text: str, path: Path) -> list[tuple[float, float]]:
             stacklevel=4,
         )
     return points
+
+
+def zones_at_the_edge(area_xy: Area, margin_m: float) -> int:
+    """How many of the area's no-go zones (its holes), grown by ``margin_m``, reach its outline:
+    each then becomes a bay of the outline, where a turn may cut by up to the acceptance radius
+    as in any concavity, so nearer the zone than the margin (found by an audit: 1.04 m from a
+    hole 1.5 m from the edge, with a margin of 3 m). 0 without a margin.
+
+    >>> from shapely.geometry import box
+    >>> ring = box(0, 0, 100, 100).exterior
+    >>> near = Polygon(ring, [box(40, 2, 60, 20).exterior])
+    >>> zones_at_the_edge(near, 5.0), zones_at_the_edge(near, 1.0)
+    (1, 0)
+    """
+    if margin_m <= 0.0:
+        return 0
+    parts = [area_xy] if isinstance(area_xy, Polygon) else list(area_xy.geoms)
+    return sum(
+        1
+        for part in parts
+        for ring in part.interiors
+        if Polygon(ring).buffer(margin_m, join_style="mitre").intersects(part.exterior)
+    )
 
 
 def kept_clear(area_xy: Area, margin_m: float, no_go_xy: Area | None = None) -> tuple[Area, Area | None]:

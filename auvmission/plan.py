@@ -3,13 +3,14 @@ as a route in the projected plane (``route.py``) and, once written, as MAVLink m
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
 
-from auvmission.area import Area, kept_clear
+from auvmission.area import Area, kept_clear, zones_at_the_edge
 from auvmission.bathymetry import (
     MIN_CLEARANCE_M,
     MIN_WAYPOINT_DEPTH_M,
@@ -21,7 +22,7 @@ from auvmission.bathymetry import (
     waypoint_depths,
 )
 from auvmission.config import MissionConfig
-from auvmission.errors import AuvMissionError, InfeasibleMissionError
+from auvmission.errors import AuvMissionError, AuvMissionWarning, InfeasibleMissionError
 from auvmission.items import Mission
 from auvmission.pattern import (
     Geometry,
@@ -326,11 +327,22 @@ def initial_plan(area: Area, config: MissionConfig, *, no_go: Area | None = None
     an island its edge cuts through)."""
     survey = config.survey
     projection = Projection.for_area(area, crs=survey.crs or None)
+    projected = projection.project(area)
     area_xy, no_go_xy = kept_clear(
-        projection.project(area),
-        survey.no_go_margin_m,
-        None if no_go is None else projection.project(no_go),
+        projected, survey.no_go_margin_m, None if no_go is None else projection.project(no_go)
     )
+    joined = zones_at_the_edge(projected, survey.no_go_margin_m)
+    if joined:
+        radius = config.vehicle.acceptance_radius_m
+        warnings.warn(
+            f"{joined} no-go zone(s), grown by [survey] no_go_margin_m = {survey.no_go_margin_m:g}, "
+            f"reach the area's edge and become bays of its outline, where a turn may cut up to the "
+            f"acceptance radius ({radius:g} m) into the grown zone: the standoff there is at least "
+            f"{max(0.0, survey.no_go_margin_m - radius):g} m, not the margin; a margin larger by the "
+            "radius keeps the standoff",
+            AuvMissionWarning,
+            stacklevel=2,
+        )
     quadrant = projection.north_quadrant(area)
     angle = transect_angle(area_xy, config, no_go_xy=no_go_xy, north_quadrant=quadrant)
     offsets = uniform_offsets(area_xy, angle, spacing_m=survey.spacing_m, edge_offset_m=survey.edge_offset_m)

@@ -5,6 +5,7 @@ report, its files; and the report's figures against the timeline they come from
 from __future__ import annotations
 
 import json
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -14,6 +15,7 @@ import shapely
 from auvmission import report
 from auvmission.area import area_from_rings
 from auvmission.config import MissionConfig, OptimizerConfig, SurveyConfig
+from auvmission.errors import AuvMissionWarning
 from auvmission.fence import fence_polygon_xy, fenced_region, geofence_items, rally_items
 from auvmission.items import FENCE_POLYGON_VERTEX_INCLUSION, RALLY_POINT
 from auvmission.summaries import summarize_mission
@@ -230,6 +232,27 @@ def test_a_margin_that_parts_the_area_says_so() -> None:
     ):
         initial_plan(area, config.replace("survey", no_go_margin_m=15.0))
     assert len(initial_plan(area, config).pattern.path_xy) > 4
+
+
+def test_a_margin_that_joins_a_no_go_zone_to_the_outline_says_the_standoff_it_keeps() -> None:
+    """Found by an audit: a hole 1.5 m from the edge, grown by no_go_margin_m = 3, became a bay of
+    the outline, where turns cut by the acceptance radius as in any concavity: a leg passed
+    1.04 m from the hole, unsaid. The plan now says so; 10 m from the edge nothing is said."""
+    from metric_area import lonlat
+
+    from auvmission.plan import initial_plan
+
+    config = MissionConfig().replace("survey", angle_deg=0.0, no_go_margin_m=3.0)
+    outline = lonlat([(0, 0), (400, 0), (400, 300), (0, 300)])
+    near = area_from_rings([(outline, [lonlat([(150, 1.5), (250, 1.5), (250, 60), (150, 60)])])])
+    with pytest.warns(
+        AuvMissionWarning, match=r"1 no-go zone\(s\), grown by .* reach the area's edge .*at least 1 m"
+    ):
+        initial_plan(near, config)
+    far = area_from_rings([(outline, [lonlat([(150, 10), (250, 10), (250, 60), (150, 60)])])])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        initial_plan(far, config)
 
 
 @pytest.mark.parametrize("margin", [0.0, 5.0])
