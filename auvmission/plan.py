@@ -331,18 +331,6 @@ def initial_plan(area: Area, config: MissionConfig, *, no_go: Area | None = None
     area_xy, no_go_xy = kept_clear(
         projected, survey.no_go_margin_m, None if no_go is None else projection.project(no_go)
     )
-    joined = zones_at_the_edge(projected, survey.no_go_margin_m)
-    if joined:
-        radius = config.vehicle.acceptance_radius_m
-        warnings.warn(
-            f"{joined} no-go zone(s), grown by [survey] no_go_margin_m = {survey.no_go_margin_m:g}, "
-            f"reach the area's edge and become bays of its outline, where a turn may cut up to the "
-            f"acceptance radius ({radius:g} m) into the grown zone: the standoff there is at least "
-            f"{max(0.0, survey.no_go_margin_m - radius):g} m, not the margin; a margin larger by the "
-            "radius keeps the standoff",
-            AuvMissionWarning,
-            stacklevel=2,
-        )
     quadrant = projection.north_quadrant(area)
     angle = transect_angle(area_xy, config, no_go_xy=no_go_xy, north_quadrant=quadrant)
     offsets = uniform_offsets(area_xy, angle, spacing_m=survey.spacing_m, edge_offset_m=survey.edge_offset_m)
@@ -367,6 +355,19 @@ def initial_plan(area: Area, config: MissionConfig, *, no_go: Area | None = None
                 "no-go zones, grown by it, reach its edge or each other: a smaller margin keeps it whole)"
             ) from None
         raise
+    # said once the pattern is laid (a margin that parts the area is an error instead)
+    joined = zones_at_the_edge(projected, survey.no_go_margin_m)
+    if joined:
+        radius = config.vehicle.acceptance_radius_m
+        warnings.warn(
+            f"{joined} no-go zone(s), grown by [survey] no_go_margin_m = {survey.no_go_margin_m:g}, "
+            f"reach the area's edge and become bays of its outline, where a turn may cut up to the "
+            f"acceptance radius ({radius:g} m) into the grown zone: the standoff there is at least "
+            f"{max(0.0, survey.no_go_margin_m - radius):g} m, not the margin; a margin larger by the "
+            "radius keeps the standoff",
+            AuvMissionWarning,
+            stacklevel=2,
+        )
     depths = None if bathy is None else _vertex_depths(pattern, projection, config, bathy)
     added = _added_vertices(pattern, projection, config, bathy)
     return Plan(
