@@ -67,6 +67,14 @@ TIMEOUT_S = 1.5
 RETRIES = 5
 #: Seconds between our GCS heartbeats.
 HEARTBEAT_PERIOD_S = 1.0
+#: How long (s, at most the link's timeout) a fence or rally upload waits for the vehicle's
+#: AUTOPILOT_VERSION before it goes on without it.
+CAPABILITIES_WAIT_S = 1.0
+#: The capability bit that says a vehicle takes each mission type other than the mission.
+_TYPE_CAPABILITIES = {
+    "fence": mav.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE,
+    "rally": mav.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY,
+}
 #: After the first vehicle is heard, how long (s) to listen for another one on the link when
 #: no system id is given: a heartbeat period and a little more (found by an audit: of two
 #: vehicles on one link, the first heard silently got the mission).
@@ -141,6 +149,10 @@ class Link:
         self.mission_type = MISSION_TYPE  # of the transfer under way
         #: A mission's MISSION_COUNT came while a fence or rally download waited for its own.
         self.counted_as_mission = False
+        #: The vehicle's MAV_PROTOCOL_CAPABILITY bits (AUTOPILOT_VERSION), once asked for: None
+        #: when it did not answer.
+        self._capabilities: int | None = None
+        self._capabilities_asked = False
 
     # -- plumbing ------------------------------------------------------------------------------
     def close(self) -> None:
@@ -450,6 +462,20 @@ class Link:
         audit: a hold of 2.7 s was verified as sent, where the vehicle holds 2 s)."""
         vehicle = self._target()
         other = [name for name in parts if name != "mission"]
+        capabilities = self.capabilities() if other else None
+        unlisted = [
+            name for name in other if capabilities is not None and not capabilities & _TYPE_CAPABILITIES[name]
+        ]
+        if unlisted:
+            # found by an audit: a vehicle that reads no mission type took a fence's count as a
+            # mission upload and lost its mission; QGroundControl offers a fence or rally points
+            # only to a vehicle whose AUTOPILOT_VERSION lists them
+            bits = " and ".join(f"MAV_PROTOCOL_CAPABILITY_MISSION_{name.upper()}" for name in unlisted)
+            raise LinkError(
+                f"the vehicle's AUTOPILOT_VERSION does not list {' and '.join(unlisted)} transfers ({bits}): "
+                "it would refuse them, or take them as a mission upload and lose its mission; nothing "
+                "was sent (send the mission alone with --only mission)"
+            )
         if other and vehicle.mavlink1:
             raise LinkError(
                 "the vehicle's heartbeat came in MAVLink 1, which carries no mission type: its "
@@ -473,6 +499,22 @@ class Link:
                 f"{name} item {seq}: {why}{more}: ArduPilot would fly another mission than the file "
                 "says; nothing was sent (write the values it keeps, as `auvmission check` says)"
             )
+
+    def capabilities(self) -> int | None:
+        """The vehicle's MAV_PROTOCOL_CAPABILITY bits, from the AUTOPILOT_VERSION it sends when
+        asked (MAV_CMD_REQUEST_MESSAGE, and the older REQUEST_AUTOPILOT_CAPABILITIES); None when
+        none comes within a short wait (the vehicle is then not judged by them). Asked once."""
+        if not self._capabilities_asked:
+            self._capabilities_asked = True
+            v = self._target()
+            for command, first in (
+                (mav.MAV_CMD_REQUEST_MESSAGE, float(mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION)),
+                (mav.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES, 1.0),
+            ):
+                self._send("command_long", v.system, v.component, command, 0, first, 0, 0, 0, 0, 0, 0)
+            msg = self._recv(["AUTOPILOT_VERSION"], min(self.timeout_s, CAPABILITIES_WAIT_S))
+            self._capabilities = None if msg is None else int(msg.capabilities)  # type: ignore[attr-defined]
+        return self._capabilities
 
     def _home_note(self, mission: Mission) -> str:
         """What became of the file's item 0 on a vehicle that is not ArduPilot

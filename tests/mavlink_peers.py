@@ -93,8 +93,12 @@ class ArduLikeVehicle(threading.Thread):
         drop_final_acks: int = 0,
         strict_items: bool = False,
         float_items: bool = False,
+        capabilities: int | None = None,
     ) -> None:
         super().__init__(daemon=True)
+        # answers a request for AUTOPILOT_VERSION with these MAV_PROTOCOL_CAPABILITY bits (None:
+        # no answer, as this vehicle gave none before)
+        self.capabilities = capabilities
         # downloads answered with the legacy MISSION_ITEM (float x/y: float32 degrees)
         self.float_items = float_items
         self.drop_final_acks = drop_final_acks  # final ACCEPTED acknowledgements lost on the way
@@ -239,6 +243,10 @@ class ArduLikeVehicle(threading.Thread):
             self._ack(mav.MAV_MISSION_ERROR, mission_type)
         elif kind == "MISSION_ITEM":  # ArduPilot accepts it; we never send it
             self.log.append("plain MISSION_ITEM")
+        elif kind == "COMMAND_LONG" and self.capabilities is not None and msg.command in (512, 520):
+            self.conn.mav.autopilot_version_send(
+                self.capabilities, 0, 0, 0, 0, [0] * 8, [0] * 8, [0] * 8, 0, 0, 0
+            )
         elif kind == "MISSION_REQUEST_LIST" and self.deny_download is not None:
             self._ack(self.deny_download, mission_type)
         elif kind == "MISSION_REQUEST_LIST":

@@ -1537,3 +1537,25 @@ def test_two_vehicles_on_one_link_are_refused_unless_one_is_named(monkeypatch: p
     finally:
         for v in vehicles:
             v.stop()
+
+
+def test_a_fence_is_not_sent_to_a_vehicle_whose_autopilot_version_does_not_list_fences() -> None:
+    """Found by an audit: a fence's count reached a vehicle that reads no mission type as a
+    mission upload, which cut its mission. A vehicle that lists its capabilities and not fence
+    transfers (ArduPilot before 4.0 lists no MISSION_FENCE) is now sent nothing, as
+    QGroundControl offers a fence only to one that lists it; one that lists it gets it."""
+    base = read_mission(
+        Path(__file__).resolve().parent.parent / "samples" / "reference-plan" / "mission.plan"
+    )
+    mission_only = mav.MAV_PROTOCOL_CAPABILITY_MISSION_INT | mav.MAV_PROTOCOL_CAPABILITY_MAVLINK2
+    with vehicle_link(_TypeBlindVehicle, capabilities=mission_only) as (vehicle, link):
+        with pytest.raises(
+            LinkError, match=r"AUTOPILOT_VERSION does not list fence and rally transfers .*nothing"
+        ):
+            link.upload(base)
+        assert len(vehicle.stored) == 1  # its own home: nothing was sent, nothing cut
+    full = (
+        mission_only | mav.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE | mav.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY
+    )
+    with vehicle_link(capabilities=full) as (vehicle, link):
+        assert link.upload(base, verify=True).by_type["fence"] == len(base.fence)
