@@ -583,17 +583,18 @@ def stored_hold_s(seconds: float) -> float:
 
 
 def stored_alt_m(alt_m: float) -> float:
-    """The altitude (m) ArduPilot's mission library keeps of an item's z: whole centimetres of
-    ``packet.z * 100.0f``, truncated (found by an audit: -0.005 m was read as a surfacing, where
-    ArduSub keeps 0, "not given", and holds its depth).
+    """The altitude (m) ArduPilot's mission library keeps of an item's z, and returns for it:
+    ``location.alt = packet.z * 100.0f``, whole centimetres cut toward zero from the float32
+    product (-2.1 m is stored as -209 cm; found by audits: it was taken as rounded to the
+    centimetre, and -0.005 m was read as a surfacing, where ArduSub keeps 0, "not given", and
+    holds its depth).
 
-    >>> stored_alt_m(-0.005), stored_alt_m(0.004), stored_alt_m(-20.0), stored_alt_m(-0.019)
-    (0.0, 0.0, -20.0, -0.01)
+    >>> stored_alt_m(-0.005), stored_alt_m(0.004), stored_alt_m(-20.0), stored_alt_m(-2.1)
+    (0.0, 0.0, -20.0, -2.09)
     """
-    if not math.isfinite(alt_m) or abs(alt_m) >= 83_000.0:  # past LOCATION_ALT_MAX_M: refused anyway
+    if not math.isfinite(alt_m) or abs(alt_m) >= 2.0**23 / 100.0:  # beyond float32's whole cm
         return alt_m
-    cm = int(np.float32(alt_m) * np.float32(100.0))
-    return cm / 100.0
+    return int(np.float32(alt_m) * np.float32(100.0)) / 100.0  # int() cuts toward zero
 
 
 def stored_circle(turns: float, radius: float) -> tuple[int, int]:
@@ -808,8 +809,9 @@ def _circle_findings(seq: int, item: MissionItem, name: str) -> list[Finding]:
     """What ArduSub circles of a NAV_LOITER_TURNS (found by an audit: passed without a word).
     The mission library keeps MIN(255, turns) in the low byte of ``cmd.p1``, truncated, and the
     radius in its high byte, whole metres up to 255 and tens beyond (with a flag); ArduSub's
-    ``do_circle`` reads the high byte as metres without the flag, and ``verify_circle`` ends the
-    item after the low byte's turns (0: as soon as it reaches the circle's edge)."""
+    ``do_circle`` reads the high byte as metres, times ten with the flag since 4.5 (older
+    versions without it, :func:`stored_circle`), and ``verify_circle`` ends the item after the
+    low byte's turns (0: as soon as it reaches the circle's edge)."""
     turns, radius = item.params[0], item.params[2]
     kept, flown = stored_circle(turns, radius)
     found: list[Finding] = []

@@ -45,7 +45,7 @@ from pymavlink import mavutil
 
 from auvmission.enums import MissionType
 from auvmission.errors import InputError
-from auvmission.item_rules import AP_LOCATION_STORED, READ_PARAMS, is_navigation
+from auvmission.item_rules import AP_LOCATION_STORED, READ_PARAMS, is_navigation, stored_alt_m
 from auvmission.items import (
     DO_JUMP,
     FRAME_MISSION,
@@ -387,17 +387,6 @@ def _whole(value: float) -> float:
     return float(int(np.float32(value))) if math.isfinite(value) else value
 
 
-def _stored_alt_m(alt_m: float) -> float:
-    """The altitude ArduPilot returns for one it was sent (found by an audit: it was taken as rounded
-    to the centimetre): ``location.alt = packet.z * 100.0f``, whole centimetres cut toward zero from
-    the float32 product (-2.1 m is stored as -209 cm), returned as ``alt * 0.01f``."""
-    import numpy as np
-
-    if not math.isfinite(alt_m) or abs(alt_m) >= 2.0**23 / 100.0:
-        return alt_m
-    return int(np.float32(alt_m) * np.float32(100.0)) / 100.0  # int() cuts toward zero
-
-
 def _loiter_params(command: int, p: tuple[float, float, float, float]) -> tuple[float, float, float, float]:
     """The params of a loiter as ArduPilot stores and returns them (found by an audit: its radius
     and direction were not compared, so a changed loiter verified): LOITER_UNLIM its radius as a
@@ -461,7 +450,7 @@ def ardupilot_kept(item: MissionItem, kind: str, *, returned: bool = False) -> M
     if returned:  # whole centimetres as float32: read back exactly
         alt = round(item.alt_m * 100.0) / 100.0 if math.isfinite(item.alt_m) else item.alt_m
     else:
-        alt = _stored_alt_m(item.alt_m)
+        alt = stored_alt_m(item.alt_m)
     return replace(item, frame=frame, alt_m=alt, params=params, autocontinue=True)
 
 
@@ -493,7 +482,7 @@ def kept_otherwise(item: MissionItem, kind: str) -> str | None:
         sent = item.params[k - 1]
         if math.isfinite(sent) and not _same_f32(sent, kept.params[k - 1]):
             return f"{command_name(item.command)} param{k} {sent:g} is kept as {kept.params[k - 1]:g}"
-    if item.command in AP_LOCATION_STORED and item.alt_m != 0.0 and _stored_alt_m(item.alt_m) == 0.0:
+    if item.command in AP_LOCATION_STORED and item.alt_m != 0.0 and stored_alt_m(item.alt_m) == 0.0:
         return (
             f"{command_name(item.command)} altitude {item.alt_m:g} m is kept as 0 (whole centimetres), "
             "which ArduSub reads as: keep the altitude"
