@@ -287,7 +287,8 @@ def _given(name: str) -> bool:
 
 
 def _refuse_link_options_without_upload() -> None:
-    """Refuse --baud and --wait without --upload: they set a link that is never opened."""
+    """Refuse --baud, --wait and --target-system without --upload: they set a link that is never
+    opened."""
     for name, option in (("baud", "--baud"), ("wait_s", "--wait"), ("target_system", "--target-system")):
         if _given(name):
             raise DomainError(f"{option} sets the --upload's link; without --upload nothing is sent")
