@@ -14,6 +14,7 @@ Every refusal is an :class:`~auvmission.errors.InputError` that says what is val
 
 from __future__ import annotations
 
+import ipaddress
 import math
 import os
 import re
@@ -56,7 +57,6 @@ def check_wait(wait_s: float) -> float:
 
 def _check_host(host: str, url: str) -> None:
     """Refuse a host name that does not resolve (it would be heard from as a silent vehicle)."""
-    import ipaddress
     import socket
 
     try:
@@ -92,6 +92,18 @@ def _check_serial_device(device: str, url: str) -> None:
         raise InputError(f"connection {url!r}: {device} is {what}, not a serial port")
 
 
+def _unspecified(host: str) -> bool:
+    """Whether a host is the unspecified address (0.0.0.0 or ::): nowhere to send to.
+
+    >>> _unspecified("0.0.0.0"), _unspecified("[::]"), _unspecified("192.168.2.2"), _unspecified("boat")
+    (True, True, False, False)
+    """
+    try:
+        return ipaddress.ip_address(host.strip("[]")).is_unspecified
+    except ValueError:
+        return False
+
+
 def parse_url(url: str, *, baud: int = 57600) -> tuple[str, dict[str, object]]:
     """The pymavlink device string and keywords for a connection string (see the module doc).
 
@@ -107,10 +119,11 @@ def parse_url(url: str, *, baud: int = 57600) -> tuple[str, dict[str, object]]:
         if not 0 < int(port) < 65536:
             raise InputError(f"connection {url!r}: port {port} is not in 1-65535")
         kind = {"udp": "udpout"}.get(kind, kind)
-        if not host and kind in ("udpout", "tcp"):  # found by an audit: sent to 0.0.0.0
+        if kind in ("udpout", "tcp") and (not host or _unspecified(host)):  # found by an audit
             raise InputError(
                 f"connection {url!r} names no host to send to: give the vehicle's address "
-                f"({kind}:HOST:{port}); an empty host means every local address only with udpin and tcpin"
+                f"({kind}:HOST:{port}); an empty host or {host or '0.0.0.0'} means every local address, "
+                "only with udpin and tcpin"
             )
         _check_host(host, url)
         return f"{kind}:{host or '0.0.0.0'}:{port}", {}

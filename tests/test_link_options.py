@@ -56,6 +56,8 @@ def test_connection_strings(url: str, device: str, keywords: dict[str, object]) 
         "/dev/a:b",
         "udpout::14550",  # found by an audit: sent to 0.0.0.0, then "no vehicle heard"
         "tcp::5760",
+        "udpout:0.0.0.0:14550",  # found by an audit: accepted, then "no vehicle heard"
+        "tcp:0.0.0.0:5760",
     ],
 )
 def test_bad_connection_strings_say_what_is_valid(url: str) -> None:
