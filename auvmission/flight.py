@@ -433,8 +433,8 @@ class Flight:
             if not math.isfinite(below):
                 raise InputError(
                     f"mission item {seq} ({command_name(item.command)}) is in frame {item.frame} at 0, 0 "
-                    "(where the vehicle is), and the vehicle is off the bathymetry grid there: its depth "
-                    "is unknown"
+                    "(where the vehicle is), and the bathymetry has no seabed depth where the vehicle "
+                    "is (off its grid, or a cell without data): its depth is unknown"
                 )
             return max(0.0, below - item.alt_m)
         value = float(self.depths[seq])

@@ -201,8 +201,9 @@ class TerrainFollowing:
         if not np.isfinite(seabed_m).all():
             k = int(np.flatnonzero(~np.isfinite(seabed_m))[0])
             raise InfeasibleMissionError(
-                f"a waypoint at x = {xy_m[k, 0]:.1f}, y = {xy_m[k, 1]:.1f} m lies off the bathymetry "
-                "grid: its altitude above the seabed is unknown"
+                f"a waypoint at x = {xy_m[k, 0]:.1f}, y = {xy_m[k, 1]:.1f} m has no seabed depth in "
+                "the bathymetry (off its grid, or a cell without data): its altitude above the seabed "
+                "is unknown"
             )
         altitude = np.minimum(self.altitude_m, seabed_m - MIN_WAYPOINT_DEPTH_M)
         return altitude, seabed_m - altitude
@@ -320,8 +321,8 @@ def make_route(
             seabed_m = np.asarray(terrain.seabed(approach_xy[moved]), float)
             if not np.isfinite(seabed_m).all():
                 raise InfeasibleMissionError(
-                    "a surfacing's approach point lies off the bathymetry grid: its altitude above "
-                    "the seabed is unknown"
+                    "a surfacing's approach point has no seabed depth in the bathymetry (off its grid, "
+                    "or a cell without data): its altitude above the seabed is unknown"
                 )
             approach_depth[moved] = seabed_m - altitude[moved]
     return Route(

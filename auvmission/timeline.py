@@ -261,7 +261,8 @@ def item_depths_m(
             if not math.isfinite(below):
                 raise InputError(
                     f"mission item {seq} ({command_name(items[seq].command)}) is in frame "
-                    f"{items[seq].frame} but lies off the bathymetry grid: its depth is unknown"
+                    f"{items[seq].frame} but has no seabed depth in the bathymetry (off its grid, or a "
+                    "cell without data): its depth is unknown"
                 )
             depth[seq] = below - items[seq].alt_m
     return depth

@@ -225,9 +225,20 @@ def test_an_approach_point_off_the_bathymetry_grid_is_refused_in_one_line(long_l
     terrain = TerrainFollowing(10.0, seabed)
     kept = make_route(plan.pattern, depths, plan.surfacings, terrain=terrain, approach_m=0.0)
     assert kept.terrain_alt_m is not None  # every route vertex is on the grid
-    with pytest.raises(InfeasibleMissionError, match="approach point lies off the bathymetry grid") as info:
+    with pytest.raises(InfeasibleMissionError, match="approach point has no seabed depth") as info:
         make_route(plan.pattern, depths, plan.surfacings, terrain=terrain, approach_m=accept)
     assert "\n" not in str(info.value)
+
+
+def test_a_waypoint_on_a_cell_without_data_is_not_said_to_be_off_the_grid() -> None:
+    """Found by an audit: a terrain-frame waypoint over a NODATA band inside the grid was said
+    to lie off the grid."""
+    from auvmission.errors import InfeasibleMissionError
+    from auvmission.route import TerrainFollowing
+
+    terrain = TerrainFollowing(10.0, lambda xy: np.where(np.asarray(xy)[:, 0] > 5.0, np.nan, 40.0))
+    with pytest.raises(InfeasibleMissionError, match=r"x = 9\.0.*\(off its grid, or a cell without data\)"):
+        terrain.altitudes_m(np.array([[1.0, 0.0], [9.0, 0.0]]))
 
 
 @pytest.mark.parametrize("profile", ["ardusub", "generic"])
