@@ -494,6 +494,30 @@ def _check_before_planning(config: MissionConfig) -> None:
         )
 
 
+def _check_depth_rating(first: Plan) -> None:
+    """Refuse, before any search, an area whose seabed puts the uniform lawnmower's waypoints
+    (``[survey] altitude_m`` above the seabed) past the vehicle's ``max_depth_m``: the plan's
+    mission would be refused after the work (found by an audit: a depth-frame survey over a
+    150 m trench planned a campaign for 3.5 min first). The route's waypoints only: a leg that
+    follows the seabed deeper between two of them (terrain frame) is refused by the plan's
+    check, as before."""
+    rating = first.config.vehicle.max_depth_m
+    if first.bathymetry is None:
+        return  # a constant depth_m: checked by _check_before_planning
+    route = first.route()
+    deepest = int(route.depth_m.argmax()) if len(route.depth_m) else 0
+    if not len(route.depth_m) or route.depth_m[deepest] <= rating:
+        return
+    lon, lat = first.projection.to_lonlat([route.xy_m[deepest, 0]], [route.xy_m[deepest, 1]])
+    raise InfeasibleMissionError(
+        f"the seabed under the lawnmower puts it at {route.depth_m[deepest]:.1f} m depth "
+        f"([survey] altitude_m = {first.config.survey.altitude_m:g} above the seabed, at lat "
+        f"{float(lat[0]):.6f}, lon {float(lon[0]):.6f}), beyond the vehicle's {rating:g} m "
+        "(max_depth_m), where the vehicle would not fly its mission: leave that seabed out of the "
+        "area, or give the vehicle's real rating; nothing written"
+    )
+
+
 def plan_area(
     area: Area,
     config: MissionConfig,
@@ -519,6 +543,7 @@ def plan_area(
     if stage is not None:  # found by an audit: minutes on a large area without a word
         stage("laying out the area's lawnmower and estimating whether one sortie holds it")
     first = initial_plan(area, config)
+    _check_depth_rating(first)
     estimate = sizing.estimate(first)
     reason = ""
     beyond = sizing.beyond_one_sortie(first, estimate)

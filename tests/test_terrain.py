@@ -126,6 +126,20 @@ def sampled_altitudes(mission: Mission, grid: Path) -> np.ndarray:
     return np.concatenate(heights)
 
 
+def test_a_seabed_beyond_the_depth_rating_is_refused_before_any_planning(tmp_path: Path) -> None:
+    """Found by an audit: a survey 10 m above a seabed deeper than max_depth_m planned a campaign
+    for minutes before its first sortie was refused."""
+    config = mission_file(tmp_path, SLOPE)
+    config.write_text(config.read_text().replace("[vehicle]\n", "[vehicle]\nmax_depth_m = 50.0\n"))
+    args = ["plan", str(AREA), "--config", str(config), "-o", str(tmp_path / "out"), "--no-optimize"]
+    result = CliRunner().invoke(main, args)
+    assert result.exit_code == 1
+    (line,) = result.output.strip().splitlines()
+    assert line.startswith("Error: the seabed under the lawnmower puts it at ")
+    assert "beyond the vehicle's 50 m" in line
+    assert not (tmp_path / "out").exists()
+
+
 @pytest.mark.parametrize("tolerance", [2.0, 0.5], ids=lambda t: f"tol{t:g}")
 def test_tolerance_waypoints_keep_the_altitude_within_tolerance(
     hill: Path, tmp_path: Path, tolerance: float
