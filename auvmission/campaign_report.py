@@ -18,7 +18,14 @@ from auvmission.config_file import config_to_dict
 from auvmission.projection import Projection
 from auvmission.survey import SURVEY_FILES, survey_files
 
-__all__ = ["SORTIE_FILES", "campaign_files", "campaign_geojson", "campaign_summary", "sortie_report"]
+__all__ = [
+    "CAMPAIGN_TOP_FILES",
+    "SORTIE_FILES",
+    "campaign_files",
+    "campaign_geojson",
+    "campaign_summary",
+    "sortie_report",
+]
 
 
 def _certainty_block(cmap: CertaintyMap, config: MissionConfig) -> dict[str, Any]:
@@ -185,3 +192,5 @@ def campaign_files(c: Campaign) -> dict[str, str | bytes]:
 
 #: The files of each sortie folder.
 SORTIE_FILES = SURVEY_FILES
+#: The campaign's files beside its sortie folders (:func:`campaign_files`).
+CAMPAIGN_TOP_FILES = (CAMPAIGN_FILE, "campaign.geojson", "certainty.png")

@@ -344,23 +344,28 @@ def check_plan_kind(folder: str | Path, names: Iterable[str]) -> list[str]:
 def _earlier_sorties(folder: Path) -> set[str]:
     """The sortie folder names of the campaign a folder's campaign.json describes (``sortie-01``
     to its ``sorties`` count; none when there is no such file or it does not say)."""
-    import json
+    from auvmission.errors import InputError
+    from auvmission.inputs import load_json, read_text
 
-    try:
-        with open(folder / CAMPAIGN_INDEX, "rb") as handle:
-            count = json.loads(handle.read(1 << 26)).get("sorties")  # a campaign.json is far smaller
-    except (OSError, ValueError, AttributeError):
+    try:  # found by an audit: a FIFO hung here, a deep nesting escaped as a RecursionError
+        index = load_json(read_text(folder / CAMPAIGN_INDEX, what="campaign file"), source=CAMPAIGN_INDEX)
+        count = index.get("sorties") if isinstance(index, dict) else None
+    except (InputError, OSError):
         return set()
     if not isinstance(count, int) or isinstance(count, bool) or not 0 < count < 100_000:
         return set()
     return {f"sortie-{k:02d}" for k in range(1, count + 1)}
 
 
-def check_campaign_destination(folder: str | Path, sortie_files: Iterable[str] | None = None) -> None:
+def check_campaign_destination(
+    folder: str | Path, sortie_files: Iterable[str] | None = None, top_files: Iterable[str] = ()
+) -> None:
     """Refuse, as soon as a campaign is decided and before its blocks are planned, a folder that
     holds a single plan's mission files (see :func:`check_plan_kind`, which runs again before
-    writing, when the campaign's sortie folders are known), or a sortie folder holding more than
-    the files a sortie's folder holds (``sortie_files``; it is replaced whole)."""
+    writing, when the campaign's sortie folders are known), a sortie folder holding more than
+    the files a sortie's folder holds (``sortie_files``; it is replaced whole), or one of the
+    campaign's own files (``top_files``) that is not a file (found by an audit: a FIFO for
+    campaign.json was met only after every block was planned)."""
     folder = Path(folder)
     if (folder / PLAN_MISSION).exists():
         _refuse_mixing(folder, f"a single plan's mission files ({PLAN_MISSION})")
@@ -368,6 +373,8 @@ def check_campaign_destination(folder: str | Path, sortie_files: Iterable[str] |
         return
     holds = list(sortie_files)
     try:
+        for name in top_files:
+            check_target(folder / name)
         for sortie in sorted(p for p in folder.glob("sortie-*") if p.is_dir() and not p.is_symlink()):
             check_target(sortie, folder=True, holds=holds)
     except Unwritable as exc:

@@ -214,12 +214,13 @@ def _plan_with_progress(
     a campaign is refused at once when ``out_dir`` holds a single plan's files."""
     from auvmission import destination
     from auvmission.campaign import plan_area
-    from auvmission.campaign_report import SORTIE_FILES
+    from auvmission.campaign_report import CAMPAIGN_TOP_FILES, SORTIE_FILES
 
     def announce(text: str) -> None:
         click.echo(f"Campaign: {text}", err=True)
         note_output()
-        destination.check_campaign_destination(out_dir, SORTIE_FILES)  # before its blocks are planned
+        # before its blocks are planned
+        destination.check_campaign_destination(out_dir, SORTIE_FILES, CAMPAIGN_TOP_FILES)
 
     def block_done(done: int, total: int) -> None:
         click.echo(f"Campaign: {done} of {total} blocks planned", err=True)

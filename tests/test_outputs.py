@@ -741,7 +741,8 @@ def test_a_plan_and_a_campaign_are_never_mixed_in_one_folder(tmp_path: Path) -> 
     write_files(folder, {"campaign.json": "{}", "sortie-01/mission.waypoints": "new"}, remove=["sortie-02"])
     assert sorted(p.name for p in folder.iterdir()) == ["campaign.json", "notes.txt", "sortie-01"]
     (folder / "sortie-02").mkdir()
-    for index in ("{}", '{"sorties": 1}', "not json"):  # sortie folders of no campaign here are kept
+    deep = "[" * 200_000 + "]" * 200_000  # found by an audit: escaped as a RecursionError
+    for index in ("{}", '{"sorties": 1}', "not json", deep):  # sortie folders of no campaign here are kept
         (folder / "campaign.json").write_text(index)
         with pytest.raises(OutputError, match=r"sortie folders this campaign does not write \(sortie-02"):
             check_plan_kind(folder, campaign)
@@ -750,6 +751,22 @@ def test_a_plan_and_a_campaign_are_never_mixed_in_one_folder(tmp_path: Path) -> 
     (folder / "mission.waypoints").write_text("QGC WPL 110\n")
     with pytest.raises(OutputError, match="holds a single plan's mission files"):
         check_plan_kind(folder, [*campaign, "sortie-02/mission.waypoints"])
+
+
+@pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="named pipes")
+def test_a_campaign_index_that_is_no_file_is_refused_before_the_blocks_and_never_read(tmp_path: Path) -> None:
+    """Found by an audit: a FIFO named campaign.json hung `plan` after every block was planned."""
+    from auvmission.campaign_report import CAMPAIGN_TOP_FILES, SORTIE_FILES
+    from auvmission.destination import check_campaign_destination, check_plan_kind
+    from auvmission.errors import OutputError
+
+    folder = tmp_path / "out"
+    folder.mkdir()
+    os.mkfifo(folder / "campaign.json")
+    with pytest.raises(OutputError, match=r"campaign.json: it is a named pipe, not a file; nothing"):
+        check_campaign_destination(folder, SORTIE_FILES, CAMPAIGN_TOP_FILES)
+    # read as no campaign's index (a blocking open would wait here for a writer)
+    assert check_plan_kind(folder, ["campaign.json", "sortie-01/mission.waypoints"]) == []
 
 
 def test_a_campaign_is_refused_before_its_blocks_where_a_single_plan_is(tmp_path: Path) -> None:
