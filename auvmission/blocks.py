@@ -102,8 +102,8 @@ def _block(
         inside = [t for t in _parts(tile) if component.intersection(t).area > 0.5 * t.area]
         if inside:
             groups.append((component, inside))
-    if len(groups) == 1:
-        return [Block(name, tile, planned, block_seed(seed, name), u_m, v_m, overlap_m)]
+    if len(groups) == 1:  # found by an audit: a sliver of the neighbour's ground across a notch
+        return [Block(name, tile, groups[0][0], block_seed(seed, name), u_m, v_m, overlap_m)]
     out = []
     for k, (component, tiles) in enumerate(groups):
         part_name = f"{name}-{k + 1}"

@@ -484,6 +484,22 @@ def test_a_block_cut_in_two_keeps_to_its_own_tile() -> None:
         _tiles_partition([*(g for g in groups if g is not group), *halves], cut_corner)
 
 
+def test_a_block_beside_a_notch_is_planned_over_its_own_side_only() -> None:
+    """Found by an audit: beside a 10 m notch, a block's seam overlap reached across it, and the
+    block was planned over a sliver of its neighbour's ground on the far side too (its polygon
+    two pieces, one holding none of its tile), so its lines crossed the notch, outside the area."""
+    from shapely.geometry import Polygon
+
+    notched = Polygon(
+        [(0, 0), (1000, 0), (1000, 600), (505, 600), (505, 100), (495, 100), (495, 600), (0, 600)]
+    )
+    blocks = cut_blocks(notched, 90.0, strips=2, pieces=2, seed=1, overlap_m=16.0)
+    _tiles_partition(blocks, notched)
+    for block in blocks:
+        assert block.plan_xy.geom_type == "Polygon", block.name
+        assert block.plan_xy.contains(block.area_xy.buffer(-1e-6))
+
+
 def test_a_concave_area_with_an_island_is_cut_into_connected_blocks(tmp_path: Path) -> None:
     """Strips of the bay leave pieces on both sides of the island: each piece is planned apart
     (no path inside a strip joins them), and small pieces that share a seam are flown together."""
