@@ -33,6 +33,9 @@ T = TypeVar("T")
 
 #: How long to wait for an existing scheduler to answer, s.
 CONNECT_TIMEOUT_S = 10.0
+#: How long to wait for an existing scheduler to have a worker, s (found by an audit: a
+#: scheduler whose workers were never started waited for ever).
+WORKER_WAIT_S = 30.0
 
 
 class ClusterError(AuvMissionError):
@@ -232,6 +235,14 @@ class TaskPool:
                 except (OSError, TimeoutError) as exc:
                     raise ClusterError(
                         f"cannot reach the Dask scheduler at {self.scheduler}: {exc}".rstrip(": ")
+                    ) from None
+                try:
+                    self._client.wait_for_workers(1, timeout=WORKER_WAIT_S)
+                except (OSError, TimeoutError):
+                    raise ClusterError(
+                        f"the Dask scheduler at {self.scheduler} has no worker (none joined within "
+                        f"{WORKER_WAIT_S:g} s): start `dask worker {self.scheduler}` where the "
+                        "blocks are to be planned"
                     ) from None
             else:
                 # found by an audit: --workers 1024 started 1,024 interpreters (about 55 MB each);

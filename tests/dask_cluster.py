@@ -36,7 +36,8 @@ class DaskCluster:
         time.sleep(0.2)
         self.address = json.loads(self.file.read_text())["address"]
         self.workers = [self.start_worker() for _ in range(workers)]
-        self.wait_for_workers(workers)
+        if workers:
+            self.wait_for_workers(workers)
 
     def start_worker(self) -> subprocess.Popen[bytes]:
         return subprocess.Popen(

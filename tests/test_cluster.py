@@ -61,6 +61,23 @@ def test_an_unreachable_scheduler_is_one_clear_error() -> None:
         run_tasks(len, [("x",)], scheduler="tcp://127.0.0.1:9")
 
 
+def test_a_scheduler_with_no_worker_is_one_clear_error(
+    tmp_path_factory: pytest.TempPathFactory, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Found by an audit: a scheduler whose workers were never started waited for ever."""
+    import auvmission.cluster
+
+    monkeypatch.setattr(auvmission.cluster, "WORKER_WAIT_S", 1.0)
+    cluster = DaskCluster(tmp_path_factory.mktemp("empty"), workers=0)
+    try:
+        with pytest.raises(
+            ClusterError, match=r"has no worker \(none joined within 1 s\): start `dask worker"
+        ):
+            run_tasks(len, [("x",)], scheduler=cluster.address)
+    finally:
+        cluster.close()
+
+
 def test_a_scheduler_whose_host_does_not_resolve_says_so_at_once() -> None:
     """Found by an audit: it was said to have timed out after 10 s."""
     with pytest.raises(ClusterError, match=r"host 'nosuchhost\.invalid' does not resolve"):
