@@ -33,12 +33,15 @@ which workers finish, so a laptop and a cluster write the same files.
 from __future__ import annotations
 
 import dataclasses
+import math
 import os
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 
+import numpy as np
 import shapely
+from numpy.typing import NDArray
 from shapely.geometry import Polygon
 
 from auvmission import sizing
@@ -60,7 +63,16 @@ from auvmission.timeline import Timeline, combine_timelines
 from auvmission.timeline_queries import last_look_tau_s, sonar_legs
 from auvmission.workspace import check_map_cells
 
-__all__ = ["Campaign", "Sortie", "area_map", "plan_area", "plan_block", "plan_campaign"]
+__all__ = [
+    "Approach",
+    "Campaign",
+    "Sortie",
+    "area_map",
+    "closest_approach",
+    "plan_area",
+    "plan_block",
+    "plan_campaign",
+]
 
 #: A block that does not fit is cut in two at most this many times over.
 MAX_SPLITS = 6
@@ -109,6 +121,8 @@ class Campaign:
     #: the cell centres, or the margin a replay needs, as a single plan's (campaign.json's
     #: requirement.caveat; ``plan --strict`` writes no campaign that has one).
     caveat: str = ""
+    #: The closest approach of two vehicles flying at the same time (None: no two do).
+    approach: Approach | None = None
 
     @property
     def along_track(self) -> AlongTrackExposure | None:
@@ -122,6 +136,89 @@ class Campaign:
             for k, t in zip(group, starts, strict=True):
                 out[k] = (v + 1, t)
         return out
+
+
+#: Vehicles whose planned paths come within this many of their navigation errors' combined
+#: sigma (``max_sigma_m`` each, the most a plan allows) ...
+SEPARATION_SIGMAS = 3.0
+#: ... horizontally, at depths closer than this (m), at the same time, are said to pass near
+#: each other (found by an audit: two vehicles on neighbouring blocks, in the water together,
+#: passed 14 m apart at the same depth in the blocks' shared seam).
+VERTICAL_SEPARATION_M = 5.0
+#: The time step (s) of the closest-approach check.
+APPROACH_STEP_S = 1.0
+
+
+@dataclass(frozen=True)
+class Approach:
+    """The closest approach of two vehicles' missions flown at the same time (campaign.json's
+    ``schedule.closest_approach``): their sorties (indices), when (campaign time, s), the
+    horizontal distance and the depth difference there (m), and the distance under which they
+    are said to pass near each other."""
+
+    sorties: tuple[int, int]
+    t_s: float
+    distance_m: float
+    depth_difference_m: float
+    limit_m: float
+
+    @property
+    def near(self) -> bool:
+        return self.distance_m < self.limit_m
+
+    def to_dict(self, names: tuple[str, ...]) -> dict[str, object]:
+        return {
+            "sorties": [names[self.sorties[0]], names[self.sorties[1]]],
+            "t_s": round(self.t_s, 3),
+            "distance_m": round(self.distance_m, 3),
+            "depth_difference_m": round(self.depth_difference_m, 3),
+            "limit_m": round(self.limit_m, 3),
+            "near": self.near,
+        }
+
+
+def _positions(timeline: Timeline, t: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Where a timeline's vehicle is (x, y) and how deep, at times ``t`` (within the timeline)."""
+    k = np.clip(np.searchsorted(timeline.t1_s, t, side="left"), 0, len(timeline.t1_s) - 1)
+    span = timeline.t1_s[k] - timeline.t0_s[k]
+    f = np.where(span > 0, (t - timeline.t0_s[k]) / np.where(span > 0, span, 1.0), 1.0)
+    f = np.clip(f, 0.0, 1.0)[:, None]
+    xy = timeline.xy0[k] + f * (timeline.xy1[k] - timeline.xy0[k])
+    depth = timeline.depth0_m[k] + f[:, 0] * (timeline.depth1_m[k] - timeline.depth0_m[k])
+    return xy, depth
+
+
+def closest_approach(sorties: tuple[Sortie, ...], schedule: Schedule, max_sigma_m: float) -> Approach | None:
+    """The closest approach, at depths within ``VERTICAL_SEPARATION_M``, of two vehicles whose
+    missions are flown at the same time (each from its start plus its outbound transit; the
+    transits themselves, on the surface from and to the launch point, are not counted), sampled
+    every ``APPROACH_STEP_S``; None when no two vehicles' missions overlap in time."""
+    when: dict[int, tuple[int, float]] = {}
+    for v, (group, starts) in enumerate(zip(schedule.sorties, schedule.start_s, strict=True)):
+        for k, t in zip(group, starts, strict=True):
+            when[k] = (v, t + sorties[k].transit_out_s)
+    limit = SEPARATION_SIGMAS * math.sqrt(2.0) * max_sigma_m
+    best: Approach | None = None
+    ordered = sorted(when)
+    for a_pos, i in enumerate(ordered):
+        for j in ordered[a_pos + 1 :]:
+            (vi, si), (vj, sj) = when[i], when[j]
+            ti, tj = sorties[i].survey.timeline, sorties[j].survey.timeline
+            if vi == vj or not len(ti.t1_s) or not len(tj.t1_s):
+                continue
+            lo, hi = max(si, sj), min(si + ti.duration_s, sj + tj.duration_s)
+            if hi < lo:
+                continue
+            times = np.append(np.arange(lo, hi, APPROACH_STEP_S), hi)
+            xy_i, d_i = _positions(ti, times - si)
+            xy_j, d_j = _positions(tj, times - sj)
+            dist = np.hypot(*(xy_i - xy_j).T)
+            dz = np.abs(d_i - d_j)
+            dist = np.where(dz < VERTICAL_SEPARATION_M, dist, np.inf)
+            m = int(dist.argmin())
+            if math.isfinite(dist[m]) and (best is None or dist[m] < best.distance_m):
+                best = Approach((i, j), float(times[m]), float(dist[m]), float(dz[m]), limit)
+    return best
 
 
 # --- planning -----------------------------------------------------------------------------------
@@ -434,6 +531,19 @@ def plan_campaign(
         vehicles=config.campaign.vehicles,
         turnaround_s=config.campaign.turnaround_s,
     )
+    approach = closest_approach(sorties, schedule, config.navigation.max_sigma_m)
+    if approach is not None and approach.near:
+        names = tuple(s.name for s in sorties)
+        warnings.warn(
+            f"{names[approach.sorties[0]]} and {names[approach.sorties[1]]}, flown by two vehicles "
+            f"at the same time, pass {approach.distance_m:.1f} m apart at t = {approach.t_s:,.0f} s "
+            f"(depths {approach.depth_difference_m:.1f} m apart), within {approach.limit_m:.1f} m "
+            f"({SEPARATION_SIGMAS:g} sigma of two vehicles' navigation errors at max_sigma_m): the "
+            "schedule does not keep neighbouring blocks apart; deconflict them (fewer vehicles, other "
+            "depths or a later start) before launching (campaign.json: schedule.closest_approach)",
+            AuvMissionWarning,
+            stacklevel=2,
+        )
     timeline = combine_timelines([s.survey.timeline for s in sorties])
     cmap = area_map(timeline, area_xy, angle, config)
     shortfall = _shortfall(cmap, sorties, config)
@@ -455,6 +565,7 @@ def plan_campaign(
         shortfall=shortfall,
         caveat=caveat,
         reason=reason or f"the area needs more than one sortie ({binding} binds)",
+        approach=approach,
     )
 
 

@@ -90,6 +90,9 @@ def campaign_summary(c: Campaign) -> dict[str, Any]:
         "why": c.reason,
         "schedule": {
             "exact": c.schedule.exact,
+            "closest_approach": None
+            if c.approach is None
+            else c.approach.to_dict(tuple(s.name for s in c.sorties)),
             "lower_bound_s": round(c.schedule.lower_bound_s, 3),
             "turnaround_s": config.campaign.turnaround_s,
         },

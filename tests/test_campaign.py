@@ -15,6 +15,8 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from types import SimpleNamespace
+from typing import Any
 
 import numpy as np
 import pytest
@@ -893,3 +895,63 @@ def test_near_one_sortie_a_single_plan_that_fits_only_by_falling_short_is_a_camp
     planned = plan_area(area, config, workers=1)
     assert isinstance(planned, Campaign) and planned.met
     assert "the one mission that fits falls short of the requirement" in planned.reason
+
+
+def _straight(y_m: float, depth_m: float, duration_s: float = 100.0) -> Any:
+    """A stand-in sortie whose mission runs along y = ``y_m`` from x = 0 to 100 m in ``duration_s``."""
+    timeline = SimpleNamespace(
+        xy0=np.array([[0.0, y_m]]),
+        xy1=np.array([[100.0, y_m]]),
+        depth0_m=np.array([depth_m]),
+        depth1_m=np.array([depth_m]),
+        t0_s=np.array([0.0]),
+        t1_s=np.array([duration_s]),
+        duration_s=duration_s,
+    )
+    return SimpleNamespace(survey=SimpleNamespace(timeline=timeline), transit_out_s=0.0)
+
+
+def test_two_vehicles_in_the_water_together_are_checked_for_their_closest_approach() -> None:
+    """Found by an audit: two vehicles on neighbouring blocks flew at the same time 14 m apart,
+    at the same depth, in the blocks' shared seam, and nothing said so."""
+    from auvmission.campaign import closest_approach
+    from auvmission.schedule import Schedule
+
+    def schedule(starts: tuple[float, float], vehicles: int = 2) -> Schedule:
+        if vehicles == 1:
+            return Schedule(((0, 1),), ((starts[0], starts[1]),), (200.0,), 200.0, 200.0, True)
+        return Schedule(((0,), (1,)), ((starts[0],), (starts[1],)), (100.0, 100.0), 100.0, 100.0, True)
+
+    sorties = (_straight(0.0, 20.0), _straight(12.0, 20.0))
+    found = closest_approach(sorties, schedule((0.0, 0.0)), 9.0)
+    assert found is not None and found.near
+    assert found.distance_m == pytest.approx(12.0) and found.limit_m == pytest.approx(3 * 2**0.5 * 9.0)
+    # the second starts 50 s later: 50 m behind the first while both are in the water
+    later = closest_approach(sorties, schedule((0.0, 50.0)), 9.0)
+    assert later is not None and later.distance_m == pytest.approx(np.hypot(50.0, 12.0))
+    assert 50.0 <= later.t_s <= 100.0  # while both are in the water
+    assert closest_approach(sorties, schedule((0.0, 150.0)), 9.0) is None  # never together
+    assert closest_approach(sorties, schedule((0.0, 100.0), vehicles=1), 9.0) is None  # one vehicle
+    deeper = (_straight(0.0, 20.0), _straight(12.0, 30.0))
+    assert closest_approach(deeper, schedule((0.0, 0.0)), 9.0) is None  # 10 m apart in depth
+
+
+def test_campaign_json_gives_the_closest_approach_of_two_vehicles(planned: dict) -> None:
+    summary = json.loads((planned["out"] / "campaign.json").read_text())
+    approach = summary["schedule"]["closest_approach"]
+
+    def window(row: dict) -> tuple[float, float]:  # the mission, after the transit out
+        start = row["start_s"] + row["transit_out_s"]
+        return start, start + row["mission_s"]
+
+    first, second = summary["vehicles"]
+    together = any(
+        window(a)[0] <= window(b)[1] and window(b)[0] <= window(a)[1]
+        for a in first["sorties"]
+        for b in second["sorties"]
+    )
+    if approach is None:
+        assert not together
+        return
+    assert approach["near"] == (approach["distance_m"] < approach["limit_m"])
+    assert ("pass " in planned["stderr"] and "apart at t =" in planned["stderr"]) == approach["near"]
