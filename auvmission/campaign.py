@@ -66,9 +66,11 @@ from auvmission.workspace import check_map_cells
 __all__ = [
     "Approach",
     "Campaign",
+    "Hold",
     "Sortie",
     "area_map",
     "closest_approach",
+    "deconflict",
     "plan_area",
     "plan_block",
     "plan_campaign",
@@ -123,6 +125,8 @@ class Campaign:
     caveat: str = ""
     #: The closest approach of two vehicles flying at the same time (None: no two do).
     approach: Approach | None = None
+    #: Sorties held back so that no two vehicles pass near each other (:func:`deconflict`).
+    holds: tuple[Hold, ...] = ()
 
     @property
     def along_track(self) -> AlongTrackExposure | None:
@@ -188,37 +192,131 @@ def _positions(timeline: Timeline, t: NDArray[np.float64]) -> tuple[NDArray[np.f
     return xy, depth
 
 
+def _mission_windows(sorties: tuple[Sortie, ...], schedule: Schedule) -> dict[int, tuple[int, float]]:
+    """Sortie index -> (vehicle, campaign time its mission starts: its start plus its transit out)."""
+    when: dict[int, tuple[int, float]] = {}
+    for v, (group, starts) in enumerate(zip(schedule.sorties, schedule.start_s, strict=True)):
+        for k, t in zip(group, starts, strict=True):
+            when[k] = (v, t + sorties[k].transit_out_s)
+    return when
+
+
+def _pair_approach(
+    sorties: tuple[Sortie, ...], i: int, start_i: float, j: int, start_j: float, limit_m: float
+) -> Approach | None:
+    """The closest approach of two missions started at the given campaign times (None: they are
+    never in the water together, or never at depths within ``VERTICAL_SEPARATION_M``)."""
+    ti, tj = sorties[i].survey.timeline, sorties[j].survey.timeline
+    if not len(ti.t1_s) or not len(tj.t1_s):
+        return None
+    lo, hi = max(start_i, start_j), min(start_i + ti.duration_s, start_j + tj.duration_s)
+    if hi < lo:
+        return None
+    times = np.append(np.arange(lo, hi, APPROACH_STEP_S), hi)
+    xy_i, d_i = _positions(ti, times - start_i)
+    xy_j, d_j = _positions(tj, times - start_j)
+    dz = np.abs(d_i - d_j)
+    dist = np.where(dz < VERTICAL_SEPARATION_M, np.hypot(*(xy_i - xy_j).T), np.inf)
+    m = int(dist.argmin())
+    if not math.isfinite(dist[m]):
+        return None
+    return Approach((i, j), float(times[m]), float(dist[m]), float(dz[m]), limit_m)
+
+
+def _approaches(sorties: tuple[Sortie, ...], schedule: Schedule, max_sigma_m: float) -> list[Approach]:
+    """The closest approach of every two vehicles' missions in the water together."""
+    when = _mission_windows(sorties, schedule)
+    limit = SEPARATION_SIGMAS * math.sqrt(2.0) * max_sigma_m
+    found = []
+    ordered = sorted(when)
+    for a, i in enumerate(ordered):
+        for j in ordered[a + 1 :]:
+            if when[i][0] != when[j][0]:
+                approach = _pair_approach(sorties, i, when[i][1], j, when[j][1], limit)
+                if approach is not None:
+                    found.append(approach)
+    return found
+
+
 def closest_approach(sorties: tuple[Sortie, ...], schedule: Schedule, max_sigma_m: float) -> Approach | None:
     """The closest approach, at depths within ``VERTICAL_SEPARATION_M``, of two vehicles whose
     missions are flown at the same time (each from its start plus its outbound transit; the
     transits themselves, on the surface from and to the launch point, are not counted), sampled
     every ``APPROACH_STEP_S``; None when no two vehicles' missions overlap in time."""
-    when: dict[int, tuple[int, float]] = {}
-    for v, (group, starts) in enumerate(zip(schedule.sorties, schedule.start_s, strict=True)):
-        for k, t in zip(group, starts, strict=True):
-            when[k] = (v, t + sorties[k].transit_out_s)
+    found = _approaches(sorties, schedule, max_sigma_m)
+    return min(found, key=lambda a: (a.distance_m, a.t_s)) if found else None
+
+
+#: A sortie whose mission would pass near another vehicle's is held back by this step (s) at a
+#: time, until it passes clear of it (:func:`deconflict`).
+HOLD_STEP_S = 60.0
+
+
+@dataclass(frozen=True)
+class Hold:
+    """A sortie held back (``held_s``, in all) so that it passes clear of another (``clear_of``)."""
+
+    sortie: int
+    held_s: float
+    clear_of: int
+
+
+def deconflict(
+    sorties: tuple[Sortie, ...], schedule: Schedule, max_sigma_m: float
+) -> tuple[Schedule, tuple[Hold, ...]]:
+    """The schedule with sorties held back until no two vehicles pass near each other (closer
+    than ``SEPARATION_SIGMAS`` times their combined error at ``max_sigma_m``, at depths within
+    ``VERTICAL_SEPARATION_M``; found by an audit: neighbouring blocks share their seam overlap,
+    and two vehicles flew them at once, 14 m apart at the same depth). Of the two sorties of the
+    earliest such approach, the one whose mission starts later (the later sortie of equal starts)
+    is held back by ``HOLD_STEP_S`` steps until the two pass clear (at the latest, until the
+    other's mission has ended), with the sorties its vehicle flies after it; then again, until
+    no approach is near. The holds lengthen the campaign; the schedule is then no longer said to
+    be optimal."""
     limit = SEPARATION_SIGMAS * math.sqrt(2.0) * max_sigma_m
-    best: Approach | None = None
-    ordered = sorted(when)
-    for a_pos, i in enumerate(ordered):
-        for j in ordered[a_pos + 1 :]:
-            (vi, si), (vj, sj) = when[i], when[j]
-            ti, tj = sorties[i].survey.timeline, sorties[j].survey.timeline
-            if vi == vj or not len(ti.t1_s) or not len(tj.t1_s):
-                continue
-            lo, hi = max(si, sj), min(si + ti.duration_s, sj + tj.duration_s)
-            if hi < lo:
-                continue
-            times = np.append(np.arange(lo, hi, APPROACH_STEP_S), hi)
-            xy_i, d_i = _positions(ti, times - si)
-            xy_j, d_j = _positions(tj, times - sj)
-            dist = np.hypot(*(xy_i - xy_j).T)
-            dz = np.abs(d_i - d_j)
-            dist = np.where(dz < VERTICAL_SEPARATION_M, dist, np.inf)
-            m = int(dist.argmin())
-            if math.isfinite(dist[m]) and (best is None or dist[m] < best.distance_m):
-                best = Approach((i, j), float(times[m]), float(dist[m]), float(dz[m]), limit)
-    return best
+    starts = [list(row) for row in schedule.start_s]
+    place = {k: (v, p) for v, group in enumerate(schedule.sorties) for p, k in enumerate(group)}
+    held: dict[int, float] = {}
+    clear_of: dict[int, int] = {}
+    current = schedule
+    for _ in range(4 * len(sorties) ** 2 + 4):
+        near = [a for a in _approaches(sorties, current, max_sigma_m) if a.near]
+        if not near:
+            break
+        first = min(near, key=lambda a: (a.t_s, a.sorties))
+        when = _mission_windows(sorties, current)
+        i, j = first.sorties
+        k, other = (j, i) if (when[j][1], j) > (when[i][1], i) else (i, j)
+        other_end = when[other][1] + sorties[other].survey.timeline.duration_s
+        delay = HOLD_STEP_S
+        while when[k][1] + delay < other_end:
+            after = _pair_approach(sorties, k, when[k][1] + delay, other, when[other][1], limit)
+            if after is None or not after.near:
+                break
+            delay += HOLD_STEP_S
+        v, p = place[k]
+        for q in range(p, len(starts[v])):
+            starts[v][q] += delay
+        held[k] = held.get(k, 0.0) + delay
+        clear_of[k] = other
+        current = _with_starts(schedule, starts, sorties)
+    holds = tuple(Hold(k, held[k], clear_of[k]) for k in sorted(held))
+    return current, holds
+
+
+def _with_starts(schedule: Schedule, starts: list[list[float]], sorties: tuple[Sortie, ...]) -> Schedule:
+    ends = tuple(
+        (row[-1] + sorties[group[-1]].duration_s) if group else 0.0
+        for group, row in zip(schedule.sorties, starts, strict=True)
+    )
+    makespan = max(ends, default=0.0)
+    return dataclasses.replace(
+        schedule,
+        start_s=tuple(tuple(row) for row in starts),
+        end_s=ends,
+        makespan_s=makespan,
+        exact=schedule.exact and makespan <= schedule.makespan_s + 1e-9,
+    )
 
 
 # --- planning -----------------------------------------------------------------------------------
@@ -531,15 +629,16 @@ def plan_campaign(
         vehicles=config.campaign.vehicles,
         turnaround_s=config.campaign.turnaround_s,
     )
+    schedule, holds = deconflict(sorties, schedule, config.navigation.max_sigma_m)
     approach = closest_approach(sorties, schedule, config.navigation.max_sigma_m)
-    if approach is not None and approach.near:
+    if approach is not None and approach.near:  # the holds should leave none
         names = tuple(s.name for s in sorties)
         warnings.warn(
             f"{names[approach.sorties[0]]} and {names[approach.sorties[1]]}, flown by two vehicles "
             f"at the same time, pass {approach.distance_m:.1f} m apart at t = {approach.t_s:,.0f} s "
             f"(depths {approach.depth_difference_m:.1f} m apart), within {approach.limit_m:.1f} m "
             f"({SEPARATION_SIGMAS:g} sigma of two vehicles' navigation errors at max_sigma_m): the "
-            "schedule does not keep neighbouring blocks apart; deconflict them (fewer vehicles, other "
+            "holds of the schedule did not keep them apart; deconflict them (fewer vehicles, other "
             "depths or a later start) before launching (campaign.json: schedule.closest_approach)",
             AuvMissionWarning,
             stacklevel=2,
@@ -566,6 +665,7 @@ def plan_campaign(
         caveat=caveat,
         reason=reason or f"the area needs more than one sortie ({binding} binds)",
         approach=approach,
+        holds=holds,
     )
 
 

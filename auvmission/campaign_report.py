@@ -90,6 +90,14 @@ def campaign_summary(c: Campaign) -> dict[str, Any]:
         "why": c.reason,
         "schedule": {
             "exact": c.schedule.exact,
+            "holds": [
+                {
+                    "sortie": c.sorties[h.sortie].name,
+                    "held_s": round(h.held_s, 3),
+                    "clear_of": c.sorties[h.clear_of].name,
+                }
+                for h in c.holds
+            ],
             "closest_approach": None
             if c.approach is None
             else c.approach.to_dict(tuple(s.name for s in c.sorties)),

@@ -401,6 +401,11 @@ def _campaign_text(campaign: Campaign) -> str:
                 f"{s.energy_wh:9.0f}  {s.fixes:5d}  {s.items:5d}"
             )
         lines.append(f"{vehicle:7d}  ends at {end / 3600:.2f} h")
+    for hold in campaign.holds:
+        lines.append(
+            f"{campaign.sorties[hold.sortie].name} held back {hold.held_s / 60:.0f} min to pass clear of "
+            f"{campaign.sorties[hold.clear_of].name}, flown by another vehicle at the same time"
+        )
     return "\n".join(lines)
 
 

@@ -897,18 +897,22 @@ def test_near_one_sortie_a_single_plan_that_fits_only_by_falling_short_is_a_camp
     assert "the one mission that fits falls short of the requirement" in planned.reason
 
 
-def _straight(y_m: float, depth_m: float, duration_s: float = 100.0) -> Any:
-    """A stand-in sortie whose mission runs along y = ``y_m`` from x = 0 to 100 m in ``duration_s``."""
+def _straight(y_m: float, depth_m: float, duration_s: float = 100.0, *, back: bool = False) -> Any:
+    """A stand-in sortie whose mission runs along y = ``y_m`` from x = 0 to 100 m (100 to 0 m
+    ``back``) in ``duration_s``."""
+    x0, x1 = (100.0, 0.0) if back else (0.0, 100.0)
     timeline = SimpleNamespace(
-        xy0=np.array([[0.0, y_m]]),
-        xy1=np.array([[100.0, y_m]]),
+        xy0=np.array([[x0, y_m]]),
+        xy1=np.array([[x1, y_m]]),
         depth0_m=np.array([depth_m]),
         depth1_m=np.array([depth_m]),
         t0_s=np.array([0.0]),
         t1_s=np.array([duration_s]),
         duration_s=duration_s,
     )
-    return SimpleNamespace(survey=SimpleNamespace(timeline=timeline), transit_out_s=0.0)
+    return SimpleNamespace(
+        survey=SimpleNamespace(timeline=timeline), transit_out_s=0.0, duration_s=duration_s
+    )
 
 
 def test_two_vehicles_in_the_water_together_are_checked_for_their_closest_approach() -> None:
@@ -955,3 +959,34 @@ def test_campaign_json_gives_the_closest_approach_of_two_vehicles(planned: dict)
         return
     assert approach["near"] == (approach["distance_m"] < approach["limit_m"])
     assert ("pass " in planned["stderr"] and "apart at t =" in planned["stderr"]) == approach["near"]
+
+
+def test_a_sortie_that_would_pass_near_another_vehicle_is_held_back_until_clear() -> None:
+    """Found by an audit (the closest approach above): the schedule now holds the later sortie
+    back until the two pass clear, at the latest until the other's mission has ended."""
+    from auvmission.campaign import HOLD_STEP_S, closest_approach, deconflict
+    from auvmission.schedule import Schedule
+
+    together = Schedule(((0,), (1,)), ((0.0,), (0.0,)), (100.0, 100.0), 100.0, 100.0, True)
+    alongside = (_straight(0.0, 20.0), _straight(12.0, 20.0))  # the same way, 12 m apart
+    schedule, holds = deconflict(alongside, together, 9.0)
+    # 60 s behind, 12 m aside: hypot(60, 12) = 61.2 m, past the 38.2 m limit (one step)
+    assert [(h.sortie, h.held_s, h.clear_of) for h in holds] == [(1, HOLD_STEP_S, 0)]
+    assert schedule.start_s == ((0.0,), (HOLD_STEP_S,)) and schedule.makespan_s == 100.0 + HOLD_STEP_S
+    assert not schedule.exact
+    after = closest_approach(alongside, schedule, 9.0)
+    assert after is not None and not after.near
+    # head on: they meet 12 m apart whenever both are in the water, so the second waits for the
+    # first to end
+    head_on = (_straight(0.0, 20.0), _straight(12.0, 20.0, back=True))
+    schedule, holds = deconflict(head_on, together, 9.0)
+    assert [(h.sortie, h.held_s) for h in holds] == [(1, 2 * HOLD_STEP_S)]
+    assert closest_approach(head_on, schedule, 9.0) is None
+    # the sorties the held one's vehicle flies after it are held with it
+    three = (*alongside, _straight(1000.0, 20.0))
+    chained = Schedule(((0,), (1, 2)), ((0.0,), (0.0, 300.0)), (100.0, 400.0), 400.0, 400.0, True)
+    schedule, holds = deconflict(three, chained, 9.0)
+    assert schedule.start_s == ((0.0,), (HOLD_STEP_S, 300.0 + HOLD_STEP_S)) and len(holds) == 1
+    # apart in depth, or never together: nothing held
+    for sorties in [(_straight(0.0, 20.0), _straight(12.0, 30.0))]:
+        assert deconflict(sorties, together, 9.0) == (together, ())
