@@ -349,16 +349,41 @@ def plan_block(
         return plan_survey(block_lonlat, config, optimize=optimize, compare=False, no_go=no_go)
 
 
-def _no_go_beside(block: Block, holes_xy: Geometry | None, reach_m: float) -> Geometry | None:
+def _no_go_beside(
+    block: Block, holes_xy: Geometry | None, reach_m: float, bays_xy: Geometry | None = None
+) -> Geometry | None:
     """The area's no-go zones near a block's polygon (where its paths may turn outside it: within
     ``reach_m``, and at its sharp corners, where the transit margin is mitred, up to
     ``MITRE_LIMIT`` times that), or None: a hole the block's edge cuts through is no longer a hole
     of the block, and without it a transect end was extended 27 m onto an island and a transit
-    cut across it."""
-    if holes_xy is None:
-        return None
-    near = holes_xy.intersection(block.plan_xy.buffer(MITRE_LIMIT * reach_m))
-    return None if near.is_empty or near.area <= 0 else near
+    cut across it. So too the area's bays (``bays_xy``, :func:`_bays`) that reach past the
+    block's convex hull: the block sees only its own part of such a bay, as a concavity open to
+    its edge, and a transit crossed a 10 m notch of the area at the block's seam, 200 m inside
+    the area's hull (found by an audit); a bay within the block's hull is a concavity of the
+    block itself, kept to as a single plan keeps to its own."""
+    region = block.plan_xy.buffer(MITRE_LIMIT * reach_m)
+    parts: list[Geometry] = []
+    if holes_xy is not None:
+        parts.append(holes_xy.intersection(region))
+    if bays_xy is not None:
+        hull = block.plan_xy.convex_hull
+        for bay in getattr(bays_xy, "geoms", [bays_xy]):
+            if bay.intersects(region) and bay.difference(hull).area > BAY_BEYOND_M2:
+                parts.append(bay.intersection(region))
+    near = shapely.union_all([p for p in parts if not p.is_empty]) if parts else None
+    return None if near is None or near.is_empty or near.area <= 0 else near
+
+
+#: A bay of the area counts as reaching past a block's hull when more than this much of it
+#: (m2) lies beyond (rounding of the cut alone leaves less).
+BAY_BEYOND_M2 = 1e-3
+
+
+def _bays(area_xy: Geometry) -> Geometry | None:
+    """The ground outside an area within its convex hull: its bays and notches (not its holes)."""
+    shells = shapely.union_all([Polygon(p.exterior) for p in getattr(area_xy, "geoms", [area_xy])])
+    bays = area_xy.convex_hull.difference(shells)
+    return None if bays.is_empty or bays.area <= 0 else bays
 
 
 def _short_for_budget(survey: Survey) -> bool:
@@ -450,6 +475,7 @@ def _plan_blocks(
     overlap = seam_overlap_m(config)
     holes = [Polygon(r) for p in getattr(area_xy, "geoms", [area_xy]) for r in p.interiors]
     holes_xy = shapely.union_all(holes) if holes else None
+    bays_xy = _bays(area_xy)
     # how far a block's path may go past its polygon: run-out or acceptance radius, end cover
     ends = config.survey
     reach_m = max(ends.run_out_m, config.vehicle.acceptance_radius_m) + ends.cover_ends_m + 1.0
@@ -459,7 +485,7 @@ def _plan_blocks(
     def submit(pool: TaskPool, block: Block, cuts: int, halved_short: bool) -> None:
         waiting[block.name] = (block, cuts, halved_short)
         block_config = _block_config(config, projection.crs, angle_deg, block.seed)
-        no_go = _no_go_beside(block, holes_xy, reach_m)
+        no_go = _no_go_beside(block, holes_xy, reach_m, bays_xy)
         pool.submit(
             plan_block,
             projection.unproject(block.plan_xy),

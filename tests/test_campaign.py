@@ -7,6 +7,7 @@ mission takes about an hour: it needs three sorties), a short search and coarse 
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import json
 import os
 import re
@@ -990,3 +991,46 @@ def test_a_sortie_that_would_pass_near_another_vehicle_is_held_back_until_clear(
     # apart in depth, or never together: nothing held
     for sorties in [(_straight(0.0, 20.0), _straight(12.0, 30.0))]:
         assert deconflict(sorties, together, 9.0) == (together, ())
+
+
+def test_no_sortie_crosses_a_notch_of_the_area_that_a_block_seam_cuts(tmp_path: Path) -> None:
+    """Found by an audit: a piece seam inside a 10 m notch of the area left each block beside it
+    with its own part of the notch only, open at the block's edge, and a block's path crossed the
+    notch there, 200 m inside the area's hull (outside the area, where the outline says there is
+    no water to survey). The written sorties are read back and every leg is measured against the
+    area: none leaves it by more than the acceptance radius inside its hull."""
+    from pyproj import Transformer
+    from shapely.geometry import LineString, Polygon
+
+    from auvmission.formats import read_mission
+
+    to_lonlat = Transformer.from_crs("EPSG:32629", "EPSG:4326", always_xy=True)
+    x0, y0 = 518_446.0, 4_560_983.0
+    corners = [(0, 0), (1000, 0), (1000, 600), (505, 600), (505, 100), (495, 100), (495, 600), (0, 600)]
+    notched = Polygon([(x0 + x, y0 + y) for x, y in corners])
+    ring = [list(to_lonlat.transform(x, y)) for x, y in notched.exterior.coords]
+    area = tmp_path / "notch.geojson"
+    area.write_text(json.dumps({"type": "Polygon", "coordinates": [ring]}))
+    text = (ROOT / "samples" / "reference" / "mission.toml").read_text()
+    text = text.replace('angle_deg = "auto"', "angle_deg = 90.0")
+    config = load_config(ROOT / "samples" / "reference" / "mission.toml")
+    text = text.replace(f"endurance_s = {config.vehicle.endurance_s:.1f}", "endurance_s = 2500.0")
+    assert "angle_deg = 90.0" in text and "endurance_s = 2500.0" in text
+    toml = tmp_path / "notch.toml"
+    toml.write_text(text)
+    out = tmp_path / "out"
+    args = ["plan", str(area), "--config", str(toml), "-o", str(out), "--no-optimize", "--workers", "1"]
+    result = CliRunner().invoke(main, args, catch_exceptions=False)
+    assert result.exit_code == 0, result.output
+    to_xy = Transformer.from_crs("EPSG:4326", "EPSG:32629", always_xy=True)
+    allowed = notched.buffer(config.vehicle.acceptance_radius_m + 0.5)
+    hull = notched.convex_hull
+    sorties = sorted(out.glob("sortie-*/mission.waypoints"))
+    assert len(sorties) >= 4
+    for path in sorties:
+        items = [i for i in read_mission(path).items[1:] if i.command in (16, 19, 21) and i.lat_deg != 0.0]
+        points = [to_xy.transform(i.lon_deg, i.lat_deg) for i in items]
+        for a, b in itertools.pairwise(points):
+            if a != b:
+                outside = LineString([a, b]).difference(allowed).intersection(hull).length
+                assert outside < 1e-6, (path.parent.name, a, b, outside)
