@@ -51,6 +51,7 @@ from auvmission.campaign_folder import sortie_problems, transit_wh
 from auvmission.certainty import CertaintyMap, certainty_map, prepare
 from auvmission.config import MissionConfig
 from auvmission.errors import AuvMissionWarning, InfeasibleMissionError, InputError
+from auvmission.item_rules import stored_alt_m
 from auvmission.navigation import navigation_model
 from auvmission.pattern import Geometry
 from auvmission.plan import Plan, initial_plan
@@ -151,6 +152,8 @@ SEPARATION_SIGMAS = 3.0
 VERTICAL_SEPARATION_M = 5.0
 #: The time step (s) of the closest-approach check.
 APPROACH_STEP_S = 1.0
+#: Two missions that overlap in time by less than this (s) only touch: one ends as the other starts.
+TOUCHING_S = 1e-3
 
 
 @dataclass(frozen=True)
@@ -189,6 +192,10 @@ def _positions(timeline: Timeline, t: NDArray[np.float64]) -> tuple[NDArray[np.f
     f = np.clip(f, 0.0, 1.0)[:, None]
     xy = timeline.xy0[k] + f * (timeline.xy1[k] - timeline.xy0[k])
     depth = timeline.depth0_m[k] + f[:, 0] * (timeline.depth1_m[k] - timeline.depth0_m[k])
+    if timeline.terrain_alt_m is not None:  # such a leg follows the seabed between its ends:
+        # its depth there is not known here (found by an audit: a leg over a ridge, read as
+        # straight, was 35 m too deep at the crest), so it is taken as any other's
+        depth = np.where(np.isfinite(timeline.terrain_alt_m[k]), np.nan, depth)
     return xy, depth
 
 
@@ -210,17 +217,18 @@ def _pair_approach(
     if not len(ti.t1_s) or not len(tj.t1_s):
         return None
     lo, hi = max(start_i, start_j), min(start_i + ti.duration_s, start_j + tj.duration_s)
-    if hi < lo:
-        return None
+    if hi < lo + TOUCHING_S:  # one ends as the other starts (found by an audit: held a minute
+        return None  # for 0.4 ms of overlap, the rounding of two equal sorties' times)
     times = np.append(np.arange(lo, hi, APPROACH_STEP_S), hi)
     xy_i, d_i = _positions(ti, times - start_i)
     xy_j, d_j = _positions(tj, times - start_j)
     dz = np.abs(d_i - d_j)
-    dist = np.where(dz < VERTICAL_SEPARATION_M, np.hypot(*(xy_i - xy_j).T), np.inf)
+    apart = dz >= VERTICAL_SEPARATION_M  # False where a depth is not known (NaN)
+    dist = np.where(apart, np.inf, np.hypot(*(xy_i - xy_j).T))
     m = int(dist.argmin())
     if not math.isfinite(dist[m]):
         return None
-    return Approach((i, j), float(times[m]), float(dist[m]), float(dz[m]), limit_m)
+    return Approach((i, j), float(times[m]), float(dist[m]), float(np.nan_to_num(dz[m], nan=0.0)), limit_m)
 
 
 def _approaches(sorties: tuple[Sortie, ...], schedule: Schedule, max_sigma_m: float) -> list[Approach]:
@@ -254,7 +262,8 @@ HOLD_STEP_S = 60.0
 
 @dataclass(frozen=True)
 class Hold:
-    """A sortie held back (``held_s``, in all) so that it passes clear of another (``clear_of``)."""
+    """A sortie held back (``held_s``, in all) so that it passes clear of another (``clear_of``);
+    a sortie held for two others has a hold for each."""
 
     sortie: int
     held_s: float
@@ -271,13 +280,12 @@ def deconflict(
     earliest such approach, the one whose mission starts later (the later sortie of equal starts)
     is held back by ``HOLD_STEP_S`` steps until the two pass clear (at the latest, until the
     other's mission has ended), with the sorties its vehicle flies after it; then again, until
-    no approach is near. The holds lengthen the campaign; the schedule is then no longer said to
-    be optimal."""
+    no approach is near. The holds may lengthen the campaign; the schedule is then no longer
+    said to be optimal."""
     limit = SEPARATION_SIGMAS * math.sqrt(2.0) * max_sigma_m
     starts = [list(row) for row in schedule.start_s]
     place = {k: (v, p) for v, group in enumerate(schedule.sorties) for p, k in enumerate(group)}
-    held: dict[int, float] = {}
-    clear_of: dict[int, int] = {}
+    held: dict[tuple[int, int], float] = {}  # (sortie, clear of) -> held
     current = schedule
     for _ in range(4 * len(sorties) ** 2 + 4):
         near = [a for a in _approaches(sorties, current, max_sigma_m) if a.near]
@@ -297,10 +305,9 @@ def deconflict(
         v, p = place[k]
         for q in range(p, len(starts[v])):
             starts[v][q] += delay
-        held[k] = held.get(k, 0.0) + delay
-        clear_of[k] = other
+        held[(k, other)] = held.get((k, other), 0.0) + delay
         current = _with_starts(schedule, starts, sorties)
-    holds = tuple(Hold(k, held[k], clear_of[k]) for k in sorted(held))
+    holds = tuple(Hold(k, held[(k, other)], other) for k, other in sorted(held))
     return current, holds
 
 
@@ -742,12 +749,14 @@ def _check_depth_rating(first: Plan) -> None:
     if first.bathymetry is None:
         return  # a constant depth_m: checked by _check_before_planning
     route = first.route()
-    deepest = int(route.depth_m.argmax()) if len(route.depth_m) else 0
-    if not len(route.depth_m) or route.depth_m[deepest] <= rating:
+    # as the written item keeps it (whole centimetres), as `check` judges it
+    kept = np.array([-stored_alt_m(-float(d)) for d in route.depth_m])
+    deepest = int(kept.argmax()) if len(kept) else 0
+    if not len(kept) or kept[deepest] <= rating:
         return
     lon, lat = first.projection.to_lonlat([route.xy_m[deepest, 0]], [route.xy_m[deepest, 1]])
     raise InfeasibleMissionError(
-        f"the seabed under the lawnmower puts it at {route.depth_m[deepest]:.1f} m depth "
+        f"the seabed under the lawnmower puts it at {kept[deepest]:.2f} m depth "
         f"([survey] altitude_m = {first.config.survey.altitude_m:g} above the seabed, at lat "
         f"{float(lat[0]):.6f}, lon {float(lon[0]):.6f}), beyond the vehicle's {rating:g} m "
         "(max_depth_m), where the vehicle would not fly its mission: leave that seabed out of the "

@@ -97,10 +97,18 @@ def _unspecified(host: str) -> bool:
 
     >>> _unspecified("0.0.0.0"), _unspecified("[::]"), _unspecified("192.168.2.2"), _unspecified("boat")
     (True, True, False, False)
+    >>> _unspecified("0"), _unspecified("0x0"), _unspecified("000.000.000.000"), _unspecified("0.0")
+    (True, True, True, True)
     """
+    import socket
+
     try:
         return ipaddress.ip_address(host.strip("[]")).is_unspecified
     except ValueError:
+        pass
+    try:  # the C library's forms of an IPv4 address ("0", "0.0", "0x0"), as a socket reads them
+        return socket.inet_aton(host) == bytes(4)  # found by an audit
+    except (OSError, ValueError):
         return False
 
 

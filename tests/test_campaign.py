@@ -907,6 +907,7 @@ def _straight(y_m: float, depth_m: float, duration_s: float = 100.0, *, back: bo
         xy1=np.array([[x1, y_m]]),
         depth0_m=np.array([depth_m]),
         depth1_m=np.array([depth_m]),
+        terrain_alt_m=None,
         t0_s=np.array([0.0]),
         t1_s=np.array([duration_s]),
         duration_s=duration_s,
@@ -988,9 +989,45 @@ def test_a_sortie_that_would_pass_near_another_vehicle_is_held_back_until_clear(
     chained = Schedule(((0,), (1, 2)), ((0.0,), (0.0, 300.0)), (100.0, 400.0), 400.0, 400.0, True)
     schedule, holds = deconflict(three, chained, 9.0)
     assert schedule.start_s == ((0.0,), (HOLD_STEP_S, 300.0 + HOLD_STEP_S)) and len(holds) == 1
-    # apart in depth, or never together: nothing held
-    for sorties in [(_straight(0.0, 20.0), _straight(12.0, 30.0))]:
-        assert deconflict(sorties, together, 9.0) == (together, ())
+    # apart in depth, or never together (the second starting as the first ends, to within the
+    # rounding of two sorties' times: found by an audit, held a minute for 0.4 ms of overlap)
+    apart = (_straight(0.0, 20.0), _straight(12.0, 30.0))
+    assert deconflict(apart, together, 9.0) == (together, ())
+    relay = (_straight(0.0, 20.0), _straight(12.0, 20.0, back=True))  # starts where the first ends
+    for start in (100.0 - 4e-4, 100.0, 100.0 + 1e-9, 150.0):
+        after = Schedule(((0,), (1,)), ((0.0,), (start,)), (100.0, start + 100.0), start + 100.0, 0.0, True)
+        assert deconflict(relay, after, 9.0) == (after, ())
+
+
+def test_a_hold_for_two_sorties_names_each() -> None:
+    """Found by an audit: a sortie held once for each of two others was said to be held the sum
+    of both for the last alone."""
+    from auvmission.campaign import HOLD_STEP_S, deconflict
+    from auvmission.schedule import Schedule
+
+    line = (_straight(0.0, 20.0), _straight(0.0, 20.0), _straight(0.0, 20.0))  # three vehicles, one line
+    start = Schedule(((0,), (1,), (2,)), ((0.0,), (0.0,), (0.0,)), (100.0,) * 3, 100.0, 100.0, True)
+    schedule, holds = deconflict(line, start, 9.0)
+    # the second is held a step behind the first; the third a step behind the first, which puts
+    # it on the second, then a step behind that
+    held = [(h.sortie, h.clear_of, h.held_s) for h in holds]
+    assert held == [(1, 0, HOLD_STEP_S), (2, 0, HOLD_STEP_S), (2, 1, HOLD_STEP_S)]
+    assert schedule.start_s == ((0.0,), (HOLD_STEP_S,), (2 * HOLD_STEP_S,))
+
+
+def test_a_leg_that_follows_the_seabed_is_not_taken_as_apart_in_depth() -> None:
+    """Found by an audit: a terrain-frame leg over a ridge, its depth read as straight between
+    its ends (40 m), passed as 35 m apart from a vehicle at the crest (5 m)."""
+    from auvmission.campaign import closest_approach
+    from auvmission.schedule import Schedule
+
+    ridge = _straight(0.0, 40.0)
+    ridge.survey.timeline.terrain_alt_m = np.array([10.0])  # follows the seabed 10 m above it
+    crest = _straight(5.0, 5.0)
+    crest.survey.timeline.terrain_alt_m = None
+    together = Schedule(((0,), (1,)), ((0.0,), (0.0,)), (100.0, 100.0), 100.0, 100.0, True)
+    found = closest_approach((ridge, crest), together, 9.0)
+    assert found is not None and found.near and found.distance_m == pytest.approx(5.0)
 
 
 def test_no_sortie_crosses_a_notch_of_the_area_that_a_block_seam_cuts(tmp_path: Path) -> None:

@@ -58,6 +58,9 @@ def test_connection_strings(url: str, device: str, keywords: dict[str, object]) 
         "tcp::5760",
         "udpout:0.0.0.0:14550",  # found by an audit: accepted, then "no vehicle heard"
         "tcp:0.0.0.0:5760",
+        "udpout:0:14550",  # found by an audit: the C library's spellings of 0.0.0.0
+        "tcp:0x0:5760",
+        "tcp:000.000.000.000:5760",
     ],
 )
 def test_bad_connection_strings_say_what_is_valid(url: str) -> None:
