@@ -5,7 +5,10 @@ campaign folder read). Light on purpose: ``info DIR`` does not load the planner.
 
 from __future__ import annotations
 
+import itertools
 import math
+import re
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -14,7 +17,7 @@ from typing import TYPE_CHECKING, Any
 from auvmission.area import Area, kept_clear, parse_area_geometry
 from auvmission.config import MissionConfig, VehicleConfig
 from auvmission.config_file import config_from_dict
-from auvmission.errors import InputError
+from auvmission.errors import AuvMissionWarning, InputError
 from auvmission.format_fields import json_float_or_none
 from auvmission.projection import Projection
 from auvmission.timeline import Timeline, combine_timelines
@@ -30,9 +33,12 @@ __all__ = [
     "folder_timeline",
     "is_campaign_dir",
     "read_campaign",
+    "schedule_mismatches",
     "sortie_budget_problems",
     "sortie_problems",
     "transit_wh",
+    "warn_schedule_mismatches",
+    "warn_unseen_sorties",
 ]
 
 #: The campaign's summary in its folder; its presence makes a folder a campaign folder.
@@ -89,6 +95,20 @@ def read_campaign(path: str | Path, *, config: MissionConfig | None = None) -> C
     twice = sorted({n for n in names if names.count(n) > 1})
     if twice:  # found by an audit: a sortie listed twice was counted and mapped twice
         raise InputError(f"{where} names sortie {twice[0]} more than once")
+    count = data.get("sorties")
+    if isinstance(count, int) and not isinstance(count, bool) and count != len(names):
+        raise InputError(  # found by an audit: a row deleted was read as a smaller campaign, unsaid
+            f"{where} says {count} sorties, but its vehicles list {len(names)}: it does not describe "
+            "the campaign it was written with"
+        )
+    listed = set(names)
+    on_disk = (p.name for p in folder.glob("sortie-*") if re.fullmatch(r"sortie-\d+", p.name))
+    unlisted = sorted(name for name in on_disk if name not in listed)
+    if unlisted:  # found by an audit: another campaign's campaign.json over these sortie folders
+        raise InputError(
+            f"{folder} holds {unlisted[0]}, which {CAMPAIGN_FILE} does not list: the folder is not "
+            "the campaign its campaign.json describes"
+        )
     paths = []
     for name in names:
         if not name or "/" in name or name.startswith("."):
@@ -127,6 +147,11 @@ def folder_timeline(folder: CampaignFolder) -> tuple[Timeline, Projection, list[
     seabed = seabed_for(folder.config.survey, projection.crs)
     missions = [read_mission(p) for p in folder.sortie_paths]
     timelines = [build_timeline(m, projection, folder.config.vehicle, seabed=seabed) for m in missions]
+    measured = {
+        p.parent.name: (len(m), t.duration_s)
+        for p, m, t in zip(folder.sortie_paths, missions, timelines, strict=True)
+    }
+    warn_schedule_mismatches(folder, measured)
     return combine_timelines(timelines, gap_s=0.0), projection, missions
 
 
@@ -156,6 +181,7 @@ def evaluate_folder(
     evaluation = prepare(timeline, area_xy, folder.config, sonar_mode=sonar_mode, angle_deg=angle)
     # found by an audit: a folder evaluated over another area said nothing (a mission file did)
     warn_if_unseen(evaluation, folder.area, area_xy, timeline, missions)
+    warn_unseen_sorties(folder, evaluation.looks.leg, timeline)
     cmap = certainty_map(
         evaluation, folder.config, observations=observations, samples=samples, progress=progress
     )
@@ -200,6 +226,85 @@ def _transit_s(row: dict[str, Any], key: str, name: str) -> float:
             f"from 0 to {MAX_TRANSIT_S:g}"
         )
     return float(value)
+
+
+def warn_unseen_sorties(folder: CampaignFolder, look_legs: Any, timeline: Timeline) -> None:
+    """Warn of each sortie whose legs look at none of the area's cells while others do (found
+    by an audit: another area's sortie among them was mapped without a word; the folder's own
+    warning comes only when no sortie sees the area). ``look_legs``: the timeline segment of
+    each look of the folder's map."""
+    import numpy as np
+
+    if not len(look_legs) or not timeline.seq_starts:
+        return
+    seen = {timeline.item_of(int(seq))[0] for seq in np.unique(timeline.seq[np.unique(look_legs)])}
+    for k, path in enumerate(folder.sortie_paths):
+        if k not in seen:
+            warnings.warn(
+                f"{path}: its sonar legs look at none of the area's cells: is it this campaign's sortie?",
+                AuvMissionWarning,
+                stacklevel=2,
+            )
+
+
+def _number(value: Any) -> float | None:
+    ok = isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
+    return float(value) if ok else None
+
+
+def schedule_mismatches(folder: CampaignFolder, measured: dict[str, tuple[int, float]]) -> list[str]:
+    """Where campaign.json's schedule is not the sortie files' (``measured``: each sortie's items
+    and mission time as its file reads), in words: a sortie whose file holds other items or
+    flies another time than its row says (found by an audit: a file edited, or another
+    campaign's, was summed while `info` repeated the schedule's figures for it), and a vehicle
+    whose next sortie starts before the one before it ends, with its file's time, its transits
+    and the turnaround (a start edited, or a file that flies longer). Empty when they agree."""
+    found: list[str] = []
+    schedule = folder.summary.get("schedule")
+    turnaround = _number(schedule.get("turnaround_s")) if isinstance(schedule, dict) else None
+    for number, vehicle in enumerate(folder.summary.get("vehicles", []), start=1):
+        rows = (
+            [r for r in vehicle.get("sorties", []) if isinstance(r, dict)]
+            if isinstance(vehicle, dict)
+            else []
+        )
+        ends: list[tuple[float, float, str]] = []  # (start, end, name)
+        for row in rows:
+            name = str(row.get("sortie"))
+            if name not in measured:
+                continue
+            items, mission_s = measured[name]
+            row_items, row_s = row.get("items"), _number(row.get("mission_s"))
+            if (isinstance(row_items, int) and row_items != items) or (
+                row_s is not None and abs(row_s - mission_s) > max(1.0, 1e-4 * row_s)
+            ):
+                found.append(
+                    f"{name}'s mission.waypoints holds {items} items and flies {mission_s:,.1f} s, where "
+                    f"campaign.json's schedule has {row_items} items and {row_s or 0.0:,.1f} s: it is not "
+                    "the mission that was scheduled"
+                )
+            start = _number(row.get("start_s"))
+            if start is not None:
+                out, back = (
+                    _number(row.get("transit_out_s")) or 0.0,
+                    _number(row.get("transit_back_s")) or 0.0,
+                )
+                ends.append((start, start + out + mission_s + back, name))
+        ends.sort()
+        for (_, end, name), (start, _, after) in itertools.pairwise(ends):
+            ready = end + (turnaround or 0.0)
+            if start + 1e-3 < ready:
+                found.append(
+                    f"vehicle {number} starts {after} at {start:,.1f} s, before {name}, flown before "
+                    f"it, is done ({ready:,.1f} s with its file's time, its transits and the turnaround)"
+                )
+    return found
+
+
+def warn_schedule_mismatches(folder: CampaignFolder, measured: dict[str, tuple[int, float]]) -> None:
+    """:func:`schedule_mismatches` as warnings (the figures given are the files')."""
+    for said in schedule_mismatches(folder, measured):
+        warnings.warn(f"{folder.path}: {said}", AuvMissionWarning, stacklevel=2)
 
 
 def sortie_budget_problems(folder: CampaignFolder) -> list[str]:

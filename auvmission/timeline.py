@@ -38,6 +38,7 @@ What a timeline tells (its sonar legs, the sigma profile, the time an item is re
 
 from __future__ import annotations
 
+import bisect
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -128,6 +129,19 @@ class Timeline:
     #: ``(seq, note)`` of the DO commands after a loop that also run as its last pass starts
     #: (ArduPilot's DO chain through a DO_JUMP counted out): modelled, and said
     run_early: tuple[tuple[int, str], ...] = field(default=())
+    #: of missions flown one after another, the first ``seq`` of each (:meth:`item_of`)
+    seq_starts: tuple[int, ...] = field(default=())
+
+    def item_of(self, seq: int) -> tuple[int, int]:
+        """(mission, its own item number) of a ``seq`` of missions flown one after another
+        (:func:`combine_timelines`); ``(0, seq)`` for one mission.
+
+        >>> Timeline.__new__(Timeline).item_of(7)
+        (0, 7)
+        """
+        starts = getattr(self, "seq_starts", ())
+        k = max(0, bisect.bisect_right(starts, seq) - 1) if starts else 0
+        return k, seq - (starts[k] if starts else 0)
 
     @classmethod
     def from_segments(
@@ -427,6 +441,7 @@ def combine_timelines(timelines: Sequence[Timeline], *, gap_s: float = 1.0) -> T
     not_run: list[int] = []
     run_early: list[tuple[int, str]] = []
     t_offset, dive_offset, seg_offset, seq_offset = 0.0, 0, 0, 0
+    seq_starts: list[int] = []
     for tl in timelines:
         parts["xy0"].append(tl.xy0)
         parts["xy1"].append(tl.xy1)
@@ -447,6 +462,7 @@ def combine_timelines(timelines: Sequence[Timeline], *, gap_s: float = 1.0) -> T
         t_offset += tl.duration_s + gap_s
         dive_offset += len(tl.fix_time_s)
         seg_offset += len(tl.t0_s)
+        seq_starts.append(seq_offset)
         seq_offset += int(tl.seq.max()) + 1 if len(tl.seq) else 0
     cat = {k: np.concatenate(v) for k, v in parts.items()}
     return Timeline(
@@ -467,4 +483,5 @@ def combine_timelines(timelines: Sequence[Timeline], *, gap_s: float = 1.0) -> T
         sorties=sum(tl.sorties for tl in timelines),
         not_run=tuple(not_run),
         run_early=tuple(run_early),
+        seq_starts=tuple(seq_starts),
     )

@@ -17,7 +17,9 @@ from auvmission.limits import CHECK_REPLAY_RUNS, MAX_MONTE_CARLO_SAMPLES, MAX_RE
 
 if TYPE_CHECKING:
     from auvmission.calibration import ReplayReport
+    from auvmission.campaign_folder import CampaignFolder
     from auvmission.findings import Finding
+    from auvmission.timeline import Timeline
 from cli.net import NetCommand
 from cli.options import (
     MISSION_OR_CAMPAIGN,
@@ -132,7 +134,7 @@ def evaluate(
     # the items the map's timeline could not fly as the vehicle does, as replay and info say them
     # (found by an audit: a skipped NAV_SPLINE_WAYPOINT put 5.4 % of the cells below C unsaid)
     for seq, why in timeline.notes:
-        click.echo(f"Warning: item {seq}: {why}", err=True)
+        click.echo(f"Warning: {_item_name(timeline, seq, folder)}: {why}", err=True)
 
 
 @click.command(cls=NetCommand)
@@ -188,7 +190,7 @@ def replay(
     from auvmission import replay as rp
     from auvmission.area import read_area
     from auvmission.calibration import replay_report
-    from auvmission.campaign_folder import folder_timeline, sortie_budget_problems
+    from auvmission.campaign_folder import folder_timeline, sortie_budget_problems, warn_unseen_sorties
     from auvmission.certainty import warn_if_unseen
     from auvmission.formats import read_mission
     from auvmission.pictures import calibration_png, certainty_png
@@ -221,6 +223,7 @@ def replay(
             area_xy = projection.project(area)
             result = rp.replay_timeline(timeline, area_xy, config, **flying)
             warn_if_unseen(result.evaluation, area, area_xy, timeline, missions)
+            warn_unseen_sorties(folder, result.evaluation.looks.leg, timeline)
         else:
             result = rp.replay_mission(mission, area, config, **flying)
     if folder is None:
@@ -241,9 +244,18 @@ def replay(
     else:
         click.echo(_replay_text(replayed, checked=do_check))
     for seq, why in result.timeline.notes:
-        click.echo(f"Warning: item {seq}: {why}", err=True)
+        click.echo(f"Warning: {_item_name(result.timeline, seq, folder)}: {why}", err=True)
     if do_check and replayed.broken:
         raise DomainError("the mission breaks its requirement: " + "; ".join(replayed.broken))
+
+
+def _item_name(timeline: Timeline, seq: int, folder: CampaignFolder | None) -> str:
+    """``item N``, or of a campaign folder's sorties flown one after another, ``sortie-NN item
+    N`` in the sortie's own numbering (found by an audit: "item 32" of 14-item sorties)."""
+    if folder is None or not timeline.seq_starts:
+        return f"item {seq}"
+    k, own = timeline.item_of(seq)
+    return f"{folder.sortie_paths[k].parent.name} item {own}"
 
 
 def _replay_text(replayed: ReplayReport, *, checked: bool) -> str:

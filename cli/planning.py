@@ -459,6 +459,9 @@ def info(mission_path: Path, config_path: Path | None, as_json: bool) -> None:
             emit_json(campaign.to_dict())
         else:
             click.echo(_campaign_info_text(campaign))
+            for s in campaign.sorties:  # found by an audit: said for the file alone, not the folder
+                for seq, why in s.info.notes:
+                    click.echo(f"  {s.name} item {seq}: {why}", err=True)
         return
     config = load_config(config_path)
     mission = read_mission(mission_path)

@@ -1071,3 +1071,60 @@ def test_no_sortie_crosses_a_notch_of_the_area_that_a_block_seam_cuts(tmp_path: 
             if a != b:
                 outside = LineString([a, b]).difference(allowed).intersection(hull).length
                 assert outside < 1e-6, (path.parent.name, a, b, outside)
+
+
+def _damaged(planned: dict, tmp_path: Path, name: str) -> Path:
+    import shutil
+
+    folder = tmp_path / name
+    shutil.copytree(planned["out"], folder)
+    return folder
+
+
+def test_a_campaign_folder_that_is_not_what_its_campaign_json_says_is_refused_or_said(
+    planned: dict, tmp_path: Path
+) -> None:
+    """Found by an audit: a folder whose campaign.json lost a row, or was another campaign's, or
+    whose sortie files were edited or another area's, was read and summed without a word."""
+    summary = json.loads((planned["out"] / "campaign.json").read_text())
+    rows = [r for v in summary["vehicles"] for r in v["sorties"]]
+    assert len(rows) >= 3
+    # a row gone: the count says so; a sortie folder no row names
+    dropped = _damaged(planned, tmp_path, "dropped")
+    edited = json.loads((dropped / "campaign.json").read_text())
+    edited["vehicles"][0]["sorties"].pop()
+    (dropped / "campaign.json").write_text(json.dumps(edited))
+    code, _, stderr = run("info", str(dropped))
+    assert code == 1 and f"says {len(rows)} sorties, but its vehicles list {len(rows) - 1}" in stderr
+    edited["sorties"] = len(rows) - 1
+    (dropped / "campaign.json").write_text(json.dumps(edited))
+    code, _, stderr = run("evaluate", str(dropped))
+    assert code == 1 and "which campaign.json does not list" in stderr
+    # a sortie file edited: one item fewer, and a vehicle's next sortie starting too soon
+    edited_file = _damaged(planned, tmp_path, "edited")
+    first = summary["vehicles"][0]["sorties"]
+    path = edited_file / first[0]["sortie"] / "mission.waypoints"
+    lines = path.read_text().splitlines()
+    path.write_text("\n".join(lines[:-1]) + "\n")
+    if len(first) > 1:
+        moved = json.loads((edited_file / "campaign.json").read_text())
+        moved["vehicles"][0]["sorties"][1]["start_s"] = first[0]["start_s"] + 1.0
+        (edited_file / "campaign.json").write_text(json.dumps(moved))
+    code, _, stderr = run("info", str(edited_file))
+    assert code == 0 and "is not the mission that was scheduled" in stderr
+    assert len(first) == 1 or f"vehicle 1 starts {first[1]['sortie']} at" in stderr
+    # another area's sortie among them, and an item the vehicle skips, named in the sortie's numbering
+    foreign = _damaged(planned, tmp_path, "foreign")
+    path = foreign / rows[-1]["sortie"] / "mission.waypoints"
+    fields = [line.split("\t") for line in path.read_text().splitlines()]
+    for row in fields[1:]:
+        if float(row[8]) != 0.0:
+            row[8] = f"{float(row[8]) + 0.05:.10f}"
+    fields[4][3] = "82"  # NAV_SPLINE_WAYPOINT
+    path.write_text("\n".join("\t".join(row) for row in fields) + "\n")
+    code, _, stderr = run("evaluate", str(foreign))
+    assert code == 0, stderr
+    assert (
+        f"{rows[-1]['sortie']}/mission.waypoints: its sonar legs look at none of the area's cells" in stderr
+    )
+    assert f"Warning: {rows[-1]['sortie']} item 3: NAV_SPLINE_WAYPOINT" in stderr
