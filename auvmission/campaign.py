@@ -58,7 +58,7 @@ from auvmission.plan import Plan, initial_plan
 from auvmission.projection import Projection
 from auvmission.replay import AlongTrackExposure
 from auvmission.schedule import Schedule, assign_sorties
-from auvmission.survey import Survey, plan_survey
+from auvmission.survey import UNSEEN_SHARE, Survey, plan_survey, unseen_causes
 from auvmission.time_search import map_only_caveat
 from auvmission.timeline import Timeline, combine_timelines
 from auvmission.timeline_queries import last_look_tau_s, sonar_legs
@@ -570,6 +570,12 @@ def _shortfall(cmap: CertaintyMap, sorties: tuple[Sortie, ...], config: MissionC
             f"{cmap.min_ratio:.3%} of the area's cells have P(Z >= Dmin) < C = {req.certainty} "
             f"(allowed {req.max_min_ratio:.3%}; mean {cmap.mean:.3%})"
         )
+        if cmap.uncovered_ratio >= UNSEEN_SHARE * req.max_min_ratio:  # as a single plan says it
+            parts.append(  # (found by an audit: 0.62 % unseen at a notch's floor, unsaid)
+                f"{cmap.uncovered_ratio:.3%} of the area's cells are seen by no sonar leg of any sortie "
+                f"even without navigation error ({unseen_causes(config)}, or ground a block's lines "
+                "stop short of), which no search of these blocks' transects can change: see certainty.png"
+            )
     over = [s.name for s in sorties if s.max_sigma_m > config.navigation.max_sigma_m * (1 + 1e-9)]
     if over:
         parts.append(

@@ -45,7 +45,17 @@ from auvmission.timeline import FlownMission, Timeline
 from auvmission.timeline_queries import sigma_profile, sonar_legs
 from auvmission.workspace import check_map_cells
 
-__all__ = ["SURVEY_FILES", "Baseline", "Survey", "baselines", "plan_survey", "survey_files", "write_survey"]
+__all__ = [
+    "SURVEY_FILES",
+    "UNSEEN_SHARE",
+    "Baseline",
+    "Survey",
+    "baselines",
+    "plan_survey",
+    "survey_files",
+    "unseen_causes",
+    "write_survey",
+]
 
 
 @dataclass(frozen=True, slots=True)
@@ -349,7 +359,7 @@ def _shortfall(cmap: CertaintyMap, config: MissionConfig, feasible: bool, optimi
             # 0.25 % allowed, and the warning only asked for a longer search
             parts.append(
                 f"{cmap.uncovered_ratio:.3%} of the cells are seen by no sonar leg even without "
-                f"navigation error (report.json's certainty.uncovered_ratio: {_unseen_causes(config)}), "
+                f"navigation error (report.json's certainty.uncovered_ratio: {unseen_causes(config)}), "
                 "which no search of these transects can change: see certainty.png"
             )
         parts.extend(_spent(optimizer, config.optimizer.iterations))
@@ -360,7 +370,7 @@ def _shortfall(cmap: CertaintyMap, config: MissionConfig, feasible: bool, optimi
     return "; ".join(parts)
 
 
-def _unseen_causes(config: MissionConfig) -> str:
+def unseen_causes(config: MissionConfig) -> str:
     """Why cells are seen by no sonar leg at zero error, in words: the sonar's hit set at D_min
     when its nadir gap leaves less of it across a transect than the lines' spacing (found by an
     audit: a 29 m gap against l(r) >= D_min out to 30 m saw 2 m in 45, 95.5 % of a rectangle

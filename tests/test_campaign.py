@@ -1128,3 +1128,17 @@ def test_a_campaign_folder_that_is_not_what_its_campaign_json_says_is_refused_or
         f"{rows[-1]['sortie']}/mission.waypoints: its sonar legs look at none of the area's cells" in stderr
     )
     assert f"Warning: {rows[-1]['sortie']} item 3: NAV_SPLINE_WAYPOINT" in stderr
+
+
+def test_a_campaign_short_for_cells_no_sortie_sees_says_so() -> None:
+    """Found by an audit: a campaign left 0.62 % of its cells unseen at zero error (a notch's
+    floor no block's lines reached) and its shortfall said nothing of them, where a single
+    plan's does."""
+    from auvmission.campaign import _shortfall
+
+    config = load_config(ROOT / "samples" / "reference" / "mission.toml")
+    cmap = SimpleNamespace(min_ratio=0.0065, uncovered_ratio=0.0062, mean=0.99)
+    said = _shortfall(cmap, (), config)  # type: ignore[arg-type]
+    assert "0.620% of the area's cells are seen by no sonar leg of any sortie" in said
+    covered = SimpleNamespace(min_ratio=0.0065, uncovered_ratio=0.0, mean=0.99)
+    assert "seen by no sonar leg" not in _shortfall(covered, (), config)  # type: ignore[arg-type]
