@@ -284,12 +284,11 @@ def schedule_mismatches(folder: CampaignFolder, measured: dict[str, tuple[int, f
                     "the mission that was scheduled"
                 )
             start = _number(row.get("start_s"))
-            if start is not None:
-                out, back = (
-                    _number(row.get("transit_out_s")) or 0.0,
-                    _number(row.get("transit_back_s")) or 0.0,
-                )
-                ends.append((start, start + out + mission_s + back, name))
+            out, back = _number(row.get("transit_out_s")), _number(row.get("transit_back_s"))
+            transits = [t for t in (out, back) if t is not None]
+            if start is not None and all(0.0 <= t <= MAX_TRANSIT_S for t in transits):
+                # (a transit that is no time is refused by the budget check, in its words)
+                ends.append((start, start + sum(transits) + mission_s, name))
         ends.sort()
         for (_, end, name), (start, _, after) in itertools.pairwise(ends):
             ready = end + (turnaround or 0.0)

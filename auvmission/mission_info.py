@@ -245,13 +245,11 @@ class CampaignInfo:
 def describe_campaign(folder: CampaignFolder) -> CampaignInfo:
     """:func:`describe_mission` of every sortie of a campaign folder, with the folder's mission
     file, and campaign.json's schedule."""
-    from auvmission.campaign_folder import warn_schedule_mismatches
     from auvmission.formats import read_mission
 
     sorties = tuple(
         SortieInfo(path.parent.name, path, describe_mission(read_mission(path), folder.config))
         for path in folder.sortie_paths
     )
-    warn_schedule_mismatches(folder, {s.name: (s.info.items, s.info.duration_s) for s in sorties})
     plan = folder.summary
     return CampaignInfo(folder.path, sorties, plan.get("campaign_s"), plan.get("vehicles"))

@@ -448,12 +448,15 @@ def info(mission_path: Path, config_path: Path | None, as_json: bool) -> None:
 
     folder = campaign_folder_of(mission_path, config_path)
     if folder is not None:
-        from auvmission.campaign_folder import sortie_budget_problems
+        from auvmission.campaign_folder import sortie_budget_problems, warn_schedule_mismatches
 
         # each sortie's own figures leave its transits out; whether it fits is said with them
         # (found by an audit: every sortie said feasible where replay DIR found 8 past the budget)
         campaign = dataclasses.replace(
             describe_campaign(folder), budget_problems=tuple(sortie_budget_problems(folder))
+        )
+        warn_schedule_mismatches(
+            folder, {s.name: (s.info.items, s.info.duration_s) for s in campaign.sorties}
         )
         if as_json:
             emit_json(campaign.to_dict())
