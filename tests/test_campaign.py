@@ -920,8 +920,8 @@ def _straight(y_m: float, depth_m: float, duration_s: float = 100.0, *, back: bo
 def test_two_vehicles_in_the_water_together_are_checked_for_their_closest_approach() -> None:
     """Found by an audit: two vehicles on neighbouring blocks flew at the same time 14 m apart,
     at the same depth, in the blocks' shared seam, and nothing said so."""
-    from auvmission.campaign import closest_approach
     from auvmission.schedule import Schedule
+    from auvmission.separation import closest_approach
 
     def schedule(starts: tuple[float, float], vehicles: int = 2) -> Schedule:
         if vehicles == 1:
@@ -966,8 +966,8 @@ def test_campaign_json_gives_the_closest_approach_of_two_vehicles(planned: dict)
 def test_a_sortie_that_would_pass_near_another_vehicle_is_held_back_until_clear() -> None:
     """Found by an audit (the closest approach above): the schedule now holds the later sortie
     back until the two pass clear, at the latest until the other's mission has ended."""
-    from auvmission.campaign import HOLD_STEP_S, closest_approach, deconflict
     from auvmission.schedule import Schedule
+    from auvmission.separation import HOLD_STEP_S, closest_approach, deconflict
 
     together = Schedule(((0,), (1,)), ((0.0,), (0.0,)), (100.0, 100.0), 100.0, 100.0, True)
     alongside = (_straight(0.0, 20.0), _straight(12.0, 20.0))  # the same way, 12 m apart
@@ -1002,8 +1002,8 @@ def test_a_sortie_that_would_pass_near_another_vehicle_is_held_back_until_clear(
 def test_a_hold_for_two_sorties_names_each() -> None:
     """Found by an audit: a sortie held once for each of two others was said to be held the sum
     of both for the last alone."""
-    from auvmission.campaign import HOLD_STEP_S, deconflict
     from auvmission.schedule import Schedule
+    from auvmission.separation import HOLD_STEP_S, deconflict
 
     line = (_straight(0.0, 20.0), _straight(0.0, 20.0), _straight(0.0, 20.0))  # three vehicles, one line
     start = Schedule(((0,), (1,), (2,)), ((0.0,), (0.0,), (0.0,)), (100.0,) * 3, 100.0, 100.0, True)
@@ -1018,8 +1018,8 @@ def test_a_hold_for_two_sorties_names_each() -> None:
 def test_a_leg_that_follows_the_seabed_is_not_taken_as_apart_in_depth() -> None:
     """Found by an audit: a terrain-frame leg over a ridge, its depth read as straight between
     its ends (40 m), passed as 35 m apart from a vehicle at the crest (5 m)."""
-    from auvmission.campaign import closest_approach
     from auvmission.schedule import Schedule
+    from auvmission.separation import closest_approach
 
     ridge = _straight(0.0, 40.0)
     ridge.survey.timeline.terrain_alt_m = np.array([10.0])  # follows the seabed 10 m above it
