@@ -29,6 +29,7 @@ __all__ = [
     "Hold",
     "closest_approach",
     "deconflict",
+    "separation_limit_m",
 ]
 
 #: Vehicles whose planned paths come within this many of their navigation errors' combined
@@ -42,6 +43,16 @@ VERTICAL_SEPARATION_M = 5.0
 APPROACH_STEP_S = 1.0
 #: Two missions that overlap in time by less than this (s) only touch: one ends as the other starts.
 TOUCHING_S = 1e-3
+
+
+def separation_limit_m(max_sigma_m: float) -> float:
+    """The distance under which two vehicles pass near each other: ``SEPARATION_SIGMAS`` sigma
+    of two independent errors at ``max_sigma_m`` each.
+
+    >>> round(separation_limit_m(9.0), 3)
+    38.184
+    """
+    return SEPARATION_SIGMAS * math.sqrt(2.0) * max_sigma_m
 
 
 @dataclass(frozen=True)
@@ -122,7 +133,7 @@ def _pair_approach(
 def _approaches(sorties: tuple[Sortie, ...], schedule: Schedule, max_sigma_m: float) -> list[Approach]:
     """The closest approach of every two vehicles' missions in the water together."""
     when = _mission_windows(sorties, schedule)
-    limit = SEPARATION_SIGMAS * math.sqrt(2.0) * max_sigma_m
+    limit = separation_limit_m(max_sigma_m)
     found = []
     ordered = sorted(when)
     for a, i in enumerate(ordered):
@@ -170,7 +181,7 @@ def deconflict(
     other's mission has ended), with the sorties its vehicle flies after it; then again, until
     no approach is near. The holds may lengthen the campaign; the schedule is then no longer
     said to be optimal."""
-    limit = SEPARATION_SIGMAS * math.sqrt(2.0) * max_sigma_m
+    limit = separation_limit_m(max_sigma_m)
     starts = [list(row) for row in schedule.start_s]
     place = {k: (v, p) for v, group in enumerate(schedule.sorties) for p, k in enumerate(group)}
     held: dict[tuple[int, int], float] = {}  # (sortie, clear of) -> held

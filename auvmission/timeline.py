@@ -134,14 +134,11 @@ class Timeline:
 
     def item_of(self, seq: int) -> tuple[int, int]:
         """(mission, its own item number) of a ``seq`` of missions flown one after another
-        (:func:`combine_timelines`); ``(0, seq)`` for one mission.
-
-        >>> Timeline.__new__(Timeline).item_of(7)
-        (0, 7)
-        """
-        starts = getattr(self, "seq_starts", ())
-        k = max(0, bisect.bisect_right(starts, seq) - 1) if starts else 0
-        return k, seq - (starts[k] if starts else 0)
+        (:func:`combine_timelines`); ``(0, seq)`` for one mission."""
+        if not self.seq_starts:
+            return 0, seq
+        k = max(0, bisect.bisect_right(self.seq_starts, seq) - 1)
+        return k, seq - self.seq_starts[k]
 
     @classmethod
     def from_segments(
